@@ -1,0 +1,35 @@
+"""Locations of files shipped with drillproc (default parameters, JSON Schemas)."""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from pathlib import Path
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+DATA_DIR = PACKAGE_DIR / "data"
+SCHEMA_DIR = PACKAGE_DIR.parent / "schemas"
+DEFAULT_PARAMS = DATA_DIR / "drill_default.toml"
+
+
+@lru_cache(maxsize=None)
+def load_schema(name: str) -> dict:
+    """Return the JSON Schema ``schemas/<name>.schema.json`` as a dict."""
+    path = SCHEMA_DIR / f"{name}.schema.json"
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def validate(instance, name: str, *, what: str) -> None:
+    """Validate ``instance`` against schema ``name``; raise a one-line error naming ``what``."""
+    import jsonschema
+
+    from .errors import FormatError
+
+    validator_cls = jsonschema.validators.validator_for(load_schema(name))
+    validator = validator_cls(load_schema(name))
+    errors = sorted(validator.iter_errors(instance), key=lambda e: list(e.absolute_path))
+    if errors:
+        err = errors[0]
+        loc = "/".join(str(p) for p in err.absolute_path) or "(top level)"
+        raise FormatError(f"{what}: does not match schemas/{name}.schema.json at '{loc}': {err.message}")

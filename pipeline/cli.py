@@ -1,0 +1,97 @@
+"""The ``drillproc`` command line: thin click commands over library functions.
+
+Every command module in :mod:`pipeline.commands` defines one click command;
+:data:`COMMANDS` lists them. User errors (:class:`~pipeline.errors.DrillprocError`)
+print one line and exit non-zero; ``--debug`` shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import sys
+import warnings
+
+import click
+
+from . import __version__
+from .errors import DrillprocError, DrillprocWarning
+
+COMMANDS = ["info"]
+
+logger = logging.getLogger("drillproc")
+
+
+def _debug_requested(ctx) -> bool:
+    return bool(ctx.find_root().meta.get("drillproc.debug"))
+
+
+def _set_debug(ctx, param, value):
+    if value:
+        ctx.find_root().meta["drillproc.debug"] = True
+    return value
+
+
+def _set_verbose(ctx, param, value):
+    if value:
+        level = logging.INFO if value == 1 else logging.DEBUG
+        logging.basicConfig(format="drillproc: %(message)s", level=level)
+        logger.setLevel(level)
+    return value
+
+
+def common_options(func):
+    """Add ``--debug`` and ``-v`` to a command (they are also accepted before the command)."""
+    func = click.option("--debug", is_flag=True, expose_value=False, is_eager=True, callback=_set_debug,
+                        help="Show the full traceback on error.")(func)
+    func = click.option("-v", "--verbose", count=True, expose_value=False, callback=_set_verbose,
+                        help="More log output (-vv for debug).")(func)
+    return func
+
+
+def _showwarning(message, category, filename, lineno, file=None, line=None):
+    prefix = "warning" if issubclass(category, DrillprocWarning) else category.__name__
+    click.echo(f"drillproc: {prefix}: {message}", err=True)
+
+
+class DrillprocGroup(click.Group):
+    def list_commands(self, ctx):
+        return list(COMMANDS)
+
+    def get_command(self, ctx, name):
+        if name not in COMMANDS:
+            return None
+        module = importlib.import_module(f".commands.{name}", __package__)
+        return module.command
+
+    def invoke(self, ctx):
+        warnings.showwarning = _showwarning
+        try:
+            return super().invoke(ctx)
+        except DrillprocError as exc:
+            if _debug_requested(ctx):
+                raise
+            click.echo(f"drillproc: error: {exc}", err=True)
+            ctx.exit(getattr(exc, "exit_code", 2))
+        except (click.exceptions.Exit, click.ClickException, click.exceptions.Abort):
+            raise
+        except KeyboardInterrupt:
+            click.echo("drillproc: interrupted", err=True)
+            ctx.exit(130)
+        except Exception as exc:  # an unexpected failure: one line unless --debug
+            if _debug_requested(ctx):
+                raise
+            click.echo(f"drillproc: internal error: {type(exc).__name__}: {exc} "
+                       "(run again with --debug for the traceback and report it)", err=True)
+            ctx.exit(3)
+
+
+@click.group(cls=DrillprocGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="drillproc")
+@common_options
+def main():
+    """drillproc: percussion testing of hydraulic rock drills (Ma et al. 2019)."""
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""One module per ``drillproc`` sub-command; each defines ``command``."""

@@ -1,0 +1,55 @@
+"""``drillproc info FILE``: summarise any readable file."""
+
+from __future__ import annotations
+
+import click
+import numpy as np
+
+from ..cli import common_options
+from ..io import read
+
+
+def summarise(rec, fmt: str) -> str:
+    """Text summary of a recording: format, channels, units, rate, duration, min/max, header."""
+    lines = [f"format:      {fmt}",
+             f"synthetic:   {'yes (simulated or constructed data, not a measurement)' if rec.synthetic else 'no'}",
+             f"sample rate: {rec.fs:g} Hz",
+             f"samples:     {rec.n_samples}",
+             f"duration:    {rec.duration:.6g} s"]
+    if rec.start_time:
+        lines.append(f"start time:  {rec.start_time}")
+    lines.append("channels:")
+    for name, ch in rec.info.items():
+        lo, hi = np.inf, -np.inf
+        for _, block in rec.iter_chunks([name]):
+            v = block[name]
+            if np.isfinite(v).any():
+                lo = min(lo, np.nanmin(v))
+                hi = max(hi, np.nanmax(v))
+        orig = f" (source: {ch.source_name or name}, {ch.original_unit or 'no unit'})"
+        lines.append(f"  {name:<8} [{ch.unit}]  min {lo:.6g}  max {hi:.6g}{orig}")
+    if rec.header:
+        lines.append("header:")
+        for k, v in rec.header.items():
+            lines.append(f"  {k}: {v}")
+    if rec.history:
+        lines.append("history:")
+        for h in rec.history:
+            lines.append(f"  {h.get('time')} {h.get('function')} (drillproc {h.get('version')})")
+    return "\n".join(lines)
+
+
+@click.command("info")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--format", "fmt", default=None, help="Reader to use; detected from the content if omitted.")
+@common_options
+def command(file, fmt):
+    """Summarise FILE: format, channels, units, rate, duration, min/max, header."""
+    from ..io import detect_format
+
+    fmt = fmt or detect_format(file)
+    rec = read(file, format=fmt)
+    try:
+        click.echo(summarise(rec, fmt))
+    finally:
+        rec.close()

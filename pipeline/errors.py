@@ -1,0 +1,55 @@
+"""Every error a user can act on, worded in one place.
+
+All user-facing failures raise a subclass of :class:`DrillprocError`. The CLI
+prints ``str(err)`` as one line and exits non-zero; ``--debug`` shows the
+traceback instead. Library callers can catch the specific classes.
+"""
+
+from __future__ import annotations
+
+
+class DrillprocError(Exception):
+    """Base class for errors caused by input, options or data.
+
+    The message must name the file, line, column or channel concerned and
+    say what to do next.
+    """
+
+    exit_code = 2
+
+
+class FormatError(DrillprocError):
+    """The file is not in a format drillproc can read, or is malformed."""
+
+
+class DataError(DrillprocError):
+    """The values in a readable file are unusable (NaN, non-monotonic time ...)."""
+
+
+class UnitError(DrillprocError):
+    """An unknown or inconsistent unit."""
+
+
+class ChannelError(DrillprocError):
+    """A required channel is missing or a mapping is ambiguous."""
+
+
+class ParameterError(DrillprocError):
+    """An invalid drill-parameter file or ``--set`` override."""
+
+
+class AnalysisError(DrillprocError):
+    """The analysis cannot produce results (for example no strike was found)."""
+
+
+class OutputExistsError(DrillprocError):
+    """The output path exists and ``--force`` was not given."""
+
+    def __init__(self, path):
+        super().__init__(
+            f"Output '{path}' already exists. Choose another path or pass --force to overwrite it."
+        )
+
+
+class DrillprocWarning(UserWarning):
+    """Recoverable damage in the input (a truncated last row, a snapped rate ...)."""

@@ -1,0 +1,210 @@
+"""Drill parameters: loading, validation and the quantities derived from them.
+
+The parameter file is TOML with sections for grouping and names that are
+unique across sections, so overrides address a parameter by name alone
+(``delta``, ``d_1``, ``m_p``). Values are SI. The defaults (Table 1 of Ma et
+al. 2019 plus documented choices) ship in ``pipeline/data/drill_default.toml``;
+a user file only needs the values it changes.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ._resources import DEFAULT_PARAMS, validate
+from .errors import ParameterError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"Parameter file '{path}' does not exist.") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"Parameter file '{path}' is not valid TOML: {exc}.") from None
+
+
+def _flatten(doc: dict, path: Path) -> tuple[dict, dict]:
+    values, section_of = {}, {}
+    for section, table in doc.items():
+        if not isinstance(table, dict):
+            raise ParameterError(f"Parameter file '{path}': '{section}' must be a [section] table "
+                                 "of NAME = value lines.")
+        for name, value in table.items():
+            if name in section_of and section_of[name] != section:
+                raise ParameterError(f"Parameter file '{path}': '{name}' appears in both "
+                                     f"[{section_of[name]}] and [{section}].")
+            values[name] = value
+            section_of[name] = section
+    return values, section_of
+
+
+class DrillParams:
+    """A complete, validated set of drill parameters (SI units).
+
+    Attribute access reads a parameter (``params.m_p``); the derived
+    quantities of eq. 12 are properties. Instances are immutable; use
+    :meth:`replace` for a modified copy.
+
+    Parameters
+    ----------
+    values : dict
+        Flat mapping name -> value.
+    section_of : dict
+        Flat mapping name -> section name in the TOML file.
+    sources : list of str
+        Files (and ``--set`` overrides) the values came from, in order.
+    """
+
+    def __init__(self, values: dict, section_of: dict, sources: list[str]):
+        object.__setattr__(self, "_values", dict(values))
+        object.__setattr__(self, "_section_of", dict(section_of))
+        object.__setattr__(self, "sources", list(sources))
+
+    def __getattr__(self, name):
+        try:
+            return self._values[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def __setattr__(self, name, value):
+        raise AttributeError("DrillParams is immutable; use .replace(name=value)")
+
+    def __getitem__(self, name):
+        return self._values[name]
+
+    def __contains__(self, name):
+        return name in self._values
+
+    def __repr__(self):
+        return f"<DrillParams {len(self._values)} values from {', '.join(self.sources)}>"
+
+    def as_dict(self) -> dict:
+        """Flat name -> value mapping (a copy)."""
+        return dict(self._values)
+
+    def as_toml_dict(self) -> dict:
+        """Nested section -> {name: value} mapping, as in the TOML file."""
+        out: dict = {}
+        for name, value in self._values.items():
+            out.setdefault(self._section_of[name], {})[name] = value
+        return out
+
+    def replace(self, _source: str = "override", **changes) -> "DrillParams":
+        """Return a copy with ``changes`` applied (names must exist)."""
+        unknown = [k for k in changes if k not in self._values]
+        if unknown:
+            raise ParameterError(
+                f"Unknown parameter '{unknown[0]}'. Known parameters: {', '.join(sorted(self._values))}.")
+        values = dict(self._values)
+        for k, v in changes.items():
+            if isinstance(values[k], bool) or isinstance(v, bool):
+                values[k] = bool(v)
+            elif isinstance(values[k], (int, float)):
+                values[k] = float(v) if isinstance(values[k], float) or not float(v).is_integer() else v
+            else:
+                values[k] = v
+        new = DrillParams(values, self._section_of,
+                          self.sources + [f"{_source}: " + ", ".join(f"{k}={v}" for k, v in changes.items())])
+        new._validate(new.sources[-1])
+        return new
+
+    def _validate(self, what: str) -> None:
+        try:
+            validate(self.as_toml_dict(), "drill", what=f"Parameters ({what})")
+        except Exception as exc:  # FormatError -> ParameterError
+            raise ParameterError(str(exc)) from None
+
+    # --- derived quantities (eq. 11 and eq. 12) -------------------------------------------
+    @property
+    def A1(self) -> float:
+        """Front-chamber effective area, m² (eq. 12)."""
+        return math.pi / 4 * (self.d_p2 ** 2 - self.d_p1 ** 2)
+
+    @property
+    def A2(self) -> float:
+        """Rear-chamber effective area, m² (eq. 12)."""
+        return math.pi / 4 * (self.d_p2 ** 2 - self.d_p4 ** 2)
+
+    @property
+    def K_p(self) -> float:
+        """Viscous friction coefficient of the piston fits, kg/s (eq. 12).
+
+        The third term uses d_p3 (the errata: printed d_p2).
+        """
+        return (math.pi * self.mu / math.sqrt(1.0 - self.epsilon ** 2)
+                * (self.d_p1 * self.L_p1 / self.h_1 + self.d_p2 * self.L_p2 / self.h_2
+                   + self.d_p3 * self.L_p3 / self.h_3 + self.d_p4 * self.L_p4 / self.h_4))
+
+    @property
+    def seal_coefficients(self) -> tuple[float, float, float]:
+        """(c1, c2, c0) of the seal friction F_f = c1·P1 + c2·P2 + c0, in m², m², N (eq. 12)."""
+        c1 = math.pi * self.d_p1 * self.b * self.f
+        c2 = math.pi * self.d_p4 * self.b * self.f
+        c0 = 2.0 * math.pi * (self.d_p1 + self.d_p4) * self.zeta
+        return c1, c2, c0
+
+    def seal_friction(self, p1, p2):
+        """Seal friction force F_f in N for chamber pressures ``p1``, ``p2`` in Pa (eq. 12).
+
+        Negative (sub-atmospheric) gauge pressures do not press the seal, so
+        they are clipped at zero.
+        """
+        c1, c2, c0 = self.seal_coefficients
+        return c1 * np.maximum(p1, 0.0) + c2 * np.maximum(p2, 0.0) + c0
+
+
+def load_params(path=None, overrides: dict | None = None) -> DrillParams:
+    """Load drill parameters.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        A TOML parameter file. Its values replace the defaults; it may be partial.
+    overrides : dict, optional
+        name -> value applied last (the CLI's ``--set``).
+
+    Returns
+    -------
+    DrillParams
+    """
+    values, section_of = _flatten(_read_toml(DEFAULT_PARAMS), DEFAULT_PARAMS)
+    sources = ["drillproc defaults (pipeline/data/drill_default.toml)"]
+    if path is not None:
+        path = Path(path)
+        user_values, user_sections = _flatten(_read_toml(path), path)
+        for name, value in user_values.items():
+            if name not in values:
+                raise ParameterError(f"Parameter file '{path}': unknown parameter '{name}' in "
+                                     f"[{user_sections[name]}]. Known parameters: {', '.join(sorted(values))}.")
+            if user_sections[name] != section_of[name]:
+                raise ParameterError(f"Parameter file '{path}': '{name}' belongs in [{section_of[name]}], "
+                                     f"not [{user_sections[name]}].")
+            values[name] = value
+        sources.append(str(path))
+    params = DrillParams(values, section_of, sources)
+    params._validate(sources[-1])
+    if overrides:
+        params = params.replace(_source="--set", **overrides)
+    return params
+
+
+def parse_assignment(text: str) -> tuple[str, str]:
+    """Split ``'NAME=VALUE'``; raise a ParameterError naming the bad text."""
+    if "=" not in text:
+        raise ParameterError(f"Invalid assignment '{text}': expected NAME=VALUE.")
+    name, value = text.split("=", 1)
+    name, value = name.strip(), value.strip()
+    if not name or not value:
+        raise ParameterError(f"Invalid assignment '{text}': expected NAME=VALUE.")
+    return name, value

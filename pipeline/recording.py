@@ -1,0 +1,274 @@
+"""The central object: a multichannel recording with its metadata and provenance.
+
+A :class:`Recording` is what every stage reads and returns, whether it came
+from a field export (through :func:`pipeline.read`) or from the simulator.
+Channel values are SI (pressures gauge, Pa). Channels may be in-memory arrays
+or h5py datasets read lazily by slice.
+
+The canonical on-disk form is HDF5 (see the README, "Recording file layout")::
+
+    /                       attrs: drillproc_format = "drillproc-recording",
+                                   format_version = 1,
+                                   metadata = <JSON, schemas/recording.schema.json>
+    /channels/<name>        float64, shape (n_samples,), chunked;
+                            attrs: unit, original_unit, source_name
+"""
+
+from __future__ import annotations
+
+import copy
+import datetime as _dt
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._output import atomic_file
+from ._resources import validate
+from .errors import ChannelError
+
+FORMAT_NAME = "drillproc-recording"
+FORMAT_VERSION = 1
+#: Channels of the percussion test, in order, with their meaning.
+PRESSURE_CHANNELS = {
+    "P1": "piston front chamber pressure",
+    "P2": "piston rear chamber pressure",
+    "P3": "valve left chamber pressure",
+    "P4": "valve right chamber pressure",
+}
+CHUNK_SAMPLES = 1 << 16
+
+
+@dataclass
+class ChannelInfo:
+    """Description of one channel.
+
+    Attributes
+    ----------
+    name : str
+        Canonical name (``P1``..``P4``) or the source name for extra channels.
+    unit : str
+        Unit of the stored values (SI: ``Pa`` for pressures).
+    original_unit : str or None
+        Unit in the source file before conversion.
+    source_name : str or None
+        Column / channel name in the source file.
+    description : str
+        Free text.
+    """
+
+    name: str
+    unit: str
+    original_unit: str | None = None
+    source_name: str | None = None
+    description: str = ""
+
+
+def now_iso() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def file_sha256(path, chunk: int = 1 << 22) -> str:
+    """Hex sha256 of a file, read in chunks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while True:
+            block = fh.read(chunk)
+            if not block:
+                break
+            h.update(block)
+    return h.hexdigest()
+
+
+def history_entry(function: str, options: dict | None = None, **extra) -> dict:
+    """A processing-history entry: tool version, function, options, time."""
+    from . import __version__
+
+    entry = {"tool": "drillproc", "version": __version__, "function": function,
+             "options": _jsonable(options or {}), "time": now_iso()}
+    entry.update(_jsonable(extra))
+    return entry
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.floating,)):
+        return float(obj)
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    if obj is None or isinstance(obj, (str, int, float, bool)):
+        return obj
+    return str(obj)
+
+
+class Recording:
+    """Channels × samples at one sample rate, with metadata and provenance.
+
+    Parameters
+    ----------
+    channels : dict of str -> array-like, shape (n_samples,)
+        Channel values in the unit given by ``info``. h5py datasets are kept
+        and read lazily.
+    fs : float
+        Sample rate, Hz.
+    info : list of ChannelInfo, optional
+        One per channel, in order; defaults to unit ``Pa`` for every channel.
+    start_time : str, optional
+        ISO 8601 time of the first sample, if known.
+    header : dict, optional
+        Key/value header fields of the source (project, run, oil temperature, ...).
+    provenance : dict, optional
+        Where the data came from (source file, size, sha256, format, options,
+        drillproc version, ingest time).
+    history : list of dict, optional
+        Processing history; each stage appends with :meth:`add_history`.
+    synthetic : bool
+        True when the data are simulated or constructed, not measured.
+    """
+
+    def __init__(self, channels: dict, fs: float, info=None, *, start_time=None, header=None,
+                 provenance=None, history=None, synthetic: bool = False, _h5file=None):
+        if not channels:
+            raise ChannelError("A recording needs at least one channel.")
+        self._data = dict(channels)
+        lengths = {name: len(v) for name, v in self._data.items()}
+        if len(set(lengths.values())) != 1:
+            raise ChannelError(f"Channels differ in length: {lengths}.")
+        self.n_samples = next(iter(lengths.values()))
+        self.fs = float(fs)
+        if info is None:
+            info = [ChannelInfo(name, "Pa") for name in self._data]
+        self.info = {ch.name: ch for ch in info}
+        if list(self.info) != list(self._data):
+            raise ChannelError("Channel info does not match the channels: "
+                               f"{list(self.info)} vs {list(self._data)}.")
+        self.start_time = start_time
+        self.header = dict(header or {})
+        self.provenance = dict(provenance or {})
+        self.history = list(history or [])
+        self.synthetic = bool(synthetic)
+        self._h5file = _h5file
+
+    # --- access -------------------------------------------------------------------------
+    @property
+    def channel_names(self) -> list[str]:
+        return list(self._data)
+
+    @property
+    def duration(self) -> float:
+        """Duration in s (n_samples / fs)."""
+        return self.n_samples / self.fs
+
+    def __contains__(self, name) -> bool:
+        return name in self._data
+
+    def __getitem__(self, name) -> np.ndarray:
+        """The whole channel ``name`` as a float64 array."""
+        return self.get(name)
+
+    def get(self, name: str, start: int | None = None, stop: int | None = None) -> np.ndarray:
+        """Samples ``start:stop`` of channel ``name`` as float64 (read lazily from disk)."""
+        if name not in self._data:
+            raise ChannelError(f"No channel '{name}' in the recording; channels present: "
+                               f"{', '.join(self._data)}.")
+        return np.asarray(self._data[name][slice(start, stop)], dtype=np.float64)
+
+    def require(self, names=("P1", "P2", "P3", "P4")) -> None:
+        """Raise :class:`ChannelError` listing the channels present if any of ``names`` is missing."""
+        missing = [n for n in names if n not in self._data]
+        if missing:
+            raise ChannelError(
+                f"Required channel{'s' if len(missing) > 1 else ''} {', '.join(missing)} missing; "
+                f"channels present: {', '.join(self._data)}. Map them at ingest with "
+                "--channel P1=<source name>.")
+
+    def times(self, start: int = 0, stop: int | None = None) -> np.ndarray:
+        """Sample times in s from the first sample."""
+        stop = self.n_samples if stop is None else stop
+        return np.arange(start, stop, dtype=np.float64) / self.fs
+
+    def iter_chunks(self, names=None, chunk: int = CHUNK_SAMPLES * 8):
+        """Yield (start, {name: array}) blocks of at most ``chunk`` samples."""
+        names = list(names or self._data)
+        for start in range(0, self.n_samples, chunk):
+            stop = min(start + chunk, self.n_samples)
+            yield start, {n: self.get(n, start, stop) for n in names}
+
+    def add_history(self, function: str, options: dict | None = None, **extra) -> dict:
+        entry = history_entry(function, options, **extra)
+        self.history.append(entry)
+        return entry
+
+    def __repr__(self):
+        chans = ", ".join(f"{n} [{i.unit}]" for n, i in self.info.items())
+        return (f"<Recording {self.n_samples} samples at {self.fs:g} Hz ({self.duration:.3f} s)"
+                f"{' SYNTHETIC' if self.synthetic else ''}: {chans}>")
+
+    # --- metadata --------------------------------------------------------------------------
+    def metadata(self) -> dict:
+        """The metadata document stored in the file (validated by recording.schema.json)."""
+        return _jsonable({
+            "format": FORMAT_NAME,
+            "format_version": FORMAT_VERSION,
+            "sample_rate_hz": self.fs,
+            "n_samples": self.n_samples,
+            "start_time": self.start_time,
+            "synthetic": self.synthetic,
+            "channels": [asdict(ch) for ch in self.info.values()],
+            "header": self.header,
+            "provenance": self.provenance,
+            "history": self.history,
+        })
+
+    # --- file I/O ----------------------------------------------------------------------------
+    def write(self, path, *, force: bool = False, compression: str | None = None) -> Path:
+        """Write the canonical HDF5 file atomically (refuses to overwrite unless ``force``)."""
+        import h5py
+
+        meta = self.metadata()
+        validate(meta, "recording", what=f"Recording metadata for '{path}'")
+        with atomic_file(path, force=force, suffix=".h5.tmp") as tmp:
+            with h5py.File(tmp, "w") as h5:
+                h5.attrs["drillproc_format"] = FORMAT_NAME
+                h5.attrs["format_version"] = FORMAT_VERSION
+                h5.attrs["metadata"] = json.dumps(meta)
+                grp = h5.create_group("channels")
+                chunks = (min(CHUNK_SAMPLES, self.n_samples),)
+                for name, ch in self.info.items():
+                    ds = grp.create_dataset(name, shape=(self.n_samples,), dtype="f8", chunks=chunks,
+                                            compression=compression)
+                    for start, block in self.iter_chunks([name]):
+                        ds[start:start + len(block[name])] = block[name]
+                    ds.attrs["unit"] = ch.unit
+                    ds.attrs["original_unit"] = ch.original_unit or ""
+                    ds.attrs["source_name"] = ch.source_name or ""
+        return Path(path)
+
+    def copy_metadata(self) -> dict:
+        return copy.deepcopy(self.metadata())
+
+    def close(self) -> None:
+        if self._h5file is not None:
+            self._h5file.close()
+            self._h5file = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def to_memory(self) -> "Recording":
+        """A copy with every channel loaded into memory (the file can then be closed)."""
+        return Recording({n: self.get(n) for n in self._data}, self.fs, list(self.info.values()),
+                         start_time=self.start_time, header=self.header, provenance=self.provenance,
+                         history=copy.deepcopy(self.history), synthetic=self.synthetic)

@@ -1,0 +1,38 @@
+import math
+
+import pytest
+
+from pipeline import load_params
+from pipeline.errors import ParameterError
+
+
+def test_defaults_are_table1_and_derived_areas():
+    p = load_params()
+    assert p.m_p == 7.93
+    assert p.A1 == pytest.approx(math.pi / 4 * (0.050**2 - 0.046**2))
+    assert p.A1 == pytest.approx(3.016e-4, rel=1e-3)
+    assert p.A2 == pytest.approx(5.113e-4, rel=1e-3)
+    # model-notes: K_p about 30 kg/s, F_f about 1.23e-5 P1 + 1.15e-5 P2
+    assert p.K_p == pytest.approx(30.25, rel=1e-3)
+    c1, c2, _ = p.seal_coefficients
+    assert c1 == pytest.approx(1.228e-5, rel=1e-3)
+    assert c2 == pytest.approx(1.148e-5, rel=1e-3)
+
+
+def test_partial_user_file_and_override(tmp_path):
+    f = tmp_path / "drill.toml"
+    f.write_text("[piston]\nm_p = 8.5\n")
+    p = load_params(f, overrides={"f": 0.07})
+    assert p.m_p == 8.5 and p.f == 0.07 and p.d_p1 == 0.046
+
+
+def test_unknown_and_invalid_parameters(tmp_path):
+    f = tmp_path / "drill.toml"
+    f.write_text("[piston]\nm_q = 8.5\n")
+    with pytest.raises(ParameterError, match="unknown parameter 'm_q'"):
+        load_params(f)
+    f.write_text("[piston]\nm_p = -1.0\n")
+    with pytest.raises(ParameterError, match="m_p"):
+        load_params(f)
+    with pytest.raises(ParameterError, match="Unknown parameter 'nope'"):
+        load_params(overrides={"nope": 1})
