@@ -12,6 +12,7 @@ The canonical on-disk form is HDF5 (see the README, "Recording file layout")::
                                    metadata = <JSON, schemas/recording.schema.json>
     /channels/<name>        float64, shape (n_samples,), chunked;
                             attrs: unit, original_unit, source_name
+    /events/<name>          int64 sample indices (optional), e.g. /events/strikes
 """
 
 from __future__ import annotations
@@ -133,10 +134,12 @@ class Recording:
         Processing history; each stage appends with :meth:`add_history`.
     synthetic : bool
         True when the data are simulated or constructed, not measured.
+    events : dict of str -> ndarray of int, optional
+        Named sample indices, e.g. ``{"strikes": ...}`` (stored in /events/<name>).
     """
 
     def __init__(self, channels: dict, fs: float, info=None, *, start_time=None, header=None,
-                 provenance=None, history=None, synthetic: bool = False, _h5file=None):
+                 provenance=None, history=None, synthetic: bool = False, events=None, _h5file=None):
         if not channels:
             raise ChannelError("A recording needs at least one channel.")
         self._data = dict(channels)
@@ -156,6 +159,7 @@ class Recording:
         self.provenance = dict(provenance or {})
         self.history = list(history or [])
         self.synthetic = bool(synthetic)
+        self.events = {k: np.asarray(v, dtype=np.int64) for k, v in (events or {}).items()}
         self._h5file = _h5file
 
     # --- access -------------------------------------------------------------------------
@@ -251,6 +255,8 @@ class Recording:
                     ds.attrs["unit"] = ch.unit
                     ds.attrs["original_unit"] = ch.original_unit or ""
                     ds.attrs["source_name"] = ch.source_name or ""
+                for name, idx in self.events.items():
+                    h5.create_dataset(f"events/{name}", data=np.asarray(idx, dtype=np.int64))
         return Path(path)
 
     def copy_metadata(self) -> dict:
@@ -271,4 +277,5 @@ class Recording:
         """A copy with every channel loaded into memory (the file can then be closed)."""
         return Recording({n: self.get(n) for n in self._data}, self.fs, list(self.info.values()),
                          start_time=self.start_time, header=self.header, provenance=self.provenance,
-                         history=copy.deepcopy(self.history), synthetic=self.synthetic)
+                         history=copy.deepcopy(self.history), synthetic=self.synthetic,
+                         events=dict(self.events))

@@ -43,9 +43,10 @@ def read(path, **options) -> Recording:
                 raise FormatError(f"{path}: channel '{ch.name}' is listed in the metadata but "
                                   "/channels/{ch.name} is missing; the file is damaged.")
             channels[ch.name] = h5["channels"][ch.name]
+        events = {name: ds[()] for name, ds in h5["events"].items()} if "events" in h5 else {}
         return Recording(channels, meta["sample_rate_hz"], info, start_time=meta.get("start_time"),
                          header=meta["header"], provenance=meta["provenance"], history=meta["history"],
-                         synthetic=meta["synthetic"], _h5file=h5)
+                         synthetic=meta["synthetic"], events=events, _h5file=h5)
     except BaseException:
         h5.close()
         raise
