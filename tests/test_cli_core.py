@@ -1,0 +1,35 @@
+"""CLI behaviour shared by every command: one-line errors, --debug, info."""
+
+import numpy as np
+from click.testing import CliRunner
+
+from pipeline import Recording
+from pipeline.cli import main
+
+
+def test_info_summarises_a_recording(tmp_path):
+    rec = Recording({"P1": np.array([0.0, 2e6, 1e6]), "P2": np.array([1.0, 2.0, 3.0])}, 204800.0,
+                    header={"run": "7"}, synthetic=True)
+    path = rec.write(tmp_path / "r.h5")
+    result = CliRunner().invoke(main, ["info", str(path)])
+    assert result.exit_code == 0, result.output
+    assert "204800 Hz" in result.output
+    assert "P1" in result.output and "max 2e+06" in result.output
+    assert "run: 7" in result.output and "synthetic:   yes" in result.output
+
+
+def test_user_error_is_one_line_without_traceback(tmp_path):
+    missing = tmp_path / "nope.h5"
+    result = CliRunner().invoke(main, ["info", str(missing)])
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "does not exist" in lines[0] and "nope.h5" in lines[0]
+    assert "Traceback" not in result.output
+
+
+def test_debug_shows_the_exception(tmp_path):
+    empty = tmp_path / "empty.txt"
+    empty.write_bytes(b"")
+    result = CliRunner().invoke(main, ["info", str(empty), "--debug"])
+    assert result.exit_code != 0
+    assert result.exception is not None and "empty" in str(result.exception)
