@@ -17,7 +17,7 @@ import click
 from . import __version__
 from .errors import DrillprocError, DrillprocWarning
 
-COMMANDS = ["info"]
+COMMANDS = ["info", "report"]
 
 logger = logging.getLogger("drillproc")
 

@@ -1,0 +1,141 @@
+"""Validation report: a measured analysis against a simulation (Ma et al. 2019, Table 2, Figures 7–8).
+
+:func:`build_report` reads the directory written by ``drillproc analyse`` and
+the one written by ``drillproc simulate`` and writes, atomically, into a new
+directory::
+
+    table2.csv     quantity,unit,measured,simulated,error_rate_pct
+    table2.md      the same table with the measured 95 % intervals
+    report.json    the table, the intervals, the inputs (sha256) and the versions
+    report.html    self-contained: every figure a base64 PNG data URI, no scripts
+    report.pdf     the same content drawn with matplotlib (optional)
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+from .._output import atomic_dir, check_output
+from ..recording import _jsonable, now_iso
+
+logger = logging.getLogger("drillproc")
+
+__all__ = ["build_report", "REPORT_FILES"]
+
+REPORT_FILES = ("table2.csv", "table2.md", "report.json", "report.html", "report.pdf")
+
+
+def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf: bool = True,
+                 progress=None) -> Path:
+    """Compare a measured analysis with a simulation and write the report directory.
+
+    Parameters
+    ----------
+    measured_dir : str or Path
+        Directory written by ``drillproc analyse`` (summary.json, cycles.csv, analysis.h5).
+    simulated_dir : str or Path
+        Directory written by ``drillproc simulate`` (summary.json, simulation.h5).
+    out_dir : str or Path
+        Report directory to create; refused if it exists unless ``force``.
+    force : bool
+        Replace an existing ``out_dir``.
+    pdf : bool
+        Also write ``report.pdf``.
+    progress : callable, optional
+        Called with a short message at each step.
+
+    Returns
+    -------
+    Path
+        ``out_dir``.
+    """
+    from . import figures as figures_mod
+    from . import html, provenance, table2 as table2_mod
+
+    say = progress or (lambda msg: logger.info("report: %s", msg))
+    out_dir = Path(out_dir)
+    check_output(out_dir, force)  # fail before any work
+    measured = simulated = None
+    figs = []
+    from .inputs import load_results
+
+    try:
+        say(f"reading {measured_dir} and {simulated_dir}")
+        measured = load_results(measured_dir, "analysis")
+        simulated = load_results(simulated_dir, "simulation")
+        synthetic = measured.synthetic or simulated.synthetic
+        rows = table2_mod.table2(measured.summary, simulated.summary, measured.cycles)
+        say("drawing figures")
+        figs = figures_mod.build_figures(measured, simulated, synthetic=synthetic)
+        for fig in figs:
+            fig.png = html.png_bytes(fig.figure)
+        notes = []
+        if measured.pressures is None:
+            notes.append(f"Measured pressure overlays left out: {measured.pressures_note}.")
+        context = {
+            "created": now_iso(), "measured": measured, "simulated": simulated, "synthetic": synthetic,
+            "table": rows, "figures": figs, "notes": notes, "versions": provenance.versions(),
+            "parameters": provenance.parameter_table(measured.summary.get("parameters", {}),
+                                                     simulated.summary.get("parameters", {})),
+        }
+        with atomic_dir(out_dir, force=force) as tmp:
+            _chmod_like_mkdir(tmp)
+            (tmp / "table2.csv").write_text(table2_mod.table2_csv(rows), encoding="utf-8")
+            (tmp / "table2.md").write_text(table2_mod.table2_markdown(rows, synthetic=synthetic),
+                                           encoding="utf-8")
+            (tmp / "report.json").write_text(json.dumps(_report_json(context), indent=2, allow_nan=False)
+                                             + "\n", encoding="utf-8")
+            say("writing report.html")
+            (tmp / "report.html").write_text(html.render(context), encoding="utf-8")
+            if pdf:
+                say("writing report.pdf")
+                from .pdf import write_pdf
+
+                write_pdf(context, tmp / "report.pdf")
+    finally:
+        if figs:
+            import matplotlib.pyplot as plt
+
+            for fig in figs:
+                plt.close(fig.figure)
+        for result in (measured, simulated):
+            if result is not None:
+                result.close()
+    say(f"report written to {out_dir}")
+    return out_dir
+
+
+def _chmod_like_mkdir(path) -> None:
+    """Give the directory the permissions of a plain mkdir (mkdtemp makes it 0700)."""
+    import os
+
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o777 & ~umask)
+
+
+def _finite_or_none(value):
+    import math
+
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+def _report_json(context) -> dict:
+    m, s = context["measured"], context["simulated"]
+    rows = [{k: _finite_or_none(v) for k, v in r.items()} for r in context["table"]]
+    return _jsonable({
+        "kind": "report", "created": context["created"], "synthetic": context["synthetic"],
+        "versions": context["versions"], "table2": rows,
+        "inputs": {"measured": {"directory": str(m.directory.resolve()), "files": m.files,
+                                "source": m.summary["source"], "synthetic": m.synthetic},
+                   "simulated": {"directory": str(s.directory.resolve()), "files": s.files,
+                                 "source": s.summary["source"], "synthetic": s.synthetic}},
+        "parameters_differing": [r for r in context["parameters"] if r["differs"]],
+        "figures": [f.key for f in context["figures"]],
+    })

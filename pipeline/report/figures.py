@@ -1,0 +1,392 @@
+"""Figures of the validation report (after Ma et al. 2019, Figures 7 and 8).
+
+The array work is in small pure functions (:func:`strike_windows`,
+:func:`stack_windows`, :func:`percentile_band`); the figure builders only
+pick channels, convert to display units (MPa, ms, mm) and draw. Every figure
+is returned as a :class:`Figure` record holding the matplotlib figure, so the
+HTML (PNG data URIs) and the PDF pages are drawn from the same objects.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+logger = logging.getLogger("drillproc")
+
+#: Percentiles of the measured band across cycles (lower, median, upper).
+BAND_PERCENTILES = (5.0, 50.0, 95.0)
+#: Window around each strike, as fractions of the measured mean period: [-PRE, +POST].
+PRE_FRACTION = 0.2
+POST_FRACTION = 1.0
+#: At most this many cycles go into a band (evenly spaced through the recording).
+MAX_CYCLES = 400
+MEASURED_COLOR = "#1f5fa8"
+SIMULATED_COLOR = "#d1495b"
+CHAMBER_LABELS = {"P1": "P1 piston front chamber", "P2": "P2 piston rear chamber",
+                  "P3": "P3 valve left chamber", "P4": "P4 valve right chamber"}
+
+
+@dataclass
+class Figure:
+    """One report figure: an identifier, a title, a caption and the matplotlib figure."""
+
+    key: str
+    title: str
+    caption: str
+    figure: object
+
+
+# --- pure array functions ------------------------------------------------------------------------
+def strike_windows(strikes, n_samples: int, pre: int, post: int, *, first: int = 0,
+                   max_windows: int | None = None) -> np.ndarray:
+    """Start indices of the windows ``[s - pre, s + post)`` that fit inside the recording.
+
+    Parameters
+    ----------
+    strikes : array of int, shape (n_strikes,)
+        Strike sample indices.
+    n_samples : int
+        Length of the recording.
+    pre, post : int
+        Samples before and after each strike.
+    first : int
+        Ignore strikes before this sample (a simulator's start-up transient).
+    max_windows : int, optional
+        Keep at most this many windows, evenly spaced.
+
+    Returns
+    -------
+    ndarray of int64, shape (n_windows,)
+        ``strike - pre`` for every usable strike, ascending.
+    """
+    strikes = np.sort(np.asarray(strikes, dtype=np.int64))
+    ok = (strikes >= first) & (strikes - pre >= 0) & (strikes + post <= n_samples)
+    starts = strikes[ok] - pre
+    if max_windows is not None and starts.size > max_windows:
+        keep = np.unique(np.linspace(0, starts.size - 1, max_windows).round().astype(int))
+        starts = starts[keep]
+    return starts
+
+
+def stack_windows(get, starts, length: int) -> np.ndarray:
+    """Stack ``get(start, start + length)`` for each start into shape (n_windows, length)."""
+    out = np.empty((len(starts), length), dtype=np.float64)
+    for i, start in enumerate(starts):
+        out[i] = get(int(start), int(start) + length)
+    return out
+
+
+def percentile_band(windows, percentiles=BAND_PERCENTILES) -> np.ndarray:
+    """Percentiles across cycles at each sample: shape (len(percentiles), length); NaN-tolerant."""
+    windows = np.asarray(windows, dtype=np.float64)
+    if windows.shape[0] == 0:
+        return np.full((len(percentiles), windows.shape[1]), np.nan)
+    with np.errstate(all="ignore"):
+        finite = np.isfinite(windows).any(axis=0)
+        band = np.full((len(percentiles), windows.shape[1]), np.nan)
+        if finite.any():
+            band[:, finite] = np.nanpercentile(windows[:, finite], percentiles, axis=0)
+    return band
+
+
+# --- aligned cycles from the result sets ----------------------------------------------------------
+@dataclass
+class Aligned:
+    """Channels of one recording cut into windows aligned at the strikes."""
+
+    time_ms: np.ndarray          # shape (length,), time from the strike
+    windows: dict                # name -> ndarray (n_windows, length), SI
+    n_windows: int
+
+    def band(self, name):
+        return percentile_band(self.windows[name])
+
+
+def align(rec, names, period_s: float, *, first_s: float = 0.0, max_windows: int = MAX_CYCLES):
+    """Cut ``names`` of ``rec`` into strike-aligned windows of ``[-PRE, +POST] × period_s``.
+
+    Returns None when the recording has no strikes or none of ``names``.
+    """
+    names = [n for n in names if n in rec]
+    strikes = rec.events.get("strikes")
+    if not names or strikes is None or len(strikes) == 0 or not np.isfinite(period_s) or period_s <= 0:
+        return None
+    pre = int(round(PRE_FRACTION * period_s * rec.fs))
+    post = int(round(POST_FRACTION * period_s * rec.fs))
+    starts = strike_windows(strikes, rec.n_samples, pre, post, first=int(round(first_s * rec.fs)),
+                            max_windows=max_windows)
+    if starts.size == 0:
+        return None
+    length = pre + post
+    windows = {n: stack_windows(lambda a, b, n=n: rec.get(n, a, b), starts, length) for n in names}
+    time_ms = (np.arange(length) - pre) / rec.fs * 1e3
+    return Aligned(time_ms, windows, int(starts.size))
+
+
+def _period(summary) -> float:
+    period = summary.get("period_s", {}).get("mean", np.nan)
+    if not np.isfinite(period) or period <= 0:
+        freq = summary.get("impact_frequency_hz", np.nan)
+        period = 1.0 / freq if np.isfinite(freq) and freq > 0 else np.nan
+    return float(period)
+
+
+# --- drawing helpers ------------------------------------------------------------------------------
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _label_synthetic(fig, synthetic: bool) -> None:
+    if synthetic:
+        fig.text(0.995, 0.995, "SYNTHETIC DATA (simulated, not a field measurement)", ha="right",
+                 va="top", fontsize=8, color="white", weight="bold",
+                 bbox={"boxstyle": "round,pad=0.3", "fc": "#b00020", "ec": "none"})
+
+
+def _draw_band(ax, aligned: Aligned, name: str, scale: float, label: str):
+    lo, med, hi = aligned.band(name) * scale
+    ax.fill_between(aligned.time_ms, lo, hi, color=MEASURED_COLOR, alpha=0.25, lw=0,
+                    label=f"{label} {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band "
+                          f"({aligned.n_windows} cycles)")
+    ax.plot(aligned.time_ms, med, color=MEASURED_COLOR, lw=1.2, label=f"{label} median")
+
+
+def _draw_simulated(ax, aligned: Aligned, name: str, scale: float):
+    med = aligned.band(name)[1] * scale
+    ax.plot(aligned.time_ms, med, color=SIMULATED_COLOR, lw=1.2, ls="--",
+            label=f"simulated ({aligned.n_windows} cycles, median)")
+
+
+def _finish_axes(ax, ylabel):
+    ax.axvline(0.0, color="0.3", lw=0.8, ls=":")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, lw=0.3, alpha=0.6)
+    ax.legend(fontsize=7, loc="best", framealpha=0.85)
+
+
+# --- the figures ------------------------------------------------------------------------------------
+def pressure_overlay(measured, simulated, channels, *, key, title, synthetic):
+    """Figure 7 (a)/(b): measured band across cycles against the simulated curve, aligned at the strike."""
+    plt = _pyplot()
+    period = _period(measured.summary)
+    meas = align(measured.pressures, channels, period) if measured.pressures is not None else None
+    sim = align(simulated.recording, channels, period,
+                first_s=simulated.summary.get("transient_discarded_s", 0.0))
+    if meas is None and sim is None:
+        return None
+    fig, axes = plt.subplots(len(channels), 1, figsize=(9, 2.6 * len(channels) + 0.6), sharex=True,
+                             squeeze=False)
+    for ax, name in zip(axes[:, 0], channels):
+        if meas is not None and name in meas.windows:
+            _draw_band(ax, meas, name, 1e-6, "measured")
+        if sim is not None and name in sim.windows:
+            _draw_simulated(ax, sim, name, 1e-6)
+        ax.axhline(-0.09, color="0.5", lw=0.6, ls="-.")
+        ax.set_title(CHAMBER_LABELS.get(name, name), fontsize=9, loc="left")
+        _finish_axes(ax, f"{name} [MPa]")
+    axes[-1, 0].set_xlabel("time from strike [ms]")
+    fig.suptitle(title, fontsize=10, x=0.01, ha="left")
+    _label_synthetic(fig, synthetic)
+    fig.tight_layout()
+    notes = []
+    if meas is None:
+        notes.append(f"measured pressures not shown: {measured.pressures_note}")
+    caption = (f"Pressures over one cycle, aligned at the strike (t = 0, dotted), window "
+               f"{-PRE_FRACTION:g}…{POST_FRACTION:g} × the measured mean period ({period * 1e3:.2f} ms). "
+               f"Blue: median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of the measured "
+               "cycles; red dashed: simulated. Dash-dot: cavitation floor −0.09 MPa. "
+               "After the paper's Figure 7. " + " ".join(notes))
+    return Figure(key, title, caption, fig)
+
+
+def velocity_overlay(measured, simulated, *, synthetic):
+    """Figure 8: reconstructed piston velocity (and position) against the simulator's, aligned at the strike."""
+    plt = _pyplot()
+    period = _period(measured.summary)
+    meas = align(measured.recording, ["v_p", "x_p"], period)
+    sim = align(simulated.recording, ["v_p", "x_p"], period,
+                first_s=simulated.summary.get("transient_discarded_s", 0.0))
+    if meas is None and sim is None:
+        return None
+    names = [n for n in ("v_p", "x_p")
+             if (meas is not None and n in meas.windows) or (sim is not None and n in sim.windows)]
+    fig, axes = plt.subplots(len(names), 1, figsize=(9, 2.9 * len(names) + 0.6), sharex=True,
+                             squeeze=False)
+    units = {"v_p": (1.0, "piston velocity v_p [m/s]"), "x_p": (1e3, "piston position x_p [mm]")}
+    for ax, name in zip(axes[:, 0], names):
+        scale, ylabel = units[name]
+        if meas is not None and name in meas.windows:
+            _draw_band(ax, meas, name, scale, "reconstructed")
+        if sim is not None and name in sim.windows:
+            _draw_simulated(ax, sim, name, scale)
+        ax.axhline(0.0, color="0.5", lw=0.5)
+        _finish_axes(ax, ylabel)
+    axes[-1, 0].set_xlabel("time from strike [ms]")
+    title = "Piston velocity reconstructed from P1, P2 (eqs. 11, 12, 27) against the simulator"
+    fig.suptitle(title, fontsize=10, x=0.01, ha="left")
+    _label_synthetic(fig, synthetic)
+    fig.tight_layout()
+    caption = ("Reconstructed piston velocity and position over one cycle, aligned at the strike "
+               "(x_p grows in the return direction; the strike is at x_p = 0 with v_p < 0, so the impact "
+               "velocity is −v_p just before t = 0 and the rebound velocity v_p just after). Blue: "
+               f"median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of the measured "
+               "cycles; red dashed: the simulator's piston. After the paper's Figure 8.")
+    return Figure("velocity", title, caption, fig)
+
+
+def timeline(measured, *, synthetic, n_cycles: int = 4):
+    """The first few measured cycles as recorded: P1, P2 and the reconstructed v_p (Figure 8's layout)."""
+    plt = _pyplot()
+    rec = measured.recording
+    strikes = np.sort(rec.events.get("strikes", np.empty(0, dtype=np.int64)))
+    period = _period(measured.summary)
+    if strikes.size == 0 or not np.isfinite(period):
+        return None
+    start = max(0, int(strikes[0] - PRE_FRACTION * period * rec.fs))
+    stop = min(rec.n_samples, int(start + (n_cycles + PRE_FRACTION) * period * rec.fs))
+    t_ms = rec.times(start, stop) * 1e3
+    rows = []
+    if measured.pressures is not None and measured.pressures.fs == rec.fs:
+        rows.append(("pressure [MPa]", [(measured.pressures.get(n, start, stop) * 1e-6, n)
+                                        for n in ("P1", "P2")]))
+    if "v_p" in rec:
+        rows.append(("v_p [m/s]", [(rec.get("v_p", start, stop), "v_p reconstructed")]))
+    if not rows:
+        return None
+    fig, axes = plt.subplots(len(rows), 1, figsize=(9, 2.6 * len(rows) + 0.6), sharex=True, squeeze=False)
+    colors = {"P1": "#2a9d8f", "P2": "#e76f51", "v_p reconstructed": MEASURED_COLOR}
+    shown = strikes[(strikes >= start) & (strikes < stop)]
+    for ax, (ylabel, traces) in zip(axes[:, 0], rows):
+        for values, label in traces:
+            ax.plot(t_ms, values, lw=0.8, label=label, color=colors.get(label))
+        for s in shown:
+            ax.axvline(s / rec.fs * 1e3, color="0.3", lw=0.6, ls=":")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, lw=0.3, alpha=0.6)
+        ax.legend(fontsize=7, loc="upper right", framealpha=0.85)
+    axes[-1, 0].set_xlabel("time in the recording [ms]")
+    title = f"Measured recording: the first {n_cycles} cycles with the detected strikes"
+    fig.suptitle(title, fontsize=10, x=0.01, ha="left")
+    _label_synthetic(fig, synthetic)
+    fig.tight_layout()
+    caption = ("Front- and rear-chamber pressures and the reconstructed piston velocity as recorded; "
+               "dotted lines mark the detected strikes (the rear-chamber pressure spike at the rebound). "
+               "After the paper's Figure 8.")
+    return Figure("timeline", title, caption, fig)
+
+
+#: cycles.csv column -> (display scale, axis label)
+DISTRIBUTIONS = [
+    ("impact_velocity_m_s", 1.0, "impact velocity [m/s]"),
+    ("impact_energy_j", 1.0, "impact energy [J]"),
+    ("period_s", 1e3, "period [ms]"),
+    ("rebound_velocity_m_s", 1.0, "rebound velocity [m/s]"),
+]
+
+
+def distributions(measured, simulated, *, synthetic):
+    """Per-cycle histograms of the measurement with the measured and simulated means."""
+    from .table2 import accepted_mask
+
+    plt = _pyplot()
+    cycles = measured.cycles
+    panels = [d for d in DISTRIBUTIONS if cycles is not None and d[0] in cycles]
+    if not panels:
+        return None
+    mask = accepted_mask(cycles)
+    sim_cycles = simulated.cycles
+    sim_mask = accepted_mask(sim_cycles) if sim_cycles is not None else None
+    ncols = 2
+    nrows = (len(panels) + 1) // 2
+    fig, axes = plt.subplots(nrows, ncols, figsize=(9, 2.7 * nrows + 0.6), squeeze=False)
+    for ax, (column, scale, label) in zip(axes.ravel(), panels):
+        values = cycles[column].to_numpy(dtype=float)[mask] * scale
+        values = values[np.isfinite(values)]
+        if values.size:
+            ax.hist(values, bins=min(30, max(5, values.size // 3)), color=MEASURED_COLOR, alpha=0.55,
+                    label=f"measured cycles (n = {values.size})")
+            ax.axvline(values.mean(), color=MEASURED_COLOR, lw=1.5, label="measured mean")
+        if sim_cycles is not None and column in sim_cycles:
+            sv = sim_cycles[column].to_numpy(dtype=float)[sim_mask] * scale
+            sv = sv[np.isfinite(sv)]
+            if sv.size:
+                ax.hist(sv, bins=min(30, max(5, sv.size // 3)), color=SIMULATED_COLOR, alpha=0.35,
+                        label=f"simulated cycles (n = {sv.size})")
+        stat = simulated.summary.get(column)
+        if isinstance(stat, dict) and np.isfinite(stat.get("mean", np.nan)):
+            ax.axvline(stat["mean"] * scale, color=SIMULATED_COLOR, lw=1.5, ls="--", label="simulated mean")
+        ax.set_xlabel(label)
+        ax.set_ylabel("cycles")
+        ax.grid(True, lw=0.3, alpha=0.6)
+        ax.legend(fontsize=7, framealpha=0.85)
+    for ax in axes.ravel()[len(panels):]:
+        ax.set_visible(False)
+    title = "Per-cycle distributions of the measurement"
+    fig.suptitle(title, fontsize=10, x=0.01, ha="left")
+    _label_synthetic(fig, synthetic)
+    fig.tight_layout()
+    caption = ("Histograms of the accepted measured cycles (cycles.csv); solid line: measured mean; "
+               "red dashed: the simulation's mean.")
+    return Figure("distributions", title, caption, fig)
+
+
+#: summary cavitation key -> display label
+CAVITATION_KEYS = [
+    ("front_ms_per_cycle", "P1 front"),
+    ("rear_ms_per_cycle", "P2 rear"),
+    ("valve_left_ms_per_cycle", "P3 valve left"),
+    ("valve_right_ms_per_cycle", "P4 valve right"),
+]
+
+
+def cavitation(measured, simulated, *, synthetic):
+    """Time per cycle at the cavitation floor, per chamber: measured against simulated (bars ± std)."""
+    plt = _pyplot()
+    keys = [(k, label) for k, label in CAVITATION_KEYS
+            if k in measured.summary["cavitation"] or k in simulated.summary["cavitation"]]
+    if not keys:
+        return None
+    fig, ax = plt.subplots(figsize=(9, 3.4))
+    x = np.arange(len(keys))
+    width = 0.38
+    for offset, result, color, label in ((-width / 2, measured, MEASURED_COLOR, "measured"),
+                                         (width / 2, simulated, SIMULATED_COLOR, "simulated")):
+        cav = result.summary["cavitation"]
+        means = [cav.get(k, {}).get("mean", np.nan) for k, _ in keys]
+        stds = [cav.get(k, {}).get("std", np.nan) for k, _ in keys]
+        ax.bar(x + offset, means, width, yerr=stds, color=color, alpha=0.75, capsize=3, label=label)
+    ax.set_xticks(x, [label for _, label in keys])
+    threshold = measured.summary["cavitation"]["threshold_pa"]
+    ax.set_ylabel(f"time ≤ {threshold * 1e-6:.2f} MPa [ms per cycle]")
+    ax.grid(True, axis="y", lw=0.3, alpha=0.6)
+    ax.legend(fontsize=8)
+    title = "Cavitation: time per cycle at the cavitation floor"
+    fig.suptitle(title, fontsize=10, x=0.01, ha="left")
+    _label_synthetic(fig, synthetic)
+    fig.tight_layout()
+    caption = ("Mean time per cycle each chamber spends at or below the cavitation floor "
+               f"({threshold * 1e-6:.2f} MPa gauge), error bars ± one standard deviation over cycles.")
+    return Figure("cavitation", title, caption, fig)
+
+
+def build_figures(measured, simulated, *, synthetic: bool) -> list[Figure]:
+    """All report figures, in report order (figures that have no data are left out)."""
+    figures = [
+        pressure_overlay(measured, simulated, ["P1", "P2"], key="pressures_piston",
+                         title="Piston chambers: measured against simulated (Figure 7a)", synthetic=synthetic),
+        pressure_overlay(measured, simulated, ["P3", "P4"], key="pressures_valve",
+                         title="Valve chambers: measured against simulated (Figure 7b)", synthetic=synthetic),
+        velocity_overlay(measured, simulated, synthetic=synthetic),
+        timeline(measured, synthetic=synthetic),
+        distributions(measured, simulated, synthetic=synthetic),
+        cavitation(measured, simulated, synthetic=synthetic),
+    ]
+    return [f for f in figures if f is not None]

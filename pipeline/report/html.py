@@ -1,0 +1,225 @@
+"""The self-contained HTML report: inline CSS, every figure a base64 PNG data URI, no scripts."""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+
+from . import provenance
+from .table2 import DISPLAY_HEADER, display_rows, fmt
+
+PNG_DPI = 110
+
+CSS = """
+body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, "DejaVu Sans", sans-serif;
+       max-width: 1060px; margin: 0 auto; padding: 0 18px 40px; color: #1d1d1f; line-height: 1.45; }
+h1 { font-size: 1.6em; margin: 18px 0 4px; }
+h2 { font-size: 1.25em; margin-top: 30px; border-bottom: 1px solid #ddd; padding-bottom: 3px; }
+h3 { font-size: 1.05em; margin-bottom: 4px; }
+.banner { background: #b00020; color: #fff; padding: 10px 14px; font-weight: 600; margin: 0 -18px;
+          border-radius: 0 0 6px 6px; }
+.sub { color: #555; font-size: 0.92em; margin: 0 0 8px; }
+table { border-collapse: collapse; margin: 8px 0 6px; font-size: 0.9em; }
+th, td { border: 1px solid #ccc; padding: 4px 8px; text-align: left; vertical-align: top; }
+th { background: #f1f3f6; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+tr.differs td { background: #fff4d6; }
+td.yes { color: #1b7f3b; font-weight: 600; } td.no { color: #b00020; font-weight: 600; }
+figure { margin: 18px 0; }
+figure img { max-width: 100%; height: auto; border: 1px solid #e2e2e2; }
+figcaption { font-size: 0.88em; color: #444; margin-top: 4px; }
+.note { font-size: 0.88em; color: #444; }
+code, .mono { font-family: "DejaVu Sans Mono", Menlo, Consolas, monospace; font-size: 0.85em; }
+.mono { white-space: pre-wrap; word-break: break-all; background: #f7f7f9; padding: 6px 8px;
+        border: 1px solid #eee; }
+details { margin: 6px 0; } summary { cursor: pointer; }
+"""
+
+
+def png_bytes(figure, dpi: int = PNG_DPI) -> bytes:
+    """PNG encoding of a matplotlib figure."""
+    buf = io.BytesIO()
+    figure.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+def data_uri(png: bytes) -> str:
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+
+def esc(text) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def _table(header, rows, *, numeric=(), row_class=None) -> str:
+    out = ["<table>", "<tr>" + "".join(f"<th>{esc(h)}</th>" for h in header) + "</tr>"]
+    for i, cells in enumerate(rows):
+        cls = f' class="{row_class(i)}"' if row_class and row_class(i) else ""
+        tds = []
+        for j, cell in enumerate(cells):
+            classes = []
+            if j in numeric:
+                classes.append("num")
+            if cell in ("yes", "no"):
+                classes.append(cell)
+            attr = f' class="{" ".join(classes)}"' if classes else ""
+            tds.append(f"<td{attr}>{esc(cell)}</td>")
+        out.append(f"<tr{cls}>" + "".join(tds) + "</tr>")
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def _stat_text(stat, scale=1.0, digits=3) -> str:
+    if not isinstance(stat, dict) or not math.isfinite(stat.get("mean", math.nan)):
+        return "–"
+    return f"{stat['mean'] * scale:.{digits}g} ± {stat.get('std', math.nan) * scale:.2g} (n = {stat.get('n', '?')})"
+
+
+#: further summary quantities shown beside Table 2: key, label, display scale, unit
+OTHER_QUANTITIES = [
+    ("rebound_velocity_m_s", "rebound velocity", 1.0, "m/s"),
+    ("period_s", "period", 1e3, "ms"),
+    ("valve_impact_velocity_m_s", "valve impact velocity", 1.0, "m/s"),
+    ("valve_reversal_time_ms", "valve reversal time", 1.0, "ms"),
+    ("p2_peak_braking_pa", "rear-chamber peak while braking", 1e-6, "MPa"),
+]
+
+
+def _rejections(summary) -> str:
+    rejected = summary.get("rejected") or []
+    if not rejected:
+        return "none"
+    counts = {}
+    for r in rejected:
+        counts[r["reason"]] = counts.get(r["reason"], 0) + 1
+    return "; ".join(f"{n} × {reason}" for reason, n in sorted(counts.items(), key=lambda kv: -kv[1]))
+
+
+def render(context: dict) -> str:
+    """The report as one HTML document (see :func:`pipeline.report.build_report` for ``context``)."""
+    m, s = context["measured"], context["simulated"]
+    ms, ss = m.summary, s.summary
+    parts = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+             '<meta name="viewport" content="width=device-width, initial-scale=1">',
+             f"<title>drillproc validation report — {esc(context['created'])}</title>",
+             f"<style>{CSS}</style>", "</head>", "<body>"]
+    if context["synthetic"]:
+        which = {(True, True): "measured and the simulated inputs are",
+                 (True, False): "measured input is", (False, True): "simulated input is"}[(m.synthetic, s.synthetic)]
+        parts.append('<div class="banner" id="synthetic-banner">SYNTHETIC DATA — the '
+                     f"{esc(which)} simulated or constructed, "
+                     "not a field measurement. The paper's field recordings are not public; "
+                     "figures and numbers here show how the method behaves, not a real drill.</div>")
+    parts.append("<h1>Percussion performance: measurement against simulation</h1>")
+    parts.append(f'<p class="sub">drillproc {esc(context["versions"]["drillproc"])} · created '
+                 f'{esc(context["created"])} · after Ma et al. 2019, Adv. Mech. Eng. 11(4), Table 2 and '
+                 "Figures 7–8</p>")
+    parts.append(f'<p class="sub">Measured: <code>{esc(m.directory.resolve())}</code> '
+                 f'({ms["n_cycles"]} cycles analysed, {ms["n_cycles_rejected"]} rejected) · Simulated: '
+                 f'<code>{esc(s.directory.resolve())}</code> ({ss["n_cycles"]} cycles)</p>')
+
+    # --- Table 2 ------------------------------------------------------------------------------
+    parts.append("<h2>Table 2: error rate of the simulation</h2>")
+    parts.append(_table(DISPLAY_HEADER, display_rows(context["table"]), numeric={2, 3, 4, 5, 7}))
+    parts.append('<p class="note">Error rate = (simulated − measured) / measured × 100, as in the paper '
+                 "(its values: 2.87 %, 5.81 %, 0.47 %). <b>95 % CI of the mean</b>: the Student-t interval "
+                 "of the measured mean over the accepted cycles — a simulation outside it differs from the "
+                 "measured mean by more than the measurement's statistical uncertainty. <b>95 % of "
+                 "cycles</b>: the 2.5–97.5 % range of the measured per-cycle values — a simulation outside "
+                 "it lies outside the cycle-to-cycle scatter of the drill. Neither interval includes the "
+                 "systematic uncertainty of the parameters (piston mass, areas, friction).</p>")
+
+    rows = []
+    for key, label, scale, unit in OTHER_QUANTITIES:
+        if key in ms or key in ss:
+            rows.append([label, unit, _stat_text(ms.get(key), scale), _stat_text(ss.get(key), scale)])
+    if rows:
+        parts.append("<h3>Other per-cycle quantities (mean ± std)</h3>")
+        parts.append(_table(["quantity", "unit", "measured", "simulated"], rows))
+    parts.append("<h3>Cycles</h3>")
+    parts.append(_table(["", "strikes", "cycles accepted", "cycles rejected", "rejections"],
+                        [["measured", str(ms["n_strikes"]), str(ms["n_cycles"]), str(ms["n_cycles_rejected"]),
+                          _rejections(ms)],
+                         ["simulated", str(ss["n_strikes"]), str(ss["n_cycles"]), str(ss["n_cycles_rejected"]),
+                          _rejections(ss)]]))
+    unc = ms.get("uncertainty") or {}
+    sens = unc.get("impact_velocity_sensitivity") or []
+    if sens:
+        parts.append("<h3>Sensitivity of the measured impact velocity to the parameters</h3>")
+        parts.append(_table(["parameter", "perturbation", "Δ impact velocity [m/s]", "Δ [%]"],
+                            [[e["parameter"], e["perturbation"], f"{e['delta_impact_velocity_m_s']:+.3f}",
+                              (f"{e['delta_impact_velocity_pct']:+.2f}" if "delta_impact_velocity_pct" in e
+                               else "–")] for e in sens], numeric={2, 3}))
+        if "combined_std_m_s" in unc:
+            parts.append(f'<p class="note">Combined standard uncertainty of the impact velocity from these '
+                         f"parameters: {unc['combined_std_m_s']:.3f} m/s.</p>")
+
+    # --- figures ------------------------------------------------------------------------------
+    parts.append("<h2>Figures</h2>")
+    for number, fig in enumerate(context["figures"], start=1):
+        parts.append(f'<figure id="fig-{esc(fig.key)}">'
+                     f'<img src="{data_uri(fig.png)}" alt="{esc(fig.title)}">'
+                     f"<figcaption><b>Figure {number}. {esc(fig.title)}.</b> {esc(fig.caption)}</figcaption>"
+                     "</figure>")
+    for note in context.get("notes", []):
+        parts.append(f'<p class="note">{esc(note)}</p>')
+
+    # --- cavitation -------------------------------------------------------------------------------
+    from .figures import CAVITATION_KEYS
+
+    parts.append("<h2>Cavitation summary</h2>")
+    cav_m, cav_s = ms["cavitation"], ss["cavitation"]
+    parts.append(f'<p class="note">Time per cycle at or below the cavitation floor '
+                 f'{fmt(cav_m["threshold_pa"] * 1e-6, "MPa")} MPa gauge (paper: the chamber pressure cannot '
+                 "fall below −0.09 MPa).</p>")
+    parts.append(_table(["chamber", "measured [ms per cycle]", "simulated [ms per cycle]"],
+                        [[label, _stat_text(cav_m.get(k)), _stat_text(cav_s.get(k))]
+                         for k, label in CAVITATION_KEYS]))
+
+    # --- provenance ----------------------------------------------------------------------------------
+    parts.append("<h2>Inputs and processing history</h2>")
+    parts.append("<h3>Files</h3>")
+    file_rows = []
+    for label, result in (("measured", m), ("simulated", s)):
+        for f in result.files:
+            file_rows.append([label, f["path"], str(f["size_bytes"]), f["sha256"]])
+    parts.append(_table(["input", "file", "bytes", "sha256"], file_rows, numeric={2}))
+    for label, summary in (("Analysed recording (measured)", ms), ("Simulation source", ss)):
+        parts.append(f"<h3>{esc(label)}</h3>")
+        parts.append('<div class="mono">' + esc("\n".join(provenance.source_lines(summary))) + "</div>")
+    params = context["parameters"]
+    n_diff = sum(r["differs"] for r in params)
+    parts.append("<h3>Drill parameters</h3>")
+    parts.append(f'<p class="note">{n_diff} of {len(params)} parameters differ between the measured '
+                 "analysis and the simulation (highlighted, listed first). Sources: analysis "
+                 f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}; simulation "
+                 f"{esc(', '.join(ss.get('parameter_sources', [])) or '(not recorded)')}.</p>")
+    differing = [r for r in params if r["differs"]]
+    if differing:
+        parts.append(_table(["parameter", "analysis", "simulation"],
+                            [[r["name"], provenance.fmt_value(r["analysis"]), provenance.fmt_value(r["simulation"])]
+                             for r in differing], numeric={1, 2}, row_class=lambda i: "differs"))
+    parts.append("<details><summary>All parameters</summary>")
+    parts.append(_table(["parameter", "analysis", "simulation"],
+                        [[r["name"], provenance.fmt_value(r["analysis"]), provenance.fmt_value(r["simulation"])]
+                         for r in params], numeric={1, 2},
+                        row_class=lambda i: "differs" if params[i]["differs"] else ""))
+    parts.append("</details>")
+    parts.append("<h3>Versions</h3>")
+    vrows = [["drew this report", ", ".join(f"{k} {v}" for k, v in context["versions"].items())],
+             ["measured analysis", f"drillproc {ms['drillproc_version']}, created {ms['created']}"],
+             ["simulation", f"drillproc {ss['drillproc_version']}, created {ss['created']}"]]
+    solver = ss.get("solver")
+    if solver:
+        vrows.append(["solver", provenance.fmt_value(solver)])
+    parts.append(_table(["", "versions"], vrows))
+    parts.append("<h3>Processing history</h3>")
+    for label, result in (("measured", m), ("simulated", s)):
+        lines = provenance.history_lines(getattr(result.recording, "history", []))
+        lines += provenance.history_lines(result.summary.get("history"))
+        parts.append(f"<details open><summary>{esc(label)} ({len(lines)} entries)</summary>"
+                     f'<div class="mono">{esc(chr(10).join(lines) or "(none recorded)")}</div></details>')
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"

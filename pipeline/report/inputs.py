@@ -1,0 +1,177 @@
+"""Loading and checking the two result directories a report compares.
+
+``drillproc analyse`` writes ``summary.json`` (kind ``analysis``), ``cycles.csv``
+and ``analysis.h5``; ``drillproc simulate`` writes ``summary.json`` (kind
+``simulation``) and ``simulation.h5``. Every problem is one line naming the
+directory or file and what to do.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .._resources import validate
+from ..errors import FormatError
+from ..recording import file_sha256
+
+logger = logging.getLogger("drillproc")
+
+PRESSURES = ("P1", "P2", "P3", "P4")
+
+#: kind -> (recording file name, command that writes the directory, option of drillproc report)
+KINDS = {
+    "analysis": ("analysis.h5", "drillproc analyse RECORDING -o DIR", "--measured"),
+    "simulation": ("simulation.h5", "drillproc simulate -o DIR", "--simulated"),
+}
+
+
+@dataclass
+class ResultSet:
+    """One input of the report: a summary, its recording and (for analyses) the cycle table.
+
+    Attributes
+    ----------
+    directory : Path
+    kind : str
+        ``"analysis"`` or ``"simulation"``.
+    summary : dict
+        The validated ``summary.json``.
+    recording : Recording
+        ``analysis.h5`` / ``simulation.h5`` (read lazily; close with :meth:`close`).
+    pressures : Recording or None
+        Where P1..P4 are read from: the same recording if it holds them, else the
+        analysed source recording named by ``summary.source.file``; None if neither.
+    pressures_note : str
+        Why the pressures are missing, or where they came from.
+    cycles : pandas.DataFrame or None
+        ``cycles.csv`` if present.
+    files : list of dict
+        ``{"path", "size_bytes", "sha256"}`` of every input file read.
+    """
+
+    directory: Path
+    kind: str
+    summary: dict
+    recording: object
+    pressures: object = None
+    pressures_note: str = ""
+    cycles: object = None
+    files: list = field(default_factory=list)
+
+    @property
+    def synthetic(self) -> bool:
+        return bool(self.summary.get("synthetic")) or bool(getattr(self.recording, "synthetic", False))
+
+    def close(self) -> None:
+        for rec in {id(r): r for r in (self.recording, self.pressures) if r is not None}.values():
+            rec.close()
+
+
+def _file_record(path: Path) -> dict:
+    return {"path": str(path.resolve()), "size_bytes": path.stat().st_size, "sha256": file_sha256(path)}
+
+
+def load_summary(path: Path, expected_kind: str) -> dict:
+    """Read and validate ``summary.json``; check its kind (one-line errors)."""
+    option = KINDS[expected_kind][2]
+    try:
+        with open(path, encoding="utf-8") as fh:
+            summary = json.load(fh)
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"'{path}' is not valid JSON (line {exc.lineno}, column {exc.colno}: "
+                          f"{exc.msg}). Re-run {KINDS[expected_kind][1]}.") from None
+    except UnicodeDecodeError:
+        raise FormatError(f"'{path}' is not a UTF-8 JSON file. Re-run {KINDS[expected_kind][1]}.") from None
+    validate(summary, "summary", what=str(path))
+    kind = summary["kind"]
+    if kind != expected_kind:
+        other = KINDS[kind][2]
+        raise FormatError(f"'{path}' is a {kind} summary but {option} needs a{'n' if expected_kind[0] == 'a' else ''} "
+                          f"{expected_kind} summary; pass this directory as {other} instead "
+                          "(were --measured and --simulated swapped?).")
+    return summary
+
+
+def load_results(directory, expected_kind: str) -> ResultSet:
+    """Load one result directory written by ``drillproc analyse`` or ``drillproc simulate``.
+
+    Parameters
+    ----------
+    directory : str or Path
+    expected_kind : {"analysis", "simulation"}
+
+    Raises
+    ------
+    FormatError
+        The directory, its summary or its recording is missing or invalid.
+    """
+    import pandas as pd
+
+    from ..io import read
+
+    rec_name, writer, option = KINDS[expected_kind]
+    directory = Path(directory)
+    if not directory.exists():
+        raise FormatError(f"{option} directory '{directory}' does not exist. Create it with {writer}.")
+    if not directory.is_dir():
+        raise FormatError(f"{option} '{directory}' is a file, not a directory; give the directory "
+                          f"written by {writer}.")
+    summary_path = directory / "summary.json"
+    if not summary_path.is_file():
+        raise FormatError(f"{option} directory '{directory}' has no summary.json; it was not written "
+                          f"by {writer} (or the run failed). Re-run it.")
+    summary = load_summary(summary_path, expected_kind)
+    files = [_file_record(summary_path)]
+
+    rec_path = directory / rec_name
+    if not rec_path.is_file():
+        raise FormatError(f"{option} directory '{directory}' has no {rec_name}; re-run {writer}.")
+    try:
+        recording = read(rec_path)
+    except FormatError as exc:
+        raise FormatError(f"{option}: {exc}") from None
+    files.append(_file_record(rec_path))
+
+    result = ResultSet(directory=directory, kind=expected_kind, summary=summary, recording=recording,
+                       files=files)
+    cycles_path = directory / "cycles.csv"
+    if cycles_path.is_file():
+        try:
+            result.cycles = pd.read_csv(cycles_path)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+            raise FormatError(f"'{cycles_path}' is not a readable CSV table ({exc}). "
+                              f"Re-run {writer}.") from None
+        files.append(_file_record(cycles_path))
+
+    if all(p in recording for p in PRESSURES):
+        result.pressures = recording
+        result.pressures_note = f"pressures from {rec_path.name}"
+    else:
+        source = Path(summary["source"]["file"])
+        expected_sha = summary["source"].get("sha256")
+        source_record = _file_record(source) if source.is_file() else None
+        if source_record is not None and expected_sha and source_record["sha256"] != expected_sha:
+            result.pressures_note = (f"the analysed recording '{source}' has changed since the analysis "
+                                     "(sha256 differs from summary.json)")
+        elif source_record is not None:
+            try:
+                pressures = read(source)
+            except FormatError as exc:
+                result.pressures_note = f"source recording '{source}' could not be read: {exc}"
+            else:
+                result.files.append(source_record)
+                if all(p in pressures for p in PRESSURES):
+                    result.pressures = pressures
+                    result.pressures_note = f"pressures from the analysed recording {source}"
+                else:
+                    pressures.close()
+                    result.pressures_note = f"'{source}' lacks some of {', '.join(PRESSURES)}"
+        else:
+            result.pressures_note = (f"{rec_path.name} holds no P1..P4 and the analysed recording "
+                                     f"'{source}' is not available")
+        if result.pressures is None:
+            logger.warning("report: %s; the pressure overlays are left out", result.pressures_note)
+    return result

@@ -1,0 +1,84 @@
+"""Inputs and processing history of a report: files, hashes, parameters and versions."""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import sys
+
+
+def versions() -> dict:
+    """Versions of drillproc, Python and the numerical libraries that drew this report."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from .. import __version__
+
+    out = {"drillproc": __version__, "python": platform.python_version() + f" ({sys.platform})"}
+    for pkg in ("numpy", "scipy", "pandas", "h5py", "matplotlib"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:  # pragma: no cover
+            out[pkg] = "not installed"
+    return out
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool) \
+            and not isinstance(b, bool):
+        return math.isclose(float(a), float(b), rel_tol=1e-12, abs_tol=0.0) or (a == b)
+    return a == b
+
+
+def parameter_table(measured: dict, simulated: dict) -> list[dict]:
+    """Every drill parameter of either summary: ``{name, analysis, simulation, differs}``.
+
+    The differing ones come first (in name order), then the rest.
+    """
+    names = sorted(set(measured) | set(simulated))
+    rows = []
+    for name in names:
+        a = measured.get(name)
+        b = simulated.get(name)
+        rows.append({"name": name, "analysis": a, "simulation": b,
+                     "differs": (name not in measured) or (name not in simulated) or not _same(a, b)})
+    return sorted(rows, key=lambda r: (not r["differs"], r["name"]))
+
+
+def fmt_value(value) -> str:
+    if value is None:
+        return "(not set)"
+    if isinstance(value, float):
+        return format(value, ".6g")
+    if isinstance(value, (dict, list)):
+        return json.dumps(value, sort_keys=True)
+    return str(value)
+
+
+def history_lines(history) -> list[str]:
+    """One line per history entry: time, function, drillproc version, options."""
+    lines = []
+    for h in history or []:
+        if not isinstance(h, dict):
+            lines.append(str(h))
+            continue
+        opts = h.get("options") or {}
+        opts_text = json.dumps(opts, sort_keys=True, default=str)
+        if len(opts_text) > 400:
+            opts_text = opts_text[:400] + " …"
+        extra = {k: v for k, v in h.items() if k not in ("tool", "version", "function", "options", "time")}
+        extra_text = (" " + json.dumps(extra, sort_keys=True, default=str)[:300]) if extra else ""
+        lines.append(f"{h.get('time', '?')}  {h.get('function', '?')}  (drillproc {h.get('version', '?')})  "
+                     f"options {opts_text}{extra_text}")
+    return lines
+
+
+def source_lines(summary: dict) -> list[str]:
+    """The analysed / simulated source as recorded in a summary (file, sha256, original source)."""
+    src = summary.get("source", {})
+    lines = [f"file: {src.get('file')}", f"sha256: {src.get('sha256') or '(none)'}"]
+    original = src.get("original_source")
+    if original:
+        for k, v in original.items():
+            lines.append(f"original {k}: {fmt_value(v)}")
+    return lines

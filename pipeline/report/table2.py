@@ -1,0 +1,213 @@
+"""Table 2 of Ma et al. 2019: measured against simulated percussion performance.
+
+The paper's error rate is ``(simulated - measured) / measured × 100`` (errata:
+10.47 m/s measured, 10.77 m/s simulated gives +2.87 %). Each row also carries
+the measurement's 95 % intervals, so the reader sees whether the simulation
+falls inside them:
+
+* ``ci95`` — the 95 % confidence interval of the measured mean over cycles
+  (Student t, from ``summary.json``): does the model reproduce the *mean*?
+* ``cycles95`` — the 2.5–97.5 % percentile range of the measured per-cycle
+  values (from ``cycles.csv``, where the quantity is per cycle): is the model
+  inside the cycle-to-cycle scatter?
+
+Functions here are pure: they take the two summary dicts (and optionally the
+per-cycle table) and return plain rows.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+
+import numpy as np
+
+#: (quantity, unit, summary key, summary key of the 95 % CI when the value is a plain number,
+#:  cycles.csv column of the per-cycle value or None)
+QUANTITIES = [
+    ("impact_velocity", "m/s", "impact_velocity_m_s", None, "impact_velocity_m_s"),
+    ("impact_energy", "J", "impact_energy_j", None, "impact_energy_j"),
+    ("impact_frequency", "Hz", "impact_frequency_hz", "impact_frequency_ci95_hz", "frequency_hz"),
+    ("impact_power", "W", "impact_power_w", "impact_power_ci95_w", None),
+]
+
+#: Columns of ``table2.csv`` (the issue's contract; intervals go to table2.md and the report).
+CSV_COLUMNS = ["quantity", "unit", "measured", "simulated", "error_rate_pct"]
+
+#: Decimals shown in table2.md / the HTML per unit (the CSV keeps full precision).
+DECIMALS = {"m/s": 2, "J": 2, "Hz": 2, "W": 1}
+
+
+def error_rate_pct(measured: float, simulated: float) -> float:
+    """Relative deviation of the simulation, % : (simulated − measured) / measured × 100.
+
+    NaN when the measured value is zero or not finite.
+    """
+    if not (math.isfinite(measured) and math.isfinite(simulated)) or measured == 0:
+        return math.nan
+    return (simulated - measured) / measured * 100.0
+
+
+def summary_value(summary: dict, key: str, ci_key: str | None = None) -> tuple[float, tuple | None]:
+    """Value and 95 % CI of one quantity of a summary (a stat dict or a plain number)."""
+    entry = summary.get(key)
+    if isinstance(entry, dict):
+        ci = entry.get("ci95")
+        return float(entry["mean"]), (tuple(float(c) for c in ci) if ci else None)
+    value = math.nan if entry is None else float(entry)
+    ci = summary.get(ci_key) if ci_key else None
+    return value, (tuple(float(c) for c in ci) if ci else None)
+
+
+def per_cycle_values(cycles, quantity: str) -> np.ndarray | None:
+    """Accepted per-cycle values of ``quantity`` from a cycles table, or None if not per cycle.
+
+    ``cycles`` is a :class:`pandas.DataFrame` (``cycles.csv``) or None. The
+    impact frequency per cycle is ``1 / period_s`` when only the period is given.
+    """
+    if cycles is None:
+        return None
+    column = {q: c for q, _, _, _, c in QUANTITIES}[quantity]
+    if column is None:
+        return None
+    if column in cycles:
+        values = cycles[column].to_numpy(dtype=float)
+    elif quantity == "impact_frequency" and "period_s" in cycles:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            values = 1.0 / cycles["period_s"].to_numpy(dtype=float)
+    else:
+        return None
+    values = values[accepted_mask(cycles)]
+    values = values[np.isfinite(values)]
+    return values if values.size else None
+
+
+def accepted_mask(cycles) -> np.ndarray:
+    """Boolean mask of the accepted cycles of a cycles table (all rows if it has no status)."""
+    n = len(cycles)
+    mask = np.ones(n, dtype=bool)
+    if "accepted" in cycles:
+        col = cycles["accepted"]
+        if col.dtype == bool:
+            mask &= col.to_numpy()
+        else:
+            mask &= col.astype(str).str.strip().str.lower().isin(["true", "1", "yes"]).to_numpy()
+    elif "status" in cycles:
+        mask &= cycles["status"].astype(str).str.strip().str.lower().isin(["ok", "accepted"]).to_numpy()
+    elif "reason" in cycles:
+        reason = cycles["reason"]
+        mask &= (reason.isna() | (reason.astype(str).str.strip() == "")).to_numpy()
+    return mask
+
+
+def _inside(value: float, interval) -> bool | None:
+    if interval is None or not math.isfinite(value):
+        return None
+    lo, hi = min(interval), max(interval)
+    return bool(lo <= value <= hi)
+
+
+def table2(measured: dict, simulated: dict, measured_cycles=None) -> list[dict]:
+    """Rows of Table 2 with the measured 95 % intervals.
+
+    Parameters
+    ----------
+    measured, simulated : dict
+        ``summary.json`` of ``drillproc analyse`` and of ``drillproc simulate``.
+    measured_cycles : pandas.DataFrame, optional
+        ``cycles.csv`` of the analysis, for the per-cycle 2.5–97.5 % range.
+
+    Returns
+    -------
+    list of dict
+        One per quantity: ``quantity, unit, measured, simulated, error_rate_pct,
+        measured_ci95 (lo, hi) or None, simulated_in_ci95 (bool or None),
+        measured_cycles95 (lo, hi) or None, simulated_in_cycles95``.
+    """
+    rows = []
+    for quantity, unit, key, ci_key, _ in QUANTITIES:
+        m_value, m_ci = summary_value(measured, key, ci_key)
+        s_value, s_ci = summary_value(simulated, key, ci_key)
+        values = per_cycle_values(measured_cycles, quantity)
+        cycles95 = (tuple(float(v) for v in np.percentile(values, [2.5, 97.5]))
+                    if values is not None and values.size >= 2 else None)
+        rows.append({
+            "quantity": quantity, "unit": unit, "measured": m_value, "simulated": s_value,
+            "error_rate_pct": error_rate_pct(m_value, s_value),
+            "measured_ci95": m_ci, "simulated_ci95": s_ci,
+            "simulated_in_ci95": _inside(s_value, m_ci),
+            "measured_cycles95": cycles95, "simulated_in_cycles95": _inside(s_value, cycles95),
+        })
+    return rows
+
+
+def _num(value: float) -> str:
+    return "" if value is None or not math.isfinite(value) else format(value, ".10g")
+
+
+def table2_csv(rows: list[dict]) -> str:
+    """``table2.csv`` text: ``quantity,unit,measured,simulated,error_rate_pct`` (full precision)."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    for row in rows:
+        writer.writerow([row["quantity"], row["unit"], _num(row["measured"]), _num(row["simulated"]),
+                         _num(row["error_rate_pct"])])
+    return buf.getvalue()
+
+
+def fmt(value, unit: str) -> str:
+    """A value rounded for display in ``unit``."""
+    if value is None or not math.isfinite(value):
+        return "–"
+    return f"{value:.{DECIMALS.get(unit, 3)}f}"
+
+
+def fmt_interval(interval, unit: str) -> str:
+    if interval is None:
+        return "–"
+    return f"[{fmt(interval[0], unit)}, {fmt(interval[1], unit)}]"
+
+
+def fmt_inside(flag) -> str:
+    return {True: "yes", False: "no", None: "–"}[flag]
+
+
+def fmt_pct(value) -> str:
+    return "–" if value is None or not math.isfinite(value) else f"{value:+.2f} %"
+
+
+#: Header of the display table (Markdown and HTML).
+DISPLAY_HEADER = ["quantity", "unit", "measured", "simulated", "error rate",
+                  "measured 95 % CI of the mean", "simulated inside CI",
+                  "measured 95 % of cycles", "simulated inside cycle range"]
+
+
+def display_rows(rows: list[dict]) -> list[list[str]]:
+    """Rows of strings for Markdown / HTML, in :data:`DISPLAY_HEADER` order."""
+    out = []
+    for r in rows:
+        u = r["unit"]
+        out.append([r["quantity"].replace("_", " "), u, fmt(r["measured"], u), fmt(r["simulated"], u),
+                    fmt_pct(r["error_rate_pct"]), fmt_interval(r["measured_ci95"], u),
+                    fmt_inside(r["simulated_in_ci95"]), fmt_interval(r["measured_cycles95"], u),
+                    fmt_inside(r["simulated_in_cycles95"])])
+    return out
+
+
+def table2_markdown(rows: list[dict], *, synthetic: bool = False) -> str:
+    """``table2.md``: the same table as Markdown, with the intervals and a note on how to read it."""
+    lines = []
+    if synthetic:
+        lines += ["**SYNTHETIC DATA** — at least one input is simulated or constructed, not a field "
+                  "measurement.", ""]
+    lines += ["# Table 2: measured against simulated percussion performance", ""]
+    lines.append("| " + " | ".join(DISPLAY_HEADER) + " |")
+    lines.append("|" + "|".join("---" for _ in DISPLAY_HEADER) + "|")
+    for cells in display_rows(rows):
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",
+              "95 % CI of the mean: Student-t interval of the measured mean over the accepted cycles.",
+              "95 % of cycles: 2.5–97.5 % percentile range of the measured per-cycle values.", ""]
+    return "\n".join(lines)

@@ -1,0 +1,458 @@
+"""drillproc report: Table 2, the self-contained HTML, the PDF and the input checks, on constructed inputs."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import io
+import json
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from pipeline import ChannelInfo, Recording, __version__
+from pipeline._resources import validate
+from pipeline.cli import main
+from pipeline.errors import FormatError, OutputExistsError
+from pipeline.recording import file_sha256
+from pipeline.report import build_report
+from pipeline.report.figures import percentile_band, stack_windows, strike_windows
+from pipeline.report.table2 import error_rate_pct, table2, table2_csv
+
+FS = 20_000.0
+PERIOD_SAMPLES = 472                     # 23.6 ms
+N_CYCLES = 30
+PAPER = {"measured": (10.47, 434.76, 42.35), "simulated": (10.77, 460.03, 42.55)}
+
+
+# --- constructed inputs ------------------------------------------------------------------------------
+def _stat(mean, std=0.05, n=N_CYCLES, ci=None):
+    half = 2.045 * std / math.sqrt(n)
+    lo, hi = ci if ci is not None else (mean - half, mean + half)
+    return {"mean": mean, "std": std, "ci95": [lo, hi], "n": n, "min": mean - 3 * std, "max": mean + 3 * std}
+
+
+def make_summary(kind, velocity, energy, frequency, *, synthetic=True, source="/nowhere/rec.h5",
+                 source_sha256="0" * 64, parameters=None, velocity_ci=None):
+    cav = {"threshold_pa": -9.0e4, "front_ms_per_cycle": _stat(0.4, 0.1), "rear_ms_per_cycle": _stat(0.1, 0.05),
+           "valve_left_ms_per_cycle": _stat(0.0, 0.0), "valve_right_ms_per_cycle": _stat(0.02, 0.01)}
+    summary = {
+        "kind": kind, "synthetic": synthetic, "drillproc_version": __version__,
+        "created": "2024-01-01T00:00:00+00:00", "source": {"file": source, "sha256": source_sha256},
+        "n_strikes": N_CYCLES + 1, "n_cycles": N_CYCLES, "n_cycles_rejected": 1 if kind == "analysis" else 0,
+        "rejected": ([{"cycle": 7, "start_time_s": 0.17, "end_time_s": 0.19, "reason": "no closing strike"}]
+                     if kind == "analysis" else []),
+        "impact_velocity_m_s": _stat(velocity, ci=velocity_ci), "rebound_velocity_m_s": _stat(2.1),
+        "impact_energy_j": _stat(energy, 4.0), "impact_frequency_hz": frequency,
+        "impact_frequency_ci95_hz": [frequency - 0.1, frequency + 0.1],
+        "impact_power_w": energy * frequency, "impact_power_ci95_w": [energy * frequency * 0.99,
+                                                                       energy * frequency * 1.01],
+        "period_s": _stat(1.0 / frequency if frequency else 0.0236, 1e-4), "cavitation": cav,
+        "parameters": parameters or {"m_p": 7.93, "delta": 1.0e-4, "p_return": 1.0e6},
+        "parameter_sources": ["drill_default.toml"],
+        "history": [{"tool": "drillproc", "version": __version__, "function": f"pipeline.{kind}",
+                     "options": {"x": 1}, "time": "2024-01-01T00:00:00+00:00"}],
+    }
+    validate(summary, "summary", what="constructed summary")
+    return summary
+
+
+def make_recording(*, n_cycles=N_CYCLES, synthetic=True, pressures=True, truth=True, offset=0.0, noise=0.0,
+                   seed=0):
+    """A periodic constructed recording with strikes every PERIOD_SAMPLES samples."""
+    rng = np.random.default_rng(seed)
+    n = PERIOD_SAMPLES * (n_cycles + 1) + 200
+    t = np.arange(n) / FS
+    strikes = 100 + PERIOD_SAMPLES * np.arange(n_cycles + 1)
+    phase = ((np.arange(n) - 100) % PERIOD_SAMPLES) / PERIOD_SAMPLES        # 0 at each strike
+    channels, info = {}, []
+    if pressures:
+        for k, name in enumerate(("P1", "P2", "P3", "P4")):
+            channels[name] = (10e6 + 8e6 * np.sin(2 * np.pi * (phase + 0.25 * k)) + offset
+                              + noise * rng.standard_normal(n))
+            info.append(ChannelInfo(name, "Pa", "bar", f"ch{k + 1}"))
+    if truth:
+        channels["v_p"] = 2.0 - 12.47 * phase + noise * 1e-7 * rng.standard_normal(n)   # -10.47 at the strike
+        channels["x_p"] = 0.05 * np.sin(np.pi * phase)
+        info += [ChannelInfo("v_p", "m/s"), ChannelInfo("x_p", "m")]
+    assert t.size == n
+    return Recording(channels, FS, info, synthetic=synthetic, events={"strikes": strikes},
+                     history=[{"tool": "drillproc", "version": __version__, "function": "constructed",
+                               "options": {}, "time": "2024-01-01T00:00:00+00:00"}])
+
+
+def make_measured(directory: Path, *, synthetic=True, pressures_in_analysis=True, velocity_ci=None):
+    directory.mkdir(parents=True)
+    source = directory.parent / f"{directory.name}_source.h5"
+    make_recording(synthetic=synthetic, truth=False, noise=2e5, seed=1).write(source)
+    v, e, f = PAPER["measured"]
+    summary = make_summary("analysis", v, e, f, synthetic=synthetic, source=str(source.resolve()),
+                           source_sha256=file_sha256(source), velocity_ci=velocity_ci)
+    (directory / "summary.json").write_text(json.dumps(summary))
+    make_recording(synthetic=synthetic, pressures=pressures_in_analysis, seed=2).write(directory / "analysis.h5")
+    rng = np.random.default_rng(3)
+    rows = ["cycle,start_time_s,impact_velocity_m_s,rebound_velocity_m_s,impact_energy_j,period_s,accepted"]
+    for i in range(N_CYCLES + 1):
+        vi = v + 0.1 * rng.standard_normal()
+        accepted = i != 7
+        rows.append(f"{i},{i * PERIOD_SAMPLES / FS:.6f},{vi if accepted else float('nan')},"
+                    f"{2.1 + 0.05 * rng.standard_normal()},{0.5 * 7.93 * vi ** 2},"
+                    f"{1 / f + 1e-4 * rng.standard_normal()},{accepted}")
+    (directory / "cycles.csv").write_text("\n".join(rows) + "\n")
+    return summary
+
+
+def make_simulated(directory: Path, *, synthetic=True):
+    directory.mkdir(parents=True)
+    v, e, f = PAPER["simulated"]
+    summary = make_summary("simulation", v, e, f, synthetic=synthetic, source="simulate (drill_default.toml)",
+                           parameters={"m_p": 7.93, "delta": 1.0e-4, "p_return": 0.5e6, "t_end": 0.5})
+    (directory / "summary.json").write_text(json.dumps(summary))
+    make_recording(synthetic=synthetic, seed=4).write(directory / "simulation.h5")
+    return summary
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("report_inputs")
+    make_measured(root / "measured")
+    make_simulated(root / "simulated")
+    return root
+
+
+@pytest.fixture(scope="module")
+def report(inputs, tmp_path_factory):
+    out = tmp_path_factory.mktemp("report_out") / "report"
+    build_report(inputs / "measured", inputs / "simulated", out)
+    return out
+
+
+# --- Table 2 --------------------------------------------------------------------------------------------
+def test_error_rate_is_relative_to_the_measurement():
+    assert error_rate_pct(10.47, 10.77) == pytest.approx((10.77 - 10.47) / 10.47 * 100, rel=1e-12)
+    assert round(error_rate_pct(10.47, 10.77), 2) == 2.87          # the paper's Table 2
+    assert round(error_rate_pct(434.76, 460.03), 2) == 5.81
+    assert round(error_rate_pct(42.35, 42.55), 2) == 0.47
+    assert error_rate_pct(10.0, 9.0) == pytest.approx(-10.0)
+    assert math.isnan(error_rate_pct(0.0, 1.0))
+    assert math.isnan(error_rate_pct(float("nan"), 1.0))
+
+
+def test_table2_csv_values(report):
+    with open(report / "table2.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == ["quantity", "unit", "measured", "simulated", "error_rate_pct"]
+    assert [r["quantity"] for r in rows] == ["impact_velocity", "impact_energy", "impact_frequency",
+                                              "impact_power"]
+    assert [r["unit"] for r in rows] == ["m/s", "J", "Hz", "W"]
+    (vm, em, fm), (vs, es, fs_) = PAPER["measured"], PAPER["simulated"]
+    expected = [(vm, vs), (em, es), (fm, fs_), (em * fm, es * fs_)]
+    for row, (m, s) in zip(rows, expected):
+        assert float(row["measured"]) == pytest.approx(m, rel=1e-9)
+        assert float(row["simulated"]) == pytest.approx(s, rel=1e-9)
+        assert float(row["error_rate_pct"]) == pytest.approx((s - m) / m * 100, rel=1e-9)
+    # impact power error = (1 + e_E)(1 + e_f) - 1
+    assert float(rows[3]["error_rate_pct"]) == pytest.approx(((es / em) * (fs_ / fm) - 1) * 100, rel=1e-9)
+
+
+def test_table2_markdown_matches_csv(report):
+    md = (report / "table2.md").read_text()
+    assert "SYNTHETIC" in md
+    assert "| impact velocity | m/s | 10.47 | 10.77 | +2.87 % |" in md
+    assert "| impact energy | J | 434.76 | 460.03 | +5.81 % |" in md
+    assert "| impact frequency | Hz | 42.35 | 42.55 | +0.47 % |" in md
+
+
+def test_interval_flags():
+    v, e, f = PAPER["measured"]
+    measured = make_summary("analysis", v, e, f, velocity_ci=(10.40, 10.54))
+    outside = make_summary("simulation", 10.77, 460.03, 42.55)
+    inside = make_summary("simulation", 10.50, 436.0, 42.40)
+    rows = {r["quantity"]: r for r in table2(measured, outside)}
+    assert rows["impact_velocity"]["measured_ci95"] == (10.40, 10.54)
+    assert rows["impact_velocity"]["simulated_in_ci95"] is False
+    assert rows["impact_frequency"]["measured_ci95"] == pytest.approx((42.25, 42.45))
+    assert rows["impact_frequency"]["simulated_in_ci95"] is False
+    assert rows["impact_velocity"]["measured_cycles95"] is None       # no cycles table given
+    rows = {r["quantity"]: r for r in table2(measured, inside)}
+    assert rows["impact_velocity"]["simulated_in_ci95"] is True
+    assert rows["impact_frequency"]["simulated_in_ci95"] is True
+
+
+def test_cycle_range_uses_accepted_cycles_only(inputs):
+    import pandas as pd
+
+    cycles = pd.read_csv(inputs / "measured" / "cycles.csv")
+    cycles.loc[7, "impact_velocity_m_s"] = 99.0          # a rejected cycle must not count
+    measured = json.loads((inputs / "measured" / "summary.json").read_text())
+    simulated = json.loads((inputs / "simulated" / "summary.json").read_text())
+    rows = {r["quantity"]: r for r in table2(measured, simulated, cycles)}
+    good = cycles["impact_velocity_m_s"][cycles["accepted"]].to_numpy()
+    assert good.size == N_CYCLES
+    lo, hi = rows["impact_velocity"]["measured_cycles95"]
+    assert (lo, hi) == pytest.approx(tuple(np.percentile(good, [2.5, 97.5])))
+    assert rows["impact_velocity"]["simulated_in_cycles95"] == bool(lo <= 10.77 <= hi)
+    freq = 1.0 / cycles["period_s"][cycles["accepted"]].to_numpy()
+    assert rows["impact_frequency"]["measured_cycles95"] == pytest.approx(tuple(np.percentile(freq, [2.5, 97.5])))
+    assert rows["impact_power"]["measured_cycles95"] is None
+
+
+def test_csv_leaves_undefined_error_rate_empty():
+    v, e, f = PAPER["measured"]
+    measured = make_summary("analysis", v, e, 0.0)
+    measured["impact_power_w"] = 0.0
+    text = table2_csv(table2(measured, make_summary("simulation", 10.77, 460.03, 42.55)))
+    freq = [ln for ln in text.splitlines() if ln.startswith("impact_frequency")][0]
+    assert freq.endswith(",")
+
+
+# --- pure array helpers -------------------------------------------------------------------------------------
+def test_strike_windows_keep_only_complete_windows():
+    starts = strike_windows([5, 50, 100, 195], n_samples=200, pre=10, post=20)
+    assert starts.tolist() == [40, 90]
+    assert strike_windows([50, 100, 150], 200, 10, 20, first=60).tolist() == [90, 140]
+    many = strike_windows(np.arange(20, 1000, 10), 2000, 10, 10, max_windows=5)
+    assert many.size == 5 and many[0] == 10 and many[-1] == 980
+
+
+def test_stack_windows_and_band_known_values():
+    signal = np.arange(100.0)
+    w = stack_windows(lambda a, b: signal[a:b], [0, 10, 20], 4)
+    assert w.tolist() == [[0, 1, 2, 3], [10, 11, 12, 13], [20, 21, 22, 23]]
+    band = percentile_band(w, (0, 50, 100))
+    assert band[1].tolist() == [10, 11, 12, 13]
+    assert band[0].tolist() == [0, 1, 2, 3] and band[2].tolist() == [20, 21, 22, 23]
+    w[1, 0] = np.nan
+    assert percentile_band(w, (50,))[0, 0] == 10.0
+    assert np.isnan(percentile_band(np.empty((0, 3)))).all()
+
+
+# --- the HTML report ---------------------------------------------------------------------------------------
+IMG = re.compile(r'<img\s[^>]*src="([^"]*)"')
+
+
+def _images(html_text):
+    return IMG.findall(html_text)
+
+
+def test_report_files(report):
+    names = sorted(p.name for p in report.iterdir())
+    assert names == ["report.html", "report.json", "report.pdf", "table2.csv", "table2.md"]
+    pdf = (report / "report.pdf").read_bytes()
+    assert pdf.startswith(b"%PDF")
+    n_pages = len(re.findall(rb"/Type\s*/Page\b(?!s)", pdf))
+    meta = json.loads((report / "report.json").read_text())
+    assert n_pages >= 1 + len(meta["figures"]) + 1       # table page, figures, inputs page
+
+
+def test_html_is_self_contained_with_decodable_images(report):
+    from PIL import Image
+
+    text = (report / "report.html").read_text()
+    meta = json.loads((report / "report.json").read_text())
+    assert meta["figures"] == ["pressures_piston", "pressures_valve", "velocity", "timeline",
+                               "distributions", "cavitation"]
+    srcs = _images(text)
+    assert len(srcs) == len(meta["figures"]) == 6
+    for src in srcs:
+        assert src.startswith("data:image/png;base64,")
+        img = Image.open(io.BytesIO(base64.b64decode(src.split(",", 1)[1], validate=True)))
+        img.load()
+        assert img.format == "PNG" and img.width > 300 and img.height > 150
+    # nothing is fetched from outside the file
+    assert "<script" not in text and "<link" not in text
+    assert not re.search(r'(src|href)="(?!data:)', text)
+    assert "url(" not in text
+
+
+def test_html_content(report, inputs):
+    text = (report / "report.html").read_text()
+    assert 'id="synthetic-banner"' in text
+    assert "+2.87 %" in text and "+5.81 %" in text and "+0.47 %" in text
+    # provenance: file hashes, the source, the parameters that differ, versions
+    assert file_sha256(inputs / "measured" / "summary.json") in text
+    assert file_sha256(inputs / "simulated" / "simulation.h5") in text
+    assert "p_return" in text and "t_end" in text
+    assert '<tr class="differs"><td>p_return</td>' in text
+    assert "2 of 4 parameters differ" in text
+    assert f"drillproc {__version__}" in text
+    assert "no closing strike" in text
+    assert "Cavitation summary" in text
+    meta = json.loads((report / "report.json").read_text())
+    assert {r["name"] for r in meta["parameters_differing"]} == {"p_return", "t_end"}
+    assert meta["synthetic"] is True
+
+
+def test_no_banner_when_both_inputs_are_measured_and_simulated_flag_false(tmp_path):
+    make_measured(tmp_path / "m", synthetic=False)
+    make_simulated(tmp_path / "s", synthetic=False)
+    build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r", pdf=False)
+    text = (tmp_path / "r" / "report.html").read_text()
+    assert "synthetic-banner" not in text
+    assert not (tmp_path / "r" / "report.pdf").exists()
+    assert "SYNTHETIC" not in (tmp_path / "r" / "table2.md").read_text()
+
+
+def test_banner_when_only_the_recording_is_synthetic(tmp_path):
+    make_measured(tmp_path / "m", synthetic=False)
+    make_simulated(tmp_path / "s", synthetic=False)
+    rec = make_recording(synthetic=True)
+    rec.write(tmp_path / "s" / "simulation.h5", force=True)
+    build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r", pdf=False)
+    text = (tmp_path / "r" / "report.html").read_text()
+    assert "SYNTHETIC DATA — the simulated input is simulated" in text
+
+
+def test_pressures_come_from_the_analysed_source_when_not_in_analysis_h5(tmp_path):
+    make_measured(tmp_path / "m", pressures_in_analysis=False)
+    make_simulated(tmp_path / "s")
+    build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r", pdf=False)
+    meta = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert "pressures_piston" in meta["figures"]
+    source = Path(json.loads((tmp_path / "m" / "summary.json").read_text())["source"]["file"])
+    assert str(source) in {f["path"] for f in meta["inputs"]["measured"]["files"]}
+    # a source that changed since the analysis is not used
+    rec = make_recording(truth=False, noise=3e5, seed=9)
+    rec.write(source, force=True)
+    build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r1", pdf=False)
+    assert "has changed since the analysis" in (tmp_path / "r1" / "report.html").read_text()
+    # without the source the overlays still show the simulation, with a note
+    Path(json.loads((tmp_path / "m" / "summary.json").read_text())["source"]["file"]).unlink()
+    build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r2", pdf=False)
+    text = (tmp_path / "r2" / "report.html").read_text()
+    assert "measured pressures not shown" in text
+    assert len(_images(text)) == 6
+
+
+# --- refusing and bad input -------------------------------------------------------------------------------
+def test_refuses_existing_output(inputs, tmp_path):
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    with pytest.raises(OutputExistsError, match="already exists.*--force"):
+        build_report(inputs / "measured", inputs / "simulated", out, pdf=False)
+    assert (out / "keep.txt").read_text() == "mine"
+    build_report(inputs / "measured", inputs / "simulated", out, force=True, pdf=False)
+    assert not (out / "keep.txt").exists() and (out / "table2.csv").is_file()
+
+
+def _cli(*args):
+    return CliRunner().invoke(main, ["report", *map(str, args)])
+
+
+def _one_line_error(result, *patterns):
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1, result.output
+    assert lines[0].startswith("drillproc: error: ")
+    for p in patterns:
+        assert re.search(p, lines[0]), lines[0]
+    assert "Traceback" not in result.output
+
+
+def test_cli_writes_the_report(inputs, tmp_path):
+    result = _cli("--measured", inputs / "measured", "--simulated", inputs / "simulated", "-o", tmp_path / "r",
+                  "--no-pdf")
+    assert result.exit_code == 0, result.output
+    assert "report.html" in result.output
+    assert (tmp_path / "r" / "table2.csv").is_file()
+    again = _cli("--measured", inputs / "measured", "--simulated", inputs / "simulated", "-o", tmp_path / "r")
+    _one_line_error(again, "already exists", "--force")
+
+
+def test_cli_missing_directories(inputs, tmp_path):
+    _one_line_error(_cli("--measured", tmp_path / "nope", "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+                    r"--measured directory '.*nope' does not exist", "drillproc analyse")
+    _one_line_error(_cli("--measured", inputs / "measured", "--simulated", tmp_path / "nope", "-o", tmp_path / "r"),
+                    r"--simulated directory '.*nope' does not exist", "drillproc simulate")
+    (tmp_path / "empty").mkdir()
+    _one_line_error(_cli("--measured", tmp_path / "empty", "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+                    "has no summary.json")
+    (tmp_path / "file.txt").write_text("x")
+    _one_line_error(_cli("--measured", tmp_path / "file.txt", "--simulated", inputs / "simulated",
+                         "-o", tmp_path / "r"), "is a file, not a directory")
+    assert not (tmp_path / "r").exists()
+
+
+def test_cli_swapped_inputs(inputs, tmp_path):
+    _one_line_error(_cli("--measured", inputs / "simulated", "--simulated", inputs / "measured", "-o", tmp_path / "r"),
+                    "is a simulation summary", "swapped")
+
+
+def test_cli_invalid_summaries(inputs, tmp_path):
+    bad = tmp_path / "bad"
+    shutil.copytree(inputs / "measured", bad)
+    (bad / "summary.json").write_text('{"kind": "analysis",\n  "synthetic": tru}')
+    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+                    r"not valid JSON \(line 2, column \d+")
+    summary = json.loads((inputs / "measured" / "summary.json").read_text())
+    del summary["impact_energy_j"]
+    (bad / "summary.json").write_text(json.dumps(summary))
+    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+                    "summary.json: does not match schemas/summary.schema.json", "impact_energy_j")
+    summary = json.loads((inputs / "measured" / "summary.json").read_text())
+    (bad / "summary.json").write_text(json.dumps(summary))
+    (bad / "analysis.h5").unlink()
+    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+                    "has no analysis.h5", "drillproc analyse")
+    (bad / "analysis.h5").write_text("not hdf5")
+    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+                    "analysis.h5")
+    assert not (tmp_path / "r").exists()
+
+
+def test_load_results_error_type(tmp_path):
+    from pipeline.report.inputs import load_results
+
+    with pytest.raises(FormatError, match="does not exist"):
+        load_results(tmp_path / "missing", "analysis")
+
+
+# --- rendering in a real browser -----------------------------------------------------------------------------
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--disable-dev-shm-usage", "--virtual-time-budget=15000"]
+CHECK_SCRIPT = """<script>
+window.addEventListener('load', function () {
+  var imgs = Array.prototype.slice.call(document.images);
+  var ok = imgs.filter(function (i) { return i.complete && i.naturalWidth > 0 && i.naturalHeight > 0; });
+  var el = document.createElement('pre');
+  el.id = 'image-check';
+  el.textContent = 'IMAGES-DECODED ' + ok.length + '/' + imgs.length;
+  document.body.appendChild(el);
+});
+</script>"""
+
+
+def chromium_binary():
+    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def test_report_renders_in_headless_chromium(report, tmp_path):
+    browser = chromium_binary()
+    if browser is None:
+        pytest.skip("Chromium is not installed (Debian package 'chromium'; .ci/run installs it with apt-get "
+                    "where apt is available), so the browser render check cannot run here.")
+    page = tmp_path / "check.html"
+    page.write_text((report / "report.html").read_text().replace("</body>", CHECK_SCRIPT + "</body>"))
+    profile = tmp_path / "profile"
+    profile.mkdir()
+    proc = subprocess.run([browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--dump-dom", page.as_uri()],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    match = re.search(r"IMAGES-DECODED (\d+)/(\d+)", proc.stdout)
+    assert match, f"the check script did not run; chromium stderr: {proc.stderr[-2000:]}"
+    n_ok, n_all = int(match.group(1)), int(match.group(2))
+    assert n_all == 6
+    assert n_ok == n_all
+    assert "synthetic-banner" in proc.stdout
