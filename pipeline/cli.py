@@ -17,7 +17,7 @@ import click
 from . import __version__
 from .errors import DrillprocError, DrillprocWarning
 
-COMMANDS = ["info", "report"]
+COMMANDS = ["info", "ingest", "report"]
 
 logger = logging.getLogger("drillproc")
 

@@ -15,6 +15,11 @@ from ..errors import FormatError
 #: the most specific content signatures first.
 READERS = {
     "drillproc-h5": ".canonical",
+    "mat": ".mat",
+    "hdf5-export": ".hdf5_export",
+    "uff": ".uff",
+    "testlab-text": ".text",
+    "csv": ".csv_plain",
 }
 
 

@@ -1,0 +1,40 @@
+"""``drillproc ingest SOURCE -o OUT.h5``: convert an export into a canonical recording."""
+
+from __future__ import annotations
+
+import click
+
+from ..cli import common_options
+
+
+@click.command("ingest")
+@click.argument("source", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False),
+              help="Canonical recording to write (.h5).")
+@click.option("--format", "fmt", default=None,
+              help="Reader to use (drillproc-h5, mat, hdf5-export, uff, testlab-text, csv); detected from the "
+                   "content if omitted.")
+@click.option("--channel", "channels", multiple=True, metavar="NAME=SOURCE",
+              help="Map a source channel, e.g. --channel P2=p_rear (repeatable; wins over the automatic mapping).")
+@click.option("--unit", "units", multiple=True, metavar="NAME=UNIT",
+              help="Unit of a channel, e.g. --unit P2=bar (repeatable; wins over the source's units).")
+@click.option("--fs", type=float, default=None, help="Sample rate in Hz (overrides header, attributes, time column).")
+@click.option("--allow-gaps", is_flag=True, help="Keep NaN runs (recorded in the metadata) instead of refusing them.")
+@click.option("--require", default=None, metavar="P1,P2,...",
+              help="Channels that must be found, comma-separated (default: none; analyse needs P1-P4).")
+@click.option("--force", is_flag=True, help="Overwrite OUTPUT if it exists.")
+@common_options
+def command(source, output, fmt, channels, units, fs, allow_gaps, require, force):
+    """Convert SOURCE (text, CSV, HDF5, UFF 58, Testlab .mat; .gz/.bz2/.xz/.zip text) to OUTPUT."""
+    from ..ingest import describe, ingest, parse_assignments
+
+    channel_map = parse_assignments(channels, "--channel")
+    unit_map = parse_assignments(units, "--unit")
+    required = [r.strip() for r in require.split(",") if r.strip()] if require else None
+    rec = ingest(source, output, format=fmt, channel_map=channel_map or None, units=unit_map or None, fs=fs,
+                 allow_gaps=allow_gaps, force=force, require=required)
+    try:
+        click.echo(describe(rec))
+        click.echo(f"wrote {output}")
+    finally:
+        rec.close()

@@ -1,0 +1,213 @@
+"""``ingest``: any supported export -> the canonical HDF5 recording, streamed in bounded memory.
+
+The source is described by its reader (:mod:`pipeline.io`) as a Source, then
+converted block by block (:func:`pipeline.io._common.process`: channel mapping,
+units to Pa, rate cross-checks, time and gap checks) straight into chunked
+HDF5 datasets, so a multi-GB export never sits in memory. The file is written
+under a temporary name and renamed on success; the source is only read.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+
+from ._output import atomic_file, check_output
+from ._resources import validate
+from .errors import ChannelError, DrillprocError, FormatError
+from .io import READERS, _module, detect_format
+from .io import _common
+from .recording import CHUNK_SAMPLES, FORMAT_NAME, FORMAT_VERSION, Recording, file_sha256
+
+logger = logging.getLogger("drillproc")
+
+
+class H5StreamWriter:
+    """Append channel blocks to ``/channels/<name>`` of an open h5py file (canonical layout)."""
+
+    def __init__(self, h5, compression: str | None = None):
+        self.h5 = h5
+        self.compression = compression
+        self.n = 0
+        self.datasets = {}
+
+    def begin(self, plans) -> None:
+        self.plans = list(plans)
+        self.group = self.h5.create_group("channels")
+
+    def _create(self, first_rows: int) -> None:
+        # chunk = min(CHUNK_SAMPLES, first block): a small file is not padded to a 64 k-sample chunk
+        chunks = (max(1, min(CHUNK_SAMPLES, first_rows)),)
+        for p in self.plans:
+            ds = self.group.create_dataset(p.name, shape=(0,), maxshape=(None,), dtype="f8", chunks=chunks,
+                                           compression=self.compression)
+            ds.attrs["unit"] = p.unit
+            ds.attrs["original_unit"] = p.original_unit or ""
+            ds.attrs["source_name"] = p.source_label or ""
+            self.datasets[p.name] = ds
+
+    def append(self, block: dict) -> None:
+        rows = len(next(iter(block.values())))
+        if not self.datasets:
+            self._create(rows)
+        for name, arr in block.items():
+            ds = self.datasets[name]
+            ds.resize((self.n + rows,))
+            ds[self.n:self.n + rows] = arr
+        self.n += rows
+
+    def finish(self, rec: Recording, path) -> None:
+        meta = rec.metadata()
+        validate(meta, "recording", what=f"Recording metadata for '{path}'")
+        self.h5.attrs["drillproc_format"] = FORMAT_NAME
+        self.h5.attrs["format_version"] = FORMAT_VERSION
+        self.h5.attrs["metadata"] = json.dumps(meta)
+
+
+def _normal_permissions(path) -> None:
+    """Give the output the permissions of an ordinary new file (mkstemp creates it 0600)."""
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(path, 0o666 & ~mask)
+
+
+def parse_assignments(items, option: str) -> dict:
+    """``["P1=p front", "P2=bar"]`` -> ``{"P1": "p front", ...}``; one-line error if malformed."""
+    out = {}
+    for item in items or ():
+        if "=" not in str(item):
+            raise DrillprocError(f"{option} {item!r}: expected NAME=VALUE, e.g. {option} P2=p_rear.")
+        key, value = str(item).split("=", 1)
+        key, value = key.strip(), value.strip()
+        if not key or not value:
+            raise DrillprocError(f"{option} {item!r}: expected NAME=VALUE, e.g. {option} P2=p_rear.")
+        out[key] = value
+    return out
+
+
+def open_source(path, format: str | None = None) -> _common.Source:
+    """The Source of ``path`` from its reader (detected from the content unless ``format``)."""
+    path = Path(path)
+    if format is None:
+        format = detect_format(path)
+    elif format not in READERS:
+        raise FormatError(f"Unknown format '{format}'. Supported formats: {', '.join(READERS)}.")
+    elif not path.exists():
+        raise FormatError(f"File '{path}' does not exist.")
+    module = _module(format)
+    if hasattr(module, "open_source"):
+        return module.open_source(path)
+    rec = module.read(path)
+    try:
+        src = _common.source_from_recording(rec.to_memory(), path, format)
+        src.notes["history"] = list(rec.history)
+        return src
+    finally:
+        rec.close()
+
+
+def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, allow_gaps=False, force=False,
+           require=None, compression=None) -> Recording:
+    """Convert an export to a canonical drillproc recording at ``out``.
+
+    Parameters
+    ----------
+    source : str or Path
+        The export file (text, CSV, HDF5, UFF 58, Testlab .mat, optionally compressed text).
+    out : str or Path
+        Output ``.h5``; refused if it exists unless ``force``.
+    format : str, optional
+        Reader name (see :func:`pipeline.supported_formats`); detected from the content if omitted.
+    channel_map : dict, optional
+        ``{"P1": "source name", ...}``; wins over the automatic mapping by name.
+    units : dict, optional
+        ``{"P2": "bar", ...}``: unit overrides, keyed by stored or source channel name.
+    fs : float, optional
+        Sample rate in Hz; overrides the header, attributes and time column.
+    allow_gaps : bool
+        Keep NaN runs (recorded in the provenance) instead of refusing them.
+    require : iterable of str, optional
+        Channels that must be present (e.g. ``("P1", "P2", "P3", "P4")``); default none.
+    compression : str, optional
+        h5py compression of the channel datasets (e.g. ``"gzip"``); none by default (fastest).
+
+    Returns
+    -------
+    Recording
+        The written recording, opened lazily from ``out`` (close it when done).
+    """
+    src_path = Path(source)
+    out = Path(out)
+    check_output(out, force)
+    if out.exists() and src_path.exists() and out.resolve() == src_path.resolve():
+        raise DrillprocError(f"Output '{out}' is the source file; drillproc never modifies the source. "
+                             "Choose another output path.")
+    src = open_source(src_path, format)
+    options = {"format": format, "channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps,
+               "require": list(require) if require else None}
+    plans = _common.plan_channels(src, channel_map, units)
+    if require:
+        names = [p.name for p in plans]
+        missing = [r for r in require if r not in names]
+        if missing:
+            raise ChannelError(
+                f"{src_path}: required channel{'s' if len(missing) > 1 else ''} {', '.join(missing)} not found; "
+                f"channels there: {', '.join(repr(p.source_label) for p in plans)}. Map them with "
+                f"--channel {missing[0]}=<source name>.")
+    with atomic_file(out, force=force, suffix=".h5.tmp") as tmp:
+        import h5py
+
+        with h5py.File(tmp, "w") as h5:
+            writer = H5StreamWriter(h5, compression)
+            result = _common.process(src, writer, channel_map=channel_map, units=units, fs=fs,
+                                     allow_gaps=allow_gaps)
+            prov = _common.provenance(src, result, options)
+            history = list(src.notes.pop("history", []) if isinstance(src.notes, dict) else [])
+            prov["reader"] = dict(src.notes)
+            rec = Recording(dict(writer.datasets), result.fs, _common.channel_infos(result.plans),
+                            start_time=src.start_time, header=src.header, provenance=prov, history=history,
+                            synthetic=src.synthetic)
+            rec.add_history("ingest", options, input_sha256=prov["source_sha256"], source=prov["source_file"],
+                            format=src.format)
+            writer.finish(rec, out)
+        _normal_permissions(tmp)
+    from .io import canonical
+
+    return canonical.read(out)
+
+
+def describe(rec: Recording) -> str:
+    """Human-readable summary of an ingest: mapping, units, rate, which of P1-P4 were found."""
+    prov = rec.provenance
+    lines = [f"{prov.get('source_file')} ({prov.get('format')}): {rec.n_samples} samples at {rec.fs:g} Hz "
+             f"({rec.duration:.6g} s){', SYNTHETIC' if rec.synthetic else ''}"]
+    rate = prov.get("sample_rate", {})
+    note = f"sample rate from {rate.get('from')}"
+    if rate.get("snapped_from_hz") is not None:
+        note += f" (snapped from {rate['snapped_from_hz']:.9g} Hz to the nominal rate)"
+    lines.append(note)
+    lines.append("channel mapping:")
+    by = prov.get("mapped_by", {})
+    for name, ch in rec.info.items():
+        conv = f"{ch.original_unit} -> {ch.unit}" if ch.original_unit and ch.original_unit != ch.unit \
+            else (ch.unit or "no unit")
+        how = {"--channel": "by --channel", "name": "by name", "kept": "kept under its own name"}.get(
+            by.get(name, ""), "")
+        lines.append(f"  {name:<8} <- '{ch.source_name}' [{conv}] {how}".rstrip())
+    found = [n for n in _common.CANONICAL if n in rec]
+    missing = [n for n in _common.CANONICAL if n not in rec]
+    lines.append(f"pressure channels found: {', '.join(found) or 'none'}"
+                 + (f"; not found: {', '.join(missing)} (drillproc analyse needs P1-P4; map them with "
+                    "--channel P1=<source name>)" if missing else ""))
+    gaps = prov.get("gaps")
+    if gaps:
+        total = sum(stop - start for runs in gaps.values() for start, stop in runs)
+        lines.append(f"gaps kept as NaN (--allow-gaps): {total} samples in {', '.join(gaps)}")
+    return "\n".join(lines)
+
+
+__all__ = ["ingest", "describe", "open_source", "parse_assignments", "H5StreamWriter"]

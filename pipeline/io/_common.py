@@ -1,0 +1,735 @@
+"""Pieces shared by the export readers: transparent decompression, encodings,
+channel mapping, unit handling, sample-rate resolution, time and gap checks.
+
+Every reader describes its file as a :class:`Source` (columns with their
+source names and units, rate evidence, header fields, and a generator of
+numeric blocks). :func:`process` turns a Source into canonical channels block
+by block, so the same code serves ``pipeline.read`` (in memory) and
+``drillproc ingest`` (streamed into HDF5 in bounded memory).
+"""
+
+from __future__ import annotations
+
+import bz2
+import gzip
+import io
+import logging
+import lzma
+import math
+import re
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterator
+
+import numpy as np
+
+from ..errors import ChannelError, DataError, FormatError, UnitError
+from ..recording import PRESSURE_CHANNELS, ChannelInfo, Recording, file_sha256, now_iso
+from ..units import PRESSURE_UNITS, known_units_text, normalize_unit, split_name_unit
+
+logger = logging.getLogger("drillproc")
+
+CANONICAL = tuple(PRESSURE_CHANNELS)
+#: Relative disagreement between two sample-rate sources that is an error (0.1 %).
+RATE_TOLERANCE = 1e-3
+#: Relative distance within which a derived rate snaps to a nominal rate (printed-increment rounding).
+SNAP_TOLERANCE = 5e-5
+_STANDARD_RATES = sorted(
+    {2.0 ** k for k in range(8, 21)}
+    | {100.0 * 2 ** k for k in range(0, 14)}
+    | {10.0 * 2 ** k for k in range(8, 18)}
+    | {1000.0 * m for m in (1, 2, 2.5, 4, 5, 8, 10, 12.5, 16, 20, 25, 40, 48, 50, 80, 96, 100, 125,
+                            160, 192, 200, 250, 400, 500, 800, 1000)}
+    | {11025.0, 22050.0, 44100.0, 88200.0, 176400.0, 6400.0 * 3, 3200.0 * 3}
+)
+STANDARD_RATES = tuple(_STANDARD_RATES)
+
+
+# --- compressed and encoded text ----------------------------------------------------------------
+_MAGIC = ((b"\x1f\x8b", "gzip"), (b"BZh", "bz2"), (b"\xfd7zXZ\x00", "xz"), (b"PK\x03\x04", "zip"))
+
+
+def compression_of(path) -> str | None:
+    """'gzip', 'bz2', 'xz', 'zip' (single member) or None, from the file's first bytes."""
+    with open(path, "rb") as fh:
+        head = fh.read(6)
+    for magic, name in _MAGIC:
+        if head.startswith(magic):
+            return name
+    return None
+
+
+def open_binary(path):
+    """Open ``path`` for reading bytes, decompressing gzip/bz2/xz/zip transparently (streamed)."""
+    kind = compression_of(path)
+    if kind is None:
+        return open(path, "rb")
+    if kind == "gzip":
+        return gzip.open(path, "rb")
+    if kind == "bz2":
+        return bz2.open(path, "rb")
+    if kind == "xz":
+        return lzma.open(path, "rb")
+    zf = zipfile.ZipFile(path)
+    members = [m for m in zf.infolist() if not m.is_dir()]
+    if len(members) != 1:
+        zf.close()
+        raise FormatError(f"'{path}' is a zip archive with {len(members)} members; drillproc reads a "
+                          "zip holding exactly one export file. Unpack it first.")
+    member = zf.open(members[0])
+    member._drillproc_zip = zf  # keep the archive open while the member is read
+    return member
+
+
+def read_head(path, size: int = 1 << 16) -> bytes:
+    """The first ``size`` bytes of the (decompressed) content; b'' if it cannot be read."""
+    try:
+        with open_binary(path) as fh:
+            return fh.read(size)
+    except (OSError, EOFError, zipfile.BadZipFile, lzma.LZMAError, FormatError):
+        return b""
+
+
+def detect_encoding(sample: bytes) -> str:
+    """'utf-8-sig' (BOM), 'utf-8' or 'latin-1' for a sample of a text file."""
+    if sample.startswith(b"\xef\xbb\xbf"):
+        return "utf-8-sig"
+    decoder = __import__("codecs").getincrementaldecoder("utf-8")()
+    try:
+        decoder.decode(sample, final=False)
+        return "utf-8"
+    except UnicodeDecodeError:
+        return "latin-1"
+
+
+def looks_binary(sample: bytes) -> bool:
+    """True if a sample has NUL bytes or many control characters (not a text export)."""
+    if not sample:
+        return True
+    if b"\x00" in sample:
+        return True
+    ctrl = sum(1 for b in sample[:4096] if b < 9 or 13 < b < 32)
+    return ctrl > 0.01 * min(len(sample), 4096)
+
+
+# --- source description ---------------------------------------------------------------------------
+@dataclass
+class Column:
+    """One data column of a source file.
+
+    Attributes
+    ----------
+    label : str
+        The column label as written in the source (e.g. ``'p_rear [bar]'``).
+    name : str
+        The label without its unit decoration (``'p_rear'``).
+    unit : str or None
+        Unit given by the source (units row, decoration, attribute), if any.
+    """
+
+    label: str
+    name: str
+    unit: str | None = None
+
+    @classmethod
+    def from_label(cls, label: str, unit: str | None = None) -> "Column":
+        label = str(label).strip()
+        name, deco_unit = split_name_unit(label)
+        return cls(label, name or label, unit if unit not in (None, "") else deco_unit)
+
+
+@dataclass
+class Block:
+    """A block of consecutive rows: ``values`` shape (n_rows, n_columns) in source units."""
+
+    values: np.ndarray
+    time: np.ndarray | None = None
+
+
+@dataclass
+class Source:
+    """What a reader found in a file, before mapping and conversion.
+
+    Attributes
+    ----------
+    path : Path
+    format : str
+        Registry name of the reader.
+    columns : list of Column
+        Data columns in block order (the time column is not among them).
+    blocks : callable
+        ``blocks()`` yields :class:`Block` objects in file order.
+    rates : list of dict
+        Sample-rate evidence: ``{"fs": Hz, "where": text, "derived": bool}``;
+        ``derived`` marks rates computed from a printed increment (snapped).
+    has_time : bool
+        Blocks carry a time column (seconds).
+    header : dict
+        Key/value header fields.
+    start_time : str or None
+    synthetic : bool
+    notes : dict
+        Reader-specific facts recorded in the provenance (delimiter, encoding ...).
+    locate : callable
+        ``locate(row)`` -> text naming where data row ``row`` (0-based) is, e.g. ``"line 12"``.
+    """
+
+    path: Path
+    format: str
+    columns: list
+    blocks: Callable[[], Iterator[Block]]
+    rates: list = field(default_factory=list)
+    has_time: bool = False
+    header: dict = field(default_factory=dict)
+    start_time: str | None = None
+    synthetic: bool = False
+    notes: dict = field(default_factory=dict)
+    locate: Callable[[int], str] | None = None
+    time_where: str = "the time column"
+
+    def where(self, row: int) -> str:
+        return self.locate(row) if self.locate else f"sample {row}"
+
+
+def source_from_recording(rec: Recording, path, fmt: str) -> Source:
+    """Describe an already-read Recording as a Source (used to re-ingest canonical files)."""
+    names = rec.channel_names
+    cols = [Column(n, n, rec.info[n].unit) for n in names]
+
+    def blocks():
+        for _, chunk in rec.iter_chunks(names):
+            yield Block(np.column_stack([chunk[n] for n in names]))
+
+    return Source(Path(path), fmt, cols, blocks, rates=[{"fs": rec.fs, "where": "the recording's sample_rate_hz",
+                                                          "derived": False}],
+                  header=dict(rec.header), start_time=rec.start_time, synthetic=rec.synthetic)
+
+
+# --- header values -----------------------------------------------------------------------------------
+_NUMBER = re.compile(r"[-+]?(?:\d+(?:[.,]\d*)?|[.,]\d+)(?:[eE][-+]?\d+)?")
+_RATE_KEYS = {"samplingfrequency", "samplefrequency", "samplingrate", "samplerate", "rate", "fs",
+              "samplingfreq", "abtastrate", "abtastfrequenz", "scanrate", "frequency", "sr",
+              "samplespersecond", "samplingfrequencyhz", "samplerate(hz)"}
+_DELTA_KEYS = {"delta", "deltat", "dt", "increment", "timeincrement", "sampleinterval", "samplinginterval",
+               "timestep", "xincrement", "wfincrement", "abscissaincrement", "samplingperiod", "sampleperiod"}
+_START_KEYS = {"starttime", "start", "date", "datetime", "measurementdate", "recordingdate", "time",
+               "triggertime", "starttimestamp", "timestamp", "measurementtime"}
+
+
+def norm_key(key: str) -> str:
+    return re.sub(r"[\s_\-.]+", "", str(key)).lower()
+
+
+def parse_number(text) -> float | None:
+    """The first number in ``text`` (decimal point or comma), or None."""
+    if isinstance(text, (int, float, np.integer, np.floating)) and not isinstance(text, bool):
+        return float(text)
+    m = _NUMBER.search(str(text))
+    if not m:
+        return None
+    return float(m.group(0).replace(",", "."))
+
+
+_TIME_FACTORS = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "ms": 1e-3, "msec": 1e-3,
+                 "us": 1e-6, "µs": 1e-6, "μs": 1e-6, "usec": 1e-6, "ns": 1e-9, "min": 60.0}
+_FREQ_FACTORS = {"hz": 1.0, "khz": 1e3, "mhz": 1e6, "s/s": 1.0, "sps": 1.0, "samples/s": 1.0, "1/s": 1.0,
+                 "ks/s": 1e3}
+
+
+def time_unit_factor(unit: str | None) -> float | None:
+    """Factor to seconds for a time unit (None unit -> 1.0); None if not a time unit."""
+    if unit is None or str(unit).strip() in ("", "none", "NONE"):
+        return 1.0
+    return _TIME_FACTORS.get(re.sub(r"\s+", "", str(unit)).strip("[]()").lower())
+
+
+def rate_from_header(key: str, value) -> tuple[float, bool] | None:
+    """Interpret a header field as a sample rate: returns (Hz, derived_from_increment) or None."""
+    k = norm_key(key)
+    k = re.sub(r"\((hz|s)\)$|\[(hz|s)\]$", "", k)
+    number = parse_number(value)
+    if number is None or number <= 0:
+        return None
+    unit = str(value)[_NUMBER.search(str(value)).end():].strip().lower() if not isinstance(
+        value, (int, float, np.integer, np.floating)) else ""
+    unit = unit.strip("[]() ")
+    if k in _RATE_KEYS:
+        factor = _FREQ_FACTORS.get(unit.replace(" ", ""), 1.0 if unit == "" else None)
+        if factor is None:
+            if time_unit_factor(unit) not in (None,) and unit:
+                return 1.0 / (number * time_unit_factor(unit)), True
+            return None
+        return number * factor, False
+    if k in _DELTA_KEYS:
+        factor = time_unit_factor(unit or None)
+        if factor is None:
+            return None
+        return 1.0 / (number * factor), True
+    return None
+
+
+def is_start_key(key: str) -> bool:
+    return norm_key(key) in _START_KEYS
+
+
+def iso_time(text) -> str | None:
+    """ISO 8601 form of a header date/time string in a few common layouts, else None."""
+    import datetime as dt
+
+    s = str(text).strip()
+    for fmt in ("%Y-%m-%dT%H:%M:%S.%f%z", "%Y-%m-%dT%H:%M:%S%z", "%Y-%m-%dT%H:%M:%S.%f", "%Y-%m-%dT%H:%M:%S",
+                "%Y-%m-%d %H:%M:%S.%f", "%Y-%m-%d %H:%M:%S", "%d.%m.%Y %H:%M:%S", "%d/%m/%Y %H:%M:%S",
+                "%d-%b-%y %H:%M:%S", "%d-%b-%Y %H:%M:%S", "%m/%d/%Y %I:%M:%S %p"):
+        try:
+            return dt.datetime.strptime(s, fmt).isoformat()
+        except ValueError:
+            continue
+    return None
+
+
+def truthy(value) -> bool:
+    return str(value).strip().lower().startswith(("yes", "true", "1", "y"))
+
+
+# --- sample rate ---------------------------------------------------------------------------------------
+def snap_rate(fs: float) -> float:
+    """Snap a rate derived from a rounded increment to the nominal rate it stands for.
+
+    ``1 / 4.88281E-06 s`` is 204800.08 Hz: within :data:`SNAP_TOLERANCE` of the
+    standard rate 204800 Hz, so 204800 is returned. Rates near no standard value
+    snap to the nearest integer Hz under the same tolerance, else are returned unchanged.
+    """
+    if not math.isfinite(fs) or fs <= 0:
+        return fs
+    nearest = min(STANDARD_RATES, key=lambda r: abs(r - fs))
+    if abs(nearest - fs) <= SNAP_TOLERANCE * nearest:
+        return float(nearest)
+    if fs >= 1.0 and abs(round(fs) - fs) <= SNAP_TOLERANCE * fs:
+        return float(round(fs))
+    return fs
+
+
+def disagree(a: float, b: float) -> bool:
+    return abs(a - b) > RATE_TOLERANCE * max(a, b)
+
+
+@dataclass
+class RateDecision:
+    fs: float
+    where: str
+    snapped_from: float | None = None
+    evidence: list = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        d = {"sample_rate_hz": self.fs, "from": self.where, "evidence": self.evidence}
+        if self.snapped_from is not None:
+            d["snapped_from_hz"] = self.snapped_from
+        return d
+
+
+def resolve_declared_rate(source: Source) -> RateDecision | None:
+    """The rate declared by headers/attributes, cross-checked among themselves (None if none)."""
+    decided = None
+    evidence = []
+    for ev in source.rates:
+        fs_raw = float(ev["fs"])
+        fs = snap_rate(fs_raw) if ev.get("derived") else fs_raw
+        evidence.append({"where": ev["where"], "fs_hz": fs_raw})
+        if decided is None:
+            decided = RateDecision(fs, ev["where"], fs_raw if fs != fs_raw else None)
+        elif disagree(decided.fs, fs):
+            raise DataError(f"{source.path}: sample rates disagree: {decided.where} gives {decided.fs:g} Hz "
+                            f"but {ev['where']} gives {fs:g} Hz (more than 0.1 % apart). Fix the export or "
+                            "give the rate with --fs.")
+    if decided is not None:
+        decided.evidence = evidence
+    return decided
+
+
+# --- channel mapping ---------------------------------------------------------------------------------
+_TIME_NAMES = {"time", "t", "zeit", "times", "timestamp", "sec", "seconds", "abscissa", "x", "tempo", "temps",
+               "times", "timesec", "times"}
+
+
+def is_time_column(col: Column, index: int) -> bool:
+    n = norm_key(col.name)
+    if n in _TIME_NAMES or n.startswith("time"):
+        return time_unit_factor(col.unit) is not None
+    return index == 0 and col.unit is not None and norm_key(col.unit) in ("s", "ms", "us", "µs", "sec")
+
+
+def _simple(name: str) -> str:
+    return re.sub(r"[\s_\-.:]+", " ", str(name)).strip().lower()
+
+
+def auto_target(name: str) -> str | None:
+    """Canonical name suggested by a source column name, or None.
+
+    ``P1``..``P4`` (``p_2``, ``P3 valve``), ``front``/``rear``/``back``,
+    ``valve left``/``valve right`` (case-insensitive).
+    """
+    s = _simple(name)
+    m = re.match(r"^p ?([1-4])(?![0-9])", s)
+    if m:
+        return f"P{m.group(1)}"
+    words = set(re.split(r"[^a-z0-9]+", s))
+    if "valve" in words or "val" in words or any(w.startswith("valve") for w in words):
+        if "left" in words or "l" in words:
+            return "P3"
+        if "right" in words or "r" in words:
+            return "P4"
+        return None
+    if "front" in words or any(w.startswith("front") for w in words):
+        return "P1"
+    if "rear" in words or "back" in words or any(w.startswith("rear") for w in words):
+        return "P2"
+    return None
+
+
+def match_column(columns: list, wanted: str) -> list[int]:
+    """Indices of columns whose label or undecorated name equals ``wanted`` (case-insensitive)."""
+    w_label = str(wanted).strip().lower()
+    w_name = split_name_unit(str(wanted))[0].strip().lower()
+    hits = [i for i, c in enumerate(columns) if c.label.strip().lower() == w_label]
+    if hits:
+        return hits
+    return [i for i, c in enumerate(columns) if c.name.strip().lower() in (w_label, w_name)]
+
+
+def _safe_name(name: str) -> str:
+    name = str(name).strip().replace("/", "_") or "channel"
+    return "_" + name if name.startswith(".") else name
+
+
+@dataclass
+class ChannelPlan:
+    """How one source column becomes one stored channel."""
+
+    name: str
+    column: int
+    source_label: str
+    original_unit: str | None
+    unit: str
+    factor: float
+    description: str = ""
+    mapped_by: str = ""
+
+
+def plan_channels(source: Source, channel_map: dict | None = None, units: dict | None = None) -> list:
+    """Map source columns to stored channels and choose their units.
+
+    Explicit ``channel_map`` entries (``{"P1": "source name"}``) win; the
+    remaining P1..P4 are found by name (:func:`auto_target`); every other column
+    is kept under its own name. ``units`` (``{"P2": "bar"}``, keyed by stored or
+    source name) override the source's units.
+    """
+    columns = source.columns
+    available = ", ".join(f"'{c.label}'" for c in columns) or "(none)"
+    assigned: dict[str, tuple[int, str]] = {}
+    used: dict[int, str] = {}
+    for target, wanted in (channel_map or {}).items():
+        target = str(target).strip()
+        if not target:
+            raise ChannelError(f"--channel '={wanted}': the channel name before '=' is empty.")
+        canon = target.upper() if target.upper() in CANONICAL else target
+        hits = match_column(columns, wanted)
+        if not hits:
+            raise ChannelError(f"--channel {canon}={wanted}: no column '{wanted}' in {source.path}; "
+                               f"columns there: {available}.")
+        if len(hits) > 1:
+            raise ChannelError(f"--channel {canon}={wanted}: ambiguous, matches "
+                               f"{', '.join(repr(columns[i].label) for i in hits)}. Use the full label.")
+        if hits[0] in used:
+            raise ChannelError(f"--channel: column '{columns[hits[0]].label}' is mapped twice "
+                               f"({used[hits[0]]} and {canon}).")
+        assigned[canon] = (hits[0], "--channel")
+        used[hits[0]] = canon
+    candidates: dict[str, list[int]] = {}
+    for i, col in enumerate(columns):
+        if i in used:
+            continue
+        target = auto_target(col.name)
+        if target and target not in assigned:
+            candidates.setdefault(target, []).append(i)
+    for target in CANONICAL:
+        hits = candidates.get(target, [])
+        if len(hits) > 1:
+            raise ChannelError(
+                f"{source.path}: channel {target} is ambiguous: columns "
+                f"{' and '.join(repr(columns[i].label) for i in hits)} both match. Choose one with "
+                f"--channel {target}=<source name>.")
+        if hits:
+            assigned[target] = (hits[0], "name")
+            used[hits[0]] = target
+    names_taken = set(assigned)
+    order = [t for t in CANONICAL if t in assigned] + [t for t in assigned if t not in CANONICAL]
+    plan_targets = [(t, assigned[t][0], assigned[t][1]) for t in order]
+    for i, col in enumerate(columns):
+        if i in used:
+            continue
+        base = _safe_name(col.name)
+        name, k = base, 2
+        while name in names_taken or name.upper() in CANONICAL and name.upper() in names_taken:
+            name, k = f"{base}_{k}", k + 1
+        names_taken.add(name)
+        plan_targets.append((name, i, "kept"))
+
+    overrides = {}
+    for key, unit in (units or {}).items():
+        key_s = str(key).strip()
+        target = None
+        for name, i, _ in plan_targets:
+            if key_s.upper() == name.upper() or i in match_column(columns, key_s):
+                target = name
+                break
+        if target is None:
+            raise ChannelError(f"--unit {key}={unit}: no channel '{key}'; channels: "
+                               f"{', '.join(n for n, _, _ in plan_targets)}.")
+        overrides[target] = str(unit)
+
+    plans = []
+    for name, i, how in plan_targets:
+        col = columns[i]
+        given = overrides.get(name, col.unit)
+        where = f"--unit {name}" if name in overrides else f"{name} (column '{col.label}')"
+        if name in CANONICAL:
+            if given in (None, "") or normalize_unit(given, context=where) is None:
+                raise UnitError(f"{source.path}: no unit for {name} (column '{col.label}'). Known units: "
+                                f"{known_units_text()}. Give it with --unit {name}=bar (or Pa, kPa, MPa, ...).")
+            canon_unit = normalize_unit(given, context=where)
+            plans.append(ChannelPlan(name, i, col.label, given, "Pa", PRESSURE_UNITS[canon_unit],
+                                     PRESSURE_CHANNELS[name], how))
+            continue
+        canon_unit = None
+        if given not in (None, ""):
+            try:
+                canon_unit = normalize_unit(given, context=where)
+            except UnitError:
+                if name in overrides:
+                    raise
+                canon_unit = None
+        if canon_unit is not None:
+            plans.append(ChannelPlan(name, i, col.label, given, "Pa", PRESSURE_UNITS[canon_unit], "", how))
+        else:
+            plans.append(ChannelPlan(name, i, col.label, given, str(given or ""), 1.0, "", how))
+    return plans
+
+
+# --- block processing ------------------------------------------------------------------------------------
+class _GapTracker:
+    """Finds runs of non-finite samples in one channel across blocks."""
+
+    def __init__(self, name):
+        self.name = name
+        self.runs: list[list[int]] = []
+        self.open_start: int | None = None
+
+    def feed(self, values: np.ndarray, offset: int) -> list | None:
+        """Track block ``values`` starting at sample ``offset``; return the first run that ended here."""
+        bad = ~np.isfinite(values)
+        finished = []
+        if not bad.any():
+            if self.open_start is not None:
+                finished.append([self.open_start, offset])
+                self.open_start = None
+        else:
+            edges = np.flatnonzero(np.diff(np.concatenate(([0], bad.view(np.int8), [0]))))
+            for s, e in zip(edges[0::2], edges[1::2]):
+                start = offset + int(s)
+                if self.open_start is not None:
+                    if s == 0:
+                        start = self.open_start
+                    else:
+                        finished.append([self.open_start, offset])
+                    self.open_start = None
+                if e == len(values):
+                    self.open_start = start
+                else:
+                    finished.append([start, offset + int(e)])
+        self.runs.extend(finished)
+        return finished[0] if finished else None
+
+    def close(self, n_total: int) -> list | None:
+        if self.open_start is not None:
+            run = [self.open_start, n_total]
+            self.runs.append(run)
+            self.open_start = None
+            return run
+        return None
+
+
+def _gap_error(source: Source, name: str, run: list, fs_hint: float | None) -> DataError:
+    start, stop = run
+    t = f" (t = {start / fs_hint:.6g} s)" if fs_hint else ""
+    return DataError(f"{source.path}: channel {name} has {stop - start} missing (NaN) sample"
+                     f"{'s' if stop - start > 1 else ''} at samples {start}..{stop - 1}{t}, starting at "
+                     f"{source.where(start)}. Repair the export, or pass --allow-gaps to keep them as NaN.")
+
+
+@dataclass
+class Result:
+    """Outcome of :func:`process`: the rate, sample count and what was found."""
+
+    fs: float
+    n_samples: int
+    plans: list
+    rate: RateDecision
+    gaps: dict
+
+
+def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allow_gaps=False) -> Result:
+    """Convert ``source`` block by block and hand the channels to ``sink``.
+
+    ``sink.begin(plans)`` is called once, then ``sink.append({name: array})``
+    per block. Checks: time increasing and without jumps, the time-column rate
+    against the declared rate (0.1 %), NaN runs (unless ``allow_gaps``).
+    """
+    plans = plan_channels(source, channel_map, units)
+    declared = resolve_declared_rate(source)
+    if fs is not None:
+        fs = float(fs)
+        if not math.isfinite(fs) or fs <= 0:
+            raise DataError(f"--fs {fs:g}: the sample rate must be a positive number of Hz.")
+    if fs is None and declared is None and not source.has_time:
+        raise DataError(f"{source.path}: no sample rate found (no rate in the header or attributes and no "
+                        "time column). Give it with --fs, e.g. --fs 204800.")
+    fs_hint = fs or (declared.fs if declared else None)
+    sink.begin(plans)
+    trackers = {p.name: _GapTracker(p.name) for p in plans}
+    n = 0
+    t_first = t_prev = None
+    dt_nominal = None
+    for block in source.blocks():
+        values = block.values
+        rows = values.shape[0]
+        if rows == 0:
+            continue
+        if source.has_time and block.time is not None:
+            t = block.time
+            if not np.all(np.isfinite(t)):
+                k = int(np.flatnonzero(~np.isfinite(t))[0])
+                raise DataError(f"{source.path}: {source.time_where} has no value at {source.where(n + k)}.")
+            seq = t if t_prev is None else np.concatenate(([t_prev], t))
+            base = n if t_prev is None else n - 1   # row of seq[0]
+            d = np.diff(seq)
+            if d.size and not np.all(d > 0):
+                k = int(np.flatnonzero(d <= 0)[0])
+                raise DataError(f"{source.path}: time not increasing at {source.where(base + k + 1)} "
+                                f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s). Sort or repair the export.")
+            if t_first is None:
+                t_first = float(t[0])
+                if d.size:
+                    dt_nominal = float(np.median(d))
+            if dt_nominal is None and d.size:
+                dt_nominal = float(np.median(d))
+            if dt_nominal and d.size:
+                jumps = np.flatnonzero(d > 2.0 * dt_nominal)
+                if jumps.size:
+                    k = int(jumps[0])
+                    raise DataError(
+                        f"{source.path}: time jumps by {d[k]:.6g} s (sample interval {dt_nominal:.6g} s) "
+                        f"at {source.where(base + k + 1)}: samples are missing. Repair the export.")
+            t_prev = float(t[-1])
+        out = {}
+        for p in plans:
+            col = values[:, p.column]
+            arr = col * p.factor if p.factor != 1.0 else np.array(col, dtype=np.float64, copy=True)
+            finished = trackers[p.name].feed(arr, n)
+            if finished and not allow_gaps:
+                raise _gap_error(source, p.name, finished, fs_hint)
+            out[p.name] = arr
+        sink.append(out)
+        n += rows
+    if n == 0:
+        raise DataError(f"{source.path}: no data rows found. Check the export.")
+    for p in plans:
+        run = trackers[p.name].close(n)
+        if run and not allow_gaps:
+            raise _gap_error(source, p.name, run, fs_hint)
+
+    time_rate = None
+    if source.has_time and t_first is not None and n > 1 and t_prev > t_first:
+        raw = (n - 1) / (t_prev - t_first)
+        time_rate = RateDecision(snap_rate(raw), source.time_where, None)
+        if time_rate.fs != raw:
+            time_rate.snapped_from = raw
+        time_rate.evidence = [{"where": source.time_where, "fs_hz": raw}]
+    if fs is not None:
+        rate = RateDecision(fs, "--fs")
+        for other in (declared, time_rate):
+            if other is not None:
+                rate.evidence += other.evidence
+                if disagree(fs, other.fs):
+                    logger.warning("--fs %g Hz overrides %s (%g Hz)", fs, other.where, other.fs)
+    elif declared is not None:
+        rate = declared
+        if time_rate is not None:
+            rate.evidence += time_rate.evidence
+            if disagree(declared.fs, time_rate.fs):
+                raise DataError(
+                    f"{source.path}: {declared.where} gives {declared.fs:g} Hz but {source.time_where} gives "
+                    f"{time_rate.fs:.6g} Hz (more than 0.1 % apart). Fix the export or give the rate with --fs.")
+    elif time_rate is not None:
+        rate = time_rate
+    else:
+        raise DataError(f"{source.path}: the sample rate cannot be found (a single sample and no rate in the "
+                        "header). Give it with --fs.")
+    if rate.snapped_from is not None:
+        logger.info("%s: sample rate %.9g Hz from %s snapped to the nominal %g Hz",
+                    source.path.name, rate.snapped_from, rate.where, rate.fs)
+    gaps = {name: tr.runs[:100] for name, tr in trackers.items() if tr.runs}
+    return Result(rate.fs, n, plans, rate, gaps)
+
+
+class MemorySink:
+    """Collect channels in memory (for :func:`pipeline.read`)."""
+
+    def begin(self, plans):
+        self.parts = {p.name: [] for p in plans}
+
+    def append(self, block: dict):
+        for name, arr in block.items():
+            self.parts[name].append(arr)
+
+    def arrays(self) -> dict:
+        return {name: (np.concatenate(parts) if len(parts) != 1 else parts[0])
+                for name, parts in self.parts.items()}
+
+
+def channel_infos(plans) -> list:
+    return [ChannelInfo(p.name, p.unit, p.original_unit, p.source_label, p.description) for p in plans]
+
+
+def provenance(source: Source, result: Result, options: dict) -> dict:
+    """The provenance document of a recording made from ``source``."""
+    from .. import __version__
+
+    path = Path(source.path)
+    prov = {
+        "source_file": path.name,
+        "source_path": str(path.resolve()),
+        "source_size_bytes": path.stat().st_size,
+        "source_sha256": file_sha256(path),
+        "format": source.format,
+        "options": {k: v for k, v in options.items() if v not in (None, {}, (), [], False)},
+        "drillproc_version": __version__,
+        "ingest_time": now_iso(),
+        "channel_mapping": {p.name: p.source_label for p in result.plans},
+        "mapped_by": {p.name: p.mapped_by for p in result.plans},
+        "sample_rate": result.rate.as_dict(),
+        "reader": dict(source.notes),
+    }
+    if result.gaps:
+        prov["gaps"] = {k: v for k, v in result.gaps.items()}
+    return prov
+
+
+def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, **ignored) -> Recording:
+    """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance)."""
+    sink = MemorySink()
+    options = {"channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps}
+    result = process(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps)
+    return Recording(sink.arrays(), result.fs, channel_infos(result.plans), start_time=source.start_time,
+                     header=source.header, provenance=provenance(source, result, options),
+                     synthetic=source.synthetic)

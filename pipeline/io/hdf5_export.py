@@ -1,0 +1,265 @@
+"""Reader for HDF5 exports of other tools (not drillproc's own canonical file).
+
+Two layouts are understood:
+
+* one 1-D dataset per channel (any group depth), unit in a ``unit``/``units``
+  attribute, the rate as an attribute of the dataset, its group or the root
+  (``sample_rate``, ``sampling_frequency``, ``fs``, ``rate`` in Hz, or
+  ``increment``/``dt``/``delta_t`` in s), or a time dataset (``time``, ``t``);
+* one 2-D dataset (samples x channels, or channels x samples) with channel-name
+  (``channel_names``/``names``/``channels``) and unit (``units``) attributes.
+
+Channels are read by slices, so a file larger than memory streams.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FormatError
+from ..recording import FORMAT_NAME
+from . import _common
+from ._common import Block, Column, Source
+
+NAME = "hdf5-export"
+DESCRIPTION = "HDF5 export: one dataset per channel, or one 2-D dataset with channel-name attributes"
+
+BLOCK = 1 << 18
+_UNIT_ATTRS = ("unit", "units", "unit_string", "unitstring", "unit_name", "physical_unit", "eng_unit", "y_unit",
+               "nidatatype_unit", "ni_unitdescription")
+_NAME_ATTRS = ("channel_names", "channelnames", "names", "channels", "columns", "labels", "channel_labels")
+_TIME_NAMES = {"time", "t", "times", "time_s", "timestamps", "x", "abscissa"}
+
+
+def _s(value) -> str:
+    if isinstance(value, bytes):
+        return value.decode("utf-8", errors="replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        return _s(value[()])
+    if isinstance(value, np.ndarray) and value.size == 1:
+        return _s(value.reshape(-1)[0])
+    return str(value)
+
+
+def _list(value) -> list[str]:
+    if isinstance(value, (bytes, str)):
+        s = _s(value)
+        return [p.strip().strip("'\"") for p in re.split(r"[,;\t]", s.strip("[]"))] if re.search(r"[,;\t]", s) \
+            else [s]
+    return [_s(v) for v in np.asarray(value).reshape(-1)]
+
+
+def _attr(obj, names):
+    keys = {_common.norm_key(k): k for k in obj.attrs.keys()}
+    for n in names:
+        k = keys.get(_common.norm_key(n))
+        if k is not None:
+            return obj.attrs[k]
+    return None
+
+
+def sniff(path) -> bool:
+    try:
+        import h5py
+
+        with open(path, "rb") as fh:
+            if fh.read(10).startswith(b"MATLAB"):
+                return False  # MATLAB v7.3 (HDF5-based): the mat reader explains
+        if not h5py.is_hdf5(path):
+            return False
+        with h5py.File(path, "r") as h5:
+            if h5.attrs.get("drillproc_format") == FORMAT_NAME:
+                return False
+            return bool(_numeric_datasets(h5))
+    except (OSError, ValueError):
+        return False
+
+
+def _numeric_datasets(h5) -> list:
+    import h5py
+
+    found = []
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "fiu" and obj.ndim in (1, 2) and obj.size > 1:
+            found.append(obj)
+
+    h5.visititems(visit)
+    return found
+
+
+def _rates_of(objs, scope_names) -> list:
+    rates = []
+    for obj, where in zip(objs, scope_names):
+        for key in obj.attrs.keys():
+            value = obj.attrs[key]
+            if isinstance(value, np.ndarray) and value.size == 1:
+                value = value.reshape(-1)[0]
+            if isinstance(value, bytes):
+                value = value.decode("utf-8", errors="replace")
+            if not isinstance(value, (str, int, float, np.integer, np.floating)):
+                continue
+            rate = _common.rate_from_header(key, value)
+            if rate is not None:
+                rates.append({"fs": rate[0], "where": f"attribute '{key}' = {value} on {where}", "derived": rate[1]})
+    return rates
+
+
+def open_source(path, **options) -> Source:
+    """Describe an HDF5 export as a :class:`~pipeline.io._common.Source` (read by slices)."""
+    import h5py
+
+    path = Path(path)
+    if not sniff(path):
+        raise FormatError(f"'{path}' is not an HDF5 export with numeric datasets.")
+    h5 = h5py.File(path, "r")
+    try:
+        datasets = _numeric_datasets(h5)
+        header = {}
+        for k, v in h5.attrs.items():
+            try:
+                header[k] = _s(v) if not isinstance(v, (int, float, np.integer, np.floating)) else v.item() \
+                    if hasattr(v, "item") else v
+            except Exception:  # noqa: BLE001 - an odd attribute is not worth failing for
+                continue
+        two_d = [d for d in datasets if d.ndim == 2 and min(d.shape) > 0]
+        one_d = [d for d in datasets if d.ndim == 1]
+        time_ds = None
+        for d in one_d:
+            base = d.name.rsplit("/", 1)[-1]
+            unit = _attr(d, _UNIT_ATTRS)
+            if base.lower() in _TIME_NAMES and _common.time_unit_factor(_s(unit) if unit is not None else None):
+                time_ds = d
+                break
+        if two_d and (len(two_d) == 1 and (not one_d or all(d is time_ds for d in one_d)
+                                           or _attr(two_d[0], _NAME_ATTRS) is not None)):
+            layout = "matrix"
+            mat = two_d[0]
+            names = _attr(mat, _NAME_ATTRS)
+            names = _list(names) if names is not None else None
+            units = _attr(mat, _UNIT_ATTRS)
+            units = _list(units) if units is not None else None
+            rows, cols = mat.shape
+            n_ch = len(names) if names else None
+            if n_ch is not None and n_ch == rows and n_ch != cols:
+                by_row = True
+            elif n_ch is not None and n_ch == cols:
+                by_row = False
+            elif n_ch is None:
+                by_row = rows < cols
+                n_ch = rows if by_row else cols
+                names = [f"{mat.name.rsplit('/', 1)[-1]}_{j + 1}" for j in range(n_ch)]
+            else:
+                raise FormatError(f"{path}: dataset {mat.name} has shape {mat.shape} but {n_ch} channel names.")
+            if units is not None and len(units) == 1 and n_ch > 1:
+                units = units * n_ch
+            if units is not None and len(units) != n_ch:
+                raise FormatError(f"{path}: dataset {mat.name} has {n_ch} channels but {len(units)} units.")
+            columns = [Column.from_label(nm, units[j] if units else None) for j, nm in enumerate(names)]
+            n_samples = cols if by_row else rows
+            time_index = None
+            for j, c in enumerate(columns):
+                if _common.is_time_column(c, j):
+                    time_index = j
+                    break
+            data_idx = [j for j in range(n_ch) if j != time_index]
+            scopes = [mat, mat.parent, h5]
+
+            mat_name = mat.name
+
+            def blocks():
+                with h5py.File(path, "r") as f:
+                    m = f[mat_name]
+                    for start in range(0, n_samples, BLOCK):
+                        stop = min(start + BLOCK, n_samples)
+                        raw = m[:, start:stop].T if by_row else m[start:stop, :]
+                        yield _matrix_block(np.asarray(raw, dtype=np.float64))
+
+            def _matrix_block(raw):
+                if time_index is None:
+                    return Block(raw)
+                t = raw[:, time_index] * (_common.time_unit_factor(columns[time_index].unit) or 1.0)
+                return Block(raw[:, data_idx], t)
+
+            data_cols = [columns[j] for j in data_idx]
+            has_time = time_index is not None
+            time_where = f"channel '{columns[time_index].label}' of {mat.name}" if has_time else ""
+            notes = {"layout": layout, "dataset": mat.name, "orientation": "channels x samples" if by_row
+                     else "samples x channels"}
+        else:
+            layout = "channels"
+            chans = [d for d in one_d if d is not time_ds]
+            if not chans:
+                raise FormatError(f"{path}: no channel datasets (only {', '.join(d.name for d in datasets)}).")
+            lengths = {d.name: d.shape[0] for d in chans}
+            if len(set(lengths.values())) != 1:
+                raise FormatError(f"{path}: channel datasets differ in length ({lengths}); drillproc needs one "
+                                  "sample rate and equal lengths.")
+            n_samples = chans[0].shape[0]
+            if time_ds is not None and time_ds.shape[0] != n_samples:
+                raise FormatError(f"{path}: time dataset {time_ds.name} has {time_ds.shape[0]} samples, the "
+                                  f"channels {n_samples}.")
+            data_cols = []
+            for d in chans:
+                unit = _attr(d, _UNIT_ATTRS)
+                label = _attr(d, ("name", "channel_name", "label"))
+                label = _s(label) if label is not None else d.name.rsplit("/", 1)[-1]
+                data_cols.append(Column.from_label(label, _s(unit) if unit is not None else None))
+            scopes = []
+            for d in chans[:1]:
+                scopes += [d, d.parent]
+            scopes.append(h5)
+            # rates on any channel dataset or its group (checked for agreement)
+            for d in chans[1:]:
+                scopes += [d, d.parent]
+            time_scale = 1.0
+            if time_ds is not None:
+                u = _attr(time_ds, _UNIT_ATTRS)
+                time_scale = _common.time_unit_factor(_s(u) if u is not None else None) or 1.0
+
+            chan_names = [d.name for d in chans]
+            time_name = time_ds.name if time_ds is not None else None
+
+            def blocks():
+                with h5py.File(path, "r") as f:
+                    ds = [f[nm] for nm in chan_names]
+                    for start in range(0, n_samples, BLOCK):
+                        stop = min(start + BLOCK, n_samples)
+                        raw = np.column_stack([np.asarray(d[start:stop], dtype=np.float64) for d in ds])
+                        t = np.asarray(f[time_name][start:stop], dtype=np.float64) * time_scale \
+                            if time_name is not None else None
+                        yield Block(raw, t)
+
+            has_time = time_ds is not None
+            time_where = f"time dataset {time_ds.name}" if has_time else ""
+            notes = {"layout": layout, "datasets": [d.name for d in chans],
+                     "time_dataset": time_ds.name if has_time else None}
+        seen = set()
+        uniq_scopes, uniq_names = [], []
+        for obj in scopes:
+            if obj.id in seen:
+                continue
+            seen.add(obj.id)
+            uniq_scopes.append(obj)
+            uniq_names.append("the root group" if obj.name == "/" else obj.name)
+        rates = _rates_of(uniq_scopes, uniq_names)
+        header = {k: v for k, v in header.items() if _common.rate_from_header(k, v) is None}
+        synthetic = _common.truthy(h5.attrs["synthetic"]) if "synthetic" in h5.attrs else False
+        start_time = None
+        for k, v in header.items():
+            if _common.is_start_key(k):
+                start_time = _common.iso_time(v)
+                if start_time:
+                    break
+    finally:
+        h5.close()
+    return Source(path, NAME, data_cols, blocks, rates=rates, has_time=has_time, header=header,
+                  start_time=start_time, synthetic=synthetic, notes=notes, time_where=time_where)
+
+
+def read(path, **options):
+    """Read an HDF5 export into an in-memory :class:`~pipeline.recording.Recording`."""
+    return _common.read_source(open_source(path), **options)

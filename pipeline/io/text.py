@@ -1,0 +1,428 @@
+"""Reader for delimited text exports (Testlab / SCADAS style, and plain CSV).
+
+Layout understood, top to bottom:
+
+* an optional header block: key/value lines (``Sampling frequency<TAB>204800 Hz``,
+  ``Project: X``, ``Run = 3``, separated by tab, ``=``, ``:``, ``;`` or ``,``)
+  and/or a ``BEGIN`` ... ``END`` block with ``RATE =``, ``DELTA =``,
+  ``CHANNELNAME = [...]``, ``UNIT = [...]``;
+* a channel-name row (optional when the header names the channels), an optional units row;
+* numeric rows: delimiter comma, semicolon, tab or whitespace; decimal point or comma.
+
+UTF-8, UTF-8 with BOM or latin-1; CRLF or LF; gzip/bz2/xz/zip-compressed files
+are decompressed while streaming. Numeric rows are parsed in blocks by pandas'
+C parser; a bad cell is located by re-scanning only the failing block.
+
+This module is the ``testlab-text`` format (a header block precedes the data);
+:mod:`pipeline.io.csv_plain` registers the same parser as ``csv`` (the file
+starts with the column-name row).
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DataError, DrillprocWarning, FormatError
+from ..units import OTHER_UNITS, is_pressure_unit
+from . import _common
+from ._common import Block, Column, Source
+
+NAME = "testlab-text"
+DESCRIPTION = "Testlab/SCADAS-style text export (header block, channel-name row, numeric rows)"
+
+HEAD_BYTES = 1 << 20
+CHUNK_ROWS = 1 << 18
+NAN_TOKENS = ["NaN", "nan", "NAN", "-nan", "-NaN", "+nan", "1.#QNAN", "-1.#IND", "#N/A", "N/A", "#NV"]
+_WS = "whitespace"
+_CANDIDATES = [("\t", "."), ("\t", ","), (";", "."), (";", ","), (",", "."), (_WS, "."), (_WS, ",")]
+_NUM = {".": re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$"),
+        ",": re.compile(r"^[-+]?(?:\d+,?\d*|,\d+)(?:[eE][-+]?\d+)?$")}
+_NAN_SET = {t.lower() for t in NAN_TOKENS} | {"inf", "-inf", "+inf", "infinity", "-infinity"}
+_DELIM_NAMES = {"\t": "tab", ";": "semicolon", ",": "comma", _WS: "whitespace"}
+
+
+def _split(line: str, delim: str) -> list[str]:
+    if delim == _WS:
+        return line.split()
+    return [f.strip().strip('"').strip() for f in line.split(delim)]
+
+
+def _is_number(field: str, decimal: str) -> bool:
+    return bool(_NUM[decimal].match(field)) or field.lower() in _NAN_SET
+
+
+def _numeric_fields(line: str, delim: str, decimal: str) -> int:
+    """Number of fields if every field of ``line`` is a number, else 0 (a trailing empty field is allowed)."""
+    fields = _split(line, delim)
+    if len(fields) > 1 and fields[-1] == "" and delim != _WS:
+        fields = fields[:-1]
+    if not fields or not all(_is_number(f, decimal) for f in fields):
+        return 0
+    return len(fields)
+
+
+def _unit_like(field: str) -> bool:
+    f = field.strip().strip("[]()").strip()
+    if f == "":
+        return True
+    return is_pressure_unit(f) or f.lower() in OTHER_UNITS or _common.time_unit_factor(f) not in (None,) \
+        or f.lower() in ("bar(a)", "bara", "%", "deg", "°")
+
+
+@dataclass
+class TextLayout:
+    """Where things are in a text export (found from its first megabyte)."""
+
+    path: Path
+    encoding: str
+    compression: str | None
+    delimiter: str
+    decimal: str
+    n_fields: int
+    data_start: int            # 0-based index of the first numeric line
+    names_row: int | None
+    units_row: int | None
+    header: dict = field(default_factory=dict)
+    rates: list = field(default_factory=list)
+    columns: list = field(default_factory=list)     # all columns incl. time, as Column
+    time_index: int | None = None
+    time_scale: float = 1.0
+    has_header_block: bool = False
+    trailing_delimiter: bool = False
+
+
+def _decode_lines(head: bytes, encoding: str, complete: bool) -> list[str]:
+    raw = head.split(b"\n")
+    if not complete and len(raw) > 1:
+        raw = raw[:-1]
+    lines = [r.rstrip(b"\r").decode(encoding, errors="replace") for r in raw]
+    if lines and lines[0].startswith("\ufeff"):
+        lines[0] = lines[0][1:]
+    return lines
+
+
+def _find_data(lines: list[str]):
+    """(start, delimiter, decimal, n_fields) of the numeric block, or None."""
+    best = None
+    for rank, (delim, decimal) in enumerate(_CANDIDATES):
+        for i, line in enumerate(lines):
+            if best is not None and i > best[0]:
+                break
+            n = _numeric_fields(line, delim, decimal) if line.strip() else 0
+            if not n:
+                continue
+            following = [ln for ln in lines[i + 1:i + 40] if ln.strip()][:20]
+            if following and not all(_numeric_fields(ln, delim, decimal) == n for ln in following[:-1]):
+                continue
+            prev = next((lines[j] for j in range(i - 1, -1, -1) if lines[j].strip()), None)
+            prev_match = prev is not None and len(_split(prev, delim)) in (n, n + 1)
+            key = (i, not prev_match, -n, rank)
+            if best is None or key < best[4]:
+                best = (i, delim, decimal, n, key)
+            break
+    return None if best is None else best[:4]
+
+
+def _parse_list(value: str) -> list[str]:
+    v = value.strip().strip("[]{}()")
+    parts = re.split(r"\s*[,;\t]\s*", v) if re.search(r"[,;\t]", v) else re.findall(r"'[^']*'|\"[^\"]*\"|\S+", v)
+    return [p.strip().strip("'\"").strip() for p in parts if p.strip()]
+
+
+def _kv(line: str):
+    s = line.strip().lstrip("#%").strip()
+    if not s:
+        return None
+    for sep in ("\t", "=", ":", ";", ","):
+        if sep in s:
+            key, value = s.split(sep, 1)
+            key = key.strip().strip('"')
+            value = value.strip().strip(sep + " ").strip().strip('"')
+            if sep in ("\t", ";", ","):
+                value = re.sub(r"[\t;,]+$", "", value).strip()
+            if key:
+                return key, value
+    return None
+
+
+@functools.lru_cache(maxsize=32)
+def _analyse_cached(path: str, mtime_ns: int, size: int) -> TextLayout:
+    return _analyse(Path(path))
+
+
+def analyse(path) -> TextLayout:
+    """Find the layout of a text export; raise :class:`FormatError` if it is not one."""
+    p = Path(path)
+    st = p.stat()
+    return _analyse_cached(str(p), st.st_mtime_ns, st.st_size)
+
+
+def _analyse(path: Path) -> TextLayout:
+    compression = _common.compression_of(path)
+    head = _common.read_head(path, HEAD_BYTES)
+    if not head.strip():
+        raise FormatError(f"'{path}' is empty{' after decompression' if compression else ''}. Check the export.")
+    if _common.looks_binary(head):
+        raise FormatError(f"'{path}' is not a text export (binary content).")
+    encoding = _common.detect_encoding(head)
+    lines = _decode_lines(head, "utf-8" if encoding == "utf-8-sig" else encoding, len(head) < HEAD_BYTES)
+    found = _find_data(lines)
+    if found is None:
+        raise FormatError(f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
+    start, delim, decimal, n = found
+    sample = [ln for ln in lines[start:start + 50] if ln.strip()]
+    trailing = delim != _WS and all(ln.rstrip().endswith(delim) for ln in sample)
+
+    # BEGIN ... END block
+    header: dict = {}
+    rates: list = []
+    block_names = block_units = None
+    begin = end = None
+    for i, line in enumerate(lines[:start]):
+        s = line.strip().upper()
+        if s == "BEGIN" and begin is None:
+            begin = i
+        elif s == "END" and begin is not None and end is None:
+            end = i
+    has_block = begin is not None and end is not None
+    if has_block:
+        for line in lines[begin + 1:end]:
+            if "=" not in line:
+                continue
+            key, value = (x.strip() for x in line.split("=", 1))
+            if key.upper() in ("CHANNELNAME", "CHANNELNAMES", "CHANNEL", "NAMES"):
+                block_names = _parse_list(value)
+            elif key.upper() in ("UNIT", "UNITS"):
+                block_units = _parse_list(value)
+            header[key] = value.strip().strip("'\"")
+    # names / units rows just above the data (outside the BEGIN block)
+    after_block = end + 1 if has_block else 0
+    pre = [i for i in range(after_block, start) if lines[i].strip()]
+    names_row = units_row = None
+    n_cols = n
+    if pre:
+        last = _split(lines[pre[-1]], delim)
+        if trailing and last and last[-1] == "":
+            last = last[:-1]
+        if len(last) == n_cols and all(_unit_like(f) for f in last) and any(f.strip() for f in last) \
+                and len(pre) >= 2 and len([f for f in _split(lines[pre[-2]], delim) if f != ""]) == n_cols:
+            units_row, names_row = pre[-1], pre[-2]
+        elif len(last) == n_cols or (len(last) == n_cols + 1 and last[-1] == ""):
+            names_row = pre[-1]
+    kv_lines = [i for i in pre if i not in (names_row, units_row)]
+    if has_block:
+        kv_lines = [i for i in range(0, begin) if lines[i].strip()] + kv_lines
+    has_header_block = has_block or bool(kv_lines)
+    for i in kv_lines:
+        item = _kv(lines[i])
+        if item is None:
+            continue
+        key, value = item
+        base, k = key, 2
+        while key in header:
+            key, k = f"{base} ({k})", k + 1
+        header[key] = value
+    for key, value in header.items():
+        rate = _common.rate_from_header(key, value)
+        if rate is not None:
+            rates.append({"fs": rate[0], "where": f"header '{key}' ({value})", "derived": rate[1]})
+
+    # columns
+    if names_row is not None:
+        labels = _split(lines[names_row], delim)[:n_cols]
+        units = _split(lines[units_row], delim)[:n_cols] if units_row is not None else [None] * n_cols
+        columns = [Column.from_label(lab or f"column {j + 1}", (u.strip("[]() ") if u else None))
+                   for j, (lab, u) in enumerate(zip(labels, units))]
+    elif block_names and len(block_names) in (n_cols, n_cols - 1):
+        offset = n_cols - len(block_names)
+        labels = (["time"] if offset else []) + block_names
+        units = [None] * n_cols
+        if block_units and len(block_units) in (len(block_names), n_cols):
+            u_off = n_cols - len(block_units)
+            for j, u in enumerate(block_units):
+                units[j + u_off] = u
+        if offset and units[0] is None:
+            units[0] = "s"
+        columns = [Column.from_label(lab, u) for lab, u in zip(labels, units)]
+    else:
+        columns = [Column(f"column {j + 1}", f"column {j + 1}") for j in range(n_cols)]
+    if block_units and names_row is not None and len(block_units) in (n_cols, n_cols - 1):
+        u_off = n_cols - len(block_units)
+        for j, u in enumerate(block_units):
+            if columns[j + u_off].unit is None:
+                columns[j + u_off].unit = u
+    time_index = None
+    time_scale = 1.0
+    for j, col in enumerate(columns):
+        if _common.is_time_column(col, j):
+            time_index = j
+            time_scale = _common.time_unit_factor(col.unit) or 1.0
+            break
+    return TextLayout(path, encoding, compression, delim, decimal, n_cols, start, names_row, units_row,
+                      header, rates, columns, time_index, time_scale, has_header_block, trailing)
+
+
+def sniff(path) -> bool:
+    """A text export with a header block before the data (key/value lines or BEGIN...END)."""
+    try:
+        return analyse(path).has_header_block
+    except (FormatError, OSError, ValueError):
+        return False
+
+
+# --- reading --------------------------------------------------------------------------------------------
+class _Lines:
+    """Re-open the file and walk its data rows (used only on error paths)."""
+
+    def __init__(self, layout: TextLayout):
+        self.layout = layout
+
+    def rows(self, start_row: int = 0):
+        """Yield (row, line_number_1based, text) for data rows from ``start_row`` (blank lines skipped)."""
+        lay = self.layout
+        with _common.open_binary(lay.path) as fh:
+            for _ in range(lay.data_start):
+                fh.readline()
+            row = 0
+            lineno = lay.data_start
+            for raw in fh:
+                lineno += 1
+                if not raw.strip():
+                    continue
+                if row >= start_row:
+                    yield row, lineno, raw.rstrip(b"\r\n").decode("latin-1")
+                row += 1
+
+    def line_of(self, row: int) -> str:
+        for r, lineno, _ in self.rows(row):
+            return f"line {lineno}"
+        return f"data row {row + 1}"
+
+
+def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[float]:
+    out = []
+    for j, f in enumerate(fields):
+        label = columns[j].label
+        if f == "":
+            raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): empty cell. "
+                            "Repair the export (or remove the row).")
+        if not _is_number(f, lay.decimal):
+            raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): '{f[:40]}' is not a "
+                            "number. Repair the export.")
+        out.append(float(f.replace(",", ".")) if lay.decimal == "," else float(f))
+    return out
+
+
+def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exception):
+    """Find the bad line in the block starting at ``start_row``.
+
+    Returns (values_of_good_rows, truncated_info) when the only problem is a
+    truncated last row; raises :class:`DataError` naming line and column otherwise.
+    """
+    good = []
+    rows = _Lines(lay).rows(start_row)
+    pending = None
+    for row, lineno, text in rows:
+        fields = _split(text, lay.delimiter)
+        if lay.trailing_delimiter and fields and fields[-1] == "":
+            fields = fields[:-1]
+        if len(fields) > lay.n_fields and not all(f == "" for f in fields[lay.n_fields:]):
+            raise DataError(f"{lay.path}: line {lineno} has {len(fields)} fields, expected {lay.n_fields} "
+                            f"(like line {lay.data_start + 1}). Repair the export.")
+        fields = fields[:lay.n_fields]
+        if len(fields) < lay.n_fields:
+            pending = (row, lineno, fields)
+            break
+        try:
+            good.append(_parse_row(fields, lay, lineno, columns))
+        except DataError:
+            # a bad cell in the last row may also be a truncation (cut inside the row)
+            pending = (row, lineno, fields)
+            break
+    if pending is None:
+        raise DataError(f"{lay.path}: cannot parse the data rows after row {start_row}: {pandas_error}")
+    row, lineno, fields = pending
+    more = next(rows, None)
+    if more is not None or len(fields) == lay.n_fields:
+        if len(fields) < lay.n_fields:
+            missing = lay.n_fields - len(fields)
+            j = len(fields)
+            raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{columns[j].label}'): empty cell "
+                            f"(the row has {len(fields)} of {lay.n_fields} fields, {missing} missing). "
+                            "Repair the export.")
+        _parse_row(fields, lay, lineno, columns)  # raises with the line and column
+        raise DataError(f"{lay.path}: line {lineno} cannot be parsed: {pandas_error}")
+    return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields))
+
+
+def open_source(path, *, format_name: str = NAME, **options) -> Source:
+    """Describe a text export as a :class:`~pipeline.io._common.Source` (data streamed in blocks)."""
+    import pandas as pd
+
+    lay = analyse(path)
+    path = Path(path)
+    all_cols = lay.columns
+    ti = lay.time_index
+    data_idx = [j for j in range(lay.n_fields) if j != ti]
+    columns = [all_cols[j] for j in data_idx]
+    lines = _Lines(lay)
+
+    def blocks():
+        read_kw = dict(sep=r"\s+" if lay.delimiter == _WS else lay.delimiter, decimal=lay.decimal, header=None,
+                       dtype=np.float64, engine="c", chunksize=CHUNK_ROWS, keep_default_na=False,
+                       na_values=NAN_TOKENS, skip_blank_lines=True, encoding="latin-1", index_col=False)
+        if lay.trailing_delimiter:
+            read_kw["usecols"] = list(range(lay.n_fields))
+        n_done = 0
+        with _common.open_binary(path) as fh:
+            for _ in range(lay.data_start):
+                fh.readline()
+            reader = pd.read_csv(fh, **read_kw)
+            truncated = None
+            while True:
+                try:
+                    chunk = next(reader)
+                except StopIteration:
+                    break
+                except (ValueError, pd.errors.ParserError) as exc:
+                    values, truncated = _diagnose(lay, n_done, all_cols, exc)
+                else:
+                    values = chunk.to_numpy(dtype=np.float64)
+                    if values.shape[1] != lay.n_fields:
+                        values, truncated = _diagnose(lay, n_done, all_cols, ValueError("field count"))
+                if values.shape[0]:
+                    t = values[:, ti] * lay.time_scale if ti is not None else None
+                    yield Block(values[:, data_idx] if ti is not None else values, t)
+                n_done += values.shape[0]
+                if truncated:
+                    lineno, nf = truncated
+                    warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} "
+                                  f"fields): kept {n_done} complete rows, dropped 1.", DrillprocWarning,
+                                  stacklevel=2)
+                    break
+
+    header = dict(lay.header)
+    synthetic = any(_common.norm_key(k) == "synthetic" and _common.truthy(v) for k, v in header.items())
+    start_time = None
+    for k, v in header.items():
+        if _common.is_start_key(k):
+            start_time = _common.iso_time(v)
+            if start_time:
+                break
+    notes = {"delimiter": _DELIM_NAMES[lay.delimiter], "decimal": lay.decimal, "encoding": lay.encoding,
+             "compression": lay.compression, "data_start_line": lay.data_start + 1,
+             "time_column": all_cols[ti].label if ti is not None else None}
+    return Source(path, format_name, columns, blocks, rates=lay.rates, has_time=ti is not None, header=header,
+                  start_time=start_time, synthetic=synthetic, notes=notes, locate=lines.line_of,
+                  time_where=f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column")
+
+
+def read(path, **options):
+    """Read a text export into a :class:`~pipeline.recording.Recording` (see :func:`pipeline.io._common.read_source`)."""
+    return _common.read_source(open_source(path), **options)

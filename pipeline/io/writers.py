@@ -1,0 +1,312 @@
+"""Writers for the export formats drillproc reads (for tests, benchmarks and the sample data).
+
+Each writer takes a :class:`~pipeline.recording.Recording` (SI) and writes it the
+way the corresponding measurement software would: pressures converted to
+``unit`` (bar by default), other channels in their stored unit. Synthetic
+recordings are labelled synthetic in the file's header or attributes, and the
+readers carry the label back. Output is written atomically and an existing file
+is refused unless ``force``.
+"""
+
+from __future__ import annotations
+
+import gc
+import gzip as _gzip
+import warnings
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .._output import atomic_file
+from ..units import factor_to_pa
+
+_CHUNK = 1 << 16
+SYNTHETIC_NOTE = "yes (simulated or constructed data, not a measurement)"
+
+
+def _columns(rec, unit: str, channels=None):
+    """[(name, unit_written, factor_from_stored)] for the channels to write."""
+    out = []
+    for name in channels or rec.channel_names:
+        ch = rec.info[name]
+        if ch.unit == "Pa":
+            out.append((name, unit, 1.0 / factor_to_pa(unit)))
+        else:
+            out.append((name, ch.unit, 1.0))
+    return out
+
+
+def _fmt_rate(fs: float) -> str:
+    return f"{fs:.12g}"
+
+
+def _open_text_out(tmp: Path, compress: bool):
+    raw = open(tmp, "wb")
+    if compress:
+        return _gzip.GzipFile(filename="", mode="wb", fileobj=raw, compresslevel=6), raw
+    return raw, raw
+
+
+def _write_numeric(fh, rec, cols, *, delimiter, decimal, time_column, precision, newline, encoding):
+    import pandas as pd
+
+    fmt = f"%.{precision}g"
+    sep = delimiter
+    for start in range(0, rec.n_samples, _CHUNK):
+        stop = min(start + _CHUNK, rec.n_samples)
+        data = {}
+        if time_column:
+            data["t"] = np.arange(start, stop, dtype=np.float64) / rec.fs
+        for name, _, factor in cols:
+            data[name] = rec.get(name, start, stop) * factor
+        text = pd.DataFrame(data).to_csv(sep=sep, decimal=decimal, header=False, index=False, float_format=fmt,
+                                         lineterminator=newline, na_rep="NaN")
+        fh.write(text.encode(encoding))
+
+
+def _compress_flag(path: Path, gzip) -> bool:
+    return path.suffix.lower() == ".gz" if gzip is None else bool(gzip)
+
+
+def write_testlab_text(rec, path, *, delimiter="\t", decimal=".", encoding="utf-8", header=None, unit="bar",
+                       gzip=None, style="keyvalue", time_column=True, names_row=True, units_row=True,
+                       precision=10, newline="\n", force=False, channels=None) -> Path:
+    """Write a Testlab/SCADAS-style text export.
+
+    Parameters
+    ----------
+    rec : Recording
+    path : str or Path
+        ``.gz`` suffix (or ``gzip=True``) writes gzip-compressed text.
+    delimiter : str
+        ``"\\t"``, ``";"``, ``","`` or ``" "``.
+    decimal : str
+        ``"."`` or ``","`` (not with a comma delimiter).
+    encoding : str
+        ``"utf-8"``, ``"utf-8-sig"`` (with BOM) or ``"latin-1"``.
+    header : dict, optional
+        Extra key/value header fields (project, run, oil temperature ...), after the recording's own header.
+    unit : str
+        Pressure unit written for channels stored in Pa.
+    style : {"keyvalue", "begin-end", "none"}
+        ``keyvalue``: ``Key<delimiter>value`` lines (``Sampling frequency<TAB>204800 Hz``);
+        ``begin-end``: a ``BEGIN``/``END`` block with ``RATE =``, ``DELTA =``, ``CHANNELNAME = [...]``,
+        ``UNIT = [...]``; ``none``: no header (the rate then comes from the time column).
+    time_column, names_row, units_row : bool
+    precision : int
+        Significant digits of the numbers.
+    newline : str
+        ``"\\n"`` or ``"\\r\\n"``.
+    """
+    if delimiter == "," and decimal == ",":
+        raise ValueError("a comma delimiter needs a decimal point")
+    path = Path(path)
+    cols = _columns(rec, unit, channels)
+    fields = dict(rec.header)
+    fields.update(header or {})
+    if rec.synthetic:
+        fields["Synthetic"] = SYNTHETIC_NOTE
+    if rec.start_time and "Start time" not in fields:
+        fields["Start time"] = rec.start_time
+    kv_sep = delimiter if delimiter in ("\t", ";", ",") else ": "
+    lines = []
+    if style == "keyvalue":
+        lines.append(f"Sampling frequency{kv_sep}{_fmt_rate(rec.fs)} Hz")
+        lines.append(f"Number of samples{kv_sep}{rec.n_samples}")
+        lines += [f"{k}{kv_sep}{v}" for k, v in fields.items()]
+    elif style == "begin-end":
+        lines.append("BEGIN")
+        lines.append(f"RATE = {_fmt_rate(rec.fs)}")
+        lines.append(f"DELTA = {1.0 / rec.fs:.12g}")
+        lines.append("CHANNELNAME = [" + ", ".join(n for n, _, _ in cols) + "]")
+        lines.append("UNIT = [" + ", ".join(u for _, u, _ in cols) + "]")
+        lines += [f"{k} = {v}" for k, v in fields.items()]
+        lines.append("END")
+    elif style != "none":
+        raise ValueError(f"unknown header style {style!r}")
+    names = (["Time"] if time_column else []) + [n for n, _, _ in cols]
+    units = (["s"] if time_column else []) + [u for _, u, _ in cols]
+    if names_row:
+        lines.append(delimiter.join(names))
+        if units_row:
+            lines.append(delimiter.join(units))
+    with atomic_file(path, force=force, suffix=".txt.tmp") as tmp:
+        fh, raw = _open_text_out(tmp, _compress_flag(path, gzip))
+        try:
+            if lines:
+                fh.write((newline.join(lines) + newline).encode(encoding))
+            elif encoding == "utf-8-sig":
+                fh.write(b"\xef\xbb\xbf")
+            body_encoding = "ascii" if encoding == "utf-8-sig" else encoding
+            _write_numeric(fh, rec, cols, delimiter=delimiter, decimal=decimal, time_column=time_column,
+                           precision=precision, newline=newline, encoding=body_encoding)
+        finally:
+            fh.close()
+            raw.close()
+    return path
+
+
+def write_csv(rec, path, *, delimiter=",", decimal=".", unit="bar", units_row=False, decoration="[]",
+              time_column=True, encoding="utf-8", gzip=None, precision=10, newline="\n", force=False,
+              channels=None) -> Path:
+    """Write a plain CSV: a header row (``time [s],P1 [bar],...``), optionally a units row, numbers.
+
+    ``decoration`` is ``"[]"`` (``p [bar]``) or ``"()"`` (``p (bar)``); with
+    ``units_row=True`` the names are undecorated and the units follow in a row.
+    """
+    path = Path(path)
+    cols = _columns(rec, unit, channels)
+    names = (["time"] if time_column else []) + [n for n, _, _ in cols]
+    units = (["s"] if time_column else []) + [u for _, u, _ in cols]
+    if units_row:
+        head = [delimiter.join(names), delimiter.join(units)]
+    else:
+        lo, hi = decoration[0], decoration[1]
+        head = [delimiter.join(f"{n} {lo}{u}{hi}" if u else n for n, u in zip(names, units))]
+    with atomic_file(path, force=force, suffix=".csv.tmp") as tmp:
+        fh, raw = _open_text_out(tmp, _compress_flag(path, gzip))
+        try:
+            fh.write((newline.join(head) + newline).encode(encoding))
+            _write_numeric(fh, rec, cols, delimiter=delimiter, decimal=decimal, time_column=time_column,
+                           precision=precision, newline=newline, encoding="ascii")
+        finally:
+            fh.close()
+            raw.close()
+    return path
+
+
+def write_h5_export(rec, path, *, layout="channels", unit="bar", rate_attr="sample_rate", time_dataset=False,
+                    group="measurement", force=False, channels=None) -> Path:
+    """Write an HDF5 export as other tools do (not drillproc's canonical layout).
+
+    ``layout="channels"``: one 1-D dataset per channel in ``/<group>/``, ``unit``
+    attribute on each, the rate attribute ``rate_attr`` on the group
+    (``sample_rate``/``sampling_frequency``/``fs`` in Hz, or ``increment``/``dt`` in s).
+    ``layout="matrix"``: one 2-D dataset ``/<group>/signals`` (samples x channels)
+    with ``channel_names`` and ``units`` attributes and the rate on the dataset.
+    ``time_dataset=True`` adds ``/<group>/time`` in s (and, with ``rate_attr=None``, no rate attribute).
+    """
+    import h5py
+
+    path = Path(path)
+    cols = _columns(rec, unit, channels)
+    rate_value = None
+    if rate_attr:
+        rate_value = 1.0 / rec.fs if rate_attr.lower() in ("increment", "dt", "delta_t", "wf_increment") else rec.fs
+    with atomic_file(path, force=force, suffix=".h5.tmp") as tmp:
+        with h5py.File(tmp, "w") as h5:
+            for k, v in rec.header.items():
+                h5.attrs[str(k)] = str(v)
+            if rec.synthetic:
+                h5.attrs["synthetic"] = SYNTHETIC_NOTE
+            grp = h5.create_group(group)
+            if layout == "channels":
+                for name, u, factor in cols:
+                    ds = grp.create_dataset(name, shape=(rec.n_samples,), dtype="f8",
+                                            chunks=(min(_CHUNK, rec.n_samples),))
+                    for start in range(0, rec.n_samples, _CHUNK):
+                        stop = min(start + _CHUNK, rec.n_samples)
+                        ds[start:stop] = rec.get(name, start, stop) * factor
+                    ds.attrs["unit"] = u
+                if rate_attr:
+                    grp.attrs[rate_attr] = rate_value
+            elif layout == "matrix":
+                ds = grp.create_dataset("signals", shape=(rec.n_samples, len(cols)), dtype="f8",
+                                        chunks=(min(_CHUNK, rec.n_samples), len(cols)))
+                for start in range(0, rec.n_samples, _CHUNK):
+                    stop = min(start + _CHUNK, rec.n_samples)
+                    ds[start:stop, :] = np.column_stack([rec.get(n, start, stop) * f for n, _, f in cols])
+                ds.attrs["channel_names"] = [n for n, _, _ in cols]
+                ds.attrs["units"] = [u for _, u, _ in cols]
+                if rate_attr:
+                    ds.attrs[rate_attr] = rate_value
+            else:
+                raise ValueError(f"unknown layout {layout!r}")
+            if time_dataset:
+                t = grp.create_dataset("time", data=np.arange(rec.n_samples, dtype=np.float64) / rec.fs)
+                t.attrs["unit"] = "s"
+    return path
+
+
+def write_uff58(rec, path, *, binary=False, unit="bar", force=False, channels=None) -> Path:
+    """Write one UFF dataset 58 (``binary=True``: 58b) per channel with pyuff, as Testlab's universal export.
+
+    The abscissa increment is printed with 6 significant digits (``%13.5e``) as in
+    real files, so the reader has to snap it to the nominal rate.
+    """
+    import pyuff
+
+    path = Path(path)
+    cols = _columns(rec, unit, channels)
+    x = np.arange(rec.n_samples, dtype=np.float64) / rec.fs
+    sets = []
+    for i, (name, u, factor) in enumerate(cols):
+        sets.append(pyuff.prepare_58(
+            binary=1 if binary else 0, id1=name, id2="drillproc export",
+            id3=rec.start_time or "NONE", id4="SYNTHETIC" if rec.synthetic else "NONE", id5="NONE",
+            func_type=1, rsp_ent_name=name, rsp_node=i + 1, rsp_dir=1, ref_ent_name="NONE", ref_node=0, ref_dir=0,
+            abscissa_spacing=1, abscissa_spec_data_type=17, abscissa_axis_units_lab="s",
+            ordinate_spec_data_type=15 if u == unit else 0, ordinate_axis_units_lab=u,
+            orddenom_spec_data_type=0, orddenom_axis_units_lab="NONE", z_axis_spec_data_type=0,
+            z_axis_axis_units_lab="NONE",
+            data=rec.get(name) * factor, x=x))
+    with atomic_file(path, force=force, suffix=".uff.tmp") as tmp:
+        os.unlink(tmp)
+        # pyuff truncates a binary (58b) file written in 'overwrite' mode after its header and leaves
+        # handles to the garbage collector: append to a fresh file and collect inside the filter.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ResourceWarning)
+            pyuff.UFF(str(tmp)).write_sets(sets, mode="add")
+            gc.collect()
+    return path
+
+
+def write_mat(rec, path, *, unit="bar", grouped=True, var="Signal", force=False, channels=None) -> Path:
+    """Write a Testlab-style MATLAB v5 export (``scipy.io.savemat``).
+
+    ``grouped=True``: one struct ``Signal`` whose ``y_values.values`` is
+    (n_samples, n_channels) and ``function_record.name`` a cell of names (all
+    channels must share a unit); ``grouped=False``: ``Signal_0``, ``Signal_1`` ...
+    one per channel. A ``File_Header`` struct carries the header fields.
+    """
+    from scipy.io import savemat
+
+    path = Path(path)
+    cols = _columns(rec, unit, channels)
+
+    def struct(names, units, values):
+        names_cell = np.empty(len(names), dtype=object)
+        names_cell[:] = names
+        return {
+            "x_values": {"start_value": 0.0, "increment": 1.0 / rec.fs, "number_of_values": rec.n_samples,
+                         "quantity": {"label": "s", "quantity_terms": {"unit": {"label": "s"}}}},
+            "y_values": {"values": values,
+                         "quantity": {"label": "Pressure" if units[0] == unit else units[0],
+                                      "quantity_terms": {"unit": {"label": units[0]}},
+                                      "unit_transformation": {"factor": 1.0, "offset": 0.0}}},
+            "function_record": {"name": names_cell if len(names) > 1 else names[0], "type": "Time"},
+        }
+
+    content = {}
+    if grouped:
+        units = {u for _, u, _ in cols}
+        if len(units) != 1:
+            raise ValueError(f"grouped .mat export needs one unit for all channels, got {sorted(units)}")
+        values = np.column_stack([rec.get(n) * f for n, _, f in cols])
+        content[var] = struct([n for n, _, _ in cols], [u for _, u, _ in cols], values)
+    else:
+        for i, (name, u, f) in enumerate(cols):
+            content[f"{var}_{i}"] = struct([name], [u], rec.get(name) * f)
+    file_header = {str(k).replace(" ", "_"): str(v) for k, v in rec.header.items()}
+    if rec.synthetic:
+        file_header["Synthetic"] = SYNTHETIC_NOTE
+    if file_header:
+        content["File_Header"] = file_header
+    with atomic_file(path, force=force, suffix=".mat.tmp") as tmp:
+        with open(tmp, "wb") as fh:
+            savemat(fh, content, do_compression=False, oned_as="column")
+    return path
+
+
+__all__ = ["write_testlab_text", "write_csv", "write_h5_export", "write_uff58", "write_mat", "SYNTHETIC_NOTE"]
