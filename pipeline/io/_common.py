@@ -87,7 +87,7 @@ def read_head(path, size: int = 1 << 16) -> bytes:
     try:
         with open_binary(path) as fh:
             return fh.read(size)
-    except (OSError, EOFError, zipfile.BadZipFile, lzma.LZMAError, FormatError):
+    except (OSError, EOFError, zipfile.BadZipFile, lzma.LZMAError):
         return b""
 
 

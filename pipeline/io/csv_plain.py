@@ -17,7 +17,7 @@ DESCRIPTION = "plain CSV / delimited text starting with a column-name row"
 def sniff(path) -> bool:
     """Delimited numeric text without a header block (the names row, if any, comes first)."""
     try:
-        return not text.analyse(path).has_header_block
+        return not text._is_uff(path) and not text.analyse(path).has_header_block
     except (FormatError, OSError, ValueError):
         return False
 

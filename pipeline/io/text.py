@@ -117,8 +117,9 @@ def _find_data(lines: list[str]):
             n = _numeric_fields(line, delim, decimal) if line.strip() else 0
             if not n:
                 continue
-            following = [ln for ln in lines[i + 1:i + 40] if ln.strip()][:20]
-            if following and not all(_numeric_fields(ln, delim, decimal) == n for ln in following[:-1]):
+            # most of the next rows must look alike (one bad row near the top must not move the start)
+            following = [ln for ln in lines[i + 1:i + 40] if ln.strip()][:5]
+            if following and sum(_numeric_fields(ln, delim, decimal) == n for ln in following) * 2 < len(following):
                 continue
             prev = next((lines[j] for j in range(i - 1, -1, -1) if lines[j].strip()), None)
             prev_match = prev is not None and len(_split(prev, delim)) in (n, n + 1)
@@ -271,9 +272,16 @@ def _analyse(path: Path) -> TextLayout:
 def sniff(path) -> bool:
     """A text export with a header block before the data (key/value lines or BEGIN...END)."""
     try:
-        return analyse(path).has_header_block
+        return not _is_uff(path) and analyse(path).has_header_block
     except (FormatError, OSError, ValueError):
         return False
+
+
+def _is_uff(path) -> bool:
+    """UFF 58 ASCII is numeric text too; its '-1' / dataset-number start marks it as UFF."""
+    from . import uff
+
+    return uff.sniff(path)
 
 
 # --- reading --------------------------------------------------------------------------------------------

@@ -1,0 +1,45 @@
+"""Constructed recordings and one sample file per registered format (shared by the test_io_* modules)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import Recording
+from pipeline.io import writers
+
+FS = 204800.0
+THIRD_PARTY = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "third_party" / "pyuff"
+
+
+def make_recording(n: int = 1500, fs: float = FS, extra: bool = True) -> Recording:
+    """Four pressures (8-12 MPa sines of different frequencies) and an optional flow channel [l/min]."""
+    t = np.arange(n) / fs
+    channels = {f"P{i}": 1.0e7 + 2.0e6 * np.sin(2 * np.pi * 700.0 * i * t + i) for i in range(1, 5)}
+    infos = None
+    if extra:
+        from pipeline import ChannelInfo
+
+        channels["flow"] = 120.0 + 5.0 * np.cos(2 * np.pi * 50.0 * t)
+        infos = [ChannelInfo(n_, "Pa") for n_ in ("P1", "P2", "P3", "P4")] + [ChannelInfo("flow", "l/min")]
+    return Recording(channels, fs, infos, header={"Project": "rig A", "Run": "7", "Oil temperature": "50 degC"},
+                     synthetic=True)
+
+
+def write_sample(fmt: str, rec: Recording, folder: Path) -> Path:
+    """Write ``rec`` in format ``fmt`` into ``folder`` and return the path."""
+    folder = Path(folder)
+    if fmt == "drillproc-h5":
+        return rec.write(folder / "sample.h5")
+    if fmt == "testlab-text":
+        return writers.write_testlab_text(rec, folder / "sample.txt")
+    if fmt == "csv":
+        return writers.write_csv(rec, folder / "sample.csv")
+    if fmt == "hdf5-export":
+        return writers.write_h5_export(rec, folder / "sample_export.h5")
+    if fmt == "uff":
+        return writers.write_uff58(rec, folder / "sample.uff")
+    if fmt == "mat":
+        return writers.write_mat(rec, folder / "sample.mat", grouped=False)
+    raise KeyError(fmt)

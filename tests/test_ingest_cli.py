@@ -1,0 +1,198 @@
+"""``drillproc ingest`` and ``drillproc info`` from the command line (click's CliRunner)."""
+
+import gzip
+import json
+import warnings
+
+import h5py
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from pipeline import read, supported_formats
+from pipeline.cli import main
+from pipeline.errors import DrillprocWarning
+from pipeline.ingest import ingest
+from pipeline.io import writers
+
+from io_samples import THIRD_PARTY, make_recording, write_sample
+
+HEADER = "Project\tRig A\nSampling frequency\t204800 Hz\nTime\tp_front [bar]\tp_rear [bar]\n"
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def one_line_error(result, code=2):
+    assert result.exit_code == code, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("drillproc: error:"), result.output
+    assert "Traceback" not in result.output
+    return lines[0]
+
+
+def text_export(path, n=30, body=None):
+    body = body or "".join(f"{i / 204800:.10g}\t{100 + i}\t{150 + i}\n" for i in range(n))
+    path.write_text(HEADER + body)
+    return path
+
+
+def test_ingest_writes_canonical_file_and_prints_the_mapping(tmp_path):
+    src = text_export(tmp_path / "run.txt")
+    before = src.read_bytes()
+    out = tmp_path / "run.h5"
+    result = run("ingest", src, "-o", out)
+    assert result.exit_code == 0, result.output
+    assert "P1       <- 'p_front [bar]' [bar -> Pa] by name" in result.output
+    assert "pressure channels found: P1, P2; not found: P3, P4" in result.output
+    assert src.read_bytes() == before
+    with h5py.File(out, "r") as h5:
+        assert h5.attrs["drillproc_format"] == "drillproc-recording"
+        meta = json.loads(h5.attrs["metadata"])
+        assert h5["channels/P2"].chunks is not None and h5["channels/P2"].attrs["original_unit"] == "bar"
+    assert meta["provenance"]["source_file"] == "run.txt"
+    assert meta["provenance"]["channel_mapping"] == {"P1": "p_front [bar]", "P2": "p_rear [bar]"}
+    assert meta["history"][-1]["function"] == "ingest"
+    assert meta["header"]["Project"] == "Rig A"
+    with read(out) as rec:
+        np.testing.assert_allclose(rec["P2"], (150 + np.arange(30)) * 1e5)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "temporary file left behind"
+
+
+def test_existing_output_is_refused_without_force(tmp_path):
+    src = text_export(tmp_path / "run.txt")
+    out = tmp_path / "run.h5"
+    out.write_bytes(b"keep me")
+    line = one_line_error(run("ingest", src, "-o", out))
+    assert "already exists" in line and "--force" in line
+    assert out.read_bytes() == b"keep me"
+    assert run("ingest", src, "-o", out, "--force").exit_code == 0
+    with read(out) as rec:
+        assert rec.n_samples == 30
+
+
+def test_failed_ingest_leaves_no_output(tmp_path):
+    body = "".join(f"{i / 204800:.10g}\t{100 + i}\t{'abc' if i == 7 else 150}\n" for i in range(20))
+    src = text_export(tmp_path / "bad.txt", body=body)
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert "line 11, column 3 ('p_rear [bar]'): 'abc' is not a number" in line
+    assert list(tmp_path.iterdir()) == [src]
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    src = text_export(tmp_path / "bad.txt", body="0\t1\t2\n0\t1\t2\n0\t1\t2\n")
+    result = run("ingest", src, "-o", tmp_path / "o.h5", "--debug")
+    assert result.exit_code != 0 and result.exception is not None
+    assert "time not increasing" in str(result.exception)
+
+
+def test_channel_unit_fs_options(tmp_path):
+    src = tmp_path / "x.csv"
+    src.write_text("a,b,c [MPa]\n" + "".join(f"{i},{2 * i},{3 * i}\n" for i in range(10)))
+    out = tmp_path / "x.h5"
+    result = run("ingest", src, "-o", out, "--channel", "P1=A", "--channel", "P3=c", "--unit", "P1=bar",
+                 "--fs", "51200")
+    assert result.exit_code == 0, result.output
+    assert "P1       <- 'a' [bar -> Pa] by --channel" in result.output
+    assert "b        <- 'b' [no unit] kept under its own name" in result.output
+    with read(out) as rec:
+        assert rec.fs == 51200.0
+        np.testing.assert_allclose(rec["P1"], np.arange(10) * 1e5)
+        np.testing.assert_allclose(rec["P3"], 3 * np.arange(10) * 1e6)
+        assert rec.provenance["options"]["channel_map"] == {"P1": "A", "P3": "c"}
+
+
+def test_malformed_assignment(tmp_path):
+    src = text_export(tmp_path / "run.txt")
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--channel", "P1"))
+    assert "expected NAME=VALUE" in line
+
+
+def test_require(tmp_path):
+    src = text_export(tmp_path / "run.txt")
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--require", "P1,P2,P3"))
+    assert "required channel P3 not found; channels there: 'p_front [bar]', 'p_rear [bar]'" in line
+    assert run("ingest", src, "-o", tmp_path / "o.h5", "--require", "P1,P2").exit_code == 0
+
+
+@pytest.mark.parametrize("case,content,message", [
+    ("empty", b"", "is empty (0 bytes)"),
+    ("unknown", b"hello world\nthis is prose\n", "not in a recognised format. Supported formats: drillproc-h5, mat"),
+    ("no-rate", b"P1 [bar],P2 [bar]\n1,2\n3,4\n", "no sample rate found"),
+    ("unit", b"time [s],P1 [furlong]\n0,1\n0.1,2\n", "Known units: Pa, kPa, MPa, GPa, bar, mbar, psi"),
+    ("rate", b"Sampling frequency\t1000 Hz\nTime\tP1 [bar]\n0\t1\n0.002\t2\n0.004\t3\n", "more than 0.1 % apart"),
+    ("time", b"Time [s],P1 [bar]\n0,1\n0.1,2\n0.05,3\n0.3,4\n", "time not increasing at line 4"),
+    ("empty-cell", b"Time [s],P1 [bar]\n0,1\n0.1,\n0.2,3\n", "line 3, column 2 ('P1 [bar]'): empty cell"),
+    ("nan", b"Time [s],P1 [bar]\n0,1\n0.1,NaN\n0.2,3\n", "channel P1 has 1 missing (NaN) sample at samples 1..1"),
+    ("ambiguous", b"Time [s],P1 [bar],front [bar]\n0,1,1\n0.1,2,2\n", "P1 is ambiguous"),
+    ("missing-map", b"Time [s],P1 [bar]\n0,1\n0.1,2\n", "no column 'rear'"),
+])
+def test_bad_input_exit_code_and_message(tmp_path, case, content, message):
+    src = tmp_path / f"{case}.csv"
+    src.write_bytes(content)
+    args = ["ingest", src, "-o", tmp_path / "o.h5"] + (["--channel", "P2=rear"] if case == "missing-map" else [])
+    assert message in one_line_error(run(*args))
+    assert not (tmp_path / "o.h5").exists()
+
+
+def test_allow_gaps(tmp_path):
+    src = tmp_path / "g.csv"
+    src.write_text("Time [s],P1 [bar]\n" + "".join(f"{i * 0.1:.1f},{'nan' if 3 <= i < 5 else i}\n" for i in range(8)))
+    result = run("ingest", src, "-o", tmp_path / "o.h5", "--allow-gaps")
+    assert result.exit_code == 0, result.output
+    assert "gaps kept as NaN (--allow-gaps): 2 samples in P1" in result.output
+
+
+def test_truncated_last_row_warns_on_the_cli(tmp_path):
+    src = tmp_path / "t.csv"
+    src.write_text("Time [s],P1 [bar],P2 [bar]\n0,1,2\n0.1,2,3\n0.2,3")
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DrillprocWarning)  # as outside pytest: shown, not raised
+        result = run("ingest", src, "-o", tmp_path / "o.h5")
+    assert result.exit_code == 0, result.output
+    assert "drillproc: warning:" in result.output and "kept 2 complete rows, dropped 1" in result.output
+
+
+def test_gzip_sample_round_trip(tmp_path):
+    rec = make_recording(n=800)
+    src = writers.write_testlab_text(rec, tmp_path / "sample.txt.gz")
+    with gzip.open(src, "rt") as fh:
+        assert "Synthetic" in fh.read(500)
+    with ingest(src, tmp_path / "s.h5") as out:
+        assert out.synthetic and out.channel_names == ["P1", "P2", "P3", "P4", "flow"]
+        np.testing.assert_allclose(out["P3"], rec["P3"], rtol=1e-9)
+
+
+def test_reingest_canonical_keeps_history(tmp_path):
+    src = text_export(tmp_path / "run.txt")
+    with ingest(src, tmp_path / "a.h5"):
+        pass
+    with ingest(tmp_path / "a.h5", tmp_path / "b.h5") as rec:
+        assert [h["function"] for h in rec.history] == ["ingest", "ingest"]
+        assert rec.provenance["format"] == "drillproc-h5"
+
+
+def test_output_equal_to_source_is_refused(tmp_path):
+    src = text_export(tmp_path / "run.txt")
+    with pytest.raises(Exception, match="never modifies the source"):
+        ingest(src, src, force=True)
+    assert src.read_text().startswith("Project")
+
+
+@pytest.mark.parametrize("fmt", supported_formats())
+def test_info_reads_every_format(tmp_path, fmt):
+    path = write_sample(fmt, make_recording(n=300), tmp_path)
+    result = run("info", path)
+    assert result.exit_code == 0, result.output
+    assert f"format:      {fmt}" in result.output
+    assert "sample rate: 204800 Hz" in result.output and "samples:     300" in result.output
+    assert "P4" in result.output and "flow" in result.output
+
+
+@pytest.mark.skipif(not THIRD_PARTY.is_dir(), reason=f"third-party UFF files not present at {THIRD_PARTY}")
+def test_info_and_ingest_on_third_party_uff(tmp_path):
+    result = run("info", THIRD_PARTY / "MPSTD_Set001_2024_10_08_10_27_07.uff")
+    assert result.exit_code == 0 and "sample rate: 3200 Hz" in result.output and "[m/s2]" in result.output
+    line = one_line_error(run("ingest", THIRD_PARTY / "TestLab_161_164_18_15_82.uff", "-o", tmp_path / "t.h5"))
+    assert "holds no time history" in line

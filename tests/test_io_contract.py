@@ -1,0 +1,110 @@
+"""The reader contract, run against every registered format (ObsPy-style ``test_is_format``)."""
+
+import numpy as np
+import pytest
+
+from pipeline import read, supported_formats
+from pipeline.io import READERS, _module, detect_format
+from pipeline.io import writers
+from pipeline.recording import file_sha256
+
+from io_samples import FS, make_recording, write_sample
+
+FORMATS = supported_formats()
+
+
+@pytest.fixture(scope="module")
+def samples(tmp_path_factory):
+    rec = make_recording()
+    out = {}
+    for fmt in FORMATS:
+        folder = tmp_path_factory.mktemp(fmt)
+        out[fmt] = write_sample(fmt, rec, folder)
+    return rec, out
+
+
+def test_every_registered_format_has_a_sample():
+    assert list(READERS)[0] == "drillproc-h5"
+    assert set(FORMATS) == {"drillproc-h5", "testlab-text", "csv", "hdf5-export", "uff", "mat"}
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_reader_contract(fmt, samples):
+    ref, paths = samples
+    path = paths[fmt]
+    assert _module(fmt).sniff(path)
+    assert detect_format(path) == fmt
+    with read(path) as rec:
+        assert rec.fs == FS
+        assert rec.n_samples == ref.n_samples
+        assert rec.channel_names == ["P1", "P2", "P3", "P4", "flow"]
+        for name in ("P1", "P2", "P3", "P4"):
+            assert rec.info[name].unit == "Pa"
+            np.testing.assert_allclose(rec[name], ref[name], rtol=1e-9)
+        assert rec.info["flow"].unit == "l/min"
+        np.testing.assert_allclose(rec["flow"], ref["flow"], rtol=1e-9)
+        # plain CSV has no place for metadata; every other format carries the synthetic label back
+        assert rec.synthetic == (fmt != "csv")
+        if fmt != "drillproc-h5":
+            assert rec.info["P2"].original_unit == "bar"
+            assert rec.info["P2"].source_name in ("P2", "P2 [bar]")
+            prov = rec.provenance
+            assert prov["format"] == fmt
+            assert prov["source_file"] == path.name
+            assert prov["source_size_bytes"] == path.stat().st_size
+            assert prov["source_sha256"] == file_sha256(path)
+            assert prov["channel_mapping"]["P1"] == rec.info["P1"].source_name
+            assert prov["sample_rate"]["sample_rate_hz"] == FS
+
+
+@pytest.mark.parametrize("detector", FORMATS)
+def test_no_detector_claims_another_formats_sample(detector, samples):
+    _, paths = samples
+    sniff = _module(detector).sniff
+    for fmt, path in paths.items():
+        assert sniff(path) == (fmt == detector), f"{detector}.sniff on the {fmt} sample"
+
+
+def test_detectors_refuse_foreign_files(tmp_path):
+    (tmp_path / "notes.md").write_text("# Notes\n\nNothing numeric here, just prose.\n")
+    (tmp_path / "blob.bin").write_bytes(bytes(range(256)) * 8)
+    for f in ("notes.md", "blob.bin"):
+        for fmt in FORMATS:
+            assert not _module(fmt).sniff(tmp_path / f)
+
+
+def test_same_signal_in_every_format_ingests_to_the_same_recording(tmp_path):
+    from pipeline.ingest import ingest
+
+    rec = make_recording(n=1200, extra=False)
+    variants = {
+        "text-tab": lambda p: writers.write_testlab_text(rec, p / "a.txt"),
+        "text-semicolon-comma-latin1": lambda p: writers.write_testlab_text(
+            rec, p / "b.txt", delimiter=";", decimal=",", encoding="latin-1", unit="MPa"),
+        "text-begin-end-gz": lambda p: writers.write_testlab_text(
+            rec, p / "c.txt.gz", style="begin-end", names_row=False, time_column=False, newline="\r\n"),
+        "text-whitespace-bom": lambda p: writers.write_testlab_text(rec, p / "d.txt", delimiter=" ",
+                                                                    encoding="utf-8-sig", unit="psi"),
+        "csv": lambda p: writers.write_csv(rec, p / "e.csv", unit="kPa"),
+        "csv-units-row": lambda p: writers.write_csv(rec, p / "f.csv", units_row=True, delimiter=";"),
+        "h5-channels": lambda p: writers.write_h5_export(rec, p / "g.h5", rate_attr="sampling_frequency"),
+        "h5-matrix": lambda p: writers.write_h5_export(rec, p / "h.h5", layout="matrix", rate_attr="increment"),
+        "h5-time": lambda p: writers.write_h5_export(rec, p / "i.h5", rate_attr=None, time_dataset=True),
+        "uff-ascii": lambda p: writers.write_uff58(rec, p / "j.uff"),
+        "uff-binary": lambda p: writers.write_uff58(rec, p / "k.uff", binary=True),
+        "mat-grouped": lambda p: writers.write_mat(rec, p / "l.mat", unit="MPa"),
+        "mat-single": lambda p: writers.write_mat(rec, p / "m.mat", grouped=False),
+    }
+    results = {}
+    for name, write in variants.items():
+        folder = tmp_path / name
+        folder.mkdir()
+        src = write(folder)
+        with ingest(src, folder / "out.h5") as out:
+            results[name] = ({n: out[n] for n in out.channel_names}, out.fs, out.n_samples)
+    for name, (channels, fs, n) in results.items():
+        assert fs == FS, name
+        assert n == rec.n_samples, name
+        assert list(channels) == ["P1", "P2", "P3", "P4"], name
+        for ch in channels:
+            np.testing.assert_allclose(channels[ch], rec[ch], rtol=1e-6, err_msg=f"{name} {ch}")

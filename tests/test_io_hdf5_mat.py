@@ -1,0 +1,123 @@
+"""HDF5 exports (per-channel and matrix layouts) and Testlab MATLAB exports."""
+
+import h5py
+import numpy as np
+import pytest
+from scipy.io import savemat
+
+from pipeline import read
+from pipeline.errors import DataError, FormatError
+from pipeline.io import detect_format, writers
+
+from io_samples import FS, make_recording
+
+
+@pytest.mark.parametrize("attr,where", [("sample_rate", "group"), ("sampling_frequency", "dataset"),
+                                        ("fs", "root"), ("increment", "group"), ("dt", "dataset")])
+def test_h5_rate_attributes(tmp_path, attr, where):
+    p = tmp_path / "a.h5"
+    with h5py.File(p, "w") as h5:
+        g = h5.create_group("data")
+        for i in range(1, 3):
+            ds = g.create_dataset(f"P{i}", data=np.arange(10.0) + i)
+            ds.attrs["unit"] = "MPa"
+        value = 1 / FS if attr in ("increment", "dt") else FS
+        {"group": g, "root": h5, "dataset": g["P1"]}[where].attrs[attr] = value
+        h5.attrs["project"] = "rig A"
+    assert detect_format(p) == "hdf5-export"
+    rec = read(p)
+    assert rec.fs == FS
+    np.testing.assert_allclose(rec["P2"], (np.arange(10.0) + 2) * 1e6)
+    assert rec.header["project"] == "rig A"
+
+
+def test_h5_matrix_channels_by_rows_with_string_attrs(tmp_path):
+    p = tmp_path / "m.h5"
+    data = np.vstack([np.arange(8.0), 2 * np.arange(8.0) + 1])
+    with h5py.File(p, "w") as h5:
+        ds = h5.create_dataset("signals", data=data)   # channels x samples
+        ds.attrs["channel_names"] = "p_front, p_rear"
+        ds.attrs["units"] = "bar, bar"
+        ds.attrs["sampling_rate"] = "102400 Hz"
+    rec = read(p)
+    assert rec.fs == 102400.0 and rec.channel_names == ["P1", "P2"]
+    np.testing.assert_allclose(rec["P2"], data[1] * 1e5)
+
+
+def test_h5_time_dataset_gives_and_checks_the_rate(tmp_path):
+    rec0 = make_recording(n=300, extra=False)
+    p = writers.write_h5_export(rec0, tmp_path / "t.h5", rate_attr=None, time_dataset=True)
+    assert read(p).fs == FS
+    with h5py.File(p, "a") as h5:
+        h5["measurement"].attrs["sample_rate"] = 100000.0
+    with pytest.raises(DataError, match=r"attribute 'sample_rate' = 100000.0 on /measurement gives 100000 Hz but "
+                                        r"time dataset /measurement/time gives 204800 Hz"):
+        read(p)
+
+
+def test_h5_channels_of_different_length(tmp_path):
+    p = tmp_path / "bad.h5"
+    with h5py.File(p, "w") as h5:
+        h5["a"] = np.zeros(10)
+        h5["b"] = np.zeros(12)
+    with pytest.raises(FormatError, match="differ in length"):
+        read(p, fs=1000)
+
+
+def test_h5_without_rate(tmp_path):
+    p = tmp_path / "norate.h5"
+    with h5py.File(p, "w") as h5:
+        h5["P1"] = np.zeros(10)
+        h5["P1"].attrs["unit"] = "bar"
+    with pytest.raises(DataError, match="no sample rate found.*--fs"):
+        read(p)
+
+
+def _testlab_struct(values, names, unit, inc=1 / FS, quantity_style="terms"):
+    cell = np.empty(len(names), dtype=object)
+    cell[:] = names
+    q = {"label": "Pressure", "quantity_terms": {"unit": {"label": unit}}} if quantity_style == "terms" \
+        else {"label": unit}
+    return {"x_values": {"start_value": 0.0, "increment": inc, "number_of_values": values.shape[0]},
+            "y_values": {"values": values, "quantity": q},
+            "function_record": {"name": cell if len(names) > 1 else names[0], "type": "Time"}}
+
+
+def test_mat_grouped_signal_struct(tmp_path):
+    values = np.column_stack([np.arange(6.0), np.arange(6.0) * 2])
+    p = tmp_path / "s.mat"
+    savemat(p, {"Signal": _testlab_struct(values, ["Point1", "p rear"], "bar", inc=4.88281e-06),
+                "File_Header": {"Project": "rig A", "Date": "2024-03-01 10:00:00"}})
+    assert detect_format(p) == "mat"
+    rec = read(p)
+    assert rec.fs == FS and rec.provenance["sample_rate"]["snapped_from_hz"] == pytest.approx(1 / 4.88281e-06)
+    assert rec.channel_names == ["P2", "Point1"]
+    np.testing.assert_allclose(rec["P2"], values[:, 1] * 1e5)
+    assert rec.info["Point1"].unit == "Pa"   # a pressure unit converts on any channel
+    assert rec.header["Project"] == "rig A" and rec.start_time == "2024-03-01T10:00:00"
+
+
+def test_mat_unit_in_quantity_label_and_several_structs(tmp_path):
+    p = tmp_path / "two.mat"
+    savemat(p, {"Signal_0": _testlab_struct(np.arange(5.0), ["P1"], "MPa", quantity_style="label"),
+                "Signal_1": _testlab_struct(np.arange(5.0) + 1, ["P2"], "MPa", quantity_style="label")})
+    rec = read(p)
+    np.testing.assert_allclose(rec["P2"], (np.arange(5.0) + 1) * 1e6)
+
+
+def test_mat_v73_is_refused_with_a_clear_message(tmp_path):
+    p = tmp_path / "v73.mat"
+    with h5py.File(p, "w", userblock_size=512) as h5:
+        h5["Signal"] = np.zeros(4)
+    with open(p, "r+b") as fh:
+        fh.write(b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Mon Jan  1 00:00:00 2024 HDF5 schema 1.00 .")
+    assert detect_format(p) == "mat"
+    with pytest.raises(FormatError, match=r"MATLAB v7.3 file \(HDF5-based\).*Re-export from Testlab as MATLAB v7"):
+        read(p)
+
+
+def test_mat_without_signal_struct(tmp_path):
+    p = tmp_path / "x.mat"
+    savemat(p, {"a": np.arange(3.0)})
+    with pytest.raises(FormatError, match=r"no Testlab signal struct .* the file holds a"):
+        read(p)

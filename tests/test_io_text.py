@@ -1,0 +1,387 @@
+"""Text and CSV exports: layouts, encodings, compression, mapping, units, rates and every bad input."""
+
+import bz2
+import gzip
+import lzma
+import zipfile
+
+import numpy as np
+import pytest
+
+from pipeline import read
+from pipeline.errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
+from pipeline.io import detect_format, text, writers
+
+from io_samples import make_recording
+
+FS = 204800.0
+
+
+def rows(n=20, fs=FS, cols=4, time=True, sep="\t", dec=".", start=0, scale=1.0):
+    """Data lines: time (optional) then ``cols`` channels, channel c sample i = 100*c + i/1000 (bar)."""
+    out = []
+    for i in range(start, start + n):
+        vals = ([f"{i / fs:.10g}"] if time else []) + [f"{(100 * (c + 1) + i / 1000) * scale:.10g}"
+                                                        for c in range(cols)]
+        out.append(sep.join(v.replace(".", dec) for v in vals))
+    return out
+
+
+def expected(n=20, c=0, start=0):
+    return (100 * (c + 1) + np.arange(start, start + n) / 1000) * 1e5
+
+
+def write(path, lines, encoding="utf-8", newline="\n"):
+    path.write_bytes((newline.join(lines) + newline).encode(encoding))
+    return path
+
+
+HEADER = ["Project\tRig A", "Run\t7", "Sampling frequency\t204800 Hz", "Oil temperature\t50 °C"]
+NAMES = "Time\tP1\tP2\tP3\tP4"
+UNITS = "s\tbar\tbar\tbar\tbar"
+
+
+def test_key_value_header_names_units_rows(tmp_path):
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + rows())
+    assert detect_format(p) == "testlab-text"
+    rec = read(p)
+    assert rec.fs == FS and rec.n_samples == 20
+    assert rec.header["Project"] == "Rig A" and rec.header["Run"] == "7"
+    assert rec.header["Oil temperature"] == "50 °C"
+    np.testing.assert_allclose(rec["P1"], expected(), rtol=1e-12)
+    np.testing.assert_allclose(rec["P4"], expected(c=3), rtol=1e-12)
+    assert rec.info["P3"].original_unit == "bar" and rec.info["P3"].unit == "Pa"
+    assert rec.provenance["reader"]["delimiter"] == "tab"
+
+
+@pytest.mark.parametrize("sep", [":", "=", ";", ","])
+def test_header_separators(tmp_path, sep):
+    head = [f"Project{sep} Rig A", f"Sample rate{sep} 204.8 kHz", f"Operator{sep} J. Doe"]
+    p = write(tmp_path / "a.txt", head + [NAMES, UNITS] + rows())
+    rec = read(p)
+    assert rec.fs == FS
+    assert rec.header["Project"] == "Rig A" and rec.header["Operator"] == "J. Doe"
+
+
+def test_begin_end_block_without_names_row_or_time(tmp_path):
+    head = ["BEGIN", "RATE = 204800", "DELTA = 4.88281E-06", "CHANNELNAME = [P1, P2, P3, P4]",
+            "UNIT = [bar, bar, bar, bar]", "PROJECT = rig A", "END"]
+    p = write(tmp_path / "a.txt", head + rows(time=False, sep="\t"))
+    rec = read(p)
+    assert rec.fs == FS
+    assert rec.header["PROJECT"] == "rig A"
+    np.testing.assert_allclose(rec["P2"], expected(c=1), rtol=1e-12)
+
+
+def test_begin_end_delta_only_is_snapped_and_recorded(tmp_path):
+    head = ["BEGIN", "DELTA = 4.88281E-06", "CHANNELNAME = ['P1' 'P2']", "UNIT = [MPa, MPa]", "END"]
+    p = write(tmp_path / "a.txt", head + rows(time=False, cols=2))
+    rec = read(p)
+    assert rec.fs == 204800.0
+    rate = rec.provenance["sample_rate"]
+    assert rate["snapped_from_hz"] == pytest.approx(1 / 4.88281e-06)
+    np.testing.assert_allclose(rec["P1"], expected() * 10, rtol=1e-12)  # MPa, not bar
+
+
+@pytest.mark.parametrize("encoding,newline", [("utf-8", "\n"), ("utf-8-sig", "\r\n"), ("latin-1", "\r\n")])
+def test_encodings_and_line_endings(tmp_path, encoding, newline):
+    lines = [ln.replace("\t", ";") for ln in HEADER + [NAMES, UNITS]] + rows(sep=";", dec=",")
+    p = write(tmp_path / "a.txt", lines, encoding=encoding, newline=newline)
+    rec = read(p)
+    assert rec.header["Oil temperature"] == "50 °C"
+    assert rec.header["Project"] == "Rig A"  # no BOM left on the first key
+    np.testing.assert_allclose(rec["P1"], expected(), rtol=1e-12)
+    assert rec.provenance["reader"]["decimal"] == ","
+
+
+def test_whitespace_delimited(tmp_path):
+    lines = ["Sampling frequency: 204800 Hz", "Time   P1   P2", "s  bar  bar"] + \
+        ["   ".join(r.split("\t")) for r in rows(cols=2)]
+    rec = read(write(tmp_path / "a.txt", lines))
+    assert rec.provenance["reader"]["delimiter"] == "whitespace"
+    np.testing.assert_allclose(rec["P2"], expected(c=1), rtol=1e-12)
+
+
+def test_trailing_delimiter(tmp_path):
+    lines = [ln + ";" for ln in ["Sampling frequency;204800 Hz", "Time;P1 [bar];P2 [bar]"] + rows(cols=2, sep=";")]
+    rec = read(write(tmp_path / "a.txt", lines))
+    assert rec.channel_names == ["P1", "P2"]
+    np.testing.assert_allclose(rec["P2"], expected(c=1), rtol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["gz", "bz2", "xz", "zip"])
+def test_compressed_text_is_read_transparently(tmp_path, kind):
+    raw = ("\n".join(HEADER + [NAMES, UNITS] + rows()) + "\n").encode()
+    p = tmp_path / f"a.txt.{kind}"
+    if kind == "gz":
+        p.write_bytes(gzip.compress(raw))
+    elif kind == "bz2":
+        p.write_bytes(bz2.compress(raw))
+    elif kind == "xz":
+        p.write_bytes(lzma.compress(raw))
+    else:
+        with zipfile.ZipFile(p, "w") as zf:
+            zf.writestr("export.txt", raw)
+    assert detect_format(p) == "testlab-text"
+    rec = read(p)
+    np.testing.assert_allclose(rec["P3"], expected(c=2), rtol=1e-12)
+    assert rec.provenance["reader"]["compression"] == kind.replace("gz", "gzip")
+
+
+def test_zip_with_two_members_is_refused(tmp_path):
+    p = tmp_path / "a.zip"
+    with zipfile.ZipFile(p, "w") as zf:
+        zf.writestr("a.txt", "x")
+        zf.writestr("b.txt", "y")
+    with pytest.raises(FormatError, match="zip archive with 2 members"):
+        text.open_source(p)
+
+
+def test_writer_gzip_round_trip(tmp_path):
+    rec = make_recording(n=500)
+    p = writers.write_testlab_text(rec, tmp_path / "s.txt.gz")
+    assert p.read_bytes()[:2] == b"\x1f\x8b"
+    back = read(p)
+    np.testing.assert_allclose(back["P2"], rec["P2"], rtol=1e-9)
+    assert back.synthetic
+
+
+def test_plain_csv_units_from_names(tmp_path):
+    lines = ["time [s],p_front [bar],p_rear [bar],valve left (MPa),Valve_Right (kPa),T_oil [°C]"]
+    for i in range(10):
+        lines.append(f"{i / FS:.10g},{100 + i},{150 + i},{1.5},{2500},{50}")
+    p = write(tmp_path / "a.csv", lines)
+    assert detect_format(p) == "csv"
+    rec = read(p)
+    assert rec.channel_names == ["P1", "P2", "P3", "P4", "T_oil"]
+    np.testing.assert_allclose(rec["P1"], (100 + np.arange(10)) * 1e5)
+    np.testing.assert_allclose(rec["P3"], 1.5e6)
+    np.testing.assert_allclose(rec["P4"], 2.5e6)
+    assert rec.info["P3"].original_unit == "MPa" and rec.info["P3"].source_name == "valve left (MPa)"
+    assert rec.info["T_oil"].unit == "°C" and rec["T_oil"][0] == 50
+    assert rec.provenance["mapped_by"]["P1"] == "name"
+
+
+def test_csv_units_row(tmp_path):
+    lines = ["time;P1;P2", "s;psi;MPa"] + rows(cols=2, sep=";")
+    rec = read(write(tmp_path / "a.csv", lines))
+    np.testing.assert_allclose(rec["P1"], expected() / 1e5 * 6894.757293168361, rtol=1e-12)
+    np.testing.assert_allclose(rec["P2"], expected(c=1) * 10, rtol=1e-12)
+
+
+# --- channel mapping ------------------------------------------------------------------------------------
+def _csv(tmp_path, names, n=10):
+    lines = [",".join(names)]
+    for i in range(n):
+        lines.append(",".join([f"{i / FS:.10g}"] + [str(100 + k + i) for k in range(len(names) - 1)]))
+    return write(tmp_path / "m.csv", lines)
+
+
+def test_explicit_mapping_wins_and_matches_without_decoration(tmp_path):
+    p = _csv(tmp_path, ["time [s]", "p_rear [bar]", "P2 [bar]", "front [bar]"])
+    rec = read(p, channel_map={"P2": "P_REAR"})
+    assert rec.info["P2"].source_name == "p_rear [bar]"
+    assert rec.provenance["mapped_by"]["P2"] == "--channel"
+    # the column literally called P2 is kept under its own name, renamed so names stay unique
+    assert "P2_2" in rec.channel_names and rec.info["P2_2"].source_name == "P2 [bar]"
+    assert rec.info["P1"].source_name == "front [bar]"
+
+
+def test_ambiguous_automatic_mapping_names_the_candidates(tmp_path):
+    p = _csv(tmp_path, ["time [s]", "P2 [bar]", "p_rear [bar]"])
+    with pytest.raises(ChannelError, match=r"P2 is ambiguous: columns 'P2 \[bar\]' and 'p_rear \[bar\]'"):
+        read(p)
+    rec = read(p, channel_map={"P2": "p_rear"})
+    assert rec.info["P2"].source_name == "p_rear [bar]"
+
+
+def test_mapping_to_a_missing_column_lists_the_columns(tmp_path):
+    p = _csv(tmp_path, ["time [s]", "a [bar]", "b [bar]"])
+    with pytest.raises(ChannelError, match=r"no column 'rear' .*columns there: 'a \[bar\]', 'b \[bar\]'"):
+        read(p, channel_map={"P2": "rear"})
+
+
+def test_unit_override_and_missing_unit(tmp_path):
+    p = _csv(tmp_path, ["time [s]", "P1", "P2 [bar]"])
+    with pytest.raises(UnitError, match=r"no unit for P1 .*--unit P1=bar"):
+        read(p)
+    rec = read(p, units={"P1": "MPa", "P2": "psi"})
+    assert rec["P1"][0] == 100e6 and rec.info["P1"].original_unit == "MPa"
+    assert rec["P2"][0] == pytest.approx(101 * 6894.757293168361)
+
+
+def test_unknown_unit_lists_the_known_ones(tmp_path):
+    p = _csv(tmp_path, ["time [s]", "P1 [furlong]"])
+    with pytest.raises(UnitError, match=r"Unknown pressure unit 'furlong'.*Known units: Pa, kPa, MPa.*bar, mbar, psi"):
+        read(p)
+    with pytest.raises(UnitError, match="Unknown pressure unit 'bra'"):
+        read(_csv(tmp_path, ["time [s]", "P1 [bar]"]), units={"P1": "bra"})
+
+
+def test_unit_override_for_unknown_channel(tmp_path):
+    with pytest.raises(ChannelError, match="--unit P7=bar: no channel 'P7'"):
+        read(_csv(tmp_path, ["time [s]", "P1 [bar]"]), units={"P7": "bar"})
+
+
+# --- sample rate ------------------------------------------------------------------------------------------
+def test_no_rate_anywhere_suggests_fs(tmp_path):
+    lines = ["P1 [bar],P2 [bar]"] + rows(time=False, cols=2, sep=",")
+    p = write(tmp_path / "a.csv", lines)
+    with pytest.raises(DataError, match="no sample rate found.*--fs"):
+        read(p)
+    rec = read(p, fs=102400)
+    assert rec.fs == 102400 and rec.provenance["sample_rate"]["from"] == "--fs"
+
+
+def test_header_rate_contradicting_time_column(tmp_path):
+    head = ["Sampling frequency\t102400 Hz"]
+    p = write(tmp_path / "a.txt", head + [NAMES, UNITS] + rows())
+    with pytest.raises(DataError, match=r"102400 Hz but the time column 'Time' gives 204800 Hz.*--fs"):
+        read(p)
+    assert read(p, fs=FS).fs == FS  # --fs overrides both
+
+
+def test_small_disagreement_within_tolerance_passes(tmp_path):
+    head = ["Sampling frequency\t204900 Hz"]  # 0.05 % off the time column
+    rec = read(write(tmp_path / "a.txt", head + [NAMES, UNITS] + rows()))
+    assert rec.fs == 204900.0
+
+
+def test_time_column_alone_gives_the_rate(tmp_path):
+    rec = read(write(tmp_path / "a.csv", ["Time [ms],P1 [bar]"] +
+                     [f"{i / FS * 1e3:.12g},{100 + i}" for i in range(50)]))
+    assert rec.fs == FS
+    assert rec.provenance["sample_rate"]["from"] == "the time column 'Time [ms]'"
+
+
+def test_time_not_increasing_names_the_line(tmp_path):
+    data = rows(8)
+    data[5], data[6] = data[6], data[5]
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"time not increasing at line 13 "):
+        read(p)
+
+
+def test_time_jump_is_missing_samples(tmp_path):
+    data = rows(8)
+    del data[4:6]
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"time jumps .* at line 11: samples are missing"):
+        read(p)
+
+
+# --- bad cells, truncation, gaps ----------------------------------------------------------------------------
+def test_empty_file(tmp_path):
+    p = tmp_path / "e.txt"
+    p.write_bytes(b"")
+    with pytest.raises(FormatError, match="is empty"):
+        read(p)
+    g = tmp_path / "e.txt.gz"
+    g.write_bytes(gzip.compress(b""))
+    with pytest.raises(FormatError, match="empty after decompression"):
+        text.open_source(g)
+
+
+def test_not_a_recognised_format_lists_the_supported_ones(tmp_path):
+    p = tmp_path / "n.txt"
+    p.write_text("Dear colleague,\nplease find the results attached.\n")
+    with pytest.raises(FormatError, match=r"not in a recognised format. Supported formats: drillproc-h5, mat, "
+                                          r"hdf5-export, uff, testlab-text, csv. Name one with --format"):
+        read(p)
+
+
+def test_non_numeric_cell_names_line_and_column(tmp_path):
+    data = rows(10)
+    data[6] = data[6].replace("\t", "\tabc\t", 1).split("\t")
+    data[6] = "\t".join(data[6][:2] + data[6][3:])
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"line 13, column 2 \('P1'\): 'abc' is not a number"):
+        read(p)
+
+
+def test_empty_cell_names_line_and_column(tmp_path):
+    data = rows(10)
+    parts = data[3].split("\t")
+    parts[3] = ""
+    data[3] = "\t".join(parts)
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"line 10, column 4 \('P3'\): empty cell"):
+        read(p)
+
+
+def test_short_row_in_the_middle_is_an_error(tmp_path):
+    data = rows(10)
+    data[4] = "\t".join(data[4].split("\t")[:3])
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"line 11, column 4 \('P3'\): empty cell \(the row has 3 of 5 fields"):
+        read(p)
+
+
+def test_truncated_last_row_warns_and_keeps_complete_rows(tmp_path):
+    data = rows(10)
+    data[-1] = "\t".join(data[-1].split("\t")[:2])
+    p = tmp_path / "a.txt"
+    p.write_bytes(("\n".join(HEADER + [NAMES, UNITS] + data)).encode())  # cut: no final newline
+    with pytest.warns(DrillprocWarning, match=r"last row \(line 16\) is truncated \(2 of 5 fields\): kept 9 "
+                                              r"complete rows, dropped 1"):
+        rec = read(p)
+    assert rec.n_samples == 9
+    np.testing.assert_allclose(rec["P1"], expected(9), rtol=1e-12)
+
+
+def test_nan_run_names_channel_and_samples(tmp_path):
+    data = rows(12)
+    for i in (4, 5, 6):
+        parts = data[i].split("\t")
+        parts[2] = "NaN"
+        data[i] = "\t".join(parts)
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"channel P2 has 3 missing \(NaN\) samples at samples 4\.\.6 .*line 11.*"
+                                        r"--allow-gaps"):
+        read(p)
+    rec = read(p, allow_gaps=True)
+    assert np.isnan(rec["P2"][4:7]).all() and np.isfinite(rec["P2"][7:]).all()
+    assert rec.provenance["gaps"] == {"P2": [[4, 7]]}
+
+
+def test_chunk_boundaries(tmp_path, monkeypatch):
+    """Errors and gaps are located exactly when they fall in later blocks or across a block boundary."""
+    monkeypatch.setattr(text, "CHUNK_ROWS", 7)
+    data = rows(40)
+    p = write(tmp_path / "ok.txt", HEADER + [NAMES, UNITS] + data)
+    rec = read(p)
+    np.testing.assert_allclose(rec["P4"], expected(40, c=3), rtol=1e-12)
+
+    bad = list(data)
+    parts = bad[30].split("\t")
+    parts[4] = "x1"
+    bad[30] = "\t".join(parts)
+    with pytest.raises(DataError, match=r"line 37, column 5 \('P4'\): 'x1' is not a number"):
+        read(write(tmp_path / "bad.txt", HEADER + [NAMES, UNITS] + bad))
+
+    gap = list(data)
+    for i in range(12, 16):   # crosses the block boundary at row 14
+        parts = gap[i].split("\t")
+        parts[1] = "nan"
+        gap[i] = "\t".join(parts)
+    with pytest.raises(DataError, match=r"channel P1 has 4 missing \(NaN\) samples at samples 12\.\.15"):
+        read(write(tmp_path / "gap.txt", HEADER + [NAMES, UNITS] + gap))
+
+    back = list(data)
+    back[21], back[20] = back[20], back[21]   # row 21 starts the 4th block: compared across blocks
+    with pytest.raises(DataError, match=r"time not increasing at line 28 "):
+        read(write(tmp_path / "back.txt", HEADER + [NAMES, UNITS] + back))
+
+    trunc = list(data)
+    trunc[-1] = trunc[-1][:5]
+    with pytest.warns(DrillprocWarning, match="kept 39 complete rows, dropped 1"):
+        rec = read(write(tmp_path / "trunc.txt", HEADER + [NAMES, UNITS] + trunc))
+    assert rec.n_samples == 39
+
+
+def test_extra_field_is_an_error(tmp_path):
+    data = rows(10)
+    data[2] += "\t5"
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"line 9 has 6 fields, expected 5"):
+        read(p)
