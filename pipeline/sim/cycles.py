@@ -1,0 +1,152 @@
+"""Per-cycle quantities of a simulated run and the start-up transient (pure array functions).
+
+A cycle runs from one strike to the next. Its impact velocity is that of the
+strike that closes it, its rebound velocity that of the strike that opens it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import model as m
+
+
+def stat(values) -> dict:
+    """Per-cycle statistic of the summary schema: mean, std, 95 % CI of the mean (Student t), n, min, max."""
+    from scipy import stats as st
+
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    n = int(v.size)
+    if n == 0:
+        return {"mean": float("nan"), "std": 0.0, "ci95": [float("nan"), float("nan")], "n": 0,
+                "min": float("nan"), "max": float("nan")}
+    mean = float(v.mean())
+    std = float(v.std(ddof=1)) if n > 1 else 0.0
+    half = float(st.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else 0.0
+    return {"mean": mean, "std": std, "ci95": [mean - half, mean + half], "n": n,
+            "min": float(v.min()), "max": float(v.max())}
+
+
+def steady_start(periods, impact_velocities, tolerance=0.002, min_cycles=3) -> int:
+    """Index of the first cycle from which period and impact velocity stay settled.
+
+    The reference is the median of the last half of the cycles. Cycle k starts the
+    steady state when every cycle from k on lies within ``tol`` of the reference in
+    both period and impact velocity; ``tol`` is ``tolerance``, widened to three
+    coefficients of variation of the last half when the cycles scatter by design
+    (``rock_variation``) or by a multi-periodic limit cycle.
+
+    Parameters
+    ----------
+    periods, impact_velocities : ndarray, shape (n_cycles,)
+        s and m/s.
+    tolerance : float
+        Relative band.
+    min_cycles : int
+        Fewest steady cycles that must remain.
+
+    Returns
+    -------
+    int
+        Cycle index, or -1 if fewer than ``min_cycles`` settled cycles are found.
+    """
+    T = np.asarray(periods, float)
+    v = np.asarray(impact_velocities, float)
+    n = T.size
+    if n < min_cycles:
+        return -1
+    tail = slice(n // 2, n)
+    T_ref, v_ref = np.median(T[tail]), np.median(v[tail])
+    cv = max(np.std(T[tail]) / T_ref, np.std(v[tail]) / v_ref) if n - n // 2 > 1 else 0.0
+    tol = max(tolerance, 3.0 * cv)
+    ok = (np.abs(T - T_ref) <= tol * T_ref) & (np.abs(v - v_ref) <= tol * v_ref)
+    bad = np.nonzero(~ok)[0]
+    k = int(bad[-1] + 1) if bad.size else 0
+    return k if n - k >= min_cycles else -1
+
+
+def _crossings_down(x):
+    """Indices i where x[i] > 0 >= x[i+1]."""
+    return np.nonzero((x[:-1] > 0) & (x[1:] <= 0))[0]
+
+
+def cycle_table(t, y, events, params, p_cav) -> dict:
+    """Per-cycle quantities from the model's own state and event log.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Grid times, s.
+    y : ndarray, shape (n, 15)
+        States on the grid.
+    events : dict
+        ``time``, ``kind``, ``velocity`` arrays of the integrator's event log.
+    params : DrillParams
+    p_cav : float
+        Cavitation floor, Pa.
+
+    Returns
+    -------
+    dict of ndarray, one entry per cycle
+        ``start_s``, ``end_s``, ``period_s``, ``impact_velocity_m_s``, ``rebound_velocity_m_s``,
+        ``impact_energy_j``, ``stroke_m``, ``valve_impact_velocity_m_s`` (mean of the cycle's
+        spool arrivals), ``valve_reversal_time_ms`` (mean of the cycle's reversals),
+        ``p2_peak_braking_pa``, ``<chamber>_cavitation_ms`` for P1..P4.
+    """
+    fs = 1.0 / (t[1] - t[0]) if t.size > 1 else 1.0
+    ev_t, ev_k, ev_v = events["time"], events["kind"], events["velocity"]
+    strike = ev_k == m.EV_STRIKE
+    t_strike = ev_t[strike]
+    v_strike = -ev_v[strike]                      # impact velocity = |v_p| just before (v_p < 0)
+    # valve reversals: a release followed by the next arrival at a stop
+    rev_start, rev_time, rev_speed = [], [], []
+    release_t = None
+    for tk, kk, vk in zip(ev_t, ev_k, ev_v):
+        if kk == m.EV_VALVE_RELEASE:
+            release_t = tk
+        elif kk in (m.EV_VALVE_LOW, m.EV_VALVE_HIGH):
+            if release_t is not None:
+                rev_start.append(release_t)
+                rev_time.append(tk - release_t)
+                rev_speed.append(abs(vk))
+            release_t = None
+    rev_start = np.asarray(rev_start)
+    rev_time = np.asarray(rev_time)
+    rev_speed = np.asarray(rev_speed)
+    n_cyc = max(t_strike.size - 1, 0)
+    out = {k: np.full(n_cyc, np.nan) for k in (
+        "start_s", "end_s", "period_s", "impact_velocity_m_s", "rebound_velocity_m_s", "impact_energy_j",
+        "stroke_m", "valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_braking_pa",
+        "front_cavitation_ms", "rear_cavitation_ms", "valve_left_cavitation_ms", "valve_right_cavitation_ms")}
+    x_p, v_p = y[:, m.X_P], y[:, m.V_P]
+    P = {name: np.maximum(y[:, idx], p_cav) for name, idx in
+         (("front", m.S1), ("rear", m.S2), ("valve_left", m.S3), ("valve_right", m.S4))}
+    for i in range(n_cyc):
+        t0, t1 = t_strike[i], t_strike[i + 1]
+        out["start_s"][i], out["end_s"][i] = t0, t1
+        out["period_s"][i] = t1 - t0
+        out["impact_velocity_m_s"][i] = v_strike[i + 1]
+        out["impact_energy_j"][i] = 0.5 * params.m_p * v_strike[i + 1] ** 2
+        i0 = int(math.ceil(t0 * fs - 1e-9))
+        i1 = min(int(math.floor(t1 * fs + 1e-9)) + 1, t.size)
+        if i1 - i0 < 3:
+            continue
+        out["rebound_velocity_m_s"][i] = max(v_p[i0], 0.0) if i0 < t.size else np.nan
+        out["stroke_m"][i] = x_p[i0:i1].max()
+        sel = (rev_start >= t0) & (rev_start < t1)
+        if sel.any():
+            out["valve_reversal_time_ms"][i] = 1e3 * rev_time[sel].mean()
+            out["valve_impact_velocity_m_s"][i] = rev_speed[sel].mean()
+        # braking phase: from the peak return velocity to the turnaround (v_p falls through 0)
+        seg_v = v_p[i0:i1]
+        j_peak = int(np.argmax(seg_v))
+        turn = _crossings_down(seg_v[j_peak:])
+        j_turn = j_peak + (int(turn[0]) + 1 if turn.size else seg_v.size - 1 - j_peak)
+        out["p2_peak_braking_pa"][i] = P["rear"][i0 + j_peak:i0 + j_turn + 1].max()
+        for name, pres in P.items():
+            out[f"{name}_cavitation_ms"][i] = 1e3 * np.count_nonzero(pres[i0:i1] <= p_cav + 1.0) / fs
+    out["valve_reversals"] = {"start_s": rev_start, "time_ms": 1e3 * rev_time, "impact_velocity_m_s": rev_speed}
+    return out

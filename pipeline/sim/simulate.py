@@ -1,0 +1,333 @@
+"""``simulate()``: run the percussion model and turn its output into a Recording and a summary.
+
+The model (:mod:`pipeline.sim.model`), the integrator (:mod:`pipeline.sim.integrator`)
+and the output (this module) are separate, as in :func:`scipy.integrate.solve_ivp`.
+A numerical failure does not raise: :attr:`SimulationResult.success` is False and
+:attr:`SimulationResult.message` says why.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from .._output import atomic_dir
+from .._resources import validate
+from ..errors import DrillprocError, ParameterError
+from ..params import DrillParams, load_params
+from ..recording import ChannelInfo, Recording, history_entry, now_iso
+from . import cycles as cyc
+from . import model as m
+from .integrator import TABLEAUS, integrate_rosenbrock, integrate_scipy
+
+logger = logging.getLogger("drillproc")
+
+#: recording channels: name -> (state index, unit, description)
+CHANNELS = {
+    "P1": (m.S1, "Pa", "piston front chamber pressure (simulated)"),
+    "P2": (m.S2, "Pa", "piston rear chamber pressure (simulated)"),
+    "P3": (m.S3, "Pa", "valve left chamber pressure (simulated)"),
+    "P4": (m.S4, "Pa", "valve right chamber pressure (simulated)"),
+    "x_p": (m.X_P, "m", "piston position, + = return direction, strike at 0 (model truth)"),
+    "v_p": (m.V_P, "m/s", "piston velocity (model truth)"),
+    "x_v": (m.X_V, "m", "spool position, 0 = position A (supply -> pipeline 1) (model truth)"),
+    "v_v": (m.V_V, "m/s", "spool velocity (model truth)"),
+    "P5": (m.S5, "Pa", "valve damping chamber C_v5 pressure (model truth)"),
+    "P6": (m.S6, "Pa", "valve damping chamber C_v6 pressure (model truth)"),
+    "P_h": (m.PH, "Pa", "impact accumulator / supply node pressure (model truth)"),
+    "Q_1": (m.Q1, "m^3/s", "pipeline 1 flow, valve -> front chamber (model truth)"),
+    "Q_2": (m.Q2, "m^3/s", "pipeline 2 flow, rear chamber -> valve (model truth)"),
+}
+FLOORED_CHANNELS = ("P1", "P2", "P3", "P4", "P5", "P6")
+
+
+class SimulationError(DrillprocError):
+    """A simulation result cannot be written (the integration failed)."""
+
+
+def coerce_value(params: DrillParams, name: str, text):
+    """Convert a ``--set`` value (text) to the type of parameter ``name``; one-line error if unknown."""
+    if name not in params:
+        raise ParameterError(f"Unknown parameter '{name}' in --set. Known parameters: "
+                             f"{', '.join(sorted(params.as_dict()))}.")
+    if not isinstance(text, str):
+        return text
+    current = params[name]
+    try:
+        if isinstance(current, bool):
+            return text.strip().lower() in ("1", "true", "yes", "on")
+        if isinstance(current, int):
+            return int(text)
+        if isinstance(current, float):
+            return float(text)
+    except ValueError:
+        raise ParameterError(f"Invalid value for --set {name}: '{text}' is not a "
+                             f"{type(current).__name__}.") from None
+    return text
+
+
+def resolve_params(params=None, overrides: dict | None = None) -> DrillParams:
+    """A DrillParams from ``params`` (None, a path, or DrillParams) plus ``overrides``."""
+    if params is None or isinstance(params, (str, Path)):
+        base = load_params(params)
+    elif isinstance(params, DrillParams):
+        base = params
+    else:
+        raise TypeError("params must be None, a path or a DrillParams")
+    if overrides:
+        typed = {k: coerce_value(base, k, v) for k, v in overrides.items()}
+        base = base.replace(_source="--set", **typed)
+    return base
+
+
+def rebound_ratios(params: DrillParams, n_strikes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rebound velocity / impact velocity for each strike (stress-wave model, eqs. 1-10).
+
+    With ``rock_variation`` > 0 the bit-rock stiffness of every strike is drawn
+    from a lognormal distribution with mean ``K_rock`` and that coefficient of
+    variation (seeded by ``seed``); otherwise every strike uses ``K_rock``.
+
+    Returns
+    -------
+    ratios : ndarray, shape (n,)
+    K : ndarray, shape (n,)
+        Stiffness of each strike, N/m.
+    """
+    from .stress_wave import rebound_coefficient, wave_model
+
+    if params.rock_variation <= 0:
+        return np.array([rebound_coefficient(params)]), np.array([params.K_rock])
+    cv = params.rock_variation
+    sigma = math.sqrt(math.log1p(cv * cv))
+    rng = np.random.default_rng(params.seed)
+    K = params.K_rock * rng.lognormal(-0.5 * sigma * sigma, sigma, n_strikes)
+    wm = wave_model(params)
+    lam = wm.Z ** 2 / (params.m_p * K)
+    return np.array([rebound_coefficient(lam=float(l), gamma=params.gamma) for l in lam]), K
+
+
+@dataclass
+class SimulationResult:
+    """Result of :func:`simulate`.
+
+    Attributes
+    ----------
+    success : bool
+        False if the integration failed (``message`` says why); nothing raised.
+    message : str
+    stats : dict
+        Solver statistics: steps, rejections, rhs/Jacobian evaluations, wall time.
+    params : DrillParams
+    recording : Recording or None
+        P1-P4 and the model's truth channels at ``fs_out`` (synthetic), trimmed to the
+        steady cycles unless ``include_transient``.
+    summary : dict or None
+        summary.json content (schemas/summary.schema.json, kind "simulation").
+    cycles : dict
+        Per-cycle table of the whole run (:func:`pipeline.sim.cycles.cycle_table`).
+    steady_index : int
+        First steady cycle, -1 if none.
+    integration : IntegrationResult
+        Raw solver output on the full grid.
+    """
+
+    success: bool
+    message: str
+    stats: dict
+    params: DrillParams
+    recording: Recording | None = None
+    summary: dict | None = None
+    cycles: dict = field(default_factory=dict)
+    steady_index: int = -1
+    integration: object = None
+
+    def write(self, out_dir, force: bool = False) -> Path:
+        """Write ``out_dir/simulation.h5`` and ``out_dir/summary.json`` atomically.
+
+        Refuses an existing ``out_dir`` unless ``force``; refuses a failed simulation.
+        """
+        if not self.success or self.recording is None:
+            raise SimulationError(f"The simulation failed ({self.message}); nothing was written.")
+        out_dir = Path(out_dir)
+        with atomic_dir(out_dir, force=force) as tmp:
+            self.recording.write(tmp / "simulation.h5")
+            validate(self.summary, "summary", what="Simulation summary")
+            with open(tmp / "summary.json", "w", encoding="utf-8") as fh:
+                json.dump(self.summary, fh, indent=2, allow_nan=False)
+                fh.write("\n")
+        return out_dir
+
+
+def simulate(params=None, duration: float | None = None, *, overrides: dict | None = None,
+             method: str | None = None, rtol: float | None = None, include_transient: bool = False,
+             fs: float | None = None) -> SimulationResult:
+    """Simulate the percussion unit.
+
+    Parameters
+    ----------
+    params : DrillParams, str or Path, optional
+        Parameters or a TOML parameter file; defaults to the shipped file.
+    duration : float, optional
+        Simulated time from start-up, s (default: the ``duration`` parameter).
+    overrides : dict, optional
+        name -> value (the CLI's ``--set``), applied last.
+    method : str, optional
+        "rodas4" (default), "rodas3", or a scipy solve_ivp method ("LSODA", "BDF", "Radau").
+    rtol : float, optional
+        Relative tolerance (default: the ``rtol`` parameter).
+    include_transient : bool
+        Keep the start-up transient in the recording (the summary always uses steady cycles).
+    fs : float, optional
+        Output rate, Hz (default: the ``fs_out`` parameter, 204.8 kHz).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    P = resolve_params(params, overrides)
+    duration = float(P.duration if duration is None else duration)
+    if not duration > 0:
+        raise ParameterError(f"Invalid duration {duration!r} s: it must be positive.")
+    method = method or P.method
+    rtol = float(P.rtol if rtol is None else rtol)
+    fs = float(P.fs_out if fs is None else fs)
+    p = m.pack_parameters(P)
+    y0, mode0 = m.initial_state(P)
+    ratios, K = rebound_ratios(P, int(duration * 200) + 10)
+    if method in TABLEAUS:
+        res = integrate_rosenbrock(y0, mode0, p, duration, fs=fs, rtol=rtol, method=method,
+                                   rebound_ratios=ratios)
+    elif method in ("LSODA", "BDF", "Radau"):
+        res = integrate_scipy(y0, mode0, p, duration, fs=fs, rtol=rtol, method=method, rebound_ratios=ratios)
+    else:
+        raise ParameterError(f"Unknown integration method '{method}'. Known: rodas4, rodas3, LSODA, BDF, Radau.")
+    stats = dict(res.stats)
+    stats["rebound_coefficient"] = float(ratios[0]) if ratios.size == 1 else "per strike (rock_variation)"
+    logger.info("simulated %.3f s in %.2f s wall (%s, %d steps)", duration, stats.get("wall_time_s", 0),
+                stats.get("integrator"), stats.get("n_steps", 0))
+    result = SimulationResult(success=res.success, message=res.message, stats=stats, params=P, integration=res)
+    if not res.success or res.t.size < 2:
+        return result
+    table = cyc.cycle_table(res.t, res.y, res.events, P, P.p_cav)
+    result.cycles = table
+    k = cyc.steady_start(table["period_s"], table["impact_velocity_m_s"], P.steady_tolerance)
+    result.steady_index = k
+    if k < 0:
+        result.success = False
+        n = table["period_s"].size
+        result.message = (f"No steady state within {duration:g} s ({n} cycles; period and impact velocity "
+                          f"did not settle within {P.steady_tolerance:g}). Simulate longer (--duration) "
+                          "or check the parameters.")
+        return result
+    result.recording = _recording(res, P, table, k, include_transient, ratios, K)
+    result.summary = _summary(P, table, k, stats, res, duration, method, rtol)
+    return result
+
+
+def _recording(res, P, table, k, include_transient, ratios, K) -> Recording:
+    t_first = table["start_s"][k]
+    i_start = 0
+    if not include_transient:
+        i_start = max(int(round((t_first - 0.5 * np.nanmean(table["period_s"][k:])) * (1.0 / (res.t[1] - res.t[0])))), 0)
+    fs = 1.0 / (res.t[1] - res.t[0])
+    channels, info = {}, []
+    for name, (idx, unit, desc) in CHANNELS.items():
+        v = res.y[i_start:, idx].copy()
+        if name in FLOORED_CHANNELS:
+            np.maximum(v, P.p_cav, out=v)
+        channels[name] = v
+        info.append(ChannelInfo(name, unit, original_unit=unit, source_name=f"model state {m.STATE_NAMES[idx]}",
+                                description=desc))
+    ev_t, ev_k = res.events["time"], res.events["kind"]
+    def idx_of(mask):
+        s = np.round(ev_t[mask] * fs).astype(np.int64) - i_start
+        return s[(s >= 0) & (s < res.t.size - i_start)]
+    events = {"strikes": idx_of(ev_k == m.EV_STRIKE),
+              "valve_stops": idx_of((ev_k == m.EV_VALVE_LOW) | (ev_k == m.EV_VALVE_HIGH))}
+    header = {
+        "data": "SYNTHETIC - simulated by the drillproc reference simulator (Ma et al. 2019 model), not measured",
+        "generator": f"drillproc {__version__} pipeline.sim.simulate",
+        "transient_discarded_s": float(i_start / fs),
+        "steady_from_s": float(t_first),
+        "rebound_coefficient": float(ratios[0]) if ratios.size == 1 else None,
+        "rock_variation": P.rock_variation, "seed": P.seed,
+        "integrator": res.stats.get("integrator"), "rtol": res.stats.get("rtol"),
+        "parameter_sources": P.sources,
+    }
+    rec = Recording(channels, fs, info, header=header, synthetic=True, events=events,
+                    provenance={"format": "drillproc-simulation", "drillproc_version": __version__,
+                                "options": {"parameters": P.as_dict()}, "ingest_time": now_iso()})
+    rec.add_history("pipeline.sim.simulate", {"duration_s": float(res.t[-1]), "include_transient": include_transient,
+                                              "overrides": P.sources[1:]})
+    return rec
+
+
+def _summary(P, table, k, stats, res, duration, method, rtol) -> dict:
+    sl = slice(k, None)
+    period = table["period_s"][sl]
+    n_cyc = int(period.size)
+    t_first, t_last = table["start_s"][k], table["end_s"][-1]
+    freq = n_cyc / (t_last - t_first)
+    ps = cyc.stat(period)
+    energy = cyc.stat(table["impact_energy_j"][sl])
+    ci_f = sorted([1.0 / ps["ci95"][1], 1.0 / ps["ci95"][0]]) if ps["ci95"][0] > 0 else [freq, freq]
+    rejected = [{"cycle": int(i), "start_time_s": float(table["start_s"][i]), "end_time_s": float(table["end_s"][i]),
+                 "reason": "start-up transient (period and impact velocity not yet settled)"} for i in range(k)]
+    cav = {"threshold_pa": float(P.p_cav)}
+    for key, col in (("front_ms_per_cycle", "front_cavitation_ms"), ("rear_ms_per_cycle", "rear_cavitation_ms"),
+                     ("valve_left_ms_per_cycle", "valve_left_cavitation_ms"),
+                     ("valve_right_ms_per_cycle", "valve_right_cavitation_ms")):
+        cav[key] = cyc.stat(table[col][sl])
+    summary = {
+        "kind": "simulation",
+        "synthetic": True,
+        "drillproc_version": __version__,
+        "created": now_iso(),
+        "source": {"file": "simulation.h5", "sha256": None,
+                   "original_source": {"generator": "pipeline.sim.simulate (reference simulator, synthetic)",
+                                       "parameter_sources": P.sources}},
+        "n_strikes": n_cyc + 1,
+        "n_cycles": n_cyc,
+        "n_cycles_rejected": int(k),
+        "rejected": rejected,
+        "impact_velocity_m_s": cyc.stat(table["impact_velocity_m_s"][sl]),
+        "rebound_velocity_m_s": cyc.stat(table["rebound_velocity_m_s"][sl]),
+        "impact_energy_j": energy,
+        "impact_frequency_hz": float(freq),
+        "impact_frequency_ci95_hz": [float(x) for x in ci_f],
+        "impact_power_w": float(energy["mean"] * freq),
+        "impact_power_ci95_w": [float(energy["ci95"][0] * ci_f[0]), float(energy["ci95"][1] * ci_f[1])],
+        "period_s": ps,
+        "cavitation": cav,
+        "parameters": P.as_dict(),
+        "parameter_sources": P.sources,
+        "history": [history_entry("pipeline.sim.simulate", {"duration_s": duration, "method": method, "rtol": rtol})],
+        "valve_impact_velocity_m_s": cyc.stat(table["valve_impact_velocity_m_s"][sl]),
+        "valve_reversal_time_ms": cyc.stat(table["valve_reversal_time_ms"][sl]),
+        "p2_peak_braking_pa": cyc.stat(table["p2_peak_braking_pa"][sl]),
+        "stroke_m": cyc.stat(table["stroke_m"][sl]),
+        "solver": {k2: v for k2, v in stats.items()},
+        "transient_discarded_s": float(t_first),
+    }
+    return _finite(summary)
+
+
+def _finite(obj):
+    """Replace NaN/inf by None so the summary is strict JSON."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, (np.floating,)):
+        return _finite(float(obj))
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    return obj
