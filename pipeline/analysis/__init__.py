@@ -1,0 +1,354 @@
+"""``drillproc analyse``: strikes, piston velocity, impact energy, frequency and power.
+
+:func:`analyse` runs the whole analysis of one :class:`~pipeline.Recording` and
+returns an :class:`AnalysisResult`; :meth:`AnalysisResult.write` writes the
+output directory atomically. The numerics live in plain array functions:
+:func:`~pipeline.analysis.strikes.detect_strikes` and
+:func:`~pipeline.analysis.velocity.reconstruct_velocity`.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .._output import atomic_dir
+from .._resources import validate
+from ..errors import AnalysisError
+from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
+from .metrics import CAVITATION_PA, CHAMBERS, impact_energy, segment_extrema, time_below
+from .stats import describe, standard_error
+from .strikes import StrikeDetection, detect_strikes, noise_std, remove_outliers
+from .velocity import PistonModel, VelocityResult, reconstruct_velocity
+
+logger = logging.getLogger("drillproc")
+
+__all__ = ["AnalysisResult", "PistonModel", "StrikeDetection", "VelocityResult", "analyse",
+           "detect_strikes", "reconstruct_velocity", "SENSITIVITY"]
+
+#: Parameter perturbations for the sensitivity of the mean impact velocity, each taken as one
+#: standard uncertainty: (name, PistonModel.scaled factor name or "timing", relative size, text).
+SENSITIVITY = [
+    ("m_p", "m_p", 0.01, "±1 % (piston mass: manufacturing and wear)"),
+    ("A1", "A1", 0.01, "±1 % (front area: diameter tolerance ±0.05 mm, sensor gain ±0.5 %)"),
+    ("A2", "A2", 0.01, "±1 % (rear area: diameter tolerance ±0.05 mm, sensor gain ±0.5 %)"),
+    ("K_p", "K_p", 0.5, "±50 % (viscous friction: oil viscosity with temperature, fit clearances)"),
+    ("seal_friction", "seal", 0.5, "±50 % (seal friction coefficient f and O-ring term)"),
+    ("strike_timing", "timing", 1, "±1 sample (strike onset resolution of the detector)"),
+]
+SENSITIVITY_MAX_CYCLES = 200
+
+#: Accepted cycle periods relative to the median period.
+PERIOD_LIMITS = (0.5, 1.5)
+
+
+@dataclass
+class AnalysisResult:
+    """Everything :func:`analyse` found.
+
+    Attributes
+    ----------
+    summary : dict
+        ``summary.json`` content (schemas/summary.schema.json, kind "analysis").
+    cycles : pandas.DataFrame
+        One row per analysed (accepted) cycle; units in the column names.
+    velocity, displacement : ndarray, shape (n_samples,)
+        Reconstructed ẋ_p [m/s] and x_p [m] aligned with the recording (NaN outside
+        accepted cycles).
+    strikes : ndarray of int
+        Strike sample indices found in P2.
+    rejected : list of dict
+        Rejected cycles and detector candidates with their reasons.
+    detection : StrikeDetection
+    fs : float
+        Sample rate, Hz.
+    """
+
+    summary: dict
+    cycles: object
+    velocity: np.ndarray
+    displacement: np.ndarray
+    strikes: np.ndarray
+    rejected: list
+    detection: StrikeDetection
+    fs: float
+    synthetic: bool = False
+    source_header: dict = field(default_factory=dict)
+    source_provenance: dict = field(default_factory=dict)
+    excerpt: dict = field(default_factory=dict)
+
+    def to_recording(self) -> Recording:
+        """The reconstructed traces as a canonical Recording (channels v_p, x_p; events strikes)."""
+        info = [ChannelInfo("v_p", "m/s", description="piston velocity reconstructed from P1, P2 (eq. 11, 27)"),
+                ChannelInfo("x_p", "m", description="piston displacement from the strike position")]
+        prov = {"derived_from": self.summary["source"], "by": "drillproc analyse"}
+        return Recording({"v_p": self.velocity, "x_p": self.displacement}, self.fs, info,
+                         header=self.source_header, provenance=prov, history=self.summary["history"],
+                         synthetic=self.synthetic, events={"strikes": self.strikes})
+
+    def write(self, out_dir, force: bool = False, figures: bool = True) -> Path:
+        """Write summary.json, cycles.csv, analysis.h5 and the figures into ``out_dir`` atomically.
+
+        Refuses an existing ``out_dir`` unless ``force``; builds everything in a
+        temporary directory beside it and renames it into place only on success.
+        """
+        validate(self.summary, "summary", what="summary.json")
+        out_dir = Path(out_dir)
+        with atomic_dir(out_dir, force=force) as tmp:
+            with open(tmp / "summary.json", "w", encoding="utf-8") as fh:
+                json.dump(self.summary, fh, indent=2)
+                fh.write("\n")
+            self.cycles.to_csv(tmp / "cycles.csv", index=False, float_format="%.9g")
+            self.to_recording().write(tmp / "analysis.h5")
+            if figures:
+                from . import plots
+
+                plots.velocity_figure(self, tmp / "velocity.png")
+                plots.distributions_figure(self, tmp / "distributions.png")
+        logger.info("analyse: wrote %s", out_dir)
+        return out_dir
+
+
+def _source_info(rec: Recording, source_path) -> dict:
+    if source_path is None and getattr(rec, "_h5file", None) is not None:
+        source_path = rec._h5file.filename
+    if source_path is None:
+        return {"file": "<in-memory recording>", "sha256": None,
+                "original_source": _jsonable(rec.provenance)}
+    path = Path(source_path).resolve()
+    return {"file": str(path), "sha256": file_sha256(path), "original_source": _jsonable(rec.provenance)}
+
+
+def _clean(x: np.ndarray) -> tuple[np.ndarray, int]:
+    lo, hi = np.percentile(x[:: max(1, x.size // 2_000_000)], [5, 95])
+    return remove_outliers(x, noise_std(x), floor=0.02 * float(hi - lo))
+
+
+def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool = True,
+            period_limits=PERIOD_LIMITS, options: dict | None = None) -> AnalysisResult:
+    """Analyse a percussion recording: strikes, velocity per cycle, energy, frequency, power.
+
+    Parameters
+    ----------
+    rec : Recording
+        Needs P1 and P2 (gauge Pa); P3, P4 are used for the cavitation summary if present.
+    params : DrillParams, optional
+        Drill parameters (default: :func:`pipeline.load_params`, Table 1).
+    source_path : str or Path, optional
+        The file ``rec`` was read from (for ``summary.source``); taken from an open
+        canonical file if omitted.
+    sensitivity : bool
+        Compute the parameter sensitivity of the mean impact velocity.
+    period_limits : (float, float)
+        Cycles shorter / longer than these multiples of the median period are rejected.
+    options : dict, optional
+        Extra options recorded in the history entry (the CLI's).
+
+    Raises
+    ------
+    ChannelError
+        P1 or P2 missing (the message lists the channels present).
+    AnalysisError
+        No strike found in P2 (the message says what P2 looked like), or no cycle could be analysed.
+    """
+    from .. import load_params
+
+    rec.require(("P1", "P2"))
+    params = params if params is not None else load_params()
+    model = PistonModel.from_params(params)
+    fs = rec.fs
+    source = _source_info(rec, source_path)
+    where = source["file"]
+    p2_raw = rec.get("P2")
+    detection = detect_strikes(p2_raw, fs, channel="P2")
+    strikes = detection.strikes
+    if strikes.size == 0:
+        raise AnalysisError(f"No strike found in channel P2 of '{where}': {detection.observed}. A strike shows "
+                            "as a sharp rear-chamber pressure spike at the piston's rebound; check that P2 is "
+                            "the rear-chamber pressure (drillproc ingest --channel P2=<source name>) and that "
+                            "the drill was striking. No results were written.")
+    if strikes.size == 1:
+        raise AnalysisError(f"Only one strike found in channel P2 of '{where}' (at {strikes[0] / fs:.4f} s): "
+                            f"{detection.observed}. At least two strikes are needed to close a cycle; "
+                            "analyse a longer recording. No results were written.")
+    # P2 with isolated outliers replaced (as the detector saw it); non-finite samples stay NaN so
+    # that their cycles are rejected
+    p2 = detection.cleaned
+    detection.cleaned = None
+    if not np.isfinite(p2_raw).all():
+        p2 = np.where(np.isfinite(p2_raw), p2, np.nan)
+    n_out2 = detection.n_outliers_replaced
+    del p2_raw
+    p1, n_out1 = _clean(rec.get("P1"))
+
+    # --- cycles: partial ends and abnormal periods ---------------------------------------------------
+    rejected = []
+    if strikes[0] > 0:
+        rejected.append({"start_time_s": 0.0, "end_time_s": strikes[0] / fs,
+                         "reason": "partial cycle before the first strike (the recording starts mid-cycle)"})
+    intervals = np.diff(strikes)
+    median = float(np.median(intervals))
+    n_cycles_all = intervals.size
+    cycle_ok = np.ones(n_cycles_all, dtype=bool)
+    reasons = [None] * n_cycles_all
+    for i in np.flatnonzero((intervals < period_limits[0] * median) | (intervals > period_limits[1] * median)):
+        ratio = intervals[i] / median
+        why = ("a strike was probably missed or the drill paused" if ratio > 1 else
+               "a spurious strike or a disturbed cycle")
+        reasons[i] = (f"period {intervals[i] / fs * 1e3:.2f} ms is {ratio:.2f}x the median period "
+                      f"{median / fs * 1e3:.2f} ms ({why})")
+        cycle_ok[i] = False
+    candidates = np.flatnonzero(cycle_ok)
+    vel = reconstruct_velocity(p1, p2, strikes, fs, model, traces=True, n_samples=rec.n_samples,
+                               cycles=candidates)
+    for j, ci in enumerate(candidates):
+        if vel.reason[j] is not None:
+            reasons[ci] = vel.reason[j]
+            cycle_ok[ci] = False
+    for ci in np.flatnonzero(~cycle_ok):
+        rejected.append({"cycle": int(ci), "start_time_s": strikes[ci] / fs, "end_time_s": strikes[ci + 1] / fs,
+                         "reason": reasons[ci]})
+    if strikes[-1] < rec.n_samples - 1:
+        rejected.append({"start_time_s": strikes[-1] / fs, "end_time_s": rec.n_samples / fs,
+                         "reason": "partial cycle after the last strike (the recording ends mid-cycle)"})
+    good = np.flatnonzero(cycle_ok)
+    if good.size == 0:
+        raise AnalysisError(f"'{where}': {strikes.size} strikes found in P2 but no cycle could be analysed: "
+                            + "; ".join(sorted({str(r['reason']) for r in rejected if 'cycle' in r}))
+                            + ". No results were written.")
+    pos_in_vel = np.searchsorted(candidates, good)
+    v_imp = vel.impact_velocity[pos_in_vel]
+    v_reb = vel.rebound_velocity[pos_in_vel]
+
+    # --- per-cycle table -----------------------------------------------------------------------------------
+    import pandas as pd
+
+    starts, stops = strikes[good], strikes[good + 1]
+    period = (stops - starts) / fs
+    energy = impact_energy(model.m_p, v_imp)
+    table = {
+        "cycle": good, "start_sample": starts, "end_sample": stops,
+        "start_time_s": starts / fs, "end_time_s": stops / fs, "period_s": period,
+        "rebound_velocity_m_s": v_reb, "impact_velocity_m_s": v_imp, "impact_energy_j": energy,
+        "impact_power_w": energy / period, "stroke_m": vel.stroke[pos_in_vel],
+    }
+    table["p1_min_pa"], table["p1_max_pa"] = segment_extrema(p1, starts, stops)
+    table["p2_min_pa"], table["p2_max_pa"] = segment_extrema(p2, starts, stops)
+    cav = {"threshold_pa": CAVITATION_PA}
+    for key, ch in CHAMBERS.items():
+        if ch == "P1":
+            x = p1
+        elif ch == "P2":
+            x = p2
+        elif ch in rec:
+            x = rec.get(ch)
+        else:
+            continue
+        ms = time_below(x, starts, stops, fs) * 1e3
+        table[f"cavitation_{key}_ms"] = ms
+        cav[f"{key}_ms_per_cycle"] = describe(ms)
+    table["strike_timing_std_s"] = detection.timing_std_samples[good] / fs
+    table["solver_segments"] = vel.n_segments[pos_in_vel]
+    cycles = pd.DataFrame(table)
+
+    # --- summary ---------------------------------------------------------------------------------------------
+    span = (strikes[-1] - strikes[0]) / fs
+    frequency = (strikes.size - 1) / span
+    per = describe(period)
+    freq_ci = [1.0 / per["ci95"][1], 1.0 / per["ci95"][0]] if per["ci95"][0] > 0 else None
+    e_stat = describe(energy)
+    power = e_stat["mean"] * frequency
+    pw = describe(energy / period)
+    summary = {
+        "kind": "analysis", "synthetic": bool(rec.synthetic), "drillproc_version": _version(),
+        "created": now_iso(), "source": source,
+        "n_strikes": int(strikes.size), "n_cycles": int(good.size),
+        "n_cycles_rejected": int(sum(1 for r in rejected if "cycle" in r)),
+        "n_partial_cycles": int(sum(1 for r in rejected if "cycle" not in r)),
+        "rejected": _jsonable(rejected),
+        "impact_velocity_m_s": describe(v_imp), "rebound_velocity_m_s": describe(v_reb),
+        "impact_energy_j": e_stat, "period_s": per,
+        "impact_frequency_hz": float(frequency),
+        "impact_power_w": float(power), "impact_power_ci95_w": pw["ci95"],
+        "cavitation": cav,
+        "parameters": _jsonable(params.as_dict()),
+        "parameter_sources": list(params.sources),
+        "derived_parameters": {"A1_m2": model.A1, "A2_m2": model.A2, "K_p_kg_s": model.K_p,
+                               "seal_coefficients": {"c1_m2": model.seal[0], "c2_m2": model.seal[1],
+                                                     "c0_n": model.seal[2]}},
+        "detector": {"period_s": detection.period_s, "noise_pa": detection.noise_pa,
+                     "thresholds": _jsonable(detection.thresholds),
+                     "timing_std_s": describe(detection.timing_std_samples / fs),
+                     "rejected_candidates": detection.rejected,
+                     "outliers_replaced": {"P1": n_out1, "P2": n_out2}},
+    }
+    if freq_ci:
+        summary["impact_frequency_ci95_hz"] = freq_ci
+    if sensitivity:
+        summary["uncertainty"] = _sensitivity(p1, p2, strikes, good, fs, model, v_imp, rec.n_samples)
+    entry = history_entry("pipeline.analysis.analyse", options or {}, input_sha256=source["sha256"],
+                          input_file=source["file"], parameter_sources=list(params.sources))
+    summary["history"] = list(_jsonable(rec.history)) + [entry]
+    summary = _jsonable(summary)
+    validate(summary, "summary", what="summary.json")
+    excerpt = _excerpt(p1, p2, vel.velocity, strikes, good, fs)
+    return AnalysisResult(summary=summary, cycles=cycles, velocity=vel.velocity, displacement=vel.displacement,
+                          strikes=strikes, rejected=rejected, detection=detection, fs=fs,
+                          synthetic=bool(rec.synthetic), source_header=dict(rec.header),
+                          source_provenance=dict(rec.provenance), excerpt=excerpt)
+
+
+def _version() -> str:
+    from .. import __version__
+
+    return __version__
+
+
+def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples) -> dict:
+    """Change of the mean impact velocity under each perturbation of :data:`SENSITIVITY`.
+
+    Evaluated on at most :data:`SENSITIVITY_MAX_CYCLES` evenly spaced accepted cycles (the shift is
+    systematic, nearly the same in every cycle); the reported change is half the difference between
+    the + and − perturbations, treated as one standard uncertainty; combined in quadrature with the
+    standard error of the mean.
+    """
+    sub = good[np.unique(np.linspace(0, good.size - 1, min(good.size, SENSITIVITY_MAX_CYCLES)).astype(int))]
+    base = reconstruct_velocity(p1, p2, strikes, fs, model, traces=False, cycles=sub).impact_velocity
+    base_mean = float(np.nanmean(base))
+    items = []
+    for name, attr, size, text in SENSITIVITY:
+        means = []
+        for sign in (+1, -1):
+            if attr == "timing":
+                shifted = np.clip(strikes + sign * int(size), 0, n_samples - 1)
+                r = reconstruct_velocity(p1, p2, shifted, fs, model, traces=False, cycles=sub)
+            else:
+                r = reconstruct_velocity(p1, p2, strikes, fs, model.scaled(**{attr: 1 + sign * size}),
+                                         traces=False, cycles=sub)
+            ok = np.isfinite(r.impact_velocity) & np.isfinite(base)
+            means.append(float(np.mean(r.impact_velocity[ok] - base[ok])) + base_mean if ok.any() else np.nan)
+        delta = 0.5 * (means[0] - means[1])
+        items.append({"parameter": name, "perturbation": text, "delta_impact_velocity_m_s": delta,
+                      "delta_impact_velocity_pct": 100.0 * delta / base_mean})
+    sem = standard_error(v_imp)
+    combined = float(np.sqrt(sem ** 2 + sum(it["delta_impact_velocity_m_s"] ** 2 for it in items)))
+    return {"impact_velocity_sensitivity": items, "standard_error_m_s": sem, "combined_std_m_s": combined,
+            "n_cycles_evaluated": int(sub.size),
+            "method": ("each perturbation applied + and −, change of the mean impact velocity = half the "
+                       "difference, taken as one standard uncertainty; combined in quadrature with the "
+                       "standard error of the mean")}
+
+
+def _excerpt(p1, p2, v, strikes, good, fs, n_cycles: int = 4) -> dict:
+    """A few accepted cycles of P1, P2 and ẋ for the velocity figure."""
+    first = good[0]
+    last = good[min(good.size - 1, n_cycles - 1)]
+    lo = max(0, strikes[first] - int(0.1 * (strikes[first + 1] - strikes[first])))
+    hi = min(len(p1), strikes[last + 1] + int(0.1 * (strikes[last + 1] - strikes[last])) + 1)
+    marks = strikes[(strikes >= lo) & (strikes < hi)]
+    return {"t": np.arange(lo, hi) / fs, "P1": p1[lo:hi].copy(), "P2": p2[lo:hi].copy(),
+            "v_p": v[lo:hi].copy(), "strikes_s": marks / fs}

@@ -1,0 +1,342 @@
+"""Striking points from the rear-chamber pressure P2.
+
+At the strike the piston reverses within a fraction of a millisecond; its
+rebound compresses the rear chamber, which the valve has just connected to the
+return line, so P2 shows a narrow spike rising sharply out of a low level. The
+strike instant is the *onset* of that spike: the pressure minimum right before
+the sharp rise (the paper's "feature of rear-chamber's pressure spike"). Every
+threshold is derived from the recording itself:
+
+1. **Isolated outliers** (single samples sticking out of the line through their
+   neighbours by more than 8 noise standard deviations, the noise estimated from
+   the median absolute first difference) are replaced by the neighbours' mean.
+2. **Period** T0 from the autocorrelation of P2 (block-averaged to ~2.5 kHz): the
+   first autocorrelation peak reaching 60 % of the highest one between 2.5 ms and
+   0.5 s (the first strong peak, so 2·T0 is not taken for T0).
+3. **Spike candidates** on P2 block-averaged to ~25 kHz: local maxima whose
+   prominence over the lowest level within 0.06·T0 before and within 0.2·T0 after
+   is at least max(8 % of the P2 swing (95th − 5th percentile), 6 noise standard
+   deviations), and whose both bases lie in the lower half of the swing. The
+   braking-phase peak (P2 high before and after) fails the base test; noise
+   bumps fail the prominence test.
+4. **One strike per period**: among candidates closer than 0.5·T0 the most
+   prominent wins; candidates weaker than 25 % of the median winner are dropped.
+5. **Onset**: on the full-rate signal, a continuous broken line (two straight
+   segments, free knee) is fitted by least squares to the window from two rise
+   lengths before the minimum to the point where the spike reaches 40 % of its
+   height; the knee is the strike. This is unbiased for a kink buried in noise,
+   where the argmin of a noisy floor is not. The scatter of the knee (from the
+   curvature of the fit residual) is reported as the timing uncertainty.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+logger = logging.getLogger("drillproc")
+
+PERIOD_RANGE_S = (2.5e-3, 0.5)
+
+
+@dataclass
+class StrikeDetection:
+    """Result of :func:`detect_strikes`.
+
+    Attributes
+    ----------
+    strikes : ndarray of int, shape (n_strikes,)
+        Sample indices of the strike onsets.
+    onset_fraction : ndarray, shape (n_strikes,)
+        Sub-sample knee position relative to ``strikes`` (samples, in [−0.5, 0.5]).
+    timing_std_samples : ndarray, shape (n_strikes,)
+        Standard uncertainty of each onset from the knee fit, samples.
+    peaks : ndarray of int
+        Sample of the spike maximum for each strike.
+    prominence_pa : ndarray
+        Spike height over its bases, Pa.
+    period_s : float or None
+        Autocorrelation period T0, s.
+    noise_pa : float
+        Estimated white-noise standard deviation of P2, Pa.
+    n_outliers_replaced : int
+        Isolated outlier samples replaced before detection.
+    rejected : list of dict
+        Candidates not taken, with the reason.
+    thresholds : dict
+        The data-derived thresholds actually used.
+    """
+
+    strikes: np.ndarray
+    onset_fraction: np.ndarray
+    timing_std_samples: np.ndarray
+    peaks: np.ndarray
+    prominence_pa: np.ndarray
+    period_s: float | None
+    noise_pa: float
+    n_outliers_replaced: int
+    rejected: list = field(default_factory=list)
+    thresholds: dict = field(default_factory=dict)
+    observed: str = ""
+    cleaned: np.ndarray | None = field(default=None, repr=False)
+
+
+def noise_std(x: np.ndarray, max_samples: int = 1 << 21) -> float:
+    """White-noise standard deviation from the median absolute first difference, same unit as x."""
+    d = np.diff(x[:max_samples])
+    d = d[np.isfinite(d)]
+    if d.size == 0:
+        return 0.0
+    return float(np.median(np.abs(d - np.median(d))) / 0.6745 / np.sqrt(2.0))
+
+
+def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0) -> tuple[np.ndarray, int]:
+    """Replace isolated single-sample outliers by the mean of their two neighbours.
+
+    A sample is an outlier if it departs from the line through its neighbours by
+    more than ``max(8·sigma·sqrt(1.5), floor)`` and by more than 4× the
+    neighbours' own difference (so steps and steep edges are left alone).
+
+    Returns
+    -------
+    cleaned : ndarray (a copy if anything changed)
+    n_replaced : int
+    """
+    if x.size < 3:
+        return x, 0
+    mid = 0.5 * (x[:-2] + x[2:])
+    dev = np.abs(x[1:-1] - mid)
+    spread = np.abs(x[2:] - x[:-2])
+    thr = max(8.0 * sigma * np.sqrt(1.5), floor)
+    bad = (dev > thr) & (dev > 4.0 * spread)
+    idx = np.flatnonzero(bad) + 1
+    if idx.size == 0:
+        return x, 0
+    out = x.copy()
+    out[idx] = mid[idx - 1]
+    return out, int(idx.size)
+
+
+def _block_mean(x: np.ndarray, q: int) -> np.ndarray:
+    n = (x.size // q) * q
+    return x[:n].reshape(-1, q).mean(axis=1) if q > 1 else x.copy()
+
+
+def estimate_period(x: np.ndarray, fs: float, max_seconds: float = 30.0) -> tuple[float | None, float]:
+    """Dominant period of ``x`` from its autocorrelation: (period in s or None, peak correlation)."""
+    q = max(1, int(round(fs / 2500.0)))
+    y = _block_mean(x[: int(max_seconds * fs)], q)
+    fd = fs / q
+    y = y - y.mean()
+    n = y.size
+    lag_lo, lag_hi = int(PERIOD_RANGE_S[0] * fd), min(int(PERIOD_RANGE_S[1] * fd), n // 2)
+    if lag_hi <= lag_lo + 2 or not np.any(y):
+        return None, 0.0
+    nfft = 1 << int(np.ceil(np.log2(2 * n)))
+    spec = np.fft.rfft(y, nfft)
+    ac = np.fft.irfft(spec * np.conj(spec), nfft)[: lag_hi + 2]
+    ac = ac / ac[0] * n / (n - np.arange(ac.size))          # unbiased, normalised
+    seg = ac[lag_lo:lag_hi + 1]
+    is_peak = (seg[1:-1] > seg[:-2]) & (seg[1:-1] >= seg[2:])
+    peaks = np.flatnonzero(is_peak) + 1
+    if peaks.size == 0:
+        return None, 0.0
+    best = seg[peaks].max()
+    if best < 0.2:
+        return None, float(best)
+    first = peaks[np.argmax(seg[peaks] >= 0.6 * best)]
+    # parabolic refinement of the peak lag
+    y0, y1, y2 = seg[first - 1], seg[first], seg[first + 1]
+    den = y0 - 2 * y1 + y2
+    frac = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+    return float((lag_lo + first + frac) / fd), float(seg[first])
+
+
+def _fit_knees(x: np.ndarray, anchors: np.ndarray, left: int, right: int):
+    """Least-squares knee of a continuous broken line in x[a - left : a + right] for every anchor.
+
+    Returns (knee offset from the anchor in samples (fractional), standard uncertainty in samples).
+    The design matrix depends only on the knee offset, so all windows are fitted together:
+    residual = |y|² − |Qᵀy|² with Q an orthonormal basis of the three columns.
+    """
+    M = left + right
+    rel = np.arange(M) - left
+    win = anchors[:, None] + rel[None, :]
+    Y = x[win]
+    yy = np.einsum("ij,ij->i", Y, Y)
+    knees = np.arange(-left + 2, right - 2)
+    sse = np.empty((len(anchors), knees.size))
+    for j, kn in enumerate(knees):
+        X = np.column_stack([np.ones(M), np.minimum(rel - kn, 0.0), np.maximum(rel - kn, 0.0)])
+        Q, _ = np.linalg.qr(X)
+        proj = Y @ Q
+        sse[:, j] = yy - np.einsum("ij,ij->i", proj, proj)
+    best = np.argmin(sse, axis=1)
+    b = np.clip(best, 1, knees.size - 2)
+    r = np.arange(len(anchors))
+    s0, s1, s2 = sse[r, b - 1], sse[r, b], sse[r, b + 1]
+    curv = s0 - 2 * s1 + s2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        frac = np.where(curv > 0, 0.5 * (s0 - s2) / curv, 0.0)
+    frac = np.clip(frac, -0.5, 0.5)
+    # σ_knee² ≈ 2 σ² / (∂²SSE/∂k²), σ² = SSE / (M − 4)
+    sigma2 = np.maximum(s1, 0) / max(M - 4, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        std = np.sqrt(np.where(curv > 0, 2.0 * sigma2 / curv, np.inf))
+    return knees[b] + frac, std
+
+
+def detect_strikes(p2, fs: float, *, channel: str = "P2") -> StrikeDetection:
+    """Find the strike instants in a rear-chamber pressure record.
+
+    Parameters
+    ----------
+    p2 : ndarray, shape (n_samples,)
+        Rear-chamber gauge pressure, Pa.
+    fs : float
+        Sample rate, Hz.
+    channel : str
+        Name used in messages.
+
+    Returns
+    -------
+    StrikeDetection
+        Possibly with zero strikes; ``observed`` then says what the signal looked like.
+    """
+    x = np.asarray(p2, dtype=np.float64)
+    finite = np.isfinite(x)
+    if not finite.all():     # gaps: detection sees the median level; the cycles there are rejected later
+        x = np.where(finite, x, np.nanmedian(x) if finite.any() else 0.0)
+    lo_pct, hi_pct = np.percentile(x[:: max(1, x.size // 2_000_000)], [5, 95])
+    swing = float(hi_pct - lo_pct)
+    sigma = noise_std(x)
+    x, n_out = remove_outliers(x, sigma, floor=0.02 * swing)
+    period, corr = estimate_period(x, fs)
+    observed = (f"{channel} ranges {np.min(x) / 1e6:.3g} to {np.max(x) / 1e6:.3g} MPa (5-95 % swing "
+                f"{swing / 1e6:.3g} MPa, noise {sigma / 1e6:.2g} MPa RMS) over {x.size / fs:.3g} s")
+    empty = StrikeDetection(np.zeros(0, np.int64), np.zeros(0), np.zeros(0), np.zeros(0, np.int64),
+                            np.zeros(0), period, sigma, n_out, observed=observed)
+    if period is None:
+        empty.observed += (f"; no periodic pattern between {PERIOD_RANGE_S[0] * 1e3:g} ms and "
+                           f"{PERIOD_RANGE_S[1] * 1e3:g} ms (autocorrelation peak {corr:.2f})")
+        return empty
+    empty.observed += f"; period {period * 1e3:.3g} ms"
+    # --- candidates on the block-averaged signal -------------------------------------------------
+    q = max(1, int(fs // 25000))
+    y = _block_mean(x, q)
+    fd = fs / q
+    sig_y = sigma / np.sqrt(q)
+    wl = max(2, int(round(0.06 * period * fd)))
+    wr = max(4, int(round(0.2 * period * fd)))
+    # lowest level within wl before / wr after each sample (inclusive)
+    wl += wl % 2
+    wr += wr % 2
+    left_min = _shifted_min(y, wl, before=True)
+    right_min = _shifted_min(y, wr, before=False)
+    wm = max(1, int(round(0.005 * period * fd)))
+    local_max = y >= ndimage.maximum_filter1d(y, size=2 * wm + 1, mode="nearest")
+    prominence = y - np.maximum(left_min, right_min)
+    mid_level = lo_pct + 0.5 * swing
+    prom_thr = max(0.08 * swing, 6.0 * sig_y)
+    thresholds = {"period_s": period, "swing_pa": swing, "noise_pa": sigma,
+                  "prominence_threshold_pa": prom_thr, "base_level_max_pa": mid_level,
+                  "window_before_s": wl / fd, "window_after_s": wr / fd}
+    local_max[:wm] = False            # a maximum at the very edge is the edge, not a peak
+    local_max[-wm:] = False
+    cand = np.flatnonzero(local_max & (prominence >= prom_thr))
+    base_ok = (left_min[cand] <= mid_level) & (right_min[cand] <= mid_level)
+    rejected = []
+    n_high_base = int(np.count_nonzero(~base_ok))
+    cand = cand[base_ok]
+    # one strike per period: greedy by prominence, 0.5·T0 apart
+    sep = 0.5 * period * fd
+    order = cand[np.argsort(-prominence[cand], kind="stable")]
+    taken = np.zeros(0, dtype=np.int64)
+    n_close = 0
+    if order.size:
+        keep = []
+        occupied = np.zeros(y.size, dtype=bool)
+        half = int(sep)
+        for c in order:           # candidates: a few per cycle
+            if occupied[c]:
+                n_close += 1
+                continue
+            keep.append(c)
+            occupied[max(0, c - half):c + half + 1] = True
+        taken = np.sort(np.array(keep, dtype=np.int64))
+    n_weak = 0
+    if taken.size:
+        ref = np.median(prominence[taken])
+        strong = prominence[taken] >= 0.25 * ref
+        n_weak = int(np.count_nonzero(~strong))
+        taken = taken[strong]
+    if n_high_base:
+        rejected.append({"reason": "peak with P2 high before or after it (braking-phase peak, not a rebound "
+                                   "spike)", "count": n_high_base})
+    if n_close:
+        rejected.append({"reason": "weaker spike within half a period of a stronger one", "count": n_close})
+    if n_weak:
+        rejected.append({"reason": "spike weaker than 25 % of the median strike spike", "count": n_weak})
+    if taken.size == 0:
+        empty.rejected = rejected
+        empty.thresholds = thresholds
+        best = float(prominence[local_max].max()) if local_max.any() else 0.0
+        empty.observed += (f"; no spike with a prominence of at least {prom_thr / 1e6:.3g} MPa rising from "
+                           f"and returning to the lower half of the swing (largest local prominence "
+                           f"{best / 1e6:.3g} MPa)")
+        return empty
+    # --- onset on the full-rate signal -------------------------------------------------------------
+    peak_full = taken * q + q // 2
+    half_w = q
+    # refine the peak and the preceding minimum on a lightly smoothed full-rate copy
+    sm_w = max(1, int(round(2e-5 * fs)))
+    xs = ndimage.uniform_filter1d(x, size=2 * sm_w + 1, mode="nearest") if sm_w > 1 else x
+    back = int(round(0.06 * period * fs))
+    pk = np.empty(taken.size, dtype=np.int64)
+    floor = np.empty(taken.size)
+    r10 = np.empty(taken.size, dtype=np.int64)
+    r40 = np.empty(taken.size, dtype=np.int64)
+    for i, p in enumerate(peak_full):             # short windows around each strike (cheap)
+        a, b = max(0, p - 2 * half_w), min(x.size, p + 2 * half_w + 1)
+        pk[i] = a + int(np.argmax(xs[a:b]))
+        a = max(0, pk[i] - back)
+        w = xs[a:pk[i] + 1]
+        floor[i] = w.min()
+        height = xs[pk[i]] - floor[i]
+        # last samples below 10 % / 40 % of the height, walking back from the peak
+        below10 = np.flatnonzero(w < floor[i] + 0.1 * height)
+        below40 = np.flatnonzero(w < floor[i] + 0.4 * height)
+        r10[i] = a + (int(below10[-1]) + 1 if below10.size else 0)
+        r40[i] = a + (int(below40[-1]) + 1 if below40.size else 0)
+    # rough knee by extrapolating the 10 %-40 % edge down to the floor, then the broken-line fit
+    span = np.maximum(r40 - r10, 1)
+    rough = r10 - np.rint(span / 3.0).astype(np.int64)
+    rise = int(np.clip(np.median(r40 - rough), 3, back))
+    left, right = 3 * rise + 8, rise + 1
+    dip = rough
+    ok = (dip - left >= 0) & (dip + right <= x.size) & (r40 > r10)
+    n_edge = int(np.count_nonzero(~ok))
+    if n_edge:
+        rejected.append({"reason": "spike too close to the start or end of the recording (or without a "
+                                   "clear rising edge) to fit its onset", "count": n_edge})
+    knee, std = _fit_knees(x, dip[ok], left, right)
+    onset = dip[ok] + knee
+    strikes = np.rint(onset).astype(np.int64)
+    order = np.argsort(strikes)
+    return StrikeDetection(strikes=strikes[order], onset_fraction=(onset - strikes)[order],
+                           timing_std_samples=std[order], peaks=pk[ok][order],
+                           prominence_pa=(xs[pk] - floor)[ok][order], period_s=period, noise_pa=sigma,
+                           n_outliers_replaced=n_out, rejected=rejected, thresholds=thresholds,
+                           observed=observed, cleaned=x)
+
+
+def _shifted_min(y: np.ndarray, w: int, *, before: bool) -> np.ndarray:
+    """min(y[k-w .. k]) if ``before`` else min(y[k .. k+w]) (w even); the window is cut at the edges."""
+    pad = np.full(w, np.inf)
+    z = np.concatenate([pad, y, pad])
+    centred = ndimage.minimum_filter1d(z, size=w + 1, mode="nearest")   # [k - w/2, k + w/2] of z
+    idx = np.arange(y.size) + w + (-(w // 2) if before else w // 2)
+    return centred[idx]

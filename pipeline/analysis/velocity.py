@@ -1,0 +1,504 @@
+"""Piston velocity from the chamber pressures: eq. 11 integrated per cycle, closed by eq. 27.
+
+Per cycle, from one strike (sample ``s_i``, t = 0) to the next (``s_{i+1}``, t = T)::
+
+    m_p·ẍ + K_p·ẋ + F_f·sgn(ẋ) = A1·P1 − A2·P2        (eq. 11, F_f and K_p from eq. 12)
+    x(0) = 0,  ẋ(0) = v0 (the rebound velocity, unknown),  ∫₀ᵀ ẋ dt = 0   (eq. 27)
+
+Method
+------
+Between velocity sign changes eq. 11 is linear, so with the integrating factor
+``e^{κt}`` (κ = K_p/m_p) the velocity on a slip segment is, exactly,
+
+    v(t) = e^{−κt} · (c + G(t)),   G(t) = ∫₀ᵗ e^{κs} (F(s) ∓ F_f(s)) / m_p ds,
+
+with F = A1·P1 − A2·P2 (the sign of the friction term opposite to the motion) and
+c fixed by the state at the segment start. The integrals are cumulative
+trapezoids on the samples (pressures linear between samples), so one pass of
+``cumsum`` per cycle gives the trajectory for *every* initial velocity at once.
+The Coulomb term is handled exactly as a sequence of segments: slip in +x, stick
+(v = 0 while |F| ≤ F_f, the piston held by the seals, no chatter), slip in −x.
+Zero crossings are located to a fraction of a sample by linear interpolation.
+
+The closed-period residual g(v0) = x(T; v0) = ∫₀ᵀ ẋ dt is monotone increasing in
+v0 (trajectories of a first-order ODE whose right-hand side is non-increasing in
+v cannot cross), so a bracketing root-finder (Illinois regula falsi with a
+bisection safeguard) finds v0 for all cycles of a batch together as arrays.
+It is never a smooth-function method (Newton, secant without bracket): g has
+kinks where the friction switches sign.
+
+Everything is vectorised across cycles: cycles are gathered into 2-D batches
+(cycles × samples), all cumulative integrals are computed along the rows, the
+segment queries use a running minimum/maximum (binary search) and, only for
+cycles whose velocity changes sign more than the usual once, a masked scan.
+There is no per-cycle Python loop.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+logger = logging.getLogger("drillproc")
+
+SLIP_POS, STICK, SLIP_NEG = 1, 0, -1
+_RUNNING, _DONE, _FAILED = 0, 1, 2
+
+
+@dataclass
+class PistonModel:
+    """The coefficients of eq. 11 (SI).
+
+    Attributes
+    ----------
+    m_p : float
+        Piston mass, kg.
+    A1, A2 : float
+        Front- and rear-chamber effective areas, m² (eq. 12).
+    K_p : float
+        Viscous friction coefficient, kg/s (eq. 12).
+    seal : tuple of float
+        ``(c1, c2, c0)`` of the seal friction F_f = c1·max(P1, 0) + c2·max(P2, 0) + c0,
+        in m², m², N (eq. 12).
+    """
+
+    m_p: float
+    A1: float
+    A2: float
+    K_p: float
+    seal: tuple = (0.0, 0.0, 0.0)
+
+    @classmethod
+    def from_params(cls, params) -> "PistonModel":
+        """The coefficients of a :class:`pipeline.DrillParams`."""
+        return cls(m_p=float(params.m_p), A1=float(params.A1), A2=float(params.A2),
+                   K_p=float(params.K_p), seal=tuple(float(c) for c in params.seal_coefficients))
+
+    def scaled(self, **factors) -> "PistonModel":
+        """A copy with coefficients multiplied: ``scaled(m_p=1.01, seal=0.5)``."""
+        values = {"m_p": self.m_p, "A1": self.A1, "A2": self.A2, "K_p": self.K_p, "seal": self.seal}
+        for name, factor in factors.items():
+            if name == "seal":
+                values["seal"] = tuple(c * factor for c in self.seal)
+            else:
+                values[name] = values[name] * factor
+        return PistonModel(**values)
+
+    def seal_friction(self, p1, p2):
+        """F_f in N (eq. 12); sub-atmospheric gauge pressures do not press the seal."""
+        c1, c2, c0 = self.seal
+        return c1 * np.maximum(p1, 0.0) + c2 * np.maximum(p2, 0.0) + c0
+
+
+@dataclass
+class VelocityResult:
+    """Per-cycle result of :func:`reconstruct_velocity`.
+
+    Attributes
+    ----------
+    rebound_velocity : ndarray, shape (n_cycles,)
+        ẋ(0+) solving the closed-period condition, m/s (NaN if the cycle failed).
+    impact_velocity : ndarray, shape (n_cycles,)
+        |ẋ| just before the closing strike, m/s (NaN if the cycle failed).
+    end_velocity : ndarray, shape (n_cycles,)
+        Signed ẋ(T−), m/s (negative for a proper strike).
+    stroke : ndarray, shape (n_cycles,)
+        Maximum displacement within the cycle, m (NaN unless traces were computed).
+    closure_residual : ndarray, shape (n_cycles,)
+        x(T) at the solution, m (should be ~0).
+    n_segments : ndarray of int, shape (n_cycles,)
+        Slip/stick segments of the trajectory (3 for the usual slip+, slip−, plus stick phases).
+    reason : list of str or None
+        Why a cycle failed; None for a good cycle.
+    velocity, displacement : ndarray, shape (n_samples,) or None
+        ẋ and x aligned with the recording (NaN outside the analysed cycles) if requested.
+    """
+
+    rebound_velocity: np.ndarray
+    impact_velocity: np.ndarray
+    end_velocity: np.ndarray
+    stroke: np.ndarray
+    closure_residual: np.ndarray
+    n_segments: np.ndarray
+    reason: list = field(default_factory=list)
+    velocity: np.ndarray | None = None
+    displacement: np.ndarray | None = None
+
+    @property
+    def ok(self) -> np.ndarray:
+        return np.array([r is None for r in self.reason], dtype=bool)
+
+
+# --------------------------------------------------------------------------------------------------
+def _cumtrapz(y: np.ndarray, h: float) -> np.ndarray:
+    """Cumulative trapezoid along axis 1 (first column 0)."""
+    out = np.empty_like(y)
+    out[:, 0] = 0.0
+    np.cumsum((y[:, 1:] + y[:, :-1]) * (0.5 * h), axis=1, out=out[:, 1:])
+    return out
+
+
+class _Batch:
+    """Cycles of one batch laid out as rows; every cumulative quantity of the closed form."""
+
+    def __init__(self, p1: np.ndarray, p2: np.ndarray, n: np.ndarray, h: float, model: PistonModel):
+        B, L = p1.shape
+        self.B, self.L, self.h, self.n = B, L, h, n
+        self.rows = np.arange(B)
+        k = np.arange(L)
+        self.kappa = kappa = model.K_p / model.m_p
+        t = k * h
+        e = np.exp(kappa * t)
+        self.ei = 1.0 / e                                   # e^{-κt}, shape (L,)
+        self.valid = k[None, :] <= n[:, None]
+        force = model.A1 * p1 - model.A2 * p2               # eq. 11 right-hand side, N
+        friction = model.seal_friction(p1, p2)              # eq. 12, N
+        self.Fp = force - friction                          # net force if moving in +x (v > 0)
+        self.Fm = force + friction                          # net force if moving in −x (v < 0)
+        inv_m = 1.0 / model.m_p
+        self.G = _cumtrapz(self.Fp * (e * inv_m), h)        # slip in +x
+        self.H = _cumtrapz(self.Fm * (e * inv_m), h)        # slip in −x
+        self.JG = _cumtrapz(self.G * self.ei, h)
+        self.JH = _cumtrapz(self.H * self.ei, h)
+        valid = self.valid
+        # Running minimum of G over k >= 1 (first +x reversal from t = 0, any v0), as sortable keys.
+        gm = np.where(valid, self.G, np.inf)
+        gm[:, 0] = np.inf
+        run_min = np.minimum.accumulate(gm, axis=1)
+        finite = np.isfinite(run_min)
+        span = float(np.max(np.abs(run_min[finite]))) if finite.any() else 1.0
+        self.offset = 2.0 * span + 3.0
+        keys = np.where(finite, -run_min, -(span + 1.0))
+        self.keys = (keys + (self.rows * self.offset)[:, None]).ravel()
+        self.run_min_end = run_min[self.rows, n]
+        # Reverse running min of G / max of H (does a slip segment reach the end of the cycle?).
+        self.rev_min_G = np.minimum.accumulate(np.where(valid, self.G, np.inf)[:, ::-1], axis=1)[:, ::-1]
+        self.rev_max_H = np.maximum.accumulate(np.where(valid, self.H, -np.inf)[:, ::-1], axis=1)[:, ::-1]
+        # Next sample (>= k) where a resting piston starts to slip in +x / −x.
+        big = np.iinfo(np.int64).max // 4
+        kk = np.broadcast_to(k, (B, L))
+        self.next_pos = np.minimum.accumulate(np.where(valid & (self.Fp > 0), kk, big)[:, ::-1], axis=1)[:, ::-1]
+        self.next_neg = np.minimum.accumulate(np.where(valid & (self.Fm < 0), kk, big)[:, ::-1], axis=1)[:, ::-1]
+
+    # --- helpers --------------------------------------------------------------------------------
+    def at(self, A, rows, tau):
+        """Linear interpolation of A[rows, ·] at fractional sample index ``tau``."""
+        j = np.clip(np.floor(tau).astype(np.int64), 0, self.L - 2)
+        f = tau - j
+        return A[rows, j] * (1.0 - f) + A[rows, j + 1] * f
+
+    def ei_at(self, tau):
+        return np.exp(-self.kappa * tau * self.h)
+
+    def E_at(self, tau):
+        """∫₀ᵗ e^{−κs} ds at t = tau·h."""
+        t = tau * self.h
+        return -np.expm1(-self.kappa * t) / self.kappa if self.kappa > 0 else t
+
+    def first_crossing(self, rows, k0, A, c, sign):
+        """First k >= k0 (k <= n) with sign·(c + A[k]) <= 0, by a masked scan; n+1 if none."""
+        L = self.L
+        k = np.arange(L)
+        cond = (sign * (A[rows] + c[:, None]) <= 0.0) & (k[None, :] >= k0[:, None]) & self.valid[rows]
+        hit = cond.any(axis=1)
+        first = np.argmax(cond, axis=1)
+        return np.where(hit, first, self.n[rows] + 1)
+
+
+def _slip(b: _Batch, rows, tau, c, sign, first: bool):
+    """Advance slip segments; returns (tau_end, ended, dx, v_end).
+
+    ``sign`` = +1: v = e^{−κt}(c + G), moving in +x; −1: v = e^{−κt}(c + H), moving in −x.
+    """
+    A, J = (b.G, b.JG) if sign > 0 else (b.H, b.JH)
+    n = b.n[rows]
+    k0 = np.floor(tau).astype(np.int64) + 1
+    k1 = np.full(len(rows), 0, dtype=np.int64)
+    if first:  # from t = 0 with v0 = c > 0: binary search on the running minimum of G
+        pos = np.searchsorted(b.keys, c + rows * b.offset, side="left")
+        k1 = pos - rows * b.L
+        k1 = np.where((k1 >= 1) & (k1 <= n), k1, n + 1)
+    else:
+        k0c = np.minimum(k0, b.L - 1)
+        if sign > 0:
+            reaches_end = (b.rev_min_G[rows, k0c] + c > 0.0) | (k0 > n)
+        else:
+            reaches_end = (b.rev_max_H[rows, k0c] + c < 0.0) | (k0 > n)
+        k1[:] = n + 1
+        scan = np.flatnonzero(~reaches_end)
+        if scan.size:
+            k1[scan] = b.first_crossing(rows[scan], k0[scan], A, c[scan], sign)
+    ended = k1 <= n
+    # crossing between k1-1 (or tau) and k1, linear in the sample values
+    kc = np.clip(k1, 1, b.L - 1)
+    before = c + A[rows, kc - 1]
+    after = c + A[rows, kc]
+    denom = before - after
+    with np.errstate(divide="ignore", invalid="ignore"):
+        theta = np.where(sign * denom > 0, before / denom, 0.0)
+    theta = np.clip(theta, 0.0, 1.0)
+    tau_end = np.where(ended, np.maximum(kc - 1 + theta, tau), n.astype(float))
+    dx = c * (b.E_at(tau_end) - b.E_at(tau)) + b.at(J, rows, tau_end) - b.at(J, rows, tau)
+    v_end = np.where(ended, 0.0, b.ei_at(tau_end) * (c + A[rows, np.minimum(n, b.L - 1)]))
+    return tau_end, ended, dx, v_end
+
+
+def _solve(b: _Batch, v0: np.ndarray, record: bool = False, max_segments: int = 40):
+    """Integrate every row of the batch from x = 0, ẋ = v0 to the end of its cycle.
+
+    Returns x(T), ẋ(T−), n_segments, status and (if ``record``) the list of segments
+    ``(rows, kind, tau_start, tau_end, c, x_start)``.
+    """
+    B = b.B
+    x = np.zeros(B)
+    v_end = np.zeros(B)
+    tau = np.zeros(B)
+    c = np.array(v0, dtype=float)
+    mode = np.where(c > 0, SLIP_POS, STICK)          # STICK here means "at rest, decide"
+    first = c > 0
+    status = np.full(B, _RUNNING)
+    n_seg = np.zeros(B, dtype=np.int64)
+    segments = []
+    for _ in range(max_segments):
+        running = status == _RUNNING
+        if not running.any():
+            break
+        # --- slips -----------------------------------------------------------------------------
+        for sign in (SLIP_POS, SLIP_NEG):
+            for is_first in ((True, False) if sign > 0 else (False,)):
+                sel = np.flatnonzero(running & (mode == sign) & (first == is_first))
+                if not sel.size:
+                    continue
+                t_end, ended, dx, v_fin = _slip(b, sel, tau[sel], c[sel], sign, is_first)
+                if record:
+                    segments.append((sel, sign, tau[sel].copy(), t_end, c[sel].copy(), x[sel].copy()))
+                x[sel] += dx
+                tau[sel] = t_end
+                n_seg[sel] += 1
+                first[sel] = False
+                done = sel[~ended]
+                status[done] = _DONE
+                v_end[done] = v_fin[~ended]
+                mode[sel[ended]] = STICK
+        # --- at rest: slip at once, or stick until |F| > F_f ------------------------------------------
+        running = status == _RUNNING
+        sel = np.flatnonzero(running & (mode == STICK))
+        if not sel.size:
+            continue
+        t0 = tau[sel]
+        n = b.n[sel]
+        k0 = np.floor(t0).astype(np.int64) + 1
+        at_end = k0 > n
+        k0 = np.minimum(k0, b.L - 1)
+        # Decide on the sample grid the queries use, so every slip makes progress: slip in +x if
+        # the +x trajectory from rest rises by the next sample, in −x if the −x one falls.
+        go_pos = (b.G[sel, k0] > b.at(b.G, sel, t0)) & ~at_end
+        go_neg = (b.H[sel, k0] < b.at(b.H, sel, t0)) & ~go_pos & ~at_end
+        # stick (held by the seals, |F| <= F_f): from the next sample on, wait for |F| > F_f
+        stick = ~(go_pos | go_neg)
+        t_start = t0.copy()
+        if stick.any():
+            s = np.flatnonzero(stick)
+            jp = b.next_pos[sel[s], k0[s]]
+            jn = b.next_neg[sel[s], k0[s]]
+            j = np.minimum(jp, jn)
+            never = (j > n[s]) | at_end[s]
+            t_release = np.where(never, n[s].astype(float), j.astype(float))
+            if record:
+                segments.append((sel[s], STICK, t0[s].copy(), t_release, np.zeros(s.size), x[sel[s]].copy()))
+            n_seg[sel[s]] += 1
+            go_pos[s] = ~never & (jp < jn)
+            go_neg[s] = ~never & (jn <= jp)
+            t_start[s] = t_release
+            ended_stuck = sel[s[never]]
+            status[ended_stuck] = _DONE
+            v_end[ended_stuck] = 0.0
+            tau[sel[s]] = t_release
+        p = sel[go_pos]
+        mode[p] = SLIP_POS
+        c[p] = -b.at(b.G, p, t_start[go_pos])
+        q = sel[go_neg]
+        mode[q] = SLIP_NEG
+        c[q] = -b.at(b.H, q, t_start[go_neg])
+    status[status == _RUNNING] = _FAILED
+    return x, v_end, n_seg, status, segments
+
+
+def _solve_closed_period(b: _Batch, tol_v: float = 1e-10, max_iter: int = 100):
+    """v0 >= 0 with x(T; v0) = 0 for every row (eq. 27), by Illinois regula falsi in a bracket."""
+    B = b.B
+    lo = np.zeros(B)
+    g_lo, _, _, st_lo, _ = _solve(b, lo)
+    hi = np.maximum(-b.run_min_end, 0.0) + 1.0      # beyond this the piston never reverses: x(T) > 0
+    g_hi, _, _, st_hi, _ = _solve(b, hi)
+    bad = (g_lo > 0) | (g_hi <= 0) | (st_lo == _FAILED) | (st_hi == _FAILED)
+    side = np.zeros(B, dtype=np.int64)
+    active = ~bad & (g_lo < 0)
+    root = np.where(g_lo == 0, 0.0, np.nan)
+    for it in range(max_iter):
+        if not active.any():
+            break
+        idx = np.flatnonzero(active)
+        width = hi[idx] - lo[idx]
+        # regula falsi point, safeguarded into the inner 90 % of the bracket; bisection every 4th step
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = lo[idx] - g_lo[idx] * width / (g_hi[idx] - g_lo[idx])
+        frac = (s - lo[idx]) / width
+        use_mid = ~np.isfinite(frac) | (frac < 0.05) | (frac > 0.95) | (it % 4 == 3)
+        s = np.where(use_mid, lo[idx] + 0.5 * width, s)
+        # rows are independent: converged rows are re-evaluated at their lower end (cheap, ignored)
+        v_try = lo.copy()
+        v_try[idx] = s
+        g_all, _, _, _, _ = _solve(b, v_try)
+        g = g_all[idx]
+        below = g < 0
+        # Illinois: halve the retained end's residual when the same end is kept twice
+        i_b, i_a = idx[below], idx[~below]
+        lo[i_b], g_lo[i_b] = s[below], g[below]
+        g_hi[i_b] = np.where(side[i_b] == -1, 0.5 * g_hi[i_b], g_hi[i_b])
+        side[i_b] = -1
+        hi[i_a], g_hi[i_a] = s[~below], g[~below]
+        g_lo[i_a] = np.where(side[i_a] == 1, 0.5 * g_lo[i_a], g_lo[i_a])
+        side[i_a] = 1
+        conv = (hi[idx] - lo[idx] < tol_v) | (np.abs(g) < 1e-13)
+        root[idx[conv]] = np.where(np.abs(g[conv]) < 1e-13, s[conv], 0.5 * (lo[idx[conv]] + hi[idx[conv]]))
+        active[idx[conv]] = False
+    root[active] = 0.5 * (lo[active] + hi[active])
+    return root, bad, g_lo
+
+
+def _fill_traces(b: _Batch, segments, starts, velocity, displacement):
+    """Write ẋ and x at every sample of every row from the recorded segments."""
+    L = b.L
+    k = np.arange(L)
+    for rows, kind, t0, t1, c, x0 in segments:
+        lo = np.ceil(t0 - 1e-12)
+        # the closing strike sample belongs to the next cycle (its rebound); filled afterwards if unused
+        mask = (k[None, :] >= lo[:, None]) & (k[None, :] <= t1[:, None]) & (k[None, :] < b.n[rows, None])
+        if kind == STICK:
+            v = np.zeros((len(rows), L))
+            xx = np.broadcast_to(x0[:, None], (len(rows), L))
+        else:
+            A, J = (b.G, b.JG) if kind == SLIP_POS else (b.H, b.JH)
+            v = b.ei[None, :] * (c[:, None] + A[rows])
+            E = (-np.expm1(-b.kappa * k * b.h) / b.kappa) if b.kappa > 0 else k * b.h
+            xx = (x0 + c * (0.0 - b.E_at(t0)) - b.at(J, rows, t0))[:, None] + c[:, None] * E[None, :] + J[rows]
+        r, kk = np.nonzero(mask)
+        dest = starts[rows[r]] + kk
+        velocity[dest] = v[r, kk]
+        displacement[dest] = xx[r, kk]
+
+
+def reconstruct_velocity(p1, p2, strikes, fs: float, model: PistonModel, *, traces: bool = True,
+                         n_samples: int | None = None, cycles=None, batch_samples: int = 1 << 20):
+    """Piston velocity and displacement per cycle from the chamber pressures (eq. 11, eq. 27).
+
+    Parameters
+    ----------
+    p1, p2 : ndarray, shape (n_samples,)
+        Front- and rear-chamber gauge pressures, Pa.
+    strikes : ndarray of int, shape (n_strikes,)
+        Sample indices of the strikes (sorted). Cycle i runs from ``strikes[i]`` to ``strikes[i+1]``.
+    fs : float
+        Sample rate, Hz.
+    model : PistonModel
+        m_p, A1, A2, K_p and the seal-friction coefficients (eq. 12).
+    traces : bool
+        Also return ẋ and x at every sample (NaN outside the analysed cycles).
+    cycles : array of int, optional
+        Indices of the cycles to analyse (default: all ``len(strikes) − 1``).
+    batch_samples : int
+        Approximate number of samples per 2-D batch (memory ~ 20 × 8 bytes × this).
+
+    Returns
+    -------
+    VelocityResult
+        Arrays of shape (len(cycles),).
+    """
+    strikes = np.asarray(strikes, dtype=np.int64)
+    h = 1.0 / float(fs)
+    n_all = len(strikes) - 1
+    cycles = np.arange(max(n_all, 0)) if cycles is None else np.asarray(cycles, dtype=np.int64)
+    nc = len(cycles)
+    out = VelocityResult(rebound_velocity=np.full(nc, np.nan), impact_velocity=np.full(nc, np.nan),
+                         end_velocity=np.full(nc, np.nan), stroke=np.full(nc, np.nan),
+                         closure_residual=np.full(nc, np.nan), n_segments=np.zeros(nc, dtype=np.int64),
+                         reason=[None] * nc)
+    if traces:
+        size = int(n_samples if n_samples is not None else len(p1))
+        out.velocity = np.full(size, np.nan)
+        out.displacement = np.full(size, np.nan)
+    if nc == 0:
+        return out
+    starts = strikes[cycles]
+    lengths = strikes[cycles + 1] - starts            # samples from strike to strike
+    order = np.argsort(lengths, kind="stable")       # similar lengths share a batch (less padding)
+    pos = 0
+    while pos < nc:
+        L = int(lengths[order[pos]]) + 1
+        count = max(1, batch_samples // max(L, 1))
+        chunk = order[pos:pos + count]
+        L = int(lengths[chunk].max()) + 1
+        pos += len(chunk)
+        _run_batch(p1, p2, starts[chunk], lengths[chunk], L, h, model, chunk, out, traces)
+    if traces:
+        good = out.ok
+        ends = starts + lengths
+        unset = good & np.isnan(out.velocity[ends])
+        out.velocity[ends[unset]] = out.end_velocity[unset]
+        out.displacement[ends[unset]] = out.closure_residual[unset]
+        for ci in np.flatnonzero(good):
+            out.stroke[ci] = float(np.nanmax(out.displacement[starts[ci]:ends[ci] + 1]))
+    return out
+
+
+def _run_batch(p1, p2, starts, lengths, L, h, model, chunk, out, traces):
+    idx = starts[:, None] + np.minimum(np.arange(L)[None, :], lengths[:, None])
+    P1 = np.asarray(p1)[idx] if isinstance(p1, np.ndarray) else _gather(p1, idx)
+    P2 = np.asarray(p2)[idx] if isinstance(p2, np.ndarray) else _gather(p2, idx)
+    finite = np.isfinite(P1).all(axis=1) & np.isfinite(P2).all(axis=1)
+    P1 = np.where(np.isfinite(P1), P1, 0.0)
+    P2 = np.where(np.isfinite(P2), P2, 0.0)
+    b = _Batch(P1, P2, lengths.astype(np.int64), h, model)
+    del P1, P2
+    v0, bad, g0 = _solve_closed_period(b)
+    v0 = np.where(bad, 0.0, v0)
+    xT, vT, n_seg, status, segments = _solve(b, v0, record=traces)
+    for j, ci in enumerate(chunk):
+        reason = None
+        if not finite[j]:
+            reason = "non-finite P1/P2 samples in the cycle"
+        elif bad[j]:
+            if g0[j] > 0:
+                reason = ("the closed-period condition (eq. 27) needs a negative rebound velocity: "
+                          f"even from rest the piston ends {g0[j] * 1e3:.2f} mm behind the strike position")
+            else:
+                reason = "no closed-period solution: the piston never moves back towards the shank"
+        elif status[j] == _FAILED:
+            reason = "the velocity changes sign too often (stick-slip) for a closed-period solution"
+        elif not vT[j] < 0:
+            reason = f"the piston is not moving towards the shank at the closing strike (v = {vT[j]:.3g} m/s)"
+        out.n_segments[ci] = n_seg[j]
+        out.closure_residual[ci] = xT[j]
+        out.end_velocity[ci] = vT[j]
+        out.reason[ci] = reason
+        if reason is None:
+            out.rebound_velocity[ci] = v0[j]
+            out.impact_velocity[ci] = -vT[j]
+    if traces:
+        good = np.array([out.reason[ci] is None for ci in chunk])
+        segs = []
+        for rows, kind, t0, t1, c, x0 in segments:
+            keep = good[rows]
+            if keep.any():
+                segs.append((rows[keep], kind, t0[keep], t1[keep], c[keep], x0[keep]))
+        _fill_traces(b, segs, starts, out.velocity, out.displacement)
+
+
+def _gather(channel, idx):
+    lo, hi = int(idx.min()), int(idx.max()) + 1
+    block = np.asarray(channel[lo:hi], dtype=np.float64)
+    return block[idx - lo]
+
