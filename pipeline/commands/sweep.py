@@ -1,0 +1,38 @@
+"""``drillproc sweep``: run the simulator over parameter values (Figures 10-11 of the paper)."""
+
+from __future__ import annotations
+
+import click
+
+from ..cli import common_options
+
+
+@click.command("sweep")
+@click.option("--params", "params_file", type=click.Path(dir_okay=False), default=None,
+              help="TOML parameter file used as the base of every run.")
+@click.option("--set", "assignments", multiple=True, required=True, metavar="NAME=V1,V2,...",
+              help="Values of one parameter (SI); join names with + to vary them together, "
+                   "e.g. d_1+d_2=0.017,0.018,0.019. Several --set form their product.")
+@click.option("--duration", type=float, default=None, help="Simulated time per run in s (default 1.0).")
+@click.option("--workers", type=int, default=None, help="Processes (default: both cores).")
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="Output directory (must not exist unless --force).")
+@click.option("--force", is_flag=True, help="Overwrite an existing output directory.")
+@common_options
+def command(params_file, assignments, duration, workers, out_dir, force):
+    """Simulate each parameter combination; write DIR/sweep.csv and overlay figures."""
+    from .._output import check_output
+    from ..sim.sweep import parse_sweep_sets, sweep
+
+    check_output(out_dir, force)
+    sets = parse_sweep_sets(assignments)
+    res = sweep(sets, params_file, duration, workers=workers)
+    res.write(out_dir, force=force)
+    for row, ok, msg in zip(res.rows, res.success, res.messages):
+        label = ", ".join(f"{n}={row[n]}" for n in res.names)
+        if ok:
+            click.echo(f"{label}: v {row['impact_velocity_m_s']:.3f} m/s, f {row['impact_frequency_hz']:.2f} Hz, "
+                       f"valve {row['valve_impact_velocity_m_s']:.3f} m/s, reversal {row['valve_reversal_time_ms']:.2f} ms")
+        else:
+            click.echo(f"{label}: FAILED: {msg}")
+    click.echo(f"wrote {out_dir}/sweep.csv (synthetic, simulated)")

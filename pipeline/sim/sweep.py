@@ -1,0 +1,215 @@
+"""Parameter sweeps of the simulator on a process pool (Figures 10 and 11 of the paper).
+
+``sweep({"delta": [8e-5, 1e-4, 1.2e-4]})`` runs one simulation per value;
+several keys form their Cartesian product, and a key joining names with ``+``
+(``"d_1+d_2"``) varies those parameters together.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import logging
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .._output import atomic_dir
+from ..errors import ParameterError
+
+logger = logging.getLogger("drillproc")
+
+METRIC_COLUMNS = ("impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz", "valve_impact_velocity_m_s",
+                  "valve_reversal_time_ms", "p2_peak_mpa", "front_cavitation_ms_per_cycle",
+                  "rear_cavitation_ms_per_cycle")
+
+
+def parse_sweep_sets(assignments) -> dict:
+    """Parse ``NAME=V1,V2,...`` (NAME may join names with ``+``) into {key: [text values]}."""
+    from ..params import parse_assignment
+
+    out = {}
+    for text in assignments:
+        key, values = parse_assignment(text)
+        vals = [v.strip() for v in values.split(",") if v.strip()]
+        if not vals:
+            raise ParameterError(f"Invalid --set '{text}': expected NAME=V1,V2,...")
+        out[key] = vals
+    return out
+
+
+def expand_runs(sets: dict) -> list[dict]:
+    """Cartesian product of the sweep keys; each run is {parameter name: value}."""
+    keys = list(sets)
+    runs = []
+    for combo in itertools.product(*[sets[k] for k in keys]):
+        run = {}
+        for key, value in zip(keys, combo):
+            for name in key.split("+"):
+                name = name.strip()
+                if not name:
+                    raise ParameterError(f"Invalid sweep key '{key}': empty parameter name.")
+                run[name] = value
+        runs.append(run)
+    return runs
+
+
+def _run_one(job):
+    """Worker: one simulation; returns the CSV row, the summary and one steady cycle of traces."""
+    from ..params import DrillParams
+    from .simulate import simulate
+
+    (values, section_of, sources), overrides, duration, index = job
+    params = DrillParams(values, section_of, sources)   # DrillParams itself does not pickle
+    res = simulate(params, duration, overrides=overrides)
+    row = dict(overrides)
+    trace = None
+    if res.success and res.summary:
+        s = res.summary
+        row.update({
+            "impact_velocity_m_s": s["impact_velocity_m_s"]["mean"],
+            "impact_energy_j": s["impact_energy_j"]["mean"],
+            "impact_frequency_hz": s["impact_frequency_hz"],
+            "valve_impact_velocity_m_s": s["valve_impact_velocity_m_s"]["mean"],
+            "valve_reversal_time_ms": s["valve_reversal_time_ms"]["mean"],
+            "p2_peak_mpa": (s["p2_peak_braking_pa"]["mean"] or float("nan")) / 1e6,
+            "front_cavitation_ms_per_cycle": s["cavitation"]["front_ms_per_cycle"]["mean"],
+            "rear_cavitation_ms_per_cycle": s["cavitation"]["rear_ms_per_cycle"]["mean"],
+        })
+        rec = res.recording
+        strikes = rec.events["strikes"]
+        if strikes.size >= 2:
+            i0 = int(strikes[-2])
+            i1 = int(strikes[-1])
+            pad = int(0.002 * rec.fs)
+            a, b = max(i0 - pad, 0), min(i1 + pad, rec.n_samples)
+            step = max(int(rec.fs // 50000), 1)
+            sl = slice(a, b, step)
+            trace = {"t_ms": (np.arange(a, b, step) - i0) / rec.fs * 1e3,
+                     **{n: rec.get(n)[sl] for n in ("v_p", "v_v", "P1", "P2", "x_p", "x_v")}}
+    else:
+        row.update({c: float("nan") for c in METRIC_COLUMNS})
+    return index, row, res.success, res.message, trace, (res.summary if res.success else None)
+
+
+@dataclass
+class SweepResult:
+    """Result of :func:`sweep`: one row per run, plus one steady cycle of traces per run."""
+
+    names: list
+    rows: list
+    success: list
+    messages: list
+    traces: list = field(default_factory=list)
+    summaries: list = field(default_factory=list)
+
+    def write(self, out_dir, force: bool = False) -> Path:
+        """Write ``sweep.csv`` and the figures ``sweep_velocities.png``, ``sweep_pressures.png``."""
+        with atomic_dir(Path(out_dir), force=force) as tmp:
+            with open(tmp / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
+                w = csv.writer(fh)
+                w.writerow(list(self.names) + list(METRIC_COLUMNS))
+                for row in self.rows:
+                    w.writerow([row[n] for n in self.names] + [_fmt(row[c]) for c in METRIC_COLUMNS])
+            self.plot(tmp)
+        return Path(out_dir)
+
+    def labels(self) -> list[str]:
+        return [", ".join(f"{n}={row[n]}" for n in self.names) for row in self.rows]
+
+    def plot(self, out_dir) -> list[Path]:
+        """Figures like the paper's 10 and 11: velocities and chamber pressures, one line per run."""
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        out_dir = Path(out_dir)
+        files = []
+        labels = self.labels()
+        fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+        for tr, lab in zip(self.traces, labels):
+            if tr is None:
+                continue
+            ax[0].plot(tr["t_ms"], tr["v_p"], label=lab)
+            ax[1].plot(tr["t_ms"], tr["v_v"], label=lab)
+        ax[0].set_ylabel("piston velocity v_p [m/s]")
+        ax[1].set_ylabel("spool velocity v_v [m/s]")
+        ax[1].set_xlabel("time from strike [ms]")
+        ax[0].set_title("Simulated (synthetic): piston and spool velocity, one steady cycle per run")
+        for a in ax:
+            a.grid(alpha=0.3)
+            a.legend(fontsize=8)
+        fig.tight_layout()
+        files.append(out_dir / "sweep_velocities.png")
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
+        fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+        for tr, lab in zip(self.traces, labels):
+            if tr is None:
+                continue
+            ax[0].plot(tr["t_ms"], tr["P1"] / 1e6, label=lab)
+            ax[1].plot(tr["t_ms"], tr["P2"] / 1e6, label=lab)
+        ax[0].set_ylabel("front chamber P1 [MPa]")
+        ax[1].set_ylabel("rear chamber P2 [MPa]")
+        ax[1].set_xlabel("time from strike [ms]")
+        ax[0].set_title("Simulated (synthetic): chamber pressures, one steady cycle per run")
+        for a in ax:
+            a.grid(alpha=0.3)
+            a.legend(fontsize=8)
+        fig.tight_layout()
+        files.append(out_dir / "sweep_pressures.png")
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
+        return files
+
+
+def _fmt(v):
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "nan"
+    return f"{v:.6g}"
+
+
+def sweep(sets: dict, params=None, duration: float | None = None, *, workers: int | None = None) -> SweepResult:
+    """Run one simulation per combination of ``sets`` on a process pool.
+
+    Parameters
+    ----------
+    sets : dict of str -> list
+        Parameter name (or names joined by ``+``) -> values (numbers or text).
+    params : DrillParams, str or Path, optional
+        Base parameters (default: the shipped file).
+    duration : float, optional
+        Simulated time per run, s.
+    workers : int, optional
+        Processes (default: min(runs, CPU count, 2)).
+
+    Returns
+    -------
+    SweepResult
+    """
+    from .simulate import coerce_value, resolve_params
+
+    base = resolve_params(params)
+    runs = expand_runs(sets)
+    names = list(runs[0]) if runs else []
+    typed = [{k: coerce_value(base, k, v) for k, v in run.items()} for run in runs]
+    for run in typed:                       # validate every combination before starting the pool
+        base.replace(_source="sweep", **run)
+    state = (base.as_dict(), dict(base._section_of), list(base.sources))
+    jobs = [(state, run, duration, i) for i, run in enumerate(typed)]
+    n_workers = workers or min(len(jobs), os.cpu_count() or 1, 2)
+    results = [None] * len(jobs)
+    if n_workers <= 1 or len(jobs) == 1:
+        for job in jobs:
+            out = _run_one(job)
+            results[out[0]] = out
+    else:
+        with ProcessPoolExecutor(max_workers=n_workers) as pool:
+            for out in pool.map(_run_one, jobs):
+                results[out[0]] = out
+    return SweepResult(names=names, rows=[r[1] for r in results], success=[r[2] for r in results],
+                       messages=[r[3] for r in results], traces=[r[4] for r in results],
+                       summaries=[r[5] for r in results])
