@@ -385,3 +385,21 @@ def test_extra_field_is_an_error(tmp_path):
     p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
     with pytest.raises(DataError, match=r"line 9 has 6 fields, expected 5"):
         read(p)
+
+
+@pytest.mark.parametrize("name,compress", [("a.txt", None), ("a.txt.gz", gzip.compress), ("a.txt.xz", lzma.compress),
+                                           ("a.txt.bz2", bz2.compress)])
+def test_checksum_computed_while_streaming_is_the_file_sha256(tmp_path, monkeypatch, name, compress):
+    from pipeline.io import _common
+    from pipeline.recording import file_sha256
+
+    raw = ("\n".join(HEADER + [NAMES, UNITS] + rows(50)) + "\n").encode()
+    p = tmp_path / name
+    p.write_bytes(compress(raw) if compress else raw)
+    expected_sha = file_sha256(p)
+
+    def no_second_pass(path):
+        raise AssertionError("the source was read a second time for its checksum")
+
+    monkeypatch.setattr(_common, "file_sha256", no_second_pass)
+    assert read(p).provenance["source_sha256"] == expected_sha

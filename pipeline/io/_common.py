@@ -60,17 +60,45 @@ def compression_of(path) -> str | None:
     return None
 
 
-def open_binary(path):
-    """Open ``path`` for reading bytes, decompressing gzip/bz2/xz/zip transparently (streamed)."""
+class HashingReader(io.RawIOBase):
+    """A read-only raw stream that feeds every byte it reads to a hash (one pass: read and checksum)."""
+
+    def __init__(self, path, hasher):
+        self._fh = open(path, "rb")
+        self.hasher = hasher
+
+    def readable(self):
+        return True
+
+    def readinto(self, buffer):
+        n = self._fh.readinto(buffer)
+        if n:
+            self.hasher.update(memoryview(buffer)[:n])
+        return n
+
+    def close(self):
+        self._fh.close()
+        super().close()
+
+
+def open_binary(path, hasher=None):
+    """Open ``path`` for reading bytes, decompressing gzip/bz2/xz/zip transparently (streamed).
+
+    With ``hasher`` (a hashlib object) the raw file bytes are fed to it as they are read
+    (not for zip archives, which need seeking).
+    """
     kind = compression_of(path)
+    raw = io.BufferedReader(HashingReader(path, hasher), 1 << 20) if hasher is not None and kind != "zip" \
+        else None
     if kind is None:
-        return open(path, "rb")
-    if kind == "gzip":
-        return gzip.open(path, "rb")
-    if kind == "bz2":
-        return bz2.open(path, "rb")
-    if kind == "xz":
-        return lzma.open(path, "rb")
+        return raw if raw is not None else open(path, "rb")
+    if kind in ("gzip", "bz2", "xz"):
+        if raw is None:
+            return {"gzip": gzip.open, "bz2": bz2.open, "xz": lzma.open}[kind](path, "rb")
+        fh = {"gzip": lambda: gzip.GzipFile(fileobj=raw, mode="rb"), "bz2": lambda: bz2.BZ2File(raw, "rb"),
+              "xz": lambda: lzma.LZMAFile(raw, "rb")}[kind]()
+        fh._drillproc_raw = raw  # the caller closes it (the decompressor does not)
+        return fh
     zf = zipfile.ZipFile(path)
     members = [m for m in zf.infolist() if not m.is_dir()]
     if len(members) != 1:
@@ -710,7 +738,7 @@ def provenance(source: Source, result: Result, options: dict) -> dict:
         "source_file": path.name,
         "source_path": str(path.resolve()),
         "source_size_bytes": path.stat().st_size,
-        "source_sha256": file_sha256(path),
+        "source_sha256": source.notes.pop("_sha256", None) or file_sha256(path),
         "format": source.format,
         "options": {k: v for k, v in options.items() if v not in (None, {}, (), [], False)},
         "drillproc_version": __version__,

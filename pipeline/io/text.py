@@ -21,6 +21,7 @@ starts with the column-name row).
 from __future__ import annotations
 
 import functools
+import hashlib
 import re
 import warnings
 from dataclasses import dataclass, field
@@ -388,11 +389,14 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
         if lay.trailing_delimiter:
             read_kw["usecols"] = list(range(lay.n_fields))
         n_done = 0
-        with _common.open_binary(path) as fh:
+        truncated = None
+        hasher = hashlib.sha256() if lay.compression != "zip" else None
+        fh = _common.open_binary(path, hasher)
+        raw = getattr(fh, "_drillproc_raw", None)
+        try:
             for _ in range(lay.data_start):
                 fh.readline()
             reader = pd.read_csv(fh, **read_kw)
-            truncated = None
             while True:
                 try:
                     chunk = next(reader)
@@ -409,11 +413,21 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                     yield Block(values[:, data_idx] if ti is not None else values, t)
                 n_done += values.shape[0]
                 if truncated:
-                    lineno, nf = truncated
-                    warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} "
-                                  f"fields): kept {n_done} complete rows, dropped 1.", DrillprocWarning,
-                                  stacklevel=2)
                     break
+            if hasher is not None:
+                # checksum while reading: drain what the parser left so every source byte is hashed
+                for stream in (fh, raw):
+                    while stream is not None and stream.read(1 << 20):
+                        pass
+                source.notes["_sha256"] = hasher.hexdigest()
+        finally:
+            fh.close()
+            if raw is not None:
+                raw.close()
+        if truncated:
+            lineno, nf = truncated
+            warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} fields): "
+                          f"kept {n_done} complete rows, dropped 1.", DrillprocWarning, stacklevel=2)
 
     header = dict(lay.header)
     synthetic = any(_common.norm_key(k) == "synthetic" and _common.truthy(v) for k, v in header.items())
@@ -426,9 +440,10 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
     notes = {"delimiter": _DELIM_NAMES[lay.delimiter], "decimal": lay.decimal, "encoding": lay.encoding,
              "compression": lay.compression, "data_start_line": lay.data_start + 1,
              "time_column": all_cols[ti].label if ti is not None else None}
-    return Source(path, format_name, columns, blocks, rates=lay.rates, has_time=ti is not None, header=header,
+    source = Source(path, format_name, columns, blocks, rates=lay.rates, has_time=ti is not None, header=header,
                   start_time=start_time, synthetic=synthetic, notes=notes, locate=lines.line_of,
-                  time_where=f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column")
+                    time_where=f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column")
+    return source
 
 
 def read(path, **options):
