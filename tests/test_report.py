@@ -64,12 +64,12 @@ def make_summary(kind, velocity, energy, frequency, *, synthetic=True, source="/
 
 
 def make_recording(*, n_cycles=N_CYCLES, synthetic=True, pressures=True, truth=True, offset=0.0, noise=0.0,
-                   seed=0):
+                   seed=0, strikes=True):
     """A periodic constructed recording with strikes every PERIOD_SAMPLES samples."""
     rng = np.random.default_rng(seed)
     n = PERIOD_SAMPLES * (n_cycles + 1) + 200
     t = np.arange(n) / FS
-    strikes = 100 + PERIOD_SAMPLES * np.arange(n_cycles + 1)
+    strike_idx = 100 + PERIOD_SAMPLES * np.arange(n_cycles + 1)
     phase = ((np.arange(n) - 100) % PERIOD_SAMPLES) / PERIOD_SAMPLES        # 0 at each strike
     channels, info = {}, []
     if pressures:
@@ -82,15 +82,15 @@ def make_recording(*, n_cycles=N_CYCLES, synthetic=True, pressures=True, truth=T
         channels["x_p"] = 0.05 * np.sin(np.pi * phase)
         info += [ChannelInfo("v_p", "m/s"), ChannelInfo("x_p", "m")]
     assert t.size == n
-    return Recording(channels, FS, info, synthetic=synthetic, events={"strikes": strikes},
+    return Recording(channels, FS, info, synthetic=synthetic, events={"strikes": strike_idx} if strikes else {},
                      history=[{"tool": "drillproc", "version": __version__, "function": "constructed",
                                "options": {}, "time": "2024-01-01T00:00:00+00:00"}])
 
 
-def make_measured(directory: Path, *, synthetic=True, pressures_in_analysis=True, velocity_ci=None):
+def make_measured(directory: Path, *, synthetic=True, pressures_in_analysis=False, velocity_ci=None):
     directory.mkdir(parents=True)
     source = directory.parent / f"{directory.name}_source.h5"
-    make_recording(synthetic=synthetic, truth=False, noise=2e5, seed=1).write(source)
+    make_recording(synthetic=synthetic, truth=False, noise=2e5, seed=1, strikes=False).write(source)
     v, e, f = PAPER["measured"]
     summary = make_summary("analysis", v, e, f, synthetic=synthetic, source=str(source.resolve()),
                            source_sha256=file_sha256(source), velocity_ci=velocity_ci)
@@ -221,6 +221,17 @@ def test_strike_windows_keep_only_complete_windows():
     assert many.size == 5 and many[0] == 10 and many[-1] == 980
 
 
+def test_simulated_transient_is_skipped_only_when_kept():
+    from pipeline.report.figures import steady_start_s
+
+    rec = make_recording()
+    assert steady_start_s(rec, 0.0236) == 0.0                      # no header: a measurement
+    rec.header = {"steady_from_s": 0.0925, "transient_discarded_s": 0.0813}   # trimmed recording
+    assert steady_start_s(rec, 0.0236) == pytest.approx(0.0925 - 0.0813 - 0.00236)
+    rec.header = {"steady_from_s": 0.0925, "transient_discarded_s": 0.0}      # transient kept
+    assert steady_start_s(rec, 0.0236) == pytest.approx(0.0925 - 0.00236)
+
+
 def test_stack_windows_and_band_known_values():
     signal = np.arange(100.0)
     w = stack_windows(lambda a, b: signal[a:b], [0, 10, 20], 4)
@@ -283,6 +294,7 @@ def test_html_content(report, inputs):
     assert "2 of 4 parameters differ" in text
     assert f"drillproc {__version__}" in text
     assert "no closing strike" in text
+    assert text.count("2024-01-01T00:00:00+00:00  pipeline.analysis") == 1
     assert "Cavitation summary" in text
     meta = json.loads((report / "report.json").read_text())
     assert {r["name"] for r in meta["parameters_differing"]} == {"p_return", "t_end"}
@@ -309,12 +321,17 @@ def test_banner_when_only_the_recording_is_synthetic(tmp_path):
     assert "SYNTHETIC DATA — the simulated input is simulated" in text
 
 
-def test_pressures_come_from_the_analysed_source_when_not_in_analysis_h5(tmp_path):
-    make_measured(tmp_path / "m", pressures_in_analysis=False)
+def test_pressures_come_from_analysis_h5_or_the_analysed_source(tmp_path):
+    make_measured(tmp_path / "with", pressures_in_analysis=True)
     make_simulated(tmp_path / "s")
+    build_report(tmp_path / "with", tmp_path / "s", tmp_path / "r0", pdf=False)
+    meta = json.loads((tmp_path / "r0" / "report.json").read_text())
+    assert len(meta["inputs"]["measured"]["files"]) == 3           # the source is not needed
+    make_measured(tmp_path / "m", pressures_in_analysis=False)
     build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r", pdf=False)
     meta = json.loads((tmp_path / "r" / "report.json").read_text())
     assert "pressures_piston" in meta["figures"]
+    assert "Measured pressures not shown" not in (tmp_path / "r" / "report.html").read_text()
     source = Path(json.loads((tmp_path / "m" / "summary.json").read_text())["source"]["file"])
     assert str(source) in {f["path"] for f in meta["inputs"]["measured"]["files"]}
     # a source that changed since the analysis is not used
@@ -326,8 +343,18 @@ def test_pressures_come_from_the_analysed_source_when_not_in_analysis_h5(tmp_pat
     Path(json.loads((tmp_path / "m" / "summary.json").read_text())["source"]["file"]).unlink()
     build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r2", pdf=False)
     text = (tmp_path / "r2" / "report.html").read_text()
-    assert "measured pressures not shown" in text
+    assert "Measured pressures not shown" in text
     assert len(_images(text)) == 6
+
+
+def test_rejection_reasons_group_by_kind():
+    from pipeline.report.html import _rejections, reason_kind
+
+    assert reason_kind("period 30.1 ms is 1.27x the median 23.6 ms") == "period … ms is …x the median … ms"
+    summary = {"rejected": [{"reason": "closing strike (v = 0.8 m/s)"}, {"reason": "closing strike (v = 3.1 m/s)"},
+                            {"reason": "partial cycle"}]}
+    assert _rejections(summary) == "2 × closing strike (v = … m/s); 1 × partial cycle"
+    assert _rejections({"rejected": []}) == "none"
 
 
 # --- refusing and bad input -------------------------------------------------------------------------------

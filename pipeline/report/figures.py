@@ -105,13 +105,16 @@ class Aligned:
         return percentile_band(self.windows[name])
 
 
-def align(rec, names, period_s: float, *, first_s: float = 0.0, max_windows: int = MAX_CYCLES):
+def align(rec, names, period_s: float, *, first_s: float = 0.0, max_windows: int = MAX_CYCLES, strikes=None):
     """Cut ``names`` of ``rec`` into strike-aligned windows of ``[-PRE, +POST] × period_s``.
 
-    Returns None when the recording has no strikes or none of ``names``.
+    ``strikes`` (sample indices) default to ``rec.events["strikes"]``; a measured
+    recording's strikes are in ``analysis.h5``, not in the ingested recording.
+    Returns None when there are no strikes or none of ``names``.
     """
     names = [n for n in names if n in rec]
-    strikes = rec.events.get("strikes")
+    if strikes is None:
+        strikes = rec.events.get("strikes")
     if not names or strikes is None or len(strikes) == 0 or not np.isfinite(period_s) or period_s <= 0:
         return None
     pre = int(round(PRE_FRACTION * period_s * rec.fs))
@@ -124,6 +127,22 @@ def align(rec, names, period_s: float, *, first_s: float = 0.0, max_windows: int
     windows = {n: stack_windows(lambda a, b, n=n: rec.get(n, a, b), starts, length) for n in names}
     time_ms = (np.arange(length) - pre) / rec.fs * 1e3
     return Aligned(time_ms, windows, int(starts.size))
+
+
+def steady_start_s(rec, period_s: float) -> float:
+    """Recording time from which the cycles are steady (0 unless the start-up transient is kept).
+
+    The simulator's recording header gives ``steady_from_s`` (time of the first
+    steady cycle in the full run) and ``transient_discarded_s`` (time trimmed off
+    the front of the recording); a measured recording has neither.
+    """
+    header = getattr(rec, "header", {}) or {}
+    try:
+        steady = float(header["steady_from_s"]) - float(header.get("transient_discarded_s", 0.0))
+    except (KeyError, TypeError, ValueError):
+        return 0.0
+    margin = 0.1 * period_s if np.isfinite(period_s) else 0.0
+    return max(0.0, steady - margin)
 
 
 def _period(summary) -> float:
@@ -177,9 +196,10 @@ def pressure_overlay(measured, simulated, channels, *, key, title, synthetic):
     """Figure 7 (a)/(b): measured band across cycles against the simulated curve, aligned at the strike."""
     plt = _pyplot()
     period = _period(measured.summary)
-    meas = align(measured.pressures, channels, period) if measured.pressures is not None else None
-    sim = align(simulated.recording, channels, period,
-                first_s=simulated.summary.get("transient_discarded_s", 0.0))
+    meas = None
+    if measured.pressures is not None:
+        meas = align(measured.pressures, channels, period, strikes=measured.recording.events.get("strikes"))
+    sim = align(simulated.recording, channels, period, first_s=steady_start_s(simulated.recording, period))
     if meas is None and sim is None:
         return None
     fig, axes = plt.subplots(len(channels), 1, figsize=(9, 2.6 * len(channels) + 0.6), sharex=True,
@@ -198,7 +218,9 @@ def pressure_overlay(measured, simulated, channels, *, key, title, synthetic):
     fig.tight_layout()
     notes = []
     if meas is None:
-        notes.append(f"measured pressures not shown: {measured.pressures_note}")
+        why = (measured.pressures_note if measured.pressures is None
+               else "no strikes in analysis.h5 fit a whole window")
+        notes.append(f"Measured pressures not shown: {why}.")
     caption = (f"Pressures over one cycle, aligned at the strike (t = 0, dotted), window "
                f"{-PRE_FRACTION:g}…{POST_FRACTION:g} × the measured mean period ({period * 1e3:.2f} ms). "
                f"Blue: median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of the measured "
@@ -212,8 +234,7 @@ def velocity_overlay(measured, simulated, *, synthetic):
     plt = _pyplot()
     period = _period(measured.summary)
     meas = align(measured.recording, ["v_p", "x_p"], period)
-    sim = align(simulated.recording, ["v_p", "x_p"], period,
-                first_s=simulated.summary.get("transient_discarded_s", 0.0))
+    sim = align(simulated.recording, ["v_p", "x_p"], period, first_s=steady_start_s(simulated.recording, period))
     if meas is None and sim is None:
         return None
     names = [n for n in ("v_p", "x_p")

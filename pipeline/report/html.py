@@ -6,6 +6,7 @@ import base64
 import html
 import io
 import math
+import re
 
 from . import provenance
 from .table2 import DISPLAY_HEADER, display_rows, fmt
@@ -87,14 +88,35 @@ OTHER_QUANTITIES = [
 ]
 
 
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def reason_kind(reason: str) -> str:
+    """A rejection reason with its numbers replaced by '…', so like reasons group together."""
+    return _NUMBER.sub("…", str(reason))
+
+
 def _rejections(summary) -> str:
     rejected = summary.get("rejected") or []
     if not rejected:
         return "none"
     counts = {}
     for r in rejected:
-        counts[r["reason"]] = counts.get(r["reason"], 0) + 1
-    return "; ".join(f"{n} × {reason}" for reason, n in sorted(counts.items(), key=lambda kv: -kv[1]))
+        kind = reason_kind(r["reason"])
+        counts[kind] = counts.get(kind, 0) + 1
+    return "; ".join(f"{n} × {reason}" for reason, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+MAX_LISTED_REJECTIONS = 300
+
+
+def _rejection_list(summary) -> list[list[str]]:
+    rows = []
+    for r in (summary.get("rejected") or [])[:MAX_LISTED_REJECTIONS]:
+        t0, t1 = r.get("start_time_s"), r.get("end_time_s")
+        span = f"{t0:.4f}–{t1:.4f}" if isinstance(t0, (int, float)) and isinstance(t1, (int, float)) else "–"
+        rows.append([str(r.get("cycle", "–")), span, r["reason"]])
+    return rows
 
 
 def render(context: dict) -> str:
@@ -144,6 +166,16 @@ def render(context: dict) -> str:
                           _rejections(ms)],
                          ["simulated", str(ss["n_strikes"]), str(ss["n_cycles"]), str(ss["n_cycles_rejected"]),
                           _rejections(ss)]]))
+    for label, summary in (("measured", ms), ("simulated", ss)):
+        rows = _rejection_list(summary)
+        if rows:
+            more = len(summary["rejected"]) - len(rows)
+            parts.append(f"<details><summary>Rejected {esc(label)} cycles, one by one ({len(summary['rejected'])})"
+                         "</summary>")
+            parts.append(_table(["cycle", "time [s]", "reason"], rows))
+            if more > 0:
+                parts.append(f'<p class="note">… and {more} more (summary.json lists them all).</p>')
+            parts.append("</details>")
     unc = ms.get("uncertainty") or {}
     sens = unc.get("impact_velocity_sensitivity") or []
     if sens:
@@ -217,8 +249,7 @@ def render(context: dict) -> str:
     parts.append(_table(["", "versions"], vrows))
     parts.append("<h3>Processing history</h3>")
     for label, result in (("measured", m), ("simulated", s)):
-        lines = provenance.history_lines(getattr(result.recording, "history", []))
-        lines += provenance.history_lines(result.summary.get("history"))
+        lines = provenance.history_lines(provenance.merged_history(result))
         parts.append(f"<details open><summary>{esc(label)} ({len(lines)} entries)</summary>"
                      f'<div class="mono">{esc(chr(10).join(lines) or "(none recorded)")}</div></details>')
     parts.append("</body></html>")

@@ -163,7 +163,12 @@ def load_results(directory, expected_kind: str) -> ResultSet:
                 result.pressures_note = f"source recording '{source}' could not be read: {exc}"
             else:
                 result.files.append(source_record)
-                if all(p in pressures for p in PRESSURES):
+                if pressures.fs != recording.fs or pressures.n_samples != recording.n_samples:
+                    pressures.close()
+                    result.pressures_note = (f"'{source}' ({pressures.n_samples} samples at {pressures.fs:g} Hz) "
+                                             f"does not match {rec_path.name} ({recording.n_samples} samples at "
+                                             f"{recording.fs:g} Hz)")
+                elif all(p in pressures for p in PRESSURES):
                     result.pressures = pressures
                     result.pressures_note = f"pressures from the analysed recording {source}"
                 else:

@@ -90,8 +90,7 @@ def write_pdf(context: dict, path) -> None:
                   f"  simulation: drillproc {s.summary['drillproc_version']}, {s.summary['created']}"]
         for label, result in (("measured", m), ("simulated", s)):
             lines += ["", f"PROCESSING HISTORY ({label})"]
-            hist = provenance.history_lines(getattr(result.recording, "history", []))
-            hist += provenance.history_lines(result.summary.get("history"))
+            hist = provenance.history_lines(provenance.merged_history(result))
             for h in hist or ["(none recorded)"]:
                 lines += ["  " + w for w in _wrap(h, 170)]
         _text_page(pdf, plt, "Inputs and processing history", lines, synthetic=synthetic)

@@ -73,6 +73,17 @@ def history_lines(history) -> list[str]:
     return lines
 
 
+def merged_history(result) -> list:
+    """History of the recording, then of the summary, without the entries they share."""
+    seen, out = set(), []
+    for h in list(getattr(result.recording, "history", []) or []) + list(result.summary.get("history") or []):
+        key = json.dumps(h, sort_keys=True, default=str)
+        if key not in seen:
+            seen.add(key)
+            out.append(h)
+    return out
+
+
 def source_lines(summary: dict) -> list[str]:
     """The analysed / simulated source as recorded in a summary (file, sha256, original source)."""
     src = summary.get("source", {})

@@ -1,0 +1,180 @@
+"""``drillproc demo``: ingest the bundled synthetic sample, analyse it, simulate, report.
+
+The sample lives in the repository's ``sample_data/`` (found from the package
+location, so ``pip install -e .`` in a clone works from any directory). The
+output goes to ``reports/demo/`` under the current directory::
+
+    reports/demo/
+        .drillproc-demo        marker: written by the demo (JSON: version, status, timings)
+        recording.h5           the sample ingested into the canonical HDF5
+        analysis/              drillproc analyse (summary.json, cycles.csv, analysis.h5, PNGs)
+        simulation/            drillproc simulate with the default parameters
+        report/                drillproc report (table2.csv, table2.md, report.html, report.pdf)
+
+Re-running: a directory that carries the demo's marker is the demo's own and
+is replaced; any other existing path is refused unless ``force``. Each step
+writes its output atomically; the marker records ``"status": "running"`` until
+the last step finishes, so an interrupted demo is recognisable (and replaced by
+the next run).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import time
+from pathlib import Path
+
+from .errors import DrillprocError
+
+logger = logging.getLogger("drillproc")
+
+MARKER = ".drillproc-demo"
+DEFAULT_OUTPUT = Path("reports") / "demo"
+SAMPLE_TEXT = "field_test_synthetic.txt.gz"
+
+
+class DemoError(DrillprocError):
+    """The demo cannot run (sample data missing, output exists and is not the demo's)."""
+
+
+def sample_dir() -> Path:
+    """The repository's ``sample_data/`` directory, located from the installed package."""
+    import pipeline
+
+    return Path(pipeline.__file__).resolve().parents[1] / "sample_data"
+
+
+def find_sample(path=None) -> Path:
+    """The sample recording to demo on (``sample_data/field_test_synthetic.txt.gz`` by default)."""
+    if path is not None:
+        path = Path(path)
+        if not path.is_file():
+            raise DemoError(f"Sample '{path}' does not exist.")
+        return path
+    path = sample_dir() / SAMPLE_TEXT
+    if not path.is_file():
+        raise DemoError(f"The demo's sample recording '{path}' is missing. drillproc demo needs the repository's "
+                        "sample_data/ next to the pipeline package: install from a git clone with "
+                        "'pip install -e .', or regenerate it with 'python scripts/make_sample.py'.")
+    return path
+
+
+def _is_demo_output(path: Path) -> bool:
+    return (path / MARKER).is_file()
+
+
+def prepare_output(out_dir, force: bool) -> Path:
+    """Check and clear ``out_dir``: the demo's own previous output is replaced, anything else needs ``force``."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() or out_dir.is_symlink():
+        if out_dir.is_dir() and not out_dir.is_symlink():
+            empty = not any(out_dir.iterdir())
+            if not (force or empty or _is_demo_output(out_dir)):
+                raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker); "
+                                "pass --force to replace it, or choose another directory with --output.")
+            shutil.rmtree(out_dir)
+        else:
+            if not force:
+                raise DemoError(f"'{out_dir}' exists and is not a directory; pass --force to replace it, "
+                                "or choose another directory with --output.")
+            out_dir.unlink()
+    return out_dir
+
+
+def _write_marker(out_dir: Path, record: dict) -> None:
+    tmp = out_dir / (MARKER + ".tmp")
+    tmp.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    tmp.replace(out_dir / MARKER)
+
+
+def run_demo(out_dir=DEFAULT_OUTPUT, *, force: bool = False, sample=None, duration: float | None = None,
+             pdf: bool = True, progress=None) -> Path:
+    """Run ingest → analyse → simulate → report on the bundled sample.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output directory (``reports/demo`` relative to the current directory by default).
+    force : bool
+        Replace ``out_dir`` even if it was not written by the demo.
+    sample : str or Path, optional
+        Another recording to use instead of the bundled sample.
+    duration : float, optional
+        Simulated time, s (default: the simulator's ``duration`` parameter).
+    pdf : bool
+        Also write report.pdf.
+    progress : callable, optional
+        Called with one line per step (the CLI prints them).
+
+    Returns
+    -------
+    Path
+        The report's ``report.html``.
+    """
+    from . import __version__
+    from .analysis import analyse
+    from .ingest import ingest
+    from .recording import file_sha256, now_iso
+    from .report import build_report
+    from .sim.simulate import simulate
+
+    say = progress or (lambda msg: logger.info("demo: %s", msg))
+    sample = find_sample(sample)
+    out_dir = prepare_output(out_dir, force)
+    out_dir.mkdir(parents=True)
+    record = {"written_by": "drillproc demo", "drillproc_version": __version__, "started": now_iso(),
+              "status": "running", "sample": str(sample.resolve()), "sample_sha256": file_sha256(sample),
+              "steps": {}}
+    _write_marker(out_dir, record)
+    t_all = time.perf_counter()
+
+    def step(name, text, func):
+        say(text)
+        t0 = time.perf_counter()
+        try:
+            value = func()
+        except BaseException as exc:
+            record.update(status="failed", failed_step=name, error=f"{type(exc).__name__}: {exc}")
+            _write_marker(out_dir, record)
+            raise
+        record["steps"][name] = round(time.perf_counter() - t0, 2)
+        _write_marker(out_dir, record)
+        return value
+
+    recording_path = out_dir / "recording.h5"
+    rec = step("ingest", f"[1/4] ingest   {sample} -> {recording_path}",
+               lambda: ingest(sample, recording_path, require=("P1", "P2", "P3", "P4")))
+    say(f"      {rec.n_samples} samples at {rec.fs:g} Hz ({rec.duration:.3f} s)"
+        f"{', SYNTHETIC' if rec.synthetic else ''}")
+
+    def do_analyse():
+        try:
+            result = analyse(rec, source_path=recording_path, options={"via": "drillproc demo"})
+        finally:
+            rec.close()
+        return result.write(out_dir / "analysis")
+
+    step("analyse", f"[2/4] analyse  -> {out_dir / 'analysis'}", do_analyse)
+    measured = json.loads((out_dir / "analysis" / "summary.json").read_text(encoding="utf-8"))
+    say(f"      {measured['n_cycles']} cycles: impact velocity {measured['impact_velocity_m_s']['mean']:.2f} m/s, "
+        f"energy {measured['impact_energy_j']['mean']:.1f} J, frequency {measured['impact_frequency_hz']:.2f} Hz")
+
+    def do_simulate():
+        result = simulate(duration=duration)
+        return result.write(out_dir / "simulation")
+
+    step("simulate", f"[3/4] simulate -> {out_dir / 'simulation'} (default parameters)", do_simulate)
+    simulated = json.loads((out_dir / "simulation" / "summary.json").read_text(encoding="utf-8"))
+    say(f"      {simulated['n_cycles']} steady cycles: impact velocity "
+        f"{simulated['impact_velocity_m_s']['mean']:.2f} m/s, energy {simulated['impact_energy_j']['mean']:.1f} J, "
+        f"frequency {simulated['impact_frequency_hz']:.2f} Hz")
+
+    report_dir = out_dir / "report"
+    step("report", f"[4/4] report   -> {report_dir}",
+         lambda: build_report(out_dir / "analysis", out_dir / "simulation", report_dir, pdf=pdf,
+                              progress=lambda m: None))
+    record.update(status="complete", finished=now_iso(), wall_time_s=round(time.perf_counter() - t_all, 2))
+    _write_marker(out_dir, record)
+    return report_dir / "report.html"

@@ -1,0 +1,305 @@
+#!/usr/bin/env python
+"""Generate drillproc's bundled SYNTHETIC field-test recording (``sample_data/``).
+
+The paper's field recordings are not public, so the sample is made with the
+reference simulator from a *perturbed* parameter set, then passed through a
+model of the measurement chain, to look like a field test:
+
+* drill: a higher return-line back pressure than the simulator's default (the
+  paper blames its simulation's higher impact velocity on the return-oil
+  pressure), a sinusoidal supply-pressure ripple, and cycle-to-cycle variation
+  of the rock stiffness (lognormal per strike);
+* sensors (Titanium PPM-S114A, response 100 kHz): a 2nd-order Butterworth
+  low-pass at 100 kHz, applied at ``oversample`` × 204.8 kHz; then the
+  acquisition's linear-phase anti-alias decimation to 204.8 kHz (LMS SCADAS
+  Mobile); white noise of 0.2 MPa RMS and a small constant offset per channel;
+* file: the Testlab text export (tab-separated, pressures in bar, a realistic
+  header with project, run, sampling frequency, channel names and units, oil
+  temperature, and a ``SYNTHETIC`` line), gzip-compressed; and the same
+  recording as drillproc's canonical HDF5 (written by ``drillproc ingest`` from
+  the text, gzip-compressed datasets).
+
+Deterministic: the same seed and options give the same files. ``--tune`` searches
+the return pressure (secant method) so that the *analysed* mean impact velocity
+(``drillproc analyse`` on the generated file) comes to a target; it prints the value
+found and the command to regenerate with it. The analysed figures are written to
+``sample_data/sample_info.json`` (computed, never typed in).
+
+Usage::
+
+    python scripts/make_sample.py                      # regenerate sample_data/ (refuses to overwrite)
+    python scripts/make_sample.py --force
+    python scripts/make_sample.py --tune 10.47 --force # search the return pressure first
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:  # run from a source checkout without installing
+    sys.path.insert(0, str(REPO))
+
+#: Output rate of the LMS SCADAS Mobile in the paper, Hz.
+FS = 204800.0
+#: File names in sample_data/.
+TEXT_NAME = "field_test_synthetic.txt.gz"
+H5_NAME = "field_test_synthetic.h5"
+INFO_NAME = "sample_info.json"
+#: Column names written to the text export (mapped to P1..P4 by name at ingest).
+EXPORT_NAMES = {"P1": "P1 front chamber", "P2": "P2 rear chamber",
+                "P3": "P3 valve left chamber", "P4": "P4 valve right chamber"}
+#: Paper's measured column of Table 2 (the tuning target and the comparison in the README).
+PAPER_MEASURED = {"impact_velocity_m_s": 10.47, "impact_energy_j": 434.76, "impact_frequency_hz": 42.35}
+
+DEFAULTS = {
+    "seed": 2019,
+    "duration_s": 1.2,
+    # Perturbations of the drill (names are the simulator's parameters, pipeline/data/drill_default.toml).
+    "P_out": 1.0e6,               # Pa, return-line back pressure; found with --tune 10.47 (README)
+    "ripple_amplitude": 2.5e5,    # Pa, supply-pressure ripple amplitude
+    "ripple_frequency": 300.0,    # Hz, supply-pressure ripple frequency (pump)
+    "rock_variation": 0.08,       # -, coefficient of variation of the rock stiffness per strike
+    # Measurement chain.
+    "sensor_cutoff_hz": 100e3,    # PPM-S114A response frequency
+    "noise_rms_pa": 0.2e6,        # white noise per channel
+    "offset_max_pa": 0.05e6,      # |constant offset| per channel drawn uniformly up to this
+    "oversample": 2,              # simulate at oversample x FS, filter, decimate
+    "oil_temperature_c": 48.0,
+}
+
+
+# --- measurement chain (pure array functions) ------------------------------------------------------------
+def sensor_lowpass(x, fs: float, cutoff_hz: float = 100e3):
+    """The pressure sensor's response: a causal 2nd-order Butterworth low-pass.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        True pressure, Pa, sampled at ``fs``.
+    fs : float
+        Sample rate, Hz (well above ``2 * cutoff_hz`` for a faithful analog response).
+    cutoff_hz : float
+        −3 dB frequency, Hz (the PPM-S114A's 100 kHz).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Sensor output, Pa; started in steady state at ``x[0]`` (no start-up step).
+    """
+    from scipy import signal
+
+    sos = signal.butter(2, cutoff_hz, btype="low", fs=fs, output="sos")
+    zi = signal.sosfilt_zi(sos) * x[0]
+    y, _ = signal.sosfilt(sos, x, zi=zi)
+    return y
+
+
+def acquisition_decimate(x, factor: int):
+    """The acquisition's anti-alias filter and decimation by ``factor`` (linear-phase FIR, no delay)."""
+    from scipy import signal
+
+    if factor == 1:
+        return np.asarray(x, dtype=np.float64)
+    return signal.resample_poly(x, 1, factor)
+
+
+def measurement_chain(true_pressure, fs_true: float, factor: int, rng, *, cutoff_hz, noise_rms, offset):
+    """Sensor low-pass at ``fs_true``, decimation by ``factor``, then offset and white noise (Pa)."""
+    y = acquisition_decimate(sensor_lowpass(true_pressure, fs_true, cutoff_hz), factor)
+    return y + offset + noise_rms * rng.standard_normal(y.size)
+
+
+# --- generation ---------------------------------------------------------------------------------------------
+def generate(options: dict, progress=print):
+    """Simulate the perturbed drill and pass it through the measurement chain.
+
+    Returns
+    -------
+    Recording
+        ``P1 front chamber`` … ``P4 valve right chamber`` in Pa at 204.8 kHz, synthetic, with
+        the Testlab-style header fields.
+    dict
+        The simulation's own summary (model truth), for the record.
+    """
+    from pipeline import ChannelInfo, Recording, __version__
+    from pipeline.sim.simulate import simulate
+
+    o = dict(DEFAULTS, **options)
+    rng = np.random.default_rng(o["seed"])
+    q = int(o["oversample"])
+    fs_true = FS * q
+    margin_s = 0.005                      # discarded at both ends (filter and decimation edges)
+    overrides = {"P_out": o["P_out"], "ripple_amplitude": o["ripple_amplitude"],
+                 "ripple_frequency": o["ripple_frequency"], "rock_variation": o["rock_variation"],
+                 "seed": int(o["seed"])}
+    # The simulator trims its start-up transient; simulate long enough for duration + margins + a
+    # random start phase (a field recording starts anywhere in a cycle).
+    sim_duration = 0.25 + o["duration_s"] + 2 * margin_s + 0.03
+    t0 = time.perf_counter()
+    result = simulate(duration=sim_duration, overrides=overrides, fs=fs_true)
+    if not result.success:
+        raise SystemExit(f"make_sample: the simulation failed: {result.message}")
+    rec = result.recording
+    progress(f"  simulated {sim_duration:.2f} s at {fs_true:g} Hz in {time.perf_counter() - t0:.1f} s "
+             f"(steady part {rec.duration:.3f} s)")
+    start_phase = float(rng.uniform(0.0, 0.024))
+    n_out = int(round(o["duration_s"] * FS))
+    i0 = int(round(start_phase * fs_true))
+    n_true = (n_out + 2 * int(round(margin_s * FS))) * q
+    if i0 + n_true > rec.n_samples:
+        raise SystemExit("make_sample: the steady simulation is shorter than the requested duration; "
+                         "increase sim_duration in generate().")
+    cut = int(round(margin_s * FS))
+    channels, info = {}, []
+    offsets = {}
+    for name, label in EXPORT_NAMES.items():
+        offset = float(rng.uniform(-o["offset_max_pa"], o["offset_max_pa"]))
+        offsets[name] = offset
+        measured = measurement_chain(rec.get(name, i0, i0 + n_true), fs_true, q, rng,
+                                     cutoff_hz=o["sensor_cutoff_hz"], noise_rms=o["noise_rms_pa"],
+                                     offset=offset)
+        channels[label] = measured[cut:cut + n_out]
+        info.append(ChannelInfo(label, "Pa"))
+    header = {
+        "Project": "drillproc sample - hydraulic rock drill percussion test (SYNTHETIC)",
+        "Run": f"run_{o['seed']:04d}",
+        "Test": "Percussion unit, impacting on rock, 4 chamber pressures",
+        "Acquisition": "LMS SCADAS Mobile (modelled), 204.8 kHz, 4 channels",
+        "Sensors": "Titanium PPM-S114A pressure sensors, 100 kHz response (modelled as 2nd-order low-pass)",
+        "Oil temperature": f"{o['oil_temperature_c']:.1f} degC",
+        "SYNTHETIC": (f"generated by drillproc {__version__}'s reference simulator (scripts/make_sample.py, "
+                      f"seed {o['seed']}), NOT a field measurement: return pressure {o['P_out'] / 1e6:.3f} MPa, "
+                      f"supply ripple {o['ripple_amplitude'] / 1e6:.3f} MPa at {o['ripple_frequency']:g} Hz, "
+                      f"rock stiffness variation {o['rock_variation']:.3f}, sensor noise "
+                      f"{o['noise_rms_pa'] / 1e6:.2f} MPa RMS"),
+    }
+    out = Recording(channels, FS, info, header=header, synthetic=True)
+    truth = {k: result.summary[k] for k in ("impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz",
+                                             "impact_power_w")}
+    return out, {"options": o, "offsets_pa": offsets, "start_phase_s": start_phase,
+                 "simulation_truth": truth, "simulated_s": sim_duration}
+
+
+def write_files(rec, out_dir: Path, force: bool) -> tuple[Path, Path]:
+    """Write the gzip Testlab text and ingest it into the compressed canonical HDF5."""
+    from pipeline.ingest import ingest
+    from pipeline.io.writers import write_testlab_text
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    text = write_testlab_text(rec, out_dir / TEXT_NAME, unit="bar", precision=8, force=force)
+    text.chmod(0o644)
+    h5 = out_dir / H5_NAME
+    ingested = ingest(text, h5, force=force, require=("P1", "P2", "P3", "P4"), compression="gzip")
+    ingested.close()
+    return text, h5
+
+
+def analyse_file(path: Path, work: Path) -> dict:
+    """``drillproc analyse`` on ``path`` with the defaults; returns its summary."""
+    from pipeline import read
+    from pipeline.analysis import analyse
+
+    out = work / "analysis"
+    if out.exists():
+        shutil.rmtree(out)
+    with read(path) as rec:
+        analyse(rec, source_path=path).write(out, figures=False)
+    with open(out / "summary.json", encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def analysed_figures(summary: dict) -> dict:
+    return {"impact_velocity_m_s": summary["impact_velocity_m_s"]["mean"],
+            "impact_energy_j": summary["impact_energy_j"]["mean"],
+            "impact_frequency_hz": summary["impact_frequency_hz"],
+            "impact_power_w": summary["impact_power_w"],
+            "n_cycles": summary["n_cycles"], "n_cycles_rejected": summary["n_cycles_rejected"]}
+
+
+def tune_return_pressure(target: float, options: dict, work: Path, progress=print, tol=0.01,
+                         max_iter=8) -> float:
+    """Secant search for the return pressure whose analysed mean impact velocity is ``target`` (m/s)."""
+    def velocity(p_out):
+        rec, _ = generate(dict(options, P_out=p_out), progress=lambda *_: None)
+        d = work / f"tune_{p_out:.0f}"
+        write_files(rec, d, force=True)
+        v = analyse_file(d / H5_NAME, d)["impact_velocity_m_s"]["mean"]
+        shutil.rmtree(d)
+        progress(f"  tune: P_out = {p_out / 1e6:.4f} MPa -> analysed impact velocity {v:.3f} m/s")
+        return v
+
+    x0, x1 = 0.5e6, 1.5e6
+    f0, f1 = velocity(x0) - target, velocity(x1) - target
+    for _ in range(max_iter):
+        if abs(f1) < tol or f1 == f0:
+            break
+        x0, x1, f0 = x1, min(max(x1 - f1 * (x1 - x0) / (f1 - f0), 0.0), 5e6), f1
+        f1 = velocity(x1) - target
+    return float(round(x1, -3))                  # 1 kPa resolution
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=REPO / "sample_data", help="output directory (sample_data/)")
+    ap.add_argument("--seed", type=int, default=DEFAULTS["seed"])
+    ap.add_argument("--duration", type=float, default=DEFAULTS["duration_s"], help="recording length, s")
+    ap.add_argument("--return-pressure", type=float, default=DEFAULTS["P_out"], help="P_out, Pa")
+    ap.add_argument("--ripple", type=float, default=DEFAULTS["ripple_amplitude"], help="supply ripple, Pa")
+    ap.add_argument("--rock-variation", type=float, default=DEFAULTS["rock_variation"])
+    ap.add_argument("--tune", type=float, metavar="V", help="search P_out so the analysed impact velocity is V m/s")
+    ap.add_argument("--no-analyse", action="store_true", help="skip analysing the result")
+    ap.add_argument("--force", action="store_true", help="overwrite existing files")
+    args = ap.parse_args(argv)
+
+    options = {"seed": args.seed, "duration_s": args.duration, "P_out": args.return_pressure,
+               "ripple_amplitude": args.ripple, "rock_variation": args.rock_variation}
+    out = args.out
+    existing = [out / n for n in (TEXT_NAME, H5_NAME, INFO_NAME) if (out / n).exists()]
+    if existing and not args.force:
+        print(f"make_sample: {existing[0]} exists; pass --force to regenerate.", file=sys.stderr)
+        return 2
+    t_start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="drillproc-sample-") as tmp:
+        work = Path(tmp)
+        if args.tune is not None:
+            print(f"tuning the return pressure for an analysed impact velocity of {args.tune} m/s ...")
+            options["P_out"] = tune_return_pressure(args.tune, options, work)
+            print(f"  found P_out = {options['P_out']:.0f} Pa; regenerate with "
+                  f"--return-pressure {options['P_out']:.0f}")
+        print(f"generating the synthetic sample (seed {args.seed}) ...")
+        rec, record = generate(options)
+        text, h5 = write_files(rec, out, force=args.force)
+        record["files"] = {}
+        from pipeline.recording import file_sha256
+
+        for p in (text, h5):
+            record["files"][p.name] = {"bytes": p.stat().st_size, "sha256": file_sha256(p)}
+            print(f"  wrote {p} ({p.stat().st_size / 1e6:.2f} MB)")
+        if not args.no_analyse:
+            record["analysed"] = analysed_figures(analyse_file(h5, work))
+            print("  analysed: " + ", ".join(f"{k} = {v:.4g}" for k, v in record["analysed"].items()))
+            record["paper_measured"] = PAPER_MEASURED
+    record["command"] = ("python scripts/make_sample.py --force --seed {seed} --return-pressure {P_out:.0f} "
+                         "--ripple {ripple_amplitude:.0f} --rock-variation {rock_variation:g} "
+                         "--duration {duration_s:g}").format(**record["options"])
+    record["generated_in_s"] = round(time.perf_counter() - t_start, 1)
+    record["synthetic"] = "generated by drillproc's reference simulator, NOT a field measurement"
+    info_path = out / INFO_NAME
+    info_path.write_text(json.dumps(record, indent=2, default=float) + "\n", encoding="utf-8")
+    print(f"  wrote {info_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
