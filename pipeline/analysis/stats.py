@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import stats as _stats
+from scipy.special import stdtrit
 
 
 def describe(values) -> dict:
@@ -22,7 +22,7 @@ def describe(values) -> dict:
         return {"mean": 0.0, "std": 0.0, "ci95": [0.0, 0.0], "n": 0, "min": 0.0, "max": 0.0}
     mean = float(v.mean())
     std = float(v.std(ddof=1)) if n > 1 else 0.0
-    half = float(_stats.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else 0.0
+    half = float(stdtrit(n - 1, 0.975) * std / math.sqrt(n)) if n > 1 else 0.0
     return {"mean": mean, "std": std, "ci95": [mean - half, mean + half], "n": n,
             "min": float(v.min()), "max": float(v.max())}
 

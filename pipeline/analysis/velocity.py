@@ -158,8 +158,10 @@ class _Batch:
         self.Fp = force - friction                          # net force if moving in +x (v > 0)
         self.Fm = force + friction                          # net force if moving in −x (v < 0)
         inv_m = 1.0 / model.m_p
-        self.G = _cumtrapz(self.Fp * (e * inv_m), h)        # slip in +x
-        self.H = _cumtrapz(self.Fm * (e * inv_m), h)        # slip in −x
+        self.qG = self.Fp * (e * inv_m)
+        self.qH = self.Fm * (e * inv_m)
+        self.G = _cumtrapz(self.qG, h)                       # slip in +x
+        self.H = _cumtrapz(self.qH, h)                       # slip in −x
         self.JG = _cumtrapz(self.G * self.ei, h)
         self.JH = _cumtrapz(self.H * self.ei, h)
         valid = self.valid
@@ -189,6 +191,18 @@ class _Batch:
         f = tau - j
         return A[rows, j] * (1.0 - f) + A[rows, j + 1] * f
 
+    def at_cum(self, A, rows, tau):
+        """G or H at fractional index ``tau``: the exact integral of the linearly interpolated integrand.
+
+        Quadratic within a sample interval and equal to the trapezoid sums on the samples, so a
+        partial interval (a zero crossing, a stick release) is integrated as exactly as whole ones.
+        """
+        q = self.qG if A is self.G else self.qH
+        j = np.clip(np.floor(tau).astype(np.int64), 0, self.L - 2)
+        f = tau - j
+        q0, q1 = q[rows, j], q[rows, j + 1]
+        return A[rows, j] + self.h * (f * q0 + 0.5 * f * f * (q1 - q0))
+
     def ei_at(self, tau):
         return np.exp(-self.kappa * tau * self.h)
 
@@ -205,6 +219,21 @@ class _Batch:
         hit = cond.any(axis=1)
         first = np.argmax(cond, axis=1)
         return np.where(hit, first, self.n[rows] + 1)
+
+
+def _first_root(c0, b1, a2):
+    """Smallest θ in [0, 1] with c0 + b1·θ + a2·θ² <= 0, given c0 >= 0 (else 0)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = np.sqrt(np.maximum(b1 * b1 - 4.0 * a2 * c0, 0.0))
+        qq = -0.5 * (b1 + np.where(b1 >= 0, disc, -disc))
+        r1 = np.where(a2 != 0, qq / a2, np.inf)
+        r2 = np.where(qq != 0, c0 / qq, np.inf)
+        lin = np.where(b1 < 0, -c0 / b1, np.inf)
+    cand = np.stack([r1, r2])
+    cand = np.where((cand >= 0) & (cand <= 1.0 + 1e-12), cand, np.inf)
+    theta = np.where(np.abs(a2) > 1e-14 * (np.abs(b1) + np.abs(c0)), cand.min(axis=0), lin)
+    theta = np.where(np.isfinite(theta), theta, 1.0)
+    return np.clip(np.where(c0 <= 0, 0.0, theta), 0.0, 1.0)
 
 
 def _slip(b: _Batch, rows, tau, c, sign, first: bool):
@@ -233,12 +262,9 @@ def _slip(b: _Batch, rows, tau, c, sign, first: bool):
     ended = k1 <= n
     # crossing between k1-1 (or tau) and k1, linear in the sample values
     kc = np.clip(k1, 1, b.L - 1)
-    before = c + A[rows, kc - 1]
-    after = c + A[rows, kc]
-    denom = before - after
-    with np.errstate(divide="ignore", invalid="ignore"):
-        theta = np.where(sign * denom > 0, before / denom, 0.0)
-    theta = np.clip(theta, 0.0, 1.0)
+    q = b.qG if sign > 0 else b.qH
+    theta = _first_root(sign * (c + A[rows, kc - 1]), sign * b.h * q[rows, kc - 1],
+                        sign * 0.5 * b.h * (q[rows, kc] - q[rows, kc - 1]))
     tau_end = np.where(ended, np.maximum(kc - 1 + theta, tau), n.astype(float))
     dx = c * (b.E_at(tau_end) - b.E_at(tau)) + b.at(J, rows, tau_end) - b.at(J, rows, tau)
     v_end = np.where(ended, 0.0, b.ei_at(tau_end) * (c + A[rows, np.minimum(n, b.L - 1)]))
@@ -294,8 +320,8 @@ def _solve(b: _Batch, v0: np.ndarray, record: bool = False, max_segments: int = 
         k0 = np.minimum(k0, b.L - 1)
         # Decide on the sample grid the queries use, so every slip makes progress: slip in +x if
         # the +x trajectory from rest rises by the next sample, in −x if the −x one falls.
-        go_pos = (b.G[sel, k0] > b.at(b.G, sel, t0)) & ~at_end
-        go_neg = (b.H[sel, k0] < b.at(b.H, sel, t0)) & ~go_pos & ~at_end
+        go_pos = (b.G[sel, k0] > b.at_cum(b.G, sel, t0)) & ~at_end
+        go_neg = (b.H[sel, k0] < b.at_cum(b.H, sel, t0)) & ~go_pos & ~at_end
         # stick (held by the seals, |F| <= F_f): from the next sample on, wait for |F| > F_f
         stick = ~(go_pos | go_neg)
         t_start = t0.copy()
@@ -305,7 +331,14 @@ def _solve(b: _Batch, v0: np.ndarray, record: bool = False, max_segments: int = 
             jn = b.next_neg[sel[s], k0[s]]
             j = np.minimum(jp, jn)
             never = (j > n[s]) | at_end[s]
-            t_release = np.where(never, n[s].astype(float), j.astype(float))
+            # release where the (linearly interpolated) net force crosses the friction limit
+            jc = np.clip(j, 1, b.L - 1)
+            rs = sel[s]
+            f_a = np.where(jp < jn, b.Fp[rs, jc - 1], -b.Fm[rs, jc - 1])   # <= 0 before release
+            f_b = np.where(jp < jn, b.Fp[rs, jc], -b.Fm[rs, jc])           # > 0 at release
+            with np.errstate(divide="ignore", invalid="ignore"):
+                theta = np.clip(np.where(f_b > f_a, -f_a / (f_b - f_a), 1.0), 0.0, 1.0)
+            t_release = np.where(never, n[s].astype(float), np.maximum(jc - 1 + theta, t0[s]))
             if record:
                 segments.append((sel[s], STICK, t0[s].copy(), t_release, np.zeros(s.size), x[sel[s]].copy()))
             n_seg[sel[s]] += 1
@@ -318,10 +351,10 @@ def _solve(b: _Batch, v0: np.ndarray, record: bool = False, max_segments: int = 
             tau[sel[s]] = t_release
         p = sel[go_pos]
         mode[p] = SLIP_POS
-        c[p] = -b.at(b.G, p, t_start[go_pos])
+        c[p] = -b.at_cum(b.G, p, t_start[go_pos])
         q = sel[go_neg]
         mode[q] = SLIP_NEG
-        c[q] = -b.at(b.H, q, t_start[go_neg])
+        c[q] = -b.at_cum(b.H, q, t_start[go_neg])
     status[status == _RUNNING] = _FAILED
     return x, v_end, n_seg, status, segments
 

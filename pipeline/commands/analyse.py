@@ -1,0 +1,48 @@
+"""``drillproc analyse REC -o DIR``: strikes, piston velocity, impact energy, frequency and power."""
+
+from __future__ import annotations
+
+import click
+
+from ..cli import common_options
+
+
+@click.command("analyse")
+@click.argument("recording", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="Output directory (must not exist unless --force).")
+@click.option("--force", is_flag=True, help="Overwrite an existing output directory.")
+@click.option("--params", "params_file", type=click.Path(dir_okay=False), default=None,
+              help="TOML drill-parameter file (schemas/drill.schema.json); defaults: Table 1.")
+@click.option("--set", "assignments", multiple=True, metavar="NAME=VALUE",
+              help="Override one drill parameter by name, SI units (repeatable).")
+@click.option("--format", "fmt", default=None, help="Reader to use; detected from the content if omitted.")
+@click.option("--no-figures", is_flag=True, help="Do not draw the PNG figures.")
+@click.option("--no-sensitivity", is_flag=True, help="Skip the parameter-sensitivity runs.")
+@common_options
+def command(recording, out_dir, force, params_file, assignments, fmt, no_figures, no_sensitivity):
+    """Analyse RECORDING (P1, P2 needed) and write DIR/summary.json, cycles.csv, analysis.h5, figures."""
+    from .._output import check_output
+    from ..analysis import analyse
+    from ..io import read
+    from ..params import load_params, parse_assignment
+
+    check_output(out_dir, force)
+    overrides = dict(parse_assignment(a) for a in assignments)
+    params = load_params(params_file, overrides=overrides or None)
+    options = {"recording": recording, "output": out_dir, "force": force, "params": params_file,
+               "set": list(assignments), "format": fmt, "figures": not no_figures,
+               "sensitivity": not no_sensitivity}
+    rec = read(recording, format=fmt)
+    try:
+        result = analyse(rec, params, source_path=recording, sensitivity=not no_sensitivity, options=options)
+    finally:
+        rec.close()
+    result.write(out_dir, force=force, figures=not no_figures)
+    s = result.summary
+    v, e = s["impact_velocity_m_s"], s["impact_energy_j"]
+    tag = " (SYNTHETIC data)" if s["synthetic"] else ""
+    click.echo(f"analysed{tag} {s['n_cycles']} cycles ({s['n_strikes']} strikes, {s['n_cycles_rejected']} "
+               f"cycles rejected): impact velocity {v['mean']:.3f} m/s "
+               f"[{v['ci95'][0]:.3f}, {v['ci95'][1]:.3f}], energy {e['mean']:.1f} J, frequency "
+               f"{s['impact_frequency_hz']:.2f} Hz, power {s['impact_power_w'] / 1e3:.2f} kW -> {out_dir}")
