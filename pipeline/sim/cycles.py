@@ -58,10 +58,16 @@ def steady_start(periods, impact_velocities, tolerance=0.002, min_cycles=3) -> i
     n = T.size
     if n < min_cycles:
         return -1
+    # scatter by design (rock variation) or a multi-periodic cycle: measured on the last half,
+    # with the slow drift of the start-up removed (differences of successive cycles)
     tail = slice(n // 2, n)
-    T_ref, v_ref = np.median(T[tail]), np.median(v[tail])
-    cv = max(np.std(T[tail]) / T_ref, np.std(v[tail]) / v_ref) if n - n // 2 > 1 else 0.0
+    cv = 0.0
+    if n - n // 2 > 2:
+        cv = max(np.std(np.diff(T[tail])) / np.mean(T[tail]), np.std(np.diff(v[tail])) / np.mean(v[tail]))
+        cv /= math.sqrt(2.0)
     tol = max(tolerance, 3.0 * cv)
+    last = slice(max(n - min_cycles, 0), n)      # reference: the last cycles
+    T_ref, v_ref = np.mean(T[last]), np.mean(v[last])
     ok = (np.abs(T - T_ref) <= tol * T_ref) & (np.abs(v - v_ref) <= tol * v_ref)
     bad = np.nonzero(~ok)[0]
     k = int(bad[-1] + 1) if bad.size else 0
@@ -101,18 +107,21 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
     strike = ev_k == m.EV_STRIKE
     t_strike = ev_t[strike]
     v_strike = -ev_v[strike]                      # impact velocity = |v_p| just before (v_p < 0)
-    # valve reversals: a release followed by the next arrival at a stop
+    # valve reversals: from leaving one stop (a release, or an arrival the spool bounced off)
+    # to the arrival at the other stop
+    ev_mode = events.get("mode_after", np.zeros(ev_k.size, dtype=np.int64))
     rev_start, rev_time, rev_speed = [], [], []
-    release_t = None
-    for tk, kk, vk in zip(ev_t, ev_k, ev_v):
+    depart_t, depart_stop = None, None
+    for tk, kk, vk, mk in zip(ev_t, ev_k, ev_v, ev_mode):
         if kk == m.EV_VALVE_RELEASE:
-            release_t = tk
+            depart_t = tk
         elif kk in (m.EV_VALVE_LOW, m.EV_VALVE_HIGH):
-            if release_t is not None:
-                rev_start.append(release_t)
-                rev_time.append(tk - release_t)
+            if depart_t is not None and depart_stop is not None and kk != depart_stop:
+                rev_start.append(depart_t)
+                rev_time.append(tk - depart_t)
                 rev_speed.append(abs(vk))
-            release_t = None
+            depart_stop = kk
+            depart_t = tk if (mk % 3) == m.FREE else None
     rev_start = np.asarray(rev_start)
     rev_time = np.asarray(rev_time)
     rev_speed = np.asarray(rev_speed)

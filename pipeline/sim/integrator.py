@@ -97,7 +97,8 @@ class IntegrationResult:
     y : ndarray, shape (n, 15)
         State on the grid (pressure-like states not yet floored).
     events : dict
-        ``time`` (s), ``kind`` (int, model.EVENT_NAMES index), ``velocity`` (m/s just before the event).
+        ``time`` (s), ``kind`` (int, model.EVENT_NAMES index), ``velocity`` (m/s just before the event),
+        ``mode_after`` (3 x piston mode + spool mode after the reset).
     success : bool
     message : str
     stats : dict
@@ -209,7 +210,7 @@ def _locate(k, t0, h, y0, f0, y1, f1, mode, p, g_lo, g_hi, ytmp, gtmp):
 
 @njit(cache=True)
 def _rosenbrock(y0, mode0, p, t_end, fs, rtol, scale, A, C, M, E, alpha, gamma_i, gamma, new_f, elo,
-                rebound_ratios, h_max, max_steps, out, ev_t, ev_k, ev_v, stats):
+                rebound_ratios, h_max, max_steps, out, ev_t, ev_k, ev_v, ev_m, stats):
     n = y0.shape[0]
     s = M.shape[0]
     n_out = out.shape[0]
@@ -359,6 +360,7 @@ def _rosenbrock(y0, mode0, p, t_end, fs, rtol, scale, A, C, M, E, alpha, gamma_i
             ev_t[n_ev] = t_ev
             ev_k[n_ev] = k_ev
             ev_v[n_ev] = v_before
+            ev_m[n_ev] = mode[0] * 3 + mode[1]
             n_ev += 1
             if t_ev - t_last_event < 1e-12:
                 stall += 1
@@ -442,6 +444,7 @@ def integrate_rosenbrock(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method=
     ev_t = np.zeros(n_ev_max)
     ev_k = np.zeros(n_ev_max, dtype=np.int64)
     ev_v = np.zeros(n_ev_max)
+    ev_m = np.zeros(n_ev_max, dtype=np.int64)
     stats = np.zeros(8, dtype=np.int64)
     ratios = np.asarray(rebound_ratios, dtype=np.float64).ravel()
     if ratios.size == 0:
@@ -451,7 +454,7 @@ def integrate_rosenbrock(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method=
                                float(t_end), float(fs), float(rtol), STATE_SCALE, tab["A"], tab["C"],
                                tab["M"], tab["E"], tab["alpha"], tab["gamma_i"], tab["gamma"], tab["new_f"],
                                float(tab["order"]), ratios, float(h_max), int(max_steps), out, ev_t, ev_k,
-                               ev_v, stats)
+                               ev_v, ev_m, stats)
     wall = time.perf_counter() - t0
     n_written = int(stats[6])
     t = np.arange(n_out) / fs
@@ -460,7 +463,8 @@ def integrate_rosenbrock(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method=
         t = t[:n_written]
     return IntegrationResult(
         t=t, y=out,
-        events={"time": ev_t[:n_ev].copy(), "kind": ev_k[:n_ev].copy(), "velocity": ev_v[:n_ev].copy()},
+        events={"time": ev_t[:n_ev].copy(), "kind": ev_k[:n_ev].copy(), "velocity": ev_v[:n_ev].copy(),
+                "mode_after": ev_m[:n_ev].copy()},
         success=status == 0, message=STATUS_MESSAGES.get(int(status), f"status {status}"),
         stats={"integrator": f"{method} (numba Rosenbrock)", "rtol": rtol, "h_max_s": h_max,
                "n_steps": int(stats[0]), "n_accepted": int(stats[1]), "n_rejected": int(stats[2]),
@@ -488,7 +492,7 @@ def integrate_scipy(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method="LSOD
     mode = np.asarray(mode0, np.int64).copy()
     dy = np.zeros(m.N_STATE)
     g = np.zeros(m.N_EVENTS)
-    ev_t, ev_k, ev_v = [], [], []
+    ev_t, ev_k, ev_v, ev_m = [], [], [], []
     stats = {"nfev": 0, "njev": 0, "nlu": 0}
 
     def fun(t, yy):
@@ -538,12 +542,14 @@ def integrate_scipy(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method="LSOD
             ev_t.append(t)
             ev_k.append(k)
             ev_v.append(v)
+            ev_m.append(int(mode[0] * 3 + mode[1]))
     wall = time.perf_counter() - t0
     if not success:
         out, t_grid = out[:j], t_grid[:j]
     return IntegrationResult(
         t=t_grid, y=out,
-        events={"time": np.array(ev_t), "kind": np.array(ev_k, dtype=np.int64), "velocity": np.array(ev_v)},
+        events={"time": np.array(ev_t), "kind": np.array(ev_k, dtype=np.int64), "velocity": np.array(ev_v),
+                "mode_after": np.array(ev_m, dtype=np.int64)},
         success=success, message=message,
         stats={"integrator": f"scipy solve_ivp {method}", "rtol": rtol, "n_rhs": stats["nfev"],
                "n_jacobian": stats["njev"], "n_lu": stats["nlu"], "n_events": len(ev_t),

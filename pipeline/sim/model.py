@@ -200,6 +200,12 @@ def floored(s, p):
     return s if s > p[P_CAV] else p[P_CAV]
 
 
+@njit(cache=True, inline="always")
+def line_flow_rate(p_from, p_to, q, R, I):
+    """dQ/dt of a pipeline's R-I branch (eq. 25): I·dQ/dt = p_from - p_to - R·Q, m^3/s²."""
+    return (p_from - p_to - R * q) / I
+
+
 @njit(cache=True)
 def valve_areas(x_v, p):
     """Metering areas of the four-way spool (eq. 22: A_t = pi·d_v4·l), m².
@@ -344,9 +350,9 @@ def rhs(t, y, mode, p, dy):
     q_2r = orifice(a_2r, P2v - Pout, p)
 
     # --- pipelines, eq. 25-26 ---
-    dy[Q1] = (P1v - P1 - p[R_1] * Q_1) / p[I_1]
+    dy[Q1] = line_flow_rate(P1v, P1, Q_1, p[R_1], p[I_1])
     dy[P1V] = (q_s1 - q_1r - Q_1) / p[C_1]
-    dy[Q2] = (P2 - P2v - p[R_2] * Q_2) / p[I_2]
+    dy[Q2] = line_flow_rate(P2, P2v, Q_2, p[R_2], p[I_2])
     dy[P2V] = (Q_2 + q_s2 - q_2r) / p[C_2]
 
     # --- supply: pump, relief, accumulator (eqs. 23-24) ---
