@@ -13,7 +13,9 @@ then times, each in its own subprocess so peak memory (ru_maxrss) is per run:
 
 Usage::
 
-    python benchmarks/bench_ingest.py [--seconds 60] [--fs 131072] [--gzip] [--keep]
+    python benchmarks/bench_ingest.py [--seconds 60] [--fs 131072] [--gzip] [--repeat 3] [--keep]
+
+Times are the best of ``--repeat`` runs (the machine is shared); peak memory is the largest.
 """
 
 from __future__ import annotations
@@ -94,6 +96,7 @@ def main(argv=None):
     ap.add_argument("--fs", type=float, default=131072.0)
     ap.add_argument("--gzip", action="store_true", help="also time the gzip-compressed text")
     ap.add_argument("--keep", action="store_true", help="keep the generated files")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per case; the best time is reported")
     ap.add_argument("--dir", default=None, help="where to generate (default: a new folder in /tmp)")
     ap.add_argument("--generate-only", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -114,7 +117,9 @@ def main(argv=None):
         plan.append(("drillproc ingest, text.gz", "ingest", paths["gzip"]))
     plan += [("h5py read (reference)", "h5py", paths["h5"]), ("drillproc ingest, HDF5 export", "ingest", paths["h5"])]
     for label, kind, path in plan:
-        r = run_child(kind, path, out)
+        runs = [run_child(kind, path, out) for _ in range(args.repeat)]
+        r = min(runs, key=lambda x: x["seconds"])   # best of N: the machine is shared
+        r["peak_mb"] = max(x["peak_mb"] for x in runs)
         size_mb = path.stat().st_size / 1e6
         r.update(label=label, file_mb=size_mb, mb_per_s=size_mb / r["seconds"])
         rows.append(r)
