@@ -1,0 +1,123 @@
+"""analyse(): summary, cycles table, uncertainty, history and the written directory."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import pipeline
+from pipeline._resources import validate
+from pipeline.analysis import SENSITIVITY, analyse
+from pipeline.analysis.metrics import segment_extrema, time_below
+from pipeline.analysis.stats import describe
+from pipeline.analysis.synthetic import constructed_recording
+from pipeline.analysis.velocity import PistonModel
+from pipeline.errors import OutputExistsError
+from pipeline.recording import file_sha256
+
+
+@pytest.fixture(scope="module")
+def analysed(tmp_path_factory):
+    model = PistonModel.from_params(pipeline.load_params())
+    cr = constructed_recording(model, n_cycles=10, variation=0.05, seed=21, start_fraction=0.3,
+                               end_fraction=0.4, noise_pa=2e5, hum_pa=1e5)
+    path = tmp_path_factory.mktemp("rec") / "constructed.h5"
+    cr.recording.write(path)
+    rec = pipeline.read(path)
+    res = analyse(rec, options={"test": True})
+    rec.close()
+    return cr, path, res
+
+
+def test_summary_contents(analysed):
+    cr, path, res = analysed
+    s = res.summary
+    validate(s, "summary", what="test")
+    assert s["kind"] == "analysis" and s["synthetic"] is True
+    assert s["source"]["file"] == str(path.resolve())
+    assert s["source"]["sha256"] == file_sha256(path)
+    assert s["source"]["original_source"]["seed"] == 21
+    assert s["n_strikes"] == len(cr.strikes) and s["n_cycles"] == len(cr.strikes) - 1
+    v = s["impact_velocity_m_s"]
+    assert v["n"] == s["n_cycles"] and v["ci95"][0] < v["mean"] < v["ci95"][1]
+    assert v["mean"] == pytest.approx(np.mean(cr.impact_velocity), rel=2e-3)
+    assert s["impact_energy_j"]["mean"] == pytest.approx(np.mean(0.5 * 7.93 * res.cycles.impact_velocity_m_s ** 2))
+    span = (cr.strikes[-1] - cr.strikes[0]) / cr.recording.fs
+    assert s["impact_frequency_hz"] == pytest.approx((len(cr.strikes) - 1) / span)
+    assert s["impact_power_w"] == pytest.approx(s["impact_energy_j"]["mean"] * s["impact_frequency_hz"])
+    assert s["cavitation"]["threshold_pa"] == -9.0e4
+    assert set(k for k in s["cavitation"] if k.endswith("_ms_per_cycle")) == {
+        "front_ms_per_cycle", "rear_ms_per_cycle", "valve_left_ms_per_cycle", "valve_right_ms_per_cycle"}
+    assert s["parameters"]["m_p"] == 7.93 and s["parameter_sources"]
+    assert s["history"][-1]["function"] == "pipeline.analysis.analyse"
+    assert s["history"][-1]["input_sha256"] == file_sha256(path)
+    assert s["history"][-1]["options"] == {"test": True}
+
+
+def test_uncertainty(analysed):
+    _, _, res = analysed
+    u = res.summary["uncertainty"]
+    names = [it["parameter"] for it in u["impact_velocity_sensitivity"]]
+    assert names == [p[0] for p in SENSITIVITY]
+    d = {it["parameter"]: it["delta_impact_velocity_pct"] for it in u["impact_velocity_sensitivity"]}
+    # physics signs: a heavier piston is slower; a larger rear area drives it harder; friction slows it
+    assert d["m_p"] < 0 and d["A2"] > 0 and d["K_p"] < 0 and d["seal_friction"] < 0
+    assert abs(d["strike_timing"]) < 0.5
+    assert u["combined_std_m_s"] >= u["standard_error_m_s"]
+    total = np.sqrt(u["standard_error_m_s"] ** 2 + sum(it["delta_impact_velocity_m_s"] ** 2
+                                                      for it in u["impact_velocity_sensitivity"]))
+    assert u["combined_std_m_s"] == pytest.approx(total)
+
+
+def test_cycles_table(analysed):
+    cr, _, res = analysed
+    c = res.cycles
+    for col in ("start_time_s", "end_time_s", "period_s", "rebound_velocity_m_s", "impact_velocity_m_s",
+                "impact_energy_j", "impact_power_w", "p1_min_pa", "p2_max_pa", "stroke_m"):
+        assert col in c
+    assert np.all(c.impact_velocity_m_s > 0)
+    np.testing.assert_allclose(c.period_s, c.end_time_s - c.start_time_s)
+    np.testing.assert_allclose(c.impact_power_w, c.impact_energy_j / c.period_s)
+    assert np.all(c.p2_max_pa > 15e6) and np.all(c.p1_min_pa < 2e6)
+    assert np.all((c.stroke_m > 0.03) & (c.stroke_m < 0.1))
+
+
+def test_write_directory(analysed, tmp_path):
+    _, path, res = analysed
+    out = tmp_path / "out"
+    res.write(out)
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["analysis.h5", "cycles.csv", "distributions.png", "summary.json", "velocity.png"]
+    s = json.loads((out / "summary.json").read_text())
+    validate(s, "summary", what="written")
+    table = pd.read_csv(out / "cycles.csv")
+    assert len(table) == s["n_cycles"]
+    with pipeline.read(out / "analysis.h5") as rec:
+        assert rec.synthetic and rec.fs == res.fs
+        assert rec.info["v_p"].unit == "m/s" and rec.info["x_p"].unit == "m"
+        np.testing.assert_array_equal(rec.events["strikes"], res.strikes)
+        v = rec["v_p"]
+        assert rec.n_samples == len(res.velocity) and np.isnan(v[0])
+        s0 = res.strikes[0]
+        assert v[s0] == pytest.approx(table.rebound_velocity_m_s[0])
+        assert v[res.strikes[1] - 1] == pytest.approx(-table.impact_velocity_m_s[0], rel=1e-3)
+        assert rec.history[-1]["function"] == "pipeline.analysis.analyse"
+    with pytest.raises(OutputExistsError):
+        res.write(out)
+    res.write(out, force=True, figures=False)
+    assert not (out / "velocity.png").exists()
+
+
+def test_stats_and_metrics():
+    d = describe([1.0, 2.0, 3.0, 4.0])
+    assert d["mean"] == 2.5 and d["n"] == 4
+    assert d["ci95"][1] - 2.5 == pytest.approx(3.182446305 * d["std"] / 2)      # t(0.975, 3)
+    assert describe([5.0])["ci95"] == [5.0, 5.0]
+    x = np.zeros(1000)
+    x[100:150] = -1e5                  # 50 samples below the floor in cycle 0
+    x[700:710] = -2e5                  # 10 in cycle 1
+    np.testing.assert_allclose(time_below(x, [0, 500], [500, 1000], 1000.0), [0.05, 0.01])
+    lo, hi = segment_extrema(np.arange(10.0), np.array([0, 4]), np.array([4, 10]))
+    np.testing.assert_array_equal(lo, [0, 4])
+    np.testing.assert_array_equal(hi, [3, 9])

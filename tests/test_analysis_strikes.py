@@ -1,0 +1,128 @@
+"""Strike detection on constructed rear-chamber pressures and analyse() accuracy on them."""
+
+import numpy as np
+import pytest
+
+import pipeline
+from pipeline.analysis import analyse
+from pipeline.analysis.strikes import detect_strikes, estimate_period, remove_outliers
+from pipeline.analysis.synthetic import constructed_recording
+from pipeline.analysis.velocity import PistonModel
+from pipeline.errors import AnalysisError, ChannelError
+from pipeline.recording import ChannelInfo, Recording
+
+FIELD = dict(noise_pa=2e5, hum_pa=1e5, n_outliers=30, outlier_channels=("P1", "P2", "P3", "P4"))
+
+
+@pytest.fixture(scope="module")
+def model():
+    return PistonModel.from_params(pipeline.load_params())
+
+
+def _match(found, true, tol):
+    """Every true strike found within ``tol`` samples, none invented."""
+    assert len(found) == len(true), (found, true)
+    assert np.max(np.abs(np.asarray(found) - np.asarray(true))) <= tol
+
+
+def _impact_errors(res, cr):
+    c = res.cycles
+    true_start = {int(s): i for i, s in enumerate(cr.strikes[:-1])}
+    idx = [true_start[min(true_start, key=lambda s: abs(s - st))] for st in c.start_sample]
+    return c.impact_velocity_m_s.to_numpy() / cr.impact_velocity[idx] - 1
+
+
+def test_clean_strikes_exact_and_velocity_within_half_percent(model):
+    cr = constructed_recording(model, n_cycles=10, variation=0.05, seed=11, start_fraction=0.3,
+                               end_fraction=0.5)
+    det = detect_strikes(cr.recording["P2"], cr.recording.fs)
+    _match(det.strikes, cr.strikes, 0)
+    assert det.period_s == pytest.approx(np.mean(np.diff(cr.strikes)) / cr.recording.fs, rel=0.03)
+    res = analyse(cr.recording, sensitivity=False)
+    assert res.summary["n_cycles"] == len(cr.strikes) - 1
+    err = _impact_errors(res, cr)
+    assert np.max(np.abs(err)) < 0.005
+    assert np.max(np.abs(err)) < 1e-3          # in fact much better than required
+
+
+@pytest.mark.parametrize("supply", [12e6, 20e6, 25e6])
+def test_field_conditions_within_one_percent(model, supply):
+    cr = constructed_recording(model, n_cycles=12, variation=0.06, seed=int(supply // 1e6),
+                               supply_pa=supply, start_fraction=0.45, end_fraction=0.35, **FIELD)
+    rec = cr.recording
+    det = detect_strikes(rec["P2"], rec.fs)
+    _match(det.strikes, cr.strikes, 2)
+    assert det.n_outliers_replaced >= 25          # the isolated spikes on P2 were seen and removed
+    res = analyse(rec, sensitivity=False)
+    err = _impact_errors(res, cr)
+    assert len(err) == len(cr.strikes) - 1
+    assert np.max(np.abs(err)) < 0.01
+    reb = res.cycles.rebound_velocity_m_s.to_numpy()
+    assert np.allclose(reb, cr.rebound_velocity[: len(reb)], rtol=0.05)
+
+
+def test_large_cycle_to_cycle_variation(model):
+    cr = constructed_recording(model, n_cycles=14, variation=0.15, seed=5, start_fraction=0.2,
+                               end_fraction=0.2, noise_pa=2e5)
+    det = detect_strikes(cr.recording["P2"], cr.recording.fs)
+    _match(det.strikes, cr.strikes, 2)
+
+
+def test_partial_cycles_rejected_with_reason(model):
+    cr = constructed_recording(model, n_cycles=6, seed=2, start_fraction=0.6, end_fraction=0.7, noise_pa=2e5)
+    res = analyse(cr.recording, sensitivity=False)
+    partial = [r for r in res.summary["rejected"] if "partial" in r["reason"]]
+    assert len(partial) == 2
+    assert "starts mid-cycle" in partial[0]["reason"] and partial[0]["start_time_s"] == 0.0
+    assert "ends mid-cycle" in partial[1]["reason"]
+    assert partial[1]["end_time_s"] == pytest.approx(cr.recording.duration)
+    assert res.summary["n_cycles"] == len(cr.strikes) - 1
+
+
+def test_missing_strike_rejects_the_long_cycle(model):
+    cr = constructed_recording(model, n_cycles=10, seed=8, start_fraction=0.5, end_fraction=0.5)
+    rec = cr.recording
+    p2 = rec["P2"].copy()
+    s = cr.strikes[4]
+    # flatten one rebound spike: the strike there cannot be seen
+    p2[s - 50:s + 600] = np.minimum(p2[s - 50:s + 600], p2[s - 60])
+    rec2 = Recording({"P1": rec["P1"], "P2": p2}, rec.fs, synthetic=True)
+    res = analyse(rec2, sensitivity=False)
+    assert res.summary["n_strikes"] == len(cr.strikes) - 1
+    long = [r for r in res.summary["rejected"] if "median period" in r["reason"]]
+    assert len(long) == 1 and "missed" in long[0]["reason"]
+    assert long[0]["start_time_s"] == pytest.approx(cr.strikes[3] / rec.fs, abs=1e-4)
+
+
+def test_no_strike_is_an_error_naming_p2(model):
+    rng = np.random.default_rng(0)
+    n = 40000
+    flat = Recording({"P1": rng.normal(5e6, 2e5, n), "P2": rng.normal(1e6, 2e5, n)}, 204800.0)
+    with pytest.raises(AnalysisError, match=r"No strike found in channel P2.*no periodic pattern"):
+        analyse(flat)
+    t = np.arange(n) / 204800.0
+    smooth = Recording({"P1": 5e6 + 0 * t, "P2": 10e6 + 8e6 * np.sin(2 * np.pi * 40 * t)}, 204800.0)
+    with pytest.raises(AnalysisError, match=r"No strike found in channel P2.*period 25 ms.*no spike"):
+        analyse(smooth)
+
+
+def test_missing_channel_lists_channels_present():
+    rec = Recording({"P1": np.zeros(10), "P3": np.zeros(10), "P4": np.zeros(10)}, 1000.0,
+                    [ChannelInfo(n, "Pa") for n in ("P1", "P3", "P4")])
+    with pytest.raises(ChannelError, match=r"P2 missing; channels present: P1, P3, P4"):
+        analyse(rec)
+
+
+def test_period_from_autocorrelation():
+    fs = 51200.0
+    t = np.arange(int(2 * fs)) / fs
+    x = np.sign(np.sin(2 * np.pi * t / 0.0235)) + 0.3 * np.sin(2 * np.pi * 2 * t / 0.0235)
+    period, corr = estimate_period(x, fs)
+    assert period == pytest.approx(0.0235, rel=0.01) and corr > 0.8
+
+
+def test_outlier_removal_keeps_edges():
+    x = np.concatenate([np.zeros(50), np.full(50, 10.0)])    # a step is not an outlier
+    x[20] = 7.0                                             # an isolated spike is
+    y, n = remove_outliers(x, sigma=0.01)
+    assert n == 1 and y[20] == 0.0 and np.array_equal(y[40:], x[40:])
