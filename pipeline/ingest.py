@@ -19,7 +19,7 @@ from ._resources import validate
 from .errors import ChannelError, DrillprocError, FormatError
 from .io import READERS, _module, detect_format
 from .io import _common
-from .recording import CHUNK_SAMPLES, FORMAT_NAME, FORMAT_VERSION, Recording, file_sha256
+from .recording import CHUNK_SAMPLES, FORMAT_NAME, FORMAT_VERSION, Recording
 
 logger = logging.getLogger("drillproc")
 
