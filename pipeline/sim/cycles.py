@@ -35,7 +35,7 @@ def steady_start(periods, impact_velocities, tolerance=0.002, min_cycles=3) -> i
 
     The reference is the median of the last half of the cycles. Cycle k starts the
     steady state when every cycle from k on lies within ``tol`` of the reference in
-    both period and impact velocity; ``tol`` is ``tolerance``, widened to three
+    both period and impact velocity; ``tol`` is ``tolerance``, widened to four
     coefficients of variation of the last half when the cycles scatter by design
     (``rock_variation``) or by a multi-periodic limit cycle.
 
@@ -65,8 +65,8 @@ def steady_start(periods, impact_velocities, tolerance=0.002, min_cycles=3) -> i
     if n - n // 2 > 2:
         cv = max(np.std(np.diff(T[tail])) / np.mean(T[tail]), np.std(np.diff(v[tail])) / np.mean(v[tail]))
         cv /= math.sqrt(2.0)
-    tol = max(tolerance, 3.0 * cv)
-    last = slice(max(n - min_cycles, 0), n)      # reference: the last cycles
+    tol = max(tolerance, 4.0 * cv)
+    last = slice(max(n - max(min_cycles, n // 4), 0), n)      # reference: the last cycles
     T_ref, v_ref = np.mean(T[last]), np.mean(v[last])
     ok = (np.abs(T - T_ref) <= tol * T_ref) & (np.abs(v - v_ref) <= tol * v_ref)
     bad = np.nonzero(~ok)[0]

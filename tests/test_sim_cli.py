@@ -1,0 +1,52 @@
+"""drillproc simulate / sweep on the command line."""
+
+import csv
+import json
+
+from click.testing import CliRunner
+
+from pipeline import read
+from pipeline.cli import main
+
+
+def test_simulate_writes_recording_and_summary(tmp_path):
+    out = tmp_path / "run"
+    r = CliRunner().invoke(main, ["simulate", "--duration", "0.25", "--set", "delta=1.1e-4", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert (out / "simulation.h5").exists() and (out / "summary.json").exists()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["kind"] == "simulation" and s["parameters"]["delta"] == 1.1e-4
+    for key in ("valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_braking_pa", "transient_discarded_s"):
+        assert key in s
+    assert "front_ms_per_cycle" in s["cavitation"] and "rear_ms_per_cycle" in s["cavitation"]
+    with read(out / "simulation.h5") as rec:
+        assert rec.synthetic and "strikes" in rec.events and rec.fs == 204800.0
+    # existing output refused without --force, accepted with it
+    r = CliRunner().invoke(main, ["simulate", "--duration", "0.25", "-o", str(out)])
+    assert r.exit_code != 0 and "already exists" in r.output and "--force" in r.output
+    r = CliRunner().invoke(main, ["simulate", "--duration", "0.25", "-o", str(out), "--force"])
+    assert r.exit_code == 0, r.output
+
+
+def test_unknown_parameter_is_a_one_line_error(tmp_path):
+    r = CliRunner().invoke(main, ["simulate", "--set", "deltaa=1e-4", "-o", str(tmp_path / "x")])
+    assert r.exit_code == 2
+    lines = [line for line in r.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Unknown parameter 'deltaa'" in lines[0] and "Traceback" not in r.output
+    r = CliRunner().invoke(main, ["simulate", "--set", "delta=abc", "-o", str(tmp_path / "x")])
+    assert r.exit_code == 2 and "delta" in r.output
+    assert not (tmp_path / "x").exists()
+
+
+def test_sweep_with_joined_keys_writes_csv(tmp_path):
+    out = tmp_path / "sweep"
+    r = CliRunner().invoke(main, ["sweep", "--set", "d_1+d_2=0.017,0.019", "--duration", "0.25", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    with open(out / "sweep.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == ["d_1", "d_2", "impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz",
+                             "valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_mpa",
+                             "front_cavitation_ms_per_cycle", "rear_cavitation_ms_per_cycle"]
+    assert [(r_["d_1"], r_["d_2"]) for r_ in rows] == [("0.017", "0.017"), ("0.019", "0.019")]
+    assert all(35 < float(r_["impact_frequency_hz"]) < 50 for r_ in rows)
+    assert (out / "sweep_velocities.png").exists() and (out / "sweep_pressures.png").exists()

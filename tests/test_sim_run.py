@@ -1,0 +1,125 @@
+"""Simulator runs: Table 2 targets, convergence, an independent integrator, output contracts."""
+
+import numpy as np
+import pytest
+
+from pipeline import load_params
+from pipeline._resources import validate
+from pipeline.sim import cycles
+from pipeline.sim import model as m
+from pipeline.sim.integrator import integrate_rosenbrock, integrate_scipy
+from pipeline.sim.simulate import rebound_ratios, simulate
+
+
+@pytest.fixture(scope="module")
+def default_run():
+    return simulate(duration=0.4)
+
+
+def test_table2_simulation_column_is_reproduced(default_run):
+    res = default_run
+    assert res.success, res.message
+    s = res.summary
+    assert s["impact_velocity_m_s"]["mean"] == pytest.approx(10.77, rel=0.01)
+    assert s["impact_energy_j"]["mean"] == pytest.approx(460.03, rel=0.02)
+    assert s["impact_frequency_hz"] == pytest.approx(42.55, rel=0.005)
+    # energy is 1/2 m v^2 of the model's own impact velocity; power = energy x frequency
+    v = res.cycles["impact_velocity_m_s"][res.steady_index:]
+    assert s["impact_energy_j"]["mean"] == pytest.approx(np.mean(0.5 * 7.93 * v ** 2), rel=1e-12)
+    assert s["impact_power_w"] == pytest.approx(s["impact_energy_j"]["mean"] * s["impact_frequency_hz"])
+
+
+def test_summary_and_recording_contracts(default_run):
+    res = default_run
+    s = res.summary
+    validate(s, "summary", what="simulation summary")
+    assert s["kind"] == "simulation" and s["synthetic"] is True
+    assert s["n_cycles"] >= 10 and s["n_cycles_rejected"] == len(s["rejected"])
+    assert s["transient_discarded_s"] > 0
+    assert all(r["reason"].startswith("start-up transient") for r in s["rejected"])
+    rec = res.recording
+    assert rec.synthetic and rec.fs == 204800.0
+    for name in ("P1", "P2", "P3", "P4", "x_p", "v_p", "x_v", "v_v", "P5", "P6", "P_h", "Q_1", "Q_2"):
+        assert name in rec
+    assert rec.info["Q_1"].unit == "m^3/s" and rec.info["x_p"].unit == "m" and rec.info["P1"].unit == "Pa"
+    assert "SYNTHETIC" in rec.header["data"]
+    # cavitation floor, and the strikes are where the piston is at the shank, moving forward
+    for ch in ("P1", "P2", "P3", "P4"):
+        assert rec[ch].min() >= load_params().p_cav
+    strikes = rec.events["strikes"]
+    assert strikes.size == s["n_strikes"] or strikes.size == s["n_strikes"] + 1
+    x, v = rec["x_p"], rec["v_p"]
+    assert np.all(x[strikes - 1] < 2e-4) and np.all(v[strikes - 1] < -5.0)
+    # the recording's strikes are one period apart
+    period = np.diff(strikes) / rec.fs
+    assert period.mean() == pytest.approx(s["period_s"]["mean"], rel=1e-3)
+
+
+def test_halving_the_tolerance_changes_v_and_f_by_less_than_0_1_percent():
+    a = simulate(duration=0.3, rtol=2e-5).summary
+    b = simulate(duration=0.3, rtol=1e-5).summary
+    c = simulate(duration=0.3, rtol=5e-6).summary
+    for x, y in ((a, b), (b, c)):
+        assert abs(x["impact_velocity_m_s"]["mean"] / y["impact_velocity_m_s"]["mean"] - 1) < 1e-3
+        assert abs(x["impact_frequency_hz"] / y["impact_frequency_hz"] - 1) < 1e-3
+
+
+def test_rosenbrock_agrees_with_an_independent_scipy_integrator():
+    P = load_params()
+    p = m.pack_parameters(P)
+    y0, mode0 = m.initial_state(P)
+    ratios, _ = rebound_ratios(P, 1)
+    a = integrate_rosenbrock(y0, mode0, p, 0.03, rtol=1e-7, rebound_ratios=ratios)
+    b = integrate_scipy(y0, mode0, p, 0.03, rtol=1e-7, method="LSODA", rebound_ratios=ratios)
+    assert a.success and b.success
+    sa, sb = a.events["kind"] == m.EV_STRIKE, b.events["kind"] == m.EV_STRIKE
+    assert sa.sum() == sb.sum() == 1
+    assert a.events["time"][sa][0] == pytest.approx(b.events["time"][sb][0], abs=1e-7)
+    assert a.events["velocity"][sa][0] == pytest.approx(b.events["velocity"][sb][0], rel=1e-5)
+    assert np.max(np.abs(a.y[:, m.X_P] - b.y[:, m.X_P])) < 1e-6
+
+
+def test_failure_is_reported_not_raised():
+    P = load_params()
+    p = m.pack_parameters(P)
+    y0, mode0 = m.initial_state(P)
+    res = integrate_rosenbrock(y0, mode0, p, 0.05, rtol=1e-6, max_steps=50)
+    assert not res.success and "Maximum number of steps" in res.message
+    assert res.stats["n_steps"] == 50
+
+
+def test_rebound_uses_the_stress_wave_model_and_rock_variation_is_seeded():
+    from pipeline.sim.stress_wave import rebound_coefficient
+
+    P = load_params()
+    e, K = rebound_ratios(P, 5)
+    assert e.size == 1 and e[0] == pytest.approx(rebound_coefficient(P))
+    Pv = P.replace(rock_variation=0.2, seed=3)
+    e1, K1 = rebound_ratios(Pv, 400)
+    e2, K2 = rebound_ratios(Pv, 400)
+    assert np.array_equal(e1, e2)
+    assert K1.mean() == pytest.approx(P.K_rock, rel=0.05)
+    assert K1.std() / K1.mean() == pytest.approx(0.2, rel=0.15)
+    assert np.all(np.diff(e1[np.argsort(K1)]) >= 0)        # stiffer rock, more rebound
+
+
+def test_perturbation_inputs_change_the_cycle():
+    res = simulate(duration=0.3, overrides={"rock_variation": 0.15, "seed": 1, "P_out": 1.0e6,
+                                             "ripple_amplitude": 5e5})
+    assert res.success, res.message
+    v = res.summary["impact_velocity_m_s"]
+    assert v["std"] > 0.02                              # strikes differ from cycle to cycle
+    ph = res.recording["P_h"]
+    assert ph.max() - ph.min() > 5e5
+
+
+def test_steady_start_on_constructed_sequences():
+    T = np.r_[np.linspace(20e-3, 23e-3, 6), np.full(10, 23.5e-3)]
+    v = np.r_[np.linspace(9.0, 10.5, 6), np.full(10, 10.77)]
+    assert cycles.steady_start(T, v, 0.002) == 6
+    assert cycles.steady_start(T[:7], v[:7], 0.002) == -1          # too few settled cycles
+    rng = np.random.default_rng(0)
+    noisy = 10.77 * (1 + 0.02 * rng.standard_normal(40))
+    assert 0 <= cycles.steady_start(np.full(40, 0.0235), noisy, 0.002) <= 3
+    st = cycles.stat([1.0, 2.0, 3.0])
+    assert st["mean"] == 2.0 and st["n"] == 3 and st["ci95"][0] < 2.0 < st["ci95"][1]
