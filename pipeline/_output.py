@@ -11,6 +11,12 @@ from pathlib import Path
 from .errors import OutputExistsError
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def check_output(path, force: bool) -> Path:
     """Raise :class:`OutputExistsError` if ``path`` exists and ``force`` is false."""
     path = Path(path)
@@ -34,6 +40,9 @@ def atomic_file(path, force: bool = False, suffix: str | None = None):
         yield tmp
         if path.is_dir() and force:
             shutil.rmtree(path)
+        if tmp.exists():
+            # mkstemp creates the file 0600; give the output an ordinary new file's permissions
+            os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -49,6 +58,7 @@ def atomic_dir(path, force: bool = False):
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
     try:
         yield tmp
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp creates it 0700
         if path.exists():
             if path.is_dir():
                 shutil.rmtree(path)

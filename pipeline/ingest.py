@@ -66,15 +66,6 @@ class H5StreamWriter:
         self.h5.attrs["metadata"] = json.dumps(meta)
 
 
-def _normal_permissions(path) -> None:
-    """Give the output the permissions of an ordinary new file (mkstemp creates it 0600)."""
-    import os
-
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(path, 0o666 & ~mask)
-
-
 def parse_assignments(items, option: str) -> dict:
     """``["P1=p front", "P2=bar"]`` -> ``{"P1": "p front", ...}``; one-line error if malformed."""
     out = {}
@@ -174,7 +165,6 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
             rec.add_history("ingest", options, input_sha256=prov["source_sha256"], source=prov["source_file"],
                             format=src.format)
             writer.finish(rec, out)
-        _normal_permissions(tmp)
     from .io import canonical
 
     return canonical.read(out)

@@ -101,3 +101,18 @@ def test_missing_channel_names_those_present():
 def test_channels_must_have_equal_length():
     with pytest.raises(ChannelError, match="differ in length"):
         Recording({"P1": np.zeros(3), "P2": np.zeros(4)}, 1000.0)
+
+
+def test_outputs_get_ordinary_permissions(tmp_path):
+    import os
+    import stat
+
+    mask = os.umask(0o022)
+    try:
+        path = _rec().write(tmp_path / "r.h5")
+        with atomic_dir(tmp_path / "d") as tmp:
+            (tmp / "a").write_text("x")
+    finally:
+        os.umask(mask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
+    assert stat.S_IMODE((tmp_path / "d").stat().st_mode) == 0o755

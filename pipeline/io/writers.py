@@ -25,14 +25,6 @@ _CHUNK = 1 << 16
 SYNTHETIC_NOTE = "yes (simulated or constructed data, not a measurement)"
 
 
-def _normal_permissions(path: Path) -> Path:
-    """Ordinary new-file permissions for a written export (the atomic temporary file is created 0600)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(path, 0o666 & ~mask)
-    return path
-
-
 def _columns(rec, unit: str, channels=None):
     """[(name, unit_written, factor_from_stored)] for the channels to write."""
     out = []
@@ -152,7 +144,7 @@ def write_testlab_text(rec, path, *, delimiter="\t", decimal=".", encoding="utf-
         finally:
             fh.close()
             raw.close()
-    return _normal_permissions(path)
+    return path
 
 
 def write_csv(rec, path, *, delimiter=",", decimal=".", unit="bar", units_row=False, decoration="[]",
@@ -181,7 +173,7 @@ def write_csv(rec, path, *, delimiter=",", decimal=".", unit="bar", units_row=Fa
         finally:
             fh.close()
             raw.close()
-    return _normal_permissions(path)
+    return path
 
 
 def write_h5_export(rec, path, *, layout="channels", unit="bar", rate_attr="sample_rate", time_dataset=False,
@@ -234,7 +226,7 @@ def write_h5_export(rec, path, *, layout="channels", unit="bar", rate_attr="samp
             if time_dataset:
                 t = grp.create_dataset("time", data=np.arange(rec.n_samples, dtype=np.float64) / rec.fs)
                 t.attrs["unit"] = "s"
-    return _normal_permissions(path)
+    return path
 
 
 def write_uff58(rec, path, *, binary=False, unit="bar", force=False, channels=None) -> Path:
@@ -267,7 +259,7 @@ def write_uff58(rec, path, *, binary=False, unit="bar", force=False, channels=No
             warnings.simplefilter("ignore", ResourceWarning)
             pyuff.UFF(str(tmp)).write_sets(sets, mode="add")
             gc.collect()
-    return _normal_permissions(path)
+    return path
 
 
 def write_mat(rec, path, *, unit="bar", grouped=True, var="Signal", force=False, channels=None) -> Path:
@@ -314,7 +306,7 @@ def write_mat(rec, path, *, unit="bar", grouped=True, var="Signal", force=False,
     with atomic_file(path, force=force, suffix=".mat.tmp") as tmp:
         with open(tmp, "wb") as fh:
             savemat(fh, content, do_compression=False, oned_as="column")
-    return _normal_permissions(path)
+    return path
 
 
 __all__ = ["write_testlab_text", "write_csv", "write_h5_export", "write_uff58", "write_mat", "SYNTHETIC_NOTE"]
