@@ -72,6 +72,8 @@ class DrillParams:
         object.__setattr__(self, "sources", list(sources))
 
     def __getattr__(self, name):
+        if name.startswith("_"):  # not a parameter; also keeps pickle/copy from recursing
+            raise AttributeError(name)
         try:
             return self._values[name]
         except KeyError:
@@ -79,6 +81,9 @@ class DrillParams:
 
     def __setattr__(self, name, value):
         raise AttributeError("DrillParams is immutable; use .replace(name=value)")
+
+    def __reduce__(self):
+        return (DrillParams, (self._values, self._section_of, self.sources))
 
     def __getitem__(self, name):
         return self._values[name]

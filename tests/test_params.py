@@ -36,3 +36,11 @@ def test_unknown_and_invalid_parameters(tmp_path):
         load_params(f)
     with pytest.raises(ParameterError, match="Unknown parameter 'nope'"):
         load_params(overrides={"nope": 1})
+
+
+def test_params_pickle_round_trip():
+    import pickle
+
+    p = load_params(overrides={"m_p": 8.0})
+    q = pickle.loads(pickle.dumps(p))
+    assert q.as_dict() == p.as_dict() and q.sources == p.sources and q.A2 == p.A2

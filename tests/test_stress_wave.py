@@ -13,11 +13,14 @@ from pipeline.sim.stress_wave import (WaveModel, eq9_as_printed, numeric_rebound
 
 @pytest.fixture
 def model():
-    return wave_model(load_params())
+    # Table 1 piston with the model-notes' rock stiffness of 1e9 N/m (the shipped K_rock may be
+    # calibrated to another value; these checks are about the formulas, not the calibration).
+    return wave_model(load_params(overrides={"K_rock": 1.0e9}))
 
 
 def test_derived_quantities_match_model_notes(model):
-    # model-notes: L_h about 0.5 m, c about 5170 m/s, t_h about 0.2 ms, Z about 8e4 N s/m, lambda about 0.8
+    # model-notes: L_h about 0.5 m, c about 5170 m/s, t_h about 0.2 ms, Z about 8e4 N s/m,
+    # lambda about 0.8 for K = 1e9 N/m
     assert model.L_h == pytest.approx(0.514, rel=1e-2)
     assert model.c == pytest.approx(5172, rel=1e-3)
     assert model.t_h == pytest.approx(1.99e-4, rel=1e-2)
@@ -65,7 +68,7 @@ def test_rebound_convergence_under_step_refinement(model):
 
 
 def test_rebound_velocity_is_positive_and_linear():
-    p = load_params()
+    p = load_params(overrides={"K_rock": 1.0e9})
     e = rebound_coefficient(p)
     assert 0 < e < 1
     assert rebound_velocity(-10.0, p) == pytest.approx(10.0 * e)
