@@ -254,7 +254,11 @@ def _images(html_text):
 
 def test_report_files(report):
     names = sorted(p.name for p in report.iterdir())
-    assert names == ["report.html", "report.json", "report.pdf", "table2.csv", "table2.md"]
+    assert names == ["figures", "report.html", "report.json", "report.pdf", "table2.csv", "table2.md"]
+    meta = json.loads((report / "report.json").read_text())
+    assert sorted(p.name for p in (report / "figures").iterdir()) == sorted(f"{k}.png" for k in meta["figures"])
+    html_images = [base64.b64decode(src.split(",", 1)[1]) for src in _images((report / "report.html").read_text())]
+    assert html_images == [(report / "figures" / f"{k}.png").read_bytes() for k in meta["figures"]]
     pdf = (report / "report.pdf").read_bytes()
     assert pdf.startswith(b"%PDF")
     n_pages = len(re.findall(rb"/Type\s*/Page\b(?!s)", pdf))

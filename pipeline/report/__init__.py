@@ -9,6 +9,7 @@ directory::
     report.json    the table, the intervals, the inputs (sha256) and the versions
     report.html    self-contained: every figure a base64 PNG data URI, no scripts
     report.pdf     the same content drawn with matplotlib (optional)
+    figures/       the report's figures as PNG files (the same images the HTML embeds)
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ logger = logging.getLogger("drillproc")
 
 __all__ = ["build_report", "REPORT_FILES"]
 
-REPORT_FILES = ("table2.csv", "table2.md", "report.json", "report.html", "report.pdf")
+REPORT_FILES = ("table2.csv", "table2.md", "report.json", "report.html", "report.pdf", "figures")
 
 
 def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf: bool = True,
@@ -82,6 +83,9 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
         }
         with atomic_dir(out_dir, force=force) as tmp:
             _chmod_like_mkdir(tmp)
+            (tmp / "figures").mkdir()
+            for fig in figs:
+                (tmp / "figures" / f"{fig.key}.png").write_bytes(fig.png)
             (tmp / "table2.csv").write_text(table2_mod.table2_csv(rows), encoding="utf-8")
             (tmp / "table2.md").write_text(table2_mod.table2_markdown(rows, synthetic=synthetic),
                                            encoding="utf-8")
