@@ -230,13 +230,15 @@ def analysed_figures(summary: dict) -> dict:
 
 
 def tune_perturbation(target_velocity: float, target_frequency: float, options: dict, work: Path,
-                      progress=print, max_iter=8) -> dict:
+                      progress=print, max_iter=8, on: str = "analysis") -> dict:
     """Search the return pressure and the mean rock stiffness so the *analysed* sample hits the targets.
 
     Two knobs for two targets: the return pressure ``P_out`` mostly sets the impact velocity (the
     paper's explanation of its +2.87 %), the bit-rock stiffness ``K_rock`` mostly the frequency (a
     stiffer rock raises the velocity and lowers the frequency in this model). Broyden's method from a
-    finite-difference Jacobian, on the values ``drillproc analyse`` finds in the generated file.
+    finite-difference Jacobian, on the values ``drillproc analyse`` finds in the generated file
+    (``on="analysis"``) or on the perturbed simulation's own values (``on="simulation"``, the model
+    truth before the measurement chain).
 
     Returns
     -------
@@ -245,15 +247,18 @@ def tune_perturbation(target_velocity: float, target_frequency: float, options: 
     """
     def analysed(x):
         p_out, k_rock = float(x[0]), float(x[1])
-        rec, _ = generate(dict(options, P_out=p_out, K_rock=k_rock), progress=lambda *_: None)
-        d = work / "tune"
-        if d.exists():
+        rec, record = generate(dict(options, P_out=p_out, K_rock=k_rock), progress=lambda *_: None)
+        if on == "simulation":
+            s = record["simulation_truth"]
+        else:
+            d = work / "tune"
+            if d.exists():
+                shutil.rmtree(d)
+            write_files(rec, d, force=True)
+            s = analyse_file(d / H5_NAME, d)
             shutil.rmtree(d)
-        write_files(rec, d, force=True)
-        s = analyse_file(d / H5_NAME, d)
-        shutil.rmtree(d)
         v, f = s["impact_velocity_m_s"]["mean"], s["impact_frequency_hz"]
-        progress(f"  tune: P_out = {p_out / 1e6:.4f} MPa, K_rock = {k_rock / 1e9:.4f} GN/m -> analysed "
+        progress(f"  tune: P_out = {p_out / 1e6:.4f} MPa, K_rock = {k_rock / 1e9:.4f} GN/m -> {on} "
                  f"{v:.3f} m/s, {f:.3f} Hz")
         return np.array([v - target_velocity, f - target_frequency])
 
@@ -271,8 +276,13 @@ def tune_perturbation(target_velocity: float, target_frequency: float, options: 
             break
         dx = np.linalg.solve(J, -r)
         x_new = np.clip(x + dx, lo, hi)
-        r_new = analysed(x_new)
         step = x_new - x
+        if not step.any():
+            raise SystemExit("make_sample: the tuning left the parameter range "
+                             f"(P_out {lo[0]:g}-{hi[0]:g} Pa, K_rock {lo[1]:g}-{hi[1]:g} N/m); the targets are "
+                             f"out of reach ({on} gives {r[0] + target_velocity:.3f} m/s, "
+                             f"{r[1] + target_frequency:.3f} Hz).")
+        r_new = analysed(x_new)
         J += np.outer(r_new - r - J @ step, step) / (step @ step)     # Broyden update
         x, r = x_new, r_new
     return {"P_out": float(round(x[0], -3)), "K_rock": float(round(x[1], -6))}
@@ -291,6 +301,9 @@ def main(argv=None) -> int:
     ap.add_argument("--tune", action="store_true",
                     help="first search --return-pressure and --rock-stiffness so that the analysed impact "
                          "velocity and frequency match the paper's measured column (10.47 m/s, 42.35 Hz)")
+    ap.add_argument("--tune-on", choices=("analysis", "simulation"), default="analysis",
+                    help="tune on what drillproc analyse finds in the generated file (default) or on the "
+                         "perturbed simulation's own values")
     ap.add_argument("--no-analyse", action="store_true", help="skip analysing the result")
     ap.add_argument("--force", action="store_true", help="overwrite existing files")
     args = ap.parse_args(argv)
@@ -307,11 +320,16 @@ def main(argv=None) -> int:
         work = Path(tmp)
         if args.tune:
             tv, tf = PAPER_MEASURED["impact_velocity_m_s"], PAPER_MEASURED["impact_frequency_hz"]
-            print(f"tuning the return pressure and rock stiffness for an analysed {tv} m/s and {tf} Hz ...")
-            options.update(tune_perturbation(tv, tf, options, work))
+            print(f"tuning the return pressure and rock stiffness for {tv} m/s and {tf} Hz "
+                  f"({args.tune_on}) ...")
+            options.update(tune_perturbation(tv, tf, options, work, on=args.tune_on))
+            record_tuning = {"tuned_on": args.tune_on, "targets": {"impact_velocity_m_s": tv,
+                                                                  "impact_frequency_hz": tf}}
             print(f"  found P_out = {options['P_out']:.0f} Pa, K_rock = {options['K_rock']:.0f} N/m")
         print(f"generating the synthetic sample (seed {args.seed}) ...")
         rec, record = generate(options)
+        if args.tune:
+            record["tuning"] = record_tuning
         text, h5 = write_files(rec, out, force=args.force)
         record["files"] = {}
         from pipeline.recording import file_sha256
@@ -332,7 +350,89 @@ def main(argv=None) -> int:
     info_path = out / INFO_NAME
     info_path.write_text(json.dumps(record, indent=2, default=float) + "\n", encoding="utf-8")
     print(f"  wrote {info_path}")
+    readme = out / "README.md"
+    readme.write_text(readme_text(record), encoding="utf-8")
+    print(f"  wrote {readme}")
     return 0
+
+
+def readme_text(record: dict) -> str:
+    """sample_data/README.md, written from the generation record (every number is computed)."""
+    o = record["options"]
+    files = record["files"]
+    lines = [
+        "# Sample data — SYNTHETIC",
+        "",
+        "**These files are synthetic.** They were generated by drillproc's reference simulator",
+        "(`pipeline.sim`) and a model of the measurement chain, by `scripts/make_sample.py`. They are **not a",
+        "field measurement**: the paper's field recordings are not public. The file header says so too",
+        "(a `SYNTHETIC` line), drillproc reads them as `synthetic`, and every report made from them carries",
+        "a SYNTHETIC banner.",
+        "",
+        "| file | what | size |",
+        "|---|---|---|",
+        f"| `{TEXT_NAME}` | the recording as a Testlab/SCADAS text export (tab-separated, header block, "
+        f"time column, P1–P4 in bar), gzip-compressed; `drillproc ingest` reads it as is | "
+        f"{files[TEXT_NAME]['bytes'] / 1e6:.2f} MB |",
+        f"| `{H5_NAME}` | the same recording in drillproc's **canonical HDF5** layout (README \"Recording file "
+        f"layout\"; float64, gzip-compressed datasets), written by `drillproc ingest` from the text file | "
+        f"{files[H5_NAME]['bytes'] / 1e6:.2f} MB |",
+        f"| `{INFO_NAME}` | the generation record: options, offsets, sha256 of both files, the analysed "
+        "figures | |",
+        "",
+        f"{o['duration_s']:g} s at {FS:g} Hz, four channels: `P1 front chamber`, `P2 rear chamber`, "
+        "`P3 valve left chamber`, `P4 valve right chamber` (mapped to P1–P4 by name at ingest).",
+        "",
+        "## How it was made",
+        "",
+        "```",
+        record["command"],
+        "```",
+        "",
+        f"Seed {o['seed']} (the script is deterministic: the same command gives the same files). "
+        "The drill is the simulator's default parameter set (`pipeline/data/drill_default.toml`) with",
+        "these perturbations, to look like a field test rather than the model:",
+        "",
+        f"- return-line back pressure `P_out` = {o['P_out'] / 1e6:.3f} MPa (the paper blames its simulation's "
+        "higher impact velocity on the return-oil pressure);",
+        f"- mean bit-rock stiffness `K_rock` = {o['K_rock'] / 1e9:.3f} GN/m (the field rock is not the model's);",
+        f"- cycle-to-cycle rock variation `rock_variation` = {o['rock_variation']:g} (lognormal coefficient of "
+        "variation of K_rock, drawn per strike);",
+        f"- supply-pressure ripple `ripple_amplitude` = {o['ripple_amplitude'] / 1e6:.3f} MPa at "
+        f"{o['ripple_frequency']:g} Hz.",
+        "",
+        "Measurement chain (PPM-S114A sensors, LMS SCADAS Mobile):",
+        "",
+        f"- simulated at {o['oversample']} × {FS:g} Hz; sensor response: 2nd-order Butterworth low-pass at "
+        f"{o['sensor_cutoff_hz'] / 1e3:g} kHz;",
+        "- the acquisition's linear-phase anti-alias filter and decimation to 204.8 kHz;",
+        f"- white noise {o['noise_rms_pa'] / 1e6:.2f} MPa RMS and a constant offset per channel (uniform within "
+        f"±{o['offset_max_pa'] / 1e6:.2f} MPa; the values drawn are in `{INFO_NAME}`);",
+        "- written in bar with 8 significant digits.",
+        "",
+    ]
+    tuning = record.get("tuning")
+    if tuning:
+        lines += [f"`P_out` and `K_rock` were found with `--tune --tune-on {tuning['tuned_on']}`: Broyden's method "
+                  f"on the {'analysed' if tuning['tuned_on'] == 'analysis' else 'simulated (model truth)'} mean "
+                  f"impact velocity and frequency, to the paper's measured column "
+                  f"({tuning['targets']['impact_velocity_m_s']} m/s, {tuning['targets']['impact_frequency_hz']} Hz).",
+                  ""]
+    truth = record["simulation_truth"]
+    lines += ["## What it gives", "",
+              "| | impact velocity [m/s] | impact energy [J] | impact frequency [Hz] | impact power [W] |",
+              "|---|---|---|---|---|",
+              "| paper, measured column (Table 2) | 10.47 | 434.76 | 42.35 | – |",
+              f"| perturbed simulation (model truth, before the sensors) | "
+              f"{truth['impact_velocity_m_s']['mean']:.2f} | {truth['impact_energy_j']['mean']:.2f} | "
+              f"{truth['impact_frequency_hz']:.2f} | {truth['impact_power_w']:.0f} |"]
+    a = record.get("analysed")
+    if a:
+        lines.append(f"| `drillproc analyse` on `{H5_NAME}` ({a['n_cycles']} cycles, {a['n_cycles_rejected']} "
+                     f"rejected) | {a['impact_velocity_m_s']:.2f} | {a['impact_energy_j']:.2f} | "
+                     f"{a['impact_frequency_hz']:.2f} | {a['impact_power_w']:.0f} |")
+    lines += ["", "`tests/test_sample_data.py` re-analyses the file and checks these figures.", ""]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
