@@ -40,7 +40,7 @@ SENSITIVITY = [
     ("seal_friction", "seal", 0.5, "±50 % (seal friction coefficient f and O-ring term)"),
     ("strike_timing", "timing", 1, "±1 sample (strike onset resolution of the detector)"),
 ]
-SENSITIVITY_MAX_CYCLES = 200
+SENSITIVITY_MAX_CYCLES = 50
 
 #: Accepted cycle periods relative to the median period.
 PERIOD_LIMITS = (0.5, 1.5)
@@ -245,10 +245,15 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         elif ch == "P2":
             x = p2
         elif ch in rec:
-            x = rec.get(ch)
+            x = None
         else:
             continue
-        ms = time_below(x, starts, stops, fs) * 1e3
+        if x is None:     # valve chambers: read in blocks, only the samples below the floor are kept
+            below = np.concatenate([np.flatnonzero(b[ch] <= CAVITATION_PA) + a
+                                    for a, b in rec.iter_chunks([ch])])
+            ms = (np.searchsorted(below, stops) - np.searchsorted(below, starts)) / fs * 1e3
+        else:
+            ms = time_below(x, starts, stops, fs) * 1e3
         table[f"cavitation_{key}_ms"] = ms
         cav[f"{key}_ms_per_cycle"] = describe(ms)
     table["strike_timing_std_s"] = detection.timing_std_samples[good] / fs

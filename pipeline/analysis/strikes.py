@@ -84,7 +84,7 @@ class StrikeDetection:
     cleaned: np.ndarray | None = field(default=None, repr=False)
 
 
-def noise_std(x: np.ndarray, max_samples: int = 1 << 21) -> float:
+def noise_std(x: np.ndarray, max_samples: int = 1 << 19) -> float:
     """White-noise standard deviation from the median absolute first difference, same unit as x."""
     d = np.diff(x[:max_samples])
     d = d[np.isfinite(d)]
@@ -93,30 +93,39 @@ def noise_std(x: np.ndarray, max_samples: int = 1 << 21) -> float:
     return float(np.median(np.abs(d - np.median(d))) / 0.6745 / np.sqrt(2.0))
 
 
-def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0) -> tuple[np.ndarray, int]:
+def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0,
+                    chunk: int = 1 << 18) -> tuple[np.ndarray, int]:
     """Replace isolated single-sample outliers by the mean of their two neighbours.
 
     A sample is an outlier if it departs from the line through its neighbours by
     more than ``max(8·sigma·sqrt(1.5), floor)`` and by more than 4× the
     neighbours' own difference (so steps and steep edges are left alone).
+    Processed in cache-sized blocks.
 
     Returns
     -------
-    cleaned : ndarray (a copy if anything changed)
+    cleaned : ndarray (a copy if anything changed, else ``x`` itself)
     n_replaced : int
     """
     if x.size < 3:
         return x, 0
-    mid = 0.5 * (x[:-2] + x[2:])
-    dev = np.abs(x[1:-1] - mid)
-    spread = np.abs(x[2:] - x[:-2])
     thr = max(8.0 * sigma * np.sqrt(1.5), floor)
-    bad = (dev > thr) & (dev > 4.0 * spread)
-    idx = np.flatnonzero(bad) + 1
-    if idx.size == 0:
+    found = []
+    for a in range(1, x.size - 1, chunk):
+        b = min(a + chunk, x.size - 1)
+        left, mid, right = x[a - 1:b - 1], x[a:b], x[a + 1:b + 1]
+        centre = left + right
+        centre *= 0.5
+        dev = np.abs(mid - centre)
+        bad = (dev > thr) & (dev > 4.0 * np.abs(right - left))
+        if bad.any():
+            idx = np.flatnonzero(bad)
+            found.append((idx + a, centre[idx]))
+    if not found:
         return x, 0
     out = x.copy()
-    out[idx] = mid[idx - 1]
+    idx = np.concatenate([f[0] for f in found])
+    out[idx] = np.concatenate([f[1] for f in found])
     return out, int(idx.size)
 
 
@@ -293,19 +302,19 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2") -> StrikeDetection:
     half_w = q
     # refine the peak and the preceding minimum on a lightly smoothed full-rate copy
     sm_w = max(1, int(round(2e-5 * fs)))
-    xs = ndimage.uniform_filter1d(x, size=2 * sm_w + 1, mode="nearest") if sm_w > 1 else x
     back = int(round(0.06 * period * fs))
+    xs = _LocalSmooth(x, 2 * sm_w + 1)
     pk = np.empty(taken.size, dtype=np.int64)
     floor = np.empty(taken.size)
     r10 = np.empty(taken.size, dtype=np.int64)
     r40 = np.empty(taken.size, dtype=np.int64)
     for i, p in enumerate(peak_full):             # short windows around each strike (cheap)
         a, b = max(0, p - 2 * half_w), min(x.size, p + 2 * half_w + 1)
-        pk[i] = a + int(np.argmax(xs[a:b]))
+        pk[i] = a + int(np.argmax(xs.window(a, b)))
         a = max(0, pk[i] - back)
-        w = xs[a:pk[i] + 1]
+        w = xs.window(a, pk[i] + 1)
         floor[i] = w.min()
-        height = xs[pk[i]] - floor[i]
+        height = w[-1] - floor[i]
         # last samples below 10 % / 40 % of the height, walking back from the peak
         below10 = np.flatnonzero(w < floor[i] + 0.1 * height)
         below40 = np.flatnonzero(w < floor[i] + 0.4 * height)
@@ -328,9 +337,25 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2") -> StrikeDetection:
     order = np.argsort(strikes)
     return StrikeDetection(strikes=strikes[order], onset_fraction=(onset - strikes)[order],
                            timing_std_samples=std[order], peaks=pk[ok][order],
-                           prominence_pa=(xs[pk] - floor)[ok][order], period_s=period, noise_pa=sigma,
+                           prominence_pa=(xs.at(pk) - floor)[ok][order], period_s=period, noise_pa=sigma,
                            n_outliers_replaced=n_out, rejected=rejected, thresholds=thresholds,
                            observed=observed, cleaned=x)
+
+
+class _LocalSmooth:
+    """Centred moving average of x, evaluated only on the windows asked for."""
+
+    def __init__(self, x, size):
+        self.x, self.size = x, size
+
+    def window(self, a, b):
+        h = self.size // 2
+        lo, hi = max(0, a - h), min(self.x.size, b + h)
+        sm = ndimage.uniform_filter1d(self.x[lo:hi], size=self.size, mode="nearest")
+        return sm[a - lo:b - lo]
+
+    def at(self, idx):
+        return np.array([self.window(i, i + 1)[0] for i in idx])
 
 
 def _shifted_min(y: np.ndarray, w: int, *, before: bool) -> np.ndarray:

@@ -133,10 +133,11 @@ class VelocityResult:
 
 # --------------------------------------------------------------------------------------------------
 def _cumtrapz(y: np.ndarray, h: float) -> np.ndarray:
-    """Cumulative trapezoid along axis 1 (first column 0)."""
-    out = np.empty_like(y)
-    out[:, 0] = 0.0
-    np.cumsum((y[:, 1:] + y[:, :-1]) * (0.5 * h), axis=1, out=out[:, 1:])
+    """Cumulative trapezoid along axis 1 (first column 0): h·(Σ_{j<=k} y_j − (y_0 + y_k)/2)."""
+    out = np.cumsum(y, axis=1)
+    out -= 0.5 * y
+    out -= 0.5 * y[:, :1]
+    out *= h
     return out
 
 
@@ -153,13 +154,20 @@ class _Batch:
         e = np.exp(kappa * t)
         self.ei = 1.0 / e                                   # e^{-κt}, shape (L,)
         self.valid = k[None, :] <= n[:, None]
-        force = model.A1 * p1 - model.A2 * p2               # eq. 11 right-hand side, N
-        friction = model.seal_friction(p1, p2)              # eq. 12, N
+        force = model.A1 * p1
+        force -= model.A2 * p2                              # eq. 11 right-hand side, N
+        c1, c2, c0 = model.seal
+        friction = np.maximum(p1, 0.0)                      # eq. 12, N
+        friction *= c1
+        friction += c2 * np.maximum(p2, 0.0)
+        friction += c0
         self.Fp = force - friction                          # net force if moving in +x (v > 0)
-        self.Fm = force + friction                          # net force if moving in −x (v < 0)
-        inv_m = 1.0 / model.m_p
-        self.qG = self.Fp * (e * inv_m)
-        self.qH = self.Fm * (e * inv_m)
+        force += friction
+        self.Fm = force                                     # net force if moving in −x (v < 0)
+        del friction
+        scale = e / model.m_p
+        self.qG = self.Fp * scale
+        self.qH = self.Fm * scale
         self.G = _cumtrapz(self.qG, h)                       # slip in +x
         self.H = _cumtrapz(self.qH, h)                       # slip in −x
         self.JG = _cumtrapz(self.G * self.ei, h)
@@ -175,14 +183,36 @@ class _Batch:
         keys = np.where(finite, -run_min, -(span + 1.0))
         self.keys = (keys + (self.rows * self.offset)[:, None]).ravel()
         self.run_min_end = run_min[self.rows, n]
-        # Reverse running min of G / max of H (does a slip segment reach the end of the cycle?).
-        self.rev_min_G = np.minimum.accumulate(np.where(valid, self.G, np.inf)[:, ::-1], axis=1)[:, ::-1]
+        # Reverse running max of H (does a −x slip from rest reach the end of the cycle?).
         self.rev_max_H = np.maximum.accumulate(np.where(valid, self.H, -np.inf)[:, ::-1], axis=1)[:, ::-1]
-        # Next sample (>= k) where a resting piston starts to slip in +x / −x.
+        self._lazy = {}
+
+    # Needed only when the piston comes to rest or slips in +x a second time (rare): built on demand.
+    @property
+    def rev_min_G(self):
+        if "rev_min_G" not in self._lazy:
+            self._lazy["rev_min_G"] = np.minimum.accumulate(
+                np.where(self.valid, self.G, np.inf)[:, ::-1], axis=1)[:, ::-1]
+        return self._lazy["rev_min_G"]
+
+    def _next(self, cond):
         big = np.iinfo(np.int64).max // 4
-        kk = np.broadcast_to(k, (B, L))
-        self.next_pos = np.minimum.accumulate(np.where(valid & (self.Fp > 0), kk, big)[:, ::-1], axis=1)[:, ::-1]
-        self.next_neg = np.minimum.accumulate(np.where(valid & (self.Fm < 0), kk, big)[:, ::-1], axis=1)[:, ::-1]
+        kk = np.broadcast_to(np.arange(self.L), (self.B, self.L))
+        return np.minimum.accumulate(np.where(self.valid & cond, kk, big)[:, ::-1], axis=1)[:, ::-1]
+
+    @property
+    def next_pos(self):
+        """Next sample (>= k) where a resting piston starts to slip in +x (F − F_f > 0)."""
+        if "next_pos" not in self._lazy:
+            self._lazy["next_pos"] = self._next(self.Fp > 0)
+        return self._lazy["next_pos"]
+
+    @property
+    def next_neg(self):
+        """Next sample (>= k) where a resting piston starts to slip in −x (F + F_f < 0)."""
+        if "next_neg" not in self._lazy:
+            self._lazy["next_neg"] = self._next(self.Fm < 0)
+        return self._lazy["next_neg"]
 
     # --- helpers --------------------------------------------------------------------------------
     def at(self, A, rows, tau):
@@ -403,25 +433,31 @@ def _solve_closed_period(b: _Batch, tol_v: float = 1e-10, max_iter: int = 100):
 
 
 def _fill_traces(b: _Batch, segments, starts, velocity, displacement):
-    """Write ẋ and x at every sample of every row from the recorded segments."""
-    L = b.L
-    k = np.arange(L)
+    """Write ẋ and x at every sample of every row from the recorded segments.
+
+    A few slices per cycle (one per slip/stick segment) evaluate the closed form directly into the
+    output arrays; the closing strike sample belongs to the next cycle (its rebound) and is filled
+    afterwards if that cycle is not analysed.
+    """
+    k = np.arange(b.L)
+    E = (-np.expm1(-b.kappa * k * b.h) / b.kappa) if b.kappa > 0 else k * b.h
     for rows, kind, t0, t1, c, x0 in segments:
-        lo = np.ceil(t0 - 1e-12)
-        # the closing strike sample belongs to the next cycle (its rebound); filled afterwards if unused
-        mask = (k[None, :] >= lo[:, None]) & (k[None, :] <= t1[:, None]) & (k[None, :] < b.n[rows, None])
-        if kind == STICK:
-            v = np.zeros((len(rows), L))
-            xx = np.broadcast_to(x0[:, None], (len(rows), L))
-        else:
+        lo = np.ceil(t0 - 1e-12).astype(np.int64)
+        hi = np.minimum(np.floor(t1).astype(np.int64) + 1, b.n[rows])       # exclusive
+        if kind != STICK:
             A, J = (b.G, b.JG) if kind == SLIP_POS else (b.H, b.JH)
-            v = b.ei[None, :] * (c[:, None] + A[rows])
-            E = (-np.expm1(-b.kappa * k * b.h) / b.kappa) if b.kappa > 0 else k * b.h
-            xx = (x0 + c * (0.0 - b.E_at(t0)) - b.at(J, rows, t0))[:, None] + c[:, None] * E[None, :] + J[rows]
-        r, kk = np.nonzero(mask)
-        dest = starts[rows[r]] + kk
-        velocity[dest] = v[r, kk]
-        displacement[dest] = xx[r, kk]
+            x_off = x0 - c * b.E_at(t0) - b.at(J, rows, t0)
+        for j, r in enumerate(rows):
+            a, e = lo[j], hi[j]
+            if e <= a:
+                continue
+            dst = slice(starts[r] + a, starts[r] + e)
+            if kind == STICK:
+                velocity[dst] = 0.0
+                displacement[dst] = x0[j]
+            else:
+                velocity[dst] = b.ei[a:e] * (c[j] + A[r, a:e])
+                displacement[dst] = x_off[j] + c[j] * E[a:e] + J[r, a:e]
 
 
 def reconstruct_velocity(p1, p2, strikes, fs: float, model: PistonModel, *, traces: bool = True,
@@ -488,9 +524,8 @@ def reconstruct_velocity(p1, p2, strikes, fs: float, model: PistonModel, *, trac
 
 
 def _run_batch(p1, p2, starts, lengths, L, h, model, chunk, out, traces):
-    idx = starts[:, None] + np.minimum(np.arange(L)[None, :], lengths[:, None])
-    P1 = np.asarray(p1)[idx] if isinstance(p1, np.ndarray) else _gather(p1, idx)
-    P2 = np.asarray(p2)[idx] if isinstance(p2, np.ndarray) else _gather(p2, idx)
+    P1 = _gather(p1, starts, lengths, L)
+    P2 = _gather(p2, starts, lengths, L)
     finite = np.isfinite(P1).all(axis=1) & np.isfinite(P2).all(axis=1)
     P1 = np.where(np.isfinite(P1), P1, 0.0)
     P2 = np.where(np.isfinite(P2), P2, 0.0)
@@ -530,8 +565,12 @@ def _run_batch(p1, p2, starts, lengths, L, h, model, chunk, out, traces):
         _fill_traces(b, segs, starts, out.velocity, out.displacement)
 
 
-def _gather(channel, idx):
-    lo, hi = int(idx.min()), int(idx.max()) + 1
+def _gather(channel, starts, lengths, L):
+    """Rows ``channel[start : start + length + 1]``, padded with the last value to width L."""
+    lo, hi = int(starts.min()), int((starts + lengths).max()) + 1
     block = np.asarray(channel[lo:hi], dtype=np.float64)
-    return block[idx - lo]
-
+    out = np.empty((len(starts), L))
+    for r, (s0, n) in enumerate(zip(starts - lo, lengths)):    # row copies, not a solver loop
+        out[r, :n + 1] = block[s0:s0 + n + 1]
+        out[r, n + 1:] = block[s0 + n]
+    return out
