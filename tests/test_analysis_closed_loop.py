@@ -34,9 +34,11 @@ def test_reconstruction_from_simulated_pressures_and_strikes(simulated):
 
 @pytest.mark.xfail(strict=True, reason=(
     "the simulator's rear chamber sits at the cavitation floor at the strike, so its P2 rebound spike "
-    "starts 0.5-0.7 ms after the strike and its braking-phase peak is larger; the spike-onset detector "
-    "then times the strike wrongly (see README, Analysis)"))
+    "starts ~0.5 ms (100 samples) after the strike; timed from the spike onset the impact velocity "
+    "comes out ~6 % low (see README, Analysis)"))
 def test_full_analysis_of_simulated_recording(simulated):
     res = analyse(simulated.recording, simulated.params, sensitivity=False)
+    # every strike is found (one per simulated cycle), so only the timing is at stake
+    assert res.summary["n_strikes"] == len(simulated.recording.events["strikes"])
     mean = simulated.summary["impact_velocity_m_s"]["mean"]
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(mean, rel=0.01)

@@ -256,7 +256,10 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2") -> StrikeDetection:
     local_max[:wm] = False            # a maximum at the very edge is the edge, not a peak
     local_max[-wm:] = False
     cand = np.flatnonzero(local_max & (prominence >= prom_thr))
-    base_ok = (left_min[cand] <= mid_level) & (right_min[cand] <= mid_level)
+    # after a rebound spike P2 stays low (return stroke): the median level over the next 0.2·T0 must
+    # be in the lower half too (a braking-phase peak may dip to the floor but mostly stays high)
+    after_median = np.array([np.median(y[c + wm:c + wr + 1]) if c + wm < y.size else np.inf for c in cand])
+    base_ok = (left_min[cand] <= mid_level) & (right_min[cand] <= mid_level) & (after_median <= mid_level)
     rejected = []
     n_high_base = int(np.count_nonzero(~base_ok))
     cand = cand[base_ok]
