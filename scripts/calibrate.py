@@ -1,18 +1,27 @@
 #!/usr/bin/env python
 """Calibrate the simulator's unstated quantities against the paper's published results.
 
-Reproducible: deterministic model, fixed start point, Nelder-Mead with a fixed
-iteration budget. One parameter set serves every case; the delta study is part
-of the objective (the same parameters at delta = 0.08 / 0.10 / 0.12 mm), never a
-per-case adjustment.
+Reproducible: deterministic model, fixed start point (the shipped TOML), Nelder-Mead
+with a fixed evaluation budget. One parameter set serves every case: the delta study
+(the same parameters at delta = 0.08 / 0.10 / 0.12 mm) is part of the objective,
+never a per-case adjustment.
 
-Free parameters (all "chosen, calibrated" in pipeline/data/drill_default.toml):
-  x_3    signal port C3 position (return-stroke reversal point) -> stroke, v, f
-  x_4    signal port C4 position (pre-strike reversal point)    -> v, f
-  l_v3   damping land length (= l_v8)                           -> spool impact velocity
-  s_v    spool stroke                                           -> reversal time
+Free parameters (each "calibrated" in pipeline/data/drill_default.toml, within bounds
+that keep it physically sensible; see BOUNDS):
+  x_3      signal port C3 position (return-stroke reversal point)   -> stroke, v, f
+  x_4      signal port C4 position (pre-strike reversal point)      -> v, f, cushion
+  l_v3     damping land length (= l_v8)                             -> spool impact velocity
+  s_v      spool stroke                                             -> reversal time
+  K_rock   bit-rock stiffness (2e8-1e9 N/m)                         -> rebound (eqs. 1-10)
+  P_out    return back pressure (0.5-1.5 MPa, model-notes)          -> refill of the vented chambers
+  L_1      pipeline 1 length                                        -> front-chamber refill (cavitation)
 
-Targets (issue #4): Table 2 simulation column and the delta study of Figure 10.
+Objective: the sum of squared, tolerance-normalised, weighted errors of TARGETS
+(Table 2 at delta = 0.1 mm; frequency, valve impact velocity and valve reversal
+time of the delta study; the ~30 MPa rear peak while braking of Figure 5; the
+front-chamber cavitation of ~0.8 ms at delta = 0.08 mm) plus one-sided penalties
+(LIMITS): P1 peak <= 35 MPa (Figure 5 pressures stay near 0-30 MPa) and a piston
+stroke <= 60 mm (model-notes 45-60 mm).
 
 Usage:
   python scripts/calibrate.py              # calibrate from the shipped values, print the table
@@ -37,9 +46,11 @@ from pipeline import load_params  # noqa: E402
 from pipeline.sim.simulate import simulate  # noqa: E402
 
 TOML = ROOT / "pipeline" / "data" / "drill_default.toml"
-FREE = ("x_3", "x_4", "l_v3", "s_v")
-BOUNDS = {"x_3": (0.010, 0.045), "x_4": (0.010, 0.045), "l_v3": (3e-5, 1e-3), "s_v": (0.003, 0.006)}
-LOG_SCALED = {"l_v3"}
+FREE = ("x_3", "x_4", "l_v3", "s_v", "K_rock", "P_out", "L_1")
+BOUNDS = {"x_3": (0.010, 0.045), "x_4": (0.005, 0.040), "l_v3": (3e-5, 1e-3), "s_v": (0.003, 0.006),
+          "K_rock": (2e8, 1e9), "P_out": (5e5, 1.5e6), "L_1": (0.05, 0.30)}
+LOG_SCALED = {"l_v3", "K_rock"}
+STEPS = {"x_3": 0.002, "x_4": 0.002, "l_v3": 0.3, "s_v": 0.0004, "K_rock": 0.3, "P_out": 2e5, "L_1": 0.015}
 DELTAS = (0.8e-4, 1.0e-4, 1.2e-4)
 # (quantity, delta index, target, tolerance (relative), weight)
 TARGETS = [
@@ -54,34 +65,62 @@ TARGETS = [
     ("valve_reversal_time_ms", 0, 2.8, 0.15, 0.5),
     ("valve_reversal_time_ms", 1, 2.1, 0.15, 0.5),
     ("valve_reversal_time_ms", 2, 1.8, 0.15, 0.5),
+    ("p2_peak_braking_mpa", 1, 30.0, 0.15, 0.5),
+    ("front_cavitation_ms", 0, 0.8, 1.0, 0.2),
 ]
-DURATION = 0.45
+# (quantity, delta index, upper limit, tolerance (relative), weight): penalised only above the limit
+LIMITS = [
+    ("p1_max_mpa", 1, 35.0, 0.15, 0.5),
+    ("stroke_mm", 1, 60.0, 0.10, 0.3),
+]
+DURATION = 0.5
 
 
-def evaluate(values: dict, duration=DURATION, rtol=1e-5) -> list[dict]:
-    """Summaries of the three delta cases for free-parameter ``values``."""
+def metrics(res) -> dict | None:
+    """The calibrated quantities of one run (steady cycles), or None if it failed."""
+    if not res.success:
+        return None
+    s = res.summary
+    mean = lambda k: s[k]["mean"]
+    return {
+        "impact_velocity_m_s": mean("impact_velocity_m_s"),
+        "impact_energy_j": mean("impact_energy_j"),
+        "impact_frequency_hz": s["impact_frequency_hz"],
+        "valve_impact_velocity_m_s": mean("valve_impact_velocity_m_s"),
+        "valve_reversal_time_ms": mean("valve_reversal_time_ms"),
+        "p2_peak_braking_mpa": mean("p2_peak_braking_pa") / 1e6,
+        "front_cavitation_ms": s["cavitation"]["front_ms_per_cycle"]["mean"],
+        "rear_cavitation_ms": s["cavitation"]["rear_ms_per_cycle"]["mean"],
+        "p1_max_mpa": float(np.max(res.recording["P1"])) / 1e6,
+        "stroke_mm": 1e3 * mean("stroke_m"),
+    }
+
+
+def evaluate(values: dict, duration=DURATION, rtol=1e-5) -> list:
+    """Metrics of the three delta cases for free-parameter ``values``."""
     out = []
     for d in DELTAS:
         over = dict(values)
         over["l_v8"] = values["l_v3"]
         over["delta"] = d
-        res = simulate(duration=duration, overrides=over, rtol=rtol)
-        out.append(res.summary if res.success else None)
+        out.append(metrics(simulate(duration=duration, overrides=over, rtol=rtol)))
     return out
 
 
-def _value(summary, key):
-    if summary is None:
+def _value(mets, key):
+    if mets is None:
         return float("nan")
-    v = summary[key]
-    return v["mean"] if isinstance(v, dict) else v
+    return mets[key]
 
 
-def residuals(summaries) -> np.ndarray:
+def residuals(runs) -> np.ndarray:
     r = []
     for key, i, target, tol, w in TARGETS:
-        a = _value(summaries[i], key)
+        a = _value(runs[i], key)
         r.append(w * (a - target) / (target * tol) if np.isfinite(a) else 100.0)
+    for key, i, limit, tol, w in LIMITS:
+        a = _value(runs[i], key)
+        r.append(w * max(a - limit, 0.0) / (limit * tol) if np.isfinite(a) else 100.0)
     return np.array(r)
 
 
@@ -98,14 +137,22 @@ def from_x(x):
     return out
 
 
-def table(summaries) -> str:
-    lines = [f"| quantity | delta, mm | target | achieved | error | tolerance |", "|---|---|---|---|---|---|"]
+def table(runs) -> str:
+    lines = ["| quantity | delta, mm | target | achieved | error | tolerance |", "|---|---|---|---|---|---|"]
     for key, i, target, tol, w in TARGETS:
-        a = _value(summaries[i], key)
+        a = _value(runs[i], key)
         err = (a - target) / target
         ok = "met" if abs(err) <= tol else "NOT met"
         lines.append(f"| {key} | {DELTAS[i] * 1e3:.2f} | {target:g} | {a:.4g} | {100 * err:+.2f} % | "
                      f"±{100 * tol:g} % ({ok}) |")
+    for key, i, limit, tol, w in LIMITS:
+        a = _value(runs[i], key)
+        lines.append(f"| {key} | {DELTAS[i] * 1e3:.2f} | <= {limit:g} | {a:.4g} | | "
+                     f"({'met' if a <= limit else 'NOT met'}) |")
+    for key in ("impact_velocity_m_s", "stroke_mm", "front_cavitation_ms", "rear_cavitation_ms", "p1_max_mpa",
+                "p2_peak_braking_mpa"):
+        lines.append(f"| {key} (all) | 0.08 / 0.10 / 0.12 | | "
+                     + " / ".join(f"{_value(r, key):.4g}" for r in runs) + " | | |")
     return "\n".join(lines)
 
 
@@ -124,15 +171,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="only evaluate the shipped parameters")
     ap.add_argument("--write", action="store_true", help="write the calibrated values into the TOML")
-    ap.add_argument("--maxfev", type=int, default=80, help="objective evaluations (3 simulations each)")
+    ap.add_argument("--maxfev", type=int, default=150, help="objective evaluations (3 simulations each)")
     args = ap.parse_args(argv)
     p = load_params()
     start = {k: float(p[k]) for k in FREE}
     t0 = time.time()
     if args.check:
-        summaries = evaluate(start)
-        print(table(summaries))
-        print(f"cost {np.sum(residuals(summaries) ** 2):.3f} ({time.time() - t0:.1f} s)")
+        runs = evaluate(start)
+        print(table(runs))
+        print(f"cost {np.sum(residuals(runs) ** 2):.3f} ({time.time() - t0:.1f} s)")
         return 0
     from scipy.optimize import minimize
 
@@ -147,14 +194,14 @@ def main(argv=None):
         return c
 
     x0 = to_x(start)
-    steps = np.array([0.003, 0.003, 0.4, 0.0005])
+    steps = np.array([STEPS[k] for k in FREE])
     simplex = [x0] + [x0 + np.eye(len(x0))[i] * steps[i] for i in range(len(x0))]
     minimize(cost, x0, method="Nelder-Mead",
              options={"maxfev": args.maxfev, "initial_simplex": np.array(simplex), "xatol": 1e-5, "fatol": 1e-3})
     best_c, best = min(history, key=lambda h: h[0])
-    summaries = evaluate(best)
+    runs = evaluate(best)
     print("\nbest:", {k: f"{v:.5g}" for k, v in best.items()}, f"cost {best_c:.3f}")
-    print(table(summaries))
+    print(table(runs))
     print(f"({time.time() - t0:.0f} s)")
     if args.write:
         write_toml(best)
