@@ -14,10 +14,17 @@ __all__ = ["simulate", "SimulationResult", "sweep", "SweepResult"]
 
 
 def __getattr__(name):
+    # The function ``simulate`` shares its name with the submodule ``simulate``: import the
+    # submodule through importlib (``from . import simulate`` would recurse into this hook), then
+    # bind the public names here so that the package attribute is the function, not the module.
+    import importlib
+
     if name in ("simulate", "SimulationResult"):
-        from . import simulate as _s
-        return getattr(_s, name)
-    if name in ("sweep", "SweepResult"):
-        from . import sweep as _w
-        return getattr(_w, name)
-    raise AttributeError(name)
+        module = importlib.import_module(".simulate", __name__)
+    elif name in ("sweep", "SweepResult"):
+        module = importlib.import_module(".sweep", __name__)
+    else:
+        raise AttributeError(name)
+    for public in ("simulate", "SimulationResult") if module.__name__.endswith(".simulate") else ("sweep", "SweepResult"):
+        globals()[public] = getattr(module, public)
+    return globals()[name]

@@ -1,0 +1,16 @@
+"""The lazy public names of pipeline.sim."""
+
+import subprocess
+import sys
+
+
+def test_public_names_import_without_recursion():
+    code = ("from pipeline.sim import simulate, sweep, SimulationResult; "
+            "import inspect; assert inspect.isfunction(simulate) and inspect.isfunction(sweep); "
+            "from pipeline.sim.simulate import simulate as f; assert f is simulate")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_stress_wave_does_not_import_numba():
+    code = "import sys, pipeline.sim.stress_wave; assert 'numba' not in sys.modules"
+    subprocess.run([sys.executable, "-c", code], check=True)
