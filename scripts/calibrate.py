@@ -46,11 +46,13 @@ from pipeline import load_params  # noqa: E402
 from pipeline.sim.simulate import simulate  # noqa: E402
 
 TOML = ROOT / "pipeline" / "data" / "drill_default.toml"
-FREE = ("x_3", "x_4", "l_v3", "s_v", "K_rock", "P_out", "L_1")
+FREE = ("x_3", "x_4", "l_v3", "s_v", "K_rock", "P_out", "L_1", "d_port3", "d_port4")
 BOUNDS = {"x_3": (0.010, 0.045), "x_4": (0.005, 0.040), "l_v3": (3e-5, 1e-3), "s_v": (0.003, 0.006),
-          "K_rock": (2e8, 1e9), "P_out": (5e5, 1.5e6), "L_1": (0.05, 0.30)}
+          "K_rock": (2e8, 1e9), "P_out": (5e5, 1.5e6), "L_1": (0.05, 0.30),
+          "d_port3": (0.004, 0.010), "d_port4": (0.004, 0.010)}
 LOG_SCALED = {"l_v3", "K_rock"}
-STEPS = {"x_3": 0.002, "x_4": 0.002, "l_v3": 0.3, "s_v": 0.0004, "K_rock": 0.3, "P_out": 2e5, "L_1": 0.015}
+STEPS = {"x_3": 0.002, "x_4": 0.002, "l_v3": 0.3, "s_v": 0.0004, "K_rock": 0.3, "P_out": 2e5, "L_1": 0.015,
+         "d_port3": 0.001, "d_port4": 0.001}
 DELTAS = (0.8e-4, 1.0e-4, 1.2e-4)
 # (quantity, delta index, target, tolerance (relative), weight)
 TARGETS = [
@@ -59,11 +61,11 @@ TARGETS = [
     ("impact_frequency_hz", 1, 42.55, 0.005, 3.0),
     ("impact_frequency_hz", 0, 41.49, 0.01, 1.0),
     ("impact_frequency_hz", 2, 43.48, 0.01, 1.0),
-    ("valve_impact_velocity_m_s", 0, 1.499, 0.20, 0.5),
-    ("valve_impact_velocity_m_s", 1, 2.475, 0.20, 0.5),
-    ("valve_impact_velocity_m_s", 2, 3.915, 0.20, 0.5),
-    ("valve_reversal_time_ms", 0, 2.8, 0.15, 0.5),
-    ("valve_reversal_time_ms", 1, 2.1, 0.15, 0.5),
+    ("valve_impact_velocity_m_s", 0, 1.499, 0.20, 1.0),
+    ("valve_impact_velocity_m_s", 1, 2.475, 0.20, 1.0),
+    ("valve_impact_velocity_m_s", 2, 3.915, 0.20, 1.0),
+    ("valve_reversal_time_ms", 0, 2.8, 0.15, 1.0),
+    ("valve_reversal_time_ms", 1, 2.1, 0.15, 1.0),
     ("valve_reversal_time_ms", 2, 1.8, 0.15, 0.5),
     ("p2_peak_braking_mpa", 1, 30.0, 0.15, 0.5),
     ("front_cavitation_ms", 0, 0.8, 1.0, 0.2),
