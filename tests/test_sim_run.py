@@ -13,7 +13,13 @@ from pipeline.sim.simulate import rebound_ratios, simulate
 
 @pytest.fixture(scope="module")
 def default_run():
-    return simulate(duration=0.4)
+    return simulate(duration=0.5)
+
+
+@pytest.fixture(scope="module")
+def delta_study():
+    """The delta study of Figure 10: one parameter set, only the damping clearance changes."""
+    return [simulate(duration=0.5, overrides={"delta": d}) for d in (0.8e-4, 1.0e-4, 1.2e-4)]
 
 
 def test_table2_simulation_column_is_reproduced(default_run):
@@ -27,6 +33,35 @@ def test_table2_simulation_column_is_reproduced(default_run):
     v = res.cycles["impact_velocity_m_s"][res.steady_index:]
     assert s["impact_energy_j"]["mean"] == pytest.approx(np.mean(0.5 * 7.93 * v ** 2), rel=1e-12)
     assert s["impact_power_w"] == pytest.approx(s["impact_energy_j"]["mean"] * s["impact_frequency_hz"])
+
+
+def test_delta_study_frequency_valve_speed_and_reversal_follow_the_paper(delta_study):
+    assert all(r.success for r in delta_study), [r.message for r in delta_study]
+    s = [r.summary for r in delta_study]
+    f = [x["impact_frequency_hz"] for x in s]
+    # piston period 24.1 / 23.5 / 23.0 ms: the frequency rises with delta
+    assert f[0] < f[1] < f[2]
+    assert f[0] == pytest.approx(41.49, rel=0.01) and f[2] == pytest.approx(43.48, rel=0.01)
+    vv = [x["valve_impact_velocity_m_s"]["mean"] for x in s]
+    for a, target in zip(vv, (1.499, 2.475, 3.915)):
+        assert a == pytest.approx(target, rel=0.20)
+    rev = [x["valve_reversal_time_ms"]["mean"] for x in s]
+    assert rev[0] > rev[1] > rev[2]
+    for a, target in zip(rev, (2.8, 2.1, 1.8)):
+        assert a == pytest.approx(target, rel=0.15)
+
+
+def test_figure5_pressures_braking_peak_and_no_trapped_volume_spikes(default_run):
+    s = default_run.summary
+    # rear-chamber peak while braking about 30 MPa (Figure 5)
+    assert s["p2_peak_braking_pa"]["mean"] == pytest.approx(30e6, rel=0.15)
+    # the front chamber is never sealed while the piston pumps it: P1 stays near the supply level
+    assert default_run.recording["P1"].max() < 36e6
+    # high pressure alternates between the chambers (no constant-pressure chamber)
+    rec = default_run.recording
+    x = rec["x_p"]
+    ret = rec["v_p"] > 2.0                    # return stroke, piston moving back fast
+    assert np.median(rec["P1"][ret & (x < 0.02)]) > 10e6 and np.median(rec["P2"][ret & (x < 0.02)]) < 2e6
 
 
 def test_summary_and_recording_contracts(default_run):
