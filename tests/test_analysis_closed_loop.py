@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-import pipeline
 from pipeline.analysis import analyse
+from pipeline.analysis.strikes import P1_KINK
 from pipeline.analysis.velocity import PistonModel, reconstruct_velocity
+from pipeline.recording import Recording
 
 
 @pytest.fixture(scope="module")
@@ -32,13 +33,31 @@ def test_reconstruction_from_simulated_pressures_and_strikes(simulated):
     assert np.mean(r.impact_velocity) == pytest.approx(mean, rel=0.01)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the simulator's rear chamber sits at the cavitation floor at the strike, so its P2 rebound spike "
-    "starts ~0.5 ms (100 samples) after the strike; timed from the spike onset the impact velocity "
-    "comes out ~6 % low (see README, Analysis)"))
-def test_full_analysis_of_simulated_recording(simulated):
-    res = analyse(simulated.recording, simulated.params, sensitivity=False)
-    # every strike is found (one per simulated cycle), so only the timing is at stake
-    assert res.summary["n_strikes"] == len(simulated.recording.events["strikes"])
+def _check_full_loop(simulated, rec):
+    res = analyse(rec, simulated.params, sensitivity=False)
+    truth = simulated.recording.events["strikes"]
+    # every strike is found (one per simulated cycle), timed within 2 samples of the truth
+    assert res.summary["n_strikes"] == len(truth)
+    assert np.max(np.abs(res.strikes - truth)) <= 2
     mean = simulated.summary["impact_velocity_m_s"]["mean"]
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(mean, rel=0.01)
+    return res
+
+
+def test_full_analysis_of_simulated_recording(simulated):
+    """Detect + reconstruct on the simulator's output recovers its impact velocity within 1 %."""
+    res = _check_full_loop(simulated, simulated.recording)
+    # its rear chamber cavitates before the strike, so the front-chamber kink times the strikes
+    assert res.summary["detector"]["strike_criteria"][P1_KINK] == res.summary["n_strikes"]
+    assert set(res.cycles.strike_criterion) == {P1_KINK}
+
+
+def test_full_analysis_of_simulated_recording_with_noise_and_hum(simulated):
+    """The same with 0.2 MPa RMS sensor noise and 0.1 MPa 50 Hz hum on every pressure."""
+    src = simulated.recording
+    rng = np.random.default_rng(7)
+    t = src.times()
+    chans = {name: src[name] + rng.normal(0.0, 2e5, src.n_samples) + 1e5 * np.sin(2 * np.pi * 50 * t + i)
+             for i, name in enumerate(("P1", "P2", "P3", "P4"))}
+    rec = Recording(chans, src.fs, synthetic=True)
+    _check_full_loop(simulated, rec)

@@ -126,3 +126,40 @@ def test_outlier_removal_keeps_edges():
     x[20] = 7.0                                             # an isolated spike is
     y, n = remove_outliers(x, sigma=0.01)
     assert n == 1 and y[20] == 0.0 and np.array_equal(y[40:], x[40:])
+
+
+@pytest.mark.parametrize("noise", [0.0, 2e5])
+def test_cavitated_rear_chamber_timed_from_front_chamber_kink(model, noise):
+    """P2 at the cavitation floor from 0.8 ms before to 0.5 ms after each strike (late spike); the
+    force moved onto P1 (eq. 11 unchanged, so the motion and the answer are known): P1 drops at the
+    true strike. The P2 onset alone is ~0.4 ms late; the front-chamber kink times every strike."""
+    from pipeline.analysis.strikes import P1_KINK, P2_ONSET
+
+    cr = constructed_recording(model, n_cycles=8, variation=0.05, seed=4, start_fraction=0.3,
+                               end_fraction=0.4, noise_pa=noise, hum_pa=noise / 2,
+                               rear_cavitation=(0.8e-3, 0.5e-3))
+    rec = cr.recording
+    s = cr.strikes[2]
+    assert np.all(np.abs(rec["P2"][s - 150:s + 100] + 9e4) < 5 * noise + 1.0)      # flat at the floor
+    p2_only = detect_strikes(rec["P2"], rec.fs)
+    assert len(p2_only.strikes) == len(cr.strikes)
+    assert np.all(p2_only.strikes - cr.strikes > 50)            # the spike onset is late
+    assert set(p2_only.criterion) == {P2_ONSET}
+    det = detect_strikes(rec["P2"], rec.fs, p1=rec["P1"])
+    _match(det.strikes, cr.strikes, 2)
+    assert set(det.criterion) == {P1_KINK}
+    res = analyse(rec, sensitivity=False)
+    assert res.summary["detector"]["strike_criteria"] == {P2_ONSET: 0, P1_KINK: len(cr.strikes)}
+    assert set(res.cycles.strike_criterion) == {P1_KINK} and set(res.cycles.end_strike_criterion) == {P1_KINK}
+    err = _impact_errors(res, cr)
+    assert len(err) == len(cr.strikes) - 1
+    assert np.max(np.abs(err)) < 0.005
+
+
+def test_no_floor_keeps_p2_onset(model):
+    """Without a cavitated rear chamber the P1 path is not taken (the paper's P2-only rule)."""
+    from pipeline.analysis.strikes import P2_ONSET
+
+    cr = constructed_recording(model, n_cycles=6, seed=9, start_fraction=0.3, end_fraction=0.3, **FIELD)
+    res = analyse(cr.recording, sensitivity=False)
+    assert res.summary["detector"]["strike_criteria"][P2_ONSET] == len(cr.strikes)

@@ -22,7 +22,7 @@ from ..errors import AnalysisError
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import CAVITATION_PA, CHAMBERS, impact_energy, segment_extrema, time_below
 from .stats import describe, standard_error
-from .strikes import StrikeDetection, detect_strikes, noise_std, remove_outliers
+from .strikes import P1_KINK, P2_ONSET, StrikeDetection, detect_strikes, noise_std, remove_outliers
 from .velocity import PistonModel, VelocityResult, reconstruct_velocity
 
 logger = logging.getLogger("drillproc")
@@ -163,8 +163,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     fs = rec.fs
     source = _source_info(rec, source_path)
     where = source["file"]
+    p1, n_out1 = _clean(rec.get("P1"))
     p2_raw = rec.get("P2")
-    detection = detect_strikes(p2_raw, fs, channel="P2")
+    detection = detect_strikes(p2_raw, fs, channel="P2", p1=p1)
     strikes = detection.strikes
     if strikes.size == 0:
         raise AnalysisError(f"No strike found in channel P2 of '{where}': {detection.observed}. A strike shows "
@@ -183,7 +184,6 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         p2 = np.where(np.isfinite(p2_raw), p2, np.nan)
     n_out2 = detection.n_outliers_replaced
     del p2_raw
-    p1, n_out1 = _clean(rec.get("P1"))
 
     # --- cycles: partial ends and abnormal periods ---------------------------------------------------
     rejected = []
@@ -257,6 +257,8 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         table[f"cavitation_{key}_ms"] = ms
         cav[f"{key}_ms_per_cycle"] = describe(ms)
     table["strike_timing_std_s"] = detection.timing_std_samples[good] / fs
+    table["strike_criterion"] = detection.criterion[good]
+    table["end_strike_criterion"] = detection.criterion[good + 1]
     table["solver_segments"] = vel.n_segments[pos_in_vel]
     cycles = pd.DataFrame(table)
 
@@ -288,6 +290,8 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         "detector": {"period_s": detection.period_s, "noise_pa": detection.noise_pa,
                      "thresholds": _jsonable(detection.thresholds),
                      "timing_std_s": describe(detection.timing_std_samples / fs),
+                     "strike_criteria": {c: int(np.count_nonzero(detection.criterion == c))
+                                         for c in (P2_ONSET, P1_KINK)},
                      "rejected_candidates": detection.rejected,
                      "outliers_replaced": {"P1": n_out1, "P2": n_out2}},
     }

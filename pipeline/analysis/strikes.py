@@ -37,9 +37,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
+from .metrics import CAVITATION_PA
+
 logger = logging.getLogger("drillproc")
 
 PERIOD_RANGE_S = (2.5e-3, 0.5)
+
+#: Strike timing criteria (StrikeDetection.criterion, cycles.csv, summary.detector.strike_criteria).
+P2_ONSET = "p2_onset"
+P1_KINK = "p1_expansion_kink"
 
 
 @dataclass
@@ -51,7 +57,8 @@ class StrikeDetection:
     strikes : ndarray of int, shape (n_strikes,)
         Sample indices of the strike onsets.
     onset_fraction : ndarray, shape (n_strikes,)
-        Sub-sample knee position relative to ``strikes`` (samples, in [−0.5, 0.5]).
+        Sub-sample knee position relative to ``strikes`` (samples, in [−0.5, 0.5] for a P2 onset,
+        in (−1, 0] for a P1 kink).
     timing_std_samples : ndarray, shape (n_strikes,)
         Standard uncertainty of each onset from the knee fit, samples.
     peaks : ndarray of int
@@ -68,6 +75,9 @@ class StrikeDetection:
         Candidates not taken, with the reason.
     thresholds : dict
         The data-derived thresholds actually used.
+    criterion : ndarray of str, shape (n_strikes,)
+        What timed each strike: :data:`P2_ONSET` (the paper's rule) or :data:`P1_KINK` (the front
+        chamber's expansion kink, used when the rear chamber sat at the cavitation floor).
     """
 
     strikes: np.ndarray
@@ -82,6 +92,11 @@ class StrikeDetection:
     thresholds: dict = field(default_factory=dict)
     observed: str = ""
     cleaned: np.ndarray | None = field(default=None, repr=False)
+    criterion: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.criterion is None:
+            self.criterion = np.full(self.strikes.size, P2_ONSET, dtype=object)
 
 
 def noise_std(x: np.ndarray, max_samples: int = 1 << 19) -> float:
@@ -198,7 +213,7 @@ def _fit_knees(x: np.ndarray, anchors: np.ndarray, left: int, right: int):
     return knees[b] + frac, std
 
 
-def detect_strikes(p2, fs: float, *, channel: str = "P2") -> StrikeDetection:
+def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None) -> StrikeDetection:
     """Find the strike instants in a rear-chamber pressure record.
 
     Parameters
@@ -209,6 +224,10 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2") -> StrikeDetection:
         Sample rate, Hz.
     channel : str
         Name used in messages.
+    p1 : ndarray, shape (n_samples,), optional
+        Front-chamber gauge pressure, Pa (outliers removed). If given, strikes whose rear chamber
+        sits at the cavitation floor before the spike are timed from P1's expansion kink
+        (:func:`front_chamber_timing`); without it the detection is P2 only.
 
     Returns
     -------
@@ -336,13 +355,119 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2") -> StrikeDetection:
                                    "clear rising edge) to fit its onset", "count": n_edge})
     knee, std = _fit_knees(x, dip[ok], left, right)
     onset = dip[ok] + knee
-    strikes = np.rint(onset).astype(np.int64)
-    order = np.argsort(strikes)
+    criterion = np.full(onset.size, P2_ONSET, dtype=object)
+    if p1 is not None and onset.size:
+        onset, std, criterion, info = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset, std,
+                                                           fs, period, sigma, swing)
+        thresholds.update(info)
+    # a P2 knee is the strike sample itself; a P1 kink lies between the last sample before the
+    # velocity jump and the first after it, and the strike sample is the first one after it
+    strikes = np.where(criterion == P1_KINK, np.ceil(onset - 1e-9), np.rint(onset)).astype(np.int64)
+    order = np.argsort(strikes, kind="stable")
     return StrikeDetection(strikes=strikes[order], onset_fraction=(onset - strikes)[order],
                            timing_std_samples=std[order], peaks=pk[ok][order],
                            prominence_pa=(xs.at(pk) - floor)[ok][order], period_s=period, noise_pa=sigma,
                            n_outliers_replaced=n_out, rejected=rejected, thresholds=thresholds,
-                           observed=observed, cleaned=x)
+                           observed=observed, cleaned=x, criterion=criterion[order])
+
+
+def slope_jumps(y: np.ndarray, w: int) -> np.ndarray:
+    """Change of the least-squares slope across each sample: slope(y[k : k+w]) − slope(y[k−w : k]).
+
+    Returns an array ``d`` with ``d[j]`` for the knee ``k = j + w`` (``len(y) − 2w + 1`` values), in
+    units of y per sample. A kink of the signal at sample k (a jump of its derivative) gives
+    the full jump there; a smooth curvature c gives only ≈ c·w.
+    """
+    t = np.arange(w) - 0.5 * (w - 1)
+    slopes = np.correlate(y, t / np.dot(t, t), mode="valid")      # slopes[j]: slope of y[j : j+w]
+    return slopes[w:] - slopes[:-w] if slopes.size > w else np.zeros(0)
+
+
+def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onset_std: np.ndarray,
+                         fs: float, period: float, sigma2: float, swing2: float,
+                         floor_pa: float = CAVITATION_PA):
+    """Re-time strikes whose rear chamber sits at the cavitation floor from the front chamber's kink.
+
+    When the rear chamber has cavitated before the strike, its vapour must collapse before P2 can
+    rise, so the P2 spike starts late. At the strike the piston velocity jumps from −v_i to +v_r, so
+    the front-chamber volume rate A1·ẋ changes sign and dP1/dt drops at once by ≈ K_e·A1·(v_i+v_r)/V1:
+    a kink (a sudden negative jump of the slope) in P1 at the strike itself. For every onset whose
+    P2 just before it is flat at the floor, the floor interval before the onset is searched for the
+    largest negative slope jump of P1 (:func:`slope_jumps`, over ~30 µs each side); if it is
+    significant against the P1 noise (≥ 6 σ of the slope-jump statistic) the strike is timed there
+    by a broken-line knee fit; otherwise the P2 onset is kept.
+
+    Parameters
+    ----------
+    p2, p1 : ndarray, shape (n_samples,)
+        Rear (outliers removed) and front-chamber gauge pressures, Pa.
+    onset, onset_std : ndarray, shape (n_strikes,)
+        P2 spike onsets (fractional samples) and their standard uncertainty, samples.
+    fs, period : float
+        Sample rate, Hz; strike period, s.
+    sigma2, swing2 : float
+        Noise standard deviation and 5-95 % swing of P2, Pa.
+    floor_pa : float
+        Cavitation floor, Pa gauge.
+
+    Returns
+    -------
+    onset, onset_std : ndarray
+        Updated copies.
+    criterion : ndarray of str
+        :data:`P2_ONSET` or :data:`P1_KINK` per strike.
+    info : dict
+        Thresholds used.
+    """
+    onset, onset_std = onset.copy(), onset_std.copy()
+    criterion = np.full(onset.size, P2_ONSET, dtype=object)
+    n = min(p1.size, p2.size)
+    sigma1 = noise_std(p1)
+    tol = 3.0 * sigma2 + 0.01 * swing2                   # "at the floor": within 3 noise σ (+1 % swing)
+    m = max(8, int(round(0.01 * period * fs)))           # samples just before the onset judged
+    gap = 2
+    w = max(3, int(round(3e-5 * fs)))                    # slope windows each side of a knee
+    sigma_jump = sigma1 * np.sqrt(2.0 * 12.0 / (w * (w * w - 1.0)))
+    jump_thr = 6.0 * sigma_jump
+    back = max(m, int(round(0.25 * period * fs)))        # longest floor searched
+    sm = max(1, int(round(2e-5 * fs)))
+    info = {"floor_pa": floor_pa, "floor_tolerance_pa": tol, "floor_window_s": m / fs,
+            "p1_noise_pa": sigma1, "p1_slope_window_s": w / fs,
+            "p1_slope_jump_threshold_pa_per_s": jump_thr * fs}
+    o_int = np.floor(onset).astype(np.int64)
+    a = o_int - gap - m
+    ok = (a >= 0) & (o_int - gap <= n)
+    if not ok.any():
+        return onset, onset_std, criterion, info
+    idx = np.flatnonzero(ok)
+    win = p2[a[idx, None] + np.arange(m)[None, :]]
+    level = np.median(win, axis=1)
+    spread = 1.4826 * np.median(np.abs(win - level[:, None]), axis=1)
+    at_floor = (np.abs(level - floor_pa) <= tol) & (spread <= 2.0 * sigma2 + 0.005 * swing2)
+    for i in idx[at_floor]:
+        o = int(o_int[i]) - gap
+        lo = max(0, o - back)
+        seg = ndimage.uniform_filter1d(p2[lo:o], size=2 * sm + 1, mode="nearest")
+        off = np.flatnonzero(np.abs(seg - floor_pa) > tol)
+        start = lo + (int(off[-1]) + 1 if off.size else 0)   # first sample of the floor interval
+        b0, b1 = start - w, min(n, o + gap + w)               # P1 samples for knees in [start, onset]
+        if b0 < 0 or b1 - b0 < 2 * w + 2:
+            continue
+        d = slope_jumps(p1[b0:b1], w)                          # d[j]: knee at b0 + w + j
+        j = int(np.argmin(d))
+        if not d[j] <= -jump_thr:
+            continue
+        k = b0 + w + j
+        L = 2 * w
+        if k - L < 0 or k + L > n:
+            continue
+        knee, std = _fit_knees(p1, np.array([k]), L, L)
+        if not np.isfinite(std[0]):
+            continue
+        onset[i] = k + knee[0]
+        onset_std[i] = std[0]
+        criterion[i] = P1_KINK
+    return onset, onset_std, criterion, info
 
 
 class _LocalSmooth:

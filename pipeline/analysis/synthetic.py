@@ -188,7 +188,8 @@ def constructed_recording(model: PistonModel, *, n_cycles: int = 12, fs: float =
                           start_fraction: float = 0.0, end_fraction: float = 0.0,
                           noise_pa: float = 0.0, hum_pa: float = 0.0, hum_hz: float = 50.0,
                           n_outliers: int = 0, outlier_channels=("P1", "P3", "P4"),
-                          tile: int = 1, spec: CycleSpec | None = None) -> ConstructedRecording:
+                          tile: int = 1, spec: CycleSpec | None = None,
+                          rear_cavitation: tuple | None = None) -> ConstructedRecording:
     """A multi-cycle constructed recording (P1..P4 plus truth x_p, v_p), labelled synthetic.
 
     Parameters
@@ -207,6 +208,12 @@ def constructed_recording(model: PistonModel, *, n_cycles: int = 12, fs: float =
         Isolated single-sample spikes (±5..20 MPa) added on ``outlier_channels``.
     tile : int
         Repeat the constructed cycles this many times (cheap long recordings for benchmarks).
+    rear_cavitation : (float, float), optional
+        ``(before_s, delay_s)``: the rear chamber sits at the cavitation floor from ``before_s``
+        before each strike to ``delay_s`` after it, then P2 steps back to its constructed value
+        (the late spike of a collapsing cavity). P1 takes over the force so that A1·P1 − A2·P2 −
+        F_f·sgn(ẋ) of eq. 11 is unchanged (:func:`cavitate_rear`): the motion, hence the known
+        answer, stays the same, and P1 drops at the strike as the rebound spike is moved off P2.
     """
     rng = np.random.default_rng(seed)
     base = spec or CycleSpec(supply_pa=supply_pa)
@@ -231,6 +238,8 @@ def constructed_recording(model: PistonModel, *, n_cycles: int = 12, fs: float =
         chans["P2"][sl] = c.p2
         chans["x_p"][sl] = c.x
         chans["v_p"][sl] = c.v
+    if rear_cavitation is not None:
+        cavitate_rear(chans["P1"], chans["P2"], chans["v_p"], starts, fs, model, *rear_cavitation)
     # valve chambers: the valve follows the piston's pressures with a short lag (illustrative only)
     lag = int(round(3e-4 * fs))
     chans["P3"][:] = np.roll(chans["P1"], lag)
@@ -268,3 +277,26 @@ def constructed_recording(model: PistonModel, *, n_cycles: int = 12, fs: float =
         impact_velocity=np.array([cycles[i].spec.impact_velocity for i in cyc_idx]),
         rebound_velocity=np.array([cycles[i].spec.rebound_velocity for i in cyc_idx]),
         cycles=cycles)
+
+
+def cavitate_rear(p1, p2, v, strikes, fs: float, model: PistonModel, before_s: float, delay_s: float,
+                  floor_pa: float = -9.0e4) -> None:
+    """Put P2 at the cavitation floor around each strike, moving its force onto P1 (in place).
+
+    In ``[s − before_s, s + delay_s)`` of every strike sample ``s``, P2 := ``floor_pa`` and P1 is
+    solved from A1·P1 − c1·max(P1, 0)·sgn(v) = A1·P1₀ − A2·P2₀ − F_f(P1₀, P2₀)·sgn(v) + A2·P2 +
+    c2·max(P2, 0)·sgn(v) + ... (the eq. 11 force with eq. 12 friction unchanged), so the piston motion
+    is exactly that of the original cycle.
+    """
+    c1, c2, c0 = model.seal
+    nb, nd = int(round(before_s * fs)), int(round(delay_s * fs))
+    for s in strikes:
+        sl = slice(max(0, s - nb), min(p1.size, s + nd))
+        q1, q2, sg = p1[sl], p2[sl], np.sign(v[sl])
+        force = model.A1 * q1 - model.A2 * q2 - sg * (c1 * np.maximum(q1, 0) + c2 * np.maximum(q2, 0) + c0)
+        new2 = np.full_like(q2, floor_pa)
+        rhs = force + model.A2 * new2 + sg * (c2 * np.maximum(new2, 0) + c0)
+        new1 = rhs / (model.A1 - sg * c1)
+        neg = new1 < 0                                   # the seal term is clipped at zero gauge
+        new1[neg] = rhs[neg] / model.A1
+        p1[sl], p2[sl] = new1, new2
