@@ -50,6 +50,10 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:  # run from a source checkout without installing
     sys.path.insert(0, str(REPO))
 
+class SampleError(RuntimeError):
+    """A parameter set that gives no usable sample (the simulation failed or did not settle in time)."""
+
+
 #: Output rate of the LMS SCADAS Mobile in the paper, Hz.
 FS = 204800.0
 #: File names in sample_data/.
@@ -66,8 +70,8 @@ DEFAULTS = {
     "seed": 2019,
     "duration_s": 1.2,
     # Perturbations of the drill (names are the simulator's parameters, pipeline/data/drill_default.toml).
-    "P_out": 1.0e6,               # Pa, return-line back pressure; found with --tune (README)
-    "K_rock": 1.5e9,              # N/m, mean bit-rock stiffness of the field rock; found with --tune (README)
+    "P_out": 1.334e6,             # Pa, return-line back pressure; found with --tune (sample_data/README.md)
+    "K_rock": 2.24e8,             # N/m, mean bit-rock stiffness of the field rock; found with --tune (idem)
     "ripple_amplitude": 2.5e5,    # Pa, supply-pressure ripple amplitude
     "ripple_frequency": 300.0,    # Hz, supply-pressure ripple frequency (pump)
     "rock_variation": 0.08,       # -, coefficient of variation of the rock stiffness per strike
@@ -146,21 +150,23 @@ def generate(options: dict, progress=print):
                  "seed": int(o["seed"])}
     # The simulator trims its start-up transient; simulate long enough for duration + margins + a
     # random start phase (a field recording starts anywhere in a cycle).
-    sim_duration = 0.25 + o["duration_s"] + 2 * margin_s + 0.03
-    t0 = time.perf_counter()
-    result = simulate(duration=sim_duration, overrides=overrides, fs=fs_true)
-    if not result.success:
-        raise SystemExit(f"make_sample: the simulation failed: {result.message}")
-    rec = result.recording
-    progress(f"  simulated {sim_duration:.2f} s at {fs_true:g} Hz in {time.perf_counter() - t0:.1f} s "
-             f"(steady part {rec.duration:.3f} s)")
     start_phase = float(rng.uniform(0.0, 0.024))
     n_out = int(round(o["duration_s"] * FS))
     i0 = int(round(start_phase * fs_true))
     n_true = (n_out + 2 * int(round(margin_s * FS))) * q
-    if i0 + n_true > rec.n_samples:
-        raise SystemExit("make_sample: the steady simulation is shorter than the requested duration; "
-                         "increase sim_duration in generate().")
+    for startup_s in (0.3, 0.8, 1.5):               # longer start-ups for slowly settling perturbations
+        sim_duration = startup_s + o["duration_s"] + 2 * margin_s + 0.03
+        t0 = time.perf_counter()
+        result = simulate(duration=sim_duration, overrides=overrides, fs=fs_true)
+        if not result.success:
+            raise SampleError(f"the simulation failed: {result.message}")
+        rec = result.recording
+        progress(f"  simulated {sim_duration:.2f} s at {fs_true:g} Hz in {time.perf_counter() - t0:.1f} s "
+                 f"(steady part {rec.duration:.3f} s)")
+        if i0 + n_true <= rec.n_samples:
+            break
+    else:
+        raise SampleError("the simulation did not settle early enough for the requested duration")
     cut = int(round(margin_s * FS))
     channels, info = {}, []
     offsets = {}
@@ -230,24 +236,35 @@ def analysed_figures(summary: dict) -> dict:
 
 
 def tune_perturbation(target_velocity: float, target_frequency: float, options: dict, work: Path,
-                      progress=print, max_iter=8, on: str = "analysis") -> dict:
-    """Search the return pressure and the mean rock stiffness so the *analysed* sample hits the targets.
+                      progress=print, rounds: int = 2, on: str = "analysis") -> dict:
+    """Search the return pressure and the mean rock stiffness so the sample hits the targets.
 
-    Two knobs for two targets: the return pressure ``P_out`` mostly sets the impact velocity (the
-    paper's explanation of its +2.87 %), the bit-rock stiffness ``K_rock`` mostly the frequency (a
-    stiffer rock raises the velocity and lowers the frequency in this model). Broyden's method from a
-    finite-difference Jacobian, on the values ``drillproc analyse`` finds in the generated file
-    (``on="analysis"``) or on the perturbed simulation's own values (``on="simulation"``, the model
-    truth before the measurement chain).
+    Two knobs for two targets: a higher return pressure ``P_out`` lowers the impact velocity (the
+    paper's explanation of its simulation's +2.87 %), a stiffer rock ``K_rock`` raises the velocity and
+    lowers the frequency. ``P_out`` is kept at or above the simulator's default (the field's return
+    line is the *higher* one). The values are those ``drillproc analyse`` finds in the generated file
+    (``on="analysis"``) or the perturbed simulation's own (``on="simulation"``, the model truth).
+
+    The response is slightly noisy (the rock draws move with the cycle timing), so each round fits a
+    plane to a 3 × 3 grid by least squares and takes the bounded least-squares solution of the
+    relative residuals; the next round's grid is three times finer around it.
 
     Returns
     -------
     dict
         ``{"P_out": Pa, "K_rock": N/m}``, rounded to 1 kPa and 1 MN/m.
     """
-    def analysed(x):
+    from scipy.optimize import lsq_linear
+
+    from pipeline import load_params
+
+    def residual(x):
         p_out, k_rock = float(x[0]), float(x[1])
-        rec, record = generate(dict(options, P_out=p_out, K_rock=k_rock), progress=lambda *_: None)
+        try:
+            rec, record = generate(dict(options, P_out=p_out, K_rock=k_rock), progress=lambda *_: None)
+        except SampleError as exc:
+            progress(f"  tune: P_out = {p_out / 1e6:.4f} MPa, K_rock = {k_rock / 1e9:.4f} GN/m -> no sample ({exc})")
+            return np.array([np.nan, np.nan])
         if on == "simulation":
             s = record["simulation_truth"]
         else:
@@ -262,30 +279,34 @@ def tune_perturbation(target_velocity: float, target_frequency: float, options: 
                  f"{v:.3f} m/s, {f:.3f} Hz")
         return np.array([v - target_velocity, f - target_frequency])
 
-    lo, hi = np.array([0.2e6, 0.3e9]), np.array([3.0e6, 5.0e9])
-    x = np.array([options.get("P_out", DEFAULTS["P_out"]), options.get("K_rock", DEFAULTS["K_rock"])])
-    steps = np.array([0.2e6, 0.3e9])
-    r = analysed(x)
-    J = np.empty((2, 2))
-    for j in range(2):
-        dx = np.zeros(2)
-        dx[j] = steps[j]
-        J[:, j] = (analysed(x + dx) - r) / steps[j]
-    for _ in range(max_iter):
-        if abs(r[0]) < 0.01 and abs(r[1]) < 0.02:
-            break
-        dx = np.linalg.solve(J, -r)
-        x_new = np.clip(x + dx, lo, hi)
-        step = x_new - x
-        if not step.any():
-            raise SystemExit("make_sample: the tuning left the parameter range "
-                             f"(P_out {lo[0]:g}-{hi[0]:g} Pa, K_rock {lo[1]:g}-{hi[1]:g} N/m); the targets are "
-                             f"out of reach ({on} gives {r[0] + target_velocity:.3f} m/s, "
-                             f"{r[1] + target_frequency:.3f} Hz).")
-        r_new = analysed(x_new)
-        J += np.outer(r_new - r - J @ step, step) / (step @ step)     # Broyden update
-        x, r = x_new, r_new
-    return {"P_out": float(round(x[0], -3)), "K_rock": float(round(x[1], -6))}
+    default = load_params()
+    # P_out from the simulator's default up to 1.5 MPa, the top of the usual 0.5-1.5 MPa (model-notes)
+    lo, hi = np.array([default.P_out, 0.1e9]), np.array([max(1.5e6, default.P_out), 5.0e9])
+    x = np.clip([options.get("P_out", default.P_out), options.get("K_rock", default.K_rock)], lo, hi)
+    span = np.array([0.3e6, 0.4 * x[1]])
+    scale = np.array([target_velocity, target_frequency])
+    for _ in range(rounds):
+        grid = np.array([np.clip(x + span * (i, j), lo, hi) for i in (-1, 0, 1) for j in (-1, 0, 1)])
+        res = np.array([residual(g) for g in grid]) / scale
+        # a point where the analysis lost strikes (frequency off by > 10 %) says nothing about the slope
+        ok = np.isfinite(res).all(axis=1) & (np.abs(res[:, 1]) < 0.10)
+        if ok.sum() < 4:
+            raise SystemExit("make_sample: the analysis found implausible frequencies on most of the tuning grid; "
+                             "start from other --return-pressure / --rock-stiffness values.")
+        if not ok.all():
+            progress(f"  tune: {int((~ok).sum())} grid point(s) left out (no sample, or frequency off by > 10 %)")
+        grid, res = grid[ok], res[ok]
+        design = np.column_stack([np.ones(len(grid)), grid - x])
+        coef, *_ = np.linalg.lstsq(design, res, rcond=None)          # res ~ a + J (g - x)
+        a, J = coef[0], coef[1:].T
+        sol = lsq_linear(J, -a, bounds=(lo - x, hi - x))
+        x = x + sol.x
+        span = span / 3.0
+    x = np.array([round(x[0], -3), round(x[1], -6)])
+    final = residual(x)
+    progress(f"  tune: result {final[0] + target_velocity:.3f} m/s, {final[1] + target_frequency:.3f} Hz "
+             f"(targets {target_velocity}, {target_frequency})")
+    return {"P_out": float(x[0]), "K_rock": float(x[1])}
 
 
 def main(argv=None) -> int:
@@ -327,7 +348,11 @@ def main(argv=None) -> int:
                                                                   "impact_frequency_hz": tf}}
             print(f"  found P_out = {options['P_out']:.0f} Pa, K_rock = {options['K_rock']:.0f} N/m")
         print(f"generating the synthetic sample (seed {args.seed}) ...")
-        rec, record = generate(options)
+        try:
+            rec, record = generate(options)
+        except SampleError as exc:
+            print(f"make_sample: {exc}", file=sys.stderr)
+            return 1
         if args.tune:
             record["tuning"] = record_tuning
         text, h5 = write_files(rec, out, force=args.force)
@@ -413,10 +438,13 @@ def readme_text(record: dict) -> str:
     ]
     tuning = record.get("tuning")
     if tuning:
-        lines += [f"`P_out` and `K_rock` were found with `--tune --tune-on {tuning['tuned_on']}`: Broyden's method "
-                  f"on the {'analysed' if tuning['tuned_on'] == 'analysis' else 'simulated (model truth)'} mean "
-                  f"impact velocity and frequency, to the paper's measured column "
-                  f"({tuning['targets']['impact_velocity_m_s']} m/s, {tuning['targets']['impact_frequency_hz']} Hz).",
+        lines += [f"`P_out` and `K_rock` were found with `--tune --tune-on {tuning['tuned_on']}`: two rounds of "
+                  "a least-squares plane through a 3 × 3 grid of generated samples and the bounded least-squares "
+                  f"solution, on the {'analysed' if tuning['tuned_on'] == 'analysis' else 'simulated (model truth)'} "
+                  "mean impact velocity and frequency, aiming at the paper's measured column "
+                  f"({tuning['targets']['impact_velocity_m_s']} m/s, {tuning['targets']['impact_frequency_hz']} Hz), "
+                  "with `P_out` kept at or above the simulator's default (the field's return line is the higher "
+                  "one). The tuning only chooses these two inputs; the figures below are computed from the files.",
                   ""]
     truth = record["simulation_truth"]
     lines += ["## What it gives", "",

@@ -251,11 +251,12 @@ def velocity_overlay(measured, simulated, *, synthetic):
         ax.axhline(0.0, color="0.5", lw=0.5)
         _finish_axes(ax, ylabel)
     axes[-1, 0].set_xlabel("time from strike [ms]")
-    title = "Piston velocity reconstructed from P1, P2 (eqs. 11, 12, 27) against the simulator"
+    title = "Piston velocity: reconstructed against simulated (Figure 8)"
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
     _label_synthetic(fig, synthetic)
     fig.tight_layout()
-    caption = ("Reconstructed piston velocity and position over one cycle, aligned at the strike "
+    caption = ("Piston velocity and position reconstructed from P1 and P2 (eqs. 11, 12, 27) over one cycle, "
+               "aligned at the strike "
                "(x_p grows in the return direction; the strike is at x_p = 0 with v_p < 0, so the impact "
                "velocity is −v_p just before t = 0 and the rebound velocity v_p just after). Blue: "
                f"median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of the measured "

@@ -1,0 +1,131 @@
+"""drillproc demo: its output-directory rules, the missing-sample message, and a smoke run on a short cut."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from pipeline import read
+from pipeline.cli import main
+from pipeline.demo import MARKER, SAMPLE_TEXT, DemoError, find_sample, prepare_output, sample_dir
+
+SHORT_S = 0.35          # ~14 cycles at ~42 Hz
+
+
+@pytest.fixture(scope="module")
+def short_sample(tmp_path_factory):
+    """The first SHORT_S seconds of the bundled sample, written back in the Testlab text format."""
+    from pipeline import Recording
+    from pipeline.io.writers import write_testlab_text
+
+    src = find_sample()
+    with read(src) as rec:
+        n = int(SHORT_S * rec.fs)
+        names = ["P1", "P2", "P3", "P4"]
+        cut = Recording({k: rec.get(k, 0, n) for k in names}, rec.fs, [rec.info[k] for k in names],
+                        header=rec.header, synthetic=rec.synthetic)
+    path = tmp_path_factory.mktemp("demo_sample") / "short.txt.gz"
+    write_testlab_text(cut, path, unit="bar", precision=8)
+    return path
+
+
+def test_the_sample_is_found_from_the_package_location():
+    import pipeline
+    from pathlib import Path
+
+    assert sample_dir() == Path(pipeline.__file__).resolve().parents[1] / "sample_data"
+    assert find_sample() == sample_dir() / SAMPLE_TEXT
+    assert find_sample().is_file()
+
+
+def test_missing_sample_is_one_clear_line(tmp_path, monkeypatch):
+    import pipeline.demo
+
+    monkeypatch.setattr(pipeline.demo, "sample_dir", lambda: tmp_path / "nowhere")
+    with pytest.raises(DemoError, match="sample recording .* is missing.*pip install -e"):
+        find_sample()
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["demo"])
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("drillproc: error: ") and "sample_data" in lines[0]
+    assert not (tmp_path / "reports").exists()
+    with pytest.raises(DemoError, match="does not exist"):
+        find_sample(tmp_path / "nope.txt")
+
+
+def test_output_rules(tmp_path):
+    # absent: fine
+    assert prepare_output(tmp_path / "new", force=False) == tmp_path / "new"
+    # the demo's own output (marker) is replaced
+    own = tmp_path / "own"
+    own.mkdir()
+    (own / MARKER).write_text("{}")
+    (own / "old.txt").write_text("old")
+    prepare_output(own, force=False)
+    assert not own.exists()
+    # an empty directory holds nothing to lose
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    prepare_output(empty, force=False)
+    # somebody else's directory needs --force
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "precious.txt").write_text("keep")
+    with pytest.raises(DemoError, match="not written by drillproc demo.*--force"):
+        prepare_output(other, force=False)
+    assert (other / "precious.txt").read_text() == "keep"
+    prepare_output(other, force=True)
+    assert not other.exists()
+    # a file in the way
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(DemoError, match="not a directory.*--force"):
+        prepare_output(f, force=False)
+    assert f.exists()
+
+
+def test_demo_refuses_a_foreign_directory_from_the_cli(tmp_path, monkeypatch, short_sample):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "reports" / "demo").mkdir(parents=True)
+    (tmp_path / "reports" / "demo" / "notes.txt").write_text("mine")
+    result = CliRunner().invoke(main, ["demo", "--sample", str(short_sample)])
+    assert result.exit_code == 2
+    assert "not written by drillproc demo" in result.output and "--force" in result.output
+    assert (tmp_path / "reports" / "demo" / "notes.txt").read_text() == "mine"
+
+
+def test_demo_smoke_on_a_short_cut(tmp_path, monkeypatch, short_sample):
+    monkeypatch.chdir(tmp_path)
+    runner = CliRunner()
+    result = runner.invoke(main, ["demo", "--sample", str(short_sample), "--no-pdf"])
+    assert result.exit_code == 0, result.output
+    for step in ("[1/4] ingest", "[2/4] analyse", "[3/4] simulate", "[4/4] report"):
+        assert step in result.output
+    assert "report: reports/demo/report/report.html" in result.output
+    demo = tmp_path / "reports" / "demo"
+    marker = json.loads((demo / MARKER).read_text())
+    assert marker["status"] == "complete" and set(marker["steps"]) == {"ingest", "analyse", "simulate", "report"}
+    for path in ("recording.h5", "analysis/summary.json", "analysis/cycles.csv", "analysis/analysis.h5",
+                 "simulation/summary.json", "simulation/simulation.h5", "report/table2.csv", "report/table2.md",
+                 "report/report.html"):
+        assert (demo / path).is_file(), path
+    with open(demo / "report" / "table2.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    measured = json.loads((demo / "analysis" / "summary.json").read_text())
+    simulated = json.loads((demo / "simulation" / "summary.json").read_text())
+    assert measured["synthetic"] is True and simulated["synthetic"] is True
+    assert float(rows[0]["measured"]) == pytest.approx(measured["impact_velocity_m_s"]["mean"], rel=1e-9)
+    assert float(rows[0]["simulated"]) == pytest.approx(simulated["impact_velocity_m_s"]["mean"], rel=1e-9)
+    assert measured["n_cycles"] >= 8
+    html = (demo / "report" / "report.html").read_text()
+    assert 'id="synthetic-banner"' in html
+    assert "Measured pressures not shown" not in html
+    # re-running replaces the demo's own output without --force
+    (demo / "stale.txt").write_text("from an older run")
+    again = runner.invoke(main, ["demo", "--sample", str(short_sample), "--no-pdf"])
+    assert again.exit_code == 0, again.output
+    assert not (demo / "stale.txt").exists()
