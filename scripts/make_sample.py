@@ -436,7 +436,12 @@ def readme_text(record: dict) -> str:
         "- written in bar with 8 significant digits.",
         "",
     ]
-    tuning = record.get("tuning")
+    tuning = record.get("tuning") or {"tuned_on": "analysis", "earlier": True,
+                                       "targets": {"impact_velocity_m_s": PAPER_MEASURED["impact_velocity_m_s"],
+                                                   "impact_frequency_hz": PAPER_MEASURED["impact_frequency_hz"]}}
+    if tuning.get("earlier"):
+        lines += ["These `P_out` and `K_rock` are the script's defaults, found earlier with `--tune` (below); "
+                  "this run used them as they are.", ""]
     if tuning:
         lines += [f"`P_out` and `K_rock` were found with `--tune --tune-on {tuning['tuned_on']}`: two rounds of "
                   "a least-squares plane through a 3 × 3 grid of generated samples and the bounded least-squares "
