@@ -23,7 +23,7 @@ from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_
 from .metrics import CAVITATION_PA, CHAMBERS, impact_energy, segment_extrema, time_below
 from .stats import describe, standard_error
 from .strikes import P1_KINK, P2_ONSET, StrikeDetection, detect_strikes, noise_std, remove_outliers
-from .velocity import PistonModel, VelocityResult, reconstruct_velocity
+from .velocity import PistonModel, VelocityResult, Workspace, reconstruct_velocity
 
 logger = logging.getLogger("drillproc")
 
@@ -113,14 +113,24 @@ class AnalysisResult:
         return out_dir
 
 
-def _source_info(rec: Recording, source_path) -> dict:
+def _source_info(rec: Recording, source_path):
+    """``summary.source`` without its sha256, and a future computing the sha256 (or None).
+
+    The checksum runs in a thread while the analysis works: hashlib releases the GIL on large
+    updates, so reading and hashing the source costs almost no wall time.
+    """
     if source_path is None and getattr(rec, "_h5file", None) is not None:
         source_path = rec._h5file.filename
     if source_path is None:
         return {"file": "<in-memory recording>", "sha256": None,
-                "original_source": _jsonable(rec.provenance)}
+                "original_source": _jsonable(rec.provenance)}, None
+    from concurrent.futures import ThreadPoolExecutor
+
     path = Path(source_path).resolve()
-    return {"file": str(path), "sha256": file_sha256(path), "original_source": _jsonable(rec.provenance)}
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="drillproc-sha256")
+    future = pool.submit(file_sha256, path)
+    pool.shutdown(wait=False)
+    return {"file": str(path), "sha256": None, "original_source": _jsonable(rec.provenance)}, future
 
 
 def _clean(x: np.ndarray) -> tuple[np.ndarray, int]:
@@ -161,7 +171,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     params = params if params is not None else load_params()
     model = PistonModel.from_params(params)
     fs = rec.fs
-    source = _source_info(rec, source_path)
+    source, sha256 = _source_info(rec, source_path)
     where = source["file"]
     p1, n_out1 = _clean(rec.get("P1"))
     p2_raw = rec.get("P2")
@@ -203,8 +213,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
                       f"{median / fs * 1e3:.2f} ms ({why})")
         cycle_ok[i] = False
     candidates = np.flatnonzero(cycle_ok)
+    work = Workspace()          # scratch shared by every reconstruction of this recording
     vel = reconstruct_velocity(p1, p2, strikes, fs, model, traces=True, n_samples=rec.n_samples,
-                               cycles=candidates)
+                               cycles=candidates, workspace=work)
     for j, ci in enumerate(candidates):
         if vel.reason[j] is not None:
             reasons[ci] = vel.reason[j]
@@ -298,7 +309,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     if freq_ci:
         summary["impact_frequency_ci95_hz"] = freq_ci
     if sensitivity:
-        summary["uncertainty"] = _sensitivity(p1, p2, strikes, good, fs, model, v_imp, rec.n_samples)
+        summary["uncertainty"] = _sensitivity(p1, p2, strikes, good, fs, model, v_imp, rec.n_samples, work)
+    if sha256 is not None:
+        source["sha256"] = sha256.result()
     entry = history_entry("pipeline.analysis.analyse", options or {}, input_sha256=source["sha256"],
                           input_file=source["file"], parameter_sources=list(params.sources))
     summary["history"] = list(_jsonable(rec.history)) + [entry]
@@ -317,7 +330,7 @@ def _version() -> str:
     return __version__
 
 
-def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples) -> dict:
+def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None) -> dict:
     """Change of the mean impact velocity under each perturbation of :data:`SENSITIVITY`.
 
     Evaluated on at most :data:`SENSITIVITY_MAX_CYCLES` evenly spaced accepted cycles (the shift is
@@ -326,7 +339,8 @@ def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples) -> dict:
     standard error of the mean.
     """
     sub = good[np.unique(np.linspace(0, good.size - 1, min(good.size, SENSITIVITY_MAX_CYCLES)).astype(int))]
-    base = reconstruct_velocity(p1, p2, strikes, fs, model, traces=False, cycles=sub).impact_velocity
+    base = reconstruct_velocity(p1, p2, strikes, fs, model, traces=False, cycles=sub,
+                                workspace=work).impact_velocity
     base_mean = float(np.nanmean(base))
     items = []
     for name, attr, size, text in SENSITIVITY:
@@ -334,10 +348,10 @@ def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples) -> dict:
         for sign in (+1, -1):
             if attr == "timing":
                 shifted = np.clip(strikes + sign * int(size), 0, n_samples - 1)
-                r = reconstruct_velocity(p1, p2, shifted, fs, model, traces=False, cycles=sub)
+                r = reconstruct_velocity(p1, p2, shifted, fs, model, traces=False, cycles=sub, workspace=work)
             else:
                 r = reconstruct_velocity(p1, p2, strikes, fs, model.scaled(**{attr: 1 + sign * size}),
-                                         traces=False, cycles=sub)
+                                         traces=False, cycles=sub, workspace=work)
             ok = np.isfinite(r.impact_velocity) & np.isfinite(base)
             means.append(float(np.mean(r.impact_velocity[ok] - base[ok])) + base_mean if ok.any() else np.nan)
         delta = 0.5 * (means[0] - means[1])

@@ -6,13 +6,14 @@ from __future__ import annotations
 import numpy as np
 
 
-def _pyplot():
-    import matplotlib
+def _figure(**kwargs):
+    """A Figure on the Agg canvas, without pyplot (no global state, no GUI, ~0.5 s less import)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def _title(text: str, synthetic: bool) -> str:
@@ -21,10 +22,10 @@ def _title(text: str, synthetic: bool) -> str:
 
 def velocity_figure(result, path) -> None:
     """P1, P2 and the reconstructed piston velocity over the first few analysed cycles."""
-    plt = _pyplot()
     ex = result.excerpt
     t_ms = (ex["t"] - ex["t"][0]) * 1e3
-    fig, (ax_p, ax_v) = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
+    fig = _figure(figsize=(9, 6), layout="constrained")
+    ax_p, ax_v = fig.subplots(2, 1, sharex=True)
     ax_p.plot(t_ms, ex["P1"] / 1e6, lw=0.8, label="P1 front chamber")
     ax_p.plot(t_ms, ex["P2"] / 1e6, lw=0.8, label="P2 rear chamber")
     ax_p.set_ylabel("pressure [MPa gauge]")
@@ -42,18 +43,17 @@ def velocity_figure(result, path) -> None:
                         f"(impact {v['mean']:.2f} m/s mean of {v['n']} cycles)", result.synthetic),
                  fontsize=10)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def distributions_figure(result, path) -> None:
     """Histograms of impact velocity, rebound velocity, impact energy and period over the cycles."""
-    plt = _pyplot()
     c = result.cycles
     panels = [("impact_velocity_m_s", 1.0, "impact velocity [m/s]"),
               ("rebound_velocity_m_s", 1.0, "rebound velocity [m/s]"),
               ("impact_energy_j", 1.0, "impact energy [J]"),
               ("period_s", 1e3, "period [ms]")]
-    fig, axes = plt.subplots(2, 2, figsize=(9, 6), constrained_layout=True)
+    fig = _figure(figsize=(9, 6), layout="constrained")
+    axes = fig.subplots(2, 2)
     for ax, (col, scale, label) in zip(axes.ravel(), panels):
         values = c[col].to_numpy(dtype=float) * scale
         ax.hist(values, bins=min(40, max(5, int(np.sqrt(values.size)) + 1)), color="tab:blue", alpha=0.8)
@@ -63,4 +63,3 @@ def distributions_figure(result, path) -> None:
     fig.suptitle(_title(f"Per-cycle distributions ({len(c)} cycles; line: mean)", result.synthetic),
                  fontsize=10)
     fig.savefig(path, dpi=110)
-    plt.close(fig)

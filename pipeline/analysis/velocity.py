@@ -132,20 +132,49 @@ class VelocityResult:
 
 
 # --------------------------------------------------------------------------------------------------
-def _cumtrapz(y: np.ndarray, h: float) -> np.ndarray:
-    """Cumulative trapezoid along axis 1 (first column 0): h·(Σ_{j<=k} y_j − (y_0 + y_k)/2)."""
-    out = np.cumsum(y, axis=1)
-    out -= 0.5 * y
-    out -= 0.5 * y[:, :1]
+def _cumtrapz(y: np.ndarray, h: float, out: np.ndarray | None = None, tmp: np.ndarray | None = None):
+    """Cumulative trapezoid along axis 1 (first column 0): h·(Σ_{j<=k} y_j − (y_0 + y_k)/2).
+
+    Written into ``out``; ``tmp`` is scratch of the same shape (if omitted, ``y`` itself is
+    overwritten with y/2).
+    """
+    out = np.cumsum(y, axis=1, out=out)
+    half = np.multiply(y, 0.5, out=y if tmp is None else tmp)
+    out -= half
+    out -= half[:, :1]
     out *= h
     return out
+
+
+class Workspace:
+    """Reusable scratch buffers for the batches (fresh memory is slow to touch; reuse it).
+
+    ``take(name, shape, dtype)`` returns a C-contiguous view of the first prod(shape) elements of
+    the named buffer, growing it when too small. Contents are undefined.
+    """
+
+    def __init__(self):
+        self._bufs = {}
+
+    def take(self, name, shape, dtype=np.float64):
+        size = int(np.prod(shape))
+        buf = self._bufs.get(name)
+        if buf is None or buf.size < size or buf.dtype != np.dtype(dtype):
+            buf = np.empty(size, dtype=dtype)
+            self._bufs[name] = buf
+        return buf[:size].reshape(shape)
 
 
 class _Batch:
     """Cycles of one batch laid out as rows; every cumulative quantity of the closed form."""
 
-    def __init__(self, p1: np.ndarray, p2: np.ndarray, n: np.ndarray, h: float, model: PistonModel):
+    def __init__(self, p1: np.ndarray, p2: np.ndarray, n: np.ndarray, h: float, model: PistonModel,
+                 work: "Workspace | None" = None, consume: bool = False):
+        # With ``consume`` the buffers of p1, p2 (shape (B, L)) are reused for Fp and qG.
         B, L = p1.shape
+        work = work if work is not None else Workspace()
+        if not consume:
+            p1, p2 = np.array(p1, dtype=np.float64), np.array(p2, dtype=np.float64)
         self.B, self.L, self.h, self.n = B, L, h, n
         self.rows = np.arange(B)
         k = np.arange(L)
@@ -153,38 +182,50 @@ class _Batch:
         t = k * h
         e = np.exp(kappa * t)
         self.ei = 1.0 / e                                   # e^{-κt}, shape (L,)
-        self.valid = k[None, :] <= n[:, None]
-        force = model.A1 * p1
-        force -= model.A2 * p2                              # eq. 11 right-hand side, N
+        self.valid = valid = np.less_equal(k[None, :], n[:, None], out=work.take("valid", (B, L), bool))
+        tmp = work.take("tmp", (B, L))
+        force = np.multiply(p1, model.A1, out=work.take("Fm", (B, L)))
+        force -= np.multiply(p2, model.A2, out=tmp)         # eq. 11 right-hand side, N
         c1, c2, c0 = model.seal
-        friction = np.maximum(p1, 0.0)                      # eq. 12, N
+        friction = np.maximum(p1, 0.0, out=tmp)             # eq. 12, N
         friction *= c1
-        friction += c2 * np.maximum(p2, 0.0)
+        friction += np.multiply(np.maximum(p2, 0.0, out=p2), c2, out=p2)
         friction += c0
-        self.Fp = force - friction                          # net force if moving in +x (v > 0)
+        self.Fp = np.subtract(force, friction, out=p1)      # net force if moving in +x (v > 0)
         force += friction
         self.Fm = force                                     # net force if moving in −x (v < 0)
-        del friction
         scale = e / model.m_p
-        self.qG = self.Fp * scale
-        self.qH = self.Fm * scale
-        self.G = _cumtrapz(self.qG, h)                       # slip in +x
-        self.H = _cumtrapz(self.qH, h)                       # slip in −x
-        self.JG = _cumtrapz(self.G * self.ei, h)
-        self.JH = _cumtrapz(self.H * self.ei, h)
-        valid = self.valid
+        self.qG = np.multiply(self.Fp, scale, out=p2)
+        self.qH = np.multiply(self.Fm, scale, out=work.take("qH", (B, L)))
+        self.G = _cumtrapz(self.qG, h, work.take("G", (B, L)), tmp)        # slip in +x
+        self.H = _cumtrapz(self.qH, h, work.take("H", (B, L)), tmp)        # slip in −x
+        self.JG = _cumtrapz(np.multiply(self.G, self.ei, out=tmp), h, work.take("JG", (B, L)))
+        self.JH = _cumtrapz(np.multiply(self.H, self.ei, out=tmp), h, work.take("JH", (B, L)))
         # Running minimum of G over k >= 1 (first +x reversal from t = 0, any v0), as sortable keys.
-        gm = np.where(valid, self.G, np.inf)
+        gm = tmp
+        gm.fill(np.inf)
+        np.copyto(gm, self.G, where=valid)
         gm[:, 0] = np.inf
-        run_min = np.minimum.accumulate(gm, axis=1)
-        finite = np.isfinite(run_min)
-        span = float(np.max(np.abs(run_min[finite]))) if finite.any() else 1.0
+        run_min = np.minimum.accumulate(gm, axis=1, out=work.take("keys", (B, L)))
+        finite = np.isfinite(run_min, out=work.take("finite", (B, L), bool))
+        if finite.any():
+            span = max(abs(float(np.min(run_min))),
+                       abs(float(np.max(run_min, where=finite, initial=-np.inf))))
+        else:
+            span = 1.0
         self.offset = 2.0 * span + 3.0
-        keys = np.where(finite, -run_min, -(span + 1.0))
-        self.keys = (keys + (self.rows * self.offset)[:, None]).ravel()
         self.run_min_end = run_min[self.rows, n]
+        keys = np.negative(run_min, out=run_min)
+        np.copyto(keys, -(span + 1.0), where=np.logical_not(finite, out=finite))
+        keys += (self.rows * self.offset)[:, None]
+        self.keys = keys.ravel()
         # Reverse running max of H (does a −x slip from rest reach the end of the cycle?).
-        self.rev_max_H = np.maximum.accumulate(np.where(valid, self.H, -np.inf)[:, ::-1], axis=1)[:, ::-1]
+        hm = tmp
+        hm.fill(-np.inf)
+        np.copyto(hm, self.H, where=valid)
+        rev = work.take("rev_max_H", (B, L))
+        np.maximum.accumulate(hm[:, ::-1], axis=1, out=rev[:, ::-1])
+        self.rev_max_H = rev
         self._lazy = {}
 
     # Needed only when the piston comes to rest or slips in +x a second time (rare): built on demand.
@@ -400,16 +441,21 @@ def _solve_closed_period(b: _Batch, tol_v: float = 1e-10, max_iter: int = 100):
     side = np.zeros(B, dtype=np.int64)
     active = ~bad & (g_lo < 0)
     root = np.where(g_lo == 0, 0.0, np.nan)
+    ref_width = hi - lo
     for it in range(max_iter):
         if not active.any():
             break
         idx = np.flatnonzero(active)
         width = hi[idx] - lo[idx]
-        # regula falsi point, safeguarded into the inner 90 % of the bracket; bisection every 4th step
+        # Illinois regula falsi point (superlinear, always inside the bracket); safeguard: a
+        # bisection for rows whose bracket has not halved over the last four steps
         with np.errstate(divide="ignore", invalid="ignore"):
             s = lo[idx] - g_lo[idx] * width / (g_hi[idx] - g_lo[idx])
         frac = (s - lo[idx]) / width
-        use_mid = ~np.isfinite(frac) | (frac < 0.05) | (frac > 0.95) | (it % 4 == 3)
+        use_mid = ~np.isfinite(frac) | (frac <= 0.0) | (frac >= 1.0)
+        if it % 4 == 3:
+            use_mid |= width > 0.5 * ref_width[idx]
+            ref_width[idx] = width
         s = np.where(use_mid, lo[idx] + 0.5 * width, s)
         # rows are independent: converged rows are re-evaluated at their lower end (cheap, ignored)
         v_try = lo.copy()
@@ -432,12 +478,13 @@ def _solve_closed_period(b: _Batch, tol_v: float = 1e-10, max_iter: int = 100):
     return root, bad, g_lo
 
 
-def _fill_traces(b: _Batch, segments, starts, velocity, displacement):
+def _fill_traces(b: _Batch, segments, starts, velocity, displacement, stroke):
     """Write ẋ and x at every sample of every row from the recorded segments.
 
     A few slices per cycle (one per slip/stick segment) evaluate the closed form directly into the
-    output arrays; the closing strike sample belongs to the next cycle (its rebound) and is filled
-    afterwards if that cycle is not analysed.
+    output arrays (which may be float32); the closing strike sample belongs to the next cycle (its
+    rebound) and is filled afterwards if that cycle is not analysed. ``stroke[r]`` (one per row,
+    starting at 0 = x(0)) is raised to the largest displacement, computed in float64.
     """
     k = np.arange(b.L)
     E = (-np.expm1(-b.kappa * k * b.h) / b.kappa) if b.kappa > 0 else k * b.h
@@ -455,13 +502,17 @@ def _fill_traces(b: _Batch, segments, starts, velocity, displacement):
             if kind == STICK:
                 velocity[dst] = 0.0
                 displacement[dst] = x0[j]
+                stroke[r] = max(stroke[r], x0[j])
             else:
                 velocity[dst] = b.ei[a:e] * (c[j] + A[r, a:e])
-                displacement[dst] = x_off[j] + c[j] * E[a:e] + J[r, a:e]
+                xs = x_off[j] + c[j] * E[a:e] + J[r, a:e]
+                displacement[dst] = xs
+                stroke[r] = max(stroke[r], float(xs.max()))
 
 
 def reconstruct_velocity(p1, p2, strikes, fs: float, model: PistonModel, *, traces: bool = True,
-                         n_samples: int | None = None, cycles=None, batch_samples: int = 1 << 20):
+                         n_samples: int | None = None, cycles=None, batch_samples: int = 1 << 20,
+                         trace_dtype=np.float32, workspace: Workspace | None = None):
     """Piston velocity and displacement per cycle from the chamber pressures (eq. 11, eq. 27).
 
     Parameters
@@ -480,6 +531,12 @@ def reconstruct_velocity(p1, p2, strikes, fs: float, model: PistonModel, *, trac
         Indices of the cycles to analyse (default: all ``len(strikes) − 1``).
     batch_samples : int
         Approximate number of samples per 2-D batch (memory ~ 20 × 8 bytes × this).
+    trace_dtype : numpy dtype
+        Storage type of the traces (float32 by default: 7 significant digits, ~1e-6 m/s and
+        ~4e-9 m here; the integration itself is float64 throughout).
+    workspace : Workspace, optional
+        Scratch buffers reused between batches and between calls (pass the same one to repeated
+        calls on the same recording, e.g. the sensitivity runs).
 
     Returns
     -------
@@ -497,13 +554,14 @@ def reconstruct_velocity(p1, p2, strikes, fs: float, model: PistonModel, *, trac
                          reason=[None] * nc)
     if traces:
         size = int(n_samples if n_samples is not None else len(p1))
-        out.velocity = np.full(size, np.nan)
-        out.displacement = np.full(size, np.nan)
+        out.velocity = np.full(size, np.nan, dtype=trace_dtype)
+        out.displacement = np.full(size, np.nan, dtype=trace_dtype)
     if nc == 0:
         return out
     starts = strikes[cycles]
     lengths = strikes[cycles + 1] - starts            # samples from strike to strike
     order = np.argsort(lengths, kind="stable")       # similar lengths share a batch (less padding)
+    work = workspace if workspace is not None else Workspace()
     pos = 0
     while pos < nc:
         L = int(lengths[order[pos]]) + 1
@@ -511,25 +569,25 @@ def reconstruct_velocity(p1, p2, strikes, fs: float, model: PistonModel, *, trac
         chunk = order[pos:pos + count]
         L = int(lengths[chunk].max()) + 1
         pos += len(chunk)
-        _run_batch(p1, p2, starts[chunk], lengths[chunk], L, h, model, chunk, out, traces)
+        _run_batch(p1, p2, starts[chunk], lengths[chunk], L, h, model, chunk, out, traces, work)
     if traces:
         good = out.ok
         ends = starts + lengths
         unset = good & np.isnan(out.velocity[ends])
         out.velocity[ends[unset]] = out.end_velocity[unset]
         out.displacement[ends[unset]] = out.closure_residual[unset]
-        for ci in np.flatnonzero(good):
-            out.stroke[ci] = float(np.nanmax(out.displacement[starts[ci]:ends[ci] + 1]))
+        out.stroke[good] = np.maximum(out.stroke[good], out.closure_residual[good])
     return out
 
 
-def _run_batch(p1, p2, starts, lengths, L, h, model, chunk, out, traces):
-    P1 = _gather(p1, starts, lengths, L)
-    P2 = _gather(p2, starts, lengths, L)
+def _run_batch(p1, p2, starts, lengths, L, h, model, chunk, out, traces, work):
+    P1 = _gather(p1, starts, lengths, L, work.take("P1", (len(starts), L)))
+    P2 = _gather(p2, starts, lengths, L, work.take("P2", (len(starts), L)))
     finite = np.isfinite(P1).all(axis=1) & np.isfinite(P2).all(axis=1)
-    P1 = np.where(np.isfinite(P1), P1, 0.0)
-    P2 = np.where(np.isfinite(P2), P2, 0.0)
-    b = _Batch(P1, P2, lengths.astype(np.int64), h, model)
+    if not finite.all():
+        for P in (P1, P2):
+            P[~np.isfinite(P)] = 0.0
+    b = _Batch(P1, P2, lengths.astype(np.int64), h, model, work, consume=True)
     del P1, P2
     v0, bad, g0 = _solve_closed_period(b)
     v0 = np.where(bad, 0.0, v0)
@@ -562,14 +620,16 @@ def _run_batch(p1, p2, starts, lengths, L, h, model, chunk, out, traces):
             keep = good[rows]
             if keep.any():
                 segs.append((rows[keep], kind, t0[keep], t1[keep], c[keep], x0[keep]))
-        _fill_traces(b, segs, starts, out.velocity, out.displacement)
+        stroke = np.zeros(len(chunk))
+        _fill_traces(b, segs, starts, out.velocity, out.displacement, stroke)
+        out.stroke[chunk[good]] = stroke[good]
 
 
-def _gather(channel, starts, lengths, L):
+def _gather(channel, starts, lengths, L, out=None):
     """Rows ``channel[start : start + length + 1]``, padded with the last value to width L."""
     lo, hi = int(starts.min()), int((starts + lengths).max()) + 1
     block = np.asarray(channel[lo:hi], dtype=np.float64)
-    out = np.empty((len(starts), L))
+    out = np.empty((len(starts), L)) if out is None else out
     for r, (s0, n) in enumerate(zip(starts - lo, lengths)):    # row copies, not a solver loop
         out[r, :n + 1] = block[s0:s0 + n + 1]
         out[r, n + 1:] = block[s0 + n]
