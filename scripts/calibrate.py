@@ -31,9 +31,13 @@ rounded to the 4 significant digits written into the TOML):
      L_1 = 60 mm, l_v3 = 0.1 mm, 6-mm ports): the seven parameters without the
      ports, valve targets weighted 0.5, 160 evaluations;
   2. all nine parameters, valve targets weighted 1.0 (the 0.12-mm reversal time
-     0.5), 220 evaluations.
+     0.5), 220 evaluations;
+  3. all nine parameters, as stage 2 plus the cavitation ordering (front
+     cavitation at 0.10 and 0.12 mm <= 0.6 ms, i.e. shorter than the 0.8 ms at
+     0.08 mm; the 0.08-mm front target itself weighted 0), 150 evaluations.
+Stages 1-2 leave the ordering limits out (weight 0).
 The parameters not listed (e.g. the valve overlaps, chosen) come from the TOML.
-About 4-5 minutes on one core.
+About 6-7 minutes on one core.
 
 Usage:
   python scripts/calibrate.py              # calibrate from the shipped values, print the table
@@ -64,9 +68,11 @@ START = {"x_3": 0.03198, "x_4": 0.02591, "l_v3": 1.0e-4, "s_v": 0.004841, "K_roc
          "L_1": 0.06, "d_port3": 0.006, "d_port4": 0.006}
 #: (free parameters, weight overrides {(quantity, delta index): weight}, evaluations)
 _VALVE = [(q, i) for q in ("valve_impact_velocity_m_s", "valve_reversal_time_ms") for i in range(3)]
+_NO_ORDER = {("front_cavitation_ms", 1): 0.0, ("front_cavitation_ms", 2): 0.0}
 STAGES = [
-    (FREE[:7], {k: 0.5 for k in _VALVE}, 160),
-    (FREE, {**{k: 1.0 for k in _VALVE}, ("valve_reversal_time_ms", 2): 0.5}, 220),
+    (FREE[:7], {**{k: 0.5 for k in _VALVE}, **_NO_ORDER}, 160),
+    (FREE, {**{k: 1.0 for k in _VALVE}, ("valve_reversal_time_ms", 2): 0.5, **_NO_ORDER}, 220),
+    (FREE, {**{k: 1.0 for k in _VALVE}, ("valve_reversal_time_ms", 2): 0.5, ("front_cavitation_ms", 0): 0.0}, 150),
 ]
 BOUNDS = {"x_3": (0.010, 0.045), "x_4": (0.005, 0.040), "l_v3": (3e-5, 1e-3), "s_v": (0.003, 0.006),
           "K_rock": (2e8, 1e9), "P_out": (5e5, 1.5e6), "L_1": (0.05, 0.30),
@@ -95,6 +101,9 @@ TARGETS = [
 LIMITS = [
     ("p1_max_mpa", 1, 35.0, 0.15, 0.5),
     ("stroke_mm", 1, 60.0, 0.10, 0.3),
+    # the front chamber cavitates longer at delta = 0.08 mm (0.8 ms) than at 0.10 and 0.12
+    ("front_cavitation_ms", 1, 0.6, 0.5, 0.4),
+    ("front_cavitation_ms", 2, 0.6, 0.5, 0.4),
 ]
 DURATION = 0.5
 
@@ -145,6 +154,7 @@ def residuals(runs, weights=None) -> np.ndarray:
         a = _value(runs[i], key)
         r.append(w * (a - target) / (target * tol) if np.isfinite(a) else 100.0)
     for key, i, limit, tol, w in LIMITS:
+        w = weights.get((key, i), w)
         a = _value(runs[i], key)
         r.append(w * max(a - limit, 0.0) / (limit * tol) if np.isfinite(a) else 100.0)
     return np.array(r)

@@ -49,6 +49,10 @@ def test_delta_study_frequency_valve_speed_and_reversal_follow_the_paper(delta_s
     assert rev[0] > rev[1] > rev[2]
     for a, target in zip(rev, (2.8, 2.1, 1.8)):
         assert a == pytest.approx(target, rel=0.15)
+    # the front chamber sits at -0.09 MPa for ~0.8 ms at 0.08 mm, longer than at 0.10 and 0.12 mm
+    cav = [x["cavitation"]["front_ms_per_cycle"]["mean"] for x in s]
+    assert cav[0] == pytest.approx(0.8, rel=0.5)
+    assert cav[0] > cav[1] and cav[0] > cav[2]
 
 
 def test_figure5_pressures_braking_peak_and_no_trapped_volume_spikes(default_run):
