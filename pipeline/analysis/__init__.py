@@ -133,9 +133,16 @@ def _source_info(rec: Recording, source_path):
     return {"file": str(path), "sha256": None, "original_source": _jsonable(rec.provenance)}, future
 
 
-def _clean(x: np.ndarray) -> tuple[np.ndarray, int]:
+def _clean(x: np.ndarray, overwrite: bool = False) -> tuple[np.ndarray, int]:
     lo, hi = np.percentile(x[:: max(1, x.size // 2_000_000)], [5, 95])
-    return remove_outliers(x, noise_std(x), floor=0.02 * float(hi - lo))
+    return remove_outliers(x, noise_std(x), floor=0.02 * float(hi - lo), overwrite=overwrite)
+
+
+def _read(rec: Recording, name: str) -> tuple[np.ndarray, bool]:
+    """Channel ``name`` as float64 and whether the array is a private copy (read from disk or
+    converted) that may be cleaned in place; an in-memory channel comes back as a view."""
+    x = rec.get(name)
+    return x, bool(x.flags.owndata)
 
 
 def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool = True,
@@ -173,9 +180,11 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     fs = rec.fs
     source, sha256 = _source_info(rec, source_path)
     where = source["file"]
-    p1, n_out1 = _clean(rec.get("P1"))
-    p2_raw = rec.get("P2")
-    detection = detect_strikes(p2_raw, fs, channel="P2", p1=p1)
+    p1, own = _read(rec, "P1")
+    p1, n_out1 = _clean(p1, overwrite=own)
+    p2_raw, own = _read(rec, "P2")
+    nonfinite2 = not np.isfinite(p2_raw).all()
+    detection = detect_strikes(p2_raw, fs, channel="P2", p1=p1, overwrite=own and not nonfinite2)
     strikes = detection.strikes
     if strikes.size == 0:
         raise AnalysisError(f"No strike found in channel P2 of '{where}': {detection.observed}. A strike shows "
@@ -190,7 +199,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     # that their cycles are rejected
     p2 = detection.cleaned
     detection.cleaned = None
-    if not np.isfinite(p2_raw).all():
+    if nonfinite2:
         p2 = np.where(np.isfinite(p2_raw), p2, np.nan)
     n_out2 = detection.n_outliers_replaced
     del p2_raw

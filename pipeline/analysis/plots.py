@@ -24,7 +24,8 @@ def velocity_figure(result, path) -> None:
     """P1, P2 and the reconstructed piston velocity over the first few analysed cycles."""
     ex = result.excerpt
     t_ms = (ex["t"] - ex["t"][0]) * 1e3
-    fig = _figure(figsize=(9, 6), layout="constrained")
+    fig = _figure(figsize=(9, 6))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.09, top=0.92, hspace=0.08)   # fixed layout: cheap
     ax_p, ax_v = fig.subplots(2, 1, sharex=True)
     ax_p.plot(t_ms, ex["P1"] / 1e6, lw=0.8, label="P1 front chamber")
     ax_p.plot(t_ms, ex["P2"] / 1e6, lw=0.8, label="P2 rear chamber")
@@ -52,7 +53,8 @@ def distributions_figure(result, path) -> None:
               ("rebound_velocity_m_s", 1.0, "rebound velocity [m/s]"),
               ("impact_energy_j", 1.0, "impact energy [J]"),
               ("period_s", 1e3, "period [ms]")]
-    fig = _figure(figsize=(9, 6), layout="constrained")
+    fig = _figure(figsize=(9, 6))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.09, top=0.92, hspace=0.32, wspace=0.22)
     axes = fig.subplots(2, 2)
     for ax, (col, scale, label) in zip(axes.ravel(), panels):
         values = c[col].to_numpy(dtype=float) * scale

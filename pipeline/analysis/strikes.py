@@ -109,36 +109,44 @@ def noise_std(x: np.ndarray, max_samples: int = 1 << 19) -> float:
 
 
 def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0,
-                    chunk: int = 1 << 18) -> tuple[np.ndarray, int]:
+                    chunk: int = 1 << 18, overwrite: bool = False) -> tuple[np.ndarray, int]:
     """Replace isolated single-sample outliers by the mean of their two neighbours.
 
     A sample is an outlier if it departs from the line through its neighbours by
     more than ``max(8·sigma·sqrt(1.5), floor)`` and by more than 4× the
     neighbours' own difference (so steps and steep edges are left alone).
-    Processed in cache-sized blocks.
+    Processed in cache-sized blocks. With ``overwrite`` the samples are replaced in ``x`` itself
+    (no 8-byte-per-sample copy; for arrays the caller owns).
 
     Returns
     -------
-    cleaned : ndarray (a copy if anything changed, else ``x`` itself)
+    cleaned : ndarray (a copy if anything changed and not ``overwrite``, else ``x`` itself)
     n_replaced : int
     """
     if x.size < 3:
         return x, 0
     thr = max(8.0 * sigma * np.sqrt(1.5), floor)
     found = []
+    # |mid − (left + right)/2| > thr needs a first difference > thr next to mid: screen for those
+    # (three passes), then test only the few candidates exactly
+    screen = thr * (1.0 - 1e-9)
     for a in range(1, x.size - 1, chunk):
         b = min(a + chunk, x.size - 1)
-        left, mid, right = x[a - 1:b - 1], x[a:b], x[a + 1:b + 1]
+        jump = np.abs(np.diff(x[a - 1:b + 1])) > screen      # jump[j]: between a−1+j and a+j
+        cand = np.flatnonzero(jump[:-1] | jump[1:])
+        if not cand.size:
+            continue
+        k = cand + a
+        left, mid, right = x[k - 1], x[k], x[k + 1]
         centre = left + right
         centre *= 0.5
         dev = np.abs(mid - centre)
         bad = (dev > thr) & (dev > 4.0 * np.abs(right - left))
         if bad.any():
-            idx = np.flatnonzero(bad)
-            found.append((idx + a, centre[idx]))
+            found.append((k[bad], centre[bad]))
     if not found:
         return x, 0
-    out = x.copy()
+    out = x if overwrite else x.copy()
     idx = np.concatenate([f[0] for f in found])
     out[idx] = np.concatenate([f[1] for f in found])
     return out, int(idx.size)
@@ -213,7 +221,7 @@ def _fit_knees(x: np.ndarray, anchors: np.ndarray, left: int, right: int):
     return knees[b] + frac, std
 
 
-def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None) -> StrikeDetection:
+def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bool = False) -> StrikeDetection:
     """Find the strike instants in a rear-chamber pressure record.
 
     Parameters
@@ -228,6 +236,8 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None) -> StrikeDete
         Front-chamber gauge pressure, Pa (outliers removed). If given, strikes whose rear chamber
         sits at the cavitation floor before the spike are timed from P1's expansion kink
         (:func:`front_chamber_timing`); without it the detection is P2 only.
+    overwrite : bool
+        Replace P2's outliers in ``p2`` itself (an array the caller owns) instead of a copy.
 
     Returns
     -------
@@ -241,7 +251,7 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None) -> StrikeDete
     lo_pct, hi_pct = np.percentile(x[:: max(1, x.size // 2_000_000)], [5, 95])
     swing = float(hi_pct - lo_pct)
     sigma = noise_std(x)
-    x, n_out = remove_outliers(x, sigma, floor=0.02 * swing)
+    x, n_out = remove_outliers(x, sigma, floor=0.02 * swing, overwrite=overwrite or x is not p2)
     period, corr = estimate_period(x, fs)
     observed = (f"{channel} ranges {np.min(x) / 1e6:.3g} to {np.max(x) / 1e6:.3g} MPa (5-95 % swing "
                 f"{swing / 1e6:.3g} MPa, noise {sigma / 1e6:.2g} MPa RMS) over {x.size / fs:.3g} s")
@@ -277,7 +287,7 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None) -> StrikeDete
     cand = np.flatnonzero(local_max & (prominence >= prom_thr))
     # after a rebound spike P2 stays low (return stroke): the median level over the next 0.2·T0 must
     # be in the lower half too (a braking-phase peak may dip to the floor but mostly stays high)
-    after_median = np.array([np.median(y[c + wm:c + wr + 1]) if c + wm < y.size else np.inf for c in cand])
+    after_median = _window_medians(y, cand + wm, cand + wr + 1)
     base_ok = (left_min[cand] <= mid_level) & (right_min[cand] <= mid_level) & (after_median <= mid_level)
     rejected = []
     n_high_base = int(np.count_nonzero(~base_ok))
@@ -468,6 +478,21 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         onset_std[i] = std[0]
         criterion[i] = P1_KINK
     return onset, onset_std, criterion, info
+
+
+def _window_medians(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """median(y[lo_i : hi_i]) for each i (inf for an empty window); equal-length windows at once."""
+    out = np.full(lo.size, np.inf)
+    hi = np.minimum(hi, y.size)
+    width = hi - lo
+    full = width == (int(width.max()) if width.size else 0)
+    full &= width > 0
+    if full.any():
+        w = int(width[full][0])
+        out[full] = np.median(y[lo[full, None] + np.arange(w)[None, :]], axis=1)
+    for i in np.flatnonzero(~full & (width > 0)):       # windows cut by the end of the record
+        out[i] = np.median(y[lo[i]:hi[i]])
+    return out
 
 
 class _LocalSmooth:

@@ -207,16 +207,14 @@ class _Batch:
         np.copyto(gm, self.G, where=valid)
         gm[:, 0] = np.inf
         run_min = np.minimum.accumulate(gm, axis=1, out=work.take("keys", (B, L)))
-        finite = np.isfinite(run_min, out=work.take("finite", (B, L), bool))
-        if finite.any():
-            span = max(abs(float(np.min(run_min))),
-                       abs(float(np.max(run_min, where=finite, initial=-np.inf))))
-        else:
-            span = 1.0
+        # run_min is +inf in column 0 only (every cycle has n >= 1 and G is finite): the keys are
+        # −run_min there, −(span + 1) in column 0, shifted by row so that one sorted array holds all
+        tail = run_min[:, 1:]
+        span = max(abs(float(tail.min())), abs(float(tail.max()))) if L > 1 else 1.0
         self.offset = 2.0 * span + 3.0
         self.run_min_end = run_min[self.rows, n]
         keys = np.negative(run_min, out=run_min)
-        np.copyto(keys, -(span + 1.0), where=np.logical_not(finite, out=finite))
+        keys[:, 0] = -(span + 1.0)
         keys += (self.rows * self.offset)[:, None]
         self.keys = keys.ravel()
         # Reverse running max of H (does a −x slip from rest reach the end of the cycle?).
@@ -342,11 +340,12 @@ def _slip(b: _Batch, rows, tau, c, sign, first: bool):
     return tau_end, ended, dx, v_end
 
 
-def _solve(b: _Batch, v0: np.ndarray, record: bool = False, max_segments: int = 40):
+def _solve(b: _Batch, v0: np.ndarray, record: bool = False, max_segments: int = 40, rows=None):
     """Integrate every row of the batch from x = 0, ẋ = v0 to the end of its cycle.
 
     Returns x(T), ẋ(T−), n_segments, status and (if ``record``) the list of segments
-    ``(rows, kind, tau_start, tau_end, c, x_start)``.
+    ``(rows, kind, tau_start, tau_end, c, x_start)``. With ``rows`` (indices) only those rows are
+    integrated.
     """
     B = b.B
     x = np.zeros(B)
@@ -356,6 +355,9 @@ def _solve(b: _Batch, v0: np.ndarray, record: bool = False, max_segments: int = 
     mode = np.where(c > 0, SLIP_POS, STICK)          # STICK here means "at rest, decide"
     first = c > 0
     status = np.full(B, _RUNNING)
+    if rows is not None:                 # integrate only these rows; the others stay at x = 0
+        status[:] = _DONE
+        status[rows] = _RUNNING
     n_seg = np.zeros(B, dtype=np.int64)
     segments = []
     for _ in range(max_segments):
@@ -457,10 +459,10 @@ def _solve_closed_period(b: _Batch, tol_v: float = 1e-10, max_iter: int = 100):
             use_mid |= width > 0.5 * ref_width[idx]
             ref_width[idx] = width
         s = np.where(use_mid, lo[idx] + 0.5 * width, s)
-        # rows are independent: converged rows are re-evaluated at their lower end (cheap, ignored)
+        # rows are independent: only the unconverged ones are integrated
         v_try = lo.copy()
         v_try[idx] = s
-        g_all, _, _, _, _ = _solve(b, v_try)
+        g_all, _, _, _, _ = _solve(b, v_try, rows=idx)
         g = g_all[idx]
         below = g < 0
         # Illinois: halve the retained end's residual when the same end is kept twice
