@@ -340,9 +340,32 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     floor = np.empty(taken.size)
     r10 = np.empty(taken.size, dtype=np.int64)
     r40 = np.empty(taken.size, dtype=np.int64)
-    for i, p in enumerate(peak_full):             # short windows around each strike (cheap)
+    # windows around each strike, smoothed together where they lie inside the record (the same
+    # values as one window at a time, which is done for the few cut by the record's ends)
+    sm_size = 2 * sm_w + 1
+    a1 = peak_full - 2 * half_w
+    win1 = _smoothed_windows(x, a1, 4 * half_w + 1, sm_size)
+    a2 = np.zeros_like(peak_full)
+    win2 = None
+    for i, p in enumerate(peak_full):
+        if win1[0][i]:
+            continue
         a, b = max(0, p - 2 * half_w), min(x.size, p + 2 * half_w + 1)
         pk[i] = a + int(np.argmax(xs.window(a, b)))
+    inner = win1[0]
+    pk[inner] = a1[inner] + np.argmax(win1[1], axis=1)
+    a2 = pk - back
+    win2 = _smoothed_windows(x, a2, back + 1, sm_size)
+    ok2, W = win2
+    if ok2.any():
+        fl = W.min(axis=1)
+        hgt = W[:, -1] - fl
+        floor[ok2] = fl
+        for frac, dst in ((0.1, r10), (0.4, r40)):
+            below = W < (fl + frac * hgt)[:, None]
+            last = W.shape[1] - 1 - np.argmax(below[:, ::-1], axis=1)
+            dst[ok2] = a2[ok2] + np.where(below.any(axis=1), last + 1, 0)
+    for i in np.flatnonzero(~ok2):
         a = max(0, pk[i] - back)
         w = xs.window(a, pk[i] + 1)
         floor[i] = w.min()
@@ -495,6 +518,22 @@ def _window_medians(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray
     return out
 
 
+def _smoothed_windows(x: np.ndarray, starts: np.ndarray, length: int, size: int):
+    """Centred moving averages (``size``, as :class:`_LocalSmooth`) of x[s : s + length] for each s.
+
+    Returns (inside, rows): ``inside`` marks the windows whose smoothing support lies within x;
+    ``rows`` holds their smoothed values, shape (inside.sum(), length). Each row is filtered exactly
+    like the single window of :meth:`_LocalSmooth.window`.
+    """
+    h = size // 2
+    inside = (starts - h >= 0) & (starts + length + h <= x.size)
+    if not inside.any():
+        return inside, np.zeros((0, length))
+    idx = (starts[inside] - h)[:, None] + np.arange(length + 2 * h)[None, :]
+    rows = ndimage.uniform_filter1d(x[idx], size=size, axis=1, mode="nearest")
+    return inside, rows[:, h:h + length]
+
+
 class _LocalSmooth:
     """Centred moving average of x, evaluated only on the windows asked for."""
 
@@ -508,7 +547,12 @@ class _LocalSmooth:
         return sm[a - lo:b - lo]
 
     def at(self, idx):
-        return np.array([self.window(i, i + 1)[0] for i in idx])
+        idx = np.asarray(idx, dtype=np.int64)
+        inside, rows = _smoothed_windows(self.x, idx, 1, self.size)
+        out = np.empty(idx.size)
+        out[inside] = rows[:, 0]
+        out[~inside] = [self.window(i, i + 1)[0] for i in idx[~inside]]
+        return out
 
 
 def _shifted_min(y: np.ndarray, w: int, *, before: bool) -> np.ndarray:
