@@ -121,3 +121,12 @@ def test_stats_and_metrics():
     lo, hi = segment_extrema(np.arange(10.0), np.array([0, 4]), np.array([4, 10]))
     np.testing.assert_array_equal(lo, [0, 4])
     np.testing.assert_array_equal(hi, [3, 9])
+
+
+def test_t_quantile_matches_scipy():
+    from scipy.special import stdtrit
+
+    from pipeline.analysis.stats import t_quantile_975
+
+    for nu in (1, 2, 3, 4, 7, 30, 49, 50, 333, 2548):
+        assert t_quantile_975(nu) == pytest.approx(stdtrit(nu, 0.975), rel=1e-12)

@@ -224,14 +224,19 @@ class _Batch:
         rev = work.take("rev_max_H", (B, L))
         np.maximum.accumulate(hm[:, ::-1], axis=1, out=rev[:, ::-1])
         self.rev_max_H = rev
+        self._work = work
         self._lazy = {}
 
     # Needed only when the piston comes to rest or slips in +x a second time (rare): built on demand.
     @property
     def rev_min_G(self):
         if "rev_min_G" not in self._lazy:
-            self._lazy["rev_min_G"] = np.minimum.accumulate(
-                np.where(self.valid, self.G, np.inf)[:, ::-1], axis=1)[:, ::-1]
+            gm = self._work.take("tmp", (self.B, self.L))        # free once the batch is built
+            gm.fill(np.inf)
+            np.copyto(gm, self.G, where=self.valid)
+            rev = self._work.take("rev_min_G", (self.B, self.L))
+            np.minimum.accumulate(gm[:, ::-1], axis=1, out=rev[:, ::-1])
+            self._lazy["rev_min_G"] = rev
         return self._lazy["rev_min_G"]
 
     def _next(self, cond):
