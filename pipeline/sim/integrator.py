@@ -27,7 +27,35 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from . import model as m
+
+def _invalidate_stale_cache() -> None:
+    """Drop the integrator's numba cache when ``model.py`` has changed since it was compiled.
+
+    numba keys a cached function on its own source file only; the integrator's compiled
+    functions inline the model's right-hand side, so after an edit of ``model.py`` the cache
+    would keep running the old model. A stamp of both sources beside the cache detects that.
+    """
+    import contextlib
+    import hashlib
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    cache_dir = here / "__pycache__"
+    digest = hashlib.sha256((here / "model.py").read_bytes() + (here / "integrator.py").read_bytes()).hexdigest()
+    stamp = cache_dir / "drillproc_integrator_stamp.txt"
+    with contextlib.suppress(OSError):
+        if stamp.read_text() == digest:
+            return
+    with contextlib.suppress(OSError):
+        for stale in cache_dir.glob("integrator*.nb[ic]"):
+            stale.unlink()
+        cache_dir.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+
+
+_invalidate_stale_cache()
+
+from . import model as m  # noqa: E402
 
 # --- Rosenbrock tableaus (Hairer & Wanner 1996; the form G·K_i = f(t + alpha_i h, y + sum A_ij K_j)
 #     + sum C_ij K_j / h + h·gamma_i·df/dt, G = I/(h·gamma) - J, y_new = y + sum M_j K_j,
