@@ -9,7 +9,13 @@ noise and 50 Hz hum, writes it to /tmp, then measures
 * the naive reference (per-cycle scipy solve_ivp + brentq) on a subset of cycles, extrapolated to
   all cycles, side by side.
 
-Usage: python benchmarks/bench_analyse.py [--seconds 60] [--reference-cycles 10]
+Each timed case runs ``--repeat`` times (the machine is shared: the best run is the least
+disturbed one; the median is printed too). ``--baseline DIR`` also times the command line of another
+drillproc tree (e.g. ``git archive <commit> pipeline schemas | tar -x -C DIR``) on the same file,
+side by side.
+
+Usage: python benchmarks/bench_analyse.py [--seconds 60] [--reference-cycles 3] [--repeat 3]
+       [--baseline DIR]
 """
 
 from __future__ import annotations
@@ -25,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 LIB_SNIPPET = r"""
-import json, resource, sys, time
+import json, sys, time
 t0 = time.perf_counter()
 import pipeline
 from pipeline.analysis import analyse
@@ -35,9 +41,11 @@ res = analyse(rec, source_path=sys.argv[1])
 t2 = time.perf_counter()
 res.write(sys.argv[2], force=True)
 t3 = time.perf_counter()
+# VmHWM, not ru_maxrss: Linux carries ru_maxrss over exec from the forking (benchmark) process
+hwm = next(int(ln.split()[1]) for ln in open("/proc/self/status") if ln.startswith("VmHWM"))
 print(json.dumps({"import_read_s": t1 - t0, "analyse_s": t2 - t1, "write_s": t3 - t2,
                   "n_cycles": res.summary["n_cycles"], "n_strikes": res.summary["n_strikes"],
-                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+                  "peak_rss_mb": hwm / 1024}))
 """
 
 
@@ -63,10 +71,41 @@ def build(path: Path, seconds: float):
     return rec["P1"][:n], rec["P2"][:n], strikes, rec.fs, model, cr
 
 
+CLI_SNIPPET = r"""
+import sys, time
+t0 = time.perf_counter()
+from pipeline.cli import main
+try:
+    main(["analyse", sys.argv[1], "-o", sys.argv[2], "--force"], standalone_mode=False)
+finally:
+    hwm = next(int(ln.split()[1]) for ln in open("/proc/self/status") if ln.startswith("VmHWM"))
+    print("CLI_RESULT", time.perf_counter() - t0, hwm / 1024, file=sys.stderr)
+"""
+
+
+def time_cli(rec_path: Path, out: Path, pythonpath: str | None = None) -> tuple[float, float]:
+    """Wall time of a fresh ``drillproc analyse`` process (start-up included) and its peak RSS, MB."""
+    import os
+
+    shutil.rmtree(out, ignore_errors=True)
+    env = dict(os.environ)
+    if pythonpath:
+        env["PYTHONPATH"] = pythonpath
+    t = time.perf_counter()
+    # run outside the source tree: ``python -c`` puts the working directory first on sys.path
+    r = subprocess.run([sys.executable, "-c", CLI_SNIPPET, str(rec_path), str(out)], check=True,
+                       capture_output=True, text=True, env=env, cwd=str(rec_path.parent))
+    wall = time.perf_counter() - t
+    peak = float(next(ln for ln in r.stderr.splitlines() if ln.startswith("CLI_RESULT")).split()[2])
+    return wall, peak
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=60.0)
-    ap.add_argument("--reference-cycles", type=int, default=10)
+    ap.add_argument("--reference-cycles", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--baseline", default=None, help="another drillproc tree to time side by side")
     args = ap.parse_args()
     rec_path = Path("/tmp/drillproc_bench_analyse.h5")
     out_lib = Path("/tmp/drillproc_bench_analyse_lib")
@@ -76,20 +115,23 @@ def main():
     print(f"built {args.seconds:g} s recording ({len(strikes)} strikes) in {time.perf_counter() - t:.1f} s "
           f"-> {rec_path} ({rec_path.stat().st_size / 1e6:.0f} MB)")
 
-    lib = json.loads(subprocess.run([sys.executable, "-c", LIB_SNIPPET, str(rec_path), str(out_lib)],
-                                    check=True, capture_output=True, text=True).stdout)
-    lib_total = lib["import_read_s"] + lib["analyse_s"] + lib["write_s"]
-    print(f"library: import+open {lib['import_read_s']:.2f} s, analyse {lib['analyse_s']:.2f} s, "
-          f"write {lib['write_s']:.2f} s, total {lib_total:.2f} s; peak RSS {lib['peak_rss_mb']:.0f} MB; "
-          f"{lib['n_cycles']} cycles")
+    libs = [json.loads(subprocess.run([sys.executable, "-c", LIB_SNIPPET, str(rec_path), str(out_lib)],
+                                      check=True, capture_output=True, text=True,
+                                      cwd=str(rec_path.parent)).stdout)
+            for _ in range(args.repeat)]
+    totals = [d["import_read_s"] + d["analyse_s"] + d["write_s"] for d in libs]
+    lib = libs[int(np.argmin(totals))]
+    print(f"library (best of {args.repeat}; median total {np.median(totals):.2f} s): import+open "
+          f"{lib['import_read_s']:.2f} s, analyse {lib['analyse_s']:.2f} s, write {lib['write_s']:.2f} s, "
+          f"total {min(totals):.2f} s; peak RSS {lib['peak_rss_mb']:.0f} MB; {lib['n_cycles']} cycles")
 
-    shutil.rmtree(out_cli, ignore_errors=True)
-    exe = Path(sys.executable).with_name("drillproc")
-    t = time.perf_counter()
-    subprocess.run([str(exe), "analyse", str(rec_path), "-o", str(out_cli)], check=True, capture_output=True)
-    cli = time.perf_counter() - t
-    print(f"CLI: drillproc analyse subprocess wall time {cli:.2f} s "
-          f"({cli / args.seconds * 1e3:.0f} ms per recorded second)")
+    trees = [("this tree", None)] + ([("baseline " + args.baseline, args.baseline)] if args.baseline else [])
+    for name, path in trees:
+        runs = [time_cli(rec_path, out_cli, path) for _ in range(args.repeat)]
+        walls = [r[0] for r in runs]
+        print(f"CLI ({name}): drillproc analyse subprocess, start-up included: best {min(walls):.2f} s, "
+              f"median {np.median(walls):.2f} s of {args.repeat} ({min(walls) / args.seconds * 1e3:.0f} ms "
+              f"per recorded second); peak RSS {max(r[1] for r in runs):.0f} MB")
 
     # fast solver alone vs the naive reference on the same cycles
     from pipeline.analysis.reference import reference_reconstruct

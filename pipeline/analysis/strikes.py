@@ -27,6 +27,15 @@ threshold is derived from the recording itself:
    height; the knee is the strike. This is unbiased for a kink buried in noise,
    where the argmin of a noisy floor is not. The scatter of the knee (from the
    curvature of the fit residual) is reported as the timing uncertainty.
+6. **Cavitated rear chamber** (a deviation from the paper's P2-only rule, only when
+   P1 is given): if P2 just before the onset sits flat at the cavitation floor
+   (−0.09 MPa, within 3 noise σ), the spike is late — the vapour must collapse
+   before P2 can rise. The strike is then timed at the front chamber's expansion
+   kink inside the floor interval: at the strike ẋ jumps from −v_i to +v_r, the
+   volume rate A1·ẋ changes sign and dP1/dt drops at once by ≈ K_e·A1·(v_i+v_r)/V1.
+   The largest negative slope jump of P1 (least-squares slopes over ~30 µs on each
+   side) is taken if it exceeds 6 σ of its noise; otherwise the P2 onset stays.
+   :attr:`StrikeDetection.criterion` says which rule timed each strike.
 """
 
 from __future__ import annotations
