@@ -316,6 +316,16 @@ def iso_time(text) -> str | None:
     return None
 
 
+
+def start_time_from_header(header: dict):
+    """ISO 8601 start time from the first header field that names one and parses, else None."""
+    for key, value in header.items():
+        if is_start_key(key):
+            start_time = iso_time(value)
+            if start_time:
+                return start_time
+    return None
+
 def truthy(value) -> bool:
     return str(value).strip().lower().startswith(("yes", "true", "1", "y"))
 

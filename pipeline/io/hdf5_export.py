@@ -248,12 +248,7 @@ def open_source(path, **options) -> Source:
         rates = _rates_of(uniq_scopes, uniq_names)
         header = {k: v for k, v in header.items() if _common.rate_from_header(k, v) is None}
         synthetic = _common.truthy(h5.attrs["synthetic"]) if "synthetic" in h5.attrs else False
-        start_time = None
-        for k, v in header.items():
-            if _common.is_start_key(k):
-                start_time = _common.iso_time(v)
-                if start_time:
-                    break
+        start_time = _common.start_time_from_header(header)
     finally:
         h5.close()
     return Source(path, NAME, data_cols, blocks, rates=rates, has_time=has_time, header=header,

@@ -177,12 +177,7 @@ def open_source(path, **options) -> Source:
     if starts:
         notes["x_start_value_s"] = min(starts)
     synthetic = any(_common.norm_key(k) == "synthetic" and _common.truthy(v) for k, v in header.items())
-    start_time = None
-    for k, v in header.items():
-        if _common.is_start_key(k) and v:
-            start_time = _common.iso_time(v)
-            if start_time:
-                break
+    start_time = _common.start_time_from_header(header)
 
     def blocks():
         for s in range(0, n, BLOCK):

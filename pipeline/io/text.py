@@ -431,12 +431,7 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
 
     header = dict(lay.header)
     synthetic = any(_common.norm_key(k) == "synthetic" and _common.truthy(v) for k, v in header.items())
-    start_time = None
-    for k, v in header.items():
-        if _common.is_start_key(k):
-            start_time = _common.iso_time(v)
-            if start_time:
-                break
+    start_time = _common.start_time_from_header(header)
     notes = {"delimiter": _DELIM_NAMES[lay.delimiter], "decimal": lay.decimal, "encoding": lay.encoding,
              "compression": lay.compression, "data_start_line": lay.data_start + 1,
              "time_column": all_cols[ti].label if ti is not None else None}
