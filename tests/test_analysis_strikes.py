@@ -106,6 +106,13 @@ def test_no_strike_is_an_error_naming_p2(model):
         analyse(smooth)
 
 
+def test_a_few_samples_give_the_no_strike_error_without_numpy_warnings():
+    # warnings are errors in the suite, so a "mean of empty slice" would fail here
+    tiny = Recording({"P1": np.full(3, 2e6), "P2": np.full(3, 2e5)}, 204800.0)
+    with pytest.raises(AnalysisError, match=r"No strike found in channel P2"):
+        analyse(tiny)
+
+
 def test_missing_channel_lists_channels_present():
     rec = Recording({"P1": np.zeros(10), "P3": np.zeros(10), "P4": np.zeros(10)}, 1000.0,
                     [ChannelInfo(n, "Pa") for n in ("P1", "P3", "P4")])

@@ -218,6 +218,12 @@ def test_unknown_unit_lists_the_known_ones(tmp_path):
         read(_csv(tmp_path, ["time [s]", "P1 [bar]"]), units={"P1": "bra"})
 
 
+def test_unknown_unit_in_a_units_row_is_named_not_taken_for_names(tmp_path):
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, "s\tfurlong\tbar\tbar\tbar"] + rows(10))
+    with pytest.raises(UnitError, match=r"Unknown pressure unit 'furlong' for P1.*Known units: Pa"):
+        read(p)
+
+
 def test_unit_override_for_unknown_channel(tmp_path):
     with pytest.raises(ChannelError, match="--unit P7=bar: no channel 'P7'"):
         read(_csv(tmp_path, ["time [s]", "P1 [bar]"]), units={"P7": "bar"})
@@ -296,6 +302,15 @@ def test_non_numeric_cell_names_line_and_column(tmp_path):
     data[6] = "\t".join(data[6][:2] + data[6][3:])
     p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
     with pytest.raises(DataError, match=r"line 13, column 2 \('P1'\): 'abc' is not a number"):
+        read(p)
+
+
+def test_bad_cell_in_a_two_row_file_is_named(tmp_path):
+    # too few rows to judge the data block by its neighbours: the parser names the cell
+    data = rows(2)
+    data[1] = data[1].replace("200.001", "x")
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"line 8, column 3 \('P2'\): 'x' is not a number"):
         read(p)
 
 

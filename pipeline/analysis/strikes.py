@@ -171,8 +171,10 @@ def estimate_period(x: np.ndarray, fs: float, max_seconds: float = 30.0) -> tupl
     q = max(1, int(round(fs / 2500.0)))
     y = _block_mean(x[: int(max_seconds * fs)], q)
     fd = fs / q
-    y = y - y.mean()
     n = y.size
+    if n < 8:  # far shorter than any drill period: nothing to correlate
+        return None, 0.0
+    y = y - y.mean()
     lag_lo, lag_hi = int(PERIOD_RANGE_S[0] * fd), min(int(PERIOD_RANGE_S[1] * fd), n // 2)
     if lag_hi <= lag_lo + 2 or not np.any(y):
         return None, 0.0

@@ -120,7 +120,9 @@ def _find_data(lines: list[str]):
                 continue
             # most of the next rows must look alike (one bad row near the top must not move the start)
             following = [ln for ln in lines[i + 1:i + 40] if ln.strip()][:5]
-            if following and sum(_numeric_fields(ln, delim, decimal) == n for ln in following) * 2 < len(following):
+            # (judged only where there are enough rows to judge: a short file's one bad row is named
+            # by the parser, not mistaken for the end of a header)
+            if len(following) >= 3 and sum(_numeric_fields(ln, delim, decimal) == n for ln in following) * 2 < len(following):
                 continue
             prev = next((lines[j] for j in range(i - 1, -1, -1) if lines[j].strip()), None)
             prev_match = prev is not None and len(_split(prev, delim)) in (n, n + 1)
@@ -212,8 +214,12 @@ def _analyse(path: Path) -> TextLayout:
         last = _split(lines[pre[-1]], delim)
         if trailing and last and last[-1] == "":
             last = last[:-1]
-        if len(last) == n_cols and all(_unit_like(f) for f in last) and any(f.strip() for f in last) \
-                and len(pre) >= 2 and len([f for f in _split(lines[pre[-2]], delim) if f != ""]) == n_cols:
+        above_fits = len(pre) >= 2 and len([f for f in _split(lines[pre[-2]], delim) if f != ""]) == n_cols
+        n_unit_like = sum(_unit_like(f) for f in last)
+        # a units row: every field a known unit, or (3+ columns) most of them, so that one unknown
+        # unit ('furlong') is reported as such instead of turning the units row into the names row
+        units_like = n_unit_like == len(last) or (n_cols >= 3 and 2 * n_unit_like >= n_cols)
+        if len(last) == n_cols and units_like and any(f.strip() for f in last) and above_fits:
             units_row, names_row = pre[-1], pre[-2]
         elif len(last) == n_cols or (len(last) == n_cols + 1 and last[-1] == ""):
             names_row = pre[-1]
