@@ -129,40 +129,29 @@ class SweepResult:
         out_dir = Path(out_dir)
         files = []
         labels = self.labels()
-        fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-        for tr, lab in zip(self.traces, labels):
-            if tr is None:
-                continue
-            ax[0].plot(tr["t_ms"], tr["v_p"], label=lab)
-            ax[1].plot(tr["t_ms"], tr["v_v"], label=lab)
-        ax[0].set_ylabel("piston velocity v_p [m/s]")
-        ax[1].set_ylabel("spool velocity v_v [m/s]")
-        ax[1].set_xlabel("time from strike [ms]")
-        ax[0].set_title("Simulated (synthetic): piston and spool velocity, one steady cycle per run")
-        for a in ax:
-            a.grid(alpha=0.3)
-            a.legend(fontsize=8)
-        fig.tight_layout()
-        files.append(out_dir / "sweep_velocities.png")
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
-        fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-        for tr, lab in zip(self.traces, labels):
-            if tr is None:
-                continue
-            ax[0].plot(tr["t_ms"], tr["P1"] / 1e6, label=lab)
-            ax[1].plot(tr["t_ms"], tr["P2"] / 1e6, label=lab)
-        ax[0].set_ylabel("front chamber P1 [MPa]")
-        ax[1].set_ylabel("rear chamber P2 [MPa]")
-        ax[1].set_xlabel("time from strike [ms]")
-        ax[0].set_title("Simulated (synthetic): chamber pressures, one steady cycle per run")
-        for a in ax:
-            a.grid(alpha=0.3)
-            a.legend(fontsize=8)
-        fig.tight_layout()
-        files.append(out_dir / "sweep_pressures.png")
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
+        figures = [  # (file, title, [(trace key, scale, y label), ...])
+            ("sweep_velocities.png", "piston and spool velocity",
+             [("v_p", 1.0, "piston velocity v_p [m/s]"), ("v_v", 1.0, "spool velocity v_v [m/s]")]),
+            ("sweep_pressures.png", "chamber pressures",
+             [("P1", 1e-6, "front chamber P1 [MPa]"), ("P2", 1e-6, "rear chamber P2 [MPa]")]),
+        ]
+        for filename, what, panels in figures:
+            fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+            for tr, lab in zip(self.traces, labels):
+                if tr is None:
+                    continue
+                for a, (key, scale, _) in zip(ax, panels):
+                    a.plot(tr["t_ms"], tr[key] * scale, label=lab)
+            for a, (_, _, ylabel) in zip(ax, panels):
+                a.set_ylabel(ylabel)
+                a.grid(alpha=0.3)
+                a.legend(fontsize=8)
+            ax[1].set_xlabel("time from strike [ms]")
+            ax[0].set_title(f"Simulated (synthetic): {what}, one steady cycle per run")
+            fig.tight_layout()
+            files.append(out_dir / filename)
+            fig.savefig(files[-1], dpi=110)
+            plt.close(fig)
         return files
 
 
