@@ -105,20 +105,36 @@ class DrillParams:
             out.setdefault(self._section_of[name], {})[name] = value
         return out
 
+    def coerce(self, name: str, value):
+        """``value`` (often text from ``--set``) converted to the type of parameter ``name``.
+
+        Raises :class:`ParameterError` naming the parameter for an unknown name or a value of
+        the wrong kind.
+        """
+        if name not in self._values:
+            raise ParameterError(f"Unknown parameter '{name}'. Known parameters: "
+                                 f"{', '.join(sorted(self._values))}.")
+        current = self._values[name]
+        try:
+            if isinstance(current, bool):
+                if isinstance(value, str):
+                    return value.strip().lower() in ("1", "true", "yes", "on")
+                return bool(value)
+            if isinstance(current, int) and not isinstance(value, float):
+                return int(value)
+            if isinstance(current, (int, float)):
+                number = float(value)
+                return number if isinstance(current, float) or not number.is_integer() else int(number)
+        except (TypeError, ValueError):
+            kind = "boolean" if isinstance(current, bool) else "number"
+            raise ParameterError(f"Invalid value for parameter {name}: {value!r} is not a {kind}.") from None
+        return value
+
     def replace(self, _source: str = "override", **changes) -> "DrillParams":
-        """Return a copy with ``changes`` applied (names must exist)."""
-        unknown = [k for k in changes if k not in self._values]
-        if unknown:
-            raise ParameterError(
-                f"Unknown parameter '{unknown[0]}'. Known parameters: {', '.join(sorted(self._values))}.")
+        """Return a copy with ``changes`` applied (names must exist; text is converted)."""
         values = dict(self._values)
         for k, v in changes.items():
-            if isinstance(values[k], bool) or isinstance(v, bool):
-                values[k] = bool(v)
-            elif isinstance(values[k], (int, float)):
-                values[k] = float(v) if isinstance(values[k], float) or not float(v).is_integer() else v
-            else:
-                values[k] = v
+            values[k] = self.coerce(k, v)
         new = DrillParams(values, self._section_of,
                           self.sources + [f"{_source}: " + ", ".join(f"{k}={v}" for k, v in changes.items())])
         new._validate(new.sources[-1])

@@ -44,3 +44,11 @@ def test_params_pickle_round_trip():
     p = load_params(overrides={"m_p": 8.0})
     q = pickle.loads(pickle.dumps(p))
     assert q.as_dict() == p.as_dict() and q.sources == p.sources and q.A2 == p.A2
+
+
+def test_text_overrides_are_converted_or_named():
+    p = load_params(overrides={"m_p": "8.25", "seed": "3"})
+    assert p.m_p == 8.25 and isinstance(p.m_p, float)
+    assert p.seed == 3 and isinstance(p.seed, int)
+    with pytest.raises(ParameterError, match=r"Invalid value for parameter m_p: 'abc' is not a number"):
+        load_params(overrides={"m_p": "abc"})

@@ -58,18 +58,7 @@ def coerce_value(params: DrillParams, name: str, text):
                              f"{', '.join(sorted(params.as_dict()))}.")
     if not isinstance(text, str):
         return text
-    current = params[name]
-    try:
-        if isinstance(current, bool):
-            return text.strip().lower() in ("1", "true", "yes", "on")
-        if isinstance(current, int):
-            return int(text)
-        if isinstance(current, float):
-            return float(text)
-    except ValueError:
-        raise ParameterError(f"Invalid value for --set {name}: '{text}' is not a "
-                             f"{type(current).__name__}.") from None
-    return text
+    return params.coerce(name, text)
 
 
 def resolve_params(params=None, overrides: dict | None = None) -> DrillParams:
