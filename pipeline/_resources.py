@@ -8,7 +8,9 @@ from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 DATA_DIR = PACKAGE_DIR / "data"
-SCHEMA_DIR = PACKAGE_DIR.parent / "schemas"
+# schemas/ at the top of the repository is the canonical copy; pipeline/schemas is a link to it
+# so that a regular (non-editable) install ships the schemas inside the package.
+SCHEMA_DIR = PACKAGE_DIR / "schemas"
 DEFAULT_PARAMS = DATA_DIR / "drill_default.toml"
 
 
