@@ -3,6 +3,7 @@
 import csv
 import json
 
+import pytest
 from click.testing import CliRunner
 
 from pipeline import read
@@ -21,6 +22,18 @@ def test_simulate_writes_recording_and_summary(tmp_path):
     assert "front_ms_per_cycle" in s["cavitation"] and "rear_ms_per_cycle" in s["cavitation"]
     with read(out / "simulation.h5") as rec:
         assert rec.synthetic and "strikes" in rec.events and rec.fs == 204800.0
+        strike_times = rec.events["strikes"] / rec.fs
+    # cycles.csv: the steady cycles, named like analyse's, times on the recording's clock
+    import numpy as np
+    import pandas as pd
+
+    cycles = pd.read_csv(out / "cycles.csv")
+    assert len(cycles) == s["n_cycles"]
+    assert np.mean(cycles["impact_velocity_m_s"]) == pytest.approx(s["impact_velocity_m_s"]["mean"], rel=1e-12)
+    np.testing.assert_allclose(cycles["impact_power_w"], cycles["impact_energy_j"] / cycles["period_s"])
+    # every cycle starts and ends on a strike of the recording (to one sample)
+    for t in np.concatenate([cycles["start_time_s"], cycles["end_time_s"]]):
+        assert np.min(np.abs(strike_times - t)) <= 1.0 / 204800.0
     # existing output refused without --force, accepted with it
     r = CliRunner().invoke(main, ["simulate", "--duration", "0.25", "-o", str(out)])
     assert r.exit_code != 0 and "already exists" in r.output and "--force" in r.output

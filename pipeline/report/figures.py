@@ -340,8 +340,10 @@ def distributions(measured, simulated, *, synthetic):
             sv = sim_cycles[column].to_numpy(dtype=float)[sim_mask] * scale
             sv = sv[np.isfinite(sv)]
             if sv.size:
-                ax.hist(sv, bins=min(30, max(5, sv.size // 3)), color=SIMULATED_COLOR, alpha=0.35,
-                        label=f"simulated cycles (n = {sv.size})")
+                # a rug, not a histogram: the model's steady cycles barely scatter, and a bar of all
+                # of them in one bin would flatten the measured histogram
+                ax.plot(sv, np.zeros_like(sv), "|", color=SIMULATED_COLOR, markersize=14, mew=1.2,
+                        clip_on=False, label=f"simulated cycles (n = {sv.size})")
         stat = simulated.summary.get(column)
         if isinstance(stat, dict) and np.isfinite(stat.get("mean", np.nan)):
             ax.axvline(stat["mean"] * scale, color=SIMULATED_COLOR, lw=1.5, ls="--", label="simulated mean")
@@ -356,7 +358,7 @@ def distributions(measured, simulated, *, synthetic):
     _label_synthetic(fig, synthetic)
     fig.tight_layout()
     caption = ("Histograms of the accepted measured cycles (cycles.csv); solid line: measured mean; "
-               "red dashed: the simulation's mean.")
+               "red ticks: the simulation's steady cycles; red dashed: the simulation's mean.")
     return Figure("distributions", title, caption, fig)
 
 

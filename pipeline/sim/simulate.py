@@ -136,8 +136,40 @@ class SimulationResult:
     steady_index: int = -1
     integration: object = None
 
+    def cycles_frame(self):
+        """The steady cycles as a table named like ``drillproc analyse``'s ``cycles.csv``.
+
+        Times are from the first sample of :attr:`recording` (the start-up transient cut off),
+        so they line up with the recording as the analysis's do with a measured one.
+        """
+        import pandas as pd
+
+        k = self.steady_index
+        offset = float(self.recording.header.get("transient_discarded_s", 0.0))
+        n = np.asarray(self.cycles["period_s"]).size
+        t = {name: np.asarray(col)[k:] for name, col in self.cycles.items() if np.ndim(col) == 1 and len(col) == n}
+        frame = pd.DataFrame({
+            "cycle": np.arange(t["period_s"].size),
+            "start_time_s": t["start_s"] - offset,
+            "end_time_s": t["end_s"] - offset,
+            "period_s": t["period_s"],
+            "rebound_velocity_m_s": t["rebound_velocity_m_s"],
+            "impact_velocity_m_s": t["impact_velocity_m_s"],
+            "impact_energy_j": t["impact_energy_j"],
+            "impact_power_w": t["impact_energy_j"] / t["period_s"],
+            "stroke_m": t["stroke_m"],
+            "valve_impact_velocity_m_s": t["valve_impact_velocity_m_s"],
+            "valve_reversal_time_ms": t["valve_reversal_time_ms"],
+            "p2_peak_braking_pa": t["p2_peak_braking_pa"],
+            "cavitation_front_ms": t["front_cavitation_ms"],
+            "cavitation_rear_ms": t["rear_cavitation_ms"],
+            "cavitation_valve_left_ms": t["valve_left_cavitation_ms"],
+            "cavitation_valve_right_ms": t["valve_right_cavitation_ms"],
+        })
+        return frame
+
     def write(self, out_dir, force: bool = False) -> Path:
-        """Write ``out_dir/simulation.h5`` and ``out_dir/summary.json`` atomically.
+        """Write ``out_dir/simulation.h5``, ``summary.json`` and ``cycles.csv`` atomically.
 
         Refuses an existing ``out_dir`` unless ``force``; refuses a failed simulation.
         """
@@ -146,6 +178,7 @@ class SimulationResult:
         out_dir = Path(out_dir)
         with atomic_dir(out_dir, force=force) as tmp:
             self.recording.write(tmp / "simulation.h5")
+            self.cycles_frame().to_csv(tmp / "cycles.csv", index=False)
             validate(self.summary, "summary", what="Simulation summary")
             with open(tmp / "summary.json", "w", encoding="utf-8") as fh:
                 json.dump(self.summary, fh, indent=2, allow_nan=False)
