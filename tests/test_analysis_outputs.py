@@ -10,7 +10,7 @@ import pipeline
 from pipeline._resources import validate
 from pipeline.analysis import SENSITIVITY, analyse
 from pipeline.analysis.metrics import segment_extrema, time_below
-from pipeline.analysis.stats import describe
+from pipeline.stats import describe
 from pipeline.analysis.synthetic import constructed_recording
 from pipeline.analysis.velocity import PistonModel
 from pipeline.errors import OutputExistsError
@@ -126,7 +126,22 @@ def test_stats_and_metrics():
 def test_t_quantile_matches_scipy():
     from scipy.special import stdtrit
 
-    from pipeline.analysis.stats import t_quantile_975
+    from pipeline.stats import t_quantile_975
 
     for nu in (1, 2, 3, 4, 7, 30, 49, 50, 333, 2548):
         assert t_quantile_975(nu) == pytest.approx(stdtrit(nu, 0.975), rel=1e-12)
+
+
+def test_one_statistic_for_analysis_and_simulation_and_empty_is_json_safe():
+    import json
+    import math
+
+    from pipeline.sim import cycles
+    from pipeline.stats import stat_mean
+
+    assert cycles.stat is describe                     # the simulator's summary uses the same one
+    empty = describe([np.nan])
+    assert empty["n"] == 0
+    json.dumps(empty, allow_nan=False)                 # summary.json is written with allow_nan=False
+    assert math.isnan(stat_mean(empty)) and math.isnan(stat_mean(None))
+    assert stat_mean(describe([1.0, 3.0])) == 2.0

@@ -21,7 +21,7 @@ from .._resources import validate
 from ..errors import AnalysisError
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import CAVITATION_PA, CHAMBERS, impact_energy, segment_extrema, time_below
-from .stats import describe, standard_error
+from ..stats import describe, standard_error
 from .strikes import P1_KINK, P2_ONSET, StrikeDetection, detect_strikes, noise_std, remove_outliers
 from .velocity import PistonModel, VelocityResult, Workspace, reconstruct_velocity
 

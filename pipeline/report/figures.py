@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..stats import stat_mean
+
 logger = logging.getLogger("drillproc")
 
 #: Percentiles of the measured band across cycles (lower, median, upper).
@@ -345,7 +347,7 @@ def distributions(measured, simulated, *, synthetic):
                 ax.plot(sv, np.zeros_like(sv), "|", color=SIMULATED_COLOR, markersize=14, mew=1.2,
                         clip_on=False, label=f"simulated cycles (n = {sv.size})")
         stat = simulated.summary.get(column)
-        if isinstance(stat, dict) and np.isfinite(stat.get("mean", np.nan)):
+        if np.isfinite(stat_mean(stat)):
             ax.axvline(stat["mean"] * scale, color=SIMULATED_COLOR, lw=1.5, ls="--", label="simulated mean")
         ax.set_xlabel(label)
         ax.set_ylabel("cycles")

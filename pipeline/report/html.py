@@ -8,6 +8,7 @@ import io
 import math
 import re
 
+from ..stats import stat_mean
 from . import provenance
 from .table2 import DISPLAY_HEADER, display_rows, fmt
 
@@ -73,7 +74,7 @@ def _table(header, rows, *, numeric=(), row_class=None) -> str:
 
 
 def _stat_text(stat, scale=1.0, digits=3) -> str:
-    if not isinstance(stat, dict) or not math.isfinite(stat.get("mean", math.nan)):
+    if not math.isfinite(stat_mean(stat)):
         return "–"
     return f"{stat['mean'] * scale:.{digits}g} ± {stat.get('std', math.nan) * scale:.2g} (n = {stat.get('n', '?')})"
 

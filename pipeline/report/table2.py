@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from ..stats import stat_mean
+
 #: (quantity, unit, summary key, summary key of the 95 % CI when the value is a plain number,
 #:  cycles.csv column of the per-cycle value or None)
 QUANTITIES = [
@@ -54,7 +56,7 @@ def summary_value(summary: dict, key: str, ci_key: str | None = None) -> tuple[f
     entry = summary.get(key)
     if isinstance(entry, dict):
         ci = entry.get("ci95")
-        return float(entry["mean"]), (tuple(float(c) for c in ci) if ci else None)
+        return stat_mean(entry), (tuple(float(c) for c in ci) if ci and entry.get("n", 1) else None)
     value = math.nan if entry is None else float(entry)
     ci = summary.get(ci_key) if ci_key else None
     return value, (tuple(float(c) for c in ci) if ci else None)

@@ -10,24 +10,8 @@ import math
 
 import numpy as np
 
+from ..stats import describe as stat  # noqa: F401  (the summary-schema statistic, shared with analyse)
 from . import model as m
-
-
-def stat(values) -> dict:
-    """Per-cycle statistic of the summary schema: mean, std, 95 % CI of the mean (Student t), n, min, max."""
-    from scipy import stats as st
-
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    n = int(v.size)
-    if n == 0:
-        return {"mean": float("nan"), "std": 0.0, "ci95": [float("nan"), float("nan")], "n": 0,
-                "min": float("nan"), "max": float("nan")}
-    mean = float(v.mean())
-    std = float(v.std(ddof=1)) if n > 1 else 0.0
-    half = float(st.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else 0.0
-    return {"mean": mean, "std": std, "ci95": [mean - half, mean + half], "n": n,
-            "min": float(v.min()), "max": float(v.max())}
 
 
 def steady_start(periods, impact_velocities, tolerance=0.002, min_cycles=3) -> int:

@@ -19,6 +19,7 @@ import numpy as np
 
 from .._output import atomic_dir
 from ..errors import ParameterError
+from ..stats import stat_mean
 
 logger = logging.getLogger("drillproc")
 
@@ -70,14 +71,14 @@ def _run_one(job):
     if res.success and res.summary:
         s = res.summary
         row.update({
-            "impact_velocity_m_s": s["impact_velocity_m_s"]["mean"],
-            "impact_energy_j": s["impact_energy_j"]["mean"],
+            "impact_velocity_m_s": stat_mean(s["impact_velocity_m_s"]),
+            "impact_energy_j": stat_mean(s["impact_energy_j"]),
             "impact_frequency_hz": s["impact_frequency_hz"],
-            "valve_impact_velocity_m_s": s["valve_impact_velocity_m_s"]["mean"],
-            "valve_reversal_time_ms": s["valve_reversal_time_ms"]["mean"],
-            "p2_peak_mpa": (s["p2_peak_braking_pa"]["mean"] or float("nan")) / 1e6,
-            "front_cavitation_ms_per_cycle": s["cavitation"]["front_ms_per_cycle"]["mean"],
-            "rear_cavitation_ms_per_cycle": s["cavitation"]["rear_ms_per_cycle"]["mean"],
+            "valve_impact_velocity_m_s": stat_mean(s["valve_impact_velocity_m_s"]),
+            "valve_reversal_time_ms": stat_mean(s["valve_reversal_time_ms"]),
+            "p2_peak_mpa": stat_mean(s["p2_peak_braking_pa"]) / 1e6,
+            "front_cavitation_ms_per_cycle": stat_mean(s["cavitation"]["front_ms_per_cycle"]),
+            "rear_cavitation_ms_per_cycle": stat_mean(s["cavitation"]["rear_ms_per_cycle"]),
         })
         rec = res.recording
         strikes = rec.events["strikes"]

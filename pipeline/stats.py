@@ -1,4 +1,8 @@
-"""Per-cycle statistics: mean, sample standard deviation, Student-t 95 % interval of the mean."""
+"""Per-cycle statistics: mean, sample standard deviation, Student-t 95 % interval of the mean.
+
+The one implementation of the summary schema's ``stat`` object, used by ``drillproc analyse``
+and by the simulator's summary alike.
+"""
 
 from __future__ import annotations
 
@@ -73,3 +77,10 @@ def t_quantile_975(nu: int) -> float:
         else:
             hi = mid
     return 0.5 * (lo + hi)
+
+
+def stat_mean(stat) -> float:
+    """The mean of a schema ``stat`` object, NaN when it is missing or has no values (n = 0)."""
+    if not isinstance(stat, dict) or stat.get("n", 1) == 0:
+        return math.nan
+    return float(stat.get("mean", math.nan))
