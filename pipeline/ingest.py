@@ -17,6 +17,7 @@ from pathlib import Path
 from ._output import atomic_file, check_output
 from ._resources import validate
 from .errors import ChannelError, DrillprocError, FormatError
+from .params import parse_assignment
 from .io import READERS, _module, detect_format
 from .io import _common
 from .recording import CHUNK_SAMPLES, FORMAT_NAME, FORMAT_VERSION, Recording
@@ -68,16 +69,7 @@ class H5StreamWriter:
 
 def parse_assignments(items, option: str) -> dict:
     """``["P1=p front", "P2=bar"]`` -> ``{"P1": "p front", ...}``; one-line error if malformed."""
-    out = {}
-    for item in items or ():
-        if "=" not in str(item):
-            raise DrillprocError(f"{option} {item!r}: expected NAME=VALUE, e.g. {option} P2=p_rear.")
-        key, value = str(item).split("=", 1)
-        key, value = key.strip(), value.strip()
-        if not key or not value:
-            raise DrillprocError(f"{option} {item!r}: expected NAME=VALUE, e.g. {option} P2=p_rear.")
-        out[key] = value
-    return out
+    return dict(parse_assignment(item, option, example="P2=p_rear") for item in items or ())
 
 
 def open_source(path, format: str | None = None) -> _common.Source:

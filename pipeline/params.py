@@ -220,12 +220,10 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
     return params
 
 
-def parse_assignment(text: str) -> tuple[str, str]:
-    """Split ``'NAME=VALUE'``; raise a ParameterError naming the bad text."""
-    if "=" not in text:
-        raise ParameterError(f"Invalid assignment '{text}': expected NAME=VALUE.")
-    name, value = text.split("=", 1)
+def parse_assignment(text: str, option: str = "--set", example: str = "delta=1e-4") -> tuple[str, str]:
+    """Split ``'NAME=VALUE'`` (from ``option``); raise a ParameterError naming the bad text."""
+    name, sep, value = str(text).partition("=")
     name, value = name.strip(), value.strip()
-    if not name or not value:
-        raise ParameterError(f"Invalid assignment '{text}': expected NAME=VALUE.")
+    if not sep or not name or not value:
+        raise ParameterError(f"{option} {str(text)!r}: expected NAME=VALUE, e.g. {option} {example}.")
     return name, value
