@@ -15,11 +15,11 @@ from pathlib import Path
 
 from .._resources import validate
 from ..errors import FormatError
-from ..recording import file_sha256
+from ..recording import PRESSURE_CHANNELS, file_sha256
 
 logger = logging.getLogger("drillproc")
 
-PRESSURES = ("P1", "P2", "P3", "P4")
+PRESSURES = tuple(PRESSURE_CHANNELS)
 
 #: kind -> (recording file name, command that writes the directory, option of drillproc report)
 KINDS = {
