@@ -259,9 +259,6 @@ class Recording:
                     h5.create_dataset(f"events/{name}", data=np.asarray(idx, dtype=np.int64))
         return Path(path)
 
-    def copy_metadata(self) -> dict:
-        return copy.deepcopy(self.metadata())
-
     def close(self) -> None:
         if self._h5file is not None:
             self._h5file.close()

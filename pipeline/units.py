@@ -1,14 +1,13 @@
 """Pressure-unit parsing and conversion to SI (Pa).
 
 drillproc stores pressures in pascal gauge internally. Readers convert at the
-file boundary with :func:`to_pa` and record the original unit in the metadata.
+file boundary with :func:`factor_to_pa` and record the original unit in the metadata.
 """
 
 from __future__ import annotations
 
 import re
 
-import numpy as np
 
 from .errors import UnitError
 
@@ -74,11 +73,6 @@ def factor_to_pa(unit: str) -> float:
     if canonical is None:
         raise UnitError("No unit given; cannot convert to Pa. Known units: " + known_units_text())
     return PRESSURE_UNITS[canonical]
-
-
-def to_pa(values, unit: str):
-    """Convert ``values`` given in ``unit`` to pascal (returns float64)."""
-    return np.asarray(values, dtype=np.float64) * factor_to_pa(unit)
 
 
 _DECORATION = re.compile(r"^\s*(?P<name>.*?)\s*(?:\[(?P<b>[^\]]*)\]|\((?P<p>[^)]*)\)|\{(?P<c>[^}]*)\})\s*$")
