@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import re
 
-
 from .errors import UnitError
 
 #: Canonical unit name -> factor to pascal.
