@@ -59,7 +59,11 @@ def test_sweep_with_joined_keys_writes_csv(tmp_path):
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["d_1", "d_2", "impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz",
                              "valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_mpa",
-                             "front_cavitation_ms_per_cycle", "rear_cavitation_ms_per_cycle"]
+                             "front_cavitation_ms_per_cycle", "rear_cavitation_ms_per_cycle",
+                             "rear_cavitation_return_ms_per_cycle", "p2_fluctuation_braking_mpa"]
+    for r_ in rows:   # the return-acceleration part is a part of the cycle's rear cavitation
+        assert 0 <= float(r_["rear_cavitation_return_ms_per_cycle"]) <= float(r_["rear_cavitation_ms_per_cycle"])
+        assert float(r_["p2_fluctuation_braking_mpa"]) > 0
     assert [(r_["d_1"], r_["d_2"]) for r_ in rows] == [("0.017", "0.017"), ("0.019", "0.019")]
     assert all(35 < float(r_["impact_frequency_hz"]) < 50 for r_ in rows)
     assert (out / "sweep_velocities.png").exists() and (out / "sweep_pressures.png").exists()

@@ -162,3 +162,29 @@ def test_steady_start_on_constructed_sequences():
     assert 0 <= cycles.steady_start(np.full(40, 0.0235), noisy, 0.002) <= 3
     st = cycles.stat([1.0, 2.0, 3.0])
     assert st["mean"] == 2.0 and st["n"] == 3 and st["ci95"][0] < 2.0 < st["ci95"][1]
+
+
+def test_cycle_table_resolves_the_rear_cavitation_by_phase_and_the_braking_fluctuation():
+    """A constructed cycle: rear void 2.5 ms in the return acceleration and 1 ms in the stroke; a
+    2 MPa, 1 kHz ripple on a ramp while braking (RMS about the trend 2/sqrt(2) MPa)."""
+    params = load_params()
+    fs = 100e3
+    t = np.arange(0, 20e-3 + 0.5 / fs, 1 / fs)
+    v = np.where(t <= 6e-3, 5.0 + 0.5e3 * t, 8.0 - (t - 6e-3) * 18.0 / 14e-3)
+    y = np.zeros((t.size, m.N_STATE))
+    y[:, m.V_P] = v
+    y[:, m.X_P] = np.cumsum(v) / fs
+    y[:, m.S1] = 1e6
+    p2 = np.full(t.size, 1e6)
+    braking = (t >= 6e-3) & (v > -0.5)          # a little past the turn-around (v = 0)
+    p2[braking] = 20e6 + 1e8 * t[braking] + 2e6 * np.sin(2 * np.pi * 1e3 * t[braking])
+    p2[(t >= 1e-3) & (t < 3.5e-3)] = params.p_cav - 1e4          # a void (state below the floor)
+    p2[(t >= 18e-3) & (t < 19e-3)] = params.p_cav
+    y[:, m.S2] = p2
+    events = {"time": np.array([0.0, 20e-3]), "kind": np.array([m.EV_STRIKE, m.EV_STRIKE]),
+              "velocity": np.array([-10.0, -10.0]), "mode_after": np.zeros(2, dtype=np.int64)}
+    tab = cycles.cycle_table(t, y, events, params, params.p_cav)
+    assert tab["rear_cavitation_return_ms"][0] == pytest.approx(2.5, abs=0.02)
+    assert tab["rear_cavitation_ms"][0] == pytest.approx(3.5, abs=0.03)
+    assert tab["p2_fluctuation_braking_pa"][0] == pytest.approx(2e6 / np.sqrt(2), rel=0.03)
+    assert tab["p2_peak_braking_pa"][0] == pytest.approx(p2[braking & (v >= 0)].max(), rel=1e-3)

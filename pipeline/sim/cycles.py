@@ -84,7 +84,10 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
         ``start_s``, ``end_s``, ``period_s``, ``impact_velocity_m_s``, ``rebound_velocity_m_s``,
         ``impact_energy_j``, ``stroke_m``, ``valve_impact_velocity_m_s`` (mean of the cycle's
         spool arrivals), ``valve_reversal_time_ms`` (mean of the cycle's reversals),
-        ``p2_peak_braking_pa``, ``<chamber>_cavitation_ms`` for P1..P4.
+        ``p2_peak_braking_pa``, ``p2_fluctuation_braking_pa`` (RMS of P2 about its straight-line
+        trend while braking), ``<chamber>_cavitation_ms`` for P1..P4 and
+        ``rear_cavitation_return_ms`` (the rear chamber at the floor from the strike to the peak
+        return velocity: the return acceleration of the paper's Figure 11).
     """
     fs = 1.0 / (t[1] - t[0]) if t.size > 1 else 1.0
     ev_t, ev_k, ev_v = events["time"], events["kind"], events["velocity"]
@@ -113,7 +116,7 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
     out = {k: np.full(n_cyc, np.nan) for k in (
         "start_s", "end_s", "period_s", "impact_velocity_m_s", "rebound_velocity_m_s", "impact_energy_j",
         "stroke_m", "valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_braking_pa",
-        "front_cavitation_ms", "rear_cavitation_ms", "valve_left_cavitation_ms", "valve_right_cavitation_ms")}
+        "p2_fluctuation_braking_pa", "rear_cavitation_return_ms", "front_cavitation_ms", "rear_cavitation_ms", "valve_left_cavitation_ms", "valve_right_cavitation_ms")}
     x_p, v_p = y[:, m.X_P], y[:, m.V_P]
     P = {name: np.maximum(y[:, idx], p_cav) for name, idx in
          (("front", m.S1), ("rear", m.S2), ("valve_left", m.S3), ("valve_right", m.S4))}
@@ -138,7 +141,14 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
         j_peak = int(np.argmax(seg_v))
         turn = _crossings_down(seg_v[j_peak:])
         j_turn = j_peak + (int(turn[0]) + 1 if turn.size else seg_v.size - 1 - j_peak)
-        out["p2_peak_braking_pa"][i] = P["rear"][i0 + j_peak:i0 + j_turn + 1].max()
+        braking = P["rear"][i0 + j_peak:i0 + j_turn + 1]
+        out["p2_peak_braking_pa"][i] = braking.max()
+        if braking.size > 2:
+            tb = np.arange(braking.size, dtype=float)
+            trend = np.polyval(np.polyfit(tb, braking, 1), tb)
+            out["p2_fluctuation_braking_pa"][i] = float(np.sqrt(np.mean((braking - trend) ** 2)))
+        out["rear_cavitation_return_ms"][i] = 1e3 * np.count_nonzero(
+            P["rear"][i0:i0 + j_peak] <= p_cav + 1.0) / fs
         for name, pres in P.items():
             out[f"{name}_cavitation_ms"][i] = 1e3 * np.count_nonzero(pres[i0:i1] <= p_cav + 1.0) / fs
     out["valve_reversals"] = {"start_s": rev_start, "time_ms": 1e3 * rev_time, "impact_velocity_m_s": rev_speed}

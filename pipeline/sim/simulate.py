@@ -161,8 +161,10 @@ class SimulationResult:
             "valve_impact_velocity_m_s": t["valve_impact_velocity_m_s"],
             "valve_reversal_time_ms": t["valve_reversal_time_ms"],
             "p2_peak_braking_pa": t["p2_peak_braking_pa"],
+            "p2_fluctuation_braking_pa": t["p2_fluctuation_braking_pa"],
             "cavitation_front_ms": t["front_cavitation_ms"],
             "cavitation_rear_ms": t["rear_cavitation_ms"],
+            "cavitation_rear_return_ms": t["rear_cavitation_return_ms"],
             "cavitation_valve_left_ms": t["valve_left_cavitation_ms"],
             "cavitation_valve_right_ms": t["valve_right_cavitation_ms"],
         })
@@ -304,7 +306,8 @@ def _summary(P, table, k, stats, res, duration, method, rtol) -> dict:
     cav = {"threshold_pa": float(P.p_cav)}
     for key, col in (("front_ms_per_cycle", "front_cavitation_ms"), ("rear_ms_per_cycle", "rear_cavitation_ms"),
                      ("valve_left_ms_per_cycle", "valve_left_cavitation_ms"),
-                     ("valve_right_ms_per_cycle", "valve_right_cavitation_ms")):
+                     ("valve_right_ms_per_cycle", "valve_right_cavitation_ms"),
+                     ("rear_return_acceleration_ms_per_cycle", "rear_cavitation_return_ms")):
         cav[key] = cyc.stat(table[col][sl])
     summary = {
         "kind": "simulation",
@@ -333,6 +336,7 @@ def _summary(P, table, k, stats, res, duration, method, rtol) -> dict:
         "valve_impact_velocity_m_s": cyc.stat(table["valve_impact_velocity_m_s"][sl]),
         "valve_reversal_time_ms": cyc.stat(table["valve_reversal_time_ms"][sl]),
         "p2_peak_braking_pa": cyc.stat(table["p2_peak_braking_pa"][sl]),
+        "p2_fluctuation_braking_pa": cyc.stat(table["p2_fluctuation_braking_pa"][sl]),
         "stroke_m": cyc.stat(table["stroke_m"][sl]),
         "solver": {k2: v for k2, v in stats.items()},
         "transient_discarded_s": float(t_first),

@@ -25,7 +25,8 @@ logger = logging.getLogger("drillproc")
 
 METRIC_COLUMNS = ("impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz", "valve_impact_velocity_m_s",
                   "valve_reversal_time_ms", "p2_peak_mpa", "front_cavitation_ms_per_cycle",
-                  "rear_cavitation_ms_per_cycle")
+                  "rear_cavitation_ms_per_cycle", "rear_cavitation_return_ms_per_cycle",
+                  "p2_fluctuation_braking_mpa")
 
 
 def parse_sweep_sets(assignments) -> dict:
@@ -79,6 +80,9 @@ def _run_one(job):
             "p2_peak_mpa": stat_mean(s["p2_peak_braking_pa"]) / 1e6,
             "front_cavitation_ms_per_cycle": stat_mean(s["cavitation"]["front_ms_per_cycle"]),
             "rear_cavitation_ms_per_cycle": stat_mean(s["cavitation"]["rear_ms_per_cycle"]),
+            "rear_cavitation_return_ms_per_cycle":
+                stat_mean(s["cavitation"]["rear_return_acceleration_ms_per_cycle"]),
+            "p2_fluctuation_braking_mpa": stat_mean(s["p2_fluctuation_braking_pa"]) / 1e6,
         })
         rec = res.recording
         strikes = rec.events["strikes"]
