@@ -144,6 +144,10 @@ def test_writer_gzip_round_trip(tmp_path):
     back = read(p)
     np.testing.assert_allclose(back["P2"], rec["P2"], rtol=1e-9)
     assert back.synthetic
+    # reproducible bytes: the gzip header carries no time stamp
+    assert p.read_bytes()[4:8] == b"\x00\x00\x00\x00"
+    again = writers.write_testlab_text(rec, tmp_path / "t.txt.gz")
+    assert again.read_bytes() == p.read_bytes()
 
 
 def test_plain_csv_units_from_names(tmp_path):

@@ -44,7 +44,8 @@ def _fmt_rate(fs: float) -> str:
 def _open_text_out(tmp: Path, compress: bool):
     raw = open(tmp, "wb")
     if compress:
-        return _gzip.GzipFile(filename="", mode="wb", fileobj=raw, compresslevel=6), raw
+        # mtime=0: the same recording gives the same bytes (reproducible sample and exports)
+        return _gzip.GzipFile(filename="", mode="wb", fileobj=raw, compresslevel=6, mtime=0), raw
     return raw, raw
 
 
