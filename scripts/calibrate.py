@@ -1,56 +1,54 @@
 #!/usr/bin/env python
 """Calibrate the simulator's unstated quantities against the paper's published results.
 
-Reproducible: deterministic model, fixed start point (the shipped TOML), Nelder-Mead
-with a fixed evaluation budget. One parameter set serves every case: the delta study
-(the same parameters at delta = 0.08 / 0.10 / 0.12 mm) is part of the objective,
-never a per-case adjustment.
+Reproducible: deterministic model, fixed start point (START, the round-4 calibration
+plus a 0.2 mm return-edge overlap), Nelder-Mead with a fixed evaluation budget per
+stage. One parameter set serves every case: the delta study (the same parameters at
+delta = 0.08 / 0.10 / 0.12 mm) is the objective, never a per-case adjustment. The
+pipeline-diameter study is evaluated (``--check``) but not calibrated on: see the
+README, "Simulator", for why this model cannot show its cavitation contrast.
 
-Free parameters (each "calibrated" in pipeline/data/drill_default.toml, within bounds
-that keep it physically sensible; see BOUNDS):
-  x_3      signal port C3 position (return-stroke reversal point)   -> stroke, v, f
-  x_4      signal port C4 position (pre-strike reversal point)      -> v, f, front cushion
-  l_v3     damping land length (= l_v8)                             -> spool impact velocity
-  s_v      spool stroke                                             -> reversal time
-  K_rock   bit-rock stiffness (2e8-1e9 N/m)                         -> rebound (eqs. 1-10)
-  P_out    return back pressure (0.5-1.5 MPa, model-notes)          -> refill of the vented chambers
-  L_1      pipeline 1 length (0.05-0.3 m)                           -> front-chamber refill (cavitation)
-  d_port3, d_port4  signal-port diameters (4-10 mm)                 -> pilot flow, spool speed
+Free parameters (each "calibrated" in pipeline/data/drill_default.toml, within BOUNDS,
+which keep it physically sensible):
+  x_3, x_4           signal-port positions (return-stroke / pre-strike reversal points) -> v, f
+  d_port3, d_port4   signal-port diameters (pilot flow, spool speed)
+  land_3, land_4     lands between the signal ports and their drain grooves
+  l_v3 (= l_v8)      damping land length                                  -> valve impact velocity
+  s_v                spool stroke                                         -> reversal time
+  overlap_supply, overlap_return  metering-edge overlaps (how long a pipeline is sealed while the
+                     spool crosses centre)                                -> braking peak, delta ordering
+  K_rock             bit-rock stiffness (2e8-1e9 N/m)                     -> rebound (eqs. 1-10)
+  P_out              return back pressure (0.5-1.5 MPa, model-notes)      -> refill of the vented chambers
+  L_1, L_2           pipeline lengths (0.05 / 0.10 - 0.30 m)              -> refill, line resonance
+  V_20, V_3_dead     rear-chamber and valve-left-chamber dead volumes
 
 Objective: the sum of squared, tolerance-normalised, weighted errors of TARGETS
-(Table 2 at delta = 0.1 mm; frequency, valve impact velocity and valve reversal
-time of the delta study; the ~30 MPa rear peak while braking of Figure 5; the
-front-chamber cavitation of ~0.8 ms at delta = 0.08 mm) plus one-sided penalties
-(LIMITS): P1 peak <= 35 MPa (Figure 5 pressures stay near 0-30 MPa) and a piston
-stroke <= 60 mm (model-notes 45-60 mm). Each case is a 0.5 s run from start-up;
-the metrics are means over its steady cycles.
+(Table 2 at delta = 0.1 mm; frequency, valve impact velocity and valve reversal time
+of the delta study; the ~30 MPa rear peak while braking of Figure 5 and the 40 MPa at
+0.08 mm; the front cavitation of ~0.8 ms at 0.08 mm) plus the one-sided penalties of
+LIMITS (P1 peak <= 35 MPa and stroke <= 60 mm at 0.10 mm; front cavitation at 0.10
+and 0.12 mm below the 0.8 ms of 0.08 mm; the braking peak at 0.10 and 0.12 mm below
+that at 0.08 mm). Each case is a 0.5 s run from start-up; the metrics are means over
+its steady cycles. The three stages differ only in the weights of the braking-peak
+terms (STAGES); each starts from the previous stage's best. The result is written
+with 4 significant digits.
 
-Procedure (STAGES, run in order, each Nelder-Mead from the previous stage's best
-rounded to the 4 significant digits written into the TOML):
-  1. from START (the round-1 calibration with K_rock = 3e8 N/m, P_out = 1 MPa,
-     L_1 = 60 mm, l_v3 = 0.1 mm, 6-mm ports): the seven parameters without the
-     ports, valve targets weighted 0.5, 160 evaluations;
-  2. all nine parameters, valve targets weighted 1.0 (the 0.12-mm reversal time
-     0.5), 220 evaluations;
-  3. all nine parameters, as stage 2 plus the cavitation ordering (front
-     cavitation at 0.10 and 0.12 mm <= 0.6 ms, i.e. shorter than the 0.8 ms at
-     0.08 mm; the 0.08-mm front target itself weighted 0), 150 evaluations.
-Stages 1-2 leave the ordering limits out (weight 0).
-The parameters not listed (e.g. the valve overlaps, chosen) come from the TOML.
-About 6-7 minutes on one core.
+About 15 minutes on two cores (the three delta cases of an evaluation run in parallel).
 
 Usage:
-  python scripts/calibrate.py              # calibrate from the shipped values, print the table
-  python scripts/calibrate.py --check      # evaluate the shipped values only
+  python scripts/calibrate.py              # calibrate from START, print the table
+  python scripts/calibrate.py --check      # evaluate the shipped values only (delta and diameter studies)
   python scripts/calibrate.py --write      # calibrate and write the result into the TOML
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import sys
 import time
+from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
@@ -62,133 +60,142 @@ from pipeline import load_params  # noqa: E402
 from pipeline.sim.simulate import simulate  # noqa: E402
 
 TOML = ROOT / "pipeline" / "data" / "drill_default.toml"
-FREE = ("x_3", "x_4", "l_v3", "s_v", "K_rock", "P_out", "L_1", "d_port3", "d_port4")
-#: start of stage 1 (round-1 calibration plus the round-2 physical choices)
-START = {"x_3": 0.03198, "x_4": 0.02591, "l_v3": 1.0e-4, "s_v": 0.004841, "K_rock": 3.0e8, "P_out": 1.0e6,
-         "L_1": 0.06, "d_port3": 0.006, "d_port4": 0.006}
-#: (free parameters, weight overrides {(quantity, delta index): weight}, evaluations)
-_VALVE = [(q, i) for q in ("valve_impact_velocity_m_s", "valve_reversal_time_ms") for i in range(3)]
-_NO_ORDER = {("front_cavitation_ms", 1): 0.0, ("front_cavitation_ms", 2): 0.0}
-STAGES = [
-    (FREE[:7], {**{k: 0.5 for k in _VALVE}, **_NO_ORDER}, 160),
-    (FREE, {**{k: 1.0 for k in _VALVE}, ("valve_reversal_time_ms", 2): 0.5, **_NO_ORDER}, 220),
-    (FREE, {**{k: 1.0 for k in _VALVE}, ("valve_reversal_time_ms", 2): 0.5, ("front_cavitation_ms", 0): 0.0}, 150),
-]
-BOUNDS = {"x_3": (0.010, 0.045), "x_4": (0.005, 0.040), "l_v3": (3e-5, 1e-3), "s_v": (0.003, 0.006),
-          "K_rock": (2e8, 1e9), "P_out": (5e5, 1.5e6), "L_1": (0.05, 0.30),
-          "d_port3": (0.004, 0.010), "d_port4": (0.004, 0.010)}
+FREE = ("x_3", "x_4", "l_v3", "s_v", "K_rock", "P_out", "L_1", "d_port3", "d_port4", "overlap_return",
+        "overlap_supply", "V_20", "L_2", "land_4", "land_3", "V_3_dead")
+#: the round-4 calibration (git history: 9 free parameters, no overlaps) plus a 0.2 mm return-edge overlap
+START = {"x_3": 0.03123, "x_4": 0.02555, "l_v3": 8.38e-05, "s_v": 0.005522, "K_rock": 3.322e8, "P_out": 1.168e6,
+         "L_1": 0.05, "d_port3": 0.005992, "d_port4": 0.007425, "overlap_return": 2.0e-4, "overlap_supply": 2.0e-4,
+         "V_20": 1.0e-4, "L_2": 0.10, "land_4": 0.004, "land_3": 0.004, "V_3_dead": 2.0e-6}
+BOUNDS = {"x_3": (0.010, 0.045), "x_4": (0.001, 0.040), "l_v3": (3e-5, 1e-3), "s_v": (0.003, 0.006),
+          "K_rock": (2e8, 1e9), "P_out": (5e5, 1.5e6), "L_1": (0.05, 0.30), "d_port3": (0.004, 0.010),
+          "d_port4": (0.004, 0.010), "overlap_return": (0.0, 5e-4), "overlap_supply": (0.0, 5e-4),
+          "V_20": (6.5e-5, 2e-4), "L_2": (0.10, 0.30), "land_4": (0.002, 0.012), "land_3": (0.002, 0.012),
+          "V_3_dead": (1e-6, 2e-5)}
 LOG_SCALED = {"l_v3", "K_rock"}
-STEPS = {"x_3": 0.002, "x_4": 0.002, "l_v3": 0.3, "s_v": 0.0004, "K_rock": 0.3, "P_out": 2e5, "L_1": 0.015,
-         "d_port3": 0.001, "d_port4": 0.001}
+STEPS = {"x_3": 0.002, "x_4": 0.001, "l_v3": 0.3, "s_v": 0.0004, "K_rock": 0.3, "P_out": 2e5, "L_1": 0.015,
+         "d_port3": 0.001, "d_port4": 0.001, "overlap_return": 1e-4, "overlap_supply": 1e-4, "V_20": 1.5e-5,
+         "L_2": 0.03, "land_4": 0.002, "land_3": 0.002, "V_3_dead": 2e-6}
 DELTAS = (0.8e-4, 1.0e-4, 1.2e-4)
+DIAMETERS = (0.017, 0.018, 0.019)
+DURATION = 0.5
 # (quantity, delta index, target, tolerance (relative), weight)
 TARGETS = [
-    ("impact_velocity_m_s", 1, 10.77, 0.01, 3.0),
-    ("impact_energy_j", 1, 460.03, 0.02, 0.0),
-    ("impact_frequency_hz", 1, 42.55, 0.005, 3.0),
-    ("impact_frequency_hz", 0, 41.49, 0.01, 1.0),
-    ("impact_frequency_hz", 2, 43.48, 0.01, 1.0),
-    ("valve_impact_velocity_m_s", 0, 1.499, 0.20, 1.0),      # valve weights: per stage (STAGES)
-    ("valve_impact_velocity_m_s", 1, 2.475, 0.20, 1.0),
-    ("valve_impact_velocity_m_s", 2, 3.915, 0.20, 1.0),
-    ("valve_reversal_time_ms", 0, 2.8, 0.15, 1.0),
-    ("valve_reversal_time_ms", 1, 2.1, 0.15, 1.0),
-    ("valve_reversal_time_ms", 2, 1.8, 0.15, 0.5),
-    ("p2_peak_braking_mpa", 1, 30.0, 0.15, 0.5),
-    ("front_cavitation_ms", 0, 0.8, 1.0, 0.2),
+    ("v", 1, 10.77, 0.01, 3.0), ("f", 1, 42.55, 0.005, 3.0), ("f", 0, 41.49, 0.01, 1.0), ("f", 2, 43.48, 0.01, 1.0),
+    ("vimp", 0, 1.499, 0.20, 1.0), ("vimp", 1, 2.475, 0.20, 1.0), ("vimp", 2, 3.915, 0.20, 1.0),
+    ("trev", 0, 2.8, 0.15, 1.0), ("trev", 1, 2.1, 0.15, 1.0), ("trev", 2, 1.8, 0.15, 0.5),
+    ("p2pk", 1, 30.0, 0.15, 0.5), ("p2pk", 0, 40.0, 0.15, 1.0), ("front", 0, 0.8, 0.5, 0.5),
 ]
 # (quantity, delta index, upper limit, tolerance (relative), weight): penalised only above the limit
 LIMITS = [
-    ("p1_max_mpa", 1, 35.0, 0.15, 0.5),
-    ("stroke_mm", 1, 60.0, 0.10, 0.3),
-    # the front chamber cavitates longer at delta = 0.08 mm (0.8 ms) than at 0.10 and 0.12
-    ("front_cavitation_ms", 1, 0.6, 0.5, 0.4),
-    ("front_cavitation_ms", 2, 0.6, 0.5, 0.4),
+    ("p1max", 1, 35.0, 0.15, 0.5), ("stroke", 1, 60.0, 0.10, 0.2),
+    ("front", 1, 0.6, 0.5, 0.4), ("front", 2, 0.6, 0.5, 0.4),
+    ("p2pk", 1, 34.0, 0.15, 0.5), ("p2pk", 2, 34.0, 0.15, 0.5),
 ]
-DURATION = 0.5
+#: per stage: (limit and target overrides {(quantity, delta index): (limit or target, weight)}, evaluations)
+STAGES = [
+    ({}, 700),
+    ({("p2pk", 1, "limit"): (33.0, 2.0), ("p2pk", 2, "limit"): (33.0, 2.0)}, 500),
+    ({("p2pk", 1, "limit"): (33.0, 2.0), ("p2pk", 2, "limit"): (33.0, 2.0), ("p2pk", 0, "target"): (40.0, 2.5)}, 500),
+]
+NAMES = {"v": "impact velocity, m/s", "f": "impact frequency, Hz", "vimp": "valve impact velocity, m/s",
+         "trev": "valve reversal time, ms", "p2pk": "rear peak while braking, MPa",
+         "p2fl": "rear fluctuation while braking (RMS), MPa", "front": "front cavitation, ms/cycle",
+         "rear_ret": "rear cavitation in the return acceleration, ms/cycle", "p1max": "P1 max, MPa",
+         "stroke": "stroke, mm"}
 
 
-def metrics(res) -> dict | None:
-    """The calibrated quantities of one run (steady cycles), or None if it failed."""
+def run_metrics(overrides: dict) -> dict | None:
+    """Means over the steady cycles of one 0.5 s run, or None if it failed."""
+    try:
+        res = simulate(duration=DURATION, overrides=overrides, rtol=1e-5)
+    except Exception:                                   # a parameter set the model rejects
+        return None
     if not res.success:
         return None
-    s = res.summary
-    mean = lambda k: s[k]["mean"]
-    return {
-        "impact_velocity_m_s": mean("impact_velocity_m_s"),
-        "impact_energy_j": mean("impact_energy_j"),
-        "impact_frequency_hz": s["impact_frequency_hz"],
-        "valve_impact_velocity_m_s": mean("valve_impact_velocity_m_s"),
-        "valve_reversal_time_ms": mean("valve_reversal_time_ms"),
-        "p2_peak_braking_mpa": mean("p2_peak_braking_pa") / 1e6,
-        "front_cavitation_ms": s["cavitation"]["front_ms_per_cycle"]["mean"],
-        "rear_cavitation_ms": s["cavitation"]["rear_ms_per_cycle"]["mean"],
-        "p1_max_mpa": float(np.max(res.recording["P1"])) / 1e6,
-        "stroke_mm": 1e3 * mean("stroke_m"),
-    }
+    c, k = res.cycles, res.steady_index
+    mean = lambda key: float(np.nanmean(c[key][k:]))
+    return {"v": mean("impact_velocity_m_s"), "f": 1.0 / mean("period_s"),
+            "vimp": mean("valve_impact_velocity_m_s"), "trev": mean("valve_reversal_time_ms"),
+            "p2pk": mean("p2_peak_braking_pa") / 1e6, "p2fl": mean("p2_fluctuation_braking_pa") / 1e6,
+            "front": mean("front_cavitation_ms"), "rear_ret": mean("rear_cavitation_return_ms"),
+            "p1max": float(np.max(res.recording["P1"])) / 1e6, "stroke": 1e3 * mean("stroke_m")}
 
 
-def evaluate(values: dict, duration=DURATION, rtol=1e-5) -> list:
-    """Metrics of the three delta cases for free-parameter ``values``."""
-    out = []
-    for d in DELTAS:
-        over = dict(values)
-        over["l_v8"] = values["l_v3"]
-        over["delta"] = d
-        out.append(metrics(simulate(duration=duration, overrides=over, rtol=rtol)))
-    return out
+def evaluate(values: dict, pool, cases=None) -> list:
+    """Metrics of the delta cases (or ``cases``, a list of override dicts) for ``values``."""
+    cases = cases or [{"delta": d} for d in DELTAS]
+    return pool.map(run_metrics, [{**values, "l_v8": values["l_v3"], **c} for c in cases])
 
 
-def _value(mets, key):
-    if mets is None:
-        return float("nan")
-    return mets[key]
-
-
-def residuals(runs, weights=None) -> np.ndarray:
-    """Weighted, tolerance-normalised errors; ``weights`` overrides {(quantity, delta index): weight}."""
-    weights = weights or {}
+def residuals(runs, overrides=None) -> np.ndarray:
+    """Weighted, tolerance-normalised errors (``overrides`` from STAGES)."""
+    overrides = overrides or {}
+    value = lambda key, i: runs[i][key] if runs[i] is not None else float("nan")
     r = []
     for key, i, target, tol, w in TARGETS:
-        w = weights.get((key, i), w)
-        a = _value(runs[i], key)
+        target, w = overrides.get((key, i, "target"), (target, w))
+        a = value(key, i)
         r.append(w * (a - target) / (target * tol) if np.isfinite(a) else 100.0)
     for key, i, limit, tol, w in LIMITS:
-        w = weights.get((key, i), w)
-        a = _value(runs[i], key)
+        limit, w = overrides.get((key, i, "limit"), (limit, w))
+        a = value(key, i)
         r.append(w * max(a - limit, 0.0) / (limit * tol) if np.isfinite(a) else 100.0)
     return np.array(r)
 
 
 def to_x(values, free=FREE):
-    return np.array([np.log(values[k]) if k in LOG_SCALED else values[k] for k in free])
+    return np.array([math.log(values[k]) if k in LOG_SCALED else values[k] for k in free])
 
 
-def from_x(x, free=FREE):
-    out = {}
+def from_x(x, base, free=FREE):
+    out = dict(base)
     for k, xi in zip(free, x):
-        v = float(np.exp(xi)) if k in LOG_SCALED else float(xi)
+        v = math.exp(xi) if k in LOG_SCALED else float(xi)
         lo, hi = BOUNDS[k]
         out[k] = min(max(v, lo), hi)
     return out
 
 
-def table(runs) -> str:
+def nelder_mead(start: dict, overrides: dict, maxfev: int, label: str, pool) -> dict:
+    """One calibration stage: Nelder-Mead on FREE from ``start``."""
+    from scipy.optimize import minimize
+
+    history = []
+
+    def cost(x):
+        vals = from_x(x, start)
+        c = float(np.sum(residuals(evaluate(vals, pool), overrides) ** 2))
+        history.append((c, vals))
+        print(f"{label}[{len(history):3d}] cost {c:9.3f} (best {min(h[0] for h in history):.3f})", flush=True)
+        return c
+
+    x0 = to_x(start)
+    simplex = [x0] + [x0 + np.eye(len(x0))[i] * STEPS[k] for i, k in enumerate(FREE)]
+    minimize(cost, x0, method="Nelder-Mead",
+             options={"maxfev": maxfev, "initial_simplex": np.array(simplex), "xatol": 1e-6, "fatol": 1e-3})
+    return min(history, key=lambda h: h[0])[1]
+
+
+def table(delta_runs, diameter_runs=None) -> str:
     lines = ["| quantity | delta, mm | target | achieved | error | tolerance |", "|---|---|---|---|---|---|"]
     for key, i, target, tol, w in TARGETS:
-        a = _value(runs[i], key)
+        a = delta_runs[i][key] if delta_runs[i] else float("nan")
         err = (a - target) / target
         ok = "met" if abs(err) <= tol else "NOT met"
-        lines.append(f"| {key} | {DELTAS[i] * 1e3:.2f} | {target:g} | {a:.4g} | {100 * err:+.2f} % | "
+        lines.append(f"| {NAMES[key]} | {DELTAS[i] * 1e3:.2f} | {target:g} | {a:.4g} | {100 * err:+.2f} % | "
                      f"±{100 * tol:g} % ({ok}) |")
     for key, i, limit, tol, w in LIMITS:
-        a = _value(runs[i], key)
-        lines.append(f"| {key} | {DELTAS[i] * 1e3:.2f} | <= {limit:g} | {a:.4g} | | "
+        a = delta_runs[i][key] if delta_runs[i] else float("nan")
+        lines.append(f"| {NAMES[key]} | {DELTAS[i] * 1e3:.2f} | <= {limit:g} | {a:.4g} | | "
                      f"({'met' if a <= limit else 'NOT met'}) |")
-    for key in ("impact_velocity_m_s", "stroke_mm", "front_cavitation_ms", "rear_cavitation_ms", "p1_max_mpa",
-                "p2_peak_braking_mpa"):
-        lines.append(f"| {key} (all) | 0.08 / 0.10 / 0.12 | | "
-                     + " / ".join(f"{_value(r, key):.4g}" for r in runs) + " | | |")
+    lines.append("")
+    for label, runs, cases in (("delta 0.08 / 0.10 / 0.12 mm", delta_runs, DELTAS),
+                               ("d_1 = d_2 = 17 / 18 / 19 mm", diameter_runs, DIAMETERS)):
+        if not runs:
+            continue
+        lines.append(f"{label}:")
+        for key, name in NAMES.items():
+            lines.append(f"  {name}: " + " / ".join("failed" if r is None else f"{r[key]:.4g}" for r in runs))
     return "\n".join(lines)
 
 
@@ -208,47 +215,30 @@ def write_toml(values: dict) -> None:
     TOML.write_text(text)
 
 
-def nelder_mead(start: dict, free, weights, maxfev: int, label: str) -> dict:
-    """One calibration stage: Nelder-Mead on ``free`` from ``start`` (other START values fixed)."""
-    from scipy.optimize import minimize
-
-    history = []
-
-    def cost(x):
-        vals = {**start, **from_x(x, free)}
-        c = float(np.sum(residuals(evaluate(vals), weights) ** 2))
-        history.append((c, vals))
-        print(f"{label}[{len(history):3d}] cost {c:10.3f}  " + "  ".join(f"{k}={vals[k]:.5g}" for k in free),
-              flush=True)
-        return c
-
-    x0 = to_x(start, free)
-    steps = np.array([STEPS[k] for k in free])
-    simplex = [x0] + [x0 + np.eye(len(x0))[i] * steps[i] for i in range(len(x0))]
-    minimize(cost, x0, method="Nelder-Mead",
-             options={"maxfev": maxfev, "initial_simplex": np.array(simplex), "xatol": 1e-5, "fatol": 1e-3})
-    return min(history, key=lambda h: h[0])[1]
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="only evaluate the shipped parameters")
     ap.add_argument("--write", action="store_true", help="write the calibrated values into the TOML")
     args = ap.parse_args(argv)
     t0 = time.time()
-    if args.check:
-        p = load_params()
-        runs = evaluate({k: float(p[k]) for k in FREE})
-        print(table(runs))
-        print(f"cost {np.sum(residuals(runs) ** 2):.3f} ({time.time() - t0:.1f} s)")
-        return 0
-    best = dict(START)
-    for n, (free, weights, maxfev) in enumerate(STAGES, 1):
-        best = round4(nelder_mead(best, free, weights, maxfev, f"stage {n} "))
-        print(f"stage {n} best:", best, flush=True)
-    runs = evaluate(best)
+    with Pool(2) as pool:
+        if args.check:
+            p = load_params()
+            shipped = {k: float(p[k]) for k in FREE}
+            runs = evaluate(shipped, pool)
+            diam = evaluate(shipped, pool, [{"d_1": d, "d_2": d} for d in DIAMETERS])
+            print(table(runs, diam))
+            print(f"cost {np.sum(residuals(runs) ** 2):.3f} ({time.time() - t0:.1f} s)")
+            return 0
+        best = dict(START)
+        for n, (overrides, maxfev) in enumerate(STAGES, 1):
+            best = nelder_mead(best, overrides, maxfev, f"stage {n} ", pool)
+            print(f"stage {n} best:", {k: f"{v:.6g}" for k, v in best.items()}, flush=True)
+        best = round4(best)
+        runs = evaluate(best, pool)
+        diam = evaluate(best, pool, [{"d_1": d, "d_2": d} for d in DIAMETERS])
     print(f"\nbest: {best} cost {np.sum(residuals(runs) ** 2):.3f}")
-    print(table(runs))
+    print(table(runs, diam))
     print(f"({time.time() - t0:.0f} s)")
     if args.write:
         write_toml(best)

@@ -70,8 +70,8 @@ DEFAULTS = {
     "seed": 2019,
     "duration_s": 1.2,
     # Perturbations of the drill (names are the simulator's parameters, pipeline/data/drill_default.toml).
-    "P_out": 1.477e6,             # Pa, return-line back pressure; found with --tune (sample_data/README.md)
-    "K_rock": 2.50e8,             # N/m, mean bit-rock stiffness of the field rock; found with --tune (idem)
+    "P_out": 1.500e6,             # Pa, return-line back pressure; found with --tune (sample_data/README.md)
+    "K_rock": 3.30e8,             # N/m, mean bit-rock stiffness of the field rock; found with --tune (idem)
     "ripple_amplitude": 2.5e5,    # Pa, supply-pressure ripple amplitude
     "ripple_frequency": 300.0,    # Hz, supply-pressure ripple frequency (pump)
     "rock_variation": 0.08,       # -, coefficient of variation of the rock stiffness per strike

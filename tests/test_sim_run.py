@@ -53,6 +53,24 @@ def test_delta_study_frequency_valve_speed_and_reversal_follow_the_paper(delta_s
     cav = [x["cavitation"]["front_ms_per_cycle"]["mean"] for x in s]
     assert cav[0] == pytest.approx(0.8, rel=0.5)
     assert cav[0] > cav[1] and cav[0] > cav[2]
+    # the rear-chamber peak while braking reaches ~40 MPa at 0.08 mm, above those at 0.10 and 0.12 mm:
+    # the slower spool keeps pipeline 2 sealed longer while it crosses centre
+    peak = [x["p2_peak_braking_pa"]["mean"] for x in s]
+    assert peak[0] == pytest.approx(40e6, rel=0.15)
+    assert peak[0] > peak[1] and peak[0] > peak[2]
+
+
+def test_diameter_study_frequency_and_braking_fluctuation(default_run):
+    """Figure 11 (d_1 = d_2 = 17 / 18 / 19 mm): the frequency hardly changes; the rear chamber
+    fluctuates strongly while braking at 17 mm and much less at 18 and 19 mm. (The rear cavitation
+    contrast of the return acceleration is not reproduced by this model: README "Simulator".)"""
+    runs = [simulate(duration=0.5, overrides={"d_1": d, "d_2": d}) for d in (0.017, 0.019)]
+    assert all(r.success for r in runs), [r.message for r in runs]
+    s17, s18, s19 = runs[0].summary, default_run.summary, runs[1].summary
+    for s in (s17, s19):
+        assert s["impact_frequency_hz"] == pytest.approx(s18["impact_frequency_hz"], rel=0.01)
+    fl = [s["p2_fluctuation_braking_pa"]["mean"] for s in (s17, s18, s19)]
+    assert fl[0] > 1.4 * fl[1] and fl[0] > 1.4 * fl[2]
 
 
 def test_figure5_pressures_braking_peak_and_no_trapped_volume_spikes(default_run):
