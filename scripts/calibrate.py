@@ -48,6 +48,7 @@ import math
 import re
 import sys
 import time
+import warnings
 from multiprocessing import Pool
 from pathlib import Path
 
@@ -113,7 +114,12 @@ def run_metrics(overrides: dict) -> dict | None:
     if not res.success:
         return None
     c, k = res.cycles, res.steady_index
-    mean = lambda key: float(np.nanmean(c[key][k:]))
+
+    def mean(key):
+        with warnings.catch_warnings():          # a quantity with no value in any cycle is NaN
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return float(np.nanmean(c[key][k:]))
+
     return {"v": mean("impact_velocity_m_s"), "f": 1.0 / mean("period_s"),
             "vimp": mean("valve_impact_velocity_m_s"), "trev": mean("valve_reversal_time_ms"),
             "p2pk": mean("p2_peak_braking_pa") / 1e6, "p2fl": mean("p2_fluctuation_braking_pa") / 1e6,
