@@ -61,3 +61,23 @@ def test_full_analysis_of_simulated_recording_with_noise_and_hum(simulated):
              for i, name in enumerate(("P1", "P2", "P3", "P4"))}
     rec = Recording(chans, src.fs, synthetic=True)
     _check_full_loop(simulated, rec)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_full_analysis_with_0_4_mpa_noise_keeps_the_front_chamber_timing(simulated, seed):
+    """0.4 MPa RMS noise and 0.2 MPa hum: the 30 µs slope windows no longer see the P1 kink, longer
+    ones do (README, Analysis step 6). A single window fell back to the late P2 onset on 9-17 of 17
+    strikes (velocity 3-5 % low); the longest window alone took the ringing drop ~70 samples after
+    some strikes (−0.4 to −1.2 %)."""
+    src = simulated.recording
+    rng = np.random.default_rng(seed)
+    t = src.times()
+    chans = {name: src[name] + rng.normal(0.0, 4e5, src.n_samples) + 2e5 * np.sin(2 * np.pi * 50 * t + i)
+             for i, name in enumerate(("P1", "P2", "P3", "P4"))}
+    res = analyse(Recording(chans, src.fs, synthetic=True), simulated.params, sensitivity=False)
+    truth = src.events["strikes"]
+    assert res.summary["n_strikes"] == len(truth)
+    assert set(res.cycles.strike_criterion) == {P1_KINK}
+    assert np.max(np.abs(res.strikes - truth)) <= 5
+    mean = simulated.summary["impact_velocity_m_s"]["mean"]
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(mean, rel=0.003)

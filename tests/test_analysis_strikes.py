@@ -135,11 +135,13 @@ def test_outlier_removal_keeps_edges():
     assert n == 1 and y[20] == 0.0 and np.array_equal(y[40:], x[40:])
 
 
-@pytest.mark.parametrize("noise", [0.0, 2e5])
+@pytest.mark.parametrize("noise", [0.0, 2e5, 4e5, 6e5, 8e5])
 def test_cavitated_rear_chamber_timed_from_front_chamber_kink(model, noise):
     """P2 at the cavitation floor from 0.8 ms before to 0.5 ms after each strike (late spike); the
     force moved onto P1 (eq. 11 unchanged, so the motion and the answer are known): P1 drops at the
-    true strike. The P2 onset alone is ~0.4 ms late; the front-chamber kink times every strike."""
+    true strike. The P2 onset alone is ~0.4 ms late; the front-chamber kink times every strike. Above
+    0.4 MPa of noise the kink is found with longer slope windows (a single 30 µs window fell back to
+    the late P2 onset on 4 of 7 strikes at 0.6 MPa: 4 % low velocity), so timing is coarser."""
     from pipeline.analysis.strikes import P1_KINK, P2_ONSET
 
     cr = constructed_recording(model, n_cycles=8, variation=0.05, seed=4, start_fraction=0.3,
@@ -153,14 +155,14 @@ def test_cavitated_rear_chamber_timed_from_front_chamber_kink(model, noise):
     assert np.all(p2_only.strikes - cr.strikes > 50)            # the spike onset is late
     assert set(p2_only.criterion) == {P2_ONSET}
     det = detect_strikes(rec["P2"], rec.fs, p1=rec["P1"])
-    _match(det.strikes, cr.strikes, 2)
+    _match(det.strikes, cr.strikes, 2 if noise <= 4e5 else 8)
     assert set(det.criterion) == {P1_KINK}
     res = analyse(rec, sensitivity=False)
     assert res.summary["detector"]["strike_criteria"] == {P2_ONSET: 0, P1_KINK: len(cr.strikes)}
     assert set(res.cycles.strike_criterion) == {P1_KINK} and set(res.cycles.end_strike_criterion) == {P1_KINK}
     err = _impact_errors(res, cr)
     assert len(err) == len(cr.strikes) - 1
-    assert np.max(np.abs(err)) < 0.005
+    assert np.max(np.abs(err)) < (0.005 if noise <= 4e5 else 0.01)
 
 
 def test_no_floor_keeps_p2_onset(model):

@@ -470,14 +470,17 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     tol = 3.0 * sigma2 + 0.01 * swing2                   # "at the floor": within 3 noise σ (+1 % swing)
     m = max(8, int(round(0.01 * period * fs)))           # samples just before the onset judged
     gap = 2
-    w = max(3, int(round(3e-5 * fs)))                    # slope windows each side of a knee
-    sigma_jump = sigma1 * np.sqrt(2.0 * 12.0 / (w * (w * w - 1.0)))
-    jump_thr = 6.0 * sigma_jump
+    w0 = max(3, int(round(3e-5 * fs)))                   # slope windows each side of a knee
+    # a noisier P1 needs longer slope windows to see the kink: the slope-jump noise falls as w^-1.5,
+    # while the kink's jump does not depend on w; tried in turn, the shortest significant one wins
+    ladder = [w0 * k for k in (1, 2, 3)]
+    thresholds = [6.0 * sigma1 * np.sqrt(2.0 * 12.0 / (w * (w * w - 1.0))) for w in ladder]
     back = max(m, int(round(0.25 * period * fs)))        # longest floor searched
     sm = max(1, int(round(2e-5 * fs)))
     info = {"floor_pa": floor_pa, "floor_tolerance_pa": tol, "floor_window_s": m / fs,
-            "p1_noise_pa": sigma1, "p1_slope_window_s": w / fs,
-            "p1_slope_jump_threshold_pa_per_s": jump_thr * fs}
+            "p1_noise_pa": sigma1, "p1_slope_window_s": w0 / fs,
+            "p1_slope_jump_threshold_pa_per_s": thresholds[0] * fs,
+            "p1_slope_windows_s": [w / fs for w in ladder]}
     o_int = np.floor(onset).astype(np.int64)
     a = o_int - gap - m
     ok = (a >= 0) & (o_int - gap <= n)
@@ -494,24 +497,46 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         seg = ndimage.uniform_filter1d(p2[lo:o], size=2 * sm + 1, mode="nearest")
         off = np.flatnonzero(np.abs(seg - floor_pa) > tol)
         start = lo + (int(off[-1]) + 1 if off.size else 0)   # first sample of the floor interval
-        b0, b1 = start - w, min(n, o + gap + w)               # P1 samples for knees in [start, onset]
-        if b0 < 0 or b1 - b0 < 2 * w + 2:
-            continue
-        d = slope_jumps(p1[b0:b1], w)                          # d[j]: knee at b0 + w + j
-        j = int(np.argmin(d))
-        if not d[j] <= -jump_thr:
-            continue
-        k = b0 + w + j
-        L = 2 * w
-        if k - L < 0 or k + L > n:
-            continue
-        knee, std = _fit_knees(p1, np.array([k]), L, L)
-        if not np.isfinite(std[0]):
-            continue
-        onset[i] = k + knee[0]
-        onset_std[i] = std[0]
-        criterion[i] = P1_KINK
+        for w, jump_thr in zip(ladder, thresholds):
+            timed = _p1_kink(p1, start, o, gap, w, jump_thr, w0)
+            if timed is not None:
+                onset[i], onset_std[i] = timed
+                criterion[i] = P1_KINK
+                break
     return onset, onset_std, criterion, info
+
+
+def _p1_kink(p1, start: int, o: int, gap: int, w: int, jump_thr: float, w0: int):
+    """The P1 kink in [start, o]: (knee, std) or None if none is significant or the knee fit fails.
+
+    Significance is judged with slope windows of ``w`` samples (slope jump below ``-jump_thr``), the
+    position with the shortest windows ``w0``: a kink's slope jump does not depend on the window,
+    smooth water-hammer ringing gives only curvature × window, so among the significant troughs of
+    the ``w`` statistic the one that is sharpest at ``w0`` is the strike (with long windows alone
+    the ringing drop ~0.3 ms after the strike can win).
+    """
+    n = p1.size
+    b0, b1 = start - w, min(n, o + gap + w)                   # P1 samples for knees in [start, onset]
+    if b0 < 0 or b1 - b0 < 2 * w + 2:
+        return None
+    d = slope_jumps(p1[b0:b1], w)                              # d[j]: knee at b0 + w + j
+    below = d <= -jump_thr
+    if not below.any():
+        return None
+    if w == w0:
+        j = int(np.argmin(d))
+    else:
+        d0 = slope_jumps(p1[b0 + w - w0:b1 - w + w0], w0)      # same knees, shortest windows
+        d0 = ndimage.uniform_filter1d(d0, size=3, mode="nearest")
+        j = int(np.argmin(np.where(below, d0, np.inf)))
+    k = b0 + w + j
+    L = 2 * w
+    if k - L < 0 or k + L > n:
+        return None
+    knee, std = _fit_knees(p1, np.array([k]), L, L)
+    if not np.isfinite(std[0]):
+        return None
+    return k + knee[0], std[0]
 
 
 def _window_medians(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
