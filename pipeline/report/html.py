@@ -86,6 +86,7 @@ OTHER_QUANTITIES = [
     ("valve_impact_velocity_m_s", "valve impact velocity", 1.0, "m/s"),
     ("valve_reversal_time_ms", "valve reversal time", 1.0, "ms"),
     ("p2_peak_braking_pa", "rear-chamber peak while braking", 1e-6, "MPa"),
+    ("p2_fluctuation_braking_pa", "rear-chamber fluctuation while braking (RMS about the trend)", 1e-6, "MPa"),
 ]
 
 
