@@ -116,7 +116,8 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
     out = {k: np.full(n_cyc, np.nan) for k in (
         "start_s", "end_s", "period_s", "impact_velocity_m_s", "rebound_velocity_m_s", "impact_energy_j",
         "stroke_m", "valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_braking_pa",
-        "p2_fluctuation_braking_pa", "rear_cavitation_return_ms", "front_cavitation_ms", "rear_cavitation_ms", "valve_left_cavitation_ms", "valve_right_cavitation_ms")}
+        "p2_fluctuation_braking_pa", "rear_cavitation_return_ms", "front_cavitation_ms", "rear_cavitation_ms",
+        "valve_left_cavitation_ms", "valve_right_cavitation_ms")}
     x_p, v_p = y[:, m.X_P], y[:, m.V_P]
     P = {name: np.maximum(y[:, idx], p_cav) for name, idx in
          (("front", m.S1), ("rear", m.S2), ("valve_left", m.S3), ("valve_right", m.S4))}
