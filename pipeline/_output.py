@@ -68,3 +68,13 @@ def atomic_dir(path, force: bool = False):
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+#: first line of every CSV that drillproc writes from synthetic data; readers skip it with
+#: ``pandas.read_csv(path, comment="#")`` (spreadsheets show it as the first row)
+SYNTHETIC_CSV_LINE = "# SYNTHETIC DATA: simulated or constructed; not a field measurement"
+
+
+def csv_preamble(synthetic: bool) -> str:
+    """The comment line that labels a CSV table as synthetic, or ``""`` for measured data."""
+    return SYNTHETIC_CSV_LINE + "\n" if synthetic else ""

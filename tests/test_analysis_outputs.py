@@ -1,5 +1,6 @@
 """analyse(): summary, cycles table, uncertainty, history and the written directory."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -7,6 +8,7 @@ import pandas as pd
 import pytest
 
 import pipeline
+from pipeline._output import SYNTHETIC_CSV_LINE
 from pipeline._resources import validate
 from pipeline.analysis import SENSITIVITY, analyse
 from pipeline.analysis.metrics import segment_extrema, time_below
@@ -91,8 +93,13 @@ def test_write_directory(analysed, tmp_path):
     assert names == ["analysis.h5", "cycles.csv", "distributions.png", "summary.json", "velocity.png"]
     s = json.loads((out / "summary.json").read_text())
     validate(s, "summary", what="written")
-    table = pd.read_csv(out / "cycles.csv")
+    # the recording is synthetic, so the table says so on its first line
+    assert (out / "cycles.csv").read_text().splitlines()[0] == SYNTHETIC_CSV_LINE
+    table = pd.read_csv(out / "cycles.csv", comment="#")
     assert len(table) == s["n_cycles"]
+    # a measured recording's table starts with its column names
+    dataclasses.replace(res, synthetic=False).write(tmp_path / "measured", figures=False)
+    assert (tmp_path / "measured" / "cycles.csv").read_text().startswith("cycle,")
     with pipeline.read(out / "analysis.h5") as rec:
         assert rec.synthetic and rec.fs == res.fs
         assert rec.info["v_p"].unit == "m/s" and rec.info["x_p"].unit == "m"

@@ -23,6 +23,7 @@ from pipeline.errors import FormatError, OutputExistsError
 from pipeline.recording import file_sha256
 from pipeline.report import build_report
 from pipeline.report.figures import percentile_band, stack_windows, strike_windows
+from pipeline._output import SYNTHETIC_CSV_LINE
 from pipeline.report.table2 import error_rate_pct, table2, table2_csv
 
 FS = 20_000.0
@@ -146,6 +147,7 @@ def test_error_rate_is_relative_to_the_measurement():
 
 def test_table2_csv_values(report):
     with open(report / "table2.csv", newline="") as fh:
+        assert fh.readline().rstrip("\n") == SYNTHETIC_CSV_LINE    # the inputs are synthetic
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["quantity", "unit", "measured", "simulated", "error_rate_pct"]
     assert [r["quantity"] for r in rows] == ["impact_velocity", "impact_energy", "impact_frequency",
@@ -208,6 +210,7 @@ def test_csv_leaves_undefined_error_rate_empty():
     measured = make_summary("analysis", v, e, 0.0)
     measured["impact_power_w"] = 0.0
     text = table2_csv(table2(measured, make_summary("simulation", 10.77, 460.03, 42.55)))
+    assert text.startswith("quantity,")           # measured data: no synthetic comment line
     freq = [ln for ln in text.splitlines() if ln.startswith("impact_frequency")][0]
     assert freq.endswith(",")
 

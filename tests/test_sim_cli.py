@@ -7,6 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from pipeline import read
+from pipeline._output import SYNTHETIC_CSV_LINE
 from pipeline.cli import main
 
 
@@ -27,7 +28,8 @@ def test_simulate_writes_recording_and_summary(tmp_path):
     import numpy as np
     import pandas as pd
 
-    cycles = pd.read_csv(out / "cycles.csv")
+    assert (out / "cycles.csv").read_text().splitlines()[0] == SYNTHETIC_CSV_LINE
+    cycles = pd.read_csv(out / "cycles.csv", comment="#")
     assert len(cycles) == s["n_cycles"]
     assert np.mean(cycles["impact_velocity_m_s"]) == pytest.approx(s["impact_velocity_m_s"]["mean"], rel=1e-12)
     np.testing.assert_allclose(cycles["impact_power_w"], cycles["impact_energy_j"] / cycles["period_s"])
@@ -56,6 +58,7 @@ def test_sweep_with_joined_keys_writes_csv(tmp_path):
     r = CliRunner().invoke(main, ["sweep", "--set", "d_1+d_2=0.017,0.019", "--duration", "0.25", "-o", str(out)])
     assert r.exit_code == 0, r.output
     with open(out / "sweep.csv", newline="") as fh:
+        assert fh.readline().rstrip("\n") == SYNTHETIC_CSV_LINE
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["d_1", "d_2", "impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz",
                              "valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_mpa",

@@ -86,7 +86,7 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
             (tmp / "figures").mkdir()
             for fig in figs:
                 (tmp / "figures" / f"{fig.key}.png").write_bytes(fig.png)
-            (tmp / "table2.csv").write_text(table2_mod.table2_csv(rows), encoding="utf-8")
+            (tmp / "table2.csv").write_text(table2_mod.table2_csv(rows, synthetic=synthetic), encoding="utf-8")
             (tmp / "table2.md").write_text(table2_mod.table2_markdown(rows, synthetic=synthetic),
                                            encoding="utf-8")
             (tmp / "report.json").write_text(json.dumps(_report_json(context), indent=2, allow_nan=False)

@@ -140,7 +140,7 @@ def load_results(directory, expected_kind: str) -> ResultSet:
     cycles_path = directory / "cycles.csv"
     if cycles_path.is_file():
         try:
-            result.cycles = pd.read_csv(cycles_path)
+            result.cycles = pd.read_csv(cycles_path, comment="#")
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
             raise FormatError(f"'{cycles_path}' is not a readable CSV table ({exc}). "
                               f"Re-run {writer}.") from None

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from .._output import csv_preamble
 from ..stats import stat_mean
 
 #: (quantity, unit, summary key, summary key of the 95 % CI when the value is a plain number,
@@ -148,9 +149,13 @@ def _num(value: float) -> str:
     return "" if value is None or not math.isfinite(value) else format(value, ".10g")
 
 
-def table2_csv(rows: list[dict]) -> str:
-    """``table2.csv`` text: ``quantity,unit,measured,simulated,error_rate_pct`` (full precision)."""
+def table2_csv(rows: list[dict], *, synthetic: bool = False) -> str:
+    """``table2.csv`` text: ``quantity,unit,measured,simulated,error_rate_pct`` (full precision).
+
+    With ``synthetic``, a ``# SYNTHETIC DATA`` comment line comes first.
+    """
     buf = io.StringIO()
+    buf.write(csv_preamble(synthetic))
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(CSV_COLUMNS)
     for row in rows:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._output import atomic_dir
+from .._output import atomic_dir, csv_preamble
 from ..errors import ParameterError
 from ..stats import stat_mean
 
@@ -115,6 +115,7 @@ class SweepResult:
         """Write ``sweep.csv`` and the figures ``sweep_velocities.png``, ``sweep_pressures.png``."""
         with atomic_dir(Path(out_dir), force=force) as tmp:
             with open(tmp / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
+                fh.write(csv_preamble(True))
                 w = csv.writer(fh)
                 w.writerow(list(self.names) + list(METRIC_COLUMNS))
                 for row in self.rows:
