@@ -53,6 +53,18 @@ def test_unknown_parameter_is_a_one_line_error(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.parametrize("sets", [["d_1+d_2=0.017,0.018", "d_1=0.02"], ["delta=8e-5", "delta=1e-4"]])
+def test_sweep_refuses_a_parameter_varied_twice(tmp_path, sets):
+    args = ["sweep", "--duration", "0.1", "-o", str(tmp_path / "x")]
+    for text in sets:
+        args += ["--set", text]
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    lines = [line for line in r.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and "varied twice" in lines[0] and sets[0] in lines[0] and sets[1] in lines[0]
+    assert not (tmp_path / "x").exists()
+
+
 def test_sweep_with_joined_keys_writes_csv(tmp_path):
     out = tmp_path / "sweep"
     r = CliRunner().invoke(main, ["sweep", "--set", "d_1+d_2=0.017,0.019", "--duration", "0.25", "-o", str(out)])

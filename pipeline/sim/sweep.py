@@ -34,11 +34,17 @@ def parse_sweep_sets(assignments) -> dict:
     from ..params import parse_assignment
 
     out = {}
+    owner = {}                                   # parameter name -> the --set that varies it
     for text in assignments:
         key, values = parse_assignment(text)
         vals = [v.strip() for v in values.split(",") if v.strip()]
         if not vals:
             raise ParameterError(f"Invalid --set '{text}': expected NAME=V1,V2,...")
+        for name in (n.strip() for n in key.split("+")):
+            if name in owner:
+                raise ParameterError(f"Parameter '{name}' is varied twice (--set '{owner[name]}' and --set "
+                                     f"'{text}'); give each parameter in one --set only.")
+            owner[name] = text
         out[key] = vals
     return out
 
