@@ -65,6 +65,14 @@ def test_damaged_metadata_is_refused(tmp_path):
         pipeline.read(path)
 
 
+def test_missing_channel_dataset_is_named(tmp_path):
+    path = _rec().write(tmp_path / "r.h5")
+    with h5py.File(path, "r+") as h5:
+        del h5["channels/P2"]
+    with pytest.raises(FormatError, match=r"channel 'P2' .* /channels/P2 is missing"):
+        pipeline.read(path)
+
+
 def test_refuses_overwrite_without_force(tmp_path):
     path = _rec().write(tmp_path / "r.h5")
     before = path.read_bytes()

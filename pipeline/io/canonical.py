@@ -41,7 +41,8 @@ def read(path, **options) -> Recording:
         for ch in info:
             if f"channels/{ch.name}" not in h5:
                 raise FormatError(f"{path}: channel '{ch.name}' is listed in the metadata but "
-                                  "/channels/{ch.name} is missing; the file is damaged.")
+                                  f"/channels/{ch.name} is missing; the file is damaged. "
+                                  "Re-run drillproc ingest on the source.")
             channels[ch.name] = h5["channels"][ch.name]
         events = {name: ds[()] for name, ds in h5["events"].items()} if "events" in h5 else {}
         return Recording(channels, meta["sample_rate_hz"], info, start_time=meta.get("start_time"),
