@@ -11,12 +11,12 @@ import pipeline
 from pipeline._output import SYNTHETIC_CSV_LINE
 from pipeline._resources import validate
 from pipeline.analysis import SENSITIVITY, analyse
-from pipeline.analysis.metrics import segment_extrema, time_below
+from pipeline.analysis.metrics import TopRail, segment_extrema, time_below
 from pipeline.stats import describe
 from pipeline.analysis.synthetic import constructed_recording
 from pipeline.analysis.velocity import PistonModel
 from pipeline.errors import OutputExistsError
-from pipeline.recording import file_sha256
+from pipeline.recording import Recording, file_sha256
 
 
 @pytest.fixture(scope="module")
@@ -152,3 +152,66 @@ def test_one_statistic_for_analysis_and_simulation_and_empty_is_json_safe():
     json.dumps(empty, allow_nan=False)                 # summary.json is written with allow_nan=False
     assert math.isnan(stat_mean(empty)) and math.isnan(stat_mean(None))
     assert stat_mean(describe([1.0, 3.0])) == 2.0
+
+
+# --- clipped sensors ----------------------------------------------------------------------------------------
+
+def test_top_rail_finds_held_runs_and_times_them_per_cycle():
+    rng = np.random.default_rng(3)
+    fs = 1000.0
+    x = rng.normal(0.0, 1e5, 3000)
+    x[100:130] = x[2000:2010] = 2e6                   # 30 and 10 samples at the rail
+    x[2500:2505] = 2e6                                # 5 samples: too short to count
+    starts, stops = np.array([0, 1000, 2000]), np.array([1000, 2000, 3000])
+    rail = TopRail()
+    rail.add(0, x)
+    held, per_cycle, total = rail.result(starts, stops, fs)
+    assert held == 2e6
+    np.testing.assert_allclose(per_cycle, [0.030, 0.0, 0.010])
+    assert total == pytest.approx(0.040)
+    # fed block by block (blocks split a run, later blocks raise the maximum) the answer is the same
+    chunked = TopRail()
+    for a in range(0, 3000, 7):
+        chunked.add(a, x[a:a + 7])
+    assert chunked.result(starts, stops, fs)[0] == 2e6
+    np.testing.assert_allclose(chunked.result(starts, stops, fs)[1], per_cycle)
+
+
+def test_top_rail_leaves_true_peaks_alone():
+    fs = 204800.0
+    t = np.arange(int(0.05 * fs)) / fs
+    ring = 20e6 + 5e6 * np.sin(2 * np.pi * 1000.0 * t)
+    rail = TopRail()
+    rail.add(0, np.round(ring / 1e4) * 1e4)         # noise-free, quantised to 0.1 bar
+    assert rail.result([0], [t.size], fs)[0] is None
+    noisy = TopRail()
+    noisy.add(0, ring + np.random.default_rng(1).normal(0, 2e5, t.size))
+    assert noisy.result([0], [t.size], fs)[0] is None
+    nan = TopRail()
+    nan.add(0, np.full(10, np.nan))
+    assert nan.result([0], [10], fs)[0] is None
+
+
+def test_clipped_p2_is_reported_in_summary_cycles_and_log(caplog):
+    model = PistonModel.from_params(pipeline.load_params())
+    cr = constructed_recording(model, n_cycles=8, variation=0.05, seed=5, noise_pa=2e5)
+    rec = cr.recording
+    s = cr.strikes
+    peaks = np.array([rec["P2"][a:b].max() for a, b in zip(s[:-1], s[1:])])
+    rail = 0.9 * float(np.median(peaks))
+    clipped = {n: (np.minimum(rec[n], rail) if n == "P2" else rec[n]) for n in rec.channel_names}
+    rec2 = Recording(clipped, rec.fs, list(rec.info.values()), header=rec.header, synthetic=True)
+    clean = analyse(rec, sensitivity=False)
+    assert clean.summary["clipping"]["channels"] == {}
+    assert (clean.cycles["clipped_rear_ms"] == 0).all()
+    with caplog.at_level("WARNING", logger="drillproc"):
+        res = analyse(rec2, sensitivity=False)
+    info = res.summary["clipping"]["channels"]
+    assert set(info) == {"P2"} and info["P2"]["rail_pa"] == pytest.approx(rail)
+    expected = int(np.count_nonzero(peaks[res.cycles["cycle"]] > rail + 3e5))   # well above the rail
+    assert info["P2"]["cycles_affected"] >= expected > 0
+    assert (res.cycles["clipped_rear_ms"] > 0).sum() == info["P2"]["cycles_affected"]
+    assert (res.cycles["clipped_front_ms"] == 0).all()
+    validate(res.summary, "summary", what="clipped")
+    msg = [r.getMessage() for r in caplog.records if "P2 is held at" in r.getMessage()]
+    assert len(msg) == 1 and f"{rail / 1e6:.3f} MPa" in msg[0] and "sensor" in msg[0]

@@ -490,3 +490,22 @@ def test_report_renders_in_headless_chromium(report, tmp_path):
     assert n_all == 6
     assert n_ok == n_all
     assert "synthetic-banner" in proc.stdout
+
+
+def test_clipped_measured_channel_is_noted_in_the_report(tmp_path):
+    make_measured(tmp_path / "measured")
+    make_simulated(tmp_path / "simulated")
+    path = tmp_path / "measured" / "summary.json"
+    summary = json.loads(path.read_text())
+    summary["clipping"] = {"min_run_samples": 8, "channels": {
+        "P2": {"rail_pa": 25e6, "total_ms": 40.56, "cycles_affected": 50, "cycles": 50}}}
+    validate(summary, "summary", what="clipped")
+    path.write_text(json.dumps(summary))
+    build_report(tmp_path / "measured", tmp_path / "simulated", tmp_path / "r")
+    html = (tmp_path / "r" / "report.html").read_text()
+    assert "Measured P2 is held at 25.000 MPa, its maximum, in 50 of 50 cycles" in html
+    assert "measured column is biased" in html
+
+
+def test_unclipped_measurement_has_no_clipping_note(report):
+    assert "is held at" not in (report / "report.html").read_text()

@@ -20,7 +20,8 @@ from .._output import atomic_dir, csv_preamble
 from .._resources import validate
 from ..errors import AnalysisError
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
-from .metrics import CAVITATION_PA, CHAMBERS, impact_energy, segment_extrema, time_below
+from .metrics import (CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, TopRail, impact_energy, segment_extrema,
+                      time_below)
 from ..stats import describe, standard_error
 from .strikes import P1_KINK, P2_ONSET, StrikeDetection, detect_strikes, noise_std, remove_outliers
 from .velocity import PistonModel, VelocityResult, Workspace, reconstruct_velocity
@@ -261,23 +262,36 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     table["p1_min_pa"], table["p1_max_pa"] = segment_extrema(p1, starts, stops)
     table["p2_min_pa"], table["p2_max_pa"] = segment_extrema(p2, starts, stops)
     cav = {"threshold_pa": CAVITATION_PA}
+    clipping = {"min_run_samples": CLIP_MIN_RUN, "channels": {}}
     for key, ch in CHAMBERS.items():
-        if ch == "P1":
-            x = p1
-        elif ch == "P2":
-            x = p2
-        elif ch in rec:
-            x = None
-        else:
-            continue
-        if x is None:     # valve chambers: read in blocks, only the samples below the floor are kept
-            below = np.concatenate([np.flatnonzero(b[ch] <= CAVITATION_PA) + a
-                                    for a, b in rec.iter_chunks([ch])])
+        rail = TopRail()
+        if ch in ("P1", "P2"):
+            x = p1 if ch == "P1" else p2
+            ms = time_below(x, starts, stops, fs) * 1e3
+            rail.add(0, x)
+        elif ch in rec:   # valve chambers: read in blocks, only the samples below the floor are kept
+            below = []
+            for a, b in rec.iter_chunks([ch]):
+                below.append(np.flatnonzero(b[ch] <= CAVITATION_PA) + a)
+                rail.add(a, b[ch])
+            below = np.concatenate(below)
             ms = (np.searchsorted(below, stops) - np.searchsorted(below, starts)) / fs * 1e3
         else:
-            ms = time_below(x, starts, stops, fs) * 1e3
+            continue
         table[f"cavitation_{key}_ms"] = ms
         cav[f"{key}_ms_per_cycle"] = describe(ms)
+        held, per_cycle_s, total_s = rail.result(starts, stops, fs)
+        table[f"clipped_{key}_ms"] = per_cycle_s * 1e3
+        if held is not None:
+            n_hit = int(np.count_nonzero(per_cycle_s))
+            clipping["channels"][ch] = {"rail_pa": held, "total_ms": total_s * 1e3,
+                                        "cycles_affected": n_hit, "cycles": int(starts.size)}
+            effect = ("eq. 11 sees less force than acted, so those cycles' velocities are biased"
+                      if ch in ("P1", "P2") else "only the cavitation summary uses this channel")
+            logger.warning("warning: %s: %s is held at %.3f MPa, its maximum, for %.2f ms in runs of %d or "
+                           "more samples (%d of %d analysed cycles): the sensor's range was probably exceeded; "
+                           "%s (cycles.csv: clipped_%s_ms). Use a sensor with a larger range.",
+                           where, ch, held / 1e6, total_s * 1e3, CLIP_MIN_RUN, n_hit, starts.size, effect, key)
     table["strike_timing_std_s"] = detection.timing_std_samples[good] / fs
     table["strike_criterion"] = detection.criterion[good]
     table["end_strike_criterion"] = detection.criterion[good + 1]
@@ -304,6 +318,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         "impact_frequency_hz": float(frequency),
         "impact_power_w": float(power), "impact_power_ci95_w": pw["ci95"],
         "cavitation": cav,
+        "clipping": clipping,
         "parameters": _jsonable(params.as_dict()),
         "parameter_sources": list(params.sources),
         "derived_parameters": {"A1_m2": model.A1, "A2_m2": model.A2, "K_p_kg_s": model.K_p,

@@ -38,3 +38,77 @@ def time_below(x: np.ndarray, starts, stops, fs: float, threshold: float = CAVIT
     idx = np.flatnonzero(np.asarray(x) <= threshold)
     counts = np.searchsorted(idx, np.asarray(stops)) - np.searchsorted(idx, np.asarray(starts))
     return counts / float(fs)
+
+
+#: a sensor driven past its range holds its last code: this many consecutive samples at a
+#: channel's maximum (39 µs at 204.8 kHz) mark it as clipped. Noise makes a true peak a single
+#: sample; even noise-free data quantised to 0.1 bar holds a 1 kHz ring's crest for only ~5.
+CLIP_MIN_RUN = 8
+
+
+class TopRail:
+    """Samples held at a channel's maximum: the flat top of a sensor driven past its range.
+
+    Feed the channel block by block with :meth:`add` (offset, samples), then call
+    :meth:`result`. Only the upper rail is checked: a chamber at the cavitation floor is
+    physically flat at the bottom.
+
+    Parameters
+    ----------
+    min_run : int
+        Fewest consecutive samples at the maximum that count as clipping.
+    rel_tol : float
+        Samples within ``rel_tol·max(|max|, 0.1 MPa)`` of the maximum count as at the rail.
+    """
+
+    def __init__(self, min_run: int = CLIP_MIN_RUN, rel_tol: float = 1e-6):
+        self.min_run = int(min_run)
+        self.rel_tol = float(rel_tol)
+        self.max = -np.inf
+        self._idx = []
+
+    def _tol(self, value: float) -> float:
+        return self.rel_tol * max(abs(value), 1e5)
+
+    def add(self, offset: int, x: np.ndarray) -> None:
+        x = np.asarray(x)
+        finite = np.isfinite(x)
+        if not finite.any():
+            return
+        m = float(np.max(x[finite])) if not finite.all() else float(np.max(x))
+        if m > self.max + self._tol(m):
+            self.max = m
+            self._idx = []
+        if m >= self.max - self._tol(self.max):
+            self._idx.append(np.flatnonzero(x >= self.max - self._tol(self.max)) + int(offset))
+
+    def result(self, starts, stops, fs: float):
+        """Where the channel sits at its maximum in runs of ``min_run`` or more samples.
+
+        Returns
+        -------
+        rail : float or None
+            The held value, Pa; None if the channel is not clipped.
+        per_cycle_s : ndarray
+            Time at the rail within ``[start, stop)`` of each cycle, s (zeros if not clipped).
+        total_s : float
+            Time at the rail over the whole channel, s.
+        """
+        starts, stops = np.asarray(starts), np.asarray(stops)
+        none = (None, np.zeros(starts.size), 0.0)
+        if not self._idx:
+            return none
+        idx = np.concatenate(self._idx)
+        idx = idx[idx >= 0]
+        if idx.size < self.min_run:
+            return none
+        # runs of consecutive indices
+        breaks = np.flatnonzero(np.diff(idx) != 1) + 1
+        first = np.concatenate([[0], breaks])
+        last = np.concatenate([breaks, [idx.size]])
+        keep = (last - first) >= self.min_run
+        if not keep.any():
+            return none
+        held = np.concatenate([idx[a:b] for a, b in zip(first[keep], last[keep])])
+        counts = np.searchsorted(held, stops) - np.searchsorted(held, starts)
+        return self.max, counts / float(fs), held.size / float(fs)

@@ -75,6 +75,12 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
         notes = []
         if measured.pressures is None:
             notes.append(f"Measured pressure overlays left out: {measured.pressures_note}.")
+        for ch, c in sorted(measured.summary.get("clipping", {}).get("channels", {}).items()):
+            notes.append(f"Measured {ch} is held at {c['rail_pa'] / 1e6:.3f} MPa, its maximum, in "
+                         f"{c['cycles_affected']} of {c['cycles']} cycles ({c['total_ms']:.2f} ms in all): the "
+                         "sensor's range was probably exceeded"
+                         + (", so eq. 11 saw less force than acted and the measured column is biased."
+                            if ch in ("P1", "P2") else "; only the cavitation times use it."))
         context = {
             "created": now_iso(), "measured": measured, "simulated": simulated, "synthetic": synthetic,
             "table": rows, "figures": figs, "notes": notes, "versions": provenance.versions(),
