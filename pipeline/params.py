@@ -220,6 +220,22 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
     return params
 
 
+def parameter_units() -> dict:
+    """Parameter name -> SI unit, as documented in the shipped parameter file.
+
+    Every value line of ``drill_default.toml`` carries ``# unit, description``; the
+    unit is the text before the first comma (``-`` for a pure number).
+    """
+    import re
+
+    units = {}
+    for line in DEFAULT_PARAMS.read_text(encoding="utf-8").splitlines():
+        match = re.match(r"^\s*([A-Za-z_][A-Za-z_0-9]*)\s*=[^#]*#\s*([^,]+),", line)
+        if match and len(match.group(2)) <= 12:
+            units[match.group(1)] = match.group(2).strip()
+    return units
+
+
 def parse_assignment(text: str, option: str = "--set", example: str = "delta=1e-4") -> tuple[str, str]:
     """Split ``'NAME=VALUE'`` (from ``option``); raise a ParameterError naming the bad text."""
     name, sep, value = str(text).partition("=")

@@ -52,3 +52,13 @@ def test_text_overrides_are_converted_or_named():
     assert p.seed == 3 and isinstance(p.seed, int)
     with pytest.raises(ParameterError, match=r"Invalid value for parameter m_p: 'abc' is not a number"):
         load_params(overrides={"m_p": "abc"})
+
+
+def test_every_numeric_parameter_has_its_unit_in_the_parameter_file():
+    from pipeline.params import parameter_units
+
+    units = parameter_units()
+    numeric = {k for k, v in load_params().as_dict().items() if isinstance(v, (int, float))}
+    assert numeric - set(units) == set()
+    assert units["d_1"] == "m" and units["P_out"] == "Pa" and units["K_rock"] == "N/m" and units["C_q"] == "-"
+    assert units["Q_in"] == "m^3/s" and units["V_20"] == "m^3"

@@ -82,3 +82,4 @@ def test_sweep_with_joined_keys_writes_csv(tmp_path):
     assert [(r_["d_1"], r_["d_2"]) for r_ in rows] == [("0.017", "0.017"), ("0.019", "0.019")]
     assert all(35 < float(r_["impact_frequency_hz"]) < 50 for r_ in rows)
     assert (out / "sweep_velocities.png").exists() and (out / "sweep_pressures.png").exists()
+    assert "d_1=0.017 m, d_2=0.017 m: v " in r.output       # labels (and legends) name the SI unit

@@ -130,7 +130,16 @@ class SweepResult:
         return Path(out_dir)
 
     def labels(self) -> list[str]:
-        return [", ".join(f"{n}={row[n]}" for n in self.names) for row in self.rows]
+        """One legend label per run: ``d_1=0.017 m, d_2=0.017 m`` (SI, the unit of the parameter file)."""
+        from ..params import parameter_units
+
+        units = parameter_units()
+
+        def unit(name):
+            u = units.get(name, "-")
+            return "" if u == "-" else f" {u}"
+
+        return [", ".join(f"{n}={row[n]}{unit(n)}" for n in self.names) for row in self.rows]
 
     def plot(self, out_dir) -> list[Path]:
         """Figures like the paper's 10 and 11: velocities and chamber pressures, one line per run."""
