@@ -81,3 +81,23 @@ def test_full_analysis_with_0_4_mpa_noise_keeps_the_front_chamber_timing(simulat
     assert np.max(np.abs(res.strikes - truth)) <= 5
     mean = simulated.summary["impact_velocity_m_s"]["mean"]
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(mean, rel=0.003)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_full_analysis_with_0_8_mpa_noise_rejects_the_ringing_drop(simulated, seed):
+    """0.8 MPa RMS noise and 0.4 MPa hum: the ringing drop ~0.3 ms after the strike is at times the
+    sharper P1 trough. Such a pick disagrees with the recording's median delay from the strike to the
+    P2 onset and is replaced by the earlier trough that agrees (README, Analysis step 6). Before, 2-6
+    of 17 strikes came ~70 samples late and the velocity was 0.9-1.3 % low."""
+    src = simulated.recording
+    rng = np.random.default_rng(seed)
+    t = src.times()
+    chans = {name: src[name] + rng.normal(0.0, 8e5, src.n_samples) + 4e5 * np.sin(2 * np.pi * 50 * t + i)
+             for i, name in enumerate(("P1", "P2", "P3", "P4"))}
+    res = analyse(Recording(chans, src.fs, synthetic=True), simulated.params, sensitivity=False)
+    truth = src.events["strikes"]
+    assert res.summary["n_strikes"] == len(truth)
+    assert np.max(np.abs(res.strikes - truth)) <= 5
+    assert res.summary["detector"]["thresholds"]["p1_kink_reselected"] >= 1
+    mean = simulated.summary["impact_velocity_m_s"]["mean"]
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(mean, rel=0.003)

@@ -491,29 +491,67 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     level = np.median(win, axis=1)
     spread = 1.4826 * np.median(np.abs(win - level[:, None]), axis=1)
     at_floor = (np.abs(level - floor_pa) <= tol) & (spread <= 2.0 * sigma2 + 0.005 * swing2)
+    picks = {}                   # strike -> (chosen trough, its significant troughs, slope window)
+    spans = {}                   # strike -> the P1 interval searched
     for i in idx[at_floor]:
         o = int(o_int[i]) - gap
         lo = max(0, o - back)
         seg = ndimage.uniform_filter1d(p2[lo:o], size=2 * sm + 1, mode="nearest")
         off = np.flatnonzero(np.abs(seg - floor_pa) > tol)
         start = lo + (int(off[-1]) + 1 if off.size else 0)   # first sample of the floor interval
+        spans[i] = (start, o)
         for w, jump_thr in zip(ladder, thresholds):
-            timed = _p1_kink(p1, start, o, gap, w, jump_thr, w0)
-            if timed is not None:
-                onset[i], onset_std[i] = timed
-                criterion[i] = P1_KINK
+            found = _p1_troughs(p1, start, o, gap, w, jump_thr, w0)
+            if found is not None:
+                picks[i] = (found[0], found[1], w)
                 break
+    # Second pass, from the recording itself: the void's collapse delays the P2 onset after the strike
+    # by about the same time in every cycle. A pick much later than the median delay says (in noisy
+    # P1, the ringing drop ~0.3 ms after the strike can be the sharper trough) is replaced by an
+    # earlier significant trough, of any slope window, that fits the median delay, if one does.
+    # "Much": beyond 4 robust σ of the delays, and at least 0.1 ms.
+    info["p1_kink_reselected"] = 0
+    if len(picks) >= 5:
+        delay = np.array([o_int[i] - k for i, (k, _, _) in picks.items()], dtype=float)
+        d_med = float(np.median(delay))
+        band = max(4.0 * 1.4826 * float(np.median(np.abs(delay - d_med))), 1e-4 * fs)
+        info["p1_kink_delay_s"] = d_med / fs
+        for i, (k, troughs, w) in list(picks.items()):
+            if o_int[i] - k >= d_med - band:        # the failure is a late pick: a delay too short
+                continue
+            # the significant troughs of every slope window, shortest window first
+            options = [(t, sharp, w) for t, sharp in troughs]
+            for w_, thr_ in zip(ladder, thresholds):
+                found = _p1_troughs(p1, *spans[i], gap, w_, thr_, w0) if w_ != w else None
+                options += [(t, sharp, w_) for t, sharp in (found[1] if found else [])]
+            fit = [o_ for o_ in options if o_[0] < k and abs(o_int[i] - o_[0] - d_med) <= band]
+            if fit:
+                best = min(fit, key=lambda o_: o_[1])             # the sharpest of those that fit
+                # fitted with the shortest windows: the longer ones reach the ringing drop
+                picks[i] = (best[0], [(t, sh) for t, sh, _ in options], w0)
+                info["p1_kink_reselected"] += 1
+    for i, (k, troughs, w) in picks.items():
+        # the knee fit spans 2w each side, but not into another significant trough
+        others = [abs(t - k) for t, _ in troughs if t != k]
+        L = min(2 * w, max(2 * w0, min(others) - w0)) if others else 2 * w
+        if k - L < 0 or k + L > n:
+            continue
+        knee, std = _fit_knees(p1, np.array([k]), L, L)
+        if np.isfinite(std[0]):
+            onset[i], onset_std[i] = k + knee[0], std[0]
+            criterion[i] = P1_KINK
     return onset, onset_std, criterion, info
 
 
-def _p1_kink(p1, start: int, o: int, gap: int, w: int, jump_thr: float, w0: int):
-    """The P1 kink in [start, o]: (knee, std) or None if none is significant or the knee fit fails.
+def _p1_troughs(p1, start: int, o: int, gap: int, w: int, jump_thr: float, w0: int):
+    """Significant P1 kinks in [start, o]: (chosen knee sample, [(trough sample, sharpness)]), or None.
 
-    Significance is judged with slope windows of ``w`` samples (slope jump below ``-jump_thr``), the
-    position with the shortest windows ``w0``: a kink's slope jump does not depend on the window,
-    smooth water-hammer ringing gives only curvature × window, so among the significant troughs of
-    the ``w`` statistic the one that is sharpest at ``w0`` is the strike (with long windows alone
-    the ringing drop ~0.3 ms after the strike can win).
+    Significance is judged with slope windows of ``w`` samples (slope jump below ``-jump_thr``); each
+    contiguous run below the threshold is one trough, placed where the shortest windows ``w0`` see it
+    sharpest. A kink's slope jump does not depend on the window, smooth water-hammer ringing gives
+    only curvature × window, so the chosen trough is the one that is sharpest at ``w0`` (with long
+    windows alone the ringing drop ~0.3 ms after the strike can win). The sharpness is the slope
+    jump at ``w0`` (Pa per sample, negative).
     """
     n = p1.size
     b0, b1 = start - w, min(n, o + gap + w)                   # P1 samples for knees in [start, onset]
@@ -524,19 +562,14 @@ def _p1_kink(p1, start: int, o: int, gap: int, w: int, jump_thr: float, w0: int)
     if not below.any():
         return None
     if w == w0:
-        j = int(np.argmin(d))
+        d0 = d
     else:
         d0 = slope_jumps(p1[b0 + w - w0:b1 - w + w0], w0)      # same knees, shortest windows
         d0 = ndimage.uniform_filter1d(d0, size=3, mode="nearest")
-        j = int(np.argmin(np.where(below, d0, np.inf)))
-    k = b0 + w + j
-    L = 2 * w
-    if k - L < 0 or k + L > n:
-        return None
-    knee, std = _fit_knees(p1, np.array([k]), L, L)
-    if not np.isfinite(std[0]):
-        return None
-    return k + knee[0], std[0]
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], below.astype(np.int8), [0]])))
+    troughs = [a + int(np.argmin(d0[a:b])) for a, b in zip(edges[::2], edges[1::2])]
+    chosen = min(troughs, key=lambda j: d0[j])
+    return b0 + w + chosen, [(b0 + w + j, float(d0[j])) for j in troughs]
 
 
 def _window_medians(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
