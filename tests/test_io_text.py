@@ -348,6 +348,18 @@ def test_truncated_last_row_warns_and_keeps_complete_rows(tmp_path):
     np.testing.assert_allclose(rec["P1"], expected(9), rtol=1e-12)
 
 
+def test_fewer_rows_than_the_header_declares_warns(tmp_path):
+    header = HEADER + ["Number of samples\t20"]
+    cut = write(tmp_path / "cut.txt", header + [NAMES, UNITS] + rows(12))     # cut at a line boundary
+    with pytest.warns(DrillprocWarning, match=r"cut.txt: the header says 20 samples \('Number of samples'\) "
+                                              r"but the file holds 12 data rows: the export is incomplete"):
+        rec = read(cut)
+    assert rec.n_samples == 12
+    np.testing.assert_allclose(rec["P1"], expected(12), rtol=1e-12)
+    whole = write(tmp_path / "whole.txt", header + [NAMES, UNITS] + rows(20))
+    assert read(whole).n_samples == 20                     # no warning (warnings are errors here)
+
+
 def test_nan_run_names_channel_and_samples(tmp_path):
     data = rows(12)
     for i in (4, 5, 6):

@@ -376,6 +376,20 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
     return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields))
 
 
+#: header keys (normalised) that state the number of samples per channel
+_SAMPLE_COUNT_KEYS = ("numberofsamples", "numsamples", "nsamples", "samples", "samplecount")
+
+
+def _declared_samples(header: dict):
+    """(key, count) of a header line that states the number of samples, or None."""
+    for key, value in header.items():
+        if _common.norm_key(key) in _SAMPLE_COUNT_KEYS:
+            count = _common.parse_number(value)
+            if count is not None and count > 0 and float(count).is_integer():
+                return key, int(count)
+    return None
+
+
 def open_source(path, *, format_name: str = NAME, **options) -> Source:
     """Describe a text export as a :class:`~pipeline.io._common.Source` (data streamed in blocks)."""
     import pandas as pd
@@ -434,6 +448,13 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
             lineno, nf = truncated
             warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} fields): "
                           f"kept {n_done} complete rows, dropped 1.", DrillprocWarning, stacklevel=2)
+        declared = _declared_samples(lay.header)
+        if declared is not None and declared[1] != n_done:
+            key, count = declared
+            warnings.warn(f"{path}: the header says {count} samples ('{key}') but the file holds {n_done} "
+                          f"data rows: the export is {'incomplete or was cut' if n_done < count else 'longer'}"
+                          "; kept the rows that are there. Re-export if the recording should be complete.",
+                          DrillprocWarning, stacklevel=2)
 
     header = dict(lay.header)
     synthetic = any(_common.norm_key(k) == "synthetic" and _common.truthy(v) for k, v in header.items())
