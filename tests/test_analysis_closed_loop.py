@@ -33,6 +33,15 @@ def test_reconstruction_from_simulated_pressures_and_strikes(simulated):
     assert np.mean(r.impact_velocity) == pytest.approx(mean, rel=0.01)
 
 
+def _noisy(src, noise_pa, hum_pa, seed):
+    """``src``'s P1-P4 plus white noise (RMS ``noise_pa``) and a 50 Hz hum (amplitude ``hum_pa``)."""
+    rng = np.random.default_rng(seed)
+    t = src.times()
+    chans = {name: src[name] + rng.normal(0.0, noise_pa, src.n_samples) + hum_pa * np.sin(2 * np.pi * 50 * t + i)
+             for i, name in enumerate(("P1", "P2", "P3", "P4"))}
+    return Recording(chans, src.fs, synthetic=True)
+
+
 def _check_full_loop(simulated, rec):
     res = analyse(rec, simulated.params, sensitivity=False)
     truth = simulated.recording.events["strikes"]
@@ -54,13 +63,7 @@ def test_full_analysis_of_simulated_recording(simulated):
 
 def test_full_analysis_of_simulated_recording_with_noise_and_hum(simulated):
     """The same with 0.2 MPa RMS sensor noise and 0.1 MPa 50 Hz hum on every pressure."""
-    src = simulated.recording
-    rng = np.random.default_rng(7)
-    t = src.times()
-    chans = {name: src[name] + rng.normal(0.0, 2e5, src.n_samples) + 1e5 * np.sin(2 * np.pi * 50 * t + i)
-             for i, name in enumerate(("P1", "P2", "P3", "P4"))}
-    rec = Recording(chans, src.fs, synthetic=True)
-    _check_full_loop(simulated, rec)
+    _check_full_loop(simulated, _noisy(simulated.recording, 2e5, 1e5, 7))
 
 
 @pytest.mark.parametrize("seed", [0, 3])
@@ -70,11 +73,7 @@ def test_full_analysis_with_0_4_mpa_noise_keeps_the_front_chamber_timing(simulat
     strikes (velocity 3-5 % low); the longest window alone took the ringing drop ~70 samples after
     some strikes (−0.4 to −1.2 %)."""
     src = simulated.recording
-    rng = np.random.default_rng(seed)
-    t = src.times()
-    chans = {name: src[name] + rng.normal(0.0, 4e5, src.n_samples) + 2e5 * np.sin(2 * np.pi * 50 * t + i)
-             for i, name in enumerate(("P1", "P2", "P3", "P4"))}
-    res = analyse(Recording(chans, src.fs, synthetic=True), simulated.params, sensitivity=False)
+    res = analyse(_noisy(src, 4e5, 2e5, seed), simulated.params, sensitivity=False)
     truth = src.events["strikes"]
     assert res.summary["n_strikes"] == len(truth)
     assert set(res.cycles.strike_criterion) == {P1_KINK}
@@ -90,11 +89,7 @@ def test_full_analysis_with_0_8_mpa_noise_rejects_the_ringing_drop(simulated, se
     P2 onset and is replaced by the earlier trough that agrees (README, Analysis step 6). Before, 2-6
     of 17 strikes came ~70 samples late and the velocity was 0.9-1.3 % low."""
     src = simulated.recording
-    rng = np.random.default_rng(seed)
-    t = src.times()
-    chans = {name: src[name] + rng.normal(0.0, 8e5, src.n_samples) + 4e5 * np.sin(2 * np.pi * 50 * t + i)
-             for i, name in enumerate(("P1", "P2", "P3", "P4"))}
-    res = analyse(Recording(chans, src.fs, synthetic=True), simulated.params, sensitivity=False)
+    res = analyse(_noisy(src, 8e5, 4e5, seed), simulated.params, sensitivity=False)
     truth = src.events["strikes"]
     assert res.summary["n_strikes"] == len(truth)
     assert np.max(np.abs(res.strikes - truth)) <= 5
