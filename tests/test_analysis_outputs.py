@@ -15,7 +15,7 @@ from pipeline.analysis.metrics import TopRail, segment_extrema, time_below
 from pipeline.stats import describe
 from pipeline.analysis.synthetic import constructed_recording
 from pipeline.analysis.velocity import PistonModel
-from pipeline.errors import OutputExistsError
+from pipeline.errors import DrillprocWarning, OutputExistsError
 from pipeline.recording import Recording, file_sha256
 
 
@@ -192,7 +192,7 @@ def test_top_rail_leaves_true_peaks_alone():
     assert nan.result([0], [10], fs)[0] is None
 
 
-def test_clipped_p2_is_reported_in_summary_cycles_and_log(caplog):
+def test_clipped_p2_is_reported_in_summary_cycles_and_a_warning():
     model = PistonModel.from_params(pipeline.load_params())
     cr = constructed_recording(model, n_cycles=8, variation=0.05, seed=5, noise_pa=2e5)
     rec = cr.recording
@@ -204,7 +204,7 @@ def test_clipped_p2_is_reported_in_summary_cycles_and_log(caplog):
     clean = analyse(rec, sensitivity=False)
     assert clean.summary["clipping"]["channels"] == {}
     assert (clean.cycles["clipped_rear_ms"] == 0).all()
-    with caplog.at_level("WARNING", logger="drillproc"):
+    with pytest.warns(DrillprocWarning, match=rf"P2 is held at {rail / 1e6:.3f} MPa, its maximum.*sensor") as rec_w:
         res = analyse(rec2, sensitivity=False)
     info = res.summary["clipping"]["channels"]
     assert set(info) == {"P2"} and info["P2"]["rail_pa"] == pytest.approx(rail)
@@ -213,5 +213,4 @@ def test_clipped_p2_is_reported_in_summary_cycles_and_log(caplog):
     assert (res.cycles["clipped_rear_ms"] > 0).sum() == info["P2"]["cycles_affected"]
     assert (res.cycles["clipped_front_ms"] == 0).all()
     validate(res.summary, "summary", what="clipped")
-    msg = [r.getMessage() for r in caplog.records if "P2 is held at" in r.getMessage()]
-    assert len(msg) == 1 and f"{rail / 1e6:.3f} MPa" in msg[0] and "sensor" in msg[0]
+    assert len([w for w in rec_w if issubclass(w.category, DrillprocWarning)]) == 1

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import logging
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,7 +19,7 @@ import numpy as np
 
 from .._output import atomic_dir, csv_preamble
 from .._resources import validate
-from ..errors import AnalysisError
+from ..errors import AnalysisError, DrillprocWarning
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, TopRail, impact_energy, segment_extrema,
                       time_below)
@@ -288,10 +289,10 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
                                         "cycles_affected": n_hit, "cycles": int(starts.size)}
             effect = ("eq. 11 sees less force than acted, so those cycles' velocities are biased"
                       if ch in ("P1", "P2") else "only the cavitation summary uses this channel")
-            logger.warning("warning: %s: %s is held at %.3f MPa, its maximum, for %.2f ms in runs of %d or "
-                           "more samples (%d of %d analysed cycles): the sensor's range was probably exceeded; "
-                           "%s (cycles.csv: clipped_%s_ms). Use a sensor with a larger range.",
-                           where, ch, held / 1e6, total_s * 1e3, CLIP_MIN_RUN, n_hit, starts.size, effect, key)
+            warnings.warn(f"{where}: {ch} is held at {held / 1e6:.3f} MPa, its maximum, for {total_s * 1e3:.2f} ms "
+                          f"in runs of {CLIP_MIN_RUN} or more samples ({n_hit} of {starts.size} analysed cycles): "
+                          f"the sensor's range was probably exceeded; {effect} (cycles.csv: clipped_{key}_ms). "
+                          "Use a sensor with a larger range.", DrillprocWarning, stacklevel=2)
     table["strike_timing_std_s"] = detection.timing_std_samples[good] / fs
     table["strike_criterion"] = detection.criterion[good]
     table["end_strike_criterion"] = detection.criterion[good + 1]
