@@ -192,6 +192,19 @@ def test_top_rail_leaves_true_peaks_alone():
     assert nan.result([0], [10], fs)[0] is None
 
 
+def test_top_rail_does_not_judge_noise_free_plateaus():
+    """A noise-free signal that holds values elsewhere too (a model's flat supply level) may have a
+    real flat top: it is not judged, not flagged."""
+    fs = 1000.0
+    x = np.concatenate([np.full(300, 2e7), np.linspace(2e7, 1e6, 200), np.full(400, 1e6), np.full(100, 5e6)])
+    rail = TopRail()
+    rail.add(0, x)
+    assert rail.result([0], [x.size], fs)[0] is None and rail.judged is False
+    noisy = TopRail()
+    noisy.add(0, np.minimum(x + np.random.default_rng(0).normal(0, 1e5, x.size), 1.9e7))
+    assert noisy.result([0], [x.size], fs)[0] == 1.9e7 and noisy.judged
+
+
 def test_clipped_p2_is_reported_in_summary_cycles_and_a_warning():
     model = PistonModel.from_params(pipeline.load_params())
     cr = constructed_recording(model, n_cycles=8, variation=0.05, seed=5, noise_pa=2e5)
@@ -202,7 +215,7 @@ def test_clipped_p2_is_reported_in_summary_cycles_and_a_warning():
     clipped = {n: (np.minimum(rec[n], rail) if n == "P2" else rec[n]) for n in rec.channel_names}
     rec2 = Recording(clipped, rec.fs, list(rec.info.values()), header=rec.header, synthetic=True)
     clean = analyse(rec, sensitivity=False)
-    assert clean.summary["clipping"]["channels"] == {}
+    assert clean.summary["clipping"]["channels"] == {} and clean.summary["clipping"]["not_judged"] == []
     assert (clean.cycles["clipped_rear_ms"] == 0).all()
     with pytest.warns(DrillprocWarning, match=rf"P2 is held at {rail / 1e6:.3f} MPa, its maximum.*sensor") as rec_w:
         res = analyse(rec2, sensitivity=False)

@@ -263,7 +263,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     table["p1_min_pa"], table["p1_max_pa"] = segment_extrema(p1, starts, stops)
     table["p2_min_pa"], table["p2_max_pa"] = segment_extrema(p2, starts, stops)
     cav = {"threshold_pa": CAVITATION_PA}
-    clipping = {"min_run_samples": CLIP_MIN_RUN, "channels": {}}
+    clipping = {"min_run_samples": CLIP_MIN_RUN, "channels": {}, "not_judged": []}
     for key, ch in CHAMBERS.items():
         rail = TopRail()
         if ch in ("P1", "P2"):
@@ -283,6 +283,8 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         cav[f"{key}_ms_per_cycle"] = describe(ms)
         held, per_cycle_s, total_s = rail.result(starts, stops, fs)
         table[f"clipped_{key}_ms"] = per_cycle_s * 1e3
+        if not rail.judged:
+            clipping["not_judged"].append(ch)
         if held is not None:
             n_hit = int(np.count_nonzero(per_cycle_s))
             clipping["channels"][ch] = {"rail_pa": held, "total_ms": total_s * 1e3,

@@ -51,7 +51,9 @@ class TopRail:
 
     Feed the channel block by block with :meth:`add` (offset, samples), then call
     :meth:`result`. Only the upper rail is checked: a chamber at the cavitation floor is
-    physically flat at the bottom.
+    physically flat at the bottom. A channel that repeats values in more than
+    ``max_repeat_fraction`` of its samples outside the held runs (noise-free data) is not
+    judged (:attr:`judged` is False): its flat top may be real.
 
     Parameters
     ----------
@@ -61,17 +63,27 @@ class TopRail:
         Samples within ``rel_tol·max(|max|, 0.1 MPa)`` of the maximum count as at the rail.
     """
 
-    def __init__(self, min_run: int = CLIP_MIN_RUN, rel_tol: float = 1e-6):
+    def __init__(self, min_run: int = CLIP_MIN_RUN, rel_tol: float = 1e-6, max_repeat_fraction: float = 0.02):
         self.min_run = int(min_run)
         self.rel_tol = float(rel_tol)
+        self.max_repeat_fraction = float(max_repeat_fraction)
         self.max = -np.inf
         self._idx = []
+        self._n = 0
+        self._repeats = 0          # samples equal to the one before (noise-free or coarse data)
+        self._last = np.nan
+        #: False after :meth:`result` if the channel repeats values too often to be judged
+        self.judged = True
 
     def _tol(self, value: float) -> float:
         return self.rel_tol * max(abs(value), 1e5)
 
     def add(self, offset: int, x: np.ndarray) -> None:
         x = np.asarray(x)
+        if x.size:
+            self._repeats += int(np.count_nonzero(x[1:] == x[:-1])) + int(x[0] == self._last)
+            self._n += x.size
+            self._last = x[-1]
         finite = np.isfinite(x)
         if not finite.any():
             return
@@ -108,6 +120,13 @@ class TopRail:
         last = np.concatenate([breaks, [idx.size]])
         keep = (last - first) >= self.min_run
         if not keep.any():
+            return none
+        # A sensor with noise never repeats a value for long, except at its rail. If the channel repeats
+        # values elsewhere too (noise-free simulated or constructed data, or very coarse quantisation),
+        # a flat top may be real and cannot be told from clipping.
+        at_rail_pairs = int(idx.size - first.size)          # consecutive pairs among the samples at the rail
+        if self._repeats - at_rail_pairs > self.max_repeat_fraction * max(self._n, 1):
+            self.judged = False
             return none
         held = np.concatenate([idx[a:b] for a, b in zip(first[keep], last[keep])])
         counts = np.searchsorted(held, stops) - np.searchsorted(held, starts)
