@@ -17,7 +17,7 @@ import click
 from . import __version__
 from .errors import DrillprocError, DrillprocWarning
 
-COMMANDS = ["info", "ingest", "analyse", "report", "simulate", "sweep", "demo"]
+COMMANDS = ["info", "ingest", "analyse", "report", "collect", "simulate", "sweep", "demo"]
 
 logger = logging.getLogger("drillproc")
 

@@ -74,19 +74,22 @@ def _file_record(path: Path) -> dict:
     return {"path": str(path.resolve()), "size_bytes": path.stat().st_size, "sha256": file_sha256(path)}
 
 
-def load_summary(path: Path, expected_kind: str) -> dict:
-    """Read and validate ``summary.json``; check its kind (one-line errors)."""
-    option = KINDS[expected_kind][2]
+def load_summary(path: Path, expected_kind: str | None) -> dict:
+    """Read and validate ``summary.json``; check its kind unless ``expected_kind`` is None (one-line errors)."""
+    writer = KINDS[expected_kind][1] if expected_kind else "drillproc analyse or drillproc simulate"
     try:
         with open(path, encoding="utf-8") as fh:
             summary = json.load(fh)
     except json.JSONDecodeError as exc:
         raise FormatError(f"'{path}' is not valid JSON (line {exc.lineno}, column {exc.colno}: "
-                          f"{exc.msg}). Re-run {KINDS[expected_kind][1]}.") from None
+                          f"{exc.msg}). Re-run {writer}.") from None
     except UnicodeDecodeError:
-        raise FormatError(f"'{path}' is not a UTF-8 JSON file. Re-run {KINDS[expected_kind][1]}.") from None
+        raise FormatError(f"'{path}' is not a UTF-8 JSON file. Re-run {writer}.") from None
     validate(summary, "summary", what=str(path))
     kind = summary["kind"]
+    if expected_kind is None:
+        return summary
+    option = KINDS[expected_kind][2]
     if kind != expected_kind:
         other = KINDS[kind][2]
         raise FormatError(f"'{path}' is a {kind} summary but {option} needs a{'n' if expected_kind[0] == 'a' else ''} "

@@ -1,0 +1,117 @@
+"""The runs of a test campaign side by side: one row per result directory (``drillproc collect``).
+
+A campaign is many recordings (supply pressures, feed forces, drills) analysed one by one,
+and perhaps simulations of the same settings. :func:`collect` reads the ``summary.json``
+that ``drillproc analyse`` or ``drillproc simulate`` wrote in each directory and returns one
+table: the Table 2 quantities with their 95 % intervals, the cycle counts, cavitation and
+clipping, and where each row came from (file and sha256).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ._output import atomic_file, csv_preamble
+from .errors import FormatError
+
+#: table columns in order (units in the names)
+COLUMNS = (
+    "run", "kind", "synthetic", "source_file", "source_sha256", "n_strikes", "n_cycles", "n_cycles_rejected",
+    "impact_velocity_m_s", "impact_velocity_std_m_s", "impact_velocity_ci95_low_m_s",
+    "impact_velocity_ci95_high_m_s", "rebound_velocity_m_s", "impact_energy_j", "impact_energy_ci95_low_j",
+    "impact_energy_ci95_high_j", "impact_frequency_hz", "impact_power_w", "front_cavitation_ms_per_cycle",
+    "rear_cavitation_ms_per_cycle", "clipped_channels", "directory",
+)
+
+
+def _source(summary: dict) -> tuple[str, str]:
+    """(file name, sha256) of what the row was computed from: the original export if known."""
+    src = summary.get("source", {})
+    orig = src.get("original_source") or {}
+    if orig.get("source_file"):
+        return str(orig["source_file"]), str(orig.get("source_sha256") or "")
+    if orig.get("generator"):
+        return str(orig["generator"]), ""
+    return Path(str(src.get("file", ""))).name, str(src.get("sha256") or "")
+
+
+def summary_row(summary: dict, directory) -> dict:
+    """One table row (:data:`COLUMNS`) from a validated ``summary.json``."""
+    v, e = summary["impact_velocity_m_s"], summary["impact_energy_j"]
+    cav = summary.get("cavitation", {})
+    source_file, sha256 = _source(summary)
+
+    def cav_mean(key):
+        stat = cav.get(key)
+        return stat["mean"] if isinstance(stat, dict) else None
+
+    clipped = sorted(summary.get("clipping", {}).get("channels", {}))
+    directory = Path(directory)
+    return {
+        "run": directory.resolve().name, "kind": summary["kind"], "synthetic": bool(summary["synthetic"]),
+        "source_file": source_file, "source_sha256": sha256,
+        "n_strikes": summary["n_strikes"], "n_cycles": summary["n_cycles"],
+        "n_cycles_rejected": summary["n_cycles_rejected"],
+        "impact_velocity_m_s": v["mean"], "impact_velocity_std_m_s": v["std"],
+        "impact_velocity_ci95_low_m_s": v["ci95"][0], "impact_velocity_ci95_high_m_s": v["ci95"][1],
+        "rebound_velocity_m_s": summary["rebound_velocity_m_s"]["mean"],
+        "impact_energy_j": e["mean"], "impact_energy_ci95_low_j": e["ci95"][0],
+        "impact_energy_ci95_high_j": e["ci95"][1],
+        "impact_frequency_hz": summary["impact_frequency_hz"], "impact_power_w": summary["impact_power_w"],
+        "front_cavitation_ms_per_cycle": cav_mean("front_ms_per_cycle"),
+        "rear_cavitation_ms_per_cycle": cav_mean("rear_ms_per_cycle"),
+        "clipped_channels": " ".join(clipped), "directory": str(directory.resolve()),
+    }
+
+
+def collect(directories):
+    """One row per result directory written by ``drillproc analyse`` or ``drillproc simulate``.
+
+    Parameters
+    ----------
+    directories : iterable of str or Path
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`COLUMNS`, rows in the order given.
+
+    Raises
+    ------
+    FormatError
+        A directory is missing, has no ``summary.json``, or its summary is invalid (the
+        message names it); or the same directory is given twice.
+    """
+    import pandas as pd
+
+    from .report.inputs import load_summary
+
+    rows, seen = [], {}
+    for directory in directories:
+        directory = Path(directory)
+        if not directory.is_dir():
+            raise FormatError(f"'{directory}' is not a directory; give the directories written by "
+                              "drillproc analyse or drillproc simulate.")
+        key = directory.resolve()
+        if key in seen:
+            also = f" (also as '{seen[key]}')" if str(seen[key]) != str(directory) else ""
+            raise FormatError(f"'{directory}' is given twice{also}; give each result once.")
+        seen[key] = directory
+        path = directory / "summary.json"
+        if not path.is_file():
+            raise FormatError(f"'{directory}' has no summary.json; it was not written by drillproc analyse or "
+                              "drillproc simulate (or the run failed). Re-run it.")
+        rows.append(summary_row(load_summary(path, None), directory))
+    if not rows:
+        raise FormatError("No result directories given.")
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def write_table(frame, path, *, force: bool = False) -> Path:
+    """Write the campaign table as CSV atomically (``# SYNTHETIC DATA`` first if any row is synthetic)."""
+    path = Path(path)
+    with atomic_file(path, force=force, suffix=".csv.tmp") as tmp:
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+            fh.write(csv_preamble(bool(frame["synthetic"].any())))
+            frame.to_csv(fh, index=False, float_format="%.9g")
+    return path

@@ -1,0 +1,30 @@
+"""``drillproc collect``: one table of many analysed or simulated runs (a test campaign)."""
+
+from __future__ import annotations
+
+import click
+
+from ..cli import common_options
+
+
+@click.command("collect")
+@click.argument("directories", nargs=-1, required=True, type=click.Path())
+@click.option("-o", "--output", "out_path", required=True, type=click.Path(dir_okay=False),
+              help="CSV file to write (must not exist unless --force).")
+@click.option("--force", is_flag=True, help="Overwrite an existing output file.")
+@common_options
+def command(directories, out_path, force):
+    """Tabulate the summary.json of each DIRECTORY (written by analyse or simulate) into one CSV."""
+    from .._output import check_output
+    from ..campaign import collect, write_table
+
+    check_output(out_path, force)
+    frame = collect(directories)
+    write_table(frame, out_path, force=force)
+    for row in frame.itertuples():
+        click.echo(f"{row.run}: {row.kind}{' (SYNTHETIC)' if row.synthetic else ''}, {row.n_cycles} cycles, "
+                   f"v {row.impact_velocity_m_s:.3f} m/s [{row.impact_velocity_ci95_low_m_s:.3f}, "
+                   f"{row.impact_velocity_ci95_high_m_s:.3f}], E {row.impact_energy_j:.1f} J, "
+                   f"f {row.impact_frequency_hz:.2f} Hz"
+                   + (f", clipped: {row.clipped_channels}" if row.clipped_channels else ""))
+    click.echo(f"wrote {out_path} ({len(frame)} runs)")
