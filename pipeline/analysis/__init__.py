@@ -269,7 +269,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         if ch in ("P1", "P2"):
             x = p1 if ch == "P1" else p2
             ms = time_below(x, starts, stops, fs) * 1e3
-            rail.add(0, x)
+            rail.add_array(x)
         elif ch in rec:   # valve chambers: read in blocks, only the samples below the floor are kept
             below = []
             for a, b in rec.iter_chunks([ch]):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: Cavitation floor, Pa gauge (the paper's −0.09 MPa).
@@ -84,15 +86,24 @@ class TopRail:
             self._repeats += int(np.count_nonzero(x[1:] == x[:-1])) + int(x[0] == self._last)
             self._n += x.size
             self._last = x[-1]
-        finite = np.isfinite(x)
-        if not finite.any():
+        if not x.size:
             return
-        m = float(np.max(x[finite])) if not finite.all() else float(np.max(x))
+        m = float(np.max(x))
+        if math.isnan(m):                        # gaps: the maximum of the finite samples
+            finite = np.isfinite(x)
+            if not finite.any():
+                return
+            m = float(np.max(x[finite]))
         if m > self.max + self._tol(m):
             self.max = m
             self._idx = []
         if m >= self.max - self._tol(self.max):
             self._idx.append(np.flatnonzero(x >= self.max - self._tol(self.max)) + int(offset))
+
+    def add_array(self, x: np.ndarray, block: int = 1 << 20) -> None:
+        """:meth:`add` a whole channel in blocks (small temporaries: fresh memory is slow)."""
+        for a in range(0, x.size, block):
+            self.add(a, x[a:a + block])
 
     def result(self, starts, stops, fs: float):
         """Where the channel sits at its maximum in runs of ``min_run`` or more samples.
