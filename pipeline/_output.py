@@ -78,3 +78,13 @@ SYNTHETIC_CSV_LINE = "# SYNTHETIC DATA: simulated or constructed; not a field me
 def csv_preamble(synthetic: bool) -> str:
     """The comment line that labels a CSV table as synthetic, or ``""`` for measured data."""
     return SYNTHETIC_CSV_LINE + "\n" if synthetic else ""
+
+
+def write_csv_table(frame, path, *, synthetic: bool, float_format: str | None = None) -> None:
+    """Write a pandas table to ``path`` as CSV, with the synthetic comment line first if ``synthetic``.
+
+    ``path`` is the temporary name inside :func:`atomic_file` / :func:`atomic_dir`.
+    """
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        fh.write(csv_preamble(synthetic))
+        frame.to_csv(fh, index=False, float_format=float_format)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._output import atomic_file, csv_preamble
+from ._output import atomic_file, write_csv_table
 from .errors import FormatError
 
 #: table columns in order (units in the names)
@@ -111,7 +111,5 @@ def write_table(frame, path, *, force: bool = False) -> Path:
     """Write the campaign table as CSV atomically (``# SYNTHETIC DATA`` first if any row is synthetic)."""
     path = Path(path)
     with atomic_file(path, force=force, suffix=".csv.tmp") as tmp:
-        with open(tmp, "w", newline="", encoding="utf-8") as fh:
-            fh.write(csv_preamble(bool(frame["synthetic"].any())))
-            frame.to_csv(fh, index=False, float_format="%.9g")
+        write_csv_table(frame, tmp, synthetic=bool(frame["synthetic"].any()), float_format="%.9g")
     return path

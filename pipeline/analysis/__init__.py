@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._output import atomic_dir, csv_preamble
+from .._output import atomic_dir, write_csv_table
 from .._resources import validate
 from ..errors import AnalysisError, DrillprocWarning
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
@@ -104,9 +104,7 @@ class AnalysisResult:
             with open(tmp / "summary.json", "w", encoding="utf-8") as fh:
                 json.dump(self.summary, fh, indent=2)
                 fh.write("\n")
-            with open(tmp / "cycles.csv", "w", newline="", encoding="utf-8") as fh:
-                fh.write(csv_preamble(self.synthetic))
-                self.cycles.to_csv(fh, index=False, float_format="%.9g")
+            write_csv_table(self.cycles, tmp / "cycles.csv", synthetic=self.synthetic, float_format="%.9g")
             self.to_recording().write(tmp / "analysis.h5")
             if figures:
                 from . import plots

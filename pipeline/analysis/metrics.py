@@ -82,12 +82,11 @@ class TopRail:
 
     def add(self, offset: int, x: np.ndarray) -> None:
         x = np.asarray(x)
-        if x.size:
-            self._repeats += int(np.count_nonzero(x[1:] == x[:-1])) + int(x[0] == self._last)
-            self._n += x.size
-            self._last = x[-1]
         if not x.size:
             return
+        self._repeats += int(np.count_nonzero(x[1:] == x[:-1])) + int(x[0] == self._last)
+        self._n += x.size
+        self._last = x[-1]
         m = float(np.max(x))
         if math.isnan(m):                        # gaps: the maximum of the finite samples
             finite = np.isfinite(x)
@@ -122,7 +121,6 @@ class TopRail:
         if not self._idx:
             return none
         idx = np.concatenate(self._idx)
-        idx = idx[idx >= 0]
         if idx.size < self.min_run:
             return none
         # runs of consecutive indices

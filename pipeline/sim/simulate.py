@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from .._output import atomic_dir, csv_preamble
+from .._output import atomic_dir, write_csv_table
 from .._resources import validate
 from ..errors import DrillprocError, ParameterError
 from ..params import DrillParams, load_params
@@ -180,9 +180,7 @@ class SimulationResult:
         out_dir = Path(out_dir)
         with atomic_dir(out_dir, force=force) as tmp:
             self.recording.write(tmp / "simulation.h5")
-            with open(tmp / "cycles.csv", "w", newline="", encoding="utf-8") as fh:
-                fh.write(csv_preamble(True))
-                self.cycles_frame().to_csv(fh, index=False)
+            write_csv_table(self.cycles_frame(), tmp / "cycles.csv", synthetic=True)
             validate(self.summary, "summary", what="Simulation summary")
             with open(tmp / "summary.json", "w", encoding="utf-8") as fh:
                 json.dump(self.summary, fh, indent=2, allow_nan=False)
