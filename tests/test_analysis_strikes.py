@@ -80,7 +80,7 @@ def test_partial_cycles_rejected_with_reason(model):
 
 
 def test_missing_strike_rejects_the_long_cycle(model):
-    cr = constructed_recording(model, n_cycles=10, seed=8, start_fraction=0.5, end_fraction=0.5)
+    cr = constructed_recording(model, n_cycles=10, variation=0.05, seed=8, start_fraction=0.5, end_fraction=0.5)
     rec = cr.recording
     p2 = rec["P2"].copy()
     s = cr.strikes[4]
@@ -92,6 +92,16 @@ def test_missing_strike_rejects_the_long_cycle(model):
     long = [r for r in res.summary["rejected"] if "median period" in r["reason"]]
     assert len(long) == 1 and "missed" in long[0]["reason"]
     assert long[0]["start_time_s"] == pytest.approx(cr.strikes[3] / rec.fs, abs=1e-4)
+    # frequency and power are those of the accepted cycles, as their intervals are: the rejected
+    # double period must not dilute them (the strike rate over the recording does include it)
+    true_periods = np.diff(cr.strikes) / rec.fs
+    kept = np.delete(true_periods, [3, 4])                  # the two periods merged by the missed strike
+    s = res.summary
+    assert s["impact_frequency_hz"] == pytest.approx(1.0 / kept.mean(), rel=1e-4)
+    assert s["impact_frequency_ci95_hz"][0] < s["impact_frequency_hz"] < s["impact_frequency_ci95_hz"][1]
+    assert s["strike_rate_hz"] == pytest.approx((len(cr.strikes) - 2) / (true_periods.sum()), rel=1e-4)
+    assert s["impact_power_w"] == pytest.approx(s["impact_energy_j"]["mean"] * s["impact_frequency_hz"])
+    assert s["impact_power_ci95_w"][0] < s["impact_power_w"] < s["impact_power_ci95_w"][1]
 
 
 def test_no_strike_is_an_error_naming_p2(model):

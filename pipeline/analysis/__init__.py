@@ -300,9 +300,13 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     cycles = pd.DataFrame(table)
 
     # --- summary ---------------------------------------------------------------------------------------------
-    span = (strikes[-1] - strikes[0]) / fs
-    frequency = (strikes.size - 1) / span
+    # The frequency is that of the accepted cycles, 1 / mean period, so that it, the power and their
+    # intervals describe the same cycles: a rejected interval (a missed strike, a pause in drilling)
+    # would otherwise lengthen the time span without adding a cycle. The strike rate over the whole
+    # recording is reported beside it.
     per = describe(period)
+    frequency = 1.0 / per["mean"]
+    strike_rate = (strikes.size - 1) / ((strikes[-1] - strikes[0]) / fs)
     freq_ci = [1.0 / per["ci95"][1], 1.0 / per["ci95"][0]] if per["ci95"][0] > 0 else None
     e_stat = describe(energy)
     power = e_stat["mean"] * frequency
@@ -316,7 +320,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         "rejected": _jsonable(rejected),
         "impact_velocity_m_s": describe(v_imp), "rebound_velocity_m_s": describe(v_reb),
         "impact_energy_j": e_stat, "period_s": per,
-        "impact_frequency_hz": float(frequency),
+        "impact_frequency_hz": float(frequency), "strike_rate_hz": float(strike_rate),
         "impact_power_w": float(power), "impact_power_ci95_w": pw["ci95"],
         "cavitation": cav,
         "clipping": clipping,
