@@ -49,7 +49,9 @@ def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
     """
     if unit is None:
         return None
-    key = re.sub(r"\s+", "", str(unit)).strip("[]()").lower()
+    key = re.sub(r"\s+", "", str(unit)).lower()
+    while len(key) >= 2 and (key[0], key[-1]) in (("[", "]"), ("(", ")")):   # "[bar]", "(MPa)"
+        key = key[1:-1]
     if key in ("", "none", "-"):
         return None
     if key in _ALIASES:

@@ -11,6 +11,7 @@ import pytest
 from pipeline import read
 from pipeline.errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
 from pipeline.io import detect_format, text, writers
+from pipeline.units import factor_to_pa
 
 from io_samples import make_recording
 
@@ -434,3 +435,16 @@ def test_checksum_computed_while_streaming_is_the_file_sha256(tmp_path, monkeypa
 
     monkeypatch.setattr(_common, "file_sha256", no_second_pass)
     assert read(p).provenance["source_sha256"] == expected_sha
+
+
+@pytest.mark.parametrize("spelling, factor", [("bar(g)", 1e5), ("[bar(g)]", 1e5), ("(MPa)", 1e6),
+                                              ("[N/mm^2]", 1e6), ("psig", 6894.757293168361)])
+def test_unit_spellings_with_brackets(spelling, factor):
+    assert factor_to_pa(spelling) == pytest.approx(factor, rel=1e-12)
+
+
+def test_csv_column_unit_bar_g(tmp_path):
+    lines = ["time [s],P1 [bar(g)],P2 [bar(g)]"] + [f"{i / FS:.10g},{100 + i},{150 + i}" for i in range(10)]
+    rec = read(write(tmp_path / "a.csv", lines))
+    np.testing.assert_allclose(rec["P2"], (150 + np.arange(10)) * 1e5)
+    assert rec.info["P2"].original_unit == "bar(g)"
