@@ -227,3 +227,25 @@ def test_clipped_p2_is_reported_in_summary_cycles_and_a_warning():
     assert (res.cycles["clipped_front_ms"] == 0).all()
     validate(res.summary, "summary", what="clipped")
     assert len([w for w in rec_w if issubclass(w.category, DrillprocWarning)]) == 1
+
+
+@pytest.mark.parametrize("noise_pa, offset_pa", [(0.0, 0.0), (0.1e6, 0.03e6), (0.05e6, -0.03e6)])
+def test_cavitation_time_counts_a_noisy_floor(noise_pa, offset_pa):
+    """The rear chamber sits at the floor for a known 1.3 ms per cycle; noise and a sensor zero
+    offset must not halve that (a plain "at or below −0.09 MPa" count gives ~0.65 ms here). This
+    constructed P2 vents to only ~0.1-0.4 MPa, so the noise is kept at 0.1 MPa or less: a band of
+    0.05 MPa + 3 σ of the smoothed noise would reach that level at 0.2 MPa (README, Cavitation time)."""
+    model = PistonModel.from_params(pipeline.load_params())
+    cr = constructed_recording(model, n_cycles=6, seed=4, noise_pa=noise_pa, rear_cavitation=(0.8e-3, 0.5e-3),
+                               start_fraction=0.5, end_fraction=0.5)
+    rec = cr.recording
+    p2 = rec["P2"] + offset_pa
+    clean = constructed_recording(model, n_cycles=6, seed=4, rear_cavitation=(0.8e-3, 0.5e-3),
+                                  start_fraction=0.5, end_fraction=0.5).recording["P2"]
+    res = analyse(Recording({"P1": rec["P1"], "P2": p2}, rec.fs, synthetic=True), sensitivity=False)
+    c = res.cycles
+    truth = time_below(clean, c.start_sample, c.end_sample, rec.fs) * 1e3
+    assert truth.mean() == pytest.approx(1.3, abs=0.05)
+    np.testing.assert_allclose(c.cavitation_rear_ms, truth, atol=0.05)
+    band = res.summary["cavitation"]["band_pa"]["P2"]
+    assert band == pytest.approx(0.05e6 + 3 * noise_pa / 3, rel=0.25 if noise_pa else 1.0)

@@ -21,8 +21,8 @@ from .._output import atomic_dir, write_csv_table
 from .._resources import validate
 from ..errors import AnalysisError, DrillprocWarning
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
-from .metrics import (CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, TopRail, impact_energy, segment_extrema,
-                      time_below)
+from .metrics import (CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, FloorTime,
+                      TopRail, impact_energy, segment_extrema)
 from ..stats import describe, standard_error
 from .strikes import P1_KINK, P2_ONSET, StrikeDetection, detect_strikes, noise_std, remove_outliers
 from .velocity import PistonModel, VelocityResult, Workspace, reconstruct_velocity
@@ -260,25 +260,33 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     }
     table["p1_min_pa"], table["p1_max_pa"] = segment_extrema(p1, starts, stops)
     table["p2_min_pa"], table["p2_max_pa"] = segment_extrema(p2, starts, stops)
-    cav = {"threshold_pa": CAVITATION_PA}
+    cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "smoothing_samples": None,
+           "method": ("time per cycle where the moving average of the channel over smoothing_samples "
+                      "lies at or below threshold_pa + band_pa, the band being the sensor zero "
+                      f"tolerance {CAVITATION_OFFSET_PA / 1e6:g} MPa plus {CAVITATION_NOISE_K:g} standard "
+                      "deviations of the averaged noise")}
     clipping = {"min_run_samples": CLIP_MIN_RUN, "channels": {}, "not_judged": []}
+    block = 1 << 20
     for key, ch in CHAMBERS.items():
         rail = TopRail()
         if ch in ("P1", "P2"):
             x = p1 if ch == "P1" else p2
-            ms = time_below(x, starts, stops, fs) * 1e3
+            floor = FloorTime(fs)
+            for a in range(0, x.size, block):
+                floor.add(a, x[a:a + block])
             rail.add_array(x)
-        elif ch in rec:   # valve chambers: read in blocks, only the samples below the floor are kept
-            below = []
+        elif ch in rec:   # valve chambers: read in blocks
+            floor = FloorTime(fs)
             for a, b in rec.iter_chunks([ch]):
-                below.append(np.flatnonzero(b[ch] <= CAVITATION_PA) + a)
+                floor.add(a, b[ch])
                 rail.add(a, b[ch])
-            below = np.concatenate(below)
-            ms = (np.searchsorted(below, stops) - np.searchsorted(below, starts)) / fs * 1e3
         else:
             continue
+        ms = floor.per_cycle(starts, stops) * 1e3
         table[f"cavitation_{key}_ms"] = ms
         cav[f"{key}_ms_per_cycle"] = describe(ms)
+        cav["band_pa"][ch] = float(floor.band_pa)
+        cav["smoothing_samples"] = floor.n
         held, per_cycle_s, total_s = rail.result(starts, stops, fs)
         table[f"clipped_{key}_ms"] = per_cycle_s * 1e3
         if not rail.judged:

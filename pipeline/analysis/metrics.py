@@ -35,6 +35,63 @@ def segment_extrema(x: np.ndarray, starts: np.ndarray, stops: np.ndarray):
     return mins[pos], maxs[pos]
 
 
+#: A measured chamber at the floor reads the floor plus the sensor's noise and zero offset, so about
+#: half its samples would lie above the floor itself. Cavitation is counted where a short moving
+#: average of the channel (this long) lies within a band above the floor: the sensor's zero
+#: tolerance plus 3 standard deviations of the averaged noise.
+CAVITATION_SMOOTHING_S = 4.4e-5
+CAVITATION_OFFSET_PA = 5.0e4          # zero tolerance: ~0.1 % of a 50 MPa sensor's range
+CAVITATION_NOISE_K = 3.0
+
+
+class FloorTime:
+    """Samples of one channel at the cavitation floor, counted block by block.
+
+    A sample counts when the ``n``-sample moving average centred on it is at or below
+    ``CAVITATION_PA + band`` (see :data:`CAVITATION_SMOOTHING_S`). Feed the channel in order with
+    :meth:`add` (offset, samples), then call :meth:`per_cycle`. The band comes from the noise of
+    the first block unless ``noise_pa`` is given.
+
+    Parameters
+    ----------
+    fs : float
+        Sample rate, Hz.
+    noise_pa : float or None
+        White-noise standard deviation of the channel, Pa.
+    """
+
+    def __init__(self, fs: float, noise_pa: float | None = None):
+        self.fs = float(fs)
+        self.n = max(1, int(round(CAVITATION_SMOOTHING_S * self.fs))) | 1          # odd: centred
+        self.noise_pa = noise_pa
+        self.band_pa = None
+        self._tail = np.zeros(0)
+        self._idx = []
+
+    def add(self, offset: int, x: np.ndarray) -> None:
+        x = np.asarray(x, dtype=np.float64)
+        if self.band_pa is None:
+            if self.noise_pa is None:
+                from .strikes import noise_std
+
+                self.noise_pa = noise_std(x)
+            self.band_pa = CAVITATION_OFFSET_PA + CAVITATION_NOISE_K * self.noise_pa / math.sqrt(self.n)
+        y = np.concatenate([self._tail, x]) if self._tail.size else x
+        start = offset - self._tail.size
+        n = self.n
+        if y.size >= n:
+            c = np.concatenate([[0.0], np.cumsum(y)])
+            below = (c[n:] - c[:-n]) <= (CAVITATION_PA + self.band_pa) * n      # mean of y[j:j+n]
+            self._idx.append(np.flatnonzero(below) + start + n // 2)
+        self._tail = y[y.size - (n - 1):].copy() if n > 1 else np.zeros(0)
+
+    def per_cycle(self, starts, stops) -> np.ndarray:
+        """Time at the floor within ``[start, stop)`` of each cycle, s."""
+        idx = np.concatenate(self._idx) if self._idx else np.zeros(0, dtype=np.int64)
+        counts = np.searchsorted(idx, np.asarray(stops)) - np.searchsorted(idx, np.asarray(starts))
+        return counts / self.fs
+
+
 def time_below(x: np.ndarray, starts, stops, fs: float, threshold: float = CAVITATION_PA) -> np.ndarray:
     """Time in s at or below ``threshold`` within ``[start, stop)`` of each cycle."""
     idx = np.flatnonzero(np.asarray(x) <= threshold)
