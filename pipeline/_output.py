@@ -8,7 +8,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from .errors import OutputExistsError
+from .errors import OutputExistsError, UnsafeOutputError
 
 
 def _umask() -> int:
@@ -17,9 +17,37 @@ def _umask() -> int:
     return mask
 
 
-def check_output(path, force: bool) -> Path:
-    """Raise :class:`OutputExistsError` if ``path`` exists and ``force`` is false."""
+def _inside(child: Path, parent: Path) -> bool:
+    """True if resolved ``child`` is ``parent`` or lies under it."""
+    return child == parent or parent in child.parents
+
+
+def check_output(path, force: bool, inputs=()) -> Path:
+    """Check an output path before any work; return it as a Path.
+
+    Raises :class:`OutputExistsError` if ``path`` exists and ``force`` is false, and
+    :class:`UnsafeOutputError` if replacing it could destroy something that is not an output: the
+    current directory or one of its parents (``-o .``, ``-o ""``, ``-o ..``), the filesystem root
+    or the home directory, or a path that is or holds one of ``inputs`` (files or directories the
+    command reads).
+    """
+    raw = str(path)
     path = Path(path)
+    if raw.strip() == "":
+        raise UnsafeOutputError("The output path is empty; give a new file or directory name with -o.")
+    target = path.resolve()
+    cwd = Path.cwd().resolve()
+    if _inside(cwd, target) or target == Path(target.anchor) or target == Path.home().resolve():
+        raise UnsafeOutputError(f"Refusing to write the output to '{raw}': it is the current directory, one of "
+                                "its parents, the home directory or the root, which replacing the output would "
+                                "delete. Give a new directory name with -o.")
+    for item in inputs:
+        if item is None:
+            continue
+        src = Path(item).resolve()
+        if _inside(src, target):
+            raise UnsafeOutputError(f"Refusing to write the output to '{raw}': it is or holds the input '{item}', "
+                                    "which replacing the output would delete. Choose another output path.")
     if path.exists() and not force:
         raise OutputExistsError(path)
     return path
@@ -38,7 +66,9 @@ def atomic_file(path, force: bool = False, suffix: str | None = None):
     tmp = Path(tmp)
     try:
         yield tmp
-        if path.is_dir() and force:
+        if (path.exists() or path.is_symlink()) and not force:
+            raise OutputExistsError(path)  # appeared while this command ran: not ours to replace
+        if path.is_dir() and not path.is_symlink():
             shutil.rmtree(path)
         if tmp.exists():
             # mkstemp creates the file 0600; give the output an ordinary new file's permissions
@@ -59,8 +89,10 @@ def atomic_dir(path, force: bool = False):
     try:
         yield tmp
         os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp creates it 0700
-        if path.exists():
-            if path.is_dir():
+        if path.exists() or path.is_symlink():
+            if not force:                  # appeared while this command ran: not ours to replace
+                raise OutputExistsError(path)
+            if path.is_dir() and not path.is_symlink():
                 shutil.rmtree(path)
             else:
                 path.unlink()

@@ -12,10 +12,12 @@ output goes to ``reports/demo/`` under the current directory::
         report/                drillproc report (table2.csv, table2.md, report.html, report.pdf)
 
 Re-running: a directory that carries the demo's marker is the demo's own and
-is replaced; any other existing path is refused unless ``force``. Each step
-writes its output atomically; the marker records ``"status": "running"`` until
-the last step finishes, so an interrupted demo is recognisable (and replaced by
-the next run).
+is replaced; any other existing path is refused unless ``force``. The previous
+output is moved aside first and deleted only when the new run is complete; if
+a step fails, the new run's directory is removed and the previous output put
+back. The marker records ``"status": "running"`` until the last step finishes,
+so a demo killed outright (no chance to clean up) is recognisable, and replaced
+by the next run.
 """
 
 from __future__ import annotations
@@ -65,22 +67,43 @@ def _is_demo_output(path: Path) -> bool:
     return (path / MARKER).is_file()
 
 
-def prepare_output(out_dir, force: bool) -> Path:
-    """Check and clear ``out_dir``: the demo's own previous output is replaced, anything else needs ``force``."""
+def prepare_output(out_dir, force: bool, sample=None) -> Path | None:
+    """Check ``out_dir`` and move an existing one aside; return where it went (None if absent).
+
+    The demo's own previous output (marker) and an empty directory are replaced; anything else
+    needs ``force``. The previous output is only moved to a hidden sibling: :func:`run_demo`
+    deletes it once the new run is complete and puts it back if the run fails.
+    """
+    import os
+    import tempfile
+
+    from ._output import check_output
+
     out_dir = Path(out_dir)
-    if out_dir.exists() or out_dir.is_symlink():
-        if out_dir.is_dir() and not out_dir.is_symlink():
-            empty = not any(out_dir.iterdir())
-            if not (force or empty or _is_demo_output(out_dir)):
-                raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker); "
-                                "pass --force to replace it, or choose another directory with --output.")
-            shutil.rmtree(out_dir)
-        else:
-            if not force:
-                raise DemoError(f"'{out_dir}' exists and is not a directory; pass --force to replace it, "
-                                "or choose another directory with --output.")
-            out_dir.unlink()
-    return out_dir
+    check_output(out_dir, force=True, inputs=(sample,))       # not the cwd, not holding the sample
+    if not (out_dir.exists() or out_dir.is_symlink()):
+        return None
+    if out_dir.is_dir() and not out_dir.is_symlink():
+        empty = not any(out_dir.iterdir())
+        if not (force or empty or _is_demo_output(out_dir)):
+            raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker); "
+                            "pass --force to replace it, or choose another directory with --output.")
+    elif not force:
+        raise DemoError(f"'{out_dir}' exists and is not a directory; pass --force to replace it, "
+                        "or choose another directory with --output.")
+    aside = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.previous.", dir=out_dir.parent))
+    os.rmdir(aside)
+    os.replace(out_dir, aside)
+    return aside
+
+
+def _discard(path: Path | None) -> None:
+    if path is None or not (path.exists() or path.is_symlink()):
+        return
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink()
 
 
 def _write_marker(out_dir: Path, record: dict) -> None:
@@ -113,6 +136,25 @@ def run_demo(out_dir=DEFAULT_OUTPUT, *, force: bool = False, sample=None, durati
     Path
         The report's ``report.html``.
     """
+    say = progress or (lambda msg: logger.info("demo: %s", msg))
+    sample = find_sample(sample)
+    out_dir = Path(out_dir)
+    previous = prepare_output(out_dir, force, sample=sample)
+    try:
+        html = _run_steps(out_dir, sample, duration, pdf, say)
+    except BaseException:
+        # no half-written demo: the failed run goes, the previous output (if any) comes back
+        _discard(out_dir)
+        if previous is not None:
+            import os
+
+            os.replace(previous, out_dir)
+        raise
+    _discard(previous)
+    return html
+
+
+def _run_steps(out_dir: Path, sample: Path, duration, pdf: bool, say) -> Path:
     from . import __version__
     from .analysis import analyse
     from .ingest import ingest
@@ -120,9 +162,6 @@ def run_demo(out_dir=DEFAULT_OUTPUT, *, force: bool = False, sample=None, durati
     from .report import build_report
     from .sim.simulate import simulate
 
-    say = progress or (lambda msg: logger.info("demo: %s", msg))
-    sample = find_sample(sample)
-    out_dir = prepare_output(out_dir, force)
     out_dir.mkdir(parents=True)
     record = {"written_by": "drillproc demo", "drillproc_version": __version__, "started": now_iso(),
               "status": "running", "sample": str(sample.resolve()), "sample_sha256": file_sha256(sample),
@@ -133,12 +172,7 @@ def run_demo(out_dir=DEFAULT_OUTPUT, *, force: bool = False, sample=None, durati
     def step(name, text, func):
         say(text)
         t0 = time.perf_counter()
-        try:
-            value = func()
-        except BaseException as exc:
-            record.update(status="failed", failed_step=name, error=f"{type(exc).__name__}: {exc}")
-            _write_marker(out_dir, record)
-            raise
+        value = func()                 # on failure run_demo removes this run and restores the previous
         record["steps"][name] = round(time.perf_counter() - t0, 2)
         _write_marker(out_dir, record)
         return value

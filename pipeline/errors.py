@@ -51,5 +51,9 @@ class OutputExistsError(DrillprocError):
         )
 
 
+class UnsafeOutputError(DrillprocError):
+    """The output path is one that replacing would destroy something else (an input, the current directory)."""
+
+
 class DrillprocWarning(UserWarning):
     """Recoverable damage in the input (a truncated last row, a snapped rate ...)."""

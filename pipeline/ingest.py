@@ -125,10 +125,10 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
     """
     src_path = Path(source)
     out = Path(out)
-    check_output(out, force)
     if out.exists() and src_path.exists() and out.resolve() == src_path.resolve():
         raise DrillprocError(f"Output '{out}' is the source file; drillproc never modifies the source. "
                              "Choose another output path.")
+    check_output(out, force, inputs=(source,))
     src = open_source(src_path, format)
     options = {"format": format, "channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps,
                "require": list(require) if require else None}

@@ -59,19 +59,19 @@ def test_missing_sample_is_one_clear_line(tmp_path, monkeypatch):
 
 
 def test_output_rules(tmp_path):
-    # absent: fine
-    assert prepare_output(tmp_path / "new", force=False) == tmp_path / "new"
-    # the demo's own output (marker) is replaced
+    # absent: fine, nothing moved aside
+    assert prepare_output(tmp_path / "new", force=False) is None
+    # the demo's own output (marker) is moved aside, to be deleted when the new run completes
     own = tmp_path / "own"
     own.mkdir()
     (own / MARKER).write_text("{}")
     (own / "old.txt").write_text("old")
-    prepare_output(own, force=False)
-    assert not own.exists()
+    aside = prepare_output(own, force=False)
+    assert not own.exists() and (aside / "old.txt").read_text() == "old"
     # an empty directory holds nothing to lose
     empty = tmp_path / "empty"
     empty.mkdir()
-    prepare_output(empty, force=False)
+    assert prepare_output(empty, force=False) is not None and not empty.exists()
     # somebody else's directory needs --force
     other = tmp_path / "other"
     other.mkdir()
@@ -87,6 +87,40 @@ def test_output_rules(tmp_path):
     with pytest.raises(DemoError, match="not a directory.*--force"):
         prepare_output(f, force=False)
     assert f.exists()
+
+
+def test_failed_demo_puts_the_previous_output_back(tmp_path, monkeypatch, short_sample):
+    import pipeline.demo
+
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "reports" / "demo"
+    out.mkdir(parents=True)
+    (out / MARKER).write_text('{"status": "complete"}')
+    (out / "previous.txt").write_text("from the last good run")
+
+    def broken(*args, **kwargs):
+        raise pipeline.demo.DemoError("simulated failure in a step")
+
+    monkeypatch.setattr(pipeline.demo, "_run_steps", lambda out_dir, *a: (out_dir.mkdir(parents=True),
+                                                                          (out_dir / "half.txt").write_text("x"),
+                                                                          broken()))
+    result = CliRunner().invoke(main, ["demo", "--sample", str(short_sample), "--no-pdf"])
+    assert result.exit_code != 0 and "simulated failure" in result.output
+    assert (out / "previous.txt").read_text() == "from the last good run"
+    assert not (out / "half.txt").exists()
+    assert sorted(p.name for p in out.parent.iterdir()) == ["demo"]     # nothing left aside
+
+
+def test_demo_refuses_a_sample_inside_its_output(tmp_path, monkeypatch, short_sample):
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "reports" / "demo"
+    out.mkdir(parents=True)
+    (out / MARKER).write_text("{}")
+    inside = out / "recording.txt.gz"
+    inside.write_bytes(short_sample.read_bytes())
+    result = CliRunner().invoke(main, ["demo", "--sample", str(inside), "--no-pdf"])
+    assert result.exit_code != 0 and "holds the input" in result.output
+    assert inside.read_bytes() == short_sample.read_bytes()
 
 
 def test_demo_refuses_a_foreign_directory_from_the_cli(tmp_path, monkeypatch, short_sample):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._output import atomic_dir, write_csv_table
+from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
 from ..errors import AnalysisError, DrillprocWarning
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
@@ -100,6 +100,7 @@ class AnalysisResult:
         """
         validate(self.summary, "summary", what="summary.json")
         out_dir = Path(out_dir)
+        check_output(out_dir, force, inputs=(self.summary["source"].get("file"),))
         with atomic_dir(out_dir, force=force) as tmp:
             with open(tmp / "summary.json", "w", encoding="utf-8") as fh:
                 json.dump(self.summary, fh, indent=2)

@@ -27,7 +27,7 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
     from ..io import read
     from ..params import load_params, parse_assignment
 
-    check_output(out_dir, force)
+    check_output(out_dir, force, inputs=(recording, params_file))
     overrides = dict(parse_assignment(a) for a in assignments)
     params = load_params(params_file, overrides=overrides or None)
     options = {"recording": recording, "output": out_dir, "force": force, "params": params_file,

@@ -18,7 +18,7 @@ def command(directories, out_path, force):
     from .._output import check_output
     from ..campaign import collect, write_table
 
-    check_output(out_path, force)
+    check_output(out_path, force, inputs=directories)
     frame = collect(directories)
     write_table(frame, out_path, force=force)
     for row in frame.itertuples():

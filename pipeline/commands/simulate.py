@@ -26,7 +26,7 @@ def command(params_file, assignments, duration, method, rtol, keep_transient, ou
     from ..params import parse_assignment
     from ..sim.simulate import SimulationError, resolve_params, simulate
 
-    check_output(out_dir, force)
+    check_output(out_dir, force, inputs=(params_file,))
     overrides = dict(parse_assignment(a) for a in assignments)
     params = resolve_params(params_file, overrides)
     res = simulate(params, duration, method=method, rtol=rtol, include_transient=keep_transient)

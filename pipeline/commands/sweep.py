@@ -24,7 +24,7 @@ def command(params_file, assignments, duration, workers, out_dir, force):
     from .._output import check_output
     from ..sim.sweep import parse_sweep_sets, sweep
 
-    check_output(out_dir, force)
+    check_output(out_dir, force, inputs=(params_file,))
     sets = parse_sweep_sets(assignments)
     res = sweep(sets, params_file, duration, workers=workers)
     res.write(out_dir, force=force)

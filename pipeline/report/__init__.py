@@ -57,7 +57,7 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
 
     say = progress or (lambda msg: logger.info("report: %s", msg))
     out_dir = Path(out_dir)
-    check_output(out_dir, force)  # fail before any work
+    check_output(out_dir, force, inputs=(measured_dir, simulated_dir))  # fail before any work
     measured = simulated = None
     figs = []
     from .inputs import load_results

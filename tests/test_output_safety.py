@@ -1,0 +1,98 @@
+"""Output paths that --force must never replace: the current directory and its parents, an input.
+
+Each case would have deleted user files: ``-o .`` / ``-o ""`` / ``-o ..`` with ``--force`` emptied
+the working directory, and ``--force`` onto a directory holding the input deleted the input.
+"""
+
+import os
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from pipeline import Recording
+from pipeline._output import atomic_dir, atomic_file, check_output
+from pipeline.cli import main
+from pipeline.errors import OutputExistsError, UnsafeOutputError
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    work = tmp_path / "parent" / "work"
+    work.mkdir(parents=True)
+    (work / "canary.txt").write_text("keep")
+    (tmp_path / "parent" / "canary.txt").write_text("keep")
+    monkeypatch.chdir(work)
+    return work
+
+
+@pytest.mark.parametrize("out", ["", ".", "..", "./", "../work"])
+def test_current_directory_and_its_parents_are_refused(workdir, out):
+    with pytest.raises(UnsafeOutputError):
+        check_output(out, force=True)
+    result = CliRunner().invoke(main, ["simulate", "--duration", "0.01", "-o", out, "--force"])
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "-o" in lines[0] and "Traceback" not in result.output
+    assert (workdir / "canary.txt").read_text() == "keep"
+    assert (workdir.parent / "canary.txt").read_text() == "keep"
+
+
+def _recording(path):
+    rng = np.random.default_rng(0)
+    Recording({"P1": rng.normal(5e6, 1e5, 4000), "P2": rng.normal(5e6, 1e5, 4000)}, 204800.0,
+              synthetic=True).write(path)
+    return path
+
+
+def test_output_holding_the_input_is_refused(tmp_path):
+    d = tmp_path / "dd"
+    d.mkdir()
+    rec = _recording(d / "rec.h5")
+    before = rec.read_bytes()
+    for args in (["analyse", str(rec), "-o", str(d), "--force"],
+                 ["analyse", str(rec), "-o", str(rec), "--force"],
+                 ["ingest", str(rec), "-o", str(tmp_path), "--force"]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 2, (args, result.output)
+        assert "input" in result.output or "source" in result.output
+    assert rec.read_bytes() == before
+
+
+def test_report_onto_its_own_input_is_refused(tmp_path):
+    m, s = tmp_path / "an", tmp_path / "sim"
+    for p in (m, s):
+        p.mkdir()
+        (p / "summary.json").write_text("{}")
+    result = CliRunner().invoke(main, ["report", "--measured", str(m), "--simulated", str(s), "-o", str(m),
+                                       "--force", "--no-pdf"])
+    assert result.exit_code == 2 and "holds the input" in result.output
+    assert (m / "summary.json").read_text() == "{}"
+
+
+def test_params_file_inside_the_output_is_refused(tmp_path):
+    d = tmp_path / "pdir"
+    d.mkdir()
+    (d / "p.toml").write_text("[valve]\ndelta = 1.0e-4\n")
+    result = CliRunner().invoke(main, ["simulate", "--params", str(d / "p.toml"), "--duration", "0.01",
+                                       "-o", str(d), "--force"])
+    assert result.exit_code == 2 and "holds the input" in result.output
+    assert (d / "p.toml").exists()
+
+
+def test_output_that_appears_during_the_run_is_not_replaced(tmp_path):
+    out = tmp_path / "race"
+    with pytest.raises(OutputExistsError):
+        with atomic_dir(out) as tmp:
+            (tmp / "result.txt").write_text("new")
+            out.mkdir()                                  # somebody else's, created meanwhile
+            (out / "precious.txt").write_text("keep")
+    assert (out / "precious.txt").read_text() == "keep"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["race"]      # temporary removed
+    f = tmp_path / "f.h5"
+    with pytest.raises(OutputExistsError):
+        with atomic_file(f) as tmp:
+            tmp.write_text("new")
+            f.write_text("theirs")
+    assert f.read_text() == "theirs"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.h5", "race"]
