@@ -22,6 +22,18 @@ def _inside(child: Path, parent: Path) -> bool:
     return child == parent or parent in child.parents
 
 
+def input_dirs(*dirs) -> list:
+    """Input directories and the files directly in them, as ``inputs`` for :func:`check_output`."""
+    items = []
+    for d in dirs:
+        if d is None:
+            continue
+        items.append(d)
+        if Path(d).is_dir():
+            items.extend(p for p in Path(d).iterdir() if p.is_file())
+    return items
+
+
 def check_output(path, force: bool, inputs=()) -> Path:
     """Check an output path before any work; return it as a Path.
 

@@ -96,3 +96,15 @@ def test_output_that_appears_during_the_run_is_not_replaced(tmp_path):
             f.write_text("theirs")
     assert f.read_text() == "theirs"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.h5", "race"]
+
+
+def test_output_onto_a_file_an_input_directory_holds_is_refused(tmp_path):
+    d = tmp_path / "c1"
+    d.mkdir()
+    (d / "summary.json").write_text("{}")
+    for args in (["collect", str(d), "-o", str(d / "summary.json"), "--force"],
+                 ["report", "--measured", str(d), "--simulated", str(tmp_path), "-o", str(d / "summary.json"),
+                  "--force", "--no-pdf"]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 2 and "holds the input" in result.output, (args, result.output)
+    assert (d / "summary.json").read_text() == "{}"

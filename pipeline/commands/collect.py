@@ -15,10 +15,10 @@ from ..cli import common_options
 @common_options
 def command(directories, out_path, force):
     """Tabulate the summary.json of each DIRECTORY (written by analyse or simulate) into one CSV."""
-    from .._output import check_output
+    from .._output import check_output, input_dirs
     from ..campaign import collect, write_table
 
-    check_output(out_path, force, inputs=directories)
+    check_output(out_path, force, inputs=input_dirs(*directories))
     frame = collect(directories)
     write_table(frame, out_path, force=force)
     for row in frame.itertuples():

@@ -18,7 +18,7 @@ import json
 import logging
 from pathlib import Path
 
-from .._output import atomic_dir, check_output
+from .._output import atomic_dir, check_output, input_dirs
 from ..recording import _jsonable, now_iso
 
 logger = logging.getLogger("drillproc")
@@ -57,7 +57,7 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
 
     say = progress or (lambda msg: logger.info("report: %s", msg))
     out_dir = Path(out_dir)
-    check_output(out_dir, force, inputs=(measured_dir, simulated_dir))  # fail before any work
+    check_output(out_dir, force, inputs=input_dirs(measured_dir, simulated_dir))  # fail before any work
     measured = simulated = None
     figs = []
     from .inputs import load_results
