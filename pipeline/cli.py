@@ -54,6 +54,28 @@ def _showwarning(message, category, filename, lineno, file=None, line=None):
     click.echo(f"drillproc: {prefix}: {message}", err=True)
 
 
+def _os_error_text(exc: OSError) -> str:
+    """One line for an operating-system error, naming the path (a temporary output as its directory)."""
+    import errno
+    from pathlib import Path
+
+    name = exc.filename
+    if name is not None:
+        p = Path(str(name))
+        if p.name.startswith(".") and p.name.endswith(".tmp"):    # drillproc's temporary output
+            name = f"{p.parent} (writing the output)"
+    hint = {errno.EACCES: "check the permissions of the path, or write elsewhere with -o",
+            errno.EPERM: "check the permissions of the path, or write elsewhere with -o",
+            errno.EROFS: "the file system is read-only; write elsewhere with -o",
+            errno.ENOSPC: "the disk is full; free space or write elsewhere with -o",
+            errno.ENAMETOOLONG: "use a shorter file name",
+            errno.EEXIST: "a file is in the way of a directory on the path; choose another path",
+            errno.ENOTDIR: "a file is in the way of a directory on the path; choose another path",
+            errno.EISDIR: "give a file, not a directory"}.get(exc.errno, "check the path")
+    where = f"{name}: " if name is not None else ""
+    return f"{where}{exc.strerror or exc}; {hint}."
+
+
 class DrillprocGroup(click.Group):
     def list_commands(self, ctx):
         return list(COMMANDS)
@@ -78,6 +100,11 @@ class DrillprocGroup(click.Group):
         except KeyboardInterrupt:
             click.echo("drillproc: interrupted", err=True)
             ctx.exit(130)
+        except OSError as exc:          # the file system refused (permissions, full disk, bad path)
+            if _debug_requested(ctx) or exc.errno is None:
+                raise
+            click.echo(f"drillproc: error: {_os_error_text(exc)}", err=True)
+            ctx.exit(2)
         except Exception as exc:  # an unexpected failure: one line unless --debug
             if _debug_requested(ctx):
                 raise

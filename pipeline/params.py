@@ -32,6 +32,11 @@ def _read_toml(path: Path) -> dict:
         raise ParameterError(f"Parameter file '{path}' does not exist.") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"Parameter file '{path}' is not valid TOML: {exc}.") from None
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"Parameter file '{path}' is not UTF-8 text ({exc.reason} at byte {exc.start}); "
+                             "save it as UTF-8 TOML.") from None
+    except IsADirectoryError:
+        raise ParameterError(f"Parameter file '{path}' is a directory; give a TOML file.") from None
 
 
 def _flatten(doc: dict, path: Path) -> tuple[dict, dict]:

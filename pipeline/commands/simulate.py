@@ -14,7 +14,7 @@ from ..cli import common_options
               help="Override one parameter by its name in the parameter file, SI units (repeatable).")
 @click.option("--duration", type=float, default=None, help="Simulated time in s, start-up included (default 1.0).")
 @click.option("--method", default=None, help="Integrator: rodas4 (default), rodas3, LSODA, BDF, Radau.")
-@click.option("--rtol", type=float, default=None, help="Relative tolerance (default 1e-6).")
+@click.option("--rtol", type=float, default=None, help="Relative tolerance (default: the parameter file's rtol, 1e-5).")
 @click.option("--keep-transient", is_flag=True, help="Keep the start-up transient in simulation.h5.")
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
               help="Output directory (must not exist unless --force).")

@@ -18,6 +18,7 @@ import lzma
 import math
 import re
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator
@@ -33,6 +34,9 @@ logger = logging.getLogger("drillproc")
 CANONICAL = tuple(PRESSURE_CHANNELS)
 #: Relative disagreement between two sample-rate sources that is an error (0.1 %).
 RATE_TOLERANCE = 1e-3
+#: Sample rates a recording may have, Hz (a rate outside is a damaged header or a wrong --fs).
+RATE_RANGE_HZ = (1.0, 1.0e8)
+
 #: Relative distance within which a derived rate snaps to a nominal rate (printed-increment rounding).
 SNAP_TOLERANCE = 5e-5
 _STANDARD_RATES = sorted(
@@ -110,13 +114,33 @@ def open_binary(path, hasher=None):
     return member
 
 
+#: what a truncated or corrupt gzip / bz2 / xz / zip stream raises while it is read
+DECOMPRESSION_ERRORS = (EOFError, OSError, zlib.error, lzma.LZMAError, zipfile.BadZipFile)
+
+
+def damaged_compression(path, kind, exc) -> "DataError":
+    """The one-line error for a compressed export that cannot be read to its end."""
+    return DataError(f"{path}: the {kind} data is truncated or corrupt ({exc}); the file was probably cut "
+                     "short while copying. Copy or export it again.")
+
+
 def read_head(path, size: int = 1 << 16) -> bytes:
-    """The first ``size`` bytes of the (decompressed) content; b'' if it cannot be read."""
+    """The first ``size`` bytes of the (decompressed) content, or as many as can be read.
+
+    A compressed file cut short yields what precedes the damage (b'' if nothing can be read), so
+    that the format is still recognised and the damage reported when the data are read.
+    """
+    out = bytearray()
     try:
         with open_binary(path) as fh:
-            return fh.read(size)
-    except (OSError, EOFError, zipfile.BadZipFile, lzma.LZMAError):
-        return b""
+            while len(out) < size:
+                piece = fh.read(min(4096, size - len(out)))
+                if not piece:
+                    break
+                out += piece
+    except DECOMPRESSION_ERRORS:
+        pass
+    return bytes(out)
 
 
 def detect_encoding(sample: bytes) -> str:
@@ -713,6 +737,9 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     else:
         raise DataError(f"{source.path}: the sample rate cannot be found (a single sample and no rate in the "
                         "header). Give it with --fs.")
+    if not (math.isfinite(rate.fs) and RATE_RANGE_HZ[0] <= rate.fs <= RATE_RANGE_HZ[1]):
+        raise DataError(f"{source.path}: {rate.where} gives a sample rate of {rate.fs:g} Hz, outside "
+                        f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz. Fix the export or give the rate with --fs.")
     if rate.snapped_from is not None:
         logger.info("%s: sample rate %.9g Hz from %s snapped to the nominal %g Hz",
                     source.path.name, rate.snapped_from, rate.where, rate.fs)

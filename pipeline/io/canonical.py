@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import math
 
 from .._resources import validate
 from ..errors import FormatError
 from ..recording import FORMAT_NAME, ChannelInfo, Recording
+from ._common import RATE_RANGE_HZ
 
 NAME = "drillproc-h5"
 DESCRIPTION = "drillproc canonical HDF5 recording"
@@ -28,14 +30,27 @@ def read(path, **options) -> Recording:
     """Open a canonical recording; channels are read lazily by slice until ``close()``."""
     import h5py
 
-    h5 = h5py.File(path, "r")
+    try:
+        h5 = h5py.File(path, "r")
+    except OSError as exc:
+        raise FormatError(f"{path}: not a readable HDF5 file ({exc}); it may be truncated or not HDF5 at all. "
+                          "Check the file, or let drillproc detect its format (omit --format).") from None
     try:
         raw = h5.attrs.get("metadata")
         if raw is None:
             raise FormatError(f"{path}: drillproc recording without a 'metadata' attribute; "
                               "the file is damaged. Re-run drillproc ingest on the source.")
-        meta = json.loads(raw)
+        try:
+            meta = json.loads(raw)
+        except ValueError as exc:
+            raise FormatError(f"{path}: the 'metadata' attribute is not valid JSON ({exc}); the file is damaged. "
+                              "Re-run drillproc ingest on the source.") from None
         validate(meta, "recording", what=str(path))
+        fs = meta["sample_rate_hz"]
+        if not (math.isfinite(fs) and RATE_RANGE_HZ[0] <= fs <= RATE_RANGE_HZ[1]):
+            raise FormatError(f"{path}: sample_rate_hz = {fs:g} in the metadata is outside "
+                              f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz; the file is damaged. "
+                              "Re-run drillproc ingest on the source (with --fs if its rate is wrong).")
         info = [ChannelInfo(**ch) for ch in meta["channels"]]
         channels = {}
         for ch in info:
@@ -43,7 +58,12 @@ def read(path, **options) -> Recording:
                 raise FormatError(f"{path}: channel '{ch.name}' is listed in the metadata but "
                                   f"/channels/{ch.name} is missing; the file is damaged. "
                                   "Re-run drillproc ingest on the source.")
-            channels[ch.name] = h5["channels"][ch.name]
+            ds = h5["channels"][ch.name]
+            if ds.ndim != 1 or ds.shape[0] != meta["n_samples"]:
+                raise FormatError(f"{path}: channel '{ch.name}' holds {ds.shape} samples but the metadata says "
+                                  f"n_samples = {meta['n_samples']}; the file is damaged. "
+                                  "Re-run drillproc ingest on the source.")
+            channels[ch.name] = ds
         events = {name: ds[()] for name, ds in h5["events"].items()} if "events" in h5 else {}
         return Recording(channels, meta["sample_rate_hz"], info, start_time=meta.get("start_time"),
                          header=meta["header"], provenance=meta["provenance"], history=meta["history"],

@@ -111,7 +111,7 @@ def _load(path):
     except NotImplementedError as exc:
         raise FormatError(f"{path}: MATLAB v7.3 file (HDF5-based), which scipy.io.loadmat cannot read. "
                           "Re-export from Testlab as MATLAB v7 (or v6), or as UFF 58.") from exc
-    except (MatReadError, ValueError, OSError) as exc:
+    except (MatReadError, ValueError, OSError, IndexError, TypeError, EOFError, KeyError) as exc:
         raise FormatError(f"{path}: not a readable MATLAB file ({exc}).") from exc
 
 
@@ -119,6 +119,14 @@ def open_source(path, **options) -> Source:
     """Describe a Testlab .mat export as a :class:`~pipeline.io._common.Source`."""
     path = Path(path)
     content = _load(path)
+    try:
+        return _describe(path, content)
+    except (ValueError, TypeError, IndexError, AttributeError) as exc:
+        raise FormatError(f"{path}: a Testlab signal struct has a malformed field ({type(exc).__name__}: {exc}). "
+                          "Re-export the signals from Testlab.") from exc
+
+
+def _describe(path: Path, content: dict) -> Source:
     signals = [(k, v) for k, v in content.items() if not k.startswith("__")
                and _get(v, "x_values") is not None and _get(v, "y_values") is not None]
     if not signals:

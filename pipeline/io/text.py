@@ -462,7 +462,13 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
     notes = {"delimiter": _DELIM_NAMES[lay.delimiter], "decimal": lay.decimal, "encoding": lay.encoding,
              "compression": lay.compression, "data_start_line": lay.data_start + 1,
              "time_column": all_cols[ti].label if ti is not None else None}
-    source = Source(path, format_name, columns, blocks, rates=lay.rates, has_time=ti is not None, header=header,
+    def guarded_blocks():
+        try:
+            yield from blocks()
+        except _common.DECOMPRESSION_ERRORS as exc:
+            raise _common.damaged_compression(path, lay.compression, exc) from None
+
+    source = Source(path, format_name, columns, guarded_blocks if lay.compression else blocks, rates=lay.rates, has_time=ti is not None, header=header,
                   start_time=start_time, synthetic=synthetic, notes=notes, locate=lines.line_of,
                     time_where=f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column")
     return source

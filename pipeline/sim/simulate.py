@@ -188,6 +188,11 @@ class SimulationResult:
         return out_dir
 
 
+#: output samples per channel one run may hold in memory (~16 truth and pressure channels in float64:
+#: 6.1e7 samples is ~7.8 GB, a third of this machine's RAM)
+MAX_OUTPUT_SAMPLES = 6.1e7
+
+
 def simulate(params=None, duration: float | None = None, *, overrides: dict | None = None,
              method: str | None = None, rtol: float | None = None, include_transient: bool = False,
              fs: float | None = None) -> SimulationResult:
@@ -216,11 +221,20 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     """
     P = resolve_params(params, overrides)
     duration = float(P.duration if duration is None else duration)
-    if not duration > 0:
-        raise ParameterError(f"Invalid duration {duration!r} s: it must be positive.")
+    if not (math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"Invalid duration {duration!r} s: it must be a positive number of seconds.")
     method = method or P.method
     rtol = float(P.rtol if rtol is None else rtol)
+    if not (math.isfinite(rtol) and 1e-12 <= rtol <= 1e-2):
+        raise ParameterError(f"Invalid rtol {rtol!r}: give a relative tolerance between 1e-12 and 1e-2 "
+                             "(default 1e-5).")
     fs = float(P.fs_out if fs is None else fs)
+    n_out = duration * fs
+    if not (math.isfinite(n_out) and n_out <= MAX_OUTPUT_SAMPLES):
+        raise ParameterError(f"duration {duration:g} s at fs_out {fs:g} Hz is {n_out:.3g} output samples per "
+                             f"channel, more than the {MAX_OUTPUT_SAMPLES:.3g} (~{MAX_OUTPUT_SAMPLES / 204800:.0f} s "
+                             "at 204.8 kHz) a run holds in memory. Shorten --duration, lower fs_out, or run "
+                             "several shorter simulations.")
     p = m.pack_parameters(P)
     y0, mode0 = m.initial_state(P)
     ratios, K = rebound_ratios(P, int(duration * 200) + 10)

@@ -1,0 +1,105 @@
+"""Damaged inputs and impossible options: one-line user errors (exit 2) instead of internal errors.
+
+Each case here once ended in "internal error" (exit 3) or, worse, was accepted: a NaN sample rate
+was written into the canonical file and crashed the analysis later.
+"""
+
+import gzip
+import json
+import os
+
+import h5py
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from io_samples import make_recording, write_sample
+from pipeline.cli import main
+
+
+def run(args):
+    result = CliRunner().invoke(main, args)
+    lines = result.output.strip().splitlines()
+    return result, lines
+
+
+def assert_user_error(args, *fragments):
+    result, lines = run(args)
+    assert result.exit_code == 2, result.output
+    assert len(lines) == 1 and lines[0].startswith("drillproc: error: "), result.output
+    for f in fragments:
+        assert f in lines[0], (f, lines[0])
+    return lines[0]
+
+
+@pytest.fixture
+def text_gz(tmp_path):
+    path = write_sample("testlab-text", make_recording(n=20000), tmp_path)
+    gz = tmp_path / "rec.txt.gz"
+    gz.write_bytes(gzip.compress(path.read_bytes(), mtime=0))
+    return gz
+
+
+def test_truncated_and_corrupt_gzip(tmp_path, text_gz):
+    data = text_gz.read_bytes()
+    cut = tmp_path / "cut.txt.gz"
+    cut.write_bytes(data[: len(data) // 2])
+    assert_user_error(["ingest", str(cut), "-o", str(tmp_path / "a.h5")], "cut.txt.gz", "truncated or corrupt")
+    crc = tmp_path / "crc.txt.gz"
+    crc.write_bytes(data[:-8] + b"\0\0\0\0" + data[-4:])
+    assert_user_error(["ingest", str(crc), "-o", str(tmp_path / "b.h5")], "crc.txt.gz", "truncated or corrupt")
+    assert not (tmp_path / "a.h5").exists() and not (tmp_path / "b.h5").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+@pytest.mark.parametrize("rate", [float("nan"), float("inf"), 1e-300])
+def test_impossible_sample_rate_is_refused(tmp_path, rate):
+    src = tmp_path / "export.h5"
+    with h5py.File(src, "w") as f:
+        for name in ("P1", "P2"):
+            f.create_dataset(name, data=np.ones(1000)).attrs["unit"] = "bar"
+        f.attrs["sample_rate"] = rate
+    assert_user_error(["ingest", str(src), "-o", str(tmp_path / "o.h5")], "export.h5", "sample rate", "--fs")
+
+
+def test_damaged_canonical_metadata(tmp_path):
+    rec = make_recording(n=2000).write(tmp_path / "r.h5")
+    meta = json.loads(h5py.File(rec, "r").attrs["metadata"])
+    for name, change in (("json", lambda m: "{not json"),
+                         ("nan", lambda m: json.dumps({**m, "sample_rate_hz": float("nan")})),
+                         ("count", lambda m: json.dumps({**m, "n_samples": 10}))):
+        bad = tmp_path / f"bad_{name}.h5"
+        bad.write_bytes(rec.read_bytes())
+        with h5py.File(bad, "r+") as f:
+            f.attrs["metadata"] = change(meta)
+        assert_user_error(["info", str(bad)], f"bad_{name}.h5", "damaged")
+
+
+def test_unreadable_files_for_their_reader(tmp_path):
+    mat = tmp_path / "bad.mat"
+    mat.write_bytes(b"MATLAB 5.0 MAT-file garbage")
+    assert_user_error(["ingest", str(mat), "-o", str(tmp_path / "x.h5")], "bad.mat")
+    txt = tmp_path / "t.txt"
+    txt.write_text("x\n")
+    assert_user_error(["ingest", str(txt), "--format", "drillproc-h5", "-o", str(tmp_path / "y.h5")],
+                      "t.txt", "not a readable HDF5 file")
+    params = tmp_path / "p.toml"
+    params.write_bytes(b"\xff\xfe[valve]\n")
+    assert_user_error(["simulate", "--params", str(params), "-o", str(tmp_path / "s")], "p.toml", "UTF-8")
+
+
+@pytest.mark.parametrize("option, fragment", [(["--duration", "inf"], "duration"),
+                                              (["--duration", "1e5"], "output samples"),
+                                              (["--rtol", "0"], "rtol"),
+                                              (["--set", "fs_out=1e12"], "output samples")])
+def test_impossible_simulation_options(tmp_path, option, fragment):
+    assert_user_error(["simulate", *option, "-o", str(tmp_path / "s")], fragment)
+    assert not (tmp_path / "s").exists()
+
+
+def test_file_system_errors_name_the_path(tmp_path, text_gz):
+    blocker = tmp_path / "plainfile"
+    blocker.write_text("x")
+    line = assert_user_error(["ingest", str(text_gz), "-o", str(blocker / "x.h5")], "plainfile")
+    assert "internal error" not in line
+    assert_user_error(["ingest", str(text_gz), "-o", str(tmp_path / ("a" * 300 + ".h5"))], "too long")
