@@ -75,7 +75,7 @@ def test_sweep_with_joined_keys_writes_csv(tmp_path):
     assert list(rows[0]) == ["d_1", "d_2", "impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz",
                              "valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_mpa",
                              "front_cavitation_ms_per_cycle", "rear_cavitation_ms_per_cycle",
-                             "rear_cavitation_return_ms_per_cycle", "p2_fluctuation_braking_mpa"]
+                             "rear_cavitation_return_ms_per_cycle", "p2_fluctuation_braking_mpa", "run_status"]
     for r_ in rows:   # the return-acceleration part is a part of the cycle's rear cavitation
         assert 0 <= float(r_["rear_cavitation_return_ms_per_cycle"]) <= float(r_["rear_cavitation_ms_per_cycle"])
         assert float(r_["p2_fluctuation_braking_mpa"]) > 0
@@ -83,3 +83,21 @@ def test_sweep_with_joined_keys_writes_csv(tmp_path):
     assert all(35 < float(r_["impact_frequency_hz"]) < 50 for r_ in rows)
     assert (out / "sweep_velocities.png").exists() and (out / "sweep_pressures.png").exists()
     assert "d_1=0.017 m, d_2=0.017 m: v " in r.output       # labels (and legends) name the SI unit
+
+
+def test_sweep_where_every_run_fails_writes_nothing(tmp_path):
+    out = tmp_path / "w"
+    r = CliRunner().invoke(main, ["sweep", "--set", "delta=1e-4", "--duration", "0.05", "-o", str(out)])
+    assert r.exit_code == 2 and "Every run of the sweep failed" in r.output and "Nothing was written" in r.output
+    assert not out.exists()
+
+
+def test_sweep_with_a_failed_run_keeps_its_row_and_exits_non_zero(tmp_path):
+    out = tmp_path / "w"
+    r = CliRunner().invoke(main, ["sweep", "--set", "P_in=2e7,1e6", "--duration", "0.25", "-o", str(out)])
+    assert r.exit_code == 1 and "1 of 2 sweep runs failed" in r.output
+    with open(out / "sweep.csv", newline="") as fh:
+        fh.readline()
+        rows = list(csv.DictReader(fh))
+    assert rows[0]["run_status"] == "ok" and 40 < float(rows[0]["impact_frequency_hz"]) < 45
+    assert rows[1]["run_status"].startswith("failed: No steady state") and rows[1]["impact_velocity_m_s"] == "nan"

@@ -35,3 +35,8 @@ def command(params_file, assignments, duration, workers, out_dir, force):
         else:
             click.echo(f"{label}: FAILED: {msg}")
     click.echo(f"wrote {out_dir}/sweep.csv (synthetic, simulated)")
+    n_failed = res.success.count(False)
+    if n_failed:          # the results are written, but a script must not take them as complete
+        click.echo(f"drillproc: error: {n_failed} of {len(res.success)} sweep runs failed; their rows in "
+                   f"{out_dir}/sweep.csv have empty metrics and the reason in run_status.", err=True)
+        raise SystemExit(1)

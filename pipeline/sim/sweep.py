@@ -118,14 +118,25 @@ class SweepResult:
     summaries: list = field(default_factory=list)
 
     def write(self, out_dir, force: bool = False) -> Path:
-        """Write ``sweep.csv`` and the figures ``sweep_velocities.png``, ``sweep_pressures.png``."""
+        """Write ``sweep.csv`` and the figures ``sweep_velocities.png``, ``sweep_pressures.png``.
+
+        Refuses (nothing written) when every run failed. A failed run keeps its row, with empty
+        metrics and the reason in ``run_status``.
+        """
+        if not any(self.success):
+            from .simulate import SimulationError
+
+            raise SimulationError(f"Every run of the sweep failed ({len(self.rows)} of {len(self.rows)}; the first: "
+                                  f"{self.messages[0]}). Nothing was written. Check the values, or simulate "
+                                  "longer with --duration.")
         with atomic_dir(Path(out_dir), force=force) as tmp:
             with open(tmp / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
                 fh.write(csv_preamble(True))
                 w = csv.writer(fh)
-                w.writerow(list(self.names) + list(METRIC_COLUMNS))
-                for row in self.rows:
-                    w.writerow([row[n] for n in self.names] + [_fmt(row[c]) for c in METRIC_COLUMNS])
+                w.writerow(list(self.names) + list(METRIC_COLUMNS) + ["run_status"])
+                for row, ok, msg in zip(self.rows, self.success, self.messages):
+                    w.writerow([row[n] for n in self.names] + [_fmt(row[c]) for c in METRIC_COLUMNS]
+                               + ["ok" if ok else f"failed: {msg}"])
             self.plot(tmp)
         return Path(out_dir)
 
