@@ -24,6 +24,12 @@ COLUMNS = (
 )
 
 
+def _ci(stat: dict, end: int) -> float:
+    """One end of a stat's 95 % interval; NaN where it has none (fewer than two cycles)."""
+    ci = stat.get("ci95")
+    return float(ci[end]) if ci else float("nan")
+
+
 def _source(summary: dict) -> tuple[str, str]:
     """(file name, sha256) of what the row was computed from: the original export if known."""
     src = summary.get("source", {})
@@ -53,10 +59,10 @@ def summary_row(summary: dict, directory) -> dict:
         "n_strikes": summary["n_strikes"], "n_cycles": summary["n_cycles"],
         "n_cycles_rejected": summary["n_cycles_rejected"],
         "impact_velocity_m_s": v["mean"], "impact_velocity_std_m_s": v["std"],
-        "impact_velocity_ci95_low_m_s": v["ci95"][0], "impact_velocity_ci95_high_m_s": v["ci95"][1],
+        "impact_velocity_ci95_low_m_s": _ci(v, 0), "impact_velocity_ci95_high_m_s": _ci(v, 1),
         "rebound_velocity_m_s": summary["rebound_velocity_m_s"]["mean"],
-        "impact_energy_j": e["mean"], "impact_energy_ci95_low_j": e["ci95"][0],
-        "impact_energy_ci95_high_j": e["ci95"][1],
+        "impact_energy_j": e["mean"], "impact_energy_ci95_low_j": _ci(e, 0),
+        "impact_energy_ci95_high_j": _ci(e, 1),
         "impact_frequency_hz": summary["impact_frequency_hz"], "impact_power_w": summary["impact_power_w"],
         "front_cavitation_ms_per_cycle": cav_mean("front_ms_per_cycle"),
         "rear_cavitation_ms_per_cycle": cav_mean("rear_ms_per_cycle"),

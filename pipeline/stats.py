@@ -14,19 +14,23 @@ import numpy as np
 def describe(values) -> dict:
     """``{mean, std, ci95: [lo, hi], n, min, max}`` of the finite values (schema ``stat``).
 
-    The interval is mean ± t(0.975, n−1)·std/√n. With one value the standard
-    deviation is 0 and the interval collapses to the value (there is no spread
-    to estimate from); ``n`` says so.
+    The interval is mean ± t(0.975, n−1)·std/√n. With one value there is no spread
+    to estimate from: the standard deviation is reported as 0 and the interval as
+    None (JSON null), not as a zero-width interval that would claim certainty.
     """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     n = int(v.size)
     if n == 0:
-        return {"mean": 0.0, "std": 0.0, "ci95": [0.0, 0.0], "n": 0, "min": 0.0, "max": 0.0}
+        return {"mean": 0.0, "std": 0.0, "ci95": None, "n": 0, "min": 0.0, "max": 0.0}
     mean = float(v.mean())
     std = float(v.std(ddof=1)) if n > 1 else 0.0
-    half = float(t_quantile_975(n - 1) * std / math.sqrt(n)) if n > 1 else 0.0
-    return {"mean": mean, "std": std, "ci95": [mean - half, mean + half], "n": n,
+    if n > 1:
+        half = float(t_quantile_975(n - 1) * std / math.sqrt(n))
+        ci = [mean - half, mean + half]
+    else:
+        ci = None
+    return {"mean": mean, "std": std, "ci95": ci, "n": n,
             "min": float(v.min()), "max": float(v.max())}
 
 

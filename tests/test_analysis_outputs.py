@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import math
 
 import numpy as np
 import pandas as pd
@@ -120,7 +121,7 @@ def test_stats_and_metrics():
     d = describe([1.0, 2.0, 3.0, 4.0])
     assert d["mean"] == 2.5 and d["n"] == 4
     assert d["ci95"][1] - 2.5 == pytest.approx(3.182446305 * d["std"] / 2)      # t(0.975, 3)
-    assert describe([5.0])["ci95"] == [5.0, 5.0]
+    assert describe([5.0])["ci95"] is None          # one value: no spread, no interval (not [5, 5])
     x = np.zeros(1000)
     x[100:150] = -1e5                  # 50 samples below the floor in cycle 0
     x[700:710] = -2e5                  # 10 in cycle 1
@@ -249,3 +250,34 @@ def test_cavitation_time_counts_a_noisy_floor(noise_pa, offset_pa):
     np.testing.assert_allclose(c.cavitation_rear_ms, truth, atol=0.05)
     band = res.summary["cavitation"]["band_pa"]["P2"]
     assert band == pytest.approx(0.05e6 + 3 * noise_pa / 3, rel=0.25 if noise_pa else 1.0)
+
+
+def test_one_cycle_has_no_interval_anywhere(tmp_path):
+    model = PistonModel.from_params(pipeline.load_params())
+    cr = constructed_recording(model, n_cycles=3, seed=1, noise_pa=2e5, variation=0.05,
+                               start_fraction=0.5, end_fraction=0.5)
+    with pytest.warns(DrillprocWarning, match="one cycle"):
+        one = analyse(cr.recording, sensitivity=False)
+    s = one.summary
+    assert s["n_cycles"] == 1
+    assert s["impact_velocity_m_s"]["ci95"] is None and s["impact_energy_j"]["ci95"] is None
+    assert "impact_frequency_ci95_hz" not in s and s["impact_power_ci95_w"] is None
+    validate(s, "summary", what="summary.json")
+    out = one.write(tmp_path / "one", figures=False)
+    from pipeline.campaign import collect
+
+    row = collect([out]).iloc[0]
+    assert math.isnan(row.impact_velocity_ci95_low_m_s) and row.n_cycles == 1
+
+
+def test_offset_sensitivity_matches_an_offset_recording(analysed):
+    """The P1/P2 zero-offset terms predict what a real +0.05 MPa offset on the data does."""
+    cr, _, res = analysed
+    d = {it["parameter"]: it["delta_impact_velocity_m_s"] for it in res.summary["uncertainty"]["impact_velocity_sensitivity"]}
+    base = res.summary["impact_velocity_m_s"]["mean"]
+    assert d["P2_offset"] > 0 > d["P1_offset"]        # rear pressure drives the stroke, front opposes it
+    for ch in ("P1", "P2"):
+        chans = {k: cr.recording[k] + (5e4 if k == ch else 0.0) for k in ("P1", "P2")}
+        shifted = analyse(Recording(chans, cr.recording.fs, synthetic=True), sensitivity=False)
+        change = shifted.summary["impact_velocity_m_s"]["mean"] - base
+        assert change == pytest.approx(d[f"{ch}_offset"], rel=0.1)

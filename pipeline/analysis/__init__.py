@@ -9,6 +9,7 @@ output directory atomically. The numerics live in plain array functions:
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import warnings
@@ -41,6 +42,8 @@ SENSITIVITY = [
     ("K_p", "K_p", 0.5, "±50 % (viscous friction: oil viscosity with temperature, fit clearances)"),
     ("seal_friction", "seal", 0.5, "±50 % (seal friction coefficient f and O-ring term)"),
     ("strike_timing", "timing", 1, "±1 sample (strike onset resolution of the detector)"),
+    ("P1_offset", "offset_p1", 5.0e4, "±0.05 MPa (P1 sensor zero offset: ~0.1 % of a 50 MPa range)"),
+    ("P2_offset", "offset_p2", 5.0e4, "±0.05 MPa (P2 sensor zero offset: ~0.1 % of a 50 MPa range)"),
 ]
 SENSITIVITY_MAX_CYCLES = 50
 
@@ -243,6 +246,10 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         raise AnalysisError(f"'{where}': {strikes.size} strikes found in P2 but no cycle could be analysed: "
                             + "; ".join(sorted({str(r['reason']) for r in rejected if 'cycle' in r}))
                             + ". No results were written.")
+    if good.size == 1:
+        warnings.warn(f"{where}: only one cycle could be analysed: its values are reported without a spread "
+                      "or a 95 % interval (ci95 null). Record more cycles for a statistic.",
+                      DrillprocWarning, stacklevel=2)
     pos_in_vel = np.searchsorted(candidates, good)
     v_imp = vel.impact_velocity[pos_in_vel]
     v_reb = vel.rebound_velocity[pos_in_vel]
@@ -316,7 +323,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     per = describe(period)
     frequency = 1.0 / per["mean"]
     strike_rate = (strikes.size - 1) / ((strikes[-1] - strikes[0]) / fs)
-    freq_ci = [1.0 / per["ci95"][1], 1.0 / per["ci95"][0]] if per["ci95"][0] > 0 else None
+    freq_ci = [1.0 / per["ci95"][1], 1.0 / per["ci95"][0]] if per["ci95"] and per["ci95"][0] > 0 else None
     e_stat = describe(energy)
     power = e_stat["mean"] * frequency
     pw = describe(energy / period)
@@ -389,6 +396,10 @@ def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None) 
             if attr == "timing":
                 shifted = np.clip(strikes + sign * int(size), 0, n_samples - 1)
                 r = reconstruct_velocity(p1, p2, shifted, fs, model, traces=False, cycles=sub, workspace=work)
+            elif attr.startswith("offset_"):
+                offset = (sign * size, 0.0) if attr == "offset_p1" else (0.0, sign * size)
+                r = reconstruct_velocity(p1, p2, strikes, fs, dataclasses.replace(model, p_offset=offset),
+                                         traces=False, cycles=sub, workspace=work)
             else:
                 r = reconstruct_velocity(p1, p2, strikes, fs, model.scaled(**{attr: 1 + sign * size}),
                                          traces=False, cycles=sub, workspace=work)

@@ -62,6 +62,9 @@ class PistonModel:
     seal : tuple of float
         ``(c1, c2, c0)`` of the seal friction F_f = c1·max(P1, 0) + c2·max(P2, 0) + c0,
         in m², m², N (eq. 12).
+    p_offset : tuple of float
+        ``(dP1, dP2)`` added to the measured pressures before eq. 11, Pa: a sensor zero error, used
+        by the sensitivity analysis (0 for the analysis itself).
     """
 
     m_p: float
@@ -69,6 +72,7 @@ class PistonModel:
     A2: float
     K_p: float
     seal: tuple = (0.0, 0.0, 0.0)
+    p_offset: tuple = (0.0, 0.0)
 
     @classmethod
     def from_params(cls, params) -> "PistonModel":
@@ -78,7 +82,8 @@ class PistonModel:
 
     def scaled(self, **factors) -> "PistonModel":
         """A copy with coefficients multiplied: ``scaled(m_p=1.01, seal=0.5)``."""
-        values = {"m_p": self.m_p, "A1": self.A1, "A2": self.A2, "K_p": self.K_p, "seal": self.seal}
+        values = {"m_p": self.m_p, "A1": self.A1, "A2": self.A2, "K_p": self.K_p, "seal": self.seal,
+                  "p_offset": self.p_offset}
         for name, factor in factors.items():
             if name == "seal":
                 values["seal"] = tuple(c * factor for c in self.seal)
@@ -175,6 +180,10 @@ class _Batch:
         work = work if work is not None else Workspace()
         if not consume:
             p1, p2 = np.array(p1, dtype=np.float64), np.array(p2, dtype=np.float64)
+        if model.p_offset[0]:
+            p1 += model.p_offset[0]
+        if model.p_offset[1]:
+            p2 += model.p_offset[1]
         self.B, self.L, self.h, self.n = B, L, h, n
         self.rows = np.arange(B)
         k = np.arange(L)

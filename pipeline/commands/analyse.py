@@ -41,8 +41,9 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
     result.write(out_dir, force=force, figures=not no_figures)
     s = result.summary
     v, e = s["impact_velocity_m_s"], s["impact_energy_j"]
+    ci = "[%.3f, %.3f]" % tuple(v["ci95"]) if v["ci95"] else "(no interval from one cycle)"
     tag = " (SYNTHETIC data)" if s["synthetic"] else ""
     click.echo(f"analysed{tag} {s['n_cycles']} cycles ({s['n_strikes']} strikes, {s['n_cycles_rejected']} "
                f"cycles rejected): impact velocity {v['mean']:.3f} m/s "
-               f"[{v['ci95'][0]:.3f}, {v['ci95'][1]:.3f}], energy {e['mean']:.1f} J, frequency "
+               f"{ci}, energy {e['mean']:.1f} J, frequency "
                f"{s['impact_frequency_hz']:.2f} Hz, power {s['impact_power_w'] / 1e3:.2f} kW -> {out_dir}")

@@ -314,7 +314,7 @@ def _summary(P, table, k, stats, res, duration, method, rtol) -> dict:
     freq = n_cyc / (t_last - t_first)
     ps = cyc.stat(period)
     energy = cyc.stat(table["impact_energy_j"][sl])
-    ci_f = sorted([1.0 / ps["ci95"][1], 1.0 / ps["ci95"][0]]) if ps["ci95"][0] > 0 else [freq, freq]
+    ci_f = sorted([1.0 / ps["ci95"][1], 1.0 / ps["ci95"][0]]) if ps["ci95"] and ps["ci95"][0] > 0 else None
     rejected = [{"cycle": int(i), "start_time_s": float(table["start_s"][i]), "end_time_s": float(table["end_s"][i]),
                  "reason": "start-up transient (period and impact velocity not yet settled)"} for i in range(k)]
     cav = {"threshold_pa": float(P.p_cav)}
@@ -339,9 +339,10 @@ def _summary(P, table, k, stats, res, duration, method, rtol) -> dict:
         "rebound_velocity_m_s": cyc.stat(table["rebound_velocity_m_s"][sl]),
         "impact_energy_j": energy,
         "impact_frequency_hz": float(freq),
-        "impact_frequency_ci95_hz": [float(x) for x in ci_f],
+        "impact_frequency_ci95_hz": [float(x) for x in ci_f] if ci_f else None,
         "impact_power_w": float(energy["mean"] * freq),
-        "impact_power_ci95_w": [float(energy["ci95"][0] * ci_f[0]), float(energy["ci95"][1] * ci_f[1])],
+        "impact_power_ci95_w": ([float(energy["ci95"][0] * ci_f[0]), float(energy["ci95"][1] * ci_f[1])]
+                                if ci_f and energy["ci95"] else None),
         "period_s": ps,
         "cavitation": cav,
         "parameters": P.as_dict(),
