@@ -182,3 +182,19 @@ def test_no_floor_keeps_p2_onset(model):
     cr = constructed_recording(model, n_cycles=6, seed=9, start_fraction=0.3, end_fraction=0.3, **FIELD)
     res = analyse(cr.recording, sensitivity=False)
     assert res.summary["detector"]["strike_criteria"][P2_ONSET] == len(cr.strikes)
+
+
+def test_knee_fit_uncertainty_matches_its_scatter_and_is_always_finite():
+    from pipeline.analysis.strikes import _fit_knees
+
+    rng = np.random.default_rng(3)
+    rel = np.arange(100) - 50.3                          # true knee 0.3 samples after the anchor
+    clean = np.maximum(rel, 0.0) * 0.8
+    noisy = clean[None, :] + rng.normal(0.0, 1.0, (400, 100))
+    knee, std = np.array([_fit_knees(y, np.array([50]), 20, 20) for y in noisy])[:, :, 0].T
+    assert np.median(knee) == pytest.approx(0.3, abs=0.1)
+    assert np.median(std) == pytest.approx(np.std(knee), rel=0.25)
+    # no curvature at the minimum, or the minimum on the window's edge: finite, at least 1 sample
+    ramp = np.arange(100) * 1.0 + rng.normal(0, 0.01, 100)
+    _, s = _fit_knees(ramp, np.array([50]), 20, 20)
+    assert np.isfinite(s).all() and s[0] >= 1.0

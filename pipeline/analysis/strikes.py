@@ -229,6 +229,15 @@ def _fit_knees(x: np.ndarray, anchors: np.ndarray, left: int, right: int):
     sigma2 = np.maximum(s1, 0) / max(M - 4, 1)
     with np.errstate(divide="ignore", invalid="ignore"):
         std = np.sqrt(np.where(curv > 0, 2.0 * sigma2 / curv, np.inf))
+    # Where the SSE has no curvature at its minimum, or the minimum lies on the window's edge, the
+    # quadratic estimate is undefined: take the profile half-width instead, the farthest knee whose
+    # SSE is within σ² of the minimum (equal to the quadratic σ where that holds), at least 1 sample.
+    bad = ~np.isfinite(std) | (best != b)
+    if bad.any():
+        smin = sse[r, best][bad]
+        near = sse[bad] - smin[:, None] <= np.maximum(smin, 0)[:, None] / max(M - 4, 1)
+        dist = np.abs(knees[None, :] - knees[best[bad], None]).astype(float)
+        std[bad] = np.maximum(np.max(np.where(near, dist, 0.0), axis=1), 1.0)
     return knees[b] + frac, std
 
 
