@@ -448,3 +448,12 @@ def test_csv_column_unit_bar_g(tmp_path):
     rec = read(write(tmp_path / "a.csv", lines))
     np.testing.assert_allclose(rec["P2"], (150 + np.arange(10)) * 1e5)
     assert rec.info["P2"].original_unit == "bar(g)"
+
+
+def test_time_column_origin_is_kept(tmp_path):
+    lines = ["time [s],P1 [bar],P2 [bar]"] + [f"{5.0 + i / FS:.10g},{100 + i},{150 + i}" for i in range(10)]
+    rec = read(write(tmp_path / "a.csv", lines))
+    assert rec.provenance["first_sample_time_s"] == pytest.approx(5.0)
+    no_time = ["P1 [bar],P2 [bar]"] + [f"{100 + i},{150 + i}" for i in range(10)]
+    rec2 = read(write(tmp_path / "b.csv", no_time), fs=FS)
+    assert "first_sample_time_s" not in rec2.provenance

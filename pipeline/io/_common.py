@@ -638,6 +638,7 @@ class Result:
     plans: list
     rate: RateDecision
     gaps: dict
+    first_time_s: float | None = None
 
 
 def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allow_gaps=False) -> Result:
@@ -744,7 +745,7 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
         logger.info("%s: sample rate %.9g Hz from %s snapped to the nominal %g Hz",
                     source.path.name, rate.snapped_from, rate.where, rate.fs)
     gaps = {name: tr.runs[:100] for name, tr in trackers.items() if tr.runs}
-    return Result(rate.fs, n, plans, rate, gaps)
+    return Result(rate.fs, n, plans, rate, gaps, t_first if source.has_time else None)
 
 
 class MemorySink:
@@ -785,6 +786,9 @@ def provenance(source: Source, result: Result, options: dict) -> dict:
         "sample_rate": result.rate.as_dict(),
         "reader": dict(source.notes),
     }
+    if result.first_time_s is not None:
+        # sample k of the recording is at first_time_s + k / fs on the export's own clock
+        prov["first_sample_time_s"] = result.first_time_s
     if result.gaps:
         prov["gaps"] = {k: v for k, v in result.gaps.items()}
     return prov
