@@ -125,12 +125,18 @@ class DrillParams:
                 if isinstance(value, str):
                     return value.strip().lower() in ("1", "true", "yes", "on")
                 return bool(value)
-            if isinstance(current, int) and not isinstance(value, float):
-                return int(value)
-            if isinstance(current, (int, float)):
+            if isinstance(current, int):
                 number = float(value)
-                return number if isinstance(current, float) or not number.is_integer() else int(number)
-        except (TypeError, ValueError):
+                if not number.is_integer():
+                    raise ParameterError(f"Invalid value for parameter {name}: {value!r} is not a whole number "
+                                         f"(it is a count or a seed; e.g. {name}={current}).")
+                return int(number)
+            if isinstance(current, float):
+                number = float(value)
+                if not math.isfinite(number):
+                    raise ParameterError(f"Invalid value for parameter {name}: {value!r} is not a finite number.")
+                return number
+        except (TypeError, ValueError, OverflowError):
             kind = "boolean" if isinstance(current, bool) else "number"
             raise ParameterError(f"Invalid value for parameter {name}: {value!r} is not a {kind}.") from None
         return value
@@ -216,7 +222,10 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
             if user_sections[name] != section_of[name]:
                 raise ParameterError(f"Parameter file '{path}': '{name}' belongs in [{section_of[name]}], "
                                      f"not [{user_sections[name]}].")
-            values[name] = value
+            try:
+                values[name] = DrillParams(values, section_of, []).coerce(name, value)
+            except ParameterError as exc:
+                raise ParameterError(f"Parameter file '{path}': {exc}") from None
         sources.append(str(path))
     params = DrillParams(values, section_of, sources)
     params._validate(sources[-1])

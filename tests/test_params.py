@@ -62,3 +62,20 @@ def test_every_numeric_parameter_has_its_unit_in_the_parameter_file():
     assert numeric - set(units) == set()
     assert units["d_1"] == "m" and units["P_out"] == "Pa" and units["K_rock"] == "N/m" and units["C_q"] == "-"
     assert units["Q_in"] == "m^3/s" and units["V_20"] == "m^3"
+
+
+@pytest.mark.parametrize("text, fragment", [("delta=nan", "not a finite number"), ("delta=inf", "not a finite number"),
+                                            ("seed=1.5", "not a whole number")])
+def test_non_finite_and_fractional_values_are_refused(text, fragment):
+    name, value = text.split("=")
+    with pytest.raises(ParameterError, match=fragment):
+        load_params(overrides={name: value})
+
+
+def test_parameter_file_values_are_checked_like_set(tmp_path):
+    p = tmp_path / "p.toml"
+    p.write_text("[valve]\ndelta = nan\n")
+    with pytest.raises(ParameterError, match="p.toml.*delta.*not a finite number"):
+        load_params(p)
+    p.write_text("[piston]\nm_p = 8\n")                   # an integer where a float is expected is fine
+    assert load_params(p).m_p == 8.0
