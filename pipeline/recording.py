@@ -193,7 +193,7 @@ class Recording:
             raise ChannelError(
                 f"Required channel{'s' if len(missing) > 1 else ''} {', '.join(missing)} missing; "
                 f"channels present: {', '.join(self._data)}. Map them at ingest with "
-                "--channel P1=<source name>.")
+                f"--channel {missing[0]}=<source name>.")
 
     def times(self, start: int = 0, stop: int | None = None) -> np.ndarray:
         """Sample times in s from the first sample."""

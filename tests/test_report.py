@@ -19,7 +19,7 @@ from click.testing import CliRunner
 from pipeline import ChannelInfo, Recording, __version__
 from pipeline._resources import validate
 from pipeline.cli import main
-from pipeline.errors import FormatError, OutputExistsError
+from pipeline.errors import DrillprocWarning, FormatError, OutputExistsError
 from pipeline.recording import file_sha256
 from pipeline.report import build_report
 from pipeline.report.figures import percentile_band, stack_windows, strike_windows
@@ -509,3 +509,16 @@ def test_clipped_measured_channel_is_noted_in_the_report(tmp_path):
 
 def test_unclipped_measurement_has_no_clipping_note(report):
     assert "is held at" not in (report / "report.html").read_text()
+
+
+def test_missing_or_foreign_cycles_table(inputs, tmp_path):
+    bad = tmp_path / "m"
+    shutil.copytree(inputs / "measured", bad)
+    (bad / "cycles.csv").write_text("garbage,,,\n1,2,3,4\n")
+    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+                    "cycles.csv", "impact_velocity_m_s")
+    assert not (tmp_path / "r").exists()
+    (bad / "cycles.csv").unlink()
+    with pytest.warns(DrillprocWarning, match="cycles.csv' is missing"):
+        build_report(bad, inputs / "simulated", tmp_path / "r2", pdf=False)
+    assert (tmp_path / "r2" / "report.html").is_file()

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import json
 import logging
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._resources import validate
-from ..errors import FormatError
+from ..errors import DrillprocWarning, FormatError
 from ..recording import PRESSURE_CHANNELS, file_sha256
 
 logger = logging.getLogger("drillproc")
@@ -147,7 +148,14 @@ def load_results(directory, expected_kind: str) -> ResultSet:
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
             raise FormatError(f"'{cycles_path}' is not a readable CSV table ({exc}). "
                               f"Re-run {writer}.") from None
+        if "impact_velocity_m_s" not in result.cycles.columns:
+            raise FormatError(f"'{cycles_path}' has no impact_velocity_m_s column: it is not the per-cycle table "
+                              f"{writer} writes. Re-run {writer}.")
         files.append(_file_record(cycles_path))
+    elif expected_kind == "analysis":
+        warnings.warn(f"{option}: '{cycles_path}' is missing: the report leaves out the measured 95 %-of-cycles "
+                      f"ranges and the distribution figure. Re-run {writer} to restore it.",
+                      DrillprocWarning, stacklevel=2)
 
     if all(p in recording for p in PRESSURES):
         result.pressures = recording
