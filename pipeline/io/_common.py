@@ -554,7 +554,7 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
     for name, i, how in plan_targets:
         col = columns[i]
         given = overrides.get(name, col.unit)
-        where = f"--unit {name}" if name in overrides else f"{name} (column '{col.label}')"
+        where = f"--unit {name}" if name in overrides else f"{name} (column '{col.label}' of {source.path.name})"
         if name in CANONICAL:
             if given in (None, "") or normalize_unit(given, context=where) is None:
                 raise UnitError(f"{source.path}: no unit for {name} (column '{col.label}'). Known units: "
