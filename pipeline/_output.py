@@ -65,6 +65,26 @@ def check_output(path, force: bool, inputs=()) -> Path:
     return path
 
 
+def _make_parents(path: Path) -> list:
+    """Create the missing parent directories of ``path``; return them, deepest first."""
+    made = []
+    parent = path.parent
+    while not parent.exists():
+        made.append(parent)
+        parent = parent.parent
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return made
+
+
+def _remove_empty(dirs) -> None:
+    """Remove directories that :func:`_make_parents` created, if the failed write left them empty."""
+    for d in dirs:
+        try:
+            d.rmdir()
+        except OSError:
+            break
+
+
 @contextlib.contextmanager
 def atomic_file(path, force: bool = False, suffix: str | None = None):
     """Yield a temporary path beside ``path``; rename it onto ``path`` only if the block succeeds.
@@ -72,7 +92,7 @@ def atomic_file(path, force: bool = False, suffix: str | None = None):
     The temporary file is removed on failure, so no half-written output is left.
     """
     path = check_output(path, force)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    made = _make_parents(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or ".tmp", dir=path.parent)
     os.close(fd)
     tmp = Path(tmp)
@@ -89,6 +109,7 @@ def atomic_file(path, force: bool = False, suffix: str | None = None):
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+        _remove_empty(made)
         raise
 
 
@@ -96,7 +117,7 @@ def atomic_file(path, force: bool = False, suffix: str | None = None):
 def atomic_dir(path, force: bool = False):
     """Yield a temporary directory beside ``path``; move it onto ``path`` only if the block succeeds."""
     path = check_output(path, force)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    made = _make_parents(path)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
     try:
         yield tmp
@@ -111,6 +132,7 @@ def atomic_dir(path, force: bool = False):
         os.replace(tmp, path)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        _remove_empty(made)
         raise
 
 

@@ -108,3 +108,17 @@ def test_output_onto_a_file_an_input_directory_holds_is_refused(tmp_path):
         result = CliRunner().invoke(main, args)
         assert result.exit_code == 2 and "holds the input" in result.output, (args, result.output)
     assert (d / "summary.json").read_text() == "{}"
+
+
+def test_failed_write_removes_the_directories_it_created(tmp_path):
+    out = tmp_path / "a" / "b" / "out.h5"
+    with pytest.raises(RuntimeError):
+        with atomic_file(out) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("the write failed")
+    assert not (tmp_path / "a").exists()
+    (tmp_path / "keep").mkdir()
+    with pytest.raises(RuntimeError):
+        with atomic_dir(tmp_path / "keep" / "new" / "dir"):
+            raise RuntimeError("the write failed")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep"] and not any((tmp_path / "keep").iterdir())
