@@ -60,6 +60,8 @@ class FloorTime:
         White-noise standard deviation of the channel, Pa.
     """
 
+    _SUB = 256                       # sub-block of the minimum pre-check, samples
+
     def __init__(self, fs: float, noise_pa: float | None = None):
         self.fs = float(fs)
         self.n = max(1, int(round(CAVITATION_SMOOTHING_S * self.fs))) | 1          # odd: centred
@@ -76,14 +78,45 @@ class FloorTime:
 
                 self.noise_pa = noise_std(x)
             self.band_pa = CAVITATION_OFFSET_PA + CAVITATION_NOISE_K * self.noise_pa / math.sqrt(self.n)
-        y = np.concatenate([self._tail, x]) if self._tail.size else x
-        start = offset - self._tail.size
         n = self.n
-        if y.size >= n:
-            c = np.concatenate([[0.0], np.cumsum(y)])
-            below = (c[n:] - c[:-n]) <= (CAVITATION_PA + self.band_pa) * n      # mean of y[j:j+n]
-            self._idx.append(np.flatnonzero(below) + start + n // 2)
+        if self._tail.size:            # windows across the previous block's end: a short joint
+            joint = np.concatenate([self._tail, x[:n - 1]])
+            if joint.size >= n:
+                self._idx.append(self._centres_below(joint) + offset - self._tail.size)
+        if x.size >= n:
+            self._idx.append(self._centres_below(x) + offset)
+        y = np.concatenate([self._tail, x]) if x.size < n - 1 else x
         self._tail = y[y.size - (n - 1):].copy() if n > 1 else np.zeros(0)
+
+    def _centres_below(self, y: np.ndarray) -> np.ndarray:
+        """Indices ``c`` in ``[h, len(y) − h)`` whose window ``y[c − h : c + h + 1]`` averages below.
+
+        A window's mean can only be that low if its minimum is, so only the sub-blocks of
+        :data:`_SUB` samples whose minimum (or a neighbour's) is at or below the threshold are
+        evaluated: a chamber spends most of its cycle far above the floor.
+        """
+        n, h, sub = self.n, self.n // 2, self._SUB
+        thr = CAVITATION_PA + self.band_pa
+        m = y.size // sub
+        mins = np.empty(m + 1)
+        mins[:m] = y[:m * sub].reshape(m, sub).min(axis=1) if m else mins[:0]
+        mins[m] = y[m * sub:].min() if y.size > m * sub else np.inf
+        hot = mins <= thr
+        hot[:-1] |= hot[1:]                           # a window reaches h samples into the neighbours
+        hot[1:] |= hot[:-1].copy()
+        blocks = np.flatnonzero(hot)
+        if blocks.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        if blocks.size > 0.25 * hot.size:              # mostly near the floor: one pass over everything
+            sums = np.convolve(y, np.ones(n), mode="valid")                # sums[j]: y[j : j + n]
+            return np.flatnonzero(sums <= thr * n) + h
+        centres = (blocks * sub)[:, None] + np.arange(sub)[None, :]          # (K, sub)
+        ok = (centres >= h) & (centres < y.size - h)
+        rows = np.clip((blocks * sub - h)[:, None] + np.arange(sub + 2 * h)[None, :], 0, y.size - 1)
+        c = np.zeros((blocks.size, sub + 2 * h + 1))
+        np.cumsum(y[rows], axis=1, out=c[:, 1:])
+        below = ((c[:, n:] - c[:, :-n]) <= thr * n) & ok          # sum of y[centre − h : centre + h + 1]
+        return centres[below]
 
     def per_cycle(self, starts, stops) -> np.ndarray:
         """Time at the floor within ``[start, stop)`` of each cycle, s."""
