@@ -281,3 +281,23 @@ def test_offset_sensitivity_matches_an_offset_recording(analysed):
         shifted = analyse(Recording(chans, cr.recording.fs, synthetic=True), sensitivity=False)
         change = shifted.summary["impact_velocity_m_s"]["mean"] - base
         assert change == pytest.approx(d[f"{ch}_offset"], rel=0.1)
+
+
+@pytest.mark.parametrize("block", [5, 9, 1000, 1 << 16])
+def test_floor_time_matches_a_plain_moving_average_at_any_block_size(block):
+    from pipeline.analysis.metrics import CAVITATION_PA, FloorTime
+
+    rng = np.random.default_rng(block)
+    fs = 204800.0
+    t = np.arange(200_000) / fs
+    x = 1.2e6 + 8e6 * np.sin(2 * np.pi * 42 * t) + rng.normal(0, 2e5, t.size)
+    x = np.maximum(x, CAVITATION_PA + rng.normal(0, 2e5, t.size))       # a noisy floor each cycle
+    f = FloorTime(fs)
+    for a in range(0, x.size, block):
+        f.add(a, x[a:a + block])
+    n = f.n
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    expected = np.flatnonzero((c[n:] - c[:-n]) <= (CAVITATION_PA + f.band_pa) * n) + n // 2
+    got = np.concatenate(f._idx)
+    np.testing.assert_array_equal(got, expected)
+    assert f.per_cycle([0], [x.size])[0] == pytest.approx(expected.size / fs)
