@@ -110,6 +110,18 @@ def test_trailing_delimiter(tmp_path):
     np.testing.assert_allclose(rec["P2"], expected(c=1), rtol=1e-12)
 
 
+@pytest.mark.parametrize("newline", ["\n", "\r\n"])
+@pytest.mark.parametrize("head", [["Sampling frequency\t204800 Hz"], []], ids=["header", "no-header"])
+def test_trailing_tab_delimiter(tmp_path, head, newline):
+    # a TAB at the end of every row is a trailing delimiter like ',' or ';' (it was taken for an empty column)
+    lines = [ln + "\t" for ln in head + [NAMES, UNITS] + rows(30)]
+    p = write(tmp_path / "a.txt", lines, newline=newline)
+    rec = read(p)
+    assert rec.channel_names == ["P1", "P2", "P3", "P4"] and rec.fs == FS and rec.n_samples == 30
+    np.testing.assert_allclose(rec["P4"], expected(30, c=3), rtol=1e-12)
+    assert rec.provenance["reader"]["time_column"] == "Time"
+
+
 @pytest.mark.parametrize("kind", ["gz", "bz2", "xz", "zip"])
 def test_compressed_text_is_read_transparently(tmp_path, kind):
     raw = ("\n".join(HEADER + [NAMES, UNITS] + rows()) + "\n").encode()

@@ -181,7 +181,8 @@ def _analyse(path: Path) -> TextLayout:
         raise FormatError(f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
     start, delim, decimal, n = found
     sample = [ln for ln in lines[start:start + 50] if ln.strip()]
-    trailing = delim != _WS and all(ln.rstrip().endswith(delim) for ln in sample)
+    # (strip line-end blanks but not the delimiter itself: a trailing TAB is a trailing delimiter)
+    trailing = delim != _WS and all(ln.rstrip(" \r\n\t".replace(delim, "")).endswith(delim) for ln in sample)
 
     # BEGIN ... END block
     header: dict = {}
@@ -361,7 +362,8 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
             pending = (row, lineno, fields)
             break
     if pending is None:
-        raise DataError(f"{lay.path}: cannot parse the data rows after row {start_row}: {pandas_error}")
+        raise DataError(f"{lay.path}: cannot parse the data rows from {_Lines(lay).line_of(start_row)} on "
+                        f"({pandas_error}). Check the export's delimiter and columns.")
     row, lineno, fields = pending
     more = next(rows, None)
     if more is not None or len(fields) == lay.n_fields:
