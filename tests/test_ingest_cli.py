@@ -127,6 +127,10 @@ def test_require(tmp_path):
     ("nan", b"Time [s],P1 [bar]\n0,1\n0.1,NaN\n0.2,3\n", "channel P1 has 1 missing (NaN) sample at samples 1..1"),
     ("ambiguous", b"Time [s],P1 [bar],front [bar]\n0,1,1\n0.1,2,2\n", "P1 is ambiguous"),
     ("missing-map", b"Time [s],P1 [bar]\n0,1\n0.1,2\n", "no column 'rear'"),
+    ("units-row", b"Sampling frequency\t10 Hz\nTime\tP1\tP2\ns\tfurlong\tfurlong\n0\t1\t2\n0.1\t2\t3\n0.2\t3\t4\n",
+     "Unknown pressure unit 'furlong' for P1 (column 2 'P1', units row at line 3)"),
+    ("units-count", b"Sampling frequency\t10 Hz\nTime\tP1\tP2\ns\tbar\n0\t1\t2\n0.1\t2\t3\n0.2\t3\t4\n",
+     "the units row (line 3) has 2 fields but the data rows have 3 (like line 4)"),
 ])
 def test_bad_input_exit_code_and_message(tmp_path, case, content, message):
     src = tmp_path / f"{case}.csv"

@@ -241,6 +241,86 @@ def test_unknown_unit_in_a_units_row_is_named_not_taken_for_names(tmp_path):
         read(p)
 
 
+@pytest.mark.parametrize("sep", ["\t", ","])
+def test_a_units_row_of_unknown_units_under_a_names_row_is_named(tmp_path, sep):
+    # every pressure unit unknown: the row still is the units row (it was taken for the names row, the names
+    # row for a header field 'Time', and the channels became 's', 'furlong', 'furlong_2' ... without units)
+    head = ["Sampling frequency\t204800 Hz"] if sep == "\t" else []
+    units = sep.join(["s"] + ["furlong"] * 4)
+    p = write(tmp_path / "a.txt", head + [NAMES.replace("\t", sep), units] + rows(10, sep=sep))
+    line = len(head) + 2
+    with pytest.raises(UnitError, match=rf"a.txt: Unknown pressure unit 'furlong' for P1 \(column 2 'P1', units row "
+                                        rf"at line {line}\)\. Known units: Pa.*--unit P1=bar"):
+        read(p)
+    rec = read(p, units={f"P{i}": "bar" for i in range(1, 5)})     # the names row gives the names
+    assert rec.channel_names == ["P1", "P2", "P3", "P4"] and "Time" not in rec.header
+    np.testing.assert_allclose(rec["P3"], expected(10, c=2), rtol=1e-12)
+
+
+def test_a_two_column_units_row_of_an_unknown_unit_is_named(tmp_path):
+    p = write(tmp_path / "a.txt", ["Sampling frequency\t204800 Hz", "Time\tP1", "s\tfurlong"] + rows(10, cols=1))
+    with pytest.raises(UnitError, match=r"Unknown pressure unit 'furlong' for P1 \(column 2 'P1', units row at "
+                                        r"line 3\)"):
+        read(p)
+
+
+def test_an_all_unknown_units_row_names_the_time_unit(tmp_path):
+    # was "no sample rate found (... no time column)": the time column's unit is what is wrong
+    lines = ["Time,P1,P2,P3,P4", ",".join(["furlong"] * 5)] + rows(10, sep=",")
+    with pytest.raises(UnitError, match=r"a.csv: the time column \(column 1 'Time', units row at line 2\) has the "
+                                        r"unit 'furlong', which is not a time unit \(known: s, ms"):
+        read(write(tmp_path / "a.csv", lines))
+
+
+def test_a_time_label_with_an_unknown_unit_is_named(tmp_path):
+    lines = ["Time [fortnight],P1 [bar]"] + [f"{i},{100 + i}" for i in range(10)]
+    with pytest.raises(UnitError, match=r"the time column \(column 1 'Time \[fortnight\]' at line 1\) has the unit "
+                                        r"'fortnight', which is not a time unit"):
+        read(write(tmp_path / "a.csv", lines))
+    # a known unit that is not a time unit: a data column that happens to be called 't' (temperature)
+    rec = read(write(tmp_path / "b.csv", ["t [°C],P1 [bar]"] + [f"{50 + i},{100 + i}" for i in range(10)]), fs=FS)
+    assert rec.channel_names == ["P1", "t"] and rec.info["t"].unit == "°C"
+
+
+@pytest.mark.parametrize("names,units,bad", [
+    (NAMES + "\tP5", "s\tbar\tbar\tbar\tbar\tbar",
+     r"units row \(line 3\) has 6 fields, like the names row \(line 2\),"),
+    (NAMES + "\tP5", UNITS, r"names row \(line 2, above the units row\) has 6 fields"),
+    (NAMES, "s\tbar\tbar", r"units row \(line 3\) has 3 fields"),
+    (NAMES, UNITS + "\tbar", r"units row \(line 3\) has 6 fields"),
+    (NAMES + "\tP5", None, r"names row \(line 2\) has 6 fields"),
+], ids=["extra-name-and-unit", "extra-name", "short-units", "extra-unit", "extra-name-no-units"])
+def test_names_or_units_row_with_the_wrong_field_count_names_the_line(tmp_path, names, units, bad):
+    # these were taken for header fields: the channels became 'column 1..5' and the time column a channel
+    lines = ["Sampling frequency\t204800 Hz", names] + ([units] if units else []) + rows(10)
+    with pytest.raises(DataError, match=rf"a.txt: the {bad} but the data rows have 5 \(like line "
+                                        rf"{4 if units else 3}\); it must have one field per data column"):
+        read(write(tmp_path / "a.txt", lines))
+
+
+def test_empty_last_unit_and_header_rows_with_a_trailing_delimiter(tmp_path):
+    data = [r + "\t7" for r in rows(10)]                       # a sixth column, 'flow', without a unit
+    rec = read(write(tmp_path / "a.txt", ["Sampling frequency\t204800 Hz", NAMES + "\tflow", UNITS + "\t"] + data))
+    assert rec.channel_names == ["P1", "P2", "P3", "P4", "flow"] and rec.info["flow"].original_unit is None
+    # a trailing delimiter on the names and units rows only (they were taken for header fields)
+    rec = read(write(tmp_path / "b.txt", ["Sampling frequency\t204800 Hz", NAMES + "\t", UNITS + "\t"] + rows(10)))
+    assert rec.channel_names == ["P1", "P2", "P3", "P4"] and rec.info["P1"].original_unit == "bar"
+
+
+def test_a_units_row_needs_a_names_row(tmp_path):
+    p = write(tmp_path / "a.txt", ["Sampling frequency\t204800 Hz", UNITS] + rows(10))
+    with pytest.raises(DataError, match=r"line 2 is a units row but no names row precedes it"):
+        read(p)
+
+
+def test_a_units_row_under_a_begin_block_naming_the_channels(tmp_path):
+    head = ["BEGIN", "RATE = 204800", "CHANNELNAME = [P1, P2, P3, P4]", "END", "bar\tbar\tbar\tMPa"]
+    rec = read(write(tmp_path / "a.txt", head + rows(10, time=False)))
+    assert rec.channel_names == ["P1", "P2", "P3", "P4"]
+    assert rec.info["P4"].original_unit == "MPa"
+    np.testing.assert_allclose(rec["P4"], expected(10, c=3) * 10, rtol=1e-12)
+
+
 def test_unit_override_for_unknown_channel(tmp_path):
     with pytest.raises(ChannelError, match="--unit P7=bar: no channel 'P7'"):
         read(_csv(tmp_path, ["time [s]", "P1 [bar]"]), units={"P7": "bar"})

@@ -178,11 +178,15 @@ class Column:
         The label without its unit decoration (``'p_rear'``).
     unit : str or None
         Unit given by the source (units row, decoration, attribute), if any.
+    where : str or None
+        Where the column and its unit are in the source, for messages
+        (``"column 2 'P1', units row at line 3"``); None: named by its label.
     """
 
     label: str
     name: str
     unit: str | None = None
+    where: str | None = None
 
     @classmethod
     def from_label(cls, label: str, unit: str | None = None) -> "Column":
@@ -285,6 +289,8 @@ def parse_number(text) -> float | None:
 
 _TIME_FACTORS = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "ms": 1e-3, "msec": 1e-3,
                  "us": 1e-6, "µs": 1e-6, "μs": 1e-6, "usec": 1e-6, "ns": 1e-9, "min": 60.0}
+#: time units of a time column, as listed in messages
+TIME_UNITS_TEXT = ("s", "ms", "us", "ns", "min")
 _FREQ_FACTORS = {"hz": 1.0, "khz": 1e3, "mhz": 1e6, "s/s": 1.0, "sps": 1.0, "samples/s": 1.0, "1/s": 1.0,
                  "ks/s": 1e3}
 
@@ -412,6 +418,8 @@ def resolve_declared_rate(source: Source) -> RateDecision | None:
 # --- channel mapping ---------------------------------------------------------------------------------
 _TIME_NAMES = {"time", "t", "zeit", "times", "timestamp", "sec", "seconds", "abscissa", "x", "tempo", "temps",
                "times", "timesec", "times"}
+#: column names (normalised, see :func:`norm_key`) that mark a time column
+TIME_NAMES = frozenset(_TIME_NAMES)
 
 
 def is_time_column(col: Column, index: int) -> bool:
@@ -554,12 +562,20 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
     for name, i, how in plan_targets:
         col = columns[i]
         given = overrides.get(name, col.unit)
-        where = f"--unit {name}" if name in overrides else f"{name} (column '{col.label}' of {source.path.name})"
+        located = col.where or f"column '{col.label}'"
+        where = f"--unit {name}" if name in overrides else f"{name} ({located})"
         if name in CANONICAL:
-            if given in (None, "") or normalize_unit(given, context=where) is None:
-                raise UnitError(f"{source.path}: no unit for {name} (column '{col.label}'). Known units: "
+            try:
+                canon_unit = normalize_unit(given, context=where) if given not in (None, "") else None
+            except UnitError as exc:
+                if name in overrides:
+                    raise
+                raise UnitError(f"{source.path}: Unknown pressure unit '{given}' for {name} ({located}). Known "
+                                f"units: {known_units_text()}. Override it with --unit {name}=bar (or Pa, kPa, "
+                                "MPa, ...).") from None
+            if canon_unit is None:
+                raise UnitError(f"{source.path}: no unit for {name} ({located}). Known units: "
                                 f"{known_units_text()}. Give it with --unit {name}=bar (or Pa, kPa, MPa, ...).")
-            canon_unit = normalize_unit(given, context=where)
             plans.append(ChannelPlan(name, i, col.label, given, "Pa", PRESSURE_UNITS[canon_unit],
                                      PRESSURE_CHANNELS[name], how))
             continue

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError, DrillprocWarning, FormatError
+from ..errors import DataError, DrillprocWarning, FormatError, UnitError
 from ..units import OTHER_UNITS, is_pressure_unit
 from . import _common
 from ._common import Block, Column, Source
@@ -76,6 +76,98 @@ def _unit_like(field: str) -> bool:
         or f.lower() in ("bar(a)", "bara", "%", "deg", "°")
 
 
+def _header_fields(line: str, delim: str, n_cols: int) -> list[str]:
+    """The fields of a names or units row (a trailing delimiter tolerated; an empty last field is kept when
+    the data have as many columns: a column without a name or unit)."""
+    fields = _split(line, delim)
+    if len(fields) > 1 and fields[-1] == "" and delim != _WS and len(fields) != n_cols:
+        fields = fields[:-1]
+    return fields
+
+
+def _strict_unit(field: str) -> bool:
+    """A non-empty field that is a known unit (pressure, time or another physical unit)."""
+    return bool(field.strip().strip("[]()").strip()) and _unit_like(field)
+
+
+def _name_like(field: str) -> bool:
+    """A field that reads as a column name: a time name, a P1-P4 name or a label with a unit (``p [bar]``)."""
+    if not field.strip() or _unit_like(field):
+        return False
+    col = Column.from_label(field)
+    key = _common.norm_key(col.name)
+    return (key in _common.TIME_NAMES or key.startswith("time") or _common.auto_target(col.name) is not None
+            or col.unit is not None)
+
+
+def _pressure_units_row(fields: list[str]) -> bool:
+    """Every non-empty field a known unit (at least two, one of them a pressure unit): a units row."""
+    units = [f for f in fields if f.strip()]
+    return len(units) >= 2 and all(_strict_unit(f) for f in units) and any(is_pressure_unit(f) for f in units)
+
+
+def _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fit):
+    """Find the names and units rows among the non-blank lines ``pre`` above the data.
+
+    Returns ``(names_row, units_row, problem)``: 0-based line indices (or None), and a
+    :class:`DataError` describing a names or units row whose field count does not match
+    the data (raised when the file is read, not while formats are probed).
+    """
+    if not pre:
+        return None, None, None
+    last = _header_fields(lines[pre[-1]], delim, n_cols)
+    above = _header_fields(lines[pre[-2]], delim, n_cols) if len(pre) >= 2 else None
+    data_line = f"line {start + 1}"
+
+    def fits(fields):
+        return fields is not None and (len(fields) == n_cols or len([f for f in fields if f != ""]) == n_cols)
+
+    def count_error(row, fields, what, note="", also=""):
+        return DataError(f"{path}: the {what} (line {row + 1}{note}) has {len(fields)} fields{also} but the data "
+                         f"rows have {n_cols} (like {data_line}); it must have one field per data column. Repair "
+                         "the export.")
+
+    if len(last) == n_cols:
+        n_unit_like = sum(_unit_like(f) for f in last)
+        # a units row: every field a known unit, or (3+ columns) most of them, so that one unknown
+        # unit ('furlong') is reported as such instead of turning the units row into the names row
+        units_like = n_unit_like == len(last) or (n_cols >= 3 and 2 * n_unit_like >= n_cols)
+        # ... or a row of unknown units ('s furlong furlong ...') under a row that reads as names
+        # ('Time P1 P2 ...'): names are told by their words, units by having none
+        under_names = (fits(above) and any(_name_like(f) for f in above) and not any(_name_like(f) for f in last)
+                       and (n_cols >= 3 or any(_strict_unit(f) for f in last)))
+        if fits(above) and any(f.strip() for f in last) and (units_like or under_names):
+            return pre[-2], pre[-1], None
+        if _pressure_units_row(last):
+            if block_names_fit:                 # the BEGIN block names the channels
+                return None, pre[-1], None
+            if above is not None and (len(above) >= 3 or sum(_name_like(f) for f in above) >= 1):
+                return pre[-2], pre[-1], count_error(pre[-2], above, "names row", ", above the units row")
+            return None, pre[-1], DataError(
+                f"{path}: line {pre[-1] + 1} is a units row but no names row precedes it; add a row with one "
+                f"name per data column ({n_cols}) above it. Repair the export.")
+        return pre[-1], None, None
+    # the row above the data does not fit the data: a header line, or a damaged names or units row
+    if _pressure_units_row(last):
+        names = pre[-2] if above is not None and (fits(above) or sum(_name_like(f) for f in above) >= 2) else None
+        also = f", like the names row (line {names + 1}),"
+        also = also if names is not None and len(above) == len(last) else ""
+        return names, pre[-1], count_error(pre[-1], last, "units row", also=also)
+    if len(last) >= 3 and sum(_name_like(f) for f in last) >= 2:
+        return pre[-1], None, count_error(pre[-1], last, "names row")
+    return None, None, None
+
+
+def _bad_time_unit(path, col: Column):
+    """A :class:`UnitError` if the first column is named as time but has a unit that is no known unit."""
+    key = _common.norm_key(col.name)
+    if col.unit is None or not (key in _common.TIME_NAMES or key.startswith("time")) or _unit_like(col.unit):
+        return None
+    where = col.where or f"column 1 '{col.label}'"
+    return UnitError(f"{path}: the time column ({where}) has the unit '{col.unit}', which is not a time unit "
+                     f"(known: {', '.join(_common.TIME_UNITS_TEXT)}). Repair the export's units.")
+
+
 @dataclass
 class TextLayout:
     """Where things are in a text export (found from its first megabyte)."""
@@ -96,6 +188,7 @@ class TextLayout:
     time_scale: float = 1.0
     has_header_block: bool = False
     trailing_delimiter: bool = False
+    problem: Exception | None = None   # a damaged names/units row, raised when the file is read
 
 
 def _decode_lines(head: bytes, encoding: str, complete: bool) -> list[str]:
@@ -209,21 +302,9 @@ def _analyse(path: Path) -> TextLayout:
     # names / units rows just above the data (outside the BEGIN block)
     after_block = end + 1 if has_block else 0
     pre = [i for i in range(after_block, start) if lines[i].strip()]
-    names_row = units_row = None
     n_cols = n
-    if pre:
-        last = _split(lines[pre[-1]], delim)
-        if trailing and last and last[-1] == "":
-            last = last[:-1]
-        above_fits = len(pre) >= 2 and len([f for f in _split(lines[pre[-2]], delim) if f != ""]) == n_cols
-        n_unit_like = sum(_unit_like(f) for f in last)
-        # a units row: every field a known unit, or (3+ columns) most of them, so that one unknown
-        # unit ('furlong') is reported as such instead of turning the units row into the names row
-        units_like = n_unit_like == len(last) or (n_cols >= 3 and 2 * n_unit_like >= n_cols)
-        if len(last) == n_cols and units_like and any(f.strip() for f in last) and above_fits:
-            units_row, names_row = pre[-1], pre[-2]
-        elif len(last) == n_cols or (len(last) == n_cols + 1 and last[-1] == ""):
-            names_row = pre[-1]
+    block_names_fit = bool(block_names) and len(block_names) in (n_cols, n_cols - 1)
+    names_row, units_row, problem = _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fit)
     kv_lines = [i for i in pre if i not in (names_row, units_row)]
     if has_block:
         kv_lines = [i for i in range(0, begin) if lines[i].strip()] + kv_lines
@@ -243,12 +324,16 @@ def _analyse(path: Path) -> TextLayout:
             rates.append({"fs": rate[0], "where": f"header '{key}' ({value})", "derived": rate[1]})
 
     # columns
+    row_units = _split(lines[units_row], delim)[:n_cols] if units_row is not None else [None] * n_cols
     if names_row is not None:
         labels = _split(lines[names_row], delim)[:n_cols]
-        units = _split(lines[units_row], delim)[:n_cols] if units_row is not None else [None] * n_cols
         columns = [Column.from_label(lab or f"column {j + 1}", (u.strip("[]() ") if u else None))
-                   for j, (lab, u) in enumerate(zip(labels, units))]
-    elif block_names and len(block_names) in (n_cols, n_cols - 1):
+                   for j, (lab, u) in enumerate(zip(labels, row_units))]
+        for j, col in enumerate(columns):
+            from_units_row = units_row is not None and row_units[j] and row_units[j].strip("[]() ")
+            col.where = (f"column {j + 1} '{col.label}', units row at line {units_row + 1}" if from_units_row
+                         else f"column {j + 1} '{col.label}' at line {names_row + 1}")
+    elif block_names_fit:
         offset = n_cols - len(block_names)
         labels = (["time"] if offset else []) + block_names
         units = [None] * n_cols
@@ -256,9 +341,14 @@ def _analyse(path: Path) -> TextLayout:
             u_off = n_cols - len(block_units)
             for j, u in enumerate(block_units):
                 units[j + u_off] = u
+        if units_row is not None:       # a units row under a BEGIN block that names the channels
+            units = [u.strip("[]() ") or units[j] for j, u in enumerate(row_units)]
         if offset and units[0] is None:
             units[0] = "s"
         columns = [Column.from_label(lab, u) for lab, u in zip(labels, units)]
+        if units_row is not None:
+            for j, col in enumerate(columns):
+                col.where = f"column {j + 1} '{col.label}', units row at line {units_row + 1}"
     else:
         columns = [Column(f"column {j + 1}", f"column {j + 1}") for j in range(n_cols)]
     if block_units and names_row is not None and len(block_units) in (n_cols, n_cols - 1):
@@ -273,8 +363,10 @@ def _analyse(path: Path) -> TextLayout:
             time_index = j
             time_scale = _common.time_unit_factor(col.unit) or 1.0
             break
+    if time_index is None and problem is None and columns:
+        problem = _bad_time_unit(path, columns[0])
     return TextLayout(path, encoding, compression, delim, decimal, n_cols, start, names_row, units_row,
-                      header, rates, columns, time_index, time_scale, has_header_block, trailing)
+                      header, rates, columns, time_index, time_scale, has_header_block, trailing, problem)
 
 
 def sniff(path) -> bool:
@@ -397,6 +489,8 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
     import pandas as pd
 
     lay = analyse(path)
+    if lay.problem is not None:
+        raise type(lay.problem)(str(lay.problem))   # (a fresh one: the layout is cached)
     path = Path(path)
     all_cols = lay.columns
     ti = lay.time_index
