@@ -73,6 +73,20 @@ def test_h5_without_rate(tmp_path):
         read(p)
 
 
+@pytest.mark.parametrize("value,shown", [(0, "0"), (-1, "-1"), ("fast", "'fast'"), (0.0, "0")])
+def test_h5_invalid_rate_attribute_is_named(tmp_path, value, shown):
+    # was "no sample rate found (no rate in the header or attributes and no time column)"
+    p = tmp_path / "bad_rate.h5"
+    with h5py.File(p, "w") as h5:
+        h5["P1"] = np.zeros(10)
+        h5["P1"].attrs["unit"] = "bar"
+        h5.attrs["fs"] = value
+    with pytest.raises(DataError, match=rf"the sample rate is invalid: attribute 'fs' = {shown} on the root group is "
+                                        r"not a positive number of Hz, and there is no time column.*--fs"):
+        read(p)
+    assert read(p, fs=FS).fs == FS
+
+
 def _testlab_struct(values, names, unit, inc=1 / FS, quantity_style="terms"):
     cell = np.empty(len(names), dtype=object)
     cell[:] = names
@@ -120,4 +134,11 @@ def test_mat_without_signal_struct(tmp_path):
     p = tmp_path / "x.mat"
     savemat(p, {"a": np.arange(3.0)})
     with pytest.raises(FormatError, match=r"no Testlab signal struct .* the file holds a"):
+        read(p)
+
+
+def test_mat_invalid_increment_is_named(tmp_path):
+    p = tmp_path / "inc0.mat"
+    savemat(p, {"Signal": _testlab_struct(np.arange(5.0), ["P1"], "bar", inc=0.0)})
+    with pytest.raises(DataError, match=r"Signal.x_values.increment \(0\) is not a positive time increment"):
         read(p)

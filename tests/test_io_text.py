@@ -336,6 +336,33 @@ def test_no_rate_anywhere_suggests_fs(tmp_path):
     assert rec.fs == 102400 and rec.provenance["sample_rate"]["from"] == "--fs"
 
 
+@pytest.mark.parametrize("value", ["0", "-204800", "nan", "fast", "0 Hz", "204800 furlongs"])
+def test_an_invalid_header_rate_is_named(tmp_path, value):
+    # was "no sample rate found (no rate in the header ... and no time column)"
+    lines = [f"Sampling frequency\t{value}", "P1\tP2", "bar\tbar"] + rows(10, time=False, cols=2)
+    p = write(tmp_path / "a.txt", lines)
+    with pytest.raises(DataError, match=rf"a.txt: the sample rate is invalid: header 'Sampling frequency' "
+                                        rf"\({value}\) is not a positive number of Hz, and there is no time column\. "
+                                        r".*--fs"):
+        read(p)
+    assert read(p, fs=FS).fs == FS          # --fs overrides it (quietly: the user gave the rate)
+
+
+def test_an_invalid_header_increment_is_named(tmp_path):
+    lines = ["BEGIN", "DELTA = 0", "CHANNELNAME = [P1, P2]", "UNIT = [bar, bar]", "END"] + rows(10, time=False, cols=2)
+    with pytest.raises(DataError, match=r"header 'DELTA' \(0\) is not a positive time increment"):
+        read(write(tmp_path / "a.txt", lines))
+
+
+def test_an_invalid_header_rate_beside_a_time_column_warns(tmp_path):
+    p = write(tmp_path / "a.txt", ["Sampling frequency\t0"] + [NAMES, UNITS] + rows())
+    with pytest.warns(DrillprocWarning, match=r"ignored an invalid sample rate \(header 'Sampling frequency' \(0\) "
+                                              r"is not a positive number of Hz\); the rate 204800 Hz comes from the "
+                                              r"time column 'Time'"):
+        rec = read(p)
+    assert rec.fs == FS
+
+
 def test_header_rate_contradicting_time_column(tmp_path):
     head = ["Sampling frequency\t102400 Hz"]
     p = write(tmp_path / "a.txt", head + [NAMES, UNITS] + rows())

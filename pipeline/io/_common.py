@@ -17,6 +17,7 @@ import logging
 import lzma
 import math
 import re
+import warnings
 import zipfile
 import zlib
 from dataclasses import dataclass, field
@@ -25,7 +26,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from ..errors import ChannelError, DataError, FormatError, UnitError
+from ..errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
 from ..recording import PRESSURE_CHANNELS, ChannelInfo, Recording, file_sha256, now_iso
 from ..units import PRESSURE_UNITS, known_units_text, normalize_unit, split_name_unit
 
@@ -229,6 +230,10 @@ class Source:
         Reader-specific facts recorded in the provenance (delimiter, encoding ...).
     locate : callable
         ``locate(row)`` -> text naming where data row ``row`` (0-based) is, e.g. ``"line 12"``.
+    bad_rates : list of str
+        Header fields or attributes that name a sample rate but give no usable one
+        (``"header 'Sampling frequency' (0) is not a positive number of Hz"``): the error when no
+        other rate is found, a warning when one is.
     """
 
     path: Path
@@ -243,6 +248,7 @@ class Source:
     notes: dict = field(default_factory=dict)
     locate: Callable[[int], str] | None = None
     time_where: str = "the time column"
+    bad_rates: list = field(default_factory=list)
 
     def where(self, row: int) -> str:
         return self.locate(row) if self.locate else f"sample {row}"
@@ -325,6 +331,22 @@ def rate_from_header(key: str, value) -> tuple[float, bool] | None:
             return None
         return 1.0 / (number * factor), True
     return None
+
+
+def bad_rate_field(key: str, value) -> str | None:
+    """What is wrong with a header field that names a sample rate or increment but gives no usable one.
+
+    Returns None when the field is no rate field, is empty, or :func:`rate_from_header`
+    reads it; else a description (``"not a positive number of Hz"``) for a message.
+    """
+    k = re.sub(r"\((hz|s)\)$|\[(hz|s)\]$", "", norm_key(key))
+    if k not in _RATE_KEYS and k not in _DELTA_KEYS:
+        return None
+    if value is None or isinstance(value, bool) or (isinstance(value, str) and value.strip() == ""):
+        return None
+    if rate_from_header(key, value) is not None:
+        return None
+    return "not a positive number of Hz" if k in _RATE_KEYS else "not a positive time increment (s)"
 
 
 def is_start_key(key: str) -> bool:
@@ -670,6 +692,9 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
         fs = float(fs)
         if not math.isfinite(fs) or fs <= 0:
             raise DataError(f"--fs {fs:g}: the sample rate must be a positive number of Hz.")
+    if fs is None and declared is None and not source.has_time and source.bad_rates:
+        raise DataError(f"{source.path}: the sample rate is invalid: {source.bad_rates[0]}, and there is no "
+                        "time column. Fix the export or give the rate with --fs, e.g. --fs 204800.")
     if fs is None and declared is None and not source.has_time:
         raise DataError(f"{source.path}: no sample rate found (no rate in the header or attributes and no "
                         "time column). Give it with --fs, e.g. --fs 204800.")
@@ -754,6 +779,9 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     else:
         raise DataError(f"{source.path}: the sample rate cannot be found (a single sample and no rate in the "
                         "header). Give it with --fs.")
+    if fs is None and source.bad_rates:
+        warnings.warn(f"{source.path}: ignored an invalid sample rate ({'; '.join(source.bad_rates)}); the rate "
+                      f"{rate.fs:g} Hz comes from {rate.where}.", DrillprocWarning, stacklevel=2)
     if not (math.isfinite(rate.fs) and RATE_RANGE_HZ[0] <= rate.fs <= RATE_RANGE_HZ[1]):
         raise DataError(f"{source.path}: {rate.where} gives a sample rate of {rate.fs:g} Hz, outside "
                         f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz. Fix the export or give the rate with --fs.")

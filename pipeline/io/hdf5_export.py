@@ -91,8 +91,9 @@ def _numeric_datasets(h5) -> list:
     return found
 
 
-def _rates_of(objs, scope_names) -> list:
-    rates = []
+def _rates_of(objs, scope_names) -> tuple[list, list]:
+    """Rate evidence from the attributes of ``objs``, and the rate attributes that give no usable rate."""
+    rates, bad = [], []
     for obj, where in zip(objs, scope_names):
         for key in obj.attrs.keys():
             value = obj.attrs[key]
@@ -105,7 +106,10 @@ def _rates_of(objs, scope_names) -> list:
             rate = _common.rate_from_header(key, value)
             if rate is not None:
                 rates.append({"fs": rate[0], "where": f"attribute '{key}' = {value} on {where}", "derived": rate[1]})
-    return rates
+            elif _common.bad_rate_field(key, value):
+                shown = repr(value) if isinstance(value, str) else f"{float(value):g}"
+                bad.append(f"attribute '{key}' = {shown} on {where} is {_common.bad_rate_field(key, value)}")
+    return rates, bad
 
 
 def open_source(path, **options) -> Source:
@@ -245,14 +249,15 @@ def open_source(path, **options) -> Source:
             seen.add(obj.id)
             uniq_scopes.append(obj)
             uniq_names.append("the root group" if obj.name == "/" else obj.name)
-        rates = _rates_of(uniq_scopes, uniq_names)
+        rates, bad_rates = _rates_of(uniq_scopes, uniq_names)
         header = {k: v for k, v in header.items() if _common.rate_from_header(k, v) is None}
         synthetic = _common.truthy(h5.attrs["synthetic"]) if "synthetic" in h5.attrs else False
         start_time = _common.start_time_from_header(header)
     finally:
         h5.close()
     return Source(path, NAME, data_cols, blocks, rates=rates, has_time=has_time, header=header,
-                  start_time=start_time, synthetic=synthetic, notes=notes, time_where=time_where)
+                  start_time=start_time, synthetic=synthetic, notes=notes, time_where=time_where,
+                  bad_rates=bad_rates)
 
 
 def read(path, **options):

@@ -134,6 +134,7 @@ def _describe(path: Path, content: dict) -> Source:
         raise FormatError(f"{path}: no Testlab signal struct (with x_values and y_values) found; the file holds "
                           f"{present}. Export a time signal from Testlab to MATLAB.")
     columns, arrays, rates, notes = [], [], [], {"structs": []}
+    bad_rates = []
     starts = set()
     for var, sig in signals:
         xv, yv, fr = _get(sig, "x_values"), _get(sig, "y_values"), _get(sig, "function_record")
@@ -164,6 +165,9 @@ def _describe(path: Path, content: dict) -> Source:
             inc = float(np.asarray(inc).reshape(-1)[0]) * factor
             if not any(abs(r["fs"] * inc - 1.0) < 1e-12 for r in rates):
                 rates.append({"fs": 1.0 / inc, "where": f"{var}.x_values.increment ({inc:.6g} s)", "derived": True})
+        elif inc is not None:
+            bad_rates.append(f"{var}.x_values.increment ({float(np.asarray(inc).reshape(-1)[0]):g}) is not a "
+                             "positive time increment (s)")
         start = _get(xv, "start_value")
         if start is not None:
             starts.add(float(np.asarray(start).reshape(-1)[0]) * factor)
@@ -192,7 +196,7 @@ def _describe(path: Path, content: dict) -> Source:
             yield Block(data[s:s + BLOCK])
 
     return Source(path, NAME, columns, blocks, rates=rates, has_time=False, header=header, start_time=start_time,
-                  synthetic=synthetic, notes=notes)
+                  synthetic=synthetic, notes=notes, bad_rates=bad_rates)
 
 
 def read(path, **options):

@@ -189,6 +189,7 @@ class TextLayout:
     has_header_block: bool = False
     trailing_delimiter: bool = False
     problem: Exception | None = None   # a damaged names/units row, raised when the file is read
+    bad_rates: list = field(default_factory=list)   # rate fields that give no usable rate (Source.bad_rates)
 
 
 def _decode_lines(head: bytes, encoding: str, complete: bool) -> list[str]:
@@ -318,10 +319,13 @@ def _analyse(path: Path) -> TextLayout:
         while key in header:
             key, k = f"{base} ({k})", k + 1
         header[key] = value
+    bad_rates = []
     for key, value in header.items():
         rate = _common.rate_from_header(key, value)
         if rate is not None:
             rates.append({"fs": rate[0], "where": f"header '{key}' ({value})", "derived": rate[1]})
+        elif _common.bad_rate_field(key, value):
+            bad_rates.append(f"header '{key}' ({value}) is {_common.bad_rate_field(key, value)}")
 
     # columns
     row_units = _split(lines[units_row], delim)[:n_cols] if units_row is not None else [None] * n_cols
@@ -366,7 +370,8 @@ def _analyse(path: Path) -> TextLayout:
     if time_index is None and problem is None and columns:
         problem = _bad_time_unit(path, columns[0])
     return TextLayout(path, encoding, compression, delim, decimal, n_cols, start, names_row, units_row,
-                      header, rates, columns, time_index, time_scale, has_header_block, trailing, problem)
+                      header, rates, columns, time_index, time_scale, has_header_block, trailing, problem,
+                      bad_rates)
 
 
 def sniff(path) -> bool:
@@ -566,7 +571,8 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
 
     source = Source(path, format_name, columns, guarded_blocks if lay.compression else blocks, rates=lay.rates, has_time=ti is not None, header=header,
                   start_time=start_time, synthetic=synthetic, notes=notes, locate=lines.line_of,
-                    time_where=f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column")
+                    time_where=f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column",
+                    bad_rates=list(lay.bad_rates))
     return source
 
 
