@@ -140,6 +140,15 @@ def test_bad_input_exit_code_and_message(tmp_path, case, content, message):
     assert not (tmp_path / "o.h5").exists()
 
 
+def test_truncated_uff_is_a_one_line_error(tmp_path):
+    src = write_sample("uff", make_recording(n=2000), tmp_path)
+    whole = src.read_text()
+    src.write_text(whole[:len(whole) // 2])
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert "sample.uff: the file ends inside dataset 3 (type 58, function 'P3'" in line
+    assert not (tmp_path / "o.h5").exists()
+
+
 def test_allow_gaps(tmp_path):
     src = tmp_path / "g.csv"
     src.write_text("Time [s],P1 [bar]\n" + "".join(f"{i * 0.1:.1f},{'nan' if 3 <= i < 5 else i}\n" for i in range(8)))

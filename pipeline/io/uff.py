@@ -13,11 +13,13 @@ normally split per run, so this is not a limit in practice.
 
 from __future__ import annotations
 
+import mmap
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import FormatError
+from ..errors import DataError, DrillprocWarning, FormatError
 from . import _common
 from ._common import Block, Column, Source
 
@@ -46,9 +48,71 @@ def _clean(text) -> str:
     return "" if s.upper() == "NONE" else s
 
 
+_MARK = b"    -1"
+
+
+def _delimiters(data) -> list[int]:
+    """Offsets of the dataset delimiter lines (``'    -1'``), found as pyuff finds them.
+
+    A dataset starts and ends with one; pyuff pairs them and silently leaves out an
+    unpaired last one, i.e. the dataset a truncated file ends inside.
+    """
+    found, ind, size = [], -1, len(data)
+    while True:
+        ind = data.find(_MARK, ind + 1)
+        if ind == -1:
+            return found
+        end = ind + len(_MARK)
+        if end == size or data[end] in (10, 13) or (ind + 80 < size and data[end:ind + 80] == b" " * (80 - len(_MARK))):
+            found.append(ind)
+
+
+def _check_complete(path) -> None:
+    """Refuse a file that ends inside a time-history dataset (a truncated copy or export).
+
+    pyuff reads such a file without complaint and returns the datasets before the cut,
+    so the cut channel and every later one would be missing without notice. Raises
+    :class:`DataError` naming the dataset, its function and the line it starts at; an
+    incomplete last dataset of another type (no time data) is a :class:`DrillprocWarning`.
+    """
+    with open(path, "rb") as fh:
+        try:
+            data = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+        except ValueError:      # an empty file
+            return
+        try:
+            marks = _delimiters(data)
+            if len(marks) % 2 == 0:
+                return
+            start = marks[-1]
+            line = data[:start].count(b"\n") + 1
+            head = data[start:start + 1200].split(b"\n")
+        finally:
+            data.close()
+    number = len(marks) // 2 + 1
+    records = [r.decode("latin-1", errors="replace").rstrip("\r") for r in head[1:]]
+    kind = records[0].strip().split()[0] if records and records[0].strip() else ""
+    if kind and kind.rstrip("bB").isdigit() and kind.rstrip("bB") != "58":
+        warnings.warn(f"{path}: the file ends inside dataset {number} (type {kind}, from line {line}): it was cut "
+                      "short; that dataset holds no time data and is ignored. Copy or export the file again.",
+                      DrillprocWarning, stacklevel=3)
+        return
+    what = f"type {kind}" if kind else "type unknown"
+    if kind:
+        # record 1 is ID line 1; record 6 holds the response entity name (columns 32-41); record 7 the count
+        name = _clean(records[6][31:41]) if len(records) > 6 else ""
+        name = name or (_clean(records[1]) if len(records) > 1 else "")
+        count = records[7].split()[1] if len(records) > 7 and len(records[7].split()) > 1 else ""
+        what += (f", function '{name}'" if name else "") + (f", {count} values declared" if count.isdigit() else "")
+    raise DataError(f"{path}: the file ends inside dataset {number} ({what}, from line {line}): it has no closing "
+                    f"'    -1' line, so the file was cut short and this channel (and any after it) is missing. "
+                    "Copy or export the file again.")
+
+
 def _load_sets(path):
     import pyuff
 
+    _check_complete(path)
     try:
         uff = pyuff.UFF(str(path))
         types = [int(t) for t in np.atleast_1d(uff.get_set_types())]
@@ -81,6 +145,11 @@ def open_source(path, **options) -> Source:
     for s in time_sets:
         if np.iscomplexobj(s["data"]):
             raise FormatError(f"{path}: function '{_clean(s.get('id1'))}' is complex; time histories are real.")
+        declared = s.get("num_pts")
+        if declared is not None and int(declared) != len(s["data"]):
+            name = _clean(s.get("rsp_ent_name")) or _clean(s.get("id1"))
+            raise DataError(f"{path}: dataset 58 function '{name}' declares {int(declared)} values (record 7) but "
+                            f"holds {len(s['data'])}: the file is damaged. Copy or export it again.")
     lengths = {len(s["data"]) for s in time_sets}
     if len(lengths) != 1:
         raise FormatError(f"{path}: the time histories differ in length ({sorted(lengths)} samples); drillproc "
