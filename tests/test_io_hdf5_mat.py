@@ -6,7 +6,7 @@ import pytest
 from scipy.io import savemat
 
 from pipeline import read
-from pipeline.errors import DataError, FormatError
+from pipeline.errors import DataError, FormatError, UnitError
 from pipeline.io import detect_format, writers
 
 from io_samples import FS, make_recording
@@ -85,6 +85,27 @@ def test_h5_invalid_rate_attribute_is_named(tmp_path, value, shown):
                                         r"not a positive number of Hz, and there is no time column.*--fs"):
         read(p)
     assert read(p, fs=FS).fs == FS
+
+
+def test_h5_time_dataset_with_an_unknown_unit_is_named(tmp_path):
+    # was "no sample rate found (... no time column)", the time dataset kept as a channel
+    p = tmp_path / "t.h5"
+    with h5py.File(p, "w") as h5:
+        h5["time"] = np.arange(10) / FS
+        h5["time"].attrs["unit"] = "fortnight"
+        h5["P1"] = np.zeros(10)
+        h5["P1"].attrs["unit"] = "bar"
+    with pytest.raises(UnitError, match=r"dataset /time is named as the time axis but has the unit 'fortnight', "
+                                        r"which is not a time unit \(known: s, ms"):
+        read(p)
+    m = tmp_path / "m.h5"
+    with h5py.File(m, "w") as h5:
+        ds = h5.create_dataset("signals", data=np.column_stack([np.arange(10) / FS, np.zeros(10)]))
+        ds.attrs["channel_names"] = "Time, P1"
+        ds.attrs["units"] = "fortnight, bar"
+    with pytest.raises(UnitError, match=r"channel 'Time' of dataset /signals is named as the time axis but has the "
+                                        r"unit 'fortnight'"):
+        read(m)
 
 
 def _testlab_struct(values, names, unit, inc=1 / FS, quantity_style="terms"):

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
 from ..recording import PRESSURE_CHANNELS, ChannelInfo, Recording, file_sha256, now_iso
-from ..units import PRESSURE_UNITS, known_units_text, normalize_unit, split_name_unit
+from ..units import OTHER_UNITS, PRESSURE_UNITS, is_pressure_unit, known_units_text, normalize_unit, split_name_unit
 
 logger = logging.getLogger("drillproc")
 
@@ -449,6 +449,24 @@ def is_time_column(col: Column, index: int) -> bool:
     if n in _TIME_NAMES or n.startswith("time"):
         return time_unit_factor(col.unit) is not None
     return index == 0 and col.unit is not None and norm_key(col.unit) in ("s", "ms", "us", "µs", "sec")
+
+
+def is_known_unit(unit: str | None) -> bool:
+    """True for an empty unit, a time unit, a pressure unit or another unit an extra channel may have."""
+    u = str(unit or "").strip().strip("[]()").strip()
+    return (u == "" or time_unit_factor(u) is not None or is_pressure_unit(u)
+            or u.lower() in OTHER_UNITS or u.lower() in ("bar(a)", "bara", "%", "deg", "°"))
+
+
+def time_unit_problem(col: Column) -> str | None:
+    """What is wrong when ``col`` is named as a time axis (``Time``, ``t``) but its unit is no known unit.
+
+    A known unit that is not a time unit (``t [°C]``) is a data column, not a problem.
+    """
+    key = norm_key(col.name)
+    if col.unit is None or not (key in _TIME_NAMES or key.startswith("time")) or is_known_unit(col.unit):
+        return None
+    return f"has the unit '{col.unit}', which is not a time unit (known: {', '.join(TIME_UNITS_TEXT)})"
 
 
 def _simple(name: str) -> str:

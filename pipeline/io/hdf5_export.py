@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FormatError
+from ..errors import FormatError, UnitError
 from ..recording import FORMAT_NAME
 from . import _common
 from ._common import Block, Column, Source
@@ -138,6 +138,13 @@ def open_source(path, **options) -> Source:
             if base.lower() in _TIME_NAMES and _common.time_unit_factor(_s(unit) if unit is not None else None):
                 time_ds = d
                 break
+        for d in one_d if time_ds is None else []:
+            base = d.name.rsplit("/", 1)[-1]
+            unit = _attr(d, _UNIT_ATTRS)
+            problem = _common.time_unit_problem(Column(base, base, _s(unit) if unit is not None else None))
+            if problem:
+                raise UnitError(f"{path}: dataset {d.name} is named as the time axis but {problem}. Fix its unit "
+                                "attribute.")
         if two_d and (len(two_d) == 1 and (not one_d or all(d is time_ds for d in one_d)
                                            or _attr(two_d[0], _NAME_ATTRS) is not None)):
             layout = "matrix"
@@ -169,6 +176,10 @@ def open_source(path, **options) -> Source:
                 if _common.is_time_column(c, j):
                     time_index = j
                     break
+            problem = _common.time_unit_problem(columns[0]) if time_index is None and columns else None
+            if problem:
+                raise UnitError(f"{path}: channel '{columns[0].label}' of dataset {mat.name} is named as the time "
+                                f"axis but {problem}. Fix the units attribute.")
             data_idx = [j for j in range(n_ch) if j != time_index]
             scopes = [mat, mat.parent, h5]
 

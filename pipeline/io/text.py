@@ -160,12 +160,11 @@ def _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fi
 
 def _bad_time_unit(path, col: Column):
     """A :class:`UnitError` if the first column is named as time but has a unit that is no known unit."""
-    key = _common.norm_key(col.name)
-    if col.unit is None or not (key in _common.TIME_NAMES or key.startswith("time")) or _unit_like(col.unit):
+    problem = _common.time_unit_problem(col)
+    if problem is None:
         return None
-    where = col.where or f"column 1 '{col.label}'"
-    return UnitError(f"{path}: the time column ({where}) has the unit '{col.unit}', which is not a time unit "
-                     f"(known: {', '.join(_common.TIME_UNITS_TEXT)}). Repair the export's units.")
+    return UnitError(f"{path}: the time column ({col.where or f'column 1 {col.label!r}'}) {problem}. Repair the "
+                     "export's units.")
 
 
 @dataclass
