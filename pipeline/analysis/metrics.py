@@ -76,7 +76,7 @@ class FloorTime:
             if self.noise_pa is None:
                 from .strikes import noise_std
 
-                self.noise_pa = noise_std(x)
+                self.noise_pa = noise_std(x, max_samples=1 << 17)        # 0.64 s at 204.8 kHz
             self.band_pa = CAVITATION_OFFSET_PA + CAVITATION_NOISE_K * self.noise_pa / math.sqrt(self.n)
         n = self.n
         if self._tail.size:            # windows across the previous block's end: a short joint
