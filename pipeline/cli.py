@@ -95,6 +95,12 @@ class DrillprocGroup(click.Group):
                 raise
             click.echo(f"drillproc: error: {exc}", err=True)
             ctx.exit(getattr(exc, "exit_code", 2))
+        except click.UsageError as exc:     # a bad option or argument: one line, like every other error
+            if _debug_requested(ctx):
+                raise
+            where = exc.ctx.command_path if exc.ctx is not None else ctx.command_path
+            click.echo(f"drillproc: error: {exc.format_message()} (see '{where} --help')", err=True)
+            ctx.exit(exc.exit_code)
         except (click.exceptions.Exit, click.ClickException, click.exceptions.Abort):
             raise
         except KeyboardInterrupt:

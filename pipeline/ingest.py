@@ -69,7 +69,8 @@ class H5StreamWriter:
 
 def parse_assignments(items, option: str) -> dict:
     """``["P1=p front", "P2=bar"]`` -> ``{"P1": "p front", ...}``; one-line error if malformed."""
-    return dict(parse_assignment(item, option, example="P2=p_rear") for item in items or ())
+    example = "P2=bar" if option == "--unit" else "P2=p_rear"
+    return dict(parse_assignment(item, option, example=example) for item in items or ())
 
 
 def open_source(path, format: str | None = None) -> _common.Source:

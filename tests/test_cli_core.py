@@ -33,3 +33,19 @@ def test_debug_shows_the_exception(tmp_path):
     result = CliRunner().invoke(main, ["info", str(empty), "--debug"])
     assert result.exit_code != 0
     assert result.exception is not None and "empty" in str(result.exception)
+
+
+def test_usage_errors_are_one_line_naming_the_help(tmp_path):
+    for args, fragment in ((["analyse"], "Missing argument 'RECORDING'"),
+                           (["nosuch"], "No such command"),
+                           (["analyse", str(tmp_path), "-o", str(tmp_path / "x")], "is a directory"),
+                           (["simulate", "--duration", "abc", "-o", str(tmp_path / "x")], "not a valid float")):
+        result = CliRunner().invoke(main, args)
+        lines = result.output.strip().splitlines()
+        assert result.exit_code == 2 and len(lines) == 1, result.output
+        assert fragment in lines[0] and "--help" in lines[0]
+
+
+def test_a_duration_shorter_than_one_sample_is_explained(tmp_path):
+    result = CliRunner().invoke(main, ["simulate", "--duration", "1e-9", "-o", str(tmp_path / "s")])
+    assert result.exit_code == 2 and "shorter than one output sample" in result.output

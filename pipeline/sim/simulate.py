@@ -250,6 +250,10 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     logger.info("simulated %.3f s in %.2f s wall (%s, %d steps)", duration, stats.get("wall_time_s", 0),
                 stats.get("integrator"), stats.get("n_steps", 0))
     result = SimulationResult(success=res.success, message=res.message, stats=stats, params=P, integration=res)
+    if res.success and res.t.size < 2:
+        result.success = False
+        result.message = (f"{duration:g} s is shorter than one output sample at fs_out {fs:g} Hz; "
+                          "simulate at least 0.3 s (several percussion cycles) with --duration")
     if not res.success or res.t.size < 2:
         return result
     table = cyc.cycle_table(res.t, res.y, res.events, P, P.p_cav)
