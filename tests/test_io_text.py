@@ -497,7 +497,7 @@ def test_nan_run_names_channel_and_samples(tmp_path):
 
 def test_chunk_boundaries(tmp_path, monkeypatch):
     """Errors and gaps are located exactly when they fall in later blocks or across a block boundary."""
-    monkeypatch.setattr(text, "CHUNK_ROWS", 7)
+    monkeypatch.setattr(text, "CHUNK_BYTES", 300)           # ~5 rows a block
     data = rows(40)
     p = write(tmp_path / "ok.txt", HEADER + [NAMES, UNITS] + data)
     rec = read(p)

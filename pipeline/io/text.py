@@ -38,7 +38,10 @@ NAME = "testlab-text"
 DESCRIPTION = "Testlab/SCADAS-style text export (header block, channel-name row, numeric rows)"
 
 HEAD_BYTES = 1 << 20
-CHUNK_ROWS = 1 << 18
+#: Bytes of text parsed per block. Blocks are cut at line ends and each is parsed whole by pandas'
+#: C parser (its one-shot path is ~25 % faster than its chunked iterator), two at a time in threads
+#: (the tokenizer releases the GIL for part of its work), so memory stays at a few blocks.
+CHUNK_BYTES = 16 << 20
 NAN_TOKENS = ["NaN", "nan", "NAN", "-nan", "-NaN", "+nan", "1.#QNAN", "-1.#IND", "#N/A", "N/A", "#NV"]
 _WS = "whitespace"
 _CANDIDATES = [("\t", "."), ("\t", ","), (";", "."), (";", ","), (",", "."), (_WS, "."), (_WS, ",")]
@@ -431,6 +434,69 @@ def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[floa
     return out
 
 
+def _line_blocks(fh, size: int | None = None):
+    """Yield the rest of binary stream ``fh`` in pieces of about ``size`` bytes, each ending at a line end."""
+    size = size or CHUNK_BYTES
+    rest = b""
+    while True:
+        buf = fh.read(size)
+        if not buf:
+            if rest:
+                yield rest
+            return
+        buf = rest + buf if rest else buf
+        cut = buf.rfind(b"\n") + 1
+        if cut == 0:                        # no line end yet: a very long line, keep reading
+            rest = buf
+            continue
+        rest = buf[cut:]
+        yield buf[:cut]
+
+
+def _parsed_blocks(fh, read_kw: dict):
+    """The data rows of ``fh`` as float arrays, one per :func:`_line_blocks` piece, in file order.
+
+    Two pieces are parsed at a time in worker threads. A piece that fails to parse yields the
+    exception instead (the caller locates the bad line); nothing after it is yielded. A piece of
+    blank lines only yields nothing.
+    """
+    import io
+    from concurrent.futures import ThreadPoolExecutor
+
+    import pandas as pd
+
+    def parse(piece):
+        try:
+            return pd.read_csv(io.BytesIO(piece), **read_kw).to_numpy(dtype=np.float64)
+        except pd.errors.EmptyDataError:
+            return None
+        except (ValueError, pd.errors.ParserError) as exc:
+            return exc
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        pending = []
+        pieces = _line_blocks(fh)
+        try:
+            for piece in pieces:
+                pending.append(pool.submit(parse, piece))
+                if len(pending) < 2:
+                    continue
+                result = pending.pop(0).result()
+                if result is not None:
+                    yield result
+                if isinstance(result, Exception):
+                    return
+            for future in pending:
+                result = future.result()
+                if result is not None:
+                    yield result
+                if isinstance(result, Exception):
+                    return
+        finally:
+            for future in pending:
+                future.cancel()
+
+
 def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exception):
     """Find the bad line in the block starting at ``start_row``.
 
@@ -504,7 +570,7 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
 
     def blocks():
         read_kw = dict(sep=r"\s+" if lay.delimiter == _WS else lay.delimiter, decimal=lay.decimal, header=None,
-                       dtype=np.float64, engine="c", chunksize=CHUNK_ROWS, keep_default_na=False,
+                       dtype=np.float64, engine="c", keep_default_na=False,
                        na_values=NAN_TOKENS, skip_blank_lines=True, encoding="latin-1", index_col=False)
         if lay.trailing_delimiter:
             read_kw["usecols"] = list(range(lay.n_fields))
@@ -516,16 +582,11 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
         try:
             for _ in range(lay.data_start):
                 fh.readline()
-            reader = pd.read_csv(fh, **read_kw)
-            while True:
-                try:
-                    chunk = next(reader)
-                except StopIteration:
-                    break
-                except (ValueError, pd.errors.ParserError) as exc:
-                    values, truncated = _diagnose(lay, n_done, all_cols, exc)
+            for chunk in _parsed_blocks(fh, read_kw):
+                if isinstance(chunk, Exception):
+                    values, truncated = _diagnose(lay, n_done, all_cols, chunk)
                 else:
-                    values = chunk.to_numpy(dtype=np.float64)
+                    values = chunk
                     if values.shape[1] != lay.n_fields:
                         values, truncated = _diagnose(lay, n_done, all_cols, ValueError("field count"))
                 if values.shape[0]:
