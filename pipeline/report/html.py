@@ -205,9 +205,13 @@ def render(context: dict) -> str:
 
     parts.append("<h2>Cavitation summary</h2>")
     cav_m, cav_s = ms["cavitation"], ss["cavitation"]
+    band = cav_m.get("band_pa") or {}
+    band_text = (" Measured: a 44 µs moving average within a band above the floor that covers the sensor's "
+                 "noise and zero offset (" + ", ".join(f"{ch} {v * 1e-6:.2f} MPa" for ch, v in band.items())
+                 + "); simulated: the model's own pressure at the floor." if band else "")
     parts.append(f'<p class="note">Time per cycle at or below the cavitation floor '
                  f'{fmt(cav_m["threshold_pa"] * 1e-6, "MPa")} MPa gauge (paper: the chamber pressure cannot '
-                 "fall below −0.09 MPa).</p>")
+                 f"fall below −0.09 MPa).{esc(band_text)}</p>")
     parts.append(_table(["chamber", "measured [ms per cycle]", "simulated [ms per cycle]"],
                         [[label, _stat_text(cav_m.get(k)), _stat_text(cav_s.get(k))]
                          for k, label in CAVITATION_KEYS]))
