@@ -49,9 +49,7 @@ def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
     """
     if unit is None:
         return None
-    key = re.sub(r"\s+", "", str(unit)).lower()
-    while len(key) >= 2 and (key[0], key[-1]) in (("[", "]"), ("(", ")")):   # "[bar]", "(MPa)"
-        key = key[1:-1]
+    key = strip_brackets(re.sub(r"\s+", "", str(unit))).lower()      # "[bar]", "(MPa)", "bar(g)"
     if key in ("", "none", "-"):
         return None
     if key in _ALIASES:
@@ -77,6 +75,19 @@ def factor_to_pa(unit: str) -> float:
 
 
 _DECORATION = re.compile(r"^\s*(?P<name>.*?)\s*(?:\[(?P<b>[^\]]*)\]|\((?P<p>[^)]*)\)|\{(?P<c>[^}]*)\})\s*$")
+
+
+def strip_brackets(text: str) -> str:
+    """A unit without its enclosing brackets: ``'[bar]'`` → ``'bar'``, ``'(bar(g))'`` → ``'bar(g)'``.
+
+    Brackets that belong to the unit (``bar(g)``) are kept; unbalanced ones at the ends are dropped.
+    """
+    s = str(text).strip()
+    while len(s) >= 2 and (s[0], s[-1]) in (("[", "]"), ("(", ")")):
+        s = s[1:-1].strip()
+    if s.count("(") != s.count(")") or s.count("[") != s.count("]"):
+        s = s.strip("[]() ")
+    return s
 
 
 def split_name_unit(label: str) -> tuple[str, str | None]:

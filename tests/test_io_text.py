@@ -576,3 +576,16 @@ def test_time_column_origin_is_kept(tmp_path):
     no_time = ["P1 [bar],P2 [bar]"] + [f"{100 + i},{150 + i}" for i in range(10)]
     rec2 = read(write(tmp_path / "b.csv", no_time), fs=FS)
     assert "first_sample_time_s" not in rec2.provenance
+
+
+def test_units_row_with_bracketed_units(tmp_path):
+    from pipeline.units import strip_brackets
+
+    assert [strip_brackets(u) for u in ("[bar]", "(MPa)", "bar(g)", "[bar(g)]", "(bar", " [ kPa ] ")] == \
+        ["bar", "MPa", "bar(g)", "bar(g)", "bar", "kPa"]
+    lines = ["Sampling frequency\t204800 Hz", "Time\tP1\tP2", "s\tbar(g)\t[bar(g)]"] + \
+        [f"{i / FS:.10g}\t{100 + i}\t{150 + i}" for i in range(10)]
+    rec = read(write(tmp_path / "u.txt", lines))
+    assert rec.channel_names[:2] == ["P1", "P2"]
+    np.testing.assert_allclose(rec["P2"], (150 + np.arange(10)) * 1e5)
+    assert rec.info["P1"].original_unit == "bar(g)"

@@ -28,7 +28,8 @@ import numpy as np
 
 from ..errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
 from ..recording import PRESSURE_CHANNELS, ChannelInfo, Recording, file_sha256, now_iso
-from ..units import OTHER_UNITS, PRESSURE_UNITS, is_pressure_unit, known_units_text, normalize_unit, split_name_unit
+from ..units import (OTHER_UNITS, PRESSURE_UNITS, is_pressure_unit, known_units_text, normalize_unit,
+                     split_name_unit, strip_brackets)
 
 logger = logging.getLogger("drillproc")
 
@@ -317,7 +318,7 @@ def rate_from_header(key: str, value) -> tuple[float, bool] | None:
         return None
     unit = str(value)[_NUMBER.search(str(value)).end():].strip().lower() if not isinstance(
         value, (int, float, np.integer, np.floating)) else ""
-    unit = unit.strip("[]() ")
+    unit = strip_brackets(unit)
     if k in _RATE_KEYS:
         factor = _FREQ_FACTORS.get(unit.replace(" ", ""), 1.0 if unit == "" else None)
         if factor is None:
@@ -453,7 +454,7 @@ def is_time_column(col: Column, index: int) -> bool:
 
 def is_known_unit(unit: str | None) -> bool:
     """True for an empty unit, a time unit, a pressure unit or another unit an extra channel may have."""
-    u = str(unit or "").strip().strip("[]()").strip()
+    u = strip_brackets(str(unit or ""))
     return (u == "" or time_unit_factor(u) is not None or is_pressure_unit(u)
             or u.lower() in OTHER_UNITS or u.lower() in ("bar(a)", "bara", "%", "deg", "°"))
 

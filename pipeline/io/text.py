@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, DrillprocWarning, FormatError, UnitError
-from ..units import OTHER_UNITS, is_pressure_unit
+from ..units import OTHER_UNITS, is_pressure_unit, strip_brackets
 from . import _common
 from ._common import Block, Column, Source
 
@@ -72,7 +72,7 @@ def _numeric_fields(line: str, delim: str, decimal: str) -> int:
 
 
 def _unit_like(field: str) -> bool:
-    f = field.strip().strip("[]()").strip()
+    f = strip_brackets(field)
     if f == "":
         return True
     return is_pressure_unit(f) or f.lower() in OTHER_UNITS or _common.time_unit_factor(f) not in (None,) \
@@ -90,7 +90,7 @@ def _header_fields(line: str, delim: str, n_cols: int) -> list[str]:
 
 def _strict_unit(field: str) -> bool:
     """A non-empty field that is a known unit (pressure, time or another physical unit)."""
-    return bool(field.strip().strip("[]()").strip()) and _unit_like(field)
+    return bool(strip_brackets(field)) and _unit_like(field)
 
 
 def _name_like(field: str) -> bool:
@@ -333,10 +333,10 @@ def _analyse(path: Path) -> TextLayout:
     row_units = _split(lines[units_row], delim)[:n_cols] if units_row is not None else [None] * n_cols
     if names_row is not None:
         labels = _split(lines[names_row], delim)[:n_cols]
-        columns = [Column.from_label(lab or f"column {j + 1}", (u.strip("[]() ") if u else None))
+        columns = [Column.from_label(lab or f"column {j + 1}", (strip_brackets(u) if u else None))
                    for j, (lab, u) in enumerate(zip(labels, row_units))]
         for j, col in enumerate(columns):
-            from_units_row = units_row is not None and row_units[j] and row_units[j].strip("[]() ")
+            from_units_row = units_row is not None and row_units[j] and strip_brackets(row_units[j])
             col.where = (f"column {j + 1} '{col.label}', units row at line {units_row + 1}" if from_units_row
                          else f"column {j + 1} '{col.label}' at line {names_row + 1}")
     elif block_names_fit:
@@ -348,7 +348,7 @@ def _analyse(path: Path) -> TextLayout:
             for j, u in enumerate(block_units):
                 units[j + u_off] = u
         if units_row is not None:       # a units row under a BEGIN block that names the channels
-            units = [u.strip("[]() ") or units[j] for j, u in enumerate(row_units)]
+            units = [strip_brackets(u) or units[j] for j, u in enumerate(row_units)]
         if offset and units[0] is None:
             units[0] = "s"
         columns = [Column.from_label(lab, u) for lab, u in zip(labels, units)]
