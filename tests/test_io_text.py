@@ -589,3 +589,32 @@ def test_units_row_with_bracketed_units(tmp_path):
     assert rec.channel_names[:2] == ["P1", "P2"]
     np.testing.assert_allclose(rec["P2"], (150 + np.arange(10)) * 1e5)
     assert rec.info["P1"].original_unit == "bar(g)"
+
+
+@pytest.mark.parametrize("block", [50, 97, 1000])
+def test_recovery_after_a_failed_block_restarts_at_its_first_byte(tmp_path, monkeypatch, block):
+    """pandas ends a row at a lone CR, the line walker does not: a truncated last row in a later
+    block must not lose or repeat a good row (it counted rows, and lost the row at 58 ms)."""
+    monkeypatch.setattr(text, "CHUNK_BYTES", block)
+    head = "Sampling frequency\t1000 Hz\nProject: X\ntime,P1 [bar],P2 [bar]\n"
+    body = [f"{i / 1000:.6f},{i}.5,{i}.25" for i in range(60)]
+    p = tmp_path / "cr.csv"
+    p.write_text(head + "\n".join(body[:20]) + "\r" + "\n".join(body[20:]) + "\n0.060000,1.5\n")
+    try:
+        with pytest.warns(DrillprocWarning, match="truncated"):
+            rec = read(p)
+    except DataError as exc:                 # the lone CR in the failing block itself is named
+        assert "line 23 has 5 fields" in str(exc)
+        return
+    np.testing.assert_allclose(rec["P1"], (np.arange(60) + 0.5) * 1e5)
+
+
+def test_extra_empty_fields_are_named_whatever_the_block(tmp_path, monkeypatch):
+    body = [f"{i / 1000:.6f},{i}.5,{i}.25" for i in range(60)]
+    body[40] += ",,"
+    p = tmp_path / "x.csv"
+    p.write_text("Sampling frequency\t1000 Hz\nProject: X\ntime,P1 [bar],P2 [bar]\n" + "\n".join(body) + "\n")
+    for block in (50, 97, 1000, 1 << 24):
+        monkeypatch.setattr(text, "CHUNK_BYTES", block)
+        with pytest.raises(DataError, match=r"line 44 has 5 fields \(extra empty ones\), expected 3"):
+            read(p)

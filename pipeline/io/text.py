@@ -398,14 +398,28 @@ class _Lines:
     def __init__(self, layout: TextLayout):
         self.layout = layout
 
-    def rows(self, start_row: int = 0):
-        """Yield (row, line_number_1based, text) for data rows from ``start_row`` (blank lines skipped)."""
+    def rows(self, start_row: int = 0, byte_offset: int | None = None):
+        """Yield (row, line_number_1based, text) for data rows from ``start_row`` (blank lines skipped).
+
+        With ``byte_offset`` (bytes after the header lines where data row ``start_row`` begins, as
+        the block parser cut the text) the walk starts there, counting lines on the way, so that it
+        lands on the same row whatever pandas counted as a row before it (a lone CR, a quoted newline).
+        """
         lay = self.layout
         with _common.open_binary(lay.path) as fh:
             for _ in range(lay.data_start):
                 fh.readline()
             row = 0
             lineno = lay.data_start
+            if byte_offset is not None:
+                left = byte_offset
+                while left > 0:
+                    piece = fh.read(min(left, 1 << 20))
+                    if not piece:
+                        break
+                    lineno += piece.count(b"\n")
+                    left -= len(piece)
+                row = start_row
             for raw in fh:
                 lineno += 1
                 if not raw.strip():
@@ -454,7 +468,10 @@ def _line_blocks(fh, size: int | None = None):
 
 
 def _parsed_blocks(fh, read_kw: dict):
-    """The data rows of ``fh`` as float arrays, one per :func:`_line_blocks` piece, in file order.
+    """``(rows, byte_offset)`` per :func:`_line_blocks` piece of ``fh``, in file order.
+
+    ``rows`` is the piece's data as a float array; ``byte_offset`` where the piece starts in the
+    stream.
 
     Two pieces are parsed at a time in worker threads. A piece that fails to parse yields the
     exception instead (the caller locates the bad line); nothing after it is yielded. A piece of
@@ -474,38 +491,42 @@ def _parsed_blocks(fh, read_kw: dict):
             return exc
 
     with ThreadPoolExecutor(max_workers=2) as pool:
-        pending = []
-        pieces = _line_blocks(fh)
+        pending = []                                 # (future, byte offset of its piece)
+        offset = 0
         try:
-            for piece in pieces:
-                pending.append(pool.submit(parse, piece))
+            for piece in _line_blocks(fh):
+                pending.append((pool.submit(parse, piece), offset))
+                offset += len(piece)
                 if len(pending) < 2:
                     continue
-                result = pending.pop(0).result()
-                if result is not None:
-                    yield result
-                if isinstance(result, Exception):
-                    return
-            for future in pending:
+                future, at = pending.pop(0)
                 result = future.result()
                 if result is not None:
-                    yield result
+                    yield result, at
+                if isinstance(result, Exception):
+                    return
+            for future, at in pending:
+                result = future.result()
+                if result is not None:
+                    yield result, at
                 if isinstance(result, Exception):
                     return
         finally:
-            for future in pending:
+            for future, _ in pending:
                 future.cancel()
 
 
-def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exception):
+def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exception,
+              byte_offset: int | None = None):
     """Find the bad line in the block starting at ``start_row``.
 
     Returns (values_of_good_rows, truncated_info) when the only problem is a
     truncated last row; raises :class:`DataError` naming line and column otherwise.
     """
     good = []
-    rows = _Lines(lay).rows(start_row)
+    rows = _Lines(lay).rows(start_row, byte_offset)
     pending = None
+    padded = None                     # the first row with extra empty fields (pandas refuses those)
     for row, lineno, text in rows:
         fields = _split(text, lay.delimiter)
         if lay.trailing_delimiter and fields and fields[-1] == "":
@@ -513,6 +534,8 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
         if len(fields) > lay.n_fields and not all(f == "" for f in fields[lay.n_fields:]):
             raise DataError(f"{lay.path}: line {lineno} has {len(fields)} fields, expected {lay.n_fields} "
                             f"(like line {lay.data_start + 1}). Repair the export.")
+        if len(fields) > lay.n_fields and padded is None:
+            padded = (lineno, len(fields))
         fields = fields[:lay.n_fields]
         if len(fields) < lay.n_fields:
             pending = (row, lineno, fields)
@@ -524,7 +547,12 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
             pending = (row, lineno, fields)
             break
     if pending is None:
-        raise DataError(f"{lay.path}: cannot parse the data rows from {_Lines(lay).line_of(start_row)} on "
+        if padded is not None:
+            raise DataError(f"{lay.path}: line {padded[0]} has {padded[1]} fields (extra empty ones), expected "
+                            f"{lay.n_fields} (like line {lay.data_start + 1}). Repair the export.")
+        first = next(_Lines(lay).rows(start_row, byte_offset), None)
+        where = f"line {first[1]}" if first is not None else f"data row {start_row + 1}"
+        raise DataError(f"{lay.path}: cannot parse the data rows from {where} on "
                         f"({pandas_error}). Check the export's delimiter and columns.")
     row, lineno, fields = pending
     more = next(rows, None)
@@ -582,13 +610,13 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
         try:
             for _ in range(lay.data_start):
                 fh.readline()
-            for chunk in _parsed_blocks(fh, read_kw):
+            for chunk, at in _parsed_blocks(fh, read_kw):
                 if isinstance(chunk, Exception):
-                    values, truncated = _diagnose(lay, n_done, all_cols, chunk)
+                    values, truncated = _diagnose(lay, n_done, all_cols, chunk, at)
                 else:
                     values = chunk
                     if values.shape[1] != lay.n_fields:
-                        values, truncated = _diagnose(lay, n_done, all_cols, ValueError("field count"))
+                        values, truncated = _diagnose(lay, n_done, all_cols, ValueError("field count"), at)
                 if values.shape[0]:
                     t = values[:, ti] * lay.time_scale if ti is not None else None
                     yield Block(values[:, data_idx] if ti is not None else values, t)
