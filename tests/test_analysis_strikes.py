@@ -198,3 +198,17 @@ def test_knee_fit_uncertainty_matches_its_scatter_and_is_always_finite():
     ramp = np.arange(100) * 1.0 + rng.normal(0, 0.01, 100)
     _, s = _fit_knees(ramp, np.array([50]), 20, 20)
     assert np.isfinite(s).all() and s[0] >= 1.0
+
+
+def test_channels_without_finite_samples_or_not_in_pa_are_refused(model, tmp_path):
+    cr = constructed_recording(model, n_cycles=4, seed=1, start_fraction=0.5, end_fraction=0.5)
+    rec = cr.recording
+    nan = np.full(rec.n_samples, np.nan)
+    with pytest.raises(AnalysisError, match="P2 holds no finite sample"):
+        analyse(Recording({"P1": rec["P1"], "P2": nan}, rec.fs, synthetic=True), sensitivity=False)
+    with pytest.raises(AnalysisError, match="P1 holds no finite sample"):
+        analyse(Recording({"P1": nan, "P2": rec["P2"]}, rec.fs, synthetic=True), sensitivity=False)
+    bar = Recording({"P1": rec["P1"] / 1e5, "P2": rec["P2"] / 1e5}, rec.fs,
+                    [ChannelInfo("P1", "bar"), ChannelInfo("P2", "bar")], synthetic=True)
+    with pytest.raises(ChannelError, match="P1 is stored in 'bar', not in gauge Pa"):
+        analyse(bar, sensitivity=False)

@@ -20,7 +20,7 @@ import numpy as np
 
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
-from ..errors import AnalysisError, DrillprocWarning
+from ..errors import AnalysisError, ChannelError, DrillprocWarning
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, FloorTime,
                       TopRail, impact_energy, segment_extrema)
@@ -186,10 +186,22 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     fs = rec.fs
     source, sha256 = _source_info(rec, source_path)
     where = source["file"]
+    for ch in ("P1", "P2"):
+        unit = rec.info[ch].unit if ch in rec.info else "Pa"
+        if unit != "Pa":
+            raise ChannelError(f"'{where}': {ch} is stored in '{unit}', not in gauge Pa as a drillproc recording "
+                               "must be; the file is damaged or was not written by drillproc ingest. Re-run "
+                               "drillproc ingest on the source.")
     p1, own = _read(rec, "P1")
+    if not np.isfinite(p1).any():
+        raise AnalysisError(f"'{where}': P1 holds no finite sample (all NaN or infinite); check the export and "
+                            "the channel mapping (drillproc info). No results were written.")
     p1, n_out1 = _clean(p1, overwrite=own)
     p2_raw, own = _read(rec, "P2")
     nonfinite2 = not np.isfinite(p2_raw).all()
+    if nonfinite2 and not np.isfinite(p2_raw).any():
+        raise AnalysisError(f"'{where}': P2 holds no finite sample (all NaN or infinite); check the export and "
+                            "the channel mapping (drillproc info). No results were written.")
     detection = detect_strikes(p2_raw, fs, channel="P2", p1=p1, overwrite=own and not nonfinite2)
     strikes = detection.strikes
     if strikes.size == 0:
