@@ -22,6 +22,14 @@ def load_schema(name: str) -> dict:
         return json.load(fh)
 
 
+#: what to do when a file fails its schema, by schema
+_SCHEMA_HINTS = {
+    "summary": "Re-run the drillproc analyse or drillproc simulate that wrote it",
+    "recording": "Re-run drillproc ingest on the source export",
+    "drill": "Fix the value in the parameter file or --set (units and ranges: pipeline/data/drill_default.toml)",
+}
+
+
 def validate(instance, name: str, *, what: str) -> None:
     """Validate ``instance`` against schema ``name``; raise a one-line error naming ``what``."""
     import jsonschema
@@ -34,4 +42,5 @@ def validate(instance, name: str, *, what: str) -> None:
     if errors:
         err = errors[0]
         loc = "/".join(str(p) for p in err.absolute_path) or "(top level)"
-        raise FormatError(f"{what}: does not match schemas/{name}.schema.json at '{loc}': {err.message}")
+        hint = _SCHEMA_HINTS.get(name, "Check it against the schema")
+        raise FormatError(f"{what}: does not match schemas/{name}.schema.json at '{loc}': {err.message}. {hint}.")

@@ -79,3 +79,8 @@ def test_parameter_file_values_are_checked_like_set(tmp_path):
         load_params(p)
     p.write_text("[piston]\nm_p = 8\n")                   # an integer where a float is expected is fine
     assert load_params(p).m_p == 8.0
+
+
+def test_schema_errors_say_what_to_do():
+    with pytest.raises(ParameterError, match=r"delta.*Fix the value in the parameter file or --set"):
+        load_params(overrides={"delta": "-1"})
