@@ -65,6 +65,14 @@ def check_output(path, force: bool, inputs=()) -> Path:
     return path
 
 
+def remove_path(path: Path) -> None:
+    """Delete ``path``: a directory tree, or a file or symlink (never what a symlink points to)."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    elif path.exists() or path.is_symlink():
+        path.unlink()
+
+
 def _make_parents(path: Path) -> list:
     """Create the missing parent directories of ``path``; return them, deepest first."""
     made = []
@@ -125,10 +133,7 @@ def atomic_dir(path, force: bool = False):
         if path.exists() or path.is_symlink():
             if not force:                  # appeared while this command ran: not ours to replace
                 raise OutputExistsError(path)
-            if path.is_dir() and not path.is_symlink():
-                shutil.rmtree(path)
-            else:
-                path.unlink()
+            remove_path(path)
         os.replace(tmp, path)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -24,10 +24,12 @@ from __future__ import annotations
 
 import json
 import logging
-import shutil
+import os
+import tempfile
 import time
 from pathlib import Path
 
+from ._output import check_output, remove_path
 from .errors import DrillprocError
 
 logger = logging.getLogger("drillproc")
@@ -74,11 +76,6 @@ def prepare_output(out_dir, force: bool, sample=None) -> Path | None:
     needs ``force``. The previous output is only moved to a hidden sibling: :func:`run_demo`
     deletes it once the new run is complete and puts it back if the run fails.
     """
-    import os
-    import tempfile
-
-    from ._output import check_output
-
     out_dir = Path(out_dir)
     check_output(out_dir, force=True, inputs=(sample,))       # not the cwd, not holding the sample
     if not (out_dir.exists() or out_dir.is_symlink()):
@@ -95,15 +92,6 @@ def prepare_output(out_dir, force: bool, sample=None) -> Path | None:
     os.rmdir(aside)
     os.replace(out_dir, aside)
     return aside
-
-
-def _discard(path: Path | None) -> None:
-    if path is None or not (path.exists() or path.is_symlink()):
-        return
-    if path.is_dir() and not path.is_symlink():
-        shutil.rmtree(path)
-    else:
-        path.unlink()
 
 
 def _write_marker(out_dir: Path, record: dict) -> None:
@@ -144,13 +132,12 @@ def run_demo(out_dir=DEFAULT_OUTPUT, *, force: bool = False, sample=None, durati
         html = _run_steps(out_dir, sample, duration, pdf, say)
     except BaseException:
         # no half-written demo: the failed run goes, the previous output (if any) comes back
-        _discard(out_dir)
+        remove_path(out_dir)
         if previous is not None:
-            import os
-
             os.replace(previous, out_dir)
         raise
-    _discard(previous)
+    if previous is not None:
+        remove_path(previous)
     return html
 
 

@@ -12,7 +12,7 @@ import pipeline
 from pipeline._output import SYNTHETIC_CSV_LINE
 from pipeline._resources import validate
 from pipeline.analysis import SENSITIVITY, analyse
-from pipeline.analysis.metrics import TopRail, segment_extrema, time_below
+from pipeline.analysis.metrics import TopRail, segment_extrema
 from pipeline.stats import describe
 from pipeline.analysis.synthetic import constructed_recording
 from pipeline.analysis.velocity import PistonModel
@@ -122,10 +122,6 @@ def test_stats_and_metrics():
     assert d["mean"] == 2.5 and d["n"] == 4
     assert d["ci95"][1] - 2.5 == pytest.approx(3.182446305 * d["std"] / 2)      # t(0.975, 3)
     assert describe([5.0])["ci95"] is None          # one value: no spread, no interval (not [5, 5])
-    x = np.zeros(1000)
-    x[100:150] = -1e5                  # 50 samples below the floor in cycle 0
-    x[700:710] = -2e5                  # 10 in cycle 1
-    np.testing.assert_allclose(time_below(x, [0, 500], [500, 1000], 1000.0), [0.05, 0.01])
     lo, hi = segment_extrema(np.arange(10.0), np.array([0, 4]), np.array([4, 10]))
     np.testing.assert_array_equal(lo, [0, 4])
     np.testing.assert_array_equal(hi, [3, 9])
@@ -245,7 +241,8 @@ def test_cavitation_time_counts_a_noisy_floor(noise_pa, offset_pa):
                                   start_fraction=0.5, end_fraction=0.5).recording["P2"]
     res = analyse(Recording({"P1": rec["P1"], "P2": p2}, rec.fs, synthetic=True), sensitivity=False)
     c = res.cycles
-    truth = time_below(clean, c.start_sample, c.end_sample, rec.fs) * 1e3
+    floor = clean <= -9.0e4                  # the clean P2 sits exactly at the floor
+    truth = np.array([np.count_nonzero(floor[a:b]) for a, b in zip(c.start_sample, c.end_sample)]) / rec.fs * 1e3
     assert truth.mean() == pytest.approx(1.3, abs=0.05)
     np.testing.assert_allclose(c.cavitation_rear_ms, truth, atol=0.05)
     band = res.summary["cavitation"]["band_pa"]["P2"]

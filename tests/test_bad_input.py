@@ -6,7 +6,6 @@ was written into the canonical file and crashed the analysis later.
 
 import gzip
 import json
-import os
 
 import h5py
 import numpy as np

@@ -125,13 +125,6 @@ class FloorTime:
         return counts / self.fs
 
 
-def time_below(x: np.ndarray, starts, stops, fs: float, threshold: float = CAVITATION_PA) -> np.ndarray:
-    """Time in s at or below ``threshold`` within ``[start, stop)`` of each cycle."""
-    idx = np.flatnonzero(np.asarray(x) <= threshold)
-    counts = np.searchsorted(idx, np.asarray(stops)) - np.searchsorted(idx, np.asarray(starts))
-    return counts / float(fs)
-
-
 #: a sensor driven past its range holds its last code: this many consecutive samples at a
 #: channel's maximum (39 µs at 204.8 kHz) mark it as clipped. Noise makes a true peak a single
 #: sample; even noise-free data quantised to 0.1 bar holds a 1 kHz ring's crest for only ~5.

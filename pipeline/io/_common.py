@@ -608,7 +608,7 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         if name in CANONICAL:
             try:
                 canon_unit = normalize_unit(given, context=where) if given not in (None, "") else None
-            except UnitError as exc:
+            except UnitError:
                 if name in overrides:
                     raise
                 raise UnitError(f"{source.path}: Unknown pressure unit '{given}' for {name} ({located}). Known "

@@ -584,8 +584,6 @@ def _declared_samples(header: dict):
 
 def open_source(path, *, format_name: str = NAME, **options) -> Source:
     """Describe a text export as a :class:`~pipeline.io._common.Source` (data streamed in blocks)."""
-    import pandas as pd
-
     lay = analyse(path)
     if lay.problem is not None:
         raise type(lay.problem)(str(lay.problem))   # (a fresh one: the layout is cached)
