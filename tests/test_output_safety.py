@@ -4,7 +4,6 @@ Each case would have deleted user files: ``-o .`` / ``-o ""`` / ``-o ..`` with `
 the working directory, and ``--force`` onto a directory holding the input deleted the input.
 """
 
-
 import numpy as np
 import pytest
 from click.testing import CliRunner
