@@ -39,6 +39,11 @@ RATE_TOLERANCE = 1e-3
 #: Sample rates a recording may have, Hz (a rate outside is a damaged header or a wrong --fs).
 RATE_RANGE_HZ = (1.0, 1.0e8)
 
+
+def plausible_rate(fs) -> bool:
+    """True for a finite sample rate within :data:`RATE_RANGE_HZ`."""
+    return math.isfinite(fs) and RATE_RANGE_HZ[0] <= fs <= RATE_RANGE_HZ[1]
+
 #: Relative distance within which a derived rate snaps to a nominal rate (printed-increment rounding).
 SNAP_TOLERANCE = 5e-5
 _STANDARD_RATES = sorted(
@@ -801,7 +806,7 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     if fs is None and source.bad_rates:
         warnings.warn(f"{source.path}: ignored an invalid sample rate ({'; '.join(source.bad_rates)}); the rate "
                       f"{rate.fs:g} Hz comes from {rate.where}.", DrillprocWarning, stacklevel=2)
-    if not (math.isfinite(rate.fs) and RATE_RANGE_HZ[0] <= rate.fs <= RATE_RANGE_HZ[1]):
+    if not plausible_rate(rate.fs):
         raise DataError(f"{source.path}: {rate.where} gives a sample rate of {rate.fs:g} Hz, outside "
                         f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz. Fix the export or give the rate with --fs.")
     if rate.snapped_from is not None:

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import math
 
 from .._resources import validate
 from ..errors import FormatError
 from ..recording import FORMAT_NAME, ChannelInfo, Recording
-from ._common import RATE_RANGE_HZ
+from ._common import RATE_RANGE_HZ, plausible_rate
 
 NAME = "drillproc-h5"
 DESCRIPTION = "drillproc canonical HDF5 recording"
@@ -47,7 +46,7 @@ def read(path, **options) -> Recording:
                               "Re-run drillproc ingest on the source.") from None
         validate(meta, "recording", what=str(path))
         fs = meta["sample_rate_hz"]
-        if not (math.isfinite(fs) and RATE_RANGE_HZ[0] <= fs <= RATE_RANGE_HZ[1]):
+        if not plausible_rate(fs):
             raise FormatError(f"{path}: sample_rate_hz = {fs:g} in the metadata is outside "
                               f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz; the file is damaged. "
                               "Re-run drillproc ingest on the source (with --fs if its rate is wrong).")

@@ -227,7 +227,7 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     rtol = float(P.rtol if rtol is None else rtol)
     if not (math.isfinite(rtol) and 1e-12 <= rtol <= 1e-2):
         raise ParameterError(f"Invalid rtol {rtol!r}: give a relative tolerance between 1e-12 and 1e-2 "
-                             "(default 1e-5).")
+                             f"(the parameter file's rtol is {P.rtol:g}).")
     fs = float(P.fs_out if fs is None else fs)
     n_out = duration * fs
     if not (math.isfinite(n_out) and n_out <= MAX_OUTPUT_SAMPLES):
