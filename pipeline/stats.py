@@ -2,6 +2,15 @@
 
 The one implementation of the summary schema's ``stat`` object, used by ``drillproc analyse``
 and by the simulator's summary alike.
+
+The values are successive cycles of one recording, and successive cycles are not independent: the
+accumulator, the supply and the rock carry a slow variation from one cycle into the next (the
+bundled sample's periods have a lag-1 autocorrelation of about 0.5). The plain t-interval assumes
+independent values and is then too narrow. The interval here uses the effective number of
+independent cycles of a first-order autoregressive series,
+n_eff = n (1 − r₁) / (1 + r₁), with r₁ the lag-1 autocorrelation estimated from the values
+(Bayley & Hammersley 1946; Wilks, *Statistical Methods in the Atmospheric Sciences*, 3rd ed.,
+eq. 5.12). A negative r₁ is not used to narrow the interval.
 """
 
 from __future__ import annotations
@@ -10,35 +19,78 @@ import math
 
 import numpy as np
 
+#: Fewest values for which the lag-1 autocorrelation is estimated and used. Its sampling spread is
+#: about 1/√n, so with fewer values it is as large as the effect it would correct; the interval is
+#: then the plain t-interval.
+SERIAL_MIN_N = 10
+
+
+def lag1_autocorrelation(values) -> float | None:
+    """Lag-1 autocorrelation r₁ = Σ (x_i − x̄)(x_{i+1} − x̄) / Σ (x_i − x̄)² of the finite values, in order.
+
+    None with fewer than :data:`SERIAL_MIN_N` values or no spread.
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size < SERIAL_MIN_N:
+        return None
+    d = v - v.mean()
+    ss = float(np.dot(d, d))
+    if not ss > 0.0:
+        return None
+    return float(np.dot(d[1:], d[:-1]) / ss)
+
+
+def effective_n(n: int, r1: float | None) -> float:
+    """Effective number of independent values of ``n`` serially correlated ones, n (1 − r₁)/(1 + r₁).
+
+    ``n`` itself when r₁ is None or not positive; never below 2 (one degree of freedom).
+    """
+    if r1 is None or r1 <= 0.0 or n < 2:
+        return float(n)
+    return float(min(n, max(2.0, n * (1.0 - r1) / (1.0 + r1))))
+
 
 def describe(values) -> dict:
-    """``{mean, std, ci95: [lo, hi], n, min, max}`` of the finite values (schema ``stat``).
+    """``{mean, std, ci95: [lo, hi], n, min, max, lag1_autocorrelation, n_effective}`` of the finite values.
 
-    The interval is mean ± t(0.975, n−1)·std/√n. With one value there is no spread
-    to estimate from: the standard deviation is reported as 0 and the interval as
-    None (JSON null), not as a zero-width interval that would claim certainty.
+    ``values`` are in cycle order (the schema's ``stat``). The interval is
+    mean ± t(0.975, ν)·std/√n_eff with n_eff from :func:`effective_n` and ν = ⌊n_eff⌋ − 1; for
+    independent values (r₁ ≤ 0, or fewer than :data:`SERIAL_MIN_N` values) that is the Student-t
+    interval mean ± t(0.975, n−1)·std/√n. With one value there is no spread to estimate from: the
+    standard deviation is reported as 0 and the interval as None (JSON null), not as a zero-width
+    interval that would claim certainty.
     """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     n = int(v.size)
     if n == 0:
-        return {"mean": 0.0, "std": 0.0, "ci95": None, "n": 0, "min": 0.0, "max": 0.0}
+        return {"mean": 0.0, "std": 0.0, "ci95": None, "n": 0, "min": 0.0, "max": 0.0,
+                "lag1_autocorrelation": None, "n_effective": 0.0}
     mean = float(v.mean())
     std = float(v.std(ddof=1)) if n > 1 else 0.0
+    r1 = lag1_autocorrelation(v)
+    n_eff = effective_n(n, r1)
     if n > 1:
-        half = float(t_quantile_975(n - 1) * std / math.sqrt(n))
+        half = float(t_quantile_975(max(1, math.floor(n_eff) - 1)) * std / math.sqrt(n_eff))
         ci = [mean - half, mean + half]
     else:
         ci = None
     return {"mean": mean, "std": std, "ci95": ci, "n": n,
-            "min": float(v.min()), "max": float(v.max())}
+            "min": float(v.min()), "max": float(v.max()),
+            "lag1_autocorrelation": r1, "n_effective": n_eff}
 
 
 def standard_error(values) -> float:
-    """std/√n of the finite values (0 for fewer than two)."""
+    """Standard error of the mean of the finite values in cycle order, std/√n_eff (0 for fewer than two).
+
+    n_eff is :func:`effective_n` of their lag-1 autocorrelation, as in :func:`describe`.
+    """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
-    return float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else 0.0
+    if v.size < 2:
+        return 0.0
+    return float(v.std(ddof=1) / math.sqrt(effective_n(v.size, lag1_autocorrelation(v))))
 
 
 def _t_two_sided(t: float, nu: int) -> float:

@@ -125,7 +125,8 @@ def write_pdf(context: dict, path) -> None:
                  f"Simulated: {s.directory.resolve()}  ({s.summary['n_cycles']} cycles)"]
         notes += ([differing] if differing else []) + [
                  "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",
-                 "95 % CI of the mean: Student-t interval of the measured mean; 95 % of cycles: 2.5–97.5 % "
+                 "95 % CI of the mean: Student-t interval of the measured mean, on the effective number of "
+                 "cycles n (1 − r₁)/(1 + r₁) where successive cycles correlate; 95 % of cycles: 2.5–97.5 % "
                  "range of the measured per-cycle values.",
                  f"Created {context['created']} by drillproc {context['versions']['drillproc']}."]
         warned = ([f"WARNING (analysis): {w}" for w in context.get("warnings", [])]

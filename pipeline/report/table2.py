@@ -215,6 +215,8 @@ def table2_markdown(rows: list[dict], *, synthetic: bool = False) -> str:
     for cells in display_rows(rows):
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",
-              "95 % CI of the mean: Student-t interval of the measured mean over the accepted cycles.",
+              "95 % CI of the mean: Student-t interval of the measured mean over the accepted cycles, on their "
+              "effective number n (1 − r₁)/(1 + r₁) where successive cycles are correlated (lag-1 "
+              "autocorrelation r₁ > 0).",
               "95 % of cycles: 2.5–97.5 % percentile range of the measured per-cycle values.", ""]
     return "\n".join(lines)
