@@ -5,7 +5,9 @@ text export of ``--seconds`` s at ``--fs`` Hz (the default, 60 s at 131072 Hz wi
 10 significant digits, is about 500 MB) and the same signal as an HDF5 export,
 then times, each in its own subprocess so peak memory (ru_maxrss) is per run:
 
-* ``pandas.read_csv`` of the whole text file (C engine, float64) - the reference;
+* ``pandas.read_csv`` of the whole text file (C engine, float64) - the reference; pandas 3.1 and
+  newer parse a large local file in several threads (one per core here), so it is timed both as it
+  comes and held to one thread (``mode.max_threads = 1``, the C parser of pandas 2);
 * the same job done plainly: ``pandas.read_csv``, a sha256 of the file and an h5py write of the
   channels, one after the other - what ingest does besides its checks;
 * ``drillproc ingest`` of the text file into the canonical HDF5;
@@ -35,9 +37,11 @@ CHILD = r"""
 import json, resource, sys, time
 kind, path, out = sys.argv[1], sys.argv[2], sys.argv[3]
 t0 = time.perf_counter()
-if kind == "pandas":
+if kind in ("pandas", "pandas_serial"):
     import numpy as np, pandas as pd
     from pipeline.io import text
+    if kind == "pandas_serial" and "max_threads" in dir(pd.options.mode):
+        pd.set_option("mode.max_threads", 1)    # pandas >= 3.1 parses a local file in threads by default
     lay = text.analyse(path)
     df = pd.read_csv(path, sep="\t", skiprows=lay.data_start, header=None, dtype=np.float64, engine="c")
     n = len(df)
@@ -127,7 +131,11 @@ def main(argv=None):
     paths = generate(folder, args.seconds, args.fs, args.gzip)
     out = folder / "out.h5"
     rows = []
+    import pandas as pd
+
+    print(f"pandas {pd.__version__}", flush=True)
     plan = [("pandas.read_csv (reference)", "pandas", paths["text"]),
+            ("pandas.read_csv, one thread", "pandas_serial", paths["text"]),
             ("pandas + sha256 + h5py write", "pandas_job", paths["text"]),
             ("drillproc ingest, text", "ingest", paths["text"])]
     if args.gzip:
