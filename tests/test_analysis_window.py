@@ -2,6 +2,7 @@
 recording, reported in the whole recording's samples and times."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ from click.testing import CliRunner
 
 from pipeline.analysis import analyse
 from pipeline.cli import main
-from pipeline.errors import AnalysisError
+from pipeline.errors import AnalysisError, DrillprocWarning
 
 
 @pytest.fixture(scope="module")
@@ -28,8 +29,9 @@ def test_window_leaves_out_the_start_up_transient(with_transient):
     rec = sim.recording
     steady_s = float(rec.header["steady_from_s"]) - 2e-3     # 2 ms before the first steady strike
     truth = rec.events["strikes"]
-    whole = analyse(rec, sim.params, sensitivity=False)
-    part = analyse(rec, sim.params, sensitivity=False, window=(steady_s, None))
+    with pytest.warns(DrillprocWarning, match="start-up of percussion") as caught:
+        whole = analyse(rec, sim.params, sensitivity=False)
+    part = analyse(rec, sim.params, sensitivity=False, window=(steady_s, None))      # (no warning: steady)
     a = int(round(steady_s * rec.fs))
     # the window's strikes are the whole recording's strikes after its start, same sample indices
     assert np.array_equal(part.strikes, whole.strikes[whole.strikes >= a])
@@ -52,6 +54,16 @@ def test_window_leaves_out_the_start_up_transient(with_transient):
     assert w["start_sample"] == a and w["stop_sample"] == rec.n_samples
     first = part.summary["rejected"][0]
     assert first["start_time_s"] == pytest.approx(a / rec.fs) and "window starts mid-cycle" in first["reason"]
+    # the whole analysis named the start-up, and the --start it proposed gives the steady cycles
+    message = str(caught[0].message)
+    assert message in whole.summary["warnings"]
+    suggested = float(re.search(r"re-run with --start (\d+\.\d+)", message).group(1))
+    proposed = analyse(rec, sim.params, sensitivity=False, window=(suggested, None))
+    share = 100.0 * (whole.summary["impact_velocity_m_s"]["mean"] / proposed.summary["impact_velocity_m_s"]["mean"] - 1)
+    assert share < -0.2 and f"mean impact velocity is {share:+.2f} %" in message
+    assert abs(proposed.cycles.start_time_s.iloc[0] - float(rec.header["steady_from_s"])) <= 2 / rec.fs
+    assert proposed.summary["impact_velocity_m_s"]["mean"] == pytest.approx(steady, rel=2e-3)
+    assert proposed.summary["warnings"] == []
 
 
 @pytest.mark.parametrize("before", [0, 5, 10, 20, 60])
@@ -101,5 +113,6 @@ def test_report_names_the_analysed_window(with_transient):
     res = analyse(with_transient.recording, with_transient.params, sensitivity=False, window=(0.1, 0.35))
     lines = source_lines(res.summary)
     assert any(ln.startswith("analysed window: 0.1 to 0.35 s of the recording (0.4") for ln in lines)
-    whole = analyse(with_transient.recording, with_transient.params, sensitivity=False)
+    with pytest.warns(DrillprocWarning, match="start-up"):
+        whole = analyse(with_transient.recording, with_transient.params, sensitivity=False)
     assert not any("window" in ln for ln in source_lines(whole.summary))

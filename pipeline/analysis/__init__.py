@@ -24,7 +24,7 @@ from .._resources import validate
 from ..errors import AnalysisError, ChannelError, DrillprocWarning
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
-                      FloorTime, TopRail, high_level, impact_energy, segment_extrema)
+                      FloorTime, TopRail, high_level, impact_energy, segment_extrema, transient_runs)
 from ..stats import describe, standard_error
 from .strikes import P1_KINK, P1_KINK_MIN_FS, P2_ONSET, StrikeDetection, detect_strikes, noise_std, remove_outliers
 from .velocity import PistonModel, VelocityResult, Workspace, reconstruct_velocity
@@ -290,11 +290,22 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         mix-up). Both off from ``params.P_in`` by more than :data:`SUPPLY_RATIO_MAX` is a
         DrillprocWarning. A window outside the recording, or too short for two strikes.
 
-    Every DrillprocWarning issued is also kept, as printed, in ``summary["warnings"]``.
+    Every DrillprocWarning issued is also kept, as printed, in ``summary["warnings"]``. Among them:
+    leading or trailing cycles off the steady level (a start-up or shut-down, which count in the
+    means), with the ``window`` that leaves them out.
     """
+    kw = dict(source_path=source_path, sensitivity=sensitivity, period_limits=period_limits, options=options)
     if window is not None:
-        return _analyse_window(rec, params, window, source_path=source_path, sensitivity=sensitivity,
-                               period_limits=period_limits, options=options)
+        res = _analyse_window(rec, params, window, **kw)
+    else:
+        res = _analyse_recording(rec, params, **kw)
+    _check_transient(res)
+    return res
+
+
+def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, period_limits,
+                       options) -> AnalysisResult:
+    """:func:`analyse` of the whole of ``rec``."""
     from .. import load_params
 
     rec.require(("P1", "P2"))
@@ -549,7 +560,7 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
     sub = Recording({name: rec.get(name, a, b) for name in rec.channel_names}, rec.fs, list(rec.info.values()),
                     start_time=rec.start_time, header=rec.header, provenance=rec.provenance,
                     history=rec.history, synthetic=rec.synthetic)
-    res = analyse(sub, params, source_path=source_path, **kw)
+    res = _analyse_recording(sub, params, source_path=source_path, **kw)
     # back to the whole recording's samples and times
     shift_s = a / rec.fs
     res.strikes = res.strikes + a
@@ -578,6 +589,47 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
                                          "window_s": [a / rec.fs, b / rec.fs]}
     validate(summary, "summary", what="summary.json")
     return res
+
+
+def _check_transient(res: AnalysisResult) -> None:
+    """Warn of leading / trailing cycles off the steady level (:func:`~.metrics.transient_runs`).
+
+    They are kept: the warning says how far they move the means and gives the ``--start`` /
+    ``--stop`` that leaves them out, in s from the recording's first sample.
+    """
+    c = res.cycles
+    if c.empty:
+        return
+    v = c.impact_velocity_m_s.to_numpy()
+    period = c.period_s.to_numpy()
+    lead, trail = transient_runs([v, period])
+    if not (lead or trail):
+        return
+    steady = slice(lead, c.shape[0] - trail)
+    margin = 0.25 * float(np.median(period))
+    where = res.summary["source"]["file"]
+    shift = 100.0 * (v.mean() / v[steady].mean() - 1.0)
+    f_shift = 100.0 * (period[steady].mean() / period.mean() - 1.0)
+    parts, options = [], []
+    if lead:
+        t0, t1 = float(c.start_time_s.iloc[0]), float(c.end_time_s.iloc[lead - 1])
+        parts.append(f"the first {lead} cycle{'s' if lead > 1 else ''} ({t0:.3f}-{t1:.3f} s; impact velocity "
+                     f"{v[:lead].min():.3f}-{v[:lead].max():.3f} m/s, period "
+                     f"{period[:lead].min() * 1e3:.2f}-{period[:lead].max() * 1e3:.2f} ms)")
+        options.append(f"--start {math.floor((t1 - margin) * 1e3) / 1e3:.3f}")
+    if trail:
+        t0, t1 = float(c.start_time_s.iloc[-trail]), float(c.end_time_s.iloc[-1])
+        parts.append(f"the last {trail} cycle{'s' if trail > 1 else ''} ({t0:.3f}-{t1:.3f} s; impact velocity "
+                     f"{v[-trail:].min():.3f}-{v[-trail:].max():.3f} m/s, period "
+                     f"{period[-trail:].min() * 1e3:.2f}-{period[-trail:].max() * 1e3:.2f} ms)")
+        options.append(f"--stop {math.ceil((t0 + margin) * 1e3) / 1e3:.3f}")
+    kind = " and ".join(k for k, n in (("a start-up", lead), ("a shut-down", trail)) if n)
+    _warn(res.summary["warnings"],
+          f"{where}: {' and '.join(parts)} lie off the steady level of the other cycles "
+          f"({v[steady].mean():.3f} m/s, {period[steady].mean() * 1e3:.2f} ms), as in {kind} of percussion. "
+          f"They count in the results: with them the mean impact velocity is {shift:+.2f} % and the "
+          f"frequency {f_shift:+.2f} % off the steady cycles' values. If they are not part of the test, "
+          f"re-run with {' '.join(options)}.", stacklevel=4)
 
 
 def _version() -> str:

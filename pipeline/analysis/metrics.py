@@ -19,6 +19,54 @@ def impact_energy(m_p: float, velocity):
     return 0.5 * m_p * v * v
 
 
+#: A start-up or shut-down cycle lies off the steady level of its quantity by more than
+#: TRANSIENT_K robust standard deviations (1.4826 × the median absolute deviation) of the steady
+#: cycles, and by more than TRANSIENT_MIN_REL of the level (the simulator's steady band is 0.2 %).
+#: With 5, 50 steady cycles of normal scatter raise a false start-up or shut-down in ~0.1 % of
+#: recordings, of heavier-tailed (Student t, 5 degrees of freedom) scatter in ~1.5 %.
+TRANSIENT_K = 5.0
+TRANSIENT_MIN_REL = 2e-3
+#: Fewest accepted cycles for which a steady level is judged.
+TRANSIENT_MIN_CYCLES = 8
+
+
+def transient_runs(series, k: float = TRANSIENT_K, min_rel: float = TRANSIENT_MIN_REL) -> tuple[int, int]:
+    """Numbers of leading and trailing cycles that lie off the steady level, ``(n_lead, n_trail)``.
+
+    Parameters
+    ----------
+    series : sequence of 1-D arrays
+        Per-cycle quantities in cycle order, all of one length (e.g. impact velocity and period).
+    k, min_rel : float
+        A cycle is off when, in any series, it differs from the level by more than
+        ``max(k · 1.4826 · MAD, min_rel · |level|)``.
+
+    Returns
+    -------
+    (int, int)
+        The runs of off cycles at the start and at the end. The level and MAD are those of the middle
+        half of the cycles, so a start-up or shut-down of up to a quarter of the cycles each does not
+        move them. ``(0, 0)`` with fewer than :data:`TRANSIENT_MIN_CYCLES` cycles, or when no cycle is
+        on the level (no steady state to compare with).
+    """
+    arrays = [np.asarray(x, dtype=float) for x in series]
+    n = arrays[0].size if arrays else 0
+    if n < TRANSIENT_MIN_CYCLES:
+        return 0, 0
+    off = np.zeros(n, dtype=bool)
+    for x in arrays:
+        middle = x[n // 4:n - n // 4]
+        middle = middle[np.isfinite(middle)]
+        if middle.size == 0:
+            continue
+        level = float(np.median(middle))
+        spread = 1.4826 * float(np.median(np.abs(middle - level)))
+        off |= ~(np.abs(x - level) <= max(k * spread, min_rel * abs(level)))
+    if off.all():
+        return 0, 0
+    return int(np.argmin(off)), int(np.argmin(off[::-1]))
+
+
 def segment_extrema(x: np.ndarray, starts: np.ndarray, stops: np.ndarray):
     """(min, max) of ``x[start:stop]`` for each cycle, vectorised with ``reduceat``."""
     starts = np.asarray(starts, dtype=np.int64)
