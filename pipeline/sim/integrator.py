@@ -6,9 +6,10 @@ Two independent integrators share the model's ``rhs``, ``event_values`` and
 * :func:`integrate_rosenbrock` (default): an adaptive, linearly implicit
   Rosenbrock method (Rodas4 or Rodas3 of Hairer & Wanner, *Solving ODEs II*,
   1996, §VI.4) compiled with numba. The Jacobian is formed by forward
-  differences at every step (15 states), the step size follows the embedded
-  error estimate, events are located on the cubic Hermite interpolant of each
-  accepted step (Illinois root finding) and the state is reset there; the same
+  differences at every step (15 states; 15 + 4·(N−1) with N-segment
+  pipelines), the step size follows the embedded error estimate, events
+  are located on the cubic Hermite interpolant of each accepted step
+  (Illinois root finding) and the state is reset there; the same
   interpolant fills the uniform output grid.
 * :func:`integrate_scipy`: :func:`scipy.integrate.solve_ivp` (LSODA, BDF or
   Radau) with terminal events and restarts, for cross-checks and the
@@ -102,6 +103,15 @@ TABLEAUS = {"rodas4": RODAS4, "rodas3": RODAS3}
 
 #: typical magnitude of each state; absolute tolerance = rtol * scale
 STATE_SCALE = np.array([0.05, 10.0, 0.005, 5.0] + [2.0e7] * 6 + [2.0e7, 5.0e-3, 2.0e7, 5.0e-3, 2.0e7])
+_KIND_SCALE = {"pressure": 2.0e7, "flow": 5.0e-3}
+
+
+def state_scale(n_states: int) -> np.ndarray:
+    """Typical magnitude of each of ``n_states`` states (:data:`STATE_SCALE`, extended to the
+    interior nodes (2e7 Pa) and flows (5e-3 m^3/s) of segmented pipelines)."""
+    n_seg = m.segments_of(n_states)
+    extra = [_KIND_SCALE[k] for k in m.segment_state_kinds(n_seg)[m.N_STATE:]]
+    return np.concatenate([STATE_SCALE, np.array(extra, dtype=np.float64)])
 
 STATUS_MESSAGES = {
     0: "The solver successfully reached the end of the integration interval.",
@@ -122,7 +132,7 @@ class IntegrationResult:
     ----------
     t : ndarray, shape (n,)
         Grid times, s.
-    y : ndarray, shape (n, 15)
+    y : ndarray, shape (n, n_states)
         State on the grid (pressure-like states not yet floored).
     events : dict
         ``time`` (s), ``kind`` (int, model.EVENT_NAMES index), ``velocity`` (m/s just before the event),
@@ -441,8 +451,8 @@ def integrate_rosenbrock(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method=
 
     Parameters
     ----------
-    y0 : ndarray, shape (15,)
-        Initial state.
+    y0 : ndarray, shape (n,)
+        Initial state (n = 15 + 4·(n_segments − 1), :func:`pipeline.sim.model.n_state`).
     mode0 : ndarray of int64, shape (2,)
         Initial piston and spool modes.
     p : ndarray
@@ -453,7 +463,7 @@ def integrate_rosenbrock(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method=
         Output grid rate, Hz.
     rtol : float
         Relative tolerance; the absolute tolerance of each state is rtol × its typical scale
-        (:data:`STATE_SCALE`).
+        (:func:`state_scale`).
     method : {"rodas4", "rodas3"}
     rebound_ratios : sequence of float
         Rebound velocity / impact velocity for strike 0, 1, ...; the last value repeats.
@@ -466,8 +476,10 @@ def integrate_rosenbrock(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method=
     IntegrationResult
     """
     tab = TABLEAUS[method]
+    y0 = np.asarray(y0, float)
+    scale = state_scale(y0.size)
     n_out = _grid(t_end, fs)
-    out = np.zeros((n_out, m.N_STATE))
+    out = np.zeros((n_out, y0.size))
     n_ev_max = int(t_end * 2000) + 1000
     ev_t = np.zeros(n_ev_max)
     ev_k = np.zeros(n_ev_max, dtype=np.int64)
@@ -478,8 +490,8 @@ def integrate_rosenbrock(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method=
     if ratios.size == 0:
         ratios = np.zeros(1)
     t0 = time.perf_counter()
-    status, n_ev = _rosenbrock(np.asarray(y0, float), np.asarray(mode0, np.int64), np.asarray(p, float),
-                               float(t_end), float(fs), float(rtol), STATE_SCALE, tab["A"], tab["C"],
+    status, n_ev = _rosenbrock(y0, np.asarray(mode0, np.int64), np.asarray(p, float),
+                               float(t_end), float(fs), float(rtol), scale, tab["A"], tab["C"],
                                tab["M"], tab["E"], tab["alpha"], tab["gamma_i"], tab["gamma"], tab["new_f"],
                                float(tab["order"]), ratios, float(h_max), int(max_steps), out, ev_t, ev_k,
                                ev_v, ev_m, stats)
@@ -512,13 +524,13 @@ def integrate_scipy(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method="LSOD
 
     p = np.asarray(p, float)
     ratios = np.asarray(rebound_ratios, dtype=np.float64).ravel()
-    atol = rtol * STATE_SCALE
+    y = np.asarray(y0, float).copy()
+    atol = rtol * state_scale(y.size)
     n_out = _grid(t_end, fs)
     t_grid = np.arange(n_out) / fs
-    out = np.zeros((n_out, m.N_STATE))
-    y = np.asarray(y0, float).copy()
+    out = np.zeros((n_out, y.size))
     mode = np.asarray(mode0, np.int64).copy()
-    dy = np.zeros(m.N_STATE)
+    dy = np.zeros(y.size)
     g = np.zeros(m.N_EVENTS)
     ev_t, ev_k, ev_v, ev_m = [], [], [], []
     stats = {"nfev": 0, "njev": 0, "nlu": 0}

@@ -23,6 +23,17 @@ State vector ``y`` (SI), see :data:`STATE_NAMES`::
     13 Q_2  pipeline 2 flow, rear chamber -> valve (Q_p2 of eq. 14), m^3/s
     14 P_h  supply node = impact accumulator oil pressure, Pa
 
+With ``n_segments`` = N > 1 (``[pipelines]``) each pipeline is a ladder of N
+segments (:func:`state_names`), and 4·(N−1) states follow the 15 above::
+
+    15 ...          pipeline 1 interior node pressures P1v_1 .. P1v_{N-1} (valve end first), Pa
+    15 + (N-1) ...  pipeline 1 flows Q_1_0 .. Q_1_{N-2} (valve-side segments), m^3/s
+    15 + 2(N-1) ... pipeline 2 interior node pressures P2v_1 .. P2v_{N-1}, Pa
+    15 + 3(N-1) ... pipeline 2 flows Q_2_0 .. Q_2_{N-2}, m^3/s
+
+P1v / P2v stay the valve-end nodes and Q_1 / Q_2 the chamber-end flows (the
+flows of eqs. 13-14), so N = 1 is the 15-state model.
+
 Discrete mode ``mode = [piston_mode, valve_mode]``: 0 free, 1 resting at the lower
 stop (piston on the shank, x_p = 0; spool at x_v = 0), 2 resting at the upper stop
 (piston at its rear buffer x_p = s_p; spool at x_v = s_v). A body at rest stays
@@ -39,7 +50,11 @@ Topology (chosen where the paper is silent; each choice is documented in
   pipeline 2 -> return; position B (x_v = s_v) the reverse. Each metering edge
   opens by (x - s_v/2 - overlap) on the circumference pi·d_v4 (A_t = pi·d_v4·l).
 * Pipelines (eqs. 25-26, errata-corrected C and I): a capacitive node at the valve
-  end and an R-I branch to the chamber, the same structure for both lines.
+  end and an R-I branch to the chamber, the same structure for both lines. With
+  ``n_segments`` = N the line is N such cells in series (an L-ladder): nodes of
+  C/N at the valve end and at N−1 interior points, each followed by an R/N-I/N
+  branch, the last one ending on the chamber. N = 1 is eq. 25; N -> inf is the
+  distributed (telegrapher) line of total R, I, C.
 * Signal ports C3/C4 (eqs. 13-14, 22): three-way, piston-controlled. The valve right
   chamber C_v4 sees the front chamber once x_p >= x_3 (C3 = 1) and the return
   once x_p <= x_3 - land_3; the left chamber C_v3 sees the rear chamber once
@@ -64,6 +79,42 @@ N_STATE = len(STATE_NAMES)
 (X_P, V_P, X_V, V_V, S1, S2, S3, S4, S5, S6, P1V, Q1, P2V, Q2, PH) = range(N_STATE)
 #: states whose pressure is floored at p_cav (index -> chamber name)
 FLOORED = (S1, S2, S3, S4, S5, S6, P1V, P2V)
+#: first state of the segmented pipelines' extra states (n_segments > 1)
+EXTRA = N_STATE
+
+
+def n_state(n_segments: int) -> int:
+    """Length of the state vector for pipelines of ``n_segments`` segments each."""
+    return N_STATE + 4 * (int(n_segments) - 1)
+
+
+def segments_of(n_states: int) -> int:
+    """Segments per pipeline of a state vector of length ``n_states`` (inverse of :func:`n_state`)."""
+    n = (int(n_states) - N_STATE) // 4 + 1
+    if n < 1 or n_state(n) != n_states:
+        raise ValueError(f"a state vector of length {n_states} is not 15 + 4·(n_segments − 1)")
+    return n
+
+
+def state_names(n_segments: int = 1) -> tuple:
+    """Names of the states for pipelines of ``n_segments`` segments (see the module docstring)."""
+    n = int(n_segments)
+    extra = ([f"P1v_{j}" for j in range(1, n)] + [f"Q_1_{k}" for k in range(n - 1)]
+             + [f"P2v_{j}" for j in range(1, n)] + [f"Q_2_{k}" for k in range(n - 1)])
+    return STATE_NAMES + tuple(extra)
+
+
+def segment_state_kinds(n_segments: int = 1) -> tuple:
+    """For each state of :func:`state_names`: "pressure" or "flow" for pipeline states, else the name."""
+    kinds = []
+    for name in state_names(n_segments):
+        if name.startswith(("P1v", "P2v")):
+            kinds.append("pressure")
+        elif name.startswith(("Q_1", "Q_2")):
+            kinds.append("flow")
+        else:
+            kinds.append(name)
+    return tuple(kinds)
 
 # --- packed parameter vector (indices) -------------------------------------------------------
 _PARAM_NAMES = (
@@ -74,7 +125,7 @@ _PARAM_NAMES = (
     "x_3", "land_3", "r_3", "x_4", "land_4", "r_4",
     "R_1", "I_1", "C_1", "R_2", "I_2", "C_2",
     "Q_in", "P_in", "relief_override", "ripple_amplitude", "ripple_frequency",
-    "P_h0_abs", "V_H0", "V_supply", "P_out", "p_atm", "v_rest", "valve_restitution",
+    "P_h0_abs", "V_H0", "V_supply", "P_out", "p_atm", "v_rest", "valve_restitution", "n_segments",
 )
 NP = len(_PARAM_NAMES)
 (M_P, A1, A2, K_P, CF1, CF2, CF0, V_FRIC, V10, V20, S_P,
@@ -84,7 +135,7 @@ NP = len(_PARAM_NAMES)
  X_3, LAND_3, R_3, X_4, LAND_4, R_4,
  R_1, I_1, C_1, R_2, I_2, C_2,
  Q_IN, P_IN, RELIEF_DP, RIP_A, RIP_F,
- PH0_ABS, VH0, V_SUP, P_OUT, P_ATM, V_REST, E_V) = range(NP)
+ PH0_ABS, VH0, V_SUP, P_OUT, P_ATM, V_REST, E_V, N_SEG) = range(NP)
 
 # event indices
 EV_STRIKE, EV_PISTON_REAR, EV_VALVE_LOW, EV_VALVE_HIGH, EV_PISTON_RELEASE, EV_VALVE_RELEASE = range(6)
@@ -128,6 +179,10 @@ def pack_parameters(params) -> np.ndarray:
         I = 4.0 * p.rho * L / (math.pi * d ** 2)
         return R, C, I
 
+    n_seg = p.n_segments
+    if isinstance(n_seg, bool) or not isinstance(n_seg, int) or n_seg < 1:
+        raise ParameterError(f"n_segments = {n_seg!r}: give a whole number of pipeline segments >= 1 "
+                             "(1 = the lumped line of eq. 25).")
     R_1, C_1, I_1 = line(p.d_1, p.L_1)
     R_2, C_2, I_2 = line(p.d_2, p.L_2)
     if p.V_20 - p.A2 * p.s_p <= 0:
@@ -156,7 +211,7 @@ def pack_parameters(params) -> np.ndarray:
         Q_in=p.Q_in, P_in=p.P_in, relief_override=p.relief_override,
         ripple_amplitude=p.ripple_amplitude, ripple_frequency=p.ripple_frequency,
         P_h0_abs=p.P_h0 + p.p_atm, V_H0=p.V_H0, V_supply=p.V_supply, P_out=p.P_out, p_atm=p.p_atm,
-        v_rest=p.v_rest, valve_restitution=p.valve_restitution,
+        v_rest=p.v_rest, valve_restitution=p.valve_restitution, n_segments=n_seg,
     )
     return np.array([float(values[n]) for n in _PARAM_NAMES])
 
@@ -204,6 +259,50 @@ def floored(s, p):
 def line_flow_rate(p_from, p_to, q, R, I):
     """dQ/dt of a pipeline's R-I branch (eq. 25): I·dQ/dt = p_from - p_to - R·Q, m^3/s²."""
     return (p_from - p_to - R * q) / I
+
+
+@njit(cache=True, inline="always")
+def line_node(line, j, n_seg):
+    """State index of node ``j`` (0 = valve end) of pipeline ``line`` (1 or 2) of ``n_seg`` segments."""
+    if j == 0:
+        return P1V if line == 1 else P2V
+    return EXTRA + (line - 1) * 2 * (n_seg - 1) + j - 1
+
+
+@njit(cache=True, inline="always")
+def line_branch(line, k, n_seg):
+    """State index of the flow of segment ``k`` (0 = valve side, n_seg − 1 = chamber side) of ``line``."""
+    if k == n_seg - 1:
+        return Q1 if line == 1 else Q2
+    return EXTRA + (line - 1) * 2 * (n_seg - 1) + (n_seg - 1) + k
+
+
+@njit(cache=True)
+def ladder(y, dy, p, line, q_valve, p_chamber, n_seg):
+    """Derivatives of a pipeline discretised into ``n_seg`` R-C-I cells (eqs. 25-26 per cell).
+
+    Cell k has a node of capacitance C/n at its valve side and an R/n-I/n branch
+    towards the chamber; node 0 is the valve end (inflow ``q_valve`` from the
+    spool, m^3/s), the last branch ends on the chamber pressure ``p_chamber``.
+    Pipeline 1's flows are positive towards the front chamber, pipeline 2's
+    towards the valve (out of the rear chamber), as Q_1 and Q_2.
+    """
+    if line == 1:
+        R, I, C = p[R_1] / n_seg, p[I_1] / n_seg, p[C_1] / n_seg
+        sgn = 1.0
+    else:
+        R, I, C = p[R_2] / n_seg, p[I_2] / n_seg, p[C_2] / n_seg
+        sgn = -1.0
+    q_prev = q_valve                # flow into node k from its valve side, towards the chamber
+    for k in range(n_seg):
+        i_node = line_node(line, k, n_seg)
+        i_q = line_branch(line, k, n_seg)
+        p_k = floored(y[i_node], p)
+        p_next = p_chamber if k == n_seg - 1 else floored(y[line_node(line, k + 1, n_seg)], p)
+        q_k = sgn * y[i_q]              # towards the chamber
+        dy[i_node] = (q_prev - q_k) / C
+        dy[i_q] = sgn * line_flow_rate(p_k, p_next, q_k, R, I)
+        q_prev = q_k
 
 
 @njit(cache=True)
@@ -263,19 +362,19 @@ def valve_force(y, p):
 
 @njit(cache=True)
 def rhs(t, y, mode, p, dy):
-    """Right-hand side dy/dt of the percussion model, written into ``dy`` (shape (15,)).
+    """Right-hand side dy/dt of the percussion model, written into ``dy`` (shape (n,)).
 
     Parameters
     ----------
     t : float
         Time, s.
-    y : ndarray, shape (15,)
-        State (see the module docstring).
+    y : ndarray, shape (n,)
+        State (see the module docstring); n = 15 + 4·(n_segments − 1).
     mode : ndarray of int64, shape (2,)
         Piston and spool modes (FREE, AT_LOW, AT_HIGH).
     p : ndarray, shape (NP,)
         Packed parameters (:func:`pack_parameters`).
-    dy : ndarray, shape (15,)
+    dy : ndarray, shape (n,)
         Output.
     """
     x_p, v_p, x_v, v_v = y[X_P], y[V_P], y[X_V], y[V_V]
@@ -350,10 +449,15 @@ def rhs(t, y, mode, p, dy):
     q_2r = orifice(a_2r, P2v - Pout, p)
 
     # --- pipelines, eq. 25-26 ---
-    dy[Q1] = line_flow_rate(P1v, P1, Q_1, p[R_1], p[I_1])
-    dy[P1V] = (q_s1 - q_1r - Q_1) / p[C_1]
-    dy[Q2] = line_flow_rate(P2, P2v, Q_2, p[R_2], p[I_2])
-    dy[P2V] = (Q_2 + q_s2 - q_2r) / p[C_2]
+    n_seg = int(p[N_SEG])
+    if n_seg == 1:
+        dy[Q1] = line_flow_rate(P1v, P1, Q_1, p[R_1], p[I_1])
+        dy[P1V] = (q_s1 - q_1r - Q_1) / p[C_1]
+        dy[Q2] = line_flow_rate(P2, P2v, Q_2, p[R_2], p[I_2])
+        dy[P2V] = (Q_2 + q_s2 - q_2r) / p[C_2]
+    else:
+        ladder(y, dy, p, 1, q_s1 - q_1r, P1, n_seg)
+        ladder(y, dy, p, 2, q_s2 - q_2r, P2, n_seg)
 
     # --- supply: pump, relief, accumulator (eqs. 23-24) ---
     p_set = supply_setting(t, p)
@@ -444,12 +548,16 @@ def initial_state(params) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    y0 : ndarray, shape (15,)
+    y0 : ndarray, shape (15 + 4·(n_segments − 1),)
     mode0 : ndarray of int64, shape (2,)
     """
-    y0 = np.zeros(N_STATE)
+    n_seg = int(params.n_segments)
+    y0 = np.zeros(n_state(n_seg))
     for i in (S1, S2, S3, S4, S5, S6, P1V, P2V):
         y0[i] = params.P_out
+    for i, kind in enumerate(segment_state_kinds(n_seg)):
+        if kind == "pressure":
+            y0[i] = params.P_out
     y0[PH] = params.P_in
     return y0, np.array([AT_LOW, AT_LOW], dtype=np.int64)
 
