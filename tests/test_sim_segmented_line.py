@@ -177,3 +177,26 @@ def test_bad_segment_count_is_refused(params):
         params.replace(n_segments=0)
     with pytest.raises(ParameterError, match="n_segments"):
         params.replace(n_segments="2.5")
+
+
+def test_a_spool_grazing_its_stop_rests_there(params):
+    """The spool pressed onto stop A while the force on it passes through zero. Decided by the
+    sign of the force at the instant, it was freed, pressed back ~1e-13 s later and freed again
+    until the integrator gave up (status 6, chattering) at t = 0.433 s of this run."""
+    run = simulate(duration=0.45, overrides={"n_segments": 4, "delta": 8e-5})
+    assert run.success, run.message
+    # the graze ends in rest after at most two repeats, not in a burst of 50 at one instant
+    events = run.integration.events
+    times = events["time"][events["kind"] == m.EV_VALVE_LOW]
+    assert times.size > 10 and np.all(times[3:] - times[:-3] > 1e-6)
+    # at rest on stop A with the force pulling it off: freed, unless the stop event is repeating
+    y, mode = m.initial_state(params)
+    p = m.pack_parameters(params)
+    y[m.X_V], y[m.V_V] = 0.0, -1e-9
+    y[m.S4], y[m.S3] = y[m.S3] + 1.0e3, y[m.S3]          # 1 kPa across the end areas: towards B
+    assert m.valve_force(y, p) > 0.0
+    for graze, expected in ((False, m.FREE), (True, m.AT_LOW)):
+        yy, mm = y.copy(), mode.copy()
+        mm[1] = m.FREE
+        m.apply_event(m.EV_VALVE_LOW, 0.0, yy, mm, p, 0.0, graze)
+        assert mm[1] == expected and yy[m.X_V] == 0.0 and yy[m.V_V] == 0.0

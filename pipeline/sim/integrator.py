@@ -288,6 +288,7 @@ def _rosenbrock(y0, mode0, p, t_end, fs, rtol, scale, A, C, M, E, alpha, gamma_i
     h = 1e-7
     stall = 0
     t_last_event = -1.0
+    k_last = -1
     step = 0
     while t < t_end:
         if step >= max_steps:
@@ -394,7 +395,9 @@ def _rosenbrock(y0, mode0, p, t_end, fs, rtol, scale, A, C, M, E, alpha, gamma_i
             if k_ev == m.EV_STRIKE:
                 ratio = rebound_ratios[min(n_strike, rebound_ratios.shape[0] - 1)]
                 n_strike += 1
-            v_before = m.apply_event(k_ev, t_ev, y, mode, p, ratio)
+            graze = k_ev == k_last and t_ev - t_last_event < m.GRAZE_TIME
+            v_before = m.apply_event(k_ev, t_ev, y, mode, p, ratio, graze)
+            k_last = k_ev
             ev_t[n_ev] = t_ev
             ev_k[n_ev] = k_ev
             ev_v[n_ev] = v_before
@@ -578,7 +581,8 @@ def integrate_scipy(y0, mode0, p, t_end, *, fs=204800.0, rtol=1e-6, method="LSOD
             if k == m.EV_STRIKE:
                 ratio = ratios[min(n_strike, ratios.size - 1)]
                 n_strike += 1
-            v = m.apply_event(k, t, y, mode, p, ratio)
+            graze = bool(ev_k) and k == ev_k[-1] and t - ev_t[-1] < m.GRAZE_TIME
+            v = m.apply_event(k, t, y, mode, p, ratio, graze)
             ev_t.append(t)
             ev_k.append(k)
             ev_v.append(v)

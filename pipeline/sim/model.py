@@ -137,6 +137,10 @@ NP = len(_PARAM_NAMES)
  Q_IN, P_IN, RELIEF_DP, RIP_A, RIP_F,
  PH0_ABS, VH0, V_SUP, P_OUT, P_ATM, V_REST, E_V, N_SEG) = range(NP)
 
+#: a stop event this soon (s) after the same one is a graze (:func:`apply_event`): far below any
+#: physical contact time here (the spool's stop-to-stop time is ~2 ms, a step is >= ~1e-9 s)
+GRAZE_TIME = 1e-9
+
 # event indices
 EV_STRIKE, EV_PISTON_REAR, EV_VALVE_LOW, EV_VALVE_HIGH, EV_PISTON_RELEASE, EV_VALVE_RELEASE = range(6)
 N_EVENTS = 6
@@ -490,10 +494,16 @@ def event_values(t, y, mode, p, g):
 
 
 @njit(cache=True)
-def apply_event(k, t, y, mode, p, rebound_ratio):
+def apply_event(k, t, y, mode, p, rebound_ratio, graze=False):
     """Apply the reset of event ``k`` to ``y`` and ``mode`` in place.
 
     Returns the velocity of the moving body just before the event (m/s), 0 for releases.
+    ``graze`` (set by the integrator when the same stop event fired less than
+    :data:`GRAZE_TIME` s before) means the body is being pressed onto its stop while the
+    force on it passes through zero: it rests there, whatever the sign of the force at
+    this instant, and the release event frees it once the force pulls it away. Decided
+    by the sign at the instant, it was freed, pressed back within ~1e-13 s, and freed
+    again, with no time advancing (segmented pipelines, delta = 0.08 mm, t = 0.433 s).
 
     * strike: x_p = 0, v_p(0+) = -e·v_p(0-) with e = ``rebound_ratio`` from the
       stress-wave model (eqs. 1-10); a rebound slower than ``v_rest`` leaves the
@@ -508,13 +518,13 @@ def apply_event(k, t, y, mode, p, rebound_ratio):
         y[V_P] = -rebound_ratio * v
         if y[V_P] < p[V_REST]:
             y[V_P] = 0.0
-            mode[0] = AT_LOW if piston_force(y, p) <= 0.0 else FREE
+            mode[0] = AT_LOW if graze or piston_force(y, p) <= 0.0 else FREE
         return v
     if k == EV_PISTON_REAR:
         v = y[V_P]
         y[X_P] = p[S_P]
         y[V_P] = 0.0
-        mode[0] = AT_HIGH if piston_force(y, p) >= 0.0 else FREE
+        mode[0] = AT_HIGH if graze or piston_force(y, p) >= 0.0 else FREE
         return v
     if k == EV_VALVE_LOW or k == EV_VALVE_HIGH:
         v = y[V_V]
@@ -524,9 +534,9 @@ def apply_event(k, t, y, mode, p, rebound_ratio):
             y[V_V] = 0.0
             f = valve_force(y, p)
             if k == EV_VALVE_LOW:
-                mode[1] = AT_LOW if f <= 0.0 else FREE
+                mode[1] = AT_LOW if graze or f <= 0.0 else FREE
             else:
-                mode[1] = AT_HIGH if f >= 0.0 else FREE
+                mode[1] = AT_HIGH if graze or f >= 0.0 else FREE
         return v
     if k == EV_PISTON_RELEASE:
         mode[0] = FREE
