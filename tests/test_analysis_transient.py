@@ -81,3 +81,33 @@ def test_steady_cycles_give_no_warning():
     res = _fake_result(_steady(rng, 30, 10.5, 5e-3), _steady(rng, 30, 0.0235, 2e-3))
     _check_transient(res)                    # warnings are errors under pytest: none may be issued
     assert res.summary["warnings"] == []
+
+
+def test_an_off_level_cycle_that_does_not_move_the_means_is_not_warned_of(caplog):
+    # The simulator's steady runs with rock variation keep one slightly short first cycle (period
+    # -0.1 to -0.5 %, 2.5-8 robust SD) in 15 of 30 seeds; it moved the means by 0.1-0.4 half-widths
+    # of their 95 % intervals, yet every such run was told to re-run with --start.
+    rng = np.random.default_rng(21)
+    v = _steady(rng, 40, 10.5, 1e-3)
+    period = _steady(rng, 40, 0.0235, 1e-3)
+    v[0], period[0] = 10.5 * (1 - 7e-3), 0.0235 * (1 - 7e-3)          # off: 7 SD and > 0.2 %
+    assert transient_runs([v, period]) == (1, 0)
+    res = _fake_result(v, period)
+    with caplog.at_level("INFO", logger="drillproc"):
+        _check_transient(res)                # warnings are errors under pytest: none may be issued
+    assert res.summary["warnings"] == []
+    assert "the first cycle" in caplog.text and "not warned of" in caplog.text
+
+
+def test_one_off_level_cycle_is_named_in_the_singular():
+    rng = np.random.default_rng(22)
+    v = _steady(rng, 30, 10.5, 1e-3)
+    period = np.full(30, 0.0235)
+    v[0] = 9.0
+    res = _fake_result(v, period)
+    with pytest.warns(DrillprocWarning) as w:
+        _check_transient(res)
+    message = str(w[0].message)
+    assert ": the first cycle (0.050-0.074 s; impact velocity 9.000 m/s, period 23.50 ms) lies off" in message
+    assert "It counts in the results: with it the mean" in message
+    assert "If it is not part of the test, re-run with --start 0.067." in message

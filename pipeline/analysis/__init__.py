@@ -24,7 +24,8 @@ from .._resources import validate
 from ..errors import AnalysisError, ChannelError, DrillprocWarning
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
-                      FloorTime, TopRail, high_level, impact_energy, segment_extrema, transient_runs)
+                      TRANSIENT_MATERIAL, FloorTime, TopRail, high_level, impact_energy, segment_extrema,
+                      transient_runs)
 from ..stats import describe, standard_error
 from .strikes import P1_KINK, P1_KINK_MIN_FS, P2_ONSET, StrikeDetection, detect_strikes, noise_std, remove_outliers
 from .velocity import PistonModel, VelocityResult, Workspace, reconstruct_velocity
@@ -595,7 +596,9 @@ def _check_transient(res: AnalysisResult) -> None:
     """Warn of leading / trailing cycles off the steady level (:func:`~.metrics.transient_runs`).
 
     They are kept: the warning says how far they move the means and gives the ``--start`` /
-    ``--stop`` that leaves them out, in s from the recording's first sample.
+    ``--stop`` that leaves them out, in s from the recording's first sample. Only cycles that move
+    the mean impact velocity or period by more than :data:`~.metrics.TRANSIENT_MATERIAL` half-widths
+    of the steady cycles' 95 % interval are warned of; smaller ones are logged (info).
     """
     c = res.cycles
     if c.empty:
@@ -610,26 +613,46 @@ def _check_transient(res: AnalysisResult) -> None:
     where = res.summary["source"]["file"]
     shift = 100.0 * (v.mean() / v[steady].mean() - 1.0)
     f_shift = 100.0 * (period[steady].mean() / period.mean() - 1.0)
+
+    def span(x, scale, unit, fmt):
+        lo, hi = float(x.min()) * scale, float(x.max()) * scale
+        return f"{lo:{fmt}} {unit}" if f"{lo:{fmt}}" == f"{hi:{fmt}}" else f"{lo:{fmt}}-{hi:{fmt}} {unit}"
+
+    def cycles_text(which, k, sl, t0, t1):
+        what = f"the {which} cycle" if k == 1 else f"the {which} {k} cycles"
+        return (f"{what} ({t0:.3f}-{t1:.3f} s; impact velocity {span(v[sl], 1.0, 'm/s', '.3f')}, period "
+                f"{span(period[sl], 1e3, 'ms', '.2f')})")
+
     parts, options = [], []
     if lead:
         t0, t1 = float(c.start_time_s.iloc[0]), float(c.end_time_s.iloc[lead - 1])
-        parts.append(f"the first {lead} cycle{'s' if lead > 1 else ''} ({t0:.3f}-{t1:.3f} s; impact velocity "
-                     f"{v[:lead].min():.3f}-{v[:lead].max():.3f} m/s, period "
-                     f"{period[:lead].min() * 1e3:.2f}-{period[:lead].max() * 1e3:.2f} ms)")
+        parts.append(cycles_text("first", lead, slice(None, lead), t0, t1))
         options.append(f"--start {math.floor((t1 - margin) * 1e3) / 1e3:.3f}")
     if trail:
         t0, t1 = float(c.start_time_s.iloc[-trail]), float(c.end_time_s.iloc[-1])
-        parts.append(f"the last {trail} cycle{'s' if trail > 1 else ''} ({t0:.3f}-{t1:.3f} s; impact velocity "
-                     f"{v[-trail:].min():.3f}-{v[-trail:].max():.3f} m/s, period "
-                     f"{period[-trail:].min() * 1e3:.2f}-{period[-trail:].max() * 1e3:.2f} ms)")
+        parts.append(cycles_text("last", trail, slice(-trail, None), t0, t1))
         options.append(f"--stop {math.ceil((t0 + margin) * 1e3) / 1e3:.3f}")
+
+    def material(x):
+        s = describe(x[steady])
+        if s["ci95"] is None:
+            return True
+        return abs(float(x.mean()) - s["mean"]) > TRANSIENT_MATERIAL * 0.5 * (s["ci95"][1] - s["ci95"][0])
+
+    if not (material(v) or material(period)):
+        logger.info("analyse: %s lie off the steady level, but move the mean impact velocity by %+.3f %% and the "
+                    "frequency by %+.3f %%, within the steady cycles' 95 %% intervals; not warned of",
+                    " and ".join(parts), shift, f_shift)
+        return
+    one = lead + trail == 1
     kind = " and ".join(k for k, n in (("a start-up", lead), ("a shut-down", trail)) if n)
     _warn(res.summary["warnings"],
-          f"{where}: {' and '.join(parts)} lie off the steady level of the other cycles "
+          f"{where}: {' and '.join(parts)} {'lies' if one else 'lie'} off the steady level of the other cycles "
           f"({v[steady].mean():.3f} m/s, {period[steady].mean() * 1e3:.2f} ms), as in {kind} of percussion. "
-          f"They count in the results: with them the mean impact velocity is {shift:+.2f} % and the "
-          f"frequency {f_shift:+.2f} % off the steady cycles' values. If they are not part of the test, "
-          f"re-run with {' '.join(options)}.", stacklevel=4)
+          f"{'It counts' if one else 'They count'} in the results: with {'it' if one else 'them'} the mean "
+          f"impact velocity is {shift:+.2f} % and the frequency {f_shift:+.2f} % off the steady cycles' values. "
+          f"If {'it is' if one else 'they are'} not part of the test, re-run with {' '.join(options)}.",
+          stacklevel=4)
 
 
 def _version() -> str:

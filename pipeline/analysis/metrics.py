@@ -28,6 +28,12 @@ TRANSIENT_K = 5.0
 TRANSIENT_MIN_REL = 2e-3
 #: Fewest accepted cycles for which a steady level is judged.
 TRANSIENT_MIN_CYCLES = 8
+#: Off-level leading / trailing cycles are warned of only when leaving them out moves the mean impact
+#: velocity or the mean period by more than this many half-widths of the steady cycles' 95 % interval;
+#: a smaller shift is within the statistical uncertainty of the result. (The simulator's steady runs
+#: with rock_variation 0.03-0.08 often keep one slightly short first cycle: 0.1-0.4 half-widths; its
+#: start-up kept: 7-13.)
+TRANSIENT_MATERIAL = 1.0
 
 
 def transient_runs(series, k: float = TRANSIENT_K, min_rel: float = TRANSIENT_MIN_REL) -> tuple[int, int]:
