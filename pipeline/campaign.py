@@ -20,7 +20,7 @@ COLUMNS = (
     "impact_velocity_m_s", "impact_velocity_std_m_s", "impact_velocity_ci95_low_m_s",
     "impact_velocity_ci95_high_m_s", "rebound_velocity_m_s", "impact_energy_j", "impact_energy_ci95_low_j",
     "impact_energy_ci95_high_j", "impact_frequency_hz", "impact_power_w", "front_cavitation_ms_per_cycle",
-    "rear_cavitation_ms_per_cycle", "clipped_channels", "window_start_s", "window_stop_s", "directory",
+    "rear_cavitation_ms_per_cycle", "clipped_channels", "n_warnings", "window_start_s", "window_stop_s", "directory",
 )
 
 
@@ -67,6 +67,9 @@ def summary_row(summary: dict, directory) -> dict:
         "front_cavitation_ms_per_cycle": cav_mean("front_ms_per_cycle"),
         "rear_cavitation_ms_per_cycle": cav_mean("rear_ms_per_cycle"),
         "clipped_channels": " ".join(clipped),
+        # warnings analyse issued (summary.warnings: start-up cycles, offsets, unit mix-ups, ...);
+        # empty where the summary does not record them (a simulation)
+        "n_warnings": len(summary["warnings"]) if isinstance(summary.get("warnings"), list) else None,
         # the part of the recording analysed (analyse --start/--stop); empty: all of it
         "window_start_s": summary.get("window", {}).get("start_s"),
         "window_stop_s": summary.get("window", {}).get("stop_s"),

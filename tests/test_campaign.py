@@ -101,3 +101,19 @@ def test_bad_directories_are_one_line_errors(results, tmp_path):
         assert not out.exists()
     with pytest.raises(FormatError, match="No result directories"):
         collect([])
+
+
+def test_runs_with_warnings_are_counted(results, tmp_path):
+    # a run whose analysis warned (here: of start-up cycles) looked like any other in the table
+    d = tmp_path / "warned"
+    d.mkdir()
+    s = json.loads((results / "run_16MPa" / "summary.json").read_text())
+    s["warnings"] = ["run.h5: the first 3 cycles ... lie off the steady level", "run.h5: P2 reads ..."]
+    (d / "summary.json").write_text(json.dumps(s))
+    table = collect([results / "run_16MPa", d, results / "sim"])
+    assert table["n_warnings"][0] == 0 and table["n_warnings"][1] == 2 and pd.isna(table["n_warnings"][2])
+    out = tmp_path / "t.csv"
+    r = CliRunner().invoke(main, ["collect", str(d), str(results / "run_16MPa"), "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "warned: analysis (SYNTHETIC)" in r.output and "2 warnings in its summary.json" in r.output
+    assert r.output.count("in its summary.json") == 1       # the run without warnings says nothing
