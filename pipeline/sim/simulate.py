@@ -355,8 +355,9 @@ def _summary(P, table, k, stats, res, duration, method, rtol, recording_start_s:
         "impact_frequency_hz": float(freq),
         "impact_frequency_ci95_hz": [float(x) for x in ci_f] if ci_f else None,
         "impact_power_w": float(energy["mean"] * freq),
-        "impact_power_ci95_w": ([float(energy["ci95"][0] * ci_f[0]), float(energy["ci95"][1] * ci_f[1])]
-                                if ci_f and energy["ci95"] else None),
+        # the interval of the mean per-cycle power E/T, as drillproc analyse gives it (the product of
+        # the energy and frequency intervals' ends is no 95 % interval: 1.3-1.5x too wide)
+        "impact_power_ci95_w": cyc.stat(table["impact_energy_j"][sl] / period)["ci95"],
         "period_s": ps,
         "cavitation": cav,
         "parameters": P.as_dict(),
