@@ -60,6 +60,17 @@ def describe(values) -> dict:
     interval mean ± t(0.975, n−1)·std/√n. With one value there is no spread to estimate from: the
     standard deviation is reported as 0 and the interval as None (JSON null), not as a zero-width
     interval that would claim certainty.
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        One value per cycle, in cycle order, in SI units; non-finite values are left out.
+
+    Returns
+    -------
+    dict
+        ``mean``, ``std`` (sample, ddof = 1), ``ci95`` ([lo, hi] or None), ``n``, ``min``, ``max``
+        in the unit of ``values``; ``lag1_autocorrelation`` (r₁ or None) and ``n_effective``.
     """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]

@@ -49,3 +49,10 @@ def test_usage_errors_are_one_line_naming_the_help(tmp_path):
 def test_a_duration_shorter_than_one_sample_is_explained(tmp_path):
     result = CliRunner().invoke(main, ["simulate", "--duration", "1e-9", "-o", str(tmp_path / "s")])
     assert result.exit_code == 2 and "shorter than one output sample" in result.output
+
+
+def test_counts_on_the_console_agree_in_number():
+    from pipeline.commands import count
+
+    assert count(1, "cycle") == "1 cycle"
+    assert count(0, "cycle") == "0 cycles" and count(26, "strike") == "26 strikes"

@@ -1,1 +1,6 @@
 """One module per ``drillproc`` sub-command; each defines ``command``."""
+
+
+def count(n, noun: str) -> str:
+    """``n`` and ``noun``, in the plural unless ``n`` is 1: ``count(1, "cycle")`` is ``"1 cycle"``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from ..cli import common_options
+from . import count
 
 
 @click.command("analyse")
@@ -49,8 +50,8 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
     v, e = s["impact_velocity_m_s"], s["impact_energy_j"]
     ci = "[%.3f, %.3f]" % tuple(v["ci95"]) if v["ci95"] else "(no interval from one cycle)"
     tag = " (SYNTHETIC data)" if s["synthetic"] else ""
-    click.echo(f"analysed{tag} {s['n_cycles']} cycles ({s['n_strikes']} strikes, {s['n_cycles_rejected']} "
-               f"cycles rejected): impact velocity {v['mean']:.3f} m/s "
+    click.echo(f"analysed{tag} {count(s['n_cycles'], 'cycle')} ({count(s['n_strikes'], 'strike')}, "
+               f"{count(s['n_cycles_rejected'], 'cycle')} rejected): impact velocity {v['mean']:.3f} m/s "
                f"{ci}, energy {e['mean']:.1f} J, frequency "
                f"{s['impact_frequency_hz']:.2f} Hz, power {s['impact_power_w'] / 1e3:.2f} kW"
                + (f" in {s['window']['start_s']:g}-{s['window']['stop_s']:g} s" if "window" in s else "")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from ..cli import common_options
+from . import count
 
 
 @click.command("collect")
@@ -22,11 +23,11 @@ def command(directories, out_path, force):
     frame = collect(directories)
     write_table(frame, out_path, force=force)
     for row in frame.itertuples():
-        click.echo(f"{row.run}: {row.kind}{' (SYNTHETIC)' if row.synthetic else ''}, {row.n_cycles} cycles, "
+        click.echo(f"{row.run}: {row.kind}{' (SYNTHETIC)' if row.synthetic else ''}, {count(row.n_cycles, 'cycle')}, "
                    f"v {row.impact_velocity_m_s:.3f} m/s [{row.impact_velocity_ci95_low_m_s:.3f}, "
                    f"{row.impact_velocity_ci95_high_m_s:.3f}], E {row.impact_energy_j:.1f} J, "
                    f"f {row.impact_frequency_hz:.2f} Hz"
                    + (f", clipped: {row.clipped_channels}" if row.clipped_channels else "")
-                   + (f", {int(row.n_warnings)} warning{'s' if row.n_warnings > 1 else ''} in its summary.json"
+                   + (f", {count(int(row.n_warnings), 'warning')} in its summary.json"
                       if row.n_warnings == row.n_warnings and row.n_warnings else ""))
     click.echo(f"wrote {out_path} ({len(frame)} runs)")
