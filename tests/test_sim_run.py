@@ -189,6 +189,20 @@ def test_steady_start_on_constructed_sequences():
     assert st["mean"] == 2.0 and st["n"] == 3 and st["ci95"][0] < 2.0 < st["ci95"][1]
 
 
+def test_steady_start_bands_each_quantity_by_its_own_scatter_and_ignores_later_excursions():
+    """Rock variation scatters the velocity (here 1.5 %) far more than the period (0.07 %). One band
+    from the larger scatter let a settling cycle in whose period is 0.5 % (7 SD) short; and one hard
+    rock late in the run (velocity +8 %) made every cycle before it count as start-up."""
+    rng = np.random.default_rng(4)
+    n = 40
+    T = 23.5e-3 * (1 + 7e-4 * rng.standard_normal(n))
+    v = 10.77 * (1 + 0.015 * rng.standard_normal(n))
+    T[:3] = 23.5e-3 * np.array([0.97, 0.985, 0.995])       # the start-up: periods settling
+    assert cycles.steady_start(T, v, 0.002) == 3
+    v[25] = 10.77 * 1.08                                   # a hard rock, well inside the run
+    assert cycles.steady_start(T, v, 0.002) == 3
+
+
 def test_cycle_table_resolves_the_rear_cavitation_by_phase_and_the_braking_fluctuation():
     """A constructed cycle: rear void 2.5 ms in the return acceleration and 1 ms in the stroke; a
     2 MPa, 1 kHz ripple on a ramp while braking (RMS about the trend 2/sqrt(2) MPa)."""

@@ -17,11 +17,15 @@ from . import model as m
 def steady_start(periods, impact_velocities, tolerance=0.002, min_cycles=3) -> int:
     """Index of the first cycle from which period and impact velocity stay settled.
 
-    The reference is the median of the last half of the cycles. Cycle k starts the
-    steady state when every cycle from k on lies within ``tol`` of the reference in
-    both period and impact velocity; ``tol`` is ``tolerance``, widened to four
-    coefficients of variation of the last half when the cycles scatter by design
-    (``rock_variation``) or by a multi-periodic limit cycle.
+    The reference is the mean of the last quarter of the cycles. Cycle k starts the
+    steady state when it and the ``min_cycles`` − 1 cycles after it lie within the band of
+    the reference in both period and impact velocity, and no earlier cycle does (a random
+    excursion later in the run, e.g. one hard rock, does not discard the cycles before it);
+    the band of each is ``tolerance``, widened to four
+    of its own coefficients of variation over the last half when the cycles scatter by
+    design (``rock_variation``) or by a multi-periodic limit cycle. (One band for both, from
+    the larger scatter, which is the velocity's, let a still-settling first cycle in: its
+    period 2.5-7 robust SD short under rock_variation = 0.03.)
 
     Parameters
     ----------
@@ -42,20 +46,19 @@ def steady_start(periods, impact_velocities, tolerance=0.002, min_cycles=3) -> i
     n = T.size
     if n < min_cycles:
         return -1
-    # scatter by design (rock variation) or a multi-periodic cycle: measured on the last half,
-    # with the slow drift of the start-up removed (differences of successive cycles)
+    # scatter by design (rock variation) or a multi-periodic cycle: measured on the last half, with
+    # the slow drift of the start-up removed (differences of successive cycles), for each quantity
+    # on its own (the velocity scatters about three times as much as the period)
     tail = slice(n // 2, n)
-    cv = 0.0
-    if n - n // 2 > 2:
-        cv = max(np.std(np.diff(T[tail])) / np.mean(T[tail]), np.std(np.diff(v[tail])) / np.mean(v[tail]))
-        cv /= math.sqrt(2.0)
-    tol = max(tolerance, 4.0 * cv)
     last = slice(max(n - max(min_cycles, n // 4), 0), n)      # reference: the last cycles
-    T_ref, v_ref = np.mean(T[last]), np.mean(v[last])
-    ok = (np.abs(T - T_ref) <= tol * T_ref) & (np.abs(v - v_ref) <= tol * v_ref)
-    bad = np.nonzero(~ok)[0]
-    k = int(bad[-1] + 1) if bad.size else 0
-    return k if n - k >= min_cycles else -1
+    ok = np.ones(n, dtype=bool)
+    for x in (T, v):
+        cv = np.std(np.diff(x[tail])) / np.mean(x[tail]) / math.sqrt(2.0) if n - n // 2 > 2 else 0.0
+        ref = np.mean(x[last])
+        ok &= np.abs(x - ref) <= max(tolerance, 4.0 * cv) * ref
+    runs = np.convolve(ok.astype(int), np.ones(min_cycles, dtype=int), mode="valid")  # ok cycles in k..k+m-1
+    starts = np.flatnonzero(runs == min_cycles)
+    return int(starts[0]) if starts.size else -1
 
 
 def _crossings_down(x):
