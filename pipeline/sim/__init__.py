@@ -10,7 +10,28 @@ not pull in numba.
 
 from __future__ import annotations
 
+import sys
+import types
+
 __all__ = ["simulate", "SimulationResult", "sweep", "SweepResult"]
+
+
+class _Package(types.ModuleType):
+    """The package module: its ``simulate`` and ``sweep`` stay the functions.
+
+    Importing the submodule ``pipeline.sim.simulate`` (or ``.sweep``) makes the import system set
+    the package attribute of that name to the submodule. Had that happened before
+    ``from pipeline.sim import simulate``, the caller got the module, and calling it failed
+    ("'module' object is not callable"), depending only on what had been imported earlier.
+    """
+
+    def __setattr__(self, name, value):
+        if name in ("simulate", "sweep") and isinstance(value, types.ModuleType):
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name):
