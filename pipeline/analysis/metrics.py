@@ -30,9 +30,9 @@ TRANSIENT_MIN_REL = 2e-3
 TRANSIENT_MIN_CYCLES = 8
 #: Off-level leading / trailing cycles are warned of only when leaving them out moves the mean impact
 #: velocity or the mean period by more than this many half-widths of the steady cycles' 95 % interval;
-#: a smaller shift is within the statistical uncertainty of the result. (The simulator's steady runs
-#: with rock_variation 0.03-0.08 often keep one slightly short first cycle: 0.1-0.4 half-widths; its
-#: start-up kept: 7-13.)
+#: a smaller shift is within the statistical uncertainty of the result. (Measured on the simulator's
+#: steady runs with rock_variation 0.03-0.08, which then kept one slightly short first cycle: 0.1-0.4
+#: half-widths; its start-up kept: 7-13.)
 TRANSIENT_MATERIAL = 1.0
 
 
