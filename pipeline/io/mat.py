@@ -1,4 +1,4 @@
-"""Reader for Testlab MATLAB exports (``.mat``, v4-v7; read with ``scipy.io.loadmat``).
+"""Reader for Testlab MATLAB exports (``.mat`` v5/v7 with ``scipy.io.loadmat``, v7.3 with h5py).
 
 Testlab writes one struct per exported signal (``Signal``, ``Signal_0``, ``C17_A01`` ...)::
 
@@ -14,8 +14,15 @@ Testlab writes one struct per exported signal (``Signal``, ``Signal_0``, ``C17_A
 
 Several such structs in one file are channels of one recording (they must share
 length and increment). A top-level ``File_Header`` struct, if present, gives
-header fields. MATLAB v7.3 files are HDF5-based and not readable by scipy:
-they are refused with a message saying how to re-export.
+header fields.
+
+v5/v7 files are loaded whole by scipy. MATLAB v7.3 files (HDF5 behind a 512-byte
+``MATLAB 7.3 MAT-file`` userblock, needed for variables over 2 GB) are decoded by
+:mod:`pipeline.io._mat73` into the same structures, and ``y_values.values`` is read
+from its HDF5 dataset in blocks of :data:`BLOCK` samples, so memory stays bounded.
+Both give the same channels, units, rate and header for the same signals. Struct
+arrays (``Signal(1..N)``), MATLAB objects and sparse matrices are refused with a
+message naming the file and the field.
 """
 
 from __future__ import annotations
@@ -26,11 +33,13 @@ import numpy as np
 
 from ..errors import FormatError
 from ..units import OTHER_UNITS, is_pressure_unit
-from . import _common
+from . import _common, _mat73
 from ._common import Block, Column, Source
+from ._mat73 import LazyArray, Refused
 
 NAME = "mat"
-DESCRIPTION = "Testlab MATLAB export (.mat v5/v7 with Signal structs: x_values, y_values, function_record)"
+DESCRIPTION = ("Testlab MATLAB export (.mat v5/v7 and v7.3 with Signal structs: x_values, y_values, "
+               "function_record)")
 
 BLOCK = 1 << 18
 
@@ -43,8 +52,15 @@ def sniff(path) -> bool:
         return False
 
 
+def _check(obj):
+    if isinstance(obj, Refused):
+        raise obj.error()
+    return obj
+
+
 def _get(obj, *names):
     """Nested attribute/field access on loadmat structs (mat_struct or dict); None if missing."""
+    _check(obj)
     for name in names:
         if obj is None:
             return None
@@ -58,10 +74,12 @@ def _get(obj, *names):
             obj = getattr(obj, name, None)
         if isinstance(obj, np.ndarray) and obj.dtype == object and obj.size == 1:
             obj = obj.reshape(-1)[0]
+        _check(obj)
     return obj
 
 
 def _text(value) -> str | None:
+    _check(value)
     if value is None:
         return None
     if isinstance(value, str):
@@ -77,12 +95,26 @@ def _text(value) -> str | None:
 
 
 def _names(value) -> list[str]:
+    _check(value)
     if value is None:
         return []
     if isinstance(value, str):
         return [value.strip()]
     arr = np.asarray(value, dtype=object).reshape(-1)
     return [_text(v) or "" for v in arr]
+
+
+def _number(path, where: str, value) -> float:
+    """The first element of a numeric field as a float; a FormatError naming the field if it is none."""
+    _check(value)
+    try:
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "fiubUS" or arr.size == 0:
+            raise ValueError
+        return float(arr.reshape(-1)[0])     # a numeric string ('1e-05') reads as before
+    except (TypeError, ValueError):
+        shown = repr(value) if isinstance(value, str) else f"of type {type(value).__name__}"
+        raise FormatError(f"{path}: {where} is {shown}, not a number. Re-export the signals from Testlab.") from None
 
 
 def _unit_of(quantity) -> str | None:
@@ -101,16 +133,13 @@ def _load(path):
     from scipy.io import loadmat
     from scipy.io.matlab import MatReadError
 
-    with open(path, "rb") as fh:
-        head = fh.read(128)
-    if b"MATLAB 7.3" in head[:20]:
-        raise FormatError(f"{path}: MATLAB v7.3 file (HDF5-based), which scipy.io.loadmat cannot read. "
-                          "Re-export from Testlab as MATLAB v7 (or v6), or as UFF 58.")
+    if _mat73.is_v73(path):
+        return _mat73.load(path)
     try:
         return loadmat(str(path), squeeze_me=True, struct_as_record=False, chars_as_strings=True)
     except NotImplementedError as exc:
-        raise FormatError(f"{path}: MATLAB v7.3 file (HDF5-based), which scipy.io.loadmat cannot read. "
-                          "Re-export from Testlab as MATLAB v7 (or v6), or as UFF 58.") from exc
+        raise FormatError(f"{path}: scipy.io.loadmat cannot read this MATLAB file ({exc}). Re-export it from "
+                          "Testlab as MATLAB v7 or v7.3, or as UFF 58.") from exc
     except (MatReadError, ValueError, OSError, IndexError, TypeError, EOFError, KeyError) as exc:
         raise FormatError(f"{path}: not a readable MATLAB file ({exc}).") from exc
 
@@ -126,14 +155,19 @@ def open_source(path, **options) -> Source:
                           "Re-export the signals from Testlab.") from exc
 
 
+def _is_signal(value) -> bool:
+    if isinstance(value, Refused):    # a struct array (or other unread part): refused if it is a signal
+        return {"x_values", "y_values"} <= set(value.fields)
+    return _get(value, "x_values") is not None and _get(value, "y_values") is not None
+
+
 def _describe(path: Path, content: dict) -> Source:
-    signals = [(k, v) for k, v in content.items() if not k.startswith("__")
-               and _get(v, "x_values") is not None and _get(v, "y_values") is not None]
+    signals = [(k, v) for k, v in content.items() if not k.startswith("__") and _is_signal(v)]
     if not signals:
         present = ", ".join(k for k in content if not k.startswith("__")) or "nothing"
         raise FormatError(f"{path}: no Testlab signal struct (with x_values and y_values) found; the file holds "
                           f"{present}. Export a time signal from Testlab to MATLAB.")
-    columns, arrays, rates, notes = [], [], [], {"structs": []}
+    columns, parts, rates, notes = [], [], [], {"structs": [], "mat_version": "7.3" if _mat73.is_v73(path) else "5"}
     bad_rates = []
     starts = set()
     for var, sig in signals:
@@ -141,10 +175,20 @@ def _describe(path: Path, content: dict) -> Source:
         values = _get(yv, "values")
         if values is None:
             raise FormatError(f"{path}: {var}.y_values has no 'values' field.")
-        values = np.asarray(values)
-        if np.iscomplexobj(values):
-            raise FormatError(f"{path}: {var}.y_values.values is complex; a time history is real.")
-        values = values.astype(np.float64).reshape(values.shape[0], -1) if values.ndim else values.reshape(1, 1)
+        if isinstance(values, LazyArray):
+            if values.is_complex:
+                raise FormatError(f"{path}: {var}.y_values.values is complex; a time history is real.")
+            if values.ndim > 2:
+                raise FormatError(f"{path}: {var}.y_values.values has {values.ndim} dimensions; a Testlab "
+                                  "time signal has samples x channels.")
+        else:
+            values = np.asarray(values)
+            if np.iscomplexobj(values):
+                raise FormatError(f"{path}: {var}.y_values.values is complex; a time history is real.")
+            if values.dtype.kind not in "fiub":
+                raise FormatError(f"{path}: {var}.y_values.values holds {values.dtype} data, not numbers. "
+                                  "Re-export the signals from Testlab.")
+            values = values.astype(np.float64).reshape(values.shape[0], -1) if values.ndim else values.reshape(1, 1)
         n_ch = values.shape[1]
         names = _names(_get(fr, "name"))
         if len(names) != n_ch:
@@ -156,33 +200,36 @@ def _describe(path: Path, content: dict) -> Source:
             raise FormatError(f"{path}: {var} is a '{ftype}' function, not a time signal.")
         inc = _get(xv, "increment")
         nval = _get(xv, "number_of_values")
-        if nval is not None and int(np.asarray(nval).reshape(-1)[0]) != values.shape[0]:
-            raise FormatError(f"{path}: {var}.x_values.number_of_values is {int(nval)} but y_values has "
-                              f"{values.shape[0]} samples.")
+        if nval is not None:
+            n_declared = int(_number(path, f"{var}.x_values.number_of_values", nval))
+            if n_declared != values.shape[0]:
+                raise FormatError(f"{path}: {var}.x_values.number_of_values is {n_declared} but y_values has "
+                                  f"{values.shape[0]} samples.")
         x_unit = _unit_of(_get(xv, "quantity"))
         factor = _common.time_unit_factor(x_unit) or 1.0
-        if inc is not None and float(np.asarray(inc).reshape(-1)[0]) > 0:
-            inc = float(np.asarray(inc).reshape(-1)[0]) * factor
-            if not any(abs(r["fs"] * inc - 1.0) < 1e-12 for r in rates):
-                rates.append({"fs": 1.0 / inc, "where": f"{var}.x_values.increment ({inc:.6g} s)", "derived": True})
-        elif inc is not None:
-            bad_rates.append(f"{var}.x_values.increment ({float(np.asarray(inc).reshape(-1)[0]):g}) is not a "
-                             "positive time increment (s)")
+        if inc is not None:
+            inc_value = _number(path, f"{var}.x_values.increment", inc)
+            if inc_value > 0:
+                inc = inc_value * factor
+                if not any(abs(r["fs"] * inc - 1.0) < 1e-12 for r in rates):
+                    rates.append({"fs": 1.0 / inc, "where": f"{var}.x_values.increment ({inc:.6g} s)",
+                                  "derived": True})
+            else:
+                bad_rates.append(f"{var}.x_values.increment ({inc_value:g}) is not a positive time increment (s)")
         start = _get(xv, "start_value")
         if start is not None:
-            starts.add(float(np.asarray(start).reshape(-1)[0]) * factor)
+            starts.add(_number(path, f"{var}.x_values.start_value", start) * factor)
         for j in range(n_ch):
             columns.append(Column.from_label(names[j], units[j]))
-        arrays.append(values)
+        parts.append(values)
         notes["structs"].append(var)
-    lengths = {a.shape[0] for a in arrays}
+    lengths = {a.shape[0] for a in parts}
     if len(lengths) != 1:
         raise FormatError(f"{path}: the signals differ in length ({sorted(lengths)}); drillproc needs one rate "
                           "and length. Export them separately.")
-    data = np.concatenate(arrays, axis=1) if len(arrays) > 1 else arrays[0]
-    n = data.shape[0]
+    n = parts[0].shape[0]
     header = {}
-    fh_struct = content.get("File_Header")
+    fh_struct = _check(content.get("File_Header"))
     if fh_struct is not None:
         for field in getattr(fh_struct, "_fieldnames", []) or []:
             header[field] = _text(getattr(fh_struct, field))
@@ -191,9 +238,22 @@ def _describe(path: Path, content: dict) -> Source:
     synthetic = any(_common.norm_key(k) == "synthetic" and _common.truthy(v) for k, v in header.items())
     start_time = _common.start_time_from_header(header)
 
-    def blocks():
-        for s in range(0, n, BLOCK):
-            yield Block(data[s:s + BLOCK])
+    if any(isinstance(p, LazyArray) for p in parts):
+        notes["data"] = "streamed"
+
+        def blocks():
+            with _mat73.open_file(path) as h5:
+                for s in range(0, n, BLOCK):
+                    e = min(s + BLOCK, n)
+                    cols = [p.read(h5, s, e) if isinstance(p, LazyArray) else p[s:e] for p in parts]
+                    yield Block(np.concatenate(cols, axis=1) if len(cols) > 1 else cols[0])
+    else:
+        notes["data"] = "whole"
+        data = np.concatenate(parts, axis=1) if len(parts) > 1 else parts[0]
+
+        def blocks():
+            for s in range(0, n, BLOCK):
+                yield Block(data[s:s + BLOCK])
 
     return Source(path, NAME, columns, blocks, rates=rates, has_time=False, header=header, start_time=start_time,
                   synthetic=synthetic, notes=notes, bad_rates=bad_rates)

@@ -1,0 +1,276 @@
+"""Decode a MATLAB v7.3 MAT-file (HDF5-based) into what ``scipy.io.loadmat`` gives for a v5 file.
+
+MATLAB v7.3 is HDF5 behind a 512-byte userblock (``MATLAB 7.3 MAT-file, Platform: ...``).
+Every variable is a root dataset or group carrying a ``MATLAB_class`` attribute:
+
+* numeric arrays (``double``, ``single``, integers, ``logical``) are datasets stored in
+  reversed dimension order (MATLAB is column-major): an n-by-1 column is an HDF5 dataset of
+  shape (1, n), an n-by-k matrix one of shape (k, n);
+* ``char`` arrays are ``uint16`` datasets of UTF-16 code units (``MATLAB_int_decode`` = 2),
+  a 1-by-n string being of shape (n, 1);
+* a scalar ``struct`` is a group whose members are its fields (their order in the
+  ``MATLAB_fields`` attribute); a 1-by-N struct array is a group whose fields are datasets of
+  object references without a ``MATLAB_class`` attribute, one per element;
+* a ``cell`` array is a dataset of object references into the ``/#refs#`` group;
+* an empty array has ``MATLAB_empty`` = 1 and holds its dimensions as its data.
+
+:func:`load` returns ``{name: value}`` with the same shapes and Python types as
+``loadmat(squeeze_me=True, struct_as_record=False, chars_as_strings=True)``: structs as
+:class:`Struct` (``_fieldnames`` and one attribute per field), strings as ``str``, scalars as
+Python numbers, cells as object arrays. The one exception is the sample data: a numeric
+``values`` field (or any numeric array of more than :data:`LAZY_MIN` elements) becomes a
+:class:`LazyArray` that is read by slices later, so a recording larger than memory streams.
+Parts drillproc cannot read (struct arrays, MATLAB objects, sparse matrices) become
+:class:`Refused` placeholders, which raise a one-line :class:`~pipeline.errors.FormatError`
+naming the file and the field only if the reader uses them.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FormatError
+
+#: the start of the userblock of a v7.3 MAT-file
+MAGIC = b"MATLAB 7.3 MAT-file"
+#: numeric arrays with more elements than this are read by slices, not at open
+LAZY_MIN = 1 << 16
+_MAX_DEPTH = 32
+_NUMERIC = {"double", "single", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64",
+            "logical"}
+_SKIP = {"#refs#", "#subsystem#"}
+
+
+def is_v73(path) -> bool:
+    """True when ``path`` starts with the MATLAB v7.3 userblock text."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(len(MAGIC)) == MAGIC
+    except OSError:
+        return False
+
+
+class Struct:
+    """A scalar MATLAB struct, shaped like scipy's ``mat_struct`` (``_fieldnames`` + attributes)."""
+
+    def __init__(self, fields: dict):
+        self._fieldnames = list(fields)
+        self.__dict__.update(fields)
+
+
+class Refused:
+    """A part of the file drillproc does not read; :meth:`error` says which and why."""
+
+    def __init__(self, message: str, fields=()):
+        self.message = message
+        self.fields = tuple(fields)
+
+    def error(self) -> FormatError:
+        return FormatError(self.message)
+
+
+class LazyArray:
+    """A numeric MATLAB array left in the file, read by row slices (rows = MATLAB's first dimension).
+
+    ``shape`` is (rows, columns) as MATLAB (and ``loadmat(squeeze_me=True)`` followed by a reshape
+    to 2-D) sees it: a vector of either orientation is one column.
+    """
+
+    def __init__(self, ds, where: str):
+        self.name = ds.name
+        self.where = where
+        self.hshape = tuple(int(s) for s in ds.shape)
+        self.is_complex = ds.dtype.names is not None
+        self.dtype = ds.dtype
+        self.ndim = len(self.hshape)
+        if self.ndim == 1:
+            self.shape = (self.hshape[0], 1)
+        elif self.ndim == 2:
+            cols, rows = self.hshape                      # reversed dimension order
+            self.shape = (rows * cols, 1) if 1 in (rows, cols) else (rows, cols)
+        else:
+            self.shape = (int(np.prod(self.hshape)), 1)
+
+    def read(self, h5, start: int, stop: int) -> np.ndarray:
+        """Rows ``start:stop`` as a float64 (rows, columns) array, read from the open file ``h5``."""
+        ds = h5[self.name]
+        if self.ndim == 1:
+            raw = ds[start:stop][:, None]
+        elif self.hshape[0] == 1:                         # n-by-1 column: HDF5 (1, n)
+            raw = ds[0, start:stop][:, None]
+        elif self.hshape[1] == 1:                         # 1-by-n row: HDF5 (n, 1)
+            raw = ds[start:stop, 0][:, None]
+        else:                                             # n-by-k: HDF5 (k, n)
+            raw = ds[:, start:stop].T
+        return np.asarray(raw, dtype=np.float64)
+
+
+def _attr_text(obj, name: str) -> str | None:
+    value = obj.attrs.get(name)
+    if value is None:
+        return None
+    if isinstance(value, np.ndarray):
+        value = value.reshape(-1)[0] if value.size else b""
+    if isinstance(value, bytes):
+        return value.decode("ascii", errors="replace")
+    return str(value)
+
+
+def _field_order(group) -> list[str]:
+    """The struct's field names: MATLAB's order (``MATLAB_fields``) where given, else the group's."""
+    present = [k for k in group.keys() if k not in _SKIP]
+    raw = group.attrs.get("MATLAB_fields")
+    if raw is not None:
+        try:
+            names = [b"".join(np.asarray(f, dtype="S1").tolist()).decode("ascii") for f in raw]
+        except (TypeError, ValueError, UnicodeDecodeError):
+            names = []
+        ordered = [n for n in names if n in group]
+        return ordered + [n for n in present if n not in ordered]
+    return present
+
+
+def _natural_key(name: str):
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
+
+
+def _squeeze(arr: np.ndarray):
+    arr = np.squeeze(arr)
+    return arr.item() if arr.ndim == 0 and arr.dtype != object else (arr[()] if arr.ndim == 0 else arr)
+
+
+class _Decoder:
+    def __init__(self, path: Path, h5):
+        self.path = path
+        self.h5 = h5
+
+    def refused(self, where: str, what: str, fields=()) -> Refused:
+        return Refused(f"{self.path}: {where} {what}; drillproc reads Testlab signal structs (one struct per "
+                       "signal, or one grouped struct with a values matrix and a cell of names). Re-export the "
+                       "signals from Testlab.", fields)
+
+    def decode(self, obj, where: str, depth: int = 0, lazy: bool = False):
+        import h5py
+
+        if depth > _MAX_DEPTH:
+            return self.refused(where, f"nests deeper than {_MAX_DEPTH} levels")
+        if isinstance(obj, h5py.Group):
+            return self.group(obj, where, depth)
+        return self.dataset(obj, where, depth, lazy)
+
+    def group(self, g, where: str, depth: int):
+        import h5py
+
+        cls = _attr_text(g, "MATLAB_class")
+        if "MATLAB_sparse" in g.attrs:
+            return self.refused(where, "is a sparse matrix")
+        if cls not in ("struct", None):
+            return self.refused(where, f"is a MATLAB '{cls}' object")
+        names = _field_order(g)
+        fields = {}
+        for name in names:
+            member = g[name]
+            if (isinstance(member, h5py.Dataset) and h5py.check_ref_dtype(member.dtype) is not None
+                    and "MATLAB_class" not in member.attrs):
+                # a field of references without a class: the group is a struct array (matio's rule)
+                dims = "x".join(str(d) for d in reversed(member.shape))
+                return self.refused(where, f"is a {dims} struct array (its field {where}.{name} holds one "
+                                           "reference per element)", fields=names)
+            fields[name] = self.decode(member, f"{where}.{name}", depth + 1, lazy=name == "values")
+        return Struct(fields)
+
+    def dataset(self, ds, where: str, depth: int, lazy: bool):
+        import h5py
+
+        cls = _attr_text(ds, "MATLAB_class")
+        if int(np.asarray(ds.attrs.get("MATLAB_empty", 0)).reshape(-1)[0]):
+            return self.empty(ds, cls, where)
+        if h5py.check_ref_dtype(ds.dtype) is not None:
+            if cls not in ("cell", None):
+                return self.refused(where, f"holds references but has the MATLAB class '{cls}'")
+            return self.cell(ds, where, depth)
+        if cls == "char":
+            return self.chars(ds, where)
+        if cls is not None and cls not in _NUMERIC:
+            return self.refused(where, f"has the MATLAB class '{cls}', which drillproc does not read")
+        if ds.dtype.kind not in "fiub" and ds.dtype.names is None:
+            return self.refused(where, f"holds {ds.dtype} data, not numbers")
+        if ds.dtype.names is not None and not {"real", "imag"} <= set(ds.dtype.names):
+            return self.refused(where, f"holds a compound type ({', '.join(ds.dtype.names)}), not numbers")
+        if lazy or ds.size > LAZY_MIN:
+            return LazyArray(ds, where)
+        arr = ds[()]
+        if ds.dtype.names is not None:
+            arr = arr["real"] + 1j * arr["imag"]
+        arr = np.asarray(arr).T
+        if cls == "logical":
+            arr = arr.astype(bool)
+        return _squeeze(arr)
+
+    def empty(self, ds, cls, where):
+        try:
+            dims = tuple(int(d) for d in np.asarray(ds[()]).reshape(-1))[::-1]
+        except (TypeError, ValueError):
+            dims = (0, 0)
+        if cls == "char":
+            return np.array([], dtype="<U1")
+        if cls in ("cell", "struct"):
+            return np.empty(dims, dtype=object).squeeze()
+        dtype = np.float64 if cls in (None, "double") else (bool if cls == "logical" else np.dtype(cls))
+        return np.empty(dims, dtype=dtype).squeeze()
+
+    def chars(self, ds, where):
+        codes = np.asarray(ds[()])
+        if codes.dtype.kind not in "iu":
+            return self.refused(where, f"is a char array stored as {codes.dtype}, not UTF-16 code units")
+        codes = np.atleast_2d(codes.astype(np.uint16)).T  # (rows, columns) as MATLAB
+        rows = [row.tobytes().decode("utf-16-le", errors="replace") for row in codes]
+        return rows[0] if len(rows) == 1 else np.array(rows)
+
+    def cell(self, ds, where, depth):
+        refs = np.asarray(ds[()], dtype=object).T
+        out = np.empty(refs.shape, dtype=object)
+        for k, (idx, ref) in enumerate(np.ndenumerate(refs)):
+            elem_where = f"{where}{{{k + 1}}}"
+            if not ref:
+                out[idx] = self.refused(elem_where, "is a null reference (the file is damaged)")
+                continue
+            out[idx] = self.decode(self.h5[ref], elem_where, depth + 1)
+        return _squeeze(out)
+
+
+def load(path) -> dict:
+    """``{variable: value}`` of a v7.3 MAT-file (see the module docstring for the types)."""
+    import h5py
+
+    path = Path(path)
+    try:
+        h5 = h5py.File(path, "r")
+    except OSError as exc:
+        raise FormatError(f"{path}: starts like a MATLAB v7.3 file but is not readable HDF5 ({exc}); it may be "
+                          "truncated. Copy or export it again.") from None
+    with h5:
+        names = [k for k in h5.keys() if k not in _SKIP]
+        if not _tracks_order(h5):
+            names.sort(key=_natural_key)   # HDF5 lists by name: put Signal_2 before Signal_10
+        dec = _Decoder(path, h5)
+        return {name: dec.decode(h5[name], name) for name in names}
+
+
+def _tracks_order(h5) -> bool:
+    import h5py
+
+    try:
+        return bool(h5["/"].id.get_create_plist().get_link_creation_order() & h5py.h5p.CRT_ORDER_TRACKED)
+    except (AttributeError, ValueError):
+        return False
+
+
+def open_file(path):
+    """The file opened for the block reads of :class:`LazyArray` (a context manager)."""
+    import h5py
+
+    return h5py.File(path, "r")
