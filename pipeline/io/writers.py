@@ -263,18 +263,25 @@ def write_uff58(rec, path, *, binary=False, unit="bar", force=False, channels=No
     return path
 
 
-def write_mat(rec, path, *, unit="bar", grouped=True, var="Signal", force=False, channels=None) -> Path:
-    """Write a Testlab-style MATLAB v5 export (``scipy.io.savemat``).
+def write_mat(rec, path, *, unit="bar", grouped=True, var="Signal", force=False, channels=None, version="5",
+              compression=None) -> Path:
+    """Write a Testlab-style MATLAB export: v5 with ``scipy.io.savemat``, or v7.3 (HDF5) with h5py.
 
     ``grouped=True``: one struct ``Signal`` whose ``y_values.values`` is
     (n_samples, n_channels) and ``function_record.name`` a cell of names (all
     channels must share a unit); ``grouped=False``: ``Signal_0``, ``Signal_1`` ...
     one per channel. A ``File_Header`` struct carries the header fields.
-    """
-    from scipy.io import savemat
 
+    ``version="7.3"`` writes the same variables the way MATLAB's ``save -v7.3`` lays them out
+    (see :func:`_write_mat73`), the sample data chunk by chunk (memory stays bounded);
+    ``compression="gzip"`` deflates the values as MATLAB does by default.
+    """
     path = Path(path)
     cols = _columns(rec, unit, channels)
+    if grouped and len({u for _, u, _ in cols}) != 1:
+        raise ValueError(f"grouped .mat export needs one unit for all channels, got {sorted({u for _, u, _ in cols})}")
+    if version not in ("5", "7.3"):
+        raise ValueError(f"unknown MATLAB file version {version!r} (5 or 7.3)")
 
     def struct(names, units, values):
         names_cell = np.empty(len(names), dtype=object)
@@ -289,25 +296,123 @@ def write_mat(rec, path, *, unit="bar", grouped=True, var="Signal", force=False,
             "function_record": {"name": names_cell if len(names) > 1 else names[0], "type": "Time"},
         }
 
+    # the sample data as (channels it holds, [(name, factor)]) - read from rec when written
     content = {}
     if grouped:
-        units = {u for _, u, _ in cols}
-        if len(units) != 1:
-            raise ValueError(f"grouped .mat export needs one unit for all channels, got {sorted(units)}")
-        values = np.column_stack([rec.get(n) * f for n, _, f in cols])
-        content[var] = struct([n for n, _, _ in cols], [u for _, u, _ in cols], values)
+        content[var] = struct([n for n, _, _ in cols], [u for _, u, _ in cols], [(n, f) for n, _, f in cols])
     else:
         for i, (name, u, f) in enumerate(cols):
-            content[f"{var}_{i}"] = struct([name], [u], rec.get(name) * f)
+            content[f"{var}_{i}"] = struct([name], [u], [(name, f)])
     file_header = {str(k).replace(" ", "_"): str(v) for k, v in rec.header.items()}
     if rec.synthetic:
         file_header["Synthetic"] = SYNTHETIC_NOTE
     if file_header:
         content["File_Header"] = file_header
+    if version == "7.3":
+        with atomic_file(path, force=force, suffix=".mat.tmp") as tmp:
+            _write_mat73(rec, tmp, content, compression=compression)
+        return path
+    from scipy.io import savemat
+
+    for sig in content.values():
+        if "y_values" in sig:
+            chans = sig["y_values"]["values"]
+            sig["y_values"]["values"] = np.column_stack([rec.get(n) * f for n, f in chans]) if len(chans) > 1 \
+                else rec.get(chans[0][0]) * chans[0][1]
     with atomic_file(path, force=force, suffix=".mat.tmp") as tmp:
         with open(tmp, "wb") as fh:
             savemat(fh, content, do_compression=False, oned_as="column")
     return path
+
+
+def _mat73_userblock() -> bytes:
+    """MATLAB's 512-byte v7.3 header: 116 bytes of text (space-padded), 8 zero bytes (no subsystem
+    offset), version 0x0200 and the endian indicator 'IM', then zeros up to the HDF5 superblock."""
+    import time
+
+    text = (f"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: {time.strftime('%a %b %d %H:%M:%S %Y')} "
+            "HDF5 schema 1.00 .").encode("ascii")
+    head = bytearray(512)
+    head[:116] = (text + b" " * 116)[:116]
+    head[124:128] = b"\x00\x02IM"
+    return bytes(head)
+
+
+def _write_mat73(rec, path, content, *, compression=None) -> None:
+    """Write ``content`` ({variable: dict / str / number / 1-D object array / [(name, factor)]}) as
+    MATLAB v7.3 does: a 512-byte userblock; structs as groups with ``MATLAB_class`` 'struct' and a
+    ``MATLAB_fields`` attribute; numbers as ``double`` datasets in reversed dimension order (a scalar
+    (1, 1), an n-by-k matrix (k, n)); strings as ``uint16`` UTF-16 ``char`` datasets of shape (n, 1)
+    (``MATLAB_int_decode`` 2, an empty one ``MATLAB_empty`` with its dimensions as data); cells as
+    reference datasets into ``/#refs#``. A ``[(name, factor)]`` list is the sample data of those
+    channels: an n_samples-by-n_channels double matrix, HDF5 shape (n_channels, n_samples), written
+    chunk by chunk from ``rec``.
+    """
+    import h5py
+
+    n = rec.n_samples
+    with h5py.File(path, "w", userblock_size=512) as h5:
+        counter = [0]
+
+        def ref_name():
+            k, name = counter[0], ""
+            counter[0] += 1
+            while True:                                  # a, b, ..., z, ba, bb ... as MATLAB names them
+                name = chr(ord("a") + k % 26) + name
+                k //= 26
+                if k == 0:
+                    return name
+
+        def cls(obj, name):
+            obj.attrs["MATLAB_class"] = np.bytes_(name)
+
+        def put(group, name, value):
+            if isinstance(value, dict):
+                g = group.create_group(name)
+                cls(g, "struct")
+                vlen = h5py.vlen_dtype(np.dtype("S1"))
+                fields = np.empty(len(value), dtype=object)
+                for i, key in enumerate(value):
+                    fields[i] = np.array([c.encode("ascii") for c in key], dtype="S1")
+                g.attrs.create("MATLAB_fields", fields, dtype=vlen)
+                for key, v in value.items():
+                    put(g, key, v)
+            elif isinstance(value, str):
+                if value == "":
+                    ds = group.create_dataset(name, data=np.array([0, 0], dtype=np.uint64))
+                    cls(ds, "char")
+                    ds.attrs["MATLAB_empty"] = np.uint8(1)
+                else:
+                    codes = np.frombuffer(value.encode("utf-16-le"), dtype="<u2").reshape(-1, 1)
+                    ds = group.create_dataset(name, data=codes)
+                    cls(ds, "char")
+                    ds.attrs["MATLAB_int_decode"] = np.int32(2)
+            elif isinstance(value, np.ndarray) and value.dtype == object:      # a 1-D cell, n-by-1 as savemat
+                refs_group = h5.require_group("#refs#")
+                refs = np.empty((1, value.size), dtype=h5py.ref_dtype)
+                for i, item in enumerate(value):
+                    key = ref_name()
+                    put(refs_group, key, item)
+                    refs[0, i] = refs_group[key].ref
+                ds = group.create_dataset(name, data=refs)
+                cls(ds, "cell")
+            elif isinstance(value, list):                                      # the sample data
+                k = len(value)
+                chunk = min(_CHUNK, n)
+                ds = group.create_dataset(name, shape=(k, n), dtype="f8", chunks=(k, chunk),
+                                          compression=compression)
+                cls(ds, "double")
+                for start in range(0, n, _CHUNK):
+                    stop = min(start + _CHUNK, n)
+                    ds[:, start:stop] = np.vstack([rec.get(ch, start, stop) * f for ch, f in value])
+            else:
+                ds = group.create_dataset(name, data=np.array([[float(value)]], dtype=np.float64))
+                cls(ds, "double")
+
+        for var, value in content.items():
+            put(h5, var, value)
+    with open(path, "r+b") as fh:
+        fh.write(_mat73_userblock())
 
 
 __all__ = ["write_testlab_text", "write_csv", "write_h5_export", "write_uff58", "write_mat", "SYNTHETIC_NOTE"]
