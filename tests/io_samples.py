@@ -27,8 +27,17 @@ def make_recording(n: int = 1500, fs: float = FS, extra: bool = True) -> Recordi
                      synthetic=True)
 
 
+#: samples of a registered format in a second layout the reader must also take: sample name -> format
+VARIANTS = {"mat-v7.3": "mat"}
+
+
+def sample_format(name: str) -> str:
+    """The registered format of the sample ``name`` (a format, or a key of :data:`VARIANTS`)."""
+    return VARIANTS.get(name, name)
+
+
 def write_sample(fmt: str, rec: Recording, folder: Path) -> Path:
-    """Write ``rec`` in format ``fmt`` into ``folder`` and return the path."""
+    """Write ``rec`` in format ``fmt`` (or the layout named in :data:`VARIANTS`) into ``folder``; return the path."""
     folder = Path(folder)
     if fmt == "drillproc-h5":
         return rec.write(folder / "sample.h5")
@@ -42,4 +51,6 @@ def write_sample(fmt: str, rec: Recording, folder: Path) -> Path:
         return writers.write_uff58(rec, folder / "sample.uff")
     if fmt == "mat":
         return writers.write_mat(rec, folder / "sample.mat", grouped=False)
+    if fmt == "mat-v7.3":
+        return writers.write_mat(rec, folder / "sample_v73.mat", grouped=False, version="7.3")
     raise KeyError(fmt)

@@ -8,18 +8,20 @@ from pipeline.io import READERS, _module, detect_format
 from pipeline.io import writers
 from pipeline.recording import file_sha256
 
-from io_samples import FS, make_recording, write_sample
+from io_samples import FS, VARIANTS, make_recording, sample_format, write_sample
 
 FORMATS = supported_formats()
+#: every registered format's sample, and the second layouts of some (MATLAB v7.3 beside v5)
+SAMPLES = FORMATS + list(VARIANTS)
 
 
 @pytest.fixture(scope="module")
 def samples(tmp_path_factory):
     rec = make_recording()
     out = {}
-    for fmt in FORMATS:
-        folder = tmp_path_factory.mktemp(fmt)
-        out[fmt] = write_sample(fmt, rec, folder)
+    for name in SAMPLES:
+        folder = tmp_path_factory.mktemp(name)
+        out[name] = write_sample(name, rec, folder)
     return rec, out
 
 
@@ -28,10 +30,11 @@ def test_every_registered_format_has_a_sample():
     assert set(FORMATS) == {"drillproc-h5", "testlab-text", "csv", "hdf5-export", "uff", "mat"}
 
 
-@pytest.mark.parametrize("fmt", FORMATS)
-def test_reader_contract(fmt, samples):
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_reader_contract(sample, samples):
     ref, paths = samples
-    path = paths[fmt]
+    path = paths[sample]
+    fmt = sample_format(sample)
     assert _module(fmt).sniff(path)
     assert detect_format(path) == fmt
     with read(path) as rec:
@@ -57,13 +60,13 @@ def test_reader_contract(fmt, samples):
             assert prov["sample_rate"]["sample_rate_hz"] == FS
 
 
-@pytest.mark.parametrize("fmt", [f for f in FORMATS if f != "drillproc-h5"])
-def test_checksum_is_one_pass_in_a_worker_thread(fmt, samples, monkeypatch):
+@pytest.mark.parametrize("sample", [f for f in SAMPLES if f != "drillproc-h5"])
+def test_checksum_is_one_pass_in_a_worker_thread(sample, samples, monkeypatch):
     import threading
 
     from pipeline.io import _common
 
-    path = samples[1][fmt]
+    path = samples[1][sample]
     threads = []
 
     def spy(p, **kw):
@@ -80,8 +83,8 @@ def test_checksum_is_one_pass_in_a_worker_thread(fmt, samples, monkeypatch):
 def test_no_detector_claims_another_formats_sample(detector, samples):
     _, paths = samples
     sniff = _module(detector).sniff
-    for fmt, path in paths.items():
-        assert sniff(path) == (fmt == detector), f"{detector}.sniff on the {fmt} sample"
+    for name, path in paths.items():
+        assert sniff(path) == (sample_format(name) == detector), f"{detector}.sniff on the {name} sample"
 
 
 def test_detectors_refuse_foreign_files(tmp_path):
@@ -113,6 +116,9 @@ def test_same_signal_in_every_format_ingests_to_the_same_recording(tmp_path):
         "uff-binary": lambda p: writers.write_uff58(rec, p / "k.uff", binary=True),
         "mat-grouped": lambda p: writers.write_mat(rec, p / "l.mat", unit="MPa"),
         "mat-single": lambda p: writers.write_mat(rec, p / "m.mat", grouped=False),
+        "mat73-grouped": lambda p: writers.write_mat(rec, p / "n.mat", unit="psi", version="7.3"),
+        "mat73-single-gzip": lambda p: writers.write_mat(rec, p / "o.mat", grouped=False, version="7.3",
+                                                         compression="gzip"),
     }
     results = {}
     for name, write in variants.items():

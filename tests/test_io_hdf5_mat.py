@@ -140,14 +140,24 @@ def test_mat_unit_in_quantity_label_and_several_structs(tmp_path):
     np.testing.assert_allclose(rec["P2"], (np.arange(5.0) + 1) * 1e6)
 
 
-def test_mat_v73_is_refused_with_a_clear_message(tmp_path):
+def test_mat_v73_without_a_signal_struct_names_what_it_holds(tmp_path):
+    # was refused outright ("MATLAB v7.3 file (HDF5-based) ... Re-export"); v7.3 is read now
     p = tmp_path / "v73.mat"
     with h5py.File(p, "w", userblock_size=512) as h5:
         h5["Signal"] = np.zeros(4)
+        h5["Signal"].attrs["MATLAB_class"] = np.bytes_("double")
     with open(p, "r+b") as fh:
         fh.write(b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Mon Jan  1 00:00:00 2024 HDF5 schema 1.00 .")
     assert detect_format(p) == "mat"
-    with pytest.raises(FormatError, match=r"MATLAB v7.3 file \(HDF5-based\).*Re-export from Testlab as MATLAB v7"):
+    with pytest.raises(FormatError, match=r"no Testlab signal struct .* the file holds Signal\. Export a time"):
+        read(p)
+
+
+def test_mat_v5_garbled_increment_is_named(tmp_path):
+    # was "a Testlab signal struct has a malformed field (ValueError: could not convert string to float: 'abc')"
+    p = tmp_path / "inc.mat"
+    savemat(p, {"Signal": _testlab_struct(np.arange(5.0), ["P1"], "bar", inc="abc")})
+    with pytest.raises(FormatError, match=r"Signal.x_values.increment is 'abc', not a number"):
         read(p)
 
 
