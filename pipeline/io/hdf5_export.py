@@ -67,7 +67,7 @@ def sniff(path) -> bool:
 
         with open(path, "rb") as fh:
             if fh.read(10).startswith(b"MATLAB"):
-                return False  # MATLAB v7.3 (HDF5-based): the mat reader explains
+                return False  # MATLAB v7.3 (HDF5-based): read by the mat reader
         if not h5py.is_hdf5(path):
             return False
         with h5py.File(path, "r") as h5:
