@@ -1,4 +1,4 @@
-"""Loading and checking the two result directories a report compares.
+"""Loading and checking the result directories a report reads (an analysis, and a simulation to compare).
 
 ``drillproc analyse`` writes ``summary.json`` (kind ``analysis``), ``cycles.csv``
 and ``analysis.h5``; ``drillproc simulate`` writes ``summary.json`` (kind
@@ -75,8 +75,12 @@ def _file_record(path: Path) -> dict:
     return {"path": str(path.resolve()), "size_bytes": path.stat().st_size, "sha256": file_sha256(path)}
 
 
-def load_summary(path: Path, expected_kind: str | None) -> dict:
-    """Read and validate ``summary.json``; check its kind unless ``expected_kind`` is None (one-line errors)."""
+def load_summary(path: Path, expected_kind: str | None, *, alone: bool = False) -> dict:
+    """Read and validate ``summary.json``; check its kind unless ``expected_kind`` is None (one-line errors).
+
+    ``alone``: the report has no other input (a measurement report), so a summary of the wrong
+    kind is not a swapped pair of options.
+    """
     writer = KINDS[expected_kind][1] if expected_kind else "drillproc analyse or drillproc simulate"
     try:
         with open(path, encoding="utf-8") as fh:
@@ -91,6 +95,10 @@ def load_summary(path: Path, expected_kind: str | None) -> dict:
     if expected_kind is None:
         return summary
     option = KINDS[expected_kind][2]
+    if kind != expected_kind and alone:
+        raise FormatError(f"'{path}' is a {kind} summary (written by {KINDS[kind][1]}), but {option} needs "
+                          f"the {expected_kind} summary that {writer} writes. Give {option} the directory of "
+                          f"an analysis; to compare it with this {kind}, pass this directory as {KINDS[kind][2]}.")
     if kind != expected_kind:
         other = KINDS[kind][2]
         raise FormatError(f"'{path}' is a {kind} summary but {option} needs a{'n' if expected_kind[0] == 'a' else ''} "
@@ -99,13 +107,16 @@ def load_summary(path: Path, expected_kind: str | None) -> dict:
     return summary
 
 
-def load_results(directory, expected_kind: str) -> ResultSet:
+def load_results(directory, expected_kind: str, *, alone: bool = False) -> ResultSet:
     """Load one result directory written by ``drillproc analyse`` or ``drillproc simulate``.
 
     Parameters
     ----------
     directory : str or Path
     expected_kind : {"analysis", "simulation"}
+    alone : bool
+        The report reads only this directory (a measurement report): a summary of the other
+        kind is reported as the wrong input, not as swapped options.
 
     Raises
     ------
@@ -127,7 +138,7 @@ def load_results(directory, expected_kind: str) -> ResultSet:
     if not summary_path.is_file():
         raise FormatError(f"{option} directory '{directory}' has no summary.json; it was not written "
                           f"by {writer} (or the run failed). Re-run it.")
-    summary = load_summary(summary_path, expected_kind)
+    summary = load_summary(summary_path, expected_kind, alone=alone)
     files = [_file_record(summary_path)]
 
     rec_path = directory / rec_name
