@@ -63,15 +63,17 @@ def summary_value(summary: dict, key: str, ci_key: str | None = None) -> tuple[f
     return value, (tuple(float(c) for c in ci) if ci else None)
 
 
-def per_cycle_values(cycles, quantity: str) -> np.ndarray | None:
+def per_cycle_values(cycles, quantity: str, column: str | None = None) -> np.ndarray | None:
     """Accepted per-cycle values of ``quantity`` from a cycles table, or None if not per cycle.
 
     ``cycles`` is a :class:`pandas.DataFrame` (``cycles.csv``) or None. The
     impact frequency per cycle is ``1 / period_s`` when only the period is given.
+    ``column`` names the cycles.csv column of a quantity not in :data:`QUANTITIES`.
     """
     if cycles is None:
         return None
-    column = {q: c for q, _, _, _, c in QUANTITIES}[quantity]
+    if column is None:
+        column = {q: c for q, _, _, _, c in QUANTITIES}[quantity]
     if column is None:
         return None
     if column in cycles:
@@ -104,6 +106,13 @@ def accepted_mask(cycles) -> np.ndarray:
     return mask
 
 
+def cycle_range95(values) -> tuple | None:
+    """The 2.5–97.5 % percentile range of per-cycle values (None for fewer than two)."""
+    if values is None or values.size < 2:
+        return None
+    return tuple(float(v) for v in np.percentile(values, [2.5, 97.5]))
+
+
 def _inside(value: float, interval) -> bool | None:
     if interval is None or not math.isfinite(value):
         return None
@@ -132,9 +141,7 @@ def table2(measured: dict, simulated: dict, measured_cycles=None) -> list[dict]:
     for quantity, unit, key, ci_key, _ in QUANTITIES:
         m_value, m_ci = summary_value(measured, key, ci_key)
         s_value, s_ci = summary_value(simulated, key, ci_key)
-        values = per_cycle_values(measured_cycles, quantity)
-        cycles95 = (tuple(float(v) for v in np.percentile(values, [2.5, 97.5]))
-                    if values is not None and values.size >= 2 else None)
+        cycles95 = cycle_range95(per_cycle_values(measured_cycles, quantity))
         rows.append({
             "quantity": quantity, "unit": unit, "measured": m_value, "simulated": s_value,
             "error_rate_pct": error_rate_pct(m_value, s_value),

@@ -1,0 +1,151 @@
+"""The results table of a measurement report: the measured percussion performance on its own.
+
+Without a simulation there is no Table 2 (no error rate); what a design review needs
+from a test campaign is each quantity's measured mean with its uncertainty:
+
+* ``ci95`` — the 95 % confidence interval of the mean over the accepted cycles
+  (Student t on the effective number of cycles, from ``summary.json``);
+* ``cycles95`` — the 2.5–97.5 % percentile range of the per-cycle values
+  (from ``cycles.csv``, where the quantity is per cycle), as in Table 2;
+* ``n`` and ``n_effective`` — the accepted cycles behind the mean and their effective
+  number n (1 − r₁)/(1 + r₁) behind the interval (the stat's ``n_effective``; for the
+  impact frequency, 1 / mean period, those of ``period_s``);
+* ``parameter_std`` — for the impact velocity, the combined standard uncertainty from
+  the drill parameters (``summary.uncertainty.combined_std_m_s``), which the CI leaves out.
+
+Functions here are pure: they take the summary dict (and optionally the per-cycle
+table) and return plain rows.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+
+from .._output import csv_preamble
+from .table2 import QUANTITIES, cycle_range95, fmt, fmt_interval, per_cycle_values, summary_value
+
+#: (quantity, unit, summary key, summary key of the 95 % CI of a plain number, cycles.csv column,
+#:  summary stat that gives n and n_effective of a plain number)
+RESULT_QUANTITIES = [q + ({"impact_frequency": "period_s"}.get(q[0]),) for q in QUANTITIES] + [
+    ("rebound_velocity", "m/s", "rebound_velocity_m_s", None, "rebound_velocity_m_s", None)]
+
+#: Columns of ``results.csv`` (every value column in the row's ``unit``; n and n_effective are cycles).
+CSV_COLUMNS = ["quantity", "unit", "mean", "ci95_lo", "ci95_hi", "cycles95_lo", "cycles95_hi", "n",
+               "n_effective", "parameter_std"]
+
+#: Header of the display table (Markdown, HTML, PDF).
+DISPLAY_HEADER = ["quantity", "unit", "mean", "95 % CI of the mean", "95 % of cycles", "cycles",
+                  "effective cycles", "parameter uncertainty (1 σ)"]
+
+
+def _count(stat, key):
+    value = stat.get(key) if isinstance(stat, dict) else None
+    return None if value is None else float(value) if key == "n_effective" else int(value)
+
+
+def results(summary: dict, cycles=None) -> list[dict]:
+    """Rows of the measurement's results table.
+
+    Parameters
+    ----------
+    summary : dict
+        ``summary.json`` of ``drillproc analyse``.
+    cycles : pandas.DataFrame, optional
+        ``cycles.csv`` of the analysis, for the per-cycle 2.5–97.5 % range.
+
+    Returns
+    -------
+    list of dict
+        One per quantity (the rebound velocity only where the summary has cycles of it):
+        ``quantity, unit, mean, ci95 (lo, hi) or None, cycles95 (lo, hi) or None,
+        n (int or None), n_effective (float or None), parameter_std (float or None)``,
+        values in ``unit`` (SI).
+    """
+    rows = []
+    unc = summary.get("uncertainty") or {}
+    for quantity, unit, key, ci_key, _, basis in RESULT_QUANTITIES:
+        entry = summary.get(key)
+        if entry is None or (quantity == "rebound_velocity" and not (isinstance(entry, dict) and entry.get("n"))):
+            continue
+        mean, ci = summary_value(summary, key, ci_key)
+        counted = entry if isinstance(entry, dict) else summary.get(basis)
+        n = _count(counted, "n")
+        if n is None:
+            n = int(summary["n_cycles"])
+        column = None if quantity in {q for q, *_ in QUANTITIES} else key
+        rows.append({
+            "quantity": quantity, "unit": unit, "mean": mean, "ci95": ci,
+            "cycles95": cycle_range95(per_cycle_values(cycles, quantity, column)),
+            "n": n, "n_effective": _count(counted, "n_effective"),
+            "parameter_std": (float(unc["combined_std_m_s"])
+                              if quantity == "impact_velocity" and "combined_std_m_s" in unc else None),
+        })
+    return rows
+
+
+def _num(value) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return ""
+    return str(value) if isinstance(value, int) else format(value, ".10g")
+
+
+def _ends(interval):
+    return (None, None) if interval is None else interval
+
+
+def results_csv(rows: list[dict], *, synthetic: bool = False) -> str:
+    """``results.csv`` text (full precision; empty cells where a value is not defined).
+
+    With ``synthetic``, the ``# SYNTHETIC DATA`` comment line comes first.
+    """
+    buf = io.StringIO()
+    buf.write(csv_preamble(synthetic))
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    for r in rows:
+        writer.writerow([r["quantity"], r["unit"], _num(r["mean"]), *map(_num, _ends(r["ci95"])),
+                         *map(_num, _ends(r["cycles95"])), _num(r["n"]), _num(r["n_effective"]),
+                         _num(r["parameter_std"])])
+    return buf.getvalue()
+
+
+def display_rows(rows: list[dict]) -> list[list[str]]:
+    """Rows of strings for Markdown / HTML / PDF, in :data:`DISPLAY_HEADER` order."""
+    out = []
+    for r in rows:
+        u = r["unit"]
+        n_eff = r["n_effective"]
+        out.append([r["quantity"].replace("_", " "), u, fmt(r["mean"], u), fmt_interval(r["ci95"], u),
+                    fmt_interval(r["cycles95"], u), "–" if r["n"] is None else str(r["n"]),
+                    "–" if n_eff is None else f"{n_eff:.1f}",
+                    "–" if r["parameter_std"] is None else f"± {r['parameter_std']:.3f}"])
+    return out
+
+
+#: How to read the table (Markdown, HTML and PDF).
+NOTES = [
+    "95 % CI of the mean: Student-t interval of the mean over the accepted cycles, on their effective "
+    "number n (1 − r₁)/(1 + r₁) where successive cycles are correlated (lag-1 autocorrelation r₁ > 0); "
+    "the impact frequency is 1 / mean period, so its interval and cycle counts are those of the period.",
+    "95 % of cycles: 2.5–97.5 % percentile range of the per-cycle values (cycles.csv).",
+    "Parameter uncertainty: combined standard uncertainty of the impact velocity from the drill "
+    "parameters (piston mass, areas, friction), which the CI does not include; – where the analysis "
+    "did not estimate it.",
+]
+
+
+def results_markdown(rows: list[dict], *, synthetic: bool = False) -> str:
+    """``results.md``: the table as Markdown, with a note on how to read it."""
+    lines = []
+    if synthetic:
+        lines += ["**SYNTHETIC DATA** — the measured input is model-generated or constructed, not a field "
+                  "measurement.", ""]
+    lines += ["# Measured percussion performance", ""]
+    lines.append("| " + " | ".join(DISPLAY_HEADER) + " |")
+    lines.append("|" + "|".join("---" for _ in DISPLAY_HEADER) + "|")
+    for cells in display_rows(rows):
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += [""] + NOTES + [""]
+    return "\n".join(lines)
