@@ -1,4 +1,8 @@
-"""Figures of the validation report (after Ma et al. 2019, Figures 7 and 8).
+"""Figures of the reports (after Ma et al. 2019, Figures 7 and 8).
+
+The validation report draws the measurement against a simulation; a measurement
+report (no simulation) draws the same figures with the measured curves only:
+every builder takes ``simulated=None`` for that.
 
 The array work is in small pure functions (:func:`strike_windows`,
 :func:`stack_windows`, :func:`percentile_band`); the figure builders only
@@ -202,9 +206,14 @@ def _pyplot():
     return plt
 
 
-def _label_synthetic(fig, synthetic: bool) -> None:
+#: The figures' synthetic label: in the validation report, and in a measurement report.
+SYNTHETIC_LABEL = "SYNTHETIC DATA (simulated, not a field measurement)"
+SYNTHETIC_LABEL_MEASURED = "SYNTHETIC DATA (not a field measurement)"
+
+
+def _label_synthetic(fig, synthetic: bool, measured_only: bool = False) -> None:
     if synthetic:
-        fig.text(0.995, 0.995, "SYNTHETIC DATA (simulated, not a field measurement)", ha="right",
+        fig.text(0.995, 0.995, SYNTHETIC_LABEL_MEASURED if measured_only else SYNTHETIC_LABEL, ha="right",
                  va="top", fontsize=8, color="white", weight="bold",
                  bbox={"boxstyle": "round,pad=0.3", "fc": "#b00020", "ec": "none"})
 
@@ -232,13 +241,17 @@ def _finish_axes(ax, ylabel):
 
 # --- the figures ------------------------------------------------------------------------------------
 def pressure_overlay(measured, simulated, channels, *, key, title, synthetic):
-    """Figure 7 (a)/(b): measured band across cycles against the simulated curve, aligned at the strike."""
+    """Figure 7 (a)/(b): measured band across cycles against the simulated curve, aligned at the strike.
+
+    Without ``simulated`` (None) the measured band alone.
+    """
     plt = _pyplot()
     period = _period(measured.summary)
     meas = None
     if measured.pressures is not None:
         meas = align(measured.pressures, channels, period, strikes=_measured_strikes(measured))
-    sim = align(simulated.recording, channels, period, first_s=steady_start_s(simulated.recording, period))
+    sim = (None if simulated is None else
+           align(simulated.recording, channels, period, first_s=steady_start_s(simulated.recording, period)))
     if meas is None and sim is None:
         return None
     fig, axes = plt.subplots(len(channels), 1, figsize=(9, 2.6 * len(channels) + 0.6), sharex=True,
@@ -253,7 +266,7 @@ def pressure_overlay(measured, simulated, channels, *, key, title, synthetic):
         _finish_axes(ax, f"{name} [MPa]")
     axes[-1, 0].set_xlabel("time from strike [ms]")
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
-    _label_synthetic(fig, synthetic)
+    _label_synthetic(fig, synthetic, simulated is None)
     fig.tight_layout()
     notes = []
     if meas is None:
@@ -263,17 +276,24 @@ def pressure_overlay(measured, simulated, channels, *, key, title, synthetic):
     caption = (f"Pressures over one cycle, aligned at the strike (t = 0, dotted), window "
                f"{-PRE_FRACTION:g}…{POST_FRACTION:g} × the measured mean period ({period * 1e3:.2f} ms). "
                f"Blue: median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of the accepted "
-               "measured cycles (windows opened by their strikes); red dashed: simulated steady cycles. Dash-dot: cavitation floor −0.09 MPa. "
-               "After the paper's Figure 7. " + " ".join(notes))
+               "measured cycles (windows opened by their strikes); "
+               + ("" if simulated is None else "red dashed: simulated steady cycles. ")
+               + ("Dash-dot: cavitation floor −0.09 MPa. " if simulated is not None
+                  else "dash-dot: cavitation floor −0.09 MPa. ")
+               + "After the paper's Figure 7. " + " ".join(notes))
     return Figure(key, title, caption, fig)
 
 
 def velocity_overlay(measured, simulated, *, synthetic):
-    """Figure 8: reconstructed piston velocity (and position) against the simulator's, aligned at the strike."""
+    """Figure 8: reconstructed piston velocity (and position) against the simulator's, aligned at the strike.
+
+    Without ``simulated`` (None) the reconstructed band alone.
+    """
     plt = _pyplot()
     period = _period(measured.summary)
     meas = align(measured.recording, ["v_p", "x_p"], period, strikes=_measured_strikes(measured))
-    sim = align(simulated.recording, ["v_p", "x_p"], period, first_s=steady_start_s(simulated.recording, period))
+    sim = (None if simulated is None else
+           align(simulated.recording, ["v_p", "x_p"], period, first_s=steady_start_s(simulated.recording, period)))
     if meas is None and sim is None:
         return None
     names = [n for n in ("v_p", "x_p")
@@ -290,20 +310,22 @@ def velocity_overlay(measured, simulated, *, synthetic):
         ax.axhline(0.0, color="0.5", lw=0.5)
         _finish_axes(ax, ylabel)
     axes[-1, 0].set_xlabel("time from strike [ms]")
-    title = "Piston velocity: reconstructed against simulated (Figure 8)"
+    title = ("Piston velocity: reconstructed against simulated (Figure 8)" if simulated is not None
+             else "Piston velocity reconstructed from the pressures (after Figure 8)")
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
-    _label_synthetic(fig, synthetic)
+    _label_synthetic(fig, synthetic, simulated is None)
     fig.tight_layout()
     caption = ("Piston velocity and position reconstructed from P1 and P2 (eqs. 11, 12, 27) over one cycle, "
                "aligned at the strike "
                "(x_p grows in the return direction; the strike is at x_p = 0 with v_p < 0, so the impact "
                "velocity is −v_p just before t = 0 and the rebound velocity v_p just after). Blue: "
                f"median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of the accepted "
-               "measured cycles; red dashed: the simulator's piston. After the paper's Figure 8.")
+               "measured cycles" + ("" if simulated is None else "; red dashed: the simulator's piston")
+               + ". After the paper's Figure 8.")
     return Figure("velocity", title, caption, fig)
 
 
-def timeline(measured, *, synthetic, n_cycles: int = 4):
+def timeline(measured, *, synthetic, n_cycles: int = 4, measured_only: bool = False):
     """The first few measured cycles as recorded: P1, P2 and the reconstructed v_p (Figure 8's layout)."""
     plt = _pyplot()
     rec = measured.recording
@@ -336,7 +358,7 @@ def timeline(measured, *, synthetic, n_cycles: int = 4):
     axes[-1, 0].set_xlabel("time in the recording [ms]")
     title = f"Measured recording: the first {n_cycles} cycles with the detected strikes"
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
-    _label_synthetic(fig, synthetic)
+    _label_synthetic(fig, synthetic, measured_only)
     fig.tight_layout()
     from .html import strike_criteria_text
 
@@ -356,7 +378,7 @@ DISTRIBUTIONS = [
 
 
 def distributions(measured, simulated, *, synthetic):
-    """Per-cycle histograms of the measurement with the measured and simulated means."""
+    """Per-cycle histograms of the measurement with the measured and (``simulated`` not None) simulated means."""
     from .table2 import accepted_mask
 
     plt = _pyplot()
@@ -365,7 +387,7 @@ def distributions(measured, simulated, *, synthetic):
     if not panels:
         return None
     mask = accepted_mask(cycles)
-    sim_cycles = simulated.cycles
+    sim_cycles = None if simulated is None else simulated.cycles
     sim_mask = accepted_mask(sim_cycles) if sim_cycles is not None else None
     ncols = 2
     nrows = (len(panels) + 1) // 2
@@ -385,8 +407,8 @@ def distributions(measured, simulated, *, synthetic):
                 # of them in one bin would flatten the measured histogram
                 ax.plot(sv, np.zeros_like(sv), "|", color=SIMULATED_COLOR, markersize=14, mew=1.2,
                         clip_on=False, label=f"simulated cycles (n = {sv.size})")
-        stat = simulated.summary.get(column)
-        if np.isfinite(stat_mean(stat)):
+        stat = None if simulated is None else simulated.summary.get(column)
+        if stat is not None and np.isfinite(stat_mean(stat)):
             ax.axvline(stat["mean"] * scale, color=SIMULATED_COLOR, lw=1.5, ls="--", label="simulated mean")
         ax.set_xlabel(label)
         ax.set_ylabel("cycles")
@@ -396,10 +418,11 @@ def distributions(measured, simulated, *, synthetic):
         ax.set_visible(False)
     title = "Per-cycle distributions of the measurement"
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
-    _label_synthetic(fig, synthetic)
+    _label_synthetic(fig, synthetic, simulated is None)
     fig.tight_layout()
-    caption = ("Histograms of the accepted measured cycles (cycles.csv); solid line: measured mean; "
-               "red ticks: the simulation's steady cycles; red dashed: the simulation's mean.")
+    caption = ("Histograms of the accepted measured cycles (cycles.csv); solid line: measured mean"
+               + ("." if simulated is None else
+                  "; red ticks: the simulation's steady cycles; red dashed: the simulation's mean."))
     return Figure("distributions", title, caption, fig)
 
 
@@ -413,17 +436,21 @@ CAVITATION_KEYS = [
 
 
 def cavitation(measured, simulated, *, synthetic):
-    """Time per cycle at the cavitation floor, per chamber: measured against simulated (bars ± std)."""
+    """Time per cycle at the cavitation floor, per chamber: measured against simulated (bars ± std).
+
+    Without ``simulated`` (None) the measured bars alone.
+    """
     plt = _pyplot()
-    keys = [(k, label) for k, label in CAVITATION_KEYS
-            if k in measured.summary["cavitation"] or k in simulated.summary["cavitation"]]
+    results = [measured] + ([] if simulated is None else [simulated])
+    keys = [(k, label) for k, label in CAVITATION_KEYS if any(k in r.summary["cavitation"] for r in results)]
     if not keys:
         return None
     fig, ax = plt.subplots(figsize=(9, 3.4))
     x = np.arange(len(keys))
     width = 0.38
-    for offset, result, color, label in ((-width / 2, measured, MEASURED_COLOR, "measured"),
-                                         (width / 2, simulated, SIMULATED_COLOR, "simulated")):
+    bars = (((-width / 2, measured, MEASURED_COLOR, "measured"), (width / 2, simulated, SIMULATED_COLOR, "simulated"))
+            if simulated is not None else ((0.0, measured, MEASURED_COLOR, "measured"),))
+    for offset, result, color, label in bars:
         cav = result.summary["cavitation"]
         means = [cav.get(k, {}).get("mean", np.nan) for k, _ in keys]
         stds = [cav.get(k, {}).get("std", np.nan) for k, _ in keys]
@@ -435,7 +462,7 @@ def cavitation(measured, simulated, *, synthetic):
     ax.legend(fontsize=8)
     title = "Cavitation: time per cycle at the cavitation floor"
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
-    _label_synthetic(fig, synthetic)
+    _label_synthetic(fig, synthetic, simulated is None)
     fig.tight_layout()
     caption = ("Mean time per cycle each chamber spends at the cavitation floor "
                f"({threshold * 1e-6:.2f} MPa gauge; measured: within the noise-and-offset band above it, "
@@ -444,14 +471,23 @@ def cavitation(measured, simulated, *, synthetic):
 
 
 def build_figures(measured, simulated, *, synthetic: bool) -> list[Figure]:
-    """All report figures, in report order (figures that have no data are left out)."""
+    """All report figures, in report order (figures that have no data are left out).
+
+    ``simulated`` None: the measurement report's figures, the measured curves alone.
+    """
+    if simulated is None:
+        titles = ("Piston chambers: measured pressures over the cycle (after Figure 7a)",
+                  "Valve chambers: measured pressures over the cycle (after Figure 7b)")
+    else:
+        titles = ("Piston chambers: measured against simulated (Figure 7a)",
+                  "Valve chambers: measured against simulated (Figure 7b)")
     figures = [
-        pressure_overlay(measured, simulated, ["P1", "P2"], key="pressures_piston",
-                         title="Piston chambers: measured against simulated (Figure 7a)", synthetic=synthetic),
-        pressure_overlay(measured, simulated, ["P3", "P4"], key="pressures_valve",
-                         title="Valve chambers: measured against simulated (Figure 7b)", synthetic=synthetic),
+        pressure_overlay(measured, simulated, ["P1", "P2"], key="pressures_piston", title=titles[0],
+                         synthetic=synthetic),
+        pressure_overlay(measured, simulated, ["P3", "P4"], key="pressures_valve", title=titles[1],
+                         synthetic=synthetic),
         velocity_overlay(measured, simulated, synthetic=synthetic),
-        timeline(measured, synthetic=synthetic),
+        timeline(measured, synthetic=synthetic, measured_only=simulated is None),
         distributions(measured, simulated, synthetic=synthetic),
         cavitation(measured, simulated, synthetic=synthetic),
     ]
