@@ -141,14 +141,183 @@ def _rejection_list(summary) -> list[list[str]]:
     return rows
 
 
+def _inputs(context) -> list:
+    """``[(label, ResultSet)]`` of the report: the measurement, then the simulation if there is one."""
+    out = [("measured", context["measured"])]
+    if context.get("simulated") is not None:
+        out.append(("simulated", context["simulated"]))
+    return out
+
+
+def _warnings_block(context) -> list[str]:
+    """What the analysis warned about and what the report had to leave out."""
+    warned = [("analysis", w) for w in context.get("warnings", [])] + [("report", n) for n in context.get("notes", [])]
+    if not warned:
+        return []
+    return (['<div class="warnings" id="warnings"><h2>Warnings: read before the numbers</h2><ul>']
+            + [f"<li><b>{esc(who)}:</b> {esc(text)}</li>" for who, text in warned] + ["</ul></div>"])
+
+
+def _other_quantities(inputs) -> list[str]:
+    rows = []
+    for key, label, scale, unit in OTHER_QUANTITIES:
+        if any(key in r.summary for _, r in inputs):
+            rows.append([label, unit] + [_stat_text(r.summary.get(key), scale) for _, r in inputs])
+    if not rows:
+        return []
+    return ["<h3>Other per-cycle quantities (mean ± std)</h3>",
+            _table(["quantity", "unit"] + [label for label, _ in inputs], rows)]
+
+
+def _cycles(inputs) -> list[str]:
+    parts = ["<h3>Cycles</h3>"]
+    parts.append(_table(["", "strikes", "cycles accepted", "cycles rejected", "partial cycles at the ends",
+                         "strikes timed by", "rejections (partial cycles included)"],
+                        [[label, str(x["n_strikes"]), str(x["n_cycles"]), str(x["n_cycles_rejected"]),
+                          str(x.get("n_partial_cycles", sum(1 for r in x.get("rejected") or [] if "cycle" not in r))),
+                          strike_criteria_text(x), _rejections(x)]
+                         for label, x in ((label, r.summary) for label, r in inputs)]))
+    for label, summary in ((label, r.summary) for label, r in inputs):
+        rows = _rejection_list(summary)
+        if rows:
+            more = len(summary["rejected"]) - len(rows)
+            parts.append(f"<details><summary>Rejected {esc(label)} cycles, one by one ({len(summary['rejected'])})"
+                         "</summary>")
+            parts.append(_table(["cycle", "time [s]", "reason"], rows))
+            if more > 0:
+                parts.append(f'<p class="note">… and {more} more (summary.json lists them all).</p>')
+            parts.append("</details>")
+    return parts
+
+
+def _sensitivity(ms) -> list[str]:
+    unc = ms.get("uncertainty") or {}
+    sens = unc.get("impact_velocity_sensitivity") or []
+    if not sens:
+        return []
+    parts = ["<h3>Sensitivity of the measured impact velocity to the parameters</h3>",
+             _table(["parameter", "perturbation", "Δ impact velocity [m/s]", "Δ [%]"],
+                    [[e["parameter"], e["perturbation"], f"{e['delta_impact_velocity_m_s']:+.3f}",
+                      (f"{e['delta_impact_velocity_pct']:+.2f}" if "delta_impact_velocity_pct" in e
+                       else "–")] for e in sens], numeric={2, 3})]
+    if "combined_std_m_s" in unc:
+        parts.append(f'<p class="note">Combined standard uncertainty of the impact velocity from these '
+                     f"parameters: {unc['combined_std_m_s']:.3f} m/s.</p>")
+    return parts
+
+
+def _figures(context) -> list[str]:
+    parts = ["<h2>Figures</h2>"]
+    for number, fig in enumerate(context["figures"], start=1):
+        parts.append(f'<figure id="fig-{esc(fig.key)}">'
+                     f'<img src="{data_uri(fig.png)}" alt="{esc(fig.title)}">'
+                     f"<figcaption><b>Figure {number}. {esc(fig.title)}.</b> {esc(fig.caption)}</figcaption>"
+                     "</figure>")
+    return parts
+
+
+def _cavitation(inputs) -> list[str]:
+    from .figures import CAVITATION_KEYS
+
+    compared = len(inputs) > 1
+    cav_m = inputs[0][1].summary["cavitation"]
+    band = cav_m.get("band_pa") or {}
+    bands = ", ".join(f"{ch} {v * 1e-6:.2f} MPa" for ch, v in band.items())
+    if not band:
+        band_text = ""
+    elif compared:
+        band_text = (" Measured: a 44 µs moving average within a band above the floor that covers the sensor's "
+                     "noise and zero offset (" + bands + "); simulated: the model's own pressure at the floor.")
+    else:
+        band_text = (" Counted on a 44 µs moving average within a band above the floor that covers the sensor's "
+                     "noise and zero offset (" + bands + ").")
+    return ["<h2>Cavitation summary</h2>",
+            f'<p class="note">Time per cycle at or below the cavitation floor '
+            f'{fmt(cav_m["threshold_pa"] * 1e-6, "MPa")} MPa gauge (paper: the chamber pressure cannot '
+            f"fall below −0.09 MPa).{esc(band_text)}</p>",
+            _table(["chamber"] + [f"{label} [ms per cycle]" for label, _ in inputs],
+                   [[label] + [_stat_text(r.summary["cavitation"].get(k)) for _, r in inputs]
+                    for k, label in CAVITATION_KEYS])]
+
+
+#: heading of each input's source in the provenance section
+SOURCE_HEADINGS = {"measured": "Analysed recording (measured)", "simulated": "Simulation source"}
+
+
+def _provenance(context, inputs) -> list[str]:
+    parts = ["<h2>Inputs and processing history</h2>", "<h3>Files</h3>"]
+    file_rows = []
+    for label, result in inputs:
+        for f in result.files:
+            file_rows.append([label, f["path"], str(f["size_bytes"]), f["sha256"]])
+    parts.append(_table(["input", "file", "bytes", "sha256"], file_rows, numeric={2}))
+    for label, result in inputs:
+        parts.append(f"<h3>{esc(SOURCE_HEADINGS[label])}</h3>")
+        parts.append('<div class="mono">' + esc("\n".join(provenance.source_lines(result.summary))) + "</div>")
+    ms = inputs[0][1].summary
+    params = context["parameters"]
+    parts.append('<h3 id="drill-parameters">Drill parameters</h3>')
+    if len(inputs) > 1:
+        ss = inputs[1][1].summary
+        n_diff = sum(r["differs"] for r in params)
+        parts.append(f'<p class="note">{n_diff} of {len(params)} parameters differ between the measured '
+                     "analysis and the simulation (highlighted, listed first). Sources: analysis "
+                     f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}; simulation "
+                     f"{esc(', '.join(ss.get('parameter_sources', [])) or '(not recorded)')}.</p>")
+        differing = [r for r in params if r["differs"]]
+        if differing:
+            parts.append(_table(["parameter", "unit", "analysis", "simulation"],
+                                [[r["name"], r["unit"], provenance.fmt_value(r["analysis"]),
+                                  provenance.fmt_value(r["simulation"])] for r in differing],
+                                numeric={2, 3}, row_class=lambda i: "differs"))
+        parts.append("<details><summary>All parameters (SI units of the parameter file)</summary>")
+        parts.append(_table(["parameter", "unit", "analysis", "simulation"],
+                            [[r["name"], r["unit"], provenance.fmt_value(r["analysis"]),
+                              provenance.fmt_value(r["simulation"])] for r in params], numeric={2, 3},
+                            row_class=lambda i: "differs" if params[i]["differs"] else ""))
+        parts.append("</details>")
+    else:
+        parts.append(f'<p class="note">The {len(params)} drill parameters the analysis used, in the SI units of '
+                     "the parameter file. Sources: "
+                     f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}.</p>")
+        parts.append(_table(["parameter", "unit", "value"],
+                            [[r["name"], r["unit"], provenance.fmt_value(r["analysis"])] for r in params],
+                            numeric={2}))
+    parts.append("<h3>Versions</h3>")
+    vrows = [["drew this report", ", ".join(f"{k} {v}" for k, v in context["versions"].items())],
+             ["measured analysis", f"drillproc {ms['drillproc_version']}, created {ms['created']}"]]
+    if len(inputs) > 1:
+        ss = inputs[1][1].summary
+        vrows.append(["simulation", f"drillproc {ss['drillproc_version']}, created {ss['created']}"])
+        solver = ss.get("solver")
+        if solver:
+            vrows.append(["solver", provenance.fmt_value(solver)])
+    parts.append(_table(["", "versions"], vrows))
+    parts.append("<h3>Processing history</h3>")
+    for label, result in inputs:
+        lines = provenance.history_lines(provenance.merged_history(result))
+        parts.append(f"<details open><summary>{esc(label)} ({len(lines)} entries)</summary>"
+                     f'<div class="mono">{esc(chr(10).join(lines) or "(none recorded)")}</div></details>')
+    return parts
+
+
+def _head(title: str) -> list[str]:
+    return ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+            '<meta name="viewport" content="width=device-width, initial-scale=1">',
+            f"<title>{esc(title)}</title>", f"<style>{CSS}</style>", "</head>", "<body>"]
+
+
 def render(context: dict) -> str:
-    """The report as one HTML document (see :func:`pipeline.report.build_report` for ``context``)."""
+    """The report as one HTML document (see :func:`pipeline.report.build_report` for ``context``).
+
+    ``context["simulated"]`` None: the measurement report (:func:`render_measurement`).
+    """
+    if context.get("simulated") is None:
+        return render_measurement(context)
     m, s = context["measured"], context["simulated"]
     ms, ss = m.summary, s.summary
-    parts = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
-             '<meta name="viewport" content="width=device-width, initial-scale=1">',
-             f"<title>drillproc validation report — {esc(context['created'])}</title>",
-             f"<style>{CSS}</style>", "</head>", "<body>"]
+    inputs = _inputs(context)
+    parts = _head(f"drillproc validation report — {context['created']}")
     if context["synthetic"]:
         which = {(True, True): "measured and the simulated inputs are",
                  (True, False): "measured input is", (False, True): "simulated input is"}[(m.synthetic, s.synthetic)]
@@ -163,13 +332,7 @@ def render(context: dict) -> str:
     parts.append(f'<p class="sub">Measured: <code>{esc(m.directory.resolve())}</code> '
                  f'({ms["n_cycles"]} cycles analysed, {ms["n_cycles_rejected"]} rejected) · Simulated: '
                  f'<code>{esc(s.directory.resolve())}</code> ({ss["n_cycles"]} cycles)</p>')
-
-    # --- warnings: what the analysis warned about and what the report had to leave out -------------
-    warned = [("analysis", w) for w in context.get("warnings", [])] + [("report", n) for n in context.get("notes", [])]
-    if warned:
-        parts.append('<div class="warnings" id="warnings"><h2>Warnings: read before the numbers</h2><ul>')
-        parts += [f"<li><b>{esc(who)}:</b> {esc(text)}</li>" for who, text in warned]
-        parts.append("</ul></div>")
+    parts += _warnings_block(context)
 
     # --- Table 2 ------------------------------------------------------------------------------
     parts.append("<h2>Table 2: error rate of the simulation</h2>")
@@ -188,109 +351,37 @@ def render(context: dict) -> str:
     if differing:
         parts.append(f'<p class="note" id="parameters-differ"><b>Parameters.</b> {esc(differing)} '
                      "(Drill parameters, below, lists them all.)</p>")
+    parts += _other_quantities(inputs) + _cycles(inputs) + _sensitivity(ms)
+    parts += _figures(context) + _cavitation(inputs) + _provenance(context, inputs)
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"
 
-    rows = []
-    for key, label, scale, unit in OTHER_QUANTITIES:
-        if key in ms or key in ss:
-            rows.append([label, unit, _stat_text(ms.get(key), scale), _stat_text(ss.get(key), scale)])
-    if rows:
-        parts.append("<h3>Other per-cycle quantities (mean ± std)</h3>")
-        parts.append(_table(["quantity", "unit", "measured", "simulated"], rows))
-    parts.append("<h3>Cycles</h3>")
-    parts.append(_table(["", "strikes", "cycles accepted", "cycles rejected", "partial cycles at the ends",
-                         "strikes timed by", "rejections (partial cycles included)"],
-                        [[label, str(x["n_strikes"]), str(x["n_cycles"]), str(x["n_cycles_rejected"]),
-                          str(x.get("n_partial_cycles", sum(1 for r in x.get("rejected") or [] if "cycle" not in r))),
-                          strike_criteria_text(x), _rejections(x)]
-                         for label, x in (("measured", ms), ("simulated", ss))]))
-    for label, summary in (("measured", ms), ("simulated", ss)):
-        rows = _rejection_list(summary)
-        if rows:
-            more = len(summary["rejected"]) - len(rows)
-            parts.append(f"<details><summary>Rejected {esc(label)} cycles, one by one ({len(summary['rejected'])})"
-                         "</summary>")
-            parts.append(_table(["cycle", "time [s]", "reason"], rows))
-            if more > 0:
-                parts.append(f'<p class="note">… and {more} more (summary.json lists them all).</p>')
-            parts.append("</details>")
-    unc = ms.get("uncertainty") or {}
-    sens = unc.get("impact_velocity_sensitivity") or []
-    if sens:
-        parts.append("<h3>Sensitivity of the measured impact velocity to the parameters</h3>")
-        parts.append(_table(["parameter", "perturbation", "Δ impact velocity [m/s]", "Δ [%]"],
-                            [[e["parameter"], e["perturbation"], f"{e['delta_impact_velocity_m_s']:+.3f}",
-                              (f"{e['delta_impact_velocity_pct']:+.2f}" if "delta_impact_velocity_pct" in e
-                               else "–")] for e in sens], numeric={2, 3}))
-        if "combined_std_m_s" in unc:
-            parts.append(f'<p class="note">Combined standard uncertainty of the impact velocity from these '
-                         f"parameters: {unc['combined_std_m_s']:.3f} m/s.</p>")
 
-    # --- figures ------------------------------------------------------------------------------
-    parts.append("<h2>Figures</h2>")
-    for number, fig in enumerate(context["figures"], start=1):
-        parts.append(f'<figure id="fig-{esc(fig.key)}">'
-                     f'<img src="{data_uri(fig.png)}" alt="{esc(fig.title)}">'
-                     f"<figcaption><b>Figure {number}. {esc(fig.title)}.</b> {esc(fig.caption)}</figcaption>"
-                     "</figure>")
+def render_measurement(context: dict) -> str:
+    """The measurement report (no simulation): the results table in place of Table 2, measured figures."""
+    from . import results as results_mod
 
-    # --- cavitation -------------------------------------------------------------------------------
-    from .figures import CAVITATION_KEYS
-
-    parts.append("<h2>Cavitation summary</h2>")
-    cav_m, cav_s = ms["cavitation"], ss["cavitation"]
-    band = cav_m.get("band_pa") or {}
-    band_text = (" Measured: a 44 µs moving average within a band above the floor that covers the sensor's "
-                 "noise and zero offset (" + ", ".join(f"{ch} {v * 1e-6:.2f} MPa" for ch, v in band.items())
-                 + "); simulated: the model's own pressure at the floor." if band else "")
-    parts.append(f'<p class="note">Time per cycle at or below the cavitation floor '
-                 f'{fmt(cav_m["threshold_pa"] * 1e-6, "MPa")} MPa gauge (paper: the chamber pressure cannot '
-                 f"fall below −0.09 MPa).{esc(band_text)}</p>")
-    parts.append(_table(["chamber", "measured [ms per cycle]", "simulated [ms per cycle]"],
-                        [[label, _stat_text(cav_m.get(k)), _stat_text(cav_s.get(k))]
-                         for k, label in CAVITATION_KEYS]))
-
-    # --- provenance ----------------------------------------------------------------------------------
-    parts.append("<h2>Inputs and processing history</h2>")
-    parts.append("<h3>Files</h3>")
-    file_rows = []
-    for label, result in (("measured", m), ("simulated", s)):
-        for f in result.files:
-            file_rows.append([label, f["path"], str(f["size_bytes"]), f["sha256"]])
-    parts.append(_table(["input", "file", "bytes", "sha256"], file_rows, numeric={2}))
-    for label, summary in (("Analysed recording (measured)", ms), ("Simulation source", ss)):
-        parts.append(f"<h3>{esc(label)}</h3>")
-        parts.append('<div class="mono">' + esc("\n".join(provenance.source_lines(summary))) + "</div>")
-    params = context["parameters"]
-    n_diff = sum(r["differs"] for r in params)
-    parts.append('<h3 id="drill-parameters">Drill parameters</h3>')
-    parts.append(f'<p class="note">{n_diff} of {len(params)} parameters differ between the measured '
-                 "analysis and the simulation (highlighted, listed first). Sources: analysis "
-                 f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}; simulation "
-                 f"{esc(', '.join(ss.get('parameter_sources', [])) or '(not recorded)')}.</p>")
-    differing = [r for r in params if r["differs"]]
-    if differing:
-        parts.append(_table(["parameter", "unit", "analysis", "simulation"],
-                            [[r["name"], r["unit"], provenance.fmt_value(r["analysis"]),
-                              provenance.fmt_value(r["simulation"])] for r in differing],
-                            numeric={2, 3}, row_class=lambda i: "differs"))
-    parts.append("<details><summary>All parameters (SI units of the parameter file)</summary>")
-    parts.append(_table(["parameter", "unit", "analysis", "simulation"],
-                        [[r["name"], r["unit"], provenance.fmt_value(r["analysis"]),
-                          provenance.fmt_value(r["simulation"])] for r in params], numeric={2, 3},
-                        row_class=lambda i: "differs" if params[i]["differs"] else ""))
-    parts.append("</details>")
-    parts.append("<h3>Versions</h3>")
-    vrows = [["drew this report", ", ".join(f"{k} {v}" for k, v in context["versions"].items())],
-             ["measured analysis", f"drillproc {ms['drillproc_version']}, created {ms['created']}"],
-             ["simulation", f"drillproc {ss['drillproc_version']}, created {ss['created']}"]]
-    solver = ss.get("solver")
-    if solver:
-        vrows.append(["solver", provenance.fmt_value(solver)])
-    parts.append(_table(["", "versions"], vrows))
-    parts.append("<h3>Processing history</h3>")
-    for label, result in (("measured", m), ("simulated", s)):
-        lines = provenance.history_lines(provenance.merged_history(result))
-        parts.append(f"<details open><summary>{esc(label)} ({len(lines)} entries)</summary>"
-                     f'<div class="mono">{esc(chr(10).join(lines) or "(none recorded)")}</div></details>')
+    m = context["measured"]
+    ms = m.summary
+    inputs = _inputs(context)
+    parts = _head(f"drillproc measurement report — {context['created']}")
+    if context["synthetic"]:
+        parts.append('<div class="banner" id="synthetic-banner">SYNTHETIC DATA — the measured input is '
+                     "model-generated or constructed, not a field measurement. The paper's field recordings "
+                     "are not public; figures and numbers here show how the method behaves, not a real "
+                     "drill.</div>")
+    parts.append("<h1>Percussion performance: measurement report</h1>")
+    parts.append(f'<p class="sub">drillproc {esc(context["versions"]["drillproc"])} · created '
+                 f'{esc(context["created"])} · method after Ma et al. 2019, Adv. Mech. Eng. 11(4), '
+                 "Figures 7–8</p>")
+    parts.append(f'<p class="sub">Measured: <code>{esc(m.directory.resolve())}</code> '
+                 f'({ms["n_cycles"]} cycles analysed, {ms["n_cycles_rejected"]} rejected)</p>')
+    parts += _warnings_block(context)
+    parts.append("<h2>Measured percussion performance</h2>")
+    parts.append(_table(results_mod.DISPLAY_HEADER, results_mod.display_rows(context["table"]),
+                        numeric={2, 3, 4, 5, 6, 7}))
+    parts.append('<p class="note">' + " ".join(esc(n) for n in results_mod.NOTES) + "</p>")
+    parts += _other_quantities(inputs) + _cycles(inputs) + _sensitivity(ms)
+    parts += _figures(context) + _cavitation(inputs) + _provenance(context, inputs)
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"

@@ -1,4 +1,8 @@
-"""The report as a PDF drawn with matplotlib (PdfPages): a text page, the figures, the inputs."""
+"""The report as a PDF drawn with matplotlib (PdfPages): a text page, the figures, the inputs.
+
+The validation report's first page is Table 2; a measurement report's (no simulation) is
+its results table.
+"""
 
 from __future__ import annotations
 
@@ -29,7 +33,13 @@ def wrap_lines(lines: list[str], width: int = TEXT_WIDTH) -> list[str]:
     return out
 
 
-def _text_page(pdf, plt, title: str, lines: list[str], *, synthetic: bool, fontsize: float = 7.5) -> None:
+#: The synthetic label of the text pages: validation report, measurement report.
+SYNTHETIC_LABEL = "SYNTHETIC DATA — simulated, not a field measurement"
+SYNTHETIC_LABEL_MEASURED = "SYNTHETIC DATA — model-generated or constructed, not a field measurement"
+
+
+def _text_page(pdf, plt, title: str, lines: list[str], *, synthetic: bool, fontsize: float = 7.5,
+               label: str = SYNTHETIC_LABEL) -> None:
     """Pages of monospaced text, wrapped to the page width and split when they do not fit."""
     lines = wrap_lines(lines)
     chunks = [lines[i:i + LINES_PER_PAGE] for i in range(0, max(len(lines), 1), LINES_PER_PAGE)] or [[]]
@@ -37,7 +47,7 @@ def _text_page(pdf, plt, title: str, lines: list[str], *, synthetic: bool, fonts
         fig = plt.figure(figsize=A4_LANDSCAPE)
         fig.text(0.04, 0.95, title + (f" (continued {k + 1})" if k else ""), fontsize=13, weight="bold")
         if synthetic:
-            fig.text(0.96, 0.95, "SYNTHETIC DATA — simulated, not a field measurement", ha="right",
+            fig.text(0.96, 0.95, label, ha="right",
                      fontsize=9, color="white", weight="bold",
                      bbox={"boxstyle": "round,pad=0.3", "fc": "#b00020", "ec": "none"})
         fig.text(0.04, 0.91, "\n".join(chunk), va="top", family="monospace", fontsize=fontsize)
@@ -49,25 +59,30 @@ def _wrap(text: str, width: int = 150) -> list[str]:
     return textwrap.wrap(text, width) or [""]
 
 
+def _columns(cells) -> str:
+    """Cells of one input each, padded to 28 characters but the last."""
+    return " ".join([f"{c:<28s}" for c in cells[:-1]] + [cells[-1]])
+
+
 def results_lines(context: dict) -> list[str]:
     """The HTML report's result tables as text: other quantities, cycles, sensitivity, cavitation."""
     from .figures import CAVITATION_KEYS
-    from .html import OTHER_QUANTITIES, _rejections, _stat_text, strike_criteria_text
+    from .html import OTHER_QUANTITIES, _inputs, _rejections, _stat_text, strike_criteria_text
 
-    m, s = context["measured"].summary, context["simulated"].summary
+    inputs = [(label, r.summary) for label, r in _inputs(context)]
+    labels = [label for label, _ in inputs]
+    m = context["measured"].summary
     lines = []
     warned = ([f"analysis: {w}" for w in context.get("warnings", [])]
               + [f"report: {n}" for n in context.get("notes", [])])
     if warned:
         lines += ["WARNINGS"] + [f"  {w}" for w in warned] + [""]
-    lines += ["OTHER PER-CYCLE QUANTITIES (mean ± std)", f"  {'quantity':<62s} {'unit':<5s} "
-              f"{'measured':<28s} simulated"]
+    lines += ["OTHER PER-CYCLE QUANTITIES (mean ± std)", f"  {'quantity':<62s} {'unit':<5s} " + _columns(labels)]
     for key, label, scale, unit in OTHER_QUANTITIES:
-        if key in m or key in s:
-            lines.append(f"  {label:<62s} {unit:<5s} {_stat_text(m.get(key), scale):<28s} "
-                         f"{_stat_text(s.get(key), scale)}")
+        if any(key in x for _, x in inputs):
+            lines.append(f"  {label:<62s} {unit:<5s} " + _columns([_stat_text(x.get(key), scale) for _, x in inputs]))
     lines += ["", "CYCLES"]
-    for label, summary in (("measured", m), ("simulated", s)):
+    for label, summary in inputs:
         lines.append(f"  {label:<9s} {summary['n_strikes']} strikes, {summary['n_cycles']} cycles accepted, "
                      f"{summary['n_cycles_rejected']} rejected; strikes timed by "
                      f"{strike_criteria_text(summary)}; {_rejections(summary)}")
@@ -83,87 +98,156 @@ def results_lines(context: dict) -> list[str]:
         if "combined_std_m_s" in unc:
             lines.append(f"  combined standard uncertainty of the impact velocity: {unc['combined_std_m_s']:.3f} m/s")
     lines += ["", f"CAVITATION: time per cycle at the {m['cavitation']['threshold_pa'] * 1e-6:.2f} MPa floor "
-              "[ms per cycle, mean ± std]", f"  {'chamber':<16s} {'measured':<28s} simulated"]
+              "[ms per cycle, mean ± std]", f"  {'chamber':<16s} " + _columns(labels)]
     for k, label in CAVITATION_KEYS:
-        lines.append(f"  {label:<16s} {_stat_text(m['cavitation'].get(k)):<28s} "
-                     f"{_stat_text(s['cavitation'].get(k))}")
+        lines.append(f"  {label:<16s} " + _columns([_stat_text(x["cavitation"].get(k)) for _, x in inputs]))
     return lines
 
 
 def write_pdf(context: dict, path) -> None:
-    """Write ``report.pdf``: Table 2, every report figure, then the inputs and history."""
+    """Write ``report.pdf``: Table 2 (or the measured results), every report figure, then the inputs and history."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.backends.backend_pdf import PdfPages
 
+    from .html import _inputs
+
     m, s = context["measured"], context["simulated"]
+    inputs = _inputs(context)
     synthetic = context["synthetic"]
     with PdfPages(path) as pdf:
-        # Page 1: Table 2 as a matplotlib table.
-        fig = plt.figure(figsize=A4_LANDSCAPE)
-        fig.text(0.04, 0.94, "Percussion performance: measurement against simulation (Table 2)",
-                 fontsize=14, weight="bold")
-        if synthetic:
-            fig.text(0.04, 0.89, "SYNTHETIC DATA — at least one input is simulated or constructed, not a "
-                     "field measurement.", fontsize=10, color="white", weight="bold",
-                     bbox={"boxstyle": "round,pad=0.4", "fc": "#b00020", "ec": "none"})
-        ax = fig.add_axes([0.04, 0.45, 0.92, 0.38])
-        ax.axis("off")
-        header = [h.replace(" of the mean", "\nof the mean").replace(" inside ", "\ninside ")
-                  .replace(" of cycles", "\nof cycles") for h in DISPLAY_HEADER]
-        table = ax.table(cellText=display_rows(context["table"]), colLabels=header, loc="upper center",
-                         cellLoc="center")
-        table.auto_set_font_size(False)
-        table.set_fontsize(8)
-        table.auto_set_column_width(list(range(len(header))))     # an interval in W is wider than a cell
-        table.scale(1.0, 2.2)
-        differing = provenance.differing_text(context["parameters"], limit=4)
-        notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
-                 f"{m.summary['n_cycles_rejected']} rejected)",
-                 f"Simulated: {s.directory.resolve()}  ({s.summary['n_cycles']} cycles)"]
-        notes += ([differing] if differing else []) + [
-                 "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",
-                 "95 % CI of the mean: Student-t interval of the measured mean, on the effective number of "
-                 "cycles n (1 − r₁)/(1 + r₁) where successive cycles correlate; 95 % of cycles: 2.5–97.5 % "
-                 "range of the measured per-cycle values.",
-                 f"Created {context['created']} by drillproc {context['versions']['drillproc']}."]
-        warned = ([f"WARNING (analysis): {w}" for w in context.get("warnings", [])]
-                  + [f"WARNING (report): {n}" for n in context.get("notes", [])])
-        if warned:                # the full text is on the results page; here only what fits
-            notes.append(f"{len(warned)} WARNING{'S' if len(warned) > 1 else ''} — read before the numbers "
-                         "(full text on the next page):")
-            notes += [textwrap.shorten(w, 150, placeholder=" …") for w in warned[:8]]
-        notes = [ln for n in notes for ln in (textwrap.wrap(n, 150, subsequent_indent="    ") or [""])]
-        fig.text(0.04, 0.40, "\n".join(notes[:21]), va="top", fontsize=9)
-        pdf.savefig(fig)
-        plt.close(fig)
-
-        _text_page(pdf, plt, "Results", results_lines(context), synthetic=synthetic)
+        if s is None:
+            _measurement_first_page(pdf, plt, context)
+        else:
+            _table2_page(pdf, plt, context)
+        label = SYNTHETIC_LABEL if s is not None else SYNTHETIC_LABEL_MEASURED
+        _text_page(pdf, plt, "Results", results_lines(context), synthetic=synthetic, label=label)
         for f in context["figures"]:
             pdf.savefig(f.figure)
+        _text_page(pdf, plt, "Inputs and processing history", _input_lines(context, inputs), synthetic=synthetic,
+                   label=label)
+        info = pdf.infodict()
+        info["Title"] = ("drillproc validation report" if s is not None else "drillproc measurement report") \
+            + (" (SYNTHETIC DATA)" if synthetic else "")
+        info["Creator"] = f"drillproc {context['versions']['drillproc']}"
 
-        lines = ["FILES"]
-        for label, result in (("measured", m), ("simulated", s)):
-            for rec in result.files:
-                lines.append(f"  {label:9s} {rec['sha256']}  {rec['size_bytes']:>12d} B  {rec['path']}")
-        for label, summary in (("ANALYSED RECORDING (measured)", m.summary), ("SIMULATION SOURCE", s.summary)):
-            lines += ["", label] + ["  " + ln for ln in provenance.source_lines(summary)]
+
+def _warning_notes(context) -> list[str]:
+    """The first page's warnings: their count and the first eight, shortened (full text on the next page)."""
+    warned = ([f"WARNING (analysis): {w}" for w in context.get("warnings", [])]
+              + [f"WARNING (report): {n}" for n in context.get("notes", [])])
+    if not warned:
+        return []
+    return ([f"{len(warned)} WARNING{'S' if len(warned) > 1 else ''} — read before the numbers "
+             "(full text on the next page):"] + [textwrap.shorten(w, 150, placeholder=" …") for w in warned[:8]])
+
+
+def _measurement_first_page(pdf, plt, context) -> None:
+    """Page 1 of a measurement report: the results table, how to read it, the warnings."""
+    from . import results as results_mod
+
+    m = context["measured"]
+    fig = plt.figure(figsize=A4_LANDSCAPE)
+    fig.text(0.04, 0.94, "Percussion performance: measurement report", fontsize=14, weight="bold")
+    if context["synthetic"]:
+        fig.text(0.04, 0.89, "SYNTHETIC DATA — the measured input is model-generated or constructed, not a "
+                 "field measurement.", fontsize=10, color="white", weight="bold",
+                 bbox={"boxstyle": "round,pad=0.4", "fc": "#b00020", "ec": "none"})
+    ax = fig.add_axes([0.04, 0.45, 0.92, 0.38])
+    ax.axis("off")
+    header = [h.replace(" of the mean", "\nof the mean").replace(" of cycles", "\nof cycles")
+              .replace("effective ", "effective\n").replace(" uncertainty ", "\nuncertainty ")
+              for h in results_mod.DISPLAY_HEADER]
+    table = ax.table(cellText=results_mod.display_rows(context["table"]), colLabels=header, loc="upper center",
+                     cellLoc="center")
+    table.auto_set_font_size(False)
+    table.set_fontsize(8)
+    table.auto_set_column_width(list(range(len(header))))
+    table.scale(1.0, 2.2)
+    notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
+             f"{m.summary['n_cycles_rejected']} rejected)"] + list(results_mod.NOTES) + [
+             f"Created {context['created']} by drillproc {context['versions']['drillproc']}."]
+    notes += _warning_notes(context)
+    notes = [ln for n in notes for ln in (textwrap.wrap(n, 150, subsequent_indent="    ") or [""])]
+    fig.text(0.04, 0.40, "\n".join(notes[:21]), va="top", fontsize=9)
+    pdf.savefig(fig)
+    plt.close(fig)
+
+
+def _table2_page(pdf, plt, context) -> None:
+    """Page 1 of the validation report: Table 2 as a matplotlib table, its notes, the warnings."""
+    m, s = context["measured"], context["simulated"]
+    synthetic = context["synthetic"]
+    # Page 1: Table 2 as a matplotlib table.
+    fig = plt.figure(figsize=A4_LANDSCAPE)
+    fig.text(0.04, 0.94, "Percussion performance: measurement against simulation (Table 2)",
+             fontsize=14, weight="bold")
+    if synthetic:
+        fig.text(0.04, 0.89, "SYNTHETIC DATA — at least one input is simulated or constructed, not a "
+                 "field measurement.", fontsize=10, color="white", weight="bold",
+                 bbox={"boxstyle": "round,pad=0.4", "fc": "#b00020", "ec": "none"})
+    ax = fig.add_axes([0.04, 0.45, 0.92, 0.38])
+    ax.axis("off")
+    header = [h.replace(" of the mean", "\nof the mean").replace(" inside ", "\ninside ")
+              .replace(" of cycles", "\nof cycles") for h in DISPLAY_HEADER]
+    table = ax.table(cellText=display_rows(context["table"]), colLabels=header, loc="upper center",
+                     cellLoc="center")
+    table.auto_set_font_size(False)
+    table.set_fontsize(8)
+    table.auto_set_column_width(list(range(len(header))))     # an interval in W is wider than a cell
+    table.scale(1.0, 2.2)
+    differing = provenance.differing_text(context["parameters"], limit=4)
+    notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
+             f"{m.summary['n_cycles_rejected']} rejected)",
+             f"Simulated: {s.directory.resolve()}  ({s.summary['n_cycles']} cycles)"]
+    notes += ([differing] if differing else []) + [
+             "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",
+             "95 % CI of the mean: Student-t interval of the measured mean, on the effective number of "
+             "cycles n (1 − r₁)/(1 + r₁) where successive cycles correlate; 95 % of cycles: 2.5–97.5 % "
+             "range of the measured per-cycle values.",
+             f"Created {context['created']} by drillproc {context['versions']['drillproc']}."]
+    notes += _warning_notes(context)   # the full text is on the results page; here only what fits
+    notes = [ln for n in notes for ln in (textwrap.wrap(n, 150, subsequent_indent="    ") or [""])]
+    fig.text(0.04, 0.40, "\n".join(notes[:21]), va="top", fontsize=9)
+    pdf.savefig(fig)
+    plt.close(fig)
+
+
+#: heading of each input's source on the inputs page
+SOURCE_HEADINGS = {"measured": "ANALYSED RECORDING (measured)", "simulated": "SIMULATION SOURCE"}
+
+
+def _input_lines(context, inputs) -> list[str]:
+    """The inputs page: files and hashes, sources, drill parameters, versions, processing history."""
+    m = context["measured"]
+    compared = len(inputs) > 1
+    lines = ["FILES"]
+    for label, result in inputs:
+        for rec in result.files:
+            lines.append(f"  {label:9s} {rec['sha256']}  {rec['size_bytes']:>12d} B  {rec['path']}")
+    for label, result in inputs:
+        lines += ["", SOURCE_HEADINGS[label]] + ["  " + ln for ln in provenance.source_lines(result.summary)]
+    if compared:
         lines += ["", "DRILL PARAMETERS, SI (* = differs between the analysis and the simulation)",
                   f"  {'':2s}{'parameter':<24s} {'unit':<8s} {'analysis':>16s} | simulation"]
         for r in context["parameters"]:
             lines.append(f"  {'*' if r['differs'] else ' ':2s}{r['name']:<24s} {r['unit']:<8s} "
                          f"{provenance.fmt_value(r['analysis']):>16s} | {provenance.fmt_value(r['simulation'])}")
-        lines += ["", "VERSIONS"] + [f"  {k}: {v}" for k, v in context["versions"].items()]
-        lines += [f"  measured analysis: drillproc {m.summary['drillproc_version']}, {m.summary['created']}",
-                  f"  simulation: drillproc {s.summary['drillproc_version']}, {s.summary['created']}"]
-        for label, result in (("measured", m), ("simulated", s)):
-            lines += ["", f"PROCESSING HISTORY ({label})"]
-            hist = provenance.history_lines(provenance.merged_history(result))
-            for h in hist or ["(none recorded)"]:
-                lines += ["  " + w for w in _wrap(h, TEXT_WIDTH - 2)]
-        _text_page(pdf, plt, "Inputs and processing history", lines, synthetic=synthetic)
-        info = pdf.infodict()
-        info["Title"] = "drillproc validation report" + (" (SYNTHETIC DATA)" if synthetic else "")
-        info["Creator"] = f"drillproc {context['versions']['drillproc']}"
+    else:
+        lines += ["", "DRILL PARAMETERS, SI (as the analysis used them)",
+                  f"  {'':2s}{'parameter':<24s} {'unit':<8s} {'value':>16s}"]
+        for r in context["parameters"]:
+            lines.append(f"  {'':2s}{r['name']:<24s} {r['unit']:<8s} {provenance.fmt_value(r['analysis']):>16s}")
+    lines += ["", "VERSIONS"] + [f"  {k}: {v}" for k, v in context["versions"].items()]
+    lines += [f"  measured analysis: drillproc {m.summary['drillproc_version']}, {m.summary['created']}"]
+    if compared:
+        s = context["simulated"]
+        lines += [f"  simulation: drillproc {s.summary['drillproc_version']}, {s.summary['created']}"]
+    for label, result in inputs:
+        lines += ["", f"PROCESSING HISTORY ({label})"]
+        hist = provenance.history_lines(provenance.merged_history(result))
+        for h in hist or ["(none recorded)"]:
+            lines += ["  " + w for w in _wrap(h, TEXT_WIDTH - 2)]
+    return lines

@@ -30,15 +30,20 @@ def _same(a, b) -> bool:
     return a == b
 
 
-def parameter_table(measured: dict, simulated: dict) -> list[dict]:
+def parameter_table(measured: dict, simulated: dict | None) -> list[dict]:
     """Every drill parameter of either summary: ``{name, unit, analysis, simulation, differs}``.
 
     ``unit`` is the SI unit the shipped parameter file documents (``-`` for a pure number, ``""``
     where it gives none). The differing ones come first (in name order), then the rest.
+    Without a simulation (``simulated`` None, a measurement report) the analysis's parameters in
+    name order, ``simulation`` None and ``differs`` False.
     """
     from ..params import parameter_units
 
     units = parameter_units()
+    if simulated is None:
+        return [{"name": name, "unit": units.get(name, ""), "analysis": measured[name], "simulation": None,
+                 "differs": False} for name in sorted(measured)]
     names = sorted(set(measured) | set(simulated))
     rows = []
     for name in names:
