@@ -1,4 +1,4 @@
-"""Validation report: a measured analysis against a simulation (Ma et al. 2019, Table 2, Figures 7–8).
+"""Reports of a measured analysis: against a simulation (Ma et al. 2019, Table 2, Figures 7–8), or alone.
 
 :func:`build_report` reads the directory written by ``drillproc analyse`` and
 the one written by ``drillproc simulate`` and writes, atomically, into a new
@@ -10,6 +10,13 @@ directory::
     report.html    self-contained: every figure a base64 PNG data URI, no scripts
     report.pdf     the same content drawn with matplotlib (optional)
     figures/       the report's figures as PNG files (the same images the HTML embeds)
+
+Without a simulation (``simulated_dir=None``) it writes a *measurement report*, for a
+test campaign that has no model run to compare with: ``results.csv`` and
+``results.md`` (each quantity's measured mean, 95 % CI of the mean, 95 % range of
+the cycles, cycles and effective cycles, the parameter uncertainty of the impact
+velocity; see :mod:`pipeline.report.results`) in place of Table 2, and the same
+report.json / report.html / report.pdf / figures with the measured curves alone.
 """
 
 from __future__ import annotations
@@ -23,21 +30,24 @@ from ..recording import _jsonable, now_iso
 
 logger = logging.getLogger("drillproc")
 
-__all__ = ["build_report", "REPORT_FILES"]
+__all__ = ["build_report", "REPORT_FILES", "MEASUREMENT_REPORT_FILES"]
 
 REPORT_FILES = ("table2.csv", "table2.md", "report.json", "report.html", "report.pdf", "figures")
+#: What a measurement report (no simulation) writes.
+MEASUREMENT_REPORT_FILES = ("results.csv", "results.md", "report.json", "report.html", "report.pdf", "figures")
 
 
 def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf: bool = True,
                  progress=None) -> Path:
-    """Compare a measured analysis with a simulation and write the report directory.
+    """Compare a measured analysis with a simulation, or report it alone, and write the report directory.
 
     Parameters
     ----------
     measured_dir : str or Path
         Directory written by ``drillproc analyse`` (summary.json, cycles.csv, analysis.h5).
-    simulated_dir : str or Path
-        Directory written by ``drillproc simulate`` (summary.json, simulation.h5).
+    simulated_dir : str or Path or None
+        Directory written by ``drillproc simulate`` (summary.json, simulation.h5); None for a
+        measurement report (:data:`MEASUREMENT_REPORT_FILES`, no Table 2).
     out_dir : str or Path
         Report directory to create; refused if it exists unless ``force``.
     force : bool
@@ -53,7 +63,7 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
         ``out_dir``.
     """
     from . import figures as figures_mod
-    from . import html, provenance, table2 as table2_mod
+    from . import html, provenance, results as results_mod, table2 as table2_mod
 
     say = progress or (lambda msg: logger.info("report: %s", msg))
     out_dir = Path(out_dir)
@@ -62,12 +72,17 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
     figs = []
     from .inputs import load_results
 
+    compared = simulated_dir is not None
     try:
-        say(f"reading {measured_dir} and {simulated_dir}")
-        measured = load_results(measured_dir, "analysis")
-        simulated = load_results(simulated_dir, "simulation")
-        synthetic = measured.synthetic or simulated.synthetic
-        rows = table2_mod.table2(measured.summary, simulated.summary, measured.cycles)
+        say(f"reading {measured_dir} and {simulated_dir}" if compared else f"reading {measured_dir}")
+        measured = load_results(measured_dir, "analysis", alone=not compared)
+        if compared:
+            simulated = load_results(simulated_dir, "simulation")
+            synthetic = measured.synthetic or simulated.synthetic
+            rows = table2_mod.table2(measured.summary, simulated.summary, measured.cycles)
+        else:
+            synthetic = measured.synthetic
+            rows = results_mod.results(measured.summary, measured.cycles)
         say("drawing figures")
         figs = figures_mod.build_figures(measured, simulated, synthetic=synthetic)
         for fig in figs:
@@ -79,25 +94,35 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
             notes.append(f"Measured {ch} is held at {c['rail_pa'] / 1e6:.3f} MPa, its maximum, in "
                          f"{c['cycles_affected']} of {c['cycles']} cycles ({c['total_ms']:.2f} ms in all): the "
                          "sensor's range was probably exceeded"
-                         + (", so eq. 11 saw less force than acted and the measured column is biased."
+                         + ((", so eq. 11 saw less force than acted and the measured column is biased."
+                             if compared else ", so eq. 11 saw less force than acted and the measured "
+                             "velocities and energies are biased.")
                             if ch in ("P1", "P2") else "; only the cavitation times use it."))
         context = {
             "created": now_iso(), "measured": measured, "simulated": simulated, "synthetic": synthetic,
             "table": rows, "figures": figs, "notes": notes, "warnings": analysis_warnings(measured.summary),
             "versions": provenance.versions(),
             "parameters": provenance.parameter_table(measured.summary.get("parameters", {}),
-                                                     simulated.summary.get("parameters", {})),
+                                                     simulated.summary.get("parameters", {}) if compared
+                                                     else None),
         }
         with atomic_dir(out_dir, force=force) as tmp:
             _chmod_like_mkdir(tmp)
             (tmp / "figures").mkdir()
             for fig in figs:
                 (tmp / "figures" / f"{fig.key}.png").write_bytes(fig.png)
-            (tmp / "table2.csv").write_text(table2_mod.table2_csv(rows, synthetic=synthetic), encoding="utf-8")
-            (tmp / "table2.md").write_text(table2_mod.table2_markdown(rows, synthetic=synthetic),
-                                           encoding="utf-8")
-            (tmp / "report.json").write_text(json.dumps(_report_json(context), indent=2, allow_nan=False)
-                                             + "\n", encoding="utf-8")
+            if compared:
+                (tmp / "table2.csv").write_text(table2_mod.table2_csv(rows, synthetic=synthetic),
+                                                encoding="utf-8")
+                (tmp / "table2.md").write_text(table2_mod.table2_markdown(rows, synthetic=synthetic),
+                                               encoding="utf-8")
+            else:
+                (tmp / "results.csv").write_text(results_mod.results_csv(rows, synthetic=synthetic),
+                                                 encoding="utf-8")
+                (tmp / "results.md").write_text(results_mod.results_markdown(rows, synthetic=synthetic),
+                                                encoding="utf-8")
+            meta = _report_json(context) if compared else _measurement_report_json(context)
+            (tmp / "report.json").write_text(json.dumps(meta, indent=2, allow_nan=False) + "\n", encoding="utf-8")
             say("writing report.html")
             (tmp / "report.html").write_text(html.render(context), encoding="utf-8")
             if pdf:
@@ -161,5 +186,22 @@ def _report_json(context) -> dict:
                                  "source": s.summary["source"], "synthetic": s.synthetic}},
         "warnings": {"analysis": context["warnings"], "report": context["notes"]},
         "parameters_differing": [r for r in context["parameters"] if r["differs"]],
+        "figures": [f.key for f in context["figures"]],
+    })
+
+
+def _measurement_report_json(context) -> dict:
+    """``report.json`` of a measurement report: the results table, the input, warnings, parameters."""
+    m = context["measured"]
+    rows = [{k: _finite_or_none(v) for k, v in r.items()} for r in context["table"]]
+    return _jsonable({
+        "kind": "measurement_report", "created": context["created"], "synthetic": context["synthetic"],
+        "versions": context["versions"], "results": rows,
+        "inputs": {"measured": {"directory": str(m.directory.resolve()), "files": m.files,
+                                "source": m.summary["source"], "window": m.summary.get("window"),
+                                "synthetic": m.synthetic}},
+        "warnings": {"analysis": context["warnings"], "report": context["notes"]},
+        "parameters": [{"name": r["name"], "unit": r["unit"], "value": r["analysis"]}
+                       for r in context["parameters"]],
         "figures": [f.key for f in context["figures"]],
     })
