@@ -1,0 +1,313 @@
+"""drillproc report without --simulated: the measurement report of a test campaign with no simulation."""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+import shutil
+from html import escape
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from pipeline import read
+from pipeline._output import SYNTHETIC_CSV_LINE
+from pipeline._resources import validate
+from pipeline.analysis import analyse
+from pipeline.cli import main
+from pipeline.recording import file_sha256
+from pipeline.report import MEASUREMENT_REPORT_FILES, build_report
+
+from test_report import make_measured, make_simulated
+
+FIGURES = ["pressures_piston", "pressures_valve", "velocity", "timeline", "distributions", "cavitation"]
+#: words of a comparison with a simulation that a measurement report must not use
+FORBIDDEN = re.compile(r"simulat|error rate|table 2", re.IGNORECASE)
+
+
+# --- inputs --------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def analysed(tmp_path_factory, constructed, params):
+    """A real ``drillproc analyse`` output of a constructed (synthetic) recording, with the sensitivity."""
+    root = tmp_path_factory.mktemp("measured_inputs")
+    constructed.recording.write(root / "rec.h5")
+    rec = read(root / "rec.h5")
+    try:
+        res = analyse(rec, params, sensitivity=True)
+    finally:
+        rec.close()
+    assert res.summary["source"]["file"] == str(root / "rec.h5")
+    assert "combined_std_m_s" in res.summary["uncertainty"]
+    res.write(root / "analysis", figures=False)
+    return root / "analysis"
+
+
+@pytest.fixture(scope="module")
+def report(analysed, tmp_path_factory):
+    out = tmp_path_factory.mktemp("measured_report") / "report"
+    result = CliRunner().invoke(main, ["report", "--measured", str(analysed), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert f"results: {out / 'results.csv'}" in result.output
+    return out
+
+
+def _annotated(directory: Path, **extra) -> dict:
+    """Add ``extra`` keys to a measured summary.json, validated."""
+    path = directory / "summary.json"
+    summary = {**json.loads(path.read_text()), **extra}
+    validate(summary, "summary", what=str(path))
+    path.write_text(json.dumps(summary))
+    return summary
+
+
+class _PageRecorder:
+    """Stands in for PdfPages: keeps every text each page draws (figure pages included)."""
+
+    pages: list = []
+
+    def __init__(self, path):
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def savefig(self, fig):
+        from matplotlib.text import Text
+
+        _PageRecorder.pages.append("\n".join(t.get_text() for t in fig.findobj(Text) if t.get_text()))
+
+    def infodict(self):
+        return {}
+
+
+def _pdf_pages(monkeypatch, measured_dir, out) -> list[str]:
+    monkeypatch.setattr("matplotlib.backends.backend_pdf.PdfPages", _PageRecorder)
+    _PageRecorder.pages = []
+    build_report(measured_dir, None, out)
+    return list(_PageRecorder.pages)
+
+
+def _read_results(path: Path) -> list[dict]:
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(line for line in fh if not line.startswith("#")))
+
+
+# --- the files ----------------------------------------------------------------------------------------
+def test_cli_without_simulated_writes_the_measurement_report_files(report):
+    names = sorted(p.name for p in report.iterdir())
+    assert names == sorted(MEASUREMENT_REPORT_FILES)
+    assert not list(report.glob("table2*"))
+    meta = json.loads((report / "report.json").read_text())
+    assert meta["kind"] == "measurement_report"
+    assert meta["figures"] == FIGURES
+    assert sorted(p.name for p in (report / "figures").iterdir()) == sorted(f"{k}.png" for k in FIGURES)
+    pdf = (report / "report.pdf").read_bytes()
+    assert pdf.startswith(b"%PDF")
+    n_pages = len(re.findall(rb"/Type\s*/Page\b(?!s)", pdf))
+    assert n_pages >= 1 + 1 + len(FIGURES) + 1       # results table, results text, figures, inputs
+
+
+def test_results_table_holds_the_summary_values(report, analysed):
+    summary = json.loads((analysed / "summary.json").read_text())
+    cycles = pd.read_csv(analysed / "cycles.csv", comment="#")
+    rows = {r["quantity"]: r for r in _read_results(report / "results.csv")}
+    assert list(rows) == ["impact_velocity", "impact_energy", "impact_frequency", "impact_power",
+                          "rebound_velocity"]
+    assert [rows[q]["unit"] for q in rows] == ["m/s", "J", "Hz", "W", "m/s"]
+    for quantity, key, column in (("impact_velocity", "impact_velocity_m_s", "impact_velocity_m_s"),
+                                  ("impact_energy", "impact_energy_j", "impact_energy_j"),
+                                  ("rebound_velocity", "rebound_velocity_m_s", "rebound_velocity_m_s")):
+        stat, row = summary[key], rows[quantity]
+        assert float(row["mean"]) == pytest.approx(stat["mean"], rel=1e-9)
+        assert (float(row["ci95_lo"]), float(row["ci95_hi"])) == pytest.approx(tuple(stat["ci95"]), rel=1e-9)
+        assert int(row["n"]) == stat["n"] == summary["n_cycles"]
+        assert float(row["n_effective"]) == pytest.approx(stat["n_effective"], rel=1e-9)
+        accepted = cycles[column].to_numpy(dtype=float)      # analyse lists the accepted cycles only
+        assert accepted.size == summary["n_cycles"]
+        lo, hi = np.percentile(accepted, [2.5, 97.5])
+        assert (float(row["cycles95_lo"]), float(row["cycles95_hi"])) == pytest.approx((lo, hi), rel=1e-9)
+    # the impact frequency is 1 / mean period: its interval and counts are the period's
+    row, period = rows["impact_frequency"], summary["period_s"]
+    assert float(row["mean"]) == pytest.approx(summary["impact_frequency_hz"], rel=1e-9)
+    assert (float(row["ci95_lo"]), float(row["ci95_hi"])) == pytest.approx(
+        tuple(summary["impact_frequency_ci95_hz"]), rel=1e-9)
+    assert (float(row["ci95_lo"]), float(row["ci95_hi"])) == pytest.approx(
+        (1 / period["ci95"][1], 1 / period["ci95"][0]), rel=1e-9)
+    assert int(row["n"]) == period["n"] and float(row["n_effective"]) == pytest.approx(period["n_effective"])
+    row = rows["impact_power"]
+    assert float(row["mean"]) == pytest.approx(summary["impact_power_w"], rel=1e-9)
+    assert (float(row["ci95_lo"]), float(row["ci95_hi"])) == pytest.approx(tuple(summary["impact_power_ci95_w"]),
+                                                                            rel=1e-9)
+    assert row["cycles95_lo"] == "" and row["n_effective"] == ""      # not per cycle; not recorded
+    # the parameter uncertainty, of the impact velocity only
+    assert float(rows["impact_velocity"]["parameter_std"]) == pytest.approx(
+        summary["uncertainty"]["combined_std_m_s"], rel=1e-9)
+    assert all(rows[q]["parameter_std"] == "" for q in rows if q != "impact_velocity")
+    # report.json holds the same rows
+    meta = {r["quantity"]: r for r in json.loads((report / "report.json").read_text())["results"]}
+    assert meta["impact_velocity"]["ci95"] == pytest.approx(summary["impact_velocity_m_s"]["ci95"], rel=1e-12)
+    assert meta["impact_power"]["n_effective"] is None
+    # and results.md the rounded ones
+    md = (report / "results.md").read_text()
+    v = summary["impact_velocity_m_s"]
+    assert (f"| impact velocity | m/s | {v['mean']:.2f} | [{v['ci95'][0]:.2f}, {v['ci95'][1]:.2f}] |" in md)
+    assert f"± {summary['uncertainty']['combined_std_m_s']:.3f} |" in md
+
+
+def test_results_carry_the_effective_number_of_cycles_of_correlated_cycles(tmp_path):
+    """n_effective < n where successive cycles correlate: the table shows the summary's, not n."""
+    make_measured(tmp_path / "m")
+    summary = json.loads((tmp_path / "m" / "summary.json").read_text())
+    velocity = {**summary["impact_velocity_m_s"], "lag1_autocorrelation": 0.27, "n_effective": 17.3}
+    period = {**summary["period_s"], "n_effective": 21.5}
+    _annotated(tmp_path / "m", impact_velocity_m_s=velocity, period_s=period)
+    build_report(tmp_path / "m", None, tmp_path / "r", pdf=False)
+    rows = {r["quantity"]: r for r in _read_results(tmp_path / "r" / "results.csv")}
+    assert (rows["impact_velocity"]["n"], rows["impact_velocity"]["n_effective"]) == ("30", "17.3")
+    assert rows["impact_frequency"]["n_effective"] == "21.5"
+    assert rows["impact_energy"]["n_effective"] == ""            # this summary's energy stat has none
+    assert rows["impact_velocity"]["parameter_std"] == ""        # no sensitivity in this summary
+    assert "| 30 | 17.3 | – |" in (tmp_path / "r" / "results.md").read_text()
+
+
+# --- nothing of a comparison ------------------------------------------------------------------------------
+def test_nothing_speaks_of_a_simulation_table2_or_error_rates(report, analysed, tmp_path, monkeypatch):
+    html = (report / "report.html").read_text()
+    for name in ("report.html", "report.json", "results.md"):
+        text = (report / name).read_text()
+        assert not FORBIDDEN.search(text), (name, FORBIDDEN.search(text))
+    assert "<title>drillproc measurement report" in html
+    assert "<h1>Percussion performance: measurement report</h1>" in html
+    pages = _pdf_pages(monkeypatch, analysed, tmp_path / "r")
+    text = "\n".join(pages)
+    assert not FORBIDDEN.search(text), FORBIDDEN.search(text)
+    assert "Percussion performance: measurement report" in pages[0]
+    assert rb"/Title (drillproc measurement report \(SYNTHETIC DATA\))" in (report / "report.pdf").read_bytes()
+
+
+def test_synthetic_input_is_labelled_everywhere(report, analysed, tmp_path, monkeypatch):
+    html = (report / "report.html").read_text()
+    assert 'id="synthetic-banner"' in html and "SYNTHETIC DATA — the measured input is" in html
+    assert (report / "results.csv").read_text().splitlines()[0] == SYNTHETIC_CSV_LINE
+    assert (report / "results.md").read_text().startswith("**SYNTHETIC DATA**")
+    assert json.loads((report / "report.json").read_text())["synthetic"] is True
+    pages = _pdf_pages(monkeypatch, analysed, tmp_path / "r")
+    assert len(pages) >= 2 + len(FIGURES) + 1
+    assert all("SYNTHETIC DATA" in page for page in pages)     # text pages and every figure
+
+
+def test_measured_input_carries_no_synthetic_label(tmp_path, monkeypatch):
+    make_measured(tmp_path / "m", synthetic=False)
+    pages = _pdf_pages(monkeypatch, tmp_path / "m", tmp_path / "r")
+    assert pages and not any("SYNTHETIC" in page for page in pages)
+    for name in ("report.html", "results.csv", "results.md"):
+        assert "SYNTHETIC" not in (tmp_path / "r" / name).read_text(), name
+    assert (tmp_path / "r" / "results.csv").read_text().startswith("quantity,unit,mean,")
+    assert json.loads((tmp_path / "r" / "report.json").read_text())["synthetic"] is False
+    assert not FORBIDDEN.search((tmp_path / "r" / "report.html").read_text())
+
+
+# --- warnings, provenance, cavitation, clipping ------------------------------------------------------------------
+def test_warnings_provenance_cavitation_and_clipping(tmp_path):
+    make_measured(tmp_path / "m")
+    warning = "rec.h5: P2 reads -0.360 MPa where it sits at its floor <below vacuum>"
+    _annotated(tmp_path / "m", warnings=[warning],
+               clipping={"min_run_samples": 8, "channels": {
+                   "P1": {"rail_pa": 25e6, "total_ms": 40.56, "cycles_affected": 5, "cycles": 30}}},
+               window={"start_s": 0.1, "stop_s": 0.6, "start_sample": 2000, "stop_sample": 12000,
+                       "recording_duration_s": 0.8},
+               uncertainty={"impact_velocity_sensitivity": [
+                   {"parameter": "m_p", "perturbation": "±1 % (piston mass)", "delta_impact_velocity_m_s": -0.103,
+                    "delta_impact_velocity_pct": -0.98}], "combined_std_m_s": 0.2066})
+    build_report(tmp_path / "m", None, tmp_path / "r", pdf=False)
+    html = (tmp_path / "r" / "report.html").read_text()
+    assert not FORBIDDEN.search(html)
+    # the warnings, above the results
+    assert escape(warning) in html
+    assert html.index('id="warnings"') < html.index("<h2>Measured percussion performance</h2>")
+    assert "Measured P1 is held at 25.000 MPa, its maximum, in 5 of 30 cycles" in html
+    assert "measured velocities and energies are biased" in html
+    meta = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert meta["warnings"]["analysis"] == [warning]
+    assert any("held at 25.000 MPa" in n for n in meta["warnings"]["report"])
+    # provenance: files and hashes, the source, the window, parameters with units, history
+    source = Path(json.loads((tmp_path / "m" / "summary.json").read_text())["source"]["file"])
+    assert file_sha256(tmp_path / "m" / "summary.json") in html
+    assert file_sha256(source) in html and str(source) in html
+    assert "analysed window: 0.1 to 0.6 s of the recording (0.8 s long)" in html
+    assert re.search(r"<td>m_p</td><td>kg</td><td class=\"num\">7\.93</td>", html)
+    assert "2024-01-01T00:00:00+00:00  pipeline.analysis" in html
+    assert meta["inputs"]["measured"]["window"]["start_s"] == 0.1
+    assert {"name": "m_p", "unit": "kg", "value": 7.93} in meta["parameters"]
+    # cavitation and the sensitivity
+    assert "<h2>Cavitation summary</h2>" in html and "<th>measured [ms per cycle]</th>" in html
+    assert "0.4000 ± 0.1 (n = 30)" in html
+    assert "parameters: 0.207 m/s" in html
+    assert "1 × no closing strike" in html
+
+
+def test_pressure_overlays_left_out_without_the_source_recording(tmp_path):
+    make_measured(tmp_path / "m")
+    Path(json.loads((tmp_path / "m" / "summary.json").read_text())["source"]["file"]).unlink()
+    build_report(tmp_path / "m", None, tmp_path / "r", pdf=False)
+    meta = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert "pressures_piston" not in meta["figures"] and "velocity" in meta["figures"]
+    assert any("Measured pressure overlays left out" in n for n in meta["warnings"]["report"])
+
+
+# --- output safety and bad input ---------------------------------------------------------------------------
+def _cli(*args):
+    return CliRunner().invoke(main, ["report", *map(str, args)])
+
+
+def _one_line_error(result, *patterns):
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1, result.output
+    assert lines[0].startswith("drillproc: error: ")
+    for p in patterns:
+        assert re.search(p, lines[0]), lines[0]
+    assert "Traceback" not in result.output
+
+
+def test_existing_output_is_refused_and_force_replaces_it(tmp_path):
+    make_measured(tmp_path / "m")
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    _one_line_error(_cli("--measured", tmp_path / "m", "-o", out, "--no-pdf"), "already exists", "--force")
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+    result = _cli("--measured", tmp_path / "m", "-o", out, "--no-pdf", "--force")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == sorted(set(MEASUREMENT_REPORT_FILES) - {"report.pdf"})
+    assert not any(p.name.startswith(".r.") for p in tmp_path.iterdir())     # no temporary left behind
+
+
+def test_bad_measured_inputs_are_one_line_errors(tmp_path):
+    make_simulated(tmp_path / "sim")
+    make_measured(tmp_path / "m")
+    out = tmp_path / "r"
+    # a simulation directory given as the measurement: the wrong input, not swapped options
+    result = _cli("--measured", tmp_path / "sim", "-o", out)
+    _one_line_error(result, r"'.*sim/summary\.json' is a simulation summary", "--measured needs the analysis summary",
+                    "drillproc analyse", "--simulated")
+    assert "swapped" not in result.output
+    # a directory that drillproc analyse did not write (here: one holding a recording)
+    (tmp_path / "recordings").mkdir()
+    shutil.copy(tmp_path / "m_source.h5", tmp_path / "recordings" / "rec.h5")
+    _one_line_error(_cli("--measured", tmp_path / "recordings", "-o", out),
+                    r"--measured directory '.*recordings' has no summary\.json", "drillproc analyse")
+    _one_line_error(_cli("--measured", tmp_path / "recordings" / "rec.h5", "-o", out),
+                    "is a file, not a directory", "drillproc analyse")
+    _one_line_error(_cli("--measured", tmp_path / "nope", "-o", out), "does not exist", "drillproc analyse")
+    # an analysis directory that lost its analysis.h5
+    (tmp_path / "m" / "analysis.h5").unlink()
+    _one_line_error(_cli("--measured", tmp_path / "m", "-o", out), "has no analysis.h5", "drillproc analyse")
+    assert not out.exists()
