@@ -249,7 +249,7 @@ def test_warnings_provenance_cavitation_and_clipping(tmp_path):
     # cavitation and the sensitivity
     assert "<h2>Cavitation summary</h2>" in html and "<th>measured [ms per cycle]</th>" in html
     assert "0.4000 ± 0.1 (n = 30)" in html
-    assert "parameters: 0.207 m/s" in html
+    assert "of the mean, in quadrature): 0.207 m/s" in html
     assert "1 × no closing strike" in html
 
 

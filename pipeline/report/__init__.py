@@ -14,7 +14,7 @@ directory::
 Without a simulation (``simulated_dir=None``) it writes a *measurement report*, for a
 test campaign that has no model run to compare with: ``results.csv`` and
 ``results.md`` (each quantity's measured mean, 95 % CI of the mean, 95 % range of
-the cycles, cycles and effective cycles, the parameter uncertainty of the impact
+the cycles, cycles and effective cycles, the combined uncertainty of the impact
 velocity; see :mod:`pipeline.report.results`) in place of Table 2, and the same
 report.json / report.html / report.pdf / figures with the measured curves alone.
 """

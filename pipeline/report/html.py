@@ -201,8 +201,9 @@ def _sensitivity(ms) -> list[str]:
                       (f"{e['delta_impact_velocity_pct']:+.2f}" if "delta_impact_velocity_pct" in e
                        else "–")] for e in sens], numeric={2, 3})]
     if "combined_std_m_s" in unc:
-        parts.append(f'<p class="note">Combined standard uncertainty of the impact velocity from these '
-                     f"parameters: {unc['combined_std_m_s']:.3f} m/s.</p>")
+        parts.append(f'<p class="note">Combined standard uncertainty of the mean impact velocity (these '
+                     f"perturbations and the standard error of the mean, in quadrature): "
+                     f"{unc['combined_std_m_s']:.3f} m/s.</p>")
     return parts
 
 

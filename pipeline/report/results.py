@@ -10,8 +10,9 @@ from a test campaign is each quantity's measured mean with its uncertainty:
 * ``n`` and ``n_effective`` — the accepted cycles behind the mean and their effective
   number n (1 − r₁)/(1 + r₁) behind the interval (the stat's ``n_effective``; for the
   impact frequency, 1 / mean period, those of ``period_s``);
-* ``parameter_std`` — for the impact velocity, the combined standard uncertainty from
-  the drill parameters (``summary.uncertainty.combined_std_m_s``), which the CI leaves out.
+* ``parameter_std`` — for the impact velocity, the combined standard uncertainty
+  (``summary.uncertainty.combined_std_m_s``): the parameter and sensor perturbations of the
+  sensitivity and the standard error of the mean, in quadrature; the CI leaves the former out.
 
 Functions here are pure: they take the summary dict (and optionally the per-cycle
 table) and return plain rows.
@@ -37,7 +38,7 @@ CSV_COLUMNS = ["quantity", "unit", "mean", "ci95_lo", "ci95_hi", "cycles95_lo", 
 
 #: Header of the display table (Markdown, HTML, PDF).
 DISPLAY_HEADER = ["quantity", "unit", "mean", "95 % CI of the mean", "95 % of cycles", "cycles",
-                  "effective cycles", "parameter uncertainty (1 σ)"]
+                  "effective cycles", "combined uncertainty (1 σ)"]
 
 
 def _count(stat, key):
@@ -130,9 +131,9 @@ NOTES = [
     "number n (1 − r₁)/(1 + r₁) where successive cycles are correlated (lag-1 autocorrelation r₁ > 0); "
     "the impact frequency is 1 / mean period, so its interval and cycle counts are those of the period.",
     "95 % of cycles: 2.5–97.5 % percentile range of the per-cycle values (cycles.csv).",
-    "Parameter uncertainty: combined standard uncertainty of the impact velocity from the drill "
-    "parameters (piston mass, areas, friction), which the CI does not include; – where the analysis "
-    "did not estimate it.",
+    "Combined uncertainty: standard uncertainty of the mean impact velocity from the drill parameters "
+    "and sensors (piston mass, areas, friction, strike timing, sensor offsets; the CI does not include "
+    "them) and the standard error of the mean, in quadrature; – where the analysis did not estimate it.",
 ]
 
 
