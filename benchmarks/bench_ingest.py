@@ -13,11 +13,14 @@ then times, each in its own subprocess so peak memory (ru_maxrss) is per run:
 * ``drillproc ingest`` of the text file into the canonical HDF5;
 * ``drillproc ingest`` of the gzip-compressed text (optional, ``--gzip``);
 * an h5py read of every dataset of the HDF5 export - the reference;
-* ``drillproc ingest`` of the HDF5 export.
+* ``drillproc ingest`` of the HDF5 export;
+* with ``--mat``: ``drillproc ingest`` of the same signal as Testlab-style MATLAB v5 (read whole by
+  scipy) and v7.3 (HDF5, streamed) exports, one struct per channel, beside an h5py read of the v7.3
+  file's four sample datasets - the reference.
 
 Usage::
 
-    python benchmarks/bench_ingest.py [--seconds 60] [--fs 131072] [--gzip] [--repeat 3] [--keep]
+    python benchmarks/bench_ingest.py [--seconds 60] [--fs 131072] [--gzip] [--mat] [--repeat 3] [--keep]
 
 Times are the best of ``--repeat`` runs (the machine is shared); peak memory is the largest.
 """
@@ -59,6 +62,11 @@ elif kind == "pandas_job":
         for j in range(1, df.shape[1]):
             h5.create_dataset(f"P{j}", data=df[j].to_numpy())
     n = len(df)
+elif kind == "h5py_mat73":
+    import h5py, numpy as np
+    with h5py.File(path, "r") as h5:
+        arrays = [h5[k]["y_values"]["values"][()] for k in h5 if k.startswith("Signal")]
+    n = arrays[0].size
 elif kind == "h5py":
     import h5py, numpy as np
     with h5py.File(path, "r") as h5:
@@ -81,10 +89,13 @@ def run_child(kind: str, path: Path, out: Path) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def generate(folder: Path, seconds: float, fs: float, gzip: bool):
+def generate(folder: Path, seconds: float, fs: float, gzip: bool, mat: bool = False):
     paths = {"text": folder / "bench.txt", "h5": folder / "bench_export.h5"}
     if gzip:
         paths["gzip"] = folder / "bench.txt.gz"
+    if mat:
+        paths["mat5"] = folder / "bench_v5.mat"
+        paths["mat73"] = folder / "bench_v73.mat"
     if all(p.exists() for p in paths.values()):
         print(f"reusing the files in {folder}", file=sys.stderr)
         return paths
@@ -106,6 +117,9 @@ def generate(folder: Path, seconds: float, fs: float, gzip: bool):
     writers.write_h5_export(rec, paths["h5"], force=True)
     if gzip:
         writers.write_testlab_text(rec, paths["gzip"], force=True)
+    if mat:
+        writers.write_mat(rec, paths["mat5"], grouped=False, force=True)
+        writers.write_mat(rec, paths["mat73"], grouped=False, version="7.3", force=True)
     print(f"generated {n} samples x 4 channels in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return paths
 
@@ -115,6 +129,7 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--fs", type=float, default=131072.0)
     ap.add_argument("--gzip", action="store_true", help="also time the gzip-compressed text")
+    ap.add_argument("--mat", action="store_true", help="also time MATLAB v5 and v7.3 exports of the signal")
     ap.add_argument("--keep", action="store_true", help="keep the generated files")
     ap.add_argument("--repeat", type=int, default=3, help="runs per case; the best time is reported")
     ap.add_argument("--dir", default=None, help="where to generate (default: a new folder in /tmp)")
@@ -123,12 +138,13 @@ def main(argv=None):
     folder = Path(args.dir or tempfile.mkdtemp(prefix="drillproc-bench-", dir="/tmp"))
     folder.mkdir(parents=True, exist_ok=True)
     if args.generate_only:
-        generate(folder, args.seconds, args.fs, args.gzip)
+        generate(folder, args.seconds, args.fs, args.gzip, args.mat)
         return
     # generate in a child so this process stays small: a forked child's ru_maxrss counts the parent's pages
     subprocess.run([sys.executable, __file__, "--generate-only", "--dir", str(folder), "--seconds", str(args.seconds),
-                    "--fs", str(args.fs)] + (["--gzip"] if args.gzip else []), check=True)
-    paths = generate(folder, args.seconds, args.fs, args.gzip)
+                    "--fs", str(args.fs)] + (["--gzip"] if args.gzip else []) + (["--mat"] if args.mat else []),
+                   check=True)
+    paths = generate(folder, args.seconds, args.fs, args.gzip, args.mat)
     out = folder / "out.h5"
     rows = []
     import pandas as pd
@@ -141,6 +157,10 @@ def main(argv=None):
     if args.gzip:
         plan.append(("drillproc ingest, text.gz", "ingest", paths["gzip"]))
     plan += [("h5py read (reference)", "h5py", paths["h5"]), ("drillproc ingest, HDF5 export", "ingest", paths["h5"])]
+    if args.mat:
+        plan += [("drillproc ingest, MATLAB v5", "ingest", paths["mat5"]),
+                 ("h5py read of v7.3 (reference)", "h5py_mat73", paths["mat73"]),
+                 ("drillproc ingest, MATLAB v7.3", "ingest", paths["mat73"])]
     for label, kind, path in plan:
         runs = [run_child(kind, path, out) for _ in range(args.repeat)]
         r = min(runs, key=lambda x: x["seconds"])   # best of N: the machine is shared
