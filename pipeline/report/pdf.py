@@ -144,31 +144,23 @@ def _warning_notes(context) -> list[str]:
              "(full text on the next page):"] + [textwrap.shorten(w, 150, placeholder=" …") for w in warned[:8]])
 
 
-def _measurement_first_page(pdf, plt, context) -> None:
-    """Page 1 of a measurement report: the results table, how to read it, the warnings."""
-    from . import results as results_mod
-
-    m = context["measured"]
+def _results_page(pdf, plt, context, *, title: str, banner: str, header: list, cells: list,
+                  notes: list) -> None:
+    """Page 1 of a report: ``title``, the SYNTHETIC ``banner`` if so, the results table, ``notes``
+    and the warnings (their full text is on the results page; here only what fits)."""
     fig = plt.figure(figsize=A4_LANDSCAPE)
-    fig.text(0.04, 0.94, "Percussion performance: measurement report", fontsize=14, weight="bold")
+    fig.text(0.04, 0.94, title, fontsize=14, weight="bold")
     if context["synthetic"]:
-        fig.text(0.04, 0.89, "SYNTHETIC DATA — the measured input is model-generated or constructed, not a "
-                 "field measurement.", fontsize=10, color="white", weight="bold",
+        fig.text(0.04, 0.89, banner, fontsize=10, color="white", weight="bold",
                  bbox={"boxstyle": "round,pad=0.4", "fc": "#b00020", "ec": "none"})
     ax = fig.add_axes([0.04, 0.45, 0.92, 0.38])
     ax.axis("off")
-    header = [h.replace(" of the mean", "\nof the mean").replace(" of cycles", "\nof cycles")
-              .replace("effective ", "effective\n").replace(" uncertainty ", "\nuncertainty ")
-              for h in results_mod.DISPLAY_HEADER]
-    table = ax.table(cellText=results_mod.display_rows(context["table"]), colLabels=header, loc="upper center",
-                     cellLoc="center")
+    table = ax.table(cellText=cells, colLabels=header, loc="upper center", cellLoc="center")
     table.auto_set_font_size(False)
     table.set_fontsize(8)
-    table.auto_set_column_width(list(range(len(header))))
+    table.auto_set_column_width(list(range(len(header))))     # an interval in W is wider than a cell
     table.scale(1.0, 2.2)
-    notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
-             f"{m.summary['n_cycles_rejected']} rejected)"] + list(results_mod.NOTES) + [
-             f"Created {context['created']} by drillproc {context['versions']['drillproc']}."]
+    notes = list(notes) + [f"Created {context['created']} by drillproc {context['versions']['drillproc']}."]
     notes += _warning_notes(context)
     notes = [ln for n in notes for ln in (textwrap.wrap(n, 150, subsequent_indent="    ") or [""])]
     fig.text(0.04, 0.40, "\n".join(notes[:21]), va="top", fontsize=9)
@@ -176,28 +168,27 @@ def _measurement_first_page(pdf, plt, context) -> None:
     plt.close(fig)
 
 
+def _measurement_first_page(pdf, plt, context) -> None:
+    """Page 1 of a measurement report: the results table, how to read it, the warnings."""
+    from . import results as results_mod
+
+    m = context["measured"]
+    header = [h.replace(" of the mean", "\nof the mean").replace(" of cycles", "\nof cycles")
+              .replace("effective ", "effective\n").replace(" uncertainty ", "\nuncertainty ")
+              for h in results_mod.DISPLAY_HEADER]
+    notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
+             f"{m.summary['n_cycles_rejected']} rejected)"] + list(results_mod.NOTES)
+    _results_page(pdf, plt, context, title="Percussion performance: measurement report",
+                  banner="SYNTHETIC DATA — the measured input is model-generated or constructed, not a "
+                         "field measurement.",
+                  header=header, cells=results_mod.display_rows(context["table"]), notes=notes)
+
+
 def _table2_page(pdf, plt, context) -> None:
     """Page 1 of the validation report: Table 2 as a matplotlib table, its notes, the warnings."""
     m, s = context["measured"], context["simulated"]
-    synthetic = context["synthetic"]
-    # Page 1: Table 2 as a matplotlib table.
-    fig = plt.figure(figsize=A4_LANDSCAPE)
-    fig.text(0.04, 0.94, "Percussion performance: measurement against simulation (Table 2)",
-             fontsize=14, weight="bold")
-    if synthetic:
-        fig.text(0.04, 0.89, "SYNTHETIC DATA — at least one input is simulated or constructed, not a "
-                 "field measurement.", fontsize=10, color="white", weight="bold",
-                 bbox={"boxstyle": "round,pad=0.4", "fc": "#b00020", "ec": "none"})
-    ax = fig.add_axes([0.04, 0.45, 0.92, 0.38])
-    ax.axis("off")
     header = [h.replace(" of the mean", "\nof the mean").replace(" inside ", "\ninside ")
               .replace(" of cycles", "\nof cycles") for h in DISPLAY_HEADER]
-    table = ax.table(cellText=display_rows(context["table"]), colLabels=header, loc="upper center",
-                     cellLoc="center")
-    table.auto_set_font_size(False)
-    table.set_fontsize(8)
-    table.auto_set_column_width(list(range(len(header))))     # an interval in W is wider than a cell
-    table.scale(1.0, 2.2)
     differing = provenance.differing_text(context["parameters"], limit=4)
     notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
              f"{m.summary['n_cycles_rejected']} rejected)",
@@ -206,13 +197,11 @@ def _table2_page(pdf, plt, context) -> None:
              "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",
              "95 % CI of the mean: Student-t interval of the measured mean, on the effective number of "
              "cycles n (1 − r₁)/(1 + r₁) where successive cycles correlate; 95 % of cycles: 2.5–97.5 % "
-             "range of the measured per-cycle values.",
-             f"Created {context['created']} by drillproc {context['versions']['drillproc']}."]
-    notes += _warning_notes(context)   # the full text is on the results page; here only what fits
-    notes = [ln for n in notes for ln in (textwrap.wrap(n, 150, subsequent_indent="    ") or [""])]
-    fig.text(0.04, 0.40, "\n".join(notes[:21]), va="top", fontsize=9)
-    pdf.savefig(fig)
-    plt.close(fig)
+             "range of the measured per-cycle values."]
+    _results_page(pdf, plt, context, title="Percussion performance: measurement against simulation (Table 2)",
+                  banner="SYNTHETIC DATA — at least one input is simulated or constructed, not a "
+                         "field measurement.",
+                  header=header, cells=display_rows(context["table"]), notes=notes)
 
 
 #: heading of each input's source on the inputs page

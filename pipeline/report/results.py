@@ -25,7 +25,7 @@ import io
 import math
 
 from .._output import csv_preamble
-from .table2 import QUANTITIES, cycle_range95, fmt, fmt_interval, per_cycle_values, summary_value
+from .table2 import QUANTITIES, cycle_range95, fmt, fmt_interval, markdown_table, per_cycle_values, summary_value
 
 #: (quantity, unit, summary key, summary key of the 95 % CI of a plain number, cycles.csv column,
 #:  summary stat that gives n and n_effective of a plain number)
@@ -144,9 +144,6 @@ def results_markdown(rows: list[dict], *, synthetic: bool = False) -> str:
         lines += ["**SYNTHETIC DATA** — the measured input is model-generated or constructed, not a field "
                   "measurement.", ""]
     lines += ["# Measured percussion performance", ""]
-    lines.append("| " + " | ".join(DISPLAY_HEADER) + " |")
-    lines.append("|" + "|".join("---" for _ in DISPLAY_HEADER) + "|")
-    for cells in display_rows(rows):
-        lines.append("| " + " | ".join(cells) + " |")
+    lines += markdown_table(DISPLAY_HEADER, display_rows(rows))
     lines += [""] + NOTES + [""]
     return "\n".join(lines)

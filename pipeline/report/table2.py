@@ -210,6 +210,12 @@ def display_rows(rows: list[dict]) -> list[list[str]]:
     return out
 
 
+def markdown_table(header: list[str], cells: list[list[str]]) -> list[str]:
+    """A Markdown table: the header row, the rule, one line per row of ``cells``."""
+    return (["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+            + ["| " + " | ".join(row) + " |" for row in cells])
+
+
 def table2_markdown(rows: list[dict], *, synthetic: bool = False) -> str:
     """``table2.md``: the same table as Markdown, with the intervals and a note on how to read it."""
     lines = []
@@ -217,10 +223,7 @@ def table2_markdown(rows: list[dict], *, synthetic: bool = False) -> str:
         lines += ["**SYNTHETIC DATA** — at least one input is simulated or constructed, not a field "
                   "measurement.", ""]
     lines += ["# Table 2: measured against simulated percussion performance", ""]
-    lines.append("| " + " | ".join(DISPLAY_HEADER) + " |")
-    lines.append("|" + "|".join("---" for _ in DISPLAY_HEADER) + "|")
-    for cells in display_rows(rows):
-        lines.append("| " + " | ".join(cells) + " |")
+    lines += markdown_table(DISPLAY_HEADER, display_rows(rows))
     lines += ["", "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",
               "95 % CI of the mean: Student-t interval of the measured mean over the accepted cycles, on their "
               "effective number n (1 − r₁)/(1 + r₁) where successive cycles are correlated (lag-1 "
