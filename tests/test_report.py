@@ -14,17 +14,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from pipeline import ChannelInfo, Recording, __version__
 from pipeline._resources import validate
-from pipeline.cli import main
 from pipeline.errors import DrillprocWarning, FormatError, OutputExistsError
 from pipeline.recording import file_sha256
 from pipeline.report import build_report
 from pipeline.report.figures import percentile_band, stack_windows, strike_windows
 from pipeline._output import SYNTHETIC_CSV_LINE
 from pipeline.report.table2 import error_rate_pct, table2, table2_csv
+from report_cli import assert_one_line_error, run_report
 
 FS = 20_000.0
 PERIOD_SAMPLES = 472                     # 23.6 ms
@@ -376,46 +375,32 @@ def test_refuses_existing_output(inputs, tmp_path):
     assert not (out / "keep.txt").exists() and (out / "table2.csv").is_file()
 
 
-def _cli(*args):
-    return CliRunner().invoke(main, ["report", *map(str, args)])
-
-
-def _one_line_error(result, *patterns):
-    assert result.exit_code == 2, result.output
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1, result.output
-    assert lines[0].startswith("drillproc: error: ")
-    for p in patterns:
-        assert re.search(p, lines[0]), lines[0]
-    assert "Traceback" not in result.output
-
-
 def test_cli_writes_the_report(inputs, tmp_path):
-    result = _cli("--measured", inputs / "measured", "--simulated", inputs / "simulated", "-o", tmp_path / "r",
+    result = run_report("--measured", inputs / "measured", "--simulated", inputs / "simulated", "-o", tmp_path / "r",
                   "--no-pdf")
     assert result.exit_code == 0, result.output
     assert "report.html" in result.output
     assert (tmp_path / "r" / "table2.csv").is_file()
-    again = _cli("--measured", inputs / "measured", "--simulated", inputs / "simulated", "-o", tmp_path / "r")
-    _one_line_error(again, "already exists", "--force")
+    again = run_report("--measured", inputs / "measured", "--simulated", inputs / "simulated", "-o", tmp_path / "r")
+    assert_one_line_error(again, "already exists", "--force")
 
 
 def test_cli_missing_directories(inputs, tmp_path):
-    _one_line_error(_cli("--measured", tmp_path / "nope", "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+    assert_one_line_error(run_report("--measured", tmp_path / "nope", "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
                     r"--measured directory '.*nope' does not exist", "drillproc analyse")
-    _one_line_error(_cli("--measured", inputs / "measured", "--simulated", tmp_path / "nope", "-o", tmp_path / "r"),
+    assert_one_line_error(run_report("--measured", inputs / "measured", "--simulated", tmp_path / "nope", "-o", tmp_path / "r"),
                     r"--simulated directory '.*nope' does not exist", "drillproc simulate")
     (tmp_path / "empty").mkdir()
-    _one_line_error(_cli("--measured", tmp_path / "empty", "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+    assert_one_line_error(run_report("--measured", tmp_path / "empty", "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
                     "has no summary.json")
     (tmp_path / "file.txt").write_text("x")
-    _one_line_error(_cli("--measured", tmp_path / "file.txt", "--simulated", inputs / "simulated",
+    assert_one_line_error(run_report("--measured", tmp_path / "file.txt", "--simulated", inputs / "simulated",
                          "-o", tmp_path / "r"), "is a file, not a directory")
     assert not (tmp_path / "r").exists()
 
 
 def test_cli_swapped_inputs(inputs, tmp_path):
-    _one_line_error(_cli("--measured", inputs / "simulated", "--simulated", inputs / "measured", "-o", tmp_path / "r"),
+    assert_one_line_error(run_report("--measured", inputs / "simulated", "--simulated", inputs / "measured", "-o", tmp_path / "r"),
                     "is a simulation summary", "swapped")
 
 
@@ -423,20 +408,20 @@ def test_cli_invalid_summaries(inputs, tmp_path):
     bad = tmp_path / "bad"
     shutil.copytree(inputs / "measured", bad)
     (bad / "summary.json").write_text('{"kind": "analysis",\n  "synthetic": tru}')
-    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+    assert_one_line_error(run_report("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
                     r"not valid JSON \(line 2, column \d+")
     summary = json.loads((inputs / "measured" / "summary.json").read_text())
     del summary["impact_energy_j"]
     (bad / "summary.json").write_text(json.dumps(summary))
-    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+    assert_one_line_error(run_report("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
                     "summary.json: does not match schemas/summary.schema.json", "impact_energy_j")
     summary = json.loads((inputs / "measured" / "summary.json").read_text())
     (bad / "summary.json").write_text(json.dumps(summary))
     (bad / "analysis.h5").unlink()
-    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+    assert_one_line_error(run_report("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
                     "has no analysis.h5", "drillproc analyse")
     (bad / "analysis.h5").write_text("not hdf5")
-    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+    assert_one_line_error(run_report("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
                     "analysis.h5")
     assert not (tmp_path / "r").exists()
 
@@ -515,7 +500,7 @@ def test_missing_or_foreign_cycles_table(inputs, tmp_path):
     bad = tmp_path / "m"
     shutil.copytree(inputs / "measured", bad)
     (bad / "cycles.csv").write_text("garbage,,,\n1,2,3,4\n")
-    _one_line_error(_cli("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
+    assert_one_line_error(run_report("--measured", bad, "--simulated", inputs / "simulated", "-o", tmp_path / "r"),
                     "cycles.csv", "impact_velocity_m_s")
     assert not (tmp_path / "r").exists()
     (bad / "cycles.csv").unlink()

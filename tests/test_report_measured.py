@@ -23,6 +23,7 @@ from pipeline.recording import file_sha256
 from pipeline.report import MEASUREMENT_REPORT_FILES, build_report
 
 from test_report import make_measured, make_simulated
+from report_cli import assert_one_line_error, run_report
 
 FIGURES = ["pressures_piston", "pressures_valve", "velocity", "timeline", "distributions", "cavitation"]
 #: words of a comparison with a simulation that a measurement report must not use
@@ -263,28 +264,14 @@ def test_pressure_overlays_left_out_without_the_source_recording(tmp_path):
 
 
 # --- output safety and bad input ---------------------------------------------------------------------------
-def _cli(*args):
-    return CliRunner().invoke(main, ["report", *map(str, args)])
-
-
-def _one_line_error(result, *patterns):
-    assert result.exit_code == 2, result.output
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1, result.output
-    assert lines[0].startswith("drillproc: error: ")
-    for p in patterns:
-        assert re.search(p, lines[0]), lines[0]
-    assert "Traceback" not in result.output
-
-
 def test_existing_output_is_refused_and_force_replaces_it(tmp_path):
     make_measured(tmp_path / "m")
     out = tmp_path / "r"
     out.mkdir()
     (out / "keep.txt").write_text("mine")
-    _one_line_error(_cli("--measured", tmp_path / "m", "-o", out, "--no-pdf"), "already exists", "--force")
+    assert_one_line_error(run_report("--measured", tmp_path / "m", "-o", out, "--no-pdf"), "already exists", "--force")
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
-    result = _cli("--measured", tmp_path / "m", "-o", out, "--no-pdf", "--force")
+    result = run_report("--measured", tmp_path / "m", "-o", out, "--no-pdf", "--force")
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in out.iterdir()) == sorted(set(MEASUREMENT_REPORT_FILES) - {"report.pdf"})
     assert not any(p.name.startswith(".r.") for p in tmp_path.iterdir())     # no temporary left behind
@@ -295,19 +282,19 @@ def test_bad_measured_inputs_are_one_line_errors(tmp_path):
     make_measured(tmp_path / "m")
     out = tmp_path / "r"
     # a simulation directory given as the measurement: the wrong input, not swapped options
-    result = _cli("--measured", tmp_path / "sim", "-o", out)
-    _one_line_error(result, r"'.*sim/summary\.json' is a simulation summary", "--measured needs the analysis summary",
+    result = run_report("--measured", tmp_path / "sim", "-o", out)
+    assert_one_line_error(result, r"'.*sim/summary\.json' is a simulation summary", "--measured needs the analysis summary",
                     "drillproc analyse", "--simulated")
     assert "swapped" not in result.output
     # a directory that drillproc analyse did not write (here: one holding a recording)
     (tmp_path / "recordings").mkdir()
     shutil.copy(tmp_path / "m_source.h5", tmp_path / "recordings" / "rec.h5")
-    _one_line_error(_cli("--measured", tmp_path / "recordings", "-o", out),
+    assert_one_line_error(run_report("--measured", tmp_path / "recordings", "-o", out),
                     r"--measured directory '.*recordings' has no summary\.json", "drillproc analyse")
-    _one_line_error(_cli("--measured", tmp_path / "recordings" / "rec.h5", "-o", out),
+    assert_one_line_error(run_report("--measured", tmp_path / "recordings" / "rec.h5", "-o", out),
                     "is a file, not a directory", "drillproc analyse")
-    _one_line_error(_cli("--measured", tmp_path / "nope", "-o", out), "does not exist", "drillproc analyse")
+    assert_one_line_error(run_report("--measured", tmp_path / "nope", "-o", out), "does not exist", "drillproc analyse")
     # an analysis directory that lost its analysis.h5
     (tmp_path / "m" / "analysis.h5").unlink()
-    _one_line_error(_cli("--measured", tmp_path / "m", "-o", out), "has no analysis.h5", "drillproc analyse")
+    assert_one_line_error(run_report("--measured", tmp_path / "m", "-o", out), "has no analysis.h5", "drillproc analyse")
     assert not out.exists()

@@ -114,7 +114,7 @@ def write_pdf(context: dict, path) -> None:
 
     from .html import _inputs
 
-    m, s = context["measured"], context["simulated"]
+    s = context["simulated"]
     inputs = _inputs(context)
     synthetic = context["synthetic"]
     with PdfPages(path) as pdf:
