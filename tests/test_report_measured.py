@@ -298,3 +298,21 @@ def test_bad_measured_inputs_are_one_line_errors(tmp_path):
     (tmp_path / "m" / "analysis.h5").unlink()
     assert_one_line_error(run_report("--measured", tmp_path / "m", "-o", out), "has no analysis.h5", "drillproc analyse")
     assert not out.exists()
+
+
+def test_force_never_replaces_the_directory_of_the_analysed_recording(tmp_path):
+    """The report reads the recording summary.json names (pressure overlays): -o on its directory
+    with --force would delete the measurement itself."""
+    make_measured(tmp_path / "m")
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    source = raw / "rec.h5"
+    shutil.move(tmp_path / "m_source.h5", source)
+    summary = json.loads((tmp_path / "m" / "summary.json").read_text())
+    _annotated(tmp_path / "m", source={**summary["source"], "file": str(source)})
+    digest = file_sha256(source)
+    for args in (["--measured", tmp_path / "m"], ["--measured", tmp_path / "m", "--no-pdf"]):
+        assert_one_line_error(run_report(*args, "-o", raw, "--force"), "Refusing to write the output",
+                              re.escape(str(source)), "Choose another output path")
+    assert source.is_file() and file_sha256(source) == digest
+    assert sorted(p.name for p in raw.iterdir()) == ["rec.h5"]

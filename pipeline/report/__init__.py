@@ -67,10 +67,13 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
 
     say = progress or (lambda msg: logger.info("report: %s", msg))
     out_dir = Path(out_dir)
-    check_output(out_dir, force, inputs=input_dirs(measured_dir, simulated_dir))  # fail before any work
+    from .inputs import load_results, recorded_source
+
+    # fail before any work; the analysed recording a summary names is read too (pressure overlays)
+    sources = [recorded_source(d) for d in (measured_dir, simulated_dir) if d is not None]
+    check_output(out_dir, force, inputs=input_dirs(measured_dir, simulated_dir) + sources)
     measured = simulated = None
     figs = []
-    from .inputs import load_results
 
     compared = simulated_dir is not None
     try:

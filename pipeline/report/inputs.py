@@ -71,6 +71,22 @@ class ResultSet:
             rec.close()
 
 
+def recorded_source(directory) -> Path | None:
+    """The analysed recording a result directory's ``summary.json`` names, if that file exists.
+
+    A best-effort peek for the output check before any work (the report reads this file for
+    the pressure overlays, so replacing a directory that holds it would delete the measurement);
+    an unreadable summary gives None here and its one-line error later, from :func:`load_results`.
+    """
+    try:
+        with open(Path(directory) / "summary.json", encoding="utf-8") as fh:
+            name = json.load(fh)["source"]["file"]
+        path = Path(str(name))
+        return path if path.is_file() else None
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def _file_record(path: Path) -> dict:
     return {"path": str(path.resolve()), "size_bytes": path.stat().st_size, "sha256": file_sha256(path)}
 
