@@ -282,3 +282,44 @@ def test_lazy_array_orientations(tmp_path):
         for k in ("col", "row", "flat"):
             np.testing.assert_array_equal(arrays[k].read(h5, 2, 5)[:, 0], data[2:5])
         np.testing.assert_array_equal(arrays["mat"].read(h5, 1, 3), data.reshape(3, 4).T[1:3])
+
+
+def _flip(path, offset, size):
+    raw = bytearray(path.read_bytes())
+    raw[offset:offset + size] = bytes(b ^ 0x5A for b in raw[offset:offset + size])
+    path.write_bytes(bytes(raw))
+
+
+def test_a_corrupted_data_chunk_is_a_one_line_error_naming_the_field(tmp_path):
+    from click.testing import CliRunner
+
+    from pipeline.cli import main
+
+    rec = make_recording(n=3000, extra=False)
+    p = writers.write_mat(rec, tmp_path / "z.mat", grouped=False, version="7.3", compression="gzip")
+    with h5py.File(p, "r") as h5:
+        chunk = h5["Signal_1/y_values/values"].id.get_chunk_info(0)
+    _flip(p, chunk.byte_offset + 16, 64)               # deflated bytes: the filter fails on read
+    with pytest.raises(FormatError, match=r"z\.mat: Signal_1\.y_values\.values \(samples 0 to 2999\) cannot be "
+                                          r"read .*the MATLAB v7\.3 file is damaged .*Copy or export it again\.") as err:
+        read(p)
+    assert "\n" not in str(err.value)
+    for args in (["info", str(p)], ["ingest", str(p), "-o", str(tmp_path / "z.h5")]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 2, result.output
+        lines = result.output.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("drillproc: error: ") and "Signal_1.y_values.values" in lines[0]
+    assert not (tmp_path / "z.h5").exists()
+
+
+def test_corrupted_hdf5_metadata_is_a_one_line_error(tmp_path):
+    p = _per_signal_file(tmp_path / "m.mat", n=200)
+    raw = p.read_bytes()
+    nodes = [i for i in range(len(raw)) if raw.startswith(b"SNOD", i)]    # symbol-table nodes of the groups
+    assert len(nodes) > 4
+    for k, node in enumerate(nodes[1::3]):
+        q = tmp_path / f"m{k}.mat"
+        q.write_bytes(raw)
+        _flip(q, node, 4)                                 # a bad symbol-table node signature
+        with pytest.raises(FormatError, match=rf"m{k}\.mat: .*cannot be read .*the MATLAB v7\.3 file is damaged"):
+            read(q)

@@ -44,6 +44,17 @@ _NUMERIC = {"double", "single", "int8", "uint8", "int16", "uint16", "int32", "ui
 _SKIP = {"#refs#", "#subsystem#"}
 
 
+#: what h5py raises on a damaged file (bad object headers, symbol tables, B-trees, filters)
+H5_ERRORS = (OSError, RuntimeError, KeyError, ValueError)
+
+
+def damaged(path, where: str | None, exc) -> FormatError:
+    """The one-line error for HDF5 damage met while reading ``where`` (a field) of ``path``."""
+    part = f"{where} cannot be read" if where else "its HDF5 structure cannot be read"
+    return FormatError(f"{path}: {part} ({type(exc).__name__}: {exc}); the MATLAB v7.3 file is damaged "
+                       "(a truncated or corrupted copy?). Copy or export it again.")
+
+
 def is_v73(path) -> bool:
     """True when ``path`` starts with the MATLAB v7.3 userblock text."""
     try:
@@ -79,9 +90,10 @@ class LazyArray:
     to 2-D) sees it: a vector of either orientation is one column.
     """
 
-    def __init__(self, ds, where: str):
+    def __init__(self, ds, where: str, path=None):
         self.name = ds.name
         self.where = where
+        self.path = path
         self.hshape = tuple(int(s) for s in ds.shape)
         self.is_complex = ds.dtype.names is not None
         self.dtype = ds.dtype
@@ -95,7 +107,19 @@ class LazyArray:
             self.shape = (int(np.prod(self.hshape)), 1)
 
     def read(self, h5, start: int, stop: int) -> np.ndarray:
-        """Rows ``start:stop`` as a float64 (rows, columns) array, read from the open file ``h5``."""
+        """Rows ``start:stop`` as a float64 (rows, columns) array, read from the open file ``h5``.
+
+        Raises
+        ------
+        FormatError
+            The HDF5 data of these rows is damaged (a corrupted chunk or filter failure).
+        """
+        try:
+            return self._read(h5, start, stop)
+        except H5_ERRORS as exc:
+            raise damaged(self.path, f"{self.where} (samples {start} to {stop - 1})", exc) from None
+
+    def _read(self, h5, start: int, stop: int) -> np.ndarray:
         ds = h5[self.name]
         if self.ndim == 1:
             raw = ds[start:stop][:, None]
@@ -157,9 +181,14 @@ class _Decoder:
 
         if depth > _MAX_DEPTH:
             return self.refused(where, f"nests deeper than {_MAX_DEPTH} levels")
-        if isinstance(obj, h5py.Group):
-            return self.group(obj, where, depth)
-        return self.dataset(obj, where, depth, lazy)
+        try:
+            if isinstance(obj, h5py.Group):
+                return self.group(obj, where, depth)
+            return self.dataset(obj, where, depth, lazy)
+        except FormatError:
+            raise
+        except H5_ERRORS as exc:
+            raise damaged(self.path, where, exc) from None
 
     def group(self, g, where: str, depth: int):
         import h5py
@@ -201,7 +230,7 @@ class _Decoder:
         if ds.dtype.names is not None and not {"real", "imag"} <= set(ds.dtype.names):
             return self.refused(where, f"holds a compound type ({', '.join(ds.dtype.names)}), not numbers")
         if lazy or ds.size > LAZY_MIN:
-            return LazyArray(ds, where)
+            return LazyArray(ds, where, self.path)
         arr = ds[()]
         if ds.dtype.names is not None:
             arr = arr["real"] + 1j * arr["imag"]
@@ -253,11 +282,21 @@ def load(path) -> dict:
         raise FormatError(f"{path}: starts like a MATLAB v7.3 file but is not readable HDF5 ({exc}); it may be "
                           "truncated. Copy or export it again.") from None
     with h5:
-        names = [k for k in h5.keys() if k not in _SKIP]
-        if not _tracks_order(h5):
-            names.sort(key=_natural_key)   # HDF5 lists by name: put Signal_2 before Signal_10
         dec = _Decoder(path, h5)
-        return {name: dec.decode(h5[name], name) for name in names}
+        try:
+            names = [k for k in h5.keys() if k not in _SKIP]
+            if not _tracks_order(h5):
+                names.sort(key=_natural_key)   # HDF5 lists by name: put Signal_2 before Signal_10
+        except H5_ERRORS as exc:
+            raise damaged(path, None, exc) from None
+        out = {}
+        for name in names:
+            try:
+                obj = h5[name]
+            except H5_ERRORS as exc:
+                raise damaged(path, name, exc) from None
+            out[name] = dec.decode(obj, name)
+        return out
 
 
 def _tracks_order(h5) -> bool:
