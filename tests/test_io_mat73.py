@@ -323,3 +323,38 @@ def test_corrupted_hdf5_metadata_is_a_one_line_error(tmp_path):
         _flip(q, node, 4)                                 # a bad symbol-table node signature
         with pytest.raises(FormatError, match=rf"m{k}\.mat: .*cannot be read .*the MATLAB v7\.3 file is damaged"):
             read(q)
+
+
+@pytest.mark.parametrize("version", ["5", "7.3"])
+@pytest.mark.parametrize("declared", [True, False])
+def test_a_values_matrix_with_the_channels_in_rows_is_refused(tmp_path, version, declared):
+    """A 3 x n matrix under three names is three channels stored the wrong way round, not n channels of 3 samples."""
+    n = 500
+    values = np.column_stack([np.full(n, 100.0), np.linspace(0, 200, n), np.full(n, 50.0)])
+    names = ["p_front", "p_rear", "Valve left"]
+    p = tmp_path / f"t{version}.mat"
+    if version == "7.3":
+        def build(h5):
+            s = _signal(h5, "Signal", values.T, names, "bar")     # MATLAB 3 x n
+            del s["x_values/number_of_values"]
+            if declared:
+                _num(s["x_values"], "number_of_values", n, cls="int32")
+        _v73(p, build)
+    else:
+        from scipy.io import savemat
+
+        cell = np.empty(3, dtype=object)
+        cell[:] = names
+        xv = {"start_value": 0.0, "increment": 1 / FS, **({"number_of_values": n} if declared else {})}
+        savemat(p, {"Signal": {"x_values": xv, "y_values": {"values": values.T, "quantity": {"label": "bar"}},
+                               "function_record": {"name": cell, "type": "Time"}}})
+    why = r"x_values\.number_of_values \(500\) counts its columns" if declared else \
+        r"function_record\.name names 3 channels, as many as its rows"
+    with pytest.raises(FormatError, match=rf"t{version}\.mat: Signal\.y_values\.values is 3x500 \(rows x columns\) "
+                                          rf"but {why}: it holds the channels in rows\. .*transpose it") as err:
+        read(p)
+    assert "\n" not in str(err.value)
+    # the right way round it reads
+    if version == "7.3":
+        _v73(tmp_path / "ok.mat", lambda h5: _signal(h5, "Signal", values, names, "bar"))
+        assert read(tmp_path / "ok.mat").n_samples == n

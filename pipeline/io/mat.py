@@ -155,6 +155,33 @@ def open_source(path, **options) -> Source:
                           "Re-export the signals from Testlab.") from exc
 
 
+def _check_orientation(path, var: str, shape, names, nval) -> None:
+    """Refuse a values matrix that holds the channels in rows (channels x samples, not samples x channels).
+
+    The evidence is the struct's own: the names cell counts the rows, not the columns, or
+    ``x_values.number_of_values`` is the number of columns. Read as it stands, each sample would
+    become a channel.
+    """
+    rows, cols = shape
+    if rows == cols:
+        return
+    declared = None
+    if nval is not None:
+        try:
+            declared = int(np.asarray(nval, dtype=float).reshape(-1)[0])
+        except (TypeError, ValueError, OverflowError):
+            declared = None
+    if declared == cols and declared != rows:
+        why = f"x_values.number_of_values ({declared}) counts its columns"
+    elif len(names) > 1 and len(names) == rows and len(names) != cols:
+        why = f"function_record.name names {len(names)} channels, as many as its rows"
+    else:
+        return
+    raise FormatError(f"{path}: {var}.y_values.values is {rows}x{cols} (rows x columns) but {why}: it holds the "
+                      f"channels in rows. Testlab writes samples x channels; transpose it in MATLAB ({var}.y_values."
+                      f"values = {var}.y_values.values.') and save the file again, or re-export it from Testlab.")
+
+
 def _is_signal(value) -> bool:
     if isinstance(value, Refused):    # a struct array (or other unread part): refused if it is a signal
         return {"x_values", "y_values"} <= set(value.fields)
@@ -191,6 +218,7 @@ def _describe(path: Path, content: dict) -> Source:
             values = values.astype(np.float64).reshape(values.shape[0], -1) if values.ndim else values.reshape(1, 1)
         n_ch = values.shape[1]
         names = _names(_get(fr, "name"))
+        _check_orientation(path, var, values.shape, names, _get(xv, "number_of_values"))
         if len(names) != n_ch:
             names = [var] if n_ch == 1 else [f"{var}_{j + 1}" for j in range(n_ch)]
         unit = _unit_of(_get(yv, "quantity"))
