@@ -358,3 +358,22 @@ def test_a_values_matrix_with_the_channels_in_rows_is_refused(tmp_path, version,
     if version == "7.3":
         _v73(tmp_path / "ok.mat", lambda h5: _signal(h5, "Signal", values, names, "bar"))
         assert read(tmp_path / "ok.mat").n_samples == n
+
+
+@pytest.mark.parametrize("damage,message", [
+    ("nan_count", r"Signal\.x_values\.number_of_values is nan, not a number of samples\. Re-export"),
+    ("empty_values", r"Signal\.y_values\.values is empty \(shape \(0, 0\)\): the signal holds no samples\. Re-export"),
+])
+def test_an_undefined_count_or_empty_values_name_the_field(tmp_path, damage, message):
+    p = writers.write_mat(make_recording(n=300, extra=False), tmp_path / "e.mat", version="7.3")
+    with h5py.File(p, "r+") as h5:
+        if damage == "nan_count":
+            h5["Signal/x_values/number_of_values"][...] = np.nan
+        else:
+            del h5["Signal/y_values/values"]
+            ds = h5["Signal/y_values"].create_dataset("values", data=np.array([0, 0], dtype=np.uint64))
+            ds.attrs["MATLAB_class"] = np.bytes_("double")
+            ds.attrs["MATLAB_empty"] = np.uint8(1)
+    with pytest.raises(FormatError, match=r"e\.mat: " + message) as err:
+        read(p)
+    assert "\n" not in str(err.value)

@@ -215,6 +215,9 @@ def _describe(path: Path, content: dict) -> Source:
             if values.dtype.kind not in "fiub":
                 raise FormatError(f"{path}: {var}.y_values.values holds {values.dtype} data, not numbers. "
                                   "Re-export the signals from Testlab.")
+            if values.size == 0:
+                raise FormatError(f"{path}: {var}.y_values.values is empty (shape {values.shape}): the signal holds "
+                                  "no samples. Re-export the signals from Testlab.")
             values = values.astype(np.float64).reshape(values.shape[0], -1) if values.ndim else values.reshape(1, 1)
         n_ch = values.shape[1]
         names = _names(_get(fr, "name"))
@@ -229,7 +232,11 @@ def _describe(path: Path, content: dict) -> Source:
         inc = _get(xv, "increment")
         nval = _get(xv, "number_of_values")
         if nval is not None:
-            n_declared = int(_number(path, f"{var}.x_values.number_of_values", nval))
+            declared = _number(path, f"{var}.x_values.number_of_values", nval)
+            if not (np.isfinite(declared) and declared >= 0):
+                raise FormatError(f"{path}: {var}.x_values.number_of_values is {declared:g}, not a number of "
+                                  "samples. Re-export the signals from Testlab.")
+            n_declared = int(declared)
             if n_declared != values.shape[0]:
                 raise FormatError(f"{path}: {var}.x_values.number_of_values is {n_declared} but y_values has "
                                   f"{values.shape[0]} samples.")
