@@ -54,6 +54,11 @@ def _showwarning(message, category, filename, lineno, file=None, line=None):
     click.echo(f"drillproc: {prefix}: {message}", err=True)
 
 
+def _internal_error(exc: Exception) -> None:
+    click.echo(f"drillproc: internal error: {type(exc).__name__}: {exc} "
+               "(run again with --debug for the traceback and report it)", err=True)
+
+
 def _os_error_text(exc: OSError) -> str:
     """One line for an operating-system error, naming the path (a temporary output as its directory)."""
     import errno
@@ -107,15 +112,17 @@ class DrillprocGroup(click.Group):
             click.echo("drillproc: interrupted", err=True)
             ctx.exit(130)
         except OSError as exc:          # the file system refused (permissions, full disk, bad path)
-            if _debug_requested(ctx) or exc.errno is None:
+            if _debug_requested(ctx):
                 raise
+            if exc.errno is None:       # not the file system (e.g. h5py's "Unable to read ..."): unexpected
+                _internal_error(exc)
+                ctx.exit(3)
             click.echo(f"drillproc: error: {_os_error_text(exc)}", err=True)
             ctx.exit(2)
         except Exception as exc:  # an unexpected failure: one line unless --debug
             if _debug_requested(ctx):
                 raise
-            click.echo(f"drillproc: internal error: {type(exc).__name__}: {exc} "
-                       "(run again with --debug for the traceback and report it)", err=True)
+            _internal_error(exc)
             ctx.exit(3)
 
 

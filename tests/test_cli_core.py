@@ -56,3 +56,21 @@ def test_counts_on_the_console_agree_in_number():
 
     assert count(1, "cycle") == "1 cycle"
     assert count(0, "cycle") == "0 cycles" and count(26, "strike") == "26 strikes"
+
+
+def test_an_os_error_without_errno_is_one_line_not_a_traceback(tmp_path, monkeypatch):
+    """h5py raises OSError without an errno for a file it cannot read; that once escaped as a traceback."""
+    import pipeline.commands.info as info
+
+    def unreadable(*args, **kwargs):
+        raise OSError("Unable to synchronously read data (bad object header)")
+
+    monkeypatch.setattr(info, "read", unreadable)
+    path = Recording({"P1": np.zeros(4)}, 204800.0, synthetic=True).write(tmp_path / "r.h5")
+    result = CliRunner().invoke(main, ["info", str(path)])
+    assert result.exit_code == 3
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("drillproc: internal error: OSError: Unable to synchronously")
+    assert "--debug" in lines[0] and "Traceback" not in result.output
+    debug = CliRunner().invoke(main, ["info", str(path), "--debug"])
+    assert isinstance(debug.exception, OSError)
