@@ -173,3 +173,14 @@ def test_mat_invalid_increment_is_named(tmp_path):
     savemat(p, {"Signal": _testlab_struct(np.arange(5.0), ["P1"], "bar", inc=0.0)})
     with pytest.raises(DataError, match=r"Signal.x_values.increment \(0\) is not a positive time increment"):
         read(p)
+
+
+def test_mat_missing_increment_is_named(tmp_path):
+    """It said only 'no sample rate found (no rate in the header or attributes and no time column)'."""
+    p = tmp_path / "noinc.mat"
+    struct = _testlab_struct(np.arange(5.0), ["P1"], "bar")
+    del struct["x_values"]["increment"]
+    savemat(p, {"Signal": struct})
+    with pytest.raises(DataError, match=r"Signal\.x_values\.increment, the sample interval, is missing.*--fs"):
+        read(p)
+    assert read(p, fs=FS).fs == FS          # given with --fs, the file reads

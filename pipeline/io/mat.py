@@ -251,6 +251,8 @@ def _describe(path: Path, content: dict) -> Source:
                                   "derived": True})
             else:
                 bad_rates.append(f"{var}.x_values.increment ({inc_value:g}) is not a positive time increment (s)")
+        else:
+            bad_rates.append(f"{var}.x_values.increment, the sample interval, is missing")
         start = _get(xv, "start_value")
         if start is not None:
             starts.add(_number(path, f"{var}.x_values.start_value", start) * factor)
