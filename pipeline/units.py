@@ -19,6 +19,8 @@ PRESSURE_UNITS = {
     "bar": 1e5,
     "mbar": 1e2,
     "psi": 6894.757293168361,
+    "hPa": 1e2,
+    "kgf/cm^2": 98066.5,         # technical atmosphere (at): 1 kgf = 9.80665 N, exact by definition
 }
 
 # Spelling variants (lower-case, spaces removed) -> canonical name.
@@ -29,8 +31,33 @@ _ALIASES = {
     "gpa": "GPa",
     "bar": "bar", "bars": "bar", "barg": "bar", "bar(g)": "bar",
     "mbar": "mbar", "millibar": "mbar",
-    "psi": "psi", "psig": "psi", "lbf/in^2": "psi", "lbf/in2": "psi", "lb/in^2": "psi",
+    "psi": "psi", "lbf/in^2": "psi", "lbf/in2": "psi", "lb/in^2": "psi", "lbf/in²": "psi",
+    "hpa": "hPa", "hectopascal": "hPa",
+    "kn/m^2": "kPa", "kn/m2": "kPa", "kn/m²": "kPa", "mn/m^2": "MPa", "mn/m2": "MPa", "mn/m²": "MPa",
+    "kgf/cm^2": "kgf/cm^2", "kgf/cm2": "kgf/cm^2", "kgf/cm²": "kgf/cm^2",
+    "kg/cm^2": "kgf/cm^2", "kg/cm2": "kgf/cm^2", "kg/cm²": "kgf/cm^2",
 }
+
+# A gauge or absolute mark after a pressure unit (lower-case, spaces removed): 'bar(g)', 'barg', 'kPa g',
+# 'MPa(gauge)'; 'bar(a)', 'bara', 'psia', 'kPa abs'.
+_GAUGE_MARK = re.compile(r"^(?P<base>.+?)(?:\(g\)|\[g\]|\(gauge\)|\[gauge\]|gauge|_g|-g|g)$")
+_ABSOLUTE_MARK = re.compile(r"^(?P<base>.+?)(?:\(a\)|\[a\]|\(abs\)|\[abs\]|\(absolute\)|absolute|abs|_a|-a|a)$")
+
+
+def _unit_key(unit) -> str:
+    return strip_brackets(re.sub(r"\s+", "", str(unit))).lower()
+
+
+def absolute_base(unit: str | None) -> str | None:
+    """The pressure unit of an absolute-pressure label (``'bar(a)'``, ``'psia'``, ``'kPa abs'`` -> its
+    canonical name), else None."""
+    if unit is None:
+        return None
+    key = _unit_key(unit)
+    m = _ABSOLUTE_MARK.match(key)
+    if m and key not in _ALIASES and m.group("base") in _ALIASES:
+        return _ALIASES[m.group("base")]
+    return None
 
 #: Units that are not pressures but may legitimately appear on extra channels.
 OTHER_UNITS = {"s", "m", "m/s", "m/s^2", "m/s2", "m/s²", "g", "v", "mv", "a", "ma", "n", "kn",
@@ -49,14 +76,31 @@ def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
     """
     if unit is None:
         return None
-    key = strip_brackets(re.sub(r"\s+", "", str(unit))).lower()      # "[bar]", "(MPa)", "bar(g)"
+    key = _unit_key(unit)      # "[bar]", "(MPa)", "bar(g)"
     if key in ("", "none", "-"):
         return None
     if key in _ALIASES:
         return _ALIASES[key]
+    gauge = _GAUGE_MARK.match(key)
+    if gauge and gauge.group("base") in _ALIASES:           # 'kPa(g)', 'MPag', 'psi(g)', 'bar gauge'
+        return _ALIASES[gauge.group("base")]
     where = f" for {context}" if context else ""
+    base = absolute_base(unit)
+    if base is not None:
+        raise UnitError(absolute_message(unit, where.removeprefix(" for "), base))
     raise UnitError(f"Unknown pressure unit '{unit}'{where}. Known units: {known_units_text()}. "
                     "Override it with --unit CHANNEL=UNIT.")
+
+
+def absolute_message(unit, where: str, base: str) -> str:
+    """The refusal of an absolute-pressure unit ``unit`` (``base``: its pressure unit) for ``where``."""
+    override = where.split(" (")[0] if where else "CHANNEL"
+    override = override.removeprefix("--unit ")
+    for_what = f" for {where}" if where else ""
+    return (f"'{unit}'{for_what} is an absolute pressure; drillproc stores gauge pressure (the cavitation floor is "
+            "-0.09 MPa gauge), and the ambient pressure the export would have to subtract is not in the file. "
+            f"Export the channel as gauge pressure, or, if the sensor reads gauge after all, give --unit "
+            f"{override}={base}.")
 
 
 def is_pressure_unit(unit: str | None) -> bool:

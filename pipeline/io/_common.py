@@ -27,8 +27,8 @@ import numpy as np
 
 from ..errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
 from ..recording import PRESSURE_CHANNELS, ChannelInfo, Recording, file_sha256, now_iso
-from ..units import (OTHER_UNITS, PRESSURE_UNITS, is_pressure_unit, known_units_text, normalize_unit,
-                     split_name_unit, strip_brackets)
+from ..units import (OTHER_UNITS, PRESSURE_UNITS, absolute_base, absolute_message, is_pressure_unit,
+                     known_units_text, normalize_unit, split_name_unit, strip_brackets)
 
 logger = logging.getLogger("drillproc")
 
@@ -495,8 +495,8 @@ def is_time_column(col: Column, index: int) -> bool:
 def is_known_unit(unit: str | None) -> bool:
     """True for an empty unit, a time unit, a pressure unit or another unit an extra channel may have."""
     u = strip_brackets(str(unit or ""))
-    return (u == "" or time_unit_factor(u) is not None or is_pressure_unit(u)
-            or u.lower() in OTHER_UNITS or u.lower() in ("bar(a)", "bara", "%", "deg", "°"))
+    return (u == "" or time_unit_factor(u) is not None or is_pressure_unit(u) or absolute_base(u) is not None
+            or u.lower() in OTHER_UNITS or u.lower() in ("%", "deg", "°"))
 
 
 def time_unit_problem(col: Column) -> str | None:
@@ -651,6 +651,9 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
             except UnitError:
                 if name in overrides:
                     raise
+                base = absolute_base(given)
+                if base is not None:
+                    raise UnitError(f"{source.path}: {absolute_message(given, f'{name} ({located})', base)}") from None
                 raise UnitError(f"{source.path}: Unknown pressure unit '{given}' for {name} ({located}). Known "
                                 f"units: {known_units_text()}. Override it with --unit {name}=bar (or Pa, kPa, "
                                 "MPa, ...).") from None

@@ -76,8 +76,7 @@ def _unit_like(field: str) -> bool:
     f = strip_brackets(field)
     if f == "":
         return True
-    return is_pressure_unit(f) or f.lower() in OTHER_UNITS or _common.time_unit_factor(f) not in (None,) \
-        or f.lower() in ("bar(a)", "bara", "%", "deg", "°")
+    return _common.is_known_unit(f)
 
 
 def _header_fields(line: str, delim: str, n_cols: int) -> list[str]:

@@ -1,0 +1,95 @@
+"""Export variants seen in real files (Testlab / SCADAS, Excel, other acquisition tools): unit spellings
+with gauge and absolute marks, UTF-16 text, more than one run in one text file, UFF unit locations."""
+
+import codecs
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from pipeline import read
+from pipeline.cli import main
+from pipeline.errors import DataError, UnitError
+from pipeline.units import PRESSURE_UNITS, normalize_unit
+
+FS = 204800.0
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def one_line_error(result, code=2):
+    assert result.exit_code == code, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("drillproc: error:"), result.output
+    assert "Traceback" not in result.output
+    return lines[0]
+
+
+def csv_with_units(path, unit1, unit2, n=40):
+    rows = "".join(f"{i / FS:.10g},{10 + i},{20 + i}\n" for i in range(n))
+    path.write_text(f"Time [s],P1 [{unit1}],P2 [{unit2}]\n" + rows, encoding="utf-8")
+    return path
+
+
+# --- units: gauge marks on every pressure unit, absolute marks refused, other spellings --------------------
+@pytest.mark.parametrize("unit, canonical", [
+    ("kPa(g)", "kPa"), ("kPa g", "kPa"), ("kPag", "kPa"), ("MPa(g)", "MPa"), ("MPag", "MPa"),
+    ("psi(g)", "psi"), ("psig", "psi"), ("bar (g)", "bar"), ("bar gauge", "bar"), ("barg", "bar"),
+    ("Pa(g)", "Pa"), ("mbar(g)", "mbar"),
+])
+def test_a_gauge_mark_is_accepted_on_every_pressure_unit(unit, canonical):
+    # 'bar(g)' and 'psig' were accepted, 'kPa(g)', 'MPa(g)', 'psi(g)', 'MPag' were unknown units
+    assert normalize_unit(unit) == canonical
+
+
+@pytest.mark.parametrize("unit, factor", [
+    ("kN/m^2", 1e3), ("kN/m2", 1e3), ("kN/m²", 1e3), ("MN/m^2", 1e6), ("MN/m2", 1e6), ("hPa", 1e2),
+    ("kgf/cm^2", 98066.5), ("kgf/cm2", 98066.5), ("kg/cm²", 98066.5), ("N/m^2", 1.0), ("N/m2", 1.0),
+])
+def test_other_pressure_spellings_convert_to_pa(tmp_path, unit, factor):
+    src = csv_with_units(tmp_path / "run.csv", unit, "bar")
+    rec = read(src)
+    np.testing.assert_allclose(rec["P1"], (10 + np.arange(40)) * factor, rtol=1e-12)
+    np.testing.assert_allclose(rec["P2"], (20 + np.arange(40)) * 1e5, rtol=1e-12)
+    assert rec.info["P1"].original_unit == unit and rec.info["P1"].unit == "Pa"
+    assert PRESSURE_UNITS[normalize_unit(unit)] == factor
+
+
+@pytest.mark.parametrize("unit, base", [
+    ("bar(a)", "bar"), ("bara", "bar"), ("psia", "psi"), ("kPa(a)", "kPa"), ("MPa abs", "MPa"),
+    ("bar (abs)", "bar"), ("kPaA", "kPa"),
+])
+def test_an_absolute_pressure_on_p1_p4_is_refused_as_such(tmp_path, unit, base):
+    src = csv_with_units(tmp_path / "run.csv", unit, "bar")
+    line = one_line_error(run("info", src))
+    assert f"'{unit}' for P1 (column 2 'P1 [{unit}]' at line 1) is an absolute pressure" in line
+    assert "drillproc stores gauge pressure" in line and f"--unit P1={base}" in line
+    assert "Unknown pressure unit" not in line
+    out = tmp_path / "run.h5"
+    one_line_error(run("ingest", src, "-o", out))
+    assert not out.exists()
+
+
+def test_an_absolute_unit_given_with_unit_is_refused_too(tmp_path):
+    src = csv_with_units(tmp_path / "run.csv", "bar", "bar")
+    with pytest.raises(UnitError, match=r"'psia' for --unit P1 is an absolute pressure.*--unit P1=psi\."):
+        read(src, units={"P1": "psia"})
+
+
+def test_an_absolute_extra_channel_is_kept_unconverted(tmp_path):
+    rows = "".join(f"{i / FS:.10g},{10 + i},{20 + i},{1.013 + i}\n" for i in range(40))
+    src = tmp_path / "run.csv"
+    src.write_text("Time [s],P1 [bar],P2 [bar],p_supply [bar(a)]\n" + rows)
+    rec = read(src)
+    np.testing.assert_allclose(rec["p_supply"], 1.013 + np.arange(40))
+    assert rec.info["p_supply"].unit == "bar(a)"
+
+
+def test_an_absolute_units_row_is_still_a_units_row(tmp_path):
+    rows = "".join(f"{i / FS:.10g};{10 + i};{20 + i}\n" for i in range(40))
+    src = tmp_path / "run.csv"
+    src.write_text("Time;P1;P2\ns;psia;bar\n" + rows)
+    line = one_line_error(run("info", src))
+    assert "'psia' for P1 (column 2 'P1', units row at line 2) is an absolute pressure" in line
