@@ -93,3 +93,50 @@ def test_an_absolute_units_row_is_still_a_units_row(tmp_path):
     src.write_text("Time;P1;P2\ns;psia;bar\n" + rows)
     line = one_line_error(run("info", src))
     assert "'psia' for P1 (column 2 'P1', units row at line 2) is an absolute pressure" in line
+
+
+# --- UTF-16 text (Excel "Unicode Text", Windows tools) ------------------------------------------------------
+def utf16_export(path, n=300, codec="utf-16-le", bad_line=None, newline="\r\n", gz=False):
+    lines = ["Sampling frequency\t204800 Hz", "Comment\tÖl 40 °C, µ-Sensor", "Time\tP1\tP2\tT_oil", "s\tbar\tkPa\t°C"]
+    for i in range(n):
+        lines.append(f"{i / FS:.10g}\t{10 + 0.5 * i:.4f}\t{200 + i}\t{40 + i % 7}")
+    if bad_line is not None:
+        lines[bad_line - 1] = lines[bad_line - 1].replace("\t", "\tx", 1)
+    text = newline.join(lines) + newline
+    bom = codecs.BOM_UTF16_LE if codec == "utf-16-le" else codecs.BOM_UTF16_BE
+    data = bom + text.encode(codec)
+    if gz:
+        import gzip
+
+        data = gzip.compress(data)
+    path.write_bytes(data)
+    return path
+
+
+@pytest.mark.parametrize("codec, newline, gz", [("utf-16-le", "\r\n", False), ("utf-16-be", "\n", False),
+                                                ("utf-16-le", "\r", False), ("utf-16-le", "\r\n", True)])
+def test_utf16_text_with_a_bom_is_read(tmp_path, codec, newline, gz):
+    # was refused: "'run.txt' is not in a recognised format" (its NUL bytes read as binary content)
+    src = utf16_export(tmp_path / "run.txt", codec=codec, newline=newline, gz=gz)
+    rec = read(src)
+    assert rec.fs == FS and rec.n_samples == 300
+    np.testing.assert_allclose(rec["P1"], (10 + 0.5 * np.arange(300)) * 1e5)
+    np.testing.assert_allclose(rec["P2"], (200 + np.arange(300)) * 1e3)
+    assert rec.info["T_oil"].unit == "°C"
+    assert rec.header["Comment"] == "Öl 40 °C, µ-Sensor"
+    assert rec.provenance["reader"]["encoding"] == codec
+
+
+def test_utf16_bad_cell_is_named_by_its_line(tmp_path):
+    src = utf16_export(tmp_path / "run.txt", bad_line=150)
+    line = one_line_error(run("info", src))
+    assert "run.txt: line 150, column 2 ('P1'): 'x" in line and "is not a number" in line
+
+
+def test_utf16_ingest_writes_the_recording(tmp_path):
+    src = utf16_export(tmp_path / "run.txt")
+    out = tmp_path / "run.h5"
+    result = run("ingest", src, "-o", out)
+    assert result.exit_code == 0, result.output
+    with read(out) as rec:
+        np.testing.assert_allclose(rec["P2"], (200 + np.arange(300)) * 1e3)

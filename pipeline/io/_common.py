@@ -162,7 +162,7 @@ def read_head(path, size: int = 1 << 16) -> bytes:
 
 
 def detect_encoding(sample: bytes) -> str:
-    """'utf-8-sig' (BOM), 'utf-8' or 'latin-1' for a sample of a text file."""
+    """'utf-8-sig' (BOM), 'utf-8' or 'latin-1' for a sample of a text file (UTF-16: :func:`utf16_bom`)."""
     if sample.startswith(b"\xef\xbb\xbf"):
         return "utf-8-sig"
     decoder = __import__("codecs").getincrementaldecoder("utf-8")()
@@ -171,6 +171,20 @@ def detect_encoding(sample: bytes) -> str:
         return "utf-8"
     except UnicodeDecodeError:
         return "latin-1"
+
+
+def utf16_bom(sample: bytes) -> str | None:
+    """'utf-16-le' or 'utf-16-be' for a sample that starts with a UTF-16 byte-order mark, else None.
+
+    (A UTF-32 little-endian BOM starts like UTF-16's: it is no UTF-16 file.)
+    """
+    if sample.startswith(b"\xff\xfe\x00\x00"):
+        return None
+    if sample.startswith(b"\xff\xfe"):
+        return "utf-16-le"
+    if sample.startswith(b"\xfe\xff"):
+        return "utf-16-be"
+    return None
 
 
 def looks_binary(sample: bytes) -> bool:

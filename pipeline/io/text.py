@@ -193,6 +193,7 @@ class TextLayout:
     problem: Exception | None = None   # a damaged names/units row, raised when the file is read
     bad_rates: list = field(default_factory=list)   # rate fields that give no usable rate (Source.bad_rates)
     cr_lines: bool = False     # lines end with CR alone (classic Mac OS): read through _CRToLF
+    utf16: bool = False        # UTF-16 with a byte-order mark: read through _UTF16ToUTF8
 
 
 _CR_TO_LF = bytes.maketrans(b"\r", b"\n")
@@ -219,9 +220,46 @@ class _CRToLF(io.RawIOBase):
             super().close()
 
 
+class _UTF16ToUTF8(io.RawIOBase):
+    """The UTF-8 bytes of a UTF-16 byte stream that starts with its byte-order mark (which is dropped).
+
+    Excel's "Unicode Text" and other Windows tools save tab-separated text as UTF-16 (little-endian,
+    with a BOM); read as UTF-8 the parser and the line walk need no second code path.
+    """
+
+    def __init__(self, raw):
+        import codecs
+
+        self._raw = raw
+        self._decoder = codecs.getincrementaldecoder("utf-16")(errors="replace")   # reads and drops the BOM
+        self._out = bytearray()
+        self._done = False
+
+    def readable(self):
+        return True
+
+    def readinto(self, buffer):
+        while len(self._out) < len(buffer) and not self._done:
+            data = self._raw.read(1 << 20)
+            self._out += self._decoder.decode(data, final=not data).encode("utf-8")
+            self._done = not data
+        n = min(len(buffer), len(self._out))
+        buffer[:n] = self._out[:n]
+        del self._out[:n]
+        return n
+
+    def close(self):
+        try:
+            self._raw.close()
+        finally:
+            super().close()
+
+
 def _open(lay: "TextLayout"):
-    """The file's (decompressed) bytes, CR line ends turned into LF where the file uses CR alone."""
+    """The file's (decompressed) bytes, UTF-16 as UTF-8, CR line ends turned into LF where the file uses CR alone."""
     fh = _common.open_binary(lay.path)
+    if lay.utf16:
+        fh = io.BufferedReader(_UTF16ToUTF8(fh), 1 << 20)
     return io.BufferedReader(_CRToLF(fh), 1 << 20) if lay.cr_lines else fh
 
 
@@ -297,6 +335,12 @@ def analyse(path) -> TextLayout:
 def _analyse(path: Path) -> TextLayout:
     compression = _common.compression_of(path)
     head = _common.read_head(path, HEAD_BYTES)
+    complete = len(head) < HEAD_BYTES
+    utf16 = _common.utf16_bom(head)
+    if utf16:                            # decoded here, read through _UTF16ToUTF8 (see _open)
+        import codecs
+
+        head = codecs.getincrementaldecoder("utf-16")(errors="replace").decode(head, final=complete).encode("utf-8")
     if not head.strip():
         raise FormatError(f"'{path}' is empty{' after decompression' if compression else ''}. Check the export.")
     if _common.looks_binary(head):
@@ -304,8 +348,8 @@ def _analyse(path: Path) -> TextLayout:
     cr_lines = b"\n" not in head and b"\r" in head       # classic Mac OS line ends (CR alone)
     if cr_lines:
         head = head.translate(_CR_TO_LF)
-    encoding = _common.detect_encoding(head)
-    lines = _decode_lines(head, "utf-8" if encoding == "utf-8-sig" else encoding, len(head) < HEAD_BYTES)
+    encoding = utf16 or _common.detect_encoding(head)
+    lines = _decode_lines(head, "utf-8" if encoding in ("utf-8-sig", utf16) else encoding, complete)
     found = _find_data(lines)
     if found is None:
         raise FormatError(f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
@@ -407,7 +451,7 @@ def _analyse(path: Path) -> TextLayout:
         problem = _bad_time_unit(path, columns[0])
     return TextLayout(path, encoding, compression, delim, decimal, n_cols, start, names_row, units_row,
                       header, rates, columns, time_index, time_scale, has_header_block, trailing, problem,
-                      bad_rates, cr_lines)
+                      bad_rates, cr_lines, bool(utf16))
 
 
 def sniff(path) -> bool:
