@@ -140,3 +140,54 @@ def test_utf16_ingest_writes_the_recording(tmp_path):
     assert result.exit_code == 0, result.output
     with read(out) as rec:
         np.testing.assert_allclose(rec["P2"], (200 + np.arange(300)) * 1e3)
+
+
+# --- more than one run in one text file ---------------------------------------------------------------------
+RUN_HEADER = ["Sampling frequency\t204800 Hz", "Time\tP1\tP2", "s\tbar\tbar"]
+
+
+def run_rows(n=200):
+    return [f"{i / FS:.10g}\t{10 + i % 9}\t{20 + i % 5}" for i in range(n)]
+
+
+@pytest.mark.parametrize("between, line", [
+    (RUN_HEADER, "'Sampling frequency 204800 Hz'"),          # the whole header again
+    (["", "Time\tP1\tP2", "s\tbar\tbar"], "'Time P1 P2'"),   # a blank line and the names row again
+    (["Run 2"], "'Run 2'"),                                   # a run title
+])
+def test_a_second_run_after_the_first_is_named(tmp_path, between, line):
+    # was "line 204, column 3 ('P2'): empty cell (the row has 2 of 3 fields, 1 missing)" for the header
+    src = tmp_path / "runs.txt"
+    src.write_text("\n".join(RUN_HEADER + run_rows() + between + run_rows()) + "\n")
+    first_text = 4 + 200 + (1 if between[0] == "" else 0)
+    message = one_line_error(run("info", src))
+    assert f"runs.txt: line {first_text} is text, not a data row ({line}), after 200 data rows" in message
+    assert "export each run to its own file" in message
+    out = tmp_path / "runs.h5"
+    one_line_error(run("ingest", src, "-o", out))
+    assert not out.exists()
+
+
+def test_a_second_run_without_a_header_is_named_by_its_time_restart(tmp_path):
+    # was "time not increasing at line 204 (0 s after ... s). Sort or repair the export."
+    src = tmp_path / "runs.txt"
+    src.write_text("\n".join(RUN_HEADER + run_rows() + run_rows()) + "\n")
+    with pytest.raises(DataError, match=r"time restarts at line 204 \(0 s after 0\.00097167968\d s, back to the first "
+                                        r"sample's 0 s\): a second run in the same file\..*before line 204\."):
+        read(src)
+
+
+def test_a_text_line_after_the_data_is_a_footer_not_a_truncated_row(tmp_path):
+    src = tmp_path / "run.txt"
+    src.write_text("\n".join(RUN_HEADER + run_rows() + ["End of data"]) + "\n")
+    with pytest.warns(Warning, match=r"the last line \(line 204, 'End of data'\) is text after the data, not a data "
+                                     r"row: kept the 200 data rows above it"):
+        rec = read(src)
+    assert rec.n_samples == 200
+
+
+def test_a_row_cut_inside_its_exponent_is_still_a_truncated_row(tmp_path):
+    src = tmp_path / "run.txt"
+    src.write_text("\n".join(RUN_HEADER + run_rows() + ["0.1\t1.2e"]) + "\n")
+    with pytest.warns(Warning, match=r"the last row \(line 204\) is truncated \(2 of 3 fields\)"):
+        assert read(src).n_samples == 200

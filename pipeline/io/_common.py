@@ -826,6 +826,13 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps) -> Res
             d = np.diff(seq)
             if d.size and not np.all(d > 0):
                 k = int(np.flatnonzero(d <= 0)[0])
+                first = t_first if t_first is not None else float(t[0])
+                if base + k + 1 > 1 and seq[k + 1] <= first:
+                    at = source.where(base + k + 1)
+                    raise DataError(f"{source.path}: time restarts at {at} ({seq[k + 1]:.9g} s after {seq[k]:.9g} s, "
+                                    f"back to the first sample's {first:.9g} s): a second run in the same file. "
+                                    "drillproc reads one run per file: export each run to its own file, or split "
+                                    f"this one before {at}.")
                 raise DataError(f"{source.path}: time not increasing at {source.where(base + k + 1)} "
                                 f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s). Sort or repair the export.")
             if t_first is None:

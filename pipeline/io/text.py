@@ -512,6 +512,12 @@ class _Lines:
         return f"data row {row + 1}"
 
 
+def _text_only(fields, decimal: str) -> bool:
+    """A row of text (a header line, a names or units row), not a damaged data row: no field is a number."""
+    present = [f for f in fields if f != ""]
+    return bool(present) and not any(_is_number(f, decimal) for f in present)
+
+
 def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[float]:
     out = []
     for j, f in enumerate(fields):
@@ -655,6 +661,13 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
                         f"({pandas_error}). Check the export's delimiter and columns.")
     row, lineno, fields = pending
     more = next(rows, None)
+    if more is not None and _text_only(fields, lay.decimal):
+        shown = lay.delimiter.join(fields) if lay.delimiter != _WS else " ".join(fields)
+        shown = shown.replace("\t", " ")
+        raise DataError(f"{lay.path}: line {lineno} is text, not a data row ('{shown[:60]}'), after {row} data rows, "
+                        "and more lines follow: a second header (another run or block in the same file) or text "
+                        "inside the data. drillproc reads one run per file: export each run to its own file, or "
+                        f"split this one before line {lineno}.")
     if more is not None or len(fields) == lay.n_fields:
         if len(fields) < lay.n_fields:
             missing = lay.n_fields - len(fields)
@@ -664,7 +677,10 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
                             "Repair the export.")
         _parse_row(fields, lay, lineno, columns)  # raises with the line and column
         raise DataError(f"{lay.path}: line {lineno} cannot be parsed: {pandas_error}")
-    return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields))
+    # (a word, not a number cut inside its exponent such as '1.2e')
+    worded = _text_only(fields, lay.decimal) and any(len(re.findall(r"[^\W\d_]", f)) >= 2 for f in fields)
+    footer = " ".join(f for f in fields if f)[:60] if worded else None
+    return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields), footer)
 
 
 #: header keys (normalised) that state the number of samples per channel
@@ -727,9 +743,13 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                 if truncated:
                     break
         if truncated:
-            lineno, nf = truncated
-            warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} fields): "
-                          f"kept {n_done} complete rows, dropped 1.", DrillprocWarning, stacklevel=2)
+            lineno, nf, footer = truncated
+            if footer is not None:
+                warnings.warn(f"{path}: the last line (line {lineno}, '{footer}') is text after the data, not a data "
+                              f"row: kept the {n_done} data rows above it.", DrillprocWarning, stacklevel=2)
+            else:
+                warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} fields): "
+                              f"kept {n_done} complete rows, dropped 1.", DrillprocWarning, stacklevel=2)
         declared = _declared_samples(lay.header)
         if declared is not None and declared[1] != n_done:
             key, count = declared
