@@ -191,3 +191,61 @@ def test_a_row_cut_inside_its_exponent_is_still_a_truncated_row(tmp_path):
     src.write_text("\n".join(RUN_HEADER + run_rows() + ["0.1\t1.2e"]) + "\n")
     with pytest.warns(Warning, match=r"the last row \(line 204\) is truncated \(2 of 3 fields\)"):
         assert read(src).n_samples == 200
+
+
+# --- a unit error names where the unit is in a UFF, .mat or HDF5 export -----------------------------------
+def _relabel_uff(path, old, new):
+    """Replace the record 9 units label ``old`` by ``new`` (fixed-width field: padded to the same length)."""
+    data = path.read_bytes()
+    field_old = old.encode().ljust(20)
+    assert field_old in data
+    path.write_bytes(data.replace(field_old, new.encode().ljust(20)))
+    return path
+
+
+def test_uff_unit_errors_name_the_dataset_and_record(tmp_path):
+    from io_samples import make_recording, write_sample
+
+    src = write_sample("uff", make_recording(n=64, extra=False), tmp_path)
+    _relabel_uff(src, "bar", "furlong")
+    line = one_line_error(run("info", src))
+    # was "(column 'P1')": a UFF file has no columns
+    assert "Unknown pressure unit 'furlong' for P1 (dataset 1 (channel 'P1'), record 9 ordinate units label)" in line
+    _relabel_uff(src, "furlong", "bar(a)")
+    line = one_line_error(run("info", src))
+    assert "'bar(a)' for P1 (dataset 1 (channel 'P1'), record 9 ordinate units label) is an absolute pressure" in line
+
+
+def test_uff_gauge_units_label_is_read(tmp_path):
+    from io_samples import make_recording, write_sample
+
+    rec = make_recording(n=64, extra=False)
+    src = _relabel_uff(write_sample("uff", rec, tmp_path), "bar", "kPa(g)")
+    got = read(src)
+    np.testing.assert_allclose(got["P2"], rec["P2"] * 1e-5 * 1e3, rtol=1e-5)   # the bar values read as kPa
+    assert got.info["P2"].original_unit == "kPa(g)"
+
+
+def test_mat_unit_errors_name_the_struct_field(tmp_path):
+    import scipy.io
+
+    n = 64
+    signal = {"x_values": {"start_value": 0.0, "increment": 1 / FS, "number_of_values": n},
+              "y_values": {"values": np.ones(n), "quantity": {"label": "Pressure", "unit": {"label": "furlong"}}},
+              "function_record": {"name": "P2", "type": "Time"}}
+    src = tmp_path / "run.mat"
+    scipy.io.savemat(src, {"Signal_0": signal})
+    line = one_line_error(run("info", src))
+    assert "Unknown pressure unit 'furlong' for P2 (Signal_0.y_values.quantity of 'P2')" in line
+
+
+def test_hdf5_unit_errors_name_the_dataset(tmp_path):
+    import h5py
+
+    src = tmp_path / "export.h5"
+    with h5py.File(src, "w") as h5:
+        h5.attrs["sample_rate"] = FS
+        for name, unit in (("P1", "bar"), ("P2", "furlong")):
+            h5.create_dataset(name, data=np.ones(64)).attrs["unit"] = unit
+    line = one_line_error(run("info", src))
+    assert "Unknown pressure unit 'furlong' for P2 (dataset /P2, its unit attribute)" in line

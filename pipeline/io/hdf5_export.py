@@ -170,6 +170,8 @@ def open_source(path, **options) -> Source:
             if units is not None and len(units) != n_ch:
                 raise FormatError(f"{path}: dataset {mat.name} has {n_ch} channels but {len(units)} units.")
             columns = [Column.from_label(nm, units[j] if units else None) for j, nm in enumerate(names)]
+            for j, col in enumerate(columns):
+                col.where = f"channel {j + 1} '{col.label}' of dataset {mat.name}, its units attribute"
             n_samples = cols if by_row else rows
             time_index = None
             for j, c in enumerate(columns):
@@ -223,6 +225,7 @@ def open_source(path, **options) -> Source:
                 label = _attr(d, ("name", "channel_name", "label"))
                 label = _s(label) if label is not None else d.name.rsplit("/", 1)[-1]
                 data_cols.append(Column.from_label(label, _s(unit) if unit is not None else None))
+                data_cols[-1].where = f"dataset {d.name}, its unit attribute"
             scopes = []
             for d in chans[:1]:
                 scopes += [d, d.parent]

@@ -320,7 +320,10 @@ def _describe(path: Path, content: dict) -> Source:
                                   f"{start_value}: the file is corrupted. Re-export the signals from Testlab.")
             starts[f"{var} ({', '.join(repr(nm) for nm in names)})"] = start_value * factor
         for j in range(n_ch):
-            columns.append(Column.from_label(names[j], units[j]))
+            col = Column.from_label(names[j], units[j])
+            col.where = f"{var}.y_values.quantity" + (f" of channel {j + 1} '{names[j]}'" if n_ch > 1 else
+                                                      f" of '{names[j]}'")
+            columns.append(col)
         parts.append(values)
         notes["structs"].append(var)
     lengths = {a.shape[0] for a in parts}

@@ -647,7 +647,8 @@ def _describe(path: Path, time_sets: list, names: list, blocks, uneven: bool, ho
     """The Source of the time histories ``time_sets``; ``functions`` are all the file's dataset-58
     functions, of which those that are no time history are named in a warning (:func:`_skipped`)."""
     _check_abscissa_start(path, time_sets, names)
-    columns = [Column(nm, nm, _clean(s.get("ordinate_axis_units_lab")) or None) for nm, s in zip(names, time_sets)]
+    columns = [Column(nm, nm, _clean(s.get("ordinate_axis_units_lab")) or None,
+                      f"{_dataset(s, nm)}, record 9 ordinate units label") for nm, s in zip(names, time_sets)]
     rates, bad_rates = [], []
     seen_inc = set()
     for s, nm in zip(time_sets, names):
