@@ -249,3 +249,13 @@ def test_hdf5_unit_errors_name_the_dataset(tmp_path):
             h5.create_dataset(name, data=np.ones(64)).attrs["unit"] = unit
     line = one_line_error(run("info", src))
     assert "Unknown pressure unit 'furlong' for P2 (dataset /P2, its unit attribute)" in line
+
+
+@pytest.mark.parametrize("encoding", ["utf-8-sig", "utf-16"])
+def test_a_bom_before_the_first_data_row_is_not_part_of_it(tmp_path, encoding):
+    # a values-only export (no header) saved as "CSV UTF-8" by Excel: was "line 1, column 1: 'ï»¿0' is not a number"
+    src = tmp_path / "values.csv"
+    src.write_text("".join(f"{10 + i % 5},{20 + i % 3}\n" for i in range(100)), encoding=encoding)
+    rec = read(src, fs=FS, channel_map={"P1": "column 1", "P2": "column 2"}, units={"P1": "bar", "P2": "bar"})
+    np.testing.assert_allclose(rec["P1"], (10 + np.arange(100) % 5) * 1e5)
+    assert rec.n_samples == 100

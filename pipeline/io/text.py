@@ -256,10 +256,13 @@ class _UTF16ToUTF8(io.RawIOBase):
 
 
 def _open(lay: "TextLayout"):
-    """The file's (decompressed) bytes, UTF-16 as UTF-8, CR line ends turned into LF where the file uses CR alone."""
+    """The file's (decompressed) bytes without a BOM, UTF-16 as UTF-8, CR line ends turned into LF where the file uses
+    CR alone."""
     fh = _common.open_binary(lay.path)
     if lay.utf16:
         fh = io.BufferedReader(_UTF16ToUTF8(fh), 1 << 20)
+    elif lay.encoding == "utf-8-sig":
+        fh.read(3)                       # the BOM: part of the first data row where no header precedes it
     return io.BufferedReader(_CRToLF(fh), 1 << 20) if lay.cr_lines else fh
 
 
