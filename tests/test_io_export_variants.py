@@ -259,3 +259,59 @@ def test_a_bom_before_the_first_data_row_is_not_part_of_it(tmp_path, encoding):
     rec = read(src, fs=FS, channel_map={"P1": "column 1", "P2": "column 2"}, units={"P1": "bar", "P2": "bar"})
     np.testing.assert_allclose(rec["P1"], (10 + np.arange(100) % 5) * 1e5)
     assert rec.n_samples == 100
+
+
+# --- several runs of the same channels in one UFF file; info on a file with an ambiguous P1-P4 ----------------
+def two_run_uff(path, n=64):
+    import gc
+    import warnings
+
+    import pyuff
+
+    t = np.arange(n) / FS
+    sets = []
+    for run_no in (1, 2):
+        for k, name in enumerate(("P1", "P2")):
+            sets.append(pyuff.prepare_58(
+                binary=0, func_type=1, id1=name, id2=f"Run {run_no}", id3="11-Oct-17 09:34:21", id4="NONE",
+                id5="NONE", rsp_ent_name=name, rsp_node=k + 1, rsp_dir=1, ref_ent_name="NONE", ref_node=0,
+                ref_dir=0, abscissa_spacing=1, abscissa_spec_data_type=17, abscissa_axis_units_lab="s",
+                ordinate_spec_data_type=15, ordinate_axis_units_lab="bar", orddenom_spec_data_type=0,
+                orddenom_axis_units_lab="NONE", z_axis_spec_data_type=0, z_axis_axis_units_lab="NONE",
+                data=100.0 * run_no + 10.0 * k + np.arange(n), x=t))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResourceWarning)
+        pyuff.UFF(str(path)).write_sets(sets, mode="add")
+        gc.collect()
+    return path
+
+
+def test_runs_of_one_uff_file_are_named_by_their_id_line(tmp_path):
+    src = two_run_uff(tmp_path / "runs.uff")
+    # was 'P1' and 'P1 #2': which run is which was lost
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "r.h5"))
+    assert "channel P1 is ambiguous: columns 'P1 (Run 1)' and 'P1 (Run 2)' both match" in line
+    result = run("ingest", src, "-o", tmp_path / "r.h5", "--channel", "P1=P1 (Run 2)", "--channel", "P2=P2 (Run 2)")
+    assert result.exit_code == 0, result.output
+    with read(tmp_path / "r.h5") as rec:
+        np.testing.assert_allclose(rec["P1"], (200.0 + np.arange(64)) * 1e5)
+        np.testing.assert_allclose(rec["P2"], (210.0 + np.arange(64)) * 1e5)
+        np.testing.assert_allclose(rec["P1 (Run 1)"], (100.0 + np.arange(64)) * 1e5)
+
+
+def test_info_describes_a_file_whose_p1_is_ambiguous(tmp_path):
+    # info has no --channel option, but refused such a file telling the user to choose one with --channel
+    src = two_run_uff(tmp_path / "runs.uff")
+    result = run("info", src)
+    assert result.exit_code == 0, result.output
+    assert "P1 (Run 2) [Pa]  min 2e+07  max 2.63e+07 (source: P1 (Run 2), bar)" in result.output
+    assert ("P1       not mapped: 'P1 (Run 1)' and 'P1 (Run 2)' both match; choose one with drillproc ingest "
+            "--channel P1=<source name>") in result.output
+    csv = tmp_path / "two.csv"
+    csv.write_text("Time [s],P1 [bar],P1 filtered [bar],P2 [bar]\n" + "".join(
+        f"{i / FS:.10g},{10 + i},{11 + i},{20 + i}\n" for i in range(20)))
+    result = run("info", csv)
+    assert result.exit_code == 0, result.output
+    assert "P2       [Pa]" in result.output and "P1_2     [Pa]  min 1e+06" in result.output
+    assert "not mapped: 'P1 [bar]' and 'P1 filtered [bar]' both match" in result.output
+    one_line_error(run("ingest", csv, "-o", tmp_path / "two.h5"))

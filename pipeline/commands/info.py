@@ -28,6 +28,10 @@ def summarise(rec, fmt: str) -> str:
                 hi = max(hi, np.nanmax(v))
         orig = f" (source: {ch.source_name or name}, {ch.original_unit or 'no unit'})"
         lines.append(f"  {name:<8} [{ch.unit}]  min {lo:.6g}  max {hi:.6g}{orig}")
+    ambiguous = ((rec.provenance or {}).get("reader") or {}).get("ambiguous") or {}
+    for target, labels in ambiguous.items():
+        lines.append(f"  {target:<8} not mapped: {' and '.join(repr(lab) for lab in labels)} both match; choose one "
+                     f"with drillproc ingest --channel {target}=<source name>")
     gaps = (rec.provenance or {}).get("gaps") or {}
     if gaps:
         lines.append("gaps (NaN runs; drillproc ingest refuses them without --allow-gaps):")
@@ -55,7 +59,8 @@ def command(file, fmt):
     from ..io import detect_format
 
     fmt = fmt or detect_format(file)
-    rec = read(file, format=fmt, allow_gaps=True)        # describe a file with NaN runs, not refuse it
+    # describe a file with NaN runs, or with two channels that match one of P1-P4, not refuse it
+    rec = read(file, format=fmt, allow_gaps=True, ambiguous="keep")
     try:
         click.echo(summarise(rec, fmt))
     finally:

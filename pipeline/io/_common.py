@@ -581,13 +581,17 @@ class ChannelPlan:
     mapped_by: str = ""
 
 
-def plan_channels(source: Source, channel_map: dict | None = None, units: dict | None = None) -> list:
+def plan_channels(source: Source, channel_map: dict | None = None, units: dict | None = None,
+                  ambiguous: str = "refuse") -> list:
     """Map source columns to stored channels and choose their units.
 
     Explicit ``channel_map`` entries (``{"P1": "source name"}``) win; the
     remaining P1..P4 are found by name (:func:`auto_target`); every other column
     is kept under its own name. ``units`` (``{"P2": "bar"}``, keyed by stored or
-    source name) override the source's units.
+    source name) override the source's units. Two columns that match one of P1..P4 are
+    refused (``ambiguous="refuse"``), or (``"keep"``, for ``drillproc info``, which describes a
+    file without choosing) both kept unmapped under their own names and listed in
+    ``source.notes["ambiguous"]`` (``{"P1": [label, label]}``).
     """
     columns = source.columns
     available = ", ".join(f"'{c.label}'" for c in columns) or "(none)"
@@ -619,6 +623,9 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
             candidates.setdefault(target, []).append(i)
     for target in CANONICAL:
         hits = candidates.get(target, [])
+        if len(hits) > 1 and ambiguous == "keep":
+            source.notes.setdefault("ambiguous", {})[target] = [columns[i].label for i in hits]
+            continue
         if len(hits) > 1:
             raise ChannelError(
                 f"{source.path}: channel {target} is ambiguous: columns "
@@ -627,7 +634,7 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         if hits:
             assigned[target] = (hits[0], "name")
             used[hits[0]] = target
-    names_taken = set(assigned)
+    names_taken = set(assigned) | set(source.notes.get("ambiguous", {}))
     order = [t for t in CANONICAL if t in assigned] + [t for t in assigned if t not in CANONICAL]
     plan_targets = [(t, assigned[t][0], assigned[t][1]) for t in order]
     for i, col in enumerate(columns):
@@ -777,7 +784,8 @@ class Result:
     first_time_s: float | None = None
 
 
-def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allow_gaps=False) -> Result:
+def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allow_gaps=False,
+            ambiguous="refuse") -> Result:
     """Convert ``source`` block by block and hand the channels to ``sink``.
 
     ``sink.begin(plans)`` is called once, then ``sink.append({name: array})``
@@ -787,13 +795,14 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     ``source.notes["_sha256"]`` for :func:`provenance`.
     """
     with BackgroundSha256(source.path) as checksum:
-        result = _convert(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps)
+        result = _convert(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
+                          ambiguous=ambiguous)
         source.notes["_sha256"] = checksum.hexdigest()
     return result
 
 
-def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps) -> Result:
-    plans = plan_channels(source, channel_map, units)
+def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambiguous="refuse") -> Result:
+    plans = plan_channels(source, channel_map, units, ambiguous)
     declared = resolve_declared_rate(source)
     if fs is not None:
         fs = float(fs)
@@ -962,11 +971,14 @@ def provenance(source: Source, result: Result, options: dict) -> dict:
     return prov
 
 
-def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, **ignored) -> Recording:
-    """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance)."""
+def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, ambiguous="refuse",
+                **ignored) -> Recording:
+    """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance); ``ambiguous``: see
+    :func:`plan_channels`."""
     sink = MemorySink()
     options = {"channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps}
-    result = process(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps)
+    result = process(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
+                     ambiguous=ambiguous)
     return Recording(sink.arrays(), result.fs, channel_infos(result.plans), start_time=source.start_time,
                      header=source.header, provenance=provenance(source, result, options),
                      synthetic=source.synthetic)

@@ -611,7 +611,8 @@ def _check_abscissa_start(path, time_sets: list, names: list):
 
 
 def _names(time_sets: list) -> list[str]:
-    """Response entity name, else ID line 1; duplicates get the ID line, then a number."""
+    """Response entity name, else ID line 1; duplicates get the ID line, else the first other ID line
+    that tells them apart (``'P1 (Run 2)'``: a file holding several runs of the same channels), then a number."""
     names = [_clean(s.get("rsp_ent_name")) or _clean(s.get("id1")) or f"channel {i + 1}"
              for i, s in enumerate(time_sets)]
     ids = [_clean(s.get("id1")) for s in time_sets]
@@ -619,6 +620,14 @@ def _names(time_sets: list) -> list[str]:
     for i, dup in enumerate(duplicated):
         if dup and ids[i] and ids.count(ids[i]) == 1:
             names[i] = ids[i]
+    for base in dict.fromkeys(nm for nm in names if names.count(nm) > 1):
+        same = [i for i, nm in enumerate(names) if nm == base]
+        for key in ("id2", "id3", "id4", "id5"):
+            tags = [_clean(time_sets[i].get(key)) for i in same]
+            if all(tags) and len(set(tags)) == len(tags):
+                for i, tag in zip(same, tags):
+                    names[i] = f"{base} ({tag})"
+                break
     seen: dict[str, int] = {}
     for i, nm in enumerate(names):
         if nm in seen:
