@@ -315,3 +315,33 @@ def test_info_describes_a_file_whose_p1_is_ambiguous(tmp_path):
     assert "P2       [Pa]" in result.output and "P1_2     [Pa]  min 1e+06" in result.output
     assert "not mapped: 'P1 [bar]' and 'P1 filtered [bar]' both match" in result.output
     one_line_error(run("ingest", csv, "-o", tmp_path / "two.h5"))
+
+
+# --- digit-group marks in a header's sample rate ---------------------------------------------------------------
+@pytest.mark.parametrize("decimal, value, fs", [
+    (".", "204,800 Hz", 204800.0),        # was 204.8 Hz: the thousands comma read as a decimal comma
+    (".", "1,024,000 Hz", 1024000.0),     # was 1.024 Hz
+    (",", "204.800 Hz", 204800.0),        # German thousands mark in a decimal-comma file: was 204.8 Hz
+    (".", "204 800 Hz", 204800.0),        # SI digit groups: was refused as 'not a positive number of Hz'
+    (",", "204 800 Hz", 204800.0),
+    (".", "204'800 Hz", 204800.0),        # Swiss
+    (",", "204,8 kHz", 204800.0), (".", "204.8 kHz", 204800.0),
+    (",", "2,048E+05", 204800.0), (".", "2,048E+05", 204800.0),   # a mantissa, no digit groups
+    (",", "51.200,5 Hz", 51200.5),
+])
+def test_a_header_rate_with_digit_groups_is_read_in_the_file_s_locale(tmp_path, decimal, value, fs):
+    body = "".join(f"1{decimal}5\t2{decimal}25\n" for _ in range(50))
+    src = tmp_path / "run.txt"
+    src.write_text(f"Sampling frequency\t{value}\nP1\tP2\nbar\tbar\n" + body, encoding="utf-8")
+    rec = read(src)
+    assert rec.fs == fs
+    np.testing.assert_allclose(rec["P2"], 2.25e5)
+
+
+@pytest.mark.parametrize("decimal, value", [(",", "1,024,000 Hz"), (".", "1.024.000 Hz")])
+def test_a_header_rate_grouped_against_the_file_s_decimal_mark_is_refused(tmp_path, decimal, value):
+    body = "".join(f"1{decimal}5\t2{decimal}25\n" for _ in range(50))
+    src = tmp_path / "run.txt"
+    src.write_text(f"Sampling frequency\t{value}\nP1\tP2\nbar\tbar\n" + body, encoding="utf-8")
+    with pytest.raises(DataError, match=rf"header 'Sampling frequency' \({value}\) is not a positive number of Hz"):
+        read(src)

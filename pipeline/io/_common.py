@@ -363,10 +363,35 @@ def time_unit_factor(unit: str | None) -> float | None:
     return _TIME_FACTORS.get(re.sub(r"\s+", "", str(unit)).strip("[]()").lower())
 
 
-def rate_from_header(key: str, value) -> tuple[float, bool] | None:
-    """Interpret a header field as a sample rate: returns (Hz, derived_from_increment) or None."""
+#: a digit-group mark that is no decimal mark in any locale: space, no-break and narrow no-break space, apostrophe
+_GROUP_ANY = re.compile(r"(?<=\d)[ \u00a0\u202f'\u2019](?=\d{3}(?![\d]))")
+
+
+def ungroup(text: str, decimal: str | None) -> str:
+    """``text`` without the digit-group marks of a number: ``'204 800 Hz'`` -> ``'204800 Hz'``; with the file's
+    ``decimal`` mark known, the other of ``.``/``,`` before a group of three digits is a group mark too
+    (``'204,800 Hz'`` in a file whose decimal mark is ``.`` is 204800 Hz, not 204.8 Hz)."""
+    text = _GROUP_ANY.sub("", str(text))
+    if decimal in (".", ","):
+        other = re.escape("," if decimal == "." else ".")
+        # whole groups only: '1,024,000.5' (decimal '.'), never a mantissa ('2,048E+05')
+        grouped = re.compile(rf"(?<![\d.,])\d{{1,3}}(?:{other}\d{{3}})+(?={re.escape(decimal)}\d|[^\d.,eE]|$)")
+        text = grouped.sub(lambda m: m.group(0).replace(other.replace("\\", ""), ""), text)
+        if decimal == ",":
+            text = text.replace(",", ".")
+    return text
+
+
+def rate_from_header(key: str, value, decimal: str | None = None) -> tuple[float, bool] | None:
+    """Interpret a header field as a sample rate: returns (Hz, derived_from_increment) or None.
+
+    ``decimal``: the decimal mark of the file's numbers (``"."`` or ``","``), which tells a digit-group
+    mark from a decimal mark in a text value (:func:`ungroup`).
+    """
     k = norm_key(key)
     k = re.sub(r"\((hz|s)\)$|\[(hz|s)\]$", "", k)
+    if isinstance(value, str):
+        value = ungroup(value, decimal)
     number = parse_number(value)
     if number is None or number <= 0:
         return None
@@ -388,7 +413,7 @@ def rate_from_header(key: str, value) -> tuple[float, bool] | None:
     return None
 
 
-def bad_rate_field(key: str, value) -> str | None:
+def bad_rate_field(key: str, value, decimal: str | None = None) -> str | None:
     """What is wrong with a header field that names a sample rate or increment but gives no usable one.
 
     Returns None when the field is no rate field, is empty, or :func:`rate_from_header`
@@ -399,7 +424,7 @@ def bad_rate_field(key: str, value) -> str | None:
         return None
     if value is None or isinstance(value, bool) or (isinstance(value, str) and value.strip() == ""):
         return None
-    if rate_from_header(key, value) is not None:
+    if rate_from_header(key, value, decimal) is not None:
         return None
     return "not a positive number of Hz" if k in _RATE_KEYS else "not a positive time increment (s)"
 

@@ -404,11 +404,11 @@ def _analyse(path: Path) -> TextLayout:
         header[key] = value
     bad_rates = []
     for key, value in header.items():
-        rate = _common.rate_from_header(key, value)
+        rate = _common.rate_from_header(key, value, decimal)
         if rate is not None:
             rates.append({"fs": rate[0], "where": f"header '{key}' ({value})", "derived": rate[1]})
-        elif _common.bad_rate_field(key, value):
-            bad_rates.append(f"header '{key}' ({value}) is {_common.bad_rate_field(key, value)}")
+        elif _common.bad_rate_field(key, value, decimal):
+            bad_rates.append(f"header '{key}' ({value}) is {_common.bad_rate_field(key, value, decimal)}")
 
     # columns
     row_units = _split(lines[units_row], delim)[:n_cols] if units_row is not None else [None] * n_cols
