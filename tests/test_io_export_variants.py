@@ -345,3 +345,17 @@ def test_a_header_rate_grouped_against_the_file_s_decimal_mark_is_refused(tmp_pa
     src.write_text(f"Sampling frequency\t{value}\nP1\tP2\nbar\tbar\n" + body, encoding="utf-8")
     with pytest.raises(DataError, match=rf"header 'Sampling frequency' \({value}\) is not a positive number of Hz"):
         read(src)
+
+
+def test_a_uff_abscissa_in_ms_is_named_in_ms(tmp_path):
+    from io_samples import make_recording, write_sample
+
+    src = write_sample("uff", make_recording(n=64, extra=False), tmp_path)
+    data = src.read_bytes()
+    # record 7's increment 4.88281e-06 s -> 4.88281e-03 ms, record 8's units label s -> ms
+    data = data.replace(b"4.88281e-06", b"4.88281e-03").replace(b" s                   \n", b" ms                  \n")
+    src.write_bytes(data)
+    rec = read(src)
+    assert rec.fs == FS
+    # was "the abscissa increment 0.00488281 s": the value is in ms
+    assert rec.provenance["sample_rate"]["from"] == "the abscissa increment 0.00488281 ms of 'P1'"

@@ -670,9 +670,10 @@ def _describe(path: Path, time_sets: list, names: list, blocks, uneven: bool, ho
                              "positive time increment")
         elif inc not in seen_inc:
             seen_inc.add(inc)
-            factor = _common.time_unit_factor(_clean(s.get("abscissa_axis_units_lab")) or None) or 1.0
-            rates.append({"fs": 1.0 / (inc * factor), "where": f"the abscissa increment {inc:.6g} s of '{nm}'",
-                          "derived": True})
+            unit = _clean(s.get("abscissa_axis_units_lab"))
+            factor = _common.time_unit_factor(unit or None) or 1.0
+            rates.append({"fs": 1.0 / (inc * factor), "derived": True,
+                          "where": f"the abscissa increment {inc:.6g} {unit if factor != 1.0 else 's'} of '{nm}'"})
     first = time_sets[0]
     header = {}
     for key in ("id1", "id2", "id3", "id4", "id5"):
