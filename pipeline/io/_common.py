@@ -27,8 +27,8 @@ import numpy as np
 
 from ..errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
 from ..recording import PRESSURE_CHANNELS, ChannelInfo, Recording, file_sha256, now_iso
-from ..units import (OTHER_UNITS, PRESSURE_UNITS, is_pressure_unit, known_units_text, normalize_unit,
-                     split_name_unit, strip_brackets)
+from ..units import (OTHER_UNITS, PRESSURE_UNITS, absolute_base, absolute_message, is_pressure_unit,
+                     known_units_text, normalize_unit, split_name_unit, strip_brackets)
 
 logger = logging.getLogger("drillproc")
 
@@ -162,7 +162,7 @@ def read_head(path, size: int = 1 << 16) -> bytes:
 
 
 def detect_encoding(sample: bytes) -> str:
-    """'utf-8-sig' (BOM), 'utf-8' or 'latin-1' for a sample of a text file."""
+    """'utf-8-sig' (BOM), 'utf-8' or 'latin-1' for a sample of a text file (UTF-16: :func:`utf16_bom`)."""
     if sample.startswith(b"\xef\xbb\xbf"):
         return "utf-8-sig"
     decoder = __import__("codecs").getincrementaldecoder("utf-8")()
@@ -171,6 +171,20 @@ def detect_encoding(sample: bytes) -> str:
         return "utf-8"
     except UnicodeDecodeError:
         return "latin-1"
+
+
+def utf16_bom(sample: bytes) -> str | None:
+    """'utf-16-le' or 'utf-16-be' for a sample that starts with a UTF-16 byte-order mark, else None.
+
+    (A UTF-32 little-endian BOM starts like UTF-16's: it is no UTF-16 file.)
+    """
+    if sample.startswith(b"\xff\xfe\x00\x00"):
+        return None
+    if sample.startswith(b"\xff\xfe"):
+        return "utf-16-le"
+    if sample.startswith(b"\xfe\xff"):
+        return "utf-16-be"
+    return None
 
 
 def looks_binary(sample: bytes) -> bool:
@@ -349,10 +363,35 @@ def time_unit_factor(unit: str | None) -> float | None:
     return _TIME_FACTORS.get(re.sub(r"\s+", "", str(unit)).strip("[]()").lower())
 
 
-def rate_from_header(key: str, value) -> tuple[float, bool] | None:
-    """Interpret a header field as a sample rate: returns (Hz, derived_from_increment) or None."""
+#: a digit-group mark that is no decimal mark in any locale: space, no-break and narrow no-break space, apostrophe
+_GROUP_ANY = re.compile(r"(?<=\d)[ \u00a0\u202f'\u2019](?=\d{3}(?![\d]))")
+
+
+def ungroup(text: str, decimal: str | None) -> str:
+    """``text`` without the digit-group marks of a number: ``'204 800 Hz'`` -> ``'204800 Hz'``; with the file's
+    ``decimal`` mark known, the other of ``.``/``,`` before a group of three digits is a group mark too
+    (``'204,800 Hz'`` in a file whose decimal mark is ``.`` is 204800 Hz, not 204.8 Hz)."""
+    text = _GROUP_ANY.sub("", str(text))
+    if decimal in (".", ","):
+        other = re.escape("," if decimal == "." else ".")
+        # whole groups only: '1,024,000.5' (decimal '.'), never a mantissa ('2,048E+05')
+        grouped = re.compile(rf"(?<![\d.,])\d{{1,3}}(?:{other}\d{{3}})+(?={re.escape(decimal)}\d|[^\d.,eE]|$)")
+        text = grouped.sub(lambda m: m.group(0).replace(other.replace("\\", ""), ""), text)
+        if decimal == ",":
+            text = text.replace(",", ".")
+    return text
+
+
+def rate_from_header(key: str, value, decimal: str | None = None) -> tuple[float, bool] | None:
+    """Interpret a header field as a sample rate: returns (Hz, derived_from_increment) or None.
+
+    ``decimal``: the decimal mark of the file's numbers (``"."`` or ``","``), which tells a digit-group
+    mark from a decimal mark in a text value (:func:`ungroup`).
+    """
     k = norm_key(key)
     k = re.sub(r"\((hz|s)\)$|\[(hz|s)\]$", "", k)
+    if isinstance(value, str):
+        value = ungroup(value, decimal)
     number = parse_number(value)
     if number is None or number <= 0:
         return None
@@ -374,7 +413,7 @@ def rate_from_header(key: str, value) -> tuple[float, bool] | None:
     return None
 
 
-def bad_rate_field(key: str, value) -> str | None:
+def bad_rate_field(key: str, value, decimal: str | None = None) -> str | None:
     """What is wrong with a header field that names a sample rate or increment but gives no usable one.
 
     Returns None when the field is no rate field, is empty, or :func:`rate_from_header`
@@ -385,7 +424,7 @@ def bad_rate_field(key: str, value) -> str | None:
         return None
     if value is None or isinstance(value, bool) or (isinstance(value, str) and value.strip() == ""):
         return None
-    if rate_from_header(key, value) is not None:
+    if rate_from_header(key, value, decimal) is not None:
         return None
     return "not a positive number of Hz" if k in _RATE_KEYS else "not a positive time increment (s)"
 
@@ -495,8 +534,8 @@ def is_time_column(col: Column, index: int) -> bool:
 def is_known_unit(unit: str | None) -> bool:
     """True for an empty unit, a time unit, a pressure unit or another unit an extra channel may have."""
     u = strip_brackets(str(unit or ""))
-    return (u == "" or time_unit_factor(u) is not None or is_pressure_unit(u)
-            or u.lower() in OTHER_UNITS or u.lower() in ("bar(a)", "bara", "%", "deg", "°"))
+    return (u == "" or time_unit_factor(u) is not None or is_pressure_unit(u) or absolute_base(u) is not None
+            or u.lower() in OTHER_UNITS or u.lower() in ("%", "deg", "°"))
 
 
 def time_unit_problem(col: Column) -> str | None:
@@ -567,13 +606,17 @@ class ChannelPlan:
     mapped_by: str = ""
 
 
-def plan_channels(source: Source, channel_map: dict | None = None, units: dict | None = None) -> list:
+def plan_channels(source: Source, channel_map: dict | None = None, units: dict | None = None,
+                  ambiguous: str = "refuse") -> list:
     """Map source columns to stored channels and choose their units.
 
     Explicit ``channel_map`` entries (``{"P1": "source name"}``) win; the
     remaining P1..P4 are found by name (:func:`auto_target`); every other column
     is kept under its own name. ``units`` (``{"P2": "bar"}``, keyed by stored or
-    source name) override the source's units.
+    source name) override the source's units. Two columns that match one of P1..P4 are
+    refused (``ambiguous="refuse"``), or (``"keep"``, for ``drillproc info``, which describes a
+    file without choosing) both kept unmapped under their own names and listed in
+    ``source.notes["ambiguous"]`` (``{"P1": [label, label]}``).
     """
     columns = source.columns
     available = ", ".join(f"'{c.label}'" for c in columns) or "(none)"
@@ -605,6 +648,9 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
             candidates.setdefault(target, []).append(i)
     for target in CANONICAL:
         hits = candidates.get(target, [])
+        if len(hits) > 1 and ambiguous == "keep":
+            source.notes.setdefault("ambiguous", {})[target] = [columns[i].label for i in hits]
+            continue
         if len(hits) > 1:
             raise ChannelError(
                 f"{source.path}: channel {target} is ambiguous: columns "
@@ -613,7 +659,7 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         if hits:
             assigned[target] = (hits[0], "name")
             used[hits[0]] = target
-    names_taken = set(assigned)
+    names_taken = set(assigned) | set(source.notes.get("ambiguous", {}))
     order = [t for t in CANONICAL if t in assigned] + [t for t in assigned if t not in CANONICAL]
     plan_targets = [(t, assigned[t][0], assigned[t][1]) for t in order]
     for i, col in enumerate(columns):
@@ -651,6 +697,9 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
             except UnitError:
                 if name in overrides:
                     raise
+                base = absolute_base(given)
+                if base is not None:
+                    raise UnitError(f"{source.path}: {absolute_message(given, f'{name} ({located})', base)}") from None
                 raise UnitError(f"{source.path}: Unknown pressure unit '{given}' for {name} ({located}). Known "
                                 f"units: {known_units_text()}. Override it with --unit {name}=bar (or Pa, kPa, "
                                 "MPa, ...).") from None
@@ -760,7 +809,8 @@ class Result:
     first_time_s: float | None = None
 
 
-def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allow_gaps=False) -> Result:
+def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allow_gaps=False,
+            ambiguous="refuse") -> Result:
     """Convert ``source`` block by block and hand the channels to ``sink``.
 
     ``sink.begin(plans)`` is called once, then ``sink.append({name: array})``
@@ -770,13 +820,14 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     ``source.notes["_sha256"]`` for :func:`provenance`.
     """
     with BackgroundSha256(source.path) as checksum:
-        result = _convert(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps)
+        result = _convert(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
+                          ambiguous=ambiguous)
         source.notes["_sha256"] = checksum.hexdigest()
     return result
 
 
-def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps) -> Result:
-    plans = plan_channels(source, channel_map, units)
+def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambiguous="refuse") -> Result:
+    plans = plan_channels(source, channel_map, units, ambiguous)
     declared = resolve_declared_rate(source)
     if fs is not None:
         fs = float(fs)
@@ -809,6 +860,13 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps) -> Res
             d = np.diff(seq)
             if d.size and not np.all(d > 0):
                 k = int(np.flatnonzero(d <= 0)[0])
+                first = t_first if t_first is not None else float(t[0])
+                if base + k + 1 > 1 and seq[k + 1] <= first:
+                    at = source.where(base + k + 1)
+                    raise DataError(f"{source.path}: time restarts at {at} ({seq[k + 1]:.9g} s after {seq[k]:.9g} s, "
+                                    f"back to the first sample's {first:.9g} s): a second run in the same file. "
+                                    "drillproc reads one run per file: export each run to its own file, or split "
+                                    f"this one before {at}.")
                 raise DataError(f"{source.path}: time not increasing at {source.where(base + k + 1)} "
                                 f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s). Sort or repair the export.")
             if t_first is None:
@@ -938,11 +996,14 @@ def provenance(source: Source, result: Result, options: dict) -> dict:
     return prov
 
 
-def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, **ignored) -> Recording:
-    """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance)."""
+def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, ambiguous="refuse",
+                **ignored) -> Recording:
+    """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance); ``ambiguous``: see
+    :func:`plan_channels`."""
     sink = MemorySink()
     options = {"channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps}
-    result = process(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps)
+    result = process(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
+                     ambiguous=ambiguous)
     return Recording(sink.arrays(), result.fs, channel_infos(result.plans), start_time=source.start_time,
                      header=source.header, provenance=provenance(source, result, options),
                      synthetic=source.synthetic)

@@ -76,8 +76,7 @@ def _unit_like(field: str) -> bool:
     f = strip_brackets(field)
     if f == "":
         return True
-    return is_pressure_unit(f) or f.lower() in OTHER_UNITS or _common.time_unit_factor(f) not in (None,) \
-        or f.lower() in ("bar(a)", "bara", "%", "deg", "°")
+    return _common.is_known_unit(f)
 
 
 def _header_fields(line: str, delim: str, n_cols: int) -> list[str]:
@@ -194,6 +193,7 @@ class TextLayout:
     problem: Exception | None = None   # a damaged names/units row, raised when the file is read
     bad_rates: list = field(default_factory=list)   # rate fields that give no usable rate (Source.bad_rates)
     cr_lines: bool = False     # lines end with CR alone (classic Mac OS): read through _CRToLF
+    utf16: bool = False        # UTF-16 with a byte-order mark: read through _UTF16ToUTF8
 
 
 _CR_TO_LF = bytes.maketrans(b"\r", b"\n")
@@ -220,9 +220,49 @@ class _CRToLF(io.RawIOBase):
             super().close()
 
 
+class _UTF16ToUTF8(io.RawIOBase):
+    """The UTF-8 bytes of a UTF-16 byte stream that starts with its byte-order mark (which is dropped).
+
+    Excel's "Unicode Text" and other Windows tools save tab-separated text as UTF-16 (little-endian,
+    with a BOM); read as UTF-8 the parser and the line walk need no second code path.
+    """
+
+    def __init__(self, raw):
+        import codecs
+
+        self._raw = raw
+        self._decoder = codecs.getincrementaldecoder("utf-16")(errors="replace")   # reads and drops the BOM
+        self._out = bytearray()
+        self._done = False
+
+    def readable(self):
+        return True
+
+    def readinto(self, buffer):
+        while len(self._out) < len(buffer) and not self._done:
+            data = self._raw.read(1 << 20)
+            self._out += self._decoder.decode(data, final=not data).encode("utf-8")
+            self._done = not data
+        n = min(len(buffer), len(self._out))
+        buffer[:n] = self._out[:n]
+        del self._out[:n]
+        return n
+
+    def close(self):
+        try:
+            self._raw.close()
+        finally:
+            super().close()
+
+
 def _open(lay: "TextLayout"):
-    """The file's (decompressed) bytes, CR line ends turned into LF where the file uses CR alone."""
+    """The file's (decompressed) bytes without a BOM, UTF-16 as UTF-8, CR line ends turned into LF where the file uses
+    CR alone."""
     fh = _common.open_binary(lay.path)
+    if lay.utf16:
+        fh = io.BufferedReader(_UTF16ToUTF8(fh), 1 << 20)
+    elif lay.encoding == "utf-8-sig":
+        fh.read(3)                       # the BOM: part of the first data row where no header precedes it
     return io.BufferedReader(_CRToLF(fh), 1 << 20) if lay.cr_lines else fh
 
 
@@ -298,6 +338,12 @@ def analyse(path) -> TextLayout:
 def _analyse(path: Path) -> TextLayout:
     compression = _common.compression_of(path)
     head = _common.read_head(path, HEAD_BYTES)
+    complete = len(head) < HEAD_BYTES
+    utf16 = _common.utf16_bom(head)
+    if utf16:                            # decoded here, read through _UTF16ToUTF8 (see _open)
+        import codecs
+
+        head = codecs.getincrementaldecoder("utf-16")(errors="replace").decode(head, final=complete).encode("utf-8")
     if not head.strip():
         raise FormatError(f"'{path}' is empty{' after decompression' if compression else ''}. Check the export.")
     if _common.looks_binary(head):
@@ -305,8 +351,8 @@ def _analyse(path: Path) -> TextLayout:
     cr_lines = b"\n" not in head and b"\r" in head       # classic Mac OS line ends (CR alone)
     if cr_lines:
         head = head.translate(_CR_TO_LF)
-    encoding = _common.detect_encoding(head)
-    lines = _decode_lines(head, "utf-8" if encoding == "utf-8-sig" else encoding, len(head) < HEAD_BYTES)
+    encoding = utf16 or _common.detect_encoding(head)
+    lines = _decode_lines(head, "utf-8" if encoding in ("utf-8-sig", utf16) else encoding, complete)
     found = _find_data(lines)
     if found is None:
         raise FormatError(f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
@@ -358,11 +404,11 @@ def _analyse(path: Path) -> TextLayout:
         header[key] = value
     bad_rates = []
     for key, value in header.items():
-        rate = _common.rate_from_header(key, value)
+        rate = _common.rate_from_header(key, value, decimal)
         if rate is not None:
             rates.append({"fs": rate[0], "where": f"header '{key}' ({value})", "derived": rate[1]})
-        elif _common.bad_rate_field(key, value):
-            bad_rates.append(f"header '{key}' ({value}) is {_common.bad_rate_field(key, value)}")
+        elif _common.bad_rate_field(key, value, decimal):
+            bad_rates.append(f"header '{key}' ({value}) is {_common.bad_rate_field(key, value, decimal)}")
 
     # columns
     row_units = _split(lines[units_row], delim)[:n_cols] if units_row is not None else [None] * n_cols
@@ -408,7 +454,7 @@ def _analyse(path: Path) -> TextLayout:
         problem = _bad_time_unit(path, columns[0])
     return TextLayout(path, encoding, compression, delim, decimal, n_cols, start, names_row, units_row,
                       header, rates, columns, time_index, time_scale, has_header_block, trailing, problem,
-                      bad_rates, cr_lines)
+                      bad_rates, cr_lines, bool(utf16))
 
 
 def sniff(path) -> bool:
@@ -467,6 +513,12 @@ class _Lines:
         for r, lineno, _ in self.rows(row):
             return f"line {lineno}"
         return f"data row {row + 1}"
+
+
+def _text_only(fields, decimal: str) -> bool:
+    """A row of text (a header line, a names or units row), not a damaged data row: no field is a number."""
+    present = [f for f in fields if f != ""]
+    return bool(present) and not any(_is_number(f, decimal) for f in present)
 
 
 def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[float]:
@@ -612,6 +664,13 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
                         f"({pandas_error}). Check the export's delimiter and columns.")
     row, lineno, fields = pending
     more = next(rows, None)
+    if more is not None and _text_only(fields, lay.decimal):
+        shown = lay.delimiter.join(fields) if lay.delimiter != _WS else " ".join(fields)
+        shown = shown.replace("\t", " ")
+        raise DataError(f"{lay.path}: line {lineno} is text, not a data row ('{shown[:60]}'), after {row} data rows, "
+                        "and more lines follow: a second header (another run or block in the same file) or text "
+                        "inside the data. drillproc reads one run per file: export each run to its own file, or "
+                        f"split this one before line {lineno}.")
     if more is not None or len(fields) == lay.n_fields:
         if len(fields) < lay.n_fields:
             missing = lay.n_fields - len(fields)
@@ -621,7 +680,10 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
                             "Repair the export.")
         _parse_row(fields, lay, lineno, columns)  # raises with the line and column
         raise DataError(f"{lay.path}: line {lineno} cannot be parsed: {pandas_error}")
-    return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields))
+    # (a word, not a number cut inside its exponent such as '1.2e')
+    worded = _text_only(fields, lay.decimal) and any(len(re.findall(r"[^\W\d_]", f)) >= 2 for f in fields)
+    footer = " ".join(f for f in fields if f)[:60] if worded else None
+    return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields), footer)
 
 
 #: header keys (normalised) that state the number of samples per channel
@@ -684,9 +746,13 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                 if truncated:
                     break
         if truncated:
-            lineno, nf = truncated
-            warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} fields): "
-                          f"kept {n_done} complete rows, dropped 1.", DrillprocWarning, stacklevel=2)
+            lineno, nf, footer = truncated
+            if footer is not None:
+                warnings.warn(f"{path}: the last line (line {lineno}, '{footer}') is text after the data, not a data "
+                              f"row: kept the {n_done} data rows above it.", DrillprocWarning, stacklevel=2)
+            else:
+                warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} fields): "
+                              f"kept {n_done} complete rows, dropped 1.", DrillprocWarning, stacklevel=2)
         declared = _declared_samples(lay.header)
         if declared is not None and declared[1] != n_done:
             key, count = declared

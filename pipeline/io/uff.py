@@ -611,7 +611,8 @@ def _check_abscissa_start(path, time_sets: list, names: list):
 
 
 def _names(time_sets: list) -> list[str]:
-    """Response entity name, else ID line 1; duplicates get the ID line, then a number."""
+    """Response entity name, else ID line 1; duplicates get the ID line, else the first other ID line
+    that tells them apart (``'P1 (Run 2)'``: a file holding several runs of the same channels), then a number."""
     names = [_clean(s.get("rsp_ent_name")) or _clean(s.get("id1")) or f"channel {i + 1}"
              for i, s in enumerate(time_sets)]
     ids = [_clean(s.get("id1")) for s in time_sets]
@@ -619,6 +620,14 @@ def _names(time_sets: list) -> list[str]:
     for i, dup in enumerate(duplicated):
         if dup and ids[i] and ids.count(ids[i]) == 1:
             names[i] = ids[i]
+    for base in dict.fromkeys(nm for nm in names if names.count(nm) > 1):
+        same = [i for i, nm in enumerate(names) if nm == base]
+        for key in ("id2", "id3", "id4", "id5"):
+            tags = [_clean(time_sets[i].get(key)) for i in same]
+            if all(tags) and len(set(tags)) == len(tags):
+                for i, tag in zip(same, tags):
+                    names[i] = f"{base} ({tag})"
+                break
     seen: dict[str, int] = {}
     for i, nm in enumerate(names):
         if nm in seen:
@@ -647,7 +656,8 @@ def _describe(path: Path, time_sets: list, names: list, blocks, uneven: bool, ho
     """The Source of the time histories ``time_sets``; ``functions`` are all the file's dataset-58
     functions, of which those that are no time history are named in a warning (:func:`_skipped`)."""
     _check_abscissa_start(path, time_sets, names)
-    columns = [Column(nm, nm, _clean(s.get("ordinate_axis_units_lab")) or None) for nm, s in zip(names, time_sets)]
+    columns = [Column(nm, nm, _clean(s.get("ordinate_axis_units_lab")) or None,
+                      f"{_dataset(s, nm)}, record 9 ordinate units label") for nm, s in zip(names, time_sets)]
     rates, bad_rates = [], []
     seen_inc = set()
     for s, nm in zip(time_sets, names):
@@ -660,9 +670,10 @@ def _describe(path: Path, time_sets: list, names: list, blocks, uneven: bool, ho
                              "positive time increment")
         elif inc not in seen_inc:
             seen_inc.add(inc)
-            factor = _common.time_unit_factor(_clean(s.get("abscissa_axis_units_lab")) or None) or 1.0
-            rates.append({"fs": 1.0 / (inc * factor), "where": f"the abscissa increment {inc:.6g} s of '{nm}'",
-                          "derived": True})
+            unit = _clean(s.get("abscissa_axis_units_lab"))
+            factor = _common.time_unit_factor(unit or None) or 1.0
+            rates.append({"fs": 1.0 / (inc * factor), "derived": True,
+                          "where": f"the abscissa increment {inc:.6g} {unit if factor != 1.0 else 's'} of '{nm}'"})
     first = time_sets[0]
     header = {}
     for key in ("id1", "id2", "id3", "id4", "id5"):
