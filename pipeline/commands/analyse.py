@@ -48,7 +48,8 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
     result.write(out_dir, force=force, figures=not no_figures)
     s = result.summary
     v, e = s["impact_velocity_m_s"], s["impact_energy_j"]
-    ci = "[%.3f, %.3f]" % tuple(v["ci95"]) if v["ci95"] else "(no interval from one cycle)"
+    ci = ("(95 %% CI of the mean %.3f-%.3f)" % tuple(v["ci95"]) if v["ci95"]
+          else "(no interval from one cycle)")
     tag = " (SYNTHETIC data)" if s["synthetic"] else ""
     click.echo(f"analysed{tag} {count(s['n_cycles'], 'cycle')} ({count(s['n_strikes'], 'strike')}, "
                f"{count(s['n_cycles_rejected'], 'cycle')} rejected): impact velocity {v['mean']:.3f} m/s "

@@ -24,8 +24,8 @@ def command(directories, out_path, force):
     write_table(frame, out_path, force=force)
     for row in frame.itertuples():
         click.echo(f"{row.run}: {row.kind}{' (SYNTHETIC)' if row.synthetic else ''}, {count(row.n_cycles, 'cycle')}, "
-                   f"v {row.impact_velocity_m_s:.3f} m/s [{row.impact_velocity_ci95_low_m_s:.3f}, "
-                   f"{row.impact_velocity_ci95_high_m_s:.3f}], E {row.impact_energy_j:.1f} J, "
+                   f"v {row.impact_velocity_m_s:.3f} m/s (95 % CI of the mean {row.impact_velocity_ci95_low_m_s:.3f}-"
+                   f"{row.impact_velocity_ci95_high_m_s:.3f}), E {row.impact_energy_j:.1f} J, "
                    f"f {row.impact_frequency_hz:.2f} Hz"
                    + (f", clipped: {row.clipped_channels}" if row.clipped_channels else "")
                    + (f", {count(int(row.n_warnings), 'warning')} in its summary.json"

@@ -1,0 +1,79 @@
+"""What a design review needs from drillproc's outputs (session-8 audit of the reports, CLI lines and tables).
+
+Each test reproduces a defect found by reading the demo's, an analysis's and a simulation's outputs
+as a reviewer would, and fails on the code before the fix.
+"""
+
+from __future__ import annotations
+
+import html as html_mod
+import json
+import re
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import pipeline
+from pipeline._resources import validate
+from pipeline.analysis import analyse
+from pipeline.cli import main
+from pipeline.report import build_report
+
+from report_cli import pdf_pages
+from test_report import N_CYCLES, make_measured, make_simulated
+
+
+def _text(path) -> str:
+    """report.html as plain text (tags dropped, entities decoded, spaces collapsed)."""
+    raw = Path(path).read_text(encoding="utf-8")
+    raw = re.sub(r'src="data:[^"]*"', "", raw)
+    return re.sub(r"\s+", " ", html_mod.unescape(re.sub(r"<[^>]+>", " ", raw)))
+
+
+@pytest.fixture(scope="module")
+def analysed(constructed, params, tmp_path_factory):
+    """The constructed recording written as a file and analysed once (no figures, no sensitivity)."""
+    root = tmp_path_factory.mktemp("review")
+    constructed.recording.write(root / "rec.h5")
+    rec = pipeline.read(root / "rec.h5")
+    try:
+        analyse(rec, params, source_path=root / "rec.h5", sensitivity=False).write(root / "an", figures=False)
+    finally:
+        rec.close()
+    return root
+
+
+@pytest.fixture
+def inputs(tmp_path):
+    """Constructed measured and simulated directories (tests/test_report.py) whose summary records
+    the analysis's warnings, as drillproc analyse writes it (an empty list)."""
+    make_measured(tmp_path / "measured")
+    make_simulated(tmp_path / "simulated")
+    path = tmp_path / "measured" / "summary.json"
+    summary = json.loads(path.read_text())
+    summary["warnings"] = []
+    path.write_text(json.dumps(summary))
+    return tmp_path
+
+
+# --- the command lines: an interval says what it is ---------------------------------------------------------
+def test_analyse_and_collect_lines_say_what_the_interval_is(analysed, tmp_path):
+    """`drillproc analyse` printed 'impact velocity 10.495 m/s [10.467, 10.523]' and `collect`
+    'v 10.471 m/s [10.447, 10.496]': a bracket a reviewer cannot tell from a min-max range or a
+    95 % range of the cycles."""
+    r = CliRunner().invoke(main, ["analyse", str(analysed / "rec.h5"), "-o", str(tmp_path / "an"),
+                                  "--no-figures", "--no-sensitivity"])
+    assert r.exit_code == 0, r.output
+    ci = json.loads((tmp_path / "an" / "summary.json").read_text())["impact_velocity_m_s"]["ci95"]
+    assert f"(95 % CI of the mean {ci[0]:.3f}-{ci[1]:.3f})" in r.output
+    assert not re.search(r"m/s \[", r.output)
+    r = CliRunner().invoke(main, ["collect", str(analysed / "an"), "-o", str(tmp_path / "runs.csv")])
+    assert r.exit_code == 0, r.output
+    ci = json.loads((analysed / "an" / "summary.json").read_text())["impact_velocity_m_s"]["ci95"]
+    assert f"(95 % CI of the mean {ci[0]:.3f}-{ci[1]:.3f})" in r.output
+    assert not re.search(r"m/s \[", r.output)
+
+
