@@ -77,3 +77,25 @@ def test_analyse_and_collect_lines_say_what_the_interval_is(analysed, tmp_path):
     assert not re.search(r"m/s \[", r.output)
 
 
+# --- the simulation's cycles.csv and summary.rejected number the same cycles alike -----------------------
+def test_simulated_cycles_are_numbered_like_its_rejected_start_up_cycles(tmp_path):
+    """summary.rejected numbered the start-up cycles 0, 1, 2 and cycles.csv numbered the steady
+    cycles 0, 1, 2 … again: the report's 'rejected simulated cycle 0' (-0.058 s) and cycles.csv's
+    cycle 0 (+0.012 s) were two different cycles under one number."""
+    import pandas as pd
+
+    from pipeline.sim import simulate
+
+    res = simulate(duration=0.3)
+    assert res.success, res.message
+    res.write(tmp_path / "sim")
+    summary = json.loads((tmp_path / "sim" / "summary.json").read_text())
+    cycles = pd.read_csv(tmp_path / "sim" / "cycles.csv", comment="#")
+    rejected = [r["cycle"] for r in summary["rejected"]]
+    assert rejected, "the run should have start-up cycles"
+    assert not set(rejected) & set(cycles["cycle"])
+    assert list(cycles["cycle"]) == list(range(len(rejected), len(rejected) + len(cycles)))
+    # the cycle after the last rejected one starts where it ends
+    assert cycles["start_time_s"].iloc[0] == pytest.approx(summary["rejected"][-1]["end_time_s"], abs=1e-9)
+
+

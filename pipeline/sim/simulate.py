@@ -140,7 +140,10 @@ class SimulationResult:
         """The steady cycles as a table named like ``drillproc analyse``'s ``cycles.csv``.
 
         Times are from the first sample of :attr:`recording` (the start-up transient cut off),
-        so they line up with the recording as the analysis's do with a measured one.
+        so they line up with the recording as the analysis's do with a measured one. ``cycle``
+        counts from the run's first cycle, like ``summary.rejected``: the start-up cycles are
+        0 … ``steady_index`` − 1 there, so the first steady cycle is ``steady_index`` here (as
+        ``drillproc analyse`` numbers a cycle by its opening strike in both).
         """
         import pandas as pd
 
@@ -149,7 +152,7 @@ class SimulationResult:
         n = np.asarray(self.cycles["period_s"]).size
         t = {name: np.asarray(col)[k:] for name, col in self.cycles.items() if np.ndim(col) == 1 and len(col) == n}
         frame = pd.DataFrame({
-            "cycle": np.arange(t["period_s"].size),
+            "cycle": k + np.arange(t["period_s"].size),
             "start_time_s": t["start_s"] - offset,
             "end_time_s": t["end_s"] - offset,
             "period_s": t["period_s"],
