@@ -99,3 +99,46 @@ def test_simulated_cycles_are_numbered_like_its_rejected_start_up_cycles(tmp_pat
     assert cycles["start_time_s"].iloc[0] == pytest.approx(summary["rejected"][-1]["end_time_s"], abs=1e-9)
 
 
+# --- figures: the band's caption and legend count the same cycles ------------------------------------------
+def test_overlay_captions_say_which_accepted_cycles_the_band_holds(inputs):
+    """The demo's Figures 7-8 legends read '(49 cycles)' while the caption said 'band of the
+    accepted measured cycles' and the report 50 accepted cycles: the first strike's window starts
+    before the recording and is left out, and nothing said so."""
+    rec_path = inputs / "measured" / "analysis.h5"
+    rec = pipeline.read(rec_path).to_memory()
+    rec.events = {"strikes": rec.events["strikes"] - 60}        # the first strike at sample 40 < the 94 before it
+    rec.write(rec_path, force=True)
+    build_report(inputs / "measured", inputs / "simulated", inputs / "r", pdf=False)
+    text = _text(inputs / "r" / "report.html")
+    n_accepted = N_CYCLES - 1                    # 30 cycles, cycle 7 rejected
+    for fig in ("Figure 1.", "Figure 2.", "Figure 3."):
+        caption = text[text.index(fig):text.index(fig) + 900]
+        assert (f"band of {n_accepted - 1} of the {n_accepted} accepted measured cycles (1 whose window runs "
+                "past an end of the recording left out)") in caption, caption
+    import matplotlib.pyplot as plt
+
+    from pipeline.report import figures
+    from pipeline.report.inputs import load_results
+
+    measured = load_results(inputs / "measured", "analysis")
+    try:
+        fig = figures.velocity_overlay(measured, None, synthetic="")
+        labels = [t for ax in fig.figure.axes for t in ax.get_legend_handles_labels()[1]]
+        assert f"reconstructed 5–95 % band ({n_accepted - 1} cycles)" in labels
+        assert f"band of {n_accepted - 1} of the {n_accepted} accepted" in fig.caption
+    finally:
+        measured.close()
+        plt.close("all")
+
+
+def test_band_caption_names_all_cycles_when_every_window_fits():
+    from pipeline.report.figures import Aligned, band_cycles_text
+
+    strikes = np.array([100, 572, 1044])
+    aligned = Aligned(np.zeros(3), {}, 3)
+    assert band_cycles_text(aligned, strikes, 2000, 0.0236, 20000.0) == "the 3 accepted measured cycles"
+    thinned = Aligned(np.zeros(3), {}, 2)
+    assert band_cycles_text(thinned, strikes, 2000, 0.0236, 20000.0) == (
+        "2 of the 3 accepted measured cycles (2 evenly spaced of the 3 whose window fits)")
+
+

@@ -240,6 +240,29 @@ def _period(summary) -> float:
     return float(period)
 
 
+def band_cycles_text(aligned, strikes, n_samples: int, period_s: float, fs: float) -> str:
+    """Which accepted measured cycles a band holds, for the caption: "the 50 accepted measured cycles",
+    or, when the legend counts fewer, how many and why the others are not in it.
+
+    ``strikes`` open the accepted cycles (:func:`accepted_strikes`); a cycle is left out when its
+    window ``[-PRE, +POST] × period_s`` runs past an end of the recording (:func:`strike_windows`),
+    or when the band holds at most :data:`MAX_CYCLES` evenly spaced cycles.
+    """
+    n_accepted = 0 if strikes is None else int(np.size(strikes))
+    n = aligned.n_windows
+    if n == n_accepted:
+        return f"the {n} accepted measured cycles"
+    pre = int(round(PRE_FRACTION * period_s * fs))
+    post = int(round(POST_FRACTION * period_s * fs))
+    n_fit = int(strike_windows(strikes, n_samples, pre, post).size)
+    parts = []
+    if n_fit < n_accepted:
+        parts.append(f"{n_accepted - n_fit} whose window runs past an end of the recording left out")
+    if n < n_fit:
+        parts.append(f"{n} evenly spaced of the {n_fit} whose window fits")
+    return f"{n} of the {n_accepted} accepted measured cycles ({'; '.join(parts)})"
+
+
 # --- drawing helpers ------------------------------------------------------------------------------
 def _pyplot():
     import matplotlib
@@ -318,10 +341,13 @@ def pressure_overlay(measured, simulated, channels, *, key, title, synthetic):
     _label_synthetic(fig, synthetic)
     fig.tight_layout()
     notes = [] if meas is not None else [f"Measured pressures not shown: {why}."]
+    held = ("the accepted measured cycles" if meas is None else
+            band_cycles_text(meas, _measured_strikes(measured), measured.pressures.n_samples, period,
+                             measured.pressures.fs))
     caption = (f"Pressures over one cycle, aligned at the strike (t = 0, dotted), window "
                f"{-PRE_FRACTION:g}…{POST_FRACTION:g} × the measured mean period ({period * 1e3:.2f} ms). "
-               f"Blue: median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of the accepted "
-               "measured cycles (windows opened by their strikes); "
+               f"Blue: median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of {held}, "
+               "windows opened by their strikes; "
                + ("" if simulated is None else "red dashed: simulated steady cycles. ")
                + ("Dash-dot: cavitation floor −0.09 MPa. " if simulated is not None
                   else "dash-dot: cavitation floor −0.09 MPa. ")
@@ -372,8 +398,11 @@ def velocity_overlay(measured, simulated, *, synthetic):
                "aligned at the strike "
                "(x_p grows in the return direction; the strike is at x_p = 0 with v_p < 0, so the impact "
                "velocity is −v_p just before t = 0 and the rebound velocity v_p just after). Blue: "
-               f"median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of the accepted "
-               "measured cycles" + ("" if simulated is None else "; red dashed: the simulator's piston")
+               f"median and {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band of "
+               + ("the accepted measured cycles" if meas is None else
+                  band_cycles_text(meas, _measured_strikes(measured), measured.recording.n_samples, period,
+                                   measured.recording.fs))
+               + ("" if simulated is None else "; red dashed: the simulator's piston")
                + ". After the paper's Figure 8."
                + ("" if meas is not None else f" Reconstructed velocity not shown: {why}."))
     return Figure("velocity", title, caption, fig)
