@@ -142,3 +142,19 @@ def test_band_caption_names_all_cycles_when_every_window_fits():
         "2 of the 3 accepted measured cycles (2 evenly spaced of the 3 whose window fits)")
 
 
+# --- the strike criterion reads as a sentence ------------------------------------------------------------------
+def test_strike_criterion_reads_as_a_sentence_in_caption_and_pdf(inputs, monkeypatch):
+    """The timeline's caption and the PDF's cycle line read 'strikes timed by 51 by the
+    front-chamber (P1) expansion kink'."""
+    path = inputs / "measured" / "summary.json"
+    summary = json.loads(path.read_text())
+    summary["detector"] = {"strike_criteria": {"p2_onset": 3, "p1_expansion_kink": N_CYCLES - 2}}
+    path.write_text(json.dumps(summary))
+    pages = pdf_pages(monkeypatch, inputs / "measured", inputs / "simulated", inputs / "r")
+    text = _text(inputs / "r" / "report.html")
+    pdf = re.sub(r"\s+", " ", "\n".join(p["text"] for p in pages))
+    for where in (text, pdf):
+        assert not re.search(r"timed by \d+ by", where)
+        assert "strikes timed: 3 by the onset of the rear-chamber (P2) rebound spike" in where
+
+

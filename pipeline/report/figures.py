@@ -449,7 +449,7 @@ def timeline(measured, *, synthetic, n_cycles: int = 4):
     from .html import strike_criteria_text
 
     caption = ("Front- and rear-chamber pressures and the reconstructed piston velocity as recorded; "
-               f"dotted lines mark the detected strikes (timed by {strike_criteria_text(measured.summary)}). "
+               f"dotted lines mark the detected strikes (strikes timed: {strike_criteria_text(measured.summary)}). "
                "After the paper's Figure 8.")
     return Figure("timeline", title, caption, fig)
 

@@ -184,7 +184,7 @@ def _other_quantities(context, inputs) -> list[str]:
 def _cycles(inputs) -> list[str]:
     parts = ["<h3>Cycles</h3>"]
     parts.append(_table(["", "strikes", "cycles accepted", "cycles rejected", "partial cycles at the ends",
-                         "strikes timed by", "rejections (partial cycles included)"],
+                         "strikes timed", "rejections (partial cycles included)"],
                         [[label, str(x["n_strikes"]), str(x["n_cycles"]), str(x["n_cycles_rejected"]),
                           str(x.get("n_partial_cycles", sum(1 for r in x.get("rejected") or [] if "cycle" not in r))),
                           strike_criteria_text(x), _rejections(x)]

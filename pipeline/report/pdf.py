@@ -82,7 +82,7 @@ def results_lines(context: dict) -> list[str]:
     lines += ["", "CYCLES"]
     for label, summary in inputs:
         lines.append(f"  {label:<9s} {summary['n_strikes']} strikes, {summary['n_cycles']} cycles accepted, "
-                     f"{summary['n_cycles_rejected']} rejected; strikes timed by "
+                     f"{summary['n_cycles_rejected']} rejected; strikes timed: "
                      f"{strike_criteria_text(summary)}; {_rejections(summary)}")
     unc = m.get("uncertainty") or {}
     sens = unc.get("impact_velocity_sensitivity") or []
