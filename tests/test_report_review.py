@@ -158,3 +158,46 @@ def test_strike_criterion_reads_as_a_sentence_in_caption_and_pdf(inputs, monkeyp
         assert "strikes timed: 3 by the onset of the rear-chamber (P2) rebound spike" in where
 
 
+# --- what was analysed, what was warned, what the numbers are ----------------------------------------------
+def test_report_says_what_was_analysed_and_that_nothing_was_warned(inputs, monkeypatch):
+    """A report of an analysis without warnings said nothing about warnings (a reviewer cannot tell
+    'none' from 'not shown'), and only the provenance at the end named the analysed file; the
+    whole-recording case named no window at all, and the validation report.json had no window."""
+    pages = pdf_pages(monkeypatch, inputs / "measured", inputs / "simulated", inputs / "r")
+    text = _text(inputs / "r" / "report.html")
+    source = json.loads((inputs / "measured" / "summary.json").read_text())["source"]["file"]
+    top = text[:text.index("Table 2: error rate")]
+    assert f"Analysed: {source}, the whole recording (0–" in top
+    assert "Warnings: none." in top
+    page1 = re.sub(r"\s+", " ", pages[0]["text"])
+    assert f"Analysed: {source}, the whole recording" in page1 and "Warnings: none" in page1
+    assert "WARNINGS: none" in pages[1]["text"]
+    assert "analysed window: the whole recording" in text
+    # an analysis of a window says it at the top too, and report.json carries it
+    path = inputs / "measured" / "summary.json"
+    summary = json.loads(path.read_text())
+    summary["window"] = {"start_s": 0.2, "stop_s": 0.6, "start_sample": 4000, "stop_sample": 12000,
+                         "recording_duration_s": 0.75}
+    validate(summary, "summary", what="constructed")
+    path.write_text(json.dumps(summary))
+    build_report(inputs / "measured", inputs / "simulated", inputs / "r2", pdf=False)
+    top = _text(inputs / "r2" / "report.html")
+    top = top[:top.index("Table 2: error rate")]
+    assert f"Analysed: {source}, window 0.2–0.6 s of the 0.75 s recording" in top
+    meta = json.loads((inputs / "r2" / "report.json").read_text())
+    assert meta["inputs"]["measured"]["window"]["start_s"] == 0.2
+
+
+def test_reports_say_what_each_quantity_and_the_power_interval_are(inputs):
+    """Table 2 and the results table gave the impact power a 95 % interval without saying what it
+    is (it is the mean per-cycle power's, not the product of the energy's and frequency's), and
+    nowhere said that the energy is ½·m_p·v² or the frequency 1 / mean period."""
+    build_report(inputs / "measured", inputs / "simulated", inputs / "r", pdf=False)
+    build_report(inputs / "measured", None, inputs / "m", pdf=False)
+    for where in (_text(inputs / "r" / "report.html"), (inputs / "r" / "table2.md").read_text(),
+                  _text(inputs / "m" / "report.html"), (inputs / "m" / "results.md").read_text()):
+        assert "impact energy = ½·m_p·v² per cycle" in where
+        assert "impact power = mean energy × frequency, its interval that of the mean per-cycle power" in where
+        assert "eq. 11" in where and "eq. 27" in where
+
+

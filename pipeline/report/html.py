@@ -10,7 +10,7 @@ import re
 
 from ..stats import stat_mean
 from . import provenance
-from .table2 import DISPLAY_HEADER, display_rows, fmt
+from .table2 import DISPLAY_HEADER, METHOD_NOTE, display_rows, fmt
 
 PNG_DPI = 110
 
@@ -153,7 +153,8 @@ def _warnings_block(context) -> list[str]:
     """What the analysis warned about and what the report had to leave out."""
     warned = [("analysis", w) for w in context.get("warnings", [])] + [("report", n) for n in context.get("notes", [])]
     if not warned:
-        return []
+        return ['<p class="note" id="warnings"><b>Warnings:</b> none. The analysis raised no warning '
+                "(summary.warnings is empty) and the report left nothing out.</p>"]
     return (['<div class="warnings" id="warnings"><h2>Warnings: read before the numbers</h2><ul>']
             + [f"<li><b>{esc(who)}:</b> {esc(text)}</li>" for who, text in warned] + ["</ul></div>"])
 
@@ -349,6 +350,7 @@ def render(context: dict) -> str:
     parts.append(f'<p class="sub">Measured: <code>{esc(m.directory.resolve())}</code> '
                  f'({ms["n_cycles"]} cycles analysed, {ms["n_cycles_rejected"]} rejected) · Simulated: '
                  f'<code>{esc(s.directory.resolve())}</code> ({ss["n_cycles"]} cycles)</p>')
+    parts.append(f'<p class="sub" id="analysed">Analysed: {esc(provenance.analysed_text(m))}</p>')
     parts += _warnings_block(context)
 
     # --- Table 2 ------------------------------------------------------------------------------
@@ -364,6 +366,7 @@ def render(context: dict) -> str:
                  "cycles</b>: the 2.5–97.5 % range of the measured per-cycle values — a simulation outside "
                  "it lies outside the cycle-to-cycle scatter of the drill. Neither interval includes the "
                  "systematic uncertainty of the parameters (piston mass, areas, friction).</p>")
+    parts.append(f'<p class="note" id="method">{esc(METHOD_NOTE)}</p>')
     if context.get("systematic_note"):
         parts.append(f'<p class="note" id="systematic">{esc(context["systematic_note"])}</p>')
 
@@ -392,6 +395,7 @@ def render_measurement(context: dict) -> str:
                  "Figures 7–8</p>")
     parts.append(f'<p class="sub">Measured: <code>{esc(m.directory.resolve())}</code> '
                  f'({ms["n_cycles"]} cycles analysed, {ms["n_cycles_rejected"]} rejected)</p>')
+    parts.append(f'<p class="sub" id="analysed">Analysed: {esc(provenance.analysed_text(m))}</p>')
     parts += _warnings_block(context)
     parts.append("<h2>Measured percussion performance</h2>")
     parts.append(_table(results_mod.DISPLAY_HEADER, results_mod.display_rows(context["table"]),

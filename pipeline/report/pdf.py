@@ -9,7 +9,7 @@ from __future__ import annotations
 import textwrap
 
 from . import provenance
-from .table2 import DISPLAY_HEADER, display_rows
+from .table2 import DISPLAY_HEADER, METHOD_NOTE, display_rows
 
 A4_LANDSCAPE = (11.69, 8.27)
 
@@ -73,8 +73,9 @@ def results_lines(context: dict) -> list[str]:
     lines = []
     warned = ([f"analysis: {w}" for w in context.get("warnings", [])]
               + [f"report: {n}" for n in context.get("notes", [])])
-    if warned:
-        lines += ["WARNINGS"] + [f"  {w}" for w in warned] + [""]
+    lines += (["WARNINGS"] + [f"  {w}" for w in warned] + [""]) if warned else ["WARNINGS: none", ""]
+    if context.get("simulated") is not None:          # the measurement report's first page says it
+        lines += ["QUANTITIES"] + [f"  {ln}" for ln in _wrap(METHOD_NOTE, TEXT_WIDTH - 2)] + [""]
     lines += ["OTHER PER-CYCLE QUANTITIES (mean ± std)", f"  {'quantity':<62s} {'unit':<5s} " + _columns(labels)]
     for key, label, scale, unit in other_quantities(context):
         if any(key in x for _, x in inputs):
@@ -136,7 +137,7 @@ def _warning_notes(context) -> list[str]:
     warned = ([f"WARNING (analysis): {w}" for w in context.get("warnings", [])]
               + [f"WARNING (report): {n}" for n in context.get("notes", [])])
     if not warned:
-        return []
+        return ["Warnings: none (the analysis raised no warning and the report left nothing out)."]
     return ([f"{len(warned)} WARNING{'S' if len(warned) > 1 else ''} — read before the numbers "
              "(full text on the next page):"] + [textwrap.shorten(w, 150, placeholder=" …") for w in warned[:8]])
 
@@ -176,7 +177,8 @@ def _measurement_first_page(pdf, plt, context) -> None:
               .replace("effective ", "effective\n").replace(" uncertainty ", "\nuncertainty ")
               for h in results_mod.DISPLAY_HEADER]
     notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
-             f"{m.summary['n_cycles_rejected']} rejected)"] + list(results_mod.NOTES)
+             f"{m.summary['n_cycles_rejected']} rejected)", f"Analysed: {provenance.analysed_text(m)}"] \
+        + list(results_mod.NOTES)
     _results_page(pdf, plt, context, title="Percussion performance: measurement report",
                   header=header, cells=results_mod.display_rows(context["table"]), notes=notes)
 
@@ -189,6 +191,7 @@ def _table2_page(pdf, plt, context) -> None:
     differing = provenance.differing_text(context["parameters"], limit=4)
     notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
              f"{m.summary['n_cycles_rejected']} rejected)",
+             f"Analysed: {provenance.analysed_text(m)}",
              f"Simulated: {s.directory.resolve()}  ({s.summary['n_cycles']} cycles)"]
     notes += ([differing] if differing else []) + [
              "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",

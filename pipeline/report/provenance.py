@@ -106,6 +106,26 @@ def merged_history(result) -> list:
     return out
 
 
+def analysed_text(result) -> str:
+    """Which recording and which part of it a measured analysis covered, for the top of the report.
+
+    ``result`` is the measured :class:`~pipeline.report.inputs.ResultSet`: the file from its
+    ``summary.source`` (and the export it was ingested from), the window from ``summary.window``
+    or, for an analysis of the whole recording, its length from ``analysis.h5``.
+    """
+    src = result.summary.get("source") or {}
+    original = (src.get("original_source") or {}).get("source_file")
+    text = f"{src.get('file', '(not recorded)')}" + (f" (ingested from {original})" if original else "")
+    window = result.summary.get("window")
+    if window:
+        total = window.get("recording_duration_s")
+        return (text + f", window {window['start_s']:.6g}–{window['stop_s']:.6g} s"
+                + (f" of the {total:.6g} s recording" if total is not None else "") + " (analyse --start/--stop)")
+    rec = getattr(result, "recording", None)
+    duration = getattr(rec, "duration", None)
+    return text + (f", the whole recording (0–{duration:.6g} s)" if duration else ", the whole recording")
+
+
 def source_lines(summary: dict) -> list[str]:
     """The analysed / simulated source as recorded in a summary (file, sha256, original source)."""
     src = summary.get("source", {})
@@ -116,6 +136,8 @@ def source_lines(summary: dict) -> list[str]:
         lines.append(f"analysed window: {window['start_s']:.6g} to {window['stop_s']:.6g} s of the recording"
                      + (f" ({total:.6g} s long)" if total is not None else "")
                      + " (analyse --start/--stop); the results describe only the cycles in it")
+    elif summary.get("kind") == "analysis":
+        lines.append("analysed window: the whole recording")
     original = src.get("original_source")
     if original:
         for k, v in original.items():

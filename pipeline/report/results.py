@@ -21,7 +21,7 @@ table) and return plain rows.
 from __future__ import annotations
 
 from .inputs import synthetic_csv_line
-from .table2 import (QUANTITIES, csv_number, csv_text, cycle_range95, fmt, fmt_interval, markdown_table,
+from .table2 import (METHOD_NOTE, QUANTITIES, csv_number, csv_text, cycle_range95, fmt, fmt_interval, markdown_table,
                      per_cycle_values, summary_value)
 
 #: (quantity, unit, summary key, summary key of the 95 % CI of a plain number, cycles.csv column,
@@ -122,6 +122,7 @@ NOTES = [
     "Combined uncertainty: standard uncertainty of the mean impact velocity from the drill parameters "
     "and sensors (piston mass, areas, friction, strike timing, sensor offsets; the CI does not include "
     "them) and the standard error of the mean, in quadrature; – where the analysis did not estimate it.",
+    METHOD_NOTE.replace(" (the simulation: the model's piston at x_p = 0)", ""),
 ]
 
 

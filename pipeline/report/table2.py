@@ -38,6 +38,16 @@ QUANTITIES = [
 #: Columns of ``table2.csv`` (the issue's contract; intervals go to table2.md and the report).
 CSV_COLUMNS = ["quantity", "unit", "measured", "simulated", "error_rate_pct"]
 
+#: What each quantity of Table 2 and of the results table is, and what the power's interval is
+#: (Markdown, HTML and PDF): the paper defines the impact energy as ½·m_p·v² without an equation
+#: number (errata: 0.5 · 7.93 · 10.47² = 434.6 J) and the power as energy × frequency.
+METHOD_NOTE = ("Quantities: impact velocity = −v_p just before each strike, v_p reconstructed from P1 and P2 "
+               "by eq. 11 (with eq. 12) integrated between two strikes under the closed-period condition "
+               "eq. 27 (the simulation: the model's piston at x_p = 0); impact energy = ½·m_p·v² per cycle; "
+               "impact frequency = 1 / mean period of the accepted cycles, its interval that of the mean "
+               "period; impact power = mean energy × frequency, its interval that of the mean per-cycle "
+               "power (energy / period).")
+
 #: Decimals shown in table2.md / the HTML per unit (the CSV keeps full precision).
 DECIMALS = {"m/s": 2, "J": 2, "Hz": 2, "W": 1}
 
@@ -258,6 +268,7 @@ def table2_markdown(rows: list[dict], *, synthetic: str = "", systematic: str = 
               "95 % CI of the mean: Student-t interval of the measured mean over the accepted cycles, on their "
               "effective number n (1 − r)/(1 + r) where successive cycles are correlated "
               "(r = r₁ + (1 + 4r₁)/n > 0, the lag-1 autocorrelation r₁ corrected for its small-sample bias).",
-              "95 % of cycles: 2.5–97.5 % percentile range of the measured per-cycle values."]
+              "95 % of cycles: 2.5–97.5 % percentile range of the measured per-cycle values.",
+              METHOD_NOTE]
     lines += [systematic, ""] if systematic else [""]
     return "\n".join(lines)
