@@ -201,3 +201,42 @@ def test_reports_say_what_each_quantity_and_the_power_interval_are(inputs):
         assert "eq. 11" in where and "eq. 27" in where
 
 
+# --- the code that made the numbers -----------------------------------------------------------------------------
+def test_source_commit_is_the_checkout_head():
+    from pipeline._commit import source_commit
+
+    root = Path(pipeline.__file__).resolve().parent.parent
+    commit = source_commit()
+    if not (root / ".git").exists():
+        assert commit is None
+        return
+    head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                          check=True).stdout.strip()
+    assert commit in (head, head + "+dirty")
+
+
+def test_summaries_and_report_name_the_commit(analysed, inputs, monkeypatch):
+    """The outputs named drillproc 0.1.0 only, which an editable install keeps across every commit:
+    a reviewer could not tell which code made the numbers."""
+    from pipeline._commit import source_commit
+
+    summary = json.loads((analysed / "an" / "summary.json").read_text())
+    assert "drillproc_commit" in summary and summary["drillproc_commit"] == source_commit()
+    validate(summary, "summary", what="analysis summary")
+    fake = "0123456789abcdef0123456789abcdef01234567"
+    path = inputs / "measured" / "summary.json"
+    measured = json.loads(path.read_text())
+    measured["drillproc_commit"] = fake
+    validate(measured, "summary", what="constructed")
+    path.write_text(json.dumps(measured))
+    monkeypatch.setattr("pipeline._commit.source_commit", lambda: "feedfacefeedfacefeedfacefeedfacefeedface")
+    pages = pdf_pages(monkeypatch, inputs / "measured", inputs / "simulated", inputs / "r")
+    text = _text(inputs / "r" / "report.html")
+    versions = text[text.index("Versions"):]
+    assert f"measured analysis drillproc {measured['drillproc_version']}, commit {fake}" in versions
+    assert "simulation drillproc" in versions and "commit not recorded (an older drillproc)" in versions
+    assert "drillproc commit feedfacefeedfacefeedfacefeedfacefeedface" in versions
+    pdf = "\n".join(p["text"] for p in pages)
+    assert f"commit {fake}" in pdf and "drillproc commit: feedface" in pdf
+    meta = json.loads((inputs / "r" / "report.json").read_text())
+    assert meta["versions"]["drillproc commit"] == "feedfacefeedfacefeedfacefeedfacefeedface"

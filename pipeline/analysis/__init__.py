@@ -665,7 +665,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     pw = describe(energy / period)
     summary = {
         "kind": "analysis", "synthetic": bool(rec.synthetic), "drillproc_version": _version(),
-        "created": now_iso(), "source": source,
+        "drillproc_commit": source_commit(), "created": now_iso(), "source": source,
         "n_strikes": int(strikes.size), "n_cycles": int(good.size),
         "n_cycles_rejected": int(sum(1 for r in rejected if "cycle" in r)),
         "n_partial_cycles": int(sum(1 for r in rejected if "cycle" not in r)),
@@ -908,6 +908,12 @@ def _check_outliers(res: AnalysisResult) -> None:
           f"or a disturbed cycle. Check the P2 trace (and P1) at the strike{'s' if len(suspects) > 1 else ''} at "
           f"{', '.join(f'{t:.4f}' for t in suspects)} s; if a strike is wrong, analyse the parts before and after "
           "it with --stop / --start.", stacklevel=4)
+
+
+def source_commit() -> str | None:
+    from .._commit import source_commit as commit
+
+    return commit()
 
 
 def _version() -> str:

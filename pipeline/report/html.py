@@ -299,10 +299,10 @@ def _provenance(context, inputs) -> list[str]:
                             numeric={2}))
     parts.append("<h3>Versions</h3>")
     vrows = [["drew this report", ", ".join(f"{k} {v}" for k, v in context["versions"].items())],
-             ["measured analysis", f"drillproc {ms['drillproc_version']}, created {ms['created']}"]]
+             ["measured analysis", provenance.made_by(ms)]]
     if len(inputs) > 1:
         ss = inputs[1][1].summary
-        vrows.append(["simulation", f"drillproc {ss['drillproc_version']}, created {ss['created']}"])
+        vrows.append(["simulation", provenance.made_by(ss)])
         solver = ss.get("solver")
         if solver:
             vrows.append(["solver", provenance.fmt_value(solver)])

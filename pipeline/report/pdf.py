@@ -230,10 +230,10 @@ def _input_lines(context, inputs) -> list[str]:
         for r in context["parameters"]:
             lines.append(f"  {'':2s}{r['name']:<24s} {r['unit']:<8s} {provenance.fmt_value(r['analysis']):>16s}")
     lines += ["", "VERSIONS"] + [f"  {k}: {v}" for k, v in context["versions"].items()]
-    lines += [f"  measured analysis: drillproc {m.summary['drillproc_version']}, {m.summary['created']}"]
+    lines += [f"  measured analysis: {provenance.made_by(m.summary)}"]
     if compared:
         s = context["simulated"]
-        lines += [f"  simulation: drillproc {s.summary['drillproc_version']}, {s.summary['created']}"]
+        lines += [f"  simulation: {provenance.made_by(s.summary)}"]
     for label, result in inputs:
         lines += ["", f"PROCESSING HISTORY ({label})"]
         hist = provenance.history_lines(provenance.merged_history(result))

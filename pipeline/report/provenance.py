@@ -14,13 +14,26 @@ def versions() -> dict:
 
     from .. import __version__
 
-    out = {"drillproc": __version__, "python": platform.python_version() + f" ({sys.platform})"}
+    from .._commit import source_commit
+
+    out = {"drillproc": __version__, "drillproc commit": source_commit() or "(not a git checkout)",
+           "python": platform.python_version() + f" ({sys.platform})"}
     for pkg in ("numpy", "scipy", "pandas", "h5py", "matplotlib"):
         try:
             out[pkg] = version(pkg)
         except PackageNotFoundError:  # pragma: no cover
             out[pkg] = "not installed"
     return out
+
+
+def made_by(summary: dict) -> str:
+    """``drillproc 0.1.0, commit <hash>, created <time>`` of a summary (the commit where it records one)."""
+    commit = summary.get("drillproc_commit")
+    if "drillproc_commit" not in summary:
+        commit_text = "commit not recorded (an older drillproc)"
+    else:
+        commit_text = f"commit {commit}" if commit else "not from a git checkout"
+    return f"drillproc {summary.get('drillproc_version', '?')}, {commit_text}, created {summary.get('created', '?')}"
 
 
 def _same(a, b) -> bool:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from .._commit import source_commit
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
 from ..errors import DrillprocError, ParameterError
@@ -344,6 +345,7 @@ def _summary(P, table, k, stats, res, duration, method, rtol, recording_start_s:
         "kind": "simulation",
         "synthetic": True,
         "drillproc_version": __version__,
+        "drillproc_commit": source_commit(),
         "created": now_iso(),
         "source": {"file": "simulation.h5", "sha256": None,
                    "original_source": {"generator": "pipeline.sim.simulate (reference simulator, synthetic)",
