@@ -168,7 +168,8 @@ def test_table2_csv_values(report):
 def test_table2_markdown_matches_csv(report):
     md = (report / "table2.md").read_text()
     assert "SYNTHETIC" in md
-    assert "| impact velocity | m/s | 10.47 | 10.77 | +2.87 % |" in md
+    # three decimals: the CI's half-width (0.019 m/s) shown to two significant digits (table2.row_decimals)
+    assert "| impact velocity | m/s | 10.470 | 10.770 | +2.87 % |" in md
     assert "| impact energy | J | 434.76 | 460.03 | +5.81 % |" in md
     assert "| impact frequency | Hz | 42.35 | 42.55 | +0.47 % |" in md
 

@@ -131,7 +131,10 @@ def test_results_table_holds_the_summary_values(report, analysed):
     # and results.md the rounded ones
     md = (report / "results.md").read_text()
     v = summary["impact_velocity_m_s"]
-    assert (f"| impact velocity | m/s | {v['mean']:.2f} | [{v['ci95'][0]:.2f}, {v['ci95'][1]:.2f}] |" in md)
+    from pipeline.report.table2 import row_decimals
+
+    d = row_decimals("m/s", v["ci95"])          # the CI's half-width to two significant digits
+    assert (f"| impact velocity | m/s | {v['mean']:.{d}f} | [{v['ci95'][0]:.{d}f}, {v['ci95'][1]:.{d}f}] |" in md)
     assert f"± {summary['uncertainty']['combined_std_m_s']:.3f} |" in md
 
 

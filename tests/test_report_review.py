@@ -201,6 +201,29 @@ def test_reports_say_what_each_quantity_and_the_power_interval_are(inputs):
         assert "eq. 11" in where and "eq. 27" in where
 
 
+# --- rounding: a mean sits where its interval says -------------------------------------------------------
+def test_table_rounding_keeps_the_mean_in_the_middle_of_its_interval():
+    """Rounded to two decimals, the measurement report read '10.50 [10.47, 10.52]' for 10.4952 m/s
+    in [10.4671, 10.5233] (the analysis printed 10.495), and Table 2 '10.47 [10.45, 10.50]' for
+    10.4714 in [10.4469, 10.4959]: the mean looked off-centre in a symmetric interval."""
+    from pipeline.report import results as results_mod
+    from pipeline.report import table2 as table2_mod
+    from test_report import make_summary
+
+    measured = make_summary("analysis", 10.4952, 436.76, 42.39, velocity_ci=(10.4671, 10.5233))
+    row = results_mod.display_rows(results_mod.results(measured))[0]
+    assert row[2:4] == ["10.495", "[10.467, 10.523]"]
+    measured = make_summary("analysis", 10.4714, 434.79, 42.42, velocity_ci=(10.4469, 10.4959))
+    simulated = make_summary("simulation", 10.7677, 459.72, 42.53)
+    rows = table2_mod.display_rows(table2_mod.table2(measured, simulated))
+    assert rows[0][2:4] == ["10.471", "10.768"] and rows[0][5] == "[10.447, 10.496]"
+    assert rows[1][2] == "434.79"                  # ±1.5 J: the unit's two decimals are enough
+    for cells in rows[:3]:
+        mean = float(cells[2])
+        lo, hi = (float(x) for x in cells[5].strip("[]").split(","))
+        assert abs(mean - (lo + hi) / 2) <= 0.1 * (hi - lo) / 2, cells
+
+
 # --- the code that made the numbers -----------------------------------------------------------------------------
 def test_source_commit_is_the_checkout_head():
     from pipeline._commit import source_commit

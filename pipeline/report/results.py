@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from .inputs import synthetic_csv_line
 from .table2 import (METHOD_NOTE, QUANTITIES, csv_number, csv_text, cycle_range95, fmt, fmt_interval, markdown_table,
-                     per_cycle_values, summary_value)
+                     per_cycle_values, row_decimals, summary_value)
 
 #: (quantity, unit, summary key, summary key of the 95 % CI of a plain number, cycles.csv column,
 #:  summary stat that gives n and n_effective of a plain number)
@@ -105,8 +105,9 @@ def display_rows(rows: list[dict]) -> list[list[str]]:
     for r in rows:
         u = r["unit"]
         n_eff = r["n_effective"]
-        out.append([r["quantity"].replace("_", " "), u, fmt(r["mean"], u), fmt_interval(r["ci95"], u),
-                    fmt_interval(r["cycles95"], u), "–" if r["n"] is None else str(r["n"]),
+        d = row_decimals(u, r["ci95"])
+        out.append([r["quantity"].replace("_", " "), u, fmt(r["mean"], u, d), fmt_interval(r["ci95"], u, d),
+                    fmt_interval(r["cycles95"], u, d), "–" if r["n"] is None else str(r["n"]),
                     "–" if n_eff is None else f"{n_eff:.1f}",
                     "–" if r["parameter_std"] is None else f"± {r['parameter_std']:.3f}"])
     return out

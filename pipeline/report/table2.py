@@ -190,17 +190,39 @@ def table2_csv(rows: list[dict], *, synthetic: str = "") -> str:
                                   for r in rows), preamble=synthetic_csv_line(synthetic))
 
 
-def fmt(value, unit: str) -> str:
-    """A value rounded for display in ``unit``."""
+#: At most this many decimals more than :data:`DECIMALS` when the interval asks for them.
+MAX_EXTRA_DECIMALS = 2
+
+
+def row_decimals(unit: str, interval=None) -> int:
+    """Decimals of one table row: the unit's :data:`DECIMALS`, or more, so that the 95 % CI's
+    half-width shows two significant digits (at most :data:`MAX_EXTRA_DECIMALS` more).
+
+    Rounded to the unit's decimals, a mean of 10.4952 m/s with its interval [10.4671, 10.5233]
+    read "10.50 [10.47, 10.52]": a mean that looked to sit near the top of a symmetric interval,
+    and a value the analysis printed as 10.495. With three decimals: "10.495 [10.467, 10.523]".
+    """
+    base = DECIMALS.get(unit, 3)
+    if interval is None:
+        return base
+    half = (float(interval[1]) - float(interval[0])) / 2.0
+    if not (math.isfinite(half) and half > 0):
+        return base
+    wanted = 1 - math.floor(math.log10(half))          # two significant digits of the half-width
+    return int(min(max(base, wanted), base + MAX_EXTRA_DECIMALS))
+
+
+def fmt(value, unit: str, decimals: int | None = None) -> str:
+    """A value rounded for display in ``unit`` (``decimals``: :func:`row_decimals`, default the unit's)."""
     if value is None or not math.isfinite(value):
         return "–"
-    return f"{value:.{DECIMALS.get(unit, 3)}f}"
+    return f"{value:.{DECIMALS.get(unit, 3) if decimals is None else decimals}f}"
 
 
-def fmt_interval(interval, unit: str) -> str:
+def fmt_interval(interval, unit: str, decimals: int | None = None) -> str:
     if interval is None:
         return "–"
-    return f"[{fmt(interval[0], unit)}, {fmt(interval[1], unit)}]"
+    return f"[{fmt(interval[0], unit, decimals)}, {fmt(interval[1], unit, decimals)}]"
 
 
 def fmt_inside(flag) -> str:
@@ -222,9 +244,10 @@ def display_rows(rows: list[dict]) -> list[list[str]]:
     out = []
     for r in rows:
         u = r["unit"]
-        out.append([r["quantity"].replace("_", " "), u, fmt(r["measured"], u), fmt(r["simulated"], u),
-                    fmt_pct(r["error_rate_pct"]), fmt_interval(r["measured_ci95"], u),
-                    fmt_inside(r["simulated_in_ci95"]), fmt_interval(r["measured_cycles95"], u),
+        d = row_decimals(u, r["measured_ci95"])
+        out.append([r["quantity"].replace("_", " "), u, fmt(r["measured"], u, d), fmt(r["simulated"], u, d),
+                    fmt_pct(r["error_rate_pct"]), fmt_interval(r["measured_ci95"], u, d),
+                    fmt_inside(r["simulated_in_ci95"]), fmt_interval(r["measured_cycles95"], u, d),
                     fmt_inside(r["simulated_in_cycles95"])])
     return out
 
