@@ -196,6 +196,30 @@ class DrillParams:
         return c1 * np.maximum(p1, 0.0) + c2 * np.maximum(p2, 0.0) + c0
 
 
+def parameter_files(params: "DrillParams") -> list[dict]:
+    """The parameter files among ``params.sources`` as ``{"source", "path", "sha256"}``, for provenance.
+
+    ``sources`` holds a file as it was given (``my_drill.toml``, relative to the directory the
+    command ran in), which a reviewer can neither find nor check later; this gives its absolute
+    path and content hash. The shipped defaults are identified by the drillproc commit, and the
+    ``--set`` entries carry their values; neither is a file here. A source that is no longer a
+    readable file gets ``sha256`` None.
+    """
+    from .recording import file_sha256
+
+    out = []
+    for source in params.sources[1:]:
+        if source.startswith("--set"):
+            continue
+        path = Path(source)
+        try:
+            digest = file_sha256(path) if path.is_file() else None
+        except OSError:
+            digest = None
+        out.append({"source": source, "path": str(path.resolve()), "sha256": digest})
+    return out
+
+
 def load_params(path=None, overrides: dict | None = None) -> DrillParams:
     """Load drill parameters.
 

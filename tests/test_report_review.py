@@ -263,3 +263,27 @@ def test_summaries_and_report_name_the_commit(analysed, inputs, monkeypatch):
     assert f"commit {fake}" in pdf and "drillproc commit: feedface" in pdf
     meta = json.loads((inputs / "r" / "report.json").read_text())
     assert meta["versions"]["drillproc commit"] == "feedfacefeedfacefeedfacefeedfacefeedface"
+
+
+# --- the parameter file: where it is and what it held -------------------------------------------------------
+def test_summary_and_report_identify_the_parameter_file(analysed, tmp_path, monkeypatch):
+    """`analyse --params my_drill.toml` recorded the file as 'my_drill.toml' only: relative to a
+    directory nobody noted, and with nothing to check that the file read then is the one at hand."""
+    from pipeline.recording import file_sha256
+
+    monkeypatch.chdir(tmp_path)
+    Path("my_drill.toml").write_text("[piston]\nm_p = 8.1\n")
+    r = CliRunner().invoke(main, ["analyse", str(analysed / "rec.h5"), "-o", "an", "--params", "my_drill.toml",
+                                  "--no-figures", "--no-sensitivity"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads(Path("an/summary.json").read_text())
+    expected = {"source": "my_drill.toml", "path": str((tmp_path / "my_drill.toml").resolve()),
+                "sha256": file_sha256(tmp_path / "my_drill.toml")}
+    assert summary["parameter_files"] == [expected]
+    build_report("an", None, "rep", pdf=False)
+    text = _text("rep/report.html")
+    assert f"Parameter file: {expected['path']} (given as my_drill.toml, sha256 {expected['sha256']})" in text
+    # the defaults and --set are no files
+    from pipeline.params import load_params, parameter_files
+
+    assert parameter_files(load_params(overrides={"m_p": 8.0})) == []

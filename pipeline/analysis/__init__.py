@@ -679,6 +679,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         "warnings": notices,
         "parameters": _jsonable(params.as_dict()),
         "parameter_sources": list(params.sources),
+        "parameter_files": parameter_files(params),
         "derived_parameters": {"A1_m2": model.A1, "A2_m2": model.A2, "K_p_kg_s": model.K_p,
                                "seal_coefficients": {"c1_m2": model.seal[0], "c2_m2": model.seal[1],
                                                      "c0_n": model.seal[2]}},
@@ -908,6 +909,12 @@ def _check_outliers(res: AnalysisResult) -> None:
           f"or a disturbed cycle. Check the P2 trace (and P1) at the strike{'s' if len(suspects) > 1 else ''} at "
           f"{', '.join(f'{t:.4f}' for t in suspects)} s; if a strike is wrong, analyse the parts before and after "
           "it with --stop / --start.", stacklevel=4)
+
+
+def parameter_files(params) -> list[dict]:
+    from ..params import parameter_files as files
+
+    return files(params)
 
 
 def source_commit() -> str | None:

@@ -274,10 +274,13 @@ def _provenance(context, inputs) -> list[str]:
     if len(inputs) > 1:
         ss = inputs[1][1].summary
         n_diff = sum(r["differs"] for r in params)
+        files = [f"{label} {text}" for label, text in (("analysis", provenance.parameter_files_text(ms)),
+                                                         ("simulation", provenance.parameter_files_text(ss))) if text]
         parts.append(f'<p class="note">{n_diff} of {len(params)} parameters differ between the measured '
                      "analysis and the simulation (highlighted, listed first). Sources: analysis "
                      f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}; simulation "
-                     f"{esc(', '.join(ss.get('parameter_sources', [])) or '(not recorded)')}.</p>")
+                     f"{esc(', '.join(ss.get('parameter_sources', [])) or '(not recorded)')}."
+                     + (f" Parameter files: {esc('; '.join(files))}." if files else "") + "</p>")
         differing = [r for r in params if r["differs"]]
         if differing:
             parts.append(_table(["parameter", "unit", "analysis", "simulation"],
@@ -293,7 +296,9 @@ def _provenance(context, inputs) -> list[str]:
     else:
         parts.append(f'<p class="note">The {len(params)} drill parameters the analysis used, in the SI units of '
                      "the parameter file. Sources: "
-                     f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}.</p>")
+                     f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}."
+                     + (f" Parameter file: {esc(provenance.parameter_files_text(ms))}."
+                        if provenance.parameter_files_text(ms) else "") + "</p>")
         parts.append(_table(["parameter", "unit", "value"],
                             [[r["name"], r["unit"], provenance.fmt_value(r["analysis"])] for r in params],
                             numeric={2}))

@@ -218,6 +218,10 @@ def _input_lines(context, inputs) -> list[str]:
             lines.append(f"  {label:9s} {rec['sha256']}  {rec['size_bytes']:>12d} B  {rec['path']}")
     for label, result in inputs:
         lines += ["", SOURCE_HEADINGS[label]] + ["  " + ln for ln in provenance.source_lines(result.summary)]
+    for label, result in inputs:
+        text = provenance.parameter_files_text(result.summary)
+        if text:
+            lines += ["", f"PARAMETER FILE ({label}): {text}"]
     if compared:
         lines += ["", "DRILL PARAMETERS, SI (* = differs between the analysis and the simulation)",
                   f"  {'':2s}{'parameter':<24s} {'unit':<8s} {'analysis':>16s} | simulation"]

@@ -36,6 +36,12 @@ def made_by(summary: dict) -> str:
     return f"drillproc {summary.get('drillproc_version', '?')}, {commit_text}, created {summary.get('created', '?')}"
 
 
+def parameter_files_text(summary: dict) -> str:
+    """The parameter files a summary's run read, with absolute path and sha256 ("" if none or not recorded)."""
+    files = summary.get("parameter_files") or []
+    return "; ".join(f"{f['path']} (given as {f['source']}, sha256 {f['sha256'] or 'unreadable'})" for f in files)
+
+
 def _same(a, b) -> bool:
     if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool) \
             and not isinstance(b, bool):

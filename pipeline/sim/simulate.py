@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import __version__
 from .._commit import source_commit
+from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
 from ..errors import DrillprocError, ParameterError
@@ -367,6 +368,7 @@ def _summary(P, table, k, stats, res, duration, method, rtol, recording_start_s:
         "cavitation": cav,
         "parameters": P.as_dict(),
         "parameter_sources": P.sources,
+        "parameter_files": parameter_files(P),
         "history": [history_entry("pipeline.sim.simulate", {"duration_s": duration, "method": method, "rtol": rtol})],
         "valve_impact_velocity_m_s": cyc.stat(table["valve_impact_velocity_m_s"][sl]),
         "valve_reversal_time_ms": cyc.stat(table["valve_reversal_time_ms"][sl]),
