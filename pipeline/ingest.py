@@ -13,12 +13,13 @@ import contextlib
 
 import json
 import logging
+import warnings
 from pathlib import Path
 
 
 from ._output import atomic_file, check_output
 from ._resources import validate
-from .errors import ChannelError, DrillprocError, FormatError
+from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError
 from .params import parse_assignment
 from .io import READERS, _module, detect_format, forced_format
 from .io import _common
@@ -139,7 +140,29 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
                        allow_gaps=allow_gaps, force=force, require=require, compression=compression)
 
 
-def _ingest(src_path, out, *, format, channel_map, units, fs, allow_gaps, force, require, compression):
+def _ingest(src_path, out, **kw):
+    """:func:`ingest`'s work, keeping the readers' :class:`DrillprocWarning` s in ``provenance.warnings``.
+
+    A truncated last row, fewer rows than the header says, an ignored invalid rate or a time
+    column read as seconds was printed at ingest and then lost: neither the analysis's summary
+    nor the report could say that the export was cut. Every warning is still issued, in order,
+    once the ingest is over (a failed one's too).
+    """
+    issued = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                return _ingest_recorded(src_path, out, caught=caught, **kw)
+            finally:
+                issued = list(caught)
+    finally:
+        for w in issued:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+
+
+def _ingest_recorded(src_path, out, *, caught, format, channel_map, units, fs, allow_gaps, force, require,
+                     compression):
     src = open_source(src_path, format)
     options = {"format": format, "channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps,
                "require": list(require) if require else None}
@@ -161,6 +184,9 @@ def _ingest(src_path, out, *, format, channel_map, units, fs, allow_gaps, force,
             result = _common.process(src, writer, channel_map=channel_map, units=units, fs=fs,
                                      allow_gaps=allow_gaps)
             prov = _common.provenance(src, result, options)
+            kept = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
+            if kept:
+                prov["warnings"] = kept
             history = list(src.notes.pop("history", []) if isinstance(src.notes, dict) else [])
             prov["reader"] = dict(src.notes)
             rec = Recording(dict(writer.datasets), result.fs, _common.channel_infos(result.plans),

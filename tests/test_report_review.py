@@ -287,3 +287,46 @@ def test_summary_and_report_identify_the_parameter_file(analysed, tmp_path, monk
     from pipeline.params import load_params, parameter_files
 
     assert parameter_files(load_params(overrides={"m_p": 8.0})) == []
+
+
+# --- the ingest's warnings reach the report ----------------------------------------------------------------
+def test_ingest_keeps_its_warnings_in_the_provenance(tmp_path):
+    """A truncated export was warned of at ingest, then forgotten: the recording, the analysis's
+    summary and the report said nothing of the dropped row."""
+    from pipeline.errors import DrillprocWarning
+    from pipeline.ingest import ingest
+
+    lines = ["Sampling frequency\t204800 Hz", "Time\tP1\tP2", "s\tbar\tbar"]
+    lines += [f"{i / 204800:.10g}\t{1 + i / 1000:.6g}\t{2 + i / 1000:.6g}" for i in range(10)] + ["0.0001\t1.5"]
+    src = tmp_path / "cut.txt"
+    src.write_text("\n".join(lines))                                  # the last row cut, no final newline
+    with pytest.warns(DrillprocWarning, match="truncated") as record:
+        rec = ingest(src, tmp_path / "cut.h5")
+    try:
+        said = [str(w.message) for w in record if issubclass(w.category, DrillprocWarning)]
+        assert len(said) == 1 and rec.provenance["warnings"] == said
+        assert rec.n_samples == 10
+    finally:
+        rec.close()
+    # and an export read without a warning records none
+    src.write_text("\n".join(lines[:-1]) + "\n")
+    rec = ingest(src, tmp_path / "whole.h5")
+    try:
+        assert "warnings" not in rec.provenance
+    finally:
+        rec.close()
+
+
+def test_report_shows_the_ingest_warnings(inputs, monkeypatch):
+    path = inputs / "measured" / "summary.json"
+    summary = json.loads(path.read_text())
+    said = "cut.txt: the last row (line 14) is truncated (2 of 3 fields): kept 10 complete rows, dropped 1."
+    summary["source"]["original_source"] = {"source_file": "cut.txt", "warnings": [said]}
+    path.write_text(json.dumps(summary))
+    pages = pdf_pages(monkeypatch, inputs / "measured", inputs / "simulated", inputs / "r")
+    text = _text(inputs / "r" / "report.html")
+    assert f"ingest: {said}" in text[:text.index("Table 2: error rate")]
+    assert "Warnings: none" not in text
+    assert "WARNING (ingest): cut.txt: the last row" in pages[0]["text"]
+    assert f"ingest: {said}" in re.sub(r"\s+", " ", pages[1]["text"])
+    assert json.loads((inputs / "r" / "report.json").read_text())["warnings"]["ingest"] == [said]

@@ -109,6 +109,7 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
             "systematic_note": (table2_mod.systematic_note(measured.summary, simulated.summary)
                                 if compared else ""),
             "table": rows, "figures": figs, "notes": notes, "warnings": analysis_warnings(measured.summary),
+            "ingest_warnings": ingest_warnings(measured.summary),
             "versions": provenance.versions(),
             "parameters": provenance.parameter_table(measured.summary.get("parameters", {}),
                                                      simulated.summary.get("parameters", {}) if compared
@@ -164,6 +165,13 @@ def analysis_warnings(summary: dict) -> list[str]:
     return [str(w) for w in summary["warnings"]]
 
 
+def ingest_warnings(summary: dict) -> list[str]:
+    """The warnings ``drillproc ingest`` issued reading the analysed recording's export
+    (``summary.source.original_source.warnings``, from the recording's provenance)."""
+    original = (summary.get("source") or {}).get("original_source") or {}
+    return [str(w) for w in original.get("warnings") or []]
+
+
 def _chmod_like_mkdir(path) -> None:
     """Give the directory the permissions of a plain mkdir (mkdtemp makes it 0700)."""
     import os
@@ -195,7 +203,8 @@ def _report_json(context) -> dict:
                                 "synthetic": m.synthetic},
                    "simulated": {"directory": str(s.directory.resolve()), "files": s.files,
                                  "source": s.summary["source"], "synthetic": s.synthetic}},
-        "warnings": {"analysis": context["warnings"], "report": context["notes"]},
+        "warnings": {"ingest": context["ingest_warnings"], "analysis": context["warnings"],
+                     "report": context["notes"]},
         "parameters_differing": [r for r in context["parameters"] if r["differs"]],
         "figures": [f.key for f in context["figures"]],
     })
@@ -212,7 +221,8 @@ def _measurement_report_json(context) -> dict:
         "inputs": {"measured": {"directory": str(m.directory.resolve()), "files": m.files,
                                 "source": m.summary["source"], "window": m.summary.get("window"),
                                 "synthetic": m.synthetic}},
-        "warnings": {"analysis": context["warnings"], "report": context["notes"]},
+        "warnings": {"ingest": context["ingest_warnings"], "analysis": context["warnings"],
+                     "report": context["notes"]},
         "parameters": [{"name": r["name"], "unit": r["unit"], "value": r["analysis"]}
                        for r in context["parameters"]],
         "figures": [f.key for f in context["figures"]],

@@ -151,10 +151,11 @@ def _inputs(context) -> list:
 
 def _warnings_block(context) -> list[str]:
     """What the analysis warned about and what the report had to leave out."""
-    warned = [("analysis", w) for w in context.get("warnings", [])] + [("report", n) for n in context.get("notes", [])]
+    warned = ([("ingest", w) for w in context.get("ingest_warnings", [])]
+              + [("analysis", w) for w in context.get("warnings", [])] + [("report", n) for n in context.get("notes", [])])
     if not warned:
-        return ['<p class="note" id="warnings"><b>Warnings:</b> none. The analysis raised no warning '
-                "(summary.warnings is empty) and the report left nothing out.</p>"]
+        return ['<p class="note" id="warnings"><b>Warnings:</b> none. Neither the ingest nor the analysis '
+                "raised a warning (summary.warnings is empty) and the report left nothing out.</p>"]
     return (['<div class="warnings" id="warnings"><h2>Warnings: read before the numbers</h2><ul>']
             + [f"<li><b>{esc(who)}:</b> {esc(text)}</li>" for who, text in warned] + ["</ul></div>"])
 

@@ -71,7 +71,8 @@ def results_lines(context: dict) -> list[str]:
     labels = [label for label, _ in inputs]
     m = context["measured"].summary
     lines = []
-    warned = ([f"analysis: {w}" for w in context.get("warnings", [])]
+    warned = ([f"ingest: {w}" for w in context.get("ingest_warnings", [])]
+              + [f"analysis: {w}" for w in context.get("warnings", [])]
               + [f"report: {n}" for n in context.get("notes", [])])
     lines += (["WARNINGS"] + [f"  {w}" for w in warned] + [""]) if warned else ["WARNINGS: none", ""]
     if context.get("simulated") is not None:          # the measurement report's first page says it
@@ -134,10 +135,12 @@ def write_pdf(context: dict, path) -> None:
 
 def _warning_notes(context) -> list[str]:
     """The first page's warnings: their count and the first eight, shortened (full text on the next page)."""
-    warned = ([f"WARNING (analysis): {w}" for w in context.get("warnings", [])]
+    warned = ([f"WARNING (ingest): {w}" for w in context.get("ingest_warnings", [])]
+              + [f"WARNING (analysis): {w}" for w in context.get("warnings", [])]
               + [f"WARNING (report): {n}" for n in context.get("notes", [])])
     if not warned:
-        return ["Warnings: none (the analysis raised no warning and the report left nothing out)."]
+        return ["Warnings: none (neither the ingest nor the analysis raised a warning, and the report left "
+                "nothing out)."]
     return ([f"{len(warned)} WARNING{'S' if len(warned) > 1 else ''} — read before the numbers "
              "(full text on the next page):"] + [textwrap.shorten(w, 150, placeholder=" …") for w in warned[:8]])
 
