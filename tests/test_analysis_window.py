@@ -115,4 +115,5 @@ def test_report_names_the_analysed_window(with_transient):
     assert any(ln.startswith("analysed window: 0.1 to 0.35 s of the recording (0.4") for ln in lines)
     with pytest.warns(DrillprocWarning, match="start-up"):
         whole = analyse(with_transient.recording, with_transient.params, sensitivity=False)
-    assert not any("window" in ln for ln in source_lines(whole.summary))
+    # the whole recording is said too (session 8: a reviewer could not tell it from 'not recorded')
+    assert [ln for ln in source_lines(whole.summary) if "window" in ln] == ["analysed window: the whole recording"]
