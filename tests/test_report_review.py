@@ -308,6 +308,8 @@ def test_ingest_keeps_its_warnings_in_the_provenance(tmp_path):
         assert rec.n_samples == 10
     finally:
         rec.close()
+    r = CliRunner().invoke(main, ["info", str(tmp_path / "cut.h5")])
+    assert r.exit_code == 0 and f"warnings at ingest:\n  {said[0]}\n" in r.output, r.output
     # and an export read without a warning records none
     src.write_text("\n".join(lines[:-1]) + "\n")
     rec = ingest(src, tmp_path / "whole.h5")

@@ -35,6 +35,10 @@ def summarise(rec, fmt: str) -> str:
             shown = ", ".join(f"{a}..{b - 1}" for a, b in runs[:5]) + (", ..." if len(runs) > 5 else "")
             lines.append(f"  {name:<8} {len(runs)} run{'s' if len(runs) != 1 else ''}, "
                          f"{sum(b - a for a, b in runs)} samples (samples {shown})")
+    said = (rec.provenance or {}).get("warnings") or []
+    if said:
+        lines.append("warnings at ingest:")
+        lines += [f"  {w}" for w in said]
     if rec.header:
         lines.append("header:")
         for k, v in rec.header.items():
