@@ -665,7 +665,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     pw = describe(energy / period)
     summary = {
         "kind": "analysis", "synthetic": bool(rec.synthetic), "drillproc_version": _version(),
-        "created": now_iso(), "source": source,
+        "drillproc_commit": source_commit(), "created": now_iso(), "source": source,
         "n_strikes": int(strikes.size), "n_cycles": int(good.size),
         "n_cycles_rejected": int(sum(1 for r in rejected if "cycle" in r)),
         "n_partial_cycles": int(sum(1 for r in rejected if "cycle" not in r)),
@@ -679,6 +679,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         "warnings": notices,
         "parameters": _jsonable(params.as_dict()),
         "parameter_sources": list(params.sources),
+        "parameter_files": parameter_files(params),
         "derived_parameters": {"A1_m2": model.A1, "A2_m2": model.A2, "K_p_kg_s": model.K_p,
                                "seal_coefficients": {"c1_m2": model.seal[0], "c2_m2": model.seal[1],
                                                      "c0_n": model.seal[2]}},
@@ -908,6 +909,18 @@ def _check_outliers(res: AnalysisResult) -> None:
           f"or a disturbed cycle. Check the P2 trace (and P1) at the strike{'s' if len(suspects) > 1 else ''} at "
           f"{', '.join(f'{t:.4f}' for t in suspects)} s; if a strike is wrong, analyse the parts before and after "
           "it with --stop / --start.", stacklevel=4)
+
+
+def parameter_files(params) -> list[dict]:
+    from ..params import parameter_files as files
+
+    return files(params)
+
+
+def source_commit() -> str | None:
+    from .._commit import source_commit as commit
+
+    return commit()
 
 
 def _version() -> str:

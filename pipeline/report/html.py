@@ -10,7 +10,7 @@ import re
 
 from ..stats import stat_mean
 from . import provenance
-from .table2 import DISPLAY_HEADER, display_rows, fmt
+from .table2 import DISPLAY_HEADER, METHOD_NOTE, display_rows, fmt
 
 PNG_DPI = 110
 
@@ -151,9 +151,11 @@ def _inputs(context) -> list:
 
 def _warnings_block(context) -> list[str]:
     """What the analysis warned about and what the report had to leave out."""
-    warned = [("analysis", w) for w in context.get("warnings", [])] + [("report", n) for n in context.get("notes", [])]
+    warned = ([("ingest", w) for w in context.get("ingest_warnings", [])]
+              + [("analysis", w) for w in context.get("warnings", [])] + [("report", n) for n in context.get("notes", [])])
     if not warned:
-        return []
+        return ['<p class="note" id="warnings"><b>Warnings:</b> none. Neither the ingest nor the analysis '
+                "raised a warning (summary.warnings is empty) and the report left nothing out.</p>"]
     return (['<div class="warnings" id="warnings"><h2>Warnings: read before the numbers</h2><ul>']
             + [f"<li><b>{esc(who)}:</b> {esc(text)}</li>" for who, text in warned] + ["</ul></div>"])
 
@@ -184,7 +186,7 @@ def _other_quantities(context, inputs) -> list[str]:
 def _cycles(inputs) -> list[str]:
     parts = ["<h3>Cycles</h3>"]
     parts.append(_table(["", "strikes", "cycles accepted", "cycles rejected", "partial cycles at the ends",
-                         "strikes timed by", "rejections (partial cycles included)"],
+                         "strikes timed", "rejections (partial cycles included)"],
                         [[label, str(x["n_strikes"]), str(x["n_cycles"]), str(x["n_cycles_rejected"]),
                           str(x.get("n_partial_cycles", sum(1 for r in x.get("rejected") or [] if "cycle" not in r))),
                           strike_criteria_text(x), _rejections(x)]
@@ -273,10 +275,13 @@ def _provenance(context, inputs) -> list[str]:
     if len(inputs) > 1:
         ss = inputs[1][1].summary
         n_diff = sum(r["differs"] for r in params)
+        files = [f"{label} {text}" for label, text in (("analysis", provenance.parameter_files_text(ms)),
+                                                         ("simulation", provenance.parameter_files_text(ss))) if text]
         parts.append(f'<p class="note">{n_diff} of {len(params)} parameters differ between the measured '
                      "analysis and the simulation (highlighted, listed first). Sources: analysis "
                      f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}; simulation "
-                     f"{esc(', '.join(ss.get('parameter_sources', [])) or '(not recorded)')}.</p>")
+                     f"{esc(', '.join(ss.get('parameter_sources', [])) or '(not recorded)')}."
+                     + (f" Parameter files: {esc('; '.join(files))}." if files else "") + "</p>")
         differing = [r for r in params if r["differs"]]
         if differing:
             parts.append(_table(["parameter", "unit", "analysis", "simulation"],
@@ -292,16 +297,18 @@ def _provenance(context, inputs) -> list[str]:
     else:
         parts.append(f'<p class="note">The {len(params)} drill parameters the analysis used, in the SI units of '
                      "the parameter file. Sources: "
-                     f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}.</p>")
+                     f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}."
+                     + (f" Parameter file: {esc(provenance.parameter_files_text(ms))}."
+                        if provenance.parameter_files_text(ms) else "") + "</p>")
         parts.append(_table(["parameter", "unit", "value"],
                             [[r["name"], r["unit"], provenance.fmt_value(r["analysis"])] for r in params],
                             numeric={2}))
     parts.append("<h3>Versions</h3>")
     vrows = [["drew this report", ", ".join(f"{k} {v}" for k, v in context["versions"].items())],
-             ["measured analysis", f"drillproc {ms['drillproc_version']}, created {ms['created']}"]]
+             ["measured analysis", provenance.made_by(ms)]]
     if len(inputs) > 1:
         ss = inputs[1][1].summary
-        vrows.append(["simulation", f"drillproc {ss['drillproc_version']}, created {ss['created']}"])
+        vrows.append(["simulation", provenance.made_by(ss)])
         solver = ss.get("solver")
         if solver:
             vrows.append(["solver", provenance.fmt_value(solver)])
@@ -349,6 +356,7 @@ def render(context: dict) -> str:
     parts.append(f'<p class="sub">Measured: <code>{esc(m.directory.resolve())}</code> '
                  f'({ms["n_cycles"]} cycles analysed, {ms["n_cycles_rejected"]} rejected) · Simulated: '
                  f'<code>{esc(s.directory.resolve())}</code> ({ss["n_cycles"]} cycles)</p>')
+    parts.append(f'<p class="sub" id="analysed">Analysed: {esc(provenance.analysed_text(m))}</p>')
     parts += _warnings_block(context)
 
     # --- Table 2 ------------------------------------------------------------------------------
@@ -364,6 +372,7 @@ def render(context: dict) -> str:
                  "cycles</b>: the 2.5–97.5 % range of the measured per-cycle values — a simulation outside "
                  "it lies outside the cycle-to-cycle scatter of the drill. Neither interval includes the "
                  "systematic uncertainty of the parameters (piston mass, areas, friction).</p>")
+    parts.append(f'<p class="note" id="method">{esc(METHOD_NOTE)}</p>')
     if context.get("systematic_note"):
         parts.append(f'<p class="note" id="systematic">{esc(context["systematic_note"])}</p>')
 
@@ -392,6 +401,7 @@ def render_measurement(context: dict) -> str:
                  "Figures 7–8</p>")
     parts.append(f'<p class="sub">Measured: <code>{esc(m.directory.resolve())}</code> '
                  f'({ms["n_cycles"]} cycles analysed, {ms["n_cycles_rejected"]} rejected)</p>')
+    parts.append(f'<p class="sub" id="analysed">Analysed: {esc(provenance.analysed_text(m))}</p>')
     parts += _warnings_block(context)
     parts.append("<h2>Measured percussion performance</h2>")
     parts.append(_table(results_mod.DISPLAY_HEADER, results_mod.display_rows(context["table"]),

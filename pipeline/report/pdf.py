@@ -9,7 +9,7 @@ from __future__ import annotations
 import textwrap
 
 from . import provenance
-from .table2 import DISPLAY_HEADER, display_rows
+from .table2 import DISPLAY_HEADER, METHOD_NOTE, display_rows
 
 A4_LANDSCAPE = (11.69, 8.27)
 
@@ -71,10 +71,12 @@ def results_lines(context: dict) -> list[str]:
     labels = [label for label, _ in inputs]
     m = context["measured"].summary
     lines = []
-    warned = ([f"analysis: {w}" for w in context.get("warnings", [])]
+    warned = ([f"ingest: {w}" for w in context.get("ingest_warnings", [])]
+              + [f"analysis: {w}" for w in context.get("warnings", [])]
               + [f"report: {n}" for n in context.get("notes", [])])
-    if warned:
-        lines += ["WARNINGS"] + [f"  {w}" for w in warned] + [""]
+    lines += (["WARNINGS"] + [f"  {w}" for w in warned] + [""]) if warned else ["WARNINGS: none", ""]
+    if context.get("simulated") is not None:          # the measurement report's first page says it
+        lines += ["QUANTITIES"] + [f"  {ln}" for ln in _wrap(METHOD_NOTE, TEXT_WIDTH - 2)] + [""]
     lines += ["OTHER PER-CYCLE QUANTITIES (mean ± std)", f"  {'quantity':<62s} {'unit':<5s} " + _columns(labels)]
     for key, label, scale, unit in other_quantities(context):
         if any(key in x for _, x in inputs):
@@ -82,7 +84,7 @@ def results_lines(context: dict) -> list[str]:
     lines += ["", "CYCLES"]
     for label, summary in inputs:
         lines.append(f"  {label:<9s} {summary['n_strikes']} strikes, {summary['n_cycles']} cycles accepted, "
-                     f"{summary['n_cycles_rejected']} rejected; strikes timed by "
+                     f"{summary['n_cycles_rejected']} rejected; strikes timed: "
                      f"{strike_criteria_text(summary)}; {_rejections(summary)}")
     unc = m.get("uncertainty") or {}
     sens = unc.get("impact_velocity_sensitivity") or []
@@ -133,10 +135,12 @@ def write_pdf(context: dict, path) -> None:
 
 def _warning_notes(context) -> list[str]:
     """The first page's warnings: their count and the first eight, shortened (full text on the next page)."""
-    warned = ([f"WARNING (analysis): {w}" for w in context.get("warnings", [])]
+    warned = ([f"WARNING (ingest): {w}" for w in context.get("ingest_warnings", [])]
+              + [f"WARNING (analysis): {w}" for w in context.get("warnings", [])]
               + [f"WARNING (report): {n}" for n in context.get("notes", [])])
     if not warned:
-        return []
+        return ["Warnings: none (neither the ingest nor the analysis raised a warning, and the report left "
+                "nothing out)."]
     return ([f"{len(warned)} WARNING{'S' if len(warned) > 1 else ''} — read before the numbers "
              "(full text on the next page):"] + [textwrap.shorten(w, 150, placeholder=" …") for w in warned[:8]])
 
@@ -176,7 +180,8 @@ def _measurement_first_page(pdf, plt, context) -> None:
               .replace("effective ", "effective\n").replace(" uncertainty ", "\nuncertainty ")
               for h in results_mod.DISPLAY_HEADER]
     notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
-             f"{m.summary['n_cycles_rejected']} rejected)"] + list(results_mod.NOTES)
+             f"{m.summary['n_cycles_rejected']} rejected)", f"Analysed: {provenance.analysed_text(m)}"] \
+        + list(results_mod.NOTES)
     _results_page(pdf, plt, context, title="Percussion performance: measurement report",
                   header=header, cells=results_mod.display_rows(context["table"]), notes=notes)
 
@@ -189,6 +194,7 @@ def _table2_page(pdf, plt, context) -> None:
     differing = provenance.differing_text(context["parameters"], limit=4)
     notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
              f"{m.summary['n_cycles_rejected']} rejected)",
+             f"Analysed: {provenance.analysed_text(m)}",
              f"Simulated: {s.directory.resolve()}  ({s.summary['n_cycles']} cycles)"]
     notes += ([differing] if differing else []) + [
              "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",
@@ -215,6 +221,10 @@ def _input_lines(context, inputs) -> list[str]:
             lines.append(f"  {label:9s} {rec['sha256']}  {rec['size_bytes']:>12d} B  {rec['path']}")
     for label, result in inputs:
         lines += ["", SOURCE_HEADINGS[label]] + ["  " + ln for ln in provenance.source_lines(result.summary)]
+    for label, result in inputs:
+        text = provenance.parameter_files_text(result.summary)
+        if text:
+            lines += ["", f"PARAMETER FILE ({label}): {text}"]
     if compared:
         lines += ["", "DRILL PARAMETERS, SI (* = differs between the analysis and the simulation)",
                   f"  {'':2s}{'parameter':<24s} {'unit':<8s} {'analysis':>16s} | simulation"]
@@ -227,10 +237,10 @@ def _input_lines(context, inputs) -> list[str]:
         for r in context["parameters"]:
             lines.append(f"  {'':2s}{r['name']:<24s} {r['unit']:<8s} {provenance.fmt_value(r['analysis']):>16s}")
     lines += ["", "VERSIONS"] + [f"  {k}: {v}" for k, v in context["versions"].items()]
-    lines += [f"  measured analysis: drillproc {m.summary['drillproc_version']}, {m.summary['created']}"]
+    lines += [f"  measured analysis: {provenance.made_by(m.summary)}"]
     if compared:
         s = context["simulated"]
-        lines += [f"  simulation: drillproc {s.summary['drillproc_version']}, {s.summary['created']}"]
+        lines += [f"  simulation: {provenance.made_by(s.summary)}"]
     for label, result in inputs:
         lines += ["", f"PROCESSING HISTORY ({label})"]
         hist = provenance.history_lines(provenance.merged_history(result))

@@ -14,13 +14,32 @@ def versions() -> dict:
 
     from .. import __version__
 
-    out = {"drillproc": __version__, "python": platform.python_version() + f" ({sys.platform})"}
+    from .._commit import source_commit
+
+    out = {"drillproc": __version__, "drillproc commit": source_commit() or "(not a git checkout)",
+           "python": platform.python_version() + f" ({sys.platform})"}
     for pkg in ("numpy", "scipy", "pandas", "h5py", "matplotlib"):
         try:
             out[pkg] = version(pkg)
         except PackageNotFoundError:  # pragma: no cover
             out[pkg] = "not installed"
     return out
+
+
+def made_by(summary: dict) -> str:
+    """``drillproc 0.1.0, commit <hash>, created <time>`` of a summary (the commit where it records one)."""
+    commit = summary.get("drillproc_commit")
+    if "drillproc_commit" not in summary:
+        commit_text = "commit not recorded (an older drillproc)"
+    else:
+        commit_text = f"commit {commit}" if commit else "not from a git checkout"
+    return f"drillproc {summary.get('drillproc_version', '?')}, {commit_text}, created {summary.get('created', '?')}"
+
+
+def parameter_files_text(summary: dict) -> str:
+    """The parameter files a summary's run read, with absolute path and sha256 ("" if none or not recorded)."""
+    files = summary.get("parameter_files") or []
+    return "; ".join(f"{f['path']} (given as {f['source']}, sha256 {f['sha256'] or 'unreadable'})" for f in files)
 
 
 def _same(a, b) -> bool:
@@ -106,6 +125,26 @@ def merged_history(result) -> list:
     return out
 
 
+def analysed_text(result) -> str:
+    """Which recording and which part of it a measured analysis covered, for the top of the report.
+
+    ``result`` is the measured :class:`~pipeline.report.inputs.ResultSet`: the file from its
+    ``summary.source`` (and the export it was ingested from), the window from ``summary.window``
+    or, for an analysis of the whole recording, its length from ``analysis.h5``.
+    """
+    src = result.summary.get("source") or {}
+    original = (src.get("original_source") or {}).get("source_file")
+    text = f"{src.get('file', '(not recorded)')}" + (f" (ingested from {original})" if original else "")
+    window = result.summary.get("window")
+    if window:
+        total = window.get("recording_duration_s")
+        return (text + f", window {window['start_s']:.6g}–{window['stop_s']:.6g} s"
+                + (f" of the {total:.6g} s recording" if total is not None else "") + " (analyse --start/--stop)")
+    rec = getattr(result, "recording", None)
+    duration = getattr(rec, "duration", None)
+    return text + (f", the whole recording (0–{duration:.6g} s)" if duration else ", the whole recording")
+
+
 def source_lines(summary: dict) -> list[str]:
     """The analysed / simulated source as recorded in a summary (file, sha256, original source)."""
     src = summary.get("source", {})
@@ -116,6 +155,8 @@ def source_lines(summary: dict) -> list[str]:
         lines.append(f"analysed window: {window['start_s']:.6g} to {window['stop_s']:.6g} s of the recording"
                      + (f" ({total:.6g} s long)" if total is not None else "")
                      + " (analyse --start/--stop); the results describe only the cycles in it")
+    elif summary.get("kind") == "analysis":
+        lines.append("analysed window: the whole recording")
     original = src.get("original_source")
     if original:
         for k, v in original.items():

@@ -38,6 +38,16 @@ QUANTITIES = [
 #: Columns of ``table2.csv`` (the issue's contract; intervals go to table2.md and the report).
 CSV_COLUMNS = ["quantity", "unit", "measured", "simulated", "error_rate_pct"]
 
+#: What each quantity of Table 2 and of the results table is, and what the power's interval is
+#: (Markdown, HTML and PDF): the paper defines the impact energy as ½·m_p·v² without an equation
+#: number (errata: 0.5 · 7.93 · 10.47² = 434.6 J) and the power as energy × frequency.
+METHOD_NOTE = ("Quantities: impact velocity = −v_p just before each strike, v_p reconstructed from P1 and P2 "
+               "by eq. 11 (with eq. 12) integrated between two strikes under the closed-period condition "
+               "eq. 27 (the simulation: the model's piston at x_p = 0); impact energy = ½·m_p·v² per cycle; "
+               "impact frequency = 1 / mean period of the accepted cycles, its interval that of the mean "
+               "period; impact power = mean energy × frequency, its interval that of the mean per-cycle "
+               "power (energy / period).")
+
 #: Decimals shown in table2.md / the HTML per unit (the CSV keeps full precision).
 DECIMALS = {"m/s": 2, "J": 2, "Hz": 2, "W": 1}
 
@@ -180,17 +190,39 @@ def table2_csv(rows: list[dict], *, synthetic: str = "") -> str:
                                   for r in rows), preamble=synthetic_csv_line(synthetic))
 
 
-def fmt(value, unit: str) -> str:
-    """A value rounded for display in ``unit``."""
+#: At most this many decimals more than :data:`DECIMALS` when the interval asks for them.
+MAX_EXTRA_DECIMALS = 2
+
+
+def row_decimals(unit: str, interval=None) -> int:
+    """Decimals of one table row: the unit's :data:`DECIMALS`, or more, so that the 95 % CI's
+    half-width shows two significant digits (at most :data:`MAX_EXTRA_DECIMALS` more).
+
+    Rounded to the unit's decimals, a mean of 10.4952 m/s with its interval [10.4671, 10.5233]
+    read "10.50 [10.47, 10.52]": a mean that looked to sit near the top of a symmetric interval,
+    and a value the analysis printed as 10.495. With three decimals: "10.495 [10.467, 10.523]".
+    """
+    base = DECIMALS.get(unit, 3)
+    if interval is None:
+        return base
+    half = (float(interval[1]) - float(interval[0])) / 2.0
+    if not (math.isfinite(half) and half > 0):
+        return base
+    wanted = 1 - math.floor(math.log10(half))          # two significant digits of the half-width
+    return int(min(max(base, wanted), base + MAX_EXTRA_DECIMALS))
+
+
+def fmt(value, unit: str, decimals: int | None = None) -> str:
+    """A value rounded for display in ``unit`` (``decimals``: :func:`row_decimals`, default the unit's)."""
     if value is None or not math.isfinite(value):
         return "–"
-    return f"{value:.{DECIMALS.get(unit, 3)}f}"
+    return f"{value:.{DECIMALS.get(unit, 3) if decimals is None else decimals}f}"
 
 
-def fmt_interval(interval, unit: str) -> str:
+def fmt_interval(interval, unit: str, decimals: int | None = None) -> str:
     if interval is None:
         return "–"
-    return f"[{fmt(interval[0], unit)}, {fmt(interval[1], unit)}]"
+    return f"[{fmt(interval[0], unit, decimals)}, {fmt(interval[1], unit, decimals)}]"
 
 
 def fmt_inside(flag) -> str:
@@ -212,9 +244,10 @@ def display_rows(rows: list[dict]) -> list[list[str]]:
     out = []
     for r in rows:
         u = r["unit"]
-        out.append([r["quantity"].replace("_", " "), u, fmt(r["measured"], u), fmt(r["simulated"], u),
-                    fmt_pct(r["error_rate_pct"]), fmt_interval(r["measured_ci95"], u),
-                    fmt_inside(r["simulated_in_ci95"]), fmt_interval(r["measured_cycles95"], u),
+        d = row_decimals(u, r["measured_ci95"])
+        out.append([r["quantity"].replace("_", " "), u, fmt(r["measured"], u, d), fmt(r["simulated"], u, d),
+                    fmt_pct(r["error_rate_pct"]), fmt_interval(r["measured_ci95"], u, d),
+                    fmt_inside(r["simulated_in_ci95"]), fmt_interval(r["measured_cycles95"], u, d),
                     fmt_inside(r["simulated_in_cycles95"])])
     return out
 
@@ -258,6 +291,7 @@ def table2_markdown(rows: list[dict], *, synthetic: str = "", systematic: str = 
               "95 % CI of the mean: Student-t interval of the measured mean over the accepted cycles, on their "
               "effective number n (1 − r)/(1 + r) where successive cycles are correlated "
               "(r = r₁ + (1 + 4r₁)/n > 0, the lag-1 autocorrelation r₁ corrected for its small-sample bias).",
-              "95 % of cycles: 2.5–97.5 % percentile range of the measured per-cycle values."]
+              "95 % of cycles: 2.5–97.5 % percentile range of the measured per-cycle values.",
+              METHOD_NOTE]
     lines += [systematic, ""] if systematic else [""]
     return "\n".join(lines)

@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from .._commit import source_commit
+from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
 from ..errors import DrillprocError, ParameterError
@@ -140,7 +142,10 @@ class SimulationResult:
         """The steady cycles as a table named like ``drillproc analyse``'s ``cycles.csv``.
 
         Times are from the first sample of :attr:`recording` (the start-up transient cut off),
-        so they line up with the recording as the analysis's do with a measured one.
+        so they line up with the recording as the analysis's do with a measured one. ``cycle``
+        counts from the run's first cycle, like ``summary.rejected``: the start-up cycles are
+        0 … ``steady_index`` − 1 there, so the first steady cycle is ``steady_index`` here (as
+        ``drillproc analyse`` numbers a cycle by its opening strike in both).
         """
         import pandas as pd
 
@@ -149,7 +154,7 @@ class SimulationResult:
         n = np.asarray(self.cycles["period_s"]).size
         t = {name: np.asarray(col)[k:] for name, col in self.cycles.items() if np.ndim(col) == 1 and len(col) == n}
         frame = pd.DataFrame({
-            "cycle": np.arange(t["period_s"].size),
+            "cycle": k + np.arange(t["period_s"].size),
             "start_time_s": t["start_s"] - offset,
             "end_time_s": t["end_s"] - offset,
             "period_s": t["period_s"],
@@ -341,6 +346,7 @@ def _summary(P, table, k, stats, res, duration, method, rtol, recording_start_s:
         "kind": "simulation",
         "synthetic": True,
         "drillproc_version": __version__,
+        "drillproc_commit": source_commit(),
         "created": now_iso(),
         "source": {"file": "simulation.h5", "sha256": None,
                    "original_source": {"generator": "pipeline.sim.simulate (reference simulator, synthetic)",
@@ -362,6 +368,7 @@ def _summary(P, table, k, stats, res, duration, method, rtol, recording_start_s:
         "cavitation": cav,
         "parameters": P.as_dict(),
         "parameter_sources": P.sources,
+        "parameter_files": parameter_files(P),
         "history": [history_entry("pipeline.sim.simulate", {"duration_s": duration, "method": method, "rtol": rtol})],
         "valve_impact_velocity_m_s": cyc.stat(table["valve_impact_velocity_m_s"][sl]),
         "valve_reversal_time_ms": cyc.stat(table["valve_reversal_time_ms"][sl]),
