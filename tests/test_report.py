@@ -582,8 +582,8 @@ def test_the_systematic_uncertainty_is_set_beside_the_error(tmp_path, monkeypatc
     ci = summary["impact_velocity_m_s"]["ci95"]
     note = (f"Systematic: the combined standard uncertainty of the measured impact velocity from the drill "
             f"parameters and sensors (Sensitivity) is 0.200 m/s ({100 * 0.2 / vm:.1f} %) (the CI's half-width: "
-            f"{(ci[1] - ci[0]) / 2:.3f} m/s); the simulated velocity lies {abs(vs - vm) / 0.2:.2f} of it from the "
-            "measured one.")
+            f"{(ci[1] - ci[0]) / 2:.3f} m/s); the simulated velocity differs from the measured one by "
+            f"{abs(vs - vm):.3f} m/s, {abs(vs - vm) / 0.2:.2f} times that uncertainty.")
     assert f"{abs(vs - vm) / 0.2:.2f}" == "1.50"                      # (10.77 - 10.47) / 0.2
     out = tmp_path / "out"
     assert note in (out / "table2.md").read_text()

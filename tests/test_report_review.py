@@ -332,3 +332,37 @@ def test_report_shows_the_ingest_warnings(inputs, monkeypatch):
     assert "WARNING (ingest): cut.txt: the last row" in pages[0]["text"]
     assert f"ingest: {said}" in re.sub(r"\s+", " ", pages[1]["text"])
     assert json.loads((inputs / "r" / "report.json").read_text())["warnings"]["ingest"] == [said]
+
+
+def _timeline_input(n_strikes, period_s=0.0235, fs=20480.0):
+    """A stand-in for a loaded analysis: a v_p trace with ``n_strikes`` strikes one period apart."""
+    from types import SimpleNamespace
+
+    n = int((n_strikes + 0.5) * period_s * fs)
+    strikes = (np.arange(n_strikes) * period_s * fs + 0.25 * period_s * fs).astype(np.int64)
+    rec = pipeline.Recording({"v_p": np.zeros(n)}, fs, synthetic=True, events={"strikes": strikes})
+    summary = {"kind": "analysis", "period_s": {"mean": period_s}}
+    return SimpleNamespace(recording=rec, summary=summary, pressures=None, pressures_note="not kept")
+
+
+@pytest.mark.parametrize("n_strikes, words", [(1, "the first strike"), (2, "the first cycle "),
+                                               (3, "the first 2 cycles"), (9, "the first 4 cycles")])
+def test_timeline_title_counts_the_cycles_it_shows(n_strikes, words):
+    """The timeline's title said 'the first 4 cycles' whatever the recording held."""
+    from pipeline.report.figures import timeline
+
+    figure = timeline(_timeline_input(n_strikes), synthetic="")
+    try:
+        assert words in figure.title
+    finally:
+        import matplotlib.pyplot as plt
+        plt.close(figure.figure)
+
+
+def test_rejected_cycles_before_time_zero_read_as_a_span():
+    """A simulation's start-up cycles lie before t = 0; '-0.0581–-0.0350' read as a double dash."""
+    from pipeline.report.html import _rejection_list
+
+    rows = _rejection_list({"rejected": [{"cycle": 0, "start_time_s": -0.0581, "end_time_s": -0.035,
+                                          "reason": "start-up"}]})
+    assert rows == [["0", "-0.0581 to -0.0350", "start-up"]]

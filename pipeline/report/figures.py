@@ -414,13 +414,14 @@ def timeline(measured, *, synthetic, n_cycles: int = 4):
     rec = measured.recording
     strikes = np.sort(rec.events.get("strikes", np.empty(0, dtype=np.int64)))
     period = _period(measured.summary)
-    title = f"Measured recording: the first {n_cycles} cycles with the detected strikes"
+    title = "Measured recording: the first cycles with the detected strikes"
     if strikes.size == 0:
         return LeftOut("timeline", title, "analysis.h5 holds no strikes")
     if not np.isfinite(period):
         return LeftOut("timeline", title, "the summary gives no mean period")
     start = max(0, int(strikes[0] - PRE_FRACTION * period * rec.fs))
-    stop = min(rec.n_samples, int(start + (n_cycles + PRE_FRACTION) * period * rec.fs))
+    window_stop = int(start + (n_cycles + PRE_FRACTION) * period * rec.fs)
+    stop = min(rec.n_samples, window_stop)
     t_ms = rec.times(start, stop) * 1e3
     rows = []
     if measured.pressures is not None and measured.pressures.fs == rec.fs:
@@ -434,6 +435,15 @@ def timeline(measured, *, synthetic, n_cycles: int = 4):
     fig, axes = plt.subplots(len(rows), 1, figsize=(9, 2.6 * len(rows) + 0.6), sharex=True, squeeze=False)
     colors = {"P1": "#2a9d8f", "P2": "#e76f51", "v_p reconstructed": MEASURED_COLOR}
     shown = strikes[(strikes >= start) & (strikes < stop)]
+    # the title counts the cycles the window holds (strike to strike; the last one's closing strike may
+    # fall just past the window's end): a short recording holds fewer than n_cycles
+    held = max(shown.size - 1, 0)
+    if shown.size and stop == window_stop and shown[-1] + 0.95 * period * rec.fs <= stop:
+        held += 1
+    held = min(n_cycles, held)
+    title = ("Measured recording: the first strike" if held == 0 else
+             f"Measured recording: the first {'cycle' if held == 1 else f'{held} cycles'}") \
+        + " with the detected strikes"
     for ax, (ylabel, traces) in zip(axes[:, 0], rows):
         for values, label in traces:
             ax.plot(t_ms, values, lw=0.8, label=label, color=colors.get(label))

@@ -136,7 +136,7 @@ def _rejection_list(summary) -> list[list[str]]:
     rows = []
     for r in (summary.get("rejected") or [])[:MAX_LISTED_REJECTIONS]:
         t0, t1 = r.get("start_time_s"), r.get("end_time_s")
-        span = f"{t0:.4f}–{t1:.4f}" if isinstance(t0, (int, float)) and isinstance(t1, (int, float)) else "–"
+        span = f"{t0:.4f} to {t1:.4f}" if isinstance(t0, (int, float)) and isinstance(t1, (int, float)) else "–"
         rows.append([str(r.get("cycle", "–")), span, r["reason"]])
     return rows
 

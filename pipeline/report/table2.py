@@ -275,7 +275,8 @@ def systematic_note(measured_summary: dict, simulated_summary: dict) -> str:
     against = f" (the CI's half-width: {(ci[1] - ci[0]) / 2.0:.3f} m/s)" if ci else ""
     return (f"Systematic: the combined standard uncertainty of the measured impact velocity from the drill "
             f"parameters and sensors (Sensitivity) is {sd:.3f} m/s ({100.0 * sd / abs(vm):.1f} %){against}; "
-            f"the simulated velocity lies {abs(vs - vm) / sd:.2f} of it from the measured one.")
+            f"the simulated velocity differs from the measured one by {abs(vs - vm):.3f} m/s, "
+            f"{abs(vs - vm) / sd:.2f} times that uncertainty.")
 
 
 def table2_markdown(rows: list[dict], *, synthetic: str = "", systematic: str = "") -> str:
