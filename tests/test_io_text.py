@@ -401,6 +401,28 @@ def test_time_jump_is_missing_samples(tmp_path):
         read(p)
 
 
+@pytest.mark.parametrize("sep", ["\t", ",", " "])
+def test_blank_lines_in_place_of_data_rows_are_named(tmp_path, sep):
+    # two data rows exported as blank lines: the samples are missing on those lines, not on the
+    # next data line (the message named line 13 before)
+    data = rows(12, sep=sep)
+    data[4:6] = ["", "  " if sep != " " else ""]
+    p = write(tmp_path / "a.txt", [h.replace("\t", sep) for h in HEADER[2:3] + [NAMES, UNITS]] + data)
+    with pytest.raises(DataError, match=r"time jumps .* at lines 8-9, blank \(the data resume on line 10\): "
+                                        r"samples are missing"):
+        read(p)
+
+
+def test_delimiters_only_line_is_named_in_a_tab_export(tmp_path):
+    # a tab-delimited line of tabs only is a row of empty cells for the parser, not a blank line:
+    # the message said "cannot parse the data rows from line 7 on"
+    data = rows(12)
+    data[4] = "\t" * 4
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"line 11, column 1 \('Time'\): empty cell"):
+        read(p)
+
+
 # --- bad cells, truncation, gaps ----------------------------------------------------------------------------
 def test_empty_file(tmp_path):
     p = tmp_path / "e.txt"

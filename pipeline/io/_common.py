@@ -247,6 +247,10 @@ class Source:
         Reader-specific facts recorded in the provenance (delimiter, encoding ...).
     locate : callable
         ``locate(row)`` -> text naming where data row ``row`` (0-based) is, e.g. ``"line 12"``.
+    locate_gap : callable or None
+        ``locate_gap(row)`` -> text naming where the samples missing just before data row ``row``
+        were, e.g. a blank line the parser skipped (``"line 104, blank (the data resume on line
+        105)"``); :meth:`where` of ``row`` when None.
     bad_rates : list of str
         Header fields or attributes that name a sample rate but give no usable one
         (``"header 'Sampling frequency' (0) is not a positive number of Hz"``): the error when no
@@ -264,6 +268,7 @@ class Source:
     synthetic: bool = False
     notes: dict = field(default_factory=dict)
     locate: Callable[[int], str] | None = None
+    locate_gap: Callable[[int], str] | None = None
     time_where: str = "the time column"
     bad_rates: list = field(default_factory=list)
     #: the time column carries no unit (read as seconds)
@@ -271,6 +276,10 @@ class Source:
 
     def where(self, row: int) -> str:
         return self.locate(row) if self.locate else f"sample {row}"
+
+    def where_gap(self, row: int) -> str:
+        """Where samples are missing just before data row ``row`` (a time jump into it)."""
+        return self.locate_gap(row) if self.locate_gap else self.where(row)
 
 
 def source_from_recording(rec: Recording, path, fmt: str) -> Source:
@@ -823,7 +832,7 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps) -> Res
                     k = int(jumps[0])
                     raise DataError(
                         f"{source.path}: time jumps by {d[k]:.6g} s (sample interval {dt_nominal:.6g} s) "
-                        f"at {source.where(base + k + 1)}: samples are missing. Repair the export.")
+                        f"at {source.where_gap(base + k + 1)}: samples are missing. Repair the export.")
             t_prev = float(t[-1])
         out = {}
         for p in plans:

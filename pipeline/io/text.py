@@ -433,12 +433,20 @@ class _Lines:
     def __init__(self, layout: TextLayout):
         self.layout = layout
 
-    def rows(self, start_row: int = 0, byte_offset: int | None = None):
+    def _blank(self, raw: bytes) -> bool:
+        """A line the block parser skips as blank: nothing but spaces and tabs, the delimiter excepted
+        (pandas' C tokenizer: a tab-delimited line holding a tab is a row of empty cells, not blank)."""
+        delim = self.layout.delimiter
+        return not raw.strip(b" \t\r\n" if delim == _WS else b" \t\r\n".replace(delim.encode("latin-1"), b""))
+
+    def rows(self, start_row: int = 0, byte_offset: int | None = None, blank_lines: list | None = None):
         """Yield (row, line_number_1based, text) for data rows from ``start_row`` (blank lines skipped).
 
         With ``byte_offset`` (bytes after the header lines where data row ``start_row`` begins, as
         the block parser cut the text) the walk starts there, counting lines on the way, so that it
         lands on the same row whatever pandas counted as a row before it (a lone CR, a quoted newline).
+        With ``blank_lines`` (a list), it holds, at each yield, the numbers of the blank lines skipped
+        since the previous data row.
         """
         lay = self.layout
         with _open(lay) as fh:
@@ -457,15 +465,33 @@ class _Lines:
                 row = start_row
             for raw in fh:
                 lineno += 1
-                if not raw.strip():
+                if self._blank(raw):
+                    if blank_lines is not None:
+                        blank_lines.append(lineno)
                     continue
                 if row >= start_row:
                     yield row, lineno, raw.rstrip(b"\r\n").decode("latin-1")
+                if blank_lines is not None:
+                    blank_lines.clear()
                 row += 1
 
     def line_of(self, row: int) -> str:
         for r, lineno, _ in self.rows(row):
             return f"line {lineno}"
+        return f"data row {row + 1}"
+
+    def gap_before(self, row: int) -> str:
+        """Where the samples missing just before data row ``row`` were: the blank line(s) the parser
+        skipped between rows ``row - 1`` and ``row`` when there are any (a data line exported empty),
+        else the line of row ``row``."""
+        blanks: list = []
+        for r, lineno, _ in self.rows(max(row - 1, 0), blank_lines=blanks):
+            if r < row:
+                continue
+            if not blanks:
+                return f"line {lineno}"
+            lines = f"line {blanks[0]}" if len(blanks) == 1 else f"lines {blanks[0]}-{blanks[-1]}"
+            return f"{lines}, blank (the data resume on line {lineno})"
         return f"data row {row + 1}"
 
 
@@ -711,6 +737,7 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
 
     source = Source(path, format_name, columns, guarded_blocks if lay.compression else blocks, rates=lay.rates, has_time=ti is not None, header=header,
                   start_time=start_time, synthetic=synthetic, notes=notes, locate=lines.line_of,
+                    locate_gap=lines.gap_before,
                     time_where=f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column",
                     bad_rates=list(lay.bad_rates), time_unitless=ti is not None and not all_cols[ti].unit)
     return source
