@@ -413,6 +413,37 @@ def test_blank_lines_in_place_of_data_rows_are_named(tmp_path, sep):
         read(p)
 
 
+@pytest.mark.parametrize("chunk", [None, 300])
+def test_one_blank_line_in_place_of_a_row_is_refused(tmp_path, monkeypatch, chunk):
+    # times exact to the printed digits: the step over the lost sample is 2.0 intervals, which the
+    # time-jump test (> 2 intervals) let through, so the sample was lost without a word
+    if chunk:
+        monkeypatch.setattr(text, "CHUNK_BYTES", chunk)      # blank lines on and near block boundaries
+    data = [f"{i / 256000:.10g},{100 + i % 7}" for i in range(200)]
+    for k in (37, 38, 90, 121):
+        lost = list(data)
+        lost[k] = ""
+        p = write(tmp_path / f"lost{k}.csv", ["Sampling frequency,256000 Hz", "Time,P1", "s,bar"] + lost)
+        with pytest.raises(DataError, match=rf"at line {k + 4}, blank \(the data resume on line {k + 5}\): "
+                                            "samples are missing"):
+            read(p)
+        # a blank line between intact rows loses nothing and reads as before
+        kept = list(data)
+        kept.insert(k, " ")
+        rec = read(write(tmp_path / f"kept{k}.csv", ["Sampling frequency,256000 Hz", "Time,P1", "s,bar"] + kept))
+        np.testing.assert_array_equal(rec["P1"], (100 + np.arange(200) % 7) * 1e5)
+
+
+def test_blank_line_without_a_time_column_is_warned_of(tmp_path):
+    data = rows(12, time=False)
+    data[4] = ""
+    p = write(tmp_path / "a.txt", HEADER + ["P1\tP2\tP3\tP4", "bar\tbar\tbar\tbar"] + data)
+    with pytest.warns(DrillprocWarning, match=r"blank data lines, the first at line 11, blank \(the data resume "
+                                              r"on line 12\); with no time column"):
+        rec = read(p)
+    assert rec.n_samples == 11
+
+
 def test_delimiters_only_line_is_named_in_a_tab_export(tmp_path):
     # a tab-delimited line of tabs only is a row of empty cells for the parser, not a blank line:
     # the message said "cannot parse the data rows from line 7 on"

@@ -215,10 +215,17 @@ class Column:
 
 @dataclass
 class Block:
-    """A block of consecutive rows: ``values`` shape (n_rows, n_columns) in source units."""
+    """A block of consecutive rows: ``values`` shape (n_rows, n_columns) in source units.
+
+    ``after_blank`` (int array or None): rows of the block that follow one or more blank lines in the
+    file, which the reader skipped (a data row exported empty loses its sample there: the time step
+    into such a row is judged at 1.5 sample intervals, and without a time column the blank lines are
+    warned of).
+    """
 
     values: np.ndarray
     time: np.ndarray | None = None
+    after_blank: np.ndarray | None = None
 
 
 @dataclass
@@ -803,6 +810,7 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps) -> Res
     n = 0
     t_first = t_prev = None
     dt_nominal = None
+    blank_warned = False
     for block in source.blocks():
         values = block.values
         rows = values.shape[0]
@@ -828,12 +836,25 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps) -> Res
                 dt_nominal = float(np.median(d))
             if dt_nominal and d.size:
                 jumps = np.flatnonzero(d > 2.0 * dt_nominal)
+                if block.after_blank is not None and block.after_blank.size:
+                    # across a blank line one missing sample doubles the step: judged at 1.5 intervals
+                    # there (elsewhere at 2, so that a coarsely printed time column does not trip it)
+                    at = np.asarray(block.after_blank, dtype=np.int64) - (1 if t_prev is None else 0)
+                    at = at[at >= 0]
+                    jumps = np.union1d(jumps, at[d[at] > 1.5 * dt_nominal])
                 if jumps.size:
                     k = int(jumps[0])
                     raise DataError(
                         f"{source.path}: time jumps by {d[k]:.6g} s (sample interval {dt_nominal:.6g} s) "
                         f"at {source.where_gap(base + k + 1)}: samples are missing. Repair the export.")
             t_prev = float(t[-1])
+        elif block.after_blank is not None and block.after_blank.size and not blank_warned:
+            blank_warned = True
+            k = int(block.after_blank[0])
+            warnings.warn(f"{source.path}: skipped blank data lines, the first at {source.where_gap(n + k)}; with "
+                          "no time column it cannot be told whether samples are missing there (if so, every time "
+                          "after it is early by as many samples). Check the export, or give it a time column.",
+                          DrillprocWarning, stacklevel=2)
         out = {}
         for p in plans:
             col = values[:, p.column]

@@ -532,11 +532,42 @@ class _View(io.RawIOBase):
         return out
 
 
-def _parsed_blocks(fh, read_kw: dict, size: int | None = None):
-    """``(rows, byte_offset)`` for the rest of binary stream ``fh``, in pieces of about ``size`` bytes.
+def _blank_runs(buf, size: int, n_rows: int, delimiter: str):
+    """Where the parser skipped blank lines in ``buf[:size]`` (bytes it parsed into ``n_rows`` rows).
+
+    Returns ``(after, ends_blank)``: int array of the rows (0-based in the piece) that follow one or
+    more blank lines, and whether the piece ends with blank lines (so that the next piece's first row
+    follows them). A blank line holds nothing but spaces, tabs and CR, the delimiter excepted, as for
+    pandas' C tokenizer. Costs a count of the line ends (~5 % of the parse) when there are none; ``(None, False)`` where the lines
+    do not add up to the rows (a lone CR or a quoted line end), so that nothing is claimed.
+    """
+    codes = np.frombuffer(buf, dtype=np.uint8, count=size)
+    n_lines = int(np.count_nonzero(codes == 10)) + (1 if size and buf[size - 1] != 10 else 0)
+    if n_lines <= n_rows:
+        return None, False
+    chars = b" \t\r" if delimiter == _WS else b" \t\r".replace(delimiter.encode("latin-1"), b"")
+    blank = re.compile(rb"(?m)^[" + re.escape(chars) + rb"]*$")
+    starts = np.array([m.start() for m in blank.finditer(buf, 0, size) if m.start() < size], dtype=np.int64)
+    if n_lines - starts.size != n_rows:
+        return None, False
+    ends = np.flatnonzero(codes == 10)
+    line = np.searchsorted(ends, starts)            # 0-based line number of each blank line
+    last_of_run = np.ones(line.size, dtype=bool)
+    last_of_run[:-1] = line[1:] != line[:-1] + 1
+    line = line[last_of_run] + 1                    # the line after each run of blank lines ...
+    rows_before = np.flatnonzero(last_of_run) + 1   # ... after this many blank lines in all
+    after = line - rows_before                      # its row: lines before it less the blank ones
+    ends_blank = bool(after.size) and after[-1] >= n_rows
+    return after[after < n_rows], ends_blank
+
+
+def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | None = None):
+    """``(rows, byte_offset, after_blank)`` for the rest of binary stream ``fh``, in pieces of about
+    ``size`` bytes.
 
     Each piece ends at a line end; ``rows`` is its data as a float array (pandas' C parser, columns
-    contiguous), ``byte_offset`` where the piece starts in the stream.
+    contiguous), ``byte_offset`` where the piece starts in the stream, ``after_blank`` the rows that
+    follow blank lines (see :func:`_blank_runs`; with ``delimiter`` given, else None).
 
     Two pieces are parsed at a time in worker threads while the next is read. The pieces are read
     into a few reused buffers (a fresh 16 MB buffer per piece costs more than parsing it on a machine
@@ -551,19 +582,23 @@ def _parsed_blocks(fh, read_kw: dict, size: int | None = None):
 
     size = size or CHUNK_BYTES
 
-    def parse(piece):
+    def parse(piece, buf):
         try:
-            return pd.read_csv(_View(piece), **read_kw).to_numpy(dtype=np.float64)
+            values = pd.read_csv(_View(piece), **read_kw).to_numpy(dtype=np.float64)
         except pd.errors.EmptyDataError:
-            return None
+            return None, (None, False)
         except (ValueError, pd.errors.ParserError) as exc:
-            return exc
+            return exc, (None, False)
+        if delimiter is None:
+            return values, (None, False)
+        return values, _blank_runs(buf, len(piece), values.shape[0], delimiter)   # (piece is buf[:n])
 
     free = []                                    # buffers whose piece has been parsed
     pending = deque()                            # (future, byte offset of its piece, its buffer)
     rest = b""                                   # the unfinished last line of the previous read
     offset = 0
     done = False
+    carried_blank = False                        # the previous piece ended with blank lines
     with ThreadPoolExecutor(max_workers=2) as pool:
         try:
             while not done:
@@ -583,14 +618,19 @@ def _parsed_blocks(fh, read_kw: dict, size: int | None = None):
                 cut = filled if done else buf.rfind(b"\n", 0, filled) + 1
                 rest = bytes(view[cut:filled])
                 if cut:                          # (no line end yet: a very long line, keep reading)
-                    pending.append((pool.submit(parse, view[:cut]), offset, buf))
+                    pending.append((pool.submit(parse, view[:cut], buf), offset, buf))
                     offset += cut
                 while pending and (done or len(pending) >= 2):
                     future, at, used = pending.popleft()
-                    result = future.result()
+                    result, (after, ends_blank) = future.result()
                     free.append(used)
-                    if result is not None:
-                        yield result, at
+                    if result is None:
+                        carried_blank = carried_blank or delimiter is not None
+                        continue
+                    if carried_blank and not isinstance(result, Exception) and result.shape[0]:
+                        after = np.union1d(np.zeros(1, np.int64), after if after is not None else np.zeros(0, np.int64))
+                    carried_blank = ends_blank
+                    yield result, at, after
                     if isinstance(result, Exception):
                         return
         finally:
@@ -694,7 +734,7 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
         with _open(lay) as fh:
             for _ in range(lay.data_start):
                 fh.readline()
-            for chunk, at in _parsed_blocks(fh, read_kw):
+            for chunk, at, after_blank in _parsed_blocks(fh, read_kw, delimiter=lay.delimiter):
                 if isinstance(chunk, Exception):
                     values, truncated = _diagnose(lay, n_done, all_cols, chunk, at)
                 else:
@@ -705,7 +745,10 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                     t = None
                     if ti is not None:
                         t = values[:, ti] * lay.time_scale if lay.time_scale != 1.0 else values[:, ti]
-                    yield Block(values[:, keep], t)
+                    if after_blank is not None and values is not chunk:
+                        after_blank = after_blank[after_blank < values.shape[0]]
+                    yield Block(values[:, keep], t, after_blank if after_blank is not None and after_blank.size
+                                else None)
                 n_done += values.shape[0]
                 if truncated:
                     break
