@@ -286,6 +286,53 @@ def test_offset_sensitivity_matches_an_offset_recording(analysed):
         assert change == pytest.approx(d[f"{ch}_offset"], rel=0.1)
 
 
+def _p2_shifted(rec, samples):
+    """P1..P4 of ``rec`` with P2 delayed by a whole number of samples (ends held): no interpolation."""
+    chans = {k: np.asarray(rec[k], dtype=np.float64) for k in ("P1", "P2", "P3", "P4")}
+    x, y = chans["P2"], np.empty_like(chans["P2"])
+    if samples > 0:
+        y[samples:], y[:samples] = x[:-samples], x[0]
+    else:
+        y[:samples], y[samples:] = x[-samples:], x[-1]
+    chans["P2"] = y
+    return Recording(chans, rec.fs, synthetic=True)
+
+
+@pytest.mark.parametrize("cavitated", [False, True])
+def test_skew_sensitivity_matches_a_skewed_recording(analysed, params, cavitated):
+    """The P2-skew term predicts what delaying P2 against P1 in the data does, both where the strikes
+    are timed from the P2 onset (they move with P2, which partly cancels the force's shift) and where
+    the rear chamber has cavitated and P1's kink times them (they stay)."""
+    if cavitated:
+        cr = constructed_recording(PistonModel.from_params(params), n_cycles=8, variation=0.05, seed=3,
+                                   start_fraction=0.3, end_fraction=0.4, noise_pa=1e5,
+                                   rear_cavitation=(0.8e-3, 0.5e-3))
+        res = analyse(cr.recording)
+    else:
+        cr, _, res = analysed
+    criteria = res.summary["detector"]["strike_criteria"]
+    assert criteria["p1_expansion_kink" if cavitated else "p2_onset"] == res.summary["n_strikes"]
+    skew = SENSITIVITY[[p[0] for p in SENSITIVITY].index("P2_skew")][2]
+    d = {it["parameter"]: it["delta_impact_velocity_m_s"] for it in res.summary["uncertainty"]["impact_velocity_sensitivity"]}
+    assert (d["P2_skew"] > 0) == cavitated        # measured: +0.076 % and -0.046 % per 10 µs
+    base = res.summary["impact_velocity_m_s"]["mean"]
+    for samples in (2, -2):
+        shifted = analyse(_p2_shifted(cr.recording, samples), sensitivity=False)
+        change = shifted.summary["impact_velocity_m_s"]["mean"] - base
+        assert change == pytest.approx(d["P2_skew"] * samples / (skew * cr.recording.fs), rel=0.1)
+
+
+def test_delayed_interpolates_between_samples():
+    from pipeline.analysis import _delayed
+
+    x = np.arange(10.0) ** 2
+    np.testing.assert_allclose(_delayed(x, 2.0)[2:], x[:-2])
+    y = _delayed(x, 1.25)
+    np.testing.assert_allclose(y[3:], 0.75 * x[2:-1] + 0.25 * x[1:-2])
+    assert y[0] == x[0]                               # the start is held
+    np.testing.assert_allclose(_delayed(x, -1.5)[:7], 0.5 * (x[1:8] + x[2:9]))
+
+
 @pytest.mark.parametrize("block", [5, 9, 1000, 1 << 16])
 def test_floor_time_matches_a_plain_moving_average_at_any_block_size(block):
     from pipeline.analysis.metrics import CAVITATION_PA, FloorTime

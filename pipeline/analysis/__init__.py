@@ -48,8 +48,21 @@ SENSITIVITY = [
     ("strike_timing", "timing", 1, "±1 sample (strike onset resolution of the detector)"),
     ("P1_offset", "offset_p1", 5.0e4, "±0.05 MPa (P1 sensor zero offset: ~0.1 % of a 50 MPa range)"),
     ("P2_offset", "offset_p2", 5.0e4, "±0.05 MPa (P2 sensor zero offset: ~0.1 % of a 50 MPa range)"),
+    ("P2_skew", "skew_p2", 10.0e-6, "±10 µs (P2 delayed against P1: transducers, tap passages, cabling, filters)"),
 ]
 SENSITIVITY_MAX_CYCLES = 50
+# The inter-channel skew term (P2_skew, s). A SCADAS frame samples all its channels on one clock, and
+# its decimation filters are linear-phase and identical for channels set to the same rate and
+# bandwidth, so the acquisition's own skew is far below a sample: Siemens states ±0.2° at 20 kHz
+# (28 ns) between channels of two separate SCADAS XS frames synchronised by IEEE 1588 (KB000032106);
+# no figure for channels of one frame was found, which can only be better. What differs between P1 and
+# P2 is outside it: the transducers (a 100 kHz-bandwidth sensor delays by ~1.6 µs, 1/(2π·100 kHz);
+# two sensors or a mixed analogue filter setting differ by about that), the cables (ns) and the
+# tap passages from chamber to diaphragm (oil, c ≈ √(K_e/ρ) ≈ 1.4 km/s: 7 µs per cm of length
+# difference). ±10 µs (2 samples at 204.8 kHz) bounds these with room; a P2 channel set to a
+# different anti-alias filter or rate than P1 is a setup error beyond it (50 µs moves the bundled
+# sample's mean impact velocity by +0.44 %). Strikes timed from the P2 onset move with P2 (to the
+# nearest sample, as the detector rounds), strikes timed from P1's kink stay.
 
 #: Lowest sample rate at which strikes timed from the P2 onset are trusted, Hz. Measured on a
 #: constructed recording (16 cycles, ±5 % variation, P2 above the floor at every strike: P2 onset
@@ -695,7 +708,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     if freq_ci:
         summary["impact_frequency_ci95_hz"] = freq_ci
     if sensitivity:
-        summary["uncertainty"] = _sensitivity(p1, p2, strikes, good, fs, model, v_imp, rec.n_samples, work)
+        summary["uncertainty"] = _sensitivity(p1, p2, strikes, good, fs, model, v_imp, rec.n_samples, work,
+                                              criterion=detection.criterion)
     if sha256 is not None:
         source["sha256"] = sha256.result()
     entry = history_entry("pipeline.analysis.analyse", options or {}, input_sha256=source["sha256"],
@@ -916,13 +930,66 @@ def _version() -> str:
     return __version__
 
 
-def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None) -> dict:
+def _delayed(x: np.ndarray, delay: float) -> np.ndarray:
+    """``x`` delayed by ``delay`` samples (fractional; linear interpolation, ends held): y[i] = x(i − delay)."""
+    k = int(np.floor(delay))
+    f = delay - k
+    n = x.size
+    src = np.clip(np.arange(n) - k, 0, n - 1)
+    y = x[src].astype(np.float64)
+    if f:
+        y *= 1.0 - f
+        y += f * x[np.clip(src - 1, 0, n - 1)]
+    return y
+
+
+def _cycle_segments(p1, p2, strikes, cycles, margin: int):
+    """The samples of ``cycles`` (and ``margin`` either side) laid end to end.
+
+    Returns ``(p1c, p2c, strikes_c, cycles_c, spans)``: channels of the pieces, the strikes of each
+    piece's cycle as pairs (cycle ``j`` of the result runs from ``strikes_c[2j]`` to
+    ``strikes_c[2j + 1]``), ``cycles_c`` = 0, 2, 4 ..., and each piece's ``(lo, hi)`` in the recording.
+    A few cycles of a long recording are then perturbed without a copy of its whole channels.
+    """
+    n = len(p1)
+    spans, pieces1, pieces2, pairs = [], [], [], []
+    at = 0
+    for c in cycles:
+        lo, hi = max(int(strikes[c]) - margin, 0), min(int(strikes[c + 1]) + margin + 1, n)
+        pieces1.append(np.asarray(p1[lo:hi], dtype=np.float64))
+        pieces2.append(np.asarray(p2[lo:hi], dtype=np.float64))
+        pairs += [at + int(strikes[c]) - lo, at + int(strikes[c + 1]) - lo]
+        spans.append((lo, hi))
+        at += hi - lo
+    return (np.concatenate(pieces1), np.concatenate(pieces2), np.array(pairs, dtype=np.int64),
+            np.arange(0, 2 * len(cycles), 2), spans)
+
+
+def _skewed_cycles(p1, p2, strikes, criterion, cycles, delay: float):
+    """:func:`_cycle_segments` with P2 delayed by ``delay`` samples against P1, the strikes timed from
+    the P2 onset moved with it (to the nearest sample), those timed from P1's kink kept."""
+    margin = int(np.ceil(abs(delay))) + 2
+    p1c, p2c, pairs, cyc, spans = _cycle_segments(p1, p2, strikes, cycles, margin)
+    pieces, at = [], 0
+    for lo, hi in spans:
+        pieces.append(_delayed(p2c[at:at + hi - lo], delay))
+        at += hi - lo
+    p2c = np.concatenate(pieces)
+    if criterion is not None:
+        crit = np.empty(pairs.size, dtype=object)
+        crit[0::2], crit[1::2] = criterion[cycles], criterion[cycles + 1]
+        pairs = pairs + np.where(crit == P2_ONSET, int(np.rint(delay)), 0)
+    return p1c, p2c, pairs, cyc
+
+
+def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, criterion=None) -> dict:
     """Change of the mean impact velocity under each perturbation of :data:`SENSITIVITY`.
 
     Evaluated on at most :data:`SENSITIVITY_MAX_CYCLES` evenly spaced accepted cycles (the shift is
     systematic, nearly the same in every cycle); the reported change is half the difference between
     the + and − perturbations, treated as one standard uncertainty; combined in quadrature with the
-    standard error of the mean.
+    standard error of the mean. ``criterion`` (the detector's per strike) says which strikes move with
+    a P2 skew.
     """
     sub = good[np.unique(np.linspace(0, good.size - 1, min(good.size, SENSITIVITY_MAX_CYCLES)).astype(int))]
     base = reconstruct_velocity(p1, p2, strikes, fs, model, traces=False, cycles=sub,
@@ -935,6 +1002,9 @@ def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None) 
             if attr == "timing":
                 shifted = np.clip(strikes + sign * int(size), 0, n_samples - 1)
                 r = reconstruct_velocity(p1, p2, shifted, fs, model, traces=False, cycles=sub, workspace=work)
+            elif attr == "skew_p2":
+                p1c, p2c, pairs, cyc = _skewed_cycles(p1, p2, strikes, criterion, sub, sign * size * fs)
+                r = reconstruct_velocity(p1c, p2c, pairs, fs, model, traces=False, cycles=cyc)
             elif attr.startswith("offset_"):
                 offset = (sign * size, 0.0) if attr == "offset_p1" else (0.0, sign * size)
                 r = reconstruct_velocity(p1, p2, strikes, fs, dataclasses.replace(model, p_offset=offset),
