@@ -79,6 +79,39 @@ def test_less_than_a_cycle_is_too_short_not_a_unit_mix_up():
     assert "wrong unit" not in msg and "over the 0.01 s analysed" in msg
 
 
+# windows of the bundled sample (period 23.6 ms) of 0.5-1.5 cycles where the detector, with no period to
+# find, timed a strike's rebound spike and the bumps 2-4 ms after it: what each said before
+@pytest.mark.parametrize("start_s, cycles, before", [
+    (0.2126, 1.0, "eq. 27 failed: P1 and P2 probably swapped or the parameter file wrong"),
+    (0.8630, 1.5, "eq. 27 failed: P1 and P2 probably swapped or the parameter file wrong"),
+    (0.1975, 0.5, "P1 probably in the wrong unit"),
+    (0.4389, 0.5, "one spurious 1.8 ms cycle analysed, 1 warning"),
+])
+def test_a_window_too_short_for_the_period_says_so(start_s, cycles, before):
+    rec = pipeline.read(SAMPLE)
+    with pytest.raises(AnalysisError) as e:
+        analyse(rec, window=(start_s, start_s + cycles * 0.0236), sensitivity=False)
+    msg = str(e.value)
+    assert "the strikes are not one per cycle" in msg and "too short for the detector" in msg
+    assert "analyse at least three cycles" in msg and "lack" in msg
+    assert "swapped" not in msg and "wrong unit" not in msg and "eq. 27" not in msg
+
+
+def test_the_swing_check_passes_whole_cycles(constructed):
+    from pipeline.analysis import _check_cycle_swings
+
+    rec, params = constructed
+    whole = analyse(_with(rec, {}), params, sensitivity=False)
+    _check_cycle_swings(rec["P1"], rec["P2"], whole.strikes, rec.fs, params.P_out, params.P_in, "x")
+    # a doubled strike in one cycle of ten is left to the period limits
+    s = np.sort(np.append(whole.strikes, whole.strikes[3] + 400))
+    _check_cycle_swings(rec["P1"], rec["P2"], s, rec.fs, params.P_out, params.P_in, "x")
+    # strikes 2 ms apart throughout are refused
+    fake = np.arange(whole.strikes[0], whole.strikes[-1], int(0.002 * rec.fs))
+    with pytest.raises(AnalysisError, match=r"'x': \d+ of the \d+ cycles between .* not one per cycle"):
+        _check_cycle_swings(rec["P1"], rec["P2"], fake, rec.fs, params.P_out, params.P_in, "x")
+
+
 def test_the_cycle_check_keeps_whole_cycles_in_any_unit(constructed):
     rec, params = constructed
     p1, p2 = rec["P1"], rec["P2"]

@@ -309,6 +309,58 @@ def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: flo
                         "were written.")
 
 
+def _check_cycle_swings(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, fs: float, p_out: float,
+                        supply_pa: float, where: str) -> None:
+    """Refuse strikes that are not one per cycle: most cycles between them lack a chamber's swing.
+
+    Each piston chamber goes from its low state (below :data:`CYCLE_LOW_FRACTION` of its high level,
+    or twice P_out / P_in) to its high state (above half of it) within every cycle (bundled sample,
+    simulator, constructed recordings: P1's and P2's lowest reading in a cycle is −0.5 to +0.02 of
+    the high level, the highest 0.98-1.6). Data shorter than two periods give the detector no period
+    to find: it takes the 2-4 ms spacing of a strike's rebound spike and the bumps after it for the
+    period and times strikes on them, between which P1 stays high (0.38-0.68 of its high level on
+    the bundled sample's 1-2 cycle windows). The cycles then failed eq. 27, and the message called the
+    channels swapped or the parameter file wrong; a half-cycle window's single spurious cycle was even
+    analysed. A doubled strike in a long recording lacks the swing in one cycle of many, which the
+    period limits reject: only a majority of such cycles is refused here.
+    """
+    if strikes.size < 2:
+        return
+    limit = max(CYCLE_LOW_FRACTION, 2.0 * p_out / supply_pa) if supply_pa > 0 else CYCLE_LOW_FRACTION
+    seg = strikes[:-1]
+    m = seg.size
+    lacking = np.zeros(m, dtype=bool)
+    what = []
+    for ch, x in (("P1", p1), ("P2", p2)):
+        h = high_level(x)
+        if not (np.isfinite(h) and h > 0):
+            return
+        y = x[:strikes[-1]]
+        lows = np.fmin.reduceat(y, seg) / h
+        highs = np.fmax.reduceat(y, seg) / h
+        no_low, no_high = lows > limit, highs < 0.5
+        lacking |= no_low | no_high
+        if no_low.any():
+            what.append(f"{ch} does not drop to its low state in {int(no_low.sum())} of them (lowest reading "
+                        f"{float(np.nanmin(lows)):.2f} of its high level {h / 1e6:.3g} MPa; a cycle goes below {limit:.2f})")
+        if no_high.any():
+            what.append(f"{ch} does not rise to its high state in {int(no_high.sum())} of them (highest reading "
+                        f"{float(np.nanmax(highs)):.2f} of its high level {h / 1e6:.3g} MPa; a cycle goes above 0.5)")
+    k = int(lacking.sum())
+    if 2 * k < m or k == 0:
+        return
+    duration = p1.size / fs
+    cycles = f"{k} of the {m} cycles" if m > 1 else "the one cycle"
+    raise AnalysisError(f"'{where}': {cycles} between the {strikes.size} strikes found in P2 (median "
+                        f"{float(np.median(np.diff(strikes))) / fs * 1e3:.2f} ms long) lack{'' if m > 1 else 's'} the "
+                        f"swing that each chamber makes in every cycle: {'; '.join(what)}. So the strikes are not one per cycle "
+                        "(a strike's rebound spike and the weaker bumps 2-4 ms after it, or ripple, were taken for "
+                        f"strikes): the {duration:.4g} s analysed are too short for the detector, which needs the "
+                        "period to show twice: analyse at least three cycles (0.1 s at 40 Hz). (Over a long "
+                        "recording, P1 or P2 is not a piston chamber's pressure: check with drillproc info and "
+                        "re-ingest with --channel.) No results were written.")
+
+
 def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, notices: list) -> dict:
     """Refuse P1 and P2 whose high levels disagree, warn if both disagree with the supply pressure.
 
@@ -500,6 +552,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                             f"{detection.observed}. At least two strikes are needed to close a cycle; "
                             "analyse a longer recording. No results were written.")
     _check_cycle(p1, detection.cleaned, int(strikes.size), duration, float(params.P_out), float(params.P_in), where)
+    _check_cycle_swings(p1, detection.cleaned, strikes, fs, float(params.P_out), float(params.P_in), where)
     n_kink = int(np.count_nonzero(detection.criterion == P1_KINK))
     if n_kink and fs < P1_KINK_MIN_FS:
         _warn(notices, f"{where}: {n_kink} of {strikes.size} strikes are timed from P1's expansion kink (the rear "
