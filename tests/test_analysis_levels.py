@@ -97,6 +97,19 @@ def test_a_window_too_short_for_the_period_says_so(start_s, cycles, before):
     assert "swapped" not in msg and "wrong unit" not in msg and "eq. 27" not in msg
 
 
+@pytest.mark.parametrize("start_s, cycles", [(0.1691, 2.0), (0.1549, 2.5), (0.6945, 3.0)])
+def test_a_few_cycles_floor_readings_are_not_called_an_offset(start_s, cycles):
+    """On 2-3 cycles the median of P1's ~15-30 floor readings fell to -0.17 MPa (the sample's P1
+    offset is -0.006 MPa), which was warned of as a zero offset below vacuum; its standard error is
+    now part of the test."""
+    rec = pipeline.read(SAMPLE)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = analyse(rec, window=(start_s, start_s + cycles * 0.0236), sensitivity=False)
+    assert res.summary["cavitation"]["floor_level_pa"]["P1"] < -0.151e6          # the reading itself
+    assert not [w for w in caught if "below absolute vacuum" in str(w.message)]
+
+
 def test_the_swing_check_passes_whole_cycles(constructed):
     from pipeline.analysis import _check_cycle_swings
 

@@ -687,7 +687,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         # an offset floor is a plateau: its readings spread by about the noise (a dip through the
         # band, such as a constructed P1 that carries P2's force, is not a floor)
         flat = level is not None and floor.level_spread_pa() <= 2.0 * floor.noise_pa + CAVITATION_OFFSET_PA
-        if flat and level < VACUUM_PA - CAVITATION_OFFSET_PA:
+        # beyond 3 standard errors of the level too: on 2-3 cycles of the bundled sample (P1 offset
+        # −0.006 MPa) the median of its ~15-30 floor readings fell to −0.17 MPa in 33 of ~480 windows
+        if flat and level < VACUUM_PA - CAVITATION_OFFSET_PA - 3.0 * floor.level_noise_pa():
             effect = ("eq. 11 sees that offset as a constant force A·ΔP, so the impact velocity is biased "
                       "beyond the uncertainty budget's ±0.05 MPa" if ch in ("P1", "P2")
                       else "only the cavitation summary uses this channel")

@@ -315,6 +315,16 @@ class FloorTime:
             return None
         return float(1.4826 * np.median(np.abs(values - np.median(values))))
 
+    def level_noise_pa(self) -> float | None:
+        """Standard error of :meth:`level_pa`, Pa: 1.2533 · :meth:`level_spread_pa` / √(readings behind
+        it) (the median of Gaussian noise). A few cycles give few readings: on 1-2 cycles of the bundled
+        sample (~15-30 readings at 0.23 MPa of noise) it is ~0.05-0.07 MPa, as large as the offsets
+        the level is judged for."""
+        values = np.concatenate(self._values) if self._values else np.zeros(0)
+        if not values.size:
+            return None
+        return float(1.2533 * self.level_spread_pa() / math.sqrt(values.size))
+
     def per_cycle(self, starts, stops) -> np.ndarray:
         """Time at the floor within ``[start, stop)`` of each cycle, s."""
         idx = np.concatenate(self._idx) if self._idx else np.zeros(0, dtype=np.int64)
