@@ -347,10 +347,21 @@ def test_floor_time_matches_a_plain_moving_average_at_any_block_size(block):
         f.add(a, x[a:a + block])
     n = f.n
     c = np.concatenate([[0.0], np.cumsum(x)])
-    expected = np.flatnonzero((c[n:] - c[:-n]) <= (CAVITATION_PA + f.band_pa) * n) + n // 2
+    sums = c[n:] - c[:-n]
+    expected = np.flatnonzero(sums <= (CAVITATION_PA + f.wide_band_pa) * n) + n // 2    # the floor readings
     got = np.concatenate(f._idx)
     np.testing.assert_array_equal(got, expected)
-    assert f.per_cycle([0], [x.size])[0] == pytest.approx(expected.size / fs)
+    # the time: within the band (0.2 MPa, the cap, where 0.05 MPa + 3 σ/3 is more), over its coverage
+    # of the floor's noise
+    counted = np.count_nonzero(sums <= (CAVITATION_PA + f.band_pa) * n)
+    assert f.per_cycle([0], [x.size])[0] == pytest.approx(counted / fs / f.coverage())
+    if f.capped:                               # (the noise of the first block decides)
+        assert f.band_pa == 2.0e5 < f.wide_band_pa
+        # the floor's noise, 0.2 MPa, averaged over 9 samples: 0.067 MPa; the band takes in 99.9 %
+        assert f.coverage() == pytest.approx(0.99865, abs=1e-3)
+    else:
+        assert f.coverage() == 1.0
+    assert block < 1000 or f.capped
 
 
 def test_distribution_histograms_count_in_whole_cycles(analysed, tmp_path, monkeypatch):

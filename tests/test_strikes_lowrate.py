@@ -108,3 +108,25 @@ def test_negative_p2_offset_keeps_the_p1_kink(simulated, offset_pa):
     mean = simulated.summary["impact_velocity_m_s"]["mean"]
     rel = res.summary["impact_velocity_m_s"]["mean"] / mean - 1
     assert rel == pytest.approx(offset_pa / 5e5 * 0.0344, abs=0.004)
+
+
+@pytest.mark.parametrize("q, noise_pa, before_pct, tol_pct", [(4, 2e5, 48, 5), (4, 3e5, 140, 8), (4, 4e5, 310, 16),
+                                                             (1, 4e5, 29, 5), (1, 0.0, -3, 4)])
+def test_cavitation_time_at_low_rate_and_noise(simulated, q, noise_pa, before_pct, tol_pct):
+    """The front chamber sits at the floor for the model's ~0.67 ms per cycle and spends ~2 ms more within
+    1 MPa above it. At 51.2 kHz the 44 µs average is 3 samples, and 0.2 / 0.3 / 0.4 MPa of noise gave
+    bands of 0.56-0.94 MPa: +48 / +140 / +310 % (204.8 kHz + 0.4 MPa: +29 %). The band is capped at
+    0.2 MPa and the count divided by the floor readings' coverage."""
+    src = simulated.recording
+    rng = np.random.default_rng(7)
+    chans = {}
+    for n in ("P1", "P2", "P3", "P4"):
+        x = resample_poly(src[n], 1, q) if q > 1 else np.array(src[n], dtype=np.float64)
+        chans[n] = x + rng.normal(0.0, noise_pa, x.size)
+    res = analyse(Recording(chans, src.fs / q, synthetic=True), sensitivity=False)
+    cav = res.summary["cavitation"]
+    truth = simulated.summary["cavitation"]
+    for key in ("front_ms_per_cycle", "rear_ms_per_cycle"):
+        err = 100.0 * (cav[key]["mean"] / truth[key]["mean"] - 1.0)
+        assert abs(err) < (tol_pct if key.startswith("front") else 2.0), (key, err)
+    assert cav["band_pa"]["P1"] <= 2.0e5

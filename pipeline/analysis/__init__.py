@@ -23,7 +23,7 @@ from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
 from ..errors import AnalysisError, ChannelError, DrillprocWarning
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
-from .metrics import (CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
+from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
                       FloorTime, TopRail, floor_plateau, high_level, impact_energy, interior_outliers, off_level,
                       segment_extrema, transient_runs)
@@ -649,11 +649,12 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     p1_level, p1_n, p1_level_noise = _p1_floor(p1, starts, stops, fs, p1_noise, float(params.P_out))
     _check_floor_offset("P1", p1_level, p1_n, p1_level_noise,
                         "the front chamber sits flat at its floor, its lowest level in the cycle", where, notices)
-    cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "floor_level_pa": {}, "smoothing_samples": None,
+    cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "coverage": {}, "floor_level_pa": {}, "smoothing_samples": None,
            "method": ("time per cycle where the moving average of the channel over smoothing_samples "
                       "lies at or below threshold_pa + band_pa, the band being the sensor zero "
                       f"tolerance {CAVITATION_OFFSET_PA / 1e6:g} MPa plus {CAVITATION_NOISE_K:g} standard "
-                      "deviations of the averaged noise")}
+                      f"deviations of the averaged noise, at most {CAVITATION_BAND_MAX_PA / 1e6:g} MPa; the count "
+                      "is divided by coverage, the fraction of the floor's averaged readings within the band")}
     clipping = {"min_run_samples": CLIP_MIN_RUN, "channels": {}, "not_judged": []}
     block = 1 << 20
     for key, ch in CHAMBERS.items():
@@ -680,6 +681,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         table[f"cavitation_{key}_ms"] = ms
         cav[f"{key}_ms_per_cycle"] = describe(ms)
         cav["band_pa"][ch] = float(floor.band_pa)
+        cav["coverage"][ch] = floor.coverage()
         cav["smoothing_samples"] = floor.n
         level = floor.level_pa()
         if level is not None:

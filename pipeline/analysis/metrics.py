@@ -214,6 +214,14 @@ def high_level(x: np.ndarray, max_samples: int = 250_000) -> float:
 CAVITATION_SMOOTHING_S = 4.4e-5
 CAVITATION_OFFSET_PA = 5.0e4          # zero tolerance: ~0.1 % of a 50 MPa sensor's range
 CAVITATION_NOISE_K = 3.0
+#: Widest band, Pa. A chamber also passes through the band outside its floor: the simulator's front
+#: chamber spends 0.008 / 0.05 / 0.22 / 2.2 ms per cycle between 0.05 and 0.2 / 0.3 / 0.5 / 1.0 MPa
+#: above the floor, beside 0.67 ms at it. At 51.2 kHz the 44 µs average is 3 samples, so 0.2-0.4
+#: MPa of noise gave bands of 0.56-0.94 MPa and a front cavitation time of 0.99 / 1.6 / 2.7 ms for
+#: the model's 0.67 (+48 / +140 / +310 %; +29 % at 204.8 kHz with 0.4 MPa). Beyond this band the
+#: count is made within it and divided by the fraction of floor readings it takes in, Φ(band / σ of
+#: the averaged noise), σ measured on the floor itself (:meth:`FloorTime.coverage`).
+CAVITATION_BAND_MAX_PA = 2.0e5
 
 
 #: Absolute vacuum as a gauge pressure at standard atmosphere, Pa. A chamber reading more than the
@@ -225,7 +233,9 @@ class FloorTime:
     """Samples of one channel at the cavitation floor, counted block by block.
 
     A sample counts when the ``n``-sample moving average centred on it is at or below
-    ``CAVITATION_PA + band`` (see :data:`CAVITATION_SMOOTHING_S`). Feed the channel in order with
+    ``CAVITATION_PA + band`` (see :data:`CAVITATION_SMOOTHING_S`); where the band is capped at
+    :data:`CAVITATION_BAND_MAX_PA`, the count is divided by :meth:`coverage`. The floor readings
+    (:meth:`level_pa`) are those within the uncapped band. Feed the channel in order with
     :meth:`add` (offset, samples), then call :meth:`per_cycle`. The band comes from the noise of
     the first block unless ``noise_pa`` is given.
 
@@ -243,10 +253,14 @@ class FloorTime:
         self.fs = float(fs)
         self.n = max(1, int(round(CAVITATION_SMOOTHING_S * self.fs))) | 1          # odd: centred
         self.noise_pa = noise_pa
-        self.band_pa = None
+        self.band_pa = None             # the band the time is counted in (at most the cap)
+        self.wide_band_pa = None        # zero tolerance + 3 σ of the averaged noise: floor readings
         self._tail = np.zeros(0)
         self._idx = []
         self._values = []               # every 8th counted sample's reading, for level_pa
+        self._means = []                # with a capped band: each centre's average in the wide band ...
+        self._devs = []                 # ... and its reading less that average (the noise alone)
+        self._coverage = None
 
     def add(self, offset: int, x: np.ndarray) -> None:
         x = np.asarray(x, dtype=np.float64)
@@ -255,28 +269,73 @@ class FloorTime:
                 from .strikes import noise_std
 
                 self.noise_pa = noise_std(x, max_samples=1 << 17)        # 0.64 s at 204.8 kHz
-            self.band_pa = CAVITATION_OFFSET_PA + CAVITATION_NOISE_K * self.noise_pa / math.sqrt(self.n)
+            self.wide_band_pa = CAVITATION_OFFSET_PA + CAVITATION_NOISE_K * self.noise_pa / math.sqrt(self.n)
+            self.band_pa = min(self.wide_band_pa, CAVITATION_BAND_MAX_PA) if self.n > 1 else self.wide_band_pa
         n = self.n
         if self._tail.size:            # windows across the previous block's end: a short joint
             joint = np.concatenate([self._tail, x[:n - 1]])
             if joint.size >= n:
-                self._idx.append(self._centres_below(joint) + offset - self._tail.size)
+                centres, means = self._centres_below(joint)
+                self._idx.append(centres + offset - self._tail.size)
+                self._keep(joint, centres, means)
         if x.size >= n:
-            centres = self._centres_below(x)
+            centres, means = self._centres_below(x)
             self._idx.append(centres + offset)
             self._values.append(x[centres[::8]])
+            self._keep(x, centres, means)
         y = np.concatenate([self._tail, x]) if x.size < n - 1 else x
         self._tail = y[y.size - (n - 1):].copy() if n > 1 else np.zeros(0)
 
-    def _centres_below(self, y: np.ndarray) -> np.ndarray:
-        """Indices ``c`` in ``[h, len(y) − h)`` whose window ``y[c − h : c + h + 1]`` averages below.
+    @property
+    def capped(self) -> bool:
+        """The band is narrower than zero tolerance + 3 σ of the averaged noise (see
+        :data:`CAVITATION_BAND_MAX_PA`): the count is divided by :meth:`coverage`."""
+        return self.band_pa is not None and self.band_pa < self.wide_band_pa
+
+    def _keep(self, y, centres, means) -> None:
+        if self.capped:
+            self._means.append(means)
+            self._devs.append((y[centres] - means).astype(np.float32))
+
+    def _in_band(self) -> np.ndarray | None:
+        """With a capped band, which centres of the wide band lie within it (None otherwise)."""
+        if not self.capped:
+            return None
+        means = np.concatenate(self._means) if self._means else np.zeros(0)
+        return means <= CAVITATION_PA + self.band_pa
+
+    def coverage(self) -> float:
+        """Fraction of the floor's averaged readings that lie within the band, Φ(band / σ̄).
+
+        1 when the band is not capped. σ̄ = σ/√n is the noise of the n-sample average, σ the robust
+        spread (1.4826 · MAD) of the counted readings less their window's average, divided by
+        √(1 − 1/n): for white noise that difference is independent of the average, so the selection
+        by the average leaves it alone, and on a line (an edge into the floor) it is zero. The floor is
+        taken at −0.09 MPa (a zero offset within the 0.05 MPa tolerance moves the coverage by up to
+        ±0.06 at 51.2 kHz with 0.4 MPa of noise, ±0.01 at 0.2 MPa).
+        """
+        if not self.capped:
+            return 1.0
+        if self._coverage is None:
+            devs = np.concatenate(self._devs)[self._in_band()] if self._devs else np.zeros(0)
+            if devs.size < 8:
+                self._coverage = 1.0
+            else:
+                sigma = 1.4826 * float(np.median(np.abs(devs - np.median(devs)))) / math.sqrt(1.0 - 1.0 / self.n)
+                z = self.band_pa / (sigma / math.sqrt(self.n)) if sigma > 0 else np.inf
+                self._coverage = float(0.5 * (1.0 + math.erf(z / math.sqrt(2.0))))
+        return self._coverage
+
+    def _centres_below(self, y: np.ndarray) -> tuple:
+        """Indices ``c`` in ``[h, len(y) − h)`` whose window ``y[c − h : c + h + 1]`` averages below,
+        and those averages.
 
         A window's mean can only be that low if its minimum is, so only the sub-blocks of
         :data:`_SUB` samples whose minimum (or a neighbour's) is at or below the threshold are
         evaluated: a chamber spends most of its cycle far above the floor.
         """
         n, h, sub = self.n, self.n // 2, self._SUB
-        thr = CAVITATION_PA + self.band_pa
+        thr = CAVITATION_PA + self.wide_band_pa
         m = y.size // sub
         mins = np.empty(m + 1)
         mins[:m] = y[:m * sub].reshape(m, sub).min(axis=1) if m else mins[:0]
@@ -286,17 +345,19 @@ class FloorTime:
         hot[1:] |= hot[:-1].copy()
         blocks = np.flatnonzero(hot)
         if blocks.size == 0:
-            return np.zeros(0, dtype=np.int64)
+            return np.zeros(0, dtype=np.int64), np.zeros(0)
         if blocks.size > 0.25 * hot.size:              # mostly near the floor: one pass over everything
             sums = np.convolve(y, np.ones(n), mode="valid")                # sums[j]: y[j : j + n]
-            return np.flatnonzero(sums <= thr * n) + h
+            at = np.flatnonzero(sums <= thr * n)
+            return at + h, sums[at] / n
         centres = (blocks * sub)[:, None] + np.arange(sub)[None, :]          # (K, sub)
         ok = (centres >= h) & (centres < y.size - h)
         rows = np.clip((blocks * sub - h)[:, None] + np.arange(sub + 2 * h)[None, :], 0, y.size - 1)
         c = np.zeros((blocks.size, sub + 2 * h + 1))
         np.cumsum(y[rows], axis=1, out=c[:, 1:])
-        below = ((c[:, n:] - c[:, :-n]) <= thr * n) & ok          # sum of y[centre − h : centre + h + 1]
-        return centres[below]
+        sums = c[:, n:] - c[:, :-n]                                 # sum of y[centre − h : centre + h + 1]
+        below = (sums <= thr * n) & ok
+        return centres[below], sums[below] / n
 
     def level_pa(self) -> float | None:
         """Median reading where the channel is counted at the floor, Pa (None if it never is).
@@ -328,8 +389,10 @@ class FloorTime:
     def per_cycle(self, starts, stops) -> np.ndarray:
         """Time at the floor within ``[start, stop)`` of each cycle, s."""
         idx = np.concatenate(self._idx) if self._idx else np.zeros(0, dtype=np.int64)
+        if self.capped:
+            idx = idx[self._in_band()]
         counts = np.searchsorted(idx, np.asarray(stops)) - np.searchsorted(idx, np.asarray(starts))
-        return counts / self.fs
+        return counts / self.fs / self.coverage()
 
 
 #: Shortest flat stretch taken for a chamber's floor plateau by :func:`floor_plateau`, s (at least
