@@ -1061,7 +1061,7 @@ def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, 
                 r = reconstruct_velocity(p1, p2, shifted, fs, model, traces=False, cycles=sub, workspace=work)
             elif attr == "skew_p2":
                 p1c, p2c, pairs, cyc = _skewed_cycles(p1, p2, strikes, criterion, sub, sign * size * fs)
-                r = reconstruct_velocity(p1c, p2c, pairs, fs, model, traces=False, cycles=cyc)
+                r = reconstruct_velocity(p1c, p2c, pairs, fs, model, traces=False, cycles=cyc, workspace=work)
             elif attr.startswith("offset_"):
                 offset = (sign * size, 0.0) if attr == "offset_p1" else (0.0, sign * size)
                 r = reconstruct_velocity(p1, p2, strikes, fs, dataclasses.replace(model, p_offset=offset),

@@ -248,6 +248,7 @@ class FloorTime:
     """
 
     _SUB = 256                       # sub-block of the minimum pre-check, samples
+    _DEVS_KEPT = 1 << 18             # floor readings kept for the noise of a capped band's coverage
 
     def __init__(self, fs: float, noise_pa: float | None = None):
         self.fs = float(fs)
@@ -258,8 +259,9 @@ class FloorTime:
         self._tail = np.zeros(0)
         self._idx = []
         self._values = []               # every 8th counted sample's reading, for level_pa
-        self._means = []                # with a capped band: each centre's average in the wide band ...
-        self._devs = []                 # ... and its reading less that average (the noise alone)
+        self._in = []                   # with a capped band: which centres of the wide band are in it ...
+        self._devs = []                 # ... and their readings less their window's mean (the noise)
+        self._n_devs = 0
         self._coverage = None
 
     def add(self, offset: int, x: np.ndarray) -> None:
@@ -294,15 +296,11 @@ class FloorTime:
 
     def _keep(self, y, centres, means) -> None:
         if self.capped:
-            self._means.append(means)
-            self._devs.append((y[centres] - means).astype(np.float32))
-
-    def _in_band(self) -> np.ndarray | None:
-        """With a capped band, which centres of the wide band lie within it (None otherwise)."""
-        if not self.capped:
-            return None
-        means = np.concatenate(self._means) if self._means else np.zeros(0)
-        return means <= CAVITATION_PA + self.band_pa
+            inside = means <= CAVITATION_PA + self.band_pa
+            self._in.append(inside)
+            at = np.flatnonzero(inside)[:max(0, self._DEVS_KEPT - self._n_devs)]    # (the noise is steady)
+            self._devs.append((y[centres[at]] - means[at]).astype(np.float32))
+            self._n_devs += at.size
 
     def coverage(self) -> float:
         """Fraction of the floor's averaged readings that lie within the band, Φ(band / σ̄).
@@ -317,7 +315,7 @@ class FloorTime:
         if not self.capped:
             return 1.0
         if self._coverage is None:
-            devs = np.concatenate(self._devs)[self._in_band()] if self._devs else np.zeros(0)
+            devs = np.concatenate(self._devs) if self._devs else np.zeros(0)
             if devs.size < 8:
                 self._coverage = 1.0
             else:
@@ -390,7 +388,7 @@ class FloorTime:
         """Time at the floor within ``[start, stop)`` of each cycle, s."""
         idx = np.concatenate(self._idx) if self._idx else np.zeros(0, dtype=np.int64)
         if self.capped:
-            idx = idx[self._in_band()]
+            idx = idx[np.concatenate(self._in)] if self._in else idx[:0]
         counts = np.searchsorted(idx, np.asarray(stops)) - np.searchsorted(idx, np.asarray(starts))
         return counts / self.fs / self.coverage()
 
