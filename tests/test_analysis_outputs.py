@@ -319,7 +319,7 @@ def test_skew_sensitivity_matches_a_skewed_recording(analysed, params, cavitated
     for samples in (2, -2):
         shifted = analyse(_p2_shifted(cr.recording, samples), sensitivity=False)
         change = shifted.summary["impact_velocity_m_s"]["mean"] - base
-        assert change == pytest.approx(d["P2_skew"] * samples / (skew * cr.recording.fs), rel=0.1)
+        assert change == pytest.approx(d["P2_skew"] * samples / (skew * cr.recording.fs), rel=0.05)
 
 
 def test_delayed_interpolates_between_samples():

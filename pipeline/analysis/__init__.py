@@ -61,8 +61,8 @@ SENSITIVITY_MAX_CYCLES = 50
 # tap passages from chamber to diaphragm (oil, c ≈ √(K_e/ρ) ≈ 1.4 km/s: 7 µs per cm of length
 # difference). ±10 µs (2 samples at 204.8 kHz) bounds these with room; a P2 channel set to a
 # different anti-alias filter or rate than P1 is a setup error beyond it (50 µs moves the bundled
-# sample's mean impact velocity by +0.44 %). Strikes timed from the P2 onset move with P2 (to the
-# nearest sample, as the detector rounds), strikes timed from P1's kink stay.
+# sample's mean impact velocity by +0.44 %). Strikes timed from the P2 onset move with P2, strikes
+# timed from P1's kink stay (:func:`_skewed_cycles`).
 
 #: Lowest sample rate at which strikes timed from the P2 onset are trusted, Hz. Measured on a
 #: constructed recording (16 cycles, ±5 % variation, P2 above the floor at every strike: P2 onset
@@ -1024,19 +1024,31 @@ def _cycle_segments(p1, p2, strikes, cycles, margin: int):
 
 def _skewed_cycles(p1, p2, strikes, criterion, cycles, delay: float):
     """:func:`_cycle_segments` with P2 delayed by ``delay`` samples against P1, the strikes timed from
-    the P2 onset moved with it (to the nearest sample), those timed from P1's kink kept."""
+    the P2 onset moved with it, those timed from P1's kink kept.
+
+    A cycle between two P1-kink strikes gets P2 delayed; one between two P2-onset strikes, whose
+    strikes move with P2 by the fractional delay (the detector's knee fit is sub-sample), gets P1
+    advanced instead, the same skew seen from the strikes; a cycle with one of each gets P2 delayed and
+    its P2-onset strike moved to the nearest sample.
+    """
     margin = int(np.ceil(abs(delay))) + 2
     p1c, p2c, pairs, cyc, spans = _cycle_segments(p1, p2, strikes, cycles, margin)
-    pieces, at = [], 0
-    for lo, hi in spans:
-        pieces.append(_delayed(p2c[at:at + hi - lo], delay))
-        at += hi - lo
-    p2c = np.concatenate(pieces)
+    crit = np.full(pairs.size, P1_KINK, dtype=object)
     if criterion is not None:
-        crit = np.empty(pairs.size, dtype=object)
         crit[0::2], crit[1::2] = criterion[cycles], criterion[cycles + 1]
-        pairs = pairs + np.where(crit == P2_ONSET, int(np.rint(delay)), 0)
-    return p1c, p2c, pairs, cyc
+    onset = crit == P2_ONSET
+    p1_pieces, p2_pieces, at = [], [], 0
+    for j, (lo, hi) in enumerate(spans):
+        a, b = p1c[at:at + hi - lo], p2c[at:at + hi - lo]
+        if onset[2 * j] and onset[2 * j + 1]:
+            p1_pieces.append(_delayed(a, -delay))
+            p2_pieces.append(b)
+        else:
+            p1_pieces.append(a)
+            p2_pieces.append(_delayed(b, delay))
+            pairs[2 * j:2 * j + 2] += np.where(onset[2 * j:2 * j + 2], int(np.rint(delay)), 0)
+        at += hi - lo
+    return np.concatenate(p1_pieces), np.concatenate(p2_pieces), pairs, cyc
 
 
 def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, criterion=None) -> dict:
