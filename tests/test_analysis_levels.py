@@ -110,6 +110,19 @@ def test_a_few_cycles_floor_readings_are_not_called_an_offset(start_s, cycles):
     assert not [w for w in caught if "below absolute vacuum" in str(w.message)]
 
 
+def test_half_a_simulated_cycle_without_a_strike_is_too_short():
+    """Half a cycle of the simulator (12 ms, P2 2.4-31 MPa) in which the detector found a period but no
+    strike said "check that P2 is the rear-chamber pressure and that the drill was striking"."""
+    from pipeline.sim import simulate
+
+    rec = simulate(duration=0.6).recording
+    with pytest.raises(AnalysisError) as e:
+        analyse(rec, window=(0.1107, 0.1107 + 0.01175), sensitivity=False)
+    msg = str(e.value)
+    assert "0 strikes found in channel P2: the recording lasts 0.0117" in msg and "too short" in msg
+    assert "check that P2" not in msg
+
+
 def test_the_swing_check_passes_whole_cycles(constructed):
     from pipeline.analysis import _check_cycle_swings
 

@@ -95,6 +95,11 @@ SUPPLY_RATIO_MAX = 2.5
 SIGN_LOW_PA = -1.0e6
 SIGN_HIGH_PA = 1.0e6
 
+#: Data shorter than this, s (two periods at the paper's 42 Hz), in which no strike is found while P2
+#: swings, are called too short for the detector even where it found a period: that period is then
+#: the spacing of the bumps after a strike, not the drill's.
+SHORT_RECORDING_S = 0.05
+
 #: A chamber leaves its high state in every cycle (P1 in the forward stroke, P2 in the return
 #: stroke) for its low state, the return pressure P_out or the cavitation floor (:func:`_check_cycle`).
 #: Data whose 1st percentile of a chamber lies above this fraction of that chamber's high level (or
@@ -534,10 +539,12 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     detection = detect_strikes(p2_raw, fs, channel="P2", p1=p1, overwrite=own and not nonfinite2)
     strikes = detection.strikes
     duration = p2_raw.size / fs
-    if (strikes.size == 0 and detection.period_s is None and 0.5 * duration < PERIOD_RANGE_S[1]
+    if (strikes.size == 0 and (detection.period_s is None or duration < SHORT_RECORDING_S)
+            and 0.5 * duration < PERIOD_RANGE_S[1]
             and np.ptp(np.nanpercentile(p2_raw, [5, 95])) > 20.0 * detection.noise_pa):
         # too short for the period estimate (and P2 swings far beyond its noise, as a striking drill's
-        # does): the detector looked for no strike at all
+        # does): the detector looked for no strike at all, or timed its period on the bumps after a
+        # strike (half a cycle of the simulator said "check that P2 is the rear-chamber pressure")
         raise AnalysisError(f"'{where}': 0 strikes found in channel P2: the recording lasts {duration:.4g} s, too "
                             "short for the detector, which finds strikes one per period and so needs the "
                             "pattern to show twice: a recording longer than two periods, which holds at least "
