@@ -434,6 +434,17 @@ def test_one_blank_line_in_place_of_a_row_is_refused(tmp_path, monkeypatch, chun
         np.testing.assert_array_equal(rec["P1"], (100 + np.arange(200) % 7) * 1e5)
 
 
+def test_steps_of_two_intervals_without_a_blank_line_pass(tmp_path):
+    # a time column printed coarsely (1 µs at 204.8 kHz: steps of 4-6 µs) and a real 2-interval step
+    # with no blank line are judged as before (only a step beyond 2 intervals is refused there)
+    coarse = [f"{i / FS:.6f},{100 + i % 7}" for i in range(3000)]
+    assert read(write(tmp_path / "coarse.csv", ["Sampling frequency,204800 Hz", "Time,P1", "s,bar"] + coarse)).n_samples == 3000
+    exact = [f"{i / 256000:.10g},{100 + i % 7}" for i in range(3000)]
+    del exact[1234]
+    rec = read(write(tmp_path / "deleted.csv", ["Time,P1", "s,bar"] + exact))
+    assert rec.n_samples == 2999
+
+
 def test_blank_line_without_a_time_column_is_warned_of(tmp_path):
     data = rows(12, time=False)
     data[4] = ""

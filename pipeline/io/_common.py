@@ -218,9 +218,8 @@ class Block:
     """A block of consecutive rows: ``values`` shape (n_rows, n_columns) in source units.
 
     ``after_blank`` (int array or None): rows of the block that follow one or more blank lines in the
-    file, which the reader skipped (a data row exported empty loses its sample there: the time step
-    into such a row is judged at 1.5 sample intervals, and without a time column the blank lines are
-    warned of).
+    file, which the reader skipped, given by a reader of an export without a time column (a data row
+    exported empty loses its sample there, which only the time column could show: they are warned of).
     """
 
     values: np.ndarray
@@ -258,6 +257,9 @@ class Source:
         ``locate_gap(row)`` -> text naming where the samples missing just before data row ``row``
         were, e.g. a blank line the parser skipped (``"line 104, blank (the data resume on line
         105)"``); :meth:`where` of ``row`` when None.
+    blank_before : callable or None
+        ``blank_before(row)`` -> whether blank lines the parser skipped lie just before data row
+        ``row`` (text exports; rows of blocks already yielded).
     bad_rates : list of str
         Header fields or attributes that name a sample rate but give no usable one
         (``"header 'Sampling frequency' (0) is not a positive number of Hz"``): the error when no
@@ -276,6 +278,7 @@ class Source:
     notes: dict = field(default_factory=dict)
     locate: Callable[[int], str] | None = None
     locate_gap: Callable[[int], str] | None = None
+    blank_before: Callable[[int], bool] | None = None
     time_where: str = "the time column"
     bad_rates: list = field(default_factory=list)
     #: the time column carries no unit (read as seconds)
@@ -734,6 +737,11 @@ class _GapTracker:
         return None
 
 
+#: Steps of 1.5-2 sample intervals checked for a blank line before them (each a walk through the text
+#: of its block); more than this many in a file mean a coarsely printed time column, left unjudged.
+BLANK_CHECKS = 3
+
+
 def _gap_error(source: Source, name: str, run: list, fs_hint: float | None) -> DataError:
     start, stop = run
     t = f" (t = {start / fs_hint:.6g} s)" if fs_hint else ""
@@ -811,6 +819,7 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps) -> Res
     t_first = t_prev = None
     dt_nominal = None
     blank_warned = False
+    blank_checks = BLANK_CHECKS
     for block in source.blocks():
         values = block.values
         rows = values.shape[0]
@@ -835,13 +844,19 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps) -> Res
             if dt_nominal is None and d.size:
                 dt_nominal = float(np.median(d))
             if dt_nominal and d.size:
-                jumps = np.flatnonzero(d > 2.0 * dt_nominal)
-                if block.after_blank is not None and block.after_blank.size:
-                    # across a blank line one missing sample doubles the step: judged at 1.5 intervals
-                    # there (elsewhere at 2, so that a coarsely printed time column does not trip it)
-                    at = np.asarray(block.after_blank, dtype=np.int64) - (1 if t_prev is None else 0)
-                    at = at[at >= 0]
-                    jumps = np.union1d(jumps, at[d[at] > 1.5 * dt_nominal])
+                longest = float(d.max())
+                jumps = np.flatnonzero(d > 2.0 * dt_nominal) if longest > 2.0 * dt_nominal else d[:0].astype(np.int64)
+                if source.blank_before is not None and blank_checks and longest > 1.5 * dt_nominal:
+                    # one lost sample doubles the step, which the 2-interval test (kept for coarsely
+                    # printed times) lets through: a step beyond 1.5 over a blank line is one (a data
+                    # row exported empty); a few such steps are checked in the text, more mean coarse times
+                    near = np.flatnonzero((d > 1.5 * dt_nominal) & (d <= 2.0 * dt_nominal))
+                    if near.size > blank_checks:
+                        blank_checks = 0
+                    elif near.size:
+                        blank_checks -= near.size
+                        lost = [k for k in near if source.blank_before(base + int(k) + 1)]
+                        jumps = np.union1d(jumps, np.asarray(lost, dtype=np.int64))
                 if jumps.size:
                     k = int(jumps[0])
                     raise DataError(

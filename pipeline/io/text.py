@@ -480,6 +480,25 @@ class _Lines:
             return f"line {lineno}"
         return f"data row {row + 1}"
 
+    def blank_before(self, row: int, starts: list) -> bool:
+        """Whether blank lines lie just before data row ``row``; ``starts`` holds ``(first row, byte
+        offset)`` of each parsed block (the walk starts at the block holding the row)."""
+        import bisect
+
+        k = bisect.bisect_right([r for r, _ in starts], row) - 1
+        if k < 0 or row == 0:
+            return False
+        first, offset = starts[k]
+        if row == first:                 # the block's first row: walk from the previous block
+            if k == 0:
+                return False
+            first, offset = starts[k - 1]
+        blanks: list = []
+        for r, _, _ in self.rows(first, offset, blank_lines=blanks):
+            if r >= row:
+                return bool(blanks)
+        return False
+
     def gap_before(self, row: int) -> str:
         """Where the samples missing just before data row ``row`` were: the blank line(s) the parser
         skipped between rows ``row - 1`` and ``row`` when there are any (a data line exported empty),
@@ -538,7 +557,8 @@ def _blank_runs(buf, size: int, n_rows: int, delimiter: str):
     Returns ``(after, ends_blank)``: int array of the rows (0-based in the piece) that follow one or
     more blank lines, and whether the piece ends with blank lines (so that the next piece's first row
     follows them). A blank line holds nothing but spaces, tabs and CR, the delimiter excepted, as for
-    pandas' C tokenizer. Costs a count of the line ends (~5 % of the parse) when there are none; ``(None, False)`` where the lines
+    pandas' C tokenizer. Costs a count of the line ends (~5 % of the parse; done only for exports without
+    a time column) when there are none; ``(None, False)`` where the lines
     do not add up to the rows (a lone CR or a quoted line end), so that nothing is claimed.
     """
     codes = np.frombuffer(buf, dtype=np.uint8, count=size)
@@ -715,6 +735,7 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
     data_idx = [j for j in range(lay.n_fields) if j != ti]
     columns = [all_cols[j] for j in data_idx]
     lines = _Lines(lay)
+    block_starts: list = []            # (first row, byte offset) of each block parsed, for blank_before
 
     def blocks():
         read_kw = dict(sep=r"\s+" if lay.delimiter == _WS else lay.delimiter, decimal=lay.decimal, header=None,
@@ -724,6 +745,7 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
             read_kw["usecols"] = list(range(lay.n_fields))
         n_done = 0
         truncated = None
+        block_starts.clear()
         # columns as a slice where they are consecutive: the block's columns stay views (no copy)
         if ti is None:
             keep = slice(None)
@@ -734,7 +756,10 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
         with _open(lay) as fh:
             for _ in range(lay.data_start):
                 fh.readline()
-            for chunk, at, after_blank in _parsed_blocks(fh, read_kw, delimiter=lay.delimiter):
+            # blank lines are looked for in every block only without a time column (~5 % of the parse);
+            # with one, only where a time step of 1.5-2 intervals asks (Source.blank_before)
+            for chunk, at, after_blank in _parsed_blocks(fh, read_kw, delimiter=lay.delimiter if ti is None else None):
+                block_starts.append((n_done, at))
                 if isinstance(chunk, Exception):
                     values, truncated = _diagnose(lay, n_done, all_cols, chunk, at)
                 else:
@@ -781,6 +806,7 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
     source = Source(path, format_name, columns, guarded_blocks if lay.compression else blocks, rates=lay.rates, has_time=ti is not None, header=header,
                   start_time=start_time, synthetic=synthetic, notes=notes, locate=lines.line_of,
                     locate_gap=lines.gap_before,
+                    blank_before=(lambda row: lines.blank_before(row, block_starts)) if ti is not None else None,
                     time_where=f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column",
                     bad_rates=list(lay.bad_rates), time_unitless=ti is not None and not all_cols[ti].unit)
     return source
