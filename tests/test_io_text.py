@@ -401,6 +401,70 @@ def test_time_jump_is_missing_samples(tmp_path):
         read(p)
 
 
+@pytest.mark.parametrize("sep", ["\t", ",", " "])
+def test_blank_lines_in_place_of_data_rows_are_named(tmp_path, sep):
+    # two data rows exported as blank lines: the samples are missing on those lines, not on the
+    # next data line (the message named line 13 before)
+    data = rows(12, sep=sep)
+    data[4:6] = ["", "  " if sep != " " else ""]
+    p = write(tmp_path / "a.txt", [h.replace("\t", sep) for h in HEADER[2:3] + [NAMES, UNITS]] + data)
+    with pytest.raises(DataError, match=r"time jumps .* at lines 8-9, blank \(the data resume on line 10\): "
+                                        r"samples are missing"):
+        read(p)
+
+
+@pytest.mark.parametrize("chunk", [None, 300])
+def test_one_blank_line_in_place_of_a_row_is_refused(tmp_path, monkeypatch, chunk):
+    # times exact to the printed digits: the step over the lost sample is 2.0 intervals, which the
+    # time-jump test (> 2 intervals) let through, so the sample was lost without a word
+    if chunk:
+        monkeypatch.setattr(text, "CHUNK_BYTES", chunk)      # blank lines on and near block boundaries
+    data = [f"{i / 256000:.10g},{100 + i % 7}" for i in range(200)]
+    for k in (37, 38, 90, 121):
+        lost = list(data)
+        lost[k] = ""
+        p = write(tmp_path / f"lost{k}.csv", ["Sampling frequency,256000 Hz", "Time,P1", "s,bar"] + lost)
+        with pytest.raises(DataError, match=rf"at line {k + 4}, blank \(the data resume on line {k + 5}\): "
+                                            "samples are missing"):
+            read(p)
+        # a blank line between intact rows loses nothing and reads as before
+        kept = list(data)
+        kept.insert(k, " ")
+        rec = read(write(tmp_path / f"kept{k}.csv", ["Sampling frequency,256000 Hz", "Time,P1", "s,bar"] + kept))
+        np.testing.assert_array_equal(rec["P1"], (100 + np.arange(200) % 7) * 1e5)
+
+
+def test_steps_of_two_intervals_without_a_blank_line_pass(tmp_path):
+    # a time column printed coarsely (1 µs at 204.8 kHz: steps of 4-6 µs) and a real 2-interval step
+    # with no blank line are judged as before (only a step beyond 2 intervals is refused there)
+    coarse = [f"{i / FS:.6f},{100 + i % 7}" for i in range(3000)]
+    assert read(write(tmp_path / "coarse.csv", ["Sampling frequency,204800 Hz", "Time,P1", "s,bar"] + coarse)).n_samples == 3000
+    exact = [f"{i / 256000:.10g},{100 + i % 7}" for i in range(3000)]
+    del exact[1234]
+    rec = read(write(tmp_path / "deleted.csv", ["Time,P1", "s,bar"] + exact))
+    assert rec.n_samples == 2999
+
+
+def test_blank_line_without_a_time_column_is_warned_of(tmp_path):
+    data = rows(12, time=False)
+    data[4] = ""
+    p = write(tmp_path / "a.txt", HEADER + ["P1\tP2\tP3\tP4", "bar\tbar\tbar\tbar"] + data)
+    with pytest.warns(DrillprocWarning, match=r"blank data lines, the first at line 11, blank \(the data resume "
+                                              r"on line 12\); with no time column"):
+        rec = read(p)
+    assert rec.n_samples == 11
+
+
+def test_delimiters_only_line_is_named_in_a_tab_export(tmp_path):
+    # a tab-delimited line of tabs only is a row of empty cells for the parser, not a blank line:
+    # the message said "cannot parse the data rows from line 7 on"
+    data = rows(12)
+    data[4] = "\t" * 4
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"line 11, column 1 \('Time'\): empty cell"):
+        read(p)
+
+
 # --- bad cells, truncation, gaps ----------------------------------------------------------------------------
 def test_empty_file(tmp_path):
     p = tmp_path / "e.txt"

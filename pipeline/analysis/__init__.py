@@ -23,7 +23,7 @@ from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
 from ..errors import AnalysisError, ChannelError, DrillprocWarning
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
-from .metrics import (CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
+from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
                       FloorTime, TopRail, floor_plateau, high_level, impact_energy, interior_outliers, off_level,
                       segment_extrema, transient_runs)
@@ -48,8 +48,21 @@ SENSITIVITY = [
     ("strike_timing", "timing", 1, "±1 sample (strike onset resolution of the detector)"),
     ("P1_offset", "offset_p1", 5.0e4, "±0.05 MPa (P1 sensor zero offset: ~0.1 % of a 50 MPa range)"),
     ("P2_offset", "offset_p2", 5.0e4, "±0.05 MPa (P2 sensor zero offset: ~0.1 % of a 50 MPa range)"),
+    ("P2_skew", "skew_p2", 10.0e-6, "±10 µs (P2 delayed against P1: transducers, tap passages, cabling, filters)"),
 ]
 SENSITIVITY_MAX_CYCLES = 50
+# The inter-channel skew term (P2_skew, s). A SCADAS frame samples all its channels on one clock, and
+# its decimation filters are linear-phase and identical for channels set to the same rate and
+# bandwidth, so the acquisition's own skew is far below a sample: Siemens states ±0.2° at 20 kHz
+# (28 ns) between channels of two separate SCADAS XS frames synchronised by IEEE 1588 (KB000032106);
+# no figure for channels of one frame was found, which can only be better. What differs between P1 and
+# P2 is outside it: the transducers (a 100 kHz-bandwidth sensor delays by ~1.6 µs, 1/(2π·100 kHz);
+# two sensors or a mixed analogue filter setting differ by about that), the cables (ns) and the
+# tap passages from chamber to diaphragm (oil, c ≈ √(K_e/ρ) ≈ 1.4 km/s: 7 µs per cm of length
+# difference). ±10 µs (2 samples at 204.8 kHz) bounds these with room; a P2 channel set to a
+# different anti-alias filter or rate than P1 is a setup error beyond it (50 µs moves the bundled
+# sample's mean impact velocity by +0.44 %). Strikes timed from the P2 onset move with P2, strikes
+# timed from P1's kink stay (:func:`_skewed_cycles`).
 
 #: Lowest sample rate at which strikes timed from the P2 onset are trusted, Hz. Measured on a
 #: constructed recording (16 cycles, ±5 % variation, P2 above the floor at every strike: P2 onset
@@ -81,6 +94,11 @@ SUPPLY_RATIO_MAX = 2.5
 #: tens of MPa) in every cycle; and the channel swings by more than SIGN_HIGH_PA (not a dead channel).
 SIGN_LOW_PA = -1.0e6
 SIGN_HIGH_PA = 1.0e6
+
+#: Data shorter than this, s (two periods at the paper's 42 Hz), in which no strike is found while P2
+#: swings, are called too short for the detector even where it found a period: that period is then
+#: the spacing of the bumps after a strike, not the drill's.
+SHORT_RECORDING_S = 0.05
 
 #: A chamber leaves its high state in every cycle (P1 in the forward stroke, P2 in the return
 #: stroke) for its low state, the return pressure P_out or the cavitation floor (:func:`_check_cycle`).
@@ -296,6 +314,58 @@ def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: flo
                         "were written.")
 
 
+def _check_cycle_swings(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, fs: float, p_out: float,
+                        supply_pa: float, where: str) -> None:
+    """Refuse strikes that are not one per cycle: most cycles between them lack a chamber's swing.
+
+    Each piston chamber goes from its low state (below :data:`CYCLE_LOW_FRACTION` of its high level,
+    or twice P_out / P_in) to its high state (above half of it) within every cycle (bundled sample,
+    simulator, constructed recordings: P1's and P2's lowest reading in a cycle is −0.5 to +0.02 of
+    the high level, the highest 0.98-1.6). Data shorter than two periods give the detector no period
+    to find: it takes the 2-4 ms spacing of a strike's rebound spike and the bumps after it for the
+    period and times strikes on them, between which P1 stays high (0.38-0.68 of its high level on
+    the bundled sample's 1-2 cycle windows). The cycles then failed eq. 27, and the message called the
+    channels swapped or the parameter file wrong; a half-cycle window's single spurious cycle was even
+    analysed. A doubled strike in a long recording lacks the swing in one cycle of many, which the
+    period limits reject: only a majority of such cycles is refused here.
+    """
+    if strikes.size < 2:
+        return
+    limit = max(CYCLE_LOW_FRACTION, 2.0 * p_out / supply_pa) if supply_pa > 0 else CYCLE_LOW_FRACTION
+    seg = strikes[:-1]
+    m = seg.size
+    lacking = np.zeros(m, dtype=bool)
+    what = []
+    for ch, x in (("P1", p1), ("P2", p2)):
+        h = high_level(x)
+        if not (np.isfinite(h) and h > 0):
+            return
+        y = x[:strikes[-1]]
+        lows = np.fmin.reduceat(y, seg) / h
+        highs = np.fmax.reduceat(y, seg) / h
+        no_low, no_high = lows > limit, highs < 0.5
+        lacking |= no_low | no_high
+        if no_low.any():
+            what.append(f"{ch} does not drop to its low state in {int(no_low.sum())} of them (lowest reading "
+                        f"{float(np.nanmin(lows)):.2f} of its high level {h / 1e6:.3g} MPa; a cycle goes below {limit:.2f})")
+        if no_high.any():
+            what.append(f"{ch} does not rise to its high state in {int(no_high.sum())} of them (highest reading "
+                        f"{float(np.nanmax(highs)):.2f} of its high level {h / 1e6:.3g} MPa; a cycle goes above 0.5)")
+    k = int(lacking.sum())
+    if 2 * k < m or k == 0:
+        return
+    duration = p1.size / fs
+    cycles = f"{k} of the {m} cycles" if m > 1 else "the one cycle"
+    raise AnalysisError(f"'{where}': {cycles} between the {strikes.size} strikes found in P2 (median "
+                        f"{float(np.median(np.diff(strikes))) / fs * 1e3:.2f} ms long) lack{'' if m > 1 else 's'} the "
+                        f"swing that each chamber makes in every cycle: {'; '.join(what)}. So the strikes are not one per cycle "
+                        "(a strike's rebound spike and the weaker bumps 2-4 ms after it, or ripple, were taken for "
+                        f"strikes): the {duration:.4g} s analysed are too short for the detector, which needs the "
+                        "period to show twice: analyse at least three cycles (0.1 s at 40 Hz). (Over a long "
+                        "recording, P1 or P2 is not a piston chamber's pressure: check with drillproc info and "
+                        "re-ingest with --channel.) No results were written.")
+
+
 def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, notices: list) -> dict:
     """Refuse P1 and P2 whose high levels disagree, warn if both disagree with the supply pressure.
 
@@ -469,10 +539,12 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     detection = detect_strikes(p2_raw, fs, channel="P2", p1=p1, overwrite=own and not nonfinite2)
     strikes = detection.strikes
     duration = p2_raw.size / fs
-    if (strikes.size == 0 and detection.period_s is None and 0.5 * duration < PERIOD_RANGE_S[1]
+    if (strikes.size == 0 and (detection.period_s is None or duration < SHORT_RECORDING_S)
+            and 0.5 * duration < PERIOD_RANGE_S[1]
             and np.ptp(np.nanpercentile(p2_raw, [5, 95])) > 20.0 * detection.noise_pa):
         # too short for the period estimate (and P2 swings far beyond its noise, as a striking drill's
-        # does): the detector looked for no strike at all
+        # does): the detector looked for no strike at all, or timed its period on the bumps after a
+        # strike (half a cycle of the simulator said "check that P2 is the rear-chamber pressure")
         raise AnalysisError(f"'{where}': 0 strikes found in channel P2: the recording lasts {duration:.4g} s, too "
                             "short for the detector, which finds strikes one per period and so needs the "
                             "pattern to show twice: a recording longer than two periods, which holds at least "
@@ -487,6 +559,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                             f"{detection.observed}. At least two strikes are needed to close a cycle; "
                             "analyse a longer recording. No results were written.")
     _check_cycle(p1, detection.cleaned, int(strikes.size), duration, float(params.P_out), float(params.P_in), where)
+    _check_cycle_swings(p1, detection.cleaned, strikes, fs, float(params.P_out), float(params.P_in), where)
     n_kink = int(np.count_nonzero(detection.criterion == P1_KINK))
     if n_kink and fs < P1_KINK_MIN_FS:
         _warn(notices, f"{where}: {n_kink} of {strikes.size} strikes are timed from P1's expansion kink (the rear "
@@ -583,11 +656,12 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     p1_level, p1_n, p1_level_noise = _p1_floor(p1, starts, stops, fs, p1_noise, float(params.P_out))
     _check_floor_offset("P1", p1_level, p1_n, p1_level_noise,
                         "the front chamber sits flat at its floor, its lowest level in the cycle", where, notices)
-    cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "floor_level_pa": {}, "smoothing_samples": None,
+    cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "coverage": {}, "floor_level_pa": {}, "smoothing_samples": None,
            "method": ("time per cycle where the moving average of the channel over smoothing_samples "
                       "lies at or below threshold_pa + band_pa, the band being the sensor zero "
                       f"tolerance {CAVITATION_OFFSET_PA / 1e6:g} MPa plus {CAVITATION_NOISE_K:g} standard "
-                      "deviations of the averaged noise")}
+                      f"deviations of the averaged noise, at most {CAVITATION_BAND_MAX_PA / 1e6:g} MPa; the count "
+                      "is divided by coverage, the fraction of the floor's averaged readings within the band")}
     clipping = {"min_run_samples": CLIP_MIN_RUN, "channels": {}, "not_judged": []}
     block = 1 << 20
     for key, ch in CHAMBERS.items():
@@ -614,6 +688,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         table[f"cavitation_{key}_ms"] = ms
         cav[f"{key}_ms_per_cycle"] = describe(ms)
         cav["band_pa"][ch] = float(floor.band_pa)
+        cav["coverage"][ch] = floor.coverage()
         cav["smoothing_samples"] = floor.n
         level = floor.level_pa()
         if level is not None:
@@ -621,7 +696,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         # an offset floor is a plateau: its readings spread by about the noise (a dip through the
         # band, such as a constructed P1 that carries P2's force, is not a floor)
         flat = level is not None and floor.level_spread_pa() <= 2.0 * floor.noise_pa + CAVITATION_OFFSET_PA
-        if flat and level < VACUUM_PA - CAVITATION_OFFSET_PA:
+        # beyond 3 standard errors of the level too: on 2-3 cycles of the bundled sample (P1 offset
+        # −0.006 MPa) the median of its ~15-30 floor readings fell to −0.17 MPa in 33 of ~480 windows
+        if flat and level < VACUUM_PA - CAVITATION_OFFSET_PA - 3.0 * floor.level_noise_pa():
             effect = ("eq. 11 sees that offset as a constant force A·ΔP, so the impact velocity is biased "
                       "beyond the uncertainty budget's ±0.05 MPa" if ch in ("P1", "P2")
                       else "only the cavitation summary uses this channel")
@@ -696,7 +773,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     if freq_ci:
         summary["impact_frequency_ci95_hz"] = freq_ci
     if sensitivity:
-        summary["uncertainty"] = _sensitivity(p1, p2, strikes, good, fs, model, v_imp, rec.n_samples, work)
+        summary["uncertainty"] = _sensitivity(p1, p2, strikes, good, fs, model, v_imp, rec.n_samples, work,
+                                              criterion=detection.criterion)
     if sha256 is not None:
         source["sha256"] = sha256.result()
     entry = history_entry("pipeline.analysis.analyse", options or {}, input_sha256=source["sha256"],
@@ -929,13 +1007,78 @@ def _version() -> str:
     return __version__
 
 
-def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None) -> dict:
+def _delayed(x: np.ndarray, delay: float) -> np.ndarray:
+    """``x`` delayed by ``delay`` samples (fractional; linear interpolation, ends held): y[i] = x(i − delay)."""
+    k = int(np.floor(delay))
+    f = delay - k
+    n = x.size
+    src = np.clip(np.arange(n) - k, 0, n - 1)
+    y = x[src].astype(np.float64)
+    if f:
+        y *= 1.0 - f
+        y += f * x[np.clip(src - 1, 0, n - 1)]
+    return y
+
+
+def _cycle_segments(p1, p2, strikes, cycles, margin: int):
+    """The samples of ``cycles`` (and ``margin`` either side) laid end to end.
+
+    Returns ``(p1c, p2c, strikes_c, cycles_c, spans)``: channels of the pieces, the strikes of each
+    piece's cycle as pairs (cycle ``j`` of the result runs from ``strikes_c[2j]`` to
+    ``strikes_c[2j + 1]``), ``cycles_c`` = 0, 2, 4 ..., and each piece's ``(lo, hi)`` in the recording.
+    A few cycles of a long recording are then perturbed without a copy of its whole channels.
+    """
+    n = len(p1)
+    spans, pieces1, pieces2, pairs = [], [], [], []
+    at = 0
+    for c in cycles:
+        lo, hi = max(int(strikes[c]) - margin, 0), min(int(strikes[c + 1]) + margin + 1, n)
+        pieces1.append(np.asarray(p1[lo:hi], dtype=np.float64))
+        pieces2.append(np.asarray(p2[lo:hi], dtype=np.float64))
+        pairs += [at + int(strikes[c]) - lo, at + int(strikes[c + 1]) - lo]
+        spans.append((lo, hi))
+        at += hi - lo
+    return (np.concatenate(pieces1), np.concatenate(pieces2), np.array(pairs, dtype=np.int64),
+            np.arange(0, 2 * len(cycles), 2), spans)
+
+
+def _skewed_cycles(p1, p2, strikes, criterion, cycles, delay: float):
+    """:func:`_cycle_segments` with P2 delayed by ``delay`` samples against P1, the strikes timed from
+    the P2 onset moved with it, those timed from P1's kink kept.
+
+    A cycle between two P1-kink strikes gets P2 delayed; one between two P2-onset strikes, whose
+    strikes move with P2 by the fractional delay (the detector's knee fit is sub-sample), gets P1
+    advanced instead, the same skew seen from the strikes; a cycle with one of each gets P2 delayed and
+    its P2-onset strike moved to the nearest sample.
+    """
+    margin = int(np.ceil(abs(delay))) + 2
+    p1c, p2c, pairs, cyc, spans = _cycle_segments(p1, p2, strikes, cycles, margin)
+    crit = np.full(pairs.size, P1_KINK, dtype=object)
+    if criterion is not None:
+        crit[0::2], crit[1::2] = criterion[cycles], criterion[cycles + 1]
+    onset = crit == P2_ONSET
+    p1_pieces, p2_pieces, at = [], [], 0
+    for j, (lo, hi) in enumerate(spans):
+        a, b = p1c[at:at + hi - lo], p2c[at:at + hi - lo]
+        if onset[2 * j] and onset[2 * j + 1]:
+            p1_pieces.append(_delayed(a, -delay))
+            p2_pieces.append(b)
+        else:
+            p1_pieces.append(a)
+            p2_pieces.append(_delayed(b, delay))
+            pairs[2 * j:2 * j + 2] += np.where(onset[2 * j:2 * j + 2], int(np.rint(delay)), 0)
+        at += hi - lo
+    return np.concatenate(p1_pieces), np.concatenate(p2_pieces), pairs, cyc
+
+
+def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, criterion=None) -> dict:
     """Change of the mean impact velocity under each perturbation of :data:`SENSITIVITY`.
 
     Evaluated on at most :data:`SENSITIVITY_MAX_CYCLES` evenly spaced accepted cycles (the shift is
     systematic, nearly the same in every cycle); the reported change is half the difference between
     the + and − perturbations, treated as one standard uncertainty; combined in quadrature with the
-    standard error of the mean.
+    standard error of the mean. ``criterion`` (the detector's per strike) says which strikes move with
+    a P2 skew.
     """
     sub = good[np.unique(np.linspace(0, good.size - 1, min(good.size, SENSITIVITY_MAX_CYCLES)).astype(int))]
     base = reconstruct_velocity(p1, p2, strikes, fs, model, traces=False, cycles=sub,
@@ -948,6 +1091,9 @@ def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None) 
             if attr == "timing":
                 shifted = np.clip(strikes + sign * int(size), 0, n_samples - 1)
                 r = reconstruct_velocity(p1, p2, shifted, fs, model, traces=False, cycles=sub, workspace=work)
+            elif attr == "skew_p2":
+                p1c, p2c, pairs, cyc = _skewed_cycles(p1, p2, strikes, criterion, sub, sign * size * fs)
+                r = reconstruct_velocity(p1c, p2c, pairs, fs, model, traces=False, cycles=cyc, workspace=work)
             elif attr.startswith("offset_"):
                 offset = (sign * size, 0.0) if attr == "offset_p1" else (0.0, sign * size)
                 r = reconstruct_velocity(p1, p2, strikes, fs, dataclasses.replace(model, p_offset=offset),

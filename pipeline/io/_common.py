@@ -229,10 +229,16 @@ class Column:
 
 @dataclass
 class Block:
-    """A block of consecutive rows: ``values`` shape (n_rows, n_columns) in source units."""
+    """A block of consecutive rows: ``values`` shape (n_rows, n_columns) in source units.
+
+    ``after_blank`` (int array or None): rows of the block that follow one or more blank lines in the
+    file, which the reader skipped, given by a reader of an export without a time column (a data row
+    exported empty loses its sample there, which only the time column could show: they are warned of).
+    """
 
     values: np.ndarray
     time: np.ndarray | None = None
+    after_blank: np.ndarray | None = None
 
 
 @dataclass
@@ -261,6 +267,13 @@ class Source:
         Reader-specific facts recorded in the provenance (delimiter, encoding ...).
     locate : callable
         ``locate(row)`` -> text naming where data row ``row`` (0-based) is, e.g. ``"line 12"``.
+    locate_gap : callable or None
+        ``locate_gap(row)`` -> text naming where the samples missing just before data row ``row``
+        were, e.g. a blank line the parser skipped (``"line 104, blank (the data resume on line
+        105)"``); :meth:`where` of ``row`` when None.
+    blank_before : callable or None
+        ``blank_before(row)`` -> whether blank lines the parser skipped lie just before data row
+        ``row`` (text exports; rows of blocks already yielded).
     bad_rates : list of str
         Header fields or attributes that name a sample rate but give no usable one
         (``"header 'Sampling frequency' (0) is not a positive number of Hz"``): the error when no
@@ -278,6 +291,8 @@ class Source:
     synthetic: bool = False
     notes: dict = field(default_factory=dict)
     locate: Callable[[int], str] | None = None
+    locate_gap: Callable[[int], str] | None = None
+    blank_before: Callable[[int], bool] | None = None
     time_where: str = "the time column"
     bad_rates: list = field(default_factory=list)
     #: the time column carries no unit (read as seconds)
@@ -285,6 +300,10 @@ class Source:
 
     def where(self, row: int) -> str:
         return self.locate(row) if self.locate else f"sample {row}"
+
+    def where_gap(self, row: int) -> str:
+        """Where samples are missing just before data row ``row`` (a time jump into it)."""
+        return self.locate_gap(row) if self.locate_gap else self.where(row)
 
 
 def source_from_recording(rec: Recording, path, fmt: str) -> Source:
@@ -767,6 +786,11 @@ class _GapTracker:
         return None
 
 
+#: Steps of 1.5-2 sample intervals checked for a blank line before them (each a walk through the text
+#: of its block); more than this many in a file mean a coarsely printed time column, left unjudged.
+BLANK_CHECKS = 3
+
+
 def _gap_error(source: Source, name: str, run: list, fs_hint: float | None) -> DataError:
     start, stop = run
     t = f" (t = {start / fs_hint:.6g} s)" if fs_hint else ""
@@ -845,6 +869,8 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
     n = 0
     t_first = t_prev = None
     dt_nominal = None
+    blank_warned = False
+    blank_checks = BLANK_CHECKS
     for block in source.blocks():
         values = block.values
         rows = values.shape[0]
@@ -876,13 +902,32 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
             if dt_nominal is None and d.size:
                 dt_nominal = float(np.median(d))
             if dt_nominal and d.size:
-                jumps = np.flatnonzero(d > 2.0 * dt_nominal)
+                longest = float(d.max())
+                jumps = np.flatnonzero(d > 2.0 * dt_nominal) if longest > 2.0 * dt_nominal else d[:0].astype(np.int64)
+                if source.blank_before is not None and blank_checks and longest > 1.5 * dt_nominal:
+                    # one lost sample doubles the step, which the 2-interval test (kept for coarsely
+                    # printed times) lets through: a step beyond 1.5 over a blank line is one (a data
+                    # row exported empty); a few such steps are checked in the text, more mean coarse times
+                    near = np.flatnonzero((d > 1.5 * dt_nominal) & (d <= 2.0 * dt_nominal))
+                    if near.size > blank_checks:
+                        blank_checks = 0
+                    elif near.size:
+                        blank_checks -= near.size
+                        lost = [k for k in near if source.blank_before(base + int(k) + 1)]
+                        jumps = np.union1d(jumps, np.asarray(lost, dtype=np.int64))
                 if jumps.size:
                     k = int(jumps[0])
                     raise DataError(
                         f"{source.path}: time jumps by {d[k]:.6g} s (sample interval {dt_nominal:.6g} s) "
-                        f"at {source.where(base + k + 1)}: samples are missing. Repair the export.")
+                        f"at {source.where_gap(base + k + 1)}: samples are missing. Repair the export.")
             t_prev = float(t[-1])
+        elif block.after_blank is not None and block.after_blank.size and not blank_warned:
+            blank_warned = True
+            k = int(block.after_blank[0])
+            warnings.warn(f"{source.path}: skipped blank data lines, the first at {source.where_gap(n + k)}; with "
+                          "no time column it cannot be told whether samples are missing there (if so, every time "
+                          "after it is early by as many samples). Check the export, or give it a time column.",
+                          DrillprocWarning, stacklevel=2)
         out = {}
         for p in plans:
             col = values[:, p.column]
