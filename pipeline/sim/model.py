@@ -16,7 +16,7 @@ State vector ``y`` (SI), see :data:`STATE_NAMES`::
     6 P3    valve left chamber C_v3     } measures the vapour void,
     7 P4    valve right chamber C_v4    } void volume = (p_cav - y) V / K_e
     8 P5    valve damping chamber C_v5  } (cavitation floor, see _chamber)
-    9 P6    valve damping chamber C_v6  }
+    9 P6    valve damping chamber C_v6  } (with entrained air: V / K_eff(p_cav))
     10 P1v  pipeline 1 pressure at the valve end (P'_1 of eq. 25), Pa
     11 Q_1  pipeline 1 flow, valve -> front chamber (Q_p1 of eq. 13), m^3/s
     12 P2v  pipeline 2 pressure at the valve end (P'_2), Pa
@@ -61,6 +61,9 @@ Topology (chosen where the paper is silent; each choice is documented in
   x_p <= x_4 (C4 = 1) and the return once x_p >= x_4 + land_4. (With the printed
   two-way C3/C4 the control chambers would be sealed while the spool moves: a
   hydraulic lock.)
+* Entrained air (optional, ``air_fraction`` > 0; not in the paper): every oil volume
+  (chambers, pipeline nodes, supply node) has the pressure-dependent bulk modulus
+  K_eff(P) of oil with undissolved air (:func:`stiffness_ratio`); 0 is the paper's K_e.
 * Damping chambers C_v5/C_v6 (eqs. 20-21): area A_v3 in both the force (eq. 16)
   and the volume equations (eq. 20-21 print A_v2, which would not conserve energy),
   draining to the return through the clearance delta (eq. 22).
@@ -126,6 +129,7 @@ _PARAM_NAMES = (
     "R_1", "I_1", "C_1", "R_2", "I_2", "C_2",
     "Q_in", "P_in", "relief_override", "ripple_amplitude", "ripple_frequency",
     "P_h0_abs", "V_H0", "V_supply", "P_out", "p_atm", "v_rest", "valve_restitution", "n_segments",
+    "air_fraction", "p_air_ref_abs", "air_polytropic_index",
 )
 NP = len(_PARAM_NAMES)
 (M_P, A1, A2, K_P, CF1, CF2, CF0, V_FRIC, V10, V20, S_P,
@@ -135,7 +139,8 @@ NP = len(_PARAM_NAMES)
  X_3, LAND_3, R_3, X_4, LAND_4, R_4,
  R_1, I_1, C_1, R_2, I_2, C_2,
  Q_IN, P_IN, RELIEF_DP, RIP_A, RIP_F,
- PH0_ABS, VH0, V_SUP, P_OUT, P_ATM, V_REST, E_V, N_SEG) = range(NP)
+ PH0_ABS, VH0, V_SUP, P_OUT, P_ATM, V_REST, E_V, N_SEG,
+ AIR, P_AIR0, N_AIR) = range(NP)
 
 #: a stop event this soon (s) after the same one is a graze (:func:`apply_event`): far below any
 #: physical contact time here (the spool's stop-to-stop time is ~2 ms, a step is >= ~1e-9 s)
@@ -195,6 +200,12 @@ def pack_parameters(params) -> np.ndarray:
                              "increase V_20 or reduce s_p.")
     if p.x_4 + p.land_4 >= p.x_3 + 0.5 * p.s_p:
         pass  # allowed: ports may overlap in travel; only geometry below is required
+    if p.air_fraction > 0 and p.p_cav + p.p_atm <= 0:
+        raise ParameterError(f"With entrained air (air_fraction = {p.air_fraction:g}) the cavitation floor must "
+                             f"be above absolute zero: p_cav + p_atm = {p.p_cav + p.p_atm:g} Pa; raise p_cav.")
+    if p.air_fraction > 0 and p.air_reference_pressure + p.p_atm <= 0:
+        raise ParameterError(f"air_reference_pressure = {p.air_reference_pressure:g} Pa gauge is at or below "
+                             "absolute zero; give the gauge pressure at which air_fraction is measured.")
     half = 0.5 * p.s_v
     if p.overlap_supply >= half or p.overlap_return >= half:
         raise ParameterError(f"Valve overlaps ({p.overlap_supply:g}, {p.overlap_return:g} m) must be smaller "
@@ -216,6 +227,8 @@ def pack_parameters(params) -> np.ndarray:
         ripple_amplitude=p.ripple_amplitude, ripple_frequency=p.ripple_frequency,
         P_h0_abs=p.P_h0 + p.p_atm, V_H0=p.V_H0, V_supply=p.V_supply, P_out=p.P_out, p_atm=p.p_atm,
         v_rest=p.v_rest, valve_restitution=p.valve_restitution, n_segments=n_seg,
+        air_fraction=p.air_fraction, p_air_ref_abs=p.air_reference_pressure + p.p_atm,
+        air_polytropic_index=p.air_polytropic_index,
     )
     return np.array([float(values[n]) for n in _PARAM_NAMES])
 
@@ -257,6 +270,39 @@ def hole_area(depth, r):
 def floored(s, p):
     """Pressure of a chamber state: the cavitation floor p_cav bounds it from below."""
     return s if s > p[P_CAV] else p[P_CAV]
+
+
+@njit(cache=True, inline="always")
+def stiffness_ratio(P, p):
+    """K_eff(P) / K_e of oil carrying entrained (undissolved) air; exactly 1.0 without air.
+
+    A parcel of oil of unit volume at the reference pressure p_0 (absolute) holds a volume
+    fraction ``air_fraction`` = α of free air, the rest liquid of constant bulk modulus K_e.
+    At absolute pressure p_a = P + p_atm the liquid occupies φ_l = (1 − α)·exp(−(p_a − p_0)/K_e)
+    (constant K_e, the model without air) and the air, compressed polytropically with index n
+    (1 isothermal, 1.4 adiabatic) and neither dissolving nor coming out of solution,
+    φ_a = α·(p_0/p_a)^(1/n). The mixture's tangent bulk modulus is
+
+        K_eff = −φ·dp/dφ = (φ_l + φ_a) / (φ_l/K_e + φ_a/(n·p_a)),   φ = φ_l + φ_a,
+
+    the no-dissolution form of the air-in-oil models reviewed by Gholizadeh, Burton &
+    Schoenau, "Fluid bulk modulus: comparison of low pressure models", Int. J. Fluid Power
+    13(1), 2012; with φ_l ≈ 1 − α it is Merritt's gas-in-liquid form), as in the
+    entrained-air fluids of lumped hydraulic simulators (Amesim, Simscape).
+    Every oil volume of the model, of mixture with the same α at p_0, then obeys
+    dP/dt = K_eff(P)/V·(ΣQ − dV/dt). ``P`` is the floored pressure: below the cavitation floor
+    the vapour void is accounted at K_eff(p_cav), so the right-hand side stays continuous there.
+    """
+    a = p[AIR]
+    if a == 0.0:
+        return 1.0
+    n = p[N_AIR]
+    pa = P + p[P_ATM]
+    p0 = p[P_AIR0]
+    ke = p[K_E]
+    phi_l = (1.0 - a) * math.exp(-(pa - p0) / ke)
+    phi_a = a * (p0 / pa) ** (1.0 / n)
+    return (phi_l + phi_a) / (phi_l + phi_a * ke / (n * pa))
 
 
 @njit(cache=True, inline="always")
@@ -304,7 +350,7 @@ def ladder(y, dy, p, line, q_valve, p_chamber, n_seg):
         p_k = floored(y[i_node], p)
         p_next = p_chamber if k == n_seg - 1 else floored(y[line_node(line, k + 1, n_seg)], p)
         q_k = sgn * y[i_q]              # towards the chamber
-        dy[i_node] = (q_prev - q_k) / C
+        dy[i_node] = (q_prev - q_k) / C * stiffness_ratio(p_k, p)
         dy[i_q] = sgn * line_flow_rate(p_k, p_next, q_k, R, I)
         q_prev = q_k
 
@@ -342,7 +388,7 @@ def supply_compliance(ph, p):
     whose compliance V/(1.4·P) is eq. 23. Below the precharge the bladder lies on its
     seat and only the oil is compliant.
     """
-    c = p[V_SUP] / p[K_E]
+    c = p[V_SUP] / p[K_E] / stiffness_ratio(ph, p)
     pabs = ph + p[P_ATM]
     if pabs > p[PH0_ABS]:
         v_gas = p[VH0] * (p[PH0_ABS] / pabs) ** (1.0 / 1.4)
@@ -432,18 +478,18 @@ def rhs(t, y, mode, p, dy):
     V2 = p[V20] - p[A2] * x_p
     q_l12 = (p[GL1] + p[GL2]) * P1                                                   # eq. 15
     q_l34 = (p[GL3] + p[GL4]) * P2
-    dy[S1] = Ke / V1 * (Q_1 - p[A1] * v_p - q_u1 - q_l12)                           # eq. 13
-    dy[S2] = Ke / V2 * (p[A2] * v_p - Q_2 - q_u2 - q_l34)                           # eq. 14
+    dy[S1] = Ke / V1 * (Q_1 - p[A1] * v_p - q_u1 - q_l12) * stiffness_ratio(P1, p)  # eq. 13
+    dy[S2] = Ke / V2 * (p[A2] * v_p - Q_2 - q_u2 - q_l34) * stiffness_ratio(P2, p)  # eq. 14
 
     # --- valve chambers, eq. 18-22 ---
     V3 = p[V30] - p[AV1] * x_v
     V4 = p[V40] + p[AV1] * x_v
     V5 = p[V50] - p[AV3] * x_v
     V6 = p[V60] + p[AV3] * x_v
-    dy[S3] = Ke / V3 * (p[AV1] * v_v + q_u2 - q_3d)                                 # eq. 18
-    dy[S4] = Ke / V4 * (q_u1 - q_4d - p[AV1] * v_v)                                 # eq. 19
-    dy[S5] = Ke / V5 * (p[AV3] * v_v - p[GD5] * (P5 - Pout))                        # eq. 20, 22
-    dy[S6] = Ke / V6 * (p[GD6] * (Pout - P6) - p[AV3] * v_v)                        # eq. 21, 22
+    dy[S3] = Ke / V3 * (p[AV1] * v_v + q_u2 - q_3d) * stiffness_ratio(P3, p)  # eq. 18
+    dy[S4] = Ke / V4 * (q_u1 - q_4d - p[AV1] * v_v) * stiffness_ratio(P4, p)  # eq. 19
+    dy[S5] = Ke / V5 * (p[AV3] * v_v - p[GD5] * (P5 - Pout)) * stiffness_ratio(P5, p)  # eq. 20, 22
+    dy[S6] = Ke / V6 * (p[GD6] * (Pout - P6) - p[AV3] * v_v) * stiffness_ratio(P6, p)  # eq. 21, 22
 
     # --- spool metering (eq. 22) ---
     a_s1, a_1r, a_s2, a_2r = valve_areas(x_v, p)
@@ -456,9 +502,9 @@ def rhs(t, y, mode, p, dy):
     n_seg = int(p[N_SEG])
     if n_seg == 1:
         dy[Q1] = line_flow_rate(P1v, P1, Q_1, p[R_1], p[I_1])
-        dy[P1V] = (q_s1 - q_1r - Q_1) / p[C_1]
+        dy[P1V] = (q_s1 - q_1r - Q_1) / p[C_1] * stiffness_ratio(P1v, p)
         dy[Q2] = line_flow_rate(P2, P2v, Q_2, p[R_2], p[I_2])
-        dy[P2V] = (Q_2 + q_s2 - q_2r) / p[C_2]
+        dy[P2V] = (Q_2 + q_s2 - q_2r) / p[C_2] * stiffness_ratio(P2v, p)
     else:
         ladder(y, dy, p, 1, q_s1 - q_1r, P1, n_seg)
         ladder(y, dy, p, 2, q_s2 - q_2r, P2, n_seg)
