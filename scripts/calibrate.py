@@ -39,6 +39,7 @@ Usage:
   python scripts/calibrate.py              # calibrate from START, print the table
   python scripts/calibrate.py --check      # evaluate the shipped values only (delta and diameter studies)
   python scripts/calibrate.py --write      # calibrate and write the result into the TOML
+  python scripts/calibrate.py --check --set air_fraction=0.003   # any of these with fixed overrides
 """
 
 from __future__ import annotations
@@ -79,6 +80,8 @@ STEPS = {"x_3": 0.002, "x_4": 0.001, "l_v3": 0.3, "s_v": 0.0004, "K_rock": 0.3, 
 DELTAS = (0.8e-4, 1.0e-4, 1.2e-4)
 DIAMETERS = (0.017, 0.018, 0.019)
 DURATION = 0.5
+#: fixed overrides applied to every run (--set NAME=VALUE), e.g. an optional model extension's parameter
+BASE: dict = {}
 # (quantity, delta index, target, tolerance (relative), weight)
 TARGETS = [
     ("v", 1, 10.77, 0.01, 3.0), ("f", 1, 42.55, 0.005, 3.0), ("f", 0, 41.49, 0.01, 1.0), ("f", 2, 43.48, 0.01, 1.0),
@@ -130,7 +133,7 @@ def run_metrics(overrides: dict) -> dict | None:
 def evaluate(values: dict, pool, cases=None) -> list:
     """Metrics of the delta cases (or ``cases``, a list of override dicts) for ``values``."""
     cases = cases or [{"delta": d} for d in DELTAS]
-    return pool.map(run_metrics, [{**values, "l_v8": values["l_v3"], **c} for c in cases])
+    return pool.map(run_metrics, [{**BASE, **values, "l_v8": values["l_v3"], **c} for c in cases])
 
 
 def residuals(runs, overrides=None) -> np.ndarray:
@@ -221,13 +224,30 @@ def write_toml(values: dict) -> None:
     TOML.write_text(text)
 
 
+def parse_sets(items) -> dict:
+    """NAME=VALUE strings -> {NAME: float}; a free parameter cannot also be fixed."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--set {item!r}: give NAME=VALUE")
+        if name in FREE:
+            raise SystemExit(f"--set {name}: it is a calibrated (free) parameter")
+        out[name.strip()] = float(value)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="only evaluate the shipped parameters")
     ap.add_argument("--write", action="store_true", help="write the calibrated values into the TOML")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="fixed override for every run (not calibrated; not written by --write)")
+    ap.add_argument("--workers", type=int, default=2, help="simulation processes (default 2)")
     args = ap.parse_args(argv)
+    BASE.update(parse_sets(args.set))
     t0 = time.time()
-    with Pool(2) as pool:
+    with Pool(args.workers) as pool:
         if args.check:
             p = load_params()
             shipped = {k: float(p[k]) for k in FREE}
