@@ -301,7 +301,7 @@ def stiffness_ratio(P, p):
     p0 = p[P_AIR0]
     ke = p[K_E]
     phi_l = (1.0 - a) * math.exp(-(pa - p0) / ke)
-    phi_a = a * (p0 / pa) ** (1.0 / n)
+    phi_a = a * p0 / pa if n == 1.0 else a * (p0 / pa) ** (1.0 / n)    # isothermal: no pow
     return (phi_l + phi_a) / (phi_l + phi_a * ke / (n * pa))
 
 
