@@ -1,0 +1,75 @@
+#!/usr/bin/env python
+"""Does entrained air give the diameter study's rear-cavitation contrast anywhere? (README, "Simulator")
+
+A scrambled Sobol sample (seed 0) of the air fraction and the calibrated parameters that set the
+rebound water hammer and the refill: air_fraction (0.1-1 %, log), P_out, V_20, L_2, K_rock (log),
+overlap_return, L_1, within calibrate.py's BOUNDS; the rest at the shipped values. Each point runs
+d_1 = d_2 = 17 / 18 / 19 mm at delta = 0.1 mm (0.5 s, one process) and counts the contrast
+(rear chamber at the floor > 1 ms of the return acceleration at 17 mm, 18 and 19 mm below half
+of it). Prints the points that show it (with v, f and front cavitation at 18 mm) and a summary.
+
+``--no-air`` runs the same points with air_fraction = 0 (the control).
+
+Usage:
+  python scripts/scan_air_contrast.py [--n 256] [--no-air]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import qmc
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import calibrate as C  # noqa: E402
+
+AXES = {"air_fraction": (1e-3, 1e-2), "P_out": C.BOUNDS["P_out"], "V_20": C.BOUNDS["V_20"],
+        "L_2": C.BOUNDS["L_2"], "K_rock": C.BOUNDS["K_rock"], "overlap_return": C.BOUNDS["overlap_return"],
+        "L_1": C.BOUNDS["L_1"]}
+LOG = {"air_fraction", "K_rock"}
+
+
+def point(u) -> dict:
+    out = {}
+    for (k, (lo, hi)), x in zip(AXES.items(), u):
+        out[k] = lo * (hi / lo) ** x if k in LOG else lo + x * (hi - lo)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, default=256, help="sample size (a power of 2)")
+    ap.add_argument("--no-air", action="store_true", help="the same points without air (control)")
+    a = ap.parse_args(argv)
+    sample = qmc.Sobol(len(AXES), scramble=True, seed=0).random(a.n)
+    shown, ok, best = [], 0, None
+    for u in sample:
+        vals = point(u)
+        if a.no_air:
+            vals["air_fraction"] = 0.0
+        runs = [C.run_metrics({**vals, "d_1": d, "d_2": d}) for d in C.DIAMETERS]
+        if any(r is None for r in runs):
+            continue
+        ok += 1
+        r17, r18, r19 = (r["rear_ret"] for r in runs)
+        margin = min(r17 - 1.0, 0.5 * r17 - max(r18, r19))      # > 0: the contrast
+        if best is None or margin > best[0]:
+            best = (margin, vals, (r17, r18, r19), runs[1])
+        if margin > 0:
+            shown.append(vals)
+            print(f"contrast: {r17:.2f} / {r18:.2f} / {r19:.2f} ms; at 18 mm v {runs[1]['v']:.2f} m/s, "
+                  f"f {runs[1]['f']:.2f} Hz, front {runs[1]['front']:.2f} ms;",
+                  {k: float(f"{v:.4g}") for k, v in vals.items()}, flush=True)
+    m, vals, rr, r18 = best
+    print(f"{len(shown)} of {ok} completed points show the contrast ({a.n} drawn). Closest "
+          f"(min(r17 - 1 ms, r17/2 - max(r18, r19)) = {m:.2f} ms): {rr[0]:.2f} / {rr[1]:.2f} / {rr[2]:.2f} ms, "
+          f"at 18 mm v {r18['v']:.2f} m/s, f {r18['f']:.2f} Hz, front {r18['front']:.2f} ms;",
+          {k: float(f"{v:.4g}") for k, v in vals.items()})
+
+
+if __name__ == "__main__":
+    main()
