@@ -113,6 +113,40 @@ def test_air_scales_every_oil_volume_by_keff(params, rng, n_seg):
         assert d1[m.PH] == pytest.approx(d0[m.PH] * c0 / c1, rel=1e-12)
 
 
+@pytest.mark.parametrize("n_seg", [1, 3])
+@pytest.mark.parametrize("where", ["chambers", "front_chamber", "rear_chamber", "piston_chambers", "valve_chambers",
+                                   "pipeline_1", "pipeline_2", "pipelines", "rear_side", "supply"])
+def test_air_volumes_puts_the_air_in_one_group_only(params, rng, n_seg, where):
+    """air_volumes (diagnostic switch): the derivatives of the named group are those of "all",
+    every other one is that of pure oil, bit for bit."""
+    base = params.replace(n_segments=n_seg)
+    p_oil = m.pack_parameters(base)
+    p_all = m.pack_parameters(base.replace(air_fraction=0.005))
+    p_one = m.pack_parameters(base.replace(air_fraction=0.005, air_volumes=where))
+    kinds = m.segment_state_kinds(n_seg)
+    line_1 = [m.P1V] + [i for i, k in enumerate(kinds) if k == "pressure" and i >= m.N_STATE][:n_seg - 1]
+    line_2 = [m.P2V] + [i for i, k in enumerate(kinds) if k == "pressure" and i >= m.N_STATE][n_seg - 1:]
+    valve = [m.S3, m.S4, m.S5, m.S6]
+    groups = {"chambers": [m.S1, m.S2] + valve, "front_chamber": [m.S1], "rear_chamber": [m.S2],
+              "piston_chambers": [m.S1, m.S2], "valve_chambers": valve, "pipeline_1": line_1, "pipeline_2": line_2,
+              "pipelines": line_1 + line_2, "rear_side": [m.S2] + line_2, "supply": [m.PH]}
+    assert len(line_2) == n_seg and not set(line_1) & set(line_2)
+    mode = np.array([m.FREE, m.FREE], dtype=np.int64)
+    for y in _random_states(params, rng, n_seg):
+        d_oil, d_all, d_one = np.zeros_like(y), np.zeros_like(y), np.zeros_like(y)
+        m.rhs(0.0, y, mode, p_oil, d_oil)
+        m.rhs(0.0, y, mode, p_all, d_all)
+        m.rhs(0.0, y, mode, p_one, d_one)
+        inside = groups[where]
+        outside = [i for i in range(y.size) if i not in inside]
+        assert d_one[inside].tobytes() == d_all[inside].tobytes()
+        assert d_one[outside].tobytes() == d_oil[outside].tobytes()
+        assert not np.array_equal(d_one[inside], d_oil[inside])
+    assert m.pack_parameters(base.replace(air_fraction=0.005, air_volumes="all")).tobytes() == p_all.tobytes()
+    with pytest.raises(DrillprocError, match="air_volumes"):
+        base.replace(air_volumes="pipe_2")
+
+
 def test_floor_is_continuous_with_air(params):
     """Below the floor the void is accounted at K_eff(p_cav): no jump in dP/dt at the floor."""
     p = m.pack_parameters(params.replace(air_fraction=0.01))

@@ -64,6 +64,7 @@ Topology (chosen where the paper is silent; each choice is documented in
 * Entrained air (optional, ``air_fraction`` > 0; not in the paper): every oil volume
   (chambers, pipeline nodes, supply node) has the pressure-dependent bulk modulus
   K_eff(P) of oil with undissolved air (:func:`stiffness_ratio`); 0 is the paper's K_e.
+  ``air_volumes`` (diagnostic) restricts the air to one group of volumes (:func:`stiffness_ratio_in`).
 * Damping chambers C_v5/C_v6 (eqs. 20-21): area A_v3 in both the force (eq. 16)
   and the volume equations (eq. 20-21 print A_v2, which would not conserve energy),
   draining to the return through the clearance delta (eq. 22).
@@ -129,7 +130,7 @@ _PARAM_NAMES = (
     "R_1", "I_1", "C_1", "R_2", "I_2", "C_2",
     "Q_in", "P_in", "relief_override", "ripple_amplitude", "ripple_frequency",
     "P_h0_abs", "V_H0", "V_supply", "P_out", "p_atm", "v_rest", "valve_restitution", "n_segments",
-    "air_fraction", "p_air_ref_abs", "air_polytropic_index",
+    "air_fraction", "p_air_ref_abs", "air_polytropic_index", "air_volumes",
 )
 NP = len(_PARAM_NAMES)
 (M_P, A1, A2, K_P, CF1, CF2, CF0, V_FRIC, V10, V20, S_P,
@@ -140,7 +141,15 @@ NP = len(_PARAM_NAMES)
  R_1, I_1, C_1, R_2, I_2, C_2,
  Q_IN, P_IN, RELIEF_DP, RIP_A, RIP_F,
  PH0_ABS, VH0, V_SUP, P_OUT, P_ATM, V_REST, E_V, N_SEG,
- AIR, P_AIR0, N_AIR) = range(NP)
+ AIR, P_AIR0, N_AIR, AIR_WHERE) = range(NP)
+
+#: oil-volume groups that carry the entrained air (``air_volumes``), bits of the packed AIR_WHERE
+AIR_FRONT, AIR_LINE_1, AIR_LINE_2, AIR_SUPPLY, AIR_REAR, AIR_VALVE = 1, 2, 4, 8, 16, 32
+AIR_VOLUME_GROUPS = {"all": 63, "chambers": AIR_FRONT | AIR_REAR | AIR_VALVE, "front_chamber": AIR_FRONT,
+                     "rear_chamber": AIR_REAR, "piston_chambers": AIR_FRONT | AIR_REAR,
+                     "valve_chambers": AIR_VALVE, "pipeline_1": AIR_LINE_1, "pipeline_2": AIR_LINE_2,
+                     "pipelines": AIR_LINE_1 | AIR_LINE_2, "rear_side": AIR_REAR | AIR_LINE_2,
+                     "supply": AIR_SUPPLY}
 
 #: a stop event this soon (s) after the same one is a graze (:func:`apply_event`): far below any
 #: physical contact time here (the spool's stop-to-stop time is ~2 ms, a step is >= ~1e-9 s)
@@ -206,6 +215,9 @@ def pack_parameters(params) -> np.ndarray:
     if p.air_fraction > 0 and p.air_reference_pressure + p.p_atm <= 0:
         raise ParameterError(f"air_reference_pressure = {p.air_reference_pressure:g} Pa gauge is at or below "
                              "absolute zero; give the gauge pressure at which air_fraction is measured.")
+    air_where = AIR_VOLUME_GROUPS.get(getattr(p, "air_volumes", "all"))
+    if air_where is None:
+        raise ParameterError(f"air_volumes = {p.air_volumes!r}: give one of {', '.join(AIR_VOLUME_GROUPS)}.")
     half = 0.5 * p.s_v
     if p.overlap_supply >= half or p.overlap_return >= half:
         raise ParameterError(f"Valve overlaps ({p.overlap_supply:g}, {p.overlap_return:g} m) must be smaller "
@@ -228,7 +240,7 @@ def pack_parameters(params) -> np.ndarray:
         P_h0_abs=p.P_h0 + p.p_atm, V_H0=p.V_H0, V_supply=p.V_supply, P_out=p.P_out, p_atm=p.p_atm,
         v_rest=p.v_rest, valve_restitution=p.valve_restitution, n_segments=n_seg,
         air_fraction=p.air_fraction, p_air_ref_abs=p.air_reference_pressure + p.p_atm,
-        air_polytropic_index=p.air_polytropic_index,
+        air_polytropic_index=p.air_polytropic_index, air_volumes=air_where,
     )
     return np.array([float(values[n]) for n in _PARAM_NAMES])
 
@@ -306,6 +318,15 @@ def stiffness_ratio(P, p):
 
 
 @njit(cache=True, inline="always")
+def stiffness_ratio_in(P, p, group):
+    """:func:`stiffness_ratio` for an oil volume of ``group`` (AIR_FRONT, AIR_LINE_1, ...):
+    1.0 if ``air_volumes`` puts no air there (a diagnostic switch; "all" is the mixture everywhere)."""
+    if p[AIR] == 0.0 or (int(p[AIR_WHERE]) & group) == 0:
+        return 1.0
+    return stiffness_ratio(P, p)
+
+
+@njit(cache=True, inline="always")
 def line_flow_rate(p_from, p_to, q, R, I):
     """dQ/dt of a pipeline's R-I branch (eq. 25): I·dQ/dt = p_from - p_to - R·Q, m^3/s²."""
     return (p_from - p_to - R * q) / I
@@ -340,9 +361,11 @@ def ladder(y, dy, p, line, q_valve, p_chamber, n_seg):
     if line == 1:
         R, I, C = p[R_1] / n_seg, p[I_1] / n_seg, p[C_1] / n_seg
         sgn = 1.0
+        group = AIR_LINE_1
     else:
         R, I, C = p[R_2] / n_seg, p[I_2] / n_seg, p[C_2] / n_seg
         sgn = -1.0
+        group = AIR_LINE_2
     q_prev = q_valve                # flow into node k from its valve side, towards the chamber
     for k in range(n_seg):
         i_node = line_node(line, k, n_seg)
@@ -350,7 +373,7 @@ def ladder(y, dy, p, line, q_valve, p_chamber, n_seg):
         p_k = floored(y[i_node], p)
         p_next = p_chamber if k == n_seg - 1 else floored(y[line_node(line, k + 1, n_seg)], p)
         q_k = sgn * y[i_q]              # towards the chamber
-        dy[i_node] = (q_prev - q_k) / C * stiffness_ratio(p_k, p)
+        dy[i_node] = (q_prev - q_k) / C * stiffness_ratio_in(p_k, p, group)
         dy[i_q] = sgn * line_flow_rate(p_k, p_next, q_k, R, I)
         q_prev = q_k
 
@@ -388,7 +411,7 @@ def supply_compliance(ph, p):
     whose compliance V/(1.4·P) is eq. 23. Below the precharge the bladder lies on its
     seat and only the oil is compliant.
     """
-    c = p[V_SUP] / p[K_E] / stiffness_ratio(ph, p)
+    c = p[V_SUP] / p[K_E] / stiffness_ratio_in(ph, p, AIR_SUPPLY)
     pabs = ph + p[P_ATM]
     if pabs > p[PH0_ABS]:
         v_gas = p[VH0] * (p[PH0_ABS] / pabs) ** (1.0 / 1.4)
@@ -478,18 +501,18 @@ def rhs(t, y, mode, p, dy):
     V2 = p[V20] - p[A2] * x_p
     q_l12 = (p[GL1] + p[GL2]) * P1                                                   # eq. 15
     q_l34 = (p[GL3] + p[GL4]) * P2
-    dy[S1] = Ke / V1 * (Q_1 - p[A1] * v_p - q_u1 - q_l12) * stiffness_ratio(P1, p)  # eq. 13
-    dy[S2] = Ke / V2 * (p[A2] * v_p - Q_2 - q_u2 - q_l34) * stiffness_ratio(P2, p)  # eq. 14
+    dy[S1] = Ke / V1 * (Q_1 - p[A1] * v_p - q_u1 - q_l12) * stiffness_ratio_in(P1, p, AIR_FRONT)  # eq. 13
+    dy[S2] = Ke / V2 * (p[A2] * v_p - Q_2 - q_u2 - q_l34) * stiffness_ratio_in(P2, p, AIR_REAR)  # eq. 14
 
     # --- valve chambers, eq. 18-22 ---
     V3 = p[V30] - p[AV1] * x_v
     V4 = p[V40] + p[AV1] * x_v
     V5 = p[V50] - p[AV3] * x_v
     V6 = p[V60] + p[AV3] * x_v
-    dy[S3] = Ke / V3 * (p[AV1] * v_v + q_u2 - q_3d) * stiffness_ratio(P3, p)  # eq. 18
-    dy[S4] = Ke / V4 * (q_u1 - q_4d - p[AV1] * v_v) * stiffness_ratio(P4, p)  # eq. 19
-    dy[S5] = Ke / V5 * (p[AV3] * v_v - p[GD5] * (P5 - Pout)) * stiffness_ratio(P5, p)  # eq. 20, 22
-    dy[S6] = Ke / V6 * (p[GD6] * (Pout - P6) - p[AV3] * v_v) * stiffness_ratio(P6, p)  # eq. 21, 22
+    dy[S3] = Ke / V3 * (p[AV1] * v_v + q_u2 - q_3d) * stiffness_ratio_in(P3, p, AIR_VALVE)  # eq. 18
+    dy[S4] = Ke / V4 * (q_u1 - q_4d - p[AV1] * v_v) * stiffness_ratio_in(P4, p, AIR_VALVE)  # eq. 19
+    dy[S5] = Ke / V5 * (p[AV3] * v_v - p[GD5] * (P5 - Pout)) * stiffness_ratio_in(P5, p, AIR_VALVE)  # eq. 20, 22
+    dy[S6] = Ke / V6 * (p[GD6] * (Pout - P6) - p[AV3] * v_v) * stiffness_ratio_in(P6, p, AIR_VALVE)  # eq. 21, 22
 
     # --- spool metering (eq. 22) ---
     a_s1, a_1r, a_s2, a_2r = valve_areas(x_v, p)
@@ -502,9 +525,9 @@ def rhs(t, y, mode, p, dy):
     n_seg = int(p[N_SEG])
     if n_seg == 1:
         dy[Q1] = line_flow_rate(P1v, P1, Q_1, p[R_1], p[I_1])
-        dy[P1V] = (q_s1 - q_1r - Q_1) / p[C_1] * stiffness_ratio(P1v, p)
+        dy[P1V] = (q_s1 - q_1r - Q_1) / p[C_1] * stiffness_ratio_in(P1v, p, AIR_LINE_1)
         dy[Q2] = line_flow_rate(P2, P2v, Q_2, p[R_2], p[I_2])
-        dy[P2V] = (Q_2 + q_s2 - q_2r) / p[C_2] * stiffness_ratio(P2v, p)
+        dy[P2V] = (Q_2 + q_s2 - q_2r) / p[C_2] * stiffness_ratio_in(P2v, p, AIR_LINE_2)
     else:
         ladder(y, dy, p, 1, q_s1 - q_1r, P1, n_seg)
         ladder(y, dy, p, 2, q_s2 - q_2r, P2, n_seg)
