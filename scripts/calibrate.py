@@ -225,7 +225,8 @@ def write_toml(values: dict) -> None:
 
 
 def parse_sets(items) -> dict:
-    """NAME=VALUE strings -> {NAME: float}; a free parameter cannot also be fixed."""
+    """NAME=VALUE strings -> {NAME: float} (text kept for a non-number, e.g. air_volumes=rear_chamber);
+    a free parameter cannot also be fixed."""
     out = {}
     for item in items:
         name, sep, value = item.partition("=")
@@ -233,7 +234,10 @@ def parse_sets(items) -> dict:
             raise SystemExit(f"--set {item!r}: give NAME=VALUE")
         if name in FREE:
             raise SystemExit(f"--set {name}: it is a calibrated (free) parameter")
-        out[name.strip()] = float(value)
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            out[name.strip()] = value.strip()
     return out
 
 

@@ -13,6 +13,10 @@ valve figures. Synthetic (model) results.
 Usage:
   python scripts/scan_entrained_air.py [--alpha 0,0.001,0.005] [--index 1.0] [--duration 0.5]
                                        [--rtol R] [--diameters-only] [--set NAME=VALUE ...]
+                                       [--air-volumes all|chambers|rear_chamber|pipeline_2|rear_side|...]
+
+``--air-volumes`` (diagnostic) puts the air only in that group of oil volumes (``air_volumes``,
+drill_default.toml lists them).
 """
 
 from __future__ import annotations
@@ -52,8 +56,8 @@ def near_floor_return_ms(res, k, p_cav, margin):
     return float(np.mean(out)) if out else float("nan")
 
 
-def run(alpha, d, delta, index, duration, extra, rtol=None):
-    ov = dict(extra, air_fraction=alpha, air_polytropic_index=index, d_1=d, d_2=d, delta=delta)
+def run(alpha, d, delta, index, duration, extra, rtol=None, where="all"):
+    ov = dict(extra, air_fraction=alpha, air_polytropic_index=index, d_1=d, d_2=d, delta=delta, air_volumes=where)
     t0 = time.time()
     res = simulate(None, duration, overrides=ov, rtol=rtol)
     wall = time.time() - t0
@@ -79,18 +83,22 @@ def main(argv=None):
     ap.add_argument("--rtol", type=float, default=None, help="relative tolerance (default: the shipped 1e-5)")
     ap.add_argument("--diameters-only", action="store_true", help="only the diameter study (delta = 0.1 mm)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--air-volumes", default="all", help="oil volumes that carry the air (default all)")
     a = ap.parse_args(argv)
     extra = {}
     for item in a.set:
         name, _, value = item.partition("=")
-        extra[name] = float(value)
+        try:
+            extra[name] = float(value)
+        except ValueError:
+            extra[name] = value
     warnings.simplefilter("ignore")
     cols = ("alpha", "d", "delta", "v", "E", "f", "rear_ret", "rear_ret_near", "rear", "front", "p2peak", "p2rms",
             "vv", "rev", "p1max", "steps", "wall", "status")
     print("\t".join(cols))
     for alpha in (float(x) for x in a.alpha.split(",")):
         for d, delta in (CASES[:3] if a.diameters_only else CASES):
-            row = run(alpha, d, delta, a.index, a.duration, extra, a.rtol)
+            row = run(alpha, d, delta, a.index, a.duration, extra, a.rtol, a.air_volumes)
             print("\t".join(f"{row[c]:.4g}" if isinstance(row.get(c), float) else str(row.get(c, ""))
                             for c in cols), flush=True)
 
