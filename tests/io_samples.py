@@ -1,4 +1,5 @@
-"""Constructed recordings and one sample file per registered format (shared by the test_io_* modules)."""
+"""Constructed recordings, one sample file per registered format, and the CLI runner (shared by the
+test_io_* and ingest modules)."""
 
 from __future__ import annotations
 
@@ -6,11 +7,28 @@ from pathlib import Path
 
 import numpy as np
 
+from click.testing import CliRunner
+
 from pipeline import Recording
+from pipeline.cli import main
 from pipeline.io import writers
 
 FS = 204800.0
 THIRD_PARTY = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "third_party" / "pyuff"
+
+
+def run(*args):
+    """``drillproc ARGS`` in-process; the click result."""
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def one_line_error(result, code=2):
+    """The single ``drillproc: error:`` line of a failed command (asserted: exit code, one line, no traceback)."""
+    assert result.exit_code == code, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("drillproc: error:"), result.output
+    assert "Traceback" not in result.output
+    return lines[0]
 
 
 def make_recording(n: int = 1500, fs: float = FS, extra: bool = True) -> Recording:

@@ -7,29 +7,15 @@ import warnings
 import h5py
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from pipeline import read, supported_formats
-from pipeline.cli import main
 from pipeline.errors import DrillprocWarning
 from pipeline.ingest import ingest
 from pipeline.io import writers
 
-from io_samples import THIRD_PARTY, make_recording, write_sample
+from io_samples import THIRD_PARTY, make_recording, one_line_error, run, write_sample
 
 HEADER = "Project\tRig A\nSampling frequency\t204800 Hz\nTime\tp_front [bar]\tp_rear [bar]\n"
-
-
-def run(*args):
-    return CliRunner().invoke(main, [str(a) for a in args])
-
-
-def one_line_error(result, code=2):
-    assert result.exit_code == code, result.output
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("drillproc: error:"), result.output
-    assert "Traceback" not in result.output
-    return lines[0]
 
 
 def text_export(path, n=30, body=None):

@@ -5,26 +5,14 @@ import codecs
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from pipeline import read
-from pipeline.cli import main
 from pipeline.errors import DataError, UnitError
 from pipeline.units import PRESSURE_UNITS, normalize_unit
 
+from io_samples import one_line_error, run
+
 FS = 204800.0
-
-
-def run(*args):
-    return CliRunner().invoke(main, [str(a) for a in args])
-
-
-def one_line_error(result, code=2):
-    assert result.exit_code == code, result.output
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("drillproc: error:"), result.output
-    assert "Traceback" not in result.output
-    return lines[0]
 
 
 def csv_with_units(path, unit1, unit2, n=40):
