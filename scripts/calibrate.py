@@ -40,11 +40,13 @@ Usage:
   python scripts/calibrate.py --check      # evaluate the shipped values only (delta and diameter studies)
   python scripts/calibrate.py --write      # calibrate and write the result into the TOML
   python scripts/calibrate.py --check --set air_fraction=0.003   # any of these with fixed overrides
+  python scripts/calibrate.py --check --start '{"x_4": 0.006}'    # evaluate other values of the free ones
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 import sys
@@ -101,7 +103,7 @@ STAGES = [
     ({("p2pk", 1, "limit"): (33.0, 2.0), ("p2pk", 2, "limit"): (33.0, 2.0)}, 500),
     ({("p2pk", 1, "limit"): (33.0, 2.0), ("p2pk", 2, "limit"): (33.0, 2.0), ("p2pk", 0, "target"): (40.0, 2.5)}, 500),
 ]
-NAMES = {"v": "impact velocity, m/s", "f": "impact frequency, Hz", "vimp": "valve impact velocity, m/s",
+NAMES = {"v": "impact velocity, m/s", "E": "impact energy, J", "f": "impact frequency, Hz", "vimp": "valve impact velocity, m/s",
          "trev": "valve reversal time, ms", "p2pk": "rear peak while braking, MPa",
          "p2fl": "rear fluctuation while braking (RMS), MPa", "front": "front cavitation, ms/cycle",
          "rear_ret": "rear cavitation in the return acceleration, ms/cycle", "p1max": "P1 max, MPa",
@@ -123,7 +125,7 @@ def run_metrics(overrides: dict) -> dict | None:
             warnings.simplefilter("ignore", RuntimeWarning)
             return float(np.nanmean(c[key][k:]))
 
-    return {"v": mean("impact_velocity_m_s"), "f": 1.0 / mean("period_s"),
+    return {"v": mean("impact_velocity_m_s"), "E": mean("impact_energy_j"), "f": 1.0 / mean("period_s"),
             "vimp": mean("valve_impact_velocity_m_s"), "trev": mean("valve_reversal_time_ms"),
             "p2pk": mean("p2_peak_braking_pa") / 1e6, "p2fl": mean("p2_fluctuation_braking_pa") / 1e6,
             "front": mean("front_cavitation_ms"), "rear_ret": mean("rear_cavitation_return_ms"),
@@ -248,13 +250,22 @@ def main(argv=None):
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="fixed override for every run (not calibrated; not written by --write)")
     ap.add_argument("--workers", type=int, default=2, help="simulation processes (default 2)")
+    ap.add_argument("--start", default=None, metavar="JSON",
+                    help="with --check: JSON object of free-parameter values replacing the shipped ones "
+                         "(e.g. search_contrast.py's result); other keys go to --set")
     args = ap.parse_args(argv)
+    if args.start and not args.check:
+        raise SystemExit("--start: only with --check")
     BASE.update(parse_sets(args.set))
     t0 = time.time()
     with Pool(args.workers) as pool:
         if args.check:
             p = load_params()
             shipped = {k: float(p[k]) for k in FREE}
+            if args.start:
+                given = json.loads(args.start)
+                shipped.update({k: float(v) for k, v in given.items() if k in FREE})
+                BASE.update({k: v for k, v in given.items() if k not in FREE})
             runs = evaluate(shipped, pool)
             diam = evaluate(shipped, pool, [{"d_1": d, "d_2": d} for d in DIAMETERS])
             print(table(runs, diam))

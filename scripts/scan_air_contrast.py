@@ -8,10 +8,16 @@ d_1 = d_2 = 17 / 18 / 19 mm at delta = 0.1 mm (0.5 s, one process) and counts th
 (rear chamber at the floor > 1 ms of the return acceleration at 17 mm, 18 and 19 mm below half
 of it). Prints the points that show it (with v, f and front cavitation at 18 mm) and a summary.
 
-``--no-air`` runs the same points with air_fraction = 0 (the control).
+``--no-air`` runs the same points with air_fraction = 0 (the control). ``--set NAME=VALUE``
+fixes a parameter that is not scanned for every run (e.g. ``air_volumes=rear_chamber``;
+``--air-volumes WHERE`` is the same for that one). ``--delta-study`` also runs delta = 0.08 and
+0.12 mm at 18 mm for each point that shows the contrast and prints its delta-study figures
+(front cavitation, f, valve impact velocity, reversal time, braking P2 peak) and
+calibrate.py's cost on them.
 
 Usage:
-  python scripts/scan_air_contrast.py [--n 256] [--no-air]
+  python scripts/scan_air_contrast.py [--n 256] [--no-air] [--set NAME=VALUE ...]
+                                      [--air-volumes WHERE] [--delta-study]
 """
 
 from __future__ import annotations
@@ -44,14 +50,25 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=256, help="sample size (a power of 2)")
     ap.add_argument("--no-air", action="store_true", help="the same points without air (control)")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="fixed override for every run (not a scanned axis)")
+    ap.add_argument("--air-volumes", default=None, help="oil volumes that carry the air (air_volumes)")
+    ap.add_argument("--delta-study", action="store_true",
+                    help="also run delta = 0.08 / 0.12 mm at 18 mm for the points that show the contrast")
     a = ap.parse_args(argv)
+    fixed = C.parse_sets(a.set)
+    if a.air_volumes:
+        fixed["air_volumes"] = a.air_volumes
+    if set(fixed) & set(AXES):
+        raise SystemExit(f"--set {sorted(set(fixed) & set(AXES))}: scanned axes")
+    C.BASE.update(fixed)
     sample = qmc.Sobol(len(AXES), scramble=True, seed=0).random(a.n)
     shown, ok, best = [], 0, None
     for u in sample:
         vals = point(u)
         if a.no_air:
             vals["air_fraction"] = 0.0
-        runs = [C.run_metrics({**vals, "d_1": d, "d_2": d}) for d in C.DIAMETERS]
+        runs = [C.run_metrics({**C.BASE, **vals, "d_1": d, "d_2": d}) for d in C.DIAMETERS]
         if any(r is None for r in runs):
             continue
         ok += 1
@@ -64,6 +81,17 @@ def main(argv=None):
             print(f"contrast: {r17:.2f} / {r18:.2f} / {r19:.2f} ms; at 18 mm v {runs[1]['v']:.2f} m/s, "
                   f"f {runs[1]['f']:.2f} Hz, front {runs[1]['front']:.2f} ms;",
                   {k: float(f"{v:.4g}") for k, v in vals.items()}, flush=True)
+            if a.delta_study:
+                study = [C.run_metrics({**C.BASE, **vals, "delta": d}) if d != 1.0e-4 else runs[1]
+                         for d in C.DELTAS]
+                if any(r is None for r in study):
+                    print("  delta study: a run failed", flush=True)
+                    continue
+                fig = lambda key, fmt: " / ".join(format(r[key], fmt) for r in study)  # noqa: E731
+                print(f"  delta 0.08 / 0.10 / 0.12 mm: front {fig('front', '.2f')} ms, f {fig('f', '.2f')} Hz, "
+                      f"valve impact {fig('vimp', '.2f')} m/s, reversal {fig('trev', '.2f')} ms, "
+                      f"P2 peak {fig('p2pk', '.1f')} MPa, v {fig('v', '.2f')} m/s, E {fig('E', '.1f')} J; "
+                      f"calibrate cost {float(np.sum(C.residuals(study) ** 2)):.2f}", flush=True)
     m, vals, rr, r18 = best
     print(f"{len(shown)} of {ok} completed points show the contrast ({a.n} drawn). Closest "
           f"(min(r17 - 1 ms, r17/2 - max(r18, r19)) = {m:.2f} ms): {rr[0]:.2f} / {rr[1]:.2f} / {rr[2]:.2f} ms, "
