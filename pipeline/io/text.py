@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, DrillprocWarning, FormatError, UnitError
-from ..units import OTHER_UNITS, is_pressure_unit, strip_brackets
+from ..units import is_pressure_unit, strip_brackets
 from . import _common
 from ._common import Block, Column, Source
 
