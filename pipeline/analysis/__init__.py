@@ -19,9 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .._commit import source_commit
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
 from ..errors import AnalysisError, ChannelError, DrillprocWarning
+from ..params import parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
@@ -989,18 +991,6 @@ def _check_outliers(res: AnalysisResult) -> None:
           "it with --stop / --start.", stacklevel=4)
 
 
-def parameter_files(params) -> list[dict]:
-    from ..params import parameter_files as files
-
-    return files(params)
-
-
-def source_commit() -> str | None:
-    from .._commit import source_commit as commit
-
-    return commit()
-
-
 def _version() -> str:
     from .. import __version__
 
@@ -1020,55 +1010,38 @@ def _delayed(x: np.ndarray, delay: float) -> np.ndarray:
     return y
 
 
-def _cycle_segments(p1, p2, strikes, cycles, margin: int):
-    """The samples of ``cycles`` (and ``margin`` either side) laid end to end.
-
-    Returns ``(p1c, p2c, strikes_c, cycles_c, spans)``: channels of the pieces, the strikes of each
-    piece's cycle as pairs (cycle ``j`` of the result runs from ``strikes_c[2j]`` to
-    ``strikes_c[2j + 1]``), ``cycles_c`` = 0, 2, 4 ..., and each piece's ``(lo, hi)`` in the recording.
-    A few cycles of a long recording are then perturbed without a copy of its whole channels.
-    """
-    n = len(p1)
-    spans, pieces1, pieces2, pairs = [], [], [], []
-    at = 0
-    for c in cycles:
-        lo, hi = max(int(strikes[c]) - margin, 0), min(int(strikes[c + 1]) + margin + 1, n)
-        pieces1.append(np.asarray(p1[lo:hi], dtype=np.float64))
-        pieces2.append(np.asarray(p2[lo:hi], dtype=np.float64))
-        pairs += [at + int(strikes[c]) - lo, at + int(strikes[c + 1]) - lo]
-        spans.append((lo, hi))
-        at += hi - lo
-    return (np.concatenate(pieces1), np.concatenate(pieces2), np.array(pairs, dtype=np.int64),
-            np.arange(0, 2 * len(cycles), 2), spans)
-
-
 def _skewed_cycles(p1, p2, strikes, criterion, cycles, delay: float):
-    """:func:`_cycle_segments` with P2 delayed by ``delay`` samples against P1, the strikes timed from
-    the P2 onset moved with it, those timed from P1's kink kept.
+    """The samples of ``cycles`` laid end to end with P2 delayed by ``delay`` samples against P1, the
+    strikes timed from the P2 onset moved with it, those timed from P1's kink kept.
 
-    A cycle between two P1-kink strikes gets P2 delayed; one between two P2-onset strikes, whose
-    strikes move with P2 by the fractional delay (the detector's knee fit is sub-sample), gets P1
-    advanced instead, the same skew seen from the strikes; a cycle with one of each gets P2 delayed and
-    its P2-onset strike moved to the nearest sample.
+    Returns ``(p1c, p2c, pairs, cycles_c)``: the channels of the pieces (each cycle with a margin of
+    the delay either side), the strikes as pairs (cycle ``j`` of the result runs from ``pairs[2j]`` to
+    ``pairs[2j + 1]``) and ``cycles_c`` = 0, 2, 4 ... A few cycles of a long recording are so perturbed
+    without a copy of its whole channels. A cycle between two P1-kink strikes gets P2 delayed; one
+    between two P2-onset strikes, whose strikes move with P2 by the fractional delay (the detector's
+    knee fit is sub-sample), gets P1 advanced instead, the same skew seen from the strikes; a cycle
+    with one of each gets P2 delayed and its P2-onset strike moved to the nearest sample.
     """
     margin = int(np.ceil(abs(delay))) + 2
-    p1c, p2c, pairs, cyc, spans = _cycle_segments(p1, p2, strikes, cycles, margin)
-    crit = np.full(pairs.size, P1_KINK, dtype=object)
-    if criterion is not None:
-        crit[0::2], crit[1::2] = criterion[cycles], criterion[cycles + 1]
-    onset = crit == P2_ONSET
-    p1_pieces, p2_pieces, at = [], [], 0
-    for j, (lo, hi) in enumerate(spans):
-        a, b = p1c[at:at + hi - lo], p2c[at:at + hi - lo]
-        if onset[2 * j] and onset[2 * j + 1]:
-            p1_pieces.append(_delayed(a, -delay))
-            p2_pieces.append(b)
+    n = len(p1)
+    p1_pieces, p2_pieces, pairs, at = [], [], [], 0
+    for c in cycles:
+        lo, hi = max(int(strikes[c]) - margin, 0), min(int(strikes[c + 1]) + margin + 1, n)
+        a, b = np.asarray(p1[lo:hi], dtype=np.float64), np.asarray(p2[lo:hi], dtype=np.float64)
+        ends = at - lo + np.array([strikes[c], strikes[c + 1]], dtype=np.int64)
+        onset = (np.zeros(2, dtype=bool) if criterion is None
+                 else np.array([criterion[c], criterion[c + 1]], dtype=object) == P2_ONSET)
+        if onset.all():
+            a = _delayed(a, -delay)
         else:
-            p1_pieces.append(a)
-            p2_pieces.append(_delayed(b, delay))
-            pairs[2 * j:2 * j + 2] += np.where(onset[2 * j:2 * j + 2], int(np.rint(delay)), 0)
+            b = _delayed(b, delay)
+            ends += np.where(onset, int(np.rint(delay)), 0)
+        p1_pieces.append(a)
+        p2_pieces.append(b)
+        pairs += ends.tolist()
         at += hi - lo
-    return np.concatenate(p1_pieces), np.concatenate(p2_pieces), pairs, cyc
+    return (np.concatenate(p1_pieces), np.concatenate(p2_pieces), np.array(pairs, dtype=np.int64),
+            np.arange(0, 2 * len(cycles), 2))
 
 
 def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, criterion=None) -> dict:
