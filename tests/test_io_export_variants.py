@@ -121,6 +121,22 @@ def test_utf16_bad_cell_is_named_by_its_line(tmp_path):
     assert "run.txt: line 150, column 2 ('P1'): 'x" in line and "is not a number" in line
 
 
+@pytest.mark.parametrize("encoding, bom", [("utf-8", b""), ("utf-8", codecs.BOM_UTF8), ("latin-1", b""),
+                                           ("utf-16-le", codecs.BOM_UTF16_LE)])
+@pytest.mark.parametrize("cell", ["Drucküberlast", "°C", "—"])
+def test_a_bad_cell_is_quoted_in_the_files_own_encoding(tmp_path, encoding, bom, cell):
+    # was decoded as latin-1 whatever the file's encoding: 'DruckÃ¼berlast', and '—' printed as 'â'
+    if encoding == "latin-1" and cell == "—":
+        cell = "±"                                  # (no em dash in latin-1)
+    rows = [f"{i / FS:.10g},{10 + i},{20 + i}" for i in range(40)]
+    rows[30] = rows[30].rsplit(",", 1)[0] + "," + cell
+    text = "Zeit [s],P1 [bar],P2 [bar]\r\n" + "\r\n".join(rows) + "\r\n"
+    src = tmp_path / "run.csv"
+    src.write_bytes(bom + text.encode(encoding))
+    line = one_line_error(run("info", src))
+    assert f"run.csv: line 32, column 3 ('P2 [bar]'): '{cell}' is not a number" in line, line
+
+
 def test_utf16_ingest_writes_the_recording(tmp_path):
     src = utf16_export(tmp_path / "run.txt")
     out = tmp_path / "run.h5"

@@ -478,6 +478,8 @@ class _Lines:
 
     def __init__(self, layout: TextLayout):
         self.layout = layout
+        # the bytes _open yields: UTF-16 re-encoded as UTF-8, a UTF-8 BOM stripped
+        self.encoding = "utf-8" if layout.utf16 or layout.encoding == "utf-8-sig" else layout.encoding
 
     def _blank(self, raw: bytes) -> bool:
         """A line the block parser skips as blank: nothing but spaces and tabs, the delimiter excepted
@@ -516,7 +518,7 @@ class _Lines:
                         blank_lines.append(lineno)
                     continue
                 if row >= start_row:
-                    yield row, lineno, raw.rstrip(b"\r\n").decode("latin-1")
+                    yield row, lineno, raw.rstrip(b"\r\n").decode(self.encoding, errors="replace")
                 if blank_lines is not None:
                     blank_lines.clear()
                 row += 1
