@@ -137,6 +137,48 @@ def test_a_bad_cell_is_quoted_in_the_files_own_encoding(tmp_path, encoding, bom,
     assert f"run.csv: line 32, column 3 ('P2 [bar]'): '{cell}' is not a number" in line, line
 
 
+# --- layouts no reader takes, named instead of "not in a recognised format" ---------------------------------
+def clock_rows(times, sep=",", decimal="."):
+    return "".join(f"{t}{sep}{10 + i}{decimal}5{sep}{20 + i}\n" for i, t in enumerate(times))
+
+
+@pytest.mark.parametrize("times, sep, decimal, shown", [
+    ([f"15:44:00.{i * 5:06d}" for i in range(40)], "\t", ".", "15:44:00.000000"),
+    ([f"2026-12-13 15:44:00.{i * 5:06d}" for i in range(40)], ",", ".", "2026-12-13 15:44:00.000000"),
+    ([f"13.12.2026 15:44:{i:02d},5" for i in range(40)], ";", ",", "13.12.2026 15:44:00,5"),
+    ([f"2026-12-13T15:44:{i:02d}" for i in range(40)], ";", ".", "2026-12-13T15:44:00"),
+])
+def test_an_absolute_time_column_is_named(tmp_path, times, sep, decimal, shown):
+    # was: "'run.csv' is not in a recognised format. ... Name one with --format" (no --format reads it)
+    src = tmp_path / "run.csv"
+    src.write_text(f"Time{sep}P1 [bar]{sep}P2 [bar]\n" + clock_rows(times, sep, decimal), encoding="utf-8")
+    line = one_line_error(run("info", src))
+    assert f"run.csv': line 2, column 1 ('Time'): '{shown}' is a clock time" in line, line
+    assert "--fs" in line and "--format" not in line
+
+
+@pytest.mark.parametrize("sep, cells, shown", [
+    ("\t", ["0.0000048828", "10,037.5", "5,000.25"], "10,037.5"),        # decimal point, comma groups
+    ("\t", ["0.0000048828", "10,037", "5,000"], "10,037"),               # the time column's point tells
+    (";", ["0,0000048828", "10.037,5", "5.000,25"], "10.037,5"),          # decimal comma, point groups
+    ("\t", ["0", "1,005,000", "2,000,000"], "1,005,000"),                # two marks: no decimal comma
+])
+def test_numbers_with_thousands_marks_are_named(tmp_path, sep, cells, shown):
+    src = tmp_path / "run.txt"
+    rows = "".join(sep.join(cells) + "\n" for _ in range(40))
+    src.write_text(sep.join(["Time (s)", "P1 (kPa)", "P2 (kPa)"]) + "\n" + rows, encoding="utf-8")
+    line = one_line_error(run("info", src))
+    assert f"line 2, column 2 ('P1 (kPa)'): '{shown}' is written with thousands marks" in line, line
+
+
+def test_a_file_no_reader_takes_for_other_reasons_keeps_the_generic_message(tmp_path):
+    # a dated header line is no data row; a decimal-comma number is no grouped one
+    src = tmp_path / "notes.txt"
+    src.write_text("Date\t13.12.2026 15:44\nOperator\tA. N. Other\nresult\t10,037 kPa\tok\n", encoding="utf-8")
+    line = one_line_error(run("info", src))
+    assert "is not in a recognised format" in line and "clock time" not in line and "thousands" not in line
+
+
 def test_utf16_ingest_writes_the_recording(tmp_path):
     src = utf16_export(tmp_path / "run.txt")
     out = tmp_path / "run.h5"

@@ -46,6 +46,11 @@ def detect_format(path) -> str:
         if _module(name).sniff(path):
             return name
     _refuse_unread_hdf5(path)
+    from .text import explain_unread
+
+    why = explain_unread(path)
+    if why is not None:
+        raise FormatError(why)
     raise FormatError(f"'{path}' is not in a recognised format. Supported formats: "
                       f"{', '.join(READERS)}. Name one with --format.")
 

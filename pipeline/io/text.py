@@ -457,6 +457,57 @@ def _analyse(path: Path) -> TextLayout:
                       bad_rates, cr_lines, bool(utf16))
 
 
+#: a clock time (``15:44:00.000012``) or a calendar date with one (``2026-12-13 15:44:00``, ``13.12.2026 15:44``)
+_CLOCK_TIME = re.compile(r"^(?:\d{4}-\d{2}-\d{2}[ T]|\d{1,2}[./]\d{1,2}[./]\d{2,4}[ T])?\d{1,2}:\d{2}(?::\d{2}(?:[.,]\d+)?)?$")
+#: a number with thousands marks, by the decimal mark it comes with: ``1,234.5`` / ``1.234,5``
+_GROUPED = {".": re.compile(r"^[-+]?\d{1,3}(?:,\d{3})+(?:\.\d*)?$"),
+            ",": re.compile(r"^[-+]?\d{1,3}(?:\.\d{3})+(?:,\d*)?$")}
+
+
+def explain_unread(path) -> str | None:
+    """Why a text file that no reader takes is no export drillproc reads, or None where nothing specific is seen.
+
+    Looks at the first lines for the two layouts a numeric-row parser cannot take and which
+    otherwise end in the generic "not in a recognised format": a time column of clock or calendar
+    times (an absolute time axis) and numbers written with thousands marks. A grouped number is
+    named only where it cannot be a decimal-comma number (``1,234.5``, ``1,234,567``, or a row
+    whose other cells use the decimal point).
+    """
+    head = _common.read_head(path, HEAD_BYTES)
+    utf16 = _common.utf16_bom(head)
+    if utf16:
+        import codecs
+
+        head = codecs.getincrementaldecoder("utf-16")(errors="replace").decode(head, final=True).encode("utf-8")
+    if not head.strip() or _common.looks_binary(head):
+        return None
+    encoding = "utf-8" if utf16 else _common.detect_encoding(head)
+    lines = _decode_lines(head.replace(b"\r\n", b"\n").replace(b"\r", b"\n"),
+                          "utf-8" if encoding == "utf-8-sig" else encoding, len(head) < HEAD_BYTES)
+    for i, line in enumerate(lines[:400]):
+        for delim in ("\t", ";", ","):
+            fields = _split(line, delim)
+            numeric = sum(bool(re.match(r"^[-+]?[\d.,]", f)) for f in fields)
+            if numeric < 2 or numeric * 2 < len(fields):      # (a header line 'Date<TAB>13.12.2026 15:44' is no row)
+                continue
+            for j, cell in enumerate(fields):
+                if _CLOCK_TIME.match(cell):
+                    why = (f"'{cell}' is a clock time, and drillproc needs the time axis in seconds from the start "
+                           "of the run. Export relative time in seconds, or leave the time column out and give "
+                           "the rate with --fs.")
+                elif any(g.match(cell) and (cell.count(",") + cell.count(".") > 1 or any(
+                        _NUM[dec].match(f) and ("," if dec == "." else ".") not in f and dec in f
+                        for f in fields[:j] + fields[j + 1:])) for dec, g in _GROUPED.items()):
+                    why = (f"'{cell}' is written with thousands marks, which a parser cannot tell from decimal "
+                           "marks. Export the numbers without digit grouping.")
+                else:
+                    continue
+                names = next((_split(lines[k], delim) for k in range(i - 1, -1, -1) if lines[k].strip()), None)
+                label = f" ('{names[j]}')" if names and len(names) == len(fields) and names[j] else ""
+                return f"'{path}': line {i + 1}, column {j + 1}{label}: {why}"
+    return None
+
+
 def sniff(path) -> bool:
     """A text export with a header block before the data (key/value lines or BEGIN...END)."""
     try:
