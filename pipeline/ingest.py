@@ -98,7 +98,7 @@ def open_source(path, format: str | None = None) -> _common.Source:
 
 
 def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, allow_gaps=False, force=False,
-           require=None, compression=None) -> Recording:
+           require=None, compression=None, ambient=None) -> Recording:
     """Convert an export to a canonical drillproc recording at ``out``.
 
     Parameters
@@ -121,6 +121,10 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
         Channels that must be present (e.g. ``("P1", "P2", "P3", "P4")``); default none.
     compression : str, optional
         h5py compression of the channel datasets (e.g. ``"gzip"``); none by default (fastest).
+    ambient : float, optional
+        Barometric pressure at the test, Pa absolute: channels in an absolute unit (``bar(a)``,
+        ``psia``) are stored as gauge, value − ``ambient`` (recorded in ``provenance.ambient_pa``).
+        Without it P1-P4 in an absolute unit are refused.
 
     Returns
     -------
@@ -137,7 +141,8 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
     # read as text): the whole read names the format the file looks like
     with forced_format(src_path, format) if format is not None else contextlib.nullcontext():
         return _ingest(src_path, out, format=format, channel_map=channel_map, units=units, fs=fs,
-                       allow_gaps=allow_gaps, force=force, require=require, compression=compression)
+                       allow_gaps=allow_gaps, force=force, require=require, compression=compression,
+                       ambient=ambient)
 
 
 def _ingest(src_path, out, **kw):
@@ -162,11 +167,11 @@ def _ingest(src_path, out, **kw):
 
 
 def _ingest_recorded(src_path, out, *, caught, format, channel_map, units, fs, allow_gaps, force, require,
-                     compression):
+                     compression, ambient):
     src = open_source(src_path, format)
     options = {"format": format, "channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps,
-               "require": list(require) if require else None}
-    plans = _common.plan_channels(src, channel_map, units)
+               "require": list(require) if require else None, "ambient_pa": ambient}
+    plans = _common.plan_channels(src, channel_map, units, ambient=ambient)
     if require:
         names = [p.name for p in plans]
         found = {n.lower() for n in names}              # as channel names match: case-insensitively
@@ -182,7 +187,7 @@ def _ingest_recorded(src_path, out, *, caught, format, channel_map, units, fs, a
         with h5py.File(tmp, "w") as h5:
             writer = H5StreamWriter(h5, compression)
             result = _common.process(src, writer, channel_map=channel_map, units=units, fs=fs,
-                                     allow_gaps=allow_gaps)
+                                     allow_gaps=allow_gaps, ambient=ambient)
             prov = _common.provenance(src, result, options)
             kept = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
             if kept:
@@ -212,9 +217,12 @@ def describe(rec: Recording) -> str:
     lines.append(note)
     lines.append("channel mapping:")
     by = prov.get("mapped_by", {})
+    absolute = prov.get("absolute_channels") or {}
     for name, ch in rec.info.items():
         conv = f"{ch.original_unit} -> {ch.unit}" if ch.original_unit and ch.original_unit != ch.unit \
             else (ch.unit or "no unit")
+        if name in absolute:
+            conv += f" gauge, less the ambient {prov['ambient_pa']:g} Pa"
         how = {"--channel": "by --channel", "name": "by name", "kept": "kept under its own name"}.get(
             by.get(name, ""), "")
         lines.append(f"  {name:<8} <- '{ch.source_name}' [{conv}] {how}".rstrip())

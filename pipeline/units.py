@@ -98,9 +98,42 @@ def absolute_message(unit, where: str, base: str) -> str:
     override = override.removeprefix("--unit ")
     for_what = f" for {where}" if where else ""
     return (f"'{unit}'{for_what} is an absolute pressure; drillproc stores gauge pressure (the cavitation floor is "
-            "-0.09 MPa gauge), and the ambient pressure the export would have to subtract is not in the file. "
-            f"Export the channel as gauge pressure, or, if the sensor reads gauge after all, give --unit "
-            f"{override}={base}.")
+            "-0.09 MPa gauge), and the ambient pressure to subtract is not in the file. Ingest it with the "
+            "barometric pressure at the test (drillproc ingest --ambient 101.3kPa), export the channel as gauge "
+            f"pressure, or, if the sensor reads gauge after all, ingest it with --unit {override}={base}.")
+
+
+#: Ambient (barometric) pressures admitted by :func:`parse_ambient`, Pa absolute: a mine at altitude
+#: (~4,500 m: ~58 kPa) down to a deep mine's workings (~3 km below the surface: ~135 kPa), with margin.
+AMBIENT_RANGE_PA = (40.0e3, 150.0e3)
+
+
+def parse_ambient(text, option: str = "--ambient") -> float:
+    """An ambient (barometric) pressure such as ``'101.3kPa'``, ``'1013 mbar'`` or ``'101325'`` (Pa), in Pa.
+
+    The value is absolute by nature; a gauge mark is refused. Outside :data:`AMBIENT_RANGE_PA`
+    it is refused too: ``1.013`` with its unit left out would otherwise read as 1 Pa.
+    """
+    s = str(text).strip()
+    m = re.match(r"^([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*)$", s)
+    if not m:
+        raise UnitError(f"{option} {text}: give a pressure with its unit, e.g. {option} 101.3kPa.")
+    value, unit = float(m.group(1)), m.group(2).strip()
+    if unit:
+        key = _unit_key(unit)
+        gauge = _GAUGE_MARK.match(key)
+        if key not in _ALIASES and gauge and gauge.group("base") in _ALIASES:
+            raise UnitError(f"{option} {text}: the ambient pressure is absolute; give it without a gauge mark, "
+                            f"e.g. {option} 101.3kPa.")
+        base = absolute_base(unit) or (_ALIASES.get(key))
+        if base is None:
+            raise UnitError(f"{option} {text}: unknown pressure unit '{unit}'. Known units: {known_units_text()}.")
+        value *= PRESSURE_UNITS[base]
+    lo, hi = AMBIENT_RANGE_PA
+    if not lo <= value <= hi:
+        raise UnitError(f"{option} {text}: {value:.6g} Pa is no ambient pressure ({lo / 1e3:g}-{hi / 1e3:g} kPa "
+                        f"absolute); give its unit, e.g. {option} 101.3kPa or {option} 1013mbar.")
+    return value
 
 
 def is_pressure_unit(unit: str | None) -> bool:

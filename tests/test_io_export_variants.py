@@ -51,12 +51,63 @@ def test_other_pressure_spellings_convert_to_pa(tmp_path, unit, factor):
 ])
 def test_an_absolute_pressure_on_p1_p4_is_refused_as_such(tmp_path, unit, base):
     src = csv_with_units(tmp_path / "run.csv", unit, "bar")
-    line = one_line_error(run("info", src))
+    out = tmp_path / "run.h5"
+    line = one_line_error(run("ingest", src, "-o", out))
+    assert not out.exists()
     assert f"'{unit}' for P1 (column 2 'P1 [{unit}]' at line 1) is an absolute pressure" in line
     assert "drillproc stores gauge pressure" in line and f"--unit P1={base}" in line
-    assert "Unknown pressure unit" not in line
+    assert "--ambient 101.3kPa" in line and "Unknown pressure unit" not in line
+    # info describes the file (it has no --ambient or --unit to offer), and says what ingest needs
+    result = run("info", src)
+    assert result.exit_code == 0, result.output
+    assert f"P1       is in {unit}, an absolute pressure" in result.output and "ingest --ambient" in result.output
+
+
+@pytest.mark.parametrize("ambient, pa", [("101.3kPa", 101300.0), ("1013 mbar", 101300.0), ("0.1013MPa", 101300.0),
+                                         ("14.7psi", 14.7 * 6894.757293168361), ("95000", 95000.0),
+                                         ("1.013 bar(a)", 101300.0)])
+def test_ambient_converts_an_absolute_channel_to_gauge(tmp_path, ambient, pa):
+    src = csv_with_units(tmp_path / "run.csv", "bar(a)", "psia")
     out = tmp_path / "run.h5"
-    one_line_error(run("ingest", src, "-o", out))
+    result = run("ingest", src, "-o", out, "--ambient", ambient)
+    assert result.exit_code == 0, result.output
+    assert "bar(a) -> Pa gauge, less the ambient" in result.output
+    with read(out) as rec:
+        np.testing.assert_allclose(rec["P1"], (10 + np.arange(40)) * 1e5 - pa, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(rec["P2"], (20 + np.arange(40)) * 6894.757293168361 - pa, rtol=0, atol=1e-6)
+        assert rec.info["P1"].original_unit == "bar(a)" and rec.info["P1"].unit == "Pa"
+        assert "ambient" in rec.info["P1"].description
+        assert rec.provenance["ambient_pa"] == pytest.approx(pa)
+        assert rec.provenance["absolute_channels"] == {"P1": "bar(a)", "P2": "psia"}
+
+
+def test_ambient_leaves_gauge_channels_alone_and_converts_an_absolute_extra_channel(tmp_path):
+    rows = "".join(f"{i / FS:.10g},{10 + i},{20 + i},{1.013 + i}\n" for i in range(40))
+    src = tmp_path / "run.csv"
+    src.write_text("Time [s],P1 [bar],P2 [bar(g)],p_supply [bar(a)]\n" + rows)
+    rec = read(src, ambient=101300.0)
+    np.testing.assert_allclose(rec["P1"], (10 + np.arange(40)) * 1e5)
+    np.testing.assert_allclose(rec["P2"], (20 + np.arange(40)) * 1e5)
+    np.testing.assert_allclose(rec["p_supply"], np.arange(40) * 1e5, atol=1e-6)
+    assert rec.provenance["absolute_channels"] == {"p_supply": "bar(a)"}
+    # an absolute --unit override is taken with --ambient too
+    rec = read(src, units={"P1": "bar(a)"}, ambient=100000.0)
+    np.testing.assert_allclose(rec["P1"], (10 + np.arange(40)) * 1e5 - 1e5, atol=1e-6)
+
+
+@pytest.mark.parametrize("given, message", [
+    ("1.013", "1.013 Pa is no ambient pressure (40-150 kPa absolute); give its unit"),
+    ("1013", "1013 Pa is no ambient pressure"),
+    ("2 bar", "200000 Pa is no ambient pressure"),
+    ("101.3 kPa(g)", "the ambient pressure is absolute; give it without a gauge mark"),
+    ("101.3 furlong", "unknown pressure unit 'furlong'"),
+    ("ambient", "give a pressure with its unit"),
+])
+def test_a_bad_ambient_is_one_line(tmp_path, given, message):
+    src = csv_with_units(tmp_path / "run.csv", "bar(a)", "bar(a)")
+    out = tmp_path / "run.h5"
+    line = one_line_error(run("ingest", src, "-o", out, "--ambient", given))
+    assert f"--ambient {given}: " in line and message in line, line
     assert not out.exists()
 
 
@@ -79,7 +130,7 @@ def test_an_absolute_units_row_is_still_a_units_row(tmp_path):
     rows = "".join(f"{i / FS:.10g};{10 + i};{20 + i}\n" for i in range(40))
     src = tmp_path / "run.csv"
     src.write_text("Time;P1;P2\ns;psia;bar\n" + rows)
-    line = one_line_error(run("info", src))
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "run.h5"))
     assert "'psia' for P1 (column 2 'P1', units row at line 2) is an absolute pressure" in line
 
 
@@ -258,7 +309,7 @@ def test_uff_unit_errors_name_the_dataset_and_record(tmp_path):
     # was "(column 'P1')": a UFF file has no columns
     assert "Unknown pressure unit 'furlong' for P1 (dataset 1 (channel 'P1'), record 9 ordinate units label)" in line
     _relabel_uff(src, "furlong", "bar(a)")
-    line = one_line_error(run("info", src))
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "run.h5"))
     assert "'bar(a)' for P1 (dataset 1 (channel 'P1'), record 9 ordinate units label) is an absolute pressure" in line
 
 

@@ -28,7 +28,11 @@ def summarise(rec, fmt: str) -> str:
                 hi = max(hi, np.nanmax(v))
         orig = f" (source: {ch.source_name or name}, {ch.original_unit or 'no unit'})"
         lines.append(f"  {name:<8} [{ch.unit}]  min {lo:.6g}  max {hi:.6g}{orig}")
-    ambiguous = ((rec.provenance or {}).get("reader") or {}).get("ambiguous") or {}
+    reader = (rec.provenance or {}).get("reader") or {}
+    for target, unit in (reader.get("absolute") or {}).items():
+        lines.append(f"  {target:<8} is in {unit}, an absolute pressure (shown as read); drillproc stores gauge: "
+                     f"give the barometric pressure with drillproc ingest --ambient (e.g. --ambient 101.3kPa)")
+    ambiguous = reader.get("ambiguous") or {}
     for target, labels in ambiguous.items():
         lines.append(f"  {target:<8} not mapped: {' and '.join(repr(lab) for lab in labels)} both match; choose one "
                      f"with drillproc ingest --channel {target}=<source name>")
@@ -64,7 +68,7 @@ def command(file, fmt):
 
     fmt = fmt or detect_format(file)
     # describe a file with NaN runs, or with two channels that match one of P1-P4, not refuse it
-    rec = read(file, format=fmt, allow_gaps=True, ambiguous="keep")
+    rec = read(file, format=fmt, allow_gaps=True, ambiguous="keep", ambient="keep")
     try:
         click.echo(summarise(rec, fmt))
     finally:

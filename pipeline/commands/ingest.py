@@ -19,20 +19,25 @@ from ..cli import common_options
 @click.option("--unit", "units", multiple=True, metavar="NAME=UNIT",
               help="Unit of a channel, e.g. --unit P2=bar (repeatable; wins over the source's units).")
 @click.option("--fs", type=float, default=None, help="Sample rate in Hz (overrides header, attributes, time column).")
+@click.option("--ambient", default=None, metavar="PRESSURE",
+              help="Barometric pressure at the test, e.g. 101.3kPa or 1013mbar: channels in an absolute unit "
+                   "(bar(a), psia) are stored as gauge, value minus PRESSURE.")
 @click.option("--allow-gaps", is_flag=True, help="Keep NaN runs (recorded in the metadata) instead of refusing them.")
 @click.option("--require", default=None, metavar="P1,P2,...",
               help="Channels that must be found, comma-separated (default: none; analyse needs P1 and P2).")
 @click.option("--force", is_flag=True, help="Overwrite OUTPUT if it exists.")
 @common_options
-def command(source, output, fmt, channels, units, fs, allow_gaps, require, force):
+def command(source, output, fmt, channels, units, fs, ambient, allow_gaps, require, force):
     """Convert SOURCE (text, CSV, HDF5, UFF 58, Testlab .mat; .gz/.bz2/.xz/.zip text) to OUTPUT."""
     from ..ingest import describe, ingest, parse_assignments
+    from ..units import parse_ambient
 
     channel_map = parse_assignments(channels, "--channel")
     unit_map = parse_assignments(units, "--unit")
     required = [r.strip() for r in require.split(",") if r.strip()] if require else None
+    ambient_pa = parse_ambient(ambient) if ambient is not None else None
     rec = ingest(source, output, format=fmt, channel_map=channel_map or None, units=unit_map or None, fs=fs,
-                 allow_gaps=allow_gaps, force=force, require=required)
+                 allow_gaps=allow_gaps, force=force, require=required, ambient=ambient_pa)
     try:
         click.echo(describe(rec))
         click.echo(f"wrote {output}")

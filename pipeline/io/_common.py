@@ -623,10 +623,11 @@ class ChannelPlan:
     factor: float
     description: str = ""
     mapped_by: str = ""
+    offset: float = 0.0        # Pa added after the factor (−ambient for an absolute channel, see plan_channels)
 
 
 def plan_channels(source: Source, channel_map: dict | None = None, units: dict | None = None,
-                  ambiguous: str = "refuse") -> list:
+                  ambiguous: str = "refuse", ambient=None) -> list:
     """Map source columns to stored channels and choose their units.
 
     Explicit ``channel_map`` entries (``{"P1": "source name"}``) win; the
@@ -636,6 +637,12 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
     refused (``ambiguous="refuse"``), or (``"keep"``, for ``drillproc info``, which describes a
     file without choosing) both kept unmapped under their own names and listed in
     ``source.notes["ambiguous"]`` (``{"P1": [label, label]}``).
+
+    A channel in an absolute-pressure unit (``bar(a)``, ``psia``, ``kPa abs``) is converted to gauge
+    pressure when ``ambient`` gives the barometric pressure at the test (Pa absolute): stored
+    = value·factor − ambient, the original unit kept. Without it, P1-P4 in such a unit are refused
+    (other channels are kept in their source unit); ``ambient="keep"`` (``drillproc info``) keeps P1-P4
+    in their source unit too and lists them in ``source.notes["absolute"]`` (``{"P1": "bar(a)"}``).
     """
     columns = source.columns
     available = ", ".join(f"'{c.label}'" for c in columns) or "(none)"
@@ -710,6 +717,17 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         given = overrides.get(name, col.unit)
         located = col.where or f"column '{col.label}'"
         where = f"--unit {name}" if name in overrides else f"{name} ({located})"
+        base = absolute_base(given)
+        if base is not None and ambient is not None and ambient != "keep":
+            description = (PRESSURE_CHANNELS.get(name, "") + f"; gauge = absolute {given} - ambient "
+                           f"{float(ambient):g} Pa (--ambient)").lstrip("; ")
+            plans.append(ChannelPlan(name, i, col.label, given, "Pa", PRESSURE_UNITS[base], description, how,
+                                     offset=-float(ambient)))
+            continue
+        if base is not None and ambient == "keep" and name in CANONICAL:
+            source.notes.setdefault("absolute", {})[name] = given
+            plans.append(ChannelPlan(name, i, col.label, given, str(given), 1.0, PRESSURE_CHANNELS[name], how))
+            continue
         if name in CANONICAL:
             try:
                 canon_unit = normalize_unit(given, context=where) if given not in (None, "") else None
@@ -834,7 +852,7 @@ class Result:
 
 
 def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allow_gaps=False,
-            ambiguous="refuse") -> Result:
+            ambiguous="refuse", ambient=None) -> Result:
     """Convert ``source`` block by block and hand the channels to ``sink``.
 
     ``sink.begin(plans)`` is called once, then ``sink.append({name: array})``
@@ -845,13 +863,13 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     """
     with BackgroundSha256(source.path) as checksum:
         result = _convert(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
-                          ambiguous=ambiguous)
+                          ambiguous=ambiguous, ambient=ambient)
         source.notes["_sha256"] = checksum.hexdigest()
     return result
 
 
-def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambiguous="refuse") -> Result:
-    plans = plan_channels(source, channel_map, units, ambiguous)
+def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambiguous="refuse", ambient=None) -> Result:
+    plans = plan_channels(source, channel_map, units, ambiguous, ambient)
     declared = resolve_declared_rate(source)
     if fs is not None:
         fs = float(fs)
@@ -933,6 +951,8 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
             col = values[:, p.column]
             with np.errstate(over="ignore"):             # an overflow is caught as out of range below
                 arr = col * p.factor if p.factor != 1.0 else np.array(col, dtype=np.float64, copy=True)
+            if p.offset:
+                arr += p.offset
             if p.unit == "Pa":
                 _check_pressure_range(source, p, col, arr, n)
             finished = trackers[p.name].feed(arr, n)
@@ -1038,17 +1058,23 @@ def provenance(source: Source, result: Result, options: dict) -> dict:
         prov["first_sample_time_s"] = result.first_time_s
     if result.gaps:
         prov["gaps"] = {k: v for k, v in result.gaps.items()}
+    absolute = {p.name: p.original_unit for p in result.plans if p.offset}
+    if absolute:
+        # gauge = absolute - ambient: the ambient pressure given for the test, and the channels it was taken from
+        prov["ambient_pa"] = -next(p.offset for p in result.plans if p.offset)
+        prov["absolute_channels"] = absolute
     return prov
 
 
 def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, ambiguous="refuse",
-                **ignored) -> Recording:
-    """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance); ``ambiguous``: see
-    :func:`plan_channels`."""
+                ambient=None, **ignored) -> Recording:
+    """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance); ``ambiguous``,
+    ``ambient`` (Pa absolute, or "keep"): see :func:`plan_channels`."""
     sink = MemorySink()
-    options = {"channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps}
+    options = {"channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps,
+               "ambient_pa": ambient if ambient != "keep" else None}
     result = process(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
-                     ambiguous=ambiguous)
+                     ambiguous=ambiguous, ambient=ambient)
     return Recording(sink.arrays(), result.fs, channel_infos(result.plans), start_time=source.start_time,
                      header=source.header, provenance=provenance(source, result, options),
                      synthetic=source.synthetic)
