@@ -734,7 +734,6 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
             except UnitError:
                 if name in overrides:
                     raise
-                base = absolute_base(given)
                 if base is not None:
                     raise UnitError(f"{source.path}: {absolute_message(given, f'{name} ({located})', base)}") from None
                 raise UnitError(f"{source.path}: Unknown pressure unit '{given}' for {name} ({located}). Known "
