@@ -206,6 +206,9 @@ def test_an_absolute_time_column_is_named(tmp_path, times, sep, decimal, shown):
     line = one_line_error(run("info", src))
     assert f"run.csv': line 2, column 1 ('Time'): '{shown}' is a clock time" in line, line
     assert "--fs" in line and "--format" not in line
+    # the same with a text reader forced (was "no numeric data rows found in the first 42 lines")
+    forced = one_line_error(run("info", src, "--format", "csv"))
+    assert f"line 2, column 1 ('Time'): '{shown}' is a clock time" in forced, forced
 
 
 @pytest.mark.parametrize("sep, cells, shown", [

@@ -355,7 +355,7 @@ def _analyse(path: Path) -> TextLayout:
     lines = _decode_lines(head, "utf-8" if encoding in ("utf-8-sig", utf16) else encoding, complete)
     found = _find_data(lines)
     if found is None:
-        raise FormatError(f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
+        raise FormatError(explain_unread(path) or f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
     start, delim, decimal, n = found
     sample = [ln for ln in lines[start:start + 50] if ln.strip()]
     # (strip line-end blanks but not the delimiter itself: a trailing TAB is a trailing delimiter)
