@@ -134,12 +134,20 @@ class DrillParams:
             if isinstance(current, float):
                 number = float(value)
                 if not math.isfinite(number):
-                    raise ParameterError(f"Invalid value for parameter {name}: {value!r} is not a finite number.")
+                    raise ParameterError(f"Invalid value for parameter {name}: {value!r} is not a finite number"
+                                         f"{self._si_hint(name)}.")
                 return number
         except (TypeError, ValueError, OverflowError):
             kind = "boolean" if isinstance(current, bool) else "number"
-            raise ParameterError(f"Invalid value for parameter {name}: {value!r} is not a {kind}.") from None
+            hint = self._si_hint(name) if kind == "number" else ""
+            raise ParameterError(f"Invalid value for parameter {name}: {value!r} is not a {kind}{hint}.") from None
         return value
+
+    def _si_hint(self, name: str) -> str:
+        """``; give a plain number in SI units (m), no unit after it, e.g. delta=0.0001`` for a number."""
+        unit = parameter_units().get(name, "-")
+        si = "a plain number (no unit)" if unit == "-" else f"a plain number in SI units ({unit}), no unit after it"
+        return f"; give {si}, e.g. {name}={self._values[name]:g}"
 
     def replace(self, _source: str = "override", **changes) -> "DrillParams":
         """Return a copy with ``changes`` applied (names must exist; text is converted)."""
@@ -254,7 +262,10 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
     params = DrillParams(values, section_of, sources)
     params._validate(sources[-1])
     if overrides:
-        params = params.replace(_source="--set", **overrides)
+        try:
+            params = params.replace(_source="--set", **overrides)
+        except ParameterError as exc:
+            raise ParameterError(f"--set: {exc}") from None
     return params
 
 
@@ -281,3 +292,19 @@ def parse_assignment(text: str, option: str = "--set", example: str = "delta=1e-
     if not sep or not name or not value:
         raise ParameterError(f"{option} {str(text)!r}: expected NAME=VALUE, e.g. {option} {example}.")
     return name, value
+
+
+def parse_overrides(items, option: str = "--set") -> dict:
+    """``["delta=1e-4", "m_p=8"]`` (repeated ``option``) -> ``{"delta": "1e-4", "m_p": "8"}``.
+
+    A parameter given twice is a ParameterError naming both: the last one used to win without a word.
+    """
+    values, given = {}, {}
+    for text in items or ():
+        name, value = parse_assignment(text, option)
+        if name in given:
+            raise ParameterError(f"Parameter '{name}' is set twice ({option} '{given[name]}' and {option} "
+                                 f"'{text}'); give each parameter once (to compare values, run drillproc sweep "
+                                 f"--set {name}=V1,V2).")
+        given[name], values[name] = text, value
+    return values

@@ -30,10 +30,10 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
     from .._output import check_output
     from ..analysis import analyse
     from ..io import read
-    from ..params import load_params, parse_assignment
+    from ..params import load_params, parse_overrides
 
     check_output(out_dir, force, inputs=(recording, params_file))
-    overrides = dict(parse_assignment(a) for a in assignments)
+    overrides = parse_overrides(assignments)
     params = load_params(params_file, overrides=overrides or None)
     options = {"recording": recording, "output": out_dir, "force": force, "params": params_file,
                "set": list(assignments), "format": fmt, "figures": not no_figures,

@@ -23,11 +23,11 @@ from ..cli import common_options
 def command(params_file, assignments, duration, method, rtol, keep_transient, out_dir, force):
     """Simulate the percussion unit (synthetic data) and write DIR/simulation.h5 and DIR/summary.json."""
     from .._output import check_output
-    from ..params import parse_assignment
+    from ..params import parse_overrides
     from ..sim.simulate import SimulationError, resolve_params, simulate
 
     check_output(out_dir, force, inputs=(params_file,))
-    overrides = dict(parse_assignment(a) for a in assignments)
+    overrides = parse_overrides(assignments)
     params = resolve_params(params_file, overrides)
     res = simulate(params, duration, method=method, rtol=rtol, include_transient=keep_transient)
     if not res.success:

@@ -60,7 +60,10 @@ def coerce_value(params: DrillParams, name: str, text):
                              f"{', '.join(sorted(params.as_dict()))}.")
     if not isinstance(text, str):
         return text
-    return params.coerce(name, text)
+    try:
+        return params.coerce(name, text)
+    except ParameterError as exc:
+        raise ParameterError(f"--set: {exc}") from None
 
 
 def resolve_params(params=None, overrides: dict | None = None) -> DrillParams:
