@@ -58,7 +58,8 @@ def summary_row(summary: dict, directory) -> dict:
         "source_file": source_file, "source_sha256": sha256,
         "n_strikes": summary["n_strikes"], "n_cycles": summary["n_cycles"],
         "n_cycles_rejected": summary["n_cycles_rejected"],
-        "impact_velocity_m_s": v["mean"], "impact_velocity_std_m_s": v["std"],
+        # one cycle has no spread: the summary's std 0 would read as a perfectly steady drill
+        "impact_velocity_m_s": v["mean"], "impact_velocity_std_m_s": v["std"] if v.get("n", 0) >= 2 else float("nan"),
         "impact_velocity_ci95_low_m_s": _ci(v, 0), "impact_velocity_ci95_high_m_s": _ci(v, 1),
         "rebound_velocity_m_s": summary["rebound_velocity_m_s"]["mean"],
         "impact_energy_j": e["mean"], "impact_energy_ci95_low_j": _ci(e, 0),
@@ -117,7 +118,30 @@ def collect(directories):
         rows.append(summary_row(load_summary(path, None), directory))
     if not rows:
         raise FormatError("No result directories given.")
+    _warn_duplicates(rows)
     return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+#: columns that together tell one result: the same source, window and figures is the same run twice
+SAME_RUN = ("kind", "synthetic", "source_file", "source_sha256", "window_start_s", "window_stop_s", "n_cycles",
+            "impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz", "n_warnings")
+
+
+def _warn_duplicates(rows) -> None:
+    """A DrillprocWarning for each result found in two directories (a copy of a result directory)."""
+    import warnings
+
+    from .errors import DrillprocWarning
+
+    first = {}
+    for row in rows:
+        key = tuple(repr(row[c]) for c in SAME_RUN)
+        if key in first:
+            warnings.warn(f"'{first[key]['directory']}' and '{row['directory']}' hold the same result ({row['kind']} "
+                          f"of {row['source_file'] or 'the same source'}, same window, figures and warnings): the table has "
+                          "it twice. Leave one of them out unless that is intended.", DrillprocWarning, stacklevel=3)
+        else:
+            first[key] = row
 
 
 #: the synthetic line of a campaign table that mixes synthetic runs with field measurements

@@ -24,10 +24,17 @@ def command(directories, out_path, force):
     write_table(frame, out_path, force=force)
     for row in frame.itertuples():
         click.echo(f"{row.run}: {row.kind}{' (SYNTHETIC)' if row.synthetic else ''}, {count(row.n_cycles, 'cycle')}, "
-                   f"v {row.impact_velocity_m_s:.3f} m/s (95 % CI of the mean {row.impact_velocity_ci95_low_m_s:.3f}-"
-                   f"{row.impact_velocity_ci95_high_m_s:.3f}), E {row.impact_energy_j:.1f} J, "
+                   f"v {row.impact_velocity_m_s:.3f} m/s ({_interval(row)}), E {row.impact_energy_j:.1f} J, "
                    f"f {row.impact_frequency_hz:.2f} Hz"
                    + (f", clipped: {row.clipped_channels}" if row.clipped_channels else "")
                    + (f", {count(int(row.n_warnings), 'warning')} in its summary.json"
                       if row.n_warnings == row.n_warnings and row.n_warnings else ""))
     click.echo(f"wrote {out_path} ({len(frame)} runs)")
+
+
+def _interval(row) -> str:
+    """The velocity's 95 % CI of the mean as printed, or why there is none (NaN in the table)."""
+    lo, hi = row.impact_velocity_ci95_low_m_s, row.impact_velocity_ci95_high_m_s
+    if lo == lo and hi == hi:
+        return f"95 % CI of the mean {lo:.3f}-{hi:.3f}"
+    return "no interval from one cycle" if row.n_cycles < 2 else "no 95 % interval in its summary.json"
