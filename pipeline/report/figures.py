@@ -419,9 +419,14 @@ def timeline(measured, *, synthetic, n_cycles: int = 4):
         return LeftOut("timeline", title, "analysis.h5 holds no strikes")
     if not np.isfinite(period):
         return LeftOut("timeline", title, "the summary gives no mean period")
-    start = max(0, int(strikes[0] - PRE_FRACTION * period * rec.fs))
+    # an analysis of a window (analyse --start/--stop) shows that window only: past its end lie cycles
+    # the analysis did not take (the strike after its last one is not detected)
+    analysed = measured.summary.get("window") or {}
+    first = int(analysed.get("start_sample") or 0)
+    last = min(rec.n_samples, int(analysed.get("stop_sample") or rec.n_samples))
+    start = max(first, int(strikes[0] - PRE_FRACTION * period * rec.fs))
     window_stop = int(start + (n_cycles + PRE_FRACTION) * period * rec.fs)
-    stop = min(rec.n_samples, window_stop)
+    stop = min(last, window_stop)
     t_ms = rec.times(start, stop) * 1e3
     rows = []
     if measured.pressures is not None and measured.pressures.fs == rec.fs:

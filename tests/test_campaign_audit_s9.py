@@ -1,0 +1,127 @@
+"""What a test engineer meets after analysing single runs: collect, report, simulate, sweep.
+
+Each test reproduces a defect found in session 9's audit of the campaign commands (collect, report,
+simulate) on the bundled sample, short simulations and constructed recordings.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import warnings
+
+import pandas as pd
+import pytest
+
+import pipeline
+from pipeline.analysis import analyse
+from pipeline.analysis.synthetic import constructed_recording
+from pipeline.analysis.velocity import PistonModel
+from pipeline.errors import DrillprocWarning
+
+from io_samples import one_line_error, run
+
+
+@pytest.fixture(scope="module")
+def analysed(tmp_path_factory):
+    """An analysis of a constructed recording (8 cycles) and one of a window of it (analyse --start/--stop)."""
+    root = tmp_path_factory.mktemp("s9")
+    model = PistonModel.from_params(pipeline.load_params())
+    cr = constructed_recording(model, n_cycles=8, seed=3, noise_pa=1e5)
+    analyse(cr.recording, sensitivity=False).write(root / "run_a", figures=False)
+    period = 1.0 / json.loads((root / "run_a" / "summary.json").read_text())["impact_frequency_hz"]
+    # a window from mid-way in one cycle to mid-way in a later one: its last cycle is cut by the window
+    first = cr.strikes[1] / cr.recording.fs
+    window = (first - 0.5 * period, first + 3.5 * period)
+    analyse(cr.recording, sensitivity=False, window=window).write(root / "run_window", figures=False)
+    src = root / "rec.h5"
+    cr.recording.write(src)
+    for name in ("run_a", "run_window"):     # the report reads the analysed recording through the summary
+        p = root / name / "summary.json"
+        s = json.loads(p.read_text())
+        s["source"]["file"], s["source"]["sha256"] = str(src), None
+        p.write_text(json.dumps(s))
+    return root
+
+
+def _one_cycle(analysed, tmp_path):
+    """A copy of an analysed run's summary as drillproc analyse writes it for a single cycle."""
+    d = tmp_path / "one_cycle"
+    d.mkdir()
+    s = json.loads((analysed / "run_a" / "summary.json").read_text())
+    s["n_cycles"] = 1
+    for key in ("impact_velocity_m_s", "impact_energy_j", "rebound_velocity_m_s"):
+        s[key].update(std=0.0, ci95=None, n=1, min=s[key]["mean"], max=s[key]["mean"])
+    (d / "summary.json").write_text(json.dumps(s))
+    return d
+
+
+# --- collect -------------------------------------------------------------------------------------------
+def test_collect_leaves_the_spread_of_a_single_cycle_empty(analysed, tmp_path):
+    """One cycle has no spread: collect wrote impact_velocity_std_m_s = 0 (a perfectly steady drill to a
+    reader) and printed '95 % CI of the mean nan-nan'."""
+    d = _one_cycle(analysed, tmp_path)
+    out = tmp_path / "runs.csv"
+    r = run("collect", d, analysed / "run_a", "-o", out)
+    assert r.exit_code == 0, r.output
+    line = next(ln for ln in r.output.splitlines() if ln.startswith("one_cycle:"))
+    assert "nan" not in line and "no interval from one cycle" in line, line
+    table = pd.read_csv(out, comment="#")
+    assert pd.isna(table["impact_velocity_std_m_s"][0]) and pd.isna(table["impact_velocity_ci95_low_m_s"][0])
+    assert table["impact_velocity_std_m_s"][1] > 0          # a run of several cycles keeps its spread
+
+
+def test_collect_warns_of_the_same_run_given_twice_in_two_directories(analysed, tmp_path):
+    """A copy of an analysis directory (same source file, window and results) was tabulated twice
+    without a word, while the same directory given twice is refused."""
+    copy = tmp_path / "copy of run_a"
+    shutil.copytree(analysed / "run_a", copy)
+    out = tmp_path / "runs.csv"
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DrillprocWarning)   # as outside pytest: shown, not raised
+        r = run("collect", analysed / "run_a", copy, analysed / "run_window", "-o", out)
+    assert r.exit_code == 0, r.output
+    said = [ln for ln in r.output.splitlines() if ln.startswith("drillproc: warning:")]
+    assert len(said) == 1 and "run_a" in said[0] and "copy of run_a" in said[0] and "twice" in said[0], said
+    assert "run_window" not in said[0]           # a window of the same recording is another result
+    assert len(pd.read_csv(out, comment="#")) == 3
+
+
+# --- simulate ------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("command", ["simulate", "analyse"])
+def test_a_parameter_set_twice_is_refused(analysed, tmp_path, command):
+    """simulate --set delta=1e-4 --set delta=2e-4 simulated delta = 2e-4 without a word (sweep refuses a
+    parameter varied twice)."""
+    head = ["simulate", "--duration", "0.15"] if command == "simulate" else \
+        ["analyse", analysed / "rec.h5"]
+    out = tmp_path / "out"
+    r = run(*head, "--set", "delta=1e-4", "--set", "delta=2e-4", "-o", out)
+    line = one_line_error(r)
+    assert "delta" in line and "delta=1e-4" in line and "delta=2e-4" in line and "once" in line, line
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("value", ["0.1mm", "1e-4 m"])
+def test_a_value_with_a_unit_says_to_give_si(tmp_path, value):
+    """--set delta=0.1mm said only "'0.1mm' is not a number": not which option, nor that the values
+    are SI numbers without a unit."""
+    line = one_line_error(run("simulate", "--set", f"delta={value}", "-o", tmp_path / "s"))
+    assert "--set" in line and "SI" in line and "(m)" in line and "delta=0.0001" in line, line
+
+
+# --- report --------------------------------------------------------------------------------------------
+def test_report_timeline_stays_inside_the_analysed_window(analysed):
+    """The report's recording figure of a window analysis (analyse --start/--stop) ran past the window's
+    end and counted the cut cycle after its last strike: 'the first 4 cycles' of a 3-cycle analysis."""
+    from pipeline.report import figures
+    from pipeline.report.inputs import load_results
+
+    measured = load_results(analysed / "run_window", "analysis")
+    s = measured.summary
+    fig = figures.timeline(measured, synthetic="SYNTHETIC DATA")
+    lo, hi = fig.figure.axes[-1].lines[0].get_xdata()[[0, -1]]
+    assert lo >= s["window"]["start_s"] * 1e3 - 1e-9 and hi <= s["window"]["stop_s"] * 1e3 + 1e-9, (lo, hi)
+    held = int(fig.title.split("first ")[1].split(" ")[0]) if "cycles" in fig.title else 1
+    assert held <= s["n_cycles"], (fig.title, s["n_cycles"])
+    import matplotlib.pyplot as plt
+    plt.close(fig.figure)
