@@ -78,6 +78,23 @@ def summary_row(summary: dict, directory) -> dict:
     }
 
 
+def _not_a_result(directory: Path) -> str:
+    """Why ``directory`` (without a summary.json) is no result directory, and what to give instead."""
+    if (directory / "sweep.csv").is_file():
+        return (f"'{directory}' is the output of drillproc sweep: its runs are the rows of its sweep.csv, not "
+                "result directories. Give collect the directories of drillproc analyse or drillproc simulate.")
+    if (directory / "report.json").is_file():
+        return (f"'{directory}' is the output of drillproc report. Give collect the directories the report "
+                "was made from (its --measured and --simulated).")
+    inside = sorted(p.name for p in directory.iterdir() if (p / "summary.json").is_file())
+    if inside:
+        shown = ", ".join(inside[:3]) + (", ..." if len(inside) > 3 else "")
+        return (f"'{directory}' holds {len(inside)} result director{'y' if len(inside) == 1 else 'ies'} "
+                f"({shown}) but is not one itself; give them: drillproc collect {directory}/* -o FILE.csv.")
+    return (f"'{directory}' has no summary.json; it was not written by drillproc analyse or drillproc simulate "
+            "(or the run failed). Re-run it.")
+
+
 def collect(directories):
     """One row per result directory written by ``drillproc analyse`` or ``drillproc simulate``.
 
@@ -113,8 +130,7 @@ def collect(directories):
         seen[key] = directory
         path = directory / "summary.json"
         if not path.is_file():
-            raise FormatError(f"'{directory}' has no summary.json; it was not written by drillproc analyse or "
-                              "drillproc simulate (or the run failed). Re-run it.")
+            raise FormatError(_not_a_result(directory))
         rows.append(summary_row(load_summary(path, None), directory))
     if not rows:
         raise FormatError("No result directories given.")

@@ -125,3 +125,29 @@ def test_report_timeline_stays_inside_the_analysed_window(analysed):
     assert held <= s["n_cycles"], (fig.title, s["n_cycles"])
     import matplotlib.pyplot as plt
     plt.close(fig.figure)
+
+
+def test_collect_names_the_result_directories_inside_a_campaign_folder(analysed, tmp_path):
+    """'drillproc collect campaign/' (the folder holding the runs) said "has no summary.json ... Re-run it":
+    nothing to re-run; the runs are its subdirectories."""
+    camp = tmp_path / "campaign"
+    camp.mkdir()
+    for name in ("run_a", "run_window"):
+        shutil.copytree(analysed / name, camp / name)
+    (camp / "notes").mkdir()
+    line = one_line_error(run("collect", camp, "-o", tmp_path / "t.csv"))
+    assert "holds 2 result directories (run_a, run_window)" in line and "campaign/*" in line, line
+    assert "Re-run" not in line and not (tmp_path / "t.csv").exists()
+
+
+def test_collect_says_what_a_sweep_or_report_directory_is(analysed, tmp_path):
+    """A sweep's or a report's output given to collect was told to be re-run."""
+    sweep_dir, report_dir = tmp_path / "sweep", tmp_path / "report"
+    sweep_dir.mkdir()
+    (sweep_dir / "sweep.csv").write_text("delta,impact_velocity_m_s\n0.0001,10.7\n")
+    report_dir.mkdir()
+    (report_dir / "report.json").write_text("{}")
+    line = one_line_error(run("collect", sweep_dir, "-o", tmp_path / "t.csv"))
+    assert "drillproc sweep" in line and "sweep.csv" in line and "Re-run" not in line, line
+    line = one_line_error(run("collect", report_dir, "-o", tmp_path / "t.csv"))
+    assert "drillproc report" in line and "--measured" in line and "Re-run" not in line, line
