@@ -80,19 +80,18 @@ def summary_row(summary: dict, directory) -> dict:
 
 def _not_a_result(directory: Path) -> str:
     """Why ``directory`` (without a summary.json) is no result directory, and what to give instead."""
-    if (directory / "sweep.csv").is_file():
-        return (f"'{directory}' is the output of drillproc sweep: its runs are the rows of its sweep.csv, not "
-                "result directories. Give collect the directories of drillproc analyse or drillproc simulate.")
-    if (directory / "report.json").is_file():
-        return (f"'{directory}' is the output of drillproc report. Give collect the directories the report "
-                "was made from (its --measured and --simulated).")
-    inside = sorted(p.name for p in directory.iterdir() if (p / "summary.json").is_file())
-    if inside:
-        shown = ", ".join(inside[:3]) + (", ..." if len(inside) > 3 else "")
-        return (f"'{directory}' holds {len(inside)} result director{'y' if len(inside) == 1 else 'ies'} "
-                f"({shown}) but is not one itself; give them: drillproc collect {directory}/* -o FILE.csv.")
-    return (f"'{directory}' has no summary.json; it was not written by drillproc analyse or drillproc simulate "
-            "(or the run failed). Re-run it.")
+    from .report.inputs import other_output
+
+    what = other_output(directory)
+    if what is None:
+        return (f"'{directory}' has no summary.json; it was not written by drillproc analyse or drillproc "
+                "simulate (or the run failed). Re-run it.")
+    if what.startswith("holds"):
+        return f"'{directory}' {what}; give them: drillproc collect {directory}/* -o FILE.csv."
+    if "report" in what:
+        return (f"'{directory}' {what}. Give collect the directories the report was made from (its --measured "
+                "and --simulated).")
+    return f"'{directory}' {what}. Give collect the directories of drillproc analyse or drillproc simulate."
 
 
 def collect(directories):

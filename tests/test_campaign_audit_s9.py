@@ -151,3 +151,18 @@ def test_collect_says_what_a_sweep_or_report_directory_is(analysed, tmp_path):
     assert "drillproc sweep" in line and "sweep.csv" in line and "Re-run" not in line, line
     line = one_line_error(run("collect", report_dir, "-o", tmp_path / "t.csv"))
     assert "drillproc report" in line and "--measured" in line and "Re-run" not in line, line
+
+
+def test_report_says_what_a_sweep_or_campaign_directory_is(analysed, tmp_path):
+    """report --simulated SWEEP_DIR (or --measured CAMPAIGN_DIR) was told to be re-run."""
+    sweep_dir, camp = tmp_path / "sweep", tmp_path / "campaign"
+    sweep_dir.mkdir()
+    (sweep_dir / "sweep.csv").write_text("delta,impact_velocity_m_s\n0.0001,10.7\n")
+    camp.mkdir()
+    shutil.copytree(analysed / "run_a", camp / "run_a")
+    line = one_line_error(run("report", "--measured", analysed / "run_a", "--simulated", sweep_dir,
+                              "-o", tmp_path / "r", "--no-pdf"))
+    assert "drillproc sweep" in line and "drillproc simulate --set" in line and "Re-run" not in line, line
+    line = one_line_error(run("report", "--measured", camp, "-o", tmp_path / "r", "--no-pdf"))
+    assert "holds 1 result directory (run_a)" in line and "Re-run" not in line, line
+    assert not (tmp_path / "r").exists()

@@ -236,6 +236,30 @@ def load_summary(path: Path, expected_kind: str | None, *, alone: bool = False) 
     return summary
 
 
+def result_directories(directory: Path) -> list[str]:
+    """Names of the subdirectories of ``directory`` that hold a summary.json (result directories)."""
+    return sorted(p.name for p in Path(directory).iterdir() if (p / "summary.json").is_file())
+
+
+def other_output(directory: Path) -> str | None:
+    """What ``directory`` (which has no summary.json) holds instead, as a clause, if drillproc wrote it.
+
+    ``"is the output of drillproc sweep ..."``, ``"is the output of drillproc report"``, ``"holds 2 result
+    directories (a, b) but is not one itself"``; None for anything else.
+    """
+    directory = Path(directory)
+    if (directory / "sweep.csv").is_file():
+        return "is the output of drillproc sweep (its runs are the rows of sweep.csv; it keeps no run directories)"
+    if (directory / "report.json").is_file():
+        return "is the output of drillproc report"
+    inside = result_directories(directory)
+    if inside:
+        shown = ", ".join(inside[:3]) + (", ..." if len(inside) > 3 else "")
+        return (f"holds {len(inside)} result director{'y' if len(inside) == 1 else 'ies'} ({shown}) "
+                "but is not one itself")
+    return None
+
+
 def load_results(directory, expected_kind: str, *, alone: bool = False) -> ResultSet:
     """Load one result directory written by ``drillproc analyse`` or ``drillproc simulate``.
 
@@ -265,6 +289,11 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
                           f"written by {writer}.")
     summary_path = directory / "summary.json"
     if not summary_path.is_file():
+        what = other_output(directory)
+        if what is not None:
+            raise FormatError(f"{option} '{directory}' {what}; give {option} the directory written by {writer}"
+                              + (" (for a sweep's setting: drillproc simulate --set NAME=VALUE -o DIR)."
+                                 if expected_kind == "simulation" and "sweep" in what else "."))
         raise FormatError(f"{option} directory '{directory}' has no summary.json; it was not written "
                           f"by {writer} (or the run failed). Re-run it.")
     summary = load_summary(summary_path, expected_kind, alone=alone)
