@@ -71,9 +71,21 @@ class H5StreamWriter:
 
 
 def parse_assignments(items, option: str) -> dict:
-    """``["P1=p front", "P2=bar"]`` -> ``{"P1": "p front", ...}``; one-line error if malformed."""
+    """``["P1=p front", "P2=bar"]`` -> ``{"P1": "p front", ...}``; one-line error if malformed.
+
+    A channel given twice (names compared without case, as channels are matched) is refused: the last
+    one used to win without a word.
+    """
     example = "P2=bar" if option == "--unit" else "P2=p_rear"
-    return dict(parse_assignment(item, option, example=example) for item in items or ())
+    out, given = {}, {}
+    for item in items or ():
+        name, value = parse_assignment(item, option, example=example)
+        if name.lower() in given:
+            raise ChannelError(f"{option} {given[name.lower()]!r} and {option} {item!r} both name channel '{name}'; "
+                               "give each channel once.")
+        given[name.lower()] = item
+        out[name] = value
+    return out
 
 
 def open_source(path, format: str | None = None) -> _common.Source:

@@ -95,6 +95,17 @@ def test_malformed_assignment(tmp_path):
     assert "expected NAME=VALUE" in line
 
 
+@pytest.mark.parametrize("option, first, second", [("--unit", "P1=bar", "p1=psi"),
+                                                   ("--channel", "P1=p_front", "P1=p_rear")])
+def test_a_channel_given_twice_is_refused(tmp_path, option, first, second):
+    # the last one won without a word (P1 stored in psi, or the rear chamber's column as P1)
+    src = text_export(tmp_path / "run.txt")
+    out = tmp_path / "o.h5"
+    line = one_line_error(run("ingest", src, "-o", out, option, first, option, second))
+    assert f"{option} '{first}' and {option} '{second}' both name channel" in line and "once" in line
+    assert not out.exists()
+
+
 def test_require(tmp_path):
     src = text_export(tmp_path / "run.txt")
     line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--require", "P1,P2,P3"))
