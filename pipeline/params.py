@@ -54,6 +54,11 @@ def _flatten(doc: dict, path: Path) -> tuple[dict, dict]:
     return values, section_of
 
 
+#: Parameters that set how a simulation runs, not the drill: a report never counts them as a difference
+#: between an analysis and a simulation (the analysis reads none of them).
+RUN_SETTINGS = ("duration", "method", "rtol", "fs_out")
+
+
 class DrillParams:
     """A complete, validated set of drill parameters (SI units).
 

@@ -166,3 +166,23 @@ def test_report_says_what_a_sweep_or_campaign_directory_is(analysed, tmp_path):
     line = one_line_error(run("report", "--measured", camp, "-o", tmp_path / "r", "--no-pdf"))
     assert "holds 1 result directory (run_a)" in line and "Re-run" not in line, line
     assert not (tmp_path / "r").exists()
+
+
+def test_a_simulation_records_the_run_settings_that_ran_and_the_report_does_not_flag_them(tmp_path):
+    # simulate --duration 0.3 recorded the parameter file's duration (1 s) in summary.parameters, and the
+    # report's parameter table showed "duration 1" for a 0.3 s run
+    from pipeline.report.provenance import parameter_table
+
+    out = tmp_path / "sim"
+    result = run("simulate", "--duration", "0.3", "--rtol", "2e-5", "-o", out)
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["parameters"]["duration"] == 0.3 and summary["parameters"]["rtol"] == 2e-5
+    assert any(s.startswith("run: ") and "duration=0.3" in s for s in summary["parameter_sources"])
+    measured = pipeline.load_params().as_dict()                      # an analysis reads the file's values
+    rows = {r["name"]: r for r in parameter_table(measured, summary["parameters"])}
+    assert rows["duration"]["analysis"] == 1.0 and rows["duration"]["simulation"] == 0.3
+    assert not any(r["differs"] for r in rows.values())
+    # a drill parameter set differently still differs
+    rows = {r["name"]: r for r in parameter_table(measured, {**summary["parameters"], "delta": 8e-5})}
+    assert [name for name, r in rows.items() if r["differs"]] == ["delta"]

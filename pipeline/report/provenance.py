@@ -55,9 +55,11 @@ def parameter_table(measured: dict, simulated: dict | None) -> list[dict]:
     ``unit`` is the SI unit the shipped parameter file documents (``-`` for a pure number, ``""``
     where it gives none). The differing ones come first (in name order), then the rest.
     Without a simulation (``simulated`` None, a measurement report) the analysis's parameters in
-    name order, ``simulation`` None and ``differs`` False.
+    name order, ``simulation`` None and ``differs`` False. The simulation's run settings
+    (:data:`~pipeline.params.RUN_SETTINGS`: duration, integrator, tolerance, output rate) are shown
+    but never differ: the analysis reads none of them.
     """
-    from ..params import parameter_units
+    from ..params import RUN_SETTINGS, parameter_units
 
     units = parameter_units()
     if simulated is None:
@@ -69,7 +71,8 @@ def parameter_table(measured: dict, simulated: dict | None) -> list[dict]:
         a = measured.get(name)
         b = simulated.get(name)
         rows.append({"name": name, "unit": units.get(name, ""), "analysis": a, "simulation": b,
-                     "differs": (name not in measured) or (name not in simulated) or not _same(a, b)})
+                     "differs": name not in RUN_SETTINGS and ((name not in measured) or (name not in simulated)
+                                                              or not _same(a, b))})
     return sorted(rows, key=lambda r: (not r["differs"], r["name"]))
 
 

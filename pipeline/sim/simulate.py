@@ -246,6 +246,11 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
                              f"channel, more than the {MAX_OUTPUT_SAMPLES:.3g} (~{MAX_OUTPUT_SAMPLES / 204800:.0f} s "
                              "at 204.8 kHz) a run holds in memory. Shorten --duration, lower fs_out, or run "
                              "several shorter simulations.")
+    # the run settings that ran, not the parameter file's defaults, go into the summary's parameters
+    ran = {k: v for k, v in (("duration", duration), ("method", method), ("rtol", rtol), ("fs_out", fs))
+           if getattr(P, k) != v}
+    if ran:
+        P = P.replace("run", **ran)
     p = m.pack_parameters(P)
     y0, mode0 = m.initial_state(P)
     ratios, K = rebound_ratios(P, int(duration * 200) + 10)
