@@ -19,14 +19,17 @@ COLUMNS = (
     "run", "kind", "synthetic", "source_file", "source_sha256", "n_strikes", "n_cycles", "n_cycles_rejected",
     "impact_velocity_m_s", "impact_velocity_std_m_s", "impact_velocity_ci95_low_m_s",
     "impact_velocity_ci95_high_m_s", "rebound_velocity_m_s", "impact_energy_j", "impact_energy_ci95_low_j",
-    "impact_energy_ci95_high_j", "impact_frequency_hz", "impact_power_w", "front_cavitation_ms_per_cycle",
+    "impact_energy_ci95_high_j", "impact_frequency_hz", "impact_frequency_ci95_low_hz",
+    "impact_frequency_ci95_high_hz", "impact_power_w", "impact_power_ci95_low_w", "impact_power_ci95_high_w",
+    "front_cavitation_ms_per_cycle",
     "rear_cavitation_ms_per_cycle", "clipped_channels", "n_warnings", "window_start_s", "window_stop_s", "directory",
 )
 
 
-def _ci(stat: dict, end: int) -> float:
-    """One end of a stat's 95 % interval; NaN where it has none (fewer than two cycles)."""
-    ci = stat.get("ci95")
+def _ci(stat, end: int) -> float:
+    """One end of a stat's 95 % interval (a stat dict, or the interval itself); NaN where it has none
+    (fewer than two cycles, or a summary written before the interval was)."""
+    ci = stat.get("ci95") if isinstance(stat, dict) else stat
     return float(ci[end]) if ci else float("nan")
 
 
@@ -64,7 +67,12 @@ def summary_row(summary: dict, directory) -> dict:
         "rebound_velocity_m_s": summary["rebound_velocity_m_s"]["mean"],
         "impact_energy_j": e["mean"], "impact_energy_ci95_low_j": _ci(e, 0),
         "impact_energy_ci95_high_j": _ci(e, 1),
-        "impact_frequency_hz": summary["impact_frequency_hz"], "impact_power_w": summary["impact_power_w"],
+        "impact_frequency_hz": summary["impact_frequency_hz"],
+        "impact_frequency_ci95_low_hz": _ci(summary.get("impact_frequency_ci95_hz"), 0),
+        "impact_frequency_ci95_high_hz": _ci(summary.get("impact_frequency_ci95_hz"), 1),
+        "impact_power_w": summary["impact_power_w"],
+        "impact_power_ci95_low_w": _ci(summary.get("impact_power_ci95_w"), 0),
+        "impact_power_ci95_high_w": _ci(summary.get("impact_power_ci95_w"), 1),
         "front_cavitation_ms_per_cycle": cav_mean("front_ms_per_cycle"),
         "rear_cavitation_ms_per_cycle": cav_mean("rear_ms_per_cycle"),
         "clipped_channels": " ".join(clipped),

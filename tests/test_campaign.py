@@ -47,6 +47,10 @@ def test_rows_follow_the_summaries(results):
             s["impact_velocity_m_s"]["ci95"])
         assert row.impact_energy_j == s["impact_energy_j"]["mean"]
         assert row.impact_frequency_hz == s["impact_frequency_hz"] and row.n_cycles == s["n_cycles"]
+        assert (row.impact_frequency_ci95_low_hz, row.impact_frequency_ci95_high_hz) == tuple(
+            s["impact_frequency_ci95_hz"])
+        assert (row.impact_power_ci95_low_w, row.impact_power_ci95_high_w) == tuple(s["impact_power_ci95_w"])
+        assert row.impact_frequency_ci95_low_hz <= row.impact_frequency_hz <= row.impact_frequency_ci95_high_hz
         assert row.rear_cavitation_ms_per_cycle == s["cavitation"]["rear_ms_per_cycle"]["mean"]
         assert row.directory == str(d.resolve())
     assert table["window_start_s"].isna().all() and table["window_stop_s"].isna().all()

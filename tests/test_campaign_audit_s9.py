@@ -186,3 +186,12 @@ def test_a_simulation_records_the_run_settings_that_ran_and_the_report_does_not_
     # a drill parameter set differently still differs
     rows = {r["name"]: r for r in parameter_table(measured, {**summary["parameters"], "delta": 8e-5})}
     assert [name for name, r in rows.items() if r["differs"]] == ["delta"]
+
+
+@pytest.mark.parametrize("name", ["runs.xlsx", "runs.xls", "runs"])
+def test_collect_refuses_an_output_name_that_is_not_a_csv(analysed, tmp_path, name):
+    # 'collect -o runs.xlsx' wrote CSV text into runs.xlsx, which Excel then refuses as damaged
+    out = tmp_path / name
+    line = one_line_error(run("collect", analysed / "run_a", "-o", out))
+    assert f"-o {out}: collect writes a CSV table; give a .csv file name" in line
+    assert not out.exists()

@@ -16,9 +16,16 @@ from . import count
 @common_options
 def command(directories, out_path, force):
     """Tabulate the summary.json of each DIRECTORY (written by analyse or simulate) into one CSV."""
+    from pathlib import Path
+
     from .._output import check_output, input_dirs
     from ..campaign import collect, write_table
+    from ..errors import DrillprocError
 
+    if Path(out_path).suffix.lower() not in (".csv", ".txt"):
+        # (a spreadsheet name for a CSV text: Excel then refuses 'runs.xlsx' as damaged)
+        raise DrillprocError(f"-o {out_path}: collect writes a CSV table; give a .csv file name "
+                             f"(e.g. -o {Path(out_path).with_suffix('.csv').name}), which Excel opens too.")
     check_output(out_path, force, inputs=input_dirs(*directories))
     frame = collect(directories)
     write_table(frame, out_path, force=force)
