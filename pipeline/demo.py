@@ -66,9 +66,9 @@ class DemoStepError(DemoError):
         where = "" if str(sample) in message else f" on the sample '{sample}'"
         super().__init__(
             f"the demo stopped at its {step} step{where}: {message.rstrip()} "
-            "drillproc demo runs every step with its defaults and has none of their options (--channel, --unit, "
-            f"--fs, --params, --set, ...): run the steps yourself, 'drillproc ingest {sample} --channel P1=<source "
-            "name> ... -o REC.h5', then 'drillproc analyse REC.h5 -o DIR' and 'drillproc report --measured DIR "
+            "drillproc demo runs every step with its defaults and has none of their options (--format, --channel, "
+            f"--unit, --ambient, --fs, --params, --set, ...): run the steps yourself, 'drillproc ingest {sample} "
+            "--channel P1=<source name> ... -o REC.h5', then 'drillproc analyse REC.h5 -o DIR' and 'drillproc report --measured DIR "
             "-o REPORT', or give the ingested recording back to 'drillproc demo --sample REC.h5'.")
         self.step = step
         self.cause = cause

@@ -168,7 +168,7 @@ def test_a_failed_step_names_the_sample_and_the_commands_that_have_the_options(
     assert "recording.h5" not in line
     assert re.search(rf"step(?: on the sample)?: '?{case}\.txt'?: ", line), line     # the file the user gave
     assert f"'drillproc ingest {case}.txt --channel P1=<source name> ... -o REC.h5'" in line
-    assert "'drillproc demo --sample REC.h5'" in line and "has none of their options (--channel" in line
+    assert "'drillproc demo --sample REC.h5'" in line and "has none of their options (--format, --channel" in line
     assert not (tmp_path / "d").exists() and sample.is_file()
 
 
