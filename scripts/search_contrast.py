@@ -15,9 +15,21 @@ Nothing is written.
 parameters, within [LO, HI] (start: ``--start`` or the shipped value). ``--set NAME=VALUE`` fixes a parameter that is not calibrated for every run (e.g. the
 optional ``air_fraction``); ``--workers`` sets the processes (2 by default).
 
+``--bounds JSON`` narrows the bounds of named free parameters, e.g. ``'{"L_1": [0.05, 0.08]}'``
+(each within calibrate.py's BOUNDS, or within ``--free-air`` for ``air_fraction``); the start
+point is clipped into them, and the unit cube (and so the initial simplex) spans the narrowed range.
+``--front-weight W`` (default 1) multiplies the weights of calibrate.py's front-cavitation terms
+(TARGETS and LIMITS, quantity "front") by W and, for W != 1 only, adds two one-sided penalties,
+weight W each, for the front chamber at the floor longer than 1.0 ms per cycle at d_1 = d_2 = 17
+and 19 mm (W * max(front - 1.0, 0) / 0.5 ms, squared like the others). W = 1 is the objective
+above, unchanged. ``--log FILE`` writes every evaluation as one JSON line (objective, rear and front
+figures, the free values, every case's metrics; NaN as null); an existing FILE is refused
+unless ``--force``.
+
 Usage:
   python scripts/search_contrast.py [--start JSON] [--evals 300] [--set NAME=VALUE ...] [--workers N]
-                                     [--free-air LO,HI]
+                                     [--free-air LO,HI] [--bounds JSON] [--front-weight W]
+                                     [--log FILE [--force]]
 """
 
 from __future__ import annotations
@@ -61,16 +73,87 @@ def from_unit(u) -> dict:
     return out
 
 
-def objective(u, pool, log) -> float:
-    values = from_unit(u)
-    runs = pool.map(C.run_metrics, [{**C.BASE, **values, "l_v8": values["l_v3"], **c} for c in CASES])
-    rear = lambda run: run["rear_ret"] if run is not None else float("nan")   # noqa: E731
+#: front chamber at the floor allowed at d_1 = d_2 = 17 and 19 mm with --front-weight, ms per cycle
+FRONT_DIAMETER_LIMIT = 1.0
+
+
+def front_overrides(weight: float) -> dict:
+    """calibrate.residuals overrides multiplying the weights of its front-cavitation terms by ``weight``."""
+    out = {}
+    for kind, terms in (("target", C.TARGETS), ("limit", C.LIMITS)):
+        for key, i, level, _tol, w in terms:
+            if key == "front":
+                out[(key, i, kind)] = (level, weight * w)
+    return out
+
+
+def case_value(run, key) -> float:
+    return run[key] if run is not None else float("nan")
+
+
+def objective_value(runs, front_weight: float = 1.0) -> float:
+    """The search objective from the metrics of the five CASES (run_metrics dicts or None)."""
+    rear = lambda run: case_value(run, "rear_ret")   # noqa: E731
     r17, r18, r19 = rear(runs[3]), rear(runs[1]), rear(runs[4])
     penalties = [max(1.5 - r17, 0.0) / 0.5, max(r18 - 0.5, 0.0) / 0.5, max(r19 - 0.5, 0.0) / 0.5]
     penalties = [3.0 * p if np.isfinite(p) else 100.0 for p in penalties]
-    value = float(np.sum(np.square(C.residuals(runs[:3]))) + np.sum(np.square(penalties)))
+    if front_weight == 1.0:
+        return float(np.sum(np.square(C.residuals(runs[:3]))) + np.sum(np.square(penalties)))
+    for run in (runs[3], runs[4]):
+        p = max(case_value(run, "front") - FRONT_DIAMETER_LIMIT, 0.0) / 0.5
+        penalties.append(front_weight * p if np.isfinite(p) else 100.0)
+    return float(np.sum(np.square(C.residuals(runs[:3], front_overrides(front_weight)))) + np.sum(np.square(penalties)))
+
+
+def _json_safe(x):
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def objective(u, pool, log, front_weight: float = 1.0, log_file=None) -> float:
+    values = from_unit(u)
+    runs = pool.map(C.run_metrics, [{**C.BASE, **values, "l_v8": values["l_v3"], **c} for c in CASES])
+    rear = lambda run: case_value(run, "rear_ret")   # noqa: E731
+    r17, r18, r19 = rear(runs[3]), rear(runs[1]), rear(runs[4])
+    value = objective_value(runs, front_weight)
     log.append({"objective": value, "rear_return_ms": (r17, r18, r19), "values": values, "runs": runs})
+    if log_file is not None:
+        entry = {"evaluation": len(log), "objective": value, "rear_return_ms_17_18_19": [r17, r18, r19],
+                 "front_ms_delta_008_010_012": [case_value(r, "front") for r in runs[:3]],
+                 "front_ms_17_19": [case_value(runs[3], "front"), case_value(runs[4], "front")],
+                 "values": values, "cases": CASES, "runs": runs}
+        log_file.write(json.dumps(_json_safe(entry)) + "\n")
+        log_file.flush()
     return value
+
+
+def parse_bounds(text: str, outer: dict) -> dict:
+    """``--bounds`` JSON -> {name: (lo, hi)}, each a free parameter within its ``outer`` bounds."""
+    try:
+        given = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SystemExit(f"--bounds: not valid JSON ({exc.msg} at column {exc.colno})") from None
+    if not isinstance(given, dict):
+        raise SystemExit('--bounds: give a JSON object, e.g. \'{"L_1": [0.05, 0.08]}\'')
+    out = {}
+    for name, pair in given.items():
+        if name not in outer:
+            raise SystemExit(f"--bounds: {name!r} is not a free parameter (free: {', '.join(outer)})")
+        if (not isinstance(pair, (list, tuple)) or len(pair) != 2
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in pair)):
+            raise SystemExit(f"--bounds: {name}: give [LO, HI] as two numbers")
+        lo, hi = float(pair[0]), float(pair[1])
+        olo, ohi = outer[name]
+        if not (olo <= lo < hi <= ohi):
+            raise SystemExit(f"--bounds: {name}: [{lo:g}, {hi:g}] must satisfy {olo:g} <= LO < HI <= {ohi:g} "
+                             f"(calibrate.py's BOUNDS or --free-air)")
+        out[name] = (lo, hi)
+    return out
 
 
 def main(argv=None):
@@ -81,22 +164,41 @@ def main(argv=None):
                     help="fixed override for every run (not a calibrated parameter)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--free-air", default=None, metavar="LO,HI", help="also calibrate air_fraction within [LO, HI]")
+    ap.add_argument("--bounds", default=None, metavar="JSON",
+                    help='narrower bounds for named free parameters, e.g. \'{"L_1": [0.05, 0.08]}\'')
+    ap.add_argument("--front-weight", type=float, default=1.0, metavar="W",
+                    help="multiply the front-cavitation weights by W; W != 1 adds 17/19-mm front penalties")
+    ap.add_argument("--log", default=None, metavar="FILE", help="write every evaluation as a JSON line")
+    ap.add_argument("--force", action="store_true", help="overwrite an existing --log FILE")
     args = ap.parse_args(argv)
     C.BASE.update(C.parse_sets(args.set))
     if args.free_air:
         lo, hi = (float(x) for x in args.free_air.split(","))
         FREE.append("air_fraction")
         BOUNDS["air_fraction"] = (lo, hi)
+    narrowed = parse_bounds(args.bounds, {k: BOUNDS[k] for k in FREE}) if args.bounds else {}
+    if not (math.isfinite(args.front_weight) and args.front_weight >= 0.0):
+        raise SystemExit(f"--front-weight: {args.front_weight:g} must be a finite number >= 0")
+    if args.log and Path(args.log).exists() and not args.force:
+        raise SystemExit(f"--log: {args.log} exists (use --force to overwrite it)")
+    BOUNDS.update(narrowed)
     p = load_params()
     values = {k: getattr(p, k) for k in FREE}
     values.update(json.loads(args.start))
+    for k, (lo, hi) in narrowed.items():
+        values[k] = min(max(values[k], lo), hi)
     u0 = to_unit(values)
     simplex = np.array([u0] + [np.clip(u0 + 0.08 * e, 0.0, 1.0) for e in np.eye(u0.size)])
     log = []
     t0 = time.time()
-    with Pool(args.workers) as pool:
-        minimize(objective, u0, args=(pool, log), method="Nelder-Mead",
-                 options={"maxfev": args.evals, "initial_simplex": simplex, "xatol": 1e-4, "fatol": 1e-4})
+    log_file = open(args.log, "w") if args.log else None
+    try:
+        with Pool(args.workers) as pool:
+            minimize(objective, u0, args=(pool, log, args.front_weight, log_file), method="Nelder-Mead",
+                     options={"maxfev": args.evals, "initial_simplex": simplex, "xatol": 1e-4, "fatol": 1e-4})
+    finally:
+        if log_file is not None:
+            log_file.close()
     best = min(log, key=lambda e: e["objective"])
     r17, r18, r19 = best["rear_return_ms"]
     print(f"{time.time() - t0:.0f} s, {len(log)} evaluations; best objective {best['objective']:.2f}; "
