@@ -22,7 +22,9 @@ point is clipped into them, and the unit cube (and so the initial simplex) spans
 (TARGETS and LIMITS, quantity "front") by W and, for W != 1 only, adds two one-sided penalties,
 weight W each, for the front chamber at the floor longer than 1.0 ms per cycle at d_1 = d_2 = 17
 and 19 mm (W * max(front - 1.0, 0) / 0.5 ms, squared like the others). W = 1 is the objective
-above, unchanged. ``--log FILE`` writes every evaluation as one JSON line (objective, rear and front
+above, unchanged. ``--weight KEY=W`` (repeatable) multiplies the weights of every calibrate.py
+term of quantity KEY (v, f, vimp, trev, p2pk, front, p1max, stroke) by W, e.g. ``--weight p2pk=5``
+for the braking peaks; with ``--front-weight`` both apply to "front". ``--log FILE`` writes every evaluation as one JSON line (objective, rear and front
 figures, the free values, every case's metrics; NaN as null); an existing FILE is refused
 unless ``--force``.
 
@@ -77,13 +79,39 @@ def from_unit(u) -> dict:
 FRONT_DIAMETER_LIMIT = 1.0
 
 
-def front_overrides(weight: float) -> dict:
-    """calibrate.residuals overrides multiplying the weights of its front-cavitation terms by ``weight``."""
+def weight_overrides(weights: dict) -> dict:
+    """calibrate.residuals overrides multiplying the weights of its terms of quantity KEY by ``weights[KEY]``."""
     out = {}
     for kind, terms in (("target", C.TARGETS), ("limit", C.LIMITS)):
         for key, i, level, _tol, w in terms:
-            if key == "front":
-                out[(key, i, kind)] = (level, weight * w)
+            if key in weights:
+                out[(key, i, kind)] = (level, weights[key] * w)
+    return out
+
+
+def front_overrides(weight: float) -> dict:
+    """calibrate.residuals overrides multiplying the weights of its front-cavitation terms by ``weight``."""
+    return weight_overrides({"front": weight})
+
+
+#: quantities of calibrate.py's TARGETS and LIMITS (the keys --weight takes)
+WEIGHT_KEYS = tuple(dict.fromkeys(key for key, *_ in C.TARGETS + C.LIMITS))
+
+
+def parse_weights(items) -> dict:
+    """``["p2pk=5", "vimp=2"]`` -> ``{"p2pk": 5.0, "vimp": 2.0}``; SystemExit naming a bad item."""
+    out = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        try:
+            w = float(value)
+        except ValueError:
+            w = float("nan")
+        if not sep or key not in WEIGHT_KEYS or not (math.isfinite(w) and w >= 0.0) or key in out:
+            raise SystemExit(f"--weight {item}: give KEY=W once per KEY, KEY one of {', '.join(WEIGHT_KEYS)}, "
+                             "W a finite number >= 0")
+        out[key] = w
     return out
 
 
@@ -91,18 +119,23 @@ def case_value(run, key) -> float:
     return run[key] if run is not None else float("nan")
 
 
-def objective_value(runs, front_weight: float = 1.0) -> float:
-    """The search objective from the metrics of the five CASES (run_metrics dicts or None)."""
+def objective_value(runs, front_weight: float = 1.0, weights: dict | None = None) -> float:
+    """The search objective from the metrics of the five CASES (run_metrics dicts or None); ``weights``:
+    see :func:`parse_weights`."""
     rear = lambda run: case_value(run, "rear_ret")   # noqa: E731
     r17, r18, r19 = rear(runs[3]), rear(runs[1]), rear(runs[4])
     penalties = [max(1.5 - r17, 0.0) / 0.5, max(r18 - 0.5, 0.0) / 0.5, max(r19 - 0.5, 0.0) / 0.5]
     penalties = [3.0 * p if np.isfinite(p) else 100.0 for p in penalties]
-    if front_weight == 1.0:
+    if front_weight == 1.0 and not weights:
         return float(np.sum(np.square(C.residuals(runs[:3]))) + np.sum(np.square(penalties)))
-    for run in (runs[3], runs[4]):
-        p = max(case_value(run, "front") - FRONT_DIAMETER_LIMIT, 0.0) / 0.5
-        penalties.append(front_weight * p if np.isfinite(p) else 100.0)
-    return float(np.sum(np.square(C.residuals(runs[:3], front_overrides(front_weight)))) + np.sum(np.square(penalties)))
+    overrides = weight_overrides(weights or {})
+    if front_weight != 1.0:
+        for run in (runs[3], runs[4]):
+            p = max(case_value(run, "front") - FRONT_DIAMETER_LIMIT, 0.0) / 0.5
+            penalties.append(front_weight * p if np.isfinite(p) else 100.0)
+        for k, (level, w) in front_overrides(front_weight).items():
+            overrides[k] = (level, w * (weights or {}).get("front", 1.0))
+    return float(np.sum(np.square(C.residuals(runs[:3], overrides))) + np.sum(np.square(penalties)))
 
 
 def _json_safe(x):
@@ -115,12 +148,12 @@ def _json_safe(x):
     return x
 
 
-def objective(u, pool, log, front_weight: float = 1.0, log_file=None) -> float:
+def objective(u, pool, log, front_weight: float = 1.0, log_file=None, weights=None) -> float:
     values = from_unit(u)
     runs = pool.map(C.run_metrics, [{**C.BASE, **values, "l_v8": values["l_v3"], **c} for c in CASES])
     rear = lambda run: case_value(run, "rear_ret")   # noqa: E731
     r17, r18, r19 = rear(runs[3]), rear(runs[1]), rear(runs[4])
-    value = objective_value(runs, front_weight)
+    value = objective_value(runs, front_weight, weights)
     log.append({"objective": value, "rear_return_ms": (r17, r18, r19), "values": values, "runs": runs})
     if log_file is not None:
         entry = {"evaluation": len(log), "objective": value, "rear_return_ms_17_18_19": [r17, r18, r19],
@@ -168,6 +201,8 @@ def main(argv=None):
                     help='narrower bounds for named free parameters, e.g. \'{"L_1": [0.05, 0.08]}\'')
     ap.add_argument("--front-weight", type=float, default=1.0, metavar="W",
                     help="multiply the front-cavitation weights by W; W != 1 adds 17/19-mm front penalties")
+    ap.add_argument("--weight", action="append", default=[], metavar="KEY=W",
+                    help="multiply the weights of calibrate.py's terms of quantity KEY (e.g. p2pk) by W")
     ap.add_argument("--log", default=None, metavar="FILE", help="write every evaluation as a JSON line")
     ap.add_argument("--force", action="store_true", help="overwrite an existing --log FILE")
     args = ap.parse_args(argv)
@@ -177,6 +212,7 @@ def main(argv=None):
         FREE.append("air_fraction")
         BOUNDS["air_fraction"] = (lo, hi)
     narrowed = parse_bounds(args.bounds, {k: BOUNDS[k] for k in FREE}) if args.bounds else {}
+    weights = parse_weights(args.weight)
     if not (math.isfinite(args.front_weight) and args.front_weight >= 0.0):
         raise SystemExit(f"--front-weight: {args.front_weight:g} must be a finite number >= 0")
     if args.log and Path(args.log).exists() and not args.force:
@@ -194,7 +230,7 @@ def main(argv=None):
     log_file = open(args.log, "w") if args.log else None
     try:
         with Pool(args.workers) as pool:
-            minimize(objective, u0, args=(pool, log, args.front_weight, log_file), method="Nelder-Mead",
+            minimize(objective, u0, args=(pool, log, args.front_weight, log_file, weights), method="Nelder-Mead",
                      options={"maxfev": args.evals, "initial_simplex": simplex, "xatol": 1e-4, "fatol": 1e-4})
     finally:
         if log_file is not None:

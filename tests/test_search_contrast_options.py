@@ -93,3 +93,22 @@ def test_main_refuses_before_any_run(sc, tmp_path):
             sc.main(argv)
         assert word in str(exc.value)
     assert existing.read_text() == "kept\n"
+
+
+def test_weight_scales_the_named_quantity_only(sc):
+    # braking peak 36 MPa at 0.10 mm: calibrate's target residual 0.5 * 6 / (30 * 0.15) and its limit
+    # residual 0.5 * 2 / (34 * 0.15), each times W
+    r = runs()
+    r[1]["p2pk"] = 36.0
+    t, lim = 0.5 * 6.0 / 4.5, 0.5 * 2.0 / (34.0 * 0.15)
+    assert sc.objective_value(r) == pytest.approx(t ** 2 + lim ** 2)
+    assert sc.objective_value(r, 1.0, {"p2pk": 5.0}) == pytest.approx(25.0 * (t ** 2 + lim ** 2))
+    assert sc.objective_value(r, 1.0, {"vimp": 5.0}) == pytest.approx(t ** 2 + lim ** 2)
+    # with --front-weight too, a front weight multiplies it
+    f = runs(front=(1.2, 0.5, 0.5))
+    assert sc.objective_value(f, 3.0, {"front": 2.0}) == pytest.approx((6 * 0.5) ** 2)
+    assert sc.parse_weights(["p2pk=5", "vimp=2"]) == {"p2pk": 5.0, "vimp": 2.0}
+    for bad in (["p3=5"], ["p2pk"], ["p2pk=-1"], ["p2pk=x"], ["p2pk=2", "p2pk=3"]):
+        with pytest.raises(SystemExit) as exc:
+            sc.parse_weights(bad)
+        assert "--weight" in str(exc.value)
