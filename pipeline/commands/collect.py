@@ -22,11 +22,11 @@ def command(directories, out_path, force):
     from ..campaign import collect, write_table
     from ..errors import DrillprocError
 
+    check_output(out_path, force, inputs=input_dirs(*directories))
     if Path(out_path).suffix.lower() not in (".csv", ".txt"):
         # (a spreadsheet name for a CSV text: Excel then refuses 'runs.xlsx' as damaged)
         raise DrillprocError(f"-o {out_path}: collect writes a CSV table; give a .csv file name "
                              f"(e.g. -o {Path(out_path).with_suffix('.csv').name}), which Excel opens too.")
-    check_output(out_path, force, inputs=input_dirs(*directories))
     frame = collect(directories)
     write_table(frame, out_path, force=force)
     for row in frame.itertuples():
