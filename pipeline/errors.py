@@ -55,5 +55,19 @@ class UnsafeOutputError(DrillprocError):
     """The output path is one that replacing would destroy something else (an input, the current directory)."""
 
 
+class ArgumentError(DrillprocError, TypeError):
+    """A library function was called with an argument of the wrong type or an unknown option.
+
+    Also a :class:`TypeError`, so code that caught the plain TypeError still does.
+    """
+
+
+class ClosedRecordingError(DrillprocError, ValueError):
+    """A lazily read :class:`~pipeline.Recording` was used after its file was closed.
+
+    Also a :class:`ValueError`, like reading a closed Python file.
+    """
+
+
 class DrillprocWarning(UserWarning):
     """Recoverable damage in the input (a truncated last row, a snapped rate ...)."""

@@ -28,7 +28,7 @@ import numpy as np
 
 from ._output import atomic_file
 from ._resources import validate
-from .errors import ChannelError
+from .errors import ArgumentError, ChannelError, ClosedRecordingError
 
 FORMAT_NAME = "drillproc-recording"
 FORMAT_VERSION = 1
@@ -168,6 +168,7 @@ class Recording:
         self.synthetic = bool(synthetic)
         self.events = {k: np.asarray(v, dtype=np.int64) for k, v in (events or {}).items()}
         self._h5file = _h5file
+        self._filename = getattr(_h5file, "filename", None)
 
     # --- access -------------------------------------------------------------------------
     @property
@@ -183,15 +184,55 @@ class Recording:
         return name in self._data
 
     def __getitem__(self, name) -> np.ndarray:
-        """The whole channel ``name`` as a float64 array."""
+        """The whole channel ``name`` as a float64 array (see :meth:`get`)."""
         return self.get(name)
 
     def get(self, name: str, start: int | None = None, stop: int | None = None) -> np.ndarray:
-        """Samples ``start:stop`` of channel ``name`` as float64 (read lazily from disk)."""
+        """Samples ``start:stop`` of channel ``name`` as float64 (read lazily from disk).
+
+        Parameters
+        ----------
+        name : str
+            Channel name, e.g. ``"P2"`` (:attr:`channel_names`).
+        start, stop : int, optional
+            Sample indices, as in a Python slice (negative from the end, clipped to the
+            recording). For times in s use ``int(round(t * rec.fs))``.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Values in the channel's unit (``info[name].unit``; pressures gauge Pa). An
+            in-memory float64 channel comes back as a view, not a copy.
+
+        Raises
+        ------
+        ChannelError
+            No channel ``name``.
+        ArgumentError
+            ``name`` not a string, or ``start`` / ``stop`` not integers.
+        ClosedRecordingError
+            The file of a lazily read recording was closed (:meth:`close`, or the end of
+            a ``with`` block).
+        """
+        if not isinstance(name, str):
+            raise ArgumentError(f"Channels are named by strings ({', '.join(map(repr, self._data))}), not "
+                                f"{name!r}; for samples use rec.get('P2', start, stop).")
         if name not in self._data:
             raise ChannelError(f"No channel '{name}' in the recording; channels present: "
                                f"{', '.join(self._data)}.")
-        return np.asarray(self._data[name][slice(start, stop)], dtype=np.float64)
+        for what, value in (("start", start), ("stop", stop)):
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))):
+                raise ArgumentError(f"Recording.get: {what} = {value!r} is not a sample index (int); for a time "
+                                    f"t in s give int(round(t * rec.fs)) (fs = {self.fs:g} Hz).")
+        data = self._data[name]
+        if not getattr(getattr(data, "id", None), "valid", True):
+            raise ClosedRecordingError(f"The recording's file{self._file_name()} was closed; channel '{name}' "
+                                       "can no longer be read. Read it inside the 'with' block, or keep "
+                                       "rec.to_memory() before closing.")
+        return np.asarray(data[slice(start, stop)], dtype=np.float64)
+
+    def _file_name(self) -> str:
+        return f" '{self._filename}'" if getattr(self, "_filename", None) else ""
 
     def require(self, names=("P1", "P2", "P3", "P4"), where=None) -> None:
         """Raise :class:`ChannelError` listing the channels present if any of ``names`` is missing.
@@ -271,6 +312,11 @@ class Recording:
         return Path(path)
 
     def close(self) -> None:
+        """Close the file of a lazily read recording (nothing for one in memory).
+
+        Reading a channel afterwards raises :class:`~pipeline.errors.ClosedRecordingError`;
+        the metadata (``fs``, ``info``, ``events`` ...) stay available.
+        """
         if self._h5file is not None:
             self._h5file.close()
             self._h5file = None
@@ -282,8 +328,15 @@ class Recording:
         self.close()
 
     def to_memory(self) -> "Recording":
-        """A copy with every channel loaded into memory (the file can then be closed)."""
-        return Recording({n: self.get(n) for n in self._data}, self.fs, list(self.info.values()),
-                         start_time=self.start_time, header=self.header, provenance=self.provenance,
-                         history=copy.deepcopy(self.history), synthetic=self.synthetic,
-                         events=dict(self.events))
+        """A copy with every channel loaded into memory (the file can then be closed).
+
+        The copy shares no array or metadata with this recording: changing one leaves the other.
+        """
+        channels = {}
+        for n, src in self._data.items():
+            x = self.get(n)
+            channels[n] = x.copy() if isinstance(src, np.ndarray) and np.shares_memory(x, src) else x
+        return Recording(channels, self.fs, copy.deepcopy(list(self.info.values())),
+                         start_time=self.start_time, header=copy.deepcopy(self.header),
+                         provenance=copy.deepcopy(self.provenance), history=copy.deepcopy(self.history),
+                         synthetic=self.synthetic, events={k: np.array(v) for k, v in self.events.items()})
