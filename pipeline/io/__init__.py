@@ -11,7 +11,7 @@ import importlib
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..errors import DataError, FormatError
+from ..errors import ArgumentError, DataError, FormatError
 
 #: format name -> module (relative to this package). Order is the probing order:
 #: the most specific content signatures first.
@@ -116,6 +116,24 @@ def forced_format(path, format: str):
         raise type(exc)(f"{exc} It looks like a {other} file: omit --format, or use --format {other}.") from exc
 
 
+#: Options of :func:`read` (the export readers' :func:`~pipeline.io._common.read_source`), with the value
+#: that means "not given".
+READ_OPTIONS = {"channel_map": None, "units": None, "fs": None, "allow_gaps": False, "ambiguous": "refuse",
+                "ambient": None}
+
+
+def _check_read_arguments(path, options) -> None:
+    import os
+
+    if not isinstance(path, (str, os.PathLike)):
+        raise ArgumentError(f"pipeline.read: path must be a file name (str or Path), not {type(path).__name__} "
+                            f"{path!r}.")
+    unknown = [k for k in options if k not in READ_OPTIONS]
+    if unknown:
+        raise ArgumentError(f"pipeline.read: unknown option{'s' if len(unknown) > 1 else ''} "
+                            f"{', '.join(unknown)}. Known options: {', '.join(READ_OPTIONS)}.")
+
+
 def read(path, format: str | None = None, **options):
     """Read ``path`` into a :class:`~pipeline.recording.Recording`.
 
@@ -125,12 +143,37 @@ def read(path, format: str | None = None, **options):
     format : str, optional
         One of :func:`supported_formats`; detected from the content if omitted.
     **options
-        Passed to the reader (channel mapping, unit overrides, ``fs`` ...).
+        Passed to an export's reader: ``channel_map`` ({"P1": source name}), ``units``
+        ({"P2": "bar"}), ``fs`` (Hz), ``allow_gaps``, ``ambiguous``, ``ambient`` (Pa absolute), as
+        for :func:`pipeline.ingest.ingest`.
+
+    Returns
+    -------
+    Recording
+        In memory for an export; a canonical drillproc ``.h5`` is read lazily, its file open until
+        ``rec.close()`` or the end of ``with pipeline.read(path) as rec:`` (``rec.to_memory()``
+        keeps a copy).
+
+    Raises
+    ------
+    FormatError
+        The file is missing or in no supported format.
+    ArgumentError
+        ``path`` not a file name, an unknown option, or options for a canonical recording, which
+        is read as stored (re-ingest it with :func:`pipeline.ingest.ingest` to change it).
     """
-    if format is None:
-        return _module(detect_format(path)).read(path, **options)
-    if format not in READERS:
+    _check_read_arguments(path, options)
+    name = detect_format(path) if format is None else format
+    if name not in READERS:
         raise FormatError(f"Unknown format '{format}'. Supported formats: {', '.join(READERS)}.")
+    if name == "drillproc-h5":
+        given = [k for k, v in options.items() if v is not READ_OPTIONS[k] and v != READ_OPTIONS[k]]
+        if given:
+            raise ArgumentError(f"'{path}' is a drillproc recording, read as stored: {', '.join(given)} "
+                                "apply to exports only. Re-ingest it with pipeline.ingest.ingest(path, out, ...) "
+                                "to change its mapping, units or rate.")
+    if format is None:
+        return _module(name).read(path, **options)
     if not Path(path).exists():
         raise FormatError(f"File '{path}' does not exist.")
     with forced_format(path, format):
