@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ._resources import DEFAULT_PARAMS, validate
-from .errors import ParameterError
+from .errors import ArgumentError, ParameterError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -247,6 +247,13 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
     -------
     DrillParams
     """
+    import os
+
+    if path is not None and not isinstance(path, (str, os.PathLike)):
+        raise ArgumentError(f"load_params: path must be a TOML file name (str or Path) or None, not "
+                            f"{type(path).__name__} {path!r}; give values by name with overrides={{...}}.")
+    if overrides is not None and not isinstance(overrides, dict):
+        raise ArgumentError(f"load_params: overrides must be a dict of name -> value, not {type(overrides).__name__}.")
     values, section_of = _flatten(_read_toml(DEFAULT_PARAMS), DEFAULT_PARAMS)
     sources = ["drillproc defaults (pipeline/data/drill_default.toml)"]
     if path is not None:

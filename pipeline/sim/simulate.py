@@ -21,7 +21,7 @@ from .._commit import source_commit
 from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
-from ..errors import DrillprocError, ParameterError
+from ..errors import ArgumentError, DrillprocError, ParameterError
 from ..params import DrillParams, load_params
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso
 from . import cycles as cyc
@@ -73,7 +73,8 @@ def resolve_params(params=None, overrides: dict | None = None) -> DrillParams:
     elif isinstance(params, DrillParams):
         base = params
     else:
-        raise TypeError("params must be None, a path or a DrillParams")
+        raise ArgumentError(f"params must be None, a TOML file name or a DrillParams (pipeline.load_params(...)), "
+                            f"not {type(params).__name__}; give single values with overrides={{name: value}}.")
     if overrides:
         typed = {k: coerce_value(base, k, v) for k, v in overrides.items()}
         base = base.replace(_source="--set", **typed)

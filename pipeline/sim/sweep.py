@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .._output import atomic_dir, csv_preamble
-from ..errors import ParameterError
+from ..errors import ArgumentError, ParameterError
 from ..stats import stat_mean
 
 logger = logging.getLogger("drillproc")
@@ -240,6 +240,18 @@ def _fmt(v):
     return f"{v:.6g}"
 
 
+def _check_sets(sets) -> None:
+    """:class:`ArgumentError` unless ``sets`` maps names to lists of values (not one value, not text)."""
+    if not isinstance(sets, dict):
+        raise ArgumentError(f"sweep: sets must be a dict of parameter name -> list of values, e.g. "
+                            f"{{'delta': [8e-5, 1e-4]}}, not {type(sets).__name__} {sets!r}.")
+    for key, values in sets.items():
+        if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+            example = "[8e-5, 1e-4]" if isinstance(values, (str, bytes)) else f"[{values!r}]"
+            raise ArgumentError(f"sweep: the values of '{key}' must be a list, e.g. {{{key!r}: {example}}}, "
+                                f"not {type(values).__name__} {values!r}.")
+
+
 def sweep(sets: dict, params=None, duration: float | None = None, *, workers: int | None = None) -> SweepResult:
     """Run one simulation per combination of ``sets`` on a process pool.
 
@@ -260,6 +272,9 @@ def sweep(sets: dict, params=None, duration: float | None = None, *, workers: in
     """
     from .simulate import coerce_value, resolve_params
 
+    _check_sets(sets)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ArgumentError(f"sweep: workers must be a whole number >= 1 (or None: up to 2), not {workers!r}.")
     base = resolve_params(params)
     runs = expand_runs(sets)
     names = list(runs[0]) if runs else []
