@@ -22,7 +22,7 @@ import numpy as np
 from .._commit import source_commit
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
-from ..errors import AnalysisError, ChannelError, DrillprocWarning
+from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning
 from ..params import parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
@@ -479,6 +479,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
 
     Raises
     ------
+    ArgumentError
+        ``rec`` not a Recording (a path: read it with :func:`pipeline.read`), ``params`` not a
+        DrillParams, ``window`` not a pair of numbers.
     ChannelError
         P1 or P2 missing (the message lists the channels present).
     AnalysisError
@@ -492,6 +495,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     leading or trailing cycles off the steady level (a start-up or shut-down, which count in the
     means), with the ``window`` that leaves them out.
     """
+    _check_arguments(rec, params, window)
     kw = dict(source_path=source_path, sensitivity=sensitivity, period_limits=period_limits, options=options)
     # warnings are issued once the analysis stands: an analysis that fails (swapped channels, too
     # short) raises its error alone, without the warnings that were only symptoms of it
@@ -506,6 +510,33 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     _check_transient(res)
     _check_outliers(res)
     return res
+
+
+def _check_arguments(rec, params, window) -> None:
+    """:class:`ArgumentError` for arguments of the wrong type, before any work."""
+    import numbers
+
+    from ..params import DrillParams
+
+    if not isinstance(rec, Recording):
+        hint = (" Read the file first: rec = pipeline.read(path)." if isinstance(rec, (str, Path))
+                else " Wrap arrays in pipeline.Recording({'P1': p1, 'P2': p2}, fs) (gauge Pa, Hz).")
+        raise ArgumentError(f"analyse: rec must be a pipeline.Recording, not {type(rec).__name__}.{hint}")
+    if params is not None and not isinstance(params, DrillParams):
+        raise ArgumentError(f"analyse: params must be a DrillParams, not {type(params).__name__}: use "
+                            "pipeline.load_params(path) or pipeline.load_params(overrides={name: value}).")
+    if window is not None:
+        try:
+            start_s, stop_s = window
+        except (TypeError, ValueError):
+            raise ArgumentError(f"analyse: window must be a pair (start_s, stop_s) in s, stop_s None for the end; "
+                                f"not {window!r}.") from None
+
+        def number(x):
+            return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+        if not number(start_s) or not (stop_s is None or number(stop_s)):
+            raise ArgumentError(f"analyse: window {window!r} must hold numbers of seconds (stop_s may be None).")
 
 
 def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, period_limits,
