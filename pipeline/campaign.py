@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._output import atomic_file, write_csv_table
-from .errors import FormatError
+from .errors import ArgumentError, FormatError
 
 #: table columns in order (units in the names)
 COLUMNS = (
@@ -124,6 +124,15 @@ def collect(directories):
 
     from .report.inputs import load_summary
 
+    import os
+
+    if isinstance(directories, (str, os.PathLike)):
+        raise ArgumentError(f"collect: give a list of result directories, e.g. collect([{str(directories)!r}]), "
+                            "not one path (its characters would be taken for directories).")
+    try:
+        directories = list(directories)
+    except TypeError:
+        raise ArgumentError(f"collect: give a list of result directories, not {type(directories).__name__}.") from None
     rows, seen = [], {}
     for directory in directories:
         directory = Path(directory)
