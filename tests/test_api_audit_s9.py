@@ -96,3 +96,94 @@ def test_to_memory_of_file_recording_survives_close(canonical):
     with pipeline.read(canonical) as rec:
         mem = rec.to_memory()
     assert mem.get("P2", 10, 12).tolist() == [10.0, 11.0]
+
+
+# --- pipeline.read ------------------------------------------------------------------------------
+def test_read_unknown_option_is_refused_not_ignored(canonical, tmp_path):
+    csv = tmp_path / "scope.csv"
+    csv.write_text("time [s],P1 [bar],P2 [bar]\n" + "".join(f"{i / 1e5:.6f},{i % 7},{i % 5}\n" for i in range(200)))
+    assert pipeline.read(csv).n_samples == 200
+    for path in (csv, canonical):
+        with pytest.raises(ArgumentError, match=r"unknown option chanel_map\. Known options: channel_map, units"):
+            pipeline.read(path, chanel_map={"P1": "a"})
+
+
+def test_read_options_on_a_canonical_recording_are_refused(canonical):
+    with pytest.raises(ArgumentError, match=r"rec\.h5' is a drillproc recording, read as stored: fs apply to "
+                                            r"exports only"):
+        pipeline.read(canonical, fs=1000.0)
+    with pipeline.read(canonical, fs=None, allow_gaps=False) as rec:     # the defaults are no options
+        assert rec.fs == 204800.0
+
+
+@pytest.mark.parametrize("bad", [5, None, ["a.h5"]])
+def test_read_path_of_wrong_type(bad):
+    with pytest.raises(ArgumentError, match=r"pipeline\.read: path must be a file name \(str or Path\)"):
+        pipeline.read(bad)
+
+
+# --- parameters ------------------------------------------------------------------------------------
+def test_load_params_wrong_types():
+    with pytest.raises(ArgumentError, match=r"load_params: path must be a TOML file name"):
+        pipeline.load_params({"m_p": 20.0})
+    with pytest.raises(ArgumentError, match=r"overrides must be a dict"):
+        pipeline.load_params(overrides=[("m_p", 20.0)])
+    assert pipeline.load_params(overrides={"m_p": 20.0}).m_p == 20.0
+
+
+def test_simulate_params_dict_is_an_argument_error_before_any_work():
+    from pipeline.sim import simulate
+
+    with pytest.raises(ArgumentError, match=r"params must be None, a TOML file name or a DrillParams .*"
+                                            r"overrides=\{name: value\}"):
+        simulate({"m_p": 20.0}, duration=0.01)
+
+
+@pytest.mark.parametrize("sets, match", [
+    ("delta=1e-4,2e-4", r"sets must be a dict of parameter name -> list of values"),
+    ({"delta": 1e-4}, r"the values of 'delta' must be a list, e.g. \{'delta': \[0\.0001\]\}"),
+    ({"delta": "1e-4,2e-4"}, r"the values of 'delta' must be a list"),
+])
+def test_sweep_sets_of_wrong_shape(sets, match):
+    from pipeline.sim import sweep
+
+    with pytest.raises(ArgumentError, match=match):
+        sweep(sets, duration=0.01)
+
+
+@pytest.mark.parametrize("workers", [0, -1, 1.5])
+def test_sweep_workers(workers):
+    from pipeline.sim import sweep
+
+    with pytest.raises(ArgumentError, match=r"workers must be a whole number >= 1"):
+        sweep({"delta": [1e-4]}, duration=0.01, workers=workers)
+
+
+# --- analyse ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(rec="rec.h5"), r"rec must be a pipeline\.Recording, not str\. Read the file first"),
+    (dict(rec=np.zeros(10)), r"rec must be a pipeline\.Recording, not ndarray\. Wrap arrays"),
+    (dict(params="drill.toml"), r"params must be a DrillParams, not str: use pipeline\.load_params\(path\)"),
+    (dict(params={"m_p": 7.9}), r"params must be a DrillParams, not dict"),
+    (dict(window=0.2), r"window must be a pair \(start_s, stop_s\) in s"),
+    (dict(window=(0.1, 0.2, 0.3)), r"window must be a pair"),
+    (dict(window=("0.1", None)), r"must hold numbers of seconds"),
+])
+def test_analyse_argument_errors(kwargs, match):
+    from pipeline.analysis import analyse
+
+    rec = kwargs.pop("rec", _memory_recording())
+    with pytest.raises(ArgumentError, match=match):
+        analyse(rec, **kwargs)
+
+
+# --- campaign ------------------------------------------------------------------------------------
+def test_collect_one_path_instead_of_a_list(tmp_path):
+    from pipeline.campaign import collect
+
+    with pytest.raises(ArgumentError, match=r"give a list of result directories, e\.g\. collect\(\["):
+        collect(str(tmp_path))
+    with pytest.raises(ArgumentError, match=r"give a list of result directories"):
+        collect(tmp_path)
+    with pytest.raises(ArgumentError, match=r"not int"):
+        collect(5)
