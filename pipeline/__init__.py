@@ -18,3 +18,20 @@ from .io import read, supported_formats  # noqa: E402
 
 __all__ = ["__version__", "ChannelInfo", "DrillParams", "Recording", "load_params", "read",
            "supported_formats"]
+
+#: Subpackages reachable as attributes after ``import pipeline`` (``pipeline.analysis.analyse``, as the
+#: README writes them), imported on first use so that ``import pipeline`` stays light (PEP 562).
+_SUBMODULES = ("analysis", "campaign", "demo", "errors", "ingest", "io", "params", "recording", "report", "sim",
+               "stats", "units")
+
+
+def __getattr__(name):
+    if name in _SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'pipeline' has no attribute '{name}'")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_SUBMODULES))

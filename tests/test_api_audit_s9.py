@@ -187,3 +187,70 @@ def test_collect_one_path_instead_of_a_list(tmp_path):
         collect(tmp_path)
     with pytest.raises(ArgumentError, match=r"not int"):
         collect(5)
+
+
+# --- documented names and result objects -------------------------------------------------------------
+def test_readme_dotted_names_work_after_import_pipeline():
+    """The README writes pipeline.analysis.analyse, pipeline.sim.simulate ... after ``import pipeline``."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(pipeline.__file__).resolve().parents[1]
+    code = ("import pipeline; pipeline.ingest.ingest; pipeline.analysis.analyse; pipeline.sim.simulate; "
+            "pipeline.sim.sweep; pipeline.report.build_report; pipeline.campaign.collect; print('ok')")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(root)}, cwd=root)
+    assert out.returncode == 0, out.stderr.strip().splitlines()[-1]
+    assert out.stdout.strip() == "ok"
+    with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
+        pipeline.nonexistent
+
+
+SAMPLE = __import__("pathlib").Path(__file__).resolve().parents[1] / "sample_data" / "field_test_synthetic.h5"
+
+
+@pytest.fixture(scope="module")
+def analysed():
+    from pipeline.analysis import analyse
+
+    with pipeline.read(SAMPLE) as rec:
+        on_disk = analyse(rec, window=(0.0, 0.15), sensitivity=False)
+        in_memory = analyse(rec.to_memory(), window=(0.0, 0.15), sensitivity=False)
+    return on_disk, in_memory
+
+
+def test_analysis_result_repr_is_short_and_says_synthetic(analysed):
+    res = analysed[0]
+    text = repr(res)
+    assert text.startswith("<AnalysisResult SYNTHETIC: ") and len(text) < 400, text
+    v = res.summary["impact_velocity_m_s"]["mean"]
+    assert f"{res.summary['n_cycles']} cycles" in text and f"impact velocity {v:.4g} m/s" in text
+    assert "in 0-0.15 s" in text and str(SAMPLE) in text
+
+
+def test_analysis_in_memory_and_on_disk_give_identical_numbers(analysed):
+    on_disk, in_memory = analysed
+    assert on_disk.cycles.equals(in_memory.cycles)
+    np.testing.assert_array_equal(on_disk.velocity, in_memory.velocity)
+    np.testing.assert_array_equal(on_disk.strikes, in_memory.strikes)
+    for key in ("impact_velocity_m_s", "impact_energy_j", "impact_power_w", "period_s", "cavitation"):
+        assert on_disk.summary[key] == in_memory.summary[key]
+    assert in_memory.summary["source"]["file"] == "<in-memory recording>"
+
+
+def test_simulation_and_sweep_result_reprs_are_short_and_say_synthetic():
+    from pipeline.sim import SimulationResult, SweepResult
+
+    failed = SimulationResult(success=False, message="step size underflow at t = 0.1 s", stats={},
+                              params=pipeline.load_params())
+    assert repr(failed) == "<SimulationResult SYNTHETIC, failed: step size underflow at t = 0.1 s>"
+    rec = pipeline.Recording({"P2": np.zeros(2048)}, 204800.0, synthetic=True)
+    ok = SimulationResult(success=True, message="", stats={"integrator": "rodas4", "n_steps": 12},
+                          params=pipeline.load_params(), recording=rec,
+                          summary={"n_cycles": 7, "impact_velocity_m_s": {"mean": 10.5}}, steady_index=2)
+    assert repr(ok) == ("<SimulationResult SYNTHETIC, success: 7 steady cycles; impact velocity 10.5 m/s; "
+                        "recording 0.01 s at 204800 Hz, 1 channels; rodas4, 12 steps>")
+    sw = SweepResult(names=["delta"], rows=[{}, {}], success=[True, False], messages=["", "x"])
+    assert repr(sw) == "<SweepResult SYNTHETIC: 2 runs of delta (1 ok, 1 failed)>"

@@ -159,6 +159,20 @@ class AnalysisResult:
     source_provenance: dict = field(default_factory=dict)
     excerpt: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        s = self.summary
+        v = s.get("impact_velocity_m_s") or {}
+        e = s.get("impact_energy_j") or {}
+        f = s.get("impact_frequency_hz")
+        figures = "".join([f"; impact velocity {v['mean']:.4g} m/s" if v.get("mean") is not None else "",
+                           f", energy {e['mean']:.4g} J" if e.get("mean") is not None else "",
+                           f", {f:.4g} Hz" if isinstance(f, (int, float)) else ""])
+        window = s.get("window")
+        part = f" in {window['start_s']:.6g}-{window['stop_s']:.6g} s" if window else ""
+        return (f"<AnalysisResult{' SYNTHETIC' if self.synthetic else ''}: {s.get('n_cycles')} cycles "
+                f"({s.get('n_cycles_rejected')} rejected) from {s.get('n_strikes')} strikes{part}{figures}; "
+                f"{len(s.get('warnings') or [])} warnings; source {s.get('source', {}).get('file')}>")
+
     def to_recording(self) -> Recording:
         """The reconstructed traces as a canonical Recording (channels v_p, x_p; events strikes)."""
         info = [ChannelInfo("v_p", "m/s", description="piston velocity reconstructed from P1, P2 (eq. 11, 27)"),

@@ -142,6 +142,18 @@ class SimulationResult:
     steady_index: int = -1
     integration: object = None
 
+    def __repr__(self) -> str:
+        if not self.success:
+            return f"<SimulationResult SYNTHETIC, failed: {self.message}>"
+        rec = self.recording
+        summary = self.summary or {}
+        n = summary.get("n_cycles", max(0, np.asarray(self.cycles.get("period_s", [])).size - max(self.steady_index, 0)))
+        v = summary.get("impact_velocity_m_s") or {}
+        figures = f"; impact velocity {v['mean']:.4g} m/s" if v.get("mean") is not None else ""
+        return (f"<SimulationResult SYNTHETIC, success: {n} steady cycles{figures}; recording "
+                f"{rec.duration:.4g} s at {rec.fs:g} Hz, {len(rec.channel_names)} channels; "
+                f"{self.stats.get('integrator', '')}, {self.stats.get('n_steps', '?')} steps>")
+
     def cycles_frame(self):
         """The steady cycles as a table named like ``drillproc analyse``'s ``cycles.csv``.
 

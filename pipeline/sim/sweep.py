@@ -140,6 +140,11 @@ class SweepResult:
     traces: list = field(default_factory=list)
     summaries: list = field(default_factory=list)
 
+    def __repr__(self) -> str:
+        ok = sum(bool(x) for x in self.success)
+        return (f"<SweepResult SYNTHETIC: {len(self.rows)} runs of {', '.join(self.names) or 'the base parameters'}"
+                f" ({ok} ok, {len(self.rows) - ok} failed)>")
+
     def write(self, out_dir, force: bool = False) -> Path:
         """Write ``sweep.csv`` and the figures ``sweep_velocities.png``, ``sweep_pressures.png``.
 
