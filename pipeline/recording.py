@@ -28,7 +28,7 @@ import numpy as np
 
 from ._output import atomic_file
 from ._resources import validate
-from .errors import ArgumentError, ChannelError, ClosedRecordingError
+from .errors import ArgumentError, ChannelError, ClosedRecordingError, DataError
 
 FORMAT_NAME = "drillproc-recording"
 FORMAT_VERSION = 1
@@ -118,6 +118,16 @@ def _jsonable(obj):
     return str(obj)
 
 
+def _sample_indices(name: str, values) -> np.ndarray:
+    """``values`` as int64 sample indices; :class:`DataError` for fractional ones (they would be truncated)."""
+    x = np.asarray(values)
+    if x.dtype.kind == "f" and not np.all(np.isfinite(x) & (x == np.round(x))):
+        raise DataError(f"events['{name}'] holds values that are not whole sample indices (e.g. "
+                        f"{float(x[~(np.isfinite(x) & (x == np.round(x)))][0])!r}); give sample numbers, "
+                        "e.g. np.round(t_s * fs).astype(int) for times t_s in s.")
+    return np.asarray(x, dtype=np.int64)
+
+
 class Recording:
     """Channels × samples at one sample rate, with metadata and provenance.
 
@@ -147,16 +157,34 @@ class Recording:
 
     def __init__(self, channels: dict, fs: float, info=None, *, start_time=None, header=None,
                  provenance=None, history=None, synthetic: bool = False, events=None, _h5file=None):
+        from collections.abc import Mapping
+
+        if not isinstance(channels, Mapping):
+            raise ArgumentError(f"Recording: channels must be a dict of name -> 1-D array, e.g. "
+                                f"{{'P1': p1, 'P2': p2}}, not {type(channels).__name__}.")
         if not channels:
             raise ChannelError("A recording needs at least one channel.")
-        self._data = dict(channels)
+        self._data = {name: (v if hasattr(v, "ndim") else np.asarray(v)) for name, v in channels.items()}
+        for name, v in self._data.items():
+            if v.ndim != 1:
+                raise ChannelError(f"Channel '{name}' has shape {tuple(v.shape)}; a channel is one 1-D array of "
+                                   "samples (give each column of a 2-D array as its own channel).")
         lengths = {name: len(v) for name, v in self._data.items()}
         if len(set(lengths.values())) != 1:
             raise ChannelError(f"Channels differ in length: {lengths}.")
         self.n_samples = next(iter(lengths.values()))
-        self.fs = float(fs)
+        try:
+            self.fs = float(fs)
+        except (TypeError, ValueError):
+            raise ArgumentError(f"Recording: fs must be the sample rate in Hz (a number), not {fs!r}.") from None
+        if not (np.isfinite(self.fs) and self.fs > 0):
+            raise DataError(f"Recording: sample rate fs = {fs!r} Hz; it must be a positive, finite number of Hz.")
         if info is None:
             info = [ChannelInfo(name, "Pa") for name in self._data]
+        info = list(info)
+        if not all(isinstance(ch, ChannelInfo) for ch in info):
+            raise ArgumentError("Recording: info must be a list of pipeline.ChannelInfo(name, unit, ...), one per "
+                                "channel in order (or None: unit Pa for every channel).")
         self.info = {ch.name: ch for ch in info}
         if list(self.info) != list(self._data):
             raise ChannelError("Channel info does not match the channels: "
@@ -166,7 +194,7 @@ class Recording:
         self.provenance = dict(provenance or {})
         self.history = list(history or [])
         self.synthetic = bool(synthetic)
-        self.events = {k: np.asarray(v, dtype=np.int64) for k, v in (events or {}).items()}
+        self.events = {k: _sample_indices(k, v) for k, v in (events or {}).items()}
         self._h5file = _h5file
         self._filename = getattr(_h5file, "filename", None)
 

@@ -254,3 +254,29 @@ def test_simulation_and_sweep_result_reprs_are_short_and_say_synthetic():
                         "recording 0.01 s at 204800 Hz, 1 channels; rodas4, 12 steps>")
     sw = SweepResult(names=["delta"], rows=[{}, {}], success=[True, False], messages=["", "x"])
     assert repr(sw) == "<SweepResult SYNTHETIC: 2 runs of delta (1 ok, 1 failed)>"
+
+
+# --- building a Recording from arrays in a notebook -------------------------------------------------
+@pytest.mark.parametrize("channels, fs, error, match", [
+    ({"P2": np.zeros((3, 10))}, 1000.0, ChannelError, r"Channel 'P2' has shape \(3, 10\); a channel is one 1-D"),
+    ({"P2": 5.0}, 1000.0, ChannelError, r"Channel 'P2' has shape \(\)"),
+    (np.zeros((2, 10)), 1000.0, ArgumentError, r"channels must be a dict of name -> 1-D array"),
+    ({"P2": np.zeros(10)}, 0.0, DrillprocError, r"sample rate fs = 0\.0 Hz; it must be a positive, finite"),
+    ({"P2": np.zeros(10)}, -204800.0, DrillprocError, r"sample rate fs = -204800\.0 Hz"),
+    ({"P2": np.zeros(10)}, float("nan"), DrillprocError, r"sample rate fs = nan Hz"),
+    ({"P2": np.zeros(10)}, "fast", ArgumentError, r"fs must be the sample rate in Hz \(a number\), not 'fast'"),
+])
+def test_recording_constructor_refuses_unusable_channels_and_rates(channels, fs, error, match):
+    with pytest.raises(error, match=match):
+        pipeline.Recording(channels, fs)
+
+
+def test_recording_constructor_info_and_events():
+    with pytest.raises(ArgumentError, match=r"info must be a list of pipeline\.ChannelInfo"):
+        pipeline.Recording({"P2": np.zeros(10)}, 1000.0, ["P2"])
+    with pytest.raises(DrillprocError, match=r"events\['strikes'\] holds values that are not whole sample "
+                                             r"indices \(e\.g\. 2\.5\)"):
+        pipeline.Recording({"P2": np.zeros(10)}, 1000.0, events={"strikes": [1.0, 2.5]})
+    rec = pipeline.Recording({"P2": [0.0, 1.0, 2.0]}, 1000.0, events={"strikes": [1.0, 2.0], "none": []})
+    assert rec.events["strikes"].tolist() == [1, 2] and rec.events["strikes"].dtype == np.int64
+    assert rec.get("P2").tolist() == [0.0, 1.0, 2.0] and rec.duration == 0.003
