@@ -21,7 +21,7 @@ from ._output import atomic_file, check_output
 from ._resources import validate
 from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError
 from .params import parse_assignment
-from .io import READERS, _module, detect_format, forced_format
+from .io import READERS, _module, check_reader_options, detect_format, forced_format
 from .io import _common
 from .recording import CHUNK_SAMPLES, FORMAT_NAME, FORMAT_VERSION, Recording
 
@@ -143,6 +143,9 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
     Recording
         The written recording, opened lazily from ``out`` (close it when done).
     """
+    if require is not None and not isinstance(require, (str, bytes)) and hasattr(require, "__iter__"):
+        require = list(require)             # a generator is checked and then used
+    check_reader_options("ingest", channel_map=channel_map, units=units, fs=fs, ambient=ambient, require=require)
     src_path = Path(source)
     out = Path(out)
     if out.exists() and src_path.exists() and out.resolve() == src_path.resolve():

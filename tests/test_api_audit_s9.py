@@ -280,3 +280,50 @@ def test_recording_constructor_info_and_events():
     rec = pipeline.Recording({"P2": [0.0, 1.0, 2.0]}, 1000.0, events={"strikes": [1.0, 2.0], "none": []})
     assert rec.events["strikes"].tolist() == [1, 2] and rec.events["strikes"].dtype == np.int64
     assert rec.get("P2").tolist() == [0.0, 1.0, 2.0] and rec.duration == 0.003
+
+
+# --- reader and ingest options ------------------------------------------------------------------------
+@pytest.fixture
+def scope_csv(tmp_path):
+    path = tmp_path / "scope.csv"
+    path.write_text("p_front [bar],p_rear [bar]\n" + "".join(f"{i % 7},{i % 5}\n" for i in range(300)))
+    return path
+
+
+@pytest.mark.parametrize("options, match", [
+    (dict(channel_map=["P2"]), r"channel_map must be a dict of channel name -> text, e\.g\. \{'P2': 'p_rear'\}"),
+    (dict(channel_map="P2=p_rear"), r"channel_map must be a dict"),
+    (dict(units="bar"), r"units must be a dict of channel name -> text, e\.g\. \{'P2': 'bar'\}, not 'bar'"),
+    (dict(fs="204.8 kHz"), r"fs must be a number of Hz, not '204\.8 kHz'"),
+    (dict(ambient="1 atm"), r"ambient must be a number of Pa absolute"),
+])
+def test_read_and_ingest_option_types(scope_csv, tmp_path, options, match):
+    from pipeline.ingest import ingest
+
+    with pytest.raises(ArgumentError, match=r"pipeline\.read: " + match):
+        pipeline.read(scope_csv, **({"fs": 1e5} | options))
+    with pytest.raises(ArgumentError, match=r"ingest: " + match):
+        ingest(scope_csv, tmp_path / "out.h5", **({"fs": 1e5} | options))
+    assert not (tmp_path / "out.h5").exists()
+
+
+def test_ingest_require_one_string_and_a_generator(scope_csv, tmp_path):
+    from pipeline.ingest import ingest
+
+    with pytest.raises(ArgumentError, match=r"require must be a list of channel names, e\.g\. \['P1', 'P2', "
+                                            r"'P3', 'P4'\], not 'P1,P2'"):
+        ingest(scope_csv, tmp_path / "out.h5", fs=1e5, require="P1,P2")
+    with pytest.raises(ChannelError, match=r"required channel P3 not found"):
+        ingest(scope_csv, tmp_path / "out.h5", fs=1e5, require=(c for c in ("P1", "P3")))
+    with ingest(scope_csv, tmp_path / "out.h5", fs=1e5, require=(c for c in ("P1", "P2"))) as rec:
+        assert rec.provenance["options"]["require"] == ["P1", "P2"]
+
+
+def test_numpy_sample_rate_is_accepted(scope_csv, tmp_path):
+    """fs computed with numpy (np.float64) crashed the provenance: np.float64(1e5) in ((), []) raised."""
+    from pipeline.ingest import ingest
+
+    rec = pipeline.read(scope_csv, fs=np.float64(1e5))
+    assert rec.fs == 1e5 and rec.provenance["options"]["fs"] == 1e5
+    with ingest(scope_csv, tmp_path / "out.h5", fs=np.float64(1e5)) as written:
+        assert written.fs == 1e5 and written.provenance["options"]["fs"] == 1e5

@@ -134,6 +134,33 @@ def _check_read_arguments(path, options) -> None:
                             f"{', '.join(unknown)}. Known options: {', '.join(READ_OPTIONS)}.")
 
 
+def check_reader_options(where: str, channel_map=None, units=None, fs=None, ambient=None, require=None,
+                         **_others) -> None:
+    """:class:`ArgumentError` for reader options of the wrong type (``where`` names the function).
+
+    ``channel_map`` and ``units`` are dicts of str; ``fs`` a number of Hz; ``ambient`` a number of
+    Pa (or "keep"); ``require`` a list of channel names, not one string (whose characters would
+    be taken for names).
+    """
+    import numbers
+    from collections.abc import Mapping
+
+    for name, value, example in (("channel_map", channel_map, "{'P2': 'p_rear'}"), ("units", units, "{'P2': 'bar'}")):
+        if value is not None and not (isinstance(value, Mapping)
+                                      and all(isinstance(k, str) and isinstance(v, str) for k, v in value.items())):
+            raise ArgumentError(f"{where}: {name} must be a dict of channel name -> text, e.g. {example}, "
+                                f"not {value!r}.")
+    for name, value, unit in (("fs", fs, "Hz"), ("ambient", ambient, "Pa absolute")):
+        if value is None or (name == "ambient" and value == "keep"):
+            continue
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ArgumentError(f"{where}: {name} must be a number of {unit}, not {value!r}.")
+    if require is not None and (isinstance(require, (str, bytes)) or not isinstance(require, (list, tuple, set))
+                                or not all(isinstance(r, str) for r in require)):
+        raise ArgumentError(f"{where}: require must be a list of channel names, e.g. ['P1', 'P2', 'P3', 'P4'], "
+                            f"not {require!r}.")
+
+
 def read(path, format: str | None = None, **options):
     """Read ``path`` into a :class:`~pipeline.recording.Recording`.
 
@@ -163,6 +190,7 @@ def read(path, format: str | None = None, **options):
         is read as stored (re-ingest it with :func:`pipeline.ingest.ingest` to change it).
     """
     _check_read_arguments(path, options)
+    check_reader_options("pipeline.read", **options)
     name = detect_format(path) if format is None else format
     if name not in READERS:
         raise FormatError(f"Unknown format '{format}'. Supported formats: {', '.join(READERS)}.")

@@ -1044,7 +1044,7 @@ def provenance(source: Source, result: Result, options: dict) -> dict:
         "source_size_bytes": path.stat().st_size,
         "source_sha256": source.notes.pop("_sha256", None) or file_sha256(path),
         "format": source.format,
-        "options": {k: v for k, v in options.items() if v not in (None, {}, (), [], False)},
+        "options": {k: v for k, v in options.items() if not _unset(v)},
         "drillproc_version": __version__,
         "ingest_time": now_iso(),
         "channel_mapping": {p.name: p.source_label for p in result.plans},
@@ -1063,6 +1063,12 @@ def provenance(source: Source, result: Result, options: dict) -> dict:
         prov["ambient_pa"] = -next(p.offset for p in result.plans if p.offset)
         prov["absolute_channels"] = absolute
     return prov
+
+
+def _unset(value) -> bool:
+    """An option left at its default (None, False, an empty container), judged without ``==``: a
+    numpy scalar compared with ``()`` is an empty array, whose truth value raises."""
+    return value is None or value is False or (isinstance(value, (dict, tuple, list)) and not value)
 
 
 def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, ambiguous="refuse",
