@@ -112,7 +112,10 @@ def test_read_options_on_a_canonical_recording_are_refused(canonical):
     with pytest.raises(ArgumentError, match=r"rec\.h5' is a drillproc recording, read as stored: fs apply to "
                                             r"exports only"):
         pipeline.read(canonical, fs=1000.0)
-    with pipeline.read(canonical, fs=None, allow_gaps=False) as rec:     # the defaults are no options
+    with pytest.raises(ArgumentError, match=r"read as stored: channel_map, ambient apply"):
+        pipeline.read(canonical, channel_map={"P1": "P2"}, ambient=1.0e5)
+    # the defaults and the tolerance flags (drillproc info passes them for any file) are no options
+    with pipeline.read(canonical, fs=None, allow_gaps=True, ambiguous="keep", ambient="keep") as rec:
         assert rec.fs == 204800.0
 
 

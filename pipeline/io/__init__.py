@@ -195,7 +195,10 @@ def read(path, format: str | None = None, **options):
     if name not in READERS:
         raise FormatError(f"Unknown format '{format}'. Supported formats: {', '.join(READERS)}.")
     if name == "drillproc-h5":
-        given = [k for k, v in options.items() if v is not READ_OPTIONS[k] and v != READ_OPTIONS[k]]
+        # a mapping, units, rate or ambient would change the data; the tolerance flags (allow_gaps,
+        # ambiguous, ambient="keep", as drillproc info passes them for any file) do not apply
+        given = [k for k in ("channel_map", "units", "fs", "ambient")
+                 if options.get(k) is not None and not (k == "ambient" and options[k] == "keep")]
         if given:
             raise ArgumentError(f"'{path}' is a drillproc recording, read as stored: {', '.join(given)} "
                                 "apply to exports only. Re-ingest it with pipeline.ingest.ingest(path, out, ...) "
