@@ -265,7 +265,12 @@ class Recording:
     def require(self, names=("P1", "P2", "P3", "P4"), where=None) -> None:
         """Raise :class:`ChannelError` listing the channels present if any of ``names`` is missing.
 
-        ``where`` (the file, if known) starts the message.
+        Parameters
+        ----------
+        names : iterable of str
+            Channels that must be present.
+        where : str, optional
+            The file, if known; it starts the message.
         """
         missing = [n for n in names if n not in self._data]
         if missing:
@@ -276,18 +281,45 @@ class Recording:
                 f"--channel {missing[0]}=<source name>.")
 
     def times(self, start: int = 0, stop: int | None = None) -> np.ndarray:
-        """Sample times in s from the first sample."""
+        """Sample times from the first sample.
+
+        Parameters
+        ----------
+        start, stop : int
+            Sample indices (``stop`` None: to the end).
+
+        Returns
+        -------
+        ndarray, shape (stop - start,)
+            Times, s.
+        """
         stop = self.n_samples if stop is None else stop
         return np.arange(start, stop, dtype=np.float64) / self.fs
 
     def iter_chunks(self, names=None, chunk: int = CHUNK_SAMPLES * 8):
-        """Yield (start, {name: array}) blocks of at most ``chunk`` samples."""
+        """Read the recording block by block.
+
+        Parameters
+        ----------
+        names : list of str, optional
+            Channels (default: all).
+        chunk : int
+            Largest block, samples.
+
+        Yields
+        ------
+        start : int
+            First sample of the block.
+        block : dict of str -> ndarray, shape (n,)
+            The channels' samples ``start:start + n``, in their units.
+        """
         names = list(names or self._data)
         for start in range(0, self.n_samples, chunk):
             stop = min(start + chunk, self.n_samples)
             yield start, {n: self.get(n, start, stop) for n in names}
 
     def add_history(self, function: str, options: dict | None = None, **extra) -> dict:
+        """Append a processing-history entry (tool version, ``function``, ``options``, time) and return it."""
         entry = history_entry(function, options, **extra)
         self.history.append(entry)
         return entry
@@ -315,7 +347,23 @@ class Recording:
 
     # --- file I/O ----------------------------------------------------------------------------
     def write(self, path, *, force: bool = False, compression: str | None = None) -> Path:
-        """Write the canonical HDF5 file atomically (refuses to overwrite unless ``force``)."""
+        """Write the canonical HDF5 file atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output ``.h5``; refused (:class:`~pipeline.errors.OutputExistsError`) if it exists,
+            unless ``force``.
+        force : bool
+            Replace an existing ``path``.
+        compression : str, optional
+            h5py compression of the channels, e.g. ``"gzip"``.
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         import h5py
 
         meta = self.metadata()

@@ -185,8 +185,23 @@ class AnalysisResult:
     def write(self, out_dir, force: bool = False, figures: bool = True) -> Path:
         """Write summary.json, cycles.csv, analysis.h5 and the figures into ``out_dir`` atomically.
 
-        Refuses an existing ``out_dir`` unless ``force``; builds everything in a
-        temporary directory beside it and renames it into place only on success.
+        Builds everything in a temporary directory beside it and renames it into place only on
+        success.
+
+        Parameters
+        ----------
+        out_dir : str or Path
+            Directory to create; refused (:class:`~pipeline.errors.OutputExistsError`) if it
+            exists, unless ``force``, and always if it is or holds the analysed recording.
+        force : bool
+            Replace an existing ``out_dir``.
+        figures : bool
+            Also draw ``velocity.png`` and ``distributions.png``.
+
+        Returns
+        -------
+        Path
+            ``out_dir``.
         """
         validate(self.summary, "summary", what="summary.json")
         out_dir = Path(out_dir)

@@ -194,7 +194,22 @@ class SimulationResult:
     def write(self, out_dir, force: bool = False) -> Path:
         """Write ``out_dir/simulation.h5``, ``summary.json`` and ``cycles.csv`` atomically.
 
-        Refuses an existing ``out_dir`` unless ``force``; refuses a failed simulation.
+        Parameters
+        ----------
+        out_dir : str or Path
+            Directory to create; refused if it exists unless ``force``.
+        force : bool
+            Replace an existing ``out_dir``.
+
+        Returns
+        -------
+        Path
+            ``out_dir``.
+
+        Raises
+        ------
+        SimulationError
+            The simulation failed (nothing is written).
         """
         if not self.success or self.recording is None:
             raise SimulationError(f"The simulation failed ({self.message}); nothing was written.")
