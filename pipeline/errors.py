@@ -38,6 +38,16 @@ class ParameterError(DrillprocError):
     """An invalid drill-parameter file or ``--set`` override."""
 
 
+class UnknownParameterError(ParameterError, AttributeError, KeyError):
+    """A drill parameter read by a name the parameter set does not have (``params.mp``, ``params["mp"]``).
+
+    Also an AttributeError and a KeyError, so ``hasattr`` and ``getattr(params, name, default)`` work.
+    """
+
+    def __str__(self):          # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
 class AnalysisError(DrillprocError):
     """The analysis cannot produce results (for example no strike was found)."""
 

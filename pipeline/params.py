@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ._resources import DEFAULT_PARAMS, validate
-from .errors import ArgumentError, ParameterError
+from .errors import ArgumentError, ParameterError, UnknownParameterError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -87,7 +87,15 @@ class DrillParams:
         try:
             return self._values[name]
         except KeyError:
-            raise AttributeError(name) from None
+            raise self._unknown(name) from None
+
+    def _unknown(self, name) -> UnknownParameterError:
+        import difflib
+
+        close = difflib.get_close_matches(str(name), list(self._values), n=3)
+        hint = f" Did you mean {' or '.join(close)}?" if close else ""
+        return UnknownParameterError(f"No drill parameter '{name}'.{hint} Known parameters: "
+                                     f"{', '.join(sorted(self._values))}.")
 
     def __setattr__(self, name, value):
         raise AttributeError("DrillParams is immutable; use .replace(name=value)")
@@ -96,7 +104,10 @@ class DrillParams:
         return (DrillParams, (self._values, self._section_of, self.sources))
 
     def __getitem__(self, name):
-        return self._values[name]
+        try:
+            return self._values[name]
+        except (KeyError, TypeError):
+            raise self._unknown(name) from None
 
     def __contains__(self, name):
         return name in self._values

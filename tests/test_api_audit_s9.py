@@ -330,3 +330,17 @@ def test_numpy_sample_rate_is_accepted(scope_csv, tmp_path):
     assert rec.fs == 1e5 and rec.provenance["options"]["fs"] == 1e5
     with ingest(scope_csv, tmp_path / "out.h5", fs=np.float64(1e5)) as written:
         assert written.fs == 1e5 and written.provenance["options"]["fs"] == 1e5
+
+
+def test_unknown_parameter_name_suggests_the_right_one():
+    from pipeline.errors import ParameterError
+
+    params = pipeline.load_params()
+    for read in (lambda: params.mp, lambda: params["mp"]):
+        with pytest.raises(ParameterError, match=r"^No drill parameter 'mp'\. Did you mean m_p\? Known parameters: "):
+            read()
+    with pytest.raises(AttributeError):        # still what hasattr / getattr(..., default) rely on
+        params.mp
+    with pytest.raises(KeyError):
+        params["mp"]
+    assert not hasattr(params, "mp") and getattr(params, "mp", 3.0) == 3.0 and params.m_p == params["m_p"]
