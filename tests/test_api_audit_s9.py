@@ -344,3 +344,14 @@ def test_unknown_parameter_name_suggests_the_right_one():
     with pytest.raises(KeyError):
         params["mp"]
     assert not hasattr(params, "mp") and getattr(params, "mp", 3.0) == 3.0 and params.m_p == params["m_p"]
+
+
+def test_analyse_in_memory_recording_in_bar_says_how_to_convert():
+    from pipeline.analysis import analyse
+
+    info = [pipeline.ChannelInfo("P1", "bar"), pipeline.ChannelInfo("P2", "bar")]
+    rec = pipeline.Recording({"P1": np.zeros(1000), "P2": np.zeros(1000)}, 204800.0, info)
+    with pytest.raises(ChannelError, match=r"'<in-memory recording>': P1 is in 'bar', but the analysis takes gauge "
+                                           r"Pa: build the Recording from P1 \* pipeline\.units\.factor_to_pa\('bar'\)"):
+        analyse(rec)
+    assert pipeline.units.factor_to_pa("bar") == 1.0e5
