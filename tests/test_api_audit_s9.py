@@ -351,7 +351,7 @@ def test_analyse_in_memory_recording_in_bar_says_how_to_convert():
 
     info = [pipeline.ChannelInfo("P1", "bar"), pipeline.ChannelInfo("P2", "bar")]
     rec = pipeline.Recording({"P1": np.zeros(1000), "P2": np.zeros(1000)}, 204800.0, info)
-    with pytest.raises(ChannelError, match=r"'<in-memory recording>': P1 is in 'bar', but the analysis takes gauge "
-                                           r"Pa: build the Recording from P1 \* pipeline\.units\.factor_to_pa\('bar'\)"):
+    with pytest.raises(ChannelError, match=r"'<in-memory recording>': P1 is stored in 'bar', not in gauge Pa as "
+                                           r"the analysis takes: build the Recording from P1 \* pipeline\.units\.factor_to_pa\('bar'\)"):
         analyse(rec)
     assert pipeline.units.factor_to_pa("bar") == 1.0e5

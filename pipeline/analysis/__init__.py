@@ -583,7 +583,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     for ch in ("P1", "P2"):
         unit = rec.info[ch].unit if ch in rec.info else "Pa"
         if unit != "Pa" and sha256 is None:         # built in memory, e.g. from arrays in a notebook
-            raise ChannelError(f"'{where}': {ch} is in '{unit}', but the analysis takes gauge Pa: build the "
+            raise ChannelError(f"'{where}': {ch} is stored in '{unit}', not in gauge Pa as the analysis takes: build the "
                                f"Recording from {ch} * pipeline.units.factor_to_pa('{unit}') with "
                                f"ChannelInfo('{ch}', 'Pa'), or read the export with pipeline.read.")
         if unit != "Pa":
