@@ -38,6 +38,16 @@ class ParameterError(DrillprocError):
     """An invalid drill-parameter file or ``--set`` override."""
 
 
+class UnknownParameterError(ParameterError, AttributeError, KeyError):
+    """A drill parameter read by a name the parameter set does not have (``params.mp``, ``params["mp"]``).
+
+    Also an AttributeError and a KeyError, so ``hasattr`` and ``getattr(params, name, default)`` work.
+    """
+
+    def __str__(self):          # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
 class AnalysisError(DrillprocError):
     """The analysis cannot produce results (for example no strike was found)."""
 
@@ -53,6 +63,20 @@ class OutputExistsError(DrillprocError):
 
 class UnsafeOutputError(DrillprocError):
     """The output path is one that replacing would destroy something else (an input, the current directory)."""
+
+
+class ArgumentError(DrillprocError, TypeError):
+    """A library function was called with an argument of the wrong type or an unknown option.
+
+    Also a :class:`TypeError`, so code that caught the plain TypeError still does.
+    """
+
+
+class ClosedRecordingError(DrillprocError, ValueError):
+    """A lazily read :class:`~pipeline.Recording` was used after its file was closed.
+
+    Also a :class:`ValueError`, like reading a closed Python file.
+    """
 
 
 class DrillprocWarning(UserWarning):

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ._resources import DEFAULT_PARAMS, validate
-from .errors import ParameterError
+from .errors import ArgumentError, ParameterError, UnknownParameterError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -87,7 +87,15 @@ class DrillParams:
         try:
             return self._values[name]
         except KeyError:
-            raise AttributeError(name) from None
+            raise self._unknown(name) from None
+
+    def _unknown(self, name) -> UnknownParameterError:
+        import difflib
+
+        close = difflib.get_close_matches(str(name), list(self._values), n=3)
+        hint = f" Did you mean {' or '.join(close)}?" if close else ""
+        return UnknownParameterError(f"No drill parameter '{name}'.{hint} Known parameters: "
+                                     f"{', '.join(sorted(self._values))}.")
 
     def __setattr__(self, name, value):
         raise AttributeError("DrillParams is immutable; use .replace(name=value)")
@@ -96,7 +104,10 @@ class DrillParams:
         return (DrillParams, (self._values, self._section_of, self.sources))
 
     def __getitem__(self, name):
-        return self._values[name]
+        try:
+            return self._values[name]
+        except (KeyError, TypeError):
+            raise self._unknown(name) from None
 
     def __contains__(self, name):
         return name in self._values
@@ -247,6 +258,13 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
     -------
     DrillParams
     """
+    import os
+
+    if path is not None and not isinstance(path, (str, os.PathLike)):
+        raise ArgumentError(f"load_params: path must be a TOML file name (str or Path) or None, not "
+                            f"{type(path).__name__} {path!r}; give values by name with overrides={{...}}.")
+    if overrides is not None and not isinstance(overrides, dict):
+        raise ArgumentError(f"load_params: overrides must be a dict of name -> value, not {type(overrides).__name__}.")
     values, section_of = _flatten(_read_toml(DEFAULT_PARAMS), DEFAULT_PARAMS)
     sources = ["drillproc defaults (pipeline/data/drill_default.toml)"]
     if path is not None:

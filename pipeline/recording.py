@@ -28,7 +28,7 @@ import numpy as np
 
 from ._output import atomic_file
 from ._resources import validate
-from .errors import ChannelError
+from .errors import ArgumentError, ChannelError, ClosedRecordingError, DataError
 
 FORMAT_NAME = "drillproc-recording"
 FORMAT_VERSION = 1
@@ -118,6 +118,16 @@ def _jsonable(obj):
     return str(obj)
 
 
+def _sample_indices(name: str, values) -> np.ndarray:
+    """``values`` as int64 sample indices; :class:`DataError` for fractional ones (they would be truncated)."""
+    x = np.asarray(values)
+    if x.dtype.kind == "f" and not np.all(np.isfinite(x) & (x == np.round(x))):
+        raise DataError(f"events['{name}'] holds values that are not whole sample indices (e.g. "
+                        f"{float(x[~(np.isfinite(x) & (x == np.round(x)))][0])!r}); give sample numbers, "
+                        "e.g. np.round(t_s * fs).astype(int) for times t_s in s.")
+    return np.asarray(x, dtype=np.int64)
+
+
 class Recording:
     """Channels × samples at one sample rate, with metadata and provenance.
 
@@ -147,16 +157,34 @@ class Recording:
 
     def __init__(self, channels: dict, fs: float, info=None, *, start_time=None, header=None,
                  provenance=None, history=None, synthetic: bool = False, events=None, _h5file=None):
+        from collections.abc import Mapping
+
+        if not isinstance(channels, Mapping):
+            raise ArgumentError(f"Recording: channels must be a dict of name -> 1-D array, e.g. "
+                                f"{{'P1': p1, 'P2': p2}}, not {type(channels).__name__}.")
         if not channels:
             raise ChannelError("A recording needs at least one channel.")
-        self._data = dict(channels)
+        self._data = {name: (v if hasattr(v, "ndim") else np.asarray(v)) for name, v in channels.items()}
+        for name, v in self._data.items():
+            if v.ndim != 1:
+                raise ChannelError(f"Channel '{name}' has shape {tuple(v.shape)}; a channel is one 1-D array of "
+                                   "samples (give each column of a 2-D array as its own channel).")
         lengths = {name: len(v) for name, v in self._data.items()}
         if len(set(lengths.values())) != 1:
             raise ChannelError(f"Channels differ in length: {lengths}.")
         self.n_samples = next(iter(lengths.values()))
-        self.fs = float(fs)
+        try:
+            self.fs = float(fs)
+        except (TypeError, ValueError):
+            raise ArgumentError(f"Recording: fs must be the sample rate in Hz (a number), not {fs!r}.") from None
+        if not (np.isfinite(self.fs) and self.fs > 0):
+            raise DataError(f"Recording: sample rate fs = {fs!r} Hz; it must be a positive, finite number of Hz.")
         if info is None:
             info = [ChannelInfo(name, "Pa") for name in self._data]
+        info = list(info)
+        if not all(isinstance(ch, ChannelInfo) for ch in info):
+            raise ArgumentError("Recording: info must be a list of pipeline.ChannelInfo(name, unit, ...), one per "
+                                "channel in order (or None: unit Pa for every channel).")
         self.info = {ch.name: ch for ch in info}
         if list(self.info) != list(self._data):
             raise ChannelError("Channel info does not match the channels: "
@@ -166,8 +194,9 @@ class Recording:
         self.provenance = dict(provenance or {})
         self.history = list(history or [])
         self.synthetic = bool(synthetic)
-        self.events = {k: np.asarray(v, dtype=np.int64) for k, v in (events or {}).items()}
+        self.events = {k: _sample_indices(k, v) for k, v in (events or {}).items()}
         self._h5file = _h5file
+        self._filename = getattr(_h5file, "filename", None)
 
     # --- access -------------------------------------------------------------------------
     @property
@@ -183,20 +212,65 @@ class Recording:
         return name in self._data
 
     def __getitem__(self, name) -> np.ndarray:
-        """The whole channel ``name`` as a float64 array."""
+        """The whole channel ``name`` as a float64 array (see :meth:`get`)."""
         return self.get(name)
 
     def get(self, name: str, start: int | None = None, stop: int | None = None) -> np.ndarray:
-        """Samples ``start:stop`` of channel ``name`` as float64 (read lazily from disk)."""
+        """Samples ``start:stop`` of channel ``name`` as float64 (read lazily from disk).
+
+        Parameters
+        ----------
+        name : str
+            Channel name, e.g. ``"P2"`` (:attr:`channel_names`).
+        start, stop : int, optional
+            Sample indices, as in a Python slice (negative from the end, clipped to the
+            recording). For times in s use ``int(round(t * rec.fs))``.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Values in the channel's unit (``info[name].unit``; pressures gauge Pa). An
+            in-memory float64 channel comes back as a view, not a copy.
+
+        Raises
+        ------
+        ChannelError
+            No channel ``name``.
+        ArgumentError
+            ``name`` not a string, or ``start`` / ``stop`` not integers.
+        ClosedRecordingError
+            The file of a lazily read recording was closed (:meth:`close`, or the end of
+            a ``with`` block).
+        """
+        if not isinstance(name, str):
+            raise ArgumentError(f"Channels are named by strings ({', '.join(map(repr, self._data))}), not "
+                                f"{name!r}; for samples use rec.get('P2', start, stop).")
         if name not in self._data:
             raise ChannelError(f"No channel '{name}' in the recording; channels present: "
                                f"{', '.join(self._data)}.")
-        return np.asarray(self._data[name][slice(start, stop)], dtype=np.float64)
+        for what, value in (("start", start), ("stop", stop)):
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))):
+                raise ArgumentError(f"Recording.get: {what} = {value!r} is not a sample index (int); for a time "
+                                    f"t in s give int(round(t * rec.fs)) (fs = {self.fs:g} Hz).")
+        data = self._data[name]
+        if not getattr(getattr(data, "id", None), "valid", True):
+            raise ClosedRecordingError(f"The recording's file{self._file_name()} was closed; channel '{name}' "
+                                       "can no longer be read. Read it inside the 'with' block, or keep "
+                                       "rec.to_memory() before closing.")
+        return np.asarray(data[slice(start, stop)], dtype=np.float64)
+
+    def _file_name(self) -> str:
+        return f" '{self._filename}'" if getattr(self, "_filename", None) else ""
 
     def require(self, names=("P1", "P2", "P3", "P4"), where=None) -> None:
         """Raise :class:`ChannelError` listing the channels present if any of ``names`` is missing.
 
-        ``where`` (the file, if known) starts the message.
+        Parameters
+        ----------
+        names : iterable of str
+            Channels that must be present.
+        where : str, optional
+            The file, if known; it starts the message.
         """
         missing = [n for n in names if n not in self._data]
         if missing:
@@ -207,18 +281,45 @@ class Recording:
                 f"--channel {missing[0]}=<source name>.")
 
     def times(self, start: int = 0, stop: int | None = None) -> np.ndarray:
-        """Sample times in s from the first sample."""
+        """Sample times from the first sample.
+
+        Parameters
+        ----------
+        start, stop : int
+            Sample indices (``stop`` None: to the end).
+
+        Returns
+        -------
+        ndarray, shape (stop - start,)
+            Times, s.
+        """
         stop = self.n_samples if stop is None else stop
         return np.arange(start, stop, dtype=np.float64) / self.fs
 
     def iter_chunks(self, names=None, chunk: int = CHUNK_SAMPLES * 8):
-        """Yield (start, {name: array}) blocks of at most ``chunk`` samples."""
+        """Read the recording block by block.
+
+        Parameters
+        ----------
+        names : list of str, optional
+            Channels (default: all).
+        chunk : int
+            Largest block, samples.
+
+        Yields
+        ------
+        start : int
+            First sample of the block.
+        block : dict of str -> ndarray, shape (n,)
+            The channels' samples ``start:start + n``, in their units.
+        """
         names = list(names or self._data)
         for start in range(0, self.n_samples, chunk):
             stop = min(start + chunk, self.n_samples)
             yield start, {n: self.get(n, start, stop) for n in names}
 
     def add_history(self, function: str, options: dict | None = None, **extra) -> dict:
+        """Append a processing-history entry (tool version, ``function``, ``options``, time) and return it."""
         entry = history_entry(function, options, **extra)
         self.history.append(entry)
         return entry
@@ -246,7 +347,23 @@ class Recording:
 
     # --- file I/O ----------------------------------------------------------------------------
     def write(self, path, *, force: bool = False, compression: str | None = None) -> Path:
-        """Write the canonical HDF5 file atomically (refuses to overwrite unless ``force``)."""
+        """Write the canonical HDF5 file atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output ``.h5``; refused (:class:`~pipeline.errors.OutputExistsError`) if it exists,
+            unless ``force``.
+        force : bool
+            Replace an existing ``path``.
+        compression : str, optional
+            h5py compression of the channels, e.g. ``"gzip"``.
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         import h5py
 
         meta = self.metadata()
@@ -271,6 +388,11 @@ class Recording:
         return Path(path)
 
     def close(self) -> None:
+        """Close the file of a lazily read recording (nothing for one in memory).
+
+        Reading a channel afterwards raises :class:`~pipeline.errors.ClosedRecordingError`;
+        the metadata (``fs``, ``info``, ``events`` ...) stay available.
+        """
         if self._h5file is not None:
             self._h5file.close()
             self._h5file = None
@@ -282,8 +404,15 @@ class Recording:
         self.close()
 
     def to_memory(self) -> "Recording":
-        """A copy with every channel loaded into memory (the file can then be closed)."""
-        return Recording({n: self.get(n) for n in self._data}, self.fs, list(self.info.values()),
-                         start_time=self.start_time, header=self.header, provenance=self.provenance,
-                         history=copy.deepcopy(self.history), synthetic=self.synthetic,
-                         events=dict(self.events))
+        """A copy with every channel loaded into memory (the file can then be closed).
+
+        The copy shares no array or metadata with this recording: changing one leaves the other.
+        """
+        channels = {}
+        for n, src in self._data.items():
+            x = self.get(n)
+            channels[n] = x.copy() if isinstance(src, np.ndarray) and np.shares_memory(x, src) else x
+        return Recording(channels, self.fs, copy.deepcopy(list(self.info.values())),
+                         start_time=self.start_time, header=copy.deepcopy(self.header),
+                         provenance=copy.deepcopy(self.provenance), history=copy.deepcopy(self.history),
+                         synthetic=self.synthetic, events={k: np.array(v) for k, v in self.events.items()})

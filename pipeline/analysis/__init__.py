@@ -22,7 +22,7 @@ import numpy as np
 from .._commit import source_commit
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
-from ..errors import AnalysisError, ChannelError, DrillprocWarning
+from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning
 from ..params import parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
@@ -159,6 +159,20 @@ class AnalysisResult:
     source_provenance: dict = field(default_factory=dict)
     excerpt: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        s = self.summary
+        v = s.get("impact_velocity_m_s") or {}
+        e = s.get("impact_energy_j") or {}
+        f = s.get("impact_frequency_hz")
+        figures = "".join([f"; impact velocity {v['mean']:.4g} m/s" if v.get("mean") is not None else "",
+                           f", energy {e['mean']:.4g} J" if e.get("mean") is not None else "",
+                           f", {f:.4g} Hz" if isinstance(f, (int, float)) else ""])
+        window = s.get("window")
+        part = f" in {window['start_s']:.6g}-{window['stop_s']:.6g} s" if window else ""
+        return (f"<AnalysisResult{' SYNTHETIC' if self.synthetic else ''}: {s.get('n_cycles')} cycles "
+                f"({s.get('n_cycles_rejected')} rejected) from {s.get('n_strikes')} strikes{part}{figures}; "
+                f"{len(s.get('warnings') or [])} warnings; source {s.get('source', {}).get('file')}>")
+
     def to_recording(self) -> Recording:
         """The reconstructed traces as a canonical Recording (channels v_p, x_p; events strikes)."""
         info = [ChannelInfo("v_p", "m/s", description="piston velocity reconstructed from P1, P2 (eq. 11, 27)"),
@@ -171,8 +185,23 @@ class AnalysisResult:
     def write(self, out_dir, force: bool = False, figures: bool = True) -> Path:
         """Write summary.json, cycles.csv, analysis.h5 and the figures into ``out_dir`` atomically.
 
-        Refuses an existing ``out_dir`` unless ``force``; builds everything in a
-        temporary directory beside it and renames it into place only on success.
+        Builds everything in a temporary directory beside it and renames it into place only on
+        success.
+
+        Parameters
+        ----------
+        out_dir : str or Path
+            Directory to create; refused (:class:`~pipeline.errors.OutputExistsError`) if it
+            exists, unless ``force``, and always if it is or holds the analysed recording.
+        force : bool
+            Replace an existing ``out_dir``.
+        figures : bool
+            Also draw ``velocity.png`` and ``distributions.png``.
+
+        Returns
+        -------
+        Path
+            ``out_dir``.
         """
         validate(self.summary, "summary", what="summary.json")
         out_dir = Path(out_dir)
@@ -479,6 +508,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
 
     Raises
     ------
+    ArgumentError
+        ``rec`` not a Recording (a path: read it with :func:`pipeline.read`), ``params`` not a
+        DrillParams, ``window`` not a pair of numbers.
     ChannelError
         P1 or P2 missing (the message lists the channels present).
     AnalysisError
@@ -492,6 +524,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     leading or trailing cycles off the steady level (a start-up or shut-down, which count in the
     means), with the ``window`` that leaves them out.
     """
+    _check_arguments(rec, params, window)
     kw = dict(source_path=source_path, sensitivity=sensitivity, period_limits=period_limits, options=options)
     # warnings are issued once the analysis stands: an analysis that fails (swapped channels, too
     # short) raises its error alone, without the warnings that were only symptoms of it
@@ -508,6 +541,33 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     return res
 
 
+def _check_arguments(rec, params, window) -> None:
+    """:class:`ArgumentError` for arguments of the wrong type, before any work."""
+    import numbers
+
+    from ..params import DrillParams
+
+    if not isinstance(rec, Recording):
+        hint = (" Read the file first: rec = pipeline.read(path)." if isinstance(rec, (str, Path))
+                else " Wrap arrays in pipeline.Recording({'P1': p1, 'P2': p2}, fs) (gauge Pa, Hz).")
+        raise ArgumentError(f"analyse: rec must be a pipeline.Recording, not {type(rec).__name__}.{hint}")
+    if params is not None and not isinstance(params, DrillParams):
+        raise ArgumentError(f"analyse: params must be a DrillParams, not {type(params).__name__}: use "
+                            "pipeline.load_params(path) or pipeline.load_params(overrides={name: value}).")
+    if window is not None:
+        try:
+            start_s, stop_s = window
+        except (TypeError, ValueError):
+            raise ArgumentError(f"analyse: window must be a pair (start_s, stop_s) in s, stop_s None for the end; "
+                                f"not {window!r}.") from None
+
+        def number(x):
+            return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+        if not number(start_s) or not (stop_s is None or number(stop_s)):
+            raise ArgumentError(f"analyse: window {window!r} must hold numbers of seconds (stop_s may be None).")
+
+
 def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, period_limits,
                        options) -> AnalysisResult:
     """:func:`analyse` of the whole of ``rec``."""
@@ -522,6 +582,10 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     notices = []                # every warning issued, for summary.warnings (the report shows them)
     for ch in ("P1", "P2"):
         unit = rec.info[ch].unit if ch in rec.info else "Pa"
+        if unit != "Pa" and sha256 is None:         # built in memory, e.g. from arrays in a notebook
+            raise ChannelError(f"'{where}': {ch} is stored in '{unit}', not in gauge Pa as the analysis takes: build the "
+                               f"Recording from {ch} * pipeline.units.factor_to_pa('{unit}') with "
+                               f"ChannelInfo('{ch}', 'Pa'), or read the export with pipeline.read.")
         if unit != "Pa":
             raise ChannelError(f"'{where}': {ch} is stored in '{unit}', not in gauge Pa as a drillproc recording "
                                "must be; the file is damaged or was not written by drillproc ingest. Re-run "

@@ -11,7 +11,7 @@ import importlib
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..errors import DataError, FormatError
+from ..errors import ArgumentError, DataError, FormatError
 
 #: format name -> module (relative to this package). Order is the probing order:
 #: the most specific content signatures first.
@@ -116,6 +116,51 @@ def forced_format(path, format: str):
         raise type(exc)(f"{exc} It looks like a {other} file: omit --format, or use --format {other}.") from exc
 
 
+#: Options of :func:`read` (the export readers' :func:`~pipeline.io._common.read_source`), with the value
+#: that means "not given".
+READ_OPTIONS = {"channel_map": None, "units": None, "fs": None, "allow_gaps": False, "ambiguous": "refuse",
+                "ambient": None}
+
+
+def _check_read_arguments(path, options) -> None:
+    import os
+
+    if not isinstance(path, (str, os.PathLike)):
+        raise ArgumentError(f"pipeline.read: path must be a file name (str or Path), not {type(path).__name__} "
+                            f"{path!r}.")
+    unknown = [k for k in options if k not in READ_OPTIONS]
+    if unknown:
+        raise ArgumentError(f"pipeline.read: unknown option{'s' if len(unknown) > 1 else ''} "
+                            f"{', '.join(unknown)}. Known options: {', '.join(READ_OPTIONS)}.")
+
+
+def check_reader_options(where: str, channel_map=None, units=None, fs=None, ambient=None, require=None,
+                         **_others) -> None:
+    """:class:`ArgumentError` for reader options of the wrong type (``where`` names the function).
+
+    ``channel_map`` and ``units`` are dicts of str; ``fs`` a number of Hz; ``ambient`` a number of
+    Pa (or "keep"); ``require`` a list of channel names, not one string (whose characters would
+    be taken for names).
+    """
+    import numbers
+    from collections.abc import Mapping
+
+    for name, value, example in (("channel_map", channel_map, "{'P2': 'p_rear'}"), ("units", units, "{'P2': 'bar'}")):
+        if value is not None and not (isinstance(value, Mapping)
+                                      and all(isinstance(k, str) and isinstance(v, str) for k, v in value.items())):
+            raise ArgumentError(f"{where}: {name} must be a dict of channel name -> text, e.g. {example}, "
+                                f"not {value!r}.")
+    for name, value, unit in (("fs", fs, "Hz"), ("ambient", ambient, "Pa absolute")):
+        if value is None or (name == "ambient" and value == "keep"):
+            continue
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ArgumentError(f"{where}: {name} must be a number of {unit}, not {value!r}.")
+    if require is not None and (isinstance(require, (str, bytes)) or not isinstance(require, (list, tuple, set))
+                                or not all(isinstance(r, str) for r in require)):
+        raise ArgumentError(f"{where}: require must be a list of channel names, e.g. ['P1', 'P2', 'P3', 'P4'], "
+                            f"not {require!r}.")
+
+
 def read(path, format: str | None = None, **options):
     """Read ``path`` into a :class:`~pipeline.recording.Recording`.
 
@@ -125,12 +170,41 @@ def read(path, format: str | None = None, **options):
     format : str, optional
         One of :func:`supported_formats`; detected from the content if omitted.
     **options
-        Passed to the reader (channel mapping, unit overrides, ``fs`` ...).
+        Passed to an export's reader: ``channel_map`` ({"P1": source name}), ``units``
+        ({"P2": "bar"}), ``fs`` (Hz), ``allow_gaps``, ``ambiguous``, ``ambient`` (Pa absolute), as
+        for :func:`pipeline.ingest.ingest`.
+
+    Returns
+    -------
+    Recording
+        In memory for an export; a canonical drillproc ``.h5`` is read lazily, its file open until
+        ``rec.close()`` or the end of ``with pipeline.read(path) as rec:`` (``rec.to_memory()``
+        keeps a copy).
+
+    Raises
+    ------
+    FormatError
+        The file is missing or in no supported format.
+    ArgumentError
+        ``path`` not a file name, an unknown option, or options for a canonical recording, which
+        is read as stored (re-ingest it with :func:`pipeline.ingest.ingest` to change it).
     """
-    if format is None:
-        return _module(detect_format(path)).read(path, **options)
-    if format not in READERS:
+    _check_read_arguments(path, options)
+    check_reader_options("pipeline.read", **options)
+    name = detect_format(path) if format is None else format
+    if name not in READERS:
         raise FormatError(f"Unknown format '{format}'. Supported formats: {', '.join(READERS)}.")
+    if name == "drillproc-h5":
+        # a mapping, units, rate or ambient would change the data; the tolerance flags (allow_gaps,
+        # ambiguous, ambient="keep", as drillproc info passes them for any file) do not apply
+        given = [k for k in ("channel_map", "units", "fs", "ambient")
+                 if options.get(k) is not None and not (k == "ambient" and options[k] == "keep")]
+        if given:
+            raise ArgumentError(f"'{path}' is a drillproc recording, read as stored: {', '.join(given)} "
+                                "apply to exports only. Re-ingest it with pipeline.ingest.ingest(path, out, ...) "
+                                "to change its mapping, units or rate.")
+    if format is None:
+        return _module(name).read(path, **options)
     if not Path(path).exists():
         raise FormatError(f"File '{path}' does not exist.")
     with forced_format(path, format):

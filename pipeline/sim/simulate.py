@@ -21,7 +21,7 @@ from .._commit import source_commit
 from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
-from ..errors import DrillprocError, ParameterError
+from ..errors import ArgumentError, DrillprocError, ParameterError
 from ..params import DrillParams, load_params
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso
 from . import cycles as cyc
@@ -73,7 +73,8 @@ def resolve_params(params=None, overrides: dict | None = None) -> DrillParams:
     elif isinstance(params, DrillParams):
         base = params
     else:
-        raise TypeError("params must be None, a path or a DrillParams")
+        raise ArgumentError(f"params must be None, a TOML file name or a DrillParams (pipeline.load_params(...)), "
+                            f"not {type(params).__name__}; give single values with overrides={{name: value}}.")
     if overrides:
         typed = {k: coerce_value(base, k, v) for k, v in overrides.items()}
         base = base.replace(_source="--set", **typed)
@@ -141,6 +142,18 @@ class SimulationResult:
     steady_index: int = -1
     integration: object = None
 
+    def __repr__(self) -> str:
+        if not self.success:
+            return f"<SimulationResult SYNTHETIC, failed: {self.message}>"
+        rec = self.recording
+        summary = self.summary or {}
+        n = summary.get("n_cycles", max(0, np.asarray(self.cycles.get("period_s", [])).size - max(self.steady_index, 0)))
+        v = summary.get("impact_velocity_m_s") or {}
+        figures = f"; impact velocity {v['mean']:.4g} m/s" if v.get("mean") is not None else ""
+        return (f"<SimulationResult SYNTHETIC, success: {n} steady cycles{figures}; recording "
+                f"{rec.duration:.4g} s at {rec.fs:g} Hz, {len(rec.channel_names)} channels; "
+                f"{self.stats.get('integrator', '')}, {self.stats.get('n_steps', '?')} steps>")
+
     def cycles_frame(self):
         """The steady cycles as a table named like ``drillproc analyse``'s ``cycles.csv``.
 
@@ -181,7 +194,22 @@ class SimulationResult:
     def write(self, out_dir, force: bool = False) -> Path:
         """Write ``out_dir/simulation.h5``, ``summary.json`` and ``cycles.csv`` atomically.
 
-        Refuses an existing ``out_dir`` unless ``force``; refuses a failed simulation.
+        Parameters
+        ----------
+        out_dir : str or Path
+            Directory to create; refused if it exists unless ``force``.
+        force : bool
+            Replace an existing ``out_dir``.
+
+        Returns
+        -------
+        Path
+            ``out_dir``.
+
+        Raises
+        ------
+        SimulationError
+            The simulation failed (nothing is written).
         """
         if not self.success or self.recording is None:
             raise SimulationError(f"The simulation failed ({self.message}); nothing was written.")
