@@ -29,6 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from ._words import count
 from ._output import TEMP_NAME_CHARS, check_output, remove_path
 from .errors import DrillprocError
 
@@ -216,7 +217,7 @@ def _run_steps(out_dir: Path, sample: Path, duration, pdf: bool, say) -> Path:
 
     step("analyse", f"[2/4] analyse  -> {out_dir / 'analysis'}", do_analyse)
     measured = json.loads((out_dir / "analysis" / "summary.json").read_text(encoding="utf-8"))
-    say(f"      {measured['n_cycles']} cycles: impact velocity {measured['impact_velocity_m_s']['mean']:.2f} m/s, "
+    say(f"      {count(measured['n_cycles'], 'cycle')}: impact velocity {measured['impact_velocity_m_s']['mean']:.2f} m/s, "
         f"energy {measured['impact_energy_j']['mean']:.1f} J, frequency {measured['impact_frequency_hz']:.2f} Hz")
 
     def do_simulate():

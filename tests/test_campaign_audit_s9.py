@@ -195,3 +195,21 @@ def test_collect_refuses_an_output_name_that_is_not_a_csv(analysed, tmp_path, na
     line = one_line_error(run("collect", analysed / "run_a", "-o", out))
     assert f"-o {out}: collect writes a CSV table; give a .csv file name" in line
     assert not out.exists()
+
+
+def test_a_one_cycle_analysis_is_counted_in_the_singular(tmp_path):
+    # the report said "(1 cycles analysed, 0 rejected)"
+    from pipeline.report import build_report
+
+    model = PistonModel.from_params(pipeline.load_params())
+    cr = constructed_recording(model, n_cycles=6, seed=5, noise_pa=1e5)
+    fs = cr.recording.fs
+    period = (cr.strikes[2] - cr.strikes[1]) / fs
+    with pytest.warns(DrillprocWarning, match="only one cycle"):
+        res = analyse(cr.recording, sensitivity=False,
+                      window=(cr.strikes[1] / fs - 0.6 * period, cr.strikes[1] / fs + 1.5 * period))
+    assert res.summary["n_cycles"] == 1
+    res.write(tmp_path / "one", figures=False)
+    out = build_report(tmp_path / "one", None, tmp_path / "rep", pdf=False)
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "(1 cycle analysed, 0 rejected)" in html and "1 cycles" not in html

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._words import count
+
 
 def _figure(**kwargs):
     """A Figure on the Agg canvas, without pyplot (no global state, no GUI, ~0.5 s less import)."""
@@ -41,7 +43,7 @@ def velocity_figure(result, path) -> None:
     ax_v.legend(loc="upper right", fontsize=8)
     v = result.summary["impact_velocity_m_s"]
     fig.suptitle(_title(f"Chamber pressures and reconstructed piston velocity; dotted: strikes "
-                        f"(impact {v['mean']:.2f} m/s mean of {v['n']} cycles)", result.synthetic),
+                        f"(impact {v['mean']:.2f} m/s mean of {count(v['n'], 'cycle')})", result.synthetic),
                  fontsize=10)
     fig.savefig(path, dpi=110)
 
@@ -65,6 +67,6 @@ def distributions_figure(result, path) -> None:
         ax.set_xlabel(label)
         ax.set_ylabel("cycles")
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))      # counts: no fractional ticks
-    fig.suptitle(_title(f"Per-cycle distributions ({len(c)} cycles; line: mean)", result.synthetic),
+    fig.suptitle(_title(f"Per-cycle distributions ({count(len(c), 'cycle')}; line: mean)", result.synthetic),
                  fontsize=10)
     fig.savefig(path, dpi=110)

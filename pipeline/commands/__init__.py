@@ -1,6 +1,3 @@
 """One module per ``drillproc`` sub-command; each defines ``command``."""
 
-
-def count(n, noun: str) -> str:
-    """``n`` and ``noun``, in the plural unless ``n`` is 1: ``count(1, "cycle")`` is ``"1 cycle"``."""
-    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+from .._words import count  # noqa: F401  (the commands' "1 cycle" / "2 cycles")

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._words import count
 from ..stats import stat_mean
 
 logger = logging.getLogger("drillproc")
@@ -285,14 +286,14 @@ def _draw_band(ax, aligned: Aligned, name: str, scale: float, label: str):
     lo, med, hi = aligned.band(name) * scale
     ax.fill_between(aligned.time_ms, lo, hi, color=MEASURED_COLOR, alpha=0.25, lw=0,
                     label=f"{label} {BAND_PERCENTILES[0]:g}–{BAND_PERCENTILES[2]:g} % band "
-                          f"({aligned.n_windows} cycles)")
+                          f"({count(aligned.n_windows, 'cycle')})")
     ax.plot(aligned.time_ms, med, color=MEASURED_COLOR, lw=1.2, label=f"{label} median")
 
 
 def _draw_simulated(ax, aligned: Aligned, name: str, scale: float):
     med = aligned.band(name)[1] * scale
     ax.plot(aligned.time_ms, med, color=SIMULATED_COLOR, lw=1.2, ls="--",
-            label=f"simulated ({aligned.n_windows} cycles, median)")
+            label=f"simulated ({count(aligned.n_windows, 'cycle')}, median)")
 
 
 def _finish_axes(ax, ylabel):

@@ -9,6 +9,7 @@ import math
 import re
 
 from ..stats import stat_mean
+from .._words import count
 from . import provenance
 from .table2 import DISPLAY_HEADER, METHOD_NOTE, display_rows, fmt
 
@@ -354,8 +355,8 @@ def render(context: dict) -> str:
                  f'{esc(context["created"])} · after Ma et al. 2019, Adv. Mech. Eng. 11(4), Table 2 and '
                  "Figures 7–8</p>")
     parts.append(f'<p class="sub">Measured: <code>{esc(m.directory.resolve())}</code> '
-                 f'({ms["n_cycles"]} cycles analysed, {ms["n_cycles_rejected"]} rejected) · Simulated: '
-                 f'<code>{esc(s.directory.resolve())}</code> ({ss["n_cycles"]} cycles)</p>')
+                 f'({count(ms["n_cycles"], "cycle")} analysed, {ms["n_cycles_rejected"]} rejected) · Simulated: '
+                 f'<code>{esc(s.directory.resolve())}</code> ({count(ss["n_cycles"], "cycle")})</p>')
     parts.append(f'<p class="sub" id="analysed">Analysed: {esc(provenance.analysed_text(m))}</p>')
     parts += _warnings_block(context)
 
@@ -400,7 +401,7 @@ def render_measurement(context: dict) -> str:
                  f'{esc(context["created"])} · method after Ma et al. 2019, Adv. Mech. Eng. 11(4), '
                  "Figures 7–8</p>")
     parts.append(f'<p class="sub">Measured: <code>{esc(m.directory.resolve())}</code> '
-                 f'({ms["n_cycles"]} cycles analysed, {ms["n_cycles_rejected"]} rejected)</p>')
+                 f'({count(ms["n_cycles"], "cycle")} analysed, {ms["n_cycles_rejected"]} rejected)</p>')
     parts.append(f'<p class="sub" id="analysed">Analysed: {esc(provenance.analysed_text(m))}</p>')
     parts += _warnings_block(context)
     parts.append("<h2>Measured percussion performance</h2>")

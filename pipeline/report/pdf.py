@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import textwrap
 
+from .._words import count
 from . import provenance
 from .table2 import DISPLAY_HEADER, METHOD_NOTE, display_rows
 
@@ -83,7 +84,7 @@ def results_lines(context: dict) -> list[str]:
             lines.append(f"  {label:<62s} {unit:<5s} " + _columns([_stat_text(x.get(key), scale) for _, x in inputs]))
     lines += ["", "CYCLES"]
     for label, summary in inputs:
-        lines.append(f"  {label:<9s} {summary['n_strikes']} strikes, {summary['n_cycles']} cycles accepted, "
+        lines.append(f"  {label:<9s} {count(summary['n_strikes'], 'strike')}, {count(summary['n_cycles'], 'cycle')} accepted, "
                      f"{summary['n_cycles_rejected']} rejected; strikes timed: "
                      f"{strike_criteria_text(summary)}; {_rejections(summary)}")
     unc = m.get("uncertainty") or {}
@@ -179,7 +180,7 @@ def _measurement_first_page(pdf, plt, context) -> None:
     header = [h.replace(" of the mean", "\nof the mean").replace(" of cycles", "\nof cycles")
               .replace("effective ", "effective\n").replace(" uncertainty ", "\nuncertainty ")
               for h in results_mod.DISPLAY_HEADER]
-    notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
+    notes = [f"Measured: {m.directory.resolve()}  ({count(m.summary['n_cycles'], 'cycle')}, "
              f"{m.summary['n_cycles_rejected']} rejected)", f"Analysed: {provenance.analysed_text(m)}"] \
         + list(results_mod.NOTES)
     _results_page(pdf, plt, context, title="Percussion performance: measurement report",
@@ -192,10 +193,10 @@ def _table2_page(pdf, plt, context) -> None:
     header = [h.replace(" of the mean", "\nof the mean").replace(" inside ", "\ninside ")
               .replace(" of cycles", "\nof cycles") for h in DISPLAY_HEADER]
     differing = provenance.differing_text(context["parameters"], limit=4)
-    notes = [f"Measured: {m.directory.resolve()}  ({m.summary['n_cycles']} cycles, "
+    notes = [f"Measured: {m.directory.resolve()}  ({count(m.summary['n_cycles'], 'cycle')}, "
              f"{m.summary['n_cycles_rejected']} rejected)",
              f"Analysed: {provenance.analysed_text(m)}",
-             f"Simulated: {s.directory.resolve()}  ({s.summary['n_cycles']} cycles)"]
+             f"Simulated: {s.directory.resolve()}  ({count(s.summary['n_cycles'], 'cycle')})"]
     notes += ([differing] if differing else []) + [
              "Error rate = (simulated − measured) / measured × 100, as in Ma et al. 2019, Table 2.",
              "95 % CI of the mean: Student-t interval of the measured mean, on the effective number of "
