@@ -124,3 +124,16 @@ def test_sweep_refuses_a_value_given_twice(tmp_path, values, shown):
     assert r.exit_code == 2, r.output
     assert f"gives the value {shown} twice" in r.output and len(r.output.strip().splitlines()) == 1
     assert not out.exists()
+
+
+@pytest.mark.parametrize("text, shown", [("delta=1e-4,,2e-4", "has an empty value"), ("delta=1e-4,2e-4,", "has an empty value"),
+                                         ("delta+delta=1e-4,2e-4", "names 'delta' twice in its key")])
+def test_sweep_refuses_an_empty_value_or_a_name_twice_in_one_key(tmp_path, text, shown):
+    # 'delta=1e-4,,2e-4' ran two of the three values typed without a word; 'delta+delta' said
+    # "varied twice (--set X and --set X)"
+    out = tmp_path / "sw"
+    r = CliRunner().invoke(main, ["sweep", "--set", text, "--duration", "0.05", "-o", str(out)])
+    assert r.exit_code == 2, r.output
+    lines = r.output.strip().splitlines()
+    assert len(lines) == 1 and f"--set '{text}' {shown}" in lines[0], r.output
+    assert not out.exists()

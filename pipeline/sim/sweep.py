@@ -37,9 +37,13 @@ def parse_sweep_sets(assignments) -> dict:
     owner = {}                                   # parameter name -> the --set that varies it
     for text in assignments:
         key, values = parse_assignment(text)
-        vals = [v.strip() for v in values.split(",") if v.strip()]
-        if not vals:
+        vals = [v.strip() for v in values.split(",")]
+        if not any(vals):
             raise ParameterError(f"Invalid --set '{text}': expected NAME=V1,V2,...")
+        if not all(vals):
+            # ('delta=1e-4,,2e-4' ran two values where three were typed; which one was lost is unknown)
+            raise ParameterError(f"--set '{text}' has an empty value (two commas together, or one at an end); "
+                                 "give every value, e.g. delta=8e-5,1e-4,1.2e-4.")
         seen = {}
         for v in vals:
             try:
@@ -51,7 +55,11 @@ def parse_sweep_sets(assignments) -> dict:
                 raise ParameterError(f"--set '{text}' gives the value {seen[number]}{again} twice: the run would "
                                      "be simulated twice. Give each value once.")
             seen[number] = v
-        for name in (n.strip() for n in key.split("+")):
+        names = [n.strip() for n in key.split("+")]
+        for name in names:
+            if names.count(name) > 1:
+                raise ParameterError(f"--set '{text}' names '{name}' twice in its key; join different "
+                                     "parameters with '+', e.g. d_1+d_2=0.017,0.018.")
             if name in owner:
                 raise ParameterError(f"Parameter '{name}' is varied twice (--set '{owner[name]}' and --set "
                                      f"'{text}'); give each parameter in one --set only.")
