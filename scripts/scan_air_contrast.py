@@ -13,11 +13,12 @@ fixes a parameter that is not scanned for every run (e.g. ``air_volumes=rear_cha
 ``--air-volumes WHERE`` is the same for that one). ``--delta-study`` also runs delta = 0.08 and
 0.12 mm at 18 mm for each point that shows the contrast and prints its delta-study figures
 (front cavitation, f, valve impact velocity, reversal time, braking P2 peak) and
-calibrate.py's cost on them.
+calibrate.py's cost on them. ``--bounds JSON`` narrows scanned axes, e.g.
+``'{"L_2": [0.10, 0.12]}'`` (within the ranges above); the Sobol points then span the narrowed range.
 
 Usage:
   python scripts/scan_air_contrast.py [--n 256] [--no-air] [--set NAME=VALUE ...]
-                                      [--air-volumes WHERE] [--delta-study]
+                                      [--air-volumes WHERE] [--delta-study] [--bounds JSON]
 """
 
 from __future__ import annotations
@@ -54,7 +55,13 @@ def main(argv=None):
     ap.add_argument("--air-volumes", default=None, help="oil volumes that carry the air (air_volumes)")
     ap.add_argument("--delta-study", action="store_true",
                     help="also run delta = 0.08 / 0.12 mm at 18 mm for the points that show the contrast")
+    ap.add_argument("--bounds", default=None, metavar="JSON",
+                    help='narrower ranges for scanned axes, e.g. \'{"L_2": [0.10, 0.12]}\'')
     a = ap.parse_args(argv)
+    if a.bounds:
+        from search_contrast import parse_bounds
+
+        AXES.update(parse_bounds(a.bounds, dict(AXES)))
     fixed = C.parse_sets(a.set)
     if a.air_volumes:
         fixed["air_volumes"] = a.air_volumes
