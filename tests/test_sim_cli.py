@@ -74,6 +74,8 @@ def test_sweep_with_joined_keys_writes_csv(tmp_path):
     assert r.exit_code == 0, r.output
     with open(out / "sweep.csv", newline="") as fh:
         assert fh.readline().rstrip("\n") == SYNTHETIC_CSV_LINE
+        # the varied parameters' columns are named as --set names them; their units are in the preamble
+        assert fh.readline().rstrip("\n") == "# varied parameters, SI: d_1 [m], d_2 [m]"
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["d_1", "d_2", "impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz",
                              "valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_mpa",
@@ -101,6 +103,7 @@ def test_sweep_with_a_failed_run_keeps_its_row_and_exits_non_zero(tmp_path):
     assert r.exit_code == 1 and "1 of 2 sweep runs failed" in r.output
     with open(out / "sweep.csv", newline="") as fh:
         fh.readline()
+        assert fh.readline().rstrip("\n") == "# varied parameters, SI: P_in [Pa]"
         rows = list(csv.DictReader(fh))
     assert rows[0]["run_status"] == "ok" and 40 < float(rows[0]["impact_frequency_hz"]) < 45
     assert rows[1]["run_status"].startswith("failed: No steady state") and rows[1]["impact_velocity_m_s"] == "nan"

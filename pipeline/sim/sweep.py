@@ -168,6 +168,12 @@ class SweepResult:
         with atomic_dir(Path(out_dir), force=force) as tmp:
             with open(tmp / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
                 fh.write(csv_preamble(True))
+                # the varied parameters' columns carry their --set names (issue #4), so their SI units go here
+                from ..params import parameter_units
+
+                units = parameter_units()
+                fh.write("# varied parameters, SI: " + ", ".join(f"{n} [{units.get(n) or '-'}]" for n in self.names)
+                         + "\n")
                 w = csv.writer(fh)
                 w.writerow(list(self.names) + list(METRIC_COLUMNS) + ["run_status"])
                 for row, ok, msg in zip(self.rows, self.success, self.messages):
