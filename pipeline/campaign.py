@@ -22,7 +22,8 @@ COLUMNS = (
     "impact_energy_ci95_high_j", "impact_frequency_hz", "impact_frequency_ci95_low_hz",
     "impact_frequency_ci95_high_hz", "impact_power_w", "impact_power_ci95_low_w", "impact_power_ci95_high_w",
     "front_cavitation_ms_per_cycle",
-    "rear_cavitation_ms_per_cycle", "clipped_channels", "n_warnings", "window_start_s", "window_stop_s", "directory",
+    "rear_cavitation_ms_per_cycle", "clipped_channels", "n_warnings", "window_start_s", "window_stop_s",
+    "parameter_sources", "directory",
 )
 
 
@@ -82,6 +83,9 @@ def summary_row(summary: dict, directory) -> dict:
         # the part of the recording analysed (analyse --start/--stop); empty: all of it
         "window_start_s": summary.get("window", {}).get("start_s"),
         "window_stop_s": summary.get("window", {}).get("stop_s"),
+        # what the run's parameters came from beyond the shipped defaults (a --params file, --set values,
+        # a simulation's run settings): simulated rows of a sweep's settings are told apart by it
+        "parameter_sources": "; ".join(str(x) for x in (summary.get("parameter_sources") or [])[1:]),
         "directory": str(directory.resolve()),
     }
 

@@ -53,6 +53,7 @@ def test_rows_follow_the_summaries(results):
         assert row.impact_frequency_ci95_low_hz <= row.impact_frequency_hz <= row.impact_frequency_ci95_high_hz
         assert row.rear_cavitation_ms_per_cycle == s["cavitation"]["rear_ms_per_cycle"]["mean"]
         assert row.directory == str(d.resolve())
+        assert row.parameter_sources == "; ".join(s["parameter_sources"][1:])
     assert table["window_start_s"].isna().all() and table["window_stop_s"].isna().all()
     part = collect([results / "run_22MPa_part"]).iloc[0]
     assert (part.window_start_s, part.window_stop_s) == (pytest.approx(0.03), pytest.approx(0.12))
@@ -60,6 +61,7 @@ def test_rows_follow_the_summaries(results):
     # the higher supply pressure strikes harder
     assert table["impact_velocity_m_s"][1] > table["impact_velocity_m_s"][0]
     assert table["source_file"][2].startswith("pipeline.sim.simulate")
+    assert table["parameter_sources"][2] == "run: duration=0.3"          # the simulation's run setting
 
 
 def test_cli_writes_a_labelled_csv_and_refuses_to_overwrite(results, tmp_path):
