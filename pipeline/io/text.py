@@ -335,27 +335,41 @@ def analyse(path) -> TextLayout:
     return _analyse_cached(str(p), st.st_mtime_ns, st.st_size)
 
 
-def _analyse(path: Path) -> TextLayout:
-    compression = _common.compression_of(path)
+def _read_head(path) -> tuple[bytes, bool, str | None]:
+    """``(head, complete, utf16)``: the first :data:`HEAD_BYTES` of the (decompressed) content, UTF-16
+    transcoded to UTF-8 (the data are then read through _UTF16ToUTF8, see _open); whether that is the
+    whole file; the UTF-16 codec of a file with its byte-order mark, else None."""
     head = _common.read_head(path, HEAD_BYTES)
     complete = len(head) < HEAD_BYTES
     utf16 = _common.utf16_bom(head)
-    if utf16:                            # decoded here, read through _UTF16ToUTF8 (see _open)
+    if utf16:
         import codecs
 
         head = codecs.getincrementaldecoder("utf-16")(errors="replace").decode(head, final=complete).encode("utf-8")
-    if not head.strip():
-        raise FormatError(f"'{path}' is empty{' after decompression' if compression else ''}. Check the export.")
-    if _common.looks_binary(head):
-        raise FormatError(f"'{path}' is not a text export (binary content).")
+    return head, complete, utf16
+
+
+def _head_lines(head: bytes, complete: bool, utf16: str | None) -> tuple[list[str], str, bool]:
+    """``(lines, encoding, cr_lines)`` of a text file's head (:func:`_read_head`)."""
     cr_lines = b"\n" not in head and b"\r" in head       # classic Mac OS line ends (CR alone)
     if cr_lines:
         head = head.translate(_CR_TO_LF)
     encoding = utf16 or _common.detect_encoding(head)
-    lines = _decode_lines(head, "utf-8" if encoding in ("utf-8-sig", utf16) else encoding, complete)
+    return _decode_lines(head, "utf-8" if encoding in ("utf-8-sig", utf16) else encoding, complete), encoding, cr_lines
+
+
+def _analyse(path: Path) -> TextLayout:
+    compression = _common.compression_of(path)
+    head, complete, utf16 = _read_head(path)
+    if not head.strip():
+        raise FormatError(f"'{path}' is empty{' after decompression' if compression else ''}. Check the export.")
+    if _common.looks_binary(head):
+        raise FormatError(f"'{path}' is not a text export (binary content).")
+    lines, encoding, cr_lines = _head_lines(head, complete, utf16)
     found = _find_data(lines)
     if found is None:
-        raise FormatError(explain_unread(path) or f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
+        raise FormatError(explain_unread(path, lines)
+                          or f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
     start, delim, decimal, n = found
     sample = [ln for ln in lines[start:start + 50] if ln.strip()]
     # (strip line-end blanks but not the delimiter itself: a trailing TAB is a trailing delimiter)
@@ -464,26 +478,20 @@ _GROUPED = {".": re.compile(r"^[-+]?\d{1,3}(?:,\d{3})+(?:\.\d*)?$"),
             ",": re.compile(r"^[-+]?\d{1,3}(?:\.\d{3})+(?:,\d*)?$")}
 
 
-def explain_unread(path) -> str | None:
+def explain_unread(path, lines: list[str] | None = None) -> str | None:
     """Why a text file that no reader takes is no export drillproc reads, or None where nothing specific is seen.
 
     Looks at the first lines for the two layouts a numeric-row parser cannot take and which
     otherwise end in the generic "not in a recognised format": a time column of clock or calendar
     times (an absolute time axis) and numbers written with thousands marks. A grouped number is
     named only where it cannot be a decimal-comma number (``1,234.5``, ``1,234,567``, or a row
-    whose other cells use the decimal point).
+    whose other cells use the decimal point). ``lines``: the file's first lines, if already decoded.
     """
-    head = _common.read_head(path, HEAD_BYTES)
-    utf16 = _common.utf16_bom(head)
-    if utf16:
-        import codecs
-
-        head = codecs.getincrementaldecoder("utf-16")(errors="replace").decode(head, final=True).encode("utf-8")
-    if not head.strip() or _common.looks_binary(head):
-        return None
-    encoding = "utf-8" if utf16 else _common.detect_encoding(head)
-    lines = _decode_lines(head.replace(b"\r\n", b"\n").replace(b"\r", b"\n"),
-                          "utf-8" if encoding == "utf-8-sig" else encoding, len(head) < HEAD_BYTES)
+    if lines is None:
+        head, complete, utf16 = _read_head(path)
+        if not head.strip() or _common.looks_binary(head):
+            return None
+        lines = _head_lines(head, complete, utf16)[0]
     for i, line in enumerate(lines[:400]):
         for delim in ("\t", ";", ","):
             fields = _split(line, delim)
