@@ -1,7 +1,8 @@
 """The MATLAB reader and writer against MAT-files written by MATLAB itself.
 
-The only MATLAB-written v7.3 (HDF5) file available is SciPy's ``testhdf5_7.4_GLNX86.mat``
-(MATLAB R2007a: one 1x9 double), copied into ``tests/data/matlab`` with its licence. The
+SciPy's MATLAB-written v7.3 (HDF5) file ``testhdf5_7.4_GLNX86.mat`` (MATLAB R2007a: one 1x9
+double) is copied into ``tests/data/matlab`` with its licence (structs, cells and strings saved by
+a current MATLAB: tests/test_io_mat_matlab73_layout.py). The
 MATLAB-written v5 files of the same SciPy directory (structs, cells, strings, a 3-D array) are
 used where SciPy installed them (located through ``scipy.__file__``; skipped otherwise). No file
 here was written by Testlab: these check MATLAB's container layout, not Testlab's struct layout.
