@@ -241,6 +241,22 @@ def _too_many_dims(path, var: str, dims) -> FormatError:
                        "(reshape(values, size(values, 1), [])) and save the file again.")
 
 
+def _variable_name(key: str, value) -> str:
+    """The MATLAB name of variable ``key`` of a loaded file, for messages.
+
+    ``loadmat`` files a MATLAB object of a v5 file (a ``string``, a class instance: MCOS) under the
+    key ``'None'``, its name being inside the object (field ``s0``); v7.3 keeps the name, so both
+    versions of one workspace are described alike (tests/test_io_mat_matlab73_layout.py).
+    """
+    from scipy.io.matlab import MatlabOpaque
+
+    if key == "None" and isinstance(value, MatlabOpaque) and value.dtype.names and "s0" in value.dtype.names:
+        name = np.asarray(value["s0"]).reshape(-1)
+        if name.size and isinstance(name[0], bytes):
+            return name[0].decode("utf-8", errors="replace")
+    return key
+
+
 def _is_signal(value) -> bool:
     if isinstance(value, Refused):    # a struct array (or other unread part): refused if it is a signal
         return {"x_values", "y_values"} <= set(value.fields)
@@ -250,7 +266,7 @@ def _is_signal(value) -> bool:
 def _describe(path: Path, content: dict) -> Source:
     signals = [(k, v) for k, v in content.items() if not k.startswith("__") and _is_signal(v)]
     if not signals:
-        present = ", ".join(k for k in content if not k.startswith("__")) or "nothing"
+        present = ", ".join(_variable_name(k, v) for k, v in content.items() if not k.startswith("__")) or "nothing"
         raise FormatError(f"{path}: no Testlab signal struct (with x_values and y_values) found; the file holds "
                           f"{present}. Export a time signal from Testlab to MATLAB.")
     columns, parts, rates, notes = [], [], [], {"structs": [], "mat_version": "7.3" if _mat73.is_v73(path) else "5"}
