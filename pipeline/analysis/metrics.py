@@ -259,6 +259,7 @@ class FloorTime:
         self._tail = np.zeros(0)
         self._idx = []
         self._values = []               # every 8th counted sample's reading, for level_pa
+        self._joined = None             # (chunks joined, their readings): _floor_readings
         self._in = []                   # with a capped band: which centres of the wide band are in it ...
         self._devs = []                 # ... and their readings less their window's mean (the noise)
         self._n_devs = 0
@@ -357,19 +358,27 @@ class FloorTime:
         below = (sums <= thr * n) & ok
         return centres[below], sums[below] / n
 
+    def _floor_readings(self) -> np.ndarray:
+        """The readings kept for :meth:`level_pa`, joined once per chunk added (the three level
+        methods each joined them again, twice for :meth:`level_noise_pa`)."""
+        if self._joined is None or self._joined[0] != len(self._values):
+            values = np.concatenate(self._values) if self._values else np.zeros(0)
+            self._joined = (len(self._values), values)
+        return self._joined[1]
+
     def level_pa(self) -> float | None:
         """Median reading where the channel is counted at the floor, Pa (None if it never is).
 
         On a cavitating chamber this is where the sensor reads the floor: −0.09 MPa plus its zero
         offset. Below :data:`VACUUM_PA` it is an offset (no chamber holds less than vacuum).
         """
-        values = np.concatenate(self._values) if self._values else np.zeros(0)
+        values = self._floor_readings()
         return float(np.median(values)) if values.size else None
 
     def level_spread_pa(self) -> float | None:
         """Robust spread (1.4826 · MAD) of the readings behind :meth:`level_pa`, Pa: about the
         sensor noise where the chamber sits flat at its floor."""
-        values = np.concatenate(self._values) if self._values else np.zeros(0)
+        values = self._floor_readings()
         if not values.size:
             return None
         return float(1.4826 * np.median(np.abs(values - np.median(values))))
@@ -379,7 +388,7 @@ class FloorTime:
         it) (the median of Gaussian noise). A few cycles give few readings: on 1-2 cycles of the bundled
         sample (~15-30 readings at 0.23 MPa of noise) it is ~0.05-0.07 MPa, as large as the offsets
         the level is judged for."""
-        values = np.concatenate(self._values) if self._values else np.zeros(0)
+        values = self._floor_readings()
         if not values.size:
             return None
         return float(1.2533 * self.level_spread_pa() / math.sqrt(values.size))
