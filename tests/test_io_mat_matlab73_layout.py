@@ -10,6 +10,7 @@ struct groups, ``MATLAB_fields``, ``H5PATH``, cells in ``/#refs#``, UTF-16 ``cha
 layout, not against drillproc's writer. None is a Testlab export.
 """
 
+import warnings
 from pathlib import Path
 
 import h5py
@@ -55,7 +56,9 @@ def _differences(ref, ours, where: str) -> list[str]:
 
 
 def _variables(path) -> dict:
-    return {k: v for k, v in loadmat(path, **LOADMAT).items() if not k.startswith("__")}
+    with warnings.catch_warnings():         # SciPy >= 1.18 on a sparse variable: its default type will change
+        warnings.filterwarnings("ignore", message=r"The default value for `spmatrix`", category=DeprecationWarning)
+        return {k: v for k, v in loadmat(path, **LOADMAT).items() if not k.startswith("__")}
 
 
 @pytest.mark.parametrize("stem", ["v", "struct_in_cell_v"])

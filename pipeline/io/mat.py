@@ -29,6 +29,7 @@ a message naming the file and the field.
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -178,7 +179,12 @@ def _load(path):
     if _mat73.is_v73(path):
         return _mat73.load(path)
     try:
-        return loadmat(str(path), squeeze_me=True, struct_as_record=False, chars_as_strings=True)
+        with warnings.catch_warnings():
+            # SciPy 1.18 warns that sparse variables will load as sparse arrays from 1.20; drillproc
+            # refuses sparse variables whichever type they come as (the warning would be an error
+            # under the tests' filterwarnings, and is noise to a user)
+            warnings.filterwarnings("ignore", message=r"The default value for `spmatrix`", category=DeprecationWarning)
+            return loadmat(str(path), squeeze_me=True, struct_as_record=False, chars_as_strings=True)
     except NotImplementedError as exc:
         raise FormatError(f"{path}: scipy.io.loadmat cannot read this MATLAB file ({exc}). Re-export it from "
                           "Testlab as MATLAB v7 or v7.3, or as UFF 58.") from exc
