@@ -34,7 +34,24 @@ def supported_formats() -> list[str]:
 
 
 def detect_format(path) -> str:
-    """Return the name of the first reader whose ``sniff`` accepts ``path``."""
+    """Return the name of the first reader whose ``sniff`` accepts ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to probe.
+
+    Returns
+    -------
+    str
+        A key of :data:`READERS` (e.g. ``"testlab-text"``).
+
+    Raises
+    ------
+    FormatError
+        The file is missing, a directory, empty, a damaged or signal-less HDF5 file, or in no
+        supported format (the message names the supported ones and suggests ``--format``).
+    """
     path = Path(path)
     if not path.exists():
         raise FormatError(f"File '{path}' does not exist.")
@@ -86,6 +103,17 @@ def looks_like(path) -> str | None:
 
     Unlike :func:`detect_format` it never raises: it names what a file looks like in an error
     message about another reader.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to probe.
+
+    Returns
+    -------
+    str or None
+        A key of :data:`READERS`, or None for a missing, empty or unreadable file or one no
+        reader accepts.
     """
     try:
         path = Path(path)
@@ -106,6 +134,23 @@ def forced_format(path, format: str):
     accepts the file, the error (a :class:`FormatError` or :class:`DataError`, same class,
     chained to the reader's) also names that format and what to do. Other errors, and a file
     that looks like ``format`` itself or like nothing known, pass unchanged.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file the forced reader is reading.
+    format : str
+        The reader's name (a key of :data:`READERS`), as given with ``--format``.
+
+    Yields
+    ------
+    None
+
+    Raises
+    ------
+    FormatError, DataError
+        The reader's error, re-raised with the format ``path`` looks like appended when that is
+        another known format.
     """
     try:
         yield
@@ -141,6 +186,28 @@ def check_reader_options(where: str, channel_map=None, units=None, fs=None, ambi
     ``channel_map`` and ``units`` are dicts of str; ``fs`` a number of Hz; ``ambient`` a number of
     Pa (or "keep"); ``require`` a list of channel names, not one string (whose characters would
     be taken for names).
+
+    Parameters
+    ----------
+    where : str
+        The function named in the message (``"pipeline.read"``).
+    channel_map : dict of str to str, optional
+        Stored channel name -> source column name.
+    units : dict of str to str, optional
+        Channel name -> unit text.
+    fs : float, optional
+        Sample rate, Hz.
+    ambient : float or "keep", optional
+        Barometric pressure, Pa absolute.
+    require : list of str, optional
+        Channel names that must be present.
+    **_others
+        Other reader options, not checked here.
+
+    Raises
+    ------
+    ArgumentError
+        An option of the wrong type.
     """
     import numbers
     from collections.abc import Mapping

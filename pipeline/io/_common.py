@@ -40,7 +40,17 @@ RATE_RANGE_HZ = (1.0, 1.0e8)
 
 
 def plausible_rate(fs) -> bool:
-    """True for a finite sample rate within :data:`RATE_RANGE_HZ`."""
+    """True for a finite sample rate within :data:`RATE_RANGE_HZ`.
+
+    Parameters
+    ----------
+    fs : float
+        Sample rate, Hz.
+
+    Returns
+    -------
+    bool
+    """
     return math.isfinite(fs) and RATE_RANGE_HZ[0] <= fs <= RATE_RANGE_HZ[1]
 
 #: A rate from a time column without a unit (read as seconds) below this is warned of (Hz): times
@@ -66,7 +76,18 @@ _MAGIC = ((b"\x1f\x8b", "gzip"), (b"BZh", "bz2"), (b"\xfd7zXZ\x00", "xz"), (b"PK
 
 
 def compression_of(path) -> str | None:
-    """'gzip', 'bz2', 'xz', 'zip' (single member) or None, from the file's first bytes."""
+    """'gzip', 'bz2', 'xz', 'zip' (single member) or None, from the file's first bytes.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; its first 6 bytes are read.
+
+    Returns
+    -------
+    str or None
+        The compression, or None for an uncompressed file.
+    """
     with open(path, "rb") as fh:
         head = fh.read(6)
     for magic, name in _MAGIC:
@@ -115,7 +136,23 @@ class BackgroundSha256:
 
 
 def open_binary(path):
-    """Open ``path`` for reading bytes, decompressing gzip/bz2/xz/zip transparently (streamed)."""
+    """Open ``path`` for reading bytes, decompressing gzip/bz2/xz/zip transparently (streamed).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, plain or gzip/bz2/xz/zip compressed (a zip must hold exactly one file).
+
+    Returns
+    -------
+    file object
+        A binary file object of the decompressed content; close it after use.
+
+    Raises
+    ------
+    FormatError
+        A zip archive with other than one member.
+    """
     kind = compression_of(path)
     if kind is None:
         return open(path, "rb")
@@ -137,7 +174,22 @@ DECOMPRESSION_ERRORS = (EOFError, OSError, zlib.error, lzma.LZMAError, zipfile.B
 
 
 def damaged_compression(path, kind, exc) -> "DataError":
-    """The one-line error for a compressed export that cannot be read to its end."""
+    """The one-line error for a compressed export that cannot be read to its end.
+
+    Parameters
+    ----------
+    path : str or Path
+        The compressed export, named in the message.
+    kind : str
+        The compression (``"gzip"``, ``"bz2"``, ``"xz"``, ``"zip"``).
+    exc : Exception
+        The decompressor's error, quoted in the message.
+
+    Returns
+    -------
+    DataError
+        The error to raise (it is returned, not raised).
+    """
     return DataError(f"{path}: the {kind} data is truncated or corrupt ({exc}); the file was probably cut "
                      "short while copying. Copy or export it again.")
 
@@ -147,6 +199,23 @@ def read_head(path, size: int = 1 << 16) -> bytes:
 
     A compressed file cut short yields what precedes the damage (b'' if nothing can be read), so
     that the format is still recognised and the damage reported when the data are read.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, plain or compressed.
+    size : int, default 65536
+        Number of bytes wanted.
+
+    Returns
+    -------
+    bytes
+        At most ``size`` bytes.
+
+    Raises
+    ------
+    FormatError
+        A zip archive with other than one member (from :func:`open_binary`).
     """
     out = bytearray()
     try:
@@ -162,7 +231,19 @@ def read_head(path, size: int = 1 << 16) -> bytes:
 
 
 def detect_encoding(sample: bytes) -> str:
-    """'utf-8-sig' (BOM), 'utf-8' or 'latin-1' for a sample of a text file (UTF-16: :func:`utf16_bom`)."""
+    """'utf-8-sig' (BOM), 'utf-8' or 'latin-1' for a sample of a text file (UTF-16: :func:`utf16_bom`).
+
+    Parameters
+    ----------
+    sample : bytes
+        The first bytes of the file (e.g. from :func:`read_head`); a multi-byte character cut at
+        its end is not taken for invalid UTF-8.
+
+    Returns
+    -------
+    str
+        A codec name for :func:`open` / :func:`codecs.decode`.
+    """
     if sample.startswith(b"\xef\xbb\xbf"):
         return "utf-8-sig"
     decoder = __import__("codecs").getincrementaldecoder("utf-8")()
@@ -177,6 +258,16 @@ def utf16_bom(sample: bytes) -> str | None:
     """'utf-16-le' or 'utf-16-be' for a sample that starts with a UTF-16 byte-order mark, else None.
 
     (A UTF-32 little-endian BOM starts like UTF-16's: it is no UTF-16 file.)
+
+    Parameters
+    ----------
+    sample : bytes
+        The first bytes of the file.
+
+    Returns
+    -------
+    str or None
+        A codec name, or None.
     """
     if sample.startswith(b"\xff\xfe\x00\x00"):
         return None
@@ -188,7 +279,19 @@ def utf16_bom(sample: bytes) -> str | None:
 
 
 def looks_binary(sample: bytes) -> bool:
-    """True if a sample has NUL bytes or many control characters (not a text export)."""
+    """True if a sample has NUL bytes or many control characters (not a text export).
+
+    Parameters
+    ----------
+    sample : bytes
+        The first bytes of the file; the first 4096 are counted. An empty sample counts as binary.
+
+    Returns
+    -------
+    bool
+        True when there is a NUL byte or more than 1 % control characters (other than tab,
+        newline, vertical tab, form feed, carriage return).
+    """
     if not sample:
         return True
     if b"\x00" in sample:
@@ -222,6 +325,20 @@ class Column:
 
     @classmethod
     def from_label(cls, label: str, unit: str | None = None) -> "Column":
+        """A column from its source label, the unit taken from the label's decoration unless given.
+
+        Parameters
+        ----------
+        label : str
+            The column label as written (``'p_rear [bar]'``); surrounding space is stripped.
+        unit : str, optional
+            A unit given elsewhere (units row, attribute); None or ``""`` uses the label's
+            decoration (``bar``), if any.
+
+        Returns
+        -------
+        Column
+        """
         label = str(label).strip()
         name, deco_unit = split_name_unit(label)
         return cls(label, name or label, unit if unit not in (None, "") else deco_unit)
@@ -299,15 +416,54 @@ class Source:
     time_unitless: bool = False
 
     def where(self, row: int) -> str:
+        """Where data row ``row`` is in the file, for messages (``"line 12"``, or ``"sample 12"``).
+
+        Parameters
+        ----------
+        row : int
+            Data row (sample) index, 0-based.
+
+        Returns
+        -------
+        str
+        """
         return self.locate(row) if self.locate else f"sample {row}"
 
     def where_gap(self, row: int) -> str:
-        """Where samples are missing just before data row ``row`` (a time jump into it)."""
+        """Where samples are missing just before data row ``row`` (a time jump into it).
+
+        Parameters
+        ----------
+        row : int
+            Data row (sample) index, 0-based, of the first sample after the gap.
+
+        Returns
+        -------
+        str
+            From :attr:`locate_gap`, else :meth:`where`.
+        """
         return self.locate_gap(row) if self.locate_gap else self.where(row)
 
 
 def source_from_recording(rec: Recording, path, fmt: str) -> Source:
-    """Describe an already-read Recording as a Source (used to re-ingest canonical files)."""
+    """Describe an already-read Recording as a Source (used to re-ingest canonical files).
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording to describe; its channels are read chunk by chunk when the blocks are
+        iterated.
+    path : str or Path
+        The recording's file.
+    fmt : str
+        Registry name recorded as the Source's format.
+
+    Returns
+    -------
+    Source
+        One column per channel in the recording's units, its sample rate as the only rate
+        evidence, its header, start time and synthetic flag.
+    """
     names = rec.channel_names
     cols = [Column(n, n, rec.info[n].unit) for n in names]
 
@@ -339,6 +495,25 @@ def check_simultaneous(path, starts: dict, interval: float | None) -> float | No
     channels that start more than half a sample ``interval`` (s) apart would pair a P1 sample with
     a P2 sample of another instant, and eq. 11 would mix the two: a one-line FormatError says
     which channels and how far apart. Without a usable interval any difference above 1e-9 s counts.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, named in the message.
+    starts : dict of str to float
+        Channel label -> time of its first sample, s.
+    interval : float or None
+        Sample interval, s.
+
+    Returns
+    -------
+    float or None
+        The earliest start time, s; None when ``starts`` is empty.
+
+    Raises
+    ------
+    FormatError
+        The start times differ by more than the tolerance.
     """
     if not starts:
         return None
@@ -354,11 +529,32 @@ def check_simultaneous(path, starts: dict, interval: float | None) -> float | No
 
 
 def norm_key(key: str) -> str:
+    """``key`` lower-cased without spaces, underscores, hyphens and dots (``'Sample Rate'`` -> ``'samplerate'``).
+
+    Parameters
+    ----------
+    key : str
+        A header key or column name (anything else is converted with ``str``).
+
+    Returns
+    -------
+    str
+    """
     return re.sub(r"[\s_\-.]+", "", str(key)).lower()
 
 
 def parse_number(text) -> float | None:
-    """The first number in ``text`` (decimal point or comma), or None."""
+    """The first number in ``text`` (decimal point or comma), or None.
+
+    Parameters
+    ----------
+    text : str or number
+        A header value; an int or float (not bool) is returned as a float.
+
+    Returns
+    -------
+    float or None
+    """
     if isinstance(text, (int, float, np.integer, np.floating)) and not isinstance(text, bool):
         return float(text)
     m = _NUMBER.search(str(text))
@@ -376,7 +572,19 @@ _FREQ_FACTORS = {"hz": 1.0, "khz": 1e3, "mhz": 1e6, "s/s": 1.0, "sps": 1.0, "sam
 
 
 def time_unit_factor(unit: str | None) -> float | None:
-    """Factor to seconds for a time unit (None unit -> 1.0); None if not a time unit."""
+    """Factor to seconds for a time unit (None unit -> 1.0); None if not a time unit.
+
+    Parameters
+    ----------
+    unit : str or None
+        A time unit (``s``, ``ms``, ``us``, ``µs``, ``ns``, ``min`` ...), brackets and spaces
+        ignored; None, ``""`` or ``"none"`` mean seconds.
+
+    Returns
+    -------
+    float or None
+        Seconds per unit.
+    """
     if unit is None or str(unit).strip() in ("", "none", "NONE"):
         return 1.0
     return _TIME_FACTORS.get(re.sub(r"\s+", "", str(unit)).strip("[]()").lower())
@@ -389,7 +597,22 @@ _GROUP_ANY = re.compile(r"(?<=\d)[ \u00a0\u202f'\u2019](?=\d{3}(?![\d]))")
 def ungroup(text: str, decimal: str | None) -> str:
     """``text`` without the digit-group marks of a number: ``'204 800 Hz'`` -> ``'204800 Hz'``; with the file's
     ``decimal`` mark known, the other of ``.``/``,`` before a group of three digits is a group mark too
-    (``'204,800 Hz'`` in a file whose decimal mark is ``.`` is 204800 Hz, not 204.8 Hz)."""
+    (``'204,800 Hz'`` in a file whose decimal mark is ``.`` is 204800 Hz, not 204.8 Hz).
+
+    Parameters
+    ----------
+    text : str
+        A number as written, possibly with a unit.
+    decimal : str or None
+        The file's decimal mark, ``"."`` or ``","``; None removes only the marks that are never
+        decimal marks.
+
+    Returns
+    -------
+    str
+        The text with group marks removed (and a decimal comma turned into a point when
+        ``decimal`` is ``","``).
+    """
     text = _GROUP_ANY.sub("", str(text))
     if decimal in (".", ","):
         other = re.escape("," if decimal == "." else ".")
@@ -406,6 +629,23 @@ def rate_from_header(key: str, value, decimal: str | None = None) -> tuple[float
 
     ``decimal``: the decimal mark of the file's numbers (``"."`` or ``","``), which tells a digit-group
     mark from a decimal mark in a text value (:func:`ungroup`).
+
+    Parameters
+    ----------
+    key : str
+        Header key; a rate key (``Sampling frequency``, ``fs`` ...) or an increment key (``dt``,
+        ``Increment`` ...), spelling normalised by :func:`norm_key`.
+    value : str or number
+        Header value, with an optional unit (``"204.8 kHz"``, ``"4.88281E-06 s"``).
+    decimal : str, optional
+        The file's decimal mark, ``"."`` or ``","``.
+
+    Returns
+    -------
+    tuple of (float, bool) or None
+        The rate in Hz, and whether it was derived from an increment (to be snapped by
+        :func:`snap_rate`); None when the field is no rate field or not a positive number in a
+        known unit.
     """
     k = norm_key(key)
     k = re.sub(r"\((hz|s)\)$|\[(hz|s)\]$", "", k)
@@ -437,6 +677,19 @@ def bad_rate_field(key: str, value, decimal: str | None = None) -> str | None:
 
     Returns None when the field is no rate field, is empty, or :func:`rate_from_header`
     reads it; else a description (``"not a positive number of Hz"``) for a message.
+
+    Parameters
+    ----------
+    key : str
+        Header key.
+    value : str or number
+        Header value.
+    decimal : str, optional
+        The file's decimal mark, ``"."`` or ``","``.
+
+    Returns
+    -------
+    str or None
     """
     k = re.sub(r"\((hz|s)\)$|\[(hz|s)\]$", "", norm_key(key))
     if k not in _RATE_KEYS and k not in _DELTA_KEYS:
@@ -449,11 +702,33 @@ def bad_rate_field(key: str, value, decimal: str | None = None) -> str | None:
 
 
 def is_start_key(key: str) -> bool:
+    """True for a header key that names the start date/time (``Start time``, ``Date`` ...).
+
+    Parameters
+    ----------
+    key : str
+        Header key, spelling normalised by :func:`norm_key`.
+
+    Returns
+    -------
+    bool
+    """
     return norm_key(key) in _START_KEYS
 
 
 def iso_time(text) -> str | None:
-    """ISO 8601 form of a header date/time string in a few common layouts, else None."""
+    """ISO 8601 form of a header date/time string in a few common layouts, else None.
+
+    Parameters
+    ----------
+    text : str
+        A date/time as written in a header.
+
+    Returns
+    -------
+    str or None
+        ``datetime.isoformat()`` of the parsed time (with an offset only if the text gave one).
+    """
     import datetime as dt
 
     s = str(text).strip()
@@ -469,7 +744,17 @@ def iso_time(text) -> str | None:
 
 
 def start_time_from_header(header: dict):
-    """ISO 8601 start time from the first header field that names one and parses, else None."""
+    """ISO 8601 start time from the first header field that names one and parses, else None.
+
+    Parameters
+    ----------
+    header : dict
+        Header key -> value.
+
+    Returns
+    -------
+    str or None
+    """
     for key, value in header.items():
         if is_start_key(key):
             start_time = iso_time(value)
@@ -478,6 +763,17 @@ def start_time_from_header(header: dict):
     return None
 
 def truthy(value) -> bool:
+    """True for a header value that reads as yes (``yes``, ``true``, ``1``, ``y``, case-insensitive, by prefix).
+
+    Parameters
+    ----------
+    value : object
+        Converted with ``str``.
+
+    Returns
+    -------
+    bool
+    """
     return str(value).strip().lower().startswith(("yes", "true", "1", "y"))
 
 
@@ -488,6 +784,16 @@ def snap_rate(fs: float) -> float:
     ``1 / 4.88281E-06 s`` is 204800.08 Hz: within :data:`SNAP_TOLERANCE` of the
     standard rate 204800 Hz, so 204800 is returned. Rates near no standard value
     snap to the nearest integer Hz under the same tolerance, else are returned unchanged.
+
+    Parameters
+    ----------
+    fs : float
+        A derived sample rate, Hz; a non-finite or non-positive value is returned unchanged.
+
+    Returns
+    -------
+    float
+        The snapped rate, Hz.
     """
     if not math.isfinite(fs) or fs <= 0:
         return fs
@@ -500,6 +806,17 @@ def snap_rate(fs: float) -> float:
 
 
 def disagree(a: float, b: float) -> bool:
+    """True if two sample rates differ by more than :data:`RATE_TOLERANCE` (relative to the larger).
+
+    Parameters
+    ----------
+    a, b : float
+        Sample rates, Hz.
+
+    Returns
+    -------
+    bool
+    """
     return abs(a - b) > RATE_TOLERANCE * max(a, b)
 
 
@@ -518,7 +835,23 @@ class RateDecision:
 
 
 def resolve_declared_rate(source: Source) -> RateDecision | None:
-    """The rate declared by headers/attributes, cross-checked among themselves (None if none)."""
+    """The rate declared by headers/attributes, cross-checked among themselves (None if none).
+
+    Parameters
+    ----------
+    source : Source
+        Its ``rates`` evidence is read; derived rates are snapped (:func:`snap_rate`).
+
+    Returns
+    -------
+    RateDecision or None
+        The first declared rate, with all evidence listed.
+
+    Raises
+    ------
+    DataError
+        Two declared rates more than 0.1 % apart.
+    """
     decided = None
     evidence = []
     for ev in source.rates:
@@ -544,6 +877,19 @@ TIME_NAMES = frozenset(_TIME_NAMES)
 
 
 def is_time_column(col: Column, index: int) -> bool:
+    """True for a column that is the time axis: named as one with a time unit (or none), or the first column with a seconds-like unit.
+
+    Parameters
+    ----------
+    col : Column
+        The column.
+    index : int
+        Its position among the columns, 0-based.
+
+    Returns
+    -------
+    bool
+    """
     n = norm_key(col.name)
     if n in _TIME_NAMES or n.startswith("time"):
         return time_unit_factor(col.unit) is not None
@@ -551,7 +897,17 @@ def is_time_column(col: Column, index: int) -> bool:
 
 
 def is_known_unit(unit: str | None) -> bool:
-    """True for an empty unit, a time unit, a pressure unit or another unit an extra channel may have."""
+    """True for an empty unit, a time unit, a pressure unit or another unit an extra channel may have.
+
+    Parameters
+    ----------
+    unit : str or None
+        Unit text, brackets ignored.
+
+    Returns
+    -------
+    bool
+    """
     u = strip_brackets(str(unit or ""))
     return (u == "" or time_unit_factor(u) is not None or is_pressure_unit(u) or absolute_base(u) is not None
             or u.lower() in OTHER_UNITS or u.lower() in ("%", "deg", "°"))
@@ -561,6 +917,16 @@ def time_unit_problem(col: Column) -> str | None:
     """What is wrong when ``col`` is named as a time axis (``Time``, ``t``) but its unit is no known unit.
 
     A known unit that is not a time unit (``t [°C]``) is a data column, not a problem.
+
+    Parameters
+    ----------
+    col : Column
+        The column.
+
+    Returns
+    -------
+    str or None
+        The problem, worded to follow the column's name in a message; None when there is none.
     """
     key = norm_key(col.name)
     if col.unit is None or not (key in _TIME_NAMES or key.startswith("time")) or is_known_unit(col.unit):
@@ -577,6 +943,16 @@ def auto_target(name: str) -> str | None:
 
     ``P1``..``P4`` (``p_2``, ``P3 valve``), ``front``/``rear``/``back``,
     ``valve left``/``valve right`` (case-insensitive).
+
+    Parameters
+    ----------
+    name : str
+        Source column name (without its unit decoration).
+
+    Returns
+    -------
+    str or None
+        ``"P1"`` .. ``"P4"``.
     """
     s = _simple(name)
     m = re.match(r"^p ?([1-4])(?![0-9])", s)
@@ -597,7 +973,20 @@ def auto_target(name: str) -> str | None:
 
 
 def match_column(columns: list, wanted: str) -> list[int]:
-    """Indices of columns whose label or undecorated name equals ``wanted`` (case-insensitive)."""
+    """Indices of columns whose label or undecorated name equals ``wanted`` (case-insensitive).
+
+    Parameters
+    ----------
+    columns : list of Column
+        The source's columns.
+    wanted : str
+        Label or name given by the user (``--channel P2=<wanted>``).
+
+    Returns
+    -------
+    list of int
+        Indices into ``columns``; exact label matches win over name matches.
+    """
     w_label = str(wanted).strip().lower()
     w_name = split_name_unit(str(wanted))[0].strip().lower()
     hits = [i for i, c in enumerate(columns) if c.label.strip().lower() == w_label]
@@ -643,6 +1032,34 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
     = value·factor − ambient, the original unit kept. Without it, P1-P4 in such a unit are refused
     (other channels are kept in their source unit); ``ambient="keep"`` (``drillproc info``) keeps P1-P4
     in their source unit too and lists them in ``source.notes["absolute"]`` (``{"P1": "bar(a)"}``).
+
+    Parameters
+    ----------
+    source : Source
+        The described file; ``source.notes`` gains ``"ambiguous"`` / ``"absolute"`` entries in the
+        ``"keep"`` modes.
+    channel_map : dict of str to str, optional
+        Stored name -> source label or name.
+    units : dict of str to str, optional
+        Stored or source name -> unit text.
+    ambiguous : {"refuse", "keep"}, default "refuse"
+        What to do with two columns that match one of P1..P4.
+    ambient : float or "keep", optional
+        Barometric pressure at the test, Pa absolute.
+
+    Returns
+    -------
+    list of ChannelPlan
+        P1..P4 first (in order), then other mapped names, then the kept columns.
+
+    Raises
+    ------
+    ChannelError
+        A ``channel_map`` entry that matches no, several or an already mapped column; an
+        ambiguous P1..P4 under ``"refuse"``; a ``units`` key naming no channel.
+    UnitError
+        P1..P4 without a unit, in an unknown unit, or in an absolute unit without ``ambient``;
+        an unknown unit given in ``units``.
     """
     columns = source.columns
     available = ", ".join(f"'{c.label}'" for c in columns) or "(none)"
@@ -770,7 +1187,21 @@ class _GapTracker:
         self.open_start: int | None = None
 
     def feed(self, values: np.ndarray, offset: int) -> list | None:
-        """Track block ``values`` starting at sample ``offset``; return the first run that ended here."""
+        """Track block ``values`` starting at sample ``offset``; return the first run that ended here.
+
+        Parameters
+        ----------
+        values : ndarray, shape (n_rows,)
+            One channel's values in this block.
+        offset : int
+            Sample index of ``values[0]`` in the whole recording.
+
+        Returns
+        -------
+        list of int or None
+            ``[start, stop)`` sample indices of the first run of non-finite samples that ended in
+            this block, or None.
+        """
         bad = ~np.isfinite(values)
         finished = []
         if not bad.any():
@@ -795,6 +1226,18 @@ class _GapTracker:
         return finished[0] if finished else None
 
     def close(self, n_total: int) -> list | None:
+        """End the tracking; return the run still open at the end of the data, or None.
+
+        Parameters
+        ----------
+        n_total : int
+            Number of samples in the recording (the end of an open run).
+
+        Returns
+        -------
+        list of int or None
+            ``[start, n_total)``, or None when no run was open.
+        """
         if self.open_start is not None:
             run = [self.open_start, n_total]
             self.runs.append(run)
@@ -859,6 +1302,34 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     against the declared rate (0.1 %), NaN runs (unless ``allow_gaps``). The
     source file's sha256 is computed meanwhile in a worker thread and left in
     ``source.notes["_sha256"]`` for :func:`provenance`.
+
+    Parameters
+    ----------
+    source : Source
+        The described file.
+    sink : object
+        With ``begin(plans)`` and ``append(dict of str to ndarray)`` (:class:`MemorySink`, the
+        HDF5 writer of :mod:`pipeline.ingest`).
+    channel_map, units, ambiguous, ambient
+        See :func:`plan_channels`.
+    fs : float, optional
+        Sample rate, Hz; overrides the declared and time-column rates (a disagreement is logged).
+    allow_gaps : bool, default False
+        Keep runs of NaN samples instead of refusing them.
+
+    Returns
+    -------
+    Result
+        The rate decision, sample count, channel plans and gaps found.
+
+    Raises
+    ------
+    DataError
+        Non-increasing or jumping time, disagreeing rates, no rate, an implausible rate, NaN
+        gaps (unless ``allow_gaps``), pressure beyond 1000 MPa, no data rows, or the file changed
+        while read.
+    ChannelError, UnitError
+        From :func:`plan_channels`.
     """
     with BackgroundSha256(source.path) as checksum:
         result = _convert(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
@@ -1018,9 +1489,22 @@ class MemorySink:
     """Collect channels in memory (for :func:`pipeline.read`)."""
 
     def begin(self, plans):
+        """Start one list of blocks per planned channel.
+
+        Parameters
+        ----------
+        plans : list of ChannelPlan
+        """
         self.parts = {p.name: [] for p in plans}
 
     def append(self, block: dict):
+        """Keep one block of each channel.
+
+        Parameters
+        ----------
+        block : dict of str to ndarray
+            Channel name -> values of this block, SI.
+        """
         for name, arr in block.items():
             self.parts[name].append(arr)
 
@@ -1030,11 +1514,39 @@ class MemorySink:
 
 
 def channel_infos(plans) -> list:
+    """The :class:`~pipeline.recording.ChannelInfo` of each planned channel, in plan order.
+
+    Parameters
+    ----------
+    plans : list of ChannelPlan
+
+    Returns
+    -------
+    list of ChannelInfo
+    """
     return [ChannelInfo(p.name, p.unit, p.original_unit, p.source_label, p.description) for p in plans]
 
 
 def provenance(source: Source, result: Result, options: dict) -> dict:
-    """The provenance document of a recording made from ``source``."""
+    """The provenance document of a recording made from ``source``.
+
+    Parameters
+    ----------
+    source : Source
+        The read file; its sha256 left by :func:`process` in ``notes["_sha256"]`` is taken (and
+        removed), else computed.
+    result : Result
+        What :func:`process` found.
+    options : dict
+        The reader options; those left at their defaults are omitted.
+
+    Returns
+    -------
+    dict
+        Source file name, path, size and sha256, format, options, versions, channel mapping,
+        sample-rate decision, reader notes, and (when present) first sample time, gaps and
+        ambient pressure.
+    """
     from .. import __version__
 
     path = Path(source.path)
@@ -1074,7 +1586,31 @@ def _unset(value) -> bool:
 def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, ambiguous="refuse",
                 ambient=None, **ignored) -> Recording:
     """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance); ``ambiguous``,
-    ``ambient`` (Pa absolute, or "keep"): see :func:`plan_channels`."""
+    ``ambient`` (Pa absolute, or "keep"): see :func:`plan_channels`.
+
+    Parameters
+    ----------
+    source : Source
+        The described file.
+    channel_map, units, ambiguous, ambient
+        See :func:`plan_channels`.
+    fs : float, optional
+        Sample rate, Hz.
+    allow_gaps : bool, default False
+        Keep NaN runs.
+    **ignored
+        Other options (e.g. ``require``), accepted and ignored.
+
+    Returns
+    -------
+    Recording
+        In memory, pressures in gauge Pa.
+
+    Raises
+    ------
+    DataError, ChannelError, UnitError
+        See :func:`process`.
+    """
     sink = MemorySink()
     options = {"channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps,
                "ambient_pa": ambient if ambient != "keep" else None}

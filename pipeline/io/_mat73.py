@@ -53,7 +53,22 @@ H5_ERRORS = (OSError, RuntimeError, KeyError, ValueError)
 
 
 def damaged(path, where: str | None, exc) -> FormatError:
-    """The one-line error for HDF5 damage met while reading ``where`` (a field) of ``path``."""
+    """The one-line error for HDF5 damage met while reading ``where`` (a field) of ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, named in the message.
+    where : str or None
+        The variable or field (``"Signal.y_values.values"``); None for the file's structure.
+    exc : Exception
+        The h5py error, quoted.
+
+    Returns
+    -------
+    FormatError
+        Returned, not raised.
+    """
     part = f"{where} cannot be read" if where else "its HDF5 structure cannot be read"
     return FormatError(f"{path}: {part} ({type(exc).__name__}: {exc}); the MATLAB v7.3 file is damaged "
                        "(a truncated or corrupted copy?). Copy or export it again.")
@@ -66,6 +81,16 @@ def is_v73(path) -> bool:
     text. What marks the version is the one MATLAB and scipy read, the version word at bytes 124-127
     (major version 2 beside the ``IM``/``MI`` endian indicator; v5 has 1), or an HDF5 superblock
     signature at byte 512 after a MATLAB header.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; its first 520 bytes are read.
+
+    Returns
+    -------
+    bool
+        False also for a file that cannot be read.
     """
     try:
         with open(path, "rb") as fh:
@@ -102,6 +127,12 @@ class Refused:
         self.fields = tuple(fields)
 
     def error(self) -> FormatError:
+        """The :class:`~pipeline.errors.FormatError` to raise where the refused part is used.
+
+        Returns
+        -------
+        FormatError
+        """
         return FormatError(self.message)
 
 
@@ -135,6 +166,18 @@ class LazyArray:
 
     def read(self, h5, start: int, stop: int) -> np.ndarray:
         """Rows ``start:stop`` as a float64 (rows, columns) array, read from the open file ``h5``.
+
+        Parameters
+        ----------
+        h5 : h5py.File
+            The MAT-file, open (:func:`open_file`).
+        start, stop : int
+            Row (sample) range, ``stop`` exclusive.
+
+        Returns
+        -------
+        ndarray, shape (stop - start, n_columns)
+            float64, in the file's units.
 
         Raises
         ------
@@ -200,11 +243,49 @@ class _Decoder:
         self.h5 = h5
 
     def refused(self, where: str, what: str, fields=()) -> Refused:
+        """A :class:`Refused` placeholder for the part at ``where``.
+
+        Parameters
+        ----------
+        where : str
+            The field (``"Signal.y_values"``).
+        what : str
+            What it is, worded to follow ``where`` (``"is a sparse matrix"``).
+        fields : sequence of str, optional
+            The field names of a refused struct array.
+
+        Returns
+        -------
+        Refused
+        """
         return Refused(f"{self.path}: {where} {what}; drillproc reads Testlab signal structs (one struct per "
                        "signal, or one grouped struct with a values matrix and a cell of names). Re-export the "
                        "signals from Testlab.", fields)
 
     def decode(self, obj, where: str, depth: int = 0, lazy: bool = False):
+        """The loadmat-like value of an HDF5 group or dataset (see the module docstring).
+
+        Parameters
+        ----------
+        obj : h5py.Group or h5py.Dataset
+            The variable or field.
+        where : str
+            Its MATLAB name, for messages.
+        depth : int, default 0
+            Nesting depth; beyond 32 the part is refused.
+        lazy : bool, default False
+            Leave a numeric array in the file as a :class:`LazyArray` (a ``values`` field).
+
+        Returns
+        -------
+        object
+            :class:`Struct`, str, number, ndarray, :class:`LazyArray` or :class:`Refused`.
+
+        Raises
+        ------
+        FormatError
+            HDF5 damage while reading it.
+        """
         import h5py
 
         if depth > _MAX_DEPTH:
@@ -219,6 +300,21 @@ class _Decoder:
             raise damaged(self.path, where, exc) from None
 
     def group(self, g, where: str, depth: int):
+        """A struct group as :class:`Struct`; a sparse matrix, object or struct array as :class:`Refused`.
+
+        Parameters
+        ----------
+        g : h5py.Group
+            The group.
+        where : str
+            Its MATLAB name.
+        depth : int
+            Nesting depth.
+
+        Returns
+        -------
+        Struct or Refused
+        """
         import h5py
 
         cls = _attr_text(g, "MATLAB_class")
@@ -240,6 +336,23 @@ class _Decoder:
         return Struct(fields)
 
     def dataset(self, ds, where: str, depth: int, lazy: bool):
+        """A dataset as a number, string, array, cell, :class:`LazyArray` or :class:`Refused`.
+
+        Parameters
+        ----------
+        ds : h5py.Dataset
+            The dataset.
+        where : str
+            Its MATLAB name.
+        depth : int
+            Nesting depth.
+        lazy : bool
+            Leave numeric data in the file (:class:`LazyArray`).
+
+        Returns
+        -------
+        object
+        """
         import h5py
 
         cls = _attr_text(ds, "MATLAB_class")
@@ -268,6 +381,21 @@ class _Decoder:
         return _squeeze(arr)
 
     def empty(self, ds, cls, where):
+        """An empty array (``MATLAB_empty`` = 1) of the class's type and MATLAB dimensions, squeezed.
+
+        Parameters
+        ----------
+        ds : h5py.Dataset
+            Holds the dimensions as its data.
+        cls : str or None
+            The ``MATLAB_class``.
+        where : str
+            Its MATLAB name.
+
+        Returns
+        -------
+        ndarray
+        """
         try:
             dims = tuple(int(d) for d in np.asarray(ds[()]).reshape(-1))[::-1]
         except (TypeError, ValueError):
@@ -280,6 +408,19 @@ class _Decoder:
         return np.empty(dims, dtype=dtype).squeeze()
 
     def chars(self, ds, where):
+        """A char array (UTF-16 code units) as str, or an array of str for several rows.
+
+        Parameters
+        ----------
+        ds : h5py.Dataset
+            The char dataset.
+        where : str
+            Its MATLAB name.
+
+        Returns
+        -------
+        str, ndarray of str, or Refused
+        """
         codes = np.asarray(ds[()])
         if codes.dtype.kind not in "iu":
             return self.refused(where, f"is a char array stored as {codes.dtype}, not UTF-16 code units")
@@ -288,6 +429,22 @@ class _Decoder:
         return rows[0] if len(rows) == 1 else np.array(rows)
 
     def cell(self, ds, where, depth):
+        """A cell array: an object array of the decoded elements (a null reference as :class:`Refused`).
+
+        Parameters
+        ----------
+        ds : h5py.Dataset
+            Of object references.
+        where : str
+            Its MATLAB name; element ``k`` is named ``where{k}`` (1-based).
+        depth : int
+            Nesting depth.
+
+        Returns
+        -------
+        object
+            Squeezed object array, or the element itself for a 1-element cell.
+        """
         refs = np.asarray(ds[()], dtype=object).T
         out = np.empty(refs.shape, dtype=object)
         for k, (idx, ref) in enumerate(np.ndenumerate(refs)):
@@ -300,7 +457,24 @@ class _Decoder:
 
 
 def load(path) -> dict:
-    """``{variable: value}`` of a v7.3 MAT-file (see the module docstring for the types)."""
+    """``{variable: value}`` of a v7.3 MAT-file (see the module docstring for the types).
+
+    Parameters
+    ----------
+    path : str or Path
+        The v7.3 MAT-file.
+
+    Returns
+    -------
+    dict of str to object
+        Variable name -> decoded value, in creation order where the file tracks it, else in
+        natural name order (``Signal_2`` before ``Signal_10``).
+
+    Raises
+    ------
+    FormatError
+        Not readable HDF5, or HDF5 damage while decoding.
+    """
     import h5py
 
     path = Path(path)
@@ -337,7 +511,18 @@ def _tracks_order(h5) -> bool:
 
 
 def open_file(path):
-    """The file opened for the block reads of :class:`LazyArray` (a context manager)."""
+    """The file opened for the block reads of :class:`LazyArray` (a context manager).
+
+    Parameters
+    ----------
+    path : str or Path
+        The v7.3 MAT-file.
+
+    Returns
+    -------
+    h5py.File
+        Open for reading; close it (or use ``with``).
+    """
     import h5py
 
     return h5py.File(path, "r")

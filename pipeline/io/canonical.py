@@ -14,6 +14,18 @@ DESCRIPTION = "drillproc canonical HDF5 recording"
 
 
 def sniff(path) -> bool:
+    """True for an HDF5 file whose ``drillproc_format`` attribute names the canonical format.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to probe.
+
+    Returns
+    -------
+    bool
+        False also for a file that cannot be opened.
+    """
     try:
         import h5py
 
@@ -26,7 +38,28 @@ def sniff(path) -> bool:
 
 
 def read(path, **options) -> Recording:
-    """Open a canonical recording; channels are read lazily by slice until ``close()``."""
+    """Open a canonical recording; channels are read lazily by slice until ``close()``.
+
+    Parameters
+    ----------
+    path : str or Path
+        A canonical drillproc ``.h5`` recording.
+    **options
+        Accepted for the registry's common signature and ignored (:func:`pipeline.io.read` refuses
+        options that would change a canonical recording).
+
+    Returns
+    -------
+    Recording
+        Backed by the open HDF5 file (channels are h5py datasets); close it with ``rec.close()``
+        or use it as a context manager.
+
+    Raises
+    ------
+    FormatError
+        Not readable HDF5, not a drillproc recording, damaged metadata (invalid JSON, schema
+        violation, implausible sample rate) or a channel missing or of the wrong length.
+    """
     import h5py
 
     try:

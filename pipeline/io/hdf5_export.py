@@ -62,6 +62,18 @@ def _attr(obj, names):
 
 
 def sniff(path) -> bool:
+    """True for an HDF5 file with numeric 1-D or 2-D datasets that is neither a drillproc recording nor a MATLAB v7.3 file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to probe.
+
+    Returns
+    -------
+    bool
+        False also for a file that cannot be opened.
+    """
     try:
         import h5py
 
@@ -84,6 +96,15 @@ def _numeric_datasets(h5) -> list:
     found = []
 
     def visit(name, obj):
+        """:meth:`h5py.Group.visititems` callback: keep a numeric 1-D or 2-D dataset of more than one element.
+
+        Parameters
+        ----------
+        name : str
+            The object's path in the file.
+        obj : h5py.Group or h5py.Dataset
+            The object.
+        """
         if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "fiu" and obj.ndim in (1, 2) and obj.size > 1:
             found.append(obj)
 
@@ -113,7 +134,30 @@ def _rates_of(objs, scope_names) -> tuple[list, list]:
 
 
 def open_source(path, **options) -> Source:
-    """Describe an HDF5 export as a :class:`~pipeline.io._common.Source` (read by slices)."""
+    """Describe an HDF5 export as a :class:`~pipeline.io._common.Source` (read by slices).
+
+    Parameters
+    ----------
+    path : str or Path
+        The HDF5 export.
+    **options
+        Accepted and ignored (applied by :func:`~pipeline.io._common.read_source`).
+
+    Returns
+    -------
+    Source
+        One column per channel dataset (or per channel of a 2-D dataset), units from their
+        attributes, rate evidence from rate or increment attributes, a time dataset as time
+        column; the blocks re-open the file and read it by slices of :data:`BLOCK` samples.
+
+    Raises
+    ------
+    FormatError
+        No numeric datasets, no channel datasets, datasets of different lengths, or channel
+        names or units that do not match a 2-D dataset.
+    UnitError
+        A dataset named as the time axis with a unit that is no time unit.
+    """
     import h5py
 
     path = Path(path)
@@ -275,5 +319,24 @@ def open_source(path, **options) -> Source:
 
 
 def read(path, **options):
-    """Read an HDF5 export into an in-memory :class:`~pipeline.recording.Recording`."""
+    """Read an HDF5 export into an in-memory :class:`~pipeline.recording.Recording`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The HDF5 export.
+    **options
+        ``channel_map``, ``units``, ``fs`` (Hz), ``allow_gaps``, ``ambiguous``, ``ambient``
+        (Pa absolute): see :func:`pipeline.io._common.read_source`.
+
+    Returns
+    -------
+    Recording
+        In memory, pressures in gauge Pa.
+
+    Raises
+    ------
+    FormatError, DataError, ChannelError, UnitError
+        See :func:`open_source` and :func:`pipeline.io._common.process`.
+    """
     return _common.read_source(open_source(path), **options)

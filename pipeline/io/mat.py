@@ -47,6 +47,18 @@ BLOCK = 1 << 18
 
 
 def sniff(path) -> bool:
+    """True for a file starting with ``MATLAB`` (the header text of a v5, v7 or v7.3 MAT-file).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to probe.
+
+    Returns
+    -------
+    bool
+        False also for a file that cannot be read.
+    """
     try:
         with open(path, "rb") as fh:
             return fh.read(10).startswith(b"MATLAB")
@@ -188,7 +200,28 @@ def _load(path):
 
 
 def open_source(path, **options) -> Source:
-    """Describe a Testlab .mat export as a :class:`~pipeline.io._common.Source`."""
+    """Describe a Testlab .mat export as a :class:`~pipeline.io._common.Source`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.mat`` file (v5/v7, loaded whole by scipy; v7.3, values read by blocks).
+    **options
+        Accepted and ignored (applied by :func:`~pipeline.io._common.read_source`).
+
+    Returns
+    -------
+    Source
+        One column per signal (or per column of a grouped values matrix), rate evidence from
+        ``x_values.increment``, header fields from ``File_Header``.
+
+    Raises
+    ------
+    FormatError
+        Not a readable MAT-file, no Testlab signal struct, a malformed or refused field (struct
+        array, object, sparse matrix, values of more than two dimensions, channels in rows),
+        signals of different lengths or start times.
+    """
     path = Path(path)
     content = _load(path)
     try:
@@ -380,5 +413,24 @@ def _describe(path: Path, content: dict) -> Source:
 
 
 def read(path, **options):
-    """Read a Testlab .mat export into a :class:`~pipeline.recording.Recording`."""
+    """Read a Testlab .mat export into a :class:`~pipeline.recording.Recording`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.mat`` file.
+    **options
+        ``channel_map``, ``units``, ``fs`` (Hz), ``allow_gaps``, ``ambiguous``, ``ambient``
+        (Pa absolute): see :func:`pipeline.io._common.read_source`.
+
+    Returns
+    -------
+    Recording
+        In memory, pressures in gauge Pa.
+
+    Raises
+    ------
+    FormatError, DataError, ChannelError, UnitError
+        See :func:`open_source` and :func:`pipeline.io._common.process`.
+    """
     return _common.read_source(open_source(path), **options)

@@ -123,9 +123,38 @@ def _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fi
     data_line = f"line {start + 1}"
 
     def fits(fields):
+        """True if a row's fields (all, or the non-empty ones) are as many as the data columns.
+
+        Parameters
+        ----------
+        fields : list of str or None
+            The row's fields; None (no such row) does not fit.
+
+        Returns
+        -------
+        bool
+        """
         return fields is not None and (len(fields) == n_cols or len([f for f in fields if f != ""]) == n_cols)
 
     def count_error(row, fields, what, note="", also=""):
+        """The :class:`DataError` for a names or units row whose field count does not match the data.
+
+        Parameters
+        ----------
+        row : int
+            The row's line index, 0-based.
+        fields : list of str
+            Its fields.
+        what : str
+            What the row is (``"names row"``), for the message.
+        note, also : str, default ""
+            Text added after the line number and after the field count.
+
+        Returns
+        -------
+        DataError
+            Returned, not raised.
+        """
         return DataError(f"{path}: the {what} (line {row + 1}{note}) has {len(fields)} fields{also} but the data "
                          f"rows have {n_cols} (like {data_line}); it must have one field per data column. Repair "
                          "the export.")
@@ -209,6 +238,18 @@ class _CRToLF(io.RawIOBase):
         return True
 
     def readinto(self, buffer):
+        """Fill ``buffer`` with the next bytes of the stream (:meth:`io.RawIOBase.readinto`).
+
+        Parameters
+        ----------
+        buffer : writable bytes-like
+            Filled from its start.
+
+        Returns
+        -------
+        int
+            Number of bytes written; 0 at the end of the stream.
+        """
         data = self._raw.read(len(buffer))
         buffer[:len(data)] = data.translate(_CR_TO_LF)
         return len(data)
@@ -239,6 +280,18 @@ class _UTF16ToUTF8(io.RawIOBase):
         return True
 
     def readinto(self, buffer):
+        """Fill ``buffer`` with the next bytes of the stream (:meth:`io.RawIOBase.readinto`).
+
+        Parameters
+        ----------
+        buffer : writable bytes-like
+            Filled from its start.
+
+        Returns
+        -------
+        int
+            Number of bytes written; 0 at the end of the stream.
+        """
         while len(self._out) < len(buffer) and not self._done:
             data = self._raw.read(1 << 20)
             self._out += self._decoder.decode(data, final=not data).encode("utf-8")
@@ -329,7 +382,29 @@ def _analyse_cached(path: str, mtime_ns: int, size: int) -> TextLayout:
 
 
 def analyse(path) -> TextLayout:
-    """Find the layout of a text export; raise :class:`FormatError` if it is not one."""
+    """Find the layout of a text export; raise :class:`FormatError` if it is not one.
+
+    The result is cached by path, modification time and size (do not modify it).
+
+    Parameters
+    ----------
+    path : str or Path
+        The text file, plain or compressed.
+
+    Returns
+    -------
+    TextLayout
+        Encoding, compression, delimiter, decimal mark, field count, first data line, names and
+        units rows, header fields, rate evidence, columns (time column included) and the time
+        column's index and factor to seconds.
+
+    Raises
+    ------
+    FormatError
+        An empty or binary file, or no numeric data rows in its first megabyte.
+    OSError
+        The file cannot be read.
+    """
     p = Path(path)
     st = p.stat()
     return _analyse_cached(str(p), st.st_mtime_ns, st.st_size)
@@ -486,6 +561,18 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
     times (an absolute time axis) and numbers written with thousands marks. A grouped number is
     named only where it cannot be a decimal-comma number (``1,234.5``, ``1,234,567``, or a row
     whose other cells use the decimal point). ``lines``: the file's first lines, if already decoded.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, named in the message.
+    lines : list of str, optional
+        Its first lines, decoded; read from the file when omitted.
+
+    Returns
+    -------
+    str or None
+        A one-line message naming the line, column (and its name) and what to export instead.
     """
     if lines is None:
         head, complete, utf16 = _read_head(path)
@@ -517,7 +604,18 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
 
 
 def sniff(path) -> bool:
-    """A text export with a header block before the data (key/value lines or BEGIN...END)."""
+    """A text export with a header block before the data (key/value lines or BEGIN...END).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to probe.
+
+    Returns
+    -------
+    bool
+        False also for a UFF file, a file in no text layout, or one that cannot be read.
+    """
     try:
         return not _is_uff(path) and analyse(path).has_header_block
     except (FormatError, OSError, ValueError):
@@ -554,6 +652,20 @@ class _Lines:
         lands on the same row whatever pandas counted as a row before it (a lone CR, a quoted newline).
         With ``blank_lines`` (a list), it holds, at each yield, the numbers of the blank lines skipped
         since the previous data row.
+
+        Parameters
+        ----------
+        start_row : int, default 0
+            First data row to yield, 0-based.
+        byte_offset : int, optional
+            Byte position (after the header lines) where data row ``start_row`` begins.
+        blank_lines : list, optional
+            Filled with the 1-based numbers of the blank lines skipped before each yielded row.
+
+        Yields
+        ------
+        tuple of (int, int, str)
+            Data row (0-based), line number (1-based), the line's text without its line end.
         """
         lay = self.layout
         with _open(lay) as fh:
@@ -583,13 +695,36 @@ class _Lines:
                 row += 1
 
     def line_of(self, row: int) -> str:
+        """Where data row ``row`` is: ``"line N"`` (1-based), or ``"data row N"`` past the end of the file.
+
+        Parameters
+        ----------
+        row : int
+            Data row, 0-based.
+
+        Returns
+        -------
+        str
+        """
         for r, lineno, _ in self.rows(row):
             return f"line {lineno}"
         return f"data row {row + 1}"
 
     def blank_before(self, row: int, starts: list) -> bool:
         """Whether blank lines lie just before data row ``row``; ``starts`` holds ``(first row, byte
-        offset)`` of each parsed block (the walk starts at the block holding the row)."""
+        offset)`` of each parsed block (the walk starts at the block holding the row).
+
+        Parameters
+        ----------
+        row : int
+            Data row, 0-based.
+        starts : list of tuple of (int, int)
+            ``(first row, byte offset)`` of each block parsed so far.
+
+        Returns
+        -------
+        bool
+        """
         import bisect
 
         k = bisect.bisect_right([r for r, _ in starts], row) - 1
@@ -609,7 +744,18 @@ class _Lines:
     def gap_before(self, row: int) -> str:
         """Where the samples missing just before data row ``row`` were: the blank line(s) the parser
         skipped between rows ``row - 1`` and ``row`` when there are any (a data line exported empty),
-        else the line of row ``row``."""
+        else the line of row ``row``.
+
+        Parameters
+        ----------
+        row : int
+            Data row, 0-based.
+
+        Returns
+        -------
+        str
+            E.g. ``"line 104, blank (the data resume on line 105)"`` or ``"line 105"``.
+        """
         blanks: list = []
         for r, lineno, _ in self.rows(max(row - 1, 0), blank_lines=blanks):
             if r < row:
@@ -652,12 +798,35 @@ class _View(io.RawIOBase):
         return True
 
     def readinto(self, buffer):
+        """Fill ``buffer`` with the next bytes of the stream (:meth:`io.RawIOBase.readinto`).
+
+        Parameters
+        ----------
+        buffer : writable bytes-like
+            Filled from its start.
+
+        Returns
+        -------
+        int
+            Number of bytes written; 0 at the end of the stream.
+        """
         n = min(len(buffer), len(self._view) - self._pos)
         buffer[:n] = self._view[self._pos:self._pos + n]
         self._pos += n
         return n
 
     def read(self, size=-1):
+        """The next ``size`` bytes (all that are left when ``size`` is None or negative).
+
+        Parameters
+        ----------
+        size : int, default -1
+            Number of bytes wanted.
+
+        Returns
+        -------
+        bytes
+        """
         stop = len(self._view) if size is None or size < 0 else min(self._pos + size, len(self._view))
         out = self._view[self._pos:stop].tobytes()
         self._pos = stop
@@ -716,6 +885,22 @@ def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | 
     size = size or CHUNK_BYTES
 
     def parse(piece, buf):
+        """Parse one piece with pandas; return ``(values or exception or None, (after_blank, ends_blank))``.
+
+        Parameters
+        ----------
+        piece : memoryview
+            The bytes of the piece (``buf[:n]``), whole lines.
+        buf : bytearray
+            The buffer holding it (searched for blank lines).
+
+        Returns
+        -------
+        tuple
+            ``(values, (after, ends_blank))``: ``values`` an ndarray of shape (n_rows, n_fields), or the
+            parser's exception, or None for a piece with no rows; ``after``/``ends_blank`` from
+            :func:`_blank_runs` (``(None, False)`` without ``delimiter``).
+        """
         try:
             values = pd.read_csv(_View(piece), **read_kw).to_numpy(dtype=np.float64)
         except pd.errors.EmptyDataError:
@@ -848,7 +1033,33 @@ def _declared_samples(header: dict):
 
 
 def open_source(path, *, format_name: str = NAME, **options) -> Source:
-    """Describe a text export as a :class:`~pipeline.io._common.Source` (data streamed in blocks)."""
+    """Describe a text export as a :class:`~pipeline.io._common.Source` (data streamed in blocks).
+
+    Parameters
+    ----------
+    path : str or Path
+        The text export, plain or compressed.
+    format_name : str, default "testlab-text"
+        Registry name recorded in the Source (``"csv"`` for :mod:`pipeline.io.csv_plain`).
+    **options
+        Accepted and ignored (the reader options are applied by
+        :func:`~pipeline.io._common.read_source`).
+
+    Returns
+    -------
+    Source
+        Data columns (time column excluded), rate evidence from the header, a ``blocks()``
+        generator parsing the numeric rows in pieces of :data:`CHUNK_BYTES` (time in s), and
+        locators naming file lines for messages.
+
+    Raises
+    ------
+    FormatError
+        Not a text export (:func:`analyse`).
+    DataError, UnitError
+        A names or units row that does not match the data, or a time column with an unknown unit;
+        a bad cell or row when the blocks are read.
+    """
     lay = analyse(path)
     if lay.problem is not None:
         raise type(lay.problem)(str(lay.problem))   # (a fresh one: the layout is cached)
@@ -940,5 +1151,24 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
 
 
 def read(path, **options):
-    """Read a text export into a :class:`~pipeline.recording.Recording` (see :func:`pipeline.io._common.read_source`)."""
+    """Read a text export into a :class:`~pipeline.recording.Recording` (see :func:`pipeline.io._common.read_source`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The text export, plain or compressed.
+    **options
+        ``channel_map``, ``units``, ``fs`` (Hz), ``allow_gaps``, ``ambiguous``, ``ambient``
+        (Pa absolute): see :func:`pipeline.io._common.read_source`.
+
+    Returns
+    -------
+    Recording
+        In memory, pressures in gauge Pa.
+
+    Raises
+    ------
+    FormatError, DataError, ChannelError, UnitError
+        See :func:`open_source` and :func:`pipeline.io._common.process`.
+    """
     return _common.read_source(open_source(path), **options)

@@ -58,7 +58,20 @@ FUNCTION_TYPES = {
 
 
 def sniff(path) -> bool:
-    """A '-1' delimiter line followed by a dataset number (e.g. '58', '58b', '151')."""
+    """A '-1' delimiter line followed by a dataset number (e.g. '58', '58b', '151').
+
+    Only the first 512 bytes are read (a compressed UFF file is not recognised).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to probe.
+
+    Returns
+    -------
+    bool
+        False also for a file that cannot be read.
+    """
     try:
         with open(path, "rb") as fh:
             head = fh.read(512)
@@ -399,7 +412,20 @@ class _Channel:
                            "not a number in its fixed-width field. The file is damaged; copy or export it again.")
 
     def take(self, fh, m: int) -> np.ndarray:
-        """The next ``m`` values (fewer where the dataset ends first)."""
+        """The next ``m`` values (fewer where the dataset ends first).
+
+        Parameters
+        ----------
+        fh : binary file object
+            The UFF file, open for reading (the channel seeks to its own place in it).
+        m : int
+            Number of values wanted (x and y counted separately for uneven spacing).
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            float64, ``k <= m``, in the file's ordinate unit.
+        """
         lay = self.layout
         if lay.kind == "bin":
             size = np.dtype(lay.dtype).itemsize
@@ -427,7 +453,17 @@ class _Channel:
         return out
 
     def remaining(self, fh) -> int:
-        """Values not taken yet (reads the rest of the dataset)."""
+        """Values not taken yet (reads the rest of the dataset).
+
+        Parameters
+        ----------
+        fh : binary file object
+            The UFF file, open for reading.
+
+        Returns
+        -------
+        int
+        """
         left = self._have
         if self.layout.kind == "bin":
             return left + (self.layout.stop - self.pos) // np.dtype(self.layout.dtype).itemsize
@@ -500,7 +536,31 @@ def _load_sets(path, checked: bool = False):
 
 
 def open_source(path, **options) -> Source:
-    """Describe a UFF 58 file as a :class:`~pipeline.io._common.Source` (data streamed where the layout allows)."""
+    """Describe a UFF 58 file as a :class:`~pipeline.io._common.Source` (data streamed where the layout allows).
+
+    Parameters
+    ----------
+    path : str or Path
+        The UFF file (ASCII 58 or binary 58b).
+    **options
+        Accepted and ignored (applied by :func:`~pipeline.io._common.read_source`).
+
+    Returns
+    -------
+    Source
+        One column per time history (name from ``rsp_ent_name`` or ID line 1, unit from the
+        ordinate units label), rate evidence from the abscissa increment, and the abscissa as
+        time column for uneven spacing.
+
+    Raises
+    ------
+    FormatError
+        A truncated file, no readable dataset 58, no time history, complex data, mixed abscissa
+        spacing, functions of different lengths, channels not starting at one time, or a NaN
+        abscissa start.
+    DataError
+        A function holding other than the values its record 7 declares.
+    """
     path = Path(path)
     marks = _check_complete(path)
     plan = _plan(path, marks)
@@ -552,6 +612,17 @@ def function_type(code) -> str:
     """``"4 (frequency response function)"``: a UFF 58 function type code by number and name.
 
     Also used by the mat reader for a numeric ``function_record.type``.
+
+    Parameters
+    ----------
+    code : int, float or str
+        The function type code.
+
+    Returns
+    -------
+    str
+        E.g. ``"1 (time response)"``; a code that is no integer or not in :data:`FUNCTION_TYPES`
+        is described as such.
     """
     try:
         number = float(code)
@@ -702,5 +773,24 @@ def _describe(path: Path, time_sets: list, names: list, blocks, uneven: bool, ho
 
 
 def read(path, **options):
-    """Read a UFF 58 file into a :class:`~pipeline.recording.Recording`."""
+    """Read a UFF 58 file into a :class:`~pipeline.recording.Recording`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The UFF file.
+    **options
+        ``channel_map``, ``units``, ``fs`` (Hz), ``allow_gaps``, ``ambiguous``, ``ambient``
+        (Pa absolute): see :func:`pipeline.io._common.read_source`.
+
+    Returns
+    -------
+    Recording
+        In memory, pressures in gauge Pa.
+
+    Raises
+    ------
+    FormatError, DataError, ChannelError, UnitError
+        See :func:`open_source` and :func:`pipeline.io._common.process`.
+    """
     return _common.read_source(open_source(path), **options)

@@ -99,6 +99,24 @@ def write_testlab_text(rec, path, *, delimiter="\t", decimal=".", encoding="utf-
         Significant digits of the numbers.
     newline : str
         ``"\\n"`` or ``"\\r\\n"``.
+    gzip : bool, optional
+        Compress; by default from the ``.gz`` suffix.
+    force : bool, default False
+        Overwrite an existing ``path``; without it an existing file is refused.
+    channels : list of str, optional
+        The channels to write, in order; all of ``rec.channel_names`` by default.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OutputExistsError, UnsafeOutputError
+        ``path`` exists and ``force`` is False, or is a path no output may replace.
+    ValueError
+        A comma delimiter with a decimal comma, or an unknown ``style``.
     """
     if delimiter == "," and decimal == ",":
         raise ValueError("a comma delimiter needs a decimal point")
@@ -155,6 +173,48 @@ def write_csv(rec, path, *, delimiter=",", decimal=".", unit="bar", units_row=Fa
 
     ``decoration`` is ``"[]"`` (``p [bar]``) or ``"()"`` (``p (bar)``); with
     ``units_row=True`` the names are undecorated and the units follow in a row.
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording (SI).
+    path : str or Path
+        Output file; a ``.gz`` suffix (or ``gzip=True``) writes gzip-compressed text.
+    delimiter : str, default ","
+        Field delimiter.
+    decimal : str, default "."
+        Decimal mark, ``"."`` or ``","`` (a comma needs another delimiter; not checked here).
+    unit : str, default "bar"
+        Pressure unit written for channels stored in Pa.
+    units_row : bool, default False
+        Undecorated names and a units row under them.
+    decoration : {"[]", "()"}, default "[]"
+        Brackets around the unit in the names row.
+    time_column : bool, default True
+        A first column ``time`` in s (``k / fs``).
+    encoding : str, default "utf-8"
+        Encoding of the names and units rows (the numbers are ASCII).
+    gzip : bool, optional
+        Compress; by default from the ``.gz`` suffix.
+    precision : int, default 10
+        Significant digits of the numbers.
+    newline : str, default "\\n"
+        Line end.
+    force : bool, default False
+        Overwrite an existing ``path``; without it an existing file is refused.
+    channels : list of str, optional
+        The channels to write, in order; all of ``rec.channel_names`` by default.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OutputExistsError, UnsafeOutputError
+        ``path`` exists and ``force`` is False, or is a path no output may replace
+        (:func:`pipeline._output.check_output`).
     """
     path = Path(path)
     cols = _columns(rec, unit, channels)
@@ -187,6 +247,41 @@ def write_h5_export(rec, path, *, layout="channels", unit="bar", rate_attr="samp
     ``layout="matrix"``: one 2-D dataset ``/<group>/signals`` (samples x channels)
     with ``channel_names`` and ``units`` attributes and the rate on the dataset.
     ``time_dataset=True`` adds ``/<group>/time`` in s (and, with ``rate_attr=None``, no rate attribute).
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording (SI).
+    path : str or Path
+        Output file.
+    layout : {"channels", "matrix"}, default "channels"
+        One dataset per channel, or one 2-D dataset.
+    unit : str, default "bar"
+        Pressure unit written for channels stored in Pa.
+    rate_attr : str or None, default "sample_rate"
+        Name of the rate attribute; an increment name (``increment``, ``dt``, ``delta_t``,
+        ``wf_increment``) holds ``1 / fs`` in s, any other ``fs`` in Hz; None writes none.
+    time_dataset : bool, default False
+        Add a ``time`` dataset, s.
+    group : str, default "measurement"
+        The group holding the datasets.
+    force : bool, default False
+        Overwrite an existing ``path``; without it an existing file is refused.
+    channels : list of str, optional
+        The channels to write, in order; all of ``rec.channel_names`` by default.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OutputExistsError, UnsafeOutputError
+        ``path`` exists and ``force`` is False, or is a path no output may replace
+        (:func:`pipeline._output.check_output`).
+    ValueError
+        An unknown ``layout``.
     """
     import h5py
 
@@ -235,6 +330,32 @@ def write_uff58(rec, path, *, binary=False, unit="bar", force=False, channels=No
 
     The abscissa increment is printed with 6 significant digits (``%13.5e``) as in
     real files, so the reader has to snap it to the nominal rate.
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording (SI).
+    path : str or Path
+        Output file.
+    binary : bool, default False
+        Write binary 58b datasets instead of ASCII 58.
+    unit : str, default "bar"
+        Pressure unit written for channels stored in Pa.
+    force : bool, default False
+        Overwrite an existing ``path``; without it an existing file is refused.
+    channels : list of str, optional
+        The channels to write, in order; all of ``rec.channel_names`` by default.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OutputExistsError, UnsafeOutputError
+        ``path`` exists and ``force`` is False, or is a path no output may replace
+        (:func:`pipeline._output.check_output`).
     """
     import pyuff
 
@@ -275,6 +396,40 @@ def write_mat(rec, path, *, unit="bar", grouped=True, var="Signal", force=False,
     ``version="7.3"`` writes the same variables the way MATLAB's ``save -v7.3`` lays them out
     (see :func:`_write_mat73`), the sample data chunk by chunk (memory stays bounded);
     ``compression="gzip"`` deflates the values as MATLAB does by default.
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording (SI).
+    path : str or Path
+        Output file.
+    unit : str, default "bar"
+        Pressure unit written for channels stored in Pa.
+    grouped : bool, default True
+        One struct for all channels (they must share a unit), else one struct per channel.
+    var : str, default "Signal"
+        Name of the struct (``Signal``), or prefix of the per-channel structs (``Signal_0`` ...).
+    version : {"5", "7.3"}, default "5"
+        MAT-file version.
+    compression : str, optional
+        HDF5 filter of the v7.3 values (``"gzip"``); ignored for v5.
+    force : bool, default False
+        Overwrite an existing ``path``; without it an existing file is refused.
+    channels : list of str, optional
+        The channels to write, in order; all of ``rec.channel_names`` by default.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OutputExistsError, UnsafeOutputError
+        ``path`` exists and ``force`` is False, or is a path no output may replace
+        (:func:`pipeline._output.check_output`).
+    ValueError
+        ``grouped`` with channels of several units, or an unknown ``version``.
     """
     path = Path(path)
     cols = _columns(rec, unit, channels)
@@ -284,6 +439,21 @@ def write_mat(rec, path, *, unit="bar", grouped=True, var="Signal", force=False,
         raise ValueError(f"unknown MATLAB file version {version!r} (5 or 7.3)")
 
     def struct(names, units, values):
+        """The Testlab signal struct (``x_values``, ``y_values``, ``function_record``) of some channels.
+
+        Parameters
+        ----------
+        names : list of str
+            The channel names (a cell of names when several).
+        units : list of str
+            Their written units (the first is used).
+        values : list of tuple of (str, float)
+            ``(channel, factor from stored unit)``: the sample data, read from ``rec`` when written.
+
+        Returns
+        -------
+        dict
+        """
         names_cell = np.empty(len(names), dtype=object)
         names_cell[:] = names
         return {
@@ -397,9 +567,28 @@ def _write_mat73(rec, path, content, *, compression=None) -> None:
                     return name
 
         def cls(obj, name):
+            """Set the ``MATLAB_class`` attribute of ``obj`` to ``name``.
+
+            Parameters
+            ----------
+            obj : h5py.Group or h5py.Dataset
+            name : str
+                The MATLAB class (``"struct"``, ``"double"``, ``"char"``, ``"cell"``).
+            """
             _mat73_text_attr(obj, "MATLAB_class", name)
 
         def put(group, name, value):
+            """Write ``value`` as the MATLAB variable or field ``name`` of ``group`` (see :func:`_write_mat73`).
+
+            Parameters
+            ----------
+            group : h5py.Group
+                The parent (the file, a struct's group or ``/#refs#``).
+            name : str
+                The variable or field name.
+            value : dict, str, ndarray of object, list of tuple of (str, float), or number
+                Struct, string, 1-D cell, sample data of channels, or a scalar.
+            """
             if isinstance(value, dict):
                 g = group.create_group(name)
                 cls(g, "struct")
