@@ -131,6 +131,25 @@ class DrillParams:
 
         Raises :class:`ParameterError` naming the parameter for an unknown name or a value of
         the wrong kind.
+
+        Parameters
+        ----------
+        name : str
+            A parameter name.
+        value : str, float, int or bool
+            The new value; text is converted to the current value's type (bool: ``1``, ``true``,
+            ``yes``, ``on`` are True, any other text False; int: a whole number; float: finite).
+            A value of another parameter type is returned unchanged.
+
+        Returns
+        -------
+        bool, int, float or object
+            The converted value, in the parameter's SI unit.
+
+        Raises
+        ------
+        ParameterError
+            Unknown name, or a value of the wrong kind.
         """
         if name not in self._values:
             raise ParameterError(f"Unknown parameter '{name}'. Known parameters: "
@@ -166,7 +185,25 @@ class DrillParams:
         return f"; give {si}, e.g. {name}={self._values[name]:g}"
 
     def replace(self, _source: str = "override", **changes) -> "DrillParams":
-        """Return a copy with ``changes`` applied (names must exist; text is converted)."""
+        """Return a copy with ``changes`` applied (names must exist; text is converted).
+
+        Parameters
+        ----------
+        _source : str, default "override"
+            Label of this change in :attr:`sources` (``"--set"`` from :func:`load_params`).
+        **changes
+            Parameter name -> new value (converted by :meth:`coerce`).
+
+        Returns
+        -------
+        DrillParams
+            A new, validated instance; ``self`` is unchanged.
+
+        Raises
+        ------
+        ParameterError
+            An unknown name, a value of the wrong kind, or a value the schema refuses.
+        """
         values = dict(self._values)
         for k, v in changes.items():
             values[k] = self.coerce(k, v)
@@ -215,6 +252,16 @@ class DrillParams:
 
         Negative (sub-atmospheric) gauge pressures do not press the seal, so
         they are clipped at zero.
+
+        Parameters
+        ----------
+        p1, p2 : float or ndarray
+            Front- and rear-chamber gauge pressures, Pa (broadcast together).
+
+        Returns
+        -------
+        float or ndarray
+            F_f, N, of the broadcast shape of ``p1`` and ``p2``.
         """
         c1, c2, c0 = self.seal_coefficients
         return c1 * np.maximum(p1, 0.0) + c2 * np.maximum(p2, 0.0) + c0
@@ -228,6 +275,16 @@ def parameter_files(params: "DrillParams") -> list[dict]:
     path and content hash. The shipped defaults are identified by the drillproc commit, and the
     ``--set`` entries carry their values; neither is a file here. A source that is no longer a
     readable file gets ``sha256`` None.
+
+    Parameters
+    ----------
+    params : DrillParams
+        Its ``sources`` are read; the first (the shipped defaults) and ``--set`` entries are left out.
+
+    Returns
+    -------
+    list of dict
+        ``{"source": as given, "path": absolute path, "sha256": hex digest or None}`` per file.
     """
     from .recording import file_sha256
 
@@ -257,6 +314,15 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
     Returns
     -------
     DrillParams
+        Validated against ``schemas/drill.schema.json``; values in SI units.
+
+    Raises
+    ------
+    ArgumentError
+        ``path`` not a file name, or ``overrides`` not a dict.
+    ParameterError
+        A missing, unreadable or invalid TOML file, an unknown or misplaced parameter, a
+        value of the wrong kind or one the schema refuses (from the file or ``overrides``).
     """
     import os
 
@@ -309,7 +375,27 @@ def parameter_units() -> dict:
 
 
 def parse_assignment(text: str, option: str = "--set", example: str = "delta=1e-4") -> tuple[str, str]:
-    """Split ``'NAME=VALUE'`` (from ``option``); raise a ParameterError naming the bad text."""
+    """Split ``'NAME=VALUE'`` (from ``option``); raise a ParameterError naming the bad text.
+
+    Parameters
+    ----------
+    text : str
+        ``NAME=VALUE``; space around both is stripped.
+    option : str, default "--set"
+        The option named in the error.
+    example : str, default "delta=1e-4"
+        Example shown in the error.
+
+    Returns
+    -------
+    tuple of (str, str)
+        Name and value, both as text.
+
+    Raises
+    ------
+    ParameterError
+        No ``=``, or an empty name or value.
+    """
     name, sep, value = str(text).partition("=")
     name, value = name.strip(), value.strip()
     if not sep or not name or not value:
@@ -321,6 +407,23 @@ def parse_overrides(items, option: str = "--set") -> dict:
     """``["delta=1e-4", "m_p=8"]`` (repeated ``option``) -> ``{"delta": "1e-4", "m_p": "8"}``.
 
     A parameter given twice is a ParameterError naming both: the last one used to win without a word.
+
+    Parameters
+    ----------
+    items : iterable of str or None
+        ``NAME=VALUE`` texts.
+    option : str, default "--set"
+        The option named in errors.
+
+    Returns
+    -------
+    dict of str to str
+        Name -> value text (converted later by :meth:`DrillParams.coerce`).
+
+    Raises
+    ------
+    ParameterError
+        A malformed item, or a name given twice.
     """
     values, given = {}, {}
     for text in items or ():

@@ -75,6 +75,25 @@ def file_sha256(path, chunk: int = 1 << 22, cancel=None) -> str | None:
     """Hex sha256 of a file, read in chunks into one reused buffer.
 
     With ``cancel`` (a :class:`threading.Event`) the read stops once it is set and None is returned.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    chunk : int, default 4194304
+        Bytes read at a time.
+    cancel : threading.Event, optional
+        Stops the read when set.
+
+    Returns
+    -------
+    str or None
+        64 hex digits; None when cancelled.
+
+    Raises
+    ------
+    OSError
+        The file cannot be read.
     """
     h = hashlib.sha256()
     buf = bytearray(chunk)
@@ -91,7 +110,24 @@ def file_sha256(path, chunk: int = 1 << 22, cancel=None) -> str | None:
 
 
 def history_entry(function: str, options: dict | None = None, **extra) -> dict:
-    """A processing-history entry: tool version, function, options, time."""
+    """A processing-history entry: tool version, function, options, time.
+
+    Parameters
+    ----------
+    function : str
+        What ran (``"pipeline.ingest.ingest"``).
+    options : dict, optional
+        Its options; converted to JSON-compatible values (arrays to lists, paths and other
+        objects to text).
+    **extra
+        Further fields of the entry (e.g. ``input_sha256``), converted likewise.
+
+    Returns
+    -------
+    dict
+        ``{"tool", "version", "function", "options", "time"}`` plus ``extra``; ``time`` in ISO
+        8601 UTC.
+    """
     from . import __version__
 
     entry = {"tool": "drillproc", "version": __version__, "function": function,
@@ -319,7 +355,22 @@ class Recording:
             yield start, {n: self.get(n, start, stop) for n in names}
 
     def add_history(self, function: str, options: dict | None = None, **extra) -> dict:
-        """Append a processing-history entry (tool version, ``function``, ``options``, time) and return it."""
+        """Append a processing-history entry (tool version, ``function``, ``options``, time) and return it.
+
+        Parameters
+        ----------
+        function : str
+            What ran.
+        options : dict, optional
+            Its options (made JSON-compatible).
+        **extra
+            Further fields of the entry.
+
+        Returns
+        -------
+        dict
+            The entry appended to :attr:`history` (see :func:`history_entry`).
+        """
         entry = history_entry(function, options, **extra)
         self.history.append(entry)
         return entry
@@ -363,6 +414,13 @@ class Recording:
         -------
         Path
             ``path``.
+
+        Raises
+        ------
+        OutputExistsError, UnsafeOutputError
+            ``path`` exists and ``force`` is False, or is a path no output may replace.
+        FormatError
+            The metadata do not match ``schemas/recording.schema.json`` (e.g. no samples).
         """
         import h5py
 

@@ -34,6 +34,16 @@ def lag1_autocorrelation(values) -> float | None:
     """Lag-1 autocorrelation r₁ = Σ (x_i − x̄)(x_{i+1} − x̄) / Σ (x_i − x̄)² of the finite values, in order.
 
     None with fewer than :data:`SERIAL_MIN_N` values or no spread.
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        One value per cycle, in cycle order; non-finite values are left out.
+
+    Returns
+    -------
+    float or None
+        r₁, dimensionless.
     """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
@@ -60,6 +70,18 @@ def bias_corrected_lag1(r1: float | None, n: int) -> float | None:
     cell): for ρ = 0.5, n = 60 the mean r₁ is 0.449, against 0.450 from (1 + 4ρ)/n and 0.458 from
     (1 + 3ρ)/n; for ρ = 0, n = 12, −0.083 against −1/n. None when ``r1`` is None. Not clipped: 1 or
     more (a strong trend) gives the floor of :func:`effective_n`.
+
+    Parameters
+    ----------
+    r1 : float or None
+        Lag-1 autocorrelation from :func:`lag1_autocorrelation`.
+    n : int
+        Number of values it was estimated from.
+
+    Returns
+    -------
+    float or None
+        The corrected r, dimensionless (may exceed 1).
     """
     if r1 is None:
         return None
@@ -71,6 +93,18 @@ def effective_n(n: int, r1: float | None) -> float:
 
     ``n`` itself when r₁ is None or not positive; never below 2 (one degree of freedom). The formula
     alone: :func:`describe` passes the bias-corrected r₁ (:func:`bias_corrected_lag1`).
+
+    Parameters
+    ----------
+    n : int
+        Number of values.
+    r1 : float or None
+        Their lag-1 autocorrelation (bias-corrected, as :func:`describe` passes it).
+
+    Returns
+    -------
+    float
+        n_eff, at most ``n``; at least 2 when ``n`` >= 2 and r₁ > 0.
     """
     if r1 is None or r1 <= 0.0 or n < 2:
         return float(n)
@@ -126,6 +160,16 @@ def standard_error(values) -> float:
     """Standard error of the mean of the finite values in cycle order, std/√n_eff (0 for fewer than two).
 
     n_eff is :func:`effective_n` of their bias-corrected lag-1 autocorrelation, as in :func:`describe`.
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        One value per cycle, in cycle order; non-finite values are left out.
+
+    Returns
+    -------
+    float
+        In the unit of ``values``.
     """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
@@ -162,6 +206,15 @@ def t_quantile_975_fractional(nu: float) -> float:
     the quantile is nearly linear (t ≈ z + (z³ + z)/(4ν)): continuous, decreasing, and above the
     exact value of the fractional ν by at most 18 % (at ν = 1.5: 7.10 against 6.02; 0.1 % at ν = 7.3),
     i.e. on the conservative side.
+
+    Parameters
+    ----------
+    nu : float
+        Degrees of freedom; values below 1 are taken as 1.
+
+    Returns
+    -------
+    float
     """
     nu = max(1.0, float(nu))
     k = math.floor(nu)
@@ -179,6 +232,20 @@ def t_quantile_975(nu: int) -> float:
     12.7062047 for ν = 1, 3.18244631 for ν = 3, → 1.95996398 for large ν. (scipy.special.stdtrit
     gives the same; this avoids its ~0.15 s import on the command line.) Cached: a recording's
     statistics ask for the same few ν again and again.
+
+    Parameters
+    ----------
+    nu : int
+        Degrees of freedom (converted with ``int``).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        ``nu`` < 1.
     """
     nu = int(nu)
     if nu < 1:
@@ -196,7 +263,18 @@ def t_quantile_975(nu: int) -> float:
 
 
 def stat_mean(stat) -> float:
-    """The mean of a schema ``stat`` object, NaN when it is missing or has no values (n = 0)."""
+    """The mean of a schema ``stat`` object, NaN when it is missing or has no values (n = 0).
+
+    Parameters
+    ----------
+    stat : dict
+        A ``stat`` object (:func:`describe`); anything else gives NaN.
+
+    Returns
+    -------
+    float
+        Its ``mean``, in its unit.
+    """
     if not isinstance(stat, dict) or stat.get("n", 1) == 0:
         return math.nan
     return float(stat.get("mean", math.nan))

@@ -50,7 +50,19 @@ def _unit_key(unit) -> str:
 
 def absolute_base(unit: str | None) -> str | None:
     """The pressure unit of an absolute-pressure label (``'bar(a)'``, ``'psia'``, ``'kPa abs'`` -> its
-    canonical name), else None."""
+    canonical name), else None.
+
+    Parameters
+    ----------
+    unit : str or None
+        A unit label; spaces, enclosing brackets and case are ignored.
+
+    Returns
+    -------
+    str or None
+        A key of :data:`PRESSURE_UNITS` (``"bar"`` for ``'bar(a)'``); None for a gauge or plain
+        unit, a non-pressure unit or None.
+    """
     if unit is None:
         return None
     key = _unit_key(unit)
@@ -73,6 +85,25 @@ def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
 
     Returns None for an empty unit. Raises :class:`UnitError` for a unit that
     is not a known pressure unit.
+
+    Parameters
+    ----------
+    unit : str or None
+        A unit label (``'[bar]'``, ``'MPa(g)'``, ``'N/mm^2'``); spaces, enclosing brackets and
+        case are ignored, a gauge mark is accepted.
+    context : str, default ""
+        What the unit belongs to (``"P2 (column 3)"``), named in the error.
+
+    Returns
+    -------
+    str or None
+        A key of :data:`PRESSURE_UNITS`; None for None, ``""``, ``"none"`` or ``"-"``.
+
+    Raises
+    ------
+    UnitError
+        An absolute-pressure unit (``'bar(a)'``: the message says how to ingest it), or a unit
+        that is no known pressure unit.
     """
     if unit is None:
         return None
@@ -93,7 +124,23 @@ def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
 
 
 def absolute_message(unit, where: str, base: str) -> str:
-    """The refusal of an absolute-pressure unit ``unit`` (``base``: its pressure unit) for ``where``."""
+    """The refusal of an absolute-pressure unit ``unit`` (``base``: its pressure unit) for ``where``.
+
+    Parameters
+    ----------
+    unit : str
+        The absolute unit as written (``'bar(a)'``).
+    where : str
+        What it belongs to (``"P2 (column 3)"`` or ``"--unit P2"``), or ``""``; its first word
+        names the channel in the suggested ``--unit`` override.
+    base : str
+        Its pressure unit (:func:`absolute_base`).
+
+    Returns
+    -------
+    str
+        The one-line message, without the file name.
+    """
     override = where.split(" (")[0] if where else "CHANNEL"
     override = override.removeprefix("--unit ")
     for_what = f" for {where}" if where else ""
@@ -113,6 +160,24 @@ def parse_ambient(text, option: str = "--ambient") -> float:
 
     The value is absolute by nature; a gauge mark is refused. Outside :data:`AMBIENT_RANGE_PA`
     it is refused too: ``1.013`` with its unit left out would otherwise read as 1 Pa.
+
+    Parameters
+    ----------
+    text : str or float
+        A number with an optional pressure unit (absolute marks such as ``'bar(a)'`` allowed); a
+        number without unit is Pa.
+    option : str, default "--ambient"
+        The option named in the error.
+
+    Returns
+    -------
+    float
+        The ambient pressure, Pa absolute.
+
+    Raises
+    ------
+    UnitError
+        No number, a gauge mark, an unknown unit, or a value outside :data:`AMBIENT_RANGE_PA`.
     """
     s = str(text).strip()
     m = re.match(r"^([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*)$", s)
@@ -137,6 +202,18 @@ def parse_ambient(text, option: str = "--ambient") -> float:
 
 
 def is_pressure_unit(unit: str | None) -> bool:
+    """True for a known pressure unit in any accepted spelling (gauge marks included, absolute ones not).
+
+    Parameters
+    ----------
+    unit : str or None
+        A unit label.
+
+    Returns
+    -------
+    bool
+        False also for an empty unit.
+    """
     try:
         return normalize_unit(unit) is not None
     except UnitError:
@@ -144,7 +221,23 @@ def is_pressure_unit(unit: str | None) -> bool:
 
 
 def factor_to_pa(unit: str) -> float:
-    """Factor that converts a value in ``unit`` to pascal."""
+    """Factor that converts a value in ``unit`` to pascal.
+
+    Parameters
+    ----------
+    unit : str
+        A pressure unit in any spelling :func:`normalize_unit` accepts.
+
+    Returns
+    -------
+    float
+        Pa per ``unit`` (1e5 for ``"bar"``).
+
+    Raises
+    ------
+    UnitError
+        No unit, an unknown unit or an absolute-pressure unit.
+    """
     canonical = normalize_unit(unit)
     if canonical is None:
         raise UnitError("No unit given; cannot convert to Pa. Known units: " + known_units_text())
@@ -158,6 +251,15 @@ def strip_brackets(text: str) -> str:
     """A unit without its enclosing brackets: ``'[bar]'`` → ``'bar'``, ``'(bar(g))'`` → ``'bar(g)'``.
 
     Brackets that belong to the unit (``bar(g)``) are kept; unbalanced ones at the ends are dropped.
+
+    Parameters
+    ----------
+    text : str
+        A unit, possibly in brackets (anything else is converted with ``str``).
+
+    Returns
+    -------
+    str
     """
     s = str(text).strip()
     while len(s) >= 2 and (s[0], s[-1]) in (("[", "]"), ("(", ")")):
@@ -168,7 +270,19 @@ def strip_brackets(text: str) -> str:
 
 
 def split_name_unit(label: str) -> tuple[str, str | None]:
-    """Split a column label such as ``'p_rear [bar]'`` or ``'P2 (MPa)'`` into name and unit."""
+    """Split a column label such as ``'p_rear [bar]'`` or ``'P2 (MPa)'`` into name and unit.
+
+    Parameters
+    ----------
+    label : str
+        The column label; the unit is in a trailing ``[...]``, ``(...)`` or ``{...}``.
+
+    Returns
+    -------
+    tuple of (str, str or None)
+        The name, and the unit (None without decoration or with empty brackets). A label
+        that is only a decoration (``'[bar]'``) is returned whole as the name, with no unit.
+    """
     m = _DECORATION.match(label)
     if m and m.group("name"):
         unit = m.group("b") or m.group("p") or m.group("c")
