@@ -43,6 +43,27 @@ def check_output(path, force: bool, inputs=()) -> Path:
     current directory or one of its parents (``-o .``, ``-o ""``, ``-o ..``), the filesystem root
     or the home directory, or a path that is or holds one of ``inputs`` (files or directories the
     command reads).
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file or directory.
+    force : bool
+        Allow replacing an existing ``path``.
+    inputs : iterable of str or Path, default ()
+        Files and directories the command reads (:func:`input_dirs`); None entries are ignored.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    OutputExistsError
+        ``path`` exists and ``force`` is False.
+    UnsafeOutputError
+        An empty path, the current directory or a parent of it, the root or home directory, a
+        path that is or holds an input, or a device, FIFO or socket.
     """
     raw = str(path)
     path = Path(path)
@@ -86,7 +107,13 @@ def _temp_prefix(path: Path) -> str:
 
 
 def remove_path(path: Path) -> None:
-    """Delete ``path``: a directory tree, or a file or symlink (never what a symlink points to)."""
+    """Delete ``path``: a directory tree, or a file or symlink (never what a symlink points to).
+
+    Parameters
+    ----------
+    path : Path
+        What to delete; nothing happens if it does not exist.
+    """
     if path.is_dir() and not path.is_symlink():
         shutil.rmtree(path)
     elif path.exists() or path.is_symlink():
@@ -118,6 +145,25 @@ def atomic_file(path, force: bool = False, suffix: str | None = None):
     """Yield a temporary path beside ``path``; rename it onto ``path`` only if the block succeeds.
 
     The temporary file is removed on failure, so no half-written output is left.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file; missing parent directories are created (and removed again on failure).
+    force : bool, default False
+        Replace an existing ``path`` (a directory there is deleted).
+    suffix : str, optional
+        Suffix of the temporary name (default ``".tmp"``).
+
+    Yields
+    ------
+    Path
+        The temporary file (created empty) to write.
+
+    Raises
+    ------
+    OutputExistsError, UnsafeOutputError
+        See :func:`check_output`; also when ``path`` appears while the block runs.
     """
     path = check_output(path, force)
     made = _make_parents(path)
@@ -143,7 +189,25 @@ def atomic_file(path, force: bool = False, suffix: str | None = None):
 
 @contextlib.contextmanager
 def atomic_dir(path, force: bool = False):
-    """Yield a temporary directory beside ``path``; move it onto ``path`` only if the block succeeds."""
+    """Yield a temporary directory beside ``path``; move it onto ``path`` only if the block succeeds.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output directory; missing parent directories are created (and removed again on failure).
+    force : bool, default False
+        Replace an existing ``path`` (file or directory).
+
+    Yields
+    ------
+    Path
+        The temporary directory (created empty) to fill.
+
+    Raises
+    ------
+    OutputExistsError, UnsafeOutputError
+        See :func:`check_output`; also when ``path`` appears while the block runs without ``force``.
+    """
     path = check_output(path, force)
     made = _make_parents(path)
     tmp = Path(tempfile.mkdtemp(prefix=_temp_prefix(path), suffix=".tmp", dir=path.parent))
@@ -171,6 +235,16 @@ def csv_preamble(synthetic: bool | str) -> str:
 
     ``synthetic`` is True for :data:`SYNTHETIC_CSV_LINE`, a string for a table that needs to say more
     precisely what is synthetic (``# SYNTHETIC DATA: <it>``), False or ``""`` for none.
+
+    Parameters
+    ----------
+    synthetic : bool or str
+        See above.
+
+    Returns
+    -------
+    str
+        One line ending in a newline, or ``""``.
     """
     if not synthetic:
         return ""
@@ -182,6 +256,17 @@ def write_csv_table(frame, path, *, synthetic: bool | str, float_format: str | N
 
     ``synthetic`` as in :func:`csv_preamble`. ``path`` is the temporary name inside
     :func:`atomic_file` / :func:`atomic_dir`.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table; written without its index.
+    path : str or Path
+        The file to write (overwritten).
+    synthetic : bool or str
+        The synthetic label, as in :func:`csv_preamble` (keyword only).
+    float_format : str, optional
+        ``%``-format of the floats (``"%.9g"``); pandas' default repr when None.
     """
     with open(path, "w", newline="", encoding="utf-8") as fh:
         fh.write(csv_preamble(synthetic))

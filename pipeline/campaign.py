@@ -46,12 +46,38 @@ def _source(summary: dict) -> tuple[str, str]:
 
 
 def summary_row(summary: dict, directory) -> dict:
-    """One table row (:data:`COLUMNS`) from a validated ``summary.json``."""
+    """One table row (:data:`COLUMNS`) from a validated ``summary.json``.
+
+    Parameters
+    ----------
+    summary : dict
+        A ``summary.json`` document (kind ``"analysis"`` or ``"simulation"``) validated against
+        ``schemas/summary.schema.json``.
+    directory : str or Path
+        The result directory it was read from; its resolved name is the row's ``run``.
+
+    Returns
+    -------
+    dict
+        Column name -> value, SI units as the names say (m/s, J, Hz, W, ms per cycle); NaN
+        where a summary has no interval, None where it has no cavitation figure.
+    """
     v, e = summary["impact_velocity_m_s"], summary["impact_energy_j"]
     cav = summary.get("cavitation", {})
     source_file, sha256 = _source(summary)
 
     def cav_mean(key):
+        """The mean of cavitation figure ``key`` (ms per cycle), None where the summary has none.
+
+        Parameters
+        ----------
+        key : str
+            ``"front_ms_per_cycle"`` or ``"rear_ms_per_cycle"``.
+
+        Returns
+        -------
+        float or None
+        """
         stat = cav.get(key)
         return stat["mean"] if isinstance(stat, dict) else None
 
@@ -189,6 +215,25 @@ def write_table(frame, path, *, force: bool = False) -> Path:
 
     ``# SYNTHETIC DATA`` comes first if any row is synthetic; when only some are, the line says
     that the ``synthetic`` column tells which (:data:`MIXED_NOTE`).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table of :func:`collect` (it needs the ``synthetic`` column).
+    path : str or Path
+        Output ``.csv``.
+    force : bool, default False
+        Replace an existing ``path``.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OutputExistsError, UnsafeOutputError
+        ``path`` exists and ``force`` is False, or is a path no output may replace.
     """
     path = Path(path)
     flags = frame["synthetic"].astype(bool)

@@ -38,6 +38,13 @@ class H5StreamWriter:
         self.datasets = {}
 
     def begin(self, plans) -> None:
+        """Start the ``/channels`` group; the datasets are created with the first block (:meth:`append`).
+
+        Parameters
+        ----------
+        plans : list of ChannelPlan
+            The stored channels, in order (:func:`pipeline.io._common.plan_channels`).
+        """
         self.plans = list(plans)
         self.group = self.h5.create_group("channels")
 
@@ -53,6 +60,13 @@ class H5StreamWriter:
             self.datasets[p.name] = ds
 
     def append(self, block: dict) -> None:
+        """Append one block of every channel to its dataset.
+
+        Parameters
+        ----------
+        block : dict of str to ndarray, shape (n_rows,)
+            Channel name -> values of this block, in the stored unit (pressures gauge Pa).
+        """
         rows = len(next(iter(block.values())))
         if not self.datasets:
             self._create(rows)
@@ -63,6 +77,20 @@ class H5StreamWriter:
         self.n += rows
 
     def finish(self, rec: Recording, path) -> None:
+        """Validate the recording's metadata and store it, with the format attributes, on the file's root.
+
+        Parameters
+        ----------
+        rec : Recording
+            The recording over the written datasets (its metadata are stored).
+        path : str or Path
+            The final output file, named in a validation error.
+
+        Raises
+        ------
+        FormatError
+            The metadata do not match ``schemas/recording.schema.json``.
+        """
         meta = rec.metadata()
         validate(meta, "recording", what=f"Recording metadata for '{path}'")
         self.h5.attrs["drillproc_format"] = FORMAT_NAME
@@ -75,6 +103,25 @@ def parse_assignments(items, option: str) -> dict:
 
     A channel given twice (names compared without case, as channels are matched) is refused: the last
     one used to win without a word.
+
+    Parameters
+    ----------
+    items : iterable of str or None
+        ``CHANNEL=VALUE`` texts (repeated ``--channel`` or ``--unit``).
+    option : str
+        The option named in errors (``"--channel"`` or ``"--unit"``).
+
+    Returns
+    -------
+    dict of str to str
+        Channel -> source name or unit text.
+
+    Raises
+    ------
+    ParameterError
+        A malformed item (no ``=``, empty name or value).
+    ChannelError
+        A channel given twice.
     """
     example = "P2=bar" if option == "--unit" else "P2=p_rear"
     out, given = {}, {}
@@ -89,7 +136,28 @@ def parse_assignments(items, option: str) -> dict:
 
 
 def open_source(path, format: str | None = None) -> _common.Source:
-    """The Source of ``path`` from its reader (detected from the content unless ``format``)."""
+    """The Source of ``path`` from its reader (detected from the content unless ``format``).
+
+    A canonical recording (no ``open_source`` in its reader) is read into memory and described
+    by :func:`pipeline.io._common.source_from_recording`, its history kept in
+    ``notes["history"]``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The export or recording.
+    format : str, optional
+        Reader name (a key of :data:`pipeline.io.READERS`).
+
+    Returns
+    -------
+    Source
+
+    Raises
+    ------
+    FormatError
+        Missing file, unknown ``format``, or a file no reader takes (and the reader's own errors).
+    """
     path = Path(path)
     if format is None:
         format = detect_format(path)
@@ -142,6 +210,16 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
     -------
     Recording
         The written recording, opened lazily from ``out`` (close it when done).
+
+    Raises
+    ------
+    ArgumentError
+        An option of the wrong type.
+    OutputExistsError, UnsafeOutputError, DrillprocError
+        ``out`` exists without ``force``, may not be replaced, or is the source itself.
+    FormatError, DataError, ChannelError, UnitError
+        The source cannot be read, a ``require`` d channel is missing, or its values, rate or
+        units are refused (see :func:`pipeline.io._common.process`); nothing is left at ``out``.
     """
     if require is not None and not isinstance(require, (str, bytes)) and hasattr(require, "__iter__"):
         require = list(require)             # a generator is checked and then used
@@ -221,7 +299,18 @@ def _ingest_recorded(src_path, out, *, caught, format, channel_map, units, fs, a
 
 
 def describe(rec: Recording) -> str:
-    """Human-readable summary of an ingest: mapping, units, rate, which of P1-P4 were found."""
+    """Human-readable summary of an ingest: mapping, units, rate, which of P1-P4 were found.
+
+    Parameters
+    ----------
+    rec : Recording
+        A recording written by :func:`ingest` (its provenance is read).
+
+    Returns
+    -------
+    str
+        Several lines, without a final newline.
+    """
     prov = rec.provenance
     lines = [f"{prov.get('source_file')} ({prov.get('format')}): {rec.n_samples} samples at {rec.fs:g} Hz "
              f"({rec.duration:.6g} s){', SYNTHETIC' if rec.synthetic else ''}"]
