@@ -197,6 +197,8 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
         Sample rate in Hz; overrides the header, attributes and time column.
     allow_gaps : bool
         Keep NaN runs (recorded in the provenance) instead of refusing them.
+    force : bool
+        Replace an existing ``out``.
     require : iterable of str, optional
         Channels that must be present (e.g. ``("P1", "P2", "P3", "P4")``); default none.
     compression : str, optional

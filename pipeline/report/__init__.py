@@ -61,6 +61,15 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
     -------
     Path
         ``out_dir``.
+
+    Raises
+    ------
+    OutputExistsError, UnsafeOutputError
+        ``out_dir`` exists without ``force``, or replacing it would delete an input (checked
+        before any work).
+    FormatError
+        A result directory, its summary, recording or cycle table is missing, of the wrong
+        kind or invalid (:func:`pipeline.report.inputs.load_results`).
     """
     from . import figures as figures_mod
     from . import html, provenance, results as results_mod, table2 as table2_mod
@@ -158,6 +167,15 @@ def analysis_warnings(summary: dict) -> list[str]:
 
     A summary written before drillproc kept them has no such list; that is said instead of
     showing none.
+
+    Parameters
+    ----------
+    summary : dict
+        The measured ``summary.json``.
+
+    Returns
+    -------
+    list of str
     """
     if "warnings" not in summary:
         return ["This summary.json does not record the warnings its analysis issued (it was written by an "
@@ -167,7 +185,18 @@ def analysis_warnings(summary: dict) -> list[str]:
 
 def ingest_warnings(summary: dict) -> list[str]:
     """The warnings ``drillproc ingest`` issued reading the analysed recording's export
-    (``summary.source.original_source.warnings``, from the recording's provenance)."""
+    (``summary.source.original_source.warnings``, from the recording's provenance).
+
+    Parameters
+    ----------
+    summary : dict
+        The measured ``summary.json``.
+
+    Returns
+    -------
+    list of str
+        Empty when the ingest issued none or did not record them.
+    """
     original = (summary.get("source") or {}).get("original_source") or {}
     return [str(w) for w in original.get("warnings") or []]
 

@@ -97,7 +97,23 @@ def strike_windows(strikes, n_samples: int, pre: int, post: int, *, first: int =
 
 
 def stack_windows(get, starts, length: int) -> np.ndarray:
-    """Stack ``get(start, start + length)`` for each start into shape (n_windows, length)."""
+    """Stack ``get(start, start + length)`` for each start into shape (n_windows, length).
+
+    Parameters
+    ----------
+    get : callable
+        ``get(start, stop)`` -> ndarray of shape (stop - start,) (e.g. a channel's
+        :meth:`~pipeline.recording.Recording.get`).
+    starts : array of int, shape (n_windows,)
+        Window start indices (:func:`strike_windows`).
+    length : int
+        Samples per window.
+
+    Returns
+    -------
+    ndarray, shape (n_windows, length)
+        float64, in the unit ``get`` returns.
+    """
     out = np.empty((len(starts), length), dtype=np.float64)
     for i, start in enumerate(starts):
         out[i] = get(int(start), int(start) + length)
@@ -134,7 +150,21 @@ def accepted_strikes(strikes, rejected) -> np.ndarray:
 
 
 def percentile_band(windows, percentiles=BAND_PERCENTILES) -> np.ndarray:
-    """Percentiles across cycles at each sample: shape (len(percentiles), length); NaN-tolerant."""
+    """Percentiles across cycles at each sample: shape (len(percentiles), length); NaN-tolerant.
+
+    Parameters
+    ----------
+    windows : array_like, shape (n_windows, length)
+        Strike-aligned windows (:func:`stack_windows`).
+    percentiles : sequence of float, default (5, 50, 95)
+        Percentiles, %.
+
+    Returns
+    -------
+    ndarray, shape (len(percentiles), length)
+        In the unit of ``windows``; NaN at samples with no finite value (and everywhere for no
+        windows).
+    """
     windows = np.asarray(windows, dtype=np.float64)
     if windows.shape[0] == 0:
         return np.full((len(percentiles), windows.shape[1]), np.nan)
@@ -156,6 +186,18 @@ class Aligned:
     n_windows: int
 
     def band(self, name):
+        """The :data:`BAND_PERCENTILES` of channel ``name`` across the windows (:func:`percentile_band`).
+
+        Parameters
+        ----------
+        name : str
+            A channel of :attr:`windows`.
+
+        Returns
+        -------
+        ndarray, shape (3, length)
+            SI.
+        """
         return percentile_band(self.windows[name])
 
 
@@ -165,6 +207,27 @@ def align(rec, names, period_s: float, *, first_s: float = 0.0, max_windows: int
     ``strikes`` (sample indices) default to ``rec.events["strikes"]``; a measured
     recording's strikes are in ``analysis.h5``, not in the ingested recording.
     Returns None when there are no strikes or none of ``names``.
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording.
+    names : list of str
+        Channels wanted; those not in ``rec`` are skipped.
+    period_s : float
+        The mean period, s (sets the window).
+    first_s : float, default 0.0
+        Ignore strikes before this time, s.
+    max_windows : int, default 400
+        Most windows kept, evenly spaced (:data:`MAX_CYCLES`).
+    strikes : array of int, optional
+        Strike sample indices.
+
+    Returns
+    -------
+    Aligned or None
+        ``time_ms`` shape (length,) in ms from the strike; ``windows`` name -> ndarray of shape
+        (n_windows, length), SI. None also when the period is not positive or no window fits.
     """
     names = [n for n in names if n in rec]
     if strikes is None:
@@ -189,6 +252,28 @@ def align_problem(rec, names, period_s: float, *, first_s: float = 0.0, strikes=
 
     Mirrors :func:`align`'s conditions; ``what`` names the recording and ``opening`` the
     cycles the strikes open ("an accepted cycle") in the clause.
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording.
+    names : list of str
+        Channels wanted.
+    period_s : float
+        The mean period, s.
+    first_s : float, default 0.0
+        Ignore strikes before this time, s.
+    strikes : array of int, optional
+        Strike sample indices (default ``rec.events["strikes"]``).
+    what : str, default "the recording"
+        Name of the recording in the clause.
+    opening : str, default "a cycle"
+        What the strikes open, in the clause.
+
+    Returns
+    -------
+    str
+        A clause without a final full stop.
     """
     if not any(n in rec for n in names):
         return f"{what} holds none of {', '.join(names)}"
@@ -215,6 +300,18 @@ def steady_start_s(rec, period_s: float) -> float:
     The simulator's recording header gives ``steady_from_s`` (time of the first
     steady cycle in the full run) and ``transient_discarded_s`` (time trimmed off
     the front of the recording); a measured recording has neither.
+
+    Parameters
+    ----------
+    rec : Recording
+        A recording; its ``header`` is read.
+    period_s : float
+        The mean period, s; the steady time is moved 0.1 period earlier.
+
+    Returns
+    -------
+    float
+        Time from the start of ``rec``, s (>= 0).
     """
     header = getattr(rec, "header", {}) or {}
     try:
@@ -248,6 +345,23 @@ def band_cycles_text(aligned, strikes, n_samples: int, period_s: float, fs: floa
     ``strikes`` open the accepted cycles (:func:`accepted_strikes`); a cycle is left out when its
     window ``[-PRE, +POST] × period_s`` runs past an end of the recording (:func:`strike_windows`),
     or when the band holds at most :data:`MAX_CYCLES` evenly spaced cycles.
+
+    Parameters
+    ----------
+    aligned : Aligned
+        The measured windows.
+    strikes : array of int or None
+        Strikes of the accepted cycles.
+    n_samples : int
+        Length of the recording.
+    period_s : float
+        The mean period, s.
+    fs : float
+        Sample rate, Hz.
+
+    Returns
+    -------
+    str
     """
     n_accepted = 0 if strikes is None else int(np.size(strikes))
     n = aligned.n_windows
@@ -310,6 +424,26 @@ def pressure_overlay(measured, simulated, channels, *, key, title, synthetic):
     Without ``simulated`` (None) the measured band alone.
     A :class:`LeftOut` (why) if neither side
     has a whole strike-aligned window.
+
+    Parameters
+    ----------
+    measured : ResultSet
+        The measured analysis (:func:`pipeline.report.inputs.load_results`).
+    simulated : ResultSet or None
+        The simulation; None for a measurement report.
+    channels : list of str
+        The chambers drawn (``["P1", "P2"]`` or ``["P3", "P4"]``), in MPa.
+    key : str
+        The figure's identifier (keyword only; its PNG name).
+    title : str
+        The figure's title (keyword only).
+    synthetic : str
+        The inputs' synthetic tag drawn in the corner (:func:`pipeline.report.inputs.synthetic_tag`),
+        ``""`` for measured data (keyword only).
+
+    Returns
+    -------
+    Figure or LeftOut
     """
     plt = _pyplot()
     period = _period(measured.summary)
@@ -362,6 +496,20 @@ def velocity_overlay(measured, simulated, *, synthetic):
     Without ``simulated`` (None) the reconstructed band alone.
     A :class:`LeftOut` (why) if neither side
     has a whole strike-aligned window.
+
+    Parameters
+    ----------
+    measured : ResultSet
+        The measured analysis (:func:`pipeline.report.inputs.load_results`).
+    simulated : ResultSet or None
+        The simulation; None for a measurement report.
+    synthetic : str
+        The inputs' synthetic tag drawn in the corner (:func:`pipeline.report.inputs.synthetic_tag`),
+        ``""`` for measured data (keyword only).
+
+    Returns
+    -------
+    Figure or LeftOut
     """
     plt = _pyplot()
     period = _period(measured.summary)
@@ -410,7 +558,22 @@ def velocity_overlay(measured, simulated, *, synthetic):
 
 
 def timeline(measured, *, synthetic, n_cycles: int = 4):
-    """The first few measured cycles as recorded: P1, P2 and the reconstructed v_p (Figure 8's layout)."""
+    """The first few measured cycles as recorded: P1, P2 and the reconstructed v_p (Figure 8's layout).
+
+    Parameters
+    ----------
+    measured : ResultSet
+        The measured analysis (:func:`pipeline.report.inputs.load_results`).
+    synthetic : str
+        The inputs' synthetic tag drawn in the corner (:func:`pipeline.report.inputs.synthetic_tag`),
+        ``""`` for measured data (keyword only).
+    n_cycles : int, default 4
+        Cycles shown (fewer where the recording or analysed window holds fewer).
+
+    Returns
+    -------
+    Figure or LeftOut
+    """
     plt = _pyplot()
     rec = measured.recording
     strikes = np.sort(rec.events.get("strikes", np.empty(0, dtype=np.int64)))
@@ -480,7 +643,22 @@ DISTRIBUTIONS = [
 
 
 def distributions(measured, simulated, *, synthetic):
-    """Per-cycle histograms of the measurement with the measured and (``simulated`` not None) simulated means."""
+    """Per-cycle histograms of the measurement with the measured and (``simulated`` not None) simulated means.
+
+    Parameters
+    ----------
+    measured : ResultSet
+        The measured analysis (:func:`pipeline.report.inputs.load_results`).
+    simulated : ResultSet or None
+        The simulation; None for a measurement report.
+    synthetic : str
+        The inputs' synthetic tag drawn in the corner (:func:`pipeline.report.inputs.synthetic_tag`),
+        ``""`` for measured data (keyword only).
+
+    Returns
+    -------
+    Figure or LeftOut
+    """
     from .table2 import accepted_mask
 
     plt = _pyplot()
@@ -544,6 +722,20 @@ def cavitation(measured, simulated, *, synthetic):
     """Time per cycle at the cavitation floor, per chamber: measured against simulated (bars ± std).
 
     Without ``simulated`` (None) the measured bars alone.
+
+    Parameters
+    ----------
+    measured : ResultSet
+        The measured analysis (:func:`pipeline.report.inputs.load_results`).
+    simulated : ResultSet or None
+        The simulation; None for a measurement report.
+    synthetic : str
+        The inputs' synthetic tag drawn in the corner (:func:`pipeline.report.inputs.synthetic_tag`),
+        ``""`` for measured data (keyword only).
+
+    Returns
+    -------
+    Figure or LeftOut
     """
     plt = _pyplot()
     results = [measured] + ([] if simulated is None else [simulated])
@@ -583,6 +775,19 @@ def build_figures(measured, simulated, *, synthetic: str) -> tuple[list[Figure],
     for each figure that has nothing to draw (the report names them in its notes).
     ``synthetic``: the tag every figure carries in its corner (:func:`pipeline.report.inputs.synthetic_tag`
     of the inputs), "" for measured data.
+
+    Parameters
+    ----------
+    measured : ResultSet
+        The measured analysis (:func:`pipeline.report.inputs.load_results`).
+    simulated : ResultSet or None
+        The simulation; None for a measurement report.
+    synthetic : str
+        See above (keyword only).
+
+    Returns
+    -------
+    tuple of (list of Figure, list of LeftOut)
     """
     if simulated is None:
         titles = ("Piston chambers: measured pressures over the cycle (after Figure 7a)",

@@ -45,17 +45,50 @@ details { margin: 6px 0; } summary { cursor: pointer; }
 
 
 def png_bytes(figure, dpi: int = PNG_DPI) -> bytes:
-    """PNG encoding of a matplotlib figure."""
+    """PNG encoding of a matplotlib figure.
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure.
+    dpi : int, default 110
+        Resolution, dots per inch.
+
+    Returns
+    -------
+    bytes
+    """
     buf = io.BytesIO()
     figure.savefig(buf, format="png", dpi=dpi)
     return buf.getvalue()
 
 
 def data_uri(png: bytes) -> str:
+    """A ``data:image/png;base64,...`` URI of PNG bytes, for an ``<img src>`` in the self-contained HTML.
+
+    Parameters
+    ----------
+    png : bytes
+        PNG data (:func:`png_bytes`).
+
+    Returns
+    -------
+    str
+    """
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
 
 def esc(text) -> str:
+    """``text`` (converted with ``str``) escaped for HTML text and attribute values, quotes included.
+
+    Parameters
+    ----------
+    text : object
+
+    Returns
+    -------
+    str
+    """
     return html.escape(str(text), quote=True)
 
 
@@ -100,7 +133,17 @@ _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 def reason_kind(reason: str) -> str:
-    """A rejection reason with its numbers replaced by '…', so like reasons group together."""
+    """A rejection reason with its numbers replaced by '…', so like reasons group together.
+
+    Parameters
+    ----------
+    reason : str
+        A rejection reason (``"period 0.031 s is 1.4 times the median"``).
+
+    Returns
+    -------
+    str
+    """
     return _NUMBER.sub("…", str(reason))
 
 
@@ -121,7 +164,18 @@ CRITERIA = {"p2_onset": "onset of the rear-chamber (P2) rebound spike",
 
 
 def strike_criteria_text(summary) -> str:
-    """Which criterion timed the strikes of a summary, with counts."""
+    """Which criterion timed the strikes of a summary, with counts.
+
+    Parameters
+    ----------
+    summary : dict
+        A ``summary.json`` document (its ``detector.strike_criteria`` counts are read).
+
+    Returns
+    -------
+    str
+        ``"not recorded"`` for an analysis summary without the counts.
+    """
     counts = (summary.get("detector") or {}).get("strike_criteria")
     if summary.get("kind") == "simulation":
         return "the model's strike event (x_p = 0)"
@@ -165,6 +219,18 @@ def other_quantities(context) -> list[tuple]:
     """The :data:`OTHER_QUANTITIES` the report's main table does not already hold, so each is shown once.
 
     The measurement report's results table holds the rebound velocity; Table 2 holds none of them.
+
+    Parameters
+    ----------
+    context : dict
+        The report context :func:`pipeline.report.build_report` assembles (``measured``,
+        ``simulated``, ``table``, ``figures``, ``notes``, ``warnings``, ``versions``,
+        ``parameters`` ...).
+
+    Returns
+    -------
+    list of tuple of (str, str, float, str)
+        ``(summary key, label, display scale, display unit)`` entries of :data:`OTHER_QUANTITIES`.
     """
     from .results import RESULT_QUANTITIES
 
@@ -342,6 +408,18 @@ def render(context: dict) -> str:
     """The report as one HTML document (see :func:`pipeline.report.build_report` for ``context``).
 
     ``context["simulated"]`` None: the measurement report (:func:`render_measurement`).
+
+    Parameters
+    ----------
+    context : dict
+        The report context :func:`pipeline.report.build_report` assembles (``measured``,
+        ``simulated``, ``table``, ``figures``, ``notes``, ``warnings``, ``versions``,
+        ``parameters`` ...).
+
+    Returns
+    -------
+    str
+        The HTML document, ending in a newline.
     """
     if context.get("simulated") is None:
         return render_measurement(context)
@@ -388,7 +466,20 @@ def render(context: dict) -> str:
 
 
 def render_measurement(context: dict) -> str:
-    """The measurement report (no simulation): the results table in place of Table 2, measured figures."""
+    """The measurement report (no simulation): the results table in place of Table 2, measured figures.
+
+    Parameters
+    ----------
+    context : dict
+        The report context :func:`pipeline.report.build_report` assembles (``measured``,
+        ``simulated``, ``table``, ``figures``, ``notes``, ``warnings``, ``versions``,
+        ``parameters`` ...).
+
+    Returns
+    -------
+    str
+        The HTML document, ending in a newline.
+    """
     from . import results as results_mod
 
     m = context["measured"]

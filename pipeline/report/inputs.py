@@ -112,7 +112,19 @@ def synthetic_note(measured, simulated=None) -> str:
 
 
 def synthetic_tag(measured, simulated=None) -> str:
-    """The short form of :func:`synthetic_note` for the corner of a figure or a PDF page ("" if none)."""
+    """The short form of :func:`synthetic_note` for the corner of a figure or a PDF page ("" if none).
+
+    Parameters
+    ----------
+    measured, simulated : ResultSet or None
+        The report's inputs (anything with ``kind`` and ``synthetic``); ``simulated`` None for a
+        measurement report.
+
+    Returns
+    -------
+    str
+        E.g. ``"SYNTHETIC DATA (not a field measurement)"``.
+    """
     inputs = _labelled_inputs(measured, simulated)
     synthetic = [label for label, r in inputs if r.synthetic]
     if not synthetic:
@@ -131,6 +143,16 @@ def synthetic_csv_line(note: str) -> str:
 
     The ``# SYNTHETIC DATA`` prefix of every drillproc CSV, then :func:`synthetic_note`; readers
     skip it with ``pandas.read_csv(path, comment="#")``.
+
+    Parameters
+    ----------
+    note : str
+        :func:`synthetic_note` of the inputs (``""`` for measured data).
+
+    Returns
+    -------
+    str
+        One line ending in a newline, or ``""``.
     """
     return f"# SYNTHETIC DATA: {note}\n" if note else ""
 
@@ -141,6 +163,17 @@ def recorded_source(directory) -> Path | None:
     A best-effort peek for the output check before any work (the report reads this file for
     the pressure overlays, so replacing a directory that holds it would delete the measurement);
     an unreadable summary gives None here and its one-line error later, from :func:`load_results`.
+
+    Parameters
+    ----------
+    directory : str or Path
+        A result directory.
+
+    Returns
+    -------
+    Path or None
+        ``summary.source.file`` as written there (a relative name is taken from the current
+        directory), when it is an existing file.
     """
     try:
         with open(Path(directory) / "summary.json", encoding="utf-8") as fh:
@@ -174,6 +207,17 @@ def check_cycles_match(cycles, summary: dict, path: Path, writer: str) -> None:
     (:func:`pipeline.report.table2.accepted_mask`) against ``summary.n_cycles``, and their
     mean impact velocity against ``summary.impact_velocity_m_s.mean`` to
     :data:`CYCLES_MEAN_RTOL` (skipped when the summary has no mean).
+
+    Parameters
+    ----------
+    cycles : pandas.DataFrame
+        The ``cycles.csv`` table (an ``impact_velocity_m_s`` column, m/s).
+    summary : dict
+        The directory's validated ``summary.json``.
+    path : Path
+        The table's file, named in the message.
+    writer : str
+        The command that writes the directory (``"drillproc analyse RECORDING -o DIR"``).
 
     Raises
     ------
@@ -209,6 +253,27 @@ def load_summary(path: Path, expected_kind: str | None, *, alone: bool = False) 
 
     ``alone``: the report has no other input (a measurement report), so a summary of the wrong
     kind is not a swapped pair of options.
+
+    Parameters
+    ----------
+    path : Path
+        The ``summary.json`` file.
+    expected_kind : {"analysis", "simulation"} or None
+        The kind the option needs; None accepts either.
+    alone : bool, default False
+        See above (keyword only).
+
+    Returns
+    -------
+    dict
+        The summary, valid against ``schemas/summary.schema.json``.
+
+    Raises
+    ------
+    FormatError
+        Invalid JSON or UTF-8, a schema violation, or a summary of the other kind.
+    OSError
+        The file cannot be opened.
     """
     writer = KINDS[expected_kind][1] if expected_kind else "drillproc analyse or drillproc simulate"
     try:
@@ -237,7 +302,18 @@ def load_summary(path: Path, expected_kind: str | None, *, alone: bool = False) 
 
 
 def result_directories(directory: Path) -> list[str]:
-    """Names of the subdirectories of ``directory`` that hold a summary.json (result directories)."""
+    """Names of the subdirectories of ``directory`` that hold a summary.json (result directories).
+
+    Parameters
+    ----------
+    directory : Path
+        The directory to look in (one level).
+
+    Returns
+    -------
+    list of str
+        Sorted names.
+    """
     return sorted(p.name for p in Path(directory).iterdir() if (p / "summary.json").is_file())
 
 
@@ -246,6 +322,15 @@ def other_output(directory: Path) -> str | None:
 
     ``"is the output of drillproc sweep ..."``, ``"is the output of drillproc report"``, ``"holds 2 result
     directories (a, b) but is not one itself"``; None for anything else.
+
+    Parameters
+    ----------
+    directory : Path
+        A directory without ``summary.json``.
+
+    Returns
+    -------
+    str or None
     """
     directory = Path(directory)
     if (directory / "sweep.csv").is_file():
@@ -266,10 +351,19 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
     Parameters
     ----------
     directory : str or Path
+        Written by ``drillproc analyse`` or ``drillproc simulate``.
     expected_kind : {"analysis", "simulation"}
+        The kind of directory the option (``--measured``, ``--simulated``) needs.
     alone : bool
         The report reads only this directory (a measurement report): a summary of the other
         kind is reported as the wrong input, not as swapped options.
+
+    Returns
+    -------
+    ResultSet
+        The summary, the recording (open lazily; call ``close()``), ``cycles.csv`` if present,
+        the pressures P1..P4 (Pa, from the recording or the analysed source, or None with
+        ``pressures_note`` saying why) and the sha256 of every file read.
 
     Raises
     ------

@@ -22,7 +22,19 @@ LINES_PER_PAGE = 56
 
 
 def wrap_lines(lines: list[str], width: int = TEXT_WIDTH) -> list[str]:
-    """Every line cut to ``width`` characters, continuations indented under the first (nothing is lost)."""
+    """Every line cut to ``width`` characters, continuations indented under the first (nothing is lost).
+
+    Parameters
+    ----------
+    lines : list of str
+        The text lines.
+    width : int, default 160
+        Characters per line (:data:`TEXT_WIDTH`).
+
+    Returns
+    -------
+    list of str
+    """
     out = []
     for line in lines:
         if len(line) <= width:
@@ -64,7 +76,18 @@ def _columns(cells) -> str:
 
 
 def results_lines(context: dict) -> list[str]:
-    """The HTML report's result tables as text: other quantities, cycles, sensitivity, cavitation."""
+    """The HTML report's result tables as text: other quantities, cycles, sensitivity, cavitation.
+
+    Parameters
+    ----------
+    context : dict
+        The report context :func:`pipeline.report.build_report` assembles.
+
+    Returns
+    -------
+    list of str
+        Unwrapped lines (:func:`wrap_lines` cuts them to the page).
+    """
     from .figures import CAVITATION_KEYS
     from .html import _inputs, _rejections, _stat_text, other_quantities, strike_criteria_text
 
@@ -106,7 +129,15 @@ def results_lines(context: dict) -> list[str]:
 
 
 def write_pdf(context: dict, path) -> None:
-    """Write ``report.pdf``: Table 2 (or the measured results), every report figure, then the inputs and history."""
+    """Write ``report.pdf``: Table 2 (or the measured results), every report figure, then the inputs and history.
+
+    Parameters
+    ----------
+    context : dict
+        The report context :func:`pipeline.report.build_report` assembles.
+    path : str or Path
+        The file to write (the temporary name inside :func:`~pipeline._output.atomic_dir`).
+    """
     import matplotlib
 
     matplotlib.use("Agg")

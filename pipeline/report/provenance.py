@@ -27,7 +27,18 @@ def versions() -> dict:
 
 
 def made_by(summary: dict) -> str:
-    """``drillproc 0.1.0, commit <hash>, created <time>`` of a summary (the commit where it records one)."""
+    """``drillproc 0.1.0, commit <hash>, created <time>`` of a summary (the commit where it records one).
+
+    Parameters
+    ----------
+    summary : dict
+        A ``summary.json`` document.
+
+    Returns
+    -------
+    str
+        Missing fields are shown as ``?``; a summary without ``drillproc_commit`` says so.
+    """
     commit = summary.get("drillproc_commit")
     if "drillproc_commit" not in summary:
         commit_text = "commit not recorded (an older drillproc)"
@@ -37,7 +48,19 @@ def made_by(summary: dict) -> str:
 
 
 def parameter_files_text(summary: dict) -> str:
-    """The parameter files a summary's run read, with absolute path and sha256 ("" if none or not recorded)."""
+    """The parameter files a summary's run read, with absolute path and sha256 ("" if none or not recorded).
+
+    Parameters
+    ----------
+    summary : dict
+        A ``summary.json`` document; its ``parameter_files`` list
+        (:func:`pipeline.params.parameter_files`) is read.
+
+    Returns
+    -------
+    str
+        ``"<path> (given as <source>, sha256 <hex>)"`` per file, joined by ``"; "``.
+    """
     files = summary.get("parameter_files") or []
     return "; ".join(f"{f['path']} (given as {f['source']}, sha256 {f['sha256'] or 'unreadable'})" for f in files)
 
@@ -58,6 +81,18 @@ def parameter_table(measured: dict, simulated: dict | None) -> list[dict]:
     name order, ``simulation`` None and ``differs`` False. The simulation's run settings
     (:data:`~pipeline.params.RUN_SETTINGS`: duration, integrator, tolerance, output rate) are shown
     but never differ: the analysis reads none of them.
+
+    Parameters
+    ----------
+    measured : dict
+        The analysis summary's ``parameters`` (name -> SI value).
+    simulated : dict or None
+        The simulation summary's ``parameters``, or None.
+
+    Returns
+    -------
+    list of dict
+        ``analysis`` / ``simulation`` None where a summary lacks the parameter (which then differs).
     """
     from ..params import RUN_SETTINGS, parameter_units
 
@@ -77,7 +112,19 @@ def parameter_table(measured: dict, simulated: dict | None) -> list[dict]:
 
 
 def differing_text(rows: list[dict], limit: int = 8) -> str:
-    """One sentence naming the parameters that differ between analysis and simulation ("" if none)."""
+    """One sentence naming the parameters that differ between analysis and simulation ("" if none).
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`parameter_table` rows.
+    limit : int, default 8
+        Most parameters named; the rest are counted.
+
+    Returns
+    -------
+    str
+    """
     diff = [r for r in rows if r["differs"]]
     if not diff:
         return ""
@@ -90,6 +137,17 @@ def differing_text(rows: list[dict], limit: int = 8) -> str:
 
 
 def fmt_value(value) -> str:
+    """A parameter value as report text: floats to 6 significant digits, dicts and lists as JSON, None as ``(not set)``.
+
+    Parameters
+    ----------
+    value : object
+        A parameter value.
+
+    Returns
+    -------
+    str
+    """
     if value is None:
         return "(not set)"
     if isinstance(value, float):
@@ -100,7 +158,18 @@ def fmt_value(value) -> str:
 
 
 def history_lines(history) -> list[str]:
-    """One line per history entry: time, function, drillproc version, options."""
+    """One line per history entry: time, function, drillproc version, options.
+
+    Parameters
+    ----------
+    history : list of dict or None
+        History entries (:func:`pipeline.recording.history_entry`); a non-dict entry is shown as
+        text. Options are cut at 400 characters, other fields at 300.
+
+    Returns
+    -------
+    list of str
+    """
     lines = []
     for h in history or []:
         if not isinstance(h, dict):
@@ -118,7 +187,18 @@ def history_lines(history) -> list[str]:
 
 
 def merged_history(result) -> list:
-    """History of the recording, then of the summary, without the entries they share."""
+    """History of the recording, then of the summary, without the entries they share.
+
+    Parameters
+    ----------
+    result : ResultSet
+        A report input (its recording's ``history`` and its summary's ``history`` are read).
+
+    Returns
+    -------
+    list of dict
+        Recording entries first; an entry equal (as JSON) to an earlier one is left out.
+    """
     seen, out = set(), []
     for h in list(getattr(result.recording, "history", []) or []) + list(result.summary.get("history") or []):
         key = json.dumps(h, sort_keys=True, default=str)
@@ -134,6 +214,17 @@ def analysed_text(result) -> str:
     ``result`` is the measured :class:`~pipeline.report.inputs.ResultSet`: the file from its
     ``summary.source`` (and the export it was ingested from), the window from ``summary.window``
     or, for an analysis of the whole recording, its length from ``analysis.h5``.
+
+    Parameters
+    ----------
+    result : ResultSet
+        The measured input.
+
+    Returns
+    -------
+    str
+        E.g. ``"rec.h5 (ingested from run3.txt), window 1–3 s of the 10 s recording (analyse
+        --start/--stop)"``; durations in s.
     """
     src = result.summary.get("source") or {}
     original = (src.get("original_source") or {}).get("source_file")
@@ -149,7 +240,19 @@ def analysed_text(result) -> str:
 
 
 def source_lines(summary: dict) -> list[str]:
-    """The analysed / simulated source as recorded in a summary (file, sha256, original source)."""
+    """The analysed / simulated source as recorded in a summary (file, sha256, original source).
+
+    Parameters
+    ----------
+    summary : dict
+        A ``summary.json`` document.
+
+    Returns
+    -------
+    list of str
+        File, sha256, the analysed window (for an analysis) and every field of the original
+        source.
+    """
     src = summary.get("source", {})
     lines = [f"file: {src.get('file')}", f"sha256: {src.get('sha256') or '(none)'}"]
     window = summary.get("window")

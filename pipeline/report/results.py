@@ -92,6 +92,18 @@ def results_csv(rows: list[dict], *, synthetic: str = "") -> str:
 
     ``synthetic`` is :func:`pipeline.report.inputs.synthetic_note` of the input: where it is not
     empty, the ``# SYNTHETIC DATA: <note>`` comment line comes first.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`results` rows.
+    synthetic : str, default ""
+        The synthetic note (keyword only).
+
+    Returns
+    -------
+    str
+        CSV text with the :data:`CSV_COLUMNS` header; values in each row's ``unit`` (SI).
     """
     return csv_text(CSV_COLUMNS, ([r["quantity"], r["unit"], *map(csv_number, (r["mean"], *_ends(r["ci95"]),
                                                                                *_ends(r["cycles95"]), r["n"],
@@ -100,7 +112,19 @@ def results_csv(rows: list[dict], *, synthetic: str = "") -> str:
 
 
 def display_rows(rows: list[dict]) -> list[list[str]]:
-    """Rows of strings for Markdown / HTML / PDF, in :data:`DISPLAY_HEADER` order."""
+    """Rows of strings for Markdown / HTML / PDF, in :data:`DISPLAY_HEADER` order.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`results` rows.
+
+    Returns
+    -------
+    list of list of str
+        Values rounded for display (:func:`~pipeline.report.table2.row_decimals`), ``–`` where
+        undefined.
+    """
     out = []
     for r in rows:
         u = r["unit"]
@@ -131,6 +155,18 @@ def results_markdown(rows: list[dict], *, synthetic: str = "") -> str:
     """``results.md``: the table as Markdown, with a note on how to read it.
 
     ``synthetic``: the input's :func:`~pipeline.report.inputs.synthetic_note`, said first if not empty.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`results` rows.
+    synthetic : str, default ""
+        The synthetic note (keyword only).
+
+    Returns
+    -------
+    str
+        Markdown text ending in a newline.
     """
     lines = [f"**SYNTHETIC DATA** — {synthetic}.", ""] if synthetic else []
     lines += ["# Measured percussion performance", ""]

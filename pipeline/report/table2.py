@@ -56,6 +56,16 @@ def error_rate_pct(measured: float, simulated: float) -> float:
     """Relative deviation of the simulation, % : (simulated − measured) / measured × 100.
 
     NaN when the measured value is zero or not finite.
+
+    Parameters
+    ----------
+    measured, simulated : float
+        The two values, in one unit.
+
+    Returns
+    -------
+    float
+        %.
     """
     if not (math.isfinite(measured) and math.isfinite(simulated)) or measured == 0:
         return math.nan
@@ -63,7 +73,22 @@ def error_rate_pct(measured: float, simulated: float) -> float:
 
 
 def summary_value(summary: dict, key: str, ci_key: str | None = None) -> tuple[float, tuple | None]:
-    """Value and 95 % CI of one quantity of a summary (a stat dict or a plain number)."""
+    """Value and 95 % CI of one quantity of a summary (a stat dict or a plain number).
+
+    Parameters
+    ----------
+    summary : dict
+        A ``summary.json`` document.
+    key : str
+        The quantity's key (``"impact_velocity_m_s"``); a stat dict or a plain number.
+    ci_key : str, optional
+        Key of the interval of a plain number (``"impact_frequency_ci95_hz"``).
+
+    Returns
+    -------
+    tuple of (float, tuple of (float, float) or None)
+        The mean (NaN when missing or n = 0) and the 95 % CI, in the quantity's SI unit.
+    """
     entry = summary.get(key)
     if isinstance(entry, dict):
         ci = entry.get("ci95")
@@ -79,6 +104,20 @@ def per_cycle_values(cycles, quantity: str, column: str | None = None) -> np.nda
     ``cycles`` is a :class:`pandas.DataFrame` (``cycles.csv``) or None. The
     impact frequency per cycle is ``1 / period_s`` when only the period is given.
     ``column`` names the cycles.csv column of a quantity not in :data:`QUANTITIES`.
+
+    Parameters
+    ----------
+    cycles : pandas.DataFrame or None
+        The cycles table.
+    quantity : str
+        A quantity of :data:`QUANTITIES` (``"impact_velocity"``), or another with ``column``.
+    column : str, optional
+        Its cycles.csv column.
+
+    Returns
+    -------
+    ndarray, shape (n_accepted,) or None
+        Finite values of the accepted cycles (:func:`accepted_mask`), SI; None when there are none.
     """
     if cycles is None:
         return None
@@ -99,7 +138,20 @@ def per_cycle_values(cycles, quantity: str, column: str | None = None) -> np.nda
 
 
 def accepted_mask(cycles) -> np.ndarray:
-    """Boolean mask of the accepted cycles of a cycles table (all rows if it has no status)."""
+    """Boolean mask of the accepted cycles of a cycles table (all rows if it has no status).
+
+    The status is read from an ``accepted`` column (bool, or ``true``/``1``/``yes``), else a
+    ``status`` column (``ok``/``accepted``), else a ``reason`` column (empty: accepted).
+
+    Parameters
+    ----------
+    cycles : pandas.DataFrame
+        The cycles table.
+
+    Returns
+    -------
+    ndarray of bool, shape (n_rows,)
+    """
     n = len(cycles)
     mask = np.ones(n, dtype=bool)
     if "accepted" in cycles:
@@ -117,7 +169,18 @@ def accepted_mask(cycles) -> np.ndarray:
 
 
 def cycle_range95(values) -> tuple | None:
-    """The 2.5–97.5 % percentile range of per-cycle values (None for fewer than two)."""
+    """The 2.5–97.5 % percentile range of per-cycle values (None for fewer than two).
+
+    Parameters
+    ----------
+    values : ndarray, shape (n,) or None
+        Per-cycle values (:func:`per_cycle_values`).
+
+    Returns
+    -------
+    tuple of (float, float) or None
+        (2.5 %, 97.5 %) percentiles, in the unit of ``values``.
+    """
     if values is None or values.size < 2:
         return None
     return tuple(float(v) for v in np.percentile(values, [2.5, 97.5]))
@@ -163,14 +226,39 @@ def table2(measured: dict, simulated: dict, measured_cycles=None) -> list[dict]:
 
 
 def csv_number(value) -> str:
-    """A CSV cell at full precision: an int as is, a float to 10 significant digits, "" if None or not finite."""
+    """A CSV cell at full precision: an int as is, a float to 10 significant digits, "" if None or not finite.
+
+    Parameters
+    ----------
+    value : int, float or None
+        The value.
+
+    Returns
+    -------
+    str
+    """
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return ""
     return str(value) if isinstance(value, int) else format(value, ".10g")
 
 
 def csv_text(header: list[str], cells, *, preamble: str = "") -> str:
-    """A report CSV: ``preamble`` (the synthetic comment line or ""), the header, one line per row of ``cells``."""
+    """A report CSV: ``preamble`` (the synthetic comment line or ""), the header, one line per row of ``cells``.
+
+    Parameters
+    ----------
+    header : list of str
+        Column names.
+    cells : iterable of list
+        Rows of cell values (written with :func:`csv.writer`).
+    preamble : str, default ""
+        Text written before the header (keyword only).
+
+    Returns
+    -------
+    str
+        CSV text with ``\n`` line ends.
+    """
     buf = io.StringIO()
     buf.write(preamble)
     writer = csv.writer(buf, lineterminator="\n")
@@ -184,6 +272,18 @@ def table2_csv(rows: list[dict], *, synthetic: str = "") -> str:
 
     ``synthetic`` is :func:`pipeline.report.inputs.synthetic_note` of the inputs: where it is not
     empty, the ``# SYNTHETIC DATA: <note>`` comment line comes first.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`table2` rows.
+    synthetic : str, default ""
+        The synthetic note (keyword only).
+
+    Returns
+    -------
+    str
+        CSV text; values in each row's SI ``unit``, the error rate in %.
     """
     return csv_text(CSV_COLUMNS, ([r["quantity"], r["unit"], *map(csv_number, (r["measured"], r["simulated"],
                                                                                 r["error_rate_pct"]))]
@@ -201,6 +301,18 @@ def row_decimals(unit: str, interval=None) -> int:
     Rounded to the unit's decimals, a mean of 10.4952 m/s with its interval [10.4671, 10.5233]
     read "10.50 [10.47, 10.52]": a mean that looked to sit near the top of a symmetric interval,
     and a value the analysis printed as 10.495. With three decimals: "10.495 [10.467, 10.523]".
+
+    Parameters
+    ----------
+    unit : str
+        The row's unit (``"m/s"``, ``"J"``, ``"Hz"``, ``"W"``; others get 3 decimals).
+    interval : tuple of (float, float), optional
+        The row's 95 % CI, in ``unit``.
+
+    Returns
+    -------
+    int
+        Number of decimals.
     """
     base = DECIMALS.get(unit, 3)
     if interval is None:
@@ -213,23 +325,74 @@ def row_decimals(unit: str, interval=None) -> int:
 
 
 def fmt(value, unit: str, decimals: int | None = None) -> str:
-    """A value rounded for display in ``unit`` (``decimals``: :func:`row_decimals`, default the unit's)."""
+    """A value rounded for display in ``unit`` (``decimals``: :func:`row_decimals`, default the unit's).
+
+    Parameters
+    ----------
+    value : float or None
+        The value, in ``unit``.
+    unit : str
+        Its unit (chooses the default decimals, :data:`DECIMALS`).
+    decimals : int, optional
+        Decimals to show.
+
+    Returns
+    -------
+    str
+        ``–`` for None or a non-finite value.
+    """
     if value is None or not math.isfinite(value):
         return "–"
     return f"{value:.{DECIMALS.get(unit, 3) if decimals is None else decimals}f}"
 
 
 def fmt_interval(interval, unit: str, decimals: int | None = None) -> str:
+    """An interval as ``[lo, hi]`` with :func:`fmt`, ``–`` for None.
+
+    Parameters
+    ----------
+    interval : tuple of (float, float) or None
+        The interval, in ``unit``.
+    unit : str
+        Its unit.
+    decimals : int, optional
+        Decimals to show.
+
+    Returns
+    -------
+    str
+    """
     if interval is None:
         return "–"
     return f"[{fmt(interval[0], unit, decimals)}, {fmt(interval[1], unit, decimals)}]"
 
 
 def fmt_inside(flag) -> str:
+    """``yes``, ``no`` or ``–`` for an inside-the-interval flag (True, False, None).
+
+    Parameters
+    ----------
+    flag : bool or None
+
+    Returns
+    -------
+    str
+    """
     return {True: "yes", False: "no", None: "–"}[flag]
 
 
 def fmt_pct(value) -> str:
+    """A percentage with sign and two decimals (``+2.87 %``), ``–`` for None or a non-finite value.
+
+    Parameters
+    ----------
+    value : float or None
+        The percentage.
+
+    Returns
+    -------
+    str
+    """
     return "–" if value is None or not math.isfinite(value) else f"{value:+.2f} %"
 
 
@@ -240,7 +403,18 @@ DISPLAY_HEADER = ["quantity", "unit", "measured", "simulated", "error rate",
 
 
 def display_rows(rows: list[dict]) -> list[list[str]]:
-    """Rows of strings for Markdown / HTML, in :data:`DISPLAY_HEADER` order."""
+    """Rows of strings for Markdown / HTML, in :data:`DISPLAY_HEADER` order.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`table2` rows.
+
+    Returns
+    -------
+    list of list of str
+        Values rounded for display (:func:`row_decimals`), ``–`` where undefined.
+    """
     out = []
     for r in rows:
         u = r["unit"]
@@ -253,7 +427,20 @@ def display_rows(rows: list[dict]) -> list[list[str]]:
 
 
 def markdown_table(header: list[str], cells: list[list[str]]) -> list[str]:
-    """A Markdown table: the header row, the rule, one line per row of ``cells``."""
+    """A Markdown table: the header row, the rule, one line per row of ``cells``.
+
+    Parameters
+    ----------
+    header : list of str
+        Column names.
+    cells : list of list of str
+        Rows.
+
+    Returns
+    -------
+    list of str
+        The table's lines.
+    """
     return (["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
             + ["| " + " | ".join(row) + " |" for row in cells])
 
@@ -265,6 +452,16 @@ def systematic_note(measured_summary: dict, simulated_summary: dict) -> str:
     run); the measured velocity's combined standard uncertainty from the drill parameters and
     sensors (``summary.uncertainty.combined_std_m_s``, the Sensitivity) is what a model can be
     expected to agree within. ``""`` when the summary has none.
+
+    Parameters
+    ----------
+    measured_summary, simulated_summary : dict
+        ``summary.json`` of the analysis and of the simulation.
+
+    Returns
+    -------
+    str
+        One paragraph; velocities in m/s.
     """
     sd = (measured_summary.get("uncertainty") or {}).get("combined_std_m_s")
     stat = measured_summary.get("impact_velocity_m_s")
@@ -284,6 +481,20 @@ def table2_markdown(rows: list[dict], *, synthetic: str = "", systematic: str = 
 
     ``synthetic``: the inputs' :func:`~pipeline.report.inputs.synthetic_note`, said first if not empty;
     ``systematic``: :func:`systematic_note`, said last if not empty.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`table2` rows.
+    synthetic : str, default ""
+        The synthetic note (keyword only).
+    systematic : str, default ""
+        The systematic note (keyword only).
+
+    Returns
+    -------
+    str
+        Markdown text ending in a newline.
     """
     lines = [f"**SYNTHETIC DATA** — {synthetic}.", ""] if synthetic else []
     lines += ["# Table 2: measured against simulated percussion performance", ""]
