@@ -116,8 +116,8 @@ def per_cycle_values(cycles, quantity: str, column: str | None = None) -> np.nda
 
     Returns
     -------
-    ndarray, shape (n_accepted,) or None
-        Finite values of the accepted cycles (:func:`accepted_mask`), SI; None when there are none.
+    ndarray, shape (n,) or None
+        The finite values of the accepted cycles (:func:`accepted_mask`), SI; None when there are none.
     """
     if cycles is None:
         return None
