@@ -393,3 +393,26 @@ def test_a_v73_function_type_code_or_a_nan_start_is_refused_as_in_v5(tmp_path, f
         _num(h5[parent], name, value)
     with pytest.raises(FormatError, match=message):
         read(p)
+
+
+@pytest.mark.parametrize("where", ["top", "header"])
+def test_an_empty_value_of_a_class_drillproc_does_not_read_is_no_crash(tmp_path, where):
+    """An empty function_handle (MATLAB_empty = 1) beside the signals: numpy knew no dtype
+    'function_handle' and read() raised a bare TypeError."""
+    p = writers.write_mat(make_recording(n=300, extra=False), tmp_path / "f.mat", version="7.3")
+    with h5py.File(p, "r+") as h5:
+        parent = h5 if where == "top" else h5["File_Header"]
+        ds = parent.create_dataset("callback", data=np.array([0, 0], dtype=np.uint64))
+        ds.attrs["MATLAB_class"] = np.bytes_("function_handle")
+        ds.attrs["MATLAB_empty"] = np.uint8(1)
+    content = _mat73.load(p)
+    value = content["callback"] if where == "top" else content["File_Header"].callback
+    assert isinstance(value, _mat73.Refused) and "'function_handle'" in value.message
+    if where == "top":
+        rec = read(p)                               # the signals are read; the unread variable is not used
+        assert rec.channel_names[:2] == ["P1", "P2"] and rec.n_samples == 300
+    else:                                           # a header value is read, so it is refused, on one line
+        with pytest.raises(FormatError, match=r"f\.mat: File_Header\.callback is an empty value of the MATLAB "
+                                              r"class 'function_handle'") as err:
+            read(p)
+        assert "\n" not in str(err.value)

@@ -394,7 +394,8 @@ class _Decoder:
 
         Returns
         -------
-        ndarray
+        ndarray or Refused
+            A :class:`Refused` placeholder for a class drillproc does not read.
         """
         try:
             dims = tuple(int(d) for d in np.asarray(ds[()]).reshape(-1))[::-1]
@@ -404,6 +405,8 @@ class _Decoder:
             return np.array([], dtype="<U1")
         if cls in ("cell", "struct"):
             return np.empty(dims, dtype=object).squeeze()
+        if cls is not None and cls not in _NUMERIC:        # an empty function_handle, string, object...
+            return self.refused(where, f"is an empty value of the MATLAB class '{cls}', which drillproc does not read")
         dtype = np.float64 if cls in (None, "double") else (bool if cls == "logical" else np.dtype(cls))
         return np.empty(dims, dtype=dtype).squeeze()
 
