@@ -10,6 +10,7 @@ a user file only needs the values it changes.
 from __future__ import annotations
 
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -267,6 +268,10 @@ class DrillParams:
         return c1 * np.maximum(p1, 0.0) + c2 * np.maximum(p2, 0.0) + c0
 
 
+#: an entry of ``DrillParams.sources`` made by :meth:`DrillParams.replace`: "<label>: name=value, ..."
+_CHANGE_ENTRY = re.compile(r"^[\w\- ]+: [A-Za-z_]\w*=")
+
+
 def parameter_files(params: "DrillParams") -> list[dict]:
     """The parameter files among ``params.sources`` as ``{"source", "path", "sha256"}``, for provenance.
 
@@ -279,7 +284,8 @@ def parameter_files(params: "DrillParams") -> list[dict]:
     Parameters
     ----------
     params : DrillParams
-        Its ``sources`` are read; the first (the shipped defaults) and ``--set`` entries are left out.
+        Its ``sources`` are read; the first (the shipped defaults) and the changes of
+        :meth:`DrillParams.replace` (``--set``, ``override``, ``sweep`` entries) are left out.
 
     Returns
     -------
@@ -290,7 +296,7 @@ def parameter_files(params: "DrillParams") -> list[dict]:
 
     out = []
     for source in params.sources[1:]:
-        if source.startswith("--set"):
+        if _CHANGE_ENTRY.match(source):    # "--set: m_p=8", "override: m_p=8" (replace), "sweep: ..."
             continue
         path = Path(source)
         try:

@@ -287,6 +287,10 @@ def test_summary_and_report_identify_the_parameter_file(analysed, tmp_path, monk
     from pipeline.params import load_params, parameter_files
 
     assert parameter_files(load_params(overrides={"m_p": 8.0})) == []
+    # nor are the changes of DrillParams.replace (the Python API's "override", the sweep's runs),
+    # which were listed as files "<cwd>/override: m_p=8.0" with sha256 None
+    params = load_params("my_drill.toml").replace(m_p=8.0).replace(_source="sweep", delta=1.2e-4)
+    assert parameter_files(params) == [expected]
 
 
 # --- the ingest's warnings reach the report ----------------------------------------------------------------
