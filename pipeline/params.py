@@ -139,7 +139,8 @@ class DrillParams:
             A parameter name.
         value : str, float, int or bool
             The new value; text is converted to the current value's type (bool: ``1``, ``true``,
-            ``yes``, ``on`` are True, any other text False; int: a whole number; float: finite).
+            ``yes``, ``on`` are True, ``0``, ``false``, ``no``, ``off`` False, other text is refused;
+            int: a whole number; float: finite).
             A value of another parameter type is returned unchanged.
 
         Returns
@@ -159,7 +160,12 @@ class DrillParams:
         try:
             if isinstance(current, bool):
                 if isinstance(value, str):
-                    return value.strip().lower() in ("1", "true", "yes", "on")
+                    word = value.strip().lower()
+                    if word in ("1", "true", "yes", "on"):
+                        return True
+                    if word in ("0", "false", "no", "off"):
+                        return False
+                    raise ValueError(word)          # 'ture' was False without a word
                 return bool(value)
             if isinstance(current, int):
                 number = float(value)

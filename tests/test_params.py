@@ -84,3 +84,14 @@ def test_parameter_file_values_are_checked_like_set(tmp_path):
 def test_schema_errors_say_what_to_do():
     with pytest.raises(ParameterError, match=r"delta.*Fix the value in the parameter file or --set"):
         load_params(overrides={"delta": "-1"})
+
+
+def test_a_boolean_parameter_refuses_text_that_is_no_boolean():
+    """No shipped parameter is boolean yet; a file may add one. 'ture' was silently False."""
+    from pipeline.params import DrillParams
+
+    params = DrillParams({"flag": False, "m_p": 7.93}, {"flag": "x", "m_p": "x"}, ["test"])
+    assert [params.coerce("flag", w) for w in ("on", " TRUE ", "1", "yes")] == [True] * 4
+    assert [params.coerce("flag", w) for w in ("off", "False", "0", "no")] == [False] * 4
+    with pytest.raises(ParameterError, match=r"Invalid value for parameter flag: 'ture' is not a boolean\.$"):
+        params.coerce("flag", "ture")
