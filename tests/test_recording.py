@@ -124,3 +124,14 @@ def test_outputs_get_ordinary_permissions(tmp_path):
         os.umask(mask)
     assert stat.S_IMODE(path.stat().st_mode) == 0o644
     assert stat.S_IMODE((tmp_path / "d").stat().st_mode) == 0o755
+
+
+def test_numpy_booleans_in_history_options_are_json_booleans(tmp_path):
+    """np.bool_ (a numpy comparison's result) was written into the history as the text "True"."""
+    rec = Recording({"P1": np.zeros(10), "P2": np.zeros(10)}, fs=1000.0)
+    rec.add_history("test", {"flag": np.bool_(True), "flags": np.array([True, False]), "n": np.int64(3)})
+    out = rec.write(tmp_path / "b.h5")
+    with pipeline.read(out) as back:
+        entry = back.history[-1]
+    assert entry["options"] == {"flag": True, "flags": [True, False], "n": 3}
+    assert entry["options"]["flag"] is True
