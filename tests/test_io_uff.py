@@ -490,3 +490,43 @@ def test_time_histories_that_do_not_start_together_are_refused(tmp_path, monkeyp
         f"{path}: the channels do not start at one time: dataset 1 (channel 'C0') at 0 s, dataset 2 (channel 'C1') "
         f"at {second_start:.9g} s ({second_start:.6g} s apart, more than half a sample), so their samples are not "
         "simultaneous. Export all channels over one time range.")
+
+
+def _uneven_file(path, t_of_channel, unit="s"):
+    """Two unevenly spaced functions (x, y pairs, 2(E13.5,E20.12)) with abscissae ``t_of_channel(k)``
+    in ``unit`` (record 8's abscissa units label)."""
+    lines = []
+    for k in range(2):
+        t, y = t_of_channel(k), _signal(400, k)[1]
+        head = _header(f"C{k}", 4, t.size, 0, 0.0)
+        head[9] = "%10i%5i%5i%5i %-20s %-20s" % (17, 0, 0, 0, "Time", unit)
+        fields = [f % v for a, b in zip(t, y) for f, v in (("%13.5E", a), ("%20.12E", b))]
+        lines += head + ["".join(fields[i:i + 4]) for i in range(0, len(fields), 4)] + ["    -1"]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("whole", [False, True])
+def test_an_uneven_abscissa_in_ms_is_converted_to_seconds(tmp_path, monkeypatch, whole):
+    """An even abscissa's increment was converted by its unit, an uneven abscissa was read as seconds
+    whatever its unit: in ms, the rate came out 1000x too low."""
+    if whole:                                        # the whole-file (pyuff) path
+        monkeypatch.setattr(uff, "_plan", lambda *a, **k: None)
+    rate = 20000.0
+    path = _uneven_file(tmp_path / "ms.uff", lambda k: np.arange(400) / rate * 1e3, unit="ms")
+    rec = read(path)
+    assert rec.fs == pytest.approx(rate, rel=1e-9) and rec.n_samples == 400
+    assert rec.duration == pytest.approx(400 / rate, rel=1e-9)
+
+
+@pytest.mark.parametrize("whole", [False, True])
+def test_uneven_functions_on_different_abscissae_are_refused(tmp_path, monkeypatch, whole):
+    """Only the first function's abscissa was read: a second one a sample later was paired silently."""
+    if whole:
+        monkeypatch.setattr(uff, "_plan", lambda *a, **k: None)
+    path = _uneven_file(tmp_path / "skew.uff", lambda k: (np.arange(400) + k) / 20000.0)
+    with pytest.raises(FormatError, match=r"skew\.uff: dataset 58 function 'C1' has its sample 1 at abscissa "
+                                          r"5e-05, 'C0' at 0: the unevenly spaced functions do not share one "
+                                          r"abscissa") as err:
+        read(path)
+    assert "\n" not in str(err.value)

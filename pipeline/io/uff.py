@@ -474,8 +474,9 @@ class _Channel:
             left += len(more)
 
 
-def _stream_blocks(path, layouts: list[_Layout], names: list[str], n: int, uneven: bool):
-    """Blocks of :data:`BLOCK` samples of every channel, read from each dataset in turn."""
+def _stream_blocks(path, layouts: list[_Layout], names: list[str], n: int, uneven: bool, time_factor: float = 1.0):
+    """Blocks of :data:`BLOCK` samples of every channel, read from each dataset in turn (uneven
+    spacing: the abscissa, times ``time_factor`` to seconds, as the blocks' time column)."""
 
     def blocks():
         channels = [_Channel(path, lay, nm) for lay, nm in zip(layouts, names)]
@@ -488,7 +489,7 @@ def _stream_blocks(path, layouts: list[_Layout], names: list[str], n: int, uneve
                     _count_error(path, channels, fh, n)
                 time = None
                 if uneven:
-                    time = cols[0][0::2]
+                    time = _uneven_time(path, [c[0::2] for c in cols], names, time_factor, start)
                     cols = [c[1::2] for c in cols]
                 yield Block(np.column_stack(cols), time)
             if any(ch.remaining(fh) for ch in channels):
@@ -571,7 +572,7 @@ def open_source(path, **options) -> Source:
     names = _names(time_sets)
     n = layouts[0].count if layouts[0].count is not None else int(layouts[0].header["num_pts"])
     uneven = _uneven(path, time_sets)
-    blocks = _stream_blocks(path, layouts, names, n, uneven)
+    blocks = _stream_blocks(path, layouts, names, n, uneven, _abscissa_factor(time_sets[0]))
     return _describe(path, time_sets, names, blocks, uneven, "streamed", functions=headers)
 
 
@@ -598,7 +599,8 @@ def _pyuff_source(path: Path, sets: list) -> Source:
     data = np.column_stack([np.asarray(s["data"], dtype=np.float64) for s in time_sets])
     time = None
     if uneven:
-        time = np.asarray(time_sets[0]["x"], dtype=np.float64)
+        time = _uneven_time(path, [np.asarray(s["x"], dtype=np.float64) for s in time_sets], names,
+                            _abscissa_factor(time_sets[0]), 0)
 
     def blocks():
         for start in range(0, n, BLOCK):
@@ -711,6 +713,34 @@ def _names(time_sets: list) -> list[str]:
 
 def _even(s: dict) -> bool:
     return int(s.get("abscissa_spacing", 1)) == 1
+
+
+def _abscissa_factor(s: dict) -> float:
+    """Factor from a function's abscissa unit (record 8 label) to seconds; 1 for none or ``NONE``."""
+    return _common.time_unit_factor(_clean(s.get("abscissa_axis_units_lab")) or None) or 1.0
+
+
+def _uneven_time(path, xs: list, names: list, factor: float, first: int) -> np.ndarray:
+    """The time column, s, of unevenly spaced functions: the first one's abscissa ``xs[0]``.
+
+    Every function's samples are paired by index with the first one's, so each must hold the same
+    abscissa: one that is more than half a sample interval off (the median spacing of this stretch)
+    pairs a P1 sample with a P2 sample of another instant. ``first`` is the index of the stretch's
+    first sample, for the message. The even-spacing path converts its increment by the same unit.
+    """
+    x0 = np.asarray(xs[0], dtype=np.float64)
+    if len(xs) > 1 and x0.size:
+        steps = np.diff(x0)
+        tol = 0.5 * float(np.median(np.abs(steps))) if steps.size else 0.0
+        for x, name in zip(xs[1:], names[1:]):
+            off = np.flatnonzero(np.abs(np.asarray(x, dtype=np.float64) - x0) > tol)
+            if off.size:
+                k = int(off[0])
+                raise FormatError(f"{path}: dataset 58 function '{name}' has its sample {first + k + 1} at abscissa "
+                                  f"{x[k]:.9g}, '{names[0]}' at {x0[k]:.9g}: the unevenly spaced functions do not "
+                                  "share one abscissa, so their samples are not simultaneous. Export all channels "
+                                  "on one time axis.")
+    return x0 * factor
 
 
 def _uneven(path, time_sets: list) -> bool:
