@@ -133,3 +133,12 @@ def test_same_signal_in_every_format_ingests_to_the_same_recording(tmp_path):
         assert list(channels) == ["P1", "P2", "P3", "P4"], name
         for ch in channels:
             np.testing.assert_allclose(channels[ch], rec[ch], rtol=1e-6, err_msg=f"{name} {ch}")
+
+
+def test_the_csv_writer_refuses_a_decimal_comma_with_a_comma_delimiter(tmp_path):
+    """As write_testlab_text does: '1,5,2,5' cannot be read back (it wrote such a file)."""
+    with pytest.raises(ValueError, match="a comma delimiter needs a decimal point"):
+        writers.write_csv(make_recording(n=20), tmp_path / "c.csv", delimiter=",", decimal=",")
+    assert not (tmp_path / "c.csv").exists()
+    writers.write_csv(make_recording(n=20), tmp_path / "s.csv", delimiter=";", decimal=",")
+    assert "," in (tmp_path / "s.csv").read_text().splitlines()[1]

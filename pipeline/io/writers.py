@@ -183,7 +183,7 @@ def write_csv(rec, path, *, delimiter=",", decimal=".", unit="bar", units_row=Fa
     delimiter : str, default ","
         Field delimiter.
     decimal : str, default "."
-        Decimal mark, ``"."`` or ``","`` (a comma needs another delimiter; not checked here).
+        Decimal mark, ``"."`` or ``","`` (a comma needs another delimiter).
     unit : str, default "bar"
         Pressure unit written for channels stored in Pa.
     units_row : bool, default False
@@ -212,10 +212,14 @@ def write_csv(rec, path, *, delimiter=",", decimal=".", unit="bar", units_row=Fa
 
     Raises
     ------
+    ValueError
+        A comma delimiter with a decimal comma (every number would split into two fields).
     OutputExistsError, UnsafeOutputError
         ``path`` exists and ``force`` is False, or is a path no output may replace
         (:func:`pipeline._output.check_output`).
     """
+    if delimiter == "," and decimal == ",":
+        raise ValueError("a comma delimiter needs a decimal point")
     path = Path(path)
     cols = _columns(rec, unit, channels)
     names = (["time"] if time_column else []) + [n for n, _, _ in cols]
