@@ -386,3 +386,22 @@ def test_force_never_replaces_the_directory_of_the_analysed_recording(tmp_path):
                               re.escape(str(source)), "Choose another output path")
     assert source.is_file() and file_sha256(source) == digest
     assert sorted(p.name for p in raw.iterdir()) == ["rec.h5"]
+
+
+def test_a_refused_cycles_table_leaves_no_recording_open(analysed, tmp_path):
+    """The table was checked after analysis.h5 had been opened, and the refusal never closed it."""
+    import h5py
+
+    from pipeline.errors import FormatError
+    from pipeline.report.inputs import load_results
+
+    bad = tmp_path / "an_cut"
+    shutil.copytree(analysed, bad)
+    text = (bad / "cycles.csv").read_bytes()
+    (bad / "cycles.csv").write_bytes(text[:len(text) // 2])
+    before = len(h5py.h5f.get_obj_ids(types=h5py.h5f.OBJ_FILE))
+    with pytest.raises(FormatError, match="accepted cycles? but its summary.json counts") as err:
+        load_results(bad, "analysis", alone=True)
+    # while the caller holds the error (its traceback holds load_results' frame), no file stays open
+    assert err.value.__traceback__ is not None
+    assert len(h5py.h5f.get_obj_ids(types=h5py.h5f.OBJ_FILE)) == before

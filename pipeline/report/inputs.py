@@ -396,6 +396,18 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
     rec_path = directory / rec_name
     if not rec_path.is_file():
         raise FormatError(f"{option} directory '{directory}' has no {rec_name}; re-run {writer}.")
+    # the per-cycle table is checked before the recording is opened: a refused table left it open
+    cycles, cycles_path = None, directory / "cycles.csv"
+    if cycles_path.is_file():
+        try:
+            cycles = pd.read_csv(cycles_path, comment="#")
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+            raise FormatError(f"'{cycles_path}' is not a readable CSV table ({exc}). "
+                              f"Re-run {writer}.") from None
+        if "impact_velocity_m_s" not in cycles.columns:
+            raise FormatError(f"'{cycles_path}' has no impact_velocity_m_s column: it is not the per-cycle table "
+                              f"{writer} writes. Re-run {writer}.")
+        check_cycles_match(cycles, summary, cycles_path, writer)
     try:
         recording = read(rec_path)
     except FormatError as exc:
@@ -404,17 +416,8 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
 
     result = ResultSet(directory=directory, kind=expected_kind, summary=summary, recording=recording,
                        files=files)
-    cycles_path = directory / "cycles.csv"
-    if cycles_path.is_file():
-        try:
-            result.cycles = pd.read_csv(cycles_path, comment="#")
-        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-            raise FormatError(f"'{cycles_path}' is not a readable CSV table ({exc}). "
-                              f"Re-run {writer}.") from None
-        if "impact_velocity_m_s" not in result.cycles.columns:
-            raise FormatError(f"'{cycles_path}' has no impact_velocity_m_s column: it is not the per-cycle table "
-                              f"{writer} writes. Re-run {writer}.")
-        check_cycles_match(result.cycles, summary, cycles_path, writer)
+    if cycles is not None:
+        result.cycles = cycles
         files.append(_file_record(cycles_path))
     elif expected_kind == "analysis":
         warnings.warn(f"{option}: '{cycles_path}' is missing: the report leaves out the measured 95 %-of-cycles "
