@@ -767,3 +767,17 @@ def test_a_truncated_last_row_of_a_cr_file_is_named(tmp_path):
     with pytest.warns(DrillprocWarning, match=r"last row \(line 16\) is truncated \(2 of 5 fields\)"):
         rec = read(p)
     assert rec.n_samples == 9
+
+
+@pytest.mark.parametrize("unit, scale", [("s", 1.0), ("ms", 1e3), ("µs", 1e6), ("μs", 1e6), ("us", 1e6),
+                                         ("ns", 1e9)])
+def test_a_first_column_in_a_time_unit_is_the_time_axis_whatever_its_name(tmp_path, unit, scale):
+    """'Stamp [μs]' (Greek mu, U+03BC) or '[ns]' made the first column a channel, and the file had no rate."""
+    fs = 20480.0
+    rows = [f"Stamp [{unit}],P1 [bar],P2 [bar]"] + [f"{i / fs * scale:.12g},{100 + i % 7},{50 + i % 5}"
+                                                     for i in range(2000)]
+    path = tmp_path / "t.csv"
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    rec = read(path)
+    assert rec.fs == pytest.approx(fs, rel=1e-9) and rec.channel_names == ["P1", "P2"]
+    np.testing.assert_allclose(rec["P2"][:5], (50 + np.arange(5) % 5) * 1e5)

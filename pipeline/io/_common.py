@@ -871,7 +871,7 @@ def resolve_declared_rate(source: Source) -> RateDecision | None:
 
 # --- channel mapping ---------------------------------------------------------------------------------
 _TIME_NAMES = {"time", "t", "zeit", "times", "timestamp", "sec", "seconds", "abscissa", "x", "tempo", "temps",
-               "times", "timesec", "times"}
+               "timesec"}
 #: column names (normalised, see :func:`norm_key`) that mark a time column
 TIME_NAMES = frozenset(_TIME_NAMES)
 
@@ -893,7 +893,10 @@ def is_time_column(col: Column, index: int) -> bool:
     n = norm_key(col.name)
     if n in _TIME_NAMES or n.startswith("time"):
         return time_unit_factor(col.unit) is not None
-    return index == 0 and col.unit is not None and norm_key(col.unit) in ("s", "ms", "us", "µs", "sec")
+    # every time unit time_unit_factor converts, the Greek mu (U+03BC) and ns included ("μs" made
+    # the first column a channel and the file had no rate), except minutes, which no export's
+    # sample clock counts in
+    return index == 0 and col.unit is not None and norm_key(col.unit) in set(_TIME_FACTORS) - {"min"}
 
 
 def is_known_unit(unit: str | None) -> bool:
