@@ -99,14 +99,16 @@ def test_sweep_where_every_run_fails_writes_nothing(tmp_path):
 
 def test_sweep_with_a_failed_run_keeps_its_row_and_exits_non_zero(tmp_path):
     out = tmp_path / "w"
-    r = CliRunner().invoke(main, ["sweep", "--set", "P_in=2e7,1e6", "--duration", "0.25", "-o", str(out)])
+    # 1.5 MPa, just above the return back pressure P_out = 1.25 MPa: the piston never strikes (1 MPa, below
+    # P_out, is now refused as invalid parameters before any run)
+    r = CliRunner().invoke(main, ["sweep", "--set", "P_in=2e7,1.5e6", "--duration", "0.25", "-o", str(out)])
     assert r.exit_code == 1 and "1 of 2 sweep runs failed" in r.output
     with open(out / "sweep.csv", newline="") as fh:
         fh.readline()
         assert fh.readline().rstrip("\n") == "# varied parameters, SI: P_in [Pa]"
         rows = list(csv.DictReader(fh))
     assert rows[0]["run_status"] == "ok" and 40 < float(rows[0]["impact_frequency_hz"]) < 45
-    assert rows[1]["run_status"].startswith("failed: No steady state") and rows[1]["impact_velocity_m_s"] == "nan"
+    assert rows[1]["run_status"].startswith("failed: The piston never struck") and rows[1]["impact_velocity_m_s"] == "nan"
 
 
 @pytest.mark.parametrize("workers", ["0", "-3"])

@@ -186,6 +186,18 @@ def pack_parameters(params) -> np.ndarray:
     A_v1 = math.pi / 4 * p.d_v1 ** 2                                          # eq. 17
     A_v2 = math.pi / 4 * (p.d_v2 ** 2 - p.d_v1 ** 2)
     A_v3 = math.pi / 4 * (p.d_v4 ** 2 - p.d_v2 ** 2)
+    # annular areas must be positive and the return below the supply, or the model has no meaning
+    # (it ran without a strike and reported "no steady state ... simulate longer")
+    for small, large, area in (("d_p1", "d_p2", "the front-chamber area A1 (eq. 12)"),
+                               ("d_p4", "d_p2", "the rear-chamber area A2 (eq. 12)"),
+                               ("d_v1", "d_v2", "the spool's holding area A_v2 (eq. 17)"),
+                               ("d_v2", "d_v4", "the spool's damping area A_v3 (eq. 20-21)")):
+        if p[small] >= p[large]:
+            raise ParameterError(f"{small} = {p[small]:g} m must be smaller than {large} = {p[large]:g} m: "
+                                 f"{area} = pi/4 ({large}^2 - {small}^2) is not positive.")
+    if p.P_out >= p.P_in:
+        raise ParameterError(f"P_out = {p.P_out:g} Pa (return back pressure) must be below the supply pressure "
+                             f"P_in = {p.P_in:g} Pa, or no oil drives the piston.")
     K_v = (math.pi * mu / math.sqrt(1.0 - p.epsilon ** 2)
            * (p.d_v1 * (p.l_v1 + p.l_v10) / p.h_5 + p.d_v2 * (p.l_v2 + p.l_v9) / p.h_6))
     g_d5 = math.pi * p.d_v4 * p.delta ** 3 / (12.0 * mu * p.l_v3)           # eq. 22, Q_l5

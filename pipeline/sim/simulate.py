@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,7 +22,7 @@ from .._commit import source_commit
 from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
-from ..errors import ArgumentError, DrillprocError, ParameterError
+from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError
 from ..params import DrillParams, load_params
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso
 from . import cycles as cyc
@@ -306,15 +307,109 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     result.steady_index = k
     if k < 0:
         result.success = False
-        n = table["period_s"].size
-        result.message = (f"No steady state within {duration:g} s ({n} cycles; period and impact velocity "
-                          f"did not settle within {P.steady_tolerance:g}). Simulate longer (--duration) "
-                          "or check the parameters.")
+        result.message = no_steady_message(res, P, table, duration)
         return result
     result.recording = _recording(res, P, table, k, include_transient, ratios, K)
     result.summary = _summary(P, table, k, stats, res, duration, method, rtol,
                               float(result.recording.header["transient_discarded_s"]))
+    notes = regime_warnings(P, table, k, res)
+    if notes:
+        result.summary["warnings"] = notes
+        for note in notes:
+            warnings.warn(note, DrillprocWarning, stacklevel=2)
     return result
+
+
+#: steady cycles whose impact velocity or period spans more than this fraction of its mean, without
+#: a perturbation input that scatters them by design, are not one repeating cycle
+CYCLE_SPREAD_MAX = 0.05
+
+
+def regime_warnings(P, table, k: int, res) -> list[str]:
+    """One line for each way the steady cycles differ from a working drill's.
+
+    A working drill's spool travels stop to stop twice per cycle (one reversal each way), and
+    its steady cycles repeat. Flagged: no stop-to-stop reversal (valve figures undefined), about
+    one reversal per cycle (the piston strikes twice per valve cycle: a double strike), more than
+    two (the spool flutters), and steady cycles that are not alike (a multi-periodic cycle; the
+    means mix its kinds), unless ``rock_variation`` or ``ripple_amplitude`` scatter them by design.
+    """
+    notes = []
+    start, end = table["start_s"][k:], table["end_s"][k:]
+    rev = np.asarray(table["valve_reversals"]["start_s"])
+    per_cycle = np.array([np.count_nonzero((rev >= a) & (rev < b)) for a, b in zip(start, end)])
+    mean_rev = float(per_cycle.mean()) if per_cycle.size else 0.0
+    n = int(per_cycle.size)
+    if per_cycle.size and mean_rev == 0:
+        x_v = np.clip(res.y[res.t >= start[0], m.X_V], 0.0, P.s_v)
+        notes.append(f"The spool never travels from one end stop to the other in the {n} steady cycles (x_v within "
+                     f"{1e3 * x_v.min():.3g}-{1e3 * x_v.max():.3g} mm of its {1e3 * P.s_v:g} mm stroke): the valve "
+                     "impact velocity and reversal time have no values (n = 0).")
+    elif mean_rev < 1.5:
+        notes.append(f"Double strike: the spool reverses {int(per_cycle.sum())} times in {n} steady cycles (a working "
+                     "drill reverses twice per cycle), so the piston strikes about twice per valve cycle.")
+    elif mean_rev > 2.5:
+        notes.append(f"The spool flutters: it reverses {int(per_cycle.sum())} times in {n} steady cycles (a working "
+                     "drill reverses twice per cycle).")
+    if P.rock_variation <= 0 and P.ripple_amplitude <= 0:
+        v, T = table["impact_velocity_m_s"][k:], table["period_s"][k:]
+        if max(np.ptp(v) / np.mean(v), np.ptp(T) / np.mean(T)) > CYCLE_SPREAD_MAX:
+            notes.append(f"The steady cycles are not alike (impact velocity {v.min():.4g}-{v.max():.4g} m/s, period "
+                         f"{1e3 * T.min():.4g}-{1e3 * T.max():.4g} ms): a multi-periodic cycle, e.g. strong and weak "
+                         "strikes in turn; the summary's means mix them.")
+    return notes
+
+
+#: a run shorter than this, s, is called too short before the drill is judged (the calibrated
+#: start-up takes ~0.1 s and a cycle ~23 ms)
+SHORT_RUN_S = 0.15
+
+
+def no_steady_message(res, P, table, duration: float) -> str:
+    """One line saying why a run has no steady cycles: no strike, too few, or still settling.
+
+    Parameters
+    ----------
+    res : IntegrationResult
+        The run (grid states and event log).
+    P : DrillParams
+    table : dict
+        :func:`pipeline.sim.cycles.cycle_table` of the run.
+    duration : float
+        Simulated time, s.
+    """
+    kinds = res.events["kind"]
+    n_strikes = int(np.count_nonzero(kinds == m.EV_STRIKE))
+    n_stops = int(np.count_nonzero((kinds == m.EV_VALVE_LOW) | (kinds == m.EV_VALVE_HIGH)))
+    x_p = res.y[:, m.X_P]
+    short = (f" ({duration:g} s may also be too short: the start-up takes ~0.1 s; simulate at least 0.3 s)"
+             if duration < SHORT_RUN_S else "")
+    if n_strikes == 0:
+        if x_p.max() >= P.s_p * (1 - 1e-6):
+            where = f"it ran back to its rear buffer (x_p = s_p = {1e3 * P.s_p:g} mm)"
+        elif x_p.max() < 1e-5:
+            where = "it never left the shank (x_p below 0.01 mm)"
+        else:
+            where = f"x_p stayed within 0-{1e3 * x_p.max():.3g} mm"
+        x_v = np.clip(res.y[:, m.X_V], 0.0, P.s_v)
+        valve = (f"the spool never reached an end stop (x_v within {1e3 * x_v.min():.3g}-{1e3 * x_v.max():.3g} mm of "
+                 f"its {1e3 * P.s_v:g} mm stroke)" if n_stops == 0 else f"the spool reached its end stops {n_stops} times")
+        return (f"The piston never struck in {duration:g} s: {where} and {valve}. The drill does not run "
+                f"with these parameters{short}.")
+    period = np.asarray(table["period_s"])
+    v = np.asarray(table["impact_velocity_m_s"])
+    n = period.size
+    last = slice(max(n - 4, 0), n)
+    figures = (f"; the last cycles: period {1e3 * period[last].min():.4g}-{1e3 * period[last].max():.4g} ms, "
+               f"impact velocity {v[last].min():.4g}-{v[last].max():.4g} m/s" if n else "")
+    if n < 3:
+        return (f"No steady state within {duration:g} s: the piston struck only {n_strikes} time"
+                f"{'s' if n_strikes != 1 else ''} ({n} cycle{'s' if n != 1 else ''}{figures}), fewer than the 3 "
+                "steady cycles a summary needs. Simulate longer (--duration) if the cycles are slow, or "
+                f"check the parameters{short}.")
+    return (f"No steady state within {duration:g} s ({n} cycles{figures}): period and impact velocity "
+            f"did not settle within {P.steady_tolerance:g}. Simulate longer (--duration) or check the "
+            "parameters.")
 
 
 def _recording(res, P, table, k, include_transient, ratios, K) -> Recording:

@@ -298,8 +298,14 @@ def sweep(sets: dict, params=None, duration: float | None = None, *, workers: in
     runs = expand_runs(sets)
     names = list(runs[0]) if runs else []
     typed = [{k: coerce_value(base, k, v) for k, v in run.items()} for run in runs]
+    from .model import pack_parameters
+
     for run in typed:                       # validate every combination before starting the pool
-        base.replace(_source="sweep", **run)
+        try:                                # the model's own checks too (P_out < P_in, positive areas, ...),
+            pack_parameters(base.replace(_source="sweep", **run))   # which a worker raised mid-sweep
+        except ParameterError as exc:
+            label = ", ".join(f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v}" for k, v in run.items())
+            raise ParameterError(f"Sweep run {label}: {exc} No run was started.") from None
     state = (base.as_dict(), dict(base._section_of), list(base.sources))
     jobs = [(state, run, duration, i) for i, run in enumerate(typed)]
     n_workers = workers or min(len(jobs), os.cpu_count() or 1, 2)

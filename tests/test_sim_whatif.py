@@ -1,0 +1,91 @@
+"""The simulator as a drill designer uses it away from the calibrated point ("what if" questions).
+
+Off-nominal points must close the loop with ``analyse``; a drill that does not work, or works
+abnormally, must say so; inconsistent parameters are refused naming the parameter.
+"""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from pipeline.analysis import analyse
+from pipeline.cli import main
+from pipeline.errors import DrillprocWarning, ParameterError
+from pipeline.params import load_params
+from pipeline.sim import cycles
+from pipeline.sim.simulate import simulate
+
+M_P = load_params().m_p
+
+
+# --- drills that do not work, or work abnormally -------------------------------------------------
+
+@pytest.mark.parametrize("overrides, duration, expected", [
+    ({"delta": 1e-5}, 0.2, "The piston never struck in 0.2 s: it ran back to its rear buffer"),
+    ({"P_in": 1.5e6}, 0.2, "The piston never struck in 0.2 s"),
+    ({}, 0.01, "0.01 s may also be too short"),
+    ({"P_in": 2e6}, 0.25, "the piston struck only 3 times"),
+])
+def test_a_drill_that_does_not_run_says_why(overrides, duration, expected):
+    res = simulate(duration=duration, overrides=overrides)
+    assert not res.success and expected in res.message and "\n" not in res.message
+    assert res.recording is None and res.summary is None
+
+
+def test_cli_simulate_of_a_drill_that_never_strikes(tmp_path):
+    out = tmp_path / "s"
+    r = CliRunner().invoke(main, ["simulate", "--set", "delta=1e-5", "--duration", "0.2", "-o", str(out)])
+    assert r.exit_code == 2 and not out.exists()
+    lines = r.output.strip().splitlines()
+    assert len(lines) == 1 and "The piston never struck" in lines[0] and "Nothing was written" in lines[0]
+
+
+def test_double_strike_is_reported():
+    """A late pilot (x_4 = 4 mm) at delta = 0.08 mm: strikes of 5.9 and 11.5 m/s in turn, one spool
+    reversal per strike; the summary (8.6 m/s, 59.6 Hz) mixed them silently."""
+    with pytest.warns(DrillprocWarning) as caught:
+        res = simulate(duration=0.3, overrides={"x_4": 0.004, "delta": 8e-5})
+    assert res.success
+    text = [str(w.message) for w in caught]
+    assert any(t.startswith("Double strike") for t in text)
+    assert any("not alike" in t for t in text)
+    assert res.summary["warnings"] == text
+
+
+def test_spool_that_never_reaches_a_stop_is_reported():
+    """delta = 0.05 mm: the spool turns back 0.76 mm short of stop A; the summary's valve figures are n = 0."""
+    with pytest.warns(DrillprocWarning, match="never travels from one end stop to the other"):
+        res = simulate(duration=0.3, overrides={"delta": 5e-5})
+    assert res.summary["valve_reversal_time_ms"]["n"] == 0
+
+
+# --- invalid parameter values -----------------------------------------------------------------------
+
+@pytest.mark.parametrize("overrides, name", [
+    ({"d_p1": 0.06}, "d_p1"), ({"d_p4": 0.05}, "d_p4"), ({"d_v1": 0.015}, "d_v1"), ({"d_v2": 0.031}, "d_v2"),
+    ({"P_out": 2.5e7}, "P_out"), ({"P_out": 2e7}, "P_out")])
+def test_inconsistent_parameters_are_refused_naming_them(overrides, name):
+    """These ran without a strike and read "No steady state ... Simulate longer"."""
+    with pytest.raises(ParameterError, match=rf"^{name} = "):
+        simulate(duration=0.05, overrides=overrides)
+
+
+def test_sweep_refuses_an_inconsistent_combination_before_any_run(tmp_path):
+    out = tmp_path / "w"
+    r = CliRunner().invoke(main, ["sweep", "--set", "P_in=2e7,1e6", "--duration", "0.25", "-o", str(out)])
+    assert r.exit_code == 2 and not out.exists()
+    assert "Sweep run P_in=1e+06: P_out = " in r.output and "No run was started" in r.output
+
+
+def test_sweep_keeps_the_row_of_a_drill_that_never_strikes(tmp_path):
+    out = tmp_path / "w"
+    r = CliRunner().invoke(main, ["sweep", "--set", "delta=1e-4,1e-5", "--duration", "0.25", "-o", str(out)])
+    assert r.exit_code == 1
+    with open(out / "sweep.csv", newline="") as fh:
+        rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    assert rows[0]["run_status"] == "ok"
+    assert rows[1]["run_status"].startswith("failed: The piston never struck")
+    assert math.isnan(float(rows[1]["impact_velocity_m_s"]))
