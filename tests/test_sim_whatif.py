@@ -21,6 +21,31 @@ from pipeline.sim.simulate import simulate
 M_P = load_params().m_p
 
 
+# --- steady state ---------------------------------------------------------------------------------
+
+def test_steady_start_refuses_cycles_still_drifting():
+    """m_p = 40 kg, 0.5 s: the last 3 of 8 cycles (5.75-5.88 m/s, still rising) were reported as steady,
+    2.2 % below the settled 5.95 m/s."""
+    T = np.array([49.97, 51.97, 54.0, 55.34, 56.36, 57.08, 57.49, 57.87]) * 1e-3
+    v = np.array([4.128, 4.741, 5.175, 5.442, 5.626, 5.753, 5.824, 5.879])
+    assert cycles.steady_start(T, v, 0.002) == -1
+    # settled after the same start-up: found where it settles
+    T2 = np.concatenate([T, np.full(12, 58.35e-3)])
+    v2 = np.concatenate([v, 5.952 + 1e-4 * np.sin(np.arange(12.0))])
+    assert cycles.steady_start(T2, v2, 0.002) == 8
+    # a slow drift within the tolerance is not refused (the calibrated run drifts ~1e-4)
+    v3 = 10.77 * (1 + 1e-5 * np.arange(20.0))
+    assert cycles.steady_start(np.full(20, 0.0235), v3, 0.002) == 0
+
+
+def test_a_slowly_settling_heavy_piston_is_not_summarised_too_early():
+    short = simulate(duration=0.5, overrides={"m_p": 40.0})
+    assert not short.success and "No steady state within 0.5 s" in short.message
+    long = simulate(duration=1.2, overrides={"m_p": 40.0})
+    assert long.success, long.message
+    assert long.summary["impact_velocity_m_s"]["mean"] == pytest.approx(5.952, rel=2e-3)
+
+
 # --- drills that do not work, or work abnormally -------------------------------------------------
 
 @pytest.mark.parametrize("overrides, duration, expected", [

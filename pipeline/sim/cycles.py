@@ -57,8 +57,32 @@ def steady_start(periods, impact_velocities, tolerance=0.002, min_cycles=3) -> i
         ref = np.mean(x[last])
         ok &= np.abs(x - ref) <= max(tolerance, 4.0 * cv) * ref
     runs = np.convolve(ok.astype(int), np.ones(min_cycles, dtype=int), mode="valid")  # ok cycles in k..k+m-1
-    starts = np.flatnonzero(runs == min_cycles)
-    return int(starts[0]) if starts.size else -1
+    # the cycles from k on must also have stopped drifting: a start-up still converging at the end of
+    # a short run passes the band of its own last cycles (m_p = 40 kg, 0.5 s: 3 "steady" cycles at
+    # 5.75-5.88 m/s, the settled value 5.95 m/s)
+    for k in np.flatnonzero(runs == min_cycles):
+        if not (_drifts(T[k:], tolerance) or _drifts(v[k:], tolerance)):
+            return int(k)
+    return -1
+
+
+#: |slope| / its standard error above which a trend over the steady cycles is not scatter
+DRIFT_T = 4.0
+
+
+def _drifts(x, tolerance) -> bool:
+    """Whether ``x`` (one quantity per cycle) has a trend that is significant (t > :data:`DRIFT_T`)
+    and changes it by more than ``tolerance`` (relative) over its cycles."""
+    n = x.size
+    if n < 3:
+        return False
+    i = np.arange(n, dtype=float) - 0.5 * (n - 1)
+    slope = float(np.dot(i, x - x.mean()) / np.dot(i, i))
+    if abs(slope) * (n - 1) <= tolerance * abs(x.mean()):
+        return False
+    resid = x - x.mean() - slope * i
+    se = math.sqrt(float(np.dot(resid, resid)) / (n - 2) / float(np.dot(i, i)))
+    return abs(slope) > DRIFT_T * se
 
 
 def _crossings_down(x):
