@@ -21,6 +21,43 @@ from pipeline.sim.simulate import simulate
 M_P = load_params().m_p
 
 
+# --- closed loop at off-nominal points -----------------------------------------------------------
+
+@pytest.mark.parametrize("overrides", [{"P_in": 15e6}, {"P_in": 23e6}, {"m_p": 0.8 * M_P}, {"m_p": 1.2 * M_P}],
+                         ids=["P_in=15MPa", "P_in=23MPa", "m_p*0.8", "m_p*1.2"])
+def test_closed_loop_at_off_nominal_points(overrides):
+    """analyse of the simulator's own output, given the same parameters, recovers its truth. Measured:
+    impact velocity -0.17 / -0.09 / -0.22 / -0.16e-3, frequency within 1e-5, every strike within 1 sample."""
+    sim = simulate(duration=0.5, overrides=overrides)
+    assert sim.success, sim.message
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    s, a = sim.summary, res.summary
+    assert a["n_cycles"] == s["n_cycles"]
+    assert a["impact_velocity_m_s"]["mean"] == pytest.approx(s["impact_velocity_m_s"]["mean"], rel=1e-3)
+    assert a["impact_energy_j"]["mean"] == pytest.approx(s["impact_energy_j"]["mean"], rel=2e-3)
+    assert a["impact_frequency_hz"] == pytest.approx(s["impact_frequency_hz"], rel=1e-4)
+    # the simulation's own figures are consistent: E = m v^2 / 2 per cycle, P = E f
+    frame = sim.cycles_frame()
+    np.testing.assert_allclose(frame.impact_energy_j, 0.5 * sim.params.m_p * frame.impact_velocity_m_s ** 2, rtol=1e-12)
+    assert s["impact_power_w"] == pytest.approx(s["impact_energy_j"]["mean"] * s["impact_frequency_hz"], rel=1e-12)
+    assert s["impact_frequency_hz"] == pytest.approx(1.0 / frame.period_s.mean(), rel=1e-12)
+
+
+def test_analysing_a_simulation_with_other_piston_parameters_warns():
+    """simulate --set m_p=9.516 analysed with the default 7.93 kg gave +19.6 % impact velocity, silently."""
+    sim = simulate(duration=0.3, overrides={"m_p": 1.2 * M_P})
+    assert sim.success, sim.message
+    with pytest.warns(DrillprocWarning, match=r"simulated with m_p = 9\.516 \(analysed with 7\.93\).*--set m_p=9\.516"):
+        res = analyse(sim.recording, load_params(), sensitivity=False)
+    assert any("m_p = 9.516" in w for w in res.summary["warnings"])
+    assert res.summary["impact_velocity_m_s"]["mean"] > 1.1 * sim.summary["impact_velocity_m_s"]["mean"]
+    # with the simulation's parameters: no warning (warnings are errors in this suite)
+    analyse(sim.recording, sim.params, sensitivity=False)
+
+
 # --- steady state ---------------------------------------------------------------------------------
 
 def test_steady_start_refuses_cycles_still_drifting():

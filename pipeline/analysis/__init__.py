@@ -568,6 +568,38 @@ def _check_arguments(rec, params, window) -> None:
             raise ArgumentError(f"analyse: window {window!r} must hold numbers of seconds (stop_s may be None).")
 
 
+#: the parameters of eq. 11-12 (m_p, A1, A2, K_p, F_f) that the velocity reconstruction takes
+PISTON_MODEL_PARAMETERS = ("m_p", "d_p1", "d_p2", "d_p3", "d_p4", "L_p1", "L_p2", "L_p3", "L_p4",
+                           "h_1", "h_2", "h_3", "h_4", "epsilon", "mu", "b", "f", "zeta")
+
+
+def _check_simulation_parameters(rec: Recording, params, where: str, notices: list) -> None:
+    """Warn when a drillproc simulation is analysed with piston parameters other than it was simulated with.
+
+    ``drillproc simulate`` keeps its parameters in the recording's provenance; eq. 11 with another
+    piston mass or areas reconstructs another motion (``simulate --set m_p=9.516`` analysed with the
+    default 7.93 kg: impact velocity +19.6 %, silently), so a what-if study must give ``analyse`` the
+    same ``--params`` / ``--set``.
+    """
+    prov = rec.provenance if isinstance(rec.provenance, dict) else {}
+    simulated = (prov.get("options") or {}).get("parameters") if prov.get("format") == "drillproc-simulation" else None
+    if not isinstance(simulated, dict):
+        return
+    differ = []
+    for name in PISTON_MODEL_PARAMETERS:
+        value = simulated.get(name)
+        if isinstance(value, (int, float)) and name in params and not math.isclose(
+                float(value), float(params[name]), rel_tol=1e-9, abs_tol=0.0):
+            differ.append((name, float(value), float(params[name])))
+    if differ:
+        listed = ", ".join(f"{n} = {sim:g} (analysed with {used:g})" for n, sim, used in differ)
+        sets = " ".join(f"--set {n}={sim!r}" for n, sim, _ in differ)
+        _warn(notices, f"{where}: this drillproc simulation was simulated with {listed}: eq. 11 with other piston "
+                       f"parameters reconstructs another motion, so the results do not describe the simulated "
+                       f"drill. Analyse it with the simulation's parameters ({sets}, or its --params file).",
+              stacklevel=4)
+
+
 def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, period_limits,
                        options) -> AnalysisResult:
     """:func:`analyse` of the whole of ``rec``."""
@@ -580,6 +612,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     source, sha256 = _source_info(rec, source_path)
     where = source["file"]
     notices = []                # every warning issued, for summary.warnings (the report shows them)
+    _check_simulation_parameters(rec, params, where, notices)
     for ch in ("P1", "P2"):
         unit = rec.info[ch].unit if ch in rec.info else "Pa"
         if unit != "Pa" and sha256 is None:         # built in memory, e.g. from arrays in a notebook
