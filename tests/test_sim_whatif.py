@@ -15,6 +15,7 @@ from pipeline.analysis import analyse
 from pipeline.cli import main
 from pipeline.errors import DrillprocWarning, ParameterError
 from pipeline.params import load_params
+from pipeline.recording import Recording
 from pipeline.sim import cycles
 from pipeline.sim.simulate import simulate
 
@@ -44,6 +45,29 @@ def test_closed_loop_at_off_nominal_points(overrides):
     np.testing.assert_allclose(frame.impact_energy_j, 0.5 * sim.params.m_p * frame.impact_velocity_m_s ** 2, rtol=1e-12)
     assert s["impact_power_w"] == pytest.approx(s["impact_energy_j"]["mean"] * s["impact_frequency_hz"], rel=1e-12)
     assert s["impact_frequency_hz"] == pytest.approx(1.0 / frame.period_s.mean(), rel=1e-12)
+
+
+def _noisy(src, noise_pa, seed):
+    rng = np.random.default_rng(seed)
+    return Recording({n: src[n] + rng.normal(0.0, noise_pa, src.n_samples) for n in ("P1", "P2", "P3", "P4")},
+                     src.fs, synthetic=True)
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_closed_loop_when_the_front_chamber_empties_at_the_strike(noise_pa):
+    """Supply 8 MPa, below the 8.5 MPa precharge: P1 sits near the return pressure before the strike and
+    falls to the floor within 4 samples of it. The parameter-free hinge statistic cancelled that kink
+    against the floor's and took the crest of a P1 spike 0.78 ms later: every strike ~160 samples late,
+    impact velocity -3.8 % (also with 0.2 MPa noise). Measured now: within 1 / 3 samples, +5e-5 / +4e-4."""
+    with pytest.warns(DrillprocWarning, match="accumulator takes no oil"):
+        sim = simulate(duration=0.5, overrides={"P_in": 8e6})
+    rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
+    res = analyse(rec, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= (1 if noise_pa == 0 else 4)
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
 
 
 def test_analysing_a_simulation_with_other_piston_parameters_warns():
@@ -115,6 +139,13 @@ def test_double_strike_is_reported():
     assert any(t.startswith("Double strike") for t in text)
     assert any("not alike" in t for t in text)
     assert res.summary["warnings"] == text
+
+
+def test_accumulator_precharged_above_the_supply_is_reported():
+    """P_h0 = 30 MPa on a 20 MPa supply: 4.9 m/s at 35 Hz, the supply falling to ~0 each cycle, silently."""
+    with pytest.warns(DrillprocWarning, match=r"precharge P_h0 = 30 MPa is not below the supply pressure P_in = 20 MPa"):
+        res = simulate(duration=0.3, overrides={"P_h0": 3e7})
+    assert res.success and len(res.summary["warnings"]) == 1
 
 
 def test_spool_that_never_reaches_a_stop_is_reported():

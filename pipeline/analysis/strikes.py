@@ -77,6 +77,11 @@ P1_KINK_MIN_FS = 3 / 6.0e-5
 P1_KINK_AFTER_ONSET_S = 3.0e-4
 
 
+#: Zero tolerance of "P1 at the cavitation floor" for a kink cut off by the floor (plus 3 σ of the P1
+#: noise), Pa: the sensor zero tolerance of the cavitation time
+P1_FLOOR_CLIP_TOL_PA = 5.0e4
+
+
 #: Half-width of the curvature-free slope-jump statistic (:func:`hinge_jumps`) that tells P1's kink
 #: from the crest of its ringing, s (at least 3 slope windows). Over ±170 µs a parabola follows the
 #: ~2.2 kHz ringing well enough that its crest scores ~0 while the kink keeps its full jump; on the
@@ -648,6 +653,27 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # crest gives ~0, the kink its full jump. The most negative wins. Each strike on its own: nothing
     # is taken from the other picks (which, when most are wrong, cannot say which ones are).
     info["p1_kink_reselected"] = 0
+    clip_tol = 3.0 * 1.2533 * sigma1 / np.sqrt(w0) + P1_FLOOR_CLIP_TOL_PA   # of a median of w0 samples
+
+    def floor_clipped(k):
+        # A vented front chamber (P1 near the return pressure) empties within a few samples of the
+        # strike as the rebounding piston enlarges it: the kink is cut off by the floor at once, a
+        # second, opposite kink that the parabola-and-hinge statistic below cancels against the first
+        # (supply 8 MPa, below the 8.5 MPa precharge: the crest of a P1 spike 0.78 ms later was taken,
+        # every strike 160 samples late, impact velocity -3.8 %). Smooth ringing never drops to the
+        # floor that fast, so such a pick, significant at the slope windows, stays.
+        # Judged on medians (noise): P1 over w0 samples before the pick well above the floor, over
+        # w0 samples from w0 after it at the floor. Returns the samples from the pick to the end of its
+        # drop (twice the way to half of it; 0: not cut off by the floor).
+        before_k, after_k = p1[max(0, k - w0):k], p1[k + w0:k + 2 * w0]
+        if before_k.size < w0 or after_k.size < w0:
+            return 0
+        level = float(np.median(before_k))
+        if not (float(np.median(after_k)) <= floor_pa + clip_tol and level > floor_pa + 2.0 * clip_tol):
+            return 0
+        half = np.flatnonzero(p1[k:k + w0] <= 0.5 * (level + floor_pa))
+        return max(2 * int(half[0]) + 1, 4) if half.size else 0
+
     L_h = max(3 * w0, int(round(HINGE_HALF_WINDOW_S * fs)))
     sig_h = sigma1 * float(np.linalg.norm(_hinge_filter(L_h)))     # noise of the hinge statistic
     info["p1_hinge_half_window_s"] = L_h / fs
@@ -674,6 +700,8 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
             scored.append((float(hj[j]), a_ + L_h + j))
             span_hinge[i] = (a_ + L_h, hj)
         if not scored:
+            continue
+        if floor_clipped(k):
             continue
         mine = [sc for sc in scored if abs(sc[1] - k) <= w0]
         best = min(scored)
@@ -720,7 +748,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         if k - L < 0 or k + L > n:
             untimed[i] = spans[i][0] == 0       # a kink within the first samples cannot be fitted
             continue
-        knee, std = _fit_knees(p1, np.array([k]), L, L, reach=w0 + 1)
+        # the broken line after a kink cut off by the floor ends with the drop (over 2·w0 it bent
+        # towards the floor's flat and put the knee 2-3 samples early)
+        right = min(floor_clipped(k), L) or L
+        knee, std = _fit_knees(p1, np.array([k]), L, right, reach=w0 + 1)
         if np.isfinite(std[0]):
             onset[i], onset_std[i] = k + knee[0], std[0]
             criterion[i] = P1_KINK
@@ -734,7 +765,7 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
                 far = np.abs(a_ + np.arange(hj.size) - k) > L_h
                 rival = (float(hj[far].min()), a_ + int(np.flatnonzero(far)[np.argmin(hj[far])])) if far.any() else None
                 close = rival is not None and rival[0] - h_k < 1.0 * sig_h
-                if h_k > -4.0 * sig_h or close:
+                if (h_k > -4.0 * sig_h or close) and not floor_clipped(k):
                     n_weak += 1
                     if close:
                         onset_std[i] = max(onset_std[i], 0.5 * abs(rival[1] - k))

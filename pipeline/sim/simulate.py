@@ -331,8 +331,9 @@ def regime_warnings(P, table, k: int, res) -> list[str]:
     A working drill's spool travels stop to stop twice per cycle (one reversal each way), and
     its steady cycles repeat. Flagged: no stop-to-stop reversal (valve figures undefined), about
     one reversal per cycle (the piston strikes twice per valve cycle: a double strike), more than
-    two (the spool flutters), and steady cycles that are not alike (a multi-periodic cycle; the
-    means mix its kinds), unless ``rock_variation`` or ``ripple_amplitude`` scatter them by design.
+    two (the spool flutters), an accumulator precharged at or above the supply (it takes no oil),
+    and steady cycles that are not alike (a multi-periodic cycle; the means mix its kinds), unless
+    ``rock_variation`` or ``ripple_amplitude`` scatter them by design.
     """
     notes = []
     start, end = table["start_s"][k:], table["end_s"][k:]
@@ -351,6 +352,11 @@ def regime_warnings(P, table, k: int, res) -> list[str]:
     elif mean_rev > 2.5:
         notes.append(f"The spool flutters: it reverses {int(per_cycle.sum())} times in {n} steady cycles (a working "
                      "drill reverses twice per cycle).")
+    if P.P_h0 >= P.P_in:
+        p_h = res.y[res.t >= start[0], m.PH]
+        notes.append(f"The accumulator precharge P_h0 = {P.P_h0 / 1e6:.4g} MPa is not below the supply pressure "
+                     f"P_in = {P.P_in / 1e6:.4g} MPa: the accumulator takes no oil, and the supply pressure falls to "
+                     f"{p_h.min() / 1e6:.3g} MPa in the steady cycles. Precharge it below the supply pressure.")
     if P.rock_variation <= 0 and P.ripple_amplitude <= 0:
         v, T = table["impact_velocity_m_s"][k:], table["period_s"][k:]
         if max(np.ptp(v) / np.mean(v), np.ptp(T) / np.mean(T)) > CYCLE_SPREAD_MAX:
