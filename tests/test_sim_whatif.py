@@ -182,3 +182,16 @@ def test_sweep_keeps_the_row_of_a_drill_that_never_strikes(tmp_path):
     assert rows[0]["run_status"] == "ok"
     assert rows[1]["run_status"].startswith("failed: The piston never struck")
     assert math.isnan(float(rows[1]["impact_velocity_m_s"]))
+
+
+def test_sweep_row_of_a_double_strike_carries_the_warning(tmp_path):
+    """The warning was printed by the worker without the run's name, and the row read plain "ok"."""
+    out = tmp_path / "w"
+    r = CliRunner().invoke(main, ["sweep", "--set", "x_4=0.026,0.004", "--set", "delta=8e-5", "--duration", "0.3",
+                                  "--workers", "1", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "drillproc: warning: x_4=0.004 m, delta=8e-05 m: Double strike" in r.output
+    with open(out / "sweep.csv", newline="") as fh:
+        rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    assert rows[0]["run_status"] == "ok"
+    assert rows[1]["run_status"].startswith("ok; warning: Double strike")

@@ -28,10 +28,12 @@ def command(params_file, assignments, duration, workers, out_dir, force):
     sets = parse_sweep_sets(assignments)
     res = sweep(sets, params_file, duration, workers=workers)
     res.write(out_dir, force=force)
-    for row, label, ok, msg in zip(res.rows, res.labels(), res.success, res.messages):
+    for i, (row, label, ok, msg) in enumerate(zip(res.rows, res.labels(), res.success, res.messages)):
         if ok:
             click.echo(f"{label}: v {row['impact_velocity_m_s']:.3f} m/s, f {row['impact_frequency_hz']:.2f} Hz, "
                        f"valve {row['valve_impact_velocity_m_s']:.3f} m/s, reversal {row['valve_reversal_time_ms']:.2f} ms")
+            for note in res.warnings(i):
+                click.echo(f"drillproc: warning: {label}: {note}", err=True)
         else:
             click.echo(f"{label}: FAILED: {msg}")
     click.echo(f"wrote {out_dir}/sweep.csv (synthetic, simulated)")

@@ -11,6 +11,7 @@ import csv
 import itertools
 import logging
 import os
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .._output import atomic_dir, csv_preamble
-from ..errors import ArgumentError, ParameterError
+from ..errors import ArgumentError, DrillprocWarning, ParameterError
 from ..stats import stat_mean
 
 logger = logging.getLogger("drillproc")
@@ -106,7 +107,9 @@ def _run_one(job):
 
     (values, section_of, sources), overrides, duration, index = job
     params = DrillParams(values, section_of, sources)   # DrillParams itself does not pickle
-    res = simulate(params, duration, overrides=overrides)
+    with warnings.catch_warnings():       # kept in the summary and the row's run_status, named by run
+        warnings.simplefilter("ignore", DrillprocWarning)
+        res = simulate(params, duration, overrides=overrides)
     row = dict(overrides)
     trace = None
     if res.success and res.summary:
@@ -176,11 +179,20 @@ class SweepResult:
                          + "\n")
                 w = csv.writer(fh)
                 w.writerow(list(self.names) + list(METRIC_COLUMNS) + ["run_status"])
-                for row, ok, msg in zip(self.rows, self.success, self.messages):
+                for i, (row, ok, msg) in enumerate(zip(self.rows, self.success, self.messages)):
                     w.writerow([row[n] for n in self.names] + [_fmt(row[c]) for c in METRIC_COLUMNS]
-                               + ["ok" if ok else f"failed: {msg}"])
+                               + [self.status(i) if ok else f"failed: {msg}"])
             self.plot(tmp)
         return Path(out_dir)
+
+    def warnings(self, i: int) -> list[str]:
+        """The warnings of run ``i`` (a double strike, a fluttering spool, ...: its summary's)."""
+        summary = self.summaries[i] if i < len(self.summaries) else None
+        return list((summary or {}).get("warnings") or [])
+
+    def status(self, i: int) -> str:
+        """``run_status`` of a successful run: ``ok``, or ``ok; warning: ...`` for each of its warnings."""
+        return "; ".join(["ok"] + [f"warning: {w}" for w in self.warnings(i)])
 
     def labels(self) -> list[str]:
         """One legend label per run: ``d_1=0.017 m, d_2=0.017 m`` (SI, the unit of the parameter file)."""
