@@ -298,7 +298,7 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     if res.success and res.t.size < 2:
         result.success = False
         result.message = (f"{duration:g} s is shorter than one output sample at fs_out {fs:g} Hz; "
-                          "simulate at least 0.3 s (several percussion cycles) with --duration")
+                          "simulate at least 0.3 s (several percussion cycles) with --duration.")
     if not res.success or res.t.size < 2:
         return result
     table = cyc.cycle_table(res.t, res.y, res.events, P, P.p_cav)
