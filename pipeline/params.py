@@ -180,6 +180,13 @@ class DrillParams:
             validate(self.as_toml_dict(), "drill", what=f"Parameters ({what})")
         except Exception as exc:  # FormatError -> ParameterError
             raise ParameterError(str(exc)) from None
+        # the annular areas of eq. 12 must be positive (d_p1 = 0.06 m > d_p2 gave A1 < 0: analyse read
+        # 18.0 m/s for the sample's 10.5 and the simulator never struck, both without a word)
+        for small, area in (("d_p1", "the front-chamber area A1"), ("d_p4", "the rear-chamber area A2")):
+            if self._values[small] >= self._values["d_p2"]:
+                raise ParameterError(f"{small} = {self._values[small]:g} m must be smaller than the collar d_p2 = "
+                                     f"{self._values['d_p2']:g} m: {area} = pi/4 (d_p2^2 - {small}^2) of eq. 12 is "
+                                     f"not positive ({what}).")
 
     # --- derived quantities (eq. 11 and eq. 12) -------------------------------------------
     @property

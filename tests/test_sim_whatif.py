@@ -6,6 +6,7 @@ abnormally, must say so; inconsistent parameters are refused naming the paramete
 
 import csv
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +21,7 @@ from pipeline.sim import cycles
 from pipeline.sim.simulate import simulate
 
 M_P = load_params().m_p
+SAMPLE = Path(__file__).resolve().parents[1] / "sample_data" / "field_test_synthetic.h5"
 
 
 # --- closed loop at off-nominal points -----------------------------------------------------------
@@ -164,6 +166,15 @@ def test_inconsistent_parameters_are_refused_naming_them(overrides, name):
     """These ran without a strike and read "No steady state ... Simulate longer"."""
     with pytest.raises(ParameterError, match=rf"^{name} = "):
         simulate(duration=0.05, overrides=overrides)
+
+
+def test_analyse_refuses_a_piston_without_a_positive_area(tmp_path):
+    """d_p1 = 0.06 m > d_p2 gave A1 < 0, and analyse read 18.0 m/s for the sample's 10.5 without a word."""
+    out = tmp_path / "a"
+    r = CliRunner().invoke(main, ["analyse", str(SAMPLE), "--set", "d_p1=0.06",
+                                  "--no-figures", "--no-sensitivity", "-o", str(out)])
+    assert r.exit_code == 2 and not out.exists()
+    assert "d_p1 = 0.06 m must be smaller than the collar d_p2 = 0.05 m" in r.output
 
 
 def test_sweep_refuses_an_inconsistent_combination_before_any_run(tmp_path):

@@ -188,9 +188,8 @@ def pack_parameters(params) -> np.ndarray:
     A_v3 = math.pi / 4 * (p.d_v4 ** 2 - p.d_v2 ** 2)
     # annular areas must be positive and the return below the supply, or the model has no meaning
     # (it ran without a strike and reported "no steady state ... simulate longer")
-    for small, large, area in (("d_p1", "d_p2", "the front-chamber area A1 (eq. 12)"),
-                               ("d_p4", "d_p2", "the rear-chamber area A2 (eq. 12)"),
-                               ("d_v1", "d_v2", "the spool's holding area A_v2 (eq. 17)"),
+    # (the piston's A1 and A2 are checked by DrillParams itself: the analysis needs them too)
+    for small, large, area in (("d_v1", "d_v2", "the spool's holding area A_v2 (eq. 17)"),
                                ("d_v2", "d_v4", "the spool's damping area A_v3 (eq. 20-21)")):
         if p[small] >= p[large]:
             raise ParameterError(f"{small} = {p[small]:g} m must be smaller than {large} = {p[large]:g} m: "
