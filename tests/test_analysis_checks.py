@@ -68,14 +68,18 @@ def test_interior_outliers_flag_an_interior_cycle_not_the_scatter_or_the_start_u
 
 
 def test_a_mistimed_strike_in_mid_recording_is_warned_of(run):
-    """Simulator output with one strike's P2 spike suppressed: the strike is found ~2.2 ms late, its two
-    cycles read -16 % and -6 % (before: accepted without a word)."""
+    """Simulator output with one strike's P1 and P2 signature moved 2.2 ms later: the strike is found
+    there, its two cycles read -17 % and -6 % (before: accepted without a word). (With the spike only
+    suppressed, a bump 2.2 ms later was taken for it until the after-spike level was judged against
+    P2's two-state split; the strike is now missed and its double cycle rejected.)"""
     rec = run.recording
     st = rec.events["strikes"]
     ch = {c: rec[c].copy() for c in CHANNELS}
     s = st[5]
     p = ch["P2"]
     p[s - 200:s + 400] = np.linspace(p[s - 200], p[s + 400], 600)
+    for c in ("P1", "P2"):
+        ch[c][s + 250:s + 850] = rec[c][s - 200:s + 400]
     res, texts = _quiet(ch, rec.fs, run.params)
     late = res.strikes[np.argmin(np.abs(res.strikes - s))]
     assert 300 < late - s < 600                                  # the defect itself is still there

@@ -72,6 +72,39 @@ def test_closed_loop_when_the_front_chamber_empties_at_the_strike(noise_pa):
                                                                        rel=1e-3)
 
 
+LATE_SWITCH = {"P_in": 16.21e6, "Q_in": 2.032e-3, "m_p": 7.015, "K_rock": 7.622e8, "delta": 5.627e-5, "d_1": 0.01928,
+               "d_2": 0.01928, "P_out": 2.564e6, "P_h0": 5.316e6, "V_H0": 4.376e-4, "s_v": 4.633e-3}
+
+
+def test_closed_loop_with_the_rear_chamber_on_supply_at_the_strike():
+    """A late spool switch (P_out 2.6 MPa, delta 0.056 mm; a random what-if point): braking peaks of 48 MPa on
+    a 16 MPa supply lifted the middle of P2's 5-95 % range above the supply, the braking peak passed as a
+    rebound spike and, more prominent, was taken for every strike: 7.9 ms late, impact velocity -62 %."""
+    sim = simulate(duration=0.5, overrides=LATE_SWITCH)
+    assert sim.success, sim.message
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
+def test_a_suppressed_rebound_spike_is_a_missed_strike_not_a_bump():
+    """The simulator's P2 spike of one strike removed: a bump 2.2 ms later was taken for it (two cycles at
+    -16 % and -6 % in the means); now the strike is missed and its double cycle rejected."""
+    sim = simulate(duration=0.5)
+    rec = sim.recording
+    ch = {c: rec[c].copy() for c in ("P1", "P2", "P3", "P4")}
+    s = rec.events["strikes"][5]
+    ch["P2"][s - 200:s + 400] = np.linspace(ch["P2"][s - 200], ch["P2"][s + 400], 600)
+    res = analyse(Recording(ch, rec.fs, synthetic=True), sim.params, sensitivity=False)
+    assert np.min(np.abs(res.strikes - s)) > 4000
+    assert any("2.00x the median period" in r["reason"] for r in res.summary["rejected"])
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
 def test_analysing_a_simulation_with_other_piston_parameters_warns():
     """simulate --set m_p=9.516 analysed with the default 7.93 kg gave +19.6 % impact velocity, silently."""
     sim = simulate(duration=0.3, overrides={"m_p": 1.2 * M_P})

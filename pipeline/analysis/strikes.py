@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -75,6 +76,11 @@ P1_KINK_MIN_FS = 3 / 6.0e-5
 #: the strike; searched only before the onset, the kink was missed and the floor's entry taken instead
 #: (every strike 1.1 ms early, impact velocity +17.7 %).
 P1_KINK_AFTER_ONSET_S = 3.0e-4
+
+
+#: Shortest data over which P2's two-state split (:func:`two_level_split`) is used, s: two cycles at
+#: the paper's 42 Hz
+SPLIT_MIN_S = 0.05
 
 
 #: Zero tolerance of "P1 at the cavitation floor" for a kink cut off by the floor (plus 3 σ of the P1
@@ -192,6 +198,28 @@ def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0,
     idx = np.concatenate([f[0] for f in found])
     out[idx] = np.concatenate([f[1] for f in found])
     return out, int(idx.size)
+
+
+def two_level_split(x: np.ndarray, bins: int = 256) -> float:
+    """The level that splits ``x`` best into two states (Otsu's threshold on its 1-99 % histogram).
+
+    A piston chamber spends most of each cycle either vented (near the return pressure or the
+    cavitation floor) or on supply; the split lies between those states whatever the height of the
+    short spikes. Returns +inf for a constant signal.
+    """
+    lo, hi = np.percentile(x, [1, 99])
+    if not hi > lo:
+        return math.inf
+    counts, edges = np.histogram(x, bins=bins, range=(lo, hi))
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    w0 = np.cumsum(counts)[:-1].astype(float)
+    w1 = float(counts.sum()) - w0
+    m0 = np.cumsum(counts * centres)[:-1]
+    m1 = float((counts * centres).sum()) - m0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = w0 * w1 * (m0 / w0 - m1 / w1) ** 2
+    between = np.where((w0 > 0) & (w1 > 0), between, -1.0)
+    return float(edges[1:-1][int(np.argmax(between))])
 
 
 def _block_mean(x: np.ndarray, q: int) -> np.ndarray:
@@ -348,8 +376,18 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     cand = np.flatnonzero(local_max & (prominence >= prom_thr))
     # after a rebound spike P2 stays low (return stroke): the median level over the next 0.2·T0 must
     # be in the lower half too (a braking-phase peak may dip to the floor but mostly stays high)
+    # "Lower half" for that median: below the split between P2's two states (vented and on supply,
+    # :func:`two_level_split`) where that lies below the middle of the 5-95 % range, which tall spikes
+    # lift: with braking peaks of 48 MPa on a 16 MPa supply (a late spool switch: P_out 2.6 MPa,
+    # delta 0.056 mm) the middle was 16.6 MPa, above the supply itself, the braking peak passed and,
+    # more prominent than the rebound spike, was taken for every strike (impact velocity -62 %).
+    # (over two periods and SPLIT_MIN_S at least: the split needs both states of whole cycles, and in a
+    # shorter window the period found may be the spacing of the bumps after a strike)
+    split = two_level_split(y) if y.size >= max(2.0 * period, SPLIT_MIN_S) * fd else math.inf
     after_median = _window_medians(y, cand + wm, cand + wr + 1)
-    base_ok = (left_min[cand] <= mid_level) & (right_min[cand] <= mid_level) & (after_median <= mid_level)
+    base_ok = ((left_min[cand] <= mid_level) & (right_min[cand] <= mid_level)
+               & (after_median <= min(mid_level, split)))
+    thresholds["after_level_max_pa"] = float(min(mid_level, split))
     rejected = []
     n_high_base = int(np.count_nonzero(~base_ok))
     cand = cand[base_ok]
