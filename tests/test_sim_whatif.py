@@ -90,6 +90,20 @@ def test_closed_loop_with_the_rear_chamber_on_supply_at_the_strike():
                                                                        rel=1e-3)
 
 
+def test_closed_loop_when_the_rear_chamber_refills_before_the_strike():
+    """P_out 2.9 MPa with a late switch (a random what-if point): the rear chamber's cavity refills 0.35 ms
+    before the strike, beyond the 0.3 ms searched past the P2 onset, and a P1 crest 1.7 ms earlier was
+    taken for every strike (impact velocity +22 %)."""
+    ov = {"P_in": 15.35e6, "Q_in": 1.679e-3, "m_p": 8.467, "K_rock": 3.95e8, "delta": 1.133e-4, "d_1": 0.0185,
+          "d_2": 0.0185, "P_out": 2.919e6, "P_h0": 9.465e6, "V_H0": 4.525e-4, "s_v": 4.375e-3}
+    sim = simulate(duration=0.5, overrides=ov)
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size and np.max(np.abs(res.strikes - truth)) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
 def test_a_suppressed_rebound_spike_is_a_missed_strike_not_a_bump():
     """The simulator's P2 spike of one strike removed: a bump 2.2 ms later was taken for it (two cycles at
     -16 % and -6 % in the means); now the strike is missed and its double cycle rejected."""

@@ -74,8 +74,11 @@ P1_KINK_MIN_FS = 3 / 6.0e-5
 #: How far past the P2 onset P1's kink is searched, s. A high return pressure can refill the rear
 #: chamber's cavity ~0.2 ms before the strike (simulator, P_out = 6 MPa), so P2 leaves the floor before
 #: the strike; searched only before the onset, the kink was missed and the floor's entry taken instead
-#: (every strike 1.1 ms early, impact velocity +17.7 %).
-P1_KINK_AFTER_ONSET_S = 3.0e-4
+#: (every strike 1.1 ms early, impact velocity +17.7 %). With a late
+#: spool switch and P_out 2.9 MPa the cavity refilled 0.35 ms before the strike and a P1 crest 1.7 ms
+#: early was taken (impact velocity +22 %): 0.45 ms. (At 0.68 ms, P_out 2.7 MPa, it still is: README,
+#: Known limitations; searching on to the spike's peak instead mistimed noisy low-pressure strikes.)
+P1_KINK_AFTER_ONSET_S = 4.5e-4
 
 
 #: Shortest data over which P2's two-state split (:func:`two_level_split`) is used, s: two cycles at
