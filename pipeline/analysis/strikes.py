@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -73,8 +74,21 @@ P1_KINK_MIN_FS = 3 / 6.0e-5
 #: How far past the P2 onset P1's kink is searched, s. A high return pressure can refill the rear
 #: chamber's cavity ~0.2 ms before the strike (simulator, P_out = 6 MPa), so P2 leaves the floor before
 #: the strike; searched only before the onset, the kink was missed and the floor's entry taken instead
-#: (every strike 1.1 ms early, impact velocity +17.7 %).
-P1_KINK_AFTER_ONSET_S = 3.0e-4
+#: (every strike 1.1 ms early, impact velocity +17.7 %). With a late
+#: spool switch and P_out 2.9 MPa the cavity refilled 0.35 ms before the strike and a P1 crest 1.7 ms
+#: early was taken (impact velocity +22 %): 0.45 ms. (At 0.68 ms, P_out 2.7 MPa, it still is: README,
+#: Known limitations; searching on to the spike's peak instead mistimed noisy low-pressure strikes.)
+P1_KINK_AFTER_ONSET_S = 4.5e-4
+
+
+#: Shortest data over which P2's two-state split (:func:`two_level_split`) is used, s: two cycles at
+#: the paper's 42 Hz
+SPLIT_MIN_S = 0.05
+
+
+#: Zero tolerance of "P1 at the cavitation floor" for a kink cut off by the floor (plus 3 σ of the P1
+#: noise), Pa: the sensor zero tolerance of the cavitation time
+P1_FLOOR_CLIP_TOL_PA = 5.0e4
 
 
 #: Half-width of the curvature-free slope-jump statistic (:func:`hinge_jumps`) that tells P1's kink
@@ -187,6 +201,28 @@ def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0,
     idx = np.concatenate([f[0] for f in found])
     out[idx] = np.concatenate([f[1] for f in found])
     return out, int(idx.size)
+
+
+def two_level_split(x: np.ndarray, bins: int = 256) -> float:
+    """The level that splits ``x`` best into two states (Otsu's threshold on its 1-99 % histogram).
+
+    A piston chamber spends most of each cycle either vented (near the return pressure or the
+    cavitation floor) or on supply; the split lies between those states whatever the height of the
+    short spikes. Returns +inf for a constant signal.
+    """
+    lo, hi = np.percentile(x, [1, 99])
+    if not hi > lo:
+        return math.inf
+    counts, edges = np.histogram(x, bins=bins, range=(lo, hi))
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    w0 = np.cumsum(counts)[:-1].astype(float)
+    w1 = float(counts.sum()) - w0
+    m0 = np.cumsum(counts * centres)[:-1]
+    m1 = float((counts * centres).sum()) - m0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = w0 * w1 * (m0 / w0 - m1 / w1) ** 2
+    between = np.where((w0 > 0) & (w1 > 0), between, -1.0)
+    return float(edges[1:-1][int(np.argmax(between))])
 
 
 def _block_mean(x: np.ndarray, q: int) -> np.ndarray:
@@ -343,8 +379,18 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     cand = np.flatnonzero(local_max & (prominence >= prom_thr))
     # after a rebound spike P2 stays low (return stroke): the median level over the next 0.2·T0 must
     # be in the lower half too (a braking-phase peak may dip to the floor but mostly stays high)
+    # "Lower half" for that median: below the split between P2's two states (vented and on supply,
+    # :func:`two_level_split`) where that lies below the middle of the 5-95 % range, which tall spikes
+    # lift: with braking peaks of 48 MPa on a 16 MPa supply (a late spool switch: P_out 2.6 MPa,
+    # delta 0.056 mm) the middle was 16.6 MPa, above the supply itself, the braking peak passed and,
+    # more prominent than the rebound spike, was taken for every strike (impact velocity -62 %).
+    # (over two periods and SPLIT_MIN_S at least: the split needs both states of whole cycles, and in a
+    # shorter window the period found may be the spacing of the bumps after a strike)
+    split = two_level_split(y) if y.size >= max(2.0 * period, SPLIT_MIN_S) * fd else math.inf
     after_median = _window_medians(y, cand + wm, cand + wr + 1)
-    base_ok = (left_min[cand] <= mid_level) & (right_min[cand] <= mid_level) & (after_median <= mid_level)
+    base_ok = ((left_min[cand] <= mid_level) & (right_min[cand] <= mid_level)
+               & (after_median <= min(mid_level, split)))
+    thresholds["after_level_max_pa"] = float(min(mid_level, split))
     rejected = []
     n_high_base = int(np.count_nonzero(~base_ok))
     cand = cand[base_ok]
@@ -648,6 +694,27 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # crest gives ~0, the kink its full jump. The most negative wins. Each strike on its own: nothing
     # is taken from the other picks (which, when most are wrong, cannot say which ones are).
     info["p1_kink_reselected"] = 0
+    clip_tol = 3.0 * 1.2533 * sigma1 / np.sqrt(w0) + P1_FLOOR_CLIP_TOL_PA   # of a median of w0 samples
+
+    def floor_clipped(k):
+        # A vented front chamber (P1 near the return pressure) empties within a few samples of the
+        # strike as the rebounding piston enlarges it: the kink is cut off by the floor at once, a
+        # second, opposite kink that the parabola-and-hinge statistic below cancels against the first
+        # (supply 8 MPa, below the 8.5 MPa precharge: the crest of a P1 spike 0.78 ms later was taken,
+        # every strike 160 samples late, impact velocity -3.8 %). Smooth ringing never drops to the
+        # floor that fast, so such a pick, significant at the slope windows, stays.
+        # Judged on medians (noise): P1 over w0 samples before the pick well above the floor, over
+        # w0 samples from w0 after it at the floor. Returns the samples from the pick to the end of its
+        # drop (twice the way to half of it; 0: not cut off by the floor).
+        before_k, after_k = p1[max(0, k - w0):k], p1[k + w0:k + 2 * w0]
+        if before_k.size < w0 or after_k.size < w0:
+            return 0
+        level = float(np.median(before_k))
+        if not (float(np.median(after_k)) <= floor_pa + clip_tol and level > floor_pa + 2.0 * clip_tol):
+            return 0
+        half = np.flatnonzero(p1[k:k + w0] <= 0.5 * (level + floor_pa))
+        return max(2 * int(half[0]) + 1, 4) if half.size else 0
+
     L_h = max(3 * w0, int(round(HINGE_HALF_WINDOW_S * fs)))
     sig_h = sigma1 * float(np.linalg.norm(_hinge_filter(L_h)))     # noise of the hinge statistic
     info["p1_hinge_half_window_s"] = L_h / fs
@@ -674,6 +741,8 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
             scored.append((float(hj[j]), a_ + L_h + j))
             span_hinge[i] = (a_ + L_h, hj)
         if not scored:
+            continue
+        if floor_clipped(k):
             continue
         mine = [sc for sc in scored if abs(sc[1] - k) <= w0]
         best = min(scored)
@@ -720,7 +789,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         if k - L < 0 or k + L > n:
             untimed[i] = spans[i][0] == 0       # a kink within the first samples cannot be fitted
             continue
-        knee, std = _fit_knees(p1, np.array([k]), L, L, reach=w0 + 1)
+        # the broken line after a kink cut off by the floor ends with the drop (over 2·w0 it bent
+        # towards the floor's flat and put the knee 2-3 samples early)
+        right = min(floor_clipped(k), L) or L
+        knee, std = _fit_knees(p1, np.array([k]), L, right, reach=w0 + 1)
         if np.isfinite(std[0]):
             onset[i], onset_std[i] = k + knee[0], std[0]
             criterion[i] = P1_KINK
@@ -734,7 +806,7 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
                 far = np.abs(a_ + np.arange(hj.size) - k) > L_h
                 rival = (float(hj[far].min()), a_ + int(np.flatnonzero(far)[np.argmin(hj[far])])) if far.any() else None
                 close = rival is not None and rival[0] - h_k < 1.0 * sig_h
-                if h_k > -4.0 * sig_h or close:
+                if (h_k > -4.0 * sig_h or close) and not floor_clipped(k):
                     n_weak += 1
                     if close:
                         onset_std[i] = max(onset_std[i], 0.5 * abs(rival[1] - k))

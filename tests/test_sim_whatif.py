@@ -1,0 +1,255 @@
+"""The simulator as a drill designer uses it away from the calibrated point ("what if" questions).
+
+Off-nominal points must close the loop with ``analyse``; a drill that does not work, or works
+abnormally, must say so; inconsistent parameters are refused naming the parameter.
+"""
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from pipeline.analysis import analyse
+from pipeline.cli import main
+from pipeline.errors import DrillprocWarning, ParameterError
+from pipeline.params import load_params
+from pipeline.recording import Recording
+from pipeline.sim import cycles
+from pipeline.sim.simulate import simulate
+
+M_P = load_params().m_p
+SAMPLE = Path(__file__).resolve().parents[1] / "sample_data" / "field_test_synthetic.h5"
+
+
+# --- closed loop at off-nominal points -----------------------------------------------------------
+
+@pytest.mark.parametrize("overrides", [{"P_in": 15e6}, {"P_in": 23e6}, {"m_p": 0.8 * M_P}, {"m_p": 1.2 * M_P}],
+                         ids=["P_in=15MPa", "P_in=23MPa", "m_p*0.8", "m_p*1.2"])
+def test_closed_loop_at_off_nominal_points(overrides):
+    """analyse of the simulator's own output, given the same parameters, recovers its truth. Measured:
+    impact velocity -0.17 / -0.09 / -0.22 / -0.16e-3, frequency within 1e-5, every strike within 1 sample."""
+    sim = simulate(duration=0.5, overrides=overrides)
+    assert sim.success, sim.message
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    s, a = sim.summary, res.summary
+    assert a["n_cycles"] == s["n_cycles"]
+    assert a["impact_velocity_m_s"]["mean"] == pytest.approx(s["impact_velocity_m_s"]["mean"], rel=1e-3)
+    assert a["impact_energy_j"]["mean"] == pytest.approx(s["impact_energy_j"]["mean"], rel=2e-3)
+    assert a["impact_frequency_hz"] == pytest.approx(s["impact_frequency_hz"], rel=1e-4)
+    # the simulation's own figures are consistent: E = m v^2 / 2 per cycle, P = E f
+    frame = sim.cycles_frame()
+    np.testing.assert_allclose(frame.impact_energy_j, 0.5 * sim.params.m_p * frame.impact_velocity_m_s ** 2, rtol=1e-12)
+    assert s["impact_power_w"] == pytest.approx(s["impact_energy_j"]["mean"] * s["impact_frequency_hz"], rel=1e-12)
+    assert s["impact_frequency_hz"] == pytest.approx(1.0 / frame.period_s.mean(), rel=1e-12)
+
+
+def _noisy(src, noise_pa, seed):
+    rng = np.random.default_rng(seed)
+    return Recording({n: src[n] + rng.normal(0.0, noise_pa, src.n_samples) for n in ("P1", "P2", "P3", "P4")},
+                     src.fs, synthetic=True)
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_closed_loop_when_the_front_chamber_empties_at_the_strike(noise_pa):
+    """Supply 8 MPa, below the 8.5 MPa precharge: P1 sits near the return pressure before the strike and
+    falls to the floor within 4 samples of it. The parameter-free hinge statistic cancelled that kink
+    against the floor's and took the crest of a P1 spike 0.78 ms later: every strike ~160 samples late,
+    impact velocity -3.8 % (also with 0.2 MPa noise). Measured now: within 1 / 3 samples, +5e-5 / +4e-4."""
+    with pytest.warns(DrillprocWarning, match="accumulator takes no oil"):
+        sim = simulate(duration=0.5, overrides={"P_in": 8e6})
+    rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
+    res = analyse(rec, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= (1 if noise_pa == 0 else 4)
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
+LATE_SWITCH = {"P_in": 16.21e6, "Q_in": 2.032e-3, "m_p": 7.015, "K_rock": 7.622e8, "delta": 5.627e-5, "d_1": 0.01928,
+               "d_2": 0.01928, "P_out": 2.564e6, "P_h0": 5.316e6, "V_H0": 4.376e-4, "s_v": 4.633e-3}
+
+
+def test_closed_loop_with_the_rear_chamber_on_supply_at_the_strike():
+    """A late spool switch (P_out 2.6 MPa, delta 0.056 mm; a random what-if point): braking peaks of 48 MPa on
+    a 16 MPa supply lifted the middle of P2's 5-95 % range above the supply, the braking peak passed as a
+    rebound spike and, more prominent, was taken for every strike: 7.9 ms late, impact velocity -62 %."""
+    sim = simulate(duration=0.5, overrides=LATE_SWITCH)
+    assert sim.success, sim.message
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
+def test_closed_loop_when_the_rear_chamber_refills_before_the_strike():
+    """P_out 2.9 MPa with a late switch (a random what-if point): the rear chamber's cavity refills 0.35 ms
+    before the strike, beyond the 0.3 ms searched past the P2 onset, and a P1 crest 1.7 ms earlier was
+    taken for every strike (impact velocity +22 %)."""
+    ov = {"P_in": 15.35e6, "Q_in": 1.679e-3, "m_p": 8.467, "K_rock": 3.95e8, "delta": 1.133e-4, "d_1": 0.0185,
+          "d_2": 0.0185, "P_out": 2.919e6, "P_h0": 9.465e6, "V_H0": 4.525e-4, "s_v": 4.375e-3}
+    sim = simulate(duration=0.5, overrides=ov)
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size and np.max(np.abs(res.strikes - truth)) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
+def test_a_suppressed_rebound_spike_is_a_missed_strike_not_a_bump():
+    """The simulator's P2 spike of one strike removed: a bump 2.2 ms later was taken for it (two cycles at
+    -16 % and -6 % in the means); now the strike is missed and its double cycle rejected."""
+    sim = simulate(duration=0.5)
+    rec = sim.recording
+    ch = {c: rec[c].copy() for c in ("P1", "P2", "P3", "P4")}
+    s = rec.events["strikes"][5]
+    ch["P2"][s - 200:s + 400] = np.linspace(ch["P2"][s - 200], ch["P2"][s + 400], 600)
+    res = analyse(Recording(ch, rec.fs, synthetic=True), sim.params, sensitivity=False)
+    assert np.min(np.abs(res.strikes - s)) > 4000
+    assert any("2.00x the median period" in r["reason"] for r in res.summary["rejected"])
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
+def test_analysing_a_simulation_with_other_piston_parameters_warns():
+    """simulate --set m_p=9.516 analysed with the default 7.93 kg gave +19.6 % impact velocity, silently."""
+    sim = simulate(duration=0.3, overrides={"m_p": 1.2 * M_P})
+    assert sim.success, sim.message
+    with pytest.warns(DrillprocWarning, match=r"simulated with m_p = 9\.516 \(analysed with 7\.93\).*--set m_p=9\.516"):
+        res = analyse(sim.recording, load_params(), sensitivity=False)
+    assert any("m_p = 9.516" in w for w in res.summary["warnings"])
+    assert res.summary["impact_velocity_m_s"]["mean"] > 1.1 * sim.summary["impact_velocity_m_s"]["mean"]
+    # with the simulation's parameters: no warning (warnings are errors in this suite)
+    analyse(sim.recording, sim.params, sensitivity=False)
+
+
+# --- steady state ---------------------------------------------------------------------------------
+
+def test_steady_start_refuses_cycles_still_drifting():
+    """m_p = 40 kg, 0.5 s: the last 3 of 8 cycles (5.75-5.88 m/s, still rising) were reported as steady,
+    2.2 % below the settled 5.95 m/s."""
+    T = np.array([49.97, 51.97, 54.0, 55.34, 56.36, 57.08, 57.49, 57.87]) * 1e-3
+    v = np.array([4.128, 4.741, 5.175, 5.442, 5.626, 5.753, 5.824, 5.879])
+    assert cycles.steady_start(T, v, 0.002) == -1
+    # settled after the same start-up: found where it settles
+    T2 = np.concatenate([T, np.full(12, 58.35e-3)])
+    v2 = np.concatenate([v, 5.952 + 1e-4 * np.sin(np.arange(12.0))])
+    assert cycles.steady_start(T2, v2, 0.002) == 8
+    # a slow drift within the tolerance is not refused (the calibrated run drifts ~1e-4)
+    v3 = 10.77 * (1 + 1e-5 * np.arange(20.0))
+    assert cycles.steady_start(np.full(20, 0.0235), v3, 0.002) == 0
+
+
+def test_a_slowly_settling_heavy_piston_is_not_summarised_too_early():
+    short = simulate(duration=0.5, overrides={"m_p": 40.0})
+    assert not short.success and "No steady state within 0.5 s" in short.message
+    long = simulate(duration=1.2, overrides={"m_p": 40.0})
+    assert long.success, long.message
+    assert long.summary["impact_velocity_m_s"]["mean"] == pytest.approx(5.952, rel=2e-3)
+
+
+# --- drills that do not work, or work abnormally -------------------------------------------------
+
+@pytest.mark.parametrize("overrides, duration, expected", [
+    ({"delta": 1e-5}, 0.2, "The piston never struck in 0.2 s: it ran back to its rear buffer"),
+    ({"P_in": 1.5e6}, 0.2, "The piston never struck in 0.2 s"),
+    ({}, 0.01, "0.01 s may also be too short"),
+    ({"P_in": 2e6}, 0.25, "the piston struck only 3 times"),
+])
+def test_a_drill_that_does_not_run_says_why(overrides, duration, expected):
+    res = simulate(duration=duration, overrides=overrides)
+    assert not res.success and expected in res.message and "\n" not in res.message
+    assert res.recording is None and res.summary is None
+
+
+def test_cli_simulate_of_a_drill_that_never_strikes(tmp_path):
+    out = tmp_path / "s"
+    r = CliRunner().invoke(main, ["simulate", "--set", "delta=1e-5", "--duration", "0.2", "-o", str(out)])
+    assert r.exit_code == 2 and not out.exists()
+    lines = r.output.strip().splitlines()
+    assert len(lines) == 1 and "The piston never struck" in lines[0] and "Nothing was written" in lines[0]
+
+
+def test_double_strike_is_reported():
+    """A late pilot (x_4 = 4 mm) at delta = 0.08 mm: strikes of 5.9 and 11.5 m/s in turn, one spool
+    reversal per strike; the summary (8.6 m/s, 59.6 Hz) mixed them silently."""
+    with pytest.warns(DrillprocWarning) as caught:
+        res = simulate(duration=0.3, overrides={"x_4": 0.004, "delta": 8e-5})
+    assert res.success
+    text = [str(w.message) for w in caught]
+    assert any(t.startswith("Double strike") for t in text)
+    assert any("not alike" in t for t in text)
+    assert res.summary["warnings"] == text
+
+
+def test_accumulator_precharged_above_the_supply_is_reported():
+    """P_h0 = 30 MPa on a 20 MPa supply: 4.9 m/s at 35 Hz, the supply falling to ~0 each cycle, silently."""
+    with pytest.warns(DrillprocWarning, match=r"precharge P_h0 = 30 MPa is not below the supply pressure P_in = 20 MPa"):
+        res = simulate(duration=0.3, overrides={"P_h0": 3e7})
+    assert res.success and len(res.summary["warnings"]) == 1
+
+
+def test_spool_that_never_reaches_a_stop_is_reported():
+    """delta = 0.05 mm: the spool turns back 0.76 mm short of stop A; the summary's valve figures are n = 0."""
+    with pytest.warns(DrillprocWarning, match="never travels from one end stop to the other"):
+        res = simulate(duration=0.3, overrides={"delta": 5e-5})
+    assert res.summary["valve_reversal_time_ms"]["n"] == 0
+
+
+# --- invalid parameter values -----------------------------------------------------------------------
+
+@pytest.mark.parametrize("overrides, name", [
+    ({"d_p1": 0.06}, "d_p1"), ({"d_p4": 0.05}, "d_p4"), ({"d_v1": 0.015}, "d_v1"), ({"d_v2": 0.031}, "d_v2"),
+    ({"P_out": 2.5e7}, "P_out"), ({"P_out": 2e7}, "P_out")])
+def test_inconsistent_parameters_are_refused_naming_them(overrides, name):
+    """These ran without a strike and read "No steady state ... Simulate longer"."""
+    with pytest.raises(ParameterError, match=rf"^{name} = "):
+        simulate(duration=0.05, overrides=overrides)
+
+
+def test_analyse_refuses_a_piston_without_a_positive_area(tmp_path):
+    """d_p1 = 0.06 m > d_p2 gave A1 < 0, and analyse read 18.0 m/s for the sample's 10.5 without a word."""
+    out = tmp_path / "a"
+    r = CliRunner().invoke(main, ["analyse", str(SAMPLE), "--set", "d_p1=0.06",
+                                  "--no-figures", "--no-sensitivity", "-o", str(out)])
+    assert r.exit_code == 2 and not out.exists()
+    assert "d_p1 = 0.06 m must be smaller than the collar d_p2 = 0.05 m" in r.output
+
+
+def test_sweep_refuses_an_inconsistent_combination_before_any_run(tmp_path):
+    out = tmp_path / "w"
+    r = CliRunner().invoke(main, ["sweep", "--set", "P_in=2e7,1e6", "--duration", "0.25", "-o", str(out)])
+    assert r.exit_code == 2 and not out.exists()
+    assert "Sweep run P_in=1e+06: P_out = " in r.output and "No run was started" in r.output
+
+
+def test_sweep_keeps_the_row_of_a_drill_that_never_strikes(tmp_path):
+    out = tmp_path / "w"
+    r = CliRunner().invoke(main, ["sweep", "--set", "delta=1e-4,1e-5", "--duration", "0.25", "-o", str(out)])
+    assert r.exit_code == 1
+    with open(out / "sweep.csv", newline="") as fh:
+        rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    assert rows[0]["run_status"] == "ok"
+    assert rows[1]["run_status"].startswith("failed: The piston never struck")
+    assert math.isnan(float(rows[1]["impact_velocity_m_s"]))
+
+
+def test_sweep_row_of_a_double_strike_carries_the_warning(tmp_path):
+    """The warning was printed by the worker without the run's name, and the row read plain "ok"."""
+    out = tmp_path / "w"
+    r = CliRunner().invoke(main, ["sweep", "--set", "x_4=0.026,0.004", "--set", "delta=8e-5", "--duration", "0.3",
+                                  "--workers", "1", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "drillproc: warning: x_4=0.004 m, delta=8e-05 m: Double strike" in r.output
+    with open(out / "sweep.csv", newline="") as fh:
+        rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    assert rows[0]["run_status"] == "ok"
+    assert rows[1]["run_status"].startswith("ok; warning: Double strike")
