@@ -137,9 +137,20 @@ class StrikeDetection:
 
 
 def noise_std(x: np.ndarray, max_samples: int = 1 << 19) -> float:
-    """White-noise standard deviation from the median absolute first difference, same unit as x."""
+    """White-noise standard deviation from the median absolute first difference, same unit as x.
+
+    Judged on the first ``max_samples`` samples. Differences across non-finite samples (a gap, or
+    a dropout the analysis set to NaN) are left out; if fewer than half of those first
+    differences are finite, ``max_samples`` samples spread over the whole channel in blocks are
+    used instead (a channel dead or missing over its first seconds).
+    """
     d = np.diff(x[:max_samples])
     d = d[np.isfinite(d)]
+    if 2 * d.size < min(x.size - 1, max_samples - 1) and x.size > max_samples:
+        block = 4096
+        starts = np.linspace(0, x.size - block - 1, max(1, max_samples // block)).astype(np.int64)
+        d = np.diff(x[starts[:, None] + np.arange(block + 1)], axis=1).ravel()
+        d = d[np.isfinite(d)]
     if d.size == 0:
         return 0.0
     return float(np.median(np.abs(d - np.median(d))) / 0.6745 / np.sqrt(2.0))
@@ -298,11 +309,16 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     """
     x = np.asarray(p2, dtype=np.float64)
     finite = np.isfinite(x)
-    if not finite.all():     # gaps: detection sees the median level; the cycles there are rejected later
-        x = np.where(finite, x, np.nanmedian(x) if finite.any() else 0.0)
-    lo_pct, hi_pct = np.percentile(x[:: max(1, x.size // 2_000_000)], [5, 95])
+    # the swing and the noise from the finite samples: the gaps' fill (a constant) would narrow both
+    # (P2 missing over half the recording: noise 0.07 instead of 0.2 MPa, the cavitation floor's
+    # flatness test failed and every strike fell back to the late P2 onset, impact velocity -5.9 %)
+    step = max(1, x.size // 2_000_000)
+    sub = x[::step]
+    lo_pct, hi_pct = np.percentile(sub[np.isfinite(sub)], [5, 95]) if finite.any() else (0.0, 0.0)
     swing = float(hi_pct - lo_pct)
     sigma = noise_std(x)
+    if not finite.all():     # gaps: detection sees the median level; the cycles there are rejected later
+        x = np.where(finite, x, np.nanmedian(x) if finite.any() else 0.0)
     x, n_out = remove_outliers(x, sigma, floor=0.02 * swing, overwrite=overwrite or x is not p2)
     period, corr = estimate_period(x, fs)
     observed = (f"{channel} ranges {np.min(x) / 1e6:.3g} to {np.max(x) / 1e6:.3g} MPa (5-95 % swing "
