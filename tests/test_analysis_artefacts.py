@@ -52,3 +52,68 @@ def test_p2_missing_over_half_the_recording_leaves_the_other_half_exact(sample, 
     ref, _ = _run(cut, fs)
     assert res.summary["n_cycles"] == ref.summary["n_cycles"]
     assert _v(res) == pytest.approx(_v(ref), rel=2e-4)
+
+
+def _halves(ch, fs):
+    half = int(0.6 * fs)
+    return half, {n: x[:half] for n, x in ch.items()}
+
+
+@pytest.mark.parametrize("channel, fill", [("P2", "held"), ("P1", "zero")])
+def test_a_channel_dead_from_mid_recording_is_left_out_and_named(sample, channel, fill):
+    """A channel that holds its last reading (or reads 0) from 0.6 s on: before, P2 held gave -5.9 %
+    with no warning and P1 at zero +7.4 % (its 25 dead cycles were integrated)."""
+    ch, fs = sample
+    half, cut = _halves(ch, fs)
+    dead = {n: x.copy() for n, x in ch.items()}
+    dead[channel][half:] = dead[channel][half - 1] if fill == "held" else 0.0
+    res, texts = _run(dead, fs)
+    ref, _ = _run(cut, fs)
+    assert _v(res) == pytest.approx(_v(ref), rel=2e-4)
+    assert res.summary["n_cycles"] == ref.summary["n_cycles"]
+    said = [t for t in texts if f"{channel} holds one reading for 600.00 ms" in t]
+    assert len(said) == 1 and "dropout" in said[0] and "50.00 % of the samples" in said[0]
+    assert res.summary["dropouts"][channel]["held_runs"] == 1
+
+
+def test_a_short_dropout_rejects_its_cycle_with_the_channel_named(sample):
+    """P1 holding one reading for 10 ms (a loose connector) was accepted silently (-0.17 %)."""
+    ch, fs = sample
+    a = int(0.5 * fs)
+    drop = {n: x.copy() for n, x in ch.items()}
+    drop["P1"][a:a + int(0.01 * fs)] = drop["P1"][a - 1]
+    res, texts = _run(drop, fs)
+    reasons = [r["reason"] for r in res.summary["rejected"] if "cycle" in r]
+    assert len(reasons) == 1 and reasons[0].startswith("P1 holds one reading") and "dropout" in reasons[0]
+    assert res.summary["n_cycles"] == 49
+    assert any("P1 holds one reading" in t for t in texts)
+
+
+def test_a_sensor_that_goes_dead_to_noise_is_named_and_its_cycles_rejected(sample):
+    """P1 replaced by its noise alone from 0.6 s (a dead sensor, amplifier still on): before, the 25
+    cycles there were analysed, impact velocity +7.4 %, with a warning only about P1's kink."""
+    ch, fs = sample
+    half, cut = _halves(ch, fs)
+    dead = {n: x.copy() for n, x in ch.items()}
+    dead["P1"][half:] = np.random.default_rng(1).normal(0.0, 2e5, dead["P1"].size - half)
+    res, texts = _run(dead, fs)
+    ref, _ = _run(cut, fs)
+    assert _v(res) == pytest.approx(_v(ref), rel=2e-4)
+    said = [t for t in texts if t.startswith("<in-memory recording>: P1 does not swing")]
+    assert len(said) == 1 and "P2 keeps swinging" in said[0]
+
+
+def test_percussion_stopping_mid_recording_is_said_and_the_running_part_kept(sample):
+    """The pressures settle to 0 from 0.6 s (pump off): the numbers were right but nothing said that
+    half the recording held no strike."""
+    ch, fs = sample
+    half, cut = _halves(ch, fs)
+    rng = np.random.default_rng(3)
+    t = np.arange(ch["P1"].size - half) / fs
+    stop = {n: np.concatenate([x[:half], x[half - 1] * np.exp(-t / 0.01) + rng.normal(0, 2e5, t.size)])
+            for n, x in ch.items()}
+    res, texts = _run(stop, fs)
+    ref, _ = _run(cut, fs)
+    assert abs(res.summary["n_cycles"] - ref.summary["n_cycles"]) <= 1
+    assert _v(res) == pytest.approx(_v(ref), rel=1e-3)
+    assert any("does not swing" in t and "the drill stopped striking" in t for t in texts)

@@ -27,8 +27,8 @@ from ..params import parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
-                      FloorTime, TopRail, floor_plateau, high_level, impact_energy, interior_outliers, off_level,
-                      segment_extrema, transient_runs)
+                      HELD_MIN_RUN, FloorTime, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
+                      interior_outliers, off_level, segment_extrema, transient_runs)
 from ..stats import describe, standard_error
 from .strikes import (P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection, detect_strikes, noise_std,
                       remove_outliers)
@@ -397,6 +397,108 @@ def _check_cycle_swings(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, fs:
                         "re-ingest with --channel.) No results were written.")
 
 
+def _swing_reasons(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, p_out: float, supply_pa: float) -> dict:
+    """Cycles in which P1 or P2 lacks its swing: {cycle index: rejection reason}.
+
+    Every piston chamber drops to its low state and rises to its high state in every cycle
+    (:func:`_check_cycle_swings`, which refuses a recording where most cycles lack it). A cycle
+    where one does not is not a cycle of that chamber's pressure: a sensor that went dead (its
+    noise only) or a stuck channel. Eq. 11 would integrate a force the piston never felt: the
+    bundled sample with P1 replaced by noise from 0.6 s gave its 25 cycles there and a mean impact
+    velocity +7.4 % off, with a warning only about P1's kink. Those cycles are rejected, the
+    channel named. Cycles with missing samples are left to the missing-data reason.
+    """
+    if strikes.size < 2:
+        return {}
+    limit = max(CYCLE_LOW_FRACTION, 2.0 * p_out / supply_pa) if supply_pa > 0 else CYCLE_LOW_FRACTION
+    seg = strikes[:-1]
+    out = {}
+    for ch, x in (("P1", p1), ("P2", p2)):
+        h = high_level(x)
+        if not (np.isfinite(h) and h > 0):
+            continue
+        y = x[:strikes[-1]]
+        with np.errstate(invalid="ignore"):
+            lows = np.minimum.reduceat(y, seg) / h       # NaN where a sample is missing: not judged here
+            highs = np.maximum.reduceat(y, seg) / h
+        for i in np.flatnonzero((lows > limit) | (highs < 0.5)):
+            if i in out:
+                continue
+            out[int(i)] = (f"{ch} does not swing in this cycle (lowest {lows[i] * h / 1e6:.3g}, highest "
+                           f"{highs[i] * h / 1e6:.3g} MPa against its high level {h / 1e6:.3g} MPa; a chamber "
+                           f"goes below {limit:.2f} and above 0.5 of it in every cycle): a dead or stuck {ch} "
+                           "sensor, not the chamber's pressure")
+    return out
+
+
+def _still_stretches(x: np.ndarray, period: int) -> np.ndarray:
+    """Stretches where channel ``x`` does not swing over a whole period: shape (k, 2), samples [a, b).
+
+    Over any window one period long a piston chamber passes through its whole cycle, from its low
+    state to its high state: its range there is at least 0.25 of its high level
+    (:func:`_check_cycle_swings`). Windows of one period, every quarter period, whose range is
+    below that are still: the sensor went dead (its noise only) or the drill stopped striking.
+    Windows with a missing sample are not judged (they fail as missing data).
+    """
+    h = high_level(x)
+    g = max(1, period // 4)
+    nb = x.size // g
+    if not (np.isfinite(h) and h > 0) or nb < 4:
+        return np.zeros((0, 2), dtype=np.int64)
+    y = x[:nb * g].reshape(nb, g)
+    hi, lo = y.max(axis=1), y.min(axis=1)          # NaN in a block with a missing sample
+    whi = np.lib.stride_tricks.sliding_window_view(hi, 4).max(axis=1)
+    wlo = np.lib.stride_tricks.sliding_window_view(lo, 4).min(axis=1)
+    with np.errstate(invalid="ignore"):
+        dead = (whi - wlo) < 0.25 * h
+    if not dead.any():
+        return np.zeros((0, 2), dtype=np.int64)
+    blocks = np.zeros(nb, dtype=bool)
+    for k in range(4):                              # a still window makes its four blocks still
+        blocks[k:k + dead.size] |= dead
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], blocks.astype(np.int8), [0]])))
+    out = np.stack([edges[::2] * g, edges[1::2] * g], axis=1)
+    out[out[:, 1] == nb * g, 1] = x.size             # still to the end of the channel
+    return out
+
+
+def _still_reasons(still: dict, strikes: np.ndarray, fs: float, period: int) -> dict:
+    """{cycle index: reason} for the cycles that overlap a still stretch (or end within a quarter
+    period, the grid of the windows, before one: its closing strike may be the step where the signal died)."""
+    out = {}
+    for ch, st in still.items():
+        for a, b in st:
+            hit = np.flatnonzero((strikes[1:] > a - period // 4) & (strikes[:-1] < b))
+            for i in hit:
+                out.setdefault(int(i), f"{ch} does not swing from {a / fs:.4f} to {b / fs:.4f} s (its range over a "
+                                       "period stays below 0.25 of its high level): a dead sensor or the drill "
+                                       "stopped striking")
+    return out
+
+
+def _warn_still(still: dict, strikes: np.ndarray, fs: float, where: str, notices: list) -> None:
+    """One warning per channel that is still over part of the recording (:func:`_still_stretches`)."""
+    if not any(st.size for st in still.values()):
+        return
+    both = still["P1"].size and still["P2"].size
+    for ch, st in still.items():
+        if not st.size:
+            continue
+        total = float(np.sum(st[:, 1] - st[:, 0]) / fs)
+        other = "P2" if ch == "P1" else "P1"
+        if both:
+            why = (f"{other} is still over part of the recording too: the drill stopped striking there "
+                   "(percussion off, or the pressures settle), or both sensors lost their signal")
+        else:
+            why = (f"{other} keeps swinging: {ch}'s sensor probably went dead or its cable came loose "
+                   f"(check {ch}'s connector)")
+        _warn(notices, f"{where}: {ch} does not swing for {total:.3f} s in {len(st)} stretch"
+                       f"{'es' if len(st) > 1 else ''} (the first {st[0, 0] / fs:.4f}-{st[0, 1] / fs:.4f} s; its "
+                       f"range over a period stays below 0.25 of its high level); {why}. The cycles there are "
+                       "rejected and the results are from the rest; analyse the running part with --start/--stop "
+                       "to leave it out explicitly.", stacklevel=4)
+
+
 def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, notices: list) -> dict:
     """Refuse P1 and P2 whose high levels disagree, warn if both disagree with the supply pressure.
 
@@ -479,6 +581,40 @@ def _p1_floor(p1: np.ndarray, starts, stops, fs: float, noise_pa: float, p_out: 
     if n == 0:
         return None, 0, 0.0
     return float(np.median(level[at])), n, float(1.2533 * noise_pa / np.sqrt(m * n))
+
+
+def _mask_held(x: np.ndarray, own: bool, fs: float):
+    """``x`` with its held runs (:func:`~.metrics.flat_runs`, kind "held") set to NaN, and the runs.
+
+    A copy unless ``own`` (an array the caller owns). The NaN make the cycles that contain the
+    dropout fail as missing data, and keep the held value out of the noise estimate and the swing.
+    """
+    runs = flat_runs(x, fs)
+    held = runs.kind == "held"
+    if held.any():
+        x = x if own else x.copy()
+        for a, b in zip(runs.starts[held], runs.stops[held]):
+            x[a:b] = np.nan
+        own = True
+    return x, own, runs
+
+
+def vel_nonfinite(reason) -> bool:
+    """Whether a cycle's rejection reason is the velocity reconstruction's missing-data one."""
+    return reason is not None and str(reason).startswith("non-finite P1/P2 samples")
+
+
+def _held_summary(ch: str, runs, fs: float, n_missing: int) -> dict | None:
+    """summary.dropouts entry of channel ``ch``: its held runs and its other missing samples."""
+    held = runs.kind == "held"
+    if not held.any() and not n_missing:
+        return None
+    a, b = runs.starts[held], runs.stops[held]
+    return {"held_runs": int(held.sum()), "held_ms": float(np.sum(b - a) / fs * 1e3),
+            "held_fraction": float(np.sum(b - a) / max(runs.n_samples, 1)),
+            "missing_samples": int(n_missing),
+            "held_intervals_s": [[float(u / fs), float(v / fs), float(w)] for u, v, w in
+                                 zip(a[:20], b[:20], runs.values[held][:20])]}
 
 
 def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool = True,
@@ -591,11 +727,15 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                                "must be; the file is damaged or was not written by drillproc ingest. Re-run "
                                "drillproc ingest on the source.")
     p1, own = _read(rec, "P1")
+    n_nan1 = int(p1.size - np.count_nonzero(np.isfinite(p1)))
+    p1, own, runs1 = _mask_held(p1, own, fs)
     if not np.isfinite(p1).any():
         raise AnalysisError(f"'{where}': P1 holds no finite sample (all NaN or infinite); check the export and "
                             "the channel mapping (drillproc info). No results were written.")
     p1, n_out1 = _clean(p1, overwrite=own)
     p2_raw, own = _read(rec, "P2")
+    n_nan2 = int(p2_raw.size - np.count_nonzero(np.isfinite(p2_raw)))
+    p2_raw, own, runs2 = _mask_held(p2_raw, own, fs)
     nonfinite2 = not np.isfinite(p2_raw).all()
     if nonfinite2 and not np.isfinite(p2_raw).any():
         raise AnalysisError(f"'{where}': P2 holds no finite sample (all NaN or infinite); check the export and "
@@ -674,6 +814,16 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         reasons[i] = (f"period {intervals[i] / fs * 1e3:.2f} ms is {ratio:.2f}x the median period "
                       f"{median / fs * 1e3:.2f} ms ({why})")
         cycle_ok[i] = False
+    for i, why in _swing_reasons(p1, p2, strikes, float(params.P_out), float(params.P_in)).items():
+        if cycle_ok[i]:
+            reasons[i] = why
+            cycle_ok[i] = False
+    still = {ch: _still_stretches(x, int(round(detection.period_s * fs))) for ch, x in (("P1", p1), ("P2", p2))}
+    for i, why in _still_reasons(still, strikes, fs, int(round(detection.period_s * fs))).items():
+        if cycle_ok[i]:
+            reasons[i] = why
+            cycle_ok[i] = False
+    _warn_still(still, strikes, fs, where, notices)
     candidates = np.flatnonzero(cycle_ok)
     work = Workspace()          # scratch shared by every reconstruction of this recording
     vel = reconstruct_velocity(p1, p2, strikes, fs, model, traces=True, n_samples=rec.n_samples,
@@ -682,6 +832,39 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         if vel.reason[j] is not None:
             reasons[ci] = vel.reason[j]
             cycle_ok[ci] = False
+    # a cycle that fails on a dropout (held runs set to NaN) says so, naming the channel and the reading
+    dropouts = {}
+    for ch, runs, n_nan in (("P1", runs1, n_nan1), ("P2", runs2, n_nan2)):
+        entry = _held_summary(ch, runs, fs, n_nan)
+        if entry is None:
+            continue
+        dropouts[ch] = entry
+        held = runs.kind == "held"
+        a, b, val = runs.starts[held], runs.stops[held], runs.values[held]
+        if not held.any():
+            continue
+        first = np.searchsorted(b, strikes[:-1], side="right")     # the first run ending after a cycle's start
+        hit_cycles = []
+        for ci in range(n_cycles_all):
+            k = first[ci]
+            if k < a.size and a[k] < strikes[ci + 1]:
+                hit_cycles.append(ci)
+                if not cycle_ok[ci] or vel_nonfinite(reasons[ci]):
+                    cycle_ok[ci] = False
+                    reasons[ci] = (f"{ch} holds one reading ({val[k] / 1e6:.3f} MPa) for {(b[k] - a[k]) / fs * 1e3:.2f} ms "
+                                   f"from {a[k] / fs:.4f} s: a dropout (loose connector or dead channel), "
+                                   "treated as missing")
+        entry["cycles_affected"] = len(hit_cycles)
+        span = (f"{a[0] / fs:.4f}-{b[0] / fs:.4f} s" if a.size == 1 else
+                f"the first {a[0] / fs:.4f}-{b[0] / fs:.4f} s, the longest {float(np.max(b - a)) / fs * 1e3:.2f} ms")
+        _warn(notices, f"{where}: {ch} holds one reading for {entry['held_ms']:.2f} ms in {a.size} run"
+                       f"{'s' if a.size > 1 else ''} of {HELD_MIN_RUN} or more samples ({span}; "
+                       f"{100 * entry['held_fraction']:.2f} % of the samples), off its maximum and minimum: a "
+                       "sensor with noise never repeats a reading so long, so this is a dropout (a loose connector, "
+                       "a dead channel, an acquisition holding its last value). Those samples are treated as "
+                       f"missing and the {len(hit_cycles)} cycle{'s' if len(hit_cycles) != 1 else ''} that contain "
+                       f"them {'are' if len(hit_cycles) != 1 else 'is'} rejected. Check {ch}'s cable and connector, "
+                       "or analyse the intact part with --start/--stop.")
     for ci in np.flatnonzero(~cycle_ok):
         rejected.append({"cycle": int(ci), "start_time_s": strikes[ci] / fs, "end_time_s": strikes[ci + 1] / fs,
                          "reason": reasons[ci]})
@@ -819,6 +1002,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         "impact_power_w": float(power), "impact_power_ci95_w": pw["ci95"],
         "cavitation": cav,
         "clipping": clipping,
+        "dropouts": dropouts,
         "warnings": notices,
         "parameters": _jsonable(params.as_dict()),
         "parameter_sources": list(params.sources),

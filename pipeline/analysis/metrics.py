@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -575,3 +576,125 @@ class TopRail:
         held = np.concatenate([idx[a:b] for a, b in zip(first[keep], last[keep])])
         counts = np.searchsorted(held, stops) - np.searchsorted(held, starts)
         return self.max, counts / float(fs), held.size / float(fs)
+
+
+#: a sensor that carries white noise never repeats a reading for this many samples (0.1 ms at
+#: 204.8 kHz): such a run is a dropout (a loose connector, a dead channel, an acquisition that
+#: holds its last value), unless it sits at the channel's maximum or minimum (a rail, below)
+HELD_MIN_RUN = 20
+#: a run at the channel's maximum or minimum longer than this is a dead channel, not clipping: a
+#: chamber is clipped for a part of each cycle (the sample's P2 cut at 22 MPa: 1-6 ms per cycle), s
+RAIL_MAX_RUN_S = 0.02
+#: median |second difference| over median |first difference| (non-zero ones) above this: the
+#: channel carries white noise (√3 for pure white noise; 1.5-1.7 on the bundled sample and the
+#: constructed recordings with 2 kPa-0.2 MPa noise, below 0.06 on noise-free simulator output)
+WHITE_NOISE_RATIO = 1.0
+
+
+@dataclass
+class FlatRuns:
+    """Runs of identical consecutive readings in one channel (:func:`flat_runs`).
+
+    ``starts``/``stops`` are sample indices (stop exclusive), ``values`` the held readings, Pa.
+    ``kind`` of each run: ``"top"`` / ``"bottom"`` (at the channel's maximum / minimum, at least
+    :data:`CLIP_MIN_RUN` samples and at most :data:`RAIL_MAX_RUN_S`: a clipped sensor) or
+    ``"held"`` (elsewhere, or longer: a dropout). Only a channel with white noise (``noisy``) and
+    few repeated readings outside the runs (``judged``) is judged; otherwise ``kind`` is empty.
+    """
+    starts: np.ndarray
+    stops: np.ndarray
+    values: np.ndarray
+    kind: np.ndarray
+    noisy: bool
+    judged: bool
+    n_samples: int
+    short_repeats: int
+
+
+def white_noise_ratio(x: np.ndarray, block: int = 4096, n_blocks: int = 64) -> float:
+    """Median |Δ²x| / median |Δx| over the live blocks of ``x`` (0 if none is live).
+
+    ≈ √3 for white noise; ≪ 1 for a smooth (noise-free) signal. ``n_blocks`` blocks spread over
+    the channel; a block is live if at least half of its first differences exceed rounding
+    (a noisy sensor's readings always change; noise-free simulated or constructed data, or a dead
+    stretch, repeat, and the rare edges between their flat parts can ring like noise once resampled).
+    """
+    x = np.asarray(x)
+    if x.size < 4:
+        return 0.0
+    block = min(block, x.size)
+    firsts = np.unique(np.linspace(0, x.size - block, n_blocks).astype(np.int64))
+    d1s, d2s = [], []
+    for a in firsts:
+        y = np.asarray(x[a:a + block], dtype=np.float64)
+        if not np.isfinite(y).any():
+            continue
+        d1 = np.diff(y)
+        d2 = np.diff(d1)
+        # differences of rounding size are no sensor noise (a constant stretch filtered or resampled
+        # in floating point varies in its last digits)
+        tiny = 1e-6 * float(np.nanmax(np.abs(y)))
+        live = np.isfinite(d1) & (np.abs(d1) > tiny)
+        if 2 * np.count_nonzero(live) < d1.size:
+            continue
+        d1s.append(d1[live])
+        d2s.append(d2[np.isfinite(d2) & (np.abs(d2) > tiny)])
+    if not d1s:
+        return 0.0
+    d1, d2 = np.abs(np.concatenate(d1s)), np.abs(np.concatenate(d2s))
+    if d1.size < 100 or d2.size < 100:
+        return 0.0
+    return float(np.median(d2) / np.median(d1))
+
+
+def flat_runs(x: np.ndarray, fs: float, min_run: int = CLIP_MIN_RUN, held_min_run: int = HELD_MIN_RUN,
+              max_repeat_fraction: float = 0.02) -> FlatRuns:
+    """Runs of ``min_run`` or more identical consecutive finite readings of a channel, classified.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        The channel, Pa (NaN for missing samples).
+    fs : float
+        Sample rate, Hz.
+    min_run, held_min_run : int
+        Fewest samples of a run at a rail / elsewhere that count.
+    max_repeat_fraction : float
+        A channel whose readings repeat (equal to the one before) outside the runs in more than this
+        fraction of its samples (coarse quantisation) is not judged.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n = x.size
+    empty = np.zeros(0, dtype=np.int64)
+    if n < 2:
+        return FlatRuns(empty, empty, np.zeros(0), np.zeros(0, dtype=object), False, False, n, 0)
+    eq = np.zeros(n + 1, dtype=np.int8)
+    eq[1:n] = x[1:] == x[:-1]                   # NaN == NaN is False: gaps are no runs
+    edges = np.flatnonzero(np.diff(eq))         # eq[k] = 1: sample k equals sample k-1
+    run_first, run_stop = edges[::2], edges[1::2] + 1     # a run's first sample and one past its last
+    length = run_stop - run_first
+    keep = length >= min_run
+    starts, stops = run_first[keep], run_stop[keep]
+    values = x[starts] if starts.size else np.zeros(0)
+    finite = x[np.isfinite(x)]
+    hi, lo = (float(finite.max()), float(finite.min())) if finite.size else (0.0, 0.0)
+    tol = 1e-6 * max(abs(hi), abs(lo), 1e5)
+    # repeated readings outside the runs and off the rails (a clipped sensor repeats its rail in
+    # short runs too, where the noise dips back below it for a sample or two)
+    short = ~keep & (x[run_first] < hi - tol) & (x[run_first] > lo + tol)
+    short_repeats = int(np.sum(length[short] - 1))
+    noisy = white_noise_ratio(x) > WHITE_NOISE_RATIO
+    judged = noisy and short_repeats <= max_repeat_fraction * n
+    kind = np.zeros(starts.size, dtype=object)
+    if judged and starts.size:
+        long = (stops - starts) > RAIL_MAX_RUN_S * fs
+        top = (values >= hi - tol) & ~long
+        bottom = (values <= lo + tol) & ~long & ~top
+        kind[:] = "held"
+        kind[top] = "top"
+        kind[bottom] = "bottom"
+        drop = (kind == "held") & ((stops - starts) < held_min_run)
+        starts, stops, values, kind = starts[~drop], stops[~drop], values[~drop], kind[~drop]
+    elif starts.size:
+        starts, stops, values, kind = empty, empty, np.zeros(0), np.zeros(0, dtype=object)
+    return FlatRuns(starts, stops, values, kind, noisy, judged, n, short_repeats)
