@@ -117,3 +117,25 @@ def test_percussion_stopping_mid_recording_is_said_and_the_running_part_kept(sam
     assert abs(res.summary["n_cycles"] - ref.summary["n_cycles"]) <= 1
     assert _v(res) == pytest.approx(_v(ref), rel=1e-3)
     assert any("does not swing" in t and "the drill stopped striking" in t for t in texts)
+
+
+def test_a_sensor_clipped_at_both_ends_is_reported_at_both(sample):
+    """P2 from a 0-25 MPa sensor: cut at 25 MPa and at 0 (it cannot read the floor, −0.09 MPa).
+    Before, the bottom's repeated zeros (15 % of the samples equal to the one before) made the
+    channel 'not judged', so the top clip went unreported, and the floor reading 0 was called a
+    zero offset of +0.09 MPa. Both rails are named with the fraction of samples held."""
+    ch, fs = sample
+    cut = {n: (np.clip(x, 0.0, 25e6) if n == "P2" else x) for n, x in ch.items()}
+    res, texts = _run(cut, fs)
+    top = [t for t in texts if "P2 is held at 25.000 MPa, its maximum" in t]
+    bottom = [t for t in texts if "P2 is held at 0.000 MPa, its minimum" in t]
+    assert len(top) == 1 and len(bottom) == 1, texts
+    held_top = int(np.count_nonzero(cut["P2"] == 25e6))
+    clip = res.summary["clipping"]
+    # runs of 8 or more samples at the rail: most of the samples that read 25 MPa
+    assert 0.7 * held_top / ch["P2"].size < clip["channels"]["P2"]["fraction_of_samples"] <= held_top / ch["P2"].size
+    assert f"{100 * clip['channels']['P2']['fraction_of_samples']:.2f} % of the samples" in top[0]
+    assert clip["bottom"]["P2"]["fraction_of_samples"] > 0.01 and "−0.1 MPa" in bottom[0]
+    assert not any("zero is probably offset" in t for t in texts)
+    assert "P2" not in clip["not_judged"]
+    assert (res.cycles["clipped_low_rear_ms"] > 0).sum() == clip["bottom"]["P2"]["cycles_affected"]

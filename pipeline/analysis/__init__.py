@@ -583,6 +583,14 @@ def _p1_floor(p1: np.ndarray, starts, stops, fs: float, noise_pa: float, p_out: 
     return float(np.median(level[at])), n, float(1.2533 * noise_pa / np.sqrt(m * n))
 
 
+def _samples_in_runs(ra: np.ndarray, rb: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Samples of the sorted, disjoint runs ``[ra, rb)`` that lie before each index ``t``."""
+    cum = np.concatenate([[0], np.cumsum(rb - ra)])
+    k = np.searchsorted(ra, t, side="right") - 1          # the last run starting at or before t
+    inside = np.where(k >= 0, np.clip(t - ra[np.maximum(k, 0)], 0, (rb - ra)[np.maximum(k, 0)]), 0)
+    return np.where(k >= 0, cum[np.maximum(k, 0)] + inside, 0)
+
+
 def _mask_held(x: np.ndarray, own: bool, fs: float):
     """``x`` with its held runs (:func:`~.metrics.flat_runs`, kind "held") set to NaN, and the runs.
 
@@ -787,7 +795,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        "+4.3 % at 12.8 kHz), beyond the stated uncertainty. Record at 51.2 kHz or more.")
     # only a striking drill has chambers that reach the supply pressure: checked once strikes are found
     levels = _check_levels(p1, detection.cleaned, float(params.P_in), where, notices)
-    _check_p2_floor(detection.thresholds, where, notices)
+    if not (runs2.kind == "bottom").any():       # a bottom rail is warned of as such below
+        _check_p2_floor(detection.thresholds, where, notices)
     # P2 with isolated outliers replaced (as the detector saw it); non-finite samples stay NaN so
     # that their cycles are rejected
     p2 = detection.cleaned
@@ -903,6 +912,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     p1_noise = detection.thresholds.get("p1_noise_pa")
     p1_noise = float(p1_noise) if p1_noise is not None else noise_std(p1)
     p1_level, p1_n, p1_level_noise = _p1_floor(p1, starts, stops, fs, p1_noise, float(params.P_out))
+    if (runs1.kind == "bottom").any():
+        p1_level = None
     _check_floor_offset("P1", p1_level, p1_n, p1_level_noise,
                         "the front chamber sits flat at its floor, its lowest level in the cycle", where, notices)
     cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "coverage": {}, "floor_level_pa": {}, "smoothing_samples": None,
@@ -957,20 +968,47 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                            f"{(level - CAVITATION_PA) / 1e6:+.2f} MPa if that is the cavitation floor "
                            f"(−0.09 MPa); {effect}. Check the sensor's zero (with the drill stopped it "
                            "reads 0 MPa gauge).")
-        held, per_cycle_s, total_s = rail.result(starts, stops, fs)
+        runs = {"P1": runs1, "P2": runs2}.get(ch)
+        # a noisy channel's repeats outside its rails and dropouts decide whether it is judged (a
+        # bottom-clipped P2 repeats its floor reading in 15 % of its samples, which hid a top rail)
+        held, per_cycle_s, total_s = rail.result(starts, stops, fs,
+                                                 judged=runs.judged if runs is not None and runs.judged else None)
         table[f"clipped_{key}_ms"] = per_cycle_s * 1e3
         if not rail.judged:
             clipping["not_judged"].append(ch)
         if held is not None:
             n_hit = int(np.count_nonzero(per_cycle_s))
+            n_total = rec.n_samples
             clipping["channels"][ch] = {"rail_pa": held, "total_ms": total_s * 1e3,
+                                        "fraction_of_samples": total_s * fs / n_total,
                                         "cycles_affected": n_hit, "cycles": int(starts.size)}
             effect = ("eq. 11 sees less force than acted, so those cycles' velocities are biased"
                       if ch in ("P1", "P2") else "only the cavitation summary uses this channel")
             _warn(notices, f"{where}: {ch} is held at {held / 1e6:.3f} MPa, its maximum, for {total_s * 1e3:.2f} ms "
-                           f"in runs of {CLIP_MIN_RUN} or more samples ({n_hit} of {starts.size} analysed cycles): "
+                           f"in runs of {CLIP_MIN_RUN} or more samples ({100 * total_s * fs / n_total:.2f} % of the "
+                           f"samples; {n_hit} of {starts.size} analysed cycles): "
                            f"the sensor's range was probably exceeded; {effect} (cycles.csv: clipped_{key}_ms). "
                            "Use a sensor with a larger range.")
+        if runs is not None and (runs.kind == "bottom").any():
+            bottom = runs.kind == "bottom"
+            ra, rb = runs.starts[bottom], runs.stops[bottom]
+            low = float(runs.values[bottom][0])
+            per_cycle = _samples_in_runs(ra, rb, stops) - _samples_in_runs(ra, rb, starts)
+            table[f"clipped_low_{key}_ms"] = per_cycle / fs * 1e3
+            n_low = int(np.sum(rb - ra))
+            n_hit = int(np.count_nonzero(per_cycle))
+            clipping.setdefault("bottom", {})[ch] = {"rail_pa": low, "total_ms": n_low / fs * 1e3,
+                                                     "fraction_of_samples": n_low / rec.n_samples,
+                                                     "cycles_affected": n_hit, "cycles": int(starts.size)}
+            area = "A1" if ch == "P1" else "A2"
+            _warn(notices, f"{where}: {ch} is held at {low / 1e6:.3f} MPa, its minimum, for {n_low / fs * 1e3:.2f} ms "
+                           f"in runs of {CLIP_MIN_RUN} or more samples ({100 * n_low / rec.n_samples:.2f} % of the "
+                           f"samples; {n_hit} of {starts.size} analysed cycles): the sensor cannot read below that "
+                           f"(its range ends there), so the chamber's readings beneath it, such as the cavitation "
+                           f"floor at −0.09 MPa, read as {low / 1e6:.3f} MPa; eq. 11 sees up to "
+                           f"{area}·{(low - CAVITATION_PA) / 1e6:.2f} MPa more force there, so those cycles' "
+                           f"velocities are biased (cycles.csv: clipped_low_{key}_ms). Use a sensor whose range "
+                           "covers −0.1 MPa gauge (a compound or absolute sensor).")
     table["strike_timing_std_s"] = detection.timing_std_samples[good] / fs
     table["strike_criterion"] = detection.criterion[good]
     table["end_strike_criterion"] = detection.criterion[good + 1]

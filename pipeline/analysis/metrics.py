@@ -540,8 +540,11 @@ class TopRail:
         for a in range(0, x.size, block):
             self.add(a, x[a:a + block])
 
-    def result(self, starts, stops, fs: float):
+    def result(self, starts, stops, fs: float, judged: bool | None = None):
         """Where the channel sits at its maximum in runs of ``min_run`` or more samples.
+
+        ``judged`` True overrides the repeat test (a channel :func:`flat_runs` found noisy, whose
+        repeats lie at its rails or in dropouts).
 
         Returns
         -------
@@ -570,7 +573,7 @@ class TopRail:
         # values elsewhere too (noise-free simulated or constructed data, or very coarse quantisation),
         # a flat top may be real and cannot be told from clipping.
         at_rail_pairs = int(idx.size - first.size)          # consecutive pairs among the samples at the rail
-        if self._repeats - at_rail_pairs > self.max_repeat_fraction * max(self._n, 1):
+        if not judged and self._repeats - at_rail_pairs > self.max_repeat_fraction * max(self._n, 1):
             self.judged = False
             return none
         held = np.concatenate([idx[a:b] for a, b in zip(first[keep], last[keep])])
