@@ -139,3 +139,46 @@ def test_a_sensor_clipped_at_both_ends_is_reported_at_both(sample):
     assert not any("zero is probably offset" in t for t in texts)
     assert "P2" not in clip["not_judged"]
     assert (res.cycles["clipped_low_rear_ms"] > 0).sum() == clip["bottom"]["P2"]["cycles_affected"]
+
+
+NEW_LEVEL_WARNINGS = ("lowest flat level", "two parts of different level", "drift, not scatter")
+
+
+def test_the_clean_sample_draws_none_of_the_level_warnings(sample):
+    ch, fs = sample
+    res, texts = _run(ch, fs)
+    assert not [t for t in texts if any(k in t for k in NEW_LEVEL_WARNINGS)]
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(10.4714, abs=1e-4)
+
+
+def test_a_step_in_the_period_between_two_halves_is_warned_of_as_not_ar1(params):
+    """Two parts at 20 and 18 MPa supply (a rock or feed change: the period +9.9 %). Before, no
+    warning: the step drove n_eff down and the mean mixed the parts as if one AR(1) level."""
+    from pipeline.analysis.synthetic import constructed_recording
+    from pipeline.analysis.velocity import PistonModel
+
+    model = PistonModel.from_params(params)
+    a = constructed_recording(model, n_cycles=20, supply_pa=20e6, noise_pa=2e5, variation=0.03, seed=1).recording
+    b = constructed_recording(model, n_cycles=20, supply_pa=18e6, noise_pa=2e5, variation=0.03, seed=2).recording
+    ch = {c: np.concatenate([np.asarray(a[c]), np.asarray(b[c])]) for c in ("P1", "P2", "P3", "P4")}
+    res, texts = _run(ch, a.fs)
+    said = [t for t in texts if "two parts of different level" in t]
+    assert len(said) == 1 and "the period changes by +9" in said[0] and "AR(1)" in said[0]
+    t_change = a.n_samples / a.fs
+    k = said[0].index("--start ")
+    assert float(said[0][k + 8:k + 14]) == pytest.approx(t_change, abs=0.03)
+
+
+@pytest.mark.parametrize("channel, kind, size, expect", [
+    ("P2", "step", 1.0e6, "steps by +1.00 MPa"),      # beyond the floor test: was silent, +0.46 %
+    ("P2", "drift", 0.3e6, "drifts by +0.2"),         # was a constant offset of +0.20 MPa
+    ("P1", "step", 0.3e6, "steps by +0.29 MPa"),      # was silent, -0.64 %
+])
+def test_a_sensor_zero_that_steps_or_drifts_is_warned_of(sample, channel, kind, size, expect):
+    ch, fs = sample
+    n = ch[channel].size
+    bad = {c: x.copy() for c, x in ch.items()}
+    bad[channel] += (np.where(np.arange(n) >= n // 2, size, 0.0) if kind == "step" else size * np.arange(n) / (n - 1))
+    _, texts = _run(bad, fs)
+    said = [t for t in texts if f"{channel}'s lowest flat level" in t]
+    assert len(said) == 1 and expect in said[0], texts

@@ -28,7 +28,8 @@ from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_
 from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
                       HELD_MIN_RUN, FloorTime, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
-                      interior_outliers, off_level, segment_extrema, transient_runs)
+                      interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
+                      SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT)
 from ..stats import describe, standard_error
 from .strikes import (P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection, detect_strikes, noise_std,
                       remove_outliers)
@@ -583,6 +584,52 @@ def _p1_floor(p1: np.ndarray, starts, stops, fs: float, noise_pa: float, p_out: 
     return float(np.median(level[at])), n, float(1.2533 * noise_pa / np.sqrt(m * n))
 
 
+def _check_zero_stability(ch: str, x: np.ndarray, starts, stops, fs: float, noise_pa: float, where: str,
+                          notices: list) -> None:
+    """Warn when channel ``ch``'s lowest flat level per cycle steps or drifts: its zero moves.
+
+    Each cycle's lowest flat stretch (:func:`~.metrics.floor_plateau`) is where the chamber sits at
+    the cavitation floor or at the return pressure: physically the same in every cycle of a steady
+    test. A sensor's zero drifting with temperature, or stepping (a knock on the cable, an amplifier
+    re-zeroed), moves it, and eq. 11 sees A·ΔP as a changing force. The offset checks judge the median
+    level only (a drift of 0.3 MPa over the recording read as a constant offset of half of it), and a
+    step beyond the floor test's tolerance was silent (P2 +1 MPa from mid-recording: the second half
+    timed from the late P2 onset, +0.46 %). A step (:func:`~.metrics.level_shift`) or a drift
+    (:func:`~.metrics.linear_trend`) of more than :data:`CAVITATION_OFFSET_PA` and
+    :data:`~.metrics.SHIFT_K` standard errors is warned of.
+    """
+    level, _, _ = floor_plateau(x, starts, stops, fs, noise_pa)
+    ok = np.isfinite(level)
+    y = level[ok]
+    if y.size < 2 * SHIFT_MIN_SEGMENT:
+        return
+    t0 = (np.asarray(starts)[ok]) / fs
+    step, line = level_shift(y), linear_trend(y)
+    if step is None or line is None:
+        return
+    k, z, _ = step
+    zt, _ = line
+    delta = float(np.mean(y[k:]) - np.mean(y[:k]))
+    x_ = np.arange(y.size) - 0.5 * (y.size - 1)
+    drift = float(np.sum(x_ * (y - y.mean())) / np.sum(x_ * x_)) * (y.size - 1)
+    if zt > z and zt > SHIFT_K and abs(drift) > CAVITATION_OFFSET_PA:
+        what = (f"drifts by {drift / 1e6:+.2f} MPa from the first to the last cycle ({t0[0]:.4f} to {t0[-1]:.4f} s; "
+                f"{zt:.1f} standard errors)")
+        cause = "its zero probably drifts (temperature)"
+    elif z > SHIFT_K and abs(delta) > CAVITATION_OFFSET_PA:
+        what = (f"steps by {delta / 1e6:+.2f} MPa at {t0[k]:.4f} s (from {float(np.mean(y[:k])) / 1e6:.3f} to "
+                f"{float(np.mean(y[k:])) / 1e6:.3f} MPa; {z:.1f} standard errors)")
+        cause = "its zero probably stepped (a knock on the cable, an amplifier re-zeroed)"
+    else:
+        return
+    area = "A1" if ch == "P1" else "A2"
+    _warn(notices, f"{where}: {ch}'s lowest flat level in each cycle (where the chamber sits at the cavitation floor "
+                   f"or the return pressure, the same in every cycle of a steady test) {what}: {cause}. Eq. 11 sees "
+                   f"{area}·ΔP as a force that changes over the recording, so the impact velocities move with it (on "
+                   "the bundled sample +0.3 MPa on P2 moved them by +2.1 %, on P1 by −1.4 %). Check the sensor's zero "
+                   "with the drill stopped before and after the test.", stacklevel=4)
+
+
 def _samples_in_runs(ra: np.ndarray, rb: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Samples of the sorted, disjoint runs ``[ra, rb)`` that lie before each index ``t``."""
     cum = np.concatenate([[0], np.cumsum(rb - ra)])
@@ -682,6 +729,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
     _check_transient(res)
     _check_outliers(res)
+    _check_level_shift(res)
     return res
 
 
@@ -914,6 +962,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     p1_level, p1_n, p1_level_noise = _p1_floor(p1, starts, stops, fs, p1_noise, float(params.P_out))
     if (runs1.kind == "bottom").any():
         p1_level = None
+    for ch, x, sig in (("P1", p1, p1_noise), ("P2", p2, float(detection.noise_pa))):
+        _check_zero_stability(ch, x, starts, stops, fs, sig, where, notices)
     _check_floor_offset("P1", p1_level, p1_n, p1_level_noise,
                         "the front chamber sits flat at its floor, its lowest level in the cycle", where, notices)
     cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "coverage": {}, "floor_level_pa": {}, "smoothing_samples": None,
@@ -1275,6 +1325,58 @@ def _check_outliers(res: AnalysisResult) -> None:
           f"or a disturbed cycle. Check the P2 trace (and P1) at the strike{'s' if len(suspects) > 1 else ''} at "
           f"{', '.join(f'{t:.4f}' for t in suspects)} s; if a strike is wrong, analyse the parts before and after "
           "it with --stop / --start.", stacklevel=4)
+
+
+def _check_level_shift(res: AnalysisResult) -> None:
+    """Warn when the cycles fall into two parts of different level: a step, not AR(1) scatter.
+
+    The 95 % intervals treat the cycles as one level with first-order autoregressive scatter
+    (Uncertainty). A change of conditions within the recording (the rock, the feed force, the
+    supply pressure, or a step in a sensor's zero) is not that: the mean then mixes two levels, and
+    the correlation it induces drives n_eff to its floor, so the interval is neither part's. The
+    best split of the impact velocity and of the period (:func:`~.metrics.level_shift`, at least
+    :data:`~.metrics.SHIFT_MIN_SEGMENT` cycles each side) is warned of beyond
+    :data:`~.metrics.SHIFT_K` standard errors and :data:`~.metrics.SHIFT_MIN_REL` of the level. On
+    the bundled sample, without a change, the largest is 1.9 (velocity) and 1.7 (period); with P1's
+    zero stepping by +0.3 MPa at mid-recording the velocity's is 6.1 (−1.4 %).
+    """
+    c = res.cycles
+    if len(c) < 2 * SHIFT_MIN_SEGMENT:
+        return
+    t0 = c.start_time_s.to_numpy()
+    found = []
+    trends = []
+    for label, col in (("impact velocity", "impact_velocity_m_s"), ("period", "period_s")):
+        y = c[col].to_numpy()
+        step, line = level_shift(y), linear_trend(y)
+        if step is None or line is None:
+            continue
+        k, z, rel = step
+        zt, relt = line
+        unit, f = ("m/s", 1.0) if col == "impact_velocity_m_s" else ("ms", 1e3)
+        if zt > z and zt > SHIFT_K and abs(relt) > SHIFT_MIN_REL:     # a drift rather than a step
+            trends.append(f"the {label} drifts by {100 * relt:+.1f} % from the first to the last cycle ({zt:.1f} "
+                          "standard errors)")
+        elif z > SHIFT_K and abs(rel) > SHIFT_MIN_REL:
+            found.append((k, f"the {label} changes by {100 * rel:+.1f} % from {float(np.mean(y[:k])) * f:.3f} to "
+                             f"{float(np.mean(y[k:])) * f:.3f} {unit} at cycle {int(c.cycle.iloc[k])} "
+                             f"({float(t0[k]):.4f} s; {z:.1f} standard errors)"))
+    if not found and not trends:
+        return
+    n = len(c)
+    if found:
+        t = float(t0[found[0][0]])
+        what = (f"{'; '.join([p for _, p in found] + trends)}. The {n} cycles fall into two parts of different level, "
+                "not one level with the slow cycle-to-cycle variation the 95 % intervals assume (AR(1))")
+        todo = f"Analyse the parts separately (--stop {t:.4f} / --start {t:.4f})"
+    else:
+        what = (f"{'; '.join(trends)}. The {n} cycles drift, not scatter about one level with the slow "
+                "cycle-to-cycle variation the 95 % intervals assume (AR(1))")
+        todo = "Analyse shorter windows (--start / --stop) to see the drift"
+    _warn(res.summary["warnings"],
+          f"{res.summary['source']['file']}: {what}: the means mix the conditions of the recording (a change of rock, "
+          "feed force or supply pressure, or a step or drift of a sensor's zero) and their intervals describe none of "
+          f"them. {todo}, and check the sensors' zero readings and the supply pressure.", stacklevel=4)
 
 
 def _version() -> str:

@@ -701,3 +701,78 @@ def flat_runs(x: np.ndarray, fs: float, min_run: int = CLIP_MIN_RUN, held_min_ru
     elif starts.size:
         starts, stops, values, kind = empty, empty, np.zeros(0), np.zeros(0, dtype=object)
     return FlatRuns(starts, stops, values, kind, noisy, judged, n, short_repeats)
+
+
+#: a change of level between two parts of the cycles (rock, feed, supply, or a sensor zero step)
+#: is judged only with this many cycles on either side
+SHIFT_MIN_SEGMENT = 8
+#: ... and warned of beyond this many standard errors of the difference (the within-part scatter,
+#: with its lag-1 correlation) and this fraction of the level
+SHIFT_K = 6.0
+SHIFT_MIN_REL = 0.005
+
+
+def level_shift(y, min_segment: int = SHIFT_MIN_SEGMENT):
+    """The most significant split of a cycle series into two parts of different means.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,)
+        A per-cycle quantity in cycle order (impact velocity, period).
+
+    Returns
+    -------
+    (k, z, rel) or None
+        The first cycle of the second part, the difference of the parts' means in standard errors
+        (within-part standard deviation, the standard error widened by the residuals' lag-1
+        correlation r as √((1 + r)/(1 − r)) when r > 0), and the difference relative to the first
+        part's mean. None with fewer than ``2·min_segment`` finite values.
+    """
+    y = np.asarray(y, dtype=np.float64)
+    y = y[np.isfinite(y)]
+    n = y.size
+    if n < 2 * min_segment:
+        return None
+    c = np.concatenate([[0.0], np.cumsum(y)])
+    c2 = np.concatenate([[0.0], np.cumsum(y * y)])
+    k = np.arange(min_segment, n - min_segment + 1)
+    m1, m2 = c[k] / k, (c[n] - c[k]) / (n - k)
+    ss = (c2[k] - k * m1 ** 2) + (c2[n] - c2[k] - (n - k) * m2 ** 2)
+    s2 = np.maximum(ss, 0.0) / (n - 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.abs(m2 - m1) / np.sqrt(s2 * (1.0 / k + 1.0 / (n - k)))
+    z = np.where(np.isfinite(z), z, 0.0)
+    j = int(np.argmax(z))
+    kk = int(k[j])
+    resid = np.concatenate([y[:kk] - m1[j], y[kk:] - m2[j]])
+    den = float(np.sum(resid ** 2))
+    r = float(np.sum(resid[1:] * resid[:-1]) / den) if den > 0 else 0.0
+    r = min(max(r, 0.0), 0.95)
+    zz = float(z[j]) * math.sqrt((1.0 - r) / (1.0 + r))
+    return kk, zz, float((m2[j] - m1[j]) / m1[j]) if m1[j] != 0 else 0.0
+
+
+def linear_trend(y):
+    """Least-squares straight line through a cycle series: (z, rel) or None.
+
+    ``z`` is the slope in standard errors (residual scatter, widened by the residuals' lag-1
+    correlation r as √((1 + r)/(1 − r)) when r > 0), ``rel`` the change along the line from the
+    first to the last cycle relative to the mean. None with fewer than ``2·SHIFT_MIN_SEGMENT``
+    finite values.
+    """
+    y = np.asarray(y, dtype=np.float64)
+    y = y[np.isfinite(y)]
+    n = y.size
+    if n < 2 * SHIFT_MIN_SEGMENT:
+        return None
+    x = np.arange(n) - 0.5 * (n - 1)
+    m = float(y.mean())
+    sxx = float(np.sum(x * x))
+    b = float(np.sum(x * (y - m)) / sxx)
+    res = y - m - b * x
+    den = float(np.sum(res ** 2))
+    if den <= 0:
+        return None
+    r = min(max(float(np.sum(res[1:] * res[:-1]) / den), 0.0), 0.95)
+    se = math.sqrt(den / (n - 2) / sxx)
+    return abs(b) / se * math.sqrt((1.0 - r) / (1.0 + r)), (b * (n - 1) / m if m != 0 else 0.0)
