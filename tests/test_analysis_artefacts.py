@@ -74,6 +74,8 @@ def test_a_channel_dead_from_mid_recording_is_left_out_and_named(sample, channel
     said = [t for t in texts if f"{channel} holds one reading for 600.00 ms" in t]
     assert len(said) == 1 and "dropout" in said[0] and "50.00 % of the samples" in said[0]
     assert res.summary["dropouts"][channel]["held_runs"] == 1
+    # the strikes over P1's missing half have no kink to find: not "record with less P1 noise"
+    assert not any("expansion kink barely stands out" in t for t in texts)
 
 
 def test_a_short_dropout_rejects_its_cycle_with_the_channel_named(sample):
@@ -101,6 +103,7 @@ def test_a_sensor_that_goes_dead_to_noise_is_named_and_its_cycles_rejected(sampl
     assert _v(res) == pytest.approx(_v(ref), rel=2e-4)
     said = [t for t in texts if t.startswith("<in-memory recording>: P1 does not swing")]
     assert len(said) == 1 and "P2 keeps swinging" in said[0]
+    assert not any("expansion kink barely stands out" in t for t in texts)
 
 
 def test_percussion_stopping_mid_recording_is_said_and_the_running_part_kept(sample):

@@ -830,6 +830,11 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        "~0.4 ms late and the impact velocity several % low, beyond the stated uncertainty. "
                        "Record at 51.2 kHz or more.")
     n_amb, n_miss = (int(detection.thresholds.get(k, 0)) for k in ("p1_kink_ambiguous", "p1_kink_missing"))
+    # strikes where P1 does not swing (a dead sensor, warned of below) have no kink to find
+    period_n = int(round(detection.period_s * fs))
+    still = {ch: _still_stretches(x, period_n) for ch, x in (("P1", p1), ("P2", detection.cleaned))}
+    n_dead = sum(int(np.count_nonzero((strikes >= a) & (strikes < b))) for a, b in still["P1"])
+    n_miss = max(0, n_miss - n_dead)
     if n_amb + n_miss >= max(2, 0.1 * strikes.size):   # weak, contested or missed P1 kinks (P2 at its floor)
         _warn(notices, f"{where}: P1's expansion kink barely stands out of the noise on {n_amb + n_miss} of "
                        f"{strikes.size} strikes ({n_miss} left at the late P2 onset); they may be timed up to ~0.5 ms "
@@ -875,8 +880,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         if cycle_ok[i]:
             reasons[i] = why
             cycle_ok[i] = False
-    still = {ch: _still_stretches(x, int(round(detection.period_s * fs))) for ch, x in (("P1", p1), ("P2", p2))}
-    for i, why in _still_reasons(still, strikes, fs, int(round(detection.period_s * fs))).items():
+    for i, why in _still_reasons(still, strikes, fs, period_n).items():
         if cycle_ok[i]:
             reasons[i] = why
             cycle_ok[i] = False

@@ -757,7 +757,9 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     info["p1_kink_ambiguous"] = n_weak
     # at the floor, but no significant kink: the P2 onset stays, late by the void's collapse (~0.5 ms
     # in the simulator); its σ is at least the recording's median kink-to-onset delay where known
-    missing = [i for i in idx[at_floor] if criterion[i] != P1_KINK and not untimed[i]]
+    # (a strike whose searched P1 span has a missing sample is not counted: its cycles fail as missing)
+    missing = [i for i in idx[at_floor] if criterion[i] != P1_KINK and not untimed[i]
+               and (i not in spans or np.isfinite(p1[spans[i][0]:spans[i][1]]).all())]
     info["p1_kink_missing"] = len(missing)
     if missing and "p1_kink_delay_s" in info:
         onset_std[missing] = np.maximum(onset_std[missing], info["p1_kink_delay_s"] * fs)
