@@ -185,3 +185,18 @@ def test_a_sensor_zero_that_steps_or_drifts_is_warned_of(sample, channel, kind, 
     _, texts = _run(bad, fs)
     said = [t for t in texts if f"{channel}'s lowest flat level" in t]
     assert len(said) == 1 and expect in said[0], texts
+
+
+@pytest.mark.parametrize("f0", [50.0, 60.0])
+def test_mains_hum_is_named_so_the_offset_warnings_are_not_taken_for_a_zero(sample, f0):
+    """0.4 MPa of hum on every channel leaves the impact velocity (within 0.01 %) but made the floor
+    read below vacuum, warned of as a sensor zero offset of about -0.2 MPa, with no word of hum."""
+    ch, fs = sample
+    t = np.arange(ch["P1"].size) / fs
+    hum = 0.4e6 * np.sin(2 * np.pi * f0 * t + 0.3)
+    res, texts = _run({n: x + hum for n, x in ch.items()}, fs)
+    clean, _ = _run(ch, fs)
+    assert _v(res) == pytest.approx(_v(clean), rel=1e-4)
+    said = [t_ for t_ in texts if "mains-frequency line" in t_]
+    assert len(said) == 1 and f"at {f0:.0f} Hz" in said[0]
+    assert ("P2 0.3" in said[0] or "P2 0.4" in said[0]) and ("P1 0.3" in said[0] or "P1 0.4" in said[0])

@@ -29,7 +29,7 @@ from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFF
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
                       HELD_MIN_RUN, FloorTime, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
                       interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
-                      SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT)
+                      SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitude)
 from ..stats import describe, standard_error
 from .strikes import (P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection, detect_strikes, noise_std,
                       remove_outliers)
@@ -500,6 +500,38 @@ def _warn_still(still: dict, strikes: np.ndarray, fs: float, where: str, notices
                        "to leave it out explicitly.", stacklevel=4)
 
 
+def _check_hum(channels: dict, fs: float, period_s, where: str, notices: list) -> None:
+    """Warn of a 50 or 60 Hz line in P1 or P2 (:func:`~.metrics.line_amplitude`): mains hum.
+
+    A ground loop in the sensor cables adds the mains frequency to every channel. It moves the
+    readings at the cavitation floor by up to its amplitude, which the offset checks then report as
+    a sensor zero offset (bundled sample with 0.3-0.5 MPa of 50 Hz on all channels: "zero offset by
+    −0.08 to −0.29 MPa", the impact velocity unchanged), and beyond ~0.6 MPa it mistimes strikes
+    (0.7 MPa: −1.3 %). A line above :data:`~.metrics.HUM_MIN_PA` and 3 times the spectrum beside it
+    is warned of, naming its amplitude, so that the offset warnings are read for what they are. A
+    mains frequency within 4 Hz of a harmonic of the drill's cycle (``period_s``) is not judged: the
+    drill's own spectrum has a line there.
+    """
+    if fs < 1000.0 or not period_s:
+        return
+    f_drill = 1.0 / float(period_s)
+    found = []
+    for ch, x in channels.items():
+        for f in (50.0, 60.0):
+            if abs(f - f_drill * round(f / f_drill)) < 4.0:
+                continue
+            line, beside = line_amplitude(x, fs, f)
+            if line > HUM_MIN_PA and line > 3.0 * beside:
+                found.append(f"{ch} {line / 1e6:.2f} MPa at {f:.0f} Hz")
+    if found:
+        _warn(notices, f"{where}: a mains-frequency line: {', '.join(found)} (the spectrum beside it is at most a third "
+                       "of that): hum from a ground loop in the sensor cables (or a machine running at 3000/3600 "
+                       "rpm). It moves the readings at the cavitation floor by up to its amplitude, so a zero-offset "
+                       "or below-vacuum warning may be the hum rather than the sensor's zero, and beyond ~0.6 MPa it "
+                       "can mistime strikes (the bundled sample with 0.7 MPa on all channels: impact velocity "
+                       "−1.3 %). Check the cables' shielding and grounding (one ground point).", stacklevel=4)
+
+
 def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, notices: list) -> dict:
     """Refuse P1 and P2 whose high levels disagree, warn if both disagree with the supply pressure.
 
@@ -829,6 +861,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        f"to be told from the front chamber's ringing; at {fs / 1e3:.3g} kHz they may be up to "
                        "~0.4 ms late and the impact velocity several % low, beyond the stated uncertainty. "
                        "Record at 51.2 kHz or more.")
+    _check_hum({"P1": p1, "P2": p2_raw}, fs, detection.period_s, where, notices)
     n_amb, n_miss = (int(detection.thresholds.get(k, 0)) for k in ("p1_kink_ambiguous", "p1_kink_missing"))
     # strikes where P1 does not swing (a dead sensor, warned of below) have no kink to find
     period_n = int(round(detection.period_s * fs))

@@ -776,3 +776,39 @@ def linear_trend(y):
     r = min(max(float(np.sum(res[1:] * res[:-1]) / den), 0.0), 0.95)
     se = math.sqrt(den / (n - 2) / sxx)
     return abs(b) / se * math.sqrt((1.0 - r) / (1.0 + r)), (b * (n - 1) / m if m != 0 else 0.0)
+
+
+#: a mains line (50 or 60 Hz) in a chamber pressure above this amplitude is warned of, Pa (0.1 MPa, as in
+#: the constructed and simulated test recordings, moves nothing; 0.3 MPa draws offset warnings)
+HUM_MIN_PA = 1.5e5
+
+
+def line_amplitude(x: np.ndarray, fs: float, f: float, rate: float = 2000.0) -> tuple[float, float]:
+    """Amplitude of a sinusoid at ``f`` Hz in ``x`` and the spectrum's level beside it, Pa.
+
+    ``x`` is block-averaged to about ``rate`` Hz (a low-pass that keeps 99 % of 50 Hz), its mean
+    removed and missing samples set to it, then Hann-windowed; the amplitude is the largest of
+    the single-frequency transforms at f − 0.3, f, f + 0.3 Hz (a mains frequency off by 0.6 %),
+    the level beside it the median of those at f ± 4, 6, 8 Hz (a cycling drill's harmonics and
+    their spread).
+    """
+    q = max(1, int(fs // rate))
+    nb = x.size // q
+    if nb < 16:
+        return 0.0, 0.0
+    y = np.asarray(x[:nb * q], dtype=np.float64).reshape(nb, q).mean(axis=1)
+    finite = np.isfinite(y)
+    if finite.sum() < 16:
+        return 0.0, 0.0
+    y = np.where(finite, y - y[finite].mean(), 0.0)
+    w = np.hanning(nb)
+    yw = y * w
+    t = (np.arange(nb) + 0.5 * (q - 1) / q) * (q / fs)
+    norm = 2.0 / float(w.sum())
+
+    def amp(fr: float) -> float:
+        return float(np.abs(np.sum(yw * np.exp(-2j * np.pi * fr * t)))) * norm
+
+    line = max(amp(f + d) for d in (-0.3, 0.0, 0.3))
+    beside = float(np.median([amp(f + d) for d in (-8.0, -6.0, -4.0, 4.0, 6.0, 8.0)]))
+    return line, beside
