@@ -679,8 +679,9 @@ def flat_runs(x: np.ndarray, fs: float, min_run: int = CLIP_MIN_RUN, held_min_ru
     keep = length >= min_run
     starts, stops = run_first[keep], run_stop[keep]
     values = x[starts] if starts.size else np.zeros(0)
-    finite = x[np.isfinite(x)]
-    hi, lo = (float(finite.max()), float(finite.min())) if finite.size else (0.0, 0.0)
+    hi, lo = float(np.fmax.reduce(x)), float(np.fmin.reduce(x))      # NaN ignored, no copy
+    if not (math.isfinite(hi) and math.isfinite(lo)):
+        hi = lo = 0.0
     tol = 1e-6 * max(abs(hi), abs(lo), 1e5)
     # repeated readings outside the runs and off the rails (a clipped sensor repeats its rail in
     # short runs too, where the noise dips back below it for a sample or two)
