@@ -74,6 +74,7 @@ def test_a_channel_dead_from_mid_recording_is_left_out_and_named(sample, channel
     said = [t for t in texts if f"{channel} holds one reading for 600.00 ms" in t]
     assert len(said) == 1 and "dropout" in said[0] and "50.00 % of the samples" in said[0]
     assert res.summary["dropouts"][channel]["held_runs"] == 1
+    assert not any("does not swing" in t for t in texts)        # one fault, one warning
     # the strikes over P1's missing half have no kink to find: not "record with less P1 noise"
     assert not any("expansion kink barely stands out" in t for t in texts)
 

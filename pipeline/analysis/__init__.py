@@ -865,7 +865,10 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     n_amb, n_miss = (int(detection.thresholds.get(k, 0)) for k in ("p1_kink_ambiguous", "p1_kink_missing"))
     # strikes where P1 does not swing (a dead sensor, warned of below) have no kink to find
     period_n = int(round(detection.period_s * fs))
-    still = {ch: _still_stretches(x, period_n) for ch, x in (("P1", p1), ("P2", detection.cleaned))}
+    # (P2 as the detector saw it, its missing samples, dropouts included, NaN again: not judged)
+    p2_seen = np.where(np.isfinite(p2_raw), detection.cleaned, np.nan) if nonfinite2 else detection.cleaned
+    still = {ch: _still_stretches(x, period_n) for ch, x in (("P1", p1), ("P2", p2_seen))}
+    del p2_seen
     n_dead = sum(int(np.count_nonzero((strikes >= a) & (strikes < b))) for a, b in still["P1"])
     n_miss = max(0, n_miss - n_dead)
     if n_amb + n_miss >= max(2, 0.1 * strikes.size):   # weak, contested or missed P1 kinks (P2 at its floor)
