@@ -201,3 +201,19 @@ def test_mains_hum_is_named_so_the_offset_warnings_are_not_taken_for_a_zero(samp
     said = [t_ for t_ in texts if "mains-frequency line" in t_]
     assert len(said) == 1 and f"at {f0:.0f} Hz" in said[0]
     assert ("P2 0.3" in said[0] or "P2 0.4" in said[0]) and ("P1 0.3" in said[0] or "P1 0.4" in said[0])
+
+
+def test_a_window_names_a_dropout_in_the_recording_s_time_base(sample):
+    """--start/--stop: a dropout at 0.5 s of the recording is named at 0.5 s, not at 0.2 s of the window."""
+    ch, fs = sample
+    a = int(0.5 * fs)
+    drop = {n: x.copy() for n, x in ch.items()}
+    drop["P1"][a:a + int(0.01 * fs)] = drop["P1"][a - 1]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = analyse(Recording(drop, fs, synthetic=True), sensitivity=False, window=(0.3, 1.1))
+    texts = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
+    reasons = [r["reason"] for r in res.summary["rejected"] if "cycle" in r]
+    assert len(reasons) == 1 and "from 0.5000 s" in reasons[0]
+    assert any("(0.5000-0.5100 s;" in t for t in texts)
+    assert res.summary["dropouts"]["P1"]["held_intervals_s"][0][0] == pytest.approx(0.5, abs=1e-5)

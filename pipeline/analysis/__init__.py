@@ -463,7 +463,7 @@ def _still_stretches(x: np.ndarray, period: int) -> np.ndarray:
     return out
 
 
-def _still_reasons(still: dict, strikes: np.ndarray, fs: float, period: int) -> dict:
+def _still_reasons(still: dict, strikes: np.ndarray, fs: float, period: int, t0: float = 0.0) -> dict:
     """{cycle index: reason} for the cycles that overlap a still stretch (or end within a quarter
     period, the grid of the windows, before one: its closing strike may be the step where the signal died)."""
     out = {}
@@ -471,13 +471,13 @@ def _still_reasons(still: dict, strikes: np.ndarray, fs: float, period: int) -> 
         for a, b in st:
             hit = np.flatnonzero((strikes[1:] > a - period // 4) & (strikes[:-1] < b))
             for i in hit:
-                out.setdefault(int(i), f"{ch} does not swing from {a / fs:.4f} to {b / fs:.4f} s (its range over a "
+                out.setdefault(int(i), f"{ch} does not swing from {t0 + a / fs:.4f} to {t0 + b / fs:.4f} s (its range over a "
                                        "period stays below 0.25 of its high level): a dead sensor or the drill "
                                        "stopped striking")
     return out
 
 
-def _warn_still(still: dict, strikes: np.ndarray, fs: float, where: str, notices: list) -> None:
+def _warn_still(still: dict, strikes: np.ndarray, fs: float, where: str, notices: list, t0: float = 0.0) -> None:
     """One warning per channel that is still over part of the recording (:func:`_still_stretches`)."""
     if not any(st.size for st in still.values()):
         return
@@ -494,7 +494,7 @@ def _warn_still(still: dict, strikes: np.ndarray, fs: float, where: str, notices
             why = (f"{other} keeps swinging: {ch}'s sensor probably went dead or its cable came loose "
                    f"(check {ch}'s connector)")
         _warn(notices, f"{where}: {ch} does not swing for {total:.3f} s in {len(st)} stretch"
-                       f"{'es' if len(st) > 1 else ''} (the first {st[0, 0] / fs:.4f}-{st[0, 1] / fs:.4f} s; its "
+                       f"{'es' if len(st) > 1 else ''} (the first {t0 + st[0, 0] / fs:.4f}-{t0 + st[0, 1] / fs:.4f} s; its "
                        f"range over a period stays below 0.25 of its high level); {why}. The cycles there are "
                        "rejected and the results are from the rest; analyse the running part with --start/--stop "
                        "to leave it out explicitly.", stacklevel=4)
@@ -617,7 +617,7 @@ def _p1_floor(p1: np.ndarray, starts, stops, fs: float, noise_pa: float, p_out: 
 
 
 def _check_zero_stability(ch: str, x: np.ndarray, starts, stops, fs: float, noise_pa: float, where: str,
-                          notices: list) -> None:
+                          notices: list, t0_s: float = 0.0) -> None:
     """Warn when channel ``ch``'s lowest flat level per cycle steps or drifts: its zero moves.
 
     Each cycle's lowest flat stretch (:func:`~.metrics.floor_plateau`) is where the chamber sits at
@@ -635,7 +635,7 @@ def _check_zero_stability(ch: str, x: np.ndarray, starts, stops, fs: float, nois
     y = level[ok]
     if y.size < 2 * SHIFT_MIN_SEGMENT:
         return
-    t0 = (np.asarray(starts)[ok]) / fs
+    t0 = t0_s + (np.asarray(starts)[ok]) / fs
     step, line = level_shift(y), linear_trend(y)
     if step is None or line is None:
         return
@@ -691,7 +691,7 @@ def vel_nonfinite(reason) -> bool:
     return reason is not None and str(reason).startswith("non-finite P1/P2 samples")
 
 
-def _held_summary(ch: str, runs, fs: float, n_missing: int) -> dict | None:
+def _held_summary(ch: str, runs, fs: float, n_missing: int, t0: float = 0.0) -> dict | None:
     """summary.dropouts entry of channel ``ch``: its held runs and its other missing samples."""
     held = runs.kind == "held"
     if not held.any() and not n_missing:
@@ -700,7 +700,7 @@ def _held_summary(ch: str, runs, fs: float, n_missing: int) -> dict | None:
     return {"held_runs": int(held.sum()), "held_ms": float(np.sum(b - a) / fs * 1e3),
             "held_fraction": float(np.sum(b - a) / max(runs.n_samples, 1)),
             "missing_samples": int(n_missing),
-            "held_intervals_s": [[float(u / fs), float(v / fs), float(w)] for u, v, w in
+            "held_intervals_s": [[t0 + float(u / fs), t0 + float(v / fs), float(w)] for u, v, w in
                                  zip(a[:20], b[:20], runs.values[held][:20])]}
 
 
@@ -793,8 +793,10 @@ def _check_arguments(rec, params, window) -> None:
 
 
 def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, period_limits,
-                       options) -> AnalysisResult:
-    """:func:`analyse` of the whole of ``rec``."""
+                       options, time_offset_s: float = 0.0) -> AnalysisResult:
+    """:func:`analyse` of the whole of ``rec`` (times in messages offset by ``time_offset_s``, s:
+    a window's start in the recording it was cut from)."""
+    t0 = float(time_offset_s)
     from .. import load_params
 
     rec.require(("P1", "P2"), where=_source_path(rec, source_path))
@@ -916,11 +918,11 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         if cycle_ok[i]:
             reasons[i] = why
             cycle_ok[i] = False
-    for i, why in _still_reasons(still, strikes, fs, period_n).items():
+    for i, why in _still_reasons(still, strikes, fs, period_n, t0).items():
         if cycle_ok[i]:
             reasons[i] = why
             cycle_ok[i] = False
-    _warn_still(still, strikes, fs, where, notices)
+    _warn_still(still, strikes, fs, where, notices, t0)
     candidates = np.flatnonzero(cycle_ok)
     work = Workspace()          # scratch shared by every reconstruction of this recording
     vel = reconstruct_velocity(p1, p2, strikes, fs, model, traces=True, n_samples=rec.n_samples,
@@ -932,7 +934,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     # a cycle that fails on a dropout (held runs set to NaN) says so, naming the channel and the reading
     dropouts = {}
     for ch, runs, n_nan in (("P1", runs1, n_nan1), ("P2", runs2, n_nan2)):
-        entry = _held_summary(ch, runs, fs, n_nan)
+        entry = _held_summary(ch, runs, fs, n_nan, t0)
         if entry is None:
             continue
         dropouts[ch] = entry
@@ -949,11 +951,11 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                 if not cycle_ok[ci] or vel_nonfinite(reasons[ci]):
                     cycle_ok[ci] = False
                     reasons[ci] = (f"{ch} holds one reading ({val[k] / 1e6:.3f} MPa) for {(b[k] - a[k]) / fs * 1e3:.2f} ms "
-                                   f"from {a[k] / fs:.4f} s: a dropout (loose connector or dead channel), "
+                                   f"from {t0 + a[k] / fs:.4f} s: a dropout (loose connector or dead channel), "
                                    "treated as missing")
         entry["cycles_affected"] = len(hit_cycles)
-        span = (f"{a[0] / fs:.4f}-{b[0] / fs:.4f} s" if a.size == 1 else
-                f"the first {a[0] / fs:.4f}-{b[0] / fs:.4f} s, the longest {float(np.max(b - a)) / fs * 1e3:.2f} ms")
+        span = (f"{t0 + a[0] / fs:.4f}-{t0 + b[0] / fs:.4f} s" if a.size == 1 else
+                f"the first {t0 + a[0] / fs:.4f}-{t0 + b[0] / fs:.4f} s, the longest {float(np.max(b - a)) / fs * 1e3:.2f} ms")
         _warn(notices, f"{where}: {ch} holds one reading for {entry['held_ms']:.2f} ms in {a.size} run"
                        f"{'s' if a.size > 1 else ''} of {HELD_MIN_RUN} or more samples ({span}; "
                        f"{100 * entry['held_fraction']:.2f} % of the samples), off its maximum and minimum: a "
@@ -1003,7 +1005,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     if (runs1.kind == "bottom").any():
         p1_level = None
     for ch, x, sig in (("P1", p1, p1_noise), ("P2", p2, float(detection.noise_pa))):
-        _check_zero_stability(ch, x, starts, stops, fs, sig, where, notices)
+        _check_zero_stability(ch, x, starts, stops, fs, sig, where, notices, t0)
     _check_floor_offset("P1", p1_level, p1_n, p1_level_noise,
                         "the front chamber sits flat at its floor, its lowest level in the cycle", where, notices)
     cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "coverage": {}, "floor_level_pa": {}, "smoothing_samples": None,
@@ -1185,7 +1187,7 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
     sub = Recording({name: rec.get(name, a, b) for name in rec.channel_names}, rec.fs, list(rec.info.values()),
                     start_time=rec.start_time, header=rec.header, provenance=rec.provenance,
                     history=rec.history, synthetic=rec.synthetic)
-    res = _analyse_recording(sub, params, source_path=source_path, **kw)
+    res = _analyse_recording(sub, params, source_path=source_path, time_offset_s=a / rec.fs, **kw)
     # back to the whole recording's samples and times
     shift_s = a / rec.fs
     res.strikes = res.strikes + a
