@@ -56,6 +56,8 @@ def summary_row(summary: dict, directory) -> dict:
         return stat["mean"] if isinstance(stat, dict) else None
 
     clipped = sorted(summary.get("clipping", {}).get("channels", {}))
+    # a sensor that cannot read below a level (0 gauge: the cavitation floor reads 0)
+    clipped += [f"{ch}(bottom)" for ch in sorted(summary.get("clipping", {}).get("bottom", {}))]
     directory = Path(directory)
     return {
         "run": directory.resolve().name, "kind": summary["kind"], "synthetic": bool(summary["synthetic"]),

@@ -143,6 +143,9 @@ def test_a_sensor_clipped_at_both_ends_is_reported_at_both(sample):
     assert not any("zero is probably offset" in t for t in texts)
     assert "P2" not in clip["not_judged"]
     assert (res.cycles["clipped_low_rear_ms"] > 0).sum() == clip["bottom"]["P2"]["cycles_affected"]
+    from pipeline.campaign import summary_row
+
+    assert summary_row(res.summary, "run")["clipped_channels"] == "P2 P2(bottom)"
 
 
 NEW_LEVEL_WARNINGS = ("lowest flat level", "two parts of different level", "drift, not scatter")

@@ -103,6 +103,11 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
                              if compared else ", so eq. 11 saw less force than acted and the measured "
                              "velocities and energies are biased.")
                             if ch in ("P1", "P2") else "; only the cavitation times use it."))
+        for ch, c in sorted(measured.summary.get("clipping", {}).get("bottom", {}).items()):
+            notes.append(f"Measured {ch} is held at {c['rail_pa'] / 1e6:.3f} MPa, its minimum, in "
+                         f"{c['cycles_affected']} of {c['cycles']} cycles ({c['total_ms']:.2f} ms in all): the "
+                         "sensor cannot read below that, so the chamber's floor (−0.09 MPa) reads as that level "
+                         "and eq. 11 saw more force than acted there.")
         context = {
             "created": now_iso(), "measured": measured, "simulated": simulated, "synthetic": synthetic,
             "synthetic_note": note, "synthetic_tag": synthetic_tag(measured, simulated),
