@@ -1079,7 +1079,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
             _warn(notices, f"{where}: {ch} is held at {held / 1e6:.3f} MPa, its maximum, for {total_s * 1e3:.2f} ms "
                            f"in runs of {CLIP_MIN_RUN} or more samples ({100 * total_s * fs / n_total:.2f} % of the "
                            f"samples; {n_hit} of {starts.size} analysed cycles): "
-                           f"the sensor's range was probably exceeded; {effect} (cycles.csv: clipped_{key}_ms). "
+                           f"the sensor's range was probably exceeded; {effect} (cycles.csv: clipped_{key}_ms; "
+                           "on the bundled sample P2 held for 3.4 / 18.6 / 30.5 % of the samples moved the impact "
+                           "velocity by −0.15 / −2.4 / −6.0 %, P1 for 2.4 / 11.7 % by +0.15 / +0.88 %). "
                            "Use a sensor with a larger range.")
         if runs is not None and (runs.kind == "bottom").any():
             bottom = runs.kind == "bottom"
