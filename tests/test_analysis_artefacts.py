@@ -220,3 +220,16 @@ def test_a_window_names_a_dropout_in_the_recording_s_time_base(sample):
     assert len(reasons) == 1 and "from 0.5000 s" in reasons[0]
     assert any("(0.5000-0.5100 s;" in t for t in texts)
     assert res.summary["dropouts"]["P1"]["held_intervals_s"][0][0] == pytest.approx(0.5, abs=1e-5)
+
+
+def test_a_valve_chamber_dropout_is_named(sample):
+    """P3 reading 0 from 0.6 s: it only feeds the cavitation summary, which counted the dead half as
+    a chamber never at the floor, silently."""
+    ch, fs = sample
+    dead = {n: x.copy() for n, x in ch.items()}
+    dead["P3"][int(0.6 * fs):] = 0.0
+    res, texts = _run(dead, fs)
+    said = [t for t in texts if "P3 holds one reading for 600.00 ms" in t]
+    assert len(said) == 1 and "cavitation summary" in said[0]
+    assert res.summary["dropouts"]["P3"]["held_fraction"] == pytest.approx(0.5, abs=1e-3)
+    assert _v(res) == pytest.approx(10.4714, abs=1e-4)

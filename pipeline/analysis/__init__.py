@@ -27,7 +27,7 @@ from ..params import parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
-                      HELD_MIN_RUN, FloorTime, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
+                      HELD_MIN_RUN, FloorTime, HeldScan, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
                       interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
                       SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitude)
 from ..stats import describe, standard_error
@@ -1027,13 +1027,28 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         elif ch in rec:   # valve chambers: read in blocks
             floor = FloorTime(fs)
             step, every = max(1, rec.n_samples // 250_000), []
+            scan = HeldScan()
             for a, b in rec.iter_chunks([ch]):
                 floor.add(a, b[ch])
                 rail.add(a, b[ch])
+                scan.add(a, b[ch])
                 # a copy: a view of the block would keep the whole block, so the channel, in memory
                 every.append(np.array(b[ch][(-a) % step::step], dtype=np.float64))
             _check_signs({ch: _percentiles(np.concatenate(every), [1, 99], max_samples=np.inf)}, float(params.P_in),
                          where)
+            held_runs = scan.held()
+            if held_runs:
+                total = sum(b_ - a_ for a_, b_, _ in held_runs)
+                a0, b0, v0 = held_runs[0]
+                dropouts[ch] = {"held_runs": len(held_runs), "held_ms": total / fs * 1e3,
+                                "held_fraction": total / rec.n_samples, "missing_samples": 0,
+                                "held_intervals_s": [[t0 + u / fs, t0 + v / fs, w] for u, v, w in held_runs[:20]]}
+                _warn(notices, f"{where}: {ch} holds one reading for {total / fs * 1e3:.2f} ms in {len(held_runs)} run"
+                               f"{'s' if len(held_runs) > 1 else ''} of {HELD_MIN_RUN} or more samples (the first "
+                               f"{t0 + a0 / fs:.4f}-{t0 + b0 / fs:.4f} s at {v0 / 1e6:.3f} MPa; "
+                               f"{100 * total / rec.n_samples:.2f} % of the samples): a dropout (a loose connector, a "
+                               f"dead channel); only the cavitation summary uses {ch}, whose times per cycle count the "
+                               f"held reading as the chamber's. Check {ch}'s cable and connector.")
         else:
             continue
         ms = floor.per_cycle(starts, stops) * 1e3

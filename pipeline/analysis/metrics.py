@@ -813,3 +813,46 @@ def line_amplitude(x: np.ndarray, fs: float, f: float, rate: float = 2000.0) -> 
     line = max(amp(f + d) for d in (-0.3, 0.0, 0.3))
     beside = float(np.median([amp(f + d) for d in (-8.0, -6.0, -4.0, 4.0, 6.0, 8.0)]))
     return line, beside
+
+
+class HeldScan:
+    """:func:`flat_runs`' dropouts ("held" runs) of a channel read block by block (the valve chambers).
+
+    Feed blocks with :meth:`add`; :meth:`held` then gives the runs of :data:`HELD_MIN_RUN` or more
+    identical readings off the channel's maximum and minimum, if the channel carries white noise
+    (median :func:`white_noise_ratio` of its live blocks) and repeats readings outside long runs in
+    at most 2 % of its samples. A run across a block boundary is judged in its two parts.
+    """
+
+    def __init__(self, min_run: int = HELD_MIN_RUN):
+        self.min_run = int(min_run)
+        self.runs = []
+        self.ratios = []
+        self.short = 0
+        self.n = 0
+        self.hi, self.lo = -np.inf, np.inf
+
+    def add(self, offset: int, x: np.ndarray) -> None:
+        x = np.asarray(x, dtype=np.float64)
+        if x.size < 2:
+            return
+        self.n += x.size
+        self.hi, self.lo = max(self.hi, float(np.fmax.reduce(x))), min(self.lo, float(np.fmin.reduce(x)))
+        eq = np.zeros(x.size + 1, dtype=np.int8)
+        eq[1:x.size] = x[1:] == x[:-1]
+        edges = np.flatnonzero(np.diff(eq))
+        first, stop = edges[::2], edges[1::2] + 1
+        long = (stop - first) >= self.min_run
+        self.short += int(np.sum(stop[~long] - first[~long] - 1))
+        for a, b in zip(first[long], stop[long]):
+            self.runs.append((int(a) + int(offset), int(b) + int(offset), float(x[a])))
+        r = white_noise_ratio(x)
+        if r > 0:
+            self.ratios.append(r)
+
+    def held(self) -> list:
+        """[(start, stop, value)] of the dropouts, samples and Pa; empty if the channel is not judged."""
+        if not self.ratios or float(np.median(self.ratios)) <= WHITE_NOISE_RATIO or self.short > 0.02 * self.n:
+            return []
+        tol = 1e-6 * max(abs(self.hi), abs(self.lo), 1e5)
+        return [r for r in self.runs if self.lo + tol < r[2] < self.hi - tol]
