@@ -48,8 +48,9 @@ def test_p2_missing_over_half_the_recording_leaves_the_other_half_exact(sample, 
     else:
         gap["P2"][half:] = np.nan
         cut = {n: x[:half] for n, x in ch.items()}
-    res, _ = _run(gap, fs)
+    res, texts = _run(gap, fs)
     ref, _ = _run(cut, fs)
+    assert any("P2 has 122880 missing samples" in t and "50.00 %" in t for t in texts)
     assert res.summary["n_cycles"] == ref.summary["n_cycles"]
     assert _v(res) == pytest.approx(_v(ref), rel=2e-4)
 

@@ -940,6 +940,15 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         dropouts[ch] = entry
         held = runs.kind == "held"
         a, b, val = runs.starts[held], runs.stops[held], runs.values[held]
+        if n_nan:
+            x_in = p1 if ch == "P1" else p2          # P2 with its missing samples NaN again
+            gap = ~np.isfinite(x_in[:strikes[-1]])
+            n_hit = int(np.count_nonzero(np.add.reduceat(gap, strikes[:-1]))) if gap.size else 0
+            _warn(notices, f"{where}: {ch} has {n_nan} missing samples (NaN or infinite; {100 * n_nan / x_in.size:.2f} % "
+                           f"of the samples): {n_hit} of the {strikes.size - 1} cycles between the strikes found "
+                           "contain missing samples and are rejected"
+                           + (" (no strike can be found where P2 is missing)" if ch == "P2" else "")
+                           + "; the results are from the rest.")
         if not held.any():
             continue
         first = np.searchsorted(b, strikes[:-1], side="right")     # the first run ending after a cycle's start
