@@ -29,7 +29,7 @@ from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFF
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
                       HELD_MIN_RUN, FloorTime, HeldScan, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
                       interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
-                      SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitude)
+                      SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitudes)
 from ..stats import describe, standard_error
 from .strikes import (P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection, detect_strikes, noise_std,
                       remove_outliers)
@@ -516,11 +516,9 @@ def _check_hum(channels: dict, fs: float, period_s, where: str, notices: list) -
         return
     f_drill = 1.0 / float(period_s)
     found = []
+    mains = [f for f in (50.0, 60.0) if abs(f - f_drill * round(f / f_drill)) >= 4.0]
     for ch, x in channels.items():
-        for f in (50.0, 60.0):
-            if abs(f - f_drill * round(f / f_drill)) < 4.0:
-                continue
-            line, beside = line_amplitude(x, fs, f)
+        for f, (line, beside) in line_amplitudes(x, fs, mains).items():
             if line > HUM_MIN_PA and line > 3.0 * beside:
                 found.append(f"{ch} {line / 1e6:.2f} MPa at {f:.0f} Hz")
     if found:
@@ -616,6 +614,10 @@ def _p1_floor(p1: np.ndarray, starts, stops, fs: float, noise_pa: float, p_out: 
     return float(np.median(level[at])), n, float(1.2533 * noise_pa / np.sqrt(m * n))
 
 
+#: the zero-stability check judges at most this many cycles, spread over the recording
+ZERO_MAX_CYCLES = 300
+
+
 def _check_zero_stability(ch: str, x: np.ndarray, starts, stops, fs: float, noise_pa: float, where: str,
                           notices: list, t0_s: float = 0.0) -> None:
     """Warn when channel ``ch``'s lowest flat level per cycle steps or drifts: its zero moves.
@@ -630,12 +632,16 @@ def _check_zero_stability(ch: str, x: np.ndarray, starts, stops, fs: float, nois
     (:func:`~.metrics.linear_trend`) of more than :data:`CAVITATION_OFFSET_PA` and
     :data:`~.metrics.SHIFT_K` standard errors is warned of.
     """
+    starts, stops = np.asarray(starts), np.asarray(stops)
+    if starts.size > ZERO_MAX_CYCLES:                    # a step or a drift shows on a sample of the cycles
+        pick = np.unique(np.linspace(0, starts.size - 1, ZERO_MAX_CYCLES).astype(np.int64))
+        starts, stops = starts[pick], stops[pick]
     level, _, _ = floor_plateau(x, starts, stops, fs, noise_pa)
     ok = np.isfinite(level)
     y = level[ok]
     if y.size < 2 * SHIFT_MIN_SEGMENT:
         return
-    t0 = t0_s + (np.asarray(starts)[ok]) / fs
+    t0 = t0_s + starts[ok] / fs
     step, line = level_shift(y), linear_trend(y)
     if step is None or line is None:
         return

@@ -784,35 +784,34 @@ def linear_trend(y):
 HUM_MIN_PA = 1.5e5
 
 
-def line_amplitude(x: np.ndarray, fs: float, f: float, rate: float = 2000.0) -> tuple[float, float]:
-    """Amplitude of a sinusoid at ``f`` Hz in ``x`` and the spectrum's level beside it, Pa.
+def line_amplitudes(x: np.ndarray, fs: float, freqs, rate: float = 1000.0, max_points: int = 16384) -> dict:
+    """{f: (amplitude of a sinusoid at f Hz in x, the spectrum's level beside it)}, Pa.
 
-    ``x`` is block-averaged to about ``rate`` Hz (a low-pass that keeps 99 % of 50 Hz), its mean
-    removed and missing samples set to it, then Hann-windowed; the amplitude is the largest of
-    the single-frequency transforms at f − 0.3, f, f + 0.3 Hz (a mains frequency off by 0.6 %),
-    the level beside it the median of those at f ± 4, 6, 8 Hz (a cycling drill's harmonics and
-    their spread).
+    ``x`` is block-averaged to about ``rate`` Hz (a low-pass that keeps 99.6 % of 50 Hz and nulls
+    the multiples of ``rate``), its mean removed and missing samples set to it, then Hann-windowed;
+    the amplitude is the largest of the single-frequency transforms at f − 0.3, f, f + 0.3 Hz (a
+    mains frequency off by 0.6 %), the level beside it the median of those at f ± 4, 6, 8 Hz (a
+    cycling drill's harmonics and their spread).
     """
     q = max(1, int(fs // rate))
-    nb = x.size // q
+    nb = min(x.size // q, max_points)                    # hum is steady: the first ~16 s tell it
+    out = {f: (0.0, 0.0) for f in freqs}
     if nb < 16:
-        return 0.0, 0.0
+        return out
     y = np.asarray(x[:nb * q], dtype=np.float64).reshape(nb, q).mean(axis=1)
     finite = np.isfinite(y)
     if finite.sum() < 16:
-        return 0.0, 0.0
+        return out
     y = np.where(finite, y - y[finite].mean(), 0.0)
     w = np.hanning(nb)
-    yw = y * w
+    yw = (y * w).astype(np.complex128)
     t = (np.arange(nb) + 0.5 * (q - 1) / q) * (q / fs)
     norm = 2.0 / float(w.sum())
-
-    def amp(fr: float) -> float:
-        return float(np.abs(np.sum(yw * np.exp(-2j * np.pi * fr * t)))) * norm
-
-    line = max(amp(f + d) for d in (-0.3, 0.0, 0.3))
-    beside = float(np.median([amp(f + d) for d in (-8.0, -6.0, -4.0, 4.0, 6.0, 8.0)]))
-    return line, beside
+    offsets = np.array([-0.3, 0.0, 0.3, -8.0, -6.0, -4.0, 4.0, 6.0, 8.0])
+    for f in freqs:
+        amps = np.abs(np.exp(-2j * np.pi * np.outer(f + offsets, t)) @ yw) * norm
+        out[f] = (float(amps[:3].max()), float(np.median(amps[3:])))
+    return out
 
 
 class HeldScan:
@@ -846,9 +845,10 @@ class HeldScan:
         self.short += int(np.sum(stop[~long] - first[~long] - 1))
         for a, b in zip(first[long], stop[long]):
             self.runs.append((int(a) + int(offset), int(b) + int(offset), float(x[a])))
-        r = white_noise_ratio(x)
-        if r > 0:
-            self.ratios.append(r)
+        if len(self.ratios) < 16:                      # the noise is judged on the first live blocks
+            r = white_noise_ratio(x, n_blocks=4)
+            if r > 0:
+                self.ratios.append(r)
 
     def held(self) -> list:
         """[(start, stop, value)] of the dropouts, samples and Pa; empty if the channel is not judged."""
