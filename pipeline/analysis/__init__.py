@@ -27,8 +27,9 @@ from ..params import parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
-                      FloorTime, TopRail, floor_plateau, high_level, impact_energy, interior_outliers, off_level,
-                      segment_extrema, transient_runs)
+                      HELD_MIN_RUN, FloorTime, HeldScan, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
+                      interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
+                      SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitudes)
 from ..stats import describe, standard_error
 from .strikes import (P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection, detect_strikes, noise_std,
                       remove_outliers)
@@ -397,6 +398,138 @@ def _check_cycle_swings(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, fs:
                         "re-ingest with --channel.) No results were written.")
 
 
+def _swing_reasons(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, p_out: float, supply_pa: float) -> dict:
+    """Cycles in which P1 or P2 lacks its swing: {cycle index: rejection reason}.
+
+    Every piston chamber drops to its low state and rises to its high state in every cycle
+    (:func:`_check_cycle_swings`, which refuses a recording where most cycles lack it). A cycle
+    where one does not is not a cycle of that chamber's pressure: a sensor that went dead (its
+    noise only) or a stuck channel. Eq. 11 would integrate a force the piston never felt: the
+    bundled sample with P1 replaced by noise from 0.6 s gave its 25 cycles there and a mean impact
+    velocity +7.4 % off, with a warning only about P1's kink. Those cycles are rejected, the
+    channel named. Cycles with missing samples are left to the missing-data reason.
+    """
+    if strikes.size < 2:
+        return {}
+    limit = max(CYCLE_LOW_FRACTION, 2.0 * p_out / supply_pa) if supply_pa > 0 else CYCLE_LOW_FRACTION
+    seg = strikes[:-1]
+    out = {}
+    for ch, x in (("P1", p1), ("P2", p2)):
+        h = high_level(x)
+        if not (np.isfinite(h) and h > 0):
+            continue
+        y = x[:strikes[-1]]
+        with np.errstate(invalid="ignore"):
+            lows = np.minimum.reduceat(y, seg) / h       # NaN where a sample is missing: not judged here
+            highs = np.maximum.reduceat(y, seg) / h
+        for i in np.flatnonzero((lows > limit) | (highs < 0.5)):
+            if i in out:
+                continue
+            out[int(i)] = (f"{ch} does not swing in this cycle (lowest {lows[i] * h / 1e6:.3g}, highest "
+                           f"{highs[i] * h / 1e6:.3g} MPa against its high level {h / 1e6:.3g} MPa; a chamber "
+                           f"goes below {limit:.2f} and above 0.5 of it in every cycle): a dead or stuck {ch} "
+                           "sensor, not the chamber's pressure")
+    return out
+
+
+def _still_stretches(x: np.ndarray, period: int) -> np.ndarray:
+    """Stretches where channel ``x`` does not swing over a whole period: shape (k, 2), samples [a, b).
+
+    Over any window one period long a piston chamber passes through its whole cycle, from its low
+    state to its high state: its range there is at least 0.25 of its high level
+    (:func:`_check_cycle_swings`). Windows of one period, every quarter period, whose range is
+    below that are still: the sensor went dead (its noise only) or the drill stopped striking.
+    Windows with a missing sample are not judged (they fail as missing data).
+    """
+    h = high_level(x)
+    g = max(1, period // 4)
+    nb = x.size // g
+    if not (np.isfinite(h) and h > 0) or nb < 4:
+        return np.zeros((0, 2), dtype=np.int64)
+    y = x[:nb * g].reshape(nb, g)
+    hi, lo = y.max(axis=1), y.min(axis=1)          # NaN in a block with a missing sample
+    whi = np.lib.stride_tricks.sliding_window_view(hi, 4).max(axis=1)
+    wlo = np.lib.stride_tricks.sliding_window_view(lo, 4).min(axis=1)
+    with np.errstate(invalid="ignore"):
+        dead = (whi - wlo) < 0.25 * h
+    if not dead.any():
+        return np.zeros((0, 2), dtype=np.int64)
+    blocks = np.zeros(nb, dtype=bool)
+    for k in range(4):                              # a still window makes its four blocks still
+        blocks[k:k + dead.size] |= dead
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], blocks.astype(np.int8), [0]])))
+    out = np.stack([edges[::2] * g, edges[1::2] * g], axis=1)
+    out[out[:, 1] == nb * g, 1] = x.size             # still to the end of the channel
+    return out
+
+
+def _still_reasons(still: dict, strikes: np.ndarray, fs: float, period: int, t0: float = 0.0) -> dict:
+    """{cycle index: reason} for the cycles that overlap a still stretch (or end within a quarter
+    period, the grid of the windows, before one: its closing strike may be the step where the signal died)."""
+    out = {}
+    for ch, st in still.items():
+        for a, b in st:
+            hit = np.flatnonzero((strikes[1:] > a - period // 4) & (strikes[:-1] < b))
+            for i in hit:
+                out.setdefault(int(i), f"{ch} does not swing from {t0 + a / fs:.4f} to {t0 + b / fs:.4f} s (its range over a "
+                                       "period stays below 0.25 of its high level): a dead sensor or the drill "
+                                       "stopped striking")
+    return out
+
+
+def _warn_still(still: dict, strikes: np.ndarray, fs: float, where: str, notices: list, t0: float = 0.0) -> None:
+    """One warning per channel that is still over part of the recording (:func:`_still_stretches`)."""
+    if not any(st.size for st in still.values()):
+        return
+    both = still["P1"].size and still["P2"].size
+    for ch, st in still.items():
+        if not st.size:
+            continue
+        total = float(np.sum(st[:, 1] - st[:, 0]) / fs)
+        other = "P2" if ch == "P1" else "P1"
+        if both:
+            why = (f"{other} is still over part of the recording too: the drill stopped striking there "
+                   "(percussion off, or the pressures settle), or both sensors lost their signal")
+        else:
+            why = (f"{other} keeps swinging: {ch}'s sensor probably went dead or its cable came loose "
+                   f"(check {ch}'s connector)")
+        _warn(notices, f"{where}: {ch} does not swing for {total:.3f} s in {len(st)} stretch"
+                       f"{'es' if len(st) > 1 else ''} (the first {t0 + st[0, 0] / fs:.4f}-{t0 + st[0, 1] / fs:.4f} s; its "
+                       f"range over a period stays below 0.25 of its high level); {why}. The cycles there are "
+                       "rejected and the results are from the rest; analyse the running part with --start/--stop "
+                       "to leave it out explicitly.", stacklevel=4)
+
+
+def _check_hum(channels: dict, fs: float, period_s, where: str, notices: list) -> None:
+    """Warn of a 50 or 60 Hz line in P1 or P2 (:func:`~.metrics.line_amplitude`): mains hum.
+
+    A ground loop in the sensor cables adds the mains frequency to every channel. It moves the
+    readings at the cavitation floor by up to its amplitude, which the offset checks then report as
+    a sensor zero offset (bundled sample with 0.3-0.5 MPa of 50 Hz on all channels: "zero offset by
+    −0.08 to −0.29 MPa", the impact velocity unchanged), and beyond ~0.6 MPa it mistimes strikes
+    (0.7 MPa: −1.3 %). A line above :data:`~.metrics.HUM_MIN_PA` and 3 times the spectrum beside it
+    is warned of, naming its amplitude, so that the offset warnings are read for what they are. A
+    mains frequency within 4 Hz of a harmonic of the drill's cycle (``period_s``) is not judged: the
+    drill's own spectrum has a line there.
+    """
+    if fs < 1000.0 or not period_s:
+        return
+    f_drill = 1.0 / float(period_s)
+    found = []
+    mains = [f for f in (50.0, 60.0) if abs(f - f_drill * round(f / f_drill)) >= 4.0]
+    for ch, x in channels.items():
+        for f, (line, beside) in line_amplitudes(x, fs, mains).items():
+            if line > HUM_MIN_PA and line > 3.0 * beside:
+                found.append(f"{ch} {line / 1e6:.2f} MPa at {f:.0f} Hz")
+    if found:
+        _warn(notices, f"{where}: a mains-frequency line: {', '.join(found)} (the spectrum beside it is at most a third "
+                       "of that): hum from a ground loop in the sensor cables (or a machine running at 3000/3600 "
+                       "rpm). It moves the readings at the cavitation floor by up to its amplitude, so a zero-offset "
+                       "or below-vacuum warning may be the hum rather than the sensor's zero, and beyond ~0.6 MPa it "
+                       "can mistime strikes (the bundled sample with 0.7 MPa on all channels: impact velocity "
+                       "−1.3 %). Check the cables' shielding and grounding (one ground point).", stacklevel=4)
+
+
 def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, notices: list) -> dict:
     """Refuse P1 and P2 whose high levels disagree, warn if both disagree with the supply pressure.
 
@@ -481,6 +614,102 @@ def _p1_floor(p1: np.ndarray, starts, stops, fs: float, noise_pa: float, p_out: 
     return float(np.median(level[at])), n, float(1.2533 * noise_pa / np.sqrt(m * n))
 
 
+#: the zero-stability check judges at most this many cycles, spread over the recording
+ZERO_MAX_CYCLES = 300
+
+
+def _check_zero_stability(ch: str, x: np.ndarray, starts, stops, fs: float, noise_pa: float, where: str,
+                          notices: list, t0_s: float = 0.0) -> None:
+    """Warn when channel ``ch``'s lowest flat level per cycle steps or drifts: its zero moves.
+
+    Each cycle's lowest flat stretch (:func:`~.metrics.floor_plateau`) is where the chamber sits at
+    the cavitation floor or at the return pressure: physically the same in every cycle of a steady
+    test. A sensor's zero drifting with temperature, or stepping (a knock on the cable, an amplifier
+    re-zeroed), moves it, and eq. 11 sees A·ΔP as a changing force. The offset checks judge the median
+    level only (a drift of 0.3 MPa over the recording read as a constant offset of half of it), and a
+    step beyond the floor test's tolerance was silent (P2 +1 MPa from mid-recording: the second half
+    timed from the late P2 onset, +0.46 %). A step (:func:`~.metrics.level_shift`) or a drift
+    (:func:`~.metrics.linear_trend`) of more than :data:`CAVITATION_OFFSET_PA` and
+    :data:`~.metrics.SHIFT_K` standard errors is warned of.
+    """
+    starts, stops = np.asarray(starts), np.asarray(stops)
+    if starts.size > ZERO_MAX_CYCLES:                    # a step or a drift shows on a sample of the cycles
+        pick = np.unique(np.linspace(0, starts.size - 1, ZERO_MAX_CYCLES).astype(np.int64))
+        starts, stops = starts[pick], stops[pick]
+    level, _, _ = floor_plateau(x, starts, stops, fs, noise_pa)
+    ok = np.isfinite(level)
+    y = level[ok]
+    if y.size < 2 * SHIFT_MIN_SEGMENT:
+        return
+    t0 = t0_s + starts[ok] / fs
+    step, line = level_shift(y), linear_trend(y)
+    if step is None or line is None:
+        return
+    k, z, _ = step
+    zt, _ = line
+    delta = float(np.mean(y[k:]) - np.mean(y[:k]))
+    x_ = np.arange(y.size) - 0.5 * (y.size - 1)
+    drift = float(np.sum(x_ * (y - y.mean())) / np.sum(x_ * x_)) * (y.size - 1)
+    if zt > z and zt > SHIFT_K and abs(drift) > CAVITATION_OFFSET_PA:
+        what = (f"drifts by {drift / 1e6:+.2f} MPa from the first to the last cycle ({t0[0]:.4f} to {t0[-1]:.4f} s; "
+                f"{zt:.1f} standard errors)")
+        cause = "its zero probably drifts (temperature)"
+    elif z > SHIFT_K and abs(delta) > CAVITATION_OFFSET_PA:
+        what = (f"steps by {delta / 1e6:+.2f} MPa at {t0[k]:.4f} s (from {float(np.mean(y[:k])) / 1e6:.3f} to "
+                f"{float(np.mean(y[k:])) / 1e6:.3f} MPa; {z:.1f} standard errors)")
+        cause = "its zero probably stepped (a knock on the cable, an amplifier re-zeroed)"
+    else:
+        return
+    area = "A1" if ch == "P1" else "A2"
+    _warn(notices, f"{where}: {ch}'s lowest flat level in each cycle (where the chamber sits at the cavitation floor "
+                   f"or the return pressure, the same in every cycle of a steady test) {what}: {cause}. Eq. 11 sees "
+                   f"{area}·ΔP as a force that changes over the recording, so the impact velocities move with it (on "
+                   "the bundled sample +0.3 MPa on P2 moved them by +2.1 %, on P1 by −1.4 %). Check the sensor's zero "
+                   "with the drill stopped before and after the test.", stacklevel=4)
+
+
+def _samples_in_runs(ra: np.ndarray, rb: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Samples of the sorted, disjoint runs ``[ra, rb)`` that lie before each index ``t``."""
+    cum = np.concatenate([[0], np.cumsum(rb - ra)])
+    k = np.searchsorted(ra, t, side="right") - 1          # the last run starting at or before t
+    inside = np.where(k >= 0, np.clip(t - ra[np.maximum(k, 0)], 0, (rb - ra)[np.maximum(k, 0)]), 0)
+    return np.where(k >= 0, cum[np.maximum(k, 0)] + inside, 0)
+
+
+def _mask_held(x: np.ndarray, own: bool, fs: float):
+    """``x`` with its held runs (:func:`~.metrics.flat_runs`, kind "held") set to NaN, and the runs.
+
+    A copy unless ``own`` (an array the caller owns). The NaN make the cycles that contain the
+    dropout fail as missing data, and keep the held value out of the noise estimate and the swing.
+    """
+    runs = flat_runs(x, fs)
+    held = runs.kind == "held"
+    if held.any():
+        x = x if own else x.copy()
+        for a, b in zip(runs.starts[held], runs.stops[held]):
+            x[a:b] = np.nan
+        own = True
+    return x, own, runs
+
+
+def vel_nonfinite(reason) -> bool:
+    """Whether a cycle's rejection reason is the velocity reconstruction's missing-data one."""
+    return reason is not None and str(reason).startswith("non-finite P1/P2 samples")
+
+
+def _held_summary(ch: str, runs, fs: float, n_missing: int, t0: float = 0.0) -> dict | None:
+    """summary.dropouts entry of channel ``ch``: its held runs and its other missing samples."""
+    held = runs.kind == "held"
+    if not held.any() and not n_missing:
+        return None
+    a, b = runs.starts[held], runs.stops[held]
+    return {"held_runs": int(held.sum()), "held_ms": float(np.sum(b - a) / fs * 1e3),
+            "held_fraction": float(np.sum(b - a) / max(runs.n_samples, 1)),
+            "missing_samples": int(n_missing),
+            "held_intervals_s": [[t0 + float(u / fs), t0 + float(v / fs), float(w)] for u, v, w in
+                                 zip(a[:20], b[:20], runs.values[held][:20])]}
+
+
 def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool = True,
             period_limits=PERIOD_LIMITS, options: dict | None = None, window=None) -> AnalysisResult:
     """Analyse a percussion recording: strikes, velocity per cycle, energy, frequency, power.
@@ -538,6 +767,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
     _check_transient(res)
     _check_outliers(res)
+    _check_level_shift(res)
     return res
 
 
@@ -601,8 +831,10 @@ def _check_simulation_parameters(rec: Recording, params, where: str, notices: li
 
 
 def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, period_limits,
-                       options) -> AnalysisResult:
-    """:func:`analyse` of the whole of ``rec``."""
+                       options, time_offset_s: float = 0.0) -> AnalysisResult:
+    """:func:`analyse` of the whole of ``rec`` (times in messages offset by ``time_offset_s``, s:
+    a window's start in the recording it was cut from)."""
+    t0 = float(time_offset_s)
     from .. import load_params
 
     rec.require(("P1", "P2"), where=_source_path(rec, source_path))
@@ -624,11 +856,15 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                                "must be; the file is damaged or was not written by drillproc ingest. Re-run "
                                "drillproc ingest on the source.")
     p1, own = _read(rec, "P1")
+    n_nan1 = int(p1.size - np.count_nonzero(np.isfinite(p1)))
+    p1, own, runs1 = _mask_held(p1, own, fs)
     if not np.isfinite(p1).any():
         raise AnalysisError(f"'{where}': P1 holds no finite sample (all NaN or infinite); check the export and "
                             "the channel mapping (drillproc info). No results were written.")
     p1, n_out1 = _clean(p1, overwrite=own)
     p2_raw, own = _read(rec, "P2")
+    n_nan2 = int(p2_raw.size - np.count_nonzero(np.isfinite(p2_raw)))
+    p2_raw, own, runs2 = _mask_held(p2_raw, own, fs)
     nonfinite2 = not np.isfinite(p2_raw).all()
     if nonfinite2 and not np.isfinite(p2_raw).any():
         raise AnalysisError(f"'{where}': P2 holds no finite sample (all NaN or infinite); check the export and "
@@ -666,7 +902,16 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        f"to be told from the front chamber's ringing; at {fs / 1e3:.3g} kHz they may be up to "
                        "~0.4 ms late and the impact velocity several % low, beyond the stated uncertainty. "
                        "Record at 51.2 kHz or more.")
+    _check_hum({"P1": p1, "P2": p2_raw}, fs, detection.period_s, where, notices)
     n_amb, n_miss = (int(detection.thresholds.get(k, 0)) for k in ("p1_kink_ambiguous", "p1_kink_missing"))
+    # strikes where P1 does not swing (a dead sensor, warned of below) have no kink to find
+    period_n = int(round(detection.period_s * fs))
+    # (P2 as the detector saw it, its missing samples, dropouts included, NaN again: not judged)
+    p2_seen = np.where(np.isfinite(p2_raw), detection.cleaned, np.nan) if nonfinite2 else detection.cleaned
+    still = {ch: _still_stretches(x, period_n) for ch, x in (("P1", p1), ("P2", p2_seen))}
+    del p2_seen
+    n_dead = sum(int(np.count_nonzero((strikes >= a) & (strikes < b))) for a, b in still["P1"])
+    n_miss = max(0, n_miss - n_dead)
     if n_amb + n_miss >= max(2, 0.1 * strikes.size):   # weak, contested or missed P1 kinks (P2 at its floor)
         _warn(notices, f"{where}: P1's expansion kink barely stands out of the noise on {n_amb + n_miss} of "
                        f"{strikes.size} strikes ({n_miss} left at the late P2 onset); they may be timed up to ~0.5 ms "
@@ -680,7 +925,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        "+4.3 % at 12.8 kHz), beyond the stated uncertainty. Record at 51.2 kHz or more.")
     # only a striking drill has chambers that reach the supply pressure: checked once strikes are found
     levels = _check_levels(p1, detection.cleaned, float(params.P_in), where, notices)
-    _check_p2_floor(detection.thresholds, where, notices)
+    if not (runs2.kind == "bottom").any():       # a bottom rail is warned of as such below
+        _check_p2_floor(detection.thresholds, where, notices)
     # P2 with isolated outliers replaced (as the detector saw it); non-finite samples stay NaN so
     # that their cycles are rejected
     p2 = detection.cleaned
@@ -707,6 +953,15 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         reasons[i] = (f"period {intervals[i] / fs * 1e3:.2f} ms is {ratio:.2f}x the median period "
                       f"{median / fs * 1e3:.2f} ms ({why})")
         cycle_ok[i] = False
+    for i, why in _swing_reasons(p1, p2, strikes, float(params.P_out), float(params.P_in)).items():
+        if cycle_ok[i]:
+            reasons[i] = why
+            cycle_ok[i] = False
+    for i, why in _still_reasons(still, strikes, fs, period_n, t0).items():
+        if cycle_ok[i]:
+            reasons[i] = why
+            cycle_ok[i] = False
+    _warn_still(still, strikes, fs, where, notices, t0)
     candidates = np.flatnonzero(cycle_ok)
     work = Workspace()          # scratch shared by every reconstruction of this recording
     vel = reconstruct_velocity(p1, p2, strikes, fs, model, traces=True, n_samples=rec.n_samples,
@@ -715,6 +970,48 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         if vel.reason[j] is not None:
             reasons[ci] = vel.reason[j]
             cycle_ok[ci] = False
+    # a cycle that fails on a dropout (held runs set to NaN) says so, naming the channel and the reading
+    dropouts = {}
+    for ch, runs, n_nan in (("P1", runs1, n_nan1), ("P2", runs2, n_nan2)):
+        entry = _held_summary(ch, runs, fs, n_nan, t0)
+        if entry is None:
+            continue
+        dropouts[ch] = entry
+        held = runs.kind == "held"
+        a, b, val = runs.starts[held], runs.stops[held], runs.values[held]
+        if n_nan:
+            x_in = p1 if ch == "P1" else p2          # P2 with its missing samples NaN again
+            gap = ~np.isfinite(x_in[:strikes[-1]])
+            n_hit = int(np.count_nonzero(np.add.reduceat(gap, strikes[:-1]))) if gap.size else 0
+            _warn(notices, f"{where}: {ch} has {n_nan} missing samples (NaN or infinite; {100 * n_nan / x_in.size:.2f} % "
+                           f"of the samples): {n_hit} of the {strikes.size - 1} cycles between the strikes found "
+                           "contain missing samples and are rejected"
+                           + (" (no strike can be found where P2 is missing)" if ch == "P2" else "")
+                           + "; the results are from the rest.")
+        if not held.any():
+            continue
+        first = np.searchsorted(b, strikes[:-1], side="right")     # the first run ending after a cycle's start
+        hit_cycles = []
+        for ci in range(n_cycles_all):
+            k = first[ci]
+            if k < a.size and a[k] < strikes[ci + 1]:
+                hit_cycles.append(ci)
+                if not cycle_ok[ci] or vel_nonfinite(reasons[ci]):
+                    cycle_ok[ci] = False
+                    reasons[ci] = (f"{ch} holds one reading ({val[k] / 1e6:.3f} MPa) for {(b[k] - a[k]) / fs * 1e3:.2f} ms "
+                                   f"from {t0 + a[k] / fs:.4f} s: a dropout (loose connector or dead channel), "
+                                   "treated as missing")
+        entry["cycles_affected"] = len(hit_cycles)
+        span = (f"{t0 + a[0] / fs:.4f}-{t0 + b[0] / fs:.4f} s" if a.size == 1 else
+                f"the first {t0 + a[0] / fs:.4f}-{t0 + b[0] / fs:.4f} s, the longest {float(np.max(b - a)) / fs * 1e3:.2f} ms")
+        _warn(notices, f"{where}: {ch} holds one reading for {entry['held_ms']:.2f} ms in {a.size} run"
+                       f"{'s' if a.size > 1 else ''} of {HELD_MIN_RUN} or more samples ({span}; "
+                       f"{100 * entry['held_fraction']:.2f} % of the samples), off its maximum and minimum: a "
+                       "sensor with noise never repeats a reading so long, so this is a dropout (a loose connector, "
+                       "a dead channel, an acquisition holding its last value). Those samples are treated as "
+                       f"missing and the {len(hit_cycles)} cycle{'s' if len(hit_cycles) != 1 else ''} that contain "
+                       f"them {'are' if len(hit_cycles) != 1 else 'is'} rejected. Check {ch}'s cable and connector, "
+                       "or analyse the intact part with --start/--stop.")
     for ci in np.flatnonzero(~cycle_ok):
         rejected.append({"cycle": int(ci), "start_time_s": strikes[ci] / fs, "end_time_s": strikes[ci + 1] / fs,
                          "reason": reasons[ci]})
@@ -753,6 +1050,10 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     p1_noise = detection.thresholds.get("p1_noise_pa")
     p1_noise = float(p1_noise) if p1_noise is not None else noise_std(p1)
     p1_level, p1_n, p1_level_noise = _p1_floor(p1, starts, stops, fs, p1_noise, float(params.P_out))
+    if (runs1.kind == "bottom").any():
+        p1_level = None
+    for ch, x, sig in (("P1", p1, p1_noise), ("P2", p2, float(detection.noise_pa))):
+        _check_zero_stability(ch, x, starts, stops, fs, sig, where, notices, t0)
     _check_floor_offset("P1", p1_level, p1_n, p1_level_noise,
                         "the front chamber sits flat at its floor, its lowest level in the cycle", where, notices)
     cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "coverage": {}, "floor_level_pa": {}, "smoothing_samples": None,
@@ -774,13 +1075,28 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         elif ch in rec:   # valve chambers: read in blocks
             floor = FloorTime(fs)
             step, every = max(1, rec.n_samples // 250_000), []
+            scan = HeldScan()
             for a, b in rec.iter_chunks([ch]):
                 floor.add(a, b[ch])
                 rail.add(a, b[ch])
+                scan.add(a, b[ch])
                 # a copy: a view of the block would keep the whole block, so the channel, in memory
                 every.append(np.array(b[ch][(-a) % step::step], dtype=np.float64))
             _check_signs({ch: _percentiles(np.concatenate(every), [1, 99], max_samples=np.inf)}, float(params.P_in),
                          where)
+            held_runs = scan.held()
+            if held_runs:
+                total = sum(b_ - a_ for a_, b_, _ in held_runs)
+                a0, b0, v0 = held_runs[0]
+                dropouts[ch] = {"held_runs": len(held_runs), "held_ms": total / fs * 1e3,
+                                "held_fraction": total / rec.n_samples, "missing_samples": 0,
+                                "held_intervals_s": [[t0 + u / fs, t0 + v / fs, w] for u, v, w in held_runs[:20]]}
+                _warn(notices, f"{where}: {ch} holds one reading for {total / fs * 1e3:.2f} ms in {len(held_runs)} run"
+                               f"{'s' if len(held_runs) > 1 else ''} of {HELD_MIN_RUN} or more samples (the first "
+                               f"{t0 + a0 / fs:.4f}-{t0 + b0 / fs:.4f} s at {v0 / 1e6:.3f} MPa; "
+                               f"{100 * total / rec.n_samples:.2f} % of the samples): a dropout (a loose connector, a "
+                               f"dead channel); only the cavitation summary uses {ch}, whose times per cycle count the "
+                               f"held reading as the chamber's. Check {ch}'s cable and connector.")
         else:
             continue
         ms = floor.per_cycle(starts, stops) * 1e3
@@ -807,20 +1123,49 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                            f"{(level - CAVITATION_PA) / 1e6:+.2f} MPa if that is the cavitation floor "
                            f"(−0.09 MPa); {effect}. Check the sensor's zero (with the drill stopped it "
                            "reads 0 MPa gauge).")
-        held, per_cycle_s, total_s = rail.result(starts, stops, fs)
+        runs = {"P1": runs1, "P2": runs2}.get(ch)
+        # a noisy channel's repeats outside its rails and dropouts decide whether it is judged (a
+        # bottom-clipped P2 repeats its floor reading in 15 % of its samples, which hid a top rail)
+        held, per_cycle_s, total_s = rail.result(starts, stops, fs,
+                                                 judged=runs.judged if runs is not None and runs.judged else None)
         table[f"clipped_{key}_ms"] = per_cycle_s * 1e3
         if not rail.judged:
             clipping["not_judged"].append(ch)
         if held is not None:
             n_hit = int(np.count_nonzero(per_cycle_s))
+            n_total = rec.n_samples
             clipping["channels"][ch] = {"rail_pa": held, "total_ms": total_s * 1e3,
+                                        "fraction_of_samples": total_s * fs / n_total,
                                         "cycles_affected": n_hit, "cycles": int(starts.size)}
             effect = ("eq. 11 sees less force than acted, so those cycles' velocities are biased"
                       if ch in ("P1", "P2") else "only the cavitation summary uses this channel")
             _warn(notices, f"{where}: {ch} is held at {held / 1e6:.3f} MPa, its maximum, for {total_s * 1e3:.2f} ms "
-                           f"in runs of {CLIP_MIN_RUN} or more samples ({n_hit} of {starts.size} analysed cycles): "
-                           f"the sensor's range was probably exceeded; {effect} (cycles.csv: clipped_{key}_ms). "
+                           f"in runs of {CLIP_MIN_RUN} or more samples ({100 * total_s * fs / n_total:.2f} % of the "
+                           f"samples; {n_hit} of {starts.size} analysed cycles): "
+                           f"the sensor's range was probably exceeded; {effect} (cycles.csv: clipped_{key}_ms; "
+                           "on the bundled sample P2 held for 3.4 / 18.6 / 30.5 % of the samples moved the impact "
+                           "velocity by −0.15 / −2.4 / −6.0 %, P1 for 2.4 / 11.7 % by +0.15 / +0.88 %). "
                            "Use a sensor with a larger range.")
+        if runs is not None and (runs.kind == "bottom").any():
+            bottom = runs.kind == "bottom"
+            ra, rb = runs.starts[bottom], runs.stops[bottom]
+            low = float(runs.values[bottom][0])
+            per_cycle = _samples_in_runs(ra, rb, stops) - _samples_in_runs(ra, rb, starts)
+            table[f"clipped_low_{key}_ms"] = per_cycle / fs * 1e3
+            n_low = int(np.sum(rb - ra))
+            n_hit = int(np.count_nonzero(per_cycle))
+            clipping.setdefault("bottom", {})[ch] = {"rail_pa": low, "total_ms": n_low / fs * 1e3,
+                                                     "fraction_of_samples": n_low / rec.n_samples,
+                                                     "cycles_affected": n_hit, "cycles": int(starts.size)}
+            area = "A1" if ch == "P1" else "A2"
+            _warn(notices, f"{where}: {ch} is held at {low / 1e6:.3f} MPa, its minimum, for {n_low / fs * 1e3:.2f} ms "
+                           f"in runs of {CLIP_MIN_RUN} or more samples ({100 * n_low / rec.n_samples:.2f} % of the "
+                           f"samples; {n_hit} of {starts.size} analysed cycles): the sensor cannot read below that "
+                           f"(its range ends there), so the chamber's readings beneath it, such as the cavitation "
+                           f"floor at −0.09 MPa, read as {low / 1e6:.3f} MPa; eq. 11 sees up to "
+                           f"{area}·{(low - CAVITATION_PA) / 1e6:.2f} MPa more force there, so those cycles' "
+                           f"velocities are biased (cycles.csv: clipped_low_{key}_ms). Use a sensor whose range "
+                           "covers −0.1 MPa gauge (a compound or absolute sensor).")
     table["strike_timing_std_s"] = detection.timing_std_samples[good] / fs
     table["strike_criterion"] = detection.criterion[good]
     table["end_strike_criterion"] = detection.criterion[good + 1]
@@ -852,6 +1197,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         "impact_power_w": float(power), "impact_power_ci95_w": pw["ci95"],
         "cavitation": cav,
         "clipping": clipping,
+        "dropouts": dropouts,
         "warnings": notices,
         "parameters": _jsonable(params.as_dict()),
         "parameter_sources": list(params.sources),
@@ -906,7 +1252,7 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
     sub = Recording({name: rec.get(name, a, b) for name in rec.channel_names}, rec.fs, list(rec.info.values()),
                     start_time=rec.start_time, header=rec.header, provenance=rec.provenance,
                     history=rec.history, synthetic=rec.synthetic)
-    res = _analyse_recording(sub, params, source_path=source_path, **kw)
+    res = _analyse_recording(sub, params, source_path=source_path, time_offset_s=a / rec.fs, **kw)
     # back to the whole recording's samples and times
     shift_s = a / rec.fs
     res.strikes = res.strikes + a
@@ -1086,6 +1432,58 @@ def _check_outliers(res: AnalysisResult) -> None:
           f"or a disturbed cycle. Check the P2 trace (and P1) at the strike{'s' if len(suspects) > 1 else ''} at "
           f"{', '.join(f'{t:.4f}' for t in suspects)} s; if a strike is wrong, analyse the parts before and after "
           "it with --stop / --start.", stacklevel=4)
+
+
+def _check_level_shift(res: AnalysisResult) -> None:
+    """Warn when the cycles fall into two parts of different level: a step, not AR(1) scatter.
+
+    The 95 % intervals treat the cycles as one level with first-order autoregressive scatter
+    (Uncertainty). A change of conditions within the recording (the rock, the feed force, the
+    supply pressure, or a step in a sensor's zero) is not that: the mean then mixes two levels, and
+    the correlation it induces drives n_eff to its floor, so the interval is neither part's. The
+    best split of the impact velocity and of the period (:func:`~.metrics.level_shift`, at least
+    :data:`~.metrics.SHIFT_MIN_SEGMENT` cycles each side) is warned of beyond
+    :data:`~.metrics.SHIFT_K` standard errors and :data:`~.metrics.SHIFT_MIN_REL` of the level. On
+    the bundled sample, without a change, the largest is 1.9 (velocity) and 1.7 (period); with P1's
+    zero stepping by +0.3 MPa at mid-recording the velocity's is 6.1 (−1.4 %).
+    """
+    c = res.cycles
+    if len(c) < 2 * SHIFT_MIN_SEGMENT:
+        return
+    t0 = c.start_time_s.to_numpy()
+    found = []
+    trends = []
+    for label, col in (("impact velocity", "impact_velocity_m_s"), ("period", "period_s")):
+        y = c[col].to_numpy()
+        step, line = level_shift(y), linear_trend(y)
+        if step is None or line is None:
+            continue
+        k, z, rel = step
+        zt, relt = line
+        unit, f = ("m/s", 1.0) if col == "impact_velocity_m_s" else ("ms", 1e3)
+        if zt > z and zt > SHIFT_K and abs(relt) > SHIFT_MIN_REL:     # a drift rather than a step
+            trends.append(f"the {label} drifts by {100 * relt:+.1f} % from the first to the last cycle ({zt:.1f} "
+                          "standard errors)")
+        elif z > SHIFT_K and abs(rel) > SHIFT_MIN_REL:
+            found.append((k, f"the {label} changes by {100 * rel:+.1f} % from {float(np.mean(y[:k])) * f:.3f} to "
+                             f"{float(np.mean(y[k:])) * f:.3f} {unit} at cycle {int(c.cycle.iloc[k])} "
+                             f"({float(t0[k]):.4f} s; {z:.1f} standard errors)"))
+    if not found and not trends:
+        return
+    n = len(c)
+    if found:
+        t = float(t0[found[0][0]])
+        what = (f"{'; '.join([p for _, p in found] + trends)}. The {n} cycles fall into two parts of different level, "
+                "not one level with the slow cycle-to-cycle variation the 95 % intervals assume (AR(1))")
+        todo = f"Analyse the parts separately (--stop {t:.4f} / --start {t:.4f})"
+    else:
+        what = (f"{'; '.join(trends)}. The {n} cycles drift, not scatter about one level with the slow "
+                "cycle-to-cycle variation the 95 % intervals assume (AR(1))")
+        todo = "Analyse shorter windows (--start / --stop) to see the drift"
+    _warn(res.summary["warnings"],
+          f"{res.summary['source']['file']}: {what}: the means mix the conditions of the recording (a change of rock, "
+          "feed force or supply pressure, or a step or drift of a sensor's zero) and their intervals describe none of "
+          f"them. {todo}, and check the sensors' zero readings and the supply pressure.", stacklevel=4)
 
 
 def _version() -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -548,8 +549,11 @@ class TopRail:
         for a in range(0, x.size, block):
             self.add(a, x[a:a + block])
 
-    def result(self, starts, stops, fs: float):
+    def result(self, starts, stops, fs: float, judged: bool | None = None):
         """Where the channel sits at its maximum in runs of ``min_run`` or more samples.
+
+        ``judged`` True overrides the repeat test (a channel :func:`flat_runs` found noisy, whose
+        repeats lie at its rails or in dropouts).
 
         Returns
         -------
@@ -578,9 +582,286 @@ class TopRail:
         # values elsewhere too (noise-free simulated or constructed data, or very coarse quantisation),
         # a flat top may be real and cannot be told from clipping.
         at_rail_pairs = int(idx.size - first.size)          # consecutive pairs among the samples at the rail
-        if self._repeats - at_rail_pairs > self.max_repeat_fraction * max(self._n, 1):
+        if not judged and self._repeats - at_rail_pairs > self.max_repeat_fraction * max(self._n, 1):
             self.judged = False
             return none
         held = np.concatenate([idx[a:b] for a, b in zip(first[keep], last[keep])])
         counts = np.searchsorted(held, stops) - np.searchsorted(held, starts)
         return self.max, counts / float(fs), held.size / float(fs)
+
+
+#: a sensor that carries white noise never repeats a reading for this many samples (0.1 ms at
+#: 204.8 kHz): such a run is a dropout (a loose connector, a dead channel, an acquisition that
+#: holds its last value), unless it sits at the channel's maximum or minimum (a rail, below)
+HELD_MIN_RUN = 20
+#: a run at the channel's maximum or minimum longer than this is a dead channel, not clipping: a
+#: chamber is clipped for a part of each cycle (the sample's P2 cut at 22 MPa: 1-6 ms per cycle), s
+RAIL_MAX_RUN_S = 0.02
+#: median |second difference| over median |first difference| (non-zero ones) above this: the
+#: channel carries white noise (√3 for pure white noise; 1.5-1.7 on the bundled sample and the
+#: constructed recordings with 2 kPa-0.2 MPa noise, below 0.06 on noise-free simulator output)
+WHITE_NOISE_RATIO = 1.0
+
+
+@dataclass
+class FlatRuns:
+    """Runs of identical consecutive readings in one channel (:func:`flat_runs`).
+
+    ``starts``/``stops`` are sample indices (stop exclusive), ``values`` the held readings, Pa.
+    ``kind`` of each run: ``"top"`` / ``"bottom"`` (at the channel's maximum / minimum, at least
+    :data:`CLIP_MIN_RUN` samples and at most :data:`RAIL_MAX_RUN_S`: a clipped sensor) or
+    ``"held"`` (elsewhere, or longer: a dropout). Only a channel with white noise (``noisy``) and
+    few repeated readings outside the runs (``judged``) is judged; otherwise ``kind`` is empty.
+    """
+    starts: np.ndarray
+    stops: np.ndarray
+    values: np.ndarray
+    kind: np.ndarray
+    noisy: bool
+    judged: bool
+    n_samples: int
+    short_repeats: int
+
+
+def white_noise_ratio(x: np.ndarray, block: int = 4096, n_blocks: int = 64) -> float:
+    """Median |Δ²x| / median |Δx| over the live blocks of ``x`` (0 if none is live).
+
+    ≈ √3 for white noise; ≪ 1 for a smooth (noise-free) signal. ``n_blocks`` blocks spread over
+    the channel; a block is live if at least half of its first differences exceed rounding
+    (a noisy sensor's readings always change; noise-free simulated or constructed data, or a dead
+    stretch, repeat, and the rare edges between their flat parts can ring like noise once resampled).
+    """
+    x = np.asarray(x)
+    if x.size < 4:
+        return 0.0
+    block = min(block, x.size)
+    firsts = np.unique(np.linspace(0, x.size - block, n_blocks).astype(np.int64))
+    d1s, d2s = [], []
+    for a in firsts:
+        y = np.asarray(x[a:a + block], dtype=np.float64)
+        if not np.isfinite(y).any():
+            continue
+        d1 = np.diff(y)
+        d2 = np.diff(d1)
+        # differences of rounding size are no sensor noise (a constant stretch filtered or resampled
+        # in floating point varies in its last digits)
+        tiny = 1e-6 * float(np.nanmax(np.abs(y)))
+        live = np.isfinite(d1) & (np.abs(d1) > tiny)
+        if 2 * np.count_nonzero(live) < d1.size:
+            continue
+        d1s.append(d1[live])
+        d2s.append(d2[np.isfinite(d2) & (np.abs(d2) > tiny)])
+    if not d1s:
+        return 0.0
+    d1, d2 = np.abs(np.concatenate(d1s)), np.abs(np.concatenate(d2s))
+    if d1.size < 100 or d2.size < 100:
+        return 0.0
+    return float(np.median(d2) / np.median(d1))
+
+
+def flat_runs(x: np.ndarray, fs: float, min_run: int = CLIP_MIN_RUN, held_min_run: int = HELD_MIN_RUN,
+              max_repeat_fraction: float = 0.02) -> FlatRuns:
+    """Runs of ``min_run`` or more identical consecutive finite readings of a channel, classified.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        The channel, Pa (NaN for missing samples).
+    fs : float
+        Sample rate, Hz.
+    min_run, held_min_run : int
+        Fewest samples of a run at a rail / elsewhere that count.
+    max_repeat_fraction : float
+        A channel whose readings repeat (equal to the one before) outside the runs in more than this
+        fraction of its samples (coarse quantisation) is not judged.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n = x.size
+    empty = np.zeros(0, dtype=np.int64)
+    if n < 2:
+        return FlatRuns(empty, empty, np.zeros(0), np.zeros(0, dtype=object), False, False, n, 0)
+    eq = np.zeros(n + 1, dtype=np.int8)
+    eq[1:n] = x[1:] == x[:-1]                   # NaN == NaN is False: gaps are no runs
+    edges = np.flatnonzero(np.diff(eq))         # eq[k] = 1: sample k equals sample k-1
+    run_first, run_stop = edges[::2], edges[1::2] + 1     # a run's first sample and one past its last
+    length = run_stop - run_first
+    keep = length >= min_run
+    starts, stops = run_first[keep], run_stop[keep]
+    values = x[starts] if starts.size else np.zeros(0)
+    hi, lo = float(np.fmax.reduce(x)), float(np.fmin.reduce(x))      # NaN ignored, no copy
+    if not (math.isfinite(hi) and math.isfinite(lo)):
+        hi = lo = 0.0
+    tol = 1e-6 * max(abs(hi), abs(lo), 1e5)
+    # repeated readings outside the runs and off the rails (a clipped sensor repeats its rail in
+    # short runs too, where the noise dips back below it for a sample or two)
+    short = ~keep & (x[run_first] < hi - tol) & (x[run_first] > lo + tol)
+    short_repeats = int(np.sum(length[short] - 1))
+    noisy = white_noise_ratio(x) > WHITE_NOISE_RATIO
+    judged = noisy and short_repeats <= max_repeat_fraction * n
+    kind = np.zeros(starts.size, dtype=object)
+    if judged and starts.size:
+        long = (stops - starts) > RAIL_MAX_RUN_S * fs
+        top = (values >= hi - tol) & ~long
+        bottom = (values <= lo + tol) & ~long & ~top
+        kind[:] = "held"
+        kind[top] = "top"
+        kind[bottom] = "bottom"
+        drop = (kind == "held") & ((stops - starts) < held_min_run)
+        starts, stops, values, kind = starts[~drop], stops[~drop], values[~drop], kind[~drop]
+    elif starts.size:
+        starts, stops, values, kind = empty, empty, np.zeros(0), np.zeros(0, dtype=object)
+    return FlatRuns(starts, stops, values, kind, noisy, judged, n, short_repeats)
+
+
+#: a change of level between two parts of the cycles (rock, feed, supply, or a sensor zero step)
+#: is judged only with this many cycles on either side
+SHIFT_MIN_SEGMENT = 8
+#: ... and warned of beyond this many standard errors of the difference (the within-part scatter,
+#: with its lag-1 correlation) and this fraction of the level
+SHIFT_K = 6.0
+SHIFT_MIN_REL = 0.005
+
+
+def level_shift(y, min_segment: int = SHIFT_MIN_SEGMENT):
+    """The most significant split of a cycle series into two parts of different means.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,)
+        A per-cycle quantity in cycle order (impact velocity, period).
+
+    Returns
+    -------
+    (k, z, rel) or None
+        The first cycle of the second part, the difference of the parts' means in standard errors
+        (within-part standard deviation, the standard error widened by the residuals' lag-1
+        correlation r as √((1 + r)/(1 − r)) when r > 0), and the difference relative to the first
+        part's mean. None with fewer than ``2·min_segment`` finite values.
+    """
+    y = np.asarray(y, dtype=np.float64)
+    y = y[np.isfinite(y)]
+    n = y.size
+    if n < 2 * min_segment:
+        return None
+    c = np.concatenate([[0.0], np.cumsum(y)])
+    c2 = np.concatenate([[0.0], np.cumsum(y * y)])
+    k = np.arange(min_segment, n - min_segment + 1)
+    m1, m2 = c[k] / k, (c[n] - c[k]) / (n - k)
+    ss = (c2[k] - k * m1 ** 2) + (c2[n] - c2[k] - (n - k) * m2 ** 2)
+    s2 = np.maximum(ss, 0.0) / (n - 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.abs(m2 - m1) / np.sqrt(s2 * (1.0 / k + 1.0 / (n - k)))
+    z = np.where(np.isfinite(z), z, 0.0)
+    j = int(np.argmax(z))
+    kk = int(k[j])
+    resid = np.concatenate([y[:kk] - m1[j], y[kk:] - m2[j]])
+    den = float(np.sum(resid ** 2))
+    r = float(np.sum(resid[1:] * resid[:-1]) / den) if den > 0 else 0.0
+    r = min(max(r, 0.0), 0.95)
+    zz = float(z[j]) * math.sqrt((1.0 - r) / (1.0 + r))
+    return kk, zz, float((m2[j] - m1[j]) / m1[j]) if m1[j] != 0 else 0.0
+
+
+def linear_trend(y):
+    """Least-squares straight line through a cycle series: (z, rel) or None.
+
+    ``z`` is the slope in standard errors (residual scatter, widened by the residuals' lag-1
+    correlation r as √((1 + r)/(1 − r)) when r > 0), ``rel`` the change along the line from the
+    first to the last cycle relative to the mean. None with fewer than ``2·SHIFT_MIN_SEGMENT``
+    finite values.
+    """
+    y = np.asarray(y, dtype=np.float64)
+    y = y[np.isfinite(y)]
+    n = y.size
+    if n < 2 * SHIFT_MIN_SEGMENT:
+        return None
+    x = np.arange(n) - 0.5 * (n - 1)
+    m = float(y.mean())
+    sxx = float(np.sum(x * x))
+    b = float(np.sum(x * (y - m)) / sxx)
+    res = y - m - b * x
+    den = float(np.sum(res ** 2))
+    if den <= 0:
+        return None
+    r = min(max(float(np.sum(res[1:] * res[:-1]) / den), 0.0), 0.95)
+    se = math.sqrt(den / (n - 2) / sxx)
+    return abs(b) / se * math.sqrt((1.0 - r) / (1.0 + r)), (b * (n - 1) / m if m != 0 else 0.0)
+
+
+#: a mains line (50 or 60 Hz) in a chamber pressure above this amplitude is warned of, Pa (0.1 MPa, as in
+#: the constructed and simulated test recordings, moves nothing; 0.3 MPa draws offset warnings)
+HUM_MIN_PA = 1.5e5
+
+
+def line_amplitudes(x: np.ndarray, fs: float, freqs, rate: float = 1000.0, max_points: int = 16384) -> dict:
+    """{f: (amplitude of a sinusoid at f Hz in x, the spectrum's level beside it)}, Pa.
+
+    ``x`` is block-averaged to about ``rate`` Hz (a low-pass that keeps 99.6 % of 50 Hz and nulls
+    the multiples of ``rate``), its mean removed and missing samples set to it, then Hann-windowed;
+    the amplitude is the largest of the single-frequency transforms at f − 0.3, f, f + 0.3 Hz (a
+    mains frequency off by 0.6 %), the level beside it the median of those at f ± 4, 6, 8 Hz (a
+    cycling drill's harmonics and their spread).
+    """
+    q = max(1, int(fs // rate))
+    nb = min(x.size // q, max_points)                    # hum is steady: the first ~16 s tell it
+    out = {f: (0.0, 0.0) for f in freqs}
+    if nb < 16:
+        return out
+    y = np.asarray(x[:nb * q], dtype=np.float64).reshape(nb, q).mean(axis=1)
+    finite = np.isfinite(y)
+    if finite.sum() < 16:
+        return out
+    y = np.where(finite, y - y[finite].mean(), 0.0)
+    w = np.hanning(nb)
+    yw = (y * w).astype(np.complex128)
+    t = (np.arange(nb) + 0.5 * (q - 1) / q) * (q / fs)
+    norm = 2.0 / float(w.sum())
+    offsets = np.array([-0.3, 0.0, 0.3, -8.0, -6.0, -4.0, 4.0, 6.0, 8.0])
+    for f in freqs:
+        amps = np.abs(np.exp(-2j * np.pi * np.outer(f + offsets, t)) @ yw) * norm
+        out[f] = (float(amps[:3].max()), float(np.median(amps[3:])))
+    return out
+
+
+class HeldScan:
+    """:func:`flat_runs`' dropouts ("held" runs) of a channel read block by block (the valve chambers).
+
+    Feed blocks with :meth:`add`; :meth:`held` then gives the runs of :data:`HELD_MIN_RUN` or more
+    identical readings off the channel's maximum and minimum, if the channel carries white noise
+    (median :func:`white_noise_ratio` of its live blocks) and repeats readings outside long runs in
+    at most 2 % of its samples. A run across a block boundary is judged in its two parts.
+    """
+
+    def __init__(self, min_run: int = HELD_MIN_RUN):
+        self.min_run = int(min_run)
+        self.runs = []
+        self.ratios = []
+        self.short = 0
+        self.n = 0
+        self.hi, self.lo = -np.inf, np.inf
+
+    def add(self, offset: int, x: np.ndarray) -> None:
+        x = np.asarray(x, dtype=np.float64)
+        if x.size < 2:
+            return
+        self.n += x.size
+        self.hi, self.lo = max(self.hi, float(np.fmax.reduce(x))), min(self.lo, float(np.fmin.reduce(x)))
+        eq = np.zeros(x.size + 1, dtype=np.int8)
+        eq[1:x.size] = x[1:] == x[:-1]
+        edges = np.flatnonzero(np.diff(eq))
+        first, stop = edges[::2], edges[1::2] + 1
+        long = (stop - first) >= self.min_run
+        self.short += int(np.sum(stop[~long] - first[~long] - 1))
+        for a, b in zip(first[long], stop[long]):
+            self.runs.append((int(a) + int(offset), int(b) + int(offset), float(x[a])))
+        if len(self.ratios) < 16:                      # the noise is judged on the first live blocks
+            r = white_noise_ratio(x, n_blocks=4)
+            if r > 0:
+                self.ratios.append(r)
+
+    def held(self) -> list:
+        """[(start, stop, value)] of the dropouts, samples and Pa; empty if the channel is not judged."""
+        if not self.ratios or float(np.median(self.ratios)) <= WHITE_NOISE_RATIO or self.short > 0.02 * self.n:
+            return []
+        tol = 1e-6 * max(abs(self.hi), abs(self.lo), 1e5)
+        return [r for r in self.runs if self.lo + tol < r[2] < self.hi - tol]
