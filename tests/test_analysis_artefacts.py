@@ -234,3 +234,31 @@ def test_a_valve_chamber_dropout_is_named(sample):
     assert len(said) == 1 and "cavitation summary" in said[0]
     assert res.summary["dropouts"]["P3"]["held_fraction"] == pytest.approx(0.5, abs=1e-3)
     assert _v(res) == pytest.approx(10.4714, abs=1e-4)
+
+
+@pytest.mark.parametrize("offset", [720, -50])
+def test_a_short_p2_gap_next_to_a_strike_gives_no_false_strike(offset):
+    """100 missing P2 samples 3.5 ms after a strike (its low state): filled with P2's median, the gap
+    was a plateau more prominent than the rebound spike: a false strike at its start, the true one
+    lost and the cycle between them accepted at 6.9 m/s (mean -6.9 %). A gap from 50 samples before a
+    strike: the strike was found at the gap's edge and the cycle ending there accepted, +0.6 %."""
+    from pipeline.analysis import PistonModel
+    from pipeline.analysis.synthetic import constructed_recording
+
+    cr = constructed_recording(PistonModel.from_params(pipeline.load_params()), n_cycles=8, noise_pa=5e4)
+    ch = {n: np.array(cr.recording[n], dtype=np.float64) for n in ("P1", "P2")}
+    true = int(cr.strikes[4])
+    start = true + offset if offset > 0 else true - 50
+    ch["P2"][start:start + 100] = np.nan
+    res, texts = _run(ch, cr.recording.fs)
+    assert any("P2 has 100 missing samples" in t for t in texts)
+    assert _v(res) == pytest.approx(10.5, rel=5e-4)
+    assert res.summary["impact_frequency_hz"] == pytest.approx(cr.recording.fs / np.diff(cr.strikes).mean(), rel=5e-4)
+    found = set(int(s) for s in res.strikes)
+    if offset > 0:                                   # the true strike, none at the gap's start
+        assert any(abs(s - true) <= 1 for s in found) and all(abs(s - start) > 5 for s in found)
+    else:                                            # a strike at the gap's edge: its two cycles rejected
+        edge = [r for r in res.rejected if "cannot be timed" in r["reason"]]
+        assert len(edge) == 2 and "within 1 ms of missing P1 or P2 samples" in edge[0]["reason"]
+        bounds = set(res.cycles["start_sample"]) | set(res.cycles["end_sample"])
+        assert not any(abs(s - start) <= 5 for s in bounds)

@@ -346,6 +346,35 @@ def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: flo
                         "were written.")
 
 
+#: A strike within this time of a missing P1 or P2 sample cannot be timed, s: the rebound spike, the
+#: P2 onset and P1's kink are looked for up to ~0.9 ms before and 0.45 ms after it
+GAP_STRIKE_S = 1.0e-3
+
+
+def _gap_strike_reasons(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, fs: float, t0: float) -> dict:
+    """Cycles that begin or end at a strike found next to missing samples, with the reason.
+
+    The detector bridges a gap by a straight line, so a strike found at a gap's edge is the edge, not
+    the strike (a gap from 50 samples before a strike gave one at the gap's start, and the cycle ending
+    there, which holds no missing sample, was accepted +0.6 % off with a short period). Both cycles of
+    such a strike are rejected; cycles that contain missing samples are rejected by the reconstruction.
+    """
+    bad = ~(np.isfinite(p1) & np.isfinite(p2))
+    if not bad.any() or strikes.size < 2:
+        return {}
+    w = max(1, int(round(GAP_STRIKE_S * fs)))
+    near = np.concatenate([[0], np.cumsum(bad)])                # near[j]: missing samples before j
+    lo, hi = np.clip(strikes - w, 0, bad.size), np.clip(strikes + w + 1, 0, bad.size)
+    out = {}
+    for k in np.flatnonzero(near[hi] - near[lo] > 0):
+        why = (f"its strike at {t0 + strikes[k] / fs:.6f} s lies within {GAP_STRIKE_S * 1e3:g} ms of missing P1 or "
+               "P2 samples, so it cannot be timed")
+        for ci in (k - 1, k):
+            if 0 <= ci < strikes.size - 1:
+                out.setdefault(ci, why)
+    return out
+
+
 def _check_cycle_swings(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, fs: float, p_out: float,
                         supply_pa: float, where: str) -> None:
     """Refuse strikes that are not one per cycle: most cycles between them lack a chamber's swing.
@@ -953,6 +982,10 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         reasons[i] = (f"period {intervals[i] / fs * 1e3:.2f} ms is {ratio:.2f}x the median period "
                       f"{median / fs * 1e3:.2f} ms ({why})")
         cycle_ok[i] = False
+    for i, why in _gap_strike_reasons(p1, p2, strikes, fs, t0).items():
+        if cycle_ok[i]:
+            reasons[i] = why
+            cycle_ok[i] = False
     for i, why in _swing_reasons(p1, p2, strikes, float(params.P_out), float(params.P_in)).items():
         if cycle_ok[i]:
             reasons[i] = why

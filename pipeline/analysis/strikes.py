@@ -236,6 +236,18 @@ def two_level_split(x: np.ndarray, bins: int = 256) -> float:
     return float(edges[1:-1][int(np.argmax(between))])
 
 
+def _bridge_gaps(x: np.ndarray, finite: np.ndarray) -> np.ndarray:
+    """``x`` with its non-finite samples replaced by the straight line between the finite samples
+    on either side of each gap (held at the ends); all zeros if none is finite."""
+    if not finite.any():
+        return np.zeros_like(x)
+    good = np.flatnonzero(finite)
+    out = x.copy()
+    bad = np.flatnonzero(~finite)
+    out[bad] = np.interp(bad, good, x[good])
+    return out
+
+
 def _block_mean(x: np.ndarray, q: int) -> np.ndarray:
     n = (x.size // q) * q
     return x[:n].reshape(-1, q).mean(axis=1) if q > 1 else x.copy()
@@ -353,8 +365,13 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     lo_pct, hi_pct = np.percentile(sub[np.isfinite(sub)], [5, 95]) if finite.any() else (0.0, 0.0)
     swing = float(hi_pct - lo_pct)
     sigma = noise_std(x)
-    if not finite.all():     # gaps: detection sees the median level; the cycles there are rejected later
-        x = np.where(finite, x, np.nanmedian(x) if finite.any() else 0.0)
+    if not finite.all():     # gaps: bridged by a straight line; the cycles there are rejected later
+        # (filled with the median level, a gap in the low state just after a rebound spike was a
+        # plateau above it, more prominent than the spike: a false strike at the gap's start, the true
+        # one lost and the cycle between them accepted, -34 % on a constructed recording; a line
+        # between the gap's edges has no peak, and a spike inside a gap is a missed strike, whose
+        # double cycle the period limits reject)
+        x = _bridge_gaps(x, finite)
     x, n_out = remove_outliers(x, sigma, floor=0.02 * swing, overwrite=overwrite or x is not p2)
     period, corr = estimate_period(x, fs)
     observed = (f"{channel} ranges {np.min(x) / 1e6:.3g} to {np.max(x) / 1e6:.3g} MPa (5-95 % swing "
