@@ -86,7 +86,10 @@ def test_recording_starting_at_a_strike(with_transient, before):
 
 @pytest.mark.parametrize("window, match", [((2.0, None), r"starts at 2 s, but the recording lasts 0\.4"),
                                            ((0.3, 0.2), r"not an interval"),
-                                           ((-0.1, 0.2), r"not an interval")])
+                                           ((-0.1, 0.2), r"not an interval"),
+                                           # was "P1 holds no finite sample ... check the export"
+                                           ((0.2, 0.2000001), r"the window 0\.2 to 0\.2000001 s holds 0 samples at "
+                                                              r"204800 Hz; give a window of at least three cycles")])
 def test_window_outside_the_recording_is_refused(with_transient, window, match):
     with pytest.raises(AnalysisError, match=match):
         analyse(with_transient.recording, with_transient.params, sensitivity=False, window=window)

@@ -1282,6 +1282,10 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
                             f"--start and --stop in s from the recording's first sample, start before stop.")
     a = int(round(start_s * rec.fs))
     b = min(rec.n_samples, int(round(stop_s * rec.fs)))
+    if b - a < 2:                   # was refused as "P1 holds no finite sample ... check the export"
+        raise AnalysisError(f"'{where}': the window {start_s:.9g} to {stop_s:.9g} s holds {max(0, b - a)} sample"
+                            f"{'' if b - a == 1 else 's'} at {rec.fs:g} Hz; give a window of at least three cycles "
+                            "(0.1 s at 40 Hz).")
     sub = Recording({name: rec.get(name, a, b) for name in rec.channel_names}, rec.fs, list(rec.info.values()),
                     start_time=rec.start_time, header=rec.header, provenance=rec.provenance,
                     history=rec.history, synthetic=rec.synthetic)
