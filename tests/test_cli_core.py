@@ -74,3 +74,17 @@ def test_an_os_error_without_errno_is_one_line_not_a_traceback(tmp_path, monkeyp
     assert "--debug" in lines[0] and "Traceback" not in result.output
     debug = CliRunner().invoke(main, ["info", str(path), "--debug"])
     assert isinstance(debug.exception, OSError)
+
+
+def test_info_names_a_channel_without_finite_samples(tmp_path):
+    """An all-NaN channel was listed as 'min inf  max -inf'; infinities leaked into min/max."""
+    n = 100
+    p1 = np.linspace(0.0, 1e6, n)
+    p1[3] = np.inf
+    rec = Recording({"P1": p1, "P2": np.zeros(n), "P3": np.full(n, np.nan)}, fs=1000.0)
+    path = rec.write(tmp_path / "r.h5")
+    r = CliRunner().invoke(main, ["info", str(path)])
+    assert r.exit_code == 0, r.output
+    lines = {ln.split()[0]: ln for ln in r.output.splitlines() if ln.startswith("  P")}
+    assert "no finite sample (all NaN or infinite)" in lines["P3"] and "inf" not in lines["P3"].split("(")[0]
+    assert "min 0  max 1e+06" in lines["P1"]

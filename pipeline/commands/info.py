@@ -23,11 +23,13 @@ def summarise(rec, fmt: str) -> str:
         lo, hi = np.inf, -np.inf
         for _, block in rec.iter_chunks([name]):
             v = block[name]
-            if np.isfinite(v).any():
-                lo = min(lo, np.nanmin(v))
-                hi = max(hi, np.nanmax(v))
+            v = v[np.isfinite(v)]
+            if v.size:
+                lo = min(lo, float(v.min()))
+                hi = max(hi, float(v.max()))
         orig = f" (source: {ch.source_name or name}, {ch.original_unit or 'no unit'})"
-        lines.append(f"  {name:<8} [{ch.unit}]  min {lo:.6g}  max {hi:.6g}{orig}")
+        span = f"min {lo:.6g}  max {hi:.6g}" if lo <= hi else "no finite sample (all NaN or infinite)"
+        lines.append(f"  {name:<8} [{ch.unit}]  {span}{orig}")
     reader = (rec.provenance or {}).get("reader") or {}
     for target, unit in (reader.get("absolute") or {}).items():
         lines.append(f"  {target:<8} is in {unit}, an absolute pressure (shown as read); drillproc stores gauge: "
