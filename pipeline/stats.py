@@ -204,8 +204,8 @@ def t_quantile_975_fractional(nu: float) -> float:
 
     Exact at integer ν (:func:`t_quantile_975`); between them linear in 1/ν, the variable in which
     the quantile is nearly linear (t ≈ z + (z³ + z)/(4ν)): continuous, decreasing, and above the
-    exact value of the fractional ν by at most 18 % (at ν = 1.5: 7.10 against 6.02; 0.1 % at ν = 7.3),
-    i.e. on the conservative side.
+    exact value of the fractional ν by at most 19 % (18.7 % near ν = 1.41; at ν = 1.5: 7.10 against
+    6.02; 0.012 % at ν = 7.3), i.e. on the conservative side.
 
     Parameters
     ----------

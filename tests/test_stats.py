@@ -118,6 +118,13 @@ def test_the_fractional_t_quantile_is_exact_at_integers_and_conservative_between
     assert np.all(np.diff(q) < 0)                                            # decreasing
     for k in range(2, 30):                                                   # continuous at the integers
         assert t_quantile_975_fractional(k - 1e-9) == pytest.approx(t_quantile_975(k), rel=1e-6)
+    # the docstring's figures: at most 19 % above the exact quantile (18.7 % near nu = 1.41; it said 18 %)
+    from scipy.stats import t as student
+
+    fine = np.linspace(1.0, 3.0, 2001)
+    over = np.array([t_quantile_975_fractional(nu) for nu in fine]) / student.ppf(0.975, fine) - 1.0
+    assert 0.185 < over.max() < 0.19 and abs(fine[over.argmax()] - 1.41) < 0.01 and over.min() >= -1e-12
+    assert t_quantile_975_fractional(7.3) / student.ppf(0.975, 7.3) - 1.0 < 2e-4
 
 
 def test_the_interval_does_not_jump_when_n_eff_crosses_an_integer():

@@ -114,7 +114,9 @@ class VelocityResult:
     closure_residual : ndarray, shape (n_cycles,)
         x(T) at the solution, m (should be ~0).
     n_segments : ndarray of int, shape (n_cycles,)
-        Slip/stick segments of the trajectory (3 for the usual slip+, slip−, plus stick phases).
+        Slip/stick segments of the trajectory: 2 for the usual cycle (slip in +x on the return, slip
+        in −x on the forward stroke, the turn at the top of the stroke passing without a stick), more
+        where the piston sticks (friction holds it at zero velocity) or reverses again.
     reason : list of str or None
         Why a cycle failed; None for a good cycle.
     velocity, displacement : ndarray, shape (n_samples,) or None
