@@ -22,6 +22,9 @@ def test_reconstruction_from_simulated_pressures_and_strikes(simulated):
     """eq. 11 + eq. 27 on the simulator's P1, P2 between its own strikes give its impact velocity."""
     rec = simulated.recording
     strikes = rec.events["strikes"]
+    # events mark the first sample after the impact, as the detector does (rounding put some on the
+    # last sample before it, v_p still the impact velocity)
+    assert np.all(rec["v_p"][strikes] > 0) and np.all(rec["v_p"][strikes - 1] < 0)
     model = PistonModel.from_params(simulated.params)
     r = reconstruct_velocity(rec["P1"], rec["P2"], strikes, rec.fs, model, traces=False)
     assert all(x is None for x in r.reason)

@@ -434,7 +434,10 @@ def _recording(res, P, table, k, include_transient, ratios, K) -> Recording:
                                 description=desc))
     ev_t, ev_k = res.events["time"], res.events["kind"]
     def idx_of(mask):
-        s = np.round(ev_t[mask] * fs).astype(np.int64) - i_start
+        # the first output sample at or after the event, as the strike detector marks a strike (the
+        # first sample after the impact); rounding put 3 of 9 strikes of a 0.3 s run on the last
+        # sample before it, where v_p is still the impact velocity
+        s = np.ceil(ev_t[mask] * fs).astype(np.int64) - i_start
         return s[(s >= 0) & (s < res.t.size - i_start)]
     events = {"strikes": idx_of(ev_k == m.EV_STRIKE),
               "valve_stops": idx_of((ev_k == m.EV_VALVE_LOW) | (ev_k == m.EV_VALVE_HIGH))}
