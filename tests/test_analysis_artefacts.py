@@ -262,3 +262,21 @@ def test_a_short_p2_gap_next_to_a_strike_gives_no_false_strike(offset):
         assert len(edge) == 2 and "within 1 ms of missing P1 or P2 samples" in edge[0]["reason"]
         bounds = set(res.cycles["start_sample"]) | set(res.cycles["end_sample"])
         assert not any(abs(s - start) <= 5 for s in bounds)
+
+
+def test_a_chamber_far_below_vacuum_is_warned_of():
+    """A P1 dipping to -34 MPa gauge in every cycle (the constructed rear cavitation moves P2's force
+    onto P1) was analysed without a word; the check before looked only for a flat offset floor."""
+    from pipeline.analysis import PistonModel
+    from pipeline.analysis.synthetic import constructed_recording
+
+    model = PistonModel.from_params(pipeline.load_params())
+    cr = constructed_recording(model, n_cycles=6, noise_pa=5e4, rear_cavitation=(1.0e-3, 0.3e-3))
+    ch = {n: np.array(cr.recording[n], dtype=np.float64) for n in ("P1", "P2")}
+    res, texts = _run(ch, cr.recording.fs)
+    hits = [t for t in texts if "far below absolute vacuum" in t]
+    assert len(hits) == 1 and hits[0].startswith("<in-memory recording>: P1 reads down to -34.")
+    assert f"in {res.summary['n_cycles']} of {res.summary['n_cycles']} cycles" in hits[0]
+    clean = constructed_recording(model, n_cycles=6, noise_pa=5e4)
+    _, texts = _run({n: np.array(clean.recording[n], dtype=np.float64) for n in ("P1", "P2")}, clean.recording.fs)
+    assert not any("far below absolute vacuum" in t for t in texts)

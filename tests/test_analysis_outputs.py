@@ -3,6 +3,7 @@
 import dataclasses
 import json
 import math
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -245,7 +246,9 @@ def test_cavitation_time_counts_a_noisy_floor(noise_pa, offset_pa):
     p2 = rec["P2"] + offset_pa
     clean = constructed_recording(model, n_cycles=6, seed=4, rear_cavitation=(0.8e-3, 0.5e-3),
                                   start_fraction=0.5, end_fraction=0.5).recording["P2"]
-    res = analyse(Recording({"P1": rec["P1"], "P2": p2}, rec.fs, synthetic=True), sensitivity=False)
+    # (the construction moves P2's force onto P1, which then dips to -9.7 MPa gauge: warned of)
+    with pytest.warns(DrillprocWarning, match="far below absolute vacuum"):
+        res = analyse(Recording({"P1": rec["P1"], "P2": p2}, rec.fs, synthetic=True), sensitivity=False)
     c = res.cycles
     floor = clean <= -9.0e4                  # the clean P2 sits exactly at the floor
     truth = np.array([np.count_nonzero(floor[a:b]) for a, b in zip(c.start_sample, c.end_sample)]) / rec.fs * 1e3
@@ -307,7 +310,8 @@ def test_skew_sensitivity_matches_a_skewed_recording(analysed, params, cavitated
         cr = constructed_recording(PistonModel.from_params(params), n_cycles=8, variation=0.05, seed=3,
                                    start_fraction=0.3, end_fraction=0.4, noise_pa=1e5,
                                    rear_cavitation=(0.8e-3, 0.5e-3))
-        res = analyse(cr.recording)
+        with pytest.warns(DrillprocWarning, match="far below absolute vacuum"):                       # the construction's P1 dips below vacuum
+            res = analyse(cr.recording)
     else:
         cr, _, res = analysed
     criteria = res.summary["detector"]["strike_criteria"]
@@ -317,7 +321,9 @@ def test_skew_sensitivity_matches_a_skewed_recording(analysed, params, cavitated
     assert (d["P2_skew"] > 0) == cavitated        # measured: +0.076 % and -0.046 % per 10 µs
     base = res.summary["impact_velocity_m_s"]["mean"]
     for samples in (2, -2):
-        shifted = analyse(_p2_shifted(cr.recording, samples), sensitivity=False)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*far below absolute vacuum", category=DrillprocWarning)
+            shifted = analyse(_p2_shifted(cr.recording, samples), sensitivity=False)
         change = shifted.summary["impact_velocity_m_s"]["mean"] - base
         assert change == pytest.approx(d["P2_skew"] * samples / (skew * cr.recording.fs), rel=0.05)
 

@@ -8,7 +8,7 @@ from pipeline.analysis import analyse
 from pipeline.analysis.strikes import detect_strikes, estimate_period, remove_outliers
 from pipeline.analysis.synthetic import constructed_recording
 from pipeline.analysis.velocity import PistonModel
-from pipeline.errors import AnalysisError, ChannelError
+from pipeline.errors import AnalysisError, ChannelError, DrillprocWarning
 from pipeline.recording import ChannelInfo, Recording
 
 FIELD = dict(noise_pa=2e5, hum_pa=1e5, n_outliers=30, outlier_channels=("P1", "P2", "P3", "P4"))
@@ -177,7 +177,8 @@ def test_cavitated_rear_chamber_timed_from_front_chamber_kink(model, noise):
     det = detect_strikes(rec["P2"], rec.fs, p1=rec["P1"])
     _match(det.strikes, cr.strikes, 2 if noise <= 4e5 else 8)
     assert set(det.criterion) == {P1_KINK}
-    res = analyse(rec, sensitivity=False)
+    with pytest.warns(DrillprocWarning, match="far below absolute vacuum"):    # the construction's P1 dips to -9.7 MPa gauge
+        res = analyse(rec, sensitivity=False)
     assert res.summary["detector"]["strike_criteria"] == {P2_ONSET: 0, P1_KINK: len(cr.strikes)}
     assert set(res.cycles.strike_criterion) == {P1_KINK} and set(res.cycles.end_strike_criterion) == {P1_KINK}
     err = _impact_errors(res, cr)

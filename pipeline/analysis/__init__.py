@@ -315,6 +315,32 @@ def _check_signs(channels: dict, supply_pa: float, where: str) -> None:
                         "and re-ingest. No results were written.")
 
 
+#: A chamber reading this far below absolute vacuum (or 6 noise SDs, if more) in a cycle is no zero
+#: offset the floor checks judge, Pa
+FAR_BELOW_VACUUM_PA = 1.0e6
+
+
+def _check_far_below_vacuum(ch: str, cycle_min_pa, noise_pa: float, where: str, notices: list) -> None:
+    """Warn of a chamber that reads far below absolute vacuum in its cycles' lowest readings.
+
+    No chamber holds less than vacuum (−0.101 MPa gauge). The floor checks judge a flat plateau near
+    it (a zero offset of tenths of a MPa); a channel that dips to −10 or −30 MPa in its cycles
+    (isolated outliers already replaced) has a wrong zero or gain, or is no chamber pressure, and
+    eq. 11 takes its force as read: constructed P1 traces down to −34 MPa gauge were analysed
+    without a word. ``cycle_min_pa`` holds each analysed cycle's minimum.
+    """
+    m = np.asarray(cycle_min_pa, dtype=float)
+    m = m[np.isfinite(m)]
+    limit = VACUUM_PA - max(FAR_BELOW_VACUUM_PA, 6.0 * float(noise_pa))
+    n = int(np.count_nonzero(m < limit))
+    if n == 0:
+        return
+    _warn(notices, f"{where}: {ch} reads down to {float(m.min()) / 1e6:.3g} MPa gauge in {n} of {m.size} cycles, far "
+                   f"below absolute vacuum ({VACUUM_PA / 1e6:.3f} MPa gauge), which no chamber reaches: its zero or "
+                   "gain is probably wrong, or it is not a chamber pressure, and eq. 11 takes its force as read. "
+                   "Check the sensor and its scaling (drillproc info).", stacklevel=4)
+
+
 def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: float, p_out: float,
                  supply_pa: float, where: str) -> None:
     """Refuse data in which P1 or P2 stays in one state: less than a whole cycle.
@@ -1089,6 +1115,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         _check_zero_stability(ch, x, starts, stops, fs, sig, where, notices, t0)
     _check_floor_offset("P1", p1_level, p1_n, p1_level_noise,
                         "the front chamber sits flat at its floor, its lowest level in the cycle", where, notices)
+    for ch, sig in (("P1", p1_noise), ("P2", float(detection.noise_pa))):
+        _check_far_below_vacuum(ch, table[f"{ch.lower()}_min_pa"], sig, where, notices)
     cav = {"threshold_pa": CAVITATION_PA, "band_pa": {}, "coverage": {}, "floor_level_pa": {}, "smoothing_samples": None,
            "method": ("time per cycle where the moving average of the channel over smoothing_samples "
                       "lies at or below threshold_pa + band_pa, the band being the sensor zero "

@@ -290,6 +290,13 @@ def cavitate_rear(p1, p2, v, strikes, fs: float, model: PistonModel, before_s: f
     c2·max(P2, 0)·sgn(v) + ... (the eq. 11 force with eq. 12 friction unchanged), so the piston motion
     is exactly that of the original cycle. (With one-sample edges P1 would carry a step where P2
     leaves the floor, which a physical front chamber cannot: its slope follows the piston velocity.)
+
+    Keeping the motion is what makes the answer known, and it is not physical: the force P2 loses is
+    carried by P1, which falls by A2/A1 = 1.7 times P2's drop. The tests' window of 0.8 ms before to
+    0.5 ms after the strike takes P1 to −9.7 MPa gauge (1.0 / 0.3 ms: −34 MPa), below vacuum, which
+    ``analyse`` warns of; P1 also carries a corner where the window begins, which no drill's front
+    chamber has (README, Known limitations). The physical check of the P1-kink timing is the
+    simulator's closed loop.
     """
     c1, c2, c0 = model.seal
     nb, nd = int(round(before_s * fs)), int(round(delay_s * fs))
