@@ -787,8 +787,10 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     window : (float, float or None), optional
         Analyse only ``[start_s, stop_s)`` of the recording, in s from its first sample (``stop_s``
         None: to the end), e.g. to leave out the start-up transient, a pause or the shut-down.
-        Sample indices and times in the result stay those of the whole recording; the velocity and
-        displacement traces are NaN outside the window; ``summary.window`` records it.
+        Sample indices and times in the result stay those of the whole recording, while cycle numbers
+        (``cycles.cycle``, ``rejected[].cycle``, "cycle N" in warnings) count from the window's first
+        strike; the velocity and displacement traces are NaN outside the window; ``summary.window``
+        records it.
 
     Raises
     ------
