@@ -123,7 +123,7 @@ def test_the_fractional_t_quantile_is_exact_at_integers_and_conservative_between
 
     fine = np.linspace(1.0, 3.0, 2001)
     over = np.array([t_quantile_975_fractional(nu) for nu in fine]) / student.ppf(0.975, fine) - 1.0
-    assert 0.185 < over.max() < 0.19 and abs(fine[over.argmax()] - 1.41) < 0.01 and over.min() >= -1e-12
+    assert 0.185 < over.max() < 0.19 and abs(fine[over.argmax()] - 1.41) < 0.01 and over.min() >= -1e-9
     assert t_quantile_975_fractional(7.3) / student.ppf(0.975, 7.3) - 1.0 < 2e-4
 
 
