@@ -659,6 +659,19 @@ def white_noise_ratio(x: np.ndarray, block: int = 4096, n_blocks: int = 64) -> f
     return float(np.median(d2) / np.median(d1))
 
 
+def equal_runs(x: np.ndarray) -> tuple:
+    """Runs of two or more identical consecutive readings of ``x``: (first sample, one past the last).
+
+    NaN never equals NaN, so missing samples make no run. Shared by :func:`flat_runs` and
+    :class:`HeldScan`.
+    """
+    n = x.size
+    eq = np.zeros(n + 1, dtype=np.int8)
+    eq[1:n] = x[1:] == x[:-1]
+    edges = np.flatnonzero(np.diff(eq))         # eq[k] = 1: sample k equals sample k-1
+    return edges[::2], edges[1::2] + 1
+
+
 def flat_runs(x: np.ndarray, fs: float, min_run: int = CLIP_MIN_RUN, held_min_run: int = HELD_MIN_RUN,
               max_repeat_fraction: float = 0.02) -> FlatRuns:
     """Runs of ``min_run`` or more identical consecutive finite readings of a channel, classified.
@@ -680,10 +693,7 @@ def flat_runs(x: np.ndarray, fs: float, min_run: int = CLIP_MIN_RUN, held_min_ru
     empty = np.zeros(0, dtype=np.int64)
     if n < 2:
         return FlatRuns(empty, empty, np.zeros(0), np.zeros(0, dtype=object), False, False, n, 0)
-    eq = np.zeros(n + 1, dtype=np.int8)
-    eq[1:n] = x[1:] == x[:-1]                   # NaN == NaN is False: gaps are no runs
-    edges = np.flatnonzero(np.diff(eq))         # eq[k] = 1: sample k equals sample k-1
-    run_first, run_stop = edges[::2], edges[1::2] + 1     # a run's first sample and one past its last
+    run_first, run_stop = equal_runs(x)
     length = run_stop - run_first
     keep = length >= min_run
     starts, stops = run_first[keep], run_stop[keep]
@@ -846,10 +856,7 @@ class HeldScan:
             return
         self.n += x.size
         self.hi, self.lo = max(self.hi, float(np.fmax.reduce(x))), min(self.lo, float(np.fmin.reduce(x)))
-        eq = np.zeros(x.size + 1, dtype=np.int8)
-        eq[1:x.size] = x[1:] == x[:-1]
-        edges = np.flatnonzero(np.diff(eq))
-        first, stop = edges[::2], edges[1::2] + 1
+        first, stop = equal_runs(x)
         long = (stop - first) >= self.min_run
         self.short += int(np.sum(stop[~long] - first[~long] - 1))
         for a, b in zip(first[long], stop[long]):
