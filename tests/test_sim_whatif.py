@@ -253,3 +253,15 @@ def test_sweep_row_of_a_double_strike_carries_the_warning(tmp_path):
         rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
     assert rows[0]["run_status"] == "ok"
     assert rows[1]["run_status"].startswith("ok; warning: Double strike")
+
+
+def test_a_coarse_output_rate_is_warned_of():
+    """fs_out = 1 kHz was accepted silently, and the summary's cavitation times and braking peaks,
+    counted on the output grid, came out in whole milliseconds (audit)."""
+    from pipeline.errors import DrillprocWarning
+    from pipeline.sim import simulate
+
+    with pytest.warns(DrillprocWarning, match=r"fs_out 20000 Hz: the cavitation times, braking peaks and cycle "
+                                              r"times .*\(a sample every 50 us\)"):
+        res = simulate(None, 0.3, fs=20000.0)
+    assert res.success and any(w.startswith("fs_out 20000 Hz") for w in res.summary["warnings"])

@@ -325,17 +325,26 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
 CYCLE_SPREAD_MAX = 0.05
 
 
+#: An output rate below this, Hz, makes the summary's grid-counted figures coarse (warned of)
+FS_OUT_COARSE = 51200.0
+
+
 def regime_warnings(P, table, k: int, res) -> list[str]:
     """One line for each way the steady cycles differ from a working drill's.
 
     A working drill's spool travels stop to stop twice per cycle (one reversal each way), and
-    its steady cycles repeat. Flagged: no stop-to-stop reversal (valve figures undefined), about
+    its steady cycles repeat. Flagged: an output rate below :data:`FS_OUT_COARSE`, no stop-to-stop reversal (valve figures undefined), about
     one reversal per cycle (the piston strikes twice per valve cycle: a double strike), more than
     two (the spool flutters), an accumulator precharged at or above the supply (it takes no oil),
     and steady cycles that are not alike (a multi-periodic cycle; the means mix its kinds), unless
     ``rock_variation`` or ``ripple_amplitude`` scatter them by design.
     """
     notes = []
+    if P.fs_out < FS_OUT_COARSE:
+        notes.append(f"fs_out {P.fs_out:g} Hz: the cavitation times, braking peaks and cycle times of the summary "
+                     f"and cycles.csv are read on the output grid (a sample every {1e6 / P.fs_out:.3g} us), and "
+                     f"drillproc analyse times strikes within a sample only from {FS_OUT_COARSE / 1e3:g} kHz on; "
+                     "give fs_out of 51200 Hz or more (default 204800, the paper's SCADAS rate).")
     start, end = table["start_s"][k:], table["end_s"][k:]
     rev = np.asarray(table["valve_reversals"]["start_s"])
     per_cycle = np.array([np.count_nonzero((rev >= a) & (rev < b)) for a, b in zip(start, end)])
