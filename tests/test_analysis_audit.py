@@ -79,7 +79,11 @@ def test_p1_kink_timing_at_lower_scadas_rates(fs):
     9 samples (0.35 ms) late and the impact velocity 4.4 % low against a stated 2.0 %, silently."""
     from pipeline.sim.simulate import simulate
 
-    sim = simulate(duration=0.5, fs=fs)
+    if fs >= 51200.0:
+        sim = simulate(duration=0.5, fs=fs)
+    else:                                   # the simulator says its grid-counted figures are coarse
+        with pytest.warns(DrillprocWarning, match=r"fs_out 25600 Hz: the cavitation times"):
+            sim = simulate(duration=0.5, fs=fs)
     rec, truth = sim.recording, sim.recording.events["strikes"]
     if fs >= 5e4:
         with warnings.catch_warnings():
