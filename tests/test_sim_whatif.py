@@ -104,6 +104,29 @@ def test_closed_loop_when_the_rear_chamber_refills_before_the_strike():
                                                                        rel=1e-3)
 
 
+REFILLED_EARLY = {"P_in": 14e6, "Q_in": 1.679e-3, "m_p": 8.467, "K_rock": 2.5e8, "delta": 1.133e-4, "d_1": 0.0185,
+                  "d_2": 0.0185, "P_out": 2.7e6, "P_h0": 9.465e6, "V_H0": 4.525e-4, "s_v": 4.375e-3}
+
+
+@pytest.mark.parametrize("overrides", [REFILLED_EARLY, {**REFILLED_EARLY, "K_rock": 3.95e8, "P_out": 2.9e6}],
+                         ids=["P_out=2.7MPa", "P_out=2.9MPa,P_in=14MPa"])
+def test_closed_loop_when_the_refill_hump_outranks_the_rebound_spike(overrides):
+    """P_out 2.7 MPa, late switch: the rear cavity refills 0.66 ms before the strike, and the refill's
+    water-hammer hump (9.5 MPa, back at the floor at the strike) outranked the rebound spike after it; the
+    strike lay beyond the 0.45 ms searched past the hump's onset and a P1 crest 1.96 ms early was taken
+    (every strike 402 samples early, impact velocity +23.6 %, silently; 380 samples, +22.2 % at 2.9 MPa).
+    P1 is now also searched past P2's second rise: -1.4e-4 / -0.9e-4. (The first strike, not yet
+    cavitated, keeps its P2 onset, 8 samples late, as before.)"""
+    sim = simulate(duration=0.5, overrides=overrides)
+    assert sim.success, sim.message
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)[1:]) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
 def test_a_suppressed_rebound_spike_is_a_missed_strike_not_a_bump():
     """The simulator's P2 spike of one strike removed: a bump 2.2 ms later was taken for it (two cycles at
     -16 % and -6 % in the means); now the strike is missed and its double cycle rejected."""

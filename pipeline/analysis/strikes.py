@@ -80,6 +80,17 @@ P1_KINK_MIN_FS = 3 / 6.0e-5
 #: Known limitations; searching on to the spike's peak instead mistimed noisy low-pressure strikes.)
 P1_KINK_AFTER_ONSET_S = 4.5e-4
 
+#: How long after the P2 spike's peak a second rise is looked for, s (:func:`second_rise`). With a
+#: late switch and P_out 2.7 MPa the rear cavity refills 0.66 ms before the strike: the refill's
+#: water hammer is a hump of ~9.5 MPa that falls back to the floor at the strike, and the rebound
+#: spike that follows (as high) lost to it; the hump's peak lies 0.33 ms before the strike.
+SECOND_RISE_S = 1.0e-3
+#: A kink found past a second rise replaces the pick before it only if its curvature-free slope jump
+#: (:func:`hinge_jumps`) is this many times the pick's: on the simulator the strongest hinge within
+#: 1.5 ms after a true kink is at most 0.68 of it (a cut-off kink aside, whose pick is kept), while
+#: the refilled strike's kink is 4.0 times the P1 crest taken before it.
+SECOND_RISE_HINGE_RATIO = 1.5
+
 
 #: Shortest data over which P2's two-state split (:func:`two_level_split`) is used, s: two cycles at
 #: the paper's 42 Hz
@@ -548,7 +559,7 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     if p1 is not None and onset.size:
         onset_p2 = onset
         onset, std, criterion, info = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset, std,
-                                                           fs, period, sigma, swing)
+                                                           fs, period, sigma, swing, peaks=pk[ok])
         untimed = info.pop("untimed", np.zeros(onset.size, dtype=bool))
         band = info.get("p1_kink_delay_band_s")
         if unconfirmed.any() and band is not None:
@@ -623,7 +634,7 @@ def hinge_jumps(y: np.ndarray, L: int) -> np.ndarray:
 
 def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onset_std: np.ndarray,
                          fs: float, period: float, sigma2: float, swing2: float,
-                         floor_pa: float = CAVITATION_PA):
+                         floor_pa: float = CAVITATION_PA, peaks: np.ndarray | None = None):
     """Re-time strikes whose rear chamber sits at the cavitation floor from the front chamber's kink.
 
     When the rear chamber has cavitated before the strike, its vapour must collapse before P2 can
@@ -647,6 +658,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         Noise standard deviation and 5-95 % swing of P2, Pa.
     floor_pa : float
         Cavitation floor, Pa gauge.
+    peaks : ndarray of int, shape (n_strikes,), optional
+        Sample of each P2 spike's maximum. If given, a spike followed by a second rise of P2
+        (:func:`second_rise`: the refill's water hammer taken for the rebound spike) has P1's kink
+        searched on to 0.45 ms past that rise's trough as well.
 
     Returns
     -------
@@ -752,6 +767,36 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     sig_h = sigma1 * float(np.linalg.norm(_hinge_filter(L_h)))     # noise of the hinge statistic
     info["p1_hinge_half_window_s"] = L_h / fs
     info["p1_hinge_noise_pa_per_s"] = sig_h * fs
+    # A cavity refilled long before the strike (late switch, P_out 2.7 MPa: 0.66 ms) puts a water-hammer
+    # hump into P2 that falls back as the strike comes and can outrank the rebound spike after it; the
+    # strike then lies beyond the 0.45 ms searched past the hump's onset, and a P1 crest 1.9 ms early
+    # was taken (every strike 402 samples early, impact velocity +22 %). Where P2 falls from the spike
+    # taken and rises again within SECOND_RISE_S, P1 is also searched on to 0.45 ms past that second
+    # rise's trough; the sharpest curvature-free kink there replaces the pick if it is
+    # SECOND_RISE_HINGE_RATIO times the pick's and significant (6 σ). A pick cut off by the floor is
+    # kept (its own statistic cancels; P_in 8 MPa has a P1 spike crest 0.78 ms after the strike).
+    second = set()               # strikes timed past a second rise of P2 (left alone by the third pass)
+    info["p1_kink_second_rise"] = 0
+    if peaks is not None:
+        rise_len = int(round(SECOND_RISE_S * fs))
+        for i, (k, troughs, w) in list(picks.items()):
+            if floor_clipped(k) or k - w0 - L_h < 0 or k + w0 + L_h + 1 > n:
+                continue
+            pk_i = int(peaks[i])
+            t2 = second_rise(p2, pk_i, float(p2[pk_i]) - floor_read, rise_len, 2 * sm + 1)
+            start, stop = spans[i]
+            stop2 = min(n - gap, t2 + after) if t2 is not None else stop
+            a_, b_ = stop - w0, stop2
+            if b_ <= stop or a_ - L_h < 0 or b_ + L_h + 1 > n:
+                continue
+            h_k = float(hinge_jumps(p1[k - w0 - L_h:k + w0 + L_h + 1], L_h).min())
+            hj = hinge_jumps(p1[a_ - L_h:b_ + L_h + 1], L_h)           # knees a_ … b_
+            j = int(np.argmin(hj))
+            if hj[j] <= SECOND_RISE_HINGE_RATIO * min(h_k, 0.0) and hj[j] <= -6.0 * sig_h:
+                picks[i] = (a_ + j, troughs + [(a_ + j, float(hj[j]))], w0)
+                spans[i] = (start, stop2)
+                second.add(i)
+                info["p1_kink_second_rise"] += 1
     span_hinge = {}              # strike -> (first knee sample, hinge statistic over the searched span)
     for i, (k, troughs, w) in list(picks.items()):
         options = [(t, sharp, w) for t, sharp in troughs]
@@ -787,13 +832,15 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # P1, the ringing drop ~0.3 ms after the strike can be the sharper trough) is replaced by an
     # earlier significant trough, of any slope window, that fits the median delay, if one does.
     # "Much": beyond 4 robust σ of the delays, and at least 0.1 ms.
-    if len(picks) >= 5:
-        delay = np.array([o_int[i] - k for i, (k, _, _) in picks.items()], dtype=float)
+    if len(picks) - len(second) >= 5:
+        delay = np.array([o_int[i] - k for i, (k, _, _) in picks.items() if i not in second], dtype=float)
         d_med = float(np.median(delay))
         band = max(4.0 * 1.4826 * float(np.median(np.abs(delay - d_med))), 1e-4 * fs)
         info["p1_kink_delay_s"] = d_med / fs
         info["p1_kink_delay_band_s"] = band / fs
         for i, (k, troughs, w) in list(picks.items()):
+            if i in second:                         # timed past the second rise, not from this onset
+                continue
             if o_int[i] - k >= d_med - band:        # the failure is a late pick: a delay too short
                 continue
             # the significant troughs of every slope window, shortest window first
@@ -854,6 +901,28 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         onset_std[missing] = np.maximum(onset_std[missing], info["p1_kink_delay_s"] * fs)
     info["untimed"] = untimed
     return onset, onset_std, criterion, info
+
+
+def second_rise(p2: np.ndarray, peak: int, height: float, length: int, size: int) -> int | None:
+    """Sample of the trough before a second rise of P2 after a spike's ``peak``, or None.
+
+    A rear cavity refilled before the strike puts a water-hammer hump into P2 that can be taken for
+    the rebound spike: P2 then falls from it (by 30 % of the spike's ``height`` at least) and rises
+    again (by 25 % of it) as the piston rebounds. Looked for over ``length`` samples after the peak
+    on P2 smoothed over ``size`` samples; the trough is the lowest sample before the second rise.
+    """
+    a, b = peak, min(p2.size, peak + length)
+    if b - a < 3 or not height > 0:
+        return None
+    h = size // 2
+    lo = max(0, a - h)
+    seg = ndimage.uniform_filter1d(p2[lo:min(p2.size, b + h)], size=size, mode="nearest")[a - lo:b - lo]
+    run_min = np.minimum.accumulate(seg)
+    rose = ((seg[0] - run_min) >= 0.3 * height) & ((seg - run_min) >= 0.25 * height)
+    if not rose.any():
+        return None
+    j = int(np.argmax(rose))
+    return a + int(np.argmin(seg[:j + 1]))
 
 
 def _p1_troughs(p1, start: int, o: int, gap: int, w: int, jump_thr: float, w0: int):
