@@ -93,8 +93,10 @@ def test_a_mistimed_strike_in_mid_recording_is_warned_of(run):
     assert res.summary["warnings"] == texts
 
 
-def test_a_doubled_spike_is_warned_of_by_its_onset_fit(model):
-    """A second spike 0.47 ms after a constructed strike: the onset fit is off and says so (σ 30 samples)."""
+def test_a_doubled_spike_is_timed_on_its_first_rise(model):
+    """A second spike 0.47 ms after a constructed strike: its dip below 40 % of the doubled height put the
+    edge's 40 % mark on the second rise, and the onset fit came out 56 samples early (σ 30 samples, warned
+    of). The 40 % mark is now taken on the rise out of the floor: timed to the sample, no warning."""
     cr = constructed_recording(model, n_cycles=12, variation=0.05, seed=2)
     ch = {c: cr.recording[c].copy() for c in CHANNELS}
     s, T = cr.strikes[5], cr.strikes[6] - cr.strikes[5]
@@ -102,9 +104,26 @@ def test_a_doubled_spike_is_warned_of_by_its_onset_fit(model):
     p = ch["P2"]
     p[k:k + 600] += p[s:s + 600] - p[s]
     res, texts = _quiet(ch, cr.recording.fs, load_params())
+    assert not [t for t in texts if "reports a timing σ" in t], texts
+    assert np.min(np.abs(res.strikes - s)) <= 1
+
+
+def test_an_onset_fit_that_is_off_is_warned_of(model):
+    """P2 creeping up by 30 % of the spike's height over the 0.6 ms before one constructed strike: the
+    onset fit is 107 samples early and says so (σ 0.156 ms against the strikes' median)."""
+    cr = constructed_recording(model, n_cycles=12, variation=0.05, seed=2)
+    ch = {c: cr.recording[c].copy() for c in CHANNELS}
+    s = cr.strikes[5]
+    p = ch["P2"]
+    n = int(0.6e-3 * cr.recording.fs)
+    h = p[s + 60] - p[s]
+    p[s - n:s] += np.linspace(0.0, 0.3 * h, n)
+    p[s:s + 60] += 0.3 * h * (1.0 - np.arange(60) / 60)
+    res, texts = _quiet(ch, cr.recording.fs, load_params())
     found = [t for t in texts if "reports a timing σ" in t]
     assert len(found) == 1, texts
     bad = res.strikes[np.argmin(np.abs(res.strikes - s))]
+    assert abs(bad - s) > 50
     assert f"strike at {bad / cr.recording.fs:.4f} s" in found[0]
 
 

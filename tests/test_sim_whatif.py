@@ -90,6 +90,49 @@ def test_closed_loop_with_the_rear_chamber_on_supply_at_the_strike():
                                                                        rel=1e-3)
 
 
+@pytest.fixture(scope="module")
+def braking_at_twice_the_supply():
+    """delta 0.051 mm, P_out 2.5 MPa: the rear chamber brakes the return stroke at up to 46 MPa on a 16.2 MPa
+    supply, and the median of P2 above the middle of its 5-95 % range is 31.5 MPa, twice P1's."""
+    with pytest.warns(DrillprocWarning, match="spool never travels from one end stop to the other"):
+        sim = simulate(duration=0.5, overrides={**LATE_SWITCH, "delta": 5.1e-5, "P_out": 2.5e6})
+    assert sim.success, sim.message
+    return sim
+
+
+def test_braking_at_twice_the_supply_is_not_a_unit_error(braking_at_twice_the_supply):
+    """analyse refused this as "P2 (31.5 MPa) is 2.08x that of P1 (15.1 MPa) ... probably in the wrong unit";
+    the high level is now the median above P2's two-state split where that is lower (16.2 MPa, the supply). Its rebound
+    spike runs on into the braking peak, whose dip below 40 % of the whole height then put the strikes 35
+    samples early (+0.30 %); the 40 % mark is taken on the rise itself: +3.6e-5."""
+    from pipeline.analysis.metrics import high_level
+
+    sim = braking_at_twice_the_supply
+    rec = sim.recording
+    assert high_level(rec["P2"]) == pytest.approx(sim.params.P_in, rel=0.1)
+    assert np.percentile(rec["P2"], 99) > 2.5 * sim.params.P_in           # the braking peaks are there
+    res = analyse(rec, sim.params, sensitivity=False)
+    truth = rec.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
+@pytest.mark.parametrize("channel, factor", [("P2", 1e3), ("P2", 1e6), ("P2", 0.1), ("P2", 1 / 6.89476),
+                                             ("P2", 6894.76), ("P1", 10.0), ("P1", 1 / 6.89476)])
+def test_a_unit_error_beside_braking_peaks_is_still_refused(braking_at_twice_the_supply, channel, factor):
+    """kPa labelled psi (1/6.89) on the braking P2 would give a ratio of 3.3 against the old high level's
+    2.08 x 1/6.89: a unit check that only widened its limit beyond 2.08 would have passed it."""
+    from pipeline.errors import AnalysisError
+
+    sim = braking_at_twice_the_supply
+    rec = sim.recording
+    chans = {c: rec[c] * (factor if c == channel else 1.0) for c in ("P1", "P2", "P3", "P4")}
+    with pytest.raises(AnalysisError, match=rf"the high level of {channel} .* {channel} is probably in the wrong unit"):
+        analyse(Recording(chans, rec.fs, synthetic=True), sim.params, sensitivity=False)
+
+
 def test_closed_loop_when_the_rear_chamber_refills_before_the_strike():
     """P_out 2.9 MPa with a late switch (a random what-if point): the rear chamber's cavity refills 0.35 ms
     before the strike, beyond the 0.3 ms searched past the P2 onset, and a P1 crest 1.7 ms earlier was

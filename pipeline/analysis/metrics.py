@@ -193,11 +193,16 @@ def segment_extrema(x: np.ndarray, starts: np.ndarray, stops: np.ndarray):
 
 
 def high_level(x: np.ndarray, max_samples: int = 250_000) -> float:
-    """Level of a chamber's high state: the median of the samples above the middle of its 5-95 % range, Pa.
+    """Level of a chamber's high state: the median of the samples above the middle of its 5-95 % range
+    or above the split between its two states (:func:`two_level_split`), whichever is lower, Pa.
 
     Both piston chambers are connected to the supply for part of every cycle (P1 in the return
     stroke, P2 in the forward stroke), so this is close to the supply pressure for either: within
     ±10 % of it on the simulator at 14-24 MPa supply and on the constructed cycles at 12-25 MPa.
+    Tall braking peaks lift the middle of the range above the supply state itself: with a late
+    spool switch (δ = 0.051 mm, P_out 2.5 MPa, P_in 16.2 MPa) P2 spends half the cycle at 14-18 MPa
+    and peaks at 46 MPa, the middle was 18.4 MPa and the median above it 31.5 MPa, twice P1's 15.1,
+    which the level check refused as a unit error; the two-state split lies below the supply state.
     NaN if ``x`` holds no finite sample.
     """
     y = np.asarray(x[:: max(1, x.size // max_samples)], dtype=np.float64)
@@ -205,7 +210,29 @@ def high_level(x: np.ndarray, max_samples: int = 250_000) -> float:
     if y.size == 0:
         return float("nan")
     lo, hi = np.percentile(y, [5, 95])
-    return float(np.median(y[y >= 0.5 * (lo + hi)]))
+    return float(np.median(y[y >= min(0.5 * (lo + hi), two_level_split(y))]))
+
+
+def two_level_split(x: np.ndarray, bins: int = 256) -> float:
+    """The level that splits ``x`` best into two states (Otsu's threshold on its 1-99 % histogram).
+
+    A piston chamber spends most of each cycle either vented (near the return pressure or the
+    cavitation floor) or on supply; the split lies between those states whatever the height of the
+    short spikes. Returns +inf for a constant signal.
+    """
+    lo, hi = np.percentile(x, [1, 99])
+    if not hi > lo:
+        return math.inf
+    counts, edges = np.histogram(x, bins=bins, range=(lo, hi))
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    w0 = np.cumsum(counts)[:-1].astype(float)
+    w1 = float(counts.sum()) - w0
+    m0 = np.cumsum(counts * centres)[:-1]
+    m1 = float((counts * centres).sum()) - m0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = w0 * w1 * (m0 / w0 - m1 / w1) ** 2
+    between = np.where((w0 > 0) & (w1 > 0), between, -1.0)
+    return float(edges[1:-1][int(np.argmax(between))])
 
 
 #: A measured chamber at the floor reads the floor plus the sensor's noise and zero offset, so about

@@ -54,7 +54,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from .metrics import CAVITATION_PA
+from .metrics import CAVITATION_PA, two_level_split
 
 logger = logging.getLogger("drillproc")
 
@@ -223,28 +223,6 @@ def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0,
     idx = np.concatenate([f[0] for f in found])
     out[idx] = np.concatenate([f[1] for f in found])
     return out, int(idx.size)
-
-
-def two_level_split(x: np.ndarray, bins: int = 256) -> float:
-    """The level that splits ``x`` best into two states (Otsu's threshold on its 1-99 % histogram).
-
-    A piston chamber spends most of each cycle either vented (near the return pressure or the
-    cavitation floor) or on supply; the split lies between those states whatever the height of the
-    short spikes. Returns +inf for a constant signal.
-    """
-    lo, hi = np.percentile(x, [1, 99])
-    if not hi > lo:
-        return math.inf
-    counts, edges = np.histogram(x, bins=bins, range=(lo, hi))
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    w0 = np.cumsum(counts)[:-1].astype(float)
-    w1 = float(counts.sum()) - w0
-    m0 = np.cumsum(counts * centres)[:-1]
-    m1 = float((counts * centres).sum()) - m0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        between = w0 * w1 * (m0 / w0 - m1 / w1) ** 2
-    between = np.where((w0 > 0) & (w1 > 0), between, -1.0)
-    return float(edges[1:-1][int(np.argmax(between))])
 
 
 def _bridge_gaps(x: np.ndarray, finite: np.ndarray) -> np.ndarray:
@@ -527,20 +505,14 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         fl = W.min(axis=1)
         hgt = W[:, -1] - fl
         floor[ok2] = fl
-        for frac, dst in ((0.1, r10), (0.4, r40)):
-            below = W < (fl + frac * hgt)[:, None]
-            last = W.shape[1] - 1 - np.argmax(below[:, ::-1], axis=1)
-            dst[ok2] = a2[ok2] + np.where(below.any(axis=1), last + 1, 0)
+        e10, e40 = _edge_marks(W, fl, hgt)
+        r10[ok2], r40[ok2] = a2[ok2] + e10, a2[ok2] + e40
     for i in np.flatnonzero(~ok2):
         a = max(0, pk[i] - back)
         w = xs.window(a, pk[i] + 1)
         floor[i] = w.min()
-        height = w[-1] - floor[i]
-        # last samples below 10 % / 40 % of the height, walking back from the peak
-        below10 = np.flatnonzero(w < floor[i] + 0.1 * height)
-        below40 = np.flatnonzero(w < floor[i] + 0.4 * height)
-        r10[i] = a + (int(below10[-1]) + 1 if below10.size else 0)
-        r40[i] = a + (int(below40[-1]) + 1 if below40.size else 0)
+        e10, e40 = _edge_marks(w[None, :], np.array([floor[i]]), np.array([w[-1] - floor[i]]))
+        r10[i], r40[i] = a + e10[0], a + e40[0]
     # rough knee by extrapolating the 10 %-40 % edge down to the floor, then the broken-line fit
     span = np.maximum(r40 - r10, 1)
     rough = r10 - np.rint(span / 3.0).astype(np.int64)
@@ -594,6 +566,25 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
                            prominence_pa=(xs.at(pk) - floor)[ok][order], period_s=period, noise_pa=sigma,
                            n_outliers_replaced=n_out, rejected=rejected, thresholds=thresholds,
                            observed=observed, cleaned=x, criterion=criterion[order])
+
+
+def _edge_marks(W: np.ndarray, fl: np.ndarray, hgt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rising edge of each spike window ``W`` (rows ending at the peak): offsets of the first sample
+    after the last one below 10 % of the height ``hgt`` over the floor ``fl``, and of the first sample
+    from there on at 40 % of it or above (0 where nothing lies below 10 %).
+
+    The 40 % mark is taken on the rise that leaves 10 %, not walking back from the peak: a rebound
+    spike that runs on into a braking peak (late switch, δ = 0.051 mm: a rise to 30 MPa, a dip to
+    22.5 MPa and the peak of 40 MPa 1.2 ms after the strike) dips below 40 % of the whole height, and
+    the last sample below it lay 0.48 ms after the strike: the extrapolated knee came out 35 samples
+    early (impact velocity +0.30 %). On a spike that rises at once both rules agree.
+    """
+    n = W.shape[1]
+    below = W < (fl + 0.1 * hgt)[:, None]
+    e10 = np.where(below.any(axis=1), n - np.argmax(below[:, ::-1], axis=1), 0)
+    above = (W >= (fl + 0.4 * hgt)[:, None]) & (np.arange(n)[None, :] >= e10[:, None])
+    e40 = np.where(above.any(axis=1), np.argmax(above, axis=1), 0)
+    return e10, e40
 
 
 def slope_jumps(y: np.ndarray, w: int) -> np.ndarray:
