@@ -72,6 +72,34 @@ def test_closed_loop_when_the_front_chamber_empties_at_the_strike(noise_pa):
                                                                        rel=1e-3)
 
 
+@pytest.fixture(scope="module")
+def supply_8mpa():
+    with pytest.warns(DrillprocWarning, match="accumulator takes no oil"):
+        return simulate(duration=0.5, overrides={"P_in": 8e6})
+
+
+@pytest.mark.parametrize("seed, contested", [(0, False), (2, True), (6, False)])
+def test_a_kink_cut_off_by_the_floor_wins_over_a_sharper_crest(supply_8mpa, seed, contested):
+    """P_in 8 MPa with 0.2 MPa noise, other noise draws than the test above: the crest of the P1 spike 0.78 ms
+    after the strike out-sharpened the kink cut off by the floor on 6-8 of 12 strikes, and the third pass took
+    their delay for the recording's (163-165 samples late, impact velocity -2.4 / -1.7 / -2.6 %, silently).
+    With the spool's A_v2 faces moving oil (a model term under way) that crest is sharper, and seed 1 failed
+    too (-2.1 %). A significant trough cut off by the floor is now taken: +4.5e-4 / +5.1e-4 / -2e-5. Seed 2
+    keeps one strike 17 samples early, on a noise kink before the drop, and warns of its timing σ."""
+    sim = supply_8mpa
+    rec = _noisy(sim.recording, 2e5, seed)
+    if contested:
+        with pytest.warns(DrillprocWarning, match=r"onset fit of the strike at 0\.2005 s reports a timing σ"):
+            res = analyse(rec, sim.params, sensitivity=False)
+    else:
+        res = analyse(rec, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 20
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
 LATE_SWITCH = {"P_in": 16.21e6, "Q_in": 2.032e-3, "m_p": 7.015, "K_rock": 7.622e8, "delta": 5.627e-5, "d_1": 0.01928,
                "d_2": 0.01928, "P_out": 2.564e6, "P_h0": 5.316e6, "V_H0": 4.376e-4, "s_v": 4.633e-3}
 

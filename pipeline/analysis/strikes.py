@@ -751,13 +751,31 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         level = float(np.median(before_k))
         if not (float(np.median(after_k)) <= floor_pa + clip_tol and level > floor_pa + 2.0 * clip_tol):
             return 0
-        half = np.flatnonzero(p1[k:k + w0] <= 0.5 * (level + floor_pa))
+        half = np.flatnonzero(p1[k:k + 2 * w0] <= 0.5 * (level + floor_pa))
         return max(2 * int(half[0]) + 1, 4) if half.size else 0
 
     L_h = max(3 * w0, int(round(HINGE_HALF_WINDOW_S * fs)))
     sig_h = sigma1 * float(np.linalg.norm(_hinge_filter(L_h)))     # noise of the hinge statistic
     info["p1_hinge_half_window_s"] = L_h / fs
     info["p1_hinge_noise_pa_per_s"] = sig_h * fs
+    # A kink cut off by the floor is the strike's own signature (only the rebound empties the front chamber
+    # within a few samples, from a level well above the floor): where the first pass chose another trough
+    # but one of the significant troughs of any slope window is cut off so, that one is taken. With the
+    # spool's A_v2 faces moving oil (a model term the simulator may gain) the P1 spike 0.78 ms after the
+    # strike at P_in 8 MPa is sharper, and with 0.2 MPa noise it won 6 of 10 strikes; the third pass then
+    # took its delay for the recording's (every such strike 156-161 samples late, impact velocity -2.1 %).
+    info["p1_kink_clipped_taken"] = 0
+    for i, (k, troughs, w) in list(picks.items()):
+        if floor_clipped(k):
+            continue
+        options = list(troughs)
+        for w_, thr_ in zip(ladder, thresholds):
+            found = _p1_troughs(p1, *spans[i], gap, w_, thr_, w0) if w_ != w else None
+            options += found[1] if found else []
+        clipped = sorted({t for t, _ in options if floor_clipped(t)})
+        if clipped:
+            picks[i] = (clipped[0], troughs, w0)
+            info["p1_kink_clipped_taken"] += 1
     # A cavity refilled long before the strike (late switch, P_out 2.7 MPa: 0.66 ms) puts a water-hammer
     # hump into P2 that falls back as the strike comes and can outrank the rebound spike after it; the
     # strike then lies beyond the 0.45 ms searched past the hump's onset, and a P1 crest 1.9 ms early
