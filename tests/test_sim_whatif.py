@@ -100,6 +100,22 @@ def test_a_kink_cut_off_by_the_floor_wins_over_a_sharper_crest(supply_8mpa, seed
                                                                        rel=1e-3)
 
 
+@pytest.mark.parametrize("supply", [7e6, 7.5e6])
+def test_a_rebound_spike_weaker_than_the_next_rise(supply):
+    """P_in 7-7.5 MPa (below the precharge): a 6.6 MPa rebound spike back at the floor 0.72 ms after the
+    strike, then a higher rise that won the spike search and, its onset not at the floor, timed every
+    strike 156-165 samples late (impact velocity -0.33 / -0.53 %). The floor interval before a hump that
+    precedes the onset is searched for P1's kink cut off by the floor: -3e-6 / +3.7e-5, within a sample."""
+    with pytest.warns(DrillprocWarning, match="accumulator takes no oil"):
+        sim = simulate(duration=0.5, overrides={"P_in": supply})
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
 LATE_SWITCH = {"P_in": 16.21e6, "Q_in": 2.032e-3, "m_p": 7.015, "K_rock": 7.622e8, "delta": 5.627e-5, "d_1": 0.01928,
                "d_2": 0.01928, "P_out": 2.564e6, "P_h0": 5.316e6, "V_H0": 4.376e-4, "s_v": 4.633e-3}
 

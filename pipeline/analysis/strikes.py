@@ -776,6 +776,47 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         if clipped:
             picks[i] = (clipped[0], troughs, w0)
             info["p1_kink_clipped_taken"] += 1
+    # A rebound spike weaker than the rise that follows it (P_in 7-7.5 MPa, below the precharge: a 6.6 MPa
+    # spike back at the floor 0.72 ms after the strike, then a rise to ~10 MPa) loses to that rise, whose
+    # onset is no strike and is not at the floor (the spike's tail precedes it): every strike 156-158
+    # samples late (impact velocity -0.33 %). Where P2 rose from the floor into a hump of at least 25 %
+    # of the spike's height within SECOND_RISE_S before the onset, that hump's floor interval is searched
+    # too, and a significant P1 trough there cut off by the floor (the rebound's own signature) is taken.
+    preceded = set()             # strikes timed before an earlier hump of P2 (left alone by the third pass)
+    info["p1_kink_before_hump"] = 0
+    if peaks is not None:
+        rise_len = int(round(SECOND_RISE_S * fs))
+        for i in idx[~at_floor]:
+            o = int(o_int[i]) - gap
+            a = max(0, o - rise_len)
+            if o - a < 2 * m:
+                continue
+            seg = ndimage.uniform_filter1d(p2[a:o], size=2 * sm + 1, mode="nearest")
+            j = int(np.argmax(seg))
+            height = float(p2[int(peaks[i])]) - float(p2[o])
+            if not seg[j] - floor_read >= max(tol, 0.25 * height):
+                continue
+            at = np.flatnonzero(np.abs(seg[:j] - floor_read) <= tol)
+            if not at.size:
+                continue
+            h0 = a + int(at[-1]) + 1                            # where P2 left the floor into the hump
+            lo = max(0, h0 - back)
+            seg2 = ndimage.uniform_filter1d(p2[lo:h0], size=2 * sm + 1, mode="nearest")
+            off = np.flatnonzero(np.abs(seg2 - floor_read) > tol)
+            start = lo + (int(off[-1]) + 1 if off.size else 0)
+            if h0 - start < m:
+                continue
+            stop = min(n - gap, h0 + after)
+            options = []
+            for w_, thr_ in zip(ladder, thresholds):
+                found = _p1_troughs(p1, start, stop, gap, w_, thr_, w0)
+                options += found[1] if found else []
+            clipped = sorted({t for t, _ in options if floor_clipped(t)})
+            if clipped:
+                picks[i] = (clipped[0], options, w0)
+                spans[i] = (start, stop)
+                preceded.add(i)
+                info["p1_kink_before_hump"] += 1
     # A cavity refilled long before the strike (late switch, P_out 2.7 MPa: 0.66 ms) puts a water-hammer
     # hump into P2 that falls back as the strike comes and can outrank the rebound spike after it; the
     # strike then lies beyond the 0.45 ms searched past the hump's onset, and a P1 crest 1.9 ms early
@@ -841,14 +882,15 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # P1, the ringing drop ~0.3 ms after the strike can be the sharper trough) is replaced by an
     # earlier significant trough, of any slope window, that fits the median delay, if one does.
     # "Much": beyond 4 robust σ of the delays, and at least 0.1 ms.
-    if len(picks) - len(second) >= 5:
-        delay = np.array([o_int[i] - k for i, (k, _, _) in picks.items() if i not in second], dtype=float)
+    if len(picks) - len(second | preceded) >= 5:
+        delay = np.array([o_int[i] - k for i, (k, _, _) in picks.items() if i not in second | preceded],
+                         dtype=float)
         d_med = float(np.median(delay))
         band = max(4.0 * 1.4826 * float(np.median(np.abs(delay - d_med))), 1e-4 * fs)
         info["p1_kink_delay_s"] = d_med / fs
         info["p1_kink_delay_band_s"] = band / fs
         for i, (k, troughs, w) in list(picks.items()):
-            if i in second:                         # timed past the second rise, not from this onset
+            if i in second or i in preceded:        # not timed from this onset
                 continue
             if o_int[i] - k >= d_med - band:        # the failure is a late pick: a delay too short
                 continue
