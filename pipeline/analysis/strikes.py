@@ -40,7 +40,11 @@ threshold is derived from the recording itself:
    side) is taken if it exceeds 6 σ of its noise; otherwise the P2 onset stays. Among the
    significant troughs the kink is told from the crest of P1's ringing by its slope jump with
    the local curvature fitted alongside (:func:`hinge_jumps`); a floor level below −0.09 MPa
-   (a negative zero offset of P2) counts as the floor.
+   (a negative zero offset of P2) counts as the floor. A significant trough cut off by the floor (P1
+   emptied within a few samples: only the rebound does that) is preferred. Where P2 falls from the
+   spike taken and rises again within 1 ms (a refill's water hammer taken for the rebound spike), P1 is
+   also searched past that second rise; where P2 rose from the floor into a hump within 1 ms before an
+   onset not at the floor (a rebound spike weaker than the rise after it), that hump's floor interval is.
    :attr:`StrikeDetection.criterion` says which rule timed each strike.
 """
 
@@ -76,8 +80,9 @@ P1_KINK_MIN_FS = 3 / 6.0e-5
 #: the strike; searched only before the onset, the kink was missed and the floor's entry taken instead
 #: (every strike 1.1 ms early, impact velocity +17.7 %). With a late
 #: spool switch and P_out 2.9 MPa the cavity refilled 0.35 ms before the strike and a P1 crest 1.7 ms
-#: early was taken (impact velocity +22 %): 0.45 ms. (At 0.68 ms, P_out 2.7 MPa, it still is: README,
-#: Known limitations; searching on to the spike's peak instead mistimed noisy low-pressure strikes.)
+#: early was taken (impact velocity +22 %): 0.45 ms. (Searching on to the spike's peak instead
+#: mistimed noisy low-pressure strikes; a cavity refilled earlier still, 0.66 ms at P_out 2.7 MPa, is
+#: found past P2's second rise: SECOND_RISE_S.)
 P1_KINK_AFTER_ONSET_S = 4.5e-4
 
 #: How long after the P2 spike's peak a second rise is looked for, s (:func:`second_rise`). With a
@@ -743,8 +748,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         # every strike 160 samples late, impact velocity -3.8 %). Smooth ringing never drops to the
         # floor that fast, so such a pick, significant at the slope windows, stays.
         # Judged on medians (noise): P1 over w0 samples before the pick well above the floor, over
-        # w0 samples from w0 after it at the floor. Returns the samples from the pick to the end of its
-        # drop (twice the way to half of it; 0: not cut off by the floor).
+        # w0 samples from w0 after it at the floor, and half the drop reached within 2·w0 samples (w0: a
+        # pick 8 samples before a noisy drop, 0.2 MPa, was not "cut off", and its timing was called
+        # contested). Returns the samples from the pick to the end of its drop (twice the way to half
+        # of it; 0: not cut off by the floor).
         before_k, after_k = p1[max(0, k - w0):k], p1[k + w0:k + 2 * w0]
         if before_k.size < w0 or after_k.size < w0:
             return 0
@@ -761,9 +768,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # A kink cut off by the floor is the strike's own signature (only the rebound empties the front chamber
     # within a few samples, from a level well above the floor): where the first pass chose another trough
     # but one of the significant troughs of any slope window is cut off so, that one is taken. With the
-    # spool's A_v2 faces moving oil (a model term the simulator may gain) the P1 spike 0.78 ms after the
-    # strike at P_in 8 MPa is sharper, and with 0.2 MPa noise it won 6 of 10 strikes; the third pass then
-    # took its delay for the recording's (every such strike 156-161 samples late, impact velocity -2.1 %).
+    # strike at P_in 8 MPa with 0.2 MPa noise, the crest of the P1 spike 0.78 ms later won 6-8 of 12
+    # strikes for 3 of 8 noise draws, and the third pass then took its delay for the recording's (163-165
+    # samples late, impact velocity -1.7 to -2.6 %); with the spool's A_v2 faces moving oil (a model term
+    # the simulator may gain) that crest is sharper, and the draw the tests used failed too (-2.1 %).
     info["p1_kink_clipped_taken"] = 0
     for i, (k, troughs, w) in list(picks.items()):
         if floor_clipped(k):
