@@ -72,6 +72,50 @@ def test_closed_loop_when_the_front_chamber_empties_at_the_strike(noise_pa):
                                                                        rel=1e-3)
 
 
+@pytest.fixture(scope="module")
+def supply_8mpa():
+    with pytest.warns(DrillprocWarning, match="accumulator takes no oil"):
+        return simulate(duration=0.5, overrides={"P_in": 8e6})
+
+
+@pytest.mark.parametrize("seed, contested", [(0, False), (2, True), (6, False)])
+def test_a_kink_cut_off_by_the_floor_wins_over_a_sharper_crest(supply_8mpa, seed, contested):
+    """P_in 8 MPa with 0.2 MPa noise, other noise draws than the test above: the crest of the P1 spike 0.78 ms
+    after the strike out-sharpened the kink cut off by the floor on 6-8 of 12 strikes, and the third pass took
+    their delay for the recording's (163-165 samples late, impact velocity -2.4 / -1.7 / -2.6 %, silently).
+    With the spool's A_v2 faces moving oil (a model term under way) that crest is sharper, and seed 1 failed
+    too (-2.1 %). A significant trough cut off by the floor is now taken: +4.5e-4 / +5.1e-4 / -2e-5. Seed 2
+    keeps one strike 17 samples early, on a noise kink before the drop, and warns of its timing σ."""
+    sim = supply_8mpa
+    rec = _noisy(sim.recording, 2e5, seed)
+    if contested:
+        with pytest.warns(DrillprocWarning, match=r"onset fit of the strike at 0\.2005 s reports a timing σ"):
+            res = analyse(rec, sim.params, sensitivity=False)
+    else:
+        res = analyse(rec, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 20
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
+@pytest.mark.parametrize("supply", [7e6, 7.5e6])
+def test_a_rebound_spike_weaker_than_the_next_rise(supply):
+    """P_in 7-7.5 MPa (below the precharge): a 6.6 MPa rebound spike back at the floor 0.72 ms after the
+    strike, then a higher rise that won the spike search and, its onset not at the floor, timed every
+    strike 156-165 samples late (impact velocity -0.33 / -0.53 %). The floor interval before a hump that
+    precedes the onset is searched for P1's kink cut off by the floor: -3e-6 / +3.7e-5, within a sample."""
+    with pytest.warns(DrillprocWarning, match="accumulator takes no oil"):
+        sim = simulate(duration=0.5, overrides={"P_in": supply})
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
 LATE_SWITCH = {"P_in": 16.21e6, "Q_in": 2.032e-3, "m_p": 7.015, "K_rock": 7.622e8, "delta": 5.627e-5, "d_1": 0.01928,
                "d_2": 0.01928, "P_out": 2.564e6, "P_h0": 5.316e6, "V_H0": 4.376e-4, "s_v": 4.633e-3}
 
@@ -90,6 +134,49 @@ def test_closed_loop_with_the_rear_chamber_on_supply_at_the_strike():
                                                                        rel=1e-3)
 
 
+@pytest.fixture(scope="module")
+def braking_at_twice_the_supply():
+    """delta 0.051 mm, P_out 2.5 MPa: the rear chamber brakes the return stroke at up to 46 MPa on a 16.2 MPa
+    supply, and the median of P2 above the middle of its 5-95 % range is 31.5 MPa, twice P1's."""
+    with pytest.warns(DrillprocWarning, match="spool never travels from one end stop to the other"):
+        sim = simulate(duration=0.5, overrides={**LATE_SWITCH, "delta": 5.1e-5, "P_out": 2.5e6})
+    assert sim.success, sim.message
+    return sim
+
+
+def test_braking_at_twice_the_supply_is_not_a_unit_error(braking_at_twice_the_supply):
+    """analyse refused this as "P2 (31.5 MPa) is 2.08x that of P1 (15.1 MPa) ... probably in the wrong unit";
+    the high level is now the median above P2's two-state split where that is lower (16.2 MPa, the supply). Its rebound
+    spike runs on into the braking peak, whose dip below 40 % of the whole height then put the strikes 35
+    samples early (+0.30 %); the 40 % mark is taken on the rise itself: +3.6e-5."""
+    from pipeline.analysis.metrics import high_level
+
+    sim = braking_at_twice_the_supply
+    rec = sim.recording
+    assert high_level(rec["P2"]) == pytest.approx(sim.params.P_in, rel=0.1)
+    assert np.percentile(rec["P2"], 99) > 2.5 * sim.params.P_in           # the braking peaks are there
+    res = analyse(rec, sim.params, sensitivity=False)
+    truth = rec.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
+@pytest.mark.parametrize("channel, factor", [("P2", 1e3), ("P2", 1e6), ("P2", 0.1), ("P2", 1 / 6.89476),
+                                             ("P2", 6894.76), ("P1", 10.0), ("P1", 1 / 6.89476)])
+def test_a_unit_error_beside_braking_peaks_is_still_refused(braking_at_twice_the_supply, channel, factor):
+    """kPa labelled psi (1/6.89) on the braking P2 would give a ratio of 3.3 against the old high level's
+    2.08 x 1/6.89: a unit check that only widened its limit beyond 2.08 would have passed it."""
+    from pipeline.errors import AnalysisError
+
+    sim = braking_at_twice_the_supply
+    rec = sim.recording
+    chans = {c: rec[c] * (factor if c == channel else 1.0) for c in ("P1", "P2", "P3", "P4")}
+    with pytest.raises(AnalysisError, match=rf"the high level of {channel} .* {channel} is probably in the wrong unit"):
+        analyse(Recording(chans, rec.fs, synthetic=True), sim.params, sensitivity=False)
+
+
 def test_closed_loop_when_the_rear_chamber_refills_before_the_strike():
     """P_out 2.9 MPa with a late switch (a random what-if point): the rear chamber's cavity refills 0.35 ms
     before the strike, beyond the 0.3 ms searched past the P2 onset, and a P1 crest 1.7 ms earlier was
@@ -100,6 +187,29 @@ def test_closed_loop_when_the_rear_chamber_refills_before_the_strike():
     res = analyse(sim.recording, sim.params, sensitivity=False)
     truth = sim.recording.events["strikes"]
     assert res.summary["n_strikes"] == truth.size and np.max(np.abs(res.strikes - truth)) <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+
+
+REFILLED_EARLY = {"P_in": 14e6, "Q_in": 1.679e-3, "m_p": 8.467, "K_rock": 2.5e8, "delta": 1.133e-4, "d_1": 0.0185,
+                  "d_2": 0.0185, "P_out": 2.7e6, "P_h0": 9.465e6, "V_H0": 4.525e-4, "s_v": 4.375e-3}
+
+
+@pytest.mark.parametrize("overrides", [REFILLED_EARLY, {**REFILLED_EARLY, "K_rock": 3.95e8, "P_out": 2.9e6}],
+                         ids=["P_out=2.7MPa", "P_out=2.9MPa,P_in=14MPa"])
+def test_closed_loop_when_the_refill_hump_outranks_the_rebound_spike(overrides):
+    """P_out 2.7 MPa, late switch: the rear cavity refills 0.66 ms before the strike, and the refill's
+    water-hammer hump (9.5 MPa, back at the floor at the strike) outranked the rebound spike after it; the
+    strike lay beyond the 0.45 ms searched past the hump's onset and a P1 crest 1.96 ms early was taken
+    (every strike 402 samples early, impact velocity +23.6 %, silently; 380 samples, +22.2 % at 2.9 MPa).
+    P1 is now also searched past P2's second rise: -1.4e-4 / -0.9e-4. (The first strike, not yet
+    cavitated, keeps its P2 onset, 8 samples late, as before.)"""
+    sim = simulate(duration=0.5, overrides=overrides)
+    assert sim.success, sim.message
+    res = analyse(sim.recording, sim.params, sensitivity=False)
+    truth = sim.recording.events["strikes"]
+    assert res.summary["n_strikes"] == truth.size
+    assert np.max(np.abs(res.strikes - truth)[1:]) <= 2
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
                                                                        rel=1e-3)
 

@@ -40,7 +40,11 @@ threshold is derived from the recording itself:
    side) is taken if it exceeds 6 σ of its noise; otherwise the P2 onset stays. Among the
    significant troughs the kink is told from the crest of P1's ringing by its slope jump with
    the local curvature fitted alongside (:func:`hinge_jumps`); a floor level below −0.09 MPa
-   (a negative zero offset of P2) counts as the floor.
+   (a negative zero offset of P2) counts as the floor. A significant trough cut off by the floor (P1
+   emptied within a few samples: only the rebound does that) is preferred. Where P2 falls from the
+   spike taken and rises again within 1 ms (a refill's water hammer taken for the rebound spike), P1 is
+   also searched past that second rise; where P2 rose from the floor into a hump within 1 ms before an
+   onset not at the floor (a rebound spike weaker than the rise after it), that hump's floor interval is.
    :attr:`StrikeDetection.criterion` says which rule timed each strike.
 """
 
@@ -54,7 +58,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from .metrics import CAVITATION_PA
+from .metrics import CAVITATION_PA, two_level_split
 
 logger = logging.getLogger("drillproc")
 
@@ -76,9 +80,21 @@ P1_KINK_MIN_FS = 3 / 6.0e-5
 #: the strike; searched only before the onset, the kink was missed and the floor's entry taken instead
 #: (every strike 1.1 ms early, impact velocity +17.7 %). With a late
 #: spool switch and P_out 2.9 MPa the cavity refilled 0.35 ms before the strike and a P1 crest 1.7 ms
-#: early was taken (impact velocity +22 %): 0.45 ms. (At 0.68 ms, P_out 2.7 MPa, it still is: README,
-#: Known limitations; searching on to the spike's peak instead mistimed noisy low-pressure strikes.)
+#: early was taken (impact velocity +22 %): 0.45 ms. (Searching on to the spike's peak instead
+#: mistimed noisy low-pressure strikes; a cavity refilled earlier still, 0.66 ms at P_out 2.7 MPa, is
+#: found past P2's second rise: SECOND_RISE_S.)
 P1_KINK_AFTER_ONSET_S = 4.5e-4
+
+#: How long after the P2 spike's peak a second rise is looked for, s (:func:`second_rise`). With a
+#: late switch and P_out 2.7 MPa the rear cavity refills 0.66 ms before the strike: the refill's
+#: water hammer is a hump of ~9.5 MPa that falls back to the floor at the strike, and the rebound
+#: spike that follows (as high) lost to it; the hump's peak lies 0.33 ms before the strike.
+SECOND_RISE_S = 1.0e-3
+#: A kink found past a second rise replaces the pick before it only if its curvature-free slope jump
+#: (:func:`hinge_jumps`) is this many times the pick's: on the simulator the strongest hinge within
+#: 1.5 ms after a true kink is at most 0.68 of it (a cut-off kink aside, whose pick is kept), while
+#: the refilled strike's kink is 4.0 times the P1 crest taken before it.
+SECOND_RISE_HINGE_RATIO = 1.5
 
 
 #: Shortest data over which P2's two-state split (:func:`two_level_split`) is used, s: two cycles at
@@ -212,28 +228,6 @@ def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0,
     idx = np.concatenate([f[0] for f in found])
     out[idx] = np.concatenate([f[1] for f in found])
     return out, int(idx.size)
-
-
-def two_level_split(x: np.ndarray, bins: int = 256) -> float:
-    """The level that splits ``x`` best into two states (Otsu's threshold on its 1-99 % histogram).
-
-    A piston chamber spends most of each cycle either vented (near the return pressure or the
-    cavitation floor) or on supply; the split lies between those states whatever the height of the
-    short spikes. Returns +inf for a constant signal.
-    """
-    lo, hi = np.percentile(x, [1, 99])
-    if not hi > lo:
-        return math.inf
-    counts, edges = np.histogram(x, bins=bins, range=(lo, hi))
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    w0 = np.cumsum(counts)[:-1].astype(float)
-    w1 = float(counts.sum()) - w0
-    m0 = np.cumsum(counts * centres)[:-1]
-    m1 = float((counts * centres).sum()) - m0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        between = w0 * w1 * (m0 / w0 - m1 / w1) ** 2
-    between = np.where((w0 > 0) & (w1 > 0), between, -1.0)
-    return float(edges[1:-1][int(np.argmax(between))])
 
 
 def _bridge_gaps(x: np.ndarray, finite: np.ndarray) -> np.ndarray:
@@ -516,20 +510,14 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         fl = W.min(axis=1)
         hgt = W[:, -1] - fl
         floor[ok2] = fl
-        for frac, dst in ((0.1, r10), (0.4, r40)):
-            below = W < (fl + frac * hgt)[:, None]
-            last = W.shape[1] - 1 - np.argmax(below[:, ::-1], axis=1)
-            dst[ok2] = a2[ok2] + np.where(below.any(axis=1), last + 1, 0)
+        e10, e40 = _edge_marks(W, fl, hgt)
+        r10[ok2], r40[ok2] = a2[ok2] + e10, a2[ok2] + e40
     for i in np.flatnonzero(~ok2):
         a = max(0, pk[i] - back)
         w = xs.window(a, pk[i] + 1)
         floor[i] = w.min()
-        height = w[-1] - floor[i]
-        # last samples below 10 % / 40 % of the height, walking back from the peak
-        below10 = np.flatnonzero(w < floor[i] + 0.1 * height)
-        below40 = np.flatnonzero(w < floor[i] + 0.4 * height)
-        r10[i] = a + (int(below10[-1]) + 1 if below10.size else 0)
-        r40[i] = a + (int(below40[-1]) + 1 if below40.size else 0)
+        e10, e40 = _edge_marks(w[None, :], np.array([floor[i]]), np.array([w[-1] - floor[i]]))
+        r10[i], r40[i] = a + e10[0], a + e40[0]
     # rough knee by extrapolating the 10 %-40 % edge down to the floor, then the broken-line fit
     span = np.maximum(r40 - r10, 1)
     rough = r10 - np.rint(span / 3.0).astype(np.int64)
@@ -548,7 +536,7 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     if p1 is not None and onset.size:
         onset_p2 = onset
         onset, std, criterion, info = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset, std,
-                                                           fs, period, sigma, swing)
+                                                           fs, period, sigma, swing, peaks=pk[ok])
         untimed = info.pop("untimed", np.zeros(onset.size, dtype=bool))
         band = info.get("p1_kink_delay_band_s")
         if unconfirmed.any() and band is not None:
@@ -583,6 +571,25 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
                            prominence_pa=(xs.at(pk) - floor)[ok][order], period_s=period, noise_pa=sigma,
                            n_outliers_replaced=n_out, rejected=rejected, thresholds=thresholds,
                            observed=observed, cleaned=x, criterion=criterion[order])
+
+
+def _edge_marks(W: np.ndarray, fl: np.ndarray, hgt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rising edge of each spike window ``W`` (rows ending at the peak): offsets of the first sample
+    after the last one below 10 % of the height ``hgt`` over the floor ``fl``, and of the first sample
+    from there on at 40 % of it or above (0 where nothing lies below 10 %).
+
+    The 40 % mark is taken on the rise that leaves 10 %, not walking back from the peak: a rebound
+    spike that runs on into a braking peak (late switch, δ = 0.051 mm: a rise to 30 MPa, a dip to
+    22.5 MPa and the peak of 40 MPa 1.2 ms after the strike) dips below 40 % of the whole height, and
+    the last sample below it lay 0.48 ms after the strike: the extrapolated knee came out 35 samples
+    early (impact velocity +0.30 %). On a spike that rises at once both rules agree.
+    """
+    n = W.shape[1]
+    below = W < (fl + 0.1 * hgt)[:, None]
+    e10 = np.where(below.any(axis=1), n - np.argmax(below[:, ::-1], axis=1), 0)
+    above = (W >= (fl + 0.4 * hgt)[:, None]) & (np.arange(n)[None, :] >= e10[:, None])
+    e40 = np.where(above.any(axis=1), np.argmax(above, axis=1), 0)
+    return e10, e40
 
 
 def slope_jumps(y: np.ndarray, w: int) -> np.ndarray:
@@ -623,7 +630,7 @@ def hinge_jumps(y: np.ndarray, L: int) -> np.ndarray:
 
 def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onset_std: np.ndarray,
                          fs: float, period: float, sigma2: float, swing2: float,
-                         floor_pa: float = CAVITATION_PA):
+                         floor_pa: float = CAVITATION_PA, peaks: np.ndarray | None = None):
     """Re-time strikes whose rear chamber sits at the cavitation floor from the front chamber's kink.
 
     When the rear chamber has cavitated before the strike, its vapour must collapse before P2 can
@@ -647,6 +654,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         Noise standard deviation and 5-95 % swing of P2, Pa.
     floor_pa : float
         Cavitation floor, Pa gauge.
+    peaks : ndarray of int, shape (n_strikes,), optional
+        Sample of each P2 spike's maximum. If given, a spike followed by a second rise of P2
+        (:func:`second_rise`: the refill's water hammer taken for the rebound spike) has P1's kink
+        searched on to 0.45 ms past that rise's trough as well.
 
     Returns
     -------
@@ -737,21 +748,113 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         # every strike 160 samples late, impact velocity -3.8 %). Smooth ringing never drops to the
         # floor that fast, so such a pick, significant at the slope windows, stays.
         # Judged on medians (noise): P1 over w0 samples before the pick well above the floor, over
-        # w0 samples from w0 after it at the floor. Returns the samples from the pick to the end of its
-        # drop (twice the way to half of it; 0: not cut off by the floor).
+        # w0 samples from w0 after it at the floor, and half the drop reached within 2·w0 samples (w0: a
+        # pick 8 samples before a noisy drop, 0.2 MPa, was not "cut off", and its timing was called
+        # contested). Returns the samples from the pick to the end of its drop (twice the way to half
+        # of it; 0: not cut off by the floor).
         before_k, after_k = p1[max(0, k - w0):k], p1[k + w0:k + 2 * w0]
         if before_k.size < w0 or after_k.size < w0:
             return 0
         level = float(np.median(before_k))
         if not (float(np.median(after_k)) <= floor_pa + clip_tol and level > floor_pa + 2.0 * clip_tol):
             return 0
-        half = np.flatnonzero(p1[k:k + w0] <= 0.5 * (level + floor_pa))
+        half = np.flatnonzero(p1[k:k + 2 * w0] <= 0.5 * (level + floor_pa))
         return max(2 * int(half[0]) + 1, 4) if half.size else 0
 
     L_h = max(3 * w0, int(round(HINGE_HALF_WINDOW_S * fs)))
     sig_h = sigma1 * float(np.linalg.norm(_hinge_filter(L_h)))     # noise of the hinge statistic
     info["p1_hinge_half_window_s"] = L_h / fs
     info["p1_hinge_noise_pa_per_s"] = sig_h * fs
+    # A kink cut off by the floor is the strike's own signature (only the rebound empties the front chamber
+    # within a few samples, from a level well above the floor): where the first pass chose another trough
+    # but one of the significant troughs of any slope window is cut off so, that one is taken. With the
+    # strike at P_in 8 MPa with 0.2 MPa noise, the crest of the P1 spike 0.78 ms later won 6-8 of 12
+    # strikes for 3 of 8 noise draws, and the third pass then took its delay for the recording's (163-165
+    # samples late, impact velocity -1.7 to -2.6 %); with the spool's A_v2 faces moving oil (a model term
+    # the simulator may gain) that crest is sharper, and the draw the tests used failed too (-2.1 %).
+    info["p1_kink_clipped_taken"] = 0
+    for i, (k, troughs, w) in list(picks.items()):
+        if floor_clipped(k):
+            continue
+        options = list(troughs)
+        for w_, thr_ in zip(ladder, thresholds):
+            found = _p1_troughs(p1, *spans[i], gap, w_, thr_, w0) if w_ != w else None
+            options += found[1] if found else []
+        clipped = sorted({t for t, _ in options if floor_clipped(t)})
+        if clipped:
+            picks[i] = (clipped[0], troughs, w0)
+            info["p1_kink_clipped_taken"] += 1
+    # A rebound spike weaker than the rise that follows it (P_in 7-7.5 MPa, below the precharge: a 6.6 MPa
+    # spike back at the floor 0.72 ms after the strike, then a rise to ~10 MPa) loses to that rise, whose
+    # onset is no strike and is not at the floor (the spike's tail precedes it): every strike 156-158
+    # samples late (impact velocity -0.33 %). Where P2 rose from the floor into a hump of at least 25 %
+    # of the spike's height within SECOND_RISE_S before the onset, that hump's floor interval is searched
+    # too, and a significant P1 trough there cut off by the floor (the rebound's own signature) is taken.
+    preceded = set()             # strikes timed before an earlier hump of P2 (left alone by the third pass)
+    info["p1_kink_before_hump"] = 0
+    if peaks is not None:
+        rise_len = int(round(SECOND_RISE_S * fs))
+        for i in idx[~at_floor]:
+            o = int(o_int[i]) - gap
+            a = max(0, o - rise_len)
+            if o - a < 2 * m:
+                continue
+            seg = ndimage.uniform_filter1d(p2[a:o], size=2 * sm + 1, mode="nearest")
+            j = int(np.argmax(seg))
+            height = float(p2[int(peaks[i])]) - float(p2[o])
+            if not seg[j] - floor_read >= max(tol, 0.25 * height):
+                continue
+            at = np.flatnonzero(np.abs(seg[:j] - floor_read) <= tol)
+            if not at.size:
+                continue
+            h0 = a + int(at[-1]) + 1                            # where P2 left the floor into the hump
+            lo = max(0, h0 - back)
+            seg2 = ndimage.uniform_filter1d(p2[lo:h0], size=2 * sm + 1, mode="nearest")
+            off = np.flatnonzero(np.abs(seg2 - floor_read) > tol)
+            start = lo + (int(off[-1]) + 1 if off.size else 0)
+            if h0 - start < m:
+                continue
+            stop = min(n - gap, h0 + after)
+            options = []
+            for w_, thr_ in zip(ladder, thresholds):
+                found = _p1_troughs(p1, start, stop, gap, w_, thr_, w0)
+                options += found[1] if found else []
+            clipped = sorted({t for t, _ in options if floor_clipped(t)})
+            if clipped:
+                picks[i] = (clipped[0], options, w0)
+                spans[i] = (start, stop)
+                preceded.add(i)
+                info["p1_kink_before_hump"] += 1
+    # A cavity refilled long before the strike (late switch, P_out 2.7 MPa: 0.66 ms) puts a water-hammer
+    # hump into P2 that falls back as the strike comes and can outrank the rebound spike after it; the
+    # strike then lies beyond the 0.45 ms searched past the hump's onset, and a P1 crest 1.9 ms early
+    # was taken (every strike 402 samples early, impact velocity +22 %). Where P2 falls from the spike
+    # taken and rises again within SECOND_RISE_S, P1 is also searched on to 0.45 ms past that second
+    # rise's trough; the sharpest curvature-free kink there replaces the pick if it is
+    # SECOND_RISE_HINGE_RATIO times the pick's and significant (6 σ). A pick cut off by the floor is
+    # kept (its own statistic cancels; P_in 8 MPa has a P1 spike crest 0.78 ms after the strike).
+    second = set()               # strikes timed past a second rise of P2 (left alone by the third pass)
+    info["p1_kink_second_rise"] = 0
+    if peaks is not None:
+        rise_len = int(round(SECOND_RISE_S * fs))
+        for i, (k, troughs, w) in list(picks.items()):
+            if floor_clipped(k) or k - w0 - L_h < 0 or k + w0 + L_h + 1 > n:
+                continue
+            pk_i = int(peaks[i])
+            t2 = second_rise(p2, pk_i, float(p2[pk_i]) - floor_read, rise_len, 2 * sm + 1)
+            start, stop = spans[i]
+            stop2 = min(n - gap, t2 + after) if t2 is not None else stop
+            a_, b_ = stop - w0, stop2
+            if b_ <= stop or a_ - L_h < 0 or b_ + L_h + 1 > n:
+                continue
+            h_k = float(hinge_jumps(p1[k - w0 - L_h:k + w0 + L_h + 1], L_h).min())
+            hj = hinge_jumps(p1[a_ - L_h:b_ + L_h + 1], L_h)           # knees a_ … b_
+            j = int(np.argmin(hj))
+            if hj[j] <= SECOND_RISE_HINGE_RATIO * min(h_k, 0.0) and hj[j] <= -6.0 * sig_h:
+                picks[i] = (a_ + j, troughs + [(a_ + j, float(hj[j]))], w0)
+                spans[i] = (start, stop2)
+                second.add(i)
+                info["p1_kink_second_rise"] += 1
     span_hinge = {}              # strike -> (first knee sample, hinge statistic over the searched span)
     for i, (k, troughs, w) in list(picks.items()):
         options = [(t, sharp, w) for t, sharp in troughs]
@@ -787,13 +890,16 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # P1, the ringing drop ~0.3 ms after the strike can be the sharper trough) is replaced by an
     # earlier significant trough, of any slope window, that fits the median delay, if one does.
     # "Much": beyond 4 robust σ of the delays, and at least 0.1 ms.
-    if len(picks) >= 5:
-        delay = np.array([o_int[i] - k for i, (k, _, _) in picks.items()], dtype=float)
+    if len(picks) - len(second | preceded) >= 5:
+        delay = np.array([o_int[i] - k for i, (k, _, _) in picks.items() if i not in second | preceded],
+                         dtype=float)
         d_med = float(np.median(delay))
         band = max(4.0 * 1.4826 * float(np.median(np.abs(delay - d_med))), 1e-4 * fs)
         info["p1_kink_delay_s"] = d_med / fs
         info["p1_kink_delay_band_s"] = band / fs
         for i, (k, troughs, w) in list(picks.items()):
+            if i in second or i in preceded:        # not timed from this onset
+                continue
             if o_int[i] - k >= d_med - band:        # the failure is a late pick: a delay too short
                 continue
             # the significant troughs of every slope window, shortest window first
@@ -854,6 +960,28 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         onset_std[missing] = np.maximum(onset_std[missing], info["p1_kink_delay_s"] * fs)
     info["untimed"] = untimed
     return onset, onset_std, criterion, info
+
+
+def second_rise(p2: np.ndarray, peak: int, height: float, length: int, size: int) -> int | None:
+    """Sample of the trough before a second rise of P2 after a spike's ``peak``, or None.
+
+    A rear cavity refilled before the strike puts a water-hammer hump into P2 that can be taken for
+    the rebound spike: P2 then falls from it (by 30 % of the spike's ``height`` at least) and rises
+    again (by 25 % of it) as the piston rebounds. Looked for over ``length`` samples after the peak
+    on P2 smoothed over ``size`` samples; the trough is the lowest sample before the second rise.
+    """
+    a, b = peak, min(p2.size, peak + length)
+    if b - a < 3 or not height > 0:
+        return None
+    h = size // 2
+    lo = max(0, a - h)
+    seg = ndimage.uniform_filter1d(p2[lo:min(p2.size, b + h)], size=size, mode="nearest")[a - lo:b - lo]
+    run_min = np.minimum.accumulate(seg)
+    rose = ((seg[0] - run_min) >= 0.3 * height) & ((seg - run_min) >= 0.25 * height)
+    if not rose.any():
+        return None
+    j = int(np.argmax(rose))
+    return a + int(np.argmin(seg[:j + 1]))
 
 
 def _p1_troughs(p1, start: int, o: int, gap: int, w: int, jump_thr: float, w0: int):
