@@ -1,12 +1,18 @@
 #!/usr/bin/env python
 """Calibrate the simulator's unstated quantities against the paper's published results.
 
-Reproducible: deterministic model, fixed start point (START, the round-4 calibration
-plus a 0.2 mm return-edge overlap), Nelder-Mead with a fixed evaluation budget per
-stage. One parameter set serves every case: the delta study (the same parameters at
+Reproducible: deterministic model, fixed start point, Nelder-Mead with a fixed evaluation
+budget per stage. Round 6 (the default) starts from the round-5 result (ROUND5) and runs
+one stage of the plain objective plus penalties that keep the diameter study's frequency
+and braking-fluctuation findings (STAGES_ROUND6); it exists because round 6 added two
+terms to the model (the spool's A_v2 faces move oil; the floor's void is exact in a moving
+chamber). ``--round 5`` is round 5 itself: three stages from START, the round-4
+calibration plus a 0.2 mm return-edge overlap (with the current model it ends in a worse
+optimum than ROUND5; see STAGES_ROUND6). One parameter set serves every case: the delta study (the same parameters at
 delta = 0.08 / 0.10 / 0.12 mm) is the objective, never a per-case adjustment. The
-pipeline-diameter study is evaluated (``--check``) but not calibrated on: see the
-README, "Simulator", for why this model cannot show its cavitation contrast.
+pipeline-diameter study is evaluated (``--check``); round 6 keeps its frequency and
+braking-fluctuation findings by one-sided penalties, never its cavitation contrast, which
+this model cannot show (README, "Simulator").
 
 Free parameters (each "calibrated" in pipeline/data/drill_default.toml, within BOUNDS,
 which keep it physically sensible):
@@ -33,10 +39,12 @@ its steady cycles. The three stages differ only in the weights of the braking-pe
 terms (STAGES); each starts from the previous stage's best. The result is written
 with 4 significant digits.
 
-About 15 minutes on two cores (the three delta cases of an evaluation run in parallel).
+Round 6 takes about 6 minutes on two cores, round 5 about 14 (the three delta cases of an
+evaluation run in parallel).
 
 Usage:
-  python scripts/calibrate.py              # calibrate from START, print the table
+  python scripts/calibrate.py              # round 6 from ROUND5, print the table
+  python scripts/calibrate.py --round 5    # round 5 from START
   python scripts/calibrate.py --check      # evaluate the shipped values only (delta and diameter studies)
   python scripts/calibrate.py --write      # calibrate and write the result into the TOML
   python scripts/calibrate.py --check --set air_fraction=0.003   # any of these with fixed overrides
@@ -70,6 +78,11 @@ FREE = ("x_3", "x_4", "l_v3", "s_v", "K_rock", "P_out", "L_1", "d_port3", "d_por
 START = {"x_3": 0.03123, "x_4": 0.02555, "l_v3": 8.38e-05, "s_v": 0.005522, "K_rock": 3.322e8, "P_out": 1.168e6,
          "L_1": 0.05, "d_port3": 0.005992, "d_port4": 0.007425, "overlap_return": 2.0e-4, "overlap_supply": 2.0e-4,
          "V_20": 1.0e-4, "L_2": 0.10, "land_4": 0.004, "land_3": 0.004, "V_3_dead": 2.0e-6}
+#: the round-5 result (START through STAGES, with the model before round 6's two terms; git f61a650)
+ROUND5 = {"x_3": 0.03124, "x_4": 0.02608, "l_v3": 9.144e-05, "s_v": 0.0054, "K_rock": 4.236e8, "P_out": 1.246e6,
+          "L_1": 0.05164, "d_port3": 0.00495, "d_port4": 0.008088, "overlap_return": 0.0003053,
+          "overlap_supply": 7.399e-05, "V_20": 0.0001094, "L_2": 0.1025, "land_4": 0.003579, "land_3": 0.003763,
+          "V_3_dead": 2.329e-06}
 BOUNDS = {"x_3": (0.010, 0.045), "x_4": (0.001, 0.040), "l_v3": (3e-5, 1e-3), "s_v": (0.003, 0.006),
           "K_rock": (2e8, 1e9), "P_out": (5e5, 1.5e6), "L_1": (0.05, 0.30), "d_port3": (0.004, 0.010),
           "d_port4": (0.004, 0.010), "overlap_return": (0.0, 5e-4), "overlap_supply": (0.0, 5e-4),
@@ -103,6 +116,21 @@ STAGES = [
     ({("p2pk", 1, "limit"): (33.0, 2.0), ("p2pk", 2, "limit"): (33.0, 2.0)}, 500),
     ({("p2pk", 1, "limit"): (33.0, 2.0), ("p2pk", 2, "limit"): (33.0, 2.0), ("p2pk", 0, "target"): (40.0, 2.5)}, 500),
 ]
+#: The diameter study's two reproduced findings as one-sided penalties (round 6): the frequency at
+#: 17 and at 19 mm within F_BAND of that at 18 mm ("almost unchanged"; tested within 1 %), and the
+#: rear fluctuation while braking at 17 mm at least FLUCT_RATIO times that at 18 and at 19 mm
+#: ("strong at 17 mm, much less at 18 and 19"; tested > 1.4x). Each as (bound, tolerance, weight).
+F_BAND = (0.008, 0.002, 1.0)
+FLUCT_RATIO = (1.5, 0.1, 1.0)
+DIAMETER_CASES = [{"d_1": d, "d_2": d} for d in (0.017, 0.019)]     # 18 mm is delta case 1
+#: round 6 (the model with the spool's A_v2 oil and the exact floor void): one stage of the plain
+#: objective plus the diameter penalties, from ROUND5. Without the diameter penalties that stage
+#: (cost 1.84) loses the diameter study: 17 mm fluctuates only 1.15x as much as 18 mm and 19 mm
+#: runs 1.06 % below 18 mm in frequency. Recalibrating from START instead (round 5's three stages,
+#: 811 s here) ends in a worse optimum of the new model: cost 3.82 against ROUND5's 2.73, the
+#: delta = 0.08 mm frequency +1.04 % (tolerance 1 %); a stage of round 5's last objective (braking
+#: peaks weighted) from ROUND5 gives 2.88 and +1.09 %.
+STAGES_ROUND6 = [({"diameters": True}, 400)]
 NAMES = {"v": "impact velocity, m/s", "E": "impact energy, J", "f": "impact frequency, Hz", "vimp": "valve impact velocity, m/s",
          "trev": "valve reversal time, ms", "p2pk": "rear peak while braking, MPa",
          "p2fl": "rear fluctuation while braking (RMS), MPa", "front": "front cavitation, ms/cycle",
@@ -151,6 +179,15 @@ def residuals(runs, overrides=None) -> np.ndarray:
         limit, w = overrides.get((key, i, "limit"), (limit, w))
         a = value(key, i)
         r.append(w * max(a - limit, 0.0) / (limit * tol) if np.isfinite(a) else 100.0)
+    if overrides.get("diameters"):               # runs 3 and 4: d_1 = d_2 = 17 and 19 mm (DIAMETER_CASES)
+        band, tol, w = F_BAND
+        for i in (3, 4):
+            dev = abs(value("f", i) / value("f", 1) - 1.0)
+            r.append(w * max(dev - band, 0.0) / tol if np.isfinite(dev) else 100.0)
+        ratio, tol, w = FLUCT_RATIO
+        for i in (1, 4):
+            q = value("p2fl", 3) / value("p2fl", i)
+            r.append(w * max(ratio - q, 0.0) / tol if np.isfinite(q) else 100.0)
     return np.array(r)
 
 
@@ -175,7 +212,8 @@ def nelder_mead(start: dict, overrides: dict, maxfev: int, label: str, pool) -> 
 
     def cost(x):
         vals = from_x(x, start)
-        c = float(np.sum(residuals(evaluate(vals, pool), overrides) ** 2))
+        cases = [{"delta": d} for d in DELTAS] + DIAMETER_CASES if overrides.get("diameters") else None
+        c = float(np.sum(residuals(evaluate(vals, pool, cases), overrides) ** 2))
         history.append((c, vals))
         print(f"{label}[{len(history):3d}] cost {c:9.3f} (best {min(h[0] for h in history):.3f})", flush=True)
         return c
@@ -253,6 +291,8 @@ def main(argv=None):
     ap.add_argument("--start", default=None, metavar="JSON",
                     help="with --check: JSON object of free-parameter values replacing the shipped ones "
                          "(e.g. search_contrast.py's result); other keys go to --set")
+    ap.add_argument("--round", type=int, choices=(5, 6), default=6,
+                    help="6 (default): one stage from the round-5 result; 5: three stages from START")
     args = ap.parse_args(argv)
     if args.start and not args.check:
         raise SystemExit("--start: only with --check")
@@ -271,8 +311,8 @@ def main(argv=None):
             print(table(runs, diam))
             print(f"cost {np.sum(residuals(runs) ** 2):.3f} ({time.time() - t0:.1f} s)")
             return 0
-        best = dict(START)
-        for n, (overrides, maxfev) in enumerate(STAGES, 1):
+        best, stages = (dict(START), STAGES) if args.round == 5 else (dict(ROUND5), STAGES_ROUND6)
+        for n, (overrides, maxfev) in enumerate(stages, 1):
             best = nelder_mead(best, overrides, maxfev, f"stage {n} ", pool)
             print(f"stage {n} best:", {k: f"{v:.6g}" for k, v in best.items()}, flush=True)
         best = round4(best)

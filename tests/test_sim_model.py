@@ -136,3 +136,58 @@ def test_valve_held_fixed_chamber_settles_at_orifice_leakage_balance(params):
     demand = m.orifice(a_s1, Ph - P1v, p) + m.orifice(a_s2, Ph - y0[m.P2V], p)
     q_relief = P.Q_in * m.smooth_pos((Ph - P.P_in) / P.relief_override, 1e-3)
     assert P.Q_in == pytest.approx(q_relief + demand, rel=1e-4)
+
+
+@pytest.mark.parametrize("n_segments", [1, 3])
+def test_spool_faces_displace_the_pipelines_valve_end_oil(params, n_segments):
+    # Eq. 16's A_v2·(P2v − P1v) pushes the spool; the faces that carry it bound the pipelines'
+    # valve ends, so moving the spool towards B at v_v pushes A_v2·v_v into pipeline 1's valve-end
+    # node and draws as much from pipeline 2's. Without this the force does work no oil pays for
+    # (1.79 J per cycle at the shipped values, about a valve stop's impact energy).
+    P = params.replace(n_segments=n_segments)
+    p = m.pack_parameters(P)
+    mode = np.array([m.FREE, m.FREE])
+    A_v2 = math.pi / 4 * (P.d_v2 ** 2 - P.d_v1 ** 2)
+    C_node_1, C_node_2 = p[m.C_1] / n_segments, p[m.C_2] / n_segments
+    rates = {}
+    for v_v in (0.0, 2.5, -1.5):
+        y, _ = m.initial_state(P)
+        y[m.X_V], y[m.V_V] = 0.4 * P.s_v, v_v
+        y[m.P1V], y[m.P2V] = 1.2e7, 3.0e6
+        dy = np.zeros(len(y))
+        m.rhs(0.0, y, mode, p, dy)
+        rates[v_v] = dy
+    for v_v in (2.5, -1.5):
+        assert rates[v_v][m.P1V] - rates[0.0][m.P1V] == pytest.approx(A_v2 * v_v / C_node_1, rel=1e-9)
+        assert rates[v_v][m.P2V] - rates[0.0][m.P2V] == pytest.approx(-A_v2 * v_v / C_node_2, rel=1e-9)
+
+
+def test_void_of_an_expanding_sealed_chamber_grows_by_the_volume_change(params):
+    # Rear chamber sealed (line flow 0, port C4 covered, fits closed) and below the floor, so
+    # its state holds a vapour void V_void = (p_cav − y)·V2/K_e. The piston moving forward
+    # (v_p < 0) enlarges V2 and no oil comes in: the void must grow by exactly the volume change,
+    # V_void(t) = V_void(0) + V2(t) − V2(0), i.e. y(t) = p_cav − (V_void(0) + ΔV)·K_e/V2(t).
+    P = params.replace(h_3=1e-12, h_4=1e-12)
+    p = m.pack_parameters(P)
+    x0 = P.x_4 + P.land_4 + 2 * P.d_port4 + 0.010
+    v = -4.0
+    y0_state = P.p_cav - 2.0e6                        # a void of 2 MPa·V/K_e
+    y = _state(P, x_p=x0, v_p=v, P2=y0_state, Q_2=0.0, x_v=P.s_v)
+
+    def fun(t, yy):
+        z = y.copy()
+        z[m.X_P], z[m.S2] = yy
+        out = np.zeros(m.N_STATE)
+        m.rhs(t, z, np.array([m.FREE, m.AT_HIGH]), p, out)
+        return [v, out[m.S2]]
+
+    dt = 1.5e-3                                       # 6 mm of travel: V2 grows by ~4 %
+    sol = solve_ivp(fun, (0, dt), [x0, y0_state], method="Radau", rtol=1e-11, atol=[1e-12, 1e-3])
+    V0 = P.V_20 - P.A2 * x0
+    V1 = P.V_20 - P.A2 * (x0 + v * dt)
+    void0 = (P.p_cav - y0_state) * V0 / P.K_e
+    expected = P.p_cav - (void0 + (V1 - V0)) * P.K_e / V1
+    assert V1 / V0 > 1.035
+    assert sol.y[1, -1] == pytest.approx(expected, rel=1e-8)
+    # above the floor the term is absent: the state follows K_e/V·(ΣQ − dV/dt) alone
+    assert m.void_rate(P.p_cav + 1.0, -P.A2 * v, V0, p) == 0.0

@@ -15,7 +15,7 @@ State vector ``y`` (SI), see :data:`STATE_NAMES`::
     5 P2    rear chamber C_v2           } max(y, p_cav); a value below p_cav
     6 P3    valve left chamber C_v3     } measures the vapour void,
     7 P4    valve right chamber C_v4    } void volume = (p_cav - y) V / K_e
-    8 P5    valve damping chamber C_v5  } (cavitation floor, see _chamber)
+    8 P5    valve damping chamber C_v5  } (cavitation floor, see void_rate)
     9 P6    valve damping chamber C_v6  } (with entrained air: V / K_eff(p_cav))
     10 P1v  pipeline 1 pressure at the valve end (P'_1 of eq. 25), Pa
     11 Q_1  pipeline 1 flow, valve -> front chamber (Q_p1 of eq. 13), m^3/s
@@ -68,6 +68,11 @@ Topology (chosen where the paper is silent; each choice is documented in
 * Damping chambers C_v5/C_v6 (eqs. 20-21): area A_v3 in both the force (eq. 16)
   and the volume equations (eq. 20-21 print A_v2, which would not conserve energy),
   draining to the return through the clearance delta (eq. 22).
+* Spool faces A_v2 (eq. 16): the faces on which P1v and P2v push the spool displace
+  oil at the pipelines' valve ends, +A_v2·v_v into pipeline 1 and −A_v2·v_v from
+  pipeline 2 (not printed; without it the force A_v2·(P2v − P1v) does unpaid work).
+* Below the cavitation floor a chamber's rate adds (p_cav − y)·(dV/dt)/V
+  (:func:`void_rate`), so the void grows by exactly the oil a moving chamber misses.
 """
 
 from __future__ import annotations
@@ -338,6 +343,21 @@ def stiffness_ratio_in(P, p, group):
 
 
 @njit(cache=True, inline="always")
+def void_rate(s, dV, V, p):
+    """Extra state rate of a chamber below the floor, Pa/s: (p_cav − s)·(dV/dt)/V.
+
+    Below p_cav the state ``s`` keeps the vapour void V_void = (p_cav − s)·V/K (K the
+    oil's stiffness at the floor), and dV_void/dt = dV/dt − ΣQ. With dV/dt = ``dV`` and
+    the chamber volume ``V`` changing, K/V·(ΣQ − dV/dt) alone holds V_void exact only at
+    constant volume; this term makes it exact. Zero at and above the floor, so the
+    right-hand side stays continuous there.
+    """
+    if s >= p[P_CAV]:
+        return 0.0
+    return (p[P_CAV] - s) * dV / V
+
+
+@njit(cache=True, inline="always")
 def line_flow_rate(p_from, p_to, q, R, I):
     """dQ/dt of a pipeline's R-I branch (eq. 25): I·dQ/dt = p_from - p_to - R·Q, m^3/s²."""
     return (p_from - p_to - R * q) / I
@@ -512,18 +532,24 @@ def rhs(t, y, mode, p, dy):
     V2 = p[V20] - p[A2] * x_p
     q_l12 = (p[GL1] + p[GL2]) * P1                                                   # eq. 15
     q_l34 = (p[GL3] + p[GL4]) * P2
-    dy[S1] = Ke / V1 * (Q_1 - p[A1] * v_p - q_u1 - q_l12) * stiffness_ratio_in(P1, p, AIR_FRONT)  # eq. 13
-    dy[S2] = Ke / V2 * (p[A2] * v_p - Q_2 - q_u2 - q_l34) * stiffness_ratio_in(P2, p, AIR_REAR)  # eq. 14
+    dy[S1] = (Ke / V1 * (Q_1 - p[A1] * v_p - q_u1 - q_l12) * stiffness_ratio_in(P1, p, AIR_FRONT)  # eq. 13
+              + void_rate(y[S1], p[A1] * v_p, V1, p))
+    dy[S2] = (Ke / V2 * (p[A2] * v_p - Q_2 - q_u2 - q_l34) * stiffness_ratio_in(P2, p, AIR_REAR)  # eq. 14
+              - void_rate(y[S2], p[A2] * v_p, V2, p))
 
     # --- valve chambers, eq. 18-22 ---
     V3 = p[V30] - p[AV1] * x_v
     V4 = p[V40] + p[AV1] * x_v
     V5 = p[V50] - p[AV3] * x_v
     V6 = p[V60] + p[AV3] * x_v
-    dy[S3] = Ke / V3 * (p[AV1] * v_v + q_u2 - q_3d) * stiffness_ratio_in(P3, p, AIR_VALVE)  # eq. 18
-    dy[S4] = Ke / V4 * (q_u1 - q_4d - p[AV1] * v_v) * stiffness_ratio_in(P4, p, AIR_VALVE)  # eq. 19
-    dy[S5] = Ke / V5 * (p[AV3] * v_v - p[GD5] * (P5 - Pout)) * stiffness_ratio_in(P5, p, AIR_VALVE)  # eq. 20, 22
-    dy[S6] = Ke / V6 * (p[GD6] * (Pout - P6) - p[AV3] * v_v) * stiffness_ratio_in(P6, p, AIR_VALVE)  # eq. 21, 22
+    dy[S3] = (Ke / V3 * (p[AV1] * v_v + q_u2 - q_3d) * stiffness_ratio_in(P3, p, AIR_VALVE)  # eq. 18
+              - void_rate(y[S3], p[AV1] * v_v, V3, p))
+    dy[S4] = (Ke / V4 * (q_u1 - q_4d - p[AV1] * v_v) * stiffness_ratio_in(P4, p, AIR_VALVE)  # eq. 19
+              + void_rate(y[S4], p[AV1] * v_v, V4, p))
+    dy[S5] = (Ke / V5 * (p[AV3] * v_v - p[GD5] * (P5 - Pout)) * stiffness_ratio_in(P5, p, AIR_VALVE)  # eq. 20, 22
+              - void_rate(y[S5], p[AV3] * v_v, V5, p))
+    dy[S6] = (Ke / V6 * (p[GD6] * (Pout - P6) - p[AV3] * v_v) * stiffness_ratio_in(P6, p, AIR_VALVE)  # eq. 21, 22
+              + void_rate(y[S6], p[AV3] * v_v, V6, p))
 
     # --- spool metering (eq. 22) ---
     a_s1, a_1r, a_s2, a_2r = valve_areas(x_v, p)
@@ -533,15 +559,19 @@ def rhs(t, y, mode, p, dy):
     q_2r = orifice(a_2r, P2v - Pout, p)
 
     # --- pipelines, eq. 25-26 ---
+    # The spool's A_v2 faces (eq. 16) bound the pipelines' valve ends: moving towards B
+    # (v_v > 0) the pipeline-1 face pushes A_v2·v_v into pipeline 1 and the pipeline-2 face
+    # draws as much from pipeline 2, so the work of A_v2·(P2v − P1v) is paid by the oil.
+    q_f = p[AV2] * v_v
     n_seg = int(p[N_SEG])
     if n_seg == 1:
         dy[Q1] = line_flow_rate(P1v, P1, Q_1, p[R_1], p[I_1])
-        dy[P1V] = (q_s1 - q_1r - Q_1) / p[C_1] * stiffness_ratio_in(P1v, p, AIR_LINE_1)
+        dy[P1V] = (q_s1 - q_1r + q_f - Q_1) / p[C_1] * stiffness_ratio_in(P1v, p, AIR_LINE_1)
         dy[Q2] = line_flow_rate(P2, P2v, Q_2, p[R_2], p[I_2])
-        dy[P2V] = (Q_2 + q_s2 - q_2r) / p[C_2] * stiffness_ratio_in(P2v, p, AIR_LINE_2)
+        dy[P2V] = (Q_2 + q_s2 - q_2r - q_f) / p[C_2] * stiffness_ratio_in(P2v, p, AIR_LINE_2)
     else:
-        ladder(y, dy, p, 1, q_s1 - q_1r, P1, n_seg)
-        ladder(y, dy, p, 2, q_s2 - q_2r, P2, n_seg)
+        ladder(y, dy, p, 1, q_s1 - q_1r + q_f, P1, n_seg)
+        ladder(y, dy, p, 2, q_s2 - q_2r - q_f, P2, n_seg)
 
     # --- supply: pump, relief, accumulator (eqs. 23-24) ---
     p_set = supply_setting(t, p)
