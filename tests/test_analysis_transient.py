@@ -101,6 +101,25 @@ def test_an_off_level_cycle_that_does_not_move_the_means_is_not_warned_of(caplog
     assert "the first cycle" in caplog.text and "not warned of" in caplog.text
 
 
+def test_a_noise_free_start_up_residue_below_0_05_percent_of_the_means_is_not_warned_of(caplog):
+    # A noise-free simulation (P_out 5 MPa) kept a first cycle 0.06 % / 0.2 % off in velocity / period:
+    # the steady cycles' 95 % intervals are ~0 wide, so it was "material" and warned of as moving
+    # the means by "-0.00 %" and "-0.01 %".
+    v = np.full(20, 8.670)
+    period = np.full(20, 0.02367)
+    v[0], period[0] = 8.665, 0.02372
+    res = _fake_result(v, period)
+    with caplog.at_level("INFO", logger="drillproc"):
+        _check_transient(res)                # warnings are errors under pytest: none may be issued
+    assert res.summary["warnings"] == []
+    assert "not warned of" in caplog.text
+    # the same first cycle 3 % off moves the period's mean by 0.15 %: warned of
+    period[0] = 0.02367 * 1.03
+    res = _fake_result(v, period)
+    with pytest.warns(DrillprocWarning, match="the first cycle"):
+        _check_transient(res)
+
+
 def test_one_off_level_cycle_is_named_in_the_singular():
     rng = np.random.default_rng(22)
     v = _steady(rng, 30, 10.5, 1e-3)

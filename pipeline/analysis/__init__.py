@@ -26,7 +26,7 @@ from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarnin
 from ..params import parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
-                      OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL,
+                      OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL, TRANSIENT_MATERIAL_MIN_REL,
                       HELD_MIN_RUN, FloorTime, HeldScan, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
                       interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
                       SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitudes)
@@ -1391,13 +1391,7 @@ def _check_transient(res: AnalysisResult) -> None:
         parts.append(cycles_text("last", trail, slice(-trail, None), t0, t1))
         options.append(f"--stop {math.ceil((t0 + margin) * 1e3) / 1e3:.3f}")
 
-    def material(x):
-        s = describe(x[steady])
-        if s["ci95"] is None:
-            return True
-        return abs(float(x.mean()) - s["mean"]) > TRANSIENT_MATERIAL * 0.5 * (s["ci95"][1] - s["ci95"][0])
-
-    if not (material(v) or material(period)):
+    if not (_material(v, steady) or _material(period, steady)):
         logger.info("analyse: %s lie off the steady level, but move the mean impact velocity by %+.3f %% and the "
                     "frequency by %+.3f %%, within the steady cycles' 95 %% intervals; not warned of",
                     " and ".join(parts), shift, f_shift)
@@ -1415,11 +1409,15 @@ def _check_transient(res: AnalysisResult) -> None:
 
 def _material(x: np.ndarray, keep: np.ndarray) -> bool:
     """Whether the cycles outside ``keep`` move the mean of ``x`` by more than
-    :data:`~.metrics.TRANSIENT_MATERIAL` half-widths of the 95 % interval of the cycles in ``keep``."""
+    :data:`~.metrics.TRANSIENT_MATERIAL` half-widths of the 95 % interval of the cycles in ``keep``
+    and by more than :data:`~.metrics.TRANSIENT_MATERIAL_MIN_REL` of that mean."""
     s = describe(x[keep])
+    shift = abs(float(x.mean()) - s["mean"])
+    if shift <= TRANSIENT_MATERIAL_MIN_REL * abs(s["mean"]):
+        return False
     if s["ci95"] is None:
         return True
-    return abs(float(x.mean()) - s["mean"]) > TRANSIENT_MATERIAL * 0.5 * (s["ci95"][1] - s["ci95"][0])
+    return shift > TRANSIENT_MATERIAL * 0.5 * (s["ci95"][1] - s["ci95"][0])
 
 
 def _check_outliers(res: AnalysisResult) -> None:

@@ -56,6 +56,11 @@ def mad_factor(n: int) -> float:
 #: steady runs with rock_variation 0.03-0.08, which then kept one slightly short first cycle: 0.1-0.4
 #: half-widths; its start-up kept: 7-13.)
 TRANSIENT_MATERIAL = 1.0
+#: ... and never when the shift is below this fraction of the mean (0.05 %): on a noise-free recording
+#: (a simulation) the interval is ~0 wide, and a simulated start-up residue 0.2 % off the steady level
+#: was warned of as moving the mean impact velocity by "-0.00 %" and the frequency by "-0.01 %". The
+#: bundled sample's 95 % half-widths are 0.23 % (velocity) and 0.08 % (frequency), above it.
+TRANSIENT_MATERIAL_MIN_REL = 5e-4
 
 
 def off_level(series, k: float = TRANSIENT_K, min_rel: float = TRANSIENT_MIN_REL, min_abs: float = 0.0):
