@@ -94,7 +94,7 @@ def test_p1_kink_timing_at_lower_scadas_rates(fs):
         assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(
             sim.summary["impact_velocity_m_s"]["mean"], rel=0.002)
     else:
-        with pytest.warns(DrillprocWarning, match=r"18 of 18 strikes.*P1's expansion kink.*25\.6 kHz.*late"):
+        with pytest.warns(DrillprocWarning, match=r"(\d+) of \1 strikes.*P1's expansion kink.*25\.6 kHz.*late"):
             res = analyse(rec, sim.params, sensitivity=False)
         assert res.summary["detector"]["p1_kink_min_fs_hz"] > fs
 
@@ -141,7 +141,9 @@ def test_a_chamber_reading_below_vacuum_is_reported_as_a_zero_offset(simulated, 
     res, caught = _analyse_with_p2_offset(simulated, offset_pa)
     below = [str(w.message) for w in caught if "below absolute vacuum" in str(w.message)]
     level = res.summary["cavitation"]["floor_level_pa"]["P2"]
-    assert level == pytest.approx(-9.0e4 + offset_pa, abs=1e4)          # the floor plus the offset
+    # the floor plus the offset; with 0.2 MPa of noise the reading scatters by ~7 kPa between noise
+    # draws (seeds 0-5, no offset: -82 to -103 kPa; noise-free -90.000 kPa)
+    assert level == pytest.approx(-9.0e4 + offset_pa, abs=2e4)
     assert bool(below) == warned
     if warned:
         assert len(below) == 1 and below[0].startswith("<in-memory recording>: P2 reads")

@@ -116,8 +116,11 @@ def test_half_a_simulated_cycle_without_a_strike_is_too_short():
     from pipeline.sim import simulate
 
     rec = simulate(duration=0.6).recording
+    strikes = rec.events["strikes"] / rec.fs
+    start = float(strikes[strikes > 0.1][0]) + 0.002           # 2 ms after a strike: half a cycle, no strike
+    assert not np.any((strikes >= start) & (strikes <= start + 0.01175))
     with pytest.raises(AnalysisError) as e:
-        analyse(rec, window=(0.1107, 0.1107 + 0.01175), sensitivity=False)
+        analyse(rec, window=(start, start + 0.01175), sensitivity=False)
     msg = str(e.value)
     assert "0 strikes found in channel P2: the recording lasts 0.0117" in msg and "too short" in msg
     assert "check that P2" not in msg

@@ -191,7 +191,7 @@ def test_parameter_tables_give_units_and_differing_parameters_are_named_by_table
     assert re.search(r"<td>m_p</td><td>kg</td><td class=\"num\">7\.93</td>", html)
     note = html[html.index('id="parameters-differ"'):]
     assert html.index('id="parameters-differ"') < html.index("<h2>Figures")
-    assert escape("P_out 1.246e+06 against 1.5e+06 Pa") in note[:600]
+    assert escape(f"P_out {params['P_out']:.4g} against 1.5e+06 Pa") in note[:600]
     report = json.loads((tmp_path / "r" / "report.json").read_text())
     assert [(r["name"], r["unit"]) for r in report["parameters_differing"]] == [("P_out", "Pa")]
 

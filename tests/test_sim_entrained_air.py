@@ -88,6 +88,19 @@ def _random_states(params, rng, n_seg=1, k=20):
     return ys
 
 
+def _void_rates(y, p):
+    """(p_cav − y)·(dV/dt)/V of each moving chamber below the floor, from the chambers' own volumes."""
+    x_p, v_p, x_v, v_v = y[m.X_P], y[m.V_P], y[m.X_V], y[m.V_V]
+    chambers = {m.S1: (p[m.V10] + p[m.A1] * x_p, p[m.A1] * v_p), m.S2: (p[m.V20] - p[m.A2] * x_p, -p[m.A2] * v_p),
+                m.S3: (p[m.V30] - p[m.AV1] * x_v, -p[m.AV1] * v_v), m.S4: (p[m.V40] + p[m.AV1] * x_v, p[m.AV1] * v_v),
+                m.S5: (p[m.V50] - p[m.AV3] * x_v, -p[m.AV3] * v_v), m.S6: (p[m.V60] + p[m.AV3] * x_v, p[m.AV3] * v_v)}
+    out = np.zeros_like(y)
+    for i, (V, dV) in chambers.items():
+        if y[i] < p[m.P_CAV]:
+            out[i] = (p[m.P_CAV] - y[i]) * dV / V
+    return out
+
+
 @pytest.mark.parametrize("n_seg", [1, 3])
 def test_air_scales_every_oil_volume_by_keff(params, rng, n_seg):
     """Only the pressure derivatives change, each by K_eff(P)/K_e of its own (floored) pressure."""
@@ -103,9 +116,11 @@ def test_air_scales_every_oil_volume_by_keff(params, rng, n_seg):
         m.rhs(0.0, y, mode, p_air, d1)
         others = [i for i in range(y.size) if i not in oil and i != m.PH]
         assert np.array_equal(d0[others], d1[others])
+        void = _void_rates(y, p_oil)
         for i in oil:
+            # below the floor the void term (p_cav − y)·(dV/dt)/V is geometry, not stiffness
             r = m.stiffness_ratio(max(y[i], params.p_cav), p_air)
-            assert d1[i] == pytest.approx(d0[i] * r, rel=1e-12, abs=1e-300)
+            assert d1[i] - void[i] == pytest.approx((d0[i] - void[i]) * r, rel=1e-12, abs=1e-300)
         # supply node: the oil part of its compliance grows by 1/r, the accumulator gas is unchanged
         c0, c1 = m.supply_compliance(y[m.PH], p_oil), m.supply_compliance(y[m.PH], p_air)
         r_h = m.stiffness_ratio(y[m.PH], p_air)
@@ -168,13 +183,15 @@ def test_zero_air_is_bit_identical_to_the_model_without_it(params, rng):
         assert da.tobytes() == db.tobytes()
 
 
-#: the model before the extension (commit 8f32028), shipped values, 30 ms from start-up at rtol 1e-5
-#: (Rodas4): the first strike and the state at 30 ms. Bit-identical here (x86-64); the tolerance
-#: only allows for another CPU's last-bit rounding.
-MAIN_FIRST_STRIKE = (0.02638723521602701, -8.820275958641444)
-MAIN_STATE_30MS = [0.02208236485126775, 7.081171083088192, 4.315554121448542e-18, 0.0, 24026700.47153525,
-                   10656999.604508067, 10676781.30725808, 1246000.0, 1246000.0, 1246000.0, 19796159.95280643,
-                   0.0016003543132468354, 2132479.4105240623, 0.0067224603159310205, 19843491.426558636]
+#: the model without air, shipped values, 30 ms from start-up at rtol 1e-5 (Rodas4): the first
+#: strike and the state at 30 ms. Taken at commit 8f32028, before the extension, and verified
+#: bit-identical with it at alpha = 0; re-taken in round 6 (the spool's A_v2 oil, the exact floor
+#: void, recalibrated values), by the same code path. The tolerance only allows for another
+#: CPU's last-bit rounding.
+MAIN_FIRST_STRIKE = (0.026374590613599307, -8.797212872469048)
+MAIN_STATE_30MS = [0.022149093662243168, 7.076149325007308, 3.2276078390247985e-17, 0.0, 24230322.88366984,
+                   10599215.445150092, 10620560.632094247, 1237000.0, 1237000.0, 1237000.0, 19769919.49625452,
+                   0.0022430418749035644, 2185112.2543086065, 0.006818878102780075, 19856578.044514097]
 
 
 def test_zero_air_run_matches_the_model_before_the_extension(params):

@@ -84,8 +84,9 @@ def test_rhs_fills_every_state_and_one_cell_is_eq25(params, packed):
             a_s1, a_1r, a_s2, a_2r = m.valve_areas(y[m.X_V], p)
             q1 = m.orifice(a_s1, y[m.PH] - y[m.P1V], p) - m.orifice(a_1r, y[m.P1V] - params.P_out, p)
             q2 = m.orifice(a_s2, y[m.PH] - y[m.P2V], p) - m.orifice(a_2r, y[m.P2V] - params.P_out, p)
-            m.ladder(y, dy1, p, 1, q1, y[m.S1], 1)
-            m.ladder(y, dy1, p, 2, q2, y[m.S2], 1)
+            q_face = p[m.AV2] * y[m.V_V]           # the spool's A_v2 faces (eq. 16) move oil at both valve ends
+            m.ladder(y, dy1, p, 1, q1 + q_face, y[m.S1], 1)
+            m.ladder(y, dy1, p, 2, q2 - q_face, y[m.S2], 1)
             for i in (m.P1V, m.Q1, m.P2V, m.Q2):
                 assert dy1[i] == pytest.approx(dy[i], rel=1e-12)
 
