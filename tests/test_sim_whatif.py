@@ -60,14 +60,17 @@ def test_closed_loop_when_the_front_chamber_empties_at_the_strike(noise_pa):
     """Supply 8 MPa, below the 8.5 MPa precharge: P1 sits near the return pressure before the strike and
     falls to the floor within 4 samples of it. The parameter-free hinge statistic cancelled that kink
     against the floor's and took the crest of a P1 spike 0.78 ms later: every strike ~160 samples late,
-    impact velocity -3.8 % (also with 0.2 MPa noise). Measured now: within 1 / 3 samples, +5e-5 / +4e-4."""
+    impact velocity -3.8 % (also with 0.2 MPa noise). On the round-6 model this noise draw had a strike 15
+    samples early and one 4 early (+6.0e-4), rightly warned of as "barely stands out of the noise" and by their
+    timing σ: a long slope window's trough placed on a noise kink 13 samples before the drop. The knees within
+    each trough's windows are now judged for the cut-off: within 1 / 2 samples, +9e-5 / +2.0e-4, no warning."""
     with pytest.warns(DrillprocWarning, match="accumulator takes no oil"):
         sim = simulate(duration=0.5, overrides={"P_in": 8e6})
     rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
     res = analyse(rec, sim.params, sensitivity=False)
     truth = sim.recording.events["strikes"]
     assert res.summary["n_strikes"] == truth.size
-    assert np.max(np.abs(res.strikes - truth)) <= (1 if noise_pa == 0 else 4)
+    assert np.max(np.abs(res.strikes - truth)) <= (1 if noise_pa == 0 else 3)
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
                                                                        rel=1e-3)
 
@@ -78,24 +81,31 @@ def supply_8mpa():
         return simulate(duration=0.5, overrides={"P_in": 8e6})
 
 
-@pytest.mark.parametrize("seed, contested", [(0, False), (2, True), (6, False)])
-def test_a_kink_cut_off_by_the_floor_wins_over_a_sharper_crest(supply_8mpa, seed, contested):
-    """P_in 8 MPa with 0.2 MPa noise, other noise draws than the test above: the crest of the P1 spike 0.78 ms
-    after the strike out-sharpened the kink cut off by the floor on 6-8 of 12 strikes, and the third pass took
-    their delay for the recording's (163-165 samples late, impact velocity -2.4 / -1.7 / -2.6 %, silently).
-    With the spool's A_v2 faces moving oil (a model term under way) that crest is sharper, and seed 1 failed
-    too (-2.1 %). A significant trough cut off by the floor is now taken: +4.5e-4 / +5.1e-4 / -2e-5. Seed 2
-    keeps one strike 17 samples early, on a noise kink before the drop, and warns of its timing σ."""
+@pytest.mark.parametrize("seed", range(8))
+def test_a_kink_cut_off_by_the_floor_wins_over_a_sharper_crest(supply_8mpa, seed):
+    """P_in 8 MPa with 0.2 MPa noise, eight noise draws: the crest of the P1 spike 0.78 ms after the strike
+    out-sharpened the kink cut off by the floor on 6-8 of 12 strikes, and the third pass took their delay for
+    the recording's (163-165 samples late, impact velocity -1.7 to -2.6 %, silently); a significant trough cut
+    off by the floor is taken since. On the round-6 model draws 1 and 5 still had a strike 15 / 8 samples early
+    (a long slope window's trough placed on a noise kink before the drop, which the knees within its windows
+    now find): warned of, as was draw 3 with all strikes within 3 samples. Now every strike of every draw is
+    within 3 samples, +0.8e-4 to +5.3e-4 (-1.0e-4 on draw 6). The property: a timing warning if and only if a
+    strike is more than 5 samples off."""
+    import warnings
+
     sim = supply_8mpa
     rec = _noisy(sim.recording, 2e5, seed)
-    if contested:
-        with pytest.warns(DrillprocWarning, match=r"onset fit of the strike at 0\.2005 s reports a timing σ"):
-            res = analyse(rec, sim.params, sensitivity=False)
-    else:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         res = analyse(rec, sim.params, sensitivity=False)
     truth = sim.recording.events["strikes"]
     assert res.summary["n_strikes"] == truth.size
-    assert np.max(np.abs(res.strikes - truth)) <= 20
+    off = np.abs(res.strikes - truth)
+    timing = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)
+              and ("timing σ" in str(w.message) or "barely stands out" in str(w.message))]
+    assert bool(timing) == bool(np.max(off) > 5), (off.tolist(), timing)
+    assert np.max(off) <= 3
+    assert not [w for w in caught if issubclass(w.category, DrillprocWarning) and str(w.message) not in timing]
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
                                                                        rel=1e-3)
 
@@ -195,21 +205,32 @@ REFILLED_EARLY = {"P_in": 14e6, "Q_in": 1.679e-3, "m_p": 8.467, "K_rock": 2.5e8,
                   "d_2": 0.0185, "P_out": 2.7e6, "P_h0": 9.465e6, "V_H0": 4.525e-4, "s_v": 4.375e-3}
 
 
-@pytest.mark.parametrize("overrides", [REFILLED_EARLY, {**REFILLED_EARLY, "K_rock": 3.95e8, "P_out": 2.9e6}],
-                         ids=["P_out=2.7MPa", "P_out=2.9MPa,P_in=14MPa"])
-def test_closed_loop_when_the_refill_hump_outranks_the_rebound_spike(overrides):
+@pytest.mark.parametrize("overrides, noise_pa", [(REFILLED_EARLY, 0.0), (REFILLED_EARLY, 4e5),
+                                                ({**REFILLED_EARLY, "K_rock": 3.95e8, "P_out": 2.9e6}, 0.0)],
+                         ids=["P_out=2.7MPa", "P_out=2.7MPa,0.4MPa-noise", "P_out=2.9MPa,P_in=14MPa"])
+def test_closed_loop_when_the_refill_hump_outranks_the_rebound_spike(overrides, noise_pa):
     """P_out 2.7 MPa, late switch: the rear cavity refills 0.66 ms before the strike, and the refill's
     water-hammer hump (9.5 MPa, back at the floor at the strike) outranked the rebound spike after it; the
     strike lay beyond the 0.45 ms searched past the hump's onset and a P1 crest 1.96 ms early was taken
     (every strike 402 samples early, impact velocity +23.6 %, silently; 380 samples, +22.2 % at 2.9 MPa).
-    P1 is now also searched past P2's second rise: -1.4e-4 / -0.9e-4. (The first strike, not yet
-    cavitated, keeps its P2 onset, 8 samples late, as before.)"""
+    P1 is now also searched past P2's second rise. On the round-6 model at 2.7 MPa the hump falls back to the
+    floor 12 samples before the strike and the rebound spike, now the higher, rises 9 samples after it: P2 sat
+    at the floor for ~0.1 ms, less than the 0.3 ms judged, so the P2 onset was kept, and the broken line over
+    the fall, the floor and the rise put its knee inside the floor: every strike 4-6 samples early, +0.27 %
+    (7 samples, +0.24 % with 0.4 MPa noise). A short floor stretch at the onset counts now: within 1 / 2
+    samples, -0.5e-4 / -1.5e-4; 2.9 MPa (second-rise pass) -1.5e-4, unchanged."""
     sim = simulate(duration=0.5, overrides=overrides)
     assert sim.success, sim.message
-    res = analyse(sim.recording, sim.params, sensitivity=False)
+    rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
+    if noise_pa:     # P1's own floor reads above -0.09 MPa in this noise (not a timing matter)
+        with pytest.warns(DrillprocWarning, match="where the front chamber sits flat at its floor"):
+            res = analyse(rec, sim.params, sensitivity=False)
+    else:
+        res = analyse(rec, sim.params, sensitivity=False)
     truth = sim.recording.events["strikes"]
     assert res.summary["n_strikes"] == truth.size
-    assert np.max(np.abs(res.strikes - truth)[1:]) <= 2
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    assert np.all(res.detection.criterion == "p1_expansion_kink")
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
                                                                        rel=1e-3)
 

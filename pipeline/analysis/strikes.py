@@ -44,7 +44,9 @@ threshold is derived from the recording itself:
    emptied within a few samples: only the rebound does that) is preferred. Where P2 falls from the
    spike taken and rises again within 1 ms (a refill's water hammer taken for the rebound spike), P1 is
    also searched past that second rise; where P2 rose from the floor into a hump within 1 ms before an
-   onset not at the floor (a rebound spike weaker than the rise after it), that hump's floor interval is.
+   onset not at the floor (a rebound spike weaker than the rise after it), that hump's floor interval is;
+   a floor stretch at the onset shorter than the judged window (a refill hump fallen back just before the
+   strike) counts as the floor.
    :attr:`StrikeDetection.criterion` says which rule timed each strike.
 """
 
@@ -100,6 +102,12 @@ SECOND_RISE_HINGE_RATIO = 1.5
 #: Shortest data over which P2's two-state split (:func:`two_level_split`) is used, s: two cycles at
 #: the paper's 42 Hz
 SPLIT_MIN_S = 0.05
+
+
+#: Shortest stretch of P2 at the cavitation floor right at a P2 onset, s, that times the strike from P1's
+#: kink when P2 was off the floor before it (a cavity that emptied again just before the strike; see
+#: :func:`front_chamber_timing`): two slope windows of P1. Late switch, P_out 2.7 MPa: ~0.1 ms.
+FLOOR_MIN_S = 6.0e-5
 
 
 #: Zero tolerance of "P1 at the cavitation floor" for a kink cut off by the floor (plus 3 σ of the P1
@@ -710,12 +718,45 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     picks = {}                   # strike -> (chosen trough, its significant troughs, slope window)
     spans = {}                   # strike -> the P1 interval searched
     untimed = np.zeros(onset.size, dtype=bool)   # at the floor since the recording's start, no kink
-    for i in idx[at_floor]:
+    # A rear cavity refilled long before the strike (late switch, P_out 2.7 MPa) can empty again just
+    # before it: the refill's water-hammer hump falls back to the floor 12 samples (59 µs) before the
+    # strike and the rebound spike, the higher one, rises 9 samples after it. P2 then sits at the floor
+    # for only ~0.1 ms, less than the m samples judged above, and the broken line fitted over the hump's
+    # fall, the floor and the rise puts its knee inside the floor: every strike 4-6 samples early, the
+    # P2 onset kept (impact velocity +0.27 %). A floor stretch of at least FLOOR_MIN_S (and 8 samples) that
+    # holds the onset, or ends within the smoothing of it, with P2 off the floor before it within the m
+    # samples, counts as the floor too; its own first sample starts the P1 interval searched.
+    short_floor = {}             # strike -> first sample of a floor stretch shorter than m
+    min_run = max(8, int(round(FLOOR_MIN_S * fs)))
+    h = sm
+    for i in idx[~at_floor]:
+        o = int(o_int[i])
+        a_, b_ = o - m, o + gap + 2 * sm + 1
+        if a_ - h < 0 or b_ + h > n:
+            continue
+        seg = ndimage.uniform_filter1d(p2[a_ - h:b_ + h], size=2 * sm + 1, mode="nearest")[h:-h]
+        at = np.concatenate([[0], (np.abs(seg - floor_read) <= tol).astype(np.int8), [0]])
+        edges = np.flatnonzero(np.diff(at))
+        for r0, r1 in zip(edges[::2], edges[1::2]):          # runs [r0, r1) of seg
+            if not (r0 > 0 and r1 - r0 >= min_run and r0 <= m and r1 >= m - gap - 2 * sm):
+                continue
+            # flat at the floor, not the bottom of a V that noise widened within the tolerance (P_in 7 MPa
+            # with 0.2-0.4 MPa noise: the rebound spike's tail touches the floor for 3-4 samples before
+            # the next rise, a stretch of 22-35 within the tolerance; its median lies ~0.4 MPa up)
+            raw = p2[a_ + r0:a_ + r1]
+            lev = float(np.median(raw))
+            flat = 1.4826 * float(np.median(np.abs(raw - lev))) <= 2.0 * sigma2 + 0.005 * swing2
+            if flat and abs(lev - floor_read) <= 2.0 * 1.2533 * sigma2 / math.sqrt(r1 - r0) + 0.005 * swing2:
+                short_floor[int(i)] = a_ + int(r0)
+    for i in sorted([int(j) for j in idx[at_floor]] + list(short_floor)):
         o = int(o_int[i]) - gap
-        lo = max(0, o - back)
-        seg = ndimage.uniform_filter1d(p2[lo:o], size=2 * sm + 1, mode="nearest")
-        off = np.flatnonzero(np.abs(seg - floor_read) > tol)
-        start = lo + (int(off[-1]) + 1 if off.size else 0)   # first sample of the floor interval
+        if i in short_floor:
+            start = short_floor[i]
+        else:
+            lo = max(0, o - back)
+            seg = ndimage.uniform_filter1d(p2[lo:o], size=2 * sm + 1, mode="nearest")
+            off = np.flatnonzero(np.abs(seg - floor_read) > tol)
+            start = lo + (int(off[-1]) + 1 if off.size else 0)   # first sample of the floor interval
         # and a little past the onset: a high return pressure can refill the cavity just before the
         # strike, so that P2 leaves the floor first (P_out = 6 MPa: ~45 samples before it)
         stop = min(n - gap, o + after)
@@ -761,6 +802,17 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         half = np.flatnonzero(p1[k:k + 2 * w0] <= 0.5 * (level + floor_pa))
         return max(2 * int(half[0]) + 1, 4) if half.size else 0
 
+    # A short floor stretch whose P1 span reaches P1's own floor is the bottom of P2 after a rebound spike
+    # weaker than the next rise (P_in 7.5 MPa, 0.4 MPa noise: P1 empties again 0.7 ms after the strike,
+    # and that drop, taken, timed 10 of 11 strikes ~125 samples late; a refill hump's strike has P1 far
+    # above its floor): left to the P2 onset and the pass for a hump before an onset, below
+    for i in list(short_floor):
+        a_, b_ = spans[i]
+        if b_ - a_ >= w0 and float(ndimage.uniform_filter1d(p1[a_:b_], size=w0).min()) <= floor_pa + clip_tol:
+            del short_floor[i]
+            spans.pop(i, None)
+            picks.pop(i, None)
+    info["p2_floor_short_stretches"] = len(short_floor)
     L_h = max(3 * w0, int(round(HINGE_HALF_WINDOW_S * fs)))
     sig_h = sigma1 * float(np.linalg.norm(_hinge_filter(L_h)))     # noise of the hinge statistic
     info["p1_hinge_half_window_s"] = L_h / fs
@@ -776,11 +828,19 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     for i, (k, troughs, w) in list(picks.items()):
         if floor_clipped(k):
             continue
-        options = list(troughs)
+        options = [(t, w) for t, _ in troughs]
         for w_, thr_ in zip(ladder, thresholds):
             found = _p1_troughs(p1, *spans[i], gap, w_, thr_, w0) if w_ != w else None
-            options += found[1] if found else []
-        clipped = sorted({t for t, _ in options if floor_clipped(t)})
+            options += [(t, w_) for t, _ in (found[1] if found else [])]
+        # each trough's slope windows reach w_ samples either side of where the shortest windows placed
+        # it, and in noise that placement can miss the drop: a run of the 3·w0 windows over a strike cut
+        # off by the floor had its trough 13 samples before it (P_in 8 MPa, 0.2 MPa noise), not cut off
+        # itself, and the third pass then took it (strike 15 samples early; 8 on another draw). So the
+        # knees within a trough's windows are judged too, those before the pick only: the P1 spike
+        # after the strike falls back to the floor just as sharply ~0.85 ms later, after its crest (the
+        # usual wrong pick), and with 0.3 MPa noise that fall was taken silently (180 samples late)
+        clipped = sorted({j for t, w_ in options for j in range(t - w_, t + w_ + 1)
+                          if (j == t or j < k) and floor_clipped(j)})
         if clipped:
             picks[i] = (clipped[0], troughs, w0)
             info["p1_kink_clipped_taken"] += 1
@@ -790,11 +850,13 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # samples late (impact velocity -0.33 %). Where P2 rose from the floor into a hump of at least 25 %
     # of the spike's height within SECOND_RISE_S before the onset, that hump's floor interval is searched
     # too, and a significant P1 trough there cut off by the floor (the rebound's own signature) is taken.
-    preceded = set()             # strikes timed before an earlier hump of P2 (left alone by the third pass)
+    # strikes timed before an earlier hump of P2, or in a short floor stretch (whose onset, fitted over
+    # the fall before it, says nothing of the void's delay): left alone by the third pass
+    preceded = set(short_floor)
     info["p1_kink_before_hump"] = 0
     if peaks is not None:
         rise_len = int(round(SECOND_RISE_S * fs))
-        for i in idx[~at_floor]:
+        for i in idx[~at_floor]:          # (a short floor stretch's pick included: this one wins)
             o = int(o_int[i]) - gap
             a = max(0, o - rise_len)
             if o - a < 2 * m:
