@@ -39,7 +39,7 @@ its steady cycles. The three stages differ only in the weights of the braking-pe
 terms (STAGES); each starts from the previous stage's best. The result is written
 with 4 significant digits.
 
-Round 6 takes about 6 minutes on two cores, round 5 about 14 (the three delta cases of an
+Round 6 takes 4-6 minutes on two cores, round 5 about 14 (the three delta cases of an
 evaluation run in parallel).
 
 Usage:
