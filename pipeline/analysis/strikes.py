@@ -748,15 +748,16 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
             flat = 1.4826 * float(np.median(np.abs(raw - lev))) <= 2.0 * sigma2 + 0.005 * swing2
             if flat and abs(lev - floor_read) <= 2.0 * 1.2533 * sigma2 / math.sqrt(r1 - r0) + 0.005 * swing2:
                 short_floor[int(i)] = a_ + int(r0)
+    def floor_start(end):
+        """First sample of the floor interval of P2 that ends at ``end`` (looked for ``back`` samples back)."""
+        lo = max(0, end - back)
+        seg = ndimage.uniform_filter1d(p2[lo:end], size=2 * sm + 1, mode="nearest")
+        off = np.flatnonzero(np.abs(seg - floor_read) > tol)
+        return lo + (int(off[-1]) + 1 if off.size else 0)
+
     for i in sorted([int(j) for j in idx[at_floor]] + list(short_floor)):
         o = int(o_int[i]) - gap
-        if i in short_floor:
-            start = short_floor[i]
-        else:
-            lo = max(0, o - back)
-            seg = ndimage.uniform_filter1d(p2[lo:o], size=2 * sm + 1, mode="nearest")
-            off = np.flatnonzero(np.abs(seg - floor_read) > tol)
-            start = lo + (int(off[-1]) + 1 if off.size else 0)   # first sample of the floor interval
+        start = short_floor[i] if i in short_floor else floor_start(o)
         # and a little past the onset: a high return pressure can refill the cavity just before the
         # strike, so that P2 leaves the floor first (P_out = 6 MPa: ~45 samples before it)
         stop = min(n - gap, o + after)
@@ -870,10 +871,7 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
             if not at.size:
                 continue
             h0 = a + int(at[-1]) + 1                            # where P2 left the floor into the hump
-            lo = max(0, h0 - back)
-            seg2 = ndimage.uniform_filter1d(p2[lo:h0], size=2 * sm + 1, mode="nearest")
-            off = np.flatnonzero(np.abs(seg2 - floor_read) > tol)
-            start = lo + (int(off[-1]) + 1 if off.size else 0)
+            start = floor_start(h0)
             if h0 - start < m:
                 continue
             stop = min(n - gap, h0 + after)
