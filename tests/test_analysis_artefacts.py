@@ -280,3 +280,22 @@ def test_a_chamber_far_below_vacuum_is_warned_of():
     clean = constructed_recording(model, n_cycles=6, noise_pa=5e4)
     _, texts = _run({n: np.array(clean.recording[n], dtype=np.float64) for n in ("P1", "P2")}, clean.recording.fs)
     assert not any("far below absolute vacuum" in t for t in texts)
+
+
+@pytest.mark.parametrize("channel, level_pa", [("P3", 0.0), ("P4", 1.2e6)])
+def test_a_dead_valve_chamber_sensor_is_named_and_its_cavitation_not_reported(sample, channel, level_pa):
+    """P3 reading 0 with 0.2 MPa of noise lies inside the floor's band: its chamber was reported at the
+    cavitation floor for 22.4 of the 23.6 ms of every cycle, silently. (Only the cavitation summary
+    uses P3 and P4; a valve chamber follows the spool between return and supply, 0.90-1.97 x P_in.)"""
+    ch, fs = sample
+    dead = {n: x.copy() for n, x in ch.items()}
+    dead[channel] = level_pa + np.random.default_rng(4).normal(0.0, 2e5, dead[channel].size)
+    res, texts = _run(dead, fs)
+    named = [t for t in texts if f"{channel} (" in t and "does not follow the valve's cycle" in t]
+    assert len(named) == 1 and "not reported" in named[0]
+    key = "valve_left" if channel == "P3" else "valve_right"
+    other = "valve_right" if channel == "P3" else "valve_left"
+    assert f"{key}_ms_per_cycle" not in res.summary["cavitation"]
+    assert f"{other}_ms_per_cycle" in res.summary["cavitation"]
+    assert res.cycles[f"cavitation_{key}_ms"].isna().all()
+    assert _v(res) == pytest.approx(10.4714, abs=1e-4)          # the velocity does not use P3/P4

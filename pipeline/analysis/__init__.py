@@ -25,7 +25,7 @@ from .._resources import validate
 from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning
 from ..params import parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
-from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA,
+from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA, VALVE_SWING_MIN_REL,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL, TRANSIENT_MATERIAL_MIN_REL,
                       HELD_MIN_RUN, FloorTime, HeldScan, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
                       interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
@@ -1145,8 +1145,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                 scan.add(a, b[ch])
                 # a copy: a view of the block would keep the whole block, so the channel, in memory
                 every.append(np.array(b[ch][(-a) % step::step], dtype=np.float64))
-            _check_signs({ch: _percentiles(np.concatenate(every), [1, 99], max_samples=np.inf)}, float(params.P_in),
-                         where)
+            q1, q99 = _percentiles(np.concatenate(every), [1, 99], max_samples=np.inf)
+            _check_signs({ch: np.array([q1, q99])}, float(params.P_in), where)
             held_runs = scan.held()
             if held_runs:
                 total = sum(b_ - a_ for a_, b_, _ in held_runs)
@@ -1160,6 +1160,16 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                                f"{100 * total / rec.n_samples:.2f} % of the samples): a dropout (a loose connector, a "
                                f"dead channel); only the cavitation summary uses {ch}, whose times per cycle count the "
                                f"held reading as the chamber's. Check {ch}'s cable and connector.")
+            if q99 - q1 < VALVE_SWING_MIN_REL * float(params.P_in):
+                # a valve chamber that does not follow the cycle: a sensor reading ~0 with noise sits
+                # inside the floor's band, and was reported at the floor for 95 % of every cycle
+                _warn(notices, f"{where}: {ch} ({key.replace('_', ' ')} chamber) swings only {(q99 - q1) / 1e6:.2f} "
+                               f"MPa (1-99 %) against a supply of {float(params.P_in) / 1e6:.3g} MPa: it does not follow "
+                               f"the valve's cycle (a dead, disconnected or wrongly mapped sensor), so its cavitation "
+                               f"time is not reported; only the cavitation summary uses {ch}. Check {ch}'s sensor and "
+                               f"the channel mapping (--channel {ch}=<source name>).")
+                table[f"cavitation_{key}_ms"] = np.full(len(starts), np.nan)
+                continue
         else:
             continue
         ms = floor.per_cycle(starts, stops) * 1e3
