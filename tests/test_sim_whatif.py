@@ -67,7 +67,8 @@ def test_closed_loop_when_the_front_chamber_empties_at_the_strike(noise_pa):
     with pytest.warns(DrillprocWarning, match="accumulator takes no oil"):
         sim = simulate(duration=0.5, overrides={"P_in": 8e6})
     rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
-    res = analyse(rec, sim.params, sensitivity=False)
+    with pytest.warns(DrillprocWarning, match=r"within 10 % above the accumulator precharge P_h0 = 8\.5 MPa"):
+        res = analyse(rec, sim.params, sensitivity=False)
     truth = sim.recording.events["strikes"]
     assert res.summary["n_strikes"] == truth.size
     assert np.max(np.abs(res.strikes - truth)) <= (1 if noise_pa == 0 else 3)
@@ -105,9 +106,29 @@ def test_a_kink_cut_off_by_the_floor_wins_over_a_sharper_crest(supply_8mpa, seed
               and ("timing σ" in str(w.message) or "barely stands out" in str(w.message))]
     assert bool(timing) == bool(np.max(off) > 5), (off.tolist(), timing)
     assert np.max(off) <= 3
-    assert not [w for w in caught if issubclass(w.category, DrillprocWarning) and str(w.message) not in timing]
+    # besides the supply near the precharge (a regime in which the detector is less sure), nothing
+    regime = [str(w.message) for w in caught if "accumulator precharge" in str(w.message)]
+    assert len(regime) == 1
+    assert not [w for w in caught if issubclass(w.category, DrillprocWarning) and str(w.message) not in timing + regime]
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
                                                                        rel=1e-3)
+
+
+def test_a_supply_near_or_below_the_precharge_is_warned_of(supply_8mpa):
+    """P_in 8 MPa (supply level 8.5 MPa, the precharge's) with 0.3 MPa of noise: most strikes ~165 samples
+    late, impact velocity -0.3 to -2.3 % over 8 noise draws, without a word. The detector cannot tell there
+    (the strike's 1.5 MPa P1 drop is not significant in any slope window), so the regime is named."""
+    sim = supply_8mpa
+    with pytest.warns(DrillprocWarning, match=r"within 10 % above the accumulator precharge") as w:
+        res = analyse(_noisy(sim.recording, 3e5, 1), sim.params, sensitivity=False)
+    assert any("accumulator precharge" in t for t in res.summary["warnings"])
+    assert "--set P_h0=" in str([x.message for x in w])
+    # at 10 MPa (level 10.4 MPa, 1.23 x the precharge) the detector is sure: no warning
+    ok = simulate(duration=0.3, overrides={"P_in": 10e6})
+    analyse(ok.recording, ok.params, sensitivity=False)         # warnings are errors in this suite
+    # the same recording read with a drill whose precharge is 12 MPa: warned of, below it
+    with pytest.warns(DrillprocWarning, match=r"below the accumulator precharge P_h0 = 12 MPa"):
+        analyse(ok.recording, ok.params.replace(P_h0=12e6), sensitivity=False)
 
 
 @pytest.mark.parametrize("supply", [7e6, 7.5e6])
@@ -118,7 +139,8 @@ def test_a_rebound_spike_weaker_than_the_next_rise(supply):
     precedes the onset is searched for P1's kink cut off by the floor: -3e-6 / +3.7e-5, within a sample."""
     with pytest.warns(DrillprocWarning, match="accumulator takes no oil"):
         sim = simulate(duration=0.5, overrides={"P_in": supply})
-    res = analyse(sim.recording, sim.params, sensitivity=False)
+    with pytest.warns(DrillprocWarning, match=r"below the accumulator precharge P_h0 = 8\.5 MPa"):
+        res = analyse(sim.recording, sim.params, sensitivity=False)
     truth = sim.recording.events["strikes"]
     assert res.summary["n_strikes"] == truth.size
     assert np.max(np.abs(res.strikes - truth)) <= 2

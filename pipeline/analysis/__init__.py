@@ -585,14 +585,26 @@ def _check_hum(channels: dict, fs: float, period_s, where: str, notices: list) -
                        "−1.3 %). Check the cables' shielding and grounding (one ground point).", stacklevel=4)
 
 
-def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, notices: list) -> dict:
+#: Supply levels (the mean high level of P1 and P2) below this many times the accumulator precharge
+#: are warned of: on the simulator (P_h0 8.5 MPa) P_in 7 / 7.5 / 8 / 8.5 / 9 MPa read 7.46 / 7.91 / 8.52 /
+#: 9.17 / 9.62 MPa, and the strikes were mistimed with noise at 7-8 MPa.
+PRECHARGE_MARGIN = 1.1
+
+
+def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, notices: list,
+                  precharge_pa: float | None = None) -> dict:
     """Refuse P1 and P2 whose high levels disagree, warn if both disagree with the supply pressure.
 
     Both chambers reach the supply pressure in every cycle, so a factor of more than
     :data:`LEVEL_RATIO_MAX` between their high levels (:func:`~.metrics.high_level`) means one is in
     the wrong unit (or is not a chamber pressure): eq. 11 would give a velocity off by about that
     factor, so it is an error. Both off from the parameter file's ``P_in`` by more than
-    :data:`SUPPLY_RATIO_MAX` is a warning: the parameter file may not describe the test.
+    :data:`SUPPLY_RATIO_MAX` is a warning: the parameter file may not describe the test. Their mean
+    below :data:`PRECHARGE_MARGIN` times the accumulator precharge ``precharge_pa`` (the parameter
+    file's ``P_h0``, Pa gauge) is a warning too: there the accumulator holds little or no oil, the
+    rebound spike in P2 is weak, and with 0.2-0.4 MPa of noise the strike detector times some strikes
+    ~0.8 ms late (simulator, P_in 7-8 MPa: impact velocity up to −3 %, README "What-if points still
+    mistimed").
     Returns the levels for ``summary.detector``.
     """
     h = {"P1": high_level(p1), "P2": high_level(p2)}
@@ -617,6 +629,14 @@ def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, 
                        f"file: the pressures are probably in the wrong unit{_unit_hint(mean / supply_pa)} (impact "
                        "velocity off by about that factor), or set P_in to the test's supply pressure (--set "
                        "P_in=<Pa>). Check with drillproc info and re-ingest with --unit.", stacklevel=4)
+    elif precharge_pa is not None and mean <= PRECHARGE_MARGIN * precharge_pa:
+        _warn(notices, f"{where}: P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their high state, "
+                       f"{'below' if mean < precharge_pa else 'within ' + f'{100 * (PRECHARGE_MARGIN - 1):.0f} % above'} "
+                       f"the accumulator precharge P_h0 = {precharge_pa / 1e6:.3g} MPa of the parameter file: "
+                       "the accumulator holds little or no oil and the rebound spike in P2 is weak; with noise some strikes "
+                       "may be timed ~0.8 ms late (on the simulator at 7-8 MPa with 0.2-0.4 MPa of noise: impact "
+                       "velocity up to -3 %). Check the strikes against P1 and P2 (figures, cycles.csv), or set P_h0 "
+                       "to the drill's precharge (--set P_h0=<Pa>).", stacklevel=4)
     return levels
 
 
@@ -981,7 +1001,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        "~0.5 ms early on constructed recordings (impact velocity +0.9 % on average at 25.6 kHz, "
                        "+4.3 % at 12.8 kHz), beyond the stated uncertainty. Record at 51.2 kHz or more.")
     # only a striking drill has chambers that reach the supply pressure: checked once strikes are found
-    levels = _check_levels(p1, detection.cleaned, float(params.P_in), where, notices)
+    levels = _check_levels(p1, detection.cleaned, float(params.P_in), where, notices, precharge_pa=float(params.P_h0))
     if not (runs2.kind == "bottom").any():       # a bottom rail is warned of as such below
         _check_p2_floor(detection.thresholds, where, notices)
     # P2 with isolated outliers replaced (as the detector saw it); non-finite samples stay NaN so
