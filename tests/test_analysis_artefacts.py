@@ -299,3 +299,19 @@ def test_a_dead_valve_chamber_sensor_is_named_and_its_cavitation_not_reported(sa
     assert f"{other}_ms_per_cycle" in res.summary["cavitation"]
     assert res.cycles[f"cavitation_{key}_ms"].isna().all()
     assert _v(res) == pytest.approx(10.4714, abs=1e-4)          # the velocity does not use P3/P4
+
+
+def test_a_dead_valve_sensor_is_judged_against_the_measured_supply_not_the_parameter_file(sample):
+    """With P_in set to 100 MPa (5 x the test's 20), the working P3 (19 MPa at 1-99 %) would fall below
+    0.2 x 100 MPa if judged against the parameter file; it is judged against P1 and P2's high level."""
+    from pipeline import load_params
+
+    ch, fs = sample
+    rec = Recording({n: x.copy() for n, x in ch.items()}, fs, synthetic=True)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = analyse(rec, load_params(overrides={"P_in": 1e8}), sensitivity=False)
+    texts = [str(w.message) for w in caught]
+    assert any("the supply pressure P_in = 100 MPa" in t for t in texts)          # the level check says so
+    assert not any("does not follow the valve's cycle" in t for t in texts)
+    assert "valve_left_ms_per_cycle" in res.summary["cavitation"]

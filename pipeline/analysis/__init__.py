@@ -1146,6 +1146,10 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                       f"deviations of the averaged noise, at most {CAVITATION_BAND_MAX_PA / 1e6:g} MPa; the count "
                       "is divided by coverage, the fraction of the floor's averaged readings within the band")}
     clipping = {"min_run_samples": CLIP_MIN_RUN, "channels": {}, "not_judged": []}
+    # what a valve chamber's swing is judged against: the measured supply level, else the parameter file's
+    supply_level = math.sqrt(levels["P1_high_level_pa"] * levels["P2_high_level_pa"])
+    if not (np.isfinite(supply_level) and supply_level > 0):
+        supply_level = float(params.P_in)
     block = 1 << 20
     for key, ch in CHAMBERS.items():
         rail = TopRail()
@@ -1180,11 +1184,12 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                                f"{100 * total / rec.n_samples:.2f} % of the samples): a dropout (a loose connector, a "
                                f"dead channel); only the cavitation summary uses {ch}, whose times per cycle count the "
                                f"held reading as the chamber's. Check {ch}'s cable and connector.")
-            if q99 - q1 < VALVE_SWING_MIN_REL * float(params.P_in):
+            if q99 - q1 < VALVE_SWING_MIN_REL * supply_level:
                 # a valve chamber that does not follow the cycle: a sensor reading ~0 with noise sits
                 # inside the floor's band, and was reported at the floor for 95 % of every cycle
                 _warn(notices, f"{where}: {ch} ({key.replace('_', ' ')} chamber) swings only {(q99 - q1) / 1e6:.2f} "
-                               f"MPa (1-99 %) against a supply of {float(params.P_in) / 1e6:.3g} MPa: it does not follow "
+                               f"MPa (1-99 %) against a supply level of {supply_level / 1e6:.3g} MPa (P1 and P2's high "
+                               "state): it does not follow "
                                f"the valve's cycle (a dead, disconnected or wrongly mapped sensor), so its cavitation "
                                f"time is not reported; only the cavitation summary uses {ch}. Check {ch}'s sensor and "
                                f"the channel mapping (--channel {ch}=<source name>).")

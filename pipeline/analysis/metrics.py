@@ -14,9 +14,10 @@ CAVITATION_PA = -9.0e4
 CHAMBERS = {"front": "P1", "rear": "P2", "valve_left": "P3", "valve_right": "P4"}
 #: A valve chamber (P3, P4) follows the spool's cycle between the return and the supply: its 1-99 %
 #: range spans 0.90-1.97 × P_in on the simulator (P_in 8-20 MPa, P_out 1.2-3 MPa, δ 0.05-0.15 mm) and
-#: 0.95-1.01 × on the bundled sample. Below this fraction of P_in it does not follow the cycle (a dead
-#: or disconnected sensor reading 0 with 0.2 MPa RMS noise: 0.93 MPa), and its cavitation time is not
-#: reported. (The 5-95 % range would miss the short high state: P3 dead over half the sample spans
+#: 0.95-1.01 × on the bundled sample. Below this fraction of the supply level (the mean high level
+#: of P1 and P2, within ±10 % of P_in; P_in where that is not measured) it does not follow the
+#: cycle (a dead or disconnected sensor reading 0 with 0.2 MPa RMS noise: 0.93 MPa), and its
+#: cavitation time is not reported. (The 5-95 % range would miss the short high state: P3 dead over half the sample spans
 #: 2.3 MPa there, 14 MPa at 1-99 %.)
 VALVE_SWING_MIN_REL = 0.2
 
