@@ -24,6 +24,18 @@ def _state(P, **values):
     return y
 
 
+def _rear_chamber_rhs(y, p, v):
+    """d(x_p, P2)/dt of the model's right-hand side for the piston moving at ``v`` (m/s), every
+    other state held at ``y`` (spool at its stop), for solve_ivp."""
+    def fun(t, yy):
+        z = y.copy()
+        z[m.X_P], z[m.S2] = yy
+        out = np.zeros(m.N_STATE)
+        m.rhs(t, z, np.array([m.FREE, m.AT_HIGH]), p, out)
+        return [v, out[m.S2]]
+    return fun
+
+
 def test_sealed_chamber_compression_follows_bulk_modulus(params):
     # Rear chamber sealed: no line flow, signal port C4 covered (x_p > x_4 + land_4),
     # leakage fits closed (h -> 0). eq. 14: dP2/dt = K_e/V2 · A2·v_p, i.e. dP = K_e·dV/V.
@@ -38,12 +50,7 @@ def test_sealed_chamber_compression_follows_bulk_modulus(params):
     assert dy[m.S2] == pytest.approx(P.K_e * P.A2 * v / V2, rel=1e-9)
     # integrated over a finite compression: P(t) = P0 + K_e·ln(V0/V) for eq. 14 with constant K_e,
     # i.e. K_e·ΔV/V to first order
-    def fun(t, yy):
-        z = y.copy()
-        z[m.X_P], z[m.S2] = yy
-        out = np.zeros(m.N_STATE)
-        m.rhs(t, z, np.array([m.FREE, m.AT_HIGH]), p, out)
-        return [v, out[m.S2]]
+    fun = _rear_chamber_rhs(y, p, v)
     dt = 2e-4
     sol = solve_ivp(fun, (0, dt), [x, 1.0e7], method="Radau", rtol=1e-10, atol=[1e-12, 1e-2])
     V0, V1 = V2, P.V_20 - P.A2 * (x + v * dt)
@@ -173,14 +180,7 @@ def test_void_of_an_expanding_sealed_chamber_grows_by_the_volume_change(params):
     v = -4.0
     y0_state = P.p_cav - 2.0e6                        # a void of 2 MPa·V/K_e
     y = _state(P, x_p=x0, v_p=v, P2=y0_state, Q_2=0.0, x_v=P.s_v)
-
-    def fun(t, yy):
-        z = y.copy()
-        z[m.X_P], z[m.S2] = yy
-        out = np.zeros(m.N_STATE)
-        m.rhs(t, z, np.array([m.FREE, m.AT_HIGH]), p, out)
-        return [v, out[m.S2]]
-
+    fun = _rear_chamber_rhs(y, p, v)
     dt = 1.5e-3                                       # 6 mm of travel: V2 grows by ~4 %
     sol = solve_ivp(fun, (0, dt), [x0, y0_state], method="Radau", rtol=1e-11, atol=[1e-12, 1e-3])
     V0 = P.V_20 - P.A2 * x0
