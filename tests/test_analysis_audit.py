@@ -31,12 +31,12 @@ def test_one_chamber_in_the_wrong_unit_is_refused_naming_it(constructed, params,
     assert "\n" not in str(err.value)
 
 
-def test_all_chambers_in_the_wrong_unit_warn_against_the_supply_pressure(constructed, params):
-    """All pressures 10x (bar labelled MPa) gave 106 m/s without a word: the high level is compared
-    with the parameter file's supply pressure P_in."""
+def test_all_chambers_in_the_wrong_unit_are_refused_against_the_supply_pressure(constructed, params):
+    """All pressures 10x (bar labelled MPa) gave 106 m/s without a word, then with a warning: the high
+    level, 9.5x the parameter file's P_in and above any drill's supply, is now refused."""
     rec = constructed.recording
     bad = _with(rec, **{k: rec[k] * 10.0 for k in PRESSURES})
-    with pytest.warns(DrillprocWarning, match=r"P1 and P2.*P_in.*unit"):
+    with pytest.raises(AnalysisError, match=r"P1 and P2.*P_in.*wrong unit \(values in bar labelled MPa"):
         analyse(bad, params, sensitivity=False)
 
 

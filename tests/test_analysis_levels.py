@@ -160,3 +160,37 @@ def test_a_unit_mix_up_is_still_called_one(constructed):
     rec, params = constructed
     with pytest.raises(AnalysisError, match=r"P1 is probably in the wrong unit \(values in bar labelled MPa"):
         analyse(_with(rec, {"P1": 10.0}), params, sensitivity=False)
+
+
+# every chamber in one wrong unit: the high levels agree, so only the supply level can tell. Before,
+# bar labelled MPa (x10) gave 104.7 m/s and MPa labelled bar (x0.1) 0.98 m/s, each with a warning only.
+@pytest.mark.parametrize("factor, hint", [(10.0, "values in bar labelled MPa"),
+                                          (0.1, "values in MPa labelled bar"),
+                                          (1e-3, "values in MPa labelled kPa"),
+                                          (145.038, "values in psi labelled MPa")])
+def test_every_chamber_in_one_wrong_unit_is_refused(constructed, factor, hint):
+    rec, params = constructed
+    scale = {c: factor for c in ("P1", "P2", "P3", "P4")}
+    with pytest.raises(AnalysisError) as e:
+        analyse(_with(rec, scale), params, sensitivity=False)
+    msg = str(e.value)
+    assert "in their high state" in msg and "probably in the wrong unit" in msg and "No results were written" in msg
+    assert "--set P_in=<Pa>" in msg and "\n" not in msg
+    assert hint in msg
+
+
+@pytest.mark.parametrize("factor", [0.3, 2.6])
+def test_a_supply_off_the_parameter_file_but_plausible_is_a_warning(constructed, factor):
+    """About 6 and 52 MPa against the file's 20 MPa: a drill may run there, so it is analysed and warned of."""
+    rec, params = constructed
+    scale = {c: factor for c in ("P1", "P2", "P3", "P4")}
+    with pytest.warns(DrillprocWarning, match=r"the supply pressure P_in = 20 MPa of the parameter file"):
+        res = analyse(_with(rec, scale), params, sensitivity=False)
+    assert res.summary["n_cycles"] >= 8
+
+
+def test_a_rig_that_really_runs_off_the_bounds_passes_once_p_in_says_so(constructed):
+    rec, params = constructed
+    scale = {c: 0.1 for c in ("P1", "P2", "P3", "P4")}
+    res = analyse(_with(rec, scale), load_params(overrides={"P_in": 2e6, "P_h0": 0.8e6}), sensitivity=False)
+    assert res.summary["n_cycles"] >= 8

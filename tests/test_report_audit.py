@@ -30,10 +30,10 @@ def _scaled(rec, factor):
 
 # --- the analysis's warnings reach the report ----------------------------------------------------------
 def test_analysis_keeps_every_warning_it_issues_in_the_summary(constructed, params):
-    """A warning of drillproc analyse (here: pressures 10x the supply, a unit mix-up) was printed on
+    """A warning of drillproc analyse (here: pressures 2.6x the parameter file's supply) was printed on
     the console only; summary.json, which the report reads, did not say it."""
     with pytest.warns(DrillprocWarning) as caught:
-        res = analyse(_scaled(constructed.recording, 10.0), params, sensitivity=False)
+        res = analyse(_scaled(constructed.recording, 2.6), params, sensitivity=False)
     issued = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
     assert issued and res.summary["warnings"] == issued
     assert "P_in" in res.summary["warnings"][0]
@@ -47,9 +47,9 @@ def test_a_clean_analysis_records_no_warning(constructed, params):
 
 def test_report_shows_the_analysis_warnings_before_table2(constructed, params, tmp_path):
     with pytest.warns(DrillprocWarning):
-        res = analyse(_scaled(constructed.recording, 10.0), params, sensitivity=False)
+        res = analyse(_scaled(constructed.recording, 2.6), params, sensitivity=False)
     src = tmp_path / "rec.h5"
-    _scaled(constructed.recording, 10.0).write(src)
+    _scaled(constructed.recording, 2.6).write(src)
     res.summary["source"]["file"] = str(src)
     res.summary["source"]["sha256"] = None
     res.write(tmp_path / "measured", figures=False)

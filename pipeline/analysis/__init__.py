@@ -90,6 +90,15 @@ PERIOD_LIMITS = (0.5, 1.5)
 LEVEL_RATIO_MAX = 2.0
 SUPPLY_RATIO_MAX = 2.5
 
+#: Supply levels no hydraulic percussion unit runs at, Pa: drills are rated for about 10-25 MPa
+#: (Table 1: 20 MPa; collaring at about half of it) and their accumulators are precharged to 8-9 MPa
+#: (model-notes), so a P1/P2 high level below 4 MPa or above 60 MPa (the top of the usual 0-50/60 MPa
+#: transducers) is a unit mix-up: a 20 MPa supply in bar labelled MPa reads 200 MPa, in MPa labelled
+#: bar 2 MPa. :func:`_check_levels` refuses such a level when it is also more than
+#: :data:`SUPPLY_RATIO_MAX` from the parameter file's ``P_in``; a rig that really runs there passes once
+#: ``P_in`` says so.
+PLAUSIBLE_SUPPLY_PA = (4.0e6, 60.0e6)
+
 #: A chamber pressure whose sign is inverted (:func:`_check_signs`): its 1st percentile lies below
 #: SIGN_LOW_PA, ten times absolute vacuum and far beyond any sensor zero offset (the offsets the
 #: floor checks warn of are tenths of a MPa), while its 99th percentile stays below SIGN_HIGH_PA,
@@ -599,7 +608,9 @@ def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, 
     :data:`LEVEL_RATIO_MAX` between their high levels (:func:`~.metrics.high_level`) means one is in
     the wrong unit (or is not a chamber pressure): eq. 11 would give a velocity off by about that
     factor, so it is an error. Both off from the parameter file's ``P_in`` by more than
-    :data:`SUPPLY_RATIO_MAX` is a warning: the parameter file may not describe the test. Their mean
+    :data:`SUPPLY_RATIO_MAX` is a warning: the parameter file may not describe the test; but when their
+    mean is also outside :data:`PLAUSIBLE_SUPPLY_PA`, where no drill runs, it is an error (both channels
+    in one wrong unit: bar labelled MPa gave 104.7 m/s with a warning before). Their mean
     below :data:`PRECHARGE_MARGIN` times the accumulator precharge ``precharge_pa`` (the parameter
     file's ``P_h0``, Pa gauge) is a warning too: there the accumulator holds little or no oil, the
     rebound spike in P2 is weak, and with 0.2-0.4 MPa of noise the strike detector times some strikes
@@ -623,7 +634,18 @@ def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, 
                             f"info and re-ingest with --unit {bad}=<unit> (or --channel {bad}=<source name>). "
                             "No results were written.")
     mean = float(np.sqrt(h["P1"] * h["P2"]))
-    if max(mean / supply_pa, supply_pa / mean) > SUPPLY_RATIO_MAX:
+    lo, hi = PLAUSIBLE_SUPPLY_PA
+    off = max(mean / supply_pa, supply_pa / mean) > SUPPLY_RATIO_MAX
+    if off and not lo <= mean <= hi:
+        side = f"above the {hi / 1e6:.3g} MPa" if mean > hi else f"below the {lo / 1e6:.3g} MPa"
+        raise AnalysisError(f"'{where}': P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their high "
+                            f"state, {mean / supply_pa:.3g}x the supply pressure P_in = {supply_pa / 1e6:.3g} MPa of the "
+                            f"parameter file and {side} that bound the supply of hydraulic percussion units: the "
+                            f"pressures are probably in the wrong unit{_unit_hint(mean / supply_pa)} (impact velocity "
+                            "off by about that factor). Check them with drillproc info and re-ingest with --unit "
+                            "P1=<unit> (and P2-P4); if the drill really ran at that pressure, give it with --set "
+                            "P_in=<Pa>. No results were written.")
+    if off:
         _warn(notices, f"{where}: P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their high state, "
                        f"{mean / supply_pa:.3g}x the supply pressure P_in = {supply_pa / 1e6:.3g} MPa of the parameter "
                        f"file: the pressures are probably in the wrong unit{_unit_hint(mean / supply_pa)} (impact "
@@ -822,8 +844,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     AnalysisError
         No strike found in P2 (the message says what P2 looked like), no cycle could be analysed, or
         P1 and P2 disagree about the supply pressure by more than :data:`LEVEL_RATIO_MAX` (a unit
-        mix-up). Both off from ``params.P_in`` by more than :data:`SUPPLY_RATIO_MAX` is a
-        DrillprocWarning. A window outside the recording, or too short for two strikes.
+        mix-up), or both off from ``params.P_in`` by more than :data:`SUPPLY_RATIO_MAX` at a level
+        outside :data:`PLAUSIBLE_SUPPLY_PA` (both in one wrong unit). Off from ``P_in`` inside
+        that range is a DrillprocWarning. A window outside the recording, or too short for two strikes.
 
     Every DrillprocWarning issued is also kept, as printed, in ``summary["warnings"]``; they are issued
     once the analysis has succeeded (an error comes alone). Among them:
