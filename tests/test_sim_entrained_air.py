@@ -186,12 +186,13 @@ def test_zero_air_is_bit_identical_to_the_model_without_it(params, rng):
 #: the model without air, shipped values, 30 ms from start-up at rtol 1e-5 (Rodas4): the first
 #: strike and the state at 30 ms. Taken at commit 8f32028, before the extension, and verified
 #: bit-identical with it at alpha = 0; re-taken in round 6 (the spool's A_v2 oil, the exact floor
-#: void, recalibrated values), by the same code path. The tolerance only allows for another
-#: CPU's last-bit rounding.
-MAIN_FIRST_STRIKE = (0.026374590613599307, -8.797212872469048)
-MAIN_STATE_30MS = [0.022149093662243168, 7.076149325007308, 3.2276078390247985e-17, 0.0, 24230322.88366984,
-                   10599215.445150092, 10620560.632094247, 1237000.0, 1237000.0, 1237000.0, 19769919.49625452,
-                   0.0022430418749035644, 2185112.2543086065, 0.006818878102780075, 19856578.044514097]
+#: void, recalibrated values) and in session 12 (the piston leaves the shank at start-up only once
+#: the force exceeds the seal friction: first strike 0.35 µs earlier, −4e-5 m/s), by the same code
+#: path. The tolerance only allows for another CPU's last-bit rounding.
+MAIN_FIRST_STRIKE = (0.02637424491508329, -8.79717074337663)
+MAIN_STATE_30MS = [0.022151476967179687, 7.07620508457527, -1.047618113839796e-17, 0.0, 24231378.92157199,
+                   10582275.43433777, 10603709.559198823, 1237000.0, 1237000.0, 1237000.0, 19770532.436460115,
+                   0.002234511274954159, 2187239.6941967593, 0.006826296240553994, 19856567.045060724]
 
 
 def test_zero_air_run_matches_the_model_before_the_extension(params):

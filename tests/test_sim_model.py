@@ -191,3 +191,52 @@ def test_void_of_an_expanding_sealed_chamber_grows_by_the_volume_change(params):
     assert sol.y[1, -1] == pytest.approx(expected, rel=1e-8)
     # above the floor the term is absent: the state follows K_e/V·(ΣQ − dV/dt) alone
     assert m.void_rate(P.p_cav + 1.0, -P.A2 * v, V0, p) == 0.0
+
+
+def _resting_piston(params, force):
+    """State with the piston on the shank (x_p = 0) and P1 set so that A1·P1 − A2·P2 = ``force`` N."""
+    P2 = 5.0e6
+    return _state(params, x_p=0.0, v_p=0.0, P2=P2, P1=(force + params.A2 * P2) / params.A1)
+
+
+@pytest.mark.parametrize("fraction, released", [(0.5, False), (1.5, True), (-3.0, False)])
+def test_a_resting_piston_is_held_by_seal_friction_until_the_force_exceeds_it(params, fraction, released):
+    """Coulomb stiction (eq. 12's F_f): a piston on the shank is freed when the force pulling it off
+    exceeds F_f, not as soon as it is positive. Freed at 0+, it was pushed back by the full F_f at
+    once when sgn(v) is sharp (v_friction = 1e-9: strikes 6e-14 s apart until the run failed)."""
+    p = m.pack_parameters(params)
+    y0 = _resting_piston(params, 0.0)
+    f_f = m.seal_friction(y0, p)
+    assert f_f == pytest.approx(p[m.CF1] * y0[m.S1] + p[m.CF2] * 5.0e6 + p[m.CF0], rel=1e-12) and f_f > 100.0
+    y = _resting_piston(params, fraction * f_f)
+    f_f = m.seal_friction(y, p)
+    g = np.zeros(m.N_EVENTS)
+    m.event_values(0.0, y, np.array([m.AT_LOW, m.AT_LOW]), p, g)
+    assert (g[m.EV_PISTON_RELEASE] < 0) == released
+    assert g[m.EV_PISTON_RELEASE] == pytest.approx(f_f - m.piston_force(y, p), rel=1e-12)
+    # at the rear stop the mirror image: held while the force pushing it forward is below F_f
+    yr = y.copy()
+    yr[m.X_P] = params.s_p
+    m.event_values(0.0, yr, np.array([m.AT_HIGH, m.AT_LOW]), p, g)
+    assert (g[m.EV_PISTON_RELEASE] < 0) == (fraction * f_f < -f_f)
+    # a strike too slow to rebound leaves the piston resting unless the force exceeds F_f
+    ys = y.copy()
+    ys[m.V_P] = -1e-6
+    mode = np.array([m.FREE, m.AT_LOW])
+    m.apply_event(m.EV_STRIKE, 0.0, ys, mode, p, 0.5)
+    assert mode[0] == (m.FREE if released else m.AT_LOW)
+
+
+def test_a_sharp_friction_sign_runs_like_the_regularised_one():
+    """v_friction = 1e-9 m/s (sgn(v) nearly a step) failed before (the piston chattered on the shank
+    at start-up); now the steady cycles agree with the shipped 1e-3 m/s."""
+    import warnings
+
+    from pipeline.sim.simulate import simulate
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = simulate(duration=0.3).summary
+        sharp = simulate(duration=0.3, overrides={"v_friction": 1e-9}).summary
+    assert sharp["impact_velocity_m_s"]["mean"] == pytest.approx(ref["impact_velocity_m_s"]["mean"], rel=1e-5)
+    assert sharp["impact_frequency_hz"] == pytest.approx(ref["impact_frequency_hz"], rel=1e-5)

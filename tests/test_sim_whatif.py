@@ -89,9 +89,11 @@ def test_a_kink_cut_off_by_the_floor_wins_over_a_sharper_crest(supply_8mpa, seed
     the recording's (163-165 samples late, impact velocity -1.7 to -2.6 %, silently); a significant trough cut
     off by the floor is taken since. On the round-6 model draws 1 and 5 still had a strike 15 / 8 samples early
     (a long slope window's trough placed on a noise kink before the drop, which the knees within its windows
-    now find): warned of, as was draw 3 with all strikes within 3 samples. Now every strike of every draw is
-    within 3 samples, +0.8e-4 to +5.3e-4 (-1.0e-4 on draw 6). The property: a timing warning if and only if a
-    strike is more than 5 samples off."""
+    now find): warned of, as was draw 3 with all strikes within 3 samples. Then every strike of every draw was
+    within 3 samples, +0.8e-4 to +5.3e-4 (-1.0e-4 on draw 6). With the piston held by seal friction at
+    start-up (session 12, which moves the run slightly) draw 0 has one strike 5 samples early, the others
+    within 3; the draws' means +1.4e-4 to +5.7e-4 (-0.7e-4 on draw 6). The property: a timing warning if and
+    only if a strike is more than 5 samples off."""
     import warnings
 
     sim = supply_8mpa
@@ -105,7 +107,7 @@ def test_a_kink_cut_off_by_the_floor_wins_over_a_sharper_crest(supply_8mpa, seed
     timing = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)
               and ("timing σ" in str(w.message) or "barely stands out" in str(w.message))]
     assert bool(timing) == bool(np.max(off) > 5), (off.tolist(), timing)
-    assert np.max(off) <= 3
+    assert np.max(off) <= 5 and np.sum(off > 3) <= 1
     # besides the supply near the precharge (a regime in which the detector is less sure), nothing
     regime = [str(w.message) for w in caught if "accumulator precharge" in str(w.message)]
     assert len(regime) == 1

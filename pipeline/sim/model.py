@@ -451,6 +451,12 @@ def supply_compliance(ph, p):
 
 
 @njit(cache=True)
+def seal_friction(y, p):
+    """Seal friction F_f of eq. 12 at the current chamber pressures, N (its magnitude)."""
+    return p[CF1] * max(floored(y[S1], p), 0.0) + p[CF2] * max(floored(y[S2], p), 0.0) + p[CF0]
+
+
+@njit(cache=True)
 def piston_force(y, p):
     """Net hydraulic force on the piston A1·P1 − A2·P2 (eq. 11 right side), N."""
     return p[A1] * floored(y[S1], p) - p[A2] * floored(y[S2], p)
@@ -498,7 +504,7 @@ def rhs(t, y, mode, p, dy):
 
     # --- piston, eq. 11-12 ---
     if mode[0] == FREE:
-        f_seal = p[CF1] * max(P1, 0.0) + p[CF2] * max(P2, 0.0) + p[CF0]           # eq. 12
+        f_seal = seal_friction(y, p)                                                # eq. 12
         sgn = v_p / math.sqrt(v_p * v_p + p[V_FRIC] * p[V_FRIC])                   # sgn(v), regularised
         dy[X_P] = v_p
         dy[V_P] = (p[A1] * P1 - p[A2] * P2 - p[K_P] * v_p - f_seal * sgn) / p[M_P]  # eq. 11
@@ -591,9 +597,9 @@ def event_values(t, y, mode, p, g):
         g[EV_STRIKE] = y[X_P]
         g[EV_PISTON_REAR] = p[S_P] - y[X_P]
     elif mode[0] == AT_LOW:
-        g[EV_PISTON_RELEASE] = -piston_force(y, p)
+        g[EV_PISTON_RELEASE] = seal_friction(y, p) - piston_force(y, p)
     else:
-        g[EV_PISTON_RELEASE] = piston_force(y, p)
+        g[EV_PISTON_RELEASE] = piston_force(y, p) + seal_friction(y, p)
     if mode[1] == FREE:
         g[EV_VALVE_LOW] = y[X_V]
         g[EV_VALVE_HIGH] = p[S_V] - y[X_V]
@@ -628,13 +634,13 @@ def apply_event(k, t, y, mode, p, rebound_ratio, graze=False):
         y[V_P] = -rebound_ratio * v
         if y[V_P] < p[V_REST]:
             y[V_P] = 0.0
-            mode[0] = AT_LOW if graze or piston_force(y, p) <= 0.0 else FREE
+            mode[0] = AT_LOW if graze or piston_force(y, p) <= seal_friction(y, p) else FREE
         return v
     if k == EV_PISTON_REAR:
         v = y[V_P]
         y[X_P] = p[S_P]
         y[V_P] = 0.0
-        mode[0] = AT_HIGH if graze or piston_force(y, p) >= 0.0 else FREE
+        mode[0] = AT_HIGH if graze or piston_force(y, p) >= -seal_friction(y, p) else FREE
         return v
     if k == EV_VALVE_LOW or k == EV_VALVE_HIGH:
         v = y[V_V]
