@@ -868,6 +868,8 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     _check_transient(res)
     _check_outliers(res)
     _check_level_shift(res)
+    _check_stroke(res, params)
+    _check_alternation(res)
     return res
 
 
@@ -1607,6 +1609,109 @@ def _check_level_shift(res: AnalysisResult) -> None:
           f"{res.summary['source']['file']}: {what}: the means mix the conditions of the recording (a change of rock, "
           "feed force or supply pressure, or a step or drift of a sensor's zero) and their intervals describe none of "
           f"them. {todo}, and check the sensors' zero readings and the supply pressure.", stacklevel=4)
+
+
+#: A reconstructed stroke beyond this multiple of the piston's travel to its rear buffer ``s_p`` is
+#: impossible (:func:`_check_stroke`). On the simulator a working drill's stroke is 52-73 mm against
+#: s_p = 120 mm; a double-striking drill, whose every analysed cycle holds a strike the detector did
+#: not find, reads 135-184 mm (x_4 = 3-5 mm, delta = 0.06-0.1 mm). 5 % allows for the reconstruction's
+#: error on a drill that does reach its buffer.
+STROKE_MAX_REL = 1.05
+
+
+def _check_stroke(res: AnalysisResult, params) -> None:
+    """Warn when the reconstructed piston stroke exceeds the piston's travel to its rear buffer ``s_p``.
+
+    The piston cannot travel further than ``s_p`` from the strike position, so a longer stroke says the
+    cycle's motion is not that of one return and one forward stroke: a strike inside the cycle was not
+    found. The period limits (:data:`PERIOD_LIMITS`) reject a cycle that misses one strike among many;
+    when every cycle does (a double-striking drill: strong and weak strikes in turn, one valve cycle per
+    two strikes, with the rear chamber still on supply at both, so that neither P2 spike rises from the
+    low state the detector looks for), the median period is the valve cycle and nothing was rejected.
+    The detector then takes one P2 spike per valve cycle (after the valve's switch), which is no strike,
+    and the figures (simulator, x_4 = 4 mm, delta = 0.08 mm: 18.5 m/s for strikes of 5.9 and 11.5 m/s)
+    are not the drill's.
+    """
+    c = res.cycles
+    if c.empty or "stroke_m" not in c:
+        return
+    if params is None:
+        from .. import load_params
+        params = load_params()
+    s_p = float(getattr(params, "s_p", math.nan))
+    stroke = c.stroke_m.to_numpy(dtype=float)
+    if not (np.isfinite(s_p) and s_p > 0):
+        return
+    over = np.isfinite(stroke) & (stroke > STROKE_MAX_REL * s_p)
+    if not over.any():
+        return
+    v = c.impact_velocity_m_s.to_numpy()[over]
+    period = c.period_s.to_numpy()[over]
+    n, m = int(over.sum()), int(over.size)
+
+    def span(x, fmt):
+        lo, hi = f"{float(x.min()):{fmt}}", f"{float(x.max()):{fmt}}"
+        return lo if lo == hi else f"{lo}-{hi}"
+
+    _warn(res.summary["warnings"],
+          f"{res.summary['source']['file']}: the reconstructed piston stroke is {span(stroke[over] * 1e3, '.0f')} mm in "
+          f"{n} of {m} cycles, beyond the piston's travel to its rear buffer (s_p = {s_p * 1e3:.4g} mm): the piston "
+          f"cannot travel that far, so {'this cycle holds' if n == 1 else 'these cycles hold'} a strike that was not "
+          f"found, and {'its' if n == 1 else 'their'} impact velocity ({span(v, '.3g')} m/s), energy and period "
+          f"({span(period * 1e3, '.3g')} ms) are not the drill's. If every cycle does, the drill is most likely "
+          "double-striking (the piston strikes twice per valve cycle, strong and weak strikes in turn, with the "
+          "rear chamber still on supply at the strikes, so that their P2 spikes do not rise from its low state): "
+          "the strike times are then one P2 spike per valve cycle, not the strikes. Do not use these figures; "
+          "check the valve timing (pilot ports, spool damping) and the P2 trace, and if s_p is not this drill's "
+          "piston travel, give it (--set s_p=...).", stacklevel=4)
+
+
+#: Alternation of the cycles (:func:`_check_alternation`): the even and the odd cycles' means of the
+#: impact velocity or the period differ by more than this fraction of the mean and by more than
+#: :data:`ALTERNATION_K` standard errors. Simulator: a double-striking drill whose every strike is
+#: found (x_4 = 5.8 mm, delta = 0.08 mm) alternates by 2.9 % (velocity) and 1.6 % (period); a working
+#: drill near that regime (x_4 = 4 mm, delta = 0.1 mm) by 0.7 % and 0.2 %.
+ALTERNATION_MIN_REL = 0.015
+ALTERNATION_K = 8.0
+
+
+def _check_alternation(res: AnalysisResult) -> None:
+    """Warn when the cycles alternate: strong and weak strikes, or long and short cycles, in turn.
+
+    A drill that strikes twice per valve cycle (a double strike) repeats every second cycle, not every
+    one; the means then mix two kinds of cycle, and its strikes may be mistimed (the rear chamber is
+    still on supply at the strike, so the P2 spike the detector times is not the rebound's; simulator,
+    x_4 = 5.8 mm, delta = 0.08 mm: every strike 0.59 ms late, impact velocity +5.0 %). Judged on runs of
+    consecutive accepted cycles, even against odd, at least 3 of each.
+    """
+    c = res.cycles
+    if len(c) < 6:
+        return
+    num = c.cycle.to_numpy()
+    parity = num % 2 == 0
+    if parity.sum() < 3 or (~parity).sum() < 3:
+        return
+    found = []
+    for label, col, f, unit in (("impact velocity", "impact_velocity_m_s", 1.0, "m/s"),
+                                ("period", "period_s", 1e3, "ms")):
+        y = c[col].to_numpy(dtype=float)
+        a, b = y[parity], y[~parity]
+        d = float(a.mean() - b.mean())
+        se = math.sqrt(float(a.var(ddof=1)) / a.size + float(b.var(ddof=1)) / b.size)
+        rel = abs(d) / abs(float(y.mean()))
+        if rel > ALTERNATION_MIN_REL and abs(d) > ALTERNATION_K * se:
+            hi, lo = (a, b) if d > 0 else (b, a)
+            found.append(f"the {label} alternates between {float(hi.mean()) * f:.4g} and {float(lo.mean()) * f:.4g} "
+                         f"{unit} ({100 * rel:.1f} %, {abs(d) / se if se > 0 else math.inf:.0f} standard errors)")
+    if not found:
+        return
+    _warn(res.summary["warnings"],
+          f"{res.summary['source']['file']}: from cycle to cycle {' and '.join(found)}: strong and weak strikes or "
+          "long and short cycles in turn, as on a double-striking drill (the piston strikes twice per valve cycle). "
+          "The means mix the two kinds of cycle, and such strikes may be mistimed (on the reference simulator, "
+          "with the rear chamber still on supply at the strike, 0.6 ms late, impact velocity +5 %). Check the P2 "
+          "trace at the strikes, judge the even and odd cycles of cycles.csv separately, and check the valve "
+          "timing (pilot ports, spool damping).", stacklevel=4)
 
 
 def _version() -> str:
