@@ -1,0 +1,103 @@
+"""analyse on a double-striking drill (the reference simulator driven into the regime; it warns itself).
+
+The detector looks for P2's rebound spike rising from the rear chamber's low state. On a double-striking
+drill the rear chamber is still on supply at the strikes, so it finds one P2 spike per valve cycle (after
+the valve's switch), which is no strike: every strike missed and the cycles' figures meaningless, or every
+strike found but late. Neither may be reported as a normal drill's results.
+"""
+
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from pipeline.analysis import analyse
+from pipeline.errors import DrillprocWarning
+from pipeline.recording import Recording
+from pipeline.sim.simulate import simulate
+
+
+def _noisy(src, noise_pa, seed):
+    rng = np.random.default_rng(seed)
+    return Recording({n: src[n] + rng.normal(0.0, noise_pa, src.n_samples) for n in ("P1", "P2", "P3", "P4")},
+                     src.fs, synthetic=True)
+
+
+def _simulate(overrides):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sim = simulate(duration=0.3, overrides=overrides)
+    assert sim.success, sim.message
+    assert any(str(w.message).startswith("Double strike") for w in caught)      # the simulator says so itself
+    return sim
+
+
+def _analyse(rec, params):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = analyse(rec, params, sensitivity=False)
+    issued = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
+    assert res.summary["warnings"] == issued
+    return res, issued
+
+
+@pytest.fixture(scope="module")
+def strong_weak():
+    """x_4 = 4 mm, delta = 0.08 mm: strikes of 11.5 and 5.9 m/s in turn, 9.6 and 24.6 ms apart."""
+    return _simulate({"x_4": 0.004, "delta": 8e-5})
+
+
+@pytest.fixture(scope="module")
+def alternating():
+    """x_4 = 5.8 mm, delta = 0.08 mm: strikes of 11.46 and 11.82 m/s in turn, 23.18 and 22.81 ms apart."""
+    return _simulate({"x_4": 0.0058, "delta": 8e-5})
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_missed_strikes_of_a_double_striking_drill_are_warned_of(strong_weak, noise_pa):
+    """One P2 spike per valve cycle, 330 samples after the weak strike, was taken for the strike: 8 of the
+    17 strikes "found", none within 300 samples of a true one, and 7 cycles of 18.5 m/s (the truth: 11.5 and
+    5.9 m/s) reported without a word (with 0.2 MPa noise only a timing-σ note on one strike). The
+    reconstructed stroke, 158 mm, exceeds the piston's travel s_p = 120 mm, and that is now warned of."""
+    sim = strong_weak
+    truth = sim.recording.events["strikes"]
+    v_true = -sim.recording["v_p"][truth - 1]
+    assert v_true.max() > 11.4 and v_true.min() < 6.0                  # the regime the test is about
+    rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
+    res, issued = _analyse(rec, sim.params)
+    # what the detector still does (left as it is; the warning says so): no detected strike is a true one
+    off = np.min(np.abs(res.strikes[:, None] - truth[None, :]), axis=1)
+    assert np.all(off > 100)
+    assert res.summary["impact_velocity_m_s"]["mean"] > 1.5 * v_true.max()
+    stroke = [w for w in issued if "reconstructed piston stroke" in w]
+    assert len(stroke) == 1 and "\n" not in stroke[0]
+    n = res.summary["n_cycles"]
+    assert f"in {n} of {n} cycles" in stroke[0]
+    assert "s_p = 120 mm" in stroke[0] and "double-striking" in stroke[0] and "Do not use these figures" in stroke[0]
+    assert float(res.cycles.stroke_m.min()) > 1.05 * sim.params.s_p
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_alternating_cycles_of_a_double_striking_drill_are_warned_of(alternating, noise_pa):
+    """Every strike found, but 121 samples (0.59 ms) late, and the impact velocity +5.0 % (12.22 against
+    11.64 m/s), silently; the cycles alternate (12.40 / 12.03 m/s, 23.18 / 22.81 ms), which is now warned of."""
+    sim = alternating
+    truth = sim.recording.events["strikes"]
+    rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
+    res, issued = _analyse(rec, sim.params)
+    assert res.summary["n_strikes"] == truth.size
+    late = res.strikes - truth
+    assert np.all((late > 110) & (late < 130))                     # still late: the warning says they may be
+    # the detector's per-cycle alternation follows the truth's: the even cycles (strikes at odd indices
+    # close them) are the slow ones in both
+    v_true = -sim.recording["v_p"][truth - 1][1:]
+    v = res.cycles.impact_velocity_m_s.to_numpy()
+    cyc = res.cycles.cycle.to_numpy()
+    assert np.sign(v[cyc % 2 == 0].mean() - v[cyc % 2 == 1].mean()) == np.sign(
+        v_true[cyc[cyc % 2 == 0]].mean() - v_true[cyc[cyc % 2 == 1]].mean())
+    alt = [w for w in issued if "alternates" in w]
+    assert len(alt) == 1 and "\n" not in alt[0]
+    assert "impact velocity alternates between 12.4 and 12.03 m/s" in alt[0]
+    assert re.search(r"period alternates between 23\.1[78] and 22\.81 ms", alt[0])
+    assert "double-striking" in alt[0]
