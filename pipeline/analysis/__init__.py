@@ -1645,6 +1645,14 @@ def _check_stroke(res: AnalysisResult, params) -> None:
     over = np.isfinite(stroke) & (stroke > STROKE_MAX_REL * s_p)
     if not over.any():
         return
+    # pressures off the parameter file's supply beyond SUPPLY_RATIO_MAX are warned of (a unit mix-up or a
+    # wrong P_in): the forces, and with them the stroke, are off by about that factor (x2.6: 142-157 mm)
+    lv = (res.summary.get("detector") or {}).get("levels") or {}
+    h1, h2, p_in = lv.get("P1_high_level_pa"), lv.get("P2_high_level_pa"), lv.get("supply_pa")
+    if all(isinstance(x, (int, float)) and x > 0 for x in (h1, h2, p_in)):
+        level = math.sqrt(h1 * h2)
+        if max(level / p_in, p_in / level) > SUPPLY_RATIO_MAX:
+            return
     v = c.impact_velocity_m_s.to_numpy()[over]
     period = c.period_s.to_numpy()[over]
     n, m = int(over.sum()), int(over.size)
@@ -1662,8 +1670,8 @@ def _check_stroke(res: AnalysisResult, params) -> None:
           "double-striking (the piston strikes twice per valve cycle, strong and weak strikes in turn, with the "
           "rear chamber still on supply at the strikes, so that their P2 spikes do not rise from its low state): "
           "the strike times are then one P2 spike per valve cycle, not the strikes. Do not use these figures; "
-          "check the valve timing (pilot ports, spool damping) and the P2 trace, and if s_p is not this drill's "
-          "piston travel, give it (--set s_p=...).", stacklevel=4)
+          "check the valve timing (pilot ports, spool damping) and the P2 trace, and that the parameter file is "
+          "this drill's (m_p, the piston areas, and s_p, its piston travel: --set s_p=<m>).", stacklevel=4)
 
 
 #: Alternation of the cycles (:func:`_check_alternation`): the even and the odd cycles' means of the
