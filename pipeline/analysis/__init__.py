@@ -1689,8 +1689,9 @@ def _check_alternation(res: AnalysisResult) -> None:
     A drill that strikes twice per valve cycle (a double strike) repeats every second cycle, not every
     one; the means then mix two kinds of cycle, and its strikes may be mistimed (the rear chamber is
     still on supply at the strike, so the P2 spike the detector times is not the rebound's; simulator,
-    x_4 = 5.8 mm, delta = 0.08 mm: every strike 0.59 ms late, impact velocity +5.0 %). Judged on runs of
-    consecutive accepted cycles, even against odd, at least 3 of each.
+    x_4 = 5.8 mm, delta = 0.08 mm: every strike 0.59 ms late, impact velocity +5.0 %). Judged on the
+    accepted cycles, those of even cycle number against those of odd (a rejected cycle does not shift
+    the parity), at least 3 of each.
     """
     c = res.cycles
     if len(c) < 6:
