@@ -151,6 +151,19 @@ def test_zip_with_two_members_is_refused(tmp_path):
         text.open_source(p)
 
 
+@pytest.mark.parametrize("first", ["# SYNTHETIC DATA: simulated or constructed; not a field measurement",
+                                   "# SYNTHETIC DATA: the measured input is constructed"])
+def test_drillprocs_own_synthetic_line_marks_the_recording_synthetic(tmp_path, first):
+    """A CSV starting with the line drillproc writes first in every CSV table was read as a measurement."""
+    p = write(tmp_path / "s.csv", [first, "Time [s],P1 [bar],P2 [bar],P3 [bar],P4 [bar]"] + rows(sep=","))
+    back = read(p)
+    assert back.synthetic
+    np.testing.assert_allclose(back["P1"], expected(), rtol=1e-12)
+    plain = write(tmp_path / "m.csv", ["# Test: run 7", "Time [s],P1 [bar],P2 [bar],P3 [bar],P4 [bar]"]
+                  + rows(sep=","))
+    assert not read(plain).synthetic
+
+
 def test_writer_gzip_round_trip(tmp_path):
     rec = make_recording(n=500)
     p = writers.write_testlab_text(rec, tmp_path / "s.txt.gz")

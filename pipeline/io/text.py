@@ -1128,7 +1128,9 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                           DrillprocWarning, stacklevel=2)
 
     header = dict(lay.header)
-    synthetic = any(_common.norm_key(k) == "synthetic" and _common.truthy(v) for k, v in header.items())
+    # "Synthetic: yes", or drillproc's own first line of a CSV table ("# SYNTHETIC DATA: ...")
+    synthetic = any((_common.norm_key(k) == "synthetic" and _common.truthy(v))
+                    or _common.norm_key(k).lstrip("#") == "syntheticdata" for k, v in header.items())
     start_time = _common.start_time_from_header(header)
     notes = {"delimiter": _DELIM_NAMES[lay.delimiter], "decimal": lay.decimal, "encoding": lay.encoding,
              "compression": lay.compression, "data_start_line": lay.data_start + 1,
