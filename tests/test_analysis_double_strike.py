@@ -80,15 +80,18 @@ def test_missed_strikes_of_a_double_striking_drill_are_warned_of(strong_weak, no
 
 @pytest.mark.parametrize("noise_pa", [0.0, 2e5])
 def test_alternating_cycles_of_a_double_striking_drill_are_warned_of(alternating, noise_pa):
-    """Every strike found, but 121 samples (0.59 ms) late, and the impact velocity +5.0 % (12.22 against
-    11.64 m/s), silently; the cycles alternate (12.40 / 12.03 m/s, 23.18 / 22.81 ms), which is now warned of."""
+    """Every strike was found but 121 samples (0.59 ms) late, the impact velocity +5.0 % (12.22 against
+    11.64 m/s), silently. The rear chamber is on supply at the strikes; the rebound spike rising from the
+    supply level is now taken and timed at its knee (strikes.REBOUND_SLOPE_RATIO): every strike within a
+    sample. The cycles do alternate (11.82 / 11.46 m/s, 23.17 / 22.81 ms), which is warned of."""
     sim = alternating
     truth = sim.recording.events["strikes"]
     rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
     res, issued = _analyse(rec, sim.params)
     assert res.summary["n_strikes"] == truth.size
-    late = res.strikes - truth
-    assert np.all((late > 110) & (late < 130))                     # still late: the warning says they may be
+    assert np.max(np.abs(res.strikes - truth)) <= 2
+    v_true = -sim.recording["v_p"][truth - 1][1:]
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_true.mean(), rel=1e-3)
     # the detector's per-cycle alternation follows the truth's: the even cycles (strikes at odd indices
     # close them) are the slow ones in both
     v_true = -sim.recording["v_p"][truth - 1][1:]
@@ -98,6 +101,6 @@ def test_alternating_cycles_of_a_double_striking_drill_are_warned_of(alternating
         v_true[cyc[cyc % 2 == 0]].mean() - v_true[cyc[cyc % 2 == 1]].mean())
     alt = [w for w in issued if "alternates" in w]
     assert len(alt) == 1 and "\n" not in alt[0]
-    assert "impact velocity alternates between 12.4 and 12.03 m/s" in alt[0]
+    assert "impact velocity alternates between 11.82 and 11.46 m/s" in alt[0]
     assert re.search(r"period alternates between 23\.1[78] and 22\.81 ms", alt[0])
     assert "double-striking" in alt[0]

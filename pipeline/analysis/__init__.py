@@ -1687,9 +1687,9 @@ def _check_alternation(res: AnalysisResult) -> None:
     """Warn when the cycles alternate: strong and weak strikes, or long and short cycles, in turn.
 
     A drill that strikes twice per valve cycle (a double strike) repeats every second cycle, not every
-    one; the means then mix two kinds of cycle, and its strikes may be mistimed (the rear chamber is
-    still on supply at the strike, so the P2 spike the detector times is not the rebound's; simulator,
-    x_4 = 5.8 mm, delta = 0.08 mm: every strike 0.59 ms late, impact velocity +5.0 %). Judged on the
+    one; the means then mix two kinds of cycle. (Its rear chamber is still on supply at the strikes;
+    simulator, x_4 = 5.8 mm, delta = 0.08 mm: every strike was 0.59 ms late, impact velocity +5.0 %, until
+    the rebound's rise from the supply level was timed at its knee: now within a sample.) Judged on the
     accepted cycles, those of even cycle number against those of odd (a rejected cycle does not shift
     the parity), at least 3 of each.
     """
@@ -1717,8 +1717,8 @@ def _check_alternation(res: AnalysisResult) -> None:
     _warn(res.summary["warnings"],
           f"{res.summary['source']['file']}: from cycle to cycle {' and '.join(found)}: strong and weak strikes or "
           "long and short cycles in turn, as on a double-striking drill (the piston strikes twice per valve cycle). "
-          "The means mix the two kinds of cycle, and such strikes may be mistimed (on the reference simulator, "
-          "with the rear chamber still on supply at the strike, 0.6 ms late, impact velocity +5 %). Check the P2 "
+          "The means mix the two kinds of cycle, and such strikes may be mistimed (or missed: a second strike "
+          "within half a period of another is not taken). Check the P2 "
           "trace at the strikes, judge the even and odd cycles of cycles.csv separately, and check the valve "
           "timing (pilot ports, spool damping).", stacklevel=4)
 

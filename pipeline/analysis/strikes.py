@@ -123,6 +123,31 @@ P1_FLOOR_CLIP_TOL_PA = 5.0e4
 HINGE_HALF_WINDOW_S = 1.7e-4
 
 
+#: A rebound with the rear chamber still on supply (a spool switching after the strike: simulator,
+#: pilot port x_4 = 5-16 mm at δ = 0.1 mm). The rebound then compresses the pressurised rear chamber:
+#: P2, ringing by ±2 MPa around the ~16 MPa supply (slopes up to ~25 MPa/ms), turns at a knee at the
+#: strike sample itself into a straight rise of ~145 MPa/ms (K_e·A2·v_r/V2) to ~38 MPa within 0.25 ms,
+#: while P1 (front chamber on return, ~1.5-9 MPa) falls to the cavitation floor within 2-4 samples.
+#: The spike's base before it is high, so the base test of step 3 rejected it, and a later spike or
+#: P1's steep rise when the spool vents the rear chamber ~1.1 ms later was taken: every strike 120-254
+#: samples late, impact velocity +0.3 to +6.3 %, or no strike found at all (x_4 = 7 mm). A spike that
+#: fails the base test only because its base before it is high (P2 low after it, as after a rebound)
+#: is taken if it rises from such a knee, within REBOUND_RISE_MAX_S before its peak: P2's least-squares
+#: slope over REBOUND_SLOPE_WINDOW_S after the knee at least REBOUND_SLOPE_RATIO times the steepest
+#: one over REBOUND_PRE_S before it (and its slope jump 6 noise σ), and P1 falling there by 6 noise σ
+#: of its medians and REBOUND_P1_DROP_MIN_PA. A braking peak rises gradually (no knee) with P1 not
+#: falling, and P2 stays high after it; it is not affected. Such a strike is timed at the P2 knee
+#: (a :data:`P2_ONSET`: the paper's rule) and left out of the P1 kink passes.
+REBOUND_SLOPE_WINDOW_S = 6.0e-5
+REBOUND_RISE_MAX_S = 5.0e-4
+REBOUND_PRE_S = 1.0e-3
+#: measured slope ratios 5.7-12 noise-free (~145 MPa/ms against the ringing's 12-25), ≥ 3.9 with
+#: 0.2 MPa noise; the gradual rise into a braking peak or a ringing crest is ~1
+REBOUND_SLOPE_RATIO = 3.0
+#: measured P1 drops 1.7-5 MPa at the knee
+REBOUND_P1_DROP_MIN_PA = 2.0e5
+
+
 @dataclass
 class StrikeDetection:
     """Result of :func:`detect_strikes`.
@@ -427,11 +452,31 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
                & (after_median <= min(mid_level, split)))
     thresholds["after_level_max_pa"] = float(min(mid_level, split))
     rejected = []
-    n_high_base = int(np.count_nonzero(~base_ok))
-    cand = cand[base_ok]
-    # one strike per period: greedy by prominence, 0.5·T0 apart
+    # a rebound spike with the rear chamber on supply (see REBOUND_SLOPE_RATIO): high before, low after
+    rebound = {}                 # candidate (block-averaged sample) -> (knee, its σ), full-rate samples
+    if p1 is not None:
+        p1_arr = np.asarray(p1, dtype=np.float64)
+        # P2 in its high state (above the split) all through the window before the spike: on supply at
+        # the strike (x_4 = 16 mm: 10.8-11.4 MPa at the strike, split 10.1 MPa; its spike passes the base
+        # test but lost to the 12 MPa spike from the floor 2.9 ms later on 2 of 17 strikes, 205 samples
+        # late). A normal drill's rebound spike rises from the floor and is never looked at here.
+        high_left = ((left_min[cand] > min(mid_level, split)) & (right_min[cand] <= mid_level)
+                     & (after_median <= min(mid_level, split)))
+        sigma1 = noise_std(p1_arr) if high_left.any() else 0.0
+        for c in cand[high_left]:
+            found = _rebound_knee(x, p1_arr, int(c) * q + q // 2, q, fs, sigma, sigma1)
+            if found is not None:
+                rebound[int(c)] = found
+        thresholds["rebound_on_supply_spikes"] = len(rebound)
+    is_rebound = np.isin(cand, np.fromiter(rebound, dtype=np.int64, count=len(rebound)))
+    n_high_base = int(np.count_nonzero(~base_ok & ~is_rebound))
+    cand = cand[base_ok | is_rebound]
+    # one strike per period: greedy by prominence, 0.5·T0 apart (a rebound spike on supply first: the
+    # spikes after it, when the spool vents the rear chamber, can be as prominent)
     sep = 0.5 * period * fd
     order = cand[np.argsort(-prominence[cand], kind="stable")]
+    if rebound:
+        order = order[np.argsort(~np.isin(order, list(rebound)), kind="stable")]
     taken = np.zeros(0, dtype=np.int64)
     n_close = 0
     if order.size:
@@ -541,10 +586,24 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     onset = dip[ok] + knee
     criterion = np.full(onset.size, P2_ONSET, dtype=object)
     unconfirmed = unconfirmed[ok]
+    rb = np.isin(taken[ok], list(rebound)) if rebound else np.zeros(onset.size, dtype=bool)
+    if rb.any():                 # timed at their knee; not from the rear chamber's floor
+        onset[rb], std[rb] = np.array([rebound[int(c)] for c in taken[ok][rb]]).T
     if p1 is not None and onset.size:
         onset_p2 = onset
-        onset, std, criterion, info = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset, std,
-                                                           fs, period, sigma, swing, peaks=pk[ok])
+        if rb.any():
+            onset, std = onset.copy(), std.copy()
+            fct = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset[~rb], std[~rb],
+                                       fs, period, sigma, swing, peaks=pk[ok][~rb])
+            onset[~rb], std[~rb], criterion[~rb] = fct[:3]
+            info = fct[3]
+            if "untimed" in info:
+                untimed_rb = np.zeros(onset.size, dtype=bool)
+                untimed_rb[~rb] = info["untimed"]
+                info["untimed"] = untimed_rb
+        else:
+            onset, std, criterion, info = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset, std,
+                                                               fs, period, sigma, swing, peaks=pk[ok])
         untimed = info.pop("untimed", np.zeros(onset.size, dtype=bool))
         band = info.get("p1_kink_delay_band_s")
         if unconfirmed.any() and band is not None:
@@ -579,6 +638,52 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
                            prominence_pa=(xs.at(pk) - floor)[ok][order], period_s=period, noise_pa=sigma,
                            n_outliers_replaced=n_out, rejected=rejected, thresholds=thresholds,
                            observed=observed, cleaned=x, criterion=criterion[order])
+
+
+def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, sigma2: float,
+                  sigma1: float) -> tuple[float, float] | None:
+    """Knee of a rebound rise of P2 from the rear chamber's supply level, or None (see REBOUND_SLOPE_RATIO).
+
+    ``peak`` is the spike candidate's full-rate sample (refined to the maximum within ±2·``q``). The
+    knee is the largest jump of P2's least-squares slope (windows of REBOUND_SLOPE_WINDOW_S) within
+    REBOUND_RISE_MAX_S before the peak; it counts if the slope after it is REBOUND_SLOPE_RATIO times
+    the steepest one over REBOUND_PRE_S before it, its jump exceeds 6 σ of its noise, and P1 falls at
+    it (median over a window before against one from half a window after). Returns the knee of a
+    broken line fitted about it and its σ, samples.
+    """
+    n = min(p1.size, p2.size)
+    w = max(3, int(round(REBOUND_SLOPE_WINDOW_S * fs)))
+    rise = int(round(REBOUND_RISE_MAX_S * fs))
+    pre = max(2 * w, int(round(REBOUND_PRE_S * fs)))
+    a_pk, b_pk = max(0, peak - 2 * q), min(n, peak + 2 * q + 1)
+    if b_pk <= a_pk:
+        return None
+    peak = a_pk + int(np.argmax(p2[a_pk:b_pk]))
+    a = peak - rise - pre - w
+    if a < 0 or peak + 2 * w + 1 > n:
+        return None
+    seg = p2[a:peak + 2 * w + 1]
+    t = np.arange(w) - 0.5 * (w - 1)
+    slopes = np.correlate(seg, t / np.dot(t, t), mode="valid")     # slopes[j]: slope of seg[j : j+w]
+    if not np.isfinite(slopes).all():
+        return None
+    knees = np.arange(pre + w, pre + w + rise - w + 1)            # knee offsets in seg: peak − rise … peak − w
+    jump = slopes[knees] - slopes[knees - w]
+    j = int(knees[np.argmax(jump)])
+    after = float(slopes[j])
+    ringing = float(np.max(np.abs(slopes[j - pre:j - w + 1])))
+    jump_noise = sigma2 * math.sqrt(24.0 / (w * (w * w - 1.0)))
+    if not (after >= REBOUND_SLOPE_RATIO * ringing and after - float(slopes[j - w]) >= 6.0 * jump_noise):
+        return None
+    k = a + j
+    before_p1, after_p1 = p1[k - w:k], p1[k + w // 2:k + w // 2 + w]
+    if not (np.isfinite(before_p1).all() and np.isfinite(after_p1).all()):
+        return None
+    drop = float(np.median(before_p1) - np.median(after_p1))
+    if not drop >= max(6.0 * 1.2533 * sigma1 * math.sqrt(2.0 / w), REBOUND_P1_DROP_MIN_PA):
+        return None
+    knee, std = _fit_knees(p2, np.array([k]), 2 * w, 2 * w, reach=w)
+    return float(k + knee[0]), float(std[0])
 
 
 def _edge_marks(W: np.ndarray, fl: np.ndarray, hgt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
