@@ -48,6 +48,11 @@ threshold is derived from the recording itself:
    a floor stretch at the onset shorter than the judged window (a refill hump fallen back just before the
    strike) counts as the floor.
    :attr:`StrikeDetection.criterion` says which rule timed each strike.
+7. **Rear chamber on supply at the strike** (a spool switching after it; only when P1 is given): a
+   spike low after it whose base before it lies in P2's high state is taken, first in its half period,
+   if it rises from a knee where P2's slope jumps to ≥ REBOUND_SLOPE_RATIO times the steepest slope of
+   the millisecond before while P1 falls at the same sample (:func:`_rebound_knee`); it is timed at
+   that knee and left out of step 6.
 """
 
 from __future__ import annotations
