@@ -1,0 +1,64 @@
+"""scripts/whatif_audit.py: the closed-loop audit's rows are what they claim (its runs are not in the suite)."""
+
+import importlib.util
+import math
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.recording import Recording
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "whatif_audit.py"
+
+
+@pytest.fixture(scope="module")
+def audit():
+    spec = importlib.util.spec_from_file_location("whatif_audit", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_compare_counts_offsets_missed_and_spurious(audit):
+    truth = np.array([100, 1100, 2100, 3100, 4100, 5095])
+    # 2100 missed, 5095 missed within 0.5 ms of the end (n = 5100 samples at 204.8 kHz), 2600 spurious
+    found = np.array([102, 1099, 2600, 3100, 4104])
+    c = audit.compare(truth, found, 5100, 204800.0)
+    assert c["n_true"] == 6 and c["n_found"] == 5
+    assert c["max_abs_offset"] == 500 and c["median_abs_offset"] == 2.0
+    assert (c["missed"], c["missed_at_edge"], c["spurious"]) == (1, 1, 1)
+
+
+def test_sample_is_deterministic_and_in_range(audit):
+    a, b = audit.sample(8, seed=3), audit.sample(8, seed=3)
+    assert a == b and a != audit.sample(8, seed=4)
+    for p in a:
+        assert p["d_1"] == p["d_2"] and 14e-3 <= p["d_1"] <= 22e-3
+        assert 5e-3 <= p["x_4"] <= 26e-3 and 2e8 <= p["K_rock"] <= 1e9 and 14e6 <= p["P_in"] <= 23e6
+
+
+def test_default_point_is_ok_and_shifted_truth_is_silent(audit):
+    """The shipped parameters (no override) close the loop within a sample; the same analysis judged
+    against a truth moved by 10 samples is off without a warning: ``silent``."""
+    rows = audit.audit_point((0, {}, (0.0, 2e5), 0.3, 1))
+    assert [r["noise_pa"] for r in rows] == [0.0, 2e5]
+    for r in rows:
+        assert r["sim_success"] and r["sim_duration_s"] == 0.3 and abs(r["spool_at_strike"]) < 0.01
+        assert r["analysis_success"] and r["analysis_error"] == ""
+        assert r["n_true"] == r["n_found"] >= 6 and r["missed"] == r["spurious"] == 0
+        assert r["max_abs_offset"] <= 3 and r["median_abs_offset"] <= r["max_abs_offset"]
+        assert abs(r["velocity_error"]) < 1e-3
+        assert math.isclose(r["v_found_m_s"], r["v_sim_m_s"] * (1 + r["velocity_error"]), rel_tol=1e-12)
+        assert r["warned"] is False and r["warnings"] == "" and r["verdict"] == "ok"
+
+    from pipeline.sim.simulate import simulate
+
+    sim = simulate(duration=0.3)
+    src = sim.recording
+    moved = Recording({n: src[n] for n in ("P1", "P2", "P3", "P4")}, src.fs, synthetic=True,
+                      events={"strikes": src.events["strikes"] + 10})
+    fake = types.SimpleNamespace(params=sim.params, recording=moved, summary=sim.summary)
+    row = audit._analyse_one(fake, moved, 0.0)
+    assert row["max_abs_offset"] >= 9 and not row["warned"] and row["verdict"] == "silent"
