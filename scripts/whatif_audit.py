@@ -43,8 +43,8 @@ LOG_SCALED = {"K_rock"}
 RELATIVE = {"Q_in", "m_p"}
 TIMING_OK = 3            # samples
 VELOCITY_OK = 1e-3       # relative
-EDGE_S = 2e-3            # a strike this near the recording's ends may be missing (Known limitations: ~0.5 ms,
-                         # up to 1.6 ms measured for a rebound on supply, whose P2 fall is needed after the spike)
+EDGE_S = 2e-3            # a strike this near the recording's ends may be missing (Known limitations: ~0.5 ms;
+                         # seed 1, n 128: 0.05-0.69 ms, and 0.79 / 1.62 ms for a rebound on supply)
 
 FIELDS = (["point", "noise_pa"] + [f"{k}" for k in ("P_in", "Q_in", "m_p", "K_rock", "delta", "d_1", "P_out", "P_h0",
                                                     "V_H0", "s_v", "x_4")]
