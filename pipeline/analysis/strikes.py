@@ -151,6 +151,15 @@ REBOUND_PRE_S = 1.0e-3
 REBOUND_SLOPE_RATIO = 3.0
 #: measured P1 drops 1.7-5 MPa at the knee
 REBOUND_P1_DROP_MIN_PA = 2.0e5
+#: How high P2's lowest level over the 0.06·T0 before a spike must lie for the spike to be tried as a
+#: rebound on supply: this fraction of the way from P2's 5th percentile (the floor or the return level)
+#: to its two-state split. Above the split itself (the rule before) missed the strongly ringing supply
+#: of a late switch at x_4 = 9 mm (audit point 89: ±14 MPa around ~16 MPa, lowest 10.1-10.8 MPa before
+#: the strike, split 17.4 MPa): a spike from the floor 6 ms later was taken, every strike ~240 samples
+#: late and a spurious one per two cycles, impact velocity −13 % (−34 % with 0.2 MPa noise), no
+#: warning. Half way (8.7 MPa there) keeps a rebound from the floor or the return line out (the knee
+#: test decides the rest: a ringing crest has no knee and P1 does not fall at it).
+REBOUND_BASE_FRACTION = 0.5
 
 
 @dataclass
@@ -461,11 +470,14 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     rebound = {}                 # candidate (block-averaged sample) -> (knee, its σ), full-rate samples
     if p1 is not None:
         p1_arr = np.asarray(p1, dtype=np.float64)
-        # P2 in its high state (above the split) all through the window before the spike: on supply at
-        # the strike (x_4 = 16 mm: 10.8-11.4 MPa at the strike, split 10.1 MPa; its spike passes the base
-        # test but lost to the 12 MPa spike from the floor 2.9 ms later on 2 of 17 strikes, 205 samples
-        # late). A normal drill's rebound spike rises from the floor and is never looked at here.
-        high_left = ((left_min[cand] > min(mid_level, split)) & (right_min[cand] <= mid_level)
+        # P2 off its low state all through the window before the spike, above REBOUND_BASE_FRACTION of
+        # the way from the 5th percentile to the split: on supply at the strike (x_4 = 16 mm: 10.8-11.4
+        # MPa at the strike, split 10.1 MPa; its spike passes the base test but lost to the 12 MPa spike
+        # from the floor 2.9 ms later on 2 of 17 strikes, 205 samples late). A normal drill's rebound
+        # spike rises from the floor and is never looked at here.
+        high_base = lo_pct + REBOUND_BASE_FRACTION * (min(mid_level, split) - lo_pct)
+        thresholds["rebound_base_min_pa"] = float(high_base)
+        high_left = ((left_min[cand] > high_base) & (right_min[cand] <= mid_level)
                      & (after_median <= min(mid_level, split)))
         sigma1 = noise_std(p1_arr) if high_left.any() else 0.0
         for c in cand[high_left]:
@@ -474,6 +486,17 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
                 rebound[int(c)] = found
         thresholds["rebound_on_supply_spikes"] = len(rebound)
     is_rebound = np.isin(cand, np.fromiter(rebound, dtype=np.int64, count=len(rebound)))
+    if rebound:
+        # where rebounds on supply were found, a spike rising from P2's low state (its base before it
+        # below the rebound base level) needs P2 low after it too, below that level, not only below the
+        # split: after a rebound from the floor the rear chamber stays vented. With a ringing supply the
+        # split can lie above the supply itself (point 89: 17.4 MPa against ~16), and the crests of the
+        # refill's ringing from the floor 6-13 ms after a strike (P2's median 15-17 MPa after them)
+        # passed; with no strike after them (the recording's end) one was taken for a strike 0.52·T0
+        # after the last one (impact velocity -5.4 %, no warning). A spike from a high base keeps the
+        # base test of step 3 (point 45, 0.2 MPa noise: two rebounds whose knee test failed have P2's
+        # median 7.3 MPa after them, above the 6.8 MPa level, and are timed at their P2 onset).
+        base_ok &= (left_min[cand] > high_base) | (after_median <= high_base)
     n_high_base = int(np.count_nonzero(~base_ok & ~is_rebound))
     cand = cand[base_ok | is_rebound]
     # one strike per period: greedy by prominence, 0.5·T0 apart (a rebound spike on supply first: the

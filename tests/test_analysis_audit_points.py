@@ -1,0 +1,78 @@
+"""analyse at what-if points where scripts/whatif_audit.py (seed 1, n 128) found silent errors.
+
+Each point is reproduced with the audit's own draw (:func:`whatif_audit.sample`) and noise
+(:func:`whatif_audit._noisy`, seeded by ``(1, point)``), simulated for 0.5 s; the found strikes are
+compared with the simulator's truth (``events["strikes"]``) and the mean impact velocity with its
+summary's.
+"""
+
+import importlib.util
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.analysis import analyse
+from pipeline.sim.simulate import simulate
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "whatif_audit.py"
+
+
+@pytest.fixture(scope="module")
+def audit():
+    spec = importlib.util.spec_from_file_location("whatif_audit", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def draws(audit):
+    return audit.sample(128, seed=1)
+
+
+def _simulate(draws, point):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = simulate(duration=0.5, overrides=draws[point])
+    assert sim.success, sim.message
+    return sim
+
+
+def _analyse(audit, sim, point, noise_pa):
+    rec = sim.recording if noise_pa == 0 else audit._noisy(sim.recording, noise_pa,
+                                                           np.random.SeedSequence([1, point]))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = analyse(rec, sim.params, sensitivity=False)
+    return res, caught
+
+
+def _offsets(found, truth):
+    """Distance of every found strike to its nearest true one, and of every true one to its nearest found one."""
+    d = np.abs(np.asarray(found)[:, None] - np.asarray(truth)[None, :])
+    return d.min(axis=1), d.min(axis=0)
+
+
+@pytest.fixture(scope="module")
+def point_89(draws):
+    # spool at 0.93 of its stroke at the strike (x_4 9.0 mm): the rear chamber still on supply, ringing
+    # by ±14 MPa around ~16 MPa, its lowest level before the strike (10.1-10.8 MPa) under the
+    # two-state split (17.4 MPa). The old detector took the refill spike from the floor 6 ms later:
+    # every strike ~240 samples late plus a spurious strike per two cycles, impact velocity -13 %
+    # (-34 % with 0.2 MPa noise), without a warning.
+    return _simulate(draws, 89)
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_late_switch_with_a_ringing_supply_is_timed_at_the_rebound_knee(audit, point_89, noise_pa):
+    sim = point_89
+    truth = sim.recording.events["strikes"]
+    assert np.median(sim.recording["x_v"][truth]) / sim.params.s_v > 0.9      # the regime: a late switch
+    res, _ = _analyse(audit, sim, 89, noise_pa)
+    to_truth, to_found = _offsets(res.strikes, truth)
+    assert res.strikes.size == truth.size                   # no spurious strike (the refill's ringing)
+    assert to_truth.max() <= 2 and to_found.max() <= 2
+    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
