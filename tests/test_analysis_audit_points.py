@@ -76,3 +76,27 @@ def test_late_switch_with_a_ringing_supply_is_timed_at_the_rebound_knee(audit, p
     assert to_truth.max() <= 2 and to_found.max() <= 2
     v_sim = sim.summary["impact_velocity_m_s"]["mean"]
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
+
+
+@pytest.fixture(scope="module", params=[61, 98, 102])
+def spool_mid_travel(request, draws):
+    # spool at 0.53-0.55 of its stroke at the strike: P2 falls from the supply into a V at the strike
+    # (its rebound spike peaks at 15-25 MPa 0.1-0.2 ms later) and P1 rises into a cusp there. The old
+    # detector took the rear chamber's refill hump from the floor 1.4 ms later and timed it at a crest
+    # of P1's ringing 0.8 ms after the strike: every strike 163-213 samples late, impact velocity
+    # -6.8 to -9.3 %, noise-free without a warning
+    return request.param, _simulate(draws, request.param)
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_spool_mid_travel_strikes_are_timed_at_the_p2_v_knee(audit, spool_mid_travel, noise_pa):
+    point, sim = spool_mid_travel
+    truth = sim.recording.events["strikes"]
+    assert 0.4 < np.median(sim.recording["x_v"][truth]) / sim.params.s_v < 0.7    # the regime
+    res, _ = _analyse(audit, sim, point, noise_pa)
+    to_truth, to_found = _offsets(res.strikes, truth)
+    assert res.strikes.size == truth.size
+    assert to_truth.max() <= 2 and to_found.max() <= 2
+    assert set(res.cycles.strike_criterion) == {"p2_onset"}
+    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)

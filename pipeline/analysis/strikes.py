@@ -48,11 +48,15 @@ threshold is derived from the recording itself:
    a floor stretch at the onset shorter than the judged window (a refill hump fallen back just before the
    strike) counts as the floor.
    :attr:`StrikeDetection.criterion` says which rule timed each strike.
-7. **Rear chamber on supply at the strike** (a spool switching after it; only when P1 is given): a
-   spike low after it whose base before it lies in P2's high state is taken, first in its half period,
-   if it rises from a knee where P2's slope jumps to ≥ REBOUND_SLOPE_RATIO times the steepest slope of
-   the millisecond before while P1 falls at the same sample (:func:`_rebound_knee`); it is timed at
-   that knee and left out of step 6.
+7. **Rear chamber on supply at the strike** (a spool switching after it, or mid-travel; only when P1
+   is given): a spike low after it whose base before it lies at least half way from P2's 5th
+   percentile to its two-state split (REBOUND_BASE_FRACTION) is taken, first in its half period, if it
+   rises from a knee where P2's slope jumps to ≥ REBOUND_SLOPE_RATIO times the steepest slope of the
+   millisecond before while P1 falls at the same sample, or (the spool mid-travel) where P2 falling
+   turns into a rise by a slope jump ≥ REBOUND_SLOPE_RATIO times any of the millisecond before while
+   P1's slope jumps down into a fall at that sample (:func:`_rebound_knee`); it is timed at that knee
+   and left out of step 6. Where such rebounds were found, a spike rising from P2's low state needs
+   P2's median after it below that base level too.
 """
 
 from __future__ import annotations
@@ -151,6 +155,19 @@ REBOUND_PRE_S = 1.0e-3
 REBOUND_SLOPE_RATIO = 3.0
 #: measured P1 drops 1.7-5 MPa at the knee
 REBOUND_P1_DROP_MIN_PA = 2.0e5
+# V knee: a rebound with the spool mid-travel at the strike (audit points 41, 61, 98, 102: 0.53-0.55 of its
+# stroke): the rear chamber is being vented, P2 falls from the supply at ~35-48 MPa/ms, and the rebound
+# turns it at the strike sample into a rise of 70-110 MPa/ms (a V: slope jump +110-155 MPa/ms, at
+# most 20 MPa/ms anywhere over the millisecond before, with 0.2 MPa noise), the spike peaking at
+# 15-25 MPa 0.1-0.2 ms later; the front chamber, filling, turns at the same sample from a rise of
+# 80-130 MPa/ms into a fall of 40-70 MPa/ms (a cusp; its level does not drop at once). The spike lost
+# to the rear chamber's refill hump from the floor 1.4 ms later, whose floor interval step 6 searched
+# for P1's kink, taking a crest of P1's ringing 0.8 ms after the strike: every strike 163-213 samples
+# late, impact velocity -6.8 to -9.3 %, no warning. Such a knee counts (:func:`_rebound_knee`) where
+# P2's slope jumps from a fall by REBOUND_SLOPE_RATIO times the largest slope jump over REBOUND_PRE_S
+# before it (and 6 noise σ), while P1's slope jumps down (6 noise σ) into a fall at the same sample:
+# the volume rates of both chambers reverse with the piston.
+
 #: How high P2's lowest level over the 0.06·T0 before a spike must lie for the spike to be tried as a
 #: rebound on supply: this fraction of the way from P2's 5th percentile (the floor or the return level)
 #: to its two-state split. Above the split itself (the rule before) missed the strongly ringing supply
@@ -701,15 +718,26 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
     after = float(slopes[j])
     ringing = float(np.max(np.abs(slopes[j - pre:j - w + 1])))
     jump_noise = sigma2 * math.sqrt(24.0 / (w * (w * w - 1.0)))
-    if not (after >= REBOUND_SLOPE_RATIO * ringing and after - float(slopes[j - w]) >= 6.0 * jump_noise):
-        return None
     k = a + j
-    before_p1, after_p1 = p1[k - w:k], p1[k + w // 2:k + w // 2 + w]
-    if not (np.isfinite(before_p1).all() and np.isfinite(after_p1).all()):
+    jump_k = after - float(slopes[j - w])
+    if not (jump_k >= 6.0 * jump_noise and k - w >= 0 and k + w // 2 + w <= n
+            and np.isfinite(p1[k - w:k + w // 2 + w]).all()):
         return None
-    drop = float(np.median(before_p1) - np.median(after_p1))
-    if not drop >= max(6.0 * 1.2533 * sigma1 * math.sqrt(2.0 / w), REBOUND_P1_DROP_MIN_PA):
-        return None
+    # a rise out of the ringing supply, P1 dropping at once
+    drop = float(np.median(p1[k - w:k]) - np.median(p1[k + w // 2:k + w // 2 + w]))
+    on_supply = (after >= REBOUND_SLOPE_RATIO * ringing
+                 and drop >= max(6.0 * 1.2533 * sigma1 * math.sqrt(2.0 / w), REBOUND_P1_DROP_MIN_PA))
+    if not on_supply:
+        # or a V: P2 falling into the knee (the spool mid-travel, venting the rear chamber), its slope
+        # jump REBOUND_SLOPE_RATIO times any over the REBOUND_PRE_S before, and P1's slope jumping
+        # down into a fall at the same sample (a cusp: see the V-knee note by the REBOUND_* constants)
+        earlier = slopes[j - pre + w:j + 1 - w] - slopes[j - pre:j + 1 - 2 * w]   # jumps pre … w before k
+        s1 = np.correlate(p1[k - w:k + w], t / np.dot(t, t), mode="valid")       # P1 slopes before / after k
+        v_knee = (float(slopes[j - w]) < 0.0 and jump_k >= REBOUND_SLOPE_RATIO * float(np.max(np.abs(earlier)))
+                  and float(s1[-1]) < 0.0
+                  and float(s1[-1] - s1[0]) <= -6.0 * sigma1 * math.sqrt(24.0 / (w * (w * w - 1.0))))
+        if not v_knee:
+            return None
     knee, std = _fit_knees(p2, np.array([k]), 2 * w, 2 * w, reach=w)
     return float(k + knee[0]), float(std[0])
 
