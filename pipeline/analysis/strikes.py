@@ -156,9 +156,9 @@ REBOUND_SLOPE_RATIO = 3.0
 #: measured P1 drops 1.7-5 MPa at the knee
 REBOUND_P1_DROP_MIN_PA = 2.0e5
 # V knee: a rebound with the spool mid-travel at the strike (audit points 41, 61, 98, 102: 0.53-0.55 of its
-# stroke): the rear chamber is being vented, P2 falls from the supply at ~35-48 MPa/ms, and the rebound
+# stroke): the rear chamber is being vented, P2 falls from the supply at 25-48 MPa/ms, and the rebound
 # turns it at the strike sample into a rise of 70-110 MPa/ms (a V: slope jump +110-155 MPa/ms, at
-# most 20 MPa/ms anywhere over the millisecond before, with 0.2 MPa noise), the spike peaking at
+# most 21 MPa/ms anywhere over the millisecond before, with 0.2 MPa noise), the spike peaking at
 # 15-25 MPa 0.1-0.2 ms later; the front chamber, filling, turns at the same sample from a rise of
 # 80-130 MPa/ms into a fall of 40-70 MPa/ms (a cusp; its level does not drop at once). The spike lost
 # to the rear chamber's refill hump from the floor 1.4 ms later, whose floor interval step 6 searched
