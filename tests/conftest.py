@@ -22,3 +22,16 @@ def constructed(params):
     from pipeline.analysis.velocity import PistonModel
 
     return constructed_recording(PistonModel.from_params(params), n_cycles=6, variation=0.05, noise_pa=1e5, seed=2)
+
+
+@pytest.fixture(scope="module")
+def audit():
+    """scripts/whatif_audit.py loaded as a module (a script, not part of the package)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "whatif_audit.py"
+    spec = importlib.util.spec_from_file_location("whatif_audit", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

@@ -6,26 +6,13 @@ compared with the simulator's truth (``events["strikes"]``) and the mean impact 
 summary's.
 """
 
-import importlib.util
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pipeline.analysis import analyse
 from pipeline.sim.simulate import simulate
-
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "whatif_audit.py"
-
-
-@pytest.fixture(scope="module")
-def audit():
-    spec = importlib.util.spec_from_file_location("whatif_audit", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
 
 @pytest.fixture(scope="module")
 def draws(audit):

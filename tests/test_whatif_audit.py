@@ -1,25 +1,11 @@
 """scripts/whatif_audit.py: the closed-loop audit's rows are what they claim (its runs are not in the suite)."""
 
-import importlib.util
 import math
 import types
-from pathlib import Path
 
 import numpy as np
-import pytest
 
 from pipeline.recording import Recording
-
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "whatif_audit.py"
-
-
-@pytest.fixture(scope="module")
-def audit():
-    spec = importlib.util.spec_from_file_location("whatif_audit", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
 
 def test_compare_counts_offsets_missed_and_spurious(audit):
     truth = np.array([100, 1100, 2100, 3100, 4100, 5095])
