@@ -854,6 +854,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     means), with the ``window`` that leaves them out.
     """
     _check_arguments(rec, params, window)
+    if params is None:
+        from .. import load_params
+        params = load_params()
     kw = dict(source_path=source_path, sensitivity=sensitivity, period_limits=period_limits, options=options)
     # warnings are issued once the analysis stands: an analysis that fails (swapped channels, too
     # short) raises its error alone, without the warnings that were only symptoms of it
@@ -1635,9 +1638,6 @@ def _check_stroke(res: AnalysisResult, params) -> None:
     c = res.cycles
     if c.empty or "stroke_m" not in c:
         return
-    if params is None:
-        from .. import load_params
-        params = load_params()
     s_p = float(getattr(params, "s_p", math.nan))
     stroke = c.stroke_m.to_numpy(dtype=float)
     if not (np.isfinite(s_p) and s_p > 0):
