@@ -87,3 +87,28 @@ def test_spool_mid_travel_strikes_are_timed_at_the_p2_v_knee(audit, spool_mid_tr
     assert set(res.cycles.strike_criterion) == {"p2_onset"}
     v_sim = sim.summary["impact_velocity_m_s"]["mean"]
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
+
+
+@pytest.fixture(scope="module", params=[3, 81])
+def spool_early_travel(request, draws):
+    # spool at 0.29-0.34 of its stroke at the strike: P2 falls from a hump to the floor 0.12-0.19 ms before
+    # the strike, less than the 0.26 ms judged as "at the floor", and P1 empties 0.12-0.14 ms after it as
+    # the piston rebounds. The short floor stretch was left to the P2 onset because P1 reached its floor
+    # anywhere in the span searched (the guard for P_in 7.5 MPa, where it does so 0.07-0.16 ms into the
+    # stretch, 0.7 ms after the strike); the P2 onset, its knee inside the floor, sat on P1's crest: point
+    # 81 every strike 13-18 samples early, +0.89 / +1.01 %; point 3 with 0.2 MPa noise 5 of 15 strikes
+    # 22-28 early, +0.74 %, without a warning
+    return request.param, _simulate(draws, request.param)
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_a_strike_on_a_short_floor_stretch_is_timed_at_p1s_kink(audit, spool_early_travel, noise_pa):
+    point, sim = spool_early_travel
+    truth = sim.recording.events["strikes"]
+    assert 0.25 < np.median(sim.recording["x_v"][truth]) / sim.params.s_v < 0.4    # the regime
+    res, _ = _analyse(audit, sim, point, noise_pa)
+    to_truth, to_found = _offsets(res.strikes, truth)
+    assert res.strikes.size == truth.size
+    assert to_truth.max() <= 2 and to_found.max() <= 2
+    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)

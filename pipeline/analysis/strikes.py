@@ -118,6 +118,13 @@ SPLIT_MIN_S = 0.05
 #: :func:`front_chamber_timing`): two slope windows of P1. Late switch, P_out 2.7 MPa: ~0.1 ms.
 FLOOR_MIN_S = 6.0e-5
 
+#: A short floor stretch whose P1 interval reaches P1's own floor within this time of the stretch's first
+#: sample is the bottom of P2 after a rebound spike weaker than the next rise, not a strike, s (see
+#: :func:`front_chamber_timing`). P_in 7.5 MPa, 0.4 MPa noise: P1 at its floor 0.07-0.16 ms into the
+#: stretch; a strike on a short floor (spool at 0.29-0.34 of its stroke, what-if points 3 and 81): the
+#: front chamber empties as the piston rebounds, 0.12-0.14 ms after the strike, 0.24-0.31 ms into it.
+SHORT_FLOOR_P1_EMPTY_S = 2.0e-4
+
 
 #: Zero tolerance of "P1 at the cavitation floor" for a kink cut off by the floor (plus 3 σ of the P1
 #: noise), Pa: the sensor zero tolerance of the cavitation time
@@ -964,13 +971,18 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         half = np.flatnonzero(p1[k:k + 2 * w0] <= 0.5 * (level + floor_pa))
         return max(2 * int(half[0]) + 1, 4) if half.size else 0
 
-    # A short floor stretch whose P1 span reaches P1's own floor is the bottom of P2 after a rebound spike
-    # weaker than the next rise (P_in 7.5 MPa, 0.4 MPa noise: P1 empties again 0.7 ms after the strike,
-    # and that drop, taken, timed 10 of 11 strikes ~125 samples late; a refill hump's strike has P1 far
-    # above its floor): left to the P2 onset and the pass for a hump before an onset, below
+    # A short floor stretch whose P1 span reaches P1's own floor within SHORT_FLOOR_P1_EMPTY_S of its start
+    # is the bottom of P2 after a rebound spike weaker than the next rise (P_in 7.5 MPa, 0.4 MPa noise: P1
+    # empties again 0.7 ms after the strike, 0.07-0.16 ms into the stretch, and that drop, taken, timed 10
+    # of 11 strikes ~125 samples late; a refill hump's strike has P1 far above its floor): left to the P2
+    # onset and the pass for a hump before an onset, below. A strike on the stretch empties P1 later, as
+    # the piston rebounds (spool at 0.29-0.34 of its stroke: 0.12-0.14 ms after the strike, 0.24-0.31 ms
+    # into the stretch; dropped whenever P1 reached its floor anywhere in the span, the P2 onset, its knee
+    # inside the floor, timed the strikes 13-28 samples early, impact velocity +0.74 to +1.0 %)
+    n_empty = max(1, int(round(SHORT_FLOOR_P1_EMPTY_S * fs)))
     for i in list(short_floor):
         a_, b_ = spans[i]
-        if b_ - a_ >= w0 and float(ndimage.uniform_filter1d(p1[a_:b_], size=w0).min()) <= floor_pa + clip_tol:
+        if b_ - a_ >= w0 and float(ndimage.uniform_filter1d(p1[a_:b_], size=w0)[:n_empty].min()) <= floor_pa + clip_tol:
             del short_floor[i]
             spans.pop(i, None)
             picks.pop(i, None)
