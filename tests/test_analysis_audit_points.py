@@ -42,6 +42,22 @@ def _offsets(found, truth):
     return d.min(axis=1), d.min(axis=0)
 
 
+def _assert_timed(audit, sim, point, noise_pa, spool_range):
+    """The regime (the spool's median position at the strikes, as a fraction of its stroke, within
+    ``spool_range``), then every strike found within 2 samples, none spurious, and the mean impact
+    velocity within 1e-3 of the simulator's. Returns the analysis."""
+    truth = sim.recording.events["strikes"]
+    lo, hi = spool_range
+    assert lo < np.median(sim.recording["x_v"][truth]) / sim.params.s_v < hi
+    res, _ = _analyse(audit, sim, point, noise_pa)
+    to_truth, to_found = _offsets(res.strikes, truth)
+    assert res.strikes.size == truth.size                   # no spurious strike
+    assert to_truth.max() <= 2 and to_found.max() <= 2
+    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
+    return res
+
+
 @pytest.fixture(scope="module")
 def point_89(draws):
     # spool at 0.93 of its stroke at the strike (x_4 9.0 mm): the rear chamber still on supply, ringing
@@ -54,15 +70,7 @@ def point_89(draws):
 
 @pytest.mark.parametrize("noise_pa", [0.0, 2e5])
 def test_late_switch_with_a_ringing_supply_is_timed_at_the_rebound_knee(audit, point_89, noise_pa):
-    sim = point_89
-    truth = sim.recording.events["strikes"]
-    assert np.median(sim.recording["x_v"][truth]) / sim.params.s_v > 0.9      # the regime: a late switch
-    res, _ = _analyse(audit, sim, 89, noise_pa)
-    to_truth, to_found = _offsets(res.strikes, truth)
-    assert res.strikes.size == truth.size                   # no spurious strike (the refill's ringing)
-    assert to_truth.max() <= 2 and to_found.max() <= 2
-    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
-    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
+    _assert_timed(audit, point_89, 89, noise_pa, (0.9, np.inf))          # a late switch; no spurious strike
 
 
 @pytest.fixture(scope="module", params=[61, 98, 102])
@@ -78,15 +86,8 @@ def spool_mid_travel(request, draws):
 @pytest.mark.parametrize("noise_pa", [0.0, 2e5])
 def test_spool_mid_travel_strikes_are_timed_at_the_p2_v_knee(audit, spool_mid_travel, noise_pa):
     point, sim = spool_mid_travel
-    truth = sim.recording.events["strikes"]
-    assert 0.4 < np.median(sim.recording["x_v"][truth]) / sim.params.s_v < 0.7    # the regime
-    res, _ = _analyse(audit, sim, point, noise_pa)
-    to_truth, to_found = _offsets(res.strikes, truth)
-    assert res.strikes.size == truth.size
-    assert to_truth.max() <= 2 and to_found.max() <= 2
+    res = _assert_timed(audit, sim, point, noise_pa, (0.4, 0.7))
     assert set(res.cycles.strike_criterion) == {"p2_onset"}
-    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
-    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
 
 
 @pytest.fixture(scope="module", params=[3, 81])
@@ -104,11 +105,4 @@ def spool_early_travel(request, draws):
 @pytest.mark.parametrize("noise_pa", [0.0, 2e5])
 def test_a_strike_on_a_short_floor_stretch_is_timed_at_p1s_kink(audit, spool_early_travel, noise_pa):
     point, sim = spool_early_travel
-    truth = sim.recording.events["strikes"]
-    assert 0.25 < np.median(sim.recording["x_v"][truth]) / sim.params.s_v < 0.4    # the regime
-    res, _ = _analyse(audit, sim, point, noise_pa)
-    to_truth, to_found = _offsets(res.strikes, truth)
-    assert res.strikes.size == truth.size
-    assert to_truth.max() <= 2 and to_found.max() <= 2
-    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
-    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
+    _assert_timed(audit, sim, point, noise_pa, (0.25, 0.4))
