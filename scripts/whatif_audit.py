@@ -255,7 +255,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="write the rows as CSV (refused if it exists)")
     ap.add_argument("--force", action="store_true", help="replace an existing --out")
     args = ap.parse_args(argv)
-    from pipeline._output import atomic_file, check_output
+    from pipeline._output import atomic_file, check_output, csv_preamble
 
     if args.out is not None:
         check_output(args.out, args.force)
@@ -264,8 +264,8 @@ def main(argv=None) -> int:
     if args.out is not None:
         with atomic_file(args.out, force=args.force) as tmp:
             with open(tmp, "w", newline="", encoding="utf-8") as fh:
-                fh.write(f"# SYNTHETIC DATA: simulator what-if points, scripts/whatif_audit.py --n {args.n} "
-                         f"--seed {args.seed} --noise-pa {args.noise_pa:g} --duration {args.duration:g}\n")
+                fh.write(csv_preamble(f"simulator what-if points, scripts/whatif_audit.py --n {args.n} "
+                                      f"--seed {args.seed} --noise-pa {args.noise_pa:g} --duration {args.duration:g}"))
                 w = csv.DictWriter(fh, fieldnames=FIELDS, extrasaction="ignore")
                 w.writeheader()
                 w.writerows(rows)

@@ -643,20 +643,15 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         onset[rb], std[rb] = np.array([rebound[int(c)] for c in taken[ok][rb]]).T
     if p1 is not None and onset.size:
         onset_p2 = onset
-        if rb.any():
-            onset, std = onset.copy(), std.copy()
-            fct = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset[~rb], std[~rb],
-                                       fs, period, sigma, swing, peaks=pk[ok][~rb])
-            onset[~rb], std[~rb], criterion[~rb] = fct[:3]
-            info = fct[3]
-            if "untimed" in info:
-                untimed_rb = np.zeros(onset.size, dtype=bool)
-                untimed_rb[~rb] = info["untimed"]
-                info["untimed"] = untimed_rb
-        else:
-            onset, std, criterion, info = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset, std,
-                                                               fs, period, sigma, swing, peaks=pk[ok])
-        untimed = info.pop("untimed", np.zeros(onset.size, dtype=bool))
+        onset, std = onset.copy(), std.copy()
+        rest = ~rb                   # the rebounds on supply keep their knee; the others go through step 6
+        fct = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset[rest], std[rest],
+                                   fs, period, sigma, swing, peaks=pk[ok][rest])
+        onset[rest], std[rest], criterion[rest] = fct[:3]
+        info = fct[3]
+        untimed = np.zeros(onset.size, dtype=bool)
+        if "untimed" in info:
+            untimed[rest] = info.pop("untimed")
         band = info.get("p1_kink_delay_band_s")
         if unconfirmed.any() and band is not None:
             # a spike near the start without its drive stroke: a strike if P1's kink precedes the P2
