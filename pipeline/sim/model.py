@@ -451,9 +451,15 @@ def supply_compliance(ph, p):
 
 
 @njit(cache=True)
+def seal_friction_at(P1, P2, p):
+    """Seal friction F_f of eq. 12 at chamber pressures P1, P2 (Pa, floored), N (its magnitude)."""
+    return p[CF1] * max(P1, 0.0) + p[CF2] * max(P2, 0.0) + p[CF0]
+
+
+@njit(cache=True)
 def seal_friction(y, p):
-    """Seal friction F_f of eq. 12 at the current chamber pressures, N (its magnitude)."""
-    return p[CF1] * max(floored(y[S1], p), 0.0) + p[CF2] * max(floored(y[S2], p), 0.0) + p[CF0]
+    """Seal friction F_f of eq. 12 at the chamber pressures of state ``y``, N (its magnitude)."""
+    return seal_friction_at(floored(y[S1], p), floored(y[S2], p), p)
 
 
 @njit(cache=True)
@@ -504,7 +510,7 @@ def rhs(t, y, mode, p, dy):
 
     # --- piston, eq. 11-12 ---
     if mode[0] == FREE:
-        f_seal = seal_friction(y, p)                                                # eq. 12
+        f_seal = seal_friction_at(P1, P2, p)                                        # eq. 12
         sgn = v_p / math.sqrt(v_p * v_p + p[V_FRIC] * p[V_FRIC])                   # sgn(v), regularised
         dy[X_P] = v_p
         dy[V_P] = (p[A1] * P1 - p[A2] * P2 - p[K_P] * v_p - f_seal * sgn) / p[M_P]  # eq. 11
