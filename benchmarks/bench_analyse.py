@@ -55,7 +55,9 @@ def build(path: Path, seconds: float):
     from pipeline.analysis.velocity import PistonModel
 
     model = PistonModel.from_params(pipeline.load_params())
-    n_distinct = 24
+    # an odd number of distinct cycles: with an even one, the even and the odd cycles of the tiled
+    # recording are two fixed sets of draws, and analyse rightly warns that the cycles alternate
+    n_distinct = 25
     tile = int(np.ceil(seconds / (n_distinct * 0.0235))) + 1
     cr = constructed_recording(model, n_cycles=n_distinct, variation=0.05, seed=60, tile=tile,
                                noise_pa=2e5, hum_pa=1e5, start_fraction=0.3)
