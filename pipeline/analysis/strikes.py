@@ -39,7 +39,8 @@ threshold is derived from the recording itself:
    The largest negative slope jump of P1 (least-squares slopes over ~30 µs on each
    side) is taken if it exceeds 6 σ of its noise; otherwise the P2 onset stays. Among the
    significant troughs the kink is told from the crest of P1's ringing by its slope jump with
-   the local curvature fitted alongside (:func:`hinge_jumps`); a floor level below −0.09 MPa
+   the local curvature fitted alongside (:func:`hinge_jumps`), knees where P1 itself sits at the
+   cavitation floor not scored (a cavitated front chamber has no expansion kink); a floor level below −0.09 MPa
    (a negative zero offset of P2) counts as the floor. A significant trough cut off by the floor (P1
    emptied within a few samples: only the rebound does that) is preferred. Where P2 falls from the
    spike taken and rises again within 1 ms (a refill's water hammer taken for the rebound spike), P1 is
@@ -56,7 +57,8 @@ threshold is derived from the recording itself:
    turns into a rise by a slope jump ≥ REBOUND_SLOPE_RATIO times any of the millisecond before while
    P1's slope jumps down into a fall at that sample (:func:`_rebound_knee`); it is timed at that knee
    and left out of step 6. Where such rebounds were found, a spike rising from P2's low state needs
-   P2's median after it below that base level too.
+   P2's median after it below that base level too. A spike whose 0.2·T0 after it runs past the
+   recording's end is tried without the test of P2's median after it (a truncated median).
 """
 
 from __future__ import annotations
@@ -501,8 +503,15 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         # spike rises from the floor and is never looked at here.
         high_base = lo_pct + REBOUND_BASE_FRACTION * (min(mid_level, split) - lo_pct)
         thresholds["rebound_base_min_pa"] = float(high_base)
+        # P2's median over the 0.2·T0 after a spike says "low after it" only where the recording holds
+        # all of it: cut by the recording's end, it is the median of the spike's own tail and of the
+        # braking peak after it (late switch, x_4 17.5 mm: the last strike 3.5 ms before the end, 5.3 ms
+        # judged; its rebound was not tried, the braking peak 1.7 ms later, low after it within the
+        # cut window, was taken: 96 samples late, impact velocity +0.38 %, no warning). There the knee
+        # test decides alone (P2 reaching its low state within what is left is still required).
+        cut = cand + wr + 1 > y.size
         high_left = ((left_min[cand] > high_base) & (right_min[cand] <= mid_level)
-                     & (after_median <= min(mid_level, split)))
+                     & ((after_median <= min(mid_level, split)) | cut))
         sigma1 = noise_std(p1_arr) if high_left.any() else 0.0
         for c in cand[high_left]:
             found = _rebound_knee(x, p1_arr, int(c) * q + q // 2, q, fs, sigma, sigma1)
@@ -1022,6 +1031,7 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # strikes timed before an earlier hump of P2, or in a short floor stretch (whose onset, fitted over
     # the fall before it, says nothing of the void's delay): left alone by the third pass
     preceded = set(short_floor)
+    hump = set()                 # strikes timed before an earlier hump of P2
     info["p1_kink_before_hump"] = 0
     if peaks is not None:
         rise_len = int(round(SECOND_RISE_S * fs))
@@ -1052,6 +1062,7 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
                 picks[i] = (clipped[0], options, w0)
                 spans[i] = (start, stop)
                 preceded.add(i)
+                hump.add(i)
                 info["p1_kink_before_hump"] += 1
     # A cavity refilled long before the strike (late switch, P_out 2.7 MPa: 0.66 ms) puts a water-hammer
     # hump into P2 that falls back as the strike comes and can outrank the rebound spike after it; the
@@ -1083,6 +1094,26 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
                 spans[i] = (start, stop2)
                 second.add(i)
                 info["p1_kink_second_rise"] += 1
+    # A cavitated front chamber has no expansion kink: P1 is clamped at the vapour level, and a hinge
+    # there is the parabola-and-hinge statistic bending round the clamp's corners (its entry and exit).
+    # With the strike 14 samples before P1 empties (spool at 0.32 of its stroke, P_in 14 MPa, δ 0.10 mm:
+    # a kink not cut off within 2·w0), the hinge 32 samples on, in the middle of P1's floor, scored
+    # sharper (−190 against −187 GPa/s) and was taken: 14 of 15 strikes 27 samples late, impact velocity
+    # −0.98 %, no warning. Knees with P1 at its floor over the w0 samples before them are not scored.
+    def p1_floored(knees):
+        knees = np.asarray(knees, dtype=np.int64)
+        out = np.zeros(knees.size, dtype=bool)
+        inside = (knees - w0 >= 0) & (knees <= n)
+        if inside.any():
+            med = _window_medians(p1, knees[inside] - w0, knees[inside])
+            out[inside] = med <= floor_pa + clip_tol
+        return out
+
+    def unfloored(hj, first):
+        """``hj`` (hinge statistic, knees from ``first`` on) with the knees where P1 sits at its floor set to 0."""
+        at = p1_floored(first + np.arange(hj.size))
+        return np.where(at, 0.0, hj) if at.any() else hj
+
     span_hinge = {}              # strike -> (first knee sample, hinge statistic over the searched span)
     for i, (k, troughs, w) in list(picks.items()):
         options = [(t, sharp, w) for t, sharp in troughs]
@@ -1094,12 +1125,12 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
             a_, b_ = t - w0 - L_h, t + w0 + L_h + 1
             if a_ < 0 or b_ > n:
                 continue
-            hj = hinge_jumps(p1[a_:b_], L_h)              # knees t − w0 … t + w0
+            hj = unfloored(hinge_jumps(p1[a_:b_], L_h), t - w0)      # knees t − w0 … t + w0
             j = int(np.argmin(hj))
             scored.append((float(hj[j]), t - w0 + j))
         # and the sharpest hinge anywhere in the searched span (a kink that no slope window ranked)
         a_, b_ = max(0, spans[i][0] - L_h), min(n, spans[i][1] + L_h + 1)
-        hj = hinge_jumps(p1[a_:b_], L_h)
+        hj = unfloored(hinge_jumps(p1[a_:b_], L_h), a_ + L_h)
         if hj.size:
             j = int(np.argmin(hj))
             scored.append((float(hj[j]), a_ + L_h + j))
@@ -1118,16 +1149,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # P1, the ringing drop ~0.3 ms after the strike can be the sharper trough) is replaced by an
     # earlier significant trough, of any slope window, that fits the median delay, if one does.
     # "Much": beyond 4 robust σ of the delays, and at least 0.1 ms.
-    if len(picks) - len(second | preceded) >= 5:
-        delay = np.array([o_int[i] - k for i, (k, _, _) in picks.items() if i not in second | preceded],
-                         dtype=float)
-        d_med = float(np.median(delay))
-        band = max(4.0 * 1.4826 * float(np.median(np.abs(delay - d_med))), 1e-4 * fs)
-        info["p1_kink_delay_s"] = d_med / fs
-        info["p1_kink_delay_band_s"] = band / fs
-        for i, (k, troughs, w) in list(picks.items()):
-            if i in second or i in preceded:        # not timed from this onset
-                continue
+    def recheck(group, d_med, band):
+        """Replace the late picks of ``group`` (strikes) by an earlier trough at the median delay."""
+        for i in group:
+            k, troughs, w = picks[i]
             if o_int[i] - k >= d_med - band:        # the failure is a late pick: a delay too short
                 continue
             # the significant troughs of every slope window, shortest window first
@@ -1146,6 +1171,30 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
                 # fitted with the shortest windows: the longer ones reach the ringing drop
                 picks[i] = (best[0], [(t, sh) for t, sh, _ in options], w0)
                 info["p1_kink_reselected"] += 1
+
+    def delay_band(group):
+        """Median kink-to-onset delay of ``group`` and the band about it (4 robust σ, ≥ 0.1 ms), samples."""
+        delay = np.array([o_int[i] - picks[i][0] for i in group], dtype=float)
+        d_med = float(np.median(delay))
+        return d_med, max(4.0 * 1.4826 * float(np.median(np.abs(delay - d_med))), 1e-4 * fs)
+
+    if len(picks) - len(second | preceded) >= 5:
+        group = [i for i in picks if i not in second | preceded]
+        d_med, band = delay_band(group)
+        info["p1_kink_delay_s"] = d_med / fs
+        info["p1_kink_delay_band_s"] = band / fs
+        recheck(group, d_med, band)
+    # The strikes on a short floor stretch, among themselves: their P2 onset, fitted over P2's fall, the
+    # short floor and the rise, is not the void's delay after the strike but repeats from cycle to cycle
+    # as well (seed 1 point 63, 0.2 MPa noise, all 13 strikes on a short floor: 12 kinks 0.3-5.8 samples
+    # before the onset; the pass of kink against curvature took a ringing hinge of P1 20.8 samples after
+    # the onset on the 13th, 24 samples late, impact velocity −0.16 %, no warning). Same rule, own delay.
+    group = [i for i in picks if i in short_floor and i not in second | hump]
+    if len(group) >= 5:
+        d_med, band = delay_band(group)
+        info["p1_kink_short_floor_delay_s"] = d_med / fs
+        info["p1_kink_short_floor_delay_band_s"] = band / fs
+        recheck(group, d_med, band)
     n_weak = 0
     for i, (k, troughs, w) in picks.items():
         # the knee: a broken line over 2·w0 each side, the knee within w0 + 1 samples of the pick (which
