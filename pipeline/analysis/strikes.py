@@ -75,6 +75,16 @@ logger = logging.getLogger("drillproc")
 
 PERIOD_RANGE_S = (2.5e-3, 0.5)
 
+#: Step 2: where P2's autocorrelation also peaks at about half the lag taken (0.4-0.6 of it) by at least
+#: this fraction of that lag's correlation (and 0.2), the half lag is the period. A drill whose cycles
+#: alternate (long and short, strong and weak in turn: what-if audit seed 3, point 17, periods 5781 /
+#: 5869 samples in turn, 0.4 ms apart) repeats exactly only every second strike, and the sharp ringing
+#: of P2 decorrelates at one period (0.41 against 0.70 at two, 0.75 at four): T0 came out as two
+#: periods, and the first strike, within 0.5·T0 of the start, was dropped by step 4 (no warning; the
+#: strikes 0.5·T0 apart survived only by 43 samples). On a drill that does not alternate P2 is
+#: anticorrelated at half its period (bundled sample −0.51 of the peak, simulator −0.07 to −0.16).
+HALF_LAG_MIN_REL = 0.5
+
 #: Strike timing criteria (StrikeDetection.criterion, cycles.csv, summary.detector.strike_criteria).
 P2_ONSET = "p2_onset"
 P1_KINK = "p1_expansion_kink"
@@ -174,6 +184,18 @@ REBOUND_P1_DROP_MIN_PA = 2.0e5
 # P2's slope jumps from a fall by REBOUND_SLOPE_RATIO times the largest slope jump over REBOUND_PRE_S
 # before it (and 6 noise σ), while P1's slope jumps down (6 noise σ) into a fall at the same sample:
 # the volume rates of both chambers reverse with the piston.
+
+#: A spike within 0.2·T0 of the recording's end (step 3's window "P2 low after it" cut short) is taken
+#: only if its base before it lies no higher than the highest of the recording's other strikes' bases
+#: (lowest level over the 0.06·T0 before each, strikes chosen as in step 4 from the spikes with the
+#: whole window) plus the prominence threshold, where there are CUT_WINDOW_MIN_STRIKES such strikes:
+#: the rebound spike rises out of the rear chamber's low state, at the same level in every cycle.
+#: What-if audit seed 2, point 51 (P2 ringing ±10 MPa about 20 MPa on supply): a ringing crest 1.1 ms
+#: before the end, base 5.5 MPa against the strikes' 0.1-0.6 MPa, passed on the 0.5 ms of P2 after it
+#: (median 10.9 MPa, below the 12.5 MPa split), outranked the last strike 2696 samples before it and
+#: suppressed it; a crest 938 samples before that strike was taken instead: one spurious strike, one
+#: 4.6 ms early, impact velocity −5.1 %, no warning. (A rebound on supply keeps its knee test, step 7.)
+CUT_WINDOW_MIN_STRIKES = 2
 
 #: How high P2's lowest level over the 0.06·T0 before a spike must lie for the spike to be tried as a
 #: rebound on supply: this fraction of the way from P2's 5th percentile (the floor or the return level)
@@ -343,6 +365,17 @@ def estimate_period(x: np.ndarray, fs: float, max_seconds: float = 30.0) -> tupl
     if best < 0.2:
         return None, float(best)
     first = peaks[np.argmax(seg[peaks] >= 0.6 * best)]
+    # a pattern that also repeats at half that lag is a strike period with cycles alternating in turn
+    # (long and short, strong and weak): see HALF_LAG_MIN_REL
+    while True:
+        lag = lag_lo + first
+        half = peaks[(lag_lo + peaks >= 0.4 * lag) & (lag_lo + peaks <= 0.6 * lag)]
+        if not half.size:
+            break
+        h = half[np.argmax(seg[half])]
+        if not (seg[h] >= HALF_LAG_MIN_REL * seg[first] and seg[h] >= 0.2):
+            break
+        first = h
     # parabolic refinement of the peak lag
     y0, y1, y2 = seg[first - 1], seg[first], seg[first + 1]
     den = y0 - 2 * y1 + y2
@@ -501,8 +534,9 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         # spike rises from the floor and is never looked at here.
         high_base = lo_pct + REBOUND_BASE_FRACTION * (min(mid_level, split) - lo_pct)
         thresholds["rebound_base_min_pa"] = float(high_base)
+        # (a window after it cut by the recording's end does not show the fall: the knee test decides)
         high_left = ((left_min[cand] > high_base) & (right_min[cand] <= mid_level)
-                     & (after_median <= min(mid_level, split)))
+                     & ((after_median <= min(mid_level, split)) | (cand + wr + 1 > y.size)))
         sigma1 = noise_std(p1_arr) if high_left.any() else 0.0
         for c in cand[high_left]:
             found = _rebound_knee(x, p1_arr, int(c) * q + q // 2, q, fs, sigma, sigma1)
@@ -526,22 +560,38 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     # one strike per period: greedy by prominence, 0.5·T0 apart (a rebound spike on supply first: the
     # spikes after it, when the spool vents the rear chamber, can be as prominent)
     sep = 0.5 * period * fd
-    order = cand[np.argsort(-prominence[cand], kind="stable")]
-    if rebound:
-        order = order[np.argsort(~np.isin(order, list(rebound)), kind="stable")]
-    taken = np.zeros(0, dtype=np.int64)
-    n_close = 0
-    if order.size:
-        keep = []
+
+    def one_per_period(c_):
+        """The candidates ``c_`` kept, and the count of those within 0.5·T0 of a stronger one."""
+        order = c_[np.argsort(-prominence[c_], kind="stable")]
+        if rebound:
+            order = order[np.argsort(~np.isin(order, list(rebound)), kind="stable")]
+        keep, n_c = [], 0
         occupied = np.zeros(y.size, dtype=bool)
         half = int(sep)
         for c in order:           # candidates: a few per cycle
             if occupied[c]:
-                n_close += 1
+                n_c += 1
                 continue
             keep.append(c)
             occupied[max(0, c - half):c + half + 1] = True
-        taken = np.sort(np.array(keep, dtype=np.int64))
+        return np.sort(np.array(keep, dtype=np.int64)), n_c
+
+    # A spike within 0.2·T0 of the recording's end had its "P2 low after it" judged on the part of the
+    # window the recording holds (CUT_WINDOW_MIN_STRIKES); one not rising from a base as low as the
+    # recording's other strikes' (within the prominence threshold) is not taken
+    cut = (cand + wr + 1 > y.size) & ~np.isin(cand, list(rebound))
+    n_cut = 0
+    if cut.any() and (~cut).any():
+        whole, _ = one_per_period(cand[~cut])
+        whole = whole[~np.isin(whole, list(rebound))]
+        if whole.size >= CUT_WINDOW_MIN_STRIKES:
+            base_max = float(np.max(left_min[whole])) + prom_thr
+            thresholds["cut_window_base_max_pa"] = base_max
+            drop = cut & (left_min[cand] > base_max)
+            n_cut = int(np.count_nonzero(drop))
+            cand = cand[~drop]
+    taken, n_close = one_per_period(cand) if cand.size else (np.zeros(0, dtype=np.int64), 0)
     # A spike within half a period of the recording's start may have lost to a stronger one before
     # the first sample: the rebound spike of a strike just before the start (or its cut remains, which
     # fail the base test) is followed by weaker bumps 2-4 ms later, and one of those was taken for a
@@ -573,6 +623,9 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
                                    "spike)", "count": n_high_base})
     if n_close:
         rejected.append({"reason": "weaker spike within half a period of a stronger one", "count": n_close})
+    if n_cut:
+        rejected.append({"reason": "spike within 0.2 periods of the end of the recording (P2 after it cut off) "
+                                   "rising from a base higher than the other strikes' spikes", "count": n_cut})
     if n_weak:
         rejected.append({"reason": "spike weaker than 25 % of the median strike spike", "count": n_weak})
     if taken.size == 0:
