@@ -261,13 +261,15 @@ def test_closed_loop_when_the_refill_hump_outranks_the_rebound_spike(overrides, 
 
 def test_a_suppressed_rebound_spike_is_a_missed_strike_not_a_bump():
     """The simulator's P2 spike of one strike removed: a bump 2.2 ms later was taken for it (two cycles at
-    -16 % and -6 % in the means); now the strike is missed and its double cycle rejected."""
+    -16 % and -6 % in the means); now the strike is missed and its double cycle rejected, and warned of
+    (the strike-to-strike guard)."""
     sim = simulate(duration=0.5)
     rec = sim.recording
     ch = {c: rec[c].copy() for c in ("P1", "P2", "P3", "P4")}
     s = rec.events["strikes"][5]
     ch["P2"][s - 200:s + 400] = np.linspace(ch["P2"][s - 200], ch["P2"][s + 400], 600)
-    res = analyse(Recording(ch, rec.fs, synthetic=True), sim.params, sensitivity=False)
+    with pytest.warns(DrillprocWarning, match=r"near-constant period: cycle 4 \(.*\) is 2.00x .*rejected; a strike missed"):
+        res = analyse(Recording(ch, rec.fs, synthetic=True), sim.params, sensitivity=False)
     assert np.min(np.abs(res.strikes - s)) > 4000
     assert any("2.00x the median period" in r["reason"] for r in res.summary["rejected"])
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],

@@ -25,7 +25,7 @@ from .._resources import validate
 from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning
 from ..params import parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
-from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA, VALVE_SWING_MIN_REL,
+from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA, VALVE_SWING_MIN_REL,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL, TRANSIENT_MATERIAL_MIN_REL,
                       HELD_MIN_RUN, FloorTime, HeldScan, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
                       interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
@@ -873,6 +873,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     _check_level_shift(res)
     _check_stroke(res, params)
     _check_alternation(res)
+    _check_periods(res)
     return res
 
 
@@ -1721,6 +1722,60 @@ def _check_alternation(res: AnalysisResult) -> None:
           "within half a period of another is not taken). Check the P2 "
           "trace at the strikes, judge the even and odd cycles of cycles.csv separately, and check the valve "
           "timing (pilot ports, spool damping).", stacklevel=4)
+
+
+#: Strike-to-strike guard (:func:`_check_periods`): an accepted cycle whose period lies off the median
+#: period by more than this fraction, in a recording too short for the level tests
+#: (:data:`~.metrics.TRANSIENT_MIN_CYCLES`), is warned of. Twice :data:`~.metrics.OUTLIER_PERIOD_REL`:
+#: a working drill's periods scatter by ≤ 5.4 % (60 s benchmark, ±5 % rock variation), a strike 0.1 ms
+#: off moves its periods by ~0.4 %; a spurious strike splitting a period, or one timed at a spike of the
+#: wrong phase, moves them by 10-50 % (what-if audit seed 2, point 51: 0.84 and 0.61 of the median).
+PERIOD_GUARD_REL = 0.10
+
+
+def _check_periods(res: AnalysisResult) -> None:
+    """Warn of strike-to-strike intervals that a working drill does not have: a missed or a spurious strike.
+
+    The strikes of a working drill follow at a near-constant period, so a cycle of about twice the
+    median period says a strike was missed, and two short cycles, or one, say a strike was taken where
+    there is none or timed at the wrong spike. The period limits (:data:`PERIOD_LIMITS`) reject cycles
+    outside 0.5-1.5 of the median without a warning; accepted cycles off the level are warned of by
+    :func:`_check_transient` and :func:`_check_outliers` only from :data:`~.metrics.TRANSIENT_MIN_CYCLES`
+    cycles. This guard names the rest: the cycles rejected by the period limits, and, in recordings
+    with fewer accepted cycles than that, the accepted cycles off the median period by more than
+    :data:`PERIOD_GUARD_REL`, with their times and the strike(s) to look at.
+    """
+    strikes = np.asarray(res.strikes)
+    if strikes.size < 4:
+        return
+    fs = res.fs
+    intervals = np.diff(strikes).astype(float)
+    median = float(np.median(intervals))
+    items, suspects = [], []
+    off_limits = {int(r["cycle"]) for r in res.rejected
+                  if "cycle" in r and str(r.get("reason", "")).startswith("period ")}
+    c = res.cycles
+    accepted = set() if c.empty else {int(n) for n in c.cycle.to_numpy()}
+    judged = set()
+    if 3 <= len(accepted) < TRANSIENT_MIN_CYCLES:
+        ref = float(np.median(c.period_s.to_numpy())) * fs
+        judged = {i for i in accepted if abs(intervals[i] / ref - 1.0) > PERIOD_GUARD_REL}
+    for i in sorted(off_limits | judged):
+        ratio = intervals[i] / median
+        t0, t1 = strikes[i] / fs, strikes[i + 1] / fs
+        what = ("a strike missed inside it, or a pause" if ratio > 1.0 + PERIOD_GUARD_REL else
+                "a spurious strike, or one timed at the wrong spike, at either end")
+        items.append(f"cycle {i} ({t0:.4f}-{t1:.4f} s) is {ratio:.2f}x the median period {median / fs * 1e3:.2f} ms "
+                     f"({'rejected' if i in off_limits else 'accepted'}; {what})")
+        suspects += [t0, t1]
+    if not items:
+        return
+    suspects = sorted({round(float(t), 4) for t in suspects})
+    _warn(res.summary["warnings"],
+          f"{res.summary['source']['file']}: the strikes do not follow at the drill's near-constant period: "
+          f"{'; '.join(items)}. The strike count and the cycles next to these strikes may be wrong. Check the P2 "
+          f"trace (and P1) at {', '.join(f'{t:.4f}' for t in suspects)} s; if a strike is wrong, analyse the parts "
+          "before and after it with --stop / --start.", stacklevel=4)
 
 
 def _version() -> str:
