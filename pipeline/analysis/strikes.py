@@ -12,13 +12,15 @@ threshold is derived from the recording itself:
    the median absolute first difference) are replaced by the neighbours' mean.
 2. **Period** T0 from the autocorrelation of P2 (block-averaged to ~2.5 kHz): the
    first autocorrelation peak reaching 60 % of the highest one between 2.5 ms and
-   0.5 s (the first strong peak, so 2·T0 is not taken for T0).
+   0.5 s (the first strong peak, so 2·T0 is not taken for T0); the half lag where the autocorrelation
+   peaks there too by half as much (alternating cycles: HALF_LAG_MIN_REL).
 3. **Spike candidates** on P2 block-averaged to ~25 kHz: local maxima whose
    prominence over the lowest level within 0.06·T0 before and within 0.2·T0 after
    is at least max(8 % of the P2 swing (95th − 5th percentile), 6 noise standard
    deviations), and whose both bases lie in the lower half of the swing. The
    braking-phase peak (P2 high before and after) fails the base test; noise
-   bumps fail the prominence test.
+   bumps fail the prominence test. A spike whose window after it the recording's end cuts must rise
+   from a base like the other strikes' (CUT_WINDOW_MIN_STRIKES).
 4. **One strike per period**: among candidates closer than 0.5·T0 the most
    prominent wins; candidates weaker than 25 % of the median winner are dropped. A winner within
    0.5·T0 of the start may have lost to a stronger spike before the first sample: it is kept only if
@@ -55,7 +57,8 @@ threshold is derived from the recording itself:
    millisecond before while P1 falls at the same sample, or (the spool mid-travel) where P2 falling
    turns into a rise by a slope jump ≥ REBOUND_SLOPE_RATIO times any of the millisecond before while
    P1's slope jumps down into a fall at that sample (:func:`_rebound_knee`); it is timed at that knee
-   and left out of step 6. Where such rebounds were found, a spike rising from P2's low state needs
+   and left out of step 6 (where the end of the recording cuts the window after it, on its knee alone).
+   Where such rebounds were found, a spike rising from P2's low state needs
    P2's median after it below that base level too.
 """
 
