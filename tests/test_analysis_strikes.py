@@ -87,7 +87,7 @@ def test_missing_strike_rejects_the_long_cycle(model):
     # flatten one rebound spike: the strike there cannot be seen
     p2[s - 50:s + 600] = np.minimum(p2[s - 50:s + 600], p2[s - 60])
     rec2 = Recording({"P1": rec["P1"], "P2": p2}, rec.fs, synthetic=True)
-    with pytest.warns(DrillprocWarning, match=r"near-constant period: cycle 3 .* rejected; a strike missed"):
+    with pytest.warns(DrillprocWarning, match=r"near-constant period: cycle 3 .*\(rejected; a strike missed"):
         res = analyse(rec2, sensitivity=False)
     assert res.summary["n_strikes"] == len(cr.strikes) - 1
     long = [r for r in res.summary["rejected"] if "median period" in r["reason"]]
