@@ -213,6 +213,9 @@ class StrikeDetection:
         Candidates not taken, with the reason.
     thresholds : dict
         The data-derived thresholds actually used.
+    untaken_spikes : ndarray of int
+        Peaks (samples) of P2 spikes from its low state, as strong as a strike's, left out within half a
+        period after a rebound on supply that a braking hump follows: the hump, or a second strike.
     criterion : ndarray of str, shape (n_strikes,)
         What timed each strike: :data:`P2_ONSET` (the paper's rule) or :data:`P1_KINK` (the front
         chamber's expansion kink, used when the rear chamber sat at the cavitation floor).
@@ -231,6 +234,7 @@ class StrikeDetection:
     observed: str = ""
     cleaned: np.ndarray | None = field(default=None, repr=False)
     criterion: np.ndarray | None = None
+    untaken_spikes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
 
     def __post_init__(self):
         if self.criterion is None:
@@ -501,8 +505,15 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         # spike rises from the floor and is never looked at here.
         high_base = lo_pct + REBOUND_BASE_FRACTION * (min(mid_level, split) - lo_pct)
         thresholds["rebound_base_min_pa"] = float(high_base)
-        high_left = ((left_min[cand] > high_base) & (right_min[cand] <= mid_level)
-                     & (after_median <= min(mid_level, split)))
+        # P2 back in its low state within 0.2·T0 after it (right_min), but not necessarily low on
+        # median: with the spool closing the rear chamber's supply as the piston rebounds (spool at
+        # 0.92 of its stroke at the strike, x_4 7.3 mm, delta 0.062 mm: what-if seed 2, point 27) the
+        # rebounding piston compresses it into a braking hump of ~35 MPa 3.4 ms after the strike, P2's
+        # median over 0.2·T0 after the spike is 17.7 MPa, above the split, and that hump, rising from
+        # the trough after the spike, was taken instead: every strike 133 samples late, no warning.
+        # The knee test (P2's slope jump at the strike sample, P1 dropping with it) decides; a braking
+        # peak rises without a knee and P1 does not fall at it.
+        high_left = (left_min[cand] > high_base) & (right_min[cand] <= mid_level)
         sigma1 = noise_std(p1_arr) if high_left.any() else 0.0
         for c in cand[high_left]:
             found = _rebound_knee(x, p1_arr, int(c) * q + q // 2, q, fs, sigma, sigma1)
@@ -522,6 +533,8 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         # median 7.3 MPa after them, above the 6.8 MPa level, and are timed at their P2 onset).
         base_ok &= (left_min[cand] > high_base) | (after_median <= high_base)
     n_high_base = int(np.count_nonzero(~base_ok & ~is_rebound))
+    # rebounds tried although P2's median after them is high (a braking hump follows: see high_left)
+    braked = {int(c) for c, med in zip(cand, after_median) if int(c) in rebound and med > min(mid_level, split)}
     cand = cand[base_ok | is_rebound]
     # one strike per period: greedy by prominence, 0.5·T0 apart (a rebound spike on supply first: the
     # spikes after it, when the spool vents the rear chamber, can be as prominent)
@@ -542,6 +555,17 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
             keep.append(c)
             occupied[max(0, c - half):c + half + 1] = True
         taken = np.sort(np.array(keep, dtype=np.int64))
+    # The spikes from P2's low state that such a rebound left out (within half a period after it, as strong
+    # as a strike's): its braking hump, or a second strike (a double-striking drill, what-if seed 3 point
+    # 118: strikes of 9.1 and 4.0 m/s 11 ms apart, the weak one's spike left out). Reported, full-rate
+    # peak samples, for the analysis to judge against the reconstructed piston (untaken_spikes).
+    untaken = []
+    if braked and taken.size:
+        ref_prom = float(np.median(prominence[taken]))
+        for r in sorted(braked & set(int(c) for c in taken)):
+            after = cand[(cand > r) & (cand <= r + int(sep)) & ~np.isin(cand, taken)]
+            untaken += [int(c) * q + q // 2 for c in after
+                        if int(c) not in rebound and prominence[c] >= 0.25 * ref_prom]
     # A spike within half a period of the recording's start may have lost to a stronger one before
     # the first sample: the rebound spike of a strike just before the start (or its cut remains, which
     # fail the base test) is followed by weaker bumps 2-4 ms later, and one of those was taken for a
@@ -684,7 +708,8 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
                            timing_std_samples=std[order], peaks=pk[ok][order],
                            prominence_pa=(xs.at(pk) - floor)[ok][order], period_s=period, noise_pa=sigma,
                            n_outliers_replaced=n_out, rejected=rejected, thresholds=thresholds,
-                           observed=observed, cleaned=x, criterion=criterion[order])
+                           observed=observed, cleaned=x, criterion=criterion[order],
+                           untaken_spikes=np.array(sorted(untaken), dtype=np.int64))
 
 
 def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, sigma2: float,
@@ -1301,3 +1326,63 @@ def _shifted_min(y: np.ndarray, w: int, *, before: bool) -> np.ndarray:
     centred = ndimage.minimum_filter1d(z, size=w + 1, mode="nearest")   # [k - w/2, k + w/2] of z
     idx = np.arange(y.size) + w + (-(w // 2) if before else w // 2)
     return centred[idx]
+
+
+def kink_scores(p1: np.ndarray, p2: np.ndarray, lo: int, hi: int, L: int, sigma1: float,
+                sigma2: float) -> tuple[int, np.ndarray, np.ndarray] | None:
+    """Curvature-free slope jumps of P1 and P2 (:func:`hinge_jumps`) in noise σ, for the knees in [lo, hi).
+
+    Returns (first knee, z1, z2), the knees clipped to the samples where the statistic fits, or None
+    if none does or a sample is not finite. z = jump / (σ·‖h‖), σ the channel's white-noise σ, Pa.
+    """
+    n = min(p1.size, p2.size)
+    lo, hi = max(int(lo), L), min(int(hi), n - L - 1)
+    if hi <= lo:
+        return None
+    seg1, seg2 = p1[lo - L:hi + L], p2[lo - L:hi + L]
+    if not (np.isfinite(seg1).all() and np.isfinite(seg2).all()):
+        return None
+    hn = float(np.linalg.norm(_hinge_filter(L)))
+    z1 = hinge_jumps(seg1, L) / (max(sigma1, 1e-300) * hn)          # knees lo … hi − 1
+    z2 = hinge_jumps(seg2, L) / (max(sigma2, 1e-300) * hn)
+    return lo, z1, z2
+
+
+def joint_kink(p1: np.ndarray, p2: np.ndarray, lo: int, hi: int, L: int, sigma1: float,
+               sigma2: float) -> tuple[int, float, float, float, float] | None:
+    """The sharpest simultaneous kink of P1 (down) and P2 (up) with its knee in [lo, hi).
+
+    At a strike the piston velocity jumps up by v_i + v_r, so the volume rates of both chambers jump
+    together: dP1/dt drops by ≈ K_e·A1·(v_i+v_r)/V1 (the front chamber grows) and dP2/dt rises by
+    ≈ K_e·A2·(v_i+v_r)/V2 (the rear chamber shrinks). Each channel's curvature-free slope jump
+    (:func:`hinge_jumps`, half-width ``L`` samples) is divided by its noise (:func:`kink_scores`) and the
+    two are combined as z = (−z1 + z2)/√2: a kink of the right sign in both channels at the same sample.
+    Smooth ringing of either chamber scores little.
+
+    Parameters
+    ----------
+    p1, p2 : ndarray, shape (n_samples,)
+        Front- and rear-chamber gauge pressures, Pa.
+    lo, hi : int
+        Knees searched, samples.
+    L : int
+        Half-width of the hinge statistic, samples.
+    sigma1, sigma2 : float
+        White-noise standard deviation of P1 and P2, Pa.
+
+    Returns
+    -------
+    (knee, z, z1, z2, z_far) or None
+        The best knee (sample), its combined score, the P1 and P2 scores there (noise σ; z1 < 0 for a
+        strike) and the best combined score elsewhere in the span, more than ``L`` samples from the knee
+        (−inf if none); None if the span is empty or too near the ends.
+    """
+    sc = kink_scores(p1, p2, lo, hi, L, sigma1, sigma2)
+    if sc is None:
+        return None
+    lo, z1, z2 = sc
+    z = (z2 - z1) / math.sqrt(2.0)
+    j = int(np.argmax(z))
+    far = np.abs(np.arange(z.size) - j) > L
+    z_far = float(z[far].max()) if far.any() else -math.inf
+    return lo + j, float(z[j]), float(z1[j]), float(z2[j]), z_far
