@@ -59,23 +59,26 @@ def test_missed_strikes_of_a_double_striking_drill_are_warned_of(strong_weak, no
     """One P2 spike per valve cycle, 330 samples after the weak strike, was taken for the strike: 8 of the
     17 strikes "found", none within 300 samples of a true one, and 7 cycles of 18.5 m/s (the truth: 11.5 and
     5.9 m/s) reported without a word (with 0.2 MPa noise only a timing-σ note on one strike). The
-    reconstructed stroke, 158 mm, exceeds the piston's travel s_p = 120 mm, and that is now warned of."""
+    reconstructed stroke, 158 mm, exceeded the piston's travel s_p = 120 mm, and that was warned of.
+    Since the rebound on supply is tried with P2's braking hump after it (strikes.py, high_left; session
+    13), the strong strikes are found, each within a sample; the weak ones, within half a period, are
+    not, and eq. 27 closed over cycles that hold one reads 14.0 m/s (stroke 87 mm, within s_p). The
+    reconstructed piston turns back 64 mm from the bit inside every cycle, which is warned of."""
     sim = strong_weak
     truth = sim.recording.events["strikes"]
     v_true = -sim.recording["v_p"][truth - 1]
     assert v_true.max() > 11.4 and v_true.min() < 6.0                  # the regime the test is about
     rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
     res, issued = _analyse(rec, sim.params)
-    # what the detector still does (left as it is; the warning says so): no detected strike is a true one
-    off = np.min(np.abs(res.strikes[:, None] - truth[None, :]), axis=1)
-    assert np.all(off > 100)
-    assert res.summary["impact_velocity_m_s"]["mean"] > 1.5 * v_true.max()
-    stroke = [w for w in issued if "reconstructed piston stroke" in w]
-    assert len(stroke) == 1 and "\n" not in stroke[0]
+    strong = truth[v_true > 10.0]
+    # (the last strong strike, 0.48 ms before the recording's end, is not found: Known limitations)
+    assert res.strikes.size == strong.size - 1 and np.abs(res.strikes - strong[:-1]).max() <= 2
+    assert res.summary["impact_velocity_m_s"]["mean"] > 1.15 * v_true.max()        # not the drill's
+    turn = [w for w in issued if "turns back" in w]
+    assert len(turn) == 1 and "\n" not in turn[0]
     n = res.summary["n_cycles"]
-    assert f"in {n} of {n} cycles" in stroke[0]
-    assert "s_p = 120 mm" in stroke[0] and "double-striking" in stroke[0] and "Do not use these figures" in stroke[0]
-    assert float(res.cycles.stroke_m.min()) > 1.05 * sim.params.s_p
+    assert f"in {n} of {n} cycles" in turn[0]
+    assert "double-striking" in turn[0] and "Do not use these figures" in turn[0]
 
 
 @pytest.mark.parametrize("noise_pa", [0.0, 2e5])

@@ -31,9 +31,9 @@ from .metrics import (CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFF
                       interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
                       SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitudes)
 from ..stats import describe, standard_error
-from .strikes import (P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection, detect_strikes, noise_std,
-                      remove_outliers)
-from .velocity import PistonModel, VelocityResult, Workspace, reconstruct_velocity
+from .strikes import (HINGE_HALF_WINDOW_S, P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection,
+                      detect_strikes, joint_kink, noise_std, remove_outliers)
+from .velocity import PistonModel, VelocityResult, Workspace, interior_turns, reconstruct_velocity
 
 logger = logging.getLogger("drillproc")
 
@@ -1079,6 +1079,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         if vel.reason[j] is not None:
             reasons[ci] = vel.reason[j]
             cycle_ok[ci] = False
+    secondary = _secondary_strikes(p1, p2, strikes, candidates, vel, fs, model, detection)
     # a cycle that fails on a dropout (held runs set to NaN) says so, naming the channel and the reading
     dropouts = {}
     for ch, runs, n_nan in (("P1", runs1, n_nan1), ("P2", runs2, n_nan2)):
@@ -1296,7 +1297,16 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     table["strike_criterion"] = detection.criterion[good]
     table["end_strike_criterion"] = detection.criterion[good + 1]
     table["solver_segments"] = vel.n_segments[pos_in_vel]
+    # a secondary strike found inside the cycle (the cycle split there: :func:`_secondary_strikes`)
+    sec_t, sec_v = np.full(good.size, np.nan), np.full(good.size, np.nan)
+    row_of = {int(c): r for r, c in enumerate(good)}
+    for f in secondary:
+        if f["kind"] == "found" and f["cycle"] in row_of:
+            sec_t[row_of[f["cycle"]]] = f["split_at"] / fs
+            sec_v[row_of[f["cycle"]]] = f["v_secondary"]
+    table["secondary_strike_time_s"], table["secondary_impact_velocity_m_s"] = sec_t, sec_v
     cycles = pd.DataFrame(table)
+    _warn_secondary(secondary, set(int(c) for c in good), len(good), float(model.m_p), fs, t0, where, notices)
 
     # --- summary ---------------------------------------------------------------------------------------------
     # The frequency is that of the accepted cycles, 1 / mean period, so that it, the power and their
@@ -1388,7 +1398,7 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
     res.strikes = res.strikes + a
     for col in ("start_sample", "end_sample"):
         res.cycles[col] = res.cycles[col] + a
-    for col in ("start_time_s", "end_time_s"):
+    for col in ("start_time_s", "end_time_s", "secondary_strike_time_s"):
         res.cycles[col] = res.cycles[col] + shift_s
     for r in res.rejected:
         for key in ("start_time_s", "end_time_s"):
@@ -1774,6 +1784,214 @@ def _skewed_cycles(p1, p2, strikes, criterion, cycles, delay: float):
         at += hi - lo
     return (np.concatenate(p1_pieces), np.concatenate(p2_pieces), np.array(pairs, dtype=np.int64),
             np.arange(0, 2 * len(cycles), 2))
+
+
+#: A secondary strike (:func:`_secondary_strikes`): P1's and P2's simultaneous kink is searched this far, s,
+#: either side of the reconstruction's forward-to-return turn. Simulator (what-if seed 2, point 27: a main
+#: strike of 8.86 m/s, the rebound drifting back onto the bit at 0.47-1.15 m/s 9 ms later): the turn of
+#: eq. 27 closed over the whole cycle lies 0.13-0.53 ms before the secondary strike.
+SECONDARY_SEARCH_S = 1.0e-3
+#: ... for a turn in the lower part of the stroke: at most this fraction of the cycle's stroke from the
+#: strike position. Eq. 27's closure spreads the missed velocity jump over the cycle, so the turn lies
+#: higher the stronger the missed strike: point 27 (secondary strikes of 6-13 % of the main one's
+#: velocity) 0.10-0.20; a double-striking drill (strikes of 43-70 % of the other in turn, seed 2 points 18,
+#: 49, 122) 0.72-0.90, where the kink within 1 ms of the turn was a valve event 2.4 ms after the missed
+#: strike (point 18: split there, 10.55 against 10.81 m/s).
+SECONDARY_TURN_MAX_REL = 0.4
+#: The kink confirms a secondary strike if its combined score (:func:`~.strikes.joint_kink`) is at least
+#: this many noise σ, with P1 down and P2 up there, and :data:`SECONDARY_Z_RATIO` times the best score
+#: elsewhere in the searched span (the chambers' ringing). Point 27's first secondary strike (0.47 m/s):
+#: 93 σ noise-free (the ringing's best elsewhere 56 σ), 7.9 σ with 0.1 MPa noise (3.7 σ elsewhere),
+#: 4.5 σ with 0.2 MPa (3.2 σ): not confirmed there; the later ones (0.9-1.15 m/s) 5.9-10.5 σ at 0.2 MPa.
+SECONDARY_Z_MIN = 5.0
+SECONDARY_Z_RATIO = 1.5
+#: a second strike's kink before a P2 spike left out (see _secondary_strikes): P1's slope jump at least
+#: this fraction of P2's, as at a strike near the bit (simulator: 0.76-1.5; a rear-chamber event 1 ms
+#: before a spike of a double-striking drill, seed 2 point 122, 0.05 noise-free; with 0.2 MPa noise one
+#: cycle of 13 passed 0.3)
+SECONDARY_P1_P2_MIN = 0.5
+
+
+def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, model: PistonModel,
+                       detection: StrikeDetection) -> list[dict]:
+    """Strikes inside the cycles that the detector did not take: the rebound drifting back onto the bit.
+
+    With the spool late, the rebounding piston can be braked by the rear chamber and pushed back onto
+    the bit by the front chamber, striking a second, weak time within half a period of the main strike
+    (whose P2 spike is taken, the weak one's not). eq. 27 closed over the whole cycle then misses the
+    velocity jump inside it: the closure raises the rebound velocity, the reconstructed piston turns back
+    short of the bit (:func:`~.velocity.interior_turns`) and the main strike's impact velocity comes out
+    high (simulator, seed 2 point 27: 9.18 against 8.86 m/s, +3.6 %). A P2 spike from the low state that
+    the detector left out after a braked rebound (:attr:`~.strikes.StrikeDetection.untaken_spikes`) is a
+    second strike where the reconstructed piston does not top its rebound there (the braking hump) and
+    P1 and P2 kink at one sample within :data:`SECONDARY_SEARCH_S` before its peak (P1's jump
+    :data:`SECONDARY_P1_P2_MIN` of P2's at least): its cycle is split there (seed 3 point 118, strikes of
+    9.08 and 4.04 m/s in turn). For every other cycle with such a turn in the lower
+    :data:`SECONDARY_TURN_MAX_REL` of its stroke (a weak strike: a strong one missed, as on a
+    double-striking drill, leaves the turn high: reported as a strike not found, nothing split), P1's
+    and P2's simultaneous kink (:func:`~.strikes.joint_kink`) is searched within
+    :data:`SECONDARY_SEARCH_S` of it, after the top of the rebound. Where it is significant
+    (:data:`SECONDARY_Z_MIN`, :data:`SECONDARY_Z_RATIO`) the cycle is split there and eq. 27 closed on
+    each part: the cycle's figures (its rebound velocity, the main strike's impact velocity, the stroke,
+    the traces) are replaced in ``vel`` by the split ones. Otherwise ``vel`` is left as it is, and the
+    split at the turn itself is only reported (the pressures cannot tell a strike from a piston turned
+    back by them short of the bit).
+
+    Returns
+    -------
+    list of dict
+        One per cycle with a second strike found or a turn: ``cycle``, ``kind`` ("found", "weak_turn":
+        a low turn without a kink, "strong_turn": a high one), ``turn`` (sample or None), ``x_turn_m``,
+        ``stroke_m``, ``split_at`` (the strike found, else the turn; sample), ``v_secondary`` and
+        ``v_main`` (split there, m/s; NaN if the split failed), ``v_whole`` (eq. 27 over the whole
+        cycle, m/s).
+    """
+    cycles = np.asarray(cycles, dtype=np.int64)
+    if cycles.size == 0 or vel.velocity is None:
+        return []
+    starts, stops = strikes[cycles], strikes[cycles + 1]
+    turn, top = interior_turns(vel.velocity, starts, stops)
+    x_turn = np.where(turn >= 0, vel.displacement[np.maximum(turn, 0)], np.inf)
+    w0 = max(3, int(round(3e-5 * fs)))
+    L = max(3 * w0, int(round(HINGE_HALF_WINDOW_S * fs)))
+    half = int(round(SECONDARY_SEARCH_S * fs))
+    sigma1 = detection.thresholds.get("p1_noise_pa")
+    sigma1 = float(sigma1) if sigma1 is not None else noise_std(p1)
+    sigma2 = float(detection.noise_pa)
+    untaken = np.asarray(detection.untaken_spikes, dtype=np.int64)
+
+    def split(a, b, at):
+        part = reconstruct_velocity(p1[a:b + 1], p2[a:b + 1], np.array([0, at - a, b - a]), fs, model,
+                                    traces=True, n_samples=b - a + 1)
+        return part if part.ok.all() else None
+
+    # per cycle, the strike found inside it (a second strike of the detector's, else the kink near a low
+    # turn); the cycle split there must have the piston reach the bit moving forward and leave it moving back
+    trials = {}
+    for j in np.flatnonzero(vel.ok):
+        a, b = int(starts[j]), int(stops[j])
+        knees = []
+        if turn[j] >= 0 and x_turn[j] <= SECONDARY_TURN_MAX_REL * vel.stroke[j]:
+            t = int(turn[j])
+            k = joint_kink(p1, p2, max(int(top[j]), t - half, a + L + 1), min(t + half, b - L - 1), L,
+                           sigma1, sigma2)
+            if (k is not None and k[2] < 0 < k[3] and k[1] >= SECONDARY_Z_MIN
+                    and k[1] >= SECONDARY_Z_RATIO * k[4]):
+                knees.append((int(k[0]), True))        # sharpest by far near the turn: a strike's kink
+        # a P2 spike from the low state left out after a braked rebound (StrikeDetection.untaken_spikes) is
+        # the braking hump where the piston tops its rebound there (ẋ from + to − within SECONDARY_SEARCH_S
+        # of the peak: the rear chamber most compressed), else a second strike: its kink before the peak.
+        # Only the first after the strike (after a hump, the reconstruction of a cycle holding a strong
+        # strike is too far off to judge the next: seed 2 points 18 and 122, a valve event's kink was taken)
+        inside = untaken[(untaken > a + L + half) & (untaken < b - L)]
+        if inside.size:
+            pk = int(inside[0])
+            v_near = vel.velocity[pk - half:pk + half + 1]
+            k = joint_kink(p1, p2, pk - half, pk, L, sigma1, sigma2)
+            # and P1's jump comparable to P2's, as at a strike near the bit, where the front chamber is
+            # smallest (simulator: P1's 0.76-1.5 times P2's; a rear-chamber event 0.05)
+            if (not np.any((v_near[:-1] > 0) & (v_near[1:] <= 0)) and k is not None and k[2] < 0 < k[3]
+                    and k[1] >= SECONDARY_Z_MIN and k[1] >= SECONDARY_Z_RATIO * k[4]
+                    and -k[2] * sigma1 >= SECONDARY_P1_P2_MIN * k[3] * sigma2):
+                knees.insert(0, (int(k[0]), True))
+        for knee, near in knees:
+            at = knee + 1          # the knee is the last sample before the jump, the strike the first after
+            part = split(a, b, at) if a + 2 < at < b - 2 else None
+            if part is not None and part.end_velocity[0] < 0 < part.rebound_velocity[1]:
+                trials[int(j)] = (at, part)
+                break
+
+    out = []
+    for j in range(cycles.size):
+        has_turn = bool(turn[j] >= 0 and vel.ok[j])
+        if j not in trials and not has_turn:
+            continue
+        weak = bool(x_turn[j] <= SECONDARY_TURN_MAX_REL * vel.stroke[j]) if has_turn else False
+        a, b = int(starts[j]), int(stops[j])
+        entry = {"cycle": int(cycles[j]), "turn": int(turn[j]) if has_turn else None,
+                 "x_turn_m": float(x_turn[j]) if has_turn else math.nan, "stroke_m": float(vel.stroke[j]),
+                 "v_whole": float(vel.impact_velocity[j]), "v_secondary": math.nan, "v_main": math.nan,
+                 "split_at": None, "kind": "weak_turn" if weak else "strong_turn"}
+        part = None
+        if j in trials:
+            at, part = trials[j]
+            entry["kind"] = "found"
+        if entry["kind"] != "found":
+            part = split(a, b, int(turn[j])) if a + 2 < turn[j] < b - 2 else None     # the turn's split, reported
+            at = int(turn[j])
+        entry["split_at"] = at
+        if part is not None:
+            entry["v_secondary"], entry["v_main"] = (float(v) for v in part.impact_velocity)
+        if entry["kind"] == "found":      # the cycle's figures from the split: eq. 27 on each part
+            vel.impact_velocity[j] = part.impact_velocity[1]
+            vel.end_velocity[j] = part.end_velocity[1]
+            vel.rebound_velocity[j] = part.rebound_velocity[0]
+            vel.stroke[j] = float(np.max(part.stroke))
+            vel.closure_residual[j] = float(part.closure_residual[np.argmax(np.abs(part.closure_residual))])
+            vel.n_segments[j] = int(part.n_segments.sum())
+            vel.velocity[a:b + 1] = part.velocity
+            vel.displacement[a:b + 1] = part.displacement
+        out.append(entry)
+    return out
+
+
+def _warn_secondary(found: list, good: set, n_good: int, m_p: float, fs: float, t0: float, where: str,
+                    notices: list) -> None:
+    """Warn of the strikes inside cycles of :func:`_secondary_strikes` in the accepted cycles ``good``."""
+    found = [f for f in found if f["cycle"] in good]
+    yes = [f for f in found if f["kind"] == "found"]
+    weak = [f for f in found if f["kind"] == "weak_turn"]
+    strong = [f for f in found if f["kind"] == "strong_turn"]
+
+    def span(x, fmt):
+        x = np.asarray([v for v in x if np.isfinite(v)], dtype=float)
+        if not x.size:
+            return "?"
+        lo, hi = f"{float(x.min()):{fmt}}", f"{float(x.max()):{fmt}}"
+        return lo if lo == hi else f"{lo}-{hi}"
+
+    def times(rows, key):
+        ts = [f"{t0 + r[key] / fs:.4f}" for r in rows[:3]]
+        return ", ".join(ts) + (f" … ({len(rows)} in all)" if len(rows) > 3 else "") + " s"
+
+    todo = " Check P1 and P2 at those times, and the valve timing (pilot ports, spool damping)."
+    if yes:
+        v2 = [f["v_secondary"] for f in yes]
+        _warn(notices,
+              f"{where}: {len(yes)} of {n_good} cycles hold a second strike that the detector does not take (one "
+              f"strike per half period): the piston struck again at {times(yes, 'split_at')}, where P1 falls and "
+              f"P2 rises at the same sample (the velocity jump of a strike), at {span(v2, '.3g')} m/s ({span([0.5 * m_p * v * v for v in v2], '.3g')} J), "
+              "against " + span([f['v_main'] for f in yes], '.4g') + " m/s for the strikes found (a rebound "
+              "drifting back onto the bit, or a double-striking drill). Those cycles are split there, eq. 27 "
+              "closed on each part: their impact velocity, energy and power are the strikes found's (closed over "
+              "the whole cycle: " + span([f['v_whole'] for f in yes], '.4g') + " m/s), their rebound velocity "
+              "too, and the period and frequency are those from strike found to strike found; the second strikes "
+              "are in cycles.csv (secondary_strike_time_s, secondary_impact_velocity_m_s) and left out of the "
+              "means. (A simulator's summary counts every strike as a cycle: its means mix both kinds.)" + todo)
+    if weak:
+        _warn(notices,
+              f"{where}: in {len(weak)} of {n_good} cycles the reconstructed piston, moving forward, turns back "
+              f"{span([f['x_turn_m'] * 1e3 for f in weak], '.2g')} mm short of the strike position (at "
+              f"{times(weak, 'turn')}) before the cycle's closing strike: most likely it came back onto the bit and "
+              "struck a second, weak time (the rebound drifting back, as with a late spool switch), a strike the "
+              "detector does not take, but P1 and P2 show no strike's kink above their noise there. Their "
+              f"figures are eq. 27 closed over the whole cycle ({span([f['v_whole'] for f in weak], '.4g')} m/s), "
+              "which a strike inside biases; split at the turn, the strike found would be "
+              f"{span([f['v_main'] for f in weak], '.4g')} m/s and the second one about "
+              f"{span([f['v_secondary'] for f in weak], '.2g')} m/s." + todo)
+    if strong:
+        _warn(notices,
+              f"{where}: in {len(strong)} of {n_good} cycles the reconstructed piston, moving forward, turns back "
+              f"{span([f['x_turn_m'] * 1e3 for f in strong], '.3g')} mm from the strike position "
+              f"({span([f['x_turn_m'] / f['stroke_m'] for f in strong], '.2f')} of its stroke) at "
+              f"{times(strong, 'turn')}, before the cycle's closing strike: eq. 27 closed over the cycle says "
+              "the piston came back onto the bit inside it, a strike that was not found (a second strike within "
+              "half a period of another is not taken): a double-striking drill (strong and weak strikes in "
+              "turn), or strikes missed. The cycles' figures (impact velocity "
+              f"{span([f['v_whole'] for f in strong], '.4g')} m/s, energy, rebound velocity, stroke, period) are "
+              "not the drill's; split at the turn, the strikes would be roughly "
+              f"{span([f['v_main'] for f in strong], '.3g')} and {span([f['v_secondary'] for f in strong], '.3g')} "
+              "m/s. Do not use these figures." + todo)
 
 
 def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, criterion=None) -> dict:

@@ -652,3 +652,44 @@ def _gather(channel, starts, lengths, L, out=None):
         out[r, :n + 1] = block[s0:s0 + n + 1]
         out[r, n + 1:] = block[s0 + n]
     return out
+
+
+def interior_turns(velocity: np.ndarray, starts: np.ndarray, stops: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The first forward-to-return turn of the reconstructed piston inside each cycle.
+
+    A cycle of one return stroke and one forward stroke turns once, at the top of the stroke (ẋ from
+    positive to negative). A second turn, from a forward motion (ẋ < 0) back into the return direction
+    (ẋ > 0) before the cycle's closing strike, says that the piston came back towards the bit and left
+    it again: a strike inside the cycle that was not found (or a piston turned back by the pressures
+    short of the bit, which eq. 11 alone cannot tell apart; see :func:`pipeline.analysis.strikes.joint_kink`).
+
+    Parameters
+    ----------
+    velocity : ndarray, shape (n_samples,)
+        Reconstructed ẋ, m/s (NaN outside the analysed cycles).
+    starts, stops : ndarray of int, shape (n_cycles,)
+        First and last sample of each cycle (its strikes).
+
+    Returns
+    -------
+    turn : ndarray of int, shape (n_cycles,)
+        First sample with ẋ > 0 after a stretch with ẋ < 0 (a stick at ẋ = 0 between them allowed),
+        before the cycle's last sample; −1 where there is none.
+    top : ndarray of int, shape (n_cycles,)
+        The sample of the return-to-forward turn before it (ẋ last positive), −1 where ``turn`` is.
+    """
+    turn = np.full(len(starts), -1, dtype=np.int64)
+    top = np.full(len(starts), -1, dtype=np.int64)
+    for i, (a, b) in enumerate(zip(np.asarray(starts), np.asarray(stops))):
+        v = np.asarray(velocity[a + 1:b], dtype=np.float64)      # inside the cycle
+        moving = np.flatnonzero(np.isfinite(v) & (v != 0.0))
+        if moving.size < 2:
+            continue
+        sgn = np.sign(v[moving])
+        back = np.flatnonzero((sgn[:-1] < 0) & (sgn[1:] > 0))
+        if back.size:
+            j = int(back[0])
+            fwd = np.flatnonzero(sgn[:j + 1] > 0)
+            turn[i] = a + 1 + int(moving[j + 1])
+            top[i] = a + 1 + int(moving[fwd[-1]]) if fwd.size else a
+    return turn, top
