@@ -1565,12 +1565,17 @@ def _check_outliers(res: AnalysisResult) -> None:
             suspects += list(ts)
     if not parts:
         return
-    suspects = sorted({round(float(t), 4) for t in suspects})
     _warn(res.summary["warnings"],
           f"{where}: {'; and '.join(parts)}. A strike timed late or early (a weak, missing or doubled P2 spike) "
-          f"or a disturbed cycle. Check the P2 trace (and P1) at the strike{'s' if len(suspects) > 1 else ''} at "
-          f"{', '.join(f'{t:.4f}' for t in suspects)} s; if a strike is wrong, analyse the parts before and after "
-          "it with --stop / --start.", stacklevel=4)
+          f"or a disturbed cycle. {_check_strikes_at(suspects)}", stacklevel=4)
+
+
+def _check_strikes_at(times) -> str:
+    """'Check the P2 trace (and P1) at the strikes at … s; …': what to do about suspect strikes at ``times``, s."""
+    ts = sorted({round(float(t), 4) for t in times})
+    return (f"Check the P2 trace (and P1) at the strike{'s' if len(ts) > 1 else ''} at "
+            f"{', '.join(f'{t:.4f}' for t in ts)} s; if a strike is wrong, analyse the parts before and after "
+            "it with --stop / --start.")
 
 
 def _check_level_shift(res: AnalysisResult) -> None:
@@ -1780,12 +1785,10 @@ def _check_periods(res: AnalysisResult) -> None:
         suspects += [t0, t1]
     if not items:
         return
-    suspects = sorted({round(float(t), 4) for t in suspects})
     _warn(res.summary["warnings"],
           f"{res.summary['source']['file']}: the strikes do not follow at the drill's near-constant period: "
-          f"{'; '.join(items)}. The strike count and the cycles next to these strikes may be wrong. Check the P2 "
-          f"trace (and P1) at {', '.join(f'{t:.4f}' for t in suspects)} s; if a strike is wrong, analyse the parts "
-          "before and after it with --stop / --start.", stacklevel=4)
+          f"{'; '.join(items)}. The strike count and the cycles next to these strikes may be wrong. "
+          f"{_check_strikes_at(suspects)}", stacklevel=4)
 
 
 def _version() -> str:
