@@ -59,7 +59,9 @@ threshold is derived from the recording itself:
    millisecond before while P1 falls at the same sample, or (the spool mid-travel) where P2 falling
    turns into a rise by a slope jump ≥ REBOUND_SLOPE_RATIO times any of the millisecond before while
    P1's slope jumps down into a fall at that sample (:func:`_rebound_knee`); it is timed at that knee
-   and left out of step 6. Where such rebounds were found, a spike rising from P2's low state needs
+   and left out of step 6. A spike whose base lies between P2's low state (5th percentile plus the
+   prominence threshold) and that base level, part-way down the venting fall, is tried for the V
+   knee alone. Where such rebounds were found, a spike rising from P2's low state needs
    P2's median after it below that base level too.
 """
 
@@ -188,6 +190,17 @@ REBOUND_P1_DROP_MIN_PA = 2.0e5
 # P2's slope jumps from a fall by REBOUND_SLOPE_RATIO times the largest slope jump over REBOUND_PRE_S
 # before it (and 6 noise σ), while P1's slope jumps down (6 noise σ) into a fall at the same sample:
 # the volume rates of both chambers reverse with the piston.
+# REBOUND_V_BASE_NOTE: a V knee whose bottom lies below the rebound base level. With the spool further
+# on at the strike (audit seed 5, points 108 / 91: 0.44 / 0.47 of its stroke) the rear chamber has
+# been vented longer, P2 falls at 64-86 MPa/ms into a V at 3.7-4.4 MPa (rebound base level 5.7 / 7.2
+# MPa), and soft rock (K_rock 2.1-2.2e8 N/m, the bottom of the audit's range) gives a slow rebound
+# (6.0-6.1 m/s from 12.2-12.7) whose spike stands only 4.3-4.5 MPa (at 25 kHz) above the V before the
+# venting pulls P2 down again; the rear chamber's refill humps or ringing after it were more
+# prominent (4.8-6.1 MPa) and were taken: every strike 128-162 samples late, impact velocity -6.1 /
+# -8.2 %, no warning. P2 cannot rest between its two states: a base above its low state (5th
+# percentile plus the prominence threshold) and below the rebound base level lies on the venting
+# fall (or a refill rise, which has no V), so such a spike is tried for the V knee alone (not for the
+# rise out of a supply level). Seed 3 point 80 (spool 0.45, 167-181 samples late, warned) is the same.
 
 #: A spike within 0.2·T0 of the recording's end (step 3's window "P2 low after it" cut short) is taken
 #: only if its base before it lies no higher than the highest of the recording's other strikes' bases
@@ -554,9 +567,13 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         # after it: late switch, x_4 17.5 mm, the last strike 3.5 ms before the end, the braking peak
         # 1.7 ms later taken, 96 samples late, impact velocity +0.38 %, no warning.)
         high_left = (left_min[cand] > high_base) & (right_min[cand] <= mid_level)
-        sigma1 = noise_std(p1_arr) if high_left.any() else 0.0
-        for c in cand[high_left]:
-            found = _rebound_knee(x, p1_arr, int(c) * q + q // 2, q, fs, sigma, sigma1)
+        # a base between P2's two states (above its low state by the prominence threshold, below the
+        # rebound base level) lies on the venting fall: tried for a V knee only (REBOUND_V_BASE_NOTE)
+        part_vented = ((left_min[cand] > lo_pct + prom_thr) & (left_min[cand] <= high_base)
+                       & (right_min[cand] <= mid_level))
+        sigma1 = noise_std(p1_arr) if (high_left | part_vented).any() else 0.0
+        for c, v_only in zip(cand[high_left | part_vented], part_vented[high_left | part_vented]):
+            found = _rebound_knee(x, p1_arr, int(c) * q + q // 2, q, fs, sigma, sigma1, v_only=bool(v_only))
             if found is not None:
                 rebound[int(c)] = found
         thresholds["rebound_on_supply_spikes"] = len(rebound)
@@ -772,15 +789,18 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
 
 
 def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, sigma2: float,
-                  sigma1: float) -> tuple[float, float] | None:
+                  sigma1: float, *, v_only: bool = False) -> tuple[float, float] | None:
     """Knee of a rebound rise of P2 from the rear chamber's supply level, or None (see REBOUND_SLOPE_RATIO).
 
     ``peak`` is the spike candidate's full-rate sample (refined to the maximum within ±2·``q``). The
     knee is the largest jump of P2's least-squares slope (windows of REBOUND_SLOPE_WINDOW_S) within
     REBOUND_RISE_MAX_S before the peak; it counts if the slope after it is REBOUND_SLOPE_RATIO times
     the steepest one over REBOUND_PRE_S before it, its jump exceeds 6 σ of its noise, and P1 falls at
-    it (median over a window before against one from half a window after). Returns the knee of a
-    broken line fitted about it and its σ, samples.
+    it (median over a window before against one from half a window after); or, a V knee, if P2 falls
+    into it, its slope jump is REBOUND_SLOPE_RATIO times any over REBOUND_PRE_S before it and P1's
+    slope jumps down into a fall there. ``v_only`` (a base part-way down the venting fall, not on
+    supply: REBOUND_V_BASE_NOTE) takes the V knee only. Returns the knee of a broken line fitted about
+    it and its σ, samples.
     """
     n = min(p1.size, p2.size)
     w = max(3, int(round(REBOUND_SLOPE_WINDOW_S * fs)))
@@ -811,7 +831,7 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
         return None
     # a rise out of the ringing supply, P1 dropping at once
     drop = float(np.median(p1[k - w:k]) - np.median(p1[k + w // 2:k + w // 2 + w]))
-    on_supply = (after >= REBOUND_SLOPE_RATIO * ringing
+    on_supply = (not v_only and after >= REBOUND_SLOPE_RATIO * ringing
                  and drop >= max(6.0 * 1.2533 * sigma1 * math.sqrt(2.0 / w), REBOUND_P1_DROP_MIN_PA))
     if not on_supply:
         # or a V: P2 falling into the knee (the spool mid-travel, venting the rear chamber), its slope
