@@ -152,6 +152,16 @@ P1_FLOOR_CLIP_TOL_PA = 5.0e4
 #: ranked the true kink first on every strike; ±90 µs at 102.4 kHz + 0.8 MPa did not on 4 of 54.
 HINGE_HALF_WINDOW_S = 1.7e-4
 
+#: The curvature-free slope jump at a second, shorter half-width (this fraction of the one above, at
+#: least 3 slope windows), which a pick must also win to replace another (see :func:`hinge_jumps`). A
+#: kink's slope jump does not depend on the half-width; a ringing crest's does, steeply, wherever the
+#: window spans much of the ringing's half period and the parabola no longer follows it. What-if seed
+#: 4, point 96 (P_in 22.4 MPa: P1 rings by ±10 MPa at ~2.7 kHz after the strike, the crest 55 samples
+#: on, where the void collapses and P2 rises): over ±170 µs the crest scored −2.17e11 Pa/s against the
+#: kink's −2.16e11 and was taken, every strike 54-55 samples late, impact velocity −3.6 %, no warning;
+#: over ±88 µs the kink keeps −2.1e11 and the crest falls to −0.4e11 (±98 µs: −0.5e11).
+HINGE_SHORT_FRACTION = 0.5
+
 
 #: A rebound with the rear chamber still on supply (a spool switching after the strike: simulator,
 #: pilot port x_4 = 5-16 mm at δ = 0.1 mm). The rebound then compresses the pressurised rear chamber:
@@ -1068,7 +1078,13 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     info["p2_floor_short_stretches"] = len(short_floor)
     L_h = max(3 * w0, int(round(HINGE_HALF_WINDOW_S * fs)))
     sig_h = sigma1 * float(np.linalg.norm(_hinge_filter(L_h)))     # noise of the hinge statistic
+    # the same statistic over a shorter half-width (HINGE_SHORT_FRACTION): a kink scores the same, a
+    # crest of fast ringing much less; a pick must win at both to replace another or to rival it
+    L_s = max(3 * w0, int(round(HINGE_SHORT_FRACTION * L_h)))
+    sig_s = sigma1 * float(np.linalg.norm(_hinge_filter(L_s)))
     info["p1_hinge_half_window_s"] = L_h / fs
+    info["p1_hinge_short_half_window_s"] = L_s / fs
+    info["p1_kink_kept_short_window"] = 0
     info["p1_hinge_noise_pa_per_s"] = sig_h * fs
     # A kink cut off by the floor is the strike's own signature (only the rebound empties the front chamber
     # within a few samples, from a level well above the floor): where the first pass chose another trough
@@ -1189,6 +1205,14 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         at = p1_floored(first + np.arange(hj.size))
         return np.where(at, 0.0, hj) if at.any() else hj
 
+    def short_jump(t):
+        """Most negative hinge statistic over the short half-width L_s within ±w0 of ``t`` (None at an end,
+        or where L_s is L_h itself: at 51.2 kHz both are 3 slope windows)."""
+        a_, b_ = t - w0 - L_s, t + w0 + L_s + 1
+        if a_ < 0 or b_ > n or L_s >= L_h:
+            return None
+        return float(unfloored(hinge_jumps(p1[a_:b_], L_s), t - w0).min())
+
     span_hinge = {}              # strike -> (first knee sample, hinge statistic over the searched span)
     for i, (k, troughs, w) in list(picks.items()):
         options = [(t, sharp, w) for t, sharp in troughs]
@@ -1217,6 +1241,12 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         mine = [sc for sc in scored if abs(sc[1] - k) <= w0]
         best = min(scored)
         if mine and abs(best[1] - k) > w0 and best[0] < min(mine)[0]:
+            # and sharper over the short half-width too: a crest of ringing fast for the long window
+            # (HINGE_SHORT_FRACTION) wins only there; a kink keeps its jump at both
+            s_best, s_mine = short_jump(best[1]), short_jump(min(mine)[1])
+            if s_best is not None and s_mine is not None and not s_best < s_mine:
+                info["p1_kink_kept_short_window"] += 1
+                continue
             picks[i] = (best[1], [(t, sh) for t, sh, _ in options], w0)
             info["p1_kink_reselected"] += 1
     # Third pass, from the recording itself: the void's collapse delays the P2 onset after the strike
@@ -1297,6 +1327,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
                 far = np.abs(a_ + np.arange(hj.size) - k) > L_h
                 rival = (float(hj[far].min()), a_ + int(np.flatnonzero(far)[np.argmin(hj[far])])) if far.any() else None
                 close = rival is not None and rival[0] - h_k < 1.0 * sig_h
+                if close:
+                    # a rival that is a crest of fast ringing falls away over the short half-width
+                    s_k, s_r = short_jump(k), short_jump(rival[1])
+                    close = s_k is None or s_r is None or s_r - s_k < 1.0 * sig_s
                 if (h_k > -4.0 * sig_h or close) and not floor_clipped(k):
                     n_weak += 1
                     if close:
