@@ -64,3 +64,4 @@ def test_a_kinks_hinge_jump_does_not_depend_on_the_half_width_a_crests_does():
     c35 = hinge_jumps(crest[200 - 35:200 + 36], 35)[0]
     c18 = hinge_jumps(crest[200 - 18:200 + 19], 18)[0]
     assert c35 < 4.0 * c18 < 0.0
+

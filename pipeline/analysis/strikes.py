@@ -41,7 +41,8 @@ threshold is derived from the recording itself:
    The largest negative slope jump of P1 (least-squares slopes over ~30 µs on each
    side) is taken if it exceeds 6 σ of its noise; otherwise the P2 onset stays. Among the
    significant troughs the kink is told from the crest of P1's ringing by its slope jump with
-   the local curvature fitted alongside (:func:`hinge_jumps`), knees where P1 itself sits at the
+   the local curvature fitted alongside (:func:`hinge_jumps`; a replacement must win over a half-width
+   of HINGE_SHORT_FRACTION too), knees where P1 itself sits at the
    cavitation floor not scored (a cavitated front chamber has no expansion kink); a floor level below −0.09 MPa
    (a negative zero offset of P2) counts as the floor. A significant trough cut off by the floor (P1
    emptied within a few samples: only the rebound does that) is preferred. Where P2 falls from the
