@@ -12,40 +12,23 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.analysis import _check_periods, analyse
+from audit_points import check_point, simulate_point
+from pipeline.analysis import _check_periods
 from pipeline.errors import DrillprocWarning
-from pipeline.sim.simulate import simulate
 
 GUARD = "near-constant period"
 
 
 @pytest.fixture(scope="module")
 def sims(audit):
-    out = {}
-    for seed, point in ((2, 51), (3, 17), (3, 66)):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sim = simulate(duration=0.5, overrides=audit.sample(128, seed=seed)[point])
-        assert sim.success, sim.message
-        out[seed, point] = sim
-    return out
+    return {(seed, point): simulate_point(audit, seed, point) for seed, point in ((2, 51), (3, 17), (3, 66))}
 
 
 def _check(audit, sim, seed, point, noise_pa):
     """Every true strike found within 2 samples, none spurious, the mean impact velocity within 1e-3,
     and no guard warning. Returns the analysis."""
-    rec = sim.recording if noise_pa == 0 else audit._noisy(sim.recording, noise_pa,
-                                                           np.random.SeedSequence([seed, point]))
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        res = analyse(rec, sim.params, sensitivity=False)
-    truth = sim.recording.events["strikes"]
-    d = np.abs(res.strikes[:, None] - truth[None, :])
-    assert res.strikes.size == truth.size
-    assert d.min(axis=1).max() <= 2 and d.min(axis=0).max() <= 2
-    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
-                                                                       rel=1e-3)
-    assert not [w for w in caught if GUARD in str(w.message)]
+    res, messages = check_point(audit, sim, seed, point, noise_pa)
+    assert not [m for m in messages if GUARD in m]
     return res
 
 

@@ -7,13 +7,9 @@ must lie within 2 samples of the simulator's (``events["strikes"]``), none spuri
 impact velocity within 1e-3 of the simulator's summary.
 """
 
-import warnings
-
-import numpy as np
 import pytest
 
-from pipeline.analysis import analyse
-from pipeline.sim.simulate import simulate
+from audit_points import check_point, simulate_point
 
 
 @pytest.fixture(scope="module", params=[91, 108])
@@ -27,26 +23,11 @@ def low_v_knee(request, audit):
     # 108 noise-free; with 0.2 MPa noise 108 was warned of weak P1 kinks and two off-level cycles, not of
     # every strike being late)
     point = request.param
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = simulate(duration=0.5, overrides=audit.sample(128, seed=5)[point])
-    assert sim.success, sim.message
-    return point, sim
+    return point, simulate_point(audit, 5, point)
 
 
 @pytest.mark.parametrize("noise_pa", [0.0, 2e5])
 def test_a_v_knee_below_the_rebound_base_level_is_the_strike(audit, low_v_knee, noise_pa):
     point, sim = low_v_knee
-    truth = sim.recording.events["strikes"]
-    assert 0.4 < np.median(sim.recording["x_v"][truth]) / sim.params.s_v < 0.5      # spool mid-travel
-    rec = sim.recording if noise_pa == 0 else audit._noisy(sim.recording, noise_pa,
-                                                           np.random.SeedSequence([5, point]))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = analyse(rec, sim.params, sensitivity=False)
-    d = np.abs(res.strikes[:, None] - truth[None, :])
-    assert res.strikes.size == truth.size                   # no spurious strike
-    assert d.min(axis=1).max() <= 2 and d.min(axis=0).max() <= 2
-    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
-    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
+    res, _ = check_point(audit, sim, 5, point, noise_pa, (0.4, 0.5))      # spool mid-travel
     assert set(res.cycles.strike_criterion) == {"p2_onset"}              # timed at the P2 V knee

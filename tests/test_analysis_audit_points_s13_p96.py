@@ -7,14 +7,11 @@ simulator's (``events["strikes"]``), none spurious, and the mean impact velocity
 simulator's summary.
 """
 
-import warnings
-
 import numpy as np
 import pytest
 
-from pipeline.analysis import analyse
+from audit_points import check_point, simulate_point, spool_at_strikes
 from pipeline.analysis.strikes import hinge_jumps
-from pipeline.sim.simulate import simulate
 
 
 @pytest.fixture(scope="module")
@@ -24,32 +21,18 @@ def seed4_point96(audit):
     # rises. Over the ±170 µs of the curvature-free hinge statistic the crest scored -2.17e11 Pa/s
     # against the kink's -2.16e11 and the pass of kink against curvature took it: every strike 54-55
     # samples late, impact velocity -3.6 %, noise-free without a warning (57 late, -2.8 %, with 0.2 MPa)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = simulate(duration=0.5, overrides=audit.sample(128, seed=4)[96])
-    assert sim.success, sim.message
-    return sim
+    return simulate_point(audit, 4, 96)
 
 
 @pytest.mark.parametrize("noise_pa", [0.0, 2e5])
 def test_a_crest_of_fast_ringing_is_not_taken_for_p1s_kink(audit, seed4_point96, noise_pa):
     sim = seed4_point96
-    truth = sim.recording.events["strikes"]
-    assert np.median(sim.recording["x_v"][truth]) / sim.params.s_v < 0.1     # switched before the strike
-    rec = sim.recording if noise_pa == 0 else audit._noisy(sim.recording, noise_pa,
-                                                           np.random.SeedSequence([4, 96]))
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        res = analyse(rec, sim.params, sensitivity=False)
-    d = np.abs(res.strikes[:, None] - truth[None, :])
-    assert res.strikes.size == truth.size
-    assert d.min(axis=1).max() <= 2 and d.min(axis=0).max() <= 2
-    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
-    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
+    assert spool_at_strikes(sim) < 0.1                      # switched before the strike
+    res, messages = check_point(audit, sim, 4, 96, noise_pa)
     assert set(res.cycles.strike_criterion) == {"p1_expansion_kink"}
     # the kink stands out once the crest is judged over the short half-width as well: no ambiguity
     assert res.detection.thresholds["p1_kink_ambiguous"] == 0
-    assert not [w for w in caught if "barely stands out" in str(w.message)]
+    assert not [m for m in messages if "barely stands out" in m]
 
 
 def test_a_kinks_hinge_jump_does_not_depend_on_the_half_width_a_crests_does():

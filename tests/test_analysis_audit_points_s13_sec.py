@@ -9,36 +9,23 @@ split) and took the hump, timed at the trough before it: every main strike 133 s
 closed over the whole cycle (the secondary strike inside it) gave 9.58 m/s, without a warning.
 """
 
-import warnings
-
 import numpy as np
 import pytest
 
-from pipeline.analysis import analyse
-from pipeline.errors import DrillprocWarning
-from pipeline.sim.simulate import simulate
+from audit_points import analyse_point, simulate_point
 
 SEED, POINT = 2, 27
 
 
 @pytest.fixture(scope="module")
 def point_27(audit):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = simulate(duration=0.5, overrides=audit.sample(128, seed=SEED)[POINT])
-    assert sim.success, sim.message
-    return sim
+    return simulate_point(audit, SEED, POINT)
 
 
 @pytest.fixture(scope="module", params=[0.0, 2e5])
 def analysed(request, audit, point_27):
     noise = request.param
-    rec = point_27.recording if noise == 0 else audit._noisy(point_27.recording, noise,
-                                                             np.random.SeedSequence([SEED, POINT]))
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        res = analyse(rec, point_27.params, sensitivity=False)
-    return noise, res, [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
+    return (noise, *analyse_point(audit, point_27, SEED, POINT, noise))
 
 
 def _truth(sim):
@@ -126,22 +113,14 @@ def point_118(audit):
     # one's. Before: the weak strikes were taken (23 samples late), 13.9 m/s, warned of by the stroke check
     # alone; with the rebound knee of step 7 the strong ones are, and eq. 27 closed over cycles holding the
     # weak strike read 10.67 m/s, without a warning.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = simulate(duration=0.5, overrides=audit.sample(128, seed=3)[118])
-    assert sim.success, sim.message
-    return sim
+    return simulate_point(audit, 3, 118)
 
 
 @pytest.mark.parametrize("noise_pa", [0.0, 2e5])
 def test_strong_second_strike_found_and_split(audit, point_118, noise_pa):
     t, v, main = _truth(point_118)
     assert main[::2].all() and not main[1::2].any()
-    rec = point_118.recording if noise_pa == 0 else audit._noisy(point_118.recording, noise_pa,
-                                                                 np.random.SeedSequence([3, 118]))
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        res = analyse(rec, point_118.params, sensitivity=False)
+    res, messages = analyse_point(audit, point_118, 3, 118, noise_pa)
     assert np.abs(res.strikes - t[main][:res.strikes.size]).max() <= 2
     c = res.cycles
     at = np.rint(c.secondary_strike_time_s.to_numpy() * point_118.recording.fs)
@@ -149,4 +128,4 @@ def test_strong_second_strike_found_and_split(audit, point_118, noise_pa):
     assert c.secondary_impact_velocity_m_s.to_numpy() == pytest.approx(v[~main][:c.shape[0]], rel=0.01)
     v_close = v[main][1:c.shape[0] + 1]
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_close.mean(), rel=1e-3)
-    assert any("hold a second strike" in str(w.message) for w in caught)
+    assert any("hold a second strike" in m for m in messages)

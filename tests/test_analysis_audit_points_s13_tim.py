@@ -7,41 +7,16 @@ must lie within 2 samples of the simulator's (``events["strikes"]``), none spuri
 impact velocity within 1e-3 of the simulator's summary.
 """
 
-import warnings
-
-import numpy as np
 import pytest
 
-from pipeline.analysis import analyse
-from pipeline.sim.simulate import simulate
-
-
-def _simulate(audit, seed, point):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = simulate(duration=0.5, overrides=audit.sample(128, seed=seed)[point])
-    assert sim.success, sim.message
-    return sim
+from audit_points import check_point, simulate_point as _simulate
 
 
 def _assert_timed(audit, sim, seed, point, noise_pa, spool_range):
     """The regime (the spool's median position at the strikes, as a fraction of its stroke), then
     every strike within 2 samples, none spurious, the mean impact velocity within 1e-3. Returns the
     analysis."""
-    truth = sim.recording.events["strikes"]
-    lo, hi = spool_range
-    assert lo < np.median(sim.recording["x_v"][truth]) / sim.params.s_v < hi
-    rec = sim.recording if noise_pa == 0 else audit._noisy(sim.recording, noise_pa,
-                                                           np.random.SeedSequence([seed, point]))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = analyse(rec, sim.params, sensitivity=False)
-    d = np.abs(res.strikes[:, None] - truth[None, :])
-    assert res.strikes.size == truth.size
-    assert d.min(axis=1).max() <= 2 and d.min(axis=0).max() <= 2
-    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
-    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=1e-3)
-    return res
+    return check_point(audit, sim, seed, point, noise_pa, spool_range)[0]
 
 
 def test_a_hinge_inside_p1s_own_floor_is_not_taken_for_the_kink(audit):
