@@ -2018,7 +2018,8 @@ def _warn_secondary(found: list, good: set, n_good: int, m_p: float, fs: float, 
         _warn(notices,
               f"{where}: {len(yes)} of {n_good} cycles hold a second strike that the detector does not take (one "
               f"strike per half period): the piston struck again at {times(yes, 'split_at')}, where P1 falls and "
-              f"P2 rises at the same sample (the velocity jump of a strike), at {span(v2, '.3g')} m/s ({span([0.5 * m_p * v * v for v in v2], '.3g')} J), "
+              f"P2 rises at the same sample (the velocity jump of a strike), at {span(v2, '.3g')} m/s "
+              f"({span([0.5 * m_p * v * v for v in v2], '.3g')} J), "
               "against " + span([f['v_main'] for f in yes], '.4g') + " m/s for the strikes found (a rebound "
               "drifting back onto the bit, or a double-striking drill). Those cycles are split there, eq. 27 "
               "closed on each part: their impact velocity, energy and power are the strikes found's (closed over "

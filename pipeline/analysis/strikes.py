@@ -54,10 +54,11 @@ threshold is derived from the recording itself:
    :attr:`StrikeDetection.criterion` says which rule timed each strike.
 7. **Rear chamber on supply at the strike** (a spool switching after it, or mid-travel; only when P1
    is given): a spike with P2 back in its low state within 0.2·T0 after it (not necessarily low on
-   median there: a braking hump may follow, or the recording's end cut the window) whose base before it lies at least half way from P2's 5th
-   percentile to its two-state split (REBOUND_BASE_FRACTION) is taken, first in its half period, if it
-   rises from a knee where P2's slope jumps to ≥ REBOUND_SLOPE_RATIO times the steepest slope of the
-   millisecond before while P1 falls at the same sample, or (the spool mid-travel) where P2 falling
+   median there: a braking hump may follow, or the recording's end cut the window) whose base before
+   it lies at least half way from P2's 5th percentile to its two-state split (REBOUND_BASE_FRACTION) is
+   taken, first in its half period, if it rises from a knee where P2's slope jumps to ≥
+   REBOUND_SLOPE_RATIO times the steepest slope of the millisecond before while P1 falls at the same
+   sample, or (the spool mid-travel) where P2 falling
    turns into a rise by a slope jump ≥ REBOUND_SLOPE_RATIO times any of the millisecond before while
    P1's slope jumps down into a fall at that sample (:func:`_rebound_knee`); it is timed at that knee
    and left out of step 6. A spike whose base lies between P2's low state (5th percentile plus the
