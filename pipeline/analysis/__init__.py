@@ -873,7 +873,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     _check_level_shift(res)
     _check_stroke(res, params)
     _check_alternation(res)
-    _check_periods(res)
+    _check_periods(res, period_limits)
     return res
 
 
@@ -1052,7 +1052,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     n_cycles_all = intervals.size
     cycle_ok = np.ones(n_cycles_all, dtype=bool)
     reasons = [None] * n_cycles_all
-    for i in np.flatnonzero((intervals < period_limits[0] * median) | (intervals > period_limits[1] * median)):
+    for i in np.flatnonzero(_off_period(intervals, period_limits)):
         ratio = intervals[i] / median
         why = ("a strike was probably missed or the drill paused" if ratio > 1 else
                "a spurious strike or a disturbed cycle")
@@ -1748,7 +1748,13 @@ def _check_alternation(res: AnalysisResult) -> None:
 PERIOD_GUARD_REL = 0.10
 
 
-def _check_periods(res: AnalysisResult) -> None:
+def _off_period(intervals: np.ndarray, period_limits) -> np.ndarray:
+    """Mask of the strike-to-strike intervals outside ``period_limits`` times their median."""
+    median = np.median(intervals)
+    return (intervals < period_limits[0] * median) | (intervals > period_limits[1] * median)
+
+
+def _check_periods(res: AnalysisResult, period_limits=PERIOD_LIMITS) -> None:
     """Warn of strike-to-strike intervals that a working drill does not have: a missed or a spurious strike.
 
     The strikes of a working drill follow at a near-constant period, so a cycle of about twice the
@@ -1758,7 +1764,8 @@ def _check_periods(res: AnalysisResult) -> None:
     :func:`_check_transient` and :func:`_check_outliers` only from :data:`~.metrics.TRANSIENT_MIN_CYCLES`
     cycles. This guard names the rest: the cycles rejected by the period limits, and, in recordings
     with fewer accepted cycles than that, the accepted cycles off the median period by more than
-    :data:`PERIOD_GUARD_REL`, with their times and the strike(s) to look at.
+    :data:`PERIOD_GUARD_REL`, with their times and the strike(s) to look at. ``period_limits`` are
+    those the analysis rejected cycles by, so the cycles named as rejected are the ones it rejected.
     """
     strikes = np.asarray(res.strikes)
     if strikes.size < 4:
@@ -1767,8 +1774,7 @@ def _check_periods(res: AnalysisResult) -> None:
     intervals = np.diff(strikes).astype(float)
     median = float(np.median(intervals))
     items, suspects = [], []
-    off_limits = {int(r["cycle"]) for r in res.rejected
-                  if "cycle" in r and str(r.get("reason", "")).startswith("period ")}
+    off_limits = {int(i) for i in np.flatnonzero(_off_period(intervals, period_limits))}
     c = res.cycles
     accepted = set() if c.empty else {int(n) for n in c.cycle.to_numpy()}
     judged = set()
