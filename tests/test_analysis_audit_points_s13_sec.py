@@ -9,10 +9,13 @@ split) and took the hump, timed at the trough before it: every main strike 133 s
 closed over the whole cycle (the secondary strike inside it) gave 9.58 m/s, without a warning.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 
 from audit_points import analyse_point, simulate_point
+from pipeline.analysis import analyse
 
 SEED, POINT = 2, 27
 
@@ -129,3 +132,20 @@ def test_strong_second_strike_found_and_split(audit, point_118, noise_pa):
     v_close = v[main][1:c.shape[0] + 1]
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_close.mean(), rel=1e-3)
     assert any("hold a second strike" in m for m in messages)
+
+
+def test_sensitivity_of_split_cycles_is_that_of_their_reported_figures(point_118):
+    # the uncertainty budget's parameter terms must be those of the figures the analysis reports, eq. 27
+    # closed from the second strike to the main one, not of the whole cycle: the m_p term against the
+    # analysis re-run with m_p ±1 % (the budget's own perturbation), every cycle evaluated (< 50)
+    rec, params = point_118.recording, point_118.params
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = analyse(rec, params)
+        means = [analyse(rec, params.replace(m_p=params.m_p * (1 + sign * 0.01)), sensitivity=False)
+                 .summary["impact_velocity_m_s"]["mean"] for sign in (+1, -1)]
+    unc = res.summary["uncertainty"]
+    assert unc["n_cycles_evaluated"] == res.cycles.shape[0]
+    assert np.isfinite(res.cycles.secondary_strike_time_s.to_numpy()).all()       # every cycle split
+    item = {it["parameter"]: it for it in unc["impact_velocity_sensitivity"]}["m_p"]
+    assert item["delta_impact_velocity_m_s"] == pytest.approx(0.5 * (means[0] - means[1]), rel=1e-3)

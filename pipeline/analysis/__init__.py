@@ -1355,8 +1355,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     if freq_ci:
         summary["impact_frequency_ci95_hz"] = freq_ci
     if sensitivity:
+        splits = {f["cycle"]: f["split_at"] for f in secondary if f["kind"] == "found"}
         summary["uncertainty"] = _sensitivity(p1, p2, strikes, good, fs, model, v_imp, rec.n_samples, work,
-                                              criterion=detection.criterion)
+                                              criterion=detection.criterion, splits=splits)
     if sha256 is not None:
         source["sha256"] = sha256.result()
     entry = history_entry("pipeline.analysis.analyse", options or {}, input_sha256=source["sha256"],
@@ -2059,16 +2060,35 @@ def _warn_secondary(found: list, good: set, n_good: int, m_p: float, fs: float, 
               "m/s. Do not use these figures." + todo)
 
 
-def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, criterion=None) -> dict:
+def _split_cycles(strikes, criterion, splits: dict, cycles):
+    """The strikes with the second strikes of ``splits`` (cycle -> sample) inserted, their criteria
+    (:data:`~.strikes.P1_KINK` for the inserted ones) and the indices, among them, of the parts of
+    ``cycles`` that end at the cycles' own end strikes."""
+    cut = np.array(sorted(splits.items()), dtype=np.int64).reshape(-1, 2)
+    strikes = np.insert(np.asarray(strikes), cut[:, 0] + 1, cut[:, 1])
+    if criterion is not None:
+        criterion = np.insert(np.asarray(criterion, dtype=object), cut[:, 0] + 1, P1_KINK)
+    cycles = np.asarray(cycles)
+    moved = np.searchsorted(cut[:, 0], cycles, side="left") + np.isin(cycles, cut[:, 0])
+    return strikes, criterion, cycles + moved
+
+
+def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, criterion=None,
+                 splits=None) -> dict:
     """Change of the mean impact velocity under each perturbation of :data:`SENSITIVITY`.
 
     Evaluated on at most :data:`SENSITIVITY_MAX_CYCLES` evenly spaced accepted cycles (the shift is
     systematic, nearly the same in every cycle); the reported change is half the difference between
     the + and − perturbations, treated as one standard uncertainty; combined in quadrature with the
     standard error of the mean. ``criterion`` (the detector's per strike) says which strikes move with
-    a P2 skew.
+    a P2 skew. ``splits`` maps a cycle to the sample of the second strike found inside it
+    (:func:`_secondary_strikes`): such a cycle is evaluated as the analysis reports it, eq. 27 closed
+    from that strike to the cycle's end (the main strike), the second strike a strike like the others
+    (moved by the timing term, kept under a P2 skew, as a kink is).
     """
     sub = good[np.unique(np.linspace(0, good.size - 1, min(good.size, SENSITIVITY_MAX_CYCLES)).astype(int))]
+    if splits:
+        strikes, criterion, sub = _split_cycles(strikes, criterion, splits, sub)
     base = reconstruct_velocity(p1, p2, strikes, fs, model, traces=False, cycles=sub,
                                 workspace=work).impact_velocity
     base_mean = float(np.nanmean(base))
