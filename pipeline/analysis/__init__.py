@@ -32,7 +32,7 @@ from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_N
                       SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitudes)
 from ..stats import describe, standard_error
 from .strikes import (HINGE_HALF_WINDOW_S, P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection,
-                      detect_strikes, joint_kink, noise_std, remove_outliers)
+                      detect_strikes, hinge_jumps, joint_kink, noise_std, remove_outliers)
 from .velocity import PistonModel, VelocityResult, Workspace, interior_turns, reconstruct_velocity
 
 logger = logging.getLogger("drillproc")
@@ -1080,7 +1080,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         if vel.reason[j] is not None:
             reasons[ci] = vel.reason[j]
             cycle_ok[ci] = False
-    secondary = _secondary_strikes(p1, p2, strikes, candidates, vel, fs, model, detection)
+    secondary = _secondary_strikes(p1, p2, strikes, candidates, vel, fs, model, detection,
+                                   chambers=(float(params.K_e), float(params.V_10), float(params.V_20)))
     # a cycle that fails on a dropout (held runs set to NaN) says so, naming the channel and the reading
     dropouts = {}
     for ch, runs, n_nan in (("P1", runs1, n_nan1), ("P2", runs2, n_nan2)):
@@ -1875,10 +1876,20 @@ SECONDARY_Z_RATIO = 1.5
 #: before a spike of a double-striking drill, seed 2 point 122, 0.05 noise-free; with 0.2 MPa noise one
 #: cycle of 13 passed 0.3)
 SECONDARY_P1_P2_MIN = 0.5
+#: A split must have the size of a strike (:func:`_secondary_strikes`): the second strike's rebound no faster
+#: than its impact (a bit on rock returns less than it gets: eq. 10's e is 0.33-0.6 over the admitted rock
+#: stiffness), and each chamber's slope jump at the knee (:func:`~.strikes.hinge_jumps`) at least this
+#: fraction of the jump K_e·A·(v_i + v_r)/V that the split's own velocities make in a chamber of the
+#: parameter file's volume at the bit (V_10, V_20). Simulator, measured/predicted at the splits of seed 2
+#: point 27 and seed 3 point 118 (0.47-4.1 m/s): P1 1.26-1.40 and 0.75-1.07 noise-free, 0.70-1.71 with
+#: 0.2 MPa noise; P2 1.08-1.17 and 0.93-1.10, 0.84-1.93; e 0.50-0.54. A noise kink on P1 near a turn 2.5 mm
+#: short of the bit (what-if seed 7, point 4, 0.2 MPa; no second strike there) split at "0.93 m/s"
+#: rebounding at 3.9 m/s, P2's jump 0.004 of the predicted.
+SECONDARY_JUMP_MIN_REL = 0.3
 
 
 def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, model: PistonModel,
-                       detection: StrikeDetection) -> list[dict]:
+                       detection: StrikeDetection, chambers: tuple | None = None) -> list[dict]:
     """Strikes inside the cycles that the detector did not take: the rebound drifting back onto the bit.
 
     With the spool late, the rebounding piston can be braked by the rear chamber and pushed back onto
@@ -1897,8 +1908,10 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
     and P2's simultaneous kink (:func:`~.strikes.joint_kink`) is searched within
     :data:`SECONDARY_SEARCH_S` of it, after the top of the rebound. Where it is significant
     (:data:`SECONDARY_Z_MIN`, :data:`SECONDARY_Z_RATIO`) the cycle is split there and eq. 27 closed on
-    each part: the cycle's figures (its rebound velocity, the main strike's impact velocity, the stroke,
-    the traces) are replaced in ``vel`` by the split ones. Otherwise ``vel`` is left as it is, and the
+    each part, if the split has a strike's size (:data:`SECONDARY_JUMP_MIN_REL`; ``chambers`` =
+    ``(K_e, V_10, V_20)``, Pa and m³, for its slope-jump test, which None skips): the cycle's figures
+    (its rebound velocity, the main strike's impact velocity, the stroke, the traces) are replaced in
+    ``vel`` by the split ones. Otherwise ``vel`` is left as it is, and the
     split at the turn itself is only reported (the pressures cannot tell a strike from a piston turned
     back by them short of the bit).
 
@@ -1929,6 +1942,23 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
         part = reconstruct_velocity(p1[a:b + 1], p2[a:b + 1], np.array([0, at - a, b - a]), fs, model,
                                     traces=True, n_samples=b - a + 1)
         return part if part.ok.all() else None
+
+    def strike_sized(knee, part):
+        # the piston reaches the bit moving forward and leaves it moving back, no faster than it came,
+        # and both chambers' slopes jump by about what that velocity jump makes
+        v_i, v_r = float(part.impact_velocity[0]), float(part.rebound_velocity[1])
+        if not (part.end_velocity[0] < 0 < v_r <= v_i):
+            return False
+        if chambers is None:
+            return True
+        if knee - L < 0 or knee + L + 1 > min(p1.size, p2.size):
+            return False
+        k_e, v1, v2 = chambers
+        d1 = -float(hinge_jumps(p1[knee - L:knee + L + 1], L)[0]) * fs
+        d2 = float(hinge_jumps(p2[knee - L:knee + L + 1], L)[0]) * fs
+        dv = v_i + v_r
+        return (d1 >= SECONDARY_JUMP_MIN_REL * k_e * model.A1 * dv / v1
+                and d2 >= SECONDARY_JUMP_MIN_REL * k_e * model.A2 * dv / v2)
 
     # per cycle, the strike found inside it (a second strike of the detector's, else the kink near a low
     # turn); the cycle split there must have the piston reach the bit moving forward and leave it moving back
@@ -1962,7 +1992,7 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
         for knee, near in knees:
             at = knee + 1          # the knee is the last sample before the jump, the strike the first after
             part = split(a, b, at) if a + 2 < at < b - 2 else None
-            if part is not None and part.end_velocity[0] < 0 < part.rebound_velocity[1]:
+            if part is not None and strike_sized(knee, part):
                 trials[int(j)] = (at, part)
                 break
 
@@ -2038,13 +2068,13 @@ def _warn_secondary(found: list, good: set, n_good: int, m_p: float, fs: float, 
         _warn(notices,
               f"{where}: in {len(weak)} of {n_good} cycles the reconstructed piston, moving forward, turns back "
               f"{span([f['x_turn_m'] * 1e3 for f in weak], '.2g')} mm short of the strike position (at "
-              f"{times(weak, 'turn')}) before the cycle's closing strike: most likely it came back onto the bit and "
-              "struck a second, weak time (the rebound drifting back, as with a late spool switch), a strike the "
-              "detector does not take, but P1 and P2 show no strike's kink above their noise there. Their "
-              f"figures are eq. 27 closed over the whole cycle ({span([f['v_whole'] for f in weak], '.4g')} m/s), "
-              "which a strike inside biases; split at the turn, the strike found would be "
-              f"{span([f['v_main'] for f in weak], '.4g')} m/s and the second one about "
-              f"{span([f['v_secondary'] for f in weak], '.2g')} m/s." + todo)
+              f"{times(weak, 'turn')}) before the cycle's closing strike, where P1 and P2 show no strike's kink "
+              "above their noise: either the chambers turned it back short of the bit (a braked rebound, as with "
+              "a late spool switch), and the cycles' figures, eq. 27 closed over the whole cycle "
+              f"({span([f['v_whole'] for f in weak], '.4g')} m/s), are right; or it came back onto the bit and "
+              "struck a second, weak time below the noise, a strike the detector does not take, which biases "
+              f"them: split at the turn, the strike found would be {span([f['v_main'] for f in weak], '.4g')} m/s "
+              f"and the second one about {span([f['v_secondary'] for f in weak], '.2g')} m/s." + todo)
     if strong:
         _warn(notices,
               f"{where}: in {len(strong)} of {n_good} cycles the reconstructed piston, moving forward, turns back "

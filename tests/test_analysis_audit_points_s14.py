@@ -1,0 +1,44 @@
+"""A piston turned back short of the bit without striking: what-if seed 7, point 4 (scripts/whatif_audit.py).
+
+Spool at 0.93 of its stroke at the strike (x_4 7.6 mm, delta 0.052 mm, P_out 2.77 MPa): the rebound is
+braked by the rear chamber, still on supply, and the front chamber pushes the piston forward again, but it
+turns back ~2.5 mm short of the bit, one strike per cycle (11.9 m/s). eq. 27 closed over the whole cycle
+gets it right; the reconstruction's turn is warned of. With 0.2 MPa noise a sharp P1 kink near the turn
+(P2's slope jump 0.004 of a strike's) was taken for a second strike at "0.93 m/s" rebounding at 3.9 m/s,
+the cycle split there, the mean 1.05e-3 low and a second strike reported that the drill never struck.
+"""
+
+import numpy as np
+import pytest
+
+from audit_points import check_point, simulate_point
+
+SEED, POINT = 7, 4
+
+
+@pytest.fixture(scope="module")
+def point_4(audit):
+    return simulate_point(audit, SEED, POINT)
+
+
+def test_regime(point_4):
+    rec = point_4.recording
+    t = rec.events["strikes"]
+    x, v = rec["x_p"], rec["v_p"]
+    near = []
+    for a, b in zip(t[:-1], t[1:]):
+        s = a + np.flatnonzero(np.diff(np.sign(v[a:b])) != 0)        # the true piston's turns
+        near.append(np.min(np.abs(x[s] - x[b])))
+    assert 1.5e-3 < min(near) and max(near) < 4e-3                 # a turn 1.5-4 mm short of the bit
+    assert t.size == 15                                              # and no strike there
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_no_second_strike_taken_at_the_turn(audit, point_4, noise_pa):
+    res, messages = check_point(audit, point_4, SEED, POINT, noise_pa, spool_range=(0.9, 0.95))
+    assert not np.isfinite(res.cycles.secondary_strike_time_s.to_numpy()).any()
+    assert not any("hold a second strike" in m for m in messages)
+    turn = [m for m in messages if "turns back" in m]
+    assert len(turn) == 1
+    # both readings named: the whole-cycle figures stand if the chambers turned the piston back, as here
+    assert "the chambers turned it back short of the bit" in turn[0] and "are right" in turn[0]
