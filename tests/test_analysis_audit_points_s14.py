@@ -1,4 +1,6 @@
-"""A piston turned back short of the bit without striking: what-if seed 7, point 4 (scripts/whatif_audit.py).
+"""What-if audit points of session 14 (scripts/whatif_audit.py: seeds 7-9).
+
+A piston turned back short of the bit without striking: seed 7, point 4.
 
 Spool at 0.93 of its stroke at the strike (x_4 7.6 mm, delta 0.052 mm, P_out 2.77 MPa): the rebound is
 braked by the rear chamber, still on supply, and the front chamber pushes the piston forward again, but it
@@ -12,6 +14,7 @@ import numpy as np
 import pytest
 
 from audit_points import check_point, simulate_point
+from pipeline.analysis.strikes import P2_ONSET
 
 SEED, POINT = 7, 4
 
@@ -42,3 +45,37 @@ def test_no_second_strike_taken_at_the_turn(audit, point_4, noise_pa):
     assert len(turn) == 1
     # both readings named: the whole-cycle figures stand if the chambers turned the piston back, as here
     assert "the chambers turned it back short of the bit" in turn[0] and "are right" in turn[0]
+
+
+@pytest.fixture(scope="module")
+def point_9_38(audit):
+    # seed 9: spool at 0.62 of its stroke at the strike (x_4 14.3 mm, delta 0.074 mm, P_out 2.65 MPa): P2 at
+    # ~9.7 MPa between its states, the rebound spike peaking 0.58 ms after its knee
+    return simulate_point(audit, 9, 38)
+
+
+@pytest.fixture(scope="module")
+def point_8_82(audit):
+    # seed 8: a late switch (0.85 of the stroke, x_4 8.7 mm, d 14.1 mm): peaks 0.28-0.72 ms after the knee
+    return simulate_point(audit, 8, 82)
+
+
+def _peak_delays(sim):
+    p2, t, fs = sim.recording["P2"], sim.recording.events["strikes"], sim.recording.fs
+    return np.array([np.argmax(p2[s:s + int(1.5e-3 * fs)]) for s in t[:-1]]) / fs
+
+
+def test_late_peaking_rebound_regime(point_9_38, point_8_82):
+    assert _peak_delays(point_9_38).min() > 5.5e-4                # every peak beyond the old 0.5 ms
+    assert _peak_delays(point_8_82).max() > 7e-4
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_late_peaking_rebound_timed_at_its_knee(audit, point_9_38, noise_pa):
+    res, _ = check_point(audit, point_9_38, 9, 38, noise_pa, spool_range=(0.55, 0.7))
+    assert (res.detection.criterion == P2_ONSET).all()             # the rebound knee, not P1's kink
+
+
+def test_late_switch_rebound_peaking_late_timed(audit, point_8_82):
+    check_point(audit, point_8_82, 8, 82, 0.0, spool_range=(0.8, 0.9))
+

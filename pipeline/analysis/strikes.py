@@ -183,7 +183,12 @@ HINGE_SHORT_FRACTION = 0.5
 #: falling, and P2 stays high after it; it is not affected. Such a strike is timed at the P2 knee
 #: (a :data:`P2_ONSET`: the paper's rule) and left out of the P1 kink passes.
 REBOUND_SLOPE_WINDOW_S = 6.0e-5
-REBOUND_RISE_MAX_S = 5.0e-4
+#: (the knee within 1 ms before the peak: with the spool part-way, P2 at ~10 MPa between its states at
+#: the strike, the rebound rises to a ~23 MPa shoulder and on to its peak 0.58 ms after the knee, or up
+#: to 0.72 ms with a late switch; within the 0.5 ms of session 13 the knee searched was the shoulder's,
+#: P1 did not fall there, and the floor's refill hump 2 ms on was taken: what-if seed 9 point 38, every
+#: strike 249 samples late, +1.1 %, seed 8 point 82 one strike 391 samples off, +0.31 %, both silent)
+REBOUND_RISE_MAX_S = 1.0e-3
 REBOUND_PRE_S = 1.0e-3
 #: measured slope ratios 5.7-12 noise-free (~145 MPa/ms against the ringing's 12-25), ≥ 3.9 with
 #: 0.2 MPa noise; the gradual rise into a braking peak or a ringing crest is ~1
