@@ -1,4 +1,4 @@
-"""What-if audit points of session 14 (scripts/whatif_audit.py: seeds 7-9).
+"""What-if audit points of session 14 (scripts/whatif_audit.py: seeds 7-9 drawn, seed 1 re-run).
 
 A piston turned back short of the bit without striking: seed 7, point 4.
 
@@ -13,7 +13,7 @@ the cycle split there, the mean 1.05e-3 low and a second strike reported that th
 import numpy as np
 import pytest
 
-from audit_points import check_point, simulate_point
+from audit_points import analyse_point, check_point, simulate_point
 from pipeline.analysis.strikes import P2_ONSET
 
 SEED, POINT = 7, 4
@@ -79,3 +79,28 @@ def test_late_peaking_rebound_timed_at_its_knee(audit, point_9_38, noise_pa):
 def test_late_switch_rebound_peaking_late_timed(audit, point_8_82):
     check_point(audit, point_8_82, 8, 82, 0.0, spool_range=(0.8, 0.9))
 
+
+@pytest.fixture(scope="module")
+def point_1_18(audit):
+    # seed 1: a double-striking drill, the rear chamber on supply at both strikes (x_4 and delta as drawn:
+    # strong 11.6-11.8 m/s and weak 4.7-5.9 m/s strikes in turn, 8.8 ms apart, within half a period)
+    return simulate_point(audit, 1, 18)
+
+
+def test_double_striker_on_supply_has_its_weak_strikes_split(audit, point_1_18):
+    t = point_1_18.recording.events["strikes"]
+    v = -point_1_18.recording["v_p"][t - 1]
+    strong = v > 0.7 * v.max()
+    assert strong[::2].all() and not strong[1::2].any()
+    res, messages = analyse_point(audit, point_1_18, 1, 18, 0.0)
+    assert np.abs(res.strikes - t[strong]).max() <= 2             # the strong strikes, timed
+    c = res.cycles
+    split = np.isfinite(c.secondary_strike_time_s.to_numpy())
+    assert split.sum() >= 0.8 * c.shape[0]                          # was 2 of 13
+    at = np.rint(c.secondary_strike_time_s.to_numpy()[split] * point_1_18.recording.fs)
+    weak = t[~strong]
+    assert np.abs(at[:, None] - weak[None, :]).min(axis=1).max() <= 3
+    # each split cycle's figure is its closing (strong) strike's
+    closing = v[strong][1:c.shape[0] + 1]
+    assert c.impact_velocity_m_s.to_numpy()[split] == pytest.approx(closing[split], rel=2e-3)
+    assert any("hold a second strike" in m for m in messages)

@@ -270,8 +270,8 @@ class StrikeDetection:
     thresholds : dict
         The data-derived thresholds actually used.
     untaken_spikes : ndarray of int
-        Peaks (samples) of P2 spikes from its low state, as strong as a strike's, left out within half a
-        period after a rebound on supply that a braking hump follows: the hump, or a second strike.
+        Peaks (samples) of P2 spikes, as strong as a strike's, left out within half a period after a
+        rebound on supply that a braking hump follows: the hump, or a second strike.
     criterion : ndarray of str, shape (n_strikes,)
         What timed each strike: :data:`P2_ONSET` (the paper's rule) or :data:`P1_KINK` (the front
         chamber's expansion kink, used when the rear chamber sat at the cavitation floor).
@@ -648,14 +648,17 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     # The spikes from P2's low state that such a rebound left out (within half a period after it, as strong
     # as a strike's): its braking hump, or a second strike (a double-striking drill, what-if seed 3 point
     # 118: strikes of 9.1 and 4.0 m/s 11 ms apart, the weak one's spike left out). Reported, full-rate
-    # peak samples, for the analysis to judge against the reconstructed piston (untaken_spikes).
+    # peak samples, for the analysis to judge against the reconstructed piston (untaken_spikes). A spike
+    # that passed the rebound knee test itself counts too: on a double-striking drill with the rear
+    # chamber on supply at both strikes (what-if seed 1 point 18: 11.8 and 4.7-5.9 m/s in turn) the weak
+    # strike's spike rises from a knee like the strong one's (with the knee searched 1 ms before the
+    # peak), and left out here its strike went unsplit and unwarned: 2 of 13 cycles split, now 12.
     untaken = []
     if braked and taken.size:
         ref_prom = float(np.median(prominence[taken]))
         for r in sorted(braked & set(int(c) for c in taken)):
             after = cand[(cand > r) & (cand <= r + int(sep)) & ~np.isin(cand, taken)]
-            untaken += [int(c) * q + q // 2 for c in after
-                        if int(c) not in rebound and prominence[c] >= 0.25 * ref_prom]
+            untaken += [int(c) * q + q // 2 for c in after if prominence[c] >= 0.25 * ref_prom]
     # A spike within half a period of the recording's start may have lost to a stronger one before
     # the first sample: the rebound spike of a strike just before the start (or its cut remains, which
     # fail the base test) is followed by weaker bumps 2-4 ms later, and one of those was taken for a
