@@ -104,3 +104,33 @@ def test_double_striker_on_supply_has_its_weak_strikes_split(audit, point_1_18):
     closing = v[strong][1:c.shape[0] + 1]
     assert c.impact_velocity_m_s.to_numpy()[split] == pytest.approx(closing[split], rel=2e-3)
     assert any("hold a second strike" in m for m in messages)
+
+
+@pytest.fixture(scope="module")
+def point_9_58(audit):
+    # seed 9: a late switch (spool at 0.84, x_4 7.8 mm, d 14.7 mm) whose rear chamber rings hard on supply
+    return simulate_point(audit, 9, 58)
+
+
+def test_ringing_supply_regime(point_9_58):
+    rec = point_9_58.recording
+    p2, t, fs = rec["P2"], rec.events["strikes"], rec.fs
+    before = [p2[s - int(1e-3 * fs):s] for s in t[1:]]
+    assert min(np.ptp(b) for b in before) > 8e6                    # ringing by > 8 MPa before every strike
+    assert min(np.min(b) for b in before) > 5e6                     # on supply, never vented
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_rebound_out_of_a_ringing_supply_timed(audit, point_9_58, noise_pa):
+    # with 0.2 MPa noise 4 of 17 strikes were timed at the ringing trough before the knee, 119-205
+    # samples early: the rebound's slope only 2.7-3.0 times the ringing's, its slope jump 5-8 times
+    res, _ = check_point(audit, point_9_58, 9, 58, noise_pa, spool_range=(0.8, 0.9))
+    assert (res.detection.criterion == P2_ONSET).all()
+
+
+def test_start_up_rebound_out_of_a_ringing_supply_timed(audit):
+    # seed 4 point 22 (spool at 0.82), 0.2 MPa: the first strike's knee rises out of the start-up's
+    # stronger supply ringing at 2.2 times its steepest slope, and was timed 149 samples early (+0.15 %)
+    sim = simulate_point(audit, 4, 22)
+    res, _ = check_point(audit, sim, 4, 22, 2e5, spool_range=(0.78, 0.86))
+    assert (res.detection.criterion == P2_ONSET).all()

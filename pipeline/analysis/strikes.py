@@ -195,6 +195,12 @@ REBOUND_PRE_S = 1.0e-3
 REBOUND_SLOPE_RATIO = 3.0
 #: measured P1 drops 1.7-5 MPa at the knee
 REBOUND_P1_DROP_MIN_PA = 2.0e5
+# REBOUND_JUMP_NOTE: with the supply ringing hard (a late switch, spool at 0.84: P2 8-22 MPa at ~0.9 kHz,
+# slopes to ±47 MPa/ms with 0.2 MPa noise) the rebound's 110-160 MPa/ms after the knee is only 2.7-3.0
+# times the ringing's steepest slope at 6 of 15 strikes, while its slope jump there (120-150 MPa/ms) is
+# 5.2-7.8 times the largest over the millisecond before (10-14 noise-free): the knee also counts on
+# that jump, as the V knee does. Before, what-if seed 9 point 58 with 0.2 MPa noise had 4 of 17
+# strikes timed at the ringing trough 119-205 samples early, −4.5e-3, silent.
 # V knee: a rebound with the spool mid-travel at the strike (audit points 41, 61, 98, 102: 0.53-0.55 of its
 # stroke): the rear chamber is being vented, P2 falls from the supply at 25-48 MPa/ms, and the rebound
 # turns it at the strike sample into a rise of 70-110 MPa/ms (a V: slope jump +110-155 MPa/ms, at
@@ -849,15 +855,18 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
     if not (jump_k >= 6.0 * jump_noise and k - w >= 0 and k + w // 2 + w <= n
             and np.isfinite(p1[k - w:k + w // 2 + w]).all()):
         return None
-    # a rise out of the ringing supply, P1 dropping at once
+    # a rise out of the ringing supply, P1 dropping at once: P2's slope after the knee, or its jump
+    # there, REBOUND_SLOPE_RATIO times any over the REBOUND_PRE_S before (REBOUND_JUMP_NOTE)
     drop = float(np.median(p1[k - w:k]) - np.median(p1[k + w // 2:k + w // 2 + w]))
-    on_supply = (not v_only and after >= REBOUND_SLOPE_RATIO * ringing
+    earlier = slopes[j - pre + w:j + 1 - w] - slopes[j - pre:j + 1 - 2 * w]       # jumps pre … w before k
+    on_supply = (not v_only
+                 and (after >= REBOUND_SLOPE_RATIO * ringing
+                      or jump_k >= REBOUND_SLOPE_RATIO * float(np.max(np.abs(earlier))))
                  and drop >= max(6.0 * 1.2533 * sigma1 * math.sqrt(2.0 / w), REBOUND_P1_DROP_MIN_PA))
     if not on_supply:
         # or a V: P2 falling into the knee (the spool mid-travel, venting the rear chamber), its slope
         # jump REBOUND_SLOPE_RATIO times any over the REBOUND_PRE_S before, and P1's slope jumping
         # down into a fall at the same sample (a cusp: see the V-knee note by the REBOUND_* constants)
-        earlier = slopes[j - pre + w:j + 1 - w] - slopes[j - pre:j + 1 - 2 * w]   # jumps pre … w before k
         s1 = np.correlate(p1[k - w:k + w], t / np.dot(t, t), mode="valid")       # P1 slopes before / after k
         v_knee = (float(slopes[j - w]) < 0.0 and jump_k >= REBOUND_SLOPE_RATIO * float(np.max(np.abs(earlier)))
                   and float(s1[-1]) < 0.0
