@@ -57,8 +57,8 @@ threshold is derived from the recording itself:
    median there: a braking hump may follow, or the recording's end cut the window) whose base before
    it lies at least half way from P2's 5th percentile to its two-state split (REBOUND_BASE_FRACTION) is
    taken, first in its half period, if it rises from a knee where P2's slope jumps to ≥
-   REBOUND_SLOPE_RATIO times the steepest slope of the millisecond before while P1 falls at the same
-   sample, or (the spool mid-travel) where P2 falling
+   REBOUND_SLOPE_RATIO times the steepest slope of the millisecond before (or by that many times any
+   slope jump of it) while P1 falls at the same sample, or (the spool mid-travel) where P2 falling
    turns into a rise by a slope jump ≥ REBOUND_SLOPE_RATIO times any of the millisecond before while
    P1's slope jumps down into a fall at that sample (:func:`_rebound_knee`); it is timed at that knee
    and left out of step 6. A spike whose base lies between P2's low state (5th percentile plus the
@@ -651,7 +651,7 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
             n_cut = int(np.count_nonzero(drop))
             cand = cand[~drop]
     taken, n_close = one_per_period(cand) if cand.size else (np.zeros(0, dtype=np.int64), 0)
-    # The spikes from P2's low state that such a rebound left out (within half a period after it, as strong
+    # The spikes that such a rebound left out (within half a period after it, as strong
     # as a strike's): its braking hump, or a second strike (a double-striking drill, what-if seed 3 point
     # 118: strikes of 9.1 and 4.0 m/s 11 ms apart, the weak one's spike left out). Reported, full-rate
     # peak samples, for the analysis to judge against the reconstructed piston (untaken_spikes). A spike
@@ -821,7 +821,8 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
     ``peak`` is the spike candidate's full-rate sample (refined to the maximum within ±2·``q``). The
     knee is the largest jump of P2's least-squares slope (windows of REBOUND_SLOPE_WINDOW_S) within
     REBOUND_RISE_MAX_S before the peak; it counts if the slope after it is REBOUND_SLOPE_RATIO times
-    the steepest one over REBOUND_PRE_S before it, its jump exceeds 6 σ of its noise, and P1 falls at
+    the steepest one over REBOUND_PRE_S before it or its jump REBOUND_SLOPE_RATIO times any jump there
+    (REBOUND_JUMP_NOTE), its jump exceeds 6 σ of its noise, and P1 falls at
     it (median over a window before against one from half a window after); or, a V knee, if P2 falls
     into it, its slope jump is REBOUND_SLOPE_RATIO times any over REBOUND_PRE_S before it and P1's
     slope jumps down into a fall there. ``v_only`` (a base part-way down the venting fall, not on
@@ -859,17 +860,15 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
     # there, REBOUND_SLOPE_RATIO times any over the REBOUND_PRE_S before (REBOUND_JUMP_NOTE)
     drop = float(np.median(p1[k - w:k]) - np.median(p1[k + w // 2:k + w // 2 + w]))
     earlier = slopes[j - pre + w:j + 1 - w] - slopes[j - pre:j + 1 - 2 * w]       # jumps pre … w before k
-    on_supply = (not v_only
-                 and (after >= REBOUND_SLOPE_RATIO * ringing
-                      or jump_k >= REBOUND_SLOPE_RATIO * float(np.max(np.abs(earlier))))
+    sharp = jump_k >= REBOUND_SLOPE_RATIO * float(np.max(np.abs(earlier)))
+    on_supply = (not v_only and (after >= REBOUND_SLOPE_RATIO * ringing or sharp)
                  and drop >= max(6.0 * 1.2533 * sigma1 * math.sqrt(2.0 / w), REBOUND_P1_DROP_MIN_PA))
     if not on_supply:
         # or a V: P2 falling into the knee (the spool mid-travel, venting the rear chamber), its slope
         # jump REBOUND_SLOPE_RATIO times any over the REBOUND_PRE_S before, and P1's slope jumping
         # down into a fall at the same sample (a cusp: see the V-knee note by the REBOUND_* constants)
         s1 = np.correlate(p1[k - w:k + w], t / np.dot(t, t), mode="valid")       # P1 slopes before / after k
-        v_knee = (float(slopes[j - w]) < 0.0 and jump_k >= REBOUND_SLOPE_RATIO * float(np.max(np.abs(earlier)))
-                  and float(s1[-1]) < 0.0
+        v_knee = (float(slopes[j - w]) < 0.0 and sharp and float(s1[-1]) < 0.0
                   and float(s1[-1] - s1[0]) <= -6.0 * sigma1 * math.sqrt(24.0 / (w * (w * w - 1.0))))
         if not v_knee:
             return None
