@@ -33,7 +33,8 @@ from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_N
 from ..stats import describe, standard_error
 from .strikes import (HINGE_HALF_WINDOW_S, P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection,
                       detect_strikes, hinge_jumps, joint_kink, noise_std, remove_outliers)
-from .velocity import PistonModel, VelocityResult, Workspace, interior_turns, reconstruct_velocity
+from .velocity import (PistonModel, VelocityResult, Workspace, interior_lows, interior_turns,
+                       reconstruct_velocity)
 
 logger = logging.getLogger("drillproc")
 
@@ -1864,6 +1865,12 @@ SECONDARY_SEARCH_S = 1.0e-3
 #: 49, 122) 0.72-0.90, where the kink within 1 ms of the turn was a valve event 2.4 ms after the missed
 #: strike (point 18: split there, 10.55 against 10.81 m/s).
 SECONDARY_TURN_MAX_REL = 0.4
+#: ... or, in a cycle whose reconstruction does not turn, near its deepest dip of the return motion
+#: (:func:`~.velocity.interior_lows`): ẋ down to at most this fraction of the return velocity before it.
+#: Simulator, what-if seed 11 point 124 (a double-striking drill, strikes of 10.1 and 3.6 m/s in turn, the
+#: weak ones missed): the closure lifts the reconstruction by ~4 m/s, so it dips to 0.39-0.43 m/s
+#: (0.04 of its 9.6-9.8 m/s rebound) 60-76 samples before each weak strike instead of turning.
+SECONDARY_LOW_MAX_REL = 0.2
 #: The kink confirms a secondary strike if its combined score (:func:`~.strikes.joint_kink`) is at least
 #: this many noise σ, with P1 down and P2 up there, and :data:`SECONDARY_Z_RATIO` times the best score
 #: elsewhere in the searched span (the chambers' ringing). Point 27's first secondary strike (0.47 m/s):
@@ -1929,6 +1936,7 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
         return []
     starts, stops = strikes[cycles], strikes[cycles + 1]
     turn, top = interior_turns(vel.velocity, starts, stops)
+    low, v_low = interior_lows(vel.velocity, starts, stops, SECONDARY_LOW_MAX_REL)
     x_turn = np.where(turn >= 0, vel.displacement[np.maximum(turn, 0)], np.inf)
     w0 = max(3, int(round(3e-5 * fs)))
     L = max(3 * w0, int(round(HINGE_HALF_WINDOW_S * fs)))
@@ -1973,6 +1981,14 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             if (k is not None and k[2] < 0 < k[3] and k[1] >= SECONDARY_Z_MIN
                     and k[1] >= SECONDARY_Z_RATIO * k[4]):
                 knees.append((int(k[0]), True))        # sharpest by far near the turn: a strike's kink
+        elif low[j] >= 0:
+            # no turn, but a dip of the return motion nearly to rest: a weak strike the closure lifted
+            # above zero (seed 11 point 124), or a piston braked and pushed back; the same kink test
+            t = int(low[j])
+            k = joint_kink(p1, p2, max(t - half, a + L + 1), min(t + half, b - L - 1), L, sigma1, sigma2)
+            if (k is not None and k[2] < 0 < k[3] and k[1] >= SECONDARY_Z_MIN
+                    and k[1] >= SECONDARY_Z_RATIO * k[4]):
+                knees.append((int(k[0]), True))
         # a P2 spike from the low state left out after a braked rebound (StrikeDetection.untaken_spikes) is
         # the braking hump where the piston tops its rebound there (ẋ from + to − within SECONDARY_SEARCH_S
         # of the peak: the rear chamber most compressed), else a second strike: its kink before the peak.
@@ -1999,7 +2015,8 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
     out = []
     for j in range(cycles.size):
         has_turn = bool(turn[j] >= 0 and vel.ok[j])
-        if j not in trials and not has_turn:
+        has_low = bool(low[j] >= 0 and vel.ok[j])
+        if j not in trials and not has_turn and not has_low:
             continue
         weak = bool(x_turn[j] <= SECONDARY_TURN_MAX_REL * vel.stroke[j]) if has_turn else False
         a, b = int(starts[j]), int(stops[j])
@@ -2007,13 +2024,15 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
                  "x_turn_m": float(x_turn[j]) if has_turn else math.nan, "stroke_m": float(vel.stroke[j]),
                  "v_whole": float(vel.impact_velocity[j]), "v_secondary": math.nan, "v_main": math.nan,
                  "split_at": None, "kind": "weak_turn" if weak else "strong_turn"}
+        if not has_turn:
+            entry.update(kind="low", x_turn_m=float(vel.displacement[low[j]]), v_low=float(v_low[j]))
         part = None
         if j in trials:
             at, part = trials[j]
             entry["kind"] = "found"
         if entry["kind"] != "found":
-            part = split(a, b, int(turn[j])) if a + 2 < turn[j] < b - 2 else None     # the turn's split, reported
-            at = int(turn[j])
+            at = int(turn[j]) if has_turn else int(low[j])       # the turn's (the dip's) split, reported
+            part = split(a, b, at) if a + 2 < at < b - 2 else None
         entry["split_at"] = at
         if part is not None:
             entry["v_secondary"], entry["v_main"] = (float(v) for v in part.impact_velocity)
@@ -2037,6 +2056,7 @@ def _warn_secondary(found: list, good: set, n_good: int, m_p: float, fs: float, 
     yes = [f for f in found if f["kind"] == "found"]
     weak = [f for f in found if f["kind"] == "weak_turn"]
     strong = [f for f in found if f["kind"] == "strong_turn"]
+    low = [f for f in found if f["kind"] == "low"]
 
     def span(x, fmt):
         x = np.asarray([v for v in x if np.isfinite(v)], dtype=float)
@@ -2064,6 +2084,18 @@ def _warn_secondary(found: list, good: set, n_good: int, m_p: float, fs: float, 
               "too, and the period and frequency are those from strike found to strike found; the second strikes "
               "are in cycles.csv (secondary_strike_time_s, secondary_impact_velocity_m_s) and left out of the "
               "means. (A simulator's summary counts every strike as a cycle: its means mix both kinds.)" + todo)
+    if low and yes:
+        # a dip alone is what a braked rebound does too; beside cycles split at a strike found, it is a
+        # strike of the same kind whose kink did not pass (the rear chamber at its floor, say)
+        _warn(notices,
+              f"{where}: in {len(low)} more of the {n_good} cycles the reconstructed piston slows to "
+              f"{span([f['v_low'] for f in low], '.2g')} m/s in its return motion (at {times(low, 'split_at')}) "
+              "and speeds up again, as it does just before the second strikes found, but P1 and P2 show no "
+              "strike's kink there above their noise: those cycles are not split, and if they hold a second "
+              "strike their figures, eq. 27 closed over the whole cycle "
+              f"({span([f['v_whole'] for f in low], '.4g')} m/s), are biased (split at the dip: "
+              f"{span([f['v_main'] for f in low], '.4g')} m/s). They stay in the means; --start/--stop can "
+              "leave them out." + todo)
     if weak:
         _warn(notices,
               f"{where}: in {len(weak)} of {n_good} cycles the reconstructed piston, moving forward, turns back "

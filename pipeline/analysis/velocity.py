@@ -693,3 +693,51 @@ def interior_turns(velocity: np.ndarray, starts: np.ndarray, stops: np.ndarray) 
             turn[i] = a + 1 + int(moving[j + 1])
             top[i] = a + 1 + int(moving[fwd[-1]]) if fwd.size else a
     return turn, top
+
+
+def interior_lows(velocity: np.ndarray, starts: np.ndarray, stops: np.ndarray,
+                  low_max_rel: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
+    """The deepest dip of the reconstructed piston's return motion inside each cycle that does not turn.
+
+    Eq. 27 closed over a cycle that holds a strike not found raises the whole reconstruction before
+    that strike by about the same offset (the closure spreads the missed velocity jump over the
+    cycle). When the offset exceeds the missed strike's impact velocity, the piston reconstructed does
+    not turn short of the bit (:func:`interior_turns` finds nothing): it slows to a low positive
+    velocity where the strike was and speeds up again in the return direction, before the top of its
+    stroke. A piston braked and pushed back by the chambers alone can do the same, so a dip is only a
+    place to look for a strike's kink.
+
+    Parameters
+    ----------
+    velocity : ndarray, shape (n_samples,)
+        Reconstructed ẋ, m/s (NaN outside the analysed cycles).
+    starts, stops : ndarray of int, shape (n_cycles,)
+        First and last sample of each cycle (its strikes).
+    low_max_rel : float
+        A dip counts if its velocity is at most this fraction of the fastest return motion before
+        it, and the piston speeds up after it by at least as much as the dip's own velocity.
+
+    Returns
+    -------
+    low : ndarray of int, shape (n_cycles,)
+        Sample of the dip (the return motion slowest before its largest later rise, up to the top
+        of the stroke); −1 where there is none or the cycle turns (:func:`interior_turns`).
+    v_low : ndarray, shape (n_cycles,)
+        ẋ at the dip, m/s (NaN where there is none).
+    """
+    low = np.full(len(starts), -1, dtype=np.int64)
+    v_low = np.full(len(starts), np.nan)
+    for i, (a, b) in enumerate(zip(np.asarray(starts), np.asarray(stops))):
+        v = np.asarray(velocity[a + 1:b], dtype=np.float64)
+        if v.size < 3 or not np.all(np.isfinite(v)) or v[0] <= 0:
+            continue
+        down = np.flatnonzero(v <= 0)
+        if not down.size or np.any(v[down[0]:] > 0):
+            continue                                   # no top, or a turn short of the bit
+        ret = v[:down[0]]                              # the return motion, up to the top
+        rise = np.maximum.accumulate(ret[::-1])[::-1] - ret
+        j = int(np.argmax(rise))
+        if 0 < j and rise[j] >= ret[j] and ret[j] <= low_max_rel * float(ret[:j].max()):
+            low[i] = a + 1 + j
+            v_low[i] = float(ret[j])
+    return low, v_low
