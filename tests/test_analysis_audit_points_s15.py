@@ -75,3 +75,32 @@ def test_interior_lows():
     w = v.copy()
     w[30:35] = -0.5
     assert interior_lows(w, np.array([10]), np.array([59]))[0].tolist() == [-1]
+
+
+# Double strikers whose reconstruction turns high in the stroke (step 8's search from the top to the turn).
+# Before: no cycle split, the strikes found 11-25 % high, warned "do not use these figures".
+# Seed 1 point 27: a valve event's kink 1.7 ms after the weak strike is strike-sized in P1 but not in P2
+# (0.38 of the predicted jump); seed 6 point 7: one 0.4 ms after it, sharper than the strike (the
+# earliest candidate is taken); seed 6 point 23: the front chamber falls to its floor within 0.1 ms of the
+# weak strike (P1 0.28 of its jump, judged on P2); seed 4 point 113 at 0.2 MPa: the weak strike's kink is
+# the fourth sharpest of the span.
+HIGH_TURN = [(1, 27, 0.0), (6, 7, 0.0), (6, 23, 0.0), (4, 113, 2e5), (6, 45, 2e5)]
+
+
+@pytest.mark.parametrize("seed,point,noise_pa", HIGH_TURN)
+def test_double_striker_split_at_its_weak_strikes(audit, seed, point, noise_pa):
+    sim = simulate_point(audit, seed, point)
+    t = sim.recording.events["strikes"]
+    v = -sim.recording["v_p"][t - 1]
+    res, messages = analyse_point(audit, sim, seed, point, noise_pa)
+    c = res.cycles
+    closing = np.array([np.argmin(np.abs(t - e)) for e in c.end_sample])
+    assert np.abs(t[closing] - c.end_sample.to_numpy()).max() <= 2
+    at = np.rint(c.secondary_strike_time_s.to_numpy() * sim.recording.fs)
+    assert np.isfinite(at).all()                                     # every cycle split ...
+    inside = closing - 1                                             # ... at the strike before its closing one
+    assert np.abs(at - t[inside]).max() <= 6
+    assert c.secondary_impact_velocity_m_s.to_numpy() == pytest.approx(v[inside], rel=0.01)
+    assert c.impact_velocity_m_s.to_numpy() == pytest.approx(v[closing], rel=1e-3)
+    assert any("hold a second strike" in m for m in messages)
+    assert not any("Do not use these figures" in m for m in messages)

@@ -62,23 +62,31 @@ def test_missed_strikes_of_a_double_striking_drill_are_warned_of(strong_weak, no
     reconstructed stroke, 158 mm, exceeded the piston's travel s_p = 120 mm, and that was warned of.
     Since the rebound on supply is tried with P2's braking hump after it (strikes.py, high_left; session
     13), the strong strikes are found, each within a sample; the weak ones, within half a period, are
-    not, and eq. 27 closed over cycles that hold one reads 14.0 m/s (stroke 87 mm, within s_p). The
-    reconstructed piston turns back 64 mm from the bit inside every cycle, which is warned of."""
+    not, and eq. 27 closed over cycles that hold one read 14.0 m/s (stroke 87 mm, within s_p), the
+    reconstructed piston turning back 64 mm from the bit inside every cycle, warned of as "do not use".
+    Since step 8 searches a turn that high from the reconstruction's top (session 15) the weak strikes are
+    found there and every cycle is split: the strong strikes' figures, the weak ones in cycles.csv."""
     sim = strong_weak
     truth = sim.recording.events["strikes"]
     v_true = -sim.recording["v_p"][truth - 1]
     assert v_true.max() > 11.4 and v_true.min() < 6.0                  # the regime the test is about
     rec = sim.recording if noise_pa == 0 else _noisy(sim.recording, noise_pa, 1)
     res, issued = _analyse(rec, sim.params)
-    strong = truth[v_true > 10.0]
+    is_strong = v_true > 10.0
+    strong = truth[is_strong]
     # (the last strong strike, 0.48 ms before the recording's end, is not found: Known limitations)
     assert res.strikes.size == strong.size - 1 and np.abs(res.strikes - strong[:-1]).max() <= 2
-    assert res.summary["impact_velocity_m_s"]["mean"] > 1.15 * v_true.max()        # not the drill's
-    turn = [w for w in issued if "turns back" in w]
-    assert len(turn) == 1 and "\n" not in turn[0]
+    c = res.cycles
+    closing = np.array([np.argmin(np.abs(truth - e)) for e in c.end_sample])
+    assert is_strong[closing].all() and not is_strong[closing - 1].any()
+    assert c.impact_velocity_m_s.to_numpy() == pytest.approx(v_true[closing], rel=1e-3)
+    at = np.rint(c.secondary_strike_time_s.to_numpy() * rec.fs)
+    assert np.abs(at - truth[closing - 1]).max() <= 8          # weak strikes: within 7 samples at 0.2 MPa
+    assert c.secondary_impact_velocity_m_s.to_numpy() == pytest.approx(v_true[closing - 1], rel=0.01)
     n = res.summary["n_cycles"]
-    assert f"in {n} of {n} cycles" in turn[0]
-    assert "double-striking" in turn[0] and "Do not use these figures" in turn[0]
+    found = [w for w in issued if "hold a second strike" in w]
+    assert len(found) == 1 and f"{n} of {n} cycles" in found[0] and "\n" not in found[0]
+    assert not any("Do not use these figures" in w for w in issued)
 
 
 @pytest.mark.parametrize("noise_pa", [0.0, 2e5])

@@ -32,7 +32,7 @@ from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_N
                       SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitudes)
 from ..stats import describe, standard_error
 from .strikes import (HINGE_HALF_WINDOW_S, P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection,
-                      detect_strikes, hinge_jumps, joint_kink, noise_std, remove_outliers)
+                      detect_strikes, hinge_jumps, joint_kink, kink_scores, noise_std, remove_outliers)
 from .velocity import (PistonModel, VelocityResult, Workspace, interior_lows, interior_turns,
                        reconstruct_velocity)
 
@@ -1871,6 +1871,12 @@ SECONDARY_TURN_MAX_REL = 0.4
 #: weak ones missed): the closure lifts the reconstruction by ~4 m/s, so it dips to 0.39-0.43 m/s
 #: (0.04 of its 9.6-9.8 m/s rebound) 60-76 samples before each weak strike instead of turning.
 SECONDARY_LOW_MAX_REL = 0.2
+#: ... or, for a turn higher in the stroke, from :data:`SECONDARY_SEARCH_S` before the reconstruction's
+#: top to the turn: the this many sharpest simultaneous kinks, earliest first, each tried for a strike's size.
+SECONDARY_HIGH_CANDIDATES = 6
+#: ... and each chamber's slope jump there within this band of the predicted one (measured / predicted
+#: at every real split of seeds 2, 3, 5 and 11: 0.70-1.93)
+SECONDARY_HIGH_JUMP_BAND = (0.5, 2.0)
 #: The kink confirms a secondary strike if its combined score (:func:`~.strikes.joint_kink`) is at least
 #: this many noise σ, with P1 down and P2 up there, and :data:`SECONDARY_Z_RATIO` times the best score
 #: elsewhere in the searched span (the chambers' ringing). Point 27's first secondary strike (0.47 m/s):
@@ -1945,15 +1951,18 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
     sigma1 = float(sigma1) if sigma1 is not None else noise_std(p1)
     sigma2 = float(detection.noise_pa)
     untaken = np.asarray(detection.untaken_spikes, dtype=np.int64)
+    floor1 = CAVITATION_PA + CAVITATION_OFFSET_PA + 3.0 * sigma1       # a chamber at its cavitation floor
+    floor2 = CAVITATION_PA + CAVITATION_OFFSET_PA + 3.0 * sigma2
 
     def split(a, b, at):
         part = reconstruct_velocity(p1[a:b + 1], p2[a:b + 1], np.array([0, at - a, b - a]), fs, model,
                                     traces=True, n_samples=b - a + 1)
         return part if part.ok.all() else None
 
-    def strike_sized(knee, part):
+    def strike_sized(knee, part, band=(SECONDARY_JUMP_MIN_REL, math.inf)):
         # the piston reaches the bit moving forward and leaves it moving back, no faster than it came,
-        # and both chambers' slopes jump by about what that velocity jump makes
+        # and both chambers' slopes jump by about what that velocity jump makes (measured / predicted
+        # within ``band``)
         v_i, v_r = float(part.impact_velocity[0]), float(part.rebound_velocity[1])
         if not (part.end_velocity[0] < 0 < v_r <= v_i):
             return False
@@ -1965,8 +1974,14 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
         d1 = -float(hinge_jumps(p1[knee - L:knee + L + 1], L)[0]) * fs
         d2 = float(hinge_jumps(p2[knee - L:knee + L + 1], L)[0]) * fs
         dv = v_i + v_r
-        return (d1 >= SECONDARY_JUMP_MIN_REL * k_e * model.A1 * dv / v1
-                and d2 >= SECONDARY_JUMP_MIN_REL * k_e * model.A2 * dv / v2)
+        r1, r2 = d1 / (k_e * model.A1 * dv / v1), d2 / (k_e * model.A2 * dv / v2)
+        # a chamber at its floor within the hinge's half-width cannot show its jump whole (the front
+        # chamber falls to its floor within 0.1 ms of seed 6 point 23's second strikes: P1 0.28 of the
+        # jump): only its upper bound is judged, and the other chamber must be judged whole
+        low1 = bool(np.min(p1[knee - L:knee + L + 1]) <= floor1)
+        low2 = bool(np.min(p2[knee - L:knee + L + 1]) <= floor2)
+        return (not (low1 and low2) and (low1 or band[0] <= r1) and r1 <= band[1]
+                and (low2 or band[0] <= r2) and r2 <= band[1])
 
     # per cycle, the strike found inside it (a second strike of the detector's, else the kink near a low
     # turn); the cycle split there must have the piston reach the bit moving forward and leave it moving back
@@ -1981,6 +1996,15 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             if (k is not None and k[2] < 0 < k[3] and k[1] >= SECONDARY_Z_MIN
                     and k[1] >= SECONDARY_Z_RATIO * k[4]):
                 knees.append((int(k[0]), True))        # sharpest by far near the turn: a strike's kink
+        elif turn[j] >= 0 and top[j] >= 0:
+            # a turn high in the stroke: the missed strike lies between the reconstruction's top and its
+            # turn (the closure lifts the piston by less than the strike's impact velocity, so it is still
+            # moving forward there and after it). The valve events that the strike sets off kink there too,
+            # after it (seed 2 point 18; seed 6 point 7, 0.4 ms later, sharper than the strike): the
+            # sharpest simultaneous kinks, earliest first, until one has a strike's size
+            for knee in _kink_candidates(p1, p2, max(int(top[j]) - half, a + L + 1), min(int(turn[j]), b - L - 1),
+                                         L, sigma1, sigma2):
+                knees.append((knee, False))
         elif low[j] >= 0:
             # no turn, but a dip of the return motion nearly to rest: a weak strike the closure lifted
             # above zero (seed 11 point 124), or a piston braked and pushed back; the same kink test
@@ -2008,7 +2032,8 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
         for knee, near in knees:
             at = knee + 1          # the knee is the last sample before the jump, the strike the first after
             part = split(a, b, at) if a + 2 < at < b - 2 else None
-            if part is not None and strike_sized(knee, part):
+            if part is not None and strike_sized(knee, part, (SECONDARY_JUMP_MIN_REL, math.inf) if near
+                                                 else SECONDARY_HIGH_JUMP_BAND):
                 trials[int(j)] = (at, part)
                 break
 
@@ -2047,6 +2072,25 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             vel.displacement[a:b + 1] = part.displacement
         out.append(entry)
     return out
+
+
+def _kink_candidates(p1, p2, lo: int, hi: int, L: int, sigma1: float, sigma2: float,
+                     n_max: int = SECONDARY_HIGH_CANDIDATES) -> list[int]:
+    """Knees in [lo, hi) where P1 kinks down and P2 up at once (:func:`~.strikes.kink_scores`): the ``n_max``
+    of highest combined score, each at least :data:`SECONDARY_Z_MIN` σ and more than ``L`` samples from a
+    higher one, in time order."""
+    sc = kink_scores(p1, p2, lo, hi, L, sigma1, sigma2)
+    if sc is None:
+        return []
+    first, z1, z2 = sc
+    z = np.where((z1 < 0) & (z2 > 0), (z2 - z1) / math.sqrt(2.0), -np.inf)
+    out = []
+    for j in np.argsort(z)[::-1]:
+        if z[j] < SECONDARY_Z_MIN or len(out) == n_max:
+            break
+        if all(abs(int(j) - k) > L for k in out):
+            out.append(int(j))
+    return [first + k for k in sorted(out)]
 
 
 def _warn_secondary(found: list, good: set, n_good: int, m_p: float, fs: float, t0: float, where: str,
