@@ -1988,7 +1988,8 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
     trials = {}
     for j in np.flatnonzero(vel.ok):
         a, b = int(starts[j]), int(stops[j])
-        knees = []
+        knees = []          # (knee, near): near, the one sharpest kink near a turn, dip or spike (held to
+                            # SECONDARY_JUMP_MIN_REL); else one of a high turn's candidates (the band)
         if turn[j] >= 0 and x_turn[j] <= SECONDARY_TURN_MAX_REL * vel.stroke[j]:
             t = int(turn[j])
             k = joint_kink(p1, p2, max(int(top[j]), t - half, a + L + 1), min(t + half, b - L - 1), L,
