@@ -104,3 +104,21 @@ def test_double_striker_split_at_its_weak_strikes(audit, seed, point, noise_pa):
     assert c.impact_velocity_m_s.to_numpy() == pytest.approx(v[closing], rel=1e-3)
     assert any("hold a second strike" in m for m in messages)
     assert not any("Do not use these figures" in m for m in messages)
+
+
+def test_kink_candidates_with_the_front_chamber_at_its_floor():
+    # a strike's kink in P2 alone where P1 is flat at the cavitation floor: P1's slope jump is rounding
+    # there, of either sign, so the joint score's sign test would take or drop the strike by chance
+    # (the x_4 = 4 mm, δ = 0.08 mm drill of test_analysis_double_strike: found on one Python, not on another)
+    from pipeline.analysis import _kink_candidates
+    from pipeline.analysis.metrics import CAVITATION_PA
+
+    n, k, L = 800, 400, 35
+    i = np.arange(n, dtype=float)
+    p2 = 18e6 - 2e4 * i + 6e4 * np.maximum(i - k, 0.0)          # falling, then rising: a knee at k
+    for sign in (+1, -1):
+        p1 = CAVITATION_PA + sign * 1e-9 * np.maximum(i - k, 0.0)   # flat at the floor, a rounding kink
+        plain = _kink_candidates(p1, p2, 100, 700, L, 1e4, 1e4)
+        floor = _kink_candidates(p1, p2, 100, 700, L, 1e4, 1e4, floor1=CAVITATION_PA + 5e4)
+        assert floor and abs(floor[0] - k) <= 1
+        assert bool(plain) == (sign < 0)                          # without the floor: the rounding's sign

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.ndimage import maximum_filter1d
 
 from .._commit import source_commit
 from .._output import atomic_dir, check_output, write_csv_table
@@ -2004,7 +2005,7 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             # after it (seed 2 point 18; seed 6 point 7, 0.4 ms later, sharper than the strike): the
             # sharpest simultaneous kinks, earliest first, until one has a strike's size
             for knee in _kink_candidates(p1, p2, max(int(top[j]) - half, a + L + 1), min(int(turn[j]), b - L - 1),
-                                         L, sigma1, sigma2):
+                                         L, sigma1, sigma2, floor1=floor1):
                 knees.append((knee, False))
         elif low[j] >= 0:
             # no turn, but a dip of the return motion nearly to rest: a weak strike the closure lifted
@@ -2076,15 +2077,21 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
 
 
 def _kink_candidates(p1, p2, lo: int, hi: int, L: int, sigma1: float, sigma2: float,
-                     n_max: int = SECONDARY_HIGH_CANDIDATES) -> list[int]:
+                     n_max: int = SECONDARY_HIGH_CANDIDATES, floor1: float | None = None) -> list[int]:
     """Knees in [lo, hi) where P1 kinks down and P2 up at once (:func:`~.strikes.kink_scores`): the ``n_max``
     of highest combined score, each at least :data:`SECONDARY_Z_MIN` σ and more than ``L`` samples from a
-    higher one, in time order."""
+    higher one, in time order. Where P1 sits at or below ``floor1`` (Pa) across the hinge, P2's score alone."""
     sc = kink_scores(p1, p2, lo, hi, L, sigma1, sigma2)
     if sc is None:
         return []
     first, z1, z2 = sc
     z = np.where((z1 < 0) & (z2 > 0), (z2 - z1) / math.sqrt(2.0), -np.inf)
+    if floor1 is not None:
+        # the front chamber flat at its floor across the hinge shows no kink (its z1 is rounding, of
+        # either sign): P2's alone (x_4 = 4 mm, δ = 0.08 mm: P1 void at every weak strike)
+        n = z.size
+        flat = maximum_filter1d(p1[first - L:first + n + L], 2 * L + 1)[L:L + n] <= floor1
+        z = np.where(flat & (z2 > 0), z2, z)
     out = []
     for j in np.argsort(z)[::-1]:
         if z[j] < SECONDARY_Z_MIN or len(out) == n_max:
