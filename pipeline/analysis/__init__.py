@@ -1873,7 +1873,7 @@ SECONDARY_TURN_MAX_REL = 0.4
 #: (0.04 of its 9.6-9.8 m/s rebound) 60-76 samples before each weak strike instead of turning.
 SECONDARY_LOW_MAX_REL = 0.2
 #: ... or, for a turn higher in the stroke, from :data:`SECONDARY_SEARCH_S` before the reconstruction's
-#: top to the turn: the this many sharpest simultaneous kinks, earliest first, each tried for a strike's size.
+#: top to the turn: this many of the sharpest simultaneous kinks, earliest first, each tried for a strike's size.
 SECONDARY_HIGH_CANDIDATES = 6
 #: ... and each chamber's slope jump there within this band of the predicted one (measured / predicted
 #: at every real split of seeds 2, 3, 5 and 11: 0.70-1.93)
