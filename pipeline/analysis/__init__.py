@@ -1984,6 +1984,11 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
         return (not (low1 and low2) and (low1 or band[0] <= r1) and r1 <= band[1]
                 and (low2 or band[0] <= r2) and r2 <= band[1])
 
+    def sharpest(k):
+        # a joint kink that is a strike's: P1 down and P2 up, significant, and sharpest by far in its span
+        return (k is not None and k[2] < 0 < k[3] and k[1] >= SECONDARY_Z_MIN
+                and k[1] >= SECONDARY_Z_RATIO * k[4])
+
     # per cycle, the strike found inside it (a second strike of the detector's, else the kink near a low
     # turn); the cycle split there must have the piston reach the bit moving forward and leave it moving back
     trials = {}
@@ -1995,8 +2000,7 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             t = int(turn[j])
             k = joint_kink(p1, p2, max(int(top[j]), t - half, a + L + 1), min(t + half, b - L - 1), L,
                            sigma1, sigma2)
-            if (k is not None and k[2] < 0 < k[3] and k[1] >= SECONDARY_Z_MIN
-                    and k[1] >= SECONDARY_Z_RATIO * k[4]):
+            if sharpest(k):
                 knees.append((int(k[0]), True))        # sharpest by far near the turn: a strike's kink
         elif turn[j] >= 0 and top[j] >= 0:
             # a turn high in the stroke: the missed strike lies between the reconstruction's top and its
@@ -2012,8 +2016,7 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             # above zero (seed 11 point 124), or a piston braked and pushed back; the same kink test
             t = int(low[j])
             k = joint_kink(p1, p2, max(t - half, a + L + 1), min(t + half, b - L - 1), L, sigma1, sigma2)
-            if (k is not None and k[2] < 0 < k[3] and k[1] >= SECONDARY_Z_MIN
-                    and k[1] >= SECONDARY_Z_RATIO * k[4]):
+            if sharpest(k):
                 knees.append((int(k[0]), True))
         # a P2 spike from the low state left out after a braked rebound (StrikeDetection.untaken_spikes) is
         # the braking hump where the piston tops its rebound there (ẋ from + to − within SECONDARY_SEARCH_S
@@ -2027,8 +2030,7 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             k = joint_kink(p1, p2, pk - half, pk, L, sigma1, sigma2)
             # and P1's jump comparable to P2's, as at a strike near the bit, where the front chamber is
             # smallest (simulator: P1's 0.76-1.5 times P2's; a rear-chamber event 0.05)
-            if (not np.any((v_near[:-1] > 0) & (v_near[1:] <= 0)) and k is not None and k[2] < 0 < k[3]
-                    and k[1] >= SECONDARY_Z_MIN and k[1] >= SECONDARY_Z_RATIO * k[4]
+            if (not np.any((v_near[:-1] > 0) & (v_near[1:] <= 0)) and sharpest(k)
                     and -k[2] * sigma1 >= SECONDARY_P1_P2_MIN * k[3] * sigma2):
                 knees.insert(0, (int(k[0]), True))
         for knee, near in knees:
