@@ -246,6 +246,46 @@ CUT_WINDOW_MIN_STRIKES = 2
 #: warning. Half way (8.7 MPa there) keeps a rebound from the floor or the return line out (the knee
 #: test decides the rest: a ringing crest has no knee and P1 does not fall at it).
 REBOUND_BASE_FRACTION = 0.5
+# REBOUND_RINGING_BASE_NOTE: a supply ringing so hard that its troughs reach P2's low state. With the
+# spool at 0.94 of its stroke at the strike, δ 0.143 mm and 14 mm pipelines (what-if seed 13 point 49)
+# the rear chamber on supply rings between 2 and 30 MPa; the rebound turns P2 at the strike sample, from
+# anywhere between 4.2 and 24 MPa, into a rise to ~55 MPa, and the spool vents the rear chamber 1.3 ms
+# later. The lowest level over the 0.06·T0 before the spike, a ringing trough, put 9 of 20 spikes in
+# the part-vented class (V knee only: there is no V) or in P2's low state (no knee test at all), and a
+# spike of 85 MPa from the floor 7 ms later (the spool returning during the return stroke) won; step
+# 6 then took the floor's entry for P1's kink: those 9 strikes 230-300 samples late, impact velocity
+# +9.4 % with 0.2 MPa noise, no warning. A spike from such a base is now tried for the rise out of the
+# supply where P2 over the slope window before the knee stays above the rear chamber's floor (−0.09 MPa,
+# or P2's 5th percentile if lower: a negative zero offset) by 3 noise σ and REBOUND_V_FLOOR_MARGIN_PA,
+# and P1 falls to its lowest level (plus 6 noise σ) within two slope windows after it, as a rebound
+# empties the front chamber, on return, at once. A rebound from the floor, or a refill rise from it,
+# has the floor before its knee: with 0.2 MPa noise the largest slope jump of such a rise lies a few
+# samples into it, and a level taken at the knee itself let through the late P2 onset of a cavitated
+# rear chamber (P_in 8 MPa, tests/test_sim_whatif.py: 4 of 11 strikes 190 samples late) and a refill
+# rise with P1 falling steadily as the piston moved back (seed 3 points 90 and 115: a strike 5.4-6.5 ms
+# late, −3.4 and −15 %, warned); a median over the window before the knee let the bottom of a venting
+# fall through (seed 3 point 87, P2 falling at ~60 MPa/ms onto the floor 4 samples before the strike).
+# A spike from the low state is also tried for the V knee, where P2 at the knee (the median of its 3
+# samples) lies above that floor level and its fall into the knee exceeds 6 noise σ of P2's slope: with
+# the spool mid-travel and the rear chamber vented to a return that holds it off the floor, the V's
+# bottom is P2's low state itself (seed 16 point 61: P2 falling at 0.18 MPa per sample into a V at
+# 1.2 MPa, its 5th percentile 1.18 MPa), and the P2 onset fit of step 5, its straight segments laid over
+# the curved fall and rise, put every strike 1.5-1.8 samples late (mean impact velocity −1.16e-3
+# noise-free, −1.28e-3 at 0.2 MPa, silent; seed 3 point 120, seed 4 point 111, seed 5 point 55 and seed
+# 17 point 67 likewise, −1.0 to −1.3e-3); the V knee's fit about the slope jump (±2 slope windows) is
+# within half a sample. (Resting on its floor before a refill rise P2's slope has either sign: with P1
+# turning at a crest there a refill rise was taken for a V, seed 4 point 24 at 0.2 MPa, one strike 5 ms
+# late, −3.8 %, warned, until the fall was required.) The knee test runs on the spikes from the low state
+# only where P2 stays above P2's 5th percentile plus half the prominence threshold over the
+# REBOUND_RINGING_RISE_S before their peak, or falls by that much over the REBOUND_V_FALL_S before its
+# lowest level of the REBOUND_RISE_MAX_S before the peak (block-averaged): cost filters, the knee
+# decides. A rebound from the floor rises in less than the first (bundled sample: 0.27-0.30 ms from its
+# last sample at that level to the peak) and rests on the floor before it (no fall), so the bundled
+# sample runs no extra knee tests; seed 13 point 49's spikes are 2.3-3.2 ms clear of that level, and
+# seed 17 point 67's V bottom lies 0.27 ms before its peak.
+REBOUND_RINGING_RISE_S = 5.0e-4
+REBOUND_V_FLOOR_MARGIN_PA = 1.0e5
+REBOUND_V_FALL_S = 2.0e-4
 
 
 @dataclass
@@ -591,14 +631,42 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         # 1.7 ms later taken, 96 samples late, impact velocity +0.38 %, no warning.)
         high_left = (left_min[cand] > high_base) & (right_min[cand] <= mid_level)
         # a base between P2's two states (above its low state by the prominence threshold, below the
-        # rebound base level) lies on the venting fall: tried for a V knee only (REBOUND_V_BASE_NOTE)
-        part_vented = ((left_min[cand] > lo_pct + prom_thr) & (left_min[cand] <= high_base)
-                       & (right_min[cand] <= mid_level))
-        sigma1 = noise_std(p1_arr) if (high_left | part_vented).any() else 0.0
-        for c, v_only in zip(cand[high_left | part_vented], part_vented[high_left | part_vented]):
-            found = _rebound_knee(x, p1_arr, int(c) * q + q // 2, q, fs, sigma, sigma1, v_only=bool(v_only))
+        # rebound base level) lies on the venting fall: tried for a V knee (REBOUND_V_BASE_NOTE), and
+        # for the rise out of the supply only where P2 is out of its low state at the knee itself, the
+        # low base being a trough of the supply's ringing earlier (REBOUND_RINGING_BASE_NOTE)
+        low_after = right_min[cand] <= mid_level
+        low_state = lo_pct + prom_thr
+        part_vented = (left_min[cand] > low_state) & (left_min[cand] <= high_base) & low_after
+        # a base in P2's low state: the rise out of the supply only, where P2 is out of its low state
+        # at the knee (REBOUND_RINGING_BASE_NOTE; a rebound from the floor has its knee there)
+        knee_min = lo_pct + 0.5 * prom_thr          # out of its low state (a cost filter)
+        rise_blocks = max(2, int(round(REBOUND_RINGING_RISE_S * fd)))
+        rise_blocks += rise_blocks % 2
+        on_top = _shifted_min(y, rise_blocks, before=True)[cand] > knee_min
+        # ... or fall into the lowest level of the REBOUND_RISE_MAX_S before their peak (a V from the low state)
+        low_base = (left_min[cand] <= low_state) & low_after
+        v_shape = np.zeros(cand.size, dtype=bool)
+        reach, fall = int(round(REBOUND_RISE_MAX_S * fd)), max(1, int(round(REBOUND_V_FALL_S * fd)))
+        look = np.flatnonzero(low_base & ~on_top & (cand >= reach + fall))
+        if look.size:
+            win = np.lib.stride_tricks.sliding_window_view(y, reach + 1)[cand[look] - reach]
+            bottom = cand[look] - reach + np.argmin(win, axis=1)
+            v_shape[look] = (bottom >= fall) & (y[np.maximum(bottom - fall, 0)] - y[bottom] >= 0.5 * prom_thr)
+        ringing_base = low_base & (on_top | v_shape)
+        tried = high_left | part_vented | ringing_base
+        sigma1 = noise_std(p1_arr) if tried.any() else 0.0
+        # the front chamber's floor, which a rebound empties it to at once (REBOUND_RINGING_BASE_NOTE)
+        p1_floor = (float(np.min(p1_arr[np.isfinite(p1_arr)])) + 6.0 * sigma1
+                    if (tried & ~high_left).any() and np.isfinite(p1_arr).any() else -math.inf)
+        # ... and leaves the rear chamber's floor (a V knee from the low state must lie above it)
+        v_floor = min(CAVITATION_PA, lo_pct) + 3.0 * sigma + REBOUND_V_FLOOR_MARGIN_PA
+        for i in np.flatnonzero(tried):
+            c = int(cand[i])
+            found = _rebound_knee(x, p1_arr, c * q + q // 2, q, fs, sigma, sigma1,
+                                  rise_level=None if high_left[i] else (v_floor, p1_floor),
+                                  v_level=v_floor if ringing_base[i] else -math.inf)
             if found is not None:
-                rebound[int(c)] = found
+                rebound[c] = found
         thresholds["rebound_on_supply_spikes"] = len(rebound)
     is_rebound = np.isin(cand, np.fromiter(rebound, dtype=np.int64, count=len(rebound)))
     if rebound:
@@ -815,7 +883,8 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
 
 
 def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, sigma2: float,
-                  sigma1: float, *, v_only: bool = False) -> tuple[float, float] | None:
+                  sigma1: float, *, rise_level: tuple[float, float] | None = None,
+                  v_level: float = -math.inf) -> tuple[float, float] | None:
     """Knee of a rebound rise of P2 from the rear chamber's supply level, or None (see REBOUND_SLOPE_RATIO).
 
     ``peak`` is the spike candidate's full-rate sample (refined to the maximum within ±2·``q``). The
@@ -825,9 +894,12 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
     (REBOUND_JUMP_NOTE), its jump exceeds 6 σ of its noise, and P1 falls at
     it (median over a window before against one from half a window after); or, a V knee, if P2 falls
     into it, its slope jump is REBOUND_SLOPE_RATIO times any over REBOUND_PRE_S before it and P1's
-    slope jumps down into a fall there. ``v_only`` (a base part-way down the venting fall, not on
-    supply: REBOUND_V_BASE_NOTE) takes the V knee only. Returns the knee of a broken line fitted about
-    it and its σ, samples.
+    slope jumps down into a fall there. ``rise_level`` = (P2 level, P1 floor), Pa: the rise out of the
+    supply counts only where P2 at the knee (the median of its 3 samples about it) is at least that
+    level and P1 falls to that floor within two slope windows after it (a base below the rebound base
+    level: REBOUND_V_BASE_NOTE, REBOUND_RINGING_BASE_NOTE); ``v_level``: the V knee counts only where P2
+    at the knee is at least this (a base in P2's low state: REBOUND_RINGING_BASE_NOTE).
+    Returns the knee of a broken line fitted about it and its σ, samples.
     """
     n = min(p1.size, p2.size)
     w = max(3, int(round(REBOUND_SLOPE_WINDOW_S * fs)))
@@ -861,14 +933,23 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
     drop = float(np.median(p1[k - w:k]) - np.median(p1[k + w // 2:k + w // 2 + w]))
     earlier = slopes[j - pre + w:j + 1 - w] - slopes[j - pre:j + 1 - 2 * w]       # jumps pre … w before k
     sharp = jump_k >= REBOUND_SLOPE_RATIO * float(np.max(np.abs(earlier)))
-    on_supply = (not v_only and (after >= REBOUND_SLOPE_RATIO * ringing or sharp)
+    level = float(np.median(p2[k - 1:k + 2]))                       # P2 at the knee
+    on_supply = ((rise_level is None or (float(np.min(p2[k - w:k])) >= rise_level[0]
+                                         and float(np.min(p1[k:k + 2 * w])) <= rise_level[1]))
+                 and (after >= REBOUND_SLOPE_RATIO * ringing or sharp)
                  and drop >= max(6.0 * 1.2533 * sigma1 * math.sqrt(2.0 / w), REBOUND_P1_DROP_MIN_PA))
     if not on_supply:
+        if level < v_level:
+            return None
+        # from P2's low state (a finite v_level) the fall into the V must stand out of the noise: P2 resting
+        # on its floor has a slope of either sign before a refill rise (REBOUND_RINGING_BASE_NOTE)
+        fall_max = (-6.0 * sigma2 * math.sqrt(12.0 / (w * (w * w - 1.0))) if math.isfinite(v_level)
+                    else 0.0)
         # or a V: P2 falling into the knee (the spool mid-travel, venting the rear chamber), its slope
         # jump REBOUND_SLOPE_RATIO times any over the REBOUND_PRE_S before, and P1's slope jumping
         # down into a fall at the same sample (a cusp: see the V-knee note by the REBOUND_* constants)
         s1 = np.correlate(p1[k - w:k + w], t / np.dot(t, t), mode="valid")       # P1 slopes before / after k
-        v_knee = (float(slopes[j - w]) < 0.0 and sharp and float(s1[-1]) < 0.0
+        v_knee = (float(slopes[j - w]) < fall_max and sharp and float(s1[-1]) < 0.0
                   and float(s1[-1] - s1[0]) <= -6.0 * sigma1 * math.sqrt(24.0 / (w * (w * w - 1.0))))
         if not v_knee:
             return None
