@@ -10,6 +10,8 @@ Held out until session 16: seed 13 (drawn in session 15), seeds 16 and 17 (drawn
   fall (V knee only) or from P2's low state (no knee test), and a spike of 85 MPa from the floor 7 ms
   later won; step 6 then took the floor's entry for P1's kink. Those strikes came out 230-300 samples
   late and the mean impact velocity +9.4 % with 0.2 MPa noise, without a warning.
+- Seed 13, point 127: a double striker whose rear chamber sits at its floor at the weak strikes (step
+  8's joint-kink test on P1 alone there).
 - Seed 16 point 61, seed 3 point 120, seed 4 point 111, seed 17 point 67: V knees whose bottom is P2's
   low state (step 7's V knee from a low base), the audit's near-threshold rows.
 
@@ -140,6 +142,47 @@ def test_v_from_the_low_state_needs_a_fall_out_of_the_noise():
         vees += strikes._rebound_knee(a, b, v_peak, 8, fs, sigma, sigma, rise_level=level,
                                       v_level=v_floor) is not None
     assert refills == 0 and vees == 20
+
+
+# --- seed 13, point 127: a double striker whose rear chamber sits at its floor at the weak strike ---------
+# Strikes of 10.8 and 4.1 m/s in turn, 1,957 samples apart. At each weak strike P2 is flat at the
+# cavitation floor (0.5 ms before to 0.25 ms after) and P1 alone kinks (−700 σ, the next sharpest −227 σ):
+# the joint-kink test's "P2 up" failed on P2's rounding (z2 −0.0), nothing was split and nothing warned
+# of, and the strikes found came out at 12.67 m/s (+17 %).
+
+@pytest.fixture(scope="module")
+def point_127(audit):
+    return simulate_point(audit, 13, 127)
+
+
+def test_point_127_regime(point_127):
+    rec = point_127.recording
+    t = rec.events["strikes"]
+    v = -rec["v_p"][t - 1]
+    assert np.all(v[::2] > 10.5) and np.all((v[5::2] > 4.0) & (v[5::2] < 4.2))   # strong / weak in turn
+    L = 35
+    assert all(rec["P2"][k - L:k + L + 1].max() <= -0.09e6 + 1.0 for k in t[5::2])  # P2 at its floor
+
+
+@pytest.mark.parametrize("noise_pa", [0.0, 2e5])
+def test_point_127_weak_strikes_found_on_p1_alone(audit, point_127, noise_pa):
+    rec = point_127.recording
+    t = rec.events["strikes"]
+    v = -rec["v_p"][t - 1]
+    res, messages = analyse_point(audit, point_127, 13, 127, noise_pa)
+    c = res.cycles
+    n = c.shape[0]
+    assert np.abs(res.strikes - t[2::2][:res.strikes.size]).max() <= 2   # the strong ones, from the second
+    at = np.rint(c.secondary_strike_time_s.to_numpy() * rec.fs)
+    split = np.isfinite(at)
+    # all but the first cycle (its weak strike 4.8 m/s, after the run's start-up), which is warned of
+    assert split[1:].all()
+    weak = t[3::2][:n]
+    assert np.abs(at[split] - weak[split]).max() <= 2
+    assert c.secondary_impact_velocity_m_s.to_numpy()[split] == pytest.approx(v[3::2][:n][split], rel=0.01)
+    assert c.impact_velocity_m_s.to_numpy()[split] == pytest.approx(v[4::2][:n][split], rel=1e-3)
+    assert any("hold a second strike" in m for m in messages)
+    assert any("slows to" in m and "speeds up again" in m for m in messages)
 
 
 # --- V knees whose bottom is P2's low state: seed 16 point 61, seed 3 point 120, seed 4 point 111 ---------

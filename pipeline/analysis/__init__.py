@@ -1985,9 +1985,13 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
                 and (low2 or band[0] <= r2) and r2 <= band[1])
 
     def sharpest(k):
-        # a joint kink that is a strike's: P1 down and P2 up, significant, and sharpest by far in its span
-        return (k is not None and k[2] < 0 < k[3] and k[1] >= SECONDARY_Z_MIN
-                and k[1] >= SECONDARY_Z_RATIO * k[4])
+        # a joint kink that is a strike's: P1 down and P2 up, significant, and sharpest by far in its span.
+        # The rear chamber flat at its floor across the hinge shows no kink (its z2 is rounding, of either
+        # sign; seed 13 point 127's weak strikes, P1 alone at −700 σ): P1 down suffices there
+        if k is None or not (k[2] < 0 and k[1] >= SECONDARY_Z_MIN and k[1] >= SECONDARY_Z_RATIO * k[4]):
+            return False
+        knee = int(k[0])
+        return k[3] > 0 or bool(knee >= L and np.max(p2[knee - L:knee + L + 1]) <= floor2)
 
     # per cycle, the strike found inside it (a second strike of the detector's, else the kink near a low
     # turn); the cycle split there must have the piston reach the bit moving forward and leave it moving back
