@@ -632,13 +632,14 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         high_left = (left_min[cand] > high_base) & (right_min[cand] <= mid_level)
         # a base between P2's two states (above its low state by the prominence threshold, below the
         # rebound base level) lies on the venting fall: tried for a V knee (REBOUND_V_BASE_NOTE), and
-        # for the rise out of the supply only where P2 is out of its low state at the knee itself, the
-        # low base being a trough of the supply's ringing earlier (REBOUND_RINGING_BASE_NOTE)
+        # for the rise out of the supply only where P2 stays off its floor before the knee and P1 empties
+        # at it, the low base being a trough of the supply's ringing earlier (REBOUND_RINGING_BASE_NOTE)
         low_after = right_min[cand] <= mid_level
         low_state = lo_pct + prom_thr
         part_vented = (left_min[cand] > low_state) & (left_min[cand] <= high_base) & low_after
-        # a base in P2's low state: the rise out of the supply only, where P2 is out of its low state
-        # at the knee (REBOUND_RINGING_BASE_NOTE; a rebound from the floor has its knee there)
+        # a base in P2's low state: the same rise, or a V whose knee lies off the floor after a fall out of
+        # the noise (REBOUND_RINGING_BASE_NOTE; a rebound from the floor has the floor before its knee),
+        # tried where P2 stays out of its low state over the REBOUND_RINGING_RISE_S before the peak ...
         knee_min = lo_pct + 0.5 * prom_thr          # out of its low state (a cost filter)
         rise_blocks = max(2, int(round(REBOUND_RINGING_RISE_S * fd)))
         rise_blocks += rise_blocks % 2
@@ -900,10 +901,11 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
     it (median over a window before against one from half a window after); or, a V knee, if P2 falls
     into it, its slope jump is REBOUND_SLOPE_RATIO times any over REBOUND_PRE_S before it and P1's
     slope jumps down into a fall there. ``rise_level`` = (P2 level, P1 floor), Pa: the rise out of the
-    supply counts only where P2 at the knee (the median of its 3 samples about it) is at least that
-    level and P1 falls to that floor within two slope windows after it (a base below the rebound base
-    level: REBOUND_V_BASE_NOTE, REBOUND_RINGING_BASE_NOTE); ``v_level``: the V knee counts only where P2
-    at the knee is at least this (a base in P2's low state: REBOUND_RINGING_BASE_NOTE).
+    supply counts only where P2 over the slope window before the knee stays at or above that level and
+    P1 falls to that floor within two slope windows after it (a base below the rebound base level:
+    REBOUND_V_BASE_NOTE, REBOUND_RINGING_BASE_NOTE); ``v_level``, Pa: if finite, the V knee counts only
+    where P2 at the knee (the median of its 3 samples) is at least this and its fall into the knee
+    exceeds 6 noise σ of its slope (a base in P2's low state: REBOUND_RINGING_BASE_NOTE).
     Returns the knee of a broken line fitted about it and its σ, samples.
     """
     n = min(p1.size, p2.size)
