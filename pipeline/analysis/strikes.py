@@ -642,7 +642,8 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         # tried where P2 stays out of its low state over the REBOUND_RINGING_RISE_S before the peak ...
         knee_min = lo_pct + 0.5 * prom_thr          # out of its low state (a cost filter)
         rise_blocks = max(2, int(round(REBOUND_RINGING_RISE_S * fd)))
-        rise_blocks += rise_blocks % 2
+        rise_blocks += rise_blocks % 2             # even, as the minimum filter of the audited version
+                                                   # needed (14 blocks at 25.6 kHz); kept, so the rows stay
         windows = np.lib.stride_tricks.sliding_window_view(y, rise_blocks + 1)        # y[c − rise_blocks … c]
         on_top = np.zeros(cand.size, dtype=bool)
         inside = cand >= rise_blocks
