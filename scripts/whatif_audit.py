@@ -17,10 +17,16 @@ simulator's truth (``events["strikes"]``, its own summary). One CSV row per poin
   [samples] are over the found strikes; ``missed`` (true strikes with no found strike within a
   quarter of the median true period), ``spurious`` (found strikes with no true one as near).
 
+With ``--decimate Q`` the recording is resampled to 204.8/Q kHz before the noise is added
+(``scipy.signal.resample_poly``'s zero-phase anti-alias filter, as a SCADAS front end recording at the
+lower rate), and the true strikes are taken to the new rate as the first sample at or after each
+impact (``ceil(truth / Q)``); the tolerances stay in samples of the new rate.
+
 Deterministic for a given ``--seed``. About 2.5 s of CPU per point (0.5 s runs), ``--workers`` processes.
 
 Usage:
   python scripts/whatif_audit.py --n 64 --seed 1 --noise-pa 2e5 --workers 2 --out audit.csv
+  python scripts/whatif_audit.py --n 64 --seed 1 --decimate 4 --out audit_51k2.csv     # 51.2 kHz
 """
 
 from __future__ import annotations
@@ -86,6 +92,18 @@ def _noisy(src, noise_pa: float, seed):
                      src.fs, synthetic=True)
 
 
+def decimated(src, q: int):
+    """P1-P4 of ``src`` at ``src.fs / q`` (``resample_poly``'s anti-alias filter; ``src`` itself if q is 1)."""
+    from scipy.signal import resample_poly
+
+    from pipeline.recording import Recording
+
+    if q == 1:
+        return src
+    return Recording({n: resample_poly(src[n], 1, q) for n in ("P1", "P2", "P3", "P4")}, src.fs / q,
+                     synthetic=True)
+
+
 def _short(messages, n: int = 100) -> str:
     return " | ".join(str(m)[:n].replace("\n", " ") for m in messages)
 
@@ -116,7 +134,7 @@ def compare(truth: np.ndarray, found: np.ndarray, n_samples: int, fs: float) -> 
     return out
 
 
-def _analyse_one(sim, rec, noise_pa: float) -> dict:
+def _analyse_one(sim, rec, noise_pa: float, q: int = 1) -> dict:
     from pipeline.analysis import analyse
     from pipeline.errors import DrillprocError, DrillprocWarning
 
@@ -135,9 +153,9 @@ def _analyse_one(sim, rec, noise_pa: float) -> dict:
     notes = [w.message for w in caught if issubclass(w.category, DrillprocWarning)]
     row["warned"] = bool(notes)
     row["warnings"] = _short(notes)
-    truth = sim.recording.events["strikes"]
+    truth = np.ceil(sim.recording.events["strikes"] / q - 1e-9).astype(np.int64)
     if not row["analysis_success"]:
-        row.update(compare(truth, np.array([], dtype=np.int64), sim.recording.n_samples, rec.fs))
+        row.update(compare(truth, np.array([], dtype=np.int64), rec.n_samples, rec.fs))
         row.update(v_sim_m_s=sim.summary["impact_velocity_m_s"]["mean"], v_found_m_s="", velocity_error="")
         return row
     row.update(compare(truth, res.strikes, rec.n_samples, rec.fs))
@@ -157,13 +175,15 @@ def _analyse_one(sim, rec, noise_pa: float) -> dict:
 def audit_point(task) -> list[dict]:
     """Simulate one point and analyse it at each noise level; one row per level.
 
-    ``task`` is ``(index, overrides, noise_levels, duration, seed)``; the noise draw is seeded by
-    ``(seed, index)``, so a row does not depend on the other points or on the number of workers.
+    ``task`` is ``(index, overrides, noise_levels, duration, seed[, q])``; the noise draw is seeded by
+    ``(seed, index)``, so a row does not depend on the other points or on the number of workers. The
+    recording is decimated by ``q`` (:func:`decimated`) before the noise is added.
     """
     from pipeline.errors import DrillprocError, DrillprocWarning
     from pipeline.sim.simulate import simulate
 
-    index, overrides, levels, duration, seed = task
+    index, overrides, levels, duration, seed, *rest = task
+    q = rest[0] if rest else 1
     head = {"point": index, **{k: overrides[k] for k in FIELDS if k in overrides}}
     for run_s in (duration, 2 * duration):       # a slow drift to the steady state: once more, twice as long
         with warnings.catch_warnings(record=True) as caught:
@@ -188,22 +208,24 @@ def audit_point(task) -> list[dict]:
     x_v = sim.recording["x_v"][sim.recording.events["strikes"]]
     head["spool_at_strike"] = float(np.median(x_v) / sim.params.s_v) if x_v.size else ""
     rows = []
+    base = decimated(sim.recording, q)
     for lv in levels:
-        rec = sim.recording if lv == 0 else _noisy(sim.recording, lv, np.random.SeedSequence([seed, index]))
-        rows.append({**head, **_analyse_one(sim, rec, lv)})
+        rec = base if lv == 0 else _noisy(base, lv, np.random.SeedSequence([seed, index]))
+        rows.append({**head, **_analyse_one(sim, rec, lv, q)})
     return rows
 
 
 def run(n: int, seed: int = 1, noise_pa: float = 2e5, duration: float = 0.5, workers: int = 2,
-        points=None) -> list[dict]:
+        points=None, decimate: int = 1) -> list[dict]:
     """Rows of the audit (see the module docstring), ordered by point and noise level.
 
-    ``points`` (indices into the ``n`` drawn points) audits only those.
+    ``points`` (indices into the ``n`` drawn points) audits only those; ``decimate`` analyses the
+    recordings at 204.8 / ``decimate`` kHz.
     """
     levels = (0.0,) if noise_pa == 0 else (0.0, float(noise_pa))
     draws = sample(n, seed)
     idx = range(n) if points is None else points
-    tasks = [(i, draws[i], levels, duration, seed) for i in idx]
+    tasks = [(i, draws[i], levels, duration, seed, int(decimate)) for i in idx]
     if workers > 1 and len(tasks) > 1:
         with Pool(workers) as pool:
             chunks = pool.map(audit_point, tasks, chunksize=1)
@@ -252,20 +274,25 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=0.5, help="simulated time per point, s (default 0.5)")
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--points", type=str, default=None, help="comma-separated point indices to audit only")
+    ap.add_argument("--decimate", type=int, default=1,
+                    help="analyse at 204.8 kHz / this factor (resample_poly, before the noise; default 1)")
     ap.add_argument("--out", type=Path, default=None, help="write the rows as CSV (refused if it exists)")
     ap.add_argument("--force", action="store_true", help="replace an existing --out")
     args = ap.parse_args(argv)
+    if args.decimate < 1:
+        ap.error(f"--decimate must be a whole number >= 1, not {args.decimate}")
     from pipeline._output import atomic_file, check_output, csv_preamble
 
     if args.out is not None:
         check_output(args.out, args.force)
     points = None if args.points is None else [int(p) for p in args.points.split(",")]
-    rows = run(args.n, args.seed, args.noise_pa, args.duration, args.workers, points)
+    rows = run(args.n, args.seed, args.noise_pa, args.duration, args.workers, points, args.decimate)
     if args.out is not None:
         with atomic_file(args.out, force=args.force) as tmp:
             with open(tmp, "w", newline="", encoding="utf-8") as fh:
                 fh.write(csv_preamble(f"simulator what-if points, scripts/whatif_audit.py --n {args.n} "
-                                      f"--seed {args.seed} --noise-pa {args.noise_pa:g} --duration {args.duration:g}"))
+                                      f"--seed {args.seed} --noise-pa {args.noise_pa:g} --duration {args.duration:g}"
+                                      + (f" --decimate {args.decimate}" if args.decimate > 1 else "")))
                 w = csv.DictWriter(fh, fieldnames=FIELDS, extrasaction="ignore")
                 w.writeheader()
                 w.writerows(rows)

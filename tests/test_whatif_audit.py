@@ -48,3 +48,23 @@ def test_default_point_is_ok_and_shifted_truth_is_silent(audit):
     fake = types.SimpleNamespace(params=sim.params, recording=moved, summary=sim.summary)
     row = audit._analyse_one(fake, moved, 0.0)
     assert row["max_abs_offset"] >= 9 and not row["warned"] and row["verdict"] == "silent"
+
+
+def test_decimated_point_is_judged_at_the_new_rate(audit):
+    """``--decimate 4``: the shipped point analysed at 51.2 kHz, its truth taken to the new rate (the
+    first sample at or after each impact), is timed within the audit's 3 samples there; the recording
+    handed to the analysis is the resampled one, at a quarter of the samples."""
+    from pipeline.sim.simulate import simulate
+
+    sim = simulate(duration=0.3)
+    low = audit.decimated(sim.recording, 4)
+    assert low.fs == sim.recording.fs / 4 and low.n_samples == -(-sim.recording.n_samples // 4)
+    assert audit.decimated(sim.recording, 1) is sim.recording
+    rows = audit.audit_point((0, {}, (0.0,), 0.3, 1, 4))
+    r = rows[0]
+    assert r["analysis_success"] and r["n_true"] == r["n_found"] >= 6
+    assert r["missed"] == r["spurious"] == 0 and r["max_abs_offset"] <= 3
+    # the same analysis judged against the 204.8 kHz truth would be thousands of samples off
+    fake = types.SimpleNamespace(params=sim.params, recording=sim.recording, summary=sim.summary)
+    wrong = audit._analyse_one(fake, low, 0.0)
+    assert wrong["spurious"] > 0 or wrong["max_abs_offset"] > 100
