@@ -10,7 +10,9 @@ simulator's truth (``events["strikes"]``, its own summary). One CSV row per poin
 
 - ``verdict`` ``ok``: every true strike found within 3 samples (a strike within 2 ms of the
   recording's end or start may be missing: Known limitations), no spurious strike, and the mean
-  impact velocity within 1e-3 of the simulator's; ``warned``: off, but the analysis issued a warning,
+  impact velocity within 1e-3 of the simulator's over the same cycles (``v_sim_m_s``: its mean over
+  the true cycles whose two strikes were found, so a cycle cut off by an edge miss is left out of
+  both sides); ``warned``: off, but the analysis issued a warning,
   or it refused with a DrillprocError; ``silent``: off without any warning; ``crash``: the analysis
   raised something other than a DrillprocError; ``sim_failed``: the simulator did not run the point.
 - a found strike is matched to the nearest true one; ``max_abs_offset`` / ``median_abs_offset``
@@ -134,6 +136,32 @@ def compare(truth: np.ndarray, found: np.ndarray, n_samples: int, fs: float) -> 
     return out
 
 
+def _visible_mean(sim, truth, found, fs: float) -> float:
+    """The simulator's mean impact velocity over the true cycles whose two strikes were found.
+
+    That is the summary's mean unless a strike within ``EDGE_S`` of an end was missed (allowed):
+    then the analysis cannot see that cycle, and a drifting run (seed 22 point 113: 11.37, 11.35 and
+    a last 11.30 m/s, the strike 1.0 ms before the end) would be judged against a mean it was never
+    shown. Falls back to the summary's mean if a true cycle does not line up with the simulator's
+    cycle table within a sample.
+    """
+    mean = sim.summary["impact_velocity_m_s"]["mean"]
+    if truth.size < 2 or found.size == 0:
+        return mean
+    frame = sim.cycles_frame()
+    ends = np.asarray(frame["end_time_s"]) * fs
+    j = np.searchsorted(ends, truth[1:] - 1.5)
+    j = np.minimum(j, ends.size - 1)
+    if ends.size == 0 or np.any(np.abs(ends[j] - truth[1:]) > 1.5):
+        return mean
+    reach = 0.25 * float(np.median(np.diff(truth)))
+    seen = np.min(np.abs(np.asarray(found)[:, None] - truth[None, :]), axis=0) <= reach
+    visible = seen[:-1] & seen[1:]
+    if visible.all() or not visible.any():
+        return mean
+    return float(np.mean(np.asarray(frame["impact_velocity_m_s"])[j[visible]]))
+
+
 def _analyse_one(sim, rec, noise_pa: float, q: int = 1) -> dict:
     from pipeline.analysis import analyse
     from pipeline.errors import DrillprocError, DrillprocWarning
@@ -159,7 +187,7 @@ def _analyse_one(sim, rec, noise_pa: float, q: int = 1) -> dict:
         row.update(v_sim_m_s=sim.summary["impact_velocity_m_s"]["mean"], v_found_m_s="", velocity_error="")
         return row
     row.update(compare(truth, res.strikes, rec.n_samples, rec.fs))
-    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
+    v_sim = _visible_mean(sim, truth, res.strikes, rec.fs)
     v_found = (res.summary.get("impact_velocity_m_s") or {}).get("mean")
     err = (v_found / v_sim - 1.0) if (v_found is not None and v_sim) else float("nan")
     row.update(v_sim_m_s=v_sim, v_found_m_s="" if v_found is None else v_found, velocity_error=err)

@@ -68,3 +68,21 @@ def test_decimated_point_is_judged_at_the_new_rate(audit):
     fake = types.SimpleNamespace(params=sim.params, recording=sim.recording, summary=sim.summary)
     wrong = audit._analyse_one(fake, low, 0.0)
     assert wrong["spurious"] > 0 or wrong["max_abs_offset"] > 100
+
+
+def test_visible_mean_leaves_out_a_cycle_cut_off_by_an_edge_miss(audit):
+    """The simulator's mean is taken over the true cycles whose two strikes were found: the summary's
+    mean when every strike is found; without the last cycle when its closing strike (at an edge) is
+    missed; the summary's mean again when the cycle table does not line up with the true strikes."""
+    import pandas as pd
+
+    fs = 204800.0
+    truth = np.array([100, 1100, 2100, 3100])
+    frame = pd.DataFrame({"end_time_s": (truth[1:] - 0.4) / fs, "impact_velocity_m_s": [10.0, 11.0, 12.0]})
+    sim = types.SimpleNamespace(summary={"impact_velocity_m_s": {"mean": 11.0}}, cycles_frame=lambda: frame)
+    assert audit._visible_mean(sim, truth, np.array([101, 1099, 2100, 3102]), fs) == 11.0
+    assert audit._visible_mean(sim, truth, np.array([101, 1099, 2100]), fs) == 10.5
+    assert audit._visible_mean(sim, truth, np.array([1099, 2100, 3100]), fs) == 11.5
+    shifted = frame.assign(end_time_s=frame["end_time_s"] + 5 / fs)
+    off = types.SimpleNamespace(summary=sim.summary, cycles_frame=lambda: shifted)
+    assert audit._visible_mean(off, truth, np.array([101, 1099, 2100]), fs) == 11.0
