@@ -1,6 +1,7 @@
 """Inputs a test engineer feeds ``analyse`` by mistake or by necessity: wrong units, swapped channels,
 other sample rates. Each case has a known answer (constructed cycles or the simulator's truth)."""
 
+import re
 import warnings
 
 import numpy as np
@@ -86,17 +87,25 @@ def test_p1_kink_timing_at_lower_scadas_rates(fs):
             sim = simulate(duration=0.5, fs=fs)
     rec, truth = sim.recording, sim.recording.events["strikes"]
     if fs >= 5e4:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", DrillprocWarning)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
             res = analyse(rec, sim.params, sensitivity=False)
+        # below the audited 102.4 kHz the rate itself is warned of, and nothing else here
+        texts = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
+        assert len(texts) == 1 and "51.2 kHz, below the 102.4 kHz" in texts[0], texts
+        assert res.summary["warnings"] == texts
         assert np.array_equal(res.strikes.size, truth.size)
         assert np.max(np.abs(res.strikes - truth)) <= 1
         assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(
             sim.summary["impact_velocity_m_s"]["mean"], rel=0.002)
     else:
-        with pytest.warns(DrillprocWarning, match=r"(\d+) of \1 strikes.*P1's expansion kink.*25\.6 kHz.*late"):
+        with pytest.warns(DrillprocWarning) as caught:
             res = analyse(rec, sim.params, sensitivity=False)
+        texts = [str(w.message) for w in caught]
+        assert any(re.search(r"(\d+) of \1 strikes.*P1's expansion kink.*25\.6 kHz.*late", t) for t in texts)
+        assert sum("25.6 kHz, below the 102.4 kHz" in t for t in texts) == 1
         assert res.summary["detector"]["p1_kink_min_fs_hz"] > fs
+        assert res.summary["detector"]["audited_min_fs_hz"] == 102400.0
 
 
 @pytest.mark.parametrize("overrides, noise_pa", [({"P_out": 6e6}, 0.0), ({"P_out": 5e6}, 0.0), ({"P_out": 6e6}, 2e5)])

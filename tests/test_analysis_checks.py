@@ -158,7 +158,7 @@ def test_p2_onset_strikes_below_32_khz_are_warned_of(model):
         found = [t for t in texts if "timed from the onset of P2's rebound spike" in t]
         assert len(found) == int(warns), (q, texts)
         if warns:
-            assert "at 25.6 kHz" in found[0] and "Record at 51.2 kHz or more" in found[0]
+            assert "at 25.6 kHz" in found[0] and "Record at 102.4 kHz or more" in found[0]
         assert res.summary["detector"].get("p2_onset_min_fs_hz") == 32000.0
 
 

@@ -59,8 +59,9 @@ def test_resampled_analysis_velocity_and_timing_sigma(simulated):
     rng = np.random.default_rng(0)
     chans = {n: resample_poly(src[n], 1, 4) for n in ("P1", "P2", "P3", "P4")}
     chans = {n: x + rng.normal(0.0, 4e5, x.size) for n, x in chans.items()}
-    res = analyse(Recording(chans, src.fs / 4, synthetic=True), simulated.params, sensitivity=False)
-    assert res.summary["warnings"] == []
+    with pytest.warns(DrillprocWarning, match="51.2 kHz, below the 102.4 kHz"):
+        res = analyse(Recording(chans, src.fs / 4, synthetic=True), simulated.params, sensitivity=False)
+    assert len(res.summary["warnings"]) == 1           # the rate (below the audited 102.4 kHz) only
     truth = src.events["strikes"] / 4
     err = res.detection.strikes + res.detection.onset_fraction - truth
     assert np.max(np.abs(err)) <= 2
@@ -123,7 +124,11 @@ def test_cavitation_time_at_low_rate_and_noise(simulated, q, noise_pa, before_pc
     for n in ("P1", "P2", "P3", "P4"):
         x = resample_poly(src[n], 1, q) if q > 1 else np.array(src[n], dtype=np.float64)
         chans[n] = x + rng.normal(0.0, noise_pa, x.size)
-    res = analyse(Recording(chans, src.fs / q, synthetic=True), sensitivity=False)
+    if q == 1:
+        res = analyse(Recording(chans, src.fs, synthetic=True), sensitivity=False)
+    else:
+        with pytest.warns(DrillprocWarning, match="below the 102.4 kHz"):
+            res = analyse(Recording(chans, src.fs / q, synthetic=True), sensitivity=False)
     cav = res.summary["cavitation"]
     truth = simulated.summary["cavitation"]
     for key in ("front_ms_per_cycle", "rear_ms_per_cycle"):

@@ -78,6 +78,15 @@ SENSITIVITY_MAX_CYCLES = 50
 #: 32 kHz the bias stays within it, at 25.6 kHz it exceeds it (one cycle +6.1 %).
 P2_ONSET_MIN_FS = 3.2e4
 
+#: Lowest sample rate at which the strike rules were audited and found to hold, Hz. The what-if audit
+#: (scripts/whatif_audit.py --decimate, README "Known limitations"), seeds 1-3, 368 points analysed
+#: noise-free and with 0.2 MPa, resampled with resample_poly. At 102.4 kHz 4 / 6 points were off by
+#: more than 1e-3 in mean impact velocity without a warning (at 204.8 kHz 0 / 1), every one timed within
+#: 3 samples and off by 1.0-1.3e-3, inside the stated ±1-sample timing term. At 51.2 kHz 34 / 43 were,
+#: 17 / 23 of them with strikes more than 3 samples off (P1's ringing crest taken for the kink on a
+#: calibrated drill: every strike 14 samples late, −2.8 %; up to 45 %).
+AUDITED_MIN_FS = 1.024e5
+
 #: P1's lowest flat stretch is taken for the front chamber's cavitation floor (and judged for a zero
 #: offset) when it lies within this fraction of the way from the floor to the return pressure
 #: P_out: nearer the floor than a vented chamber's level. 0.67 MPa at the default P_out.
@@ -1009,7 +1018,14 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        f"chamber sits at the cavitation floor), which needs at least {P1_KINK_MIN_FS / 1e3:.0f} kHz "
                        f"to be told from the front chamber's ringing; at {fs / 1e3:.3g} kHz they may be up to "
                        "~0.4 ms late and the impact velocity several % low, beyond the stated uncertainty. "
-                       "Record at 51.2 kHz or more.")
+                       "Record at 102.4 kHz or more.")
+    if fs < AUDITED_MIN_FS:
+        _warn(notices, f"{where}: recorded at {fs / 1e3:.4g} kHz, below the {AUDITED_MIN_FS / 1e3:.4g} kHz down to "
+                       "which the strike rules were audited on the simulator's what-if points; at 51.2 kHz that "
+                       "audit found 9-12 % of the points off by more than 0.1 % in impact velocity with no other "
+                       "warning, half of them with strikes several samples off (up to 45 %: P1's ringing crest "
+                       "taken for the kink). Check the strikes on the figures, or record at 102.4 kHz or more "
+                       "(204.8 kHz, as the paper).")
     _check_hum({"P1": p1, "P2": p2_raw}, fs, detection.period_s, where, notices)
     n_amb, n_miss = (int(detection.thresholds.get(k, 0)) for k in ("p1_kink_ambiguous", "p1_kink_missing"))
     # strikes where P1 does not swing (a dead sensor, warned of below) have no kink to find
@@ -1030,7 +1046,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        f"which needs at least {P2_ONSET_MIN_FS / 1e3:.0f} kHz to be timed within a sample; at "
                        f"{fs / 1e3:.3g} kHz the spike's rise spans too few samples and the onsets were found up to "
                        "~0.5 ms early on constructed recordings (impact velocity +0.9 % on average at 25.6 kHz, "
-                       "+4.3 % at 12.8 kHz), beyond the stated uncertainty. Record at 51.2 kHz or more.")
+                       "+4.3 % at 12.8 kHz), beyond the stated uncertainty. Record at 102.4 kHz or more.")
     # only a striking drill has chambers that reach the supply pressure: checked once strikes are found
     levels = _check_levels(p1, detection.cleaned, float(params.P_in), where, notices, precharge_pa=float(params.P_h0))
     if not (runs2.kind == "bottom").any():       # a bottom rail is warned of as such below
@@ -1353,7 +1369,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                      "rejected_candidates": detection.rejected,
                      "outliers_replaced": {"P1": n_out1, "P2": n_out2},
                      "levels": levels, "p1_kink_min_fs_hz": P1_KINK_MIN_FS,
-                     "p2_onset_min_fs_hz": P2_ONSET_MIN_FS},
+                     "p2_onset_min_fs_hz": P2_ONSET_MIN_FS, "audited_min_fs_hz": AUDITED_MIN_FS},
     }
     if freq_ci:
         summary["impact_frequency_ci95_hz"] = freq_ci
