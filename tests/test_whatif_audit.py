@@ -45,7 +45,7 @@ def test_default_point_is_ok_and_shifted_truth_is_silent(audit):
     src = sim.recording
     moved = Recording({n: src[n] for n in ("P1", "P2", "P3", "P4")}, src.fs, synthetic=True,
                       events={"strikes": src.events["strikes"] + 10})
-    fake = types.SimpleNamespace(params=sim.params, recording=moved, summary=sim.summary)
+    fake = types.SimpleNamespace(params=sim.params, recording=moved, summary=sim.summary, cycles_frame=sim.cycles_frame)
     row = audit._analyse_one(fake, moved, 0.0)
     assert row["max_abs_offset"] >= 9 and not row["warned"] and row["verdict"] == "silent"
 
@@ -65,7 +65,8 @@ def test_decimated_point_is_judged_at_the_new_rate(audit):
     assert r["analysis_success"] and r["n_true"] == r["n_found"] >= 6
     assert r["missed"] == r["spurious"] == 0 and r["max_abs_offset"] <= 3
     # the same analysis judged against the 204.8 kHz truth would be thousands of samples off
-    fake = types.SimpleNamespace(params=sim.params, recording=sim.recording, summary=sim.summary)
+    fake = types.SimpleNamespace(params=sim.params, recording=sim.recording, summary=sim.summary,
+                                 cycles_frame=sim.cycles_frame)
     wrong = audit._analyse_one(fake, low, 0.0)
     assert wrong["spurious"] > 0 or wrong["max_abs_offset"] > 100
 
