@@ -13,7 +13,8 @@ simulator's truth (``events["strikes"]``, its own summary). One CSV row per poin
   impact velocity within 1e-3 of the simulator's over the same cycles (``v_sim_m_s``: its mean over
   the true cycles whose two strikes were found, so a cycle cut off by an edge miss is left out of
   both sides); ``warned``: off, but the analysis issued a warning,
-  or it refused with a DrillprocError; ``silent``: off without any warning; ``crash``: the analysis
+  or it refused with a DrillprocError; ``silent``: off without any warning (analyse's note on a rate
+  below the audited one, which every point at that rate draws, does not count); ``crash``: the analysis
   raised something other than a DrillprocError; ``sim_failed``: the simulator did not run the point.
 - a found strike is matched to the nearest true one; ``max_abs_offset`` / ``median_abs_offset``
   [samples] are over the found strikes; ``missed`` (true strikes with no found strike within a
@@ -53,6 +54,10 @@ TIMING_OK = 3            # samples
 VELOCITY_OK = 1e-3       # relative
 EDGE_S = 2e-3            # a strike this near the recording's ends may be missing (Known limitations: ~0.5 ms;
                          # seed 1, n 128: 0.05-0.69 ms, and 0.79 / 1.62 ms for a rebound on supply)
+
+#: The text of analyse's warning on a sample rate below the audited one (pipeline.analysis.AUDITED_MIN_FS),
+#: which every point at that rate draws: not counted as a warning of the point's own fault
+RATE_NOTE = "down to which the strike rules were audited"
 
 FIELDS = (["point", "noise_pa"] + [f"{k}" for k in ("P_in", "Q_in", "m_p", "K_rock", "delta", "d_1", "P_out", "P_h0",
                                                     "V_H0", "s_v", "x_4")]
@@ -179,7 +184,9 @@ def _analyse_one(sim, rec, noise_pa: float, q: int = 1) -> dict:
             row["analysis_success"] = True
             row["analysis_error"] = ""
     notes = [w.message for w in caught if issubclass(w.category, DrillprocWarning)]
-    row["warned"] = bool(notes)
+    # analyse's note on a rate below the audited one is issued for every point at that rate; it is kept
+    # in ``warnings`` but does not make a row ``warned``, which says whether this point's fault was flagged
+    row["warned"] = any(RATE_NOTE not in str(m) for m in notes)
     row["warnings"] = _short(notes)
     truth = np.ceil(sim.recording.events["strikes"] / q - 1e-9).astype(np.int64)
     if not row["analysis_success"]:

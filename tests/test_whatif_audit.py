@@ -62,6 +62,8 @@ def test_decimated_point_is_judged_at_the_new_rate(audit):
     assert audit.decimated(sim.recording, 1) is sim.recording
     rows = audit.audit_point((0, {}, (0.0,), 0.3, 1, 4))
     r = rows[0]
+    # analyse notes the rate below the audited 102.4 kHz; that note alone does not make the row warned
+    assert "below the 102.4 kHz" in r["warnings"] and r["warned"] is False and r["verdict"] == "ok"
     assert r["analysis_success"] and r["n_true"] == r["n_found"] >= 6
     assert r["missed"] == r["spurious"] == 0 and r["max_abs_offset"] <= 3
     # the same analysis judged against the 204.8 kHz truth would be thousands of samples off
