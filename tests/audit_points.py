@@ -26,11 +26,12 @@ def simulate_point(audit, seed: int, point: int):
     return sim
 
 
-def analyse_point(audit, sim, seed: int, point: int, noise_pa: float):
+def analyse_point(audit, sim, seed: int, point: int, noise_pa: float, decimate: int = 1):
     """``analyse`` (no sensitivity) of the run, with the audit's noise draw of ``noise_pa`` RMS Pa on
-    P1-P4 (none at 0). Returns the result and the messages of the DrillprocWarnings it issued."""
-    rec = sim.recording if noise_pa == 0 else audit._noisy(sim.recording, noise_pa,
-                                                           np.random.SeedSequence([seed, point]))
+    P1-P4 (none at 0), at 204.8 / ``decimate`` kHz (``whatif_audit.decimated`` before the noise, as the
+    audit's ``--decimate``). Returns the result and the messages of the DrillprocWarnings it issued."""
+    base = audit.decimated(sim.recording, decimate)
+    rec = base if noise_pa == 0 else audit._noisy(base, noise_pa, np.random.SeedSequence([seed, point]))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = analyse(rec, sim.params, sensitivity=False)

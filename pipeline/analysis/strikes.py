@@ -1208,6 +1208,18 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # the same statistic over a shorter half-width (HINGE_SHORT_FRACTION): a kink scores the same, a
     # crest of fast ringing much less; a pick must win at both to replace another or to rival it
     L_s = max(3 * w0, int(round(HINGE_SHORT_FRACTION * L_h)))
+    # Below ~83 kHz the slope windows are held at 3 samples and L_s came out as L_h, so that guard could
+    # not act. There the short half-width is three of the 30 µs design windows instead (6 samples at
+    # 51.2 kHz), and the second pass scores every option by the weaker of its two jumps: what-if seed 1
+    # points 65 and 104 at 51.2 kHz (a calibrated drill, the spool switched before the strike): the
+    # crest of P1's ringing 14 samples after the kink scored −2.94e3 against the kink's −2.6e3 kPa per
+    # sample at ±9 samples, but at ±6 the kink keeps −2.61e3 and the crest is not among the top three;
+    # every strike was 14 samples late, impact velocity −2.8 % / −3.4 %, no warning.
+    weaker_of_two = L_s >= L_h
+    if weaker_of_two:
+        L_s = max(3 * max(2, int(round(3e-5 * fs))), int(round(HINGE_SHORT_FRACTION * L_h)))
+        weaker_of_two = L_s < L_h
+    info["p1_hinge_weaker_of_two"] = bool(weaker_of_two)
     sig_s = sigma1 * float(np.linalg.norm(_hinge_filter(L_s)))
     info["p1_hinge_half_window_s"] = L_h / fs
     info["p1_hinge_short_half_window_s"] = L_s / fs
@@ -1334,7 +1346,7 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
 
     def short_jump(t):
         """Most negative hinge statistic over the short half-width L_s within ±w0 of ``t`` (None at an end,
-        or where L_s is L_h itself: at 51.2 kHz both are 3 slope windows)."""
+        or where L_s is L_h itself)."""
         a_, b_ = t - w0 - L_s, t + w0 + L_s + 1
         if a_ < 0 or b_ > n or L_s >= L_h:
             return None
@@ -1352,11 +1364,15 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
             if a_ < 0 or b_ > n:
                 continue
             hj = unfloored(hinge_jumps(p1[a_:b_], L_h), t - w0)      # knees t − w0 … t + w0
+            if weaker_of_two:
+                hj = np.maximum(hj, hinge_jumps(p1[a_ + L_h - L_s:b_ - L_h + L_s], L_s))
             j = int(np.argmin(hj))
             scored.append((float(hj[j]), t - w0 + j))
         # and the sharpest hinge anywhere in the searched span (a kink that no slope window ranked)
         a_, b_ = max(0, spans[i][0] - L_h), min(n, spans[i][1] + L_h + 1)
         hj = unfloored(hinge_jumps(p1[a_:b_], L_h), a_ + L_h)
+        if weaker_of_two and hj.size:
+            hj = np.maximum(hj, hinge_jumps(p1[a_ + L_h - L_s:b_ - L_h + L_s], L_s))
         if hj.size:
             j = int(np.argmin(hj))
             scored.append((float(hj[j]), a_ + L_h + j))

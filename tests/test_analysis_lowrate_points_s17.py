@@ -1,0 +1,45 @@
+"""What-if audit points at 51.2 kHz (scripts/whatif_audit.py --decimate 4; all synthetic, 0.5 s runs
+resampled with resample_poly), seed 1, found in session 17. At 204.8 kHz each is timed within a sample;
+at 51.2 kHz every strike was off by the same few samples, with no warning but the rate's own note:
+
+- points 65 and 104, a calibrated drill (the spool switched before the strike): P1's ringing crest taken
+  for the kink, 14 samples late, −3.4 % / −2.8 % (strikes.py, the second pass's weaker of two hinge
+  half-widths where both came out as 3 slope windows).
+"""
+
+import numpy as np
+import pytest
+
+from audit_points import analyse_point, simulate_point, spool_at_strikes
+from pipeline.analysis.strikes import P1_KINK
+
+SEED, Q = 1, 4
+
+
+def _truth(sim):
+    return np.ceil(sim.recording.events["strikes"] / Q - 1e-9).astype(np.int64)
+
+
+def _timed(res, sim, samples=1, rel=1e-3):
+    truth = _truth(sim)
+    assert res.strikes.size == truth.size
+    off = res.strikes - truth
+    assert np.max(np.abs(off)) <= samples, off
+    v_sim = sim.summary["impact_velocity_m_s"]["mean"]
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(v_sim, rel=rel)
+
+
+def _only_rate_note(messages):
+    assert len(messages) == 1 and "51.2 kHz, below the 102.4 kHz" in messages[0], messages
+
+
+@pytest.mark.parametrize("point, spool", [(65, (-0.01, 0.2)), (104, (-0.01, 0.01))])
+def test_ringing_crest_not_taken_for_the_kink(audit, point, spool):
+    sim = simulate_point(audit, SEED, point)
+    assert spool[0] < spool_at_strikes(sim) < spool[1]
+    res, messages = analyse_point(audit, sim, SEED, point, 0.0, decimate=Q)
+    assert set(res.detection.criterion) == {P1_KINK}
+    _timed(res, sim)
+    _only_rate_note(messages)
+    assert res.detection.thresholds["p1_hinge_weaker_of_two"] is True
+    assert res.detection.thresholds["p1_hinge_short_half_window_s"] == pytest.approx(6 / 51200.0)
