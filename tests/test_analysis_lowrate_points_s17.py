@@ -4,7 +4,10 @@ at 51.2 kHz every strike was off by the same few samples, with no warning but th
 
 - points 65 and 104, a calibrated drill (the spool switched before the strike): P1's ringing crest taken
   for the kink, 14 samples late, −3.4 % / −2.8 % (strikes.py, the second pass's weaker of two hinge
-  half-widths where both came out as 3 slope windows).
+  half-widths where both came out as 3 slope windows);
+- point 10 (spool at 0.38): P2 at its floor for ~7 samples before the strike, shorter than the 8-sample
+  minimum of a short floor stretch, so the strike was timed at P2's fall onto the floor, 5 samples
+  early, +1.6 % (FLOOR_MIN_S's sample minimum held to 78 µs below 102.4 kHz).
 """
 
 import numpy as np
@@ -43,3 +46,13 @@ def test_ringing_crest_not_taken_for_the_kink(audit, point, spool):
     _only_rate_note(messages)
     assert res.detection.thresholds["p1_hinge_weaker_of_two"] is True
     assert res.detection.thresholds["p1_hinge_short_half_window_s"] == pytest.approx(6 / 51200.0)
+
+
+def test_short_floor_before_the_strike_at_51k2(audit):
+    sim = simulate_point(audit, SEED, 10)
+    assert 0.3 < spool_at_strikes(sim) < 0.45
+    for noise in (0.0, 2e5):
+        res, messages = analyse_point(audit, sim, SEED, 10, noise, decimate=Q)
+        assert set(res.detection.criterion) == {P1_KINK}               # not the P2 fall onto the floor
+        _timed(res, sim)
+        _only_rate_note(messages)

@@ -1111,7 +1111,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # holds the onset, or ends within the smoothing of it, with P2 off the floor before it within the m
     # samples, counts as the floor too; its own first sample starts the P1 interval searched.
     short_floor = {}             # strike -> first sample of a floor stretch shorter than m
-    min_run = max(8, int(round(FLOOR_MIN_S * fs)))
+    # (at least 8 samples, or their 78 µs at 102.4 kHz where 8 samples would be longer: at 51.2 kHz a
+    # stretch of ~7 samples before the strike, what-if seed 1 point 10, spool at 0.38, fell short of
+    # 8, and every strike was timed at P2's fall onto the floor, 5 samples early, +1.6 %, no warning)
+    min_run = max(int(round(FLOOR_MIN_S * fs)), min(8, int(round(8.0 / 102400.0 * fs))))
     h = sm
     for i in idx[~at_floor]:
         o = int(o_int[i])
