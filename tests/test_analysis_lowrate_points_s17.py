@@ -7,14 +7,18 @@ at 51.2 kHz every strike was off by the same few samples, with no warning but th
   half-widths where both came out as 3 slope windows);
 - point 10 (spool at 0.38): P2 at its floor for ~7 samples before the strike, shorter than the 8-sample
   minimum of a short floor stretch, so the strike was timed at P2's fall onto the floor, 5 samples
-  early, +1.6 % (FLOOR_MIN_S's sample minimum held to 78 µs below 102.4 kHz).
+  early, +1.6 % (FLOOR_MIN_S's sample minimum held to 78 µs below 102.4 kHz);
+- point 89 (spool at 0.93, the rebound on a ringing supply): P2's noise read 0.79 MPa from first
+  differences on the clean channel, the rebound knee's slope jump missed its 6-σ test, and the strike
+  was taken at the floor 63 samples late, +10.6 % (noise_std's slope term scaled to 204.8 kHz).
 """
 
 import numpy as np
 import pytest
 
 from audit_points import analyse_point, simulate_point, spool_at_strikes
-from pipeline.analysis.strikes import P1_KINK
+from pipeline.analysis import strikes
+from pipeline.analysis.strikes import P1_KINK, noise_std
 
 SEED, Q = 1, 4
 
@@ -56,3 +60,28 @@ def test_short_floor_before_the_strike_at_51k2(audit):
         assert set(res.detection.criterion) == {P1_KINK}               # not the P2 fall onto the floor
         _timed(res, sim)
         _only_rate_note(messages)
+
+
+def test_rebound_on_a_ringing_supply_at_51k2(audit):
+    sim = simulate_point(audit, SEED, 89)
+    assert spool_at_strikes(sim) > 0.9
+    res, messages = analyse_point(audit, sim, SEED, 89, 0.0, decimate=Q)
+    # the clean channel's noise as it reads at 204.8 kHz, not four times it
+    assert res.detection.noise_pa == pytest.approx(noise_std(sim.recording["P2"]), rel=0.05)
+    _timed(res, sim)
+    _only_rate_note(messages)
+
+
+def test_noise_std_below_the_reference_rate():
+    """At and above 204.8 kHz the first-difference estimate as it was; below it, white noise reads its σ
+    (second differences), and a clean ramp's slope term is scaled back to the reference rate."""
+    rng = np.random.default_rng(3)
+    white = rng.normal(0.0, 2e5, 200_000)
+    for fs in (51200.0, 102400.0, 204800.0):
+        assert noise_std(white, fs=fs) == pytest.approx(2e5, rel=0.02)
+    t = np.arange(100_000) / 51200.0
+    clean = 1e6 * np.sin(2 * np.pi * 40.0 * t) + 3e9 * t          # slopes up to 3.3 GPa/s, no noise
+    first = noise_std(clean)
+    assert noise_std(clean, fs=204800.0) == first == noise_std(clean, fs=409600.0)
+    assert noise_std(clean, fs=51200.0) == pytest.approx(first / 4, rel=1e-12)
+    assert strikes.NOISE_REFERENCE_FS == 204800.0

@@ -343,24 +343,41 @@ class StrikeDetection:
             self.criterion = np.full(self.strikes.size, P2_ONSET, dtype=object)
 
 
-def noise_std(x: np.ndarray, max_samples: int = 1 << 19) -> float:
+#: The sample rate the detector's noise-scaled thresholds were tuned at, Hz (see :func:`noise_std`)
+NOISE_REFERENCE_FS = 204800.0
+
+
+def noise_std(x: np.ndarray, max_samples: int = 1 << 19, fs: float | None = None) -> float:
     """White-noise standard deviation from the median absolute first difference, same unit as x.
 
     Judged on the first ``max_samples`` samples. Differences across non-finite samples (a gap, or
     a dropout the analysis set to NaN) are left out; if fewer than half of those first
     differences are finite, ``max_samples`` samples spread over the whole channel in blocks are
     used instead (a channel dead or missing over its first seconds).
+
+    A first difference also holds the signal's own slope over a sample, h·|ẋ|, so on a clean channel
+    the estimate is the signal's roughness at this rate, and it grows as 1/fs. With ``fs`` below
+    :data:`NOISE_REFERENCE_FS` that part is scaled back to what it is at the reference rate, which the
+    detector's thresholds were tuned at, and the estimate is never below the white noise read from
+    second differences (whose slope term cancels). What-if seed 1 point 89 at 51.2 kHz: P2 0.79 MPa
+    noise-free (0.20 at 204.8 kHz, second differences 0.06), so the rebound knee's slope jump of
+    3.4 MPa per sample missed its 6-σ test, and every strike was taken 63 samples late (+10.6 %);
+    now 0.20 MPa, and with 0.2 MPa of noise added 0.22 (first differences 0.83).
     """
-    d = np.diff(x[:max_samples])
-    d = d[np.isfinite(d)]
-    if 2 * d.size < min(x.size - 1, max_samples - 1) and x.size > max_samples:
-        block = 4096
-        starts = np.linspace(0, x.size - block - 1, max(1, max_samples // block)).astype(np.int64)
-        d = np.diff(x[starts[:, None] + np.arange(block + 1)], axis=1).ravel()
+    def mad(x, k):
+        d = np.diff(x[:max_samples], k)
         d = d[np.isfinite(d)]
-    if d.size == 0:
-        return 0.0
-    return float(np.median(np.abs(d - np.median(d))) / 0.6745 / np.sqrt(2.0))
+        if 2 * d.size < min(x.size - k, max_samples - k) and x.size > max_samples:
+            block = 4096
+            starts = np.linspace(0, x.size - block - k, max(1, max_samples // block)).astype(np.int64)
+            d = np.diff(x[starts[:, None] + np.arange(block + k)], k, axis=1).ravel()
+            d = d[np.isfinite(d)]
+        return float(np.median(np.abs(d - np.median(d))) / 0.6745) if d.size else 0.0
+
+    first = mad(x, 1) / np.sqrt(2.0)
+    if fs is None or fs >= NOISE_REFERENCE_FS:
+        return first
+    return max(mad(x, 2) / np.sqrt(6.0), first * fs / NOISE_REFERENCE_FS)
 
 
 def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0,
@@ -546,7 +563,7 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     sub = x[::step]
     lo_pct, hi_pct = np.percentile(sub[np.isfinite(sub)], [5, 95]) if finite.any() else (0.0, 0.0)
     swing = float(hi_pct - lo_pct)
-    sigma = noise_std(x)
+    sigma = noise_std(x, fs=fs)
     if not finite.all():     # gaps: bridged by a straight line; the cycles there are rejected later
         # (filled with the median level, a gap in the low state just after a rebound spike was a
         # plateau above it, more prominent than the spike: a false strike at the gap's start, the true
@@ -660,7 +677,7 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
             v_shape[look] = (bottom >= fall) & (y[np.maximum(bottom - fall, 0)] - y[bottom] >= 0.5 * prom_thr)
         ringing_base = low_base & (on_top | v_shape)
         tried = high_left | part_vented | ringing_base
-        sigma1 = noise_std(p1_arr) if tried.any() else 0.0
+        sigma1 = noise_std(p1_arr, fs=fs) if tried.any() else 0.0
         # the front chamber's floor, which a rebound empties it to at once (REBOUND_RINGING_BASE_NOTE)
         # (fmin skips NaN gaps without a masked copy of the channel: 0.07 s on a 60 s recording)
         p1_low = float(np.fmin.reduce(p1_arr)) if (tried & ~high_left).any() and p1_arr.size else math.nan
@@ -1063,7 +1080,7 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     onset, onset_std = onset.copy(), onset_std.copy()
     criterion = np.full(onset.size, P2_ONSET, dtype=object)
     n = min(p1.size, p2.size)
-    sigma1 = noise_std(p1)
+    sigma1 = noise_std(p1, fs=fs)
     tol = 3.0 * sigma2 + 0.01 * swing2                   # "at the floor": within 3 noise σ (+1 % swing)
     m = max(8, int(round(0.01 * period * fs)))           # samples just before the onset judged
     gap = 2
