@@ -10,7 +10,7 @@ at 51.2 kHz every strike was off by the same few samples, with no warning but th
   early, +1.6 % (FLOOR_MIN_S's sample minimum held to 78 µs below 102.4 kHz);
 - point 89 (spool at 0.93, the rebound on a ringing supply): P2's noise read 0.79 MPa from first
   differences on the clean channel, the rebound knee's slope jump missed its 6-σ test, and the strike
-  was taken at the floor 63 samples late, +10.6 % (noise_std's slope term scaled to 204.8 kHz).
+  was taken at the floor 63 samples late, +10.6 % (noise_std's slope term held at its 102.4 kHz level).
 """
 
 import numpy as np
@@ -66,14 +66,15 @@ def test_rebound_on_a_ringing_supply_at_51k2(audit):
     sim = simulate_point(audit, SEED, 89)
     assert spool_at_strikes(sim) > 0.9
     res, messages = analyse_point(audit, sim, SEED, 89, 0.0, decimate=Q)
-    # the clean channel's noise as it reads at 204.8 kHz, not four times it
-    assert res.detection.noise_pa == pytest.approx(noise_std(sim.recording["P2"]), rel=0.05)
+    # the clean channel's noise as it reads at 102.4 kHz (the lowest rate audited), not twice it
+    at_102k4 = noise_std(sim.recording["P2"][::2])
+    assert res.detection.noise_pa == pytest.approx(at_102k4, rel=0.05)
     _timed(res, sim)
     _only_rate_note(messages)
 
 
 def test_noise_std_below_the_reference_rate():
-    """At and above 204.8 kHz the first-difference estimate as it was; below it, white noise reads its σ
+    """At and above 102.4 kHz the first-difference estimate as it was; below it, white noise reads its σ
     (second differences), and a clean ramp's slope term is scaled back to the reference rate."""
     rng = np.random.default_rng(3)
     white = rng.normal(0.0, 2e5, 200_000)
@@ -82,6 +83,7 @@ def test_noise_std_below_the_reference_rate():
     t = np.arange(100_000) / 51200.0
     clean = 1e6 * np.sin(2 * np.pi * 40.0 * t) + 3e9 * t          # slopes up to 3.3 GPa/s, no noise
     first = noise_std(clean)
-    assert noise_std(clean, fs=204800.0) == first == noise_std(clean, fs=409600.0)
-    assert noise_std(clean, fs=51200.0) == pytest.approx(first / 4, rel=1e-12)
-    assert strikes.NOISE_REFERENCE_FS == 204800.0
+    assert noise_std(clean, fs=102400.0) == first == noise_std(clean, fs=204800.0)
+    assert noise_std(clean, fs=51200.0) == pytest.approx(first / 2, rel=1e-12)
+    assert noise_std(clean, fs=25600.0) == pytest.approx(first / 4, rel=1e-12)
+    assert strikes.NOISE_REFERENCE_FS == 102400.0

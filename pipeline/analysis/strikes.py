@@ -343,8 +343,12 @@ class StrikeDetection:
             self.criterion = np.full(self.strikes.size, P2_ONSET, dtype=object)
 
 
-#: The sample rate the detector's noise-scaled thresholds were tuned at, Hz (see :func:`noise_std`)
-NOISE_REFERENCE_FS = 204800.0
+#: The lowest sample rate at which the detector's noise-scaled thresholds were found to hold (the
+#: what-if audit at 204.8 and 102.4 kHz), Hz; below it :func:`noise_std` holds the slope term there.
+#: (Scaled to 204.8 kHz instead, the estimate at 102.4 kHz halved on clean channels and the "at the
+#: floor" tolerance with it: seed 3 point 32 at 102.4 kHz had 4 of 16 strikes fall back to the P2
+#: onset, 10 samples early, +4.2e-3, where all were within a sample.)
+NOISE_REFERENCE_FS = 102400.0
 
 
 def noise_std(x: np.ndarray, max_samples: int = 1 << 19, fs: float | None = None) -> float:
@@ -357,12 +361,12 @@ def noise_std(x: np.ndarray, max_samples: int = 1 << 19, fs: float | None = None
 
     A first difference also holds the signal's own slope over a sample, h·|ẋ|, so on a clean channel
     the estimate is the signal's roughness at this rate, and it grows as 1/fs. With ``fs`` below
-    :data:`NOISE_REFERENCE_FS` that part is scaled back to what it is at the reference rate, which the
-    detector's thresholds were tuned at, and the estimate is never below the white noise read from
-    second differences (whose slope term cancels). What-if seed 1 point 89 at 51.2 kHz: P2 0.79 MPa
-    noise-free (0.20 at 204.8 kHz, second differences 0.06), so the rebound knee's slope jump of
-    3.4 MPa per sample missed its 6-σ test, and every strike was taken 63 samples late (+10.6 %);
-    now 0.20 MPa, and with 0.2 MPa of noise added 0.22 (first differences 0.83).
+    :data:`NOISE_REFERENCE_FS` that part is scaled back to what it is at that rate, the lowest at which
+    the detector's thresholds were found to hold, and the estimate is never below the white noise read
+    from second differences (whose slope term cancels). What-if seed 1 point 89 at 51.2 kHz: P2 read
+    0.79 MPa noise-free (0.39 at 102.4 kHz, 0.20 at 204.8, second differences 0.06), so the rebound
+    knee's slope jump of 3.4 MPa per sample missed its 6-σ test, and every strike was taken 63 samples
+    late (+10.6 %); now 0.40 MPa.
     """
     def mad(x, k):
         d = np.diff(x[:max_samples], k)
