@@ -79,12 +79,14 @@ SENSITIVITY_MAX_CYCLES = 50
 P2_ONSET_MIN_FS = 3.2e4
 
 #: Lowest sample rate at which the strike rules were audited and found to hold, Hz. The what-if audit
-#: (scripts/whatif_audit.py --decimate, README "Known limitations"), seeds 1-3, 368 points analysed
-#: noise-free and with 0.2 MPa, resampled with resample_poly. At 102.4 kHz 4 / 6 points were off by
-#: more than 1e-3 in mean impact velocity without a warning (at 204.8 kHz 0 / 1), every one timed within
-#: 3 samples and off by 1.0-1.3e-3, inside the stated ±1-sample timing term. At 51.2 kHz 34 / 43 were,
-#: 17 / 23 of them with strikes more than 3 samples off (P1's ringing crest taken for the kink on a
-#: calibrated drill: every strike 14 samples late, −2.8 %; up to 45 %).
+#: (scripts/whatif_audit.py --decimate, README "Analysis", step 6's "Recording rate"), seeds 1-3, 368
+#: points analysed noise-free and with 0.2 MPa, resampled with resample_poly. At 102.4 kHz 4 / 6 points
+#: were off by more than 1e-3 in mean impact velocity without a warning (at 204.8 kHz 0 / 1), every one
+#: timed within a sample and off by 1.0-1.3e-3, inside the stated ±1-sample timing term. At 51.2 kHz
+#: 34 / 43 were, 17 / 23 of them with strikes more than 3 samples off (up to −45 %); since the three
+#: low-rate fixes of session 17 (the hinge guard's short half-width, the short floor's 78 µs, the noise
+#: estimate's slope term) 18 / 26, 0 / 5 of them with a strike missed or 7-48 samples off (−0.9 to
+#: +1.5 %), the others within 1-2 samples and 1.0-2.6e-3.
 AUDITED_MIN_FS = 1.024e5
 
 #: P1's lowest flat stretch is taken for the front chamber's cavitation floor (and judged for a zero
@@ -1022,10 +1024,10 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     if fs < AUDITED_MIN_FS:
         _warn(notices, f"{where}: recorded at {fs / 1e3:.4g} kHz, below the {AUDITED_MIN_FS / 1e3:.4g} kHz down to "
                        "which the strike rules were audited on the simulator's what-if points; at 51.2 kHz that "
-                       "audit found 9-12 % of the points off by more than 0.1 % in impact velocity with no other "
-                       "warning, half of them with strikes several samples off (up to 45 %: P1's ringing crest "
-                       "taken for the kink). Check the strikes on the figures, or record at 102.4 kHz or more "
-                       "(204.8 kHz, as the paper).")
+                       "audit found 5-7 % of the points off by more than 0.1 % in impact velocity with no other "
+                       "warning, most by up to 0.26 % with every strike within 1-2 samples, a few by up to 1.5 % "
+                       "with a strike missed or 7-48 samples off. Check the strikes on the figures, or record at "
+                       "102.4 kHz or more (204.8 kHz, as the paper).")
     _check_hum({"P1": p1, "P2": p2_raw}, fs, detection.period_s, where, notices)
     n_amb, n_miss = (int(detection.thresholds.get(k, 0)) for k in ("p1_kink_ambiguous", "p1_kink_missing"))
     # strikes where P1 does not swing (a dead sensor, warned of below) have no kink to find
