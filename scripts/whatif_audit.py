@@ -148,9 +148,9 @@ def _visible_mean(sim, truth, found, fs: float) -> float:
     (allowed): the analysis cannot see that cycle, and a drifting run (seed 22 point 113: 11.37, 11.35
     and a last 11.30 m/s, the strike 1.0 ms before the end) was judged against a mean it was never
     shown. A row with a strike missed inside the recording is not ``ok`` whatever its error, which is
-    then the error over the cycles found whole (a double striker's weak strikes not taken: its main
-    cycles' impact velocity, not the mean over both kinds). Falls back to the summary's mean if a true
-    cycle does not line up with the simulator's cycle table within a sample.
+    then over the true cycles between two found strikes (on a drill that strikes twice now and then,
+    the single-strike cycles; the summary's mean where there are none). Falls back to the summary's
+    mean too if a true cycle does not line up with the simulator's cycle table within a sample.
     """
     mean = sim.summary["impact_velocity_m_s"]["mean"]
     if truth.size < 2 or found.size == 0:
