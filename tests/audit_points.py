@@ -1,8 +1,8 @@
 """What-if audit points reproduced in the tests (tests/test_analysis_audit_points*.py).
 
 A point is the audit's own draw (``whatif_audit.sample(128, seed)[point]``, scripts/whatif_audit.py,
-loaded by the ``audit`` fixture of conftest.py), simulated for 0.5 s (synthetic), and analysed
-noise-free or with the audit's own noise (``whatif_audit._noisy``, seeded by ``(seed, point)``); the
+loaded by the ``audit`` fixture of conftest.py), simulated for 0.5 s (1 s without a steady state in
+0.5 s; synthetic), and analysed noise-free or with the audit's own noise (``whatif_audit._noisy``, seeded by ``(seed, point)``); the
 found strikes are compared with the simulator's truth (``events["strikes"]``) and the mean impact
 velocity with its summary's.
 """
@@ -18,10 +18,14 @@ from pipeline.sim.simulate import simulate
 
 
 def simulate_point(audit, seed: int, point: int):
-    """The simulator's 0.5 s run at audit point ``point`` of ``seed`` (n 128); it must succeed."""
+    """The simulator's 0.5 s run at audit point ``point`` of ``seed`` (n 128), or 1 s where 0.5 s reach
+    no steady state (as the audit's ``audit_point``); it must succeed."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        sim = simulate(duration=0.5, overrides=audit.sample(128, seed=seed)[point])
+        for duration in (0.5, 1.0):
+            sim = simulate(duration=duration, overrides=audit.sample(128, seed=seed)[point])
+            if sim.success or "No steady state" not in sim.message:
+                break
     assert sim.success, sim.message
     return sim
 

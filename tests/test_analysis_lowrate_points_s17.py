@@ -10,7 +10,10 @@ at 51.2 kHz every strike was off by the same few samples, with no warning but th
   early, +1.6 % (FLOOR_MIN_S's sample minimum held to 78 µs below 102.4 kHz);
 - point 89 (spool at 0.93, the rebound on a ringing supply): P2's noise read 0.79 MPa from first
   differences on the clean channel, the rebound knee's slope jump missed its 6-σ test, and the strike
-  was taken at the floor 63 samples late, +10.6 % (noise_std's slope term held at its 102.4 kHz level).
+  was taken at the floor 63 samples late, +10.6 % (noise_std's slope term held at its 102.4 kHz level);
+- point 1 with 0.2 MPa of noise (spool at 0.87, the rebound on supply): P1's drop at the knee, 0.85-1.1
+  MPa, failed the 6-σ test of a 3-sample median, and every strike fell back to the P2 onset fit, 8
+  samples late, +1.5 % (the drop judged on 6-sample medians below ~92 kHz).
 """
 
 import numpy as np
@@ -87,3 +90,13 @@ def test_noise_std_below_the_reference_rate():
     assert noise_std(clean, fs=51200.0) == pytest.approx(first / 2, rel=1e-12)
     assert noise_std(clean, fs=25600.0) == pytest.approx(first / 4, rel=1e-12)
     assert strikes.NOISE_REFERENCE_FS == 102400.0
+
+
+def test_rebound_on_supply_with_noise_at_51k2(audit):
+    sim = simulate_point(audit, SEED, 1)
+    assert spool_at_strikes(sim) > 0.8
+    res, messages = analyse_point(audit, sim, SEED, 1, 2e5, decimate=Q)
+    assert set(res.detection.criterion) == {strikes.P2_ONSET}      # the rebound knee, not step 5's fit
+    assert np.max(res.detection.timing_std_samples) < 1.0
+    _timed(res, sim)
+    _only_rate_note(messages)

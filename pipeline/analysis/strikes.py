@@ -954,19 +954,25 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
     jump_noise = sigma2 * math.sqrt(24.0 / (w * (w * w - 1.0)))
     k = a + j
     jump_k = after - float(slopes[j - w])
-    if not (jump_k >= 6.0 * jump_noise and k - w >= 0 and k + w // 2 + w <= n
-            and np.isfinite(p1[k - w:k + w // 2 + w]).all()):
+    # P1's drop is judged on medians of at least 6 samples (w itself from 102.4 kHz up): with w = 3 at
+    # 51.2 kHz and 0.2 MPa of noise the 6-σ test of a 3-sample median asked for 1.27 MPa, and a rebound
+    # emptying the front chamber by 0.85-1.1 MPa over 3 samples failed it (what-if seed 1 point 1, spool
+    # at 0.87: every strike fell back to the P2 onset fit, 8 samples late, +1.5 %, no warning; seed 2
+    # point 40 and seed 3 point 108 alike); over 6 samples P1 has reached its floor
+    wd = max(w, 6)
+    if not (jump_k >= 6.0 * jump_noise and k - wd >= 0 and k + w // 2 + wd <= n
+            and np.isfinite(p1[k - wd:k + w // 2 + wd]).all()):
         return None
     # a rise out of the ringing supply, P1 dropping at once: P2's slope after the knee, or its jump
     # there, REBOUND_SLOPE_RATIO times any over the REBOUND_PRE_S before (REBOUND_JUMP_NOTE)
-    drop = float(np.median(p1[k - w:k]) - np.median(p1[k + w // 2:k + w // 2 + w]))
+    drop = float(np.median(p1[k - wd:k]) - np.median(p1[k + w // 2:k + w // 2 + wd]))
     earlier = slopes[j - pre + w:j + 1 - w] - slopes[j - pre:j + 1 - 2 * w]       # jumps pre … w before k
     sharp = jump_k >= REBOUND_SLOPE_RATIO * float(np.max(np.abs(earlier)))
     level = float(np.median(p2[k - 1:k + 2])) if math.isfinite(v_level) else math.inf   # P2 at the knee
     on_supply = ((rise_level is None or (float(np.min(p2[k - w:k])) >= rise_level[0]
                                          and float(np.min(p1[k:k + 2 * w])) <= rise_level[1]))
                  and (after >= REBOUND_SLOPE_RATIO * ringing or sharp)
-                 and drop >= max(6.0 * 1.2533 * sigma1 * math.sqrt(2.0 / w), REBOUND_P1_DROP_MIN_PA))
+                 and drop >= max(6.0 * 1.2533 * sigma1 * math.sqrt(2.0 / wd), REBOUND_P1_DROP_MIN_PA))
     if not on_supply:
         if level < v_level:
             return None
