@@ -83,11 +83,11 @@ P2_ONSET_MIN_FS = 3.2e4
 #: points analysed noise-free and with 0.2 MPa, resampled with resample_poly. At 102.4 kHz 4 / 6 points
 #: were off by more than 1e-3 in mean impact velocity without a warning (at 204.8 kHz 0 / 1), every one
 #: timed within a sample and off by 1.0-1.3e-3, inside the stated ±1-sample timing term. At 51.2 kHz
-#: 34 / 43 were, 17 / 23 of them with strikes more than 3 samples off (up to −45 %); since the three
+#: 34 / 43 were, 17 / 23 of them with strikes more than 3 samples off (up to −45 %); since the four
 #: low-rate fixes of session 17 (the hinge guard's short half-width, the short floor's 78 µs, the noise
-#: estimate's slope term) 18 / 26, 0 / 5 of them with a strike missed or 7-48 samples off (−0.9 to
-#: +1.5 %), the others within 1-2 samples and 1.0-2.6e-3; on seeds 4 and 5, drawn for nothing else,
-#: 15 / 16 of 242, one with a strike 9 samples off (+1.7 %), the others 1.0-3.6e-3.
+#: estimate's slope term, P1's drop on 6-sample medians) 18 / 22, one of them with a strike 48 samples
+#: off (−0.9 %), the others within 1-2 samples and 1.0-2.6e-3; seeds 4 and 5 (242 points) 15 / 15, all
+#: within 1-2 samples, 1.0-3.6e-3.
 AUDITED_MIN_FS = 1.024e5
 
 #: P1's lowest flat stretch is taken for the front chamber's cavitation floor (and judged for a zero
@@ -1025,9 +1025,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     if fs < AUDITED_MIN_FS:
         _warn(notices, f"{where}: recorded at {fs / 1e3:.4g} kHz, below the {AUDITED_MIN_FS / 1e3:.4g} kHz down to "
                        "which the strike rules were audited on the simulator's what-if points; at 51.2 kHz that "
-                       "audit found 5-7 % of the points off by more than 0.1 % in impact velocity with no other "
-                       "warning, most by up to 0.4 % with every strike within 1-2 samples, 1 % by up to 1.7 % "
-                       "with a strike missed or 7-48 samples off. Check the strikes on the figures, or record at "
+                       "audit found 5-6 % of the points off by more than 0.1 % in impact velocity with no other "
+                       "warning, nearly all by up to 0.4 % with every strike within 1-2 samples (one in 1,220 "
+                       "rows by 0.9 %, a strike 48 samples off). Check the strikes on the figures, or record at "
                        "102.4 kHz or more (204.8 kHz, as the paper).")
     _check_hum({"P1": p1, "P2": p2_raw}, fs, detection.period_s, where, notices)
     n_amb, n_miss = (int(detection.thresholds.get(k, 0)) for k in ("p1_kink_ambiguous", "p1_kink_missing"))
