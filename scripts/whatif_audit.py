@@ -55,7 +55,7 @@ VELOCITY_OK = 1e-3       # relative
 EDGE_S = 2e-3            # a strike this near the recording's ends may be missing (Known limitations: ~0.5 ms;
                          # seed 1, n 128: 0.05-0.69 ms, and 0.79 / 1.62 ms for a rebound on supply)
 
-#: The text of analyse's warning on a sample rate below the audited one (pipeline.analysis.AUDITED_MIN_FS),
+#: The text of analyse's warning on a sample rate below the audited one (pipeline.analysis.strikes.AUDITED_MIN_FS),
 #: which every point at that rate draws: not counted as a warning of the point's own fault
 RATE_NOTE = "down to which the strike rules were audited"
 

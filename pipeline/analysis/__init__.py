@@ -32,8 +32,9 @@ from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_N
                       interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
                       SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitudes)
 from ..stats import describe, standard_error
-from .strikes import (HINGE_HALF_WINDOW_S, P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S, StrikeDetection,
-                      detect_strikes, hinge_jumps, joint_kink, kink_scores, noise_std, remove_outliers)
+from .strikes import (AUDITED_MIN_FS, HINGE_HALF_WINDOW_S, P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S,
+                      StrikeDetection, detect_strikes, hinge_jumps, joint_kink, kink_scores, noise_std,
+                      remove_outliers)
 from .velocity import (PistonModel, VelocityResult, Workspace, interior_lows, interior_turns,
                        reconstruct_velocity)
 
@@ -77,18 +78,6 @@ SENSITIVITY_MAX_CYCLES = 50
 #: ±1-sample timing term is ~0.07 % × 204.8 kHz / fs (0.45 % at 32 kHz, 0.56 % at 25.6 kHz): down to
 #: 32 kHz the bias stays within it, at 25.6 kHz it exceeds it (one cycle +6.1 %).
 P2_ONSET_MIN_FS = 3.2e4
-
-#: Lowest sample rate at which the strike rules were audited and found to hold, Hz. The what-if audit
-#: (scripts/whatif_audit.py --decimate, README "Analysis", step 6's "Recording rate"), seeds 1-3, 368
-#: points analysed noise-free and with 0.2 MPa, resampled with resample_poly. At 102.4 kHz 4 / 6 points
-#: were off by more than 1e-3 in mean impact velocity without a warning (at 204.8 kHz 0 / 1), every one
-#: timed within a sample and off by 1.0-1.3e-3, inside the stated ±1-sample timing term. At 51.2 kHz
-#: 34 / 43 were, 17 / 23 of them with strikes more than 3 samples off (up to −45 %); since the four
-#: low-rate fixes of session 17 (the hinge guard's short half-width, the short floor's 78 µs, the noise
-#: estimate's slope term, P1's drop on 6-sample medians) 18 / 22, one of them with a strike 48 samples
-#: off (−0.9 %), the others within 1-2 samples and 1.0-2.6e-3; seeds 4 and 5 (242 points) 15 / 15, all
-#: within 1-2 samples, 1.0-3.6e-3.
-AUDITED_MIN_FS = 1.024e5
 
 #: P1's lowest flat stretch is taken for the front chamber's cavitation floor (and judged for a zero
 #: offset) when it lies within this fraction of the way from the floor to the return pressure

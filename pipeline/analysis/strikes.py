@@ -343,12 +343,24 @@ class StrikeDetection:
             self.criterion = np.full(self.strikes.size, P2_ONSET, dtype=object)
 
 
-#: The lowest sample rate at which the detector's noise-scaled thresholds were found to hold (the
-#: what-if audit at 204.8 and 102.4 kHz), Hz; below it :func:`noise_std` holds the slope term there.
+#: Lowest sample rate at which the strike rules were audited and found to hold, Hz; ``analyse`` warns
+#: below it. The what-if audit (scripts/whatif_audit.py --decimate, README "Analysis", step 6's
+#: "Recording rate"), seeds 1-3, 368 points analysed noise-free and with 0.2 MPa, resampled with
+#: resample_poly. At 102.4 kHz 4 / 6 points
+#: were off by more than 1e-3 in mean impact velocity without a warning (at 204.8 kHz 0 / 1), every one
+#: timed within a sample and off by 1.0-1.3e-3, inside the stated ±1-sample timing term. At 51.2 kHz
+#: 34 / 43 were, 17 / 23 of them with strikes more than 3 samples off (up to −45 %); since the four
+#: low-rate fixes of session 17 (the hinge guard's short half-width, the short floor's 78 µs, the noise
+#: estimate's slope term, P1's drop on 6-sample medians) 18 / 22, one of them with a strike 48 samples
+#: off (−0.9 %), the others within 1-2 samples and 1.0-2.6e-3; seeds 4 and 5 (242 points) 15 / 15, all
+#: within 1-2 samples, 1.0-3.6e-3.
+AUDITED_MIN_FS = 102400.0
+
+#: The rate :func:`noise_std` holds the slope term of its estimate at, below it, Hz: the lowest audited.
 #: (Scaled to 204.8 kHz instead, the estimate at 102.4 kHz halved on clean channels and the "at the
 #: floor" tolerance with it: seed 3 point 32 at 102.4 kHz had 4 of 16 strikes fall back to the P2
 #: onset, 10 samples early, +4.2e-3, where all were within a sample.)
-NOISE_REFERENCE_FS = 102400.0
+NOISE_REFERENCE_FS = AUDITED_MIN_FS
 
 
 def noise_std(x: np.ndarray, max_samples: int = 1 << 19, fs: float | None = None) -> float:
@@ -368,7 +380,7 @@ def noise_std(x: np.ndarray, max_samples: int = 1 << 19, fs: float | None = None
     knee's slope jump of 3.4 MPa per sample missed its 6-σ test, and every strike was taken 63 samples
     late (+10.6 %); now 0.40 MPa.
     """
-    def mad(x, k):
+    def mad(k):
         d = np.diff(x[:max_samples], k)
         d = d[np.isfinite(d)]
         if 2 * d.size < min(x.size - k, max_samples - k) and x.size > max_samples:
@@ -378,10 +390,10 @@ def noise_std(x: np.ndarray, max_samples: int = 1 << 19, fs: float | None = None
             d = d[np.isfinite(d)]
         return float(np.median(np.abs(d - np.median(d))) / 0.6745) if d.size else 0.0
 
-    first = mad(x, 1) / np.sqrt(2.0)
+    first = mad(1) / np.sqrt(2.0)
     if fs is None or fs >= NOISE_REFERENCE_FS:
         return first
-    return max(mad(x, 2) / np.sqrt(6.0), first * fs / NOISE_REFERENCE_FS)
+    return max(mad(2) / np.sqrt(6.0), first * fs / NOISE_REFERENCE_FS)
 
 
 def remove_outliers(x: np.ndarray, sigma: float, floor: float = 0.0,
@@ -1138,10 +1150,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     # holds the onset, or ends within the smoothing of it, with P2 off the floor before it within the m
     # samples, counts as the floor too; its own first sample starts the P1 interval searched.
     short_floor = {}             # strike -> first sample of a floor stretch shorter than m
-    # (at least 8 samples, or their 78 µs at 102.4 kHz where 8 samples would be longer: at 51.2 kHz a
+    # (at least 8 samples, or their 78 µs at AUDITED_MIN_FS where 8 samples would be longer: at 51.2 kHz a
     # stretch of ~7 samples before the strike, what-if seed 1 point 10, spool at 0.38, fell short of
     # 8, and every strike was timed at P2's fall onto the floor, 5 samples early, +1.6 %, no warning)
-    min_run = max(int(round(FLOOR_MIN_S * fs)), min(8, int(round(8.0 / 102400.0 * fs))))
+    min_run = max(int(round(FLOOR_MIN_S * fs)), min(8, int(round(8.0 / AUDITED_MIN_FS * fs))))
     h = sm
     for i in idx[~at_floor]:
         o = int(o_int[i])
