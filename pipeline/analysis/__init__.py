@@ -1452,7 +1452,8 @@ def _check_transient(res: AnalysisResult) -> None:
     lead, trail = transient_runs([v, period])
     if not (lead or trail):
         return
-    steady = slice(lead, c.shape[0] - trail)
+    steady = np.zeros(c.shape[0], dtype=bool)
+    steady[lead:c.shape[0] - trail] = True
     margin = 0.25 * float(np.median(period))
     where = res.summary["source"]["file"]
     shift = 100.0 * (v.mean() / v[steady].mean() - 1.0)
@@ -1477,7 +1478,8 @@ def _check_transient(res: AnalysisResult) -> None:
         parts.append(cycles_text("last", trail, slice(-trail, None), t0, t1))
         options.append(f"--stop {math.ceil((t0 + margin) * 1e3) / 1e3:.3f}")
 
-    if not (_material(v, steady) or _material(period, steady)):
+    ref = _reference_cycles(v, period)
+    if not (_material(v, steady, ref) or _material(period, steady, ref)):
         logger.info("analyse: %s lie off the steady level, but move the mean impact velocity by %+.3f %% and the "
                     "frequency by %+.3f %%, within the steady cycles' 95 %% intervals; not warned of",
                     " and ".join(parts), shift, f_shift)
@@ -1493,17 +1495,37 @@ def _check_transient(res: AnalysisResult) -> None:
           stacklevel=4)
 
 
-def _material(x: np.ndarray, keep: np.ndarray) -> bool:
+def _material(x: np.ndarray, keep: np.ndarray, ref: np.ndarray | None = None) -> bool:
     """Whether the cycles outside ``keep`` move the mean of ``x`` by more than
-    :data:`~.metrics.TRANSIENT_MATERIAL` half-widths of the 95 % interval of the cycles in ``keep``
-    and by more than :data:`~.metrics.TRANSIENT_MATERIAL_MIN_REL` of that mean."""
-    s = describe(x[keep])
-    shift = abs(float(x.mean()) - s["mean"])
-    if shift <= TRANSIENT_MATERIAL_MIN_REL * abs(s["mean"]):
+    :data:`~.metrics.TRANSIENT_MATERIAL` half-widths of the 95 % interval of the cycles in ``ref``
+    (default ``keep``) and by more than :data:`~.metrics.TRANSIENT_MATERIAL_MIN_REL` of that mean."""
+    mean = float(x[keep].mean())
+    shift = abs(float(x.mean()) - mean)
+    if shift <= TRANSIENT_MATERIAL_MIN_REL * abs(mean):
         return False
+    s = describe(x[keep if ref is None else ref])
     if s["ci95"] is None:
         return True
     return shift > TRANSIENT_MATERIAL * 0.5 * (s["ci95"][1] - s["ci95"][0])
+
+
+def _reference_cycles(v: np.ndarray, period: np.ndarray) -> np.ndarray | None:
+    """The cycles whose 95 % interval judges a start-up, shut-down or interior outlier: those in none
+    of the three (:func:`~.metrics.transient_runs`, :func:`~.metrics.interior_outliers`).
+
+    Each check's cycles are judged against an interval that the other check's cycles do not widen:
+    a mistimed strike near the end, taken for a shut-down, otherwise hid one in the middle and was
+    hidden by it (the what-if audit's seed 6 point 56 at 51.2 kHz: four strikes 0.8-1.25 ms late, the
+    mean impact velocity −1.7 % without a warning). None (each check's own cycles) where that leaves
+    fewer than half of the cycles: the cycles are then not one level with a few disturbed ones (a
+    drill alternating between two impact velocities, seed 23 point 16: 9.68 / 9.82 m/s), and the
+    remaining ones' interval would be one of the levels' alone.
+    """
+    lead, trail = transient_runs([v, period])
+    ref = np.zeros(v.size, dtype=bool)
+    ref[lead:v.size - trail] = True
+    ref[interior_outliers([v, period])[0]] = False
+    return ref if 2 * int(ref.sum()) >= v.size and ref.sum() >= 3 else None
 
 
 def _check_outliers(res: AnalysisResult) -> None:
@@ -1540,7 +1562,8 @@ def _check_outliers(res: AnalysisResult) -> None:
         shift = 100.0 * (v.mean() / v[keep].mean() - 1.0)
         f_shift = 100.0 * (period[keep].mean() / period.mean() - 1.0)
         big = bool(np.any(np.abs(dev[1, idx]) > OUTLIER_PERIOD_REL))
-        if big or _material(v, keep) or _material(period, keep):
+        ref = _reference_cycles(v, period)
+        if big or _material(v, keep, ref) or _material(period, keep, ref):
             one = idx.size == 1
             parts.append(f"cycle{'' if one else 's'} {text} {'lies' if one else 'lie'} off the level of the other "
                          f"cycles ({float(np.median(v[keep])):.3f} m/s, {float(np.median(period[keep])) * 1e3:.2f} ms; "
