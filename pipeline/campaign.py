@@ -45,6 +45,12 @@ def _source(summary: dict) -> tuple[str, str]:
     return Path(str(src.get("file", ""))).name, str(src.get("sha256") or "")
 
 
+def _ingest_warnings(summary: dict) -> list:
+    """The warnings issued reading the analysed export (at ingest, or by analyse reading it directly)."""
+    orig = (summary.get("source") or {}).get("original_source") or {}
+    return list(orig.get("warnings") or [])
+
+
 def summary_row(summary: dict, directory) -> dict:
     """One table row (:data:`COLUMNS`) from a validated ``summary.json``.
 
@@ -105,9 +111,11 @@ def summary_row(summary: dict, directory) -> dict:
         "front_cavitation_ms_per_cycle": cav_mean("front_ms_per_cycle"),
         "rear_cavitation_ms_per_cycle": cav_mean("rear_ms_per_cycle"),
         "clipped_channels": " ".join(clipped),
-        # warnings analyse issued (summary.warnings: start-up cycles, offsets, unit mix-ups, ...);
-        # empty where the summary does not record them (a simulation)
-        "n_warnings": len(summary["warnings"]) if isinstance(summary.get("warnings"), list) else None,
+        # warnings analyse issued (summary.warnings: start-up cycles, offsets, unit mix-ups, ...) and
+        # those of reading the export (source.original_source.warnings: a file cut short, ...); empty
+        # where the summary does not record them (a simulation)
+        "n_warnings": (len(summary["warnings"]) + len(_ingest_warnings(summary))
+                       if isinstance(summary.get("warnings"), list) else None),
         # the part of the recording analysed (analyse --start/--stop); empty: all of it
         "window_start_s": summary.get("window", {}).get("start_s"),
         "window_stop_s": summary.get("window", {}).get("stop_s"),

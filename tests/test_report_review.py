@@ -323,6 +323,53 @@ def test_ingest_keeps_its_warnings_in_the_provenance(tmp_path):
         rec.close()
 
 
+def test_an_export_read_directly_keeps_its_warnings(tmp_path):
+    """``drillproc analyse`` on a cut export (not ingested first) warned on the terminal only: its
+    summary, report and campaign row said that no warning was issued (session 18's user review)."""
+    from pipeline.errors import DrillprocWarning
+
+    lines = ["Sampling frequency\t204800 Hz", "Time\tP1\tP2", "s\tbar\tbar"]
+    lines += [f"{i / 204800:.10g}\t{1 + i / 1000:.6g}\t{2 + i / 1000:.6g}" for i in range(10)] + ["0.0001\t1.5"]
+    src = tmp_path / "cut.txt"
+    src.write_text("\n".join(lines))
+    before = src.read_bytes()
+    with pytest.warns(DrillprocWarning, match="truncated") as record:
+        rec = pipeline.read(src)
+    said = [str(w.message) for w in record if issubclass(w.category, DrillprocWarning)]
+    assert len(said) == 1 and rec.provenance["warnings"] == said and rec.n_samples == 10
+    assert src.read_bytes() == before
+    src.write_text("\n".join(lines[:-1]) + "\n")
+    assert "warnings" not in pipeline.read(src).provenance
+
+
+@pytest.mark.filterwarnings("always::pipeline.errors.DrillprocWarning")   # as outside pytest: shown, not raised
+def test_an_analysed_cut_export_is_warned_of_in_report_and_campaign(tmp_path):
+    """The same through the CLI, on the bundled sample cut short: analyse, report, collect."""
+    import gzip
+
+    sample = Path(__file__).resolve().parents[1] / "sample_data" / "field_test_synthetic.txt.gz"
+    text = gzip.decompress(sample.read_bytes()).decode()
+    cut = tmp_path / "cut.txt"
+    cut.write_text(text[:len(text) // 4].rsplit("\n", 1)[0] + "\n")   # whole rows, fewer than the header says
+    r = CliRunner().invoke(main, ["analyse", str(cut), "-o", str(tmp_path / "an"), "--no-figures",
+                                  "--no-sensitivity"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads((tmp_path / "an" / "summary.json").read_text())
+    said = summary["source"]["original_source"]["warnings"]
+    assert len(said) == 1 and "rows" in said[0] and "cut.txt" in said[0], said
+    r = CliRunner().invoke(main, ["report", "--measured", str(tmp_path / "an"), "-o", str(tmp_path / "rep"),
+                                  "--no-pdf"])
+    assert r.exit_code == 0, r.output
+    html = _text(tmp_path / "rep" / "report.html")
+    assert f"ingest: {said[0]}" in html and "Warnings: none" not in html
+    r = CliRunner().invoke(main, ["collect", str(tmp_path / "an"), "-o", str(tmp_path / "runs.csv")])
+    assert r.exit_code == 0, r.output
+    import pandas as pd
+
+    row = pd.read_csv(tmp_path / "runs.csv", comment="#").iloc[0]
+    assert row.n_warnings == len(summary["warnings"]) + 1
+
+
 def test_report_shows_the_ingest_warnings(inputs, monkeypatch):
     path = inputs / "measured" / "summary.json"
     summary = json.loads(path.read_text())

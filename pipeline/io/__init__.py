@@ -8,10 +8,11 @@ that refuses the file says which format the file looks like (:func:`forced_forma
 from __future__ import annotations
 
 import importlib
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..errors import ArgumentError, DataError, FormatError
+from ..errors import ArgumentError, DataError, DrillprocWarning, FormatError
 
 #: format name -> module (relative to this package). Order is the probing order:
 #: the most specific content signatures first.
@@ -270,9 +271,39 @@ def read(path, format: str | None = None, **options):
             raise ArgumentError(f"'{path}' is a drillproc recording, read as stored: {', '.join(given)} "
                                 "apply to exports only. Re-ingest it with pipeline.ingest.ingest(path, out, ...) "
                                 "to change its mapping, units or rate.")
-    if format is None:
-        return _module(name).read(path, **options)
-    if not Path(path).exists():
+    if format is not None and not Path(path).exists():
         raise FormatError(f"File '{path}' does not exist.")
-    with forced_format(path, format):
-        return _module(format).read(path, **options)
+    if name == "drillproc-h5":
+        return _module(name).read(path, **options)      # its ingest's warnings are in its provenance
+    with forced_format(path, format) if format is not None else _nothing():
+        return _read_export(path, name, options)
+
+
+@contextmanager
+def _nothing():
+    yield
+
+
+def _read_export(path, name: str, options: dict):
+    """An export read with its reader's :class:`DrillprocWarning` s kept in ``provenance.warnings``.
+
+    As :func:`pipeline.ingest.ingest` keeps them: an export cut short (fewer rows than its header
+    says, a truncated last row) read straight by ``drillproc analyse`` was warned of on the terminal
+    only, and its summary and report said no warning was issued. Every warning is still issued, in
+    order, once the read is over (a failed one's too).
+    """
+    issued = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                rec = _module(name).read(path, **options)
+            finally:
+                issued = list(caught)
+        kept = [str(w.message) for w in issued if issubclass(w.category, DrillprocWarning)]
+        if kept:
+            rec.provenance["warnings"] = list(rec.provenance.get("warnings") or []) + kept
+        return rec
+    finally:
+        for w in issued:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
