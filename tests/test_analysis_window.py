@@ -85,6 +85,9 @@ def test_recording_starting_at_a_strike(with_transient, before):
 
 
 @pytest.mark.parametrize("window, match", [((2.0, None), r"starts at 2 s, but the recording lasts 0\.4"),
+                                           # was cut to the recording's end without a word
+                                           ((0.1, 5.0), r"stops at 5 s, but the recording lasts 0\.4\d* s\. "
+                                                        r"Choose --stop at most that, or leave it out"),
                                            ((0.3, 0.2), r"not an interval"),
                                            ((-0.1, 0.2), r"not an interval"),
                                            # was "P1 holds no finite sample ... check the export"

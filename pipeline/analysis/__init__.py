@@ -1393,6 +1393,10 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
     if math.isfinite(start_s) and start_s >= duration:
         raise AnalysisError(f"'{where}': the window starts at {start_s:g} s, but the recording lasts "
                             f"{duration:.6g} s. Choose --start below that.")
+    if math.isfinite(stop_s) and stop_s > duration + 0.5 / rec.fs:
+        # was cut to the end without a word: a window assumed longer than the recording went unnoticed
+        raise AnalysisError(f"'{where}': the window stops at {stop_s:g} s, but the recording lasts "
+                            f"{duration:.6g} s. Choose --stop at most that, or leave it out to analyse to the end.")
     if not (math.isfinite(start_s) and math.isfinite(stop_s) and 0.0 <= start_s < stop_s):
         raise AnalysisError(f"'{where}': the window {start_s:g} to {stop_s:g} s is not an interval from 0 s on; give "
                             f"--start and --stop in s from the recording's first sample, start before stop.")
