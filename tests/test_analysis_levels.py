@@ -16,6 +16,7 @@ from pipeline.errors import AnalysisError, DrillprocWarning
 from pipeline.recording import ChannelInfo, Recording
 
 SAMPLE = Path(__file__).resolve().parents[1] / "sample_data" / "field_test_synthetic.h5"
+SAMPLE_TEXT = SAMPLE.with_name("field_test_synthetic.txt.gz")
 
 
 @pytest.fixture(scope="module")
@@ -194,3 +195,16 @@ def test_a_rig_that_really_runs_off_the_bounds_passes_once_p_in_says_so(construc
     scale = {c: 0.1 for c in ("P1", "P2", "P3", "P4")}
     res = analyse(_with(rec, scale), load_params(overrides={"P_in": 2e6, "P_h0": 0.8e6}), sensitivity=False)
     assert res.summary["n_cycles"] >= 8
+
+
+def test_a_long_recording_at_the_wrong_rate_is_not_called_too_short():
+    """The bundled sample ingested with --fs 100000 (it is 204.8 kHz) was refused as "the 2.458 s
+    analysed are too short for the detector … analyse at least three cycles (0.1 s at 40 Hz)"
+    (session 18's user review): the message now names the sample rate."""
+    with pytest.warns(DrillprocWarning, match=r"--fs 100000 Hz overrides (the time column|header)"):
+        rec = pipeline.read(SAMPLE_TEXT, fs=100000.0)
+    with pytest.raises(AnalysisError) as e:
+        analyse(rec, sensitivity=False)
+    msg = str(e.value)
+    assert "the strikes are not one per cycle" in msg and "too short" not in msg
+    assert "the sample rate (100000 Hz) is not the recording's" in msg and "--fs" in msg

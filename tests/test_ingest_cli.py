@@ -228,15 +228,20 @@ def test_a_truncated_or_empty_hdf5_file_is_named_as_such(tmp_path):
     assert not (tmp_path / "an").exists() and not (tmp_path / "o.h5").exists()
 
 
-def test_an_overriding_fs_names_each_overridden_rate_once(tmp_path, caplog):
-    # "--fs 51200 Hz overrides header 'Sampling frequency' (204800 Hz) (204800 Hz)" (audit)
+def test_an_overriding_fs_names_each_overridden_rate_once(tmp_path):
+    # "--fs 51200 Hz overrides header 'Sampling frequency' (204800 Hz) (204800 Hz)" (audit); a warning
+    # kept in the provenance since session 18 (a log line only, and a wrong --fs then failed the
+    # analysis with a message that never named the rate)
     src = tmp_path / "r.txt"
     src.write_text("Sampling frequency\t1000 Hz\nTime [s]\tP1 [bar]\n" + "".join(f"{i / 1000:.3f}\t{i}\n"
                                                                                for i in range(20)))
-    with caplog.at_level("WARNING"):
-        ingest(src, tmp_path / "o.h5", fs=250.0)
-    said = [r.getMessage() for r in caplog.records if "overrides" in r.getMessage()]
+    with pytest.warns(DrillprocWarning, match="overrides") as record:
+        rec = ingest(src, tmp_path / "o.h5", fs=250.0)
+    said = [str(w.message) for w in record if "overrides" in str(w.message)]
     assert len(said) == 2 and all(m.count("1000 Hz") == 1 for m in said), said
+    assert all("Leave --fs out if the export's rate is right" in m for m in said)
+    assert rec.provenance["warnings"] == said and rec.fs == 250.0
+    rec.close()
 
 
 def test_a_unitless_time_column_read_as_seconds_warns_when_the_rate_is_implausible(tmp_path):

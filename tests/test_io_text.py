@@ -382,7 +382,8 @@ def test_header_rate_contradicting_time_column(tmp_path):
     p = write(tmp_path / "a.txt", head + [NAMES, UNITS] + rows())
     with pytest.raises(DataError, match=r"102400 Hz but the time column 'Time' gives 204800 Hz.*--fs"):
         read(p)
-    assert read(p, fs=FS).fs == FS  # --fs overrides both
+    with pytest.warns(DrillprocWarning, match=r"--fs 204800 Hz overrides header 'Sampling frequency'"):
+        assert read(p, fs=FS).fs == FS  # --fs overrides both, with a warning where they disagree
 
 
 def test_small_disagreement_within_tolerance_passes(tmp_path):

@@ -114,6 +114,9 @@ SIGN_HIGH_PA = 1.0e6
 #: swings, are called too short for the detector even where it found a period: that period is then
 #: the spacing of the bumps after a strike, not the drill's.
 SHORT_RECORDING_S = 0.05
+#: ... and data at least this long, s (three cycles at 40 Hz, what the messages ask for), whose cycles
+#: lack a chamber's swing are not called too short: a channel or the sample rate is wrong.
+LONG_ENOUGH_S = 0.1
 
 #: A chamber leaves its high state in every cycle (P1 in the forward stroke, P2 in the return
 #: stroke) for its low state, the return pressure P_out or the cavitation floor (:func:`_check_cycle`).
@@ -455,14 +458,20 @@ def _check_cycle_swings(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, fs:
         return
     duration = p1.size / fs
     cycles = f"{k} of the {m} cycles" if m > 1 else "the one cycle"
+    if duration < LONG_ENOUGH_S:
+        cause = (f"the {duration:.4g} s analysed are too short for the detector, which needs the period to show "
+                 "twice: analyse at least three cycles (0.1 s at 40 Hz). (Over a long recording, P1 or P2 is not "
+                 "a piston chamber's pressure: check with drillproc info and re-ingest with --channel.)")
+    else:
+        # was "too short" over any length (0.6 s of a recording ingested with a wrong --fs)
+        cause = (f"over the {duration:.4g} s analysed, enough for the detector, P1 or P2 is not a piston "
+                 f"chamber's pressure, or the sample rate ({fs:g} Hz) is not the recording's: check both with "
+                 "drillproc info and re-ingest with --channel, or with the right --fs (or none).")
     raise AnalysisError(f"'{where}': {cycles} between the {strikes.size} strikes found in P2 (median "
                         f"{float(np.median(np.diff(strikes))) / fs * 1e3:.2f} ms long) lack{'' if m > 1 else 's'} the "
                         f"swing that each chamber makes in every cycle: {'; '.join(what)}. So the strikes are not one per cycle "
                         "(a strike's rebound spike and the weaker bumps 2-4 ms after it, or ripple, were taken for "
-                        f"strikes): the {duration:.4g} s analysed are too short for the detector, which needs the "
-                        "period to show twice: analyse at least three cycles (0.1 s at 40 Hz). (Over a long "
-                        "recording, P1 or P2 is not a piston chamber's pressure: check with drillproc info and "
-                        "re-ingest with --channel.) No results were written.")
+                        f"strikes): {cause} No results were written.")
 
 
 def _swing_reasons(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, p_out: float, supply_pa: float) -> dict:

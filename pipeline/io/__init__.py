@@ -273,9 +273,9 @@ def read(path, format: str | None = None, **options):
                                 "to change its mapping, units or rate.")
     if format is not None and not Path(path).exists():
         raise FormatError(f"File '{path}' does not exist.")
-    if name == "drillproc-h5":
-        return _module(name).read(path, **options)      # its ingest's warnings are in its provenance
     with forced_format(path, format) if format is not None else _nothing():
+        if name == "drillproc-h5":
+            return _module(name).read(path, **options)  # its ingest's warnings are in its provenance
         return _read_export(path, name, options)
 
 

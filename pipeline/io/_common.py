@@ -1316,7 +1316,7 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     channel_map, units, ambiguous, ambient
         See :func:`plan_channels`.
     fs : float, optional
-        Sample rate, Hz; overrides the declared and time-column rates (a disagreement is logged).
+        Sample rate, Hz; overrides the declared and time-column rates (a disagreement is warned of).
     allow_gaps : bool, default False
         Keep runs of NaN samples instead of refusing them.
 
@@ -1454,9 +1454,12 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
             if other is not None:
                 rate.evidence += other.evidence
                 if disagree(fs, other.fs):
+                    # a warning, kept in the provenance and the report: was a log line only, and a wrong
+                    # --fs then surfaced as an analysis failure that never named the rate
                     said = f"{other.fs:g} Hz" in other.where         # a header's where names its rate
-                    logger.warning("--fs %g Hz overrides %s%s", fs, other.where,
-                                   "" if said else f" ({other.fs:g} Hz)")
+                    warnings.warn(f"{source.path}: --fs {fs:g} Hz overrides {other.where}"
+                                  f"{'' if said else f' ({other.fs:g} Hz)'}; the samples are timed at --fs. "
+                                  "Leave --fs out if the export's rate is right.", DrillprocWarning, stacklevel=2)
     elif declared is not None:
         rate = declared
         if time_rate is not None:
