@@ -880,6 +880,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
             res = _analyse_recording(rec, params, **kw)
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+    _check_unread_settings(res, (options or {}).get("set"))
     _check_transient(res)
     _check_outliers(res)
     _check_level_shift(res)
@@ -1447,6 +1448,40 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
                                          "window_s": [a / rec.fs, b / rec.fs]}
     validate(summary, "summary", what="summary.json")
     return res
+
+
+#: The drill parameters the analysis reads (eq. 11-12's piston, the chambers' compliance of the
+#: cavitation and stroke checks, the supply and return levels of the plausibility checks); the
+#: others are the simulator's. tests/test_analysis_parameters.py checks that no other one is read.
+ANALYSIS_PARAMETERS = frozenset({
+    "m_p", "d_p1", "d_p2", "d_p3", "d_p4", "L_p1", "L_p2", "L_p3", "L_p4", "h_1", "h_2", "h_3", "h_4",
+    "mu", "epsilon", "b", "f", "zeta", "s_p", "K_e", "V_10", "V_20", "P_in", "P_out", "P_h0"})
+
+
+def _check_unread_settings(res: AnalysisResult, assignments) -> None:
+    """Warn of ``--set NAME=VALUE`` of parameters the analysis does not read (:data:`ANALYSIS_PARAMETERS`).
+
+    ``analyse --set duration=5 --set seed=3`` was taken without a word, and ``parameter_sources``
+    listed them as if they had shaped the results.
+    """
+    from ..params import parse_assignment
+
+    names = []
+    for item in assignments or ():
+        try:
+            name = parse_assignment(item)[0]
+        except Exception:               # already refused by load_params if malformed
+            continue
+        names += [n for n in name.split("+") if n not in ANALYSIS_PARAMETERS and n not in names]
+    if names:
+        one = len(names) == 1
+        _warn(res.summary["warnings"],
+              f"{res.summary['source']['file']}: --set {', '.join(names)}: {'a parameter' if one else 'parameters'} "
+              f"of the simulator that the analysis does not read; {'it changes' if one else 'they change'} "
+              "nothing in these results (the analysis reads the piston's mass, diameters, fits, seals and travel, the "
+              "chamber volumes, K_e, P_in, P_out and P_h0). Leave "
+              f"{'it' if one else 'them'} out, or give {'it' if one else 'them'} to drillproc simulate.",
+              stacklevel=4)
 
 
 def _check_transient(res: AnalysisResult) -> None:

@@ -1,0 +1,53 @@
+"""Which drill parameters the analysis reads, and ``analyse --set`` of one it does not (session 18).
+
+``drillproc analyse --set duration=5 --set seed=3`` (simulator run settings) was accepted without a
+word, and ``parameter_sources`` listed them as if they had shaped the results.
+"""
+
+import json
+import warnings
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+import pipeline
+from pipeline.analysis import ANALYSIS_PARAMETERS, analyse
+from pipeline.cli import main
+from pipeline.params import DrillParams, load_params
+
+SAMPLE = Path(__file__).resolve().parents[1] / "sample_data" / "field_test_synthetic.h5"
+
+
+def test_the_analysis_reads_no_parameter_outside_its_list(monkeypatch):
+    read = set()
+    original = DrillParams.__getattr__
+
+    def tracking(self, name):
+        read.add(name)
+        return original(self, name)
+
+    monkeypatch.setattr(DrillParams, "__getattr__", tracking)
+    with pipeline.read(SAMPLE) as rec, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        analyse(rec, load_params(), sensitivity=True)
+        analyse(rec, load_params(), sensitivity=False, window=(0.2, 0.6))
+    assert read, "the tracking saw nothing"
+    assert read <= ANALYSIS_PARAMETERS, sorted(read - ANALYSIS_PARAMETERS)
+    # and the list names parameters of the shipped file, the piston's among them
+    assert ANALYSIS_PARAMETERS <= set(load_params().as_dict())
+    assert {"m_p", "d_p1", "d_p2", "d_p4", "P_in", "P_out"} <= read
+
+
+@pytest.mark.filterwarnings("always::pipeline.errors.DrillprocWarning")   # as outside pytest: shown, not raised
+def test_a_simulator_setting_given_to_analyse_is_warned_of(tmp_path):
+    args = ["analyse", str(SAMPLE), "--no-figures", "--no-sensitivity"]
+    r = CliRunner().invoke(main, args + ["-o", str(tmp_path / "a"), "--set", "duration=5", "--set", "m_p=7.93",
+                                         "--set", "seed=3"])
+    assert r.exit_code == 0, r.output
+    said = [w for w in json.loads((tmp_path / "a" / "summary.json").read_text())["warnings"] if "--set" in w]
+    assert len(said) == 1 and "--set duration, seed: parameters of the simulator" in said[0], said
+    assert "m_p" not in said[0].split(":")[1]
+    r = CliRunner().invoke(main, args + ["-o", str(tmp_path / "b"), "--set", "m_p=7.93"])
+    assert r.exit_code == 0, r.output
+    assert not [w for w in json.loads((tmp_path / "b" / "summary.json").read_text())["warnings"] if "--set" in w]
