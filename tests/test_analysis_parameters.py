@@ -51,3 +51,17 @@ def test_a_simulator_setting_given_to_analyse_is_warned_of(tmp_path):
     r = CliRunner().invoke(main, args + ["-o", str(tmp_path / "b"), "--set", "m_p=7.93"])
     assert r.exit_code == 0, r.output
     assert not [w for w in json.loads((tmp_path / "b" / "summary.json").read_text())["warnings"] if "--set" in w]
+
+
+def test_info_names_a_computed_channel_for_what_it_is(tmp_path):
+    """``drillproc info`` of analysis.h5 said "v_p [m/s] ... (source: v_p, no unit)" (session 18's review)."""
+    with pipeline.read(SAMPLE) as rec:
+        res = analyse(rec.to_memory(), sensitivity=False)
+    res.to_recording().write(tmp_path / "analysis.h5")
+    r = CliRunner().invoke(main, ["info", str(tmp_path / "analysis.h5")])
+    assert r.exit_code == 0, r.output
+    line = next(x for x in r.output.splitlines() if x.strip().startswith("v_p"))
+    assert "no unit" not in line and "source:" not in line
+    assert line.endswith("(piston velocity reconstructed from P1, P2 (eq. 11, 27))"), line
+    r = CliRunner().invoke(main, ["info", str(SAMPLE)])
+    assert "P1       [Pa]" in r.output and "(source: P1 front chamber, bar)" in r.output, r.output

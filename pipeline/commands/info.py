@@ -27,7 +27,12 @@ def summarise(rec, fmt: str) -> str:
             if v.size:
                 lo = min(lo, float(v.min()))
                 hi = max(hi, float(v.max()))
-        orig = f" (source: {ch.source_name or name}, {ch.original_unit or 'no unit'})"
+        if ch.source_name is None and ch.original_unit is None:
+            # a channel drillproc computed (analysis.h5's v_p, x_p) has no source column: was shown as
+            # "v_p [m/s] ... (source: v_p, no unit)"
+            orig = f" ({ch.description})" if ch.description else ""
+        else:
+            orig = f" (source: {ch.source_name or name}, {ch.original_unit or 'no unit'})"
         span = f"min {lo:.6g}  max {hi:.6g}" if lo <= hi else "no finite sample (all NaN or infinite)"
         lines.append(f"  {name:<8} [{ch.unit}]  {span}{orig}")
     reader = (rec.provenance or {}).get("reader") or {}
