@@ -147,13 +147,28 @@ def test_error_rate_is_relative_to_the_measurement():
     assert math.isnan(error_rate_pct(float("nan"), 1.0))
 
 
-def test_table2_csv_values(report):
+def test_table2_csv_values(report, inputs):
     with open(report / "table2.csv", newline="") as fh:
         assert fh.readline().startswith("# SYNTHETIC DATA: the measured input is ")   # the inputs are synthetic
         rows = list(csv.DictReader(fh))
-    assert list(rows[0]) == ["quantity", "unit", "measured", "simulated", "error_rate_pct"]
+    assert list(rows[0]) == ["quantity", "unit", "measured", "simulated", "error_rate_pct", "measured_ci95_low",
+                             "measured_ci95_high", "simulated_ci95_low", "simulated_ci95_high",
+                             "simulated_in_measured_ci95"]
     assert [r["quantity"] for r in rows] == ["impact_velocity", "impact_energy", "impact_frequency",
                                               "impact_power"]
+    # the intervals table2.md shows (the CSV had none: session 18's review)
+    from pipeline.report.table2 import table2 as rows_of
+
+    for row, r in zip(rows, rows_of(*[json.loads((inputs / d / "summary.json").read_text())
+                                      for d in ("measured", "simulated")])):
+        for side in ("measured", "simulated"):
+            ci = r[f"{side}_ci95"]
+            got = (row[f"{side}_ci95_low"], row[f"{side}_ci95_high"])
+            assert got == ("", "") if ci is None else tuple(map(float, got)) == pytest.approx(ci, rel=1e-9)
+        if r["simulated_in_ci95"] is not None:
+            lo, hi = float(row["measured_ci95_low"]), float(row["measured_ci95_high"])
+            assert row["simulated_in_measured_ci95"] == str(lo <= float(row["simulated"]) <= hi).lower()
+    assert any(row["measured_ci95_low"] for row in rows)
     assert [r["unit"] for r in rows] == ["m/s", "J", "Hz", "W"]
     (vm, em, fm), (vs, es, fs_) = PAPER["measured"], PAPER["simulated"]
     expected = [(vm, vs), (em, es), (fm, fs_), (em * fm, es * fs_)]
@@ -215,7 +230,7 @@ def test_csv_leaves_undefined_error_rate_empty():
     text = table2_csv(table2(measured, make_summary("simulation", 10.77, 460.03, 42.55)))
     assert text.startswith("quantity,")           # measured data: no synthetic comment line
     freq = [ln for ln in text.splitlines() if ln.startswith("impact_frequency")][0]
-    assert freq.endswith(",")
+    assert freq.split(",")[4] == ""                # the error rate, after quantity, unit, measured, simulated
 
 
 # --- pure array helpers -------------------------------------------------------------------------------------

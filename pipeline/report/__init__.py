@@ -4,7 +4,7 @@
 the one written by ``drillproc simulate`` and writes, atomically, into a new
 directory::
 
-    table2.csv     quantity,unit,measured,simulated,error_rate_pct
+    table2.csv     quantity,unit,measured,simulated,error_rate_pct, then the 95 % intervals
     table2.md      the same table with the measured 95 % intervals
     report.json    the table, the intervals, the inputs (sha256) and the versions
     report.html    self-contained: every figure a base64 PNG data URI, no scripts

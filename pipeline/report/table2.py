@@ -35,8 +35,11 @@ QUANTITIES = [
     ("impact_power", "W", "impact_power_w", "impact_power_ci95_w", None),
 ]
 
-#: Columns of ``table2.csv`` (the issue's contract; intervals go to table2.md and the report).
-CSV_COLUMNS = ["quantity", "unit", "measured", "simulated", "error_rate_pct"]
+#: Columns of ``table2.csv``: the issue's contract first, then the 95 % intervals of the means and
+#: whether the simulated value lies inside the measured one (as table2.md shows them; empty where a
+#: side has none, e.g. one cycle).
+CSV_COLUMNS = ["quantity", "unit", "measured", "simulated", "error_rate_pct", "measured_ci95_low",
+               "measured_ci95_high", "simulated_ci95_low", "simulated_ci95_high", "simulated_in_measured_ci95"]
 
 #: What each quantity of Table 2 and of the results table is, and what the power's interval is
 #: (Markdown, HTML and PDF): the paper defines the impact energy as ½·m_p·v² without an equation
@@ -268,7 +271,8 @@ def csv_text(header: list[str], cells, *, preamble: str = "") -> str:
 
 
 def table2_csv(rows: list[dict], *, synthetic: str = "") -> str:
-    """``table2.csv`` text: ``quantity,unit,measured,simulated,error_rate_pct`` (full precision).
+    """``table2.csv`` text: ``quantity,unit,measured,simulated,error_rate_pct``, then the 95 % intervals
+    and ``simulated_in_measured_ci95`` (:data:`CSV_COLUMNS`; full precision).
 
     ``synthetic`` is :func:`pipeline.report.inputs.synthetic_note` of the inputs: where it is not
     empty, the ``# SYNTHETIC DATA: <note>`` comment line comes first.
@@ -285,8 +289,16 @@ def table2_csv(rows: list[dict], *, synthetic: str = "") -> str:
     str
         CSV text; values in each row's SI ``unit``, the error rate in %.
     """
-    return csv_text(CSV_COLUMNS, ([r["quantity"], r["unit"], *map(csv_number, (r["measured"], r["simulated"],
-                                                                                r["error_rate_pct"]))]
+    def ends(ci):
+        return (ci[0], ci[1]) if ci else (None, None)
+
+    def flag(inside):
+        return "" if inside is None else str(bool(inside)).lower()
+
+    return csv_text(CSV_COLUMNS, ([r["quantity"], r["unit"],
+                                   *map(csv_number, (r["measured"], r["simulated"], r["error_rate_pct"],
+                                                     *ends(r["measured_ci95"]), *ends(r["simulated_ci95"]))),
+                                   flag(r["simulated_in_ci95"])]
                                   for r in rows), preamble=synthetic_csv_line(synthetic))
 
 
