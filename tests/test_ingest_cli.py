@@ -275,3 +275,23 @@ def test_info_describes_a_file_with_nan_runs_instead_of_refusing_it(tmp_path):
     assert "P2" in r.output and "P2       1 run" not in r.output
     # ingest still refuses the file (info only describes it)
     assert "channel P1 has 50 missing (NaN) samples" in one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+
+
+def test_two_columns_of_one_label_are_told_apart_by_number(tmp_path):
+    """Two columns named 'P1 [bar]' were a dead end: --channel "P1=P1 [bar]" was "ambiguous ... Use the
+    full label" (session 18's review). '#N' picks the N-th data column, as the messages number them."""
+    src = tmp_path / "dup.csv"
+    src.write_text("Time [s],P1 [bar],P1 [bar],P2 [bar]\n"
+                   + "".join(f"{i / 204800:.9f},{100 + i % 7},{200 + i % 5},{50 + i % 3}\n" for i in range(400)))
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "a.h5"))
+    assert "'P1 [bar]' (#1) and 'P1 [bar]' (#2) both match" in line and "--channel P1=#1" in line, line
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "a.h5", "--channel", "P1=P1 [bar]"))
+    assert "They share the label: choose one by its number, e.g. --channel P1=#1." in line, line
+    for n, level, m in ((1, 100, 7), (2, 200, 5)):
+        result = run("ingest", src, "-o", tmp_path / f"p{n}.h5", "--channel", f"P1=#{n}")
+        assert result.exit_code == 0, result.output
+        with read(tmp_path / f"p{n}.h5") as rec:
+            assert rec["P1"][:9].tolist() == [(level + k % m) * 1e5 for k in range(9)]
+            assert rec.provenance["mapped_by"]["P1"] == "--channel"
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "b.h5", "--channel", "P1=#4"))
+    assert "no column '#4'" in line and not (tmp_path / "b.h5").exists()

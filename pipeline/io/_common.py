@@ -995,7 +995,25 @@ def match_column(columns: list, wanted: str) -> list[int]:
     hits = [i for i, c in enumerate(columns) if c.label.strip().lower() == w_label]
     if hits:
         return hits
-    return [i for i, c in enumerate(columns) if c.name.strip().lower() in (w_label, w_name)]
+    hits = [i for i, c in enumerate(columns) if c.name.strip().lower() in (w_label, w_name)]
+    position = re.fullmatch(r"#\s*(\d+)", w_label)
+    if not hits and position and 1 <= int(position.group(1)) <= len(columns):
+        # '#N': the N-th of the data columns, as the errors number them; the only way to tell apart
+        # two columns of one label (the user review's 'P1 [bar]' twice)
+        return [int(position.group(1)) - 1]
+    return hits
+
+
+def _shared_label(columns: list, hits: list[int]) -> bool:
+    """Whether two of the columns ``hits`` have one label (told apart only by ``--channel X=#N``)."""
+    labels = [columns[i].label.strip().lower() for i in hits]
+    return len(set(labels)) < len(labels)
+
+
+def _numbered(columns: list, hits: list[int]) -> list[str]:
+    """The columns' labels quoted, each with its number ``(#N)`` where labels are shared."""
+    shared = _shared_label(columns, hits)
+    return [f"{columns[i].label!r}" + (f" (#{i + 1})" if shared else "") for i in hits]
 
 
 def _safe_name(name: str) -> str:
@@ -1079,7 +1097,9 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
                                f"columns there: {available}.")
         if len(hits) > 1:
             raise ChannelError(f"--channel {canon}={wanted}: ambiguous, matches "
-                               f"{', '.join(repr(columns[i].label) for i in hits)}. Use the full label.")
+                               f"{', '.join(_numbered(columns, hits))}. "
+                               + (f"They share the label: choose one by its number, e.g. --channel {canon}=#{hits[0] + 1}."
+                                  if _shared_label(columns, hits) else "Use the full label."))
         if hits[0] in used:
             raise ChannelError(f"--channel: column '{columns[hits[0]].label}' is mapped twice "
                                f"({used[hits[0]]} and {canon}).")
@@ -1100,8 +1120,9 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         if len(hits) > 1:
             raise ChannelError(
                 f"{source.path}: channel {target} is ambiguous: columns "
-                f"{' and '.join(repr(columns[i].label) for i in hits)} both match. Choose one with "
-                f"--channel {target}=<source name>.")
+                f"{' and '.join(_numbered(columns, hits))} both match. Choose one with "
+                f"--channel {target}=<source name>"
+                + (f", or by its number (--channel {target}=#{hits[0] + 1})." if _shared_label(columns, hits) else "."))
         if hits:
             assigned[target] = (hits[0], "name")
             used[hits[0]] = target
