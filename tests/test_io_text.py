@@ -795,3 +795,13 @@ def test_a_first_column_in_a_time_unit_is_the_time_axis_whatever_its_name(tmp_pa
     rec = read(path)
     assert rec.fs == pytest.approx(fs, rel=1e-9) and rec.channel_names == ["P1", "P2"]
     np.testing.assert_allclose(rec["P2"][:5], (50 + np.arange(5) % 5) * 1e5)
+
+
+@pytest.mark.parametrize("lines", [["Time [s],P1 [bar],P2 [bar]"], ["Time;P1;P2;P3", "s;bar;bar;bar"]])
+def test_column_names_without_rows_are_named_as_such(tmp_path, lines):
+    """A header-only CSV was "not in a recognised format ... Name one with --format"; --format csv then
+    gave the real reason (session 18's review)."""
+    p = write(tmp_path / "h.csv", lines)
+    with pytest.raises(FormatError, match=rf"h\.csv': no numeric data rows: its {len(lines)} lines? holds? text only "
+                                          r"\(line 1: 'Time.*The export holds no samples"):
+        read(p)

@@ -574,17 +574,21 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
     str or None
         A one-line message naming the line, column (and its name) and what to export instead.
     """
+    whole = False
     if lines is None:
         head, complete, utf16 = _read_head(path)
         if not head.strip() or _common.looks_binary(head):
             return None
         lines = _head_lines(head, complete, utf16)[0]
+        whole = bool(complete)
+    rows = 0
     for i, line in enumerate(lines[:400]):
         for delim in ("\t", ";", ","):
             fields = _split(line, delim)
             numeric = sum(bool(re.match(r"^[-+]?[\d.,]", f)) for f in fields)
             if numeric < 2 or numeric * 2 < len(fields):      # (a header line 'Date<TAB>13.12.2026 15:44' is no row)
                 continue
+            rows += 1
             for j, cell in enumerate(fields):
                 if _CLOCK_TIME.match(cell):
                     why = (f"'{cell}' is a clock time, and drillproc needs the time axis in seconds from the start "
@@ -600,6 +604,16 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
                 names = next((_split(lines[k], delim) for k in range(i - 1, -1, -1) if lines[k].strip()), None)
                 label = f" ('{names[j]}')" if names and len(names) == len(fields) and names[j] else ""
                 return f"'{path}': line {i + 1}, column {j + 1}{label}: {why}"
+    text = [ln for ln in lines if ln.strip()]
+    names = max((_split(text[-1], d) for d in ("\t", ";", ",")), key=len) if text else []
+    if (whole and rows == 0 and 0 < len(text) <= 400 and len(names) >= 3
+            and not any(re.match(r"^[-+]?[\d.,]", f) for f in names)):
+        # the last line names three or more columns, and no line is a row of numbers: column names and no
+        # samples; was "not in a recognised format ... Name one with --format", and
+        # the real reason came only with --format csv (session 18's review)
+        return (f"'{path}': no numeric data rows: its {len(text)} line{'s' if len(text) > 1 else ''} hold"
+                f"{'' if len(text) > 1 else 's'} text only (line 1: '{text[0].strip()[:60]}'). The export holds no "
+                "samples: export the recording again.")
     return None
 
 
