@@ -91,12 +91,7 @@ class DrillParams:
             raise self._unknown(name) from None
 
     def _unknown(self, name) -> UnknownParameterError:
-        import difflib
-
-        close = difflib.get_close_matches(str(name), list(self._values), n=3)
-        hint = f" Did you mean {' or '.join(close)}?" if close else ""
-        return UnknownParameterError(f"No drill parameter '{name}'.{hint} Known parameters: "
-                                     f"{', '.join(sorted(self._values))}.")
+        return UnknownParameterError(unknown_parameter(name, self._values, what="No drill parameter"))
 
     def __setattr__(self, name, value):
         raise AttributeError("DrillParams is immutable; use .replace(name=value)")
@@ -154,8 +149,7 @@ class DrillParams:
             Unknown name, or a value of the wrong kind.
         """
         if name not in self._values:
-            raise ParameterError(f"Unknown parameter '{name}'. Known parameters: "
-                                 f"{', '.join(sorted(self._values))}.")
+            raise ParameterError(unknown_parameter(name, self._values))
         current = self._values[name]
         try:
             if isinstance(current, bool):
@@ -279,6 +273,16 @@ class DrillParams:
         """
         c1, c2, c0 = self.seal_coefficients
         return c1 * np.maximum(p1, 0.0) + c2 * np.maximum(p2, 0.0) + c0
+
+
+def unknown_parameter(name, known, *, what: str = "Unknown parameter", where: str = "") -> str:
+    """The one-line message for a parameter name that is not in ``known``: the closest names first
+    ("Did you mean delta?"), then every known name."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), list(known), n=3)
+    hint = f" Did you mean {' or '.join(close)}?" if close else ""
+    return f"{what} '{name}'{where}.{hint} Known parameters: {', '.join(sorted(known))}."
 
 
 #: an entry of ``DrillParams.sources`` made by :meth:`DrillParams.replace`: "<label>: name=value, ..."

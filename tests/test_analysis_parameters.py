@@ -65,3 +65,13 @@ def test_info_names_a_computed_channel_for_what_it_is(tmp_path):
     assert line.endswith("(piston velocity reconstructed from P1, P2 (eq. 11, 27))"), line
     r = CliRunner().invoke(main, ["info", str(SAMPLE)])
     assert "P1       [Pa]" in r.output and "(source: P1 front chamber, bar)" in r.output, r.output
+
+
+@pytest.mark.parametrize("args, hint", [(["simulate", "--set", "delat=1e-4", "--duration", "0.1"], "Did you mean delta?"),
+                                        (["analyse", str(SAMPLE), "--set", "m_pp=8"], "Did you mean m_p?")])
+def test_a_mistyped_set_name_suggests_the_close_one(tmp_path, args, hint):
+    """An unknown --set name listed ~100 names in one 788-character line and no suggestion (session 18)."""
+    r = CliRunner().invoke(main, args + ["-o", str(tmp_path / "o")])
+    assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1, r.output
+    assert hint in r.output and r.output.index(hint) < r.output.index("Known parameters:"), r.output
+    assert not (tmp_path / "o").exists()

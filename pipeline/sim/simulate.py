@@ -57,8 +57,9 @@ class SimulationError(DrillprocError):
 def coerce_value(params: DrillParams, name: str, text):
     """Convert a ``--set`` value (text) to the type of parameter ``name``; one-line error if unknown."""
     if name not in params:
-        raise ParameterError(f"Unknown parameter '{name}' in --set. Known parameters: "
-                             f"{', '.join(sorted(params.as_dict()))}.")
+        from ..params import unknown_parameter
+
+        raise ParameterError(unknown_parameter(name, params.as_dict(), where=" in --set"))
     if not isinstance(text, str):
         return text
     try:
