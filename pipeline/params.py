@@ -361,8 +361,16 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
         user_values, user_sections = _flatten(_read_toml(path), path)
         for name, value in user_values.items():
             if name not in values:
-                raise ParameterError(f"Parameter file '{path}': unknown parameter '{name}' in "
-                                     f"[{user_sections[name]}]. Known parameters: {', '.join(sorted(values))}.")
+                raise ParameterError(unknown_parameter(name, values, what=f"Parameter file '{path}': unknown parameter",
+                                                       where=f" in [{user_sections[name]}]"))
+            if isinstance(value, str) and not isinstance(values[name], str):
+                # m_p = "8.0" was read as 8.0 without a word, though the schema asks for a number
+                try:
+                    fix = f"write it without the quotes: {name} = {float(value):g}"
+                except ValueError:
+                    fix = f"give a number in SI units, e.g. {name} = {values[name]!r}"
+                raise ParameterError(f"Parameter file '{path}': {name} = {value!r} is text in quotes, and {name} is "
+                                     f"a number; {fix}.")
             if user_sections[name] != section_of[name]:
                 raise ParameterError(f"Parameter file '{path}': '{name}' belongs in [{section_of[name]}], "
                                      f"not [{user_sections[name]}].")

@@ -1,4 +1,5 @@
 import math
+import re
 
 import pytest
 
@@ -36,6 +37,21 @@ def test_unknown_and_invalid_parameters(tmp_path):
         load_params(f)
     with pytest.raises(ParameterError, match="Unknown parameter 'nope'"):
         load_params(overrides={"nope": 1})
+    f.write_text("[piston]\nm_pp = 8.5\n")
+    with pytest.raises(ParameterError, match=r"unknown parameter 'm_pp' in \[piston\]\. Did you mean m_p\? Known"):
+        load_params(f)
+
+
+@pytest.mark.parametrize("text, fix", [('"8.0"', "write it without the quotes: m_p = 8"),
+                                       ('"heavy"', "give a number in SI units, e.g. m_p = 7.93")])
+def test_a_number_written_as_text_in_the_file_is_refused(tmp_path, text, fix):
+    # m_p = "8.0" was taken as 8.0 without a word (session 18's review); --set values are text and stay so
+    f = tmp_path / "drill.toml"
+    f.write_text(f"[piston]\nm_p = {text}\n")
+    with pytest.raises(ParameterError, match=rf"drill\.toml': m_p = '\w+(\.0)?' is text in quotes, and m_p is a number; "
+                                             rf"{re.escape(fix)}\."):
+        load_params(f)
+    assert load_params(overrides={"m_p": "8.0"}).m_p == 8.0
 
 
 def test_params_pickle_round_trip():
