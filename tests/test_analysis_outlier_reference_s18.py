@@ -53,3 +53,20 @@ def test_alternating_drill_is_not_called_off_level(audit):
     v = res.cycles.impact_velocity_m_s.to_numpy()
     assert np.ptp(v[4:]) / v.mean() > 0.012                # it alternates by 1.4 %
     assert not any("off the level" in m or "off the steady level" in m for m in messages), messages
+
+
+def test_many_interior_outliers_keep_each_checks_own_cycles():
+    # every second cycle 1.5 % low is an alternation (named by its own check), not a few disturbed cycles
+    i = np.arange(19)
+    v = np.where((i % 2 == 1) & (i >= 3), 0.985, 1.0) * 12.0          # 8 of 19 cycles (seed 6 point 53)
+    v[0] *= 0.97                                  # and a start-up cycle
+    period = np.full(19, 24.5e-3)
+    assert _reference_cycles(v, period) is None   # though 10 of the 19 cycles would remain
+
+
+def test_alternating_drill_at_51k2_is_not_called_off_level(audit):
+    sim = simulate_point(audit, 6, 53)
+    res, messages = analyse_point(audit, sim, 6, 53, 0.0, decimate=4)
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(sim.summary["impact_velocity_m_s"]["mean"],
+                                                                      rel=1e-3)
+    assert not any("in the middle of the recording" in m for m in messages), messages

@@ -1564,16 +1564,19 @@ def _reference_cycles(v: np.ndarray, period: np.ndarray) -> np.ndarray | None:
     Each check's cycles are judged against an interval that the other check's cycles do not widen:
     a mistimed strike near the end, taken for a shut-down, otherwise hid one in the middle and was
     hidden by it (the what-if audit's seed 6 point 56 at 51.2 kHz: four strikes 0.8-1.25 ms late, the
-    mean impact velocity −1.7 % without a warning). None (each check's own cycles) where that leaves
-    fewer than half of the cycles: the cycles are then not one level with a few disturbed ones (a
-    drill alternating between two impact velocities, seed 23 point 16: 9.68 / 9.82 m/s), and the
-    remaining ones' interval would be one of the levels' alone.
+    mean impact velocity −1.7 % without a warning). None (each check's own cycles) where more than a
+    quarter of the cycles are interior outliers or fewer than half remain: the cycles are then not one
+    level with a few disturbed ones (a drill alternating between two impact velocities, which
+    :func:`_check_alternation` names: seed 23 point 16, 9.68 / 9.82 m/s; seed 6 point 53 at 51.2 kHz,
+    every second cycle −1.5 %), and the remaining ones' interval would be one of the levels' alone.
     """
     lead, trail = transient_runs([v, period])
+    interior = interior_outliers([v, period])[0]
     ref = np.zeros(v.size, dtype=bool)
     ref[lead:v.size - trail] = True
-    ref[interior_outliers([v, period])[0]] = False
-    return ref if 2 * int(ref.sum()) >= v.size and ref.sum() >= 3 else None
+    ref[interior] = False
+    few = 4 * interior.size <= v.size and 2 * int(ref.sum()) >= v.size
+    return ref if few and ref.sum() >= 3 else None
 
 
 def _check_outliers(res: AnalysisResult) -> None:
