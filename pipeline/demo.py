@@ -31,7 +31,7 @@ from pathlib import Path
 
 from ._words import count
 from ._output import TEMP_NAME_CHARS, check_output, remove_path
-from .errors import DrillprocError
+from .errors import DrillprocError, FormatError
 
 logger = logging.getLogger("drillproc")
 
@@ -65,12 +65,14 @@ class DemoStepError(DemoError):
         for name in sorted({str(recording), str(recording.resolve())}, key=len, reverse=True):   # longest first
             message = message.replace(name, str(sample))
         where = "" if str(sample) in message else f" on the sample '{sample}'"
-        super().__init__(
-            f"the demo stopped at its {step} step{where}: {message.rstrip()} "
-            "drillproc demo runs every step with its defaults and has none of their options (--format, --channel, "
-            f"--unit, --ambient, --fs, --params, --set, ...): run the steps yourself, 'drillproc ingest {sample} "
-            "--channel P1=<source name> ... -o REC.h5', then 'drillproc analyse REC.h5 -o DIR' and 'drillproc report --measured DIR "
-            "-o REPORT', or give the ingested recording back to 'drillproc demo --sample REC.h5'.")
+        advice = (" drillproc demo runs every step with its defaults and has none of their options (--format, "
+                  f"--channel, --unit, --ambient, --fs, --params, --set, ...): run the steps yourself, 'drillproc ingest "
+                  f"{sample} --channel P1=<source name> ... -o REC.h5', then 'drillproc analyse REC.h5 -o DIR' and "
+                  "'drillproc report --measured DIR -o REPORT', or give the ingested recording back to 'drillproc demo "
+                  "--sample REC.h5'.")
+        if isinstance(cause, FormatError) and "--format" not in message:
+            advice = ""     # a missing, empty or cut file: no option of the steps helps (session 18's review)
+        super().__init__(f"the demo stopped at its {step} step{where}: {message.rstrip()}{advice}")
         self.step = step
         self.cause = cause
         self.exit_code = getattr(cause, "exit_code", DrillprocError.exit_code)

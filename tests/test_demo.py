@@ -172,6 +172,19 @@ def test_a_failed_step_names_the_sample_and_the_commands_that_have_the_options(
     assert not (tmp_path / "d").exists() and sample.is_file()
 
 
+@pytest.mark.parametrize("content, advice", [(b"", False), (b"hello\nworld\n", True)])
+def test_an_unreadable_sample_gets_the_options_advice_only_where_an_option_helps(tmp_path, monkeypatch, content,
+                                                                                 advice):
+    """An empty sample drew the --channel advice, which no option of the steps could act on (session 18)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.txt").write_bytes(content)
+    line = _one_line_error(CliRunner().invoke(main, ["demo", "--sample", "s.txt", "-o", "d", "--no-pdf"]))
+    assert "the demo stopped at its ingest step" in line
+    assert ("is empty (0 bytes)" in line) != advice and ("Name one with --format" in line) == advice
+    assert ("has none of their options" in line) == advice, line
+    assert not (tmp_path / "d").exists()
+
+
 def test_demo_smoke_on_a_short_cut(tmp_path, monkeypatch, short_sample):
     monkeypatch.chdir(tmp_path)
     runner = CliRunner()
