@@ -40,8 +40,10 @@ def _source(summary: dict) -> tuple[str, str]:
     orig = src.get("original_source") or {}
     if orig.get("source_file"):
         return str(orig["source_file"]), str(orig.get("source_sha256") or "")
+    # a simulation's row carries its simulation.h5's sha256, as the analysis of that file does: the two
+    # rows are linked by it (the simulation's was empty)
     if orig.get("generator"):
-        return str(orig["generator"]), ""
+        return str(orig["generator"]), str(src.get("sha256") or "")
     return Path(str(src.get("file", ""))).name, str(src.get("sha256") or "")
 
 

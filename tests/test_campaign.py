@@ -64,6 +64,18 @@ def test_rows_follow_the_summaries(results):
     assert table["parameter_sources"][2] == "run: duration=0.3"          # the simulation's run setting
 
 
+def test_a_simulation_and_its_analysis_share_the_recordings_sha256(results, tmp_path):
+    # the simulation's row had an empty source_sha256, so it could not be linked to the analysis of its
+    # simulation.h5 (session 18's review)
+    with pipeline.read(results / "sim" / "simulation.h5") as rec:
+        analyse(rec, sensitivity=False, source_path=results / "sim" / "simulation.h5").write(tmp_path / "an",
+                                                                                            figures=False)
+    table = collect([results / "sim", tmp_path / "an"])
+    from pipeline.recording import file_sha256
+
+    assert list(table["source_sha256"]) == [file_sha256(results / "sim" / "simulation.h5")] * 2
+
+
 def test_cli_writes_a_labelled_csv_and_refuses_to_overwrite(results, tmp_path):
     out = tmp_path / "campaign.csv"
     args = ["collect", str(results / "run_16MPa"), str(results / "sim"), "-o", str(out)]
