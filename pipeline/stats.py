@@ -140,7 +140,9 @@ def describe(values) -> dict:
     v = v[np.isfinite(v)]
     n = int(v.size)
     if n == 0:
-        return {"mean": 0.0, "std": 0.0, "ci95": None, "n": 0, "min": 0.0, "max": 0.0,
+        # null, not 0.0: a simulation whose spool never reached a stop reported a valve impact velocity
+        # of "mean": 0.0 m/s, which a script reads as a measured value (sweep.csv had NaN)
+        return {"mean": None, "std": None, "ci95": None, "n": 0, "min": None, "max": None,
                 "lag1_autocorrelation": None, "n_effective": 0.0}
     mean = float(v.mean())
     std = float(v.std(ddof=1)) if n > 1 else 0.0
@@ -275,6 +277,6 @@ def stat_mean(stat) -> float:
     float
         Its ``mean``, in its unit.
     """
-    if not isinstance(stat, dict) or stat.get("n", 1) == 0:
+    if not isinstance(stat, dict) or stat.get("n", 1) == 0 or stat.get("mean") is None:
         return math.nan
     return float(stat.get("mean", math.nan))

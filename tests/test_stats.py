@@ -146,3 +146,20 @@ def test_equal_values_have_no_autocorrelation():
     d = describe([0.1] * 50)
     assert d["lag1_autocorrelation"] is None and d["n_effective"] == 50.0
     assert d["ci95"][1] - d["ci95"][0] == pytest.approx(0.0, abs=1e-15)
+
+
+@pytest.mark.parametrize("values", [[], [math.nan, math.inf]])
+def test_no_values_give_null_not_zero(values):
+    """A simulation whose spool never reached a stop read "valve_impact_velocity_m_s": {"mean": 0.0,
+    "n": 0} in summary.json, a plausible value to a script (session 18's review)."""
+    import jsonschema
+
+    from pipeline._resources import load_schema
+    from pipeline.stats import stat_mean
+
+    s = describe(values)
+    assert s["n"] == 0 and s["ci95"] is None
+    assert s["mean"] is None and s["std"] is None and s["min"] is None and s["max"] is None
+    assert math.isnan(stat_mean(s))
+    schema = load_schema("summary")
+    jsonschema.validate(s, {"$defs": schema["$defs"], "$ref": "#/$defs/stat"})
