@@ -285,6 +285,51 @@ def unknown_parameter(name, known, *, what: str = "Unknown parameter", where: st
     return f"{what} '{name}'{where}.{hint} Known parameters: {', '.join(sorted(known))}."
 
 
+#: A parameter more than this factor from its shipped value is warned of as a likely unit slip: a
+#: value in mm given as m is 1000 × off, MPa as Pa 1e-6 ×, bar 1e-5 ×, L/min 6e4 ×, while drills of
+#: one class differ by a few times at most (the what-if audit draws within 0.6-1.6 × for most, K_rock
+#: 2e8-1e9 N/m about the 4.3e8 shipped). The [simulation] run settings (duration, rtol, seed, ...)
+#: vary by design and are not judged; nor is a parameter shipped as 0.
+SCALE_WARN_FACTOR = 30.0
+
+
+def implausible_scale(params: "DrillParams", names=None) -> list[str]:
+    """Messages for the parameters of ``params`` (all, or ``names``) more than
+    :data:`SCALE_WARN_FACTOR` from their shipped value, with the unit they are given in.
+
+    ``simulate --set delta=0.1`` (a clearance of 0.1 mm typed in mm, 1000 × the 1e-4 m shipped) ran
+    without a word and gave physical-looking results (session 18's review).
+    """
+    shipped = _shipped()
+    units = parameter_units()
+    out = []
+    for name in sorted(names if names is not None else params.as_dict()):
+        value, ref = params._values.get(name), shipped._values.get(name)
+        if shipped._section_of.get(name) == "simulation" or any(
+                isinstance(x, bool) or not isinstance(x, (int, float)) for x in (value, ref)):
+            continue
+        if ref == 0 or value == 0 or not (math.isfinite(value) and math.isfinite(ref)):
+            continue
+        ratio = abs(value / ref)
+        if 1.0 / SCALE_WARN_FACTOR <= ratio <= SCALE_WARN_FACTOR:
+            continue
+        unit = units.get(name, "")
+        out.append(f"{name} = {value:g} {unit} is {ratio:.3g} × its shipped value {ref:g} {unit}. Parameters are "
+                   f"in SI units ({unit}): a value in mm, MPa, bar or L/min is off by 1e3, 1e6, 1e5 or 6e4. "
+                   "Check it.")
+    return out
+
+
+_SHIPPED = []
+
+
+def _shipped() -> "DrillParams":
+    """The shipped defaults, read once."""
+    if not _SHIPPED:
+        _SHIPPED.append(load_params())
+    return _SHIPPED[0]
+
+
 #: an entry of ``DrillParams.sources`` made by :meth:`DrillParams.replace`: "<label>: name=value, ..."
 _CHANGE_ENTRY = re.compile(r"^[\w\- ]+: [A-Za-z_]\w*=")
 

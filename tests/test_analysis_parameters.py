@@ -75,3 +75,32 @@ def test_a_mistyped_set_name_suggests_the_close_one(tmp_path, args, hint):
     assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1, r.output
     assert hint in r.output and r.output.index(hint) < r.output.index("Known parameters:"), r.output
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.filterwarnings("always::pipeline.errors.DrillprocWarning")   # as outside pytest: shown, not raised
+def test_a_value_in_the_wrong_unit_is_warned_of(tmp_path):
+    """``simulate --set delta=0.1`` (0.1 mm typed as m, 1000 × the shipped clearance) ran without a
+    word and gave physical-looking results (session 18's review); the same for analyse."""
+    r = CliRunner().invoke(main, ["simulate", "--set", "delta=0.1", "--duration", "0.3", "-o", str(tmp_path / "s")])
+    assert r.exit_code == 0, r.output
+    said = json.loads((tmp_path / "s" / "summary.json").read_text())["warnings"]
+    assert any(w.startswith("delta = 0.1 m is 1e+03 × its shipped value 0.0001 m") for w in said), said
+    r = CliRunner().invoke(main, ["analyse", str(SAMPLE), "--no-figures", "--no-sensitivity", "--set", "m_p=7930",
+                                  "-o", str(tmp_path / "a")])
+    said = json.loads((tmp_path / "a" / "summary.json").read_text())["warnings"]
+    assert any("m_p = 7930 kg is 1e+03 × its shipped value 7.93 kg" in w for w in said), said
+    # values within the factor, and the run settings, are not judged
+    from pipeline.params import implausible_scale
+
+    assert implausible_scale(load_params(overrides={"delta": 8e-5, "K_rock": 1e9, "duration": 60.0,
+                                                    "rtol": 1e-9})) == []
+    assert implausible_scale(load_params(overrides={"P_in": 20.0})) != []
+
+
+def test_a_clean_simulation_records_no_warnings_as_an_empty_list():
+    from pipeline.sim import simulate
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim = simulate(duration=0.3)
+    assert sim.summary["warnings"] == []

@@ -147,7 +147,8 @@ def test_runs_with_warnings_are_counted(results, tmp_path):
     s["warnings"] = ["run.h5: the first 3 cycles ... lie off the steady level", "run.h5: P2 reads ..."]
     (d / "summary.json").write_text(json.dumps(s))
     table = collect([results / "run_16MPa", d, results / "sim"])
-    assert table["n_warnings"][0] == 0 and table["n_warnings"][1] == 2 and pd.isna(table["n_warnings"][2])
+    # a clean simulation's summary records its warnings as [] since session 18 (the key was absent)
+    assert list(table["n_warnings"]) == [0, 2, 0]
     out = tmp_path / "t.csv"
     r = CliRunner().invoke(main, ["collect", str(d), str(results / "run_16MPa"), "-o", str(out)])
     assert r.exit_code == 0, r.output

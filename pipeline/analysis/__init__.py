@@ -24,7 +24,7 @@ from .._commit import source_commit
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
 from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning
-from ..params import parameter_files
+from ..params import implausible_scale, parameter_files
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA, VALVE_SWING_MIN_REL,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL, TRANSIENT_MATERIAL_MIN_REL,
@@ -881,6 +881,8 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
     _check_unread_settings(res, (options or {}).get("set"))
+    for note in implausible_scale(params, ANALYSIS_PARAMETERS):     # a likely unit slip in --set or --params
+        _warn(res.summary["warnings"], f"{res.summary['source']['file']}: {note}", stacklevel=3)
     _check_transient(res)
     _check_outliers(res)
     _check_level_shift(res)
