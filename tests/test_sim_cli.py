@@ -34,7 +34,10 @@ def test_simulate_writes_recording_and_summary(tmp_path):
     assert (out / "cycles.csv").read_text().splitlines()[0] == SYNTHETIC_CSV_LINE
     cycles = pd.read_csv(out / "cycles.csv", comment="#")
     assert len(cycles) == s["n_cycles"]
-    assert np.mean(cycles["impact_velocity_m_s"]) == pytest.approx(s["impact_velocity_m_s"]["mean"], rel=1e-12)
+    # 9 significant digits, as analyse's cycles.csv
+    assert np.mean(cycles["impact_velocity_m_s"]) == pytest.approx(s["impact_velocity_m_s"]["mean"], rel=1e-8)
+    assert all(len(c.lstrip("-").replace(".", "").lstrip("0").split("e")[0]) <= 9
+               for c in (out / "cycles.csv").read_text().splitlines()[2].split(","))
     np.testing.assert_allclose(cycles["impact_power_w"], cycles["impact_energy_j"] / cycles["period_s"])
     # every cycle starts and ends on a strike of the recording (to one sample)
     for t in np.concatenate([cycles["start_time_s"], cycles["end_time_s"]]):
@@ -88,6 +91,20 @@ def test_sweep_with_joined_keys_writes_csv(tmp_path):
     assert all(35 < float(r_["impact_frequency_hz"]) < 50 for r_ in rows)
     assert (out / "sweep_velocities.png").exists() and (out / "sweep_pressures.png").exists()
     assert "d_1=0.017 m, d_2=0.017 m: v " in r.output       # labels (and legends) name the SI unit
+    # each run's summary is kept, so the sweep can be tabulated with its intervals (session 18's review:
+    # a sweep kept no per-run record, and drillproc collect refused it)
+    runs = sorted((out / "runs").iterdir())
+    assert [d.name for d in runs] == ["run_01", "run_02"]
+    from pipeline.campaign import collect
+
+    table = collect(runs)
+    assert list(table["kind"]) == ["simulation"] * 2 and table["impact_velocity_ci95_low_m_s"].notna().all()
+    for r_, t in zip(rows, table.itertuples()):
+        assert float(r_["impact_velocity_m_s"]) == pytest.approx(t.impact_velocity_m_s, rel=1e-5)   # 6 digits
+        assert float(r_["impact_frequency_hz"]) == pytest.approx(t.impact_frequency_hz, rel=1e-5)
+    assert [json.loads((d / "summary.json").read_text())["parameters"]["d_2"] for d in runs] == [0.017, 0.019]
+    r = CliRunner().invoke(main, ["collect", str(out), "-o", str(tmp_path / "t.csv")])
+    assert r.exit_code == 2 and f"drillproc collect {out / 'runs'}/*" in r.output, r.output
 
 
 def test_sweep_where_every_run_fails_writes_nothing(tmp_path):
@@ -109,6 +126,7 @@ def test_sweep_with_a_failed_run_keeps_its_row_and_exits_non_zero(tmp_path):
         rows = list(csv.DictReader(fh))
     assert rows[0]["run_status"] == "ok" and 40 < float(rows[0]["impact_frequency_hz"]) < 45
     assert rows[1]["run_status"].startswith("failed: The piston never struck") and rows[1]["impact_velocity_m_s"] == "nan"
+    assert [d.name for d in (out / "runs").iterdir()] == ["run_01"]      # a failed run has no summary
 
 
 @pytest.mark.parametrize("workers", ["0", "-3"])

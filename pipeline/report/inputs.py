@@ -334,6 +334,9 @@ def other_output(directory: Path) -> str | None:
     """
     directory = Path(directory)
     if (directory / "sweep.csv").is_file():
+        if (directory / "runs").is_dir():
+            return (f"is the output of drillproc sweep: its runs' summaries are in {directory / 'runs'} "
+                    f"(drillproc collect {directory / 'runs'}/*)")
         return "is the output of drillproc sweep (its runs are the rows of sweep.csv; it keeps no run directories)"
     if (directory / "report.json").is_file():
         return "is the output of drillproc report"

@@ -23,7 +23,7 @@ from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
 from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError
-from ..params import DrillParams, load_params
+from ..params import DrillParams, implausible_scale, load_params
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso
 from . import cycles as cyc
 from . import model as m
@@ -218,7 +218,8 @@ class SimulationResult:
         out_dir = Path(out_dir)
         with atomic_dir(out_dir, force=force) as tmp:
             self.recording.write(tmp / "simulation.h5")
-            write_csv_table(self.cycles_frame(), tmp / "cycles.csv", synthetic=True)
+            # 9 significant digits, as analyse's cycles.csv (was 17: 31204721.48664446 Pa)
+            write_csv_table(self.cycles_frame(), tmp / "cycles.csv", synthetic=True, float_format="%.9g")
             # the summary describes the recording written beside it: its checksum
             summary = {**self.summary, "source": {**self.summary["source"],
                                                   "sha256": file_sha256(tmp / "simulation.h5")}}
@@ -261,6 +262,9 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     SimulationResult
     """
     P = resolve_params(params, overrides)
+    scale_notes = implausible_scale(P)        # a likely unit slip, warned of before the run
+    for note in scale_notes:
+        warnings.warn(note, DrillprocWarning, stacklevel=2)
     duration = float(P.duration if duration is None else duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ParameterError(f"Invalid duration {duration!r} s: it must be a positive number of seconds.")
@@ -314,10 +318,10 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     result.summary = _summary(P, table, k, stats, res, duration, method, rtol,
                               float(result.recording.header["transient_discarded_s"]))
     notes = regime_warnings(P, table, k, res)
-    if notes:
-        result.summary["warnings"] = notes
-        for note in notes:
-            warnings.warn(note, DrillprocWarning, stacklevel=2)
+    for note in notes:
+        warnings.warn(note, DrillprocWarning, stacklevel=2)
+    # always a list, as in an analysis's summary: a clean run has [] (was no key at all)
+    result.summary["warnings"] = scale_notes + notes
     return result
 
 

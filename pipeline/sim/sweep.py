@@ -157,10 +157,14 @@ class SweepResult:
                 f" ({ok} ok, {len(self.rows) - ok} failed)>")
 
     def write(self, out_dir, force: bool = False) -> Path:
-        """Write ``sweep.csv`` and the figures ``sweep_velocities.png``, ``sweep_pressures.png``.
+        """Write ``sweep.csv``, the figures ``sweep_velocities.png``, ``sweep_pressures.png``, and
+        ``runs/run_NN/summary.json`` for each successful run (NN its row in ``sweep.csv``, from 01).
 
         Refuses (nothing written) when every run failed. A failed run keeps its row, with empty
-        metrics and the reason in ``run_status``.
+        metrics and the reason in ``run_status``, and has no run directory. Each run's summary is
+        that of ``drillproc simulate`` (parameters, their sources, drillproc version and commit,
+        per-cycle statistics and intervals, warnings), so ``drillproc collect DIR/runs/*`` tabulates
+        the sweep with its intervals; its recording is not kept (``source.file`` says so).
         """
         if not any(self.success):
             from .simulate import SimulationError
@@ -182,8 +186,30 @@ class SweepResult:
                 for i, (row, ok, msg) in enumerate(zip(self.rows, self.success, self.messages)):
                     w.writerow([row[n] for n in self.names] + [_fmt(row[c]) for c in METRIC_COLUMNS]
                                + [self.status(i) if ok else f"failed: {msg}"])
+            self._write_runs(tmp)
             self.plot(tmp)
         return Path(out_dir)
+
+    def _write_runs(self, tmp: Path) -> None:
+        """``runs/run_NN/summary.json`` of each successful run (the sweep kept no per-run record, and
+        ``drillproc collect`` could not read a sweep: session 18's review)."""
+        import json
+
+        from .._resources import validate
+
+        width = max(2, len(str(len(self.rows))))
+        for i, summary in enumerate(self.summaries):
+            if not (i < len(self.success) and self.success[i]) or not summary:
+                continue
+            name = f"run_{i + 1:0{width}d}"
+            summary = {**summary, "source": {**summary["source"], "sha256": None,
+                                             "file": f"not kept (drillproc sweep, row {i + 1} of sweep.csv)"}}
+            validate(summary, "summary", what=f"Sweep run {name} summary")
+            run_dir = tmp / "runs" / name
+            run_dir.mkdir(parents=True)
+            with open(run_dir / "summary.json", "w", encoding="utf-8") as fh:
+                json.dump(summary, fh, indent=2, allow_nan=False)
+                fh.write("\n")
 
     def warnings(self, i: int) -> list[str]:
         """The warnings of run ``i`` (a double strike, a fluttering spool, ...: its summary's)."""
