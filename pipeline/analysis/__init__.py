@@ -1026,10 +1026,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     if fs < AUDITED_MIN_FS:
         _warn(notices, f"{where}: recorded at {fs / 1e3:.4g} kHz, below the {AUDITED_MIN_FS / 1e3:.4g} kHz down to "
                        "which the strike rules were audited on the simulator's what-if points; at 51.2 kHz that "
-                       "audit found 5-6 % of the points off by more than 0.1 % in impact velocity with no other "
-                       "warning, nearly all by up to 0.4 % with every strike within 1-2 samples (one in 1,220 "
-                       "rows by 0.9 %, a strike 48 samples off). Check the strikes on the figures, or record at "
-                       "102.4 kHz or more (204.8 kHz, as the paper).")
+                       "audit found 5-6 % of the points off by 0.1-0.4 % in impact velocity with no other "
+                       "warning, every strike within 1-2 samples (1,710 rows). Check the strikes on the figures, "
+                       "or record at 102.4 kHz or more (204.8 kHz, as the paper).")
     _check_hum({"P1": p1, "P2": p2_raw}, fs, detection.period_s, where, notices)
     n_amb, n_miss = (int(detection.thresholds.get(k, 0)) for k in ("p1_kink_ambiguous", "p1_kink_missing"))
     # strikes where P1 does not swing (a dead sensor, warned of below) have no kink to find

@@ -561,7 +561,9 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     p1 : ndarray, shape (n_samples,), optional
         Front-chamber gauge pressure, Pa (outliers removed). If given, strikes whose rear chamber
         sits at the cavitation floor before the spike are timed from P1's expansion kink
-        (:func:`front_chamber_timing`); without it the detection is P2 only.
+        (:func:`front_chamber_timing`), as :func:`pipeline.analysis.analyse` does; without it the
+        detection is P2 only, the paper's rule, and those strikes are late by the void's collapse
+        (92-95 samples, 0.45 ms, on the bundled sample: several % in impact velocity).
     overwrite : bool
         Replace P2's outliers in ``p2`` itself (an array the caller owns) instead of a copy.
 
