@@ -611,3 +611,13 @@ def test_the_systematic_uncertainty_is_set_beside_the_error(tmp_path, monkeypatc
     build_report(tmp_path / "measured", tmp_path / "simulated", tmp_path / "out2", pdf=False)
     assert "Systematic" not in (tmp_path / "out2" / "table2.md").read_text()
     assert json.loads((tmp_path / "out2" / "report.json").read_text())["systematic_note"] == ""
+
+
+def test_power_is_shown_to_the_watt_its_interval_supports():
+    # "18443.3 W" beside a 95 % half-width of 76 W (session 18's review)
+    from pipeline.report.table2 import fmt, row_decimals
+
+    assert row_decimals("W", (18367.0, 18519.0)) == 0
+    assert fmt(18443.31, "W", row_decimals("W", (18367.0, 18519.0))).replace(",", "").startswith("18443")
+    assert "." not in fmt(18443.31, "W", row_decimals("W", (18367.0, 18519.0)))
+    assert row_decimals("W", (18443.0, 18444.0)) == 2                  # a narrow interval still adds them (±0.5 W)

@@ -52,7 +52,7 @@ METHOD_NOTE = ("Quantities: impact velocity = −v_p just before each strike, v_
                "power (energy / period).")
 
 #: Decimals shown in table2.md / the HTML per unit (the CSV keeps full precision).
-DECIMALS = {"m/s": 2, "J": 2, "Hz": 2, "W": 1}
+DECIMALS = {"m/s": 2, "J": 2, "Hz": 2, "W": 0}   # W: a 95 % half-width of tens of W (was 1: "18443.3 W")
 
 
 def error_rate_pct(measured: float, simulated: float) -> float:
