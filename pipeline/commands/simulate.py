@@ -1,4 +1,4 @@
-"""``drillproc simulate``: run the reference simulator and write simulation.h5 + summary.json."""
+"""``drillproc simulate``: run the reference simulator and write simulation.h5, summary.json and cycles.csv."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from ..cli import common_options
 @click.option("--force", is_flag=True, help="Overwrite an existing output directory.")
 @common_options
 def command(params_file, assignments, duration, method, rtol, keep_transient, out_dir, force):
-    """Simulate the percussion unit (synthetic data) and write DIR/simulation.h5 and DIR/summary.json."""
+    """Simulate the percussion unit (synthetic data) and write DIR/simulation.h5, summary.json, cycles.csv."""
     from .._output import check_output
     from ..params import parse_overrides
     from ..sim.simulate import SimulationError, resolve_params, simulate

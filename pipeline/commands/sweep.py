@@ -20,7 +20,7 @@ from ..cli import common_options
 @click.option("--force", is_flag=True, help="Overwrite an existing output directory.")
 @common_options
 def command(params_file, assignments, duration, workers, out_dir, force):
-    """Simulate each parameter combination; write DIR/sweep.csv and overlay figures."""
+    """Simulate each parameter combination; write DIR/sweep.csv, DIR/runs/run_NN/summary.json and overlay figures."""
     from .._output import check_output
     from ..sim.sweep import parse_sweep_sets, sweep
 
