@@ -66,10 +66,10 @@ class DemoStepError(DemoError):
             message = message.replace(name, str(sample))
         where = "" if str(sample) in message else f" on the sample '{sample}'"
         advice = (" drillproc demo runs every step with its defaults and has none of their options (--format, "
-                  f"--channel, --unit, --ambient, --fs, --params, --set, ...): run the steps yourself, 'drillproc ingest "
-                  f"{sample} --channel P1=<source name> ... -o REC.h5', then 'drillproc analyse REC.h5 -o DIR' and "
-                  "'drillproc report --measured DIR -o REPORT', or give the ingested recording back to 'drillproc demo "
-                  "--sample REC.h5'.")
+                  "--channel, --unit, --ambient, --fs, --params, --set, ...): run the steps yourself, 'drillproc "
+                  f"ingest {sample} --channel P1=<source name> ... -o REC.h5', then 'drillproc analyse REC.h5 -o DIR' "
+                  "and 'drillproc report --measured DIR -o REPORT', or give the ingested recording back to "
+                  "'drillproc demo --sample REC.h5'.")
         if isinstance(cause, FormatError) and "--format" not in message:
             advice = ""     # a missing, empty or cut file: no option of the steps helps (session 18's review)
         super().__init__(f"the demo stopped at its {step} step{where}: {message.rstrip()}{advice}")

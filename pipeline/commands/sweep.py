@@ -14,7 +14,8 @@ from ..cli import common_options
               help="Values of one parameter (SI); join names with + to vary them together, "
                    "e.g. d_1+d_2=0.017,0.018,0.019. Several --set form their product.")
 @click.option("--duration", type=float, default=None, help="Simulated time per run in s (default 1.0).")
-@click.option("--workers", type=click.IntRange(min=1), default=None, help="Processes (default: 2, fewer on a one-core machine or for fewer runs).")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Processes (default: 2, fewer on a one-core machine or for fewer runs).")
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
               help="Output directory (must not exist unless --force).")
 @click.option("--force", is_flag=True, help="Overwrite an existing output directory.")

@@ -1098,8 +1098,9 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         if len(hits) > 1:
             raise ChannelError(f"--channel {canon}={wanted}: ambiguous, matches "
                                f"{', '.join(_numbered(columns, hits))}. "
-                               + (f"They share the label: choose one by its number, e.g. --channel {canon}=#{hits[0] + 1}."
-                                  if _shared_label(columns, hits) else "Use the full label."))
+                               + ("They share the label: choose one by its number, e.g. "
+                                  f"--channel {canon}=#{hits[0] + 1}." if _shared_label(columns, hits)
+                                  else "Use the full label."))
         if hits[0] in used:
             raise ChannelError(f"--channel: column '{columns[hits[0]].label}' is mapped twice "
                                f"({used[hits[0]]} and {canon}).")
