@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ._output import atomic_file, write_csv_table
 from .errors import ArgumentError, FormatError
+from .report import ingest_warnings
 
 #: table columns in order (units in the names)
 COLUMNS = (
@@ -45,12 +46,6 @@ def _source(summary: dict) -> tuple[str, str]:
     if orig.get("generator"):
         return str(orig["generator"]), str(src.get("sha256") or "")
     return Path(str(src.get("file", ""))).name, str(src.get("sha256") or "")
-
-
-def _ingest_warnings(summary: dict) -> list:
-    """The warnings issued reading the analysed export (at ingest, or by analyse reading it directly)."""
-    orig = (summary.get("source") or {}).get("original_source") or {}
-    return list(orig.get("warnings") or [])
 
 
 def summary_row(summary: dict, directory) -> dict:
@@ -116,7 +111,7 @@ def summary_row(summary: dict, directory) -> dict:
         # warnings analyse issued (summary.warnings: start-up cycles, offsets, unit mix-ups, ...) and
         # those of reading the export (source.original_source.warnings: a file cut short, ...); empty
         # where the summary does not record them (a simulation)
-        "n_warnings": (len(summary["warnings"]) + len(_ingest_warnings(summary))
+        "n_warnings": (len(summary["warnings"]) + len(ingest_warnings(summary))
                        if isinstance(summary.get("warnings"), list) else None),
         # the part of the recording analysed (analyse --start/--stop); empty: all of it
         "window_start_s": summary.get("window", {}).get("start_s"),

@@ -9,6 +9,7 @@ a user file only needs the values it changes.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 import sys
@@ -320,14 +321,10 @@ def implausible_scale(params: "DrillParams", names=None) -> list[str]:
     return out
 
 
-_SHIPPED = []
-
-
+@functools.lru_cache(maxsize=1)
 def _shipped() -> "DrillParams":
-    """The shipped defaults, read once."""
-    if not _SHIPPED:
-        _SHIPPED.append(load_params())
-    return _SHIPPED[0]
+    """The shipped defaults, read once (DrillParams is immutable)."""
+    return load_params()
 
 
 #: an entry of ``DrillParams.sources`` made by :meth:`DrillParams.replace`: "<label>: name=value, ..."

@@ -23,8 +23,8 @@ from scipy.ndimage import maximum_filter1d
 from .._commit import source_commit
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
-from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning
-from ..params import implausible_scale, parameter_files
+from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError
+from ..params import implausible_scale, parameter_files, parse_assignment
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
 from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA, VALVE_SWING_MIN_REL,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL, TRANSIENT_MATERIAL_MIN_REL,
@@ -1465,13 +1465,11 @@ def _check_unread_settings(res: AnalysisResult, assignments) -> None:
     ``analyse --set duration=5 --set seed=3`` was taken without a word, and ``parameter_sources``
     listed them as if they had shaped the results.
     """
-    from ..params import parse_assignment
-
     names = []
     for item in assignments or ():
         try:
             name = parse_assignment(item)[0]
-        except Exception:               # already refused by load_params if malformed
+        except ParameterError:          # already refused by load_params if malformed
             continue
         names += [n for n in name.split("+") if n not in ANALYSIS_PARAMETERS and n not in names]
     if names:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib
 import warnings
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 from ..errors import ArgumentError, DataError, DrillprocWarning, FormatError
@@ -273,15 +273,10 @@ def read(path, format: str | None = None, **options):
                                 "to change its mapping, units or rate.")
     if format is not None and not Path(path).exists():
         raise FormatError(f"File '{path}' does not exist.")
-    with forced_format(path, format) if format is not None else _nothing():
+    with forced_format(path, format) if format is not None else nullcontext():
         if name == "drillproc-h5":
             return _module(name).read(path, **options)  # its ingest's warnings are in its provenance
         return _read_export(path, name, options)
-
-
-@contextmanager
-def _nothing():
-    yield
 
 
 def _read_export(path, name: str, options: dict):
