@@ -233,6 +233,8 @@ def test_report_says_which_criterion_timed_the_strikes(tmp_path):
     caption = figure[figure.index("<figcaption>"):figure.index("</figcaption>")]
     assert "rear-chamber pressure spike at the rebound" not in caption
     assert f"{N_CYCLES - 2} by the front-chamber (P1) expansion kink" in caption
+    # and the departure from the paper's P2-only rule is said where it applies (session 18's review)
+    assert "a deviation from the paper&#x27;s rule, which times every strike from the P2 spike" in cycles
 
 
 def test_other_quantities_keep_four_significant_digits(tmp_path):

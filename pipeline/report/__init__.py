@@ -76,7 +76,7 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
 
     say = progress or (lambda msg: logger.info("report: %s", msg))
     out_dir = Path(out_dir)
-    from .inputs import load_results, recorded_source, synthetic_note, synthetic_tag
+    from .inputs import load_results, recorded_source, synthetic_detail, synthetic_note, synthetic_tag
 
     # fail before any work; the analysed recording a summary names is read too (pressure overlays)
     sources = [recorded_source(d) for d in (measured_dir, simulated_dir) if d is not None]
@@ -120,6 +120,7 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
         context = {
             "created": now_iso(), "measured": measured, "simulated": simulated, "synthetic": synthetic,
             "synthetic_note": note, "synthetic_tag": synthetic_tag(measured, simulated),
+            "synthetic_detail": synthetic_detail(measured, simulated),
             "systematic_note": (table2_mod.systematic_note(measured.summary, simulated.summary)
                                 if compared else ""),
             "table": rows, "figures": figs, "notes": notes, "warnings": analysis_warnings(measured.summary),
@@ -230,7 +231,8 @@ def _report_json(context) -> dict:
     rows = [{k: _finite_or_none(v) for k, v in r.items()} for r in context["table"]]
     return _jsonable({
         "kind": "report", "created": context["created"], "synthetic": context["synthetic"],
-        "synthetic_note": context["synthetic_note"], "systematic_note": context["systematic_note"],
+        "synthetic_note": context["synthetic_note"], "synthetic_detail": context["synthetic_detail"],
+        "systematic_note": context["systematic_note"],
         "versions": context["versions"], "table2": rows,
         "inputs": {"measured": {"directory": str(m.directory.resolve()), "files": m.files,
                                 "source": m.summary["source"], "window": m.summary.get("window"),
@@ -250,7 +252,7 @@ def _measurement_report_json(context) -> dict:
     rows = [{k: _finite_or_none(v) for k, v in r.items()} for r in context["table"]]
     return _jsonable({
         "kind": "measurement_report", "created": context["created"], "synthetic": context["synthetic"],
-        "synthetic_note": context["synthetic_note"],
+        "synthetic_note": context["synthetic_note"], "synthetic_detail": context["synthetic_detail"],
         "versions": context["versions"], "results": rows,
         "inputs": {"measured": {"directory": str(m.directory.resolve()), "files": m.files,
                                 "source": m.summary["source"], "window": m.summary.get("window"),

@@ -181,7 +181,13 @@ def strike_criteria_text(summary) -> str:
         return "the model's strike event (x_p = 0)"
     if not counts:
         return "not recorded"
-    return "; ".join(f"{n} by the {CRITERIA.get(c, c)}" for c, n in counts.items() if n) or "none"
+    text = "; ".join(f"{n} by the {CRITERIA.get(c, c)}" for c, n in counts.items() if n) or "none"
+    if counts.get("p1_expansion_kink"):
+        # the paper times every strike from the rear-chamber spike: say where this analysis does not
+        text += (" (a deviation from the paper's rule, which times every strike from the P2 spike: after a "
+                 "cavitated rear chamber that spike comes late by the void's collapse, ~0.5 ms, several % in "
+                 "impact velocity; README, Analysis step 6)")
+    return text
 
 
 MAX_LISTED_REJECTIONS = 300
@@ -395,7 +401,9 @@ def _synthetic_banner(context) -> list[str]:
         return []
     drill = (" The paper's field recordings are not public; figures and numbers here show how the method "
              "behaves, not a real drill." if context["measured"].synthetic else "")
-    return [f'<div class="banner" id="synthetic-banner">SYNTHETIC DATA — {esc(note)}.{drill}</div>']
+    detail = context.get("synthetic_detail") or ""
+    return [f'<div class="banner" id="synthetic-banner">SYNTHETIC DATA — {esc(note)}.{drill}'
+            + (f" {esc(detail)}" if detail else "") + "</div>"]
 
 
 def _head(title: str) -> list[str]:

@@ -80,6 +80,37 @@ def _labelled_inputs(measured, simulated):
     return [("measured", measured)] + ([("simulated", simulated)] if simulated is not None else [])
 
 
+def synthetic_detail(measured, simulated=None) -> str:
+    """What a synthetic measured input is, in full, and what a comparison with it can show.
+
+    The banner said only "model-generated or constructed". A design reviewer read the demo's error
+    rates (+2.87 %, +5.81 %, as the paper's) as a validation of the model, while its "measured"
+    recording is the simulator's own output with a tuned return pressure and rock (session 18's
+    review). This quotes the recording's own ``SYNTHETIC`` header line, where it has one, and says
+    that such error rates compare two runs of a model.
+
+    Parameters
+    ----------
+    measured, simulated : ResultSet or None
+        The report's inputs.
+
+    Returns
+    -------
+    str
+        ``""`` when the measured input is not synthetic.
+    """
+    if not getattr(measured, "synthetic", False):
+        return ""
+    header = getattr(getattr(measured, "recording", None), "header", None) or {}
+    said = str(header.get("SYNTHETIC", "")).strip()
+    parts = [f"The measured recording says of itself: \"{said}\"."] if said else []
+    if simulated is not None:
+        parts.append("With a synthetic measured input the error rates compare two runs of a model (or a "
+                     "construction with its piston), not the model with a drill: they show how the method behaves "
+                     "and validate neither the model nor its parameters.")
+    return " ".join(parts)
+
+
 def synthetic_note(measured, simulated=None) -> str:
     """What in a report's inputs is synthetic, as the one clause every label of the report says.
 

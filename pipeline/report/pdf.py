@@ -186,6 +186,8 @@ def _results_page(pdf, plt, context, *, title: str, header: list, cells: list, n
     if context["synthetic_note"]:
         # two lines at the most (10 pt bold: ~125 characters across the page)
         banner = "\n".join(textwrap.wrap(f"SYNTHETIC DATA — {context['synthetic_note']}.", 125))
+        if context.get("synthetic_detail"):
+            notes = [context["synthetic_detail"]] + list(notes)
         fig.text(0.04, 0.895, banner, fontsize=10, color="white", weight="bold", va="center",
                  bbox={"boxstyle": "round,pad=0.4", "fc": "#b00020", "ec": "none"})
     ax = fig.add_axes([0.04, 0.45, 0.92, 0.38])
