@@ -621,3 +621,12 @@ def test_power_is_shown_to_the_watt_its_interval_supports():
     assert fmt(18443.31, "W", row_decimals("W", (18367.0, 18519.0))).replace(",", "").startswith("18443")
     assert "." not in fmt(18443.31, "W", row_decimals("W", (18367.0, 18519.0)))
     assert row_decimals("W", (18443.0, 18444.0)) == 2                  # a narrow interval still adds them (±0.5 W)
+
+
+def test_figure_titles_say_what_they_show(report):
+    # "Per-cycle distributions of the measurement" over the simulation's cycles too; "the reconstructed
+    # piston velocity as recorded" (session 18's review)
+    html = (report / "report.html").read_text()
+    assert "Per-cycle distributions of the measurement, with the simulation&#x27;s cycles" in html
+    assert "pressures as recorded and the piston velocity reconstructed from them" in html
+    assert "velocity as recorded" not in html

@@ -627,7 +627,7 @@ def timeline(measured, *, synthetic, n_cycles: int = 4):
     fig.tight_layout()
     from .html import strike_criteria_text
 
-    caption = ("Front- and rear-chamber pressures and the reconstructed piston velocity as recorded; "
+    caption = ("Front- and rear-chamber pressures as recorded and the piston velocity reconstructed from them; "
                f"dotted lines mark the detected strikes (strikes timed: {strike_criteria_text(measured.summary)}). "
                "After the paper's Figure 8.")
     return Figure("timeline", title, caption, fig)
@@ -663,7 +663,8 @@ def distributions(measured, simulated, *, synthetic):
 
     plt = _pyplot()
     cycles = measured.cycles
-    title = "Per-cycle distributions of the measurement"
+    title = ("Per-cycle distributions of the measurement" if simulated is None
+             else "Per-cycle distributions of the measurement, with the simulation's cycles")
     panels = [d for d in DISTRIBUTIONS if cycles is not None and d[0] in cycles]
     if cycles is None:
         return LeftOut("distributions", title, "the measurement's cycles.csv is missing (re-run drillproc analyse)")
