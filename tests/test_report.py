@@ -596,10 +596,18 @@ def test_the_systematic_uncertainty_is_set_beside_the_error(tmp_path, monkeypatc
     (vm, _, _), (vs, _, _) = PAPER["measured"], PAPER["simulated"]
     ci = summary["impact_velocity_m_s"]["ci95"]
     note = (f"Systematic: the combined standard uncertainty of the measured impact velocity from the drill "
-            f"parameters and sensors (Sensitivity) is 0.200 m/s ({100 * 0.2 / vm:.1f} %) (the CI's half-width: "
-            f"{(ci[1] - ci[0]) / 2:.3f} m/s); the simulated velocity differs from the measured one by "
-            f"{abs(vs - vm):.3f} m/s, {abs(vs - vm) / 0.2:.2f} times that uncertainty.")
+            f"parameters and sensors (Sensitivity, each tolerance taken as one standard uncertainty) is 0.200 m/s "
+            f"({100 * 0.2 / vm:.1f} %) (the CI's half-width: {(ci[1] - ci[0]) / 2:.3f} m/s); the simulated velocity "
+            f"differs from the measured one by {abs(vs - vm):.3f} m/s, {abs(vs - vm) / 0.2:.2f} times that "
+            "uncertainty: within the expanded uncertainty at k = 2 (about 95 %). The impact energy's relative "
+            f"uncertainty from the same terms is twice the velocity's ({200 * 0.2 / vm:.1f} %); the simulated "
+            "model's own parameters are taken as exact.")
     assert f"{abs(vs - vm) / 0.2:.2f}" == "1.50"                      # (10.77 - 10.47) / 0.2
+    from pipeline.report.table2 import systematic_note
+
+    far = {**summary, "uncertainty": {"combined_std_m_s": 0.1}}               # 3.0 times: beyond
+    assert "3.00 times that uncertainty: beyond the expanded uncertainty at k = 2" in systematic_note(
+        far, json.loads((tmp_path / "simulated" / "summary.json").read_text()))
     out = tmp_path / "out"
     assert note in (out / "table2.md").read_text()
     assert html.escape(note) in (out / "report.html").read_text()

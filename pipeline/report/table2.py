@@ -482,10 +482,16 @@ def systematic_note(measured_summary: dict, simulated_summary: dict) -> str:
         return ""
     ci = stat.get("ci95") if isinstance(stat, dict) else None
     against = f" (the CI's half-width: {(ci[1] - ci[0]) / 2.0:.3f} m/s)" if ci else ""
+    ratio = abs(vs - vm) / sd
+    # a verdict at the usual coverage factor, and the energy's share (E = ½·m_p·v²: twice the relative
+    # uncertainty); the note gave the ratio alone, which a reviewer had to judge (session 18's review)
+    verdict = ("within" if ratio <= 2.0 else "beyond") + " the expanded uncertainty at k = 2 (about 95 %)"
     return (f"Systematic: the combined standard uncertainty of the measured impact velocity from the drill "
-            f"parameters and sensors (Sensitivity) is {sd:.3f} m/s ({100.0 * sd / abs(vm):.1f} %){against}; "
-            f"the simulated velocity differs from the measured one by {abs(vs - vm):.3f} m/s, "
-            f"{abs(vs - vm) / sd:.2f} times that uncertainty.")
+            f"parameters and sensors (Sensitivity, each tolerance taken as one standard uncertainty) is "
+            f"{sd:.3f} m/s ({100.0 * sd / abs(vm):.1f} %){against}; the simulated velocity differs from the "
+            f"measured one by {abs(vs - vm):.3f} m/s, {ratio:.2f} times that uncertainty: {verdict}. The "
+            f"impact energy's relative uncertainty from the same terms is twice the velocity's "
+            f"({200.0 * sd / abs(vm):.1f} %); the simulated model's own parameters are taken as exact.")
 
 
 def table2_markdown(rows: list[dict], *, synthetic: str = "", systematic: str = "") -> str:
