@@ -160,3 +160,18 @@ def test_sweep_refuses_an_empty_value_or_a_name_twice_in_one_key(tmp_path, text,
     lines = r.output.strip().splitlines()
     assert len(lines) == 1 and f"--set '{text}' {shown}" in lines[0], r.output
     assert not out.exists()
+
+
+def test_start_up_cycles_cut_off_the_recording_are_named_by_how_much():
+    """A start-up cycle from −11.7 to +11.8 ms was called "before the recording's first sample" (session 18)."""
+    from pipeline.sim import simulate
+
+    sim = simulate(duration=0.3)
+    rejected = sim.summary["rejected"]
+    assert rejected and all(r["start_time_s"] < 0 for r in rejected)
+    for r in rejected:
+        if r["end_time_s"] <= 0:
+            assert r["reason"].endswith("; before the recording's first sample (cut off)"), r
+        else:
+            assert r["reason"].endswith("; begins before the recording's first sample (cut off there)"), r
+    assert any(r["end_time_s"] > 0 for r in rejected)          # the case: the last start-up cycle straddles 0

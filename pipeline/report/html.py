@@ -268,7 +268,9 @@ def _cycles(inputs) -> list[str]:
         rows = _rejection_list(summary)
         if rows:
             more = len(summary["rejected"]) - len(rows)
-            parts.append(f"<details><summary>Rejected {esc(label)} cycles, one by one ({len(summary['rejected'])})"
+            # the measured list holds the partial cycles at the ends too, which the header does not count
+            parts.append(f"<details><summary>Rejected and partial {esc(label)} cycles, one by one "
+                         f"({len(summary['rejected'])})"
                          "</summary>")
             parts.append(_table(["cycle", "time [s]", "reason"], rows))
             if more > 0:

@@ -488,7 +488,9 @@ def _summary(P, table, k, stats, res, duration, method, rtol, recording_start_s:
     rejected = [{"cycle": int(i), "start_time_s": float(table["start_s"][i]) - recording_start_s,
                  "end_time_s": float(table["end_s"][i]) - recording_start_s,
                  "reason": "start-up transient (period and impact velocity not yet settled)"
-                           + ("; before the recording's first sample (cut off)"
+                           + (("; before the recording's first sample (cut off)"
+                               if table["end_s"][i] <= recording_start_s else
+                               "; begins before the recording's first sample (cut off there)")
                               if table["start_s"][i] < recording_start_s else "")} for i in range(k)]
     cav = {"threshold_pa": float(P.p_cav)}
     for key, col in (("front_ms_per_cycle", "front_cavitation_ms"), ("rear_ms_per_cycle", "rear_cavitation_ms"),
