@@ -638,3 +638,4 @@ def test_figure_titles_say_what_they_show(report):
     assert "Per-cycle distributions of the measurement, with the simulation&#x27;s cycles" in html
     assert "pressures as recorded and the piston velocity reconstructed from them" in html
     assert "velocity as recorded" not in html
+    assert "simulated: the model&#x27;s chamber at the floor itself" in html     # the cavitation bars' definitions

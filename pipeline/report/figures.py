@@ -756,7 +756,7 @@ def cavitation(measured, simulated, *, synthetic):
         ax.bar(x + offset, means, width, yerr=stds, color=color, alpha=0.75, capsize=3, label=label)
     ax.set_xticks(x, [label for _, label in keys])
     threshold = measured.summary["cavitation"]["threshold_pa"]
-    ax.set_ylabel(f"time at the {threshold * 1e-6:.2f} MPa floor [ms per cycle]")
+    ax.set_ylabel(f"time at the {threshold * 1e-6:.2f} MPa gauge floor [ms per cycle]")
     ax.grid(True, axis="y", lw=0.3, alpha=0.6)
     ax.legend(fontsize=8)
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
@@ -764,7 +764,10 @@ def cavitation(measured, simulated, *, synthetic):
     fig.tight_layout()
     caption = ("Mean time per cycle each chamber spends at the cavitation floor "
                f"({threshold * 1e-6:.2f} MPa gauge; measured: within the noise-and-offset band above it, "
-               "summary.cavitation.band_pa), error bars ± one standard deviation over cycles.")
+               "summary.cavitation.band_pa"
+               + ("; simulated: the model's chamber at the floor itself, so a measured chamber held within "
+                  "that band counts where the model's may not" if simulated is not None else "")
+               + "), error bars ± one standard deviation over cycles.")
     return Figure("cavitation", title, caption, fig)
 
 
