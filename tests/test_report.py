@@ -639,3 +639,21 @@ def test_figure_titles_say_what_they_show(report):
     assert "pressures as recorded and the piston velocity reconstructed from them" in html
     assert "velocity as recorded" not in html
     assert "simulated: the model&#x27;s chamber at the floor itself" in html     # the cavitation bars' definitions
+
+
+def test_other_quantities_carry_their_error_rate(report, inputs):
+    # the rebound velocity's −10 % stood without an error rate beside Table 2's (session 18's review)
+    from pipeline.report.html import other_error_rate
+    from pipeline.stats import stat_mean
+
+    m, s = (json.loads((inputs / d / "summary.json").read_text()) for d in ("measured", "simulated"))
+    key = "rebound_velocity_m_s"
+    assert key in m and key in s
+    expected = (stat_mean(s[key]) - stat_mean(m[key])) / stat_mean(m[key]) * 100
+    text = other_error_rate(key, [("measured", m), ("simulated", s)])
+    assert text == f"{expected:+.2f} %"
+    html_text = (report / "report.html").read_text()
+    table = html_text[html_text.index("<h3>Other per-cycle quantities"):]
+    table = table[:table.index("</table>")]
+    assert "<th>error rate</th>" in table and text in table
+    assert other_error_rate(key, [("measured", m)]) == "–"

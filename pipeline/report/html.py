@@ -11,7 +11,7 @@ import re
 from ..stats import stat_mean
 from .._words import count
 from . import provenance
-from .table2 import DISPLAY_HEADER, METHOD_NOTE, display_rows, fmt
+from .table2 import DISPLAY_HEADER, METHOD_NOTE, display_rows, error_rate_pct, fmt, fmt_pct
 
 PNG_DPI = 110
 
@@ -245,15 +245,28 @@ def other_quantities(context) -> list[tuple]:
     return [q for q in OTHER_QUANTITIES if q[0] not in keys]
 
 
+def other_error_rate(key, inputs) -> str:
+    """Table 2's error rate of another quantity (the rebound velocity, the period, ...), ``–`` without two
+    inputs or a value on either side: the rebound velocity's −10 % stood without one (session 18's review)."""
+    if len(inputs) != 2:
+        return "–"
+    (_, m), (_, s_) = inputs
+    summaries = [getattr(r, "summary", r) for r in (m, s_)]
+    return fmt_pct(error_rate_pct(*(stat_mean(x.get(key)) for x in summaries)))
+
+
 def _other_quantities(context, inputs) -> list[str]:
     rows = []
+    compared = len(inputs) == 2
     for key, label, scale, unit in other_quantities(context):
         if any(key in r.summary for _, r in inputs):
-            rows.append([label, unit] + [_stat_text(r.summary.get(key), scale) for _, r in inputs])
+            rows.append([label, unit] + [_stat_text(r.summary.get(key), scale) for _, r in inputs]
+                        + ([other_error_rate(key, inputs)] if compared else []))
     if not rows:
         return []
     return ["<h3>Other per-cycle quantities (mean ± std)</h3>",
-            _table(["quantity", "unit"] + [label for label, _ in inputs], rows)]
+            _table(["quantity", "unit"] + [label for label, _ in inputs] + (["error rate"] if compared else []),
+                   rows)]
 
 
 def _cycles(inputs) -> list[str]:

@@ -89,7 +89,7 @@ def results_lines(context: dict) -> list[str]:
         Unwrapped lines (:func:`wrap_lines` cuts them to the page).
     """
     from .figures import CAVITATION_KEYS
-    from .html import _inputs, _rejections, _stat_text, other_quantities, strike_criteria_text
+    from .html import _inputs, _rejections, _stat_text, other_error_rate, other_quantities, strike_criteria_text
 
     inputs = [(label, r.summary) for label, r in _inputs(context)]
     labels = [label for label, _ in inputs]
@@ -101,10 +101,13 @@ def results_lines(context: dict) -> list[str]:
     lines += (["WARNINGS"] + [f"  {w}" for w in warned] + [""]) if warned else ["WARNINGS: none", ""]
     if context.get("simulated") is not None:          # the measurement report's first page says it
         lines += ["QUANTITIES"] + [f"  {ln}" for ln in _wrap(METHOD_NOTE, TEXT_WIDTH - 2)] + [""]
-    lines += ["OTHER PER-CYCLE QUANTITIES (mean ± std)", f"  {'quantity':<62s} {'unit':<5s} " + _columns(labels)]
+    compared = len(inputs) == 2
+    lines += ["OTHER PER-CYCLE QUANTITIES (mean ± std)", f"  {'quantity':<62s} {'unit':<5s} "
+              + _columns(labels + (["error rate"] if compared else []))]
     for key, label, scale, unit in other_quantities(context):
         if any(key in x for _, x in inputs):
-            lines.append(f"  {label:<62s} {unit:<5s} " + _columns([_stat_text(x.get(key), scale) for _, x in inputs]))
+            lines.append(f"  {label:<62s} {unit:<5s} " + _columns([_stat_text(x.get(key), scale) for _, x in inputs]
+                                                                + ([other_error_rate(key, inputs)] if compared else [])))
     lines += ["", "CYCLES"]
     for label, summary in inputs:
         lines.append(f"  {label:<9s} {count(summary['n_strikes'], 'strike')}, {count(summary['n_cycles'], 'cycle')} accepted, "
