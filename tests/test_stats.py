@@ -163,3 +163,15 @@ def test_no_values_give_null_not_zero(values):
     assert math.isnan(stat_mean(s))
     schema = load_schema("summary")
     jsonschema.validate(s, {"$defs": schema["$defs"], "$ref": "#/$defs/stat"})
+
+
+def test_a_chamber_without_cavitation_values_draws_no_bar():
+    """A null mean (no values) in the cavitation summary must not break the report's figure."""
+    from types import SimpleNamespace
+
+    from pipeline.report.figures import cavitation
+
+    cav = {"threshold_pa": -9e4, "front_ms_per_cycle": describe([0.5, 0.7, 0.6]), "rear_ms_per_cycle": describe([])}
+    fig = cavitation(SimpleNamespace(summary={"cavitation": cav}), None, synthetic="")
+    heights = [b.get_height() for b in fig.figure.axes[0].patches]
+    assert heights[0] == pytest.approx(0.6) and math.isnan(heights[1])

@@ -751,8 +751,9 @@ def cavitation(measured, simulated, *, synthetic):
             if simulated is not None else ((0.0, measured, MEASURED_COLOR, "measured"),))
     for offset, result, color, label in bars:
         cav = result.summary["cavitation"]
-        means = [cav.get(k, {}).get("mean", np.nan) for k, _ in keys]
-        stds = [cav.get(k, {}).get("std", np.nan) for k, _ in keys]
+        # a chamber without values has a null mean and std (stats.describe): no bar
+        means = [stat_mean(cav.get(k)) for k, _ in keys]
+        stds = [np.nan if cav.get(k, {}).get("std") is None else cav[k]["std"] for k, _ in keys]
         ax.bar(x + offset, means, width, yerr=stds, color=color, alpha=0.75, capsize=3, label=label)
     ax.set_xticks(x, [label for _, label in keys])
     threshold = measured.summary["cavitation"]["threshold_pa"]
