@@ -336,7 +336,8 @@ def describe(rec: Recording) -> str:
     missing = [n for n in _common.CANONICAL if n not in rec]
     lines.append(f"pressure channels found: {', '.join(found) or 'none'}"
                  + (f"; not found: {', '.join(missing)} (drillproc analyse needs P1 and P2, P3 and P4 "
-                    "only feed its cavitation summary; map them with --channel P1=<source name>)" if missing else ""))
+                    f"only feed its cavitation summary; map {'it' if len(missing) == 1 else 'them'} with "
+                    f"--channel {missing[0]}=<source name>)" if missing else ""))
     gaps = prov.get("gaps")
     if gaps:
         total = sum(stop - start for runs in gaps.values() for start, stop in runs)

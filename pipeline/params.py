@@ -405,6 +405,11 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
             if name not in values:
                 raise ParameterError(unknown_parameter(name, values, what=f"Parameter file '{path}': unknown parameter",
                                                        where=f" in [{user_sections[name]}]"))
+            if isinstance(value, bool) and not isinstance(values[name], bool):
+                # m_p = true was read as 1.0 kg (and the analysis gave 73.6 m/s): session 18's review
+                raise ParameterError(f"Parameter file '{path}': {name} = {str(value).lower()} is a boolean, and "
+                                     f"{name} is a number; give a number in SI units, e.g. {name} = "
+                                     f"{values[name]!r}.")
             if isinstance(value, str) and not isinstance(values[name], str):
                 # m_p = "8.0" was read as 8.0 without a word, though the schema asks for a number
                 try:

@@ -290,6 +290,8 @@ def test_two_columns_of_one_label_are_told_apart_by_number(tmp_path):
     for n, level, m in ((1, 100, 7), (2, 200, 5)):
         result = run("ingest", src, "-o", tmp_path / f"p{n}.h5", "--channel", f"P1=#{n}")
         assert result.exit_code == 0, result.output
+        # the hint names a channel that is missing (it said --channel P1=... with P1 mapped)
+        assert "not found: P3, P4" in result.output and "map them with --channel P3=<source name>" in result.output
         with read(tmp_path / f"p{n}.h5") as rec:
             assert rec["P1"][:9].tolist() == [(level + k % m) * 1e5 for k in range(9)]
             assert rec.provenance["mapped_by"]["P1"] == "--channel"

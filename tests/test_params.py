@@ -54,6 +54,15 @@ def test_a_number_written_as_text_in_the_file_is_refused(tmp_path, text, fix):
     assert load_params(overrides={"m_p": "8.0"}).m_p == 8.0
 
 
+def test_a_boolean_for_a_number_in_the_file_is_refused(tmp_path):
+    # m_p = true was read as 1.0 kg, and the analysis gave 73.6 m/s (session 18's review)
+    f = tmp_path / "drill.toml"
+    f.write_text("[piston]\nm_p = true\n")
+    with pytest.raises(ParameterError, match=r"drill\.toml': m_p = true is a boolean, and m_p is a number; give a "
+                                             r"number in SI units, e.g\. m_p = 7\.93\."):
+        load_params(f)
+
+
 def test_params_pickle_round_trip():
     import pickle
 
