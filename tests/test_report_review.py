@@ -314,6 +314,9 @@ def test_ingest_keeps_its_warnings_in_the_provenance(tmp_path):
         rec.close()
     r = CliRunner().invoke(main, ["info", str(tmp_path / "cut.h5")])
     assert r.exit_code == 0 and f"warnings at ingest:\n  {said[0]}\n" in r.output, r.output
+    # analyse reminds of them on the terminal (they were shown at ingest only; session 18)
+    r = CliRunner().invoke(main, ["analyse", str(tmp_path / "cut.h5"), "-o", str(tmp_path / "an")])
+    assert f"drillproc: note: {tmp_path / 'cut.h5'} was ingested with a warning: {said[0]}" in r.output, r.output
     # and an export read without a warning records none
     src.write_text("\n".join(lines[:-1]) + "\n")
     rec = ingest(src, tmp_path / "whole.h5")

@@ -40,6 +40,11 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
                "sensitivity": not no_sensitivity, "start_s": start_s, "stop_s": stop_s}
     window = None if start_s is None and stop_s is None else (start_s or 0.0, stop_s)
     rec = read(recording, format=fmt)
+    if getattr(rec, "_h5file", None) is not None:       # a canonical recording (an export warns as it is read)
+        # an ingested recording's own warnings (a cut export, an overriding --fs) were shown at ingest
+        # only; the report repeats them, the terminal said nothing (session 18's verification review)
+        for said in (rec.provenance or {}).get("warnings") or []:
+            click.echo(f"drillproc: note: {recording} was ingested with a warning: {said}", err=True)
     try:
         result = analyse(rec, params, source_path=recording, sensitivity=not no_sensitivity, options=options,
                          window=window)
