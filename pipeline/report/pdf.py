@@ -106,8 +106,9 @@ def results_lines(context: dict) -> list[str]:
               + _columns(labels + (["error rate"] if compared else []))]
     for key, label, scale, unit in other_quantities(context):
         if any(key in x for _, x in inputs):
-            lines.append(f"  {label:<62s} {unit:<5s} " + _columns([_stat_text(x.get(key), scale) for _, x in inputs]
-                                                                + ([other_error_rate(key, inputs)] if compared else [])))
+            cells = [_stat_text(x.get(key), scale) for _, x in inputs]
+            cells += [other_error_rate(key, inputs)] if compared else []
+            lines.append(f"  {label:<62s} {unit:<5s} " + _columns(cells))
     lines += ["", "CYCLES"]
     for label, summary in inputs:
         lines.append(f"  {label:<9s} {count(summary['n_strikes'], 'strike')}, {count(summary['n_cycles'], 'cycle')} accepted, "
