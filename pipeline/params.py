@@ -288,8 +288,8 @@ def unknown_parameter(name, known, *, what: str = "Unknown parameter", where: st
 
 #: A parameter more than this factor from its shipped value is warned of as a likely unit slip: a
 #: value in mm given as m is 1000 × off, MPa as Pa 1e-6 ×, bar 1e-5 ×, L/min 6e4 ×, while drills of
-#: one class differ by a few times at most (the what-if audit draws within 0.6-1.6 × for most, K_rock
-#: 2e8-1e9 N/m about the 4.3e8 shipped). The [simulation] run settings (duration, rtol, seed, ...)
+#: one class differ by a few times at most (the what-if audit draws within 0.4-2.4 × of the shipped
+#: values, P_out and K_rock at the ends). The [simulation] run settings (duration, rtol, seed, ...)
 #: vary by design and are not judged; nor is a parameter shipped as 0.
 SCALE_WARN_FACTOR = 30.0
 

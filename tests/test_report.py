@@ -642,7 +642,7 @@ def test_figure_titles_say_what_they_show(report):
 
 
 def test_other_quantities_carry_their_error_rate(report, inputs):
-    # the rebound velocity's −10 % stood without an error rate beside Table 2's (session 18's review)
+    # the demo's rebound velocity, +11 % simulated against measured, stood without an error rate (session 18's review)
     from pipeline.report.html import other_error_rate
     from pipeline.stats import stat_mean
 

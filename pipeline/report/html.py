@@ -247,7 +247,8 @@ def other_quantities(context) -> list[tuple]:
 
 def other_error_rate(key, inputs) -> str:
     """Table 2's error rate of another quantity (the rebound velocity, the period, ...), ``–`` without two
-    inputs or a value on either side: the rebound velocity's −10 % stood without one (session 18's review)."""
+    inputs or a value on either side: the demo's rebound velocity, +11 % simulated against measured, stood
+    without one (session 18's review)."""
     if len(inputs) != 2:
         return "–"
     (_, m), (_, s_) = inputs
