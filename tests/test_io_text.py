@@ -797,6 +797,19 @@ def test_a_first_column_in_a_time_unit_is_the_time_axis_whatever_its_name(tmp_pa
     np.testing.assert_allclose(rec["P2"][:5], (50 + np.arange(5) % 5) * 1e5)
 
 
+def test_testlab_header_without_samples_is_named_as_such(tmp_path):
+    """The bundled sample's 12 header lines alone were "not in a recognised format ... Name one with
+    --format": its 'Acquisition' line splits at its commas into cells beginning with digits ('204.8 kHz',
+    '4 channels') and counted as a row of numbers (session 19)."""
+    with gzip.open(SAMPLE_TXT, "rt", encoding="utf-8") as fh:
+        header = [next(fh).rstrip("\n") for _ in range(12)]
+    assert header[-1].startswith("s\tbar")
+    p = write(tmp_path / "h.txt", header)
+    with pytest.raises(FormatError, match=r"h\.txt': no numeric data rows: its 12 lines hold text only "
+                                          r"\(line 1: 'Sampling frequency.*holds no samples"):
+        read(p)
+
+
 @pytest.mark.parametrize("lines", [["Time [s],P1 [bar],P2 [bar]"], ["Time;P1;P2;P3", "s;bar;bar;bar"]])
 def test_column_names_without_rows_are_named_as_such(tmp_path, lines):
     """A header-only CSV was "not in a recognised format ... Name one with --format"; --format csv then

@@ -588,7 +588,10 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
             numeric = sum(bool(re.match(r"^[-+]?[\d.,]", f)) for f in fields)
             if numeric < 2 or numeric * 2 < len(fields):      # (a header line 'Date<TAB>13.12.2026 15:44' is no row)
                 continue
-            rows += 1
+            # a row has two cells that are numbers as a whole (a Testlab header line 'Acquisition<TAB>SCADAS
+            # (modelled), 204.8 kHz, 4 channels' splits at its commas into cells that only begin with digits)
+            rows += sum(bool(_CLOCK_TIME.match(f) or any(g.match(f) for g in _GROUPED.values())
+                             or any(n.match(f) for n in _NUM.values())) for f in fields) >= 2
             for j, cell in enumerate(fields):
                 if _CLOCK_TIME.match(cell):
                     why = (f"'{cell}' is a clock time, and drillproc needs the time axis in seconds from the start "
