@@ -208,3 +208,16 @@ def test_a_long_recording_at_the_wrong_rate_is_not_called_too_short():
     msg = str(e.value)
     assert "the strikes are not one per cycle" in msg and "too short" not in msg
     assert "the sample rate (100000 Hz) is not the recording's" in msg and "--fs" in msg
+
+
+def test_one_strike_in_a_long_recording_names_the_sample_rate():
+    """The bundled sample ingested with --fs 50000 (4.9 s at the wrong rate) was refused as "Only one
+    strike found … analyse a longer recording" (session 18's verification review): a recording that
+    long holds two cycles of any drill, so the message names the rate and the channel instead."""
+    with pytest.warns(DrillprocWarning, match=r"--fs 50000 Hz overrides"):
+        rec = pipeline.read(SAMPLE_TEXT, fs=50000.0)
+    with pytest.raises(AnalysisError) as e:
+        analyse(rec, sensitivity=False)
+    msg = str(e.value)
+    assert msg.startswith("Only one strike found in channel P2") and "longer recording" not in msg
+    assert "the sample rate (50000 Hz) is not the recording's" in msg and "--fs" in msg

@@ -1011,9 +1011,17 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                             "the rear-chamber pressure (drillproc ingest --channel P2=<source name>) and that "
                             "the drill was striking. No results were written.")
     if strikes.size == 1:
+        if duration < 2.0 * PERIOD_RANGE_S[1]:
+            advice = "analyse a longer recording"
+        else:
+            # was "analyse a longer recording" for 4.9 s of the bundled sample ingested with --fs 50000
+            advice = (f"the {duration:.4g} s analysed hold at least two cycles of any drill (periods of "
+                      f"{PERIOD_RANGE_S[0] * 1e3:g}-{PERIOD_RANGE_S[1] * 1e3:g} ms), so P2 is not the rear-chamber "
+                      f"pressure or the sample rate ({fs:g} Hz) is not the recording's: check both with drillproc "
+                      "info and re-ingest with --channel, or with the right --fs (or none)")
         raise AnalysisError(f"Only one strike found in channel P2 of '{where}' (at {strikes[0] / fs:.4f} s): "
                             f"{detection.observed}. At least two strikes are needed to close a cycle; "
-                            "analyse a longer recording. No results were written.")
+                            f"{advice}. No results were written.")
     _check_cycle(p1, detection.cleaned, int(strikes.size), duration, float(params.P_out), float(params.P_in), where)
     _check_cycle_swings(p1, detection.cleaned, strikes, fs, float(params.P_out), float(params.P_in), where)
     n_kink = int(np.count_nonzero(detection.criterion == P1_KINK))
