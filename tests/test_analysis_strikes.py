@@ -1,5 +1,7 @@
 """Strike detection on constructed rear-chamber pressures and analyse() accuracy on them."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -171,7 +173,10 @@ def test_cavitated_rear_chamber_timed_from_front_chamber_kink(model, noise):
     rec = cr.recording
     s = cr.strikes[2]
     assert np.all(np.abs(rec["P2"][s - 150:s + 100] + 9e4) < 5 * noise + 1.0)      # flat at the floor
-    p2_only = detect_strikes(rec["P2"], rec.fs)
+    # without p1 the paper's P2-only rule; it now says that these strikes are late (session 19)
+    with pytest.warns(DrillprocWarning, match=rf"P2: {len(cr.strikes)} of {len(cr.strikes)} strikes follow the "
+                                              r"rear chamber at the cavitation floor.*Pass p1="):
+        p2_only = detect_strikes(rec["P2"], rec.fs)
     assert len(p2_only.strikes) == len(cr.strikes)
     assert np.median(p2_only.strikes - cr.strikes) > 50         # the spike onset is late
     assert set(p2_only.criterion) == {P2_ONSET}
@@ -194,6 +199,9 @@ def test_no_floor_keeps_p2_onset(model):
     cr = constructed_recording(model, n_cycles=6, seed=9, start_fraction=0.3, end_fraction=0.3, **FIELD)
     res = analyse(cr.recording, sensitivity=False)
     assert res.summary["detector"]["strike_criteria"][P2_ONSET] == len(cr.strikes)
+    with warnings.catch_warnings():          # no floor before the spikes: P2 alone is right, and silent
+        warnings.simplefilter("error")
+        assert detect_strikes(cr.recording["P2"], cr.recording.fs).strikes.size == len(cr.strikes)
 
 
 def test_knee_fit_uncertainty_matches_its_scatter_and_is_always_finite():

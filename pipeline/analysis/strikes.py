@@ -72,11 +72,13 @@ from __future__ import annotations
 import functools
 import logging
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
 
+from ..errors import DrillprocWarning
 from .metrics import CAVITATION_PA, two_level_split
 
 logger = logging.getLogger("drillproc")
@@ -563,7 +565,8 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         sits at the cavitation floor before the spike are timed from P1's expansion kink
         (:func:`front_chamber_timing`), as :func:`pipeline.analysis.analyse` does; without it the
         detection is P2 only, the paper's rule, and those strikes are late by the void's collapse
-        (92-95 samples, 0.45 ms, on the bundled sample: several % in impact velocity).
+        (92-95 samples, 0.45 ms, on the bundled sample: several % in impact velocity); a
+        :class:`~pipeline.errors.DrillprocWarning` then says how many there are.
     overwrite : bool
         Replace P2's outliers in ``p2`` itself (an array the caller owns) instead of a copy.
 
@@ -904,6 +907,8 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
             onset, std, criterion, unconfirmed = onset[keep], std[keep], criterion[keep], unconfirmed[keep]
             ok[np.flatnonzero(ok)[untimed]] = False
         thresholds.update(info)
+    elif onset.size:
+        _warn_floor_without_p1(x, onset[~rb], fs, period, sigma, swing, channel)
     if unconfirmed.any():
         rejected.append({"reason": "spike within half a period from the start of the recording, with neither the "
                                    "rear chamber's drive-stroke high level before it nor a P1 kink at the "
@@ -1061,6 +1066,48 @@ def hinge_jumps(y: np.ndarray, L: int) -> np.ndarray:
     return np.correlate(y, h, mode="valid") if y.size >= h.size else np.zeros(0)
 
 
+def _warn_floor_without_p1(p2, onset, fs, period, sigma2, swing2, channel):
+    """Warn where strikes were timed from P2 alone (no ``p1``) though its rear chamber sat at the floor.
+
+    Those P2 onsets are late by the void's collapse (92-95 samples on the bundled sample), which
+    :func:`front_chamber_timing` corrects from P1's kink; ``detect_strikes(p2, fs)`` said so only in
+    its docstring (session 18's review).
+    """
+    m = max(8, int(round(0.01 * period * fs)))
+    idx, at_floor, _ = _before_onset_at_floor(p2, onset, p2.size, m, 2, 3.0 * sigma2 + 0.01 * swing2,
+                                              sigma2, swing2, CAVITATION_PA)
+    k = int(np.count_nonzero(at_floor))
+    if k:
+        warnings.warn(f"{channel}: {k} of {onset.size} strikes follow the rear chamber at the cavitation floor; "
+                      "timed from P2 alone (no p1 given, the paper's rule), they are late by the void's collapse "
+                      "(~0.5 ms on the simulator: several % in impact velocity). Pass p1= (the front-chamber "
+                      "pressure) to time them from P1's expansion kink, as analyse() does.", DrillprocWarning,
+                      stacklevel=3)
+
+
+def _before_onset_at_floor(p2, onset, n, m, gap, tol, sigma2, swing2, floor_pa):
+    """The strikes judged, whether P2 sits at the cavitation floor just before each onset, and its level.
+
+    P2 over the ``m`` samples ending ``gap`` samples before each onset: "at the floor" when flat and
+    within ``tol`` of ``floor_pa`` or below it. Returns (indices of the onsets judged, bool per judged
+    onset, median level per judged onset, Pa).
+    """
+    o_int = np.floor(onset).astype(np.int64)
+    a = o_int - gap - m
+    idx = np.flatnonzero((a >= 0) & (o_int - gap <= n))
+    if not idx.size:
+        return idx, np.zeros(0, dtype=bool), np.zeros(0)
+    win = p2[a[idx, None] + np.arange(m)[None, :]]
+    level = np.median(win, axis=1)
+    spread = 1.4826 * np.median(np.abs(win - level[:, None]), axis=1)
+    # "At the floor": flat, and within the tolerance of −0.09 MPa or below it. Nothing reads below the
+    # cavitation floor but a sensor with a negative zero offset, so a flat level below it is the floor
+    # (P2 offset by −0.5 MPa: its floor at −0.59 MPa failed a ±tol test, and every strike was timed
+    # from the late P2 onset, 96-97 samples late, velocity −9.8 %; the analysis warns on the offset)
+    at_floor = (level - floor_pa <= tol) & (spread <= 2.0 * sigma2 + 0.005 * swing2)
+    return idx, at_floor, level
+
+
 def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onset_std: np.ndarray,
                          fs: float, period: float, sigma2: float, swing2: float,
                          floor_pa: float = CAVITATION_PA, peaks: np.ndarray | None = None):
@@ -1121,19 +1168,9 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
             "p1_slope_jump_threshold_pa_per_s": thresholds[0] * fs,
             "p1_slope_windows_s": [w / fs for w in ladder]}
     o_int = np.floor(onset).astype(np.int64)
-    a = o_int - gap - m
-    ok = (a >= 0) & (o_int - gap <= n)
-    if not ok.any():
+    idx, at_floor, level = _before_onset_at_floor(p2, onset, n, m, gap, tol, sigma2, swing2, floor_pa)
+    if not idx.size:
         return onset, onset_std, criterion, info
-    idx = np.flatnonzero(ok)
-    win = p2[a[idx, None] + np.arange(m)[None, :]]
-    level = np.median(win, axis=1)
-    spread = 1.4826 * np.median(np.abs(win - level[:, None]), axis=1)
-    # "At the floor": flat, and within the tolerance of −0.09 MPa or below it. Nothing reads below the
-    # cavitation floor but a sensor with a negative zero offset, so a flat level below it is the floor
-    # (P2 offset by −0.5 MPa: its floor at −0.59 MPa failed a ±tol test, and every strike was timed
-    # from the late P2 onset, 96-97 samples late, velocity −9.8 %; the analysis warns on the offset)
-    at_floor = (level - floor_pa <= tol) & (spread <= 2.0 * sigma2 + 0.005 * swing2)
     # where P2 reads its floor: the floor plus P2's zero offset (the analysis warns on an offset)
     info["p2_floor_level_pa"] = float(np.median(level[at_floor])) if at_floor.any() else None
     # the floor interval is then searched around that reading where it lies below the floor
