@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from click.testing import CliRunner
 
@@ -324,6 +325,9 @@ def test_a_slowly_settling_heavy_piston_is_not_summarised_too_early():
     ({"P_in": 1.5e6}, 0.2, "The piston never struck in 0.2 s"),
     ({}, 0.01, "0.01 s may also be too short"),
     ({"P_in": 2e6}, 0.25, "the piston struck only 3 times"),
+    # 9 "steady cycles" of 0.005-0.58 mm (0.33 m/s, 465.9 Hz) were a successful run (session 19's review)
+    ({"delta": 1e-5}, 0.5, "The drill does not run with these parameters: in 9 of the 9 cycles after 0.417 s the "
+                           "piston travels only 0.00486-0.583 mm back, short of signal port C3 (x_3 = 31.24 mm)"),
 ])
 def test_a_drill_that_does_not_run_says_why(overrides, duration, expected):
     res = simulate(duration=duration, overrides=overrides)
@@ -337,6 +341,17 @@ def test_cli_simulate_of_a_drill_that_never_strikes(tmp_path):
     assert r.exit_code == 2 and not out.exists()
     lines = r.output.strip().splitlines()
     assert len(lines) == 1 and "The piston never struck" in lines[0] and "Nothing was written" in lines[0]
+
+
+def test_sweep_marks_a_bouncing_piston_failed(tmp_path):
+    """sweep --set delta=1e-4,1e-5 gave the 0.01-mm row 'ok; warning: ...' and 0.62 m/s, exit 0."""
+    out = tmp_path / "sw"
+    r = CliRunner().invoke(main, ["sweep", "--set", "delta=1e-4,1e-5", "--duration", "0.5", "--workers", "1",
+                                  "-o", str(out)])
+    assert r.exit_code == 1, r.output
+    rows = pd.read_csv(out / "sweep.csv", comment="#")
+    assert rows.run_status[0].startswith("ok") and rows.run_status[1].startswith("failed: The drill does not run")
+    assert np.isnan(rows.impact_velocity_m_s[1]) and rows.impact_velocity_m_s[0] == pytest.approx(10.77, rel=0.01)
 
 
 def test_double_strike_is_reported():

@@ -314,6 +314,11 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
         result.success = False
         result.message = no_steady_message(res, P, table, duration)
         return result
+    dither = dither_message(P, table, k, res, duration)
+    if dither is not None:
+        result.success = False
+        result.message = dither
+        return result
     result.recording = _recording(res, P, table, k, include_transient, ratios, K)
     result.summary = _summary(P, table, k, stats, res, duration, method, rtol,
                               float(result.recording.header["transient_discarded_s"]))
@@ -378,6 +383,40 @@ def regime_warnings(P, table, k: int, res) -> list[str]:
                          f"{1e3 * T.min():.4g}-{1e3 * T.max():.4g} ms): a multi-periodic cycle, e.g. strong and weak "
                          "strikes in turn; the summary's means mix them.")
     return notes
+
+
+#: Steady "cycles" whose stroke stays short of signal port C3 (x_3), which reverses the valve, are the
+#: piston bouncing on the shank, no percussion cycle; more than this fraction of them and the drill does
+#: not run (:func:`dither_message`). delta = 0.01 mm: 9 "steady cycles" of 0.02-0.58 mm, 0.33 m/s and
+#: 465.9 Hz in 0.5 s, 42 of 43 (all but one 67-mm stroke) in 1 s, reported as a run (session 19's
+#: review); a working drill's stroke is 52-73 mm (delta = 0.04-0.12 mm) against x_3 = 31 mm.
+DITHER_MAX_FRACTION = 0.5
+
+
+def dither_message(P, table, k: int, res, duration: float) -> str | None:
+    """One line saying the drill does not run, where most steady cycles never reach signal port C3.
+
+    The piston's return stroke opens C3 at ``x_3``, which pilots the spool's reversal; a "cycle" whose
+    stroke stays short of it did not take part in the valve's cycle, and its "strike" (the piston
+    bouncing on the shank) is no impact of the percussion unit. None when at most
+    :data:`DITHER_MAX_FRACTION` of the steady cycles are such.
+    """
+    stroke = np.asarray(table["stroke_m"][k:], dtype=float)
+    short = np.isfinite(stroke) & (stroke < P.x_3)
+    if not stroke.size or np.count_nonzero(short) <= DITHER_MAX_FRACTION * stroke.size:
+        return None
+    v = np.asarray(table["impact_velocity_m_s"][k:], dtype=float)[short]
+    T = np.asarray(table["period_s"][k:], dtype=float)[short]
+    x_v = np.clip(res.y[res.t >= table["start_s"][k], m.X_V], 0.0, P.s_v)
+    n_rev = int(np.count_nonzero(np.asarray(table["valve_reversals"]["start_s"]) >= table["start_s"][k]))
+    valve = (f"the spool never travelled from one end stop to the other (x_v within {1e3 * x_v.min():.3g}-"
+             f"{1e3 * x_v.max():.3g} mm of its {1e3 * P.s_v:g} mm stroke)" if n_rev == 0
+             else f"the spool travelled stop to stop {n_rev} times")
+    return (f"The drill does not run with these parameters: in {np.count_nonzero(short)} of the {stroke.size} "
+            f"cycles after {table['start_s'][k]:.3g} s the piston travels only {1e3 * stroke[short].min():.3g}-"
+            f"{1e3 * stroke[short].max():.3g} mm back, short of signal port C3 (x_3 = {1e3 * P.x_3:.4g} mm) that "
+            f"reverses the valve, so its strikes ({v.min():.3g}-{v.max():.3g} m/s, {1e3 * T.min():.3g}-"
+            f"{1e3 * T.max():.3g} ms apart) are the piston bouncing on the shank, not percussion, and {valve}.")
 
 
 #: a run shorter than this, s, is called too short before the drill is judged (the calibrated
