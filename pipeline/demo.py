@@ -206,7 +206,7 @@ def _run_steps(out_dir: Path, sample: Path, duration, pdf: bool, say) -> Path:
 
     recording_path = out_dir / "recording.h5"
     rec = step("ingest", f"[1/4] ingest   {sample} -> {recording_path}",
-               lambda: ingest(sample, recording_path, require=("P1", "P2", "P3", "P4")))
+               lambda: ingest(sample, recording_path, require=("P1", "P2")))
     say(f"      {rec.n_samples} samples at {rec.fs:g} Hz ({rec.duration:.3f} s)"
         f"{', SYNTHETIC' if rec.synthetic else ''}")
 

@@ -64,7 +64,7 @@ def make_summary(kind, velocity, energy, frequency, *, synthetic=True, source="/
 
 
 def make_recording(*, n_cycles=N_CYCLES, synthetic=True, pressures=True, truth=True, offset=0.0, noise=0.0,
-                   seed=0, strikes=True):
+                   seed=0, strikes=True, chambers=("P1", "P2", "P3", "P4")):
     """A periodic constructed recording with strikes every PERIOD_SAMPLES samples."""
     rng = np.random.default_rng(seed)
     n = PERIOD_SAMPLES * (n_cycles + 1) + 200
@@ -74,6 +74,8 @@ def make_recording(*, n_cycles=N_CYCLES, synthetic=True, pressures=True, truth=T
     channels, info = {}, []
     if pressures:
         for k, name in enumerate(("P1", "P2", "P3", "P4")):
+            if name not in chambers:
+                continue
             channels[name] = (10e6 + 8e6 * np.sin(2 * np.pi * (phase + 0.25 * k)) + offset
                               + noise * rng.standard_normal(n))
             info.append(ChannelInfo(name, "Pa", "bar", f"ch{k + 1}"))
@@ -87,10 +89,11 @@ def make_recording(*, n_cycles=N_CYCLES, synthetic=True, pressures=True, truth=T
                                "options": {}, "time": "2024-01-01T00:00:00+00:00"}])
 
 
-def make_measured(directory: Path, *, synthetic=True, pressures_in_analysis=False, velocity_ci=None):
+def make_measured(directory: Path, *, synthetic=True, pressures_in_analysis=False, velocity_ci=None,
+                  chambers=("P1", "P2", "P3", "P4")):
     directory.mkdir(parents=True)
     source = directory.parent / f"{directory.name}_source.h5"
-    make_recording(synthetic=synthetic, truth=False, noise=2e5, seed=1, strikes=False).write(source)
+    make_recording(synthetic=synthetic, truth=False, noise=2e5, seed=1, strikes=False, chambers=chambers).write(source)
     v, e, f = PAPER["measured"]
     summary = make_summary("analysis", v, e, f, synthetic=synthetic, source=str(source.resolve()),
                            source_sha256=file_sha256(source), velocity_ci=velocity_ci)
@@ -399,6 +402,18 @@ def test_pressures_come_from_analysis_h5_or_the_analysed_source(tmp_path):
     text = (tmp_path / "r2" / "report.html").read_text()
     assert "Measured pressures not shown" in text
     assert len(_images(text)) == 6
+
+
+def test_a_source_without_the_valve_chambers_keeps_the_piston_chambers_overlay(tmp_path):
+    """An analysis needs P1 and P2 only; the report of one whose recording held no P3, P4 left out both
+    pressure overlays ("lacks some of P1, P2, P3, P4"), and the demo refused such a sample (session 19)."""
+    make_measured(tmp_path / "m", chambers=("P1", "P2"))
+    make_simulated(tmp_path / "s")
+    build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r", pdf=False)
+    meta = json.loads((tmp_path / "r" / "report.json").read_text())
+    text = (tmp_path / "r" / "report.html").read_text()
+    assert "pressures_piston" in meta["figures"] and "lacks" not in text
+    assert "Measured pressures not shown: the measured recording holds none of P3, P4." in text
 
 
 def test_rejection_reasons_group_by_kind():

@@ -10,7 +10,7 @@ from ..io import read
 
 
 def summarise(rec, fmt: str) -> str:
-    """Text summary of a recording: format, channels, units, rate, duration, min/max, header."""
+    """Text summary of a recording: format, channels, units, rate, duration, min/max, NaN runs, header, history."""
     lines = [f"format:      {fmt}",
              f"synthetic:   {'yes (simulated or constructed data, not a measurement)' if rec.synthetic else 'no'}",
              f"sample rate: {rec.fs:g} Hz",
@@ -70,7 +70,7 @@ def summarise(rec, fmt: str) -> str:
 @click.option("--format", "fmt", default=None, help="Reader to use; detected from the content if omitted.")
 @common_options
 def command(file, fmt):
-    """Summarise FILE: format, channels, units, rate, duration, min/max, header."""
+    """Summarise FILE: format, channels, units, rate, duration, min/max, NaN runs, header, history."""
     from ..io import detect_format
 
     fmt = fmt or detect_format(file)

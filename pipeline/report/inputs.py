@@ -21,6 +21,9 @@ from ..recording import PRESSURE_CHANNELS, file_sha256
 logger = logging.getLogger("drillproc")
 
 PRESSURES = tuple(PRESSURE_CHANNELS)
+#: the chambers a recording must hold for the report to draw its pressures: those the analysis needs
+#: (P3 and P4, the valve chambers, only feed the cavitation summary; their overlay is left out, saying so)
+ANALYSED = ("P1", "P2")
 
 #: kind -> (recording file name, command that writes the directory, option of drillproc report)
 KINDS = {
@@ -458,7 +461,7 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
                       f"ranges and the distribution figure. Re-run {writer} to restore it.",
                       DrillprocWarning, stacklevel=2)
 
-    if all(p in recording for p in PRESSURES):
+    if all(p in recording for p in ANALYSED):
         result.pressures = recording
         result.pressures_note = f"pressures from {rec_path.name}"
     else:
@@ -480,12 +483,12 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
                     result.pressures_note = (f"'{source}' ({pressures.n_samples} samples at {pressures.fs:g} Hz) "
                                              f"does not match {rec_path.name} ({recording.n_samples} samples at "
                                              f"{recording.fs:g} Hz)")
-                elif all(p in pressures for p in PRESSURES):
+                elif all(p in pressures for p in ANALYSED):
                     result.pressures = pressures
                     result.pressures_note = f"pressures from the analysed recording {source}"
                 else:
                     pressures.close()
-                    result.pressures_note = f"'{source}' lacks some of {', '.join(PRESSURES)}"
+                    result.pressures_note = f"'{source}' lacks {' or '.join(ANALYSED)}"
         else:
             result.pressures_note = (f"{rec_path.name} holds no P1..P4 and the analysed recording "
                                      f"'{source}' is not available")
