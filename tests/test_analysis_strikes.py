@@ -232,3 +232,39 @@ def test_channels_without_finite_samples_or_not_in_pa_are_refused(model, tmp_pat
                     [ChannelInfo("P1", "bar"), ChannelInfo("P2", "bar")], synthetic=True)
     with pytest.raises(ChannelError, match="P1 is stored in 'bar', not in gauge Pa"):
         analyse(bar, sensitivity=False)
+
+
+def test_a_vented_rear_chamber_under_heavy_noise_is_not_taken_for_the_floor(model):
+    """P2 vented to a 1.0 MPa return before each strike (no cavity) with 0.8 MPa of noise: the floor
+    tolerance (3 σ + 1 % of the swing, 2.6 MPa) took that level for the cavitation floor, and the
+    analysis warned "P2 ... offset by about +1.1 MPa", a correction of which gave −7.6 % (session 19's
+    numerical review, on its own generator at 0.3-0.5 MPa). The floor must lie nearer than P_out."""
+    from pipeline.analysis.strikes import P2_ONSET, floor_tolerance
+
+    cr = constructed_recording(model, n_cycles=10, seed=5, start_fraction=0.3, end_fraction=0.3, noise_pa=8e5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # no offset warning, no P1-kink warning
+        res = analyse(cr.recording, sensitivity=False)
+    assert res.summary["detector"]["strike_criteria"][P2_ONSET] == len(cr.strikes)
+    assert res.summary["detector"]["thresholds"]["p2_floor_windows"] == 0
+    # halfway to the default return (1.237 MPa), unless 3 σ of the median is more, and never above the old rule
+    assert floor_tolerance(5e5, 20e6, 47, 1.237e6) == pytest.approx(0.5 * (1.237e6 + 9e4))
+    assert floor_tolerance(5e5, 20e6, 47, 1e5) == pytest.approx(3 * 1.2533 * 5e5 / np.sqrt(47))
+    assert floor_tolerance(5e4, 20e6, 47, 1.237e6) == pytest.approx(3 * 5e4 + 0.01 * 20e6)
+    assert floor_tolerance(5e5, 20e6, 47) == pytest.approx(3 * 5e5 + 0.01 * 20e6)
+
+
+def test_an_offset_warning_without_p1_kinks_names_a_lower_return(recwarn):
+    """Where P1 shows no kink before the "floor" strikes, the flat level may be a return below the
+    parameter file's P_out: the offset warning says so, with the --set that would tell them apart."""
+    from pipeline.analysis import _check_p2_floor
+
+    notices = []
+    th = {"p2_floor_level_pa": 5.04e5, "p2_floor_windows": 25, "p2_floor_level_noise_pa": 1e4, "p1_kink_missing": 25}
+    _check_p2_floor(th, "rec.h5", notices, 1.237e6)
+    assert len(notices) == 1 and "offset by about +0.59 MPa" in notices[0]
+    assert "vented to a return of about 0.50 MPa (the parameter file says P_out = 1.237 MPa), give it with " \
+           "--set P_out=5.04e+05 and leave the zero as it is." in notices[0]
+    notices.clear()
+    _check_p2_floor({**th, "p1_kink_missing": 0}, "rec.h5", notices, 1.237e6)    # kinks found: a real floor
+    assert len(notices) == 1 and "vented" not in notices[0]

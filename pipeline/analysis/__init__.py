@@ -675,7 +675,7 @@ def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, 
 
 
 def _check_floor_offset(ch: str, level, n: int, level_noise_pa: float, where_floor: str, where: str,
-                        notices: list) -> None:
+                        notices: list, or_vented: str = "") -> None:
     """Warn when channel ``ch`` reads its cavitation floor well above −0.09 MPa: a positive zero offset.
 
     ``level`` is the channel's median reading where its chamber sits at the floor (P2: the detector's
@@ -693,14 +693,27 @@ def _check_floor_offset(ch: str, level, n: int, level_noise_pa: float, where_flo
                        f"{'strikes' if ch == 'P2' else 'cycles'}), not −0.09 MPa: its zero is probably offset by "
                        f"about {(level - CAVITATION_PA) / 1e6:+.2f} MPa; eq. 11 sees that as a constant force "
                        f"{area}·ΔP, so the impact velocity is biased beyond the uncertainty budget's ±0.05 MPa. "
-                       "Check the sensor's zero (with the drill stopped it reads 0 MPa gauge).", stacklevel=4)
+                       f"Check the sensor's zero (with the drill stopped it reads 0 MPa gauge).{or_vented}", stacklevel=4)
 
 
-def _check_p2_floor(thresholds: dict, where: str, notices: list) -> None:
-    """:func:`_check_floor_offset` of P2 where the detector judged it at the floor before the strikes."""
-    _check_floor_offset("P2", thresholds.get("p2_floor_level_pa"), int(thresholds.get("p2_floor_windows", 0)),
-                        float(thresholds.get("p2_floor_level_noise_pa", 0.0)),
-                        "the rear chamber sits at the cavitation floor before the strikes", where, notices)
+def _check_p2_floor(thresholds: dict, where: str, notices: list, p_out: float) -> None:
+    """:func:`_check_floor_offset` of P2 where the detector judged it at the floor before the strikes.
+
+    Where P1 shows no expansion kink before most of those strikes (a cavitated rear chamber delays
+    the P2 spike, so the kink precedes it), the flat level may as well be a rear chamber vented to a
+    return lower than the parameter file's P_out: the warning says so, since correcting a zero that is
+    right moves the impact velocity by several % (a 0.5 MPa return read as a +0.59 MPa offset).
+    """
+    level, n = thresholds.get("p2_floor_level_pa"), int(thresholds.get("p2_floor_windows", 0))
+    vented = ""
+    if level is not None and n and int(thresholds.get("p1_kink_missing", 0)) >= 0.5 * n:
+        vented = (f" P1 shows no expansion kink before {thresholds['p1_kink_missing']} of those {n} strikes, as it "
+                  "would where a cavitated rear chamber delays the P2 spike: if the rear chamber is instead vented "
+                  f"to a return of about {level / 1e6:.2f} MPa (the parameter file says P_out = {p_out / 1e6:.4g} "
+                  f"MPa), give it with --set P_out={level:.3g} and leave the zero as it is.")
+    _check_floor_offset("P2", level, n, float(thresholds.get("p2_floor_level_noise_pa", 0.0)),
+                        "the rear chamber sits at the cavitation floor before the strikes", where, notices,
+                        or_vented=vented)
 
 
 def _p1_floor(p1: np.ndarray, starts, stops, fs: float, noise_pa: float, p_out: float) -> tuple:
@@ -992,7 +1005,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                             "the channel mapping (drillproc info). No results were written.")
     # before the strikes are looked for: an inverted P2 is a mirror image the detector may still time
     _check_signs({ch: _percentiles(x, [1, 99]) for ch, x in (("P1", p1), ("P2", p2_raw))}, float(params.P_in), where)
-    detection = detect_strikes(p2_raw, fs, channel="P2", p1=p1, overwrite=own and not nonfinite2)
+    detection = detect_strikes(p2_raw, fs, channel="P2", p1=p1, overwrite=own and not nonfinite2,
+                               p_out=float(params.P_out))
     strikes = detection.strikes
     duration = p2_raw.size / fs
     if (strikes.size == 0 and (detection.period_s is None or duration < SHORT_RECORDING_S)
@@ -1061,7 +1075,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     # only a striking drill has chambers that reach the supply pressure: checked once strikes are found
     levels = _check_levels(p1, detection.cleaned, float(params.P_in), where, notices, precharge_pa=float(params.P_h0))
     if not (runs2.kind == "bottom").any():       # a bottom rail is warned of as such below
-        _check_p2_floor(detection.thresholds, where, notices)
+        _check_p2_floor(detection.thresholds, where, notices, float(params.P_out))
     # P2 with isolated outliers replaced (as the detector saw it); non-finite samples stay NaN so
     # that their cycles are rejected
     p2 = detection.cleaned

@@ -549,7 +549,8 @@ def _fit_knees(x: np.ndarray, anchors: np.ndarray, left: int, right: int, reach:
     return knees[b] + frac, std
 
 
-def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bool = False) -> StrikeDetection:
+def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bool = False,
+                   p_out: float | None = None) -> StrikeDetection:
     """Find the strike instants in a rear-chamber pressure record.
 
     Parameters
@@ -569,6 +570,10 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         :class:`~pipeline.errors.DrillprocWarning` then says how many there are.
     overwrite : bool
         Replace P2's outliers in ``p2`` itself (an array the caller owns) instead of a copy.
+    p_out : float, optional
+        Return pressure, Pa gauge. If given, a flat P2 before a spike counts as the cavitation floor
+        only while it lies nearer the floor than the return pressure (:data:`P2_FLOOR_TOLERANCE`),
+        as :func:`pipeline.analysis.analyse` judges it.
 
     Returns
     -------
@@ -885,7 +890,7 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
         onset, std = onset.copy(), std.copy()
         rest = ~rb                   # the rebounds on supply keep their knee; the others go through step 6
         fct = front_chamber_timing(x, np.asarray(p1, dtype=np.float64), onset[rest], std[rest],
-                                   fs, period, sigma, swing, peaks=pk[ok][rest])
+                                   fs, period, sigma, swing, peaks=pk[ok][rest], p_out=p_out)
         onset[rest], std[rest], criterion[rest] = fct[:3]
         info = fct[3]
         untimed = np.zeros(onset.size, dtype=bool)
@@ -908,7 +913,7 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
             ok[np.flatnonzero(ok)[untimed]] = False
         thresholds.update(info)
     elif onset.size:
-        _warn_floor_without_p1(x, onset[~rb], fs, period, sigma, swing, channel)
+        _warn_floor_without_p1(x, onset[~rb], fs, period, sigma, swing, channel, p_out)
     if unconfirmed.any():
         rejected.append({"reason": "spike within half a period from the start of the recording, with neither the "
                                    "rear chamber's drive-stroke high level before it nor a P1 kink at the "
@@ -1066,7 +1071,7 @@ def hinge_jumps(y: np.ndarray, L: int) -> np.ndarray:
     return np.correlate(y, h, mode="valid") if y.size >= h.size else np.zeros(0)
 
 
-def _warn_floor_without_p1(p2, onset, fs, period, sigma2, swing2, channel):
+def _warn_floor_without_p1(p2, onset, fs, period, sigma2, swing2, channel, p_out=None):
     """Warn where strikes were timed from P2 alone (no ``p1``) though its rear chamber sat at the floor.
 
     Those P2 onsets are late by the void's collapse (92-95 samples on the bundled sample), which
@@ -1074,7 +1079,7 @@ def _warn_floor_without_p1(p2, onset, fs, period, sigma2, swing2, channel):
     its docstring (session 18's review).
     """
     m = max(8, int(round(0.01 * period * fs)))
-    idx, at_floor, _ = _before_onset_at_floor(p2, onset, p2.size, m, 2, 3.0 * sigma2 + 0.01 * swing2,
+    idx, at_floor, _ = _before_onset_at_floor(p2, onset, p2.size, m, 2, floor_tolerance(sigma2, swing2, m, p_out),
                                               sigma2, swing2, CAVITATION_PA)
     k = int(np.count_nonzero(at_floor))
     if k:
@@ -1083,6 +1088,30 @@ def _warn_floor_without_p1(p2, onset, fs, period, sigma2, swing2, channel):
                       "(~0.5 ms on the simulator: several % in impact velocity). Pass p1= (the front-chamber "
                       "pressure) to time them from P1's expansion kink, as analyse() does.", DrillprocWarning,
                       stacklevel=3)
+
+
+#: P2's flat level before a spike is the cavitation floor only while it lies within this fraction of the
+#: way from the floor to the return pressure P_out (or 3 σ of that level's median), as P1's floor test
+#: (``analysis.P1_FLOOR_TOLERANCE``): a vented rear chamber sits at P_out. Without it the tolerance
+#: was 3 σ of the samples + 1 % of the swing alone, which at 0.3-0.5 MPa of noise reaches 1.1-1.7 MPa
+#: and took a rear chamber vented at a 1.0 MPa return for one at the floor: "P2 ... offset by about
+#: +1.11 MPa", whose correction gave −7.6 % (session 19's numerical review). 0.66 MPa at the default P_out.
+P2_FLOOR_TOLERANCE = 0.5
+
+
+def floor_tolerance(sigma2: float, swing2: float, m: int, p_out: float | None = None,
+                    floor_pa: float = CAVITATION_PA) -> float:
+    """How far above the floor, Pa, the median of ``m`` P2 samples before an onset may read "at the floor".
+
+    3 σ of the samples + 1 % of the swing (a sensor's zero offset of that size still reads as the floor),
+    capped where ``p_out`` is given at :data:`P2_FLOOR_TOLERANCE` of the way to the return pressure, or
+    3 σ of the median where that is more (a return so low that a noisy floor's median reaches halfway).
+    """
+    tol = 3.0 * sigma2 + 0.01 * swing2
+    if p_out is not None and np.isfinite(p_out):
+        tol = min(tol, max(P2_FLOOR_TOLERANCE * max(0.0, float(p_out) - floor_pa),
+                           3.0 * 1.2533 * sigma2 / math.sqrt(max(m, 1))))
+    return tol
 
 
 def _before_onset_at_floor(p2, onset, n, m, gap, tol, sigma2, swing2, floor_pa):
@@ -1110,7 +1139,8 @@ def _before_onset_at_floor(p2, onset, n, m, gap, tol, sigma2, swing2, floor_pa):
 
 def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onset_std: np.ndarray,
                          fs: float, period: float, sigma2: float, swing2: float,
-                         floor_pa: float = CAVITATION_PA, peaks: np.ndarray | None = None):
+                         floor_pa: float = CAVITATION_PA, peaks: np.ndarray | None = None,
+                         p_out: float | None = None):
     """Re-time strikes whose rear chamber sits at the cavitation floor from the front chamber's kink.
 
     When the rear chamber has cavitated before the strike, its vapour must collapse before P2 can
@@ -1134,6 +1164,8 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         Noise standard deviation and 5-95 % swing of P2, Pa.
     floor_pa : float
         Cavitation floor, Pa gauge.
+    p_out : float, optional
+        Return pressure, Pa gauge: caps the floor tolerance (:func:`floor_tolerance`).
     peaks : ndarray of int, shape (n_strikes,), optional
         Sample of each P2 spike's maximum. If given, a spike followed by a second rise of P2
         (:func:`second_rise`: the refill's water hammer taken for the rebound spike) has P1's kink
@@ -1152,8 +1184,8 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     criterion = np.full(onset.size, P2_ONSET, dtype=object)
     n = min(p1.size, p2.size)
     sigma1 = noise_std(p1, fs=fs)
-    tol = 3.0 * sigma2 + 0.01 * swing2                   # "at the floor": within 3 noise σ (+1 % swing)
     m = max(8, int(round(0.01 * period * fs)))           # samples just before the onset judged
+    tol = floor_tolerance(sigma2, swing2, m, p_out, floor_pa)   # within 3 noise σ (+1 % swing), nearer than P_out
     gap = 2
     w0 = max(3, int(round(3e-5 * fs)))                   # slope windows each side of a knee
     # a noisier P1 needs longer slope windows to see the kink: the slope-jump noise falls as w^-1.5,
