@@ -77,6 +77,17 @@ def test_analyse_and_collect_lines_say_what_the_interval_is(analysed, tmp_path):
     assert not re.search(r"m/s \[", r.output)
 
 
+def test_analyse_line_sets_the_standard_uncertainty_beside_the_interval(analysed, tmp_path):
+    """The interval is the cycles' scatter alone; a numerical reviewer found it held the truth in 9 of 43
+    constructed cases, the combined standard uncertainty at 1.96 u in 42 (session 19): the line gives both."""
+    r = CliRunner().invoke(main, ["analyse", str(analysed / "rec.h5"), "-o", str(tmp_path / "an"), "--no-figures"])
+    assert r.exit_code == 0, r.output
+    s = json.loads((tmp_path / "an" / "summary.json").read_text())
+    ci, u = s["impact_velocity_m_s"]["ci95"], s["uncertainty"]["combined_std_m_s"]
+    assert (f"(95 % CI of the mean {ci[0]:.3f}-{ci[1]:.3f}, from the cycles' scatter; standard uncertainty "
+            f"{u:.2g} m/s with the parameters' and sensors')") in r.output
+
+
 # --- the simulation's cycles.csv and summary.rejected number the same cycles alike -----------------------
 def test_simulated_cycles_are_numbered_like_its_rejected_start_up_cycles(tmp_path):
     """summary.rejected numbered the start-up cycles 0, 1, 2 and cycles.csv numbered the steady

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import click
 
 from ..cli import common_options
@@ -53,8 +55,13 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
     result.write(out_dir, force=force, figures=not no_figures)
     s = result.summary
     v, e = s["impact_velocity_m_s"], s["impact_energy_j"]
-    ci = ("(95 %% CI of the mean %.3f-%.3f)" % tuple(v["ci95"]) if v["ci95"]
-          else "(no interval from one cycle)")
+    ci = ("95 %% CI of the mean %.3f-%.3f" % tuple(v["ci95"]) if v["ci95"] else "no interval from one cycle")
+    u = (s.get("uncertainty") or {}).get("combined_std_m_s")
+    if isinstance(u, (int, float)) and math.isfinite(u):
+        # the interval is the cycles' scatter only; a reviewer took it for the whole uncertainty (it held
+        # the truth in 9 of 43 constructed cases, 1.96 u in 42: session 19's numerical review)
+        ci += f", from the cycles' scatter; standard uncertainty {u:.2g} m/s with the parameters' and sensors'"
+    ci = f"({ci})"
     tag = " (SYNTHETIC data)" if s["synthetic"] else ""
     click.echo(f"analysed{tag} {count(s['n_cycles'], 'cycle')} ({count(s['n_strikes'], 'strike')}, "
                f"{count(s['n_cycles_rejected'], 'cycle')} rejected): impact velocity {v['mean']:.3f} m/s "
