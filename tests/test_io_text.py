@@ -818,3 +818,19 @@ def test_column_names_without_rows_are_named_as_such(tmp_path, lines):
     with pytest.raises(FormatError, match=rf"h\.csv': no numeric data rows: its {len(lines)} lines? holds? text only "
                                           r"\(line 1: 'Time.*The export holds no samples"):
         read(p)
+
+
+@pytest.mark.parametrize("token", ["n/a", "N/A", "#NV", "NA", "null", "NaN"])
+def test_missing_value_tokens_are_gaps_not_a_crash(tmp_path, token):
+    """'n/a' in a cell passed the number test (case-blind) but not pandas' case-sensitive list, and float()
+    raised: "internal error: ValueError: could not convert string to float: 'n/a'", exit 3 (session 19's
+    ingest review). Every spelling now reads as a missing sample, refused unless gaps are allowed."""
+    fs = 1000.0
+    rows = ["Time [s],P1 [bar],P2 [bar]"] + [f"{i / fs:.6f},{100 + i % 7},{50 + i % 5}" for i in range(200)]
+    rows[51] = f"{50 / fs:.6f},{token},{50}"
+    p = write(tmp_path / "na.csv", rows)
+    with pytest.raises(DataError, match=r"na\.csv: channel P1 has 1 missing \(NaN\) sample at samples 50\.\.50, "
+                                        r"starting at line 52\..*--allow-gaps"):
+        read(p)
+    rec = read(p, allow_gaps=True)
+    assert np.isnan(rec["P1"][50]) and np.isfinite(rec["P1"][49]) and rec["P2"][50] == pytest.approx(50e5)

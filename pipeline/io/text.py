@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 import io
+import math
 import re
 import warnings
 from dataclasses import dataclass, field
@@ -43,7 +44,8 @@ HEAD_BYTES = 1 << 20
 #: C parser (its one-shot path is ~25 % faster than its chunked iterator), two at a time in threads
 #: (the tokenizer releases the GIL for part of its work), so memory stays at a few blocks.
 CHUNK_BYTES = 16 << 20
-NAN_TOKENS = ["NaN", "nan", "NAN", "-nan", "-NaN", "+nan", "1.#QNAN", "-1.#IND", "#N/A", "N/A", "#NV"]
+NAN_TOKENS = ["NaN", "nan", "NAN", "-nan", "-NaN", "+nan", "1.#QNAN", "-1.#IND", "#N/A", "N/A", "n/a", "#NV", "NA",
+              "null", "NULL"]
 _WS = "whitespace"
 _CANDIDATES = [("\t", "."), ("\t", ","), (";", "."), (";", ","), (",", "."), (_WS, "."), (_WS, ",")]
 _NUM = {".": re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$"),
@@ -800,7 +802,10 @@ def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[floa
         if not _is_number(f, lay.decimal):
             raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): '{f[:40]}' is not a "
                             "number. Repair the export.")
-        out.append(float(f.replace(",", ".")) if lay.decimal == "," else float(f))
+        try:
+            out.append(float(f.replace(",", ".")) if lay.decimal == "," else float(f))
+        except ValueError:                   # a missing-value token float() does not know ('n/a', '#NV')
+            out.append(math.nan)
     return out
 
 
