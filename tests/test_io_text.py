@@ -3,6 +3,7 @@
 import bz2
 import gzip
 import lzma
+import re
 import zipfile
 from pathlib import Path
 
@@ -834,3 +835,31 @@ def test_missing_value_tokens_are_gaps_not_a_crash(tmp_path, token):
         read(p)
     rec = read(p, allow_gaps=True)
     assert np.isnan(rec["P1"][50]) and np.isfinite(rec["P1"][49]) and rec["P2"][50] == pytest.approx(50e5)
+
+
+@pytest.mark.parametrize("units, bad", [("kgf/cm2", "kgf/cm2"), ("MPa", "MPa"), ("bar", None), ("bar(g)", None),
+                                        ("", None)])
+def test_a_unit_given_twice_differently_is_refused(tmp_path, units, bad):
+    """Names '[bar]' over a units row of kgf/cm2: the units row won without a word, the impact velocity
+    −1.9 % (session 19's ingest review). Two units that agree, or one given once, are read."""
+    fs = 1000.0
+    rows = ["Sampling frequency\t1000 Hz", "Time [s]\tP1 front [bar]\tP2 rear [bar]",
+            "\t".join(["s", units, units]) if units else None]
+    rows = [r for r in rows if r is not None] + [f"{i / fs:.6f}\t{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
+    p = write(tmp_path / "u.txt", rows)
+    if bad is None:
+        assert read(p)["P1"][0] == pytest.approx(100e5)
+        return
+    with pytest.raises(DataError, match=rf"u\.txt: column 2 'P1 front \[bar\]' is in bar by its name at line 2, but "
+                                        rf"the units row at line 3 says {re.escape(bad)}: drillproc does not guess"):
+        read(p)
+
+
+def test_a_begin_block_unit_list_against_a_units_row_is_refused(tmp_path):
+    fs = 1000.0
+    rows = ["BEGIN", "RATE = 1000", "CHANNELNAME = [P1, P2]", "UNIT = [bar, bar]", "END", "P1\tP2", "MPa\tMPa"]
+    rows += [f"{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
+    p = write(tmp_path / "b.txt", rows)
+    with pytest.raises(DataError, match=r"b\.txt: column 1 'P1' is in bar by the header's UNIT list, but the units "
+                                        r"row at line 7 says MPa"):
+        read(p)

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, DrillprocWarning, FormatError, UnitError
-from ..units import is_pressure_unit, strip_brackets
+from ..units import PRESSURE_UNITS, is_pressure_unit, normalize_unit, split_name_unit, strip_brackets
 from . import _common
 from ._common import Block, Column, Source
 
@@ -435,6 +435,30 @@ def _head_lines(head: bytes, complete: bool, utf16: str | None) -> tuple[list[st
     return _decode_lines(head, "utf-8" if encoding in ("utf-8-sig", utf16) else encoding, complete), encoding, cr_lines
 
 
+def _units_disagree(a: str | None, b: str | None) -> bool:
+    """Two spellings of a column's unit that name different units (bar against kgf/cm2, s against ms).
+
+    False where either is missing or not a unit drillproc knows (nothing to compare).
+    """
+    if not a or not b:
+        return False
+    try:
+        ca, cb = normalize_unit(a), normalize_unit(b)
+    except UnitError:
+        ca = cb = None
+    if ca is not None and cb is not None:
+        return ca != cb and PRESSURE_UNITS[ca] != PRESSURE_UNITS[cb]
+    ta, tb = _common.time_unit_factor(a), _common.time_unit_factor(b)
+    return ta is not None and tb is not None and ta != tb
+
+
+def _unit_conflict(path, j: int, label: str, said: str, where_said: str, other: str, where_other: str) -> DataError:
+    """The :class:`DataError` for a column whose unit is given twice, differently."""
+    return DataError(f"{path}: column {j + 1} '{label}' is in {said} by {where_said}, but {where_other} says "
+                     f"{other}: drillproc does not guess which is right (the values differ by their ratio). "
+                     "Correct one of them in a copy of the export.")
+
+
 def _analyse(path: Path) -> TextLayout:
     compression = _common.compression_of(path)
     head, complete, utf16 = _read_head(path)
@@ -511,6 +535,11 @@ def _analyse(path: Path) -> TextLayout:
             from_units_row = units_row is not None and row_units[j] and strip_brackets(row_units[j])
             col.where = (f"column {j + 1} '{col.label}', units row at line {units_row + 1}" if from_units_row
                          else f"column {j + 1} '{col.label}' at line {names_row + 1}")
+            # the label's [bar] over a units row of kgf/cm2: the units row won without a word (−1.9 %)
+            deco = split_name_unit(col.label)[1]
+            if from_units_row and problem is None and _units_disagree(deco, from_units_row):
+                problem = _unit_conflict(path, j, col.label, deco, f"its name at line {names_row + 1}",
+                                         from_units_row, f"the units row at line {units_row + 1}")
     elif block_names_fit:
         offset = n_cols - len(block_names)
         labels = (["time"] if offset else []) + block_names
@@ -520,6 +549,10 @@ def _analyse(path: Path) -> TextLayout:
             for j, u in enumerate(block_units):
                 units[j + u_off] = u
         if units_row is not None:       # a units row under a BEGIN block that names the channels
+            for j, u in enumerate(row_units):
+                if problem is None and _units_disagree(units[j], strip_brackets(u)):
+                    problem = _unit_conflict(path, j, labels[j], units[j], "the header's UNIT list",
+                                             strip_brackets(u), f"the units row at line {units_row + 1}")
             units = [strip_brackets(u) or units[j] for j, u in enumerate(row_units)]
         if offset and units[0] is None:
             units[0] = "s"
@@ -534,6 +567,11 @@ def _analyse(path: Path) -> TextLayout:
         for j, u in enumerate(block_units):
             if columns[j + u_off].unit is None:
                 columns[j + u_off].unit = u
+            elif problem is None and _units_disagree(u, columns[j + u_off].unit):
+                where = (f"the units row at line {units_row + 1}" if units_row is not None
+                         else f"its name at line {names_row + 1}")
+                problem = _unit_conflict(path, j + u_off, columns[j + u_off].label, u, "the header's UNIT list",
+                                         columns[j + u_off].unit, where)
     time_index = None
     time_scale = 1.0
     for j, col in enumerate(columns):
