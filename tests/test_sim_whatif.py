@@ -441,3 +441,18 @@ def test_a_coarse_output_rate_is_warned_of():
                                               r"times .*\(a sample every 50 us\)"):
         res = simulate(None, 0.3, fs=20000.0)
     assert res.success and any(w.startswith("fs_out 20000 Hz") for w in res.summary["warnings"])
+
+
+def test_a_double_striker_whose_weak_strokes_miss_c3_still_runs():
+    """What-if audit seed 1 point 18: weak strikes of 4.7-5.9 m/s after 15-16 mm strokes (short of C3 at
+    31 mm) alternate with strong ones of 11.8 m/s after 66-67 mm, 14 of 27 cycles short: a drill that
+    runs (double-striking), which a first "does not run" limit of half the cycles refused."""
+    ov = dict(P_in=20.133e6, Q_in=1.95992e-3, m_p=8.5176, K_rock=5.76747e8, delta=5.56558e-05, d_1=0.0174103,
+              d_2=0.0174103, P_out=1.272479e6, P_h0=7.591397e6, V_H0=3.573575e-4, s_v=5.89062e-3, x_4=9.25504e-3)
+    with pytest.warns(DrillprocWarning) as caught:
+        res = simulate(duration=0.5, overrides=ov)
+    assert res.success, res.message
+    assert any("not alike" in str(w.message) for w in caught)
+    stroke = res.cycles["stroke_m"][res.steady_index:]
+    short = stroke < res.params.x_3
+    assert 0.4 < short.mean() < 0.6 and stroke[~short].min() > 0.06

@@ -389,8 +389,10 @@ def regime_warnings(P, table, k: int, res) -> list[str]:
 #: piston bouncing on the shank, no percussion cycle; more than this fraction of them and the drill does
 #: not run (:func:`dither_message`). delta = 0.01 mm: 9 "steady cycles" of 0.02-0.58 mm, 0.33 m/s and
 #: 465.9 Hz in 0.5 s, 42 of 43 (all but one 67-mm stroke) in 1 s, reported as a run (session 19's
-#: review); a working drill's stroke is 52-73 mm (delta = 0.04-0.12 mm) against x_3 = 31 mm.
-DITHER_MAX_FRACTION = 0.5
+#: review); a working drill's stroke is 52-73 mm (delta = 0.04-0.12 mm) against x_3 = 31 mm. A double
+#: striker runs: its weak strikes (5-6 m/s after 15-16 mm) alternate with strong ones past C3, so half
+#: its cycles are short (14 of 27 on what-if audit seed 1 point 18; a first limit of one half failed it).
+DITHER_MAX_FRACTION = 0.8
 
 
 def dither_message(P, table, k: int, res, duration: float) -> str | None:
