@@ -1103,6 +1103,10 @@ def floor_tolerance(sigma2: float, swing2: float, m: int, p_out: float | None = 
                     floor_pa: float = CAVITATION_PA) -> float:
     """How far above the floor, Pa, the median of ``m`` P2 samples before an onset may read "at the floor".
 
+    (The samples of the floor interval around it are still judged within 3 σ + 1 % of the swing: capped
+    there too, the interval searched for P1's kink was cut short, and at 51.2 kHz with a 0.65 MPa return
+    one strike of what-if seed 1 point 16 was timed 35 samples late.)
+
     3 σ of the samples + 1 % of the swing (a sensor's zero offset of that size still reads as the floor),
     capped where ``p_out`` is given at :data:`P2_FLOOR_TOLERANCE` of the way to the return pressure, or
     3 σ of the median where that is more (a return so low that a noisy floor's median reaches halfway).
@@ -1185,7 +1189,8 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     n = min(p1.size, p2.size)
     sigma1 = noise_std(p1, fs=fs)
     m = max(8, int(round(0.01 * period * fs)))           # samples just before the onset judged
-    tol = floor_tolerance(sigma2, swing2, m, p_out, floor_pa)   # within 3 noise σ (+1 % swing), nearer than P_out
+    tol = 3.0 * sigma2 + 0.01 * swing2                   # a sample "at the floor": within 3 noise σ (+1 % swing)
+    level_tol = floor_tolerance(sigma2, swing2, m, p_out, floor_pa)   # ... a window's median: nearer than P_out too
     gap = 2
     w0 = max(3, int(round(3e-5 * fs)))                   # slope windows each side of a knee
     # a noisier P1 needs longer slope windows to see the kink: the slope-jump noise falls as w^-1.5,
@@ -1195,12 +1200,13 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     back = max(m, int(round(0.25 * period * fs)))        # longest floor searched
     after = int(round(P1_KINK_AFTER_ONSET_S * fs))        # searched past the P2 onset
     sm = max(1, int(round(2e-5 * fs)))
-    info = {"floor_pa": floor_pa, "floor_tolerance_pa": tol, "floor_window_s": m / fs,
+    info = {"floor_pa": floor_pa, "floor_tolerance_pa": tol, "floor_level_tolerance_pa": level_tol,
+            "floor_window_s": m / fs,
             "p1_noise_pa": sigma1, "p1_slope_window_s": w0 / fs,
             "p1_slope_jump_threshold_pa_per_s": thresholds[0] * fs,
             "p1_slope_windows_s": [w / fs for w in ladder]}
     o_int = np.floor(onset).astype(np.int64)
-    idx, at_floor, level = _before_onset_at_floor(p2, onset, n, m, gap, tol, sigma2, swing2, floor_pa)
+    idx, at_floor, level = _before_onset_at_floor(p2, onset, n, m, gap, level_tol, sigma2, swing2, floor_pa)
     if not idx.size:
         return onset, onset_std, criterion, info
     # where P2 reads its floor: the floor plus P2's zero offset (the analysis warns on an offset)
