@@ -863,3 +863,24 @@ def test_a_begin_block_unit_list_against_a_units_row_is_refused(tmp_path):
     with pytest.raises(DataError, match=r"b\.txt: column 1 'P1' is in bar by the header's UNIT list, but the units "
                                         r"row at line 7 says MPa"):
         read(p)
+
+
+@pytest.mark.parametrize("kind", ["fortran", "placeholder"])
+@pytest.mark.parametrize("fs", [None, 1000.0])
+def test_broken_numbers_at_the_top_of_the_data_are_named(tmp_path, kind, fs):
+    """Rows of Fortran-exponent times or '---' placeholders at the top were no numeric rows: the data were
+    taken to start below them, the names row became a header line, the channels were named after data
+    values and the rows were lost, with --fs; without it "no sample rate found" (session 19's ingest review)."""
+    rows = ["Time [s],P1 [bar],P2 [bar]"]
+    for i in range(300):
+        row = f"{i / 1000:.6E},{100 + i % 7},{50 + i % 5}"
+        if 0 < i <= 20 and kind == "fortran":
+            row = row.replace("E", "D", 1)
+        elif 0 < i <= 5:
+            row = "---,---,---"
+        rows.append(row)
+    p = write(tmp_path / "b.csv", rows)
+    why = (r"'1\.000000D-03' is a Fortran exponent \(D\), which is no number here: export the numbers with E "
+           r"\('1\.000000E-03'\)" if kind == "fortran" else r"'---' is a placeholder for a missing value")
+    with pytest.raises(DataError, match=rf"b\.csv: line 3, column 1 \('Time \[s\]'\): {why}"):
+        read(p, fs=fs) if fs else read(p)

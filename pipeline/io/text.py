@@ -459,6 +459,46 @@ def _unit_conflict(path, j: int, label: str, said: str, where_said: str, other: 
                      "Correct one of them in a copy of the export.")
 
 
+#: cells a numeric-row test does not take for numbers, which are broken numbers of a data row, not names:
+#: a Fortran double-precision exponent, or a placeholder written for a missing value
+_FORTRAN = re.compile(r"^[-+]?(?:\d+[.,]?\d*|[.,]\d+)[dD][-+]?\d+$")
+_PLACEHOLDER = re.compile(r"^(?:-{2,}|\*{2,}|#{2,}|\?+)$")
+
+
+def _refuse_broken_numbers(path, lines: list[str], start: int, delim: str, decimal: str) -> None:
+    """:class:`DataError` for a row of numbers with Fortran exponents or placeholders at the top of the data.
+
+    Such rows are not numeric rows, so the data were taken to start below them, the names row above them
+    was filed as a header line and the last of them named the channels: 21 rows of '9.765625D-05' times
+    (or 5 pre-trigger rows of '---') lost and channels named '19.726523' with --fs, "no sample rate found"
+    without (session 19's ingest review). The first such cell is named.
+    """
+    width = len(_split(lines[start], delim))
+    names = None
+    for i, line in enumerate(lines[:start + 5]):
+        if not line.strip():
+            continue
+        fields = _split(line, delim)
+        if len(fields) < 2 or len(fields) != width:
+            names = fields
+            continue
+        broken = [j for j, f in enumerate(fields) if _FORTRAN.match(f) or _PLACEHOLDER.match(f)]
+        if not broken or not all(j in broken or _is_number(f, decimal) for j, f in enumerate(fields)):
+            if not any(_is_number(f, decimal) for f in fields):
+                names = fields
+            continue
+        j = broken[0]
+        cell = fields[j]
+        label = f" ('{names[j]}')" if names and len(names) == len(fields) and names[j] else ""
+        if _FORTRAN.match(cell):
+            why = ("a Fortran exponent (D), which is no number here: export the numbers with E "
+                   f"('{re.sub('[dD]', 'E', cell)}')")
+        else:
+            why = ("a placeholder for a missing value: export the recording without it (or with NaN, which "
+                   "ingest takes with --allow-gaps)")
+        raise DataError(f"{path}: line {i + 1}, column {j + 1}{label}: '{cell[:40]}' is {why}.")
+
+
 def _analyse(path: Path) -> TextLayout:
     compression = _common.compression_of(path)
     head, complete, utf16 = _read_head(path)
@@ -472,6 +512,7 @@ def _analyse(path: Path) -> TextLayout:
         raise FormatError(explain_unread(path, lines)
                           or f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
     start, delim, decimal, n = found
+    _refuse_broken_numbers(path, lines, start, delim, decimal)
     sample = [ln for ln in lines[start:start + 50] if ln.strip()]
     # (strip line-end blanks but not the delimiter itself: a trailing TAB is a trailing delimiter)
     trailing = delim != _WS and all(ln.rstrip(" \r\n\t".replace(delim, "")).endswith(delim) for ln in sample)
