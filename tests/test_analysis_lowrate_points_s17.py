@@ -105,14 +105,13 @@ def test_rebound_on_supply_with_noise_at_51k2(audit):
 def test_low_return_keeps_the_floor_interval_searched_for_the_kink(audit):
     """Seed 1 point 16 (P_out 0.65 MPa) with 0.2 MPa of noise, found in session 19: capping the floor
     tolerance at half the way to P_out (a vented rear chamber is not the floor) cut the floor interval
-    searched for P1's kink too, and one strike was timed 35 samples late (−0.7 %, silent). The cap now
-    judges each window's median only; the interval's samples keep 3 σ + 1 % of the swing."""
+    searched for P1's kink too, and one strike was timed 35 samples late (−0.7 %, silent). Only a
+    recording whose floor windows mostly read nearer P_out is now judged vented."""
     sim = simulate_point(audit, SEED, 16)
     assert sim.params.P_out == pytest.approx(0.652e6, rel=1e-3)
     res, messages = analyse_point(audit, sim, SEED, 16, 2e5, decimate=Q)
     th = res.detection.thresholds
-    assert th["floor_level_tolerance_pa"] == pytest.approx(0.5 * (sim.params.P_out + 9e4))
-    assert th["floor_tolerance_pa"] > 2 * th["floor_level_tolerance_pa"]
+    assert th["p2_floor_vented_windows"] == 0 and th["p2_floor_windows"] == res.strikes.size
     assert set(res.detection.criterion) == {P1_KINK}
     _timed(res, sim)
     _only_rate_note(messages)

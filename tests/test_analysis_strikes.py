@@ -238,20 +238,22 @@ def test_a_vented_rear_chamber_under_heavy_noise_is_not_taken_for_the_floor(mode
     """P2 vented to a 1.0 MPa return before each strike (no cavity) with 0.8 MPa of noise: the floor
     tolerance (3 σ + 1 % of the swing, 2.6 MPa) took that level for the cavitation floor, and the
     analysis warned "P2 ... offset by about +1.1 MPa", a correction of which gave −7.6 % (session 19's
-    numerical review, on its own generator at 0.3-0.5 MPa). The floor must lie nearer than P_out."""
-    from pipeline.analysis.strikes import P2_ONSET, floor_tolerance
+    numerical review, on its own generator at 0.3-0.5 MPa). Where most such levels lie nearer P_out than
+    the floor, the rear chamber is vented there."""
+    from pipeline.analysis.strikes import P2_ONSET
 
     cr = constructed_recording(model, n_cycles=10, seed=5, start_fraction=0.3, end_fraction=0.3, noise_pa=8e5)
     with warnings.catch_warnings():
         warnings.simplefilter("error")          # no offset warning, no P1-kink warning
         res = analyse(cr.recording, sensitivity=False)
     assert res.summary["detector"]["strike_criteria"][P2_ONSET] == len(cr.strikes)
-    assert res.summary["detector"]["thresholds"]["p2_floor_windows"] == 0
-    # halfway to the default return (1.237 MPa), unless 3 σ of the median is more, and never above the old rule
-    assert floor_tolerance(5e5, 20e6, 47, 1.237e6) == pytest.approx(0.5 * (1.237e6 + 9e4))
-    assert floor_tolerance(5e5, 20e6, 47, 1e5) == pytest.approx(3 * 1.2533 * 5e5 / np.sqrt(47))
-    assert floor_tolerance(5e4, 20e6, 47, 1.237e6) == pytest.approx(3 * 5e4 + 0.01 * 20e6)
-    assert floor_tolerance(5e5, 20e6, 47) == pytest.approx(3 * 5e5 + 0.01 * 20e6)
+    th = res.summary["detector"]["thresholds"]
+    assert th["p2_floor_windows"] == 0 and th["p2_floor_vented_windows"] == len(cr.strikes)
+    # the same recording judged without P_out (detect_strikes alone): the old rule took every window
+    from pipeline.analysis.strikes import detect_strikes
+    rec = cr.recording
+    old = detect_strikes(rec["P2"], rec.fs, p1=rec["P1"])
+    assert old.thresholds["p2_floor_windows"] == len(cr.strikes) and old.thresholds["p2_floor_vented_windows"] == 0
 
 
 def test_an_offset_warning_without_p1_kinks_names_a_lower_return(recwarn):

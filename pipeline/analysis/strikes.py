@@ -1079,8 +1079,8 @@ def _warn_floor_without_p1(p2, onset, fs, period, sigma2, swing2, channel, p_out
     its docstring (session 18's review).
     """
     m = max(8, int(round(0.01 * period * fs)))
-    idx, at_floor, _ = _before_onset_at_floor(p2, onset, p2.size, m, 2, floor_tolerance(sigma2, swing2, m, p_out),
-                                              sigma2, swing2, CAVITATION_PA)
+    idx, at_floor, _, _ = _before_onset_at_floor(p2, onset, p2.size, m, 2, 3.0 * sigma2 + 0.01 * swing2,
+                                                 sigma2, swing2, CAVITATION_PA, p_out)
     k = int(np.count_nonzero(at_floor))
     if k:
         warnings.warn(f"{channel}: {k} of {onset.size} strikes follow the rear chamber at the cavitation floor; "
@@ -1091,45 +1091,31 @@ def _warn_floor_without_p1(p2, onset, fs, period, sigma2, swing2, channel, p_out
 
 
 #: P2's flat level before a spike is the cavitation floor only while it lies within this fraction of the
-#: way from the floor to the return pressure P_out (or 3 σ of that level's median), as P1's floor test
-#: (``analysis.P1_FLOOR_TOLERANCE``): a vented rear chamber sits at P_out. Without it the tolerance
-#: was 3 σ of the samples + 1 % of the swing alone, which at 0.3-0.5 MPa of noise reaches 1.1-1.7 MPa
-#: and took a rear chamber vented at a 1.0 MPa return for one at the floor: "P2 ... offset by about
-#: +1.11 MPa", whose correction gave −7.6 % (session 19's numerical review). 0.66 MPa at the default P_out.
+#: way from the floor to the return pressure P_out, as P1's floor test (``analysis.P1_FLOOR_TOLERANCE``),
+#: where most of the windows the noise tolerance takes lie beyond it: a vented rear chamber sits at
+#: P_out. The noise tolerance alone (3 σ of the samples + 1 % of the swing) reaches 1.1-2.6 MPa at
+#: 0.3-0.8 MPa of noise and took a rear chamber vented at a 1.0 MPa return for the floor: "P2 ... offset
+#: by about +1.11 MPa", whose correction gave −7.6 % (session 19's numerical review). Judged per window
+#: it cut cavitated strikes whose floor reads high under 0.4 MPa of mains hum (one strike 96 samples
+#: late) and, applied to the floor interval's samples too, cut the span searched for P1's kink (51.2 kHz,
+#: a 0.65 MPa return: one strike 35 samples late); so the recording decides, by its windows' median.
 P2_FLOOR_TOLERANCE = 0.5
 
 
-def floor_tolerance(sigma2: float, swing2: float, m: int, p_out: float | None = None,
-                    floor_pa: float = CAVITATION_PA) -> float:
-    """How far above the floor, Pa, the median of ``m`` P2 samples before an onset may read "at the floor".
-
-    (The samples of the floor interval around it are still judged within 3 σ + 1 % of the swing: capped
-    there too, the interval searched for P1's kink was cut short, and at 51.2 kHz with a 0.65 MPa return
-    one strike of what-if seed 1 point 16 was timed 35 samples late.)
-
-    3 σ of the samples + 1 % of the swing (a sensor's zero offset of that size still reads as the floor),
-    capped where ``p_out`` is given at :data:`P2_FLOOR_TOLERANCE` of the way to the return pressure, or
-    3 σ of the median where that is more (a return so low that a noisy floor's median reaches halfway).
-    """
-    tol = 3.0 * sigma2 + 0.01 * swing2
-    if p_out is not None and np.isfinite(p_out):
-        tol = min(tol, max(P2_FLOOR_TOLERANCE * max(0.0, float(p_out) - floor_pa),
-                           3.0 * 1.2533 * sigma2 / math.sqrt(max(m, 1))))
-    return tol
-
-
-def _before_onset_at_floor(p2, onset, n, m, gap, tol, sigma2, swing2, floor_pa):
+def _before_onset_at_floor(p2, onset, n, m, gap, tol, sigma2, swing2, floor_pa, p_out=None):
     """The strikes judged, whether P2 sits at the cavitation floor just before each onset, and its level.
 
     P2 over the ``m`` samples ending ``gap`` samples before each onset: "at the floor" when flat and
-    within ``tol`` of ``floor_pa`` or below it. Returns (indices of the onsets judged, bool per judged
-    onset, median level per judged onset, Pa).
+    within ``tol`` of ``floor_pa`` or below it. Where ``p_out`` is given and the median level of those
+    windows lies beyond :data:`P2_FLOOR_TOLERANCE` of the way to it, the windows beyond it are a vented
+    rear chamber, not the floor. Returns (indices of the onsets judged, bool per judged onset, median
+    level per judged onset Pa, number of windows judged vented).
     """
     o_int = np.floor(onset).astype(np.int64)
     a = o_int - gap - m
     idx = np.flatnonzero((a >= 0) & (o_int - gap <= n))
     if not idx.size:
-        return idx, np.zeros(0, dtype=bool), np.zeros(0)
+        return idx, np.zeros(0, dtype=bool), np.zeros(0), 0
     win = p2[a[idx, None] + np.arange(m)[None, :]]
     level = np.median(win, axis=1)
     spread = 1.4826 * np.median(np.abs(win - level[:, None]), axis=1)
@@ -1138,7 +1124,14 @@ def _before_onset_at_floor(p2, onset, n, m, gap, tol, sigma2, swing2, floor_pa):
     # (P2 offset by −0.5 MPa: its floor at −0.59 MPa failed a ±tol test, and every strike was timed
     # from the late P2 onset, 96-97 samples late, velocity −9.8 %; the analysis warns on the offset)
     at_floor = (level - floor_pa <= tol) & (spread <= 2.0 * sigma2 + 0.005 * swing2)
-    return idx, at_floor, level
+    n_vented = 0
+    if p_out is not None and np.isfinite(p_out) and at_floor.any():
+        mid = floor_pa + P2_FLOOR_TOLERANCE * max(0.0, float(p_out) - floor_pa)
+        if np.median(level[at_floor]) > mid:
+            vented = at_floor & (level > mid)
+            n_vented = int(np.count_nonzero(vented))
+            at_floor &= ~vented
+    return idx, at_floor, level, n_vented
 
 
 def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onset_std: np.ndarray,
@@ -1169,7 +1162,8 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     floor_pa : float
         Cavitation floor, Pa gauge.
     p_out : float, optional
-        Return pressure, Pa gauge: caps the floor tolerance (:func:`floor_tolerance`).
+        Return pressure, Pa gauge: a recording whose flat levels before the spikes lie mostly nearer it
+        than the floor is vented there, not cavitated (:data:`P2_FLOOR_TOLERANCE`).
     peaks : ndarray of int, shape (n_strikes,), optional
         Sample of each P2 spike's maximum. If given, a spike followed by a second rise of P2
         (:func:`second_rise`: the refill's water hammer taken for the rebound spike) has P1's kink
@@ -1189,8 +1183,7 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     n = min(p1.size, p2.size)
     sigma1 = noise_std(p1, fs=fs)
     m = max(8, int(round(0.01 * period * fs)))           # samples just before the onset judged
-    tol = 3.0 * sigma2 + 0.01 * swing2                   # a sample "at the floor": within 3 noise σ (+1 % swing)
-    level_tol = floor_tolerance(sigma2, swing2, m, p_out, floor_pa)   # ... a window's median: nearer than P_out too
+    tol = 3.0 * sigma2 + 0.01 * swing2                   # "at the floor": within 3 noise σ (+1 % swing)
     gap = 2
     w0 = max(3, int(round(3e-5 * fs)))                   # slope windows each side of a knee
     # a noisier P1 needs longer slope windows to see the kink: the slope-jump noise falls as w^-1.5,
@@ -1200,13 +1193,14 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
     back = max(m, int(round(0.25 * period * fs)))        # longest floor searched
     after = int(round(P1_KINK_AFTER_ONSET_S * fs))        # searched past the P2 onset
     sm = max(1, int(round(2e-5 * fs)))
-    info = {"floor_pa": floor_pa, "floor_tolerance_pa": tol, "floor_level_tolerance_pa": level_tol,
-            "floor_window_s": m / fs,
+    info = {"floor_pa": floor_pa, "floor_tolerance_pa": tol, "floor_window_s": m / fs,
             "p1_noise_pa": sigma1, "p1_slope_window_s": w0 / fs,
             "p1_slope_jump_threshold_pa_per_s": thresholds[0] * fs,
             "p1_slope_windows_s": [w / fs for w in ladder]}
     o_int = np.floor(onset).astype(np.int64)
-    idx, at_floor, level = _before_onset_at_floor(p2, onset, n, m, gap, level_tol, sigma2, swing2, floor_pa)
+    idx, at_floor, level, n_vented = _before_onset_at_floor(p2, onset, n, m, gap, tol, sigma2, swing2, floor_pa,
+                                                             p_out)
+    info["p2_floor_vented_windows"] = n_vented
     if not idx.size:
         return onset, onset_std, criterion, info
     # where P2 reads its floor: the floor plus P2's zero offset (the analysis warns on an offset)
