@@ -35,7 +35,7 @@ def input_dirs(*dirs) -> list:
     return items
 
 
-def check_output(path, force: bool, inputs=()) -> Path:
+def check_output(path, force: bool, inputs=(), foreign_ok: bool = False) -> Path:
     """Check an output path before any work; return it as a Path.
 
     Raises :class:`OutputExistsError` if ``path`` exists and ``force`` is false, and
@@ -52,6 +52,8 @@ def check_output(path, force: bool, inputs=()) -> Path:
         Allow replacing an existing ``path``.
     inputs : iterable of str or Path, default ()
         Files and directories the command reads (:func:`input_dirs`); None entries are ignored.
+    foreign_ok : bool, default False
+        Skip :func:`check_replaceable` (a caller that judges an existing directory itself).
 
     Returns
     -------
@@ -91,9 +93,45 @@ def check_output(path, force: bool, inputs=()) -> Path:
     if mode is not None and not (stat.S_ISREG(mode) or stat.S_ISDIR(mode) or stat.S_ISLNK(mode)):
         raise UnsafeOutputError(f"Refusing to write the output to '{raw}': it is a device, FIFO or socket, not a "
                                 "file or directory that an output could replace. Give a new file name with -o.")
+    if _entries(path) == []:              # an empty directory: nothing in it to lose
+        return path
+    if force and not foreign_ok:
+        check_replaceable(path, raw)
     if path.exists() and not force:
         raise OutputExistsError(path)
     return path
+
+
+def check_replaceable(path, raw: str | None = None) -> None:
+    """:class:`UnsafeOutputError` if ``path`` is a directory holding files that no drillproc command wrote.
+
+    ``--force`` replaces an output; a directory without one of :data:`OUTPUT_MARKS` at its top is not
+    one (``analyse -o res --force`` deleted the notes and photos a test engineer kept in ``res/``,
+    session 19's ingest review). Empty directories, files and symlinks pass.
+    """
+    path = Path(path)
+    entries = _entries(path)
+    if not entries or any(name in entries for name in OUTPUT_MARKS):
+        return
+    shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
+    raise UnsafeOutputError(f"Refusing to replace '{raw if raw is not None else path}': it is a directory holding "
+                            f"files drillproc did not write ({shown}); --force replaces only a drillproc output "
+                            f"directory (one with {', '.join(OUTPUT_MARKS[:-1])} or {OUTPUT_MARKS[-1]}). Choose "
+                            "another -o, or move those files out first.")
+
+
+#: a directory holding one of these at its top is a drillproc output, which --force may replace
+OUTPUT_MARKS = ("summary.json", "report.json", "sweep.csv", ".drillproc-demo")
+
+
+def _entries(path: Path) -> list | None:
+    """The names in directory ``path`` (not following a symlink), or None if it is no directory."""
+    if path.is_symlink() or not path.is_dir():
+        return None
+    try:
+        return [e.name for e in os.scandir(path)]
+    except OSError:
+        return None
 
 
 #: characters of the output's name kept in its temporary name (a long name plus the temporary
@@ -172,7 +210,7 @@ def atomic_file(path, force: bool = False, suffix: str | None = None):
     tmp = Path(tmp)
     try:
         yield tmp
-        if (path.exists() or path.is_symlink()) and not force:
+        if (path.exists() or path.is_symlink()) and not force and _entries(path) != []:
             raise OutputExistsError(path)  # appeared while this command ran: not ours to replace
         if path.is_dir() and not path.is_symlink():
             shutil.rmtree(path)
@@ -215,7 +253,7 @@ def atomic_dir(path, force: bool = False):
         yield tmp
         os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp creates it 0700
         if path.exists() or path.is_symlink():
-            if not force:                  # appeared while this command ran: not ours to replace
+            if not force and _entries(path) != []:   # appeared while this command ran: not ours to replace
                 raise OutputExistsError(path)
             remove_path(path)
         os.replace(tmp, path)

@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 
 from ._words import count
-from ._output import TEMP_NAME_CHARS, check_output, remove_path
+from ._output import OUTPUT_MARKS, TEMP_NAME_CHARS, check_output, remove_path
 from .errors import DrillprocError, FormatError
 
 logger = logging.getLogger("drillproc")
@@ -112,14 +112,20 @@ def prepare_output(out_dir, force: bool, sample=None) -> Path | None:
     deletes it once the new run is complete and puts it back if the run fails.
     """
     out_dir = Path(out_dir)
-    check_output(out_dir, force=True, inputs=(sample,))       # not the cwd, not holding the sample
+    check_output(out_dir, force=True, inputs=(sample,), foreign_ok=True)   # not the cwd, not holding the sample
     if not (out_dir.exists() or out_dir.is_symlink()):
         return None
     if out_dir.is_dir() and not out_dir.is_symlink():
         empty = not any(out_dir.iterdir())
-        if not (force or empty or _is_demo_output(out_dir)):
-            raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker); "
-                            "pass --force to replace it, or choose another directory with --output.")
+        if not (empty or _is_demo_output(out_dir)):
+            if not any((out_dir / name).exists() for name in OUTPUT_MARKS):
+                # --force replaced any directory (session 19): a drillproc output is the most it replaces
+                raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker), "
+                                "nor by any drillproc command: it holds other files, which the demo does not "
+                                "replace. Choose another directory with --output, or move those files out.")
+            if not force:
+                raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker); "
+                                "pass --force to replace it, or choose another directory with --output.")
     elif not force:
         raise DemoError(f"'{out_dir}' exists and is not a directory; pass --force to replace it, "
                         "or choose another directory with --output.")

@@ -72,13 +72,18 @@ def test_output_rules(tmp_path):
     empty = tmp_path / "empty"
     empty.mkdir()
     assert prepare_output(empty, force=False) is not None and not empty.exists()
-    # somebody else's directory needs --force
+    # somebody else's directory is never replaced: --force replaced it (session 19)
     other = tmp_path / "other"
     other.mkdir()
     (other / "precious.txt").write_text("keep")
+    for force in (False, True):
+        with pytest.raises(DemoError, match="not written by drillproc demo.*nor by any drillproc command"):
+            prepare_output(other, force=force)
+    assert (other / "precious.txt").read_text() == "keep"
+    # another command's output needs --force
+    (other / "summary.json").write_text("{}")
     with pytest.raises(DemoError, match="not written by drillproc demo.*--force"):
         prepare_output(other, force=False)
-    assert (other / "precious.txt").read_text() == "keep"
     prepare_output(other, force=True)
     assert not other.exists()
     # a file in the way
@@ -129,7 +134,10 @@ def test_demo_refuses_a_foreign_directory_from_the_cli(tmp_path, monkeypatch, sh
     (tmp_path / "reports" / "demo" / "notes.txt").write_text("mine")
     result = CliRunner().invoke(main, ["demo", "--sample", str(short_sample)])
     assert result.exit_code == 2
-    assert "not written by drillproc demo" in result.output and "--force" in result.output
+    assert "not written by drillproc demo" in result.output and "move those files out" in result.output
+    assert (tmp_path / "reports" / "demo" / "notes.txt").read_text() == "mine"
+    result = CliRunner().invoke(main, ["demo", "--sample", str(short_sample), "--force"])
+    assert result.exit_code == 2 and "nor by any drillproc command" in result.output
     assert (tmp_path / "reports" / "demo" / "notes.txt").read_text() == "mine"
 
 

@@ -155,3 +155,23 @@ def test_a_long_output_name_that_fits_is_written(tmp_path, name):
     with atomic_dir(tmp_path / (name[:-3] + "dir" if name.endswith(".h5") else name[:-1] + "d")) as tmp:
         (tmp / "f").write_text("y")
     assert sorted(len(p.name.encode()) <= 255 for p in tmp_path.iterdir()) == [True, True]
+
+
+def test_force_replaces_only_a_drillproc_output_and_an_empty_directory_is_used(tmp_path):
+    """'analyse rec.h5 -o res --force' deleted res/notes.txt and res/sub/photo.jpg without a word, and an
+    empty res/ was refused without --force (session 19's ingest review)."""
+    rec = _recording(tmp_path / "rec.h5")
+    res = tmp_path / "res"
+    (res / "sub").mkdir(parents=True)
+    (res / "notes.txt").write_text("mine")
+    (res / "sub" / "photo.jpg").write_text("x")
+    r = CliRunner().invoke(main, ["analyse", str(rec), "-o", str(res), "--force", "--no-figures"])
+    assert r.exit_code == 2 and "holding files drillproc did not write (notes.txt, sub)" in r.output, r.output
+    assert (res / "notes.txt").read_text() == "mine" and (res / "sub" / "photo.jpg").exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert check_output(empty, force=False) == empty
+    (res / "summary.json").write_text("{}")          # an earlier analysis there: --force replaces it
+    check_output(res, force=True)
+    with pytest.raises(OutputExistsError):
+        check_output(res, force=False)

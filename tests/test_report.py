@@ -18,7 +18,7 @@ import pytest
 
 from pipeline import ChannelInfo, Recording, __version__
 from pipeline._resources import validate
-from pipeline.errors import DrillprocWarning, FormatError, OutputExistsError
+from pipeline.errors import DrillprocWarning, FormatError, OutputExistsError, UnsafeOutputError
 from pipeline.recording import file_sha256
 from pipeline.report import build_report
 from pipeline.report.figures import percentile_band, stack_windows, strike_windows
@@ -434,6 +434,9 @@ def test_refuses_existing_output(inputs, tmp_path):
     with pytest.raises(OutputExistsError, match="already exists.*--force"):
         build_report(inputs / "measured", inputs / "simulated", out, pdf=False)
     assert (out / "keep.txt").read_text() == "mine"
+    with pytest.raises(UnsafeOutputError, match="holding files drillproc did not write \\(keep.txt\\)"):
+        build_report(inputs / "measured", inputs / "simulated", out, force=True, pdf=False)
+    (out / "report.json").write_text("{}")              # an earlier report: --force replaces it
     build_report(inputs / "measured", inputs / "simulated", out, force=True, pdf=False)
     assert not (out / "keep.txt").exists() and (out / "table2.csv").is_file()
 
