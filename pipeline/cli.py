@@ -7,8 +7,11 @@ print one line and exit non-zero; ``--debug`` shows the traceback instead.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import logging
+import os
+import signal
 import sys
 import warnings
 
@@ -93,6 +96,11 @@ class DrillprocGroup(click.Group):
 
     def invoke(self, ctx):
         warnings.showwarning = _showwarning
+        # SIGTERM (timeout, a scheduler, kill) ended the process at once and left the temporary output
+        # (.k1.8.h5.eefe9cu_.h5.tmp, 31 MB) behind; as an exception it unwinds through the writers'
+        # clean-up like Ctrl-C does (session 19's ingest review)
+        with contextlib.suppress(ValueError):     # not the main thread (an embedding application)
+            signal.signal(signal.SIGTERM, _terminated)
         try:
             return super().invoke(ctx)
         except DrillprocError as exc:
@@ -111,6 +119,15 @@ class DrillprocGroup(click.Group):
         except KeyboardInterrupt:
             click.echo("drillproc: interrupted", err=True)
             ctx.exit(130)
+        except Terminated:
+            click.echo("drillproc: terminated (SIGTERM); nothing half-written was left", err=True)
+            ctx.exit(143)
+        except BrokenPipeError:
+            # the reader of stdout went away ('| head -1'): not a file-system error of the user's; the
+            # outputs are whole or absent (written under a temporary name), so end quietly as SIGPIPE would
+            with contextlib.suppress(OSError):
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            ctx.exit(141)
         except OSError as exc:          # the file system refused (permissions, full disk, bad path)
             if _debug_requested(ctx):
                 raise
@@ -124,6 +141,14 @@ class DrillprocGroup(click.Group):
                 raise
             _internal_error(exc)
             ctx.exit(3)
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that outputs under a temporary name are removed."""
+
+
+def _terminated(signum, frame):
+    raise Terminated()
 
 
 @click.group(cls=DrillprocGroup, context_settings={"help_option_names": ["-h", "--help"]})

@@ -175,3 +175,52 @@ def test_force_replaces_only_a_drillproc_output_and_an_empty_directory_is_used(t
     check_output(res, force=True)
     with pytest.raises(OutputExistsError):
         check_output(res, force=False)
+
+
+def test_sigterm_mid_write_leaves_no_temporary_output(tmp_path, monkeypatch):
+    """SIGTERM (timeout, a scheduler) ended ingest at once and left '.k1.8.h5.eefe9cu_.h5.tmp' (31 MB)
+    behind; an analysis left its '.an_k.*.tmp' directory (session 19's ingest review). It now unwinds
+    through the writers' clean-up, says so in one line and exits 143."""
+    import os
+    import signal
+
+    from pipeline.io import _common
+
+    rec = _recording(tmp_path / "rec.h5")
+    real = _common.process
+
+    def killed(*args, **kwargs):
+        result = real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGTERM)          # arrives while the temporary file is open
+        return result
+
+    monkeypatch.setattr(_common, "process", killed)
+    before = signal.getsignal(signal.SIGTERM)
+    try:
+        r = CliRunner().invoke(main, ["ingest", str(rec), "-o", str(tmp_path / "out.h5")])
+    finally:
+        signal.signal(signal.SIGTERM, before)
+    assert r.exit_code == 143, r.output
+    assert r.output.strip().splitlines()[-1] == "drillproc: terminated (SIGTERM); nothing half-written was left"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rec.h5"]
+
+
+def test_a_closed_stdout_pipe_is_no_user_error(tmp_path, monkeypatch):
+    """'drillproc ingest ... | head -1' ended with "drillproc: error: Broken pipe; check the path." and
+    exit 2, though the output was written whole (session 19's ingest review)."""
+    import click
+
+    from pipeline.commands import ingest as ingest_command
+
+    rec = _recording(tmp_path / "rec.h5")
+    real = click.echo
+
+    def echo(message=None, *args, **kwargs):
+        if not kwargs.get("err"):
+            raise BrokenPipeError(32, "Broken pipe")
+        real(message, *args, **kwargs)
+
+    monkeypatch.setattr(ingest_command.click, "echo", echo)
+    r = CliRunner().invoke(main, ["ingest", str(rec), "-o", str(tmp_path / "out.h5")])
+    assert r.exit_code == 141 and "error" not in r.output, r.output
+    assert (tmp_path / "out.h5").is_file()
