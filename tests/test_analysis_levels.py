@@ -221,3 +221,13 @@ def test_one_strike_in_a_long_recording_names_the_sample_rate():
     msg = str(e.value)
     assert msg.startswith("Only one strike found in channel P2") and "longer recording" not in msg
     assert "the sample rate (50000 Hz) is not the recording's" in msg and "--fs" in msg
+
+
+def test_no_strike_at_a_sub_khz_rate_names_the_rate():
+    """The bundled sample read at 204.8 Hz (a header's kHz figure labelled Hz): "No strike found ... check
+    that P2 is the rear-chamber pressure", the rate not named (session 19's ingest review)."""
+    rec = pipeline.read(SAMPLE)
+    wrong = Recording({c: rec[c] for c in ("P1", "P2")}, 204.8, synthetic=True)
+    with pytest.raises(AnalysisError, match=r"No strike found in channel P2.*the sample rate, 204\.8 Hz, is far "
+                                            r"below the tens of kHz a strike needs"):
+        analyse(wrong, sensitivity=False)

@@ -6,7 +6,7 @@ import pytest
 from scipy.io import savemat
 
 from pipeline import read
-from pipeline.errors import DataError, FormatError, UnitError
+from pipeline.errors import DataError, DrillprocWarning, FormatError, UnitError
 from pipeline.io import detect_format, writers
 
 from io_samples import FS, make_recording
@@ -276,3 +276,32 @@ def test_a_truncated_v5_mat_file_says_so(tmp_path):
     with pytest.raises(FormatError, match=r"cut\.mat: not a readable MATLAB file \(.*\): it is damaged or "
                                           r"truncated, or not a MAT-file\. Copy or export it again\.$"):
         read(cut)
+
+
+@pytest.mark.parametrize("attr, value, unit, ok", [("sample_rate", 204.8, "kHz", True), ("fs", 0.2048, "MHz", True),
+                                                  ("dt", 4.8828125, "us", True), ("sample_rate", 204.8, "m", False)])
+def test_h5_rate_attribute_with_its_unit(tmp_path, attr, value, unit, ok):
+    """'sample_rate' = 204.8 with 'sample_rate_unit' = 'kHz' was read as 204.8 Hz, without a word (session 19's
+    ingest review); the companion unit attribute now scales it, and one that is no unit is named."""
+    p = tmp_path / "a.h5"
+    with h5py.File(p, "w") as h5:
+        for i in range(1, 3):
+            h5.create_dataset(f"P{i}", data=np.arange(10.0) + i).attrs["unit"] = "MPa"
+        h5.attrs[attr] = value
+        h5.attrs[f"{attr}_unit"] = unit
+    if ok:
+        assert read(p).fs == pytest.approx(204800.0, rel=1e-9)
+        return
+    with pytest.raises(DataError, match=rf"attribute '{attr}' = {value} on the root group has the unit 'm', which is "
+                                        r"no frequency unit"):
+        read(p)
+
+
+def test_a_header_rate_below_10_khz_is_warned_of(tmp_path):
+    """'Sampling frequency 204.800 Hz' (kHz written as Hz) gave a 1200 s recording at 204.8 Hz silently."""
+    p = tmp_path / "r.txt"
+    rows = ["Sampling frequency\t204.800 Hz", "P1 [bar]\tP2 [bar]"] + [f"{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
+    p.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    with pytest.warns(DrillprocWarning, match=r"header 'Sampling frequency' \(204\.800 Hz\) gives 204\.8 Hz, below "
+                                              r"10 kHz.*give it with --fs"):
+        assert read(p).fs == pytest.approx(204.8)

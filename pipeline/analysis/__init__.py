@@ -1020,10 +1020,12 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                             "pattern to show twice: a recording longer than two periods, which holds at least "
                             f"the 2 strikes one cycle needs. P2: {detection.observed}. No results were written.")
     if strikes.size == 0:
+        rate = (f"; the sample rate, {fs:g} Hz, is far below the tens of kHz a strike needs: check it (drillproc "
+                "info) and re-ingest with the right --fs" if fs < 10e3 else "")
         raise AnalysisError(f"No strike found in channel P2 of '{where}': {detection.observed}. A strike shows "
                             "as a sharp rear-chamber pressure spike at the piston's rebound; check that P2 is "
                             "the rear-chamber pressure (drillproc ingest --channel P2=<source name>) and that "
-                            "the drill was striking. No results were written.")
+                            f"the drill was striking{rate}. No results were written.")
     if strikes.size == 1:
         if duration < 2.0 * PERIOD_RANGE_S[1]:
             advice = "analyse a longer recording"

@@ -1506,6 +1506,14 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
     if not plausible_rate(rate.fs):
         raise DataError(f"{source.path}: {rate.where} gives a sample rate of {rate.fs:g} Hz, outside "
                         f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz. Fix the export or give the rate with --fs.")
+    if (fs is None and rate.fs < UNITLESS_TIME_MIN_FS
+            and not (source.time_unitless and rate is time_rate)):      # (that one is warned of above)
+        # 'Sampling frequency 204.800 Hz' (a kHz figure labelled Hz) read as 204.8 Hz without a word, and
+        # analyse then blamed P2 (session 19's ingest review)
+        warnings.warn(f"{source.path}: {rate.where} gives {rate.fs:g} Hz, below {UNITLESS_TIME_MIN_FS / 1e3:g} kHz; "
+                      "a percussion recording is sampled at tens of kHz (the paper's SCADAS at 204.8 kHz). If the "
+                      "export writes the rate in another unit (204.800 Hz for 204.8 kHz), give it with --fs.",
+                      DrillprocWarning, stacklevel=2)
     if rate.snapped_from is not None:
         logger.info("%s: sample rate %.9g Hz from %s snapped to the nominal %g Hz",
                     source.path.name, rate.snapped_from, rate.where, rate.fs)

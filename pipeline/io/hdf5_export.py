@@ -32,6 +32,9 @@ _UNIT_ATTRS = ("unit", "units", "unit_string", "unitstring", "unit_name", "physi
                "nidatatype_unit", "ni_unitdescription")
 _NAME_ATTRS = ("channel_names", "channelnames", "names", "channels", "columns", "labels", "channel_labels")
 _TIME_NAMES = {"time", "t", "times", "time_s", "timestamps", "x", "abscissa"}
+#: units a rate attribute's companion ``<name>_unit`` may give, to Hz
+_FREQUENCY_UNITS = {"hz": 1.0, "1/s": 1.0, "s^-1": 1.0, "sps": 1.0, "s/s": 1.0, "khz": 1e3, "ks/s": 1e3,
+                    "ksps": 1e3, "mhz": 1e6, "ms/s": 1e6, "msps": 1e6}
 
 
 def _s(value) -> str:
@@ -126,7 +129,20 @@ def _rates_of(objs, scope_names) -> tuple[list, list]:
                 continue
             rate = _common.rate_from_header(key, value)
             if rate is not None:
-                rates.append({"fs": rate[0], "where": f"attribute '{key}' = {value} on {where}", "derived": rate[1]})
+                fs, shown = rate[0], f"{value}"
+                unit = next((_s(obj.attrs[k]).strip() for k in (f"{key}_unit", f"{key}_units", f"{key}unit")
+                             if k in obj.attrs), None)
+                if unit:
+                    # 'sample_rate' = 204.8 with 'sample_rate_unit' = 'kHz' was read as 204.8 Hz (session 19)
+                    scale = (_FREQUENCY_UNITS.get(unit.lower().replace(" ", "")) if not rate[1]
+                             else _common.time_unit_factor(unit))
+                    if scale is None:
+                        bad.append(f"attribute '{key}' = {value} on {where} has the unit '{unit}', which is no "
+                                   f"{'time' if rate[1] else 'frequency'} unit")
+                        continue
+                    fs = fs * scale if not rate[1] else fs / scale
+                    shown = f"{value} {unit}"
+                rates.append({"fs": fs, "where": f"attribute '{key}' = {shown} on {where}", "derived": rate[1]})
             elif _common.bad_rate_field(key, value):
                 shown = repr(value) if isinstance(value, str) else f"{float(value):g}"
                 bad.append(f"attribute '{key}' = {shown} on {where} is {_common.bad_rate_field(key, value)}")
