@@ -71,3 +71,17 @@ def test_no_strike_writes_nothing(tmp_path):
     assert r.exit_code == 2
     assert "No strike found in channel P2" in r.output and "No results were written" in r.output
     assert not out.exists() and not any(p.name.startswith(".res") for p in tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("command", ["analyse", "info"])
+def test_advice_naming_an_ingest_option_says_to_ingest_first(tmp_path, command):
+    """analyse and info on a raw export passed on the reader's "Give it with --unit P1=bar", which they then
+    refused as "No such option '--unit'" (session 19's ingest review)."""
+    p = tmp_path / "raw.csv"
+    p.write_text("Time [s],P1,P2\n" + "".join(f"{i / 1000:.6f},{100 + i % 7},{50 + i % 5}\n" for i in range(300)))
+    args = [command, str(p)] + (["-o", str(tmp_path / "an")] if command == "analyse" else [])
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1, r.output
+    assert "--unit P1=bar" in r.output
+    assert (f"(--unit is an option of drillproc ingest: 'drillproc ingest {p} ... -o REC.h5' first, then "
+            f"'drillproc {command} REC.h5'.)") in r.output

@@ -7,7 +7,7 @@ import math
 import click
 
 from ..cli import common_options
-from . import count
+from . import count, read_export
 
 
 @click.command("analyse")
@@ -31,7 +31,6 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
     """Analyse RECORDING (P1, P2 needed) and write DIR/summary.json, cycles.csv, analysis.h5, figures."""
     from .._output import check_output
     from ..analysis import analyse
-    from ..io import read
     from ..params import load_params, parse_overrides
 
     check_output(out_dir, force, inputs=(recording, params_file))
@@ -41,7 +40,7 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
                "set": list(assignments), "format": fmt, "figures": not no_figures,
                "sensitivity": not no_sensitivity, "start_s": start_s, "stop_s": stop_s}
     window = None if start_s is None and stop_s is None else (start_s or 0.0, stop_s)
-    rec = read(recording, format=fmt)
+    rec = read_export("analyse", recording, format=fmt)
     if getattr(rec, "_h5file", None) is not None:       # a canonical recording (an export warns as it is read)
         # an ingested recording's own warnings (a cut export, an overriding --fs) were shown at ingest
         # only; the report repeats them, the terminal said nothing (session 18's verification review)

@@ -6,7 +6,7 @@ import click
 import numpy as np
 
 from ..cli import common_options
-from ..io import read
+from . import read_export
 
 
 def summarise(rec, fmt: str) -> str:
@@ -75,7 +75,7 @@ def command(file, fmt):
 
     fmt = fmt or detect_format(file)
     # describe a file with NaN runs, or with two channels that match one of P1-P4, not refuse it
-    rec = read(file, format=fmt, allow_gaps=True, ambiguous="keep", ambient="keep")
+    rec = read_export("info", file, format=fmt, allow_gaps=True, ambiguous="keep", ambient="keep")
     try:
         click.echo(summarise(rec, fmt))
     finally:
