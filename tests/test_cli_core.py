@@ -65,7 +65,7 @@ def test_an_os_error_without_errno_is_one_line_not_a_traceback(tmp_path, monkeyp
     def unreadable(*args, **kwargs):
         raise OSError("Unable to synchronously read data (bad object header)")
 
-    monkeypatch.setattr(info, "read", unreadable)
+    monkeypatch.setattr(info, "read_export", unreadable)
     path = Recording({"P1": np.zeros(4)}, 204800.0, synthetic=True).write(tmp_path / "r.h5")
     result = CliRunner().invoke(main, ["info", str(path)])
     assert result.exit_code == 3

@@ -150,7 +150,7 @@ def test_truncated_uff_is_a_one_line_error(tmp_path):
 
 def test_allow_gaps(tmp_path):
     src = tmp_path / "g.csv"
-    src.write_text("Time [s],P1 [bar]\n" + "".join(f"{i * 0.1:.1f},{'nan' if 3 <= i < 5 else i}\n" for i in range(8)))
+    src.write_text("Time [s],P1 [bar]\n" + "".join(f"{i * 1e-3:.3f},{'nan' if 3 <= i < 5 else i}\n" for i in range(8)))
     result = run("ingest", src, "-o", tmp_path / "o.h5", "--allow-gaps")
     assert result.exit_code == 0, result.output
     assert "gaps kept as NaN (--allow-gaps): 2 samples in P1" in result.output

@@ -297,11 +297,11 @@ def test_h5_rate_attribute_with_its_unit(tmp_path, attr, value, unit, ok):
         read(p)
 
 
-def test_a_header_rate_below_10_khz_is_warned_of(tmp_path):
+def test_a_header_rate_below_1_khz_is_warned_of(tmp_path):
     """'Sampling frequency 204.800 Hz' (kHz written as Hz) gave a 1200 s recording at 204.8 Hz silently."""
     p = tmp_path / "r.txt"
     rows = ["Sampling frequency\t204.800 Hz", "P1 [bar]\tP2 [bar]"] + [f"{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
     p.write_text("\n".join(rows) + "\n", encoding="utf-8")
     with pytest.warns(DrillprocWarning, match=r"header 'Sampling frequency' \(204\.800 Hz\) gives 204\.8 Hz, below "
-                                              r"10 kHz.*give it with --fs"):
+                                              r"1 kHz.*give it with --fs"):
         assert read(p).fs == pytest.approx(204.8)

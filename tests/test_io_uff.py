@@ -54,7 +54,8 @@ def test_four_acceleration_channels_kept_under_their_names(tmp_path):
 
 @third_party
 def test_binary_8_byte_floats():
-    rec = read(THIRD_PARTY / "binary8byte.uff")
+    with pytest.warns(DrillprocWarning, match=r"gives 100 Hz, below 1 kHz"):      # a vibration record, not a drill's
+        rec = read(THIRD_PARTY / "binary8byte.uff")
     assert rec.fs == 100.0 and rec.n_samples == 250
     assert rec.info[rec.channel_names[0]].unit == "g"
 

@@ -57,6 +57,10 @@ def plausible_rate(fs) -> bool:
 #: in ms read as s give 1000 times too low a rate (204.8 Hz for 204.8 kHz), and the strike
 #: detection needs tens of kHz.
 UNITLESS_TIME_MIN_FS = 10.0e3
+#: A rate from a header, attribute or time column below this is warned of (Hz): a kHz figure written
+#: as Hz (204.800 Hz for 204.8 kHz) lands below it for any rate under 1 MHz, while vibration exports of
+#: a few kHz (the third-party UFF files) stay quiet.
+KHZ_AS_HZ_FS = 1.0e3
 
 #: Relative distance within which a derived rate snaps to a nominal rate (printed-increment rounding).
 SNAP_TOLERANCE = 5e-5
@@ -1506,11 +1510,11 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
     if not plausible_rate(rate.fs):
         raise DataError(f"{source.path}: {rate.where} gives a sample rate of {rate.fs:g} Hz, outside "
                         f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz. Fix the export or give the rate with --fs.")
-    if (fs is None and rate.fs < UNITLESS_TIME_MIN_FS
+    if (fs is None and rate.fs < KHZ_AS_HZ_FS
             and not (source.time_unitless and rate is time_rate)):      # (that one is warned of above)
         # 'Sampling frequency 204.800 Hz' (a kHz figure labelled Hz) read as 204.8 Hz without a word, and
         # analyse then blamed P2 (session 19's ingest review)
-        warnings.warn(f"{source.path}: {rate.where} gives {rate.fs:g} Hz, below {UNITLESS_TIME_MIN_FS / 1e3:g} kHz; "
+        warnings.warn(f"{source.path}: {rate.where} gives {rate.fs:g} Hz, below {KHZ_AS_HZ_FS / 1e3:g} kHz; "
                       "a percussion recording is sampled at tens of kHz (the paper's SCADAS at 204.8 kHz). If the "
                       "export writes the rate in another unit (204.800 Hz for 204.8 kHz), give it with --fs.",
                       DrillprocWarning, stacklevel=2)
