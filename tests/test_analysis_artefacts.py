@@ -260,6 +260,10 @@ def test_a_short_p2_gap_next_to_a_strike_gives_no_false_strike(offset):
     else:                                            # a strike at the gap's edge: its two cycles rejected
         edge = [r for r in res.rejected if "cannot be timed" in r["reason"]]
         assert len(edge) == 2 and "within 1 ms of missing P1 or P2 samples" in edge[0]["reason"]
+        # the warning counts both (it said "1 of the 6 cycles", the one holding the gap: session 19)
+        said = next(t for t in texts if "P2 has 100 missing samples" in t)
+        assert "2 of the 6 cycles between the strikes found contain missing samples or end at a strike next " \
+               "to them, and are rejected" in said, said
         bounds = set(res.cycles["start_sample"]) | set(res.cycles["end_sample"])
         assert not any(abs(s - start) <= 5 for s in bounds)
 

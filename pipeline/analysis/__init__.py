@@ -1139,10 +1139,14 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         if n_nan:
             x_in = p1 if ch == "P1" else p2          # P2 with its missing samples NaN again
             gap = ~np.isfinite(x_in[:strikes[-1]])
-            n_hit = int(np.count_nonzero(np.add.reduceat(gap, strikes[:-1]))) if gap.size else 0
+            hit = set(np.flatnonzero(np.add.reduceat(gap, strikes[:-1])).tolist()) if gap.size else set()
+            # and the cycles of a strike found at a gap's edge, rejected as well: a gap over a strike was
+            # warned of as "1 of the 50 cycles" while 2 were rejected (session 19's ingest review)
+            hit |= set(_gap_strike_reasons(x_in, x_in, strikes, fs, t0))
+            n_hit = len(hit)
             _warn(notices, f"{where}: {ch} has {n_nan} missing samples (NaN or infinite; {100 * n_nan / x_in.size:.2f} % "
                            f"of the samples): {n_hit} of the {strikes.size - 1} cycles between the strikes found "
-                           "contain missing samples and are rejected"
+                           "contain missing samples or end at a strike next to them, and are rejected"
                            + (" (no strike can be found where P2 is missing)" if ch == "P2" else "")
                            + "; the results are from the rest.")
         if not held.any():
