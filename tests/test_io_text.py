@@ -884,3 +884,14 @@ def test_broken_numbers_at_the_top_of_the_data_are_named(tmp_path, kind, fs):
            r"\('1\.000000E-03'\)" if kind == "fortran" else r"'---' is a placeholder for a missing value")
     with pytest.raises(DataError, match=rf"b\.csv: line 3, column 1 \('Time \[s\]'\): {why}"):
         read(p, fs=fs) if fs else read(p)
+
+
+@pytest.mark.parametrize("name, target", [("Back pressure", None), ("back-pressure", None), ("Backpressure", None),
+                                          ("back chamber", "P2"), ("Rear chamber", "P2"), ("P2 back pressure", "P2"),
+                                          ("front", "P1"), ("valve left", "P3")])
+def test_channel_names_a_mapping_takes(name, target):
+    """"Back pressure" (the return line's pressure in hydraulics) was mapped to P2, the rear chamber, by name
+    (session 19's ingest review); a name with P2 in it or "back chamber" still is."""
+    from pipeline.io._common import auto_target
+
+    assert auto_target(name) == target
