@@ -3,11 +3,13 @@ recording, reported in the whole recording's samples and times."""
 
 import json
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
+import pipeline
 from pipeline.analysis import analyse
 from pipeline.cli import main
 from pipeline.errors import AnalysisError, DrillprocWarning
@@ -123,3 +125,13 @@ def test_report_names_the_analysed_window(with_transient):
         whole = analyse(with_transient.recording, with_transient.params, sensitivity=False)
     # the whole recording is said too (session 8: a reviewer could not tell it from 'not recorded')
     assert [ln for ln in source_lines(whole.summary) if "window" in ln] == ["analysed window: the whole recording"]
+
+
+def test_a_window_too_short_is_named_and_its_strike_timed_on_the_recording_clock():
+    """--start 0.5 --stop 0.52 was refused as "the recording lasts 0.02 s", and --start 1.19 as "Only one
+    strike found ... (at 0.0075 s)" for a strike at 1.1975 s of the recording (session 19's ingest review)."""
+    rec = pipeline.read(Path(__file__).resolve().parents[1] / "sample_data" / "field_test_synthetic.h5")
+    with pytest.raises(AnalysisError, match=r"the window analysed \(0\.5-0\.52 s of the recording\) lasts 0\.02 s"):
+        analyse(rec, sensitivity=False, window=(0.5, 0.52))
+    with pytest.raises(AnalysisError, match=r"Only one strike found in channel P2 of .* \(at 1\.1975 s\)"):
+        analyse(rec, sensitivity=False, window=(1.19, None))

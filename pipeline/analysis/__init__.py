@@ -965,7 +965,7 @@ def _check_simulation_parameters(rec: Recording, params, where: str, notices: li
 
 
 def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, period_limits,
-                       options, time_offset_s: float = 0.0) -> AnalysisResult:
+                       options, time_offset_s: float = 0.0, windowed: bool = False) -> AnalysisResult:
     """:func:`analyse` of the whole of ``rec`` (times in messages offset by ``time_offset_s``, s:
     a window's start in the recording it was cut from)."""
     t0 = float(time_offset_s)
@@ -1009,13 +1009,17 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                                p_out=float(params.P_out))
     strikes = detection.strikes
     duration = p2_raw.size / fs
+    # a window's messages name it and give times on the recording's clock (they said "the recording lasts
+    # 0.02 s" of --start 0.5 --stop 0.52, and a strike at 1.1975 s "at 0.0075 s": session 19's review)
+    span = (f"the window analysed ({t0:.6g}-{t0 + duration:.6g} s of the recording) lasts" if windowed
+            else "the recording lasts")
     if (strikes.size == 0 and (detection.period_s is None or duration < SHORT_RECORDING_S)
             and 0.5 * duration < PERIOD_RANGE_S[1]
             and np.ptp(np.nanpercentile(p2_raw, [5, 95])) > 20.0 * detection.noise_pa):
         # too short for the period estimate (and P2 swings far beyond its noise, as a striking drill's
         # does): the detector looked for no strike at all, or timed its period on the bumps after a
         # strike (half a cycle of the simulator said "check that P2 is the rear-chamber pressure")
-        raise AnalysisError(f"'{where}': 0 strikes found in channel P2: the recording lasts {duration:.4g} s, too "
+        raise AnalysisError(f"'{where}': 0 strikes found in channel P2: {span} {duration:.4g} s, too "
                             "short for the detector, which finds strikes one per period and so needs the "
                             "pattern to show twice: a recording longer than two periods, which holds at least "
                             f"the 2 strikes one cycle needs. P2: {detection.observed}. No results were written.")
@@ -1035,7 +1039,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                       f"{PERIOD_RANGE_S[0] * 1e3:g}-{PERIOD_RANGE_S[1] * 1e3:g} ms), so P2 is not the rear-chamber "
                       f"pressure or the sample rate ({fs:g} Hz) is not the recording's: check both with drillproc "
                       "info and re-ingest with --channel, or with the right --fs (or none)")
-        raise AnalysisError(f"Only one strike found in channel P2 of '{where}' (at {strikes[0] / fs:.4f} s): "
+        raise AnalysisError(f"Only one strike found in channel P2 of '{where}' (at {t0 + strikes[0] / fs:.4f} s): "
                             f"{detection.observed}. At least two strikes are needed to close a cycle; "
                             f"{advice}. No results were written.")
     _check_cycle(p1, detection.cleaned, int(strikes.size), duration, float(params.P_out), float(params.P_in), where)
@@ -1448,7 +1452,7 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
     sub = Recording({name: rec.get(name, a, b) for name in rec.channel_names}, rec.fs, list(rec.info.values()),
                     start_time=rec.start_time, header=rec.header, provenance=rec.provenance,
                     history=rec.history, synthetic=rec.synthetic)
-    res = _analyse_recording(sub, params, source_path=source_path, time_offset_s=a / rec.fs, **kw)
+    res = _analyse_recording(sub, params, source_path=source_path, time_offset_s=a / rec.fs, windowed=True, **kw)
     # back to the whole recording's samples and times
     shift_s = a / rec.fs
     res.strikes = res.strikes + a
