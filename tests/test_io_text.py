@@ -895,3 +895,21 @@ def test_channel_names_a_mapping_takes(name, target):
     from pipeline.io._common import auto_target
 
     assert auto_target(name) == target
+
+
+@pytest.mark.parametrize("fs", [None, 10000.0])
+def test_a_time_column_printed_too_coarsely(tmp_path, fs):
+    """Times of a 10 kHz recording written with 3 decimals repeat: 'time not increasing at line 3 (0 s after
+    0 s). Sort or repair the export.', even with --fs (session 19's ingest review). Without --fs the
+    message says why; with it the samples are timed at --fs and the column is no longer checked."""
+    rows = ["Time [s],P1 [bar],P2 [bar]"] + [f"{i / 10000:.3f},{100 + i % 7},{50 + i % 5}" for i in range(400)]
+    p = write(tmp_path / "c.csv", rows)
+    if fs is None:
+        with pytest.raises(DataError, match=r"c\.csv: the time column 'Time \[s\]' repeats 0 s at line 3: its times "
+                                            r"are printed with too few digits.*give the rate with --fs"):
+            read(p)
+        return
+    with pytest.warns(DrillprocWarning) as caught:
+        rec = read(p, fs=fs)
+    assert rec.n_samples == 400 and rec.fs == fs
+    assert any("repeats 0 s at line 3 (printed with too few digits" in str(w.message) for w in caught)

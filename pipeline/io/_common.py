@@ -1388,6 +1388,7 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
     trackers = {p.name: _GapTracker(p.name) for p in plans}
     n = 0
     t_first = t_prev = None
+    coarse_time = False              # times printed too coarsely to tell samples apart (--fs given)
     dt_nominal = None
     blank_warned = False
     blank_checks = BLANK_CHECKS
@@ -1396,7 +1397,7 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
         rows = values.shape[0]
         if rows == 0:
             continue
-        if source.has_time and block.time is not None:
+        if source.has_time and block.time is not None and not coarse_time:
             t = block.time
             if not np.all(np.isfinite(t)):
                 k = int(np.flatnonzero(~np.isfinite(t))[0])
@@ -1413,34 +1414,52 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                                     f"back to the first sample's {first:.9g} s): a second run in the same file. "
                                     "drillproc reads one run per file: export each run to its own file, or split "
                                     f"this one before {at}.")
-                raise DataError(f"{source.path}: time not increasing at {source.where(base + k + 1)} "
-                                f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s). Sort or repair the export.")
-            if t_first is None:
-                t_first = float(t[0])
-                if d.size:
+                if seq[k + 1] == seq[k]:
+                    # 'time not increasing at line 204803 (1 s after 1 s)' of times printed with %.6g; with --fs
+                    # as well (session 19's ingest review): the column cannot tell the samples apart
+                    at = source.where(base + k + 1)
+                    if fs is None:
+                        raise DataError(f"{source.path}: {source.time_where} repeats {seq[k]:.9g} s at {at}: its "
+                                        "times are printed with too few digits to tell consecutive samples apart "
+                                        "(or a row is repeated). Export the time with more digits, or give the "
+                                        "rate with --fs (the time column is then not used to time the samples).")
+                    warnings.warn(f"{source.path}: {source.time_where} repeats {seq[k]:.9g} s at {at} (printed with "
+                                  "too few digits to tell the samples apart); the samples are timed at --fs, and "
+                                  "the time column is not checked for lost rows from there on.",
+                                  DrillprocWarning, stacklevel=2)
+                    coarse_time = True
+                    t_prev = None
+                else:
+                    raise DataError(f"{source.path}: time not increasing at {source.where(base + k + 1)} "
+                                    f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s). Sort or repair the export.")
+            if not coarse_time:
+                if t_first is None:
+                    t_first = float(t[0])
+                    if d.size:
+                        dt_nominal = float(np.median(d))
+                if dt_nominal is None and d.size:
                     dt_nominal = float(np.median(d))
-            if dt_nominal is None and d.size:
-                dt_nominal = float(np.median(d))
-            if dt_nominal and d.size:
-                longest = float(d.max())
-                jumps = np.flatnonzero(d > 2.0 * dt_nominal) if longest > 2.0 * dt_nominal else d[:0].astype(np.int64)
-                if source.blank_before is not None and blank_checks and longest > 1.5 * dt_nominal:
-                    # one lost sample doubles the step, which the 2-interval test (kept for coarsely
-                    # printed times) lets through: a step beyond 1.5 over a blank line is one (a data
-                    # row exported empty); a few such steps are checked in the text, more mean coarse times
-                    near = np.flatnonzero((d > 1.5 * dt_nominal) & (d <= 2.0 * dt_nominal))
-                    if near.size > blank_checks:
-                        blank_checks = 0
-                    elif near.size:
-                        blank_checks -= near.size
-                        lost = [k for k in near if source.blank_before(base + int(k) + 1)]
-                        jumps = np.union1d(jumps, np.asarray(lost, dtype=np.int64))
-                if jumps.size:
-                    k = int(jumps[0])
-                    raise DataError(
-                        f"{source.path}: time jumps by {d[k]:.6g} s (sample interval {dt_nominal:.6g} s) "
-                        f"at {source.where_gap(base + k + 1)}: samples are missing. Repair the export.")
-            t_prev = float(t[-1])
+                if dt_nominal and d.size:
+                    longest = float(d.max())
+                    jumps = (np.flatnonzero(d > 2.0 * dt_nominal) if longest > 2.0 * dt_nominal
+                             else d[:0].astype(np.int64))
+                    if source.blank_before is not None and blank_checks and longest > 1.5 * dt_nominal:
+                        # one lost sample doubles the step, which the 2-interval test (kept for coarsely
+                        # printed times) lets through: a step beyond 1.5 over a blank line is one (a data
+                        # row exported empty); a few such steps are checked in the text, more mean coarse times
+                        near = np.flatnonzero((d > 1.5 * dt_nominal) & (d <= 2.0 * dt_nominal))
+                        if near.size > blank_checks:
+                            blank_checks = 0
+                        elif near.size:
+                            blank_checks -= near.size
+                            lost = [k for k in near if source.blank_before(base + int(k) + 1)]
+                            jumps = np.union1d(jumps, np.asarray(lost, dtype=np.int64))
+                    if jumps.size:
+                        k = int(jumps[0])
+                        raise DataError(
+                            f"{source.path}: time jumps by {d[k]:.6g} s (sample interval {dt_nominal:.6g} s) "
+                            f"at {source.where_gap(base + k + 1)}: samples are missing. Repair the export.")
+                t_prev = float(t[-1])
         elif block.after_blank is not None and block.after_blank.size and not blank_warned:
             blank_warned = True
             k = int(block.after_blank[0])
