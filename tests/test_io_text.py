@@ -913,3 +913,17 @@ def test_a_time_column_printed_too_coarsely(tmp_path, fs):
         rec = read(p, fs=fs)
     assert rec.n_samples == 400 and rec.fs == fs
     assert any("repeats 0 s at line 3 (printed with too few digits" in str(w.message) for w in caught)
+
+
+def test_a_footer_of_several_text_lines_is_not_a_second_run(tmp_path):
+    """'End of file' and 'Exported by Testlab' after the data were refused as "a second header (another run
+    ...)", where a one-line footer was read with a warning (session 19's ingest review). Text followed by
+    numbers is still a second run."""
+    rows = ["Time [s],P1 [bar],P2 [bar]"] + [f"{i / 1000:.6f},{100 + i % 7},{50 + i % 5}" for i in range(300)]
+    p = write(tmp_path / "f.csv", rows + ["End of file", "Exported by Testlab"])
+    with pytest.warns(DrillprocWarning, match=r"the last 2 lines \(from line 302, 'End of file'\) are text after the "
+                                              r"data, not data rows: kept the 300 data rows"):
+        assert read(p).n_samples == 300
+    p = write(tmp_path / "g.csv", rows + ["Run 2", "Time [s],P1 [bar],P2 [bar]", "0,1,2", "0.001,1,2"])
+    with pytest.raises(DataError, match=r"line 302 is text.*a second header"):
+        read(p)

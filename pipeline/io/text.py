@@ -1057,6 +1057,10 @@ def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | 
                 future.cancel()
 
 
+#: at most this many text lines after the data are a footer, not a second run's header
+FOOTER_MAX_LINES = 10
+
+
 def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exception,
               byte_offset: int | None = None):
     """Find the bad line in the block starting at ``start_row``.
@@ -1098,6 +1102,14 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
     row, lineno, fields = pending
     more = next(rows, None)
     if more is not None and _text_only(fields, lay.decimal):
+        # text to the end (a footer of a few lines, 'End of file' / 'Exported by Testlab') is no second
+        # run: refused as one, where a one-line footer was read with a warning (session 19's ingest review)
+        after = [more] + [r for _, r in zip(range(FOOTER_MAX_LINES), rows)]
+        if len(after) < FOOTER_MAX_LINES and all(_text_only(_split(t, lay.delimiter), lay.decimal) or not t.strip()
+                                                 for _, _, t in after):
+            text = [" ".join(f for f in fields if f)] + [t.strip() for _, _, t in after if t.strip()]
+            return (np.array(good, dtype=np.float64).reshape(-1, lay.n_fields),
+                    (lineno, len(fields), (text[0][:60], len(text))))
         shown = lay.delimiter.join(fields) if lay.delimiter != _WS else " ".join(fields)
         shown = shown.replace("\t", " ")
         raise DataError(f"{lay.path}: line {lineno} is text, not a data row ('{shown[:60]}'), after {row} data rows, "
@@ -1115,7 +1127,7 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
         raise DataError(f"{lay.path}: line {lineno} cannot be parsed: {pandas_error}")
     # (a word, not a number cut inside its exponent such as '1.2e')
     worded = _text_only(fields, lay.decimal) and any(len(re.findall(r"[^\W\d_]", f)) >= 2 for f in fields)
-    footer = " ".join(f for f in fields if f)[:60] if worded else None
+    footer = (" ".join(f for f in fields if f)[:60], 1) if worded else None
     return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields), footer)
 
 
@@ -1215,8 +1227,11 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
         if truncated:
             lineno, nf, footer = truncated
             if footer is not None:
-                warnings.warn(f"{path}: the last line (line {lineno}, '{footer}') is text after the data, not a data "
-                              f"row: kept the {n_done} data rows above it.", DrillprocWarning, stacklevel=2)
+                what = (f"the last line (line {lineno}, '{footer[0]}') is" if footer[1] == 1 else
+                        f"the last {footer[1]} lines (from line {lineno}, '{footer[0]}') are")
+                warnings.warn(f"{path}: {what} text after the data, not "
+                              f"{'a data row' if footer[1] == 1 else 'data rows'}: kept the {n_done} data rows above "
+                              "it.", DrillprocWarning, stacklevel=2)
             else:
                 warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} fields): "
                               f"kept {n_done} complete rows, dropped 1.", DrillprocWarning, stacklevel=2)
