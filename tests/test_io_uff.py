@@ -531,3 +531,32 @@ def test_uneven_functions_on_different_abscissae_are_refused(tmp_path, monkeypat
                                           r"abscissa") as err:
         read(path)
     assert "\n" not in str(err.value)
+
+
+def test_a_response_entity_name_cut_to_ten_characters_gives_way_to_id_line_1(tmp_path):
+    """pyuff writes a long rsp_ent_name cut to its 10-character field: 'Pressure front chamber' came out as
+    'Pressure f', not mapped to P1, and --channel P1='Pressure front chamber' was refused (session 19)."""
+    import pyuff
+
+    p = tmp_path / "long.uff"
+    u = pyuff.UFF(str(p))
+    names = ["Pressure front chamber", "Pressure rear chamber"]
+    for i, name in enumerate(names):
+        y = np.linspace(1.0, 2.0, 64) * (i + 1)
+        u.write_sets(pyuff.prepare_58(binary=0, id1=name, id2="test", func_type=1, rsp_node=i + 1, rsp_dir=1,
+                                      ref_node=0, ref_dir=0, rsp_ent_name=name, ref_ent_name="NONE", data=y,
+                                      x=np.arange(64) / 2048.0, abscissa_spacing=1, abscissa_min=0.0,
+                                      abscissa_inc=1 / 2048.0, abscissa_spec_data_type=17,
+                                      abscissa_axis_units_lab="s", ordinate_spec_data_type=15,
+                                      ordinate_axis_units_lab="bar", orddenom_spec_data_type=0,
+                                      orddenom_axis_units_lab="NONE", z_axis_spec_data_type=0,
+                                      z_axis_axis_units_lab="NONE", abscissa_len_unit_exp=0,
+                                      abscissa_force_unit_exp=0, abscissa_temp_unit_exp=0,
+                                      ordinate_len_unit_exp=-2, ordinate_force_unit_exp=1,
+                                      ordinate_temp_unit_exp=0, orddenom_len_unit_exp=0,
+                                      orddenom_force_unit_exp=0, orddenom_temp_unit_exp=0, z_axis_len_unit_exp=0,
+                                      z_axis_force_unit_exp=0, z_axis_temp_unit_exp=0, z_axis_value=0.0,
+                                      ord_data_type=4), mode="add")
+    rec = read(p)
+    assert rec.channel_names == ["P1", "P2"]
+    assert [rec.info[c].source_name for c in rec.channel_names] == names

@@ -686,9 +686,12 @@ def _check_abscissa_start(path, time_sets: list, names: list):
 def _names(time_sets: list) -> list[str]:
     """Response entity name, else ID line 1; duplicates get the ID line, else the first other ID line
     that tells them apart (``'P1 (Run 2)'``: a file holding several runs of the same channels), then a number."""
-    names = [_clean(s.get("rsp_ent_name")) or _clean(s.get("id1")) or f"channel {i + 1}"
-             for i, s in enumerate(time_sets)]
     ids = [_clean(s.get("id1")) for s in time_sets]
+    names = [_clean(s.get("rsp_ent_name")) or ids[i] or f"channel {i + 1}" for i, s in enumerate(time_sets)]
+    # a response entity name that is ID line 1 cut to the field's 10 characters ('Pressure f' of 'Pressure
+    # front chamber', as pyuff writes a long name) is no name of its own: the whole ID line is (session 19)
+    names = [ids[i] if ids[i] and len(nm) == 10 and len(ids[i]) > 10 and ids[i].startswith(nm) else nm
+             for i, nm in enumerate(names)]
     duplicated = [names.count(nm) > 1 for nm in names]
     for i, dup in enumerate(duplicated):
         if dup and ids[i] and ids.count(ids[i]) == 1:
