@@ -927,3 +927,18 @@ def test_a_footer_of_several_text_lines_is_not_a_second_run(tmp_path):
     p = write(tmp_path / "g.csv", rows + ["Run 2", "Time [s],P1 [bar],P2 [bar]", "0,1,2", "0.001,1,2"])
     with pytest.raises(DataError, match=r"line 302 is text.*a second header"):
         read(p)
+
+
+def test_a_begin_block_naming_one_channel_fewer_than_the_columns_without_times(tmp_path):
+    """CHANNELNAME = [P1, P2] over 3 columns of pressures: column 1 is taken for time, and P1's values gave
+    "time restarts at line 8 ... a second run in the same file" (session 19's ingest review)."""
+    rows = ["BEGIN", "RATE = 1000", "CHANNELNAME = [P1, P2]", "UNIT = [bar, bar]", "END"]
+    rows += [f"{100 + (i * 7) % 13}\t{50 + i % 5}\t{20 + i % 3}" for i in range(300)]
+    p = write(tmp_path / "b.txt", rows)
+    with pytest.raises(DataError, match=r"b\.txt: the time column 'time' \(column 1, taken for time: the header's "
+                                        r"CHANNELNAME names 2 channels for 3 columns\) is not increasing at line \d+ "
+                                        r".*Name all 3 columns in the header's CHANNELNAME list"):
+        read(p)
+    # with a real time column first, the same header reads
+    rows = rows[:5] + [f"{i / 1000:.6f}\t{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
+    assert read(write(tmp_path / "t.txt", rows)).n_samples == 300

@@ -1410,6 +1410,11 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                 first = t_first if t_first is not None else float(t[0])
                 if base + k + 1 > 1 and seq[k + 1] <= first:
                     at = source.where(base + k + 1)
+                    if "taken for time" in source.time_where:
+                        # 'CHANNELNAME = [P1, P2, P3]' over 4 columns: P1's values were read as time (session 19)
+                        raise DataError(f"{source.path}: {source.time_where} is not increasing at {at} ({seq[k + 1]:.9g} "
+                                        f"after {seq[k]:.9g}): it holds no times. Name all {len(source.columns) + 1} "
+                                        "columns in the header's CHANNELNAME list (or add a time column).")
                     raise DataError(f"{source.path}: time restarts at {at} ({seq[k + 1]:.9g} s after {seq[k]:.9g} s, "
                                     f"back to the first sample's {first:.9g} s): a second run in the same file. "
                                     "drillproc reads one run per file: export each run to its own file, or split "
@@ -1429,6 +1434,11 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                                   DrillprocWarning, stacklevel=2)
                     coarse_time = True
                     t_prev = None
+                elif "taken for time" in source.time_where:
+                    raise DataError(f"{source.path}: {source.time_where} is not increasing at "
+                                    f"{source.where(base + k + 1)} ({seq[k + 1]:.9g} after {seq[k]:.9g}): it holds no "
+                                    f"times. Name all {len(source.columns) + 1} columns in the header's CHANNELNAME list "
+                                    "(or add a time column).")
                 else:
                     raise DataError(f"{source.path}: time not increasing at {source.where(base + k + 1)} "
                                     f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s). Sort or repair the export.")

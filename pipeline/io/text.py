@@ -225,6 +225,7 @@ class TextLayout:
     bad_rates: list = field(default_factory=list)   # rate fields that give no usable rate (Source.bad_rates)
     cr_lines: bool = False     # lines end with CR alone (classic Mac OS): read through _CRToLF
     utf16: bool = False        # UTF-16 with a byte-order mark: read through _UTF16ToUTF8
+    time_from_block: bool = False   # column 1 taken for time: a BEGIN block names one channel fewer
 
 
 _CR_TO_LF = bytes.maketrans(b"\r", b"\n")
@@ -624,7 +625,9 @@ def _analyse(path: Path) -> TextLayout:
         problem = _bad_time_unit(path, columns[0])
     return TextLayout(path, encoding, compression, delim, decimal, n_cols, start, names_row, units_row,
                       header, rates, columns, time_index, time_scale, has_header_block, trailing, problem,
-                      bad_rates, cr_lines, bool(utf16))
+                      bad_rates, cr_lines, bool(utf16),
+                      time_from_block=bool(names_row is None and block_names_fit and len(block_names) == n_cols - 1
+                                           and time_index == 0))
 
 
 #: a clock time (``15:44:00.000012``) or a calendar date with one (``2026-12-13 15:44:00``, ``13.12.2026 15:44``)
@@ -1263,7 +1266,9 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                   start_time=start_time, synthetic=synthetic, notes=notes, locate=lines.line_of,
                     locate_gap=lines.gap_before,
                     blank_before=(lambda row: lines.blank_before(row, block_starts)) if ti is not None else None,
-                    time_where=f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column",
+                    time_where=(f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column")
+                    + (f" (column 1, taken for time: the header's CHANNELNAME names {lay.n_fields - 1} channels for "
+                       f"{lay.n_fields} columns)" if ti is not None and lay.time_from_block else ""),
                     bad_rates=list(lay.bad_rates), time_unitless=ti is not None and not all_cols[ti].unit)
     return source
 
