@@ -296,4 +296,6 @@ def test_two_columns_of_one_label_are_told_apart_by_number(tmp_path):
             assert rec["P1"][:9].tolist() == [(level + k % m) * 1e5 for k in range(9)]
             assert rec.provenance["mapped_by"]["P1"] == "--channel"
     line = one_line_error(run("ingest", src, "-o", tmp_path / "b.h5", "--channel", "P1=#4"))
-    assert "no column '#4'" in line and not (tmp_path / "b.h5").exists()
+    # it said "no column '#4'" (session 19's ingest review)
+    assert "dup.csv has 3 data columns (the time column not counted), so #N runs from #1 to #3" in line, line
+    assert not (tmp_path / "b.h5").exists()

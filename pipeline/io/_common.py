@@ -1100,6 +1100,11 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         canon = target.upper() if target.upper() in CANONICAL else target
         hits = match_column(columns, wanted)
         if not hits:
+            number = re.fullmatch(r"#\s*(\d+)", str(wanted).strip())
+            if number:          # was "no column '#9'" for a file of 4 data columns
+                raise ChannelError(f"--channel {canon}={wanted}: {source.path} has {len(columns)} data column"
+                                   f"{'s' if len(columns) != 1 else ''} (the time column not counted), so #N runs "
+                                   f"from #1 to #{len(columns)}; columns there: {available}.")
             raise ChannelError(f"--channel {canon}={wanted}: no column '{wanted}' in {source.path}; "
                                f"columns there: {available}.")
         if len(hits) > 1:
