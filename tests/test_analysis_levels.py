@@ -123,7 +123,7 @@ def test_half_a_simulated_cycle_without_a_strike_is_too_short():
     with pytest.raises(AnalysisError) as e:
         analyse(rec, window=(start, start + 0.01175), sensitivity=False)
     msg = str(e.value)
-    assert "0 strikes found in channel P2: the recording lasts 0.0117" in msg and "too short" in msg
+    assert "0 strikes found in channel P2: the window analysed (" in msg and ") lasts 0.0117" in msg and "too short" in msg
     assert "check that P2" not in msg
 
 
