@@ -70,7 +70,7 @@ def test_debug_shows_the_traceback(tmp_path):
     src = text_export(tmp_path / "bad.txt", body="0\t1\t2\n0\t1\t2\n0\t1\t2\n")
     result = run("ingest", src, "-o", tmp_path / "o.h5", "--debug")
     assert result.exit_code != 0 and result.exception is not None
-    assert "repeats 0 s at line" in str(result.exception)
+    assert "time not increasing at line 5 (0 s after 0 s; a repeated row)" in str(result.exception)
 
 
 def test_channel_unit_fs_options(tmp_path):

@@ -905,14 +905,34 @@ def test_a_time_column_printed_too_coarsely(tmp_path, fs):
     rows = ["Time [s],P1 [bar],P2 [bar]"] + [f"{i / 10000:.3f},{100 + i % 7},{50 + i % 5}" for i in range(400)]
     p = write(tmp_path / "c.csv", rows)
     if fs is None:
-        with pytest.raises(DataError, match=r"c\.csv: the time column 'Time \[s\]' repeats 0 s at line 3: its times "
-                                            r"are printed with too few digits.*give the rate with --fs"):
+        with pytest.raises(DataError, match=r"c\.csv: the time column 'Time \[s\]' repeats times \(0 s at line 3, 359 "
+                                            r"times in 399 rows\): they are printed with too few digits.*give the "
+                                            r"rate with --fs"):
             read(p)
         return
     with pytest.warns(DrillprocWarning) as caught:
         rec = read(p, fs=fs)
     assert rec.n_samples == 400 and rec.fs == fs
-    assert any("repeats 0 s at line 3 (printed with too few digits" in str(w.message) for w in caught)
+    assert any("repeats times (0 s at line 3, 359 times in 399 rows: printed with too few digits" in str(w.message)
+               for w in caught)
+
+
+def _plain_rows(n=3000):
+    return ["Time [s],P1 [bar],P2 [bar]"] + [f"{i / 1000:.6f},{100 + i % 7},{50 + i % 5}" for i in range(n)]
+
+
+@pytest.mark.parametrize("fs", [None, 1000.0])
+def test_a_repeated_row_is_no_coarse_time_column(tmp_path, fs):
+    """One repeated row was taken for coarse printing and, with --fs, switched the time checks off: a lost
+    row or a second run after it then went through (session 19's verification review)."""
+    rows = _plain_rows()
+    dup = rows[:1001] + [rows[1000]] + rows[1001:]
+    with pytest.raises(DataError, match=r"time not increasing at line 1002 \(0\.999 s after 0\.999 s; a repeated row\)"):
+        read(write(tmp_path / "d.csv", dup), **({"fs": fs} if fs else {}))
+    # a lost row before a repeated one is named first
+    lost = rows[:501] + rows[503:1001] + [rows[1000]] + rows[1001:]       # two rows lost, then one repeated
+    with pytest.raises(DataError, match=r"time jumps by 0\.003 s \(sample interval 0\.001 s\) at line 502"):
+        read(write(tmp_path / "l.csv", lost), **({"fs": fs} if fs else {}))
 
 
 def test_a_footer_of_several_text_lines_is_not_a_second_run(tmp_path):

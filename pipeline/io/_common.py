@@ -1286,6 +1286,9 @@ class _GapTracker:
 #: Steps of 1.5-2 sample intervals checked for a blank line before them (each a walk through the text
 #: of its block); more than this many in a file mean a coarsely printed time column, left unjudged.
 BLANK_CHECKS = 3
+#: A time column that repeats a time this often in one block is printed too coarsely (one or two repeats
+#: are repeated rows)
+COARSE_MIN_REPEATS = 3
 
 
 def _gap_error(source: Source, name: str, run: list, fs_hint: float | None) -> DataError:
@@ -1402,7 +1405,7 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
         rows = values.shape[0]
         if rows == 0:
             continue
-        if source.has_time and block.time is not None and not coarse_time:
+        if source.has_time and block.time is not None:
             t = block.time
             if not np.all(np.isfinite(t)):
                 k = int(np.flatnonzero(~np.isfinite(t))[0])
@@ -1410,51 +1413,31 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
             seq = t if t_prev is None else np.concatenate(([t_prev], t))
             base = n if t_prev is None else n - 1   # row of seq[0]
             d = np.diff(seq)
-            if d.size and not np.all(d > 0):
-                k = int(np.flatnonzero(d <= 0)[0])
-                first = t_first if t_first is not None else float(t[0])
-                if base + k + 1 > 1 and seq[k + 1] <= first:
-                    at = source.where(base + k + 1)
-                    if "taken for time" in source.time_where:
-                        # 'CHANNELNAME = [P1, P2, P3]' over 4 columns: P1's values were read as time (session 19)
-                        raise DataError(f"{source.path}: {source.time_where} is not increasing at {at} ({seq[k + 1]:.9g} "
-                                        f"after {seq[k]:.9g}): it holds no times. Name all {len(source.columns) + 1} "
-                                        "columns in the header's CHANNELNAME list (or add a time column).")
-                    raise DataError(f"{source.path}: time restarts at {at} ({seq[k + 1]:.9g} s after {seq[k]:.9g} s, "
-                                    f"back to the first sample's {first:.9g} s): a second run in the same file. "
-                                    "drillproc reads one run per file: export each run to its own file, or split "
-                                    f"this one before {at}.")
-                if seq[k + 1] == seq[k]:
-                    # 'time not increasing at line 204803 (1 s after 1 s)' of times printed with %.6g; with --fs
-                    # as well (session 19's ingest review): the column cannot tell the samples apart
-                    at = source.where(base + k + 1)
-                    if fs is None:
-                        raise DataError(f"{source.path}: {source.time_where} repeats {seq[k]:.9g} s at {at}: its "
-                                        "times are printed with too few digits to tell consecutive samples apart "
-                                        "(or a row is repeated). Export the time with more digits, or give the "
-                                        "rate with --fs (the time column is then not used to time the samples).")
-                    warnings.warn(f"{source.path}: {source.time_where} repeats {seq[k]:.9g} s at {at} (printed with "
-                                  "too few digits to tell the samples apart); the samples are timed at --fs, and "
-                                  "the time column is not checked for lost rows from there on.",
-                                  DrillprocWarning, stacklevel=2)
-                    coarse_time = True
-                    t_prev = None
-                elif "taken for time" in source.time_where:
-                    raise DataError(f"{source.path}: {source.time_where} is not increasing at "
-                                    f"{source.where(base + k + 1)} ({seq[k + 1]:.9g} after {seq[k]:.9g}): it holds no "
-                                    f"times. Name all {len(source.columns) + 1} columns in the header's CHANNELNAME list "
-                                    "(or add a time column).")
-                else:
-                    raise DataError(f"{source.path}: time not increasing at {source.where(base + k + 1)} "
-                                    f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s). Sort or repair the export.")
+            repeats = np.flatnonzero(d == 0)
+            if not coarse_time and repeats.size >= COARSE_MIN_REPEATS:
+                # 'time not increasing at line 204803 (1 s after 1 s)' of times printed with %.6g; with --fs
+                # as well (session 19's ingest review): the column cannot tell the samples apart. (One or
+                # two repeats are repeated rows, refused below: as coarse times they let lost rows through.)
+                at = source.where(base + int(repeats[0]) + 1)
+                shown = f"{seq[repeats[0]]:.9g}"
+                if fs is None:
+                    raise DataError(f"{source.path}: {source.time_where} repeats times ({shown} s at {at}, "
+                                    f"{repeats.size} times in {d.size} rows): they are printed with too few digits "
+                                    "to tell consecutive samples apart. Export the time with more digits, or give "
+                                    "the rate with --fs (the time column is then not used to time the samples).")
+                warnings.warn(f"{source.path}: {source.time_where} repeats times ({shown} s at {at}, {repeats.size} "
+                              f"times in {d.size} rows: printed with too few digits to tell the samples apart); the "
+                              "samples are timed at --fs, and lost rows cannot be found from that column.",
+                              DrillprocWarning, stacklevel=2)
+                coarse_time = True
+            if t_first is None:
+                t_first = float(t[0])
+            bad = np.flatnonzero(d < 0) if coarse_time else np.flatnonzero(d <= 0)
+            jumps = d[:0].astype(np.int64)
             if not coarse_time:
-                if t_first is None:
-                    t_first = float(t[0])
-                    if d.size:
-                        dt_nominal = float(np.median(d))
                 if dt_nominal is None and d.size:
                     dt_nominal = float(np.median(d))
-                if dt_nominal and d.size:
+                if dt_nominal is not None and dt_nominal > 0 and d.size:
                     longest = float(d.max())
                     jumps = (np.flatnonzero(d > 2.0 * dt_nominal) if longest > 2.0 * dt_nominal
                              else d[:0].astype(np.int64))
@@ -1469,12 +1452,30 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                             blank_checks -= near.size
                             lost = [k for k in near if source.blank_before(base + int(k) + 1)]
                             jumps = np.union1d(jumps, np.asarray(lost, dtype=np.int64))
-                    if jumps.size:
-                        k = int(jumps[0])
-                        raise DataError(
-                            f"{source.path}: time jumps by {d[k]:.6g} s (sample interval {dt_nominal:.6g} s) "
-                            f"at {source.where_gap(base + k + 1)}: samples are missing. Repair the export.")
-                t_prev = float(t[-1])
+            # the first fault in the block, whichever it is (a lost row before a repeated one was named as
+            # the repeat)
+            if jumps.size and (not bad.size or jumps[0] < bad[0]):
+                k = int(jumps[0])
+                raise DataError(
+                    f"{source.path}: time jumps by {d[k]:.6g} s (sample interval {dt_nominal:.6g} s) "
+                    f"at {source.where_gap(base + k + 1)}: samples are missing. Repair the export.")
+            if bad.size:
+                k = int(bad[0])
+                at = source.where(base + k + 1)
+                if "taken for time" in source.time_where:
+                    # 'CHANNELNAME = [P1, P2, P3]' over 4 columns: P1's values were read as time (session 19)
+                    raise DataError(f"{source.path}: {source.time_where} is not increasing at {at} ({seq[k + 1]:.9g} "
+                                    f"after {seq[k]:.9g}): it holds no times. Name all {len(source.columns) + 1} "
+                                    "columns in the header's CHANNELNAME list (or add a time column).")
+                if base + k + 1 > 1 and seq[k + 1] <= t_first:
+                    raise DataError(f"{source.path}: time restarts at {at} ({seq[k + 1]:.9g} s after {seq[k]:.9g} s, "
+                                    f"back to the first sample's {t_first:.9g} s): a second run in the same file. "
+                                    "drillproc reads one run per file: export each run to its own file, or split "
+                                    f"this one before {at}.")
+                raise DataError(f"{source.path}: time not increasing at {at} "
+                                f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s"
+                                + ("; a repeated row" if seq[k + 1] == seq[k] else "") + "). Sort or repair the export.")
+            t_prev = float(t[-1])
         elif block.after_blank is not None and block.after_blank.size and not blank_warned:
             blank_warned = True
             k = int(block.after_blank[0])
