@@ -231,3 +231,13 @@ def test_no_strike_at_a_sub_khz_rate_names_the_rate():
     with pytest.raises(AnalysisError, match=r"No strike found in channel P2.*the sample rate, 204\.8 Hz, is far "
                                             r"below the tens of kHz a strike needs"):
         analyse(wrong, sensitivity=False)
+
+
+@pytest.mark.parametrize("fs", [500.0, 1000.0, 2000.0])
+def test_the_sample_at_a_rate_of_a_few_khz_is_refused_not_a_crash(fs):
+    """The bundled sample read at 1 kHz crashed the rebound-knee fit, "internal error: ValueError: attempt to
+    get argmax of an empty sequence" (session 19's verification review); it is refused naming the rate."""
+    rec = pipeline.read(SAMPLE)
+    wrong = Recording({c: rec[c] for c in ("P1", "P2")}, fs, synthetic=True)
+    with pytest.raises(AnalysisError, match=rf"the sample rate, {fs:g} Hz, is far below the tens of kHz"):
+        analyse(wrong, sensitivity=False)

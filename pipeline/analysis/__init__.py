@@ -1190,7 +1190,10 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                             + ". If every cycle fails eq. 11/27, P1 and P2 are probably swapped or not the "
                             "piston's front and rear chambers, or the parameter file is not this drill's: check "
                             "with drillproc info and re-ingest with --channel P1=<source name> --channel "
-                            "P2=<source name>, or pass --params. No results were written.")
+                            "P2=<source name>, or pass --params"
+                            + (f"; and the sample rate, {fs:g} Hz, is far below the tens of kHz a strike needs: "
+                               "check it (drillproc info) and re-ingest with the right --fs" if fs < 10e3 else "")
+                            + ". No results were written.")
     if good.size == 1:
         _warn(notices, f"{where}: only one cycle could be analysed: its values are reported without a spread "
                        "or a 95 % interval (ci95 null). Record more cycles for a statistic.")

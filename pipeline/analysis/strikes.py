@@ -971,6 +971,8 @@ def _rebound_knee(p2: np.ndarray, p1: np.ndarray, peak: int, q: int, fs: float, 
     if not np.isfinite(slopes).all():
         return None
     knees = np.arange(pre + w, pre + w + rise - w + 1)            # knee offsets in seg: peak − rise … peak − w
+    if not knees.size:       # a rise shorter than the slope window (a rate far below the audited: 1 kHz crashed)
+        return None
     jump = slopes[knees] - slopes[knees - w]
     j = int(knees[np.argmax(jump)])
     after = float(slopes[j])
