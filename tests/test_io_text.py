@@ -851,8 +851,12 @@ def test_a_unit_given_twice_differently_is_refused(tmp_path, units, bad):
         assert read(p)["P1"][0] == pytest.approx(100e5)
         return
     with pytest.raises(DataError, match=rf"u\.txt: column 2 'P1 front \[bar\]' is in bar by its name at line 2, but "
-                                        rf"the units row at line 3 says {re.escape(bad)}: drillproc does not guess"):
+                                        rf"the units row at line 3 says {re.escape(bad)}: drillproc does not guess.*"
+                                        r"Or give the unit with --unit P1=<unit>\."):
         read(p)
+    # --unit settles it (it could not: the refusal came before the overrides, session 19's verification review)
+    rec = read(p, units={"P1": "bar", "P2": "bar"})
+    assert rec["P1"][0] == pytest.approx(100e5) and rec.info["P1"].original_unit == "bar"
 
 
 def test_a_begin_block_unit_list_against_a_units_row_is_refused(tmp_path):

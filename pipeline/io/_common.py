@@ -326,6 +326,7 @@ class Column:
     name: str
     unit: str | None = None
     where: str | None = None
+    conflict: str | None = None     # the unit given twice, differently: refused unless --unit settles it
 
     @classmethod
     def from_label(cls, label: str, unit: str | None = None) -> "Column":
@@ -1168,6 +1169,9 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
     plans = []
     for name, i, how in plan_targets:
         col = columns[i]
+        if col.conflict and name not in overrides:
+            # refused at read time, where --unit could not settle it (session 19's verification review)
+            raise DataError(f"{col.conflict} Or give the unit with --unit {name}=<unit>.")
         given = overrides.get(name, col.unit)
         located = col.where or f"column '{col.label}'"
         where = f"--unit {name}" if name in overrides else f"{name} ({located})"

@@ -568,6 +568,7 @@ def _analyse(path: Path) -> TextLayout:
             bad_rates.append(f"header '{key}' ({value}) is {_common.bad_rate_field(key, value, decimal)}")
 
     # columns
+    conflicts = {}        # column index -> the DataError of a unit given twice, differently
     row_units = _split(lines[units_row], delim)[:n_cols] if units_row is not None else [None] * n_cols
     if names_row is not None:
         labels = _split(lines[names_row], delim)[:n_cols]
@@ -579,9 +580,9 @@ def _analyse(path: Path) -> TextLayout:
                          else f"column {j + 1} '{col.label}' at line {names_row + 1}")
             # the label's [bar] over a units row of kgf/cm2: the units row won without a word (−1.9 %)
             deco = split_name_unit(col.label)[1]
-            if from_units_row and problem is None and _units_disagree(deco, from_units_row):
-                problem = _unit_conflict(path, j, col.label, deco, f"its name at line {names_row + 1}",
-                                         from_units_row, f"the units row at line {units_row + 1}")
+            if from_units_row and j not in conflicts and _units_disagree(deco, from_units_row):
+                conflicts[j] = _unit_conflict(path, j, col.label, deco, f"its name at line {names_row + 1}",
+                                              from_units_row, f"the units row at line {units_row + 1}")
     elif block_names_fit:
         offset = n_cols - len(block_names)
         labels = (["time"] if offset else []) + block_names
@@ -592,9 +593,9 @@ def _analyse(path: Path) -> TextLayout:
                 units[j + u_off] = u
         if units_row is not None:       # a units row under a BEGIN block that names the channels
             for j, u in enumerate(row_units):
-                if problem is None and _units_disagree(units[j], strip_brackets(u)):
-                    problem = _unit_conflict(path, j, labels[j], units[j], "the header's UNIT list",
-                                             strip_brackets(u), f"the units row at line {units_row + 1}")
+                if j not in conflicts and _units_disagree(units[j], strip_brackets(u)):
+                    conflicts[j] = _unit_conflict(path, j, labels[j], units[j], "the header's UNIT list",
+                                                  strip_brackets(u), f"the units row at line {units_row + 1}")
             units = [strip_brackets(u) or units[j] for j, u in enumerate(row_units)]
         if offset and units[0] is None:
             units[0] = "s"
@@ -609,11 +610,11 @@ def _analyse(path: Path) -> TextLayout:
         for j, u in enumerate(block_units):
             if columns[j + u_off].unit is None:
                 columns[j + u_off].unit = u
-            elif problem is None and _units_disagree(u, columns[j + u_off].unit):
+            elif j + u_off not in conflicts and _units_disagree(u, columns[j + u_off].unit):
                 where = (f"the units row at line {units_row + 1}" if units_row is not None
                          else f"its name at line {names_row + 1}")
-                problem = _unit_conflict(path, j + u_off, columns[j + u_off].label, u, "the header's UNIT list",
-                                         columns[j + u_off].unit, where)
+                conflicts[j + u_off] = _unit_conflict(path, j + u_off, columns[j + u_off].label, u,
+                                                      "the header's UNIT list", columns[j + u_off].unit, where)
     time_index = None
     time_scale = 1.0
     for j, col in enumerate(columns):
@@ -621,6 +622,10 @@ def _analyse(path: Path) -> TextLayout:
             time_index = j
             time_scale = _common.time_unit_factor(col.unit) or 1.0
             break
+    if time_index in conflicts and problem is None:          # no --unit settles the time column's
+        problem = conflicts.pop(time_index)
+    for j, exc in conflicts.items():
+        columns[j].conflict = str(exc)
     if time_index is None and problem is None and columns:
         problem = _bad_time_unit(path, columns[0])
     return TextLayout(path, encoding, compression, delim, decimal, n_cols, start, names_row, units_row,
