@@ -135,3 +135,6 @@ def test_a_window_too_short_is_named_and_its_strike_timed_on_the_recording_clock
         analyse(rec, sensitivity=False, window=(0.5, 0.52))
     with pytest.raises(AnalysisError, match=r"Only one strike found in channel P2 of .* \(at 1\.1975 s\)"):
         analyse(rec, sensitivity=False, window=(1.19, None))
+    with pytest.raises(AnalysisError, match=r"the window analysed \(0\.5-0\.545 s of the recording\) lasts 0\.045 s: "
+                                            r"analyse a longer window"):
+        analyse(rec, sensitivity=False, window=(0.5, 0.545))

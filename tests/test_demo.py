@@ -6,6 +6,7 @@ import csv
 import json
 import re
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -241,3 +242,19 @@ def test_demo_smoke_on_a_short_cut(tmp_path, monkeypatch, short_sample):
     again_measured = json.loads((demo / "analysis" / "summary.json").read_text())
     assert again_measured["impact_velocity_m_s"]["mean"] == pytest.approx(measured["impact_velocity_m_s"]["mean"],
                                                                           rel=1e-12)
+
+
+def test_demo_of_a_two_channel_unmarked_recording(tmp_path, monkeypatch, short_sample):
+    """A --sample with P1 and P2 only was refused at ingest (P3, P4 required), and the closing line called
+    any sample SYNTHETIC while the report said "a field measurement" (session 19's reviews)."""
+    monkeypatch.chdir(tmp_path)
+    with read(short_sample) as rec:
+        t = np.arange(rec.n_samples) / rec.fs
+        rows = ["Time [s],P1 [bar],P2 [bar]"] + [f"{a:.9f},{b / 1e5:.6f},{c / 1e5:.6f}"
+                                                 for a, b, c in zip(t, rec["P1"], rec["P2"])]
+    (tmp_path / "p12.csv").write_text("\n".join(rows) + "\n")
+    result = CliRunner().invoke(main, ["demo", "--sample", "p12.csv", "-o", "d", "--no-pdf"])
+    assert result.exit_code == 0, result.output
+    assert "The sample is not marked synthetic (a measurement); the simulation is synthetic." in result.output
+    html = (tmp_path / "d" / "report" / "report.html").read_text()
+    assert "Measured pressures not shown: the measured recording holds none of P3, P4." in html

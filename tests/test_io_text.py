@@ -891,6 +891,7 @@ def test_broken_numbers_at_the_top_of_the_data_are_named(tmp_path, kind, fs):
 
 
 @pytest.mark.parametrize("name, target", [("Back pressure", None), ("back-pressure", None), ("Backpressure", None),
+                                          ("Back press.", None), ("Back pres", None), ("back p", None),
                                           ("back chamber", "P2"), ("Rear chamber", "P2"), ("P2 back pressure", "P2"),
                                           ("front", "P1"), ("valve left", "P3")])
 def test_channel_names_a_mapping_takes(name, target):

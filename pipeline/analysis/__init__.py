@@ -1021,7 +1021,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         # strike (half a cycle of the simulator said "check that P2 is the rear-chamber pressure")
         raise AnalysisError(f"'{where}': 0 strikes found in channel P2: {span} {duration:.4g} s, too "
                             "short for the detector, which finds strikes one per period and so needs the "
-                            "pattern to show twice: a recording longer than two periods, which holds at least "
+                            f"pattern to show twice: a {'window' if windowed else 'recording'} longer than two "
+                            "periods, which holds at least "
                             f"the 2 strikes one cycle needs. P2: {detection.observed}. No results were written.")
     if strikes.size == 0:
         rate = (f"; the sample rate, {fs:g} Hz, is far below the tens of kHz a strike needs: check it (drillproc "
@@ -1032,7 +1033,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                             f"the drill was striking{rate}. No results were written.")
     if strikes.size == 1:
         if duration < 2.0 * PERIOD_RANGE_S[1]:
-            advice = "analyse a longer recording"
+            advice = (f"{span} {duration:.4g} s: analyse a longer window (--start / --stop)" if windowed
+                      else "analyse a longer recording")
         else:
             # was "analyse a longer recording" for 4.9 s of the bundled sample ingested with --fs 50000
             advice = (f"the {duration:.4g} s analysed hold at least two cycles of any drill (periods of "

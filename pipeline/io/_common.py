@@ -977,7 +977,7 @@ def auto_target(name: str) -> str | None:
         return "P1"
     # "back pressure" is the hydraulic name of the return line's pressure, not the rear chamber's: it was
     # mapped to P2 by name, and analyse then found no strike (session 19's ingest review)
-    back = "back" in words and not re.search(r"\bback ?pressure\b", s)
+    back = "back" in words and not re.search(r"\bback ?(?:pressure|press|pres|pr|p)\b", s)
     if "rear" in words or back or any(w.startswith("rear") for w in words):
         return "P2"
     return None
