@@ -890,6 +890,20 @@ def test_broken_numbers_at_the_top_of_the_data_are_named(tmp_path, kind, fs):
         read(p, fs=fs) if fs else read(p)
 
 
+def test_broken_numbers_further_down_or_under_a_units_row_are_named_alike(tmp_path):
+    """Past the first rows the same cells got "is not a number", and under a units row the column was named
+    by its unit ('bar') (session 19's verification review)."""
+    rows = ["Sampling frequency\t1000 Hz", "P1 front\tP2 rear", "bar\tbar"]
+    rows += [f"{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
+    top, late = list(rows), list(rows)
+    top[4] = "1.0D+02\t51"
+    late[200] = "1.0D+02\t51"
+    with pytest.raises(DataError, match=r"line 5, column 1 \('P1 front'\): '1\.0D\+02' is a Fortran exponent"):
+        read(write(tmp_path / "t.txt", top))
+    with pytest.raises(DataError, match=r"line 201, column 1 \('P1 front'\): '1\.0D\+02' is a Fortran exponent"):
+        read(write(tmp_path / "l.txt", late))
+
+
 @pytest.mark.parametrize("name, target", [("Back pressure", None), ("back-pressure", None), ("Backpressure", None),
                                           ("Back press.", None), ("Back pres", None), ("back p", None),
                                           ("back chamber", "P2"), ("Rear chamber", "P2"), ("P2 back pressure", "P2"),

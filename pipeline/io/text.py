@@ -481,23 +481,28 @@ def _refuse_broken_numbers(path, lines: list[str], start: int, delim: str, decim
             continue
         fields = _split(line, delim)
         if len(fields) < 2 or len(fields) != width:
-            names = fields
             continue
-        broken = [j for j, f in enumerate(fields) if _FORTRAN.match(f) or _PLACEHOLDER.match(f)]
+        broken = [j for j, f in enumerate(fields) if _broken_number(f)]
         if not broken or not all(j in broken or _is_number(f, decimal) for j, f in enumerate(fields)):
-            if not any(_is_number(f, decimal) for f in fields):
+            # the names row, not a units row under it (the cell was named 'bar')
+            if not any(_is_number(f, decimal) for f in fields) and not _pressure_units_row(fields):
                 names = fields
             continue
         j = broken[0]
-        cell = fields[j]
         label = f" ('{names[j]}')" if names and len(names) == len(fields) and names[j] else ""
-        if _FORTRAN.match(cell):
-            why = ("a Fortran exponent (D), which is no number here: export the numbers with E "
-                   f"('{re.sub('[dD]', 'E', cell)}')")
-        else:
-            why = ("a placeholder for a missing value: export the recording without it (or with NaN, which "
-                   "ingest takes with --allow-gaps)")
-        raise DataError(f"{path}: line {i + 1}, column {j + 1}{label}: '{cell[:40]}' is {why}.")
+        raise DataError(f"{path}: line {i + 1}, column {j + 1}{label}: '{fields[j][:40]}' is "
+                        f"{_broken_number(fields[j])}.")
+
+
+def _broken_number(cell: str) -> str | None:
+    """What a Fortran-exponent or placeholder cell is, as a clause with its fix; None for any other cell."""
+    if _FORTRAN.match(cell):
+        return ("a Fortran exponent (D), which is no number here: export the numbers with E "
+                f"('{re.sub('[dD]', 'E', cell)}')")
+    if _PLACEHOLDER.match(cell):
+        # (not --allow-gaps, which takes NaN cells, not this: session 19's verification review)
+        return "a placeholder for a missing value: export the recording without it, or with NaN in its place"
+    return None
 
 
 def _analyse(path: Path) -> TextLayout:
@@ -887,8 +892,8 @@ def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[floa
             raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): empty cell. "
                             "Repair the export (or remove the row).")
         if not _is_number(f, lay.decimal):
-            raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): '{f[:40]}' is not a "
-                            "number. Repair the export.")
+            what = _broken_number(f) or "not a number. Repair the export"     # a D exponent further down too
+            raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): '{f[:40]}' is {what}.")
         try:
             out.append(float(f.replace(",", ".")) if lay.decimal == "," else float(f))
         except ValueError:                   # a missing-value token float() does not know ('n/a', '#NV')
