@@ -328,6 +328,9 @@ def test_a_slowly_settling_heavy_piston_is_not_summarised_too_early():
     # 9 "steady cycles" of 0.005-0.58 mm (0.33 m/s, 465.9 Hz) were a successful run (session 19's review)
     ({"delta": 1e-5}, 0.5, "The drill does not run with these parameters: in 9 of the 9 cycles after 0.417 s the "
                            "piston travels only 0.00486-0.583 mm back, short of signal port C3 (x_3 = 31.24 mm)"),
+    # one strike, then no spool stop for 0.43 s: it said "Simulate longer (--duration)" (verification review)
+    ({"delta": 2e-5}, 0.5, "The drill does not run with these parameters: it struck 1 time (the last at 0.0692 s) "
+                           "and then, over the 0.431 s left, the spool never reached an end stop"),
 ])
 def test_a_drill_that_does_not_run_says_why(overrides, duration, expected):
     res = simulate(duration=duration, overrides=overrides)

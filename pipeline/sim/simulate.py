@@ -421,6 +421,11 @@ def dither_message(P, table, k: int, res, duration: float) -> str | None:
             f"{1e3 * T.max():.3g} ms apart) are the piston bouncing on the shank, not percussion, and {valve}.")
 
 
+#: no strike and no spool stop for this long after the last strike, s (four calibrated cycles), and the
+#: valve cycle has stalled: the drill does not run, whatever the duration (:func:`no_steady_message`)
+STALL_S = 0.1
+
+
 #: a run shorter than this, s, is called too short before the drill is judged (the calibrated
 #: start-up takes ~0.1 s and a cycle ~23 ms)
 SHORT_RUN_S = 0.15
@@ -463,6 +468,19 @@ def no_steady_message(res, P, table, duration: float) -> str:
     last = slice(max(n - 4, 0), n)
     figures = (f"; the last cycles: period {1e3 * period[last].min():.4g}-{1e3 * period[last].max():.4g} ms, "
                f"impact velocity {v[last].min():.4g}-{v[last].max():.4g} m/s" if n else "")
+    t_last = float(res.events["time"][kinds == m.EV_STRIKE][-1])
+    stops_after = int(np.count_nonzero(((kinds == m.EV_VALVE_LOW) | (kinds == m.EV_VALVE_HIGH))
+                                       & (res.events["time"] > t_last)))
+    if n < 3 and stops_after == 0 and duration - t_last > STALL_S:
+        # delta = 0.02 mm: one strike at 0.07 s, then nothing for the rest of the second (the spool never
+        # reached a stop again), and the message said "Simulate longer" (session 19's verification review)
+        after = x_p[res.t > t_last]
+        x_v = np.clip(res.y[res.t > t_last, m.X_V], 0.0, P.s_v)
+        return (f"The drill does not run with these parameters: it struck {n_strikes} time"
+                f"{'s' if n_strikes != 1 else ''} (the last at {t_last:.3g} s) and then, over the "
+                f"{duration - t_last:.3g} s left, the spool never reached an end stop (x_v within "
+                f"{1e3 * x_v.min():.3g}-{1e3 * x_v.max():.3g} mm of its {1e3 * P.s_v:g} mm stroke) and the piston "
+                f"stayed within {1e3 * after.min():.3g}-{1e3 * after.max():.3g} mm: the valve cycle stalled{short}.")
     if n < 3:
         return (f"No steady state within {duration:g} s: the piston struck only {n_strikes} time"
                 f"{'s' if n_strikes != 1 else ''} ({n} cycle{'s' if n != 1 else ''}{figures}), fewer than the 3 "
