@@ -111,8 +111,14 @@ def check_replaceable(path, raw: str | None = None) -> None:
     """
     path = Path(path)
     entries = _entries(path)
-    if not entries or any(name in entries for name in OUTPUT_MARKS):
+    if not entries or ".drillproc-demo" in entries:      # (the demo's marker claims the whole directory)
         return
+    if any(name in entries for name in OUTPUT_MARKS):
+        # an output with the user's own files added beside it (thesis.docx next to summary.json) was
+        # wiped whole (session 19's verification review): only what drillproc writes may be replaced
+        entries = [e for e in entries if e not in OUTPUT_NAMES and not e.endswith(".png")]
+        if not entries:
+            return
     shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
     raise UnsafeOutputError(f"Refusing to replace '{raw if raw is not None else path}': it is a directory holding "
                             f"files drillproc did not write ({shown}); --force replaces only a drillproc output "
@@ -122,6 +128,11 @@ def check_replaceable(path, raw: str | None = None) -> None:
 
 #: a directory holding one of these at its top is a drillproc output, which --force may replace
 OUTPUT_MARKS = ("summary.json", "report.json", "sweep.csv", ".drillproc-demo")
+#: what the commands write at the top of an output directory (and figures, ``*.png``): anything else
+#: beside them is the user's, and the directory is not replaced
+OUTPUT_NAMES = frozenset(OUTPUT_MARKS) | {
+    "cycles.csv", "analysis.h5", "simulation.h5", "recording.h5", "report.html", "report.pdf", "table2.csv",
+    "table2.md", "results.csv", "results.md", "figures", "runs", "analysis", "simulation", "report"}
 
 
 def _entries(path: Path) -> list | None:

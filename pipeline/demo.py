@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 
 from ._words import count
-from ._output import OUTPUT_MARKS, TEMP_NAME_CHARS, check_output, remove_path
+from ._output import OUTPUT_MARKS, TEMP_NAME_CHARS, check_output, check_replaceable, remove_path
 from .errors import DrillprocError, FormatError
 
 logger = logging.getLogger("drillproc")
@@ -126,6 +126,10 @@ def prepare_output(out_dir, force: bool, sample=None) -> Path | None:
             if not force:
                 raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker); "
                                 "pass --force to replace it, or choose another directory with --output.")
+        if not empty and not _is_demo_output(out_dir):
+            # another command's output with the user's own files beside it is not deleted (the demo's own,
+            # marked by MARKER, is the demo's whole: a stale file of an older run goes with it)
+            check_replaceable(out_dir)
     elif not force:
         raise DemoError(f"'{out_dir}' exists and is not a directory; pass --force to replace it, "
                         "or choose another directory with --output.")

@@ -8,6 +8,8 @@ import re
 
 import numpy as np
 import pytest
+
+from pipeline.errors import UnsafeOutputError
 from click.testing import CliRunner
 
 from pipeline import read
@@ -81,10 +83,13 @@ def test_output_rules(tmp_path):
         with pytest.raises(DemoError, match="not written by drillproc demo.*nor by any drillproc command"):
             prepare_output(other, force=force)
     assert (other / "precious.txt").read_text() == "keep"
-    # another command's output needs --force
+    # another command's output needs --force, and is not replaced while the user's files are beside it
     (other / "summary.json").write_text("{}")
     with pytest.raises(DemoError, match="not written by drillproc demo.*--force"):
         prepare_output(other, force=False)
+    with pytest.raises(UnsafeOutputError, match=r"holding files drillproc did not write \(precious\.txt\)"):
+        prepare_output(other, force=True)
+    (other / "precious.txt").unlink()
     prepare_output(other, force=True)
     assert not other.exists()
     # a file in the way

@@ -4,6 +4,8 @@ Each case would have deleted user files: ``-o .`` / ``-o ""`` / ``-o ..`` with `
 the working directory, and ``--force`` onto a directory holding the input deleted the input.
 """
 
+import shutil
+
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -171,7 +173,12 @@ def test_force_replaces_only_a_drillproc_output_and_an_empty_directory_is_used(t
     empty = tmp_path / "empty"
     empty.mkdir()
     assert check_output(empty, force=False) == empty
-    (res / "summary.json").write_text("{}")          # an earlier analysis there: --force replaces it
+    (res / "summary.json").write_text("{}")          # an earlier analysis, but the user's files beside it
+    with pytest.raises(UnsafeOutputError, match=r"holding files drillproc did not write \(notes\.txt, sub\)"):
+        check_output(res, force=True)
+    (res / "notes.txt").unlink()
+    shutil.rmtree(res / "sub")
+    (res / "velocity.png").write_text("x")           # an analysis alone: --force replaces it
     check_output(res, force=True)
     with pytest.raises(OutputExistsError):
         check_output(res, force=False)

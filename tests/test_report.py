@@ -436,9 +436,12 @@ def test_refuses_existing_output(inputs, tmp_path):
     assert (out / "keep.txt").read_text() == "mine"
     with pytest.raises(UnsafeOutputError, match="holding files drillproc did not write \\(keep.txt\\)"):
         build_report(inputs / "measured", inputs / "simulated", out, force=True, pdf=False)
-    (out / "report.json").write_text("{}")              # an earlier report: --force replaces it
+    (out / "report.json").write_text("{}")              # an earlier report, the user's file beside it
+    with pytest.raises(UnsafeOutputError, match="holding files drillproc did not write \\(keep.txt\\)"):
+        build_report(inputs / "measured", inputs / "simulated", out, force=True, pdf=False)
+    (out / "keep.txt").unlink()                         # an earlier report alone: --force replaces it
     build_report(inputs / "measured", inputs / "simulated", out, force=True, pdf=False)
-    assert not (out / "keep.txt").exists() and (out / "table2.csv").is_file()
+    assert (out / "table2.csv").is_file()
 
 
 def test_cli_writes_the_report(inputs, tmp_path):

@@ -320,7 +320,10 @@ def test_existing_output_is_refused_and_force_replaces_it(tmp_path):
     assert_one_line_error(run_report("--measured", tmp_path / "m", "-o", out, "--no-pdf", "--force"),
                           r"holding files drillproc did not write \(keep\.txt\)", "--force replaces only")
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
-    (out / "report.json").write_text("{}")             # an earlier report
+    (out / "report.json").write_text("{}")             # an earlier report, still with the user's file beside it
+    assert_one_line_error(run_report("--measured", tmp_path / "m", "-o", out, "--no-pdf", "--force"),
+                          r"holding files drillproc did not write \(keep\.txt\)")
+    (out / "keep.txt").unlink()
     result = run_report("--measured", tmp_path / "m", "-o", out, "--no-pdf", "--force")
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in out.iterdir()) == sorted(set(MEASUREMENT_REPORT_FILES) - {"report.pdf"})
