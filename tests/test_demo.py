@@ -8,13 +8,12 @@ import re
 
 import numpy as np
 import pytest
-
-from pipeline.errors import UnsafeOutputError
 from click.testing import CliRunner
 
 from pipeline import read
 from pipeline.cli import main
 from pipeline.demo import MARKER, SAMPLE_TEXT, DemoError, find_sample, prepare_output, sample_dir
+from pipeline.errors import UnsafeOutputError
 
 SHORT_S = 0.35          # ~14 cycles at ~42 Hz
 
