@@ -693,7 +693,8 @@ def _check_floor_offset(ch: str, level, n: int, level_noise_pa: float, where_flo
                        f"{'strikes' if ch == 'P2' else 'cycles'}), not −0.09 MPa: its zero is probably offset by "
                        f"about {(level - CAVITATION_PA) / 1e6:+.2f} MPa; eq. 11 sees that as a constant force "
                        f"{area}·ΔP, so the impact velocity is biased beyond the uncertainty budget's ±0.05 MPa. "
-                       f"Check the sensor's zero (with the drill stopped it reads 0 MPa gauge).{or_vented}", stacklevel=4)
+                       f"Check the sensor's zero (with the drill stopped it reads 0 MPa gauge).{or_vented}",
+              stacklevel=4)
 
 
 def _check_p2_floor(thresholds: dict, where: str, notices: list, p_out: float) -> None:

@@ -1476,9 +1476,9 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                                     f"back to the first sample's {t_first:.9g} s): a second run in the same file. "
                                     "drillproc reads one run per file: export each run to its own file, or split "
                                     f"this one before {at}.")
+                repeated = "; a repeated row" if seq[k + 1] == seq[k] else ""
                 raise DataError(f"{source.path}: time not increasing at {at} "
-                                f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s"
-                                + ("; a repeated row" if seq[k + 1] == seq[k] else "") + "). Sort or repair the export.")
+                                f"({seq[k + 1]:.9g} s after {seq[k]:.9g} s{repeated}). Sort or repair the export.")
             t_prev = float(t[-1])
         elif block.after_blank is not None and block.after_blank.size and not blank_warned:
             blank_warned = True
