@@ -126,7 +126,6 @@ def prepare_output(out_dir, force: bool, sample=None) -> Path | None:
             if not force:
                 raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker); "
                                 "pass --force to replace it, or choose another directory with --output.")
-        if not empty and not _is_demo_output(out_dir):
             # another command's output with the user's own files beside it is not deleted (the demo's own,
             # marked by MARKER, is the demo's whole: a stale file of an older run goes with it)
             check_replaceable(out_dir)

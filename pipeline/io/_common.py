@@ -419,6 +419,8 @@ class Source:
     bad_rates: list = field(default_factory=list)
     #: the time column carries no unit (read as seconds)
     time_unitless: bool = False
+    #: the first column was taken for time because a header names one channel fewer than the columns
+    time_inferred: bool = False
 
     def where(self, row: int) -> str:
         """Where data row ``row`` is in the file, for messages (``"line 12"``, or ``"sample 12"``).
@@ -1466,7 +1468,7 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
             if bad.size:
                 k = int(bad[0])
                 at = source.where(base + k + 1)
-                if "taken for time" in source.time_where:
+                if source.time_inferred:
                     # 'CHANNELNAME = [P1, P2, P3]' over 4 columns: P1's values were read as time (session 19)
                     raise DataError(f"{source.path}: {source.time_where} is not increasing at {at} ({seq[k + 1]:.9g} "
                                     f"after {seq[k]:.9g}): it holds no times. Name all {len(source.columns) + 1} "

@@ -1279,6 +1279,7 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                     time_where=(f"the time column '{all_cols[ti].label}'" if ti is not None else "the time column")
                     + (f" (column 1, taken for time: the header's CHANNELNAME names {lay.n_fields - 1} channels for "
                        f"{lay.n_fields} columns)" if ti is not None and lay.time_from_block else ""),
+                    time_inferred=ti is not None and lay.time_from_block,
                     bad_rates=list(lay.bad_rates), time_unitless=ti is not None and not all_cols[ti].unit)
     return source
 

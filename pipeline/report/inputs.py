@@ -16,11 +16,10 @@ from pathlib import Path
 
 from .._resources import validate
 from ..errors import DrillprocWarning, FormatError
-from ..recording import PRESSURE_CHANNELS, file_sha256
+from ..recording import file_sha256
 
 logger = logging.getLogger("drillproc")
 
-PRESSURES = tuple(PRESSURE_CHANNELS)
 #: the chambers a recording must hold for the report to draw its pressures: those the analysis needs
 #: (P3 and P4, the valve chambers, only feed the cavitation summary; their overlay is left out, saying so)
 ANALYSED = ("P1", "P2")
