@@ -68,6 +68,11 @@ def _flatten(doc: dict, path: Path) -> tuple[dict, dict]:
     return values, section_of
 
 
+#: Text parameters read in any case and stored as the schema spells them: ``method = "lsoda"`` in a file,
+#: ``--set method=lsoda`` and ``--method lsoda`` all run LSODA (the file's value was refused by the schema's
+#: case-sensitive list).
+CASE_FREE = ("method",)
+
 #: Parameters that set how a simulation runs, not the drill: a report never counts them as a difference
 #: between an analysis and a simulation (the analysis reads none of them).
 RUN_SETTINGS = ("duration", "method", "rtol", "fs_out")
@@ -149,7 +154,8 @@ class DrillParams:
             The new value; text is converted to the current value's type (bool: ``1``, ``true``,
             ``yes``, ``on`` are True, ``0``, ``false``, ``no``, ``off`` False, other text is refused;
             int: a whole number; float: finite).
-            A value of another parameter type is returned unchanged.
+            A value of another parameter type is returned unchanged, except that a parameter of
+            :data:`CASE_FREE` (``method``) is read in any case and returned as the schema spells it.
 
         Returns
         -------
@@ -164,6 +170,8 @@ class DrillParams:
         if name not in self._values:
             raise ParameterError(unknown_parameter(name, self._values))
         current = self._values[name]
+        if name in CASE_FREE and isinstance(value, str):
+            value = self._listed_spelling(name, value)
         try:
             if isinstance(current, bool):
                 if isinstance(value, str):
@@ -191,6 +199,14 @@ class DrillParams:
             hint = self._si_hint(name) if kind == "number" else ""
             raise ParameterError(f"Invalid value for parameter {name}: {value!r} is not a {kind}{hint}.") from None
         return value
+
+    def _listed_spelling(self, name: str, value: str) -> str:
+        """``value`` spelt as the schema lists it (``"lsoda"`` -> ``"LSODA"``), else unchanged (the schema refuses it)."""
+        from ._resources import load_schema
+
+        spec = load_schema("drill")["properties"].get(self._section_of.get(name), {}).get("properties", {}).get(name, {})
+        listed = {str(word).lower(): word for word in spec.get("enum", ())}
+        return listed.get(value.strip().lower(), value)
 
     def _si_hint(self, name: str) -> str:
         """``; give a plain number in SI units (m), no unit after it, e.g. delta=0.0001`` for a number."""

@@ -120,3 +120,22 @@ def test_a_boolean_parameter_refuses_text_that_is_no_boolean():
     assert [params.coerce("flag", w) for w in ("off", "False", "0", "no")] == [False] * 4
     with pytest.raises(ParameterError, match=r"Invalid value for parameter flag: 'ture' is not a boolean\.$"):
         params.coerce("flag", "ture")
+
+
+def test_the_method_in_a_parameter_file_is_read_in_any_case(tmp_path):
+    # method = "lsoda" in a file was refused by the schema's list, while --method lsoda and --set method=lsoda
+    # ran LSODA (session 21): the file is read like them, and holds the listed spelling (the schema's)
+    from pipeline._resources import load_schema
+    from pipeline.sim.simulate import METHOD_NAMES
+
+    f = tmp_path / "drill.toml"
+    for written, listed in (("lsoda", "LSODA"), ("RODAS3", "rodas3"), (" bdf ", "BDF"), ("radau", "Radau")):
+        f.write_text(f'[simulation]\nmethod = "{written}"\n')
+        assert load_params(f).method == listed
+        assert load_params().replace(method=written).method == listed
+    f.write_text('[simulation]\nmethod = "rk45"\n')                   # a name not listed is still refused
+    with pytest.raises(ParameterError, match=r"simulation/method': 'rk45' is not one of \['rodas4', 'rodas3', 'LSODA'"):
+        load_params(f)
+    # the file's spelling comes from the schema, the simulator's from its integrators: the same names
+    listed = load_schema("drill")["properties"]["simulation"]["properties"]["method"]["enum"]
+    assert sorted(listed) == sorted(METHOD_NAMES.values())

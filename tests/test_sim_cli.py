@@ -325,3 +325,12 @@ def test_a_killed_sweep_worker_is_no_internal_error(tmp_path):
         assert not out.exists() and not _running(workers)
     finally:
         _kill_all(proc, workers)
+
+def test_a_parameter_file_method_in_any_case_runs_that_method(tmp_path):
+    # method = "lsoda" in --params was refused by the schema (session 21); now it runs LSODA, as --method lsoda
+    f = tmp_path / "drill.toml"
+    f.write_text('[simulation]\nmethod = "lsoda"\n')
+    r = CliRunner().invoke(main, ["simulate", "--params", str(f), "--duration", "0.3", "-o", str(tmp_path / "x")])
+    assert r.exit_code == 0, r.output
+    summary = json.loads((tmp_path / "x" / "summary.json").read_text())
+    assert summary["parameters"]["method"] == "LSODA"

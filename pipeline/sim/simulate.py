@@ -62,8 +62,6 @@ def coerce_value(params: DrillParams, name: str, text):
         raise ParameterError(unknown_parameter(name, params.as_dict(), where=" in --set"))
     if not isinstance(text, str):
         return text
-    if name == "method":                  # in any case, as --method ('--set method=lsoda' was refused)
-        text = METHOD_NAMES.get(text.strip().lower(), text)
     try:
         return params.coerce(name, text)
     except ParameterError as exc:
