@@ -41,16 +41,43 @@ def _read_toml(path: Path) -> dict:
         raise ParameterError(f"Parameter file '{path}' is a directory; give a TOML file.") from None
 
 
-def _line_of(path: Path, name: str) -> int | None:
-    """The line of a TOML file that assigns ``name`` (``name = ...``, bare or quoted), or None."""
-    import re
+def _line_of(path: Path, name: str, *, table: bool = False) -> int | None:
+    """The line of a TOML file that assigns ``name`` (``name = ...``, bare or quoted), or None.
 
-    pattern = re.compile(rf"""^\s*(?:{re.escape(name)}|"{re.escape(name)}"|'{re.escape(name)}')\s*=""")
+    With ``table``, the line that opens table ``name`` (``[name]``, ``[name.sub]``), or else one that
+    assigns it (``name = {...}``, ``name.key = ...``).
+    """
+    key = rf"""(?:{re.escape(name)}|"{re.escape(name)}"|'{re.escape(name)}')"""
+    pattern = re.compile(rf"^\s*(?:\[\s*{key}\s*[\].]|{key}\s*[.=])" if table else rf"^\s*{key}\s*=")
     try:
         with open(path, encoding="utf-8") as fh:
             return next((i for i, line in enumerate(fh, 1) if pattern.match(line)), None)
     except (OSError, UnicodeDecodeError):
         return None
+
+
+def _check_tables(doc: dict, path: Path, tables) -> None:
+    """Refuse a table of ``doc`` that is not one of ``tables``, naming its line and the closest table.
+
+    ``[pistn]`` was refused by its first parameter without a line ("'m_p' belongs in [piston], not
+    [pistn]"), and an empty ``[pistn]`` was accepted without a word (session 21).
+    """
+    import difflib
+
+    tables = list(tables)
+    for section, table in doc.items():
+        if not isinstance(table, dict) or section in tables:
+            continue                          # (a NAME = value outside a table: _flatten says so)
+        line = _line_of(path, section, table=True)
+        where = f" (line {line})" if line else ""
+        close = [t for t in tables if t.lower() == section.lower()]
+        close += [t for t in difflib.get_close_matches(section, tables, n=2) if t not in close]
+        if close:
+            hint = (f"Did you mean {' or '.join(f'[{t}]' for t in close)}? (Every table is in the shipped "
+                    "parameter file, pipeline/data/drill_default.toml.)")
+        else:
+            hint = f"Known tables: {', '.join(f'[{t}]' for t in tables)}."
+        raise ParameterError(f"Parameter file '{path}': unknown table [{section}]{where}. {hint}")
 
 
 def _flatten(doc: dict, path: Path) -> tuple[dict, dict]:
@@ -462,7 +489,9 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
     sources = ["drillproc defaults (pipeline/data/drill_default.toml)"]
     if path is not None:
         path = Path(path)
-        user_values, user_sections = _flatten(_read_toml(path), path)
+        user_doc = _read_toml(path)
+        _check_tables(user_doc, path, dict.fromkeys(section_of.values()))
+        user_values, user_sections = _flatten(user_doc, path)
         for name, value in user_values.items():
             if name not in values:
                 line = _line_of(path, name)
@@ -483,8 +512,9 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
                 raise ParameterError(f"Parameter file '{path}': {name} = {value!r} is text in quotes, and {name} is "
                                      f"a number; {fix}.")
             if user_sections[name] != section_of[name]:
-                raise ParameterError(f"Parameter file '{path}': '{name}' belongs in [{section_of[name]}], "
-                                     f"not [{user_sections[name]}].")
+                line = _line_of(path, name)
+                raise ParameterError(f"Parameter file '{path}': '{name}'" + (f" (line {line})" if line else "")
+                                     + f" belongs in [{section_of[name]}], not [{user_sections[name]}].")
             try:
                 values[name] = DrillParams(values, section_of, []).coerce(name, value)
             except ParameterError as exc:

@@ -139,3 +139,27 @@ def test_the_method_in_a_parameter_file_is_read_in_any_case(tmp_path):
     # the file's spelling comes from the schema, the simulator's from its integrators: the same names
     listed = load_schema("drill")["properties"]["simulation"]["properties"]["method"]["enum"]
     assert sorted(listed) == sorted(METHOD_NAMES.values())
+
+
+@pytest.mark.parametrize("text, message", [
+    # a misspelt table was refused by its first parameter, without a line ("'m_p' belongs in [piston], not
+    # [pistn]"), and an empty one was accepted without a word (session 21)
+    ("# my drill\n\n[pistn]\nm_p = 8.0\n", r"unknown table \[pistn\] \(line 3\)\. Did you mean \[piston\]\? \(Every "
+                                           r"table is in the shipped parameter file"),
+    ("[piston]\nm_p = 8.0\n\n[simulatoin]\n", r"unknown table \[simulatoin\] \(line 4\)\. Did you mean \[simulation\]\?"),
+    ('[ "Piston" ]\nm_p = 8.0\n', r"unknown table \[Piston\] \(line 1\)\. Did you mean \[piston\]\?"),
+    ("# dotted\npistn.m_p = 8.0\n", r"unknown table \[pistn\] \(line 2\)\. Did you mean \[piston\]\?"),
+    ("[extras]\nnote = 1\n", r"unknown table \[extras\] \(line 1\)\. Known tables: \[piston\], \[oil\], "),
+])
+def test_an_unknown_table_is_named_with_its_line_and_closest_table(tmp_path, text, message):
+    f = tmp_path / "drill.toml"
+    f.write_text(text)
+    with pytest.raises(ParameterError, match=r"^Parameter file '.*drill\.toml': " + message):
+        load_params(f)
+
+
+def test_a_parameter_in_another_known_table_is_named_with_its_line(tmp_path):
+    f = tmp_path / "drill.toml"
+    f.write_text("[valve]\ndelta = 1e-4\nm_p = 8.0\n")
+    with pytest.raises(ParameterError, match=r"drill\.toml': 'm_p' \(line 3\) belongs in \[piston\], not \[valve\]\.$"):
+        load_params(f)

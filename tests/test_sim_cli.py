@@ -334,3 +334,13 @@ def test_a_parameter_file_method_in_any_case_runs_that_method(tmp_path):
     assert r.exit_code == 0, r.output
     summary = json.loads((tmp_path / "x" / "summary.json").read_text())
     assert summary["parameters"]["method"] == "LSODA"
+
+
+def test_a_misspelt_table_is_refused_with_its_line(tmp_path):
+    f = tmp_path / "drill.toml"
+    f.write_text("[simulation]\nduration = 0.3\n\n[pistn]\nm_p = 8.0\n")
+    r = CliRunner().invoke(main, ["simulate", "--params", str(f), "-o", str(tmp_path / "x")])
+    assert r.exit_code == 2 and r.output == (f"drillproc: error: Parameter file '{f}': unknown table [pistn] (line 4). "
+                                             "Did you mean [piston]? (Every table is in the shipped parameter file, "
+                                             "pipeline/data/drill_default.toml.)\n"), r.output
+    assert not (tmp_path / "x").exists()
