@@ -1,4 +1,4 @@
-"""Safe output: refuse to overwrite without --force, write to a temporary name, rename on success."""
+"""Safe output: refuse to overwrite without ``force`` (--force), write to a temporary name, rename on success."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import stat
 import tempfile
 from pathlib import Path
 
-from .errors import OutputExistsError, UnsafeOutputError
+from .errors import OutputExistsError, UnsafeOutputError, worded
 
 
 def _umask() -> int:
@@ -73,13 +73,14 @@ def check_output(path, force: bool, inputs=(), foreign_ok: bool = False, *, late
     raw = str(path)
     path = Path(path)
     if raw.strip() == "":
-        raise UnsafeOutputError("The output path is empty; give a new file or directory name with -o.")
+        raise worded(UnsafeOutputError, lambda w: f"The output path is empty; give a new file or directory name "
+                                                  f"{w['with_output']}.")
     target = path.resolve()
     cwd = Path.cwd().resolve()
     if _inside(cwd, target) or target == Path(target.anchor) or target == Path.home().resolve():
-        raise UnsafeOutputError(f"Refusing to write the output to '{raw}': it is the current directory, one of "
-                                "its parents, the home directory or the root, which replacing the output would "
-                                "delete. Give a new directory name with -o.")
+        raise worded(UnsafeOutputError, lambda w: f"Refusing to write the output to '{raw}': it is the current "
+                     "directory, one of its parents, the home directory or the root, which replacing the output "
+                     f"would delete. Give a new directory name {w['with_output']}.")
     for item in inputs:
         if item is None:
             continue
@@ -94,8 +95,9 @@ def check_output(path, force: bool, inputs=(), foreign_ok: bool = False, *, late
     except OSError:                       # e.g. a name too long: the write reports it
         mode = None
     if mode is not None and not (stat.S_ISREG(mode) or stat.S_ISDIR(mode) or stat.S_ISLNK(mode)):
-        raise UnsafeOutputError(f"Refusing to write the output to '{raw}': it is a device, FIFO or socket, not a "
-                                "file or directory that an output could replace. Give a new file name with -o.")
+        raise worded(UnsafeOutputError, lambda w: f"Refusing to write the output to '{raw}': it is a device, FIFO "
+                     "or socket, not a file or directory that an output could replace. Give a new file name "
+                     f"{w['with_output']}.")
     in_use = _entries(path) != []         # (an empty directory has nothing in it to lose)
     if in_use and force and not foreign_ok:
         check_replaceable(path, raw)
@@ -133,10 +135,10 @@ def check_replaceable(path, raw: str | None = None) -> None:
         if not entries:
             return
     shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
-    raise UnsafeOutputError(f"Refusing to replace '{raw if raw is not None else path}': it is a directory holding "
-                            f"files drillproc did not write ({shown}); --force replaces only a drillproc output "
-                            f"directory (one with {', '.join(OUTPUT_MARKS[:-1])} or {OUTPUT_MARKS[-1]}). Choose "
-                            "another -o, or move those files out first.")
+    raise worded(UnsafeOutputError, lambda w: f"Refusing to replace '{raw if raw is not None else path}': it is a "
+                 f"directory holding files drillproc did not write ({shown}); {w['force']} replaces only a drillproc "
+                 f"output directory (one with {', '.join(OUTPUT_MARKS[:-1])} or {OUTPUT_MARKS[-1]}). Choose "
+                 f"{w['another_output']}, or move those files out first.")
 
 
 #: a directory holding one of these at its top is a drillproc output, which --force may replace

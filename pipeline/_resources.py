@@ -26,15 +26,19 @@ def load_schema(name: str) -> dict:
 _SCHEMA_HINTS = {
     "summary": "Re-run the drillproc analyse or drillproc simulate that wrote it",
     "recording": "Re-run drillproc ingest on the source export",
-    "drill": "Fix the value in the parameter file or --set (units and ranges: pipeline/data/drill_default.toml)",
+    "drill": "Fix the value in the parameter file or {overrides} (units and ranges: pipeline/data/drill_default.toml)",
 }
 
 
-def validate(instance, name: str, *, what: str) -> None:
-    """Validate ``instance`` against schema ``name``; raise a one-line error naming ``what``."""
+def validate(instance, name: str, *, what: str, cli_what: str | None = None) -> None:
+    """Validate ``instance`` against schema ``name``; raise a one-line error naming ``what``.
+
+    The error's advice names the library's arguments (``overrides``) and, as its CLI form, the options
+    (``--set``); ``cli_what`` is ``what`` in the CLI form, where it differs.
+    """
     import jsonschema
 
-    from .errors import FormatError
+    from .errors import WORDS, FormatError, worded
 
     validator_cls = jsonschema.validators.validator_for(load_schema(name))
     validator = validator_cls(load_schema(name))
@@ -43,4 +47,5 @@ def validate(instance, name: str, *, what: str) -> None:
         err = errors[0]
         loc = "/".join(str(p) for p in err.absolute_path) or "(top level)"
         hint = _SCHEMA_HINTS.get(name, "Check it against the schema")
-        raise FormatError(f"{what}: does not match schemas/{name}.schema.json at '{loc}': {err.message}. {hint}.")
+        raise worded(FormatError, lambda w: f"{(cli_what or what) if w is WORDS['cli'] else what}: does not match "
+                                            f"schemas/{name}.schema.json at '{loc}': {err.message}. {hint.format(**w)}.")

@@ -115,7 +115,7 @@ class DrillprocGroup(click.Group):
         except DrillprocError as exc:
             if _debug_requested(ctx):
                 raise
-            click.echo(f"drillproc: error: {exc}", err=True)
+            click.echo(f"drillproc: error: {exc.cli_message}", err=True)     # (--set, where the library says overrides)
             ctx.exit(getattr(exc, "exit_code", 2))
         except click.UsageError as exc:     # a bad option or argument: one line, like every other error
             if _debug_requested(ctx):

@@ -31,7 +31,7 @@ from pathlib import Path
 
 from ._words import count
 from ._output import OUTPUT_MARKS, TEMP_NAME_CHARS, check_output, check_replaceable, remove_path
-from .errors import DrillprocError, FormatError
+from .errors import DrillprocError, FormatError, worded
 
 logger = logging.getLogger("drillproc")
 
@@ -61,18 +61,20 @@ class DemoStepError(DemoError):
     """
 
     def __init__(self, step: str, cause: DrillprocError, sample: Path, recording: Path):
-        message = str(cause)
-        for name in sorted({str(recording), str(recording.resolve())}, key=len, reverse=True):   # longest first
-            message = message.replace(name, str(sample))
-        where = "" if str(sample) in message else f" on the sample '{sample}'"
-        advice = (" drillproc demo runs every step with its defaults and has none of their options (--format, "
-                  "--channel, --unit, --ambient, --fs, --params, --set, ...): run the steps yourself, 'drillproc "
-                  f"ingest {sample} --channel P1=<source name> ... -o REC.h5', then 'drillproc analyse REC.h5 -o DIR' "
-                  "and 'drillproc report --measured DIR -o REPORT', or give the ingested recording back to "
-                  "'drillproc demo --sample REC.h5'.")
-        if isinstance(cause, FormatError) and "--format" not in message:
-            advice = ""     # a missing, empty or cut file: no option of the steps helps (session 18's review)
-        super().__init__(f"the demo stopped at its {step} step{where}: {message.rstrip()}{advice}")
+        def text(message):
+            for name in sorted({str(recording), str(recording.resolve())}, key=len, reverse=True):   # longest first
+                message = message.replace(name, str(sample))
+            where = "" if str(sample) in message else f" on the sample '{sample}'"
+            advice = (" drillproc demo runs every step with its defaults and has none of their options (--format, "
+                      "--channel, --unit, --ambient, --fs, --params, --set, ...): run the steps yourself, 'drillproc "
+                      f"ingest {sample} --channel P1=<source name> ... -o REC.h5', then 'drillproc analyse REC.h5 -o "
+                      "DIR' and 'drillproc report --measured DIR -o REPORT', or give the ingested recording back to "
+                      "'drillproc demo --sample REC.h5'.")
+            if isinstance(cause, FormatError) and "--format" not in message:
+                advice = ""     # a missing, empty or cut file: no option of the steps helps (session 18's review)
+            return f"the demo stopped at its {step} step{where}: {message.rstrip()}{advice}"
+
+        super().__init__(text(str(cause)), cli=text(cause.cli_message) if cause.cli is not None else None)
         self.step = step
         self.cause = cause
         self.exit_code = getattr(cause, "exit_code", DrillprocError.exit_code)
@@ -120,18 +122,20 @@ def prepare_output(out_dir, force: bool, sample=None) -> Path | None:
         if not (empty or _is_demo_output(out_dir)):
             if not any((out_dir / name).exists() for name in OUTPUT_MARKS):
                 # --force replaced any directory (session 19): a drillproc output is the most it replaces
-                raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker), "
-                                "nor by any drillproc command: it holds other files, which the demo does not "
-                                "replace. Choose another directory with --output, or move those files out.")
+                raise worded(DemoError, lambda w: f"'{out_dir}' exists and was not written by drillproc demo (no "
+                             f"{MARKER} marker), nor by any drillproc command: it holds other files, which the demo "
+                             f"does not replace. Choose another directory {w['with_demo_output']}, or move those "
+                             "files out.")
             if not force:
-                raise DemoError(f"'{out_dir}' exists and was not written by drillproc demo (no {MARKER} marker); "
-                                "pass --force to replace it, or choose another directory with --output.")
+                raise worded(DemoError, lambda w: f"'{out_dir}' exists and was not written by drillproc demo (no "
+                             f"{MARKER} marker); pass {w['force']} to replace it, or choose another directory "
+                             f"{w['with_demo_output']}.")
             # another command's output with the user's own files beside it is not deleted (the demo's own,
             # marked by MARKER, is the demo's whole: a stale file of an older run goes with it)
             check_replaceable(out_dir)
     elif not force:
-        raise DemoError(f"'{out_dir}' exists and is not a directory; pass --force to replace it, "
-                        "or choose another directory with --output.")
+        raise worded(DemoError, lambda w: f"'{out_dir}' exists and is not a directory; pass {w['force']} to replace "
+                     f"it, or choose another directory {w['with_demo_output']}.")
     aside = Path(tempfile.mkdtemp(prefix=f".{out_dir.name[:TEMP_NAME_CHARS]}.previous.", dir=out_dir.parent))
     os.rmdir(aside)
     os.replace(out_dir, aside)

@@ -1,11 +1,50 @@
 """Every error a user can act on, worded in one place.
 
 All user-facing failures raise a subclass of :class:`DrillprocError`. The CLI
-prints ``str(err)`` as one line and exits non-zero; ``--debug`` shows the
-traceback instead. Library callers can catch the specific classes.
+prints the error's :attr:`~DrillprocError.cli_message` as one line and exits
+non-zero; ``--debug`` shows the traceback instead. Library callers can catch the
+specific classes.
+
+A message that says what to pass names the library's own arguments
+(``force=True``, ``overrides``); the same message in the command line's words
+(``--force``, ``--set``) travels with the error as ``cli``, and that is what the
+CLI prints. :data:`WORDS` holds both vocabularies.
 """
 
 from __future__ import annotations
+
+#: The names a message gives an input, by interface: the library's arguments and the command line's options.
+WORDS = {
+    "api": {"force": "force=True", "overrides": "overrides", "sets": "sets", "with_output": "as the output path",
+            "another_output": "another output path", "with_demo_output": "as out_dir"},
+    "cli": {"force": "--force", "overrides": "--set", "sets": "--set", "with_output": "with -o",
+            "another_output": "another -o", "with_demo_output": "with --output"},
+}
+
+
+def worded(cls, build, **kwargs):
+    """An error of class ``cls`` whose message ``build(words)`` is made in both vocabularies of :data:`WORDS`.
+
+    Parameters
+    ----------
+    cls : type
+        A :class:`DrillprocError` subclass.
+    build : callable
+        ``build(words) -> str``, ``words`` one of the dicts of :data:`WORDS`.
+    **kwargs
+        Passed to ``cls``.
+
+    Returns
+    -------
+    DrillprocError
+        ``str()`` of it is the library's message; its :attr:`~DrillprocError.cli_message` the command line's.
+    """
+    return cls(build(WORDS["api"]), cli=build(WORDS["cli"]), **kwargs)
+
+
+def cli_text(exc: BaseException) -> str:
+    """The message of ``exc`` as the command line words it (``str(exc)`` for an error without a CLI form)."""
+    return exc.cli_message if isinstance(exc, DrillprocError) else str(exc)
 
 
 class DrillprocError(Exception):
@@ -13,9 +52,26 @@ class DrillprocError(Exception):
 
     The message must name the file, line, column or channel concerned and
     say what to do next.
+
+    Parameters
+    ----------
+    *args
+        As for Exception; the first is the message (in the library's words).
+    cli : str, optional
+        The message in the command line's words, where they differ (``--set`` for ``overrides``).
     """
 
     exit_code = 2
+    cli: str | None = None
+
+    def __init__(self, *args, cli: str | None = None):
+        super().__init__(*args)
+        self.cli = cli
+
+    @property
+    def cli_message(self) -> str:
+        """The message as the CLI prints it: :attr:`cli` where given, else ``str(self)``."""
+        return str(self) if self.cli is None else self.cli
 
 
 class FormatError(DrillprocError):
@@ -35,7 +91,7 @@ class ChannelError(DrillprocError):
 
 
 class ParameterError(DrillprocError):
-    """An invalid drill-parameter file or ``--set`` override."""
+    """An invalid drill-parameter file or override (``overrides``, ``--set``)."""
 
 
 class UnknownParameterError(ParameterError, AttributeError, KeyError):
@@ -53,20 +109,20 @@ class AnalysisError(DrillprocError):
 
 
 class OutputExistsError(DrillprocError):
-    """The output path exists and ``--force`` was not given."""
+    """The output path exists and ``force`` (``--force``) was not given."""
 
     def __init__(self, path, *, appeared: bool = False):
         if appeared:
             # (after a sweep's every run the plain message did not say that the results were dropped:
             # session 20's simulation review)
-            super().__init__(
-                f"Output '{path}' appeared while this command ran (it was not there at the start), so its results "
-                "were not written: nothing of it is kept. Run again with another path, or with --force to replace it."
-            )
+            def build(w):
+                return (f"Output '{path}' appeared while this command ran (it was not there at the start), so its "
+                        f"results were not written: nothing of it is kept. Run again with another path, or with "
+                        f"{w['force']} to replace it.")
         else:
-            super().__init__(
-                f"Output '{path}' already exists. Choose another path or pass --force to overwrite it."
-            )
+            def build(w):
+                return f"Output '{path}' already exists. Choose another path or pass {w['force']} to overwrite it."
+        super().__init__(build(WORDS["api"]), cli=build(WORDS["cli"]))
 
 
 class UnsafeOutputError(DrillprocError):

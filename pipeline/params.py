@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ._resources import DEFAULT_PARAMS, validate
-from .errors import ArgumentError, ParameterError, UnknownParameterError
+from .errors import WORDS, ArgumentError, ParameterError, UnknownParameterError, cli_text, worded
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -99,6 +99,9 @@ def _flatten(doc: dict, path: Path) -> tuple[dict, dict]:
 #: ``--set method=lsoda`` and ``--method lsoda`` all run LSODA (the file's value was refused by the schema's
 #: case-sensitive list).
 CASE_FREE = ("method",)
+
+#: The library's argument for a label of ``DrillParams.sources`` that names a CLI option.
+_SOURCE_ARGUMENT = {"--set": "overrides"}
 
 #: Parameters that set how a simulation runs, not the drill: a report never counts them as a difference
 #: between an analysis and a simulation (the analysis reads none of them).
@@ -195,7 +198,7 @@ class DrillParams:
             Unknown name, or a value of the wrong kind.
         """
         if name not in self._values:
-            raise ParameterError(unknown_parameter(name, self._values))
+            raise worded(ParameterError, lambda w: unknown_parameter(name, self._values, words=w))
         current = self._values[name]
         if name in CASE_FREE and isinstance(value, str):
             value = self._listed_spelling(name, value)
@@ -264,23 +267,26 @@ class DrillParams:
         values = dict(self._values)
         for k, v in changes.items():
             values[k] = self.coerce(k, v)
-        new = DrillParams(values, self._section_of,
-                          self.sources + [f"{_source}: " + ", ".join(f"{k}={v}" for k, v in changes.items())])
-        new._validate(new.sources[-1])
+        change = ", ".join(f"{k}={v}" for k, v in changes.items())
+        new = DrillParams(values, self._section_of, self.sources + [f"{_source}: {change}"])
+        # (sources keeps the CLI's label "--set" for overrides; an error of the library's call names its argument)
+        new._validate(new.sources[-1], api_what=f"{_SOURCE_ARGUMENT.get(_source, _source)}: {change}")
         return new
 
-    def _validate(self, what: str) -> None:
+    def _validate(self, what: str, api_what: str | None = None) -> None:
+        """Refuse values the schema or eq. 12 rule out; ``what`` (``api_what`` in the library's words) says whence."""
+        api_what = what if api_what is None else api_what
         try:
-            validate(self.as_toml_dict(), "drill", what=f"Parameters ({what})")
+            validate(self.as_toml_dict(), "drill", what=f"Parameters ({api_what})", cli_what=f"Parameters ({what})")
         except Exception as exc:  # FormatError -> ParameterError
-            raise ParameterError(str(exc)) from None
+            raise ParameterError(str(exc), cli=cli_text(exc)) from None
         # the annular areas of eq. 12 must be positive (d_p1 = 0.06 m > d_p2 gave A1 < 0: analyse read
         # 18.0 m/s for the sample's 10.5 and the simulator never struck, both without a word)
         for small, area in (("d_p1", "the front-chamber area A1"), ("d_p4", "the rear-chamber area A2")):
             if self._values[small] >= self._values["d_p2"]:
-                raise ParameterError(f"{small} = {self._values[small]:g} m must be smaller than the collar d_p2 = "
-                                     f"{self._values['d_p2']:g} m: {area} = pi/4 (d_p2^2 - {small}^2) of eq. 12 is "
-                                     f"not positive ({what}).")
+                message = (f"{small} = {self._values[small]:g} m must be smaller than the collar d_p2 = "
+                           f"{self._values['d_p2']:g} m: {area} = pi/4 (d_p2^2 - {small}^2) of eq. 12 is not positive")
+                raise ParameterError(f"{message} ({api_what}).", cli=f"{message} ({what}).")
 
     # --- derived quantities (eq. 11 and eq. 12) -------------------------------------------
     @property
@@ -335,7 +341,7 @@ class DrillParams:
 SYMBOLS = {"δ": "delta"}
 
 
-def unknown_parameter(name, known, *, what: str = "Unknown parameter", where: str = "") -> str:
+def unknown_parameter(name, known, *, what: str = "Unknown parameter", where: str = "", words=None) -> str:
     """The one-line message for a parameter name that is not in ``known``.
 
     The closest names ("Did you mean delta?", also for a symbol such as ``δ``) where there are any,
@@ -350,6 +356,9 @@ def unknown_parameter(name, known, *, what: str = "Unknown parameter", where: st
         The parameter names.
     what, where : str
         The message's start ("Unknown parameter") and what follows the name (" in --set").
+    words : dict, optional
+        :data:`pipeline.errors.WORDS` ``["api"]`` (default: ``overrides={...}``, ``pipeline.sim.sweep``) or
+        ``["cli"]`` (``--set NAME=...``, ``drillproc sweep``), for the advice on names joined with ``+``.
 
     Returns
     -------
@@ -361,8 +370,11 @@ def unknown_parameter(name, known, *, what: str = "Unknown parameter", where: st
     known = list(known)
     parts = [n.strip() for n in text.split("+")]
     if len(parts) > 1 and all(n in known for n in parts):
-        each = " ".join(f"--set {n}=..." for n in parts)
-        return (f"{what} '{name}'{where}: names joined with + vary together in drillproc sweep only; give "
+        if (words or WORDS["api"]) is WORDS["cli"]:
+            each, sweep = " ".join(f"--set {n}=..." for n in parts), "drillproc sweep"
+        else:
+            each, sweep = "overrides={" + ", ".join(f"{n!r}: ..." for n in parts) + "}", "pipeline.sim.sweep"
+        return (f"{what} '{name}'{where}: names joined with + vary together in {sweep} only; give "
                 f"each its own value ({each}).")
     close = difflib.get_close_matches(text, known, n=3)
     same = [k for k in known if k.lower() == text.lower()]        # 'M_p': m_p first, not s_p
@@ -518,7 +530,8 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
             try:
                 values[name] = DrillParams(values, section_of, []).coerce(name, value)
             except ParameterError as exc:
-                raise ParameterError(f"Parameter file '{path}': {exc}") from None
+                raise ParameterError(f"Parameter file '{path}': {exc}",
+                                     cli=f"Parameter file '{path}': {cli_text(exc)}") from None
         sources.append(str(path))
     params = DrillParams(values, section_of, sources)
     params._validate(sources[-1])
@@ -526,7 +539,7 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
         try:
             params = params.replace(_source="--set", **overrides)
         except ParameterError as exc:
-            raise ParameterError(f"--set: {exc}") from None
+            raise ParameterError(f"overrides: {exc}", cli=f"--set: {cli_text(exc)}") from None
     return params
 
 

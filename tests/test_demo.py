@@ -84,8 +84,10 @@ def test_output_rules(tmp_path):
     assert (other / "precious.txt").read_text() == "keep"
     # another command's output needs --force, and is not replaced while the user's files are beside it
     (other / "summary.json").write_text("{}")
-    with pytest.raises(DemoError, match="not written by drillproc demo.*--force"):
+    with pytest.raises(DemoError, match="not written by drillproc demo.*pass force=True to replace it, or choose "
+                                        "another directory as out_dir") as caught:      # run_demo's own arguments
         prepare_output(other, force=False)
+    assert caught.value.cli_message.endswith("pass --force to replace it, or choose another directory with --output.")
     with pytest.raises(UnsafeOutputError, match=r"holding files drillproc did not write \(precious\.txt\)"):
         prepare_output(other, force=True)
     (other / "precious.txt").unlink()
@@ -94,8 +96,9 @@ def test_output_rules(tmp_path):
     # a file in the way
     f = tmp_path / "file"
     f.write_text("x")
-    with pytest.raises(DemoError, match="not a directory.*--force"):
+    with pytest.raises(DemoError, match="not a directory.*pass force=True") as caught:
         prepare_output(f, force=False)
+    assert "pass --force" in caught.value.cli_message
     assert f.exists()
 
 

@@ -186,6 +186,32 @@ def test_force_replaces_only_a_drillproc_output_and_an_empty_directory_is_used(t
         check_output(res, force=False)
 
 
+def test_output_errors_of_the_library_name_its_arguments_and_the_cli_its_options(tmp_path, monkeypatch):
+    """A library write onto an existing output said "pass --force" (session 21): the library names its argument
+    force=True; the CLI form of the same error (cli_message) keeps --force and -o, and is what drillproc prints."""
+    out = tmp_path / "res"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    with pytest.raises(OutputExistsError) as caught:
+        check_output(out, force=False)
+    assert str(caught.value) == f"Output '{out}' already exists. Choose another path or pass force=True to overwrite it."
+    assert caught.value.cli_message == f"Output '{out}' already exists. Choose another path or pass --force to overwrite it."
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(UnsafeOutputError, match=r"\(notes\.txt\); force=True replaces only a drillproc output directory "
+                                                r".*Choose another output path, or move") as caught:
+        check_output(out, force=True)
+    assert "; --force replaces only" in caught.value.cli_message and "Choose another -o," in caught.value.cli_message
+    with pytest.raises(UnsafeOutputError, match=r"give a new file or directory name as the output path\.$") as caught:
+        check_output("", force=False)
+    assert caught.value.cli_message.endswith("give a new file or directory name with -o.")
+    r = CliRunner().invoke(main, ["simulate", "--duration", "0.25", "-o", str(out)])
+    assert r.exit_code == 2 and r.output == (f"drillproc: error: Output '{out}' already exists. Choose another path or "
+                                             "pass --force to overwrite it.\n"), r.output
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(main, ["simulate", "--duration", "0.25", "-o", ""])
+    assert r.exit_code == 2 and r.output.endswith("give a new file or directory name with -o.\n"), r.output
+
+
 def test_sigterm_mid_write_leaves_no_temporary_output(tmp_path, monkeypatch):
     """SIGTERM (timeout, a scheduler) ended ingest at once and left '.k1.8.h5.eefe9cu_.h5.tmp' (31 MB)
     behind; an analysis left its '.an_k.*.tmp' directory (session 19's ingest review). It now unwinds

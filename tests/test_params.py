@@ -107,8 +107,13 @@ def test_parameter_file_values_are_checked_like_set(tmp_path):
 
 
 def test_schema_errors_say_what_to_do():
-    with pytest.raises(ParameterError, match=r"delta.*Fix the value in the parameter file or --set"):
+    # the library's error names its own argument, and carries the CLI's words for drillproc to print (session 21)
+    with pytest.raises(ParameterError, match=r"^overrides: Parameters \(overrides: delta=-1\).*delta.*Fix the value in "
+                                             r"the parameter file or overrides \(") as caught:
         load_params(overrides={"delta": "-1"})
+    assert "--set" not in str(caught.value)
+    assert caught.value.cli_message.startswith("--set: Parameters (--set: delta=-1)")
+    assert "Fix the value in the parameter file or --set (" in caught.value.cli_message
 
 
 def test_a_boolean_parameter_refuses_text_that_is_no_boolean():

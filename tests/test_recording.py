@@ -76,7 +76,7 @@ def test_missing_channel_dataset_is_named(tmp_path):
 def test_refuses_overwrite_without_force(tmp_path):
     path = _rec().write(tmp_path / "r.h5")
     before = path.read_bytes()
-    with pytest.raises(OutputExistsError, match="--force"):
+    with pytest.raises(OutputExistsError, match=r"pass force=True to overwrite it\.$"):    # Recording.write's argument
         _rec(n=10).write(path)
     assert path.read_bytes() == before
     _rec(n=10).write(path, force=True)

@@ -431,7 +431,7 @@ def test_refuses_existing_output(inputs, tmp_path):
     out = tmp_path / "r"
     out.mkdir()
     (out / "keep.txt").write_text("mine")
-    with pytest.raises(OutputExistsError, match="already exists.*--force"):
+    with pytest.raises(OutputExistsError, match="already exists.*pass force=True"):     # the library's own argument
         build_report(inputs / "measured", inputs / "simulated", out, pdf=False)
     assert (out / "keep.txt").read_text() == "mine"
     with pytest.raises(UnsafeOutputError, match="holding files drillproc did not write \\(keep.txt\\)"):

@@ -344,3 +344,28 @@ def test_a_misspelt_table_is_refused_with_its_line(tmp_path):
                                              "Did you mean [piston]? (Every table is in the shipped parameter file, "
                                              "pipeline/data/drill_default.toml.)\n"), r.output
     assert not (tmp_path / "x").exists()
+
+
+def test_library_errors_name_the_library_arguments_and_the_cli_its_options(tmp_path):
+    # pipeline.sim.simulate(overrides=...) said "in --set", an option the caller never gave (session 21); the
+    # error carries the command line's wording as cli_message, which drillproc prints unchanged
+    from pipeline.errors import ParameterError
+    from pipeline.sim import simulate, sweep
+
+    with pytest.raises(ParameterError) as caught:
+        simulate(duration=0.3, overrides={"deltaa": 1e-4})
+    assert str(caught.value).startswith("Unknown parameter 'deltaa' in overrides. Did you mean delta or zeta?")
+    assert caught.value.cli_message.startswith("Unknown parameter 'deltaa' in --set. Did you mean delta or zeta?")
+    with pytest.raises(ParameterError, match=r"^overrides: Invalid value for parameter delta: 'abc' is not a number"):
+        simulate(duration=0.3, overrides={"delta": "abc"})
+    with pytest.raises(ParameterError, match=r"^Unknown parameter 'deltaa' in sets\. Did you mean delta or zeta\?"):
+        sweep({"deltaa": [1e-4, 2e-4]}, None, 0.3)
+    with pytest.raises(ParameterError, match=r"vary together in pipeline\.sim\.sweep only; give each its own value "
+                                             r"\(overrides=\{'d_1': \.\.\., 'd_2': \.\.\.\}\)\.$"):
+        simulate(duration=0.3, overrides={"d_1+d_2": 0.017})
+    for args, said in ((["--set", "deltaa=1e-4"], "Unknown parameter 'deltaa' in --set. Did you mean delta or zeta?"),
+                       (["--set", "delta=abc"], "--set: Invalid value for parameter delta: 'abc' is not a number")):
+        r = CliRunner().invoke(main, ["simulate", *args, "-o", str(tmp_path / "x")])
+        assert r.exit_code == 2 and r.output.startswith(f"drillproc: error: {said}"), r.output
+    r = CliRunner().invoke(main, ["sweep", "--set", "deltaa=1e-4,2e-4", "-o", str(tmp_path / "x")])
+    assert r.exit_code == 2 and "Unknown parameter 'deltaa' in --set." in r.output, r.output

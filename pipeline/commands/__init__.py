@@ -25,7 +25,10 @@ def read_export(command: str, path, **kwargs):
         said = [o for o in INGEST_ONLY if re.search(rf"{re.escape(o)}\b", str(exc))]
         if not said:
             raise
-        exc.args = (f"{exc} ({' and '.join(dict.fromkeys(said))} {'is an option' if len(said) == 1 else 'are options'} "
-                    f"of drillproc ingest: 'drillproc ingest {path} ... -o REC.h5' first, then 'drillproc "
-                    f"{command} REC.h5'.)",)
+        note = (f" ({' and '.join(dict.fromkeys(said))} {'is an option' if len(said) == 1 else 'are options'} "
+                f"of drillproc ingest: 'drillproc ingest {path} ... -o REC.h5' first, then 'drillproc "
+                f"{command} REC.h5'.)")
+        if exc.cli is not None:          # (the message the CLI prints)
+            exc.cli += note
+        exc.args = (f"{exc}{note}",)
         raise

@@ -22,7 +22,7 @@ from .._commit import source_commit
 from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
-from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError
+from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError, cli_text, worded
 from ..params import DrillParams, implausible_scale, load_params
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso
 from . import cycles as cyc
@@ -54,18 +54,23 @@ class SimulationError(DrillprocError):
     """A simulation result cannot be written (the integration failed)."""
 
 
-def coerce_value(params: DrillParams, name: str, text):
-    """Convert a ``--set`` value (text) to the type of parameter ``name``; one-line error if unknown."""
+def coerce_value(params: DrillParams, name: str, text, *, argument: str = "overrides"):
+    """Convert a ``--set`` value (text) to the type of parameter ``name``; one-line error if unknown.
+
+    ``argument`` is the library's argument the value came in (``"overrides"``, a sweep's ``"sets"``), which
+    the error names; its CLI form names ``--set``.
+    """
     if name not in params:
         from ..params import unknown_parameter
 
-        raise ParameterError(unknown_parameter(name, params.as_dict(), where=" in --set"))
+        raise worded(ParameterError, lambda w: unknown_parameter(name, params.as_dict(), where=f" in {w[argument]}",
+                                                                 words=w))
     if not isinstance(text, str):
         return text
     try:
         return params.coerce(name, text)
     except ParameterError as exc:
-        raise ParameterError(f"--set: {exc}") from None
+        raise ParameterError(f"{argument}: {exc}", cli=f"--set: {cli_text(exc)}") from None
 
 
 def resolve_params(params=None, overrides: dict | None = None) -> DrillParams:

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .._output import atomic_dir, csv_preamble
-from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError
+from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError, cli_text
 from ..stats import stat_mean
 
 logger = logging.getLogger("drillproc")
@@ -351,7 +351,7 @@ def sweep(sets: dict, params=None, duration: float | None = None, *, workers: in
     base = resolve_params(params)
     runs = expand_runs(sets)
     names = list(runs[0]) if runs else []
-    typed = [{k: coerce_value(base, k, v) for k, v in run.items()} for run in runs]
+    typed = [{k: coerce_value(base, k, v, argument="sets") for k, v in run.items()} for run in runs]
     seen = {}
     for i, run in enumerate(typed):        # the CLI refused a value given twice; the API ran it twice
         key = tuple(sorted((k, repr(v)) for k, v in run.items()))
@@ -367,7 +367,8 @@ def sweep(sets: dict, params=None, duration: float | None = None, *, workers: in
             pack_parameters(base.replace(_source="sweep", **run))   # which a worker raised mid-sweep
         except ParameterError as exc:
             label = ", ".join(f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v}" for k, v in run.items())
-            raise ParameterError(f"Sweep run {label}: {exc} No run was started.") from None
+            raise ParameterError(f"Sweep run {label}: {exc} No run was started.",
+                                 cli=f"Sweep run {label}: {cli_text(exc)} No run was started.") from None
     state = (base.as_dict(), dict(base._section_of), list(base.sources))
     jobs = [(state, run, duration, i) for i, run in enumerate(typed)]
     n_workers = workers or min(len(jobs), os.cpu_count() or 1, 2)
