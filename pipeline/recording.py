@@ -40,6 +40,9 @@ PRESSURE_CHANNELS = {
     "P4": "valve right chamber pressure",
 }
 CHUNK_SAMPLES = 1 << 16
+#: A part of a recording that starts and stops within this many samples of its ends is the whole recording
+#: (``analyse --start 0 --stop <the end>`` writes no window, and the report says none).
+WHOLE_WINDOW_SAMPLES = 1
 
 
 @dataclass

@@ -3,6 +3,7 @@ recording, reported in the whole recording's samples and times."""
 
 import json
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -138,3 +139,50 @@ def test_a_window_too_short_is_named_and_its_strike_timed_on_the_recording_clock
     with pytest.raises(AnalysisError, match=r"the window analysed \(0\.5-0\.545 s of the recording\) lasts 0\.045 s: "
                                             r"analyse a longer window"):
         analyse(rec, sensitivity=False, window=(0.5, 0.545))
+
+
+def test_a_window_of_the_whole_recording_is_no_window(with_transient, tmp_path):
+    """'--start 0 --stop <the end>' gave the summary a window and the report "window 0–0.4 s of the 0.4 s
+    recording" (session 21): to within one sample at each end it is the whole recording, analysed as such."""
+    from pipeline.report.provenance import analysed_window, source_lines
+
+    rec, params = with_transient.recording, with_transient.params
+    end = rec.n_samples / rec.fs
+    with pytest.warns(DrillprocWarning, match="start-up"):
+        whole = analyse(rec, params, sensitivity=False)
+    for window in ((0.0, None), (0.0, end), (1 / rec.fs, end - 1 / rec.fs)):
+        with pytest.warns(DrillprocWarning, match="start-up"):
+            res = analyse(rec, params, sensitivity=False, window=window)
+        assert "window" not in res.summary, window
+        assert np.array_equal(res.strikes, whole.strikes)
+        assert res.summary["impact_velocity_m_s"] == whole.summary["impact_velocity_m_s"]
+        assert [ln for ln in source_lines(res.summary) if "window" in ln] == ["analysed window: the whole recording"]
+    # two samples in is a window, as before
+    with pytest.warns(DrillprocWarning, match="start-up"):
+        part = analyse(rec, params, sensitivity=False, window=(2 / rec.fs, None))
+    assert part.summary["window"]["start_sample"] == 2 and analysed_window(part.summary) == part.summary["window"]
+    # a summary.json written before, with a window of the whole recording, is read as the whole recording
+    legacy = {"window": {"start_s": 0.0, "stop_s": end, "start_sample": 0, "stop_sample": rec.n_samples,
+                         "recording_duration_s": end}}
+    assert analysed_window(legacy) is None
+    assert [ln for ln in source_lines(legacy) if "window" in ln] == []
+    from types import SimpleNamespace
+
+    from pipeline.report import read_first
+    from pipeline.report.provenance import analysed_text
+
+    measured = SimpleNamespace(summary={**legacy, "source": {"file": "rec.h5"}}, recording=None)
+    assert read_first({"measured": measured}, compared=False) == []              # no "Analysed: ... window" note
+    assert analysed_text(measured) == "rec.h5, the whole recording"
+    measured.summary["window"] = dict(part.summary["window"])
+    assert read_first({"measured": measured}, compared=False)[0].startswith("Analysed: rec.h5, window 9.76563e-06–")
+    # the CLI's line names no window either
+    path = tmp_path / "rec.h5"
+    rec.write(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DrillprocWarning)          # (the start-up's, which the CLI prints)
+        r = CliRunner().invoke(main, ["analyse", str(path), "-o", str(tmp_path / "res"), "--no-sensitivity",
+                                      "--no-figures", "--start", "0", "--stop", f"{end:.9g}"])
+    assert r.exit_code == 0, r.output
+    assert re.search(r"kW -> ", r.output) and " in 0-" not in r.output, r.output
+    assert "window" not in json.loads((tmp_path / "res" / "summary.json").read_text())

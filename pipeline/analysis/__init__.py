@@ -25,7 +25,8 @@ from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
 from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError
 from ..params import implausible_scale, parameter_files, parse_assignment
-from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable
+from ..recording import (ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable,
+                         WHOLE_WINDOW_SAMPLES)
 from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA, VALVE_SWING_MIN_REL,
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL, TRANSIENT_MATERIAL_MIN_REL,
                       HELD_MIN_RUN, FloorTime, HeldScan, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
@@ -858,7 +859,8 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         Sample indices and times in the result stay those of the whole recording, while cycle numbers
         (``cycles.cycle``, ``rejected[].cycle``, "cycle N" in warnings) count from the window's first
         strike; the velocity and displacement traces are NaN outside the window; ``summary.window``
-        records it.
+        records it. A window of the whole recording (to within one sample at each end:
+        :data:`pipeline.recording.WHOLE_WINDOW_SAMPLES`) is the whole recording, without ``summary.window``.
 
     Raises
     ------
@@ -1463,6 +1465,10 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
         raise AnalysisError(f"'{where}': the window {start_s:.9g} to {stop_s:.9g} s holds {max(0, b - a)} sample"
                             f"{'' if b - a == 1 else 's'} at {rec.fs:g} Hz; give a window of at least three cycles "
                             "(0.1 s at 40 Hz).")
+    if a <= WHOLE_WINDOW_SAMPLES and b >= rec.n_samples - WHOLE_WINDOW_SAMPLES:
+        # '--start 0 --stop <the end>' is the whole recording: analysed as such, with no window note in the
+        # summary and the report (they said "window 0-0.4 s of the 0.4 s recording": session 21)
+        return _analyse_recording(rec, params, source_path=source_path, **kw)
     sub = Recording({name: rec.get(name, a, b) for name in rec.channel_names}, rec.fs, list(rec.info.values()),
                     start_time=rec.start_time, header=rec.header, provenance=rec.provenance,
                     history=rec.history, synthetic=rec.synthetic)

@@ -193,7 +193,7 @@ def read_first(context: dict, compared: bool) -> list[str]:
     """
     from . import provenance
 
-    window = context["measured"].summary.get("window")           # (the whole recording is said elsewhere)
+    window = provenance.analysed_window(context["measured"].summary)     # (the whole recording is said elsewhere)
     lines = [f"Analysed: {provenance.analysed_text(context['measured'])}."] if window else []
     lines += [f"Ingest warning: {w}" for w in context.get("ingest_warnings", [])]
     lines += [f"Analysis warning: {w}" for w in context.get("warnings", [])]

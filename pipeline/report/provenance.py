@@ -213,6 +213,37 @@ def merged_history(result) -> list:
     return out
 
 
+def analysed_window(summary: dict) -> dict | None:
+    """The ``window`` of an analysis's ``summary``, or None for none or one spanning the whole recording.
+
+    An analysis of ``--start 0 --stop <the end>`` writes no window; a summary.json of an earlier version
+    did, and the report then said "window 0–0.4 s of the 0.4 s recording" (session 21). Within
+    :data:`pipeline.recording.WHOLE_WINDOW_SAMPLES` sample of both ends is the whole recording.
+
+    Parameters
+    ----------
+    summary : dict
+        A ``summary.json`` document.
+
+    Returns
+    -------
+    dict or None
+    """
+    from ..recording import WHOLE_WINDOW_SAMPLES
+
+    window = summary.get("window")
+    if not window:
+        return None
+    total, stop_s, stop = window.get("recording_duration_s"), window.get("stop_s"), window.get("stop_sample")
+    try:
+        n_samples = round(total * stop / stop_s)          # (the rate is stop_sample / stop_s)
+    except (TypeError, ZeroDivisionError, ValueError, OverflowError):
+        return window
+    if window.get("start_sample", 0) <= WHOLE_WINDOW_SAMPLES and stop >= n_samples - WHOLE_WINDOW_SAMPLES:
+        return None
+    return window
+
+
 def analysed_text(result) -> str:
     """Which recording and which part of it a measured analysis covered, for the top of the report.
 
@@ -234,7 +265,7 @@ def analysed_text(result) -> str:
     src = result.summary.get("source") or {}
     original = (src.get("original_source") or {}).get("source_file")
     text = f"{src.get('file', '(not recorded)')}" + (f" (ingested from {original})" if original else "")
-    window = result.summary.get("window")
+    window = analysed_window(result.summary)
     if window:
         total = window.get("recording_duration_s")
         return (text + f", window {window['start_s']:.6g}–{window['stop_s']:.6g} s"
@@ -260,7 +291,7 @@ def source_lines(summary: dict) -> list[str]:
     """
     src = summary.get("source", {})
     lines = [f"file: {src.get('file')}", f"sha256: {src.get('sha256') or '(none)'}"]
-    window = summary.get("window")
+    window = analysed_window(summary)
     if window:
         total = window.get("recording_duration_s")
         lines.append(f"analysed window: {window['start_s']:.6g} to {window['stop_s']:.6g} s of the recording"
