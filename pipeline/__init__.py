@@ -5,16 +5,11 @@ striking points, reconstruct the piston velocity (Ma et al. 2019, eq. 11 and
 eq. 27), and compare with a reference simulator of the percussion unit.
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
-
-try:
-    __version__ = _version("drillproc")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0+unknown"
-
-from .params import DrillParams, load_params  # noqa: E402
-from .recording import ChannelInfo, Recording  # noqa: E402
-from .io import read, supported_formats  # noqa: E402
+#: Public names and the submodule each comes from, imported on first use (PEP 562): ``import pipeline``
+#: imports nothing, so that the ``drillproc`` console script (:mod:`pipeline.cli`) reaches its Ctrl-C
+#: handler before numpy and scipy are imported (a Ctrl-C while they were printed a traceback).
+_PUBLIC = {"DrillParams": "params", "load_params": "params", "ChannelInfo": "recording", "Recording": "recording",
+           "read": "io", "supported_formats": "io"}
 
 __all__ = ["__version__", "ChannelInfo", "DrillParams", "Recording", "load_params", "read",
            "supported_formats"]
@@ -25,13 +20,29 @@ _SUBMODULES = ("analysis", "campaign", "demo", "errors", "ingest", "io", "params
                "stats", "units")
 
 
-def __getattr__(name):
-    if name in _SUBMODULES:
-        import importlib
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
 
+    try:
+        return version("drillproc")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "0.0.0+unknown"
+
+
+def __getattr__(name):
+    import importlib
+
+    if name == "__version__":
+        value = _version()
+    elif name in _PUBLIC:
+        value = getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
+    elif name in _SUBMODULES:
         return importlib.import_module(f".{name}", __name__)
-    raise AttributeError(f"module 'pipeline' has no attribute '{name}'")
+    else:
+        raise AttributeError(f"module 'pipeline' has no attribute '{name}'")
+    globals()[name] = value            # (once: later lookups find it without this hook)
+    return value
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_SUBMODULES))
+    return sorted(set(globals()) | set(_SUBMODULES) | set(_PUBLIC) | {"__version__"})

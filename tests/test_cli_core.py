@@ -1,6 +1,7 @@
 """CLI behaviour shared by every command: one-line errors, --debug, info."""
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from pipeline import Recording
@@ -88,3 +89,62 @@ def test_info_names_a_channel_without_finite_samples(tmp_path):
     lines = {ln.split()[0]: ln for ln in r.output.splitlines() if ln.startswith("  P")}
     assert "no finite sample (all NaN or infinite)" in lines["P3"] and "inf" not in lines["P3"].split("(")[0]
     assert "min 0  max 1e+06" in lines["P1"]
+
+
+#: The console script (``drillproc = "pipeline.cli:main"``) with an import hook that sends this process a real
+#: SIGINT when MODULE is first imported: a Ctrl-C at a chosen moment of the start-up, without timing.
+_INTERRUPTED_AT_IMPORT = """
+import os, signal, sys
+
+class InterruptAt:
+    def __init__(self, module):
+        self.module = module
+    def find_spec(self, name, path=None, target=None):
+        if name == self.module:
+            self.module = None
+            os.kill(os.getpid(), signal.SIGINT)
+        return None
+
+sys.meta_path.insert(0, InterruptAt(sys.argv[1]))
+sys.argv = ["drillproc", *sys.argv[2:]]
+from pipeline.cli import main
+sys.exit(main())
+"""
+
+
+def _drillproc_interrupted_at(module, *args):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.run([sys.executable, "-c", _INTERRUPTED_AT_IMPORT, module, *args], cwd=root, env=env,
+                          capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize("module, args", [
+    ("click", ["info", "x.h5"]),                       # the first import of the entry point's call
+    ("numpy", ["info", "x.h5"]),                       # imported by pipeline itself before (session 21)
+    ("pipeline._cli", ["info", "x.h5"]),               # the click group, imported by the entry point's call
+    ("pipeline.commands.analyse", ["--help"]),         # while the arguments are parsed (click said "Aborted!")
+])
+def test_a_ctrl_c_while_drillproc_starts_is_one_line_and_exit_130(module, args):
+    """A Ctrl-C while drillproc was still importing numpy/scipy, before the CLI's handler, printed a Python
+    traceback (session 21): it ends like a Ctrl-C during a command, with the same line and exit 130."""
+    said = "drillproc: interrupted (Ctrl-C); nothing half-written was left\n"      # as during a command
+    p = _drillproc_interrupted_at(module, *args)
+    assert (p.returncode, p.stderr, p.stdout) == (130, said, ""), (p.returncode, p.stderr)
+
+
+def test_the_entry_point_imports_nothing_heavy():
+    """``import pipeline`` imported numpy (params) and the entry point click, before any handler of Ctrl-C."""
+    import subprocess
+    import sys
+
+    code = ("import sys, pipeline, pipeline.cli; heavy = [m for m in ('click', 'numpy', 'scipy', 'h5py', 'pandas') "
+            "if m in sys.modules]; assert not heavy, heavy; from pipeline import Recording, load_params, __version__; "
+            "assert 'numpy' in sys.modules and __version__")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr

@@ -6,7 +6,7 @@ import math
 
 import click
 
-from ..cli import common_options
+from .._cli import common_options
 from . import count, read_export
 
 

@@ -7,7 +7,7 @@ import time
 
 import click
 
-from ..cli import common_options
+from .._cli import common_options
 
 
 @click.command("demo")

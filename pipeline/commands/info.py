@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from ..cli import common_options
+from .._cli import common_options
 from . import read_export
 
 

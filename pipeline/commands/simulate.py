@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ..cli import common_options
+from .._cli import common_options
 
 
 @click.command("simulate")
