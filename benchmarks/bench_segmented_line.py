@@ -7,6 +7,7 @@ The numbers quoted in the README "Benchmarks" section come from this script (one
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import time
@@ -17,10 +18,14 @@ sys.path.insert(0, str(ROOT))
 
 
 def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("counts", nargs="*", type=int, metavar="N", default=[1, 2, 4, 8, 16],
+                    help="segment counts to time (default 1 2 4 8 16; about 2 min in all here)")
+    counts = ap.parse_args().counts
+
     from pipeline.sim import model as m
     from pipeline.sim.simulate import simulate
 
-    counts = [int(a) for a in sys.argv[1:]] or [1, 2, 4, 8, 16]
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}")
     for n in counts:                                   # compile / load the cached code first
         simulate(duration=0.01, overrides={"n_segments": n})

@@ -7,6 +7,7 @@ The numbers quoted in the README "Benchmarks" section come from this script.
 
 from __future__ import annotations
 
+import argparse
 import os
 import subprocess
 import sys
@@ -30,6 +31,9 @@ def first_call(cache_dir=None) -> float:
 
 
 def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.parse_args()                  # no options: --help describes the run (about 35 s here)
+
     from pipeline import load_params
     from pipeline.sim import model as m
     from pipeline.sim.integrator import integrate_rosenbrock, integrate_scipy
