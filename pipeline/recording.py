@@ -139,6 +139,22 @@ def history_entry(function: str, options: dict | None = None, **extra) -> dict:
     return entry
 
 
+def recording_start_s(header) -> float:
+    """Time of a simulated recording's first sample from the start of its run, s (0 if none).
+
+    simulation.h5 names it ``recording_start_s``; files written before that name (drillproc 0.x,
+    up to session 20) called it ``transient_discarded_s``, a name the summary uses for where the
+    steady cycles start. A measured recording has neither, and its clock starts at 0.
+    """
+    header = header or {}
+    for key in ("recording_start_s", "transient_discarded_s"):
+        try:
+            return float(header[key])
+        except (KeyError, TypeError, ValueError):
+            continue
+    return 0.0
+
+
 def _jsonable(obj):
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}

@@ -250,8 +250,10 @@ def test_simulated_transient_is_skipped_only_when_kept():
 
     rec = make_recording()
     assert steady_start_s(rec, 0.0236) == 0.0                      # no header: a measurement
-    rec.header = {"steady_from_s": 0.0925, "transient_discarded_s": 0.0813}   # trimmed recording
+    rec.header = {"steady_from_s": 0.0925, "recording_start_s": 0.0813}       # trimmed recording
     assert steady_start_s(rec, 0.0236) == pytest.approx(0.0925 - 0.0813 - 0.00236)
+    rec.header = {"steady_from_s": 0.0925, "transient_discarded_s": 0.0813}   # a file from before
+    assert steady_start_s(rec, 0.0236) == pytest.approx(0.0925 - 0.0813 - 0.00236)   # the rename
     rec.header = {"steady_from_s": 0.0925, "transient_discarded_s": 0.0}      # transient kept
     assert steady_start_s(rec, 0.0236) == pytest.approx(0.0925 - 0.00236)
 

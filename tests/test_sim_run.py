@@ -107,12 +107,15 @@ def test_summary_and_recording_contracts(default_run):
     rec = res.recording
     # the rejected cycles are on the recording's clock, like cycles.csv (they were on the run's, 0.08 s off):
     # the last transient cycle ends where the first steady one starts
-    offset = float(rec.header["transient_discarded_s"])
+    offset = float(rec.header["recording_start_s"])
     assert s["rejected"][-1]["end_time_s"] == pytest.approx(s["transient_discarded_s"] - offset, abs=1e-9)
     # the recording's clock offset has its own name in both files (the summary's transient_discarded_s,
     # where the steady cycles start, was taken for it: 11.8 ms off; session 20's simulation review), and
     # n_strikes counts the strikes in simulation.h5, as an analysis does
     assert s["recording_start_s"] == rec.header["recording_start_s"] == offset > 0
+    # and the header no longer carries transient_discarded_s with the clock-offset meaning (the
+    # summary's is where the steady cycles start: one key, one meaning across the two files)
+    assert "transient_discarded_s" not in rec.header
     assert s["n_strikes"] == np.asarray(rec.events["strikes"]).size
     assert s["rejected"][-1]["end_time_s"] == pytest.approx(res.cycles_frame()["start_time_s"].iloc[0], abs=1e-9)
     cut = [r for r in s["rejected"] if r["start_time_s"] < 0]

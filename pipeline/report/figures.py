@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._words import count
+from ..recording import recording_start_s
 from ..stats import stat_mean
 
 logger = logging.getLogger("drillproc")
@@ -298,8 +299,9 @@ def steady_start_s(rec, period_s: float) -> float:
     """Recording time from which the cycles are steady (0 unless the start-up transient is kept).
 
     The simulator's recording header gives ``steady_from_s`` (time of the first
-    steady cycle in the full run) and ``transient_discarded_s`` (time trimmed off
-    the front of the recording); a measured recording has neither.
+    steady cycle in the full run) and ``recording_start_s`` (time trimmed off the
+    front of the recording; ``transient_discarded_s`` in older files); a measured
+    recording has neither.
 
     Parameters
     ----------
@@ -315,7 +317,7 @@ def steady_start_s(rec, period_s: float) -> float:
     """
     header = getattr(rec, "header", {}) or {}
     try:
-        steady = float(header["steady_from_s"]) - float(header.get("transient_discarded_s", 0.0))
+        steady = float(header["steady_from_s"]) - recording_start_s(header)
     except (KeyError, TypeError, ValueError):
         return 0.0
     margin = 0.1 * period_s if np.isfinite(period_s) else 0.0

@@ -24,7 +24,7 @@ from .._output import atomic_dir, write_csv_table
 from .._resources import validate
 from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError, cli_text, worded
 from ..params import DrillParams, implausible_scale, load_params
-from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso
+from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, recording_start_s
 from . import cycles as cyc
 from . import model as m
 from .integrator import TABLEAUS, integrate_rosenbrock, integrate_scipy
@@ -173,7 +173,7 @@ class SimulationResult:
         import pandas as pd
 
         k = self.steady_index
-        offset = float(self.recording.header.get("transient_discarded_s", 0.0))
+        offset = recording_start_s(self.recording.header)
         n = np.asarray(self.cycles["period_s"]).size
         t = {name: np.asarray(col)[k:] for name, col in self.cycles.items() if np.ndim(col) == 1 and len(col) == n}
         frame = pd.DataFrame({
@@ -573,8 +573,7 @@ def _recording(res, P, table, k, include_transient, ratios, K) -> Recording:
     header = {
         "data": "SYNTHETIC - simulated by the drillproc reference simulator (Ma et al. 2019 model), not measured",
         "generator": f"drillproc {__version__} pipeline.sim.simulate",
-        "transient_discarded_s": float(i_start / fs),        # (kept for the files written before
-        "recording_start_s": float(i_start / fs),            # recording_start_s named it plainly)
+        "recording_start_s": float(i_start / fs),       # one name: the summary's transient_discarded_s
         "steady_from_s": float(t_first),
         "rebound_coefficient": float(ratios[0]) if ratios.size == 1 else None,
         "rock_variation": P.rock_variation, "seed": P.seed,
