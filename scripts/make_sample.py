@@ -402,7 +402,9 @@ def readme_text(record: dict) -> str:
         f"time column, P1–P4 in bar), gzip-compressed; `drillproc ingest` reads it as is | "
         f"{files[TEXT_NAME]['bytes'] / 1e6:.2f} MB |",
         f"| `{H5_NAME}` | the same recording in drillproc's **canonical HDF5** layout (README \"Recording file "
-        f"layout\"; float64, gzip-compressed datasets), written by `drillproc ingest` from the text file | "
+        f"layout\"; float64, gzip-compressed datasets), written from the text file by "
+        f"`pipeline.ingest.ingest(..., compression=\"gzip\")`, the library call behind `drillproc ingest` "
+        f"(the CLI writes uncompressed datasets, 8.4 MB) | "
         f"{files[H5_NAME]['bytes'] / 1e6:.2f} MB |",
         f"| `{INFO_NAME}` | the generation record: options, offsets, sha256 of both files, the analysed "
         "figures | |",

@@ -82,7 +82,7 @@ P2_ONSET_MIN_FS = 3.2e4
 
 #: P1's lowest flat stretch is taken for the front chamber's cavitation floor (and judged for a zero
 #: offset) when it lies within this fraction of the way from the floor to the return pressure
-#: P_out: nearer the floor than a vented chamber's level. 0.67 MPa at the default P_out.
+#: P_out: nearer the floor than a vented chamber's level. 0.66 MPa at the default P_out (1.237 MPa).
 P1_FLOOR_TOLERANCE = 0.5
 
 #: Accepted cycle periods relative to the median period.
