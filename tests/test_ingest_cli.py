@@ -277,6 +277,20 @@ def test_info_describes_a_file_with_nan_runs_instead_of_refusing_it(tmp_path):
     assert "channel P1 has 50 missing (NaN) samples" in one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
 
 
+def test_ingest_refusing_gaps_counts_them_all_on_one_line(tmp_path):
+    """The refusal named the first run of missing samples only; it counts the channel's runs and samples."""
+    src = tmp_path / "nan.csv"
+    gaps = set(range(100, 150)) | {200} | set(range(300, 310))
+    src.write_text("Time [s],P1 [bar],P2 [bar]\n" + "".join(
+        f"{i / 204800:.9f},{'NaN' if i in gaps else 100 + i % 7},{50 + i % 5}\n" for i in range(400)))
+    before = src.read_bytes()
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert ("channel P1 has 50 missing (NaN) samples at samples 100..149, starting at line 102 "
+            "(the first of 3 runs of missing samples in P1, 61 samples in all). Repair the export, or pass "
+            "--allow-gaps") in line, line
+    assert not (tmp_path / "o.h5").exists() and src.read_bytes() == before
+
+
 def test_two_columns_of_one_label_are_told_apart_by_number(tmp_path):
     """Two columns named 'P1 [bar]' were a dead end: --channel "P1=P1 [bar]" was "ambiguous ... Use the
     full label" (session 18's review). '#N' picks the N-th data column, as the messages number them."""

@@ -604,6 +604,43 @@ def test_nan_run_names_channel_and_samples(tmp_path):
     assert rec.provenance["gaps"] == {"P2": [[4, 7]]}
 
 
+def _with_nan(data, channel, samples):
+    """``data`` with NaN in column ``channel`` (1 = P1) at the given samples."""
+    data = list(data)
+    for i in samples:
+        parts = data[i].split("\t")
+        parts[channel] = "NaN"
+        data[i] = "\t".join(parts)
+    return data
+
+
+@pytest.mark.parametrize("chunk", [None, 300])
+def test_a_gap_refusal_counts_the_channels_runs_and_samples_in_all(tmp_path, monkeypatch, chunk):
+    """Only the first run of missing samples was named: a file with more was repaired and refused again, one
+    run at a time. The message now gives the channel's runs and missing samples in all (other channels not
+    counted), across blocks and up to a run open at the end of the file."""
+    if chunk:
+        monkeypatch.setattr(text, "CHUNK_BYTES", chunk)           # ~5 rows a block: runs across boundaries
+    data = _with_nan(rows(60), 2, [4, 5, 6, 20, 21, 22, 23, 24, 25, 26, 27, 58, 59])
+    data = _with_nan(data, 3, [30, 31])                            # P3's run is not P2's
+    p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
+    with pytest.raises(DataError, match=r"channel P2 has 3 missing \(NaN\) samples at samples 4\.\.6 .*starting at "
+                                        r"line 11 \(the first of 3 runs of missing samples in P2, 13 samples in "
+                                        r"all\)\. Repair the export, or pass --allow-gaps"):
+        read(p)
+    one = write(tmp_path / "one.txt", HEADER + [NAMES, UNITS] + _with_nan(rows(60), 2, [4, 5, 6]))
+    with pytest.raises(DataError, match=r"starting at line 11 \(the only run of missing samples in P2\)\. Repair"):
+        read(one)
+    if not chunk:
+        return                # (in one block, a bad cell further down is named first: the block does not parse)
+    # a fault in a later block ends the count: what was counted is said to be a lower bound
+    bad = _with_nan(rows(60), 2, [4, 5, 6, 20, 21])
+    bad[40] = bad[40].replace("\t", "\tx", 1)
+    with pytest.raises(DataError, match=r"\(the first of at least 2 runs of missing samples in P2, at least 5 samples "
+                                        r"in all, counted up to a later fault in the file\)"):
+        read(write(tmp_path / "bad.txt", HEADER + [NAMES, UNITS] + bad))
+
+
 def test_chunk_boundaries(tmp_path, monkeypatch):
     """Errors and gaps are located exactly when they fall in later blocks or across a block boundary."""
     monkeypatch.setattr(text, "CHUNK_BYTES", 300)           # ~5 rows a block
@@ -860,7 +897,7 @@ def test_missing_value_tokens_are_gaps_not_a_crash(tmp_path, token):
     rows[51] = f"{50 / fs:.6f},{token},{50}"
     p = write(tmp_path / "na.csv", rows)
     with pytest.raises(DataError, match=r"na\.csv: channel P1 has 1 missing \(NaN\) sample at samples 50\.\.50, "
-                                        r"starting at line 52\..*--allow-gaps"):
+                                        r"starting at line 52 \(the only run of missing samples in P1\)\..*--allow-gaps"):
         read(p)
     rec = read(p, allow_gaps=True)
     assert np.isnan(rec["P1"][50]) and np.isfinite(rec["P1"][49]) and rec["P2"][50] == pytest.approx(50e5)

@@ -25,7 +25,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from ..errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
+from ..errors import ChannelError, DataError, DrillprocError, DrillprocWarning, FormatError, UnitError
 from ..recording import PRESSURE_CHANNELS, ChannelInfo, Recording, file_sha256, now_iso
 from ..units import (OTHER_UNITS, PRESSURE_UNITS, absolute_base, absolute_message, case_clash_message,
                      is_pressure_unit, known_units_text, normalize_unit, split_name_unit, strip_brackets)
@@ -1335,13 +1335,44 @@ BLANK_CHECKS = 3
 COARSE_MIN_REPEATS = 3
 
 
-def _gap_error(source: Source, tracker: _GapTracker, run: list, fs_hint: float | None) -> DataError:
+def _gap_error(source: Source, tracker: _GapTracker, run: list, fs_hint: float | None,
+               complete: bool = True) -> DataError:
+    """The :class:`DataError` for the first run of missing samples ``run`` of a channel, with the channel's
+    runs and missing samples in all (``tracker.runs``; ``complete``: whether the whole file was scanned)."""
     start, stop = run
     t = f" (t = {start / fs_hint:.6g} s)" if fs_hint else ""
     what = "missing (NaN or infinite)" if start in tracker.infinite else "missing (NaN)"
+    n_runs, n_missing = len(tracker.runs), sum(b - a for a, b in tracker.runs)
+    # only the first run was named: a file with many more was repaired and refused again, one run at a
+    # time (session 21)
+    if n_runs == 1 and complete:
+        total = f" (the only run of missing samples in {tracker.name})"
+    else:
+        least = "" if complete else "at least "
+        total = (f" (the first of {least}{n_runs} runs of missing samples in {tracker.name}, {least}{n_missing} "
+                 f"samples in all{'' if complete else ', counted up to a later fault in the file'})")
     return DataError(f"{source.path}: channel {tracker.name} has {stop - start} {what} sample"
                      f"{'s' if stop - start > 1 else ''} at samples {start}..{stop - 1}{t}, starting at "
-                     f"{source.where(start)}. Repair the export, or pass --allow-gaps to keep them as NaN.")
+                     f"{source.where(start)}{total}. Repair the export, or pass --allow-gaps to keep them as NaN.")
+
+
+def _count_remaining_gaps(blocks, plan, tracker: _GapTracker, n: int) -> bool:
+    """Feed channel ``plan``'s values in the rest of ``blocks`` (from sample ``n``) to ``tracker``, to count its
+    runs of missing samples in all; True if the whole file was read (a later fault or warning is not raised:
+    the gap is refused whatever follows)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for block in blocks:
+                col = block.values[:, plan.column]
+                with np.errstate(over="ignore", invalid="ignore"):
+                    arr = col * plan.factor if plan.factor != 1.0 else col
+                tracker.feed(arr, n)
+                n += col.shape[0]
+        tracker.close(n)
+        return True
+    except (DrillprocError, OSError, ValueError):
+        return False
 
 
 #: No chamber pressure comes near this, Pa (1000 MPa); a finite reading beyond it is a wrong unit or a
@@ -1445,7 +1476,8 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
     dt_nominal = None
     blank_warned = False
     blank_checks = BLANK_CHECKS
-    for block in source.blocks():
+    blocks = iter(source.blocks())
+    for block in blocks:
         values = block.values
         rows = values.shape[0]
         if rows == 0:
@@ -1539,7 +1571,8 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                 _check_pressure_range(source, p, col, arr, n)
             finished = trackers[p.name].feed(arr, n)
             if finished and not allow_gaps:
-                raise _gap_error(source, trackers[p.name], finished, fs_hint)
+                complete = _count_remaining_gaps(blocks, p, trackers[p.name], n + rows)
+                raise _gap_error(source, trackers[p.name], finished, fs_hint, complete)
             if allow_gaps and trackers[p.name].infinite:
                 # kept as NaN, as --allow-gaps says: an 'inf' cell stayed +inf (session 20's verification review)
                 arr[np.isinf(arr)] = np.nan
