@@ -277,6 +277,17 @@ def test_info_describes_a_file_with_nan_runs_instead_of_refusing_it(tmp_path):
     assert "channel P1 has 50 missing (NaN) samples" in one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
 
 
+def test_ingest_refuses_a_footer_stating_another_sample_count(tmp_path):
+    """A footer's 'Number of samples' was not checked against the rows read (session 21)."""
+    src = text_export(tmp_path / "run.txt", n=30)
+    src.write_text(src.read_text() + "Number of samples\t40\n")
+    before = src.read_bytes()
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert line == (f"drillproc: error: {src}: line 34 ('Number of samples') states 40 samples, but the file holds 30 "
+                    "data rows (from line 4): the export may be truncated or damaged. Export the recording again.")
+    assert not (tmp_path / "o.h5").exists() and src.read_bytes() == before
+
+
 def test_ingest_refusing_gaps_counts_them_all_on_one_line(tmp_path):
     """The refusal named the first run of missing samples only; it counts the channel's runs and samples."""
     src = tmp_path / "nan.csv"

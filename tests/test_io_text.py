@@ -587,6 +587,11 @@ def test_fewer_rows_than_the_header_declares_warns(tmp_path):
     np.testing.assert_allclose(rec["P1"], expected(12), rtol=1e-12)
     whole = write(tmp_path / "whole.txt", header + [NAMES, UNITS] + rows(20))
     assert read(whole).n_samples == 20                     # no warning (warnings are errors here)
+    # a count labelled as points (session 21), and a number under another label, which is none
+    points = write(tmp_path / "points.txt", HEADER + ["No. of points\t20"] + [NAMES, UNITS] + rows(12))
+    with pytest.warns(DrillprocWarning, match=r"the header says 20 samples \('No\. of points'\) but the file holds 12"):
+        read(points)
+    assert read(write(tmp_path / "values.txt", HEADER + ["Number of values\t20"] + [NAMES, UNITS] + rows(12)))
 
 
 def test_nan_run_names_channel_and_samples(tmp_path):
@@ -1085,6 +1090,33 @@ def test_a_footer_line_holding_a_number_is_a_footer(tmp_path, sep):
     p = write(tmp_path / "d.txt", rows[:150] + [sep.join(["ERROR", "1", "2"])] + rows[150:])
     with pytest.raises(DataError, match=r"line 151, column 1 \('Time'\): 'ERROR' is not a number"):
         read(p)
+
+
+@pytest.mark.parametrize("sep", [",", "\t", " "])
+@pytest.mark.parametrize("label", ["Number of samples", "Samples:", "No. of points", "Points ="])
+def test_a_footer_stating_another_sample_count_is_refused(tmp_path, sep, label):
+    """'Number of samples 400' after 300 data rows was read as the 300, with a note of text after the data
+    (session 21): the count a footer states is checked against the rows read. A number under another label
+    is no sample count."""
+    rows = [sep.join(["Time", "P1", "P2"]), sep.join(["s", "bar", "bar"])]
+    rows += [sep.join([f"{i / 1000:.6f}", f"{100 + i % 7}", f"{50 + i % 5}"]) for i in range(300)]
+    stated = f"{label} 400" if sep == " " else sep.join([label, "400"])
+    p = write(tmp_path / "a.txt", rows + [stated])
+    shown = re.escape(label.rstrip(":= "))
+    with pytest.raises(DataError, match=rf"a\.txt: line 303 \('{shown}'\) states 400 samples, but the file holds 300 "
+                                        r"data rows \(from line 3\): the export may be truncated or damaged\. Export "
+                                        r"the recording again\.$"):
+        read(p)
+    # the count further down a footer of several lines
+    p = write(tmp_path / "b.txt", rows + ["End of data", stated, sep.join(["Operator", "J. Smith"])])
+    with pytest.raises(DataError, match=rf"line 304 \('{shown}'\) states 400 samples, but the file holds 300"):
+        read(p)
+    p = write(tmp_path / "c.txt", rows + ["End of data", stated.replace("400", "300")])
+    with pytest.warns(DrillprocWarning, match=r"the last 2 lines \(from line 303, 'End of data'\) are text after"):
+        assert read(p).n_samples == 300
+    other = "Run 400" if sep == " " else sep.join(["Run", "400"])
+    with pytest.warns(DrillprocWarning, match=r"the last line \(line 303, 'Run 400'\) is text after the data"):
+        assert read(write(tmp_path / "d.txt", rows + [other])).n_samples == 300
 
 
 def test_a_column_without_numbers_is_named(tmp_path):

@@ -1267,8 +1267,9 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
         if len(after) < FOOTER_MAX_LINES and all(_footer_like(_split(t, lay.delimiter), lay.decimal)
                                                  or not t.strip() for _, _, t in after):
             text = [" ".join(f for f in fields if f)] + [t.strip() for _, _, t in after if t.strip()]
+            stated = _stated_count([(lineno, fields)] + [(ln, _split(t, lay.delimiter)) for _, ln, t in after])
             return (np.array(good, dtype=np.float64).reshape(-1, lay.n_fields),
-                    (lineno, len(fields), (text[0][:60], len(text))))
+                    (lineno, len(fields), (text[0][:60], len(text), stated)))
     if more is not None and (_text_only(fields, lay.decimal)
                              or (_labelled(fields, lay.decimal) and len(fields) != lay.n_fields)):
         shown = lay.delimiter.join(fields) if lay.delimiter != _WS else " ".join(fields)
@@ -1301,12 +1302,36 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
     # (a word, not a number cut inside its exponent such as '1.2e'; or a label with its value)
     worded = ((_text_only(fields, lay.decimal) and any(len(re.findall(r"[^\W\d_]", f)) >= 2 for f in fields))
               or _labelled(fields, lay.decimal))
-    footer = (" ".join(f for f in fields if f)[:60], 1) if worded else None
+    footer = (" ".join(f for f in fields if f)[:60], 1, _stated_count([(lineno, fields)])) if worded else None
     return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields), footer)
 
 
-#: header keys (normalised) that state the number of samples per channel
-_SAMPLE_COUNT_KEYS = ("numberofsamples", "numsamples", "nsamples", "samples", "samplecount")
+#: header and footer labels (normalised, :func:`~pipeline.io._common.norm_key`) that state the number of samples
+#: per channel; a number under any other label ('Run 3', 'Channels 4', 'Number of values') is not taken for one
+_SAMPLE_COUNT_KEYS = ("numberofsamples", "numsamples", "nsamples", "samples", "samplecount", "noofsamples",
+                      "samplesperchannel", "numberofpoints", "numpoints", "npoints", "points", "noofpoints",
+                      "pointcount")
+#: a footer line of a label and a whole number: 'Number of samples 245760', 'Samples: 245760', 'No. of points = 10'
+_LABELLED_COUNT = re.compile(r"^[#%]?\s*(?P<label>[^\W\d][^\d]*?)\s*[:=]?\s*(?P<count>\d+)$")
+
+
+def _stated_count(footer: list):
+    """``(line, label, count)`` of the first footer line that states the number of samples, or None.
+
+    Parameters
+    ----------
+    footer : list of tuple of (int, list of str)
+        Each footer line's number (1-based) and fields.
+
+    Returns
+    -------
+    tuple of (int, str, int) or None
+    """
+    for lineno, fields in footer:
+        m = _LABELLED_COUNT.match(" ".join(f for f in fields if f).strip())
+        if m and _common.norm_key(m.group("label")) in _SAMPLE_COUNT_KEYS and int(m.group("count")) > 0:
+            return lineno, m.group("label"), int(m.group("count"))
+    return None
 
 
 def _declared_samples(header: dict):
@@ -1400,6 +1425,14 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                     break
         if truncated:
             lineno, nf, footer = truncated
+            stated = footer[2] if footer is not None else None
+            if stated is not None and stated[2] != n_done:
+                # 'Number of samples 400' after 300 data rows was read as the 300 with a note of text after
+                # the data (session 21): rows lost inside the export, or another run's footer
+                at, label, count = stated
+                raise DataError(f"{path}: line {at} ('{label}') states {count} samples, but the file holds "
+                                f"{n_done} data rows (from line {lay.data_start + 1}): the export may be truncated "
+                                "or damaged. Export the recording again.")
             if footer is not None:
                 what = (f"the last line (line {lineno}, '{footer[0]}') is" if footer[1] == 1 else
                         f"the last {footer[1]} lines (from line {lineno}, '{footer[0]}') are")
