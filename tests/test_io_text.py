@@ -1143,7 +1143,10 @@ def test_a_column_without_numbers_is_named(tmp_path):
 
 @pytest.mark.parametrize("marked, line, said", [
     ({0}, 5, "empty cell, and the column is empty in 200 of the 200 rows from there: a marker or status column"),
-    (set(range(1, 300, 2)), 4, "empty cell. Repair the export"),
+    # (was "empty cell. Repair the export (or remove the row)": session 21)
+    (set(range(1, 300, 2)), 4, "empty cell, and the column is empty in 100 of the 200 rows from there: a marker or "
+                               "status column, not samples. drillproc reads columns of numbers only: export the "
+                               "recording without it."),
 ])
 def test_a_sparse_marker_column_loses_no_header_row(tmp_path, marked, line, said):
     """A 'Marker' value in the first data row only (or in every other row) made a later row the start of
@@ -1154,6 +1157,34 @@ def test_a_sparse_marker_column_loses_no_header_row(tmp_path, marked, line, said
     p = write(tmp_path / "k.txt", ["Sampling frequency\t1000 Hz", "Time\tP1\tP2\tMarker", "s\tbar\tbar\tV"] + rows)
     with pytest.raises(DataError, match=rf"k\.txt: line {line}, column 4 \('Marker'\): {re.escape(said)}"):
         read(p)
+
+
+@pytest.mark.parametrize("name, empty, said", [
+    ("Status", {7, 90, 150}, "empty in 3 of the 200 rows from there: by its name a marker or status column"),
+    ("Event no.", {7}, "empty in 1 of the 200 rows from there: by its name a marker or status column"),
+    ("Flow [l/min]", set(range(7, 300, 3)), "empty in 67 of the 200 rows from there: a marker or status column"),
+    ("Trigger", set(range(7, 300, 3)), "empty in 67 of the 200 rows from there: a marker or status column"),
+])
+def test_a_partly_filled_marker_column_is_named_as_one(tmp_path, name, empty, said):
+    """A 'Marker' or 'Status' column empty in some rows only was given the advice for a damaged row, "Repair the
+    export (or remove the row)" (session 21). A column that is no pressure or time column and is empty in a
+    quarter of the rows or more, or is named as markers, is named as such; a pressure channel's empty cells, or
+    a few in another column, stay a damaged row."""
+    def export(column, empty, pressure=False):
+        rows = [f"{i / 1000:.6f}\t{100 + i % 7}\t{50 + i % 5}\t"
+                + ("" if i in empty else f"{(20 + i % 4) if pressure else i % 4}") for i in range(300)]
+        return write(tmp_path / "k.txt", ["Sampling frequency\t1000 Hz", f"Time\tP1\tP2\t{column}",
+                                          f"s\tbar\tbar\t{'bar' if pressure else '-'}"] + rows)
+
+    message = rf"k\.txt: line 11, column 4 \('{{}}'\): empty cell"
+    with pytest.raises(DataError, match=message.format(re.escape(name)) + rf", and the column is .*{re.escape(said)}, "
+                                        r"not samples\. drillproc reads columns of numbers only: export the recording "
+                                        r"without it\.$"):
+        read(export(name, empty))
+    for column, pressure, cells in (("P3", True, empty), ("Pump [bar]", True, empty), ("Flow", False, {7, 150})):
+        with pytest.raises(DataError, match=message.format(re.escape(column)) + r"\. Repair the export \(or remove "
+                                                                               r"the row\)\.$"):
+            read(export(column, cells, pressure))
 
 
 def test_a_begin_block_naming_one_channel_fewer_than_the_columns_without_times(tmp_path):

@@ -1021,6 +1021,17 @@ def _labelled(fields, decimal: str) -> bool:
             and len(re.findall(r"[^\W\d_]", present[0])) >= 2)
 
 
+#: words of a column name that mark it as markers or states beside the samples, not a signal
+_MARKER_WORDS = {"marker", "markers", "mark", "marks", "bookmark", "status", "state", "event", "events", "trigger",
+                 "trig", "flag", "flags", "comment", "comments", "note", "notes", "remark", "annotation", "tag",
+                 "tags", "label"}
+
+
+def _marker_name(name: str) -> bool:
+    """A column name that says markers or states (``'Marker'``, ``'Event no.'``, ``'trigger_flag'``)."""
+    return any(word in _MARKER_WORDS for word in re.findall(r"[a-z]+", name.lower()))
+
+
 def _footer_like(fields, decimal: str) -> bool:
     """A line that may end an export after its data: text only, or a label with its value."""
     return _text_only(fields, decimal) or _labelled(fields, decimal)
@@ -1292,11 +1303,18 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
             seen = [fields] + [_split(t, lay.delimiter) for _, _, t in
                                [more] + [r for _, r in zip(range(NUMBERLESS_ROWS - 2), rows)]]
             empty = sum(j >= len(f) or f[j] == "" for f in seen)
-            if 2 * empty > len(seen):
+            # ... or half filled, or so named: not a pressure or the time column, empty in a quarter of the rows
+            # or more, or named as markers ('Marker', 'Status', 'Event'), which were given the advice for a
+            # damaged row (session 21)
+            samples = j == lay.time_index or _common.auto_target(columns[j].name) is not None or (
+                is_pressure_unit(columns[j].unit))
+            often = 4 * empty >= len(seen)
+            named = not samples and _marker_name(columns[j].name)
+            if 2 * empty > len(seen) or (not samples and (often or named)):
+                why = f": {'' if often else 'by its name '}a marker or status column, not samples"
                 raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{columns[j].label}'): empty cell, and "
-                                f"the column is empty in {empty} of the {len(seen)} rows from there: a marker or "
-                                "status column, not samples. drillproc reads columns of numbers only: export the "
-                                "recording without it.")
+                                f"the column is empty in {empty} of the {len(seen)} rows from there{why}. drillproc "
+                                "reads columns of numbers only: export the recording without it.")
         _parse_row(fields, lay, lineno, columns)  # raises with the line and column
         raise DataError(f"{lay.path}: line {lineno} cannot be parsed: {pandas_error}")
     # (a word, not a number cut inside its exponent such as '1.2e'; or a label with its value)
