@@ -227,6 +227,24 @@ def test_an_absolute_time_column_is_named(tmp_path, times, sep, decimal, shown):
     assert f"line 2, column 1 ('Time'): '{shown}' is a clock time" in forced, forced
 
 
+@pytest.mark.parametrize("time_unit", ["s", ""])
+def test_an_absolute_time_column_under_a_units_row_is_named_by_its_name(tmp_path, time_unit):
+    """In a Testlab export (header, names row, units row) the clock-time column was named by its units-row
+    entry, "column 1 ('s')" (session 21): it is named by its name, and so is a column of grouped numbers."""
+    src = tmp_path / "run.txt"
+    head = f"Sampling frequency\t204800 Hz\nTime\tP1\tP2\n{time_unit}\tbar\tbar\n"
+    src.write_text(head + clock_rows([f"00:{i / 204800:09.6f}" for i in range(40)], "\t"), encoding="utf-8")
+    before = src.read_bytes()
+    for command in (["info", src], ["ingest", src, "-o", tmp_path / "o.h5"]):
+        line = one_line_error(run(*command))
+        assert line == (f"drillproc: error: '{src}': line 4, column 1 ('Time'): '00:00.000000' is a clock time, and "
+                        "drillproc needs the time axis in seconds from the start of the run. Export relative time in "
+                        "seconds, or leave the time column out and give the rate with --fs."), line
+    assert not (tmp_path / "o.h5").exists() and src.read_bytes() == before
+    src.write_text(head + "".join(f"{i / 204800:.10g}\t10,037.5\t5,000.25\n" for i in range(40)), encoding="utf-8")
+    assert "line 4, column 2 ('P1'): '10,037.5' is written with thousands marks" in one_line_error(run("info", src))
+
+
 @pytest.mark.parametrize("sep, cells, shown", [
     ("\t", ["0.0000048828", "10,037.5", "5,000.25"], "10,037.5"),        # decimal point, comma groups
     ("\t", ["0.0000048828", "10,037", "5,000"], "10,037"),               # the time column's point tells

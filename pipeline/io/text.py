@@ -813,8 +813,8 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
                            "marks. Export the numbers without digit grouping.")
                 else:
                     continue
-                names = next((_split(lines[k], delim) for k in range(i - 1, -1, -1) if lines[k].strip()), None)
-                label = f" ('{names[j]}')" if names and len(names) == len(fields) and names[j] else ""
+                names = _names_above(lines, i, delim, len(fields))
+                label = f" ('{names[j]}')" if names and names[j] else ""
                 return f"'{path}': line {i + 1}, column {j + 1}{label}: {why}"
     for delim in ("\t", ";", ","):
         # a status column ('OK' in every row) beside the numbers: no line is a row of numbers alone
@@ -841,6 +841,20 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
                 f"{'' if len(text) > 1 else 's'} text only (line 1: '{text[0].strip()[:60]}'). The export holds no "
                 "samples: export the recording again.")
     return None
+
+
+def _names_above(lines: list[str], i: int, delim: str, width: int) -> list[str] | None:
+    """The fields of the names row above data line ``i`` (0-based), or None.
+
+    The nearest non-blank line above, or, where that is a units row (``s<TAB>bar<TAB>bar``, a Testlab
+    export's), the line above it: the clock-time column of a Testlab export was named by its unit, "column 1
+    ('s')" (session 21). None where that row has not ``width`` fields.
+    """
+    above = [k for k in range(i - 1, -1, -1) if lines[k].strip()][:2]
+    rows = [_split(lines[k], delim) for k in above]
+    if rows and all(_unit_like(f) for f in rows[0]) and any(_strict_unit(f) for f in rows[0]):
+        rows = rows[1:]                                   # a units row under the names row
+    return rows[0] if rows and len(rows[0]) == width else None
 
 
 def sniff(path) -> bool:
