@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pipeline import read, supported_formats
-from pipeline.errors import DrillprocWarning
+from pipeline.errors import DataError, DrillprocWarning
 from pipeline.ingest import ingest
 from pipeline.io import writers
 
@@ -275,6 +275,34 @@ def test_info_describes_a_file_with_nan_runs_instead_of_refusing_it(tmp_path):
     assert "P2" in r.output and "P2       1 run" not in r.output
     # ingest still refuses the file (info only describes it)
     assert "channel P1 has 50 missing (NaN) samples" in one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+
+
+@pytest.mark.parametrize("label, units, read_as", [("Flow [l/min]", "m3/s", "m3/s"),
+                                                   ("P2 [bar]", "kgf/cm2", "kgf/cm2")])
+def test_info_describes_a_unit_given_twice_instead_of_refusing_the_file(tmp_path, label, units, read_as):
+    """'Flow [l/min]' over a units row of m3/s made info exit 2 with ingest's refusal, as it runs the same
+    reader (session 21): info shows the channels, the conflict as a note; ingest still refuses."""
+    src = tmp_path / "run.txt"
+    src.write_text(f"Sampling frequency\t204800 Hz\nTime [s]\tP1 [bar]\t{label}\ns\tbar\t{units}\n"
+                   + "".join(f"{i / 204800:.10g}\t{100 + i % 7}\t{5 + i % 3}\n" for i in range(300)))
+    before = src.read_bytes()
+    r = run("info", src)
+    assert r.exit_code == 0, r.output
+    name = label.split()[0]
+    assert "P1       [Pa]  min 1e+07  max 1.06e+07 (source: P1 [bar], bar)" in r.output
+    said = [ln for ln in r.output.splitlines() if ln.startswith(f"  {name:<8} read as")]
+    assert said == [f"  {name:<8} read as {read_as}, but its unit is given twice: column 3 '{label}' is in "
+                    f"{label.split('[')[1][:-1]} by its name at line 2, but the units row at line 3 says {units}: "
+                    "drillproc does not guess which is right (the values differ by their ratio). Correct one of them "
+                    f"in a copy of the export; drillproc ingest refuses the file until then, or until --unit "
+                    f"{name}=<unit> settles it."], r.output
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert f"column 3 '{label}' is in" in line and f"Or give the unit with --unit {name}=<unit>." in line
+    assert not (tmp_path / "o.h5").exists() and src.read_bytes() == before
+    with pytest.raises(DataError, match="does not guess which is right"):
+        read(src)                                                # the library refuses it by default
+    rec = read(src, unit_conflict="keep")
+    assert rec.info[name].original_unit == read_as and name in rec.provenance["reader"]["unit_conflicts"]
 
 
 def test_ingest_refuses_a_footer_stating_another_sample_count(tmp_path):

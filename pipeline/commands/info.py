@@ -10,7 +10,8 @@ from . import read_export
 
 
 def summarise(rec, fmt: str) -> str:
-    """Text summary of a recording: format, channels, units, rate, duration, min/max, NaN runs, header, history."""
+    """Text summary of a recording: format, channels, units, rate, duration, min/max, unit conflicts, NaN runs,
+    header, history."""
     lines = [f"format:      {fmt}",
              f"synthetic:   {'yes (simulated or constructed data, not a measurement)' if rec.synthetic else 'no'}",
              f"sample rate: {rec.fs:g} Hz",
@@ -43,6 +44,11 @@ def summarise(rec, fmt: str) -> str:
     for target, labels in ambiguous.items():
         lines.append(f"  {target:<8} not mapped: {' and '.join(repr(lab) for lab in labels)} both match; choose one "
                      f"with drillproc ingest --channel {target}=<source name>")
+    for name, said in (reader.get("unit_conflicts") or {}).items():
+        # the file was refused as a whole (session 21): info describes, ingest refuses
+        unit = rec.info[name].original_unit or rec.info[name].unit
+        lines.append(f"  {name:<8} read as {unit}, but its unit is given twice: {said.rstrip('.')}; drillproc "
+                     f"ingest refuses the file until then, or until --unit {name}=<unit> settles it.")
     gaps = (rec.provenance or {}).get("gaps") or {}
     if gaps:
         lines.append("gaps (NaN runs; drillproc ingest refuses them without --allow-gaps):")
@@ -75,7 +81,8 @@ def command(file, fmt):
 
     fmt = fmt or detect_format(file)
     # describe a file with NaN runs, or with two channels that match one of P1-P4, not refuse it
-    rec = read_export("info", file, format=fmt, allow_gaps=True, ambiguous="keep", ambient="keep")
+    rec = read_export("info", file, format=fmt, allow_gaps=True, ambiguous="keep", ambient="keep",
+                      unit_conflict="keep")
     try:
         click.echo(summarise(rec, fmt))
     finally:

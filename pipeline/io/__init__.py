@@ -165,7 +165,7 @@ def forced_format(path, format: str):
 #: Options of :func:`read` (the export readers' :func:`~pipeline.io._common.read_source`), with the value
 #: that means "not given".
 READ_OPTIONS = {"channel_map": None, "units": None, "fs": None, "allow_gaps": False, "ambiguous": "refuse",
-                "ambient": None}
+                "ambient": None, "unit_conflict": "refuse"}
 
 
 def _check_read_arguments(path, options) -> None:
@@ -240,7 +240,9 @@ def read(path, format: str | None = None, **options):
     **options
         Passed to an export's reader: ``channel_map`` ({"P1": source name}), ``units``
         ({"P2": "bar"}), ``fs`` (Hz), ``allow_gaps``, ``ambiguous``, ``ambient`` (Pa absolute), as
-        for :func:`pipeline.ingest.ingest`.
+        for :func:`pipeline.ingest.ingest`; ``unit_conflict="keep"`` (as ``drillproc info`` passes it) reads a
+        column whose unit is given twice, differently, in the units row's unit instead of refusing it
+        (:func:`pipeline.io._common.plan_channels`).
 
     Returns
     -------
@@ -264,7 +266,7 @@ def read(path, format: str | None = None, **options):
         raise FormatError(f"Unknown format '{format}'. Supported formats: {', '.join(READERS)}.")
     if name == "drillproc-h5":
         # a mapping, units, rate or ambient would change the data; the tolerance flags (allow_gaps,
-        # ambiguous, ambient="keep", as drillproc info passes them for any file) do not apply
+        # ambiguous, ambient="keep", unit_conflict, as drillproc info passes them for any file) do not apply
         given = [k for k in ("channel_map", "units", "fs", "ambient")
                  if options.get(k) is not None and not (k == "ambient" and options[k] == "keep")]
         if given:

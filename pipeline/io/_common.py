@@ -1076,7 +1076,7 @@ class ChannelPlan:
 
 
 def plan_channels(source: Source, channel_map: dict | None = None, units: dict | None = None,
-                  ambiguous: str = "refuse", ambient=None) -> list:
+                  ambiguous: str = "refuse", ambient=None, unit_conflict: str = "refuse") -> list:
     """Map source columns to stored channels and choose their units.
 
     Explicit ``channel_map`` entries (``{"P1": "source name"}``) win; the
@@ -1093,11 +1093,16 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
     (other channels are kept in their source unit); ``ambient="keep"`` (``drillproc info``) keeps P1-P4
     in their source unit too and lists them in ``source.notes["absolute"]`` (``{"P1": "bar(a)"}``).
 
+    A column whose unit the source gives twice, differently (``Flow [l/min]`` over a units row of
+    ``m3/s``), is refused unless ``units`` settles it; ``unit_conflict="keep"`` (``drillproc info``) keeps
+    it in the unit the reader took (the units row's) and lists it in ``source.notes["unit_conflicts"]``
+    (``{"Flow": message}``).
+
     Parameters
     ----------
     source : Source
-        The described file; ``source.notes`` gains ``"ambiguous"`` / ``"absolute"`` entries in the
-        ``"keep"`` modes.
+        The described file; ``source.notes`` gains ``"ambiguous"`` / ``"absolute"`` /
+        ``"unit_conflicts"`` entries in the ``"keep"`` modes.
     channel_map : dict of str to str, optional
         Stored name -> source label or name.
     units : dict of str to str, optional
@@ -1106,6 +1111,8 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         What to do with two columns that match one of P1..P4.
     ambient : float or "keep", optional
         Barometric pressure at the test, Pa absolute.
+    unit_conflict : {"refuse", "keep"}, default "refuse"
+        What to do with a column whose unit is given twice, differently.
 
     Returns
     -------
@@ -1201,8 +1208,12 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
     for name, i, how in plan_targets:
         col = columns[i]
         if col.conflict and name not in overrides:
-            # refused at read time, where --unit could not settle it (session 19's verification review)
-            raise DataError(f"{col.conflict} Or give the unit with --unit {name}=<unit>.")
+            if unit_conflict != "keep":
+                # refused at read time, where --unit could not settle it (session 19's verification review)
+                raise DataError(f"{col.conflict} Or give the unit with --unit {name}=<unit>.")
+            # described, not refused, by drillproc info, which refused the whole file (session 21)
+            said = col.conflict.removeprefix(f"{source.path}: ")
+            source.notes.setdefault("unit_conflicts", {})[name] = said
         given = overrides.get(name, col.unit)
         located = col.where or f"column '{col.label}'"
         where = f"--unit {name}" if name in overrides else f"{name} ({located})"
@@ -1410,7 +1421,7 @@ class Result:
 
 
 def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allow_gaps=False,
-            ambiguous="refuse", ambient=None) -> Result:
+            ambiguous="refuse", ambient=None, unit_conflict="refuse") -> Result:
     """Convert ``source`` block by block and hand the channels to ``sink``.
 
     ``sink.begin(plans)`` is called once, then ``sink.append({name: array})``
@@ -1426,7 +1437,7 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     sink : object
         With ``begin(plans)`` and ``append(dict of str to ndarray)`` (:class:`MemorySink`, the
         HDF5 writer of :mod:`pipeline.ingest`).
-    channel_map, units, ambiguous, ambient
+    channel_map, units, ambiguous, ambient, unit_conflict
         See :func:`plan_channels`.
     fs : float, optional
         Sample rate, Hz; overrides the declared and time-column rates (a disagreement is warned of).
@@ -1449,13 +1460,14 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
     """
     with BackgroundSha256(source.path) as checksum:
         result = _convert(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
-                          ambiguous=ambiguous, ambient=ambient)
+                          ambiguous=ambiguous, ambient=ambient, unit_conflict=unit_conflict)
         source.notes["_sha256"] = checksum.hexdigest()
     return result
 
 
-def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambiguous="refuse", ambient=None) -> Result:
-    plans = plan_channels(source, channel_map, units, ambiguous, ambient)
+def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambiguous="refuse", ambient=None,
+             unit_conflict="refuse") -> Result:
+    plans = plan_channels(source, channel_map, units, ambiguous, ambient, unit_conflict)
     declared = resolve_declared_rate(source)
     if fs is not None:
         fs = float(fs)
@@ -1743,15 +1755,15 @@ def _unset(value) -> bool:
 
 
 def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, ambiguous="refuse",
-                ambient=None, **ignored) -> Recording:
+                ambient=None, unit_conflict="refuse", **ignored) -> Recording:
     """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance); ``ambiguous``,
-    ``ambient`` (Pa absolute, or "keep"): see :func:`plan_channels`.
+    ``ambient`` (Pa absolute, or "keep"), ``unit_conflict``: see :func:`plan_channels`.
 
     Parameters
     ----------
     source : Source
         The described file.
-    channel_map, units, ambiguous, ambient
+    channel_map, units, ambiguous, ambient, unit_conflict
         See :func:`plan_channels`.
     fs : float, optional
         Sample rate, Hz.
@@ -1774,7 +1786,7 @@ def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_
     options = {"channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps,
                "ambient_pa": ambient if ambient != "keep" else None}
     result = process(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
-                     ambiguous=ambiguous, ambient=ambient)
+                     ambiguous=ambiguous, ambient=ambient, unit_conflict=unit_conflict)
     return Recording(sink.arrays(), result.fs, channel_infos(result.plans), start_time=source.start_time,
                      header=source.header, provenance=provenance(source, result, options),
                      synthetic=source.synthetic)
