@@ -135,7 +135,7 @@ def parse_assignments(items, option: str) -> dict:
     return out
 
 
-def open_source(path, format: str | None = None) -> _common.Source:
+def open_source(path, format: str | None = None, drop=None) -> _common.Source:
     """The Source of ``path`` from its reader (detected from the content unless ``format``).
 
     A canonical recording (no ``open_source`` in its reader) is read into memory and described
@@ -148,6 +148,9 @@ def open_source(path, format: str | None = None) -> _common.Source:
         The export or recording.
     format : str, optional
         Reader name (a key of :data:`pipeline.io.READERS`).
+    drop : iterable of str, optional
+        Columns to leave out: a text reader skips them as it parses, another's are read and not
+        handed on (:func:`pipeline.io._common.apply_drop`).
 
     Returns
     -------
@@ -157,22 +160,24 @@ def open_source(path, format: str | None = None) -> _common.Source:
     ------
     FormatError
         Missing file, unknown ``format``, or a file no reader takes (and the reader's own errors).
+    ChannelError
+        A ``drop`` that names no column, or several.
     """
     path = Path(path)
     if format is None:
-        format = detect_format(path)
+        format = detect_format(path, drop=drop)
     elif format not in READERS:
         raise FormatError(f"Unknown format '{format}'. Supported formats: {', '.join(READERS)}.")
     elif not path.exists():
         raise FormatError(f"File '{path}' does not exist.")
     module = _module(format)
     if hasattr(module, "open_source"):
-        return module.open_source(path)
+        return _common.apply_drop(module.open_source(path, drop=drop), drop)
     rec = module.read(path)
     try:
         src = _common.source_from_recording(rec.to_memory(), path, format)
         src.notes["history"] = list(rec.history)
-        return src
+        return _common.apply_drop(src, drop)
     finally:
         rec.close()
 
@@ -182,7 +187,7 @@ OUTPUT_SUFFIXES = (".h5", ".hdf5", ".hdf", ".he5")
 
 
 def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, allow_gaps=False, force=False,
-           require=None, compression=None, ambient=None) -> Recording:
+           require=None, compression=None, ambient=None, drop=None) -> Recording:
     """Convert an export to a canonical drillproc recording at ``out``.
 
     Parameters
@@ -212,6 +217,13 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
         Barometric pressure at the test, Pa absolute: channels in an absolute unit (``bar(a)``,
         ``psia``) are stored as gauge, value − ``ambient`` (recorded in ``provenance.ambient_pa``).
         Without it P1-P4 in an absolute unit are refused.
+    drop : iterable of str, optional
+        Source columns to leave out entirely, by name as in the file (``("Marker",)``; case ignored
+        where that names one column) or by number among the data columns (``"#5"``). A text export's
+        are skipped as it is parsed, so that words, empty cells or clock times there refuse nothing;
+        its time column may be dropped (the rate then comes from the header or ``fs``). P1-P4 found
+        by name, a channel ``require`` names and a column ``channel_map`` or ``units`` names cannot
+        be dropped. Recorded in ``provenance.dropped_columns`` and the history's options.
 
     Returns
     -------
@@ -226,12 +238,16 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
         ``out`` exists without ``force``, may not be replaced, is the source itself or is not named
         as an HDF5 file.
     FormatError, DataError, ChannelError, UnitError
-        The source cannot be read, a ``require`` d channel is missing, or its values, rate or
-        units are refused (see :func:`pipeline.io._common.process`); nothing is left at ``out``.
+        The source cannot be read, a ``require`` d channel is missing, a ``drop`` names no column or
+        one that cannot be dropped, or its values, rate or units are refused (see
+        :func:`pipeline.io._common.process`); nothing is left at ``out``.
     """
     if require is not None and not isinstance(require, (str, bytes)) and hasattr(require, "__iter__"):
         require = list(require)             # a generator is checked and then used
-    check_reader_options("ingest", channel_map=channel_map, units=units, fs=fs, ambient=ambient, require=require)
+    if drop is not None and not isinstance(drop, (str, bytes)) and hasattr(drop, "__iter__"):
+        drop = list(drop)
+    check_reader_options("ingest", channel_map=channel_map, units=units, fs=fs, ambient=ambient, require=require,
+                         drop=drop)
     src_path = Path(source)
     out = Path(out)
     if out.exists() and src_path.exists() and out.resolve() == src_path.resolve():
@@ -252,7 +268,7 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
     with forced_format(src_path, format) if format is not None else contextlib.nullcontext():
         return _ingest(src_path, out, format=format, channel_map=channel_map, units=units, fs=fs,
                        allow_gaps=allow_gaps, force=force, require=require, compression=compression,
-                       ambient=ambient)
+                       ambient=ambient, drop=drop or None)
 
 
 def _ingest(src_path, out, **kw):
@@ -277,10 +293,12 @@ def _ingest(src_path, out, **kw):
 
 
 def _ingest_recorded(src_path, out, *, caught, format, channel_map, units, fs, allow_gaps, force, require,
-                     compression, ambient):
-    src = open_source(src_path, format)
+                     compression, ambient, drop):
+    src = open_source(src_path, format, drop=drop)
     options = {"format": format, "channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps,
-               "require": list(require) if require else None, "ambient_pa": ambient}
+               "require": list(require) if require else None, "ambient_pa": ambient,
+               "drop": list(drop) if drop else None}
+    _common.check_drop(src, channel_map, units, require)
     plans = _common.plan_channels(src, channel_map, units, ambient=ambient)
     if require:
         names = [p.name for p in plans]
@@ -353,6 +371,11 @@ def describe(rec: Recording) -> str:
                  + (f"; not found: {', '.join(missing)} (drillproc analyse needs P1 and P2, P3 and P4 "
                     f"only feed its cavitation summary; map {'it' if len(missing) == 1 else 'them'} with "
                     f"--channel {missing[0]}=<source name>)" if missing else ""))
+    dropped = prov.get("dropped_columns")
+    if dropped:
+        lines.append(f"left out (--drop): {', '.join(repr(d['source_name']) for d in dropped)}"
+                     + ("; without the time column the samples are timed at the rate alone, and samples missing "
+                        "from the export cannot be found" if any(d.get("time_column") for d in dropped) else ""))
     gaps = prov.get("gaps")
     if gaps:
         total = sum(stop - start for runs in gaps.values() for start, stop in runs)

@@ -4,7 +4,9 @@ from .._words import count  # noqa: F401  (the commands' "1 cycle" / "2 cycles")
 
 
 #: options that only ``drillproc ingest`` takes, which a reader's message may name
-INGEST_ONLY = ("--unit", "--fs", "--allow-gaps", "--channel", "--ambient", "--require")
+INGEST_ONLY = ("--unit", "--fs", "--allow-gaps", "--channel", "--ambient", "--require", "--drop")
+#: ... and the commands that take one of them too (``drillproc info --drop`` previews an ingest)
+ALSO_TAKEN_BY = {"--drop": ("info",)}
 
 
 def read_export(command: str, path, **kwargs):
@@ -22,7 +24,8 @@ def read_export(command: str, path, **kwargs):
     try:
         return read(path, **kwargs)
     except DrillprocError as exc:
-        said = [o for o in INGEST_ONLY if re.search(rf"{re.escape(o)}\b", str(exc))]
+        said = [o for o in INGEST_ONLY if re.search(rf"{re.escape(o)}\b", str(exc))
+                and command not in ALSO_TAKEN_BY.get(o, ())]
         if not said:
             raise
         note = (f" ({' and '.join(dict.fromkeys(said))} {'is an option' if len(said) == 1 else 'are options'} "

@@ -49,6 +49,9 @@ def summarise(rec, fmt: str) -> str:
         unit = rec.info[name].original_unit or rec.info[name].unit
         lines.append(f"  {name:<8} read as {unit}, but its unit is given twice: {said.rstrip('.')}; drillproc "
                      f"ingest refuses the file until then, or until --unit {name}=<unit> settles it.")
+    for d in (rec.provenance or {}).get("dropped_columns") or ():
+        where = "the time column" if d.get("time_column") else f"#{d.get('column')}"
+        lines.append(f"  left out: '{d['source_name']}' ({where}, --drop {d['given']!r})")
     gaps = (rec.provenance or {}).get("gaps") or {}
     if gaps:
         lines.append("gaps (NaN runs; drillproc ingest refuses them without --allow-gaps):")
@@ -74,15 +77,18 @@ def summarise(rec, fmt: str) -> str:
 @click.command("info")
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--format", "fmt", default=None, help="Reader to use; detected from the content if omitted.")
+@click.option("--drop", "drop", multiple=True, metavar="COLUMN",
+              help="Leave a source column out, as drillproc ingest --drop does (by name, or '#N' among the data "
+                   "columns; repeatable): preview the ingest of an export with a marker or comment column.")
 @common_options
-def command(file, fmt):
+def command(file, fmt, drop):
     """Summarise FILE: format, channels, units, rate, duration, min/max, NaN runs, header, history."""
     from ..io import detect_format
 
-    fmt = fmt or detect_format(file)
+    fmt = fmt or detect_format(file, drop=list(drop) or None)
     # describe a file with NaN runs, or with two channels that match one of P1-P4, not refuse it
     rec = read_export("info", file, format=fmt, allow_gaps=True, ambiguous="keep", ambient="keep",
-                      unit_conflict="keep")
+                      unit_conflict="keep", **({"drop": list(drop)} if drop else {}))
     try:
         click.echo(summarise(rec, fmt))
     finally:

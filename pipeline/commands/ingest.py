@@ -25,9 +25,16 @@ from .._cli import common_options
 @click.option("--allow-gaps", is_flag=True, help="Keep NaN runs (recorded in the metadata) instead of refusing them.")
 @click.option("--require", default=None, metavar="P1,P2,...",
               help="Channels that must be found, comma-separated (default: none; analyse needs P1 and P2).")
+@click.option("--drop", "drop", multiple=True, metavar="COLUMN",
+              help="Leave a source column out entirely, by its name as in the file (e.g. --drop Marker; case is "
+                   "ignored where that names one column) or its number among the data columns (--drop '#5', the "
+                   "time column not counted); repeatable. A text export's column is skipped as it is read, so "
+                   "words, empty cells or clock times in it refuse nothing; the time column may be dropped (the "
+                   "rate then comes from the header or --fs). P1-P4 found by name and the channels --require names "
+                   "cannot be dropped. Recorded in the output's metadata.")
 @click.option("--force", is_flag=True, help="Overwrite OUTPUT if it exists.")
 @common_options
-def command(source, output, fmt, channels, units, fs, ambient, allow_gaps, require, force):
+def command(source, output, fmt, channels, units, fs, ambient, allow_gaps, require, drop, force):
     """Convert SOURCE (text, CSV, HDF5, UFF 58, Testlab .mat; .gz/.bz2/.xz/.zip text) to OUTPUT."""
     from ..ingest import describe, ingest, parse_assignments
     from ..units import parse_ambient
@@ -37,7 +44,7 @@ def command(source, output, fmt, channels, units, fs, ambient, allow_gaps, requi
     required = [r.strip() for r in require.split(",") if r.strip()] if require else None
     ambient_pa = parse_ambient(ambient) if ambient is not None else None
     rec = ingest(source, output, format=fmt, channel_map=channel_map or None, units=unit_map or None, fs=fs,
-                 allow_gaps=allow_gaps, force=force, require=required, ambient=ambient_pa)
+                 allow_gaps=allow_gaps, force=force, require=required, ambient=ambient_pa, drop=list(drop) or None)
     try:
         click.echo(describe(rec))
         click.echo(f"wrote {output}")

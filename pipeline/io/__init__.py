@@ -26,6 +26,10 @@ READERS = {
 }
 
 
+#: readers whose ``sniff`` takes ``drop`` (the columns to leave out)
+DROPPING_SNIFFERS = ("testlab-text", "csv")
+
+
 def _module(name: str):
     return importlib.import_module(READERS[name], __name__)
 
@@ -34,13 +38,16 @@ def supported_formats() -> list[str]:
     return list(READERS)
 
 
-def detect_format(path) -> str:
+def detect_format(path, drop=None) -> str:
     """Return the name of the first reader whose ``sniff`` accepts ``path``.
 
     Parameters
     ----------
     path : str or Path
         The file to probe.
+    drop : iterable of str, optional
+        Columns to leave out: a text export that reads only without them (a column of words or
+        clock times beside the numbers) is taken by the text readers.
 
     Returns
     -------
@@ -61,7 +68,10 @@ def detect_format(path) -> str:
     if path.stat().st_size == 0:
         raise FormatError(f"File '{path}' is empty (0 bytes). Check the export.")
     for name in READERS:
-        if _module(name).sniff(path):
+        # the text readers find the layout without the columns to drop (a placeholder '---' there, which
+        # their plain sniff refuses, or a column of words, which no reader took)
+        if (_module(name).sniff(path, drop=tuple(drop)) if drop and name in DROPPING_SNIFFERS
+                else _module(name).sniff(path)):
             return name
     _refuse_unread_hdf5(path)
     from .text import explain_unread
@@ -165,7 +175,7 @@ def forced_format(path, format: str):
 #: Options of :func:`read` (the export readers' :func:`~pipeline.io._common.read_source`), with the value
 #: that means "not given".
 READ_OPTIONS = {"channel_map": None, "units": None, "fs": None, "allow_gaps": False, "ambiguous": "refuse",
-                "ambient": None, "unit_conflict": "refuse"}
+                "ambient": None, "unit_conflict": "refuse", "drop": None}
 
 
 def _check_read_arguments(path, options) -> None:
@@ -181,7 +191,7 @@ def _check_read_arguments(path, options) -> None:
 
 
 def check_reader_options(where: str, channel_map=None, units=None, fs=None, ambient=None, require=None,
-                         **_others) -> None:
+                         drop=None, **_others) -> None:
     """:class:`ArgumentError` for reader options of the wrong type (``where`` names the function).
 
     ``channel_map`` and ``units`` are dicts of str; ``fs`` a number of Hz; ``ambient`` a number of
@@ -202,6 +212,8 @@ def check_reader_options(where: str, channel_map=None, units=None, fs=None, ambi
         Barometric pressure, Pa absolute.
     require : list of str, optional
         Channel names that must be present.
+    drop : list of str, optional
+        Columns to leave out, by name or ``#N``.
     **_others
         Other reader options, not checked here.
 
@@ -227,6 +239,11 @@ def check_reader_options(where: str, channel_map=None, units=None, fs=None, ambi
                                 or not all(isinstance(r, str) for r in require)):
         raise ArgumentError(f"{where}: require must be a list of channel names, e.g. ['P1', 'P2', 'P3', 'P4'], "
                             f"not {require!r}.")
+    if drop is not None and (isinstance(drop, (str, bytes)) or not isinstance(drop, (list, tuple))
+                             or not all(isinstance(d, str) for d in drop)):
+        # (one string would be taken for a list of one-letter names)
+        raise ArgumentError(f"{where}: drop must be a list of column names (or '#N'), e.g. ['Marker'], "
+                            f"not {drop!r}.")
 
 
 def read(path, format: str | None = None, **options):
@@ -239,9 +256,10 @@ def read(path, format: str | None = None, **options):
         One of :func:`supported_formats`; detected from the content if omitted.
     **options
         Passed to an export's reader: ``channel_map`` ({"P1": source name}), ``units``
-        ({"P2": "bar"}), ``fs`` (Hz), ``allow_gaps``, ``ambiguous``, ``ambient`` (Pa absolute), as
-        for :func:`pipeline.ingest.ingest`; ``unit_conflict="keep"`` (as ``drillproc info`` passes it) reads a
-        column whose unit is given twice, differently, in the units row's unit instead of refusing it
+        ({"P2": "bar"}), ``fs`` (Hz), ``allow_gaps``, ``ambiguous``, ``ambient`` (Pa absolute), ``drop``
+        (columns to leave out, ``["Marker"]``), as for :func:`pipeline.ingest.ingest`;
+        ``unit_conflict="keep"`` (as ``drillproc info`` passes it) reads a column whose unit is given
+        twice, differently, in the units row's unit instead of refusing it
         (:func:`pipeline.io._common.plan_channels`).
 
     Returns
@@ -261,13 +279,13 @@ def read(path, format: str | None = None, **options):
     """
     _check_read_arguments(path, options)
     check_reader_options("pipeline.read", **options)
-    name = detect_format(path) if format is None else format
+    name = detect_format(path, drop=options.get("drop")) if format is None else format
     if name not in READERS:
         raise FormatError(f"Unknown format '{format}'. Supported formats: {', '.join(READERS)}.")
     if name == "drillproc-h5":
         # a mapping, units, rate or ambient would change the data; the tolerance flags (allow_gaps,
         # ambiguous, ambient="keep", unit_conflict, as drillproc info passes them for any file) do not apply
-        given = [k for k in ("channel_map", "units", "fs", "ambient")
+        given = [k for k in ("channel_map", "units", "fs", "ambient", "drop")
                  if options.get(k) is not None and not (k == "ambient" and options[k] == "keep")]
         if given:
             raise ArgumentError(f"'{path}' is a drillproc recording, read as stored: {', '.join(given)} "

@@ -450,6 +450,12 @@ class Source:
     time_unitless: bool = False
     #: the first column was taken for time because a header names one channel fewer than the columns
     time_inferred: bool = False
+    #: the columns left out with ``drop`` (:func:`apply_drop`), one dict each (``source_name``, ``given``,
+    #: ``column``: its number ``#N`` among the data columns, ...); None where no drop was asked for
+    dropped: list | None = None
+    #: the number ``#N`` of each of :attr:`columns` as the file's data columns count (a column left out
+    #: keeps its number, so ``--channel P2=#4`` names what it named without the drop); None: 1, 2, ...
+    column_numbers: list | None = None
 
     def where(self, row: int) -> str:
         """Where data row ``row`` is in the file, for messages (``"line 12"``, or ``"sample 12"``).
@@ -1014,7 +1020,7 @@ def auto_target(name: str) -> str | None:
     return None
 
 
-def match_column(columns: list, wanted: str) -> list[int]:
+def match_column(columns: list, wanted: str, numbers: list | None = None) -> list[int]:
     """Indices of columns whose label or undecorated name equals ``wanted`` (case-insensitive).
 
     Parameters
@@ -1022,12 +1028,16 @@ def match_column(columns: list, wanted: str) -> list[int]:
     columns : list of Column
         The source's columns.
     wanted : str
-        Label or name given by the user (``--channel P2=<wanted>``).
+        Label or name given by the user (``--channel P2=<wanted>``), or ``#N``.
+    numbers : list of int or None, optional
+        The number ``#N`` names of each column (None: a column no number names, the time column);
+        by default 1, 2, ... in order.
 
     Returns
     -------
     list of int
-        Indices into ``columns``; exact label matches win over name matches.
+        Indices into ``columns``; exact label matches win over name matches, and ``#N`` is a number
+        only where no column is so named.
     """
     w_label = str(wanted).strip().lower()
     w_name = split_name_unit(str(wanted))[0].strip().lower()
@@ -1035,12 +1045,17 @@ def match_column(columns: list, wanted: str) -> list[int]:
     if hits:
         return hits
     hits = [i for i, c in enumerate(columns) if c.name.strip().lower() in (w_label, w_name)]
-    position = re.fullmatch(r"#\s*(\d+)", w_label)
-    if not hits and position and 1 <= int(position.group(1)) <= len(columns):
+    position = _POSITION.fullmatch(w_label)
+    if not hits and position:
         # '#N': the N-th of the data columns, as the errors number them; the only way to tell apart
         # two columns of one label (the user review's 'P1 [bar]' twice)
-        return [int(position.group(1)) - 1]
+        numbers = numbers if numbers is not None else list(range(1, len(columns) + 1))
+        return [i for i, k in enumerate(numbers) if k == int(position.group(1))]
     return hits
+
+
+#: ``#N``, a column by its number
+_POSITION = re.compile(r"#\s*(\d+)")
 
 
 def _shared_label(columns: list, hits: list[int]) -> bool:
@@ -1049,10 +1064,207 @@ def _shared_label(columns: list, hits: list[int]) -> bool:
     return len(set(labels)) < len(labels)
 
 
-def _numbered(columns: list, hits: list[int]) -> list[str]:
+def _numbered(columns: list, hits: list[int], numbers: list | None = None) -> list[str]:
     """The columns' labels quoted, each with its number ``(#N)`` where labels are shared."""
     shared = _shared_label(columns, hits)
-    return [f"{columns[i].label!r}" + (f" (#{i + 1})" if shared else "") for i in hits]
+    numbers = numbers if numbers is not None else list(range(1, len(columns) + 1))
+    return [f"{columns[i].label!r}" + (f" (#{numbers[i]})" if shared and numbers[i] is not None else "")
+            for i in hits]
+
+
+def drop_option(label: str) -> str:
+    """``--drop 'Marker'``: the option that leaves column ``label`` out, quoted as a shell takes it."""
+    return "--drop '" + str(label).replace("'", "'\\''") + "'"
+
+
+def _close_labels(columns: list, wanted: str) -> list[str]:
+    """The labels of the columns whose label or name is close to ``wanted`` (case ignored), quoted."""
+    import difflib
+
+    keys = {}
+    for c in columns:
+        keys.setdefault(c.label.strip().lower(), c.label)
+        keys.setdefault(c.name.strip().lower(), c.label)
+    close = difflib.get_close_matches(str(wanted).strip().lower(), list(keys), n=3, cutoff=0.6)
+    return list(dict.fromkeys(repr(keys[k]) for k in close))
+
+
+def resolve_drop(path, columns: list, drop, numbers: list | None = None) -> list[tuple[int, str]]:
+    """The columns that ``drop`` names, as ``--channel`` names them: by label or name, else by ``#N``.
+
+    A name matches a label or undecorated name without regard to case (:func:`match_column`); where
+    several do, the one spelled exactly as given is taken, if only one is.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, named in messages.
+    columns : list of Column
+        The columns that may be left out (a text export's time column among them).
+    drop : iterable of str
+        What the user gave (``--drop Marker``, ``--drop '#5'``).
+    numbers : list of int or None, optional
+        The ``#N`` of each column (None for the time column); by default 1, 2, ...
+
+    Returns
+    -------
+    list of tuple of (int, str)
+        Index into ``columns`` and the text given, in the order given, each column once.
+
+    Raises
+    ------
+    ChannelError
+        An empty name, a name or number that matches no column (the close names listed), or a name
+        that matches several.
+    """
+    numbers = numbers if numbers is not None else list(range(1, len(columns) + 1))
+    available = ", ".join(f"'{c.label}'" for c in columns) or "(none)"
+    out, seen = [], set()
+    for given in drop:
+        spec = str(given).strip()
+        if not spec:
+            raise ChannelError("--drop '': give the column's name as in the file, or its number (--drop '#5').")
+        hits = match_column(columns, spec, numbers)
+        if len(hits) > 1:
+            exact = [i for i in hits if spec in (columns[i].label.strip(), columns[i].name.strip())]
+            hits = exact if len(exact) == 1 else hits
+        if not hits:
+            if _POSITION.fullmatch(spec):
+                last = max((k for k in numbers if k is not None), default=0)
+                raise ChannelError(f"--drop '{spec}': {path} has {last} data column{'s' if last != 1 else ''} (the "
+                                   f"time column not counted), so #N runs from #1 to #{last}; columns there: "
+                                   f"{available}.")
+            close = _close_labels(columns, spec)
+            raise ChannelError(f"--drop '{spec}': no column '{spec}' in {path}"
+                               + (f"; did you mean {' or '.join(close)}?" if close else ".")
+                               + f" Columns there: {available}.")
+        if len(hits) > 1:
+            numbered = [numbers[i] for i in hits if numbers[i] is not None]
+            raise ChannelError(f"--drop '{spec}': ambiguous, matches {', '.join(_numbered(columns, hits, numbers))}. "
+                               + (f"They share the label: choose one by its number, e.g. --drop '#{numbered[0]}'."
+                                  if _shared_label(columns, hits) and numbered else "Use the full label."))
+        if hits[0] not in seen:
+            seen.add(hits[0])
+            out.append((hits[0], spec))
+    return out
+
+
+def apply_drop(source: Source, drop) -> Source:
+    """``source`` without the columns ``drop`` names: their values are read but not handed on.
+
+    The readers of HDF5, MATLAB and UFF exports describe every channel; this leaves the named ones
+    out of the columns and of every block. A text export leaves them out as it parses
+    (:func:`pipeline.io.text.open_source`), and a Source whose :attr:`Source.dropped` is set is
+    returned unchanged.
+
+    Parameters
+    ----------
+    source : Source
+        The described file.
+    drop : iterable of str or None
+        Column names or ``#N`` (:func:`resolve_drop`).
+
+    Returns
+    -------
+    Source
+        A new Source (``dropped`` and ``column_numbers`` set), or ``source`` itself.
+
+    Raises
+    ------
+    ChannelError
+        A name that matches no or several columns, the time axis (which is no column of these
+        formats), or every column named.
+    """
+    if not drop or source.dropped is not None:
+        return source
+    import dataclasses
+
+    columns = source.columns
+    for given in drop:
+        key = norm_key(str(given))
+        if (source.has_time and not match_column(columns, given)
+                and (key in _TIME_NAMES or key.startswith("time"))):
+            raise ChannelError(f"--drop '{str(given).strip()}': {source.path} ({source.format}) has its time axis in "
+                               f"{source.time_where}, not in a data column, so it is no column to leave out; "
+                               f"--drop leaves out channels: {', '.join(repr(c.label) for c in columns)}.")
+    hits = resolve_drop(source.path, columns, drop)
+    gone = {i for i, _ in hits}
+    kept = [i for i in range(len(columns)) if i not in gone]
+    if not kept:
+        raise ChannelError(f"--drop leaves none of the channels of {source.path} "
+                           f"({', '.join(repr(c.label) for c in columns)}): leave one or more of them in.")
+    numbers = source.column_numbers or list(range(1, len(columns) + 1))
+    records = [{"source_name": columns[i].label, "given": given, "column": numbers[i]} for i, given in hits]
+    blocks = source.blocks
+    select = kept if kept != list(range(kept[0], kept[-1] + 1)) else slice(kept[0], kept[-1] + 1)
+
+    def kept_blocks():
+        for block in blocks():
+            yield Block(block.values[:, select], block.time, block.after_blank)
+
+    return dataclasses.replace(source, columns=[columns[i] for i in kept], blocks=kept_blocks, dropped=records,
+                               column_numbers=[numbers[i] for i in kept])
+
+
+def check_drop(source: Source, channel_map: dict | None = None, units: dict | None = None,
+               require=None) -> None:
+    """Refuse a ``drop`` that leaves out a channel the other options or drillproc need.
+
+    A column named by ``--channel`` or ``--unit``, a chamber pressure P1-P4 found by its name (unless
+    ``--channel`` maps that one to another column, or another column is found for it by name), or a
+    channel that ``require`` names.
+
+    Parameters
+    ----------
+    source : Source
+        The described file, its :attr:`Source.dropped` set (:func:`apply_drop`).
+    channel_map, units : dict of str to str, optional
+        As for :func:`plan_channels`.
+    require : iterable of str, optional
+        Channel names that must be present.
+
+    Raises
+    ------
+    ChannelError
+        Naming the column, the options at odds and what to do.
+    """
+    if not source.dropped:
+        return
+    remaining = source.columns
+    mapped = {}
+    for target, value in (channel_map or {}).items():
+        target = str(target).strip()
+        mapped[target.upper() if target.upper() in CANONICAL else target] = str(value)
+    for d in source.dropped:
+        col = Column.from_label(d["source_name"])
+        option = drop_option(d["given"])
+        for target, value in mapped.items():
+            if match_column([col], value, [d.get("column")]) and not match_column(remaining, value,
+                                                                                   source.column_numbers):
+                raise ChannelError(f"--channel {target}={value} names column '{col.label}' of {source.path}, which "
+                                   f"{option} leaves out: give one or the other.")
+        for key in (units or {}):
+            stored = str(key).strip().upper() in CANONICAL or str(key).strip() in mapped    # a stored channel's name
+            if (not stored and match_column([col], str(key), [None])
+                    and not match_column(remaining, str(key), [None] * len(remaining))):
+                raise ChannelError(f"--unit {key}={units[key]} names column '{col.label}' of {source.path}, which "
+                                   f"{option} leaves out: give one or the other.")
+        if d.get("time_column"):
+            continue
+        target = auto_target(col.name)
+        if (target in CANONICAL and target not in mapped
+                and not any(auto_target(c.name) == target for c in remaining)):
+            raise ChannelError(f"{option}: column '{col.label}' of {source.path} is {target} (the "
+                               f"{PRESSURE_CHANNELS[target]}) by its name, which drillproc analyses: a chamber "
+                               f"pressure is not left out. If another column holds {target}, map that one with "
+                               f"--channel {target}=<source name>, and '{col.label}' may be dropped.")
+        for name in require or ():
+            name = str(name).strip()
+            if name.upper() in CANONICAL:
+                continue                 # (P1-P4: found by name above, or mapped to another column)
+            if match_column([col], name, [None]) or _safe_name(col.name).lower() == name.lower():
+                raise ChannelError(f"{option}: column '{col.label}' of {source.path} is channel '{name}', which "
+                                   f"--require names: leave out one or the other.")
 
 
 def _safe_name(name: str) -> str:
@@ -1129,6 +1341,8 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         an unknown unit given in ``units``.
     """
     columns = source.columns
+    check_drop(source, channel_map, units)
+    numbers = source.column_numbers or list(range(1, len(columns) + 1))
     available = ", ".join(f"'{c.label}'" for c in columns) or "(none)"
     assigned: dict[str, tuple[int, str]] = {}
     used: dict[int, str] = {}
@@ -1137,20 +1351,21 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         if not target:
             raise ChannelError(f"--channel '={wanted}': the channel name before '=' is empty.")
         canon = target.upper() if target.upper() in CANONICAL else target
-        hits = match_column(columns, wanted)
+        hits = match_column(columns, wanted, numbers)
         if not hits:
-            number = re.fullmatch(r"#\s*(\d+)", str(wanted).strip())
+            number = _POSITION.fullmatch(str(wanted).strip())
             if number:          # was "no column '#9'" for a file of 4 data columns
-                raise ChannelError(f"--channel {canon}={wanted}: {source.path} has {len(columns)} data column"
-                                   f"{'s' if len(columns) != 1 else ''} (the time column not counted), so #N runs "
-                                   f"from #1 to #{len(columns)}; columns there: {available}.")
+                last = max(numbers, default=0) if source.dropped else len(columns)
+                raise ChannelError(f"--channel {canon}={wanted}: {source.path} has {last} data column"
+                                   f"{'s' if last != 1 else ''} (the time column not counted), so #N runs "
+                                   f"from #1 to #{last}; columns there: {available}.")
             raise ChannelError(f"--channel {canon}={wanted}: no column '{wanted}' in {source.path}; "
                                f"columns there: {available}.")
         if len(hits) > 1:
             raise ChannelError(f"--channel {canon}={wanted}: ambiguous, matches "
-                               f"{', '.join(_numbered(columns, hits))}. "
+                               f"{', '.join(_numbered(columns, hits, numbers))}. "
                                + ("They share the label: choose one by its number, e.g. "
-                                  f"--channel {canon}=#{hits[0] + 1}." if _shared_label(columns, hits)
+                                  f"--channel {canon}=#{numbers[hits[0]]}." if _shared_label(columns, hits)
                                   else "Use the full label."))
         if hits[0] in used:
             raise ChannelError(f"--channel: column '{columns[hits[0]].label}' is mapped twice "
@@ -1172,9 +1387,10 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         if len(hits) > 1:
             raise ChannelError(
                 f"{source.path}: channel {target} is ambiguous: columns "
-                f"{' and '.join(_numbered(columns, hits))} both match. Choose one with "
+                f"{' and '.join(_numbered(columns, hits, numbers))} both match. Choose one with "
                 f"--channel {target}=<source name>"
-                + (f", or by its number (--channel {target}=#{hits[0] + 1})." if _shared_label(columns, hits) else "."))
+                + (f", or by its number (--channel {target}=#{numbers[hits[0]]})." if _shared_label(columns, hits)
+                   else "."))
         if hits:
             assigned[target] = (hits[0], "name")
             used[hits[0]] = target
@@ -1196,7 +1412,7 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         key_s = str(key).strip()
         target = None
         for name, i, _ in plan_targets:
-            if key_s.upper() == name.upper() or i in match_column(columns, key_s):
+            if key_s.upper() == name.upper() or i in match_column(columns, key_s, numbers):
                 target = name
                 break
         if target is None:
@@ -1473,12 +1689,15 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
         fs = float(fs)
         if not math.isfinite(fs) or fs <= 0:
             raise DataError(f"--fs {fs:g}: the sample rate must be a positive number of Hz.")
+    # a time column left out with --drop leaves the rate to the header or --fs
+    timeless = next((f"the time column '{d['source_name']}' is left out with {drop_option(d['given'])}"
+                     for d in source.dropped or () if d.get("time_column")), "there is no time column")
     if fs is None and declared is None and not source.has_time and source.bad_rates:
-        raise DataError(f"{source.path}: the sample rate is invalid: {source.bad_rates[0]}, and there is no "
-                        "time column. Fix the export or give the rate with --fs, e.g. --fs 204800.")
+        raise DataError(f"{source.path}: the sample rate is invalid: {source.bad_rates[0]}, and {timeless}. "
+                        "Fix the export or give the rate with --fs, e.g. --fs 204800.")
     if fs is None and declared is None and not source.has_time:
-        raise DataError(f"{source.path}: no sample rate found (no rate in the header or attributes and no "
-                        "time column). Give it with --fs, e.g. --fs 204800.")
+        raise DataError(f"{source.path}: no sample rate found (no rate in the header or attributes, and "
+                        f"{timeless}). Give it with --fs, e.g. --fs 204800.")
     fs_hint = fs or (declared.fs if declared else None)
     sink.begin(plans)
     trackers = {p.name: _GapTracker(p.name) for p in plans}
@@ -1735,6 +1954,9 @@ def provenance(source: Source, result: Result, options: dict) -> dict:
         "sample_rate": result.rate.as_dict(),
         "reader": dict(source.notes),
     }
+    if source.dropped:
+        # the columns left out with --drop: the canonical file says what it does not hold
+        prov["dropped_columns"] = [dict(d) for d in source.dropped]
     if result.first_time_s is not None:
         # sample k of the recording is at first_time_s + k / fs on the export's own clock
         prov["first_sample_time_s"] = result.first_time_s
@@ -1755,7 +1977,7 @@ def _unset(value) -> bool:
 
 
 def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_gaps=False, ambiguous="refuse",
-                ambient=None, unit_conflict="refuse", **ignored) -> Recording:
+                ambient=None, unit_conflict="refuse", drop=None, **ignored) -> Recording:
     """Read a whole Source into an in-memory :class:`Recording` (SI, with provenance); ``ambiguous``,
     ``ambient`` (Pa absolute, or "keep"), ``unit_conflict``: see :func:`plan_channels`.
 
@@ -1763,6 +1985,8 @@ def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_
     ----------
     source : Source
         The described file.
+    drop : iterable of str, optional
+        Columns to leave out (:func:`apply_drop`; a text reader has left them out already).
     channel_map, units, ambiguous, ambient, unit_conflict
         See :func:`plan_channels`.
     fs : float, optional
@@ -1783,8 +2007,9 @@ def read_source(source: Source, *, channel_map=None, units=None, fs=None, allow_
         See :func:`process`.
     """
     sink = MemorySink()
+    source = apply_drop(source, drop)
     options = {"channel_map": channel_map, "units": units, "fs": fs, "allow_gaps": allow_gaps,
-               "ambient_pa": ambient if ambient != "keep" else None}
+               "ambient_pa": ambient if ambient != "keep" else None, "drop": list(drop) if drop else None}
     result = process(source, sink, channel_map=channel_map, units=units, fs=fs, allow_gaps=allow_gaps,
                      ambiguous=ambiguous, ambient=ambient, unit_conflict=unit_conflict)
     return Recording(sink.arrays(), result.fs, channel_infos(result.plans), start_time=source.start_time,

@@ -14,13 +14,15 @@ NAME = "csv"
 DESCRIPTION = "plain CSV / delimited text starting with a column-name row"
 
 
-def sniff(path) -> bool:
+def sniff(path, drop=()) -> bool:
     """Delimited numeric text without a header block (the names row, if any, comes first).
 
     Parameters
     ----------
     path : str or Path
         The file to probe.
+    drop : iterable of str, optional
+        Columns left out (:func:`pipeline.io.text.analyse`): a file that reads only without them.
 
     Returns
     -------
@@ -29,7 +31,7 @@ def sniff(path) -> bool:
         that is not a UFF file; False otherwise (also for an unreadable file).
     """
     try:
-        return not text._is_uff(path) and not text.analyse(path).has_header_block
+        return not text._is_uff(path) and not text.analyse(path, drop).has_header_block
     except (FormatError, OSError, ValueError):
         return False
 
@@ -73,4 +75,4 @@ def read(path, **options):
     FormatError, DataError, ChannelError, UnitError
         The file cannot be parsed, has no usable rate, gaps, or an ambiguous channel or unknown unit.
     """
-    return _common.read_source(open_source(path), **options)
+    return _common.read_source(open_source(path, drop=options.get("drop")), **options)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError, DrillprocWarning, FormatError, UnitError
+from ..errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
 from ..units import OTHER_UNITS, PRESSURE_UNITS, is_pressure_unit, normalize_unit, split_name_unit, strip_brackets
 from . import _common
 from ._common import Block, Column, Source
@@ -294,6 +294,10 @@ class TextLayout:
     # UTF-16: its decoder ('utf-16' with a byte-order mark, else its byte order), read through _UTF16ToUTF8
     utf16: str | None = None
     time_from_block: bool = False   # column 1 taken for time: a BEGIN block names one channel fewer
+    # columns left out with --drop (0-based, among all fields), and what named each; the layout was found with
+    # their cells blanked (_blank_fields), and the parser reads them as text that nothing looks at
+    dropped: tuple = ()
+    drop_given: tuple = ()
 
 
 _CR_TO_LF = bytes.maketrans(b"\r", b"\n")
@@ -462,19 +466,22 @@ def _kv(line: str):
 
 
 @functools.lru_cache(maxsize=32)
-def _analyse_cached(path: str, mtime_ns: int, size: int) -> TextLayout:
-    return _analyse(Path(path))
+def _analyse_cached(path: str, mtime_ns: int, size: int, drop: tuple = ()) -> TextLayout:
+    return _analyse(Path(path), drop)
 
 
-def analyse(path) -> TextLayout:
+def analyse(path, drop=()) -> TextLayout:
     """Find the layout of a text export; raise :class:`FormatError` if it is not one.
 
-    The result is cached by path, modification time and size (do not modify it).
+    The result is cached by path, modification time, size and ``drop`` (do not modify it).
 
     Parameters
     ----------
     path : str or Path
         The text file, plain or compressed.
+    drop : iterable of str, optional
+        Columns to leave out, by name or ``#N`` (:func:`_analyse_dropping`): the layout is found as if
+        their cells held numbers, so that text, empty cells or clock times there refuse nothing.
 
     Returns
     -------
@@ -487,12 +494,14 @@ def analyse(path) -> TextLayout:
     ------
     FormatError
         An empty or binary file, or no numeric data rows in its first megabyte.
+    ChannelError
+        A ``drop`` that names no column, or several.
     OSError
         The file cannot be read.
     """
     p = Path(path)
     st = p.stat()
-    return _analyse_cached(str(p), st.st_mtime_ns, st.st_size)
+    return _analyse_cached(str(p), st.st_mtime_ns, st.st_size, tuple(str(d) for d in drop or ()))
 
 
 def _read_head(path) -> tuple[bytes, bool, str | None]:
@@ -616,7 +625,7 @@ def _broken_number(cell: str) -> str | None:
     return None
 
 
-def _analyse(path: Path) -> TextLayout:
+def _analyse(path: Path, drop: tuple = ()) -> TextLayout:
     compression = _common.compression_of(path)
     head, complete, utf16 = _read_head(path)
     if not head.strip():
@@ -624,6 +633,15 @@ def _analyse(path: Path) -> TextLayout:
     if _common.looks_binary(head):
         raise FormatError(f"'{path}' is not a text export (binary content).")
     lines, encoding, cr_lines = _head_lines(head, complete, utf16)
+
+    def layout(lines):
+        return _layout(path, lines, compression, encoding, cr_lines, utf16)
+
+    return _analyse_dropping(path, lines, drop, layout) if drop else layout(lines)
+
+
+def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: bool, utf16) -> TextLayout:
+    """The layout of a text export from its first lines (:func:`_analyse`)."""
     found = _find_data(lines)
     if found is None:
         raise FormatError(explain_unread(path, lines)
@@ -754,6 +772,152 @@ def _analyse(path: Path) -> TextLayout:
                                            and time_index == 0))
 
 
+def _data_numbers(lay: TextLayout) -> list:
+    """The number ``#N`` of each of the layout's columns among its data columns (None for the time column)."""
+    numbers, k = [], 0
+    for j in range(len(lay.columns)):
+        if j == lay.time_index:
+            numbers.append(None)
+        else:
+            k += 1
+            numbers.append(k)
+    return numbers
+
+
+#: lines searched for a names row that names the columns to leave out (:func:`_drop_by_names_row`)
+DROP_SCAN_LINES = 400
+
+
+def _analyse_dropping(path: Path, lines: list[str], drop: tuple, layout) -> TextLayout:
+    """The layout of a text export with the columns ``drop`` names left out (``layout(lines)`` finds one).
+
+    The columns are looked up in the layout of the file as it is (by label or name, or by ``#N`` among
+    its data columns, as ``--channel`` finds them); where that layout cannot be found or names no such
+    column (a column of words or clock times beside the numbers spoils it), in the first row that names
+    them all above a block of numbers (by name only). Their cells below the names row are then blanked
+    (:func:`_blank_fields`) and the layout found again, so that the rest reads as the file would without
+    them. Their fields stay counted: messages number lines and columns as in the file.
+
+    Parameters
+    ----------
+    path : Path
+        The file, named in messages.
+    lines : list of str
+        Its first lines, decoded.
+    drop : tuple of str
+        Column names or ``#N``.
+    layout : callable
+        ``layout(lines)`` -> :class:`TextLayout` (:func:`_layout` with the file's encoding).
+
+    Returns
+    -------
+    TextLayout
+        With :attr:`TextLayout.dropped` and :attr:`TextLayout.drop_given` set.
+
+    Raises
+    ------
+    ChannelError
+        A name that matches no column (the close ones listed) or several.
+    FormatError, DataError, UnitError
+        The file's own error where the columns cannot be found without its layout.
+    """
+    try:
+        plain, failure = layout(lines), None
+    except (FormatError, DataError, UnitError) as exc:
+        plain, failure = None, exc
+    found = None
+    if plain is not None:
+        try:
+            hits = _common.resolve_drop(path, plain.columns, drop, _data_numbers(plain))
+        except ChannelError:
+            found = _drop_by_names_row(lines, drop)
+            if found is None:
+                raise
+        else:
+            start = plain.names_row + 1 if plain.names_row is not None else plain.data_start
+            found = plain.delimiter, hits, start, [c.label for c in plain.columns]
+    else:
+        found = _drop_by_names_row(lines, drop)
+        if found is None:
+            near = _drop_by_names_row(lines, drop, near=True)
+            if near is None:
+                raise failure
+            # a misspelt name of the column that spoils the layout: was the file's own refusal again
+            columns = [Column.from_label(lab) for lab in near[3]]
+            given = next(g for g in drop if not _common.match_column(columns, g, [None] * len(columns)))
+            _common.resolve_drop(path, columns, [given], [None] * len(columns))     # raises, naming the close ones
+            raise failure
+    delim, hits, start, labels = found
+    idx = sorted({j for j, _ in hits})
+    lay = layout(_blank_fields(lines, delim, idx, start))
+    if lay.delimiter != delim or any(j >= len(lay.columns) or lay.columns[j].label != labels[j] for j in idx):
+        j, given = hits[0]
+        raise DataError(f"{path}: {_common.drop_option(given)}: without column {j + 1} ('{labels[j]}') the rows do "
+                        "not read as the file's columns. Export the recording without the column.")
+    given = dict(hits)
+    lay.dropped = tuple(idx)
+    lay.drop_given = tuple(given[j] for j in idx)
+    return lay
+
+
+def _drop_by_names_row(lines: list[str], drop: tuple, near: bool = False):
+    """``(delimiter, hits, first line to blank, labels)`` from the first row that names every column ``drop``
+    names and stands above a block of numbers as wide as it once their cells are blanked; None where none does.
+
+    ``hits`` as :func:`pipeline.io._common.resolve_drop` gives them (indices among the row's fields). With
+    ``near``, a name that no field of a row matches is taken for the closest one, if any (a misspelling).
+    """
+    for delim in ("\t", ";", ",", _WS):
+        for i, line in enumerate(lines[:DROP_SCAN_LINES]):
+            fields = _split(line, delim)
+            if len(fields) < 2:
+                continue
+            columns = [Column.from_label(f or f"column {j + 1}") for j, f in enumerate(fields)]
+            wanted = list(drop)
+            if near:
+                for k, given in enumerate(wanted):
+                    close = (None if _common.match_column(columns, given, [None] * len(columns))
+                             else _common._close_labels(columns, given))
+                    wanted[k] = close[0][1:-1] if close else given
+            try:
+                hits = _common.resolve_drop("", columns, wanted, [None] * len(columns))
+            except ChannelError:
+                continue
+            found = _find_data(_blank_fields(lines, delim, sorted({j for j, _ in hits}), i + 1))
+            width = len(fields) - (1 if fields[-1] == "" and delim != _WS else 0)
+            if found is not None and found[0] > i and found[1] == delim and found[3] in (len(fields), width):
+                return delim, hits, i + 1, [c.label for c in columns]
+    return None
+
+
+def _blank_fields(lines: list[str], delim: str, idx: list[int], start: int) -> list[str]:
+    """``lines`` with the cells of fields ``idx`` (0-based) replaced from line ``start`` (0-based) on.
+
+    A row whose other cells are numbers (or empty) gets ``0`` there, and the fields are added where
+    only they are missing at its end; any other row (a units row) gets nothing (``-`` between
+    whitespace, where an empty field would vanish). Lines of fewer than two fields are kept.
+    """
+    out = list(lines[:start])
+    last = max(idx)
+    ws = delim == _WS
+    for line in lines[start:]:
+        parts = line.split() if ws else line.split(delim)
+        if len(parts) < 2:
+            out.append(line)
+            continue
+        present = [f for f in (p.strip().strip('"').strip() for j, p in enumerate(parts) if j not in idx) if f]
+        numeric = bool(present) and all(_is_number(f, ".") or _is_number(f, ",") for f in present)
+        if len(parts) <= last:
+            if not numeric or any(j not in idx for j in range(len(parts), last + 1)):
+                out.append(line)
+                continue
+            parts += [""] * (last + 1 - len(parts))
+        for j in idx:
+            parts[j] = "0" if numeric else ("-" if ws else "")
+        out.append((" " if ws else delim).join(parts))
+    return out
+
+
 #: a clock time (``15:44:00.000012``) or a calendar date with one (``2026-12-13 15:44:00``, ``13.12.2026 15:44``)
 _CLOCK_TIME = re.compile(r"^(?:\d{4}-\d{2}-\d{2}[ T]|\d{1,2}[./]\d{1,2}[./]\d{2,4}[ T])?"   # a date, then
                          r"\d{1,2}:\d{2}(?::\d{2})?(?:[.,]\d+)?$")      # hh:mm, hh:mm:ss or mm:ss, a fraction
@@ -857,13 +1021,15 @@ def _names_above(lines: list[str], i: int, delim: str, width: int) -> list[str] 
     return rows[0] if rows and len(rows[0]) == width else None
 
 
-def sniff(path) -> bool:
+def sniff(path, drop=()) -> bool:
     """A text export with a header block before the data (key/value lines or BEGIN...END).
 
     Parameters
     ----------
     path : str or Path
         The file to probe.
+    drop : iterable of str, optional
+        Columns left out (:func:`analyse`): a file that reads only without them.
 
     Returns
     -------
@@ -871,7 +1037,7 @@ def sniff(path) -> bool:
         False also for a UFF file, a file in no text layout, or one that cannot be read.
     """
     try:
-        return not _is_uff(path) and analyse(path).has_header_block
+        return not _is_uff(path) and analyse(path, drop).has_header_block
     except (FormatError, OSError, ValueError):
         return False
 
@@ -1054,6 +1220,9 @@ def _footer_like(fields, decimal: str) -> bool:
 def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[float]:
     out = []
     for j, f in enumerate(fields):
+        if j in lay.dropped:             # left out with --drop: whatever it holds
+            out.append(0.0)
+            continue
         label = columns[j].label
         if f == "":
             raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): empty cell. "
@@ -1144,9 +1313,10 @@ def _blank_runs(buf, size: int, n_rows: int, delimiter: str):
     return after[after < n_rows], ends_blank
 
 
-def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | None = None):
+def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | None = None, select=None):
     """``(rows, byte_offset, after_blank)`` for the rest of binary stream ``fh``, in pieces of about
-    ``size`` bytes.
+    ``size`` bytes; ``select`` (``(n_fields, kept)``), the fields kept of rows of ``n_fields`` (a piece of
+    another width yields a ValueError, as a piece that fails to parse).
 
     Each piece ends at a line end; ``rows`` is its data as a float array (pandas' C parser, columns
     contiguous), ``byte_offset`` where the piece starts in the stream, ``after_blank`` the rows that
@@ -1183,7 +1353,12 @@ def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | 
             :func:`_blank_runs` (``(None, False)`` without ``delimiter``).
         """
         try:
-            values = pd.read_csv(_View(piece), **read_kw).to_numpy(dtype=np.float64)
+            frame = pd.read_csv(_View(piece), **read_kw)
+            if select is not None:
+                if frame.shape[1] != select[0]:
+                    return ValueError("field count"), (None, False)
+                frame = frame.iloc[:, select[1]]
+            values = frame.to_numpy(dtype=np.float64)
         except pd.errors.EmptyDataError:
             return None, (None, False)
         except (ValueError, pd.errors.ParserError) as exc:
@@ -1265,6 +1440,8 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
         if len(fields) > lay.n_fields and padded is None:
             padded = (lineno, len(fields))
         fields = fields[:lay.n_fields]
+        if lay.dropped and len(fields) > 1 and all(j in lay.dropped for j in range(len(fields), lay.n_fields)):
+            fields = fields + [""] * (lay.n_fields - len(fields))      # only fields left out with --drop missing
         if len(fields) < lay.n_fields:
             pending = (row, lineno, fields)
             break
@@ -1310,7 +1487,7 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
             raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{columns[j].label}'): empty cell "
                             f"(the row has {len(fields)} of {lay.n_fields} fields, {missing} missing). "
                             "Repair the export.")
-        j = next((j for j, f in enumerate(fields) if f == ""), None)
+        j = next((j for j, f in enumerate(fields) if f == "" and j not in lay.dropped), None)
         if j is not None and more is not None:
             # a marker or status column, empty in most rows: "Repair the export (or remove the row)" was
             # no advice for it (session 20's verification review)
@@ -1376,7 +1553,7 @@ def _declared_samples(header: dict):
     return None
 
 
-def open_source(path, *, format_name: str = NAME, **options) -> Source:
+def open_source(path, *, format_name: str = NAME, drop=None, **options) -> Source:
     """Describe a text export as a :class:`~pipeline.io._common.Source` (data streamed in blocks).
 
     Parameters
@@ -1385,6 +1562,10 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
         The text export, plain or compressed.
     format_name : str, default "testlab-text"
         Registry name recorded in the Source (``"csv"`` for :mod:`pipeline.io.csv_plain`).
+    drop : iterable of str, optional
+        Columns to leave out, by label or name (``"Marker"``) or number among the data columns
+        (``"#5"``), the time column too: they are parsed as text that nothing reads, so that words,
+        empty cells or clock times there refuse nothing (:func:`analyse`); listed in ``Source.dropped``.
     **options
         Accepted and ignored (the reader options are applied by
         :func:`~pipeline.io._common.read_source`).
@@ -1400,18 +1581,33 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
     ------
     FormatError
         Not a text export (:func:`analyse`).
+    ChannelError
+        A ``drop`` that names no column or several, or every data column.
     DataError, UnitError
         A names or units row that does not match the data, or a time column with an unknown unit;
         a bad cell or row when the blocks are read.
     """
-    lay = analyse(path)
+    lay = analyse(path, drop or ())
     if lay.problem is not None:
         raise type(lay.problem)(str(lay.problem))   # (a fresh one: the layout is cached)
     path = Path(path)
     all_cols = lay.columns
-    ti = lay.time_index
-    data_idx = [j for j in range(lay.n_fields) if j != ti]
+    ti = lay.time_index if lay.time_index not in lay.dropped else None
+    used = [j for j in range(lay.n_fields) if j not in lay.dropped]      # the fields parsed as numbers
+    data_idx = [j for j in used if j != ti]
+    if not data_idx:
+        raise ChannelError(f"--drop leaves none of the channels of {path} "
+                           f"({', '.join(repr(all_cols[j].label) for j in range(lay.n_fields) if j != ti)}): leave "
+                           "one or more of them in.")
     columns = [all_cols[j] for j in data_idx]
+    t_pos = used.index(ti) if ti is not None else None       # positions among the parsed fields
+    data_pos = [used.index(j) for j in data_idx]
+    numbers = _data_numbers(lay)
+    dropped = None
+    if drop:
+        dropped = [{"source_name": all_cols[j].label, "given": given, "column": numbers[j], "file_column": j + 1}
+                   | ({"time_column": True} if j == lay.time_index else {})
+                   for j, given in zip(lay.dropped, lay.drop_given)]
     lines = _Lines(lay)
     block_starts: list = []            # (first row, byte offset) of each block parsed, for blank_before
 
@@ -1421,33 +1617,41 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                        na_values=NAN_TOKENS, skip_blank_lines=True, encoding="latin-1", index_col=False)
         if lay.trailing_delimiter:
             read_kw["usecols"] = list(range(lay.n_fields))
+        select = None
+        if lay.dropped:
+            # read as text and not kept: not usecols, with which a row of extra fields passed without a word
+            read_kw["dtype"] = {j: object if j in lay.dropped else np.float64 for j in range(lay.n_fields)}
+            select = (lay.n_fields, used)
         n_done = 0
         truncated = None
         block_starts.clear()
         # columns as a slice where they are consecutive: the block's columns stay views (no copy)
-        if ti is None:
+        if data_pos == list(range(len(used))):
             keep = slice(None)
-        elif data_idx == list(range(data_idx[0], data_idx[-1] + 1)):
-            keep = slice(data_idx[0], data_idx[-1] + 1)
+        elif data_pos == list(range(data_pos[0], data_pos[-1] + 1)):
+            keep = slice(data_pos[0], data_pos[-1] + 1)
         else:
-            keep = data_idx
+            keep = data_pos
         with _open(lay) as fh:
             for _ in range(lay.data_start):
                 fh.readline()
             # blank lines are looked for in every block only without a time column (~5 % of the parse);
             # with one, only where a time step of 1.5-2 intervals asks (Source.blank_before)
-            for chunk, at, after_blank in _parsed_blocks(fh, read_kw, delimiter=lay.delimiter if ti is None else None):
+            for chunk, at, after_blank in _parsed_blocks(fh, read_kw, delimiter=lay.delimiter if ti is None else None,
+                                                         select=select):
                 block_starts.append((n_done, at))
-                if isinstance(chunk, Exception):
-                    values, truncated = _diagnose(lay, n_done, all_cols, chunk, at)
+                if isinstance(chunk, Exception) or chunk.shape[1] != len(used):
+                    values, truncated = _diagnose(lay, n_done, all_cols,
+                                                  chunk if isinstance(chunk, Exception) else ValueError("field count"),
+                                                  at)
+                    if lay.dropped:
+                        values = values[:, used]
                 else:
                     values = chunk
-                    if values.shape[1] != lay.n_fields:
-                        values, truncated = _diagnose(lay, n_done, all_cols, ValueError("field count"), at)
                 if values.shape[0]:
                     t = None
-                    if ti is not None:
-                        t = values[:, ti] * lay.time_scale if lay.time_scale != 1.0 else values[:, ti]
+                    if t_pos is not None:
+                        t = values[:, t_pos] * lay.time_scale if lay.time_scale != 1.0 else values[:, t_pos]
                     if after_blank is not None and values is not chunk:
                         after_blank = after_blank[after_blank < values.shape[0]]
                     yield Block(values[:, keep], t, after_blank if after_blank is not None and after_blank.size
@@ -1506,7 +1710,8 @@ def open_source(path, *, format_name: str = NAME, **options) -> Source:
                     + (f" (column 1, taken for time: the header's CHANNELNAME names {lay.n_fields - 1} channels for "
                        f"{lay.n_fields} columns)" if ti is not None and lay.time_from_block else ""),
                     time_inferred=ti is not None and lay.time_from_block,
-                    bad_rates=list(lay.bad_rates), time_unitless=ti is not None and not all_cols[ti].unit)
+                    bad_rates=list(lay.bad_rates), time_unitless=ti is not None and not all_cols[ti].unit,
+                    dropped=dropped, column_numbers=[numbers[j] for j in data_idx] if lay.dropped else None)
     return source
 
 
@@ -1531,4 +1736,4 @@ def read(path, **options):
     FormatError, DataError, ChannelError, UnitError
         See :func:`open_source` and :func:`pipeline.io._common.process`.
     """
-    return _common.read_source(open_source(path), **options)
+    return _common.read_source(open_source(path, drop=options.get("drop")), **options)

@@ -1,0 +1,194 @@
+"""``--drop COLUMN`` (ingest, info) and ``drop=`` (pipeline.read, pipeline.ingest.ingest): a source column left out.
+
+A marker, status or comment column (empty cells, words) beside the samples refused the whole text export;
+the test engineer had to export the recording again without it (session 21).
+"""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from pipeline import read
+from pipeline.errors import ArgumentError, ChannelError, DataError
+from pipeline.ingest import ingest
+
+from io_samples import make_recording, one_line_error, run, write_sample
+
+FS = 204800
+HEADER = ["Project\tRig A", f"Sampling frequency\t{FS} Hz"]
+
+
+def export(path, extra=None, at=4, name="Marker", unit="-", time=None, n=300):
+    """A Testlab-style text export: header, names row, units row, Time and P1-P4 (bar), and an ``extra`` column
+    (``extra(i)`` -> its cell in row ``i``) inserted at field ``at`` (0-based); ``time(i)`` the time cells."""
+    names, units = ["Time", "P1", "P2", "P3", "P4"], ["s", "bar", "bar", "bar", "bar"]
+    rows = [[time(i) if time else f"{i / FS:.10g}", f"{100 + i % 7}.25", f"{50 + i % 5}.5", f"{20 + i % 3}",
+             f"{30 + i % 4}.125"] for i in range(n)]
+    if extra is not None:
+        names.insert(at, name)
+        units.insert(at, unit)
+        for i, r in enumerate(rows):
+            r.insert(at, extra(i))
+    path.write_text("\n".join(HEADER + ["\t".join(names), "\t".join(units)] + ["\t".join(r) for r in rows]) + "\n")
+    return path
+
+
+def half_marked(i):
+    return "1" if i % 2 else ""
+
+
+def channels(path):
+    with h5py.File(path, "r") as h5:
+        return {k: h5["channels"][k][()] for k in h5["channels"]}, json.loads(h5.attrs["metadata"])
+
+
+def test_a_half_filled_marker_column_is_left_out_and_the_pressures_are_bit_identical(tmp_path):
+    src = export(tmp_path / "run.txt", half_marked, at=5)
+    refused = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert "line 5, column 6 ('Marker'): empty cell" in refused
+    result = run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "Marker")
+    assert result.exit_code == 0, result.output
+    assert "left out (--drop): 'Marker'" in result.output
+    assert run("ingest", export(tmp_path / "plain.txt"), "-o", tmp_path / "plain.h5").exit_code == 0
+    got, meta = channels(tmp_path / "o.h5")
+    want, _ = channels(tmp_path / "plain.h5")
+    assert sorted(got) == ["P1", "P2", "P3", "P4"]
+    for name in want:
+        assert got[name].tobytes() == want[name].tobytes(), name
+    assert meta["sample_rate_hz"] == FS
+
+
+def test_the_drop_is_recorded_in_the_metadata_and_history(tmp_path):
+    src = export(tmp_path / "run.txt", half_marked, at=3)
+    rec = ingest(src, tmp_path / "o.h5", drop=("marker",))
+    rec.close()
+    _, meta = channels(tmp_path / "o.h5")
+    prov = meta["provenance"]
+    assert prov["dropped_columns"] == [{"source_name": "Marker", "given": "marker", "column": 3, "file_column": 4}]
+    assert prov["options"]["drop"] == ["marker"]
+    assert meta["history"][-1]["function"] == "ingest" and meta["history"][-1]["options"]["drop"] == ["marker"]
+    assert [c["name"] for c in meta["channels"]] == ["P1", "P2", "P3", "P4"]
+
+
+def test_a_column_is_dropped_by_its_number_among_the_data_columns(tmp_path):
+    src = export(tmp_path / "run.txt", half_marked, at=3)          # data columns: P1 P2 Marker P3 P4
+    result = run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "#3")
+    assert result.exit_code == 0, result.output
+    got, meta = channels(tmp_path / "o.h5")
+    assert sorted(got) == ["P1", "P2", "P3", "P4"] and meta["provenance"]["dropped_columns"][0]["given"] == "#3"
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "p.h5", "--drop", "#9"))
+    assert line == (f"drillproc: error: --drop '#9': {src} has 5 data columns (the time column not counted), so #N "
+                    "runs from #1 to #5; columns there: 'Time', 'P1', 'P2', 'Marker', 'P3', 'P4'.")
+    # a column left out keeps the numbers of the others: --channel P3=#4 still names 'P3'
+    with read(src, drop=["#3"], channel_map={"P3": "#4"}) as rec:
+        assert rec.provenance["mapped_by"]["P3"] == "--channel" and rec.info["P3"].source_name == "P3"
+
+
+def test_an_unknown_column_is_refused_with_the_close_names(tmp_path):
+    src = export(tmp_path / "run.txt", half_marked)
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "Makrer"))
+    assert line == (f"drillproc: error: --drop 'Makrer': no column 'Makrer' in {src}; did you mean 'Marker'? Columns "
+                    "there: 'Time', 'P1', 'P2', 'P3', 'Marker', 'P4'.")
+    assert not (tmp_path / "o.h5").exists()
+    with pytest.raises(ChannelError, match=r"--drop 'Flow': no column 'Flow' in .*run\.txt\. Columns there: 'Time'"):
+        read(src, drop=["Flow"])
+
+
+def test_a_chamber_pressure_or_a_required_channel_is_not_dropped(tmp_path):
+    src = export(tmp_path / "run.txt", half_marked)
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "Marker", "--drop", "P2"))
+    assert line == (f"drillproc: error: --drop 'P2': column 'P2' of {src} is P2 (the piston rear chamber pressure) by "
+                    "its name, which drillproc analyses: a chamber pressure is not left out. If another column holds "
+                    "P2, map that one with --channel P2=<source name>, and 'P2' may be dropped.")
+    assert not (tmp_path / "o.h5").exists()
+    flow = export(tmp_path / "flow.txt", lambda i: f"{12 + i % 3}", name="Flow", unit="l/min")
+    line = one_line_error(run("ingest", flow, "-o", tmp_path / "o.h5", "--drop", "flow", "--require", "P1,Flow"))
+    assert "--drop 'flow': column 'Flow' of" in line and "is channel 'Flow', which --require names" in line
+    line = one_line_error(run("ingest", flow, "-o", tmp_path / "o.h5", "--drop", "Flow", "--channel", "P1=Flow"))
+    assert "--channel P1=Flow names column 'Flow' of" in line and "which --drop 'Flow' leaves out" in line
+    assert not (tmp_path / "o.h5").exists()
+
+
+def test_a_column_of_words_or_clock_times_is_skipped_as_the_file_is_read(tmp_path):
+    status = export(tmp_path / "status.txt", lambda i: "OK", at=3, name="Status")
+    line = one_line_error(run("ingest", status, "-o", tmp_path / "o.h5"))
+    assert "column 4 ('Status') holds no number" in line
+    comment = export(tmp_path / "comment.txt", lambda i: "hit drill" if i % 40 == 7 else "", name="Comment")
+    clock = export(tmp_path / "clock.txt", time=lambda i: f"15:44:00.{i:06d}")
+    line = one_line_error(run("ingest", clock, "-o", tmp_path / "o.h5"))
+    assert "'15:44:00.000000' is a clock time" in line
+    want, _ = (run("ingest", export(tmp_path / "plain.txt"), "-o", tmp_path / "plain.h5"),
+               channels(tmp_path / "plain.h5"))[1]
+    for src, column in ((status, "Status"), (comment, "Comment"), (clock, "Time")):
+        result = run("ingest", src, "-o", tmp_path / f"{column}.h5", "--drop", column)
+        assert result.exit_code == 0, result.output
+        got, meta = channels(tmp_path / f"{column}.h5")
+        assert all(got[k].tobytes() == want[k].tobytes() for k in want), column
+    # the time column left out: the header's rate times the samples, and the metadata says so
+    assert meta["sample_rate_hz"] == FS and meta["provenance"]["dropped_columns"][0]["time_column"] is True
+    assert "first_sample_time_s" not in meta["provenance"]
+
+
+def test_a_dropped_time_column_leaves_the_rate_to_the_header_or_fs(tmp_path):
+    src = tmp_path / "run.csv"
+    src.write_text("Time [s],P1 [bar],P2 [bar]\n" + "".join(f"{i / FS:.10g},{100 + i % 7},{50 + i % 5}\n"
+                                                            for i in range(50)))
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "time [s]"))
+    assert line == (f"drillproc: error: {src}: no sample rate found (no rate in the header or attributes, and the "
+                    "time column 'Time [s]' is left out with --drop 'time [s]'). Give it with --fs, e.g. --fs 204800.")
+    result = run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "Time", "--fs", FS)
+    assert result.exit_code == 0, result.output
+    assert "samples missing from the export cannot be found" in result.output
+
+
+def test_info_previews_the_drop(tmp_path):
+    src = export(tmp_path / "run.txt", half_marked)
+    assert "column 5 ('Marker'): empty cell" in one_line_error(run("info", src))
+    result = run("info", src, "--drop", "Marker")
+    assert result.exit_code == 0, result.output
+    assert "  left out: 'Marker' (#4, --drop 'Marker')" in result.output
+    assert "  P4       [Pa]" in result.output and "Marker " not in result.output.replace("'Marker'", "")
+
+
+def test_other_formats_drop_a_channel_by_name(tmp_path):
+    rec = make_recording(n=600)
+    for fmt in ("hdf5-export", "uff", "mat", "drillproc-h5"):
+        folder = tmp_path / fmt
+        folder.mkdir()
+        path = write_sample(fmt, rec, folder)
+        out = folder / "o.h5"
+        result = run("ingest", path, "-o", out, "--drop", "flow")
+        assert result.exit_code == 0, (fmt, result.output)
+        got, meta = channels(out)
+        assert sorted(got) == ["P1", "P2", "P3", "P4"], fmt
+        assert meta["provenance"]["dropped_columns"] == [{"source_name": "flow", "given": "flow", "column": 5}]
+        np.testing.assert_allclose(got["P2"], rec["P2"], rtol=1e-6)
+        line = one_line_error(run("ingest", path, "-o", folder / "p.h5", "--drop", "flwo"))
+        assert "--drop 'flwo': no column 'flwo' in" in line and "did you mean 'flow'?" in line
+    with pytest.raises(ArgumentError, match=r"is a drillproc recording, read as stored: drop apply to exports only"):
+        read(tmp_path / "drillproc-h5" / "sample.h5", drop=["flow"])
+
+
+def test_drop_must_be_a_list_of_names(tmp_path):
+    src = export(tmp_path / "run.txt", half_marked)
+    with pytest.raises(ArgumentError, match=r"drop must be a list of column names \(or '#N'\), e\.g\. \['Marker'\], "
+                                            r"not 'Marker'"):
+        read(src, drop="Marker")
+    with read(src, drop=["Marker"]) as rec:
+        assert rec.channel_names == ["P1", "P2", "P3", "P4"]
+        assert rec.provenance["dropped_columns"][0]["source_name"] == "Marker"
+    with pytest.raises(DataError, match=r"column 5 \('Marker'\): empty cell"):
+        read(src)
+
+
+def test_a_row_of_extra_fields_is_still_refused_beside_a_dropped_column(tmp_path):
+    """The dropped column is parsed as text, not left out with pandas' usecols, with which a row of one field
+    more (a shifted row) passed without a word."""
+    src = export(tmp_path / "run.txt", half_marked)
+    lines = src.read_text().splitlines()
+    lines[100] += "\t7"
+    src.write_text("\n".join(lines) + "\n")
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "Marker"))
+    assert line == f"drillproc: error: {src}: line 101 has 7 fields, expected 6 (like line 5). Repair the export."
