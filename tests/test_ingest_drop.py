@@ -48,6 +48,7 @@ def test_a_half_filled_marker_column_is_left_out_and_the_pressures_are_bit_ident
     src = export(tmp_path / "run.txt", half_marked, at=5)
     refused = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
     assert "line 5, column 6 ('Marker'): empty cell" in refused
+    assert "leave it out with --drop 'Marker' (or export the recording without it)." in refused
     result = run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "Marker")
     assert result.exit_code == 0, result.output
     assert "left out (--drop): 'Marker'" in result.output
@@ -114,11 +115,11 @@ def test_a_chamber_pressure_or_a_required_channel_is_not_dropped(tmp_path):
 def test_a_column_of_words_or_clock_times_is_skipped_as_the_file_is_read(tmp_path):
     status = export(tmp_path / "status.txt", lambda i: "OK", at=3, name="Status")
     line = one_line_error(run("ingest", status, "-o", tmp_path / "o.h5"))
-    assert "column 4 ('Status') holds no number" in line
+    assert "column 4 ('Status') holds no number" in line and "leave it out with --drop 'Status'" in line
     comment = export(tmp_path / "comment.txt", lambda i: "hit drill" if i % 40 == 7 else "", name="Comment")
     clock = export(tmp_path / "clock.txt", time=lambda i: f"15:44:00.{i:06d}")
     line = one_line_error(run("ingest", clock, "-o", tmp_path / "o.h5"))
-    assert "'15:44:00.000000' is a clock time" in line
+    assert "'15:44:00.000000' is a clock time" in line and "leave the column out with --drop 'Time'" in line
     want, _ = (run("ingest", export(tmp_path / "plain.txt"), "-o", tmp_path / "plain.h5"),
                channels(tmp_path / "plain.h5"))[1]
     for src, column in ((status, "Status"), (comment, "Comment"), (clock, "Time")):
@@ -145,7 +146,7 @@ def test_a_dropped_time_column_leaves_the_rate_to_the_header_or_fs(tmp_path):
 
 def test_info_previews_the_drop(tmp_path):
     src = export(tmp_path / "run.txt", half_marked)
-    assert "column 5 ('Marker'): empty cell" in one_line_error(run("info", src))
+    assert "--drop 'Marker'" in one_line_error(run("info", src))
     result = run("info", src, "--drop", "Marker")
     assert result.exit_code == 0, result.output
     assert "  left out: 'Marker' (#4, --drop 'Marker')" in result.output

@@ -239,7 +239,8 @@ def test_an_absolute_time_column_under_a_units_row_is_named_by_its_name(tmp_path
         line = one_line_error(run(*command))
         assert line == (f"drillproc: error: '{src}': line 4, column 1 ('Time'): '00:00.000000' is a clock time, and "
                         "drillproc needs the time axis in seconds from the start of the run. Export relative time in "
-                        "seconds, or leave the time column out and give the rate with --fs."), line
+                        "seconds, or leave the column out with --drop 'Time' (the rate then comes from the header, or "
+                        "give it with --fs)."), line
     assert not (tmp_path / "o.h5").exists() and src.read_bytes() == before
     src.write_text(head + "".join(f"{i / 204800:.10g}\t10,037.5\t5,000.25\n" for i in range(40)), encoding="utf-8")
     assert "line 4, column 2 ('P1'): '10,037.5' is written with thousands marks" in one_line_error(run("info", src))

@@ -1144,9 +1144,10 @@ def test_a_column_without_numbers_is_named(tmp_path):
 @pytest.mark.parametrize("marked, line, said", [
     ({0}, 5, "empty cell, and the column is empty in 200 of the 200 rows from there: a marker or status column"),
     # (was "empty cell. Repair the export (or remove the row)": session 21)
+    # (and offers --drop, which leaves it out: session 21)
     (set(range(1, 300, 2)), 4, "empty cell, and the column is empty in 100 of the 200 rows from there: a marker or "
-                               "status column, not samples. drillproc reads columns of numbers only: export the "
-                               "recording without it."),
+                               "status column, not samples. drillproc reads columns of numbers only: leave it out "
+                               "with --drop 'Marker' (or export the recording without it)."),
 ])
 def test_a_sparse_marker_column_loses_no_header_row(tmp_path, marked, line, said):
     """A 'Marker' value in the first data row only (or in every other row) made a later row the start of
@@ -1178,8 +1179,8 @@ def test_a_partly_filled_marker_column_is_named_as_one(tmp_path, name, empty, sa
 
     message = rf"k\.txt: line 11, column 4 \('{{}}'\): empty cell"
     with pytest.raises(DataError, match=message.format(re.escape(name)) + rf", and the column is .*{re.escape(said)}, "
-                                        r"not samples\. drillproc reads columns of numbers only: export the recording "
-                                        r"without it\.$"):
+                                        r"not samples\. drillproc reads columns of numbers only: leave it out with "
+                                        rf"--drop '{re.escape(name)}' \(or export the recording without it\)\.$"):
         read(export(name, empty))
     for column, pressure, cells in (("P3", True, empty), ("Pump [bar]", True, empty), ("Flow", False, {7, 150})):
         with pytest.raises(DataError, match=message.format(re.escape(column)) + r"\. Repair the export \(or remove "
@@ -1200,3 +1201,4 @@ def test_a_begin_block_naming_one_channel_fewer_than_the_columns_without_times(t
     # with a real time column first, the same header reads
     rows = rows[:5] + [f"{i / 1000:.6f}\t{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
     assert read(write(tmp_path / "t.txt", rows)).n_samples == 300
+

@@ -145,7 +145,8 @@ def _numberless_column(lines: list[str], start: int, delim: str, names: list[str
     Returns
     -------
     str or None
-        ``"column 4 ('Status') holds no number in the first 200 data rows (e.g. 'OK' at line 7)"``, or None.
+        ``"column 4 ('Status') holds no number in the first 200 data rows (e.g. 'OK' at line 7)"``, then what to
+        do (:func:`_numbers_only`); or None.
     """
     rows = [(i, _split(lines[i], delim)) for i in range(start, min(len(lines), start + NUMBERLESS_ROWS))
             if lines[i].strip()]
@@ -165,10 +166,21 @@ def _numberless_column(lines: list[str], start: int, delim: str, names: list[str
         if j in numeric or 2 * sum(j < len(f) for _, f in rows) < len(rows):
             continue                   # (a column the rows do not have is an extra name, not this)
         cell = next(((i, f[j]) for i, f in rows if j < len(f) and f[j].strip()), None)
-        label = f" ('{names[j]}')" if names is not None and j < len(names) and names[j] else ""
+        name = names[j] if names is not None and j < len(names) and names[j] else None
+        label = f" ('{name}')" if name else ""
         example = f" (e.g. '{cell[1][:20]}' at line {cell[0] + 1})" if cell else " (empty there)"
-        return f"column {j + 1}{label} holds no number in the first {len(rows)} data rows{example}"
+        return (f"column {j + 1}{label} holds no number in the first {len(rows)} data rows{example}. "
+                f"{_numbers_only(name)}")
     return None
+
+
+def _numbers_only(label: str | None) -> str:
+    """What to do with a column that is not samples: leave it out with ``--drop`` where it has a name to give (and
+    is none of P1-P4 by its name, which --drop does not leave out)."""
+    if label and _common.auto_target(Column.from_label(label).name) is None:
+        return (f"drillproc reads columns of numbers only: leave it out with {_common.drop_option(label)} (or export "
+                "the recording without it).")
+    return "drillproc reads columns of numbers only: export the recording without it."
 
 
 def _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fit):
@@ -222,8 +234,7 @@ def _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fi
         if column is not None:
             # a 'Marker' column, empty in most rows: was only "... must have one field per data column"
             return DataError(f"{path}: the {what} (line {row + 1}{note}) has {len(fields)} fields{also} but the "
-                             f"data rows have {n_cols} (like {data_line}): {column}. drillproc reads columns of "
-                             "numbers only: export the recording without it.")
+                             f"data rows have {n_cols} (like {data_line}): {column}")
         return DataError(f"{path}: the {what} (line {row + 1}{note}) has {len(fields)} fields{also} but the data "
                          f"rows have {n_cols} (like {data_line}); it must have one field per data column. Repair "
                          "the export.")
@@ -967,9 +978,12 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
                              or any(n.match(f) for n in _NUM.values())) for f in fields) >= 2
             for j, cell in enumerate(fields):
                 if _CLOCK_TIME.match(cell):
+                    names = _names_above(lines, i, delim, len(fields))
+                    leave = (f"leave the column out with {_common.drop_option(names[j])} (the rate then comes from "
+                             "the header, or give it with --fs)" if names and names[j]
+                             else "leave the time column out and give the rate with --fs")
                     why = (f"'{cell}' is a clock time, and drillproc needs the time axis in seconds from the start "
-                           "of the run. Export relative time in seconds, or leave the time column out and give "
-                           "the rate with --fs.")
+                           f"of the run. Export relative time in seconds, or {leave}.")
                 elif any(g.match(cell) and (cell.count(",") + cell.count(".") > 1 or any(
                         _NUM[dec].match(f) and ("," if dec == "." else ".") not in f and dec in f
                         for f in fields[:j] + fields[j + 1:])) for dec, g in _GROUPED.items()):
@@ -993,7 +1007,7 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
             above = above[1:]                                  # a units row under the names row
         column = _numberless_column(lines, start, delim, above[0] if above else None)
         if column is not None:
-            return f"'{path}': {column}. drillproc reads columns of numbers only: export the recording without it."
+            return f"'{path}': {column}"
     text = [ln for ln in lines if ln.strip()]
     names = max((_split(text[-1], d) for d in ("\t", ";", ",")), key=len) if text else []
     if (whole and rows == 0 and 0 < len(text) <= 400 and len(names) >= 3
@@ -1217,6 +1231,28 @@ def _footer_like(fields, decimal: str) -> bool:
     return _text_only(fields, decimal) or _labelled(fields, decimal)
 
 
+def _samples_column(lay: TextLayout, columns: list, j: int) -> bool:
+    """Column ``j`` holds samples drillproc needs: the time column, P1-P4 by name, or a column in a pressure unit."""
+    return (j == lay.time_index or _common.auto_target(columns[j].name) is not None
+            or is_pressure_unit(columns[j].unit))
+
+
+def _drop_advice(lay: TextLayout, columns: list, j: int) -> str:
+    """``--drop 'Marker'`` for column ``j`` (0-based, among all fields), by its number where its label is shared."""
+    label = columns[j].label
+    number = _data_numbers(lay)[j]
+    if number is not None and sum(c.label.strip().lower() == label.strip().lower() for c in columns) > 1:
+        return f"--drop '#{number}'"
+    return _common.drop_option(label)
+
+
+def _leave_out(lay: TextLayout, columns: list, j: int) -> str:
+    """What to do with column ``j``, which holds no samples: leave it out with --drop (P1-P4 by name cannot be)."""
+    if _common.auto_target(columns[j].name) is not None:
+        return "export the recording without it"
+    return f"leave it out with {_drop_advice(lay, columns, j)} (or export the recording without it)"
+
+
 def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[float]:
     out = []
     for j, f in enumerate(fields):
@@ -1228,7 +1264,10 @@ def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[floa
             raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): empty cell. "
                             "Repair the export (or remove the row).")
         if not _is_number(f, lay.decimal):
-            what = _broken_number(f) or "not a number. Repair the export"     # a D exponent further down too
+            what = _broken_number(f) or (
+                "not a number. Repair the export" if _samples_column(lay, columns, j) else
+                # a word in a marker or comment column (session 21): it may be left out
+                f"not a number. Repair the export, or leave the column out with {_drop_advice(lay, columns, j)}")
             raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): '{f[:40]}' is {what}.")
         try:
             out.append(float(f.replace(",", ".")) if lay.decimal == "," else float(f))
@@ -1497,15 +1536,14 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
             # ... or half filled, or so named: not a pressure or the time column, empty in a quarter of the rows
             # or more, or named as markers ('Marker', 'Status', 'Event'), which were given the advice for a
             # damaged row (session 21)
-            samples = j == lay.time_index or _common.auto_target(columns[j].name) is not None or (
-                is_pressure_unit(columns[j].unit))
+            samples = _samples_column(lay, columns, j)
             often = 4 * empty >= len(seen)
             named = not samples and _marker_name(columns[j].name)
             if 2 * empty > len(seen) or (not samples and (often or named)):
                 why = f": {'' if often else 'by its name '}a marker or status column, not samples"
                 raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{columns[j].label}'): empty cell, and "
                                 f"the column is empty in {empty} of the {len(seen)} rows from there{why}. drillproc "
-                                "reads columns of numbers only: export the recording without it.")
+                                f"reads columns of numbers only: {_leave_out(lay, columns, j)}.")
         _parse_row(fields, lay, lineno, columns)  # raises with the line and column
         raise DataError(f"{lay.path}: line {lineno} cannot be parsed: {pandas_error}")
     # (a word, not a number cut inside its exponent such as '1.2e'; or a label with its value)
