@@ -1202,3 +1202,25 @@ def test_a_begin_block_naming_one_channel_fewer_than_the_columns_without_times(t
     rows = rows[:5] + [f"{i / 1000:.6f}\t{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
     assert read(write(tmp_path / "t.txt", rows)).n_samples == 300
 
+
+@pytest.mark.parametrize("last", [True, False])
+def test_a_word_in_the_first_data_row_of_a_marker_column_does_not_make_it_the_names_row(tmp_path, last):
+    """'x' in the first data row of a 'Marker' column made that row no numeric row: it was taken for the
+    names row, the real one for a header line, and the refusal named the column 'x' (session 21); as the
+    last column, the file read as 3 unnamed columns. The row is the first data row, and the word is named
+    in the column's name."""
+    def row(i):
+        cells = [f"{i / FS:.10g}", f"{100 + i % 7}", f"{50 + i % 5}"]
+        cells.insert(3 if last else 2, "x" if i % 3 == 0 else "")
+        return "\t".join(cells)
+
+    names = ["Time", "P1 [bar]", "P2 [bar]"]
+    names.insert(3 if last else 2, "Marker")
+    p = write(tmp_path / "m.txt", ["\t".join(names)] + [row(i) for i in range(300)])
+    column = 4 if last else 3
+    with pytest.raises(DataError, match=rf"m\.txt: line 2, column {column} \('Marker'\): 'x' is not a number\. "
+                                        r"Repair the export, or leave the column out with --drop 'Marker'\.$"):
+        read(p)
+    rec = read(p, drop=["Marker"])
+    assert rec.n_samples == 300 and rec.channel_names == ["P1", "P2"]
+    np.testing.assert_allclose(rec["P1"], (100 + np.arange(300) % 7) * 1e5)

@@ -445,6 +445,7 @@ def _find_data(lines: list[str]):
                       if len(following) < 3 or sum(alike(ln, k) for ln in following) * 2 >= len(following)), None)
             if n is None:
                 continue
+            i, n = _marked_rows_above(lines, i, delim, decimal, n)
             prev = next((lines[j] for j in range(i - 1, -1, -1) if lines[j].strip()), None)
             prev_match = prev is not None and len(_split(prev, delim)) in (n, n + 1)
             key = (i, not prev_match, -n, rank)
@@ -452,6 +453,40 @@ def _find_data(lines: list[str]):
                 best = (i, delim, decimal, n, key)
             break
     return None if best is None else best[:4]
+
+
+def _marked_rows_above(lines: list[str], i: int, delim: str, decimal: str, n: int) -> tuple[int, int]:
+    """``(first data line, fields)``: the first of the rows of numbers just above line ``i`` that have words in a
+    marker column, else ``(i, n)``.
+
+    A 'Marker' column with a word in the first data row ('x', 'start') made that row no numeric row, so the
+    data were taken to start below it and the row was taken for the names row: its numbers named the
+    channels, the real names row was filed as a header line and the advice named the column 'x' (session
+    21). A row whose every cell that is no number lies in a column that holds no number in most of the rows
+    below (a marker column), at least half of its cells numbers, is a data row; of ``n`` fields, or of one
+    more where that column is the last, which the rows below leave empty (their trailing empty field was
+    not counted in ``n``).
+    """
+    below = [_split(ln, delim) for ln in lines[i:i + 20] if ln.strip()]
+
+    def marker_column(j):
+        return 2 * sum(j >= len(f) or not _is_number(f[j], decimal) for f in below) >= len(below)
+
+    start = i
+    for k in range(i - 1, -1, -1):
+        if not lines[k].strip():
+            continue
+        fields = _split(lines[k], delim)
+        if len(fields) == n + 1 and fields[-1] == "" and delim != _WS:
+            fields = fields[:-1]
+        words = [j for j, f in enumerate(fields) if f != "" and not _is_number(f, decimal)]
+        numbers = sum(f != "" for f in fields) - len(words)
+        wider = len(fields) == n + 1 and words[-1:] == [n] and start == i
+        if ((len(fields) != n and not wider) or not words or 2 * numbers < len(fields)
+                or not all(marker_column(j) for j in words)):
+            break
+        start, n = k, len(fields)
+    return start, n
 
 
 def _parse_list(value: str) -> list[str]:
