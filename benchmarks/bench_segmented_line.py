@@ -19,7 +19,13 @@ sys.path.insert(0, str(ROOT))
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("counts", nargs="*", type=int, metavar="N", default=[1, 2, 4, 8, 16],
+    def segments(text):
+        n = int(text)
+        if n < 1:
+            raise argparse.ArgumentTypeError(f"{n}: a pipeline has at least 1 segment")
+        return n
+
+    ap.add_argument("counts", nargs="*", type=segments, metavar="N", default=[1, 2, 4, 8, 16],
                     help="segment counts to time (default 1 2 4 8 16; about 2 min in all here)")
     counts = ap.parse_args().counts
 

@@ -41,19 +41,33 @@ def _read_toml(path: Path) -> dict:
         raise ParameterError(f"Parameter file '{path}' is a directory; give a TOML file.") from None
 
 
-def _line_of(path: Path, name: str, *, table: bool = False) -> int | None:
+def _line_of(path: Path, name: str, *, table: bool = False, section: str | None = None) -> int | None:
     """The line of a TOML file that assigns ``name`` (``name = ...``, bare or quoted), or None.
 
     With ``table``, the line that opens table ``name`` (``[name]``, ``[name.sub]``), or else one that
-    assigns it (``name = {...}``, ``name.key = ...``).
+    assigns it (``name = {...}``, ``name.key = ...``). With ``section``, only an assignment inside
+    table ``[section]`` (``""``: before the first table), so that a name given in two tables is found
+    in the one meant.
     """
-    key = rf"""(?:{re.escape(name)}|"{re.escape(name)}"|'{re.escape(name)}')"""
+    def quoted(text):
+        return rf"""(?:{re.escape(text)}|"{re.escape(text)}"|'{re.escape(text)}')"""
+
+    key = quoted(name)
     pattern = re.compile(rf"^\s*(?:\[\s*{key}\s*[\].]|{key}\s*[.=])" if table else rf"^\s*{key}\s*=")
+    header = re.compile(r"^\s*\[")
+    inside = re.compile(rf"^\s*\[\s*{quoted(section)}\s*\]") if section else None
+    current = section == ""                       # (before the first table header)
     try:
         with open(path, encoding="utf-8") as fh:
-            return next((i for i, line in enumerate(fh, 1) if pattern.match(line)), None)
+            for i, line in enumerate(fh, 1):
+                if section is not None and header.match(line):
+                    current = bool(inside and inside.match(line))
+                    continue
+                if (section is None or current) and pattern.match(line):
+                    return i
     except (OSError, UnicodeDecodeError):
         return None
+    return None
 
 
 def _check_tables(doc: dict, path: Path, tables) -> None:
@@ -80,16 +94,28 @@ def _check_tables(doc: dict, path: Path, tables) -> None:
         raise ParameterError(f"Parameter file '{path}': unknown table [{section}]{where}. {hint}")
 
 
-def _flatten(doc: dict, path: Path) -> tuple[dict, dict]:
+def _flatten(doc: dict, path: Path, home: dict | None = None) -> tuple[dict, dict]:
+    """Values and their tables of a parameter file; ``home``: the shipped table of each name.
+
+    A name outside every table, or in two, is refused with its line and, where ``home`` knows the
+    name, the table it belongs in (both were refused without a line; session 21's verification).
+    """
     values, section_of = {}, {}
+    home = home or {}
     for section, table in doc.items():
         if not isinstance(table, dict):
-            raise ParameterError(f"Parameter file '{path}': '{section}' must be a [section] table "
-                                 "of NAME = value lines.")
+            line = _line_of(path, section, section="")
+            where = f" (line {line})" if line else ""
+            put = (f"put it under [{home[section]}]" if section in home else
+                   "parameters are NAME = value lines under a [table] such as [piston]")
+            raise ParameterError(f"Parameter file '{path}': '{section}'{where} is outside every table; {put}.")
         for name, value in table.items():
             if name in section_of and section_of[name] != section:
-                raise ParameterError(f"Parameter file '{path}': '{name}' appears in both "
-                                     f"[{section_of[name]}] and [{section}].")
+                line = _line_of(path, name, section=section)
+                where = f" (line {line})" if line else ""
+                belongs = f"; it belongs in [{home[name]}] only" if name in home else "; give it once"
+                raise ParameterError(f"Parameter file '{path}': '{name}'{where} appears in both "
+                                     f"[{section_of[name]}] and [{section}]{belongs}.")
             values[name] = value
             section_of[name] = section
     return values, section_of
@@ -503,7 +529,7 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
         path = Path(path)
         user_doc = _read_toml(path)
         _check_tables(user_doc, path, dict.fromkeys(section_of.values()))
-        user_values, user_sections = _flatten(user_doc, path)
+        user_values, user_sections = _flatten(user_doc, path, home=section_of)
         for name, value in user_values.items():
             if name not in values:
                 line = _line_of(path, name)

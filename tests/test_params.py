@@ -163,6 +163,21 @@ def test_an_unknown_table_is_named_with_its_line_and_closest_table(tmp_path, tex
         load_params(f)
 
 
+@pytest.mark.parametrize("text, message", [
+    # a name outside every table, or in two, was refused without a line (session 21's verification)
+    ("# drill\nm_p = 8.0\n", r"'m_p' \(line 2\) is outside every table; put it under \[piston\]\.$"),
+    ('title = "rig 3"\n[piston]\nm_p = 8.0\n',
+     r"'title' \(line 1\) is outside every table; parameters are NAME = value lines under a \[table\]"),
+    ("[piston]\nm_p = 8.0\n[oil]\nK_e = 1.7e9\nm_p = 8.0\n",
+     r"'m_p' \(line 5\) appears in both \[piston\] and \[oil\]; it belongs in \[piston\] only\.$"),
+])
+def test_a_name_outside_a_table_or_in_two_is_named_with_its_line(tmp_path, text, message):
+    f = tmp_path / "drill.toml"
+    f.write_text(text)
+    with pytest.raises(ParameterError, match=r"^Parameter file '.*drill\.toml': " + message):
+        load_params(f)
+
+
 def test_a_parameter_in_another_known_table_is_named_with_its_line(tmp_path):
     f = tmp_path / "drill.toml"
     f.write_text("[valve]\ndelta = 1e-4\nm_p = 8.0\n")
