@@ -40,6 +40,11 @@ class _Main:
                 sys.stderr.flush()
             finally:
                 raise SystemExit(INTERRUPTED_EXIT) from None
+        finally:
+            # the command has ended (its outputs whole or absent): a Ctrl-C during the interpreter's
+            # shutdown would only turn its exit status into -2, or print a traceback from an exit handler
+            # (session 21's verification)
+            _ignore_interrupts()
 
     def __getattr__(self, name):
         if name.startswith("__"):
@@ -48,6 +53,15 @@ class _Main:
 
     def __repr__(self):
         return "<drillproc command line (pipeline._cli.main, imported when called)>"
+
+
+def _ignore_interrupts() -> None:
+    import signal
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:                     # not the main thread (an embedding application)
+        pass
 
 
 #: The ``drillproc`` command (see :class:`_Main`).

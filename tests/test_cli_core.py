@@ -138,6 +138,31 @@ def test_a_ctrl_c_while_drillproc_starts_is_one_line_and_exit_130(module, args):
     assert (p.returncode, p.stderr, p.stdout) == (130, said, ""), (p.returncode, p.stderr)
 
 
+_INTERRUPTED_AT_EXIT = """
+import atexit, os, signal, sys
+
+atexit.register(lambda: os.kill(os.getpid(), signal.SIGINT))        # a Ctrl-C as the interpreter ends
+sys.argv = ["drillproc", *sys.argv[1:]]
+from pipeline.cli import main
+sys.exit(main())
+"""
+
+
+def test_a_ctrl_c_after_the_command_has_ended_keeps_its_exit_status(tmp_path):
+    """A Ctrl-C once the command had ended (its output written) gave exit -2 or an exit handler's
+    traceback (session 21's verification): the command's own status and output stand."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    p = subprocess.run([sys.executable, "-c", _INTERRUPTED_AT_EXIT, "--version"], cwd=root, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert (p.returncode, p.stderr) == (0, "") and p.stdout.startswith("drillproc, version")
+
+
 def test_the_entry_point_imports_nothing_heavy():
     """``import pipeline`` imported numpy (params) and the entry point click, before any handler of Ctrl-C."""
     import subprocess
