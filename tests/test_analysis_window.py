@@ -150,13 +150,15 @@ def test_a_window_of_the_whole_recording_is_no_window(with_transient, tmp_path):
     end = rec.n_samples / rec.fs
     with pytest.warns(DrillprocWarning, match="start-up"):
         whole = analyse(rec, params, sensitivity=False)
-    for window in ((0.0, None), (0.0, end), (1 / rec.fs, end - 1 / rec.fs)):
+    for window in ((0.0, None), (0.0, end), (1 / rec.fs, end - 1 / rec.fs), (0.0, end + 0.8 / rec.fs)):
         with pytest.warns(DrillprocWarning, match="start-up"):
             res = analyse(rec, params, sensitivity=False, window=window)
         assert "window" not in res.summary, window
         assert np.array_equal(res.strikes, whole.strikes)
         assert res.summary["impact_velocity_m_s"] == whole.summary["impact_velocity_m_s"]
         assert [ln for ln in source_lines(res.summary) if "window" in ln] == ["analysed window: the whole recording"]
+    with pytest.raises(AnalysisError, match="but the recording lasts"):     # more than a sample past the end
+        analyse(rec, params, sensitivity=False, window=(0.0, end + 1.2 / rec.fs))
     # two samples in is a window, as before
     with pytest.warns(DrillprocWarning, match="start-up"):
         part = analyse(rec, params, sensitivity=False, window=(2 / rec.fs, None))

@@ -1452,7 +1452,9 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
     if math.isfinite(start_s) and start_s >= duration:
         raise AnalysisError(f"'{where}': the window starts at {start_s:g} s, but the recording lasts "
                             f"{duration:.6g} s. Choose --start below that.")
-    if math.isfinite(stop_s) and stop_s > duration + 0.5 / rec.fs:
+    if math.isfinite(stop_s) and stop_s > duration + WHOLE_WINDOW_SAMPLES / rec.fs:
+        # (within a sample past the end is the end, as a whole-recording window is within a sample of it:
+        # '--stop 0.09766' on a 0.09765625 s recording was refused; session 21's verification)
         # was cut to the end without a word: a window assumed longer than the recording went unnoticed
         raise AnalysisError(f"'{where}': the window stops at {stop_s:g} s, but the recording lasts "
                             f"{duration:.6g} s. Choose --stop at most that, or leave it out to analyse to the end.")
