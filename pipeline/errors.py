@@ -13,12 +13,44 @@ CLI prints. :data:`WORDS` holds both vocabularies.
 
 from __future__ import annotations
 
+#: The command line's option for each reader argument of ``pipeline.ingest.ingest`` and ``pipeline.read``.
+READER_OPTIONS = {"channel_map": "--channel", "units": "--unit", "fs": "--fs", "allow_gaps": "--allow-gaps",
+                  "drop": "--drop", "require": "--require", "ambient": "--ambient"}
+
+
+def _cli_given(argument: str, *value) -> str:
+    """A reader argument as the command line gives it: ``--unit P2=bar`` for ``("units", "P2", "bar")``,
+    ``--drop 'Marker'`` (quoted as a shell takes it), ``--fs 204800``, ``--allow-gaps``."""
+    option = READER_OPTIONS[argument]
+    if len(value) == 2:
+        return f"{option} {value[0]}={value[1]}"
+    if value and argument == "drop":
+        return "--drop '" + str(value[0]).replace("'", "'\\''") + "'"
+    return f"{option} {value[0]}" if value else option
+
+
+def _api_given(argument: str, *value) -> str:
+    """A reader argument as a Python call gives it: ``units={'P2': 'bar'}``, ``drop=['Marker']``,
+    ``fs=204800``, ``allow_gaps=True``; ``fs=`` with no value."""
+    if len(value) == 2:
+        return f"{argument}={{{str(value[0])!r}: {str(value[1])!r}}}"
+    if value and argument == "drop":
+        return f"drop=[{str(value[0])!r}]"
+    if value:
+        return f"{argument}={value[0]}"
+    return "allow_gaps=True" if argument == "allow_gaps" else f"{argument}="
+
+
 #: The names a message gives an input, by interface: the library's arguments and the command line's options.
+#: ``given(argument, *value)`` words a reader argument with its value (:func:`_api_given`, :func:`_cli_given`),
+#: ``option(argument)`` names it alone (``drop``, ``--drop``).
 WORDS = {
     "api": {"force": "force=True", "overrides": "overrides", "sets": "sets", "with_output": "as the output path",
-            "another_output": "another output path", "with_demo_output": "as out_dir"},
+            "another_output": "another output path", "with_demo_output": "as out_dir",
+            "given": _api_given, "option": lambda argument: argument},
     "cli": {"force": "--force", "overrides": "--set", "sets": "--set", "with_output": "with -o",
-            "another_output": "another -o", "with_demo_output": "with --output"},
+            "another_output": "another -o", "with_demo_output": "with --output",
+            "given": _cli_given, "option": READER_OPTIONS.__getitem__},
 }
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ._output import atomic_file, check_output
 from ._resources import validate
-from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError
+from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError, worded
 from .params import parse_assignment
 from .io import READERS, _module, check_reader_options, detect_format, forced_format
 from .io import _common
@@ -305,10 +305,10 @@ def _ingest_recorded(src_path, out, *, caught, format, channel_map, units, fs, a
         found = {n.lower() for n in names}              # as channel names match: case-insensitively
         missing = [r for r in require if r.lower() not in found]
         if missing:
-            raise ChannelError(
+            raise worded(ChannelError, lambda w: (
                 f"{src_path}: required channel{'s' if len(missing) > 1 else ''} {', '.join(missing)} not found; "
                 f"channels there: {', '.join(repr(p.source_label) for p in plans)}. Map them with "
-                f"--channel {missing[0]}=<source name>.")
+                f"{w['given']('channel_map', missing[0], '<source name>')}."))
     with atomic_file(out, force=force, suffix=".h5.tmp") as tmp:
         import h5py
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 
-from .errors import UnitError
+from .errors import WORDS, UnitError
 
 #: Canonical unit name -> factor to pascal.
 PRESSURE_UNITS = {
@@ -56,7 +56,7 @@ def _unit_key(unit) -> str:
 _CASE_CLASHES = {"mPa": ("millipascal", "MPa"), "Mbar": ("megabar", "mbar")}
 
 
-def case_clash_message(unit, where: str = "") -> str | None:
+def case_clash_message(unit, where: str = "", words: dict | None = None) -> str | None:
     """The refusal of a unit whose letter case names an implausible unit (:data:`_CASE_CLASHES`), or None.
 
     Parameters
@@ -66,6 +66,9 @@ def case_clash_message(unit, where: str = "") -> str | None:
     where : str, default ""
         What it belongs to (``"P2 (column 3)"`` or ``"--unit P2"``); its first word names the
         channel in the suggested ``--unit`` override.
+    words : dict, optional
+        The vocabulary of the advice (:data:`pipeline.errors.WORDS`: ``units=`` or ``--unit``); the CLI's by
+        default.
 
     Returns
     -------
@@ -90,8 +93,9 @@ def case_clash_message(unit, where: str = "") -> str | None:
                 meant += "(a)"                                # keep it absolute: 'mPa(a)' -> MPa(a)
             channel = where.split(" (")[0].removeprefix("--unit ") if where else "CHANNEL"
             for_what = f" for {where}" if where else ""
+            words = WORDS["cli"] if words is None else words
             return (f"Unit '{unit}'{for_what} reads as the {literal}, which no chamber pressure is given in; "
-                    f"if the channel is in {meant}, say so with --unit {channel}={meant}.")
+                    f"if the channel is in {meant}, say so with {words['given']('units', channel, meant)}.")
     return None
 
 
@@ -173,7 +177,7 @@ def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
                     "Override it with --unit CHANNEL=UNIT.")
 
 
-def absolute_message(unit, where: str, base: str) -> str:
+def absolute_message(unit, where: str, base: str, words: dict | None = None) -> str:
     """The refusal of an absolute-pressure unit ``unit`` (``base``: its pressure unit) for ``where``.
 
     Parameters
@@ -185,6 +189,9 @@ def absolute_message(unit, where: str, base: str) -> str:
         names the channel in the suggested ``--unit`` override.
     base : str
         Its pressure unit (:func:`absolute_base`).
+    words : dict, optional
+        The vocabulary of the advice (:data:`pipeline.errors.WORDS`: ``ambient=``, ``units=`` or ``--ambient``,
+        ``--unit``); the CLI's by default.
 
     Returns
     -------
@@ -194,10 +201,13 @@ def absolute_message(unit, where: str, base: str) -> str:
     override = where.split(" (")[0] if where else "CHANNEL"
     override = override.removeprefix("--unit ")
     for_what = f" for {where}" if where else ""
+    words = WORDS["cli"] if words is None else words
+    ambient = ("drillproc ingest --ambient 101.3kPa" if words is WORDS["cli"]
+               else "ambient=101300, in Pa absolute")
     return (f"'{unit}'{for_what} is an absolute pressure; drillproc stores gauge pressure (the cavitation floor is "
             "-0.09 MPa gauge), and the ambient pressure to subtract is not in the file. Ingest it with the "
-            "barometric pressure at the test (drillproc ingest --ambient 101.3kPa), export the channel as gauge "
-            f"pressure, or, if the sensor reads gauge after all, ingest it with --unit {override}={base}.")
+            f"barometric pressure at the test ({ambient}), export the channel as gauge "
+            f"pressure, or, if the sensor reads gauge after all, ingest it with {words['given']('units', override, base)}.")
 
 
 #: Ambient (barometric) pressures admitted by :func:`parse_ambient`, Pa absolute: a mine at altitude

@@ -93,7 +93,7 @@ def test_an_unknown_column_is_refused_with_the_close_names(tmp_path):
     assert line == (f"drillproc: error: --drop 'Makrer': no column 'Makrer' in {src}; did you mean 'Marker'? Columns "
                     "there: 'Time', 'P1', 'P2', 'P3', 'Marker', 'P4'.")
     assert not (tmp_path / "o.h5").exists()
-    with pytest.raises(ChannelError, match=r"--drop 'Flow': no column 'Flow' in .*run\.txt\. Columns there: 'Time'"):
+    with pytest.raises(ChannelError, match=r"drop=\['Flow'\]: no column 'Flow' in .*run\.txt\. Columns there: 'Time'"):
         read(src, drop=["Flow"])
 
 
@@ -193,3 +193,51 @@ def test_a_row_of_extra_fields_is_still_refused_beside_a_dropped_column(tmp_path
     src.write_text("\n".join(lines) + "\n")
     line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "Marker"))
     assert line == f"drillproc: error: {src}: line 101 has 7 fields, expected 6 (like line 5). Repair the export."
+
+
+def test_the_librarys_errors_name_its_arguments_and_the_cli_message_its_options(tmp_path):
+    """ingest(drop=['P1 front chamber']) said "--drop 'P1 front chamber' ... map that one with --channel P1=", options
+    a Python caller never saw (session 21): the library's message names drop=, channel_map=, fs=, allow_gaps=True,
+    units=, and the error's cli_message, which the CLI prints, is the old text."""
+    src = export(tmp_path / "run.txt", half_marked)
+    src.write_text(src.read_text().replace("\tP1\t", "\tP1 front chamber\t"))
+    with pytest.raises(ChannelError) as caught:
+        ingest(src, tmp_path / "o.h5", drop=["P1 front chamber", "Marker"])
+    assert str(caught.value) == (
+        f"drop=['P1 front chamber']: column 'P1 front chamber' of {src} is P1 (the piston front chamber pressure) by "
+        "its name, which drillproc analyses: a chamber pressure is not left out. If another column holds P1, map "
+        "that one with channel_map={'P1': '<source name>'}, and 'P1 front chamber' may be dropped.")
+    assert caught.value.cli_message == (
+        f"--drop 'P1 front chamber': column 'P1 front chamber' of {src} is P1 (the piston front chamber pressure) by "
+        "its name, which drillproc analyses: a chamber pressure is not left out. If another column holds P1, map "
+        "that one with --channel P1=<source name>, and 'P1 front chamber' may be dropped.")
+    with pytest.raises(ChannelError, match=r"^drop=\['Markr'\]: no column 'Markr' in .*; did you mean 'Marker'\?") \
+            as caught:
+        read(src, drop=["Markr"])
+    assert caught.value.cli_message.startswith("--drop 'Markr': no column 'Markr' in ")
+    with pytest.raises(ChannelError, match=r"required channel P5 not found; .* Map them with "
+                                           r"channel_map=\{'P5': '<source name>'\}\.$") as caught:
+        ingest(src, tmp_path / "o.h5", drop=["Marker"], require=["P5"])
+    assert caught.value.cli_message.endswith("Map them with --channel P5=<source name>.")
+
+    timeless = tmp_path / "run.csv"
+    timeless.write_text("P1 [bar],P2 [bar]\n" + "".join(f"{100 + i % 7},{50 + i % 5}\n" for i in range(50)))
+    with pytest.raises(DataError, match=r"no sample rate found .* Give it with fs=, e.g\. fs=204800\.$") as caught:
+        read(timeless)
+    assert caught.value.cli_message.endswith("Give it with --fs, e.g. --fs 204800.")
+
+    gap = tmp_path / "gap.csv"
+    gap.write_text("Time [s],P1 [bar],P2 [bar]\n" + "".join(f"{i / FS:.10g},{'nan' if i == 20 else 100},50\n"
+                                                            for i in range(50)))
+    with pytest.raises(DataError, match=r"Repair the export, or pass allow_gaps=True to keep them as NaN\.$") as caught:
+        ingest(gap, tmp_path / "o.h5")
+    assert caught.value.cli_message.endswith("Repair the export, or pass --allow-gaps to keep them as NaN.")
+
+    twice = tmp_path / "twice.txt"
+    twice.write_text("\n".join(HEADER + ["Time\tP1 [bar]\tP2", "s\tMPa\tbar"]
+                               + [f"{i / FS:.10g}\t100\t50" for i in range(50)]) + "\n")
+    with pytest.raises(DataError, match=r"Or give the unit with units=\{'P1': '<unit>'\}\.$") as caught:
+        read(twice)
+    assert caught.value.cli_message.endswith("Or give the unit with --unit P1=<unit>.")
+    line = one_line_error(run("ingest", twice, "-o", tmp_path / "o.h5"))
+    assert line == f"drillproc: error: {caught.value.cli_message}"

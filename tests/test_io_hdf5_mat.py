@@ -69,7 +69,7 @@ def test_h5_without_rate(tmp_path):
     with h5py.File(p, "w") as h5:
         h5["P1"] = np.zeros(10)
         h5["P1"].attrs["unit"] = "bar"
-    with pytest.raises(DataError, match="no sample rate found.*--fs"):
+    with pytest.raises(DataError, match="no sample rate found.*fs=, e.g. fs=204800"):
         read(p)
 
 
@@ -82,7 +82,7 @@ def test_h5_invalid_rate_attribute_is_named(tmp_path, value, shown):
         h5["P1"].attrs["unit"] = "bar"
         h5.attrs["fs"] = value
     with pytest.raises(DataError, match=rf"the sample rate is invalid: attribute 'fs' = {shown} on the root group is "
-                                        r"not a positive number of Hz, and there is no time column.*--fs"):
+                                        r"not a positive number of Hz, and there is no time column.*fs=, e.g. fs=204800"):
         read(p)
     assert read(p, fs=FS).fs == FS
 
@@ -181,7 +181,7 @@ def test_mat_missing_increment_is_named(tmp_path):
     struct = _testlab_struct(np.arange(5.0), ["P1"], "bar")
     del struct["x_values"]["increment"]
     savemat(p, {"Signal": struct})
-    with pytest.raises(DataError, match=r"Signal\.x_values\.increment, the sample interval, is missing.*--fs"):
+    with pytest.raises(DataError, match=r"Signal\.x_values\.increment, the sample interval, is missing.*fs=, e.g. fs=204800"):
         read(p)
     assert read(p, fs=FS).fs == FS          # given with --fs, the file reads
 

@@ -235,7 +235,7 @@ def test_mapping_to_a_missing_column_lists_the_columns(tmp_path):
 
 def test_unit_override_and_missing_unit(tmp_path):
     p = _csv(tmp_path, ["time [s]", "P1", "P2 [bar]"])
-    with pytest.raises(UnitError, match=r"no unit for P1 .*--unit P1=bar"):
+    with pytest.raises(UnitError, match=r"no unit for P1 .*units=\{'P1': 'bar'\}"):
         read(p)
     rec = read(p, units={"P1": "MPa", "P2": "psi"})
     assert rec["P1"][0] == 100e6 and rec.info["P1"].original_unit == "MPa"
@@ -259,7 +259,7 @@ def test_a_unit_whose_case_names_another_unit_is_refused(tmp_path, unit, meant):
     p = write(tmp_path / "a.txt", HEADER + [NAMES, f"s\t{unit}\tbar\tbar\tbar"] + rows(10))
     shown = re.escape(unit.strip("[]"))
     with pytest.raises(UnitError, match=rf"a\.txt: Unit '{shown}' for P1 .*units row at line 6\) reads as the .*"
-                                        rf"--unit P1={meant}\."):
+                                        rf"units=\{{'P1': '{meant}'\}}\."):
         read(p)
     assert read(p, units={"P1": meant}).info["P1"].original_unit == meant
     with pytest.raises(UnitError, match=rf"Unit '{re.escape(unit)}' for --unit P2 reads as the"):
@@ -273,8 +273,8 @@ def test_an_absolute_unit_whose_case_names_another_unit_is_refused_with_ambient(
     """With --ambient, 'mPa(a)' was read as MPa absolute and 'Mbara' as mbar (session 20's verification
     review): the case clash is judged before the absolute path, and the advice keeps the mark."""
     p = write(tmp_path / "a.txt", HEADER + [NAMES, f"s\t{unit}\tbar\tbar\tbar"] + rows(10))
-    with pytest.raises(UnitError, match=rf"Unit '{re.escape(unit)}' for P1 .* reads as the .*--unit "
-                                        rf"P1={re.escape(meant)}\."):
+    with pytest.raises(UnitError, match=rf"Unit '{re.escape(unit)}' for P1 .* reads as the .*units="
+                                        rf"\{{'P1': '{re.escape(meant)}'\}}\."):
         read(p, ambient=101.3e3)
     assert read(p, ambient=101.3e3, units={"P1": meant}).info["P1"].original_unit == meant
 
@@ -294,7 +294,7 @@ def test_a_units_row_of_unknown_units_under_a_names_row_is_named(tmp_path, sep):
     p = write(tmp_path / "a.txt", head + [NAMES.replace("\t", sep), units] + rows(10, sep=sep))
     line = len(head) + 2
     with pytest.raises(UnitError, match=rf"a.txt: Unknown pressure unit 'furlong' for P1 \(column 2 'P1', units row "
-                                        rf"at line {line}\)\. Known units: Pa.*--unit P1=bar"):
+                                        rf"at line {line}\)\. Known units: Pa.*units=\{{'P1': 'bar'\}}"):
         read(p)
     rec = read(p, units={f"P{i}": "bar" for i in range(1, 5)})     # the names row gives the names
     assert rec.channel_names == ["P1", "P2", "P3", "P4"] and "Time" not in rec.header
@@ -366,7 +366,7 @@ def test_a_units_row_under_a_begin_block_naming_the_channels(tmp_path):
 
 
 def test_unit_override_for_unknown_channel(tmp_path):
-    with pytest.raises(ChannelError, match="--unit P7=bar: no channel 'P7'"):
+    with pytest.raises(ChannelError, match=r"units=\{'P7': 'bar'\}: no channel 'P7'"):
         read(_csv(tmp_path, ["time [s]", "P1 [bar]"]), units={"P7": "bar"})
 
 
@@ -374,7 +374,7 @@ def test_unit_override_for_unknown_channel(tmp_path):
 def test_no_rate_anywhere_suggests_fs(tmp_path):
     lines = ["P1 [bar],P2 [bar]"] + rows(time=False, cols=2, sep=",")
     p = write(tmp_path / "a.csv", lines)
-    with pytest.raises(DataError, match="no sample rate found.*--fs"):
+    with pytest.raises(DataError, match="no sample rate found.*fs=, e.g. fs=204800"):
         read(p)
     rec = read(p, fs=102400)
     assert rec.fs == 102400 and rec.provenance["sample_rate"]["from"] == "--fs"
@@ -387,7 +387,7 @@ def test_an_invalid_header_rate_is_named(tmp_path, value):
     p = write(tmp_path / "a.txt", lines)
     with pytest.raises(DataError, match=rf"a.txt: the sample rate is invalid: header 'Sampling frequency' "
                                         rf"\({value}\) is not a positive number of Hz, and there is no time column\. "
-                                        r".*--fs"):
+                                        r".*fs=, e.g. fs=204800"):
         read(p)
     assert read(p, fs=FS).fs == FS          # --fs overrides it (quietly: the user gave the rate)
 
@@ -410,7 +410,7 @@ def test_an_invalid_header_rate_beside_a_time_column_warns(tmp_path):
 def test_header_rate_contradicting_time_column(tmp_path):
     head = ["Sampling frequency\t102400 Hz"]
     p = write(tmp_path / "a.txt", head + [NAMES, UNITS] + rows())
-    with pytest.raises(DataError, match=r"102400 Hz but the time column 'Time' gives 204800 Hz.*--fs"):
+    with pytest.raises(DataError, match=r"102400 Hz but the time column 'Time' gives 204800 Hz.*fs="):
         read(p)
     with pytest.warns(DrillprocWarning, match=r"--fs 204800 Hz overrides header 'Sampling frequency'"):
         assert read(p, fs=FS).fs == FS  # --fs overrides both, with a warning where they disagree
@@ -602,7 +602,7 @@ def test_nan_run_names_channel_and_samples(tmp_path):
         data[i] = "\t".join(parts)
     p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
     with pytest.raises(DataError, match=r"channel P2 has 3 missing \(NaN\) samples at samples 4\.\.6 .*line 11.*"
-                                        r"--allow-gaps"):
+                                        r"allow_gaps=True"):
         read(p)
     rec = read(p, allow_gaps=True)
     assert np.isnan(rec["P2"][4:7]).all() and np.isfinite(rec["P2"][7:]).all()
@@ -631,7 +631,7 @@ def test_a_gap_refusal_counts_the_channels_runs_and_samples_in_all(tmp_path, mon
     p = write(tmp_path / "a.txt", HEADER + [NAMES, UNITS] + data)
     with pytest.raises(DataError, match=r"channel P2 has 3 missing \(NaN\) samples at samples 4\.\.6 .*starting at "
                                         r"line 11 \(the first of 3 runs of missing samples in P2, 13 samples in "
-                                        r"all\)\. Repair the export, or pass --allow-gaps"):
+                                        r"all\)\. Repair the export, or pass allow_gaps=True"):
         read(p)
     one = write(tmp_path / "one.txt", HEADER + [NAMES, UNITS] + _with_nan(rows(60), 2, [4, 5, 6]))
     with pytest.raises(DataError, match=r"starting at line 11 \(the only run of missing samples in P2\)\. Repair"):
@@ -902,7 +902,7 @@ def test_missing_value_tokens_are_gaps_not_a_crash(tmp_path, token):
     rows[51] = f"{50 / fs:.6f},{token},{50}"
     p = write(tmp_path / "na.csv", rows)
     with pytest.raises(DataError, match=r"na\.csv: channel P1 has 1 missing \(NaN\) sample at samples 50\.\.50, "
-                                        r"starting at line 52 \(the only run of missing samples in P1\)\..*--allow-gaps"):
+                                        r"starting at line 52 \(the only run of missing samples in P1\)\..*allow_gaps=True"):
         read(p)
     rec = read(p, allow_gaps=True)
     assert np.isnan(rec["P1"][50]) and np.isfinite(rec["P1"][49]) and rec["P2"][50] == pytest.approx(50e5)
@@ -923,7 +923,7 @@ def test_a_unit_given_twice_differently_is_refused(tmp_path, units, bad):
         return
     with pytest.raises(DataError, match=rf"u\.txt: column 2 'P1 front \[bar\]' is in bar by its name at line 2, but "
                                         rf"the units row at line 3 says {re.escape(bad)}: drillproc does not guess.*"
-                                        r"Or give the unit with --unit P1=<unit>\."):
+                                        r"Or give the unit with units=\{'P1': '<unit>'\}\."):
         read(p)
     # --unit settles it (it could not: the refusal came before the overrides, session 19's verification review)
     rec = read(p, units={"P1": "bar", "P2": "bar"})
@@ -942,7 +942,7 @@ def test_a_non_pressure_unit_given_twice_differently_is_refused(tmp_path, units,
         assert rec.n_samples == 300 and rec.info["Flow"].unit.lower() == "l/min"
         return
     with pytest.raises(DataError, match=rf"column 4 'Flow \[l/min\]' is in l/min by its name at line 1, but the units "
-                                        rf"row at line 2 says {re.escape(bad)}.*--unit Flow=<unit>\."):
+                                        rf"row at line 2 says {re.escape(bad)}.*units=\{{'Flow': '<unit>'\}}\."):
         read(p)
     assert read(p, units={"Flow": "m3/s"}).info["Flow"].unit == "m3/s"
     with pytest.raises(UnitError, match="'furlong' for --unit Flow"):
@@ -1025,7 +1025,7 @@ def test_a_time_column_printed_too_coarsely(tmp_path, fs):
     if fs is None:
         with pytest.raises(DataError, match=r"c\.csv: the time column 'Time \[s\]' repeats times \(0 s at line 3, 359 "
                                             r"times in 399 rows\): they are printed with too few digits.*give the "
-                                            r"rate with --fs"):
+                                            r"rate with fs= "):
             read(p)
         return
     with pytest.warns(DrillprocWarning) as caught:

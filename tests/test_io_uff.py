@@ -447,7 +447,7 @@ def test_an_impossible_abscissa_increment_is_named(tmp_path, inc, shown):
     path = _function_uff(tmp_path / "i.uff", func_types=(1,), inc=inc)
     with pytest.raises(DataError, match=rf"i\.uff: the sample rate is invalid: the abscissa increment \(record 7\) of "
                                         rf"dataset 1 \(channel 'C0'\) is {shown} s, not a positive time increment, "
-                                        r"and there is no time column\. Fix the export or give the rate with --fs"):
+                                        r"and there is no time column\. Fix the export or give the rate with fs=, e.g. fs=204800"):
         read(path)
     rec = read(path, fs=20000.0)                 # the rate given by hand is taken
     assert rec.fs == 20000.0 and rec.n_samples == 12

@@ -24,7 +24,7 @@ def read_export(command: str, path, **kwargs):
     try:
         return read(path, **kwargs)
     except DrillprocError as exc:
-        said = [o for o in INGEST_ONLY if re.search(rf"{re.escape(o)}\b", str(exc))
+        said = [o for o in INGEST_ONLY if re.search(rf"{re.escape(o)}\b", exc.cli_message)
                 and command not in ALSO_TAKEN_BY.get(o, ())]
         if not said:
             raise

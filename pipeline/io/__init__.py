@@ -169,7 +169,8 @@ def forced_format(path, format: str):
         other = looks_like(path)
         if other is None or other == format:
             raise
-        raise type(exc)(f"{exc} It looks like a {other} file: omit --format, or use --format {other}.") from exc
+        advice = f" It looks like a {other} file: omit --format, or use --format {other}."
+        raise type(exc)(f"{exc}{advice}", cli=None if exc.cli is None else exc.cli + advice) from exc
 
 
 #: Options of :func:`read` (the export readers' :func:`~pipeline.io._common.read_source`), with the value

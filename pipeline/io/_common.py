@@ -25,7 +25,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from ..errors import ChannelError, DataError, DrillprocError, DrillprocWarning, FormatError, UnitError
+from ..errors import WORDS, ChannelError, DataError, DrillprocError, DrillprocWarning, FormatError, UnitError, worded
 from ..recording import PRESSURE_CHANNELS, ChannelInfo, Recording, file_sha256, now_iso
 from ..units import (OTHER_UNITS, PRESSURE_UNITS, absolute_base, absolute_message, case_clash_message,
                      is_pressure_unit, known_units_text, normalize_unit, split_name_unit, strip_brackets)
@@ -903,9 +903,9 @@ def resolve_declared_rate(source: Source) -> RateDecision | None:
         if decided is None:
             decided = RateDecision(fs, ev["where"], fs_raw if fs != fs_raw else None)
         elif disagree(decided.fs, fs):
-            raise DataError(f"{source.path}: sample rates disagree: {decided.where} gives {decided.fs:g} Hz "
-                            f"but {ev['where']} gives {fs:g} Hz (more than 0.1 % apart). Fix the export or "
-                            "give the rate with --fs.")
+            raise worded(DataError, lambda w: f"{source.path}: sample rates disagree: {decided.where} gives "
+                         f"{decided.fs:g} Hz but {ev['where']} gives {fs:g} Hz (more than 0.1 % apart). Fix the "
+                         f"export or give the rate with {w['given']('fs')}.")
     if decided is not None:
         decided.evidence = evidence
     return decided
@@ -1123,7 +1123,8 @@ def resolve_drop(path, columns: list, drop, numbers: list | None = None) -> list
     for given in drop:
         spec = str(given).strip()
         if not spec:
-            raise ChannelError("--drop '': give the column's name as in the file, or its number (--drop '#5').")
+            raise worded(ChannelError, lambda w: f"{w['given']('drop', '')}: give the column's name as in the file, "
+                         f"or its number ({w['given']('drop', '#5')}).")
         hits = match_column(columns, spec, numbers)
         if len(hits) > 1:
             exact = [i for i in hits if spec in (columns[i].label.strip(), columns[i].name.strip())]
@@ -1131,18 +1132,20 @@ def resolve_drop(path, columns: list, drop, numbers: list | None = None) -> list
         if not hits:
             if _POSITION.fullmatch(spec):
                 last = max((k for k in numbers if k is not None), default=0)
-                raise ChannelError(f"--drop '{spec}': {path} has {last} data column{'s' if last != 1 else ''} (the "
-                                   f"time column not counted), so #N runs from #1 to #{last}; columns there: "
-                                   f"{available}.")
+                raise worded(ChannelError, lambda w: f"{w['given']('drop', spec)}: {path} has {last} data "
+                             f"column{'s' if last != 1 else ''} (the time column not counted), so #N runs from #1 "
+                             f"to #{last}; columns there: {available}.")
             close = _close_labels(columns, spec)
-            raise ChannelError(f"--drop '{spec}': no column '{spec}' in {path}"
-                               + (f"; did you mean {' or '.join(close)}?" if close else ".")
-                               + f" Columns there: {available}.")
+            raise worded(ChannelError, lambda w: f"{w['given']('drop', spec)}: no column '{spec}' in {path}"
+                         + (f"; did you mean {' or '.join(close)}?" if close else ".")
+                         + f" Columns there: {available}.")
         if len(hits) > 1:
             numbered = [numbers[i] for i in hits if numbers[i] is not None]
-            raise ChannelError(f"--drop '{spec}': ambiguous, matches {', '.join(_numbered(columns, hits, numbers))}. "
-                               + (f"They share the label: choose one by its number, e.g. --drop '#{numbered[0]}'."
-                                  if _shared_label(columns, hits) and numbered else "Use the full label."))
+            raise worded(ChannelError, lambda w: f"{w['given']('drop', spec)}: ambiguous, matches "
+                         f"{', '.join(_numbered(columns, hits, numbers))}. "
+                         + ("They share the label: choose one by its number, e.g. "
+                            f"{w['given']('drop', f'#{numbered[0]}')}." if _shared_label(columns, hits) and numbered
+                            else "Use the full label."))
         if hits[0] not in seen:
             seen.add(hits[0])
             out.append((hits[0], spec))
@@ -1184,15 +1187,16 @@ def apply_drop(source: Source, drop) -> Source:
         key = norm_key(str(given))
         if (source.has_time and not match_column(columns, given)
                 and (key in _TIME_NAMES or key.startswith("time"))):
-            raise ChannelError(f"--drop '{str(given).strip()}': {source.path} ({source.format}) has its time axis in "
-                               f"{source.time_where}, not in a data column, so it is no column to leave out; "
-                               f"--drop leaves out channels: {', '.join(repr(c.label) for c in columns)}.")
+            raise worded(ChannelError, lambda w: f"{w['given']('drop', str(given).strip())}: {source.path} "
+                         f"({source.format}) has its time axis in {source.time_where}, not in a data column, so it "
+                         f"is no column to leave out; {w['option']('drop')} leaves out channels: "
+                         f"{', '.join(repr(c.label) for c in columns)}.")
     hits = resolve_drop(source.path, columns, drop)
     gone = {i for i, _ in hits}
     kept = [i for i in range(len(columns)) if i not in gone]
     if not kept:
-        raise ChannelError(f"--drop leaves none of the channels of {source.path} "
-                           f"({', '.join(repr(c.label) for c in columns)}): leave one or more of them in.")
+        raise worded(ChannelError, lambda w: f"{w['option']('drop')} leaves none of the channels of {source.path} "
+                     f"({', '.join(repr(c.label) for c in columns)}): leave one or more of them in.")
     numbers = source.column_numbers or list(range(1, len(columns) + 1))
     records = [{"source_name": columns[i].label, "given": given, "column": numbers[i]} for i, given in hits]
     blocks = source.blocks
@@ -1237,34 +1241,38 @@ def check_drop(source: Source, channel_map: dict | None = None, units: dict | No
         mapped[target.upper() if target.upper() in CANONICAL else target] = str(value)
     for d in source.dropped:
         col = Column.from_label(d["source_name"])
-        option = drop_option(d["given"])
+        given = d["given"]
         for target, value in mapped.items():
             if match_column([col], value, [d.get("column")]) and not match_column(remaining, value,
                                                                                    source.column_numbers):
-                raise ChannelError(f"--channel {target}={value} names column '{col.label}' of {source.path}, which "
-                                   f"{option} leaves out: give one or the other.")
+                raise worded(ChannelError, lambda w: f"{w['given']('channel_map', target, value)} names column "
+                             f"'{col.label}' of {source.path}, which {w['given']('drop', given)} leaves out: give one "
+                             "or the other.")
         for key in (units or {}):
             stored = str(key).strip().upper() in CANONICAL or str(key).strip() in mapped    # a stored channel's name
             if (not stored and match_column([col], str(key), [None])
                     and not match_column(remaining, str(key), [None] * len(remaining))):
-                raise ChannelError(f"--unit {key}={units[key]} names column '{col.label}' of {source.path}, which "
-                                   f"{option} leaves out: give one or the other.")
+                raise worded(ChannelError, lambda w: f"{w['given']('units', key, units[key])} names column "
+                             f"'{col.label}' of {source.path}, which {w['given']('drop', given)} leaves out: give one "
+                             "or the other.")
         if d.get("time_column"):
             continue
         target = auto_target(col.name)
         if (target in CANONICAL and target not in mapped
                 and not any(auto_target(c.name) == target for c in remaining)):
-            raise ChannelError(f"{option}: column '{col.label}' of {source.path} is {target} (the "
-                               f"{PRESSURE_CHANNELS[target]}) by its name, which drillproc analyses: a chamber "
-                               f"pressure is not left out. If another column holds {target}, map that one with "
-                               f"--channel {target}=<source name>, and '{col.label}' may be dropped.")
+            raise worded(ChannelError, lambda w: f"{w['given']('drop', given)}: column '{col.label}' of "
+                         f"{source.path} is {target} (the {PRESSURE_CHANNELS[target]}) by its name, which drillproc "
+                         f"analyses: a chamber pressure is not left out. If another column holds {target}, map that "
+                         f"one with {w['given']('channel_map', target, '<source name>')}, and '{col.label}' may be "
+                         "dropped.")
         for name in require or ():
             name = str(name).strip()
             if name.upper() in CANONICAL:
                 continue                 # (P1-P4: found by name above, or mapped to another column)
             if match_column([col], name, [None]) or _safe_name(col.name).lower() == name.lower():
-                raise ChannelError(f"{option}: column '{col.label}' of {source.path} is channel '{name}', which "
-                                   f"--require names: leave out one or the other.")
+                raise worded(ChannelError, lambda w: f"{w['given']('drop', given)}: column '{col.label}' of "
+                             f"{source.path} is channel '{name}', which {w['option']('require')} names: leave out one "
+                             "or the other.")
 
 
 def _safe_name(name: str) -> str:
@@ -1349,27 +1357,29 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
     for target, wanted in (channel_map or {}).items():
         target = str(target).strip()
         if not target:
-            raise ChannelError(f"--channel '={wanted}': the channel name before '=' is empty.")
+            raise worded(ChannelError, lambda w: (f"--channel '={wanted}'" if w is WORDS["cli"] else
+                                                  f"channel_map={{'': {str(wanted)!r}}}")
+                         + ": the channel name before '=' is empty.")
         canon = target.upper() if target.upper() in CANONICAL else target
         hits = match_column(columns, wanted, numbers)
         if not hits:
             number = _POSITION.fullmatch(str(wanted).strip())
             if number:          # was "no column '#9'" for a file of 4 data columns
                 last = max(numbers, default=0) if source.dropped else len(columns)
-                raise ChannelError(f"--channel {canon}={wanted}: {source.path} has {last} data column"
-                                   f"{'s' if last != 1 else ''} (the time column not counted), so #N runs "
-                                   f"from #1 to #{last}; columns there: {available}.")
-            raise ChannelError(f"--channel {canon}={wanted}: no column '{wanted}' in {source.path}; "
-                               f"columns there: {available}.")
+                raise worded(ChannelError, lambda w: f"{w['given']('channel_map', canon, wanted)}: {source.path} "
+                             f"has {last} data column{'s' if last != 1 else ''} (the time column not counted), so #N "
+                             f"runs from #1 to #{last}; columns there: {available}.")
+            raise worded(ChannelError, lambda w: f"{w['given']('channel_map', canon, wanted)}: no column '{wanted}' "
+                         f"in {source.path}; columns there: {available}.")
         if len(hits) > 1:
-            raise ChannelError(f"--channel {canon}={wanted}: ambiguous, matches "
-                               f"{', '.join(_numbered(columns, hits, numbers))}. "
-                               + ("They share the label: choose one by its number, e.g. "
-                                  f"--channel {canon}=#{numbers[hits[0]]}." if _shared_label(columns, hits)
-                                  else "Use the full label."))
+            raise worded(ChannelError, lambda w: f"{w['given']('channel_map', canon, wanted)}: ambiguous, matches "
+                         f"{', '.join(_numbered(columns, hits, numbers))}. "
+                         + ("They share the label: choose one by its number, e.g. "
+                            f"{w['given']('channel_map', canon, f'#{numbers[hits[0]]}')}."
+                            if _shared_label(columns, hits) else "Use the full label."))
         if hits[0] in used:
-            raise ChannelError(f"--channel: column '{columns[hits[0]].label}' is mapped twice "
-                               f"({used[hits[0]]} and {canon}).")
+            raise worded(ChannelError, lambda w: f"{w['option']('channel_map')}: column '{columns[hits[0]].label}' "
+                         f"is mapped twice ({used[hits[0]]} and {canon}).")
         assigned[canon] = (hits[0], "--channel")
         used[hits[0]] = canon
     candidates: dict[str, list[int]] = {}
@@ -1385,12 +1395,12 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
             source.notes.setdefault("ambiguous", {})[target] = [columns[i].label for i in hits]
             continue
         if len(hits) > 1:
-            raise ChannelError(
+            raise worded(ChannelError, lambda w: (
                 f"{source.path}: channel {target} is ambiguous: columns "
                 f"{' and '.join(_numbered(columns, hits, numbers))} both match. Choose one with "
-                f"--channel {target}=<source name>"
-                + (f", or by its number (--channel {target}=#{numbers[hits[0]]})." if _shared_label(columns, hits)
-                   else "."))
+                f"{w['given']('channel_map', target, '<source name>')}"
+                + (f", or by its number ({w['given']('channel_map', target, f'#{numbers[hits[0]]}')})."
+                   if _shared_label(columns, hits) else ".")))
         if hits:
             assigned[target] = (hits[0], "name")
             used[hits[0]] = target
@@ -1416,8 +1426,8 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
                 target = name
                 break
         if target is None:
-            raise ChannelError(f"--unit {key}={unit}: no channel '{key}'; channels: "
-                               f"{', '.join(n for n, _, _ in plan_targets)}.")
+            raise worded(ChannelError, lambda w: f"{w['given']('units', key, unit)}: no channel '{key}'; channels: "
+                         f"{', '.join(n for n, _, _ in plan_targets)}.")
         overrides[target] = str(unit)
 
     plans = []
@@ -1426,7 +1436,8 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         if col.conflict and name not in overrides:
             if unit_conflict != "keep":
                 # refused at read time, where --unit could not settle it (session 19's verification review)
-                raise DataError(f"{col.conflict} Or give the unit with --unit {name}=<unit>.")
+                raise worded(DataError, lambda w: f"{col.conflict} Or give the unit with "
+                             f"{w['given']('units', name, '<unit>')}.")
             # described, not refused, by drillproc info, which refused the whole file (session 21)
             said = col.conflict.removeprefix(f"{source.path}: ")
             source.notes.setdefault("unit_conflicts", {})[name] = said
@@ -1435,7 +1446,9 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         where = f"--unit {name}" if name in overrides else f"{name} ({located})"
         clash = case_clash_message(given, where) if name in CANONICAL and given else None
         if clash is not None:             # (before the absolute path: 'mPa(a)' with --ambient read as MPa)
-            raise UnitError(f"{source.path}: {clash}")
+            # (a clash of a units= override keeps the CLI's "for --unit P2": normalize_unit's context)
+            raise worded(UnitError, lambda w: f"{source.path}: "
+                         f"{clash if name in overrides else case_clash_message(given, where, words=w)}")
         base = absolute_base(given)
         if base is not None and ambient is not None and ambient != "keep":
             description = (PRESSURE_CHANNELS.get(name, "") + f"; gauge = absolute {given} - ambient "
@@ -1454,13 +1467,15 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
                 if name in overrides:
                     raise
                 if base is not None:
-                    raise UnitError(f"{source.path}: {absolute_message(given, f'{name} ({located})', base)}") from None
-                raise UnitError(f"{source.path}: Unknown pressure unit '{given}' for {name} ({located}). Known "
-                                f"units: {known_units_text()}. Override it with --unit {name}=bar (or Pa, kPa, "
-                                "MPa, ...).") from None
+                    raise worded(UnitError, lambda w: f"{source.path}: "
+                                 f"{absolute_message(given, f'{name} ({located})', base, words=w)}") from None
+                raise worded(UnitError, lambda w: f"{source.path}: Unknown pressure unit '{given}' for {name} "
+                             f"({located}). Known units: {known_units_text()}. Override it with "
+                             f"{w['given']('units', name, 'bar')} (or Pa, kPa, MPa, ...).") from None
             if canon_unit is None:
-                raise UnitError(f"{source.path}: no unit for {name} ({located}). Known units: "
-                                f"{known_units_text()}. Give it with --unit {name}=bar (or Pa, kPa, MPa, ...).")
+                raise worded(UnitError, lambda w: f"{source.path}: no unit for {name} ({located}). Known units: "
+                             f"{known_units_text()}. Give it with {w['given']('units', name, 'bar')} (or Pa, kPa, "
+                             "MPa, ...).")
             plans.append(ChannelPlan(name, i, col.label, given, "Pa", PRESSURE_UNITS[canon_unit],
                                      PRESSURE_CHANNELS[name], how))
             continue
@@ -1578,9 +1593,10 @@ def _gap_error(source: Source, tracker: _GapTracker, run: list, fs_hint: float |
         least = "" if complete else "at least "
         total = (f" (the first of {least}{n_runs} runs of missing samples in {tracker.name}, {least}{n_missing} "
                  f"samples in all{'' if complete else ', counted up to a later fault in the file'})")
-    return DataError(f"{source.path}: channel {tracker.name} has {stop - start} {what} sample"
-                     f"{'s' if stop - start > 1 else ''} at samples {start}..{stop - 1}{t}, starting at "
-                     f"{source.where(start)}{total}. Repair the export, or pass --allow-gaps to keep them as NaN.")
+    return worded(DataError, lambda w: f"{source.path}: channel {tracker.name} has {stop - start} {what} sample"
+                  f"{'s' if stop - start > 1 else ''} at samples {start}..{stop - 1}{t}, starting at "
+                  f"{source.where(start)}{total}. Repair the export, or pass {w['given']('allow_gaps')} to keep them "
+                  "as NaN.")
 
 
 def _count_remaining_gaps(blocks, plan, tracker: _GapTracker, n: int) -> bool:
@@ -1619,9 +1635,9 @@ def _check_pressure_range(source: Source, plan, col: np.ndarray, arr: np.ndarray
         return                            # infinite in the source itself: a missing sample (gap rules)
     k = int(bad[0])
     unit = plan.original_unit or plan.unit
-    raise DataError(f"{source.path}: channel {plan.name} reads {col[k]:.6g} {unit} at {source.where(n + k)}, "
-                    f"beyond any chamber pressure ({PRESSURE_LIMIT_PA / 1e6:g} MPa). Check its unit "
-                    f"(--unit {plan.name}=<unit>) or repair the export.")
+    raise worded(DataError, lambda w: f"{source.path}: channel {plan.name} reads {col[k]:.6g} {unit} at "
+                 f"{source.where(n + k)}, beyond any chamber pressure ({PRESSURE_LIMIT_PA / 1e6:g} MPa). Check its "
+                 f"unit ({w['given']('units', plan.name, '<unit>')}) or repair the export.")
 
 
 @dataclass
@@ -1688,16 +1704,20 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
     if fs is not None:
         fs = float(fs)
         if not math.isfinite(fs) or fs <= 0:
-            raise DataError(f"--fs {fs:g}: the sample rate must be a positive number of Hz.")
+            raise worded(DataError, lambda w: f"{w['given']('fs', f'{fs:g}')}: the sample rate must be a positive "
+                         "number of Hz.")
     # a time column left out with --drop leaves the rate to the header or --fs
-    timeless = next((f"the time column '{d['source_name']}' is left out with {drop_option(d['given'])}"
+    def timeless(w):
+        return next((f"the time column '{d['source_name']}' is left out with {w['given']('drop', d['given'])}"
                      for d in source.dropped or () if d.get("time_column")), "there is no time column")
     if fs is None and declared is None and not source.has_time and source.bad_rates:
-        raise DataError(f"{source.path}: the sample rate is invalid: {source.bad_rates[0]}, and {timeless}. "
-                        "Fix the export or give the rate with --fs, e.g. --fs 204800.")
+        raise worded(DataError, lambda w: f"{source.path}: the sample rate is invalid: {source.bad_rates[0]}, and "
+                     f"{timeless(w)}. Fix the export or give the rate with {w['given']('fs')}, e.g. "
+                     f"{w['given']('fs', 204800)}.")
     if fs is None and declared is None and not source.has_time:
-        raise DataError(f"{source.path}: no sample rate found (no rate in the header or attributes, and "
-                        f"{timeless}). Give it with --fs, e.g. --fs 204800.")
+        raise worded(DataError, lambda w: f"{source.path}: no sample rate found (no rate in the header or "
+                     f"attributes, and {timeless(w)}). Give it with {w['given']('fs')}, e.g. "
+                     f"{w['given']('fs', 204800)}.")
     fs_hint = fs or (declared.fs if declared else None)
     sink.begin(plans)
     trackers = {p.name: _GapTracker(p.name) for p in plans}
@@ -1729,10 +1749,11 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                 at = source.where(base + int(repeats[0]) + 1)
                 shown = f"{seq[repeats[0]]:.9g}"
                 if fs is None:
-                    raise DataError(f"{source.path}: {source.time_where} repeats times ({shown} s at {at}, "
-                                    f"{repeats.size} times in {d.size} rows): they are printed with too few digits "
-                                    "to tell consecutive samples apart. Export the time with more digits, or give "
-                                    "the rate with --fs (the time column is then not used to time the samples).")
+                    raise worded(DataError, lambda w: f"{source.path}: {source.time_where} repeats times ({shown} s "
+                                 f"at {at}, {repeats.size} times in {d.size} rows): they are printed with too few "
+                                 "digits to tell consecutive samples apart. Export the time with more digits, or give "
+                                 f"the rate with {w['given']('fs')} (the time column is then not used to time the "
+                                 "samples).")
                 warnings.warn(f"{source.path}: {source.time_where} repeats times ({shown} s at {at}, {repeats.size} "
                               f"times in {d.size} rows: printed with too few digits to tell the samples apart); the "
                               "samples are timed at --fs, and lost rows cannot be found from that column.",
@@ -1841,9 +1862,10 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
         if time_rate is not None:
             rate.evidence += time_rate.evidence
             if disagree(declared.fs, time_rate.fs):
-                raise DataError(
+                raise worded(DataError, lambda w: (
                     f"{source.path}: {declared.where} gives {declared.fs:g} Hz but {source.time_where} gives "
-                    f"{time_rate.fs:.6g} Hz (more than 0.1 % apart). Fix the export or give the rate with --fs.")
+                    f"{time_rate.fs:.6g} Hz (more than 0.1 % apart). Fix the export or give the rate with "
+                    f"{w['given']('fs')}."))
     elif time_rate is not None:
         rate = time_rate
         if source.time_unitless and rate.fs < UNITLESS_TIME_MIN_FS:
@@ -1852,14 +1874,15 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                           "or µs, name the unit in the header (e.g. 'Time [ms]') or give the rate with --fs.",
                           DrillprocWarning, stacklevel=2)
     else:
-        raise DataError(f"{source.path}: the sample rate cannot be found (a single sample and no rate in the "
-                        "header). Give it with --fs.")
+        raise worded(DataError, lambda w: f"{source.path}: the sample rate cannot be found (a single sample and no "
+                     f"rate in the header). Give it with {w['given']('fs')}.")
     if fs is None and source.bad_rates:
         warnings.warn(f"{source.path}: ignored an invalid sample rate ({'; '.join(source.bad_rates)}); the rate "
                       f"{rate.fs:g} Hz comes from {rate.where}.", DrillprocWarning, stacklevel=2)
     if not plausible_rate(rate.fs):
-        raise DataError(f"{source.path}: {rate.where} gives a sample rate of {rate.fs:g} Hz, outside "
-                        f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz. Fix the export or give the rate with --fs.")
+        raise worded(DataError, lambda w: f"{source.path}: {rate.where} gives a sample rate of {rate.fs:g} Hz, "
+                     f"outside {RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz. Fix the export or give the rate with "
+                     f"{w['given']('fs')}.")
     if (fs is None and rate.fs < KHZ_AS_HZ_FS
             and not (source.time_unitless and rate is time_rate)):      # (that one is warned of above)
         # 'Sampling frequency 204.800 Hz' (a kHz figure labelled Hz) read as 204.8 Hz without a word, and
