@@ -109,7 +109,7 @@ def test_read_unknown_option_is_refused_not_ignored(canonical, tmp_path):
 
 
 def test_read_options_on_a_canonical_recording_are_refused(canonical):
-    with pytest.raises(ArgumentError, match=r"rec\.h5' is a drillproc recording, read as stored: fs apply to "
+    with pytest.raises(ArgumentError, match=r"rec\.h5' is a drillproc recording, read as stored: fs applies to "
                                             r"exports only"):
         pipeline.read(canonical, fs=1000.0)
     with pytest.raises(ArgumentError, match=r"read as stored: channel_map, ambient apply"):

@@ -168,8 +168,20 @@ def test_other_formats_drop_a_channel_by_name(tmp_path):
         np.testing.assert_allclose(got["P2"], rec["P2"], rtol=1e-6)
         line = one_line_error(run("ingest", path, "-o", folder / "p.h5", "--drop", "flwo"))
         assert "--drop 'flwo': no column 'flwo' in" in line and "did you mean 'flow'?" in line
-    with pytest.raises(ArgumentError, match=r"is a drillproc recording, read as stored: drop apply to exports only"):
-        read(tmp_path / "drillproc-h5" / "sample.h5", drop=["flow"])
+    # a canonical recording too, as ingest leaves the channel out of it: pipeline.read refused drop= and
+    # drillproc info --drop said "drop apply to exports only. Re-ingest it with pipeline.ingest.ingest(...)"
+    canonical = tmp_path / "drillproc-h5" / "sample.h5"
+    preview = read(canonical, drop=["flow"])
+    assert sorted(preview.channel_names) == ["P1", "P2", "P3", "P4"]
+    assert preview.provenance["dropped_columns"] == [{"source_name": "flow", "given": "flow", "column": 5}]
+    np.testing.assert_allclose(preview["P2"], rec["P2"], rtol=1e-6)
+    result = run("info", canonical, "--drop", "flow")
+    assert result.exit_code == 0, result.output
+    assert "  left out: 'flow' (#5, --drop 'flow')" in result.output and "\n  flow " not in result.output
+    line = one_line_error(run("info", canonical, "--drop", "flwo"))
+    assert line.startswith("drillproc: error: --drop 'flwo': no column 'flwo' in") and "did you mean 'flow'?" in line
+    with pytest.raises(ArgumentError, match=r"is a drillproc recording, read as stored: fs applies to exports only"):
+        read(canonical, fs=1000.0, drop=["flow"])
 
 
 def test_drop_must_be_a_list_of_names(tmp_path):

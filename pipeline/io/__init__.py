@@ -276,7 +276,9 @@ def read(path, format: str | None = None, **options):
         The file is missing or in no supported format.
     ArgumentError
         ``path`` not a file name, an unknown option, or options for a canonical recording, which
-        is read as stored (re-ingest it with :func:`pipeline.ingest.ingest` to change it).
+        is read as stored (re-ingest it with :func:`pipeline.ingest.ingest` to change it); only
+        ``drop`` applies to one, which reads it into memory without those channels, as ingest would
+        write it.
     """
     _check_read_arguments(path, options)
     check_reader_options("pipeline.read", **options)
@@ -286,18 +288,40 @@ def read(path, format: str | None = None, **options):
     if name == "drillproc-h5":
         # a mapping, units, rate or ambient would change the data; the tolerance flags (allow_gaps,
         # ambiguous, ambient="keep", unit_conflict, as drillproc info passes them for any file) do not apply
-        given = [k for k in ("channel_map", "units", "fs", "ambient", "drop")
+        given = [k for k in ("channel_map", "units", "fs", "ambient")
                  if options.get(k) is not None and not (k == "ambient" and options[k] == "keep")]
         if given:
             raise ArgumentError(f"'{path}' is a drillproc recording, read as stored: {', '.join(given)} "
-                                "apply to exports only. Re-ingest it with pipeline.ingest.ingest(path, out, ...) "
-                                "to change its mapping, units or rate.")
+                                f"appl{'ies' if len(given) == 1 else 'y'} to exports only. Re-ingest it with "
+                                "pipeline.ingest.ingest(path, out, ...) to change its mapping, units or rate.")
     if format is not None and not Path(path).exists():
         raise FormatError(f"File '{path}' does not exist.")
     with forced_format(path, format) if format is not None else nullcontext():
+        if name == "drillproc-h5" and options.get("drop"):
+            return _read_canonical_dropping(path, options)
         if name == "drillproc-h5":
             return _module(name).read(path, **options)  # its ingest's warnings are in its provenance
         return _read_export(path, name, options)
+
+
+def _read_canonical_dropping(path, options: dict):
+    """A canonical recording without the channels ``options["drop"]`` names, in memory, as
+    :func:`pipeline.ingest.ingest` would write it with that ``drop`` (its history kept).
+
+    ``drillproc info REC.h5 --drop flow`` refused with a message naming a library call, while ``drillproc
+    ingest REC.h5 --drop flow`` left the channel out (session 21).
+    """
+    from . import _common
+
+    rec = _module("drillproc-h5").read(path)
+    try:
+        source = _common.source_from_recording(rec.to_memory(), path, "drillproc-h5")
+        history = list(rec.history)
+    finally:
+        rec.close()
+    out = _common.read_source(source, **options)
+    out.history = history + out.history
+    return out
 
 
 def _read_export(path, name: str, options: dict):
