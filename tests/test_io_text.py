@@ -594,6 +594,24 @@ def test_fewer_rows_than_the_header_declares_warns(tmp_path):
     assert read(write(tmp_path / "values.txt", HEADER + ["Number of values\t20"] + [NAMES, UNITS] + rows(12)))
 
 
+@pytest.mark.parametrize("written, decimal", [("20,000", "."), ("20 000", "."), ("20'000", "."), ("20.000", ","),
+                                              ("20\u202f000", ","), ("20.400", ".")])
+def test_a_header_sample_count_in_digit_groups_is_read_whole(tmp_path, written, decimal):
+    """'Number of samples  20,000' warned "the header says 20 samples", '19 000' 19 (session 21): the groups
+    are read as a header's sample rate reads them, and a count that is 20 or 20000 is no count."""
+    want = int(written.replace(",", "").replace(".", "").replace(" ", "").replace("'", "").replace("\u202f", ""))
+    p = write(tmp_path / "a.txt", HEADER + [f"Number of samples\t{written}", NAMES, UNITS] + rows(12, dec=decimal))
+    with pytest.warns(DrillprocWarning, match=rf"the header says {want} samples \('Number of samples'\) but the "
+                                              r"file holds 12 data rows"):
+        assert read(p).n_samples == 12
+    # one that may be 20 (the decimal mark) or 20000 is no count, and a count that is right is no warning
+    ambiguous = "20.000" if decimal == "." else "20,000"
+    assert read(write(tmp_path / "b.txt", HEADER + [f"Number of samples\t{ambiguous}", NAMES, UNITS]
+                      + rows(12, dec=decimal))).n_samples == 12
+    assert read(write(tmp_path / "c.txt", HEADER + [f"Number of samples\t{written}", NAMES, UNITS]
+                      + rows(want, dec=decimal))).n_samples == want
+
+
 def test_nan_run_names_channel_and_samples(tmp_path):
     data = rows(12)
     for i in (4, 5, 6):

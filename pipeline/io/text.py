@@ -1595,6 +1595,53 @@ _SAMPLE_COUNT_KEYS = ("numberofsamples", "numsamples", "nsamples", "samples", "s
                       "pointcount")
 #: a footer line of a label and a whole number: 'Number of samples 245760', 'Samples: 245760', 'No. of points = 10'
 _LABELLED_COUNT = re.compile(r"^[#%]?\s*(?P<label>[^\W\d][^\d]*?)\s*[:=]?\s*(?P<count>\d+)$")
+#: a whole number in digit groups of one mark (after the marks that are never decimal marks are gone)
+_GROUPED_COUNT = re.compile(r"\d{1,3}(?P<mark>[.,])\d{3}(?:(?P=mark)\d{3})*")
+#: a number at the start of a header value ('20 000', '245760 samples', '1,5')
+_COUNT_NUMBER = re.compile(r"\+?(\d+(?:[.,]\d+)*)")
+
+
+def _count_value(text, decimal: str | None = None) -> int | None:
+    """The number of samples ``text`` states, read with its digit groups, or None where it states none for sure.
+
+    'Number of samples 20,000' warned "the header says 20 samples", '19 000' 19 (session 21). A space,
+    no-break space or apostrophe between digit groups is a group mark as in a header's sample rate
+    (:func:`~pipeline.io._common.ungroup`); so is the one of ``.``/``,`` that is not the file's ``decimal``
+    mark. Where that mark may be the decimal mark (it is the file's, or ``decimal`` is unknown), a count,
+    which is whole, is read in groups only when the decimal reading is no whole number ('20.400' is 20400,
+    never 20.4 samples); '20.000', 20 or 20000, is no count.
+
+    Parameters
+    ----------
+    text : str or number
+        A header value or a footer's count, as written.
+    decimal : str, optional
+        The file's decimal mark, ``"."`` or ``","``; None where it is not known.
+
+    Returns
+    -------
+    int or None
+        A positive count; None for no number, a fraction, zero or an ambiguous grouping.
+    """
+    if isinstance(text, (int, float, np.integer, np.floating)) and not isinstance(text, bool):
+        return int(text) if text > 0 and float(text).is_integer() else None
+    m = _COUNT_NUMBER.match(_common.ungroup(str(text).strip(), None))     # ('-20' is none)
+    if m is None:
+        return None
+    number = m.group(1)
+    grouped = _GROUPED_COUNT.fullmatch(number)
+    if grouped is not None:
+        whole = int(re.sub(r"[.,]", "", number))
+        mark = grouped.group("mark")
+        if decimal is not None and mark != decimal:
+            return whole                               # the other mark than the decimal one: a group mark
+        if number.count(mark) > 1:
+            return whole                               # '1.234.567': no decimal number has two marks
+        return None if float(number.replace(",", ".")).is_integer() else whole
+    if number.count(".") + number.count(",") > 1:
+        return None
+    value = float(number.replace(",", "."))
+    return int(value) if value > 0 and value.is_integer() else None
 
 
 def _stated_count(footer: list):
@@ -1616,13 +1663,14 @@ def _stated_count(footer: list):
     return None
 
 
-def _declared_samples(header: dict):
-    """(key, count) of a header line that states the number of samples, or None."""
+def _declared_samples(header: dict, decimal: str | None = None):
+    """(key, count) of a header line that states the number of samples, or None; ``decimal``, the file's decimal
+    mark, tells a digit-group mark in it (:func:`_count_value`)."""
     for key, value in header.items():
         if _common.norm_key(key) in _SAMPLE_COUNT_KEYS:
-            count = _common.parse_number(value)
-            if count is not None and count > 0 and float(count).is_integer():
-                return key, int(count)
+            count = _count_value(value, decimal)
+            if count is not None:
+                return key, count
     return None
 
 
@@ -1751,7 +1799,7 @@ def open_source(path, *, format_name: str = NAME, drop=None, **options) -> Sourc
             else:
                 warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} fields): "
                               f"kept {n_done} complete rows, dropped 1.", DrillprocWarning, stacklevel=2)
-        declared = _declared_samples(lay.header)
+        declared = _declared_samples(lay.header, lay.decimal)
         if declared is not None and declared[1] != n_done:
             key, count = declared
             warnings.warn(f"{path}: the header says {count} samples ('{key}') but the file holds {n_done} "
