@@ -1137,6 +1137,25 @@ def test_a_footer_stating_another_sample_count_is_refused(tmp_path, sep, label):
         assert read(write(tmp_path / "d.txt", rows + [other])).n_samples == 300
 
 
+@pytest.mark.parametrize("sep", [",", "\t"])
+@pytest.mark.parametrize("stated, label, count", [("Samples: 19 000", "Samples", 19000), ("Samples: 2 900", "Samples", 2900),
+                                                  ("Number of samples = 20.400", "Number of samples", 20400),
+                                                  ("Total samples: 400", "Total samples", 400),
+                                                  ("Total number of samples 400", "Total number of samples", 400)])
+def test_a_footer_count_in_digit_groups_or_as_a_total_is_checked(tmp_path, sep, stated, label, count):
+    """'Samples: 19 000', 'Number of samples = 20.400' and 'Total samples: 400' after 300 data rows were only
+    "text after the data" (session 21): the count is read with its digit groups, and a total is a count."""
+    rows = [sep.join(["Time", "P1", "P2"]), sep.join(["s", "bar", "bar"])]
+    rows += [sep.join([f"{i / 1000:.6f}", f"{100 + i % 7}", f"{50 + i % 5}"]) for i in range(300)]
+    p = write(tmp_path / "a.txt", rows + [stated])
+    with pytest.raises(DataError, match=rf"a\.txt: line 303 \('{re.escape(label)}'\) states {count} samples, but "
+                                        r"the file holds 300 data rows"):
+        read(p)
+    right = stated.replace("19 000", "300").replace("2 900", "300").replace("20.400", "300").replace("400", "300")
+    with pytest.warns(DrillprocWarning, match=r"is text after the data"):
+        assert read(write(tmp_path / "b.txt", rows + [right])).n_samples == 300
+
+
 def test_a_column_without_numbers_is_named(tmp_path):
     """A 'Status' column ('OK' in every row) made the file "not in a recognised format", and a mostly empty
     'Marker' column gave "the names row has 4 fields but the data rows have 3" (session 19's ingest review):

@@ -1592,9 +1592,11 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
 #: per channel; a number under any other label ('Run 3', 'Channels 4', 'Number of values') is not taken for one
 _SAMPLE_COUNT_KEYS = ("numberofsamples", "numsamples", "nsamples", "samples", "samplecount", "noofsamples",
                       "samplesperchannel", "numberofpoints", "numpoints", "npoints", "points", "noofpoints",
-                      "pointcount")
-#: a footer line of a label and a whole number: 'Number of samples 245760', 'Samples: 245760', 'No. of points = 10'
-_LABELLED_COUNT = re.compile(r"^[#%]?\s*(?P<label>[^\W\d][^\d]*?)\s*[:=]?\s*(?P<count>\d+)$")
+                      "pointcount", "totalsamples", "totalnumberofsamples")
+#: a footer line of a label and a whole number: 'Number of samples 245760', 'Samples: 245760', 'No. of points = 10',
+#: the number perhaps in digit groups ('Samples: 19 000', 'Number of samples = 20.400': :func:`_count_value`)
+_LABELLED_COUNT = re.compile(r"^[#%]?\s*(?P<label>[^\W\d][^\d]*?)\s*[:=]?\s*"
+                             r"(?P<count>\d{1,3}(?:[ \u00a0\u202f'\u2019.,]\d{3})+|\d+(?:[.,]\d+)?)$")
 #: a whole number in digit groups of one mark (after the marks that are never decimal marks are gone)
 _GROUPED_COUNT = re.compile(r"\d{1,3}(?P<mark>[.,])\d{3}(?:(?P=mark)\d{3})*")
 #: a number at the start of a header value ('20 000', '245760 samples', '1,5')
@@ -1644,13 +1646,15 @@ def _count_value(text, decimal: str | None = None) -> int | None:
     return int(value) if value > 0 and value.is_integer() else None
 
 
-def _stated_count(footer: list):
+def _stated_count(footer: list, decimal: str | None = None):
     """``(line, label, count)`` of the first footer line that states the number of samples, or None.
 
     Parameters
     ----------
     footer : list of tuple of (int, list of str)
         Each footer line's number (1-based) and fields.
+    decimal : str, optional
+        The file's decimal mark, which tells a digit-group mark in the count (:func:`_count_value`).
 
     Returns
     -------
@@ -1658,8 +1662,10 @@ def _stated_count(footer: list):
     """
     for lineno, fields in footer:
         m = _LABELLED_COUNT.match(" ".join(f for f in fields if f).strip())
-        if m and _common.norm_key(m.group("label")) in _SAMPLE_COUNT_KEYS and int(m.group("count")) > 0:
-            return lineno, m.group("label"), int(m.group("count"))
+        if m and _common.norm_key(m.group("label")) in _SAMPLE_COUNT_KEYS:
+            count = _count_value(m.group("count"), decimal)
+            if count is not None:
+                return lineno, m.group("label"), count
     return None
 
 
