@@ -18,6 +18,7 @@ from pathlib import Path
 
 
 from ._output import atomic_file, check_output
+from ._words import count
 from ._resources import validate
 from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError, worded
 from .params import parse_assignment
@@ -379,7 +380,7 @@ def describe(rec: Recording) -> str:
     gaps = prov.get("gaps")
     if gaps:
         total = sum(stop - start for runs in gaps.values() for start, stop in runs)
-        lines.append(f"gaps kept as NaN (--allow-gaps): {total} samples in {', '.join(gaps)}")
+        lines.append(f"gaps kept as NaN (--allow-gaps): {count(total, 'sample')} in {', '.join(gaps)}")
     return "\n".join(lines)
 
 

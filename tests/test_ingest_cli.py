@@ -123,7 +123,7 @@ def test_require(tmp_path):
     ("rate", b"Sampling frequency\t1000 Hz\nTime\tP1 [bar]\n0\t1\n0.002\t2\n0.004\t3\n", "more than 0.1 % apart"),
     ("time", b"Time [s],P1 [bar]\n0,1\n0.1,2\n0.05,3\n0.3,4\n", "time not increasing at line 4"),
     ("empty-cell", b"Time [s],P1 [bar]\n0,1\n0.1,\n0.2,3\n", "line 3, column 2 ('P1 [bar]'): empty cell"),
-    ("nan", b"Time [s],P1 [bar]\n0,1\n0.1,NaN\n0.2,3\n", "channel P1 has 1 missing (NaN) sample at samples 1..1"),
+    ("nan", b"Time [s],P1 [bar]\n0,1\n0.1,NaN\n0.2,3\n", "channel P1 has 1 missing (NaN) sample at sample 1"),
     ("ambiguous", b"Time [s],P1 [bar],front [bar]\n0,1,1\n0.1,2,2\n", "P1 is ambiguous"),
     ("missing-map", b"Time [s],P1 [bar]\n0,1\n0.1,2\n", "no column 'rear'"),
     ("units-row", b"Sampling frequency\t10 Hz\nTime\tP1\tP2\ns\tfurlong\tfurlong\n0\t1\t2\n0.1\t2\t3\n0.2\t3\t4\n",

@@ -253,3 +253,20 @@ def test_the_librarys_errors_name_its_arguments_and_the_cli_message_its_options(
     assert caught.value.cli_message.endswith("Or give the unit with --unit P1=<unit>.")
     line = one_line_error(run("ingest", twice, "-o", tmp_path / "o.h5"))
     assert line == f"drillproc: error: {caught.value.cli_message}"
+
+
+def test_a_gap_of_one_sample_is_worded_in_the_singular(tmp_path):
+    """'1 missing (NaN) sample at samples 50..50' and 'gaps kept as NaN (--allow-gaps): 1 samples in Aux'
+    (session 21)."""
+    src = tmp_path / "gap.csv"
+    src.write_text("Time [s],P1 [bar],P2 [bar],Aux\n" + "".join(
+        f"{i / FS:.10g},100,50,{'nan' if i == 20 else 1}\n" for i in range(50)))
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert line == (f"drillproc: error: {src}: channel Aux has 1 missing (NaN) sample at sample 20, "
+                    "starting at line 22 (the only run of missing samples in Aux). Repair the export, or pass "
+                    "--allow-gaps to keep them as NaN.")
+    result = run("ingest", src, "-o", tmp_path / "o.h5", "--allow-gaps")
+    assert result.exit_code == 0, result.output
+    assert "gaps kept as NaN (--allow-gaps): 1 sample in Aux" in result.output
+    result = run("info", tmp_path / "o.h5")
+    assert "  Aux      1 run, 1 sample (sample 20)" in result.output

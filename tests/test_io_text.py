@@ -919,7 +919,7 @@ def test_missing_value_tokens_are_gaps_not_a_crash(tmp_path, token):
     rows = ["Time [s],P1 [bar],P2 [bar]"] + [f"{i / fs:.6f},{100 + i % 7},{50 + i % 5}" for i in range(200)]
     rows[51] = f"{50 / fs:.6f},{token},{50}"
     p = write(tmp_path / "na.csv", rows)
-    with pytest.raises(DataError, match=r"na\.csv: channel P1 has 1 missing \(NaN\) sample at samples 50\.\.50, "
+    with pytest.raises(DataError, match=r"na\.csv: channel P1 has 1 missing \(NaN\) sample at sample 50, "
                                         r"starting at line 52 \(the only run of missing samples in P1\)\..*allow_gaps=True"):
         read(p)
     rec = read(p, allow_gaps=True)

@@ -6,7 +6,7 @@ import click
 import numpy as np
 
 from .._cli import common_options
-from . import read_export
+from . import count, read_export
 
 
 def summarise(rec, fmt: str) -> str:
@@ -56,9 +56,11 @@ def summarise(rec, fmt: str) -> str:
     if gaps:
         lines.append("gaps (NaN runs; drillproc ingest refuses them without --allow-gaps):")
         for name, runs in gaps.items():
-            shown = ", ".join(f"{a}..{b - 1}" for a, b in runs[:5]) + (", ..." if len(runs) > 5 else "")
-            lines.append(f"  {name:<8} {len(runs)} run{'s' if len(runs) != 1 else ''}, "
-                         f"{sum(b - a for a, b in runs)} samples (samples {shown})")
+            shown = (", ".join(f"{a}..{b - 1}" if b - a > 1 else f"{a}" for a, b in runs[:5])
+                     + (", ..." if len(runs) > 5 else ""))
+            missing = sum(b - a for a, b in runs)
+            lines.append(f"  {name:<8} {count(len(runs), 'run')}, {count(missing, 'sample')} "
+                         f"({'sample' if missing == 1 else 'samples'} {shown})")
     said = (rec.provenance or {}).get("warnings") or []
     if said:
         lines.append("warnings at ingest:")

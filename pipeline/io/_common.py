@@ -25,6 +25,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
+from .._words import count
 from ..errors import WORDS, ChannelError, DataError, DrillprocError, DrillprocWarning, FormatError, UnitError, worded
 from ..recording import PRESSURE_CHANNELS, ChannelInfo, Recording, file_sha256, now_iso
 from ..units import (OTHER_UNITS, PRESSURE_UNITS, absolute_base, absolute_message, case_clash_message,
@@ -1591,12 +1592,15 @@ def _gap_error(source: Source, tracker: _GapTracker, run: list, fs_hint: float |
         total = f" (the only run of missing samples in {tracker.name})"
     else:
         least = "" if complete else "at least "
-        total = (f" (the first of {least}{n_runs} runs of missing samples in {tracker.name}, {least}{n_missing} "
-                 f"samples in all{'' if complete else ', counted up to a later fault in the file'})")
+        total = (f" (the first of {least}{count(n_runs, 'run')} of missing samples in {tracker.name}, {least}"
+                 f"{count(n_missing, 'sample')} in all"
+                 f"{'' if complete else ', counted up to a later fault in the file'})")
+    # ('1 ... sample at samples 50..50': session 21)
+    at = f"sample {start}" if stop - start == 1 else f"samples {start}..{stop - 1}"
     return worded(DataError, lambda w: f"{source.path}: channel {tracker.name} has {stop - start} {what} sample"
-                  f"{'s' if stop - start > 1 else ''} at samples {start}..{stop - 1}{t}, starting at "
-                  f"{source.where(start)}{total}. Repair the export, or pass {w['given']('allow_gaps')} to keep them "
-                  "as NaN.")
+                  f"{'s' if stop - start > 1 else ''} at {at}{t}, starting at {source.where(start)}{total}. Repair "
+                  f"the export, or pass {w['given']('allow_gaps')} to keep them as "
+                  "NaN.")
 
 
 def _count_remaining_gaps(blocks, plan, tracker: _GapTracker, n: int) -> bool:
