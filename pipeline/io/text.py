@@ -416,8 +416,13 @@ def _decode_lines(head: bytes, encoding: str, complete: bool) -> list[str]:
     return lines
 
 
-def _find_data(lines: list[str]):
-    """(start, delimiter, decimal, n_fields) of the numeric block, or None."""
+def _find_data(lines: list[str], complete: bool = True):
+    """(start, delimiter, decimal, n_fields) of the numeric block, or None.
+
+    ``complete``: ``lines`` are the whole file, not its first megabyte only. A row is the start where most
+    of the next rows look alike (:func:`_alike_rows`); a row with too few rows after it to judge is the
+    start only where the file ends there, not where its first megabyte does.
+    """
     best = None
     for rank, (delim, decimal) in enumerate(_CANDIDATES):
         for i, line in enumerate(lines):
@@ -432,9 +437,12 @@ def _find_data(lines: list[str]):
                 continue
             # most of the next rows must look alike (one bad row near the top must not move the start)
             following = [ln for ln in lines[i + 1:i + 40] if ln.strip()][:5]
-
-            def alike(ln, k):
-                return _numeric_fields(ln, delim, decimal) == k or _numeric_or_empty_fields(ln, delim, decimal) == k
+            if len(following) < 3 and not complete and i + 40 >= len(lines):
+                # the end of the first megabyte, not of the file: a Testlab export with a word in every other
+                # row of its 'Marker' column had no row that the rows below looked alike to but those of the
+                # last lines read, so the data were taken to start at line 19215 of 20,011, the lines above
+                # filed as header lines and the columns named after a data row (session 21's review)
+                continue
 
             # (judged only where there are enough rows to judge: a short file's one bad row is named
             # by the parser, not mistaken for the end of a header)
@@ -442,7 +450,8 @@ def _find_data(lines: list[str]):
             # first row only, or in every other row, made a later row the start, the names row and the
             # first samples then lost, silently; session 20's verification review)
             n = next((k for k in shapes
-                      if len(following) < 3 or sum(alike(ln, k) for ln in following) * 2 >= len(following)), None)
+                      if len(following) < 3 or 2 * _alike_rows(line, following, k, delim, decimal) >= len(following)),
+                     None)
             if n is None:
                 continue
             i, n = _marked_rows_above(lines, i, delim, decimal, n)
@@ -453,6 +462,37 @@ def _find_data(lines: list[str]):
                 best = (i, delim, decimal, n, key)
             break
     return None if best is None else best[:4]
+
+
+def _alike_rows(line: str, following: list[str], k: int, delim: str, decimal: str) -> int:
+    """How many of the rows ``following`` data row ``line`` (``k`` fields) look like it: rows of ``k`` numbers
+    or empty cells, or rows of ``k`` fields whose cells that are no number all lie in marker columns.
+
+    A marker column (a word such as 'hit', a clock time, 'x y' or nothing in most rows) holds no number in
+    at least half of ``line`` and the rows after it; a row with a word there is a data row of the block. A
+    row one field short of ``k`` (the trailing empty field of a marker column stripped) is a data row too
+    where that last column is such a column. Words in a column of numbers make no row alike (a header).
+    """
+    def plain(ln):
+        return _numeric_fields(ln, delim, decimal) == k or _numeric_or_empty_fields(ln, delim, decimal) == k
+
+    def cells(ln):
+        fields = _split(ln, delim)
+        if len(fields) == k + 1 and fields[-1] == "" and delim != _WS:
+            fields = fields[:-1]
+        return fields + [""] if len(fields) == k - 1 and k >= 3 else fields
+
+    window = [cells(ln) for ln in [line] + following]
+    marker = {j for j in range(k)
+              if 2 * sum(len(f) != k or not _is_number(f[j], decimal) for f in window) >= len(window)}
+
+    def marked(fields):
+        if len(fields) != k or not marker or len(marker) * 2 > k:
+            return False
+        words = [j for j, f in enumerate(fields) if not _is_number(f, decimal)]
+        return 2 * (k - len(words)) >= k and all(j in marker for j in words)
+
+    return sum(plain(ln) or marked(cells(ln)) for ln in following)
 
 
 def _marked_rows_above(lines: list[str], i: int, delim: str, decimal: str, n: int) -> tuple[int, int]:
@@ -681,14 +721,15 @@ def _analyse(path: Path, drop: tuple = ()) -> TextLayout:
     lines, encoding, cr_lines = _head_lines(head, complete, utf16)
 
     def layout(lines):
-        return _layout(path, lines, compression, encoding, cr_lines, utf16)
+        return _layout(path, lines, compression, encoding, cr_lines, utf16, complete)
 
-    return _analyse_dropping(path, lines, drop, layout) if drop else layout(lines)
+    return _analyse_dropping(path, lines, drop, layout, complete) if drop else layout(lines)
 
 
-def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: bool, utf16) -> TextLayout:
-    """The layout of a text export from its first lines (:func:`_analyse`)."""
-    found = _find_data(lines)
+def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: bool, utf16,
+            complete: bool = True) -> TextLayout:
+    """The layout of a text export from its first lines (:func:`_analyse`); ``complete``: they are all its lines."""
+    found = _find_data(lines, complete)
     if found is None:
         raise FormatError(explain_unread(path, lines)
                           or f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
@@ -834,7 +875,7 @@ def _data_numbers(lay: TextLayout) -> list:
 DROP_SCAN_LINES = 400
 
 
-def _analyse_dropping(path: Path, lines: list[str], drop: tuple, layout) -> TextLayout:
+def _analyse_dropping(path: Path, lines: list[str], drop: tuple, layout, complete: bool = True) -> TextLayout:
     """The layout of a text export with the columns ``drop`` names left out (``layout(lines)`` finds one).
 
     The columns are looked up in the layout of the file as it is (by label or name, or by ``#N`` among
@@ -854,6 +895,8 @@ def _analyse_dropping(path: Path, lines: list[str], drop: tuple, layout) -> Text
         Column names or ``#N``.
     layout : callable
         ``layout(lines)`` -> :class:`TextLayout` (:func:`_layout` with the file's encoding).
+    complete : bool, default True
+        ``lines`` are the whole file (not its first megabyte only).
 
     Returns
     -------
@@ -876,16 +919,16 @@ def _analyse_dropping(path: Path, lines: list[str], drop: tuple, layout) -> Text
         try:
             hits = _common.resolve_drop(path, plain.columns, drop, _data_numbers(plain))
         except ChannelError:
-            found = _drop_by_names_row(lines, drop)
+            found = _drop_by_names_row(lines, drop, complete=complete)
             if found is None:
                 raise
         else:
             start = plain.names_row + 1 if plain.names_row is not None else plain.data_start
             found = plain.delimiter, hits, start, [c.label for c in plain.columns]
     else:
-        found = _drop_by_names_row(lines, drop)
+        found = _drop_by_names_row(lines, drop, complete=complete)
         if found is None:
-            near = _drop_by_names_row(lines, drop, near=True)
+            near = _drop_by_names_row(lines, drop, near=True, complete=complete)
             if near is None:
                 raise failure
             # a misspelt name of the column that spoils the layout: was the file's own refusal again
@@ -906,7 +949,7 @@ def _analyse_dropping(path: Path, lines: list[str], drop: tuple, layout) -> Text
     return lay
 
 
-def _drop_by_names_row(lines: list[str], drop: tuple, near: bool = False):
+def _drop_by_names_row(lines: list[str], drop: tuple, near: bool = False, complete: bool = True):
     """``(delimiter, hits, first line to blank, labels)`` from the first row that names every column ``drop``
     names and stands above a block of numbers as wide as it once their cells are blanked; None where none does.
 
@@ -929,7 +972,7 @@ def _drop_by_names_row(lines: list[str], drop: tuple, near: bool = False):
                 hits = _common.resolve_drop("", columns, wanted, [None] * len(columns))
             except ChannelError:
                 continue
-            found = _find_data(_blank_fields(lines, delim, sorted({j for j, _ in hits}), i + 1))
+            found = _find_data(_blank_fields(lines, delim, sorted({j for j, _ in hits}), i + 1), complete)
             width = len(fields) - (1 if fields[-1] == "" and delim != _WS else 0)
             if found is not None and found[0] > i and found[1] == delim and found[3] in (len(fields), width):
                 return delim, hits, i + 1, [c.label for c in columns]

@@ -1,0 +1,117 @@
+"""A marker, status, comment or clock-time column beside the samples of a long text export: the refusal names the
+column by the name ``--drop`` takes, and following its advice reads the whole recording, bit-identical to the
+export without that column.
+
+Session 21's review: a Testlab export of 20,000 rows with a word in every other row of its last column
+('Marker') was refused at line 19215 as "column 6 ('column 6')", and ``--drop 'column 6'`` then wrote 803 of
+the 20,000 samples, channels named after the numbers of a data row, exit 0 and no warning.
+"""
+
+import json
+import re
+
+import h5py
+import pytest
+
+from pipeline.io import text
+
+from io_samples import one_line_error, run
+
+FS = 204800
+N = 25000          # rows: more than the first megabyte that the layout is found from
+HEADER = [f"Sampling frequency\t{FS} Hz", "Project\tdrillproc test - hydraulic rock drill percussion test",
+          "Run\trun_2019", "Oil temperature\t48.0 degC"]
+NAMES = ["Time", "P1 front chamber", "P2 rear chamber", "P3 valve left chamber", "P4 valve right chamber"]
+UNITS = ["s", "bar", "bar", "bar", "bar"]
+
+
+def rows(n=N):
+    """Time (s) and P1-P4 (bar) cells, about 55 bytes a row."""
+    return [[f"{i / FS:.8g}", f"{18 + (i * 7919 % 1000) / 250:.6f}", f"{170 + (i * 104729 % 1000) / 170:.5f}",
+             f"{10 + (i * 1299709 % 1000) / 90:.6f}", f"{17 + (i * 15485863 % 1000) / 300:.6f}"] for i in range(n)]
+
+
+def export(path, extra=None, at=5, name="Marker", unit="-", delim="\t", time=None, header=HEADER, names=NAMES,
+           strip=False):
+    """A Testlab-style export; ``extra(i)`` the cell of an added column at field ``at``; ``time(i)`` the time
+    cells; ``strip``: no trailing delimiter where the added last column is empty."""
+    names, units, body = list(names), list(UNITS), rows()
+    if time is not None:
+        for i, r in enumerate(body):
+            r[0] = time(i)
+    if extra is not None:
+        names.insert(at, name)
+        units.insert(at, unit)
+        for i, r in enumerate(body):
+            r.insert(at, extra(i))
+    sep = "  " if delim == "ws" else delim
+    lines = [sep.join(r).rstrip(delim) if strip and r[-1] == "" else sep.join(r) for r in [names, units] + body]
+    path.write_text("\n".join([h.replace("\t", delim) if delim != "ws" else h for h in header] + lines) + "\n")
+    return path
+
+
+def channels(path):
+    with h5py.File(path, "r") as h5:
+        return {k: h5["channels"][k][()] for k in h5["channels"]}, json.loads(h5.attrs["metadata"])
+
+
+def advice(message):
+    """The ``--drop`` argument a refusal offers."""
+    found = re.findall(r"--drop '((?:[^']|'\\'')*)'", message)
+    assert found, message
+    return found[0].replace("'\\''", "'")
+
+
+@pytest.fixture(scope="module")
+def plain(tmp_path_factory):
+    """The recording without the extra column, ingested."""
+    folder = tmp_path_factory.mktemp("plain")
+    assert run("ingest", export(folder / "plain.txt"), "-o", folder / "plain.h5").exit_code == 0
+    return channels(folder / "plain.h5")[0]
+
+
+def follows(tmp_path, src, plain, *options, ws=False):
+    """The refusal of ``src``, then ingest with its ``--drop`` advice: the full recording, bit-identical, its
+    channels named by the names row (``ws``: with underscores for spaces)."""
+    refused = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", *options))
+    given = advice(refused)
+    result = run("ingest", src, "-o", tmp_path / "o.h5", "--drop", given, *options)
+    assert result.exit_code == 0, (refused, result.output)
+    got, meta = channels(tmp_path / "o.h5")
+    assert sorted(got) == ["P1", "P2", "P3", "P4"], meta
+    for k in plain:
+        assert got[k].shape == (N,) and got[k].tobytes() == plain[k].tobytes(), k
+    assert [c["source_name"] for c in meta["channels"]] == [n.replace(" ", "_") if ws else n for n in NAMES[1:]]
+    return refused, given
+
+
+def alternate(word):
+    return lambda i: word if i % 2 else ""
+
+
+def test_a_word_in_every_other_row_of_a_last_marker_column_is_named_at_the_top(tmp_path, plain):
+    refused, given = follows(tmp_path, export(tmp_path / "alt_last.txt", alternate("hit")), plain)
+    assert given == "Marker"
+    assert "line 7, column 6 ('Marker')" in refused
+
+
+def test_a_channel_given_by_number_is_not_the_time_column(tmp_path, plain):
+    src = export(tmp_path / "mx.txt", alternate("start"))
+    refused, given = follows(tmp_path, src, plain, "--channel", "P1=#1")
+    assert given == "Marker"
+    _, meta = channels(tmp_path / "o.h5")
+    assert meta["channels"][0]["source_name"] == "P1 front chamber"
+
+
+def test_a_column_of_mixed_junk_is_named_by_its_name(tmp_path, plain):
+    junk = ["NaN", "inf", "12:00:01.5", "1,234,567", "", "x y"]
+    refused, given = follows(tmp_path, export(tmp_path / "junk.txt", lambda i: junk[i % 6]), plain)
+    assert given == "Marker"
+    assert "line 9, column 6 ('Marker'): '12:00:01.5'" in refused
+
+
+def test_the_layout_is_not_found_at_the_end_of_the_first_megabyte():
+    """Two rows of numbers at the end of the lines read, too few to judge: no data start where the file goes on."""
+    lines = ["Comment\tnone"] * 300 + ["1\t2", "3\t4"]
+    assert text._find_data(lines, complete=False) is None
+    assert text._find_data(lines, complete=True)[0] == 300
