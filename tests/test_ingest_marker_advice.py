@@ -115,3 +115,23 @@ def test_the_layout_is_not_found_at_the_end_of_the_first_megabyte():
     lines = ["Comment\tnone"] * 300 + ["1\t2", "3\t4"]
     assert text._find_data(lines, complete=False) is None
     assert text._find_data(lines, complete=True)[0] == 300
+
+
+
+
+@pytest.mark.parametrize("count, first", [(1500, 1), (12, 7)])
+def test_a_data_start_deep_below_rows_of_numbers_is_refused_not_read_without_them(tmp_path, count, first):
+    src = tmp_path / "deep.txt"
+    export(src)
+    lines = src.read_text().splitlines()
+    top = len(HEADER) + 2
+    for i in range(count):
+        fields = lines[top + i].split("\t")
+        fields[1 + i % 4] = "err"
+        lines[top + i] = "\t".join(fields)
+    src.write_text("\n".join(lines) + "\n")
+    refused = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert f"the rows of numbers were found only from line {top + count + 1}, below {top + count} lines" in refused
+    assert f"line {top + 1} ('0 err " in refused and "look like the start of the data" in refused
+    assert "leave such a column out with --drop NAME, or repair the export." in refused
+    assert not (tmp_path / "o.h5").exists()

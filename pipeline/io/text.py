@@ -700,6 +700,47 @@ def _refuse_broken_numbers(path, lines: list[str], start: int, delim: str, decim
                         f"{_broken_number(fields[j])}.")
 
 
+#: lines above the data start beyond which they are no header: a Testlab or SCADAS header runs to tens of lines, a
+#: BEGIN ... END block with the channel lists of a 100-channel front end to a few hundred
+MAX_HEADER_LINES = 1000
+#: rows of numbers above the data start from which on they are data rows left unread, not header lines: a header
+#: line starts with its label ('Sampling frequency', 'Sensitivity<TAB>1<TAB>1 ...'), a data row with its time
+MAX_ROWS_ABOVE_DATA = 5
+
+
+def _row_of_numbers(line: str, delim: str, decimal: str, n: int) -> bool:
+    """A line that reads as a data row of an ``n``-field block (a field more or fewer): it starts with a number,
+    and two or more of its cells, at least half of them, are numbers."""
+    fields = _split(line, delim)
+    if abs(len(fields) - n) > 1 or not fields or not _is_number(fields[0], decimal):
+        return False
+    numbers = sum(_is_number(f, decimal) for f in fields)
+    return numbers >= 2 and 2 * numbers >= len(fields)
+
+
+def _refuse_deep_start(path, lines: list[str], start: int, delim: str, decimal: str, n: int) -> None:
+    """:class:`DataError` where the data were found to start so deep in the file that the lines above are no header.
+
+    Everything above the data start is read as header lines and never as samples: a layout found at line 19215
+    of a 20,011-line export (a marker column spoiled the rows above it) wrote 803 of its 20,000 samples without
+    a word (session 21's review). Refused where more than :data:`MAX_HEADER_LINES` lines, or
+    :data:`MAX_ROWS_ABOVE_DATA` or more rows of numbers (:func:`_row_of_numbers`), lie above the start; the
+    first such row, which looks like the real start, is named.
+    """
+    if start <= MAX_HEADER_LINES and start < MAX_ROWS_ABOVE_DATA:
+        return
+    above = [i for i in range(start) if lines[i].strip() and _row_of_numbers(lines[i], delim, decimal, n)]
+    if start <= MAX_HEADER_LINES and len(above) < MAX_ROWS_ABOVE_DATA:
+        return
+    first = lines[above[0]] if above else None
+    shown = (f"; line {above[0] + 1} ('{' '.join(first.split())[:50]}') and {len(above) - 1} more rows of "
+             f"numbers above it look like the start of the data" if above else "")
+    raise DataError(f"{path}: the rows of numbers were found only from line {start + 1}, below {start} lines that "
+                    f"would be read as the header{shown}: refused rather than read without them. A column that is "
+                    "not numbers in some rows (a marker, status or comment column) or damaged rows can cause this: "
+                    "leave such a column out with --drop NAME, or repair the export.")
+
+
 def _broken_number(cell: str) -> str | None:
     """What a Fortran-exponent or placeholder cell is, as a clause with its fix; None for any other cell."""
     if _FORTRAN.match(cell):
@@ -735,6 +776,7 @@ def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: 
                           or f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
     start, delim, decimal, n = found
     _refuse_broken_numbers(path, lines, start, delim, decimal)
+    _refuse_deep_start(path, lines, start, delim, decimal, n)
     sample = [ln for ln in lines[start:start + 50] if ln.strip()]
     # (strip line-end blanks but not the delimiter itself: a trailing TAB is a trailing delimiter)
     trailing = delim != _WS and all(ln.rstrip(" \r\n\t".replace(delim, "")).endswith(delim) for ln in sample)
