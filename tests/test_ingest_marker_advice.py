@@ -32,10 +32,10 @@ def rows(n=N):
 
 
 def export(path, extra=None, at=5, name="Marker", unit="-", delim="\t", time=None, header=HEADER, names=NAMES,
-           strip=False):
+           strip=False, time_name="Time", time_unit="s"):
     """A Testlab-style export; ``extra(i)`` the cell of an added column at field ``at``; ``time(i)`` the time
     cells; ``strip``: no trailing delimiter where the added last column is empty."""
-    names, units, body = list(names), list(UNITS), rows()
+    names, units, body = [time_name] + list(names[1:]), [time_unit] + UNITS[1:], rows()
     if time is not None:
         for i, r in enumerate(body):
             r[0] = time(i)
@@ -110,6 +110,25 @@ def test_a_column_of_mixed_junk_is_named_by_its_name(tmp_path, plain):
     assert "line 9, column 6 ('Marker'): '12:00:01.5'" in refused
 
 
+def test_a_clock_time_column_is_named_by_its_names_row_not_by_its_units_row(tmp_path, plain):
+    src = export(tmp_path / "clock.txt", time=lambda i: f"01:01.{i * 5:06d}"[-12:], time_name="Abs Time",
+                 time_unit="mm:ss.ffffff")
+    refused, given = follows(tmp_path, src, plain)
+    assert given == "Abs Time"
+    assert "line 7, column 1 ('Abs Time'): '01:01.000000' is a clock time" in refused
+
+
+def test_no_drop_is_offered_by_a_name_that_drop_does_not_take(tmp_path):
+    """A clock-time column under a row that names nothing: no name to give (was the units row's or a data row's)."""
+    src = export(tmp_path / "clock.txt", time=lambda i: f"01:01.{i * 5:06d}"[-12:], time_unit="mm:ss.ffffff")
+    lines = src.read_text().splitlines()
+    del lines[len(HEADER)]                             # the names row
+    src.write_text("\n".join(lines) + "\n")
+    refused = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert "--drop" not in refused and "mm:ss" not in refused.split("'01:01")[0], refused
+    assert "Export relative time in seconds, or export the recording without it." in refused
+
+
 def test_the_layout_is_not_found_at_the_end_of_the_first_megabyte():
     """Two rows of numbers at the end of the lines read, too few to judge: no data start where the file goes on."""
     lines = ["Comment\tnone"] * 300 + ["1\t2", "3\t4"]
@@ -134,4 +153,18 @@ def test_a_data_start_deep_below_rows_of_numbers_is_refused_not_read_without_the
     assert f"the rows of numbers were found only from line {top + count + 1}, below {top + count} lines" in refused
     assert f"line {top + 1} ('0 err " in refused and "look like the start of the data" in refused
     assert "leave such a column out with --drop NAME, or repair the export." in refused
+    assert not (tmp_path / "o.h5").exists()
+
+
+def test_a_row_of_numbers_never_names_the_columns(tmp_path):
+    """A word in a pressure of the first data row: that row was taken for the names row, its numbers naming the
+    channels ('0', 'err', '170.00000', ...), the real names and units rows filed as header lines, exit 0."""
+    src = export(tmp_path / "first.txt")
+    lines = src.read_text().splitlines()
+    top = len(HEADER) + 2
+    lines[top] = lines[top].replace("\t18.000000\t", "\terr\t")
+    src.write_text("\n".join(lines) + "\n")
+    refused = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5"))
+    assert f"line {top + 1} ('0 err 170.00000 10.000000 17.000000') is a row of numbers" in refused
+    assert f"start below it (line {top + 2}), so it would name the columns" in refused
     assert not (tmp_path / "o.h5").exists()

@@ -170,8 +170,19 @@ def _numberless_column(lines: list[str], start: int, delim: str, names: list[str
         label = f" ('{name}')" if name else ""
         example = f" (e.g. '{cell[1][:20]}' at line {cell[0] + 1})" if cell else " (empty there)"
         return (f"column {j + 1}{label} holds no number in the first {len(rows)} data rows{example}. "
-                f"{_numbers_only(name)}")
+                f"{_numbers_only(name if name and _drop_finds(lines, name, j) else None)}")
     return None
+
+
+def _drop_finds(lines: list[str], label: str, j: int) -> bool:
+    """``--drop 'label'`` leaves out field ``j`` (0-based) of the file whose first lines are ``lines``.
+
+    The advice of a refusal is checked against the search that ``--drop`` makes (:func:`_drop_by_names_row`)
+    before it is given: a column was offered by its unit ('mm:ss.ffffff') or by a number of a data row
+    ('inf'), which ``--drop`` then did not take or which left out another column (session 21's review).
+    """
+    found = _drop_by_names_row(lines, (label,))
+    return found is not None and [k for k, _ in found[1]] == [j]
 
 
 def _numbers_only(label: str | None) -> str:
@@ -809,6 +820,13 @@ def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: 
     n_cols = n
     block_names_fit = bool(block_names) and len(block_names) in (n_cols, n_cols - 1)
     names_row, units_row, problem = _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fit)
+    if names_row is not None and _row_of_numbers(lines[names_row], delim, decimal, n_cols):
+        # its numbers would name the channels, and the row be lost from the samples
+        raise DataError(f"{path}: line {names_row + 1} ('{' '.join(lines[names_row].split())[:50]}') is a row of "
+                        f"numbers, but the data were found to start below it (line {start + 1}), so it would name "
+                        "the columns: refused rather than read so. A column that is not numbers in some rows (a "
+                        "marker, status or comment column) or a damaged row can cause this: leave such a column out "
+                        "with --drop NAME, or repair the export.")
     kv_lines = [i for i in pre if i not in (names_row, units_row)]
     if has_block:
         kv_lines = [i for i in range(0, begin) if lines[i].strip()] + kv_lines
@@ -1001,8 +1019,8 @@ def _drop_by_names_row(lines: list[str], drop: tuple, near: bool = False, comple
     for delim in ("\t", ";", ",", _WS):
         for i, line in enumerate(lines[:DROP_SCAN_LINES]):
             fields = _split(line, delim)
-            if len(fields) < 2:
-                continue
+            if len(fields) < 2 or 2 * sum(_is_number(f, ".") or _is_number(f, ",") for f in fields) >= len(fields):
+                continue                 # (a data row names no column: its empty cell was 'column 6')
             columns = [Column.from_label(f or f"column {j + 1}") for j, f in enumerate(fields)]
             wanted = list(drop)
             if near:
@@ -1100,8 +1118,8 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
                 if _CLOCK_TIME.match(cell):
                     names = _names_above(lines, i, delim, len(fields))
                     leave = (f"leave the column out with {_common.drop_option(names[j])} (the rate then comes from "
-                             "the header, or give it with --fs)" if names and names[j]
-                             else "leave the time column out and give the rate with --fs")
+                             "the header, or give it with --fs)" if names and names[j] and _drop_finds(lines, names[j], j)
+                             else "export the recording without it")
                     why = (f"'{cell}' is a clock time, and drillproc needs the time axis in seconds from the start "
                            f"of the run. Export relative time in seconds, or {leave}.")
                 elif any(g.match(cell) and (cell.count(",") + cell.count(".") > 1 or any(
@@ -1123,7 +1141,7 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
         width = len(_split(lines[start], delim))
         above = [_split(lines[k], delim) for k in (start - 1, start - 2) if k >= 0]
         above = [f for f in above if len(f) == width][:2] if above and len(above[0]) == width else []
-        if len(above) == 2 and all(_unit_like(f) or not f.strip() for f in above[0]):
+        if len(above) == 2 and _units_row(above[0]):
             above = above[1:]                                  # a units row under the names row
         column = _numberless_column(lines, start, delim, above[0] if above else None)
         if column is not None:
@@ -1150,9 +1168,29 @@ def _names_above(lines: list[str], i: int, delim: str, width: int) -> list[str] 
     """
     above = [k for k in range(i - 1, -1, -1) if lines[k].strip()][:2]
     rows = [_split(lines[k], delim) for k in above]
-    if rows and all(_unit_like(f) for f in rows[0]) and any(_strict_unit(f) for f in rows[0]):
+    if rows and _units_row(rows[0]):
         rows = rows[1:]                                   # a units row under the names row
+    if rows and sum(_is_number(f, ".") or _is_number(f, ",") for f in rows[0]) * 2 >= len(rows[0]):
+        return None                                       # a row of numbers names no column
     return rows[0] if rows and len(rows[0]) == width else None
+
+
+#: a clock-time format in a units row: ``mm:ss.ffffff``, ``hh:mm:ss``, ``HH:MM:SS.fff``
+_TIME_FORMAT = re.compile(r"^(?:[hmsfdy]+[:.])+[hmsfdy]+$", re.IGNORECASE)
+
+
+def _units_row(fields: list[str]) -> bool:
+    """A units row (``s<TAB>bar<TAB>...``, or a clock time's format ``mm:ss.ffffff`` over bar ...), not names:
+    every non-empty field a unit or a time format, or (3 fields or more) at least half of them with no field
+    that reads as a name. A Testlab clock-time column was named by its units row's 'mm:ss.ffffff', which
+    ``--drop`` did not take (session 21's review)."""
+    present = [f for f in fields if f.strip()]
+    marks = [f for f in present if _strict_unit(f) or _TIME_FORMAT.match(strip_brackets(f))]
+    if not marks:
+        return False
+    if all(_unit_like(f) or _TIME_FORMAT.match(strip_brackets(f)) for f in present):
+        return True
+    return len(fields) >= 3 and 2 * len(marks) >= len(present) and not any(_name_like(f) for f in present)
 
 
 def sniff(path, drop=()) -> bool:
@@ -1361,7 +1399,9 @@ def _drop_advice(lay: TextLayout, columns: list, j: int) -> str:
     """``--drop 'Marker'`` for column ``j`` (0-based, among all fields), by its number where its label is shared."""
     label = columns[j].label
     number = _data_numbers(lay)[j]
-    if number is not None and sum(c.label.strip().lower() == label.strip().lower() for c in columns) > 1:
+    shared = sum(c.label.strip().lower() == label.strip().lower() for c in columns) > 1
+    # (a column that no row names is 'column 6' only in drillproc's messages: its number is what the file holds)
+    if number is not None and (shared or (lay.names_row is None and label == f"column {j + 1}")):
         return f"--drop '#{number}'"
     return _common.drop_option(label)
 
