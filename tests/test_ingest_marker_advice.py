@@ -129,6 +129,23 @@ def test_no_drop_is_offered_by_a_name_that_drop_does_not_take(tmp_path):
     assert "Export relative time in seconds, or export the recording without it." in refused
 
 
+def test_a_quoted_comment_with_the_delimiter_in_the_first_data_row_of_a_comma_csv(tmp_path, plain):
+    """'"start, run 7"' split at its comma made the first data row the names row: 'column 4', and --drop 'column 4'
+    wrote 19,999 samples with unnamed, unit-less channels and the time column as one of them."""
+    src = export(tmp_path / "q_comment.csv", lambda i: '"start, run 7"' if i == 0 else "", at=3, name="Comment",
+                 delim=",", header=[h.replace(",", " ") for h in HEADER])
+    refused, given = follows(tmp_path, src, plain)
+    assert given == "Comment"
+    assert "line 7, column 4 ('Comment'): 'start, run 7' is not a number" in refused
+
+
+def test_quoted_fields_are_one_field_each():
+    assert text._split('0,"start, run 7",1.5,""', ",") == ["0", "start, run 7", "1.5", ""]
+    assert text._split('"Time","P1 [bar]"', ",") == ["Time", "P1 [bar]"]
+    assert text._blank_fields(['a,b,c', '0,"x, y",2'], ",", [1], 1) == ['a,b,c', '0,0,2']
+    assert text._blank_fields(['a;b;c', '"1;5";x;2'], ";", [1], 1) == ['a;b;c', '"1;5";;2']
+
+
 def test_the_layout_is_not_found_at_the_end_of_the_first_megabyte():
     """Two rows of numbers at the end of the lines read, too few to judge: no data start where the file goes on."""
     lines = ["Comment\tnone"] * 300 + ["1\t2", "3\t4"]

@@ -55,9 +55,29 @@ _DELIM_NAMES = {"\t": "tab", ";": "semicolon", ",": "comma", _WS: "whitespace"}
 
 
 def _split(line: str, delim: str) -> list[str]:
+    """The fields of ``line``, blanks and enclosing quotes stripped; a quoted field may hold the delimiter."""
     if delim == _WS:
         return line.split()
-    return [f.strip().strip('"').strip() for f in line.split(delim)]
+    return [f.strip().strip('"').strip() for f in _raw_fields(line, delim)]
+
+
+def _raw_fields(line: str, delim: str) -> list[str]:
+    """The fields of a delimited line as CSV quotes them: ``0,"start, run 7",1.5`` has three.
+
+    A comment cell with the delimiter in it ('"start, run 7"' in a comma CSV) split into two fields: the
+    first data row was then no row of numbers of the data's width, so it was taken for the names row and the
+    column named 'column 4' (session 21's review). The parser (pandas) reads such fields whole already.
+    """
+    if '"' not in line:
+        return line.split(delim)
+    import csv
+
+    return next(csv.reader([line], delimiter=delim, skipinitialspace=True), [""])
+
+
+def _join_fields(parts: list[str], delim: str) -> str:
+    """A delimited line of ``parts`` (:func:`_raw_fields`), a field with the delimiter or a quote in it quoted."""
+    return delim.join('"' + p.replace('"', '""') + '"' if delim in p or '"' in p else p for p in parts)
 
 
 def _is_number(field: str, decimal: str) -> bool:
@@ -1050,7 +1070,7 @@ def _blank_fields(lines: list[str], delim: str, idx: list[int], start: int) -> l
     last = max(idx)
     ws = delim == _WS
     for line in lines[start:]:
-        parts = line.split() if ws else line.split(delim)
+        parts = line.split() if ws else _raw_fields(line, delim)
         if len(parts) < 2:
             out.append(line)
             continue
@@ -1063,7 +1083,7 @@ def _blank_fields(lines: list[str], delim: str, idx: list[int], start: int) -> l
             parts += [""] * (last + 1 - len(parts))
         for j in idx:
             parts[j] = "0" if numeric else ("-" if ws else "")
-        out.append((" " if ws else delim).join(parts))
+        out.append(" ".join(parts) if ws else _join_fields(parts, delim))
     return out
 
 
