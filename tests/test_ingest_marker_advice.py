@@ -146,6 +146,24 @@ def test_quoted_fields_are_one_field_each():
     assert text._blank_fields(['a;b;c', '"1;5";x;2'], ";", [1], 1) == ['a;b;c', '"1;5";;2']
 
 
+@pytest.mark.parametrize("marked", [lambda i: "1" if i in (0, 100) else "", alternate("1")])
+def test_a_last_marker_column_with_its_trailing_tab_stripped_where_it_is_empty(tmp_path, plain, marked):
+    """Rows one field short: was "line 113 has 6 fields, expected 5 ... Repair the export", or (every other row
+    marked) the first data row filed as a header line."""
+    refused, given = follows(tmp_path, export(tmp_path / "stripped.txt", marked, strip=True), plain)
+    assert given == "Marker"
+    assert "column 6 ('Marker'): no field (the row ends before it), and the column is empty in" in refused
+
+
+def test_a_status_column_between_whitespace(tmp_path, plain):
+    """Was "not in a recognised format ... Name one with --format"."""
+    names = [n.replace(" ", "_") for n in NAMES]
+    src = export(tmp_path / "ws_status.txt", lambda i: "OK", at=3, name="Status", delim="ws", names=names)
+    refused, given = follows(tmp_path, src, plain, ws=True)
+    assert given == "Status"
+    assert "column 4 ('Status') holds no number in the first 200 data rows (e.g. 'OK' at line 7)" in refused
+
+
 def test_the_layout_is_not_found_at_the_end_of_the_first_megabyte():
     """Two rows of numbers at the end of the lines read, too few to judge: no data start where the file goes on."""
     lines = ["Comment\tnone"] * 300 + ["1\t2", "3\t4"]

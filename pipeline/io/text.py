@@ -550,10 +550,14 @@ def _marked_rows_above(lines: list[str], i: int, delim: str, decimal: str, n: in
         fields = _split(lines[k], delim)
         if len(fields) == n + 1 and fields[-1] == "" and delim != _WS:
             fields = fields[:-1]
+        # (a row one field short, where the last column is a marker column: its empty last field stripped)
+        short = len(fields) == n - 1 and n >= 3 and marker_column(n - 1)
+        if short:
+            fields = fields + [""]
         words = [j for j, f in enumerate(fields) if f != "" and not _is_number(f, decimal)]
         numbers = sum(f != "" for f in fields) - len(words)
         wider = len(fields) == n + 1 and words[-1:] == [n] and start == i
-        if ((len(fields) != n and not wider) or not words or 2 * numbers < len(fields)
+        if ((len(fields) != n and not wider) or not (words or short) or 2 * numbers < len(fields)
                 or not all(marker_column(j) for j in words)):
             break
         start, n = k, len(fields)
@@ -1152,10 +1156,15 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
                 names = _names_above(lines, i, delim, len(fields))
                 label = f" ('{names[j]}')" if names and names[j] else ""
                 return f"'{path}': line {i + 1}, column {j + 1}{label}: {why}"
-    for delim in ("\t", ";", ","):
-        # a status column ('OK' in every row) beside the numbers: no line is a row of numbers alone
-        start = next((i for i, ln in enumerate(lines[:400]) if sum(bool(_NUM["."].match(f) or _NUM[","].match(f))
-                                                                   for f in _split(ln, delim)) >= 2), None)
+    def numbers(fields):
+        return sum(bool(_NUM["."].match(f) or _NUM[","].match(f)) for f in fields)
+
+    for delim in ("\t", ";", ",", _WS):
+        # a status column ('OK' in every row) beside the numbers: no line is a row of numbers alone (between
+        # whitespace too, where a header line's words are fields: at least half of a row's fields numbers;
+        # was "not in a recognised format", session 21's review)
+        start = next((i for i, ln in enumerate(lines[:400]) if numbers(_split(ln, delim)) >= 2
+                      and (delim != _WS or 2 * numbers(_split(ln, delim)) >= len(_split(ln, delim)))), None)
         if start is None or start == 0:
             continue
         width = len(_split(lines[start], delim))
@@ -1700,16 +1709,13 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
                         "inside the data. drillproc reads one run per file: export each run to its own file, or "
                         f"split this one before line {lineno}.")
     if (more is not None or len(fields) >= lay.n_fields) and not (more is None and _labelled(fields, lay.decimal)):
-        if len(fields) < lay.n_fields:
-            missing = lay.n_fields - len(fields)
-            j = len(fields)
-            raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{columns[j].label}'): empty cell "
-                            f"(the row has {len(fields)} of {lay.n_fields} fields, {missing} missing). "
-                            "Repair the export.")
-        j = next((j for j, f in enumerate(fields) if f == "" and j not in lay.dropped), None)
-        if j is not None and more is not None:
+        short = len(fields) < lay.n_fields
+        j = len(fields) if short else next((j for j, f in enumerate(fields) if f == "" and j not in lay.dropped),
+                                           None)
+        if j is not None and more is not None and (not short or j == lay.n_fields - 1):
             # a marker or status column, empty in most rows: "Repair the export (or remove the row)" was
-            # no advice for it (session 20's verification review)
+            # no advice for it (session 20's verification review); nor, where the export strips the trailing
+            # delimiter of a row whose last column ('Marker') is empty, "the row has 5 of 6 fields" (session 21)
             seen = [fields] + [_split(t, lay.delimiter) for _, _, t in
                                [more] + [r for _, r in zip(range(NUMBERLESS_ROWS - 2), rows)]]
             empty = sum(j >= len(f) or f[j] == "" for f in seen)
@@ -1721,9 +1727,16 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
             named = not samples and _marker_name(columns[j].name)
             if 2 * empty > len(seen) or (not samples and (often or named)):
                 why = f": {'' if often else 'by its name '}a marker or status column, not samples"
-                raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{columns[j].label}'): empty cell, and "
+                cell = "no field (the row ends before it)" if short else "empty cell"
+                raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{columns[j].label}'): {cell}, and "
                                 f"the column is empty in {empty} of the {len(seen)} rows from there{why}. drillproc "
                                 f"reads columns of numbers only: {_leave_out(lay, columns, j)}.")
+        if short:
+            missing = lay.n_fields - len(fields)
+            j = len(fields)
+            raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{columns[j].label}'): empty cell "
+                            f"(the row has {len(fields)} of {lay.n_fields} fields, {missing} missing). "
+                            "Repair the export.")
         _parse_row(fields, lay, lineno, columns)  # raises with the line and column
         raise DataError(f"{lay.path}: line {lineno} cannot be parsed: {pandas_error}")
     # (a word, not a number cut inside its exponent such as '1.2e'; or a label with its value)
@@ -1894,6 +1907,10 @@ def open_source(path, *, format_name: str = NAME, drop=None, **options) -> Sourc
             # read as text and not kept: not usecols, with which a row of extra fields passed without a word
             read_kw["dtype"] = {j: object if j in lay.dropped else np.float64 for j in range(lay.n_fields)}
             select = (lay.n_fields, used)
+            if lay.n_fields - 1 in lay.dropped:
+                # the width, not that of the first row: an export that strips the trailing delimiter of rows
+                # whose last column ('Marker') is empty starts with a row one field short (session 21)
+                read_kw["names"] = list(range(lay.n_fields))
         n_done = 0
         truncated = None
         block_starts.clear()
