@@ -1156,6 +1156,17 @@ def test_a_footer_count_in_digit_groups_or_as_a_total_is_checked(tmp_path, sep, 
         assert read(write(tmp_path / "b.txt", rows + [right])).n_samples == 300
 
 
+@pytest.mark.parametrize("decimal, stated", [(".", "Number of samples\t20,000"), (",", "Number of samples\t20.000")])
+def test_a_footer_count_grouped_against_the_files_decimal_mark_is_checked(tmp_path, decimal, stated):
+    """A footer's 'Number of samples 20,000' in a decimal-point file was taken as ambiguous (20 or 20000) and
+    only warned of as text: the footer's count is read with the file's decimal mark, as the header's is."""
+    rows = ["Time\tP1\tP2", "s\tbar\tbar"]
+    rows += [f"{i / 1000:.6f}\t{100 + i % 7}.5\t{50 + i % 5}.25".replace(".", decimal) for i in range(300)]
+    with pytest.raises(DataError, match=r"line 303 \('Number of samples'\) states 20000 samples, but the file holds "
+                                        r"300 data rows"):
+        read(write(tmp_path / "a.txt", rows + [stated]))
+
+
 def test_a_column_without_numbers_is_named(tmp_path):
     """A 'Status' column ('OK' in every row) made the file "not in a recognised format", and a mostly empty
     'Marker' column gave "the names row has 4 fields but the data rows have 3" (session 19's ingest review):

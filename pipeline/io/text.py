@@ -1697,7 +1697,8 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
         if len(after) < FOOTER_MAX_LINES and all(_footer_like(_split(t, lay.delimiter), lay.decimal)
                                                  or not t.strip() for _, _, t in after):
             text = [" ".join(f for f in fields if f)] + [t.strip() for _, _, t in after if t.strip()]
-            stated = _stated_count([(lineno, fields)] + [(ln, _split(t, lay.delimiter)) for _, ln, t in after])
+            stated = _stated_count([(lineno, fields)] + [(ln, _split(t, lay.delimiter)) for _, ln, t in after],
+                                   lay.decimal)
             return (np.array(good, dtype=np.float64).reshape(-1, lay.n_fields),
                     (lineno, len(fields), (text[0][:60], len(text), stated)))
     if more is not None and (_text_only(fields, lay.decimal)
@@ -1742,7 +1743,8 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
     # (a word, not a number cut inside its exponent such as '1.2e'; or a label with its value)
     worded = ((_text_only(fields, lay.decimal) and any(len(re.findall(r"[^\W\d_]", f)) >= 2 for f in fields))
               or _labelled(fields, lay.decimal))
-    footer = (" ".join(f for f in fields if f)[:60], 1, _stated_count([(lineno, fields)])) if worded else None
+    stated = _stated_count([(lineno, fields)], lay.decimal) if worded else None
+    footer = (" ".join(f for f in fields if f)[:60], 1, stated) if worded else None
     return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields), footer)
 
 
