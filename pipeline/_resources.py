@@ -48,4 +48,5 @@ def validate(instance, name: str, *, what: str, cli_what: str | None = None) -> 
         loc = "/".join(str(p) for p in err.absolute_path) or "(top level)"
         hint = _SCHEMA_HINTS.get(name, "Check it against the schema")
         raise worded(FormatError, lambda w: f"{(cli_what or what) if w is WORDS['cli'] else what}: does not match "
-                                            f"schemas/{name}.schema.json at '{loc}': {err.message}. {hint.format(**w)}.")
+                                            f"schemas/{name}.schema.json at '{loc}': {err.message}. "
+                                            f"{hint.format(**w)}.")

@@ -257,10 +257,12 @@ class DrillParams:
         return value
 
     def _listed_spelling(self, name: str, value: str) -> str:
-        """``value`` spelt as the schema lists it (``"lsoda"`` -> ``"LSODA"``), else unchanged (the schema refuses it)."""
+        """``value`` spelt as the schema lists it (``"lsoda"`` -> ``"LSODA"``), else unchanged (the schema
+        refuses it)."""
         from ._resources import load_schema
 
-        spec = load_schema("drill")["properties"].get(self._section_of.get(name), {}).get("properties", {}).get(name, {})
+        table = load_schema("drill")["properties"].get(self._section_of.get(name), {})
+        spec = table.get("properties", {}).get(name, {})
         listed = {str(word).lower(): word for word in spec.get("enum", ())}
         return listed.get(value.strip().lower(), value)
 

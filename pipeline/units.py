@@ -207,7 +207,8 @@ def absolute_message(unit, where: str, base: str, words: dict | None = None) -> 
     return (f"'{unit}'{for_what} is an absolute pressure; drillproc stores gauge pressure (the cavitation floor is "
             "-0.09 MPa gauge), and the ambient pressure to subtract is not in the file. Ingest it with the "
             f"barometric pressure at the test ({ambient}), export the channel as gauge "
-            f"pressure, or, if the sensor reads gauge after all, ingest it with {words['given']('units', override, base)}.")
+            "pressure, or, if the sensor reads gauge after all, ingest it with "
+            f"{words['given']('units', override, base)}.")
 
 
 #: Ambient (barometric) pressures admitted by :func:`parse_ambient`, Pa absolute: a mine at altitude

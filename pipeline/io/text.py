@@ -1141,9 +1141,9 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
             for j, cell in enumerate(fields):
                 if _CLOCK_TIME.match(cell):
                     names = _names_above(lines, i, delim, len(fields))
+                    droppable = names and names[j] and _drop_finds(lines, names[j], j)
                     leave = (f"leave the column out with {_common.drop_option(names[j])} (the rate then comes from "
-                             "the header, or give it with --fs)" if names and names[j] and _drop_finds(lines, names[j], j)
-                             else "export the recording without it")
+                             "the header, or give it with --fs)" if droppable else "export the recording without it")
                     why = (f"'{cell}' is a clock time, and drillproc needs the time axis in seconds from the start "
                            f"of the run. Export relative time in seconds, or {leave}.")
                 elif any(g.match(cell) and (cell.count(",") + cell.count(".") > 1 or any(
