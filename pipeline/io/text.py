@@ -84,6 +84,16 @@ def _is_number(field: str, decimal: str) -> bool:
     return bool(_NUM[decimal].match(field)) or field.lower() in _NAN_SET
 
 
+def _number_in_either(field: str) -> bool:
+    """A number with either decimal mark (where the file's is not known yet)."""
+    return _is_number(field, ".") or _is_number(field, ",")
+
+
+def _mostly_numbers(fields: list[str]) -> bool:
+    """At least half of ``fields`` numbers (either decimal mark): a data row, which names no column."""
+    return 2 * sum(map(_number_in_either, fields)) >= len(fields)
+
+
 def _numeric_fields(line: str, delim: str, decimal: str) -> int:
     """Number of fields if every field of ``line`` is a number, else 0 (a trailing empty field is allowed)."""
     fields = _split(line, delim)
@@ -176,10 +186,7 @@ def _numberless_column(lines: list[str], start: int, delim: str, names: list[str
     if names is not None:
         width = max(width, len(names))
 
-    def number(f):
-        return _is_number(f, ".") or _is_number(f, ",")
-
-    numeric = [j for j in range(width) if any(j < len(f) and number(f[j]) for _, f in rows)]
+    numeric = [j for j in range(width) if any(j < len(f) and _number_in_either(f[j]) for _, f in rows)]
     if len(numeric) < 2:
         return None                    # no block of numbers beside it: not a text column's doing
     for j in range(width):
@@ -1043,7 +1050,7 @@ def _drop_by_names_row(lines: list[str], drop: tuple, near: bool = False, comple
     for delim in ("\t", ";", ",", _WS):
         for i, line in enumerate(lines[:DROP_SCAN_LINES]):
             fields = _split(line, delim)
-            if len(fields) < 2 or 2 * sum(_is_number(f, ".") or _is_number(f, ",") for f in fields) >= len(fields):
+            if len(fields) < 2 or _mostly_numbers(fields):
                 continue                 # (a data row names no column: its empty cell was 'column 6')
             columns = [Column.from_label(f or f"column {j + 1}") for j, f in enumerate(fields)]
             wanted = list(drop)
@@ -1079,7 +1086,7 @@ def _blank_fields(lines: list[str], delim: str, idx: list[int], start: int) -> l
             out.append(line)
             continue
         present = [f for f in (p.strip().strip('"').strip() for j, p in enumerate(parts) if j not in idx) if f]
-        numeric = bool(present) and all(_is_number(f, ".") or _is_number(f, ",") for f in present)
+        numeric = bool(present) and all(map(_number_in_either, present))
         if len(parts) <= last:
             if not numeric or any(j not in idx for j in range(len(parts), last + 1)):
                 out.append(line)
@@ -1199,7 +1206,7 @@ def _names_above(lines: list[str], i: int, delim: str, width: int) -> list[str] 
     rows = [_split(lines[k], delim) for k in above]
     if rows and _units_row(rows[0]):
         rows = rows[1:]                                   # a units row under the names row
-    if rows and sum(_is_number(f, ".") or _is_number(f, ",") for f in rows[0]) * 2 >= len(rows[0]):
+    if rows and _mostly_numbers(rows[0]):
         return None                                       # a row of numbers names no column
     return rows[0] if rows and len(rows[0]) == width else None
 
