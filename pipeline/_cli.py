@@ -23,7 +23,7 @@ import click
 
 from . import __version__
 from .cli import INTERRUPTED, INTERRUPTED_EXIT
-from .errors import DrillprocError, DrillprocWarning
+from .errors import DrillprocError, DrillprocWarning, cli_text
 
 COMMANDS = ["info", "ingest", "analyse", "report", "collect", "simulate", "sweep", "demo"]
 
@@ -59,7 +59,7 @@ def common_options(func):
 
 def _showwarning(message, category, filename, lineno, file=None, line=None):
     prefix = "warning" if issubclass(category, DrillprocWarning) else category.__name__
-    click.echo(f"drillproc: {prefix}: {message}", err=True)
+    click.echo(f"drillproc: {prefix}: {cli_text(message)}", err=True)     # (--fs, where the library says fs=)
 
 
 def _internal_error(exc: Exception) -> None:

@@ -8,7 +8,9 @@ specific classes.
 A message that says what to pass names the library's own arguments
 (``force=True``, ``overrides``); the same message in the command line's words
 (``--force``, ``--set``) travels with the error as ``cli``, and that is what the
-CLI prints. :data:`WORDS` holds both vocabularies.
+CLI prints. :data:`WORDS` holds both vocabularies. A :class:`DrillprocWarning` carries both
+the same way: the CLI prints its ``cli`` form, and the provenance of a file keeps that form,
+whichever interface wrote the file.
 """
 
 from __future__ import annotations
@@ -55,12 +57,13 @@ WORDS = {
 
 
 def worded(cls, build, **kwargs):
-    """An error of class ``cls`` whose message ``build(words)`` is made in both vocabularies of :data:`WORDS`.
+    """An error (or warning) of class ``cls`` whose message ``build(words)`` is made in both vocabularies of
+    :data:`WORDS`.
 
     Parameters
     ----------
     cls : type
-        A :class:`DrillprocError` subclass.
+        A :class:`DrillprocError` or :class:`DrillprocWarning` subclass.
     build : callable
         ``build(words) -> str``, ``words`` one of the dicts of :data:`WORDS`.
     **kwargs
@@ -68,15 +71,16 @@ def worded(cls, build, **kwargs):
 
     Returns
     -------
-    DrillprocError
+    DrillprocError or DrillprocWarning
         ``str()`` of it is the library's message; its :attr:`~DrillprocError.cli_message` the command line's.
     """
     return cls(build(WORDS["api"]), cli=build(WORDS["cli"]), **kwargs)
 
 
 def cli_text(exc: BaseException) -> str:
-    """The message of ``exc`` as the command line words it (``str(exc)`` for an error without a CLI form)."""
-    return exc.cli_message if isinstance(exc, DrillprocError) else str(exc)
+    """The message of ``exc`` (an error or a warning) as the command line words it (``str(exc)`` for one
+    without a CLI form)."""
+    return exc.cli_message if isinstance(exc, (DrillprocError, DrillprocWarning)) else str(exc)
 
 
 class DrillprocError(Exception):
@@ -176,4 +180,23 @@ class ClosedRecordingError(DrillprocError, ValueError):
 
 
 class DrillprocWarning(UserWarning):
-    """Recoverable damage in the input (a truncated last row, a snapped rate ...)."""
+    """Recoverable damage in the input (a truncated last row, a snapped rate ...).
+
+    Parameters
+    ----------
+    *args
+        As for Warning; the first is the message (in the library's words).
+    cli : str, optional
+        The message in the command line's words, where they differ (``--fs`` for ``fs=``): what the CLI
+        prints, and what a recording's ``provenance.warnings`` keeps (:func:`cli_text`), so that a file reads
+        the same whichever interface wrote it.
+    """
+
+    def __init__(self, *args, cli: str | None = None):
+        super().__init__(*args)
+        self.cli = cli
+
+    @property
+    def cli_message(self) -> str:
+        """The message as the CLI prints it: :attr:`cli` where given, else ``str(self)``."""
+        return str(self) if self.cli is None else self.cli

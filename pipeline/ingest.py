@@ -20,7 +20,7 @@ from pathlib import Path
 from ._output import atomic_file, check_output
 from ._words import count
 from ._resources import validate
-from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError, worded
+from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError, cli_text, worded
 from .params import parse_assignment
 from .io import READERS, _module, check_reader_options, detect_format, forced_format
 from .io import _common
@@ -318,7 +318,8 @@ def _ingest_recorded(src_path, out, *, caught, format, channel_map, units, fs, a
             result = _common.process(src, writer, channel_map=channel_map, units=units, fs=fs,
                                      allow_gaps=allow_gaps, ambient=ambient)
             prov = _common.provenance(src, result, options)
-            kept = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
+            # (in the command line's words, as before: the file reads the same whichever interface wrote it)
+            kept = [cli_text(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
             if kept:
                 prov["warnings"] = kept
             history = list(src.notes.pop("history", []) if isinstance(src.notes, dict) else [])

@@ -237,11 +237,25 @@ def test_an_overriding_fs_names_each_overridden_rate_once(tmp_path):
                                                                                for i in range(20)))
     with pytest.warns(DrillprocWarning, match="overrides") as record:
         rec = ingest(src, tmp_path / "o.h5", fs=250.0)
-    said = [str(w.message) for w in record if "overrides" in str(w.message)]
-    assert len(said) == 2 and all(m.count("1000 Hz") == 1 for m in said), said
-    assert all("Leave --fs out if the export's rate is right" in m for m in said)
-    assert rec.provenance["warnings"] == said and rec.fs == 250.0
+    said = [w.message for w in record if "overrides" in str(w.message)]
+    assert len(said) == 2 and all(str(m).count("1000 Hz") == 1 for m in said), said
+    # the library's warning names fs= (session 22); the CLI's text, which the provenance keeps, --fs as before
+    assert all(str(m).startswith(f"{src}: fs=250 Hz overrides ") for m in said)
+    assert all(str(m).endswith("the samples are timed at fs. Leave fs out if the export's rate is right.")
+               for m in said)
+    cli = [m.cli_message for m in said]
+    assert all(m.startswith(f"{src}: --fs 250 Hz overrides ") for m in cli)
+    assert all(m.endswith("the samples are timed at --fs. Leave --fs out if the export's rate is right.") for m in cli)
+    assert rec.provenance["warnings"] == cli and rec.fs == 250.0
     rec.close()
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DrillprocWarning)  # as outside pytest: shown, not raised
+        result = run("ingest", src, "-o", tmp_path / "p.h5", "--fs", "250")
+    assert result.exit_code == 0, result.output
+    assert [ln for ln in result.output.splitlines() if ln.startswith("drillproc: warning:")] == [
+        f"drillproc: warning: {m}" for m in cli]
+    with h5py.File(tmp_path / "p.h5", "r") as h5:
+        assert json.loads(h5.attrs["metadata"])["provenance"]["warnings"] == cli
 
 
 def test_a_unitless_time_column_read_as_seconds_warns_when_the_rate_is_implausible(tmp_path):

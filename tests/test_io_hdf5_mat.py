@@ -303,5 +303,5 @@ def test_a_header_rate_below_1_khz_is_warned_of(tmp_path):
     rows = ["Sampling frequency\t204.800 Hz", "P1 [bar]\tP2 [bar]"] + [f"{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
     p.write_text("\n".join(rows) + "\n", encoding="utf-8")
     with pytest.warns(DrillprocWarning, match=r"header 'Sampling frequency' \(204\.800 Hz\) gives 204\.8 Hz, below "
-                                              r"1 kHz.*give it with --fs"):
+                                              r"1 kHz.*give it with fs=\.$"):
         assert read(p).fs == pytest.approx(204.8)

@@ -412,7 +412,7 @@ def test_header_rate_contradicting_time_column(tmp_path):
     p = write(tmp_path / "a.txt", head + [NAMES, UNITS] + rows())
     with pytest.raises(DataError, match=r"102400 Hz but the time column 'Time' gives 204800 Hz.*fs="):
         read(p)
-    with pytest.warns(DrillprocWarning, match=r"--fs 204800 Hz overrides header 'Sampling frequency'"):
+    with pytest.warns(DrillprocWarning, match=r"fs=204800 Hz overrides header 'Sampling frequency'"):
         assert read(p, fs=FS).fs == FS  # --fs overrides both, with a warning where they disagree
 
 

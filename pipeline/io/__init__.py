@@ -12,7 +12,7 @@ import warnings
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
-from ..errors import ArgumentError, DataError, DrillprocWarning, FormatError
+from ..errors import ArgumentError, DataError, DrillprocWarning, FormatError, cli_text
 
 #: format name -> module (relative to this package). Order is the probing order:
 #: the most specific content signatures first.
@@ -340,7 +340,7 @@ def _read_export(path, name: str, options: dict):
                 rec = _module(name).read(path, **options)
             finally:
                 issued = list(caught)
-        kept = [str(w.message) for w in issued if issubclass(w.category, DrillprocWarning)]
+        kept = [cli_text(w.message) for w in issued if issubclass(w.category, DrillprocWarning)]   # (as ingest)
         if kept:
             rec.provenance["warnings"] = list(rec.provenance.get("warnings") or []) + kept
         return rec

@@ -1758,10 +1758,11 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                                  "digits to tell consecutive samples apart. Export the time with more digits, or give "
                                  f"the rate with {w['given']('fs')} (the time column is then not used to time the "
                                  "samples).")
-                warnings.warn(f"{source.path}: {source.time_where} repeats times ({shown} s at {at}, {repeats.size} "
-                              f"times in {d.size} rows: printed with too few digits to tell the samples apart); the "
-                              "samples are timed at --fs, and lost rows cannot be found from that column.",
-                              DrillprocWarning, stacklevel=2)
+                warnings.warn(worded(DrillprocWarning, lambda w: f"{source.path}: {source.time_where} repeats times "
+                                     f"({shown} s at {at}, {repeats.size} times in {d.size} rows: printed with too few "
+                                     "digits to tell the samples apart); the samples are timed at "
+                                     f"{w['option']('fs')}, and lost rows cannot be found from that column."),
+                              stacklevel=2)
                 coarse_time = True
             if t_first is None:
                 t_first = float(t[0])
@@ -1858,9 +1859,10 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
                     # a warning, kept in the provenance and the report: was a log line only, and a wrong
                     # --fs then surfaced as an analysis failure that never named the rate
                     said = f"{other.fs:g} Hz" in other.where         # a header's where names its rate
-                    warnings.warn(f"{source.path}: --fs {fs:g} Hz overrides {other.where}"
-                                  f"{'' if said else f' ({other.fs:g} Hz)'}; the samples are timed at --fs. "
-                                  "Leave --fs out if the export's rate is right.", DrillprocWarning, stacklevel=2)
+                    warnings.warn(worded(DrillprocWarning, lambda w: (
+                        f"{source.path}: {w['given']('fs', f'{fs:g}')} Hz overrides {other.where}"
+                        f"{'' if said else f' ({other.fs:g} Hz)'}; the samples are timed at {w['option']('fs')}. "
+                        f"Leave {w['option']('fs')} out if the export's rate is right.")), stacklevel=2)
     elif declared is not None:
         rate = declared
         if time_rate is not None:
@@ -1873,10 +1875,10 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
     elif time_rate is not None:
         rate = time_rate
         if source.time_unitless and rate.fs < UNITLESS_TIME_MIN_FS:
-            warnings.warn(f"{source.path}: {source.time_where} has no unit, so it was read as seconds, which gives "
-                          f"{rate.fs:g} Hz; a percussion recording is sampled at tens of kHz. If the times are in ms "
-                          "or µs, name the unit in the header (e.g. 'Time [ms]') or give the rate with --fs.",
-                          DrillprocWarning, stacklevel=2)
+            warnings.warn(worded(DrillprocWarning, lambda w: f"{source.path}: {source.time_where} has no unit, so it "
+                                 f"was read as seconds, which gives {rate.fs:g} Hz; a percussion recording is sampled "
+                                 "at tens of kHz. If the times are in ms or µs, name the unit in the header (e.g. "
+                                 f"'Time [ms]') or give the rate with {w['given']('fs')}."), stacklevel=2)
     else:
         raise worded(DataError, lambda w: f"{source.path}: the sample rate cannot be found (a single sample and no "
                      f"rate in the header). Give it with {w['given']('fs')}.")
@@ -1891,10 +1893,10 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
             and not (source.time_unitless and rate is time_rate)):      # (that one is warned of above)
         # 'Sampling frequency 204.800 Hz' (a kHz figure labelled Hz) read as 204.8 Hz without a word, and
         # analyse then blamed P2 (session 19's ingest review)
-        warnings.warn(f"{source.path}: {rate.where} gives {rate.fs:g} Hz, below {KHZ_AS_HZ_FS / 1e3:g} kHz; "
-                      "a percussion recording is sampled at tens of kHz (the paper's SCADAS at 204.8 kHz). If the "
-                      "export writes the rate in another unit (204.800 Hz for 204.8 kHz), give it with --fs.",
-                      DrillprocWarning, stacklevel=2)
+        warnings.warn(worded(DrillprocWarning, lambda w: f"{source.path}: {rate.where} gives {rate.fs:g} Hz, below "
+                             f"{KHZ_AS_HZ_FS / 1e3:g} kHz; a percussion recording is sampled at tens of kHz (the "
+                             "paper's SCADAS at 204.8 kHz). If the export writes the rate in another unit (204.800 Hz "
+                             f"for 204.8 kHz), give it with {w['given']('fs')}."), stacklevel=2)
     if rate.snapped_from is not None:
         logger.info("%s: sample rate %.9g Hz from %s snapped to the nominal %g Hz",
                     source.path.name, rate.snapped_from, rate.where, rate.fs)
