@@ -1195,7 +1195,7 @@ def test_a_column_without_numbers_is_named(tmp_path):
     # (and offers --drop, which leaves it out: session 21)
     (set(range(1, 300, 2)), 4, "empty cell, and the column is empty in 100 of the 200 rows from there: a marker or "
                                "status column, not samples. drillproc reads columns of numbers only: leave it out "
-                               "with --drop 'Marker' (or export the recording without it)."),
+                               "with drop=['Marker'] (or export the recording without it)."),
 ])
 def test_a_sparse_marker_column_loses_no_header_row(tmp_path, marked, line, said):
     """A 'Marker' value in the first data row only (or in every other row) made a later row the start of
@@ -1228,7 +1228,8 @@ def test_a_partly_filled_marker_column_is_named_as_one(tmp_path, name, empty, sa
     message = rf"k\.txt: line 11, column 4 \('{{}}'\): empty cell"
     with pytest.raises(DataError, match=message.format(re.escape(name)) + rf", and the column is .*{re.escape(said)}, "
                                         r"not samples\. drillproc reads columns of numbers only: leave it out with "
-                                        rf"--drop '{re.escape(name)}' \(or export the recording without it\)\.$"):
+                                        rf"drop=\[{re.escape(repr(name))}\] \(or export the recording without "
+                                        r"it\)\.$"):
         read(export(name, empty))
     for column, pressure, cells in (("P3", True, empty), ("Pump [bar]", True, empty), ("Flow", False, {7, 150})):
         with pytest.raises(DataError, match=message.format(re.escape(column)) + r"\. Repair the export \(or remove "
@@ -1267,7 +1268,7 @@ def test_a_word_in_the_first_data_row_of_a_marker_column_does_not_make_it_the_na
     p = write(tmp_path / "m.txt", ["\t".join(names)] + [row(i) for i in range(300)])
     column = 4 if last else 3
     with pytest.raises(DataError, match=rf"m\.txt: line 2, column {column} \('Marker'\): 'x' is not a number\. "
-                                        r"Repair the export, or leave the column out with --drop 'Marker'\.$"):
+                                        r"Repair the export, or leave the column out with drop=\['Marker'\]\.$"):
         read(p)
     rec = read(p, drop=["Marker"])
     assert rec.n_samples == 300 and rec.channel_names == ["P1", "P2"]

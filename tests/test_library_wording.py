@@ -7,15 +7,17 @@ readers' warnings. Each test gives the library's message and the CLI's line, whi
 """
 
 import json
+import re
 import warnings
 
 import h5py
 import pytest
 
 from pipeline import read
-from pipeline.errors import DrillprocWarning
+from pipeline.errors import DrillprocError, DrillprocWarning
+from pipeline.ingest import ingest
 
-from io_samples import run
+from io_samples import one_line_error, run
 
 FS = 204800
 
@@ -73,3 +75,128 @@ def test_the_readers_rate_warnings_name_fs_and_the_cli_and_the_files_keep_fs_opt
         assert result.exit_code == 0, result.output
         assert warned(result)[0] == f"drillproc: warning: {src}: {said.format(cli)}"
         assert provenance_warnings(tmp_path / f"{src.stem}.h5")[0] == f"{src}: {said.format(cli)}"
+
+
+HEADER = ["Project\tRig A", f"Sampling frequency\t{FS} Hz"]
+
+
+def export(path, extra=None, at=5, name="Marker", time=None, n=300, time_name="Time", time_unit="s"):
+    """A Testlab-style text export (header, names row, units row, time and P1-P4 in bar); ``extra(i)`` the cell of
+    an added column at field ``at``, ``time(i)`` the time cells."""
+    names, units = [time_name, "P1", "P2", "P3", "P4"], [time_unit, "bar", "bar", "bar", "bar"]
+    rows = [[time(i) if time else f"{i / FS:.10g}", f"{100 + i % 7}.25", f"{50 + i % 5}.5", f"{20 + i % 3}",
+             f"{30 + i % 4}.125"] for i in range(n)]
+    if extra is not None:
+        names.insert(at, name)
+        units.insert(at, "-")
+        for i, r in enumerate(rows):
+            r.insert(at, extra(i))
+    path.write_text("\n".join(HEADER + ["\t".join(names), "\t".join(units)] + ["\t".join(r) for r in rows]) + "\n")
+    return path
+
+
+def with_row_spoilt(path, count):
+    """``path`` with a word in a pressure of its first ``count`` data rows."""
+    lines = path.read_text().splitlines()
+    top = len(HEADER) + 2
+    for i in range(count):
+        fields = lines[top + i].split("\t")
+        fields[1 + i % 4] = "err"
+        lines[top + i] = "\t".join(fields)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def two_markers(path):
+    """An export with a 'Marker' column (empty in every other row) and a 'MARKER' column after it."""
+    lines = export(path, lambda i: "1" if i % 2 else "").read_text().splitlines()
+    top = len(HEADER)
+    lines[top] += "\tMARKER"
+    lines[top + 1] += "\t-"
+    for k in range(top + 2, len(lines)):
+        lines[k] += "\t" + ("x" if k % 3 else "")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def marker_csv(path):
+    """A CSV whose last column ('Marker') holds one word: its names row has a field more than the data rows."""
+    path.write_text("\n".join(["Time [s],P1 [bar],P2 [bar],Marker"] + [
+        f"{i / 1000:.6f},{100 + i % 7},{50 + i % 5}," + ("start" if i == 5 else "") for i in range(300)]) + "\n")
+    return path
+
+
+def two_channels(path):
+    path.write_text("Time [s],Flow [l/min],Temp [degC]\n" + "".join(f"{i / FS:.10g},{12 + i % 3},{40 + i % 2}\n"
+                                                                    for i in range(50)))
+    return path
+
+
+@pytest.mark.parametrize("make, drop, cli, library", [
+    # a column of words beside the numbers: no reader takes the file (pipeline.io.detect_format)
+    (lambda p: export(p, lambda i: "OK", at=3, name="Status"), (),
+     "'{src}': column 4 ('Status') holds no number in the first 200 data rows (e.g. 'OK' at line 5). drillproc reads "
+     "columns of numbers only: leave it out with --drop 'Status' (or export the recording without it).",
+     ("--drop 'Status'", "drop=['Status']")),
+    # a marker column, empty in every other row
+    (lambda p: export(p, lambda i: "1" if i % 2 else ""), (),
+     "{src}: line 5, column 6 ('Marker'): empty cell, and the column is empty in 100 of the 200 rows from there: a "
+     "marker or status column, not samples. drillproc reads columns of numbers only: leave it out with --drop "
+     "'Marker' (or export the recording without it).", ("--drop 'Marker'", "drop=['Marker']")),
+    # ... beside another, in another case: by its number
+    (two_markers, (),
+     "{src}: line 5, column 6 ('Marker'): empty cell, and the column is empty in 100 of the 200 rows from there: a "
+     "marker or status column, not samples. drillproc reads columns of numbers only: leave it out with --drop '#5' "
+     "(or export the recording without it).", ("--drop '#5'", "drop=['#5']")),
+    # a word in a comment column
+    (lambda p: export(p, lambda i: "hit drill" if i % 40 == 7 else "1", at=4, name="Comment"), (),
+     "{src}: line 12, column 5 ('Comment'): 'hit drill' is not a number. Repair the export, or leave the column out "
+     "with --drop 'Comment'.", ("--drop 'Comment'", "drop=['Comment']")),
+    # a names row of a field more than the data rows (refused as the file is read: the layout keeps it)
+    (marker_csv, (),
+     "{src}: the names row (line 1) has 4 fields but the data rows have 3 (like line 2): column 4 ('Marker') holds "
+     "no number in the first 200 data rows (e.g. 'start' at line 7). drillproc reads columns of numbers only: leave "
+     "it out with --drop 'Marker' (or export the recording without it).", ("--drop 'Marker'", "drop=['Marker']")),
+    # a clock-time column
+    (lambda p: export(p, time=lambda i: f"01:01.{i * 5:06d}"[-12:], time_name="Abs Time", time_unit="mm:ss.ffffff"),
+     (), "'{src}': line 5, column 1 ('Abs Time'): '01:01.000000' is a clock time, and drillproc needs the time axis in "
+     "seconds from the start of the run. Export relative time in seconds, or leave the column out with --drop 'Abs "
+     "Time' (the rate then comes from the header, or give it with --fs).",
+     ("--drop 'Abs Time'", "drop=['Abs Time']", "give it with --fs", "give it with fs=")),
+    # the data found far below the top, or below a row of numbers
+    (lambda p: with_row_spoilt(export(p, n=3000), 1500), (),
+     "{src}: the rows of numbers were found only from line 1505, below 1504 lines that would be read as the header; "
+     "line 5 ('0 err 50.5 20 30.125') and 1499 more rows of numbers above it look like the start of the data: refused "
+     "rather than read without them. A column that is not numbers in some rows (a marker, status or comment column) "
+     "or damaged rows can cause this: leave such a column out with --drop NAME, or repair the export.",
+     ("--drop NAME", "drop=['NAME']")),
+    (lambda p: with_row_spoilt(export(p), 1), (),
+     "{src}: line 5 ('0 err 50.5 20 30.125') is a row of numbers, but the data were found to start below it (line "
+     "6), so it would name the columns: refused rather than read so. A column that is not numbers in some rows (a "
+     "marker, status or comment column) or a damaged row can cause this: leave such a column out with --drop NAME, "
+     "or repair the export.", ("--drop NAME", "drop=['NAME']")),
+    # every channel left out
+    (two_channels, ("Flow", "Temp"),
+     "--drop leaves none of the channels of {src} ('Flow [l/min]', 'Temp [degC]'): leave one or more of them in.",
+     ("--drop leaves", "drop leaves")),
+])
+def test_the_text_readers_drop_advice_names_drop_and_the_cli_prints_drop_option(tmp_path, make, drop, cli, library):
+    """The text reader's advice to leave a column out said --drop (and --fs) to pipeline.read and
+    pipeline.ingest.ingest too: it names drop=['Marker'] (fs=) there, and the CLI's text is the one before."""
+    src = tmp_path / ("run.csv" if make in (marker_csv, two_channels) else "run.txt")
+    make(src)
+    options = [a for d in drop for a in ("--drop", d)]
+    for command in (("ingest", src, "-o", tmp_path / "o.h5", *options), ("info", src, *options)):
+        line = one_line_error(run(*command)).removeprefix("drillproc: error: ")
+        assert line == cli.format(src=src)
+    with pytest.raises(DrillprocError) as caught:
+        read(src, drop=list(drop))
+    assert caught.value.cli_message == line
+    said = line
+    for option, argument in zip(library[::2], library[1::2]):
+        assert option in said
+        said = said.replace(option, argument)
+    assert str(caught.value) == said
+    with pytest.raises(DrillprocError, match=f"^{re.escape(said)}$"):
+        ingest(src, tmp_path / "o.h5", drop=list(drop))
+    assert not (tmp_path / "o.h5").exists()

@@ -76,9 +76,9 @@ def detect_format(path, drop=None) -> str:
     _refuse_unread_hdf5(path)
     from .text import explain_unread
 
-    why = explain_unread(path)
-    if why is not None:
-        raise FormatError(why)
+    refusal = explain_unread(path)        # (in both vocabularies: --drop 'Status' / drop=['Status'])
+    if refusal is not None:
+        raise refusal
     raise FormatError(f"'{path}' is not in a recognised format. Supported formats: "
                       f"{', '.join(READERS)}. Name one with --format.")
 

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ChannelError, DataError, DrillprocWarning, FormatError, UnitError
+from ..errors import WORDS, ChannelError, DataError, DrillprocWarning, FormatError, UnitError, worded
 from ..units import OTHER_UNITS, PRESSURE_UNITS, is_pressure_unit, normalize_unit, split_name_unit, strip_brackets
 from . import _common
 from ._common import Block, Column, Source
@@ -155,7 +155,7 @@ def _pressure_units_row(fields: list[str]) -> bool:
 NUMBERLESS_ROWS = 200
 
 
-def _numberless_column(lines: list[str], start: int, delim: str, names: list[str] | None = None) -> str | None:
+def _numberless_column(lines: list[str], start: int, delim: str, names: list[str] | None = None):
     """Name a column that holds no number in the data rows from ``start`` (text such as 'OK', or nothing), or None.
 
     A status or marker column beside the samples: the data block then reads as fewer columns than
@@ -174,9 +174,9 @@ def _numberless_column(lines: list[str], start: int, delim: str, names: list[str
 
     Returns
     -------
-    str or None
-        ``"column 4 ('Status') holds no number in the first 200 data rows (e.g. 'OK' at line 7)"``, then what to
-        do (:func:`_numbers_only`); or None.
+    callable or None
+        ``build(words) -> str`` (``words`` one of :data:`pipeline.errors.WORDS`): ``"column 4 ('Status') holds no
+        number in the first 200 data rows (e.g. 'OK' at line 7)"``, then what to do (:func:`_numbers_only`); or None.
     """
     rows = [(i, _split(lines[i], delim)) for i in range(start, min(len(lines), start + NUMBERLESS_ROWS))
             if lines[i].strip()]
@@ -196,8 +196,9 @@ def _numberless_column(lines: list[str], start: int, delim: str, names: list[str
         name = names[j] if names is not None and j < len(names) and names[j] else None
         label = f" ('{name}')" if name else ""
         example = f" (e.g. '{cell[1][:20]}' at line {cell[0] + 1})" if cell else " (empty there)"
-        return (f"column {j + 1}{label} holds no number in the first {len(rows)} data rows{example}. "
-                f"{_numbers_only(name if name and _drop_finds(lines, name, j) else None)}")
+        droppable = name if name and _drop_finds(lines, name, j) else None
+        return lambda w: (f"column {j + 1}{label} holds no number in the first {len(rows)} data rows{example}. "
+                          f"{_numbers_only(droppable, w)}")
     return None
 
 
@@ -212,12 +213,13 @@ def _drop_finds(lines: list[str], label: str, j: int) -> bool:
     return found is not None and [k for k, _ in found[1]] == [j]
 
 
-def _numbers_only(label: str | None) -> str:
-    """What to do with a column that is not samples: leave it out with ``--drop`` where it has a name to give (and
-    is none of P1-P4 by its name, which --drop does not leave out)."""
+def _numbers_only(label: str | None, words: dict) -> str:
+    """What to do with a column that is not samples: leave it out with ``--drop`` (``drop=``, by ``words``, one of
+    :data:`pipeline.errors.WORDS`) where it has a name to give (and is none of P1-P4 by its name, which --drop does
+    not leave out)."""
     if label and _common.auto_target(Column.from_label(label).name) is None:
-        return (f"drillproc reads columns of numbers only: leave it out with {_common.drop_option(label)} (or export "
-                "the recording without it).")
+        return (f"drillproc reads columns of numbers only: leave it out with {words['given']('drop', label)} (or "
+                "export the recording without it).")
     return "drillproc reads columns of numbers only: export the recording without it."
 
 
@@ -271,8 +273,8 @@ def _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fi
         column = _numberless_column(lines, start, delim, names) if len(fields) > n_cols else None
         if column is not None:
             # a 'Marker' column, empty in most rows: was only "... must have one field per data column"
-            return DataError(f"{path}: the {what} (line {row + 1}{note}) has {len(fields)} fields{also} but the "
-                             f"data rows have {n_cols} (like {data_line}): {column}")
+            return worded(DataError, lambda w: f"{path}: the {what} (line {row + 1}{note}) has {len(fields)} "
+                          f"fields{also} but the data rows have {n_cols} (like {data_line}): {column(w)}")
         return DataError(f"{path}: the {what} (line {row + 1}{note}) has {len(fields)} fields{also} but the data "
                          f"rows have {n_cols} (like {data_line}); it must have one field per data column. Repair "
                          "the export.")
@@ -777,10 +779,15 @@ def _refuse_deep_start(path, lines: list[str], start: int, delim: str, decimal: 
     first = lines[above[0]] if above else None
     shown = (f"; line {above[0] + 1} ('{' '.join(first.split())[:50]}') and {len(above) - 1} more rows of "
              f"numbers above it look like the start of the data" if above else "")
-    raise DataError(f"{path}: the rows of numbers were found only from line {start + 1}, below {start} lines that "
-                    f"would be read as the header{shown}: refused rather than read without them. A column that is "
-                    "not numbers in some rows (a marker, status or comment column) or damaged rows can cause this: "
-                    "leave such a column out with --drop NAME, or repair the export.")
+    raise worded(DataError, lambda w: f"{path}: the rows of numbers were found only from line {start + 1}, below "
+                 f"{start} lines that would be read as the header{shown}: refused rather than read without them. A "
+                 "column that is not numbers in some rows (a marker, status or comment column) or damaged rows can "
+                 f"cause this: leave such a column out with {_drop_by_name(w)}, or repair the export.")
+
+
+def _drop_by_name(words: dict) -> str:
+    """``--drop NAME`` (``drop=['NAME']``): the option that leaves a column out, its name to be filled in."""
+    return "--drop NAME" if words is WORDS["cli"] else words["given"]("drop", "NAME")
 
 
 def _broken_number(cell: str) -> str | None:
@@ -814,8 +821,8 @@ def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: 
     """The layout of a text export from its first lines (:func:`_analyse`); ``complete``: they are all its lines."""
     found = _find_data(lines, complete)
     if found is None:
-        raise FormatError(explain_unread(path, lines)
-                          or f"'{path}': no numeric data rows found in the first {len(lines)} lines.")
+        raise (explain_unread(path, lines)
+               or FormatError(f"'{path}': no numeric data rows found in the first {len(lines)} lines."))
     start, delim, decimal, n = found
     _refuse_broken_numbers(path, lines, start, delim, decimal)
     _refuse_deep_start(path, lines, start, delim, decimal, n)
@@ -853,11 +860,11 @@ def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: 
     names_row, units_row, problem = _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fit)
     if names_row is not None and _row_of_numbers(lines[names_row], delim, decimal, n_cols):
         # its numbers would name the channels, and the row be lost from the samples
-        raise DataError(f"{path}: line {names_row + 1} ('{' '.join(lines[names_row].split())[:50]}') is a row of "
-                        f"numbers, but the data were found to start below it (line {start + 1}), so it would name "
-                        "the columns: refused rather than read so. A column that is not numbers in some rows (a "
-                        "marker, status or comment column) or a damaged row can cause this: leave such a column out "
-                        "with --drop NAME, or repair the export.")
+        raise worded(DataError, lambda w: f"{path}: line {names_row + 1} ('{' '.join(lines[names_row].split())[:50]}') "
+                     f"is a row of numbers, but the data were found to start below it (line {start + 1}), so it would "
+                     "name the columns: refused rather than read so. A column that is not numbers in some rows (a "
+                     "marker, status or comment column) or a damaged row can cause this: leave such a column out "
+                     f"with {_drop_by_name(w)}, or repair the export.")
     kv_lines = [i for i in pre if i not in (names_row, units_row)]
     if has_block:
         kv_lines = [i for i in range(0, begin) if lines[i].strip()] + kv_lines
@@ -1032,8 +1039,9 @@ def _analyse_dropping(path: Path, lines: list[str], drop: tuple, layout, complet
     lay = layout(_blank_fields(lines, delim, idx, start))
     if lay.delimiter != delim or any(j >= len(lay.columns) or lay.columns[j].label != labels[j] for j in idx):
         j, given = hits[0]
-        raise DataError(f"{path}: {_common.drop_option(given)}: without column {j + 1} ('{labels[j]}') the rows do "
-                        "not read as the file's columns. Export the recording without the column.")
+        raise worded(DataError, lambda w: f"{path}: {w['given']('drop', given)}: without column {j + 1} "
+                     f"('{labels[j]}') the rows do not read as the file's columns. Export the recording without the "
+                     "column.")
     given = dict(hits)
     lay.dropped = tuple(idx)
     lay.drop_given = tuple(given[j] for j in idx)
@@ -1106,8 +1114,9 @@ _GROUPED = {".": re.compile(r"^[-+]?\d{1,3}(?:,\d{3})+(?:\.\d*)?$"),
             ",": re.compile(r"^[-+]?\d{1,3}(?:\.\d{3})+(?:,\d*)?$")}
 
 
-def explain_unread(path, lines: list[str] | None = None) -> str | None:
-    """Why a text file that no reader takes is no export drillproc reads, or None where nothing specific is seen.
+def explain_unread(path, lines: list[str] | None = None) -> FormatError | None:
+    """The refusal of a text file that no reader takes, saying why it is no export drillproc reads, or None where
+    nothing specific is seen.
 
     Looks at the first lines for the two layouts a numeric-row parser cannot take and which
     otherwise end in the generic "not in a recognised format": a time column of clock or calendar
@@ -1124,8 +1133,9 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
 
     Returns
     -------
-    str or None
-        A one-line message naming the line, column (and its name) and what to export instead.
+    FormatError or None
+        Its message one line naming the line, column (and its name) and what to export instead, in the library's
+        words (``drop=``, ``fs=``) and, as its ``cli_message``, the command line's (``--drop``, ``--fs``).
     """
     whole = False
     if lines is None:
@@ -1149,20 +1159,24 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
                 if _CLOCK_TIME.match(cell):
                     names = _names_above(lines, i, delim, len(fields))
                     droppable = names and names[j] and _drop_finds(lines, names[j], j)
-                    leave = (f"leave the column out with {_common.drop_option(names[j])} (the rate then comes from "
-                             "the header, or give it with --fs)" if droppable else "export the recording without it")
-                    why = (f"'{cell}' is a clock time, and drillproc needs the time axis in seconds from the start "
-                           f"of the run. Export relative time in seconds, or {leave}.")
+
+                    def why(w, cell=cell, name=names[j] if droppable else None):
+                        leave = (f"leave the column out with {w['given']('drop', name)} (the rate then comes from "
+                                 f"the header, or give it with {w['given']('fs')})" if name
+                                 else "export the recording without it")
+                        return (f"'{cell}' is a clock time, and drillproc needs the time axis in seconds from the "
+                                f"start of the run. Export relative time in seconds, or {leave}.")
                 elif any(g.match(cell) and (cell.count(",") + cell.count(".") > 1 or any(
                         _NUM[dec].match(f) and ("," if dec == "." else ".") not in f and dec in f
                         for f in fields[:j] + fields[j + 1:])) for dec, g in _GROUPED.items()):
-                    why = (f"'{cell}' is written with thousands marks, which a parser cannot tell from decimal "
-                           "marks. Export the numbers without digit grouping.")
+                    def why(w, cell=cell):
+                        return (f"'{cell}' is written with thousands marks, which a parser cannot tell from decimal "
+                                "marks. Export the numbers without digit grouping.")
                 else:
                     continue
                 names = _names_above(lines, i, delim, len(fields))
                 label = f" ('{names[j]}')" if names and names[j] else ""
-                return f"'{path}': line {i + 1}, column {j + 1}{label}: {why}"
+                return worded(FormatError, lambda w: f"'{path}': line {i + 1}, column {j + 1}{label}: {why(w)}")
     def numbers(fields):
         return sum(bool(_NUM["."].match(f) or _NUM[","].match(f)) for f in fields)
 
@@ -1181,7 +1195,7 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
             above = above[1:]                                  # a units row under the names row
         column = _numberless_column(lines, start, delim, above[0] if above else None)
         if column is not None:
-            return f"'{path}': {column}"
+            return worded(FormatError, lambda w: f"'{path}': {column(w)}")
     text = [ln for ln in lines if ln.strip()]
     names = max((_split(text[-1], d) for d in ("\t", ";", ",")), key=len) if text else []
     if (whole and rows == 0 and 0 < len(text) <= 400 and len(names) >= 3
@@ -1189,9 +1203,9 @@ def explain_unread(path, lines: list[str] | None = None) -> str | None:
         # the last line names three or more columns, and no line is a row of numbers: column names and no
         # samples; was "not in a recognised format ... Name one with --format", and
         # the real reason came only with --format csv (session 18's review)
-        return (f"'{path}': no numeric data rows: its {len(text)} line{'s' if len(text) > 1 else ''} hold"
-                f"{'' if len(text) > 1 else 's'} text only (line 1: '{text[0].strip()[:60]}'). The export holds no "
-                "samples: export the recording again.")
+        return FormatError(f"'{path}': no numeric data rows: its {len(text)} line{'s' if len(text) > 1 else ''} "
+                           f"hold{'' if len(text) > 1 else 's'} text only (line 1: '{text[0].strip()[:60]}'). The "
+                           "export holds no samples: export the recording again.")
     return None
 
 
@@ -1431,22 +1445,23 @@ def _samples_column(lay: TextLayout, columns: list, j: int) -> bool:
             or is_pressure_unit(columns[j].unit))
 
 
-def _drop_advice(lay: TextLayout, columns: list, j: int) -> str:
-    """``--drop 'Marker'`` for column ``j`` (0-based, among all fields), by its number where its label is shared."""
+def _drop_advice(lay: TextLayout, columns: list, j: int, words: dict) -> str:
+    """``--drop 'Marker'`` (``drop=['Marker']``, by ``words``, one of :data:`pipeline.errors.WORDS`) for column ``j``
+    (0-based, among all fields), by its number where its label is shared."""
     label = columns[j].label
     number = _data_numbers(lay)[j]
     shared = sum(c.label.strip().lower() == label.strip().lower() for c in columns) > 1
     # (a column that no row names is 'column 6' only in drillproc's messages: its number is what the file holds)
     if number is not None and (shared or (lay.names_row is None and label == f"column {j + 1}")):
-        return f"--drop '#{number}'"
-    return _common.drop_option(label)
+        return words["given"]("drop", f"#{number}")
+    return words["given"]("drop", label)
 
 
-def _leave_out(lay: TextLayout, columns: list, j: int) -> str:
+def _leave_out(lay: TextLayout, columns: list, j: int, words: dict) -> str:
     """What to do with column ``j``, which holds no samples: leave it out with --drop (P1-P4 by name cannot be)."""
     if _common.auto_target(columns[j].name) is not None:
         return "export the recording without it"
-    return f"leave it out with {_drop_advice(lay, columns, j)} (or export the recording without it)"
+    return f"leave it out with {_drop_advice(lay, columns, j, words)} (or export the recording without it)"
 
 
 def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[float]:
@@ -1460,11 +1475,15 @@ def _parse_row(fields, lay: TextLayout, lineno: int, columns: list) -> list[floa
             raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): empty cell. "
                             "Repair the export (or remove the row).")
         if not _is_number(f, lay.decimal):
-            what = _broken_number(f) or (
-                "not a number. Repair the export" if _samples_column(lay, columns, j) else
-                # a word in a marker or comment column (session 21): it may be left out
-                f"not a number. Repair the export, or leave the column out with {_drop_advice(lay, columns, j)}")
-            raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): '{f[:40]}' is {what}.")
+            broken = _broken_number(f)
+
+            def what(w, broken=broken, j=j):
+                return broken or (
+                    "not a number. Repair the export" if _samples_column(lay, columns, j) else
+                    # a word in a marker or comment column (session 21): it may be left out
+                    f"not a number. Repair the export, or leave the column out with {_drop_advice(lay, columns, j, w)}")
+            raise worded(DataError, lambda w: f"{lay.path}: line {lineno}, column {j + 1} ('{label}'): '{f[:40]}' is "
+                         f"{what(w)}.")
         try:
             out.append(float(f.replace(",", ".")) if lay.decimal == "," else float(f))
         except ValueError:                   # a missing-value token float() does not know ('n/a', '#NV')
@@ -1736,9 +1755,10 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
             if 2 * empty > len(seen) or (not samples and (often or named)):
                 why = f": {'' if often else 'by its name '}a marker or status column, not samples"
                 cell = "no field (the row ends before it)" if short else "empty cell"
-                raise DataError(f"{lay.path}: line {lineno}, column {j + 1} ('{columns[j].label}'): {cell}, and "
-                                f"the column is empty in {empty} of the {len(seen)} rows from there{why}. drillproc "
-                                f"reads columns of numbers only: {_leave_out(lay, columns, j)}.")
+                raise worded(DataError, lambda w: f"{lay.path}: line {lineno}, column {j + 1} "
+                             f"('{columns[j].label}'): {cell}, and the column is empty in {empty} of the {len(seen)} "
+                             f"rows from there{why}. drillproc reads columns of numbers only: "
+                             f"{_leave_out(lay, columns, j, w)}.")
         if short:
             missing = lay.n_fields - len(fields)
             j = len(fields)
@@ -1748,10 +1768,10 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
         _parse_row(fields, lay, lineno, columns)  # raises with the line and column
         raise DataError(f"{lay.path}: line {lineno} cannot be parsed: {pandas_error}")
     # (a word, not a number cut inside its exponent such as '1.2e'; or a label with its value)
-    worded = ((_text_only(fields, lay.decimal) and any(len(re.findall(r"[^\W\d_]", f)) >= 2 for f in fields))
-              or _labelled(fields, lay.decimal))
-    stated = _stated_count([(lineno, fields)], lay.decimal) if worded else None
-    footer = (" ".join(f for f in fields if f)[:60], 1, stated) if worded else None
+    wordy = ((_text_only(fields, lay.decimal) and any(len(re.findall(r"[^\W\d_]", f)) >= 2 for f in fields))
+             or _labelled(fields, lay.decimal))
+    stated = _stated_count([(lineno, fields)], lay.decimal) if wordy else None
+    footer = (" ".join(f for f in fields if f)[:60], 1, stated) if wordy else None
     return np.array(good, dtype=np.float64).reshape(-1, lay.n_fields), (lineno, len(fields), footer)
 
 
@@ -1883,16 +1903,17 @@ def open_source(path, *, format_name: str = NAME, drop=None, **options) -> Sourc
     """
     lay = analyse(path, drop or ())
     if lay.problem is not None:
-        raise type(lay.problem)(str(lay.problem))   # (a fresh one: the layout is cached)
+        # (a fresh one: the layout is cached; with its command-line form, where it has one)
+        raise type(lay.problem)(str(lay.problem), cli=getattr(lay.problem, "cli", None))
     path = Path(path)
     all_cols = lay.columns
     ti = lay.time_index if lay.time_index not in lay.dropped else None
     used = [j for j in range(lay.n_fields) if j not in lay.dropped]      # the fields parsed as numbers
     data_idx = [j for j in used if j != ti]
     if not data_idx:
-        raise ChannelError(f"--drop leaves none of the channels of {path} "
-                           f"({', '.join(repr(all_cols[j].label) for j in range(lay.n_fields) if j != ti)}): leave "
-                           "one or more of them in.")
+        raise worded(ChannelError, lambda w: f"{w['option']('drop')} leaves none of the channels of {path} "
+                     f"({', '.join(repr(all_cols[j].label) for j in range(lay.n_fields) if j != ti)}): leave one or "
+                     "more of them in.")
     columns = [all_cols[j] for j in data_idx]
     t_pos = used.index(ti) if ti is not None else None       # positions among the parsed fields
     data_pos = [used.index(j) for j in data_idx]
