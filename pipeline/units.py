@@ -56,7 +56,7 @@ def _unit_key(unit) -> str:
 _CASE_CLASHES = {"mPa": ("millipascal", "MPa"), "Mbar": ("megabar", "mbar")}
 
 
-def case_clash_message(unit, where: str = "", words: dict | None = None) -> str | None:
+def case_clash_message(unit, where: str = "", words: dict | None = None, channel: str | None = None) -> str | None:
     """The refusal of a unit whose letter case names an implausible unit (:data:`_CASE_CLASHES`), or None.
 
     Parameters
@@ -69,6 +69,8 @@ def case_clash_message(unit, where: str = "", words: dict | None = None) -> str 
     words : dict, optional
         The vocabulary of the advice (:data:`pipeline.errors.WORDS`: ``units=`` or ``--unit``); the CLI's by
         default.
+    channel : str, optional
+        The channel named in the advice; by default the first word of ``where``.
 
     Returns
     -------
@@ -91,7 +93,8 @@ def case_clash_message(unit, where: str = "", words: dict | None = None) -> str 
             literal, meant = reading
             if base != label and _ABSOLUTE_MARK.match(label.lower()) and not _GAUGE_MARK.match(label.lower()):
                 meant += "(a)"                                # keep it absolute: 'mPa(a)' -> MPa(a)
-            channel = where.split(" (")[0].removeprefix("--unit ") if where else "CHANNEL"
+            if channel is None:
+                channel = where.split(" (")[0].removeprefix("--unit ") if where else "CHANNEL"
             for_what = f" for {where}" if where else ""
             words = WORDS["cli"] if words is None else words
             return (f"Unit '{unit}'{for_what} reads as the {literal}, which no chamber pressure is given in; "
@@ -131,7 +134,8 @@ def known_units_text() -> str:
     return ", ".join(PRESSURE_UNITS)
 
 
-def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
+def normalize_unit(unit: str | None, *, context: str = "", words: dict | None = None,
+                   channel: str | None = None) -> str | None:
     """Return the canonical pressure-unit name for ``unit``.
 
     Returns None for an empty unit. Raises :class:`UnitError` for a unit that
@@ -143,7 +147,12 @@ def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
         A unit label (``'[bar]'``, ``'MPa(g)'``, ``'N/mm^2'``); spaces, enclosing brackets and
         case are ignored, a gauge mark is accepted.
     context : str, default ""
-        What the unit belongs to (``"P2 (column 3)"``), named in the error.
+        What the unit belongs to (``"P2 (column 3)"``, ``"--unit P2"``), named in the error.
+    words : dict, optional
+        The vocabulary of the error's advice (:data:`pipeline.errors.WORDS`: ``units=`` or ``--unit``); the
+        CLI's by default.
+    channel : str, optional
+        The channel named in the advice; by default the first word of ``context``.
 
     Returns
     -------
@@ -161,7 +170,7 @@ def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
     key = _unit_key(unit)      # "[bar]", "(MPa)", "bar(g)"
     if key in ("", "none", "-"):
         return None
-    clash = case_clash_message(unit, context)
+    clash = case_clash_message(unit, context, words, channel)
     if clash is not None:
         raise UnitError(clash)
     if key in _ALIASES:
@@ -172,12 +181,13 @@ def normalize_unit(unit: str | None, *, context: str = "") -> str | None:
     where = f" for {context}" if context else ""
     base = absolute_base(unit)
     if base is not None:
-        raise UnitError(absolute_message(unit, where.removeprefix(" for "), base))
+        raise UnitError(absolute_message(unit, where.removeprefix(" for "), base, words, channel))
+    words = WORDS["cli"] if words is None else words
     raise UnitError(f"Unknown pressure unit '{unit}'{where}. Known units: {known_units_text()}. "
-                    "Override it with --unit CHANNEL=UNIT.")
+                    f"Override it with {words['given']('units', 'CHANNEL', 'UNIT')}.")
 
 
-def absolute_message(unit, where: str, base: str, words: dict | None = None) -> str:
+def absolute_message(unit, where: str, base: str, words: dict | None = None, channel: str | None = None) -> str:
     """The refusal of an absolute-pressure unit ``unit`` (``base``: its pressure unit) for ``where``.
 
     Parameters
@@ -192,14 +202,15 @@ def absolute_message(unit, where: str, base: str, words: dict | None = None) -> 
     words : dict, optional
         The vocabulary of the advice (:data:`pipeline.errors.WORDS`: ``ambient=``, ``units=`` or ``--ambient``,
         ``--unit``); the CLI's by default.
+    channel : str, optional
+        The channel named in the suggested override; by default the first word of ``where``.
 
     Returns
     -------
     str
         The one-line message, without the file name.
     """
-    override = where.split(" (")[0] if where else "CHANNEL"
-    override = override.removeprefix("--unit ")
+    override = channel or (where.split(" (")[0].removeprefix("--unit ") if where else "CHANNEL")
     for_what = f" for {where}" if where else ""
     words = WORDS["cli"] if words is None else words
     ambient = ("drillproc ingest --ambient 101.3kPa" if words is WORDS["cli"]

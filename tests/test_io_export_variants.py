@@ -113,7 +113,7 @@ def test_a_bad_ambient_is_one_line(tmp_path, given, message):
 
 def test_an_absolute_unit_given_with_unit_is_refused_too(tmp_path):
     src = csv_with_units(tmp_path / "run.csv", "bar", "bar")
-    with pytest.raises(UnitError, match=r"'psia' for --unit P1 is an absolute pressure.*--unit P1=psi\."):
+    with pytest.raises(UnitError, match=r"'psia' for units\['P1'\] is an absolute pressure.*units=\{'P1': 'psi'\}\.$"):
         read(src, units={"P1": "psia"})
 
 

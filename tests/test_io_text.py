@@ -262,7 +262,8 @@ def test_a_unit_whose_case_names_another_unit_is_refused(tmp_path, unit, meant):
                                         rf"units=\{{'P1': '{meant}'\}}\."):
         read(p)
     assert read(p, units={"P1": meant}).info["P1"].original_unit == meant
-    with pytest.raises(UnitError, match=rf"Unit '{re.escape(unit)}' for --unit P2 reads as the"):
+    with pytest.raises(UnitError, match=rf"Unit '{re.escape(unit)}' for units\['P2'\] reads as the .*"
+                                        rf"units=\{{'P2': '{meant}'\}}\.$"):
         read(p, units={"P1": meant, "P2": unit})
     same_case = unit.upper() if meant == "MPa" else unit.lower()
     assert factor_to_pa(same_case) == PRESSURE_UNITS[meant]
@@ -963,7 +964,7 @@ def test_a_non_pressure_unit_given_twice_differently_is_refused(tmp_path, units,
                                         rf"row at line 2 says {re.escape(bad)}.*units=\{{'Flow': '<unit>'\}}\."):
         read(p)
     assert read(p, units={"Flow": "m3/s"}).info["Flow"].unit == "m3/s"
-    with pytest.raises(UnitError, match="'furlong' for --unit Flow"):
+    with pytest.raises(UnitError, match=r"'furlong' for units\['Flow'\]"):
         read(p, units={"Flow": "furlong"})
 
 

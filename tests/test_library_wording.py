@@ -14,7 +14,7 @@ import h5py
 import pytest
 
 from pipeline import read
-from pipeline.errors import DrillprocError, DrillprocWarning
+from pipeline.errors import DrillprocError, DrillprocWarning, UnitError
 from pipeline.ingest import ingest
 
 from io_samples import one_line_error, run
@@ -200,3 +200,49 @@ def test_the_text_readers_drop_advice_names_drop_and_the_cli_prints_drop_option(
     with pytest.raises(DrillprocError, match=f"^{re.escape(said)}$"):
         ingest(src, tmp_path / "o.h5", drop=list(drop))
     assert not (tmp_path / "o.h5").exists()
+
+
+@pytest.mark.parametrize("channel, unit, ambient, cli, library", [
+    ("P2", "mPa", None,
+     "{src}: Unit 'mPa' for --unit P2 reads as the millipascal, which no chamber pressure is given in; if the channel "
+     "is in MPa, say so with --unit P2=MPa.",
+     "{src}: Unit 'mPa' for units['P2'] reads as the millipascal, which no chamber pressure is given in; if the "
+     "channel is in MPa, say so with units={{'P2': 'MPa'}}."),
+    ("P2", "Mbar", None,
+     "{src}: Unit 'Mbar' for --unit P2 reads as the megabar, which no chamber pressure is given in; if the channel is "
+     "in mbar, say so with --unit P2=mbar.",
+     "{src}: Unit 'Mbar' for units['P2'] reads as the megabar, which no chamber pressure is given in; if the channel "
+     "is in mbar, say so with units={{'P2': 'mbar'}}."),
+    ("P1", "mPa(a)", "101.3kPa",
+     "{src}: Unit 'mPa(a)' for --unit P1 reads as the millipascal, which no chamber pressure is given in; if the "
+     "channel is in MPa(a), say so with --unit P1=MPa(a).",
+     "{src}: Unit 'mPa(a)' for units['P1'] reads as the millipascal, which no chamber pressure is given in; if the "
+     "channel is in MPa(a), say so with units={{'P1': 'MPa(a)'}}."),
+    ("P1", "furlong", None,
+     "Unknown pressure unit 'furlong' for --unit P1. Known units: Pa, kPa, MPa, GPa, bar, mbar, psi, hPa, kgf/cm^2. "
+     "Override it with --unit CHANNEL=UNIT.",
+     "Unknown pressure unit 'furlong' for units['P1']. Known units: Pa, kPa, MPa, GPa, bar, mbar, psi, hPa, kgf/cm^2. "
+     "Override it with units={{'CHANNEL': 'UNIT'}}."),
+    ("P1", "bar(a)", None,
+     "'bar(a)' for --unit P1 is an absolute pressure; drillproc stores gauge pressure (the cavitation floor is -0.09 "
+     "MPa gauge), and the ambient pressure to subtract is not in the file. Ingest it with the barometric pressure at "
+     "the test (drillproc ingest --ambient 101.3kPa), export the channel as gauge pressure, or, if the sensor reads "
+     "gauge after all, ingest it with --unit P1=bar.",
+     "'bar(a)' for units['P1'] is an absolute pressure; drillproc stores gauge pressure (the cavitation floor is "
+     "-0.09 MPa gauge), and the ambient pressure to subtract is not in the file. Ingest it with the barometric "
+     "pressure at the test (ambient=101300, in Pa absolute), export the channel as gauge pressure, or, if the sensor "
+     "reads gauge after all, ingest it with units={{'P1': 'bar'}}."),
+])
+def test_a_refused_unit_override_names_units_and_the_cli_unit_option(tmp_path, channel, unit, ambient, cli, library):
+    """A unit given with units= in a case that names another unit ('mPa', the millipascal), an unknown one or an
+    absolute one without ambient= was refused "for --unit P2 ... say so with --unit P2=MPa" (session 21 kept the
+    CLI's words there): the library's message names units['P2'] and units={'P2': 'MPa'}, the CLI's is as before."""
+    src = export(tmp_path / "run.txt")
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--unit", f"{channel}={unit}",
+                              *(("--ambient", ambient) if ambient else ())))
+    assert line == f"drillproc: error: {cli.format(src=src)}"
+    kw = {"ambient": 101.3e3} if ambient else {}
+    with pytest.raises(UnitError) as caught:
+        read(src, units={channel: unit}, **kw)
+    assert str(caught.value) == library.format(src=src)
+    assert caught.value.cli_message == cli.format(src=src)

@@ -1444,12 +1444,18 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
             source.notes.setdefault("unit_conflicts", {})[name] = said
         given = overrides.get(name, col.unit)
         located = col.where or f"column '{col.label}'"
-        where = f"--unit {name}" if name in overrides else f"{name} ({located})"
+
+        def where_in(w, name=name, located=located):
+            """What the unit belongs to, in the words ``w``: ``--unit P2`` (``units['P2']``) for an override."""
+            if name not in overrides:
+                return f"{name} ({located})"
+            return f"{w['option']('units')} {name}" if w is WORDS["cli"] else f"units[{name!r}]"
+
+        where = where_in(WORDS["cli"])
         clash = case_clash_message(given, where) if name in CANONICAL and given else None
         if clash is not None:             # (before the absolute path: 'mPa(a)' with --ambient read as MPa)
-            # (a clash of a units= override keeps the CLI's "for --unit P2": normalize_unit's context)
             raise worded(UnitError, lambda w: f"{source.path}: "
-                         f"{clash if name in overrides else case_clash_message(given, where, words=w)}")
+                         f"{case_clash_message(given, where_in(w), words=w, channel=name)}")
         base = absolute_base(given)
         if base is not None and ambient is not None and ambient != "keep":
             description = (PRESSURE_CHANNELS.get(name, "") + f"; gauge = absolute {given} - ambient "
@@ -1466,7 +1472,7 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
                 canon_unit = normalize_unit(given, context=where) if given not in (None, "") else None
             except UnitError:
                 if name in overrides:
-                    raise
+                    raise _unit_refusal(given, name, where_in) from None
                 if base is not None:
                     raise worded(UnitError, lambda w: f"{source.path}: "
                                  f"{absolute_message(given, f'{name} ({located})', base, words=w)}") from None
@@ -1488,13 +1494,27 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
                 # an override of another channel may name a unit drillproc knows but does not convert
                 # ('--unit Flow=m3/s', which settles a unit given twice)
                 if name in overrides and not is_known_unit(given):
-                    raise
+                    raise _unit_refusal(given, name, where_in) from None
                 canon_unit = None
         if canon_unit is not None:
             plans.append(ChannelPlan(name, i, col.label, given, "Pa", PRESSURE_UNITS[canon_unit], "", how))
         else:
             plans.append(ChannelPlan(name, i, col.label, given, str(given or ""), 1.0, "", how))
     return plans
+
+
+def _unit_refusal(unit, name: str, where_in) -> UnitError:
+    """:func:`~pipeline.units.normalize_unit`'s refusal of ``unit``, given for channel ``name`` in ``units``, in
+    both vocabularies: ``for units['P2'] ... units={'P2': 'MPa'}`` and ``for --unit P2 ... --unit P2=MPa``
+    (``where_in(words)`` names what the unit belongs to)."""
+    def build(w):
+        try:
+            normalize_unit(unit, context=where_in(w), words=w, channel=name)
+        except UnitError as exc:
+            return str(exc)
+        raise AssertionError(f"unit {unit!r} was refused, then taken")   # (normalize_unit is deterministic)
+
+    return worded(UnitError, build)
 
 
 # --- block processing ------------------------------------------------------------------------------------
