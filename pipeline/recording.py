@@ -28,7 +28,7 @@ import numpy as np
 
 from ._output import atomic_file
 from ._resources import validate
-from .errors import ArgumentError, ChannelError, ClosedRecordingError, DataError
+from .errors import ArgumentError, ChannelError, ClosedRecordingError, DataError, worded
 
 FORMAT_NAME = "drillproc-recording"
 FORMAT_VERSION = 1
@@ -322,6 +322,9 @@ class Recording:
     def require(self, names=("P1", "P2", "P3", "P4"), where=None) -> None:
         """Raise :class:`ChannelError` listing the channels present if any of ``names`` is missing.
 
+        Its advice names ``channel_map=`` of :func:`pipeline.ingest.ingest` (its ``cli_message`` the CLI's
+        ``--channel``).
+
         Parameters
         ----------
         names : iterable of str
@@ -331,11 +334,12 @@ class Recording:
         """
         missing = [n for n in names if n not in self._data]
         if missing:
-            raise ChannelError(
+            # (channel_map= of pipeline.ingest.ingest, --channel of drillproc ingest: session 22)
+            raise worded(ChannelError, lambda w: (
                 (f"{where}: r" if where else "R")
                 + f"equired channel{'s' if len(missing) > 1 else ''} {', '.join(missing)} missing; "
                 f"channels present: {', '.join(self._data)}. Map them at ingest with "
-                f"--channel {missing[0]}=<source name>.")
+                f"{w['given']('channel_map', missing[0], '<source name>')}."))
 
     def times(self, start: int = 0, stop: int | None = None) -> np.ndarray:
         """Sample times from the first sample.

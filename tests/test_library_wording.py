@@ -11,10 +11,12 @@ import re
 import warnings
 
 import h5py
+import numpy as np
 import pytest
 
-from pipeline import read
-from pipeline.errors import DrillprocError, DrillprocWarning, UnitError
+from pipeline import Recording, read
+from pipeline.analysis import analyse
+from pipeline.errors import ChannelError, DrillprocError, DrillprocWarning, UnitError
 from pipeline.ingest import ingest
 
 from io_samples import one_line_error, run
@@ -246,3 +248,27 @@ def test_a_refused_unit_override_names_units_and_the_cli_unit_option(tmp_path, c
         read(src, units={channel: unit}, **kw)
     assert str(caught.value) == library.format(src=src)
     assert caught.value.cli_message == cli.format(src=src)
+
+
+def test_a_missing_chamber_pressure_names_channel_map_and_the_cli_channel_option(tmp_path):
+    """Recording.require (analyse's check for P1 and P2) advised 'Map them at ingest with --channel P2=<source
+    name>' to pipeline.analysis.analyse too: it names channel_map= there; drillproc analyse prints the text before,
+    for an ingested recording and for an export read straight."""
+    src = tmp_path / "run.csv"
+    src.write_text("Time [s],P1 [bar],P3 [bar]\n" + "".join(f"{i / FS:.10g},{100 + i % 7},{40 + i % 2}\n"
+                                                            for i in range(500)))
+    rec = tmp_path / "rec.h5"
+    assert run("ingest", src, "-o", rec).exit_code == 0
+    for path in (rec, src):
+        line = one_line_error(run("analyse", path, "-o", tmp_path / "an"))
+        assert line == (f"drillproc: error: {path}: required channel P2 missing; channels present: P1, P3. Map them "
+                        "at ingest with --channel P2=<source name>.")
+        with read(path) as recording, pytest.raises(ChannelError) as caught:
+            analyse(recording, source_path=path)
+        assert str(caught.value) == (f"{path}: required channel P2 missing; channels present: P1, P3. Map them at "
+                                     "ingest with channel_map={'P2': '<source name>'}.")
+        assert f"drillproc: error: {caught.value.cli_message}" == line
+    assert not (tmp_path / "an").exists()
+    with pytest.raises(ChannelError, match=r"^Required channels P2, P4 missing; channels present: P1, P3\. Map them at "
+                                           r"ingest with channel_map=\{'P2': '<source name>'\}\.$"):
+        Recording({"P1": np.zeros(3), "P3": np.zeros(3)}, 1000.0).require()
