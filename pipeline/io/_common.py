@@ -1073,11 +1073,6 @@ def _numbered(columns: list, hits: list[int], numbers: list | None = None) -> li
             for i in hits]
 
 
-def drop_option(label: str) -> str:
-    """``--drop 'Marker'``: the option that leaves column ``label`` out, quoted as a shell takes it."""
-    return "--drop '" + str(label).replace("'", "'\\''") + "'"
-
-
 def _close_labels(columns: list, wanted: str) -> list[str]:
     """The labels of the columns whose label or name is close to ``wanted`` (case ignored), quoted."""
     import difflib
