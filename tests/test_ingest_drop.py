@@ -270,3 +270,25 @@ def test_a_gap_of_one_sample_is_worded_in_the_singular(tmp_path):
     assert "gaps kept as NaN (--allow-gaps): 1 sample in Aux" in result.output
     result = run("info", tmp_path / "o.h5")
     assert "  Aux      1 run, 1 sample (sample 20)" in result.output
+
+
+def test_a_units_row_entry_is_refused_naming_the_columns_name(tmp_path):
+    """'--drop mm:ss.ffffff', the units-row entry of a Testlab clock-time column, was refused as "without column 1
+    ('mm:ss.ffffff') the rows do not read as the file's columns. Export the recording without the column.": the
+    refusal says whose units-row entry it is and offers the column's name, with which the file reads."""
+    src = export(tmp_path / "clock.txt", time=lambda i: f"01:01.{i * 5:06d}"[-12:])
+    src.write_text(src.read_text().replace("Time\tP1", "Abs Time\tP1", 1).replace("\ns\tbar", "\nmm:ss.ffffff\tbar", 1))
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "mm:ss.ffffff"))
+    assert line == (f"drillproc: error: --drop 'mm:ss.ffffff': 'mm:ss.ffffff' is the units-row entry (line 4) of "
+                    f"column 1 of {src}, not its name; the column's name is 'Abs Time' (line 3): leave the column out "
+                    "with --drop 'Abs Time'.")
+    with pytest.raises(ChannelError, match=r"^drop=\['mm:ss\.ffffff'\]: 'mm:ss\.ffffff' is the units-row entry .* "
+                                           r"leave the column out with drop=\['Abs Time'\]\.$"):
+        read(src, drop=["mm:ss.ffffff"])
+    result = run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "Abs Time")
+    assert result.exit_code == 0, result.output
+    # the units-row entry of a column of a file that reads as it is, too ('-' under 'Marker')
+    marked = export(tmp_path / "marked.txt", half_marked)
+    line = one_line_error(run("ingest", marked, "-o", tmp_path / "p.h5", "--drop", "-"))
+    assert line == (f"drillproc: error: --drop '-': '-' is the units-row entry (line 4) of column 5 of {marked}, not "
+                    "its name; the column's name is 'Marker' (line 3): leave the column out with --drop 'Marker'.")

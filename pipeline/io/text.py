@@ -1038,6 +1038,7 @@ def _analyse_dropping(path: Path, lines: list[str], drop: tuple, layout, complet
     idx = sorted({j for j, _ in hits})
     lay = layout(_blank_fields(lines, delim, idx, start))
     if lay.delimiter != delim or any(j >= len(lay.columns) or lay.columns[j].label != labels[j] for j in idx):
+        _refuse_units_entry(path, lines, lay, start - 1, hits, plain)
         j, given = hits[0]
         raise worded(DataError, lambda w: f"{path}: {w['given']('drop', given)}: without column {j + 1} "
                      f"('{labels[j]}') the rows do not read as the file's columns. Export the recording without the "
@@ -1046,6 +1047,33 @@ def _analyse_dropping(path: Path, lines: list[str], drop: tuple, layout, complet
     lay.dropped = tuple(idx)
     lay.drop_given = tuple(given[j] for j in idx)
     return lay
+
+
+def _refuse_units_entry(path, lines: list[str], lay: TextLayout, row: int, hits: list, plain) -> None:
+    """:class:`ChannelError` where ``drop`` named a column by its units-row entry, not by its name.
+
+    ``--drop 'mm:ss.ffffff'`` (a Testlab clock-time column's format) was found in row ``row`` (0-based), which the
+    layout ``lay`` found without the column reads as the units row under the names row: the refusal said that
+    the rows did not read without "column 1 ('mm:ss.ffffff')", and never named the column's name (session 22).
+    It names the column's name, and offers it where ``--drop`` takes it for that column (by the names row
+    search, :func:`_drop_finds`, or in the file's own layout ``plain``, if any). Returns where ``row`` is no
+    units row.
+    """
+    if lay.units_row != row or lay.names_row is None:
+        return
+    for j, given in hits:
+        if j >= len(lay.columns) or lay.columns[j].label.strip().lower() == str(given).strip().lower():
+            continue
+        entry, name = _split(lines[row], lay.delimiter)[j], lay.columns[j].label
+        takes = _drop_finds(lines, name, j) or (
+            plain is not None and _common.match_column(plain.columns, name, _data_numbers(plain)) == [j])
+
+        def advice(w, name=name, takes=takes):
+            return (f"leave the column out with {w['given']('drop', name)}" if takes
+                    else "export the recording without the column")
+        raise worded(ChannelError, lambda w: f"{w['given']('drop', given)}: '{entry}' is the units-row entry (line "
+                     f"{row + 1}) of column {j + 1} of {path}, not its name; the column's name is '{name}' (line "
+                     f"{lay.names_row + 1}): {advice(w)}.")
 
 
 def _drop_by_names_row(lines: list[str], drop: tuple, near: bool = False, complete: bool = True):
