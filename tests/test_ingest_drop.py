@@ -272,6 +272,37 @@ def test_a_gap_of_one_sample_is_worded_in_the_singular(tmp_path):
     assert "  Aux      1 run, 1 sample (sample 20)" in result.output
 
 
+def test_two_columns_whose_labels_differ_only_in_case_are_told_apart_by_spelling_or_number(tmp_path):
+    """Columns 'Marker' and 'MARKER': '--drop marker' said "They share the label", which they do not; the message
+    says that they differ only in letter case, and that the spelling of one, or its number (#N, counted as
+    --channel counts), picks it. Labels spelled alike still share the label."""
+    src = export(tmp_path / "run.txt", half_marked)
+    lines = src.read_text().splitlines()
+    top = len(HEADER)
+    lines[top] += "\tMARKER"
+    lines[top + 1] += "\t-"
+    lines[top + 2:] = [ln + f"\t{k % 2}" for k, ln in enumerate(lines[top + 2:])]
+    src.write_text("\n".join(lines) + "\n")
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "marker"))
+    assert line == ("drillproc: error: --drop 'marker': ambiguous, matches 'Marker' (#4), 'MARKER' (#6). Their labels "
+                    "differ only in letter case: give one as the file spells it (--drop 'Marker'), or by its number "
+                    "among the data columns, as --channel counts them (--drop '#4').")
+    with pytest.raises(ChannelError, match=r"\(drop=\['Marker'\]\), or by its number among the data columns, as "
+                                           r"channel_map counts them \(drop=\['#4'\]\)\.$"):
+        read(src, drop=["marker"])
+    for given in ("Marker", "#4"):                  # either advice leaves out 'Marker' alone
+        result = run("ingest", src, "-o", tmp_path / "o.h5", "--force", "--drop", given)
+        assert result.exit_code == 0, result.output
+        got, meta = channels(tmp_path / "o.h5")
+        assert meta["provenance"]["dropped_columns"] == [{"source_name": "Marker", "given": given, "column": 4,
+                                                          "file_column": 5}]
+        assert sorted(got) == ["MARKER", "P1", "P2", "P3", "P4"]
+    src.write_text(src.read_text().replace("\tMARKER", "\tMarker", 1))
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "p.h5", "--drop", "marker"))
+    assert line.endswith("matches 'Marker' (#4), 'Marker' (#6). They share the label: choose one by its number, "
+                         "e.g. --drop '#4'.")
+
+
 def test_a_units_row_entry_is_refused_naming_the_columns_name(tmp_path):
     """'--drop mm:ss.ffffff', the units-row entry of a Testlab clock-time column, was refused as "without column 1
     ('mm:ss.ffffff') the rows do not read as the file's columns. Export the recording without the column.": the

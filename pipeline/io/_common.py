@@ -11,6 +11,7 @@ by block, so the same code serves ``pipeline.read`` (in memory) and
 from __future__ import annotations
 
 import bz2
+import functools
 import gzip
 import logging
 import lzma
@@ -1085,6 +1086,25 @@ def _close_labels(columns: list, wanted: str) -> list[str]:
     return list(dict.fromkeys(repr(keys[k]) for k in close))
 
 
+def _tell_apart(columns: list, hits: list[int], numbered: list[int], words: dict) -> str:
+    """How to choose one of the columns ``hits`` that one ``drop`` matched (``numbered``: their ``#N``), in the
+    ``words`` of :data:`pipeline.errors.WORDS` (``--drop 'Marker'``, ``drop=['Marker']``).
+
+    Labels spelled alike (``'P1 [bar]'`` twice) are told apart only by number; labels that differ only in
+    letter case (``'Marker'`` and ``'MARKER'``: "they share the label" said the message, session 22) also by
+    their spelling, which takes the one spelled so (:func:`resolve_drop`).
+    """
+    if not _shared_label(columns, hits) or not numbered:
+        return "Use the full label."
+    labels = [columns[i].label.strip() for i in hits]
+    drop = functools.partial(words["given"], "drop")
+    if len(set(labels)) < len(labels):
+        return f"They share the label: choose one by its number, e.g. {drop(f'#{numbered[0]}')}."
+    return (f"Their labels differ only in letter case: give one as the file spells it ({drop(labels[0])}), or by "
+            f"its number among the data columns, as {words['option']('channel_map')} counts them "
+            f"({drop(f'#{numbered[0]}')}).")
+
+
 def resolve_drop(path, columns: list, drop, numbers: list | None = None) -> list[tuple[int, str]]:
     """The columns that ``drop`` names, as ``--channel`` names them: by label or name, else by ``#N``.
 
@@ -1139,9 +1159,7 @@ def resolve_drop(path, columns: list, drop, numbers: list | None = None) -> list
             numbered = [numbers[i] for i in hits if numbers[i] is not None]
             raise worded(ChannelError, lambda w: f"{w['given']('drop', spec)}: ambiguous, matches "
                          f"{', '.join(_numbered(columns, hits, numbers))}. "
-                         + ("They share the label: choose one by its number, e.g. "
-                            f"{w['given']('drop', f'#{numbered[0]}')}." if _shared_label(columns, hits) and numbered
-                            else "Use the full label."))
+                         + _tell_apart(columns, hits, numbered, w))
         if hits[0] not in seen:
             seen.add(hits[0])
             out.append((hits[0], spec))
