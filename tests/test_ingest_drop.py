@@ -13,6 +13,7 @@ import pytest
 from pipeline import read
 from pipeline.errors import ArgumentError, ChannelError, DataError
 from pipeline.ingest import ingest
+from pipeline.io import _common
 
 from io_samples import make_recording, one_line_error, run, write_sample
 
@@ -270,6 +271,28 @@ def test_a_gap_of_one_sample_is_worded_in_the_singular(tmp_path):
     assert "gaps kept as NaN (--allow-gaps): 1 sample in Aux" in result.output
     result = run("info", tmp_path / "o.h5")
     assert "  Aux      1 run, 1 sample (sample 20)" in result.output
+
+
+def test_a_short_name_of_a_long_label_is_suggested(tmp_path):
+    """'--drop P1' for a column 'P1 front chamber' was refused with no suggestion (difflib finds 'P1' 0.22 from it,
+    below its 0.6): the labels that begin with the words given are suggested, as the file writes them, before the
+    close spellings; a name like none of the columns gets the list of them only."""
+    src = export(tmp_path / "run.txt", half_marked)
+    src.write_text(src.read_text().replace("\tP1\tP2\t", "\tP1 front chamber\tP2 rear chamber\t", 1))
+    columns = "Columns there: 'Time', 'P1 front chamber', 'P2 rear chamber', 'P3', 'Marker', 'P4'."
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "P1"))
+    assert line == f"drillproc: error: --drop 'P1': no column 'P1' in {src}; did you mean 'P1 front chamber'? {columns}"
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "p2_rear"))
+    assert line == (f"drillproc: error: --drop 'p2_rear': no column 'p2_rear' in {src}; did you mean 'P2 rear "
+                    f"chamber'? {columns}")
+    with pytest.raises(ChannelError, match=r"^drop=\['P1'\]: no column 'P1' in .*; did you mean 'P1 front chamber'\?"):
+        read(src, drop=["P1"])
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--drop", "Nozzle"))
+    assert line == f"drillproc: error: --drop 'Nozzle': no column 'Nozzle' in {src}. {columns}"
+    assert not (tmp_path / "o.h5").exists()
+    labels = [_common.Column.from_label(label) for label in ("Time", "P10 spare", "P1 front chamber", "P1")]
+    assert _common.close_labels(labels, "P1") == ["P1 front chamber", "P1"]          # (not 'P10 spare')
+    assert _common.close_labels(labels, "Tmie") == ["Time"]
 
 
 def test_two_columns_whose_labels_differ_only_in_case_are_told_apart_by_spelling_or_number(tmp_path):

@@ -1074,16 +1074,30 @@ def _numbered(columns: list, hits: list[int], numbers: list | None = None) -> li
             for i in hits]
 
 
-def _close_labels(columns: list, wanted: str) -> list[str]:
-    """The labels of the columns whose label or name is close to ``wanted`` (case ignored), quoted."""
+def _words(text) -> list[str]:
+    """The words of ``text`` in lower case (runs of letters and digits): ``'P1_front chamber [bar]'`` ->
+    ``['p1', 'front', 'chamber', 'bar']``."""
+    return re.findall(r"[^\W_]+", str(text).lower())
+
+
+def close_labels(columns: list, wanted: str) -> list[str]:
+    """The labels of the columns that ``wanted`` may mean, as the file writes them (at most 3).
+
+    First those whose label begins with the words of ``wanted`` (``'P1'`` -> ``'P1 front chamber'``, not
+    ``'P10'``): a short name of a long label, which no spelling distance finds (``'P1'`` is 0.22 from it); then
+    those whose label or name is within :func:`difflib.get_close_matches`' 0.6 of it (``'Makrer'`` ->
+    ``'Marker'``); case ignored.
+    """
     import difflib
 
+    given = _words(wanted)
+    found = [c.label for c in columns if given and _words(c.label)[:len(given)] == given]
     keys = {}
     for c in columns:
         keys.setdefault(c.label.strip().lower(), c.label)
         keys.setdefault(c.name.strip().lower(), c.label)
-    close = difflib.get_close_matches(str(wanted).strip().lower(), list(keys), n=3, cutoff=0.6)
-    return list(dict.fromkeys(repr(keys[k]) for k in close))
+    found += [keys[k] for k in difflib.get_close_matches(str(wanted).strip().lower(), list(keys), n=3, cutoff=0.6)]
+    return list(dict.fromkeys(found))[:3]
 
 
 def _tell_apart(columns: list, hits: list[int], numbered: list[int], words: dict) -> str:
@@ -1151,9 +1165,9 @@ def resolve_drop(path, columns: list, drop, numbers: list | None = None) -> list
                 raise worded(ChannelError, lambda w: f"{w['given']('drop', spec)}: {path} has {last} data "
                              f"column{'s' if last != 1 else ''} (the time column not counted), so #N runs from #1 "
                              f"to #{last}; columns there: {available}.")
-            close = _close_labels(columns, spec)
+            close = close_labels(columns, spec)
             raise worded(ChannelError, lambda w: f"{w['given']('drop', spec)}: no column '{spec}' in {path}"
-                         + (f"; did you mean {' or '.join(close)}?" if close else ".")
+                         + (f"; did you mean {' or '.join(map(repr, close))}?" if close else ".")
                          + f" Columns there: {available}.")
         if len(hits) > 1:
             numbered = [numbers[i] for i in hits if numbers[i] is not None]

@@ -1093,8 +1093,8 @@ def _drop_by_names_row(lines: list[str], drop: tuple, near: bool = False, comple
             if near:
                 for k, given in enumerate(wanted):
                     close = (None if _common.match_column(columns, given, [None] * len(columns))
-                             else _common._close_labels(columns, given))
-                    wanted[k] = close[0][1:-1] if close else given
+                             else _common.close_labels(columns, given))
+                    wanted[k] = close[0] if close else given
             try:
                 hits = _common.resolve_drop("", columns, wanted, [None] * len(columns))
             except ChannelError:
