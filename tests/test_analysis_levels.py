@@ -201,7 +201,7 @@ def test_a_long_recording_at_the_wrong_rate_is_not_called_too_short():
     """The bundled sample ingested with --fs 100000 (it is 204.8 kHz) was refused as "the 2.458 s
     analysed are too short for the detector … analyse at least three cycles (0.1 s at 40 Hz)"
     (session 18's user review): the message now names the sample rate."""
-    with pytest.warns(DrillprocWarning, match=r"--fs 100000 Hz overrides (the time column|header)"):
+    with pytest.warns(DrillprocWarning, match=r"fs=100000 Hz overrides (the time column|header)"):
         rec = pipeline.read(SAMPLE_TEXT, fs=100000.0)
     with pytest.raises(AnalysisError) as e:
         analyse(rec, sensitivity=False)
@@ -214,7 +214,7 @@ def test_one_strike_in_a_long_recording_names_the_sample_rate():
     """The bundled sample ingested with --fs 50000 (4.9 s at the wrong rate) was refused as "Only one
     strike found … analyse a longer recording" (session 18's verification review): a recording that
     long holds two cycles of any drill, so the message names the rate and the channel instead."""
-    with pytest.warns(DrillprocWarning, match=r"--fs 50000 Hz overrides"):
+    with pytest.warns(DrillprocWarning, match=r"fs=50000 Hz overrides"):
         rec = pipeline.read(SAMPLE_TEXT, fs=50000.0)
     with pytest.raises(AnalysisError) as e:
         analyse(rec, sensitivity=False)
