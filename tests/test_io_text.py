@@ -613,6 +613,29 @@ def test_a_header_sample_count_in_digit_groups_is_read_whole(tmp_path, written, 
                       + rows(want, dec=decimal))).n_samples == want
 
 
+@pytest.mark.parametrize("line", ["Number of samples  20,000", "Number of samples 20,000", "Number of samples   20000"])
+def test_a_header_count_set_apart_by_spaces_only_is_read(tmp_path, line):
+    """'Number of samples  20,000' with spaces and no tab was split at its comma into the label 'Number of
+    samples  20' and the value '000' (session 21's review): no count, so a file cut short went unwarned."""
+    p = write(tmp_path / "a.txt", HEADER + [line, NAMES, UNITS] + rows(12))
+    with pytest.warns(DrillprocWarning, match=r"the header says 20000 samples \('Number of samples'\) but the "
+                                              r"file holds 12 data rows"):
+        rec = read(p)
+    assert rec.n_samples == 12
+    assert rec.header["Number of samples"] == line.split(maxsplit=3)[-1].strip()
+
+
+def test_a_spaced_header_value_keeps_its_commas(tmp_path):
+    """A label and a value set apart by two spaces are split there, not at a comma inside the value; a line
+    with a tab, '=', ':' or ';' is split as before."""
+    p = write(tmp_path / "a.txt", HEADER + ["Comment  run 7, rock B", "Operator = A. Smith, B. Jones", NAMES, UNITS]
+              + rows(12))
+    rec = read(p)
+    assert rec.header["Comment"] == "run 7, rock B"
+    assert rec.header["Operator"] == "A. Smith, B. Jones"
+    assert rec.header["Run"] == "7"
+
+
 def test_nan_run_names_channel_and_samples(tmp_path):
     data = rows(12)
     for i in (4, 5, 6):

@@ -579,10 +579,20 @@ def _parse_list(value: str) -> list[str]:
     return [p.strip().strip("'\"").strip() for p in parts if p.strip()]
 
 
+#: a header line with no tab, '=', ':' or ';' whose label and value are set apart by spaces only: a run of
+#: two or more spaces, or one space before a number in digit groups ('Number of samples 20,000'), which a
+#: split at the comma would cut into 'Number of samples 20' and '000'
+_SPACED_KV = re.compile(r"(?P<key>\S*[^\W\d_]\S*(?:\s\S+)*?)(?:\s{2,}|\s+(?=[-+]?\d{1,3}(?:,\d{3})+(?:\.\d+)?"
+                        r"(?:\s+\S+)?$))(?P<value>\S.*)")
+
+
 def _kv(line: str):
     s = line.strip().lstrip("#%").strip()
     if not s:
         return None
+    spaced = None if any(c in s for c in "\t=:;") else _SPACED_KV.fullmatch(s)
+    if spaced and not spaced["key"].endswith((",", ";")):
+        return spaced["key"], spaced["value"].strip()
     for sep in ("\t", "=", ":", ";", ","):
         if sep in s:
             key, value = s.split(sep, 1)
