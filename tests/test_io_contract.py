@@ -6,7 +6,7 @@ import pytest
 from pipeline import read, supported_formats
 from pipeline.io import READERS, _module, detect_format
 from pipeline.io import writers
-from pipeline.recording import file_sha256
+from pipeline.recording import Recording, file_sha256
 
 from io_samples import FS, VARIANTS, make_recording, sample_format, write_sample
 
@@ -46,8 +46,8 @@ def test_reader_contract(sample, samples):
             np.testing.assert_allclose(rec[name], ref[name], rtol=1e-9)
         assert rec.info["flow"].unit == "l/min"
         np.testing.assert_allclose(rec["flow"], ref["flow"], rtol=1e-9)
-        # plain CSV has no place for metadata; every other format carries the synthetic label back
-        assert rec.synthetic == (fmt != "csv")
+        # every format carries the synthetic label back (plain CSV on its '# SYNTHETIC DATA' first line)
+        assert rec.synthetic
         if fmt != "drillproc-h5":
             assert rec.info["P2"].original_unit == "bar"
             assert rec.info["P2"].source_name in ("P2", "P2 [bar]")
@@ -141,4 +141,33 @@ def test_the_csv_writer_refuses_a_decimal_comma_with_a_comma_delimiter(tmp_path)
         writers.write_csv(make_recording(n=20), tmp_path / "c.csv", delimiter=",", decimal=",")
     assert not (tmp_path / "c.csv").exists()
     writers.write_csv(make_recording(n=20), tmp_path / "s.csv", delimiter=";", decimal=",")
-    assert "," in (tmp_path / "s.csv").read_text().splitlines()[1]
+    assert "," in (tmp_path / "s.csv").read_text().splitlines()[2]        # the label line, the names, data
+
+
+@pytest.mark.parametrize("write", ["csv", "text-no-header"])
+def test_a_synthetic_recording_written_as_plain_text_reads_back_synthetic(tmp_path, write):
+    """writers.write_csv and write_testlab_text(style="none") wrote a synthetic recording with no label, so
+    that it read back as a measurement (sessions 10-21 listed it as left alone): they now start with
+    drillproc's '# SYNTHETIC DATA' line, which alone is no header block, so the file is still a plain CSV."""
+    from pipeline._output import SYNTHETIC_CSV_LINE
+
+    rec = make_recording(n=200, extra=False)
+    measured = Recording({k: rec[k] for k in rec.channel_names}, rec.fs, [rec.info[k] for k in rec.channel_names],
+                         synthetic=False)
+    paths = {}
+    for tag, r in (("syn", rec), ("meas", measured)):
+        p = tmp_path / f"{tag}.csv"
+        if write == "csv":
+            writers.write_csv(r, p)
+        else:
+            writers.write_testlab_text(r, p, style="none", delimiter=",")
+        paths[tag] = p
+    first = paths["syn"].read_text().splitlines()[0]
+    assert first == SYNTHETIC_CSV_LINE
+    assert not paths["meas"].read_text().startswith("#")
+    for tag, want in (("syn", True), ("meas", False)):
+        assert detect_format(paths[tag]) == "csv"
+        with read(paths[tag]) as back:
+            assert back.synthetic is want
+            assert back.n_samples == 200
+            np.testing.assert_allclose(back["P2"], rec["P2"], rtol=1e-9)

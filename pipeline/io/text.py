@@ -586,6 +586,12 @@ _SPACED_KV = re.compile(r"(?P<key>\S*[^\W\d_]\S*(?:\s\S+)*?)(?:\s{2,}|\s+(?=[-+]
                         r"(?:\s+\S+)?$))(?P<value>\S.*)")
 
 
+def _is_synthetic_line(line: str) -> bool:
+    """drillproc's own label line of a synthetic CSV table or recording (``# SYNTHETIC DATA: ...``)."""
+    item = _kv(line)
+    return item is not None and line.lstrip().startswith("#") and _common.norm_key(item[0]).lstrip("#") == "syntheticdata"
+
+
 def _kv(line: str):
     s = line.strip().lstrip("#%").strip()
     if not s:
@@ -878,7 +884,9 @@ def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: 
     kv_lines = [i for i in pre if i not in (names_row, units_row)]
     if has_block:
         kv_lines = [i for i in range(0, begin) if lines[i].strip()] + kv_lines
-    has_header_block = has_block or bool(kv_lines)
+    # drillproc's own first line of a synthetic CSV ('# SYNTHETIC DATA: ...', writers.write_csv) labels the
+    # file; alone it is no header block, so such a file is still a plain CSV
+    has_header_block = has_block or any(not _is_synthetic_line(lines[i]) for i in kv_lines)
     for i in kv_lines:
         item = _kv(lines[i])
         if item is None:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._output import atomic_file
+from .._output import SYNTHETIC_CSV_LINE, atomic_file
 from ..units import factor_to_pa
 
 _CHUNK = 1 << 16
@@ -93,7 +93,8 @@ def write_testlab_text(rec, path, *, delimiter="\t", decimal=".", encoding="utf-
     style : {"keyvalue", "begin-end", "none"}
         ``keyvalue``: ``Key<delimiter>value`` lines (``Sampling frequency<TAB>204800 Hz``);
         ``begin-end``: a ``BEGIN``/``END`` block with ``RATE =``, ``DELTA =``, ``CHANNELNAME = [...]``,
-        ``UNIT = [...]``; ``none``: no header (the rate then comes from the time column).
+        ``UNIT = [...]``; ``none``: no header (the rate then comes from the time column), but a synthetic
+        recording's first line is :data:`~pipeline._output.SYNTHETIC_CSV_LINE`, as in :func:`write_csv`.
     time_column, names_row, units_row : bool
     precision : int
         Significant digits of the numbers.
@@ -144,6 +145,8 @@ def write_testlab_text(rec, path, *, delimiter="\t", decimal=".", encoding="utf-
         lines.append("END")
     elif style != "none":
         raise ValueError(f"unknown header style {style!r}")
+    elif rec.synthetic:     # no header block: the label line of write_csv, which the reader takes as the label
+        lines.append(SYNTHETIC_CSV_LINE)
     names = (["Time"] if time_column else []) + [n for n, _, _ in cols]
     units = (["s"] if time_column else []) + [u for _, u, _ in cols]
     if names_row:
@@ -170,6 +173,9 @@ def write_csv(rec, path, *, delimiter=",", decimal=".", unit="bar", units_row=Fa
               time_column=True, encoding="utf-8", gzip=None, precision=10, newline="\n", force=False,
               channels=None) -> Path:
     """Write a plain CSV: a header row (``time [s],P1 [bar],...``), optionally a units row, numbers.
+
+    A synthetic recording's file starts with :data:`~pipeline._output.SYNTHETIC_CSV_LINE`, which the
+    reader takes as its label (alone it is no header block: the file is still read as plain CSV).
 
     ``decoration`` is ``"[]"`` (``p [bar]``) or ``"()"`` (``p (bar)``); with
     ``units_row=True`` the names are undecorated and the units follow in a row.
@@ -229,6 +235,8 @@ def write_csv(rec, path, *, delimiter=",", decimal=".", unit="bar", units_row=Fa
     else:
         lo, hi = decoration[0], decoration[1]
         head = [delimiter.join(f"{n} {lo}{u}{hi}" if u else n for n, u in zip(names, units))]
+    if rec.synthetic:       # the reader takes this line as the label (a CSV has no other place for it)
+        head.insert(0, SYNTHETIC_CSV_LINE)
     with atomic_file(path, force=force, suffix=".csv.tmp") as tmp:
         fh, raw = _open_text_out(tmp, _compress_flag(path, gzip))
         try:
