@@ -31,7 +31,7 @@ from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_N
                       OUTLIER_MIN_REL, OUTLIER_PERIOD_REL, OUTLIER_TIMING_S, TRANSIENT_K, TRANSIENT_MATERIAL, TRANSIENT_MATERIAL_MIN_REL,
                       HELD_MIN_RUN, FloorTime, HeldScan, TopRail, flat_runs, floor_plateau, high_level, impact_energy,
                       interior_outliers, level_shift, linear_trend, off_level, segment_extrema, transient_runs,
-                      SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitudes)
+                      SHIFT_K, SHIFT_MIN_REL, SHIFT_MIN_SEGMENT, HUM_MIN_PA, line_amplitudes, two_level_split)
 from ..stats import describe, standard_error
 from .strikes import (AUDITED_MIN_FS, HINGE_HALF_WINDOW_S, P1_KINK, P1_KINK_MIN_FS, P2_ONSET, PERIOD_RANGE_S,
                       StrikeDetection, detect_strikes, hinge_jumps, joint_kink, kink_scores, noise_std,
@@ -742,6 +742,84 @@ def _p1_floor(p1: np.ndarray, starts, stops, fs: float, noise_pa: float, p_out: 
 ZERO_MAX_CYCLES = 300
 
 
+#: One of the piston's two chambers is on supply at almost every moment of a cycle: the spool connects
+#: the supply to the front chamber in one position and to the rear in the other, while a valve chamber
+#: is on supply only around the spool's reversals. So no channel alternates with P2 as closely as the
+#: front chamber does. :func:`_both_low` is the fraction of the time that two channels are both low
+#: (below FRONT_LOW_FRACTION of the way from their low to their high level, on a FRONT_SMOOTHING_S
+#: moving average). Over 230 what-if points of the simulator (whatif_audit.py seeds 14 and 30: P_in
+#: 14-23 MPa, δ, d, P_out, K_rock, m_p, x_4 ...) P3's or P4's fraction with P2 was at least 1.23 times P1's;
+#: with P1 exchanged for P3 or P4 the true front chamber's was 0-0.81 times that of the channel named
+#: P1, which gave impact velocities 2-12 % high with a tight interval and no warning (session 22's
+#: audit). P1 is warned of where P3 or P4 alternates with P2 more closely than P1 does
+#: (FRONT_SWAP_RATIO) and P1 and P2 are both low for at least FRONT_BOTH_LOW_MIN of the time (the
+#: front chamber's own fraction is 0.3 % on the bundled sample and 0.0-30 % on the what-if points).
+FRONT_LOW_FRACTION = 0.25
+FRONT_SMOOTHING_S = 5.0e-5
+FRONT_SWAP_RATIO = 1.0
+FRONT_BOTH_LOW_MIN = 0.05
+FRONT_CHECK_CYCLES = 50
+
+
+def _both_low(a: np.ndarray, b: np.ndarray, fs: float) -> float:
+    """Fraction of the samples with ``a`` and ``b`` both low (:data:`FRONT_LOW_FRACTION`); NaN for a flat one."""
+    from scipy.ndimage import uniform_filter1d
+
+    w = max(1, int(round(FRONT_SMOOTHING_S * fs)))
+    low = []
+    for x in (uniform_filter1d(a, w), uniform_filter1d(b, w)):
+        split = two_level_split(x)
+        if not math.isfinite(split):
+            return math.nan
+        lo, hi = float(np.median(x[x < split])), float(np.median(x[x >= split]))
+        low.append(x < lo + FRONT_LOW_FRACTION * (hi - lo))
+    return float(np.mean(low[0] & low[1]))
+
+
+def _check_front_chamber(rec, p1: np.ndarray, p2: np.ndarray, starts, stops, fs: float, where: str,
+                         notices: list) -> dict | None:
+    """Warn where P3 or P4 alternates with P2 more closely than P1 does (:data:`FRONT_SWAP_RATIO`).
+
+    Judged on at most :data:`FRONT_CHECK_CYCLES` evenly spaced analysed cycles, and only where P3 or P4
+    is recorded: the front chamber's own fraction ranges too widely over the what-if points to judge P1
+    alone. Returns the fractions found (``{"P1": f, "P3": f, "P4": f}``), or None where nothing was judged.
+    """
+    valve = [ch for ch in ("P3", "P4") if ch in rec]
+    if not valve:
+        return None
+    starts, stops = np.asarray(starts), np.asarray(stops)
+    if starts.size > FRONT_CHECK_CYCLES:
+        pick = np.unique(np.linspace(0, starts.size - 1, FRONT_CHECK_CYCLES).astype(np.int64))
+        starts, stops = starts[pick], stops[pick]
+
+    def gather(x_of):
+        return np.concatenate([np.asarray(x_of(int(a), int(b)), dtype=np.float64) for a, b in zip(starts, stops)])
+
+    y2 = gather(lambda a, b: p2[a:b])
+    y1 = gather(lambda a, b: p1[a:b])
+    if y2.size < 10 * max(1, int(round(FRONT_SMOOTHING_S * fs))) or not (np.isfinite(y1).all()
+                                                                         and np.isfinite(y2).all()):
+        return None
+    found = {"P1": _both_low(y1, y2, fs)}
+    if not found["P1"] >= FRONT_BOTH_LOW_MIN:
+        return found
+    for ch in valve:
+        y = gather(lambda a, b, ch=ch: rec.get(ch, a, b))
+        found[ch] = _both_low(y, y2, fs) if np.isfinite(y).all() else math.nan
+    alike = [ch for ch in valve if found[ch] < FRONT_SWAP_RATIO * found["P1"]]
+    if alike:
+        best = min(alike, key=lambda ch: found[ch])
+        _warn(notices, f"{where}: {best} alternates with P2 more closely than P1 does (both low "
+                       f"{100 * found[best]:.1f} % of the analysed cycles' time, P1 and P2 {100 * found['P1']:.1f} %), "
+                       "but the spool connects "
+                       "the supply to one of the two piston chambers at almost every moment and to a valve chamber "
+                       f"only around its reversals: P1 and {best} are probably swapped, so P1 is probably not the "
+                       "front chamber (a valve chamber's channel as P1 gave impact velocities 2-12 % high with no "
+                       "other sign). Check the channel mapping (drillproc info) and re-ingest with --channel "
+                       "P1=<source name>.", stacklevel=4)
+    return found
+
+
 def _check_zero_stability(ch: str, x: np.ndarray, starts, stops, fs: float, noise_pa: float, where: str,
                           notices: list, t0_s: float = 0.0) -> None:
     """Warn when channel ``ch``'s lowest flat level per cycle steps or drifts: its zero moves.
@@ -1235,6 +1313,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         p1_level = None
     for ch, x, sig in (("P1", p1, p1_noise), ("P2", p2, float(detection.noise_pa))):
         _check_zero_stability(ch, x, starts, stops, fs, sig, where, notices, t0)
+    _check_front_chamber(rec, p1, p2, starts, stops, fs, where, notices)
     _check_floor_offset("P1", p1_level, p1_n, p1_level_noise,
                         "the front chamber sits flat at its floor, its lowest level in the cycle", where, notices)
     for ch, sig in (("P1", p1_noise), ("P2", float(detection.noise_pa))):
