@@ -80,10 +80,25 @@ def worded(cls, build, **kwargs):
 def cli_text(exc: BaseException) -> str:
     """The message of ``exc`` (an error or a warning) as the command line words it (``str(exc)`` for one
     without a CLI form)."""
-    return exc.cli_message if isinstance(exc, (DrillprocError, DrillprocWarning)) else str(exc)
+    return exc.cli_message if isinstance(exc, _Worded) else str(exc)
 
 
-class DrillprocError(Exception):
+class _Worded:
+    """The two wordings of a message: ``str()`` in the library's words, :attr:`cli_message` in the CLI's."""
+
+    cli: str | None = None
+
+    def __init__(self, *args, cli: str | None = None):
+        super().__init__(*args)
+        self.cli = cli
+
+    @property
+    def cli_message(self) -> str:
+        """The message as the CLI prints it: :attr:`cli` where given, else ``str(self)``."""
+        return str(self) if self.cli is None else self.cli
+
+
+class DrillprocError(_Worded, Exception):
     """Base class for errors caused by input, options or data.
 
     The message must name the file, line, column or channel concerned and
@@ -98,16 +113,6 @@ class DrillprocError(Exception):
     """
 
     exit_code = 2
-    cli: str | None = None
-
-    def __init__(self, *args, cli: str | None = None):
-        super().__init__(*args)
-        self.cli = cli
-
-    @property
-    def cli_message(self) -> str:
-        """The message as the CLI prints it: :attr:`cli` where given, else ``str(self)``."""
-        return str(self) if self.cli is None else self.cli
 
 
 class FormatError(DrillprocError):
@@ -179,7 +184,7 @@ class ClosedRecordingError(DrillprocError, ValueError):
     """
 
 
-class DrillprocWarning(UserWarning):
+class DrillprocWarning(_Worded, UserWarning):
     """Recoverable damage in the input (a truncated last row, a snapped rate ...).
 
     Parameters
@@ -192,11 +197,3 @@ class DrillprocWarning(UserWarning):
         the same whichever interface wrote it.
     """
 
-    def __init__(self, *args, cli: str | None = None):
-        super().__init__(*args)
-        self.cli = cli
-
-    @property
-    def cli_message(self) -> str:
-        """The message as the CLI prints it: :attr:`cli` where given, else ``str(self)``."""
-        return str(self) if self.cli is None else self.cli
