@@ -21,6 +21,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d
 
 from .._commit import source_commit
+from .._words import count
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
 from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError
@@ -1711,6 +1712,11 @@ def _reference_cycles(v: np.ndarray, period: np.ndarray) -> np.ndarray | None:
     return ref if few and ref.sum() >= 3 else None
 
 
+#: A strike off the midpoint of its neighbours: the sum of the two periods' deviations from the median
+#: within this fraction of the smaller one (a shifted strike leaves the sum at zero).
+PAIR_SUM_REL = 0.25
+
+
 def _check_outliers(res: AnalysisResult) -> None:
     """Warn of cycles in the middle of the recording off the level, and of strikes timed unreliably.
 
@@ -1762,6 +1768,29 @@ def _check_outliers(res: AnalysisResult) -> None:
             logger.info("analyse: cycle(s) %s lie off the level of the other cycles, but move the mean impact "
                         "velocity by %+.3f %% and the frequency by %+.3f %%, within their 95 %% intervals; not "
                         "warned of", text, shift, f_shift)
+    # a strike timed early or late shortens one period and lengthens the next by as much: adjacent
+    # accepted cycles off the median period by more than OUTLIER_PERIOD_REL in opposite directions whose
+    # sum is the median's twice. Judged apart from the robust SD, which such strikes blind when they are
+    # many (what-if seed 14 point 76 at 51.2 kHz, noise-free: 4 of 16 strikes 5.2 ms early, periods
+    # -21.6 / +21.6 %, impact velocities -12.9 / +9.8 %, the mean -1.9 %, and no warning)
+    rel = period / float(np.median(period)) - 1.0
+    flagged = set(int(i) for i in idx)
+    pairs = [i for i in range(v.size - 1) if numbers[i + 1] == numbers[i] + 1
+             and abs(rel[i]) > OUTLIER_PERIOD_REL and abs(rel[i + 1]) > OUTLIER_PERIOD_REL
+             and rel[i] * rel[i + 1] < 0
+             and abs(rel[i] + rel[i + 1]) < PAIR_SUM_REL * min(abs(rel[i]), abs(rel[i + 1]))
+             and not {i, i + 1} <= flagged]
+    if pairs:
+        ts = [t1[i] for i in pairs]
+        items = [f"{t1[i]:.4f} s (cycles {int(numbers[i])}, {int(numbers[i + 1])}: periods {100 * rel[i]:+.1f} / "
+                 f"{100 * rel[i + 1]:+.1f} %, impact velocities {100 * (v[i] / np.median(v) - 1):+.1f} / "
+                 f"{100 * (v[i + 1] / np.median(v) - 1):+.1f} %)" for i in pairs[:5]]
+        more = f" and {len(pairs) - 5} more" if len(pairs) > 5 else ""
+        parts.append(f"{count(len(pairs), 'strike')} {'lies' if len(pairs) == 1 else 'lie'} off the midpoint of "
+                     f"{'its' if len(pairs) == 1 else 'their'} neighbours: the cycle before is shorter and the one "
+                     f"after longer than the median period ({float(np.median(period)) * 1e3:.2f} ms) by as much, or "
+                     f"the other way round, at {'; '.join(items)}{more}")
+        suspects += ts
     # strikes whose own onset fit is far less certain than the others' (those bounding accepted cycles)
     sigma = res.detection.timing_std_samples / res.fs
     if sigma.size >= 3 and np.isfinite(sigma).any():

@@ -1,0 +1,46 @@
+"""Session 22's held-out audit: what-if seed 14, point 76, at 51.2 kHz (synthetic, the simulator).
+
+Noise-free, 4 of the 16 strikes inside the recording were timed 5.2 ms early on P2's onset, each
+shortening one period by 21.6 % and lengthening the next by as much; the cycles' impact velocities
+were -12.9 / +9.8 % off, the mean -1.9 %, and nothing but the low-rate note was said. The outlier
+check judges cycles against the robust SD of all of them, and with half the cycles off that SD is
+itself ±10 %. A strike off the midpoint of its neighbours (adjacent periods off by more than 5 % in
+opposite directions, their sum near zero) is now warned of on its own.
+"""
+
+import numpy as np
+import pytest
+
+from audit_points import analyse_point, simulate_point
+
+MESSAGE = "lie off the midpoint of their neighbours"
+
+
+@pytest.fixture(scope="module")
+def point76(audit):
+    return simulate_point(audit, 14, 76)
+
+
+def test_strikes_shifted_off_the_midpoint_are_warned_of_noise_free(audit, point76):
+    res, messages = analyse_point(audit, point76, 14, 76, 0.0, decimate=4)
+    v_sim = point76.summary["impact_velocity_m_s"]["mean"]
+    # the case itself: a mean off by more than 1 %, cycles off in complementary pairs
+    assert abs(res.summary["impact_velocity_m_s"]["mean"] / v_sim - 1.0) > 0.01
+    period = res.cycles.period_s.to_numpy()
+    rel = period / np.median(period) - 1.0
+    assert (np.abs(rel[:-1] + rel[1:]) < 0.01).any() and (np.abs(rel) > 0.2).sum() >= 6
+    found = [m for m in messages if MESSAGE in m]
+    assert len(found) == 1, messages
+    # it names the strikes to look at, the first of them 5 ms before the true one at 0.1077 s
+    assert "0.1025 s (cycles 3, 4: periods -21.6 / +21.6 %" in found[0]
+    assert "Check the P2 trace (and P1) at the strikes at 0.1025" in found[0]
+    assert found[0] in res.summary["warnings"]
+
+
+def test_the_same_point_at_full_rate_is_not_warned_of(audit, point76):
+    """At 204.8 kHz every strike is timed (within 2 samples): no complementary pair, no warning."""
+    res, messages = analyse_point(audit, point76, 14, 76, 0.0)
+    assert not [m for m in messages if MESSAGE in m]
+    truth = point76.recording.events["strikes"]
+    d = np.abs(res.strikes[:, None] - truth[None, :]).min(axis=1)
+    assert d.max() <= 2
