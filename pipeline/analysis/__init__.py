@@ -1715,6 +1715,8 @@ def _reference_cycles(v: np.ndarray, period: np.ndarray) -> np.ndarray | None:
 #: A strike off the midpoint of its neighbours: the sum of the two periods' deviations from the median
 #: within this fraction of the smaller one (a shifted strike leaves the sum at zero).
 PAIR_SUM_REL = 0.25
+#: ... and both deviations beyond this many of the cycles' own period scatter (and OUTLIER_PERIOD_REL).
+PAIR_K = 5.0
 
 
 def _check_outliers(res: AnalysisResult) -> None:
@@ -1774,9 +1776,14 @@ def _check_outliers(res: AnalysisResult) -> None:
     # many (what-if seed 14 point 76 at 51.2 kHz, noise-free: 4 of 16 strikes 5.2 ms early, periods
     # -21.6 / +21.6 %, impact velocities -12.9 / +9.8 %, the mean -1.9 %, and no warning)
     rel = period / float(np.median(period)) - 1.0
+    # the cycles' own period scatter from the quietest quarter of them (|N(0, σ)| has its 25th percentile
+    # at 0.3186 σ), which strikes shifted in up to three quarters of the cycles leave alone: random scatter
+    # of 3 % made such pairs in 99 of 100 runs of 2,500 cycles at a fixed 5 %
+    scatter = float(np.quantile(np.abs(rel), 0.25)) / 0.3186 if rel.size >= 8 else math.inf
+    limit = max(OUTLIER_PERIOD_REL, PAIR_K * scatter)
     flagged = set(int(i) for i in idx)
     pairs = [i for i in range(v.size - 1) if numbers[i + 1] == numbers[i] + 1
-             and abs(rel[i]) > OUTLIER_PERIOD_REL and abs(rel[i + 1]) > OUTLIER_PERIOD_REL
+             and abs(rel[i]) > limit and abs(rel[i + 1]) > limit
              and rel[i] * rel[i + 1] < 0
              and abs(rel[i] + rel[i + 1]) < PAIR_SUM_REL * min(abs(rel[i]), abs(rel[i + 1]))
              and not {i, i + 1} <= flagged]
