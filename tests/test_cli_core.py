@@ -6,6 +6,7 @@ from click.testing import CliRunner
 
 from pipeline import Recording
 from pipeline.cli import main
+from terminal_signals import as_from_a_terminal
 
 
 def test_info_summarises_a_recording(tmp_path):
@@ -121,7 +122,7 @@ def _drillproc_interrupted_at(module, *args):
     root = str(Path(__file__).resolve().parents[1])
     env = {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
     return subprocess.run([sys.executable, "-c", _INTERRUPTED_AT_IMPORT, module, *args], cwd=root, env=env,
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, preexec_fn=as_from_a_terminal)
 
 
 @pytest.mark.parametrize("module, args", [
@@ -159,7 +160,7 @@ def test_a_ctrl_c_after_the_command_has_ended_keeps_its_exit_status(tmp_path):
     root = str(Path(__file__).resolve().parents[1])
     env = {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
     p = subprocess.run([sys.executable, "-c", _INTERRUPTED_AT_EXIT, "--version"], cwd=root, env=env,
-                       capture_output=True, text=True, timeout=120)
+                       capture_output=True, text=True, timeout=120, preexec_fn=as_from_a_terminal)
     assert (p.returncode, p.stderr) == (0, "") and p.stdout.startswith("drillproc, version")
 
 

@@ -9,6 +9,7 @@ from click.testing import CliRunner
 from pipeline import read
 from pipeline._output import SYNTHETIC_CSV_LINE
 from pipeline.cli import main
+from terminal_signals import as_from_a_terminal
 
 
 def test_simulate_writes_recording_and_summary(tmp_path):
@@ -252,7 +253,7 @@ def _sweep_with_two_workers(out):
 
     proc = subprocess.Popen([sys.executable, "-m", "pipeline.cli", "sweep", "--workers", "2", "--duration", "300",
                              "--set", "fs_out=1000", "--set", "delta=1e-4,1.2e-4", "-o", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=as_from_a_terminal)
     workers, deadline = set(), time.monotonic() + 120
     while len(workers) < 2 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
