@@ -102,7 +102,7 @@ def test_p1_kink_timing_at_lower_scadas_rates(fs):
         with pytest.warns(DrillprocWarning) as caught:
             res = analyse(rec, sim.params, sensitivity=False)
         texts = [str(w.message) for w in caught]
-        assert any(re.search(r"(\d+) of \1 strikes.*P1's expansion kink.*25\.6 kHz.*late", t) for t in texts)
+        assert any(re.search(r"(\d+) of \1 strikes.*P1's expansion kink.*25\.6 kHz.*off either way", t) for t in texts)
         assert sum("25.6 kHz, below the 102.4 kHz" in t for t in texts) == 1
         assert res.summary["detector"]["p1_kink_min_fs_hz"] > fs
         assert res.summary["detector"]["audited_min_fs_hz"] == 102400.0

@@ -1132,9 +1132,10 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     if n_kink and fs < P1_KINK_MIN_FS:
         _warn(notices, f"{where}: {n_kink} of {strikes.size} strikes are timed from P1's expansion kink (the rear "
                        f"chamber sits at the cavitation floor), which needs at least {P1_KINK_MIN_FS / 1e3:.0f} kHz "
-                       f"to be told from the front chamber's ringing; at {fs / 1e3:.3g} kHz they may be up to "
-                       "~0.4 ms late and the impact velocity several % low, beyond the stated uncertainty. "
-                       "Record at 102.4 kHz or more.")
+                       f"to be told from the front chamber's ringing; at {fs / 1e3:.3g} kHz they may be several "
+                       "samples off either way and the impact velocity several % off, beyond the stated "
+                       "uncertainty (on the simulator: 0.3 ms late and -4.4 % at 25.6 kHz, 0.8 ms early and "
+                       "+10.8 % at 10 kHz). Record at 102.4 kHz or more.")
     if fs < AUDITED_MIN_FS:
         _warn(notices, f"{where}: recorded at {fs / 1e3:.4g} kHz, below the {AUDITED_MIN_FS / 1e3:.4g} kHz down to "
                        "which the strike rules were audited on the simulator's what-if points; at 51.2 kHz that "
