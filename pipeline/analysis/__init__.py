@@ -279,11 +279,11 @@ def _read(rec: Recording, name: str) -> tuple[np.ndarray, bool]:
 
 def _reason_summary(reasons) -> str:
     """Rejection reasons grouped by their wording (numbers aside): the first of each with its count."""
-    import re
+    from .._words import mask_numbers
 
     groups = {}
-    for r in reasons:
-        groups.setdefault(re.sub(r"[-+]?\d+(\.\d+)?(e[-+]?\d+)?", "#", str(r)), []).append(str(r))
+    for r in reasons:     # "P1 holds one reading" and "P2 holds one reading" are two kinds
+        groups.setdefault(mask_numbers(r, "#"), []).append(str(r))
     return "; ".join(f"{g[0]} ({'first of ' if len(set(g)) > 1 else ''}{len(g)} cycle{'s' if len(g) > 1 else ''})"
                      for g in sorted(groups.values(), key=len, reverse=True))
 

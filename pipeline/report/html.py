@@ -6,10 +6,9 @@ import base64
 import html
 import io
 import math
-import re
 
 from ..stats import stat_mean
-from .._words import count
+from .._words import count, mask_numbers
 from . import provenance
 from .table2 import DISPLAY_HEADER, METHOD_NOTE, display_rows, error_rate_pct, fmt, fmt_pct
 
@@ -129,11 +128,10 @@ OTHER_QUANTITIES = [
 ]
 
 
-_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
-
-
 def reason_kind(reason: str) -> str:
-    """A rejection reason with its numbers replaced by '…', so like reasons group together.
+    """A rejection reason with its measured numbers replaced by '…', so like reasons group together.
+
+    The numbers of identifiers stay (``"non-finite P1/P2 samples"`` is not ``"non-finite P…/P… samples"``).
 
     Parameters
     ----------
@@ -144,7 +142,7 @@ def reason_kind(reason: str) -> str:
     -------
     str
     """
-    return _NUMBER.sub("…", str(reason))
+    return mask_numbers(reason)
 
 
 def _rejections(summary) -> str:
