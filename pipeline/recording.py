@@ -334,6 +334,11 @@ class Recording:
         """
         missing = [n for n in names if n not in self._data]
         if missing:
+            from .io.own_results import derived_recording_refusal
+
+            own = derived_recording_refusal(self, where)      # analysis.h5: no mapping would help
+            if own is not None:
+                raise ChannelError(own)
             # (channel_map= of pipeline.ingest.ingest, --channel of drillproc ingest: session 22)
             raise worded(ChannelError, lambda w: (
                 (f"{where}: r" if where else "R")

@@ -1,13 +1,17 @@
 """Defects found by the session-22 audit (B) of messages and warnings: each test failed before its fix."""
 
+import re
 import warnings
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 from pipeline.analysis import analyse
+from pipeline.cli import main
 from pipeline.errors import DrillprocWarning
 from pipeline.sim import simulate
+from report_cli import assert_one_line_error
 
 
 def _analyse_quietly(rec, params, **options):
@@ -50,3 +54,74 @@ def test_report_groups_rejections_keeping_channel_names():
     assert _reason_summary([r["reason"] for r in summary["rejected"][2:]]) == (
         "P1 holds one reading (1.000 MPa) for 3.10 ms (1 cycle); "
         "P2 holds one reading (0.500 MPa) for 2.00 ms (1 cycle)")
+
+
+# --- drillproc's own results given where a recording is expected ----------------------------------------
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """A short simulation, its analysis (measured: the recording), a report with and without the
+    simulation, a two-point sweep and a campaign table, all written by the commands themselves."""
+    root = tmp_path_factory.mktemp("own_results")
+    for args in (["simulate", "--duration", "0.2", "-o", root / "sim"],
+                 ["analyse", root / "sim" / "simulation.h5", "-o", root / "an", "--no-figures", "--no-sensitivity"],
+                 ["report", "--measured", root / "an", "--simulated", root / "sim", "-o", root / "rep"],
+                 ["report", "--measured", root / "an", "-o", root / "rep_m", "--no-pdf"],
+                 ["sweep", "--set", "P_in=16e6,18e6", "--duration", "0.2", "--workers", "1", "-o", root / "sw"],
+                 ["collect", root / "an", root / "sim", "-o", root / "campaign.csv"]):
+        result = CliRunner().invoke(main, [str(a) for a in args])
+        assert result.exit_code == 0, (args, result.output)
+    return root
+
+
+OWN_RESULTS = [("an/summary.json", "drillproc's analysis summary"), ("sim/summary.json", "simulation summary"),
+               ("an/cycles.csv", "drillproc analyse's per-cycle table"),
+               ("sim/cycles.csv", "drillproc simulate's per-cycle table"),
+               ("sw/sweep.csv", "drillproc sweep's table"), ("campaign.csv", "drillproc collect's campaign table"),
+               ("rep/table2.csv", "Table 2"), ("rep/table2.md", "Table 2"), ("rep/report.json", "metadata"),
+               ("rep/report.html", "HTML page"), ("rep/report.pdf", "PDF"), ("rep_m/results.csv", "results table"),
+               ("rep_m/results.md", "results table")]
+
+
+@pytest.mark.parametrize("command", ["info", "ingest", "analyse"])
+@pytest.mark.parametrize("name, what", OWN_RESULTS)
+def test_own_result_files_are_named_for_what_they_are(results, tmp_path, command, name, what):
+    """'info DIR/summary.json' said 'Name one with --format' (no format reads it), 'info DIR/cycles.csv'
+    'export the recording without' its column of strike criteria, 'info report.html' an internal error."""
+    path = results / name
+    args = {"info": [path], "ingest": [path, "-o", tmp_path / "x.h5"], "analyse": [path, "-o", tmp_path / "x"]}
+    result = CliRunner().invoke(main, [command, *map(str, args[command])])
+    assert_one_line_error(result, re.escape(f"'{path}' is "), re.escape(what), "a result, not a recording: ")
+    assert "--format" not in result.output and "export" not in result.output
+    if name.startswith("an/"):
+        assert f"give drillproc the recording that was analysed, '{results / 'sim' / 'simulation.h5'}'" \
+            in result.output
+    assert not (tmp_path / "x.h5").exists() and not (tmp_path / "x").exists()
+
+
+def test_forced_format_on_an_own_result(results):
+    result = CliRunner().invoke(main, ["info", "--format", "csv", str(results / "an" / "cycles.csv")])
+    assert_one_line_error(result, "drillproc analyse's per-cycle table .cycles.csv., a result, not a recording")
+
+
+def test_analysis_h5_is_refused_as_an_analysis_output(results, tmp_path):
+    """'analyse DIR/analysis.h5' said 'required channels P1, P2 missing ... Map them at ingest with --channel'."""
+    result = CliRunner().invoke(main, ["analyse", str(results / "an" / "analysis.h5"), "-o", str(tmp_path / "x")])
+    assert_one_line_error(result, "is drillproc analyse's output .analysis.h5: the piston velocity",
+                          re.escape(f"give drillproc the recording that was analysed, '{results / 'sim'}"))
+    assert "--channel" not in result.output and not (tmp_path / "x").exists()
+    info = CliRunner().invoke(main, ["info", str(results / "an" / "analysis.h5")])    # still shown as stored
+    assert info.exit_code == 0 and "v_p" in info.output
+
+
+def test_a_recording_like_a_table_is_still_read(tmp_path):
+    """A CSV recording whose columns are not one of drillproc's tables, with drillproc's synthetic line first,
+    is read as before."""
+    from io_samples import make_recording
+    from pipeline.io import writers
+
+    rec = make_recording(n=2000)
+    path = writers.write_csv(rec, tmp_path / "rec.csv")
+    text = path.read_text()
+    path.write_text("# SYNTHETIC DATA: simulated or constructed; not a field measurement\n" + text)
+    result = CliRunner().invoke(main, ["info", str(path)])
+    assert result.exit_code == 0, result.output

@@ -67,6 +67,7 @@ def detect_format(path, drop=None) -> str:
         raise FormatError(f"'{path}' is a directory, not a recording file.")
     if path.stat().st_size == 0:
         raise FormatError(f"File '{path}' is empty (0 bytes). Check the export.")
+    _refuse_own_result(path)
     for name in READERS:
         # the text readers find the layout without the columns to drop (a placeholder '---' there, which
         # their plain sniff refuses, or a column of words, which no reader took)
@@ -81,6 +82,17 @@ def detect_format(path, drop=None) -> str:
         raise refusal
     raise FormatError(f"'{path}' is not in a recognised format. Supported formats: "
                       f"{', '.join(READERS)}. Name one with --format.")
+
+
+def _refuse_own_result(path: Path) -> None:
+    """A :class:`FormatError` naming a file drillproc wrote as a result (summary.json, cycles.csv,
+    sweep.csv, a campaign table, a report's files) for what it is: the readers refused it with advice
+    meant for an export ("Name one with --format", "export the recording without" a column)."""
+    from .own_results import refusal
+
+    why = refusal(path)
+    if why is not None:
+        raise FormatError(why)
 
 
 def _refuse_unread_hdf5(path: Path) -> None:
@@ -166,6 +178,11 @@ def forced_format(path, format: str):
     try:
         yield
     except (FormatError, DataError) as exc:
+        from .own_results import refusal
+
+        own = refusal(path) if Path(path).is_file() else None
+        if own is not None:             # a result of drillproc's own, refused by the reader forced on it
+            raise type(exc)(own) from exc
         other = looks_like(path)
         if other is None or other == format:
             raise
