@@ -2,14 +2,17 @@
 
 import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
+import pipeline
 from pipeline.analysis import analyse
 from pipeline.cli import main
-from pipeline.errors import DrillprocWarning
+from pipeline.errors import AnalysisError, DrillprocWarning
+from pipeline.recording import Recording
 from pipeline.sim import simulate
 from report_cli import assert_one_line_error
 
@@ -125,3 +128,43 @@ def test_a_recording_like_a_table_is_still_read(tmp_path):
     path.write_text("# SYNTHETIC DATA: simulated or constructed; not a field measurement\n" + text)
     result = CliRunner().invoke(main, ["info", str(path)])
     assert result.exit_code == 0, result.output
+
+
+# --- misleading messages ----------------------------------------------------------------------------------
+SAMPLE = Path(__file__).resolve().parents[1] / "sample_data" / "field_test_synthetic.h5"
+
+
+@pytest.fixture(scope="module")
+def sample_start():
+    """The first 0.2 s of the bundled sample, in memory: {channel: Pa}, fs."""
+    rec = pipeline.read(SAMPLE).to_memory()
+    n = int(0.2 * rec.fs)
+    return {c: np.array(rec[c][:n], dtype=np.float64) for c in rec.channel_names}, rec.fs
+
+
+@pytest.mark.parametrize("channel", ["P1", "P2"])
+def test_a_flat_chamber_channel_is_named_flat(sample_start, channel):
+    """A constant P1 over 0.2 s with its strikes was 'less than a whole cycle ... too short to show a
+    period twice'; a constant P2 'too short to show a period twice' too."""
+    channels, fs = sample_start
+    channels = dict(channels, **{channel: np.full(channels[channel].size, 1e6)})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(AnalysisError) as err:
+            analyse(Recording(channels, fs, synthetic=True), sensitivity=False)
+    text = str(err.value)
+    assert f"{channel} is flat" in text and "too short" not in text and "less than a whole cycle" not in text
+    if channel == "P1":
+        assert "P1 is flat: it holds 1 MPa" in text and "strikes were found in P2" in text
+        assert "--channel P1=<source name>" in text
+
+
+def test_a_recording_shorter_than_two_shortest_periods_says_so(sample_start):
+    """500 samples at 204.8 kHz: 'no periodic pattern between 2.5 ms and 1.22 ms', an empty range."""
+    channels, fs = sample_start
+    with pytest.raises(AnalysisError) as err:
+        analyse(Recording({c: x[:500] for c, x in channels.items()}, fs, synthetic=True), sensitivity=False)
+    text = str(err.value)
+    assert "between 2.5 ms and" not in text
+    assert "the 2.44 ms recorded are shorter than twice the shortest period searched (5 ms)" in text
+

@@ -360,7 +360,7 @@ def _check_far_below_vacuum(ch: str, cycle_min_pa, noise_pa: float, where: str, 
 
 def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: float, p_out: float,
                  supply_pa: float, where: str) -> None:
-    """Refuse data in which P1 or P2 stays in one state: less than a whole cycle.
+    """Refuse data in which P1 or P2 stays in one state: less than a whole cycle, or a flat channel.
 
     Each piston chamber drops from the supply pressure to its low state (the return pressure or the
     cavitation floor) in every cycle, so the 1st percentile of a chamber over a whole cycle lies near
@@ -370,6 +370,19 @@ def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: flo
     call the low chamber's ripple a unit mix-up. Ratios of one channel's own levels: a unit mix-up
     does not change them.
     """
+    from .strikes import FLAT_CHANNEL_PA
+
+    for ch, x in (("P1", p1), ("P2", p2)):
+        # a constant P1 over a 0.19 s recording with 8 strikes was called "less than a whole cycle ...
+        # too short to show a period twice" (session 22's audit): the channel is dead, not the data short
+        lo, hi = _percentiles(x, [1, 99])
+        if hi - lo <= FLAT_CHANNEL_PA:
+            raise AnalysisError(f"'{where}': {ch} is flat: it holds {0.5 * (lo + hi) / 1e6:.3g} MPa (1st-99th "
+                                f"percentiles within {FLAT_CHANNEL_PA / 1e6:g} MPa) over the {duration_s:.4g} s "
+                                "analysed, while a piston chamber swings between its low state and the supply "
+                                f"pressure in every cycle ({n_strikes} strikes were found in P2), so it is not a "
+                                f"working chamber pressure sensor: check the {ch} sensor and its mapping (drillproc "
+                                f"info; re-ingest with --channel {ch}=<source name>). No results were written.")
     limit = max(CYCLE_LOW_FRACTION, 2.0 * p_out / supply_pa) if supply_pa > 0 else CYCLE_LOW_FRACTION
     stuck = []
     for ch, x in (("P1", p1), ("P2", p2)):

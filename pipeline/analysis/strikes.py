@@ -85,6 +85,11 @@ logger = logging.getLogger("drillproc")
 
 PERIOD_RANGE_S = (2.5e-3, 0.5)
 
+#: A chamber pressure whose samples (1st-99th percentiles, for analyse's check of P1 and P2) lie within
+#: this band, Pa, is flat: it holds one value (a dead or disconnected sensor, a constant exported in its
+#: place), far below any sensor's noise and any chamber's swing (tens of MPa)
+FLAT_CHANNEL_PA = 0.01e6
+
 #: Step 2: where P2's autocorrelation also peaks at about half the lag taken (0.4-0.6 of it) by at least
 #: this fraction of that lag's correlation (and 0.2), the half lag is the period. A drill whose cycles
 #: alternate (long and short, strong and weak in turn: what-if audit seed 3, point 17, periods 5781 /
@@ -634,6 +639,17 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
                             np.zeros(0), period, sigma, n_out, observed=observed)
     if period is None:
         longest = min(PERIOD_RANGE_S[1], 0.5 * x.size / fs)      # a period shows only twice over
+        if longest < PERIOD_RANGE_S[0]:
+            # 500 samples at 204.8 kHz read "no periodic pattern between 2.5 ms and 1.22 ms" (session 22)
+            empty.observed += (f"; the {x.size / fs * 1e3:.3g} ms recorded are shorter than twice the shortest "
+                               f"period searched ({2 * PERIOD_RANGE_S[0] * 1e3:g} ms), so no period can show "
+                               "twice — too short: analyse at least three cycles (0.1 s at 40 Hz)")
+            return empty
+        if np.ptp(x) <= FLAT_CHANNEL_PA:
+            # a constant P2 read "too short to show a period twice" over 0.19 s (session 22)
+            empty.observed += (f"; {channel} is flat (it holds one value throughout): a dead or disconnected "
+                               "sensor, or a wrong mapping")
+            return empty
         empty.observed += (f"; no periodic pattern between {PERIOD_RANGE_S[0] * 1e3:g} ms and "
                            f"{longest * 1e3:.3g} ms (autocorrelation peak {corr:.2f})")
         if longest < PERIOD_RANGE_S[1]:
