@@ -168,3 +168,34 @@ def test_a_recording_shorter_than_two_shortest_periods_says_so(sample_start):
     assert "between 2.5 ms and" not in text
     assert "the 2.44 ms recorded are shorter than twice the shortest period searched (5 ms)" in text
 
+
+def _export_from(tmp_path, t0):
+    """A CSV export of 2000 samples whose time column starts at ``t0`` s."""
+    from io_samples import make_recording
+    from pipeline.io import writers
+
+    path = writers.write_csv(make_recording(n=2000), tmp_path / f"clock_{t0:g}.csv")
+    lines = path.read_text().splitlines()
+    body = [f"{float(ln.split(',', 1)[0]) + t0:.9f},{ln.split(',', 1)[1]}" for ln in lines[1:]]
+    path.write_text("\n".join([lines[0]] + body) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("option, value, hint", [("--start", "3.005", "--start 0.005"),
+                                                 ("--stop", "3.009", "--stop 0.009")])
+def test_a_window_on_the_exports_clock_is_explained(tmp_path, option, value, hint):
+    """An export whose clock starts at 3.0 s: '--start 3.005' was refused as past the 0.0098 s recording
+    without saying that --start counts from the first sample."""
+    path = _export_from(tmp_path, 3.0)
+    args = ["analyse", str(path), "-o", str(tmp_path / "a"), option, value]
+    result = CliRunner().invoke(main, args + (["--start", "0"] if option == "--stop" else []))
+    assert_one_line_error(result, "but the recording lasts 0.0097656",
+                          re.escape(f"counts from the recording's first sample, while the export's time column "
+                                    f"starts at 3 s: for {value} s on the export's clock give {hint}."))
+    far = CliRunner().invoke(main, ["analyse", str(path), "-o", str(tmp_path / "a"), "--start", "5"])
+    assert_one_line_error(far, "but the recording lasts")
+    assert "export's clock" not in far.output                     # not within the export's span: no hint
+    plain = CliRunner().invoke(main, ["analyse", str(_export_from(tmp_path, 0.0)), "-o", str(tmp_path / "a"),
+                                      "--start", "0.005", "--stop", "0.001"])
+    assert "export's clock" not in plain.output
+

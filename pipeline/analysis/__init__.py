@@ -1543,15 +1543,27 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
     start_s, stop_s = window
     duration = rec.n_samples / rec.fs
     stop_s = duration if stop_s is None else stop_s
+    first = (rec.provenance or {}).get("first_sample_time_s")
+
+    def on_the_exports_clock(option: str, t: float) -> str:
+        # an export whose time column starts at 3.0 s: '--start 3.05' was refused as past the 0.192 s
+        # recording without a word of the export's clock (session 22's audit); the window's times stay
+        # counted from the first sample
+        if not (isinstance(first, (int, float)) and first != 0 and first <= t <= first + duration):
+            return ""
+        return (f" ({option} counts from the recording's first sample, while the export's time column starts at "
+                f"{first:g} s: for {t:g} s on the export's clock give {option} {t - first:.6g}.)")
+
     if math.isfinite(start_s) and start_s >= duration:
         raise AnalysisError(f"'{where}': the window starts at {start_s:g} s, but the recording lasts "
-                            f"{duration:.6g} s. Choose --start below that.")
+                            f"{duration:.6g} s. Choose --start below that." + on_the_exports_clock("--start", start_s))
     if math.isfinite(stop_s) and stop_s > duration + WHOLE_WINDOW_SAMPLES / rec.fs:
         # (within a sample past the end is the end, as a whole-recording window is within a sample of it:
         # '--stop 0.09766' on a 0.09765625 s recording was refused; session 21's verification)
         # was cut to the end without a word: a window assumed longer than the recording went unnoticed
         raise AnalysisError(f"'{where}': the window stops at {stop_s:g} s, but the recording lasts "
-                            f"{duration:.6g} s. Choose --stop at most that, or leave it out to analyse to the end.")
+                            f"{duration:.6g} s. Choose --stop at most that, or leave it out to analyse to the end."
+                            + on_the_exports_clock("--stop", stop_s))
     if not (math.isfinite(start_s) and math.isfinite(stop_s) and 0.0 <= start_s < stop_s):
         raise AnalysisError(f"'{where}': the window {start_s:g} to {stop_s:g} s is not an interval from 0 s on; give "
                             f"--start and --stop in s from the recording's first sample, start before stop.")
