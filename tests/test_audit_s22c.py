@@ -199,3 +199,15 @@ def test_a_window_on_the_exports_clock_is_explained(tmp_path, option, value, hin
                                       "--start", "0.005", "--stop", "0.001"])
     assert "export's clock" not in plain.output
 
+
+def test_a_report_inside_its_input_directory_is_refused(results, tmp_path):
+    """'report --measured A -o A/rep' was accepted; 'analyse REC -o A --force' then refused A as 'holding
+    files drillproc did not write (rep)', and replacing A would have deleted the report."""
+    for flag, d in (("--measured", "an"), ("--simulated", "sim")):
+        out = results / d / "rep"
+        result = CliRunner().invoke(main, ["report", "--measured", str(results / "an"), "--simulated",
+                                           str(results / "sim"), "-o", str(out), "--no-pdf"])
+        kind = "analysis" if d == "an" else "simulation"
+        assert_one_line_error(result, f"Refusing to write the report to '{re.escape(str(out))}': it lies inside the "
+                              f"{kind} directory", "Give a directory outside it, e.g. -o .*_report")
+        assert not out.exists()

@@ -37,6 +37,29 @@ REPORT_FILES = ("table2.csv", "table2.md", "report.json", "report.html", "report
 MEASUREMENT_REPORT_FILES = ("results.csv", "results.md", "report.json", "report.html", "report.pdf", "figures")
 
 
+def _refuse_inside_an_input(out_dir: Path, measured_dir, simulated_dir) -> None:
+    """Refuse a report directory inside the analysis or simulation directory it reads.
+
+    ``report --measured A -o A/rep`` was accepted, after which ``analyse REC -o A --force`` refused A
+    as "holding files drillproc did not write (rep)", and a re-analysis allowed to replace A would
+    have deleted the report with it (session 22's audit).
+    """
+    from .._output import _inside
+    from ..errors import UnsafeOutputError
+
+    target = out_dir.resolve()
+    for kind, d in (("analysis", measured_dir), ("simulation", simulated_dir)):
+        if d is None or not Path(d).is_dir():
+            continue
+        src = Path(d).resolve()
+        if _inside(target, src) and target != src:
+            command = "analyse" if kind == "analysis" else "simulate"
+            raise UnsafeOutputError(f"Refusing to write the report to '{out_dir}': it lies inside the {kind} directory "
+                                    f"'{d}' it reads, which re-running drillproc {command} -o {d} --force replaces "
+                                    f"(the report would be lost with it). Give a directory outside it, e.g. -o "
+                                    f"{src.parent / (src.name + '_report')}.")
+
+
 def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf: bool = True,
                  progress=None) -> Path:
     """Compare a measured analysis with a simulation, or report it alone, and write the report directory.
@@ -80,6 +103,7 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
 
     # fail before any work; the analysed recording a summary names is read too (pressure overlays)
     sources = [recorded_source(d) for d in (measured_dir, simulated_dir) if d is not None]
+    _refuse_inside_an_input(out_dir, measured_dir, simulated_dir)
     check_output(out_dir, force, inputs=input_dirs(measured_dir, simulated_dir) + sources)
     measured = simulated = None
     figs = []
