@@ -211,3 +211,23 @@ def test_a_report_inside_its_input_directory_is_refused(results, tmp_path):
         assert_one_line_error(result, f"Refusing to write the report to '{re.escape(str(out))}': it lies inside the "
                               f"{kind} directory", "Give a directory outside it, e.g. -o .*_report")
         assert not out.exists()
+
+
+# --- P3/P4 units ------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("channel, key", [("P3", "valve_left"), ("P4", "valve_right")])
+def test_a_valve_chamber_in_the_wrong_unit_is_warned_of(sample_start, channel, key):
+    """P3 in bar labelled MPa (10x: 185 MPa) drew only 'P3 reads -0.900 MPa ... its zero is probably offset by
+    about -0.81 MPa': P1 and P2 had a unit check, P3 and P4 none."""
+    channels, fs = sample_start
+    channels = dict(channels, **{channel: channels[channel] * 10.0})
+    res, texts = _analyse_quietly(Recording(channels, fs, synthetic=True), None)
+    unit = [t for t in texts if f"{channel} ({key.replace('_', ' ')} chamber) reaches" in t]
+    assert len(unit) == 1, texts
+    assert "probably in the wrong unit (values in bar labelled MPa:" in unit[0]
+    assert f"re-ingest with --unit {channel}=<unit>" in unit[0] and unit[0] in res.summary["warnings"]
+    assert not any(f"{channel} reads" in t and "zero is probably offset" in t for t in texts), texts
+    assert np.isnan(res.cycles[f"cavitation_{key}_ms"]).all()
+    assert f"{key}_ms_per_cycle" not in res.summary["cavitation"]
+    plain, plain_texts = _analyse_quietly(Recording(sample_start[0], fs, synthetic=True), None)
+    assert not any("wrong unit" in t for t in plain_texts)
+    assert res.summary["impact_velocity_m_s"]["mean"] == plain.summary["impact_velocity_m_s"]["mean"]

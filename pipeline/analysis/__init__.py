@@ -1340,7 +1340,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                       f"deviations of the averaged noise, at most {CAVITATION_BAND_MAX_PA / 1e6:g} MPa; the count "
                       "is divided by coverage, the fraction of the floor's averaged readings within the band")}
     clipping = {"min_run_samples": CLIP_MIN_RUN, "channels": {}, "not_judged": []}
-    # what a valve chamber's swing is judged against: the measured supply level, else the parameter file's
+    # what a valve chamber's swing and level are judged against: the measured supply level, else the parameter
+    # file's; a valve chamber's high level is 0.85-0.87 of it on the bundled sample and the simulator
+    valve_level_ratio_max = 3.0
     supply_level = math.sqrt(levels["P1_high_level_pa"] * levels["P2_high_level_pa"])
     if not (np.isfinite(supply_level) and supply_level > 0):
         supply_level = float(params.P_in)
@@ -1378,6 +1380,20 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                                f"{100 * total / rec.n_samples:.2f} % of the samples): a dropout (a loose connector, a "
                                f"dead channel); only the cavitation summary uses {ch}, whose times per cycle count the "
                                f"held reading as the chamber's. Check {ch}'s cable and connector.")
+            factor = high_level(np.concatenate(every)) / supply_level
+            if np.isfinite(factor) and factor > valve_level_ratio_max:
+                # P3 in bar labelled MPa (184 MPa) was warned of only as a zero offset of -0.81 MPa (its
+                # floor, read 10x): P1 and P2 had a unit check, P3 and P4 none (session 22's audit). Only
+                # above: a valve chamber far below the supply is a dead sensor as often (the swing check)
+                _warn(notices, f"{where}: {ch} ({key.replace('_', ' ')} chamber) reaches "
+                               f"{factor * supply_level / 1e6:.3g} MPa in its high state, {factor:.3g}x the supply "
+                               f"level of {supply_level / 1e6:.3g} MPa "
+                               "(P1 and P2's high state), which a valve chamber does not exceed: it is probably in "
+                               f"the wrong unit{_unit_hint(factor)}, so its cavitation time is not reported; only the "
+                               f"cavitation summary uses {ch}. Check it with drillproc info and re-ingest with --unit "
+                               f"{ch}=<unit>.")
+                table[f"cavitation_{key}_ms"] = np.full(len(starts), np.nan)
+                continue
             if q99 - q1 < VALVE_SWING_MIN_REL * supply_level:
                 # a valve chamber that does not follow the cycle: a sensor reading ~0 with noise sits
                 # inside the floor's band, and was reported at the floor for 95 % of every cycle
