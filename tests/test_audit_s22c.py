@@ -101,6 +101,13 @@ def test_own_result_files_are_named_for_what_they_are(results, tmp_path, command
     assert not (tmp_path / "x.h5").exists() and not (tmp_path / "x").exists()
 
 
+def test_sweep_signature_follows_the_sweep_table():
+    from pipeline.io.own_results import _SWEEP_COLUMNS
+    from pipeline.sim.sweep import METRIC_COLUMNS
+
+    assert set(_SWEEP_COLUMNS) <= set(METRIC_COLUMNS)
+
+
 def test_forced_format_on_an_own_result(results):
     result = CliRunner().invoke(main, ["info", "--format", "csv", str(results / "an" / "cycles.csv")])
     assert_one_line_error(result, "drillproc analyse's per-cycle table .cycles.csv., a result, not a recording")

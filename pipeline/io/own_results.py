@@ -38,6 +38,9 @@ _TABLES = (
      "drillproc report's results table (results.csv)", "report"),
 )
 
+#: columns every sweep.csv holds (a subset of pipeline.sim.sweep.METRIC_COLUMNS; tests check that)
+_SWEEP_COLUMNS = ("impact_velocity_m_s", "impact_energy_j", "impact_frequency_hz", "valve_impact_velocity_m_s")
+
 _ADVICE = {
     "analyse": "give drillproc the recording that was analysed{source}",
     "simulate": "the simulated recording is simulation.h5 in the same directory",
@@ -106,9 +109,9 @@ def _table_kind(path: Path, head: bytes) -> tuple[str, str] | None:
         if tuple(columns[:len(leading)]) == leading and set(present) <= set(columns):
             source = _analysed_source(path.parent) if advice == "analyse" else ""
             return what, _ADVICE[advice].format(source=source)
-    from ..sim.sweep import METRIC_COLUMNS
-
-    if columns and columns[-1] == "run_status" and set(METRIC_COLUMNS) <= set(columns):
+    # (sweep.csv's first columns are the varied parameters' names: its metric columns and last one mark it;
+    # pipeline.sim.sweep.METRIC_COLUMNS is not imported, which would load the simulator for every CSV)
+    if columns and columns[-1] == "run_status" and set(_SWEEP_COLUMNS) <= set(columns):
         return "drillproc sweep's table (sweep.csv)", _ADVICE["sweep"]
     return None
 
