@@ -48,6 +48,8 @@ def _refuse_inside_an_input(out_dir: Path, measured_dir, simulated_dir) -> None:
     from ..errors import UnsafeOutputError
 
     target = out_dir.resolve()
+    if target.is_file():        # an input file itself, or another file: check_output names it
+        return
     for kind, d in (("analysis", measured_dir), ("simulation", simulated_dir)):
         if d is None or not Path(d).is_dir():
             continue
