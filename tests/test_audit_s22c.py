@@ -183,8 +183,9 @@ def _export_from(tmp_path, t0):
 
     path = writers.write_csv(make_recording(n=2000), tmp_path / f"clock_{t0:g}.csv")
     lines = path.read_text().splitlines()
-    body = [f"{float(ln.split(',', 1)[0]) + t0:.9f},{ln.split(',', 1)[1]}" for ln in lines[1:]]
-    path.write_text("\n".join([lines[0]] + body) + "\n")
+    k = 2 if lines[0].startswith("#") else 1          # the synthetic label line, then the names row
+    body = [f"{float(ln.split(',', 1)[0]) + t0:.9f},{ln.split(',', 1)[1]}" for ln in lines[k:]]
+    path.write_text("\n".join(lines[:k] + body) + "\n")
     return path
 
 
