@@ -55,14 +55,21 @@ def _head(path: Path) -> bytes:
         return fh.read(HEAD_BYTES)
 
 
+def _source_clause(summary) -> str:
+    """``", 'FILE'"`` naming the analysed recording of an analysis summary (a parsed summary.json), or ""
+    (no summary, another kind, or an in-memory recording, ``<...>``)."""
+    source = summary.get("source") if isinstance(summary, dict) and summary.get("kind") == "analysis" else None
+    file = source.get("file") if isinstance(source, dict) else None
+    return f", '{file}'" if isinstance(file, str) and not file.startswith("<") else ""
+
+
 def _analysed_source(directory: Path) -> str:
-    """``", 'FILE'"`` naming the recording of the analysis whose summary.json is in ``directory``, or ""."""
+    """:func:`_source_clause` of the analysis whose summary.json is in ``directory``, or ""."""
     try:
         summary = json.loads((directory / "summary.json").read_text(encoding="utf-8"))
-        file = summary["source"]["file"] if summary.get("kind") == "analysis" else None
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+    except (OSError, ValueError):
         return ""
-    return f", '{file}'" if isinstance(file, str) and not file.startswith("<") else ""
+    return _source_clause(summary)
 
 
 def _json_kind(path: Path, head: bytes) -> tuple[str, str] | None:
@@ -77,11 +84,8 @@ def _json_kind(path: Path, head: bytes) -> tuple[str, str] | None:
     kind = doc.get("kind")
     if kind in ("analysis", "simulation") and "drillproc_version" in doc:
         if kind == "analysis":
-            source = doc.get("source") if isinstance(doc.get("source"), dict) else {}
-            file = source.get("file")
-            named = f", '{file}'" if isinstance(file, str) and not file.startswith("<") else ""
             return ("drillproc's analysis summary (summary.json of drillproc analyse)",
-                    _ADVICE["analyse"].format(source=named))
+                    _ADVICE["analyse"].format(source=_source_clause(doc)))
         return "drillproc's simulation summary (summary.json of drillproc simulate)", _ADVICE["simulate"]
     if kind in ("report", "measurement_report") and "versions" in doc:
         return "drillproc report's metadata (report.json)", _ADVICE["report"]
