@@ -47,7 +47,7 @@ TABLEAUS = {
 
 
 @njit(cache=True)
-def _fixed(y, mode, p, t_end, h, fs, A, b, c, rebound_ratios, out, ev_t, ev_k, ev_v, ev_m, stats):
+def _fixed(y, mode, p, t_end, h, fs, A, b, c, rebound_ratios, graze_time, out, ev_t, ev_k, ev_v, ev_m, stats):
     n = y.shape[0]
     s = b.shape[0]
     K = np.empty((s, n))
@@ -129,7 +129,7 @@ def _fixed(y, mode, p, t_end, h, fs, A, b, c, rebound_ratios, out, ev_t, ev_k, e
             if k_ev == m.EV_STRIKE:
                 ratio = rebound_ratios[min(n_strike, rebound_ratios.shape[0] - 1)]
                 n_strike += 1
-            graze = k_ev == k_last and t_ev - t_last_event < m.GRAZE_TIME
+            graze = k_ev == k_last and t_ev - t_last_event < graze_time
             v_before = m.apply_event(k_ev, t_ev, y, mode, p, ratio, graze)
             k_last = k_ev
             ev_t[n_ev] = t_ev
@@ -165,8 +165,15 @@ def _fixed(y, mode, p, t_end, h, fs, A, b, c, rebound_ratios, out, ev_t, ev_k, e
     return status, n_ev
 
 
-def integrate_fixed(y0, mode0, p, t_end, *, h, scheme="ode4", fs=204800.0, rebound_ratios=(0.0,), **_ignored):
-    """Same output as :func:`integrate_rosenbrock` (an :class:`IntegrationResult`), fixed step ``h``."""
+def integrate_fixed(y0, mode0, p, t_end, *, h, scheme="ode4", fs=204800.0, rebound_ratios=(0.0,), graze_steps=0.0,
+                    **_ignored):
+    """Same output as :func:`integrate_rosenbrock` (an :class:`IntegrationResult`), fixed step ``h``.
+
+    ``graze_steps``: the same stop event again within this many steps is a graze (the body rests on
+    its stop, :func:`model.apply_event`); 0 keeps the model's GRAZE_TIME (1e-9 s), which a fixed step
+    of ~1e-7 s never resolves: a spool pressed onto stop B while its cushion C_v5 relaxes (~0.13 us)
+    then re-arrives every step (observed: ode1-ode5 at h >= 2.7-3e-7 s, the first stop-B arrival).
+    """
     A, b, c = TABLEAUS[scheme]
     y = np.asarray(y0, float).copy()
     mode = np.array(mode0, dtype=np.int64)
@@ -180,7 +187,9 @@ def integrate_fixed(y0, mode0, p, t_end, *, h, scheme="ode4", fs=204800.0, rebou
     stats = np.zeros(4, dtype=np.int64)
     ratios = np.asarray(rebound_ratios, dtype=np.float64).ravel()
     t0 = time.perf_counter()
-    status, n_ev = _fixed(y, mode, np.asarray(p, float), float(t_end), float(h), float(fs), A, b, c, ratios, out,
+    graze_time = max(m.GRAZE_TIME, graze_steps * h)
+    status, n_ev = _fixed(y, mode, np.asarray(p, float), float(t_end), float(h), float(fs), A, b, c, ratios,
+                          graze_time, out,
                           ev_t, ev_k, ev_v, ev_m, stats)
     wall = time.perf_counter() - t0
     t = np.arange(n_out) / fs
@@ -192,11 +201,11 @@ def integrate_fixed(y0, mode0, p, t_end, *, h, scheme="ode4", fs=204800.0, rebou
         events={"time": ev_t[:n_ev].copy(), "kind": ev_k[:n_ev].copy(), "velocity": ev_v[:n_ev].copy(),
                 "mode_after": ev_m[:n_ev].copy()},
         success=status == 0, message=integ.STATUS_MESSAGES.get(int(status), f"status {status}"),
-        stats={"integrator": f"fixed-step {scheme}", "h_s": h, "n_steps": int(stats[0]), "n_events": int(stats[1]),
+        stats={"integrator": f"fixed-step {scheme}", "h_s": h, "graze_time_s": graze_time, "n_steps": int(stats[0]), "n_events": int(stats[1]),
                "wall_time_s": wall, "status": int(status)})
 
 
-def run(d, h, scheme="ode4", duration=0.5, overrides=None):
+def run(d, h, scheme="ode4", duration=0.5, overrides=None, graze_steps=0.0):
     """``simulate()`` at d_1 = d_2 = d with the fixed-step driver patched in; the sweep's figures."""
     import warnings
 
@@ -205,14 +214,14 @@ def run(d, h, scheme="ode4", duration=0.5, overrides=None):
     sim = importlib.import_module("pipeline.sim.simulate")
 
     orig = sim.integrate_rosenbrock
-    sim.integrate_rosenbrock = lambda *a, **k: integrate_fixed(*a, h=h, scheme=scheme, **k)
+    sim.integrate_rosenbrock = lambda *a, **k: integrate_fixed(*a, h=h, scheme=scheme, graze_steps=graze_steps, **k)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             res = sim.simulate(duration=duration, overrides={"d_1": d, "d_2": d, **(overrides or {})})
     finally:
         sim.integrate_rosenbrock = orig
-    row = {"d_mm": round(1e3 * d, 3), "scheme": scheme, "h_s": h, "success": bool(res.success)}
+    row = {"d_mm": round(1e3 * d, 3), "scheme": scheme, "h_s": h, "graze_steps": graze_steps, "success": bool(res.success)}
     ir = res.integration
     row["wall_s"] = round(ir.stats.get("wall_time_s", float("nan")), 2)
     if res.success:
@@ -246,11 +255,12 @@ def main():
     ap.add_argument("--scheme", default="ode4", choices=sorted(TABLEAUS))
     ap.add_argument("--duration", type=float, default=0.5)
     ap.add_argument("--set", nargs="*", default=[], help="NAME=VALUE overrides (floats)")
+    ap.add_argument("--graze-steps", type=float, default=0.0, help="graze window in steps (0: model.GRAZE_TIME)")
     a = ap.parse_args()
     ov = {k: float(v) for k, v in (x.split("=") for x in a.set)}
     for h in a.h:
         for d in a.d:
-            print(json.dumps(run(d, h, a.scheme, a.duration, ov)), flush=True)
+            print(json.dumps(run(d, h, a.scheme, a.duration, ov, a.graze_steps)), flush=True)
 
 
 if __name__ == "__main__":
