@@ -10,7 +10,7 @@ the same graze rule) and fixed stepping restarts from the event time. Output: th
 (Hermite interpolant) and event log as :func:`pipeline.sim.integrator.integrate_rosenbrock`, so
 ``simulate()``'s cycle table and summary apply to it unchanged (:func:`run` patches it in).
 
-    PYTHONPATH=/work/wtH python experiments/fixed_step/rk_fixed.py --h 3.6e-7 --d 0.017 0.018 0.019
+    python scripts/fixed_step/rk_fixed.py --h 3.6e-7 --d 0.017 0.018 0.019
 """
 from __future__ import annotations
 
@@ -201,7 +201,8 @@ def integrate_fixed(y0, mode0, p, t_end, *, h, scheme="ode4", fs=204800.0, rebou
         events={"time": ev_t[:n_ev].copy(), "kind": ev_k[:n_ev].copy(), "velocity": ev_v[:n_ev].copy(),
                 "mode_after": ev_m[:n_ev].copy()},
         success=status == 0, message=integ.STATUS_MESSAGES.get(int(status), f"status {status}"),
-        stats={"integrator": f"fixed-step {scheme}", "h_s": h, "graze_time_s": graze_time, "n_steps": int(stats[0]), "n_events": int(stats[1]),
+        stats={"integrator": f"fixed-step {scheme}", "h_s": h, "graze_time_s": graze_time, "n_steps": int(stats[0]),
+               "n_events": int(stats[1]),
                "wall_time_s": wall, "status": int(status)})
 
 
@@ -221,7 +222,8 @@ def run(d, h, scheme="ode4", duration=0.5, overrides=None, graze_steps=0.0):
             res = sim.simulate(duration=duration, overrides={"d_1": d, "d_2": d, **(overrides or {})})
     finally:
         sim.integrate_rosenbrock = orig
-    row = {"d_mm": round(1e3 * d, 3), "scheme": scheme, "h_s": h, "graze_steps": graze_steps, "success": bool(res.success)}
+    row = {"d_mm": round(1e3 * d, 3), "scheme": scheme, "h_s": h, "graze_steps": graze_steps,
+           "success": bool(res.success)}
     ir = res.integration
     row["wall_s"] = round(ir.stats.get("wall_time_s", float("nan")), 2)
     if res.success:

@@ -6,7 +6,7 @@ AbsTol/RelTol)||_inf, accepted when err <= RelTol; on failure h *= max(0.1, 0.8 
 on success h /= max(0.2, 1.25 (err/RelTol)^(1/(p+1))). Events as in :mod:`rk_fixed` (located on the
 step's Hermite interpolant, reset by ``apply_event``, restart from the event time).
 
-    PYTHONPATH=/work/wtH python experiments/fixed_step/rk_adaptive.py --scheme ode45 --rtol 1e-3 --atol 1e-6
+    python scripts/fixed_step/rk_adaptive.py --scheme ode45 --rtol 1e-3 --atol 1e-6
 """
 from __future__ import annotations
 

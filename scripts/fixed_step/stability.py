@@ -6,7 +6,7 @@ R(z), the largest stable step for an eigenvalue lambda is r_b(arg lambda)/|lambd
 first exit of |R(r e^{i theta})| = 1 along the ray; the scheme's step limit at an instant is the
 smallest over the modes (modes with Re(lambda) > 0, physically growing, are left out and counted).
 
-    PYTHONPATH=/work/wtH python experiments/fixed_step/stability.py > /tmp/h23/stability.txt
+    python scripts/fixed_step/stability.py
 """
 from __future__ import annotations
 
@@ -103,7 +103,8 @@ def main():
             for excl in (None, excl1, excl2):
                 h = hl if excl is None else np.where(np.isin(r["dom_state"], excl), np.inf, hl)
                 i, k = np.unravel_index(np.argmin(h), h.shape)
-                cols.append(f"{h[i, k]:.3e} [{NAMES[r['dom_state'][i, k]]}, {r['phase'][i][:6]} {1e3 * r['t'][i]:.2f} ms]")
+                cols.append(f"{h[i, k]:.3e} [{NAMES[r['dom_state'][i, k]]}, "
+                            f"{r['phase'][i][:6]} {1e3 * r['t'][i]:.2f} ms]")
             line += f"\n    {int(1e3 * d)} mm: " + " | ".join(cols)
         print(line)
     n_grow = {int(1e3 * d): int(np.count_nonzero(r["lam_all"].real > 1.0)) for d, r in res.items()}

@@ -6,7 +6,7 @@ states on the 204.8 kHz grid; at every grid sample of the last complete steady c
 (dj = 1e-7·max(|y_j|, state_scale_j)), in the mode the event log says holds there, and its eigenvalues
 and participation factors (|left_i · right_i|, unit-free) are taken.
 
-    PYTHONPATH=/work/wtH python experiments/fixed_step/eigen.py [--duration 0.5] [--out /tmp/h23/eigen.npz]
+    python scripts/fixed_step/eigen.py [--duration 0.5] [--out eigen.npz]
 """
 from __future__ import annotations
 
@@ -99,14 +99,15 @@ def analyse(d, duration):
         ws = np.linalg.eigvals(J[np.ix_(REAR_SUB, REAR_SUB)])
         rear[i] = ws[np.argsort(-np.abs(ws))]
     return dict(d=d, t=t - t0, period=t1 - t0, lam_max=lam_max, lam_arg=lam_arg, dom=dom, rear=rear,
-                lam_all=lam_all, dom_state=dom_state, part=part, phase=phase, Y=Y, modes=modes, j_peak=j_peak, j_turn=j_turn,
+                lam_all=lam_all, dom_state=dom_state, part=part, phase=phase, Y=Y, modes=modes, j_peak=j_peak,
+                j_turn=j_turn,
                 summary=res.summary)
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--duration", type=float, default=0.5)
-    ap.add_argument("--out", default="/tmp/h23/eigen.npz")
+    ap.add_argument("--out", default=None, help="also save the arrays to this .npz")
     a = ap.parse_args()
     out = {}
     report = {}
@@ -135,8 +136,9 @@ def main():
                          rear_sub_phase=r["phase"][jr],
                          v=r["summary"]["impact_velocity_m_s"]["mean"], f=r["summary"]["impact_frequency_hz"],
                          rear_ret=r["summary"]["cavitation"]["rear_return_acceleration_ms_per_cycle"]["mean"])
-    np.savez(a.out, **{f"{k}_{int(1e3 * d)}": (v if not isinstance(v, list) else np.array(v, dtype=object))
-                       for d, r in out.items() for k, v in r.items() if k not in ("summary",)}, allow_pickle=True)
+    if a.out:
+        np.savez(a.out, **{f"{k}_{int(1e3 * d)}": (v if not isinstance(v, list) else np.array(v, dtype=object))
+                           for d, r in out.items() for k, v in r.items() if k not in ("summary",)}, allow_pickle=True)
     print(json.dumps(report, indent=1, default=str))
 
 
