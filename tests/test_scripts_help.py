@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = sorted([*ROOT.glob("scripts/*.py"), *ROOT.glob("benchmarks/*.py")])
+SCRIPTS = sorted([*ROOT.glob("scripts/*.py"), *ROOT.glob("scripts/fixed_step/*.py"), *ROOT.glob("benchmarks/*.py")])
 
 
 def test_scripts_found():

@@ -2,10 +2,12 @@
 
     python scripts/fixed_step/show.py FILE.jsonl ...
 """
+import argparse
 import json
-import sys
 
-for path in sys.argv[1:]:
+ap = argparse.ArgumentParser(description="One line per run of rk_fixed.py / rk_adaptive.py output.")
+ap.add_argument("files", nargs="+", help="JSON-lines files written by rk_fixed.py or rk_adaptive.py")
+for path in ap.parse_args().files:
     print("==", path)
     for line in open(path):
         r = json.loads(line)

@@ -10,6 +10,7 @@ smallest over the modes (modes with Re(lambda) > 0, physically growing, are left
 """
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from math import factorial
@@ -60,7 +61,10 @@ def h_limit(lam, th, rb, euler=False):
 
 
 def main():
-    res = {d: analyse(d, 0.5) for d in (0.017, 0.018, 0.019)}
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float, default=0.5, help="simulated time per diameter, s")
+    a = ap.parse_args()
+    res = {d: analyse(d, a.duration) for d in (0.017, 0.018, 0.019)}
     print("# largest |lambda| (1/s) of the modes whose largest participation is in each group, over the last cycle")
     for g, names in GROUPS.items():
         idx = [NAMES.index(n) for n in names]
