@@ -43,16 +43,48 @@ def _api_given(argument: str, *value) -> str:
     return "allow_gaps=True" if argument == "allow_gaps" else f"{argument}="
 
 
+def _cli_setting(*pairs) -> str:
+    """Drill parameters as the command line sets them: ``--set P_in=<Pa>`` for ``("P_in", "<Pa>")``, each pair
+    ``(name, value as written)`` its own ``--set``."""
+    return " ".join(f"--set {name}={value}" for name, value in pairs)
+
+
+def _api_setting(*pairs) -> str:
+    """Drill parameters as a Python call sets them for :func:`pipeline.analysis.analyse`:
+    ``params=pipeline.load_params(overrides={'P_in': <Pa>})`` for ``("P_in", "<Pa>")``."""
+    return "params=pipeline.load_params(overrides={" + ", ".join(f"{name!r}: {value}" for name, value in pairs) + "})"
+
+
+def _cli_window(start=None, stop=None) -> str:
+    """An analysis window as the command line gives it: ``--start 0.12 --stop 4.5``, ``--start 0.12``; with
+    neither, the two options (``--start/--stop``)."""
+    if start is None and stop is None:
+        return "--start/--stop"
+    return " ".join(f"--{option} {value}" for option, value in (("start", start), ("stop", stop)) if value is not None)
+
+
+def _api_window(start=None, stop=None) -> str:
+    """An analysis window as :func:`pipeline.analysis.analyse` takes it: ``window=(0.12, 4.5)``, ``window=(0.12,
+    None)`` (to the end), ``window=(0, 4.5)``; with neither, ``window=(start_s, stop_s)``."""
+    if start is None and stop is None:
+        return "window=(start_s, stop_s)"
+    return f"window=({0 if start is None else start}, {stop})"
+
+
 #: The names a message gives an input, by interface: the library's arguments and the command line's options.
 #: ``given(argument, *value)`` words a reader argument with its value (:func:`_api_given`, :func:`_cli_given`),
-#: ``option(argument)`` names it alone (``drop``, ``--drop``).
+#: ``option(argument)`` names it alone (``drop``, ``--drop``); ``setting(*(name, value))`` sets drill parameters
+#: (:func:`_api_setting`, :func:`_cli_setting`), ``window(start, stop)`` gives an analysis window
+#: (:func:`_api_window`, :func:`_cli_window`).
 WORDS = {
     "api": {"force": "force=True", "overrides": "overrides", "sets": "sets", "with_output": "as the output path",
             "another_output": "another output path", "with_demo_output": "as out_dir",
-            "given": _api_given, "option": lambda argument: argument},
+            "given": _api_given, "option": lambda argument: argument, "setting": _api_setting,
+            "window": _api_window},
     "cli": {"force": "--force", "overrides": "--set", "sets": "--set", "with_output": "with -o",
             "another_output": "another -o", "with_demo_output": "with --output",
-            "given": _cli_given, "option": READER_OPTIONS.__getitem__},
+            "given": _cli_given, "option": READER_OPTIONS.__getitem__, "setting": _cli_setting,
+            "window": _cli_window},
 }
 
 

@@ -1,6 +1,7 @@
 """Field artefacts on the bundled sample (a simulator run with 0.2 MPa noise): each must give the
 clean answer with an honest warning, or a rejection with a reason, never a silently wrong number.
 The corrupted copies are built in memory (the sample is never modified)."""
+import re
 import warnings
 from pathlib import Path
 
@@ -173,8 +174,8 @@ def test_a_step_in_the_period_between_two_halves_is_warned_of_as_not_ar1(params)
     said = [t for t in texts if "two parts of different level" in t]
     assert len(said) == 1 and "the period changes by +9" in said[0] and "AR(1)" in said[0]
     t_change = a.n_samples / a.fs
-    k = said[0].index("--start ")
-    assert float(said[0][k + 8:k + 14]) == pytest.approx(t_change, abs=0.03)
+    start = re.search(r"/ window=\((\d+\.\d+), None\)", said[0])       # (the CLI's --start)
+    assert float(start.group(1)) == pytest.approx(t_change, abs=0.03)
 
 
 @pytest.mark.parametrize("channel, kind, size, expect", [

@@ -27,7 +27,7 @@ def test_one_chamber_in_the_wrong_unit_is_refused_naming_it(constructed, params,
     """P2 in bar labelled MPa gave 123.9 m/s against 10.6 (no warning); P1 in MPa labelled bar +15 %."""
     rec = constructed.recording
     bad = _with(rec, **{channel: rec[channel] * factor})
-    with pytest.raises(AnalysisError, match=rf"{channel}.*supply pressure.*unit.*--unit") as err:
+    with pytest.raises(AnalysisError, match=rf"{channel}.*supply pressure.*unit.*units=") as err:
         analyse(bad, params, sensitivity=False)
     assert "\n" not in str(err.value)
 
@@ -65,7 +65,8 @@ def test_swapped_p1_p2_is_one_short_line_suggesting_the_mapping(simulated):
     cycles (1,700 characters, each with its own millimetres) and did not mention the mapping."""
     rec = simulated.recording
     swapped = _with(rec, P1=rec["P2"], P2=rec["P1"])
-    with pytest.raises(AnalysisError, match=r"no cycle could be analysed.*\(first of \d+ cycles\).*swapped.*--channel") as err:
+    with pytest.raises(AnalysisError, match=r"no cycle could be analysed.*\(first of \d+ cycles\).*swapped.*"
+                                            r"channel_map=") as err:
         analyse(swapped, simulated.params, sensitivity=False)
     msg = str(err.value)
     assert len(msg) < 700 and "\n" not in msg

@@ -34,7 +34,8 @@ def test_strikes_shifted_off_the_midpoint_are_warned_of_noise_free(audit, point7
     # it names the strikes to look at, the first of them 5 ms before the true one at 0.1077 s
     assert "0.1025 s (cycles 3, 4: periods -21.6 / +21.6 %" in found[0]
     assert "Check the P2 trace (and P1) at the strikes at 0.1025" in found[0]
-    assert found[0] in res.summary["warnings"]
+    # (summary.warnings in the CLI's words, as summary.json keeps them)
+    assert found[0].replace("window=(start_s, stop_s)", "--stop / --start") in res.summary["warnings"]
 
 
 def test_the_same_point_at_full_rate_is_not_warned_of(audit, point76):

@@ -89,8 +89,9 @@ def test_a_mistimed_strike_in_mid_recording_is_warned_of(run):
     assert re.search(rf"cycles {k - 1} \([\d.]+-[\d.]+ s: impact velocity -1[5-7]\.\d %, period \+9\.\d %\), "
                      rf"{k} \([\d.]+-[\d.]+ s: impact velocity -[5-7]\.\d %", found[0]), found[0]
     assert f"at the strike at {late / rec.fs:.4f} s" in found[0]
-    assert "--stop / --start" in found[0]
-    assert res.summary["warnings"] == texts
+    assert "window=(start_s, stop_s)" in found[0]
+    # (summary.warnings in the CLI's words, as summary.json keeps them)
+    assert res.summary["warnings"] == [t.replace("window=(start_s, stop_s)", "--stop / --start") for t in texts]
 
 
 def test_a_doubled_spike_is_timed_on_its_first_rise(model):

@@ -59,7 +59,9 @@ def test_a_valve_chamber_as_p1_is_warned_of_and_the_front_chamber_named(run, oth
     assert len(found) == 1, found
     assert f"P1 and {other} are probably swapped" in found[0]
     assert found[0].split(": ", 1)[1].startswith(f"{other} alternates with P2 more closely than P1 does")
-    assert found[0] in res.summary["warnings"]
+    # (summary.warnings in the CLI's words, as summary.json keeps them)
+    assert found[0].replace("channel_map={'P1': '<source name>'}", "--channel P1=<source name>") \
+        in res.summary["warnings"]
 
 
 def test_without_valve_chambers_p1_is_not_judged(run):

@@ -176,7 +176,8 @@ def test_every_chamber_in_one_wrong_unit_is_refused(constructed, factor, hint):
         analyse(_with(rec, scale), params, sensitivity=False)
     msg = str(e.value)
     assert "in their high state" in msg and "probably in the wrong unit" in msg and "No results were written" in msg
-    assert "--set P_in=<Pa>" in msg and "\n" not in msg
+    assert "params=pipeline.load_params(overrides={'P_in': <Pa>})" in msg and "\n" not in msg
+    assert "--set P_in=<Pa>" in e.value.cli_message
     assert hint in msg
 
 
@@ -207,7 +208,8 @@ def test_a_long_recording_at_the_wrong_rate_is_not_called_too_short():
         analyse(rec, sensitivity=False)
     msg = str(e.value)
     assert "the strikes are not one per cycle" in msg and "too short" not in msg
-    assert "the sample rate (100000 Hz) is not the recording's" in msg and "--fs" in msg
+    assert "the sample rate (100000 Hz) is not the recording's" in msg and "fs=" in msg
+    assert "--fs" in e.value.cli_message
 
 
 def test_one_strike_in_a_long_recording_names_the_sample_rate():
@@ -220,7 +222,8 @@ def test_one_strike_in_a_long_recording_names_the_sample_rate():
         analyse(rec, sensitivity=False)
     msg = str(e.value)
     assert msg.startswith("Only one strike found in channel P2") and "longer recording" not in msg
-    assert "the sample rate (50000 Hz) is not the recording's" in msg and "--fs" in msg
+    assert "the sample rate (50000 Hz) is not the recording's" in msg and "fs=" in msg
+    assert "--fs" in e.value.cli_message
 
 
 def test_no_strike_at_a_sub_khz_rate_names_the_rate():

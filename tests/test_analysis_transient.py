@@ -68,8 +68,8 @@ def test_shut_down_warning_proposes_a_stop():
     res = _fake_result(v, period)
     with pytest.warns(DrillprocWarning, match=r"^run7\.h5: the last 3 cycles .* a shut-down of percussion") as w:
         _check_transient(res)
-    message = str(w[0].message)
-    assert res.summary["warnings"] == [message]
+    message = w[0].message.cli_message
+    assert res.summary["warnings"] == [message]        # (in the CLI's words, as summary.json keeps them)
     stop = float(re.search(r"re-run with --stop (\d+\.\d+)\.$", message).group(1))
     last_steady_end = res.cycles.end_time_s.iloc[-4]
     # the window ends a quarter period past the last steady strike: that cycle closes, the next does not
@@ -131,7 +131,8 @@ def test_one_off_level_cycle_is_named_in_the_singular():
     message = str(w[0].message)
     assert ": the first cycle (0.050-0.074 s; impact velocity 9.000 m/s, period 23.50 ms) lies off" in message
     assert "It counts in the results: with it the mean" in message
-    assert "If it is not part of the test, re-run with --start 0.067." in message
+    assert "If it is not part of the test, re-run with window=(0.067, None)." in message
+    assert "If it is not part of the test, re-run with --start 0.067." in w[0].message.cli_message
 
 
 def test_the_mad_of_few_values_is_corrected_to_an_unbiased_sd():

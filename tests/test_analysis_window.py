@@ -58,9 +58,10 @@ def test_window_leaves_out_the_start_up_transient(with_transient):
     first = part.summary["rejected"][0]
     assert first["start_time_s"] == pytest.approx(a / rec.fs) and "window starts mid-cycle" in first["reason"]
     # the whole analysis named the start-up, and the --start it proposed gives the steady cycles
-    message = str(caught[0].message)
-    assert message in whole.summary["warnings"]
+    message = caught[0].message.cli_message
+    assert message in whole.summary["warnings"]         # (in the CLI's words, as summary.json keeps them)
     suggested = float(re.search(r"re-run with --start (\d+\.\d+)", message).group(1))
+    assert f"re-run with window=({suggested:.3f}, None)" in str(caught[0].message)
     proposed = analyse(rec, sim.params, sensitivity=False, window=(suggested, None))
     share = 100.0 * (whole.summary["impact_velocity_m_s"]["mean"] / proposed.summary["impact_velocity_m_s"]["mean"] - 1)
     assert share < -0.2 and f"mean impact velocity is {share:+.2f} %" in message
@@ -90,7 +91,8 @@ def test_recording_starting_at_a_strike(with_transient, before):
 @pytest.mark.parametrize("window, match", [((2.0, None), r"starts at 2 s, but the recording lasts 0\.4"),
                                            # was cut to the recording's end without a word
                                            ((0.1, 5.0), r"stops at 5 s, but the recording lasts 0\.4\d* s\. "
-                                                        r"Choose --stop at most that, or leave it out"),
+                                                        r"Choose stop_s of window=\(start_s, stop_s\) at most "
+                                                        r"that, or None"),
                                            ((0.3, 0.2), r"not an interval"),
                                            ((-0.1, 0.2), r"not an interval"),
                                            # was "P1 holds no finite sample ... check the export"

@@ -163,7 +163,8 @@ def test_a_flat_chamber_channel_is_named_flat(sample_start, channel):
     assert f"{channel} is flat" in text and "too short" not in text and "less than a whole cycle" not in text
     if channel == "P1":
         assert "P1 is flat: it holds 1 MPa" in text and "strikes were found in P2" in text
-        assert "--channel P1=<source name>" in text
+        assert "channel_map={'P1': '<source name>'}" in text
+        assert "--channel P1=<source name>" in err.value.cli_message
 
 
 def test_a_recording_shorter_than_two_shortest_periods_says_so(sample_start):
@@ -232,7 +233,9 @@ def test_a_valve_chamber_in_the_wrong_unit_is_warned_of(sample_start, channel, k
     unit = [t for t in texts if f"{channel} ({key.replace('_', ' ')} chamber) reaches" in t]
     assert len(unit) == 1, texts
     assert "probably in the wrong unit (values in bar labelled MPa:" in unit[0]
-    assert f"re-ingest with --unit {channel}=<unit>" in unit[0] and unit[0] in res.summary["warnings"]
+    assert f"re-ingest with units={{'{channel}': '<unit>'}}" in unit[0]
+    # (summary.warnings in the CLI's words, as summary.json keeps them)
+    assert unit[0].replace(f"units={{'{channel}': '<unit>'}}", f"--unit {channel}=<unit>") in res.summary["warnings"]
     assert not any(f"{channel} reads" in t and "zero is probably offset" in t for t in texts), texts
     assert np.isnan(res.cycles[f"cavitation_{key}_ms"]).all()
     assert f"{key}_ms_per_cycle" not in res.summary["cavitation"]

@@ -14,7 +14,7 @@ import pytest
 from pipeline import load_params
 from pipeline._resources import validate
 from pipeline.analysis import analyse
-from pipeline.errors import DrillprocWarning
+from pipeline.errors import DrillprocWarning, cli_text
 from pipeline.recording import Recording
 from pipeline.report import build_report
 
@@ -34,7 +34,8 @@ def test_analysis_keeps_every_warning_it_issues_in_the_summary(constructed, para
     the console only; summary.json, which the report reads, did not say it."""
     with pytest.warns(DrillprocWarning) as caught:
         res = analyse(_scaled(constructed.recording, 2.6), params, sensitivity=False)
-    issued = [str(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
+    # (as the CLI prints them: summary.json reads the same whichever interface wrote it)
+    issued = [cli_text(w.message) for w in caught if issubclass(w.category, DrillprocWarning)]
     assert issued and res.summary["warnings"] == issued
     assert "P_in" in res.summary["warnings"][0]
     validate(res.summary, "summary", what="summary with warnings")

@@ -125,7 +125,8 @@ def test_a_supply_near_or_below_the_precharge_is_warned_of(supply_8mpa):
     with pytest.warns(DrillprocWarning, match=r"within 10 % above the accumulator precharge") as w:
         res = analyse(_noisy(sim.recording, 3e5, 1), sim.params, sensitivity=False)
     assert any("accumulator precharge" in t for t in res.summary["warnings"])
-    assert "--set P_h0=" in str([x.message for x in w])
+    assert "overrides={'P_h0': <Pa>}" in str([x.message for x in w])
+    assert any("--set P_h0=" in t for t in res.summary["warnings"])     # (the CLI's words there)
     # at 10 MPa (level 10.4 MPa, 1.23 x the precharge) the detector is sure: no warning
     ok = simulate(duration=0.3, overrides={"P_in": 10e6})
     analyse(ok.recording, ok.params, sensitivity=False)         # warnings are errors in this suite
@@ -281,7 +282,8 @@ def test_analysing_a_simulation_with_other_piston_parameters_warns():
     """simulate --set m_p=9.516 analysed with the default 7.93 kg gave +19.6 % impact velocity, silently."""
     sim = simulate(duration=0.3, overrides={"m_p": 1.2 * M_P})
     assert sim.success, sim.message
-    with pytest.warns(DrillprocWarning, match=r"simulated with m_p = 9\.516 \(analysed with 7\.93\).*--set m_p=9\.516"):
+    with pytest.warns(DrillprocWarning, match=r"simulated with m_p = 9\.516 \(analysed with 7\.93\).*"
+                                              r"overrides=\{'m_p': 9\.516\}"):
         res = analyse(sim.recording, load_params(), sensitivity=False)
     assert any("m_p = 9.516" in w for w in res.summary["warnings"])
     assert res.summary["impact_velocity_m_s"]["mean"] > 1.1 * sim.summary["impact_velocity_m_s"]["mean"]

@@ -24,7 +24,8 @@ from .._commit import source_commit
 from .._words import count
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
-from ..errors import AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError
+from ..errors import (WORDS, AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError, cli_text,
+                      worded)
 from ..params import implausible_scale, parameter_files, parse_assignment
 from ..recording import (ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable,
                          WHOLE_WINDOW_SAMPLES)
@@ -132,14 +133,25 @@ UNIT_MIXUPS = [("bar", "MPa", 10.0), ("kPa", "bar", 100.0), ("kPa", "MPa", 1000.
                ("psi", "MPa", 145.038), ("kPa", "psi", 6.89476), ("Pa", "kPa", 1000.0)]
 
 
-def _warn(notices: list, message: str, stacklevel: int = 3) -> None:
+def _warn(notices: list, message, stacklevel: int = 3) -> None:
     """Issue ``message`` as a DrillprocWarning and keep it for ``summary.warnings``.
 
     The report shows these to the reader of the results, who never sees the console of
-    ``drillproc analyse``. ``stacklevel`` counts from the caller of this function.
+    ``drillproc analyse``. ``stacklevel`` counts from the caller of this function. ``message`` is the text, or
+    ``build(words)`` (:func:`pipeline.errors.worded`) for one that says what to pass: the warning is then in the
+    library's words (``window=``, ``params=``), the CLI prints it in its own (``--start``, ``--set``), and
+    ``summary.warnings`` keeps the CLI's, so that a summary.json reads the same whichever interface wrote it
+    (as ``provenance.warnings`` does for the readers' warnings).
     """
-    notices.append(message)
-    warnings.warn(message, DrillprocWarning, stacklevel=stacklevel)
+    warning = worded(DrillprocWarning, message) if callable(message) else DrillprocWarning(message)
+    notices.append(cli_text(warning))
+    warnings.warn(warning, stacklevel=stacklevel)
+
+
+def _cli_or(w: dict, cli: str, api: str) -> str:
+    """``cli`` in the command line's words (``w`` is ``WORDS["cli"]``), else ``api``: for advice whose two
+    wordings differ in more than an option's name."""
+    return cli if w is WORDS["cli"] else api
 
 
 @dataclass
@@ -377,12 +389,13 @@ def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: flo
         # too short to show a period twice" (session 22's audit): the channel is dead, not the data short
         lo, hi = _percentiles(x, [1, 99])
         if hi - lo <= FLAT_CHANNEL_PA:
-            raise AnalysisError(f"'{where}': {ch} is flat: it holds {0.5 * (lo + hi) / 1e6:.3g} MPa (1st-99th "
-                                f"percentiles within {FLAT_CHANNEL_PA / 1e6:g} MPa) over the {duration_s:.4g} s "
-                                "analysed, while a piston chamber swings between its low state and the supply "
-                                f"pressure in every cycle ({n_strikes} strikes were found in P2), so it is not a "
-                                f"working chamber pressure sensor: check the {ch} sensor and its mapping (drillproc "
-                                f"info; re-ingest with --channel {ch}=<source name>). No results were written.")
+            raise worded(AnalysisError, lambda w: f"'{where}': {ch} is flat: it holds {0.5 * (lo + hi) / 1e6:.3g} MPa "
+                         f"(1st-99th percentiles within {FLAT_CHANNEL_PA / 1e6:g} MPa) over the {duration_s:.4g} s "
+                         "analysed, while a piston chamber swings between its low state and the supply "
+                         f"pressure in every cycle ({n_strikes} strikes were found in P2), so it is not a "
+                         f"working chamber pressure sensor: check the {ch} sensor and its mapping (drillproc "
+                         f"info; re-ingest with {w['given']('channel_map', ch, '<source name>')}). No results were "
+                         "written.")
     limit = max(CYCLE_LOW_FRACTION, 2.0 * p_out / supply_pa) if supply_pa > 0 else CYCLE_LOW_FRACTION
     stuck = []
     for ch, x in (("P1", p1), ("P2", p2)):
@@ -392,14 +405,14 @@ def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: flo
             stuck.append(f"{ch} stays between {lo / 1e6:.3g} and {hi / 1e6:.3g} MPa (1st-99th percentiles)")
     if not stuck:
         return
-    raise AnalysisError(f"'{where}': over the {duration_s:.4g} s analysed {' and '.join(stuck)}, a narrow band "
-                        "instead of a swing between its low state (the return pressure or the cavitation floor) and "
-                        "the supply pressure, which each piston chamber makes in every cycle: the data hold less "
-                        f"than a whole cycle, so the {n_strikes} strikes found are spurious. The recording (or "
-                        "window) is too short to show a period twice: analyse at least three cycles (0.1 s at "
-                        "40 Hz). (A channel that stays in a narrow band over a long recording is not a piston "
-                        "chamber's pressure: check with drillproc info and re-ingest with --channel.) No results "
-                        "were written.")
+    raise worded(AnalysisError, lambda w: f"'{where}': over the {duration_s:.4g} s analysed {' and '.join(stuck)}, a "
+                 "narrow band instead of a swing between its low state (the return pressure or the cavitation floor) "
+                 "and the supply pressure, which each piston chamber makes in every cycle: the data hold less "
+                 f"than a whole cycle, so the {n_strikes} strikes found are spurious. The recording (or "
+                 "window) is too short to show a period twice: analyse at least three cycles (0.1 s at "
+                 "40 Hz). (A channel that stays in a narrow band over a long recording is not a piston "
+                 f"chamber's pressure: check with drillproc info and re-ingest with {w['given']('channel_map')}.) No "
+                 "results were written.")
 
 
 #: A strike within this time of a missing P1 or P2 sample cannot be timed, s: the rebound spike, the
@@ -473,20 +486,23 @@ def _check_cycle_swings(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, fs:
         return
     duration = p1.size / fs
     cycles = f"{k} of the {m} cycles" if m > 1 else "the one cycle"
-    if duration < LONG_ENOUGH_S:
-        cause = (f"the {duration:.4g} s analysed are too short for the detector, which needs the period to show "
-                 "twice: analyse at least three cycles (0.1 s at 40 Hz). (Over a long recording, P1 or P2 is not "
-                 "a piston chamber's pressure: check with drillproc info and re-ingest with --channel.)")
-    else:
+    def cause(w):
+        if duration < LONG_ENOUGH_S:
+            return (f"the {duration:.4g} s analysed are too short for the detector, which needs the period to show "
+                    "twice: analyse at least three cycles (0.1 s at 40 Hz). (Over a long recording, P1 or P2 is not "
+                    f"a piston chamber's pressure: check with drillproc info and re-ingest with "
+                    f"{w['given']('channel_map')}.)")
         # was "too short" over any length (0.6 s of a recording ingested with a wrong --fs)
-        cause = (f"over the {duration:.4g} s analysed, enough for the detector, P1 or P2 is not a piston "
-                 f"chamber's pressure, or the sample rate ({fs:g} Hz) is not the recording's: check both with "
-                 "drillproc info and re-ingest with --channel, or with the right --fs (or none).")
-    raise AnalysisError(f"'{where}': {cycles} between the {strikes.size} strikes found in P2 (median "
-                        f"{float(np.median(np.diff(strikes))) / fs * 1e3:.2f} ms long) lack{'' if m > 1 else 's'} the "
-                        f"swing that each chamber makes in every cycle: {'; '.join(what)}. So the strikes are not one per cycle "
-                        "(a strike's rebound spike and the weaker bumps 2-4 ms after it, or ripple, were taken for "
-                        f"strikes): {cause} No results were written.")
+        return (f"over the {duration:.4g} s analysed, enough for the detector, P1 or P2 is not a piston "
+                f"chamber's pressure, or the sample rate ({fs:g} Hz) is not the recording's: check both with "
+                f"drillproc info and re-ingest with {w['given']('channel_map')}, or with the right {w['given']('fs')} "
+                "(or none).")
+
+    raise worded(AnalysisError, lambda w: f"'{where}': {cycles} between the {strikes.size} strikes found in P2 (median "
+                 f"{float(np.median(np.diff(strikes))) / fs * 1e3:.2f} ms long) lack{'' if m > 1 else 's'} the "
+                 f"swing that each chamber makes in every cycle: {'; '.join(what)}. So the strikes are not one per "
+                 "cycle (a strike's rebound spike and the weaker bumps 2-4 ms after it, or ripple, were taken for "
+                 f"strikes): {cause(w)} No results were written.")
 
 
 def _swing_reasons(p1: np.ndarray, p2: np.ndarray, strikes: np.ndarray, p_out: float, supply_pa: float) -> dict:
@@ -584,11 +600,12 @@ def _warn_still(still: dict, strikes: np.ndarray, fs: float, where: str, notices
         else:
             why = (f"{other} keeps swinging: {ch}'s sensor probably went dead or its cable came loose "
                    f"(check {ch}'s connector)")
-        _warn(notices, f"{where}: {ch} does not swing for {total:.3f} s in {len(st)} stretch"
-                       f"{'es' if len(st) > 1 else ''} (the first {t0 + st[0, 0] / fs:.4f}-{t0 + st[0, 1] / fs:.4f} s; its "
-                       f"range over a period stays below 0.25 of its high level); {why}. The cycles there are "
-                       "rejected and the results are from the rest; analyse the running part with --start/--stop "
-                       "to leave it out explicitly.", stacklevel=4)
+        _warn(notices, lambda w: f"{where}: {ch} does not swing for {total:.3f} s in {len(st)} stretch"
+                                 f"{'es' if len(st) > 1 else ''} (the first {t0 + st[0, 0] / fs:.4f}-"
+                                 f"{t0 + st[0, 1] / fs:.4f} s; its range over a period stays below 0.25 of its high "
+                                 f"level); {why}. The cycles there are rejected and the results are from the rest; "
+                                 f"analyse the running part with {w['window']()} to leave it out explicitly.",
+              stacklevel=4)
 
 
 def _check_hum(channels: dict, fs: float, period_s, where: str, notices: list) -> None:
@@ -654,43 +671,48 @@ def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, 
         # the suspect is the channel farther from the supply pressure
         bad = max(h, key=lambda c: abs(np.log(h[c] / supply_pa)))
         other = "P2" if bad == "P1" else "P1"
-        raise AnalysisError(f"'{where}': the high level of {bad} ({h[bad] / 1e6:.3g} MPa) is {h[bad] / h[other]:.3g}x "
-                            f"that of {other} ({h[other] / 1e6:.3g} MPa), but both chambers reach the supply pressure "
-                            f"(P_in = {supply_pa / 1e6:.3g} MPa) in every cycle: {bad} is probably in the wrong unit"
-                            f"{_unit_hint(h[bad] / h[other])} or not a chamber pressure. Check it with drillproc "
-                            f"info and re-ingest with --unit {bad}=<unit> (or --channel {bad}=<source name>). "
-                            "No results were written.")
+        raise worded(AnalysisError, lambda w:
+                     f"'{where}': the high level of {bad} ({h[bad] / 1e6:.3g} MPa) is {h[bad] / h[other]:.3g}x "
+                     f"that of {other} ({h[other] / 1e6:.3g} MPa), but both chambers reach the supply pressure "
+                     f"(P_in = {supply_pa / 1e6:.3g} MPa) in every cycle: {bad} is probably in the wrong unit"
+                     f"{_unit_hint(h[bad] / h[other])} or not a chamber pressure. Check it with drillproc "
+                     f"info and re-ingest with {w['given']('units', bad, '<unit>')} (or "
+                     f"{w['given']('channel_map', bad, '<source name>')}). No results were written.")
     mean = float(np.sqrt(h["P1"] * h["P2"]))
     lo, hi = PLAUSIBLE_SUPPLY_PA
     off = max(mean / supply_pa, supply_pa / mean) > SUPPLY_RATIO_MAX
     if off and not lo <= mean <= hi:
         side = f"above the {hi / 1e6:.3g} MPa" if mean > hi else f"below the {lo / 1e6:.3g} MPa"
-        raise AnalysisError(f"'{where}': P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their high "
-                            f"state, {mean / supply_pa:.3g}x the supply pressure P_in = {supply_pa / 1e6:.3g} MPa of the "
-                            f"parameter file and {side} that bound the supply of hydraulic percussion units: the "
-                            f"pressures are probably in the wrong unit{_unit_hint(mean / supply_pa)} (impact velocity "
-                            "off by about that factor). Check them with drillproc info and re-ingest with --unit "
-                            "P1=<unit> (and P2-P4); if the drill really ran at that pressure, give it with --set "
-                            "P_in=<Pa>. No results were written.")
+        raise worded(AnalysisError, lambda w:
+                     f"'{where}': P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their high "
+                     f"state, {mean / supply_pa:.3g}x the supply pressure P_in = {supply_pa / 1e6:.3g} MPa of the "
+                     f"parameter file and {side} that bound the supply of hydraulic percussion units: the "
+                     f"pressures are probably in the wrong unit{_unit_hint(mean / supply_pa)} (impact velocity "
+                     "off by about that factor). Check them with drillproc info and re-ingest with "
+                     f"{w['given']('units', 'P1', '<unit>')} (and P2-P4); if the drill really ran at that "
+                     f"pressure, give it with {w['setting'](('P_in', '<Pa>'))}. No results were written.")
     if off:
-        _warn(notices, f"{where}: P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their high state, "
-                       f"{mean / supply_pa:.3g}x the supply pressure P_in = {supply_pa / 1e6:.3g} MPa of the parameter "
-                       f"file: the pressures are probably in the wrong unit{_unit_hint(mean / supply_pa)} (impact "
-                       "velocity off by about that factor), or set P_in to the test's supply pressure (--set "
-                       "P_in=<Pa>). Check with drillproc info and re-ingest with --unit.", stacklevel=4)
+        _warn(notices, lambda w: f"{where}: P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their "
+                                 f"high state, {mean / supply_pa:.3g}x the supply pressure P_in = "
+                                 f"{supply_pa / 1e6:.3g} MPa of the parameter file: the pressures are probably in the "
+                                 f"wrong unit{_unit_hint(mean / supply_pa)} (impact velocity off by about that "
+                                 "factor), or set P_in to the test's supply pressure "
+                                 f"({w['setting'](('P_in', '<Pa>'))}). Check with drillproc info and re-ingest with "
+                                 f"{w['given']('units')}.", stacklevel=4)
     elif precharge_pa is not None and mean <= PRECHARGE_MARGIN * precharge_pa:
-        _warn(notices, f"{where}: P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their high state, "
-                       f"{'below' if mean < precharge_pa else 'within ' + f'{100 * (PRECHARGE_MARGIN - 1):.0f} % above'} "
+        near = "below" if mean < precharge_pa else f"within {100 * (PRECHARGE_MARGIN - 1):.0f} % above"
+        _warn(notices, lambda w: f"{where}: P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their "
+                       f"high state, {near} "
                        f"the accumulator precharge P_h0 = {precharge_pa / 1e6:.3g} MPa of the parameter file: "
-                       "the accumulator holds little or no oil and the rebound spike in P2 is weak; with noise some strikes "
-                       "may be timed ~0.8 ms late (on the simulator at 7-8 MPa with 0.2-0.4 MPa of noise: impact "
+                       "the accumulator holds little or no oil and the rebound spike in P2 is weak; with noise some "
+                       "strikes may be timed ~0.8 ms late (on the simulator at 7-8 MPa with 0.2-0.4 MPa of noise: impact "
                        "velocity up to -3 %). Check the strikes against P1 and P2 (figures, cycles.csv), or set P_h0 "
-                       "to the drill's precharge (--set P_h0=<Pa>).", stacklevel=4)
+                       f"to the drill's precharge ({w['setting'](('P_h0', '<Pa>'))}).", stacklevel=4)
     return levels
 
 
 def _check_floor_offset(ch: str, level, n: int, level_noise_pa: float, where_floor: str, where: str,
-                        notices: list, or_vented: str = "") -> None:
+                        notices: list, or_vented=None) -> None:
     """Warn when channel ``ch`` reads its cavitation floor well above −0.09 MPa: a positive zero offset.
 
     ``level`` is the channel's median reading where its chamber sits at the floor (P2: the detector's
@@ -698,18 +720,19 @@ def _check_floor_offset(ch: str, level, n: int, level_noise_pa: float, where_flo
     stretch, :func:`_p1_floor`), judged over ``n`` windows or cycles. A reading more than the 0.05 MPa
     zero tolerance (+ 3 σ of that median, ``level_noise_pa``) above the floor is an offset, a constant
     force A·ΔP in eq. 11: on the simulator +0.5 MPa moved the impact velocity by +3.4 % on P2, −2.1 %
-    on P1. (A negative offset shows as a floor below vacuum; see the cavitation summary.)
+    on P1. (A negative offset shows as a floor below vacuum; see the cavitation summary.) ``or_vented(words)``,
+    if given, is the text that follows (another cause, in the words of :data:`pipeline.errors.WORDS`).
     """
     if level is None or n < 3:
         return
     if level > CAVITATION_PA + CAVITATION_OFFSET_PA + 3.0 * float(level_noise_pa):
         area = "A1" if ch == "P1" else "A2"
-        _warn(notices, f"{where}: {ch} reads {level / 1e6:.3f} MPa where {where_floor} ({n} "
-                       f"{'strikes' if ch == 'P2' else 'cycles'}), not −0.09 MPa: its zero is probably offset by "
-                       f"about {(level - CAVITATION_PA) / 1e6:+.2f} MPa; eq. 11 sees that as a constant force "
-                       f"{area}·ΔP, so the impact velocity is biased beyond the uncertainty budget's ±0.05 MPa. "
-                       f"Check the sensor's zero (with the drill stopped it reads 0 MPa gauge).{or_vented}",
-              stacklevel=4)
+        _warn(notices, lambda w: f"{where}: {ch} reads {level / 1e6:.3f} MPa where {where_floor} ({n} "
+                                 f"{'strikes' if ch == 'P2' else 'cycles'}), not −0.09 MPa: its zero is probably "
+                                 f"offset by about {(level - CAVITATION_PA) / 1e6:+.2f} MPa; eq. 11 sees that as a "
+                                 f"constant force {area}·ΔP, so the impact velocity is biased beyond the uncertainty "
+                                 "budget's ±0.05 MPa. Check the sensor's zero (with the drill stopped it reads 0 MPa "
+                                 f"gauge).{or_vented(w) if or_vented else ''}", stacklevel=4)
 
 
 def _check_p2_floor(thresholds: dict, where: str, notices: list, p_out: float) -> None:
@@ -721,12 +744,15 @@ def _check_p2_floor(thresholds: dict, where: str, notices: list, p_out: float) -
     right moves the impact velocity by several % (a 0.5 MPa return read as a +0.59 MPa offset).
     """
     level, n = thresholds.get("p2_floor_level_pa"), int(thresholds.get("p2_floor_windows", 0))
-    vented = ""
-    if level is not None and n and int(thresholds.get("p1_kink_missing", 0)) >= 0.5 * n:
-        vented = (f" P1 shows no expansion kink before {thresholds['p1_kink_missing']} of those {n} strikes, as it "
-                  "would where a cavitated rear chamber delays the P2 spike: if the rear chamber is instead vented "
-                  f"to a return of about {level / 1e6:.2f} MPa (the parameter file says P_out = {p_out / 1e6:.4g} "
-                  f"MPa), give it with --set P_out={level:.3g} and leave the zero as it is.")
+
+    def vented(w):
+        if level is not None and n and int(thresholds.get("p1_kink_missing", 0)) >= 0.5 * n:
+            return (f" P1 shows no expansion kink before {thresholds['p1_kink_missing']} of those {n} strikes, as it "
+                    "would where a cavitated rear chamber delays the P2 spike: if the rear chamber is instead vented "
+                    f"to a return of about {level / 1e6:.2f} MPa (the parameter file says P_out = {p_out / 1e6:.4g} "
+                    f"MPa), give it with {w['setting'](('P_out', f'{level:.3g}'))} and leave the zero as it is.")
+        return ""
+
     _check_floor_offset("P2", level, n, float(thresholds.get("p2_floor_level_noise_pa", 0.0)),
                         "the rear chamber sits at the cavitation floor before the strikes", where, notices,
                         or_vented=vented)
@@ -823,14 +849,14 @@ def _check_front_chamber(rec, p1: np.ndarray, p2: np.ndarray, starts, stops, fs:
     alike = [ch for ch in valve if found[ch] < FRONT_SWAP_RATIO * found["P1"]]
     if alike:
         best = min(alike, key=lambda ch: found[ch])
-        _warn(notices, f"{where}: {best} alternates with P2 more closely than P1 does (both low "
+        _warn(notices, lambda w: f"{where}: {best} alternates with P2 more closely than P1 does (both low "
                        f"{100 * found[best]:.1f} % of the analysed cycles' time, P1 and P2 {100 * found['P1']:.1f} %), "
                        "but the spool connects "
                        "the supply to one of the two piston chambers at almost every moment and to a valve chamber "
                        f"only around its reversals: P1 and {best} are probably swapped, so P1 is probably not the "
                        "front chamber (a valve chamber's channel as P1 gave impact velocities 2-12 % high with no "
-                       "other sign). Check the channel mapping (drillproc info) and re-ingest with --channel "
-                       "P1=<source name>.", stacklevel=4)
+                       f"other sign). Check the channel mapping (drillproc info) and re-ingest with "
+                       f"{w['given']('channel_map', 'P1', '<source name>')}.", stacklevel=4)
     return found
 
 
@@ -968,8 +994,11 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         outside :data:`PLAUSIBLE_SUPPLY_PA` (both in one wrong unit). Off from ``P_in`` inside
         that range is a DrillprocWarning. A window outside the recording, or too short for two strikes.
 
-    Every DrillprocWarning issued is also kept, as printed, in ``summary["warnings"]``; they are issued
-    once the analysis has succeeded (an error comes alone). Among them:
+    Every DrillprocWarning issued is also kept in ``summary["warnings"]``, as the CLI prints it
+    (:func:`pipeline.errors.cli_text`: ``--start`` where the warning says ``window=``), so that a summary.json
+    reads the same whichever interface wrote it; they are issued once the analysis has succeeded (an error
+    comes alone). Errors and warnings that say what to pass name this function's arguments (``params=``,
+    ``window=``) and the readers' (``channel_map=``, ``units=``, ``fs=``); their ``cli`` the CLI's options. Among them:
     leading or trailing cycles off the steady level (a start-up or shut-down, which count in the
     means), with the ``window`` that leaves them out.
     """
@@ -1052,11 +1081,13 @@ def _check_simulation_parameters(rec: Recording, params, where: str, notices: li
             differ.append((name, float(value), float(params[name])))
     if differ:
         listed = ", ".join(f"{n} = {sim:g} (analysed with {used:g})" for n, sim, used in differ)
-        sets = " ".join(f"--set {n}={sim!r}" for n, sim, _ in differ)
-        _warn(notices, f"{where}: this drillproc simulation was simulated with {listed}: eq. 11 with other piston "
-                       f"parameters reconstructs another motion, so the results do not describe the simulated "
-                       f"drill. Analyse it with the simulation's parameters ({sets}, or its --params file).",
-              stacklevel=4)
+        sets = [(n, repr(sim)) for n, sim, _ in differ]
+        _warn(notices, lambda w: f"{where}: this drillproc simulation was simulated with {listed}: eq. 11 with other "
+                                 "piston parameters reconstructs another motion, so the results do not describe the "
+                                 "simulated drill. Analyse it with the simulation's parameters "
+                                 f"({w['setting'](*sets)}, "
+                                 + _cli_or(w, "or its --params file).", "or pipeline.load_params(path) of its "
+                                           "parameter file)."), stacklevel=4)
 
 
 def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, period_limits,
@@ -1120,25 +1151,32 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                             "periods, which holds at least "
                             f"the 2 strikes one cycle needs. P2: {detection.observed}. No results were written.")
     if strikes.size == 0:
-        rate = (f"; the sample rate, {fs:g} Hz, is far below the tens of kHz a strike needs: check it (drillproc "
-                "info) and re-ingest with the right --fs" if fs < 10e3 else "")
-        raise AnalysisError(f"No strike found in channel P2 of '{where}': {detection.observed}. A strike shows "
-                            "as a sharp rear-chamber pressure spike at the piston's rebound; check that P2 is "
-                            "the rear-chamber pressure (drillproc ingest --channel P2=<source name>) and that "
-                            f"the drill was striking{rate}. No results were written.")
+        def rate(w):
+            return (f"; the sample rate, {fs:g} Hz, is far below the tens of kHz a strike needs: check it (drillproc "
+                    f"info) and re-ingest with the right {w['given']('fs')}" if fs < 10e3 else "")
+
+        raise worded(AnalysisError, lambda w: f"No strike found in channel P2 of '{where}': {detection.observed}. A "
+                     "strike shows as a sharp rear-chamber pressure spike at the piston's rebound; check that P2 is "
+                     "the rear-chamber pressure ("
+                     + _cli_or(w, "drillproc ingest --channel P2=<source name>",
+                               f"{w['given']('channel_map', 'P2', '<source name>')} at ingest")
+                     + f") and that the drill was striking{rate(w)}. No results were written.")
     if strikes.size == 1:
-        if duration < 2.0 * PERIOD_RANGE_S[1]:
-            advice = (f"{span} {duration:.4g} s: analyse a longer window (--start / --stop)" if windowed
-                      else "analyse a longer recording")
-        else:
+        def advice(w):
+            if duration < 2.0 * PERIOD_RANGE_S[1]:
+                return (f"{span} {duration:.4g} s: analyse a longer window "
+                        f"({_cli_or(w, '--start / --stop', w['window']())})" if windowed
+                        else "analyse a longer recording")
             # was "analyse a longer recording" for 4.9 s of the bundled sample ingested with --fs 50000
-            advice = (f"the {duration:.4g} s analysed hold at least two cycles of any drill (periods of "
-                      f"{PERIOD_RANGE_S[0] * 1e3:g}-{PERIOD_RANGE_S[1] * 1e3:g} ms), so P2 is not the rear-chamber "
-                      f"pressure or the sample rate ({fs:g} Hz) is not the recording's: check both with drillproc "
-                      "info and re-ingest with --channel, or with the right --fs (or none)")
-        raise AnalysisError(f"Only one strike found in channel P2 of '{where}' (at {t0 + strikes[0] / fs:.4f} s): "
-                            f"{detection.observed}. At least two strikes are needed to close a cycle; "
-                            f"{advice}. No results were written.")
+            return (f"the {duration:.4g} s analysed hold at least two cycles of any drill (periods of "
+                    f"{PERIOD_RANGE_S[0] * 1e3:g}-{PERIOD_RANGE_S[1] * 1e3:g} ms), so P2 is not the rear-chamber "
+                    f"pressure or the sample rate ({fs:g} Hz) is not the recording's: check both with drillproc "
+                    f"info and re-ingest with {w['given']('channel_map')}, or with the right {w['given']('fs')} "
+                    "(or none)")
+
+        raise worded(AnalysisError, lambda w: f"Only one strike found in channel P2 of '{where}' (at "
+                     f"{t0 + strikes[0] / fs:.4f} s): {detection.observed}. At least two strikes are needed to close "
+                     f"a cycle; {advice(w)}. No results were written.")
     _check_cycle(p1, detection.cleaned, int(strikes.size), duration, float(params.P_out), float(params.P_in), where)
     _check_cycle_swings(p1, detection.cleaned, strikes, fs, float(params.P_out), float(params.P_in), where)
     n_kink = int(np.count_nonzero(detection.criterion == P1_KINK))
@@ -1275,14 +1313,14 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         entry["cycles_affected"] = len(hit_cycles)
         span = (f"{t0 + a[0] / fs:.4f}-{t0 + b[0] / fs:.4f} s" if a.size == 1 else
                 f"the first {t0 + a[0] / fs:.4f}-{t0 + b[0] / fs:.4f} s, the longest {float(np.max(b - a)) / fs * 1e3:.2f} ms")
-        _warn(notices, f"{where}: {ch} holds one reading for {entry['held_ms']:.2f} ms in {a.size} run"
+        _warn(notices, lambda w: f"{where}: {ch} holds one reading for {entry['held_ms']:.2f} ms in {a.size} run"
                        f"{'s' if a.size > 1 else ''} of {HELD_MIN_RUN} or more samples ({span}; "
                        f"{100 * entry['held_fraction']:.2f} % of the samples), off its maximum and minimum: a "
                        "sensor with noise never repeats a reading so long, so this is a dropout (a loose connector, "
                        "a dead channel, an acquisition holding its last value). Those samples are treated as "
                        f"missing and the {len(hit_cycles)} cycle{'s' if len(hit_cycles) != 1 else ''} that contain "
                        f"them {'are' if len(hit_cycles) != 1 else 'is'} rejected. Check {ch}'s cable and connector, "
-                       "or analyse the intact part with --start/--stop.")
+                       f"or analyse the intact part with {w['window']()}.")
     for ci in np.flatnonzero(~cycle_ok):
         rejected.append({"cycle": int(ci), "start_time_s": strikes[ci] / fs, "end_time_s": strikes[ci + 1] / fs,
                          "reason": reasons[ci]})
@@ -1291,15 +1329,18 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                          "reason": "partial cycle after the last strike (the recording ends mid-cycle)"})
     good = np.flatnonzero(cycle_ok)
     if good.size == 0:
-        raise AnalysisError(f"'{where}': {strikes.size} strikes found in P2 but no cycle could be analysed: "
-                            + _reason_summary([r["reason"] for r in rejected if "cycle" in r])
-                            + ". If every cycle fails eq. 11/27, P1 and P2 are probably swapped or not the "
-                            "piston's front and rear chambers, or the parameter file is not this drill's: check "
-                            "with drillproc info and re-ingest with --channel P1=<source name> --channel "
-                            "P2=<source name>, or pass --params"
-                            + (f"; and the sample rate, {fs:g} Hz, is far below the tens of kHz a strike needs: "
-                               "check it (drillproc info) and re-ingest with the right --fs" if fs < 10e3 else "")
-                            + ". No results were written.")
+        said = _reason_summary([r["reason"] for r in rejected if "cycle" in r])
+        raise worded(AnalysisError, lambda w: f"'{where}': {strikes.size} strikes found in P2 but no cycle could be "
+                     f"analysed: {said}. If every cycle fails eq. 11/27, P1 and P2 are probably swapped or not the "
+                     "piston's front and rear chambers, or the parameter file is not this drill's: check "
+                     "with drillproc info and re-ingest with "
+                     + _cli_or(w, "--channel P1=<source name> --channel P2=<source name>, or pass --params",
+                               "channel_map={'P1': '<source name>', 'P2': '<source name>'}, or pass "
+                               "params=pipeline.load_params(path) of this drill's parameter file")
+                     + (f"; and the sample rate, {fs:g} Hz, is far below the tens of kHz a strike needs: "
+                        f"check it (drillproc info) and re-ingest with the right {w['given']('fs')}" if fs < 10e3
+                        else "")
+                     + ". No results were written.")
     if good.size == 1:
         _warn(notices, f"{where}: only one cycle could be analysed: its values are reported without a spread "
                        "or a 95 % interval (ci95 null). Record more cycles for a statistic.")
@@ -1385,24 +1426,25 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                 # P3 in bar labelled MPa (184 MPa) was warned of only as a zero offset of -0.81 MPa (its
                 # floor, read 10x): P1 and P2 had a unit check, P3 and P4 none (session 22's audit). Only
                 # above: a valve chamber far below the supply is a dead sensor as often (the swing check)
-                _warn(notices, f"{where}: {ch} ({key.replace('_', ' ')} chamber) reaches "
+                _warn(notices, lambda w: f"{where}: {ch} ({key.replace('_', ' ')} chamber) reaches "
                                f"{factor * supply_level / 1e6:.3g} MPa in its high state, {factor:.3g}x the supply "
                                f"level of {supply_level / 1e6:.3g} MPa "
                                "(P1 and P2's high state), which a valve chamber does not exceed: it is probably in "
                                f"the wrong unit{_unit_hint(factor)}, so its cavitation time is not reported; only the "
-                               f"cavitation summary uses {ch}. Check it with drillproc info and re-ingest with --unit "
-                               f"{ch}=<unit>.")
+                               f"cavitation summary uses {ch}. Check it with drillproc info and re-ingest with "
+                               f"{w['given']('units', ch, '<unit>')}.")
                 table[f"cavitation_{key}_ms"] = np.full(len(starts), np.nan)
                 continue
             if q99 - q1 < VALVE_SWING_MIN_REL * supply_level:
                 # a valve chamber that does not follow the cycle: a sensor reading ~0 with noise sits
                 # inside the floor's band, and was reported at the floor for 95 % of every cycle
-                _warn(notices, f"{where}: {ch} ({key.replace('_', ' ')} chamber) swings only {(q99 - q1) / 1e6:.2f} "
+                _warn(notices, lambda w: f"{where}: {ch} ({key.replace('_', ' ')} chamber) swings only "
+                               f"{(q99 - q1) / 1e6:.2f} "
                                f"MPa (1-99 %) against a supply level of {supply_level / 1e6:.3g} MPa (P1 and P2's high "
                                "state): it does not follow "
                                f"the valve's cycle (a dead, disconnected or wrongly mapped sensor), so its cavitation "
                                f"time is not reported; only the cavitation summary uses {ch}. Check {ch}'s sensor and "
-                               f"the channel mapping (--channel {ch}=<source name>).")
+                               f"the channel mapping ({w['given']('channel_map', ch, '<source name>')}).")
                 table[f"cavitation_{key}_ms"] = np.full(len(starts), np.nan)
                 continue
         else:
@@ -1561,28 +1603,34 @@ def _analyse_window(rec: Recording, params, window, *, source_path, **kw) -> Ana
     stop_s = duration if stop_s is None else stop_s
     first = (rec.provenance or {}).get("first_sample_time_s")
 
-    def on_the_exports_clock(option: str, t: float) -> str:
+    def on_the_exports_clock(w: dict, end: str, t: float) -> str:
         # an export whose time column starts at 3.0 s: '--start 3.05' was refused as past the 0.192 s
         # recording without a word of the export's clock (session 22's audit); the window's times stay
         # counted from the first sample
         if not (isinstance(first, (int, float)) and first != 0 and first <= t <= first + duration):
             return ""
+        option = _cli_or(w, f"--{end}", "window")
+        given = _cli_or(w, f"--{end} {t - first:.6g}", f"{end}_s = {t - first:.6g}")
         return (f" ({option} counts from the recording's first sample, while the export's time column starts at "
-                f"{first:g} s: for {t:g} s on the export's clock give {option} {t - first:.6g}.)")
+                f"{first:g} s: for {t:g} s on the export's clock give {given}.)")
 
     if math.isfinite(start_s) and start_s >= duration:
-        raise AnalysisError(f"'{where}': the window starts at {start_s:g} s, but the recording lasts "
-                            f"{duration:.6g} s. Choose --start below that." + on_the_exports_clock("--start", start_s))
+        raise worded(AnalysisError, lambda w: f"'{where}': the window starts at {start_s:g} s, but the recording lasts "
+                     f"{duration:.6g} s. Choose " + _cli_or(w, "--start", f"start_s of {w['window']()}")
+                     + " below that." + on_the_exports_clock(w, "start", start_s))
     if math.isfinite(stop_s) and stop_s > duration + WHOLE_WINDOW_SAMPLES / rec.fs:
         # (within a sample past the end is the end, as a whole-recording window is within a sample of it:
         # '--stop 0.09766' on a 0.09765625 s recording was refused; session 21's verification)
         # was cut to the end without a word: a window assumed longer than the recording went unnoticed
-        raise AnalysisError(f"'{where}': the window stops at {stop_s:g} s, but the recording lasts "
-                            f"{duration:.6g} s. Choose --stop at most that, or leave it out to analyse to the end."
-                            + on_the_exports_clock("--stop", stop_s))
+        raise worded(AnalysisError, lambda w: f"'{where}': the window stops at {stop_s:g} s, but the recording lasts "
+                     f"{duration:.6g} s. "
+                     + _cli_or(w, "Choose --stop at most that, or leave it out to analyse to the end.",
+                               f"Choose stop_s of {w['window']()} at most that, or None to analyse to the end.")
+                     + on_the_exports_clock(w, "stop", stop_s))
     if not (math.isfinite(start_s) and math.isfinite(stop_s) and 0.0 <= start_s < stop_s):
-        raise AnalysisError(f"'{where}': the window {start_s:g} to {stop_s:g} s is not an interval from 0 s on; give "
-                            f"--start and --stop in s from the recording's first sample, start before stop.")
+        raise worded(AnalysisError, lambda w: f"'{where}': the window {start_s:g} to {stop_s:g} s is not an interval "
+                     "from 0 s on; give " + _cli_or(w, "--start and --stop", w['window']())
+                     + " in s from the recording's first sample, start before stop.")
     a = int(round(start_s * rec.fs))
     b = min(rec.n_samples, int(round(stop_s * rec.fs)))
     if b - a < 2:                   # was refused as "P1 holds no finite sample ... check the export"
@@ -1695,11 +1743,11 @@ def _check_transient(res: AnalysisResult) -> None:
     if lead:
         t0, t1 = float(c.start_time_s.iloc[0]), float(c.end_time_s.iloc[lead - 1])
         parts.append(cycles_text("first", lead, slice(None, lead), t0, t1))
-        options.append(f"--start {math.floor((t1 - margin) * 1e3) / 1e3:.3f}")
+        options.append(("start", f"{math.floor((t1 - margin) * 1e3) / 1e3:.3f}"))
     if trail:
         t0, t1 = float(c.start_time_s.iloc[-trail]), float(c.end_time_s.iloc[-1])
         parts.append(cycles_text("last", trail, slice(-trail, None), t0, t1))
-        options.append(f"--stop {math.ceil((t0 + margin) * 1e3) / 1e3:.3f}")
+        options.append(("stop", f"{math.ceil((t0 + margin) * 1e3) / 1e3:.3f}"))
 
     ref = _reference_cycles(v, period)
     if not (_material(v, steady, ref) or _material(period, steady, ref)):
@@ -1709,12 +1757,12 @@ def _check_transient(res: AnalysisResult) -> None:
         return
     one = lead + trail == 1
     kind = " and ".join(k for k, n in (("a start-up", lead), ("a shut-down", trail)) if n)
-    _warn(res.summary["warnings"],
+    _warn(res.summary["warnings"], lambda w:
           f"{where}: {' and '.join(parts)} {'lies' if one else 'lie'} off the steady level of the other cycles "
           f"({v[steady].mean():.3f} m/s, {period[steady].mean() * 1e3:.2f} ms), as in {kind} of percussion. "
           f"{'It counts' if one else 'They count'} in the results: with {'it' if one else 'them'} the mean "
           f"impact velocity is {shift:+.2f} % and the frequency {f_shift:+.2f} % off the steady cycles' values. "
-          f"If {'it is' if one else 'they are'} not part of the test, re-run with {' '.join(options)}.",
+          f"If {'it is' if one else 'they are'} not part of the test, re-run with {w['window'](**dict(options))}.",
           stacklevel=4)
 
 
@@ -1861,17 +1909,18 @@ def _check_outliers(res: AnalysisResult) -> None:
             suspects += list(ts)
     if not parts:
         return
-    _warn(res.summary["warnings"],
+    _warn(res.summary["warnings"], lambda w:
           f"{where}: {'; and '.join(parts)}. A strike timed late or early (a weak, missing or doubled P2 spike) "
-          f"or a disturbed cycle. {_check_strikes_at(suspects)}", stacklevel=4)
+          f"or a disturbed cycle. {_check_strikes_at(suspects, w)}", stacklevel=4)
 
 
-def _check_strikes_at(times) -> str:
-    """'Check the P2 trace (and P1) at the strikes at … s; …': what to do about suspect strikes at ``times``, s."""
+def _check_strikes_at(times, words: dict) -> str:
+    """'Check the P2 trace (and P1) at the strikes at … s; …': what to do about suspect strikes at ``times``, s,
+    in ``words`` (:data:`pipeline.errors.WORDS`: ``--stop / --start`` or ``window=``)."""
     ts = sorted({round(float(t), 4) for t in times})
     return (f"Check the P2 trace (and P1) at the strike{'s' if len(ts) > 1 else ''} at "
             f"{', '.join(f'{t:.4f}' for t in ts)} s; if a strike is wrong, analyse the parts before and after "
-            "it with --stop / --start.")
+            f"it with {_cli_or(words, '--stop / --start', words['window']())}.")
 
 
 def _check_level_shift(res: AnalysisResult) -> None:
@@ -1915,15 +1964,18 @@ def _check_level_shift(res: AnalysisResult) -> None:
         t = float(t0[found[0][0]])
         what = (f"{'; '.join([p for _, p in found] + trends)}. The {n} cycles fall into two parts of different level, "
                 "not one level with the slow cycle-to-cycle variation the 95 % intervals assume (AR(1))")
-        todo = f"Analyse the parts separately (--stop {t:.4f} / --start {t:.4f})"
+        def todo(w):
+            return (f"Analyse the parts separately ({w['window'](stop=f'{t:.4f}')} / "
+                    f"{w['window'](start=f'{t:.4f}')})")
     else:
         what = (f"{'; '.join(trends)}. The {n} cycles drift, not scatter about one level with the slow "
                 "cycle-to-cycle variation the 95 % intervals assume (AR(1))")
-        todo = "Analyse shorter windows (--start / --stop) to see the drift"
-    _warn(res.summary["warnings"],
+        def todo(w):
+            return f"Analyse shorter windows ({_cli_or(w, '--start / --stop', w['window']())}) to see the drift"
+    _warn(res.summary["warnings"], lambda w:
           f"{res.summary['source']['file']}: {what}: the means mix the conditions of the recording (a change of rock, "
           "feed force or supply pressure, or a step or drift of a sensor's zero) and their intervals describe none of "
-          f"them. {todo}, and check the sensors' zero readings and the supply pressure.", stacklevel=4)
+          f"them. {todo(w)}, and check the sensors' zero readings and the supply pressure.", stacklevel=4)
 
 
 #: A reconstructed stroke beyond this multiple of the piston's travel to its rear buffer ``s_p`` is
@@ -1973,7 +2025,7 @@ def _check_stroke(res: AnalysisResult, params) -> None:
         lo, hi = f"{float(x.min()):{fmt}}", f"{float(x.max()):{fmt}}"
         return lo if lo == hi else f"{lo}-{hi}"
 
-    _warn(res.summary["warnings"],
+    _warn(res.summary["warnings"], lambda w:
           f"{res.summary['source']['file']}: the reconstructed piston stroke is {span(stroke[over] * 1e3, '.0f')} mm in "
           f"{n} of {m} cycles, beyond the piston's travel to its rear buffer (s_p = {s_p * 1e3:.4g} mm): the piston "
           f"cannot travel that far, so {'this cycle holds' if n == 1 else 'these cycles hold'} a strike that was not "
@@ -1983,7 +2035,8 @@ def _check_stroke(res: AnalysisResult, params) -> None:
           "rear chamber still on supply at the strikes, so that their P2 spikes do not rise from its low state): "
           "the strike times are then one P2 spike per valve cycle, not the strikes. Do not use these figures; "
           "check the valve timing (pilot ports, spool damping) and the P2 trace, and that the parameter file is "
-          "this drill's (m_p, the piston areas, and s_p, its piston travel: --set s_p=<m>).", stacklevel=4)
+          f"this drill's (m_p, the piston areas, and s_p, its piston travel: {w['setting'](('s_p', '<m>'))}).",
+          stacklevel=4)
 
 
 #: Alternation of the cycles (:func:`_check_alternation`): the even and the odd cycles' means of the
@@ -2087,10 +2140,10 @@ def _check_periods(res: AnalysisResult, period_limits=PERIOD_LIMITS) -> None:
         suspects += [t0, t1]
     if not items:
         return
-    _warn(res.summary["warnings"],
+    _warn(res.summary["warnings"], lambda w:
           f"{res.summary['source']['file']}: the strikes do not follow at the drill's near-constant period: "
           f"{'; '.join(items)}. The strike count and the cycles next to these strikes may be wrong. "
-          f"{_check_strikes_at(suspects)}", stacklevel=4)
+          f"{_check_strikes_at(suspects, w)}", stacklevel=4)
 
 
 def _version() -> str:
@@ -2437,14 +2490,14 @@ def _warn_secondary(found: list, good: set, n_good: int, m_p: float, fs: float, 
     if low and yes:
         # a dip alone is what a braked rebound does too; beside cycles split at a strike found, it is a
         # strike of the same kind whose kink did not pass (the rear chamber at its floor, say)
-        _warn(notices,
+        _warn(notices, lambda w:
               f"{where}: in {len(low)} more of the {n_good} cycles the reconstructed piston slows to "
               f"{span([f['v_low'] for f in low], '.2g')} m/s in its return motion (at {times(low, 'split_at')}) "
               "and speeds up again, as it does just before the second strikes found, but P1 and P2 show no "
               "strike's kink there above their noise: those cycles are not split, and if they hold a second "
               "strike their figures, eq. 27 closed over the whole cycle "
               f"({span([f['v_whole'] for f in low], '.4g')} m/s), are biased (split at the dip: "
-              f"{span([f['v_main'] for f in low], '.4g')} m/s). They stay in the means; --start/--stop can "
+              f"{span([f['v_main'] for f in low], '.4g')} m/s). They stay in the means; {w['window']()} can "
               "leave them out." + todo)
     if weak:
         _warn(notices,
