@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
 
+import h5py
 import numpy as np
 import pandas as pd
 import pytest
@@ -360,3 +361,47 @@ def test_a_slowing_piston_names_window():
     assert len(low) == 1, [str(m) for m in said]
     in_both_words(low[0], [("--start/--stop can", "window=(start_s, stop_s) can")])
     assert low[0].cli_message in notices
+
+
+# --- the readers' and the report's messages that still said --fs, --format, --unit --------------------------
+
+def _with_rate(path, fs):
+    """``path``, a canonical recording (or analysis.h5), with ``sample_rate_hz`` set to ``fs`` in its metadata."""
+    with h5py.File(path, "r+") as h5:
+        meta = json.loads(h5.attrs["metadata"])
+        meta["sample_rate_hz"] = fs
+        h5.attrs["metadata"] = json.dumps(meta)
+    return path
+
+
+DAMAGED_RATE = ("Re-run drillproc ingest on the source (with --fs if its rate is wrong).",
+                "Ingest the source again (pipeline.ingest.ingest, with fs= if its rate is wrong).")
+
+
+def test_a_canonical_recordings_damaged_rate_names_fs(tmp_path):
+    """canonical.read: 'Re-run drillproc ingest on the source (with --fs if its rate is wrong)' to pipeline.read
+    too: there it names pipeline.ingest.ingest and fs=; drillproc ingest prints the text before."""
+    bad = _with_rate(written(tmp_path, "bad", constructed()), 1e9)
+    with pytest.raises(DrillprocError) as caught:
+        read(bad)
+    in_both_words(caught.value, [DAMAGED_RATE])
+    assert caught.value.cli_message == (f"{bad}: sample_rate_hz = 1e+09 in the metadata is outside 1-1e+08 Hz; the "
+                                        f"file is damaged. {DAMAGED_RATE[0]}")
+    line = run("ingest", bad, "-o", tmp_path / "again.h5").output.strip()
+    assert line == f"drillproc: error: {caught.value.cli_message}"
+
+
+def test_the_report_keeps_the_cli_form_of_a_recordings_error(tmp_path):
+    """load_results rebuilt the reader's FormatError as '--measured: ...' from str() alone, so the report printed
+    the library's words once the reader had two (session 23): it keeps the reader's CLI form."""
+    from pipeline.report.inputs import load_results
+
+    rec = written(tmp_path, "rec", constructed())
+    assert cli_run("analyse", rec, "-o", tmp_path / "an", "--no-figures", "--no-sensitivity").exit_code == 0
+    h5 = _with_rate(tmp_path / "an" / "analysis.h5", 1e9)
+    with pytest.raises(DrillprocError) as caught:
+        load_results(tmp_path / "an", "analysis")
+    in_both_words(caught.value, [DAMAGED_RATE], kept="--measured")     # (the report's own words: left as they are)
+    assert caught.value.cli_message.startswith(f"--measured: {h5}: sample_rate_hz = 1e+09")
+    line = run("report", "--measured", tmp_path / "an", "-o", tmp_path / "rep").output.strip()
+    assert line == f"drillproc: error: {caught.value.cli_message}"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from .._resources import validate
-from ..errors import FormatError
+from ..errors import WORDS, FormatError, worded
 from ..recording import FORMAT_NAME, ChannelInfo, Recording
 from ._common import RATE_RANGE_HZ, plausible_rate
 
@@ -83,9 +83,11 @@ def read(path, **options) -> Recording:
         validate(meta, "recording", what=str(path))
         fs = meta["sample_rate_hz"]
         if not plausible_rate(fs):
-            raise FormatError(f"{path}: sample_rate_hz = {fs:g} in the metadata is outside "
-                              f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz; the file is damaged. "
-                              "Re-run drillproc ingest on the source (with --fs if its rate is wrong).")
+            raise worded(FormatError, lambda w: f"{path}: sample_rate_hz = {fs:g} in the metadata is outside "
+                         f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz; the file is damaged. "
+                         + ("Re-run drillproc ingest on the source (with --fs if its rate is wrong)."
+                            if w is WORDS["cli"] else
+                            "Ingest the source again (pipeline.ingest.ingest, with fs= if its rate is wrong)."))
         info = [ChannelInfo(**ch) for ch in meta["channels"]]
         channels = {}
         for ch in info:

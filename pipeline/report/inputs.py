@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._resources import validate
-from ..errors import DrillprocWarning, FormatError
+from ..errors import DrillprocWarning, FormatError, cli_text
 from ..recording import file_sha256
 
 logger = logging.getLogger("drillproc")
@@ -463,7 +463,7 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
     try:
         recording = read(rec_path)
     except FormatError as exc:
-        raise FormatError(f"{option}: {exc}") from None
+        raise FormatError(f"{option}: {exc}", cli=f"{option}: {cli_text(exc)}") from None     # (its CLI form kept)
     files.append(_file_record(rec_path))
 
     result = ResultSet(directory=directory, kind=expected_kind, summary=summary, recording=recording,
