@@ -70,7 +70,7 @@ class DemoStepError(DemoError):
                       f"ingest {sample} --channel P1=<source name> ... -o REC.h5', then 'drillproc analyse REC.h5 -o "
                       "DIR' and 'drillproc report --measured DIR -o REPORT', or give the ingested recording back to "
                       "'drillproc demo --sample REC.h5'.")
-            if isinstance(cause, FormatError) and "--format" not in message:
+            if isinstance(cause, FormatError) and "--format" not in cause.cli_message:   # (format= in the library's)
                 advice = ""     # a missing, empty or cut file: no option of the steps helps (session 18's review)
             return f"the demo stopped at its {step} step{where}: {message.rstrip()}{advice}"
 

@@ -1,5 +1,6 @@
 """A reader forced with --format on a file of another format says which format the file looks like."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -25,7 +26,13 @@ MISMATCHES = [(s, f) for s in SAMPLES for f in FORMATS if f != sample_format(s)
 
 
 def hint(fmt):
+    """The advice as the CLI prints it."""
     return f" It looks like a {fmt} file: omit --format, or use --format {fmt}."
+
+
+def library_hint(fmt):
+    """... and as a library call words it (``format=`` for ``--format``: session 23)."""
+    return f" It looks like a {fmt} file: omit format=, or use format={fmt!r}."
 
 
 @pytest.fixture(scope="module")
@@ -41,18 +48,19 @@ def test_a_forced_reader_names_the_format_the_file_looks_like(samples, sample, f
         read(path, format=forced)
     message = str(info.value)
     actual = sample_format(sample)
-    assert message.endswith(hint(actual)), message
+    assert message.endswith(library_hint(actual)), message
+    assert info.value.cli_message.endswith(hint(actual)), info.value.cli_message
     assert "\n" not in message
     # the reader's own message comes first, and its error is the cause (the --debug traceback shows both)
     cause = info.value.__cause__
-    assert type(cause) is type(info.value) and message == str(cause) + hint(actual)
+    assert type(cause) is type(info.value) and message == str(cause) + library_hint(actual)
     assert path.name in str(cause)
 
 
 @pytest.mark.parametrize("sample, forced", [("uff", "mat"), ("mat", "testlab-text"), ("testlab-text", "hdf5-export"),
                                             ("hdf5-export", "drillproc-h5")])
 def test_ingest_with_a_forced_reader_names_the_format_too(samples, tmp_path, sample, forced):
-    with pytest.raises(FormatError, match=hint(sample).replace(".", r"\.") + "$"):
+    with pytest.raises(FormatError, match=re.escape(library_hint(sample)) + "$"):
         ingest(samples[sample], tmp_path / "out.h5", format=forced)
     assert not (tmp_path / "out.h5").exists()
 
@@ -100,14 +108,14 @@ def test_a_data_error_of_a_forced_text_reader_names_the_format_too(samples):
         with pytest.raises(DataError) as info:
             read(samples["uff"], format=forced)
         message = str(info.value)
-        assert message.endswith(hint("uff")) and "\n" not in message, message
-        assert type(info.value.__cause__) is DataError and message == str(info.value.__cause__) + hint("uff")
+        assert message.endswith(library_hint("uff")) and "\n" not in message, message
+        assert type(info.value.__cause__) is DataError and message == str(info.value.__cause__) + library_hint("uff")
 
 
 def test_ingest_of_a_uff_file_forced_as_text_names_the_format(samples, tmp_path):
     # the text reader refuses a UFF file only while streaming its values, after the source opened
     for forced in ("testlab-text", "csv"):
-        with pytest.raises(DataError, match=hint("uff").replace(".", r"\.") + "$"):
+        with pytest.raises(DataError, match=re.escape(library_hint("uff")) + "$"):
             ingest(samples["uff"], tmp_path / "out.h5", format=forced, fs=1000.0)
         assert not (tmp_path / "out.h5").exists()
 

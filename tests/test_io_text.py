@@ -526,7 +526,7 @@ def test_not_a_recognised_format_lists_the_supported_ones(tmp_path):
     p = tmp_path / "n.txt"
     p.write_text("Dear colleague,\nplease find the results attached.\n")
     with pytest.raises(FormatError, match=r"not in a recognised format. Supported formats: drillproc-h5, mat, "
-                                          r"hdf5-export, uff, testlab-text, csv. Name one with --format"):
+                                          r"hdf5-export, uff, testlab-text, csv. Name one with format="):
         read(p)
 
 

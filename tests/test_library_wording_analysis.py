@@ -405,3 +405,14 @@ def test_the_report_keeps_the_cli_form_of_a_recordings_error(tmp_path):
     assert caught.value.cli_message.startswith(f"--measured: {h5}: sample_rate_hz = 1e+09")
     line = run("report", "--measured", tmp_path / "an", "-o", tmp_path / "rep").output.strip()
     assert line == f"drillproc: error: {caught.value.cli_message}"
+
+
+def test_an_unknown_format_names_format(tmp_path):
+    """detect_format's 'Name one with --format.' -> format= (pipeline.read, pipeline.ingest.ingest)."""
+    junk = tmp_path / "junk.dat"
+    junk.write_bytes(bytes(range(256)) * 8)
+    with pytest.raises(DrillprocError) as caught:
+        read(junk)
+    in_both_words(caught.value, [("Name one with --format.", "Name one with format=.")])
+    for command in (("info", junk), ("ingest", junk, "-o", tmp_path / "o.h5")):
+        assert run(*command).output.strip() == f"drillproc: error: {caught.value.cli_message}"

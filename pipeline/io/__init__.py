@@ -12,7 +12,7 @@ import warnings
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
-from ..errors import ArgumentError, DataError, DrillprocWarning, FormatError, cli_text
+from ..errors import WORDS, ArgumentError, DataError, DrillprocWarning, FormatError, cli_text, worded
 
 #: format name -> module (relative to this package). Order is the probing order:
 #: the most specific content signatures first.
@@ -58,7 +58,8 @@ def detect_format(path, drop=None) -> str:
     ------
     FormatError
         The file is missing, a directory, empty, a damaged or signal-less HDF5 file, or in no
-        supported format (the message names the supported ones and suggests ``--format``).
+        supported format (the message names the supported ones and suggests ``format=``; the CLI's
+        ``--format``).
     """
     path = Path(path)
     if not path.exists():
@@ -80,8 +81,8 @@ def detect_format(path, drop=None) -> str:
     refusal = explain_unread(path)        # (in both vocabularies: --drop 'Status' / drop=['Status'])
     if refusal is not None:
         raise refusal
-    raise FormatError(f"'{path}' is not in a recognised format. Supported formats: "
-                      f"{', '.join(READERS)}. Name one with --format.")
+    raise worded(FormatError, lambda w: f"'{path}' is not in a recognised format. Supported formats: "
+                 f"{', '.join(READERS)}. Name one with {'--format' if w is WORDS['cli'] else 'format='}.")
 
 
 def _refuse_own_result(path: Path) -> None:
@@ -186,8 +187,9 @@ def forced_format(path, format: str):
         other = looks_like(path)
         if other is None or other == format:
             raise
-        advice = f" It looks like a {other} file: omit --format, or use --format {other}."
-        raise type(exc)(f"{exc}{advice}", cli=None if exc.cli is None else exc.cli + advice) from exc
+        advice = f" It looks like a {other} file: omit format=, or use format={other!r}."
+        cli_advice = f" It looks like a {other} file: omit --format, or use --format {other}."
+        raise type(exc)(f"{exc}{advice}", cli=cli_text(exc) + cli_advice) from exc
 
 
 #: Options of :func:`read` (the export readers' :func:`~pipeline.io._common.read_source`), with the value
