@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 
-from .errors import WORDS, UnitError
+from .errors import WORDS, UnitError, worded
 
 #: Canonical unit name -> factor to pascal.
 PRESSURE_UNITS = {
@@ -149,8 +149,8 @@ def normalize_unit(unit: str | None, *, context: str = "", words: dict | None = 
     context : str, default ""
         What the unit belongs to (``"P2 (column 3)"``, ``"--unit P2"``), named in the error.
     words : dict, optional
-        The vocabulary of the error's advice (:data:`pipeline.errors.WORDS`: ``units=`` or ``--unit``); the
-        CLI's by default.
+        The vocabulary of the error's advice (:data:`pipeline.errors.WORDS`: ``units=`` or ``--unit``); by
+        default both: the library's as ``str()`` of the error, the CLI's as its ``cli``.
     channel : str, optional
         The channel named in the advice; by default the first word of ``context``.
 
@@ -170,21 +170,26 @@ def normalize_unit(unit: str | None, *, context: str = "", words: dict | None = 
     key = _unit_key(unit)      # "[bar]", "(MPa)", "bar(g)"
     if key in ("", "none", "-"):
         return None
-    clash = case_clash_message(unit, context, words, channel)
-    if clash is not None:
-        raise UnitError(clash)
+    gauge = _GAUGE_MARK.match(key)
+
+    def refusal(w):
+        clash = case_clash_message(unit, context, w, channel)
+        if clash is not None:
+            return clash
+        if key in _ALIASES or (gauge and gauge.group("base") in _ALIASES):
+            return None
+        base = absolute_base(unit)
+        if base is not None:
+            return absolute_message(unit, context, base, w, channel)
+        return (f"Unknown pressure unit '{unit}'{f' for {context}' if context else ''}. Known units: "
+                f"{known_units_text()}. Override it with {w['given']('units', 'CHANNEL', 'UNIT')}.")
+
+    if refusal(WORDS["cli"]) is not None:
+        # without words, in both: the library's (units=) as str(), the CLI's (--unit) as its cli (session 23)
+        raise UnitError(refusal(words)) if words is not None else worded(UnitError, refusal)
     if key in _ALIASES:
         return _ALIASES[key]
-    gauge = _GAUGE_MARK.match(key)
-    if gauge and gauge.group("base") in _ALIASES:           # 'kPa(g)', 'MPag', 'psi(g)', 'bar gauge'
-        return _ALIASES[gauge.group("base")]
-    where = f" for {context}" if context else ""
-    base = absolute_base(unit)
-    if base is not None:
-        raise UnitError(absolute_message(unit, where.removeprefix(" for "), base, words, channel))
-    words = WORDS["cli"] if words is None else words
-    raise UnitError(f"Unknown pressure unit '{unit}'{where}. Known units: {known_units_text()}. "
-                    f"Override it with {words['given']('units', 'CHANNEL', 'UNIT')}.")
+    return _ALIASES[gauge.group("base")]                    # 'kPa(g)', 'MPag', 'psi(g)', 'bar gauge'
 
 
 def absolute_message(unit, where: str, base: str, words: dict | None = None, channel: str | None = None) -> str:

@@ -416,3 +416,19 @@ def test_an_unknown_format_names_format(tmp_path):
     in_both_words(caught.value, [("Name one with --format.", "Name one with format=.")])
     for command in (("info", junk), ("ingest", junk, "-o", tmp_path / "o.h5")):
         assert run(*command).output.strip() == f"drillproc: error: {caught.value.cli_message}"
+
+
+@pytest.mark.parametrize("unit, swaps", [
+    ("furlong", [("--unit CHANNEL=UNIT", "units={'CHANNEL': 'UNIT'}")]),
+    ("bar(a)", [("drillproc ingest --ambient 101.3kPa", "ambient=101300, in Pa absolute"),
+                ("--unit CHANNEL=bar", "units={'CHANNEL': 'bar'}")]),
+    ("mPa", [("--unit CHANNEL=MPa", "units={'CHANNEL': 'MPa'}")])])
+def test_factor_to_pa_and_normalize_unit_name_units(unit, swaps):
+    """pipeline.units.factor_to_pa / normalize_unit without words= refused in the CLI's words (--unit CHANNEL=UNIT):
+    they name units= now, and carry the CLI's text as cli."""
+    from pipeline.units import factor_to_pa, normalize_unit
+
+    for call in (factor_to_pa, normalize_unit):
+        with pytest.raises(DrillprocError) as caught:
+            call(unit)
+        in_both_words(caught.value, swaps)
