@@ -432,3 +432,31 @@ def test_factor_to_pa_and_normalize_unit_name_units(unit, swaps):
         with pytest.raises(DrillprocError) as caught:
             call(unit)
         in_both_words(caught.value, swaps)
+
+
+def _labels(path, third, fourth):
+    path.write_text(f"Time [s],P1 [bar],P2 [bar],{third} [bar],{fourth} [bar]\n" + "".join(
+        f"{i / 204800:.10g},{100 + i % 7},{50 + i % 5},{20 + i % 3},{30 + i % 4}\n" for i in range(300)))
+    return path
+
+
+def test_a_channel_map_of_labels_that_differ_only_in_case_says_so(tmp_path):
+    """'--channel P3=marker' of 'Marker [bar]' and 'MARKER [bar]' said "They share the label", which they do not
+    (as --drop said, session 22): they differ only in letter case, which a mapping does not tell apart."""
+    src = _labels(tmp_path / "case.csv", "Marker", "MARKER")
+    said = ("{given}: ambiguous, matches 'Marker [bar]' (#3), 'MARKER [bar]' (#4). Their labels differ only in letter "
+            "case, which {option} does not tell apart: choose one by its number, e.g. {number}.")
+    with pytest.raises(DrillprocError) as caught:
+        read(src, channel_map={"P3": "marker"})
+    assert str(caught.value) == said.format(given="channel_map={'P3': 'marker'}", option="channel_map",
+                                            number="channel_map={'P3': '#3'}")
+    cli = said.format(given="--channel P3=marker", option="--channel", number="--channel P3=#3")
+    assert caught.value.cli_message == cli
+    assert run("ingest", src, "--channel", "P3=marker", "-o", tmp_path / "o.h5").output.strip() == \
+        f"drillproc: error: {cli}"
+    # labels spelled alike keep the advice before
+    alike = _labels(tmp_path / "alike.csv", "Marker", "Marker")
+    with pytest.raises(DrillprocError) as caught:
+        read(alike, channel_map={"P3": "marker"})
+    assert str(caught.value).endswith("They share the label: choose one by its number, e.g. "
+                                      "channel_map={'P3': '#3'}.")

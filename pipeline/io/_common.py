@@ -1119,6 +1119,24 @@ def _tell_apart(columns: list, hits: list[int], numbered: list[int], words: dict
             f"({drop(f'#{numbered[0]}')}).")
 
 
+def _tell_apart_mapped(columns: list, hits: list[int], target: str, numbers: list, words: dict) -> str:
+    """How to choose one of the columns ``hits`` that one ``channel_map`` entry for ``target`` matched, in the
+    ``words`` of :data:`pipeline.errors.WORDS` (``--channel P1=#5``, ``channel_map={'P1': '#5'}``).
+
+    Labels spelled alike are told apart only by number; so are labels that differ only in letter case
+    (``'Marker'`` and ``'MARKER'``), which the message said "share the label" (session 23): a mapping matches
+    without regard to case (:func:`match_column`), so the spelling of one matches both.
+    """
+    if not _shared_label(columns, hits):
+        return "Use the full label."
+    by_number = words["given"]("channel_map", target, f"#{numbers[hits[0]]}")
+    labels = [columns[i].label.strip() for i in hits]
+    if len(set(labels)) < len(labels):
+        return f"They share the label: choose one by its number, e.g. {by_number}."
+    return (f"Their labels differ only in letter case, which {words['option']('channel_map')} does not tell apart: "
+            f"choose one by its number, e.g. {by_number}.")
+
+
 def resolve_drop(path, columns: list, drop, numbers: list | None = None) -> list[tuple[int, str]]:
     """The columns that ``drop`` names, as ``--channel`` names them: by label or name, else by ``#N``.
 
@@ -1402,9 +1420,7 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
         if len(hits) > 1:
             raise worded(ChannelError, lambda w: f"{w['given']('channel_map', canon, wanted)}: ambiguous, matches "
                          f"{', '.join(_numbered(columns, hits, numbers))}. "
-                         + ("They share the label: choose one by its number, e.g. "
-                            f"{w['given']('channel_map', canon, f'#{numbers[hits[0]]}')}."
-                            if _shared_label(columns, hits) else "Use the full label."))
+                         + _tell_apart_mapped(columns, hits, canon, numbers, w))
         if hits[0] in used:
             raise worded(ChannelError, lambda w: f"{w['option']('channel_map')}: column '{columns[hits[0]].label}' "
                          f"is mapped twice ({used[hits[0]]} and {canon}).")
