@@ -407,6 +407,26 @@ def test_the_report_keeps_the_cli_form_of_a_recordings_error(tmp_path):
     assert line == f"drillproc: error: {caught.value.cli_message}"
 
 
+def test_the_report_notes_an_unreadable_source_in_the_cli_words(tmp_path):
+    """The measured pressures come from the analysed recording when analysis.h5 has none; if that file cannot
+    be read, the report's note quoted str() of the error, the library's words once the reader had two (session
+    23): a note kept in the report's files reads as the CLI words it, whoever built the report."""
+    from pipeline.recording import file_sha256
+    from pipeline.report.inputs import load_results
+
+    rec = written(tmp_path, "rec", constructed())
+    assert cli_run("analyse", rec, "-o", tmp_path / "an", "--no-figures", "--no-sensitivity").exit_code == 0
+    _with_rate(rec, 1e9)
+    summary_path = tmp_path / "an" / "summary.json"
+    summary = json.loads(summary_path.read_text())
+    summary["source"]["sha256"] = file_sha256(rec)          # the same file, damaged: no "has changed" note
+    summary_path.write_text(json.dumps(summary))
+    note = load_results(tmp_path / "an", "analysis").pressures_note
+    assert note == f"source recording '{rec}' could not be read: " + (
+        f"{rec}: sample_rate_hz = 1e+09 in the metadata is outside 1-1e+08 Hz; the file is damaged. "
+        f"{DAMAGED_RATE[0]}")
+
+
 def test_an_unknown_format_names_format(tmp_path):
     """detect_format's 'Name one with --format.' -> format= (pipeline.read, pipeline.ingest.ingest)."""
     junk = tmp_path / "junk.dat"

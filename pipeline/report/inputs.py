@@ -490,7 +490,9 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
             try:
                 pressures = read(source)
             except FormatError as exc:
-                result.pressures_note = f"source recording '{source}' could not be read: {exc}"
+                # a note kept in the report's files: the CLI's wording, as provenance.warnings and
+                # summary.warnings keep it, whichever interface built the report
+                result.pressures_note = f"source recording '{source}' could not be read: {cli_text(exc)}"
             else:
                 result.files.append(source_record)
                 if pressures.fs != recording.fs or pressures.n_samples != recording.n_samples:
