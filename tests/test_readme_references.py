@@ -9,8 +9,10 @@ contains) and looked up in the code:
    every ``-x`` / ``--xyz`` in it is an option of that command or of the group.
 2. ``--set NAME=...`` with a literal NAME (``d_1+d_2`` is two): each name is a parameter of the shipped
    parameter file. An all-capitals NAME is a placeholder (``--set NAME=VALUE``).
-3. ``python scripts/X.py ...`` / ``benchmarks/X.py ...``: the script exists and takes every option shown
-   (its argparse parser, captured in one subprocess that runs the scripts up to ``parse_args``).
+3. ``python scripts/X.py ...`` / ``benchmarks/X.py ...`` (and a span that starts with a script's bare
+   name, ``search_contrast.py --free-air ...``): the script exists and takes every option shown (its
+   argparse parser, captured in one subprocess that runs the scripts up to ``parse_args``). A bare
+   ``X.py`` in backticks is a file somewhere in the repository.
 4. A standalone option span (```--no-pdf```): an option of some drillproc command or repository script;
    another program's option is written with its program (```timeout --preserve-status```).
 5. Paths under the repository's top-level folders (``pipeline/``, ``tests/``, ``.ci/``, ...; read from
@@ -262,12 +264,21 @@ def _set_names(readme: Readme):
 
 
 def _script_calls(readme: Readme):
-    """(Code, script path, [options]) of each ``python scripts/X.py ...`` or a span starting with a script."""
+    """(Code, script path, [options]) of each ``python scripts/X.py ...`` or a span starting with a script
+    (``search_contrast.py --free-air ...``: a bare name is the one script of that name)."""
     tops = "|".join(SCRIPT_DIRS)
+    by_name = {}
+    for path in _all_scripts():
+        by_name.setdefault(Path(path).name, []).append(path)
     for code in readme.code:
-        for m in re.finditer(rf"(?:^|\bpython3? +)((?:{tops})/[\w/.-]+\.py)\b(.*)", code.text, re.S):
+        for m in re.finditer(rf"(?:^|\bpython3? +)((?:{tops})/[\w/.-]+\.py|[\w-]+\.py)\b(.*)", code.text, re.S):
+            path = m.group(1)
+            if "/" not in path:
+                if len(by_name.get(path, ())) != 1:
+                    continue            # not a script's name alone (test_bare_file_names_exist looks for it)
+                path = by_name[path][0]
             rest = re.split(r"\s(?:\||&&|;)\s", m.group(2))[0]
-            yield code, m.group(1), [o for t in _tokens(rest) if _is_option(t) for o in _option_names(t)]
+            yield code, path, [o for t in _tokens(rest) if _is_option(t) for o in _option_names(t)]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -371,6 +382,14 @@ def test_repository_paths_exist(readme):
                 problems.append(f"{code}: no file matches {path}")
         elif not (ROOT / path).exists():
             problems.append(f"{code}: no such file or folder in the repository: {path}")
+    assert not problems, "\n".join(problems)
+
+
+def test_bare_file_names_exist(readme):
+    """``integrator.py``, ``bench_uff.py``: a Python file of that name is somewhere in the repository."""
+    names = {p.name for p in ROOT.rglob("*.py") if not _ignored(str(p.relative_to(ROOT)))}
+    problems = [f"{code}: no file {m.group(1)} in the repository" for code in readme.spans
+                for m in re.finditer(r"(?<![\w/.-])([\w-]+\.py)\b", code.text) if m.group(1) not in names]
     assert not problems, "\n".join(problems)
 
 
@@ -542,6 +561,9 @@ BREAKAGES = [
      (test_scripts_exist_and_take_the_options_shown, "benchmarks/bench_ingest.py has no option --gzipped")),
     ("`--no-pdf` skips", "`--no-pdfs` skips", (test_standalone_options_exist, "--no-pdfs is an option of no")),
     ("`scripts/make_sample.py`", "`scripts/make_samples.py`", (test_repository_paths_exist, "scripts/make_samples.py")),
+    ("`bench_uff.py`", "`bench_ufff.py`", (test_bare_file_names_exist, "no file bench_ufff.py")),
+    ("--front-weight W`", "--front-weigth W`",
+     (test_scripts_exist_and_take_the_options_shown, "scripts/search_contrast.py has no option --front-weigth")),
     ("`pipeline.load_params()`", "`pipeline.load_parameters()`",
      (test_api_names_resolve, "pipeline.load_parameters does not resolve")),
     ("`pipeline.campaign.collect(dirs)`", "`pipeline.campaign.collect(dirs, strict=True)`",
