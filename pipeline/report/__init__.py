@@ -184,11 +184,6 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
 
                 write_pdf(context, tmp / "report.pdf")
     finally:
-        if figs:
-            import matplotlib.pyplot as plt
-
-            for fig in figs:
-                plt.close(fig.figure)
         for result in (measured, simulated):
             if result is not None:
                 result.close()

@@ -381,13 +381,32 @@ def band_cycles_text(aligned, strikes, n_samples: int, period_s: float, fs: floa
 
 
 # --- drawing helpers ------------------------------------------------------------------------------
+class _Canvas:
+    """What the drawing code takes from pyplot (``figure``, ``subplots``, ``close``), without pyplot.
+
+    Each figure gets its own Agg canvas, so that building a report leaves matplotlib's backend and
+    pyplot's figures alone: ``matplotlib.use("Agg")`` here switched a notebook's inline (or a Qt) backend
+    for the rest of the session, after which its own plots no longer showed (session 23's API audit).
+    """
+
+    @staticmethod
+    def figure(**kwargs):
+        from ..analysis.plots import _figure
+
+        return _figure(**kwargs)
+
+    @classmethod
+    def subplots(cls, nrows: int = 1, ncols: int = 1, *, figsize=None, **kwargs):
+        fig = cls.figure(figsize=figsize)
+        return fig, fig.subplots(nrows, ncols, **kwargs)
+
+    @staticmethod
+    def close(fig) -> None:
+        """Nothing to do: no pyplot figure manager holds the figure."""
+
+
 def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return _Canvas
 
 
 def _label_synthetic(fig, synthetic: str) -> None:

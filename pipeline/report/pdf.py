@@ -142,13 +142,12 @@ def write_pdf(context: dict, path) -> None:
     path : str or Path
         The file to write (the temporary name inside :func:`~pipeline._output.atomic_dir`).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.backends.backend_pdf import PdfPages
 
+    from .figures import _pyplot
     from .html import _inputs
+
+    plt = _pyplot()        # figures on their own canvases: the caller's backend and pyplot stay as they were
 
     s = context["simulated"]
     inputs = _inputs(context)

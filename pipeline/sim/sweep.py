@@ -235,14 +235,11 @@ class SweepResult:
 
     def plot(self, out_dir) -> list[Path]:
         """Write the figures of :meth:`figures` as PNG files; returns their paths."""
-        import matplotlib.pyplot as plt
-
         out_dir = Path(out_dir)
         files = []
         for filename, fig in self.figures():
             files.append(out_dir / filename)
             fig.savefig(files[-1], dpi=110)
-            plt.close(fig)
         return files
 
     def figures(self) -> list:
@@ -250,16 +247,17 @@ class SweepResult:
 
         Returns ``[(file name, matplotlib figure), ...]``. Every run has its own colour and line
         style (colours repeat after ten runs, the styles then tell them apart); the pressure panels
-        mark the −0.09 MPa cavitation floor.
+        mark the −0.09 MPa cavitation floor. Each figure has its own Agg canvas, outside pyplot: the
+        backend stays the caller's (it was switched to Agg, which ended a notebook's inline plots), and a
+        notebook shows a figure that it displays (``display(fig)``, or ``fig`` as a cell's last line).
         """
         import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
 
         from ..analysis.metrics import CAVITATION_PA as CAVITATION_FLOOR_PA
+        from ..analysis.plots import _figure
 
         labels = self.labels()
-        colors = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
+        colors = matplotlib.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
         styles = ["-", "--", "-.", ":"]
         varied = ", ".join(self.names)
         out = []
@@ -270,7 +268,8 @@ class SweepResult:
              [("P1", 1e-6, "front chamber P1 [MPa]"), ("P2", 1e-6, "rear chamber P2 [MPa]")]),
         ]
         for filename, what, panels in figures:
-            fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+            fig = _figure(figsize=(9, 7))
+            ax = fig.subplots(2, 1, sharex=True)
             for k, (tr, lab) in enumerate(zip(self.traces, labels)):
                 if tr is None:
                     continue
