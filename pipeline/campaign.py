@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._output import atomic_file, write_csv_table
-from .errors import ArgumentError, FormatError
+from .errors import ArgumentError, FormatError, check_path
 from .report import ingest_warnings
 
 #: table columns in order (units in the names)
@@ -171,7 +171,8 @@ def collect(directories):
     except TypeError:
         raise ArgumentError(f"collect: give a list of result directories, not {type(directories).__name__}.") from None
     rows, seen = [], {}
-    for directory in directories:
+    for i, directory in enumerate(directories):
+        check_path(directory, "collect", f"directories[{i}]", "a directory name")
         directory = Path(directory)
         if not directory.is_dir():
             raise FormatError(f"'{directory}' is not a directory; give the directories written by "
@@ -242,6 +243,7 @@ def write_table(frame, path, *, force: bool = False) -> Path:
     OutputExistsError, UnsafeOutputError
         ``path`` exists and ``force`` is False, or is a path no output may replace.
     """
+    check_path(path, "write_table", "path")
     path = Path(path)
     flags = frame["synthetic"].astype(bool)
     synthetic = bool(flags.all()) or (MIXED_NOTE if flags.any() else False)

@@ -115,6 +115,46 @@ def cli_text(exc: BaseException) -> str:
     return exc.cli_message if isinstance(exc, _Worded) else str(exc)
 
 
+def check_path(value, where: str, argument: str, what: str = "a file name", *, optional: bool = False) -> None:
+    """:class:`ArgumentError` unless ``value`` is a path (``str`` or :class:`os.PathLike`).
+
+    ``build_report(res, ...)`` of an :class:`~pipeline.analysis.AnalysisResult`, or ``res.write(None)``,
+    raised pathlib's ``TypeError: expected str, bytes or os.PathLike object`` from deep inside, naming no
+    argument (session 23's API audit).
+
+    Parameters
+    ----------
+    value : object
+        The argument as given.
+    where : str
+        The function, as the message names it (``"build_report"``, ``"AnalysisResult.write"``).
+    argument : str
+        The argument's name (``"measured_dir"``).
+    what : str, default "a file name"
+        What the argument names (``"a directory"``).
+    optional : bool, default False
+        None is accepted too (and named in the message).
+
+    Raises
+    ------
+    ArgumentError
+        ``value`` is not a path; for a result object, the message says to write it first.
+    """
+    import os
+
+    if isinstance(value, (str, os.PathLike)) or (optional and value is None):
+        return
+    kind = "None" if value is None else type(value).__name__
+    hint = ""
+    if kind in ("AnalysisResult", "SimulationResult", "SweepResult"):
+        hint = f" Write the {kind} first (res.write(out_dir)) and give that directory."
+    elif kind == "Recording":
+        hint = " Give the file it was read from, or write it first (rec.write(path))."
+    shown = "" if value is None or hint or len(repr(value)) > 60 else f" {value!r}"
+    raise ArgumentError(f"{where}: {argument} must be {what} (str or Path{' or None' if optional else ''}), "
+                        f"not {kind}{shown}.{hint}")
+
+
 class _Worded:
     """The two wordings of a message: ``str()`` in the library's words, :attr:`cli_message` in the CLI's."""
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from ._output import atomic_file, check_output
 from ._words import count
 from ._resources import validate
-from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError, cli_text, worded
+from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError, check_path, cli_text, worded
 from .params import parse_assignment
 from .io import READERS, _module, check_reader_options, detect_format, forced_format
 from .io import _common
@@ -249,6 +249,8 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
         drop = list(drop)
     check_reader_options("ingest", channel_map=channel_map, units=units, fs=fs, ambient=ambient, require=require,
                          drop=drop)
+    check_path(source, "ingest", "source")
+    check_path(out, "ingest", "out")
     src_path = Path(source)
     out = Path(out)
     if out.exists() and src_path.exists() and out.resolve() == src_path.resolve():

@@ -28,7 +28,7 @@ import numpy as np
 
 from ._output import atomic_file
 from ._resources import validate
-from .errors import ArgumentError, ChannelError, ClosedRecordingError, DataError, worded
+from .errors import ArgumentError, ChannelError, ClosedRecordingError, DataError, check_path, worded
 
 FORMAT_NAME = "drillproc-recording"
 FORMAT_VERSION = 1
@@ -454,6 +454,7 @@ class Recording:
         """
         import h5py
 
+        check_path(path, "Recording.write", "path")
         meta = self.metadata()
         validate(meta, "recording", what=f"Recording metadata for '{path}'")
         with atomic_file(path, force=force, suffix=".h5.tmp") as tmp:

@@ -76,3 +76,51 @@ def test_sweep_figures_leave_the_backend_and_pyplot_alone(tmp_path, notebook_bac
     res.write(tmp_path / "sweep")
     assert (tmp_path / "sweep" / "sweep_pressures.png").stat().st_size > 1000
     assert matplotlib.get_backend().lower() == notebook_backend
+
+
+# --- paths: str and Path alike; anything else named ------------------------------------------------------
+def test_str_and_path_are_accepted_alike(analysed, tmp_path):
+    """Guard: every path argument takes a str or a pathlib.Path (the README's examples use both)."""
+    from pipeline.campaign import collect
+    from pipeline.report import build_report
+
+    res, out = analysed
+    for kind in (str, Path):
+        frame = collect([kind(out)])
+        assert frame["run"].tolist() == ["analysed"]
+        assert build_report(kind(out), None, kind(tmp_path / f"rep_{kind.__name__}"), pdf=False).is_dir()
+        assert res.write(kind(tmp_path / f"res_{kind.__name__}"), figures=False).is_dir()
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda res, d, tmp: pipeline.report.build_report(res, None, tmp / "r"),
+     r"build_report: measured_dir must be a directory name \(str or Path\), not AnalysisResult\. Write the "
+     r"AnalysisResult first \(res\.write\(out_dir\)\) and give that directory\."),
+    (lambda res, d, tmp: pipeline.report.build_report(d, res, tmp / "r"),
+     r"build_report: simulated_dir must be a directory name \(str or Path or None\), not AnalysisResult"),
+    (lambda res, d, tmp: pipeline.report.build_report(d, None, None),
+     r"build_report: out_dir must be a directory name \(str or Path\), not None\."),
+    (lambda res, d, tmp: pipeline.campaign.collect([d, res]),
+     r"collect: directories\[1\] must be a directory name \(str or Path\), not AnalysisResult\. Write"),
+    (lambda res, d, tmp: res.write(None),
+     r"AnalysisResult\.write: out_dir must be a directory name \(str or Path\), not None\."),
+    (lambda res, d, tmp: res.to_recording().write(3),
+     r"Recording\.write: path must be a file name \(str or Path\), not int 3\."),
+    (lambda res, d, tmp: pipeline.ingest.ingest(SAMPLE, 3),
+     r"ingest: out must be a file name \(str or Path\), not int 3\."),
+    (lambda res, d, tmp: pipeline.ingest.ingest(res.to_recording(), tmp / "x.h5"),
+     r"ingest: source must be a file name \(str or Path\), not Recording\. Give the file it was read from"),
+    (lambda res, d, tmp: _sweep_result().write(None),
+     r"SweepResult\.write: out_dir must be a directory name \(str or Path\), not None\."),
+    (lambda res, d, tmp: pipeline.campaign.write_table(pipeline.campaign.collect([d]), None),
+     r"write_table: path must be a file name \(str or Path\), not None\."),
+], ids=["report-result", "report-simulated", "report-out-none", "collect-result", "write-none", "recording-write",
+        "ingest-out", "ingest-source", "sweep-write", "write-table"])
+def test_a_path_argument_of_the_wrong_type_is_named(analysed, tmp_path, call, match):
+    """build_report(res, ...) (the AnalysisResult in hand, not its directory), collect([res]), res.write(None)
+    raised pathlib's 'TypeError: expected str, bytes or os.PathLike object, not AnalysisResult' from inside
+    pathlib, naming no argument."""
+    res, out = analysed
+    with pytest.raises(ArgumentError, match=match):
+        call(res, out, tmp_path)
+    assert not (tmp_path / "r").exists()

@@ -24,8 +24,8 @@ from .._commit import source_commit
 from .._words import count
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
-from ..errors import (WORDS, AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError, cli_text,
-                      worded)
+from ..errors import (WORDS, AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError, check_path,
+                      cli_text, worded)
 from ..params import implausible_scale, parameter_files, parse_assignment
 from ..recording import (ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable,
                          WHOLE_WINDOW_SAMPLES)
@@ -233,6 +233,7 @@ class AnalysisResult:
         Path
             ``out_dir``.
         """
+        check_path(out_dir, "AnalysisResult.write", "out_dir", "a directory name")
         validate(self.summary, "summary", what="summary.json")
         out_dir = Path(out_dir)
         check_output(out_dir, force, inputs=(self.summary["source"].get("file"),))

@@ -26,6 +26,7 @@ import logging
 from pathlib import Path
 
 from .._output import atomic_dir, check_output, input_dirs
+from ..errors import check_path
 from ..recording import _jsonable, now_iso
 
 logger = logging.getLogger("drillproc")
@@ -99,6 +100,9 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
     from . import figures as figures_mod
     from . import html, provenance, results as results_mod, table2 as table2_mod
 
+    check_path(measured_dir, "build_report", "measured_dir", "a directory name")
+    check_path(simulated_dir, "build_report", "simulated_dir", "a directory name", optional=True)
+    check_path(out_dir, "build_report", "out_dir", "a directory name")
     say = progress or (lambda msg: logger.info("report: %s", msg))
     out_dir = Path(out_dir)
     from .inputs import load_results, recorded_source, synthetic_detail, synthetic_note, synthetic_tag

@@ -22,7 +22,8 @@ from .._commit import source_commit
 from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
-from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError, cli_text, worded
+from ..errors import (ArgumentError, DrillprocError, DrillprocWarning, ParameterError, check_path, cli_text,
+                      worded)
 from ..params import DrillParams, implausible_scale, load_params
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, recording_start_s
 from . import cycles as cyc
@@ -218,6 +219,7 @@ class SimulationResult:
         SimulationError
             The simulation failed (nothing is written).
         """
+        check_path(out_dir, "SimulationResult.write", "out_dir", "a directory name")
         if not self.success or self.recording is None:
             raise SimulationError(f"The simulation failed ({self.message}); nothing was written.")
         out_dir = Path(out_dir)

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .._output import atomic_dir, csv_preamble
-from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError, cli_text
+from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError, check_path, cli_text
 from ..stats import stat_mean
 
 logger = logging.getLogger("drillproc")
@@ -167,6 +167,7 @@ class SweepResult:
         per-cycle statistics and intervals, warnings), so ``drillproc collect DIR/runs/*`` tabulates
         the sweep with its intervals; its recording is not kept (``source.file`` says so).
         """
+        check_path(out_dir, "SweepResult.write", "out_dir", "a directory name")
         if not any(self.success):
             from .simulate import SimulationError
 
