@@ -124,3 +124,33 @@ def test_a_path_argument_of_the_wrong_type_is_named(analysed, tmp_path, call, ma
     with pytest.raises(ArgumentError, match=match):
         call(res, out, tmp_path)
     assert not (tmp_path / "r").exists()
+
+
+# --- the simulator's arguments ---------------------------------------------------------------------------
+@pytest.mark.parametrize("call, match", [
+    (lambda: pipeline.sim.simulate(duration=0.3, overrides=["m_p=8"]),
+     r"simulate: overrides must be a dict of parameter name -> value, e\.g\. \{'delta': 1e-4\}, not list; for "
+     r"'NAME=VALUE' texts give pipeline\.params\.parse_overrides\(texts\)\."),
+    (lambda: pipeline.sim.simulate(duration=0.3, fs="high"), r"simulate: fs must be a number \(Hz\), not str 'high'\."),
+    (lambda: pipeline.sim.simulate(duration="long"), r"simulate: duration must be a number \(s\), not str 'long'\."),
+    (lambda: pipeline.sim.simulate(duration=0.3, rtol=[1e-5]),
+     r"simulate: rtol must be a number \(relative tolerance\), not list \[1e-05\]\."),
+    (lambda: pipeline.sim.sweep({"delta": [8e-5, 1e-4]}, duration="abc"),
+     r"sweep: duration must be a number \(s\), not str 'abc'\."),
+], ids=["overrides-list", "fs-text", "duration-text", "rtol-list", "sweep-duration"])
+def test_simulator_arguments_of_the_wrong_type_are_named(call, match):
+    """simulate(overrides=["m_p=8"]) was "AttributeError: 'list' object has no attribute 'items'",
+    simulate(fs="high") "ValueError: could not convert string to float", and sweep(duration="abc") raised
+    that ValueError from inside a worker process; now each is an ArgumentError before any work."""
+    with pytest.raises(ArgumentError, match=match):
+        call()
+
+
+def test_simulate_still_takes_a_number_given_as_text():
+    """Guard: the check refuses what cannot be a number, not the text of one (as before)."""
+    from pipeline.sim.simulate import run_setting
+
+    assert run_setting("0.3", "simulate", "duration", "s") == 0.3
+    assert run_setting(np.float32(2.5), "simulate", "duration", "s") == 2.5
+    with pytest.raises(ArgumentError, match=r"not bool True"):
+        run_setting(True, "simulate", "duration", "s")

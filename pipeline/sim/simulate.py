@@ -76,6 +76,7 @@ def coerce_value(params: DrillParams, name: str, text, *, argument: str = "overr
 
 def resolve_params(params=None, overrides: dict | None = None) -> DrillParams:
     """A DrillParams from ``params`` (None, a path, or DrillParams) plus ``overrides``."""
+    check_overrides(overrides, "simulate")
     if params is None or isinstance(params, (str, Path)):
         base = load_params(params)
     elif isinstance(params, DrillParams):
@@ -252,6 +253,33 @@ MAX_OUTPUT_SAMPLES = 6.1e7
 METHOD_NAMES = {name.lower(): name for name in (*TABLEAUS, "LSODA", "BDF", "Radau")}
 
 
+def run_setting(value, where: str, argument: str, unit: str):
+    """``value`` (a number, or text of one) as a float; :class:`ArgumentError` naming ``argument`` otherwise.
+
+    ``simulate(fs="high")`` was "ValueError: could not convert string to float", and ``sweep(duration="abc")``
+    raised it from inside a worker process (session 23's API audit).
+    """
+    if not isinstance(value, bool):          # (True is no duration)
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            pass
+    raise ArgumentError(f"{where}: {argument} must be a number ({unit}), not {type(value).__name__} {value!r}.")
+
+
+def check_overrides(overrides, where: str) -> None:
+    """:class:`ArgumentError` unless ``overrides`` is None or a dict (a mapping) of parameter name -> value.
+
+    A list of ``'NAME=VALUE'`` texts was "AttributeError: 'list' object has no attribute 'items'".
+    """
+    from collections.abc import Mapping
+
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise ArgumentError(f"{where}: overrides must be a dict of parameter name -> value, e.g. {{'delta': 1e-4}}, "
+                            f"not {type(overrides).__name__}; for 'NAME=VALUE' texts give "
+                            "pipeline.params.parse_overrides(texts).")
+
+
 def check_given_once(options: dict, assigned, *, cli=False) -> None:
     """Refuse a run setting given both by its own argument and as a parameter assignment.
 
@@ -310,6 +338,10 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     -------
     SimulationResult
     """
+    for argument, value, unit in (("duration", duration, "s"), ("rtol", rtol, "relative tolerance"), ("fs", fs, "Hz")):
+        if value is not None:
+            run_setting(value, "simulate", argument, unit)
+    check_overrides(overrides, "simulate")
     check_given_once({"duration": duration, "method": method, "rtol": rtol, "fs_out": fs}, overrides or {})
     P = resolve_params(params, overrides)
     scale_notes = implausible_scale(P)        # a likely unit slip, warned of before the run

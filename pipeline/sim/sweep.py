@@ -342,9 +342,11 @@ def sweep(sets: dict, params=None, duration: float | None = None, *, workers: in
     -------
     SweepResult
     """
-    from .simulate import check_given_once, coerce_value, resolve_params
+    from .simulate import check_given_once, coerce_value, resolve_params, run_setting
 
     _check_sets(sets)
+    if duration is not None:            # (checked here: a worker process raised its ValueError mid-sweep)
+        run_setting(duration, "sweep", "duration", "s")
     check_given_once({"duration": duration}, sets)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ArgumentError(f"sweep: workers must be a whole number >= 1 (or None: up to 2), not {workers!r}.")
