@@ -305,16 +305,20 @@ class Recording:
         if name not in self._data:
             raise ChannelError(f"No channel '{name}' in the recording; channels present: "
                                f"{', '.join(self._data)}.")
-        for what, value in (("start", start), ("stop", stop)):
-            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))):
-                raise ArgumentError(f"Recording.get: {what} = {value!r} is not a sample index (int); for a time "
-                                    f"t in s give int(round(t * rec.fs)) (fs = {self.fs:g} Hz).")
+        self._check_indices("Recording.get", start, stop)
         data = self._data[name]
         if not getattr(getattr(data, "id", None), "valid", True):
             raise ClosedRecordingError(f"The recording's file{self._file_name()} was closed; channel '{name}' "
                                        "can no longer be read. Read it inside the 'with' block, or keep "
                                        "rec.to_memory() before closing.")
         return np.asarray(data[slice(start, stop)], dtype=np.float64)
+
+    def _check_indices(self, where: str, start, stop) -> None:
+        """:class:`ArgumentError` unless ``start`` and ``stop`` are None or sample indices (int)."""
+        for what, value in (("start", start), ("stop", stop)):
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))):
+                raise ArgumentError(f"{where}: {what} = {value!r} is not a sample index (int); for a time "
+                                    f"t in s give int(round(t * rec.fs)) (fs = {self.fs:g} Hz).")
 
     def _file_name(self) -> str:
         return f" '{self._filename}'" if getattr(self, "_filename", None) else ""
@@ -346,20 +350,29 @@ class Recording:
                 f"channels present: {', '.join(self._data)}. Map them at ingest with "
                 f"{w['given']('channel_map', missing[0], '<source name>')}."))
 
-    def times(self, start: int = 0, stop: int | None = None) -> np.ndarray:
-        """Sample times from the first sample.
+    def times(self, start: int | None = None, stop: int | None = None) -> np.ndarray:
+        """Sample times from the first sample, the time axis of :meth:`get`'s samples ``start:stop``.
 
         Parameters
         ----------
-        start, stop : int
-            Sample indices (``stop`` None: to the end).
+        start, stop : int, optional
+            Sample indices as in :meth:`get` (a Python slice: negative from the end, clipped to the
+            recording), not times: ``rec.times(0.5, 1.0)`` gave one sample's time without a word. For
+            times in s use ``int(round(t * rec.fs))``.
 
         Returns
         -------
-        ndarray, shape (stop - start,)
-            Times, s.
+        ndarray, shape (n,)
+            Times, s, from sample 0 (``k / fs``; an export's own clock adds
+            ``provenance["first_sample_time_s"]``).
+
+        Raises
+        ------
+        ArgumentError
+            ``start`` / ``stop`` not integers.
         """
-        stop = self.n_samples if stop is None else stop
+        self._check_indices("Recording.times", start, stop)
+        start, stop, _ = slice(start, stop).indices(self.n_samples)
         return np.arange(start, stop, dtype=np.float64) / self.fs
 
     def iter_chunks(self, names=None, chunk: int = CHUNK_SAMPLES * 8):
@@ -367,8 +380,8 @@ class Recording:
 
         Parameters
         ----------
-        names : list of str, optional
-            Channels (default: all).
+        names : list of str or str, optional
+            Channels (default: all); one name alone is that channel.
         chunk : int
             Largest block, samples.
 
@@ -379,7 +392,7 @@ class Recording:
         block : dict of str -> ndarray, shape (n,)
             The channels' samples ``start:start + n``, in their units.
         """
-        names = list(names or self._data)
+        names = [names] if isinstance(names, str) else list(names or self._data)
         for start in range(0, self.n_samples, chunk):
             stop = min(start + chunk, self.n_samples)
             yield start, {n: self.get(n, start, stop) for n in names}

@@ -154,3 +154,25 @@ def test_simulate_still_takes_a_number_given_as_text():
     assert run_setting(np.float32(2.5), "simulate", "duration", "s") == 2.5
     with pytest.raises(ArgumentError, match=r"not bool True"):
         run_setting(True, "simulate", "duration", "s")
+
+
+# --- Recording's time axis ---------------------------------------------------------------------------------
+def test_recording_times_refuses_times_in_seconds():
+    """rec.times(0.5, 1.0) (seconds, where sample indices are meant) returned one sample's time,
+    array([2.44e-06]), without a word; rec.get refused the same arguments."""
+    with pipeline.read(SAMPLE) as rec:
+        with pytest.raises(ArgumentError, match=r"Recording\.times: start = 0\.5 is not a sample index \(int\); "
+                                                r"for a time t in s give int\(round\(t \* rec\.fs\)\)"):
+            rec.times(0.5, 1.0)
+        t = rec.times(-3)
+        assert t.shape == rec.get("P2", -3).shape == (3,)       # the time axis of get's samples, also from the end
+        assert t[-1] == pytest.approx((rec.n_samples - 1) / rec.fs)
+        assert rec.times(10, 10 * rec.n_samples).size == rec.n_samples - 10
+        assert rec.times().size == rec.n_samples and rec.times()[1] == 1 / rec.fs
+
+
+def test_iter_chunks_takes_one_channel_name():
+    """rec.iter_chunks("P2") took the name for a list of names: "No channel 'P' in the recording"."""
+    with pipeline.read(SAMPLE) as rec:
+        start, block = next(rec.iter_chunks("P2", chunk=100))
+        assert start == 0 and list(block) == ["P2"] and np.array_equal(block["P2"], rec.get("P2", 0, 100))
