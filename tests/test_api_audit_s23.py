@@ -176,3 +176,32 @@ def test_iter_chunks_takes_one_channel_name():
     with pipeline.read(SAMPLE) as rec:
         start, block = next(rec.iter_chunks("P2", chunk=100))
         assert start == 0 and list(block) == ["P2"] and np.array_equal(block["P2"], rec.get("P2", 0, 100))
+
+
+# --- a report of an analysis done in memory ------------------------------------------------------------------
+def test_report_of_an_in_memory_analysis_says_how_to_get_the_pressure_overlays(tmp_path):
+    """The README's way, pipeline.read of the export (in memory) then analyse, wrote a summary whose source is
+    '<in-memory recording>'; its report left out the pressure figures saying only that "the analysed recording
+    '<in-memory recording>' is not available". It now says to give analyse the file as source_path=, and
+    with it (a guard) the figures are drawn."""
+    import json
+    import warnings
+
+    from pipeline.analysis import analyse
+    from pipeline.report import build_report
+
+    with pipeline.read(SAMPLE) as rec:
+        memory = rec.to_memory()
+    for name, source_path in (("memory", None), ("file", SAMPLE)):
+        analyse(memory, window=(0.0, 0.15), sensitivity=False, source_path=source_path).write(
+            tmp_path / name, figures=False)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            build_report(tmp_path / name, None, tmp_path / f"report_{name}", pdf=False)
+    meta = json.loads((tmp_path / "report_memory" / "report.json").read_text())
+    assert "pressures_piston" not in meta["figures"]
+    notes = [n for n in meta["warnings"]["report"] if n.startswith("Figure left out: Piston chambers")]
+    assert len(notes) == 1 and ("the analysis was of a recording in memory, with no file to read them from: give "
+                                "pipeline.analysis.analyse the file it was read from as source_path= for the "
+                                "overlays") in notes[0], notes
+    assert "pressures_piston" in json.loads((tmp_path / "report_file" / "report.json").read_text())["figures"]

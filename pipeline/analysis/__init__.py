@@ -965,7 +965,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         Drill parameters (default: :func:`pipeline.load_params`, Table 1).
     source_path : str or Path, optional
         The file ``rec`` was read from (for ``summary.source``); taken from an open
-        canonical file if omitted.
+        canonical file if omitted. A recording in memory (an export read with :func:`pipeline.read`)
+        without it is ``<in-memory recording>`` there, and a report of the analysis cannot draw its
+        measured pressures.
     sensitivity : bool
         Compute the parameter sensitivity of the mean impact velocity.
     period_limits : (float, float)
