@@ -3,6 +3,21 @@
 Ingest LMS/Simcenter SCADAS exports into one canonical recording, find the
 striking points, reconstruct the piston velocity (Ma et al. 2019, eq. 11 and
 eq. 27), and compare with a reference simulator of the percussion unit.
+
+Everything the ``drillproc`` command does is a function here (SI units inside: Pa gauge, m, s)::
+
+    rec = pipeline.read(path)                          # any supported export or .h5 -> Recording
+    pipeline.ingest.ingest(source, "run07.h5")         # an export -> canonical recording file
+    res = pipeline.analysis.analyse(rec)               # -> AnalysisResult: .summary, .cycles, .velocity
+    res.write("run07_analysis")                        # summary.json, cycles.csv, analysis.h5, figures
+    sim = pipeline.sim.simulate(duration=0.5)          # -> SimulationResult (.recording, .summary)
+    sw = pipeline.sim.sweep({"delta": [8e-5, 1e-4]})   # -> SweepResult (.rows, .figures())
+    pipeline.report.build_report("run07_analysis", None, "run07_report")
+    table = pipeline.campaign.collect(["run07_analysis", "run08_analysis"])   # -> DataFrame
+    params = pipeline.load_params(overrides={"P_in": 16e6})
+
+Errors are :class:`pipeline.errors.DrillprocError` (catch it, or its subclasses); recoverable
+problems are :class:`pipeline.errors.DrillprocWarning` warnings.
 """
 
 #: Public names and the submodule each comes from, imported on first use (PEP 562): ``import pipeline``

@@ -210,6 +210,22 @@ class Recording:
         True when the data are simulated or constructed, not measured.
     events : dict of str -> ndarray of int, optional
         Named sample indices, e.g. ``{"strikes": ...}`` (stored in /events/<name>).
+
+    Attributes
+    ----------
+    channel_names : list of str
+        The channels in order; read one with ``rec["P2"]`` or ``rec.get("P2", start, stop)``.
+    info : dict of str -> ChannelInfo
+        Each channel's unit (SI: ``Pa``, gauge, for pressures), original unit and source name.
+    fs : float
+        Sample rate, Hz.
+    n_samples : int
+        Samples per channel.
+    duration : float
+        ``n_samples / fs``, s; :meth:`times` gives the time axis.
+    start_time, header, provenance, history, synthetic, events
+        As given (see Parameters); ``provenance["first_sample_time_s"]`` is sample 0 on an export's
+        own clock, where it has a time column.
     """
 
     def __init__(self, channels: dict, fs: float, info=None, *, start_time=None, header=None,
@@ -258,6 +274,7 @@ class Recording:
     # --- access -------------------------------------------------------------------------
     @property
     def channel_names(self) -> list[str]:
+        """The channels' names in order (``["P1", "P2", "P3", "P4"]``); their units are in :attr:`info`."""
         return list(self._data)
 
     @property
@@ -425,7 +442,14 @@ class Recording:
 
     # --- metadata --------------------------------------------------------------------------
     def metadata(self) -> dict:
-        """The metadata document stored in the file (validated by recording.schema.json)."""
+        """The metadata document stored in the file (validated by recording.schema.json).
+
+        Returns
+        -------
+        dict
+            JSON-compatible: ``format``, ``sample_rate_hz``, ``n_samples``, ``start_time``, ``synthetic``,
+            ``channels``, ``header``, ``provenance``, ``history`` (README, "Recording file layout").
+        """
         return _jsonable({
             "format": FORMAT_NAME,
             "format_version": FORMAT_VERSION,
@@ -509,6 +533,11 @@ class Recording:
         """A copy with every channel loaded into memory (the file can then be closed).
 
         The copy shares no array or metadata with this recording: changing one leaves the other.
+
+        Returns
+        -------
+        Recording
+            In memory, float64 channels.
         """
         channels = {}
         for n, src in self._data.items():

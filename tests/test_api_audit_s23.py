@@ -205,3 +205,43 @@ def test_report_of_an_in_memory_analysis_says_how_to_get_the_pressure_overlays(t
                                 "pipeline.analysis.analyse the file it was read from as source_path= for the "
                                 "overlays") in notes[0], notes
     assert "pressures_piston" in json.loads((tmp_path / "report_file" / "report.json").read_text())["figures"]
+
+
+# --- docstrings: what help() shows ------------------------------------------------------------------------
+def test_help_of_the_package_names_the_entry_points():
+    """help(pipeline), where a notebook user starts, listed the submodules and said nothing of how to read,
+    analyse, simulate, report or collect."""
+    for call in ("pipeline.read(", "pipeline.ingest.ingest(", "pipeline.analysis.analyse(", "pipeline.sim.simulate(",
+                 "pipeline.sim.sweep(", "pipeline.report.build_report(", "pipeline.campaign.collect(",
+                 "pipeline.load_params(", "DrillprocError", "DrillprocWarning"):
+        assert call in pipeline.__doc__, call
+
+
+@pytest.mark.parametrize("obj, sections", [
+    ("pipeline.analysis.analyse", ["Returns\n-------\nAnalysisResult"]),
+    ("pipeline.supported_formats", ["Returns\n-------\nlist of str"]),
+    ("pipeline.sim.SweepResult", ["Attributes\n----------", "names : ", "rows : ", "success : ", "messages : ",
+                                  "traces : ", "summaries : "]),
+    ("pipeline.sim.SweepResult.write", ["Parameters\n----------\nout_dir : str or Path", "force : bool"]),
+    ("pipeline.sim.sweep", ["Raises\n------\nArgumentError"]),
+    ("pipeline.sim.simulate", ["Raises\n------\nArgumentError", "Warns\n-----\nDrillprocWarning"]),
+    ("pipeline.Recording", ["Attributes\n----------", "channel_names : ", "n_samples : ", "duration : "]),
+    ("pipeline.analysis.AnalysisResult", ["synthetic : bool", "excerpt : dict", "source_header, source_provenance"]),
+])
+def test_numpydoc_sections_a_notebook_user_looks_for(obj, sections):
+    """analyse had no Returns section, supported_formats no docstring at all, SweepResult listed none of its
+    attributes and its write() none of its parameters; Recording documented its constructor's parameters but
+    not the attributes a user reads (channel_names, n_samples, duration)."""
+    import importlib
+    import inspect
+
+    module, _, name = obj.rpartition(".")
+    try:
+        target = getattr(importlib.import_module(module), name)
+    except ModuleNotFoundError:
+        owner, _, cls = module.rpartition(".")
+        target = getattr(getattr(importlib.import_module(owner), cls), name)
+    doc = inspect.getdoc(target) or ""
+    for section in sections:
+        assert section in doc, (obj, section)
+    assert inspect.getdoc(pipeline.Recording.channel_names)

@@ -161,19 +161,30 @@ class AnalysisResult:
     Attributes
     ----------
     summary : dict
-        ``summary.json`` content (schemas/summary.schema.json, kind "analysis").
+        ``summary.json`` content (schemas/summary.schema.json, kind "analysis"): means with their
+        95 % intervals (``summary["impact_velocity_m_s"]["mean"]``), counts, cavitation, clipping,
+        ``warnings`` (as the CLI prints them), parameters and history; units in the keys.
     cycles : pandas.DataFrame
-        One row per analysed (accepted) cycle; units in the column names.
+        One row per analysed (accepted) cycle; units in the column names (``impact_energy_j``,
+        ``start_time_s``: s from the recording's first sample).
     velocity, displacement : ndarray, shape (n_samples,)
         Reconstructed ẋ_p [m/s] and x_p [m] aligned with the recording (NaN outside
-        accepted cycles).
+        accepted cycles); their time axis is ``np.arange(n_samples) / fs``, s.
     strikes : ndarray of int
-        Strike sample indices found in P2.
+        Strike sample indices found in P2 (times: ``strikes / fs``, s).
     rejected : list of dict
         Rejected cycles and detector candidates with their reasons.
     detection : StrikeDetection
+        The detector's output and its thresholds (:func:`~pipeline.analysis.strikes.detect_strikes`).
     fs : float
         Sample rate, Hz.
+    synthetic : bool
+        The recording was simulated or constructed (figures and tables say so).
+    source_header, source_provenance : dict
+        The analysed recording's header and provenance, kept for ``analysis.h5``.
+    excerpt : dict
+        The first few analysed cycles for ``velocity.png``: ``t`` (s), ``P1``, ``P2`` (Pa), ``v_p``
+        (m/s), ``strikes_s`` (s).
     """
 
     summary: dict
@@ -204,7 +215,13 @@ class AnalysisResult:
                 f"{len(s.get('warnings') or [])} warnings; source {s.get('source', {}).get('file')}>")
 
     def to_recording(self) -> Recording:
-        """The reconstructed traces as a canonical Recording (channels v_p, x_p; events strikes)."""
+        """The reconstructed traces as a canonical Recording (what ``analysis.h5`` holds).
+
+        Returns
+        -------
+        Recording
+            Channels ``v_p`` (m/s) and ``x_p`` (m) at :attr:`fs`, events ``strikes``, in memory.
+        """
         info = [ChannelInfo("v_p", "m/s", description="piston velocity reconstructed from P1, P2 (eq. 11, 27)"),
                 ChannelInfo("x_p", "m", description="piston displacement from the strike position")]
         prov = {"derived_from": self.summary["source"], "by": "drillproc analyse"}
@@ -982,6 +999,13 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
         strike; the velocity and displacement traces are NaN outside the window; ``summary.window``
         records it. A window of the whole recording (to within one sample at each end:
         :data:`pipeline.recording.WHOLE_WINDOW_SAMPLES`) is the whole recording, without ``summary.window``.
+
+    Returns
+    -------
+    AnalysisResult
+        ``summary`` (the summary.json document), ``cycles`` (one row per accepted cycle, units in the
+        column names), the traces ``velocity`` and ``displacement`` (m/s, m; one value per sample of
+        ``rec``), ``strikes`` and ``rejected``; :meth:`AnalysisResult.write` writes them to a directory.
 
     Raises
     ------

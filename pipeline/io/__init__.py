@@ -35,6 +35,14 @@ def _module(name: str):
 
 
 def supported_formats() -> list[str]:
+    """The readers' names, in the order :func:`read` probes them.
+
+    Returns
+    -------
+    list of str
+        E.g. ``["drillproc-h5", "mat", "hdf5-export", "uff", "testlab-text", "csv"]``; each is a
+        ``format=`` of :func:`read` and :func:`pipeline.ingest.ingest`.
+    """
     return list(READERS)
 
 

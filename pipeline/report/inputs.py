@@ -510,8 +510,8 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
             # pipeline.analysis.analyse of a Recording in memory (an export read with pipeline.read): no file
             # to read the pressures from, and the note did not say how to give one (session 23's API audit)
             result.pressures_note = (f"{rec_path.name} holds no P1..P4 and the analysis was of a recording in "
-                                     "memory, with no file to read them from: give pipeline.analysis.analyse the file it "
-                                     "was read from as source_path= for the overlays")
+                                     "memory, with no file to read them from: give pipeline.analysis.analyse the "
+                                     "file it was read from as source_path= for the overlays")
         else:
             result.pressures_note = (f"{rec_path.name} holds no P1..P4 and the analysed recording "
                                      f"'{source}' is not available")

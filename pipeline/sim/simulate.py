@@ -125,9 +125,11 @@ class SimulationResult:
     success : bool
         False if the integration failed (``message`` says why); nothing raised.
     message : str
+        The solver's message, or why the run failed.
     stats : dict
         Solver statistics: steps, rejections, rhs/Jacobian evaluations, wall time.
     params : DrillParams
+        The parameters simulated (with the run settings that ran).
     recording : Recording or None
         P1-P4 and the model's truth channels at ``fs_out`` (synthetic), trimmed to the
         steady cycles unless ``include_transient``.
@@ -337,6 +339,22 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     Returns
     -------
     SimulationResult
+        ``success`` False, with the reason in ``message``, for a run that failed or found no steady cycles
+        (nothing raised, as :func:`scipy.integrate.solve_ivp`).
+
+    Raises
+    ------
+    ArgumentError
+        An argument of the wrong type (``overrides`` not a dict, ``fs`` not a number, ...), or a run setting
+        given both as its argument and in ``overrides``.
+    ParameterError
+        An unknown parameter or a value refused; a ``duration`` or output size beyond what one run may hold.
+
+    Warns
+    -----
+    DrillprocWarning
+        A parameter far (30 ×) from its shipped value, a likely unit slip; steady cycles unlike a working
+        drill's (kept in ``summary["warnings"]``).
     """
     for argument, value, unit in (("duration", duration, "s"), ("rtol", rtol, "relative tolerance"), ("fs", fs, "Hz")):
         if value is not None:

@@ -143,7 +143,26 @@ def _run_one(job):
 
 @dataclass
 class SweepResult:
-    """Result of :func:`sweep`: one row per run, plus one steady cycle of traces per run."""
+    """Result of :func:`sweep`: one row per run, plus one steady cycle of traces per run.
+
+    Attributes
+    ----------
+    names : list of str
+        The varied parameters (each name of a key ``"d_1+d_2"`` apart), SI as in the parameter file.
+    rows : list of dict
+        Per run, in the order of the Cartesian product of ``sets``: the varied parameters' values and
+        :data:`METRIC_COLUMNS` (units in the names; NaN for a failed run), as ``sweep.csv`` holds them;
+        ``pandas.DataFrame(result.rows)`` is that table.
+    success : list of bool
+        Per run: the simulation succeeded.
+    messages : list of str
+        Per run: the solver's message, or why the run failed.
+    traces : list of dict or None
+        Per run: one steady cycle from a strike, ``t_ms`` (ms from the strike), ``v_p``, ``v_v`` (m/s),
+        ``x_p``, ``x_v`` (m), ``P1``, ``P2`` (Pa); None for a failed run.
+    summaries : list of dict or None
+        Per run: the summary of :func:`simulate` (summary.json), None for a failed run.
+    """
 
     names: list
     rows: list
@@ -166,6 +185,25 @@ class SweepResult:
         that of ``drillproc simulate`` (parameters, their sources, drillproc version and commit,
         per-cycle statistics and intervals, warnings), so ``drillproc collect DIR/runs/*`` tabulates
         the sweep with its intervals; its recording is not kept (``source.file`` says so).
+
+        Parameters
+        ----------
+        out_dir : str or Path
+            Directory to create; refused if it exists unless ``force``.
+        force : bool, default False
+            Replace an existing ``out_dir``.
+
+        Returns
+        -------
+        Path
+            ``out_dir``.
+
+        Raises
+        ------
+        SimulationError
+            Every run failed (nothing is written).
+        OutputExistsError, UnsafeOutputError
+            ``out_dir`` exists without ``force``, or may not be replaced.
         """
         check_path(out_dir, "SweepResult.write", "out_dir", "a directory name")
         if not any(self.success):
@@ -341,6 +379,16 @@ def sweep(sets: dict, params=None, duration: float | None = None, *, workers: in
     Returns
     -------
     SweepResult
+        A run that fails keeps its row, with NaN metrics and the reason in ``messages``; nothing raised.
+
+    Raises
+    ------
+    ArgumentError
+        ``sets``, ``params``, ``duration`` or ``workers`` of the wrong type, or ``duration`` also among ``sets``.
+    ParameterError
+        An unknown parameter, a value refused, or a run given twice (before any run starts).
+    SweepError
+        A worker process ended without its result (killed from outside).
     """
     from .simulate import check_given_once, coerce_value, resolve_params, run_setting
 
