@@ -245,3 +245,53 @@ def test_numpydoc_sections_a_notebook_user_looks_for(obj, sections):
     for section in sections:
         assert section in doc, (obj, section)
     assert inspect.getdoc(pipeline.Recording.channel_names)
+
+
+# --- the simulator's errors in the library's words --------------------------------------------------------
+def test_simulate_output_limit_names_the_arguments():
+    """simulate(duration=500, fs=1e6) said "Shorten --duration, lower fs_out": options of the command line,
+    not the arguments the notebook user gave; the CLI keeps its words."""
+    from pipeline.errors import ParameterError
+
+    with pytest.raises(ParameterError) as caught:
+        pipeline.sim.simulate(duration=500, fs=1e6)
+    assert "a run holds in memory. Shorten duration=, lower fs=, or run several shorter simulations." in \
+        str(caught.value)
+    assert caught.value.cli_message.endswith("Shorten --duration, lower fs_out, or run several shorter simulations.")
+    assert "--" not in str(caught.value)
+
+
+def test_sweep_errors_name_the_arguments(tmp_path, monkeypatch):
+    """A sweep whose every run failed said "simulate longer with --duration", and one whose worker was
+    killed "with fewer --workers"; sweep's arguments are duration= and workers=. The CLI keeps its words."""
+    import sys
+    from concurrent.futures.process import BrokenProcessPool
+
+    from pipeline.sim.simulate import SimulationError
+    from pipeline.sim.sweep import SweepError
+
+    failed = _sweep_result()
+    failed.success = [False, False]
+    failed.messages = ["no steady cycles", "no steady cycles"]
+    with pytest.raises(SimulationError) as caught:
+        failed.write(tmp_path / "sweep")
+    assert str(caught.value).endswith("Check the values, or simulate longer with duration= of sweep.")
+    assert caught.value.cli_message.endswith("Check the values, or simulate longer with --duration.")
+
+    class KilledPool:
+        _processes = {}
+
+        def __init__(self, max_workers):
+            pass
+
+        def map(self, fn, jobs):
+            raise BrokenProcessPool("killed")
+
+        def shutdown(self, wait=True, cancel_futures=False):
+            pass
+
+    monkeypatch.setattr(sys.modules["pipeline.sim.sweep"], "ProcessPoolExecutor", KilledPool)
+    with pytest.raises(SweepError) as caught:
+        pipeline.sim.sweep({"delta": [8e-5, 1e-4]}, duration=0.3, workers=2)
+    assert str(caught.value).endswith("Run the sweep again, with fewer workers= where memory is short.")
+    assert caught.value.cli_message.endswith("Run the sweep again, with fewer --workers where memory is short.")

@@ -22,8 +22,8 @@ from .._commit import source_commit
 from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
-from ..errors import (ArgumentError, DrillprocError, DrillprocWarning, ParameterError, check_path, cli_text,
-                      worded)
+from ..errors import (WORDS, ArgumentError, DrillprocError, DrillprocWarning, ParameterError, check_path,
+                      cli_text, worded)
 from ..params import DrillParams, implausible_scale, load_params
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, recording_start_s
 from . import cycles as cyc
@@ -282,6 +282,11 @@ def check_overrides(overrides, where: str) -> None:
                             "pipeline.params.parse_overrides(texts).")
 
 
+def _cli_or(w: dict, cli: str, api: str) -> str:
+    """``cli`` in the command line's words (``w`` is ``WORDS["cli"]``), else ``api``."""
+    return cli if w is WORDS["cli"] else api
+
+
 def check_given_once(options: dict, assigned, *, cli=False) -> None:
     """Refuse a run setting given both by its own argument and as a parameter assignment.
 
@@ -383,10 +388,12 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     fs = float(P.fs_out if fs is None else fs)
     n_out = duration * fs
     if not (math.isfinite(n_out) and n_out <= MAX_OUTPUT_SAMPLES):
-        raise ParameterError(f"duration {duration:g} s at fs_out {fs:g} Hz is {n_out:.3g} output samples per "
-                             f"channel, more than the {MAX_OUTPUT_SAMPLES:.3g} (~{MAX_OUTPUT_SAMPLES / 204800:.0f} s "
-                             "at 204.8 kHz) a run holds in memory. Shorten --duration, lower fs_out, or run "
-                             "several shorter simulations.")
+        # (the library's words name its arguments, duration= and fs=: session 23's API audit)
+        raise worded(ParameterError, lambda w: (
+            f"duration {duration:g} s at fs_out {fs:g} Hz is {n_out:.3g} output samples per channel, more than the "
+            f"{MAX_OUTPUT_SAMPLES:.3g} (~{MAX_OUTPUT_SAMPLES / 204800:.0f} s at 204.8 kHz) a run holds in memory. "
+            + _cli_or(w, "Shorten --duration, lower fs_out,", "Shorten duration=, lower fs=,")
+            + " or run several shorter simulations."))
     # the run settings that ran, not the parameter file's defaults, go into the summary's parameters
     ran = {k: v for k, v in (("duration", duration), ("method", method), ("rtol", rtol), ("fs_out", fs))
            if getattr(P, k) != v}

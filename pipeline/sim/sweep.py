@@ -209,9 +209,9 @@ class SweepResult:
         if not any(self.success):
             from .simulate import SimulationError
 
-            raise SimulationError(f"Every run of the sweep failed ({len(self.rows)} of {len(self.rows)}; the first: "
-                                  f"{self.messages[0]}). Nothing was written. Check the values, or simulate "
-                                  "longer with --duration.")
+            message = (f"Every run of the sweep failed ({len(self.rows)} of {len(self.rows)}; the first: "
+                       f"{self.messages[0]}). Nothing was written. Check the values, or simulate longer with ")
+            raise SimulationError(message + "duration= of sweep.", cli=message + "--duration.")
         with atomic_dir(Path(out_dir), force=force) as tmp:
             with open(tmp / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
                 fh.write(csv_preamble(True))
@@ -436,9 +436,10 @@ def sweep(sets: dict, params=None, duration: float | None = None, *, workers: in
             # a worker killed from outside (the out-of-memory killer, kill -9) was "internal error: ...
             # report it" (session 20's verification review): nothing of drillproc's own went wrong
             _stop_pool(pool)
-            raise SweepError("A sweep worker process ended without its result (killed from outside: the "
-                             "out-of-memory killer, a signal); nothing was written. Run the sweep again, with "
-                             "fewer --workers where memory is short.") from None
+            message = ("A sweep worker process ended without its result (killed from outside: the out-of-memory "
+                       "killer, a signal); nothing was written. Run the sweep again, with fewer ")
+            raise SweepError(message + "workers= where memory is short.",
+                             cli=message + "--workers where memory is short.") from None
         except BaseException:
             # Ctrl-C or SIGTERM (or a failure) in this process: the pool's exit waited for the running
             # simulations to end (14 s for two of 6 s; session 20's simulation review); end them now
