@@ -137,9 +137,9 @@ RUN_SETTINGS = ("duration", "method", "rtol", "fs_out")
 class DrillParams:
     """A complete, validated set of drill parameters (SI units).
 
-    Attribute access reads a parameter (``params.m_p``); the derived
-    quantities of eq. 12 are properties. Instances are immutable; use
-    :meth:`replace` for a modified copy.
+    Attribute access reads a parameter (``params.m_p``, or ``params["m_p"]``; ``dir(params)`` lists
+    them, and :func:`parameter_units` gives their units); the derived quantities of eq. 12 are
+    properties. Instances are immutable; use :meth:`replace` for a modified copy.
 
     Parameters
     ----------
@@ -181,6 +181,15 @@ class DrillParams:
 
     def __contains__(self, name):
         return name in self._values
+
+    def __dir__(self):
+        # the parameters too, so that a notebook completes params.<Tab> to m_p, P_in, ... (it offered the
+        # methods alone: session 23's API audit)
+        return sorted(set(super().__dir__()) | set(self._values))
+
+    def _ipython_key_completions_(self) -> list[str]:
+        """The parameter names, for IPython's completion of ``params["<Tab>``."""
+        return list(self._values)
 
     def __repr__(self):
         return f"<DrillParams {len(self._values)} values from {', '.join(self.sources)}>"

@@ -295,3 +295,15 @@ def test_sweep_errors_name_the_arguments(tmp_path, monkeypatch):
         pipeline.sim.sweep({"delta": [8e-5, 1e-4]}, duration=0.3, workers=2)
     assert str(caught.value).endswith("Run the sweep again, with fewer workers= where memory is short.")
     assert caught.value.cli_message.endswith("Run the sweep again, with fewer --workers where memory is short.")
+
+
+# --- parameters in a notebook -----------------------------------------------------------------------------
+def test_drill_parameters_complete_in_a_notebook():
+    """params.<Tab> offered as_dict, coerce, replace ... but no parameter: dir(params) left out m_p, P_in
+    and the other 85, which attribute access reads."""
+    params = pipeline.load_params()
+    names = dir(params)
+    assert {"m_p", "P_in", "delta", "replace", "as_dict", "A1"} <= set(names)
+    assert set(params.as_dict()) <= set(names)
+    assert params._ipython_key_completions_() == list(params.as_dict())
+    assert all(getattr(params, n) == params[n] for n in params.as_dict())
