@@ -201,7 +201,7 @@ def _warn_duplicates(rows) -> None:
     """A DrillprocWarning for each result found in two directories (a copy of a result directory)."""
     import warnings
 
-    from .errors import DrillprocWarning
+    from .errors import DrillprocWarning, caller_stacklevel
 
     first = {}
     for row in rows:
@@ -209,7 +209,8 @@ def _warn_duplicates(rows) -> None:
         if key in first:
             warnings.warn(f"'{first[key]['directory']}' and '{row['directory']}' hold the same result ({row['kind']} "
                           f"of {row['source_file'] or 'the same source'}, same window, figures and warnings): the table has "
-                          "it twice. Leave one of them out unless that is intended.", DrillprocWarning, stacklevel=3)
+                          "it twice. Leave one of them out unless that is intended.", DrillprocWarning,
+                          stacklevel=caller_stacklevel())
         else:
             first[key] = row
 

@@ -115,6 +115,39 @@ def cli_text(exc: BaseException) -> str:
     return exc.cli_message if isinstance(exc, _Worded) else str(exc)
 
 
+def caller_stacklevel() -> int:
+    """The ``stacklevel`` for :func:`warnings.warn` that names the first caller outside drillproc.
+
+    Call it in the ``warnings.warn`` of the function that warns: a notebook user then sees the warning at
+    the line of theirs that called drillproc (``rec = pipeline.read(path)``), as numpy's and pandas's
+    warnings are shown, not at a line deep inside the package (``pipeline/io/_common.py:1798: ...
+    for block in blocks:``), where the analysis's, the readers' and ingest's warnings pointed before
+    (session 23's API audit).
+
+    Returns
+    -------
+    int
+        1 for the function calling this, one more for each of its callers in the package.
+    """
+    import os
+    import sys
+
+    package = os.path.dirname(os.path.abspath(__file__)) + os.sep
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(package):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def reissue(caught) -> None:
+    """Issue the warnings ``caught`` (``warnings.catch_warnings(record=True)``) again, in order, each at the
+    first caller outside drillproc (:func:`caller_stacklevel`)."""
+    import warnings
+
+    for w in caught:
+        warnings.warn(w.message, w.category, stacklevel=caller_stacklevel())
+
+
 def check_path(value, where: str, argument: str, what: str = "a file name", *, optional: bool = False) -> None:
     """:class:`ArgumentError` unless ``value`` is a path (``str`` or :class:`os.PathLike`).
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from ._output import atomic_file, check_output
 from ._words import count
 from ._resources import validate
-from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError, check_path, cli_text, worded
+from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError, check_path, cli_text, reissue, worded
 from .params import parse_assignment
 from .io import READERS, _module, check_reader_options, detect_format, forced_format
 from .io import _common
@@ -291,8 +291,7 @@ def _ingest(src_path, out, **kw):
             finally:
                 issued = list(caught)
     finally:
-        for w in issued:
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+        reissue(issued)      # at the caller's line, not inside the reader
 
 
 def _ingest_recorded(src_path, out, *, caught, format, channel_map, units, fs, allow_gaps, force, require,

@@ -307,3 +307,38 @@ def test_drill_parameters_complete_in_a_notebook():
     assert set(params.as_dict()) <= set(names)
     assert params._ipython_key_completions_() == list(params.as_dict())
     assert all(getattr(params, n) == params[n] for n in params.as_dict())
+
+
+# --- warnings at the user's line --------------------------------------------------------------------------
+def test_warnings_are_shown_at_the_callers_line(tmp_path, analysed):
+    """The readers', ingest's and the analysis's warnings were re-issued at the line inside drillproc where
+    they were first raised: a notebook showed "pipeline/io/_common.py:1798: DrillprocWarning: ... / for block
+    in blocks:" instead of the user's own 'rec = pipeline.read(path)'. Each now names the caller's line."""
+    import warnings
+
+    from pipeline.analysis import analyse
+    from pipeline.errors import DrillprocWarning
+
+    csv = tmp_path / "cut.csv"
+    csv.write_text("time [s],p_front [bar],p_rear [bar]\n"
+                   + "".join(f"{i / 1000:.3f},{i % 7},{i % 5}\n" for i in range(300)) + "0.300,1\n")
+    mapping = {"P1": "p_front", "P2": "p_rear"}
+    with pipeline.read(SAMPLE) as rec:
+        memory = rec.to_memory()
+    (tmp_path / "copy").mkdir()
+    for name in ("summary.json", "cycles.csv", "analysis.h5"):
+        (tmp_path / "copy" / name).write_bytes((analysed[1] / name).read_bytes())
+    calls = {
+        "read": lambda: pipeline.read(csv, channel_map=mapping),
+        "ingest": lambda: pipeline.ingest.ingest(csv, tmp_path / "cut.h5", channel_map=mapping).close(),
+        "analyse": lambda: analyse(memory, pipeline.load_params(overrides={"P_in": 7e6}), window=(0.0, 0.15),
+                                   sensitivity=False),
+        "collect": lambda: pipeline.campaign.collect([analysed[1], tmp_path / "copy"]),
+    }
+    for what, call in calls.items():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            call()
+        ours = [w for w in caught if issubclass(w.category, DrillprocWarning)]
+        assert ours, what
+        assert {w.filename for w in ours} == {__file__}, (what, {(w.filename, w.lineno) for w in ours})

@@ -24,8 +24,8 @@ from .._commit import source_commit
 from .._words import count
 from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
-from ..errors import (WORDS, AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError, check_path,
-                      cli_text, worded)
+from ..errors import (WORDS, AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError,
+                      caller_stacklevel, check_path, cli_text, reissue, worded)
 from ..params import implausible_scale, parameter_files, parse_assignment
 from ..recording import (ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable,
                          WHOLE_WINDOW_SAMPLES)
@@ -137,7 +137,8 @@ def _warn(notices: list, message, stacklevel: int = 3) -> None:
     """Issue ``message`` as a DrillprocWarning and keep it for ``summary.warnings``.
 
     The report shows these to the reader of the results, who never sees the console of
-    ``drillproc analyse``. ``stacklevel`` counts from the caller of this function. ``message`` is the text, or
+    ``drillproc analyse``. The warning names the first caller outside drillproc
+    (:func:`pipeline.errors.caller_stacklevel`; ``stacklevel`` is no longer used). ``message`` is the text, or
     ``build(words)`` (:func:`pipeline.errors.worded`) for one that says what to pass: the warning is then in the
     library's words (``window=``, ``params=``), the CLI prints it in its own (``--start``, ``--set``), and
     ``summary.warnings`` keeps the CLI's, so that a summary.json reads the same whichever interface wrote it
@@ -145,7 +146,7 @@ def _warn(notices: list, message, stacklevel: int = 3) -> None:
     """
     warning = worded(DrillprocWarning, message) if callable(message) else DrillprocWarning(message)
     notices.append(cli_text(warning))
-    warnings.warn(warning, stacklevel=stacklevel)
+    warnings.warn(warning, stacklevel=caller_stacklevel())
 
 
 def _cli_or(w: dict, cli: str, api: str) -> str:
@@ -1042,8 +1043,7 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
             res = _analyse_window(rec, params, window, **kw)
         else:
             res = _analyse_recording(rec, params, **kw)
-    for w in caught:
-        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+    reissue(caught)          # at the caller's line, not inside the analysis
     _check_unread_settings(res, (options or {}).get("set"))
     for note in implausible_scale(params, ANALYSIS_PARAMETERS):     # a likely unit slip in --set or --params
         _warn(res.summary["warnings"], f"{res.summary['source']['file']}: {note}", stacklevel=3)

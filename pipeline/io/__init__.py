@@ -12,7 +12,7 @@ import warnings
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
-from ..errors import WORDS, ArgumentError, DataError, DrillprocWarning, FormatError, cli_text, worded
+from ..errors import WORDS, ArgumentError, DataError, DrillprocWarning, FormatError, cli_text, reissue, worded
 
 #: format name -> module (relative to this package). Order is the probing order:
 #: the most specific content signatures first.
@@ -372,5 +372,4 @@ def _read_export(path, name: str, options: dict):
             rec.provenance["warnings"] = list(rec.provenance.get("warnings") or []) + kept
         return rec
     finally:
-        for w in issued:
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+        reissue(issued)      # at the caller's line, not inside the reader

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._resources import validate
-from ..errors import DrillprocWarning, FormatError, cli_text
+from ..errors import DrillprocWarning, FormatError, caller_stacklevel, cli_text
 from ..recording import file_sha256
 
 logger = logging.getLogger("drillproc")
@@ -474,7 +474,7 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
     elif expected_kind == "analysis":
         warnings.warn(f"{option}: '{cycles_path}' is missing: the report leaves out the measured 95 %-of-cycles "
                       f"ranges and the distribution figure. Re-run {writer} to restore it.",
-                      DrillprocWarning, stacklevel=2)
+                      DrillprocWarning, stacklevel=caller_stacklevel())
 
     if all(p in recording for p in ANALYSED):
         result.pressures = recording

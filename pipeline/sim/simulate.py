@@ -22,8 +22,8 @@ from .._commit import source_commit
 from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
-from ..errors import (WORDS, ArgumentError, DrillprocError, DrillprocWarning, ParameterError, check_path,
-                      cli_text, worded)
+from ..errors import (WORDS, ArgumentError, DrillprocError, DrillprocWarning, ParameterError, caller_stacklevel,
+                      check_path, cli_text, worded)
 from ..params import DrillParams, implausible_scale, load_params
 from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, recording_start_s
 from . import cycles as cyc
@@ -369,7 +369,7 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     P = resolve_params(params, overrides)
     scale_notes = implausible_scale(P)        # a likely unit slip, warned of before the run
     for note in scale_notes:
-        warnings.warn(note, DrillprocWarning, stacklevel=2)
+        warnings.warn(note, DrillprocWarning, stacklevel=caller_stacklevel())
     duration = float(P.duration if duration is None else duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ParameterError(f"Invalid duration {duration!r} s: it must be a positive number of seconds.")
@@ -439,7 +439,7 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
                               n_strikes=int(np.asarray(result.recording.events["strikes"]).size))
     notes = regime_warnings(P, table, k, res)
     for note in notes:
-        warnings.warn(note, DrillprocWarning, stacklevel=2)
+        warnings.warn(note, DrillprocWarning, stacklevel=caller_stacklevel())
     # always a list, as in an analysis's summary: a clean run has [] (was no key at all)
     result.summary["warnings"] = scale_notes + notes
     return result
