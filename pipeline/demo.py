@@ -31,7 +31,7 @@ from pathlib import Path
 
 from ._words import count
 from ._output import OUTPUT_MARKS, TEMP_NAME_CHARS, check_output, check_replaceable, remove_path
-from .errors import DrillprocError, FormatError, worded
+from .errors import DrillprocError, FormatError, check_path, worded
 
 logger = logging.getLogger("drillproc")
 
@@ -172,6 +172,8 @@ def run_demo(out_dir=DEFAULT_OUTPUT, *, force: bool = False, sample=None, durati
     Path
         The report's ``report.html``.
     """
+    check_path(out_dir, "run_demo", "out_dir", "a directory name")
+    check_path(sample, "run_demo", "sample", optional=True)
     say = progress or (lambda msg: logger.info("demo: %s", msg))
     sample = find_sample(sample)
     out_dir = Path(out_dir)

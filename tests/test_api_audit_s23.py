@@ -342,3 +342,15 @@ def test_warnings_are_shown_at_the_callers_line(tmp_path, analysed):
         ours = [w for w in caught if issubclass(w.category, DrillprocWarning)]
         assert ours, what
         assert {w.filename for w in ours} == {__file__}, (what, {(w.filename, w.lineno) for w in ours})
+
+
+def test_run_demo_names_a_path_argument_of_the_wrong_type(tmp_path):
+    """pipeline.demo.run_demo(None) raised pathlib's TypeError, as the other writers did (see above)."""
+    from pipeline.demo import run_demo
+
+    with pytest.raises(ArgumentError, match=r"run_demo: out_dir must be a directory name \(str or Path\), not None\."):
+        run_demo(None)
+    with pytest.raises(ArgumentError, match=r"run_demo: sample must be a file name \(str or Path or None\), not "
+                                            r"Recording\. Give the file it was read from"):
+        run_demo(tmp_path / "demo", sample=pipeline.Recording({"P2": np.zeros(10)}, 1000.0))
+    assert not (tmp_path / "demo").exists()
