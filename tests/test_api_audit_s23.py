@@ -354,3 +354,25 @@ def test_run_demo_names_a_path_argument_of_the_wrong_type(tmp_path):
                                             r"Recording\. Give the file it was read from"):
         run_demo(tmp_path / "demo", sample=pipeline.Recording({"P2": np.zeros(10)}, 1000.0))
     assert not (tmp_path / "demo").exists()
+
+
+class _PathLike:
+    """A path that is not a pathlib.Path (as py.path.local or a project's own path class is)."""
+
+    def __init__(self, path):
+        self.path = str(path)
+
+    def __fspath__(self):
+        return self.path
+
+
+def test_any_os_pathlike_is_a_parameter_file():
+    """load_params took any os.PathLike, but simulate and sweep (resolve_params) only str and pathlib.Path:
+    params=<py.path.local> was refused as "params must be None, a TOML file name or a DrillParams"."""
+    from pipeline.params import DEFAULT_PARAMS
+    from pipeline.sim.simulate import resolve_params
+
+    assert resolve_params(_PathLike(DEFAULT_PARAMS)).as_dict() == pipeline.load_params(DEFAULT_PARAMS).as_dict()
+    with pytest.raises(ArgumentError, match=r"analyse: rec must be a pipeline\.Recording, not _PathLike\. Read the "
+                                            r"file first: rec = pipeline\.read\(path\)\."):
+        pipeline.analysis.analyse(_PathLike(SAMPLE))

@@ -13,6 +13,7 @@ import dataclasses
 import json
 import logging
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -1063,7 +1064,7 @@ def _check_arguments(rec, params, window) -> None:
     from ..params import DrillParams
 
     if not isinstance(rec, Recording):
-        hint = (" Read the file first: rec = pipeline.read(path)." if isinstance(rec, (str, Path))
+        hint = (" Read the file first: rec = pipeline.read(path)." if isinstance(rec, (str, os.PathLike))
                 else " Wrap arrays in pipeline.Recording({'P1': p1, 'P2': p2}, fs) (gauge Pa, Hz).")
         raise ArgumentError(f"analyse: rec must be a pipeline.Recording, not {type(rec).__name__}.{hint}")
     if params is not None and not isinstance(params, DrillParams):

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,7 +78,7 @@ def coerce_value(params: DrillParams, name: str, text, *, argument: str = "overr
 def resolve_params(params=None, overrides: dict | None = None) -> DrillParams:
     """A DrillParams from ``params`` (None, a path, or DrillParams) plus ``overrides``."""
     check_overrides(overrides, "simulate")
-    if params is None or isinstance(params, (str, Path)):
+    if params is None or isinstance(params, (str, os.PathLike)):     # (any path, as load_params takes)
         base = load_params(params)
     elif isinstance(params, DrillParams):
         base = params
