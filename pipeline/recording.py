@@ -285,6 +285,10 @@ class Recording:
     def __contains__(self, name) -> bool:
         return name in self._data
 
+    def _ipython_key_completions_(self) -> list[str]:
+        """The channel names, for IPython's completion of ``rec["<Tab>``."""
+        return list(self._data)
+
     def __getitem__(self, name) -> np.ndarray:
         """The whole channel ``name`` as a float64 array (see :meth:`get`)."""
         return self.get(name)

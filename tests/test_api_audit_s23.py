@@ -309,6 +309,12 @@ def test_drill_parameters_complete_in_a_notebook():
     assert all(getattr(params, n) == params[n] for n in params.as_dict())
 
 
+def test_channel_names_complete_in_a_notebook():
+    """rec["<Tab> completed nothing: IPython asks _ipython_key_completions_ for a mapping's keys."""
+    with pipeline.read(SAMPLE) as rec:
+        assert rec._ipython_key_completions_() == rec.channel_names == ["P1", "P2", "P3", "P4"]
+
+
 # --- warnings at the user's line --------------------------------------------------------------------------
 def test_warnings_are_shown_at_the_callers_line(tmp_path, analysed):
     """The readers', ingest's and the analysis's warnings were re-issued at the line inside drillproc where
