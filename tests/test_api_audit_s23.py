@@ -382,3 +382,16 @@ def test_any_os_pathlike_is_a_parameter_file():
     with pytest.raises(ArgumentError, match=r"analyse: rec must be a pipeline\.Recording, not _PathLike\. Read the "
                                             r"file first: rec = pipeline\.read\(path\)\."):
         pipeline.analysis.analyse(_PathLike(SAMPLE))
+
+
+def test_cycles_frame_of_a_failed_simulation_says_it_failed():
+    """simulate(duration=0.05) fails (too short for steady cycles, success False, as solve_ivp); its
+    cycles_frame() then raised "AttributeError: 'NoneType' object has no attribute 'header'"."""
+    from pipeline.sim.simulate import SimulationError
+
+    sim = pipeline.sim.simulate(duration=0.05)
+    assert not sim.success and sim.cycles
+    with pytest.raises(SimulationError, match=r"^The simulation failed \(No steady state within 0\.05 s: .*\); it has "
+                                              r"no steady cycles to tabulate; \.cycles holds the per-cycle arrays of "
+                                              r"the whole run\.$"):
+        sim.cycles_frame()

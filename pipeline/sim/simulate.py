@@ -174,9 +174,24 @@ class SimulationResult:
         counts from the run's first cycle, like ``summary.rejected``: the start-up cycles are
         0 … ``steady_index`` − 1 there, so the first steady cycle is ``steady_index`` here (as
         ``drillproc analyse`` numbers a cycle by its opening strike in both).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per steady cycle; units in the column names.
+
+        Raises
+        ------
+        SimulationError
+            The simulation failed (:attr:`success` False): it has no steady cycles; :attr:`cycles` keeps
+            the cycles of the whole run, if any.
         """
         import pandas as pd
 
+        if not self.success or self.recording is None:
+            # (was "AttributeError: 'NoneType' object has no attribute 'header'": session 23's API audit)
+            raise SimulationError(f"The simulation failed ({self.message}); it has no steady cycles to tabulate"
+                                  + ("; .cycles holds the per-cycle arrays of the whole run." if self.cycles else "."))
         k = self.steady_index
         offset = recording_start_s(self.recording.header)
         n = np.asarray(self.cycles["period_s"]).size
