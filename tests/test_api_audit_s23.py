@@ -395,3 +395,20 @@ def test_cycles_frame_of_a_failed_simulation_says_it_failed():
                                               r"no steady cycles to tabulate; \.cycles holds the per-cycle arrays of "
                                               r"the whole run\.$"):
         sim.cycles_frame()
+
+
+# --- reprs ------------------------------------------------------------------------------------------------
+def test_result_reprs_count_one_in_the_singular(analysed):
+    """repr(res) of an analysis with one warning said '1 warnings'; a one-channel simulation '1 channels',
+    a sweep of one value '1 runs'."""
+    from pipeline.sim import SimulationResult, SweepResult
+
+    res = analysed[0]
+    one = type(res)(**{**res.__dict__, "summary": {**res.summary, "warnings": ["w"]}})
+    assert "; 1 warning; source " in repr(one) and f"{res.summary['n_cycles']} cycles (" in repr(one)
+    rec = pipeline.Recording({"P2": np.zeros(2048)}, 204800.0, synthetic=True)
+    sim = SimulationResult(success=True, message="", stats={"integrator": "rodas4", "n_steps": 12},
+                           params=pipeline.load_params(), recording=rec, summary={"n_cycles": 7}, steady_index=2)
+    assert "7 steady cycles; recording 0.01 s at 204800 Hz, 1 channel; " in repr(sim)
+    assert repr(SweepResult(names=["delta"], rows=[{}], success=[True], messages=[""])) == \
+        "<SweepResult SYNTHETIC: 1 run of delta (1 ok, 0 failed)>"

@@ -254,7 +254,7 @@ def test_simulation_and_sweep_result_reprs_are_short_and_say_synthetic():
                           params=pipeline.load_params(), recording=rec,
                           summary={"n_cycles": 7, "impact_velocity_m_s": {"mean": 10.5}}, steady_index=2)
     assert repr(ok) == ("<SimulationResult SYNTHETIC, success: 7 steady cycles; impact velocity 10.5 m/s; "
-                        "recording 0.01 s at 204800 Hz, 1 channels; rodas4, 12 steps>")
+                        "recording 0.01 s at 204800 Hz, 1 channel; rodas4, 12 steps>")
     sw = SweepResult(names=["delta"], rows=[{}, {}], success=[True, False], messages=["", "x"])
     assert repr(sw) == "<SweepResult SYNTHETIC: 2 runs of delta (1 ok, 1 failed)>"
 

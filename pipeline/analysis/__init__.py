@@ -212,9 +212,10 @@ class AnalysisResult:
                            f", {f:.4g} Hz" if isinstance(f, (int, float)) else ""])
         window = s.get("window")
         part = f" in {window['start_s']:.6g}-{window['stop_s']:.6g} s" if window else ""
-        return (f"<AnalysisResult{' SYNTHETIC' if self.synthetic else ''}: {s.get('n_cycles')} cycles "
-                f"({s.get('n_cycles_rejected')} rejected) from {s.get('n_strikes')} strikes{part}{figures}; "
-                f"{len(s.get('warnings') or [])} warnings; source {s.get('source', {}).get('file')}>")
+        # (counted in the singular for one: '1 warnings' before, session 23's API audit)
+        return (f"<AnalysisResult{' SYNTHETIC' if self.synthetic else ''}: {count(s.get('n_cycles'), 'cycle')} "
+                f"({s.get('n_cycles_rejected')} rejected) from {count(s.get('n_strikes'), 'strike')}{part}{figures}; "
+                f"{count(len(s.get('warnings') or []), 'warning')}; source {s.get('source', {}).get('file')}>")
 
     def to_recording(self) -> Recording:
         """The reconstructed traces as a canonical Recording (what ``analysis.h5`` holds).

@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import __version__
 from .._commit import source_commit
+from .._words import count
 from ..params import parameter_files
 from .._output import atomic_dir, write_csv_table
 from .._resources import validate
@@ -162,8 +163,8 @@ class SimulationResult:
         n = summary.get("n_cycles", max(0, np.asarray(self.cycles.get("period_s", [])).size - max(self.steady_index, 0)))
         v = summary.get("impact_velocity_m_s") or {}
         figures = f"; impact velocity {v['mean']:.4g} m/s" if v.get("mean") is not None else ""
-        return (f"<SimulationResult SYNTHETIC, success: {n} steady cycles{figures}; recording "
-                f"{rec.duration:.4g} s at {rec.fs:g} Hz, {len(rec.channel_names)} channels; "
+        return (f"<SimulationResult SYNTHETIC, success: {count(n, 'steady cycle')}{figures}; recording "
+                f"{rec.duration:.4g} s at {rec.fs:g} Hz, {count(len(rec.channel_names), 'channel')}; "
                 f"{self.stats.get('integrator', '')}, {self.stats.get('n_steps', '?')} steps>")
 
     def cycles_frame(self):

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .._output import atomic_dir, csv_preamble
+from .._words import count
 from ..errors import ArgumentError, DrillprocError, DrillprocWarning, ParameterError, check_path, cli_text
 from ..stats import stat_mean
 
@@ -173,7 +174,8 @@ class SweepResult:
 
     def __repr__(self) -> str:
         ok = sum(bool(x) for x in self.success)
-        return (f"<SweepResult SYNTHETIC: {len(self.rows)} runs of {', '.join(self.names) or 'the base parameters'}"
+        varied = ", ".join(self.names) or "the base parameters"
+        return (f"<SweepResult SYNTHETIC: {count(len(self.rows), 'run')} of {varied}"
                 f" ({ok} ok, {len(self.rows) - ok} failed)>")
 
     def write(self, out_dir, force: bool = False) -> Path:
