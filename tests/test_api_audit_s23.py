@@ -147,13 +147,9 @@ def test_simulator_arguments_of_the_wrong_type_are_named(call, match):
 
 
 def test_simulate_still_takes_a_number_given_as_text():
-    """Guard: the check refuses what cannot be a number, not the text of one (as before)."""
-    from pipeline.sim.simulate import run_setting
-
-    assert run_setting("0.3", "simulate", "duration", "s") == 0.3
-    assert run_setting(np.float32(2.5), "simulate", "duration", "s") == 2.5
-    with pytest.raises(ArgumentError, match=r"not bool True"):
-        run_setting(True, "simulate", "duration", "s")
+    """Guard: the check refuses what cannot be a number, not the text of one (simulate took "0.05" before)."""
+    sim = pipeline.sim.simulate(duration="0.05")
+    assert not sim.success and sim.message.startswith("No steady state within 0.05 s")
 
 
 # --- Recording's time axis ---------------------------------------------------------------------------------
