@@ -80,11 +80,11 @@ WORDS = {
     "api": {"force": "force=True", "overrides": "overrides", "sets": "sets", "with_output": "as the output path",
             "another_output": "another output path", "with_demo_output": "as out_dir",
             "given": _api_given, "option": lambda argument: argument, "setting": _api_setting,
-            "window": _api_window},
+            "window": _api_window, "duration": "duration="},
     "cli": {"force": "--force", "overrides": "--set", "sets": "--set", "with_output": "with -o",
             "another_output": "another -o", "with_demo_output": "with --output",
             "given": _cli_given, "option": READER_OPTIONS.__getitem__, "setting": _cli_setting,
-            "window": _cli_window},
+            "window": _cli_window, "duration": "--duration"},
 }
 
 

@@ -32,7 +32,8 @@ def command(params_file, assignments, duration, method, rtol, keep_transient, ou
     params = resolve_params(params_file, overrides)
     res = simulate(params, duration, method=method, rtol=rtol, include_transient=keep_transient)
     if not res.success:
-        raise SimulationError(f"Simulation failed: {res.message} Nothing was written.")
+        raise SimulationError(f"Simulation failed: {res.message} Nothing was written.",
+                              cli=f"Simulation failed: {res.cli_message} Nothing was written.")
     res.write(out_dir, force=force)
     s = res.summary
     click.echo(f"simulated (synthetic) {s['n_cycles']} steady cycles after {s['transient_discarded_s']:.3f} s "

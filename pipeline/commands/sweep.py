@@ -31,14 +31,14 @@ def command(params_file, assignments, duration, workers, out_dir, force):
     check_given_once({"duration": duration}, sets, cli="sweep")
     res = sweep(sets, params_file, duration, workers=workers)
     res.write(out_dir, force=force)
-    for i, (row, label, ok, msg) in enumerate(zip(res.rows, res.labels(), res.success, res.messages)):
+    for i, (row, label, ok) in enumerate(zip(res.rows, res.labels(), res.success)):
         if ok:
             click.echo(f"{label}: v {row['impact_velocity_m_s']:.3f} m/s, f {row['impact_frequency_hz']:.2f} Hz, "
                        f"valve {row['valve_impact_velocity_m_s']:.3f} m/s, reversal {row['valve_reversal_time_ms']:.2f} ms")
             for note in res.warnings(i):
                 click.echo(f"drillproc: warning: {label}: {note}", err=True)
         else:
-            click.echo(f"{label}: FAILED: {msg}")
+            click.echo(f"{label}: FAILED: {res.cli_message(i)}")
     click.echo(f"wrote {out_dir}/sweep.csv (synthetic, simulated)")
     n_failed = res.success.count(False)
     if n_failed:          # the results are written, but a script must not take them as complete

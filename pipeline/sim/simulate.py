@@ -127,7 +127,7 @@ class SimulationResult:
     success : bool
         False if the integration failed (``message`` says why); nothing raised.
     message : str
-        The solver's message, or why the run failed.
+        The solver's message, or why the run failed, in the library's words (``duration=``).
     stats : dict
         Solver statistics: steps, rejections, rhs/Jacobian evaluations, wall time.
     params : DrillParams
@@ -143,6 +143,9 @@ class SimulationResult:
         First steady cycle, -1 if none.
     integration : IntegrationResult
         Raw solver output on the full grid.
+    cli : str or None
+        :attr:`message` in the command line's words (``--duration``) where they differ, else None; what
+        ``drillproc simulate`` prints and a sweep's ``sweep.csv`` keeps (:attr:`cli_message`).
     """
 
     success: bool
@@ -154,6 +157,20 @@ class SimulationResult:
     cycles: dict = field(default_factory=dict)
     steady_index: int = -1
     integration: object = None
+    cli: str | None = field(default=None, repr=False)
+
+    @property
+    def cli_message(self) -> str:
+        """:attr:`message` as the command line words it: :attr:`cli` where given, else :attr:`message`.
+
+        A failed run's advice named ``--duration`` to a library caller of :func:`simulate` too (session 23's
+        API audit); the library's message names ``duration=``, and the CLI prints this.
+        """
+        return self.message if self.cli is None else self.cli
+
+    def _failed(self, text: str) -> SimulationError:
+        """A :class:`SimulationError` of this failed run: ``text`` with ``{}`` for its message, in both words."""
+        return SimulationError(text.format(self.message), cli=text.format(self.cli_message))
 
     def __repr__(self) -> str:
         if not self.success:
@@ -191,8 +208,9 @@ class SimulationResult:
 
         if not self.success or self.recording is None:
             # (was "AttributeError: 'NoneType' object has no attribute 'header'": session 23's API audit)
-            raise SimulationError(f"The simulation failed ({self.message}); it has no steady cycles to tabulate"
-                                  + ("; .cycles holds the per-cycle arrays of the whole run." if self.cycles else "."))
+            text = "The simulation failed ({}); it has no steady cycles to tabulate" + (
+                "; .cycles holds the per-cycle arrays of the whole run." if self.cycles else ".")
+            raise self._failed(text)
         k = self.steady_index
         offset = recording_start_s(self.recording.header)
         n = np.asarray(self.cycles["period_s"]).size
@@ -241,7 +259,7 @@ class SimulationResult:
         """
         check_path(out_dir, "SimulationResult.write", "out_dir", "a directory name")
         if not self.success or self.recording is None:
-            raise SimulationError(f"The simulation failed ({self.message}); nothing was written.")
+            raise self._failed("The simulation failed ({}); nothing was written.")
         out_dir = Path(out_dir)
         with atomic_dir(out_dir, force=force) as tmp:
             self.recording.write(tmp / "simulation.h5")
@@ -433,8 +451,9 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     result = SimulationResult(success=res.success, message=res.message, stats=stats, params=P, integration=res)
     if res.success and res.t.size < 2:
         result.success = False
-        result.message = (f"{duration:g} s is shorter than one output sample at fs_out {fs:g} Hz; "
-                          "simulate at least 0.3 s (several percussion cycles) with --duration.")
+        result.message, result.cli = (
+            f"{duration:g} s is shorter than one output sample at fs_out {fs:g} Hz; simulate at least 0.3 s "
+            f"(several percussion cycles) with {w['duration']}." for w in (WORDS["api"], WORDS["cli"]))
     if not res.success or res.t.size < 2:
         return result
     table = cyc.cycle_table(res.t, res.y, res.events, P, P.p_cav)
@@ -443,7 +462,9 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     result.steady_index = k
     if k < 0:
         result.success = False
-        result.message = no_steady_message(res, P, table, duration)
+        result.message, cli = (no_steady_message(res, P, table, duration, words=w)
+                               for w in (WORDS["api"], WORDS["cli"]))
+        result.cli = None if cli == result.message else cli        # (a message without advice: one wording)
         return result
     dither = dither_message(P, table, k, res, duration)
     if dither is not None:
@@ -563,7 +584,7 @@ STALL_S = 0.1
 SHORT_RUN_S = 0.15
 
 
-def no_steady_message(res, P, table, duration: float) -> str:
+def no_steady_message(res, P, table, duration: float, *, words: dict = WORDS["api"]) -> str:
     """One line saying why a run has no steady cycles: no strike, too few, or still settling.
 
     Parameters
@@ -575,6 +596,8 @@ def no_steady_message(res, P, table, duration: float) -> str:
         :func:`pipeline.sim.cycles.cycle_table` of the run.
     duration : float
         Simulated time, s.
+    words : dict, default ``WORDS["api"]``
+        The words of the advice (:data:`pipeline.errors.WORDS`): ``duration=``, or ``--duration`` for the CLI.
     """
     kinds = res.events["kind"]
     n_strikes = int(np.count_nonzero(kinds == m.EV_STRIKE))
@@ -616,10 +639,10 @@ def no_steady_message(res, P, table, duration: float) -> str:
     if n < 3:
         return (f"No steady state within {duration:g} s: the piston struck only {n_strikes} time"
                 f"{'s' if n_strikes != 1 else ''} ({n} cycle{'s' if n != 1 else ''}{figures}), fewer than the 3 "
-                "steady cycles a summary needs. Simulate longer (--duration) if the cycles are slow, or "
+                f"steady cycles a summary needs. Simulate longer ({words['duration']}) if the cycles are slow, or "
                 f"check the parameters{short}.")
     return (f"No steady state within {duration:g} s ({n} cycles{figures}): period and impact velocity "
-            f"did not settle within {P.steady_tolerance:g}. Simulate longer (--duration) or check the "
+            f"did not settle within {P.steady_tolerance:g}. Simulate longer ({words['duration']}) or check the "
             "parameters.")
 
 

@@ -139,7 +139,7 @@ def _run_one(job):
                      **{n: rec.get(n)[sl] for n in ("v_p", "v_v", "P1", "P2", "x_p", "x_v")}}
     else:
         row.update({c: float("nan") for c in METRIC_COLUMNS})
-    return index, row, res.success, res.message, trace, (res.summary if res.success else None)
+    return index, row, res.success, res.message, trace, (res.summary if res.success else None), res.cli_message
 
 
 @dataclass
@@ -157,12 +157,16 @@ class SweepResult:
     success : list of bool
         Per run: the simulation succeeded.
     messages : list of str
-        Per run: the solver's message, or why the run failed.
+        Per run: the solver's message, or why the run failed, in the library's words (``duration=``).
     traces : list of dict or None
         Per run: one steady cycle from a strike, ``t_ms`` (ms from the strike), ``v_p``, ``v_v`` (m/s),
         ``x_p``, ``x_v`` (m), ``P1``, ``P2`` (Pa); None for a failed run.
     summaries : list of dict or None
         Per run: the summary of :func:`simulate` (summary.json), None for a failed run.
+    cli_messages : list of str
+        Per run: its message in the command line's words (``--duration``;
+        :attr:`~pipeline.sim.simulate.SimulationResult.cli_message`), what ``drillproc sweep`` prints and
+        ``sweep.csv`` keeps (:meth:`cli_message`); empty: as :attr:`messages`.
     """
 
     names: list
@@ -171,6 +175,17 @@ class SweepResult:
     messages: list
     traces: list = field(default_factory=list)
     summaries: list = field(default_factory=list)
+    cli_messages: list = field(default_factory=list)
+
+    def cli_message(self, i: int) -> str:
+        """The message of run ``i`` as the command line words it (:attr:`cli_messages`, else :attr:`messages`).
+
+        A failed run's reason said "Simulate longer (--duration)" in :attr:`messages` too (session 23's API
+        audit); ``sweep.csv`` keeps this form, whichever interface wrote it.
+        """
+        if i < len(self.cli_messages) and self.cli_messages[i] is not None:
+            return self.cli_messages[i]
+        return self.messages[i]
 
     def __repr__(self) -> str:
         ok = sum(bool(x) for x in self.success)
@@ -212,8 +227,9 @@ class SweepResult:
             from .simulate import SimulationError
 
             message = (f"Every run of the sweep failed ({len(self.rows)} of {len(self.rows)}; the first: "
-                       f"{self.messages[0]}). Nothing was written. Check the values, or simulate longer with ")
-            raise SimulationError(message + "duration= of sweep.", cli=message + "--duration.")
+                       "{}). Nothing was written. Check the values, or simulate longer with ")
+            raise SimulationError(message.format(self.messages[0]) + "duration= of sweep.",
+                                  cli=message.format(self.cli_message(0)) + "--duration.")
         with atomic_dir(Path(out_dir), force=force) as tmp:
             with open(tmp / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
                 fh.write(csv_preamble(True))
@@ -225,9 +241,10 @@ class SweepResult:
                          + "\n")
                 w = csv.writer(fh)
                 w.writerow(list(self.names) + list(METRIC_COLUMNS) + ["run_status"])
-                for i, (row, ok, msg) in enumerate(zip(self.rows, self.success, self.messages)):
+                for i, (row, ok) in enumerate(zip(self.rows, self.success)):
+                    # the CLI's words (--duration), whichever interface wrote the file
                     w.writerow([row[n] for n in self.names] + [_fmt(row[c]) for c in METRIC_COLUMNS]
-                               + [self.status(i) if ok else f"failed: {msg}"])
+                               + [self.status(i) if ok else f"failed: {self.cli_message(i)}"])
             self._write_runs(tmp)
             self.plot(tmp)
         return Path(out_dir)
@@ -450,4 +467,4 @@ def sweep(sets: dict, params=None, duration: float | None = None, *, workers: in
         pool.shutdown()
     return SweepResult(names=names, rows=[r[1] for r in results], success=[r[2] for r in results],
                        messages=[r[3] for r in results], traces=[r[4] for r in results],
-                       summaries=[r[5] for r in results])
+                       summaries=[r[5] for r in results], cli_messages=[r[6] for r in results])
