@@ -401,7 +401,9 @@ def test_the_report_keeps_the_cli_form_of_a_recordings_error(tmp_path):
     h5 = _with_rate(tmp_path / "an" / "analysis.h5", 1e9)
     with pytest.raises(DrillprocError) as caught:
         load_results(tmp_path / "an", "analysis")
-    in_both_words(caught.value, [DAMAGED_RATE], kept="--measured")     # (the report's own words: left as they are)
+    # the report's own words too: measured_dir, the argument of build_report (--measured was left until session 23's
+    # later commits: tests/test_library_wording_report.py)
+    in_both_words(caught.value, [DAMAGED_RATE, ("--measured: ", "measured_dir: ")])
     assert caught.value.cli_message.startswith(f"--measured: {h5}: sample_rate_hz = 1e+09")
     line = run("report", "--measured", tmp_path / "an", "-o", tmp_path / "rep").output.strip()
     assert line == f"drillproc: error: {caught.value.cli_message}"

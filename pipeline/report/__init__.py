@@ -26,7 +26,7 @@ import logging
 from pathlib import Path
 
 from .._output import atomic_dir, check_output, input_dirs
-from ..errors import check_path
+from ..errors import WORDS, check_path
 from ..recording import _jsonable, now_iso
 
 logger = logging.getLogger("drillproc")
@@ -46,7 +46,8 @@ def _refuse_inside_an_input(out_dir: Path, measured_dir, simulated_dir) -> None:
     have deleted the report with it (session 22's audit).
     """
     from .._output import _inside
-    from ..errors import UnsafeOutputError
+    from ..errors import UnsafeOutputError, worded
+    from .inputs import _article
 
     target = out_dir.resolve()
     if target.is_file():        # an input file itself, or another file: check_output names it
@@ -57,10 +58,15 @@ def _refuse_inside_an_input(out_dir: Path, measured_dir, simulated_dir) -> None:
         src = Path(d).resolve()
         if _inside(target, src) and target != src:
             command = "analyse" if kind == "analysis" else "simulate"
-            raise UnsafeOutputError(f"Refusing to write the report to '{out_dir}': it lies inside the {kind} directory "
-                                    f"'{d}' it reads, which re-running drillproc {command} -o {d} --force replaces "
-                                    f"(the report would be lost with it). Give a directory outside it, e.g. -o "
-                                    f"{src.parent / (src.name + '_report')}.")
+            other = src.parent / (src.name + "_report")
+            # (the library's words name build_report's out_dir and force=: session 23's API audit)
+            replaced = {"cli": (f"re-running drillproc {command} -o {d} --force replaces", f"-o {other}"),
+                        "api": (f"writing {_article(kind)} {kind} there again with force=True replaces",
+                                f"out_dir={str(other)!r}")}
+            raise worded(UnsafeOutputError, lambda w: (
+                f"Refusing to write the report to '{out_dir}': it lies inside the {kind} directory '{d}' it reads, "
+                f"which {replaced['cli' if w is WORDS['cli'] else 'api'][0]} (the report would be lost with it). "
+                f"Give a directory outside it, e.g. {replaced['cli' if w is WORDS['cli'] else 'api'][1]}."))
 
 
 def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf: bool = True,

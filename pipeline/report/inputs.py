@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._resources import validate
-from ..errors import DrillprocWarning, FormatError, caller_stacklevel, cli_text
+from ..errors import WORDS, DrillprocWarning, FormatError, caller_stacklevel, cli_text, worded
 from ..recording import file_sha256
 
 logger = logging.getLogger("drillproc")
@@ -29,6 +29,28 @@ KINDS = {
     "analysis": ("analysis.h5", "drillproc analyse RECORDING -o DIR", "--measured"),
     "simulation": ("simulation.h5", "drillproc simulate -o DIR", "--simulated"),
 }
+
+#: kind -> (what writes the directory, argument of :func:`pipeline.report.build_report`): :data:`KINDS` in the
+#: library's words. The report's errors said ``--measured`` and "drillproc analyse RECORDING -o DIR" to a caller
+#: of build_report too (session 23's API audit); the CLI's form travels with each (``cli``).
+LIBRARY_KINDS = {
+    "analysis": ("pipeline.analysis.analyse(rec).write(DIR)", "measured_dir"),
+    "simulation": ("pipeline.sim.simulate().write(DIR)", "simulated_dir"),
+}
+
+
+def kind_words(w: dict, kind: str | None) -> tuple[str, str | None]:
+    """``(writer, option)`` of a result directory of ``kind`` in the words ``w`` (:data:`pipeline.errors.WORDS`).
+
+    ``("drillproc analyse RECORDING -o DIR", "--measured")`` for the command line,
+    ``("pipeline.analysis.analyse(rec).write(DIR)", "measured_dir")`` for the library; ``kind`` None: either
+    writer, and no option.
+    """
+    cli = w is WORDS["cli"]
+    if kind is None:
+        return ("drillproc analyse or drillproc simulate" if cli
+                else " or ".join(writer for writer, _ in LIBRARY_KINDS.values())), None
+    return KINDS[kind][1:] if cli else LIBRARY_KINDS[kind]
 
 
 @dataclass
@@ -247,7 +269,7 @@ def _article(word: str) -> str:
 CYCLES_MEAN_RTOL = 1e-6
 
 
-def check_cycles_match(cycles, summary: dict, path: Path, writer: str) -> None:
+def check_cycles_match(cycles, summary: dict, path: Path, writer: str, *, cli_writer: str | None = None) -> None:
     """Refuse a ``cycles.csv`` that is not the table of the run ``summary.json`` summarises.
 
     The report's 95 %-of-cycles ranges and the distribution figure come from this table,
@@ -266,12 +288,15 @@ def check_cycles_match(cycles, summary: dict, path: Path, writer: str) -> None:
     path : Path
         The table's file, named in the message.
     writer : str
-        The command that writes the directory (``"drillproc analyse RECORDING -o DIR"``).
+        What writes the directory (``"pipeline.analysis.analyse(rec).write(DIR)"``).
+    cli_writer : str, optional
+        The command that writes it, for the error's CLI form (``"drillproc analyse RECORDING -o DIR"``;
+        default ``writer``).
 
     Raises
     ------
     FormatError
-        One line naming ``path`` and saying to re-run ``writer``.
+        One line naming ``path`` and saying to re-run ``writer`` (``cli_writer`` in its CLI form).
     """
     import math
 
@@ -283,18 +308,20 @@ def check_cycles_match(cycles, summary: dict, path: Path, writer: str) -> None:
     velocity = pd.to_numeric(cycles["impact_velocity_m_s"], errors="coerce").to_numpy(dtype=float)
     accepted = velocity[accepted_mask(cycles)]
     expected = summary.get("n_cycles")
-    redo = f"Re-run {writer} to write the two together."
+    def redo(what):
+        return FormatError(what + f" Re-run {writer} to write the two together.",
+                           cli=what + f" Re-run {cli_writer or writer} to write the two together.")
+
     if isinstance(expected, int) and accepted.size != expected:
-        raise FormatError(f"'{path}' holds {accepted.size} accepted cycle{'s' if accepted.size != 1 else ''} "
-                          f"but its summary.json counts {expected}: the table is truncated or from another "
-                          f"run. {redo}")
+        raise redo(f"'{path}' holds {accepted.size} accepted cycle{'s' if accepted.size != 1 else ''} "
+                   f"but its summary.json counts {expected}: the table is truncated or from another run.")
     mean = (summary.get("impact_velocity_m_s") or {}).get("mean")
     if accepted.size and isinstance(mean, (int, float)) and math.isfinite(mean):
         table_mean = float(np.mean(accepted))
         if not (math.isfinite(table_mean) and math.isclose(table_mean, mean, rel_tol=CYCLES_MEAN_RTOL)):
-            raise FormatError(f"'{path}': the mean impact velocity of its {accepted.size} accepted cycles is "
-                              f"{table_mean:.6g} m/s but its summary.json says {mean:.6g} m/s: the table was "
-                              f"edited, damaged or is from another run. {redo}")
+            raise redo(f"'{path}': the mean impact velocity of its {accepted.size} accepted cycles is "
+                       f"{table_mean:.6g} m/s but its summary.json says {mean:.6g} m/s: the table was "
+                       "edited, damaged or is from another run.")
 
 
 def load_summary(path: Path, expected_kind: str | None, *, alone: bool = False) -> dict:
@@ -324,29 +351,31 @@ def load_summary(path: Path, expected_kind: str | None, *, alone: bool = False) 
     OSError
         The file cannot be opened.
     """
-    writer = KINDS[expected_kind][1] if expected_kind else "drillproc analyse or drillproc simulate"
+    def refuse(build, cls=FormatError):          # build(writer, option, words): the message in both words
+        return worded(cls, lambda w: build(*kind_words(w, expected_kind), w))
+
     try:
         with open(path, encoding="utf-8") as fh:
             summary = json.load(fh)
     except json.JSONDecodeError as exc:
-        raise FormatError(f"'{path}' is not valid JSON (line {exc.lineno}, column {exc.colno}: "
-                          f"{exc.msg}). Re-run {writer}.") from None
+        raise refuse(lambda writer, option, w: f"'{path}' is not valid JSON (line {exc.lineno}, column {exc.colno}: "
+                                               f"{exc.msg}). Re-run {writer}.") from None
     except UnicodeDecodeError:
-        raise FormatError(f"'{path}' is not a UTF-8 JSON file. Re-run {writer}.") from None
+        raise refuse(lambda writer, option, w: f"'{path}' is not a UTF-8 JSON file. Re-run {writer}.") from None
     validate(summary, "summary", what=str(path))
     kind = summary["kind"]
     if expected_kind is None:
         return summary
-    option = KINDS[expected_kind][2]
     if kind != expected_kind and alone:
-        raise FormatError(f"'{path}' is {_article(kind)} {kind} summary (written by {KINDS[kind][1]}), but {option} needs "
-                          f"the {expected_kind} summary that {writer} writes. Give {option} the directory of "
-                          f"an analysis; to compare it with this {kind}, pass this directory as {KINDS[kind][2]}.")
+        raise refuse(lambda writer, option, w: (
+            f"'{path}' is {_article(kind)} {kind} summary (written by {kind_words(w, kind)[0]}), but {option} needs "
+            f"the {expected_kind} summary that {writer} writes. Give {option} the directory of "
+            f"an analysis; to compare it with this {kind}, pass this directory as {kind_words(w, kind)[1]}."))
     if kind != expected_kind:
-        other = KINDS[kind][2]
-        raise FormatError(f"'{path}' is {_article(kind)} {kind} summary but {option} needs {_article(expected_kind)} "
-                          f"{expected_kind} summary; pass this directory as {other} instead "
-                          "(were --measured and --simulated swapped?).")
+        raise refuse(lambda writer, option, w: (
+            f"'{path}' is {_article(kind)} {kind} summary but {option} needs {_article(expected_kind)} "
+            f"{expected_kind} summary; pass this directory as {kind_words(w, kind)[1]} instead (were "
+            f"{kind_words(w, 'analysis')[1]} and {kind_words(w, 'simulation')[1]} swapped?)."))
     return summary
 
 
@@ -426,44 +455,53 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
 
     from ..io import read
 
-    rec_name, writer, option = KINDS[expected_kind]
+    rec_name = KINDS[expected_kind][0]
+    writer, option = LIBRARY_KINDS[expected_kind]
+
+    def refuse(build, cls=FormatError):          # build(writer, option, words): the message in both words
+        return worded(cls, lambda w: build(*kind_words(w, expected_kind), w))
+
     directory = Path(directory)
     if not directory.exists():
-        raise FormatError(f"{option} directory '{directory}' does not exist. Create it with {writer}.")
+        raise refuse(lambda writer, option, w: f"{option} directory '{directory}' does not exist. Create it with "
+                                               f"{writer}.")
     if not directory.is_dir():
-        raise FormatError(f"{option} '{directory}' is a file, not a directory; give the directory "
-                          f"written by {writer}.")
+        raise refuse(lambda writer, option, w: f"{option} '{directory}' is a file, not a directory; give the "
+                                               f"directory written by {writer}.")
     summary_path = directory / "summary.json"
     if not summary_path.is_file():
         what = other_output(directory)
         if what is not None:
-            raise FormatError(f"{option} '{directory}' {what}; give {option} the directory written by {writer}"
-                              + (" (for a sweep's setting: drillproc simulate --set NAME=VALUE -o DIR)."
-                                 if expected_kind == "simulation" and "sweep" in what else "."))
-        raise FormatError(f"{option} directory '{directory}' has no summary.json; it was not written "
-                          f"by {writer} (or the run failed). Re-run it.")
+            setting = {"api": "pipeline.sim.simulate(overrides={NAME: VALUE}).write(DIR)",
+                       "cli": "drillproc simulate --set NAME=VALUE -o DIR"}
+            raise refuse(lambda writer, option, w: (
+                f"{option} '{directory}' {what}; give {option} the directory written by {writer}"
+                + (f" (for a sweep's setting: {setting['cli' if w is WORDS['cli'] else 'api']})."
+                   if expected_kind == "simulation" and "sweep" in what else ".")))
+        raise refuse(lambda writer, option, w: f"{option} directory '{directory}' has no summary.json; it was not "
+                                               f"written by {writer} (or the run failed). Re-run it.")
     summary = load_summary(summary_path, expected_kind, alone=alone)
     files = [_file_record(summary_path)]
 
     rec_path = directory / rec_name
     if not rec_path.is_file():
-        raise FormatError(f"{option} directory '{directory}' has no {rec_name}; re-run {writer}.")
+        raise refuse(lambda writer, option, w: f"{option} directory '{directory}' has no {rec_name}; re-run {writer}.")
     # the per-cycle table is checked before the recording is opened: a refused table left it open
     cycles, cycles_path = None, directory / "cycles.csv"
     if cycles_path.is_file():
         try:
             cycles = pd.read_csv(cycles_path, comment="#")
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-            raise FormatError(f"'{cycles_path}' is not a readable CSV table ({exc}). "
-                              f"Re-run {writer}.") from None
+            raise refuse(lambda writer, option, w: f"'{cycles_path}' is not a readable CSV table ({exc}). "
+                                                   f"Re-run {writer}.") from None
         if "impact_velocity_m_s" not in cycles.columns:
-            raise FormatError(f"'{cycles_path}' has no impact_velocity_m_s column: it is not the per-cycle table "
-                              f"{writer} writes. Re-run {writer}.")
-        check_cycles_match(cycles, summary, cycles_path, writer)
+            raise refuse(lambda writer, option, w: f"'{cycles_path}' has no impact_velocity_m_s column: it is not "
+                                                   f"the per-cycle table {writer} writes. Re-run {writer}.")
+        check_cycles_match(cycles, summary, cycles_path, writer, cli_writer=KINDS[expected_kind][1])
     try:
         recording = read(rec_path)
     except FormatError as exc:
-        raise FormatError(f"{option}: {exc}", cli=f"{option}: {cli_text(exc)}") from None     # (its CLI form kept)
+        raise FormatError(f"{option}: {exc}", cli=f"{KINDS[expected_kind][2]}: {cli_text(exc)}") from None
     files.append(_file_record(rec_path))
 
     result = ResultSet(directory=directory, kind=expected_kind, summary=summary, recording=recording,
@@ -472,9 +510,10 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
         result.cycles = cycles
         files.append(_file_record(cycles_path))
     elif expected_kind == "analysis":
-        warnings.warn(f"{option}: '{cycles_path}' is missing: the report leaves out the measured 95 %-of-cycles "
-                      f"ranges and the distribution figure. Re-run {writer} to restore it.",
-                      DrillprocWarning, stacklevel=caller_stacklevel())
+        warnings.warn(refuse(lambda writer, option, w: (
+            f"{option}: '{cycles_path}' is missing: the report leaves out the measured 95 %-of-cycles ranges and "
+            f"the distribution figure. Re-run {writer} to restore it."), DrillprocWarning),
+            stacklevel=caller_stacklevel())
 
     if all(p in recording for p in ANALYSED):
         result.pressures = recording
