@@ -191,9 +191,17 @@ def test_report_of_an_in_memory_analysis_says_how_to_get_the_pressure_overlays(t
     for name, source_path in (("memory", None), ("file", SAMPLE)):
         analyse(memory, window=(0.0, 0.15), sensitivity=False, source_path=source_path).write(
             tmp_path / name, figures=False)
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
             build_report(tmp_path / name, None, tmp_path / f"report_{name}", pdf=False)
+        # the one warning, of the analysis in memory, is a DrillprocWarning saying what to give (it was a bare
+        # logger.warning: session 23's later commits); the report of the file warns of nothing
+        said = [str(w.message) for w in caught]
+        assert said == ([] if source_path else [
+            "measured_dir: analysis.h5 holds no P1..P4 and the analysis was of a recording in memory, with no file "
+            "to read them from: give pipeline.analysis.analyse the file it was read from as source_path= for the "
+            "overlays: the report leaves out the pressure overlays."]), said
+        assert all(issubclass(w.category, pipeline.errors.DrillprocWarning) for w in caught)
     meta = json.loads((tmp_path / "report_memory" / "report.json").read_text())
     assert "pressures_piston" not in meta["figures"]
     notes = [n for n in meta["warnings"]["report"] if n.startswith("Figure left out: Piston chambers")]

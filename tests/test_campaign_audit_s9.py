@@ -210,6 +210,7 @@ def test_a_one_cycle_analysis_is_counted_in_the_singular(tmp_path):
                       window=(cr.strikes[1] / fs - 0.6 * period, cr.strikes[1] / fs + 1.5 * period))
     assert res.summary["n_cycles"] == 1
     res.write(tmp_path / "one", figures=False)
-    out = build_report(tmp_path / "one", None, tmp_path / "rep", pdf=False)
+    with pytest.warns(DrillprocWarning, match="a recording in memory.*: the report leaves out the pressure overlays"):
+        out = build_report(tmp_path / "one", None, tmp_path / "rep", pdf=False)
     html = (out / "report.html").read_text(encoding="utf-8")
     assert "(1 cycle analysed, 0 rejected)" in html and "1 cycles" not in html

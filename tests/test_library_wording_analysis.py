@@ -423,10 +423,16 @@ def test_the_report_notes_an_unreadable_source_in_the_cli_words(tmp_path):
     summary = json.loads(summary_path.read_text())
     summary["source"]["sha256"] = file_sha256(rec)          # the same file, damaged: no "has changed" note
     summary_path.write_text(json.dumps(summary))
-    note = load_results(tmp_path / "an", "analysis").pressures_note
+    with pytest.warns(DrillprocWarning, match="the report leaves out the pressure overlays") as caught:
+        note = load_results(tmp_path / "an", "analysis").pressures_note
     assert note == f"source recording '{rec}' could not be read: " + (
         f"{rec}: sample_rate_hz = 1e+09 in the metadata is outside 1-1e+08 Hz; the file is damaged. "
         f"{DAMAGED_RATE[0]}")
+    # the warning (a bare log line before session 23's later commits) words the note for its reader
+    said = [w.message for w in caught if "pressure overlays" in str(w.message)]
+    assert len(said) == 1
+    assert said[0].cli_message == f"--measured: {note.rstrip('.')}: the report leaves out the pressure overlays."
+    in_both_words(said[0], [("--measured: ", "measured_dir: "), (DAMAGED_RATE[0][:-1], DAMAGED_RATE[1][:-1])])
 
 
 def test_an_unknown_format_names_format(tmp_path):

@@ -68,13 +68,16 @@ def inputs(tmp_path_factory):
     (root / "afile").write_text("x\n")
     (root / "sw" / "runs").mkdir(parents=True)
     (root / "sw" / "sweep.csv").write_text("x\n")
-    for name in ("an_noh5", "an_trunc", "an_badjson", "an_nocycles"):
+    for name in ("an_noh5", "an_trunc", "an_badjson", "an_nocycles", "an_gone"):
         shutil.copytree(root / "an", root / name)
     (root / "an_noh5" / "analysis.h5").unlink()
     lines = (root / "an" / "cycles.csv").read_text().splitlines(keepends=True)
     (root / "an_trunc" / "cycles.csv").write_text("".join(lines[:-2]))
     (root / "an_badjson" / "summary.json").write_text("{\n")
     (root / "an_nocycles" / "cycles.csv").unlink()
+    summary = json.loads((root / "an_gone" / "summary.json").read_text())
+    summary["source"]["file"] = str(root / "gone.h5")          # the analysed recording, not there
+    (root / "an_gone" / "summary.json").write_text(json.dumps(summary))
     return root
 
 
@@ -139,3 +142,25 @@ def test_collect_of_a_damaged_summary_names_the_librarys_writers(inputs):
                                       "pipeline.sim.simulate().write(DIR).")
     assert caught.value.cli_message.endswith("Re-run drillproc analyse or drillproc simulate.")
     assert json.loads((inputs / "an" / "summary.json").read_text())["kind"] == "analysis"
+
+
+def test_pressure_overlays_left_out_is_a_drillproc_warning(inputs, tmp_path):
+    """Without the analysed recording the report leaves out the measured pressures: a logger.warning printed that
+    bare, through logging's last-resort handler ("report: analysis.h5 holds no P1..P4 ...; the pressure overlays
+    are left out"), not as the CLI's other warnings ("drillproc: warning: ..."), and a library caller could not
+    catch or filter it as a DrillprocWarning."""
+    with pytest.warns(DrillprocWarning, match="the report leaves out the pressure overlays") as caught:
+        build_report(inputs / "an_gone", None, tmp_path / "rep", pdf=False)
+    said = [w.message for w in caught if "pressure overlays" in str(w.message)]
+    assert len(said) == 1
+    assert said[0].cli_message == (f"--measured: analysis.h5 holds no P1..P4 and the analysed recording "
+                                   f"'{inputs / 'gone.h5'}' is not available: the report leaves out the pressure "
+                                   "overlays.")
+    in_both_words(said[0], ["measured"])
+    with warnings.catch_warnings():           # shown, as outside pytest (not raised)
+        warnings.simplefilter("always", DrillprocWarning)
+        result = run("report", "--measured", inputs / "an_gone", "-o", tmp_path / "cli", "--no-pdf")
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert f"drillproc: warning: {said[0].cli_message}" in lines
+    assert not any(line.startswith("report: analysis.h5") for line in lines), lines

@@ -396,11 +396,14 @@ def test_pressures_come_from_analysis_h5_or_the_analysed_source(tmp_path):
     # a source that changed since the analysis is not used
     rec = make_recording(truth=False, noise=3e5, seed=9)
     rec.write(source, force=True)
-    build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r1", pdf=False)
+    with pytest.warns(DrillprocWarning, match="has changed since the analysis"):
+        build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r1", pdf=False)
     assert "has changed since the analysis" in (tmp_path / "r1" / "report.html").read_text()
     # without the source the overlays still show the simulation, with a note
     Path(json.loads((tmp_path / "m" / "summary.json").read_text())["source"]["file"]).unlink()
-    build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r2", pdf=False)
+    with pytest.warns(DrillprocWarning, match=r"the report leaves out the pressure overlays\.$") as caught:      # (was a bare log line)
+        build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r2", pdf=False)
+    assert str(caught[0].message).startswith("measured_dir: analysis.h5 holds no P1..P4 and the analysed recording")
     text = (tmp_path / "r2" / "report.html").read_text()
     assert "Measured pressures not shown" in text
     assert len(_images(text)) == 6

@@ -275,7 +275,10 @@ def test_warnings_provenance_cavitation_and_clipping(tmp_path):
 def test_pressure_overlays_left_out_without_the_source_recording(tmp_path):
     make_measured(tmp_path / "m")
     Path(json.loads((tmp_path / "m" / "summary.json").read_text())["source"]["file"]).unlink()
-    build_report(tmp_path / "m", None, tmp_path / "r", pdf=False)
+    from pipeline.errors import DrillprocWarning
+
+    with pytest.warns(DrillprocWarning, match="is not available: the report leaves out the pressure overlays"):
+        build_report(tmp_path / "m", None, tmp_path / "r", pdf=False)
     meta = json.loads((tmp_path / "r" / "report.json").read_text())
     assert "pressures_piston" not in meta["figures"] and "velocity" in meta["figures"]
     notes = meta["warnings"]["report"]

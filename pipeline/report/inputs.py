@@ -9,7 +9,6 @@ directory or file and what to do.
 from __future__ import annotations
 
 import json
-import logging
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,8 +16,6 @@ from pathlib import Path
 from .._resources import validate
 from ..errors import WORDS, DrillprocWarning, FormatError, caller_stacklevel, cli_text, worded
 from ..recording import file_sha256
-
-logger = logging.getLogger("drillproc")
 
 #: the chambers a recording must hold for the report to draw its pressures: those the analysis needs
 #: (P3 and P4, the valve chambers, only feed the cavitation summary; their overlay is left out, saying so)
@@ -515,6 +512,7 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
             f"the distribution figure. Re-run {writer} to restore it."), DrillprocWarning),
             stacklevel=caller_stacklevel())
 
+    library_note = None            # the note in the library's words, where it differs (a reader's error)
     if all(p in recording for p in ANALYSED):
         result.pressures = recording
         result.pressures_note = f"pressures from {rec_path.name}"
@@ -532,6 +530,7 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
                 # a note kept in the report's files: the CLI's wording, as provenance.warnings and
                 # summary.warnings keep it, whichever interface built the report
                 result.pressures_note = f"source recording '{source}' could not be read: {cli_text(exc)}"
+                library_note = f"source recording '{source}' could not be read: {exc}"
             else:
                 result.files.append(source_record)
                 if pressures.fs != recording.fs or pressures.n_samples != recording.n_samples:
@@ -555,5 +554,11 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
             result.pressures_note = (f"{rec_path.name} holds no P1..P4 and the analysed recording "
                                      f"'{source}' is not available")
         if result.pressures is None:
-            logger.warning("report: %s; the pressure overlays are left out", result.pressures_note)
+            # a DrillprocWarning like the others here (it was a logger.warning, which logging's last-resort handler
+            # printed bare, as "report: ...", without "drillproc: warning:": session 23's API audit)
+            def build(writer, option, w):
+                note = result.pressures_note if w is WORDS["cli"] or library_note is None else library_note
+                return f"{option}: {note.rstrip('.')}: the report leaves out the pressure overlays."
+
+            warnings.warn(refuse(build, DrillprocWarning), stacklevel=caller_stacklevel())
     return result
