@@ -78,6 +78,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
+from .._words import count
 from ..errors import DrillprocWarning
 from .metrics import CAVITATION_PA, two_level_split
 
@@ -377,6 +378,25 @@ class StrikeDetection:
     def __post_init__(self):
         if self.criterion is None:
             self.criterion = np.full(self.strikes.size, P2_ONSET, dtype=object)
+
+    def __repr__(self) -> str:
+        # counts and key figures, not the arrays in full (2.6 k characters for the sample's first 0.15 s: session
+        # 23's API audit)
+        strikes = np.asarray(self.strikes)
+        if not strikes.size:
+            return f"<StrikeDetection: no strike{'; ' + self.observed if self.observed else ''}>"
+        names = {P2_ONSET: "the P2 onset", P1_KINK: "the P1 expansion kink"}
+        kinds, counts = np.unique(np.asarray(self.criterion, dtype=str), return_counts=True)
+        timed = ", ".join(f"{n} by {names.get(k, k)}" for k, n in zip(kinds, counts))
+        period = f", period {self.period_s * 1e3:.4g} ms" if self.period_s else ""
+        n_rejected = sum(int(r.get("count", 1)) if isinstance(r, dict) else 1 for r in self.rejected)
+        untaken = int(np.size(self.untaken_spikes))
+        extra = "".join([f", {count(untaken, 'spike')} left untaken" if untaken else "",
+                         f", {count(self.n_outliers_replaced, 'outlier')} replaced"
+                         if self.n_outliers_replaced else ""])
+        return (f"<StrikeDetection: {count(strikes.size, 'strike')} at samples {strikes.min()}-{strikes.max()} "
+                f"({timed}){period}, noise {self.noise_pa / 1e6:.3g} MPa RMS; "
+                f"{count(n_rejected, 'candidate')} rejected{extra}>")
 
 
 #: Lowest sample rate at which the strike rules were audited and found to hold, Hz; ``analyse`` warns

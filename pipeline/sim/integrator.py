@@ -155,6 +155,25 @@ class IntegrationResult:
     message: str
     stats: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        # counts and key figures, not the arrays in full (5.1 k characters for a 0.3-s run: session 23's API audit)
+        from .._words import count
+        from .model import EVENT_NAMES
+
+        t, y = np.asarray(self.t), np.asarray(self.y)
+        span = f" over {t[0]:.6g}-{t[-1]:.6g} s" if t.size else ""
+        kinds = np.asarray(self.events.get("kind", []) if isinstance(self.events, dict) else [], dtype=int)
+        by_kind = ", ".join(f"{int(np.count_nonzero(kinds == k))} {name}" for k, name in enumerate(EVENT_NAMES)
+                            if np.any(kinds == k))
+        events = count(kinds.size, "event") + (f" ({by_kind})" if by_kind else "")
+        stats = self.stats or {}
+        steps = (f", {stats['n_steps']} steps ({stats.get('n_rejected', '?')} rejected)" if "n_steps" in stats
+                 else "")
+        outcome = "success" if self.success else f"failed ({str(self.message).rstrip('.')})"
+        return (f"<IntegrationResult {outcome}: {count(t.size, 'sample')} of {y.shape[1] if y.ndim == 2 else '?'} "
+                f"states{span}, {events}; "
+                f"{stats.get('integrator', 'integrator ?')}{steps}>")
+
 
 # --- small dense linear algebra (numba) -------------------------------------------------------
 @njit(cache=True)
