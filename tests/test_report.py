@@ -401,7 +401,8 @@ def test_pressures_come_from_analysis_h5_or_the_analysed_source(tmp_path):
     assert "has changed since the analysis" in (tmp_path / "r1" / "report.html").read_text()
     # without the source the overlays still show the simulation, with a note
     Path(json.loads((tmp_path / "m" / "summary.json").read_text())["source"]["file"]).unlink()
-    with pytest.warns(DrillprocWarning, match=r"the report leaves out the pressure overlays\.$") as caught:      # (was a bare log line)
+    # (a bare log line before session 23)
+    with pytest.warns(DrillprocWarning, match=r"the report leaves out the pressure overlays\.$") as caught:
         build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r2", pdf=False)
     assert str(caught[0].message).startswith("measured_dir: analysis.h5 holds no P1..P4 and the analysed recording")
     text = (tmp_path / "r2" / "report.html").read_text()

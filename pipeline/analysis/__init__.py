@@ -726,8 +726,8 @@ def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, 
                        f"high state, {near} "
                        f"the accumulator precharge P_h0 = {precharge_pa / 1e6:.3g} MPa of the parameter file: "
                        "the accumulator holds little or no oil and the rebound spike in P2 is weak; with noise some "
-                       "strikes may be timed ~0.8 ms late (on the simulator at 7-8 MPa with 0.2-0.4 MPa of noise: impact "
-                       "velocity up to -3 %). Check the strikes against P1 and P2 (figures, cycles.csv), or set P_h0 "
+                       "strikes may be timed ~0.8 ms late (on the simulator at 7-8 MPa with 0.2-0.4 MPa of noise: "
+                       "impact velocity up to -3 %). Check the strikes against P1 and P2 (figures, cycles.csv), or set P_h0 "
                        f"to the drill's precharge ({w['setting'](('P_h0', '<Pa>'))}).", stacklevel=4)
     return levels
 
