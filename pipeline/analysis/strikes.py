@@ -273,6 +273,15 @@ REBOUND_RETRY_NOISE_SIGMA = 3.0
 #: suppressed it; a crest 938 samples before that strike was taken instead: one spurious strike, one
 #: 4.6 ms early, impact velocity −5.1 %, no warning. (A rebound on supply keeps its knee test, step 7.)
 CUT_WINDOW_MIN_STRIKES = 2
+# CUT_WINDOW_REBOUND_NOTE: where the recording's strikes with the whole window are rebounds on supply
+# (REBOUND_BASE_FRACTION; at least CUT_WINDOW_MIN_STRIKES of them, more than the other strikes), there are
+# too few other strikes to compare the base with, and a spike in the last 0.2·T0 that failed the rebound
+# knee test is not taken: a rebound there keeps its knee test, which needs only two slope windows of P2
+# after the peak. What-if seed 32, point 78 (spool at 0.46 of its stroke at the strikes, all 15 strikes
+# rebound knees): a crest of the supply's ringing 2.4 ms before the next strike and 1.2-2.5 ms before the
+# recording's end, P2 after it falling as the spool vented the rear chamber, was taken for a 16th strike,
+# the last cycle 2.3 ms short: impact velocity −0.62 % noise-free (warned: the cycle off the steady
+# level), −0.30 % with 0.2 MPa of noise (the crest 1.2 ms before the end, no warning).
 
 #: How high P2's lowest level over the 0.06·T0 before a spike must lie for the spike to be tried as a
 #: rebound on supply: this fraction of the way from P2's 5th percentile (the floor or the return level)
@@ -840,10 +849,12 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     # A spike within 0.2·T0 of the recording's end had its "P2 low after it" judged on the part of the
     # window the recording holds (CUT_WINDOW_MIN_STRIKES); one not rising from a base as low as the
     # recording's other strikes' (within the prominence threshold) is not taken
+    # (CUT_WINDOW_REBOUND_NOTE: where those strikes are rebounds on supply, one that is not is not taken)
     cut = (cand + wr + 1 > y.size) & ~np.isin(cand, list(rebound))
-    n_cut = 0
+    n_cut = n_cut_knee = 0
     if cut.any() and (~cut).any():
         whole, _ = one_per_period(cand[~cut])
+        n_rebound = int(np.count_nonzero(np.isin(whole, list(rebound))))
         whole = whole[~np.isin(whole, list(rebound))]
         if whole.size >= CUT_WINDOW_MIN_STRIKES:
             base_max = float(np.max(left_min[whole])) + prom_thr
@@ -851,6 +862,9 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
             drop = cut & (left_min[cand] > base_max)
             n_cut = int(np.count_nonzero(drop))
             cand = cand[~drop]
+        elif n_rebound >= CUT_WINDOW_MIN_STRIKES and n_rebound > whole.size:
+            n_cut_knee = int(np.count_nonzero(cut))
+            cand = cand[~cut]
     taken, n_close = one_per_period(cand) if cand.size else (np.zeros(0, dtype=np.int64), 0)
     # The spikes that such a rebound left out (within half a period after it, as strong
     # as a strike's): its braking hump, or a second strike (a double-striking drill, what-if seed 3 point
@@ -900,6 +914,10 @@ def detect_strikes(p2, fs: float, *, channel: str = "P2", p1=None, overwrite: bo
     if n_cut:
         rejected.append({"reason": "spike within 0.2 periods of the end of the recording (P2 after it cut off) "
                                    "rising from a base higher than the other strikes' spikes", "count": n_cut})
+    if n_cut_knee:
+        rejected.append({"reason": "spike within 0.2 periods of the end of the recording (P2 after it cut off) "
+                                   "without the rebound knee of the other strikes (rear chamber on supply)",
+                         "count": n_cut_knee})
     if n_weak:
         rejected.append({"reason": "spike weaker than 25 % of the median strike spike", "count": n_weak})
     if taken.size == 0:
