@@ -166,8 +166,8 @@ def test_sweep_workers(workers):
 @pytest.mark.parametrize("kwargs, match", [
     (dict(rec="rec.h5"), r"rec must be a pipeline\.Recording, not str\. Read the file first"),
     (dict(rec=np.zeros(10)), r"rec must be a pipeline\.Recording, not ndarray\. Wrap arrays"),
-    (dict(params="drill.toml"), r"params must be a DrillParams, not str: use pipeline\.load_params\(path\)"),
-    (dict(params={"m_p": 7.9}), r"params must be a DrillParams, not dict"),
+    (dict(params={"m_p": 7.9}), r"params must be a DrillParams or a TOML file name, not dict: use "
+                                r"pipeline\.load_params\(path\)"),
     (dict(window=0.2), r"window must be a pair \(start_s, stop_s\) in s"),
     (dict(window=(0.1, 0.2, 0.3)), r"window must be a pair"),
     (dict(window=("0.1", None)), r"must hold numbers of seconds"),
@@ -355,3 +355,25 @@ def test_analyse_in_memory_recording_in_bar_says_how_to_convert():
                                            r"the analysis takes: build the Recording from P1 \* pipeline\.units\.factor_to_pa\('bar'\)"):
         analyse(rec)
     assert pipeline.units.factor_to_pa("bar") == 1.0e5
+
+
+def test_analyse_takes_a_parameter_file_as_simulate_and_sweep_do(tmp_path, constructed):
+    """``analyse(rec, "drill.toml")`` loads the file (it was refused, while simulate and sweep took a path)."""
+    import pipeline
+    from pipeline.analysis import analyse
+    from pipeline.errors import ParameterError
+
+    rec = constructed.recording
+    path = tmp_path / "heavier.toml"
+    path.write_text("[piston]\nm_p = 8.5\n", encoding="utf-8")
+    by_path = analyse(rec, path, sensitivity=False)
+    by_params = analyse(rec, pipeline.load_params(path), sensitivity=False)
+    default = analyse(rec, sensitivity=False)
+    v = by_path.summary["impact_velocity_m_s"]["mean"]
+    assert v == by_params.summary["impact_velocity_m_s"]["mean"]
+    assert v != default.summary["impact_velocity_m_s"]["mean"]       # the file's mass was used
+    assert by_path.summary["parameters"]["m_p"] == 8.5
+    assert any(str(path) in s for s in by_path.summary["parameter_sources"])
+    assert analyse(rec, str(path), sensitivity=False).summary["parameters"]["m_p"] == 8.5
+    with pytest.raises(ParameterError, match=r"missing\.toml"):
+        analyse(rec, tmp_path / "missing.toml", sensitivity=False)

@@ -981,8 +981,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     ----------
     rec : Recording
         Needs P1 and P2 (gauge Pa); P3, P4 are used for the cavitation summary if present.
-    params : DrillParams, optional
-        Drill parameters (default: :func:`pipeline.load_params`, Table 1).
+    params : DrillParams, str or Path, optional
+        Drill parameters, or a TOML parameter file to load with :func:`pipeline.load_params` (default:
+        Table 1).
     source_path : str or Path, optional
         The file ``rec`` was read from (for ``summary.source``); taken from an open
         canonical file if omitted. A recording in memory (an export read with :func:`pipeline.read`)
@@ -1014,7 +1015,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     ------
     ArgumentError
         ``rec`` not a Recording (a path: read it with :func:`pipeline.read`), ``params`` not a
-        DrillParams, ``window`` not a pair of numbers.
+        DrillParams or a file name, ``window`` not a pair of numbers.
+    ParameterError
+        A ``params`` file that is missing or invalid (:func:`pipeline.load_params`).
     ChannelError
         P1 or P2 missing (the message lists the channels present).
     AnalysisError
@@ -1033,9 +1036,9 @@ def analyse(rec: Recording, params=None, *, source_path=None, sensitivity: bool 
     means), with the ``window`` that leaves them out.
     """
     _check_arguments(rec, params, window)
-    if params is None:
+    if params is None or isinstance(params, (str, os.PathLike)):     # as simulate and sweep take it
         from .. import load_params
-        params = load_params()
+        params = load_params(params)
     kw = dict(source_path=source_path, sensitivity=sensitivity, period_limits=period_limits, options=options)
     # warnings are issued once the analysis stands: an analysis that fails (swapped channels, too
     # short) raises its error alone, without the warnings that were only symptoms of it
@@ -1068,9 +1071,9 @@ def _check_arguments(rec, params, window) -> None:
         hint = (" Read the file first: rec = pipeline.read(path)." if isinstance(rec, (str, os.PathLike))
                 else " Wrap arrays in pipeline.Recording({'P1': p1, 'P2': p2}, fs) (gauge Pa, Hz).")
         raise ArgumentError(f"analyse: rec must be a pipeline.Recording, not {type(rec).__name__}.{hint}")
-    if params is not None and not isinstance(params, DrillParams):
-        raise ArgumentError(f"analyse: params must be a DrillParams, not {type(params).__name__}: use "
-                            "pipeline.load_params(path) or pipeline.load_params(overrides={name: value}).")
+    if params is not None and not isinstance(params, (DrillParams, str, os.PathLike)):
+        raise ArgumentError(f"analyse: params must be a DrillParams or a TOML file name, not {type(params).__name__}: "
+                            "use pipeline.load_params(path) or pipeline.load_params(overrides={name: value}).")
     if window is not None:
         try:
             start_s, stop_s = window
