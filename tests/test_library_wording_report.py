@@ -29,6 +29,9 @@ OPTION = re.compile(r"(?<![\w-])--[a-z]")
 
 #: the CLI's words -> the library's
 SWAPS = {
+    # "--measured directory 'X'" on the command line, "measured_dir 'X'" (not "measured_dir directory") here
+    "measured directory": ("--measured directory", "measured_dir"),
+    "simulated directory": ("--simulated directory", "simulated_dir"),
     "measured": ("--measured", "measured_dir"),
     "simulated": ("--simulated", "simulated_dir"),
     "analyse": ("drillproc analyse RECORDING -o DIR", "pipeline.analysis.analyse(rec).write(DIR)"),
@@ -83,14 +86,14 @@ def inputs(tmp_path_factory):
 
 #: name -> (measured, simulated, out inside an input, the swaps)
 CASES = {
-    "no such directory": ("nosuch", None, None, ["measured", "analyse"]),
+    "no such directory": ("nosuch", None, None, ["measured directory", "measured", "analyse"]),
     "a file": ("afile", None, None, ["measured", "analyse"]),
-    "no summary.json": ("empty", None, None, ["measured", "analyse"]),
+    "no summary.json": ("empty", None, None, ["measured directory", "measured", "analyse"]),
     "a sweep's output as the simulation": ("an", "sw", None, ["simulated", "simulate", "setting"]),
-    "no such simulation": ("an", "nosuch", None, ["simulated", "simulate"]),
+    "no such simulation": ("an", "nosuch", None, ["simulated directory", "simulated", "simulate"]),
     "swapped": ("sim", "an", None, ["measured", "simulated"]),
     "a simulation alone": ("sim", None, None, ["measured", "simulated", "simulate", "analyse"]),
-    "no analysis.h5": ("an_noh5", None, None, ["measured", "analyse"]),
+    "no analysis.h5": ("an_noh5", None, None, ["measured directory", "measured", "analyse"]),
     "a truncated cycles.csv": ("an_trunc", None, None, ["analyse"]),
     "summary.json not JSON": ("an_badjson", None, None, ["analyse"]),
     "the report inside its analysis": ("an", None, "an", [

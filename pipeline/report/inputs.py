@@ -50,6 +50,11 @@ def kind_words(w: dict, kind: str | None) -> tuple[str, str | None]:
     return KINDS[kind][1:] if cli else LIBRARY_KINDS[kind]
 
 
+def _dir(option: str) -> str:
+    """``--measured directory`` on the command line, ``measured_dir`` (the argument names it) in the library."""
+    return f"{option} directory" if option.startswith("-") else option
+
+
 @dataclass
 class ResultSet:
     """One input of the report: a summary, its recording and (for analyses) the cycle table.
@@ -460,7 +465,7 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
 
     directory = Path(directory)
     if not directory.exists():
-        raise refuse(lambda writer, option, w: f"{option} directory '{directory}' does not exist. Create it with "
+        raise refuse(lambda writer, option, w: f"{_dir(option)} '{directory}' does not exist. Create it with "
                                                f"{writer}.")
     if not directory.is_dir():
         raise refuse(lambda writer, option, w: f"{option} '{directory}' is a file, not a directory; give the "
@@ -475,14 +480,15 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
                 f"{option} '{directory}' {what}; give {option} the directory written by {writer}"
                 + (f" (for a sweep's setting: {setting['cli' if w is WORDS['cli'] else 'api']})."
                    if expected_kind == "simulation" and "sweep" in what else ".")))
-        raise refuse(lambda writer, option, w: f"{option} directory '{directory}' has no summary.json; it was not "
+        raise refuse(lambda writer, option, w: f"{_dir(option)} '{directory}' has no summary.json; it was not "
                                                f"written by {writer} (or the run failed). Re-run it.")
     summary = load_summary(summary_path, expected_kind, alone=alone)
     files = [_file_record(summary_path)]
 
     rec_path = directory / rec_name
     if not rec_path.is_file():
-        raise refuse(lambda writer, option, w: f"{option} directory '{directory}' has no {rec_name}; re-run {writer}.")
+        raise refuse(lambda writer, option, w: f"{_dir(option)} '{directory}' has no {rec_name}; "
+                                               f"re-run {writer}.")
     # the per-cycle table is checked before the recording is opened: a refused table left it open
     cycles, cycles_path = None, directory / "cycles.csv"
     if cycles_path.is_file():
