@@ -381,8 +381,10 @@ def test_distribution_histograms_count_in_whole_cycles(analysed, tmp_path, monke
         made.append(fig)
         return fig
 
-    figure = plots._figure
-    monkeypatch.setattr(plots, "_figure", keep)
+    from pipeline import _analysis_figures        # where the drawing is (plots.py calls it)
+
+    figure = _analysis_figures._figure
+    monkeypatch.setattr(_analysis_figures, "_figure", keep)
     res = analysed[2]
     plots.distributions_figure(res, tmp_path / "d.png")
     ticks = np.concatenate([ax.get_yticks() for ax in made[0].axes])

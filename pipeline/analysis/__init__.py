@@ -232,7 +232,7 @@ class AnalysisResult:
                          header=self.source_header, provenance=prov, history=self.summary["history"],
                          synthetic=self.synthetic, events={"strikes": self.strikes})
 
-    def write(self, out_dir, force: bool = False, figures: bool = True) -> Path:
+    def write(self, out_dir, force: bool = False, figures: bool = True, *, _worker=None) -> Path:
         """Write summary.json, cycles.csv, analysis.h5 and the figures into ``out_dir`` atomically.
 
         Builds everything in a temporary directory beside it and renames it into place only on
@@ -252,22 +252,31 @@ class AnalysisResult:
         -------
         Path
             ``out_dir``.
+
+        Notes
+        -----
+        ``_worker`` (the command line's): a :class:`pipeline._analysis_figures.FigureWorker` that draws the
+        figures while this writes the rest; if it does not, they are drawn here.
         """
         check_path(out_dir, "AnalysisResult.write", "out_dir", "a directory name")
         validate(self.summary, "summary", what="summary.json")
         out_dir = Path(out_dir)
         check_output(out_dir, force, inputs=(self.summary["source"].get("file"),))
         with atomic_dir(out_dir, force=force) as tmp:
+            if figures:
+                from .._analysis_figures import draw, figure_data
+
+                data = figure_data(self)
+                drawing = _worker is not None and _worker.submit(data, tmp)    # meanwhile, the rest
             with open(tmp / "summary.json", "w", encoding="utf-8") as fh:
                 json.dump(self.summary, fh, indent=2)
                 fh.write("\n")
             write_csv_table(self.cycles, tmp / "cycles.csv", synthetic=self.synthetic, float_format="%.9g")
             self.to_recording().write(tmp / "analysis.h5")
-            if figures:
-                from . import plots
-
-                plots.velocity_figure(self, tmp / "velocity.png")
-                plots.distributions_figure(self, tmp / "distributions.png")
+            if figures and not (drawing and _worker.wait()):
+                draw(data, tmp)
+            elif figures:
+                logger.debug("analyse: figures drawn by the helper process")
         logger.info("analyse: wrote %s", out_dir)
         return out_dir
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import click
@@ -29,11 +30,21 @@ from . import count, read_export
 @common_options
 def command(recording, out_dir, force, params_file, assignments, fmt, no_figures, no_sensitivity, start_s, stop_s):
     """Analyse RECORDING (P1, P2 needed) and write DIR/summary.json, cycles.csv, analysis.h5, figures."""
+    from .._analysis_figures import FigureWorker
     from .._output import check_output
+
+    check_output(out_dir, force, inputs=(recording, params_file))
+    with FigureWorker() if not no_figures else contextlib.nullcontext() as worker:
+        _run(recording, out_dir, force, params_file, assignments, fmt, no_figures, no_sensitivity, start_s, stop_s,
+             worker)
+
+
+def _run(recording, out_dir, force, params_file, assignments, fmt, no_figures, no_sensitivity, start_s, stop_s,
+         worker):
+    """The command, with ``worker`` (a FigureWorker, or None) drawing the figures beside it."""
     from ..analysis import analyse
     from ..params import load_params, parse_overrides
 
-    check_output(out_dir, force, inputs=(recording, params_file))
     overrides = parse_overrides(assignments)
     params = load_params(params_file, overrides=overrides or None)
     options = {"recording": recording, "output": out_dir, "force": force, "params": params_file,
@@ -51,7 +62,7 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
                          window=window)
     finally:
         rec.close()
-    result.write(out_dir, force=force, figures=not no_figures)
+    result.write(out_dir, force=force, figures=not no_figures, _worker=worker)
     s = result.summary
     v, e = s["impact_velocity_m_s"], s["impact_energy_j"]
     ci = ("95 %% CI of the mean %.3f-%.3f" % tuple(v["ci95"]) if v["ci95"] else "no interval from one cycle")
