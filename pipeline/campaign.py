@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._output import atomic_file, write_csv_table
-from .errors import ArgumentError, FormatError, check_path
+from .errors import WORDS, ArgumentError, FormatError, check_path, worded
 from .report import ingest_warnings
 
 #: table columns in order (units in the names)
@@ -123,20 +123,23 @@ def summary_row(summary: dict, directory) -> dict:
     }
 
 
-def _not_a_result(directory: Path) -> str:
-    """Why ``directory`` (without a summary.json) is no result directory, and what to give instead."""
-    from .report.inputs import other_output
+def _not_a_result(directory: Path, w: dict) -> str:
+    """Why ``directory`` (without a summary.json) is no result directory, and what to give instead, in the
+    words ``w`` (:data:`pipeline.errors.WORDS`)."""
+    from .report.inputs import collect_call, kind_words, other_output
 
-    what = other_output(directory)
+    cli = w is WORDS["cli"]
+    writers, _ = kind_words(w, None)
+    what = other_output(directory, w)
     if what is None:
-        return (f"'{directory}' has no summary.json; it was not written by drillproc analyse or drillproc "
-                "simulate (or the run failed). Re-run it.")
+        return (f"'{directory}' has no summary.json; it was not written by {writers} (or the run failed). "
+                "Re-run it.")
     if what.startswith("holds"):
-        return f"'{directory}' {what}; give them: drillproc collect {directory}/* -o FILE.csv."
-    if "report" in what:
-        return (f"'{directory}' {what}. Give collect the directories the report was made from (its --measured "
-                "and --simulated).")
-    return f"'{directory}' {what}. Give collect the directories of drillproc analyse or drillproc simulate."
+        return f"'{directory}' {what}; give them: {collect_call(directory, w)}{' -o FILE.csv' if cli else ''}."
+    if (Path(directory) / "report.json").is_file() and not (Path(directory) / "sweep.csv").is_file():
+        made_from = "its --measured and --simulated" if cli else "its measured_dir and simulated_dir"
+        return f"'{directory}' {what}. Give collect the directories the report was made from ({made_from})."
+    return f"'{directory}' {what}. Give collect the directories of {writers}."
 
 
 def collect(directories):
@@ -159,7 +162,7 @@ def collect(directories):
     """
     import pandas as pd
 
-    from .report.inputs import load_summary
+    from .report.inputs import kind_words, load_summary
 
     import os
 
@@ -175,8 +178,8 @@ def collect(directories):
         check_path(directory, "collect", f"directories[{i}]", "a directory name")
         directory = Path(directory)
         if not directory.is_dir():
-            raise FormatError(f"'{directory}' is not a directory; give the directories written by "
-                              "drillproc analyse or drillproc simulate.")
+            raise worded(FormatError, lambda w: f"'{directory}' is not a directory; give the directories written "
+                                                f"by {kind_words(w, None)[0]}.")
         key = directory.resolve()
         if key in seen:
             also = f" (also as '{seen[key]}')" if str(seen[key]) != str(directory) else ""
@@ -184,7 +187,7 @@ def collect(directories):
         seen[key] = directory
         path = directory / "summary.json"
         if not path.is_file():
-            raise FormatError(_not_a_result(directory))
+            raise worded(FormatError, lambda w: _not_a_result(directory, w))
         rows.append(summary_row(load_summary(path, None), directory))
     if not rows:
         raise FormatError("No result directories given.")

@@ -89,7 +89,10 @@ CASES = {
     "no such directory": ("nosuch", None, None, ["measured directory", "measured", "analyse"]),
     "a file": ("afile", None, None, ["measured", "analyse"]),
     "no summary.json": ("empty", None, None, ["measured directory", "measured", "analyse"]),
-    "a sweep's output as the simulation": ("an", "sw", None, ["simulated", "simulate", "setting"]),
+    "a sweep's output as the simulation": ("an", "sw", None, [
+        ("drillproc collect {sw}/runs/*",
+         "pipeline.campaign.collect(sorted(p.parent for p in Path('{sw}/runs').glob('*/summary.json')))"),
+        ("drillproc sweep", "pipeline.sim.sweep(...).write(DIR)"), "simulated", "simulate", "setting"]),
     "no such simulation": ("an", "nosuch", None, ["simulated directory", "simulated", "simulate"]),
     "swapped": ("sim", "an", None, ["measured", "simulated"]),
     "a simulation alone": ("sim", None, None, ["measured", "simulated", "simulate", "analyse"]),
@@ -110,7 +113,7 @@ CASES = {
 @pytest.mark.parametrize("name", list(CASES))
 def test_build_report_names_its_arguments_and_the_cli_prints_its_options(inputs, tmp_path, name):
     measured, simulated, inside, swaps = CASES[name]
-    swaps = [s if isinstance(s, str) else tuple(x.format(an=inputs / "an", sim=inputs / "sim") for x in s)
+    swaps = [s if isinstance(s, str) else tuple(x.format(an=inputs / "an", sim=inputs / "sim", sw=inputs / "sw") for x in s)
              for s in swaps]
     out = inputs / inside / "rep" if inside else tmp_path / "rep"
     with pytest.raises(DrillprocError) as caught:

@@ -397,7 +397,15 @@ def result_directories(directory: Path) -> list[str]:
     return sorted(p.name for p in Path(directory).iterdir() if (p / "summary.json").is_file())
 
 
-def other_output(directory: Path) -> str | None:
+def collect_call(directory, w: dict) -> str:
+    """How to tabulate the result directories inside ``directory``, in the words ``w``: ``drillproc collect
+    DIR/*`` on the command line, a :func:`pipeline.campaign.collect` call in the library."""
+    if w is WORDS["cli"]:
+        return f"drillproc collect {directory}/*"
+    return f"pipeline.campaign.collect(sorted(p.parent for p in Path('{directory}').glob('*/summary.json')))"
+
+
+def other_output(directory: Path, w: dict | None = None) -> str | None:
     """What ``directory`` (which has no summary.json) holds instead, as a clause, if drillproc wrote it.
 
     ``"is the output of drillproc sweep ..."``, ``"is the output of drillproc report"``, ``"holds 2 result
@@ -407,19 +415,25 @@ def other_output(directory: Path) -> str | None:
     ----------
     directory : Path
         A directory without ``summary.json``.
+    w : dict, optional
+        The words (:data:`pipeline.errors.WORDS`; default the command line's): the library's name
+        ``pipeline.sim.sweep(...).write(DIR)`` and ``pipeline.report.build_report(...)`` for the commands.
 
     Returns
     -------
     str or None
     """
     directory = Path(directory)
+    cli = w is None or w is WORDS["cli"]
+    sweep, report = (("drillproc sweep", "drillproc report") if cli
+                     else ("pipeline.sim.sweep(...).write(DIR)", "pipeline.report.build_report(...)"))
     if (directory / "sweep.csv").is_file():
         if (directory / "runs").is_dir():
-            return (f"is the output of drillproc sweep: its runs' summaries are in {directory / 'runs'} "
-                    f"(drillproc collect {directory / 'runs'}/*)")
-        return "is the output of drillproc sweep (its runs are the rows of sweep.csv; it keeps no run directories)"
+            return (f"is the output of {sweep}: its runs' summaries are in {directory / 'runs'} "
+                    f"({collect_call(directory / 'runs', WORDS['cli'] if cli else w)})")
+        return f"is the output of {sweep} (its runs are the rows of sweep.csv; it keeps no run directories)"
     if (directory / "report.json").is_file():
-        return "is the output of drillproc report"
+        return f"is the output of {report}"
     inside = result_directories(directory)
     if inside:
         shown = ", ".join(inside[:3]) + (", ..." if len(inside) > 3 else "")
@@ -477,7 +491,8 @@ def load_results(directory, expected_kind: str, *, alone: bool = False) -> Resul
             setting = {"api": "pipeline.sim.simulate(overrides={NAME: VALUE}).write(DIR)",
                        "cli": "drillproc simulate --set NAME=VALUE -o DIR"}
             raise refuse(lambda writer, option, w: (
-                f"{option} '{directory}' {what}; give {option} the directory written by {writer}"
+                f"{option} '{directory}' {other_output(directory, w)}; give {option} the directory written by "
+                f"{writer}"
                 + (f" (for a sweep's setting: {setting['cli' if w is WORDS['cli'] else 'api']})."
                    if expected_kind == "simulation" and "sweep" in what else ".")))
         raise refuse(lambda writer, option, w: f"{_dir(option)} '{directory}' has no summary.json; it was not "
