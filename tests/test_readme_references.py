@@ -57,16 +57,17 @@ SCRIPT_DIRS = ("scripts", "benchmarks")
 # the README's code: inline spans, fenced and indented code lines, each with its line number
 
 class Code:
-    def __init__(self, text: str, line: int):
-        self.text, self.line = text, line
+    def __init__(self, text: str, line: int, name: str = "README"):
+        self.text, self.line, self.name = text, line, name
 
     def __repr__(self):
-        return f"README line {self.line}: `{self.text}`"
+        return f"{self.name} line {self.line}: `{self.text}`"
 
 
 class Readme:
     def __init__(self, path: Path):
         self.path = Path(path)
+        self.name = "README" if self.path.name == "README.md" else str(self.path.relative_to(ROOT))
         self.text = self.path.read_text(encoding="utf-8")
         self.spans: list[Code] = []          # inline code
         self.code_lines: list[Code] = []     # fenced and indented code
@@ -84,15 +85,15 @@ class Readme:
                 fenced = not fenced
                 prose.append("\n")
             elif fenced:
-                self.code_lines.append(Code(line.strip(), number))
+                self.code_lines.append(Code(line.strip(), number, self.name))
                 prose.append("\n")
             else:
                 if re.match(r" {4,}(drillproc|python) ", line):
-                    self.code_lines.append(Code(line.strip(), number))
+                    self.code_lines.append(Code(line.strip(), number, self.name))
                 prose.append(line)
         self.prose = "".join(prose)          # same line numbers as the README
         for m in re.finditer(r"`([^`]+)`", self.prose):
-            self.spans.append(Code(m.group(1), self.line_of(m.start())))
+            self.spans.append(Code(m.group(1), self.line_of(m.start()), self.name))
 
     @property
     def code(self) -> list[Code]:
@@ -113,8 +114,18 @@ def _readme(path: Path) -> Readme:
     return Readme(path)
 
 
+#: the documents beside it whose commands, paths and names are checked alike (the history of the README's
+#: benchmarks and audits, moved out of it in session 24)
+DOCS = sorted((ROOT / "docs").glob("*.md"))
+
+
+@pytest.fixture(scope="module", params=[README, *DOCS], ids=lambda p: p.name)
+def readme(request) -> Readme:
+    return _readme(request.param)
+
+
 @pytest.fixture(scope="module")
-def readme() -> Readme:
+def main_readme() -> Readme:
     return _readme(README)
 
 
@@ -284,11 +295,12 @@ def _script_calls(readme: Readme):
 # --------------------------------------------------------------------------------------------------
 # 1-2. drillproc commands, their options and the --set names
 
-def test_readme_is_read(readme):
+def test_readme_is_read(main_readme):
     # the rules below found something to check (a README rewritten in another notation would pass silently)
-    assert len(list(_invocations(readme))) >= 20
-    assert len(list(_set_names(readme))) >= 5
-    assert len(list(_script_calls(readme))) >= 10
+    assert len(list(_invocations(main_readme))) >= 20
+    assert len(list(_set_names(main_readme))) >= 5
+    assert len(list(_script_calls(main_readme))) >= 10
+    assert DOCS, "docs/*.md: the README's history files"
 
 
 def test_commands_and_their_options_exist(readme):
@@ -425,7 +437,7 @@ def test_api_names_resolve(readme):
         try:
             _resolve(m.group(0))
         except (ImportError, AttributeError) as exc:
-            problems.append(f"README line {readme.line_of(m.start())}: {m.group(0)} does not resolve "
+            problems.append(f"{readme.name} line {readme.line_of(m.start())}: {m.group(0)} does not resolve "
                             f"({type(exc).__name__}: {exc})")
     assert not problems, "\n".join(problems)
 
@@ -522,7 +534,7 @@ def test_calls_and_signatures_match_the_functions(readme):
             for node in ast.walk(tree):
                 if isinstance(node, ast.Call) and node is not tree.body:
                     _check_call(node, where, problems)
-    assert seen >= 3
+    assert seen >= 3 or readme.name != "README"          # (the history files hold no signatures)
     assert not problems, "\n".join(problems)
 
 
@@ -540,7 +552,8 @@ def test_keywords_belong_to_a_function_of_their_sentence(readme):
         for m in re.finditer(r"`([a-z_]\w*)=([^`]*)`", sentence):
             kw = m.group(1)
             if not any(kw in _named_parameters(f) for f in functions.values()):
-                problems.append(f"README line {line + sentence.count(chr(10), 0, m.start())}: `{kw}=` is a parameter "
+                problems.append(f"{readme.name} line {line + sentence.count(chr(10), 0, m.start())}: `{kw}=` is a "
+                                "parameter "
                                 f"of none of {', '.join(functions)} in its sentence")
     assert not problems, "\n".join(problems)
 
