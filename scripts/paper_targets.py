@@ -169,7 +169,7 @@ def report_text(rows, delta, command: str, duration: float = DURATION) -> str:
         "cavitation floor through part of the return acceleration at every diameter (the rebound's water",
         "hammer in pipeline 2), a little longer at 17 mm; no parameter set found gives the paper's threshold",
         "between 17 and 18 mm while keeping the other targets. The README's \"Simulator\" section lists the",
-        "thirteen explanations measured and why each fails.",
+        "explanations measured and why each fails (in full: `docs/diameter-study.md`).",
         "",
         "## Figures",
         "",
