@@ -273,10 +273,11 @@ class AnalysisResult:
                 fh.write("\n")
             write_csv_table(self.cycles, tmp / "cycles.csv", synthetic=self.synthetic, float_format="%.9g")
             self.to_recording().write(tmp / "analysis.h5")
-            if figures and not (drawing and _worker.wait()):
-                draw(data, tmp)
-            elif figures:
-                logger.debug("analyse: figures drawn by the helper process")
+            if figures:
+                if drawing and _worker.wait():
+                    logger.debug("analyse: figures drawn by the helper process")
+                else:
+                    draw(data, tmp)
         logger.info("analyse: wrote %s", out_dir)
         return out_dir
 

@@ -7,9 +7,7 @@ them in a helper process while it writes the rest (the figures are the same eith
 
 from __future__ import annotations
 
-from .._analysis_figures import _figure, draw_distributions, draw_velocity, figure_data
-
-__all__ = ["velocity_figure", "distributions_figure", "_figure"]      # _figure: the report's and the sweep's
+from .._analysis_figures import draw_distributions, draw_velocity, figure_data
 
 
 def velocity_figure(result, path) -> None:

@@ -391,7 +391,7 @@ class _Canvas:
 
     @staticmethod
     def figure(**kwargs):
-        from ..analysis.plots import _figure
+        from .._analysis_figures import _figure
 
         return _figure(**kwargs)
 

@@ -312,7 +312,7 @@ class SweepResult:
         import matplotlib
 
         from ..analysis.metrics import CAVITATION_PA as CAVITATION_FLOOR_PA
-        from ..analysis.plots import _figure
+        from .._analysis_figures import _figure
 
         labels = self.labels()
         colors = matplotlib.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
