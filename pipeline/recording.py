@@ -517,6 +517,27 @@ class Recording:
                     h5.create_dataset(f"events/{name}", data=np.asarray(idx, dtype=np.int64))
         return Path(path)
 
+    def describe(self, format: str | None = None) -> str:
+        """A text summary, as ``drillproc info`` prints it: format, channels with units and min/max, rate,
+        duration, what the reader could not settle (an absolute pressure, an ambiguous channel, a unit given
+        twice), columns left out, NaN runs, header and history.
+
+        Parameters
+        ----------
+        format : str, optional
+            The reader's name shown on the ``format:`` line (default: ``drillproc-h5`` for an open canonical
+            file, else the format it was read from).
+
+        Returns
+        -------
+        str
+            Its advice names :func:`pipeline.ingest.ingest`'s arguments (``channel_map=``, ``units=``,
+            ``ambient=``, ``drop=``, ``allow_gaps=True``), where ``drillproc info`` names the options.
+        """
+        from ._describe import describe
+
+        return describe(self, format)
+
     def close(self) -> None:
         """Close the file of a lazily read recording (nothing for one in memory).
 

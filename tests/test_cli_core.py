@@ -127,7 +127,9 @@ def _drillproc_interrupted_at(module, *args):
 
 @pytest.mark.parametrize("module, args", [
     ("click", ["info", "x.h5"]),                       # the first import of the entry point's call
-    ("numpy", ["info", "x.h5"]),                       # imported by pipeline itself before (session 21)
+    # imported by pipeline itself before (session 21); since session 24 info checks the file before it, so the
+    # file is one that exists (numpy comes with its reader)
+    ("numpy", ["info", "sample_data/field_test_synthetic.h5"]),
     ("pipeline._cli", ["info", "x.h5"]),               # the click group, imported by the entry point's call
     ("pipeline.commands.analyse", ["--help"]),         # while the arguments are parsed (click said "Aborted!")
 ])
