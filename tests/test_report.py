@@ -104,12 +104,14 @@ def make_measured(directory: Path, *, synthetic=True, pressures_in_analysis=Fals
     accepted = np.arange(N_CYCLES + 1) != 7
     # the accepted cycles' mean is the summary's, as in a real analysis (the report checks it)
     velocity = v + 0.1 * (draws[:, 0] - draws[accepted, 0].mean())
-    rows = ["cycle,start_time_s,impact_velocity_m_s,rebound_velocity_m_s,impact_energy_j,period_s,accepted"]
+    rows = ["cycle,start_time_s,impact_velocity_m_s,rebound_velocity_m_s,impact_energy_j,period_s,impact_power_w,"
+            "accepted"]
     for i in range(N_CYCLES + 1):
         vi = velocity[i]
+        period = 1 / f + 1e-4 * draws[i, 2]
         rows.append(f"{i},{i * PERIOD_SAMPLES / FS:.6f},{vi if accepted[i] else float('nan')},"
                     f"{2.1 + 0.05 * draws[i, 1]},{0.5 * 7.93 * vi ** 2},"
-                    f"{1 / f + 1e-4 * draws[i, 2]},{accepted[i]}")
+                    f"{period},{0.5 * 7.93 * vi ** 2 / period},{accepted[i]}")
     (directory / "cycles.csv").write_text("\n".join(rows) + "\n")
     return summary
 
@@ -118,7 +120,8 @@ def make_simulated(directory: Path, *, synthetic=True):
     directory.mkdir(parents=True)
     v, e, f = PAPER["simulated"]
     summary = make_summary("simulation", v, e, f, synthetic=synthetic, source="simulate (drill_default.toml)",
-                           parameters={"m_p": 7.93, "delta": 1.0e-4, "p_return": 0.5e6, "t_end": 0.5})
+                           parameters={"m_p": 7.93, "delta": 1.0e-4, "p_return": 0.5e6, "t_end": 0.5,
+                                       "duration": 0.5})
     (directory / "summary.json").write_text(json.dumps(summary))
     make_recording(synthetic=synthetic, seed=4).write(directory / "simulation.h5")
     return summary
@@ -156,7 +159,8 @@ def test_table2_csv_values(report, inputs):
         rows = list(csv.DictReader(line for line in fh if not line.startswith("# NOTE: ")))   # the caveats
     assert list(rows[0]) == ["quantity", "unit", "measured", "simulated", "error_rate_pct", "measured_ci95_low",
                              "measured_ci95_high", "simulated_ci95_low", "simulated_ci95_high",
-                             "simulated_in_measured_ci95"]
+                             "simulated_in_measured_ci95", "measured_cycles95_low", "measured_cycles95_high",
+                             "simulated_in_measured_cycles95"]
     assert [r["quantity"] for r in rows] == ["impact_velocity", "impact_energy", "impact_frequency",
                                               "impact_power"]
     # the intervals table2.md shows (the CSV had none: session 18's review)
@@ -172,6 +176,16 @@ def test_table2_csv_values(report, inputs):
             lo, hi = float(row["measured_ci95_low"]), float(row["measured_ci95_high"])
             assert row["simulated_in_measured_ci95"] == str(lo <= float(row["simulated"]) <= hi).lower()
     assert any(row["measured_ci95_low"] for row in rows)
+    # the measured cycles' 95 % range, as table2.md shows it (the CSV had none: session 25's output audit)
+    import pandas as pd
+
+    cycles = pd.read_csv(inputs / "measured" / "cycles.csv")
+    for row, r in zip(rows, rows_of(*[json.loads((inputs / d / "summary.json").read_text())
+                                      for d in ("measured", "simulated")], cycles)):
+        assert r["measured_cycles95"] is not None
+        got = (float(row["measured_cycles95_low"]), float(row["measured_cycles95_high"]))
+        assert got == pytest.approx(r["measured_cycles95"], rel=1e-9)
+        assert row["simulated_in_measured_cycles95"] == str(got[0] <= float(row["simulated"]) <= got[1]).lower()
     assert [r["unit"] for r in rows] == ["m/s", "J", "Hz", "W"]
     (vm, em, fm), (vs, es, fs_) = PAPER["measured"], PAPER["simulated"]
     expected = [(vm, vs), (em, es), (fm, fs_), (em * fm, es * fs_)]
@@ -223,7 +237,9 @@ def test_cycle_range_uses_accepted_cycles_only(inputs):
     assert rows["impact_velocity"]["simulated_in_cycles95"] == bool(lo <= 10.77 <= hi)
     freq = 1.0 / cycles["period_s"][cycles["accepted"]].to_numpy()
     assert rows["impact_frequency"]["measured_cycles95"] == pytest.approx(tuple(np.percentile(freq, [2.5, 97.5])))
-    assert rows["impact_power"]["measured_cycles95"] is None
+    # the power's range is that of the per-cycle power (energy / period), as its interval is (it was left out)
+    power = cycles["impact_power_w"][cycles["accepted"]].to_numpy()
+    assert rows["impact_power"]["measured_cycles95"] == pytest.approx(tuple(np.percentile(power, [2.5, 97.5])))
 
 
 def test_csv_leaves_undefined_error_rate_empty():
@@ -321,7 +337,10 @@ def test_html_content(report, inputs):
     assert file_sha256(inputs / "simulated" / "simulation.h5") in text
     assert "p_return" in text and "t_end" in text
     assert '<tr class="differs"><td>p_return</td>' in text
-    assert "2 of 4 parameters differ" in text
+    # the simulator's run settings are shown, not compared (the count said "0 of 87" beside a duration of 1
+    # against 0.3: session 25's output audit)
+    assert "2 of 4 drill parameters differ" in text
+    assert "run settings (duration) are listed but not compared" in text
     assert f"drillproc {__version__}" in text
     assert "no closing strike" in text
     assert text.count("2024-01-01T00:00:00+00:00  pipeline.analysis") == 1
@@ -339,6 +358,8 @@ def test_no_banner_when_both_inputs_are_measured_and_simulated_flag_false(tmp_pa
     assert "synthetic-banner" not in text
     assert not (tmp_path / "r" / "report.pdf").exists()
     assert "SYNTHETIC" not in (tmp_path / "r" / "table2.md").read_text()
+    result = run_report("--measured", tmp_path / "m", "--simulated", tmp_path / "s", "-o", tmp_path / "r2", "--no-pdf")
+    assert result.exit_code == 0 and "SYNTHETIC" not in result.output
 
 
 def test_banner_when_only_the_recording_is_synthetic(tmp_path):
@@ -456,6 +477,9 @@ def test_cli_writes_the_report(inputs, tmp_path):
     assert result.exit_code == 0, result.output
     assert "report.html" in result.output
     assert (tmp_path / "r" / "table2.csv").is_file()
+    # the banner's words on the terminal too, as analyse, simulate and collect say it (session 25's audit)
+    note = json.loads((tmp_path / "r" / "report.json").read_text())["synthetic_note"]
+    assert note and result.output.splitlines()[-1] == f"SYNTHETIC DATA: {note}."
     again = run_report("--measured", inputs / "measured", "--simulated", inputs / "simulated", "-o", tmp_path / "r")
     assert_one_line_error(again, "already exists", "--force")
 
@@ -678,9 +702,19 @@ def test_other_quantities_carry_their_error_rate(report, inputs):
     assert key in m and key in s
     expected = (stat_mean(s[key]) - stat_mean(m[key])) / stat_mean(m[key]) * 100
     text = other_error_rate(key, [("measured", m), ("simulated", s)])
-    assert text == f"{expected:+.2f} %"
+    digits = f"{expected:+.2f}"
+    assert text == ("0.00" if digits in ("+0.00", "-0.00") else digits) + " %"
     html_text = (report / "report.html").read_text()
     table = html_text[html_text.index("<h3>Other per-cycle quantities"):]
     table = table[:table.index("</table>")]
     assert "<th>error rate</th>" in table and text in table
     assert other_error_rate(key, [("measured", m)]) == "–"
+
+
+def test_error_rate_that_rounds_to_zero_has_no_sign():
+    # "-0.00 %" in table2.md and the HTML claimed a direction the digits do not show (session 25's output audit)
+    from pipeline.report.table2 import fmt_pct
+
+    assert fmt_pct(-0.004) == "0.00 %" and fmt_pct(0.0049) == "0.00 %" and fmt_pct(-0.0) == "0.00 %"
+    assert fmt_pct(-0.006) == "-0.01 %" and fmt_pct(2.871) == "+2.87 %"
+    assert fmt_pct(None) == "–" and fmt_pct(float("nan")) == "–"

@@ -119,7 +119,10 @@ def test_results_table_holds_the_summary_values(report, analysed):
     assert float(row["mean"]) == pytest.approx(summary["impact_power_w"], rel=1e-9)
     assert (float(row["ci95_low"]), float(row["ci95_high"])) == pytest.approx(tuple(summary["impact_power_ci95_w"]),
                                                                             rel=1e-9)
-    assert row["cycles95_low"] == "" and row["n_effective"] == ""      # not per cycle; not recorded
+    assert row["n_effective"] == ""                                       # not recorded
+    # the range of the per-cycle power (energy / period), whose mean's interval the CI is (it was left out)
+    lo, hi = np.percentile(cycles["impact_power_w"].to_numpy(dtype=float), [2.5, 97.5])
+    assert (float(row["cycles95_low"]), float(row["cycles95_high"])) == pytest.approx((lo, hi), rel=1e-9)
     # the parameter uncertainty, of the impact velocity only
     assert float(rows["impact_velocity"]["combined_std_uncertainty"]) == pytest.approx(
         summary["uncertainty"]["combined_std_m_s"], rel=1e-9)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import click
 
 from .._cli import common_options
@@ -35,3 +37,7 @@ def command(measured_dir, simulated_dir, out_dir, force, no_pdf):
     else:
         click.echo(f"results: {out / 'results.csv'}")
     click.echo(f"report:  {out / 'report.html'}")
+    # what the report's banner says, from the inputs' own flags (as analyse, simulate and collect say it)
+    note = json.loads((out / "report.json").read_text(encoding="utf-8")).get("synthetic_note")
+    if note:
+        click.echo(f"SYNTHETIC DATA: {note}.")

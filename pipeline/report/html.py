@@ -7,6 +7,7 @@ import html
 import io
 import math
 
+from ..params import RUN_SETTINGS
 from ..stats import stat_mean
 from .._words import count, mask_numbers
 from . import provenance
@@ -362,10 +363,14 @@ def _provenance(context, inputs) -> list[str]:
     if len(inputs) > 1:
         ss = inputs[1][1].summary
         n_diff = sum(r["differs"] for r in params)
+        settings = [r["name"] for r in params if r["name"] in RUN_SETTINGS]
         files = [f"{label} {text}" for label, text in (("analysis", provenance.parameter_files_text(ms)),
                                                          ("simulation", provenance.parameter_files_text(ss))) if text]
-        parts.append(f'<p class="note">{n_diff} of {len(params)} parameters differ between the measured '
-                     "analysis and the simulation (highlighted, listed first). Sources: analysis "
+        parts.append(f'<p class="note">{n_diff} of {len(params) - len(settings)} drill parameters differ between '
+                     "the measured analysis and the simulation (highlighted, listed first)"
+                     + (f"; the simulator's run settings ({esc(', '.join(settings))}) are listed but not compared, "
+                        "since the analysis reads none of them" if settings else "")
+                     + ". Sources: analysis "
                      f"{esc(', '.join(ms.get('parameter_sources', [])) or '(not recorded)')}; simulation "
                      f"{esc(', '.join(ss.get('parameter_sources', [])) or '(not recorded)')}."
                      + (f" Parameter files: {esc('; '.join(files))}." if files else "") + "</p>")

@@ -32,14 +32,15 @@ QUANTITIES = [
     ("impact_velocity", "m/s", "impact_velocity_m_s", None, "impact_velocity_m_s"),
     ("impact_energy", "J", "impact_energy_j", None, "impact_energy_j"),
     ("impact_frequency", "Hz", "impact_frequency_hz", "impact_frequency_ci95_hz", "frequency_hz"),
-    ("impact_power", "W", "impact_power_w", "impact_power_ci95_w", None),
+    ("impact_power", "W", "impact_power_w", "impact_power_ci95_w", "impact_power_w"),
 ]
 
 #: Columns of ``table2.csv``: the issue's contract first, then the 95 % intervals of the means and
 #: whether the simulated value lies inside the measured one (as table2.md shows them; empty where a
 #: side has none, e.g. one cycle).
 CSV_COLUMNS = ["quantity", "unit", "measured", "simulated", "error_rate_pct", "measured_ci95_low",
-               "measured_ci95_high", "simulated_ci95_low", "simulated_ci95_high", "simulated_in_measured_ci95"]
+               "measured_ci95_high", "simulated_ci95_low", "simulated_ci95_high", "simulated_in_measured_ci95",
+               "measured_cycles95_low", "measured_cycles95_high", "simulated_in_measured_cycles95"]
 
 #: What each quantity of Table 2 and of the results table is, and what the power's interval is
 #: (Markdown, HTML and PDF): the paper defines the impact energy as ½·m_p·v² without an equation
@@ -49,7 +50,7 @@ METHOD_NOTE = ("Quantities: impact velocity = −v_p just before each strike, v_
                "eq. 27 (the simulation: the model's piston at x_p = 0); impact energy = ½·m_p·v² per cycle; "
                "impact frequency = 1 / mean period of the accepted cycles, its interval that of the mean "
                "period; impact power = mean energy × frequency, its interval that of the mean per-cycle "
-               "power (energy / period).")
+               "power (energy / period), its range of the cycles that of the per-cycle power.")
 
 #: Decimals shown in table2.md / the HTML per unit (the CSV keeps full precision).
 DECIMALS = {"m/s": 2, "J": 2, "Hz": 2, "W": 0}   # W: a 95 % half-width of tens of W (was 1: "18443.3 W")
@@ -272,7 +273,8 @@ def csv_text(header: list[str], cells, *, preamble: str = "") -> str:
 
 def table2_csv(rows: list[dict], *, synthetic: str = "", notes=()) -> str:
     """``table2.csv`` text: ``quantity,unit,measured,simulated,error_rate_pct``, then the 95 % intervals
-    and ``simulated_in_measured_ci95`` (:data:`CSV_COLUMNS`; full precision).
+    and ``simulated_in_measured_ci95``, then the measured cycles' 95 % range and
+    ``simulated_in_measured_cycles95``, as table2.md shows them (:data:`CSV_COLUMNS`; full precision).
 
     ``synthetic`` is :func:`pipeline.report.inputs.synthetic_note` of the inputs: where it is not
     empty, the ``# SYNTHETIC DATA: <note>`` comment line comes first.
@@ -300,7 +302,9 @@ def table2_csv(rows: list[dict], *, synthetic: str = "", notes=()) -> str:
     return csv_text(CSV_COLUMNS, ([r["quantity"], r["unit"],
                                    *map(csv_number, (r["measured"], r["simulated"], r["error_rate_pct"],
                                                      *ends(r["measured_ci95"]), *ends(r["simulated_ci95"]))),
-                                   flag(r["simulated_in_ci95"])]
+                                   flag(r["simulated_in_ci95"]),
+                                   *map(csv_number, ends(r.get("measured_cycles95"))),
+                                   flag(r.get("simulated_in_cycles95"))]
                                   for r in rows), preamble=synthetic_csv_line(synthetic) + notes_csv_lines(notes))
 
 
@@ -398,6 +402,9 @@ def fmt_inside(flag) -> str:
 def fmt_pct(value) -> str:
     """A percentage with sign and two decimals (``+2.87 %``), ``–`` for None or a non-finite value.
 
+    A value that rounds to zero is ``0.00 %``, without a sign (``-0.00 %`` would claim a direction the
+    printed digits do not show).
+
     Parameters
     ----------
     value : float or None
@@ -407,7 +414,10 @@ def fmt_pct(value) -> str:
     -------
     str
     """
-    return "–" if value is None or not math.isfinite(value) else f"{value:+.2f} %"
+    if value is None or not math.isfinite(value):
+        return "–"
+    text = f"{value:+.2f}"
+    return ("0.00" if text in ("+0.00", "-0.00") else text) + " %"
 
 
 #: Header of the display table (Markdown and HTML).
