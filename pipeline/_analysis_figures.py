@@ -97,6 +97,8 @@ def draw_distributions(data: dict, path) -> None:
         ax.set_xlabel(label)
         ax.set_ylabel("cycles")
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))      # counts: no fractional ticks
+        # at most 5 value ticks (4 bins): seven labels of a narrow spread ("10.7550 … 10.7700") ran into each other
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4))
     fig.suptitle(_title(f"Per-cycle distributions ({count(data['n_cycles'], 'cycle')}; line: mean)",
                         data["synthetic"]), fontsize=10)
     fig.savefig(path, dpi=110)

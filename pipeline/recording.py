@@ -9,10 +9,12 @@ The canonical on-disk form is HDF5 (see the README, "Recording file layout")::
 
     /                       attrs: drillproc_format = "drillproc-recording",
                                    format_version = 1,
-                                   metadata = <JSON, schemas/recording.schema.json>
+                                   metadata = <JSON, schemas/recording.schema.json>,
+                                   synthetic, sample_rate_hz (copies of the metadata's, for HDF viewers)
     /channels/<name>        float64, shape (n_samples,), chunked;
                             attrs: unit, original_unit, source_name
-    /events/<name>          int64 sample indices (optional), e.g. /events/strikes
+    /events/<name>          int64 sample indices (optional), e.g. /events/strikes;
+                            attrs: unit = "sample", description
 """
 
 from __future__ import annotations
@@ -503,6 +505,9 @@ class Recording:
                 h5.attrs["drillproc_format"] = FORMAT_NAME
                 h5.attrs["format_version"] = FORMAT_VERSION
                 h5.attrs["metadata"] = json.dumps(meta)
+                # what a reader sees first in an HDF viewer, without parsing the metadata (which rules)
+                h5.attrs["synthetic"] = bool(self.synthetic)
+                h5.attrs["sample_rate_hz"] = float(self.fs)
                 grp = h5.create_group("channels")
                 chunks = (min(CHUNK_SAMPLES, self.n_samples),)
                 for name, ch in self.info.items():
@@ -514,7 +519,10 @@ class Recording:
                     ds.attrs["original_unit"] = ch.original_unit or ""
                     ds.attrs["source_name"] = ch.source_name or ""
                 for name, idx in self.events.items():
-                    h5.create_dataset(f"events/{name}", data=np.asarray(idx, dtype=np.int64))
+                    ds = h5.create_dataset(f"events/{name}", data=np.asarray(idx, dtype=np.int64))
+                    ds.attrs["unit"] = "sample"
+                    ds.attrs["description"] = (f"{name}: sample indices into /channels/*, sample k at k / "
+                                               "sample_rate_hz s after the first sample")
         return Path(path)
 
     def describe(self, format: str | None = None) -> str:

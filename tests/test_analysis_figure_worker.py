@@ -139,3 +139,29 @@ def test_no_figures_starts_no_helper(constructed, tmp_path, monkeypatch):
     out = run("analyse", rec_path, "-o", tmp_path / "out", "--no-sensitivity", "--no-figures")
     assert out.exit_code == 0, out.output
     assert started == [] and not (tmp_path / "out" / "velocity.png").exists()
+
+
+def test_distribution_ticks_stay_apart_on_a_narrow_spread(tmp_path, monkeypatch):
+    # seven labels "10.7550 10.7575 ... 10.7700" ran into each other on a simulation's 7 cycles (session 25's
+    # output audit): at most 5 value ticks a panel, and their labels do not overlap
+    import numpy as np
+
+    from pipeline import _analysis_figures as figs
+
+    drawn = []
+    real = figs._figure
+    monkeypatch.setattr(figs, "_figure", lambda **kw: drawn.append(real(**kw)) or drawn[-1])
+    rng = np.random.default_rng(0)
+    columns = {"impact_velocity_m_s": 10.768 + 0.004 * rng.standard_normal(7),
+               "rebound_velocity_m_s": 6.34 + 0.01 * rng.standard_normal(7),
+               "impact_energy_j": 459.7 + 0.4 * rng.standard_normal(7),
+               "period_s": 0.0235 + 1e-5 * rng.standard_normal(7)}
+    figs.draw_distributions({"columns": columns, "n_cycles": 7, "synthetic": True}, tmp_path / "d.png")
+    fig, = drawn
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        lo, hi = ax.get_xlim()
+        labels = [t for t in ax.get_xticklabels() if lo <= t.get_position()[0] <= hi and t.get_text()]
+        assert 2 <= len(labels) <= 5
+        boxes = sorted((t.get_window_extent(renderer) for t in labels), key=lambda b: b.x0)
+        assert all(a.x1 < b.x0 for a, b in zip(boxes, boxes[1:])), [t.get_text() for t in labels]

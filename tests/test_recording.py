@@ -55,6 +55,22 @@ def test_metadata_is_schema_valid_json(tmp_path):
     assert [c["name"] for c in meta["channels"]][:4] == ["P1", "P2", "P3", "P4"]
 
 
+def test_file_says_its_units_and_origin_without_the_metadata(tmp_path):
+    # /events/strikes had no attributes, and the synthetic flag lived only inside the metadata JSON
+    # (session 25's output audit): an HDF viewer shows both now, copies of what the metadata says
+    rec = _rec()
+    rec.synthetic = True
+    path = rec.write(tmp_path / "r.h5")
+    with h5py.File(path, "r") as h5:
+        meta = json.loads(h5.attrs["metadata"])
+        assert bool(h5.attrs["synthetic"]) is meta["synthetic"] is True
+        assert float(h5.attrs["sample_rate_hz"]) == meta["sample_rate_hz"] == 204800.0
+        assert h5["events/strikes"].attrs["unit"] == "sample"
+        assert "sample_rate_hz" in h5["events/strikes"].attrs["description"]
+    with h5py.File(_rec().write(tmp_path / "m.h5"), "r") as h5:
+        assert bool(h5.attrs["synthetic"]) is False
+
+
 def test_damaged_metadata_is_refused(tmp_path):
     path = _rec().write(tmp_path / "r.h5")
     with h5py.File(path, "r+") as h5:

@@ -680,6 +680,8 @@ def distributions(measured, simulated, *, synthetic):
     -------
     Figure or LeftOut
     """
+    from matplotlib.ticker import MaxNLocator
+
     from .table2 import accepted_mask
 
     plt = _pyplot()
@@ -718,6 +720,7 @@ def distributions(measured, simulated, *, synthetic):
             ax.axvline(stat["mean"] * scale, color=SIMULATED_COLOR, lw=1.5, ls="--", label="simulated mean")
         ax.set_xlabel(label)
         ax.set_ylabel("cycles")
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4))       # narrow spreads: labels ran into each other
         ax.grid(True, lw=0.3, alpha=0.6)
         ax.legend(fontsize=7, framealpha=0.85)
     for ax in axes.ravel()[len(panels):]:
