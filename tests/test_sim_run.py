@@ -135,6 +135,11 @@ def test_summary_and_recording_contracts(default_run):
     # the recording's strikes are one period apart
     period = np.diff(strikes) / rec.fs
     assert period.mean() == pytest.approx(s["period_s"]["mean"], rel=1e-3)
+    # one run, one history entry, the same in both files with every option (they differed, and a report
+    # listed the run twice: session 25's output audit)
+    assert s["history"] == rec.history and len(s["history"]) == 1
+    assert s["history"][0]["function"] == "pipeline.sim.simulate"
+    assert {"duration_s", "include_transient", "overrides", "method", "rtol"} <= set(s["history"][0]["options"])
 
 
 def test_halving_the_tolerance_changes_v_and_f_by_less_than_0_1_percent():

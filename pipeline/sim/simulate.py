@@ -8,6 +8,7 @@ A numerical failure does not raise: :attr:`SimulationResult.success` is False an
 
 from __future__ import annotations
 
+import copy
 import json
 import logging
 import math
@@ -27,7 +28,7 @@ from .._resources import validate
 from ..errors import (WORDS, ArgumentError, DrillprocError, DrillprocWarning, ParameterError, caller_stacklevel,
                       check_path, cli_text, worded)
 from ..params import DrillParams, implausible_scale, load_params
-from ..recording import ChannelInfo, Recording, file_sha256, history_entry, now_iso, recording_start_s
+from ..recording import ChannelInfo, Recording, file_sha256, now_iso, recording_start_s
 from . import cycles as cyc
 from . import model as m
 from .integrator import TABLEAUS, integrate_rosenbrock, integrate_scipy
@@ -475,6 +476,11 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     result.summary = _summary(P, table, k, stats, res, duration, method, rtol,
                               float(result.recording.header["recording_start_s"]),
                               n_strikes=int(np.asarray(result.recording.events["strikes"]).size))
+    # one run, one history entry: the recording's and the summary's said it with different options, and a
+    # report listed them as two runs (session 25's output audit); the summary's is the recording's, as
+    # an analysis's summary carries its recording's history
+    result.recording.history[-1]["options"].update(method=method, rtol=rtol)
+    result.summary["history"] = copy.deepcopy(result.recording.history)
     notes = regime_warnings(P, table, k, res)
     for note in notes:
         warnings.warn(note, DrillprocWarning, stacklevel=caller_stacklevel())
@@ -743,7 +749,7 @@ def _summary(P, table, k, stats, res, duration, method, rtol, recording_start_s:
         "parameters": P.as_dict(),
         "parameter_sources": P.sources,
         "parameter_files": parameter_files(P),
-        "history": [history_entry("pipeline.sim.simulate", {"duration_s": duration, "method": method, "rtol": rtol})],
+        "history": [],                      # the recording's (simulate)
         "valve_impact_velocity_m_s": cyc.stat(table["valve_impact_velocity_m_s"][sl]),
         "valve_reversal_time_ms": cyc.stat(table["valve_reversal_time_ms"][sl]),
         "p2_peak_braking_pa": cyc.stat(table["p2_peak_braking_pa"][sl]),
