@@ -35,7 +35,8 @@ def input_dirs(*dirs) -> list:
     return items
 
 
-def check_output(path, force: bool, inputs=(), foreign_ok: bool = False, *, late: bool = False) -> Path:
+def check_output(path, force: bool, inputs=(), foreign_ok: bool = False, *, late: bool = False,
+                 directory: bool = False) -> Path:
     """Check an output path before any work; return it as a Path.
 
     Raises :class:`OutputExistsError` if ``path`` exists and ``force`` is false, and
@@ -57,6 +58,9 @@ def check_output(path, force: bool, inputs=(), foreign_ok: bool = False, *, late
     late : bool, default False
         The writers' check when they start, after the work: an output this process found free
         before has appeared meanwhile, and the refusal says that the results are not written.
+    directory : bool, default False
+        The output is a directory: an existing regular file there is refused even with ``force``
+        (no command's directory output is a file; ``report -o notes.txt --force`` deleted the notes).
 
     Returns
     -------
@@ -68,7 +72,7 @@ def check_output(path, force: bool, inputs=(), foreign_ok: bool = False, *, late
         ``path`` exists and ``force`` is False.
     UnsafeOutputError
         An empty path, the current directory or a parent of it, the root or home directory, a
-        path that is or holds an input, or a device, FIFO or socket.
+        path that is or holds an input, or a device, FIFO or socket; with ``directory``, a regular file.
     """
     raw = str(path)
     path = Path(path)
@@ -98,6 +102,10 @@ def check_output(path, force: bool, inputs=(), foreign_ok: bool = False, *, late
         raise worded(UnsafeOutputError, lambda w: f"Refusing to write the output to '{raw}': it is a device, FIFO "
                      "or socket, not a file or directory that an output could replace. Give a new file name "
                      f"{w['with_output']}.")
+    if directory and mode is not None and stat.S_ISREG(mode):
+        raise worded(UnsafeOutputError, lambda w: f"Refusing to replace '{raw}': it is a file, and this output is "
+                     f"a directory ({w['force']} replaces an earlier output directory, never a file). Give a new "
+                     f"directory name {w['with_output']}, or move the file away.")
     in_use = _entries(path) != []         # (an empty directory has nothing in it to lose)
     if in_use and force and not foreign_ok:
         check_replaceable(path, raw)
@@ -260,7 +268,7 @@ def atomic_dir(path, force: bool = False):
     path : str or Path
         The output directory; missing parent directories are created (and removed again on failure).
     force : bool, default False
-        Replace an existing ``path`` (file or directory).
+        Replace an existing ``path`` (a directory; a regular file there is refused: :func:`check_output`).
 
     Yields
     ------
@@ -272,7 +280,7 @@ def atomic_dir(path, force: bool = False):
     OutputExistsError, UnsafeOutputError
         See :func:`check_output`; also when ``path`` appears while the block runs without ``force``.
     """
-    path = check_output(path, force, late=True)
+    path = check_output(path, force, late=True, directory=True)
     made = _make_parents(path)
     tmp = Path(tempfile.mkdtemp(prefix=_temp_prefix(path), suffix=".tmp", dir=path.parent))
     try:

@@ -114,7 +114,8 @@ def prepare_output(out_dir, force: bool, sample=None) -> Path | None:
     deletes it once the new run is complete and puts it back if the run fails.
     """
     out_dir = Path(out_dir)
-    check_output(out_dir, force=True, inputs=(sample,), foreign_ok=True)   # not the cwd, not holding the sample
+    # not the cwd, not holding the sample, not a file
+    check_output(out_dir, force=True, inputs=(sample,), foreign_ok=True, directory=True)
     if not (out_dir.exists() or out_dir.is_symlink()):
         return None
     if out_dir.is_dir() and not out_dir.is_symlink():

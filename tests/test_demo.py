@@ -93,13 +93,14 @@ def test_output_rules(tmp_path):
     (other / "precious.txt").unlink()
     prepare_output(other, force=True)
     assert not other.exists()
-    # a file in the way
+    # a file in the way is never replaced, not even with force (it was, on force: session 25's audit)
     f = tmp_path / "file"
     f.write_text("x")
-    with pytest.raises(DemoError, match="not a directory.*pass force=True") as caught:
-        prepare_output(f, force=False)
-    assert "pass --force" in caught.value.cli_message
-    assert f.exists()
+    for force in (False, True):
+        with pytest.raises(UnsafeOutputError, match="it is a file, and this output is a directory") as caught:
+            prepare_output(f, force=force)
+        assert "(--force replaces an earlier output directory, never a file)" in caught.value.cli_message
+    assert f.read_text() == "x"
 
 
 def test_failed_demo_puts_the_previous_output_back(tmp_path, monkeypatch, short_sample):

@@ -149,6 +149,37 @@ def test_a_fifo_or_device_is_never_replaced_even_with_force(tmp_path):
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
 
 
+def test_a_file_is_never_replaced_by_a_directory_output_even_with_force(tmp_path):
+    # 'report --measured res -o notes.txt --force' (and the demo) deleted the user's notes.txt and wrote a
+    # report directory in its place; analyse, simulate and sweep refused it only through click's option
+    # check (session 25's bad-input audit). The check is the writers' own now, so the library refuses too
+    from pipeline.report import build_report
+
+    notes = tmp_path / "notes.txt"
+    notes.write_text("my notes")
+    for force in (False, True):
+        with pytest.raises(UnsafeOutputError, match=r"it is a file, and this output is a directory"):
+            check_output(notes, force=force, directory=True)
+        with pytest.raises(UnsafeOutputError, match=r"it is a file, and this output is a directory"):
+            with atomic_dir(notes, force=force) as tmp:
+                (tmp / "f").write_text("x")
+    assert check_output(notes, force=True) == notes                    # a file output may replace a file
+    measured = tmp_path / "res"
+    measured.mkdir()
+    with pytest.raises(UnsafeOutputError, match=r"Refusing to replace '.*notes\.txt': it is a file.*force=True"):
+        build_report(measured, None, notes, force=True)
+    for args in (["report", "--measured", str(measured), "-o", str(notes), "--force", "--no-pdf"],
+                 ["demo", "-o", str(notes), "--force"]):
+        r = CliRunner().invoke(main, args)
+        assert r.exit_code == 2, r.output
+        assert r.output.strip().splitlines() == [f"drillproc: error: Refusing to replace '{notes}': it is a file, "
+                                                 "and this output is a directory (--force replaces an earlier output "
+                                                 "directory, never a file). Give a new directory name with -o, or "
+                                                 "move the file away."]
+    assert notes.read_text() == "my notes"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "res"]
+
+
 @pytest.mark.parametrize("name", ["a" * 250 + ".h5", "測" * 84])
 def test_a_long_output_name_that_fits_is_written(tmp_path, name):
     # the temporary name added 14 bytes to the output's: names over 241 bytes failed (audit)

@@ -261,7 +261,7 @@ class AnalysisResult:
         check_path(out_dir, "AnalysisResult.write", "out_dir", "a directory name")
         validate(self.summary, "summary", what="summary.json")
         out_dir = Path(out_dir)
-        check_output(out_dir, force, inputs=(self.summary["source"].get("file"),))
+        check_output(out_dir, force, inputs=(self.summary["source"].get("file"),), directory=True)
         with atomic_dir(out_dir, force=force) as tmp:
             if figures:
                 from .._analysis_figures import draw, figure_data

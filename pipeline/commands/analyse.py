@@ -33,7 +33,7 @@ def command(recording, out_dir, force, params_file, assignments, fmt, no_figures
     from .._analysis_figures import FigureWorker
     from .._output import check_output
 
-    check_output(out_dir, force, inputs=(recording, params_file))
+    check_output(out_dir, force, inputs=(recording, params_file), directory=True)
     with FigureWorker() if not no_figures else contextlib.nullcontext() as worker:
         _run(recording, out_dir, force, params_file, assignments, fmt, no_figures, no_sensitivity, start_s, stop_s,
              worker)

@@ -26,7 +26,7 @@ def command(params_file, assignments, duration, method, rtol, keep_transient, ou
     from ..params import parse_overrides
     from ..sim.simulate import SimulationError, check_given_once, resolve_params, simulate
 
-    check_output(out_dir, force, inputs=(params_file,))
+    check_output(out_dir, force, inputs=(params_file,), directory=True)
     overrides = parse_overrides(assignments)
     check_given_once({"duration": duration, "method": method, "rtol": rtol}, overrides, cli="simulate")
     params = resolve_params(params_file, overrides)

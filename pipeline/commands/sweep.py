@@ -26,7 +26,7 @@ def command(params_file, assignments, duration, workers, out_dir, force):
     from ..sim.simulate import check_given_once
     from ..sim.sweep import parse_sweep_sets, sweep
 
-    check_output(out_dir, force, inputs=(params_file,))
+    check_output(out_dir, force, inputs=(params_file,), directory=True)
     sets = parse_sweep_sets(assignments)
     check_given_once({"duration": duration}, sets, cli="sweep")
     res = sweep(sets, params_file, duration, workers=workers)

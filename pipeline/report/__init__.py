@@ -116,7 +116,7 @@ def build_report(measured_dir, simulated_dir, out_dir, force: bool = False, pdf:
     # fail before any work; the analysed recording a summary names is read too (pressure overlays)
     sources = [recorded_source(d) for d in (measured_dir, simulated_dir) if d is not None]
     _refuse_inside_an_input(out_dir, measured_dir, simulated_dir)
-    check_output(out_dir, force, inputs=input_dirs(measured_dir, simulated_dir) + sources)
+    check_output(out_dir, force, inputs=input_dirs(measured_dir, simulated_dir) + sources, directory=True)
     measured = simulated = None
     figs = []
 
