@@ -236,3 +236,43 @@ def test_the_floor_plateau_quantile_is_numpys():
         v = rng.standard_normal(n)
         for q in (0.0, 0.1, 0.5, 0.9, 1.0):
             assert _quantile(v, q) == pytest.approx(float(np.quantile(v, q)), rel=1e-15, abs=1e-15)
+
+
+def test_a_chamber_channel_mapped_twice_is_refused_and_the_valve_pair_warned_of(run, tmp_path):
+    # P2's column mapped to P1 too gave 4.66 m/s for 10.43 m/s strikes, exit 0, with only a weak-kink
+    # warning and "P1 and P4 are probably swapped" (session 25's bad-input audit)
+    from click.testing import CliRunner
+
+    from pipeline.cli import main
+    from pipeline.errors import ChannelError
+
+    rec, params = run.recording, run.params
+    chans = {ch: np.asarray(rec[ch]) for ch in CHANNELS}
+    for a, b in (("P1", "P2"), ("P2", "P1"), ("P1", "P3"), ("P2", "P4")):
+        copied = dict(chans, **{a: chans[b].copy()})
+        with pytest.raises(ChannelError, match=rf"'<in-memory recording>': {min(a, b)} and {max(a, b)} hold the "
+                                               r"same samples, bit for bit.* re-ingest with channel_map="):
+            _quiet(copied, rec.fs, params)
+    # a difference in one late sample is two channels (the whole channel is compared, not its start)
+    almost = dict(chans, P1=chans["P2"].copy())
+    almost["P1"][-1] += 1.0
+    with pytest.raises(ChannelError, match=r"P1 and P2 rise and fall together \(correlation 1\.0000\)") as caught:
+        _quiet(almost, rec.fs, params)
+    assert "bit for bit" not in str(caught.value)
+    # one sensor on two inputs: its own noise on each, and one of them in another unit's scale
+    rng = np.random.default_rng(7)
+    split = dict(chans, P1=0.1 * (chans["P2"] + rng.normal(0, 2e5, chans["P2"].size)),
+                 P2=chans["P2"] + rng.normal(0, 2e5, chans["P2"].size))
+    with pytest.raises(ChannelError, match=r"P1 and P2 rise and fall together \(correlation 0\.99"):
+        _quiet(split, rec.fs, params)
+    # the valve chambers alike: a warning, the figures stand
+    res, said = _quiet(dict(chans, P4=chans["P3"].copy()), rec.fs, params)
+    assert any("P3 and P4 hold the same samples, bit for bit" in s for s in said)
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(run.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)
+    # the command line: one line, exit 2, its own option named
+    path = _rec(dict(chans, P1=chans["P2"].copy()), rec.fs).write(tmp_path / "twice.h5")
+    r = CliRunner().invoke(main, ["analyse", str(path), "-o", str(tmp_path / "out"), "--no-figures"])
+    assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1, r.output
+    assert "P1 and P2 hold the same samples, bit for bit" in r.output and "--channel P1=<source name>" in r.output
+    assert not (tmp_path / "out").exists()

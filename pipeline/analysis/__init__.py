@@ -313,6 +313,66 @@ def _clean(x: np.ndarray, overwrite: bool = False) -> tuple[np.ndarray, int]:
     return remove_outliers(x, noise_std(x), floor=0.02 * float(hi - lo), overwrite=overwrite)
 
 
+#: Samples of each pressure channel compared first (:func:`_check_duplicate_channels`); only pairs that agree
+#: there are compared whole
+DUPLICATE_PREFIX_SAMPLES = 4096
+
+
+def _check_duplicate_channels(rec: Recording, where: str, notices: list) -> None:
+    """Refuse a recording in which P1 or P2 holds the same samples as another chamber channel.
+
+    One sensor's column mapped twice (or an export that copied a column) is not a pair of chambers: with
+    P2's signal also as P1, eq. 11 integrated its own rear chamber against itself and gave 4.66 m/s for
+    10.43 m/s strikes with only a weak-kink warning, and named "P1 and P4 probably swapped" (session 25's
+    bad-input audit). Bit-identical samples (NaN matching NaN) are the test: two real sensors never agree
+    to the last bit over 4096 samples. P3 equal to P4 is warned of (the analysis only checks with them).
+    """
+    names = [ch for ch in ("P1", "P2", "P3", "P4") if ch in rec]
+    n = min(DUPLICATE_PREFIX_SAMPLES, rec.n_samples)
+    heads = {ch: np.asarray(rec.get(ch, 0, n), dtype=np.float64) for ch in names}
+    same = []
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            if np.array_equal(heads[a], heads[b], equal_nan=True) and np.array_equal(
+                    np.asarray(rec.get(a), dtype=np.float64), np.asarray(rec.get(b), dtype=np.float64),
+                    equal_nan=True):
+                same.append((a, b))
+    if not same:
+        return
+    said = ", ".join(f"{a} and {b}" for a, b in same)
+    if any("P1" in pair or "P2" in pair for pair in same):
+        raise worded(ChannelError, lambda w: f"'{where}': {said} hold the same samples, bit for bit: one sensor's "
+                     "column is mapped to two chambers (or the export copied a column), and the piston's equation "
+                     "of motion needs the front and rear chambers' own pressures. Check the mapping with drillproc "
+                     f"info and re-ingest with {w['given']('channel_map', same[0][0], '<source name>')}. No results "
+                     "were written.")
+    _warn(notices, lambda w: f"{where}: {said} hold the same samples, bit for bit: one valve chamber's column is "
+                             "mapped twice (or the export copied a column), so the valve checks that use them say "
+                             "nothing. Check the mapping with drillproc info and re-ingest with "
+                             f"{w['given']('channel_map', same[0][1], '<source name>')}.")
+
+
+#: P1 and P2 correlated above this are one sensor's signal twice (two inputs wired to one sensor, or one
+#: column in two units), not the two chambers, whose high pressure alternates: over 84 what-if points of the
+#: simulator (seeds 1 and 5) their correlation is −0.94 to −0.38
+CHAMBERS_CORRELATION_MAX = 0.9
+
+
+def _check_chambers_move_apart(p1: np.ndarray, p2: np.ndarray, where: str) -> None:
+    """Refuse P1 and P2 that rise and fall together (:data:`CHAMBERS_CORRELATION_MAX`; every 8th sample)."""
+    a, b = p1[::8], p2[::8]
+    ok = np.isfinite(a) & np.isfinite(b)
+    if np.count_nonzero(ok) < 16 or np.std(a[ok]) == 0 or np.std(b[ok]) == 0:
+        return                      # a flat channel has its own message
+    r = float(np.corrcoef(a[ok], b[ok])[0, 1])
+    if r > CHAMBERS_CORRELATION_MAX:
+        raise worded(ChannelError, lambda w: f"'{where}': P1 and P2 rise and fall together (correlation {r:.4f}), "
+                     "while the front and rear chambers take the high pressure in turn (simulator: −0.94 to −0.38): "
+                     "they hold one sensor's signal twice (two inputs wired to one sensor, or one column mapped "
+                     "twice). Check the wiring and the mapping with drillproc info and re-ingest with "
+                     f"{w['given']('channel_map', 'P1', '<source name>')}. No results were written.")
+
+
 def _read(rec: Recording, name: str) -> tuple[np.ndarray, bool]:
     """Channel ``name`` as float64 and whether the array is a private copy (read from disk or
     converted) that may be cleaned in place; an in-memory channel comes back as a view."""
@@ -1157,6 +1217,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
             raise ChannelError(f"'{where}': {ch} is stored in '{unit}', not in gauge Pa as a drillproc recording "
                                "must be; the file is damaged or was not written by drillproc ingest. Re-run "
                                "drillproc ingest on the source.")
+    _check_duplicate_channels(rec, where, notices)
     p1, own = _read(rec, "P1")
     n_nan1 = int(p1.size - np.count_nonzero(np.isfinite(p1)))
     p1, own, runs1 = _mask_held(p1, own, fs)
@@ -1173,6 +1234,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                             "the channel mapping (drillproc info). No results were written.")
     # before the strikes are looked for: an inverted P2 is a mirror image the detector may still time
     _check_signs({ch: _percentiles(x, [1, 99]) for ch, x in (("P1", p1), ("P2", p2_raw))}, float(params.P_in), where)
+    _check_chambers_move_apart(p1, p2_raw, where)
     detection = detect_strikes(p2_raw, fs, channel="P2", p1=p1, overwrite=own and not nonfinite2,
                                p_out=float(params.P_out))
     strikes = detection.strikes
