@@ -718,3 +718,31 @@ def test_error_rate_that_rounds_to_zero_has_no_sign():
     assert fmt_pct(-0.004) == "0.00 %" and fmt_pct(0.0049) == "0.00 %" and fmt_pct(-0.0) == "0.00 %"
     assert fmt_pct(-0.006) == "-0.01 %" and fmt_pct(2.871) == "+2.87 %"
     assert fmt_pct(None) == "–" and fmt_pct(float("nan")) == "–"
+
+
+@pytest.mark.parametrize("key, field, value", [("impact_velocity_m_s", "mean", None),
+                                               ("impact_velocity_m_s", "mean", float("nan")),
+                                               ("impact_energy_j", "mean", None),
+                                               ("impact_frequency_hz", None, float("inf"))])
+def test_a_summary_whose_figures_are_not_numbers_is_refused(tmp_path, key, field, value):
+    # a hand-edited "mean": null went into Table 2 as an empty cell, and collect printed "v nan m/s", both
+    # with exit 0 (session 25's bad-input audit)
+    from pipeline.campaign import collect
+
+    make_measured(tmp_path / "m")
+    make_simulated(tmp_path / "s")
+    path = tmp_path / "m" / "summary.json"
+    summary = json.loads(path.read_text())
+    if field:
+        summary[key][field] = value
+    else:
+        summary[key] = value
+    path.write_text(json.dumps(summary))
+    name = f"{key}.{field}" if field else key
+    shown = "null" if value is None else "NaN" if value != value else "Infinity"
+    said = rf"'.*summary\.json': {re.escape(name)} is {re.escape(shown)} although the summary counts \d+ cycles"
+    with pytest.raises(FormatError, match=said):
+        build_report(tmp_path / "m", tmp_path / "s", tmp_path / "r", pdf=False)
+    with pytest.raises(FormatError, match=said):
+        collect([tmp_path / "m"])
+    assert not (tmp_path / "r").exists()

@@ -366,6 +366,7 @@ def load_summary(path: Path, expected_kind: str | None, *, alone: bool = False) 
         raise refuse(lambda writer, option, w: f"'{path}' is not a UTF-8 JSON file. Re-run {writer}.") from None
     validate(summary, "summary", what=str(path))
     kind = summary["kind"]
+    _check_headline_figures(summary, path, refuse)
     if expected_kind is None:
         return summary
     if kind != expected_kind and alone:
@@ -379,6 +380,31 @@ def load_summary(path: Path, expected_kind: str | None, *, alone: bool = False) 
             f"{expected_kind} summary; pass this directory as {kind_words(w, kind)[1]} instead (were "
             f"{kind_words(w, 'analysis')[1]} and {kind_words(w, 'simulation')[1]} swapped?)."))
     return summary
+
+
+#: The figures every summary with a cycle holds (analyse and simulate write them finite): key, its number
+HEADLINE_FIGURES = (("impact_velocity_m_s", "mean"), ("impact_energy_j", "mean"), ("impact_frequency_hz", None),
+                    ("impact_power_w", None))
+
+
+def _check_headline_figures(summary: dict, path: Path, refuse) -> None:
+    """Refuse a summary that counts cycles but whose impact velocity, energy, frequency or power is not a
+    finite number: a hand-edited ``"mean": null`` (or NaN) went into Table 2 as an empty cell and into
+    ``collect`` as "v nan m/s" without a word (session 25's bad-input audit)."""
+    import math
+
+    n = summary.get("n_cycles")
+    if not (isinstance(n, int) and n > 0):
+        return
+    for key, field in HEADLINE_FIGURES:
+        if key not in summary:
+            continue
+        value = summary[key].get(field) if field and isinstance(summary[key], dict) else summary[key]
+        if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)):
+            name = f"{key}.{field}" if field else key
+            raise refuse(lambda writer, option, w: f"'{path}': {name} is {json.dumps(value)} although the summary "
+                                                   f"counts {n} cycle{'s' if n != 1 else ''}: the file was edited "
+                                                   f"or damaged. Re-run {writer}.")
 
 
 def result_directories(directory: Path) -> list[str]:
