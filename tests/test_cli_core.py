@@ -50,7 +50,12 @@ def test_usage_errors_are_one_line_naming_the_help(tmp_path):
 
 def test_a_duration_shorter_than_one_sample_is_explained(tmp_path):
     result = CliRunner().invoke(main, ["simulate", "--duration", "1e-9", "-o", str(tmp_path / "s")])
-    assert result.exit_code == 2 and "shorter than one output sample" in result.output
+    assert result.exit_code == 2 and "holds fewer than two output samples; simulate at least 0.3 s" in result.output
+    # a duration long enough at an output rate too low names the rate, not the duration ("simulate at least
+    # 0.3 s" for a 0.3 s run at fs_out = 1 Hz: session 25's bad-input audit)
+    result = CliRunner().invoke(main, ["simulate", "--duration", "0.3", "--set", "fs_out=1", "-o", str(tmp_path / "s")])
+    assert result.exit_code == 2 and "0.3 s at fs_out 1 Hz holds fewer than two output samples" in result.output
+    assert "--set fs_out=204800" in result.output and "--duration" not in result.output
 
 
 def test_counts_on_the_console_agree_in_number():

@@ -25,7 +25,7 @@ OPTION = re.compile(r"(?<![\w-])--[a-z]")
 
 #: (overrides, duration, a part of the message, the CLI's words -> the library's)
 FAILED = {
-    "too short for one sample": ({}, 1e-9, "is shorter than one output sample",
+    "too short for one sample": ({}, 1e-9, "holds fewer than two output samples; simulate at least 0.3 s",
                                  ("with --duration.", "with duration=.")),
     "too few strikes": ({"P_in": 2e6}, 0.25, "the piston struck only 3 times",
                         ("Simulate longer (--duration) if", "Simulate longer (duration=) if")),
@@ -88,11 +88,13 @@ def test_drillproc_simulate_prints_the_cli_words(failed, tmp_path, name, args):
     assert "--duration" in res.cli_message
 
 
-def test_a_sweeps_failed_row_names_duration_and_sweep_csv_keeps_the_cli_words(tmp_path):
-    """fs_out = 1 Hz over 0.3 s is no output sample: its row fails, the other runs."""
+def test_a_sweeps_failed_row_names_fs_out_and_sweep_csv_keeps_the_cli_words(tmp_path):
+    """fs_out = 1 Hz over 0.3 s is no output sample: its row fails, the other runs. The message names the rate
+    (it said "simulate at least 0.3 s ... with --duration" for a 0.3 s run: session 25's bad-input audit)."""
     res = sweep({"fs_out": [1.0, 204800.0]}, duration=0.3, workers=1)
     assert res.success == [False, True]
-    in_both_words(res.messages[0], res.cli_message(0), [("with --duration.", "with duration=.")])
+    in_both_words(res.messages[0], res.cli_message(0),
+                  [("(--set fs_out=204800;", "(params=pipeline.load_params(overrides={'fs_out': 204800});")])
     assert res.cli_message(1) == res.messages[1]
     res.write(tmp_path / "sw")
     status = pd.read_csv(tmp_path / "sw" / "sweep.csv", comment="#").run_status

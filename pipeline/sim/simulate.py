@@ -452,9 +452,14 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
     result = SimulationResult(success=res.success, message=res.message, stats=stats, params=P, integration=res)
     if res.success and res.t.size < 2:
         result.success = False
+        # the duration, or the output rate: "0.3 s is shorter than one output sample ...; simulate at least
+        # 0.3 s" at fs_out = 1 Hz named the wrong one (session 25's bad-input audit)
+        short = duration < 0.3
         result.message, result.cli = (
-            f"{duration:g} s is shorter than one output sample at fs_out {fs:g} Hz; simulate at least 0.3 s "
-            f"(several percussion cycles) with {w['duration']}." for w in (WORDS["api"], WORDS["cli"]))
+            f"{duration:g} s at fs_out {fs:g} Hz holds fewer than two output samples; "
+            + (f"simulate at least 0.3 s (several percussion cycles) with {w['duration']}." if short else
+               f"record at the SCADAS rate ({w['setting'](('fs_out', '204800'))}; the strikes need at least "
+               "102400 Hz).") for w in (WORDS["api"], WORDS["cli"]))
     if not res.success or res.t.size < 2:
         return result
     table = cyc.cycle_table(res.t, res.y, res.events, P, P.p_cav)
