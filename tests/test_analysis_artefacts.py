@@ -317,6 +317,7 @@ def test_a_dead_valve_sensor_is_judged_against_the_measured_supply_not_the_param
         warnings.simplefilter("always")
         res = analyse(rec, load_params(overrides={"P_in": 1e8}), sensitivity=False)
     texts = [str(w.message) for w in caught]
-    assert any("the supply pressure P_in = 100 MPa" in t for t in texts)          # the level check says so
+    # the level check says so, and that P_in is where no drill runs (session 25)
+    assert any("supply pressure P_in = 1e+08 Pa (100 MPa) lies outside the 4-60 MPa" in t for t in texts)
     assert not any("does not follow the valve's cycle" in t for t in texts)
     assert "valve_left_ms_per_cycle" in res.summary["cavitation"]

@@ -276,3 +276,32 @@ def test_a_chamber_channel_mapped_twice_is_refused_and_the_valve_pair_warned_of(
     assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1, r.output
     assert "P1 and P2 hold the same samples, bit for bit" in r.output and "--channel P1=<source name>" in r.output
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("label, scale, said", [
+    ("mbar", 1e-3, r"P1 and P2 reach .* the pressures are probably in the wrong unit \(values in bar labelled mbar"),
+    ("Pa", 1e-5, r"P1 and P2 swing like chamber pressures \(\d+ strikes found in P2\) but reach only .* Pa, .* "
+                 r"the pressures are probably in the wrong unit \(values in bar labelled Pa\)")])
+def test_a_unit_slip_is_named_from_the_channels_own_label(run, label, scale, said):
+    # bar values labelled mbar were "values in MPa labelled kPa" (the table's pair for that factor), and bar
+    # values labelled Pa "P1 is flat ... check the P1 sensor" although P2 showed every strike (session 25's
+    # bad-input audit): the hint reads the unit the source gave the channel
+    rec, params = run.recording, run.params
+    chans = {ch: np.asarray(rec[ch]) * scale for ch in CHANNELS}
+    read = Recording(chans, rec.fs, [ChannelInfo(ch, "Pa", label, f"{ch} [{label}]") for ch in CHANNELS],
+                     synthetic=True)
+    with pytest.raises(AnalysisError, match=said):
+        analyse(read, params, sensitivity=False)
+
+
+def test_a_supply_pressure_in_the_wrong_unit_is_named_and_not_the_pressures(run):
+    # P_in = 200 (bar typed as Pa) was said to put the pressures in the wrong unit, 9.45e4x, "impact velocity off
+    # by about that factor", which it is not (session 25's bad-input audit)
+    rec, params = run.recording, run.params
+    wrong = load_params(overrides={**{k: v for k, v in params.as_dict().items() if k == "P_in"}, "P_in": 200.0})
+    res, said = _quiet({ch: np.asarray(rec[ch]) for ch in CHANNELS}, rec.fs, wrong)
+    blamed = [s for s in said if "supply pressure P_in = 200 Pa (0.0002 MPa) lies outside" in s]
+    assert len(blamed) == 1 and "P_in is probably in the wrong unit (values in bar labelled Pa" in blamed[0]
+    assert not any("the pressures are probably in the wrong unit" in s for s in said)
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(run.summary["impact_velocity_m_s"]["mean"],
+                                                                       rel=1e-3)

@@ -367,9 +367,9 @@ def _check_chambers_move_apart(p1: np.ndarray, p2: np.ndarray, where: str) -> No
     r = float(np.corrcoef(a[ok], b[ok])[0, 1])
     if r > CHAMBERS_CORRELATION_MAX:
         raise worded(ChannelError, lambda w: f"'{where}': P1 and P2 rise and fall together (correlation {r:.4f}), "
-                     "while the front and rear chambers take the high pressure in turn (simulator: −0.94 to −0.38): "
-                     "they hold one sensor's signal twice (two inputs wired to one sensor, or one column mapped "
-                     "twice). Check the wiring and the mapping with drillproc info and re-ingest with "
+                     "while the front and rear chambers take the high pressure in turn (simulator: −0.94 to "
+                     "−0.38): they hold one sensor's signal twice (two inputs wired to one sensor, or one column "
+                     "mapped twice). Check the wiring and the mapping with drillproc info and re-ingest with "
                      f"{w['given']('channel_map', 'P1', '<source name>')}. No results were written.")
 
 
@@ -391,13 +391,39 @@ def _reason_summary(reasons) -> str:
                      for g in sorted(groups.values(), key=len, reverse=True))
 
 
-def _unit_hint(factor: float) -> str:
-    """' (values in bar labelled MPa?)' when ``factor`` (too large by) matches a unit mix-up, else ''."""
+#: The units a pressure export is written in, for :func:`_unit_hint`'s reading of a channel's own label
+HINT_UNITS = ("Pa", "kPa", "MPa", "bar", "mbar", "psi")
+LOG_1_2 = math.log(1.2)
+
+
+def _unit_match(factor: float, labelled: str | None = None) -> str | None:
+    """'values in bar labelled MPa' when ``factor`` (too large by, within 20 %) is a unit mix-up, else None.
+
+    ``labelled`` is the unit the source gave the channel (its ``original_unit``): the values are then in the
+    unit of :data:`HINT_UNITS` that makes the factor (bar values labelled mbar were "values in MPa labelled kPa"
+    by the table :data:`UNIT_MIXUPS`, which is used for a channel without a known pressure label).
+    """
+    from ..units import PRESSURE_UNITS
+
+    if not (np.isfinite(factor) and factor > 0):
+        return None
+    if labelled in PRESSURE_UNITS and labelled in HINT_UNITS:
+        for unit in HINT_UNITS:
+            if unit != labelled and abs(np.log(factor * PRESSURE_UNITS[unit] / PRESSURE_UNITS[labelled])) < LOG_1_2:
+                return f"values in {unit} labelled {labelled}"
+        return None
     for values, label, f in UNIT_MIXUPS:
         for ff, a, b in ((f, values, label), (1.0 / f, label, values)):
-            if abs(np.log(factor / ff)) < np.log(1.2):
-                return f" (values in {a} labelled {b}: {factor:.3g}x)"
-    return f" ({factor:.3g}x)"
+            if abs(np.log(factor / ff)) < LOG_1_2:
+                return f"values in {a} labelled {b}"
+    return None
+
+
+def _unit_hint(factor: float, labelled: str | None = None) -> str:
+    """' (values in bar labelled MPa: 10x)' when ``factor`` (too large by) matches a unit mix-up
+    (:func:`_unit_match`), else ' (10x)'."""
+    match = _unit_match(factor, labelled)
+    return f" ({match}: {factor:.3g}x)" if match else f" ({factor:.3g}x)"
 
 
 def _percentiles(x: np.ndarray, q, max_samples: int = 250_000) -> np.ndarray:
@@ -462,7 +488,7 @@ def _check_far_below_vacuum(ch: str, cycle_min_pa, noise_pa: float, where: str, 
 
 
 def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: float, p_out: float,
-                 supply_pa: float, where: str) -> None:
+                 supply_pa: float, where: str, labels: dict | None = None) -> None:
     """Refuse data in which P1 or P2 stays in one state: less than a whole cycle, or a flat channel.
 
     Each piston chamber drops from the supply pressure to its low state (the return pressure or the
@@ -471,14 +497,31 @@ def _check_cycle(p1: np.ndarray, p2: np.ndarray, n_strikes: int, duration_s: flo
     inside one phase of the cycle shows one chamber high throughout and the other low throughout;
     the detector may then take ripple for strikes, and the level check (:func:`_check_levels`) would
     call the low chamber's ripple a unit mix-up. Ratios of one channel's own levels: a unit mix-up
-    does not change them.
+    does not change them. P1 and P2 both within the flat band, but high at a unit mix-up's factor below the
+    supply (``labels``: their units in the source), are values in a larger unit than their label.
     """
     from .strikes import FLAT_CHANNEL_PA
 
+    labels = labels or {}
+    spans = {ch: _percentiles(x, [1, 99]) for ch, x in (("P1", p1), ("P2", p2))}
+    flat = all(hi - lo <= FLAT_CHANNEL_PA for lo, hi in spans.values())
+    highs = [high_level(p1), high_level(p2)] if flat else []
+    if flat and n_strikes >= 2 and all(np.isfinite(h) and h > 0 for h in highs):
+        # bar values labelled Pa (185 "Pa") were "P1 is flat ... check the P1 sensor", with 9 strikes found in P2
+        # at the same scale (session 25's bad-input audit)
+        factor = float(np.sqrt(highs[0] * highs[1])) / supply_pa
+        both = labels.get("P1") if labels.get("P1") == labels.get("P2") else None
+        match = _unit_match(factor, both)
+        if match:
+            raise worded(AnalysisError, lambda w: f"'{where}': P1 and P2 swing like chamber pressures ({n_strikes} "
+                         f"strikes found in P2) but reach only {highs[0]:.4g} and {highs[1]:.4g} Pa, {factor:.3g}x "
+                         f"the supply pressure P_in = {supply_pa / 1e6:.3g} MPa: the pressures are probably in the "
+                         f"wrong unit ({match}). Check them with drillproc info and re-ingest with "
+                         f"{w['given']('units', 'P1', '<unit>')} (and P2-P4). No results were written.")
     for ch, x in (("P1", p1), ("P2", p2)):
         # a constant P1 over a 0.19 s recording with 8 strikes was called "less than a whole cycle ...
         # too short to show a period twice" (session 22's audit): the channel is dead, not the data short
-        lo, hi = _percentiles(x, [1, 99])
+        lo, hi = spans[ch]
         if hi - lo <= FLAT_CHANNEL_PA:
             raise worded(AnalysisError, lambda w: f"'{where}': {ch} is flat: it holds {0.5 * (lo + hi) / 1e6:.3g} MPa "
                          f"(1st-99th percentiles within {FLAT_CHANNEL_PA / 1e6:g} MPa) over the {duration_s:.4g} s "
@@ -736,7 +779,7 @@ PRECHARGE_MARGIN = 1.1
 
 
 def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, notices: list,
-                  precharge_pa: float | None = None) -> dict:
+                  precharge_pa: float | None = None, labels: dict | None = None) -> dict:
     """Refuse P1 and P2 whose high levels disagree, warn if both disagree with the supply pressure.
 
     Both chambers reach the supply pressure in every cycle, so a factor of more than
@@ -751,8 +794,11 @@ def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, 
     rebound spike in P2 is weak, and with 0.2-0.4 MPa of noise the strike detector times some strikes
     ~0.8 ms late (simulator, P_in 7-8 MPa: impact velocity up to −3 %, README "What-if points still
     mistimed").
+    ``labels`` gives each channel's unit in the source (``original_unit``), for the unit hints.
     Returns the levels for ``summary.detector``.
     """
+    labels = labels or {}
+    both = labels.get("P1") if labels.get("P1") == labels.get("P2") else None
     h = {"P1": high_level(p1), "P2": high_level(p2)}
     levels = {"P1_high_level_pa": h["P1"], "P2_high_level_pa": h["P2"], "supply_pa": float(supply_pa)}
     if not all(np.isfinite(v) and v > 0 for v in h.values()):
@@ -766,8 +812,8 @@ def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, 
                      f"'{where}': the high level of {bad} ({h[bad] / 1e6:.3g} MPa) is {h[bad] / h[other]:.3g}x "
                      f"that of {other} ({h[other] / 1e6:.3g} MPa), but both chambers reach the supply pressure "
                      f"(P_in = {supply_pa / 1e6:.3g} MPa) in every cycle: {bad} is probably in the wrong unit"
-                     f"{_unit_hint(h[bad] / h[other])} or not a chamber pressure. Check it with drillproc "
-                     f"info and re-ingest with {w['given']('units', bad, '<unit>')} (or "
+                     f"{_unit_hint(h[bad] / h[other], labels.get(bad))} or not a chamber pressure. Check it with "
+                     f"drillproc info and re-ingest with {w['given']('units', bad, '<unit>')} (or "
                      f"{w['given']('channel_map', bad, '<source name>')}). No results were written.")
     mean = float(np.sqrt(h["P1"] * h["P2"]))
     lo, hi = PLAUSIBLE_SUPPLY_PA
@@ -778,15 +824,28 @@ def _check_levels(p1: np.ndarray, p2: np.ndarray, supply_pa: float, where: str, 
                      f"'{where}': P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their high "
                      f"state, {mean / supply_pa:.3g}x the supply pressure P_in = {supply_pa / 1e6:.3g} MPa of the "
                      f"parameter file and {side} that bound the supply of hydraulic percussion units: the "
-                     f"pressures are probably in the wrong unit{_unit_hint(mean / supply_pa)} (impact velocity "
+                     f"pressures are probably in the wrong unit{_unit_hint(mean / supply_pa, both)} (impact velocity "
                      "off by about that factor). Check them with drillproc info and re-ingest with "
                      f"{w['given']('units', 'P1', '<unit>')} (and P2-P4); if the drill really ran at that "
                      f"pressure, give it with {w['setting'](('P_in', '<Pa>'))}. No results were written.")
-    if off:
+    if off and not lo <= supply_pa <= hi:
+        # the chambers at a working supply and P_in where no drill runs: the parameter is in the wrong unit, not
+        # the pressures (P_in = 200, bar typed as Pa, was said to put the pressures in the wrong unit, 9.45e4x,
+        # "impact velocity off by about that factor", which it is not: session 25's bad-input audit)
+        _warn(notices, lambda w: f"{where}: the parameter file's supply pressure P_in = {supply_pa:.4g} Pa "
+                                 f"({supply_pa / 1e6:.3g} MPa) lies "
+                                 f"outside the {lo / 1e6:.3g}-{hi / 1e6:.3g} MPa of hydraulic percussion units, while "
+                                 f"P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their high "
+                                 "state: P_in is probably in the wrong unit"
+                                 f"{_unit_hint(supply_pa / mean, 'Pa')}. The "
+                                 "impact figures come from P1 and P2, but the checks judged against P_in say "
+                                 f"nothing: give the test's supply pressure in Pa ({w['setting'](('P_in', '<Pa>'))}).",
+              stacklevel=4)
+    elif off:
         _warn(notices, lambda w: f"{where}: P1 and P2 reach {h['P1'] / 1e6:.3g} and {h['P2'] / 1e6:.3g} MPa in their "
                                  f"high state, {mean / supply_pa:.3g}x the supply pressure P_in = "
                                  f"{supply_pa / 1e6:.3g} MPa of the parameter file: the pressures are probably in the "
-                                 f"wrong unit{_unit_hint(mean / supply_pa)} (impact velocity off by about that "
+                                 f"wrong unit{_unit_hint(mean / supply_pa, both)} (impact velocity off by about that "
                                  "factor), or set P_in to the test's supply pressure "
                                  f"({w['setting'](('P_in', '<Pa>'))}). Check with drillproc info and re-ingest with "
                                  f"{w['given']('units')}.", stacklevel=4)
@@ -1281,7 +1340,8 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         raise worded(AnalysisError, lambda w: f"Only one strike found in channel P2 of '{where}' (at "
                      f"{t0 + strikes[0] / fs:.4f} s): {detection.observed}. At least two strikes are needed to close "
                      f"a cycle; {advice(w)}. No results were written.")
-    _check_cycle(p1, detection.cleaned, int(strikes.size), duration, float(params.P_out), float(params.P_in), where)
+    _check_cycle(p1, detection.cleaned, int(strikes.size), duration, float(params.P_out), float(params.P_in), where,
+                 labels={ch: rec.info[ch].original_unit for ch in ("P1", "P2") if ch in rec.info})
     _check_cycle_swings(p1, detection.cleaned, strikes, fs, float(params.P_out), float(params.P_in), where)
     n_kink = int(np.count_nonzero(detection.criterion == P1_KINK))
     if n_kink and fs < P1_KINK_MIN_FS:
@@ -1327,7 +1387,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        "~0.5 ms early on constructed recordings (impact velocity +0.9 % on average at 25.6 kHz, "
                        "+4.3 % at 12.8 kHz), beyond the stated uncertainty. Record at 102.4 kHz or more.")
     # only a striking drill has chambers that reach the supply pressure: checked once strikes are found
-    levels = _check_levels(p1, detection.cleaned, float(params.P_in), where, notices, precharge_pa=float(params.P_h0))
+    labels = {ch: rec.info[ch].original_unit for ch in ("P1", "P2") if ch in rec.info}
+    levels = _check_levels(p1, detection.cleaned, float(params.P_in), where, notices, precharge_pa=float(params.P_h0),
+                           labels=labels)
     if not (runs2.kind == "bottom").any():       # a bottom rail is warned of as such below
         _check_p2_floor(detection.thresholds, where, notices, float(params.P_out))
     # P2 with isolated outliers replaced (as the detector saw it); non-finite samples stay NaN so
