@@ -227,7 +227,12 @@ def test_demo_smoke_on_a_short_cut(tmp_path, monkeypatch, short_sample):
     assert float(rows[0]["measured"]) == pytest.approx(measured["impact_velocity_m_s"]["mean"], rel=1e-9)
     assert float(rows[0]["simulated"]) == pytest.approx(simulated["impact_velocity_m_s"]["mean"], rel=1e-9)
     assert measured["n_cycles"] >= 8
+    # the export's units and labels, which only recording.h5 kept (session 25's output audit)
+    channels = {c["name"]: c for c in measured["source"]["channels"]}
+    assert {k: channels["P2"][k] for k in ("unit", "original_unit")} == {"unit": "Pa", "original_unit": "bar"}
+    assert set(channels) == {"P1", "P2", "P3", "P4"} and all(c["source_name"] for c in channels.values())
     html = (demo / "report" / "report.html").read_text()
+    assert "channels: P1 [Pa] from bar" in html and "; P2 [Pa] from bar" in html
     assert 'id="synthetic-banner"' in html
     # what the "measured" recording is, in its own words, and what the comparison can show (session 18:
     # a reviewer read the demo's error rates as a validation of the model)

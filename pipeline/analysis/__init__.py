@@ -296,8 +296,12 @@ def _source_info(rec: Recording, source_path):
     updates, so reading and hashing the source costs almost no wall time.
     """
     source_path = _source_path(rec, source_path)
+    # each channel's unit as analysed and as the source gave it (bar, say), and its source label: the summary
+    # kept neither, only recording.h5 did (session 25's output audit)
+    channels = [{"name": ch.name, "unit": ch.unit, "original_unit": ch.original_unit, "source_name": ch.source_name}
+                for ch in rec.info.values()]
     if source_path is None:
-        return {"file": "<in-memory recording>", "sha256": None,
+        return {"file": "<in-memory recording>", "sha256": None, "channels": channels,
                 "original_source": _jsonable(rec.provenance)}, None
     from concurrent.futures import ThreadPoolExecutor
 
@@ -305,7 +309,8 @@ def _source_info(rec: Recording, source_path):
     pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="drillproc-sha256")
     future = pool.submit(file_sha256, path)
     pool.shutdown(wait=False)
-    return {"file": str(path), "sha256": None, "original_source": _jsonable(rec.provenance)}, future
+    return {"file": str(path), "sha256": None, "channels": channels,
+            "original_source": _jsonable(rec.provenance)}, future
 
 
 def _clean(x: np.ndarray, overwrite: bool = False) -> tuple[np.ndarray, int]:

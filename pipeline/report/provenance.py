@@ -286,8 +286,8 @@ def source_lines(summary: dict) -> list[str]:
     Returns
     -------
     list of str
-        File, sha256, the analysed window (for an analysis) and every field of the original
-        source.
+        File, sha256, the analysed window (for an analysis), the channels with their source units and
+        labels, and every field of the original source.
     """
     src = summary.get("source", {})
     lines = [f"file: {src.get('file')}", f"sha256: {src.get('sha256') or '(none)'}"]
@@ -299,6 +299,13 @@ def source_lines(summary: dict) -> list[str]:
                      + " (analyse --start/--stop); the results describe only the cycles in it")
     elif summary.get("kind") == "analysis":
         lines.append("analysed window: the whole recording")
+    channels = src.get("channels")
+    if channels:
+        lines.append("channels: " + "; ".join(
+            f"{c.get('name')} [{c.get('unit')}]"
+            + (f" from {c['original_unit']}" if c.get("original_unit") and c["original_unit"] != c.get("unit") else "")
+            + (f" ('{c['source_name']}')" if c.get("source_name") and c["source_name"] != c.get("name") else "")
+            for c in channels))
     original = src.get("original_source")
     if original:
         for k, v in original.items():
