@@ -580,6 +580,13 @@ def load_params(path=None, overrides: dict | None = None) -> DrillParams:
     return params
 
 
+def units_of(params: "DrillParams") -> dict:
+    """The SI unit of each parameter of ``params`` that the shipped file documents (:func:`parameter_units`):
+    ``summary.json``'s ``parameter_units``, beside ``parameters``, whose names carry no unit."""
+    units = parameter_units()
+    return {name: units[name] for name in params.as_dict() if name in units}
+
+
 def parameter_units() -> dict:
     """Parameter name -> SI unit, as documented in the shipped parameter file.
 

@@ -389,3 +389,15 @@ def test_distribution_histograms_count_in_whole_cycles(analysed, tmp_path, monke
     plots.distributions_figure(res, tmp_path / "d.png")
     ticks = np.concatenate([ax.get_yticks() for ax in made[0].axes])
     assert ticks.size and np.all(ticks == np.round(ticks))
+
+
+def test_summary_names_the_unit_of_each_parameter(analysed):
+    # parameters held 87 names without a unit (m_p, P_in, delta): the units lived only in the parameter file's
+    # comments (session 25's output audit)
+    from pipeline.params import parameter_units
+
+    s = analysed[2].summary
+    units = s["parameter_units"]
+    assert units["m_p"] == "kg" and units["P_in"] == "Pa" and units["delta"] == "m"
+    assert set(units) <= set(s["parameters"]) and len(units) >= 0.8 * len(s["parameters"])
+    assert all(units[k] == parameter_units()[k] for k in units)

@@ -139,6 +139,7 @@ def test_summary_and_recording_contracts(default_run):
     # listed the run twice: session 25's output audit)
     assert s["history"] == rec.history and len(s["history"]) == 1
     assert s["history"][0]["function"] == "pipeline.sim.simulate"
+    assert s["parameter_units"]["delta"] == "m" and s["parameter_units"]["Q_in"] == "m^3/s"
     assert {"duration_s", "include_transient", "overrides", "method", "rtol"} <= set(s["history"][0]["options"])
 
 

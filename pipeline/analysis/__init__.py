@@ -27,7 +27,7 @@ from .._output import atomic_dir, check_output, write_csv_table
 from .._resources import validate
 from ..errors import (WORDS, AnalysisError, ArgumentError, ChannelError, DrillprocWarning, ParameterError,
                       caller_stacklevel, check_path, cli_text, reissue, worded)
-from ..params import implausible_scale, parameter_files, parse_assignment
+from ..params import implausible_scale, parameter_files, parse_assignment, units_of
 from ..recording import (ChannelInfo, Recording, file_sha256, history_entry, now_iso, _jsonable,
                          WHOLE_WINDOW_SAMPLES)
 from .metrics import (TRANSIENT_MIN_CYCLES, CAVITATION_BAND_MAX_PA, CAVITATION_NOISE_K, CAVITATION_OFFSET_PA, CAVITATION_PA, CHAMBERS, CLIP_MIN_RUN, VACUUM_PA, VALVE_SWING_MIN_REL,
@@ -1730,6 +1730,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         "dropouts": dropouts,
         "warnings": notices,
         "parameters": _jsonable(params.as_dict()),
+        # the SI unit of each, as the parameter file documents it (the keys are the file's names, which
+        # name no unit: session 25's output audit)
+        "parameter_units": units_of(params),
         "parameter_sources": list(params.sources),
         "parameter_files": parameter_files(params),
         "derived_parameters": {"A1_m2": model.A1, "A2_m2": model.A2, "K_p_kg_s": model.K_p,

@@ -27,7 +27,7 @@ from .._output import atomic_dir, write_csv_table
 from .._resources import validate
 from ..errors import (WORDS, ArgumentError, DrillprocError, DrillprocWarning, ParameterError, caller_stacklevel,
                       check_path, cli_text, worded)
-from ..params import DrillParams, implausible_scale, load_params
+from ..params import DrillParams, implausible_scale, load_params, units_of
 from ..recording import ChannelInfo, Recording, file_sha256, now_iso, recording_start_s
 from . import cycles as cyc
 from . import model as m
@@ -752,6 +752,7 @@ def _summary(P, table, k, stats, res, duration, method, rtol, recording_start_s:
         "period_s": ps,
         "cavitation": cav,
         "parameters": P.as_dict(),
+        "parameter_units": units_of(P),                    # (the names carry no unit)
         "parameter_sources": P.sources,
         "parameter_files": parameter_files(P),
         "history": [],                      # the recording's (simulate)
