@@ -72,7 +72,7 @@ def draw_velocity(data: dict, path) -> None:
     ax_v.plot(t_ms, ex["v_p"], color="k", lw=1.0, label="piston velocity v_p (eq. 11, 27)")
     ax_v.axhline(0.0, color="0.6", lw=0.5)
     ax_v.set_ylabel("piston velocity [m/s]")
-    ax_v.set_xlabel(f"time from {ex['t'][0]:.4f} s [ms]")
+    ax_v.set_xlabel(f"time [ms] after t = {ex['t'][0]:.4f} s of the recording")
     for ts in ex["strikes_s"]:
         for ax in (ax_p, ax_v):
             ax.axvline((ts - ex["t"][0]) * 1e3, color="tab:red", lw=0.6, ls=":")
