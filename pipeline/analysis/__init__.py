@@ -2391,6 +2391,14 @@ SECONDARY_TURN_MAX_REL = 0.4
 #: weak ones missed): the closure lifts the reconstruction by ~4 m/s, so it dips to 0.39-0.43 m/s
 #: (0.04 of its 9.6-9.8 m/s rebound) 60-76 samples before each weak strike instead of turning.
 SECONDARY_LOW_MAX_REL = 0.2
+#: ... searched within :data:`SECONDARY_SEARCH_S` of the dip, then, where no strike's kink is there, on to
+#: this long after it, s. The dip is where
+#: the true piston moves forward fastest, before the front chamber slows it onto the bit: point 124's weak
+#: strikes 0.3-0.4 ms after it; held-out seed 35 point 84 (a double striker of 9.54 and 2.92 m/s in turn,
+#: the front chamber at 15-19 MPa slowing the piston from 3.6 to 2.8 m/s) 1.28-1.34 ms after it. The
+#: span then holds the rear chamber reaching its floor (a kink of P2 alone, up: 111 σ there against the
+#: strike's 160 σ), so the best score elsewhere is taken over kinks of a strike's signs only.
+SECONDARY_LOW_AFTER_S = 2.0e-3
 #: ... or, for a turn higher in the stroke, from :data:`SECONDARY_SEARCH_S` before the reconstruction's
 #: top to the turn: this many of the sharpest simultaneous kinks, earliest first, each tried for a strike's size.
 SECONDARY_HIGH_CANDIDATES = 6
@@ -2467,6 +2475,7 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
     w0 = max(3, int(round(3e-5 * fs)))
     L = max(3 * w0, int(round(HINGE_HALF_WINDOW_S * fs)))
     half = int(round(SECONDARY_SEARCH_S * fs))
+    after = int(round(SECONDARY_LOW_AFTER_S * fs))
     sigma1 = detection.thresholds.get("p1_noise_pa")
     sigma1 = float(sigma1) if sigma1 is not None else noise_std(p1)
     sigma2 = float(detection.noise_pa)
@@ -2505,12 +2514,14 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
 
     def sharpest(k):
         # a joint kink that is a strike's: P1 down and P2 up, significant, and sharpest by far in its span.
-        # The rear chamber flat at its floor across the hinge shows no kink (its z2 is rounding, of either
-        # sign; seed 13 point 127's weak strikes, P1 alone at −700 σ): P1 down suffices there
+        # The rear chamber at its floor up to the knee shows no kink (its z2 is rounding, of either sign;
+        # seed 13 point 127's weak strikes, flat across the hinge, P1 alone at −700 σ; seed 35 point 84's,
+        # where the rebound closes the void first and P2 rises 10 samples after the knee, z2 −10 σ): P1
+        # down suffices there
         if k is None or not (k[2] < 0 and k[1] >= SECONDARY_Z_MIN and k[1] >= SECONDARY_Z_RATIO * k[4]):
             return False
         knee = int(k[0])
-        return k[3] > 0 or bool(knee >= L and np.max(p2[knee - L:knee + L + 1]) <= floor2)
+        return k[3] > 0 or bool(knee >= L and np.max(p2[knee - L:knee + 1]) <= floor2)
 
     # per cycle, the strike found inside it (a second strike of the detector's, else the kink near a low
     # turn); the cycle split there must have the piston reach the bit moving forward and leave it moving back
@@ -2539,6 +2550,12 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             # above zero (seed 11 point 124), or a piston braked and pushed back; the same kink test
             t = int(low[j])
             k = joint_kink(p1, p2, max(t - half, a + L + 1), min(t + half, b - L - 1), L, sigma1, sigma2)
+            if not sharpest(k):
+                # then on to SECONDARY_LOW_AFTER_S after the dip, among kinks of a strike's signs (a second
+                # pass only: in one wider span a valve event after seed 13 point 127's weak strikes outranked
+                # them, 2 of 12 cycles split with 0.2 MPa of noise against 11)
+                k = joint_kink(p1, p2, max(t - half, a + L + 1), min(t + after, b - L - 1), L, sigma1, sigma2,
+                               far_signed=True)
             if sharpest(k):
                 knees.append((int(k[0]), True))
         # a P2 spike from the low state left out after a braked rebound (StrikeDetection.untaken_spikes) is

@@ -1859,7 +1859,7 @@ def kink_scores(p1: np.ndarray, p2: np.ndarray, lo: int, hi: int, L: int, sigma1
 
 
 def joint_kink(p1: np.ndarray, p2: np.ndarray, lo: int, hi: int, L: int, sigma1: float,
-               sigma2: float) -> tuple[int, float, float, float, float] | None:
+               sigma2: float, far_signed: bool = False) -> tuple[int, float, float, float, float] | None:
     """The sharpest simultaneous kink of P1 (down) and P2 (up) with its knee in [lo, hi).
 
     At a strike the piston velocity jumps up by v_i + v_r, so the volume rates of both chambers jump
@@ -1879,6 +1879,9 @@ def joint_kink(p1: np.ndarray, p2: np.ndarray, lo: int, hi: int, L: int, sigma1:
         Half-width of the hinge statistic, samples.
     sigma1, sigma2 : float
         White-noise standard deviation of P1 and P2, Pa.
+    far_signed : bool
+        Take the best score elsewhere over kinks of a strike's signs only (P1 down and P2 up), so that a
+        kink of one chamber alone (the rear chamber reaching its cavitation floor) is not a rival.
 
     Returns
     -------
@@ -1894,5 +1897,7 @@ def joint_kink(p1: np.ndarray, p2: np.ndarray, lo: int, hi: int, L: int, sigma1:
     z = (z2 - z1) / math.sqrt(2.0)
     j = int(np.argmax(z))
     far = np.abs(np.arange(z.size) - j) > L
+    if far_signed:
+        far &= (z1 < 0) & (z2 > 0)
     z_far = float(z[far].max()) if far.any() else -math.inf
     return lo + j, float(z[j]), float(z1[j]), float(z2[j]), z_far
