@@ -252,6 +252,9 @@ def ingest(source, out, *, format=None, channel_map=None, units=None, fs=None, a
     check_path(source, "ingest", "source")
     check_path(out, "ingest", "out")
     src_path = Path(source)
+    if str(out).strip() == "":
+        # refused as every command refuses it: the suffix test below met Path('.') and raised ValueError
+        check_output(out, force, inputs=(source,))
     out = Path(out)
     if out.exists() and src_path.exists() and out.resolve() == src_path.resolve():
         raise DrillprocError(f"Output '{out}' is the source file; drillproc never modifies the source. "

@@ -15,6 +15,8 @@ from pipeline._output import atomic_dir, atomic_file, check_output
 from pipeline.cli import main
 from pipeline.errors import OutputExistsError, UnsafeOutputError
 
+from io_samples import one_line_error, run
+
 
 @pytest.fixture
 def workdir(tmp_path, monkeypatch):
@@ -338,3 +340,13 @@ def test_an_output_appearing_during_a_command_is_named_so_by_every_command(tmp_p
     res.write(tmp_path / "fresh")
     with pytest.raises(OutputExistsError, match=r"already exists\. Choose another path"):
         res.write(tmp_path / "fresh")
+
+
+@pytest.mark.parametrize("out", ["", "  "])
+def test_ingest_refuses_an_empty_output_path_in_one_line(tmp_path, out):
+    """``ingest SRC -o ""`` was an internal error (``PosixPath('.') has an empty name``) from the suffix test."""
+    src = tmp_path / "run.csv"
+    src.write_text("time [s],P1 [bar],P2 [bar]\n" + "".join(f"{i / 1e5},{100 + i},{150 + i}\n" for i in range(50)))
+    line = one_line_error(run("ingest", src, "-o", out))
+    assert "The output path is empty" in line and "-o" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv"]
