@@ -578,6 +578,40 @@ def test_truncated_last_row_warns_and_keeps_complete_rows(tmp_path):
     np.testing.assert_allclose(rec["P1"], expected(9), rtol=1e-12)
 
 
+@pytest.mark.parametrize("newline, packed, chunk", [("\n", None, None), ("\n", None, 200), ("\r\n", None, None),
+                                                    ("\r", None, None), ("\n", "gz", None), ("\n", "zip", 300)])
+def test_a_last_row_cut_inside_its_last_value_is_dropped_with_a_warning(tmp_path, monkeypatch, newline, packed,
+                                                                         chunk):
+    """A file cut inside its last field ('...,16.084068' -> '...,1', no final line end) was read silently with
+    the wrong last value (session 25's audit); with its line end the same row is kept without a word."""
+    if chunk:
+        monkeypatch.setattr(text, "CHUNK_BYTES", chunk)
+    data = rows(10)
+    data[-1] = data[-1][:-4]                               # '400.009' -> '400'
+    raw = newline.join(HEADER + [NAMES, UNITS] + data).encode()
+    p = tmp_path / "a.txt"
+    if packed == "gz":
+        p = tmp_path / "a.txt.gz"
+        p.write_bytes(gzip.compress(raw, mtime=0))
+    elif packed == "zip":
+        p = tmp_path / "a.zip"
+        with zipfile.ZipFile(p, "w") as zf:
+            zf.writestr("a.txt", raw)
+    else:
+        p.write_bytes(raw)
+    with pytest.warns(DrillprocWarning, match=r"a\.(txt|txt\.gz|zip): the last row \(line 16, '.*\t300\.009\t400'\) "
+                                              r"has no line end, so the file may have been cut inside its last value: "
+                                              r"kept 9 complete rows, dropped 1\. If the export is complete, end the "
+                                              r"file with a line end to keep the row\.") as caught:
+        rec = read(p)
+    assert len(caught) == 1
+    assert rec.n_samples == 9
+    np.testing.assert_allclose(rec["P4"], expected(9, c=3), rtol=1e-12)
+    ended = tmp_path / "ended.txt"
+    ended.write_bytes(raw + newline.encode())
+    assert read(ended).n_samples == 10                     # (warnings are errors here)
+
+
 def test_fewer_rows_than_the_header_declares_warns(tmp_path):
     header = HEADER + ["Number of samples\t20"]
     cut = write(tmp_path / "cut.txt", header + [NAMES, UNITS] + rows(12))     # cut at a line boundary

@@ -1613,10 +1613,13 @@ def _blank_runs(buf, size: int, n_rows: int, delimiter: str):
     return after[after < n_rows], ends_blank
 
 
-def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | None = None, select=None):
+def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | None = None, select=None,
+                   hold=None, held: list | None = None):
     """``(rows, byte_offset, after_blank)`` for the rest of binary stream ``fh``, in pieces of about
     ``size`` bytes; ``select`` (``(n_fields, kept)``), the fields kept of rows of ``n_fields`` (a piece of
-    another width yields a ValueError, as a piece that fails to parse).
+    another width yields a ValueError, as a piece that fails to parse). An unterminated last line (the
+    stream does not end with a line end) for which ``hold(line_bytes)`` is true is not parsed: it is
+    appended to ``held`` as ``(line_bytes, byte_offset)``.
 
     Each piece ends at a line end; ``rows`` is its data as a float array (pandas' C parser, columns
     contiguous), ``byte_offset`` where the piece starts in the stream, ``after_blank`` the rows that
@@ -1690,6 +1693,11 @@ def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | 
                         break
                     filled += n
                 cut = filled if done else buf.rfind(b"\n", 0, filled) + 1
+                if done and hold is not None and filled and buf[filled - 1] not in b"\r\n":
+                    end = buf.rfind(b"\n", 0, filled) + 1
+                    if hold(bytes(view[end:filled])):
+                        held.append((bytes(view[end:filled]), offset + end))
+                        cut = filled = end
                 rest = bytes(view[cut:filled])
                 if cut:                          # (no line end yet: a very long line, keep reading)
                     pending.append((pool.submit(parse, view[:cut], buf), offset, buf))
@@ -1972,6 +1980,15 @@ def open_source(path, *, format_name: str = NAME, drop=None, **options) -> Sourc
     lines = _Lines(lay)
     block_starts: list = []            # (first row, byte offset) of each block parsed, for blank_before
 
+    def unended_row(raw: bytes) -> bool:
+        """Whether ``raw``, the file's last line without a line end, is a whole row of numbers (else the
+        parser and :func:`_diagnose` judge it as before: a short row, a footer, a bad cell)."""
+        fields = _split(raw.decode(lines.encoding, errors="replace"), lay.delimiter)
+        if lay.trailing_delimiter and fields and fields[-1] == "":
+            fields = fields[:-1]
+        return len(fields) == lay.n_fields and all(j in lay.dropped or (f != "" and _is_number(f, lay.decimal))
+                                                   for j, f in enumerate(fields))
+
     def blocks():
         read_kw = dict(sep=r"\s+" if lay.delimiter == _WS else lay.delimiter, decimal=lay.decimal, header=None,
                        dtype=np.float64, engine="c", keep_default_na=False,
@@ -1989,6 +2006,7 @@ def open_source(path, *, format_name: str = NAME, drop=None, **options) -> Sourc
                 read_kw["names"] = list(range(lay.n_fields))
         n_done = 0
         truncated = None
+        held = []                      # an unterminated last row of numbers, held back (unended_row)
         block_starts.clear()
         # columns as a slice where they are consecutive: the block's columns stay views (no copy)
         if data_pos == list(range(len(used))):
@@ -2003,7 +2021,7 @@ def open_source(path, *, format_name: str = NAME, drop=None, **options) -> Sourc
             # blank lines are looked for in every block only without a time column (~5 % of the parse);
             # with one, only where a time step of 1.5-2 intervals asks (Source.blank_before)
             for chunk, at, after_blank in _parsed_blocks(fh, read_kw, delimiter=lay.delimiter if ti is None else None,
-                                                         select=select):
+                                                         select=select, hold=unended_row, held=held):
                 block_starts.append((n_done, at))
                 if isinstance(chunk, Exception) or chunk.shape[1] != len(used):
                     values, truncated = _diagnose(lay, n_done, all_cols,
@@ -2043,6 +2061,16 @@ def open_source(path, *, format_name: str = NAME, drop=None, **options) -> Sourc
             else:
                 warnings.warn(f"{path}: the last row (line {lineno}) is truncated ({nf} of {lay.n_fields} fields): "
                               f"kept {n_done} complete rows, dropped 1.", DrillprocWarning, stacklevel=2)
+        elif held:
+            # the file ends inside a row: a copy cut inside the last value ('16.084068' -> '1') was read as a
+            # wrong sample without a word (session 25's audit); every exporter ends its rows with a line end
+            tail, at = held[0]
+            lineno = next((ln for _, ln, _ in lines.rows(n_done, at)), None)
+            shown = tail.decode(lines.encoding, errors="replace").strip()
+            shown = shown if len(shown) <= 40 else "..." + shown[-37:]
+            warnings.warn(f"{path}: the last row (line {lineno}, '{shown}') has no line end, so the file may have "
+                          f"been cut inside its last value: kept {n_done} complete rows, dropped 1. If the export is "
+                          "complete, end the file with a line end to keep the row.", DrillprocWarning, stacklevel=2)
         declared = _declared_samples(lay.header, lay.decimal)
         if declared is not None and declared[1] != n_done:
             key, count = declared
