@@ -15,7 +15,7 @@ from pipeline.errors import ChannelError, DataError, DrillprocWarning, FormatErr
 from pipeline.io import detect_format, text, writers
 from pipeline.units import PRESSURE_UNITS, factor_to_pa
 
-from io_samples import make_recording
+from io_samples import make_recording, one_line_error, run
 
 FS = 204800.0
 
@@ -1301,13 +1301,70 @@ def test_a_begin_block_naming_one_channel_fewer_than_the_columns_without_times(t
     rows = ["BEGIN", "RATE = 1000", "CHANNELNAME = [P1, P2]", "UNIT = [bar, bar]", "END"]
     rows += [f"{100 + (i * 7) % 13}\t{50 + i % 5}\t{20 + i % 3}" for i in range(300)]
     p = write(tmp_path / "b.txt", rows)
-    with pytest.raises(DataError, match=r"b\.txt: the time column 'time' \(column 1, taken for time: the header's "
+    with pytest.raises(DataError, match=r"b\.txt: the header's CHANNELNAME list \(line 3\) names 2 channels for 3 data "
+                                        r"columns, so column 1 would be the time column, but it holds no times \(101 "
+                                        r"after 107 at line 8\)\. Name all 3 columns in the CHANNELNAME list"):
+        read(p)
+    # a column 1 that rises through the first rows is judged when the file is read
+    rising = rows[:5] + [f"{100 + i}\t{50 + i % 5}\t{20 + i % 3}" for i in range(60)] + rows[5:]
+    with pytest.raises(DataError, match=r"r\.txt: the time column 'time' \(column 1, taken for time: the header's "
                                         r"CHANNELNAME names 2 channels for 3 columns\) is not increasing at line \d+ "
                                         r".*Name all 3 columns in the header's CHANNELNAME list"):
-        read(p)
+        read(write(tmp_path / "r.txt", rising))
     # with a real time column first, the same header reads
     rows = rows[:5] + [f"{i / 1000:.6f}\t{100 + i % 7}\t{50 + i % 5}" for i in range(300)]
     assert read(write(tmp_path / "t.txt", rows)).n_samples == 300
+
+
+BLOCK_DATA = [f"{18 + (i * 7) % 5}.25\t{170 + i % 3}\t{14 + i % 4}\t{19 - i % 2}" for i in range(40)]
+
+
+@pytest.mark.parametrize("names, units, message", [
+    # three names over four columns of pressures: P1's were taken for times, "time jumps by 1.5471 s"
+    ("P1, P2, P3", "bar, bar, bar", r"the header's CHANNELNAME list \(line 3\) names 3 channels for 4 data columns, "
+     r"so column 1 would be the time column, but it holds no times \(19\.25 after 22\.25 at line 9\)\. Name all 4 "
+     r"columns in the CHANNELNAME list \(and UNIT\), or export the time column first\.$"),
+    # four names, three units: "no unit for P1"
+    ("P1, P2, P3, P4", "bar, bar, bar", r"the header's UNIT list \(line 4\) has 3 units, its CHANNELNAME list "
+     r"\(line 3\) 4 names, for 4 data columns \(like line 6\): the lists do not match\. Give one unit per channel in "
+     r"the UNIT list, in the order of the names\.$"),
+    # five names and units over four columns: read as 'column 1'..'column 4' without a word
+    ("P1, P2, P3, P4, P5", "bar, bar, bar, bar, bar", r"the header's CHANNELNAME list \(line 3\) names 5 channels "
+     r"but the data rows have 4 columns \(like line 6\)\. Name one channel per data column in it \(a time column "
+     r"first may go unnamed\), or repair the export\.$"),
+    (None, "bar, bar, bar", r"the header's UNIT list \(line 3\) has 3 units for 4 data columns \(like line 5\): the "
+     r"lists do not match\. Give one unit per channel in the UNIT list, in the order of the columns\.$"),
+])
+def test_begin_block_lists_that_do_not_fit_the_data_columns_are_named(tmp_path, names, units, message):
+    """BEGIN ... END CHANNELNAME / UNIT lists of another length than the data's columns (session 25's audit)."""
+    head = ["BEGIN", "RATE = 204800"] + ([f"CHANNELNAME = [{names}]"] if names else []) + [f"UNIT = [{units}]", "END"]
+    p = write(tmp_path / "b.txt", head + BLOCK_DATA)
+    with pytest.raises(DataError, match=r"b\.txt: " + message):
+        read(p)
+    result = run("ingest", p, "-o", tmp_path / "b.h5")
+    line = one_line_error(result)
+    assert re.search(message, line), line
+    assert not (tmp_path / "b.h5").exists()
+
+
+def test_a_begin_block_naming_one_channel_fewer_with_a_time_column_reads(tmp_path):
+    """The lists fit a time column first and the channels: column 1 is the time (and no unit list error)."""
+    head = ["BEGIN", "RATE = 204800", "CHANNELNAME = [P1, P2, P3, P4]", "UNIT = [bar, bar, bar, bar]", "END"]
+    rec = read(write(tmp_path / "t.txt", head + rows(40)))
+    assert rec.channel_names == ["P1", "P2", "P3", "P4"] and rec.n_samples == 40
+    np.testing.assert_allclose(rec["P4"], expected(40, c=3), rtol=1e-12)
+
+
+def test_a_column_taken_for_time_that_jumps_names_the_channelname_list(tmp_path):
+    """Three names over four columns whose first rises through the first rows and then jumps: "time jumps by ...
+    samples are missing" did not say that the column was only taken for time (session 25's audit)."""
+    head = ["BEGIN", "RATE = 1000", "CHANNELNAME = [P1, P2, P3]", "UNIT = [bar, bar, bar]", "END"]
+    body = [f"{100 + i + (30 if i >= 60 else 0)}\t{50 + i % 5}\t{20 + i % 3}\t{7 + i % 2}" for i in range(100)]
+    with pytest.raises(DataError, match=r"j\.txt: the time column 'time' \(column 1, taken for time: the header's "
+                                        r"CHANNELNAME names 3 channels for 4 columns\) jumps by 31 \(interval 1\) at "
+                                        r"line 66: it may hold no times\. Name all 4 columns in the header's "
+                                        r"CHANNELNAME list \(or add a time column\), or repair the export\.$"):
+        read(write(tmp_path / "j.txt", head + body))
 
 
 @pytest.mark.parametrize("last", [True, False])

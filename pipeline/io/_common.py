@@ -1853,6 +1853,12 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
             # the repeat)
             if jumps.size and (not bad.size or jumps[0] < bad[0]):
                 k = int(jumps[0])
+                if source.time_inferred:
+                    # P1's values read as time jumped before they fell: "time jumps by 1.5 s" (session 25's audit)
+                    raise DataError(f"{source.path}: {source.time_where} jumps by {d[k]:.6g} (interval "
+                                    f"{dt_nominal:.6g}) at {source.where_gap(base + k + 1)}: it may hold no times. "
+                                    f"Name all {len(source.columns) + 1} columns in the header's CHANNELNAME list "
+                                    "(or add a time column), or repair the export.")
                 raise DataError(
                     f"{source.path}: time jumps by {d[k]:.6g} s (sample interval {dt_nominal:.6g} s) "
                     f"at {source.where_gap(base + k + 1)}: samples are missing. Repair the export.")

@@ -850,6 +850,7 @@ def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: 
     header: dict = {}
     rates: list = []
     block_names = block_units = None
+    names_at = units_at = None          # their lines, 1-based
     begin = end = None
     for i, line in enumerate(lines[:start]):
         s = line.strip().upper()
@@ -859,14 +860,14 @@ def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: 
             end = i
     has_block = begin is not None and end is not None
     if has_block:
-        for line in lines[begin + 1:end]:
+        for i, line in enumerate(lines[begin + 1:end], begin + 2):
             if "=" not in line:
                 continue
             key, value = (x.strip() for x in line.split("=", 1))
             if key.upper() in ("CHANNELNAME", "CHANNELNAMES", "CHANNEL", "NAMES"):
-                block_names = _parse_list(value)
+                block_names, names_at = _parse_list(value), i
             elif key.upper() in ("UNIT", "UNITS"):
-                block_units = _parse_list(value)
+                block_units, units_at = _parse_list(value), i
             header[key] = value.strip().strip("'\"")
     # names / units rows just above the data (outside the BEGIN block)
     after_block = end + 1 if has_block else 0
@@ -874,6 +875,9 @@ def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: 
     n_cols = n
     block_names_fit = bool(block_names) and len(block_names) in (n_cols, n_cols - 1)
     names_row, units_row, problem = _names_and_units_rows(path, lines, pre, delim, n_cols, start, block_names_fit)
+    if problem is None and names_row is None and has_block:
+        problem = _block_lists_problem(path, lines, start, delim, decimal, n_cols, block_names, names_at,
+                                       block_units, units_at, units_row)
     if names_row is not None and _row_of_numbers(lines[names_row], delim, decimal, n_cols):
         # its numbers would name the channels, and the row be lost from the samples
         raise worded(DataError, lambda w: f"{path}: line {names_row + 1} ('{' '.join(lines[names_row].split())[:50]}') "
@@ -973,6 +977,52 @@ def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: 
                       bad_rates, cr_lines, _utf16_decoder(utf16, _common.read_head(path, 4)) if utf16 else None,
                       time_from_block=bool(names_row is None and block_names_fit and len(block_names) == n_cols - 1
                                            and time_index == 0))
+
+
+def _not_increasing(lines: list[str], start: int, delim: str, decimal: str, rows: int = 50):
+    """``(line, value, previous)`` where column 1 of the first ``rows`` data rows in ``lines`` from ``start`` first
+    fails to increase (1-based line), or None where it increases there (as a time column does; a time column
+    that restarts further down is a second run, named as such when the file is read)."""
+    prev = None
+    for i in range(start, min(len(lines), start + rows)):
+        fields = _split(lines[i], delim)
+        if not fields or not _is_number(fields[0], decimal) or fields[0].lower() in _NAN_SET:
+            continue
+        value = float(fields[0].replace(",", ".")) if decimal == "," else float(fields[0])
+        if prev is not None and not value > prev:
+            return i + 1, value, prev
+        prev = value
+    return None
+
+
+def _block_lists_problem(path, lines: list[str], start: int, delim: str, decimal: str, n_cols: int, names,
+                         names_at, units, units_at, units_row) -> DataError | None:
+    """The :class:`DataError` for a BEGIN block's CHANNELNAME / UNIT lists that do not fit the data columns, where
+    no names row below the block names them; None where they fit.
+
+    Five names over four columns gave channels 'column 1'..'column 4' without a word, four names and three
+    units "no unit for P1", and three names over four columns of pressures took P1's for times and said
+    "time jumps by 1.5 s" (session 25's audit).
+    """
+    names_line = f"the header's CHANNELNAME list (line {names_at})"
+    if names and len(names) not in (n_cols, n_cols - 1):
+        return DataError(f"{path}: {names_line} names {len(names)} channels but the data rows have {n_cols} columns "
+                         f"(like line {start + 1}). Name one channel per data column in it (a time column first may "
+                         "go unnamed), or repair the export.")
+    if names and len(names) == n_cols - 1:
+        fault = _not_increasing(lines, start, delim, decimal)
+        if fault is not None:
+            at, value, prev = fault
+            return DataError(f"{path}: {names_line} names {len(names)} channels for {n_cols} data columns, so column "
+                             f"1 would be the time column, but it holds no times ({value:.9g} after {prev:.9g} at line "
+                             f"{at}). Name all {n_cols} columns in the CHANNELNAME list (and UNIT), or export the "
+                             "time column first.")
+    if units and units_row is None and len(units) != n_cols and (not names or len(units) != len(names)):
+        names_too = f", its CHANNELNAME list (line {names_at}) {len(names)} names," if names else ""
+        return DataError(f"{path}: the header's UNIT list (line {units_at}) has {len(units)} units{names_too} for "
+                         f"{n_cols} data columns (like line {start + 1}): the lists do not match. Give one unit per "
+                         f"channel in the UNIT list, in the order of the {'names' if names else 'columns'}.")
+    return None
 
 
 def _data_numbers(lay: TextLayout) -> list:
