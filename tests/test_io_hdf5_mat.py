@@ -64,6 +64,75 @@ def test_h5_channels_of_different_length(tmp_path):
         read(p, fs=1000)
 
 
+def _h5(path, **datasets):
+    """An HDF5 export at ``path`` of ``datasets`` (name -> array) at 1 kHz (root attribute)."""
+    with h5py.File(path, "w") as h5:
+        h5.attrs["sample_rate"] = 1000.0
+        for name, data in datasets.items():
+            h5.create_dataset(name, data=data)
+    return path
+
+
+@pytest.mark.parametrize("shape", ["column", "row", "mixed"])
+def test_h5_channel_datasets_of_one_column_or_row_are_channels(tmp_path, shape):
+    """(N, 1) and (1, N) datasets were no channels ("no channel datasets (only /P1, /P2)", no reason), and
+    beside a 1-D P2 a (N, 1) P1 was left out without a word (session 25's audit); squeezed as in .mat files."""
+    p1, p2 = np.arange(50.0) + 1, 2 * np.arange(50.0) + 3
+    p1_ds = {"column": p1[:, None], "row": p1[None, :], "mixed": p1[:, None]}[shape]
+    p2_ds = {"column": p2[:, None], "row": p2[None, :], "mixed": p2}[shape]
+    p = _h5(tmp_path / "c.h5", P1=p1_ds, P2=p2_ds, time=(np.arange(50) / 1000.0)[:, None])
+    with h5py.File(p, "a") as h5:
+        h5["time"].attrs["unit"] = "s"
+        for name in ("P1", "P2"):
+            h5[name].attrs["unit"] = "bar"
+    rec = read(p)
+    assert rec.channel_names == ["P1", "P2"] and rec.n_samples == 50 and rec.fs == 1000.0
+    np.testing.assert_allclose(rec["P1"], p1 * 1e5)
+    np.testing.assert_allclose(rec["P2"], p2 * 1e5)
+
+
+@pytest.mark.parametrize("data, what", [(np.ones(50) * (1 + 2j), r"holds complex numbers \(complex128\)"),
+                                        (np.arange(50) % 2 == 0, r"holds true/false values \(bool\)"),
+                                        (np.array([b"x"] * 50), r"holds text \(\|S1\)")])
+def test_h5_datasets_that_cannot_be_channels_are_named(tmp_path, data, what):
+    """A complex, boolean or text P1 was left out without a word, and --channel P1=P1 said "no column 'P1'"
+    (session 25's audit)."""
+    from pipeline.errors import ChannelError
+
+    p = _h5(tmp_path / "x.h5", P1=data, P2=np.arange(50.0) + 1)
+    with h5py.File(p, "a") as h5:
+        h5["P2"].attrs["unit"] = "bar"
+    with pytest.warns(DrillprocWarning, match=r"x\.h5: not read: dataset /P1 " + what + r"\. A channel is a dataset "
+                                              r"of real numbers along one axis: export the signal so to read it\.$"):
+        rec = read(p)
+    assert rec.channel_names == ["P2"]
+    with pytest.raises(ChannelError, match=r"channel_map=\{'P1': 'P1'\}: in .*x\.h5, dataset /P1 " + what + r", and a "
+                                           r"channel is a dataset of real numbers along one axis: export it so, or "
+                                           r"map another column; columns there: 'P2'\.$"):
+        read(p, channel_map={"P1": "P1"})
+    alone = _h5(tmp_path / "alone.h5", P1=data, time=np.arange(50) / 1000.0)
+    with pytest.raises(FormatError, match=r"alone\.h5: no channel datasets: dataset /time is the time axis; "
+                                          r"dataset /P1 " + what + r"\. A channel is a dataset of two or more real "
+                                          r"numbers along one axis: export the signals so\.$"):
+        read(alone)
+    only = _h5(tmp_path / "only.h5", P1=data)
+    with pytest.raises(FormatError, match=r"only\.h5' is an HDF5 file but holds neither a drillproc recording nor "
+                                          r"numeric datasets of an export: dataset /P1 " + what):
+        read(only)
+    with pytest.raises(FormatError, match=r"only\.h5' is not an HDF5 export with numeric datasets: dataset /P1 "
+                                          + what):
+        read(only, format="hdf5-export")
+
+
+def test_h5_channel_asked_for_on_the_command_line_names_why_it_cannot_be_read(tmp_path):
+    from io_samples import one_line_error, run
+
+    p = _h5(tmp_path / "x.h5", P1=np.ones(50) * 1j, P2=np.arange(50.0) + 1)
+    line = one_line_error(run("ingest", p, "-o", tmp_path / "o.h5", "--channel", "P1=P1", "--unit", "P2=bar"))
+    assert "--channel P1=P1: in " in line and "dataset /P1 holds complex numbers (complex128)" in line
+    assert not (tmp_path / "o.h5").exists()
+
+
 def test_h5_without_rate(tmp_path):
     p = tmp_path / "norate.h5"
     with h5py.File(p, "w") as h5:

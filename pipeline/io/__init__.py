@@ -126,6 +126,12 @@ def _refuse_unread_hdf5(path: Path) -> None:
     except OSError as exc:
         raise FormatError(f"'{path}' is an HDF5 file that cannot be opened ({exc}): it is probably truncated or "
                           "damaged. Copy it again, or re-run the command that wrote it.") from exc
+    from .hdf5_export import CHANNEL_IS, explain_unread
+
+    found = explain_unread(path)             # complex, boolean or text datasets (session 25's audit)
+    if found:
+        raise FormatError(f"'{path}' is an HDF5 file but holds neither a drillproc recording nor numeric datasets of "
+                          f"an export: {found}. {CHANNEL_IS}.")
     raise FormatError(f"'{path}' is an HDF5 file but holds neither a drillproc recording nor numeric datasets of "
                       "an export. Check that it is the right file.")
 

@@ -458,6 +458,11 @@ class Source:
     #: the number ``#N`` of each of :attr:`columns` as the file's data columns count (a column left out
     #: keeps its number, so ``--channel P2=#4`` names what it named without the drop); None: 1, 2, ...
     column_numbers: list | None = None
+    #: ``(name, what, alongside)`` of what the file holds that is not offered as a column (an HDF5 export's
+    #: complex, boolean or text datasets): its name as ``channel_map`` may give it (a path's last part matches
+    #: too), what it is and why it is not read (``"dataset /P1 holds complex numbers ..."``), named when asked
+    #: for, and whether it is as long as the channels (then warned of when the file is read)
+    unread: list = field(default_factory=list)
 
     def where(self, row: int) -> str:
         """Where data row ``row`` is in the file, for messages (``"line 12"``, or ``"sample 12"``).
@@ -1415,6 +1420,14 @@ def plan_channels(source: Source, channel_map: dict | None = None, units: dict |
                 raise worded(ChannelError, lambda w: f"{w['given']('channel_map', canon, wanted)}: {source.path} "
                              f"has {last} data column{'s' if last != 1 else ''} (the time column not counted), so #N "
                              f"runs from #1 to #{last}; columns there: {available}.")
+            key = str(wanted).strip().lower()
+            why = next((what for name, what, _ in source.unread
+                        if key in (name.lower(), name.rsplit("/", 1)[-1].lower())), None)
+            if why is not None:
+                # a complex P1 was "no column 'P1'", which it is in the file (session 25's audit)
+                raise worded(ChannelError, lambda w: f"{w['given']('channel_map', canon, wanted)}: in {source.path}, "
+                             f"{why}, and a channel is a dataset of real numbers along one axis: export it so, or "
+                             f"map another column; columns there: {available}.")
             raise worded(ChannelError, lambda w: f"{w['given']('channel_map', canon, wanted)}: no column '{wanted}' "
                          f"in {source.path}; columns there: {available}.")
         if len(hits) > 1:
@@ -1767,6 +1780,11 @@ def process(source: Source, sink, *, channel_map=None, units=None, fs=None, allo
 def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambiguous="refuse", ambient=None,
              unit_conflict="refuse") -> Result:
     plans = plan_channels(source, channel_map, units, ambiguous, ambient, unit_conflict)
+    alongside = [what for _, what, beside in source.unread if beside]
+    if alongside:
+        # a complex P1 or a boolean trigger beside the channels was left out without a word (session 25's audit)
+        warnings.warn(f"{source.path}: not read: {'; '.join(alongside)}. A channel is a dataset of real numbers "
+                      "along one axis: export the signal so to read it.", DrillprocWarning, stacklevel=2)
     declared = resolve_declared_rate(source)
     if fs is not None:
         fs = float(fs)

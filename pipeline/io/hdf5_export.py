@@ -93,13 +93,42 @@ def sniff(path) -> bool:
         return False
 
 
+def _long_axis(ds) -> int | None:
+    """The axis of a dataset that holds its samples when every other axis has length 1 (``(N,)``, ``(N, 1)``,
+    ``(1, N)``: a channel, squeezed as the .mat reader squeezes ``values``), else None."""
+    long = [a for a, n in enumerate(ds.shape) if n != 1]
+    return long[0] if len(long) == 1 else None
+
+
+def _length(ds) -> int:
+    """The number of samples of a channel dataset (:func:`_long_axis`)."""
+    return ds.shape[_long_axis(ds)]
+
+
+def _samples(ds, start: int, stop: int):
+    """Samples ``start:stop`` of a channel dataset, 1-D, whatever its length-1 axes."""
+    axis = _long_axis(ds)
+    return ds[tuple(slice(start, stop) if a == axis else 0 for a in range(ds.ndim))]
+
+
+def _is_channel(ds) -> bool:
+    """A numeric dataset of more than one sample along one axis (:func:`_long_axis`)."""
+    return ds.dtype.kind in "fiu" and ds.size > 1 and _long_axis(ds) is not None
+
+
+def _is_matrix(ds) -> bool:
+    """A numeric 2-D dataset of samples x channels (or channels x samples), both axes longer than 1."""
+    return ds.dtype.kind in "fiu" and ds.ndim == 2 and min(ds.shape) > 1
+
+
 def _numeric_datasets(h5) -> list:
     import h5py
 
     found = []
 
     def visit(name, obj):
-        """:meth:`h5py.Group.visititems` callback: keep a numeric 1-D or 2-D dataset of more than one element.
+        """:meth:`h5py.Group.visititems` callback: keep a channel or a 2-D dataset (:func:`_is_channel`,
+        :func:`_is_matrix`).
 
         Parameters
         ----------
@@ -108,11 +137,85 @@ def _numeric_datasets(h5) -> list:
         obj : h5py.Group or h5py.Dataset
             The object.
         """
-        if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "fiu" and obj.ndim in (1, 2) and obj.size > 1:
+        if isinstance(obj, h5py.Dataset) and (_is_channel(obj) or _is_matrix(obj)):
             found.append(obj)
 
     h5.visititems(visit)
     return found
+
+
+def _why_not_numbers(ds) -> str | None:
+    """Why dataset ``ds`` of more than one element cannot be a channel, for its type or shape (``"holds complex
+    numbers (complex128)"``), or None where it can (or is a scalar or a single value: no signal)."""
+    if ds.shape == () or ds.size == 1:
+        return None
+    kind = ds.dtype.kind
+    if kind == "c":
+        return f"holds complex numbers ({ds.dtype})"
+    if kind == "b":
+        return "holds true/false values (bool)"
+    if kind in "SUO":
+        return f"holds text ({ds.dtype})"
+    if kind == "V":
+        return f"holds {'records of several fields' if ds.dtype.names else 'raw bytes'} ({ds.dtype})"
+    if kind not in "fiu":
+        return f"holds {ds.dtype} values, not numbers"
+    if ds.size == 0:
+        return f"is empty (shape {ds.shape})"
+    if ds.ndim > 2 and _long_axis(ds) is None:
+        return f"has {ds.ndim} dimensions {ds.shape}, more than one longer than 1"
+    return None
+
+
+#: what a channel dataset is, and what to do, for the messages about those that are not
+CHANNEL_IS = "A channel is a dataset of two or more real numbers along one axis: export the signals so"
+
+
+def unusable_datasets(h5) -> list:
+    """``(name, reason)`` of each dataset of more than one element that cannot be a channel, for its type
+    (complex, true/false, text, records) or shape (empty, or more than two axes longer than 1).
+
+    Complex, boolean and string datasets were left out without a word: ``--channel P1=P1`` of a complex P1
+    said "no column 'P1'", and a file of them "no channel datasets" with no reason (session 25's audit).
+
+    Parameters
+    ----------
+    h5 : h5py.File
+        The open file.
+
+    Returns
+    -------
+    list of tuple of (str, str)
+        Dataset path and the reason (``"holds complex numbers (complex128); ..."``), in file order.
+    """
+    import h5py
+
+    found = []
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset):
+            why = _why_not_numbers(obj)
+            if why:
+                found.append((obj.name, why))
+
+    h5.visititems(visit)
+    return found
+
+
+def explain_unread(path) -> str | None:
+    """What an HDF5 file without channel datasets holds instead (:func:`unusable_datasets`), for the refusal
+    that it holds none; None where it holds nothing that looks like one."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as h5:
+            found = unusable_datasets(h5)
+    except (OSError, ValueError):
+        return None
+    if not found:
+        return None
+    return "; ".join(f"dataset {name} {why}" for name, why in found[:4]) + (
+        f"; and {len(found) - 4} more" if len(found) > 4 else "")
 
 
 def _rates_of(objs, scope_names) -> tuple[list, list]:
@@ -178,10 +281,13 @@ def open_source(path, **options) -> Source:
 
     path = Path(path)
     if not sniff(path):
-        raise FormatError(f"'{path}' is not an HDF5 export with numeric datasets.")
+        found = explain_unread(path) if h5py.is_hdf5(path) else None
+        raise FormatError(f"'{path}' is not an HDF5 export with numeric datasets"
+                          + (f": {found}. {CHANNEL_IS}." if found else "."))
     h5 = h5py.File(path, "r")
     try:
         datasets = _numeric_datasets(h5)
+        unusable = unusable_datasets(h5)
         header = {}
         for k, v in h5.attrs.items():
             try:
@@ -189,8 +295,8 @@ def open_source(path, **options) -> Source:
                     if hasattr(v, "item") else v
             except Exception:  # noqa: BLE001 - an odd attribute is not worth failing for
                 continue
-        two_d = [d for d in datasets if d.ndim == 2 and min(d.shape) > 0]
-        one_d = [d for d in datasets if d.ndim == 1]
+        two_d = [d for d in datasets if _is_matrix(d)]
+        one_d = [d for d in datasets if _is_channel(d)]       # (N,), (N, 1), (1, N): squeezed
         time_ds = None
         for d in one_d:
             base = d.name.rsplit("/", 1)[-1]
@@ -244,6 +350,8 @@ def open_source(path, **options) -> Source:
                                 f"axis but {problem}. Fix the units attribute.")
             data_idx = [j for j in range(n_ch) if j != time_index]
             scopes = [mat, mat.parent, h5]
+            unusable += [(d.name, f"is 1-D beside the 2-D dataset {mat.name}, whose channels are read")
+                         for d in one_d if d is not time_ds]
 
             mat_name = mat.name
 
@@ -269,15 +377,20 @@ def open_source(path, **options) -> Source:
         else:
             layout = "channels"
             chans = [d for d in one_d if d is not time_ds]
+            # a 2-D dataset beside 1-D channels (or beside another 2-D one) is not read: say so
+            unusable += [(d.name, f"is 2-D {d.shape}, read as channels only as the file's one 2-D dataset (with "
+                                  "a channel_names attribute where 1-D datasets are beside it)") for d in two_d]
             if not chans:
-                raise FormatError(f"{path}: no channel datasets (only {', '.join(d.name for d in datasets)}).")
-            lengths = {d.name: d.shape[0] for d in chans}
+                others = [f"dataset {d.name} is the time axis" for d in datasets if d is time_ds]
+                others += [f"dataset {name} {why}" for name, why in unusable]
+                raise FormatError(f"{path}: no channel datasets: {'; '.join(others)}. {CHANNEL_IS}.")
+            lengths = {d.name: _length(d) for d in chans}
             if len(set(lengths.values())) != 1:
                 raise FormatError(f"{path}: channel datasets differ in length ({lengths}); drillproc needs one "
                                   "sample rate and equal lengths.")
-            n_samples = chans[0].shape[0]
-            if time_ds is not None and time_ds.shape[0] != n_samples:
-                raise FormatError(f"{path}: time dataset {time_ds.name} has {time_ds.shape[0]} samples, the "
+            n_samples = _length(chans[0])
+            if time_ds is not None and _length(time_ds) != n_samples:
+                raise FormatError(f"{path}: time dataset {time_ds.name} has {_length(time_ds)} samples, the "
                                   f"channels {n_samples}.")
             data_cols = []
             for d in chans:
@@ -306,8 +419,8 @@ def open_source(path, **options) -> Source:
                     ds = [f[nm] for nm in chan_names]
                     for start in range(0, n_samples, BLOCK):
                         stop = min(start + BLOCK, n_samples)
-                        raw = np.column_stack([np.asarray(d[start:stop], dtype=np.float64) for d in ds])
-                        t = np.asarray(f[time_name][start:stop], dtype=np.float64) * time_scale \
+                        raw = np.column_stack([np.asarray(_samples(d, start, stop), dtype=np.float64) for d in ds])
+                        t = np.asarray(_samples(f[time_name], start, stop), dtype=np.float64) * time_scale \
                             if time_name is not None else None
                         yield Block(raw, t)
 
@@ -327,11 +440,17 @@ def open_source(path, **options) -> Source:
         header = {k: v for k, v in header.items() if _common.rate_from_header(k, v) is None}
         synthetic = _common.truthy(h5.attrs["synthetic"]) if "synthetic" in h5.attrs else False
         start_time = _common.start_time_from_header(header)
+        # a dataset of the channels' length that cannot be one (a complex P1, a boolean trigger) was left out
+        # without a word (session 25's audit): warned of when the file is read (Source.unread); shorter ones
+        # (text notes, tables) are only recorded
+        unread = [(name, f"dataset {name} {why}", n_samples in h5[name].shape) for name, why in unusable]
+        if unusable:
+            notes["not_read"] = {name: why for name, why in unusable}
     finally:
         h5.close()
     return Source(path, NAME, data_cols, blocks, rates=rates, has_time=has_time, header=header,
                   start_time=start_time, synthetic=synthetic, notes=notes, time_where=time_where,
-                  bad_rates=bad_rates)
+                  bad_rates=bad_rates, unread=unread)
 
 
 def read(path, **options):
