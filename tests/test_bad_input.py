@@ -51,6 +51,45 @@ def test_truncated_and_corrupt_gzip(tmp_path, text_gz):
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
 
 
+@pytest.mark.parametrize("fmt", [None, "csv", "testlab-text"])
+def test_a_cut_zip_or_a_gzip_cut_in_its_first_block_is_named_as_truncated(tmp_path, text_gz, fmt):
+    """A zip cut short (its directory is at the end) and a gzip of 100 bytes were "not in a recognised format
+    ... Name one with --format", and with --format "empty after decompression" (session 25's audit)."""
+    import zipfile
+
+    whole = tmp_path / "rec.zip"
+    with zipfile.ZipFile(whole, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("rec.txt", gzip.decompress(text_gz.read_bytes()))
+    cut_zip = tmp_path / "cut.zip"
+    cut_zip.write_bytes(whole.read_bytes()[: whole.stat().st_size // 2])
+    tiny = tmp_path / "tiny.txt.gz"
+    tiny.write_bytes(text_gz.read_bytes()[:100])
+    forced = ["--format", fmt] if fmt else []
+    for src, kind, why in ((cut_zip, "zip", "no zip directory at its end"),
+                           (tiny, "gzip", "Compressed file ended before the end-of-stream marker was reached")):
+        line = assert_user_error(["ingest", str(src), "-o", str(tmp_path / "a.h5")] + forced)
+        assert line == (f"drillproc: error: {src}: the {kind} data is truncated or corrupt ({why}); the file was "
+                        "probably cut short while copying. Copy or export it again."), line
+    assert not (tmp_path / "a.h5").exists()
+
+
+@pytest.mark.parametrize("fmt", [None, "csv"])
+def test_an_empty_gzip_or_zip_is_named_as_empty(tmp_path, fmt):
+    """Both were "not in a recognised format" (session 25's audit); an empty zip is its end record alone."""
+    import zipfile
+
+    gz = tmp_path / "empty.csv.gz"
+    gz.write_bytes(gzip.compress(b"", mtime=0))
+    zp = tmp_path / "empty.zip"
+    zipfile.ZipFile(zp, "w").close()
+    forced = ["--format", fmt] if fmt else []
+    assert_user_error(["ingest", str(gz), "-o", str(tmp_path / "a.h5")] + forced,
+                      f"'{gz}' is empty after decompression (gzip, no content). Check the export.")
+    assert_user_error(["ingest", str(zp), "-o", str(tmp_path / "a.h5")] + forced,
+                      f"'{zp}' is an empty zip archive (no file in it); drillproc reads a zip holding exactly one "
+                      "export file. Zip the export again.")
+
+
 @pytest.mark.parametrize("value, unit, shown", [("1e308", "bar", "1e+308 bar"), ("20000", "MPa", "20000 MPa"),
                                                 ("-5e4", "bar", "-50000 bar")])
 def test_pressure_beyond_any_chamber_is_refused(tmp_path, value, unit, shown):

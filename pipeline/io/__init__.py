@@ -83,6 +83,11 @@ def detect_format(path, drop=None) -> str:
         if (_module(name).sniff(path, drop=tuple(drop)) if drop and name in DROPPING_SNIFFERS
                 else _module(name).sniff(path)):
             return name
+    from ._common import compressed_refusal
+
+    damaged = compressed_refusal(path)     # a cut zip or gzip, an empty one (session 25's audit)
+    if damaged is not None:
+        raise damaged
     _refuse_unread_hdf5(path)
     from .text import explain_unread
 

@@ -78,7 +78,9 @@ STANDARD_RATES = tuple(_STANDARD_RATES)
 
 
 # --- compressed and encoded text ----------------------------------------------------------------
-_MAGIC = ((b"\x1f\x8b", "gzip"), (b"BZh", "bz2"), (b"\xfd7zXZ\x00", "xz"), (b"PK\x03\x04", "zip"))
+# (an empty zip archive is its end record alone: 'PK\x05\x06')
+_MAGIC = ((b"\x1f\x8b", "gzip"), (b"BZh", "bz2"), (b"\xfd7zXZ\x00", "xz"), (b"PK\x03\x04", "zip"),
+          (b"PK\x05\x06", "zip"))
 
 
 def compression_of(path) -> str | None:
@@ -166,6 +168,10 @@ def open_binary(path):
         return {"gzip": gzip.open, "bz2": bz2.open, "xz": lzma.open}[kind](path, "rb")
     zf = zipfile.ZipFile(path)
     members = [m for m in zf.infolist() if not m.is_dir()]
+    if not members:
+        zf.close()
+        raise FormatError(f"'{path}' is an empty zip archive (no file in it); drillproc reads a zip holding "
+                          "exactly one export file. Zip the export again.")
     if len(members) != 1:
         zf.close()
         raise FormatError(f"'{path}' is a zip archive with {len(members)} members; drillproc reads a "
@@ -198,6 +204,49 @@ def damaged_compression(path, kind, exc) -> "DataError":
     """
     return DataError(f"{path}: the {kind} data is truncated or corrupt ({exc}); the file was probably cut "
                      "short while copying. Copy or export it again.")
+
+
+def compressed_refusal(path, size: int = 1 << 16):
+    """The error for a compressed file whose first ``size`` bytes of content cannot be read, or that holds none;
+    None for an uncompressed file or one whose start decompresses.
+
+    A zip archive cut short (its directory is at the end) and a gzip file cut within its first block yield no
+    content: they were "not in a recognised format ... Name one with --format" and, with ``--format``, "empty
+    after decompression" (session 25's audit); only a longer cut was named as one.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    size : int, default 65536
+        Number of bytes of content read.
+
+    Returns
+    -------
+    DrillprocError or None
+        The :func:`damaged_compression` error, the :class:`FormatError` of an empty file or of a zip archive
+        of other than one member, or None.
+    """
+    kind = compression_of(path)
+    if kind is None:
+        return None
+    got = 0
+    try:
+        with open_binary(path) as fh:
+            while got < size:
+                piece = fh.read(min(4096, size - got))
+                if not piece:
+                    break
+                got += len(piece)
+    except FormatError as exc:
+        return exc
+    except DECOMPRESSION_ERRORS as exc:
+        if isinstance(exc, zipfile.BadZipFile) and str(exc) == "File is not a zip file":
+            exc = "no zip directory at its end"          # (zipfile's words for a cut archive)
+        return damaged_compression(path, kind, exc)
+    if not got:
+        return FormatError(f"'{path}' is empty after decompression ({kind}, no content). Check the export.")
+    return None
 
 
 def read_head(path, size: int = 1 << 16) -> bytes:

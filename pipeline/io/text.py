@@ -821,7 +821,9 @@ def _analyse(path: Path, drop: tuple = ()) -> TextLayout:
     compression = _common.compression_of(path)
     head, complete, utf16 = _read_head(path)
     if not head.strip():
-        raise FormatError(f"'{path}' is empty{' after decompression' if compression else ''}. Check the export.")
+        # (a zip or gzip cut before its first data gives no head: truncated, not empty)
+        raise ((_common.compressed_refusal(path) if compression else None)
+               or FormatError(f"'{path}' is empty{' after decompression' if compression else ''}. Check the export."))
     if _common.looks_binary(head):
         raise FormatError(f"'{path}' is not a text export (binary content).")
     lines, encoding, cr_lines = _head_lines(head, complete, utf16)
