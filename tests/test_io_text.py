@@ -1388,3 +1388,16 @@ def test_a_word_in_the_first_data_row_of_a_marker_column_does_not_make_it_the_na
     rec = read(p, drop=["Marker"])
     assert rec.n_samples == 300 and rec.channel_names == ["P1", "P2"]
     np.testing.assert_allclose(rec["P1"], (100 + np.arange(300) % 7) * 1e5)
+
+
+@pytest.mark.parametrize("fmt", [None, "csv"])
+def test_a_file_of_a_time_column_alone_says_so(tmp_path, fmt):
+    """It was "--drop leaves none of the channels of timeonly.csv (): leave one or more of them in." without
+    any --drop (session 25's audit)."""
+    p = write(tmp_path / "timeonly.csv", ["Time [s]"] + [f"{i / FS:.10g}" for i in range(50)])
+    with pytest.raises(DataError, match=r"timeonly\.csv: the file has no data column besides its time column "
+                                        r"'Time \[s\]' \(line 1\), so there is no channel to read\. Export the "
+                                        r"pressures together with the time\.$"):
+        read(p, format=fmt)
+    line = one_line_error(run("ingest", p, "-o", tmp_path / "t.h5"))
+    assert "no data column besides its time column" in line and "--drop" not in line

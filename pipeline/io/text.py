@@ -2016,6 +2016,11 @@ def open_source(path, *, format_name: str = NAME, drop=None, **options) -> Sourc
     ti = lay.time_index if lay.time_index not in lay.dropped else None
     used = [j for j in range(lay.n_fields) if j not in lay.dropped]      # the fields parsed as numbers
     data_idx = [j for j in used if j != ti]
+    if lay.time_index is not None and lay.n_fields == 1:
+        # it was "--drop leaves none of the channels of timeonly.csv ()", without a --drop (session 25's audit)
+        where = f" (line {lay.names_row + 1})" if lay.names_row is not None else ""
+        raise DataError(f"{path}: the file has no data column besides its time column '{all_cols[0].label}'{where}, "
+                        "so there is no channel to read. Export the pressures together with the time.")
     if not data_idx:
         raise worded(ChannelError, lambda w: f"{w['option']('drop')} leaves none of the channels of {path} "
                      f"({', '.join(repr(all_cols[j].label) for j in range(lay.n_fields) if j != ti)}): leave one or "
