@@ -2,6 +2,7 @@
 
 import gzip
 import json
+import re
 import warnings
 
 import h5py
@@ -366,3 +367,17 @@ def test_two_columns_of_one_label_are_told_apart_by_number(tmp_path):
     # it said "no column '#4'" (session 19's ingest review)
     assert "dup.csv has 3 data columns (the time column not counted), so #N runs from #1 to #3" in line, line
     assert not (tmp_path / "b.h5").exists()
+
+
+@pytest.mark.parametrize("fs, shown", [("1e12", "1e+12"), ("0.5", "0.5")])
+def test_an_implausible_fs_is_named_as_the_fault_in_one_line(tmp_path, fs, shown):
+    """--fs 1e12 printed the warning that it overrides the export's rate and then "... outside 1-1e+08 Hz. Fix
+    the export or give the rate with --fs" (session 25's audit): the bad value was --fs."""
+    src = text_export(tmp_path / "run.txt")
+    line = one_line_error(run("ingest", src, "-o", tmp_path / "o.h5", "--fs", fs))
+    assert line == (f"drillproc: error: --fs {shown}: the sample rate must be within 1-1e+08 Hz (a percussion "
+                    "recording is sampled at tens of kHz, e.g. --fs 204800); leave --fs out to use the export's rate.")
+    assert not (tmp_path / "o.h5").exists()
+    with pytest.raises(DataError, match=rf"^fs={re.escape(shown)}: the sample rate must be within 1-1e\+08 Hz .*e\.g\. "
+                                        r"fs=204800\); leave fs out to use the export's rate\.$"):
+        ingest(src, tmp_path / "o.h5", fs=float(fs))

@@ -1840,6 +1840,13 @@ def _convert(source: Source, sink, *, channel_map, units, fs, allow_gaps, ambigu
         if not math.isfinite(fs) or fs <= 0:
             raise worded(DataError, lambda w: f"{w['given']('fs', f'{fs:g}')}: the sample rate must be a positive "
                          "number of Hz.")
+        if not plausible_rate(fs):
+            # it was warned of as overriding the export's rate, and then "... outside 1-1e+08 Hz. Fix the export or
+            # give the rate with --fs" blamed the export (session 25's audit)
+            raise worded(DataError, lambda w: f"{w['given']('fs', f'{fs:g}')}: the sample rate must be within "
+                         f"{RATE_RANGE_HZ[0]:g}-{RATE_RANGE_HZ[1]:g} Hz (a percussion recording is sampled at tens of "
+                         f"kHz, e.g. {w['given']('fs', 204800)}); leave {w['option']('fs')} out to use the export's "
+                         "rate.")
     # a time column left out with --drop leaves the rate to the header or --fs
     def timeless(w):
         return next((f"the time column '{d['source_name']}' is left out with {w['given']('drop', d['given'])}"
