@@ -1401,3 +1401,27 @@ def test_a_file_of_a_time_column_alone_says_so(tmp_path, fmt):
         read(p, format=fmt)
     line = one_line_error(run("ingest", p, "-o", tmp_path / "t.h5"))
     assert "no data column besides its time column" in line and "--drop" not in line
+
+
+@pytest.mark.parametrize("fmt", [None, "csv"])
+def test_a_csv_of_quoted_decimal_comma_cells_between_commas_is_read(tmp_path, fmt):
+    """'"0","18,211298",...' (every cell quoted, as Excel writes a decimal-comma CSV with commas between the
+    cells) was "no numeric data rows found in the first 16875 lines", with no reason (session 25's audit)."""
+    body = ['"' + '","'.join(v.replace(".", ",") for v in row.split("\t")) + '"' for row in rows(30)]
+    p = write(tmp_path / "quoted.csv", ["Time [s],P1 [bar],P2 [bar],P3 [bar],P4 [bar]"] + body)
+    rec = read(p, format=fmt)
+    assert rec.fs == FS and rec.n_samples == 30 and rec.channel_names == ["P1", "P2", "P3", "P4"]
+    np.testing.assert_allclose(rec["P3"], expected(30, c=2), rtol=1e-12)
+    assert rec.provenance["reader"]["delimiter"] == "comma" and rec.provenance["reader"]["decimal"] == ","
+
+
+@pytest.mark.parametrize("fmt", [None, "csv"])
+def test_quoted_decimal_comma_cells_beside_unquoted_ones_are_named(tmp_path, fmt):
+    body = [",".join([f"{i / 1000:g}".replace(".", ","), f'"{100 + i / 7:.4f}"'.replace(".", ","),
+                      f'"{50 + i / 3:.4f}"'.replace(".", ",")]) for i in range(30)]
+    p = write(tmp_path / "mixed.csv", ["Time [s],P1 [bar],P2 [bar]"] + body)
+    with pytest.raises(FormatError, match=r"mixed\.csv': line 2 \('0,\"100,0000\",\"50,0000\"'\) has quoted "
+                                          r"decimal-comma numbers beside unquoted cells, between commas: an unquoted "
+                                          r"number with a decimal comma cannot be told from two cells\. Export with "
+                                          r"every cell quoted, or with a semicolon or tab between the cells\.$"):
+        read(p, format=fmt)

@@ -47,7 +47,12 @@ CHUNK_BYTES = 16 << 20
 NAN_TOKENS = ["NaN", "nan", "NAN", "-nan", "-NaN", "+nan", "1.#QNAN", "-1.#IND", "#N/A", "N/A", "n/a", "#NV", "NA",
               "null", "NULL"]
 _WS = "whitespace"
-_CANDIDATES = [("\t", "."), ("\t", ","), (";", "."), (";", ","), (",", "."), (_WS, "."), (_WS, ",")]
+# (comma and decimal comma only where every cell is quoted, '"0","18,211298"': :func:`_all_quoted`)
+_CANDIDATES = [("\t", "."), ("\t", ","), (";", "."), (";", ","), (",", "."), (_WS, "."), (_WS, ","), (",", ",")]
+#: a line of quoted cells only, separated by commas (one trailing comma allowed)
+_QUOTED_ROW = re.compile(r'^\s*"[^"]*"(?:\s*,\s*"[^"]*")*\s*,?\s*$')
+#: a quoted number with a decimal comma, between commas ('0,"18,211298",...')
+_QUOTED_COMMA = re.compile(r'(?:^|,)\s*"[-+]?\d*,\d+(?:[eE][-+]?\d+)?"\s*(?:,|$)')
 _NUM = {".": re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$"),
         ",": re.compile(r"^[-+]?(?:\d+,?\d*|,\d+)(?:[eE][-+]?\d+)?$")}
 _NAN_SET = {t.lower() for t in NAN_TOKENS} | {"inf", "-inf", "+inf", "infinity", "-infinity"}
@@ -94,8 +99,17 @@ def _mostly_numbers(fields: list[str]) -> bool:
     return 2 * sum(map(_number_in_either, fields)) >= len(fields)
 
 
+def _all_quoted(line: str, delim: str, decimal: str) -> bool:
+    """Whether ``line`` can be read with ``delim`` and ``decimal``: any pair but comma and decimal comma, which a
+    line reads as only where every cell is quoted ('"0","18,211298"', as Excel writes a decimal-comma CSV with
+    commas between its cells)."""
+    return delim != decimal or bool(_QUOTED_ROW.match(line))
+
+
 def _numeric_fields(line: str, delim: str, decimal: str) -> int:
     """Number of fields if every field of ``line`` is a number, else 0 (a trailing empty field is allowed)."""
+    if not _all_quoted(line, delim, decimal):
+        return 0
     fields = _split(line, delim)
     if len(fields) > 1 and fields[-1] == "" and delim != _WS:
         fields = fields[:-1]
@@ -107,6 +121,8 @@ def _numeric_fields(line: str, delim: str, decimal: str) -> int:
 def _numeric_or_empty_fields(line: str, delim: str, decimal: str) -> int:
     """Number of fields if every field of ``line`` that is not empty is a number (and more than half are
     not empty), else 0: a data row with empty cells (a mostly empty 'Marker' column)."""
+    if not _all_quoted(line, delim, decimal):
+        return 0
     fields = _split(line, delim)
     present = [f for f in fields if f != ""]
     if 2 * len(present) <= len(fields) or not all(_is_number(f, decimal) for f in present):
@@ -1242,6 +1258,14 @@ def explain_unread(path, lines: list[str] | None = None) -> FormatError | None:
             return None
         lines = _head_lines(head, complete, utf16)[0]
         whole = bool(complete)
+    for i, line in enumerate(lines[:400]):
+        if '"' in line and _QUOTED_COMMA.search(line) and not _QUOTED_ROW.match(line):
+            # quoted decimal-comma cells beside unquoted ones between commas: "no numeric data rows found in the
+            # first 16875 lines" gave no reason (session 25's audit); a file of quoted cells only is read
+            shown = line.strip()[:50]
+            return FormatError(f"'{path}': line {i + 1} ('{shown}') has quoted decimal-comma numbers beside unquoted "
+                               "cells, between commas: an unquoted number with a decimal comma cannot be told from two "
+                               "cells. Export with every cell quoted, or with a semicolon or tab between the cells.")
     rows = 0
     for i, line in enumerate(lines[:400]):
         for delim in ("\t", ";", ","):
