@@ -1425,3 +1425,34 @@ def test_quoted_decimal_comma_cells_beside_unquoted_ones_are_named(tmp_path, fmt
                                           r"number with a decimal comma cannot be told from two cells\. Export with "
                                           r"every cell quoted, or with a semicolon or tab between the cells\.$"):
         read(p, format=fmt)
+
+
+@pytest.mark.parametrize("fmt", [None, "csv"])
+def test_a_run_of_nul_bytes_inside_a_text_export_names_its_byte_and_line(tmp_path, fmt):
+    """A 4 KB run of NUL bytes mid-file (a failed copy) was "not a text export (binary content)" or "not in a
+    recognised format", naming neither where nor why (session 25's audit)."""
+    lines = ["Time [s],P1 [bar],P2 [bar]"] + [f"{i / FS:.10g},{100 + i % 7}.5,{50 + i % 5}.25" for i in range(200)]
+    raw = ("\n".join(lines) + "\n").encode()
+    at = raw.index(b"\n", 3000) + 8                       # inside line 'n' below
+    line = raw[:at].count(b"\n") + 1
+    p = tmp_path / "nul.csv"
+    p.write_bytes(raw[:at] + b"\0" * 4096 + raw[at + 4096:])
+    with pytest.raises(FormatError, match=rf"nul\.csv': binary content \(4096 NUL bytes\) at byte {at}, line {line}, "
+                                          rf"after {line - 1} lines of text: the file is damaged there \(a failed copy "
+                                          r"or a disk error\)\. Copy or export it again\.$"):
+        read(p, format=fmt)
+
+
+def test_a_run_of_nul_bytes_past_the_first_megabyte_names_its_line(tmp_path, monkeypatch):
+    """Past the part read to find the layout the parser met it: "'0.3887451      ' is not a number"."""
+    monkeypatch.setattr(text, "HEAD_BYTES", 2048)
+    lines = ["Time [s],P1 [bar],P2 [bar]"] + [f"{i / FS:.10g},{100 + i % 7}.5,{50 + i % 5}.25" for i in range(400)]
+    raw = ("\n".join(lines) + "\n").encode()
+    at = raw.index(b"\n", 6000) + 5
+    line = raw[:at].count(b"\n") + 1
+    p = tmp_path / "nul.csv"
+    p.write_bytes(raw[:at] + b"\0" * 100 + raw[at + 100:])
+    with pytest.raises(DataError, match=rf"nul\.csv: line {line}: binary content \(NUL bytes\) from character 5 of "
+                                        r"the line: the file is damaged there \(a failed copy or a disk error\)\. Copy "
+                                        r"or export it again\.$"):
+        read(p)

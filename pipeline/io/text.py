@@ -841,13 +841,34 @@ def _analyse(path: Path, drop: tuple = ()) -> TextLayout:
         raise ((_common.compressed_refusal(path) if compression else None)
                or FormatError(f"'{path}' is empty{' after decompression' if compression else ''}. Check the export."))
     if _common.looks_binary(head):
-        raise FormatError(f"'{path}' is not a text export (binary content).")
+        raise (_binary_inside(path, head, compression, utf16)
+               or FormatError(f"'{path}' is not a text export (binary content)."))
     lines, encoding, cr_lines = _head_lines(head, complete, utf16)
 
     def layout(lines):
         return _layout(path, lines, compression, encoding, cr_lines, utf16, complete)
 
     return _analyse_dropping(path, lines, drop, layout, complete) if drop else layout(lines)
+
+
+def _binary_inside(path, head: bytes, compression, utf16) -> FormatError | None:
+    """The refusal of a text file with NUL bytes after lines of text (a run of them mid-file: a failed copy or a
+    disk error), naming the byte and line where they start; None for a file binary from its start.
+
+    It was "not a text export (binary content)", naming neither (session 25's audit).
+    """
+    at = head.find(b"\x00")
+    if utf16 or at <= 0:
+        return None
+    text = head[:at]
+    ends = text.count(b"\n") or text.count(b"\r")
+    if ends < 2 or _common.looks_binary(text):
+        return None
+    of = " of its decompressed content" if compression else ""
+    run = len(head[at:]) - len(head[at:].lstrip(b"\x00"))
+    return FormatError(f"'{path}': binary content ({run} NUL byte{'s' if run != 1 else ''}) at byte {at}{of}, line "
+                       f"{ends + 1}, after {ends} lines of text: the file is damaged there (a failed copy or a disk "
+                       "error). Copy or export it again.")
 
 
 def _layout(path: Path, lines: list[str], compression, encoding: str, cr_lines: bool, utf16,
@@ -1254,8 +1275,10 @@ def explain_unread(path, lines: list[str] | None = None) -> FormatError | None:
     whole = False
     if lines is None:
         head, complete, utf16 = _read_head(path)
-        if not head.strip() or _common.looks_binary(head):
+        if not head.strip():
             return None
+        if _common.looks_binary(head):
+            return _binary_inside(path, head, _common.compression_of(path), utf16)
         lines = _head_lines(head, complete, utf16)[0]
         whole = bool(complete)
     for i, line in enumerate(lines[:400]):
@@ -1812,6 +1835,12 @@ def _diagnose(lay: TextLayout, start_row: int, columns: list, pandas_error: Exce
     pending = None
     padded = None                     # the first row with extra empty fields (pandas refuses those)
     for row, lineno, text in rows:
+        if "\x00" in text:
+            # a run of NUL bytes past the first megabyte showed as "'0.3887451      ' is not a number", or as a
+            # short row (session 25's audit; one in the first megabyte is named by _binary_inside)
+            raise DataError(f"{lay.path}: line {lineno}: binary content (NUL bytes) from character "
+                            f"{text.index(chr(0)) + 1} of the line: the file is damaged there (a failed copy or a "
+                            "disk error). Copy or export it again.")
         fields = _split(text, lay.delimiter)
         if lay.trailing_delimiter and fields and fields[-1] == "":
             fields = fields[:-1]
