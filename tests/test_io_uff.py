@@ -122,6 +122,19 @@ def test_a_file_cut_inside_the_first_dataset_is_refused(tmp_path):
         read(path)
 
 
+def test_a_cut_dataset_is_named_in_the_file_s_utf8_as_pyuff_reads_it(tmp_path):
+    """'1x : m/s²' (UTF-8) was named '1x : m/sÂ²' (decoded as latin-1) in the truncation error, while the intact
+    file's channel reads 'm/s²' (session 25's audit)."""
+    path, whole = _five_channel_uff(tmp_path, n=200)
+    lines = whole.split("\n")
+    lines[2] = "1x : m/s²".ljust(80)                           # ID line 1 of P1
+    lines[7] = lines[7].replace(" P1 ", "    ", 1)               # no response entity name: ID line 1 names it
+    path.write_bytes("\n".join(lines).encode("utf-8")[:1200])
+    with pytest.raises(DataError, match=r"ends inside dataset 1 \(type 58, function '1x : m/s²', 200 values declared, "
+                                        r"from line 1\)"):
+        read(path)
+
+
 def test_a_dataset_with_fewer_values_than_declared_is_refused(tmp_path):
     path, whole = _five_channel_uff(tmp_path)
     lines = whole.split("\n")

@@ -166,7 +166,8 @@ def _check_complete(path) -> list[int]:
     line = _line_at(path, start)
     head = _read_at(path, start, 1200).split(b"\n")
     number = len(marks) // 2 + 1
-    records = [r.decode("latin-1", errors="replace").rstrip("\r") for r in head[1:]]
+    # UTF-8 as pyuff decodes the intact file's records ('m/s²', not 'm/sÂ²'; session 25's audit)
+    records = [r.decode("utf-8", errors="replace").rstrip("\r") for r in head[1:]]
     kind = records[0].strip().split()[0] if records and records[0].strip() else ""
     if kind and kind.rstrip("bB").isdigit() and kind.rstrip("bB") != "58":
         warnings.warn(f"{path}: the file ends inside dataset {number} (type {kind}, from line {line}): it was cut "
