@@ -401,3 +401,30 @@ def test_summary_names_the_unit_of_each_parameter(analysed):
     assert units["m_p"] == "kg" and units["P_in"] == "Pa" and units["delta"] == "m"
     assert set(units) <= set(s["parameters"]) and len(units) >= 0.8 * len(s["parameters"])
     assert all(units[k] == parameter_units()[k] for k in units)
+
+
+def test_energy_and_power_uncertainty_propagate_the_velocity_terms(analysed):
+    # only the impact velocity had a combined uncertainty; the energy (½·m_p·v²) and power (E·f) had their
+    # cycles' interval alone (session 25). To first order each term moves the energy by 2·Δv/v (and the mass
+    # term by its own 1 % more), the power by the energy's change times the frequency
+    from pipeline.stats import standard_error
+
+    cr, path, res = analysed
+    s, cycles = res.summary, res.cycles
+    u = s["uncertainty"]
+    v, e, f = s["impact_velocity_m_s"]["mean"], s["impact_energy_j"]["mean"], s["impact_frequency_hz"]
+    for item in u["impact_velocity_sensitivity"]:
+        first_order = e * (2 * item["delta_impact_velocity_m_s"] / v + (0.01 if item["parameter"] == "m_p" else 0))
+        assert item["delta_impact_energy_j"] == pytest.approx(first_order, rel=0.02, abs=1e-3)
+        assert item["delta_impact_power_w"] == pytest.approx(item["delta_impact_energy_j"] * f, rel=1e-3)
+    mass = next(i for i in u["impact_velocity_sensitivity"] if i["parameter"] == "m_p")
+    assert abs(mass["delta_impact_energy_pct"]) < abs(100 * 2 * mass["delta_impact_velocity_m_s"] / v)  # opposite signs
+    sem_e = standard_error(cycles["impact_energy_j"])
+    terms = [i["delta_impact_energy_j"] for i in u["impact_velocity_sensitivity"]]
+    assert u["combined_std_energy_j"] == pytest.approx(np.sqrt(sem_e ** 2 + np.sum(np.square(terms))), rel=1e-9)
+    # in relative terms about twice the velocity's, as E ∝ v²
+    assert 1.5 < (u["combined_std_energy_j"] / e) / (u["combined_std_m_s"] / v) < 2.5
+    sem_p = standard_error(cycles["impact_energy_j"] / cycles["period_s"])
+    assert u["combined_std_power_w"] == pytest.approx(
+        np.sqrt(sem_p ** 2 + np.sum(np.square([t * f for t in terms]))), rel=1e-3)
+    assert u["combined_std_frequency_hz"] == pytest.approx(f ** 2 * standard_error(cycles["period_s"]), rel=1e-3)

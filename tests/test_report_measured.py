@@ -123,10 +123,13 @@ def test_results_table_holds_the_summary_values(report, analysed):
     # the range of the per-cycle power (energy / period), whose mean's interval the CI is (it was left out)
     lo, hi = np.percentile(cycles["impact_power_w"].to_numpy(dtype=float), [2.5, 97.5])
     assert (float(row["cycles95_low"]), float(row["cycles95_high"])) == pytest.approx((lo, hi), rel=1e-9)
-    # the parameter uncertainty, of the impact velocity only
-    assert float(rows["impact_velocity"]["combined_std_uncertainty"]) == pytest.approx(
-        summary["uncertainty"]["combined_std_m_s"], rel=1e-9)
-    assert all(rows[q]["combined_std_uncertainty"] == "" for q in rows if q != "impact_velocity")
+    # the parameter uncertainty of the impact velocity, energy and power, the frequency's standard error
+    # (the energy's and power's were "–": session 25), none for the rebound velocity
+    for quantity, key in (("impact_velocity", "combined_std_m_s"), ("impact_energy", "combined_std_energy_j"),
+                          ("impact_power", "combined_std_power_w"), ("impact_frequency", "combined_std_frequency_hz")):
+        assert float(rows[quantity]["combined_std_uncertainty"]) == pytest.approx(summary["uncertainty"][key],
+                                                                                rel=1e-9)
+    assert rows["rebound_velocity"]["combined_std_uncertainty"] == ""
     # report.json holds the same rows
     meta = {r["quantity"]: r for r in json.loads((report / "report.json").read_text())["results"]}
     assert meta["impact_velocity"]["ci95"] == pytest.approx(summary["impact_velocity_m_s"]["ci95"], rel=1e-12)

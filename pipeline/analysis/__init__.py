@@ -1753,7 +1753,7 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
     if sensitivity:
         splits = {f["cycle"]: f["split_at"] for f in secondary if f["kind"] == "found"}
         summary["uncertainty"] = _sensitivity(p1, p2, strikes, good, fs, model, v_imp, rec.n_samples, work,
-                                              criterion=detection.criterion, splits=splits)
+                                              criterion=detection.criterion, splits=splits, period=period)
     if sha256 is not None:
         source["sha256"] = sha256.result()
     entry = history_entry("pipeline.analysis.analyse", options or {}, input_sha256=source["sha256"],
@@ -2730,8 +2730,8 @@ def _split_cycles(strikes, criterion, splits: dict, cycles):
 
 
 def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, criterion=None,
-                 splits=None) -> dict:
-    """Change of the mean impact velocity under each perturbation of :data:`SENSITIVITY`.
+                 splits=None, period=None) -> dict:
+    """Change of the mean impact velocity, energy and power under each perturbation of :data:`SENSITIVITY`.
 
     Evaluated on at most :data:`SENSITIVITY_MAX_CYCLES` evenly spaced accepted cycles (the shift is
     systematic, nearly the same in every cycle); the reported change is half the difference between
@@ -2741,6 +2741,14 @@ def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, 
     (:func:`_secondary_strikes`): such a cycle is evaluated as the analysis reports it, eq. 27 closed
     from that strike to the cycle's end (the main strike), the second strike a strike like the others
     (moved by the timing term, kept under a P2 skew, as a kink is).
+
+    The energy of each evaluated cycle is ½·m_p·v² with the perturbed velocity (and, for the piston mass,
+    the perturbed mass: E moves by 1 % + 2·Δv/v there); the power's change is the energy's times the
+    frequency, which no term moves (the timing term shifts every strike alike; a P2 skew moves only the
+    strikes timed from the P2 onset, each by the same few µs, so the mean period by less than that over
+    the cycles). Each is combined in quadrature with the standard error of its own mean (``period``, the
+    accepted cycles' periods, s, gives the per-cycle power E/T whose mean's interval the power's is; the
+    frequency's combined uncertainty is its standard error alone, f²·σ_T̄).
     """
     sub = good[np.unique(np.linspace(0, good.size - 1, min(good.size, SENSITIVITY_MAX_CYCLES)).astype(int))]
     if splits:
@@ -2748,9 +2756,14 @@ def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, 
     base = reconstruct_velocity(p1, p2, strikes, fs, model, traces=False, cycles=sub,
                                 workspace=work).impact_velocity
     base_mean = float(np.nanmean(base))
+    m_p = float(model.m_p)
+    e_base = 0.5 * m_p * base ** 2
+    v_mean = float(np.mean(v_imp))
+    period = np.asarray(period, dtype=float) if period is not None else None
+    frequency = 1.0 / float(np.mean(period)) if period is not None and period.size else math.nan
     items = []
     for name, attr, size, text in SENSITIVITY:
-        means = []
+        means, energies = [], []
         for sign in (+1, -1):
             if attr == "timing":
                 shifted = np.clip(strikes + sign * int(size), 0, n_samples - 1)
@@ -2767,16 +2780,36 @@ def _sensitivity(p1, p2, strikes, good, fs, model, v_imp, n_samples, work=None, 
                                          traces=False, cycles=sub, workspace=work)
             ok = np.isfinite(r.impact_velocity) & np.isfinite(base)
             means.append(float(np.mean(r.impact_velocity[ok] - base[ok])) + base_mean if ok.any() else np.nan)
+            mass = m_p * (1 + sign * size) if attr == "m_p" else m_p
+            energies.append(float(np.mean(0.5 * mass * r.impact_velocity[ok] ** 2 - e_base[ok])) if ok.any()
+                            else np.nan)
         delta = 0.5 * (means[0] - means[1])
+        d_energy = 0.5 * (energies[0] - energies[1])
         items.append({"parameter": name, "perturbation": text, "delta_impact_velocity_m_s": delta,
-                      "delta_impact_velocity_pct": 100.0 * delta / base_mean})
+                      "delta_impact_velocity_pct": 100.0 * delta / base_mean,
+                      "delta_impact_energy_j": d_energy,
+                      "delta_impact_energy_pct": 100.0 * d_energy / (0.5 * m_p * v_mean ** 2),
+                      "delta_impact_power_w": d_energy * frequency})
     sem = standard_error(v_imp)
     combined = float(np.sqrt(sem ** 2 + sum(it["delta_impact_velocity_m_s"] ** 2 for it in items)))
-    return {"impact_velocity_sensitivity": items, "standard_error_m_s": sem, "combined_std_m_s": combined,
+    energy = 0.5 * m_p * np.asarray(v_imp, dtype=float) ** 2
+    sem_e = standard_error(energy)
+    out = {"impact_velocity_sensitivity": items, "standard_error_m_s": sem, "combined_std_m_s": combined,
+           "standard_error_j": sem_e,
+           "combined_std_energy_j": float(np.sqrt(sem_e ** 2
+                                                  + sum(it["delta_impact_energy_j"] ** 2 for it in items)))}
+    if period is not None and period.size == energy.size:
+        sem_p = standard_error(energy / period)
+        out.update(standard_error_w=sem_p,
+                   combined_std_power_w=float(np.sqrt(sem_p ** 2
+                                                      + sum(it["delta_impact_power_w"] ** 2 for it in items))),
+                   combined_std_frequency_hz=frequency ** 2 * standard_error(period))
+    return {**out,
             "n_cycles_evaluated": int(sub.size),
-            "method": ("each perturbation applied + and −, change of the mean impact velocity = half the "
-                       "difference, taken as one standard uncertainty; combined in quadrature with the "
-                       "standard error of the mean")}
+            "method": ("each perturbation applied + and −, change of the mean impact velocity (and energy, "
+                       "½·m_p·v² per cycle with the perturbed mass for m_p; power, the energy's change times the "
+                       "frequency) = half the difference, taken as one standard uncertainty; combined in "
+                       "quadrature with the standard error of the mean; the frequency's is its standard error")}
 
 
 def _excerpt(p1, p2, v, strikes, good, fs, n_cycles: int = 4) -> dict:

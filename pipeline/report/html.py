@@ -297,15 +297,23 @@ def _sensitivity(ms) -> list[str]:
     sens = unc.get("impact_velocity_sensitivity") or []
     if not sens:
         return []
-    parts = ["<h3>Sensitivity of the measured impact velocity to the parameters</h3>",
-             _table(["parameter", "perturbation", "Δ impact velocity [m/s]", "Δ [%]"],
+    parts = ["<h3>Sensitivity of the measured impact velocity and energy to the parameters</h3>",
+             _table(["parameter", "perturbation", "Δ impact velocity [m/s]", "Δ [%]", "Δ impact energy [J]"],
                     [[e["parameter"], e["perturbation"], f"{e['delta_impact_velocity_m_s']:+.3f}",
                       (f"{e['delta_impact_velocity_pct']:+.2f}" if "delta_impact_velocity_pct" in e
-                       else "–")] for e in sens], numeric={2, 3})]
+                       else "–"),
+                      (f"{e['delta_impact_energy_j']:+.2f}" if "delta_impact_energy_j" in e else "–")]
+                     for e in sens], numeric={2, 3, 4})]
     if "combined_std_m_s" in unc:
+        more = ""
+        if "combined_std_energy_j" in unc:
+            more = (f"; of the mean impact energy {unc['combined_std_energy_j']:.3g} J (½·m_p·v² with the perturbed "
+                    "velocity, and the perturbed mass for m_p)"
+                    + (f", of the impact power {unc['combined_std_power_w']:.3g} W (the energy's change times the "
+                       "frequency, which no term moves)" if "combined_std_power_w" in unc else ""))
         parts.append(f'<p class="note">Combined standard uncertainty of the mean impact velocity (these '
                      f"perturbations and the standard error of the mean, in quadrature): "
-                     f"{unc['combined_std_m_s']:.3f} m/s.</p>")
+                     f"{unc['combined_std_m_s']:.3f} m/s{more}.</p>")
     return parts
 
 

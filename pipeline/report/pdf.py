@@ -117,14 +117,19 @@ def results_lines(context: dict) -> list[str]:
     unc = m.get("uncertainty") or {}
     sens = unc.get("impact_velocity_sensitivity") or []
     if sens:
-        lines += ["", "SENSITIVITY OF THE MEASURED IMPACT VELOCITY TO THE PARAMETERS",
-                  f"  {'parameter':<15s} {'Δ [m/s]':>8s} {'Δ [%]':>7s}  perturbation"]
+        lines += ["", "SENSITIVITY OF THE MEASURED IMPACT VELOCITY AND ENERGY TO THE PARAMETERS",
+                  f"  {'parameter':<15s} {'Δ [m/s]':>8s} {'Δ [%]':>7s} {'ΔE [J]':>7s}  perturbation"]
         for e in sens:
             pct = f"{e['delta_impact_velocity_pct']:+.2f}" if "delta_impact_velocity_pct" in e else "–"
-            lines.append(f"  {e['parameter']:<15s} {e['delta_impact_velocity_m_s']:>+8.3f} {pct:>7s}  "
+            d_e = f"{e['delta_impact_energy_j']:+.2f}" if "delta_impact_energy_j" in e else "–"
+            lines.append(f"  {e['parameter']:<15s} {e['delta_impact_velocity_m_s']:>+8.3f} {pct:>7s} {d_e:>7s}  "
                          f"{e['perturbation']}")
         if "combined_std_m_s" in unc:
             lines.append(f"  combined standard uncertainty of the impact velocity: {unc['combined_std_m_s']:.3f} m/s")
+        if "combined_std_energy_j" in unc:
+            lines.append(f"  of the impact energy: {unc['combined_std_energy_j']:.3g} J"
+                         + (f"; of the impact power: {unc['combined_std_power_w']:.3g} W"
+                            if "combined_std_power_w" in unc else ""))
     lines += ["", f"CAVITATION: time per cycle at the {m['cavitation']['threshold_pa'] * 1e-6:.2f} MPa floor "
               "[ms per cycle, mean ± std]", f"  {'chamber':<16s} " + _columns(labels)]
     for k, label in CAVITATION_KEYS:

@@ -10,9 +10,11 @@ from a test campaign is each quantity's measured mean with its uncertainty:
 * ``n`` and ``n_effective`` — the accepted cycles behind the mean and their effective
   number n (1 − r)/(1 + r), r the bias-corrected lag-1 autocorrelation, behind the interval
   (the stat's ``n_effective``; for the impact frequency, 1 / mean period, those of ``period_s``);
-* ``combined_std_uncertainty`` — for the impact velocity, the combined standard uncertainty
-  (``summary.uncertainty.combined_std_m_s``): the parameter and sensor perturbations of the
-  sensitivity and the standard error of the mean, in quadrature; the CI leaves the former out.
+* ``combined_std_uncertainty`` — for the impact velocity, energy and power, the combined standard
+  uncertainty (``summary.uncertainty.combined_std_m_s``, ``combined_std_energy_j``,
+  ``combined_std_power_w``): the parameter and sensor perturbations of the sensitivity and the
+  standard error of the mean, in quadrature; the CI leaves the former out. For the frequency, its
+  standard error alone (``combined_std_frequency_hz``): no perturbation moves the strikes' spacing.
 
 Functions here are pure: they take the summary dict (and optionally the per-cycle
 table) and return plain rows.
@@ -23,6 +25,11 @@ from __future__ import annotations
 from .inputs import notes_csv_lines, synthetic_csv_line
 from .table2 import (METHOD_NOTE, QUANTITIES, csv_number, csv_text, cycle_range95, fmt, fmt_interval, markdown_table,
                      per_cycle_values, read_first_markdown, row_decimals, summary_value)
+
+#: The key of each quantity's combined standard uncertainty in ``summary.uncertainty`` (the energy's, power's and
+#: frequency's since session 25; the rebound velocity has none)
+UNCERTAINTY_KEYS = {"impact_velocity": "combined_std_m_s", "impact_energy": "combined_std_energy_j",
+                    "impact_power": "combined_std_power_w", "impact_frequency": "combined_std_frequency_hz"}
 
 #: (quantity, unit, summary key, summary key of the 95 % CI of a plain number, cycles.csv column,
 #:  summary stat that gives n and n_effective of a plain number)
@@ -77,8 +84,8 @@ def results(summary: dict, cycles=None) -> list[dict]:
             "quantity": quantity, "unit": unit, "mean": mean, "ci95": ci,
             "cycles95": cycle_range95(per_cycle_values(cycles, quantity, column)),
             "n": n, "n_effective": _count(counted, "n_effective"),
-            "combined_std_uncertainty": (float(unc["combined_std_m_s"])
-                              if quantity == "impact_velocity" and "combined_std_m_s" in unc else None),
+            "combined_std_uncertainty": (float(unc[UNCERTAINTY_KEYS[quantity]])
+                                         if UNCERTAINTY_KEYS.get(quantity) in unc else None),
         })
     return rows
 
@@ -135,8 +142,20 @@ def display_rows(rows: list[dict]) -> list[list[str]]:
         out.append([r["quantity"].replace("_", " "), u, fmt(r["mean"], u, d), fmt_interval(r["ci95"], u, d),
                     fmt_interval(r["cycles95"], u, d), "–" if r["n"] is None else str(r["n"]),
                     "–" if n_eff is None else f"{n_eff:.1f}",
-                    "–" if r["combined_std_uncertainty"] is None else f"± {r['combined_std_uncertainty']:.3f}"])
+                    fmt_uncertainty(r["combined_std_uncertainty"], u)])
     return out
+
+
+def fmt_uncertainty(value, unit: str) -> str:
+    """``± 0.207`` (m/s, three decimals as before), else two significant digits and no fewer than whole units
+    (``± 15`` J, ``± 656`` W, ``± 0.016`` Hz); ``–`` for None or a non-finite value."""
+    import math
+
+    if value is None or not math.isfinite(value):
+        return "–"
+    if unit == "m/s" or value <= 0:
+        return f"± {value:.3f}"
+    return f"± {value:.{max(0, 1 - math.floor(math.log10(value)))}f}"
 
 
 #: How to read the table (Markdown, HTML and PDF).
@@ -146,9 +165,11 @@ NOTES = [
     "autocorrelation r₁ corrected for its small-sample bias); "
     "the impact frequency is 1 / mean period, so its interval and cycle counts are those of the period.",
     "95 % of cycles: 2.5–97.5 % percentile range of the per-cycle values (cycles.csv).",
-    "Combined uncertainty: standard uncertainty of the mean impact velocity from the drill parameters "
-    "and sensors (piston mass, areas, friction, strike timing, sensor offsets; the CI does not include "
-    "them) and the standard error of the mean, in quadrature; – where the analysis did not estimate it.",
+    "Combined uncertainty: standard uncertainty of the mean impact velocity, energy and power from the drill "
+    "parameters and sensors (piston mass, areas, friction, strike timing, sensor offsets; the CI does not "
+    "include them; the energy, ½·m_p·v², with the piston mass's own term) and the standard error of the "
+    "mean, in quadrature; for the frequency its standard error alone, since no parameter or sensor term "
+    "moves the strikes' spacing; – where the analysis did not estimate it.",
     METHOD_NOTE.replace(" (the simulation: the model's piston at x_p = 0)", ""),
 ]
 
