@@ -10,8 +10,6 @@ under a temporary name and renamed on success; the source is only read.
 from __future__ import annotations
 
 import contextlib
-
-import json
 import logging
 import warnings
 from pathlib import Path
@@ -24,7 +22,7 @@ from .errors import ChannelError, DrillprocError, DrillprocWarning, FormatError,
 from .params import parse_assignment
 from .io import READERS, _module, check_reader_options, detect_format, forced_format
 from .io import _common
-from .recording import CHUNK_SAMPLES, FORMAT_NAME, FORMAT_VERSION, Recording
+from .recording import CHUNK_SAMPLES, Recording, write_root_attributes
 
 logger = logging.getLogger("drillproc")
 
@@ -94,9 +92,7 @@ class H5StreamWriter:
         """
         meta = rec.metadata()
         validate(meta, "recording", what=f"Recording metadata for '{path}'")
-        self.h5.attrs["drillproc_format"] = FORMAT_NAME
-        self.h5.attrs["format_version"] = FORMAT_VERSION
-        self.h5.attrs["metadata"] = json.dumps(meta)
+        write_root_attributes(self.h5, meta)
 
 
 def parse_assignments(items, option: str) -> dict:

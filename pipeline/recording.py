@@ -114,6 +114,25 @@ def file_sha256(path, chunk: int = 1 << 22, cancel=None) -> str | None:
     return h.hexdigest()
 
 
+def write_root_attributes(h5, meta: dict) -> None:
+    """The root attributes of a canonical recording file: format, version, the metadata JSON, and copies of the
+    metadata's ``synthetic`` and ``sample_rate_hz``, which a reader in an HDF viewer sees without parsing it (the
+    metadata rules). :meth:`Recording.write` and ``drillproc ingest`` both write them (ingest did not: session 25).
+
+    Parameters
+    ----------
+    h5 : h5py.File
+        The file, open for writing.
+    meta : dict
+        :meth:`Recording.metadata`, already validated.
+    """
+    h5.attrs["drillproc_format"] = FORMAT_NAME
+    h5.attrs["format_version"] = FORMAT_VERSION
+    h5.attrs["metadata"] = json.dumps(meta)
+    h5.attrs["synthetic"] = bool(meta["synthetic"])
+    h5.attrs["sample_rate_hz"] = float(meta["sample_rate_hz"])
+
+
 def history_entry(function: str, options: dict | None = None, **extra) -> dict:
     """A processing-history entry: tool version, function, options, time.
 
@@ -502,12 +521,7 @@ class Recording:
         validate(meta, "recording", what=f"Recording metadata for '{path}'")
         with atomic_file(path, force=force, suffix=".h5.tmp") as tmp:
             with h5py.File(tmp, "w") as h5:
-                h5.attrs["drillproc_format"] = FORMAT_NAME
-                h5.attrs["format_version"] = FORMAT_VERSION
-                h5.attrs["metadata"] = json.dumps(meta)
-                # what a reader sees first in an HDF viewer, without parsing the metadata (which rules)
-                h5.attrs["synthetic"] = bool(self.synthetic)
-                h5.attrs["sample_rate_hz"] = float(self.fs)
+                write_root_attributes(h5, meta)
                 grp = h5.create_group("channels")
                 chunks = (min(CHUNK_SAMPLES, self.n_samples),)
                 for name, ch in self.info.items():

@@ -38,6 +38,9 @@ def test_ingest_writes_canonical_file_and_prints_the_mapping(tmp_path):
         assert h5.attrs["drillproc_format"] == "drillproc-recording"
         meta = json.loads(h5.attrs["metadata"])
         assert h5["channels/P2"].chunks is not None and h5["channels/P2"].attrs["original_unit"] == "bar"
+        # the root's copies of the flag and the rate, as Recording.write gives them (ingest did not: session 25)
+        assert bool(h5.attrs["synthetic"]) is meta["synthetic"]
+        assert float(h5.attrs["sample_rate_hz"]) == meta["sample_rate_hz"]
     assert meta["provenance"]["source_file"] == "run.txt"
     assert meta["provenance"]["channel_mapping"] == {"P1": "p_front [bar]", "P2": "p_rear [bar]"}
     assert meta["history"][-1]["function"] == "ingest"

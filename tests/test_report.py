@@ -651,7 +651,7 @@ def test_the_systematic_uncertainty_is_set_beside_the_error(tmp_path, monkeypatc
             f"({100 * 0.2 / vm:.1f} %) (the CI's half-width: {(ci[1] - ci[0]) / 2:.3f} m/s); the simulated velocity "
             f"differs from the measured one by {abs(vs - vm):.3f} m/s, {abs(vs - vm) / 0.2:.2f} times that "
             "uncertainty: within the expanded uncertainty at k = 2 (about 95 %). The impact energy's relative "
-            f"uncertainty from the same terms is twice the velocity's ({200 * 0.2 / vm:.1f} %); the simulated "
+            f"uncertainty from the same terms is about twice the velocity's ({200 * 0.2 / vm:.1f} %); the simulated "
             "model's own parameters are taken as exact.")
     assert f"{abs(vs - vm) / 0.2:.2f}" == "1.50"                      # (10.77 - 10.47) / 0.2
     from pipeline.report.table2 import systematic_note
@@ -663,6 +663,13 @@ def test_the_systematic_uncertainty_is_set_beside_the_error(tmp_path, monkeypatc
     assert note in (out / "table2.md").read_text()
     assert html.escape(note) in (out / "report.html").read_text()
     assert json.loads((out / "report.json").read_text())["systematic_note"] == note
+    # an analysis that gives the energy's own combined uncertainty is quoted (the note said "twice the
+    # velocity's", 3.9 % on the bundled sample, whose energy's is 3.6 %: the mass term nearly cancels; session 25)
+    own = {**summary, "uncertainty": {"combined_std_m_s": 0.2, "combined_std_energy_j": 15.5}}
+    e = summary["impact_energy_j"]["mean"]
+    assert (f"The impact energy's combined standard uncertainty from the same terms is 15.5 J ({100 * 15.5 / e:.1f} %, "
+            "less than twice the velocity's relative one") in systematic_note(
+        own, json.loads((tmp_path / "simulated" / "summary.json").read_text()))
     assert note in " ".join(pages[0]["text"].split())
     # without a combined uncertainty in the summary nothing is claimed
     del summary["uncertainty"]

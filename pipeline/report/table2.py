@@ -501,9 +501,25 @@ def systematic_note(measured_summary: dict, simulated_summary: dict) -> str:
     return (f"Systematic: the combined standard uncertainty of the measured impact velocity from the drill "
             f"parameters and sensors (Sensitivity, each tolerance taken as one standard uncertainty) is "
             f"{sd:.3f} m/s ({100.0 * sd / abs(vm):.1f} %){against}; the simulated velocity differs from the "
-            f"measured one by {abs(vs - vm):.3f} m/s, {ratio:.2f} times that uncertainty: {verdict}. The "
-            f"impact energy's relative uncertainty from the same terms is twice the velocity's "
-            f"({200.0 * sd / abs(vm):.1f} %); the simulated model's own parameters are taken as exact.")
+            f"measured one by {abs(vs - vm):.3f} m/s, {ratio:.2f} times that uncertainty: {verdict}. "
+            f"{energy_share(measured_summary, sd, vm)}; the simulated model's own parameters are taken as exact.")
+
+
+def energy_share(measured_summary: dict, sd: float, vm: float) -> str:
+    """The systematic note's sentence on the energy: its own combined uncertainty where the analysis gives one
+    (the piston-mass term nearly cancels in ½·m_p·v², so it is less than twice the velocity's relative one: the
+    note said "twice", 3.9 % on the bundled sample against its 3.6 %; session 25), else twice the velocity's."""
+    unc = measured_summary.get("uncertainty") or {}
+    e = stat_mean(measured_summary.get("impact_energy_j"))
+    ue = unc.get("combined_std_energy_j")
+    if isinstance(ue, (int, float)) and math.isfinite(ue) and e and math.isfinite(e):
+        rel = (ue / abs(e)) / (sd / abs(vm))
+        said = ("less than twice the velocity's relative one: the piston-mass term nearly cancels in ½·m_p·v²"
+                if rel < 1.9 else "about twice the velocity's relative one")
+        return (f"The impact energy's combined standard uncertainty from the same terms is {ue:.3g} J "
+                f"({100.0 * ue / abs(e):.1f} %, {said})")
+    return f"The impact energy's relative uncertainty from the same terms is about twice the velocity's " \
+           f"({200.0 * sd / abs(vm):.1f} %)"
 
 
 def read_first_markdown(notes) -> list[str]:
