@@ -12,6 +12,11 @@ taken over kinks of a strike's signs (the rear chamber reaching its floor at the
 111 σ against the strike's 160 σ), and the rear chamber at its floor up to the knee (the rebound closes the
 void first, P2 rises 10 samples later) lets P1's kink alone confirm it, as a chamber flat across the hinge
 did (seed 13 point 127). (analysis.SECONDARY_LOW_AFTER_S.)
+
+The wider span is a second pass, where the first finds no strike's kink within 1 ms of the dip, and its
+kinks are held to the slope-jump band of a high turn's candidates: a braked rebound without a second strike
+(held-out seed 30 point 56, 12 single strikes of 9.60 m/s) had four cycles split at a valve kink, "1.85 m/s"
+strikes, the mean −1.3 % noise-free, with the lower bound alone; seed 27 point 47 one at 0.2 MPa.
 """
 
 import numpy as np
@@ -72,3 +77,16 @@ def test_with_noise_the_rear_chambers_braking_peak_is_refused(audit, point_84):
 
     with pytest.raises(AnalysisError, match=r"the high level of P2 .* is 2\.\d+x that of P1"):
         analyse_point(audit, point_84, SEED, POINT, 2e5)
+
+
+@pytest.mark.parametrize("seed, point, noise_pa", [(30, 56, 0.0), (27, 47, 2e5)])
+def test_a_braked_rebound_without_a_second_strike_is_not_split(audit, seed, point, noise_pa):
+    sim = simulate_point(audit, seed, point)
+    truth = sim.recording.events["strikes"]
+    res, messages = analyse_point(audit, sim, seed, point, noise_pa)
+    assert res.strikes.size == truth.size                       # single strikes, every one found
+    assert np.abs(res.strikes - truth).max() <= 2
+    assert not np.isfinite(res.cycles["secondary_strike_time_s"].to_numpy()).any()
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(
+        sim.summary["impact_velocity_m_s"]["mean"], rel=1e-3)
+    assert not any("hold a second strike" in m for m in messages)

@@ -2550,14 +2550,18 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             # above zero (seed 11 point 124), or a piston braked and pushed back; the same kink test
             t = int(low[j])
             k = joint_kink(p1, p2, max(t - half, a + L + 1), min(t + half, b - L - 1), L, sigma1, sigma2)
-            if not sharpest(k):
-                # then on to SECONDARY_LOW_AFTER_S after the dip, among kinks of a strike's signs (a second
-                # pass only: in one wider span a valve event after seed 13 point 127's weak strikes outranked
-                # them, 2 of 12 cycles split with 0.2 MPa of noise against 11)
-                k = joint_kink(p1, p2, max(t - half, a + L + 1), min(t + after, b - L - 1), L, sigma1, sigma2,
-                               far_signed=True)
             if sharpest(k):
                 knees.append((int(k[0]), True))
+            else:
+                # then on to SECONDARY_LOW_AFTER_S after the dip, among kinks of a strike's signs (a second
+                # pass only: in one wider span a valve event after seed 13 point 127's weak strikes outranked
+                # them, 2 of 12 cycles split with 0.2 MPa of noise against 11), its slope jumps held to the
+                # band of a high turn's candidates (with the lower bound alone a braked rebound's valve kink
+                # 1.85 m/s "strikes" split held-out seed 30 point 56's cycles, −1.3 %)
+                k = joint_kink(p1, p2, max(t - half, a + L + 1), min(t + after, b - L - 1), L, sigma1, sigma2,
+                               far_signed=True)
+                if sharpest(k):
+                    knees.append((int(k[0]), False))
         # a P2 spike from the low state left out after a braked rebound (StrikeDetection.untaken_spikes) is
         # the braking hump where the piston tops its rebound there (ẋ from + to − within SECONDARY_SEARCH_S
         # of the peak: the rear chamber most compressed), else a second strike: its kink before the peak.
