@@ -16,7 +16,9 @@ did (seed 13 point 127). (analysis.SECONDARY_LOW_AFTER_S.)
 The wider span is a second pass, where the first finds no strike's kink within 1 ms of the dip, and its
 kinks are held to the slope-jump band of a high turn's candidates: a braked rebound without a second strike
 (held-out seed 30 point 56, 12 single strikes of 9.60 m/s) had four cycles split at a valve kink, "1.85 m/s"
-strikes, the mean −1.3 % noise-free, with the lower bound alone; seed 27 point 47 one at 0.2 MPa.
+strikes, the mean −1.3 % noise-free, with the lower bound alone; seed 27 point 47 one at 0.2 MPa. Below the
+audited 102.4 kHz the second pass is not made: at 51.2 kHz with 0.2 MPa of noise it split one of seed 2 point
+115's single-strike cycles (a braked rebound, the spool late: −2.6e-3).
 """
 
 import numpy as np
@@ -90,3 +92,13 @@ def test_a_braked_rebound_without_a_second_strike_is_not_split(audit, seed, poin
     assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(
         sim.summary["impact_velocity_m_s"]["mean"], rel=1e-3)
     assert not any("hold a second strike" in m for m in messages)
+
+
+def test_no_second_pass_below_the_audited_rate(audit):
+    sim = simulate_point(audit, 2, 115)
+    truth = np.ceil(sim.recording.events["strikes"] / 4 - 1e-9).astype(np.int64)
+    res, messages = analyse_point(audit, sim, 2, 115, 2e5, decimate=4)
+    assert res.strikes.size == truth.size and np.abs(res.strikes - truth).max() <= 2
+    assert not np.isfinite(res.cycles["secondary_strike_time_s"].to_numpy()).any()
+    assert res.summary["impact_velocity_m_s"]["mean"] == pytest.approx(
+        sim.summary["impact_velocity_m_s"]["mean"], rel=1e-3)

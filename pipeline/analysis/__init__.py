@@ -2552,12 +2552,14 @@ def _secondary_strikes(p1, p2, strikes, cycles, vel: VelocityResult, fs: float, 
             k = joint_kink(p1, p2, max(t - half, a + L + 1), min(t + half, b - L - 1), L, sigma1, sigma2)
             if sharpest(k):
                 knees.append((int(k[0]), True))
-            else:
+            elif fs >= AUDITED_MIN_FS:
                 # then on to SECONDARY_LOW_AFTER_S after the dip, among kinks of a strike's signs (a second
                 # pass only: in one wider span a valve event after seed 13 point 127's weak strikes outranked
                 # them, 2 of 12 cycles split with 0.2 MPa of noise against 11), its slope jumps held to the
                 # band of a high turn's candidates (with the lower bound alone a braked rebound's valve kink
-                # 1.85 m/s "strikes" split held-out seed 30 point 56's cycles, −1.3 %)
+                # 1.85 m/s "strikes" split held-out seed 30 point 56's cycles, −1.3 %), and at the audited
+                # rates only (at 51.2 kHz with 0.2 MPa of noise it split one of seed 2 point 115's
+                # single-strike cycles, a braked rebound: −2.6e-3)
                 k = joint_kink(p1, p2, max(t - half, a + L + 1), min(t + after, b - L - 1), L, sigma1, sigma2,
                                far_signed=True)
                 if sharpest(k):
