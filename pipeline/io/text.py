@@ -1754,6 +1754,11 @@ def _parsed_blocks(fh, read_kw: dict, size: int | None = None, delimiter: str | 
             parser's exception, or None for a piece with no rows; ``after``/``ends_blank`` from
             :func:`_blank_runs` (``(None, False)`` without ``delimiter``).
         """
+        if buf.find(b"\x00", 0, len(piece)) >= 0:
+            # NUL bytes: pandas 2.3 ends a field (and the row) at one, so a damaged line parsed as a short
+            # time value ("time restarts at line 225" on Python 3.10); pandas 3.1 refuses the piece. Either
+            # way the piece fails here, and the line-by-line diagnosis names the line and the character
+            return ValueError("NUL bytes in the piece"), (None, False)
         try:
             frame = pd.read_csv(_View(piece), **read_kw)
             if select is not None:
