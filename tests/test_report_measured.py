@@ -423,3 +423,12 @@ def test_a_refused_cycles_table_leaves_no_recording_open(analysed, tmp_path):
     # while the caller holds the error (its traceback holds load_results' frame), no file stays open
     assert err.value.__traceback__ is not None
     assert len(h5py.h5f.get_obj_ids(types=h5py.h5f.OBJ_FILE)) == before
+
+
+def test_combined_uncertainties_are_shown_to_two_significant_digits():
+    # the energy's and power's (session 25) in their own units; the velocity's three decimals as before
+    from pipeline.report.results import fmt_uncertainty
+
+    assert fmt_uncertainty(0.20674, "m/s") == "± 0.207"
+    assert fmt_uncertainty(15.468, "J") == "± 15" and fmt_uncertainty(655.83, "W") == "± 656"
+    assert fmt_uncertainty(0.015999, "Hz") == "± 0.016" and fmt_uncertainty(None, "J") == "–"

@@ -22,6 +22,8 @@ table) and return plain rows.
 
 from __future__ import annotations
 
+import math
+
 from .inputs import notes_csv_lines, synthetic_csv_line
 from .table2 import (METHOD_NOTE, QUANTITIES, csv_number, csv_text, cycle_range95, fmt, fmt_interval, markdown_table,
                      per_cycle_values, read_first_markdown, row_decimals, summary_value)
@@ -149,8 +151,6 @@ def display_rows(rows: list[dict]) -> list[list[str]]:
 def fmt_uncertainty(value, unit: str) -> str:
     """``± 0.207`` (m/s, three decimals as before), else two significant digits and no fewer than whole units
     (``± 15`` J, ``± 656`` W, ``± 0.016`` Hz); ``–`` for None or a non-finite value."""
-    import math
-
     if value is None or not math.isfinite(value):
         return "–"
     if unit == "m/s" or value <= 0:
