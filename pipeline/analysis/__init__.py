@@ -1345,8 +1345,9 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
         raise worded(AnalysisError, lambda w: f"Only one strike found in channel P2 of '{where}' (at "
                      f"{t0 + strikes[0] / fs:.4f} s): {detection.observed}. At least two strikes are needed to close "
                      f"a cycle; {advice(w)}. No results were written.")
+    labels = {ch: rec.info[ch].original_unit for ch in ("P1", "P2") if ch in rec.info}   # units in the source
     _check_cycle(p1, detection.cleaned, int(strikes.size), duration, float(params.P_out), float(params.P_in), where,
-                 labels={ch: rec.info[ch].original_unit for ch in ("P1", "P2") if ch in rec.info})
+                 labels=labels)
     _check_cycle_swings(p1, detection.cleaned, strikes, fs, float(params.P_out), float(params.P_in), where)
     n_kink = int(np.count_nonzero(detection.criterion == P1_KINK))
     if n_kink and fs < P1_KINK_MIN_FS:
@@ -1392,7 +1393,6 @@ def _analyse_recording(rec: Recording, params, *, source_path, sensitivity, peri
                        "~0.5 ms early on constructed recordings (impact velocity +0.9 % on average at 25.6 kHz, "
                        "+4.3 % at 12.8 kHz), beyond the stated uncertainty. Record at 102.4 kHz or more.")
     # only a striking drill has chambers that reach the supply pressure: checked once strikes are found
-    labels = {ch: rec.info[ch].original_unit for ch in ("P1", "P2") if ch in rec.info}
     levels = _check_levels(p1, detection.cleaned, float(params.P_in), where, notices, precharge_pa=float(params.P_h0),
                            labels=labels)
     if not (runs2.kind == "bottom").any():       # a bottom rail is warned of as such below
