@@ -110,7 +110,10 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
     dict of ndarray, one entry per cycle
         ``start_s``, ``end_s``, ``period_s``, ``impact_velocity_m_s``, ``rebound_velocity_m_s``,
         ``impact_energy_j``, ``stroke_m``, ``valve_impact_velocity_m_s`` (mean of the cycle's
-        spool arrivals), ``valve_reversal_time_ms`` (mean of the cycle's reversals),
+        spool arrivals), ``valve_reversal_time_ms`` (mean of the cycle's reversals), the same for each
+        direction, ``valve_impact_velocity_to_a_m_s`` / ``valve_reversal_time_to_a_ms`` (the arrival in
+        position A, x_v = 0: the switch to the return stroke, just before the strike) and ``..._to_b_...``
+        (position B, x_v = s_v: the switch to the impact stroke, during the return stroke),
         ``p2_peak_braking_pa``, ``p2_fluctuation_braking_pa`` (RMS of P2 about its straight-line
         trend while braking), ``<chamber>_cavitation_ms`` for P1..P4 and
         ``rear_cavitation_return_ms`` (the rear chamber at the floor from the strike to the peak
@@ -124,7 +127,7 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
     # valve reversals: from leaving one stop (a release, or an arrival the spool bounced off)
     # to the arrival at the other stop
     ev_mode = events.get("mode_after", np.zeros(ev_k.size, dtype=np.int64))
-    rev_start, rev_time, rev_speed = [], [], []
+    rev_start, rev_time, rev_speed, rev_to = [], [], [], []
     depart_t, depart_stop = None, None
     for tk, kk, vk, mk in zip(ev_t, ev_k, ev_v, ev_mode):
         if kk == m.EV_VALVE_RELEASE:
@@ -134,15 +137,18 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
                 rev_start.append(depart_t)
                 rev_time.append(tk - depart_t)
                 rev_speed.append(abs(vk))
+                rev_to.append("A" if kk == m.EV_VALVE_LOW else "B")
             depart_stop = kk
             depart_t = tk if (mk % 3) == m.FREE else None
     rev_start = np.asarray(rev_start)
     rev_time = np.asarray(rev_time)
     rev_speed = np.asarray(rev_speed)
+    rev_to = np.asarray(rev_to, dtype="<U1")
     n_cyc = max(t_strike.size - 1, 0)
     out = {k: np.full(n_cyc, np.nan) for k in (
         "start_s", "end_s", "period_s", "impact_velocity_m_s", "rebound_velocity_m_s", "impact_energy_j",
-        "stroke_m", "valve_impact_velocity_m_s", "valve_reversal_time_ms", "p2_peak_braking_pa",
+        "stroke_m", "valve_impact_velocity_m_s", "valve_reversal_time_ms", "valve_impact_velocity_to_a_m_s",
+        "valve_reversal_time_to_a_ms", "valve_impact_velocity_to_b_m_s", "valve_reversal_time_to_b_ms", "p2_peak_braking_pa",
         "p2_fluctuation_braking_pa", "rear_cavitation_return_ms", "front_cavitation_ms", "rear_cavitation_ms",
         "valve_left_cavitation_ms", "valve_right_cavitation_ms")}
     x_p, v_p = y[:, m.X_P], y[:, m.V_P]
@@ -164,6 +170,11 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
         if sel.any():
             out["valve_reversal_time_ms"][i] = 1e3 * rev_time[sel].mean()
             out["valve_impact_velocity_m_s"][i] = rev_speed[sel].mean()
+        for to in ("A", "B"):
+            one = sel & (rev_to == to)
+            if one.any():
+                out[f"valve_reversal_time_to_{to.lower()}_ms"][i] = 1e3 * rev_time[one].mean()
+                out[f"valve_impact_velocity_to_{to.lower()}_m_s"][i] = rev_speed[one].mean()
         # braking phase: from the peak return velocity to the turnaround (v_p falls through 0)
         seg_v = v_p[i0:i1]
         j_peak = int(np.argmax(seg_v))
@@ -179,5 +190,6 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
             P["rear"][i0:i0 + j_peak] <= p_cav + 1.0) / fs
         for name, pres in P.items():
             out[f"{name}_cavitation_ms"][i] = 1e3 * np.count_nonzero(pres[i0:i1] <= p_cav + 1.0) / fs
-    out["valve_reversals"] = {"start_s": rev_start, "time_ms": 1e3 * rev_time, "impact_velocity_m_s": rev_speed}
+    out["valve_reversals"] = {"start_s": rev_start, "time_ms": 1e3 * rev_time, "impact_velocity_m_s": rev_speed,
+                              "to": rev_to}
     return out

@@ -228,6 +228,10 @@ class SimulationResult:
             "stroke_m": t["stroke_m"],
             "valve_impact_velocity_m_s": t["valve_impact_velocity_m_s"],
             "valve_reversal_time_ms": t["valve_reversal_time_ms"],
+            "valve_impact_velocity_to_a_m_s": t["valve_impact_velocity_to_a_m_s"],
+            "valve_reversal_time_to_a_ms": t["valve_reversal_time_to_a_ms"],
+            "valve_impact_velocity_to_b_m_s": t["valve_impact_velocity_to_b_m_s"],
+            "valve_reversal_time_to_b_ms": t["valve_reversal_time_to_b_ms"],
             "p2_peak_braking_pa": t["p2_peak_braking_pa"],
             "p2_fluctuation_braking_pa": t["p2_fluctuation_braking_pa"],
             "cavitation_front_ms": t["front_cavitation_ms"],
@@ -758,6 +762,9 @@ def _summary(P, table, k, stats, res, duration, method, rtol, recording_start_s:
         "history": [],                      # the recording's (simulate)
         "valve_impact_velocity_m_s": cyc.stat(table["valve_impact_velocity_m_s"][sl]),
         "valve_reversal_time_ms": cyc.stat(table["valve_reversal_time_ms"][sl]),
+        # each direction on its own: the paper quotes one figure per delta without saying which arrival
+        **{f"valve_{q}_to_{to}_{u}": cyc.stat(table[f"valve_{q}_to_{to}_{u}"][sl])
+           for to in ("a", "b") for q, u in (("impact_velocity", "m_s"), ("reversal_time", "ms"))},
         "p2_peak_braking_pa": cyc.stat(table["p2_peak_braking_pa"][sl]),
         "p2_fluctuation_braking_pa": cyc.stat(table["p2_fluctuation_braking_pa"][sl]),
         "stroke_m": cyc.stat(table["stroke_m"][sl]),
