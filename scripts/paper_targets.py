@@ -107,10 +107,12 @@ def evaluate(delta, diameter) -> list[dict]:
     row("δ study: impact frequency", "δ 0.08 / 0.10 / 0.12 mm", "41.49 / 42.55 / 43.48 Hz", "±1 % each",
         fs, all(_within(a, b, 0.01) for a, b in zip(fs, (41.49, 42.55, 43.48))), unit="Hz")
     vimp = [_mean(x, "valve_impact_velocity_m_s") for x in sd]
-    row("δ study: valve impact velocity", "δ 0.08 / 0.10 / 0.12 mm", "1.499 / 2.475 / 3.915 m/s", "±20 % each",
+    row("δ study: valve impact velocity", "δ 0.08 / 0.10 / 0.12 mm", "1.499 / 2.475 / 3.915 m/s",
+        "±20 % each, the mean of the spool's two arrivals per cycle (each direction below the table)",
         vimp, all(_within(a, b, 0.20) for a, b in zip(vimp, (1.499, 2.475, 3.915))), digits=3, unit="m/s")
     rev = [_mean(x, "valve_reversal_time_ms") for x in sd]
-    row("δ study: valve reversal time", "δ 0.08 / 0.10 / 0.12 mm", "2.8 / 2.1 / 1.8 ms", "±15 % each",
+    row("δ study: valve reversal time", "δ 0.08 / 0.10 / 0.12 mm", "2.8 / 2.1 / 1.8 ms",
+        "±15 % each, the mean of the spool's two reversals per cycle",
         rev, all(_within(a, b, 0.15) for a, b in zip(rev, (2.8, 2.1, 1.8))), digits=3, unit="ms")
     pk = [_mean(x, "p2_peak_braking_pa") / 1e6 for x in sd]
     row("δ study: rear-chamber peak while braking", "δ 0.08 / 0.10 / 0.12 mm", "near 40 MPa at 0.08 mm",
@@ -139,6 +141,55 @@ def evaluate(delta, diameter) -> list[dict]:
     return rows
 
 
+def valve_directions_text(summaries) -> list[str]:
+    """The δ study's valve figures for each direction of the spool, as lines of the report.
+
+    The paper gives one valve impact velocity and one reversal time per δ without saying which of the
+    spool's two arrivals per cycle it quotes; the table's figures are the mean of both.
+    """
+    paper_v, paper_t = (1.499, 2.475, 3.915), (2.8, 2.1, 1.8)
+
+    def cells(key, paper, digits):
+        vals = [_mean(x, key) for x in summaries]
+        return " / ".join(f"{v:.{digits}f} ({100 * (v / p - 1):+.0f} %)".replace("-", "−")
+                          for v, p in zip(vals, paper))
+
+    return [
+        "The valve figures of the δ study are, per cycle, the mean of the spool's two arrivals: the paper gives",
+        "one figure per δ and does not say which arrival it quotes. Each direction on its own (δ 0.08 / 0.10 /",
+        "0.12 mm; against the paper's figure):",
+        "",
+        "| direction | valve impact velocity [m/s] | valve reversal time [ms] |",
+        "|---|---|---|",
+        "| into position A (x_v = 0, the switch to the return stroke, just before the strike) | "
+        f"{cells('valve_impact_velocity_to_a_m_s', paper_v, 3)} | {cells('valve_reversal_time_to_a_ms', paper_t, 2)} |",
+        "| into position B (x_v = s_v, the switch to the impact stroke, during the return stroke) | "
+        f"{cells('valve_impact_velocity_to_b_m_s', paper_v, 3)} | {cells('valve_reversal_time_to_b_ms', paper_t, 2)} |",
+        "",
+        *_direction_verdicts(summaries, paper_v, paper_t),
+    ]
+
+
+def _direction_verdicts(summaries, paper_v, paper_t) -> list[str]:
+    """Which of the δ study's valve targets each direction alone meets, as lines of the report."""
+    deltas = ("0.08", "0.10", "0.12")
+    out = []
+    for quantity, key, paper, tol in (("impact velocity", "valve_impact_velocity", paper_v, 0.20),
+                                      ("reversal time", "valve_reversal_time", paper_t, 0.15)):
+        unit = "m_s" if quantity == "impact velocity" else "ms"
+        missed = {to: [d for d, x, p in zip(deltas, summaries, paper)
+                       if not _within(_mean(x, f"{key}_to_{to}_{unit}"), p, tol)] for to in ("a", "b")}
+        target = f"the valve {quantity} target (±{100 * tol:.0f} %)"
+        if not missed["a"] and not missed["b"]:
+            out.append(f"Either direction alone meets {target} at every δ.")
+            continue
+        parts = [f"into position {to.upper()} " + (f"at δ = {' and '.join(m)} mm" if m else "nowhere")
+                 for to, m in missed.items()]
+        which = "either direction" if missed["a"] and missed["b"] else "one direction"
+        out.append(f"Against {which} alone, {target} is missed: {parts[0]}, {parts[1]}.")
+    return out
+
+
 def report_text(rows, delta, command: str, duration: float = DURATION) -> str:
     """The report's README.md."""
     s = delta.summaries[1]
@@ -163,8 +214,8 @@ def report_text(rows, delta, command: str, duration: float = DURATION) -> str:
     for r in rows:
         lines.append(f"| {r['target']} | {r['case']} | {r['paper']} | {r['criterion']} | {r['simulated']} | "
                      f"{'yes' if r['met'] else '**no**'} |")
+    lines += ["", *valve_directions_text(delta.summaries), ""]
     lines += [
-        "",
         "Not met: the diameter study's rear-chamber cavitation contrast. The model holds the rear chamber at the",
         "cavitation floor through part of the return acceleration at every diameter (the rebound's water",
         "hammer in pipeline 2), a little longer at 17 mm; no parameter set found gives the paper's threshold",

@@ -81,3 +81,16 @@ def test_the_report_is_written_whole_and_not_over_an_existing_one(script, studie
     with pytest.raises(Exception, match="did not write"):                     # anything else: never replaced
         script.write_report(other, rows, *studies, "python scripts/paper_targets.py", force=True)
     assert (other / "mine.txt").read_text() == "x\n"
+
+
+def test_the_valve_figures_are_shown_for_each_direction(script, studies):
+    """The δ study's valve targets are met as the mean of the spool's two arrivals; the report shows each
+    arrival too, and says which targets one direction alone misses (the paper does not say which it quotes)."""
+    delta = studies[0]
+    lines = script.valve_directions_text(delta.summaries)
+    text = (REPORT / "README.md").read_text(encoding="utf-8")
+    assert all(line in text for line in lines)
+    a = [s["valve_impact_velocity_to_a_m_s"]["mean"] for s in delta.summaries]
+    b = [s["valve_impact_velocity_to_b_m_s"]["mean"] for s in delta.summaries]
+    missed = [abs(x / 1.499 - 1) > 0.2 for x in (a[0], b[0])]
+    assert any("impact velocity target (±20 %) is missed" in line for line in lines) == any(missed)
