@@ -81,7 +81,8 @@ def expand_runs(sets: dict) -> list[dict]:
             for name in key.split("+"):
                 name = name.strip()
                 if not name:
-                    raise ParameterError(f"Invalid sweep key '{key}': empty parameter name.")
+                    raise ParameterError(f"Invalid sweep key '{key}': empty parameter name; join parameter "
+                                         "names with a single '+', e.g. d_1+d_2=0.017,0.018.")
                 run[name] = value
         runs.append(run)
     return runs
