@@ -229,6 +229,16 @@ def test_sweep_refuses_an_empty_value_or_a_name_twice_in_one_key(tmp_path, text,
     assert not out.exists()
 
 
+def test_sweep_an_empty_name_in_a_joined_key_says_how_to_join(tmp_path):
+    # 'd_1++d_2' said only "empty parameter name" (session 26's review of issue #4)
+    out = tmp_path / "sw"
+    r = CliRunner().invoke(main, ["sweep", "--set", "d_1++d_2=0.017,0.018", "--duration", "0.05", "-o", str(out)])
+    assert r.exit_code == 2, r.output
+    lines = r.output.strip().splitlines()
+    assert len(lines) == 1 and "'d_1++d_2'" in lines[0] and "with a single '+', e.g. d_1+d_2=" in lines[0], r.output
+    assert not out.exists()
+
+
 def test_start_up_cycles_cut_off_the_recording_are_named_by_how_much():
     """A start-up cycle from −11.7 to +11.8 ms was called "before the recording's first sample" (session 18)."""
     from pipeline.sim import simulate
