@@ -30,10 +30,12 @@ def test_reconstruction_from_simulated_pressures_and_strikes(simulated):
     assert all(x is None for x in r.reason)
     true_impact = -rec["v_p"][strikes[1:] - 1]            # the truth just before each closing strike
     true_rebound = rec["v_p"][strikes[:-1] + 1]
-    np.testing.assert_allclose(r.impact_velocity, true_impact, rtol=0.01)
-    np.testing.assert_allclose(r.rebound_velocity, true_rebound, rtol=0.01)
+    # (README "Simulator closed loop": within 0.06 % per cycle, the rebound 0.03 %, the mean −3.6e-4; the
+    # whole sample after the impact taken as its instant biases the impact velocity low)
+    np.testing.assert_allclose(r.impact_velocity, true_impact, rtol=1e-3)
+    np.testing.assert_allclose(r.rebound_velocity, true_rebound, rtol=5e-4)
     mean = simulated.summary["impact_velocity_m_s"]["mean"]
-    assert np.mean(r.impact_velocity) == pytest.approx(mean, rel=0.01)
+    assert -6e-4 < np.mean(r.impact_velocity) / mean - 1.0 < 0
 
 
 def _noisy(src, noise_pa, hum_pa, seed):
