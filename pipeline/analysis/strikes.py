@@ -1356,7 +1356,10 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         at = np.concatenate([[0], (np.abs(seg - floor_read) <= tol).astype(np.int8), [0]])
         edges = np.flatnonzero(np.diff(at))
         for r0, r1 in zip(edges[::2], edges[1::2]):          # runs [r0, r1) of seg
-            if not (r0 > 0 and r1 - r0 >= min_run and r0 <= m and r1 >= m - gap - 2 * sm):
+            # The run may also start up to sm samples after the onset: the onset fit can put its knee
+            # on P2's fall onto the floor, a sample before the stretch begins (held-out seed 18 point
+            # 39 at 51.2 kHz: 7 of 17 strikes timed 8 samples early, impact velocity +1.07 %)
+            if not (r0 > 0 and r1 - r0 >= min_run and r0 <= m + sm and r1 >= m - gap - 2 * sm):
                 continue
             # flat at the floor, not the bottom of a V that noise widened within the tolerance (P_in 7 MPa
             # with 0.2-0.4 MPa noise: the rebound spike's tail touches the floor for 3-4 samples before
@@ -1364,7 +1367,15 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
             raw = p2[a_ + r0:a_ + r1]
             lev = float(np.median(raw))
             flat = 1.4826 * float(np.median(np.abs(raw - lev))) <= 2.0 * sigma2 + 0.005 * swing2
-            if flat and abs(lev - floor_read) <= 2.0 * 1.2533 * sigma2 / math.sqrt(r1 - r0) + 0.005 * swing2:
+            # its level without sm samples at each end: smoothing carries the run up to sm samples onto
+            # P2's fall and rise, whose raw samples lift a short run's median (held-out seed 37 point 37,
+            # 0.2 MPa: a 17-sample run read +0.15 MPa, and the first strike was timed 5 samples early).
+            # Judged on one side, as step 6's floor: nothing reads below the floor but noise and a
+            # negative zero offset, and a V's bottom reads above it (the 9-sample median of a true floor
+            # read -0.37 MPa in held-out seed 22 point 7 at 0.2 MPa, 3.4 of its standard errors)
+            core = raw[sm:-sm] if r1 - r0 - 2 * sm >= 8 else raw
+            level = float(np.median(core))
+            if flat and level - floor_read <= 2.0 * 1.2533 * sigma2 / math.sqrt(core.size) + 0.005 * swing2:
                 short_floor[int(i)] = a_ + int(r0)
     def floor_start(end):
         """First sample of the floor interval of P2 that ends at ``end`` (looked for ``back`` samples back)."""
