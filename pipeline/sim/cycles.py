@@ -90,7 +90,7 @@ def _crossings_down(x):
     return np.nonzero((x[:-1] > 0) & (x[1:] <= 0))[0]
 
 
-def cycle_table(t, y, events, params, p_cav) -> dict:
+def cycle_table(t, y, events, params, p_cav, rebound_ratios=None) -> dict:
     """Per-cycle quantities from the model's own state and event log.
 
     Parameters
@@ -104,6 +104,10 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
     params : DrillParams
     p_cav : float
         Cavitation floor, Pa.
+    rebound_ratios : ndarray, optional
+        The integrator's rebound velocity / impact velocity of each strike (the last one repeats).
+        Given, a cycle's rebound velocity is the one the strike sets, at the event; without them it is
+        v_p at the first output sample after the strike (up to one sample of acceleration later).
 
     Returns
     -------
@@ -164,7 +168,12 @@ def cycle_table(t, y, events, params, p_cav) -> dict:
         i1 = min(int(math.floor(t1 * fs + 1e-9)) + 1, t.size)
         if i1 - i0 < 3:
             continue
-        out["rebound_velocity_m_s"][i] = max(v_p[i0], 0.0) if i0 < t.size else np.nan
+        if rebound_ratios is not None:
+            # as the strike event sets it (model.apply_event): a rebound slower than v_rest rests
+            v_r = float(rebound_ratios[min(i, len(rebound_ratios) - 1)]) * v_strike[i]
+            out["rebound_velocity_m_s"][i] = v_r if v_r >= params.v_rest else 0.0
+        else:
+            out["rebound_velocity_m_s"][i] = max(v_p[i0], 0.0) if i0 < t.size else np.nan
         out["stroke_m"][i] = x_p[i0:i1].max()
         sel = (rev_start >= t0) & (rev_start < t1)
         if sel.any():

@@ -466,7 +466,7 @@ def simulate(params=None, duration: float | None = None, *, overrides: dict | No
                "102400 Hz).") for w in (WORDS["api"], WORDS["cli"]))
     if not res.success or res.t.size < 2:
         return result
-    table = cyc.cycle_table(res.t, res.y, res.events, P, P.p_cav)
+    table = cyc.cycle_table(res.t, res.y, res.events, P, P.p_cav, rebound_ratios=ratios)
     result.cycles = table
     k = cyc.steady_start(table["period_s"], table["impact_velocity_m_s"], P.steady_tolerance)
     result.steady_index = k
