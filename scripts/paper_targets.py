@@ -34,6 +34,9 @@ ROOT = Path(__file__).resolve().parents[1]
 DELTAS = (0.8e-4, 1.0e-4, 1.2e-4)
 DIAMETERS = (0.017, 0.018, 0.019)
 DURATION = 0.5
+#: the paper's valve impact velocity [m/s] and reversal time [ms] at delta = 0.08 / 0.10 / 0.12 mm
+PAPER_VALVE_VELOCITY = (1.499, 2.475, 3.915)
+PAPER_VALVE_REVERSAL = (2.8, 2.1, 1.8)
 
 
 def run_studies(duration: float = DURATION, workers: int | None = None):
@@ -109,11 +112,11 @@ def evaluate(delta, diameter) -> list[dict]:
     vimp = [_mean(x, "valve_impact_velocity_m_s") for x in sd]
     row("δ study: valve impact velocity", "δ 0.08 / 0.10 / 0.12 mm", "1.499 / 2.475 / 3.915 m/s",
         "±20 % each, the mean of the spool's two arrivals per cycle (each direction below the table)",
-        vimp, all(_within(a, b, 0.20) for a, b in zip(vimp, (1.499, 2.475, 3.915))), digits=3, unit="m/s")
+        vimp, all(_within(a, b, 0.20) for a, b in zip(vimp, PAPER_VALVE_VELOCITY)), digits=3, unit="m/s")
     rev = [_mean(x, "valve_reversal_time_ms") for x in sd]
     row("δ study: valve reversal time", "δ 0.08 / 0.10 / 0.12 mm", "2.8 / 2.1 / 1.8 ms",
         "±15 % each, the mean of the spool's two reversals per cycle",
-        rev, all(_within(a, b, 0.15) for a, b in zip(rev, (2.8, 2.1, 1.8))), digits=3, unit="ms")
+        rev, all(_within(a, b, 0.15) for a, b in zip(rev, PAPER_VALVE_REVERSAL)), digits=3, unit="ms")
     pk = [_mean(x, "p2_peak_braking_pa") / 1e6 for x in sd]
     row("δ study: rear-chamber peak while braking", "δ 0.08 / 0.10 / 0.12 mm", "near 40 MPa at 0.08 mm",
         "±15 % of 40 at 0.08 mm, and the largest of the three", pk,
@@ -147,8 +150,6 @@ def valve_directions_text(summaries) -> list[str]:
     The paper gives one valve impact velocity and one reversal time per δ without saying which of the
     spool's two arrivals per cycle it quotes; the table's figures are the mean of both.
     """
-    paper_v, paper_t = (1.499, 2.475, 3.915), (2.8, 2.1, 1.8)
-
     def cells(key, paper, digits):
         vals = [_mean(x, key) for x in summaries]
         return " / ".join(f"{v:.{digits}f} ({100 * (v / p - 1):+.0f} %)".replace("-", "−")
@@ -162,23 +163,25 @@ def valve_directions_text(summaries) -> list[str]:
         "| direction | valve impact velocity [m/s] | valve reversal time [ms] |",
         "|---|---|---|",
         "| into position A (x_v = 0, the switch to the return stroke, just before the strike) | "
-        f"{cells('valve_impact_velocity_to_a_m_s', paper_v, 3)} | {cells('valve_reversal_time_to_a_ms', paper_t, 2)} |",
+        f"{cells('valve_impact_velocity_to_a_m_s', PAPER_VALVE_VELOCITY, 3)} | "
+        f"{cells('valve_reversal_time_to_a_ms', PAPER_VALVE_REVERSAL, 2)} |",
         "| into position B (x_v = s_v, the switch to the impact stroke, during the return stroke) | "
-        f"{cells('valve_impact_velocity_to_b_m_s', paper_v, 3)} | {cells('valve_reversal_time_to_b_ms', paper_t, 2)} |",
+        f"{cells('valve_impact_velocity_to_b_m_s', PAPER_VALVE_VELOCITY, 3)} | "
+        f"{cells('valve_reversal_time_to_b_ms', PAPER_VALVE_REVERSAL, 2)} |",
         "",
-        *_direction_verdicts(summaries, paper_v, paper_t),
+        *_direction_verdicts(summaries),
     ]
 
 
-def _direction_verdicts(summaries, paper_v, paper_t) -> list[str]:
+def _direction_verdicts(summaries) -> list[str]:
     """Which of the δ study's valve targets each direction alone meets, as lines of the report."""
     deltas = ("0.08", "0.10", "0.12")
     out = []
-    for quantity, key, paper, tol in (("impact velocity", "valve_impact_velocity", paper_v, 0.20),
-                                      ("reversal time", "valve_reversal_time", paper_t, 0.15)):
-        unit = "m_s" if quantity == "impact velocity" else "ms"
+    targets = (("impact velocity", "valve_impact_velocity_to_{}_m_s", PAPER_VALVE_VELOCITY, 0.20),
+               ("reversal time", "valve_reversal_time_to_{}_ms", PAPER_VALVE_REVERSAL, 0.15))
+    for quantity, key, paper, tol in targets:
         missed = {to: [d for d, x, p in zip(deltas, summaries, paper)
-                       if not _within(_mean(x, f"{key}_to_{to}_{unit}"), p, tol)] for to in ("a", "b")}
+                       if not _within(_mean(x, key.format(to)), p, tol)] for to in ("a", "b")}
         target = f"the valve {quantity} target (±{100 * tol:.0f} %)"
         if not missed["a"] and not missed["b"]:
             out.append(f"Either direction alone meets {target} at every δ.")
