@@ -78,3 +78,18 @@ def test_a_short_floor_read_below_the_floor_by_noise_still_counts(audit):
     res, messages = analyse_point(audit, sim, 22, 7, 2e5)
     assert_timed(res, sim, samples=1, rel=1e-3)
     assert res.detection.thresholds["p2_floor_short_stretches"] == sim.recording.events["strikes"].size
+
+
+def test_a_short_floor_is_read_past_an_onset_on_p2s_fall_at_51k2(audit):
+    """Held-out seed 20 point 124 at 51.2 kHz, 0.2 MPa: one strike's stretch was cut at the onset, 7 samples,
+    one on P2's fall, and read +0.23 MPa; the strike was timed 4 samples early, its cycle ~1 % high. The run
+    is now followed past the onset, as the floor goes on through the strike."""
+    sim = simulate_point(audit, 20, 124)
+    res, messages = analyse_point(audit, sim, 20, 124, 2e5, decimate=4)
+    truth = np.ceil(sim.recording.events["strikes"] / 4).astype(np.int64)
+    to_truth, to_found = offsets(res.strikes, truth)
+    assert res.strikes.size == truth.size
+    assert max(to_truth.max(), to_found.max()) <= 1
+    assert (res.detection.criterion == P1_KINK).all()
+    v = res.cycles["impact_velocity_m_s"].to_numpy()
+    assert np.ptp(v) / np.median(v) < 5e-3          # before: one cycle 12.40 m/s against 12.26-12.31

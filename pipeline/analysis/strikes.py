@@ -1352,6 +1352,11 @@ def front_chamber_timing(p2: np.ndarray, p1: np.ndarray, onset: np.ndarray, onse
         a_, b_ = o - m, o + gap + 2 * sm + 1
         if a_ - h < 0 or b_ + h > n:
             continue
+        # the run is followed up to m samples past the onset: an onset on P2's fall onto the floor has
+        # the stretch run on past it, and a run cut at the onset is short and its median noisy (held-out
+        # seed 20 point 124 at 51.2 kHz, 0.2 MPa: 7 samples, one on the fall, read +0.23 MPa; the strike
+        # was timed 4 samples early). A true onset ends the run there, as P2 rises.
+        b_ = min(max(b_, o + m), n - h)
         seg = ndimage.uniform_filter1d(p2[a_ - h:b_ + h], size=2 * sm + 1, mode="nearest")[h:-h]
         at = np.concatenate([[0], (np.abs(seg - floor_read) <= tol).astype(np.int8), [0]])
         edges = np.flatnonzero(np.diff(at))
